@@ -1,0 +1,100 @@
+//! `translucent info SCENE.toml`: the validated scene with every default, and the estimated work.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use glam::Vec2;
+
+use super::{load, thousands};
+use crate::scene::build::MAX_STEPS;
+use crate::scene::{Scene, StepRule};
+
+/// Arguments of `translucent info`.
+#[derive(Debug, Args)]
+pub struct InfoArgs {
+    /// Scene file (TOML). Without one, the built-in default scene.
+    pub scene: Option<PathBuf>,
+}
+
+/// Runs `translucent info`.
+pub fn run(args: InfoArgs) -> anyhow::Result<()> {
+    let loaded = load(args.scene.as_deref())?;
+    let text = toml::to_string(&loaded.desc)?;
+    println!("# validated scene, every default filled in");
+    println!("{text}");
+    let w = estimate_work(&loaded.scene);
+    println!("# estimated work (from one primary ray per pixel)");
+    println!(
+        "#   shaded points        {} ({} pixels x {} spp hitting a translucent object)",
+        thousands(w.shaded_points),
+        thousands(w.pixels_hit),
+        loaded.scene.settings.spp
+    );
+    println!("#   view steps / point   {:.1}", w.view_steps);
+    println!("#   shadow steps / ray   {:.1}", w.shadow_steps);
+    println!("#   lights               {}", loaded.scene.lights.len());
+    println!(
+        "#   density evaluations  {} = shaded points x view steps x (1 + shadow steps x lights), {:.0} per shaded point",
+        thousands(w.total_evals as u64),
+        w.evals_per_point
+    );
+    Ok(())
+}
+
+/// The work estimate of a scene.
+#[derive(Clone, Copy, Debug)]
+pub struct WorkEstimate {
+    /// Pixels whose centre ray hits a translucent object.
+    pub pixels_hit: u64,
+    /// `pixels_hit * spp`.
+    pub shaded_points: u64,
+    /// Mean view steps per shaded point.
+    pub view_steps: f64,
+    /// Mean shadow steps per shadow ray.
+    pub shadow_steps: f64,
+    /// Density evaluations per shaded point.
+    pub evals_per_point: f64,
+    /// Density evaluations in all.
+    pub total_evals: f64,
+}
+
+/// Estimates the work of a render from one primary ray per pixel.
+pub fn estimate_work(scene: &Scene) -> WorkEstimate {
+    let (mut hits, mut view_sum, mut shadow_sum) = (0u64, 0f64, 0f64);
+    for y in 0..scene.camera.height {
+        for x in 0..scene.camera.width {
+            let ray = scene.camera.ray(x, y, Vec2::splat(0.5));
+            let Some(hit) = scene.intersect(&ray, 0.0, f32::INFINITY) else {
+                continue;
+            };
+            if scene.material_of(hit.object).translucent().is_none() {
+                continue;
+            }
+            let obj = &scene.objects[hit.object];
+            let p = ray.at(hit.surface.t) + ray.d * 1e-4;
+            let chord = obj
+                .shape
+                .intersect(&crate::geometry::Ray::new(p, ray.d), 0.0, f32::INFINITY)
+                .map_or(0.0, |h| h.t);
+            let radius = obj.shape.bounds().map_or(1.0, |b| b.extent().max_element() * 0.5);
+            hits += 1;
+            view_sum += scene.settings.view.steps(chord, MAX_STEPS) as f64;
+            shadow_sum += match scene.settings.shadow {
+                StepRule::Count(n) => n as f64,
+                r => r.steps(radius, MAX_STEPS) as f64,
+            };
+        }
+    }
+    let spp = scene.settings.spp as u64;
+    let mean = |s: f64| if hits == 0 { 0.0 } else { s / hits as f64 };
+    let (view_steps, shadow_steps) = (mean(view_sum), mean(shadow_sum));
+    let evals_per_point = view_steps * (1.0 + shadow_steps * scene.lights.len() as f64);
+    WorkEstimate {
+        pixels_hit: hits,
+        shaded_points: hits * spp,
+        view_steps,
+        shadow_steps,
+        evals_per_point,
+        total_evals: evals_per_point * (hits * spp) as f64,
+    }
+}

@@ -1,0 +1,57 @@
+//! Command-line interface: one file per subcommand, each an `Args` struct and a `run`.
+
+pub mod info;
+pub mod render;
+
+use std::path::Path;
+
+use clap::{Parser, Subcommand};
+
+use crate::scene::{load_scene, parse_scene, LoadedScene, DEFAULT_SCENE};
+
+/// translucent: a CPU renderer for translucent materials.
+#[derive(Debug, Parser)]
+#[command(name = "translucent", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render a scene (the built-in default scene when none is given) to EXR and PNG.
+    Render(render::RenderArgs),
+    /// Print a validated scene with every default filled in, and the estimated work.
+    Info(info::InfoArgs),
+}
+
+/// Runs a parsed command line.
+pub fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Render(a) => render::run(a),
+        Command::Info(a) => info::run(a),
+    }
+}
+
+/// Loads the scene at `path`, or the built-in default scene when `path` is `None`.
+pub fn load(path: Option<&Path>) -> anyhow::Result<LoadedScene> {
+    match path {
+        Some(p) => load_scene(p),
+        None => Ok(parse_scene("<built-in default scene>", DEFAULT_SCENE)?),
+    }
+}
+
+/// `1234567` as `1,234,567`.
+pub fn thousands(n: u64) -> String {
+    let s = n.to_string();
+    let mut out = String::new();
+    for (i, ch) in s.chars().enumerate() {
+        if i > 0 && (s.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(ch);
+    }
+    out
+}

@@ -1,0 +1,171 @@
+//! `translucent render [SCENE.toml] [-o OUT.exr] [--png OUT.png] [--threads N] [--stats]`.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use clap::Args;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use super::{load, thousands};
+use crate::image::exr_io::write_exr;
+use crate::image::png_out::write_png;
+use crate::render::render;
+use crate::stats::Stats;
+
+/// Arguments of `translucent render`.
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// Scene file (TOML). Without one, the built-in default scene is rendered.
+    pub scene: Option<PathBuf>,
+    /// EXR output (linear, with layers).
+    #[arg(short, long, default_value = "render.exr")]
+    pub output: PathBuf,
+    /// PNG output (sRGB); defaults to the EXR path with a .png extension.
+    #[arg(long)]
+    pub png: Option<PathBuf>,
+    /// Do not write a PNG.
+    #[arg(long)]
+    pub no_png: bool,
+    /// Worker threads (default: all cores).
+    #[arg(short = 'j', long)]
+    pub threads: Option<usize>,
+    /// Print detailed statistics.
+    #[arg(long)]
+    pub stats: bool,
+    /// Override the scene's samples per pixel.
+    #[arg(long)]
+    pub spp: Option<u32>,
+    /// Override the scene's PNG exposure, stops.
+    #[arg(long, allow_hyphen_values = true)]
+    pub exposure: Option<f32>,
+    /// Override the scene's resolution, e.g. 320x240.
+    #[arg(long, value_parser = parse_resolution)]
+    pub resolution: Option<(u32, u32)>,
+    /// No progress bar.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("expected WIDTHxHEIGHT, got {s:?}"))?;
+    let w: u32 = w.trim().parse().map_err(|_| format!("bad width in {s:?}"))?;
+    let h: u32 = h.trim().parse().map_err(|_| format!("bad height in {s:?}"))?;
+    if w == 0 || h == 0 || w > crate::scene::build::MAX_RESOLUTION || h > crate::scene::build::MAX_RESOLUTION {
+        return Err(format!(
+            "resolution must be between 1 and {} per side",
+            crate::scene::build::MAX_RESOLUTION
+        ));
+    }
+    Ok((w, h))
+}
+
+/// Runs `translucent render`.
+pub fn run(args: RenderArgs) -> anyhow::Result<()> {
+    let loaded = load(args.scene.as_deref())?;
+    let mut scene = loaded.scene;
+    if let Some(spp) = args.spp {
+        anyhow::ensure!(spp > 0, "--spp must be at least 1");
+        scene.settings.spp = spp;
+    }
+    if let Some(e) = args.exposure {
+        anyhow::ensure!(e.is_finite(), "--exposure must be finite");
+        scene.settings.exposure = e;
+    }
+    if let Some((w, h)) = args.resolution {
+        let c = &loaded.desc.camera;
+        scene.camera = crate::camera::Camera::new(c.position.into(), c.look_at.into(), c.up.into(), c.fov, w, h);
+    }
+    let threads = args.threads.unwrap_or(0);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("cannot start worker threads")?;
+
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        let b = ProgressBar::with_draw_target(Some(scene.camera.height as u64), ProgressDrawTarget::stderr());
+        b.set_style(
+            ProgressStyle::with_template(
+                "{spinner} rendering [{bar:40}] {percent:>3}% rows {pos}/{len}, {elapsed} elapsed, ~{eta} left",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
+        );
+        b
+    };
+    let progress = |done: u64, _total: u64| bar.set_position(done);
+    let out = pool.install(|| render(&scene, Some(&progress)));
+    bar.finish_and_clear();
+
+    write_exr(&args.output, &out.film)?;
+    let png = if args.no_png {
+        None
+    } else {
+        Some(args.png.clone().unwrap_or_else(|| args.output.with_extension("png")))
+    };
+    if let Some(png) = &png {
+        write_png(
+            png,
+            out.film.width,
+            out.film.height,
+            out.film.combined(),
+            scene.settings.exposure,
+        )?;
+    }
+    let s = &out.stats;
+    eprintln!(
+        "rendered {}x{} at {} spp in {:.2} s: {} shaded points, {:.0} density evaluations per shaded point ({} noise, {} cache lookups) -> {}{}",
+        out.film.width,
+        out.film.height,
+        scene.settings.spp,
+        out.elapsed.as_secs_f64(),
+        thousands(s.shaded_points),
+        s.evals_per_shaded_point(),
+        thousands(s.noise_evals),
+        thousands(s.cache_lookups),
+        args.output.display(),
+        png.map(|p| format!(", {}", p.display())).unwrap_or_default(),
+    );
+    if args.stats {
+        print_stats(s, out.elapsed.as_secs_f64(), pool.current_num_threads());
+    }
+    Ok(())
+}
+
+fn print_stats(s: &Stats, secs: f64, threads: usize) {
+    let per_point = |n: u64| {
+        if s.shaded_points == 0 {
+            0.0
+        } else {
+            n as f64 / s.shaded_points as f64
+        }
+    };
+    println!("threads                      {threads}");
+    println!("camera samples               {}", thousands(s.camera_samples));
+    println!("shaded points                {}", thousands(s.shaded_points));
+    println!(
+        "noise evaluations            {} ({:.1} per shaded point)",
+        thousands(s.noise_evals),
+        per_point(s.noise_evals)
+    );
+    println!(
+        "cache lookups                {} ({:.1} per shaded point)",
+        thousands(s.cache_lookups),
+        per_point(s.cache_lookups)
+    );
+    println!(
+        "shadow marches               {} ({:.1} per shaded point)",
+        thousands(s.shadow_marches),
+        per_point(s.shadow_marches)
+    );
+    println!("non-finite samples dropped   {}", s.nonfinite_samples);
+    if s.shaded_points > 0 {
+        println!(
+            "time per shaded point        {:.2} us (wall, all threads)",
+            secs * 1e6 / s.shaded_points as f64
+        );
+    }
+}

@@ -1,0 +1,126 @@
+//! Fields over a medium's object space: scalar density and RGB colour.
+//!
+//! A material's density `d(x)` scales both `sigma_a` and `sigma_s`, so `sigma_t(x) =
+//! sigma_t d(x)`; its colour `c(x)` tints the scattering albedo only, `sigma_s(x) = sigma_s
+//! d(x) c(x)` (the paper's "colour function"), with the remainder absorbed, so extinction and
+//! therefore every shadow ray needs density alone.
+//!
+//! Positions are in the object's local frame: world position minus the object's origin (for a
+//! sphere, its centre), in scene units, so a field moves with its object (the paper transforms
+//! to object space before calling `fbm`).
+//!
+//! Closed sets are enums ([`DensityField`], [`ColourField`]); the integrator matches once per
+//! ray and runs a loop monomorphised for the concrete field type through the [`ScalarField`]
+//! and [`VectorField`] traits (pbrt-v4's `SampleT_maj` idea), so every step is a static call.
+
+pub mod colour;
+pub mod constant;
+pub mod fbm;
+
+use glam::Vec3;
+
+use crate::spectrum::Rgb;
+
+pub use colour::BlendColour;
+pub use constant::{ConstantColour, ConstantDensity};
+pub use fbm::{FbmDensity, FbmNoise};
+
+/// How an evaluation is counted in the render statistics.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EvalKind {
+    /// Free: a constant, not counted.
+    Constant,
+    /// A procedural noise evaluation (fbm).
+    Noise,
+    /// A lookup in a baked cache grid.
+    Cache,
+}
+
+/// A scalar field (density) over object space.
+pub trait ScalarField: Sync {
+    /// How one evaluation is counted.
+    const KIND: EvalKind;
+    /// The value at object-space point `p`.
+    fn eval(&self, p: Vec3) -> f32;
+}
+
+/// An RGB field (colour) over object space.
+pub trait VectorField: Sync {
+    /// How one evaluation is counted.
+    const KIND: EvalKind;
+    /// The value at object-space point `p`.
+    fn eval(&self, p: Vec3) -> Rgb;
+}
+
+/// The density fields a material can hold.
+#[derive(Clone, Debug)]
+pub enum DensityField {
+    /// Homogeneous medium.
+    Constant(ConstantDensity),
+    /// Remapped fractional Brownian motion, evaluated procedurally.
+    Fbm(FbmDensity),
+}
+
+/// The colour fields a material can hold.
+#[derive(Clone, Debug)]
+pub enum ColourField {
+    /// One colour everywhere.
+    Constant(ConstantColour),
+    /// Blend between two colours driven by fbm noise.
+    Blend(BlendColour),
+}
+
+impl DensityField {
+    /// Evaluates through the enum; for tests and tools, not for inner loops.
+    pub fn eval(&self, p: Vec3) -> f32 {
+        match self {
+            DensityField::Constant(f) => f.eval(p),
+            DensityField::Fbm(f) => f.eval(p),
+        }
+    }
+
+    /// An upper bound of the density over all space (used for majorants and early exits).
+    pub fn max_value(&self) -> f32 {
+        match self {
+            DensityField::Constant(f) => f.value,
+            DensityField::Fbm(f) => f.max_value(),
+        }
+    }
+}
+
+impl ColourField {
+    /// Evaluates through the enum; for tests and tools, not for inner loops.
+    pub fn eval(&self, p: Vec3) -> Rgb {
+        match self {
+            ColourField::Constant(f) => f.eval(p),
+            ColourField::Blend(f) => f.eval(p),
+        }
+    }
+}
+
+/// Runs `$body` with `$d` bound to the concrete density field and `$c` to the concrete colour
+/// field of a material: the single place where the field enums are dispatched.
+#[macro_export]
+macro_rules! with_fields {
+    ($density:expr, $colour:expr, |$d:ident, $c:ident| $body:expr) => {{
+        use $crate::field::{ColourField as __C, DensityField as __D};
+        match ($density, $colour) {
+            (__D::Constant($d), __C::Constant($c)) => $body,
+            (__D::Constant($d), __C::Blend($c)) => $body,
+            (__D::Fbm($d), __C::Constant($c)) => $body,
+            (__D::Fbm($d), __C::Blend($c)) => $body,
+        }
+    }};
+}
+
+/// Runs `$body` with `$d` bound to the concrete density field.
+#[macro_export]
+macro_rules! with_density {
+    ($density:expr, |$d:ident| $body:expr) => {{
+        use $crate::field::DensityField as __D;
+        match $density {
+            __D::Constant($d) => $body,
+            __D::Fbm($d) => $body,
+        }
+    }};
+}

@@ -1,0 +1,75 @@
+//! The closed set of shapes, dispatched once per intersection query.
+//!
+//! Every query works in world space and returns the geometric, outward-facing normal, so the
+//! integrator decides entering/leaving from `dot(d, n)` alone.
+
+use glam::Vec3;
+
+use super::aabb::Aabb;
+use super::plane::Plane;
+use super::ray::Ray;
+use super::sphere::Sphere;
+
+/// A surface hit: ray parameter and outward geometric unit normal.
+#[derive(Clone, Copy, Debug)]
+pub struct SurfaceHit {
+    /// Ray parameter of the hit.
+    pub t: f32,
+    /// Outward unit normal at the hit (for a plane: its stated normal).
+    pub n: Vec3,
+}
+
+/// A shape in the scene.
+#[derive(Clone, Debug)]
+pub enum Shape {
+    /// Analytic sphere (closed: may hold a medium).
+    Sphere(Sphere),
+    /// Infinite plane (open: opaque materials only).
+    Plane(Plane),
+}
+
+impl Shape {
+    /// The closest hit with `t_min < t < t_max`.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<SurfaceHit> {
+        match self {
+            Shape::Sphere(s) => s.intersect(ray, t_min, t_max).map(|t| SurfaceHit {
+                t,
+                n: s.normal(ray.at(t)),
+            }),
+            Shape::Plane(p) => p.intersect(ray, t_min, t_max).map(|t| SurfaceHit { t, n: p.normal }),
+        }
+    }
+
+    /// True for shapes that bound a volume and so can hold a medium.
+    pub fn is_closed(&self) -> bool {
+        matches!(self, Shape::Sphere(_))
+    }
+
+    /// True when `p` is inside a closed shape.
+    pub fn contains(&self, p: Vec3) -> bool {
+        match self {
+            Shape::Sphere(s) => s.contains(p),
+            Shape::Plane(_) => false,
+        }
+    }
+
+    /// World-space bounds of a closed shape.
+    pub fn bounds(&self) -> Option<Aabb> {
+        match self {
+            Shape::Sphere(s) => Some(Aabb::new(
+                s.centre - Vec3::splat(s.radius),
+                s.centre + Vec3::splat(s.radius),
+            )),
+            Shape::Plane(_) => None,
+        }
+    }
+
+    /// The origin of the shape's object space, where its density and colour fields live.
+    pub fn object_origin(&self) -> Vec3 {
+        match self {
+            Shape::Sphere(s) => s.centre,
+            Shape::Plane(p) => p.point,
+        }
+    }
+}

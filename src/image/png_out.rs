@@ -1,0 +1,62 @@
+//! 8-bit sRGB PNG output with exposure, via the `png` crate.
+//!
+//! Linear radiance is scaled by `2^exposure`, clamped to [0, 1] and encoded with the sRGB
+//! transfer function (IEC 61966-2-1); the file carries an sRGB chunk.
+
+use std::io::BufWriter;
+use std::path::Path;
+
+use anyhow::Context;
+
+use crate::spectrum::Rgb;
+
+/// sRGB encoding of a linear value in [0, 1].
+#[inline]
+pub fn srgb_encode(v: f32) -> f32 {
+    let v = v.clamp(0.0, 1.0);
+    if v <= 0.003_130_8 {
+        12.92 * v
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// The 8-bit sRGB bytes of linear pixels at `exposure` stops.
+pub fn to_srgb8(pixels: &[Rgb], exposure: f32) -> Vec<u8> {
+    let scale = exposure.exp2();
+    pixels
+        .iter()
+        .flat_map(|p| p.to_array().map(|c| (srgb_encode(c * scale) * 255.0 + 0.5) as u8))
+        .collect()
+}
+
+/// Writes `pixels` (row-major, top row first) as an sRGB PNG.
+pub fn write_png(path: &Path, width: u32, height: u32, pixels: &[Rgb], exposure: f32) -> anyhow::Result<()> {
+    let file = std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+    let mut enc = png::Encoder::new(BufWriter::new(file), width, height);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+    let mut w = enc
+        .write_header()
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    w.write_image_data(&to_srgb8(pixels, exposure))
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    w.finish()
+        .with_context(|| format!("cannot finish {}", path.display()))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_curve_endpoints_and_midpoint() {
+        assert_eq!(srgb_encode(0.0), 0.0);
+        assert!((srgb_encode(1.0) - 1.0).abs() < 1e-6);
+        assert!((srgb_encode(0.214) - 0.5).abs() < 2e-3);
+        assert_eq!(to_srgb8(&[Rgb::new(2.0, -1.0, 0.5)], 0.0)[..2], [255, 0]);
+        assert_eq!(to_srgb8(&[Rgb::splat(0.25)], 1.0), to_srgb8(&[Rgb::splat(0.5)], 0.0));
+    }
+}

@@ -1,0 +1,66 @@
+//! The radiance of one camera sample split into the layers written to EXR.
+
+use std::ops::{Add, AddAssign, Mul};
+
+use crate::spectrum::Rgb;
+
+/// Radiance by light-transport component. `combined()` is their sum.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Layers {
+    /// Reflection at translucent boundaries: highlights and mirrored scene.
+    pub surface: Rgb,
+    /// Single scattering inside media.
+    pub single: Rgb,
+    /// Everything else: opaque surfaces' direct light, background.
+    pub other: Rgb,
+}
+
+impl Layers {
+    /// Names of the layers, in EXR order after the combined image.
+    pub const NAMES: [&'static str; 3] = ["surface", "single", "other"];
+
+    /// The full image value.
+    #[inline]
+    pub fn combined(&self) -> Rgb {
+        self.surface + self.single + self.other
+    }
+
+    /// The layers as an array, in [`Self::NAMES`] order.
+    #[inline]
+    pub fn to_array(&self) -> [Rgb; 3] {
+        [self.surface, self.single, self.other]
+    }
+
+    /// True when every layer is finite.
+    pub fn is_finite(&self) -> bool {
+        self.surface.is_finite() && self.single.is_finite() && self.other.is_finite()
+    }
+}
+
+impl Add for Layers {
+    type Output = Layers;
+    fn add(self, o: Layers) -> Layers {
+        Layers {
+            surface: self.surface + o.surface,
+            single: self.single + o.single,
+            other: self.other + o.other,
+        }
+    }
+}
+
+impl AddAssign for Layers {
+    fn add_assign(&mut self, o: Layers) {
+        *self = *self + o;
+    }
+}
+
+impl Mul<Rgb> for Layers {
+    type Output = Layers;
+    fn mul(self, w: Rgb) -> Layers {
+        Layers {
+            surface: self.surface * w,
+            single: self.single * w,
+            other: self.other * w,
+        }
+    }
+}

@@ -1,0 +1,11 @@
+//! Integrators: the march, single scattering, surface lighting and the camera-path driver.
+
+pub mod layers;
+pub mod march;
+pub mod path;
+pub mod single_scatter;
+pub mod surface;
+pub mod visibility;
+
+pub use layers::Layers;
+pub use path::trace;

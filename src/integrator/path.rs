@@ -1,0 +1,136 @@
+//! The camera-path driver of the single-scattering integrator.
+//!
+//! A camera ray that hits a translucent object splits deterministically at the boundary: the
+//! Fresnel-reflected part (highlights from lights, plus the mirrored scene while depth allows)
+//! and the transmitted part `1 - F`, which refracts (Snell) and is marched to its exact exit
+//! ([`super::single_scatter`]). At the exit the unscattered remainder either reflects back
+//! inside (total internal reflection, or with probability `F`) or refracts out and continues
+//! through the scene, so objects behind a thin translucent object show through it. Choosing
+//! between the two with probability `F` keeps one path per sample and is unbiased.
+
+use glam::Vec3;
+
+use super::layers::Layers;
+use super::single_scatter::{single_scatter, ViewSegment};
+use super::surface::{boundary_highlights, lambert};
+use crate::geometry::ray::offset_origin;
+use crate::geometry::Ray;
+use crate::medium::fresnel::{fr_dielectric, reflect, refract};
+use crate::medium::Material;
+use crate::sampling::Pcg32;
+use crate::scene::Scene;
+use crate::spectrum::Rgb;
+use crate::stats::Stats;
+use crate::with_fields;
+
+/// Radiance along `ray` by layer. `depth` counts boundary events so far.
+pub fn trace(scene: &Scene, ray: &Ray, depth: u32, rng: &mut Pcg32, stats: &mut Stats) -> Layers {
+    let Some(hit) = scene.intersect(ray, 0.0, f32::INFINITY) else {
+        return Layers {
+            other: scene.settings.background,
+            ..Default::default()
+        };
+    };
+    let p = ray.at(hit.surface.t);
+    let n = hit.surface.n;
+    let wo = -ray.d;
+    match scene.material_of(hit.object) {
+        Material::Diffuse { albedo } => Layers {
+            other: lambert(scene, p, n, wo, *albedo, rng, stats),
+            ..Default::default()
+        },
+        Material::Translucent(m) => {
+            if ray.d.dot(n) >= 0.0 {
+                // Leaving a medium we did not enter (overlapping objects): pass through.
+                if depth >= scene.settings.max_depth {
+                    return Layers::default();
+                }
+                return trace(
+                    scene,
+                    &Ray::new(offset_origin(p, n, ray.d), ray.d),
+                    depth + 1,
+                    rng,
+                    stats,
+                );
+            }
+            let cos_i = wo.dot(n);
+            let f = fr_dielectric(cos_i, m.eta);
+            let mut out = Layers {
+                surface: boundary_highlights(scene, p, n, wo, m.roughness, m.eta, rng, stats),
+                ..Default::default()
+            };
+            if depth >= scene.settings.max_depth {
+                return out;
+            }
+            if f > 0.0 {
+                let r = Ray::new(offset_origin(p, n, n), reflect(ray.d, n));
+                out.surface += trace(scene, &r, depth + 1, rng, stats).combined() * f;
+            }
+            if let Some(wt) = refract(ray.d, n, m.eta) {
+                out += trace_inside(scene, hit.object, p, n, wt, depth + 1, rng, stats) * Rgb::splat(1.0 - f);
+            }
+            out
+        }
+    }
+}
+
+/// Radiance toward the boundary point `p` (outward normal `n`) from inside object `object`,
+/// along the inside direction `wt`.
+#[allow(clippy::too_many_arguments)]
+fn trace_inside(
+    scene: &Scene,
+    object: usize,
+    p: Vec3,
+    n: Vec3,
+    wt: Vec3,
+    depth: u32,
+    rng: &mut Pcg32,
+    stats: &mut Stats,
+) -> Layers {
+    let obj = &scene.objects[object];
+    let Some(m) = scene.materials[obj.material].translucent() else {
+        return Layers::default();
+    };
+    let start = offset_origin(p, n, wt);
+    let inside = Ray::new(start, wt);
+    let Some(exit) = obj.shape.intersect(&inside, 0.0, f32::INFINITY) else {
+        return Layers::default();
+    };
+    stats.shaded_points += 1;
+    let seg = ViewSegment {
+        object,
+        start,
+        dir: wt,
+        length: exit.t,
+    };
+    let ss = with_fields!(&m.density, &m.colour, |d, c| single_scatter(
+        scene, m, d, c, &seg, rng, stats
+    ));
+    let mut out = Layers {
+        single: ss.radiance,
+        ..Default::default()
+    };
+    let t = ss.transmittance;
+    if depth >= scene.settings.max_depth || t.max_element() < scene.settings.min_transmittance {
+        return out;
+    }
+    let q = inside.at(exit.t);
+    let n_out = exit.n;
+    let f = fr_dielectric(wt.dot(n_out), 1.0 / m.eta);
+    let continued = if rng.next_f32() < f {
+        trace_inside(scene, object, q, -n_out, reflect(wt, n_out), depth + 1, rng, stats)
+    } else {
+        match refract(wt, -n_out, 1.0 / m.eta) {
+            Some(w) => trace(scene, &Ray::new(offset_origin(q, n_out, w), w), depth + 1, rng, stats),
+            None => Layers::default(),
+        }
+    };
+    out += continued * t;
+    out
+}
+
+/// The single-scattering radiance of the first translucent hit along `ray`, for tests and
+/// benchmarks that need one shaded point.
+pub fn shade_point(scene: &Scene, ray: &Ray, rng: &mut Pcg32, stats: &mut Stats) -> Rgb {
+    trace(scene, ray, 0, rng, stats).single
+}

@@ -1,0 +1,154 @@
+//! Single scattering along a refracted view ray: the paper's shader, done physically.
+//!
+//! For a view segment entering a medium at `P` along the refracted direction `w_t` and
+//! leaving after `length`, the single-scattered radiance toward `P` is (Jensen et al. 2001,
+//! eq. 3 / pbrt-v4's single-scattering term)
+//!
+//! `L = integral_0^length T_v(s) sigma_s d(x) c(x) sum_lights p(-w_t, w_i) F_t(x_i) T_l(x) V E_l ds`
+//!
+//! with `T_v(s) = exp(-sigma_t integral_0^s d)` the view transmittance, `T_l(x) =
+//! exp(-sigma_t integral d)` along the shadow ray from `x` to its exit `x_i` (scaled by the
+//! Jensen `s'_i / s_i` factor when `light_path = "refracted"`), `F_t(x_i) = 1 - F_r` at the
+//! exit for the light's incidence angle, `V` the transmittance through the rest of the scene
+//! from `x_i` to the light (opaque occluders give 0) and `E_l` the light's irradiance at `x`
+//! (point lights: `I / r^2` with the straight distance). The Fresnel factors at `P` are the
+//! caller's. The factors `eta^2` of radiance crossing a boundary cancel between entry and exit.
+//!
+//! The view integral uses the same stratified, jittered steps as [`super::march`]; the view
+//! transmittance between consecutive samples is integrated with the trapezoid rule.
+
+use glam::Vec3;
+
+use super::march::{cutoff, density_integral};
+use super::visibility::transmittance_to;
+use crate::field::{ScalarField, VectorField};
+use crate::geometry::ray::offset_origin;
+use crate::geometry::Ray;
+use crate::medium::fresnel::fr_dielectric;
+use crate::medium::phase::hg;
+use crate::medium::Translucent;
+use crate::sampling::Pcg32;
+use crate::scene::build::MAX_STEPS;
+use crate::scene::Scene;
+use crate::spectrum::{transmittance, Rgb};
+use crate::stats::Stats;
+
+/// One refracted view segment through one object's medium.
+#[derive(Clone, Copy, Debug)]
+pub struct ViewSegment {
+    /// Index of the object.
+    pub object: usize,
+    /// World-space start (just inside the boundary).
+    pub start: Vec3,
+    /// Unit propagation direction inside (away from the camera).
+    pub dir: Vec3,
+    /// Segment length to the exit, scene units.
+    pub length: f32,
+}
+
+/// What a view march returns.
+#[derive(Clone, Copy, Debug)]
+pub struct SingleScatter {
+    /// Single-scattered radiance leaving toward the segment start (before entry Fresnel).
+    pub radiance: Rgb,
+    /// View transmittance over the whole segment.
+    pub transmittance: Rgb,
+}
+
+/// Marches `seg` through medium `m` with concrete fields `density` and `colour`.
+#[allow(clippy::too_many_arguments)]
+pub fn single_scatter<D: ScalarField, C: VectorField>(
+    scene: &Scene,
+    m: &Translucent,
+    density: &D,
+    colour: &C,
+    seg: &ViewSegment,
+    rng: &mut Pcg32,
+    stats: &mut Stats,
+) -> SingleScatter {
+    let settings = &scene.settings;
+    let obj = &scene.objects[seg.object];
+    let origin = obj.shape.object_origin();
+    let steps = settings.view.steps(seg.length, MAX_STEPS);
+    let dt = seg.length / steps as f32;
+    let d_cut_view = cutoff(m.sigma_t.min_element(), settings.min_transmittance);
+    let shadow_cut = d_cut_view;
+    let wo = -seg.dir;
+
+    let mut radiance = Rgb::ZERO;
+    let mut s_prev = 0.0f32;
+    let mut d_prev = density.eval(seg.start - origin);
+    let mut d_view = 0.0f32;
+    let mut density_evals = 1u64;
+    let mut colour_evals = 0u64;
+    let mut shadow_evals = 0u64;
+
+    for k in 0..steps {
+        let s = (k as f32 + rng.next_f32()) * dt;
+        let x = seg.start + seg.dir * s;
+        let local = x - origin;
+        let d = density.eval(local);
+        density_evals += 1;
+        d_view += 0.5 * (d_prev + d) * (s - s_prev);
+        s_prev = s;
+        d_prev = d;
+        if d_view > d_cut_view {
+            break;
+        }
+        if d <= 0.0 {
+            continue;
+        }
+        let t_view = transmittance(m.sigma_t * d_view);
+        let c = colour.eval(local);
+        colour_evals += 1;
+        let scatter = m.sigma_s * c * d;
+        let mut in_light = Rgb::ZERO;
+        for light in &scene.lights {
+            let Some(ls) = light.sample(x) else { continue };
+            let shadow = Ray::new(x, ls.wi);
+            let exit = obj.shape.intersect(&shadow, 0.0, f32::INFINITY);
+            let (inside_len, exit_hit) = match exit {
+                Some(e) if e.t < ls.dist => (e.t, Some(e)),
+                // The light is inside the object: no boundary between it and x.
+                _ => (ls.dist, None),
+            };
+            let r = density_integral(
+                density,
+                local,
+                ls.wi,
+                inside_len,
+                settings.shadow.steps(inside_len, MAX_STEPS),
+                shadow_cut,
+                rng,
+            );
+            shadow_evals += r.evals as u64;
+            stats.shadow_marches += 1;
+            let mut tr = Rgb::ONE;
+            let mut d_shadow = r.density_integral;
+            if let Some(e) = exit_hit {
+                let cos_exit = ls.wi.dot(e.n).abs();
+                let straight = inside_len;
+                let actual = settings.light_path.distance(straight, cos_exit, m.eta);
+                if straight > 0.0 {
+                    d_shadow *= actual / straight;
+                }
+                tr *= 1.0 - fr_dielectric(cos_exit, m.eta);
+                let exit_p = offset_origin(shadow.at(e.t), e.n, ls.wi);
+                if tr.max_element() > 0.0 {
+                    tr *= transmittance_to(scene, exit_p, ls.wi, ls.dist - e.t, rng, stats);
+                }
+            }
+            tr *= transmittance(m.sigma_t * d_shadow);
+            in_light += tr * ls.irradiance * hg(wo.dot(ls.wi), m.g);
+        }
+        radiance += t_view * scatter * in_light * dt;
+    }
+    // Close the view integral to the exit with the last density sample.
+    d_view += d_prev * (seg.length - s_prev).max(0.0);
+    stats.count(D::KIND, density_evals + shadow_evals);
+    stats.count(C::KIND, colour_evals);
+    SingleScatter {
+        radiance,
+        transmittance: transmittance(m.sigma_t * d_view),
+    }
+}

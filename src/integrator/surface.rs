@@ -1,0 +1,59 @@
+//! Direct lighting of surfaces: GGX highlights on translucent boundaries and Lambertian
+//! opaque surfaces, both shadowed through [`super::visibility`].
+
+use glam::Vec3;
+use std::f32::consts::FRAC_1_PI;
+
+use super::visibility::transmittance_to;
+use crate::geometry::ray::offset_origin;
+use crate::medium::microfacet::ggx_reflection;
+use crate::sampling::Pcg32;
+use crate::scene::Scene;
+use crate::spectrum::Rgb;
+use crate::stats::Stats;
+
+/// Sum over lights of `f(wo, wi) E cos(theta_i) V` for a BRDF `f`, at `p` with normal `n`
+/// facing `wo`.
+fn direct(scene: &Scene, p: Vec3, n: Vec3, rng: &mut Pcg32, stats: &mut Stats, f: impl Fn(Vec3) -> Rgb) -> Rgb {
+    let mut sum = Rgb::ZERO;
+    for light in &scene.lights {
+        let Some(ls) = light.sample(p) else { continue };
+        let cos = ls.wi.dot(n);
+        if cos <= 0.0 {
+            continue;
+        }
+        let fv = f(ls.wi);
+        if fv.max_element() <= 0.0 {
+            continue;
+        }
+        let v = transmittance_to(scene, offset_origin(p, n, ls.wi), ls.wi, ls.dist, rng, stats);
+        sum += fv * ls.irradiance * v * cos;
+    }
+    sum
+}
+
+/// Highlights of a rough dielectric boundary at `p` (outward normal `n`) seen from `wo`.
+#[allow(clippy::too_many_arguments)]
+pub fn boundary_highlights(
+    scene: &Scene,
+    p: Vec3,
+    n: Vec3,
+    wo: Vec3,
+    roughness: f32,
+    eta: f32,
+    rng: &mut Pcg32,
+    stats: &mut Stats,
+) -> Rgb {
+    if roughness <= 0.0 {
+        return Rgb::ZERO;
+    }
+    direct(scene, p, n, rng, stats, |wi| {
+        Rgb::splat(ggx_reflection(wo, wi, n, roughness, eta))
+    })
+}
+
+/// Lambertian reflection at `p`; `n` is flipped to face `wo` (surfaces are two-sided).
+pub fn lambert(scene: &Scene, p: Vec3, n: Vec3, wo: Vec3, albedo: Rgb, rng: &mut Pcg32, stats: &mut Stats) -> Rgb {
+    let n = if n.dot(wo) < 0.0 { -n } else { n };
+    direct(scene, p, n, rng, stats, |_| albedo * FRAC_1_PI)
+}

@@ -1,0 +1,34 @@
+//! translucent: a CPU renderer for translucent materials (skin, wax, marble, milk, leaves).
+//!
+//! # Pipeline
+//! 1. [`scene`]: a TOML file is parsed into [`scene::desc`] (serde mirror, defaults filled),
+//!    validated and built into a render-ready [`scene::Scene`]; errors name file, line and key.
+//! 2. [`render`]: pixels in parallel, each with its own seeded [`sampling::Pcg32`], so images
+//!    are identical for any thread count.
+//! 3. [`integrator`]: camera paths split at dielectric boundaries ([`medium::fresnel`]); inside
+//!    a medium the refracted ray is marched ([`integrator::single_scatter`]) with shadow rays
+//!    to every light through the density field ([`field`]), Henyey-Greenstein phase
+//!    ([`medium::phase`]) and Beer-Lambert attenuation; shadows through the rest of the scene
+//!    come from [`integrator::visibility`].
+//! 4. [`image`]: EXR with layers (combined, surface, single, other) and sRGB PNG.
+//!
+//! # Conventions
+//! - Linear RGB ([`spectrum::Rgb`]); coefficients in inverse scene units.
+//! - `wo`, `wi` point away from the scattering point; HG `g > 0` is forward scattering (the
+//!   paper uses the opposite sign; see [`medium::phase`]).
+//! - Fields are evaluated in object space (world minus object origin).
+//! - Randomness is explicit: sample values are arguments, drawn from a per-pixel generator.
+
+pub mod camera;
+pub mod cli;
+pub mod field;
+pub mod geometry;
+pub mod image;
+pub mod integrator;
+pub mod light;
+pub mod medium;
+pub mod render;
+pub mod sampling;
+pub mod scene;
+pub mod spectrum;
+pub mod stats;

@@ -1,0 +1,50 @@
+//! Materials: the closed set a shape can carry, with their coefficients in world units.
+//!
+//! Coefficients are in inverse scene units. A translucent material's local extinction is
+//! `sigma_t d(x)` and its local scattering `sigma_s d(x) c(x)` (see the `field` module).
+
+use crate::field::{ColourField, DensityField};
+use crate::spectrum::Rgb;
+
+/// A participating medium behind a smooth-or-rough dielectric boundary.
+#[derive(Clone, Debug)]
+pub struct Translucent {
+    /// Absorption coefficient at density 1, inverse scene units.
+    pub sigma_a: Rgb,
+    /// Scattering coefficient at density 1, inverse scene units.
+    pub sigma_s: Rgb,
+    /// `sigma_a + sigma_s`.
+    pub sigma_t: Rgb,
+    /// Henyey-Greenstein asymmetry, |g| < 1, pbrt sign convention.
+    pub g: f32,
+    /// Inside over outside index of refraction.
+    pub eta: f32,
+    /// GGX roughness of the boundary's highlight, [0, 1].
+    pub roughness: f32,
+    /// Density multiplier.
+    pub density: DensityField,
+    /// Scattering albedo tint.
+    pub colour: ColourField,
+}
+
+/// A material.
+#[derive(Clone, Debug)]
+pub enum Material {
+    /// Participating medium; its shape must be closed.
+    Translucent(Box<Translucent>),
+    /// Opaque Lambertian reflector.
+    Diffuse {
+        /// Reflectance, [0, 1].
+        albedo: Rgb,
+    },
+}
+
+impl Material {
+    /// The medium, when translucent.
+    pub fn translucent(&self) -> Option<&Translucent> {
+        match self {
+            Material::Translucent(t) => Some(t),
+            Material::Diffuse { .. } => None,
+        }
+    }
+}

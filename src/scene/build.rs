@@ -1,0 +1,442 @@
+//! Stage two of scene loading: validate a [`SceneDesc`] and build the render-ready [`Scene`].
+//!
+//! Every value is checked here, once, so the integrators can assume finite, in-range data:
+//! NaN and infinities anywhere, negative coefficients, `|g| >= 1`, `eta <= 0`, empty images,
+//! missing or misused materials. Each failure is a [`SceneError`] naming file, line and key.
+
+use std::path::Path;
+
+use anyhow::Context;
+use glam::Vec3;
+
+use super::desc::{
+    ColourDesc, DensityDesc, LightDesc, MaterialDesc, ObjectDesc, RenderDesc, SceneDesc, TranslucentDesc,
+};
+use super::error::{at_path, from_toml, KeyPath, SceneError};
+use super::{Object, RenderSettings, Scene, StepRule};
+use crate::camera::Camera;
+use crate::field::{BlendColour, ColourField, ConstantColour, ConstantDensity, DensityField, FbmDensity};
+use crate::geometry::plane::Plane;
+use crate::geometry::sphere::Sphere;
+use crate::geometry::Shape;
+use crate::light::Light;
+use crate::medium::{Material, Translucent};
+use crate::spectrum::Rgb;
+
+/// Largest accepted image side, pixels.
+pub const MAX_RESOLUTION: u32 = 32_768;
+/// Largest accepted number of march steps per segment.
+pub const MAX_STEPS: u32 = 1_000_000;
+
+/// A parsed and built scene with its description (defaults filled in).
+#[derive(Clone, Debug)]
+pub struct LoadedScene {
+    /// The description, every default filled in.
+    pub desc: SceneDesc,
+    /// The render-ready scene.
+    pub scene: Scene,
+}
+
+/// Reads, parses and builds a scene file.
+pub fn load_scene(path: &Path) -> anyhow::Result<LoadedScene> {
+    let src = std::fs::read_to_string(path).with_context(|| format!("cannot read scene file {}", path.display()))?;
+    Ok(parse_scene(&path.display().to_string(), &src)?)
+}
+
+/// Parses and builds a scene from TOML source; `file` names it in errors.
+pub fn parse_scene(file: &str, src: &str) -> Result<LoadedScene, SceneError> {
+    let desc: SceneDesc = toml::from_str(src).map_err(|e| from_toml(file, src, &e))?;
+    let scene = build(&desc).map_err(|(path, msg)| at_path(file, src, &path, msg))?;
+    Ok(LoadedScene { desc, scene })
+}
+
+type BuildResult<T> = Result<T, (KeyPath, String)>;
+
+fn fail<T>(path: KeyPath, msg: impl Into<String>) -> BuildResult<T> {
+    Err((path, msg.into()))
+}
+
+fn root(k: &str) -> KeyPath {
+    KeyPath::default().key(k)
+}
+
+fn finite(path: &KeyPath, v: f32) -> BuildResult<f32> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        fail(path.clone(), format!("must be a finite number, got {v}"))
+    }
+}
+
+fn finite3(path: &KeyPath, v: [f32; 3]) -> BuildResult<Vec3> {
+    for (i, x) in v.iter().enumerate() {
+        if !x.is_finite() {
+            return fail(path.clone(), format!("component {i} must be a finite number, got {x}"));
+        }
+    }
+    Ok(Vec3::from_array(v))
+}
+
+fn non_negative3(path: &KeyPath, v: [f32; 3]) -> BuildResult<Rgb> {
+    let c = finite3(path, v)?;
+    if c.min_element() < 0.0 {
+        return fail(path.clone(), format!("must be >= 0 in every channel, got {v:?}"));
+    }
+    Ok(c)
+}
+
+fn unit3(path: &KeyPath, v: [f32; 3]) -> BuildResult<Rgb> {
+    let c = non_negative3(path, v)?;
+    if c.max_element() > 1.0 {
+        return fail(path.clone(), format!("must be in [0, 1] in every channel, got {v:?}"));
+    }
+    Ok(c)
+}
+
+fn direction(path: &KeyPath, v: [f32; 3]) -> BuildResult<Vec3> {
+    let d = finite3(path, v)?;
+    if d.length_squared() < 1e-12 {
+        return fail(path.clone(), "must be a non-zero vector");
+    }
+    Ok(d.normalize())
+}
+
+fn in_range(path: &KeyPath, v: f32, lo: f32, hi: f32, what: &str) -> BuildResult<f32> {
+    let v = finite(path, v)?;
+    if v < lo || v > hi {
+        return fail(path.clone(), format!("must be {what}, got {v}"));
+    }
+    Ok(v)
+}
+
+/// Validates `desc` and builds the scene. Errors carry the key path of the offending value.
+pub fn build(desc: &SceneDesc) -> BuildResult<Scene> {
+    let camera = build_camera(desc)?;
+    let settings = build_settings(&desc.render)?;
+    let lights = desc
+        .lights
+        .iter()
+        .enumerate()
+        .map(|(i, l)| build_light(&root("lights").index(i), l))
+        .collect::<BuildResult<Vec<_>>>()?;
+    let mut materials = Vec::new();
+    let mut material_names = Vec::new();
+    for (name, m) in &desc.materials {
+        materials.push(build_material(&root("materials").key(name), m)?);
+        material_names.push(name.clone());
+    }
+    let mut objects = Vec::new();
+    for (i, o) in desc.objects.iter().enumerate() {
+        objects.push(build_object(&root("objects").index(i), o, &materials, &material_names)?);
+    }
+    let scene = Scene {
+        camera,
+        lights,
+        materials,
+        material_names,
+        objects,
+        settings,
+    };
+    if let Some(i) = scene.medium_at(scene.camera.origin()) {
+        return fail(
+            root("camera").key("position"),
+            format!("the camera is inside translucent object {i}; place it outside every medium"),
+        );
+    }
+    Ok(scene)
+}
+
+fn build_camera(desc: &SceneDesc) -> BuildResult<Camera> {
+    let c = &desc.camera;
+    let p = root("camera");
+    let position = finite3(&p.key("position"), c.position)?;
+    let look_at = finite3(&p.key("look_at"), c.look_at)?;
+    let up = direction(&p.key("up"), c.up)?;
+    let fov = finite(&p.key("fov"), c.fov)?;
+    if fov <= 0.0 || fov >= 180.0 {
+        return fail(p.key("fov"), format!("must be in (0, 180) degrees, got {fov}"));
+    }
+    let forward = look_at - position;
+    if forward.length_squared() < 1e-12 {
+        return fail(p.key("look_at"), "must differ from camera.position");
+    }
+    if forward.normalize().cross(up).length_squared() < 1e-8 {
+        return fail(p.key("up"), "must not be parallel to the view direction");
+    }
+    let [w, h] = c.resolution;
+    if w == 0 || h == 0 || w > MAX_RESOLUTION || h > MAX_RESOLUTION {
+        return fail(
+            p.key("resolution"),
+            format!("must be between 1 and {MAX_RESOLUTION} pixels per side, got [{w}, {h}]"),
+        );
+    }
+    Ok(Camera::new(position, look_at, up, fov, w, h))
+}
+
+fn step_rule(
+    p: &KeyPath,
+    steps: Option<u32>,
+    step: Option<f32>,
+    count_key: &str,
+    len_key: &str,
+) -> BuildResult<StepRule> {
+    match (steps, step) {
+        (Some(_), Some(_)) => fail(
+            p.key(len_key),
+            format!("give either {count_key} or {len_key}, not both"),
+        ),
+        (Some(n), None) if n == 0 || n > MAX_STEPS => {
+            fail(p.key(count_key), format!("must be in [1, {MAX_STEPS}], got {n}"))
+        }
+        (Some(n), None) => Ok(StepRule::Count(n)),
+        (None, Some(h)) => {
+            let h = finite(&p.key(len_key), h)?;
+            if h <= 0.0 {
+                return fail(p.key(len_key), format!("must be > 0, got {h}"));
+            }
+            Ok(StepRule::Length(h))
+        }
+        (None, None) => Ok(StepRule::Count(100)),
+    }
+}
+
+fn build_settings(r: &RenderDesc) -> BuildResult<RenderSettings> {
+    let p = root("render");
+    let view = step_rule(&p, r.view_steps, r.view_step, "view_steps", "view_step")?;
+    let shadow = step_rule(&p, r.shadow_steps, r.shadow_step, "shadow_steps", "shadow_step")?;
+    if r.spp == 0 || r.spp > 1 << 20 {
+        return fail(p.key("spp"), format!("must be in [1, {}], got {}", 1 << 20, r.spp));
+    }
+    if r.max_depth > 64 {
+        return fail(p.key("max_depth"), format!("must be at most 64, got {}", r.max_depth));
+    }
+    let min_t = finite(&p.key("min_transmittance"), r.min_transmittance)?;
+    if !(0.0..1.0).contains(&min_t) {
+        return fail(p.key("min_transmittance"), format!("must be in [0, 1), got {min_t}"));
+    }
+    Ok(RenderSettings {
+        view,
+        shadow,
+        spp: r.spp,
+        seed: r.seed,
+        light_path: r.light_path,
+        exposure: in_range(&p.key("exposure"), r.exposure, -64.0, 64.0, "in [-64, 64] stops")?,
+        background: non_negative3(&p.key("background"), r.background)?,
+        max_depth: r.max_depth,
+        min_transmittance: min_t,
+    })
+}
+
+fn build_light(p: &KeyPath, l: &LightDesc) -> BuildResult<Light> {
+    Ok(match l {
+        LightDesc::Point { position, intensity } => Light::Point {
+            position: finite3(&p.key("position"), *position)?,
+            intensity: non_negative3(&p.key("intensity"), *intensity)?,
+        },
+        LightDesc::Directional {
+            direction: d,
+            irradiance,
+        } => Light::Directional {
+            to_light: -direction(&p.key("direction"), *d)?,
+            irradiance: non_negative3(&p.key("irradiance"), *irradiance)?,
+        },
+    })
+}
+
+fn build_material(p: &KeyPath, m: &MaterialDesc) -> BuildResult<Material> {
+    Ok(match m {
+        MaterialDesc::Diffuse { albedo } => Material::Diffuse {
+            albedo: unit3(&p.key("albedo"), *albedo)?,
+        },
+        MaterialDesc::Translucent(t) => Material::Translucent(Box::new(build_translucent(p, t)?)),
+    })
+}
+
+/// Resolves the two ways of giving coefficients into `(sigma_a, sigma_s)`.
+fn coefficients(p: &KeyPath, t: &TranslucentDesc) -> BuildResult<(Rgb, Rgb)> {
+    match (t.sigma_a, t.sigma_s, t.sigma_t, t.albedo) {
+        (Some(a), Some(s), None, None) => Ok((
+            non_negative3(&p.key("sigma_a"), a)?,
+            non_negative3(&p.key("sigma_s"), s)?,
+        )),
+        (None, None, Some(st), Some(al)) => {
+            let st = non_negative3(&p.key("sigma_t"), st)?;
+            let al = unit3(&p.key("albedo"), al)?;
+            Ok((st * (Rgb::ONE - al), st * al))
+        }
+        (None, None, None, None) => fail(
+            p.clone(),
+            "give the coefficients: sigma_a and sigma_s, or sigma_t and albedo",
+        ),
+        (Some(_), None, _, _) | (None, Some(_), _, _) if t.sigma_t.is_none() && t.albedo.is_none() => {
+            fail(p.clone(), "sigma_a and sigma_s go together: give both")
+        }
+        (None, None, _, _) => fail(p.clone(), "sigma_t and albedo go together: give both"),
+        _ => fail(
+            p.key("sigma_t"),
+            "give sigma_a and sigma_s, or sigma_t and albedo, not both pairs",
+        ),
+    }
+}
+
+fn build_translucent(p: &KeyPath, t: &TranslucentDesc) -> BuildResult<Translucent> {
+    let (sigma_a, sigma_s) = coefficients(p, t)?;
+    let g = finite(&p.key("g"), t.g)?;
+    if g.abs() >= 1.0 {
+        return fail(
+            p.key("g"),
+            format!("must be in (-1, 1) (Henyey-Greenstein asymmetry), got {g}"),
+        );
+    }
+    let eta = finite(&p.key("eta"), t.eta)?;
+    if eta <= 0.0 {
+        return fail(p.key("eta"), format!("must be > 0 (index of refraction), got {eta}"));
+    }
+    Ok(Translucent {
+        sigma_a,
+        sigma_s,
+        sigma_t: sigma_a + sigma_s,
+        g,
+        eta,
+        roughness: in_range(&p.key("roughness"), t.roughness, 0.0, 1.0, "in [0, 1]")?,
+        density: build_density(&p.key("density"), &t.density)?,
+        colour: build_colour(&p.key("colour"), &t.colour)?,
+    })
+}
+
+fn check_noise(p: &KeyPath, octaves: u32, frequency: f32, lacunarity: f32, persistence: f32) -> BuildResult<()> {
+    if !(1..=16).contains(&octaves) {
+        return fail(p.key("octaves"), format!("must be in [1, 16], got {octaves}"));
+    }
+    if finite(&p.key("frequency"), frequency)? <= 0.0 {
+        return fail(p.key("frequency"), format!("must be > 0, got {frequency}"));
+    }
+    if finite(&p.key("lacunarity"), lacunarity)? <= 0.0 {
+        return fail(p.key("lacunarity"), format!("must be > 0, got {lacunarity}"));
+    }
+    in_range(&p.key("persistence"), persistence, f32::MIN_POSITIVE, 1.0, "in (0, 1]")?;
+    Ok(())
+}
+
+fn build_density(p: &KeyPath, d: &DensityDesc) -> BuildResult<DensityField> {
+    Ok(match d {
+        DensityDesc::Constant { value } => {
+            let v = finite(&p.key("value"), *value)?;
+            if v < 0.0 {
+                return fail(p.key("value"), format!("must be >= 0, got {v}"));
+            }
+            DensityField::Constant(ConstantDensity { value: v })
+        }
+        DensityDesc::Fbm {
+            octaves,
+            frequency,
+            lacunarity,
+            persistence,
+            offset,
+            scale,
+            min,
+            max,
+            ..
+        } => {
+            check_noise(p, *octaves, *frequency, *lacunarity, *persistence)?;
+            let offset = finite(&p.key("offset"), *offset)?;
+            let scale = finite(&p.key("scale"), *scale)?;
+            let lo = finite(&p.key("min"), *min)?;
+            let hi = finite(&p.key("max"), *max)?;
+            if lo < 0.0 {
+                return fail(
+                    p.key("min"),
+                    format!("must be >= 0 (densities are not negative), got {lo}"),
+                );
+            }
+            if hi < lo {
+                return fail(p.key("max"), format!("must be >= min ({lo}), got {hi}"));
+            }
+            let params = d.fbm_params().expect("fbm density has fbm parameters");
+            DensityField::Fbm(FbmDensity::new(&params, offset, scale, lo, hi))
+        }
+    })
+}
+
+fn build_colour(p: &KeyPath, c: &ColourDesc) -> BuildResult<ColourField> {
+    Ok(match c {
+        ColourDesc::Constant { value } => ColourField::Constant(ConstantColour {
+            value: unit3(&p.key("value"), *value)?,
+        }),
+        ColourDesc::FbmBlend {
+            a,
+            b,
+            octaves,
+            frequency,
+            lacunarity,
+            persistence,
+            offset,
+            scale,
+            ..
+        } => {
+            check_noise(p, *octaves, *frequency, *lacunarity, *persistence)?;
+            let params = c.fbm_params().expect("fbm blend has fbm parameters");
+            ColourField::Blend(BlendColour::new(
+                &params,
+                unit3(&p.key("a"), *a)?,
+                unit3(&p.key("b"), *b)?,
+                finite(&p.key("offset"), *offset)?,
+                finite(&p.key("scale"), *scale)?,
+            ))
+        }
+    })
+}
+
+fn material_index(p: &KeyPath, name: &str, names: &[String]) -> BuildResult<usize> {
+    names.iter().position(|n| n == name).ok_or_else(|| {
+        let known = if names.is_empty() {
+            "none are defined".to_string()
+        } else {
+            format!("defined: {}", names.join(", "))
+        };
+        (
+            p.key("material"),
+            format!("material \"{name}\" is not defined under [materials] ({known})"),
+        )
+    })
+}
+
+fn build_object(p: &KeyPath, o: &ObjectDesc, materials: &[Material], names: &[String]) -> BuildResult<Object> {
+    Ok(match o {
+        ObjectDesc::Sphere {
+            centre,
+            radius,
+            material,
+        } => {
+            let centre = finite3(&p.key("centre"), *centre)?;
+            let radius = finite(&p.key("radius"), *radius)?;
+            if radius <= 0.0 {
+                return fail(p.key("radius"), format!("must be > 0, got {radius}"));
+            }
+            let material = material_index(p, material, names)?;
+            Object {
+                shape: Shape::Sphere(Sphere { centre, radius }),
+                material,
+            }
+        }
+        ObjectDesc::Plane {
+            point,
+            normal,
+            material,
+        } => {
+            let point = finite3(&p.key("point"), *point)?;
+            let normal = direction(&p.key("normal"), *normal)?;
+            let material = material_index(p, material, names)?;
+            if materials[material].translucent().is_some() {
+                return fail(
+                    p.key("material"),
+                    "a plane is open and cannot hold a translucent medium; use a diffuse material",
+                );
+            }
+            Object {
+                shape: Shape::Plane(Plane { point, normal }),
+                material,
+            }
+        }
+    })
+}

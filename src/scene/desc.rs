@@ -1,0 +1,394 @@
+//! The scene file as written: serde structs one to one with the TOML (unknown keys rejected).
+//!
+//! Every defaulted key has its default filled in by serde, so serialising a parsed
+//! [`SceneDesc`] prints the complete scene (`translucent info`). Nothing here is validated:
+//! [`super::build`] checks ranges and references and turns a description into a render-ready
+//! [`super::Scene`]. The key-by-key reference with units and ranges is `docs/scene-format.md`.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::field::fbm::FbmParams;
+use crate::medium::light_path::LightPath;
+
+/// A whole scene file.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneDesc {
+    /// The pinhole camera.
+    pub camera: CameraDesc,
+    /// Integration settings.
+    #[serde(default)]
+    pub render: RenderDesc,
+    /// Light sources.
+    #[serde(default)]
+    pub lights: Vec<LightDesc>,
+    /// Named materials.
+    #[serde(default)]
+    pub materials: BTreeMap<String, MaterialDesc>,
+    /// Shapes, each naming a material.
+    #[serde(default)]
+    pub objects: Vec<ObjectDesc>,
+}
+
+/// Pinhole camera.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraDesc {
+    /// Eye position, world space.
+    pub position: [f32; 3],
+    /// Point the camera looks at.
+    #[serde(default)]
+    pub look_at: [f32; 3],
+    /// Up vector (need not be orthogonal to the view direction).
+    #[serde(default = "default_up")]
+    pub up: [f32; 3],
+    /// Vertical field of view, degrees, in (0, 180).
+    #[serde(default = "default_fov")]
+    pub fov: f32,
+    /// Image width and height in pixels.
+    #[serde(default = "default_resolution")]
+    pub resolution: [u32; 2],
+}
+
+fn default_up() -> [f32; 3] {
+    [0.0, 1.0, 0.0]
+}
+fn default_fov() -> f32 {
+    30.0
+}
+fn default_resolution() -> [u32; 2] {
+    [512, 512]
+}
+
+/// Integration settings.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RenderDesc {
+    /// Steps along each refracted view ray (the paper's 100 "sample points"). Exclusive with
+    /// `view_step`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub view_steps: Option<u32>,
+    /// Step length along view rays, scene units. Exclusive with `view_steps`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub view_step: Option<f32>,
+    /// Steps along each shadow ray inside a medium. Exclusive with `shadow_step`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shadow_steps: Option<u32>,
+    /// Step length along shadow rays, scene units. Exclusive with `shadow_steps`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shadow_step: Option<f32>,
+    /// Camera samples per pixel (jittered, box filter).
+    #[serde(default = "default_spp")]
+    pub spp: u32,
+    /// Seed of every random number of the image.
+    #[serde(default)]
+    pub seed: u64,
+    /// Inside distance the light travels: `straight` (the paper) or `refracted` (Jensen 2001).
+    #[serde(default = "default_light_path")]
+    pub light_path: LightPath,
+    /// Exposure in stops applied when writing PNG (EXR stays linear and unscaled).
+    #[serde(default)]
+    pub exposure: f32,
+    /// Radiance of rays that leave the scene.
+    #[serde(default)]
+    pub background: [f32; 3],
+    /// Longest chain of specular boundary events (reflection or refraction) per camera path.
+    #[serde(default = "default_max_depth")]
+    pub max_depth: u32,
+    /// View and shadow marches stop once the transmittance falls below this (bias of at most
+    /// this fraction of the remaining contribution).
+    #[serde(default = "default_min_transmittance")]
+    pub min_transmittance: f32,
+}
+
+fn default_spp() -> u32 {
+    4
+}
+fn default_light_path() -> LightPath {
+    LightPath::Straight
+}
+fn default_max_depth() -> u32 {
+    4
+}
+fn default_min_transmittance() -> f32 {
+    1e-4
+}
+
+impl Default for RenderDesc {
+    fn default() -> Self {
+        RenderDesc {
+            view_steps: None,
+            view_step: None,
+            shadow_steps: None,
+            shadow_step: None,
+            spp: default_spp(),
+            seed: 0,
+            light_path: default_light_path(),
+            exposure: 0.0,
+            background: [0.0; 3],
+            max_depth: default_max_depth(),
+            min_transmittance: default_min_transmittance(),
+        }
+    }
+}
+
+/// A light source.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum LightDesc {
+    /// Isotropic point light.
+    Point {
+        /// Position, world space.
+        position: [f32; 3],
+        /// Radiant intensity, W/sr per channel.
+        intensity: [f32; 3],
+    },
+    /// Distant light.
+    Directional {
+        /// Direction the light travels (from the light toward the scene).
+        direction: [f32; 3],
+        /// Irradiance on a surface facing the light, W/m^2 per channel.
+        irradiance: [f32; 3],
+    },
+}
+
+/// A material.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum MaterialDesc {
+    /// A participating medium behind a dielectric boundary.
+    Translucent(TranslucentDesc),
+    /// Opaque Lambertian surface.
+    Diffuse {
+        /// Reflectance per channel, [0, 1].
+        albedo: [f32; 3],
+    },
+}
+
+/// A translucent medium: coefficients, phase function, boundary and fields.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TranslucentDesc {
+    /// Absorption coefficient per channel, inverse scene units (with `sigma_s`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma_a: Option<[f32; 3]>,
+    /// Scattering coefficient per channel, inverse scene units (with `sigma_a`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma_s: Option<[f32; 3]>,
+    /// Extinction coefficient per channel, inverse scene units (with `albedo`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma_t: Option<[f32; 3]>,
+    /// Single-scattering albedo sigma_s / sigma_t per channel (with `sigma_t`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub albedo: Option<[f32; 3]>,
+    /// Henyey-Greenstein asymmetry, (-1, 1); > 0 scatters forward (pbrt convention).
+    #[serde(default)]
+    pub g: f32,
+    /// Index of refraction inside over outside, > 0.
+    #[serde(default = "default_eta")]
+    pub eta: f32,
+    /// Perceptual GGX roughness of the boundary's specular reflection, [0, 1].
+    #[serde(default = "default_roughness")]
+    pub roughness: f32,
+    /// Density multiplier field.
+    #[serde(default)]
+    pub density: DensityDesc,
+    /// Colour (scattering albedo tint) field.
+    #[serde(default, alias = "color")]
+    pub colour: ColourDesc,
+}
+
+fn default_eta() -> f32 {
+    1.3
+}
+fn default_roughness() -> f32 {
+    0.3
+}
+
+/// A density field.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum DensityDesc {
+    /// Homogeneous.
+    Constant {
+        /// The density, >= 0.
+        #[serde(default = "one")]
+        value: f32,
+    },
+    /// `clamp(offset + scale * fbm(p), min, max)`.
+    Fbm {
+        /// fbm octaves, 1 to 16.
+        #[serde(default = "default_octaves")]
+        octaves: u32,
+        /// fbm base frequency, cycles per scene unit, > 0.
+        #[serde(default = "default_frequency")]
+        frequency: f32,
+        /// fbm frequency multiplier between octaves, > 0.
+        #[serde(default = "two")]
+        lacunarity: f32,
+        /// fbm amplitude multiplier between octaves, (0, 1].
+        #[serde(default = "half")]
+        persistence: f32,
+        /// Noise seed.
+        #[serde(default)]
+        seed: u32,
+        /// Added after scaling.
+        #[serde(default = "half")]
+        offset: f32,
+        /// Multiplies the raw fbm value (about [-1, 1]).
+        #[serde(default = "half")]
+        scale: f32,
+        /// Lower clamp, >= 0.
+        #[serde(default)]
+        min: f32,
+        /// Upper clamp, >= min.
+        #[serde(default = "one")]
+        max: f32,
+    },
+}
+
+/// The noise parameters of an fbm-driven field, gathered from its flat keys.
+macro_rules! fbm_params {
+    ($octaves:expr, $frequency:expr, $lacunarity:expr, $persistence:expr, $seed:expr) => {
+        FbmParams {
+            octaves: *$octaves,
+            frequency: *$frequency,
+            lacunarity: *$lacunarity,
+            persistence: *$persistence,
+            seed: *$seed,
+        }
+    };
+}
+
+impl DensityDesc {
+    /// The fbm parameters, for an fbm density.
+    pub fn fbm_params(&self) -> Option<FbmParams> {
+        match self {
+            DensityDesc::Fbm {
+                octaves,
+                frequency,
+                lacunarity,
+                persistence,
+                seed,
+                ..
+            } => Some(fbm_params!(octaves, frequency, lacunarity, persistence, seed)),
+            _ => None,
+        }
+    }
+}
+
+impl ColourDesc {
+    /// The fbm parameters, for an fbm blend.
+    pub fn fbm_params(&self) -> Option<FbmParams> {
+        match self {
+            ColourDesc::FbmBlend {
+                octaves,
+                frequency,
+                lacunarity,
+                persistence,
+                seed,
+                ..
+            } => Some(fbm_params!(octaves, frequency, lacunarity, persistence, seed)),
+            _ => None,
+        }
+    }
+}
+
+impl Default for DensityDesc {
+    fn default() -> Self {
+        DensityDesc::Constant { value: 1.0 }
+    }
+}
+
+/// A colour field.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ColourDesc {
+    /// One colour.
+    Constant {
+        /// The colour, [0, 1] per channel.
+        #[serde(default = "white")]
+        value: [f32; 3],
+    },
+    /// `lerp(a, b, clamp(offset + scale * fbm(p), 0, 1))`.
+    FbmBlend {
+        /// Colour at t = 0.
+        a: [f32; 3],
+        /// Colour at t = 1.
+        b: [f32; 3],
+        /// fbm octaves, 1 to 16.
+        #[serde(default = "default_octaves")]
+        octaves: u32,
+        /// fbm base frequency, cycles per scene unit, > 0.
+        #[serde(default = "default_frequency")]
+        frequency: f32,
+        /// fbm frequency multiplier between octaves, > 0.
+        #[serde(default = "two")]
+        lacunarity: f32,
+        /// fbm amplitude multiplier between octaves, (0, 1].
+        #[serde(default = "half")]
+        persistence: f32,
+        /// Noise seed.
+        #[serde(default)]
+        seed: u32,
+        /// Added after scaling.
+        #[serde(default = "half")]
+        offset: f32,
+        /// Multiplies the raw fbm value.
+        #[serde(default = "half")]
+        scale: f32,
+    },
+}
+
+impl Default for ColourDesc {
+    fn default() -> Self {
+        ColourDesc::Constant { value: white() }
+    }
+}
+
+fn default_octaves() -> u32 {
+    6
+}
+fn default_frequency() -> f32 {
+    2.0
+}
+fn two() -> f32 {
+    2.0
+}
+fn one() -> f32 {
+    1.0
+}
+fn half() -> f32 {
+    0.5
+}
+fn white() -> [f32; 3] {
+    [1.0; 3]
+}
+
+/// A shape with a material.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ObjectDesc {
+    /// Analytic sphere.
+    Sphere {
+        /// Centre, world space.
+        #[serde(default, alias = "center")]
+        centre: [f32; 3],
+        /// Radius, scene units, > 0.
+        #[serde(default = "one")]
+        radius: f32,
+        /// Name of an entry of `[materials]`.
+        material: String,
+    },
+    /// Infinite plane (opaque materials only).
+    Plane {
+        /// A point on the plane.
+        point: [f32; 3],
+        /// Normal (normalised at load).
+        normal: [f32; 3],
+        /// Name of an entry of `[materials]`.
+        material: String,
+    },
+}
