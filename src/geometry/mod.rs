@@ -1,11 +1,17 @@
 //! Geometry: rays, shapes and their intersection, all in world space, scene units.
 
 pub mod aabb;
+pub mod bvh;
+pub mod mesh;
+pub mod obj;
 pub mod plane;
 pub mod ray;
 pub mod shape;
 pub mod sphere;
+pub mod tessellate;
+pub mod triangle;
 
 pub use aabb::Aabb;
+pub use mesh::Mesh;
 pub use ray::Ray;
 pub use shape::{Shape, SurfaceHit};

@@ -13,6 +13,7 @@ use super::desc::{
     ColourDesc, DensityDesc, LightDesc, MaterialDesc, ObjectDesc, RenderDesc, SceneDesc, TranslucentDesc,
 };
 use super::error::{at_path, from_toml, KeyPath, SceneError};
+use super::mesh_object::build_mesh;
 use super::{Object, RenderSettings, Scene, StepRule};
 use crate::camera::Camera;
 use crate::field::{BlendColour, ColourField, ConstantColour, ConstantDensity, DensityField, FbmDensity};
@@ -37,22 +38,29 @@ pub struct LoadedScene {
     pub scene: Scene,
 }
 
-/// Reads, parses and builds a scene file.
+/// Reads, parses and builds a scene file; relative mesh paths resolve against its folder.
 pub fn load_scene(path: &Path) -> anyhow::Result<LoadedScene> {
     let src = std::fs::read_to_string(path).with_context(|| format!("cannot read scene file {}", path.display()))?;
-    Ok(parse_scene(&path.display().to_string(), &src)?)
+    let dir = path.parent().unwrap_or(Path::new(""));
+    Ok(parse_scene_in(&path.display().to_string(), &src, dir)?)
 }
 
-/// Parses and builds a scene from TOML source; `file` names it in errors.
+/// Parses and builds a scene from TOML source; `file` names it in errors. Relative mesh
+/// paths resolve against the working directory.
 pub fn parse_scene(file: &str, src: &str) -> Result<LoadedScene, SceneError> {
+    parse_scene_in(file, src, Path::new(""))
+}
+
+/// [`parse_scene`] with relative mesh paths resolved against `base_dir`.
+pub fn parse_scene_in(file: &str, src: &str, base_dir: &Path) -> Result<LoadedScene, SceneError> {
     let desc: SceneDesc = toml::from_str(src).map_err(|e| from_toml(file, src, &e))?;
-    let scene = build(&desc).map_err(|(path, msg)| at_path(file, src, &path, msg))?;
+    let scene = build_in(&desc, base_dir).map_err(|(path, msg)| at_path(file, src, &path, msg))?;
     Ok(LoadedScene { desc, scene })
 }
 
-type BuildResult<T> = Result<T, (KeyPath, String)>;
+pub(super) type BuildResult<T> = Result<T, (KeyPath, String)>;
 
-fn fail<T>(path: KeyPath, msg: impl Into<String>) -> BuildResult<T> {
+pub(super) fn fail<T>(path: KeyPath, msg: impl Into<String>) -> BuildResult<T> {
     Err((path, msg.into()))
 }
 
@@ -68,7 +76,7 @@ fn finite(path: &KeyPath, v: f32) -> BuildResult<f32> {
     }
 }
 
-fn finite3(path: &KeyPath, v: [f32; 3]) -> BuildResult<Vec3> {
+pub(super) fn finite3(path: &KeyPath, v: [f32; 3]) -> BuildResult<Vec3> {
     for (i, x) in v.iter().enumerate() {
         if !x.is_finite() {
             return fail(path.clone(), format!("component {i} must be a finite number, got {x}"));
@@ -109,8 +117,14 @@ fn in_range(path: &KeyPath, v: f32, lo: f32, hi: f32, what: &str) -> BuildResult
     Ok(v)
 }
 
-/// Validates `desc` and builds the scene. Errors carry the key path of the offending value.
+/// Validates `desc` and builds the scene, relative mesh paths against the working directory.
+/// Errors carry the key path of the offending value.
 pub fn build(desc: &SceneDesc) -> BuildResult<Scene> {
+    build_in(desc, Path::new(""))
+}
+
+/// [`build`] with relative mesh paths resolved against `base_dir` (the scene file's folder).
+pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> BuildResult<Scene> {
     let camera = build_camera(desc)?;
     let settings = build_settings(&desc.render)?;
     let lights = desc
@@ -127,7 +141,13 @@ pub fn build(desc: &SceneDesc) -> BuildResult<Scene> {
     }
     let mut objects = Vec::new();
     for (i, o) in desc.objects.iter().enumerate() {
-        objects.push(build_object(&root("objects").index(i), o, &materials, &material_names)?);
+        objects.push(build_object(
+            &root("objects").index(i),
+            o,
+            &materials,
+            &material_names,
+            base_dir,
+        )?);
     }
     let scene = Scene {
         camera,
@@ -387,7 +407,7 @@ fn build_colour(p: &KeyPath, c: &ColourDesc) -> BuildResult<ColourField> {
     })
 }
 
-fn material_index(p: &KeyPath, name: &str, names: &[String]) -> BuildResult<usize> {
+pub(super) fn material_index(p: &KeyPath, name: &str, names: &[String]) -> BuildResult<usize> {
     names.iter().position(|n| n == name).ok_or_else(|| {
         let known = if names.is_empty() {
             "none are defined".to_string()
@@ -401,7 +421,13 @@ fn material_index(p: &KeyPath, name: &str, names: &[String]) -> BuildResult<usiz
     })
 }
 
-fn build_object(p: &KeyPath, o: &ObjectDesc, materials: &[Material], names: &[String]) -> BuildResult<Object> {
+fn build_object(
+    p: &KeyPath,
+    o: &ObjectDesc,
+    materials: &[Material],
+    names: &[String],
+    base_dir: &Path,
+) -> BuildResult<Object> {
     Ok(match o {
         ObjectDesc::Sphere {
             centre,
@@ -435,6 +461,21 @@ fn build_object(p: &KeyPath, o: &ObjectDesc, materials: &[Material], names: &[St
             }
             Object {
                 shape: Shape::Plane(Plane { point, normal }),
+                material,
+            }
+        }
+        ObjectDesc::Mesh {
+            path,
+            translate,
+            rotate,
+            scale,
+            material,
+        } => {
+            let material = material_index(p, material, names)?;
+            let translucent = materials[material].translucent().is_some();
+            let mesh = build_mesh(p, path, *translate, *rotate, *scale, translucent, base_dir)?;
+            Object {
+                shape: Shape::Mesh(mesh),
                 material,
             }
         }

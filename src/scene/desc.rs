@@ -391,4 +391,47 @@ pub enum ObjectDesc {
         /// Name of an entry of `[materials]`.
         material: String,
     },
+    /// Triangle mesh from a Wavefront OBJ file. `world = T(translate) Rz Ry Rx S(scale) p`:
+    /// scale first, then rotate about x, then y, then z, then translate.
+    Mesh {
+        /// OBJ file; a relative path resolves against the scene file's folder.
+        path: String,
+        /// Translation, world units; also the origin of the object's field space.
+        #[serde(default)]
+        translate: [f32; 3],
+        /// Rotation about the x, y and z axes, degrees, applied in that order.
+        #[serde(default)]
+        rotate: [f32; 3],
+        /// Scale: one number (uniform) or `[x, y, z]`, applied before the rotation, non-zero.
+        #[serde(default)]
+        scale: ScaleDesc,
+        /// Name of an entry of `[materials]`; a translucent one needs a closed mesh.
+        material: String,
+    },
+}
+
+/// A uniform or per-axis scale factor.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum ScaleDesc {
+    /// The same factor on every axis.
+    Uniform(f32),
+    /// One factor per axis.
+    PerAxis([f32; 3]),
+}
+
+impl Default for ScaleDesc {
+    fn default() -> Self {
+        ScaleDesc::Uniform(1.0)
+    }
+}
+
+impl ScaleDesc {
+    /// The per-axis factors.
+    pub fn per_axis(self) -> [f32; 3] {
+        match self {
+            ScaleDesc::Uniform(s) => [s; 3],
+            ScaleDesc::PerAxis(v) => v,
+        }
+    }
 }

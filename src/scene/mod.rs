@@ -9,6 +9,7 @@
 pub mod build;
 pub mod desc;
 pub mod error;
+mod mesh_object;
 
 use glam::Vec3;
 
@@ -19,7 +20,7 @@ use crate::medium::light_path::LightPath;
 use crate::medium::Material;
 use crate::spectrum::Rgb;
 
-pub use build::{load_scene, parse_scene, LoadedScene};
+pub use build::{load_scene, parse_scene, parse_scene_in, LoadedScene};
 
 /// The default scene, the paper's set-up; also shipped as `volumes/default.toml`.
 pub const DEFAULT_SCENE: &str = include_str!("../../volumes/default.toml");

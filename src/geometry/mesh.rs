@@ -1,0 +1,543 @@
+//! Triangle meshes: world-space vertices, a BVH, closest hit, and the inside test. World
+//! space, scene units.
+//!
+//! A [`Mesh`] is built from a triangle soup ([`MeshData`]) that is already in world space
+//! (the loader applies the object's transform first). Construction validates and repairs:
+//! - non-finite vertex coordinates and out-of-range indices are errors;
+//! - triangles whose geometric normal cannot be computed (zero area, repeated vertex) are
+//!   dropped and counted in [`MeshReport::dropped_degenerate`] (a documented fallback: they
+//!   bound no volume and no ray can hit them);
+//! - topology is checked: the mesh is *closed* when every undirected edge is shared by exactly
+//!   two triangles that use it in opposite directions (consistent orientation). A closed mesh
+//!   with negative signed volume (inward winding) has all its triangles flipped, so hits always
+//!   report the outward geometric normal. A mesh that is not closed can still be opaque; the
+//!   scene builder refuses it as a translucent object with [`Mesh::topology_problem`].
+//!
+//! Hits report the geometric normal (from the winding) for inside/outside decisions; smooth
+//! shading normals from the file are kept per corner and available through [`MeshHit`].
+//! The inside test casts rays in three fixed, irrational directions and counts signed
+//! crossings (the winding number along each ray); a ray through an edge or vertex may count
+//! one crossing twice, so the majority of the three votes decides.
+
+use std::collections::HashMap;
+
+use glam::Vec3;
+
+use super::aabb::Aabb;
+use super::bvh::Bvh;
+use super::ray::Ray;
+use super::shape::SurfaceHit;
+use super::triangle::RayTri;
+
+/// A triangle soup in world space, before validation.
+#[derive(Clone, Debug, Default)]
+pub struct MeshData {
+    /// Vertex positions.
+    pub positions: Vec<Vec3>,
+    /// Triangles as indices into `positions`.
+    pub triangles: Vec<[u32; 3]>,
+    /// Optional shading normals per triangle corner (parallel to `triangles`).
+    pub normals: Option<Vec<[Vec3; 3]>>,
+}
+
+/// What construction repaired.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct MeshReport {
+    /// Zero-area triangles dropped.
+    pub dropped_degenerate: usize,
+    /// True when the winding was inward and every triangle was flipped.
+    pub flipped: bool,
+}
+
+/// A detailed mesh hit.
+#[derive(Clone, Copy, Debug)]
+pub struct MeshHit {
+    /// Ray parameter.
+    pub t: f32,
+    /// Outward geometric unit normal.
+    pub n: Vec3,
+    /// Shading normal (interpolated file normals, else `n`), oriented to `n`'s side.
+    pub ns: Vec3,
+    /// Index of the triangle hit.
+    pub triangle: usize,
+}
+
+/// A validated triangle mesh with its BVH.
+pub struct Mesh {
+    positions: Vec<Vec3>,
+    triangles: Vec<[u32; 3]>,
+    normals: Option<Vec<[Vec3; 3]>>,
+    geometric: Vec<Vec3>,
+    bvh: Bvh,
+    bounds: Aabb,
+    origin: Vec3,
+    topology_problem: Option<String>,
+}
+
+impl std::fmt::Debug for Mesh {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Mesh")
+            .field("vertices", &self.positions.len())
+            .field("triangles", &self.triangles.len())
+            .field("closed", &self.is_closed())
+            .field("bounds", &self.bounds)
+            .finish()
+    }
+}
+
+/// Directions of the inside test's rays: not parallel to any axis or simple diagonal, so
+/// axis-aligned models (boxes, slabs) are not met edge-on.
+const INSIDE_DIRS: [Vec3; 3] = [
+    Vec3::new(0.573_462_1, 0.619_039_4, 0.536_539_7),
+    Vec3::new(-0.700_140_9, 0.140_028_2, 0.700_140_9),
+    Vec3::new(0.154_303_4, -0.771_517_1, -0.617_213_7),
+];
+
+impl Mesh {
+    /// Validates `data` and builds the BVH. `origin` is the object-space origin for fields.
+    pub fn new(data: MeshData, origin: Vec3) -> Result<(Mesh, MeshReport), String> {
+        let MeshData {
+            positions,
+            triangles,
+            normals,
+        } = data;
+        if let Some((i, p)) = positions.iter().enumerate().find(|(_, p)| !p.is_finite()) {
+            return Err(format!("vertex {} has a non-finite coordinate {p}", i + 1));
+        }
+        if let Some(ns) = &normals {
+            if ns.len() != triangles.len() {
+                return Err("normals do not match the triangles".into());
+            }
+        }
+        let nv = positions.len();
+        let mut report = MeshReport::default();
+        let mut tris = Vec::with_capacity(triangles.len());
+        let mut corner_normals = normals.as_ref().map(|_| Vec::with_capacity(triangles.len()));
+        for (k, t) in triangles.iter().enumerate() {
+            if let Some(&i) = t.iter().find(|&&i| i as usize >= nv) {
+                return Err(format!(
+                    "triangle {} uses vertex {} but there are only {nv} vertices",
+                    k + 1,
+                    i as u64 + 1
+                ));
+            }
+            let [a, b, c] = t.map(|i| positions[i as usize]);
+            if (b - a).cross(c - a).normalize_or_zero() == Vec3::ZERO {
+                report.dropped_degenerate += 1;
+                continue;
+            }
+            tris.push(*t);
+            if let (Some(out), Some(ns)) = (corner_normals.as_mut(), normals.as_ref()) {
+                out.push(ns[k]);
+            }
+        }
+        if tris.is_empty() {
+            return Err("the mesh has no triangle of non-zero area".into());
+        }
+        let topology_problem = topology_problem(&tris);
+        if topology_problem.is_none() && signed_volume(&positions, &tris) < 0.0 {
+            for t in &mut tris {
+                t.swap(1, 2);
+            }
+            if let Some(ns) = corner_normals.as_mut() {
+                for n in ns.iter_mut() {
+                    n.swap(1, 2);
+                }
+            }
+            report.flipped = true;
+        }
+        let geometric: Vec<Vec3> = tris
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| positions[i as usize]);
+                (b - a).cross(c - a).normalize()
+            })
+            .collect();
+        let boxes: Vec<Aabb> = tris
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| positions[i as usize]);
+                Aabb::new(a.min(b).min(c), a.max(b).max(c))
+            })
+            .collect();
+        let bounds = boxes
+            .iter()
+            .fold(boxes[0], |acc, b| Aabb::new(acc.min.min(b.min), acc.max.max(b.max)));
+        let bvh = Bvh::build(&boxes);
+        let mesh = Mesh {
+            positions,
+            triangles: tris,
+            normals: corner_normals,
+            geometric,
+            bvh,
+            bounds,
+            origin,
+            topology_problem,
+        };
+        Ok((mesh, report))
+    }
+
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.triangles.len()
+    }
+
+    /// The vertices of triangle `i`.
+    #[inline]
+    pub fn triangle(&self, i: usize) -> [Vec3; 3] {
+        self.triangles[i].map(|k| self.positions[k as usize])
+    }
+
+    /// True when every edge is shared by exactly two consistently oriented triangles.
+    pub fn is_closed(&self) -> bool {
+        self.topology_problem.is_none()
+    }
+
+    /// Why the mesh is not closed, if it is not.
+    pub fn topology_problem(&self) -> Option<&str> {
+        self.topology_problem.as_deref()
+    }
+
+    /// World-space bounds.
+    pub fn bounds(&self) -> Aabb {
+        self.bounds
+    }
+
+    /// The origin of object space (see [`super::Shape::object_origin`]).
+    pub fn origin(&self) -> Vec3 {
+        self.origin
+    }
+
+    /// The closest hit with `t_min < t < t_max`, with shading normal and triangle.
+    pub fn intersect_detailed(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<MeshHit> {
+        let rt = RayTri::new(ray.o, ray.d);
+        let (tri, t) = self.bvh.closest(ray.o, ray.d, t_max, |i, tm| {
+            let [a, b, c] = self.triangle(i);
+            rt.intersect(a, b, c, tm).map(|h| h.t).filter(|&t| t > t_min)
+        })?;
+        let [a, b, c] = self.triangle(tri);
+        let h = rt.intersect(a, b, c, f32::INFINITY).map_or([1.0 / 3.0; 3], |h| h.b);
+        let n = self.geometric[tri];
+        let ns = match &self.normals {
+            Some(ns) => {
+                let [na, nb, nc] = ns[tri];
+                let s = (na * h[0] + nb * h[1] + nc * h[2]).normalize_or_zero();
+                if s == Vec3::ZERO {
+                    n
+                } else if s.dot(n) < 0.0 {
+                    -s
+                } else {
+                    s
+                }
+            }
+            None => n,
+        };
+        Some(MeshHit {
+            t,
+            n,
+            ns,
+            triangle: tri,
+        })
+    }
+
+    /// The closest hit with `t_min < t < t_max` and its outward geometric normal.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<SurfaceHit> {
+        let rt = RayTri::new(ray.o, ray.d);
+        let (tri, t) = self.bvh.closest(ray.o, ray.d, t_max, |i, tm| {
+            let [a, b, c] = self.triangle(i);
+            rt.intersect(a, b, c, tm).map(|h| h.t).filter(|&t| t > t_min)
+        })?;
+        Some(SurfaceHit {
+            t,
+            n: self.geometric[tri],
+        })
+    }
+
+    /// True when some triangle is hit with `t_min < t < t_max` (shadow rays).
+    pub fn occluded(&self, ray: &Ray, t_min: f32, t_max: f32) -> bool {
+        let rt = RayTri::new(ray.o, ray.d);
+        self.bvh.any(ray.o, ray.d, t_max, |i, tm| {
+            let [a, b, c] = self.triangle(i);
+            rt.intersect(a, b, c, tm).map(|h| h.t).filter(|&t| t > t_min)
+        })
+    }
+
+    /// The winding number of the mesh around `p` along unit direction `d`: exits minus entries
+    /// of the ray from `p`.
+    fn winding_along(&self, p: Vec3, d: Vec3) -> i32 {
+        let rt = RayTri::new(p, d);
+        let mut w = 0;
+        self.bvh.for_each_candidate(p, d, f32::INFINITY, |i| {
+            let [a, b, c] = self.triangle(i);
+            if rt.intersect(a, b, c, f32::INFINITY).is_some() {
+                w += if self.geometric[i].dot(d) > 0.0 { 1 } else { -1 };
+            }
+        });
+        w
+    }
+
+    /// True when `p` is inside the closed mesh (always false for an open mesh).
+    pub fn contains(&self, p: Vec3) -> bool {
+        if !self.is_closed() || !self.bounds.contains(p) {
+            return false;
+        }
+        let votes = INSIDE_DIRS.iter().filter(|&&d| self.winding_along(p, d) > 0).count();
+        votes >= 2
+    }
+}
+
+/// `None` when every undirected edge is used exactly once in each direction; otherwise a
+/// description of the first offending edge (1-based vertex numbers, as in OBJ files).
+fn topology_problem(tris: &[[u32; 3]]) -> Option<String> {
+    let mut directed: HashMap<(u32, u32), u32> = HashMap::with_capacity(tris.len() * 3);
+    for t in tris {
+        for k in 0..3 {
+            *directed.entry((t[k], t[(k + 1) % 3])).or_default() += 1;
+        }
+    }
+    let mut edges: Vec<(&(u32, u32), &u32)> = directed.iter().collect();
+    edges.sort_unstable();
+    for (&(a, b), &n) in edges {
+        let back = directed.get(&(b, a)).copied().unwrap_or(0);
+        let shared = n + back;
+        if shared != 2 {
+            return Some(format!(
+                "edge between vertices {} and {} is shared by {shared} triangle(s), not 2 (the mesh is not closed)",
+                a as u64 + 1,
+                b as u64 + 1
+            ));
+        }
+        if n != 1 {
+            return Some(format!(
+                "edge between vertices {} and {} is used twice in the same direction (inconsistent triangle orientation)",
+                a as u64 + 1,
+                b as u64 + 1
+            ));
+        }
+    }
+    None
+}
+
+/// Signed volume by the divergence theorem: positive for outward winding.
+fn signed_volume(p: &[Vec3], tris: &[[u32; 3]]) -> f64 {
+    tris.iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| p[i as usize].as_dvec3());
+            a.dot(b.cross(c)) / 6.0
+        })
+        .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::ray::offset_origin;
+    use crate::geometry::tessellate::{cuboid, icosphere, torus};
+    use crate::sampling::Pcg32;
+
+    fn build(data: MeshData) -> Mesh {
+        Mesh::new(data, Vec3::ZERO).unwrap().0
+    }
+
+    fn random_dir(rng: &mut Pcg32) -> Vec3 {
+        loop {
+            let v = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 2.0 - 1.0;
+            if v.length_squared() > 1e-4 && v.length_squared() <= 1.0 {
+                return v.normalize();
+            }
+        }
+    }
+
+    #[test]
+    fn generated_solids_are_closed_and_outward() {
+        for data in [
+            icosphere(1.0, 2),
+            torus(2.0, 0.5, 24, 12),
+            cuboid(Vec3::splat(-1.0), Vec3::ONE),
+        ] {
+            let (m, report) = Mesh::new(data, Vec3::ZERO).unwrap();
+            assert!(m.is_closed(), "{:?}", m.topology_problem());
+            assert_eq!(report, MeshReport::default());
+        }
+    }
+
+    #[test]
+    fn inward_winding_is_flipped_and_hits_report_outward_normals() {
+        let mut data = icosphere(1.0, 1);
+        for t in &mut data.triangles {
+            t.swap(0, 1);
+        }
+        let (m, report) = Mesh::new(data, Vec3::ZERO).unwrap();
+        assert!(report.flipped);
+        let h = m.intersect(&Ray::new(Vec3::new(0.0, 0.0, 5.0), Vec3::NEG_Z), 0.0, f32::INFINITY);
+        assert!(h.unwrap().n.z > 0.9);
+    }
+
+    #[test]
+    fn open_and_misoriented_meshes_are_not_closed() {
+        let mut open = cuboid(Vec3::ZERO, Vec3::ONE);
+        open.triangles.pop();
+        let m = build(open);
+        assert!(!m.is_closed() && m.topology_problem().unwrap().contains("not closed"));
+        assert!(!m.contains(Vec3::splat(0.5)));
+        let mut twisted = cuboid(Vec3::ZERO, Vec3::ONE);
+        twisted.triangles[0].swap(1, 2);
+        let m = build(twisted);
+        assert!(m.topology_problem().unwrap().contains("orientation"));
+    }
+
+    #[test]
+    fn degenerate_triangles_are_dropped_and_bad_input_is_an_error() {
+        let mut data = cuboid(Vec3::ZERO, Vec3::ONE);
+        data.positions.push(Vec3::new(0.5, 0.0, 0.0));
+        let mid = data.positions.len() as u32 - 1;
+        // Collinear vertices and a repeated index: both zero area.
+        data.triangles.push([0, mid, 1]);
+        data.triangles.push([2, 2, 3]);
+        let (m, report) = Mesh::new(data, Vec3::ZERO).unwrap();
+        assert_eq!(report.dropped_degenerate, 2);
+        assert!(m.is_closed());
+
+        let mut bad = cuboid(Vec3::ZERO, Vec3::ONE);
+        bad.triangles.push([0, 1, 99]);
+        assert!(Mesh::new(bad, Vec3::ZERO).unwrap_err().contains("vertex 100"));
+        let mut nan = cuboid(Vec3::ZERO, Vec3::ONE);
+        nan.positions[3].y = f32::NAN;
+        assert!(Mesh::new(nan, Vec3::ZERO).unwrap_err().contains("vertex 4"));
+        let flat = MeshData {
+            positions: vec![Vec3::ZERO, Vec3::X, Vec3::X * 2.0],
+            triangles: vec![[0, 1, 2]],
+            normals: None,
+        };
+        assert!(Mesh::new(flat, Vec3::ZERO).is_err());
+    }
+
+    /// Mesh hits equal a brute-force loop over its triangles (a torus: non-convex, so rays
+    /// meet up to four surfaces).
+    #[test]
+    fn mesh_hit_equals_brute_force() {
+        let m = build(torus(1.5, 0.6, 40, 16));
+        let mut rng = Pcg32::new(4, 4);
+        for _ in 0..2000 {
+            let o = random_dir(&mut rng) * 4.0 * rng.next_f32();
+            let d = random_dir(&mut rng);
+            let rt = RayTri::new(o, d);
+            let brute = (0..m.triangle_count())
+                .filter_map(|i| {
+                    let [a, b, c] = m.triangle(i);
+                    rt.intersect(a, b, c, f32::INFINITY).map(|h| h.t)
+                })
+                .min_by(f32::total_cmp);
+            let fast = m.intersect(&Ray::new(o, d), 0.0, f32::INFINITY).map(|h| h.t);
+            assert_eq!(brute, fast);
+        }
+    }
+
+    /// The inside test against the convex polyhedron's half-space test, at random points and
+    /// at points 1e-4 inside and outside face centres.
+    #[test]
+    fn contains_matches_half_spaces_even_near_the_surface() {
+        let m = build(icosphere(1.0, 2));
+        let inside_all = |p: Vec3| {
+            (0..m.triangle_count()).all(|i| {
+                let [a, _, _] = m.triangle(i);
+                (p - a).dot(m.geometric[i]) < 0.0
+            })
+        };
+        let mut rng = Pcg32::new(8, 2);
+        for _ in 0..3000 {
+            let p = random_dir(&mut rng) * 1.2 * rng.next_f32().cbrt();
+            assert_eq!(m.contains(p), inside_all(p), "{p}");
+        }
+        for i in 0..m.triangle_count() {
+            let [a, b, c] = m.triangle(i);
+            let centre = (a + b + c) / 3.0;
+            let n = m.geometric[i];
+            assert!(m.contains(centre - n * 1e-4), "face {i}");
+            assert!(!m.contains(centre + n * 1e-4), "face {i}");
+        }
+    }
+
+    #[test]
+    fn contains_a_torus_tube_but_not_its_hole() {
+        let (big, small) = (2.0, 0.5);
+        let m = build(torus(big, small, 64, 32));
+        // Inscribed polygons lie within minor * (1 - cos(pi / 32)) of the true tube, and the
+        // ring of tubes within about the same: test points farther than 0.01 from the surface.
+        let mut rng = Pcg32::new(2, 9);
+        for _ in 0..3000 {
+            let p = Vec3::new(
+                rng.next_f32() * 6.0 - 3.0,
+                rng.next_f32() * 6.0 - 3.0,
+                rng.next_f32() * 2.0 - 1.0,
+            );
+            let q = Vec3::new(p.x.hypot(p.y) - big, 0.0, p.z).length() - small;
+            if q.abs() > 0.01 {
+                assert_eq!(m.contains(p), q < 0.0, "{p}");
+            }
+        }
+        assert!(!m.contains(Vec3::ZERO));
+    }
+
+    /// Robust offsetting: a ray leaving the outside of a convex mesh (origin offset with
+    /// [`offset_origin`]) from any point, including edges and vertices, at any angle down to
+    /// grazing, hits nothing; one going inside from a face interior reaches the far side.
+    #[test]
+    fn rays_leaving_the_surface_do_not_rehit_it() {
+        let m = build(icosphere(3.0, 2));
+        let mut rng = Pcg32::new(6, 6);
+        for k in 0..20_000 {
+            let i = (rng.next_f32() * m.triangle_count() as f32) as usize % m.triangle_count();
+            let [a, b, c] = m.triangle(i);
+            let n = m.geometric[i];
+            // Barycentrics: a third of the points on an edge, a sixth on a vertex.
+            let (mut u, mut v) = (rng.next_f32(), rng.next_f32());
+            if u + v > 1.0 {
+                (u, v) = (1.0 - u, 1.0 - v);
+            }
+            match k % 6 {
+                0 | 1 => v = 1.0 - u,
+                2 => (u, v) = (0.0, 0.0),
+                _ => {}
+            }
+            let p = a + (b - a) * u + (c - a) * v;
+            let mut d = random_dir(&mut rng);
+            if k % 3 == 0 {
+                d = ((d - n * d.dot(n)).normalize() + n * 1e-4 * d.dot(n).signum()).normalize();
+            }
+            let o = offset_origin(p, n, d);
+            let hit = m.intersect(&Ray::new(o, d), 0.0, f32::INFINITY);
+            if d.dot(n) > 0.0 {
+                assert!(hit.is_none(), "outward ray from {p} along {d} hit {hit:?}");
+            } else if u > 0.05 && v > 0.05 && u + v < 0.95 {
+                let h = hit.expect("an inward ray must find the exit");
+                assert!(h.n.dot(d) > 0.0 && h.t > 1e-3, "{h:?}");
+            }
+        }
+    }
+
+    /// Watertightness of the whole mesh: rays from far away aimed at vertices and edge
+    /// midpoints of a closed mesh always hit it, and rays from inside always find an exit.
+    #[test]
+    fn closed_mesh_does_not_leak() {
+        let m = build(torus(1.5, 0.6, 30, 12));
+        let mut rng = Pcg32::new(1, 3);
+        for i in 0..m.triangle_count() {
+            let [a, b, _] = m.triangle(i);
+            for target in [a, (a + b) * 0.5] {
+                // Within 17 degrees of the inward normal: the ray crosses every triangle at
+                // the target instead of grazing a silhouette (where a near-miss is correct).
+                let d = (-m.geometric[i] + random_dir(&mut rng) * 0.3).normalize();
+                let o = target - d * 5.0;
+                assert!(
+                    m.intersect(&Ray::new(o, d), 0.0, f32::INFINITY).is_some(),
+                    "leak at {target}"
+                );
+                let inside = target + (Vec3::new(target.x, target.y, 0.0).normalize() * 1.5 - target) * 0.1;
+                let e = m.intersect(&Ray::new(inside, random_dir(&mut rng)), 0.0, f32::INFINITY);
+                assert!(e.is_some_and(|h| h.t > 0.0));
+            }
+        }
+    }
+}
