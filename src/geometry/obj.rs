@@ -74,7 +74,6 @@ pub fn load_obj(path: &Path) -> Result<MeshData, String> {
         single_index: false,
         ignore_points: true,
         ignore_lines: true,
-        ..Default::default()
     };
     let mut reader = BufReader::new(file);
     // tobj reports bad input as errors; the unwind guard turns any panic it might still have

@@ -2,6 +2,8 @@
 
 pub mod layers;
 pub mod march;
+#[cfg(test)]
+mod mesh_tests;
 pub mod path;
 pub mod single_scatter;
 pub mod surface;

@@ -60,3 +60,119 @@ pub(super) fn build_mesh(
     }
     Ok(Arc::new(mesh))
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::geometry::tessellate::{cuboid, to_obj};
+    use crate::geometry::Shape;
+    use crate::scene::{load_scene, parse_scene_in};
+    use glam::Vec3;
+    use std::path::Path;
+
+    fn scene(obj_line: &str, material: &str) -> String {
+        format!(
+            "[camera]\nposition = [0, 0, 10]\n\n[materials.wax]\ntype = \"translucent\"\nsigma_a = [1, 1, 1]\nsigma_s = [1, 1, 1]\n\n\
+             [materials.white]\ntype = \"diffuse\"\nalbedo = [0.8, 0.8, 0.8]\n\n[[objects]]\ntype = \"mesh\"\n{obj_line}\nmaterial = \"{material}\"\n"
+        )
+    }
+
+    fn write(dir: &Path, name: &str, text: &str) {
+        std::fs::write(dir.join(name), text).unwrap();
+    }
+
+    fn error(dir: &Path, obj_line: &str, material: &str) -> String {
+        match parse_scene_in("s.toml", &scene(obj_line, material), dir) {
+            Ok(_) => panic!("expected an error for {obj_line}"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    #[test]
+    fn loads_relative_to_the_scene_file_with_transform() {
+        let dir = tempfile::tempdir().unwrap();
+        let sub = dir.path().join("models");
+        std::fs::create_dir(&sub).unwrap();
+        write(
+            &sub,
+            "box.obj",
+            &to_obj(&cuboid(Vec3::splat(-0.5), Vec3::splat(0.5)), "unit box"),
+        );
+        let line = "path = \"models/box.obj\"\ntranslate = [1, 2, 3]\nrotate = [0, 0, 90]\nscale = [2, 1, 1]";
+        std::fs::write(dir.path().join("s.toml"), scene(line, "wax")).unwrap();
+        let loaded = load_scene(&dir.path().join("s.toml")).unwrap();
+        let shape = &loaded.scene.objects[0].shape;
+        let Shape::Mesh(m) = shape else { panic!("not a mesh") };
+        // x scaled to [-1, 1], then rotated onto y, then moved.
+        let b = m.bounds();
+        assert!((b.min - Vec3::new(0.5, 1.0, 2.5)).length() < 1e-5, "{b:?}");
+        assert!((b.max - Vec3::new(1.5, 3.0, 3.5)).length() < 1e-5, "{b:?}");
+        assert_eq!(shape.object_origin(), Vec3::new(1.0, 2.0, 3.0));
+        assert!(shape.contains(Vec3::new(1.0, 2.0, 3.0)) && shape.is_closed());
+        // A uniform scale is one number.
+        let line = "path = \"models/box.obj\"\nscale = 3";
+        assert!(parse_scene_in("s.toml", &scene(line, "wax"), dir.path()).is_ok());
+    }
+
+    #[test]
+    fn malformed_files_give_clear_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path();
+        let e = error(p, "path = \"missing.obj\"", "wax");
+        assert!(
+            e.contains("objects[0].path") && e.contains("missing.obj") && e.contains("cannot open"),
+            "{e}"
+        );
+        write(p, "bad_index.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n");
+        let e = error(p, "path = \"bad_index.obj\"", "white");
+        assert!(e.contains("bad_index.obj") && e.contains("out of bounds"), "{e}");
+        write(p, "nan.obj", "v 0 0 0\nv NaN 0 0\nv 0 1 0\nf 1 2 3\n");
+        let e = error(p, "path = \"nan.obj\"", "white");
+        assert!(
+            e.contains("nan.obj") && e.contains("vertex 2") && e.contains("non-finite"),
+            "{e}"
+        );
+        write(p, "flat.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n");
+        let e = error(p, "path = \"flat.obj\"", "white");
+        assert!(e.contains("non-zero area"), "{e}");
+        write(p, "empty.obj", "# nothing\n");
+        let e = error(p, "path = \"empty.obj\"", "white");
+        assert!(e.contains("no faces"), "{e}");
+        write(p, "garbage.obj", "v 0 0\nf a b c\n\u{0}\u{1}");
+        let _ = error(p, "path = \"garbage.obj\"", "white");
+        let e = error(p, "path = \"\"", "white");
+        assert!(e.contains("must name an OBJ file"), "{e}");
+        let e = error(p, "path = \"flat.obj\"\nscale = [1, 0, 1]", "white");
+        assert!(e.contains("objects[0].scale") && e.contains("non-zero"), "{e}");
+    }
+
+    #[test]
+    fn open_mesh_is_refused_as_translucent_but_allowed_as_opaque() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut open = cuboid(Vec3::ZERO, Vec3::ONE);
+        open.triangles.pop();
+        write(dir.path(), "open.obj", &to_obj(&open, "box missing a triangle"));
+        let e = error(dir.path(), "path = \"open.obj\"", "wax");
+        assert!(
+            e.contains("open.obj") && e.contains("must be closed") && e.contains("shared by 1"),
+            "{e}"
+        );
+        assert!(parse_scene_in("s.toml", &scene("path = \"open.obj\"", "white"), dir.path()).is_ok());
+    }
+
+    #[test]
+    fn zero_area_triangles_are_dropped() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut data = cuboid(Vec3::ZERO, Vec3::ONE);
+        data.triangles.push([0, 0, 1]);
+        write(
+            dir.path(),
+            "sliver.obj",
+            &to_obj(&data, "box plus a degenerate triangle"),
+        );
+        let loaded = parse_scene_in("s.toml", &scene("path = \"sliver.obj\"", "wax"), dir.path()).unwrap();
+        let Shape::Mesh(m) = &loaded.scene.objects[0].shape else {
+            panic!()
+        };
+        assert_eq!(m.triangle_count(), 12);
+    }
+}

@@ -1,0 +1,252 @@
+//! Light transport through triangle meshes, checked against closed forms: the view ray's
+//! inside length through a torus (two segments), shadow rays through several segments from
+//! outside and from inside a medium, opaque and translucent occluders, and a tessellated
+//! icosphere converging to the analytic sphere.
+//!
+//! With `eta = 1` the boundaries neither refract nor reflect (Fresnel 0), so a constant
+//! density of extinction `sigma_t` transmits exactly `exp(-sigma_t L)` over inside length L.
+//! The renderer moves every ray origin off its surface by `SURFACE_EPSILON (1 + |p|_max)`
+//! ([`crate::geometry::ray::offset_origin`]), so each crossing may shorten a measured chord
+//! by that much over the cosine: tolerances below are that bound.
+
+use std::sync::Arc;
+
+use glam::Vec3;
+
+use super::path::{shade_point, trace};
+use super::visibility::transmittance_to;
+use crate::geometry::mesh::{Mesh, MeshData};
+use crate::geometry::ray::SURFACE_EPSILON;
+use crate::geometry::tessellate::{cuboid, icosphere, torus};
+use crate::geometry::{Ray, Shape};
+use crate::sampling::Pcg32;
+use crate::scene::{parse_scene, Scene};
+use crate::stats::Stats;
+
+const R_MAJOR: f32 = 2.0;
+const R_MINOR: f32 = 0.5;
+
+/// A scene with one translucent sphere (material `m`) and a diffuse one (material `white`),
+/// both far away, whose shapes the tests replace.
+fn scene(material: &str, lights: &str) -> Scene {
+    let src = format!(
+        "[camera]\nposition = [0, 0, 30]\n[render]\nview_steps = 64\nshadow_steps = 16\nmax_depth = 16\nbackground = [1, 1, 1]\n\
+         min_transmittance = 0.0\n{lights}\n[materials.m]\ntype = \"translucent\"\n{material}\n\
+         [materials.white]\ntype = \"diffuse\"\nalbedo = [1, 1, 1]\n\
+         [[objects]]\ntype = \"sphere\"\ncentre = [100, 0, 0]\nmaterial = \"m\"\n\
+         [[objects]]\ntype = \"sphere\"\ncentre = [-100, 0, 0]\nmaterial = \"white\"\n"
+    );
+    parse_scene("test", &src).unwrap().scene
+}
+
+fn mesh(data: MeshData) -> Shape {
+    Shape::Mesh(Arc::new(Mesh::new(data, Vec3::ZERO).unwrap().0))
+}
+
+const ABSORBER: &str = "sigma_a = [0.5, 1.0, 2.0]\nsigma_s = [0, 0, 0]\neta = 1.0\nroughness = 0.0";
+const SIGMA_T: Vec3 = Vec3::new(0.5, 1.0, 2.0);
+
+/// The x interval where the line z = h crosses the regular `m`-gon of circumradius `r`
+/// centred at the origin with a vertex at angle 0 (the torus mesh's tube cross-section).
+fn polygon_span(h: f32, r: f32, m: u32) -> (f32, f32) {
+    let v = |j: u32| {
+        let a = std::f64::consts::TAU * j as f64 / m as f64;
+        (r as f64 * a.cos(), r as f64 * a.sin())
+    };
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for j in 0..m {
+        let ((x0, z0), (x1, z1)) = (v(j), v(j + 1));
+        let h = h as f64;
+        if (z0 - h) * (z1 - h) <= 0.0 && z0 != z1 {
+            let x = x0 + (x1 - x0) * (h - z0) / (z1 - z0);
+            lo = lo.min(x);
+            hi = hi.max(x);
+        }
+    }
+    (lo as f32, hi as f32)
+}
+
+/// Measured inside length from a transmittance and the extinction of the red channel.
+fn length_of(t: Vec3) -> f32 {
+    -t.x.ln() / SIGMA_T.x
+}
+
+/// The offset tolerance for `crossings` boundary crossings near points of magnitude `p_max`
+/// seen at cosine `cos`.
+fn offset_tolerance(crossings: u32, p_max: f32, cos: f32) -> f32 {
+    crossings as f32 * SURFACE_EPSILON * (1.0 + p_max) / cos
+}
+
+/// A camera ray through both tubes of a torus: its transmittance gives the inside length,
+/// which equals the chord through both segments of the tessellated tube (exactly known, the
+/// ray lies in a plane of mesh vertices) and converges to the analytic torus chord
+/// `2 * 2 sqrt(r^2 - h^2)` as the tube is refined. Per channel, `T = exp(-sigma_t L)`.
+#[test]
+fn view_ray_through_torus_marches_both_segments() {
+    let h = 0.2f32;
+    let analytic = 4.0 * (R_MINOR * R_MINOR - h * h).sqrt();
+    let mut last_err = f32::INFINITY;
+    for n_minor in [12u32, 48] {
+        let mut s = scene(ABSORBER, "");
+        s.objects[0].shape = mesh(torus(R_MAJOR, R_MINOR, 64, n_minor));
+        let ray = Ray::new(Vec3::new(-6.0, 0.0, h), Vec3::X);
+        let out = trace(&s, &ray, 0, &mut Pcg32::new(1, 1), &mut Stats::default());
+        let t = out.other;
+        let (lo, hi) = polygon_span(h, R_MINOR, n_minor);
+        let expected = 2.0 * (hi - lo);
+        let cos = ((R_MINOR * R_MINOR - h * h).sqrt() / R_MINOR) * (std::f32::consts::PI / n_minor as f32).cos();
+        let tol = offset_tolerance(4, R_MAJOR + R_MINOR, cos * 0.9);
+        let l = length_of(t);
+        assert!((l - expected).abs() < tol, "{n_minor}: {l} vs {expected} +- {tol}");
+        for c in 0..3 {
+            let want = (-SIGMA_T[c] * expected).exp();
+            assert!((t[c] - want).abs() < want * SIGMA_T[c] * tol * 1.01, "channel {c}");
+        }
+        let err = (l - analytic).abs();
+        // The inscribed polygon's chord is within r (1 - cos(pi / n)) of the circle's per side.
+        let bound = 4.0 * R_MINOR * (1.0 - (std::f32::consts::PI / n_minor as f32).cos()) / cos + tol;
+        assert!(err < bound && err < last_err, "{n_minor}: {err} vs {bound}");
+        last_err = err;
+    }
+}
+
+/// Shadow rays through a torus from outside cross both tubes (two entries, two exits), and
+/// from a point inside one tube the march to its first exit plus `transmittance_to`'s re-entry
+/// into the other tube together give `exp(-sigma_t (L_rest + L_other))`.
+#[test]
+fn shadow_rays_cross_several_torus_segments() {
+    let n_minor = 32;
+    let mut s = scene(
+        ABSORBER,
+        "[[lights]]\ntype = \"point\"\nposition = [6, 0, 0.1]\nintensity = [1, 1, 1]",
+    );
+    s.objects[0].shape = mesh(torus(R_MAJOR, R_MINOR, 64, n_minor));
+    let h = 0.1;
+    let (lo, hi) = polygon_span(h, R_MINOR, n_minor);
+    let tol = offset_tolerance(4, R_MAJOR + R_MINOR, 0.9);
+    let from_outside = transmittance_to(
+        &s,
+        Vec3::new(-6.0, 0.0, h),
+        Vec3::X,
+        12.0,
+        &mut Pcg32::new(2, 2),
+        &mut Stats::default(),
+    );
+    let l = length_of(from_outside);
+    assert!((l - 2.0 * (hi - lo)).abs() < tol, "{l} vs {}", 2.0 * (hi - lo));
+
+    // Inside the left tube at x0: the rest of that tube is x0 .. -(R + lo).
+    let x0 = -(R_MAJOR + 0.5 * (lo + hi));
+    // Give the medium some scattering so the single-scattering march sees the light; with
+    // g = 0 and a segment of length `len`, L = len sigma_s T_shadow I / (4 pi d^2).
+    let mut m2 = s.material_of(0).translucent().unwrap().clone();
+    m2.sigma_s = Vec3::splat(0.25);
+    m2.sigma_t = m2.sigma_a + m2.sigma_s;
+    s.materials[0] = crate::medium::Material::Translucent(Box::new(m2.clone()));
+    let seg = super::single_scatter::ViewSegment {
+        object: 0,
+        start: Vec3::new(x0, 0.0, h),
+        dir: Vec3::Z,
+        length: 1e-5,
+    };
+    let ss = crate::with_fields!(&m2.density, &m2.colour, |d, c| super::single_scatter::single_scatter(
+        &s,
+        &m2,
+        d,
+        c,
+        &seg,
+        &mut Pcg32::new(3, 3),
+        &mut Stats::default()
+    ));
+    let dist = 6.0 - x0;
+    let rest = -(R_MAJOR + lo) - x0;
+    let other = hi - lo;
+    let t_shadow = ss.radiance * (4.0 * std::f32::consts::PI * dist * dist) / (seg.length * m2.sigma_s);
+    let sigma_t2 = m2.sigma_t;
+    for c in 0..3 {
+        let want = (-sigma_t2[c] * (rest + other)).exp();
+        let got = t_shadow[c];
+        assert!(
+            (got / want - 1.0).abs() < sigma_t2[c] * tol * 2.0,
+            "channel {c}: {got} vs {want}"
+        );
+    }
+}
+
+/// An opaque mesh between a point and a light blocks it fully; a translucent box of constant
+/// density transmits `exp(-sigma_t chord)` per channel, for an axis-aligned and an oblique
+/// shadow ray (chord from the slab intersection of the box).
+#[test]
+fn opaque_occluder_blocks_and_translucent_one_attenuates() {
+    let mut s = scene(ABSORBER, "");
+    let (lo, hi) = (Vec3::new(-1.0, -0.7, -0.4), Vec3::new(1.0, 0.7, 0.4));
+    s.objects[1].shape = mesh(cuboid(lo + Vec3::new(0.0, 0.0, 3.0), hi + Vec3::new(0.0, 0.0, 3.0)));
+    let mut rng = Pcg32::new(4, 4);
+    let blocked = transmittance_to(&s, Vec3::ZERO, Vec3::Z, 10.0, &mut rng, &mut Stats::default());
+    assert_eq!(blocked, Vec3::ZERO);
+    // Nothing in the way: exactly one.
+    let clear = transmittance_to(&s, Vec3::ZERO, Vec3::NEG_Z, 10.0, &mut rng, &mut Stats::default());
+    assert_eq!(clear, Vec3::ONE);
+
+    s.objects[0].shape = mesh(cuboid(lo, hi));
+    for d in [Vec3::X, Vec3::new(1.0, 0.3, 0.2).normalize()] {
+        let o = -d * 5.0;
+        // Slab chord of the box along the line o + t d.
+        let (t0, t1) = (((lo - o) / d).min((hi - o) / d), ((lo - o) / d).max((hi - o) / d));
+        let chord = t1.min_element() - t0.max_element();
+        let tr = transmittance_to(&s, o, d, 10.0, &mut rng, &mut Stats::default());
+        let tol = offset_tolerance(2, 1.0, d.x);
+        for c in 0..3 {
+            let want = (-SIGMA_T[c] * chord).exp();
+            assert!(
+                (tr[c] / want - 1.0).abs() < SIGMA_T[c] * tol * 1.01,
+                "{d} channel {c}: {} vs {want}",
+                tr[c]
+            );
+        }
+    }
+}
+
+/// A finely tessellated icosphere renders the same single scattering as the analytic
+/// sphere with the same constant-density material. The inscribed icosphere lies within
+/// `delta = 1 - min |centroid|` of the sphere (relative), and every chord and path length
+/// differs by O(delta): the radiance is a smooth function of the boundary position, with a
+/// relative sensitivity of order one for these optical depths (radius about 1.5 mean free
+/// paths), so the relative error must stay below `3 delta` and shrink with each subdivision
+/// (delta falls about 4x per level: 0.018, 0.0045, 0.0011 for levels 2, 3, 4).
+#[test]
+fn icosphere_converges_to_the_analytic_sphere() {
+    let material = "sigma_a = [0.2, 0.4, 0.8]\nsigma_s = [1.5, 1.2, 0.9]\ng = 0.3\neta = 1.0\nroughness = 0.0";
+    let lights = "[[lights]]\ntype = \"point\"\nposition = [3, 2, 4]\nintensity = [20, 20, 20]\n\
+                  [[lights]]\ntype = \"point\"\nposition = [-2, 1, -4]\nintensity = [10, 10, 10]";
+    let mut reference = scene(material, lights);
+    reference.objects[0].shape = Shape::Sphere(crate::geometry::sphere::Sphere {
+        centre: Vec3::ZERO,
+        radius: 1.0,
+    });
+    let rays: Vec<Ray> = [(0.0f32, 0.0f32), (0.31, -0.12), (-0.5, 0.42), (0.1, 0.7)]
+        .iter()
+        .map(|p| Ray::new(Vec3::new(p.0, p.1, 5.0), Vec3::NEG_Z))
+        .collect();
+    let radiance = |s: &Scene, r: &Ray| shade_point(s, r, &mut Pcg32::new(9, 9), &mut Stats::default());
+    let mut last = f32::INFINITY;
+    for level in [2u32, 3, 4] {
+        let data = icosphere(1.0, level);
+        let delta = data
+            .triangles
+            .iter()
+            .map(|t| 1.0 - (t.map(|i| data.positions[i as usize]).iter().sum::<Vec3>() / 3.0).length())
+            .fold(0.0f32, f32::max);
+        let mut s = reference.clone();
+        s.objects[0].shape = mesh(data);
+        let mut worst = 0.0f32;
+        for r in &rays {
+            let (a, b) = (radiance(&reference, r), radiance(&s, r));
+            assert!(a.min_element() > 0.0);
+            worst = worst.max(((b - a).abs() / a).max_element());
+        }
+        assert!(worst < 3.0 * delta, "level {level}: {worst} vs delta {delta}");
+        assert!(worst < last, "level {level}: {worst} did not shrink from {last}");
+        last = worst;
+    }
+}
