@@ -182,7 +182,11 @@ mod tests {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("volumes");
         for name in ["bunny.toml", "torus.toml", "leaf.toml", "two_objects.toml"] {
             let loaded = load_scene(&dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e:#}"));
-            let meshes = loaded.scene.objects.iter().filter(|o| matches!(o.shape, Shape::Mesh(_)));
+            let meshes = loaded
+                .scene
+                .objects
+                .iter()
+                .filter(|o| matches!(o.shape, Shape::Mesh(_)));
             for o in meshes {
                 if loaded.scene.materials[o.material].translucent().is_some() {
                     assert!(o.shape.is_closed(), "{name}");
