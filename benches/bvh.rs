@@ -72,8 +72,14 @@ fn bench_bvh(c: &mut Criterion) {
     g.bench_function("any_hit", |b| {
         b.iter(|| rays.iter().filter(|r| mesh.occluded(r, 0.0, f32::INFINITY)).count())
     });
+    // Points spread over the bounding box, where the inside test must cast its rays.
+    let (lo, ext) = (mesh.bounds().min, mesh.bounds().extent());
+    let mut rng = Pcg32::new(2, 2);
+    let points: Vec<Vec3> = (0..rays.len())
+        .map(|_| lo + Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * ext)
+        .collect();
     g.bench_function("inside_test", |b| {
-        b.iter(|| rays.iter().filter(|r| mesh.contains(r.at(2.0))).count())
+        b.iter(|| points.iter().filter(|&&p| mesh.contains(p)).count())
     });
     g.finish();
 }

@@ -1,4 +1,5 @@
-//! Geometry: rays, shapes and their intersection, all in world space, scene units.
+//! Geometry: rays, shapes (spheres, planes, triangle meshes over a BVH) and their intersection,
+//! all in world space, scene units.
 
 pub mod aabb;
 pub mod bvh;

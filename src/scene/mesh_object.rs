@@ -111,6 +111,13 @@ mod tests {
         // A uniform scale is one number.
         let line = "path = \"models/box.obj\"\nscale = 3";
         assert!(parse_scene_in("s.toml", &scene(line, "wax"), dir.path()).is_ok());
+        // A mirroring scale reverses the winding; the mesh is flipped back to outward normals.
+        let line = "path = \"models/box.obj\"\nscale = [-1, 1, 1]";
+        let loaded = parse_scene_in("s.toml", &scene(line, "wax"), dir.path()).unwrap();
+        let shape = &loaded.scene.objects[0].shape;
+        let ray = crate::geometry::Ray::new(Vec3::new(0.0, 0.0, 5.0), Vec3::NEG_Z);
+        assert!(shape.intersect(&ray, 0.0, f32::INFINITY).unwrap().n.z > 0.99);
+        assert!(shape.contains(Vec3::ZERO));
     }
 
     #[test]
