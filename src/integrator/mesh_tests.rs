@@ -66,6 +66,12 @@ fn polygon_span(h: f32, r: f32, m: u32) -> (f32, f32) {
     (lo as f32, hi as f32)
 }
 
+/// The smallest cosine between a ray at height `h` along x and the facet normals it crosses:
+/// the circle's incidence angle `asin(h / r)` plus the facets' tilt of up to `pi / n_minor`.
+fn min_cos(h: f32, n_minor: u32) -> f32 {
+    ((h / R_MINOR).asin() + std::f32::consts::PI / n_minor as f32).cos()
+}
+
 /// Measured inside length from a transmittance and the extinction of the red channel.
 fn length_of(t: Vec3) -> f32 {
     -t.x.ln() / SIGMA_T.x
@@ -94,8 +100,8 @@ fn view_ray_through_torus_marches_both_segments() {
         let t = out.other;
         let (lo, hi) = polygon_span(h, R_MINOR, n_minor);
         let expected = 2.0 * (hi - lo);
-        let cos = ((R_MINOR * R_MINOR - h * h).sqrt() / R_MINOR) * (std::f32::consts::PI / n_minor as f32).cos();
-        let tol = offset_tolerance(4, R_MAJOR + R_MINOR, cos * 0.9);
+        let cos = min_cos(h, n_minor);
+        let tol = offset_tolerance(4, R_MAJOR + R_MINOR, cos);
         let l = length_of(t);
         assert!((l - expected).abs() < tol, "{n_minor}: {l} vs {expected} +- {tol}");
         for c in 0..3 {
@@ -123,7 +129,7 @@ fn shadow_rays_cross_several_torus_segments() {
     s.objects[0].shape = mesh(torus(R_MAJOR, R_MINOR, 64, n_minor));
     let h = 0.1;
     let (lo, hi) = polygon_span(h, R_MINOR, n_minor);
-    let tol = offset_tolerance(4, R_MAJOR + R_MINOR, 0.9);
+    let tol = offset_tolerance(4, R_MAJOR + R_MINOR, min_cos(h, n_minor));
     let from_outside = transmittance_to(
         &s,
         Vec3::new(-6.0, 0.0, h),
