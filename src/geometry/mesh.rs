@@ -540,4 +540,30 @@ mod tests {
             }
         }
     }
+
+    /// Shading normals interpolate the file's corner normals: on an icosphere whose corner
+    /// normals are the sphere's, the shading normal at a hit is closer to the true sphere
+    /// normal than the facet's geometric normal, and on the same side.
+    #[test]
+    fn shading_normals_interpolate_corner_normals() {
+        let mut data = icosphere(1.0, 1);
+        data.normals = Some(
+            data.triangles
+                .iter()
+                .map(|t| t.map(|i| data.positions[i as usize].normalize()))
+                .collect(),
+        );
+        let m = build(data);
+        let mut rng = Pcg32::new(5, 1);
+        for _ in 0..200 {
+            let d = random_dir(&mut rng);
+            let h = m
+                .intersect_detailed(&Ray::new(-d * 3.0, d), 0.0, f32::INFINITY)
+                .unwrap();
+            let truth = (-d * 3.0 + d * h.t).normalize();
+            assert!(h.ns.dot(h.n) > 0.0);
+            assert!(h.ns.dot(truth) >= h.n.dot(truth) - 1e-6, "{h:?}");
+            assert_eq!(m.intersect(&Ray::new(-d * 3.0, d), 0.0, f32::INFINITY).unwrap().t, h.t);
+        }
+    }
 }

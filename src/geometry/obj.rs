@@ -185,4 +185,23 @@ mod tests {
         let edge = out.positions[1] - out.positions[0];
         assert!(m.dot(edge).abs() < 1e-6 && (m.length() - 1.0).abs() < 1e-6);
     }
+
+    #[test]
+    fn reads_groups_welds_them_and_keeps_normals() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("quad.obj");
+        // Two groups, each one triangle of a quad, repeating the shared vertices.
+        let text = "vn 0 0 1\ng a\nv 0 0 0\nv 1 0 0\nv 1 1 0\nf 1//1 2//1 3//1\n\
+                    g b\nv 0 0 0\nv 1 1 0\nv 0 1 0\nf 4//1 5//1 6//1\n";
+        std::fs::write(&path, text).unwrap();
+        let data = load_obj(&path).unwrap();
+        assert_eq!(data.triangles.len(), 2);
+        assert_eq!(data.positions.len(), 4, "shared vertices are welded");
+        assert_eq!(data.normals.unwrap()[1], [Vec3::Z; 3]);
+        // Polygons are triangulated.
+        std::fs::write(&path, "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n").unwrap();
+        let data = load_obj(&path).unwrap();
+        assert_eq!(data.triangles.len(), 2);
+        assert!(data.normals.is_none());
+    }
 }
