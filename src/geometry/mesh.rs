@@ -19,12 +19,11 @@
 //! crossings (the winding number along each ray); a ray through an edge or vertex may count
 //! one crossing twice, so the majority of the three votes decides.
 
-use std::collections::HashMap;
-
 use glam::Vec3;
 
 use super::aabb::Aabb;
 use super::bvh::Bvh;
+use super::mesh_topology::{signed_volume, topology_problem};
 use super::ray::Ray;
 use super::shape::SurfaceHit;
 use super::triangle::RayTri;
@@ -208,6 +207,12 @@ impl Mesh {
         self.origin
     }
 
+    /// Outward geometric unit normal of triangle `i`.
+    #[inline]
+    pub fn geometric_normal(&self, i: usize) -> Vec3 {
+        self.geometric[i]
+    }
+
     /// The closest hit with `t_min < t < t_max`, with shading normal and triangle.
     pub fn intersect_detailed(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<MeshHit> {
         let rt = RayTri::new(ray.o, ray.d);
@@ -285,48 +290,6 @@ impl Mesh {
         let votes = INSIDE_DIRS.iter().filter(|&&d| self.winding_along(p, d) > 0).count();
         votes >= 2
     }
-}
-
-/// `None` when every undirected edge is used exactly once in each direction; otherwise a
-/// description of the first offending edge (1-based vertex numbers, as in OBJ files).
-fn topology_problem(tris: &[[u32; 3]]) -> Option<String> {
-    let mut directed: HashMap<(u32, u32), u32> = HashMap::with_capacity(tris.len() * 3);
-    for t in tris {
-        for k in 0..3 {
-            *directed.entry((t[k], t[(k + 1) % 3])).or_default() += 1;
-        }
-    }
-    let mut edges: Vec<(&(u32, u32), &u32)> = directed.iter().collect();
-    edges.sort_unstable();
-    for (&(a, b), &n) in edges {
-        let back = directed.get(&(b, a)).copied().unwrap_or(0);
-        let shared = n + back;
-        if shared != 2 {
-            return Some(format!(
-                "edge between vertices {} and {} is shared by {shared} triangle(s), not 2 (the mesh is not closed)",
-                a as u64 + 1,
-                b as u64 + 1
-            ));
-        }
-        if n != 1 {
-            return Some(format!(
-                "edge between vertices {} and {} is used twice in the same direction (inconsistent triangle orientation)",
-                a as u64 + 1,
-                b as u64 + 1
-            ));
-        }
-    }
-    None
-}
-
-/// Signed volume by the divergence theorem: positive for outward winding.
-fn signed_volume(p: &[Vec3], tris: &[[u32; 3]]) -> f64 {
-    tris.iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|i| p[i as usize].as_dvec3());
-            a.dot(b.cross(c)) / 6.0
-        })
-        .sum()
 }
 
 #[cfg(test)]

@@ -4,11 +4,13 @@
 pub mod aabb;
 pub mod bvh;
 pub mod mesh;
+mod mesh_topology;
 pub mod obj;
 pub mod plane;
 pub mod ray;
 pub mod shape;
 pub mod sphere;
+pub mod surface_points;
 pub mod tessellate;
 pub mod triangle;
 
