@@ -178,4 +178,23 @@ mod tests {
             .is_none());
         assert!(!bvh.any(Vec3::ZERO, Vec3::X, f32::INFINITY, |_, _| Some(1.0)));
     }
+
+    /// Builds are deterministic (no thread pool, no hashing), so renders do not depend on
+    /// when or where the scene was loaded: two builds answer every query identically.
+    #[test]
+    fn builds_are_deterministic() {
+        let mut rng = Pcg32::new(21, 2);
+        let tris = random_soup(&mut rng, 500);
+        let (a, b) = (Bvh::build(&boxes(&tris)), Bvh::build(&boxes(&tris)));
+        for _ in 0..500 {
+            let o = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 8.0 - 4.0;
+            let d = (Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5).normalize();
+            let rt = RayTri::new(o, d);
+            let test = |i: usize, tm: f32| rt.intersect(tris[i][0], tris[i][1], tris[i][2], tm).map(|h| h.t);
+            assert_eq!(
+                a.closest(o, d, f32::INFINITY, test),
+                b.closest(o, d, f32::INFINITY, test)
+            );
+        }
+    }
 }
