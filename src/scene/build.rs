@@ -407,7 +407,7 @@ fn build_colour(p: &KeyPath, c: &ColourDesc) -> BuildResult<ColourField> {
     })
 }
 
-pub(super) fn material_index(p: &KeyPath, name: &str, names: &[String]) -> BuildResult<usize> {
+fn material_index(p: &KeyPath, name: &str, names: &[String]) -> BuildResult<usize> {
     names.iter().position(|n| n == name).ok_or_else(|| {
         let known = if names.is_empty() {
             "none are defined".to_string()
