@@ -201,4 +201,28 @@ mod tests {
             }
         }
     }
+
+    /// Randomly corrupted OBJ files (bytes replaced by OBJ punctuation, digits and garbage,
+    /// lines cut) load or fail with an error, never panic.
+    #[test]
+    fn corrupted_files_never_panic() {
+        let dir = tempfile::tempdir().unwrap();
+        let base = to_obj(&cuboid(Vec3::ZERO, Vec3::ONE), "box").into_bytes();
+        let alphabet = b"0123456789 -+.eE/\nfvn#\x00\xff";
+        let mut rng = crate::sampling::Pcg32::new(77, 1);
+        for k in 0..300 {
+            let mut bytes = base.clone();
+            for _ in 0..1 + k % 8 {
+                let i = rng.next_u32() as usize % bytes.len();
+                bytes[i] = alphabet[rng.next_u32() as usize % alphabet.len()];
+            }
+            if k % 5 == 0 {
+                bytes.truncate(rng.next_u32() as usize % bytes.len());
+            }
+            std::fs::write(dir.path().join("fuzz.obj"), &bytes).unwrap();
+            for material in ["wax", "white"] {
+                let _ = parse_scene_in("s.toml", &scene("path = \"fuzz.obj\"", material), dir.path());
+            }
+        }
+    }
 }
