@@ -19,6 +19,7 @@
 //! - Fields are evaluated in object space (world minus object origin).
 //! - Randomness is explicit: sample values are arguments, drawn from a per-pixel generator.
 
+pub mod cache;
 pub mod camera;
 pub mod cli;
 pub mod field;

@@ -1,5 +1,8 @@
 //! Command-line interface: one file per subcommand, each an `Args` struct and a `run`.
 
+pub mod bake;
+pub mod cache_args;
+pub mod compare;
 pub mod info;
 pub mod render;
 
@@ -25,6 +28,10 @@ pub enum Command {
     Render(render::RenderArgs),
     /// Print a validated scene with every default filled in, and the estimated work.
     Info(info::InfoArgs),
+    /// Bake every procedural density and colour field of a scene into cache grids.
+    Bake(bake::BakeArgs),
+    /// Compare two EXR images: RMSE, relative errors, PSNR, optional error heatmap.
+    Compare(compare::CompareArgs),
 }
 
 /// Runs a parsed command line.
@@ -32,6 +39,8 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Render(a) => render::run(a),
         Command::Info(a) => info::run(a),
+        Command::Bake(a) => bake::run(a),
+        Command::Compare(a) => compare::run(a),
     }
 }
 

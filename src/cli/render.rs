@@ -6,7 +6,10 @@ use anyhow::Context;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
+use super::cache_args::{apply_overrides, CacheOverrides};
 use super::{load, thousands};
+use crate::cache::{apply, default_dir, ApplyOptions, CacheMode};
+use crate::scene::build::scene_dir;
 use crate::image::exr_io::write_exr;
 use crate::image::png_out::write_png;
 use crate::render::render;
@@ -38,9 +41,16 @@ pub struct RenderArgs {
     /// Override the scene's PNG exposure, stops.
     #[arg(long, allow_hyphen_values = true)]
     pub exposure: Option<f32>,
-    /// Override the scene's resolution, e.g. 320x240.
+    /// Override the scene's image size, e.g. 320x240.
     #[arg(long, value_parser = parse_resolution)]
-    pub resolution: Option<(u32, u32)>,
+    pub size: Option<(u32, u32)>,
+    /// Density and colour caches: `auto` (use matching caches in $TRANSLUCENT_CACHE_DIR or
+    /// ./translucent-cache, baking missing ones), `off` (evaluate noise procedurally) or a folder.
+    #[arg(long, default_value = "auto")]
+    pub cache: String,
+    /// Cache grid overrides.
+    #[command(flatten)]
+    pub cache_overrides: CacheOverrides,
     /// No progress bar.
     #[arg(short, long)]
     pub quiet: bool,
@@ -73,7 +83,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         anyhow::ensure!(e.is_finite(), "--exposure must be finite");
         scene.settings.exposure = e;
     }
-    if let Some((w, h)) = args.resolution {
+    if let Some((w, h)) = args.size {
         let c = &loaded.desc.camera;
         scene.camera = crate::camera::Camera::new(c.position.into(), c.look_at.into(), c.up.into(), c.fov, w, h);
     }
@@ -82,6 +92,31 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         .num_threads(threads)
         .build()
         .context("cannot start worker threads")?;
+    let o = &args.cache_overrides;
+    apply_overrides(&mut scene, o.cache_voxel_size, o.cache_resolution, o.cache_half)?;
+    let mode = match args.cache.as_str() {
+        "off" => CacheMode::Off,
+        "auto" => CacheMode::Dir(default_dir()),
+        dir => CacheMode::Dir(PathBuf::from(dir)),
+    };
+    let base = args.scene.as_deref().map(|p| scene_dir(&p.display().to_string())).unwrap_or_else(|| PathBuf::from("."));
+    let opts = ApplyOptions { mode, force: false, base, progress: None };
+    let reports = pool.install(|| apply(&mut scene, &loaded.desc, &opts))?;
+    for r in &reports {
+        match (&r.baked, &r.rebake_reason) {
+            (Some(s), reason) => eprintln!(
+                "{}: baked {} of {} into {} ({:.2} s){}",
+                if reason.is_some() { "re-baked" } else { "cache" },
+                r.role.name(),
+                r.material,
+                r.path.display(),
+                s.seconds,
+                reason.as_ref().map(|w| format!(": previous file unusable: {w}")).unwrap_or_default()
+            ),
+            (None, _) => eprintln!("cache: {} of {} from {}", r.role.name(), r.material, r.path.display()),
+        }
+    }
+
 
     let bar = if args.quiet {
         ProgressBar::hidden()

@@ -16,10 +16,15 @@
 pub mod colour;
 pub mod constant;
 pub mod fbm;
+pub mod grid;
+
+use std::sync::Arc;
 
 use glam::Vec3;
+use half::f16;
 
 use crate::spectrum::Rgb;
+use grid::{SparseGrid, Voxel};
 
 pub use colour::BlendColour;
 pub use constant::{ConstantColour, ConstantDensity};
@@ -59,6 +64,10 @@ pub enum DensityField {
     Constant(ConstantDensity),
     /// Remapped fractional Brownian motion, evaluated procedurally.
     Fbm(FbmDensity),
+    /// A baked cache or imported grid, f32 voxels.
+    Grid(Arc<SparseGrid<f32>>),
+    /// A baked cache or imported grid, f16 voxels.
+    GridHalf(Arc<SparseGrid<f16>>),
 }
 
 /// The colour fields a material can hold.
@@ -68,15 +77,16 @@ pub enum ColourField {
     Constant(ConstantColour),
     /// Blend between two colours driven by fbm noise.
     Blend(BlendColour),
+    /// A baked cache, f32 voxels.
+    Grid(Arc<SparseGrid<[f32; 3]>>),
+    /// A baked cache, f16 voxels.
+    GridHalf(Arc<SparseGrid<[f16; 3]>>),
 }
 
 impl DensityField {
     /// Evaluates through the enum; for tests and tools, not for inner loops.
     pub fn eval(&self, p: Vec3) -> f32 {
-        match self {
-            DensityField::Constant(f) => f.eval(p),
-            DensityField::Fbm(f) => f.eval(p),
-        }
+        crate::with_density!(self, |d| d.eval(p))
     }
 
     /// An upper bound of the density over all space (used for majorants and early exits).
@@ -84,6 +94,8 @@ impl DensityField {
         match self {
             DensityField::Constant(f) => f.value,
             DensityField::Fbm(f) => f.max_value(),
+            DensityField::Grid(g) => g.max_channel(0),
+            DensityField::GridHalf(g) => g.max_channel(0),
         }
     }
 }
@@ -91,29 +103,44 @@ impl DensityField {
 impl ColourField {
     /// Evaluates through the enum; for tests and tools, not for inner loops.
     pub fn eval(&self, p: Vec3) -> Rgb {
-        match self {
-            ColourField::Constant(f) => f.eval(p),
-            ColourField::Blend(f) => f.eval(p),
-        }
+        crate::with_colour!(self, |c| c.eval(p))
     }
 }
 
-/// Runs `$body` with `$d` bound to the concrete density field and `$c` to the concrete colour
-/// field of a material: the single place where the field enums are dispatched.
-#[macro_export]
-macro_rules! with_fields {
-    ($density:expr, $colour:expr, |$d:ident, $c:ident| $body:expr) => {{
-        use $crate::field::{ColourField as __C, DensityField as __D};
-        match ($density, $colour) {
-            (__D::Constant($d), __C::Constant($c)) => $body,
-            (__D::Constant($d), __C::Blend($c)) => $body,
-            (__D::Fbm($d), __C::Constant($c)) => $body,
-            (__D::Fbm($d), __C::Blend($c)) => $body,
-        }
-    }};
+impl<S: Voxel<Value = f32>> ScalarField for SparseGrid<S> {
+    const KIND: EvalKind = EvalKind::Cache;
+    #[inline]
+    fn eval(&self, p: Vec3) -> f32 {
+        self.sample(p)
+    }
 }
 
-/// Runs `$body` with `$d` bound to the concrete density field.
+impl<S: Voxel<Value = Vec3>> VectorField for SparseGrid<S> {
+    const KIND: EvalKind = EvalKind::Cache;
+    #[inline]
+    fn eval(&self, p: Vec3) -> Rgb {
+        self.sample(p)
+    }
+}
+
+impl<T: ScalarField + Send> ScalarField for Arc<T> {
+    const KIND: EvalKind = T::KIND;
+    #[inline]
+    fn eval(&self, p: Vec3) -> f32 {
+        (**self).eval(p)
+    }
+}
+
+impl<T: VectorField + Send> VectorField for Arc<T> {
+    const KIND: EvalKind = T::KIND;
+    #[inline]
+    fn eval(&self, p: Vec3) -> Rgb {
+        (**self).eval(p)
+    }
+}
+
+/// Runs `$body` with `$d` bound to the concrete density field: the single place where the
+/// density enum is dispatched (once per ray).
 #[macro_export]
 macro_rules! with_density {
     ($density:expr, |$d:ident| $body:expr) => {{
@@ -121,6 +148,32 @@ macro_rules! with_density {
         match $density {
             __D::Constant($d) => $body,
             __D::Fbm($d) => $body,
+            __D::Grid($d) => $body,
+            __D::GridHalf($d) => $body,
         }
+    }};
+}
+
+/// Runs `$body` with `$c` bound to the concrete colour field.
+#[macro_export]
+macro_rules! with_colour {
+    ($colour:expr, |$c:ident| $body:expr) => {{
+        use $crate::field::ColourField as __C;
+        match $colour {
+            __C::Constant($c) => $body,
+            __C::Blend($c) => $body,
+            __C::Grid($c) => $body,
+            __C::GridHalf($c) => $body,
+        }
+    }};
+}
+
+/// Runs `$body` with `$d` and `$c` bound to a material's concrete density and colour fields:
+/// one monomorphised instance of `$body` per combination.
+#[macro_export]
+macro_rules! with_fields {
+    ($density:expr, $colour:expr, |$d:ident, $c:ident| $body:expr) => {{
+        let __colour = $colour;
+        $crate::with_density!($density, |$d| $crate::with_colour!(__colour, |$c| $body))
     }};
 }

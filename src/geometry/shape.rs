@@ -65,6 +65,31 @@ impl Shape {
         }
     }
 
+    /// Conservative overlap test of the solid shape with a world-space box: false only when
+    /// no point of the shape lies in the box (used to allocate cache bricks).
+    pub fn overlaps_box(&self, b: &Aabb) -> bool {
+        match self {
+            Shape::Sphere(s) => {
+                let closest = s.centre.clamp(b.min, b.max);
+                (closest - s.centre).length_squared() <= s.radius * s.radius
+            }
+            Shape::Plane(_) => true,
+        }
+    }
+
+    /// Bounds in the shape's object space (world minus [`Self::object_origin`]).
+    pub fn object_bounds(&self) -> Option<Aabb> {
+        self.bounds().map(|b| b.translated(-self.object_origin()))
+    }
+
+    /// The object-space description of the shape that decides which cache bricks exist.
+    pub fn key_params(&self) -> Vec<(&'static str, String)> {
+        match self {
+            Shape::Sphere(s) => vec![("object.shape", "sphere".into()), ("object.radius", format!("{:?}", s.radius))],
+            Shape::Plane(_) => vec![("object.shape", "plane".into())],
+        }
+    }
+
     /// The origin of the shape's object space, where its density and colour fields live.
     pub fn object_origin(&self) -> Vec3 {
         match self {

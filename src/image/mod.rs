@@ -2,6 +2,7 @@
 
 pub mod exr_io;
 pub mod film;
+pub mod metrics;
 pub mod png_out;
 
 pub use film::Film;

@@ -13,7 +13,7 @@ use super::desc::{
     ColourDesc, DensityDesc, LightDesc, MaterialDesc, ObjectDesc, RenderDesc, SceneDesc, TranslucentDesc,
 };
 use super::error::{at_path, from_toml, KeyPath, SceneError};
-use super::{Object, RenderSettings, Scene, StepRule};
+use super::{CacheGrid, CacheSpec, Object, RenderSettings, Scene, StepRule};
 use crate::camera::Camera;
 use crate::field::{BlendColour, ColourField, ConstantColour, ConstantDensity, DensityField, FbmDensity};
 use crate::geometry::plane::Plane;
@@ -46,8 +46,17 @@ pub fn load_scene(path: &Path) -> anyhow::Result<LoadedScene> {
 /// Parses and builds a scene from TOML source; `file` names it in errors.
 pub fn parse_scene(file: &str, src: &str) -> Result<LoadedScene, SceneError> {
     let desc: SceneDesc = toml::from_str(src).map_err(|e| from_toml(file, src, &e))?;
-    let scene = build(&desc).map_err(|(path, msg)| at_path(file, src, &path, msg))?;
+    let base = scene_dir(file);
+    let scene = build(&desc, &base).map_err(|(path, msg)| at_path(file, src, &path, msg))?;
     Ok(LoadedScene { desc, scene })
+}
+
+/// The folder that relative paths in scene `file` resolve against.
+pub fn scene_dir(file: &str) -> std::path::PathBuf {
+    match Path::new(file).parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => std::path::PathBuf::from("."),
+    }
 }
 
 type BuildResult<T> = Result<T, (KeyPath, String)>;
@@ -110,7 +119,7 @@ fn in_range(path: &KeyPath, v: f32, lo: f32, hi: f32, what: &str) -> BuildResult
 }
 
 /// Validates `desc` and builds the scene. Errors carry the key path of the offending value.
-pub fn build(desc: &SceneDesc) -> BuildResult<Scene> {
+pub fn build(desc: &SceneDesc, base: &Path) -> BuildResult<Scene> {
     let camera = build_camera(desc)?;
     let settings = build_settings(&desc.render)?;
     let lights = desc
@@ -122,7 +131,7 @@ pub fn build(desc: &SceneDesc) -> BuildResult<Scene> {
     let mut materials = Vec::new();
     let mut material_names = Vec::new();
     for (name, m) in &desc.materials {
-        materials.push(build_material(&root("materials").key(name), m)?);
+        materials.push(build_material(&root("materials").key(name), m, base)?);
         material_names.push(name.clone());
     }
     let mut objects = Vec::new();
@@ -214,7 +223,9 @@ fn build_settings(r: &RenderDesc) -> BuildResult<RenderSettings> {
     if !(0.0..1.0).contains(&min_t) {
         return fail(p.key("min_transmittance"), format!("must be in [0, 1), got {min_t}"));
     }
+    let cache = cache_spec(&p, r)?;
     Ok(RenderSettings {
+        cache,
         view,
         shadow,
         spp: r.spp,
@@ -225,6 +236,27 @@ fn build_settings(r: &RenderDesc) -> BuildResult<RenderSettings> {
         max_depth: r.max_depth,
         min_transmittance: min_t,
     })
+}
+
+fn cache_spec(p: &KeyPath, r: &RenderDesc) -> BuildResult<CacheSpec> {
+    let grid = match (r.cache_resolution, r.cache_voxel_size) {
+        (Some(_), Some(_)) => {
+            return fail(p.key("cache_voxel_size"), "give either cache_resolution or cache_voxel_size, not both")
+        }
+        (Some(n), None) if !(2..=4096).contains(&n) => {
+            return fail(p.key("cache_resolution"), format!("must be in [2, 4096], got {n}"))
+        }
+        (Some(n), None) => CacheGrid::Resolution(n),
+        (None, Some(h)) => {
+            let h = finite(&p.key("cache_voxel_size"), h)?;
+            if h <= 0.0 {
+                return fail(p.key("cache_voxel_size"), format!("must be > 0, got {h}"));
+            }
+            CacheGrid::VoxelSize(h)
+        }
+        (None, None) => CacheGrid::Resolution(crate::cache::DEFAULT_RESOLUTION),
+    };
+    Ok(CacheSpec { grid, half: r.cache_half })
 }
 
 fn build_light(p: &KeyPath, l: &LightDesc) -> BuildResult<Light> {
@@ -243,12 +275,12 @@ fn build_light(p: &KeyPath, l: &LightDesc) -> BuildResult<Light> {
     })
 }
 
-fn build_material(p: &KeyPath, m: &MaterialDesc) -> BuildResult<Material> {
+fn build_material(p: &KeyPath, m: &MaterialDesc, base: &Path) -> BuildResult<Material> {
     Ok(match m {
         MaterialDesc::Diffuse { albedo } => Material::Diffuse {
             albedo: unit3(&p.key("albedo"), *albedo)?,
         },
-        MaterialDesc::Translucent(t) => Material::Translucent(Box::new(build_translucent(p, t)?)),
+        MaterialDesc::Translucent(t) => Material::Translucent(Box::new(build_translucent(p, t, base)?)),
     })
 }
 
@@ -279,7 +311,7 @@ fn coefficients(p: &KeyPath, t: &TranslucentDesc) -> BuildResult<(Rgb, Rgb)> {
     }
 }
 
-fn build_translucent(p: &KeyPath, t: &TranslucentDesc) -> BuildResult<Translucent> {
+fn build_translucent(p: &KeyPath, t: &TranslucentDesc, base: &Path) -> BuildResult<Translucent> {
     let (sigma_a, sigma_s) = coefficients(p, t)?;
     let g = finite(&p.key("g"), t.g)?;
     if g.abs() >= 1.0 {
@@ -299,8 +331,8 @@ fn build_translucent(p: &KeyPath, t: &TranslucentDesc) -> BuildResult<Translucen
         g,
         eta,
         roughness: in_range(&p.key("roughness"), t.roughness, 0.0, 1.0, "in [0, 1]")?,
-        density: build_density(&p.key("density"), &t.density)?,
-        colour: build_colour(&p.key("colour"), &t.colour)?,
+        density: build_density(&p.key("density"), &t.density, base)?,
+        colour: build_colour(&p.key("colour"), &t.colour, base)?,
     })
 }
 
@@ -318,7 +350,7 @@ fn check_noise(p: &KeyPath, octaves: u32, frequency: f32, lacunarity: f32, persi
     Ok(())
 }
 
-fn build_density(p: &KeyPath, d: &DensityDesc) -> BuildResult<DensityField> {
+fn build_density(p: &KeyPath, d: &DensityDesc, base: &Path) -> BuildResult<DensityField> {
     Ok(match d {
         DensityDesc::Constant { value } => {
             let v = finite(&p.key("value"), *value)?;
@@ -326,6 +358,9 @@ fn build_density(p: &KeyPath, d: &DensityDesc) -> BuildResult<DensityField> {
                 return fail(p.key("value"), format!("must be >= 0, got {v}"));
             }
             DensityField::Constant(ConstantDensity { value: v })
+        }
+        DensityDesc::Grid { path } => {
+            crate::cache::load_density_grid(&base.join(path)).map_err(|e| (p.key("path"), format!("{e:#}")))?
         }
         DensityDesc::Fbm {
             octaves,
@@ -358,11 +393,14 @@ fn build_density(p: &KeyPath, d: &DensityDesc) -> BuildResult<DensityField> {
     })
 }
 
-fn build_colour(p: &KeyPath, c: &ColourDesc) -> BuildResult<ColourField> {
+fn build_colour(p: &KeyPath, c: &ColourDesc, base: &Path) -> BuildResult<ColourField> {
     Ok(match c {
         ColourDesc::Constant { value } => ColourField::Constant(ConstantColour {
             value: unit3(&p.key("value"), *value)?,
         }),
+        ColourDesc::Grid { path } => {
+            crate::cache::load_colour_grid(&base.join(path)).map_err(|e| (p.key("path"), format!("{e:#}")))?
+        }
         ColourDesc::FbmBlend {
             a,
             b,

@@ -101,6 +101,16 @@ pub struct RenderDesc {
     /// this fraction of the remaining contribution).
     #[serde(default = "default_min_transmittance")]
     pub min_transmittance: f32,
+    /// Baked caches: voxels across the largest extent of each object. Exclusive with
+    /// `cache_voxel_size`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cache_resolution: Option<u32>,
+    /// Baked caches: voxel edge length, scene units. Exclusive with `cache_resolution`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cache_voxel_size: Option<f32>,
+    /// Baked caches: store voxels as f16 (half the memory, about 3 decimal digits).
+    #[serde(default)]
+    pub cache_half: bool,
 }
 
 fn default_spp() -> u32 {
@@ -130,6 +140,9 @@ impl Default for RenderDesc {
             background: [0.0; 3],
             max_depth: default_max_depth(),
             min_transmittance: default_min_transmittance(),
+            cache_resolution: None,
+            cache_voxel_size: None,
+            cache_half: false,
         }
     }
 }
@@ -246,6 +259,15 @@ pub enum DensityDesc {
         /// Upper clamp, >= min.
         #[serde(default = "one")]
         max: f32,
+        /// A baked cache file to render from; it must have been baked from exactly these
+        /// parameters (its key is checked). Relative to the scene file's folder.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        cache: Option<String>,
+    },
+    /// A cache file (`translucent bake`) used as the field itself, without a key check.
+    Grid {
+        /// Path of the `.tcache` file, relative to the scene file's folder.
+        path: String,
     },
 }
 
@@ -339,6 +361,14 @@ pub enum ColourDesc {
         /// Multiplies the raw fbm value.
         #[serde(default = "half")]
         scale: f32,
+        /// A baked cache file to render from (key checked), relative to the scene's folder.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        cache: Option<String>,
+    },
+    /// A cache file (`translucent bake`) used as the field itself, without a key check.
+    Grid {
+        /// Path of the `.tcache` file, relative to the scene file's folder.
+        path: String,
     },
 }
 

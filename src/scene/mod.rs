@@ -44,9 +44,29 @@ impl StepRule {
     }
 }
 
+/// How fine a baked cache is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CacheGrid {
+    /// Voxels across the largest extent of the object.
+    Resolution(u32),
+    /// Voxel edge length, scene units.
+    VoxelSize(f32),
+}
+
+/// Baked-cache settings, validated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CacheSpec {
+    /// Grid resolution.
+    pub grid: CacheGrid,
+    /// f16 storage.
+    pub half: bool,
+}
+
 /// Integration settings, validated.
 #[derive(Clone, Debug)]
 pub struct RenderSettings {
+    /// Baked-cache settings.
+    pub cache: CacheSpec,
     /// Steps along refracted view rays.
     pub view: StepRule,
     /// Steps along shadow rays inside media.

@@ -1,0 +1,55 @@
+//! One density lookup: procedural fbm (6 octaves) vs the baked sparse grid (trilinear) vs a
+//! dense 3D array (trilinear, the speed limit of a lookup), over the same random points inside
+//! the default scene's sphere. Run: `cargo bench --bench field_lookup`.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use glam::{UVec3, Vec3};
+use std::hint::black_box;
+
+use translucent::field::grid::bake::{bake, index_range};
+use translucent::field::grid::{DenseGrid, GridTransform};
+use translucent::field::{DensityField, ScalarField};
+use translucent::geometry::Aabb;
+use translucent::sampling::Pcg32;
+use translucent::scene::{parse_scene, DEFAULT_SCENE};
+
+fn points(n: usize) -> Vec<Vec3> {
+    let mut rng = Pcg32::new(7, 0);
+    let mut v = Vec::with_capacity(n);
+    while v.len() < n {
+        let p = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 2.0 - 1.0;
+        if p.length() < 1.0 {
+            v.push(p);
+        }
+    }
+    v
+}
+
+fn sum_over<F: ScalarField>(f: &F, pts: &[Vec3]) -> f32 {
+    pts.iter().map(|p| f.eval(*p)).sum()
+}
+
+fn lookups(c: &mut Criterion) {
+    let scene = parse_scene("default", DEFAULT_SCENE).unwrap().scene;
+    let m = scene.materials[0].translucent().unwrap();
+    let DensityField::Fbm(fbm) = &m.density else { panic!("default scene has an fbm density") };
+    let bounds = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
+    let h = 2.0 / translucent::cache::DEFAULT_RESOLUTION as f32;
+    let ball = |b: &Aabb| Vec3::ZERO.clamp(b.min, b.max).length() <= 1.0;
+    let (sparse, _) = bake::<f32>(&bounds, h, 0.0, |p| fbm.eval(p), ball, None).unwrap();
+    let (lo, dims) = index_range(&bounds, h);
+    let dense = DenseGrid::from_fn(GridTransform::uniform(h), lo, UVec3::from(dims), 0.0, |p| fbm.eval(p));
+    let pts = points(4096);
+
+    let mut g = c.benchmark_group("density_lookup");
+    g.throughput(Throughput::Elements(pts.len() as u64));
+    g.bench_function(BenchmarkId::new("fbm_procedural", "6_octaves"), |b| b.iter(|| sum_over(fbm, black_box(&pts))));
+    g.bench_function(BenchmarkId::new("sparse_grid", "trilinear"), |b| b.iter(|| sum_over(&sparse, black_box(&pts))));
+    g.bench_function(BenchmarkId::new("dense_array", "trilinear"), |b| {
+        b.iter(|| black_box(&pts).iter().map(|p| dense.sample(*p)).sum::<f32>())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, lookups);
+criterion_main!(benches);

@@ -1,0 +1,95 @@
+//! `translucent bake SCENE.toml [-o DIR] [--voxel-size H | --resolution N] [--half]`.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use super::cache_args::apply_overrides;
+use super::{load, thousands};
+use crate::cache::{apply, default_dir, ApplyOptions, CacheMode, FieldReport};
+use crate::scene::build::scene_dir;
+
+/// Arguments of `translucent bake`.
+#[derive(Debug, Args)]
+pub struct BakeArgs {
+    /// Scene file (TOML). Without one, the built-in default scene.
+    pub scene: Option<PathBuf>,
+    /// Output folder (default: $TRANSLUCENT_CACHE_DIR or ./translucent-cache, where
+    /// `render --cache auto` looks).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Voxel edge length, scene units.
+    #[arg(long, conflicts_with = "resolution")]
+    pub voxel_size: Option<f32>,
+    /// Voxels across each object's largest extent.
+    #[arg(long)]
+    pub resolution: Option<u32>,
+    /// Store voxels as f16.
+    #[arg(long)]
+    pub half: bool,
+    /// Worker threads (default: all cores).
+    #[arg(short = 'j', long)]
+    pub threads: Option<usize>,
+    /// No progress bar.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+/// Runs `translucent bake`.
+pub fn run(args: BakeArgs) -> anyhow::Result<()> {
+    let loaded = load(args.scene.as_deref())?;
+    let mut scene = loaded.scene;
+    apply_overrides(&mut scene, args.voxel_size, args.resolution, args.half)?;
+    let dir = args.output.clone().unwrap_or_else(default_dir);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build()?;
+    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr()) };
+    bar.set_style(ProgressStyle::with_template("{spinner} baking [{bar:40}] {percent:>3}% bricks {pos}/{len}").expect("valid template").progress_chars("=> "));
+    let progress = |done: u64, total: u64| {
+        bar.set_length(total);
+        bar.set_position(done);
+    };
+    let base = args.scene.as_deref().map(|p| scene_dir(&p.display().to_string())).unwrap_or_else(|| PathBuf::from("."));
+    let opts = ApplyOptions { mode: CacheMode::Dir(dir.clone()), force: true, base, progress: Some(&progress) };
+    let start = std::time::Instant::now();
+    let reports = pool.install(|| apply(&mut scene, &loaded.desc, &opts))?;
+    bar.finish_and_clear();
+    if reports.is_empty() {
+        println!("nothing to bake: the scene has no procedural density or colour field");
+    }
+    for r in &reports {
+        print_report(r);
+    }
+    println!("baked {} field(s) into {} in {:.2} s", reports.len(), dir.display(), start.elapsed().as_secs_f64());
+    Ok(())
+}
+
+/// Prints what a bake produced.
+pub fn print_report(r: &FieldReport) {
+    let voxels = r.allocated_bricks as u64 * 512;
+    println!("object {} ({}), {}: {}", r.object, r.material, r.role.name(), r.path.display());
+    println!("  grid           {} x {} x {} voxels, {} bricks of 8^3", r.dims[0], r.dims[1], r.dims[2], thousands(r.table_bricks as u64));
+    println!(
+        "  allocated      {} bricks ({} voxels), {} constant tiles, {} background",
+        thousands(r.allocated_bricks as u64),
+        thousands(voxels),
+        thousands(r.tile_bricks as u64),
+        thousands((r.table_bricks - r.allocated_bricks - r.tile_bricks) as u64)
+    );
+    println!(
+        "  bytes          {} on disk, {} in memory ({} payload, sparse overhead {:.2} %)",
+        thousands(r.file_bytes),
+        thousands(r.memory_bytes as u64),
+        thousands(r.payload_bytes as u64),
+        if r.payload_bytes > 0 { (r.memory_bytes as f64 / r.payload_bytes as f64 - 1.0) * 100.0 } else { 0.0 }
+    );
+    match &r.baked {
+        Some(s) => println!(
+            "  bake           {:.3} s, {} evaluations ({:.1} M voxels/s)",
+            s.seconds,
+            thousands(s.evaluations),
+            s.evaluations as f64 / s.seconds.max(1e-9) / 1e6
+        ),
+        None => println!("  loaded from disk"),
+    }
+}

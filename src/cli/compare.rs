@@ -1,0 +1,56 @@
+//! `translucent compare A.exr B.exr [--heatmap OUT.png]`: error metrics of A against B.
+
+use std::path::PathBuf;
+
+use anyhow::{ensure, Context};
+use clap::Args;
+
+use crate::image::exr_io::read_exr;
+use crate::image::metrics::{compare, heatmap};
+use crate::image::png_out::write_png;
+
+/// Arguments of `translucent compare`.
+#[derive(Debug, Args)]
+pub struct CompareArgs {
+    /// The image under test.
+    pub a: PathBuf,
+    /// The reference image.
+    pub b: PathBuf,
+    /// Write a false-colour picture of the difference.
+    #[arg(long)]
+    pub heatmap: Option<PathBuf>,
+    /// Compare this layer (e.g. `single`) instead of the combined image.
+    #[arg(long, default_value = "")]
+    pub layer: String,
+}
+
+/// Runs `translucent compare`.
+pub fn run(args: CompareArgs) -> anyhow::Result<()> {
+    let a = read_exr(&args.a)?;
+    let b = read_exr(&args.b)?;
+    ensure!(
+        (a.width, a.height) == (b.width, b.height),
+        "{} is {}x{} but {} is {}x{}",
+        args.a.display(),
+        a.width,
+        a.height,
+        args.b.display(),
+        b.width,
+        b.height
+    );
+    let la = a.layer(&args.layer).with_context(|| format!("{} has no layer {:?}", args.a.display(), args.layer))?;
+    let lb = b.layer(&args.layer).with_context(|| format!("{} has no layer {:?}", args.b.display(), args.layer))?;
+    let e = compare(la, lb);
+    println!("rmse           {:.6e}", e.rmse);
+    println!("relative rmse  {:.4} %", e.relative_rmse * 100.0);
+    println!("relmse         {:.6e}", e.rel_mse);
+    println!("max abs error  {:.6e}", e.max_abs);
+    println!("max rel error  {:.4} %", e.max_rel * 100.0);
+    println!("psnr           {:.2} dB", e.psnr);
+    if let Some(path) = &args.heatmap {
+        let (map, max) = heatmap(la, lb);
+        write_png(path, a.width, a.height, &map, 0.0)?;
+        println!("heatmap        {} (white = {:.3e} luminance difference)", path.display(), max);
+    }
+    Ok(())
+}

@@ -1,0 +1,201 @@
+//! The sparse brick grid and its trilinear sampler (see the module docs of `field::grid` for
+//! the layout and why). Index space; [`SparseGrid::sample`] takes object-space points.
+
+use glam::{IVec3, UVec3, Vec3};
+
+use super::transform::GridTransform;
+use super::voxel::{Lerp, Voxel};
+use super::{BRICK, BRICK_VOXELS};
+
+/// Flag bit of a brick-table entry that names a tile instead of an allocated brick.
+pub const TILE_FLAG: u32 = 1 << 31;
+
+/// A sparse grid of `S` voxels.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SparseGrid<S: Voxel> {
+    /// Index space to object space.
+    pub transform: GridTransform,
+    /// Index of the first voxel of brick (0, 0, 0).
+    pub index_min: IVec3,
+    /// Bricks per axis.
+    pub bricks: UVec3,
+    /// One entry per brick, x fastest: an allocated brick's number, or `TILE_FLAG | tile`.
+    pub table: Vec<u32>,
+    /// Tile values; `tiles[0]` is the background (the value outside the grid).
+    pub tiles: Vec<S>,
+    /// Allocated bricks' voxels, 512 per brick, x fastest within a brick.
+    pub data: Vec<S>,
+    /// Per allocated brick: `CHANNELS` minima then `CHANNELS` maxima.
+    pub ranges: Vec<f32>,
+    /// Derived from `transform`: `1 / voxel_size`, so a lookup multiplies instead of divides.
+    inv_voxel: Vec3,
+    /// Derived: object-space position of voxel `index_min`.
+    first: Vec3,
+}
+
+/// Index of voxel `(x, y, z)` inside a brick.
+#[inline]
+pub fn local_index(l: IVec3) -> usize {
+    ((l.z * BRICK + l.y) * BRICK + l.x) as usize
+}
+
+impl<S: Voxel> SparseGrid<S> {
+    /// A grid from its parts (unchecked: call [`Self::validate`] on untrusted parts).
+    pub fn new(
+        transform: GridTransform,
+        index_min: IVec3,
+        bricks: UVec3,
+        table: Vec<u32>,
+        tiles: Vec<S>,
+        data: Vec<S>,
+        ranges: Vec<f32>,
+    ) -> Self {
+        let inv_voxel = Vec3::ONE / Vec3::from_array(transform.voxel_size);
+        let first = transform.world_from_index(index_min.as_vec3());
+        SparseGrid { transform, index_min, bricks, table, tiles, data, ranges, inv_voxel, first }
+    }
+
+    /// The background value.
+    #[inline]
+    pub fn background(&self) -> S::Value {
+        self.tiles[0].load()
+    }
+
+    /// Number of allocated bricks.
+    pub fn allocated_bricks(&self) -> usize {
+        self.data.len() / BRICK_VOXELS
+    }
+
+    /// Number of tiles that are not the background.
+    pub fn tile_bricks(&self) -> usize {
+        self.table.iter().filter(|&&e| e & TILE_FLAG != 0 && e != TILE_FLAG).count()
+    }
+
+    /// Voxel counts per axis covered by the brick table.
+    pub fn voxel_dims(&self) -> UVec3 {
+        self.bricks * BRICK as u32
+    }
+
+    /// Bytes held in memory by the grid's arrays.
+    pub fn memory_bytes(&self) -> usize {
+        self.table.len() * 4
+            + (self.tiles.len() + self.data.len()) * std::mem::size_of::<S>()
+            + self.ranges.len() * 4
+    }
+
+    /// Bytes of the allocated voxel payload alone.
+    pub fn payload_bytes(&self) -> usize {
+        self.data.len() * std::mem::size_of::<S>()
+    }
+
+    #[inline]
+    fn entry(&self, b: IVec3) -> u32 {
+        let n = self.bricks.as_ivec3();
+        self.table[((b.z * n.y + b.y) * n.x + b.x) as usize]
+    }
+
+    /// The stored value of voxel `ijk` (background outside the grid).
+    #[inline]
+    pub fn value_at(&self, ijk: IVec3) -> S::Value {
+        let r = ijk - self.index_min;
+        let dims = self.voxel_dims().as_ivec3();
+        if r.cmplt(IVec3::ZERO).any() || r.cmpge(dims).any() {
+            return self.background();
+        }
+        let e = self.entry(r >> 3);
+        if e & TILE_FLAG != 0 {
+            self.tiles[(e & !TILE_FLAG) as usize].load()
+        } else {
+            self.data[e as usize * BRICK_VOXELS + local_index(r & 7)].load()
+        }
+    }
+
+    /// Trilinear interpolation at fractional coordinates `r` relative to voxel `index_min`.
+    #[inline]
+    fn sample_relative(&self, r: Vec3) -> S::Value {
+        let f = r.floor();
+        let t = r - f;
+        let ri = f.as_ivec3();
+        let local = ri & 7;
+        let dims = self.voxel_dims();
+        // Fast path: all 8 corners inside one brick of the grid. The unsigned compare also
+        // rejects negative coordinates; dims are whole bricks, so local < 7 keeps r + 1 inside.
+        if ri.as_uvec3().cmplt(dims).all() && local.cmplt(IVec3::splat(7)).all() {
+            let b: IVec3 = ri >> 3;
+            let n = self.bricks.as_ivec3();
+            let e: u32 = self.table[((b.z * n.y + b.y) * n.x + b.x) as usize];
+            if e & TILE_FLAG != 0 {
+                return self.tiles[(e & !TILE_FLAG) as usize].load();
+            }
+            let base = e as usize * BRICK_VOXELS + local_index(local);
+            let d = &self.data[base..base + 74];
+            return trilinear([d[0], d[1], d[8], d[9], d[64], d[65], d[72], d[73]].map(Voxel::load), t);
+        }
+        let i = ri + self.index_min;
+        let c = |dx, dy, dz| self.value_at(i + IVec3::new(dx, dy, dz));
+        trilinear([c(0, 0, 0), c(1, 0, 0), c(0, 1, 0), c(1, 1, 0), c(0, 0, 1), c(1, 0, 1), c(0, 1, 1), c(1, 1, 1)], t)
+    }
+
+    /// Trilinear interpolation at fractional index coordinates `u`.
+    #[inline]
+    pub fn sample_index(&self, u: Vec3) -> S::Value {
+        self.sample_relative(u - self.index_min.as_vec3())
+    }
+
+    /// Trilinear interpolation at object-space point `p`.
+    #[inline]
+    pub fn sample(&self, p: Vec3) -> S::Value {
+        self.sample_relative((p - self.first) * self.inv_voxel)
+    }
+
+    /// The largest value of channel `c` anywhere in the grid (allocated bricks and tiles).
+    pub fn max_channel(&self, c: usize) -> f32 {
+        let n = S::CHANNELS;
+        let bricks = self.ranges.chunks_exact(2 * n).map(|r| r[n + c]);
+        let tiles = self.tiles.iter().map(|t| S::channels(t.load())[c]);
+        bricks.chain(tiles).fold(f32::NEG_INFINITY, f32::max)
+    }
+
+    /// Checks internal consistency (array lengths, table entries in range, finite values):
+    /// a grid read from a file is only used after this passed.
+    pub fn validate(&self) -> Result<(), String> {
+        if !self.transform.is_valid() {
+            return Err("the grid transform has a non-finite entry or a voxel size <= 0".into());
+        }
+        let n_table = self.bricks.x as u64 * self.bricks.y as u64 * self.bricks.z as u64;
+        if n_table != self.table.len() as u64 {
+            return Err(format!("brick table has {} entries, expected {n_table}", self.table.len()));
+        }
+        if self.tiles.is_empty() {
+            return Err("the grid has no background tile".into());
+        }
+        if self.data.len() % BRICK_VOXELS != 0 {
+            return Err("brick data is not a whole number of bricks".into());
+        }
+        let n_bricks = self.allocated_bricks();
+        if self.ranges.len() != n_bricks * 2 * S::CHANNELS {
+            return Err("per-brick ranges do not match the brick count".into());
+        }
+        for &e in &self.table {
+            let ok = if e & TILE_FLAG != 0 { ((e & !TILE_FLAG) as usize) < self.tiles.len() } else { (e as usize) < n_bricks };
+            if !ok {
+                return Err(format!("brick table entry {e:#x} points outside the grid's arrays"));
+            }
+        }
+        let finite = |v: &S| S::channels(v.load()).iter().all(|c| c.is_finite());
+        if !self.tiles.iter().all(finite) || !self.data.iter().all(finite) {
+            return Err("the grid holds non-finite values".into());
+        }
+        Ok(())
+    }
+}
+
+/// Trilinear interpolation of corners ordered (x fastest) `c000, c100, c010, c110, c001, ...`.
+#[inline]
+pub fn trilinear<V: Lerp>(c: [V; 8], t: Vec3) -> V {
+    let x00 = V::lerp(c[0], c[1], t.x);
+    let x10 = V::lerp(c[2], c[3], t.x);
+    let x01 = V::lerp(c[4], c[5], t.x);
+    let x11 = V::lerp(c[6], c[7], t.x);
+    V::lerp(V::lerp(x00, x10, t.y), V::lerp(x01, x11, t.y), t.z)
+}
