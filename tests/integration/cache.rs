@@ -1,0 +1,193 @@
+//! Density cache: cached vs procedural equivalence (fields and renders), counters, stale and
+//! corrupt caches, the CLI round trip bake -> render -> compare.
+//!
+//! Stated bounds (also in docs/density-cache.md):
+//! - fbm density of the default scene at the default voxel size (2/256 for the unit sphere),
+//!   100,000 random points inside: mean absolute error < 2e-3, max < 1e-2 (density ~0.05..1.5);
+//!   halving the voxel size divides the mean error by >= 3.
+//! - colour: mean absolute error < 2e-3, max < 1e-2 per channel.
+//! - default scene, cached vs `--cache off`: relative RMSE < 0.5 %, max relative error < 5 %.
+
+use std::path::Path;
+use std::process::Command;
+
+use glam::Vec3;
+use translucent::cache::{apply, default_dir, ApplyOptions, CacheMode, DEFAULT_RESOLUTION};
+use translucent::field::grid::bake::bake;
+use translucent::geometry::Aabb;
+use translucent::image::metrics::compare;
+use translucent::render::render;
+use translucent::sampling::Pcg32;
+use translucent::scene::{parse_scene, LoadedScene, StepRule, DEFAULT_SCENE};
+
+fn inside_points(n: usize, seed: u64) -> Vec<Vec3> {
+    let mut rng = Pcg32::new(seed, 0);
+    let mut v = Vec::with_capacity(n);
+    while v.len() < n {
+        let p = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 2.0 - 1.0;
+        if p.length() < 1.0 {
+            v.push(p);
+        }
+    }
+    v
+}
+
+fn ball(b: &Aabb) -> bool {
+    Vec3::ZERO.clamp(b.min, b.max).length() <= 1.0
+}
+
+fn default_scene() -> LoadedScene {
+    parse_scene("default.toml", DEFAULT_SCENE).unwrap()
+}
+
+/// Mean and max absolute error of a density baked at voxel size `h` (unit sphere).
+fn density_errors(h: f32) -> (f64, f32) {
+    let s = default_scene().scene;
+    let m = s.materials[0].translucent().unwrap();
+    let bounds = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
+    let (g, _) = bake::<f32>(&bounds, h, 0.0, |p| m.density.eval(p), ball, None).unwrap();
+    let (mut sum, mut max) = (0.0f64, 0.0f32);
+    let pts = inside_points(100_000, 9);
+    for p in &pts {
+        let e = (g.sample(*p) - m.density.eval(*p)).abs();
+        sum += e as f64;
+        max = max.max(e);
+    }
+    (sum / pts.len() as f64, max)
+}
+
+#[test]
+fn fbm_density_error_is_bounded_and_second_order() {
+    let h = 2.0 / DEFAULT_RESOLUTION as f32;
+    let (mean, max) = density_errors(h);
+    assert!(mean < 2e-3 && max < 1e-2, "default voxel size: mean {mean:.3e}, max {max:.3e}");
+    let (mean_half, _) = density_errors(h / 2.0);
+    assert!(mean / mean_half >= 3.0, "halving the voxel size: {mean:.3e} -> {mean_half:.3e}");
+}
+
+#[test]
+fn colour_cache_matches_the_procedural_colour() {
+    let s = default_scene().scene;
+    let m = s.materials[0].translucent().unwrap();
+    let bounds = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
+    let h = 2.0 / DEFAULT_RESOLUTION as f32;
+    let (g, _) = bake::<[f32; 3]>(&bounds, h, Vec3::ONE, |p| m.colour.eval(p), ball, None).unwrap();
+    let (mut sum, mut max) = (0.0f64, 0.0f32);
+    let pts = inside_points(100_000, 4);
+    for p in &pts {
+        let e = (g.sample(*p) - m.colour.eval(*p)).abs();
+        sum += e.element_sum() as f64 / 3.0;
+        max = max.max(e.max_element());
+    }
+    let mean = sum / pts.len() as f64;
+    assert!(mean < 2e-3 && max < 1e-2, "colour: mean {mean:.3e}, max {max:.3e}");
+}
+
+/// The default scene at a small size with fewer steps (the equivalence is about the fields).
+fn small_default() -> LoadedScene {
+    let mut l = default_scene();
+    l.scene.camera = translucent::camera::Camera::new(Vec3::new(0.0, 0.4, 5.0), Vec3::ZERO, Vec3::Y, 30.0, 48, 48);
+    l.scene.settings.view = StepRule::Count(24);
+    l.scene.settings.shadow = StepRule::Count(24);
+    l
+}
+
+#[test]
+fn cached_render_agrees_with_procedural_and_makes_no_noise_evaluations() {
+    let dir = tempfile::tempdir().unwrap();
+    let procedural = small_default();
+    let reference = render(&procedural.scene, None);
+    assert!(reference.stats.noise_evals > 0 && reference.stats.cache_lookups == 0);
+
+    let mut cached = small_default();
+    let opts = ApplyOptions { mode: CacheMode::Dir(dir.path().to_path_buf()), force: false, base: ".".into(), progress: None };
+    let reports = apply(&mut cached.scene, &cached.desc, &opts).unwrap();
+    assert_eq!(reports.len(), 2, "density and colour are baked");
+    assert!(reports.iter().all(|r| r.baked.is_some()));
+    let out = render(&cached.scene, None);
+    assert_eq!(out.stats.noise_evals, 0, "a cached render evaluates no noise");
+    assert_eq!(out.stats.cache_lookups, reference.stats.noise_evals);
+    for layer in ["", "single"] {
+        let e = compare(out.film.layer(layer).unwrap(), reference.film.layer(layer).unwrap());
+        assert!(e.relative_rmse < 0.005, "layer {layer:?}: relative RMSE {:.4} %", e.relative_rmse * 100.0);
+        assert!(e.max_rel < 0.05, "layer {layer:?}: max relative error {:.3} %", e.max_rel * 100.0);
+    }
+
+    // A second apply reuses the files.
+    let mut again = small_default();
+    let reports = apply(&mut again.scene, &again.desc, &opts).unwrap();
+    assert!(reports.iter().all(|r| r.baked.is_none()));
+}
+
+#[test]
+fn auto_rebakes_a_corrupt_cache_and_says_why() {
+    let dir = tempfile::tempdir().unwrap();
+    let opts = ApplyOptions { mode: CacheMode::Dir(dir.path().to_path_buf()), force: false, base: ".".into(), progress: None };
+    let mut s = small_default();
+    s.scene.settings.cache.grid = translucent::scene::CacheGrid::Resolution(32);
+    let reports = apply(&mut s.scene, &s.desc, &opts).unwrap();
+    let path = reports[0].path.clone();
+    let mut bytes = std::fs::read(&path).unwrap();
+    let n = bytes.len();
+    bytes[n - 100] ^= 1;
+    std::fs::write(&path, bytes).unwrap();
+    let mut s2 = small_default();
+    s2.scene.settings.cache.grid = translucent::scene::CacheGrid::Resolution(32);
+    let reports = apply(&mut s2.scene, &s2.desc, &opts).unwrap();
+    let r = &reports[0];
+    assert!(r.baked.is_some());
+    assert!(r.rebake_reason.as_deref().unwrap().contains("checksum"), "{:?}", r.rebake_reason);
+}
+
+#[test]
+fn an_explicit_cache_with_other_parameters_is_an_error_naming_the_parameter() {
+    let dir = tempfile::tempdir().unwrap();
+    // Bake for the default scene at a coarse resolution.
+    let bake_opts = ApplyOptions { mode: CacheMode::Dir(dir.path().to_path_buf()), force: true, base: ".".into(), progress: None };
+    let mut s = small_default();
+    s.scene.settings.cache.grid = translucent::scene::CacheGrid::Resolution(32);
+    let reports = apply(&mut s.scene, &s.desc, &bake_opts).unwrap();
+    let density_file = reports.iter().find(|r| r.role.name() == "density").unwrap().path.clone();
+    // A scene naming that file but with other octaves.
+    let src = DEFAULT_SCENE
+        .replace("octaves = 6,", &format!("octaves = 5, cache = {:?},", density_file.display().to_string()))
+        .replace("[render]", "[render]\ncache_resolution = 32");
+    let mut l = parse_scene("stale.toml", &src).unwrap();
+    let opts = ApplyOptions { mode: CacheMode::Dir(dir.path().to_path_buf()), force: false, base: ".".into(), progress: None };
+    let err = format!("{:#}", apply(&mut l.scene, &l.desc, &opts).unwrap_err());
+    assert!(err.contains("density.octaves") && err.contains("scene has 5") && err.contains("cache has 6"), "{err}");
+    assert!(err.contains("materials.wax.density.cache"), "{err}");
+}
+
+fn run(dir: &Path, args: &[&str]) -> (bool, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_translucent")).args(args).current_dir(dir).output().unwrap();
+    (out.status.success(), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[test]
+fn cli_bake_render_compare_round_trip() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = DEFAULT_SCENE
+        .replace("resolution = [256, 256]", "resolution = [24, 24]")
+        .replace("view_steps = 100", "view_steps = 12")
+        .replace("shadow_steps = 100", "shadow_steps = 12");
+    std::fs::write(dir.path().join("s.toml"), scene).unwrap();
+    let (ok, out, err) = run(dir.path(), &["bake", "s.toml", "-o", "caches", "--resolution", "48", "-q"]);
+    assert!(ok, "{err}");
+    assert!(out.contains("bricks") && out.contains("on disk") && out.contains("voxels/s"), "{out}");
+    let (ok, _, err) = run(dir.path(), &["render", "s.toml", "-o", "off.exr", "--cache", "off", "-q"]);
+    assert!(ok, "{err}");
+    assert!(err.contains(" 0 cache lookups"), "{err}");
+    let (ok, _, err) = run(dir.path(), &["render", "s.toml", "-o", "on.exr", "--cache", "caches", "--cache-resolution", "48", "-q"]);
+    assert!(ok, "{err}");
+    assert!(err.contains("(0 noise,") && err.contains("from caches"), "{err}");
+    let (ok, out, err) = run(dir.path(), &["compare", "on.exr", "off.exr", "--heatmap", "diff.png"]);
+    assert!(ok, "{err}");
+    assert!(out.contains("relative rmse") && out.contains("psnr"), "{out}");
+    assert!(dir.path().join("diff.png").exists());
+    // auto with no cache folder bakes into ./translucent-cache (or $TRANSLUCENT_CACHE_DIR).
+    let (ok, _, err) = run(dir.path(), &["render", "s.toml", "-o", "auto.exr", "--cache-resolution", "16", "-q"]);
+    assert!(ok, "{err}");
+    assert!(err.contains("baked density"), "{err}");
+    let _ = default_dir();
+}
