@@ -3,7 +3,7 @@
 //! the default scene's sphere. Run: `cargo bench --bench field_lookup`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use glam::{UVec3, Vec3};
+use glam::Vec3;
 use std::hint::black_box;
 
 use translucent::field::grid::bake::{bake, index_range};
@@ -32,19 +32,25 @@ fn sum_over<F: ScalarField>(f: &F, pts: &[Vec3]) -> f32 {
 fn lookups(c: &mut Criterion) {
     let scene = parse_scene("default", DEFAULT_SCENE).unwrap().scene;
     let m = scene.materials[0].translucent().unwrap();
-    let DensityField::Fbm(fbm) = &m.density else { panic!("default scene has an fbm density") };
+    let DensityField::Fbm(fbm) = &m.density else {
+        panic!("default scene has an fbm density")
+    };
     let bounds = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
     let h = 2.0 / translucent::cache::DEFAULT_RESOLUTION as f32;
     let ball = |b: &Aabb| Vec3::ZERO.clamp(b.min, b.max).length() <= 1.0;
     let (sparse, _) = bake::<f32>(&bounds, h, 0.0, |p| fbm.eval(p), ball, None).unwrap();
     let (lo, dims) = index_range(&bounds, h);
-    let dense = DenseGrid::from_fn(GridTransform::uniform(h), lo, UVec3::from(dims), 0.0, |p| fbm.eval(p));
+    let dense = DenseGrid::from_fn(GridTransform::uniform(h), lo, dims, 0.0, |p| fbm.eval(p));
     let pts = points(4096);
 
     let mut g = c.benchmark_group("density_lookup");
     g.throughput(Throughput::Elements(pts.len() as u64));
-    g.bench_function(BenchmarkId::new("fbm_procedural", "6_octaves"), |b| b.iter(|| sum_over(fbm, black_box(&pts))));
-    g.bench_function(BenchmarkId::new("sparse_grid", "trilinear"), |b| b.iter(|| sum_over(&sparse, black_box(&pts))));
+    g.bench_function(BenchmarkId::new("fbm_procedural", "6_octaves"), |b| {
+        b.iter(|| sum_over(fbm, black_box(&pts)))
+    });
+    g.bench_function(BenchmarkId::new("sparse_grid", "trilinear"), |b| {
+        b.iter(|| sum_over(&sparse, black_box(&pts)))
+    });
     g.bench_function(BenchmarkId::new("dense_array", "trilinear"), |b| {
         b.iter(|| black_box(&pts).iter().map(|p| dense.sample(*p)).sum::<f32>())
     });

@@ -18,12 +18,18 @@ fn main() {
         let (mut sum, mut max, mut k) = (0.0f64, 0.0f32, 0);
         while k < 100_000 {
             let p = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 2.0 - 1.0;
-            if p.length() >= 1.0 { continue; }
+            if p.length() >= 1.0 {
+                continue;
+            }
             k += 1;
             let e = (g.sample(p) - m.density.eval(p)).abs();
             sum += e as f64;
             max = max.max(e);
         }
-        println!("resolution {n:4}: mean abs error {:.3e}, max abs error {:.3e}", sum / k as f64, max);
+        println!(
+            "resolution {n:4}: mean abs error {:.3e}, max abs error {:.3e}",
+            sum / k as f64,
+            max
+        );
     }
 }

@@ -47,7 +47,9 @@ pub enum CacheMode {
 /// The folder `--cache auto` uses: `$TRANSLUCENT_CACHE_DIR`, else `translucent-cache` in the
 /// current folder.
 pub fn default_dir() -> PathBuf {
-    std::env::var_os("TRANSLUCENT_CACHE_DIR").map(PathBuf::from).unwrap_or_else(|| PathBuf::from("translucent-cache"))
+    std::env::var_os("TRANSLUCENT_CACHE_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("translucent-cache"))
 }
 
 /// Which field of a material.
@@ -113,8 +115,11 @@ pub fn voxel_size(spec: &CacheSpec, shape: &Shape) -> f32 {
 
 fn common_key(role: FieldRole, shape: &Shape, h: f32, half: bool) -> CacheKey {
     let mut k = CacheKey::default();
-    k.set("format.version", FORMAT_VERSION).set("field", role.name()).set("grid.voxel_size", h);
-    k.params.insert("grid.storage".into(), if half { "f16" } else { "f32" }.into());
+    k.set("format.version", FORMAT_VERSION)
+        .set("field", role.name())
+        .set("grid.voxel_size", h);
+    k.params
+        .insert("grid.storage".into(), if half { "f16" } else { "f32" }.into());
     for (name, v) in shape.key_params() {
         k.params.insert(name.into(), v);
     }
@@ -123,26 +128,64 @@ fn common_key(role: FieldRole, shape: &Shape, h: f32, half: bool) -> CacheKey {
 
 /// The key of a procedural density on `shape`; `None` when the density is not procedural.
 pub fn density_key(d: &DensityDesc, shape: &Shape, h: f32, half: bool) -> Option<CacheKey> {
-    let DensityDesc::Fbm { octaves, frequency, lacunarity, persistence, seed, offset, scale, min, max, .. } = d else {
+    let DensityDesc::Fbm {
+        octaves,
+        frequency,
+        lacunarity,
+        persistence,
+        seed,
+        offset,
+        scale,
+        min,
+        max,
+        ..
+    } = d
+    else {
         return None;
     };
     let mut k = common_key(FieldRole::Density, shape, h, half);
-    k.set("density.type", "fbm").set("density.noise", NOISE_IMPL).set("density.octaves", octaves);
-    k.set("density.frequency", frequency).set("density.lacunarity", lacunarity).set("density.persistence", persistence);
-    k.set("density.seed", seed).set("density.offset", offset).set("density.scale", scale);
+    k.set("density.type", "fbm")
+        .set("density.noise", NOISE_IMPL)
+        .set("density.octaves", octaves);
+    k.set("density.frequency", frequency)
+        .set("density.lacunarity", lacunarity)
+        .set("density.persistence", persistence);
+    k.set("density.seed", seed)
+        .set("density.offset", offset)
+        .set("density.scale", scale);
     k.set("density.min", min).set("density.max", max);
     Some(k)
 }
 
 /// The key of a procedural colour on `shape`; `None` when the colour is not procedural.
 pub fn colour_key(c: &ColourDesc, shape: &Shape, h: f32, half: bool) -> Option<CacheKey> {
-    let ColourDesc::FbmBlend { a, b, octaves, frequency, lacunarity, persistence, seed, offset, scale, .. } = c else {
+    let ColourDesc::FbmBlend {
+        a,
+        b,
+        octaves,
+        frequency,
+        lacunarity,
+        persistence,
+        seed,
+        offset,
+        scale,
+        ..
+    } = c
+    else {
         return None;
     };
     let mut k = common_key(FieldRole::Colour, shape, h, half);
-    k.set("colour.type", "fbm_blend").set("colour.noise", NOISE_IMPL).set("colour.a", a).set("colour.b", b);
-    k.set("colour.octaves", octaves).set("colour.frequency", frequency).set("colour.lacunarity", lacunarity);
-    k.set("colour.persistence", persistence).set("colour.seed", seed).set("colour.offset", offset).set("colour.scale", scale);
+    k.set("colour.type", "fbm_blend")
+        .set("colour.noise", NOISE_IMPL)
+        .set("colour.a", a)
+        .set("colour.b", b);
+    k.set("colour.octaves", octaves)
+        .set("colour.frequency", frequency)
+        .set("colour.lacunarity", lacunarity);
+    k.set("colour.persistence", persistence)
+        .set("colour.seed", seed)
+        .set("colour.offset", offset)
+        .set("colour.scale", scale);
     Some(k)
 }
 
@@ -196,21 +239,40 @@ fn load_any(role: FieldRole, path: &Path) -> anyhow::Result<(AnyGrid, CacheKey)>
 pub type BakeProgress<'a> = Option<&'a (dyn Fn(u64, u64) + Sync)>;
 
 fn stats_of<S: crate::field::grid::Voxel>(g: &SparseGrid<S>) -> ([u32; 3], usize, usize, usize, usize, usize) {
-    (g.voxel_dims().to_array(), g.allocated_bricks(), g.table.len(), g.tile_bricks(), g.memory_bytes(), g.payload_bytes())
+    (
+        g.voxel_dims().to_array(),
+        g.allocated_bricks(),
+        g.table.len(),
+        g.tile_bricks(),
+        g.memory_bytes(),
+        g.payload_bytes(),
+    )
 }
 
-/// Bakes one field of one object and writes it to `path`.
-fn bake_and_write(
+/// One field of one object to bake.
+struct BakeJob<'a> {
     role: FieldRole,
-    density: &DensityField,
-    colour: &ColourField,
-    shape: &Shape,
+    density: &'a DensityField,
+    colour: &'a ColourField,
+    shape: &'a Shape,
     h: f32,
     half: bool,
-    key: &CacheKey,
-    path: &Path,
-    progress: BakeProgress,
-) -> anyhow::Result<(AnyGrid, BakeStats, u64)> {
+    key: &'a CacheKey,
+    path: &'a Path,
+}
+
+/// Bakes one field of one object and writes it to its path.
+fn bake_and_write(job: &BakeJob, progress: BakeProgress) -> anyhow::Result<(AnyGrid, BakeStats, u64)> {
+    let BakeJob {
+        role,
+        density,
+        colour,
+        shape,
+        h,
+        half,
+        key,
+        path,
+    } = *job;
     let bounds = shape.object_bounds().context("only closed shapes can be baked")?;
     let origin = shape.object_origin();
     let needed = |b: &Aabb| shape.overlaps_box(&b.translated(origin));
@@ -223,16 +285,24 @@ fn bake_and_write(
     }
     Ok(match (role, half) {
         (FieldRole::Density, false) => {
-            go!(f32, |p: Vec3| density.eval(p), 0.0, |g| AnyGrid::Density(DensityField::Grid(g)))
+            go!(f32, |p: Vec3| density.eval(p), 0.0, |g| AnyGrid::Density(
+                DensityField::Grid(g)
+            ))
         }
         (FieldRole::Density, true) => {
-            go!(f16, |p: Vec3| density.eval(p), 0.0, |g| AnyGrid::Density(DensityField::GridHalf(g)))
+            go!(f16, |p: Vec3| density.eval(p), 0.0, |g| AnyGrid::Density(
+                DensityField::GridHalf(g)
+            ))
         }
         (FieldRole::Colour, false) => {
-            go!([f32; 3], |p: Vec3| colour.eval(p), Vec3::ONE, |g| AnyGrid::Colour(ColourField::Grid(g)))
+            go!([f32; 3], |p: Vec3| colour.eval(p), Vec3::ONE, |g| AnyGrid::Colour(
+                ColourField::Grid(g)
+            ))
         }
         (FieldRole::Colour, true) => {
-            go!([f16; 3], |p: Vec3| colour.eval(p), Vec3::ONE, |g| AnyGrid::Colour(ColourField::GridHalf(g)))
+            go!([f16; 3], |p: Vec3| colour.eval(p), Vec3::ONE, |g| AnyGrid::Colour(
+                ColourField::GridHalf(g)
+            ))
         }
     })
 }
@@ -269,13 +339,25 @@ pub fn apply(scene: &mut Scene, desc: &SceneDesc, opts: &ApplyOptions) -> anyhow
     for i in 0..scene.objects.len() {
         let mat_index = scene.objects[i].material;
         let name = scene.material_names[mat_index].clone();
-        let Some(MaterialDesc::Translucent(td)) = desc.materials.get(&name) else { continue };
-        let Some(m) = scene.materials[mat_index].translucent() else { continue };
+        let Some(MaterialDesc::Translucent(td)) = desc.materials.get(&name) else {
+            continue;
+        };
+        let Some(m) = scene.materials[mat_index].translucent() else {
+            continue;
+        };
         let shape = scene.objects[i].shape.clone();
         let h = voxel_size(&spec, &shape);
         let jobs = [
-            (FieldRole::Density, density_key(&td.density, &shape, h, spec.half), explicit_density(&td.density)),
-            (FieldRole::Colour, colour_key(&td.colour, &shape, h, spec.half), explicit_colour(&td.colour)),
+            (
+                FieldRole::Density,
+                density_key(&td.density, &shape, h, spec.half),
+                explicit_density(&td.density),
+            ),
+            (
+                FieldRole::Colour,
+                colour_key(&td.colour, &shape, h, spec.half),
+                explicit_colour(&td.colour),
+            ),
         ];
         let mut new_m = m.clone();
         let mut changed = false;
@@ -292,7 +374,8 @@ pub fn apply(scene: &mut Scene, desc: &SceneDesc, opts: &ApplyOptions) -> anyhow
             let grid = if let Some(g) = shared.get(&hash).filter(|_| !is_explicit) {
                 g.clone()
             } else if is_explicit {
-                let (g, found) = load_any(role, &path).with_context(|| format!("materials.{name}.{}.cache", role.name()))?;
+                let (g, found) =
+                    load_any(role, &path).with_context(|| format!("materials.{name}.{}.cache", role.name()))?;
                 if let Some(why) = key.mismatch(&found) {
                     bail!(
                         "materials.{name}.{}.cache: {} was baked from other parameters than the scene's: {why}; re-bake it with `translucent bake`",
@@ -322,7 +405,17 @@ pub fn apply(scene: &mut Scene, desc: &SceneDesc, opts: &ApplyOptions) -> anyhow
                 match existing {
                     Some(g) => g,
                     None => {
-                        let (g, s, _) = bake_and_write(role, &m.density, &m.colour, &shape, h, spec.half, &key, &path, opts.progress)?;
+                        let job = BakeJob {
+                            role,
+                            density: &m.density,
+                            colour: &m.colour,
+                            shape: &shape,
+                            h,
+                            half: spec.half,
+                            key: &key,
+                            path: &path,
+                        };
+                        let (g, s, _) = bake_and_write(&job, opts.progress)?;
                         report_baked = Some(s);
                         g
                     }
@@ -352,7 +445,9 @@ pub fn apply(scene: &mut Scene, desc: &SceneDesc, opts: &ApplyOptions) -> anyhow
             changed = true;
         }
         if changed {
-            scene.materials.push(crate::medium::Material::Translucent(Box::new(new_m)));
+            scene
+                .materials
+                .push(crate::medium::Material::Translucent(Box::new(new_m)));
             scene.material_names.push(name);
             scene.objects[i].material = scene.materials.len() - 1;
         }

@@ -42,15 +42,34 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
     let mut scene = loaded.scene;
     apply_overrides(&mut scene, args.voxel_size, args.resolution, args.half)?;
     let dir = args.output.clone().unwrap_or_else(default_dir);
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(args.threads.unwrap_or(0)).build()?;
-    let bar = if args.quiet { ProgressBar::hidden() } else { ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr()) };
-    bar.set_style(ProgressStyle::with_template("{spinner} baking [{bar:40}] {percent:>3}% bricks {pos}/{len}").expect("valid template").progress_chars("=> "));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads.unwrap_or(0))
+        .build()?;
+    let bar = if args.quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr())
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} baking [{bar:40}] {percent:>3}% bricks {pos}/{len}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
     let progress = |done: u64, total: u64| {
         bar.set_length(total);
         bar.set_position(done);
     };
-    let base = args.scene.as_deref().map(|p| scene_dir(&p.display().to_string())).unwrap_or_else(|| PathBuf::from("."));
-    let opts = ApplyOptions { mode: CacheMode::Dir(dir.clone()), force: true, base, progress: Some(&progress) };
+    let base = args
+        .scene
+        .as_deref()
+        .map(|p| scene_dir(&p.display().to_string()))
+        .unwrap_or_else(|| PathBuf::from("."));
+    let opts = ApplyOptions {
+        mode: CacheMode::Dir(dir.clone()),
+        force: true,
+        base,
+        progress: Some(&progress),
+    };
     let start = std::time::Instant::now();
     let reports = pool.install(|| apply(&mut scene, &loaded.desc, &opts))?;
     bar.finish_and_clear();
@@ -60,15 +79,32 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
     for r in &reports {
         print_report(r);
     }
-    println!("baked {} field(s) into {} in {:.2} s", reports.len(), dir.display(), start.elapsed().as_secs_f64());
+    println!(
+        "baked {} field(s) into {} in {:.2} s",
+        reports.len(),
+        dir.display(),
+        start.elapsed().as_secs_f64()
+    );
     Ok(())
 }
 
 /// Prints what a bake produced.
 pub fn print_report(r: &FieldReport) {
     let voxels = r.allocated_bricks as u64 * 512;
-    println!("object {} ({}), {}: {}", r.object, r.material, r.role.name(), r.path.display());
-    println!("  grid           {} x {} x {} voxels, {} bricks of 8^3", r.dims[0], r.dims[1], r.dims[2], thousands(r.table_bricks as u64));
+    println!(
+        "object {} ({}), {}: {}",
+        r.object,
+        r.material,
+        r.role.name(),
+        r.path.display()
+    );
+    println!(
+        "  grid           {} x {} x {} voxels, {} bricks of 8^3",
+        r.dims[0],
+        r.dims[1],
+        r.dims[2],
+        thousands(r.table_bricks as u64)
+    );
     println!(
         "  allocated      {} bricks ({} voxels), {} constant tiles, {} background",
         thousands(r.allocated_bricks as u64),
@@ -81,7 +117,11 @@ pub fn print_report(r: &FieldReport) {
         thousands(r.file_bytes),
         thousands(r.memory_bytes as u64),
         thousands(r.payload_bytes as u64),
-        if r.payload_bytes > 0 { (r.memory_bytes as f64 / r.payload_bytes as f64 - 1.0) * 100.0 } else { 0.0 }
+        if r.payload_bytes > 0 {
+            (r.memory_bytes as f64 / r.payload_bytes as f64 - 1.0) * 100.0
+        } else {
+            0.0
+        }
     );
     match &r.baked {
         Some(s) => println!(

@@ -19,13 +19,21 @@ pub struct CacheOverrides {
 }
 
 /// Applies overrides, checking them like the scene keys.
-pub fn apply_overrides(scene: &mut Scene, voxel_size: Option<f32>, resolution: Option<u32>, half: bool) -> anyhow::Result<()> {
+pub fn apply_overrides(
+    scene: &mut Scene,
+    voxel_size: Option<f32>,
+    resolution: Option<u32>,
+    half: bool,
+) -> anyhow::Result<()> {
     if let Some(h) = voxel_size {
         anyhow::ensure!(h.is_finite() && h > 0.0, "the voxel size must be > 0, got {h}");
         scene.settings.cache.grid = CacheGrid::VoxelSize(h);
     }
     if let Some(n) = resolution {
-        anyhow::ensure!((2..=4096).contains(&n), "the cache resolution must be in [2, 4096], got {n}");
+        anyhow::ensure!(
+            (2..=4096).contains(&n),
+            "the cache resolution must be in [2, 4096], got {n}"
+        );
         scene.settings.cache.grid = CacheGrid::Resolution(n);
     }
     if half {

@@ -38,8 +38,12 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
         b.width,
         b.height
     );
-    let la = a.layer(&args.layer).with_context(|| format!("{} has no layer {:?}", args.a.display(), args.layer))?;
-    let lb = b.layer(&args.layer).with_context(|| format!("{} has no layer {:?}", args.b.display(), args.layer))?;
+    let la = a
+        .layer(&args.layer)
+        .with_context(|| format!("{} has no layer {:?}", args.a.display(), args.layer))?;
+    let lb = b
+        .layer(&args.layer)
+        .with_context(|| format!("{} has no layer {:?}", args.b.display(), args.layer))?;
     let e = compare(la, lb);
     println!("rmse           {:.6e}", e.rmse);
     println!("relative rmse  {:.4} %", e.relative_rmse * 100.0);
@@ -50,7 +54,11 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     if let Some(path) = &args.heatmap {
         let (map, max) = heatmap(la, lb);
         write_png(path, a.width, a.height, &map, 0.0)?;
-        println!("heatmap        {} (white = {:.3e} luminance difference)", path.display(), max);
+        println!(
+            "heatmap        {} (white = {:.3e} luminance difference)",
+            path.display(),
+            max
+        );
     }
     Ok(())
 }

@@ -9,10 +9,10 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use super::cache_args::{apply_overrides, CacheOverrides};
 use super::{load, thousands};
 use crate::cache::{apply, default_dir, ApplyOptions, CacheMode};
-use crate::scene::build::scene_dir;
 use crate::image::exr_io::write_exr;
 use crate::image::png_out::write_png;
 use crate::render::render;
+use crate::scene::build::scene_dir;
 use crate::stats::Stats;
 
 /// Arguments of `translucent render`.
@@ -99,8 +99,17 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         "auto" => CacheMode::Dir(default_dir()),
         dir => CacheMode::Dir(PathBuf::from(dir)),
     };
-    let base = args.scene.as_deref().map(|p| scene_dir(&p.display().to_string())).unwrap_or_else(|| PathBuf::from("."));
-    let opts = ApplyOptions { mode, force: false, base, progress: None };
+    let base = args
+        .scene
+        .as_deref()
+        .map(|p| scene_dir(&p.display().to_string()))
+        .unwrap_or_else(|| PathBuf::from("."));
+    let opts = ApplyOptions {
+        mode,
+        force: false,
+        base,
+        progress: None,
+    };
     let reports = pool.install(|| apply(&mut scene, &loaded.desc, &opts))?;
     for r in &reports {
         match (&r.baked, &r.rebake_reason) {
@@ -111,12 +120,14 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
                 r.material,
                 r.path.display(),
                 s.seconds,
-                reason.as_ref().map(|w| format!(": previous file unusable: {w}")).unwrap_or_default()
+                reason
+                    .as_ref()
+                    .map(|w| format!(": previous file unusable: {w}"))
+                    .unwrap_or_default()
             ),
             (None, _) => eprintln!("cache: {} of {} from {}", r.role.name(), r.material, r.path.display()),
         }
     }
-
 
     let bar = if args.quiet {
         ProgressBar::hidden()

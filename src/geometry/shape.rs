@@ -85,7 +85,10 @@ impl Shape {
     /// The object-space description of the shape that decides which cache bricks exist.
     pub fn key_params(&self) -> Vec<(&'static str, String)> {
         match self {
-            Shape::Sphere(s) => vec![("object.shape", "sphere".into()), ("object.radius", format!("{:?}", s.radius))],
+            Shape::Sphere(s) => vec![
+                ("object.shape", "sphere".into()),
+                ("object.radius", format!("{:?}", s.radius)),
+            ],
             Shape::Plane(_) => vec![("object.shape", "plane".into())],
         }
     }

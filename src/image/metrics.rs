@@ -47,21 +47,41 @@ pub fn compare(a: &[Rgb], b: &[Rgb]) -> ImageError {
     let mse = se / n;
     ImageError {
         rmse: mse.sqrt(),
-        relative_rmse: if ref2 > 0.0 { (se / ref2).sqrt() } else if se == 0.0 { 0.0 } else { f64::INFINITY },
+        relative_rmse: if ref2 > 0.0 {
+            (se / ref2).sqrt()
+        } else if se == 0.0 {
+            0.0
+        } else {
+            f64::INFINITY
+        },
         rel_mse: rel / n,
         max_abs,
         max_rel,
-        psnr: if mse == 0.0 { f64::INFINITY } else { 10.0 * (peak * peak / mse).log10() },
+        psnr: if mse == 0.0 {
+            f64::INFINITY
+        } else {
+            10.0 * (peak * peak / mse).log10()
+        },
     }
 }
 
 /// A false-colour picture of `|a - b|` (luminance of the difference, scaled to its maximum):
 /// black, blue, magenta, orange, yellow, white ("inferno"-like).
 pub fn heatmap(a: &[Rgb], b: &[Rgb]) -> (Vec<Rgb>, f32) {
-    let diff: Vec<f32> = a.iter().zip(b).map(|(x, y)| crate::spectrum::luminance((*x - *y).abs())).collect();
+    let diff: Vec<f32> = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| crate::spectrum::luminance((*x - *y).abs()))
+        .collect();
     let max = diff.iter().copied().fold(0.0f32, f32::max);
-    const STOPS: [[f32; 3]; 6] =
-        [[0.0, 0.0, 0.0], [0.13, 0.04, 0.42], [0.55, 0.1, 0.5], [0.9, 0.35, 0.15], [0.99, 0.8, 0.2], [1.0, 1.0, 1.0]];
+    const STOPS: [[f32; 3]; 6] = [
+        [0.0, 0.0, 0.0],
+        [0.13, 0.04, 0.42],
+        [0.55, 0.1, 0.5],
+        [0.9, 0.35, 0.15],
+        [0.99, 0.8, 0.2],
+        [1.0, 1.0, 1.0],
+    ];
     let map = |v: f32| {
         let t = if max > 0.0 { (v / max).clamp(0.0, 1.0) } else { 0.0 } * (STOPS.len() - 1) as f32;
         let i = (t.floor() as usize).min(STOPS.len() - 2);

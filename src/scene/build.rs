@@ -241,7 +241,10 @@ fn build_settings(r: &RenderDesc) -> BuildResult<RenderSettings> {
 fn cache_spec(p: &KeyPath, r: &RenderDesc) -> BuildResult<CacheSpec> {
     let grid = match (r.cache_resolution, r.cache_voxel_size) {
         (Some(_), Some(_)) => {
-            return fail(p.key("cache_voxel_size"), "give either cache_resolution or cache_voxel_size, not both")
+            return fail(
+                p.key("cache_voxel_size"),
+                "give either cache_resolution or cache_voxel_size, not both",
+            )
         }
         (Some(n), None) if !(2..=4096).contains(&n) => {
             return fail(p.key("cache_resolution"), format!("must be in [2, 4096], got {n}"))
@@ -256,7 +259,10 @@ fn cache_spec(p: &KeyPath, r: &RenderDesc) -> BuildResult<CacheSpec> {
         }
         (None, None) => CacheGrid::Resolution(crate::cache::DEFAULT_RESOLUTION),
     };
-    Ok(CacheSpec { grid, half: r.cache_half })
+    Ok(CacheSpec {
+        grid,
+        half: r.cache_half,
+    })
 }
 
 fn build_light(p: &KeyPath, l: &LightDesc) -> BuildResult<Light> {

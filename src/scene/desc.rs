@@ -170,6 +170,8 @@ pub enum LightDesc {
 /// A material.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+// Parsed once per scene: the size difference of the variants costs nothing.
+#[allow(clippy::large_enum_variant)]
 pub enum MaterialDesc {
     /// A participating medium behind a dielectric boundary.
     Translucent(TranslucentDesc),

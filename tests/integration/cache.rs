@@ -60,9 +60,15 @@ fn density_errors(h: f32) -> (f64, f32) {
 fn fbm_density_error_is_bounded_and_second_order() {
     let h = 2.0 / DEFAULT_RESOLUTION as f32;
     let (mean, max) = density_errors(h);
-    assert!(mean < 2e-3 && max < 1e-2, "default voxel size: mean {mean:.3e}, max {max:.3e}");
+    assert!(
+        mean < 2e-3 && max < 1e-2,
+        "default voxel size: mean {mean:.3e}, max {max:.3e}"
+    );
     let (mean_half, _) = density_errors(h / 2.0);
-    assert!(mean / mean_half >= 3.0, "halving the voxel size: {mean:.3e} -> {mean_half:.3e}");
+    assert!(
+        mean / mean_half >= 3.0,
+        "halving the voxel size: {mean:.3e} -> {mean_half:.3e}"
+    );
 }
 
 #[test]
@@ -100,7 +106,12 @@ fn cached_render_agrees_with_procedural_and_makes_no_noise_evaluations() {
     assert!(reference.stats.noise_evals > 0 && reference.stats.cache_lookups == 0);
 
     let mut cached = small_default();
-    let opts = ApplyOptions { mode: CacheMode::Dir(dir.path().to_path_buf()), force: false, base: ".".into(), progress: None };
+    let opts = ApplyOptions {
+        mode: CacheMode::Dir(dir.path().to_path_buf()),
+        force: false,
+        base: ".".into(),
+        progress: None,
+    };
     let reports = apply(&mut cached.scene, &cached.desc, &opts).unwrap();
     assert_eq!(reports.len(), 2, "density and colour are baked");
     assert!(reports.iter().all(|r| r.baked.is_some()));
@@ -109,8 +120,16 @@ fn cached_render_agrees_with_procedural_and_makes_no_noise_evaluations() {
     assert_eq!(out.stats.cache_lookups, reference.stats.noise_evals);
     for layer in ["", "single"] {
         let e = compare(out.film.layer(layer).unwrap(), reference.film.layer(layer).unwrap());
-        assert!(e.relative_rmse < 0.005, "layer {layer:?}: relative RMSE {:.4} %", e.relative_rmse * 100.0);
-        assert!(e.max_rel < 0.05, "layer {layer:?}: max relative error {:.3} %", e.max_rel * 100.0);
+        assert!(
+            e.relative_rmse < 0.005,
+            "layer {layer:?}: relative RMSE {:.4} %",
+            e.relative_rmse * 100.0
+        );
+        assert!(
+            e.max_rel < 0.05,
+            "layer {layer:?}: max relative error {:.3} %",
+            e.max_rel * 100.0
+        );
     }
 
     // A second apply reuses the files.
@@ -122,7 +141,12 @@ fn cached_render_agrees_with_procedural_and_makes_no_noise_evaluations() {
 #[test]
 fn auto_rebakes_a_corrupt_cache_and_says_why() {
     let dir = tempfile::tempdir().unwrap();
-    let opts = ApplyOptions { mode: CacheMode::Dir(dir.path().to_path_buf()), force: false, base: ".".into(), progress: None };
+    let opts = ApplyOptions {
+        mode: CacheMode::Dir(dir.path().to_path_buf()),
+        force: false,
+        base: ".".into(),
+        progress: None,
+    };
     let mut s = small_default();
     s.scene.settings.cache.grid = translucent::scene::CacheGrid::Resolution(32);
     let reports = apply(&mut s.scene, &s.desc, &opts).unwrap();
@@ -136,32 +160,65 @@ fn auto_rebakes_a_corrupt_cache_and_says_why() {
     let reports = apply(&mut s2.scene, &s2.desc, &opts).unwrap();
     let r = &reports[0];
     assert!(r.baked.is_some());
-    assert!(r.rebake_reason.as_deref().unwrap().contains("checksum"), "{:?}", r.rebake_reason);
+    assert!(
+        r.rebake_reason.as_deref().unwrap().contains("checksum"),
+        "{:?}",
+        r.rebake_reason
+    );
 }
 
 #[test]
 fn an_explicit_cache_with_other_parameters_is_an_error_naming_the_parameter() {
     let dir = tempfile::tempdir().unwrap();
     // Bake for the default scene at a coarse resolution.
-    let bake_opts = ApplyOptions { mode: CacheMode::Dir(dir.path().to_path_buf()), force: true, base: ".".into(), progress: None };
+    let bake_opts = ApplyOptions {
+        mode: CacheMode::Dir(dir.path().to_path_buf()),
+        force: true,
+        base: ".".into(),
+        progress: None,
+    };
     let mut s = small_default();
     s.scene.settings.cache.grid = translucent::scene::CacheGrid::Resolution(32);
     let reports = apply(&mut s.scene, &s.desc, &bake_opts).unwrap();
-    let density_file = reports.iter().find(|r| r.role.name() == "density").unwrap().path.clone();
+    let density_file = reports
+        .iter()
+        .find(|r| r.role.name() == "density")
+        .unwrap()
+        .path
+        .clone();
     // A scene naming that file but with other octaves.
     let src = DEFAULT_SCENE
-        .replace("octaves = 6,", &format!("octaves = 5, cache = {:?},", density_file.display().to_string()))
+        .replace(
+            "octaves = 6,",
+            &format!("octaves = 5, cache = {:?},", density_file.display().to_string()),
+        )
         .replace("[render]", "[render]\ncache_resolution = 32");
     let mut l = parse_scene("stale.toml", &src).unwrap();
-    let opts = ApplyOptions { mode: CacheMode::Dir(dir.path().to_path_buf()), force: false, base: ".".into(), progress: None };
+    let opts = ApplyOptions {
+        mode: CacheMode::Dir(dir.path().to_path_buf()),
+        force: false,
+        base: ".".into(),
+        progress: None,
+    };
     let err = format!("{:#}", apply(&mut l.scene, &l.desc, &opts).unwrap_err());
-    assert!(err.contains("density.octaves") && err.contains("scene has 5") && err.contains("cache has 6"), "{err}");
+    assert!(
+        err.contains("density.octaves") && err.contains("scene has 5") && err.contains("cache has 6"),
+        "{err}"
+    );
     assert!(err.contains("materials.wax.density.cache"), "{err}");
 }
 
 fn run(dir: &Path, args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_translucent")).args(args).current_dir(dir).output().unwrap();
-    (out.status.success(), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+    let out = Command::new(env!("CARGO_BIN_EXE_translucent"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 #[test]
@@ -172,13 +229,35 @@ fn cli_bake_render_compare_round_trip() {
         .replace("view_steps = 100", "view_steps = 12")
         .replace("shadow_steps = 100", "shadow_steps = 12");
     std::fs::write(dir.path().join("s.toml"), scene).unwrap();
-    let (ok, out, err) = run(dir.path(), &["bake", "s.toml", "-o", "caches", "--resolution", "48", "-q"]);
+    let (ok, out, err) = run(
+        dir.path(),
+        &["bake", "s.toml", "-o", "caches", "--resolution", "48", "-q"],
+    );
     assert!(ok, "{err}");
-    assert!(out.contains("bricks") && out.contains("on disk") && out.contains("voxels/s"), "{out}");
-    let (ok, _, err) = run(dir.path(), &["render", "s.toml", "-o", "off.exr", "--cache", "off", "-q"]);
+    assert!(
+        out.contains("bricks") && out.contains("on disk") && out.contains("voxels/s"),
+        "{out}"
+    );
+    let (ok, _, err) = run(
+        dir.path(),
+        &["render", "s.toml", "-o", "off.exr", "--cache", "off", "-q"],
+    );
     assert!(ok, "{err}");
     assert!(err.contains(" 0 cache lookups"), "{err}");
-    let (ok, _, err) = run(dir.path(), &["render", "s.toml", "-o", "on.exr", "--cache", "caches", "--cache-resolution", "48", "-q"]);
+    let (ok, _, err) = run(
+        dir.path(),
+        &[
+            "render",
+            "s.toml",
+            "-o",
+            "on.exr",
+            "--cache",
+            "caches",
+            "--cache-resolution",
+            "48",
+            "-q",
+        ],
+    );
     assert!(ok, "{err}");
     assert!(err.contains("(0 noise,") && err.contains("from caches"), "{err}");
     let (ok, out, err) = run(dir.path(), &["compare", "on.exr", "off.exr", "--heatmap", "diff.png"]);
@@ -186,7 +265,10 @@ fn cli_bake_render_compare_round_trip() {
     assert!(out.contains("relative rmse") && out.contains("psnr"), "{out}");
     assert!(dir.path().join("diff.png").exists());
     // auto with no cache folder bakes into ./translucent-cache (or $TRANSLUCENT_CACHE_DIR).
-    let (ok, _, err) = run(dir.path(), &["render", "s.toml", "-o", "auto.exr", "--cache-resolution", "16", "-q"]);
+    let (ok, _, err) = run(
+        dir.path(),
+        &["render", "s.toml", "-o", "auto.exr", "--cache-resolution", "16", "-q"],
+    );
     assert!(ok, "{err}");
     assert!(err.contains("baked density"), "{err}");
     let _ = default_dir();

@@ -121,7 +121,10 @@ pub fn bake<S: Voxel>(
         })
         .collect();
 
-    let mut stats = BakeStats { table_bricks: n_table, ..Default::default() };
+    let mut stats = BakeStats {
+        table_bricks: n_table,
+        ..Default::default()
+    };
     let mut tiles = vec![S::store(background)];
     let mut tile_ids: HashMap<Vec<u8>, u32> = HashMap::new();
     tile_ids.insert(bytemuck::bytes_of(&tiles[0]).to_vec(), 0);

@@ -23,16 +23,30 @@ pub struct DenseGrid {
 
 impl DenseGrid {
     /// Fills the grid by evaluating `f` at each index point.
-    pub fn from_fn(transform: GridTransform, index_min: IVec3, dims: UVec3, background: f32, f: impl Fn(Vec3) -> f32) -> Self {
+    pub fn from_fn(
+        transform: GridTransform,
+        index_min: IVec3,
+        dims: UVec3,
+        background: f32,
+        f: impl Fn(Vec3) -> f32,
+    ) -> Self {
         let mut data = Vec::with_capacity((dims.x * dims.y * dims.z) as usize);
         for z in 0..dims.z as i32 {
             for y in 0..dims.y as i32 {
                 for x in 0..dims.x as i32 {
-                    data.push(f(transform.world_from_index((index_min + IVec3::new(x, y, z)).as_vec3())));
+                    data.push(f(
+                        transform.world_from_index((index_min + IVec3::new(x, y, z)).as_vec3())
+                    ));
                 }
             }
         }
-        DenseGrid { transform, index_min, dims, data, background }
+        DenseGrid {
+            transform,
+            index_min,
+            dims,
+            data,
+            background,
+        }
     }
 
     /// The value of voxel `ijk`.
@@ -59,12 +73,33 @@ impl DenseGrid {
             let (sx, sy) = (d.x as usize, (d.x * d.y) as usize);
             let v = &self.data;
             return trilinear(
-                [v[base], v[base + 1], v[base + sx], v[base + sx + 1], v[base + sy], v[base + sy + 1], v[base + sy + sx], v[base + sy + sx + 1]],
+                [
+                    v[base],
+                    v[base + 1],
+                    v[base + sx],
+                    v[base + sx + 1],
+                    v[base + sy],
+                    v[base + sy + 1],
+                    v[base + sy + sx],
+                    v[base + sy + sx + 1],
+                ],
                 t,
             );
         }
         let i = f.as_ivec3();
         let c = |dx, dy, dz| self.value_at(i + IVec3::new(dx, dy, dz));
-        trilinear([c(0, 0, 0), c(1, 0, 0), c(0, 1, 0), c(1, 1, 0), c(0, 0, 1), c(1, 0, 1), c(0, 1, 1), c(1, 1, 1)], t)
+        trilinear(
+            [
+                c(0, 0, 0),
+                c(1, 0, 0),
+                c(0, 1, 0),
+                c(1, 1, 0),
+                c(0, 0, 1),
+                c(1, 0, 1),
+                c(0, 1, 1),
+                c(1, 1, 1),
+            ],
+            t,
+        )
     }
 }

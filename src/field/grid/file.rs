@@ -95,7 +95,10 @@ impl Layout {
     }
 
     fn total(&self) -> Option<u64> {
-        pad(self.table).checked_add(pad(self.tiles))?.checked_add(pad(self.data))?.checked_add(pad(self.ranges))
+        pad(self.table)
+            .checked_add(pad(self.tiles))?
+            .checked_add(pad(self.data))?
+            .checked_add(pad(self.ranges))
     }
 }
 
@@ -105,7 +108,10 @@ fn padding_of(bytes: &[u8]) -> Vec<u8> {
 
 /// Writes `grid` with its `key` to `path` atomically (temporary file, then rename).
 pub fn write_grid<S: Voxel>(path: &Path, grid: &SparseGrid<S>, key: &CacheKey) -> anyhow::Result<u64> {
-    ensure!(cfg!(target_endian = "little"), "cache files are little-endian; this host is not");
+    ensure!(
+        cfg!(target_endian = "little"),
+        "cache files are little-endian; this host is not"
+    );
     let sections: [&[u8]; 4] = [
         bytemuck::cast_slice(&grid.table),
         bytemuck::cast_slice(&grid.tiles),
@@ -135,9 +141,15 @@ pub fn write_grid<S: Voxel>(path: &Path, grid: &SparseGrid<S>, key: &CacheKey) -
     let text = toml::to_string(&header).context("cannot encode cache header")?;
     ensure!(text.len() as u64 <= MAX_HEADER as u64, "cache header too large");
 
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create cache folder {}", dir.display()))?;
-    let name = path.file_name().context("cache path has no file name")?.to_string_lossy();
+    let name = path
+        .file_name()
+        .context("cache path has no file name")?
+        .to_string_lossy();
     let tmp = dir.join(format!(".{name}.tmp.{}", std::process::id()));
     let result = (|| -> anyhow::Result<u64> {
         let file = File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
@@ -158,7 +170,8 @@ pub fn write_grid<S: Voxel>(path: &Path, grid: &SparseGrid<S>, key: &CacheKey) -
     })();
     match result {
         Ok(size) => {
-            std::fs::rename(&tmp, path).with_context(|| format!("cannot move the cache into place at {}", path.display()))?;
+            std::fs::rename(&tmp, path)
+                .with_context(|| format!("cannot move the cache into place at {}", path.display()))?;
             Ok(size)
         }
         Err(e) => {
@@ -173,8 +186,12 @@ pub fn write_grid<S: Voxel>(path: &Path, grid: &SparseGrid<S>, key: &CacheKey) -
 pub fn read_header(path: &Path, file: &mut File, file_len: u64) -> anyhow::Result<(Header, u64, u64)> {
     let p = path.display();
     let mut fixed = [0u8; 16];
-    ensure!(file_len >= 16, "{p}: not a translucent cache file (only {file_len} bytes)");
-    file.read_exact(&mut fixed).with_context(|| format!("cannot read {p}"))?;
+    ensure!(
+        file_len >= 16,
+        "{p}: not a translucent cache file (only {file_len} bytes)"
+    );
+    file.read_exact(&mut fixed)
+        .with_context(|| format!("cannot read {p}"))?;
     if &fixed[..8] != MAGIC {
         bail!("{p}: not a translucent cache file (wrong magic)");
     }
@@ -190,8 +207,12 @@ pub fn read_header(path: &Path, file: &mut File, file_len: u64) -> anyhow::Resul
     let mut text = vec![0u8; header_len as usize];
     file.read_exact(&mut text).with_context(|| format!("cannot read {p}"))?;
     let text = std::str::from_utf8(&text).map_err(|_| anyhow::anyhow!("{p}: corrupt cache header (not UTF-8)"))?;
-    let header: Header = toml::from_str(text).map_err(|e| anyhow::anyhow!("{p}: corrupt cache header: {}", e.message()))?;
-    ensure!(header.format_version == FORMAT_VERSION, "{p}: corrupt cache header (version fields disagree)");
+    let header: Header =
+        toml::from_str(text).map_err(|e| anyhow::anyhow!("{p}: corrupt cache header: {}", e.message()))?;
+    ensure!(
+        header.format_version == FORMAT_VERSION,
+        "{p}: corrupt cache header (version fields disagree)"
+    );
     let end = 16 + header_len as u64;
     Ok((header, end, pad(end)))
 }
@@ -211,14 +232,24 @@ fn read_section<T: bytemuck::Pod>(file: &mut File, hasher: &mut Xxh3, count: u64
 /// Reads a cache file written by [`write_grid`]; the grid's voxel type must be `S`.
 /// Returns the grid and the key stored with it.
 pub fn read_grid<S: Voxel>(path: &Path) -> anyhow::Result<(SparseGrid<S>, CacheKey)> {
-    ensure!(cfg!(target_endian = "little"), "cache files are little-endian; this host is not");
+    ensure!(
+        cfg!(target_endian = "little"),
+        "cache files are little-endian; this host is not"
+    );
     let p = path.display();
     let mut file = File::open(path).with_context(|| format!("cannot open cache {p}"))?;
     let file_len = file.metadata().with_context(|| format!("cannot stat {p}"))?.len();
     let (h, header_end, offset) = read_header(path, &mut file, file_len)?;
-    ensure!(h.voxel == S::NAME, "{p}: the cache holds {} voxels, expected {}", h.voxel, S::NAME);
+    ensure!(
+        h.voxel == S::NAME,
+        "{p}: the cache holds {} voxels, expected {}",
+        h.voxel,
+        S::NAME
+    );
     let bricks = UVec3::from_array(h.bricks);
-    let n_table = (bricks.x as u64).checked_mul(bricks.y as u64).and_then(|n| n.checked_mul(bricks.z as u64));
+    let n_table = (bricks.x as u64)
+        .checked_mul(bricks.y as u64)
+        .and_then(|n| n.checked_mul(bricks.z as u64));
     let layout = n_table.and_then(|n| Layout::new::<S>(n, h.tiles, h.allocated_bricks));
     let total = layout.as_ref().and_then(Layout::total);
     let (Some(n_table), Some(layout), Some(total)) = (n_table, layout, total) else {
@@ -229,10 +260,14 @@ pub fn read_grid<S: Voxel>(path: &Path) -> anyhow::Result<(SparseGrid<S>, CacheK
         "{p}: truncated or corrupt cache file ({file_len} bytes; the header describes {})",
         offset.saturating_add(total)
     );
-    debug_assert_eq!(pad(layout.table) + pad(layout.tiles) + pad(layout.data) + pad(layout.ranges), total);
+    debug_assert_eq!(
+        pad(layout.table) + pad(layout.tiles) + pad(layout.data) + pad(layout.ranges),
+        total
+    );
     // read_header stopped at the end of the header text; skip its padding.
     let mut padding = vec![0u8; (offset - header_end) as usize];
-    file.read_exact(&mut padding).with_context(|| format!("cannot read {p}"))?;
+    file.read_exact(&mut padding)
+        .with_context(|| format!("cannot read {p}"))?;
     let mut hasher = Xxh3::new();
     let mut read = || -> std::io::Result<_> {
         let table: Vec<u32> = read_section(&mut file, &mut hasher, n_table)?;
@@ -243,11 +278,27 @@ pub fn read_grid<S: Voxel>(path: &Path) -> anyhow::Result<(SparseGrid<S>, CacheK
     };
     let (table, tiles, data, ranges) = read().with_context(|| format!("{p}: truncated cache file"))?;
     let digest = format!("{:016x}", hasher.digest());
-    ensure!(digest == h.payload_xxh3, "{p}: corrupt cache file (payload checksum {digest} does not match the header's {})", h.payload_xxh3);
-    let grid = SparseGrid::new(h.transform, IVec3::from_array(h.index_min), bricks, table, tiles, data, ranges);
-    grid.validate().map_err(|e| anyhow::anyhow!("{p}: corrupt cache file: {e}"))?;
+    ensure!(
+        digest == h.payload_xxh3,
+        "{p}: corrupt cache file (payload checksum {digest} does not match the header's {})",
+        h.payload_xxh3
+    );
+    let grid = SparseGrid::new(
+        h.transform,
+        IVec3::from_array(h.index_min),
+        bricks,
+        table,
+        tiles,
+        data,
+        ranges,
+    );
+    grid.validate()
+        .map_err(|e| anyhow::anyhow!("{p}: corrupt cache file: {e}"))?;
     let key = CacheKey { params: h.params };
-    ensure!(key.hash_hex() == h.key, "{p}: corrupt cache header (key hash does not match its parameters)");
+    ensure!(
+        key.hash_hex() == h.key,
+        "{p}: corrupt cache header (key hash does not match its parameters)"
+    );
     Ok((grid, key))
 }
 
@@ -285,7 +336,10 @@ mod tests {
         let (back, back_key) = read_grid::<f32>(&path).unwrap();
         assert_eq!(back, g);
         assert_eq!(back_key, key);
-        let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
         assert_eq!(names.len(), 1, "{names:?}");
         // The wrong voxel type is refused by name.
         assert!(format!("{:#}", read_grid::<[f32; 3]>(&path).unwrap_err()).contains("f32"));
@@ -299,7 +353,10 @@ mod tests {
         for len in [0, 7, 15, 16, 100, bytes.len() / 2, bytes.len() - 64, bytes.len() - 1] {
             std::fs::write(&cut, &bytes[..len]).unwrap();
             let e = err_of(&cut);
-            assert!(e.contains("truncated") || e.contains("not a translucent cache") || e.contains("corrupt"), "len {len}: {e}");
+            assert!(
+                e.contains("truncated") || e.contains("not a translucent cache") || e.contains("corrupt"),
+                "len {len}: {e}"
+            );
         }
     }
 

@@ -67,6 +67,9 @@ mod tests {
         b.set("density.octaves", 5);
         assert_ne!(a.hash_hex(), b.hash_hex());
         let m = a.mismatch(&b).unwrap();
-        assert!(m.contains("density.octaves") && m.contains('6') && m.contains('5'), "{m}");
+        assert!(
+            m.contains("density.octaves") && m.contains('6') && m.contains('5'),
+            "{m}"
+        );
     }
 }

@@ -31,6 +31,9 @@ pub struct SparseGrid<S: Voxel> {
     inv_voxel: Vec3,
     /// Derived: object-space position of voxel `index_min`.
     first: Vec3,
+    /// Derived: voxel counts per axis minus one, as floats (lookups with all corners inside
+    /// the grid have relative coordinates in `[0, last)`).
+    last: Vec3,
 }
 
 /// Index of voxel `(x, y, z)` inside a brick.
@@ -52,7 +55,19 @@ impl<S: Voxel> SparseGrid<S> {
     ) -> Self {
         let inv_voxel = Vec3::ONE / Vec3::from_array(transform.voxel_size);
         let first = transform.world_from_index(index_min.as_vec3());
-        SparseGrid { transform, index_min, bricks, table, tiles, data, ranges, inv_voxel, first }
+        let last = (bricks * BRICK as u32).as_vec3() - Vec3::ONE;
+        SparseGrid {
+            transform,
+            index_min,
+            bricks,
+            table,
+            tiles,
+            data,
+            ranges,
+            inv_voxel,
+            first,
+            last,
+        }
     }
 
     /// The background value.
@@ -68,7 +83,10 @@ impl<S: Voxel> SparseGrid<S> {
 
     /// Number of tiles that are not the background.
     pub fn tile_bricks(&self) -> usize {
-        self.table.iter().filter(|&&e| e & TILE_FLAG != 0 && e != TILE_FLAG).count()
+        self.table
+            .iter()
+            .filter(|&&e| e & TILE_FLAG != 0 && e != TILE_FLAG)
+            .count()
     }
 
     /// Voxel counts per axis covered by the brick table.
@@ -78,9 +96,7 @@ impl<S: Voxel> SparseGrid<S> {
 
     /// Bytes held in memory by the grid's arrays.
     pub fn memory_bytes(&self) -> usize {
-        self.table.len() * 4
-            + (self.tiles.len() + self.data.len()) * std::mem::size_of::<S>()
-            + self.ranges.len() * 4
+        self.table.len() * 4 + (self.tiles.len() + self.data.len()) * std::mem::size_of::<S>() + self.ranges.len() * 4
     }
 
     /// Bytes of the allocated voxel payload alone.
@@ -110,30 +126,85 @@ impl<S: Voxel> SparseGrid<S> {
         }
     }
 
+    /// The value of voxel `local` in the brick with table entry `e`.
+    #[inline(always)]
+    fn fetch(&self, e: u32, local: UVec3) -> S::Value {
+        if e & TILE_FLAG != 0 {
+            self.tiles[(e & !TILE_FLAG) as usize].load()
+        } else {
+            self.data[e as usize * BRICK_VOXELS + ((local.z * 8 + local.y) * 8 + local.x) as usize].load()
+        }
+    }
+
+    #[inline(always)]
+    fn entry_u(&self, b: UVec3) -> u32 {
+        self.table[((b.z * self.bricks.y + b.y) * self.bricks.x + b.x) as usize]
+    }
+
     /// Trilinear interpolation at fractional coordinates `r` relative to voxel `index_min`.
     #[inline]
     fn sample_relative(&self, r: Vec3) -> S::Value {
-        let f = r.floor();
-        let t = r - f;
-        let ri = f.as_ivec3();
+        if !(r.cmpge(Vec3::ZERO).all() && r.cmplt(self.last).all()) {
+            // Some corner lies outside the grid: per-corner lookups with the background.
+            let f = r.floor();
+            let i = f.as_ivec3() + self.index_min;
+            let c = |dx, dy, dz| self.value_at(i + IVec3::new(dx, dy, dz));
+            let corners = [
+                c(0, 0, 0),
+                c(1, 0, 0),
+                c(0, 1, 0),
+                c(1, 1, 0),
+                c(0, 0, 1),
+                c(1, 0, 1),
+                c(0, 1, 1),
+                c(1, 1, 1),
+            ];
+            return trilinear(corners, r - f);
+        }
+        // r >= 0, so truncation is floor (and avoids a libm call on baseline x86-64).
+        let ri = r.as_uvec3();
+        let t = r - ri.as_vec3();
         let local = ri & 7;
-        let dims = self.voxel_dims();
-        // Fast path: all 8 corners inside one brick of the grid. The unsigned compare also
-        // rejects negative coordinates; dims are whole bricks, so local < 7 keeps r + 1 inside.
-        if ri.as_uvec3().cmplt(dims).all() && local.cmplt(IVec3::splat(7)).all() {
-            let b: IVec3 = ri >> 3;
-            let n = self.bricks.as_ivec3();
-            let e: u32 = self.table[((b.z * n.y + b.y) * n.x + b.x) as usize];
+        let b = ri >> 3;
+        if local.cmplt(UVec3::splat(7)).all() {
+            // All 8 corners in one brick: one table read, 8 loads at fixed offsets.
+            let e = self.entry_u(b);
             if e & TILE_FLAG != 0 {
                 return self.tiles[(e & !TILE_FLAG) as usize].load();
             }
-            let base = e as usize * BRICK_VOXELS + local_index(local);
+            let base = e as usize * BRICK_VOXELS + local_index(local.as_ivec3());
             let d = &self.data[base..base + 74];
             return trilinear([d[0], d[1], d[8], d[9], d[64], d[65], d[72], d[73]].map(Voxel::load), t);
         }
-        let i = ri + self.index_min;
-        let c = |dx, dy, dz| self.value_at(i + IVec3::new(dx, dy, dz));
-        trilinear([c(0, 0, 0), c(1, 0, 0), c(0, 1, 0), c(1, 1, 0), c(0, 0, 1), c(1, 0, 1), c(0, 1, 1), c(1, 1, 1)], t)
+        // The corners straddle a brick face: per axis, the second corner is in the next brick
+        // exactly when the first is the brick's last voxel.
+        let step = local.cmpeq(UVec3::splat(7));
+        let b1 = b + UVec3::select(step, UVec3::ONE, UVec3::ZERO);
+        let l1 = (local + UVec3::ONE) & 7;
+        let pick = |dx: bool, dy: bool, dz: bool| {
+            let bb = UVec3::new(
+                if dx { b1.x } else { b.x },
+                if dy { b1.y } else { b.y },
+                if dz { b1.z } else { b.z },
+            );
+            let ll = UVec3::new(
+                if dx { l1.x } else { local.x },
+                if dy { l1.y } else { local.y },
+                if dz { l1.z } else { local.z },
+            );
+            self.fetch(self.entry_u(bb), ll)
+        };
+        let corners = [
+            pick(false, false, false),
+            pick(true, false, false),
+            pick(false, true, false),
+            pick(true, true, false),
+            pick(false, false, true),
+            pick(true, false, true),
+            pick(false, true, true),
+            pick(true, true, true),
+        ];
+        trilinear(corners, t)
     }
 
     /// Trilinear interpolation at fractional index coordinates `u`.
@@ -164,7 +235,10 @@ impl<S: Voxel> SparseGrid<S> {
         }
         let n_table = self.bricks.x as u64 * self.bricks.y as u64 * self.bricks.z as u64;
         if n_table != self.table.len() as u64 {
-            return Err(format!("brick table has {} entries, expected {n_table}", self.table.len()));
+            return Err(format!(
+                "brick table has {} entries, expected {n_table}",
+                self.table.len()
+            ));
         }
         if self.tiles.is_empty() {
             return Err("the grid has no background tile".into());
@@ -177,7 +251,11 @@ impl<S: Voxel> SparseGrid<S> {
             return Err("per-brick ranges do not match the brick count".into());
         }
         for &e in &self.table {
-            let ok = if e & TILE_FLAG != 0 { ((e & !TILE_FLAG) as usize) < self.tiles.len() } else { (e as usize) < n_bricks };
+            let ok = if e & TILE_FLAG != 0 {
+                ((e & !TILE_FLAG) as usize) < self.tiles.len()
+            } else {
+                (e as usize) < n_bricks
+            };
             if !ok {
                 return Err(format!("brick table entry {e:#x} points outside the grid's arrays"));
             }

@@ -17,7 +17,10 @@ pub struct GridTransform {
 impl GridTransform {
     /// A uniform grid of voxel size `h` with index (0,0,0) at the object origin.
     pub fn uniform(h: f32) -> Self {
-        GridTransform { origin: [0.0; 3], voxel_size: [h; 3] }
+        GridTransform {
+            origin: [0.0; 3],
+            voxel_size: [h; 3],
+        }
     }
 
     /// Object-space position of index coordinates `ijk` (fractional allowed).
@@ -44,7 +47,10 @@ mod tests {
 
     #[test]
     fn index_and_world_are_inverse() {
-        let t = GridTransform { origin: [1.0, -2.0, 0.5], voxel_size: [0.1, 0.2, 0.25] };
+        let t = GridTransform {
+            origin: [1.0, -2.0, 0.5],
+            voxel_size: [0.1, 0.2, 0.25],
+        };
         let p = Vec3::new(0.33, 1.7, -0.4);
         assert!((t.world_from_index(t.index_from_world(p)) - p).length() < 1e-6);
         assert_eq!(t.world_from_index(Vec3::ZERO), Vec3::new(1.0, -2.0, 0.5));

@@ -1,0 +1,73 @@
+//! The default scene at the paper's settings (100 view steps, 100 shadow steps, 3 lights),
+//! per shaded point: procedural fbm (`--cache off`) vs the baked cache.
+//! Run: `cargo bench --bench cache_render`.
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use glam::Vec2;
+use std::hint::black_box;
+
+use translucent::cache::{apply, ApplyOptions, CacheMode};
+use translucent::geometry::Ray;
+use translucent::integrator::path::shade_point;
+use translucent::sampling::Pcg32;
+use translucent::scene::{parse_scene, Scene, DEFAULT_SCENE};
+use translucent::stats::Stats;
+
+/// Camera rays through a grid of pixels that hit the sphere.
+fn rays(scene: &Scene, n: u32) -> Vec<Ray> {
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let mut v = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let r = scene
+                .camera
+                .ray(w * (2 * i + 1) / (2 * n), h * (2 * j + 1) / (2 * n), Vec2::splat(0.5));
+            if scene.intersect(&r, 0.0, f32::INFINITY).is_some() {
+                v.push(r);
+            }
+        }
+    }
+    v
+}
+
+fn shade_all(scene: &Scene, rays: &[Ray]) -> Stats {
+    let mut stats = Stats::default();
+    let mut rng = Pcg32::new(1, 1);
+    for r in rays {
+        black_box(shade_point(scene, r, &mut rng, &mut stats));
+    }
+    stats
+}
+
+fn bench(c: &mut Criterion) {
+    let off = parse_scene("default", DEFAULT_SCENE).unwrap();
+    let res = std::env::var("BENCH_CACHE_RES").unwrap_or_else(|_| "256".into());
+    let src = DEFAULT_SCENE.replace("[render]", &format!("[render]\ncache_resolution = {res}"));
+    let mut cached = parse_scene("default", &src).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let opts = ApplyOptions {
+        mode: CacheMode::Dir(dir.path().to_path_buf()),
+        force: false,
+        base: ".".into(),
+        progress: None,
+    };
+    apply(&mut cached.scene, &cached.desc, &opts).unwrap();
+    let rays = rays(&off.scene, 6);
+    let s_off = shade_all(&off.scene, &rays);
+    let s_on = shade_all(&cached.scene, &rays);
+    eprintln!(
+        "shaded points per iteration: {}; field evaluations per shaded point: off {:.0} (noise), cached {:.0} (cache)",
+        s_off.shaded_points,
+        s_off.noise_evals as f64 / s_off.shaded_points as f64,
+        s_on.cache_lookups as f64 / s_on.shaded_points as f64
+    );
+    let mut g = c.benchmark_group("default_scene_paper_settings");
+    g.throughput(Throughput::Elements(s_off.shaded_points));
+    g.sample_size(10);
+    g.bench_function("cache_off_procedural", |b| b.iter(|| shade_all(&off.scene, &rays)));
+    g.bench_function("cache_baked", |b| b.iter(|| shade_all(&cached.scene, &rays)));
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
