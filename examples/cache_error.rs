@@ -11,7 +11,7 @@ fn main() {
     let m = scene.materials[0].translucent().unwrap();
     let bounds = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
     let ball = |b: &Aabb| Vec3::ZERO.clamp(b.min, b.max).length() <= 1.0;
-    for n in [32u32, 64, 128, 256, 512] {
+    for n in [96u32, 128, 160, 192, 256, 320, 384] {
         let h = 2.0 / n as f32;
         let (g, _) = bake::<f32>(&bounds, h, 0.0, |p| m.density.eval(p), ball, None).unwrap();
         let mut rng = Pcg32::new(5, 0);

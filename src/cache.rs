@@ -28,7 +28,7 @@ use crate::scene::desc::{ColourDesc, DensityDesc, MaterialDesc, SceneDesc};
 use crate::scene::{CacheGrid, CacheSpec, Scene};
 
 /// Default cache resolution: voxels across an object's largest extent.
-pub const DEFAULT_RESOLUTION: u32 = 256;
+pub const DEFAULT_RESOLUTION: u32 = 192;
 /// File extension of cache files.
 pub const EXTENSION: &str = "tcache";
 /// Identifies the procedural noise implementation in cache keys (a different noise crate

@@ -2,8 +2,8 @@
 //! corrupt caches, the CLI round trip bake -> render -> compare.
 //!
 //! Stated bounds (also in docs/density-cache.md):
-//! - fbm density of the default scene at the default voxel size (2/256 for the unit sphere),
-//!   100,000 random points inside: mean absolute error < 2e-3, max < 1e-2 (density ~0.05..1.5);
+//! - fbm density of the default scene at the default voxel size (2/192 for the unit sphere),
+//!   100,000 random points inside: mean absolute error < 2e-3, max < 1.2e-2 (density 0.05..1.5);
 //!   halving the voxel size divides the mean error by >= 3.
 //! - colour: mean absolute error < 2e-3, max < 1e-2 per channel.
 //! - default scene, cached vs `--cache off`: relative RMSE < 0.5 %, max relative error < 5 %.
