@@ -260,11 +260,22 @@ impl<S: Voxel> SparseGrid<S> {
                 return Err(format!("brick table entry {e:#x} points outside the grid's arrays"));
             }
         }
-        let finite = |v: &S| S::channels(v.load()).iter().all(|c| c.is_finite());
-        if !self.tiles.iter().all(finite) || !self.data.iter().all(finite) {
+        if !all_finite::<S>(&self.tiles) || !all_finite::<S>(&self.data) {
             return Err("the grid holds non-finite values".into());
         }
         Ok(())
+    }
+}
+
+/// True when no channel of any voxel is NaN or infinite. Works on the bit patterns (exponent
+/// all ones), which vectorises, so validating a loaded cache costs little next to reading it.
+fn all_finite<S: Voxel>(values: &[S]) -> bool {
+    if S::CHANNEL_BYTES == 4 {
+        let bits: &[u32] = bytemuck::cast_slice(values);
+        bits.iter().fold(true, |ok, b| ok & (b & 0x7f80_0000 != 0x7f80_0000))
+    } else {
+        let bits: &[u16] = bytemuck::cast_slice(values);
+        bits.iter().fold(true, |ok, b| ok & (b & 0x7c00 != 0x7c00))
     }
 }
 
@@ -276,4 +287,69 @@ pub fn trilinear<V: Lerp>(c: [V; 8], t: Vec3) -> V {
     let x01 = V::lerp(c[4], c[5], t.x);
     let x11 = V::lerp(c[6], c[7], t.x);
     V::lerp(V::lerp(x00, x10, t.y), V::lerp(x01, x11, t.y), t.z)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use half::f16;
+
+    fn one_brick<S: Voxel>(v: S) -> SparseGrid<S> {
+        SparseGrid::new(
+            GridTransform::uniform(1.0),
+            IVec3::ZERO,
+            UVec3::ONE,
+            vec![0],
+            vec![v],
+            vec![v; BRICK_VOXELS],
+            vec![0.0; 2 * S::CHANNELS],
+        )
+    }
+
+    #[test]
+    fn validate_rejects_non_finite_values_and_bad_entries() {
+        assert!(one_brick(1.0f32).validate().is_ok());
+        let mut g = one_brick(1.0f32);
+        g.data[77] = f32::NAN;
+        assert!(g.validate().unwrap_err().contains("non-finite"));
+        let mut h = one_brick(f16::ONE);
+        h.data[5] = f16::INFINITY;
+        assert!(h.validate().is_err());
+        let mut e = one_brick(1.0f32);
+        e.table[0] = 3;
+        assert!(e.validate().unwrap_err().contains("outside"));
+    }
+
+    #[test]
+    fn lookups_straddling_bricks_match_per_corner_interpolation() {
+        // Two bricks along x with a linear ramp: lookups across the face interpolate exactly.
+        let f = |i: IVec3| i.x as f32 * 0.5 + i.y as f32 - 0.25 * i.z as f32;
+        let mut data = Vec::new();
+        for b in 0..2 {
+            for z in 0..8 {
+                for y in 0..8 {
+                    for x in 0..8 {
+                        data.push(f(IVec3::new(b * 8 + x, y, z)));
+                    }
+                }
+            }
+        }
+        let g = SparseGrid::new(
+            GridTransform::uniform(1.0),
+            IVec3::ZERO,
+            UVec3::new(2, 1, 1),
+            vec![0, 1],
+            vec![0.0],
+            data,
+            vec![0.0; 4],
+        );
+        for u in [
+            Vec3::new(7.5, 3.25, 2.5),
+            Vec3::new(7.9, 6.99, 6.5),
+            Vec3::new(7.0, 2.0, 6.9),
+        ] {
+            let expect = u.x * 0.5 + u.y - 0.25 * u.z;
+            assert!((g.sample_index(u) - expect).abs() < 1e-5, "{u}");
+        }
+    }
 }
