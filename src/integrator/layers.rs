@@ -11,29 +11,31 @@ pub struct Layers {
     pub surface: Rgb,
     /// Single scattering inside media.
     pub single: Rgb,
+    /// Diffuse multiple scattering (the dipole) leaving translucent boundaries.
+    pub multiple: Rgb,
     /// Everything else: opaque surfaces' direct light, background.
     pub other: Rgb,
 }
 
 impl Layers {
     /// Names of the layers, in EXR order after the combined image.
-    pub const NAMES: [&'static str; 3] = ["surface", "single", "other"];
+    pub const NAMES: [&'static str; 4] = ["surface", "single", "multiple", "other"];
 
     /// The full image value.
     #[inline]
     pub fn combined(&self) -> Rgb {
-        self.surface + self.single + self.other
+        self.surface + self.single + self.multiple + self.other
     }
 
     /// The layers as an array, in [`Self::NAMES`] order.
     #[inline]
-    pub fn to_array(&self) -> [Rgb; 3] {
-        [self.surface, self.single, self.other]
+    pub fn to_array(&self) -> [Rgb; 4] {
+        [self.surface, self.single, self.multiple, self.other]
     }
 
     /// True when every layer is finite.
     pub fn is_finite(&self) -> bool {
-        self.surface.is_finite() && self.single.is_finite() && self.other.is_finite()
+        self.surface.is_finite() && self.single.is_finite() && self.multiple.is_finite() && self.other.is_finite()
     }
 }
 
@@ -43,6 +45,7 @@ impl Add for Layers {
         Layers {
             surface: self.surface + o.surface,
             single: self.single + o.single,
+            multiple: self.multiple + o.multiple,
             other: self.other + o.other,
         }
     }
@@ -60,6 +63,7 @@ impl Mul<Rgb> for Layers {
         Layers {
             surface: self.surface * w,
             single: self.single * w,
+            multiple: self.multiple * w,
             other: self.other * w,
         }
     }

@@ -1,7 +1,10 @@
-//! Integrators: the march, single scattering, surface lighting and the camera-path driver.
+//! Integrators: the march, single scattering, dipole multiple scattering (irradiance points
+//! and their octree), surface lighting and the camera-path driver.
 
+pub mod dipole_points;
 pub mod layers;
 pub mod march;
+pub mod octree;
 pub mod path;
 pub mod single_scatter;
 pub mod surface;

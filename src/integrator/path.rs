@@ -7,6 +7,10 @@
 //! inside (total internal reflection, or with probability `F`) or refracts out and continues
 //! through the scene, so objects behind a thin translucent object show through it. Choosing
 //! between the two with probability `F` keeps one path per sample and is unbiased.
+//!
+//! Where the material asks for the dipole, the entry point also emits the diffuse multiple
+//! scattering `F_t(eta, w_o) / pi * M(x_o)` from the scene's irradiance cloud
+//! ([`super::dipole_points`]) into the `multiple` layer; it consumes no random numbers.
 
 use glam::Vec3;
 
@@ -59,6 +63,10 @@ pub fn trace(scene: &Scene, ray: &Ray, depth: u32, rng: &mut Pcg32, stats: &mut 
                 surface: boundary_highlights(scene, p, n, wo, m.roughness, m.eta, rng, stats),
                 ..Default::default()
             };
+            // Diffuse multiple scattering leaving here: F_t(w_o) / pi * sum Rd E A (the dipole).
+            if let Some(Some(cloud)) = scene.dipoles.get(hit.object) {
+                out.multiple = cloud.radiance(p, 1.0 - f);
+            }
             if depth >= scene.settings.max_depth {
                 return out;
             }

@@ -25,6 +25,19 @@ pub struct Translucent {
     pub density: DensityField,
     /// Scattering albedo tint.
     pub colour: ColourField,
+    /// The multiple-scattering term added at the boundary.
+    pub multiple: MultipleScattering,
+}
+
+/// Which multiple-scattering model a translucent material adds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MultipleScattering {
+    /// Single scattering only.
+    #[default]
+    None,
+    /// Jensen et al. 2001's dipole, integrated hierarchically (Jensen and Buhler 2002).
+    Dipole,
 }
 
 /// A material.

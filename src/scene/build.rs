@@ -10,7 +10,7 @@ use anyhow::Context;
 use glam::Vec3;
 
 use super::desc::{
-    ColourDesc, DensityDesc, LightDesc, MaterialDesc, ObjectDesc, RenderDesc, SceneDesc, TranslucentDesc,
+    ColourDesc, DensityDesc, LightDesc, MaterialDesc, ObjectDesc, RenderDesc, SceneDesc, TranslucentDesc, DEFAULT_ETA,
 };
 use super::error::{at_path, from_toml, KeyPath, SceneError};
 use super::{Object, RenderSettings, Scene, StepRule};
@@ -19,14 +19,17 @@ use crate::field::{BlendColour, ColourField, ConstantColour, ConstantDensity, De
 use crate::geometry::plane::Plane;
 use crate::geometry::sphere::Sphere;
 use crate::geometry::Shape;
+use crate::integrator::dipole_points::build_clouds;
 use crate::light::Light;
-use crate::medium::{Material, Translucent};
+use crate::medium::{dipole, presets, Material, Translucent};
 use crate::spectrum::Rgb;
 
 /// Largest accepted image side, pixels.
 pub const MAX_RESOLUTION: u32 = 32_768;
 /// Largest accepted number of march steps per segment.
 pub const MAX_STEPS: u32 = 1_000_000;
+/// Largest accepted number of dipole irradiance points per object.
+pub const MAX_DIPOLE_POINTS: u32 = 10_000_000;
 
 /// A parsed and built scene with its description (defaults filled in).
 #[derive(Clone, Debug)]
@@ -129,13 +132,14 @@ pub fn build(desc: &SceneDesc) -> BuildResult<Scene> {
     for (i, o) in desc.objects.iter().enumerate() {
         objects.push(build_object(&root("objects").index(i), o, &materials, &material_names)?);
     }
-    let scene = Scene {
+    let mut scene = Scene {
         camera,
         lights,
         materials,
         material_names,
         objects,
         settings,
+        dipoles: Vec::new(),
     };
     if let Some(i) = scene.medium_at(scene.camera.origin()) {
         return fail(
@@ -143,6 +147,8 @@ pub fn build(desc: &SceneDesc) -> BuildResult<Scene> {
             format!("the camera is inside translucent object {i}; place it outside every medium"),
         );
     }
+    // The first pass of the dipole integration: once per scene, before any pixel.
+    scene.dipoles = build_clouds(&scene);
     Ok(scene)
 }
 
@@ -214,7 +220,16 @@ fn build_settings(r: &RenderDesc) -> BuildResult<RenderSettings> {
     if !(0.0..1.0).contains(&min_t) {
         return fail(p.key("min_transmittance"), format!("must be in [0, 1), got {min_t}"));
     }
+    if r.dipole_points == 0 || r.dipole_points > MAX_DIPOLE_POINTS {
+        return fail(
+            p.key("dipole_points"),
+            format!("must be in [1, {MAX_DIPOLE_POINTS}], got {}", r.dipole_points),
+        );
+    }
+    let dipole_epsilon = in_range(&p.key("dipole_epsilon"), r.dipole_epsilon, 0.0, 100.0, "in [0, 100]")?;
     Ok(RenderSettings {
+        dipole_points: r.dipole_points,
+        dipole_epsilon,
         view,
         shadow,
         spp: r.spp,
@@ -252,35 +267,111 @@ fn build_material(p: &KeyPath, m: &MaterialDesc) -> BuildResult<Material> {
     })
 }
 
-/// Resolves the two ways of giving coefficients into `(sigma_a, sigma_s)`.
-fn coefficients(p: &KeyPath, t: &TranslucentDesc) -> BuildResult<(Rgb, Rgb)> {
-    match (t.sigma_a, t.sigma_s, t.sigma_t, t.albedo) {
-        (Some(a), Some(s), None, None) => Ok((
-            non_negative3(&p.key("sigma_a"), a)?,
-            non_negative3(&p.key("sigma_s"), s)?,
-        )),
-        (None, None, Some(st), Some(al)) => {
-            let st = non_negative3(&p.key("sigma_t"), st)?;
-            let al = unit3(&p.key("albedo"), al)?;
-            Ok((st * (Rgb::ONE - al), st * al))
+/// The keys of each way of giving coefficients, in the order the errors name them.
+const COEFFICIENT_WAYS: [(&str, &str); 4] = [
+    ("sigma_a", "sigma_s"),
+    ("sigma_t", "albedo"),
+    ("preset", "preset_scale"),
+    ("diffuse_reflectance", "mean_free_path"),
+];
+
+/// Resolves the four ways of giving coefficients into `(sigma_a, sigma_s, eta)` in inverse
+/// scene units. Exactly one way must be complete; a half-given pair or two ways are errors.
+fn coefficients(p: &KeyPath, t: &TranslucentDesc) -> BuildResult<(Rgb, Rgb, f32)> {
+    let given = [
+        (t.sigma_a.is_some(), t.sigma_s.is_some()),
+        (t.sigma_t.is_some(), t.albedo.is_some()),
+        (t.preset.is_some(), t.preset_scale.is_some()),
+        (t.diffuse_reflectance.is_some(), t.mean_free_path.is_some()),
+    ];
+    for (i, &(a, b)) in given.iter().enumerate() {
+        let (ka, kb) = COEFFICIENT_WAYS[i];
+        if a != b {
+            let (have, missing) = if a { (ka, kb) } else { (kb, ka) };
+            let why = if i == 2 {
+                " (millimetres per scene unit: the table is in mm^-1; 1000 for a scene in metres)"
+            } else {
+                ""
+            };
+            return fail(
+                p.key(have),
+                format!("{ka} and {kb} go together: give {missing} too{why}"),
+            );
         }
-        (None, None, None, None) => fail(
+    }
+    let used: Vec<usize> = (0..4).filter(|&i| given[i].0).collect();
+    let eta = match t.eta {
+        Some(e) => finite(&p.key("eta"), e)?,
+        None => DEFAULT_ETA,
+    };
+    match used.as_slice() {
+        [] => fail(
             p.clone(),
-            "give the coefficients: sigma_a and sigma_s, or sigma_t and albedo",
+            "give the coefficients: sigma_a and sigma_s, sigma_t and albedo, preset and preset_scale, \
+             or diffuse_reflectance and mean_free_path",
         ),
-        (Some(_), None, _, _) | (None, Some(_), _, _) if t.sigma_t.is_none() && t.albedo.is_none() => {
-            fail(p.clone(), "sigma_a and sigma_s go together: give both")
+        [0] => Ok((
+            non_negative3(&p.key("sigma_a"), t.sigma_a.unwrap_or_default())?,
+            non_negative3(&p.key("sigma_s"), t.sigma_s.unwrap_or_default())?,
+            eta,
+        )),
+        [1] => {
+            let st = non_negative3(&p.key("sigma_t"), t.sigma_t.unwrap_or_default())?;
+            let al = unit3(&p.key("albedo"), t.albedo.unwrap_or_default())?;
+            Ok((st * (Rgb::ONE - al), st * al, eta))
         }
-        (None, None, _, _) => fail(p.clone(), "sigma_t and albedo go together: give both"),
-        _ => fail(
-            p.key("sigma_t"),
-            "give sigma_a and sigma_s, or sigma_t and albedo, not both pairs",
-        ),
+        [2] => {
+            let name = t.preset.as_deref().unwrap_or_default();
+            let Some(preset) = presets::find(name) else {
+                return fail(
+                    p.key("preset"),
+                    format!("unknown preset \"{name}\" (known: {})", presets::names()),
+                );
+            };
+            let scale = finite(&p.key("preset_scale"), t.preset_scale.unwrap_or_default())?;
+            if scale <= 0.0 {
+                return fail(
+                    p.key("preset_scale"),
+                    format!("must be > 0 millimetres per scene unit (1000 for metres), got {scale}"),
+                );
+            }
+            let eta = if t.eta.is_some() { eta } else { preset.eta };
+            let g = t.g.clamp(-0.999, 0.999);
+            let (a, s) = preset.coefficients(scale, g);
+            Ok((a, s, eta))
+        }
+        [3] => {
+            let key = p.key("diffuse_reflectance");
+            let rd = non_negative3(&key, t.diffuse_reflectance.unwrap_or_default())?;
+            if rd.max_element() >= 1.0 {
+                return fail(key, format!("must be in [0, 1) in every channel, got {}", rd));
+            }
+            let key = p.key("mean_free_path");
+            let mfp = finite3(&key, t.mean_free_path.map(|m| m.to_array()).unwrap_or_default())?;
+            if mfp.min_element() <= 0.0 {
+                return fail(key, format!("must be > 0 scene units in every channel, got {mfp}"));
+            }
+            if eta <= 0.0 {
+                return fail(p.key("eta"), format!("must be > 0 (index of refraction), got {eta}"));
+            }
+            let g = t.g.clamp(-0.999, 0.999);
+            let (a, sp) = dipole::from_diffuse_reflectance(rd, mfp, eta);
+            Ok((a, sp / (1.0 - g), eta))
+        }
+        _ => {
+            let names: Vec<String> = used
+                .iter()
+                .map(|&i| format!("{} + {}", COEFFICIENT_WAYS[i].0, COEFFICIENT_WAYS[i].1))
+                .collect();
+            fail(
+                p.key(COEFFICIENT_WAYS[used[1]].0),
+                format!("give the coefficients one way only, not {}", names.join(" and ")),
+            )
+        }
     }
 }
 
 fn build_translucent(p: &KeyPath, t: &TranslucentDesc) -> BuildResult<Translucent> {
-    let (sigma_a, sigma_s) = coefficients(p, t)?;
     let g = finite(&p.key("g"), t.g)?;
     if g.abs() >= 1.0 {
         return fail(
@@ -288,7 +379,7 @@ fn build_translucent(p: &KeyPath, t: &TranslucentDesc) -> BuildResult<Translucen
             format!("must be in (-1, 1) (Henyey-Greenstein asymmetry), got {g}"),
         );
     }
-    let eta = finite(&p.key("eta"), t.eta)?;
+    let (sigma_a, sigma_s, eta) = coefficients(p, t)?;
     if eta <= 0.0 {
         return fail(p.key("eta"), format!("must be > 0 (index of refraction), got {eta}"));
     }
@@ -301,6 +392,7 @@ fn build_translucent(p: &KeyPath, t: &TranslucentDesc) -> BuildResult<Translucen
         roughness: in_range(&p.key("roughness"), t.roughness, 0.0, 1.0, "in [0, 1]")?,
         density: build_density(&p.key("density"), &t.density)?,
         colour: build_colour(&p.key("colour"), &t.colour)?,
+        multiple: t.multiple_scattering,
     })
 }
 

@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::field::fbm::FbmParams;
 use crate::medium::light_path::LightPath;
+use crate::medium::material::MultipleScattering;
 
 /// A whole scene file.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -101,6 +102,14 @@ pub struct RenderDesc {
     /// this fraction of the remaining contribution).
     #[serde(default = "default_min_transmittance")]
     pub min_transmittance: f32,
+    /// Points sampled on each dipole-lit object's surface for the hierarchical integration
+    /// of multiple scattering (Jensen and Buhler 2002).
+    #[serde(default = "default_dipole_points")]
+    pub dipole_points: u32,
+    /// Solid-angle threshold (node area / distance^2) below which an octree node of dipole
+    /// points is used as one cluster instead of descending.
+    #[serde(default = "default_dipole_epsilon")]
+    pub dipole_epsilon: f32,
 }
 
 fn default_spp() -> u32 {
@@ -114,6 +123,12 @@ fn default_max_depth() -> u32 {
 }
 fn default_min_transmittance() -> f32 {
     1e-4
+}
+fn default_dipole_points() -> u32 {
+    50_000
+}
+fn default_dipole_epsilon() -> f32 {
+    0.05
 }
 
 impl Default for RenderDesc {
@@ -130,6 +145,8 @@ impl Default for RenderDesc {
             background: [0.0; 3],
             max_depth: default_max_depth(),
             min_transmittance: default_min_transmittance(),
+            dipole_points: default_dipole_points(),
+            dipole_epsilon: default_dipole_epsilon(),
         }
     }
 }
@@ -168,9 +185,27 @@ pub enum MaterialDesc {
 }
 
 /// A translucent medium: coefficients, phase function, boundary and fields.
+///
+/// The coefficients come one of four ways: `sigma_a` + `sigma_s`; `sigma_t` + `albedo`; a
+/// measured `preset` with its `preset_scale`; or the look, `diffuse_reflectance` +
+/// `mean_free_path`, inverted through the dipole (see [`crate::medium::dipole`]).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TranslucentDesc {
+    /// A row of Jensen et al. 2001 table 1 by name (`skin1`, `marble`, ...; see
+    /// [`crate::medium::presets`]), in mm^-1; needs `preset_scale`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub preset: Option<String>,
+    /// Millimetres per scene unit for `preset` (1000 for a scene in metres), > 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub preset_scale: Option<f32>,
+    /// Total diffuse reflectance per channel, [0, 1) (with `mean_free_path`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diffuse_reflectance: Option<[f32; 3]>,
+    /// Diffuse mean free path `1 / sigma_tr`, scene units, one number or one per channel (with
+    /// `diffuse_reflectance`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean_free_path: Option<OneOrThree>,
     /// Absorption coefficient per channel, inverse scene units (with `sigma_s`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sigma_a: Option<[f32; 3]>,
@@ -186,9 +221,9 @@ pub struct TranslucentDesc {
     /// Henyey-Greenstein asymmetry, (-1, 1); > 0 scatters forward (pbrt convention).
     #[serde(default)]
     pub g: f32,
-    /// Index of refraction inside over outside, > 0.
-    #[serde(default = "default_eta")]
-    pub eta: f32,
+    /// Index of refraction inside over outside, > 0. Default 1.3, or the preset's index.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eta: Option<f32>,
     /// Perceptual GGX roughness of the boundary's specular reflection, [0, 1].
     #[serde(default = "default_roughness")]
     pub roughness: f32,
@@ -198,11 +233,34 @@ pub struct TranslucentDesc {
     /// Colour (scattering albedo tint) field.
     #[serde(default, alias = "color")]
     pub colour: ColourDesc,
+    /// The multiple-scattering term: `none` (single scattering only) or `dipole`.
+    #[serde(default)]
+    pub multiple_scattering: MultipleScattering,
 }
 
-fn default_eta() -> f32 {
-    1.3
+/// Index of refraction of a translucent material that gives none and uses no preset.
+pub const DEFAULT_ETA: f32 = 1.3;
+
+/// One number for all channels, or one per channel.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum OneOrThree {
+    /// The same value in every channel.
+    One(f32),
+    /// Red, green, blue.
+    Three([f32; 3]),
 }
+
+impl OneOrThree {
+    /// The per-channel values.
+    pub fn to_array(self) -> [f32; 3] {
+        match self {
+            OneOrThree::One(v) => [v; 3],
+            OneOrThree::Three(v) => v,
+        }
+    }
+}
+
 fn default_roughness() -> f32 {
     0.3
 }

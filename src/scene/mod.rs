@@ -10,10 +10,13 @@ pub mod build;
 pub mod desc;
 pub mod error;
 
+use std::sync::Arc;
+
 use glam::Vec3;
 
 use crate::camera::Camera;
 use crate::geometry::{Ray, Shape, SurfaceHit};
+use crate::integrator::dipole_points::DipoleCloud;
 use crate::light::Light;
 use crate::medium::light_path::LightPath;
 use crate::medium::Material;
@@ -65,6 +68,10 @@ pub struct RenderSettings {
     pub max_depth: u32,
     /// Early-termination threshold of marches.
     pub min_transmittance: f32,
+    /// Irradiance sample points per dipole-lit object.
+    pub dipole_points: u32,
+    /// Clustering threshold of the dipole octree (node area / distance^2).
+    pub dipole_epsilon: f32,
 }
 
 /// A shape with its material.
@@ -100,6 +107,9 @@ pub struct Scene {
     pub objects: Vec<Object>,
     /// Settings.
     pub settings: RenderSettings,
+    /// Per object: the clustered irradiance samples of its dipole multiple scattering, built
+    /// once when the scene is built (`None` unless its material asks for the dipole).
+    pub dipoles: Vec<Option<Arc<DipoleCloud>>>,
 }
 
 impl Scene {

@@ -1,0 +1,203 @@
+//! The first pass of Jensen and Buhler 2002 ("A Rapid Hierarchical Rendering Technique for
+//! Translucent Materials", section 3.1): irradiance samples over each dipole-lit object.
+//!
+//! For every sphere whose material has `multiple_scattering = "dipole"`, `render.dipole_points`
+//! points are placed evenly over its surface on a spherical Fibonacci lattice (Marques et al.
+//! 2013), rotated by a rotation drawn from the scene seed; each stands for `4 pi R^2 / n` of
+//! area. (Jensen and Buhler distribute points by Turk's point repulsion for the same purpose:
+//! even spacing, so each point's area is the same.) At each point the transmitted irradiance
+//! `E_i = sum_lights F_t(eta, cos_i) E_light cos_i V` is computed, with `V` the transmittance
+//! through the rest of the scene ([`super::visibility::transmittance_to`]); the random numbers
+//! of its shadow marches come from a generator seeded by (scene seed, object, point), so the
+//! cloud is the same for any thread count. An [`Octree`] clusters the points.
+//!
+//! The dipole uses homogeneous coefficients: the material's at the mean density and colour of
+//! its fields over the sample points (exact for constant fields). At a surface point `x_o` the
+//! multiple-scattering radiance is `F_t(eta, w_o) / pi * M(x_o)` with
+//! `M = sum_i Rd(|x_i - x_o|) E_i A_i` (Jensen 2001 eq. 5 with `S_d = F_t Rd F_t / pi`).
+
+use std::f32::consts::PI;
+use std::fmt;
+use std::sync::Arc;
+
+use glam::{Mat3, Vec3};
+use rayon::prelude::*;
+
+use super::octree::{Octree, SamplePoint};
+use super::visibility::transmittance_to;
+use crate::geometry::ray::offset_origin;
+use crate::geometry::Shape;
+use crate::medium::dipole::Dipole;
+use crate::medium::fresnel::fr_dielectric;
+use crate::medium::{MultipleScattering, Translucent};
+use crate::sampling::{mix64, Pcg32};
+use crate::scene::Scene;
+use crate::spectrum::Rgb;
+use crate::stats::Stats;
+
+/// The irradiance samples of one object, clustered, with its dipole.
+#[derive(Clone)]
+pub struct DipoleCloud {
+    /// The homogeneous dipole of the object's medium.
+    pub dipole: Dipole,
+    /// The clustered sample points.
+    pub octree: Octree,
+    /// The clustering threshold (node area / distance^2).
+    pub epsilon: f32,
+}
+
+impl fmt::Debug for DipoleCloud {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("DipoleCloud")
+            .field("dipole", &self.dipole)
+            .field("points", &self.octree.len())
+            .field("epsilon", &self.epsilon)
+            .finish()
+    }
+}
+
+impl DipoleCloud {
+    /// `M(x) = sum_i Rd(|x - x_i|) E_i A_i` at surface point `x`, evaluated hierarchically.
+    #[inline]
+    pub fn radiant_exitance(&self, x: Vec3) -> Rgb {
+        self.octree.radiant_exitance(x, &self.dipole, self.epsilon)
+    }
+
+    /// The multiple-scattering radiance leaving `x` with exit transmission `ft = 1 - F_r`.
+    #[inline]
+    pub fn radiance(&self, x: Vec3, ft: f32) -> Rgb {
+        self.radiant_exitance(x) * (ft / PI)
+    }
+}
+
+/// `n` unit vectors evenly spread over the sphere (spherical Fibonacci lattice), each the
+/// centre of an equal-area cell.
+pub fn fibonacci_directions(n: u32) -> impl Iterator<Item = Vec3> {
+    let golden = PI * (3.0 - 5f32.sqrt());
+    (0..n).map(move |i| {
+        let z = 1.0 - (2.0 * i as f32 + 1.0) / n as f32;
+        let r = (1.0 - z * z).max(0.0).sqrt();
+        let phi = golden * i as f32;
+        Vec3::new(r * phi.cos(), r * phi.sin(), z)
+    })
+}
+
+/// A rotation drawn uniformly from `rng` (Arvo 1992's method via a random unit quaternion).
+fn random_rotation(rng: &mut Pcg32) -> Mat3 {
+    let (u1, u2, u3) = (rng.next_f32(), rng.next_f32(), rng.next_f32());
+    let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
+    let q = glam::Quat::from_xyzw(
+        a * (2.0 * PI * u2).sin(),
+        a * (2.0 * PI * u2).cos(),
+        b * (2.0 * PI * u3).sin(),
+        b * (2.0 * PI * u3).cos(),
+    );
+    Mat3::from_quat(q.normalize())
+}
+
+/// Irradiance at surface point `p` (outward normal `n`) transmitted into a medium of index
+/// `eta`, from every light, shadowed by the rest of the scene.
+pub fn transmitted_irradiance(scene: &Scene, p: Vec3, n: Vec3, eta: f32, rng: &mut Pcg32, stats: &mut Stats) -> Rgb {
+    let mut e = Rgb::ZERO;
+    for light in &scene.lights {
+        let Some(ls) = light.sample(p) else { continue };
+        let cos = ls.wi.dot(n);
+        if cos <= 0.0 {
+            continue;
+        }
+        let ft = 1.0 - fr_dielectric(cos, eta);
+        let v = transmittance_to(scene, offset_origin(p, n, ls.wi), ls.wi, ls.dist, rng, stats);
+        e += ls.irradiance * v * (ft * cos);
+    }
+    e
+}
+
+/// The homogeneous dipole of `m`: its coefficients at the mean density and colour over
+/// `points` (object space).
+fn homogeneous_dipole(m: &Translucent, points: &[Vec3]) -> Dipole {
+    let (mut d_sum, mut dc_sum) = (0.0f64, [0.0f64; 3]);
+    for &p in points {
+        let d = m.density.eval(p) as f64;
+        let c = m.colour.eval(p);
+        d_sum += d;
+        for k in 0..3 {
+            dc_sum[k] += d * c[k] as f64;
+        }
+    }
+    let n = points.len().max(1) as f64;
+    let d_mean = (d_sum / n) as f32;
+    let dc_mean = Rgb::new((dc_sum[0] / n) as f32, (dc_sum[1] / n) as f32, (dc_sum[2] / n) as f32);
+    let sigma_s = m.sigma_s * dc_mean;
+    let sigma_a = (m.sigma_t * d_mean - sigma_s).max(Rgb::ZERO);
+    Dipole::new(sigma_a, sigma_s, m.g, m.eta)
+}
+
+/// Builds the irradiance cloud of every dipole-lit object; `None` for the others.
+pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
+    let settings = &scene.settings;
+    scene
+        .objects
+        .iter()
+        .enumerate()
+        .map(|(i, obj)| {
+            let m = scene.materials[obj.material].translucent()?;
+            if m.multiple != MultipleScattering::Dipole {
+                return None;
+            }
+            let Shape::Sphere(sphere) = &obj.shape else { return None };
+            let n = settings.dipole_points;
+            let object_seed = mix64(settings.seed ^ mix64(i as u64 + 1));
+            let rot = random_rotation(&mut Pcg32::new(object_seed, 0));
+            let dirs: Vec<Vec3> = fibonacci_directions(n).map(|d| rot * d).collect();
+            let local: Vec<Vec3> = dirs.iter().map(|&d| d * sphere.radius).collect();
+            let dipole = homogeneous_dipole(m, &local);
+            let area = 4.0 * PI * sphere.radius * sphere.radius / n as f32;
+            let points: Vec<SamplePoint> = dirs
+                .par_iter()
+                .enumerate()
+                .map(|(k, &d)| {
+                    let p = sphere.centre + d * sphere.radius;
+                    let mut rng = Pcg32::new(object_seed, k as u64 + 1);
+                    let e = transmitted_irradiance(scene, p, d, m.eta, &mut rng, &mut Stats::default());
+                    SamplePoint {
+                        p,
+                        area,
+                        power: e * area,
+                    }
+                })
+                .collect();
+            Some(Arc::new(DipoleCloud {
+                dipole,
+                octree: Octree::new(points),
+                epsilon: settings.dipole_epsilon,
+            }))
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fibonacci_points_are_unit_and_evenly_spread() {
+        let n = 2000;
+        let dirs: Vec<Vec3> = fibonacci_directions(n).collect();
+        assert!(dirs.iter().all(|d| (d.length() - 1.0).abs() < 1e-5));
+        // Equal-area cells: the fraction in any zone z in [a, b] is (b - a) / 2.
+        let upper = dirs.iter().filter(|d| d.z > 0.5).count() as f32 / n as f32;
+        assert!((upper - 0.25).abs() < 2.0 / n as f32, "{upper}");
+        let mean = dirs.iter().fold(Vec3::ZERO, |a, &d| a + d) / n as f32;
+        assert!(mean.length() < 1e-2, "{mean}");
+    }
+
+    #[test]
+    fn random_rotations_are_orthonormal() {
+        let mut rng = Pcg32::new(4, 4);
+        for _ in 0..20 {
+            let r = random_rotation(&mut rng);
+            assert!((r.determinant() - 1.0).abs() < 1e-4);
+            assert!((r * Vec3::X).length() > 0.9999 && (r * Vec3::X).dot(r * Vec3::Y).abs() < 1e-4);
+        }
+    }
+}

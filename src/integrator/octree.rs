@@ -1,0 +1,342 @@
+//! The octree of Jensen and Buhler 2002 ("A Rapid Hierarchical Rendering Technique for
+//! Translucent Materials", section 3.2) over irradiance sample points. World space.
+//!
+//! Each point carries its surface area `A_i` (scene units^2) and its power `E_i A_i` (irradiance
+//! already including the entry Fresnel transmission, times area). Each node stores its bounds,
+//! the total area and power of its points and their irradiance-weighted centroid (weights:
+//! luminance of the power; area when the node receives no light).
+//!
+//! [`Octree::radiant_exitance`] evaluates `M(x) = sum_i Rd(|x - p_i|) E_i A_i` hierarchically:
+//! a node whose bounds do not contain `x` and whose solid-angle-like measure
+//! `A_node / |x - centroid|^2` is below `epsilon` contributes `Rd(|x - centroid|) P_node`;
+//! otherwise its children are visited, and leaves are summed point by point.
+//!
+//! **Error criterion.** `Rd` decreases with distance ([`crate::medium::dipole`]), and every
+//! point of a node, and its centroid, lie in the node's bounds, so a clustered node's error is
+//! at most `P_node (Rd(d_min) - Rd(d_max))` per channel, with `d_min` and `d_max` the nearest
+//! and farthest distances from `x` to the bounds. [`Octree::radiant_exitance_bounded`] returns
+//! the sum of these bounds with the estimate, so `|M_hier - M_exact| <= bound` holds exactly
+//! (up to rounding); `epsilon = 0` is the brute-force sum.
+
+use glam::Vec3;
+
+use crate::geometry::Aabb;
+use crate::medium::dipole::Dipole;
+use crate::spectrum::{luminance, Rgb};
+
+/// One irradiance sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SamplePoint {
+    /// Position, world space.
+    pub p: Vec3,
+    /// Surface area the point stands for, scene units^2.
+    pub area: f32,
+    /// `E_i A_i`: transmitted irradiance times area (power), per channel.
+    pub power: Rgb,
+}
+
+const NONE: u32 = u32::MAX;
+/// Points per leaf.
+const LEAF_SIZE: usize = 8;
+/// Deepest level; coincident points end up in one leaf there.
+const MAX_DEPTH: u32 = 24;
+/// Traversal stack: at most 7 pending siblings per level.
+const STACK: usize = 8 * (MAX_DEPTH as usize + 2);
+
+#[derive(Clone, Debug)]
+struct Node {
+    bounds: Aabb,
+    centroid: Vec3,
+    area: f32,
+    power: Rgb,
+    /// Child node indices (`NONE` for empty octants); all `NONE` for a leaf.
+    children: [u32; 8],
+    /// Leaf point range `[start, end)` in `Octree::points`.
+    start: u32,
+    end: u32,
+}
+
+/// An octree over sample points.
+#[derive(Clone, Debug)]
+pub struct Octree {
+    nodes: Vec<Node>,
+    points: Vec<SamplePoint>,
+}
+
+impl Octree {
+    /// Builds the tree over `points` (reordered into leaf order).
+    pub fn new(mut points: Vec<SamplePoint>) -> Octree {
+        let mut tree = Octree {
+            nodes: Vec::new(),
+            points: Vec::new(),
+        };
+        if points.is_empty() {
+            return tree;
+        }
+        let mut lo = Vec3::splat(f32::INFINITY);
+        let mut hi = Vec3::splat(f32::NEG_INFINITY);
+        for s in &points {
+            lo = lo.min(s.p);
+            hi = hi.max(s.p);
+        }
+        // A cube, so that children stay cubes and the area criterion means the same everywhere.
+        let half = 0.5 * (hi - lo).max_element().max(1e-20);
+        let c = 0.5 * (lo + hi);
+        let cube = Aabb::new(c - Vec3::splat(half), c + Vec3::splat(half));
+        let n = points.len();
+        tree.build(&mut points, 0, n, cube, 0);
+        tree.points = points;
+        tree
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// True when there are no points.
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// The points, in leaf order.
+    pub fn points(&self) -> &[SamplePoint] {
+        &self.points
+    }
+
+    fn build(&mut self, pts: &mut [SamplePoint], start: usize, end: usize, cell: Aabb, depth: u32) -> u32 {
+        let slice = &pts[start..end];
+        let mut area = 0.0f32;
+        let mut power = Rgb::ZERO;
+        let mut lo = Vec3::splat(f32::INFINITY);
+        let mut hi = Vec3::splat(f32::NEG_INFINITY);
+        let (mut wsum, mut wp, mut asum_p) = (0.0f64, [0.0f64; 3], [0.0f64; 3]);
+        for s in slice {
+            area += s.area;
+            power += s.power;
+            lo = lo.min(s.p);
+            hi = hi.max(s.p);
+            let w = luminance(s.power).max(0.0) as f64;
+            wsum += w;
+            for k in 0..3 {
+                wp[k] += w * s.p[k] as f64;
+                asum_p[k] += s.area as f64 * s.p[k] as f64;
+            }
+        }
+        let centroid = if wsum > 0.0 {
+            Vec3::new((wp[0] / wsum) as f32, (wp[1] / wsum) as f32, (wp[2] / wsum) as f32)
+        } else {
+            let a = (area as f64).max(1e-30);
+            Vec3::new((asum_p[0] / a) as f32, (asum_p[1] / a) as f32, (asum_p[2] / a) as f32)
+        };
+        // Rounding may push the weighted mean a hair outside the tight bounds: keep it inside,
+        // which the error bound relies on.
+        let centroid = centroid.clamp(lo, hi);
+        let index = self.nodes.len() as u32;
+        self.nodes.push(Node {
+            bounds: Aabb::new(lo, hi),
+            centroid,
+            area,
+            power,
+            children: [NONE; 8],
+            start: start as u32,
+            end: end as u32,
+        });
+        if end - start <= LEAF_SIZE || depth >= MAX_DEPTH {
+            return index;
+        }
+        // Partition into octants around the cell centre (bit 0: x, bit 1: y, bit 2: z).
+        let mid = 0.5 * (cell.min + cell.max);
+        let octant =
+            |p: Vec3| (p.x >= mid.x) as usize | ((p.y >= mid.y) as usize) << 1 | ((p.z >= mid.z) as usize) << 2;
+        pts[start..end].sort_unstable_by_key(|s| octant(s.p));
+        let mut bounds = [start; 9];
+        for (o, b) in bounds.iter_mut().enumerate().skip(1) {
+            *b = start + pts[start..end].partition_point(|s| octant(s.p) < o);
+        }
+        for o in 0..8 {
+            let (a, b) = (bounds[o], bounds[o + 1]);
+            if a == b {
+                continue;
+            }
+            let pick = |bit: usize, i: usize| {
+                if o & bit != 0 {
+                    (mid[i], cell.max[i])
+                } else {
+                    (cell.min[i], mid[i])
+                }
+            };
+            let (x0, x1) = pick(1, 0);
+            let (y0, y1) = pick(2, 1);
+            let (z0, z1) = pick(4, 2);
+            let child_cell = Aabb::new(Vec3::new(x0, y0, z0), Vec3::new(x1, y1, z1));
+            let child = self.build(pts, a, b, child_cell, depth + 1);
+            self.nodes[index as usize].children[o] = child;
+        }
+        index
+    }
+
+    /// `sum_i Rd(|x - p_i|) E_i A_i` over every point: the brute-force reference.
+    pub fn radiant_exitance_exact(&self, x: Vec3, rd: &Dipole) -> Rgb {
+        self.points.iter().fold(Rgb::ZERO, |acc, s| {
+            acc + rd.rd_squared((x - s.p).length_squared()) * s.power
+        })
+    }
+
+    /// The hierarchical sum at `x` with threshold `epsilon` (see the module docs).
+    pub fn radiant_exitance(&self, x: Vec3, rd: &Dipole, epsilon: f32) -> Rgb {
+        self.traverse::<false>(x, rd, epsilon).0
+    }
+
+    /// The hierarchical sum and a guaranteed bound on its error, per channel.
+    pub fn radiant_exitance_bounded(&self, x: Vec3, rd: &Dipole, epsilon: f32) -> (Rgb, Rgb) {
+        self.traverse::<true>(x, rd, epsilon)
+    }
+
+    fn traverse<const BOUND: bool>(&self, x: Vec3, rd: &Dipole, epsilon: f32) -> (Rgb, Rgb) {
+        let mut sum = Rgb::ZERO;
+        let mut bound = Rgb::ZERO;
+        if self.nodes.is_empty() {
+            return (sum, bound);
+        }
+        let mut stack = [0u32; STACK];
+        let mut top = 1usize;
+        while top > 0 {
+            top -= 1;
+            let node = &self.nodes[stack[top] as usize];
+            let leaf = node.children.iter().all(|&c| c == NONE);
+            if !leaf && !node.bounds.contains(x) {
+                let d2 = (x - node.centroid).length_squared();
+                if node.area < epsilon * d2 {
+                    sum += rd.rd_squared(d2) * node.power;
+                    if BOUND {
+                        let near = (node.bounds.min - x).max(x - node.bounds.max).max(Vec3::ZERO);
+                        let far = (x - node.bounds.min).abs().max((node.bounds.max - x).abs());
+                        let spread = rd.rd_squared(near.length_squared()) - rd.rd_squared(far.length_squared());
+                        bound += spread.max(Rgb::ZERO) * node.power;
+                    }
+                    continue;
+                }
+            }
+            if leaf {
+                for s in &self.points[node.start as usize..node.end as usize] {
+                    sum += rd.rd_squared((x - s.p).length_squared()) * s.power;
+                }
+                continue;
+            }
+            for &c in &node.children {
+                if c != NONE {
+                    stack[top] = c;
+                    top += 1;
+                }
+            }
+        }
+        (sum, bound)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::Pcg32;
+
+    fn cloud(n: usize, seed: u64, on_sphere: bool) -> Vec<SamplePoint> {
+        let mut rng = Pcg32::new(seed, 11);
+        (0..n)
+            .map(|_| {
+                let u = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
+                let p = if on_sphere {
+                    let z = 1.0 - 2.0 * u.x;
+                    let r = (1.0 - z * z).max(0.0).sqrt();
+                    let phi = 2.0 * std::f32::consts::PI * u.y;
+                    Vec3::new(r * phi.cos(), r * phi.sin(), z) * 2.0
+                } else {
+                    u * 3.0 - Vec3::splat(1.5)
+                };
+                // Some points unlit, as on a shadowed side.
+                let lit = if rng.next_f32() < 0.3 { 0.0 } else { 1.0 };
+                SamplePoint {
+                    p,
+                    area: 16.0 * std::f32::consts::PI / n as f32,
+                    power: Rgb::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * lit * 0.01,
+                }
+            })
+            .collect()
+    }
+
+    fn profiles() -> [Dipole; 3] {
+        [
+            // skin1 at 10 mm per unit, spectralon, and a strongly absorbing medium.
+            Dipole::new(Rgb::new(0.32, 1.7, 4.8), Rgb::new(7.4, 8.8, 10.1), 0.0, 1.3),
+            Dipole::new(Rgb::ZERO, Rgb::new(11.6, 20.4, 14.9), 0.0, 1.3),
+            Dipole::new(Rgb::splat(5.0), Rgb::splat(1.0), 0.0, 1.5),
+        ]
+    }
+
+    #[test]
+    fn hierarchical_sum_is_within_its_error_bound_of_the_brute_force_sum() {
+        for (seed, on_sphere) in [(1u64, true), (2, false), (3, true)] {
+            let tree = Octree::new(cloud(3000, seed, on_sphere));
+            let mut rng = Pcg32::new(seed, 5);
+            for rd in profiles() {
+                for _ in 0..40 {
+                    let x =
+                        (Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 2.0 - Vec3::ONE).normalize() * 2.0;
+                    let exact = tree.radiant_exitance_exact(x, &rd);
+                    for eps in [0.01f32, 0.1, 1.0] {
+                        let (h, bound) = tree.radiant_exitance_bounded(x, &rd, eps);
+                        assert!(h.is_finite() && bound.is_finite() && h.min_element() >= 0.0);
+                        assert_eq!(h, tree.radiant_exitance(x, &rd, eps));
+                        // Summation order differs: allow float rounding on top of the bound.
+                        let err = (h - exact).abs();
+                        assert!(
+                            err.cmple(bound + exact * 1e-4 + Rgb::splat(1e-30)).all(),
+                            "eps {eps}: {h} vs {exact}, bound {bound}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn zero_threshold_is_the_brute_force_sum_and_error_falls_with_threshold() {
+        let tree = Octree::new(cloud(5000, 9, true));
+        let rd = profiles()[0];
+        let x = Vec3::new(0.0, 0.0, 2.0);
+        let exact = tree.radiant_exitance_exact(x, &rd);
+        let (h0, b0) = tree.radiant_exitance_bounded(x, &rd, 0.0);
+        // Same terms, different summation order: f32 rounding only.
+        assert!((h0 - exact).abs().cmple(exact * 1e-4).all(), "{h0} vs {exact}");
+        assert_eq!(b0, Rgb::ZERO);
+        let mut prev = f32::INFINITY;
+        for eps in [1.0f32, 0.3, 0.1, 0.03, 0.01] {
+            let (_, b) = tree.radiant_exitance_bounded(x, &rd, eps);
+            assert!(b.max_element() <= prev * (1.0 + 1e-5), "eps {eps}");
+            prev = b.max_element();
+        }
+    }
+
+    #[test]
+    fn degenerate_clouds_are_fine() {
+        let rd = profiles()[1];
+        assert_eq!(
+            Octree::new(Vec::new()).radiant_exitance(Vec3::ZERO, &rd, 0.1),
+            Rgb::ZERO
+        );
+        // Many coincident points: depth limit, one leaf, still exact.
+        let same = vec![
+            SamplePoint {
+                p: Vec3::ONE,
+                area: 0.1,
+                power: Rgb::ONE,
+            };
+            100
+        ];
+        let tree = Octree::new(same);
+        let x = Vec3::new(3.0, 1.0, 1.0);
+        let h = tree.radiant_exitance(x, &rd, 0.5);
+        let e = tree.radiant_exitance_exact(x, &rd);
+        assert!((h - e).abs().max_element() <= 1e-5 * e.max_element());
+    }
+}
