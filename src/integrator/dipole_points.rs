@@ -178,6 +178,8 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::Ray;
+    use crate::scene::parse_scene;
 
     #[test]
     fn fibonacci_points_are_unit_and_evenly_spread() {
@@ -199,5 +201,119 @@ mod tests {
             assert!((r.determinant() - 1.0).abs() < 1e-4);
             assert!((r * Vec3::X).length() > 0.9999 && (r * Vec3::X).dot(r * Vec3::Y).abs() < 1e-4);
         }
+    }
+
+    #[test]
+    fn uniformly_lit_plane_exits_irradiance_times_total_reflectance() {
+        // A semi-infinite medium under uniform irradiance E exits E Rd_total everywhere: the
+        // integral of Rd over the plane. Points on a square lattice finer than z_r.
+        let rd = Dipole::new(Rgb::new(1.0, 2.0, 4.0), Rgb::new(9.0, 12.0, 16.0), 0.0, 1.3);
+        let half = rd.radius_for_tail(1e-5);
+        let h = rd.z_r.min_element() / 4.0;
+        let k = (half / h).ceil() as i32;
+        let e = Rgb::new(2.0, 1.0, 0.5);
+        let mut points = Vec::new();
+        for i in -k..=k {
+            for j in -k..=k {
+                points.push(SamplePoint {
+                    p: Vec3::new(i as f32 * h, j as f32 * h, 0.0),
+                    area: h * h,
+                    power: e * (h * h),
+                });
+            }
+        }
+        let tree = Octree::new(points);
+        let expected = e * rd.total_reflectance();
+        for x in [Vec3::ZERO, Vec3::new(0.3 * h, 0.6 * h, 0.0)] {
+            let exact = tree.radiant_exitance_exact(x, &rd);
+            assert!(
+                ((exact - expected) / expected).abs().max_element() < 2e-3,
+                "{exact} vs {expected}"
+            );
+            let (hier, bound) = tree.radiant_exitance_bounded(x, &rd, 0.05);
+            assert!(((hier - expected) / expected).abs().max_element() < 2e-3 + (bound / expected).max_element());
+        }
+    }
+
+    fn sphere_scene(material: &str, extra: &str) -> Scene {
+        let src = format!(
+            "[camera]\nposition = [0, 0, 5]\nfov = 30\nresolution = [12, 12]\n\n[render]\nspp = 1\n\
+             view_steps = 8\nshadow_steps = 4\n{extra}\n\n[[lights]]\ntype = \"directional\"\n\
+             direction = [0, 0, -1]\nirradiance = [1, 1, 1]\n\n[materials.m]\ntype = \"translucent\"\n\
+             roughness = 0\n{material}\n\n[[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n"
+        );
+        parse_scene("test.toml", &src).unwrap_or_else(|e| panic!("{e}")).scene
+    }
+
+    #[test]
+    fn sphere_facing_the_light_exits_like_a_lit_plane_at_its_pole() {
+        // mean free path 0.09 and z_r = 0.05 on a unit sphere: near the sub-light point the
+        // surface is nearly flat and uniformly lit, so M = E F_t(normal) Rd_total.
+        let scene = sphere_scene(
+            "sigma_a = [2, 2, 2]\nsigma_s = [18, 18, 18]\neta = 1.3\nmultiple_scattering = \"dipole\"",
+            "dipole_points = 100000",
+        );
+        let cloud = scene.dipoles[0].as_ref().expect("a cloud for the dipole sphere");
+        let ft = 1.0 - fr_dielectric(1.0, 1.3);
+        let expected = ft * cloud.dipole.total_reflectance().x;
+        let pole = Vec3::Z;
+        let m = cloud.radiant_exitance(pole).x;
+        assert!((m - expected).abs() < 0.03 * expected, "{m} vs {expected}");
+        // The traced camera ray at the pole carries F_t(w_o) / pi of it in its multiple layer.
+        let ray = Ray::new(Vec3::new(0.0, 0.0, 5.0), Vec3::NEG_Z);
+        let mut rng = Pcg32::new(1, 1);
+        let l = crate::integrator::trace(&scene, &ray, 0, &mut rng, &mut Stats::default());
+        assert!((l.multiple.x - ft / PI * m).abs() < 1e-3 * l.multiple.x, "{:?}", l);
+        // The far side, which no light reaches, receives only what diffuses around: nothing.
+        assert!(cloud.radiant_exitance(-pole).max_element() < 1e-6 * m);
+    }
+
+    #[test]
+    fn rendered_layers_are_finite_and_non_negative_for_measured_presets() {
+        for preset in ["skin1", "marble", "ketchup", "spectralon"] {
+            let mat = format!("preset = \"{preset}\"\npreset_scale = 10\nmultiple_scattering = \"dipole\"");
+            let scene = sphere_scene(&mat, "dipole_points = 4000");
+            let out = crate::render::render(&scene, None);
+            assert_eq!(out.stats.nonfinite_samples, 0, "{preset}");
+            for (name, px) in &out.film.layers {
+                assert!(
+                    px.iter().all(|p| p.is_finite() && p.min_element() >= 0.0),
+                    "{preset} {name}"
+                );
+            }
+            let multiple = out.film.layer("multiple").unwrap();
+            let centre = multiple[(6 * 12 + 6) as usize];
+            assert!(centre.max_element() > 0.0, "{preset}: {centre}");
+        }
+        // Without the key the layer stays empty and no cloud is built.
+        let scene = sphere_scene("preset = \"skin1\"\npreset_scale = 10", "");
+        assert!(scene.dipoles[0].is_none());
+        let out = crate::render::render(&scene, None);
+        assert!(out.film.layer("multiple").unwrap().iter().all(|p| *p == Rgb::ZERO));
+    }
+
+    #[test]
+    fn other_objects_shadow_the_irradiance_points() {
+        let scene = sphere_scene(
+            "sigma_a = [1, 1, 1]\nsigma_s = [5, 5, 5]\nmultiple_scattering = \"dipole\"",
+            "dipole_points = 500",
+        );
+        let p = Vec3::Z;
+        let e = transmitted_irradiance(&scene, p, Vec3::Z, 1.3, &mut Pcg32::new(1, 1), &mut Stats::default());
+        assert!((e.x - (1.0 - fr_dielectric(1.0, 1.3))).abs() < 1e-5);
+        // Add an opaque occluder between the light and the pole.
+        let mut blocked = scene.clone();
+        blocked.objects.push(crate::scene::Object {
+            shape: Shape::Sphere(crate::geometry::sphere::Sphere {
+                centre: Vec3::new(0.0, 0.0, 3.0),
+                radius: 0.5,
+            }),
+            material: blocked.materials.len(),
+        });
+        blocked
+            .materials
+            .push(crate::medium::Material::Diffuse { albedo: Rgb::ONE });
+        let e = transmitted_irradiance(&blocked, p, Vec3::Z, 1.3, &mut Pcg32::new(1, 1), &mut Stats::default());
+        assert_eq!(e, Rgb::ZERO);
     }
 }

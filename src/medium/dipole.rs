@@ -9,9 +9,11 @@
 //! - the diffuse Fresnel reflectance fit `Fdr = -1.440/eta^2 + 0.710/eta + 0.668 + 0.0636 eta`
 //!   (Jensen 2001 section 2.4, after Egan and Hilgeman) and `A = (1 + Fdr) / (1 - Fdr)`;
 //! - real source depth `z_r = 1 / sigma_t'` and virtual source height `z_v = z_r (1 + 4A/3)`;
-//! - `Rd(r) = alpha'/(4 pi) [z_r (1 + sigma_tr d_r) e^(-sigma_tr d_r) / d_r^3
-//!   + z_v (1 + sigma_tr d_v) e^(-sigma_tr d_v) / d_v^3]` with `d_{r,v} = sqrt(r^2 + z_{r,v}^2)`,
-//!   in inverse scene units squared (radiant exitance per unit incident power).
+//! - the diffusion profile, in inverse scene units squared (radiant exitance per unit incident
+//!   power), with `d_{r,v} = sqrt(r^2 + z_{r,v}^2)`:
+//!
+//! `Rd(r) = alpha'/(4 pi) [z_r (1 + sigma_tr d_r) e^(-sigma_tr d_r) / d_r^3
+//! + z_v (1 + sigma_tr d_v) e^(-sigma_tr d_v) / d_v^3]`
 //!
 //! Integrating `2 pi r Rd(r)` in closed form (each term is `d/dd [-z e^(-sigma_tr d)/d]`) gives
 //! the tail beyond radius `R`, `alpha'/2 [z_r e^(-sigma_tr D_r)/D_r + z_v e^(-sigma_tr D_v)/D_v]`

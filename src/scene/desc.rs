@@ -172,6 +172,8 @@ pub enum LightDesc {
 }
 
 /// A material.
+// Parsed once per scene file; boxing the large variant would only complicate the serde mirror.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
 pub enum MaterialDesc {

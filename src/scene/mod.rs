@@ -7,6 +7,8 @@
 //! the file, line and key ([`error::SceneError`]).
 
 pub mod build;
+#[cfg(test)]
+mod coefficient_tests;
 pub mod desc;
 pub mod error;
 

@@ -1,0 +1,102 @@
+//! Tests of the ways a translucent material gives its coefficients (`sigma_a` + `sigma_s`,
+//! `sigma_t` + `albedo`, `preset` + `preset_scale`, `diffuse_reflectance` + `mean_free_path`)
+//! and of the `multiple_scattering` key, through the real scene parser.
+
+use super::parse_scene;
+use crate::medium::dipole::Dipole;
+use crate::medium::presets;
+use crate::medium::{MultipleScattering, Translucent};
+use crate::spectrum::Rgb;
+
+fn scene_with(material: &str) -> String {
+    format!(
+        "[camera]\nposition = [0, 0, 5]\nresolution = [8, 8]\n\n[materials.m]\ntype = \"translucent\"\n{material}\n\n\
+         [[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n"
+    )
+}
+
+fn medium(material: &str) -> Translucent {
+    let src = scene_with(material);
+    let loaded = parse_scene("test.toml", &src).unwrap_or_else(|e| panic!("{e}"));
+    loaded.scene.materials[0].translucent().unwrap().clone()
+}
+
+fn error(material: &str) -> String {
+    let src = scene_with(material);
+    match parse_scene("test.toml", &src) {
+        Ok(_) => panic!("expected an error for {material}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn preset_scale_converts_the_table_to_scene_units() {
+    let row = presets::find("skin1").unwrap();
+    // Scene in centimetres: 10 mm per unit.
+    let m = medium("preset = \"skin1\"\npreset_scale = 10");
+    assert!((m.sigma_a - Rgb::from_array(row.sigma_a) * 10.0).abs().max_element() < 1e-5);
+    assert!(
+        (m.sigma_s - Rgb::from_array(row.sigma_s_prime) * 10.0)
+            .abs()
+            .max_element()
+            < 1e-4
+    );
+    assert_eq!(m.eta, 1.3);
+    // Marble keeps its index 1.5 unless the material gives one; g keeps sigma_s' fixed.
+    assert_eq!(medium("preset = \"marble\"\npreset_scale = 1").eta, 1.5);
+    assert_eq!(medium("preset = \"Marble\"\npreset_scale = 1\neta = 1.4").eta, 1.4);
+    let m = medium("preset = \"apple\"\npreset_scale = 1000\ng = 0.5");
+    let sp = m.sigma_s * (1.0 - m.g);
+    assert!(
+        (sp - Rgb::from_array(presets::find("apple").unwrap().sigma_s_prime) * 1000.0)
+            .abs()
+            .max_element()
+            < 0.1
+    );
+}
+
+#[test]
+fn preset_needs_its_scale_and_a_known_name() {
+    let e = error("preset = \"skin1\"");
+    assert!(e.contains("preset_scale") && e.contains("1000"), "{e}");
+    let e = error("preset = \"jade\"\npreset_scale = 1");
+    assert!(
+        e.contains("jade") && e.contains("skin1") && e.contains("wholemilk"),
+        "{e}"
+    );
+    let e = error("preset = \"skin1\"\npreset_scale = 0");
+    assert!(e.contains("preset_scale") && e.contains("> 0"), "{e}");
+    let e = error("preset = \"skin1\"\npreset_scale = 10\nsigma_a = [1, 1, 1]\nsigma_s = [1, 1, 1]");
+    assert!(e.contains("one way only"), "{e}");
+}
+
+#[test]
+fn diffuse_reflectance_and_mean_free_path_give_that_look() {
+    let m = medium("diffuse_reflectance = [0.8, 0.5, 0.2]\nmean_free_path = 0.1\neta = 1.5\ng = 0.3");
+    let d = Dipole::new(m.sigma_a, m.sigma_s, m.g, m.eta);
+    assert!((d.total_reflectance() - Rgb::new(0.8, 0.5, 0.2)).abs().max_element() < 1e-4);
+    assert!((Rgb::ONE / d.sigma_tr - Rgb::splat(0.1)).abs().max_element() < 1e-5);
+    let m = medium("diffuse_reflectance = [0.8, 0.5, 0.2]\nmean_free_path = [0.1, 0.2, 0.3]");
+    let d = Dipole::new(m.sigma_a, m.sigma_s, m.g, m.eta);
+    assert!((Rgb::ONE / d.sigma_tr - Rgb::new(0.1, 0.2, 0.3)).abs().max_element() < 1e-5);
+    let e = error("diffuse_reflectance = [1.0, 0.5, 0.2]\nmean_free_path = 1");
+    assert!(e.contains("diffuse_reflectance") && e.contains("[0, 1)"), "{e}");
+    let e = error("diffuse_reflectance = [0.5, 0.5, 0.2]\nmean_free_path = -1");
+    assert!(e.contains("mean_free_path"), "{e}");
+    let e = error("mean_free_path = 1");
+    assert!(e.contains("diffuse_reflectance"), "{e}");
+}
+
+#[test]
+fn multiple_scattering_key_selects_the_dipole() {
+    assert_eq!(
+        medium("sigma_a = [1, 1, 1]\nsigma_s = [1, 1, 1]").multiple,
+        MultipleScattering::None
+    );
+    let m = medium("sigma_a = [1, 1, 1]\nsigma_s = [1, 1, 1]\nmultiple_scattering = \"dipole\"");
+    assert_eq!(m.multiple, MultipleScattering::Dipole);
+    let e = error("sigma_a = [1, 1, 1]\nsigma_s = [1, 1, 1]\nmultiple_scattering = \"photon\"");
+    assert!(e.contains("multiple_scattering") || e.contains("photon"), "{e}");
+    let e = error("sigma_a = [1, 1, 1]");
+    assert!(e.contains("sigma_s"), "{e}");
+}
