@@ -9,7 +9,7 @@
 //! [`Octree::radiant_exitance`] evaluates `M(x) = sum_i Rd(|x - p_i|) E_i A_i` hierarchically:
 //! a node whose bounds do not contain `x` and whose solid-angle-like measure
 //! `A_node / |x - centroid|^2` is below `epsilon` contributes `Rd(|x - centroid|) P_node`;
-//! otherwise its children are visited, and leaves are summed point by point.
+//! otherwise its children are visited, or, for a leaf, its points are summed one by one.
 //!
 //! **Error criterion.** `Rd` decreases with distance ([`crate::medium::dipole`]), and every
 //! point of a node, and its centroid, lie in the node's bounds, so a clustered node's error is
@@ -204,8 +204,7 @@ impl Octree {
         while top > 0 {
             top -= 1;
             let node = &self.nodes[stack[top] as usize];
-            let leaf = node.children.iter().all(|&c| c == NONE);
-            if !leaf && !node.bounds.contains(x) {
+            if !node.bounds.contains(x) {
                 let d2 = (x - node.centroid).length_squared();
                 if node.area < epsilon * d2 {
                     sum += rd.rd_squared(d2) * node.power;
@@ -218,7 +217,7 @@ impl Octree {
                     continue;
                 }
             }
-            if leaf {
+            if node.children.iter().all(|&c| c == NONE) {
                 for s in &self.points[node.start as usize..node.end as usize] {
                     sum += rd.rd_squared((x - s.p).length_squared()) * s.power;
                 }
@@ -338,5 +337,54 @@ mod tests {
         let h = tree.radiant_exitance(x, &rd, 0.5);
         let e = tree.radiant_exitance_exact(x, &rd);
         assert!((h - e).abs().max_element() <= 1e-5 * e.max_element());
+    }
+}
+/// Prints the measured error of the hierarchical sum against brute force (not a check):
+/// `cargo test --lib octree::error_table -- --ignored --nocapture`.
+#[cfg(test)]
+mod error_table {
+    use super::*;
+    use crate::integrator::dipole_points::fibonacci_directions;
+
+    #[test]
+    #[ignore = "prints a table for the docs"]
+    fn print_error_against_brute_force() {
+        let n = 100_000;
+        let area = 4.0 * std::f32::consts::PI / n as f32;
+        let pts = fibonacci_directions(n)
+            .map(|d| SamplePoint {
+                p: d,
+                area,
+                power: Rgb::ONE * d.z.max(0.0) * area,
+            })
+            .collect();
+        let tree = Octree::new(pts);
+        // Unit sphere lit from +z; skin1 at 10 mm per unit and marble at 1 mm per unit.
+        let media = [
+            (
+                "skin1 x10",
+                Dipole::new(Rgb::new(0.32, 1.7, 4.8), Rgb::new(7.4, 8.8, 10.1), 0.0, 1.3),
+            ),
+            (
+                "marble x1",
+                Dipole::new(Rgb::new(0.0021, 0.0041, 0.0071), Rgb::new(2.19, 2.62, 3.0), 0.0, 1.5),
+            ),
+        ];
+        for (name, rd) in media {
+            for eps in [0.01f32, 0.05, 0.1, 0.3, 1.0] {
+                let (mut lit, mut dark) = (0.0f32, 0.0f32);
+                for q in fibonacci_directions(256) {
+                    let e = tree.radiant_exitance_exact(q, &rd);
+                    let h = tree.radiant_exitance(q, &rd, eps);
+                    let rel = ((h - e) / e.max(Rgb::splat(1e-30))).abs().max_element();
+                    if q.z > 0.3 {
+                        lit = lit.max(rel);
+                    } else if e.min_element() > 0.0 {
+                        dark = dark.max(rel);
+                    }
+                }
+                println!("{name} eps {eps}: worst relative error lit (z > 0.3) {lit:.2e}, elsewhere {dark:.2e}");
+            }
+        }
     }
 }

@@ -127,13 +127,18 @@ impl Dipole {
     /// `Rd` at squared distance `r2` from the point of incidence, per scene unit squared.
     #[inline]
     pub fn rd_squared(&self, r2: f32) -> Rgb {
-        let term = |z: Rgb| {
-            let d = (Rgb::splat(r2) + z * z).powf(0.5);
-            let st = self.sigma_tr * d;
-            let e = Rgb::new((-st.x).exp(), (-st.y).exp(), (-st.z).exp());
-            z * (Rgb::ONE + st) * e / (d * d * d)
-        };
-        self.alpha_prime * (term(self.z_r) + term(self.z_v)) * (0.25 / std::f32::consts::PI)
+        let mut out = [0.0f32; 3];
+        for (c, o) in out.iter_mut().enumerate() {
+            let st = self.sigma_tr[c];
+            let term = |z: f32| {
+                let d2 = r2 + z * z;
+                let d = d2.sqrt();
+                let x = st * d;
+                z * (1.0 + x) * (-x).exp() / (d2 * d)
+            };
+            *o = self.alpha_prime[c] * (term(self.z_r[c]) + term(self.z_v[c]));
+        }
+        Rgb::from_array(out) * (0.25 / std::f32::consts::PI)
     }
 
     /// `Rd(r)`, per scene unit squared.

@@ -1,0 +1,68 @@
+//! Cost of the dipole's multiple-scattering sum at one shaded point: the hierarchical octree
+//! evaluation (Jensen and Buhler 2002) against the brute-force sum over every irradiance
+//! point, for 1k, 10k and 100k points.
+//!
+//! The points lie on a unit sphere (spherical Fibonacci lattice, as the renderer places them),
+//! lit by a distant light along -z with Fresnel transmission; the medium is Jensen 2001's skin1
+//! at 10 mm per scene unit. Each iteration evaluates one surface point, cycling through 256
+//! fixed points over the sphere; the threshold is the renderer's default `dipole_epsilon`.
+//!
+//! `cargo bench --bench dipole -- --warm-up-time 1 --measurement-time 3`
+
+use std::hint::black_box;
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use glam::Vec3;
+
+use translucent::integrator::dipole_points::fibonacci_directions;
+use translucent::integrator::octree::{Octree, SamplePoint};
+use translucent::medium::dipole::Dipole;
+use translucent::medium::fresnel::fr_dielectric;
+use translucent::medium::presets;
+use translucent::spectrum::Rgb;
+
+fn cloud(n: u32) -> Octree {
+    let area = 4.0 * std::f32::consts::PI / n as f32;
+    let points = fibonacci_directions(n)
+        .map(|d| {
+            let cos = d.z.max(0.0);
+            let e = Rgb::ONE * cos * (1.0 - fr_dielectric(cos, 1.3));
+            SamplePoint {
+                p: d,
+                area,
+                power: e * area,
+            }
+        })
+        .collect();
+    Octree::new(points)
+}
+
+fn bench(c: &mut Criterion) {
+    let skin = presets::find("skin1").expect("skin1 preset");
+    let (sigma_a, sigma_s) = skin.coefficients(10.0, 0.0);
+    let rd = Dipole::new(sigma_a, sigma_s, 0.0, skin.eta);
+    let epsilon = 0.05;
+    let queries: Vec<Vec3> = fibonacci_directions(256).collect();
+    let mut group = c.benchmark_group("dipole_sum");
+    for n in [1_000u32, 10_000, 100_000] {
+        let tree = cloud(n);
+        group.bench_with_input(BenchmarkId::new("hierarchical", n), &tree, |b, tree| {
+            let mut i = 0;
+            b.iter(|| {
+                i = (i + 1) % queries.len();
+                black_box(tree.radiant_exitance(black_box(queries[i]), &rd, epsilon))
+            })
+        });
+        group.bench_with_input(BenchmarkId::new("brute_force", n), &tree, |b, tree| {
+            let mut i = 0;
+            b.iter(|| {
+                i = (i + 1) % queries.len();
+                black_box(tree.radiant_exitance_exact(black_box(queries[i]), &rd))
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
