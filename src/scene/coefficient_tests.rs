@@ -100,3 +100,38 @@ fn multiple_scattering_key_selects_the_dipole() {
     let e = error("sigma_a = [1, 1, 1]");
     assert!(e.contains("sigma_s"), "{e}");
 }
+
+#[test]
+fn example_scenes_build_and_render_without_nan_or_negative_pixels() {
+    let scenes = [
+        ("skin", include_str!("../../volumes/skin.toml")),
+        ("marble", include_str!("../../volumes/marble.toml")),
+        ("milk", include_str!("../../volumes/milk.toml")),
+        ("ketchup", include_str!("../../volumes/ketchup.toml")),
+    ];
+    for (name, src) in scenes {
+        let loaded = parse_scene(name, src).unwrap_or_else(|e| panic!("{e}"));
+        let mut scene = loaded.scene;
+        assert!(scene.dipoles.iter().any(|d| d.is_some()), "{name} uses the dipole");
+        // A thumbnail of the same view is enough to look for bad values.
+        let c = &loaded.desc.camera;
+        scene.camera = crate::camera::Camera::new(c.position.into(), c.look_at.into(), c.up.into(), c.fov, 24, 24);
+        scene.settings.spp = 1;
+        let out = crate::render::render(&scene, None);
+        assert_eq!(out.stats.nonfinite_samples, 0, "{name}");
+        for (layer, px) in &out.film.layers {
+            assert!(
+                px.iter().all(|p| p.is_finite() && p.min_element() >= 0.0),
+                "{name} {layer}"
+            );
+        }
+        assert!(
+            out.film
+                .layer("multiple")
+                .unwrap()
+                .iter()
+                .any(|p| p.max_element() > 0.0),
+            "{name}"
+        );
+    }
+}
