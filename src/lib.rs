@@ -9,8 +9,10 @@
 //!    a medium the refracted ray is marched ([`integrator::single_scatter`]) with shadow rays
 //!    to every light through the density field ([`field`]), Henyey-Greenstein phase
 //!    ([`medium::phase`]) and Beer-Lambert attenuation; shadows through the rest of the scene
-//!    come from [`integrator::visibility`].
-//! 4. [`image`]: EXR with layers (combined, surface, single, other) and sRGB PNG.
+//!    come from [`integrator::visibility`]. Materials with `multiple_scattering = "dipole"`
+//!    add Jensen et al. 2001's dipole at the entry point, summed over irradiance points built
+//!    once per scene ([`integrator::dipole_points`], [`integrator::octree`]).
+//! 4. [`image`]: EXR with layers (combined, surface, single, multiple, other) and sRGB PNG.
 //!
 //! # Conventions
 //! - Linear RGB ([`spectrum::Rgb`]); coefficients in inverse scene units.

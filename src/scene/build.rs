@@ -48,8 +48,14 @@ pub fn load_scene(path: &Path) -> anyhow::Result<LoadedScene> {
 
 /// Parses and builds a scene from TOML source; `file` names it in errors.
 pub fn parse_scene(file: &str, src: &str) -> Result<LoadedScene, SceneError> {
-    let desc: SceneDesc = toml::from_str(src).map_err(|e| from_toml(file, src, &e))?;
+    let mut desc: SceneDesc = toml::from_str(src).map_err(|e| from_toml(file, src, &e))?;
     let scene = build(&desc).map_err(|(path, msg)| at_path(file, src, &path, msg))?;
+    // The index depends on the preset, so it is filled in from the built material.
+    for (m, built) in desc.materials.values_mut().zip(&scene.materials) {
+        if let (MaterialDesc::Translucent(t), Some(b)) = (m, built.translucent()) {
+            t.eta.get_or_insert(b.eta);
+        }
+    }
     Ok(LoadedScene { desc, scene })
 }
 

@@ -45,6 +45,10 @@ fn preset_scale_converts_the_table_to_scene_units() {
     // Marble keeps its index 1.5 unless the material gives one; g keeps sigma_s' fixed.
     assert_eq!(medium("preset = \"marble\"\npreset_scale = 1").eta, 1.5);
     assert_eq!(medium("preset = \"Marble\"\npreset_scale = 1\neta = 1.4").eta, 1.4);
+    // The printed scene states the index it used.
+    let loaded = parse_scene("t.toml", &scene_with("preset = \"marble\"\npreset_scale = 1")).unwrap();
+    let printed = toml::to_string(&loaded.desc).unwrap();
+    assert!(printed.contains("eta = 1.5"), "{printed}");
     let m = medium("preset = \"apple\"\npreset_scale = 1000\ng = 0.5");
     let sp = m.sigma_s * (1.0 - m.g);
     assert!(
