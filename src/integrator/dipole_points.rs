@@ -316,4 +316,37 @@ mod tests {
         let e = transmitted_irradiance(&blocked, p, Vec3::Z, 1.3, &mut Pcg32::new(1, 1), &mut Stats::default());
         assert_eq!(e, Rgb::ZERO);
     }
+
+    /// Prints how far the hierarchical `multiple` layer of `volumes/skin.toml` is from the
+    /// brute-force one and both render times (not a check; about a minute in release):
+    /// `cargo test --release --lib skin_hierarchical_vs_brute_force -- --ignored --nocapture`.
+    #[test]
+    #[ignore = "prints a comparison for the docs"]
+    fn skin_hierarchical_vs_brute_force() {
+        let src = include_str!("../../volumes/skin.toml");
+        let mut scene = parse_scene("skin.toml", src).unwrap_or_else(|e| panic!("{e}")).scene;
+        let hier = crate::render::render(&scene, None);
+        for d in scene.dipoles.iter_mut().flatten() {
+            let mut exact = (**d).clone();
+            exact.epsilon = 0.0;
+            *d = Arc::new(exact);
+        }
+        let brute = crate::render::render(&scene, None);
+        let (h, b) = (
+            hier.film.layer("multiple").unwrap(),
+            brute.film.layer("multiple").unwrap(),
+        );
+        let max = b.iter().fold(0.0f32, |a, p| a.max(p.max_element()));
+        let worst = h
+            .iter()
+            .zip(b)
+            .fold(0.0f32, |a, (x, y)| a.max((*x - *y).abs().max_element()));
+        println!(
+            "skin multiple layer: max {max:.4e}, worst pixel difference {worst:.3e} ({:.2e} of max); \
+             render hierarchical {:.2?}, brute force {:.2?}",
+            worst / max,
+            hier.elapsed,
+            brute.elapsed
+        );
+    }
 }
