@@ -317,6 +317,26 @@ mod tests {
         assert_eq!(e, Rgb::ZERO);
     }
 
+    #[test]
+    fn cloud_and_image_do_not_depend_on_the_thread_count() {
+        let build = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| {
+                let scene = sphere_scene(
+                    "sigma_a = [1, 2, 3]\nsigma_s = [5, 5, 5]\nmultiple_scattering = \"dipole\"",
+                    "dipole_points = 3000",
+                );
+                let out = crate::render::render(&scene, None);
+                let points = scene.dipoles[0].as_ref().unwrap().octree.points().to_vec();
+                (points, out.film)
+            })
+        };
+        let (p1, f1) = build(1);
+        let (p3, f3) = build(3);
+        assert_eq!(p1, p3);
+        assert_eq!(f1, f3);
+    }
+
     /// Prints how far the hierarchical `multiple` layer of `volumes/skin.toml` is from the
     /// brute-force one and both render times (not a check; about a minute in release):
     /// `cargo test --release --lib skin_hierarchical_vs_brute_force -- --ignored --nocapture`.
