@@ -71,6 +71,7 @@ pub struct Mesh {
     bounds: Aabb,
     origin: Vec3,
     topology_problem: Option<String>,
+    object_key: Option<u64>,
 }
 
 impl std::fmt::Debug for Mesh {
@@ -172,6 +173,7 @@ impl Mesh {
             bounds,
             origin,
             topology_problem,
+            object_key: None,
         };
         Ok((mesh, report))
     }
@@ -200,6 +202,16 @@ impl Mesh {
     /// World-space bounds.
     pub fn bounds(&self) -> Aabb {
         self.bounds
+    }
+
+    /// Sets the key that [`Mesh::object_space_hash`] returns (cache keys).
+    pub fn set_object_key(&mut self, key: u64) {
+        self.object_key = Some(key);
+    }
+
+    /// The key set by [`Mesh::set_object_key`], if any.
+    pub fn object_key(&self) -> Option<u64> {
+        self.object_key
     }
 
     /// The origin of object space (see [`super::Shape::object_origin`]).

@@ -4,6 +4,7 @@
 pub mod aabb;
 pub mod bvh;
 pub mod mesh;
+pub mod mesh_regions;
 mod mesh_topology;
 pub mod obj;
 pub mod plane;

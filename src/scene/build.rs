@@ -10,24 +10,27 @@ use anyhow::Context;
 use glam::Vec3;
 
 use super::desc::{
-    ColourDesc, DensityDesc, LightDesc, MaterialDesc, ObjectDesc, RenderDesc, SceneDesc, TranslucentDesc,
+    ColourDesc, DensityDesc, LightDesc, MaterialDesc, ObjectDesc, RenderDesc, SceneDesc, TranslucentDesc, DEFAULT_ETA,
 };
 use super::error::{at_path, from_toml, KeyPath, SceneError};
 use super::mesh_object::build_mesh;
-use super::{Object, RenderSettings, Scene, StepRule};
+use super::{CacheGrid, CacheSpec, Object, RenderSettings, Scene, StepRule};
 use crate::camera::Camera;
 use crate::field::{BlendColour, ColourField, ConstantColour, ConstantDensity, DensityField, FbmDensity};
 use crate::geometry::plane::Plane;
 use crate::geometry::sphere::Sphere;
 use crate::geometry::Shape;
+use crate::integrator::dipole_points::build_clouds;
 use crate::light::Light;
-use crate::medium::{Material, Translucent};
+use crate::medium::{dipole, presets, Material, Translucent};
 use crate::spectrum::Rgb;
 
 /// Largest accepted image side, pixels.
 pub const MAX_RESOLUTION: u32 = 32_768;
 /// Largest accepted number of march steps per segment.
 pub const MAX_STEPS: u32 = 1_000_000;
+/// Largest accepted number of dipole irradiance points per object.
+pub const MAX_DIPOLE_POINTS: u32 = 10_000_000;
 
 /// A parsed and built scene with its description (defaults filled in).
 #[derive(Clone, Debug)]
@@ -38,24 +41,33 @@ pub struct LoadedScene {
     pub scene: Scene,
 }
 
-/// Reads, parses and builds a scene file; relative mesh paths resolve against its folder.
+/// Reads, parses and builds a scene file.
 pub fn load_scene(path: &Path) -> anyhow::Result<LoadedScene> {
     let src = std::fs::read_to_string(path).with_context(|| format!("cannot read scene file {}", path.display()))?;
-    let dir = path.parent().unwrap_or(Path::new(""));
-    Ok(parse_scene_in(&path.display().to_string(), &src, dir)?)
+    Ok(parse_scene(&path.display().to_string(), &src)?)
 }
 
-/// Parses and builds a scene from TOML source; `file` names it in errors. Relative mesh
-/// paths resolve against the working directory.
+/// Parses and builds a scene from TOML source; `file` names it in errors, and relative paths
+/// (meshes, grids) resolve against its folder ([`scene_dir`]).
 pub fn parse_scene(file: &str, src: &str) -> Result<LoadedScene, SceneError> {
-    parse_scene_in(file, src, Path::new(""))
+    let mut desc: SceneDesc = toml::from_str(src).map_err(|e| from_toml(file, src, &e))?;
+    let base = scene_dir(file);
+    let scene = build(&desc, &base).map_err(|(path, msg)| at_path(file, src, &path, msg))?;
+    // The index depends on the preset, so it is filled in from the built material.
+    for (m, built) in desc.materials.values_mut().zip(&scene.materials) {
+        if let (MaterialDesc::Translucent(t), Some(b)) = (m, built.translucent()) {
+            t.eta.get_or_insert(b.eta);
+        }
+    }
+    Ok(LoadedScene { desc, scene })
 }
 
-/// [`parse_scene`] with relative mesh paths resolved against `base_dir`.
-pub fn parse_scene_in(file: &str, src: &str, base_dir: &Path) -> Result<LoadedScene, SceneError> {
-    let desc: SceneDesc = toml::from_str(src).map_err(|e| from_toml(file, src, &e))?;
-    let scene = build_in(&desc, base_dir).map_err(|(path, msg)| at_path(file, src, &path, msg))?;
-    Ok(LoadedScene { desc, scene })
+/// The folder that relative paths in scene `file` resolve against.
+pub fn scene_dir(file: &str) -> std::path::PathBuf {
+    match Path::new(file).parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => std::path::PathBuf::from("."),
+    }
 }
 
 pub(super) type BuildResult<T> = Result<T, (KeyPath, String)>;
@@ -117,14 +129,8 @@ fn in_range(path: &KeyPath, v: f32, lo: f32, hi: f32, what: &str) -> BuildResult
     Ok(v)
 }
 
-/// Validates `desc` and builds the scene, relative mesh paths against the working directory.
-/// Errors carry the key path of the offending value.
-pub fn build(desc: &SceneDesc) -> BuildResult<Scene> {
-    build_in(desc, Path::new(""))
-}
-
-/// [`build`] with relative mesh paths resolved against `base_dir` (the scene file's folder).
-pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> BuildResult<Scene> {
+/// Validates `desc` and builds the scene. Errors carry the key path of the offending value.
+pub fn build(desc: &SceneDesc, base: &Path) -> BuildResult<Scene> {
     let camera = build_camera(desc)?;
     let settings = build_settings(&desc.render)?;
     let lights = desc
@@ -136,7 +142,7 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> BuildResult<Scene> {
     let mut materials = Vec::new();
     let mut material_names = Vec::new();
     for (name, m) in &desc.materials {
-        materials.push(build_material(&root("materials").key(name), m)?);
+        materials.push(build_material(&root("materials").key(name), m, base)?);
         material_names.push(name.clone());
     }
     let mut objects = Vec::new();
@@ -146,16 +152,17 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> BuildResult<Scene> {
             o,
             &materials,
             &material_names,
-            base_dir,
+            base,
         )?);
     }
-    let scene = Scene {
+    let mut scene = Scene {
         camera,
         lights,
         materials,
         material_names,
         objects,
         settings,
+        dipoles: Vec::new(),
     };
     if let Some(i) = scene.medium_at(scene.camera.origin()) {
         return fail(
@@ -163,6 +170,8 @@ pub fn build_in(desc: &SceneDesc, base_dir: &Path) -> BuildResult<Scene> {
             format!("the camera is inside translucent object {i}; place it outside every medium"),
         );
     }
+    // The first pass of the dipole integration: once per scene, before any pixel.
+    scene.dipoles = build_clouds(&scene);
     Ok(scene)
 }
 
@@ -234,7 +243,18 @@ fn build_settings(r: &RenderDesc) -> BuildResult<RenderSettings> {
     if !(0.0..1.0).contains(&min_t) {
         return fail(p.key("min_transmittance"), format!("must be in [0, 1), got {min_t}"));
     }
+    if r.dipole_points == 0 || r.dipole_points > MAX_DIPOLE_POINTS {
+        return fail(
+            p.key("dipole_points"),
+            format!("must be in [1, {MAX_DIPOLE_POINTS}], got {}", r.dipole_points),
+        );
+    }
+    let dipole_epsilon = in_range(&p.key("dipole_epsilon"), r.dipole_epsilon, 0.0, 100.0, "in [0, 100]")?;
+    let cache = cache_spec(&p, r)?;
     Ok(RenderSettings {
+        cache,
+        dipole_points: r.dipole_points,
+        dipole_epsilon,
         view,
         shadow,
         spp: r.spp,
@@ -244,6 +264,33 @@ fn build_settings(r: &RenderDesc) -> BuildResult<RenderSettings> {
         background: non_negative3(&p.key("background"), r.background)?,
         max_depth: r.max_depth,
         min_transmittance: min_t,
+    })
+}
+
+fn cache_spec(p: &KeyPath, r: &RenderDesc) -> BuildResult<CacheSpec> {
+    let grid = match (r.cache_resolution, r.cache_voxel_size) {
+        (Some(_), Some(_)) => {
+            return fail(
+                p.key("cache_voxel_size"),
+                "give either cache_resolution or cache_voxel_size, not both",
+            )
+        }
+        (Some(n), None) if !(2..=4096).contains(&n) => {
+            return fail(p.key("cache_resolution"), format!("must be in [2, 4096], got {n}"))
+        }
+        (Some(n), None) => CacheGrid::Resolution(n),
+        (None, Some(h)) => {
+            let h = finite(&p.key("cache_voxel_size"), h)?;
+            if h <= 0.0 {
+                return fail(p.key("cache_voxel_size"), format!("must be > 0, got {h}"));
+            }
+            CacheGrid::VoxelSize(h)
+        }
+        (None, None) => CacheGrid::Resolution(crate::cache::DEFAULT_RESOLUTION),
+    };
+    Ok(CacheSpec {
+        grid,
+        half: r.cache_half,
     })
 }
 
@@ -263,44 +310,120 @@ fn build_light(p: &KeyPath, l: &LightDesc) -> BuildResult<Light> {
     })
 }
 
-fn build_material(p: &KeyPath, m: &MaterialDesc) -> BuildResult<Material> {
+fn build_material(p: &KeyPath, m: &MaterialDesc, base: &Path) -> BuildResult<Material> {
     Ok(match m {
         MaterialDesc::Diffuse { albedo } => Material::Diffuse {
             albedo: unit3(&p.key("albedo"), *albedo)?,
         },
-        MaterialDesc::Translucent(t) => Material::Translucent(Box::new(build_translucent(p, t)?)),
+        MaterialDesc::Translucent(t) => Material::Translucent(Box::new(build_translucent(p, t, base)?)),
     })
 }
 
-/// Resolves the two ways of giving coefficients into `(sigma_a, sigma_s)`.
-fn coefficients(p: &KeyPath, t: &TranslucentDesc) -> BuildResult<(Rgb, Rgb)> {
-    match (t.sigma_a, t.sigma_s, t.sigma_t, t.albedo) {
-        (Some(a), Some(s), None, None) => Ok((
-            non_negative3(&p.key("sigma_a"), a)?,
-            non_negative3(&p.key("sigma_s"), s)?,
-        )),
-        (None, None, Some(st), Some(al)) => {
-            let st = non_negative3(&p.key("sigma_t"), st)?;
-            let al = unit3(&p.key("albedo"), al)?;
-            Ok((st * (Rgb::ONE - al), st * al))
+/// The keys of each way of giving coefficients, in the order the errors name them.
+const COEFFICIENT_WAYS: [(&str, &str); 4] = [
+    ("sigma_a", "sigma_s"),
+    ("sigma_t", "albedo"),
+    ("preset", "preset_scale"),
+    ("diffuse_reflectance", "mean_free_path"),
+];
+
+/// Resolves the four ways of giving coefficients into `(sigma_a, sigma_s, eta)` in inverse
+/// scene units. Exactly one way must be complete; a half-given pair or two ways are errors.
+fn coefficients(p: &KeyPath, t: &TranslucentDesc) -> BuildResult<(Rgb, Rgb, f32)> {
+    let given = [
+        (t.sigma_a.is_some(), t.sigma_s.is_some()),
+        (t.sigma_t.is_some(), t.albedo.is_some()),
+        (t.preset.is_some(), t.preset_scale.is_some()),
+        (t.diffuse_reflectance.is_some(), t.mean_free_path.is_some()),
+    ];
+    for (i, &(a, b)) in given.iter().enumerate() {
+        let (ka, kb) = COEFFICIENT_WAYS[i];
+        if a != b {
+            let (have, missing) = if a { (ka, kb) } else { (kb, ka) };
+            let why = if i == 2 {
+                " (millimetres per scene unit: the table is in mm^-1; 1000 for a scene in metres)"
+            } else {
+                ""
+            };
+            return fail(
+                p.key(have),
+                format!("{ka} and {kb} go together: give {missing} too{why}"),
+            );
         }
-        (None, None, None, None) => fail(
+    }
+    let used: Vec<usize> = (0..4).filter(|&i| given[i].0).collect();
+    let eta = match t.eta {
+        Some(e) => finite(&p.key("eta"), e)?,
+        None => DEFAULT_ETA,
+    };
+    match used.as_slice() {
+        [] => fail(
             p.clone(),
-            "give the coefficients: sigma_a and sigma_s, or sigma_t and albedo",
+            "give the coefficients: sigma_a and sigma_s, sigma_t and albedo, preset and preset_scale, \
+             or diffuse_reflectance and mean_free_path",
         ),
-        (Some(_), None, _, _) | (None, Some(_), _, _) if t.sigma_t.is_none() && t.albedo.is_none() => {
-            fail(p.clone(), "sigma_a and sigma_s go together: give both")
+        [0] => Ok((
+            non_negative3(&p.key("sigma_a"), t.sigma_a.unwrap_or_default())?,
+            non_negative3(&p.key("sigma_s"), t.sigma_s.unwrap_or_default())?,
+            eta,
+        )),
+        [1] => {
+            let st = non_negative3(&p.key("sigma_t"), t.sigma_t.unwrap_or_default())?;
+            let al = unit3(&p.key("albedo"), t.albedo.unwrap_or_default())?;
+            Ok((st * (Rgb::ONE - al), st * al, eta))
         }
-        (None, None, _, _) => fail(p.clone(), "sigma_t and albedo go together: give both"),
-        _ => fail(
-            p.key("sigma_t"),
-            "give sigma_a and sigma_s, or sigma_t and albedo, not both pairs",
-        ),
+        [2] => {
+            let name = t.preset.as_deref().unwrap_or_default();
+            let Some(preset) = presets::find(name) else {
+                return fail(
+                    p.key("preset"),
+                    format!("unknown preset \"{name}\" (known: {})", presets::names()),
+                );
+            };
+            let scale = finite(&p.key("preset_scale"), t.preset_scale.unwrap_or_default())?;
+            if scale <= 0.0 {
+                return fail(
+                    p.key("preset_scale"),
+                    format!("must be > 0 millimetres per scene unit (1000 for metres), got {scale}"),
+                );
+            }
+            let eta = if t.eta.is_some() { eta } else { preset.eta };
+            let g = t.g.clamp(-0.999, 0.999);
+            let (a, s) = preset.coefficients(scale, g);
+            Ok((a, s, eta))
+        }
+        [3] => {
+            let key = p.key("diffuse_reflectance");
+            let rd = non_negative3(&key, t.diffuse_reflectance.unwrap_or_default())?;
+            if rd.max_element() >= 1.0 {
+                return fail(key, format!("must be in [0, 1) in every channel, got {}", rd));
+            }
+            let key = p.key("mean_free_path");
+            let mfp = finite3(&key, t.mean_free_path.map(|m| m.to_array()).unwrap_or_default())?;
+            if mfp.min_element() <= 0.0 {
+                return fail(key, format!("must be > 0 scene units in every channel, got {mfp}"));
+            }
+            if eta <= 0.0 {
+                return fail(p.key("eta"), format!("must be > 0 (index of refraction), got {eta}"));
+            }
+            let g = t.g.clamp(-0.999, 0.999);
+            let (a, sp) = dipole::from_diffuse_reflectance(rd, mfp, eta);
+            Ok((a, sp / (1.0 - g), eta))
+        }
+        _ => {
+            let names: Vec<String> = used
+                .iter()
+                .map(|&i| format!("{} + {}", COEFFICIENT_WAYS[i].0, COEFFICIENT_WAYS[i].1))
+                .collect();
+            fail(
+                p.key(COEFFICIENT_WAYS[used[1]].0),
+                format!("give the coefficients one way only, not {}", names.join(" and ")),
+            )
+        }
     }
 }
 
-fn build_translucent(p: &KeyPath, t: &TranslucentDesc) -> BuildResult<Translucent> {
-    let (sigma_a, sigma_s) = coefficients(p, t)?;
+fn build_translucent(p: &KeyPath, t: &TranslucentDesc, base: &Path) -> BuildResult<Translucent> {
     let g = finite(&p.key("g"), t.g)?;
     if g.abs() >= 1.0 {
         return fail(
@@ -308,7 +431,7 @@ fn build_translucent(p: &KeyPath, t: &TranslucentDesc) -> BuildResult<Translucen
             format!("must be in (-1, 1) (Henyey-Greenstein asymmetry), got {g}"),
         );
     }
-    let eta = finite(&p.key("eta"), t.eta)?;
+    let (sigma_a, sigma_s, eta) = coefficients(p, t)?;
     if eta <= 0.0 {
         return fail(p.key("eta"), format!("must be > 0 (index of refraction), got {eta}"));
     }
@@ -319,8 +442,9 @@ fn build_translucent(p: &KeyPath, t: &TranslucentDesc) -> BuildResult<Translucen
         g,
         eta,
         roughness: in_range(&p.key("roughness"), t.roughness, 0.0, 1.0, "in [0, 1]")?,
-        density: build_density(&p.key("density"), &t.density)?,
-        colour: build_colour(&p.key("colour"), &t.colour)?,
+        density: build_density(&p.key("density"), &t.density, base)?,
+        colour: build_colour(&p.key("colour"), &t.colour, base)?,
+        multiple: t.multiple_scattering,
     })
 }
 
@@ -338,7 +462,7 @@ fn check_noise(p: &KeyPath, octaves: u32, frequency: f32, lacunarity: f32, persi
     Ok(())
 }
 
-fn build_density(p: &KeyPath, d: &DensityDesc) -> BuildResult<DensityField> {
+fn build_density(p: &KeyPath, d: &DensityDesc, base: &Path) -> BuildResult<DensityField> {
     Ok(match d {
         DensityDesc::Constant { value } => {
             let v = finite(&p.key("value"), *value)?;
@@ -346,6 +470,9 @@ fn build_density(p: &KeyPath, d: &DensityDesc) -> BuildResult<DensityField> {
                 return fail(p.key("value"), format!("must be >= 0, got {v}"));
             }
             DensityField::Constant(ConstantDensity { value: v })
+        }
+        DensityDesc::Grid { path } => {
+            crate::cache::load_density_grid(&base.join(path)).map_err(|e| (p.key("path"), format!("{e:#}")))?
         }
         DensityDesc::Fbm {
             octaves,
@@ -378,11 +505,14 @@ fn build_density(p: &KeyPath, d: &DensityDesc) -> BuildResult<DensityField> {
     })
 }
 
-fn build_colour(p: &KeyPath, c: &ColourDesc) -> BuildResult<ColourField> {
+fn build_colour(p: &KeyPath, c: &ColourDesc, base: &Path) -> BuildResult<ColourField> {
     Ok(match c {
         ColourDesc::Constant { value } => ColourField::Constant(ConstantColour {
             value: unit3(&p.key("value"), *value)?,
         }),
+        ColourDesc::Grid { path } => {
+            crate::cache::load_colour_grid(&base.join(path)).map_err(|e| (p.key("path"), format!("{e:#}")))?
+        }
         ColourDesc::FbmBlend {
             a,
             b,
@@ -426,7 +556,7 @@ fn build_object(
     o: &ObjectDesc,
     materials: &[Material],
     names: &[String],
-    base_dir: &Path,
+    base: &Path,
 ) -> BuildResult<Object> {
     Ok(match o {
         ObjectDesc::Sphere {
@@ -473,7 +603,7 @@ fn build_object(
         } => {
             let material = material_index(p, material, names)?;
             let translucent = materials[material].translucent().is_some();
-            let mesh = build_mesh(p, path, *translate, *rotate, *scale, translucent, base_dir)?;
+            let mesh = build_mesh(p, path, *translate, *rotate, *scale, translucent, base)?;
             Object {
                 shape: Shape::Mesh(mesh),
                 material,

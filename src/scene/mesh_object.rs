@@ -13,6 +13,7 @@ use super::build::{fail, finite3, BuildResult};
 use super::desc::ScaleDesc;
 use super::error::KeyPath;
 use crate::geometry::mesh::Mesh;
+use crate::geometry::mesh_regions::hash_mesh_data;
 use crate::geometry::obj::{load_obj, Transform};
 
 /// Loads, transforms and validates the mesh of the object at key path `p`.
@@ -24,7 +25,7 @@ pub(super) fn build_mesh(
     rotate: [f32; 3],
     scale: ScaleDesc,
     translucent: bool,
-    base_dir: &Path,
+    base: &Path,
 ) -> BuildResult<Arc<Mesh>> {
     let transform = Transform {
         translate: finite3(&p.key("translate"), translate)?,
@@ -42,14 +43,19 @@ pub(super) fn build_mesh(
     }
     let file = Path::new(path);
     let file = if file.is_relative() {
-        base_dir.join(file)
+        base.join(file)
     } else {
         file.to_path_buf()
     };
     let name = file.display();
     let data = load_obj(&file).map_err(|e| (p.key("path"), format!("{name}: {e}")))?;
+    // The cache key covers what shapes the object in its own space: the file's geometry,
+    // rotation and scale, not the translation.
+    let key = hash_mesh_data(&data, &[rotate, scale.per_axis()].concat());
     let data = transform.apply(data);
-    let (mesh, _report) = Mesh::new(data, transform.translate).map_err(|e| (p.key("path"), format!("{name}: {e}")))?;
+    let (mut mesh, _report) =
+        Mesh::new(data, transform.translate).map_err(|e| (p.key("path"), format!("{name}: {e}")))?;
+    mesh.set_object_key(key);
     if translucent {
         if let Some(problem) = mesh.topology_problem() {
             return fail(
@@ -65,7 +71,8 @@ pub(super) fn build_mesh(
 mod tests {
     use crate::geometry::tessellate::{cuboid, to_obj};
     use crate::geometry::Shape;
-    use crate::scene::{load_scene, parse_scene_in};
+    use crate::scene::error::SceneError;
+    use crate::scene::{load_scene, parse_scene, LoadedScene};
     use glam::Vec3;
     use std::path::Path;
 
@@ -80,8 +87,13 @@ mod tests {
         std::fs::write(dir.join(name), text).unwrap();
     }
 
+    /// Parses the scene as if it were the file `s.toml` in `dir`.
+    fn parse_in(dir: &Path, src: &str) -> Result<LoadedScene, SceneError> {
+        parse_scene(&dir.join("s.toml").display().to_string(), src)
+    }
+
     fn error(dir: &Path, obj_line: &str, material: &str) -> String {
-        match parse_scene_in("s.toml", &scene(obj_line, material), dir) {
+        match parse_in(dir, &scene(obj_line, material)) {
             Ok(_) => panic!("expected an error for {obj_line}"),
             Err(e) => e.to_string(),
         }
@@ -108,12 +120,21 @@ mod tests {
         assert!((b.max - Vec3::new(1.5, 3.0, 3.5)).length() < 1e-5, "{b:?}");
         assert_eq!(shape.object_origin(), Vec3::new(1.0, 2.0, 3.0));
         assert!(shape.contains(Vec3::new(1.0, 2.0, 3.0)) && shape.is_closed());
+        // The cache key ignores the translation, not the rotation.
+        let key = |line: &str| {
+            parse_in(dir.path(), &scene(line, "wax")).unwrap().scene.objects[0]
+                .shape
+                .key_params()
+        };
+        let at = |t: &str, r: &str| key(&format!("path = \"models/box.obj\"\ntranslate = {t}\nrotate = {r}"));
+        assert_eq!(at("[0, 0, 0]", "[0, 0, 10]"), at("[5, 1, 2]", "[0, 0, 10]"));
+        assert_ne!(at("[0, 0, 0]", "[0, 0, 10]"), at("[0, 0, 0]", "[0, 0, 20]"));
         // A uniform scale is one number.
         let line = "path = \"models/box.obj\"\nscale = 3";
-        assert!(parse_scene_in("s.toml", &scene(line, "wax"), dir.path()).is_ok());
+        assert!(parse_in(dir.path(), &scene(line, "wax")).is_ok());
         // A mirroring scale reverses the winding; the mesh is flipped back to outward normals.
         let line = "path = \"models/box.obj\"\nscale = [-1, 1, 1]";
-        let loaded = parse_scene_in("s.toml", &scene(line, "wax"), dir.path()).unwrap();
+        let loaded = parse_in(dir.path(), &scene(line, "wax")).unwrap();
         let shape = &loaded.scene.objects[0].shape;
         let ray = crate::geometry::Ray::new(Vec3::new(0.0, 0.0, 5.0), Vec3::NEG_Z);
         assert!(shape.intersect(&ray, 0.0, f32::INFINITY).unwrap().n.z > 0.99);
@@ -163,7 +184,7 @@ mod tests {
             e.contains("open.obj") && e.contains("must be closed") && e.contains("shared by 1"),
             "{e}"
         );
-        assert!(parse_scene_in("s.toml", &scene("path = \"open.obj\"", "white"), dir.path()).is_ok());
+        assert!(parse_in(dir.path(), &scene("path = \"open.obj\"", "white")).is_ok());
     }
 
     #[test]
@@ -176,7 +197,7 @@ mod tests {
             "sliver.obj",
             &to_obj(&data, "box plus a degenerate triangle"),
         );
-        let loaded = parse_scene_in("s.toml", &scene("path = \"sliver.obj\"", "wax"), dir.path()).unwrap();
+        let loaded = parse_in(dir.path(), &scene("path = \"sliver.obj\"", "wax")).unwrap();
         let Shape::Mesh(m) = &loaded.scene.objects[0].shape else {
             panic!()
         };
@@ -221,7 +242,7 @@ mod tests {
             }
             std::fs::write(dir.path().join("fuzz.obj"), &bytes).unwrap();
             for material in ["wax", "white"] {
-                let _ = parse_scene_in("s.toml", &scene("path = \"fuzz.obj\"", material), dir.path());
+                let _ = parse_in(dir.path(), &scene("path = \"fuzz.obj\"", material));
             }
         }
     }

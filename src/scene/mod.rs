@@ -7,20 +7,25 @@
 //! the file, line and key ([`error::SceneError`]).
 
 pub mod build;
+#[cfg(test)]
+mod coefficient_tests;
 pub mod desc;
 pub mod error;
 mod mesh_object;
+
+use std::sync::Arc;
 
 use glam::Vec3;
 
 use crate::camera::Camera;
 use crate::geometry::{Ray, Shape, SurfaceHit};
+use crate::integrator::dipole_points::DipoleCloud;
 use crate::light::Light;
 use crate::medium::light_path::LightPath;
 use crate::medium::Material;
 use crate::spectrum::Rgb;
 
-pub use build::{load_scene, parse_scene, parse_scene_in, LoadedScene};
+pub use build::{load_scene, parse_scene, LoadedScene};
 
 /// The default scene, the paper's set-up; also shipped as `volumes/default.toml`.
 pub const DEFAULT_SCENE: &str = include_str!("../../volumes/default.toml");
@@ -45,9 +50,29 @@ impl StepRule {
     }
 }
 
+/// How fine a baked cache is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CacheGrid {
+    /// Voxels across the largest extent of the object.
+    Resolution(u32),
+    /// Voxel edge length, scene units.
+    VoxelSize(f32),
+}
+
+/// Baked-cache settings, validated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CacheSpec {
+    /// Grid resolution.
+    pub grid: CacheGrid,
+    /// f16 storage.
+    pub half: bool,
+}
+
 /// Integration settings, validated.
 #[derive(Clone, Debug)]
 pub struct RenderSettings {
+    /// Baked-cache settings.
+    pub cache: CacheSpec,
     /// Steps along refracted view rays.
     pub view: StepRule,
     /// Steps along shadow rays inside media.
@@ -66,6 +91,10 @@ pub struct RenderSettings {
     pub max_depth: u32,
     /// Early-termination threshold of marches.
     pub min_transmittance: f32,
+    /// Irradiance sample points per dipole-lit object.
+    pub dipole_points: u32,
+    /// Clustering threshold of the dipole octree (node area / distance^2).
+    pub dipole_epsilon: f32,
 }
 
 /// A shape with its material.
@@ -101,6 +130,9 @@ pub struct Scene {
     pub objects: Vec<Object>,
     /// Settings.
     pub settings: RenderSettings,
+    /// Per object: the clustered irradiance samples of its dipole multiple scattering, built
+    /// once when the scene is built (`None` unless its material asks for the dipole).
+    pub dipoles: Vec<Option<Arc<DipoleCloud>>>,
 }
 
 impl Scene {

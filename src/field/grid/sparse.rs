@@ -1,0 +1,355 @@
+//! The sparse brick grid and its trilinear sampler (see the module docs of `field::grid` for
+//! the layout and why). Index space; [`SparseGrid::sample`] takes object-space points.
+
+use glam::{IVec3, UVec3, Vec3};
+
+use super::transform::GridTransform;
+use super::voxel::{Lerp, Voxel};
+use super::{BRICK, BRICK_VOXELS};
+
+/// Flag bit of a brick-table entry that names a tile instead of an allocated brick.
+pub const TILE_FLAG: u32 = 1 << 31;
+
+/// A sparse grid of `S` voxels.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SparseGrid<S: Voxel> {
+    /// Index space to object space.
+    pub transform: GridTransform,
+    /// Index of the first voxel of brick (0, 0, 0).
+    pub index_min: IVec3,
+    /// Bricks per axis.
+    pub bricks: UVec3,
+    /// One entry per brick, x fastest: an allocated brick's number, or `TILE_FLAG | tile`.
+    pub table: Vec<u32>,
+    /// Tile values; `tiles[0]` is the background (the value outside the grid).
+    pub tiles: Vec<S>,
+    /// Allocated bricks' voxels, 512 per brick, x fastest within a brick.
+    pub data: Vec<S>,
+    /// Per allocated brick: `CHANNELS` minima then `CHANNELS` maxima.
+    pub ranges: Vec<f32>,
+    /// Derived from `transform`: `1 / voxel_size`, so a lookup multiplies instead of divides.
+    inv_voxel: Vec3,
+    /// Derived: object-space position of voxel `index_min`.
+    first: Vec3,
+    /// Derived: voxel counts per axis minus one, as floats (lookups with all corners inside
+    /// the grid have relative coordinates in `[0, last)`).
+    last: Vec3,
+}
+
+/// Index of voxel `(x, y, z)` inside a brick.
+#[inline]
+pub fn local_index(l: IVec3) -> usize {
+    ((l.z * BRICK + l.y) * BRICK + l.x) as usize
+}
+
+impl<S: Voxel> SparseGrid<S> {
+    /// A grid from its parts (unchecked: call [`Self::validate`] on untrusted parts).
+    pub fn new(
+        transform: GridTransform,
+        index_min: IVec3,
+        bricks: UVec3,
+        table: Vec<u32>,
+        tiles: Vec<S>,
+        data: Vec<S>,
+        ranges: Vec<f32>,
+    ) -> Self {
+        let inv_voxel = Vec3::ONE / Vec3::from_array(transform.voxel_size);
+        let first = transform.world_from_index(index_min.as_vec3());
+        let last = (bricks * BRICK as u32).as_vec3() - Vec3::ONE;
+        SparseGrid {
+            transform,
+            index_min,
+            bricks,
+            table,
+            tiles,
+            data,
+            ranges,
+            inv_voxel,
+            first,
+            last,
+        }
+    }
+
+    /// The background value.
+    #[inline]
+    pub fn background(&self) -> S::Value {
+        self.tiles[0].load()
+    }
+
+    /// Number of allocated bricks.
+    pub fn allocated_bricks(&self) -> usize {
+        self.data.len() / BRICK_VOXELS
+    }
+
+    /// Number of tiles that are not the background.
+    pub fn tile_bricks(&self) -> usize {
+        self.table
+            .iter()
+            .filter(|&&e| e & TILE_FLAG != 0 && e != TILE_FLAG)
+            .count()
+    }
+
+    /// Voxel counts per axis covered by the brick table.
+    pub fn voxel_dims(&self) -> UVec3 {
+        self.bricks * BRICK as u32
+    }
+
+    /// Bytes held in memory by the grid's arrays.
+    pub fn memory_bytes(&self) -> usize {
+        self.table.len() * 4 + (self.tiles.len() + self.data.len()) * std::mem::size_of::<S>() + self.ranges.len() * 4
+    }
+
+    /// Bytes of the allocated voxel payload alone.
+    pub fn payload_bytes(&self) -> usize {
+        self.data.len() * std::mem::size_of::<S>()
+    }
+
+    #[inline]
+    fn entry(&self, b: IVec3) -> u32 {
+        let n = self.bricks.as_ivec3();
+        self.table[((b.z * n.y + b.y) * n.x + b.x) as usize]
+    }
+
+    /// The stored value of voxel `ijk` (background outside the grid).
+    #[inline]
+    pub fn value_at(&self, ijk: IVec3) -> S::Value {
+        let r = ijk - self.index_min;
+        let dims = self.voxel_dims().as_ivec3();
+        if r.cmplt(IVec3::ZERO).any() || r.cmpge(dims).any() {
+            return self.background();
+        }
+        let e = self.entry(r >> 3);
+        if e & TILE_FLAG != 0 {
+            self.tiles[(e & !TILE_FLAG) as usize].load()
+        } else {
+            self.data[e as usize * BRICK_VOXELS + local_index(r & 7)].load()
+        }
+    }
+
+    /// The value of voxel `local` in the brick with table entry `e`.
+    #[inline(always)]
+    fn fetch(&self, e: u32, local: UVec3) -> S::Value {
+        if e & TILE_FLAG != 0 {
+            self.tiles[(e & !TILE_FLAG) as usize].load()
+        } else {
+            self.data[e as usize * BRICK_VOXELS + ((local.z * 8 + local.y) * 8 + local.x) as usize].load()
+        }
+    }
+
+    #[inline(always)]
+    fn entry_u(&self, b: UVec3) -> u32 {
+        self.table[((b.z * self.bricks.y + b.y) * self.bricks.x + b.x) as usize]
+    }
+
+    /// Trilinear interpolation at fractional coordinates `r` relative to voxel `index_min`.
+    #[inline]
+    fn sample_relative(&self, r: Vec3) -> S::Value {
+        if !(r.cmpge(Vec3::ZERO).all() && r.cmplt(self.last).all()) {
+            // Some corner lies outside the grid: per-corner lookups with the background.
+            let f = r.floor();
+            let i = f.as_ivec3() + self.index_min;
+            let c = |dx, dy, dz| self.value_at(i + IVec3::new(dx, dy, dz));
+            let corners = [
+                c(0, 0, 0),
+                c(1, 0, 0),
+                c(0, 1, 0),
+                c(1, 1, 0),
+                c(0, 0, 1),
+                c(1, 0, 1),
+                c(0, 1, 1),
+                c(1, 1, 1),
+            ];
+            return trilinear(corners, r - f);
+        }
+        // r >= 0, so truncation is floor (and avoids a libm call on baseline x86-64).
+        let ri = r.as_uvec3();
+        let t = r - ri.as_vec3();
+        let local = ri & 7;
+        let b = ri >> 3;
+        if local.cmplt(UVec3::splat(7)).all() {
+            // All 8 corners in one brick: one table read, 8 loads at fixed offsets.
+            let e = self.entry_u(b);
+            if e & TILE_FLAG != 0 {
+                return self.tiles[(e & !TILE_FLAG) as usize].load();
+            }
+            let base = e as usize * BRICK_VOXELS + local_index(local.as_ivec3());
+            let d = &self.data[base..base + 74];
+            return trilinear([d[0], d[1], d[8], d[9], d[64], d[65], d[72], d[73]].map(Voxel::load), t);
+        }
+        // The corners straddle a brick face: per axis, the second corner is in the next brick
+        // exactly when the first is the brick's last voxel.
+        let step = local.cmpeq(UVec3::splat(7));
+        let b1 = b + UVec3::select(step, UVec3::ONE, UVec3::ZERO);
+        let l1 = (local + UVec3::ONE) & 7;
+        let pick = |dx: bool, dy: bool, dz: bool| {
+            let bb = UVec3::new(
+                if dx { b1.x } else { b.x },
+                if dy { b1.y } else { b.y },
+                if dz { b1.z } else { b.z },
+            );
+            let ll = UVec3::new(
+                if dx { l1.x } else { local.x },
+                if dy { l1.y } else { local.y },
+                if dz { l1.z } else { local.z },
+            );
+            self.fetch(self.entry_u(bb), ll)
+        };
+        let corners = [
+            pick(false, false, false),
+            pick(true, false, false),
+            pick(false, true, false),
+            pick(true, true, false),
+            pick(false, false, true),
+            pick(true, false, true),
+            pick(false, true, true),
+            pick(true, true, true),
+        ];
+        trilinear(corners, t)
+    }
+
+    /// Trilinear interpolation at fractional index coordinates `u`.
+    #[inline]
+    pub fn sample_index(&self, u: Vec3) -> S::Value {
+        self.sample_relative(u - self.index_min.as_vec3())
+    }
+
+    /// Trilinear interpolation at object-space point `p`.
+    #[inline]
+    pub fn sample(&self, p: Vec3) -> S::Value {
+        self.sample_relative((p - self.first) * self.inv_voxel)
+    }
+
+    /// The largest value of channel `c` anywhere in the grid (allocated bricks and tiles).
+    pub fn max_channel(&self, c: usize) -> f32 {
+        let n = S::CHANNELS;
+        let bricks = self.ranges.chunks_exact(2 * n).map(|r| r[n + c]);
+        let tiles = self.tiles.iter().map(|t| S::channels(t.load())[c]);
+        bricks.chain(tiles).fold(f32::NEG_INFINITY, f32::max)
+    }
+
+    /// Checks internal consistency (array lengths, table entries in range, finite values):
+    /// a grid read from a file is only used after this passed.
+    pub fn validate(&self) -> Result<(), String> {
+        if !self.transform.is_valid() {
+            return Err("the grid transform has a non-finite entry or a voxel size <= 0".into());
+        }
+        let n_table = self.bricks.x as u64 * self.bricks.y as u64 * self.bricks.z as u64;
+        if n_table != self.table.len() as u64 {
+            return Err(format!(
+                "brick table has {} entries, expected {n_table}",
+                self.table.len()
+            ));
+        }
+        if self.tiles.is_empty() {
+            return Err("the grid has no background tile".into());
+        }
+        if self.data.len() % BRICK_VOXELS != 0 {
+            return Err("brick data is not a whole number of bricks".into());
+        }
+        let n_bricks = self.allocated_bricks();
+        if self.ranges.len() != n_bricks * 2 * S::CHANNELS {
+            return Err("per-brick ranges do not match the brick count".into());
+        }
+        for &e in &self.table {
+            let ok = if e & TILE_FLAG != 0 {
+                ((e & !TILE_FLAG) as usize) < self.tiles.len()
+            } else {
+                (e as usize) < n_bricks
+            };
+            if !ok {
+                return Err(format!("brick table entry {e:#x} points outside the grid's arrays"));
+            }
+        }
+        if !all_finite::<S>(&self.tiles) || !all_finite::<S>(&self.data) {
+            return Err("the grid holds non-finite values".into());
+        }
+        Ok(())
+    }
+}
+
+/// True when no channel of any voxel is NaN or infinite. Works on the bit patterns (exponent
+/// all ones), which vectorises, so validating a loaded cache costs little next to reading it.
+fn all_finite<S: Voxel>(values: &[S]) -> bool {
+    if S::CHANNEL_BYTES == 4 {
+        let bits: &[u32] = bytemuck::cast_slice(values);
+        bits.iter().fold(true, |ok, b| ok & (b & 0x7f80_0000 != 0x7f80_0000))
+    } else {
+        let bits: &[u16] = bytemuck::cast_slice(values);
+        bits.iter().fold(true, |ok, b| ok & (b & 0x7c00 != 0x7c00))
+    }
+}
+
+/// Trilinear interpolation of corners ordered (x fastest) `c000, c100, c010, c110, c001, ...`.
+#[inline]
+pub fn trilinear<V: Lerp>(c: [V; 8], t: Vec3) -> V {
+    let x00 = V::lerp(c[0], c[1], t.x);
+    let x10 = V::lerp(c[2], c[3], t.x);
+    let x01 = V::lerp(c[4], c[5], t.x);
+    let x11 = V::lerp(c[6], c[7], t.x);
+    V::lerp(V::lerp(x00, x10, t.y), V::lerp(x01, x11, t.y), t.z)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use half::f16;
+
+    fn one_brick<S: Voxel>(v: S) -> SparseGrid<S> {
+        SparseGrid::new(
+            GridTransform::uniform(1.0),
+            IVec3::ZERO,
+            UVec3::ONE,
+            vec![0],
+            vec![v],
+            vec![v; BRICK_VOXELS],
+            vec![0.0; 2 * S::CHANNELS],
+        )
+    }
+
+    #[test]
+    fn validate_rejects_non_finite_values_and_bad_entries() {
+        assert!(one_brick(1.0f32).validate().is_ok());
+        let mut g = one_brick(1.0f32);
+        g.data[77] = f32::NAN;
+        assert!(g.validate().unwrap_err().contains("non-finite"));
+        let mut h = one_brick(f16::ONE);
+        h.data[5] = f16::INFINITY;
+        assert!(h.validate().is_err());
+        let mut e = one_brick(1.0f32);
+        e.table[0] = 3;
+        assert!(e.validate().unwrap_err().contains("outside"));
+    }
+
+    #[test]
+    fn lookups_straddling_bricks_match_per_corner_interpolation() {
+        // Two bricks along x with a linear ramp: lookups across the face interpolate exactly.
+        let f = |i: IVec3| i.x as f32 * 0.5 + i.y as f32 - 0.25 * i.z as f32;
+        let mut data = Vec::new();
+        for b in 0..2 {
+            for z in 0..8 {
+                for y in 0..8 {
+                    for x in 0..8 {
+                        data.push(f(IVec3::new(b * 8 + x, y, z)));
+                    }
+                }
+            }
+        }
+        let g = SparseGrid::new(
+            GridTransform::uniform(1.0),
+            IVec3::ZERO,
+            UVec3::new(2, 1, 1),
+            vec![0, 1],
+            vec![0.0],
+            data,
+            vec![0.0; 4],
+        );
+        for u in [
+            Vec3::new(7.5, 3.25, 2.5),
+            Vec3::new(7.9, 6.99, 6.5),
+            Vec3::new(7.0, 2.0, 6.9),
+        ] {
+            let expect = u.x * 0.5 + u.y - 0.25 * u.z;
+            assert!((g.sample_index(u) - expect).abs() < 1e-5, "{u}");
+        }
+    }
+}
