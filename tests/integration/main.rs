@@ -1,0 +1,14 @@
+//! The integration test binary: analytic scenes, bad input, occlusion, determinism, finiteness
+//! and the built executable end to end (one binary, submodules by topic, as ripgrep does).
+//!
+//! Scenes are written inline as TOML so that each test states its whole set-up; helpers here
+//! parse them and shoot rays at them.
+
+mod bad_input;
+
+use translucent::scene::{parse_scene, LoadedScene};
+
+/// Parses an inline scene that must be valid.
+pub fn scene(src: &str) -> LoadedScene {
+    parse_scene("test.toml", src).unwrap_or_else(|e| panic!("test scene rejected: {e}"))
+}
