@@ -1,10 +1,14 @@
 //! The integration test binary: analytic scenes, bad input, occlusion, determinism, finiteness
 //! and the built executable end to end (one binary, submodules by topic, as ripgrep does).
 //!
-//! Scenes are written inline as TOML so that each test states its whole set-up; helpers here
-//! parse them and shoot rays at them.
+//! Scenes are written inline as TOML so that each test states its whole set-up.
 
 mod bad_input;
+mod cli;
+mod closed_form;
+mod determinism;
+mod finite;
+mod occlusion;
 
 use translucent::scene::{parse_scene, LoadedScene};
 
