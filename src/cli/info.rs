@@ -7,6 +7,7 @@ use glam::Vec2;
 
 use super::{load, thousands};
 use crate::scene::build::MAX_STEPS;
+use crate::scene::desc::SceneDesc;
 use crate::scene::{Scene, StepRule};
 
 /// Arguments of `translucent info`.
@@ -19,7 +20,7 @@ pub struct InfoArgs {
 /// Runs `translucent info`.
 pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     let loaded = load(args.scene.as_deref())?;
-    let text = toml::to_string(&loaded.desc)?;
+    let text = toml::to_string(&with_step_defaults(&loaded.desc, &loaded.scene))?;
     println!("# validated scene, every default filled in");
     println!("{text}");
     let w = estimate_work(&loaded.scene);
@@ -39,6 +40,24 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         w.evals_per_point
     );
     Ok(())
+}
+
+/// `desc` with the step rule the scene uses written out: when a file gives neither
+/// `view_steps` nor `view_step` (or the shadow pair), the default count is shown.
+fn with_step_defaults(desc: &SceneDesc, scene: &Scene) -> SceneDesc {
+    let mut desc = desc.clone();
+    let r = &mut desc.render;
+    if r.view_steps.is_none() && r.view_step.is_none() {
+        if let StepRule::Count(n) = scene.settings.view {
+            r.view_steps = Some(n);
+        }
+    }
+    if r.shadow_steps.is_none() && r.shadow_step.is_none() {
+        if let StepRule::Count(n) = scene.settings.shadow {
+            r.shadow_steps = Some(n);
+        }
+    }
+    desc
 }
 
 /// The work estimate of a scene.
