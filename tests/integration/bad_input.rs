@@ -275,3 +275,29 @@ fn camera_inside_a_medium() {
     let src = edit("position = [0.0, 0.0, 5.0]", "position = [0.0, 0.0, 0.5]");
     rejects(&src, "position = [0.0, 0.0, 0.5]", "camera.position", "inside");
 }
+
+/// The example of `docs/scene-format.md`.
+fn docs_example() -> (String, String) {
+    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/scene-format.md")).unwrap();
+    let start = doc.find("## Example").unwrap();
+    let body = &doc[start..];
+    let toml_start = body.find("```toml\n").unwrap() + "```toml\n".len();
+    let toml_len = body[toml_start..].find("```").unwrap();
+    (doc.clone(), body[toml_start..toml_start + toml_len].to_string())
+}
+
+#[test]
+fn the_documented_example_is_valid_and_every_key_it_fills_is_documented() {
+    let (doc, example) = docs_example();
+    let loaded = parse_scene("scene-format.md", &example).unwrap_or_else(|e| panic!("{e}"));
+    // Every key of the complete (defaults filled) scene has a row in the reference.
+    let full = toml::to_string(&loaded.desc).unwrap();
+    for line in full.lines() {
+        let Some((key, _)) = line.split_once(" = ") else {
+            continue;
+        };
+        for k in key.split('.') {
+            assert!(doc.contains(&format!("`{}`", k.trim())), "key {k:?} is not documented");
+        }
+    }
+}

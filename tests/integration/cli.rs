@@ -80,10 +80,14 @@ fn render_writes_exr_with_layers_and_png() {
     assert!(film.layer("single").unwrap().iter().any(|p| p.max_element() > 0.0));
     // The combined image is the sum of the component layers.
     let comb = film.combined();
-    for i in 0..comb.len() {
-        let sum =
-            film.layer("surface").unwrap()[i] + film.layer("single").unwrap()[i] + film.layer("other").unwrap()[i];
-        assert!((comb[i] - sum).abs().max_element() <= 1e-5 * (1.0 + sum.max_element()));
+    let (surface, single, other) = (
+        film.layer("surface").unwrap(),
+        film.layer("single").unwrap(),
+        film.layer("other").unwrap(),
+    );
+    for (i, c) in comb.iter().enumerate() {
+        let sum = surface[i] + single[i] + other[i];
+        assert!((*c - sum).abs().max_element() <= 1e-5 * (1.0 + sum.max_element()));
     }
 
     let file = std::fs::File::open(dir.path().join("out.png")).unwrap();
@@ -122,6 +126,14 @@ fn info_prints_the_validated_scene_and_the_work() {
         assert!(stdout.contains(key), "{key:?} missing from\n{stdout}");
     }
     assert!(stdout.contains("estimated work"), "{stdout}");
+    // The default step counts are shown when the file gives no steps.
+    let no_steps = SCENE.replace("view_steps = 8\nshadow_steps = 8\n", "");
+    std::fs::write(dir.path().join("plain.toml"), no_steps).unwrap();
+    let plain = text(&translucent(dir.path(), &["info", "plain.toml"]).stdout);
+    assert!(
+        plain.contains("view_steps = 100") && plain.contains("shadow_steps = 100"),
+        "{plain}"
+    );
     // 8 view steps x (1 + 8 shadow steps x 1 light) = 72 per shaded point.
     assert!(stdout.contains("72 per shaded point"), "{stdout}");
 }
