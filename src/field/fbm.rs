@@ -75,9 +75,14 @@ impl FbmNoise {
         FbmNoise { fbm }
     }
 
-    /// Raw fbm value at `p`, about [-1, 1].
+    /// Raw fbm value at `p`, about [-1, 1]; NaN where `p` is not finite.
     #[inline]
     pub fn get(&self, p: Vec3) -> f32 {
+        // The noise crate panics on non-finite coordinates (float-to-int unwrap). A NaN
+        // instead makes the sample non-finite, which the renderer drops and counts.
+        if !p.is_finite() {
+            return f32::NAN;
+        }
         self.fbm.get([p.x as f64, p.y as f64, p.z as f64]) as f32
     }
 }
@@ -153,5 +158,12 @@ mod tests {
         let p = Vec3::new(0.3, 0.7, -0.2);
         assert_eq!(a.get(p), b.get(p));
         assert_ne!(a.get(p), c.get(p));
+    }
+
+    #[test]
+    fn non_finite_positions_give_nan_not_a_panic() {
+        let f = FbmNoise::new(&FbmParams::default());
+        assert!(f.get(Vec3::new(f32::INFINITY, 0.0, 0.0)).is_nan());
+        assert!(f.get(Vec3::new(0.0, f32::NAN, 0.0)).is_nan());
     }
 }

@@ -23,7 +23,7 @@ use super::march::{cutoff, density_integral};
 use super::visibility::transmittance_to;
 use crate::field::{ScalarField, VectorField};
 use crate::geometry::ray::offset_origin;
-use crate::geometry::Ray;
+use crate::geometry::{Ray, SurfaceHit};
 use crate::medium::fresnel::fr_dielectric;
 use crate::medium::phase::hg;
 use crate::medium::Translucent;
@@ -109,8 +109,14 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
             let exit = obj.shape.intersect(&shadow, 0.0, f32::INFINITY);
             let (inside_len, exit_hit) = match exit {
                 Some(e) if e.t < ls.dist => (e.t, Some(e)),
-                // The light is inside the object: no boundary between it and x.
-                _ => (ls.dist, None),
+                // The light is inside the object (or on its boundary): no boundary between.
+                Some(_) => (ls.dist, None),
+                None if ls.dist.is_finite() && obj.shape.contains(x + ls.wi * ls.dist) => (ls.dist, None),
+                // No exit ahead yet the light is outside (always so for a directional light):
+                // x lies on the boundary to within rounding, which happens on shapes that are
+                // large or far from the origin. The ray leaves at once; the boundary normal is
+                // unknown here, so its Fresnel factor is taken at normal incidence.
+                None => (0.0, Some(SurfaceHit { t: 0.0, n: ls.wi })),
             };
             let r = density_integral(
                 density,

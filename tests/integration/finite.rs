@@ -190,3 +190,45 @@ fn phase_asymmetry_near_its_limits() {
         }
     }
 }
+
+#[test]
+fn a_large_sphere_far_from_the_origin() {
+    // Radius 1e4: points within f32 rounding (~5e-4) of the surface are common, so shadow rays
+    // from them may find no exit ahead.
+    for light in [
+        "[[lights]]\ntype = \"directional\"\ndirection = [0.3, -1.0, 0.2]\nirradiance = [1.0, 1.0, 1.0]\n".to_string(),
+        point([0.5, 3.0, 0.5]),
+    ] {
+        let s = scene(&format!(
+            r#"
+[camera]
+position = [0.0, 2.0, 3.0]
+look_at = [0.0, 0.0, 0.0]
+fov = 50.0
+resolution = [24, 24]
+
+[render]
+view_steps = 8
+shadow_steps = 8
+spp = 1
+
+{light}
+
+[materials.m]
+type = "translucent"
+sigma_a = [0.1, 0.3, 0.6]
+sigma_s = [2.0, 2.0, 2.0]
+g = 0.3
+density = {{ type = "fbm", octaves = 3, min = 0.0, max = 2.0 }}
+
+[[objects]]
+type = "sphere"
+centre = [0.0, -10000.0, 0.0]
+radius = 10000.0
+material = "m"
+"#
+        ))
+        .scene;
+        check(&s, "large sphere");
+    }
+}
