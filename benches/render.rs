@@ -18,7 +18,6 @@ use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use glam::Vec2;
-use translucent::field::ConstantColour;
 use translucent::geometry::ray::offset_origin;
 use translucent::geometry::Ray;
 use translucent::integrator::single_scatter::{single_scatter, ViewSegment};
@@ -28,7 +27,7 @@ use translucent::sampling::Pcg32;
 use translucent::scene::{parse_scene, Scene, StepRule, DEFAULT_SCENE};
 use translucent::spectrum::Rgb;
 use translucent::stats::Stats;
-use translucent::{with_density, with_fields};
+use translucent::with_fields;
 
 /// Grid of camera rays per image side; those that hit the sphere are kept.
 const GRID: u32 = 6;
@@ -88,19 +87,11 @@ fn shade_all(scene: &Scene, segs: &[ViewSegment], rng: &mut Pcg32, stats: &mut S
     sum
 }
 
-/// Density evaluations per shaded point: the same march with a constant (uncounted) colour,
-/// so the noise count is the density's alone (the colour never changes the control flow).
+/// Density evaluations per shaded point, from the render statistics.
 fn density_evals_per_point(scene: &Scene, segs: &[ViewSegment]) -> f64 {
     let mut stats = Stats::default();
-    let mut rng = Pcg32::new(1, 1);
-    let white = ConstantColour { value: Rgb::ONE };
-    for seg in segs {
-        let m = scene.material_of(seg.object).translucent().unwrap();
-        with_density!(&m.density, |d| single_scatter(
-            scene, m, d, &white, seg, &mut rng, &mut stats
-        ));
-    }
-    stats.noise_evals as f64 / segs.len() as f64
+    shade_all(scene, segs, &mut Pcg32::new(1, 1), &mut stats);
+    stats.density_evals as f64 / segs.len() as f64
 }
 
 fn bench_render(c: &mut Criterion) {

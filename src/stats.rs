@@ -3,7 +3,9 @@
 //!
 //! A *shaded point* is one refracted view-ray segment marched through a medium (the paper's
 //! "point P"). *Noise evaluations* are calls of a procedural field (fbm density or colour);
-//! *cache lookups* are trilinear lookups in a baked grid. Constant fields are not counted.
+//! *cache lookups* are trilinear lookups in a baked grid. *Density evaluations* are the
+//! density's share of both (the paper's count: its colour function is extra). Constant
+//! fields are not counted.
 
 use std::ops::AddAssign;
 
@@ -20,6 +22,8 @@ pub struct Stats {
     pub noise_evals: u64,
     /// Baked-grid lookups (density and colour).
     pub cache_lookups: u64,
+    /// Density field evaluations (noise or cache), a subset of the two counts above.
+    pub density_evals: u64,
     /// Shadow-ray marches through a medium.
     pub shadow_marches: u64,
     /// Samples dropped because they were not finite (always 0 unless there is a bug).
@@ -37,7 +41,25 @@ impl Stats {
         }
     }
 
-    /// Field evaluations (noise or cache) per shaded point.
+    /// Counts `n` evaluations of a density field of kind `kind`.
+    #[inline]
+    pub fn count_density(&mut self, kind: EvalKind, n: u64) {
+        if kind != EvalKind::Constant {
+            self.density_evals += n;
+        }
+        self.count(kind, n);
+    }
+
+    /// Density evaluations per shaded point.
+    pub fn density_evals_per_shaded_point(&self) -> f64 {
+        if self.shaded_points == 0 {
+            0.0
+        } else {
+            self.density_evals as f64 / self.shaded_points as f64
+        }
+    }
+
+    /// Field evaluations (noise or cache, density and colour) per shaded point.
     pub fn evals_per_shaded_point(&self) -> f64 {
         if self.shaded_points == 0 {
             0.0
@@ -53,6 +75,7 @@ impl AddAssign for Stats {
         self.shaded_points += o.shaded_points;
         self.noise_evals += o.noise_evals;
         self.cache_lookups += o.cache_lookups;
+        self.density_evals += o.density_evals;
         self.shadow_marches += o.shadow_marches;
         self.nonfinite_samples += o.nonfinite_samples;
     }

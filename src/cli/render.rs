@@ -117,13 +117,13 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     }
     let s = &out.stats;
     eprintln!(
-        "rendered {}x{} at {} spp in {:.2} s: {} shaded points, {:.0} density evaluations per shaded point ({} noise, {} cache lookups) -> {}{}",
+        "rendered {}x{} at {} spp in {:.2} s: {} shaded points, {:.0} density evaluations per shaded point ({} noise evaluations, {} cache lookups in all) -> {}{}",
         out.film.width,
         out.film.height,
         scene.settings.spp,
         out.elapsed.as_secs_f64(),
         thousands(s.shaded_points),
-        s.evals_per_shaded_point(),
+        s.density_evals_per_shaded_point(),
         thousands(s.noise_evals),
         thousands(s.cache_lookups),
         args.output.display(),
@@ -146,6 +146,11 @@ fn print_stats(s: &Stats, secs: f64, threads: usize) {
     println!("threads                      {threads}");
     println!("camera samples               {}", thousands(s.camera_samples));
     println!("shaded points                {}", thousands(s.shaded_points));
+    println!(
+        "density evaluations          {} ({:.1} per shaded point)",
+        thousands(s.density_evals),
+        per_point(s.density_evals)
+    );
     println!(
         "noise evaluations            {} ({:.1} per shaded point)",
         thousands(s.noise_evals),

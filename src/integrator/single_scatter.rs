@@ -151,7 +151,7 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
     }
     // Close the view integral to the exit with the last density sample.
     d_view += d_prev * (seg.length - s_prev).max(0.0);
-    stats.count(D::KIND, density_evals + shadow_evals);
+    stats.count_density(D::KIND, density_evals + shadow_evals);
     stats.count(C::KIND, colour_evals);
     SingleScatter {
         radiance,

@@ -87,7 +87,7 @@ pub fn medium_transmittance(
     let local = p - object_origin;
     let r = with_density!(&m.density, |d| {
         let r = density_integral(d, local, dir, length, steps, d_cut, rng);
-        stats.count(kind_of(d), r.evals as u64);
+        stats.count_density(kind_of(d), r.evals as u64);
         r
     });
     stats.shadow_marches += 1;

@@ -70,6 +70,9 @@ fn render_writes_exr_with_layers_and_png() {
     assert!(stderr.contains("density evaluations per shaded point"), "{stderr}");
     assert!(stdout.contains("threads                      2"), "{stdout}");
     assert!(stdout.contains("non-finite samples dropped   0"), "{stdout}");
+    // 8 view steps x (1 + 8 shadow steps x 1 light) + 1 entry sample: the fbm density is never
+    // 0 and the medium is too thin to stop a march early.
+    assert!(stdout.contains("(73.0 per shaded point)"), "{stdout}");
 
     let film = read_exr(&dir.path().join("out.exr")).unwrap();
     assert_eq!((film.width, film.height), (16, 12));

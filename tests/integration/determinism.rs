@@ -1,5 +1,8 @@
 //! Images do not depend on the thread count: every pixel draws from its own generator seeded
 //! by (scene seed, x, y), so 1 and 2 rayon threads give bit-identical films and equal counts.
+//! And the counts are exact: with no early termination, every shaded point costs
+//! `1 + V (1 + S L)` density evaluations (entry sample, V view steps, S shadow steps to each
+//! of L lights), the paper's `V S L` plus the view samples.
 
 use translucent::camera::Camera;
 use translucent::render::{render, RenderOutput};
@@ -28,4 +31,20 @@ fn one_and_two_threads_give_bit_identical_images() {
         assert_eq!(bits(pa), bits(pb), "layer {name_a:?} differs");
     }
     assert!(a.stats.shaded_points > 0);
+}
+
+#[test]
+fn every_shaded_point_costs_one_plus_v_times_one_plus_s_l_density_evaluations() {
+    // The default scene's density is at least 0.05, so no step is skipped, and at most 1.5
+    // over chords of at most 2, an optical depth below the cut-off ln(1e4) / 2.25 (see
+    // `march::cutoff`), so no march stops early.
+    let out = render_with_threads(2);
+    let (v, s, l) = (12, 12, 3);
+    assert!(out.stats.shaded_points > 0);
+    assert_eq!(out.stats.density_evals, out.stats.shaded_points * (1 + v * (1 + s * l)));
+    // The colour function is counted as noise, not as density: one per view step.
+    assert_eq!(
+        out.stats.noise_evals,
+        out.stats.density_evals + out.stats.shaded_points * v
+    );
 }
