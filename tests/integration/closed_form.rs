@@ -17,15 +17,14 @@
 //!   and a shadow ray leaving at cosine `mu` is shortened by a relative `z (1 - mu^2) /
 //!   (2 mu^2 R)`; the light reaching the viewer comes from `z ~ l`, so both stay below
 //!   `l / (mu^2 R) ~ 1e-3` even at `mu = 0.3`;
-//! - f32 rounding: the sphere is 1000 units from the origin, so `|o - c|^2 - R^2` is rounded at
-//!   `ulp(R^2) = 0.0625`, a depth error of `0.0625 / 2R = 3e-4 l`; the radius cannot be much
-//!   larger, or the surface offset of rays (`1e-4` units, see `geometry::ray`) drowns in that
-//!   rounding;
+//! - rounding: the sphere's quadratic is solved in f64 (`geometry::sphere`); the points are
+//!   f32 near the origin, exact to ~1e-7 units;
 //! - the surface offset starts the view march `1e-4 = 1e-3 l` below the surface, which scales
 //!   the result by `exp(-1e-3 / mu_i)`: a bias of at most 0.33 % at `mu_i = 0.3`;
-//! - steps: with `view_step = shadow_step = l / 20` the stratified, jittered view march is
-//!   unbiased (the shadow march of a constant density is exact); its noise is averaged over
-//!   many samples;
+//! - steps: with `view_step = shadow_step = h = l / 20` the stratified, jittered view march is
+//!   unbiased (the shadow march of a constant density is exact); its relative noise per
+//!   sample is about `2 (h / l)^1.5 / sqrt(12) = 0.65 %` (one uniform jitter per stratum
+//!   over an exponential), 0.13 % for the mean of 24 samples;
 //! - early termination: `min_transmittance = 1e-6` truncates the view integral at 13.8 mean
 //!   free paths, a relative bias below `1e-6`.
 //!
@@ -60,8 +59,11 @@ fn direction(mu: f32, phi_deg: f32) -> Vec3 {
     Vec3::new(sin * phi.cos(), mu, sin * phi.sin())
 }
 
-fn half_space_scene(to_light: Vec3, g: f32) -> translucent::scene::LoadedScene {
+/// The half-space of radius `radius` with extinction `sigma_t`, marched at a twentieth of the
+/// mean free path.
+fn half_space_scene(to_light: Vec3, g: f32, radius: f32, sigma_t: f32) -> translucent::scene::LoadedScene {
     let d = -to_light;
+    let step = 0.05 / sigma_t;
     scene(&format!(
         r#"
 [camera]
@@ -71,8 +73,8 @@ up = [1.0, 0.0, 0.0]
 resolution = [1, 1]
 
 [render]
-view_step = 0.005
-shadow_step = 0.005
+view_step = {step:?}
+shadow_step = {step:?}
 min_transmittance = 1e-6
 
 [[lights]]
@@ -82,7 +84,7 @@ irradiance = [{IRRADIANCE:?}, {IRRADIANCE:?}, {IRRADIANCE:?}]
 
 [materials.half_space]
 type = "translucent"
-sigma_t = [{SIGMA_T:?}, {SIGMA_T:?}, {SIGMA_T:?}]
+sigma_t = [{sigma_t:?}, {sigma_t:?}, {sigma_t:?}]
 albedo = [{ALBEDO:?}, {ALBEDO:?}, {ALBEDO:?}]
 g = {g:?}
 eta = 1.0
@@ -91,11 +93,31 @@ roughness = 0.0
 [[objects]]
 type = "sphere"
 centre = [0.0, {:?}, 0.0]
-radius = {RADIUS:?}
+radius = {radius:?}
 material = "half_space"
 "#,
-        d.x, d.y, d.z, -RADIUS
+        d.x, d.y, d.z, -radius
     ))
+}
+
+/// Mean single-scattered radiance over `samples` for the light at (`mu_i`, azimuth `phi`), the
+/// viewer at `mu_o`, against the closed form; returns the relative error of each channel.
+fn lommel_seeliger_error(radius: f32, sigma_t: f32, mu_i: f32, mu_o: f32, phi: f32, g: f32, seed: u64) -> [f64; 3] {
+    let wi = direction(mu_i, phi);
+    let wo = direction(mu_o, 0.0);
+    let loaded = half_space_scene(wi, g, radius, sigma_t);
+    let expected = (IRRADIANCE * ALBEDO * hg(wo.dot(wi), g) * mu_i / (mu_i + mu_o)) as f64;
+    let ray = Ray::new(wo * (2.0 / sigma_t), -wo);
+    let samples = 24;
+    let mut rng = Pcg32::new(17, seed);
+    let mut stats = Stats::default();
+    let mut sum = Vec3::ZERO.as_dvec3();
+    for _ in 0..samples {
+        sum += shade_point(&loaded.scene, &ray, &mut rng, &mut stats).as_dvec3();
+    }
+    assert_eq!(stats.shaded_points, samples);
+    let mean = sum / samples as f64;
+    [0, 1, 2].map(|c| (mean[c] / expected - 1.0).abs())
 }
 
 #[test]
@@ -110,30 +132,30 @@ fn single_scattering_of_a_half_space_is_lommel_seeliger() {
         (0.3, 1.0, 45.0, -0.6),
         (0.9, 0.4, 120.0, 0.3),
     ];
-    let samples = 24;
     for (i, &(mu_i, mu_o, phi, g)) in cases.iter().enumerate() {
-        let wi = direction(mu_i, phi);
-        let wo = direction(mu_o, 0.0);
-        let loaded = half_space_scene(wi, g);
-        let expected = IRRADIANCE * ALBEDO * hg(wo.dot(wi), g) * mu_i / (mu_i + mu_o);
-        let ray = Ray::new(wo * 0.2, -wo);
-        let mut rng = Pcg32::new(17, i as u64);
-        let mut stats = Stats::default();
-        let mut sum = Vec3::ZERO.as_dvec3();
-        for _ in 0..samples {
-            sum += shade_point(&loaded.scene, &ray, &mut rng, &mut stats).as_dvec3();
-        }
-        let mean = sum / samples as f64;
-        assert_eq!(stats.shaded_points, samples);
-        for c in 0..3 {
-            let rel = (mean[c] / expected as f64 - 1.0).abs();
-            assert!(
-                rel < 0.01,
-                "mu_i={mu_i} mu_o={mu_o} phi={phi} g={g}: {} vs closed form {expected} ({:.3} %)",
-                mean[c],
-                rel * 100.0
-            );
-        }
+        let err = lommel_seeliger_error(RADIUS, SIGMA_T, mu_i, mu_o, phi, g, i as u64);
+        assert!(
+            err.iter().all(|&e| e < 0.01),
+            "mu_i={mu_i} mu_o={mu_o} phi={phi} g={g}: relative errors {err:?}"
+        );
+    }
+}
+
+#[test]
+fn a_sphere_ten_thousand_units_wide_is_a_half_space_too() {
+    // Regression: in f32 the sphere's quadratic is rounded at ~1e-3 units at this scale, ten
+    // times the surface offset, so refracted rays re-hit the entry point and marched nothing.
+    // With a mean free path of 1 the offset and the curvature biases are both 1e-4, so what
+    // is left is the 0.13 % noise of the mean.
+    for (i, &(mu_i, mu_o, phi, g)) in [(1.0, 1.0, 0.0, 0.0), (0.8, 0.3, 90.0, 0.5), (0.3, 0.7, 30.0, -0.4)]
+        .iter()
+        .enumerate()
+    {
+        let err = lommel_seeliger_error(1.0e4, 1.0, mu_i, mu_o, phi, g, i as u64);
+        assert!(
+            err.iter().all(|&e| e < 0.005),
+            "mu_i={mu_i} mu_o={mu_o} phi={phi} g={g}: relative errors {err:?}"
+        );
     }
 }
 
