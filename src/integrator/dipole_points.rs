@@ -4,7 +4,8 @@
 //! For every sphere whose material has `multiple_scattering = "dipole"`, `render.dipole_points`
 //! points are placed evenly over its surface on a spherical Fibonacci lattice (Marques et al.
 //! 2013), rotated by a rotation drawn from the scene seed; each stands for `4 pi R^2 / n` of
-//! area. (Jensen and Buhler distribute points by Turk's point repulsion for the same purpose:
+//! area. On a triangle mesh the points are spread by area
+//! ([`crate::geometry::mesh::Mesh::surface_points`]), each standing for `area / n`. (Jensen and Buhler distribute points by Turk's point repulsion for the same purpose:
 //! even spacing, so each point's area is the same.) At each point the transmitted irradiance
 //! `E_i = sum_lights F_t(eta, cos_i) E_light cos_i V` is computed, with `V` the transmittance
 //! through the rest of the scene ([`super::visibility::transmittance_to`]); the random numbers
@@ -144,21 +145,37 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
             if m.multiple != MultipleScattering::Dipole {
                 return None;
             }
-            let Shape::Sphere(sphere) = &obj.shape else { return None };
             let n = settings.dipole_points;
             let object_seed = mix64(settings.seed ^ mix64(i as u64 + 1));
-            let rot = random_rotation(&mut Pcg32::new(object_seed, 0));
-            let dirs: Vec<Vec3> = fibonacci_directions(n).map(|d| rot * d).collect();
-            let local: Vec<Vec3> = dirs.iter().map(|&d| d * sphere.radius).collect();
+            // (position, outward normal, area, object-space position) of every sample point.
+            let samples: Vec<(Vec3, Vec3, f32, Vec3)> = match &obj.shape {
+                Shape::Sphere(sphere) => {
+                    let rot = random_rotation(&mut Pcg32::new(object_seed, 0));
+                    let area = 4.0 * PI * sphere.radius * sphere.radius / n as f32;
+                    fibonacci_directions(n)
+                        .map(|d| {
+                            let d = rot * d;
+                            (sphere.centre + d * sphere.radius, d, area, d * sphere.radius)
+                        })
+                        .collect()
+                }
+                Shape::Mesh(mesh) => {
+                    let o = mesh.origin();
+                    mesh.surface_points(n)
+                        .iter()
+                        .map(|s| (s.p, s.n, s.area, s.p - o))
+                        .collect()
+                }
+                Shape::Plane(_) => return None,
+            };
+            let local: Vec<Vec3> = samples.iter().map(|s| s.3).collect();
             let dipole = homogeneous_dipole(m, &local);
-            let area = 4.0 * PI * sphere.radius * sphere.radius / n as f32;
-            let points: Vec<SamplePoint> = dirs
+            let points: Vec<SamplePoint> = samples
                 .par_iter()
                 .enumerate()
-                .map(|(k, &d)| {
-                    let p = sphere.centre + d * sphere.radius;
+                .map(|(k, &(p, normal, area, _))| {
                     let mut rng = Pcg32::new(object_seed, k as u64 + 1);
-                    let e = transmitted_irradiance(scene, p, d, m.eta, &mut rng, &mut Stats::default());
+                    let e = transmitted_irradiance(scene, p, normal, m.eta, &mut rng, &mut Stats::default());
                     SamplePoint {
                         p,
                         area,
@@ -266,6 +283,29 @@ mod tests {
         assert!((l.multiple.x - ft / PI * m).abs() < 1e-3 * l.multiple.x, "{:?}", l);
         // The far side, which no light reaches, receives only what diffuses around: nothing.
         assert!(cloud.radiant_exitance(-pole).max_element() < 1e-6 * m);
+    }
+
+    /// A dipole-lit icosphere mesh exits the same as the analytic sphere: its cloud (points
+    /// spread by area over the mesh) gives the sphere cloud's radiant exitance at the lit pole,
+    /// on the terminator and on the dark side, within the mesh's deviation from the sphere
+    /// (relative 1e-3 at 5120 triangles) plus the quadrature error of the two point sets.
+    #[test]
+    fn mesh_sphere_cloud_matches_the_analytic_sphere() {
+        let mut scene = sphere_scene(
+            "sigma_a = [2, 2, 2]\nsigma_s = [18, 18, 18]\neta = 1.3\nmultiple_scattering = \"dipole\"",
+            "dipole_points = 60000",
+        );
+        let sphere = scene.dipoles[0].clone().unwrap();
+        let data = crate::geometry::tessellate::icosphere(1.0, 4);
+        let mesh = crate::geometry::mesh::Mesh::new(data, Vec3::ZERO).unwrap().0;
+        scene.objects[0].shape = Shape::Mesh(Arc::new(mesh));
+        let clouds = build_clouds(&scene);
+        let cloud = clouds[0].as_ref().expect("a cloud for the dipole mesh");
+        let peak = sphere.radiant_exitance(Vec3::Z).x;
+        for x in [Vec3::Z, Vec3::new(0.6, 0.0, 0.8), Vec3::X, -Vec3::Z] {
+            let (a, b) = (sphere.radiant_exitance(x).x, cloud.radiant_exitance(x).x);
+            assert!((a - b).abs() < 0.03 * a + 1e-4 * peak, "{x}: sphere {a} vs mesh {b}");
+        }
     }
 
     #[test]

@@ -259,7 +259,10 @@ fn cli_bake_render_compare_round_trip() {
         ],
     );
     assert!(ok, "{err}");
-    assert!(err.contains("(0 noise evaluations,") && err.contains("from caches"), "{err}");
+    assert!(
+        err.contains("(0 noise evaluations,") && err.contains("from caches"),
+        "{err}"
+    );
     let (ok, out, err) = run(dir.path(), &["compare", "on.exr", "off.exr", "--heatmap", "diff.png"]);
     assert!(ok, "{err}");
     assert!(out.contains("relative rmse") && out.contains("psnr"), "{out}");
