@@ -9,6 +9,7 @@ mod cli;
 mod closed_form;
 mod determinism;
 mod finite;
+mod mesh;
 mod occlusion;
 
 use translucent::scene::{parse_scene, LoadedScene};
