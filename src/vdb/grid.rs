@@ -1,0 +1,363 @@
+//! One grid of a `.vdb` file: its descriptor, metadata, transform and tree (OpenVDB
+//! `io/GridDescriptor.cc`, `Archive::readGrid`; format notes §3).
+//!
+//! A grid record is `str uniqueName, str gridType, str instanceParent, i64 grid_pos,
+//! i64 block_pos, i64 end_pos`, then at `grid_pos` the `u32` compression flags, the metadata
+//! map, the transform and (unless the grid is an instance of an earlier grid) the tree, whose
+//! leaf buffers start at `block_pos`; the next record starts at `end_pos`. When the file has
+//! grid offsets the reader checks that each section ends exactly where the descriptor says.
+//!
+//! The grid's name comes from its `name` metadata (as the reference tools do), else from the
+//! descriptor name with any `\x1e` suffix stripped; its class from `class`.
+
+use std::sync::Arc;
+
+use glam::{DVec3, IVec3, Vec3};
+
+use super::bytes::{Cursor, PutLe, VdbResult};
+use super::compression::Compression;
+use super::metadata::{meta_get, read_meta_map, write_meta_map, MetaValue};
+use super::topology::{read_tree, write_tree};
+use super::transform::Transform;
+use super::tree::Tree;
+
+/// The grid classes OpenVDB knows.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum GridClass {
+    /// `"fog volume"`: density-like values, background 0 (what a renderer wants).
+    FogVolume,
+    /// `"level set"`: signed distance, inactive values ±background (outside/inside).
+    LevelSet,
+    /// `"staggered"`: face-centred vectors.
+    Staggered,
+    /// `"unknown"` or absent.
+    Unknown,
+    /// Any other class string.
+    Other(String),
+}
+
+impl GridClass {
+    /// From the `class` metadata string.
+    pub fn parse(s: &str) -> GridClass {
+        match s {
+            "fog volume" => GridClass::FogVolume,
+            "level set" => GridClass::LevelSet,
+            "staggered" => GridClass::Staggered,
+            "unknown" => GridClass::Unknown,
+            other => GridClass::Other(other.to_string()),
+        }
+    }
+
+    /// The `class` metadata string.
+    pub fn as_str(&self) -> &str {
+        match self {
+            GridClass::FogVolume => "fog volume",
+            GridClass::LevelSet => "level set",
+            GridClass::Staggered => "staggered",
+            GridClass::Unknown => "unknown",
+            GridClass::Other(s) => s,
+        }
+    }
+}
+
+/// The value type of a grid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ValueType {
+    /// `float`.
+    Float,
+    /// `vec3s` (three `f32`).
+    Vec3,
+}
+
+/// A value of either type.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Value {
+    /// A `float` grid's value.
+    Float(f32),
+    /// A `vec3s` grid's value.
+    Vec3(Vec3),
+}
+
+/// A grid's tree, by value type. Trees are shared between a grid and its instances.
+#[derive(Clone, Debug)]
+pub enum GridTree {
+    /// A `Tree_float_5_4_3`.
+    Float(Arc<Tree<f32>>),
+    /// A `Tree_vec3s_5_4_3`.
+    Vec3(Arc<Tree<Vec3>>),
+}
+
+/// One grid.
+#[derive(Clone, Debug)]
+pub struct VdbGrid {
+    /// The grid's name (`name` metadata, else the descriptor name).
+    pub name: String,
+    /// The grid class (`class` metadata).
+    pub grid_class: GridClass,
+    /// Whether leaf and internal values are stored as binary16 (`_HalfFloat` type suffix).
+    pub half: bool,
+    /// The grid's compression flags.
+    pub compression: Compression,
+    /// The index-to-world map.
+    pub transform: Transform,
+    /// All grid metadata, as stored (including `name`, `class` and the `file_*` statistics).
+    pub metadata: Vec<(String, MetaValue)>,
+    /// The tree.
+    pub tree: GridTree,
+    /// The unique name of the grid whose tree this grid shares, if it is an instance.
+    pub instance_parent: Option<String>,
+}
+
+/// Generates a method that runs `$body` with `$t` bound to the concrete tree.
+macro_rules! with_tree {
+    ($self:expr, $t:ident => $body:expr) => {
+        match &$self.tree {
+            GridTree::Float($t) => $body,
+            GridTree::Vec3($t) => $body,
+        }
+    };
+}
+
+impl VdbGrid {
+    /// A new fog-volume grid with default compression, the standard metadata filled in on write.
+    pub fn new(name: &str, transform: Transform, tree: GridTree) -> VdbGrid {
+        VdbGrid {
+            name: name.to_string(),
+            grid_class: GridClass::FogVolume,
+            half: false,
+            compression: Compression::DEFAULT,
+            transform,
+            metadata: Vec::new(),
+            tree,
+            instance_parent: None,
+        }
+    }
+
+    /// The value type.
+    pub fn value_type(&self) -> ValueType {
+        match self.tree {
+            GridTree::Float(_) => ValueType::Float,
+            GridTree::Vec3(_) => ValueType::Vec3,
+        }
+    }
+
+    /// The background value.
+    pub fn background(&self) -> Value {
+        match &self.tree {
+            GridTree::Float(t) => Value::Float(t.background),
+            GridTree::Vec3(t) => Value::Vec3(t.background),
+        }
+    }
+
+    /// The value of voxel `ijk`: its leaf, else the tile covering it, else the background.
+    pub fn value_at(&self, ijk: IVec3) -> Value {
+        match &self.tree {
+            GridTree::Float(t) => Value::Float(t.value_at(ijk)),
+            GridTree::Vec3(t) => Value::Vec3(t.value_at(ijk)),
+        }
+    }
+
+    /// Whether voxel `ijk` is active.
+    pub fn is_active(&self, ijk: IVec3) -> bool {
+        with_tree!(self, t => t.probe(ijk).1)
+    }
+
+    /// Active voxels, tiles counted by their voxels.
+    pub fn active_voxel_count(&self) -> u64 {
+        with_tree!(self, t => t.active_voxel_count())
+    }
+
+    /// Number of leaves and of stored tiles.
+    pub fn node_counts(&self) -> (usize, usize) {
+        with_tree!(self, t => (t.leaves.len(), t.tiles.len()))
+    }
+
+    /// Inclusive index bounds of the active voxels.
+    pub fn index_bounds(&self) -> Option<(IVec3, IVec3)> {
+        with_tree!(self, t => t.active_bounds())
+    }
+
+    /// World-space axis-aligned bounds of the active voxels, each voxel covering
+    /// `[i - 1/2, i + 1/2]` in index space (voxel centres on integer index points).
+    pub fn world_bounds(&self) -> Option<(DVec3, DVec3)> {
+        let (lo, hi) = self.index_bounds()?;
+        let (lo, hi) = (lo.as_dvec3() - 0.5, hi.as_dvec3() + 0.5);
+        let mut b = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        for corner in 0..8 {
+            let p = DVec3::new(
+                if corner & 1 == 0 { lo.x } else { hi.x },
+                if corner & 2 == 0 { lo.y } else { hi.y },
+                if corner & 4 == 0 { lo.z } else { hi.z },
+            );
+            let w = self.transform.index_to_world(p);
+            b = (b.0.min(w), b.1.max(w));
+        }
+        Some(b)
+    }
+
+    fn type_name(&self) -> String {
+        let base = match self.tree {
+            GridTree::Float(_) => "Tree_float_5_4_3",
+            GridTree::Vec3(_) => "Tree_vec3s_5_4_3",
+        };
+        if self.half {
+            format!("{base}_HalfFloat")
+        } else {
+            base.to_string()
+        }
+    }
+}
+
+/// A grid the reader skipped because its type is not supported (e.g. `Tree_int32_5_4_3`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SkippedGrid {
+    /// The descriptor name.
+    pub name: String,
+    /// The grid type string.
+    pub grid_type: String,
+}
+
+/// What reading one grid record gives.
+pub enum GridRecord {
+    /// A grid of a supported type.
+    Grid(VdbGrid, String),
+    /// A grid of another type, skipped using its end offset.
+    Skipped(SkippedGrid),
+}
+
+/// Reads one grid record. `earlier` holds the grids read so far with their unique names, for
+/// instances; `offsets` says whether the descriptor offsets are valid.
+pub fn read_grid(c: &mut Cursor, earlier: &[(String, GridTree)], offsets: bool) -> VdbResult<GridRecord> {
+    let unique_name = c.string("grid name")?;
+    let grid_type = c.string("grid type")?;
+    let parent = c.string("grid instance parent")?;
+    let grid_pos = c.i64("grid position")?;
+    let block_pos = c.i64("grid block position")?;
+    let end_pos = c.i64("grid end position")?;
+    let len = c.data().len() as i64;
+    let here = c.pos() as i64;
+    if offsets {
+        if grid_pos != here {
+            return Err(c.err(format!("grid {unique_name:?}: data offset {grid_pos}, expected {here}")));
+        }
+        if !(grid_pos <= block_pos && block_pos <= end_pos && end_pos <= len) {
+            return Err(c.err(format!(
+                "grid {unique_name:?}: offsets {grid_pos}, {block_pos}, {end_pos} are out of order or past the end ({len})"
+            )));
+        }
+    }
+    let (base, half) = match grid_type.strip_suffix("_HalfFloat") {
+        Some(b) => (b, true),
+        None => (grid_type.as_str(), false),
+    };
+    if base != "Tree_float_5_4_3" && base != "Tree_vec3s_5_4_3" {
+        if !offsets {
+            return Err(c.err(format!("grid {unique_name:?} has unsupported type {grid_type:?}")));
+        }
+        c.seek(end_pos as usize)?;
+        return Ok(GridRecord::Skipped(SkippedGrid { name: unique_name, grid_type }));
+    }
+    let flags = c.u32("grid compression")?;
+    let compression = Compression::from_flags(flags, c)?;
+    let metadata = read_meta_map(c)?;
+    let transform = Transform::read(c)?;
+    let instance_parent = if parent.is_empty() { None } else { Some(parent) };
+    let tree = if let Some(p) = &instance_parent {
+        let found = earlier.iter().find(|(n, _)| n == p).map(|(_, t)| t.clone());
+        let tree = found.ok_or_else(|| c.err(format!("instance parent {p:?} is not an earlier grid")))?;
+        let same_type = matches!((&tree, base), (GridTree::Float(_), "Tree_float_5_4_3") | (GridTree::Vec3(_), "Tree_vec3s_5_4_3"));
+        if !same_type {
+            return Err(c.err(format!("instance parent {p:?} has another value type")));
+        }
+        tree
+    } else {
+        let (tree, blocks) = if base == "Tree_float_5_4_3" {
+            let (t, b) = read_tree::<f32>(c, compression, half)?;
+            (GridTree::Float(Arc::new(t)), b)
+        } else {
+            let (t, b) = read_tree::<Vec3>(c, compression, half)?;
+            (GridTree::Vec3(Arc::new(t)), b)
+        };
+        if offsets && blocks as i64 != block_pos {
+            return Err(c.err(format!("grid {unique_name:?}: leaf buffers at {blocks}, descriptor says {block_pos}")));
+        }
+        tree
+    };
+    if offsets && c.pos() as i64 != end_pos {
+        return Err(c.err(format!("grid {unique_name:?} ends at {}, descriptor says {end_pos}", c.pos())));
+    }
+    let name = match meta_get(&metadata, "name") {
+        Some(MetaValue::String(s)) => s.clone(),
+        _ => unique_name.split('\u{1e}').next().unwrap_or("").to_string(),
+    };
+    let grid_class = match meta_get(&metadata, "class") {
+        Some(MetaValue::String(s)) => GridClass::parse(s),
+        _ => GridClass::Unknown,
+    };
+    let grid = VdbGrid { name, grid_class, half, compression, transform, metadata, tree, instance_parent };
+    Ok(GridRecord::Grid(grid, unique_name))
+}
+
+/// Writes one grid record with its offsets, at the end of `out` (which holds the file so far).
+/// Metadata: the grid's own entries, with `name`, `class`, `is_saved_as_half_float`,
+/// `vector_type` (vec3 grids) and the `file_*` statistics set from the grid.
+pub fn write_grid(out: &mut Vec<u8>, grid: &VdbGrid, unique_name: &str) -> VdbResult<()> {
+    out.put_str(unique_name);
+    out.put_str(&grid.type_name());
+    out.put_str("");
+    let offsets_at = out.len();
+    out.extend_from_slice(&[0u8; 24]);
+    let grid_pos = out.len();
+    out.put_u32(grid.compression.flags());
+    write_meta_map(out, &grid_metadata(grid));
+    grid.transform.write(out);
+    let block_pos = match &grid.tree {
+        GridTree::Float(t) => write_tree_rounded(out, t, grid)?,
+        GridTree::Vec3(t) => write_tree_rounded(out, t, grid)?,
+    };
+    let end_pos = out.len();
+    for (i, v) in [grid_pos, block_pos, end_pos].iter().enumerate() {
+        out[offsets_at + 8 * i..offsets_at + 8 * i + 8].copy_from_slice(&(*v as i64).to_le_bytes());
+    }
+    Ok(())
+}
+
+fn write_tree_rounded<T: super::values::VdbValue>(out: &mut Vec<u8>, t: &Tree<T>, grid: &VdbGrid) -> VdbResult<usize> {
+    if !grid.half {
+        return write_tree(out, t, grid.compression, false);
+    }
+    let mut leaves = t.leaves.clone();
+    for l in &mut leaves {
+        l.values.iter_mut().for_each(|v| *v = v.round_to_half());
+    }
+    let tiles = t.tiles.iter().map(|x| super::tree::Tile { value: x.value.round_to_half(), ..*x }).collect();
+    let rounded = Tree::new(t.background.round_to_half(), leaves, tiles)
+        .map_err(|m| super::bytes::VdbError { offset: 0, message: m })?;
+    write_tree(out, &rounded, grid.compression, true)
+}
+
+fn grid_metadata(grid: &VdbGrid) -> Vec<(String, MetaValue)> {
+    let derived = ["name", "class", "is_saved_as_half_float", "vector_type", "file_bbox_min", "file_bbox_max"];
+    let stats = ["file_voxel_count", "file_mem_bytes", "file_compression"];
+    let mut m: Vec<(String, MetaValue)> =
+        grid.metadata.iter().filter(|(k, _)| !derived.contains(&k.as_str()) && !stats.contains(&k.as_str())).cloned().collect();
+    let s = |k: &str, v: MetaValue| (k.to_string(), v);
+    m.push(s("name", MetaValue::String(grid.name.clone())));
+    m.push(s("class", MetaValue::String(grid.grid_class.as_str().to_string())));
+    m.push(s("is_saved_as_half_float", MetaValue::Bool(grid.half)));
+    if grid.value_type() == ValueType::Vec3 {
+        m.push(s("vector_type", MetaValue::String("invariant".into())));
+    }
+    let (lo, hi) = grid.index_bounds().unwrap_or((IVec3::ZERO, IVec3::ZERO));
+    m.push(s("file_bbox_min", MetaValue::Vec3i(lo)));
+    m.push(s("file_bbox_max", MetaValue::Vec3i(hi)));
+    m.push(s("file_voxel_count", MetaValue::Int64(grid.active_voxel_count().min(i64::MAX as u64) as i64)));
+    let (leaves, tiles) = grid.node_counts();
+    let per_leaf = 512 * match grid.value_type() {
+        ValueType::Float => 4,
+        ValueType::Vec3 => 12,
+    } + 64;
+    m.push(s("file_mem_bytes", MetaValue::Int64((leaves * per_leaf + tiles * 16) as i64)));
+    m.push(s("file_compression", MetaValue::String(grid.compression.describe())));
+    m
+}

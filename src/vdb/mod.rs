@@ -1,0 +1,132 @@
+//! OpenVDB `.vdb` files: a bounded, validating reader and a writer for the standard 5-4-3
+//! tree of `float` and `vec3s` grids, full or half precision, file format 222-224.
+//!
+//! Why our own reader: vdb-rs 0.6 panics or aborts on corrupt input (sizes from the file go
+//! straight into allocations), reads vec3s grids as empty, drops root tiles, hides the
+//! background and refuses scale and affine transforms (issue 6). This reader takes the file
+//! as one byte slice; every size read from it is checked against the remaining length before
+//! anything is allocated, every failure is a [`VdbError`] naming the byte offset, and the
+//! magic, version, offsets and node structure are validated. Blosc (OpenVDB's default codec)
+//! is decoded by hand ([`blosc`]) because c-blosc has no maintained Rust crate.
+//!
+//! Layout, one concept per file: [`bytes`] (cursor, errors), [`metadata`] (file header and
+//! metadata maps), [`transform`] (linear maps), [`compression`] and [`blosc`] (data chunk
+//! codecs), [`values`] (value types and value blocks), [`tree`] (the in-memory sparse tree),
+//! [`topology`] (tree sections on disk), [`grid`] (grid records).
+//!
+//! Coordinates: voxel `(i, j, k)` sits at index point `(i, j, k)` (it covers `[i - 1/2,
+//! i + 1/2]`), and each grid's [`Transform`] maps index to world space. For a consumer such as
+//! a sparse grid cache, [`Tree`] exposes its leaves (origin, 512 values, active mask) and tiles
+//! (origin, level, value, active) as plain lists, and [`VdbGrid::value_at`] looks up one voxel.
+//!
+//! Limits: bool, mask, int, double and point grids are skipped (listed in
+//! [`VdbFile::skipped`]); frustum transforms, bit-shuffled or blosclz/snappy/zstd blosc frames
+//! and format versions before 222 are refused with an error.
+
+pub mod blosc;
+pub mod bytes;
+pub mod compression;
+pub mod grid;
+pub mod metadata;
+pub mod topology;
+pub mod transform;
+pub mod tree;
+pub mod values;
+
+use std::path::Path;
+
+pub use bytes::{VdbError, VdbResult};
+pub use compression::Compression;
+pub use grid::{GridClass, GridTree, SkippedGrid, Value, ValueType, VdbGrid};
+pub use metadata::{FileHeader, MetaValue};
+pub use transform::Transform;
+pub use tree::{Leaf, Tile, Tree};
+pub use values::VdbValue;
+
+use bytes::Cursor;
+use grid::GridRecord;
+
+/// The contents of a `.vdb` file.
+#[derive(Clone, Debug)]
+pub struct VdbFile {
+    /// The file header (version, UUID, file metadata).
+    pub header: FileHeader,
+    /// The grids of supported types, in file order.
+    pub grids: Vec<VdbGrid>,
+    /// Grids of unsupported types that were skipped.
+    pub skipped: Vec<SkippedGrid>,
+}
+
+impl VdbFile {
+    /// A file holding `grids`, with an empty file metadata map.
+    pub fn new(grids: Vec<VdbGrid>) -> VdbFile {
+        let header = FileHeader {
+            version: metadata::MAX_VERSION,
+            library: (10, 0),
+            has_grid_offsets: true,
+            uuid: "7472616e-736c-7563-656e-740000000000".into(),
+            metadata: Vec::new(),
+        };
+        VdbFile { header, grids, skipped: Vec::new() }
+    }
+
+    /// Parses a whole file held in memory.
+    pub fn parse(data: &[u8]) -> VdbResult<VdbFile> {
+        let mut c = Cursor::new(data);
+        let (header, count) = metadata::read_header(&mut c)?;
+        // Each grid record takes at least its three empty strings and three offsets.
+        c.need(count.saturating_mul(36), "grid records")?;
+        let mut grids = Vec::new();
+        let mut trees: Vec<(String, GridTree)> = Vec::new();
+        let mut skipped = Vec::new();
+        for _ in 0..count {
+            match grid::read_grid(&mut c, &trees, header.has_grid_offsets)? {
+                GridRecord::Grid(g, unique) => {
+                    trees.push((unique, g.tree.clone()));
+                    grids.push(g);
+                }
+                GridRecord::Skipped(s) => skipped.push(s),
+            }
+        }
+        if c.remaining() != 0 {
+            return Err(c.err(format!("{} bytes after the last grid", c.remaining())));
+        }
+        Ok(VdbFile { header, grids, skipped })
+    }
+
+    /// Reads and parses the file at `path`.
+    pub fn read(path: &Path) -> anyhow::Result<VdbFile> {
+        let data = std::fs::read(path).map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
+        VdbFile::parse(&data).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+    }
+
+    /// The first grid named `name`.
+    pub fn grid(&self, name: &str) -> Option<&VdbGrid> {
+        self.grids.iter().find(|g| g.name == name)
+    }
+
+    /// Encodes the file (format 224, readable by OpenVDB 6 and later). Grid names are made
+    /// unique in the descriptors the way OpenVDB does (`name\x1eN` for repeats).
+    pub fn to_bytes(&self) -> VdbResult<Vec<u8>> {
+        let mut out = Vec::new();
+        metadata::write_header(&mut out, &self.header.uuid, &self.header.metadata, self.grids.len());
+        let mut used: Vec<String> = Vec::new();
+        for g in &self.grids {
+            let mut unique = if g.name.is_empty() { "\u{1e}0".to_string() } else { g.name.clone() };
+            let mut n = 1;
+            while used.contains(&unique) {
+                unique = format!("{}\u{1e}{n}", g.name);
+                n += 1;
+            }
+            used.push(unique.clone());
+            grid::write_grid(&mut out, g, &unique)?;
+        }
+        Ok(out)
+    }
+
+    /// Writes the file to `path`.
+    pub fn write(&self, path: &Path) -> anyhow::Result<()> {
+        let bytes = self.to_bytes().map_err(|e| anyhow::anyhow!("cannot encode {}: {e}", path.display()))?;
+        std::fs::write(path, bytes).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))
+    }
+}

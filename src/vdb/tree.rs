@@ -1,0 +1,270 @@
+//! The in-memory sparse tree of one grid: leaves of 8³ voxels and constant tiles, in index
+//! space (voxel `(i, j, k)` at index point `(i, j, k)`; OpenVDB's standard 5-4-3 layout).
+//!
+//! A tile's `level` says which node held it: 1 = a lower internal node's slot (8³ voxels),
+//! 2 = an upper internal node's slot (128³), 3 = a root tile (4096³). Leaves and tiles are
+//! plain lists, in file order, for a consumer (such as a sparse grid cache) to iterate; a hash
+//! index by node origin makes [`Tree::value_at`] four lookups at most: leaf, then tiles from
+//! the finest level up, then the background.
+//!
+//! Only tiles that are active or differ from the background are kept; inactive background
+//! slots are what an absent entry means.
+
+use std::collections::HashMap;
+
+use glam::IVec3;
+
+use super::bytes::{Cursor, VdbResult};
+use super::values::VdbValue;
+
+/// Voxels per leaf.
+pub const LEAF_VOXELS: usize = 512;
+
+/// log2 of the node edge in voxels for levels 0 (leaf) to 3 (root tile).
+pub const LOG2_EDGE: [u32; 4] = [3, 3, 7, 12];
+
+/// A bit mask (OpenVDB `NodeMask`), stored as `u64` words, bit `i` = `word[i / 64] >> (i % 64)`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Mask {
+    /// The words, `len / 64` of them.
+    pub words: Vec<u64>,
+}
+
+impl Mask {
+    /// An all-off mask of `n` bits (`n` a multiple of 64).
+    pub fn new(n: usize) -> Mask {
+        Mask { words: vec![0; n / 64] }
+    }
+
+    /// Reads an `n`-bit mask.
+    pub fn read(c: &mut Cursor, n: usize) -> VdbResult<Mask> {
+        let b = c.take(n / 8, "node mask")?;
+        Ok(Mask { words: b.chunks_exact(8).map(|w| u64::from_le_bytes(w.try_into().unwrap_or([0; 8]))).collect() })
+    }
+
+    /// Appends the mask bytes.
+    pub fn write(&self, out: &mut Vec<u8>) {
+        self.words.iter().for_each(|w| out.extend_from_slice(&w.to_le_bytes()));
+    }
+
+    /// Bit `i`.
+    pub fn get(&self, i: usize) -> bool {
+        self.words[i / 64] >> (i % 64) & 1 != 0
+    }
+
+    /// Sets bit `i`.
+    pub fn set(&mut self, i: usize, on: bool) {
+        let (w, b) = (i / 64, i % 64);
+        self.words[w] = (self.words[w] & !(1 << b)) | ((on as u64) << b);
+    }
+
+    /// Number of set bits.
+    pub fn count_on(&self) -> usize {
+        self.words.iter().map(|w| w.count_ones() as usize).sum()
+    }
+
+    /// Indices of the set bits, ascending.
+    pub fn iter_on(&self) -> impl Iterator<Item = usize> + '_ {
+        self.words.iter().enumerate().flat_map(|(wi, &w)| {
+            let mut w = w;
+            std::iter::from_fn(move || {
+                if w == 0 {
+                    return None;
+                }
+                let b = w.trailing_zeros() as usize;
+                w &= w - 1;
+                Some(wi * 64 + b)
+            })
+        })
+    }
+}
+
+/// A leaf: 8³ voxels with their active mask.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Leaf<T> {
+    /// Index of voxel 0 (a multiple of 8 on each axis).
+    pub origin: IVec3,
+    /// Values, x-major: slot `(x & 7) << 6 | (y & 7) << 3 | (z & 7)`.
+    pub values: Box<[T; LEAF_VOXELS]>,
+    /// Active voxels (512 bits).
+    pub value_mask: [u64; 8],
+}
+
+impl<T: VdbValue> Leaf<T> {
+    /// The slot of voxel `ijk` inside its leaf.
+    pub fn slot(ijk: IVec3) -> usize {
+        ((ijk.x & 7) << 6 | (ijk.y & 7) << 3 | (ijk.z & 7)) as usize
+    }
+
+    /// The index coordinate of slot `n`.
+    pub fn voxel(&self, n: usize) -> IVec3 {
+        self.origin + IVec3::new((n >> 6) as i32, (n >> 3 & 7) as i32, (n & 7) as i32)
+    }
+
+    /// Whether slot `n` is active.
+    pub fn is_active(&self, n: usize) -> bool {
+        self.value_mask[n / 64] >> (n % 64) & 1 != 0
+    }
+
+    /// Active voxels in this leaf.
+    pub fn active_count(&self) -> u64 {
+        self.value_mask.iter().map(|w| w.count_ones() as u64).sum()
+    }
+}
+
+/// A constant region: a whole node slot holding one value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tile<T> {
+    /// Index of the tile's first voxel (a multiple of its edge on each axis).
+    pub origin: IVec3,
+    /// 1 = 8³ (lower internal node slot), 2 = 128³ (upper internal node slot), 3 = 4096³ (root).
+    pub level: u8,
+    /// The value of every voxel in the tile.
+    pub value: T,
+    /// Whether the tile's voxels are active.
+    pub active: bool,
+}
+
+impl<T> Tile<T> {
+    /// Voxels along one edge of the tile.
+    pub fn edge(&self) -> i64 {
+        1i64 << LOG2_EDGE[self.level as usize]
+    }
+}
+
+/// A grid's sparse tree.
+#[derive(Clone, Debug)]
+pub struct Tree<T> {
+    /// Value of every voxel not in a leaf or tile.
+    pub background: T,
+    /// Leaves, in file order.
+    pub leaves: Vec<Leaf<T>>,
+    /// Tiles that are active or differ from the background, in file order.
+    pub tiles: Vec<Tile<T>>,
+    leaf_index: HashMap<IVec3, u32>,
+    tile_index: HashMap<(u8, IVec3), u32>,
+}
+
+impl<T: VdbValue> Tree<T> {
+    /// Builds a tree from leaves and tiles. Fails (with a message) when two entries cover the
+    /// same node, a node origin is not aligned, or a tile level is not 1-3.
+    pub fn new(background: T, leaves: Vec<Leaf<T>>, tiles: Vec<Tile<T>>) -> Result<Tree<T>, String> {
+        let mut leaf_index = HashMap::with_capacity(leaves.len());
+        for (i, l) in leaves.iter().enumerate() {
+            if l.origin & 7 != IVec3::ZERO {
+                return Err(format!("leaf origin {} is not a multiple of 8", l.origin));
+            }
+            if leaf_index.insert(l.origin, i as u32).is_some() {
+                return Err(format!("two leaves at {}", l.origin));
+            }
+        }
+        let mut tile_index = HashMap::with_capacity(tiles.len());
+        for (i, t) in tiles.iter().enumerate() {
+            if !(1..=3).contains(&t.level) {
+                return Err(format!("tile level {} is not 1-3", t.level));
+            }
+            let m = (1 << LOG2_EDGE[t.level as usize]) - 1;
+            if t.origin & m != IVec3::ZERO {
+                return Err(format!("level-{} tile origin {} is not aligned", t.level, t.origin));
+            }
+            if tile_index.insert((t.level, t.origin), i as u32).is_some() {
+                return Err(format!("two level-{} tiles at {}", t.level, t.origin));
+            }
+        }
+        Ok(Tree { background, leaves, tiles, leaf_index, tile_index })
+    }
+
+    /// The leaf holding voxel `ijk`, if any.
+    pub fn leaf_at(&self, ijk: IVec3) -> Option<&Leaf<T>> {
+        self.leaf_index.get(&(ijk & !7)).map(|&i| &self.leaves[i as usize])
+    }
+
+    /// The tile covering voxel `ijk`, if any (finest level first).
+    pub fn tile_at(&self, ijk: IVec3) -> Option<&Tile<T>> {
+        (1..=3u8).find_map(|level| {
+            let m = !((1 << LOG2_EDGE[level as usize]) - 1);
+            self.tile_index.get(&(level, ijk & m)).map(|&i| &self.tiles[i as usize])
+        })
+    }
+
+    /// The value of voxel `ijk` and whether it is active: its leaf, else its tile, else the
+    /// background (inactive).
+    pub fn probe(&self, ijk: IVec3) -> (T, bool) {
+        if let Some(l) = self.leaf_at(ijk) {
+            let n = Leaf::<T>::slot(ijk);
+            return (l.values[n], l.is_active(n));
+        }
+        match self.tile_at(ijk) {
+            Some(t) => (t.value, t.active),
+            None => (self.background, false),
+        }
+    }
+
+    /// The value of voxel `ijk`.
+    pub fn value_at(&self, ijk: IVec3) -> T {
+        self.probe(ijk).0
+    }
+
+    /// Active voxels: active leaf voxels plus the voxels of active tiles.
+    pub fn active_voxel_count(&self) -> u64 {
+        let leaves: u64 = self.leaves.iter().map(Leaf::active_count).sum();
+        let tiles: u64 = self.tiles.iter().filter(|t| t.active).map(|t| (t.edge() as u64).pow(3)).sum();
+        leaves + tiles
+    }
+
+    /// Inclusive index bounds `(min, max)` of the active voxels, `None` when there are none.
+    pub fn active_bounds(&self) -> Option<(IVec3, IVec3)> {
+        let mut b: Option<(IVec3, IVec3)> = None;
+        let mut add = |lo: IVec3, hi: IVec3| {
+            b = Some(b.map_or((lo, hi), |(a, c)| (a.min(lo), c.max(hi))));
+        };
+        for l in &self.leaves {
+            for w in 0..8 {
+                let mut bits = l.value_mask[w];
+                while bits != 0 {
+                    let p = l.voxel(w * 64 + bits.trailing_zeros() as usize);
+                    add(p, p);
+                    bits &= bits - 1;
+                }
+            }
+        }
+        for t in self.tiles.iter().filter(|t| t.active) {
+            add(t.origin, t.origin + IVec3::splat((t.edge() - 1) as i32));
+        }
+        b
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lookup_prefers_leaf_then_finest_tile_then_background() {
+        let mut values = Box::new([0.0f32; LEAF_VOXELS]);
+        values[Leaf::<f32>::slot(IVec3::new(-7, 1, 2))] = 5.0;
+        let mut mask = [0u64; 8];
+        let n = Leaf::<f32>::slot(IVec3::new(-7, 1, 2));
+        mask[n / 64] |= 1 << (n % 64);
+        let leaf = Leaf { origin: IVec3::new(-8, 0, 0), values, value_mask: mask };
+        let tiles = vec![
+            Tile { origin: IVec3::new(0, 0, 0), level: 3, value: 1.0, active: true },
+            Tile { origin: IVec3::new(128, 0, 0), level: 2, value: 2.0, active: false },
+        ];
+        let t = Tree::new(-1.0, vec![leaf], tiles).unwrap();
+        assert_eq!(t.probe(IVec3::new(-7, 1, 2)), (5.0, true));
+        assert_eq!(t.probe(IVec3::new(-8, 0, 0)), (0.0, false));
+        assert_eq!(t.probe(IVec3::new(130, 5, 5)), (2.0, false));
+        assert_eq!(t.probe(IVec3::new(4095, 4095, 4095)), (1.0, true));
+        assert_eq!(t.probe(IVec3::new(4096, 0, 0)), (-1.0, false));
+        assert_eq!(t.active_voxel_count(), 1 + 4096u64.pow(3));
+        assert_eq!(t.active_bounds(), Some((IVec3::new(-7, 0, 0), IVec3::splat(4095))));
+    }
+
+    #[test]
+    fn overlapping_or_misaligned_entries_are_refused() {
+        let tile = |o: i32| Tile { origin: IVec3::new(o, 0, 0), level: 1, value: 1.0f32, active: true };
+        assert!(Tree::new(0.0, vec![], vec![tile(8), tile(8)]).is_err());
+        assert!(Tree::new(0.0, vec![], vec![tile(4)]).is_err());
+    }
+}

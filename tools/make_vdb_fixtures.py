@@ -1,0 +1,228 @@
+#!/usr/bin/python3
+"""Generate the OpenVDB reference fixtures in tests/data/vdb/ and dump their values to JSON.
+
+Every .vdb file here is written by the OpenVDB reference library (Debian's OpenVDB 10.0.1),
+never by translucent. pyopenvdb builds the grids; because it always writes with the default
+compression (blosc + active mask) and cannot create TranslationMap or UnitaryMap transforms,
+a tiny C++ program (tools/vdb_rewrite.cpp, compiled here with g++) re-writes the files that
+need other compression flags or those two map types, with the same library.
+
+After writing, each file is read back with pyopenvdb and dumped to NAME.json: grid names,
+class, value type, half flag, background, transform (type and index-to-world of 4 points),
+active voxel count and bounding box, every leaf (origin, 512 values, active mask), every tile
+that is active or differs from the background, and value/active probes at fixed random
+points. tests/vdb_fixtures.rs compares translucent's reader with these dumps value by value.
+
+Run with Debian's python, which is the only one with the `pyopenvdb` module:
+    apt-get install -y python3-openvdb libopenvdb-dev libboost-dev g++
+    /usr/bin/python3 tools/make_vdb_fixtures.py
+"""
+
+import json
+import os
+import random
+import subprocess
+import sys
+import tempfile
+
+import pyopenvdb as vdb
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+OUT = os.path.join(ROOT, "tests", "data", "vdb")
+ZIP, ACTIVE_MASK, BLOSC = 1, 2, 4
+
+
+def build_rewriter(tmp):
+    exe = os.path.join(tmp, "vdb_rewrite")
+    src = os.path.join(ROOT, "tools", "vdb_rewrite.cpp")
+    subprocess.run(["g++", "-std=c++17", "-O1", src, "-o", exe, "-lopenvdb", "-ltbb"], check=True)
+    return exe
+
+
+def scalar_value(rng):
+    return rng.choice([0.0, 0.25, 1.0]) if rng.random() < 0.2 else round(rng.uniform(-2.0, 4.0), 4)
+
+
+def vector_value(rng):
+    return tuple(scalar_value(rng) for _ in range(3))
+
+
+def populate(grid, rng, value, tiles, compact=False):
+    """Leaves spread over a few internal nodes (negative coordinates included; with `compact`,
+    all in one upper node, which keeps uncompressed files small), inactive
+    voxels with one, two and many distinct non-background values, and optionally tiles at
+    each level: lower node (8^3), upper node (128^3) and root (4096^3)."""
+    acc = grid.getAccessor()
+    bg = grid.background
+    neg = tuple(-c for c in bg) if isinstance(bg, tuple) else -bg
+    leaf_origins = [(0, 0, 0), (8, 0, 0), (-8, -16, 24), (128, 8, -136), (-4096, 40, 0)]
+    if compact:
+        leaf_origins = [(0, 0, 0), (8, 0, 0), (8, 16, 24), (128, 8, 136)]
+    for n, o in enumerate(leaf_origins):
+        for _ in range(120):
+            ijk = tuple(c + rng.randrange(8) for c in o)
+            acc.setValueOn(ijk, value(rng))
+        for _ in range(40):
+            ijk = tuple(c + rng.randrange(8) for c in o)
+            if n == 1:
+                acc.setValueOff(ijk, neg)  # inactive values +-bg only
+            elif n == 2:
+                acc.setValueOff(ijk, value(rng))  # many distinct inactive values
+            elif n == 3:
+                acc.setValueOff(ijk, value(rng) if ijk[0] % 2 else neg)
+    if tiles:
+        one = (1.0, 2.0, 3.0) if isinstance(bg, tuple) else 2.0
+        grid.fill((16, 16, 16), (23, 23, 23), one, True)  # lower-node tile
+        grid.fill((256, 0, 0), (383, 127, 127), one, True)  # upper-node tile
+        grid.fill((64, 64, 64), (71, 71, 71), neg, False)  # inactive lower-node tile
+        grid.fill((8192, 0, 0), (12287, 4095, 4095), one, True)  # root tile
+        grid.fill((-8192, 0, 0), (-4097, 4095, 4095), neg, False)  # inactive root tile
+
+
+def as_list(v):
+    return list(v) if isinstance(v, tuple) else v
+
+
+def dump_grid(grid, rng):
+    bg = grid.background
+    acc = grid.getConstAccessor()
+    leaves, tiles = {}, []
+    for it in list(grid.citerOnValues()) + list(grid.citerOffValues()):
+        if it.depth == 3:
+            o = tuple(c & ~7 for c in it.min)
+            leaves[o] = True
+        elif it.active or it.value != bg:
+            tiles.append({"min": list(it.min), "level": 3 - it.depth, "value": as_list(it.value), "active": it.active})
+    leaf_list = []
+    for o in sorted(leaves):
+        values, mask = [], [0] * 8
+        for n in range(512):
+            ijk = (o[0] + (n >> 6), o[1] + ((n >> 3) & 7), o[2] + (n & 7))
+            values.append(as_list(acc.getValue(ijk)))
+            if acc.isValueOn(ijk):
+                mask[n // 64] |= 1 << (n % 64)
+        leaf_list.append({"origin": list(o), "mask": mask, "values": values})
+    lo, hi = grid.evalActiveVoxelBoundingBox()
+    probes = []
+    for _ in range(400):
+        ijk = tuple(rng.randrange(-9000, 13000) if rng.random() < 0.3 else rng.randrange(-200, 400) for _ in range(3))
+        probes.append({"ijk": list(ijk), "value": as_list(acc.getValue(ijk)), "active": acc.isValueOn(ijk)})
+    t = grid.transform
+    pts = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1)]
+    return {
+        "name": grid.name,
+        "class": str(grid.gridClass),
+        "value_type": grid.valueTypeName,
+        "half": bool(grid.saveFloatAsHalf),
+        "background": as_list(bg),
+        "map_type": t.typeName,
+        "index_to_world": [list(t.indexToWorld(p)) for p in pts],
+        "voxel_size": list(t.voxelSize()),
+        "active_voxel_count": grid.activeVoxelCount(),
+        "leaf_count": grid.leafCount(),
+        "active_bbox": [list(lo), list(hi)],
+        "leaves": leaf_list,
+        "tiles": tiles,
+        "probes": probes,
+    }
+
+
+def make(name, grids, flags, rewriter, tmp, map_args=(), seed=1):
+    path = os.path.join(OUT, name + ".vdb")
+    if flags == BLOSC | ACTIVE_MASK and not map_args:
+        vdb.write(path, grids=grids)
+    else:
+        src = os.path.join(tmp, name + ".src.vdb")
+        vdb.write(src, grids=grids)
+        subprocess.run([rewriter, src, path, str(flags)] + [str(a) for a in map_args], check=True)
+    rng = random.Random(seed)
+    read = vdb.readAll(path)[0]
+    dump = {"file": name + ".vdb", "compression": flags, "grids": [dump_grid(g, rng) for g in read]}
+    with open(os.path.join(OUT, name + ".json"), "w") as f:
+        json.dump(dump, f, separators=(",", ":"))
+        f.write("\n")
+    print(f"{name}.vdb: {os.path.getsize(path)} bytes, {len(read)} grid(s)")
+
+
+def float_grid(name, seed, tiles=True, half=False, cls=vdb.GridClass.FOG_VOLUME, bg=0.0, compact=False):
+    g = vdb.FloatGrid(bg)
+    g.name, g.gridClass, g.saveFloatAsHalf = name, cls, half
+    populate(g, random.Random(seed), scalar_value, tiles, compact)
+    return g
+
+
+def vec3_grid(name, seed, tiles=True, half=False, cls=vdb.GridClass.UNKNOWN, bg=(0.0, 0.0, 0.0)):
+    g = vdb.Vec3SGrid(bg)
+    g.name, g.gridClass, g.saveFloatAsHalf = name, cls, half
+    populate(g, random.Random(seed), vector_value, tiles)
+    return g
+
+
+def main():
+    os.makedirs(OUT, exist_ok=True)
+    lin = vdb.createLinearTransform
+    with tempfile.TemporaryDirectory() as tmp:
+        rw = build_rewriter(tmp)
+        unknown = vdb.GridClass.UNKNOWN
+
+        g = float_grid("density", 1)
+        g.transform = lin(0.5)  # UniformScaleMap
+        make("float_blosc", [g], BLOSC | ACTIVE_MASK, rw, tmp)
+
+        g = float_grid("density", 2, cls=unknown)  # ZIP survives only on class-unknown grids
+        g.transform = lin([[0.5, 0, 0, 0], [0, 0.25, 0, 0], [0, 0, 2, 0], [0, 0, 0, 1]])  # ScaleMap
+        make("float_zip", [g], ZIP | ACTIVE_MASK, rw, tmp)
+
+        g = float_grid("density", 3, bg=0.5, compact=True)
+        g.transform = lin([[0.5, 0, 0, 0], [0, 0.25, 0, 0], [0, 0, 2, 0], [1, 2, 3, 1]])  # ScaleTranslateMap
+        make("float_none", [g], 0, rw, tmp)
+
+        g = float_grid("density", 4, bg=-1.0)
+        g.transform = lin([[0.1, 0, 0, 0], [0, 0.1, 0, 0], [0, 0, 0.1, 0], [-1, 0.5, 2, 1]])  # UniformScaleTranslate
+        make("float_active_mask", [g], ACTIVE_MASK, rw, tmp)
+
+        g = float_grid("density", 5, half=True, bg=0.25)
+        t = lin(0.2)
+        t.rotate(0.4, vdb.Axis.Z)
+        t.shear(0.1, vdb.Axis.X, vdb.Axis.Y)
+        t.translate((1.0, -2.0, 0.5))
+        g.transform = t  # AffineMap
+        make("float_half_blosc", [g], BLOSC | ACTIVE_MASK, rw, tmp)
+
+        g = float_grid("density", 6, half=True, cls=unknown)
+        make("float_half_zip", [g], ZIP | ACTIVE_MASK, rw, tmp, ("translation", 1.5, -2.0, 3.25))
+
+        g = float_grid("density", 7, half=True, compact=True)
+        make("float_half_none", [g], 0, rw, tmp)
+
+        v = vec3_grid("color", 8)
+        make("vec3_blosc", [v], BLOSC | ACTIVE_MASK, rw, tmp, ("unitary", 0.0, 0.6, 0.8, 0.7))
+
+        v = vec3_grid("color", 9, half=True, bg=(0.5, -1.0, 2.0))
+        v.transform = lin(0.25)
+        make("vec3_half_active_mask", [v], ACTIVE_MASK, rw, tmp)
+
+        v = vec3_grid("velocity", 10, tiles=False)
+        v.transform = lin([[2, 0, 0, 0], [0, 2, 0, 0], [0, 0, 2, 0], [5, 5, 5, 1]])
+        make("vec3_zip", [v], ZIP, rw, tmp)
+
+        v = vec3_grid("color", 11, half=True, tiles=False)
+        make("vec3_half_blosc", [v], BLOSC | ACTIVE_MASK, rw, tmp)
+
+        ls = vdb.createLevelSetSphere(radius=3.0, center=(0.5, -0.5, 1.0), voxelSize=0.5, halfWidth=3.0)
+        ls.name = "surface"
+        make("level_set", [ls], BLOSC | ACTIVE_MASK, rw, tmp)
+
+        # Two grids in one file, one of them a level set in half precision, no compression.
+        ls = vdb.createLevelSetSphere(radius=2.0, center=(0.0, 0.0, 0.0), voxelSize=0.5, halfWidth=2.0)
+        ls.name, ls.saveFloatAsHalf = "surface", True
+        d = float_grid("density", 12, tiles=False)
+        make("two_grids", [d, ls], ACTIVE_MASK, rw, tmp)
+
+    total = sum(os.path.getsize(os.path.join(OUT, f)) for f in os.listdir(OUT))
+    print(f"total {total} bytes in {OUT}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
