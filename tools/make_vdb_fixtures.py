@@ -18,7 +18,6 @@ Run with Debian's python, which is the only one with the `pyopenvdb` module:
     /usr/bin/python3 tools/make_vdb_fixtures.py
 """
 
-import json
 import os
 import random
 import subprocess
@@ -26,6 +25,9 @@ import sys
 import tempfile
 
 import pyopenvdb as vdb
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from vdb_dump import dump_file  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 OUT = os.path.join(ROOT, "tests", "data", "vdb")
@@ -79,54 +81,6 @@ def populate(grid, rng, value, tiles, compact=False):
         grid.fill((-8192, 0, 0), (-4097, 4095, 4095), neg, False)  # inactive root tile
 
 
-def as_list(v):
-    return list(v) if isinstance(v, tuple) else v
-
-
-def dump_grid(grid, rng):
-    bg = grid.background
-    acc = grid.getConstAccessor()
-    leaves, tiles = {}, []
-    for it in list(grid.citerOnValues()) + list(grid.citerOffValues()):
-        if it.depth == 3:
-            o = tuple(c & ~7 for c in it.min)
-            leaves[o] = True
-        elif it.active or it.value != bg:
-            tiles.append({"min": list(it.min), "level": 3 - it.depth, "value": as_list(it.value), "active": it.active})
-    leaf_list = []
-    for o in sorted(leaves):
-        values, mask = [], [0] * 8
-        for n in range(512):
-            ijk = (o[0] + (n >> 6), o[1] + ((n >> 3) & 7), o[2] + (n & 7))
-            values.append(as_list(acc.getValue(ijk)))
-            if acc.isValueOn(ijk):
-                mask[n // 64] |= 1 << (n % 64)
-        leaf_list.append({"origin": list(o), "mask": mask, "values": values})
-    lo, hi = grid.evalActiveVoxelBoundingBox()
-    probes = []
-    for _ in range(400):
-        ijk = tuple(rng.randrange(-9000, 13000) if rng.random() < 0.3 else rng.randrange(-200, 400) for _ in range(3))
-        probes.append({"ijk": list(ijk), "value": as_list(acc.getValue(ijk)), "active": acc.isValueOn(ijk)})
-    t = grid.transform
-    pts = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1)]
-    return {
-        "name": grid.name,
-        "class": str(grid.gridClass),
-        "value_type": grid.valueTypeName,
-        "half": bool(grid.saveFloatAsHalf),
-        "background": as_list(bg),
-        "map_type": t.typeName,
-        "index_to_world": [list(t.indexToWorld(p)) for p in pts],
-        "voxel_size": list(t.voxelSize()),
-        "active_voxel_count": grid.activeVoxelCount(),
-        "leaf_count": grid.leafCount(),
-        "active_bbox": [list(lo), list(hi)],
-        "leaves": leaf_list,
-        "tiles": tiles,
-        "probes": probes,
-    }
-
-
 def make(name, grids, flags, rewriter, tmp, map_args=(), seed=1):
     path = os.path.join(OUT, name + ".vdb")
     if flags == BLOSC | ACTIVE_MASK and not map_args:
@@ -135,13 +89,8 @@ def make(name, grids, flags, rewriter, tmp, map_args=(), seed=1):
         src = os.path.join(tmp, name + ".src.vdb")
         vdb.write(src, grids=grids)
         subprocess.run([rewriter, src, path, str(flags)] + [str(a) for a in map_args], check=True)
-    rng = random.Random(seed)
-    read = vdb.readAll(path)[0]
-    dump = {"file": name + ".vdb", "compression": flags, "grids": [dump_grid(g, rng) for g in read]}
-    with open(os.path.join(OUT, name + ".json"), "w") as f:
-        json.dump(dump, f, separators=(",", ":"))
-        f.write("\n")
-    print(f"{name}.vdb: {os.path.getsize(path)} bytes, {len(read)} grid(s)")
+    n = dump_file(path, os.path.join(OUT, name + ".json"), {"compression": flags}, seed)
+    print(f"{name}.vdb: {os.path.getsize(path)} bytes, {n} grid(s)")
 
 
 def float_grid(name, seed, tiles=True, half=False, cls=vdb.GridClass.FOG_VOLUME, bg=0.0, compact=False):

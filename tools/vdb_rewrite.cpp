@@ -9,7 +9,20 @@
 #include <openvdb/math/Maps.h>
 #include <cstdlib>
 #include <iostream>
+#include <sstream>
 #include <string>
+
+// A transform holding exactly `map`: the Transform constructor would simplify a translation
+// or unitary map to a scale-translate or affine map, but Transform::read keeps the type.
+static openvdb::math::Transform::Ptr exact_transform(const openvdb::math::MapBase& map) {
+    std::stringstream ss(std::ios::in | std::ios::out | std::ios::binary);
+    openvdb::io::setCurrentVersion(ss);
+    openvdb::writeString(ss, map.type());
+    map.write(ss);
+    openvdb::math::Transform::Ptr xf = openvdb::math::Transform::createLinearTransform();
+    xf->read(ss);
+    return xf;
+}
 
 int main(int argc, char** argv) {
     if (argc < 4) {
@@ -34,7 +47,7 @@ int main(int argc, char** argv) {
         return 2;
     }
     for (auto& g : *grids) {
-        if (map) g->setTransform(openvdb::math::Transform::Ptr(new openvdb::math::Transform(map->copy())));
+        if (map) g->setTransform(exact_transform(*map));
     }
     openvdb::io::File out(argv[2]);
     out.setCompression(static_cast<uint32_t>(std::atoi(argv[3])));

@@ -1,6 +1,7 @@
 //! `translucent info SCENE.toml`: the validated scene with every default, and the estimated work.
+//! `translucent info FILE.vdb`: the grids of an OpenVDB file ([`crate::vdb`]).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use clap::Args;
 use glam::Vec2;
@@ -12,12 +13,19 @@ use crate::scene::{Scene, StepRule};
 /// Arguments of `translucent info`.
 #[derive(Debug, Args)]
 pub struct InfoArgs {
-    /// Scene file (TOML). Without one, the built-in default scene.
+    /// Scene file (TOML), or an OpenVDB file (.vdb). Without one, the built-in default scene.
     pub scene: Option<PathBuf>,
 }
 
 /// Runs `translucent info`.
 pub fn run(args: InfoArgs) -> anyhow::Result<()> {
+    if let Some(p) = args
+        .scene
+        .as_deref()
+        .filter(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("vdb")))
+    {
+        return run_vdb(p);
+    }
     let loaded = load(args.scene.as_deref())?;
     let text = toml::to_string(&loaded.desc)?;
     println!("# validated scene, every default filled in");
@@ -38,6 +46,60 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         thousands(w.total_evals as u64),
         w.evals_per_point
     );
+    Ok(())
+}
+
+/// Lists the grids of a `.vdb` file: name, type, class, precision, compression, transform,
+/// voxel size, background, active voxel count, index and world bounds.
+fn run_vdb(path: &Path) -> anyhow::Result<()> {
+    use crate::vdb::{Value, ValueType, VdbFile};
+    let file = VdbFile::read(path)?;
+    let h = &file.header;
+    println!(
+        "{}: OpenVDB format {}, written by library {}.{}",
+        path.display(),
+        h.version,
+        h.library.0,
+        h.library.1
+    );
+    for (i, g) in file.grids.iter().enumerate() {
+        let ty = match g.value_type() {
+            ValueType::Float => "float",
+            ValueType::Vec3 => "vec3s",
+        };
+        let bg = match g.background() {
+            Value::Float(v) => format!("{v}"),
+            Value::Vec3(v) => format!("{v}"),
+        };
+        let (leaves, tiles) = g.node_counts();
+        println!("grid {i}: {:?}", g.name);
+        println!(
+            "  type         {ty}, {} precision",
+            if g.half { "half" } else { "full" }
+        );
+        println!("  class        {}", g.grid_class.as_str());
+        println!("  compression  {}", g.compression.describe());
+        println!("  transform    {}", g.transform.describe());
+        println!("  voxel size   {}", g.transform.voxel_size());
+        println!("  background   {bg}");
+        println!(
+            "  active       {} voxels ({leaves} leaves, {tiles} tiles)",
+            thousands(g.active_voxel_count())
+        );
+        match (g.index_bounds(), g.world_bounds()) {
+            (Some((lo, hi)), Some((wlo, whi))) => {
+                println!("  index bounds {lo} to {hi} (inclusive)");
+                println!("  world bounds {wlo} to {whi}");
+            }
+            _ => println!("  bounds       none (no active voxels)"),
+        }
+        if let Some(p) = &g.instance_parent {
+            println!("  instance of  {p:?}");
+        }
+    }
+    for s in &file.skipped {
+        println!("skipped grid {:?}: type {} is not supported", s.name, s.grid_type);
+    }
     Ok(())
 }
 

@@ -29,7 +29,10 @@ const CODEC_ZLIB: u8 = 3;
 /// Decodes one blosc frame into exactly `expected` bytes. `at` is the frame's file offset,
 /// used in error messages.
 pub fn decompress(frame: &[u8], expected: usize, at: usize) -> VdbResult<Vec<u8>> {
-    let err = |m: String| VdbError { offset: at as u64, message: format!("blosc frame: {m}") };
+    let err = |m: String| VdbError {
+        offset: at as u64,
+        message: format!("blosc frame: {m}"),
+    };
     let mut c = Cursor::new(frame);
     let h = c.array::<HEADER>("blosc header").map_err(|e| err(e.message))?;
     let (flags, typesize) = (h[2], h[3] as usize);
@@ -73,9 +76,15 @@ pub fn decompress(frame: &[u8], expected: usize, at: usize) -> VdbResult<Vec<u8>
         }
         let leftover = b == nblocks - 1 && nbytes % blocksize != 0;
         let bsize = if leftover { nbytes % blocksize } else { blocksize };
-        let nsplits = if flags & FLAG_DONT_SPLIT == 0 && !leftover { typesize } else { 1 };
+        let nsplits = if flags & FLAG_DONT_SPLIT == 0 && !leftover {
+            typesize
+        } else {
+            1
+        };
         if bsize % nsplits != 0 {
-            return Err(err(format!("block of {bsize} bytes does not split into {nsplits} streams")));
+            return Err(err(format!(
+                "block of {bsize} bytes does not split into {nsplits} streams"
+            )));
         }
         let neblock = bsize / nsplits;
         let shuffled = flags & FLAG_SHUFFLE != 0 && typesize > 1;

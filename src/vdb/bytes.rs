@@ -48,7 +48,10 @@ impl<'a> Cursor<'a> {
     /// Moves to absolute offset `pos` (at most the length).
     pub fn seek(&mut self, pos: usize) -> VdbResult<()> {
         if pos > self.data.len() {
-            return Err(self.err(format!("offset {pos} is past the end of the file ({})", self.data.len())));
+            return Err(self.err(format!(
+                "offset {pos} is past the end of the file ({})",
+                self.data.len()
+            )));
         }
         self.pos = pos;
         Ok(())
@@ -66,7 +69,10 @@ impl<'a> Cursor<'a> {
 
     /// An error at the current position.
     pub fn err(&self, message: impl Into<String>) -> VdbError {
-        VdbError { offset: self.pos as u64, message: message.into() }
+        VdbError {
+            offset: self.pos as u64,
+            message: message.into(),
+        }
     }
 
     /// Fails unless `n` more bytes are available; `what` names the item for the message.

@@ -30,18 +30,34 @@ pub struct Compression {
 
 impl Compression {
     /// No compression at all: every value of every node stored raw.
-    pub const NONE: Compression = Compression { zip: false, active_mask: false, blosc: false };
+    pub const NONE: Compression = Compression {
+        zip: false,
+        active_mask: false,
+        blosc: false,
+    };
     /// OpenVDB's default: blosc plus active mask.
-    pub const DEFAULT: Compression = Compression { zip: false, active_mask: true, blosc: true };
+    pub const DEFAULT: Compression = Compression {
+        zip: false,
+        active_mask: true,
+        blosc: true,
+    };
     /// zlib plus active mask.
-    pub const ZIP: Compression = Compression { zip: true, active_mask: true, blosc: false };
+    pub const ZIP: Compression = Compression {
+        zip: true,
+        active_mask: true,
+        blosc: false,
+    };
 
     /// Decodes the file's flag word; unknown bits are an error.
     pub fn from_flags(flags: u32, c: &Cursor) -> VdbResult<Compression> {
         if flags & !0x7 != 0 {
             return Err(c.err(format!("unknown compression flags {flags:#x}")));
         }
-        Ok(Compression { zip: flags & 1 != 0, active_mask: flags & 2 != 0, blosc: flags & 4 != 0 })
+        Ok(Compression {
+            zip: flags & 1 != 0,
+            active_mask: flags & 2 != 0,
+            blosc: flags & 4 != 0,
+        })
     }
 
     /// The file's flag word.
@@ -87,7 +103,8 @@ pub fn read_chunk(c: &mut Cursor, nbytes: usize, comp: Compression) -> VdbResult
     } else {
         let mut out = vec![0u8; nbytes];
         let mut d = flate2::read::ZlibDecoder::new(src);
-        d.read_exact(&mut out).map_err(|e| c.err(format!("zip chunk at byte {at}: {e}")))?;
+        d.read_exact(&mut out)
+            .map_err(|e| c.err(format!("zip chunk at byte {at}: {e}")))?;
         let mut extra = [0u8; 1];
         match d.read(&mut extra) {
             Ok(0) => Ok(out),

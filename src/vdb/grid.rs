@@ -220,7 +220,7 @@ pub struct SkippedGrid {
 /// What reading one grid record gives.
 pub enum GridRecord {
     /// A grid of a supported type.
-    Grid(VdbGrid, String),
+    Grid(Box<VdbGrid>, String),
     /// A grid of another type, skipped using its end offset.
     Skipped(SkippedGrid),
 }
@@ -255,7 +255,10 @@ pub fn read_grid(c: &mut Cursor, earlier: &[(String, GridTree)], offsets: bool) 
             return Err(c.err(format!("grid {unique_name:?} has unsupported type {grid_type:?}")));
         }
         c.seek(end_pos as usize)?;
-        return Ok(GridRecord::Skipped(SkippedGrid { name: unique_name, grid_type }));
+        return Ok(GridRecord::Skipped(SkippedGrid {
+            name: unique_name,
+            grid_type,
+        }));
     }
     let flags = c.u32("grid compression")?;
     let compression = Compression::from_flags(flags, c)?;
@@ -265,7 +268,10 @@ pub fn read_grid(c: &mut Cursor, earlier: &[(String, GridTree)], offsets: bool) 
     let tree = if let Some(p) = &instance_parent {
         let found = earlier.iter().find(|(n, _)| n == p).map(|(_, t)| t.clone());
         let tree = found.ok_or_else(|| c.err(format!("instance parent {p:?} is not an earlier grid")))?;
-        let same_type = matches!((&tree, base), (GridTree::Float(_), "Tree_float_5_4_3") | (GridTree::Vec3(_), "Tree_vec3s_5_4_3"));
+        let same_type = matches!(
+            (&tree, base),
+            (GridTree::Float(_), "Tree_float_5_4_3") | (GridTree::Vec3(_), "Tree_vec3s_5_4_3")
+        );
         if !same_type {
             return Err(c.err(format!("instance parent {p:?} has another value type")));
         }
@@ -279,12 +285,17 @@ pub fn read_grid(c: &mut Cursor, earlier: &[(String, GridTree)], offsets: bool) 
             (GridTree::Vec3(Arc::new(t)), b)
         };
         if offsets && blocks as i64 != block_pos {
-            return Err(c.err(format!("grid {unique_name:?}: leaf buffers at {blocks}, descriptor says {block_pos}")));
+            return Err(c.err(format!(
+                "grid {unique_name:?}: leaf buffers at {blocks}, descriptor says {block_pos}"
+            )));
         }
         tree
     };
     if offsets && c.pos() as i64 != end_pos {
-        return Err(c.err(format!("grid {unique_name:?} ends at {}, descriptor says {end_pos}", c.pos())));
+        return Err(c.err(format!(
+            "grid {unique_name:?} ends at {}, descriptor says {end_pos}",
+            c.pos()
+        )));
     }
     let name = match meta_get(&metadata, "name") {
         Some(MetaValue::String(s)) => s.clone(),
@@ -294,8 +305,17 @@ pub fn read_grid(c: &mut Cursor, earlier: &[(String, GridTree)], offsets: bool) 
         Some(MetaValue::String(s)) => GridClass::parse(s),
         _ => GridClass::Unknown,
     };
-    let grid = VdbGrid { name, grid_class, half, compression, transform, metadata, tree, instance_parent };
-    Ok(GridRecord::Grid(grid, unique_name))
+    let grid = VdbGrid {
+        name,
+        grid_class,
+        half,
+        compression,
+        transform,
+        metadata,
+        tree,
+        instance_parent,
+    };
+    Ok(GridRecord::Grid(Box::new(grid), unique_name))
 }
 
 /// Writes one grid record with its offsets, at the end of `out` (which holds the file so far).
@@ -330,17 +350,35 @@ fn write_tree_rounded<T: super::values::VdbValue>(out: &mut Vec<u8>, t: &Tree<T>
     for l in &mut leaves {
         l.values.iter_mut().for_each(|v| *v = v.round_to_half());
     }
-    let tiles = t.tiles.iter().map(|x| super::tree::Tile { value: x.value.round_to_half(), ..*x }).collect();
+    let tiles = t
+        .tiles
+        .iter()
+        .map(|x| super::tree::Tile {
+            value: x.value.round_to_half(),
+            ..*x
+        })
+        .collect();
     let rounded = Tree::new(t.background.round_to_half(), leaves, tiles)
         .map_err(|m| super::bytes::VdbError { offset: 0, message: m })?;
     write_tree(out, &rounded, grid.compression, true)
 }
 
 fn grid_metadata(grid: &VdbGrid) -> Vec<(String, MetaValue)> {
-    let derived = ["name", "class", "is_saved_as_half_float", "vector_type", "file_bbox_min", "file_bbox_max"];
+    let derived = [
+        "name",
+        "class",
+        "is_saved_as_half_float",
+        "vector_type",
+        "file_bbox_min",
+        "file_bbox_max",
+    ];
     let stats = ["file_voxel_count", "file_mem_bytes", "file_compression"];
-    let mut m: Vec<(String, MetaValue)> =
-        grid.metadata.iter().filter(|(k, _)| !derived.contains(&k.as_str()) && !stats.contains(&k.as_str())).cloned().collect();
+    let mut m: Vec<(String, MetaValue)> = grid
+        .metadata
+        .iter()
+        .filter(|(k, _)| !derived.contains(&k.as_str()) && !stats.contains(&k.as_str()))
+        .cloned()
+        .collect();
     let s = |k: &str, v: MetaValue| (k.to_string(), v);
     m.push(s("name", MetaValue::String(grid.name.clone())));
     m.push(s("class", MetaValue::String(grid.grid_class.as_str().to_string())));
@@ -351,13 +389,20 @@ fn grid_metadata(grid: &VdbGrid) -> Vec<(String, MetaValue)> {
     let (lo, hi) = grid.index_bounds().unwrap_or((IVec3::ZERO, IVec3::ZERO));
     m.push(s("file_bbox_min", MetaValue::Vec3i(lo)));
     m.push(s("file_bbox_max", MetaValue::Vec3i(hi)));
-    m.push(s("file_voxel_count", MetaValue::Int64(grid.active_voxel_count().min(i64::MAX as u64) as i64)));
+    m.push(s(
+        "file_voxel_count",
+        MetaValue::Int64(grid.active_voxel_count().min(i64::MAX as u64) as i64),
+    ));
     let (leaves, tiles) = grid.node_counts();
-    let per_leaf = 512 * match grid.value_type() {
-        ValueType::Float => 4,
-        ValueType::Vec3 => 12,
-    } + 64;
-    m.push(s("file_mem_bytes", MetaValue::Int64((leaves * per_leaf + tiles * 16) as i64)));
+    let per_leaf =
+        512 * match grid.value_type() {
+            ValueType::Float => 4,
+            ValueType::Vec3 => 12,
+        } + 64;
+    m.push(s(
+        "file_mem_bytes",
+        MetaValue::Int64((leaves * per_leaf + tiles * 16) as i64),
+    ));
     m.push(s("file_compression", MetaValue::String(grid.compression.describe())));
     m
 }

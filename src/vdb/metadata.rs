@@ -105,7 +105,10 @@ impl MetaValue {
             if raw.len() == n {
                 Ok(())
             } else {
-                Err(c.err(format!("metadata of type {type_name} has {} bytes, expected {n}", raw.len())))
+                Err(c.err(format!(
+                    "metadata of type {type_name} has {} bytes, expected {n}",
+                    raw.len()
+                )))
             }
         };
         let mut r = Cursor::new(raw);
@@ -143,7 +146,10 @@ impl MetaValue {
                 fixed(24)?;
                 MetaValue::Vec3d(r.vec3d("vec3d")?)
             }
-            _ => MetaValue::Other { type_name: type_name.to_string(), bytes: raw.to_vec() },
+            _ => MetaValue::Other {
+                type_name: type_name.to_string(),
+                bytes: raw.to_vec(),
+            },
         })
     }
 }
@@ -211,7 +217,16 @@ pub fn read_header(c: &mut Cursor) -> VdbResult<(FileHeader, usize)> {
     if count < 0 {
         return Err(c.err(format!("negative grid count {count}")));
     }
-    Ok((FileHeader { version, library, has_grid_offsets, uuid, metadata }, count as usize))
+    Ok((
+        FileHeader {
+            version,
+            library,
+            has_grid_offsets,
+            uuid,
+            metadata,
+        },
+        count as usize,
+    ))
 }
 
 /// Writes the file header (version 224, library 10.0, with grid offsets) and the grid count.
@@ -234,7 +249,10 @@ mod tests {
 
     #[test]
     fn header_round_trips_and_checks_magic() {
-        let meta = vec![("b".to_string(), MetaValue::Int32(-3)), ("a".to_string(), MetaValue::String("x".into()))];
+        let meta = vec![
+            ("b".to_string(), MetaValue::Int32(-3)),
+            ("a".to_string(), MetaValue::String("x".into())),
+        ];
         let mut out = Vec::new();
         write_header(&mut out, "12345678-1234-1234-1234-123456789abc", &meta, 2);
         let (h, n) = read_header(&mut Cursor::new(&out)).unwrap();
@@ -242,6 +260,9 @@ mod tests {
         assert_eq!(meta_get(&h.metadata, "b"), Some(&MetaValue::Int32(-3)));
         assert_eq!(h.metadata[0].0, "a", "entries are written sorted by name");
         out[0] ^= 1;
-        assert!(read_header(&mut Cursor::new(&out)).unwrap_err().message.contains("not a VDB"));
+        assert!(read_header(&mut Cursor::new(&out))
+            .unwrap_err()
+            .message
+            .contains("not a VDB"));
     }
 }

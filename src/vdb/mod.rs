@@ -67,7 +67,11 @@ impl VdbFile {
             uuid: "7472616e-736c-7563-656e-740000000000".into(),
             metadata: Vec::new(),
         };
-        VdbFile { header, grids, skipped: Vec::new() }
+        VdbFile {
+            header,
+            grids,
+            skipped: Vec::new(),
+        }
     }
 
     /// Parses a whole file held in memory.
@@ -83,7 +87,7 @@ impl VdbFile {
             match grid::read_grid(&mut c, &trees, header.has_grid_offsets)? {
                 GridRecord::Grid(g, unique) => {
                     trees.push((unique, g.tree.clone()));
-                    grids.push(g);
+                    grids.push(*g);
                 }
                 GridRecord::Skipped(s) => skipped.push(s),
             }
@@ -112,7 +116,11 @@ impl VdbFile {
         metadata::write_header(&mut out, &self.header.uuid, &self.header.metadata, self.grids.len());
         let mut used: Vec<String> = Vec::new();
         for g in &self.grids {
-            let mut unique = if g.name.is_empty() { "\u{1e}0".to_string() } else { g.name.clone() };
+            let mut unique = if g.name.is_empty() {
+                "\u{1e}0".to_string()
+            } else {
+                g.name.clone()
+            };
             let mut n = 1;
             while used.contains(&unique) {
                 unique = format!("{}\u{1e}{n}", g.name);
@@ -126,7 +134,9 @@ impl VdbFile {
 
     /// Writes the file to `path`.
     pub fn write(&self, path: &Path) -> anyhow::Result<()> {
-        let bytes = self.to_bytes().map_err(|e| anyhow::anyhow!("cannot encode {}: {e}", path.display()))?;
+        let bytes = self
+            .to_bytes()
+            .map_err(|e| anyhow::anyhow!("cannot encode {}: {e}", path.display()))?;
         std::fs::write(path, bytes).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))
     }
 }

@@ -63,7 +63,12 @@ pub fn read_tree<T: VdbValue>(c: &mut Cursor, comp: Compression, half: bool) -> 
             return Err(c.err(format!("two root entries at {origin}")));
         }
         if active || value != bg {
-            tiles.push(Tile { origin, level: 3, value, active });
+            tiles.push(Tile {
+                origin,
+                level: 3,
+                value,
+                active,
+            });
         }
     }
     let mut uppers = Vec::new();
@@ -87,7 +92,11 @@ pub fn read_tree<T: VdbValue>(c: &mut Cursor, comp: Compression, half: bool) -> 
             }
             let mut values = Box::new([bg; LEAF_VOXELS]);
             read_value_block(c, &mut values[..], &mask, bg, comp, half)?;
-            leaves.push(Leaf { origin, values, value_mask: topo_mask });
+            leaves.push(Leaf {
+                origin,
+                values,
+                value_mask: topo_mask,
+            });
         }
     }
     let tree = Tree::new(bg, leaves, tiles).map_err(|m| c.err(m))?;
@@ -130,10 +139,21 @@ fn read_internal<T: VdbValue>(
     let mut values = vec![bg; slots];
     read_value_block(c, &mut values, &value_mask, bg, comp, half)?;
     let level = if shape == UPPER { 2 } else { 1 };
+    let keep = |n: usize| !child_mask.get(n) && (value_mask.get(n) || values[n] != bg);
+    let count = (0..slots).filter(|&n| keep(n)).count();
+    if tiles.capacity() - tiles.len() < count {
+        // Grow by at least a quarter, not double: a dense node adds 32768 tiles at once.
+        tiles.reserve_exact(count.max(tiles.len() / 4));
+    }
     for (n, v) in values.iter().enumerate() {
         let active = value_mask.get(n);
         if !child_mask.get(n) && (active || *v != bg) {
-            tiles.push(Tile { origin: origin + slot_offset(n, shape), level, value: *v, active });
+            tiles.push(Tile {
+                origin: origin + slot_offset(n, shape),
+                level,
+                value: *v,
+                active,
+            });
         }
     }
     drop(values);
@@ -161,9 +181,15 @@ struct NodeOut<T> {
 
 impl<T> Default for NodeOut<T> {
     fn default() -> Self {
-        NodeOut { children: BTreeMap::new(), tiles: Vec::new() }
+        NodeOut {
+            children: BTreeMap::new(),
+            tiles: Vec::new(),
+        }
     }
 }
+
+/// An upper node being assembled: its own slots and its lower nodes by slot.
+type UpperOut<T> = (NodeOut<T>, BTreeMap<usize, NodeOut<T>>);
 
 /// Writes the topology and the leaf buffers of `tree`; returns the buffer section's offset
 /// within `out`. Fails when a tile covers a node that also holds finer data.
@@ -171,7 +197,7 @@ pub fn write_tree<T: VdbValue>(out: &mut Vec<u8>, tree: &Tree<T>, comp: Compress
     let err = |m: String| super::bytes::VdbError { offset: 0, message: m };
     let key = |v: IVec3| (v.x, v.y, v.z);
     // Upper nodes keyed by origin, each with lower nodes keyed by slot.
-    let mut uppers: BTreeMap<(i32, i32, i32), (NodeOut<T>, BTreeMap<usize, NodeOut<T>>)> = BTreeMap::new();
+    let mut uppers: BTreeMap<(i32, i32, i32), UpperOut<T>> = BTreeMap::new();
     let mut root_tiles = Vec::new();
     for (i, l) in tree.leaves.iter().enumerate() {
         let (_, lowers) = uppers.entry(key(l.origin & !4095)).or_default();
@@ -218,7 +244,10 @@ pub fn write_tree<T: VdbValue>(out: &mut Vec<u8>, tree: &Tree<T>, comp: Compress
             write_node(out, LOWER, &leaf_slots, &lower.tiles, tree.background, comp, half)
                 .map_err(|m| err(format!("lower node {}: {m}", origin + slot_offset(*ls, UPPER))))?;
             for &li in lower.children.values() {
-                tree.leaves[li].value_mask.iter().for_each(|w| out.extend_from_slice(&w.to_le_bytes()));
+                tree.leaves[li]
+                    .value_mask
+                    .iter()
+                    .for_each(|w| out.extend_from_slice(&w.to_le_bytes()));
             }
         }
     }
@@ -227,7 +256,9 @@ pub fn write_tree<T: VdbValue>(out: &mut Vec<u8>, tree: &Tree<T>, comp: Compress
         for lower in lowers.values() {
             for &li in lower.children.values() {
                 let leaf = &tree.leaves[li];
-                let mask = Mask { words: leaf.value_mask.to_vec() };
+                let mask = Mask {
+                    words: leaf.value_mask.to_vec(),
+                };
                 mask.write(out);
                 write_value_block(out, &leaf.values[..], &mask, None, tree.background, comp, half);
             }
@@ -279,6 +310,10 @@ mod tests {
         for n in [0usize, 1, 15, 16, 255, 256, 4095] {
             assert_eq!(slot_of(slot_offset(n, LOWER) + IVec3::new(-4096, 128, 0), LOWER), n);
         }
-        assert_eq!(slot_of(IVec3::new(-1, -1, -1), UPPER), 32767, "negative coordinates wrap like OpenVDB's");
+        assert_eq!(
+            slot_of(IVec3::new(-1, -1, -1), UPPER),
+            32767,
+            "negative coordinates wrap like OpenVDB's"
+        );
     }
 }

@@ -83,6 +83,25 @@ impl Transform {
         }
     }
 
+    /// A one-line description: map type and parameters (matrix rows for affine maps).
+    pub fn describe(&self) -> String {
+        match *self {
+            Transform::UniformScale { scale } => format!("UniformScaleMap, scale {}", scale.x),
+            Transform::UniformScaleTranslate { scale, translation } => {
+                format!("UniformScaleTranslateMap, scale {}, translation {translation}", scale.x)
+            }
+            Transform::Scale { scale } => format!("ScaleMap, scale {scale}"),
+            Transform::ScaleTranslate { scale, translation } => {
+                format!("ScaleTranslateMap, scale {scale}, translation {translation}")
+            }
+            Transform::Translation { translation } => format!("TranslationMap, translation {translation}"),
+            Transform::Affine { world_from_index: m } | Transform::Unitary { world_from_index: m } => {
+                let r = |i: usize| m.row(i);
+                format!("{}, world from index rows {} {} {}", self.map_type(), r(0), r(1), r(2))
+            }
+        }
+    }
+
     /// The column-vector world-from-index matrix.
     pub fn world_from_index(&self) -> DMat4 {
         match *self {
@@ -104,14 +123,21 @@ impl Transform {
     /// World length of one voxel step along each index axis (OpenVDB `voxelSize`).
     pub fn voxel_size(&self) -> DVec3 {
         let m = self.world_from_index();
-        DVec3::new(m.x_axis.truncate().length(), m.y_axis.truncate().length(), m.z_axis.truncate().length())
+        DVec3::new(
+            m.x_axis.truncate().length(),
+            m.y_axis.truncate().length(),
+            m.z_axis.truncate().length(),
+        )
     }
 
     /// Reads a transform (map type name and payload).
     pub fn read(c: &mut Cursor) -> VdbResult<Transform> {
         let start = c.pos();
         let map_type = c.string("transform map type")?;
-        let bad = |msg: String| VdbError { offset: start as u64, message: msg };
+        let bad = |msg: String| VdbError {
+            offset: start as u64,
+            message: msg,
+        };
         let t = match map_type.as_str() {
             "UniformScaleMap" | "ScaleMap" => {
                 let scale = read_scale_payload(c)?;
@@ -191,17 +217,28 @@ fn read_scale_payload(c: &mut Cursor) -> VdbResult<DVec3> {
         *x = c.vec3d("transform scale")?;
     }
     let s = v[0];
-    let err = |m: String| VdbError { offset: start as u64, message: m };
+    let err = |m: String| VdbError {
+        offset: start as u64,
+        message: m,
+    };
     check_finite(s, "scale").map_err(err)?;
     if s.cmpeq(DVec3::ZERO).any() {
         return Err(err(format!("transform scale {s} has a zero component")));
     }
     let expected = [s, s.abs(), 1.0 / s, 1.0 / (s * s), 0.5 / s];
-    let names = ["scale", "voxel size", "inverse scale", "inverse squared scale", "inverse twice scale"];
+    let names = [
+        "scale",
+        "voxel size",
+        "inverse scale",
+        "inverse squared scale",
+        "inverse twice scale",
+    ];
     for ((got, want), name) in v.iter().zip(expected).zip(names) {
         let tol = want.abs() * 1e-6;
         if !((*got - want).abs().cmple(tol)).all() {
-            return Err(err(format!("transform {name} {got} is inconsistent with scale {s} (corrupt file?)")));
+            return Err(err(format!(
+                "transform {name} {got} is inconsistent with scale {s} (corrupt file?)"
+            )));
         }
     }
     Ok(s)
@@ -255,18 +292,33 @@ mod tests {
         let tr = DVec3::new(1.0, -2.0, 3.5);
         let rot = DMat4::from_translation(tr) * DMat4::from_rotation_z(0.3) * DMat4::from_scale(DVec3::splat(0.5));
         let maps = [
-            Transform::UniformScale { scale: DVec3::splat(0.25) },
-            Transform::UniformScaleTranslate { scale: DVec3::splat(0.25), translation: tr },
-            Transform::Scale { scale: DVec3::new(1.0, 2.0, 3.0) },
-            Transform::ScaleTranslate { scale: DVec3::new(1.0, 2.0, 3.0), translation: tr },
+            Transform::UniformScale {
+                scale: DVec3::splat(0.25),
+            },
+            Transform::UniformScaleTranslate {
+                scale: DVec3::splat(0.25),
+                translation: tr,
+            },
+            Transform::Scale {
+                scale: DVec3::new(1.0, 2.0, 3.0),
+            },
+            Transform::ScaleTranslate {
+                scale: DVec3::new(1.0, 2.0, 3.0),
+                translation: tr,
+            },
             Transform::Translation { translation: tr },
             Transform::Affine { world_from_index: rot },
-            Transform::Unitary { world_from_index: DMat4::from_rotation_x(1.0) },
+            Transform::Unitary {
+                world_from_index: DMat4::from_rotation_x(1.0),
+            },
         ];
         for t in maps {
             assert_eq!(round_trip(t), t);
         }
-        let st = Transform::ScaleTranslate { scale: DVec3::new(1.0, 2.0, 3.0), translation: tr };
+        let st = Transform::ScaleTranslate {
+            scale: DVec3::new(1.0, 2.0, 3.0),
+            translation: tr,
+        };
         assert_eq!(st.index_to_world(DVec3::new(1.0, 1.0, 1.0)), DVec3::new(2.0, 0.0, 6.5));
         assert_eq!(st.voxel_size(), DVec3::new(1.0, 2.0, 3.0));
     }
@@ -274,7 +326,10 @@ mod tests {
     #[test]
     fn singular_and_inconsistent_maps_are_errors() {
         let mut out = Vec::new();
-        Transform::Affine { world_from_index: DMat4::from_scale(DVec3::new(1.0, 0.0, 1.0)) }.write(&mut out);
+        Transform::Affine {
+            world_from_index: DMat4::from_scale(DVec3::new(1.0, 0.0, 1.0)),
+        }
+        .write(&mut out);
         assert!(Transform::read(&mut Cursor::new(&out)).is_err());
         let mut out = Vec::new();
         Transform::Scale { scale: DVec3::ONE }.write(&mut out);

@@ -2,10 +2,11 @@
 //! space (voxel `(i, j, k)` at index point `(i, j, k)`; OpenVDB's standard 5-4-3 layout).
 //!
 //! A tile's `level` says which node held it: 1 = a lower internal node's slot (8³ voxels),
-//! 2 = an upper internal node's slot (128³), 3 = a root tile (4096³). Leaves and tiles are
-//! plain lists, in file order, for a consumer (such as a sparse grid cache) to iterate; a hash
-//! index by node origin makes [`Tree::value_at`] four lookups at most: leaf, then tiles from
-//! the finest level up, then the background.
+//! 2 = an upper internal node's slot (128³), 3 = a root tile (4096³). Leaves (in file order)
+//! and tiles (sorted by level, then origin x, y, z) are plain lists for a consumer such as a
+//! sparse grid cache to iterate. [`Tree::value_at`] is a hash lookup of the leaf, then binary
+//! searches of the tiles from the finest level up, then the background. Tiles are not hashed:
+//! an upper node can hold 32768 of them, and a second index would double their memory.
 //!
 //! Only tiles that are active or differ from the background are kept; inactive background
 //! slots are what an absent entry means.
@@ -39,7 +40,12 @@ impl Mask {
     /// Reads an `n`-bit mask.
     pub fn read(c: &mut Cursor, n: usize) -> VdbResult<Mask> {
         let b = c.take(n / 8, "node mask")?;
-        Ok(Mask { words: b.chunks_exact(8).map(|w| u64::from_le_bytes(w.try_into().unwrap_or([0; 8]))).collect() })
+        Ok(Mask {
+            words: b
+                .chunks_exact(8)
+                .map(|w| u64::from_le_bytes(w.try_into().unwrap_or([0; 8])))
+                .collect(),
+        })
     }
 
     /// Appends the mask bytes.
@@ -139,16 +145,19 @@ pub struct Tree<T> {
     pub background: T,
     /// Leaves, in file order.
     pub leaves: Vec<Leaf<T>>,
-    /// Tiles that are active or differ from the background, in file order.
+    /// Tiles that are active or differ from the background, sorted by level then origin.
     pub tiles: Vec<Tile<T>>,
     leaf_index: HashMap<IVec3, u32>,
-    tile_index: HashMap<(u8, IVec3), u32>,
+}
+
+fn tile_key<T>(t: &Tile<T>) -> (u8, i32, i32, i32) {
+    (t.level, t.origin.x, t.origin.y, t.origin.z)
 }
 
 impl<T: VdbValue> Tree<T> {
     /// Builds a tree from leaves and tiles. Fails (with a message) when two entries cover the
     /// same node, a node origin is not aligned, or a tile level is not 1-3.
-    pub fn new(background: T, leaves: Vec<Leaf<T>>, tiles: Vec<Tile<T>>) -> Result<Tree<T>, String> {
+    pub fn new(background: T, leaves: Vec<Leaf<T>>, mut tiles: Vec<Tile<T>>) -> Result<Tree<T>, String> {
         let mut leaf_index = HashMap::with_capacity(leaves.len());
         for (i, l) in leaves.iter().enumerate() {
             if l.origin & 7 != IVec3::ZERO {
@@ -158,8 +167,7 @@ impl<T: VdbValue> Tree<T> {
                 return Err(format!("two leaves at {}", l.origin));
             }
         }
-        let mut tile_index = HashMap::with_capacity(tiles.len());
-        for (i, t) in tiles.iter().enumerate() {
+        for t in &tiles {
             if !(1..=3).contains(&t.level) {
                 return Err(format!("tile level {} is not 1-3", t.level));
             }
@@ -167,11 +175,17 @@ impl<T: VdbValue> Tree<T> {
             if t.origin & m != IVec3::ZERO {
                 return Err(format!("level-{} tile origin {} is not aligned", t.level, t.origin));
             }
-            if tile_index.insert((t.level, t.origin), i as u32).is_some() {
-                return Err(format!("two level-{} tiles at {}", t.level, t.origin));
-            }
         }
-        Ok(Tree { background, leaves, tiles, leaf_index, tile_index })
+        tiles.sort_unstable_by_key(tile_key);
+        if let Some(w) = tiles.windows(2).find(|w| tile_key(&w[0]) == tile_key(&w[1])) {
+            return Err(format!("two level-{} tiles at {}", w[0].level, w[0].origin));
+        }
+        Ok(Tree {
+            background,
+            leaves,
+            tiles,
+            leaf_index,
+        })
     }
 
     /// The leaf holding voxel `ijk`, if any.
@@ -182,8 +196,12 @@ impl<T: VdbValue> Tree<T> {
     /// The tile covering voxel `ijk`, if any (finest level first).
     pub fn tile_at(&self, ijk: IVec3) -> Option<&Tile<T>> {
         (1..=3u8).find_map(|level| {
-            let m = !((1 << LOG2_EDGE[level as usize]) - 1);
-            self.tile_index.get(&(level, ijk & m)).map(|&i| &self.tiles[i as usize])
+            let o = ijk & !((1 << LOG2_EDGE[level as usize]) - 1);
+            let i = self
+                .tiles
+                .binary_search_by_key(&(level, o.x, o.y, o.z), tile_key)
+                .ok()?;
+            Some(&self.tiles[i])
         })
     }
 
@@ -208,7 +226,12 @@ impl<T: VdbValue> Tree<T> {
     /// Active voxels: active leaf voxels plus the voxels of active tiles.
     pub fn active_voxel_count(&self) -> u64 {
         let leaves: u64 = self.leaves.iter().map(Leaf::active_count).sum();
-        let tiles: u64 = self.tiles.iter().filter(|t| t.active).map(|t| (t.edge() as u64).pow(3)).sum();
+        let tiles: u64 = self
+            .tiles
+            .iter()
+            .filter(|t| t.active)
+            .map(|t| (t.edge() as u64).pow(3))
+            .sum();
         leaves + tiles
     }
 
@@ -246,10 +269,24 @@ mod tests {
         let mut mask = [0u64; 8];
         let n = Leaf::<f32>::slot(IVec3::new(-7, 1, 2));
         mask[n / 64] |= 1 << (n % 64);
-        let leaf = Leaf { origin: IVec3::new(-8, 0, 0), values, value_mask: mask };
+        let leaf = Leaf {
+            origin: IVec3::new(-8, 0, 0),
+            values,
+            value_mask: mask,
+        };
         let tiles = vec![
-            Tile { origin: IVec3::new(0, 0, 0), level: 3, value: 1.0, active: true },
-            Tile { origin: IVec3::new(128, 0, 0), level: 2, value: 2.0, active: false },
+            Tile {
+                origin: IVec3::new(0, 0, 0),
+                level: 3,
+                value: 1.0,
+                active: true,
+            },
+            Tile {
+                origin: IVec3::new(128, 0, 0),
+                level: 2,
+                value: 2.0,
+                active: false,
+            },
         ];
         let t = Tree::new(-1.0, vec![leaf], tiles).unwrap();
         assert_eq!(t.probe(IVec3::new(-7, 1, 2)), (5.0, true));
@@ -263,7 +300,12 @@ mod tests {
 
     #[test]
     fn overlapping_or_misaligned_entries_are_refused() {
-        let tile = |o: i32| Tile { origin: IVec3::new(o, 0, 0), level: 1, value: 1.0f32, active: true };
+        let tile = |o: i32| Tile {
+            origin: IVec3::new(o, 0, 0),
+            level: 1,
+            value: 1.0f32,
+            active: true,
+        };
         assert!(Tree::new(0.0, vec![], vec![tile(8), tile(8)]).is_err());
         assert!(Tree::new(0.0, vec![], vec![tile(4)]).is_err());
     }

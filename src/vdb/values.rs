@@ -83,7 +83,11 @@ impl VdbValue for Vec3 {
         Vec3::new(f32::from_le(&b[0..4]), f32::from_le(&b[4..8]), f32::from_le(&b[8..12]))
     }
     fn from_half_le(b: &[u8]) -> Self {
-        Vec3::new(f32::from_half_le(&b[0..2]), f32::from_half_le(&b[2..4]), f32::from_half_le(&b[4..6]))
+        Vec3::new(
+            f32::from_half_le(&b[0..2]),
+            f32::from_half_le(&b[2..4]),
+            f32::from_half_le(&b[4..6]),
+        )
     }
     fn put_le(&self, out: &mut Vec<u8>) {
         self.to_array().iter().for_each(|c| c.put_le(out));
@@ -130,10 +134,22 @@ pub fn read_value_block<T: VdbValue>(
             inactive1 = read_value(c, "second inactive value")?;
         }
     }
-    let selection = if matches!(meta, 3..=5) { Some(Mask::read(c, n)?) } else { None };
-    let count = if comp.active_mask && meta != 6 { mask.count_on() } else { n };
+    let selection = if matches!(meta, 3..=5) {
+        Some(Mask::read(c, n)?)
+    } else {
+        None
+    };
+    let count = if comp.active_mask && meta != 6 {
+        mask.count_on()
+    } else {
+        n
+    };
     let elem = if half { 2 * T::COMPONENTS } else { T::SIZE };
-    let bytes = if half && count == 0 { Vec::new() } else { read_chunk(c, count * elem, comp)? };
+    let bytes = if half && count == 0 {
+        Vec::new()
+    } else {
+        read_chunk(c, count * elem, comp)?
+    };
     let decode = |i: usize| {
         let b = &bytes[i * elem..(i + 1) * elem];
         if half {
@@ -153,7 +169,11 @@ pub fn read_value_block<T: VdbValue>(
                 *d = decode(next);
                 next += 1;
             } else {
-                *d = if selection.as_ref().is_some_and(|s| s.get(i)) { inactive1 } else { inactive0 };
+                *d = if selection.as_ref().is_some_and(|s| s.get(i)) {
+                    inactive1
+                } else {
+                    inactive0
+                };
             }
         }
     }
@@ -173,7 +193,11 @@ pub fn write_value_block<T: VdbValue>(
     half: bool,
 ) {
     let n = values.len();
-    let (meta, v0, v1) = if comp.active_mask { choose_meta(values, mask, skip, bg) } else { (6, bg, bg) };
+    let (meta, v0, v1) = if comp.active_mask {
+        choose_meta(values, mask, skip, bg)
+    } else {
+        (6, bg, bg)
+    };
     out.push(meta);
     if matches!(meta, 2 | 4 | 5) {
         v0.put_le(out);
@@ -183,8 +207,8 @@ pub fn write_value_block<T: VdbValue>(
     }
     if matches!(meta, 3..=5) {
         let mut sel = Mask::new(n);
-        for i in 0..n {
-            if !mask.get(i) && values[i] == v1 {
+        for (i, v) in values.iter().enumerate() {
+            if !mask.get(i) && *v == v1 {
                 sel.set(i, true);
             }
         }
@@ -258,9 +282,23 @@ mod tests {
             (&[5.0, 7.0], 5),
         ];
         for (inactive, want_meta) in cases {
-            let values: Vec<f32> =
-                (0..512).map(|i| if mask.get(i) { i as f32 * 0.5 } else { inactive[i % inactive.len()] }).collect();
-            for comp in [Compression::DEFAULT, Compression::ZIP, Compression { blosc: false, ..Compression::ZIP }] {
+            let values: Vec<f32> = (0..512)
+                .map(|i| {
+                    if mask.get(i) {
+                        i as f32 * 0.5
+                    } else {
+                        inactive[i % inactive.len()]
+                    }
+                })
+                .collect();
+            for comp in [
+                Compression::DEFAULT,
+                Compression::ZIP,
+                Compression {
+                    zip: false,
+                    ..Compression::ZIP
+                },
+            ] {
                 let (meta, got) = round_trip(&values, &mask, comp, false);
                 assert_eq!(meta, want_meta, "{inactive:?}");
                 assert_eq!(got, values);

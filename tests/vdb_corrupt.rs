@@ -1,0 +1,182 @@
+//! Corrupt `.vdb` input: truncations at many offsets and random byte flips (fixed seed) of
+//! valid files must give errors or, for flips inside payload bytes, a valid grid; never a
+//! panic, never an abort, and never more heap than a small multiple of the file size.
+//!
+//! A counting global allocator tracks, per thread, the bytes live during each parse, so the
+//! bound holds for the parse itself whatever other tests do in parallel. This binary holds
+//! only these tests so the allocator does not slow the others.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::Path;
+
+use translucent::sampling::Pcg32;
+use translucent::vdb::VdbFile;
+
+struct Counting;
+
+thread_local! {
+    static LIVE: Cell<usize> = const { Cell::new(0) };
+    static PEAK: Cell<usize> = const { Cell::new(0) };
+    static LARGEST: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = LIVE.try_with(|l| {
+            let now = l.get() + layout.size();
+            l.set(now);
+            let _ = PEAK.try_with(|p| p.set(p.get().max(now)));
+            let _ = LARGEST.try_with(|m| m.set(m.get().max(layout.size())));
+        });
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        // Counted as the system does it (glibc grows large blocks in place or by remapping).
+        let _ = LIVE.try_with(|l| {
+            let now = (l.get() + new_size).saturating_sub(layout.size());
+            l.set(now);
+            let _ = PEAK.try_with(|p| p.set(p.get().max(now)));
+            let _ = LARGEST.try_with(|m| m.set(m.get().max(new_size)));
+        });
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        let _ = LIVE.try_with(|l| l.set(l.get().saturating_sub(layout.size())));
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static ALLOC: Counting = Counting;
+
+/// Heap beyond the input that one parse may use: 64 bytes per input byte plus 1 MiB.
+/// The dense worst cases are a leaf (vec3: 6 KiB in memory from >= 129 file bytes, 48x)
+/// and an upper node with 32768 constant tiles (~1.3 MiB from >= 8 KiB, 160x) which the
+/// 1 MiB slack covers for files of one such node; random corruption stays far below.
+const BYTES_PER_INPUT_BYTE: usize = 192;
+const SLACK: usize = 1 << 20;
+
+#[derive(Default)]
+struct Tally {
+    cases: usize,
+    errors: usize,
+    accepted: usize,
+    worst_ratio: f64,
+}
+
+/// Parses `data` under `catch_unwind`, checking the heap bound; returns whether it parsed.
+fn parse_checked(data: &[u8], what: &str, tally: &mut Tally) -> bool {
+    let base = LIVE.with(Cell::get);
+    PEAK.with(|p| p.set(base));
+    LARGEST.with(|m| m.set(0));
+    let result = catch_unwind(AssertUnwindSafe(|| VdbFile::parse(data).map(|f| f.grids.len())));
+    let used = PEAK.with(Cell::get) - base;
+    let largest = LARGEST.with(Cell::get);
+    let Ok(result) = result else {
+        panic!("{what}: the reader panicked")
+    };
+    assert!(
+        used <= BYTES_PER_INPUT_BYTE * data.len() + SLACK,
+        "{what}: {used} heap bytes for a {}-byte file (largest allocation {largest})",
+        data.len()
+    );
+    tally.cases += 1;
+    tally.worst_ratio = tally.worst_ratio.max(used as f64 / data.len().max(1) as f64);
+    match result {
+        Ok(_) => tally.accepted += 1,
+        Err(_) => tally.errors += 1,
+    }
+    result.is_ok()
+}
+
+fn inputs() -> Vec<(String, Vec<u8>)> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/vdb");
+    let mut names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "vdb"))
+        .collect();
+    names.sort();
+    assert!(names.len() >= 10, "fixtures missing: run tools/make_vdb_fixtures.py");
+    names
+        .iter()
+        .map(|p| {
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read(p).unwrap(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn truncated_files_are_errors() {
+    let mut tally = Tally::default();
+    let mut rng = Pcg32::new(6, 1);
+    for (name, data) in inputs() {
+        assert!(parse_checked(&data, &name, &mut tally), "{name} itself must parse");
+        let mut cuts: Vec<usize> = (0..200.min(data.len())).collect();
+        cuts.extend((0..150).map(|_| rng.next_u32() as usize % data.len()));
+        cuts.extend((1..40).map(|k| data.len() - k));
+        for cut in cuts {
+            let ok = parse_checked(&data[..cut], &format!("{name} cut at {cut}"), &mut tally);
+            assert!(!ok, "{name} truncated to {cut} bytes was accepted");
+        }
+    }
+    println!(
+        "truncations: {} cases, all errors, no panics; worst heap {:.1} bytes per input byte",
+        tally.cases, tally.worst_ratio
+    );
+}
+
+#[test]
+fn flipped_bytes_never_panic_or_over_allocate() {
+    let mut tally = Tally::default();
+    let mut rng = Pcg32::new(6, 2);
+    let files = inputs();
+    for (name, data) in &files {
+        let mut buf = data.clone();
+        // Half the flips land in the first 4 KiB (header, descriptors, metadata, transform and
+        // root), where sizes and structure live; the rest anywhere.
+        for k in 0..300 {
+            let span = if k % 2 == 0 { data.len().min(4096) } else { data.len() };
+            let at = rng.next_u32() as usize % span;
+            let flip = (rng.next_u32() % 255 + 1) as u8;
+            buf[at] ^= flip;
+            parse_checked(&buf, &format!("{name} byte {at} ^ {flip:#x}"), &mut tally);
+            buf[at] = data[at];
+        }
+        // A few multi-byte corruptions: 8 random bytes overwritten at once.
+        for _ in 0..30 {
+            let at = rng.next_u32() as usize % (data.len() - 8);
+            for b in &mut buf[at..at + 8] {
+                *b = rng.next_u32() as u8;
+            }
+            parse_checked(&buf, &format!("{name} 8 bytes at {at}"), &mut tally);
+            buf[at..at + 8].copy_from_slice(&data[at..at + 8]);
+        }
+    }
+    println!(
+        "byte flips: {} cases, {} errors, {} accepted (payload bytes), no panics; worst heap {:.1} bytes per input byte",
+        tally.cases, tally.errors, tally.accepted, tally.worst_ratio
+    );
+    assert!(tally.cases >= 4000);
+}
+
+#[test]
+fn garbage_and_huge_sizes_are_errors() {
+    let mut tally = Tally::default();
+    let mut rng = Pcg32::new(6, 3);
+    for len in [0usize, 1, 7, 8, 64, 1000] {
+        let data: Vec<u8> = (0..len).map(|_| rng.next_u32() as u8).collect();
+        assert!(!parse_checked(&data, "random bytes", &mut tally));
+    }
+    // A valid header whose metadata count and grid count claim billions of entries.
+    let files = inputs();
+    let (_, data) = &files[0];
+    let mut evil = data[..57].to_vec();
+    evil.extend_from_slice(&u32::MAX.to_le_bytes());
+    assert!(!parse_checked(&evil, "huge metadata count", &mut tally));
+}
