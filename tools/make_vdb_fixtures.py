@@ -42,7 +42,8 @@ def build_rewriter(tmp):
 
 
 def scalar_value(rng):
-    return rng.choice([0.0, 0.25, 1.0]) if rng.random() < 0.2 else round(rng.uniform(-2.0, 4.0), 4)
+    # Multiples of 1/64: exact in half precision too, and short in the JSON dumps.
+    return rng.choice([0.0, 0.25, 1.0]) if rng.random() < 0.2 else rng.randrange(-128, 256) / 64
 
 
 def vector_value(rng):
@@ -56,22 +57,29 @@ def populate(grid, rng, value, tiles, compact=False):
     each level: lower node (8^3), upper node (128^3) and root (4096^3)."""
     acc = grid.getAccessor()
     bg = grid.background
-    neg = tuple(-c for c in bg) if isinstance(bg, tuple) else -bg
-    leaf_origins = [(0, 0, 0), (8, 0, 0), (-8, -16, 24), (128, 8, -136), (-4096, 40, 0)]
+    vec = isinstance(bg, tuple)
+    neg = tuple(-c for c in bg) if vec else -bg
+    v0, v1 = ((0.75,) * 3, (1.25, -0.5, 3.0)) if vec else (0.75, 1.25)
+    leaf_origins = [(0, 0, 0), (8, 0, 0), (-8, -16, 24), (128, 8, -136), (-4096, 40, 0), (16, 0, 8), (24, 8, 0)]
     if compact:
-        leaf_origins = [(0, 0, 0), (8, 0, 0), (8, 16, 24), (128, 8, 136)]
-    for n, o in enumerate(leaf_origins):
+        leaf_origins = [(0, 0, 0), (8, 0, 0), (8, 16, 24), (128, 8, 136), (16, 0, 8), (24, 8, 0), (0, 32, 0)]
+    # Inactive voxels of leaf k select value-block metadata k (0-6; 1 and 3 need bg != 0).
+    inactive = [
+        lambda n: bg,
+        lambda n: neg,
+        lambda n: v0,
+        lambda n: bg if n % 3 else neg,
+        lambda n: bg if n % 3 else v0,
+        lambda n: v1 if n % 3 else v0,
+        lambda n: value(rng),
+    ]
+    for k, o in enumerate(leaf_origins):
+        for n in range(512):
+            ijk = (o[0] + (n >> 6), o[1] + ((n >> 3) & 7), o[2] + (n & 7))
+            acc.setValueOff(ijk, inactive[k](n))
         for _ in range(120):
             ijk = tuple(c + rng.randrange(8) for c in o)
             acc.setValueOn(ijk, value(rng))
-        for _ in range(40):
-            ijk = tuple(c + rng.randrange(8) for c in o)
-            if n == 1:
-                acc.setValueOff(ijk, neg)  # inactive values +-bg only
-            elif n == 2:
-                acc.setValueOff(ijk, value(rng))  # many distinct inactive values
-            elif n == 3:
-                acc.setValueOff(ijk, value(rng) if ijk[0] % 2 else neg)
     if tiles:
         one = (1.0, 2.0, 3.0) if isinstance(bg, tuple) else 2.0
         grid.fill((16, 16, 16), (23, 23, 23), one, True)  # lower-node tile
@@ -118,7 +126,7 @@ def main():
         g.transform = lin(0.5)  # UniformScaleMap
         make("float_blosc", [g], BLOSC | ACTIVE_MASK, rw, tmp)
 
-        g = float_grid("density", 2, cls=unknown)  # ZIP survives only on class-unknown grids
+        g = float_grid("density", 2, cls=unknown, bg=0.125)  # ZIP survives only on class-unknown grids
         g.transform = lin([[0.5, 0, 0, 0], [0, 0.25, 0, 0], [0, 0, 2, 0], [0, 0, 0, 1]])  # ScaleMap
         make("float_zip", [g], ZIP | ACTIVE_MASK, rw, tmp)
 
@@ -144,7 +152,7 @@ def main():
         g = float_grid("density", 7, half=True, compact=True)
         make("float_half_none", [g], 0, rw, tmp)
 
-        v = vec3_grid("color", 8)
+        v = vec3_grid("color", 8, bg=(0.5, 0.25, -1.0))
         make("vec3_blosc", [v], BLOSC | ACTIVE_MASK, rw, tmp, ("unitary", 0.0, 0.6, 0.8, 0.7))
 
         v = vec3_grid("color", 9, half=True, bg=(0.5, -1.0, 2.0))
