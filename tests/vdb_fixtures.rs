@@ -201,8 +201,20 @@ fn reference_files_read_value_by_value() {
     for (path, dump) in fixtures() {
         let file = VdbFile::read(&path).unwrap_or_else(|e| panic!("{e:#}"));
         let name = path.file_name().unwrap().to_string_lossy().to_string();
-        let grids = dump["grids"].as_array().unwrap();
+        let all = dump["grids"].as_array().unwrap();
+        let grids: Vec<&Json> = all
+            .iter()
+            .filter(|g| g["value_type"] == "float" || g["value_type"] == "vec3s")
+            .collect();
         assert_eq!(file.grids.len(), grids.len(), "{name}");
+        // Grids of other types (bool here) are skipped and listed, not dropped silently.
+        let skipped: Vec<&str> = all
+            .iter()
+            .filter(|g| !grids.contains(g))
+            .map(|g| g["name"].as_str().unwrap())
+            .collect();
+        let got: Vec<&str> = file.skipped.iter().map(|s| s.name.as_str()).collect();
+        assert_eq!(got, skipped, "{name}");
         let flags = dump["compression"].as_u64().unwrap() as u32;
         let mut n = 0;
         for (g, d) in file.grids.iter().zip(grids) {
@@ -220,6 +232,12 @@ fn reference_files_read_value_by_value() {
         println!("{name}: {n} values equal to the reference");
     }
     assert_eq!(seen_maps.len(), 7, "every linear map type is covered: {seen_maps:?}");
+    let inst = VdbFile::read(&data_dir().join("instance_and_bool.vdb")).unwrap();
+    assert_eq!(
+        inst.grids[1].instance_parent.as_deref(),
+        Some("density"),
+        "the fixture holds a real instance"
+    );
     println!("covered: {seen:?}");
 }
 
@@ -379,6 +397,15 @@ fn export_cases() -> Vec<(String, VdbGrid)> {
             }
         }
     }
+    // A baked grid built the way an exporter would: active voxels only.
+    let voxels = (0..40).map(|i| (IVec3::new(i - 20, i % 7, -(i % 5)), i as f32 * 0.25));
+    let mut g = VdbGrid::new(
+        "baked",
+        Transform::uniform(0.05, DVec3::new(-1.0, 0.0, 0.5)),
+        GridTree::Float(Tree::from_active_voxels(0.0, voxels).into()),
+    );
+    g.grid_class = translucent::vdb::GridClass::LevelSet;
+    out.push(("out_baked".into(), g));
     out
 }
 
@@ -453,6 +480,18 @@ fn written_files_read_back_identically_by_the_reference_library() {
         let ours = VdbFile::parse(&std::fs::read(&path).unwrap()).unwrap();
         let n = compare_grid(&name, &ours.grids[0], &dump["grids"][0]);
         assert_eq!(dump["grids"][0]["map_type"], g.transform.map_type(), "{name}");
+        // The reference command-line tool lists it too (libopenvdb-tools), when installed.
+        if let Ok(o) = Command::new("vdb_print").arg("-l").arg(&path).output() {
+            assert!(
+                o.status.success(),
+                "{name}: vdb_print: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+            assert!(
+                String::from_utf8_lossy(&o.stdout).contains(&g.name),
+                "{name}: vdb_print lists the grid"
+            );
+        }
         println!("{name}: reference read {n} values identically");
     }
 }

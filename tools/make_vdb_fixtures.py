@@ -176,6 +176,16 @@ def main():
         d = float_grid("density", 12, tiles=False)
         make("two_grids", [d, ls], ACTIVE_MASK, rw, tmp)
 
+        # An instance (a grid sharing another's tree, with its own transform) and a bool grid,
+        # which translucent skips.
+        d = float_grid("density", 13, tiles=False, compact=True)
+        c = d.copy()
+        c.name, c.transform = "density_instance", lin(2.0)
+        m = vdb.BoolGrid(False)
+        m.name = "mask"
+        m.getAccessor().setValueOn((1, 2, 3), True)
+        make("instance_and_bool", [d, c, m], BLOSC | ACTIVE_MASK, rw, tmp)
+
     total = sum(os.path.getsize(os.path.join(OUT, f)) for f in os.listdir(OUT))
     print(f"total {total} bytes in {OUT}")
     return 0

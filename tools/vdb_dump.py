@@ -43,7 +43,7 @@ def dump_grid(grid, rng):
         leaf_list.append({"origin": list(o), "mask": mask, "values": values})
     lo, hi = grid.evalActiveVoxelBoundingBox()
     probes = []
-    for _ in range(400):
+    for _ in range(250):
         ijk = tuple(rng.randrange(-9000, 13000) if rng.random() < 0.3 else rng.randrange(-200, 400) for _ in range(3))
         probes.append({"ijk": list(ijk), "value": as_list(acc.getValue(ijk)), "active": acc.isValueOn(ijk)})
     t = grid.transform

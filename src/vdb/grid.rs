@@ -133,6 +133,22 @@ impl VdbGrid {
         }
     }
 
+    /// The tree of a `float` grid.
+    pub fn float_tree(&self) -> Option<&Tree<f32>> {
+        match &self.tree {
+            GridTree::Float(t) => Some(t),
+            GridTree::Vec3(_) => None,
+        }
+    }
+
+    /// The tree of a `vec3s` grid.
+    pub fn vec3_tree(&self) -> Option<&Tree<Vec3>> {
+        match &self.tree {
+            GridTree::Vec3(t) => Some(t),
+            GridTree::Float(_) => None,
+        }
+    }
+
     /// The value type.
     pub fn value_type(&self) -> ValueType {
         match self.tree {
@@ -240,7 +256,9 @@ pub fn read_grid(c: &mut Cursor, earlier: &[(String, GridTree)], offsets: bool) 
         if grid_pos != here {
             return Err(c.err(format!("grid {unique_name:?}: data offset {grid_pos}, expected {here}")));
         }
-        if !(grid_pos <= block_pos && block_pos <= end_pos && end_pos <= len) {
+        // Instances have no leaf buffers; the reference writes block_pos 0 for them.
+        let blocks_ok = (grid_pos <= block_pos && block_pos <= end_pos) || (block_pos == 0 && !parent.is_empty());
+        if !(blocks_ok && grid_pos <= end_pos && end_pos <= len) {
             return Err(c.err(format!(
                 "grid {unique_name:?}: offsets {grid_pos}, {block_pos}, {end_pos} are out of order or past the end ({len})"
             )));

@@ -188,6 +188,35 @@ impl<T: VdbValue> Tree<T> {
         })
     }
 
+    /// A tree of leaves holding the given active voxels (every other voxel of a touched leaf
+    /// is inactive background). For writing baked grids: `VdbGrid::new` plus
+    /// `VdbFile::write`. A voxel given twice keeps its last value.
+    pub fn from_active_voxels(background: T, voxels: impl IntoIterator<Item = (IVec3, T)>) -> Tree<T> {
+        let mut index: HashMap<IVec3, usize> = HashMap::new();
+        let mut leaves: Vec<Leaf<T>> = Vec::new();
+        for (ijk, v) in voxels {
+            let origin = ijk & !7;
+            let i = *index.entry(origin).or_insert_with(|| {
+                leaves.push(Leaf {
+                    origin,
+                    values: Box::new([background; LEAF_VOXELS]),
+                    value_mask: [0; 8],
+                });
+                leaves.len() - 1
+            });
+            let n = Leaf::<T>::slot(ijk);
+            leaves[i].values[n] = v;
+            leaves[i].value_mask[n / 64] |= 1 << (n % 64);
+        }
+        let leaf_index = index.into_iter().map(|(o, i)| (o, i as u32)).collect();
+        Tree {
+            background,
+            leaves,
+            tiles: Vec::new(),
+            leaf_index,
+        }
+    }
+
     /// The leaf holding voxel `ijk`, if any.
     pub fn leaf_at(&self, ijk: IVec3) -> Option<&Leaf<T>> {
         self.leaf_index.get(&(ijk & !7)).map(|&i| &self.leaves[i as usize])
@@ -296,6 +325,22 @@ mod tests {
         assert_eq!(t.probe(IVec3::new(4096, 0, 0)), (-1.0, false));
         assert_eq!(t.active_voxel_count(), 1 + 4096u64.pow(3));
         assert_eq!(t.active_bounds(), Some((IVec3::new(-7, 0, 0), IVec3::splat(4095))));
+    }
+
+    #[test]
+    fn active_voxels_build_leaves() {
+        let pts = [
+            (IVec3::new(-1, 0, 0), 2.0f32),
+            (IVec3::new(0, 0, 0), 3.0),
+            (IVec3::new(7, 7, 7), 4.0),
+        ];
+        let t = Tree::from_active_voxels(0.5, pts);
+        assert_eq!(t.leaves.len(), 2);
+        for (p, v) in pts {
+            assert_eq!(t.probe(p), (v, true));
+        }
+        assert_eq!(t.probe(IVec3::new(1, 0, 0)), (0.5, false));
+        assert_eq!(t.active_voxel_count(), 3);
     }
 
     #[test]
