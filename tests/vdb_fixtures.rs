@@ -525,3 +525,45 @@ fn info_lists_the_grids_of_a_vdb_file() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("at byte"));
 }
+
+#[test]
+fn reference_files_survive_our_writer() {
+    // Read each reference file, write it back with translucent, and compare both our reading
+    // and (when installed) the reference library's reading of the copy with the original dump.
+    let py = reference_python();
+    if py.is_none() {
+        println!("NOTE: /usr/bin/python3 with pyopenvdb not found; checking the copies with our reader only");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/vdb_dump.py");
+    for (path, dump) in fixtures() {
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        let file = VdbFile::read(&path).unwrap();
+        let copy = dir.path().join(&name);
+        file.write(&copy).unwrap();
+        let again = VdbFile::read(&copy).unwrap();
+        let grids: Vec<&Json> = dump["grids"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|g| g["value_type"] != "bool")
+            .collect();
+        for (g, d) in again.grids.iter().zip(&grids) {
+            compare_grid(&format!("copy of {name}"), g, d);
+        }
+        if let Some(py) = &py {
+            let json_path = copy.with_extension("json");
+            let out = Command::new(py)
+                .arg(&script)
+                .arg(&copy)
+                .arg(&json_path)
+                .output()
+                .unwrap();
+            assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+            let theirs: Json = serde_json::from_str(&std::fs::read_to_string(&json_path).unwrap()).unwrap();
+            for (g, d) in again.grids.iter().zip(theirs["grids"].as_array().unwrap()) {
+                compare_grid(&format!("reference reading our copy of {name}"), g, d);
+            }
+        }
+    }
+}

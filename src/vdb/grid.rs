@@ -280,7 +280,10 @@ pub fn read_grid(c: &mut Cursor, earlier: &[(String, GridTree)], offsets: bool) 
     }
     let flags = c.u32("grid compression")?;
     let compression = Compression::from_flags(flags, c)?;
-    let metadata = read_meta_map(c)?;
+    let mut metadata = read_meta_map(c)?;
+    // Delayed-load tables describe this file's byte layout only; the reference library drops
+    // them on read too, and writing a stale one back would mislead delayed loading.
+    metadata.retain(|(k, v)| k != "file_delayed_load" && !v.type_name().starts_with("__"));
     let transform = Transform::read(c)?;
     let instance_parent = if parent.is_empty() { None } else { Some(parent) };
     let tree = if let Some(p) = &instance_parent {
@@ -391,10 +394,11 @@ fn grid_metadata(grid: &VdbGrid) -> Vec<(String, MetaValue)> {
         "file_bbox_max",
     ];
     let stats = ["file_voxel_count", "file_mem_bytes", "file_compression"];
+    let internal = |k: &str, v: &MetaValue| k == "file_delayed_load" || v.type_name().starts_with("__");
     let mut m: Vec<(String, MetaValue)> = grid
         .metadata
         .iter()
-        .filter(|(k, _)| !derived.contains(&k.as_str()) && !stats.contains(&k.as_str()))
+        .filter(|(k, v)| !derived.contains(&k.as_str()) && !stats.contains(&k.as_str()) && !internal(k, v))
         .cloned()
         .collect();
     let s = |k: &str, v: MetaValue| (k.to_string(), v);
