@@ -145,6 +145,18 @@ pub fn shuffle(typesize: usize, src: &[u8], dst: &mut [u8]) {
 /// The inverse of [`shuffle`].
 pub fn unshuffle(typesize: usize, src: &[u8], dst: &mut [u8]) {
     let n = src.len() / typesize;
+    if typesize == 4 {
+        // OpenVDB's case; iterators over the four streams avoid a bounds check per byte.
+        let (a, rest) = src.split_at(n);
+        let (b, rest) = rest.split_at(n);
+        let (c, rest) = rest.split_at(n);
+        let d = &rest[..n];
+        for (o, ((&x, &y), (&z, &w))) in dst.chunks_exact_mut(4).zip(a.iter().zip(b).zip(c.iter().zip(d))) {
+            o.copy_from_slice(&[x, y, z, w]);
+        }
+        dst[n * 4..].copy_from_slice(&src[n * 4..]);
+        return;
+    }
     for i in 0..n {
         for j in 0..typesize {
             dst[i * typesize + j] = src[j * n + i];
@@ -195,12 +207,14 @@ mod tests {
     #[test]
     fn shuffle_inverts() {
         let src: Vec<u8> = (0..103).collect();
-        let mut a = vec![0; 103];
-        let mut b = vec![0; 103];
-        shuffle(4, &src, &mut a);
-        assert_eq!(a[1], 4, "second byte is byte 0 of element 1");
-        unshuffle(4, &a, &mut b);
-        assert_eq!(b, src);
+        for ts in [2, 3, 4, 12] {
+            let mut a = vec![0; 103];
+            let mut b = vec![0; 103];
+            shuffle(ts, &src, &mut a);
+            assert_eq!(a[1], ts as u8, "second byte is byte 0 of element 1");
+            unshuffle(ts, &a, &mut b);
+            assert_eq!(b, src);
+        }
     }
 
     #[test]

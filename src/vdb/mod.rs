@@ -110,7 +110,8 @@ impl VdbFile {
     }
 
     /// Encodes the file (format 224, readable by OpenVDB 6 and later). Grid names are made
-    /// unique in the descriptors the way OpenVDB does (`name\x1eN` for repeats).
+    /// unique in the descriptors the way OpenVDB does (`name\x1eN` for repeats); an instance
+    /// grid is written with a full copy of its tree. Half grids are rounded to binary16.
     pub fn to_bytes(&self) -> VdbResult<Vec<u8>> {
         let mut out = Vec::new();
         metadata::write_header(&mut out, &self.header.uuid, &self.header.metadata, self.grids.len());

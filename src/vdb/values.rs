@@ -150,31 +150,20 @@ pub fn read_value_block<T: VdbValue>(
     } else {
         read_chunk(c, count * elem, comp)?
     };
-    let decode = |i: usize| {
-        let b = &bytes[i * elem..(i + 1) * elem];
-        if half {
-            T::from_half_le(b)
-        } else {
-            T::from_le(b)
-        }
-    };
+    let decode = |b: &[u8]| if half { T::from_half_le(b) } else { T::from_le(b) };
+    let mut stored = bytes.chunks_exact(elem).map(decode);
     if count == n {
-        for (i, d) in dst.iter_mut().enumerate() {
-            *d = decode(i);
-        }
+        dst.iter_mut().zip(stored).for_each(|(d, v)| *d = v);
     } else {
-        let mut next = 0;
         for (i, d) in dst.iter_mut().enumerate() {
-            if mask.get(i) {
-                *d = decode(next);
-                next += 1;
+            *d = if mask.get(i) {
+                // `count` is the mask's popcount here, so the stored values never run out.
+                stored.next().unwrap_or(inactive0)
+            } else if selection.as_ref().is_some_and(|s| s.get(i)) {
+                inactive1
             } else {
-                *d = if selection.as_ref().is_some_and(|s| s.get(i)) {
-                    inactive1
-                } else {
-                    inactive0
-                };
-            }
+                inactive0
+            };
         }
     }
     Ok(())
