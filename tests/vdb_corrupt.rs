@@ -11,8 +11,9 @@ use std::cell::Cell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 
+use glam::{DVec3, IVec3, Vec3};
 use translucent::sampling::Pcg32;
-use translucent::vdb::VdbFile;
+use translucent::vdb::{Compression, GridTree, Tile, Transform, Tree, VdbFile, VdbGrid};
 
 struct Counting;
 
@@ -71,7 +72,23 @@ fn parse_checked(data: &[u8], what: &str, tally: &mut Tally) -> bool {
     let base = LIVE.with(Cell::get);
     PEAK.with(|p| p.set(base));
     LARGEST.with(|m| m.set(0));
-    let result = catch_unwind(AssertUnwindSafe(|| VdbFile::parse(data).map(|f| f.grids.len())));
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        VdbFile::parse(data).map(|f| {
+            // Whatever is accepted must also be safe to use.
+            for g in &f.grids {
+                let _ = (
+                    g.active_voxel_count(),
+                    g.index_bounds(),
+                    g.world_bounds(),
+                    g.transform.voxel_size(),
+                );
+                for p in [IVec3::ZERO, IVec3::new(-1, 7, 4096), IVec3::MAX, IVec3::MIN] {
+                    let _ = (g.value_at(p), g.is_active(p));
+                }
+            }
+            f.grids.len()
+        })
+    }));
     let used = PEAK.with(Cell::get) - base;
     let largest = LARGEST.with(Cell::get);
     let Ok(result) = result else {
@@ -83,7 +100,10 @@ fn parse_checked(data: &[u8], what: &str, tally: &mut Tally) -> bool {
         data.len()
     );
     tally.cases += 1;
-    tally.worst_ratio = tally.worst_ratio.max(used as f64 / data.len().max(1) as f64);
+    if data.len() >= 8192 {
+        // Below that the fixed slack dominates and the ratio says little.
+        tally.worst_ratio = tally.worst_ratio.max(used as f64 / data.len() as f64);
+    }
     match result {
         Ok(_) => tally.accepted += 1,
         Err(_) => tally.errors += 1,
@@ -100,7 +120,7 @@ fn inputs() -> Vec<(String, Vec<u8>)> {
         .collect();
     names.sort();
     assert!(names.len() >= 10, "fixtures missing: run tools/make_vdb_fixtures.py");
-    names
+    let mut out: Vec<(String, Vec<u8>)> = names
         .iter()
         .map(|p| {
             (
@@ -108,7 +128,30 @@ fn inputs() -> Vec<(String, Vec<u8>)> {
                 std::fs::read(p).unwrap(),
             )
         })
-        .collect()
+        .collect();
+    // Files from translucent's own writer (other metadata choices, one-stream blosc frames).
+    for (k, comp) in [Compression::DEFAULT, Compression::ZIP, Compression::NONE]
+        .into_iter()
+        .enumerate()
+    {
+        let voxels = (0..300).map(|i| (IVec3::new(i % 37 - 18, i % 11, -(i % 13)), Vec3::splat(i as f32 * 0.5)));
+        let mut tree = Tree::from_active_voxels(Vec3::new(1.0, 0.0, -1.0), voxels);
+        tree.tiles.push(Tile {
+            origin: IVec3::new(4096, 0, 0),
+            level: 3,
+            value: Vec3::ONE,
+            active: true,
+        });
+        let tree = Tree::new(tree.background, tree.leaves, tree.tiles).unwrap();
+        let t = Transform::ScaleTranslate {
+            scale: DVec3::new(0.5, 1.0, 2.0),
+            translation: DVec3::ONE,
+        };
+        let mut g = VdbGrid::new("color", t, GridTree::Vec3(tree.into()));
+        (g.compression, g.half) = (comp, k == 1);
+        out.push((format!("written_{k}"), VdbFile::new(vec![g]).to_bytes().unwrap()));
+    }
+    out
 }
 
 #[test]
@@ -126,7 +169,7 @@ fn truncated_files_are_errors() {
         }
     }
     println!(
-        "truncations: {} cases, all errors, no panics; worst heap {:.1} bytes per input byte",
+        "truncations: {} cases, all errors, no panics; worst heap {:.1} bytes per input byte (inputs >= 8 KiB)",
         tally.cases, tally.worst_ratio
     );
 }
@@ -159,7 +202,7 @@ fn flipped_bytes_never_panic_or_over_allocate() {
         }
     }
     println!(
-        "byte flips: {} cases, {} errors, {} accepted (payload bytes), no panics; worst heap {:.1} bytes per input byte",
+        "byte flips: {} cases, {} errors, {} accepted (payload bytes), no panics; worst heap {:.1} bytes per input byte (inputs >= 8 KiB)",
         tally.cases, tally.errors, tally.accepted, tally.worst_ratio
     );
     assert!(tally.cases >= 4000);
