@@ -14,10 +14,10 @@ use std::sync::Arc;
 
 use glam::{DVec3, IVec3, Vec3};
 
-use super::bytes::{Cursor, PutLe, VdbResult};
+use super::bytes::{Cursor, VdbResult};
 use super::compression::Compression;
-use super::metadata::{meta_get, read_meta_map, write_meta_map, MetaValue};
-use super::topology::{read_tree, write_tree};
+use super::metadata::{meta_get, read_meta_map, MetaValue};
+use super::topology::read_tree;
 use super::transform::Transform;
 use super::tree::Tree;
 
@@ -211,7 +211,8 @@ impl VdbGrid {
         Some(b)
     }
 
-    fn type_name(&self) -> String {
+    /// The descriptor's grid type, e.g. `Tree_float_5_4_3_HalfFloat`.
+    pub fn type_name(&self) -> String {
         let base = match self.tree {
             GridTree::Float(_) => "Tree_float_5_4_3",
             GridTree::Vec3(_) => "Tree_vec3s_5_4_3",
@@ -337,94 +338,4 @@ pub fn read_grid(c: &mut Cursor, earlier: &[(String, GridTree)], offsets: bool) 
         instance_parent,
     };
     Ok(GridRecord::Grid(Box::new(grid), unique_name))
-}
-
-/// Writes one grid record with its offsets, at the end of `out` (which holds the file so far).
-/// Metadata: the grid's own entries, with `name`, `class`, `is_saved_as_half_float`,
-/// `vector_type` (vec3 grids) and the `file_*` statistics set from the grid.
-pub fn write_grid(out: &mut Vec<u8>, grid: &VdbGrid, unique_name: &str) -> VdbResult<()> {
-    out.put_str(unique_name);
-    out.put_str(&grid.type_name());
-    out.put_str("");
-    let offsets_at = out.len();
-    out.extend_from_slice(&[0u8; 24]);
-    let grid_pos = out.len();
-    out.put_u32(grid.compression.flags());
-    write_meta_map(out, &grid_metadata(grid));
-    grid.transform.write(out);
-    let block_pos = match &grid.tree {
-        GridTree::Float(t) => write_tree_rounded(out, t, grid)?,
-        GridTree::Vec3(t) => write_tree_rounded(out, t, grid)?,
-    };
-    let end_pos = out.len();
-    for (i, v) in [grid_pos, block_pos, end_pos].iter().enumerate() {
-        out[offsets_at + 8 * i..offsets_at + 8 * i + 8].copy_from_slice(&(*v as i64).to_le_bytes());
-    }
-    Ok(())
-}
-
-fn write_tree_rounded<T: super::values::VdbValue>(out: &mut Vec<u8>, t: &Tree<T>, grid: &VdbGrid) -> VdbResult<usize> {
-    if !grid.half {
-        return write_tree(out, t, grid.compression, false);
-    }
-    let mut leaves = t.leaves.clone();
-    for l in &mut leaves {
-        l.values.iter_mut().for_each(|v| *v = v.round_to_half());
-    }
-    let tiles = t
-        .tiles
-        .iter()
-        .map(|x| super::tree::Tile {
-            value: x.value.round_to_half(),
-            ..*x
-        })
-        .collect();
-    let rounded = Tree::new(t.background.round_to_half(), leaves, tiles)
-        .map_err(|m| super::bytes::VdbError { offset: 0, message: m })?;
-    write_tree(out, &rounded, grid.compression, true)
-}
-
-fn grid_metadata(grid: &VdbGrid) -> Vec<(String, MetaValue)> {
-    let derived = [
-        "name",
-        "class",
-        "is_saved_as_half_float",
-        "vector_type",
-        "file_bbox_min",
-        "file_bbox_max",
-    ];
-    let stats = ["file_voxel_count", "file_mem_bytes", "file_compression"];
-    let internal = |k: &str, v: &MetaValue| k == "file_delayed_load" || v.type_name().starts_with("__");
-    let mut m: Vec<(String, MetaValue)> = grid
-        .metadata
-        .iter()
-        .filter(|(k, v)| !derived.contains(&k.as_str()) && !stats.contains(&k.as_str()) && !internal(k, v))
-        .cloned()
-        .collect();
-    let s = |k: &str, v: MetaValue| (k.to_string(), v);
-    m.push(s("name", MetaValue::String(grid.name.clone())));
-    m.push(s("class", MetaValue::String(grid.grid_class.as_str().to_string())));
-    m.push(s("is_saved_as_half_float", MetaValue::Bool(grid.half)));
-    if grid.value_type() == ValueType::Vec3 {
-        m.push(s("vector_type", MetaValue::String("invariant".into())));
-    }
-    let (lo, hi) = grid.index_bounds().unwrap_or((IVec3::ZERO, IVec3::ZERO));
-    m.push(s("file_bbox_min", MetaValue::Vec3i(lo)));
-    m.push(s("file_bbox_max", MetaValue::Vec3i(hi)));
-    m.push(s(
-        "file_voxel_count",
-        MetaValue::Int64(grid.active_voxel_count().min(i64::MAX as u64) as i64),
-    ));
-    let (leaves, tiles) = grid.node_counts();
-    let per_leaf =
-        512 * match grid.value_type() {
-            ValueType::Float => 4,
-            ValueType::Vec3 => 12,
-        } + 64;
-    m.push(s(
-        "file_mem_bytes",
-        MetaValue::Int64((leaves * per_leaf + tiles * 16) as i64),
-    ));
-    m.push(s("file_compression", MetaValue::String(grid.compression.describe())));
-    m
 }

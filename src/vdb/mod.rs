@@ -12,7 +12,8 @@
 //! Layout, one concept per file: [`bytes`] (cursor, errors), [`metadata`] (file header and
 //! metadata maps), [`transform`] (linear maps), [`compression`] and [`blosc`] (data chunk
 //! codecs), [`values`] (value types and value blocks), [`tree`] (the in-memory sparse tree),
-//! [`topology`] (tree sections on disk), [`grid`] (grid records).
+//! [`topology`] (tree sections on disk, read and write), [`grid`] (grid records and the
+//! in-memory grid), [`writer`] (file and grid record encoding).
 //!
 //! Coordinates: voxel `(i, j, k)` sits at index point `(i, j, k)` (it covers `[i - 1/2,
 //! i + 1/2]`), and each grid's [`Transform`] maps index to world space. For a consumer such as
@@ -32,6 +33,7 @@ pub mod topology;
 pub mod transform;
 pub mod tree;
 pub mod values;
+pub mod writer;
 
 use std::path::Path;
 
@@ -109,28 +111,9 @@ impl VdbFile {
         self.grids.iter().find(|g| g.name == name)
     }
 
-    /// Encodes the file (format 224, readable by OpenVDB 6 and later). Grid names are made
-    /// unique in the descriptors the way OpenVDB does (`name\x1eN` for repeats); an instance
-    /// grid is written with a full copy of its tree. Half grids are rounded to binary16.
+    /// Encodes the file (format 224, readable by OpenVDB 6 and later); see [`writer`].
     pub fn to_bytes(&self) -> VdbResult<Vec<u8>> {
-        let mut out = Vec::new();
-        metadata::write_header(&mut out, &self.header.uuid, &self.header.metadata, self.grids.len());
-        let mut used: Vec<String> = Vec::new();
-        for g in &self.grids {
-            let mut unique = if g.name.is_empty() {
-                "\u{1e}0".to_string()
-            } else {
-                g.name.clone()
-            };
-            let mut n = 1;
-            while used.contains(&unique) {
-                unique = format!("{}\u{1e}{n}", g.name);
-                n += 1;
-            }
-            used.push(unique.clone());
-            grid::write_grid(&mut out, g, &unique)?;
-        }
-        Ok(out)
+        writer::to_bytes(self)
     }
 
     /// Writes the file to `path`.
