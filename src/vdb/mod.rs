@@ -20,6 +20,26 @@
 //! a sparse grid cache, [`Tree`] exposes its leaves (origin, 512 values, active mask) and tiles
 //! (origin, level, value, active) as plain lists, and [`VdbGrid::value_at`] looks up one voxel.
 //!
+//! ```no_run
+//! use translucent::vdb::{GridTree, Transform, Tree, VdbFile, VdbGrid};
+//! # fn main() -> anyhow::Result<()> {
+//! let file = VdbFile::read("cloud.vdb".as_ref())?;
+//! let grid = file.grid("density").expect("a density grid");
+//! let tree = grid.float_tree().expect("a float grid");
+//! let world_from_index = grid.transform.world_from_index();
+//! for leaf in &tree.leaves { /* leaf.origin, leaf.values[slot], leaf.is_active(slot) */ }
+//! for tile in &tree.tiles { /* tile.origin, tile.level, tile.value, tile.active */ }
+//! let v = grid.value_at(glam::IVec3::new(1, 2, 3));
+//!
+//! // Export: active voxels into leaves, then write.
+//! let baked = Tree::from_active_voxels(0.0f32, [(glam::IVec3::ZERO, 0.5)]);
+//! let out = VdbGrid::new("density", Transform::uniform(0.1, glam::DVec3::ZERO), GridTree::Float(baked.into()));
+//! VdbFile::new(vec![out]).write("baked.vdb".as_ref())?;
+//! # let _ = (world_from_index, v);
+//! # Ok(())
+//! # }
+//! ```
+//!
 //! Limits: bool, mask, int, double and point grids are skipped (listed in
 //! [`VdbFile::skipped`]); frustum transforms, bit-shuffled or blosclz/snappy/zstd blosc frames
 //! and format versions before 222 are refused with an error.

@@ -254,14 +254,14 @@ impl<T: VdbValue> Tree<T> {
 
     /// Active voxels: active leaf voxels plus the voxels of active tiles.
     pub fn active_voxel_count(&self) -> u64 {
-        let leaves: u64 = self.leaves.iter().map(Leaf::active_count).sum();
-        let tiles: u64 = self
-            .tiles
+        // Saturating: a (huge, hostile) file could list enough active root tiles to overflow.
+        let leaves = self
+            .leaves
             .iter()
-            .filter(|t| t.active)
-            .map(|t| (t.edge() as u64).pow(3))
-            .sum();
-        leaves + tiles
+            .map(Leaf::active_count)
+            .fold(0u64, u64::saturating_add);
+        let tiles = self.tiles.iter().filter(|t| t.active).map(|t| (t.edge() as u64).pow(3));
+        tiles.fold(leaves, u64::saturating_add)
     }
 
     /// Inclusive index bounds `(min, max)` of the active voxels, `None` when there are none.
