@@ -25,6 +25,30 @@ fn points(n: usize) -> Vec<Vec3> {
     v
 }
 
+/// Points along 64 random chords of the sphere, 64 steps each: the access pattern of a march.
+fn ray_points() -> Vec<Vec3> {
+    let mut rng = Pcg32::new(3, 0);
+    let mut v = Vec::with_capacity(4096);
+    for _ in 0..64 {
+        let a = random_unit(&mut rng);
+        let b = random_unit(&mut rng);
+        for k in 0..64 {
+            v.push(a.lerp(b, (k as f32 + 0.5) / 64.0) * 0.999);
+        }
+    }
+    v
+}
+
+fn random_unit(rng: &mut Pcg32) -> Vec3 {
+    loop {
+        let p = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 2.0 - 1.0;
+        let l = p.length();
+        if l > 1e-3 && l < 1.0 {
+            return p / l;
+        }
+    }
+}
+
 fn sum_over<F: ScalarField>(f: &F, pts: &[Vec3]) -> f32 {
     pts.iter().map(|p| f.eval(*p)).sum()
 }
@@ -41,18 +65,29 @@ fn lookups(c: &mut Criterion) {
     let (sparse, _) = bake::<f32>(&bounds, h, 0.0, |p| fbm.eval(p), ball, None).unwrap();
     let (lo, dims) = index_range(&bounds, h);
     let dense = DenseGrid::from_fn(GridTransform::uniform(h), lo, dims, 0.0, |p| fbm.eval(p));
-    let pts = points(4096);
+    for (name, pts) in [("random_points", points(4096)), ("along_rays", ray_points())] {
+        group(c, name, &pts, fbm, &sparse, &dense);
+    }
+}
 
-    let mut g = c.benchmark_group("density_lookup");
+fn group(
+    c: &mut Criterion,
+    name: &str,
+    pts: &[Vec3],
+    fbm: &translucent::field::FbmDensity,
+    sparse: &translucent::field::grid::SparseGrid<f32>,
+    dense: &DenseGrid,
+) {
+    let mut g = c.benchmark_group(format!("density_lookup_{name}"));
     g.throughput(Throughput::Elements(pts.len() as u64));
     g.bench_function(BenchmarkId::new("fbm_procedural", "6_octaves"), |b| {
-        b.iter(|| sum_over(fbm, black_box(&pts)))
+        b.iter(|| sum_over(fbm, black_box(pts)))
     });
     g.bench_function(BenchmarkId::new("sparse_grid", "trilinear"), |b| {
-        b.iter(|| sum_over(&sparse, black_box(&pts)))
+        b.iter(|| sum_over(sparse, black_box(pts)))
     });
     g.bench_function(BenchmarkId::new("dense_array", "trilinear"), |b| {
-        b.iter(|| black_box(&pts).iter().map(|p| dense.sample(*p)).sum::<f32>())
+        b.iter(|| black_box(pts).iter().map(|p| dense.sample(*p)).sum::<f32>())
     });
     g.finish();
 }
