@@ -1,9 +1,10 @@
-//! `translucent render [SCENE.toml] [-o OUT.exr] [--png OUT.png] [--threads N] [--stats]`.
+//! `translucent render [SCENE.toml] [-o OUT.exr] [--png OUT.png] [--threads N] [--stats]
+//! [--integrator fast|reference] [--max-scatter K]`.
 
 use std::path::PathBuf;
 
 use anyhow::Context;
-use clap::Args;
+use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::cache_args::{apply_overrides, CacheOverrides};
@@ -11,7 +12,7 @@ use super::{load, thousands};
 use crate::cache::{apply, default_dir, ApplyOptions, CacheMode};
 use crate::image::exr_io::write_exr;
 use crate::image::png_out::write_png;
-use crate::render::render;
+use crate::render::{render_with, Integrator};
 use crate::scene::build::scene_dir;
 use crate::stats::Stats;
 
@@ -54,6 +55,34 @@ pub struct RenderArgs {
     /// No progress bar.
     #[arg(short, long)]
     pub quiet: bool,
+    /// `fast`: single scattering by marching plus the dipole; `reference`: the brute-force
+    /// Monte Carlo volumetric path tracer that checks it (slow; raise --spp).
+    #[arg(long, value_enum, default_value = "fast")]
+    pub integrator: IntegratorArg,
+    /// With `--integrator reference`: at most K scattering events per path (1 gives the
+    /// single-scattering integrator's quantity). Default: unlimited.
+    #[arg(long, value_name = "K")]
+    pub max_scatter: Option<u32>,
+}
+
+/// The `--integrator` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum IntegratorArg {
+    /// Single scattering by marching, plus the dipole.
+    Fast,
+    /// Brute-force volumetric path tracing.
+    Reference,
+}
+
+fn integrator(args: &RenderArgs) -> anyhow::Result<Integrator> {
+    match (args.integrator, args.max_scatter) {
+        (IntegratorArg::Fast, None) => Ok(Integrator::Fast),
+        (IntegratorArg::Fast, Some(_)) => anyhow::bail!("--max-scatter needs --integrator reference"),
+        (IntegratorArg::Reference, Some(0)) => anyhow::bail!("--max-scatter must be at least 1"),
+        (IntegratorArg::Reference, k) => Ok(Integrator::Reference {
+            max_scatter: k.unwrap_or(u32::MAX),
+        }),
+    }
 }
 
 fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
@@ -73,6 +102,7 @@ fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
 
 /// Runs `translucent render`.
 pub fn run(args: RenderArgs) -> anyhow::Result<()> {
+    let integrator = integrator(&args)?;
     let loaded = load(args.scene.as_deref())?;
     let mut scene = loaded.scene;
     if let Some(spp) = args.spp {
@@ -143,7 +173,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         b
     };
     let progress = |done: u64, _total: u64| bar.set_position(done);
-    let out = pool.install(|| render(&scene, Some(&progress)));
+    let out = pool.install(|| render_with(&scene, integrator, Some(&progress)));
     bar.finish_and_clear();
 
     write_exr(&args.output, &out.film)?;

@@ -1,11 +1,13 @@
 //! Integrators: the march, single scattering, dipole multiple scattering (irradiance points
-//! and their octree), surface lighting and the camera-path driver.
+//! and their octree), surface lighting, the camera-path driver, and the brute-force Monte
+//! Carlo reference that checks them ([`reference`]).
 
 pub mod dipole_points;
 pub mod layers;
 pub mod march;
 pub mod octree;
 pub mod path;
+pub mod reference;
 pub mod single_scatter;
 pub mod surface;
 pub mod visibility;

@@ -1,0 +1,339 @@
+//! The brute-force Monte Carlo reference: a volumetric path tracer that checks the fast paths.
+//!
+//! In the spirit of pbrt-v4's `SimpleVolPathIntegrator`: simple rather than fast, so that it is
+//! obviously correct. A camera path is followed through the scene with throughput `beta`:
+//! - **Boundary.** At a translucent boundary the path reflects with probability `F` (Fresnel,
+//!   [`fr_dielectric`]) and refracts otherwise, entering and leaving alike; the estimator
+//!   weight `F / P` is 1. Highlights and opaque surfaces use the fast path's
+//!   [`super::surface`] functions, so the `surface` and `other` layers mean the same thing.
+//! - **Free flight** by delta tracking (Woodcock; pbrt-v4 `SampleT_maj`, eq. 14.3 of pbrt 4th
+//!   ed.) against the majorant `mu = sigma_t * DensityField::max_value()`. A tentative
+//!   collision at density `d` is real with probability `d / d_max`, otherwise null.
+//! - **RGB.** Distances are sampled for one channel. In a medium whose `sigma_t` is grey that
+//!   is every channel at once and `beta` stays RGB. Otherwise the path picks a *hero* channel
+//!   `c` uniformly on first entering such a medium and continues as a scalar path of channel
+//!   `c` with weight `3 e_c` (one-sample estimator of the three channels). The alternative of
+//!   sampling with the max-channel majorant and weighting every channel by its null/real
+//!   collision ratio is unbiased too, but its weights are products of ratios that grow without
+//!   bound in chromatic media (ketchup's `sigma_t` spans a factor 6); the hero path's weight
+//!   never exceeds 3.
+//! - **Scattering.** At a real collision `beta *= sigma_s(x) / (mu P_real)` (= the albedo),
+//!   next-event estimation to every light ([`light_at`]), then a new direction from
+//!   [`sample_hg`] with weight `p / pdf` (= 1). Russian roulette from the [`RR_START`]-th event.
+//!
+//! **Light model.** Next-event estimation uses the single-scattering integrator's connection
+//! exactly ([`super::single_scatter`]): a straight shadow ray to the light, its optical depth
+//! inside the medium (here by ratio tracking, unbiased, instead of the stratified march),
+//! scaled by the `light_path` refracted-distance factor, Fresnel transmittance `1 - F_r` at the
+//! exit for the outside cosine, [`transmittance_to`] beyond the exit, the light's irradiance
+//! (`I / r^2`) and HG. That is the renderer's straight-shadow-ray light model, exact for
+//! `eta = 1`; the reference therefore checks the march and the dipole, not a different light
+//! model. Consequently a path that has scattered and refracts out of its medium ends: light
+//! enters media only through next-event estimation (delta lights cannot be hit, and light
+//! scattered from one object into another is outside the model).
+//!
+//! **Layers.** Light after `1` scattering event goes to `single`, after `>= 2` to `multiple`;
+//! anything seen through a Fresnel reflection off a translucent boundary goes to `surface`, as
+//! in the fast path. `max_scatter` ends paths after that many events (1: the single-scattering
+//! integrator's quantity). `settings.max_depth` limits boundary events before the first
+//! scattering event, as in the fast path; after it, paths end by roulette or by leaving.
+//!
+//! Randomness comes only from the per-pixel [`Pcg32`].
+
+use glam::Vec3;
+
+use super::layers::Layers;
+use super::surface::{boundary_highlights, lambert};
+use super::visibility::transmittance_to;
+use crate::geometry::ray::offset_origin;
+use crate::geometry::Ray;
+use crate::medium::fresnel::{fr_dielectric, reflect, refract};
+use crate::medium::phase::{hg, sample_hg};
+use crate::medium::{Material, Translucent};
+use crate::sampling::Pcg32;
+use crate::scene::Scene;
+use crate::spectrum::Rgb;
+use crate::stats::Stats;
+
+/// Scattering events before Russian roulette starts.
+pub const RR_START: u32 = 3;
+/// Hard cap on events (collisions and boundary hits) of one path inside one medium visit: a
+/// guard against infinite loops, never reached in practice (probability below `1e-100` for
+/// any medium with albedo below 0.999 in the example scenes).
+const MAX_EVENTS: u32 = 1_000_000;
+
+/// The state of one camera path.
+#[derive(Clone, Debug)]
+pub struct PathState {
+    /// Throughput per channel.
+    pub beta: Rgb,
+    /// The tracked channel once the path has entered a medium with chromatic `sigma_t`.
+    pub hero: Option<usize>,
+    /// Scattering events so far.
+    pub scatters: u32,
+    /// Boundary events before the first scattering event.
+    pub depth: u32,
+    /// True once the path has reflected off a translucent boundary from outside.
+    pub reflected: bool,
+    /// Path ends after this many scattering events.
+    pub max_scatter: u32,
+    /// Accumulated radiance.
+    pub out: Layers,
+}
+
+impl PathState {
+    /// A fresh path with unit throughput.
+    pub fn new(max_scatter: u32) -> Self {
+        PathState {
+            beta: Rgb::ONE,
+            hero: None,
+            scatters: 0,
+            depth: 0,
+            reflected: false,
+            max_scatter,
+            out: Layers::default(),
+        }
+    }
+
+    /// Adds radiance `l` (throughput already applied) to its layer.
+    fn add(&mut self, l: Rgb) {
+        if self.reflected {
+            self.out.surface += l;
+        } else {
+            match self.scatters {
+                0 => self.out.other += l,
+                1 => self.out.single += l,
+                _ => self.out.multiple += l,
+            }
+        }
+    }
+}
+
+/// Radiance along the camera ray `ray` by layer, with at most `max_scatter` scattering events.
+pub fn trace(scene: &Scene, ray: &Ray, max_scatter: u32, rng: &mut Pcg32, stats: &mut Stats) -> Layers {
+    let mut st = PathState::new(max_scatter);
+    let mut ray = *ray;
+    loop {
+        let Some(hit) = scene.intersect(&ray, 0.0, f32::INFINITY) else {
+            st.add(st.beta * scene.settings.background);
+            return st.out;
+        };
+        let (p, n, wo) = (ray.at(hit.surface.t), hit.surface.n, -ray.d);
+        let m = match scene.material_of(hit.object) {
+            Material::Diffuse { albedo } => {
+                st.add(st.beta * lambert(scene, p, n, wo, *albedo, rng, stats));
+                return st.out;
+            }
+            Material::Translucent(m) => m,
+        };
+        let entering = ray.d.dot(n) < 0.0;
+        if entering {
+            let highlights = boundary_highlights(scene, p, n, wo, m.roughness, m.eta, rng, stats);
+            st.add(st.beta * highlights);
+        }
+        if st.depth >= scene.settings.max_depth {
+            return st.out;
+        }
+        st.depth += 1;
+        if !entering {
+            // Leaving a medium we did not enter (overlapping objects): pass through.
+            ray = Ray::new(offset_origin(p, n, ray.d), ray.d);
+            continue;
+        }
+        let wt = refract(ray.d, n, m.eta);
+        if wt.is_none() || rng.next_f32() < fr_dielectric(wo.dot(n), m.eta) {
+            st.reflected = true;
+            let r = reflect(ray.d, n);
+            ray = Ray::new(offset_origin(p, n, r), r);
+            continue;
+        }
+        let wt = wt.expect("checked above");
+        match walk_medium(scene, hit.object, m, p, n, wt, &mut st, rng, stats) {
+            Some(out) if st.scatters == 0 => ray = out,
+            _ => return st.out,
+        }
+    }
+}
+
+/// Follows a path that has just refracted into object `object` (medium `m`) at boundary point
+/// `p` (outward normal `n`) along `dir`, until it leaves or ends. Returns the ray that leaves
+/// (scattered or not: the caller decides); `None` when the path ended inside.
+#[allow(clippy::too_many_arguments)]
+pub fn walk_medium(
+    scene: &Scene,
+    object: usize,
+    m: &Translucent,
+    p: Vec3,
+    n: Vec3,
+    dir: Vec3,
+    st: &mut PathState,
+    rng: &mut Pcg32,
+    stats: &mut Stats,
+) -> Option<Ray> {
+    let grey = m.sigma_t.x == m.sigma_t.y && m.sigma_t.y == m.sigma_t.z;
+    if st.hero.is_none() && !grey {
+        let c = ((rng.next_f32() * 3.0) as usize).min(2);
+        let mut b = Rgb::ZERO;
+        b[c] = 3.0 * st.beta[c];
+        st.beta = b;
+        st.hero = Some(c);
+    }
+    let sigma_track = m.sigma_t[st.hero.unwrap_or(0)];
+    let d_max = m.density.max_value();
+    let mu = sigma_track * d_max;
+    let shape = &scene.objects[object].shape;
+    let origin = shape.object_origin();
+    let (mut start, mut dir) = (offset_origin(p, n, dir), dir);
+    stats.shaded_points += 1;
+    for _ in 0..MAX_EVENTS {
+        let ray = Ray::new(start, dir);
+        let exit = shape.intersect(&ray, 0.0, f32::INFINITY)?;
+        // Delta tracking to the next real collision, or to the exit.
+        let mut t = 0.0f32;
+        let mut collision = None;
+        while mu > 0.0 {
+            t -= (1.0 - rng.next_f32()).ln() / mu;
+            if t >= exit.t {
+                break;
+            }
+            let x = ray.at(t);
+            let d = m.density.eval(x - origin);
+            let p_real = (d / d_max).clamp(0.0, 1.0);
+            if rng.next_f32() < p_real {
+                collision = Some((x, d / (mu * p_real)));
+                break;
+            }
+        }
+        let Some((x, inv_pdf)) = collision else {
+            // At the boundary from inside.
+            // Long paths renormalise directions: a rounding error in a unit vector compounds
+            // over hundreds of bounces and moves exit points off the surface.
+            let (q, n_out) = (ray.at(exit.t), exit.n.normalize());
+            if st.scatters == 0 {
+                if st.depth >= scene.settings.max_depth {
+                    return None;
+                }
+                st.depth += 1;
+            }
+            if rng.next_f32() < fr_dielectric(dir.dot(n_out), 1.0 / m.eta) {
+                dir = reflect(dir, n_out).normalize();
+                start = offset_origin(q, n_out, dir);
+                continue;
+            }
+            let w = refract(dir, -n_out, 1.0 / m.eta)?;
+            return Some(Ray::new(offset_origin(q, n_out, w), w));
+        };
+        // Real collision: the estimator sigma_s(x) / (mu P_real) per channel.
+        st.scatters += 1;
+        let sigma_s = m.sigma_s * m.colour.eval(x - origin);
+        st.beta *= sigma_s * inv_pdf;
+        let wo = -dir;
+        let l = light_at(scene, object, m, x, wo, rng, stats);
+        st.add(st.beta * l);
+        if st.scatters >= st.max_scatter {
+            return None;
+        }
+        if st.scatters >= RR_START {
+            let q = st.beta.max_element().min(1.0);
+            if rng.next_f32() >= q {
+                return None;
+            }
+            st.beta /= q;
+        }
+        let (wi, pdf) = sample_hg(wo, m.g, rng.next_vec2());
+        if pdf <= 0.0 {
+            return None;
+        }
+        st.beta *= hg(wo.dot(wi), m.g) / pdf;
+        // wi points toward where the light comes from: the path continues along it.
+        (start, dir) = (x, wi.normalize());
+    }
+    None
+}
+
+/// In-scattered direct light at `x` inside object `object` toward `wo`: the single-scattering
+/// integrator's light connection (see the module docs), `sum p(wo, wi) F_t T_l V E`.
+pub fn light_at(
+    scene: &Scene,
+    object: usize,
+    m: &Translucent,
+    x: Vec3,
+    wo: Vec3,
+    rng: &mut Pcg32,
+    stats: &mut Stats,
+) -> Rgb {
+    let shape = &scene.objects[object].shape;
+    let mut sum = Rgb::ZERO;
+    for light in &scene.lights {
+        let Some(ls) = light.sample(x) else { continue };
+        let shadow = Ray::new(x, ls.wi);
+        let exit = shape.intersect(&shadow, 0.0, f32::INFINITY).filter(|e| e.t < ls.dist);
+        let mut tr = Rgb::ONE;
+        let mut scale = 1.0;
+        let inside_len = match exit {
+            Some(e) => {
+                let cos_exit = ls.wi.dot(e.n).abs();
+                if e.t > 0.0 {
+                    scale = scene.settings.light_path.distance(e.t, cos_exit, m.eta) / e.t;
+                }
+                tr *= 1.0 - fr_dielectric(cos_exit, m.eta);
+                if tr.max_element() > 0.0 {
+                    let exit_p = offset_origin(shadow.at(e.t), e.n, ls.wi);
+                    tr *= transmittance_to(scene, exit_p, ls.wi, ls.dist - e.t, rng, stats);
+                }
+                e.t
+            }
+            // The light is inside the object: no boundary between it and x.
+            None => ls.dist,
+        };
+        if tr.max_element() <= 0.0 {
+            continue;
+        }
+        tr *= ratio_tracking(scene, object, m, x, ls.wi, inside_len, scale, rng, stats);
+        sum += tr * ls.irradiance * hg(wo.dot(ls.wi), m.g);
+    }
+    sum
+}
+
+/// Unbiased estimate of `exp(-sigma_t scale integral_0^length d(x + s w) ds)` by ratio tracking
+/// (Novak et al. 2014) against the max-channel majorant: every factor `1 - sigma_t d / mu` lies
+/// in [0, 1], so every channel stays unbiased. The path is sampled on the scaled length
+/// `scale * length` and looked up at the unscaled position, which scales the optical depth.
+#[allow(clippy::too_many_arguments)]
+fn ratio_tracking(
+    scene: &Scene,
+    object: usize,
+    m: &Translucent,
+    x: Vec3,
+    w: Vec3,
+    length: f32,
+    scale: f32,
+    rng: &mut Pcg32,
+    stats: &mut Stats,
+) -> Rgb {
+    let origin = scene.objects[object].shape.object_origin();
+    let mu = m.sigma_t.max_element() * m.density.max_value();
+    let end = length * scale;
+    stats.shadow_marches += 1;
+    if mu <= 0.0 || end <= 0.0 || !end.is_finite() {
+        return Rgb::ONE;
+    }
+    let mut tr = Rgb::ONE;
+    let mut t = 0.0f32;
+    loop {
+        t -= (1.0 - rng.next_f32()).ln() / mu;
+        if t >= end {
+            return tr;
+        }
+        let d = m.density.eval(x + w * (t / scale) - origin);
+        tr *= (Rgb::ONE - m.sigma_t * (d / mu)).max(Rgb::ZERO);
+        // Roulette once the estimate is small, so thick media cost a bounded number of steps.
+        let big = tr.max_element();
+        if big < 0.1 {
+            if big <= 0.0 || rng.next_f32() >= 0.5 {
+                return Rgb::ZERO;
+            }
+            tr *= 2.0;
+        }
+    }
+}
