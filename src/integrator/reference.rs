@@ -188,22 +188,7 @@ pub fn walk_medium(
     for _ in 0..MAX_EVENTS {
         let ray = Ray::new(start, dir);
         let exit = shape.intersect(&ray, 0.0, f32::INFINITY)?;
-        // Delta tracking to the next real collision, or to the exit.
-        let mut t = 0.0f32;
-        let mut collision = None;
-        while mu > 0.0 {
-            t -= (1.0 - rng.next_f32()).ln() / mu;
-            if t >= exit.t {
-                break;
-            }
-            let x = ray.at(t);
-            let d = m.density.eval(x - origin);
-            let p_real = (d / d_max).clamp(0.0, 1.0);
-            if rng.next_f32() < p_real {
-                collision = Some((x, d / (mu * p_real)));
-                break;
-            }
-        }
+        let collision = delta_tracking(m, origin, &ray, exit.t, mu, d_max, rng);
         let Some((x, inv_pdf)) = collision else {
             // At the boundary from inside.
             // Long paths renormalise directions: a rounding error in a unit vector compounds
@@ -249,6 +234,36 @@ pub fn walk_medium(
         (start, dir) = (x, wi.normalize());
     }
     None
+}
+
+/// Delta tracking along `ray` inside medium `m` (object origin `origin`) up to `t_max`, against
+/// the majorant `mu = sigma_track d_max`: the first real collision and its weight
+/// `d / (mu P_real)` (times `sigma_s c(x)` it is the collision estimator), or `None` at `t_max`.
+fn delta_tracking(
+    m: &Translucent,
+    origin: Vec3,
+    ray: &Ray,
+    t_max: f32,
+    mu: f32,
+    d_max: f32,
+    rng: &mut Pcg32,
+) -> Option<(Vec3, f32)> {
+    if mu <= 0.0 {
+        return None;
+    }
+    let mut t = 0.0f32;
+    loop {
+        t -= (1.0 - rng.next_f32()).ln() / mu;
+        if t >= t_max {
+            return None;
+        }
+        let x = ray.at(t);
+        let d = m.density.eval(x - origin);
+        let p_real = (d / d_max).clamp(0.0, 1.0);
+        if rng.next_f32() < p_real {
+            return Some((x, d / (mu * p_real)));
+        }
+    }
 }
 
 /// In-scattered direct light at `x` inside object `object` toward `wo`: the single-scattering

@@ -253,3 +253,54 @@ fn reference_renders_example_scenes_without_nan_or_negative_pixels() {
         assert!(multiple.iter().any(|p| p.max_element() > 0.0), "{name}");
     }
 }
+
+/// A unit sphere with `sigma_t = 20` (radius 20 mean free paths, about 3.5 diffusion lengths
+/// at albedo 0.99) and eta 1.3, lit head-on by a directional light, seen through a narrow
+/// field of view (the central 0.42 x 0.42 of the lit face: slab-like). Returns the image mean
+/// of the `multiple` layer from the dipole, and from the reference with its standard error.
+fn dipole_vs_reference(albedo: f32, eta: f32, spp: u32) -> (f32, f32, f32) {
+    let sigma_s = 20.0 * albedo;
+    let material = format!(
+        "sigma_s = [{sigma_s}, {sigma_s}, {sigma_s}]\nsigma_a = [{a}, {a}, {a}]\ng = 0.0\neta = {eta}\n\
+         multiple_scattering = \"dipole\"",
+        a = 20.0 - sigma_s
+    );
+    let light = "[[lights]]\ntype = \"directional\"\ndirection = [0.0, 0.0, -1.0]\nirradiance = [1.0, 1.0, 1.0]";
+    let scene = sphere_scene(&material, "spp = 1\ndipole_points = 50000", light, 8.0, 16);
+    let dipole = block_stats(&scene, 1, |scene, x, y, rng| {
+        let ray = scene.camera.ray(x, y, rng.next_vec2());
+        path::trace(scene, &ray, 0, rng, &mut Stats::default()).multiple
+    });
+    let reference = block_stats(&scene, spp, reference_sample(u32::MAX, |l| l.multiple));
+    let n = reference.len() as f32;
+    let d = dipole.iter().map(|b| b.0.x).sum::<f32>() / n;
+    let r = reference.iter().map(|b| b.0.x).sum::<f32>() / n;
+    let se = reference.iter().map(|b| b.1.x * b.1.x).sum::<f32>().sqrt() / n;
+    (d, r, se)
+}
+
+#[test]
+#[ignore = "measurement for docs/dipole.md; run with --ignored --nocapture"]
+fn dipole_vs_reference_table() {
+    for eta in [1.0, 1.3] {
+        for albedo in [0.3, 0.5, 0.7, 0.9, 0.95, 0.99] {
+            let (d, r, se) = dipole_vs_reference(albedo, eta, 256);
+            println!(
+                "eta {eta} albedo {albedo}: dipole {d:.5}, reference {r:.5} +- {se:.5}, dipole / reference {:.3}",
+                d / r
+            );
+        }
+    }
+}
+
+#[test]
+fn dipole_vs_reference_at_high_albedo_is_within_stated_bound() {
+    // docs/dipole.md, "Dipole vs Monte Carlo reference": at albedo 0.99 and eta = 1 (where
+    // the renderer's light model is exact) the dipole's multiple layer is 1.20 times the
+    // reference's (reference standard error 0.5 %), the classical dipole's known overestimate
+    // of the multiply scattered reflectance. Bound stated there: between 1.15 and 1.25.
+    let (d, r, se) = dipole_vs_reference(0.99, 1.0, 256);
+    assert!(se < 0.01 * r, "reference too noisy: {r} +- {se}");
+    let ratio = d / r;
+    assert!((1.15..1.25).contains(&ratio), "dipole {d} / reference {r} = {ratio}");
+}
