@@ -304,3 +304,24 @@ fn dipole_vs_reference_at_high_albedo_is_within_stated_bound() {
     let ratio = d / r;
     assert!((1.15..1.25).contains(&ratio), "dipole {d} / reference {r} = {ratio}");
 }
+
+#[test]
+fn cli_renders_with_the_reference_and_rejects_max_scatter_without_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |extra: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_translucent"))
+            .current_dir(dir.path())
+            .args([
+                "render", "--size", "8x8", "--spp", "1", "-q", "--no-png", "--cache", "off", "-o", "r.exr",
+            ])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let ok = run(&["--integrator", "reference", "--max-scatter", "3"]);
+    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
+    assert!(dir.path().join("r.exr").exists());
+    let bad = run(&["--max-scatter", "1"]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--integrator reference"));
+}
