@@ -57,9 +57,9 @@ use crate::stats::Stats;
 
 /// Scattering events before Russian roulette starts.
 pub const RR_START: u32 = 3;
-/// Hard cap on events (collisions and boundary hits) of one path inside one medium visit: a
-/// guard against infinite loops, never reached in practice (probability below `1e-100` for
-/// any medium with albedo below 0.999 in the example scenes).
+/// Hard cap on events (collisions and boundary hits) of one path in one medium visit: a guard
+/// against endless loops (a path trapped by total internal reflection in a non-scattering
+/// medium), far beyond any path that roulette and absorption leave alive.
 const MAX_EVENTS: u32 = 1_000_000;
 
 /// The state of one camera path.

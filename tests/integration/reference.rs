@@ -118,8 +118,10 @@ fn white_furnace_conserves_energy() {
     // Albedo 1 (sigma_a = 0), chromatic sigma_t (the hero-channel path) and fbm density
     // (null collisions against the majorant). Every path must leave with its energy: a
     // wrong collision weight, majorant, phase weight or hero weight moves the mean off 1 by
-    // far more than the standard error (about 0.5 % per channel).
-    let fbm = "density = { type = \"fbm\", octaves = 4, frequency = 2.0, seed = 5, offset = 0.5, scale = 1.2, min = 0.05, max = 1.5 }";
+    // far more than the standard error (about 0.5 % per channel). The density sits at its
+    // maximum over much of the sphere, so a majorant below it matters: with `d_max` taken 20 %
+    // too low (tried by hand), this test fails.
+    let fbm = "density = { type = \"fbm\", octaves = 4, frequency = 2.0, seed = 5, offset = 0.9, scale = 1.0, min = 0.05, max = 1.5 }";
     for (eta, g) in [(1.0, 0.6), (1.3, -0.3)] {
         let material = format!("sigma_s = [1.0, 2.5, 5.0]\nsigma_a = [0.0, 0.0, 0.0]\ng = {g}\neta = {eta}\n{fbm}");
         // max_depth bounds boundary events before the first scattering event (as in the
@@ -135,9 +137,9 @@ fn white_furnace_conserves_energy() {
                 se[c]
             );
         }
-        // Only roulette may end a path inside: its survival probability is min(1, beta), and
-        // beta stays 1 up to rounding at albedo 1.
-        assert!(lost * 10_000 <= n, "eta={eta}: {lost} of {n} paths ended inside");
+        // Every path leaves: nothing absorbs, and roulette (survival min(1, max beta)) never
+        // ends a hero path, whose weight is 3.
+        assert_eq!(lost, 0, "eta={eta}: {lost} of {n} paths ended inside");
     }
 }
 
