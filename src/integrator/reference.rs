@@ -7,7 +7,8 @@
 //!   weight `F / P` is 1. Highlights and opaque surfaces use the fast path's
 //!   [`super::surface`] functions, so the `surface` and `other` layers mean the same thing.
 //! - **Free flight** by delta tracking (Woodcock; pbrt-v4 `SampleT_maj`, eq. 14.3 of pbrt 4th
-//!   ed.) against the majorant `mu = sigma_t * DensityField::max_value()`. A tentative
+//!   ed.) against the majorant `mu = sigma_t[c] * DensityField::max_value()` of the tracked
+//!   channel `c` (see RGB). A tentative
 //!   collision at density `d` is real with probability `d / d_max`, otherwise null.
 //! - **RGB.** Distances are sampled for one channel. In a medium whose `sigma_t` is grey that
 //!   is every channel at once and `beta` stays RGB. Otherwise the path picks a *hero* channel
@@ -28,7 +29,8 @@
 //! exit for the outside cosine, [`transmittance_to`] beyond the exit, the light's irradiance
 //! (`I / r^2`) and HG. That is the renderer's straight-shadow-ray light model, exact for
 //! `eta = 1`; the reference therefore checks the march and the dipole, not a different light
-//! model. Consequently a path that has scattered and refracts out of its medium ends: light
+//! model (including its convention that the `eta^2` radiance factors of entry and exit cancel,
+//! which docs/dipole.md questions for delta lights). Consequently a path that has scattered and refracts out of its medium ends: light
 //! enters media only through next-event estimation (delta lights cannot be hit, and light
 //! scattered from one object into another is outside the model).
 //!
