@@ -75,7 +75,12 @@ pub fn trace(scene: &Scene, ray: &Ray, depth: u32, rng: &mut Pcg32, stats: &mut 
                 out.surface += trace(scene, &r, depth + 1, rng, stats).combined() * f;
             }
             if let Some(wt) = refract(ray.d, n, m.eta) {
-                out += trace_inside(scene, hit.object, p, n, wt, depth + 1, rng, stats) * Rgb::splat(1.0 - f);
+                // Radiance leaving the medium toward the camera: Fresnel transmittance and the
+                // 1 / eta^2 of radiance crossing into the lower index (pbrt-v4 `DielectricBxDF`
+                // in radiance mode). Light from delta sources entered as irradiance, without the
+                // eta^2 gain, so this factor does not cancel.
+                let exit_factor = (1.0 - f) / (m.eta * m.eta);
+                out += trace_inside(scene, hit.object, p, n, wt, depth + 1, rng, stats) * Rgb::splat(exit_factor);
             }
             out
         }
@@ -129,7 +134,11 @@ fn trace_inside(
         trace_inside(scene, object, q, -n_out, reflect(wt, n_out), depth + 1, rng, stats)
     } else {
         match refract(wt, -n_out, 1.0 / m.eta) {
-            Some(w) => trace(scene, &Ray::new(offset_origin(q, n_out, w), w), depth + 1, rng, stats),
+            // Radiance from the scene behind enters the medium: it gains eta^2.
+            Some(w) => {
+                trace(scene, &Ray::new(offset_origin(q, n_out, w), w), depth + 1, rng, stats)
+                    * Rgb::splat(m.eta * m.eta)
+            }
             None => Layers::default(),
         }
     };

@@ -29,8 +29,9 @@
 //! exit for the outside cosine, [`transmittance_to`] beyond the exit, the light's irradiance
 //! (`I / r^2`) and HG. That is the renderer's straight-shadow-ray light model, exact for
 //! `eta = 1`; the reference therefore checks the march and the dipole, not a different light
-//! model (including its convention that the `eta^2` radiance factors of entry and exit cancel,
-//! which docs/dipole.md questions for delta lights). Consequently a path that has scattered and refracts out of its medium ends: light
+//! model. Radiance crossing a boundary is scaled by `eta^2` entering and `1 / eta^2` leaving the
+//! medium (camera paths carry radiance; light from delta sources enters as irradiance and has
+//! no such factor). A path that has scattered and refracts out of its medium ends: light
 //! enters media only through next-event estimation (delta lights cannot be hit, and light
 //! scattered from one object into another is outside the model).
 //!
@@ -150,6 +151,8 @@ pub fn trace(scene: &Scene, ray: &Ray, max_scatter: u32, rng: &mut Pcg32, stats:
             continue;
         }
         let wt = wt.expect("checked above");
+        // Radiance leaving the medium toward the camera loses 1 / eta^2 (see `path.rs`).
+        st.beta /= m.eta * m.eta;
         match walk_medium(scene, hit.object, m, p, n, wt, &mut st, rng, stats) {
             Some(out) if st.scatters == 0 => ray = out,
             _ => return st.out,
@@ -208,6 +211,8 @@ pub fn walk_medium(
                 continue;
             }
             let w = refract(dir, -n_out, 1.0 / m.eta)?;
+            // Radiance entering the medium from the scene gains eta^2.
+            st.beta *= m.eta * m.eta;
             return Some(Ray::new(offset_origin(q, n_out, w), w));
         };
         // Real collision: the estimator sigma_s(x) / (mu P_real) per channel.

@@ -12,7 +12,9 @@
 //! exit for the light's incidence angle, `V` the transmittance through the rest of the scene
 //! from `x_i` to the light (opaque occluders give 0) and `E_l` the light's irradiance at `x`
 //! (point lights: `I / r^2` with the straight distance). The Fresnel factors at `P` are the
-//! caller's. The factors `eta^2` of radiance crossing a boundary cancel between entry and exit.
+//! caller's, and so is the `1 / eta^2` of radiance leaving the medium toward the camera: light
+//! from point and directional lights enters as irradiance `(1 - F_r) E`, which has no `eta^2`
+//! gain, so the two boundary factors do not cancel (found by the Monte Carlo reference).
 //!
 //! The view integral uses the same stratified, jittered steps as [`super::march`]; the view
 //! transmittance between consecutive samples is integrated with the trapezoid rule.

@@ -99,7 +99,9 @@ fn furnace(scene: &Scene, n: usize, seed: u64) -> (Rgb, Rgb, usize) {
         let dir = refract(Vec3::NEG_Z, n_out, m.eta).unwrap();
         let mut st = PathState::new(u32::MAX);
         let beta = match walk_medium(scene, 0, m, p, n_out, dir, &mut st, &mut rng, &mut stats) {
-            Some(_) => st.beta,
+            // walk_medium carries radiance and multiplies it by eta^2 where the path leaves
+            // (radiance compression at the boundary); the energy it carries out is beta / eta^2.
+            Some(_) => st.beta / (m.eta * m.eta),
             None => {
                 lost += 1;
                 Rgb::ZERO
