@@ -41,8 +41,12 @@ fn shade_all(scene: &Scene, rays: &[Ray]) -> Stats {
 
 fn bench(c: &mut Criterion) {
     let off = parse_scene("default", DEFAULT_SCENE).unwrap();
-    let res = std::env::var("BENCH_CACHE_RES").unwrap_or_else(|_| "256".into());
-    let src = DEFAULT_SCENE.replace("[render]", &format!("[render]\ncache_resolution = {res}"));
+    let res = std::env::var("BENCH_CACHE_RES").unwrap_or_else(|_| translucent::cache::DEFAULT_RESOLUTION.to_string());
+    let half = std::env::var("BENCH_CACHE_HALF").is_ok();
+    let src = DEFAULT_SCENE.replace(
+        "[render]",
+        &format!("[render]\ncache_resolution = {res}\ncache_half = {half}"),
+    );
     let mut cached = parse_scene("default", &src).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let opts = ApplyOptions {

@@ -128,44 +128,79 @@ pub fn bake<S: Voxel>(
     let mut tiles = vec![S::store(background)];
     let mut tile_ids: HashMap<Vec<u8>, u32> = HashMap::new();
     tile_ids.insert(bytemuck::bytes_of(&tiles[0]).to_vec(), 0);
+    // Allocated bricks are stored in Morton (Z-curve) order of their brick coordinates, not in
+    // table order: a ray then walks through memory that is close in all three directions, so
+    // neighbouring bricks share pages and cache sets (table order puts z-neighbours
+    // nx * ny bricks apart).
+    let coord = |b: u64| {
+        UVec3::new(
+            (b % bricks.x as u64) as u32,
+            ((b / bricks.x as u64) % bricks.y as u64) as u32,
+            (b / (bricks.x as u64 * bricks.y as u64)) as u32,
+        )
+    };
+    let mut order: Vec<u64> = (0..n_table)
+        .filter(|&b| matches!(baked[b as usize], Baked::Brick(_)))
+        .collect();
+    order.sort_by_key(|&b| morton3(coord(b)));
+    let mut slot = vec![u32::MAX; n_table as usize];
+    for (i, &b) in order.iter().enumerate() {
+        slot[b as usize] = i as u32;
+    }
     let mut table = Vec::with_capacity(n_table as usize);
-    let mut data = Vec::new();
-    let mut ranges = Vec::new();
-    for b in baked {
-        match b {
-            Baked::Background => table.push(TILE_FLAG),
+    for (b, baked_brick) in baked.iter().enumerate() {
+        table.push(match baked_brick {
+            Baked::Background => TILE_FLAG,
             Baked::Tile(v) => {
                 stats.evaluations += BRICK_VOXELS as u64;
                 stats.tile_bricks += 1;
-                let id = *tile_ids.entry(bytemuck::bytes_of(&v).to_vec()).or_insert_with(|| {
-                    tiles.push(v);
+                let id = *tile_ids.entry(bytemuck::bytes_of(v).to_vec()).or_insert_with(|| {
+                    tiles.push(*v);
                     (tiles.len() - 1) as u32
                 });
-                table.push(TILE_FLAG | id);
+                TILE_FLAG | id
             }
-            Baked::Brick(values) => {
-                stats.evaluations += BRICK_VOXELS as u64;
-                stats.allocated_bricks += 1;
-                table.push((data.len() / BRICK_VOXELS) as u32);
-                let n = S::CHANNELS;
-                let mut lo = [f32::INFINITY; 3];
-                let mut hi = [f32::NEG_INFINITY; 3];
-                for v in &values {
-                    let c = S::channels(v.load());
-                    for i in 0..n {
-                        lo[i] = lo[i].min(c[i]);
-                        hi[i] = hi[i].max(c[i]);
-                    }
-                }
-                ranges.extend_from_slice(&lo[..n]);
-                ranges.extend_from_slice(&hi[..n]);
-                data.extend(values);
+            Baked::Brick(_) => slot[b],
+        });
+    }
+    let mut data = Vec::with_capacity(order.len() * BRICK_VOXELS);
+    let mut ranges = Vec::with_capacity(order.len() * 2 * S::CHANNELS);
+    for &b in &order {
+        let Baked::Brick(values) = &baked[b as usize] else {
+            unreachable!("order holds allocated bricks")
+        };
+        stats.evaluations += BRICK_VOXELS as u64;
+        stats.allocated_bricks += 1;
+        let n = S::CHANNELS;
+        let mut lo = [f32::INFINITY; 3];
+        let mut hi = [f32::NEG_INFINITY; 3];
+        for v in values {
+            let c = S::channels(v.load());
+            for i in 0..n {
+                lo[i] = lo[i].min(c[i]);
+                hi[i] = hi[i].max(c[i]);
             }
         }
+        ranges.extend_from_slice(&lo[..n]);
+        ranges.extend_from_slice(&hi[..n]);
+        data.extend_from_slice(values);
     }
     stats.seconds = start.elapsed().as_secs_f64();
     let grid = SparseGrid::new(transform, index_min, bricks, table, tiles, data, ranges);
     Ok((grid, stats))
+}
+
+/// Interleaves the low 10 bits of x, y, z (Morton code; 1024 bricks per axis at most, far
+/// beyond [`MAX_TABLE_BRICKS`]'s cube root of 256).
+fn morton3(c: UVec3) -> u32 {
+    fn spread(mut v: u32) -> u32 {
+        v &= 0x3ff;
+        v = (v | (v << 16)) & 0x0300_00ff;
+        v = (v | (v << 8)) & 0x0300_f00f;
+        v = (v | (v << 4)) & 0x030c_30c3;
+        (v | (v << 2)) & 0x0924_9249
+    }
+    spread(c.x) | (spread(c.y) << 1) | (spread(c.z) << 2)
 }
 
 #[cfg(test)]
@@ -177,6 +212,15 @@ mod tests {
             let closest = Vec3::ZERO.clamp(b.min, b.max);
             closest.length() <= r
         }
+    }
+
+    #[test]
+    fn morton_codes_interleave_bits() {
+        assert_eq!(morton3(UVec3::new(1, 0, 0)), 1);
+        assert_eq!(morton3(UVec3::new(0, 1, 0)), 2);
+        assert_eq!(morton3(UVec3::new(0, 0, 1)), 4);
+        assert_eq!(morton3(UVec3::new(3, 3, 3)), 63);
+        assert_eq!(morton3(UVec3::splat(1023)), (1 << 30) - 1);
     }
 
     #[test]

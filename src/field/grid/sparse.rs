@@ -142,7 +142,7 @@ impl<S: Voxel> SparseGrid<S> {
     }
 
     /// Trilinear interpolation at fractional coordinates `r` relative to voxel `index_min`.
-    #[inline]
+    #[inline(always)]
     fn sample_relative(&self, r: Vec3) -> S::Value {
         if !(r.cmpge(Vec3::ZERO).all() && r.cmplt(self.last).all()) {
             // Some corner lies outside the grid: per-corner lookups with the background.
