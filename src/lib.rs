@@ -17,7 +17,7 @@
 //!    come from [`integrator::visibility`]. Materials with `multiple_scattering = "dipole"`
 //!    add Jensen et al. 2001's dipole at the entry point, summed over irradiance points built
 //!    once per scene ([`integrator::dipole_points`], [`integrator::octree`]). The brute-force
-//!    Monte Carlo reference ([`integrator::reference`], `--integrator reference`) checks both.
+//!    Monte Carlo reference ([`integrator::reference`](mod@integrator::reference), `--integrator reference`) checks both.
 //! 5. [`image`]: EXR with layers (combined, surface, single, multiple, other) and sRGB PNG.
 //!
 //! [`vdb`] reads and writes OpenVDB files with every size bounded by the file's length.
