@@ -1,6 +1,6 @@
 //! Integrators: the march, single scattering, dipole multiple scattering (irradiance points
 //! and their octree), surface lighting, the camera-path driver, and the brute-force Monte
-//! Carlo reference that checks them ([`reference`]).
+//! Carlo reference that checks them ([`reference`](mod@reference)).
 
 pub mod dipole_points;
 pub mod layers;
