@@ -1,4 +1,4 @@
-//! `translucent bake SCENE.toml [-o DIR] [--voxel-size H | --resolution N] [--half]`.
+//! `translucent bake SCENE.toml [-o DIR] [--voxel-size H | --resolution N] [--half] [--format tcache|vdb]`.
 
 use std::path::PathBuf;
 
@@ -7,6 +7,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::cache_args::apply_overrides;
 use super::{load, thousands};
+use crate::field::vdb_export::write_object_files;
 use crate::cache::{apply, default_dir, ApplyOptions, CacheMode, FieldReport};
 use crate::scene::build::scene_dir;
 
@@ -34,6 +35,19 @@ pub struct BakeArgs {
     /// No progress bar.
     #[arg(short, long)]
     pub quiet: bool,
+    /// Output format: `tcache` (translucent's caches, what `render` reads) or `vdb` (one
+    /// OpenVDB file per object with grids `density` and `color`, for other tools).
+    #[arg(long, value_enum, default_value_t = BakeFormat::Tcache)]
+    pub format: BakeFormat,
+}
+
+/// File format of `translucent bake`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum BakeFormat {
+    /// `.tcache` files named by their key, found by `render --cache auto|DIR`.
+    Tcache,
+    /// `.vdb` files, one per object.
+    Vdb,
 }
 
 /// Runs `translucent bake`.
@@ -76,8 +90,18 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
     if reports.is_empty() {
         println!("nothing to bake: the scene has no procedural density or colour field");
     }
-    for r in &reports {
-        print_report(r);
+    if args.format == BakeFormat::Vdb {
+        for path in write_object_files(&scene, &reports, &dir)? {
+            println!("wrote {}", path.display());
+        }
+        // The caches were only the means: remove the .tcache files this bake wrote.
+        for r in reports.iter().filter(|r| r.baked.is_some()) {
+            let _ = std::fs::remove_file(&r.path);
+        }
+    } else {
+        for r in &reports {
+            print_report(r);
+        }
     }
     println!(
         "baked {} field(s) into {} in {:.2} s",

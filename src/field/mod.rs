@@ -17,6 +17,8 @@ pub mod colour;
 pub mod constant;
 pub mod fbm;
 pub mod grid;
+pub mod vdb_export;
+pub mod vdb_import;
 
 use std::sync::Arc;
 

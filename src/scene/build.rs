@@ -16,6 +16,7 @@ use super::error::{at_path, from_toml, KeyPath, SceneError};
 use super::mesh_object::build_mesh;
 use super::{CacheGrid, CacheSpec, Object, RenderSettings, Scene, StepRule};
 use crate::camera::Camera;
+use crate::field::vdb_import;
 use crate::field::{BlendColour, ColourField, ConstantColour, ConstantDensity, DensityField, FbmDensity};
 use crate::geometry::plane::Plane;
 use crate::geometry::sphere::Sphere;
@@ -474,6 +475,16 @@ fn build_density(p: &KeyPath, d: &DensityDesc, base: &Path) -> BuildResult<Densi
         DensityDesc::Grid { path } => {
             crate::cache::load_density_grid(&base.join(path)).map_err(|e| (p.key("path"), format!("{e:#}")))?
         }
+        DensityDesc::Vdb {
+            path,
+            grid,
+            translate,
+            scale,
+        } => {
+            let placement = placement(p, *translate, *scale)?;
+            let g = vdb_import::load_density(&base.join(path), grid, &placement).map_err(|e| vdb_fail(p, e))?;
+            DensityField::Grid(std::sync::Arc::new(g))
+        }
         DensityDesc::Fbm {
             octaves,
             frequency,
@@ -513,6 +524,16 @@ fn build_colour(p: &KeyPath, c: &ColourDesc, base: &Path) -> BuildResult<ColourF
         ColourDesc::Grid { path } => {
             crate::cache::load_colour_grid(&base.join(path)).map_err(|e| (p.key("path"), format!("{e:#}")))?
         }
+        ColourDesc::Vdb {
+            path,
+            grid,
+            translate,
+            scale,
+        } => {
+            let placement = placement(p, *translate, *scale)?;
+            let g = vdb_import::load_colour(&base.join(path), grid, &placement).map_err(|e| vdb_fail(p, e))?;
+            ColourField::Grid(std::sync::Arc::new(g))
+        }
         ColourDesc::FbmBlend {
             a,
             b,
@@ -535,6 +556,20 @@ fn build_colour(p: &KeyPath, c: &ColourDesc, base: &Path) -> BuildResult<ColourF
             ))
         }
     })
+}
+
+fn placement(p: &KeyPath, translate: [f32; 3], scale: f32) -> BuildResult<vdb_import::Placement> {
+    let translate = finite3(&p.key("translate"), translate)?;
+    let scale = finite(&p.key("scale"), scale)?;
+    if scale <= 0.0 {
+        return fail(p.key("scale"), format!("must be > 0, got {scale}"));
+    }
+    Ok(vdb_import::Placement { scale, translate })
+}
+
+/// A VDB load error on the key it names (`path` or `grid`).
+fn vdb_fail(p: &KeyPath, e: vdb_import::LoadError) -> (KeyPath, String) {
+    (p.key(e.0), e.1)
 }
 
 fn material_index(p: &KeyPath, name: &str, names: &[String]) -> BuildResult<usize> {

@@ -329,6 +329,20 @@ pub enum DensityDesc {
         /// Path of the `.tcache` file, relative to the scene file's folder.
         path: String,
     },
+    /// A float grid of an OpenVDB file, converted at load into a sparse grid.
+    Vdb {
+        /// Path of the `.vdb` file, relative to the scene file's folder.
+        path: String,
+        /// Name of the float grid.
+        #[serde(default = "density_grid_name")]
+        grid: String,
+        /// Object-space offset of the file's world origin, scene units (after `scale`).
+        #[serde(default)]
+        translate: [f32; 3],
+        /// Uniform scale of the file's world coordinates into object space, > 0.
+        #[serde(default = "one")]
+        scale: f32,
+    },
 }
 
 /// The noise parameters of an fbm-driven field, gathered from its flat keys.
@@ -430,6 +444,20 @@ pub enum ColourDesc {
         /// Path of the `.tcache` file, relative to the scene file's folder.
         path: String,
     },
+    /// A vec3s grid of an OpenVDB file, converted at load into a sparse grid.
+    Vdb {
+        /// Path of the `.vdb` file, relative to the scene file's folder.
+        path: String,
+        /// Name of the vec3s grid.
+        #[serde(default = "colour_grid_name")]
+        grid: String,
+        /// Object-space offset of the file's world origin, scene units (after `scale`).
+        #[serde(default)]
+        translate: [f32; 3],
+        /// Uniform scale of the file's world coordinates into object space, > 0.
+        #[serde(default = "one")]
+        scale: f32,
+    },
 }
 
 impl Default for ColourDesc {
@@ -438,6 +466,12 @@ impl Default for ColourDesc {
     }
 }
 
+fn density_grid_name() -> String {
+    "density".into()
+}
+fn colour_grid_name() -> String {
+    "color".into()
+}
 fn default_octaves() -> u32 {
     6
 }

@@ -11,6 +11,7 @@ mod determinism;
 mod finite;
 mod mesh;
 mod occlusion;
+mod vdb_scene;
 
 use translucent::scene::{parse_scene, LoadedScene};
 

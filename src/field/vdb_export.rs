@@ -1,0 +1,193 @@
+//! Baked caches as OpenVDB grids (`translucent bake --format vdb`): the inverse of
+//! [`super::vdb_import`].
+//!
+//! When the grid's bricks are aligned to multiples of 8 (grids imported from VDB), each
+//! allocated brick becomes a leaf (values reordered from our x-fastest layout to VDB's
+//! z-fastest slots) and each constant brick that is not the background a level-1 tile; baked
+//! caches start their bricks at the object's bounds, so their voxels are regrouped into
+//! aligned leaves instead (constant bricks then become leaves too). Either way the index of
+//! every voxel is kept, the background `tiles[0]` becomes the VDB background, and voxels and
+//! bricks equal to the background are left out, as OpenVDB's `prune` would. A voxel is active when its value differs from the
+//! background (a fog volume's convention), so every voxel keeps its value and the reference
+//! library's active bounding box is the field's support. The grid transform becomes a
+//! `UniformScaleTranslateMap` (equal voxel sizes) or a `ScaleTranslateMap`, in the object
+//! space of the baked object (its origin at the object's centre or mesh `translate`), so a
+//! file read back as a `type = "vdb"` field of the same object lands where it was baked.
+
+use glam::{IVec3, Vec3};
+
+use super::grid::sparse::TILE_FLAG;
+use super::grid::{GridTransform, SparseGrid, Voxel, BRICK_VOXELS};
+use crate::vdb::{GridTree, Leaf, Tile, Transform, Tree, VdbGrid, VdbValue};
+
+/// The VDB map of a grid transform.
+pub fn vdb_transform(t: &GridTransform) -> Transform {
+    let scale = Vec3::from_array(t.voxel_size).as_dvec3();
+    let translation = Vec3::from_array(t.origin).as_dvec3();
+    if scale.x == scale.y && scale.y == scale.z {
+        Transform::UniformScaleTranslate { scale, translation }
+    } else {
+        Transform::ScaleTranslate { scale, translation }
+    }
+}
+
+/// The VDB tree holding the values of `g`, each through `conv`.
+pub fn sparse_to_tree<S: Voxel, T: VdbValue>(g: &SparseGrid<S>, conv: impl Fn(S::Value) -> T) -> Tree<T> {
+    let bg_stored = g.tiles[0];
+    let background = conv(bg_stored.load());
+    let n = g.bricks.as_ivec3();
+    if g.index_min & 7 != IVec3::ZERO {
+        // Bricks of a baked cache start at the object's bounds, not at multiples of 8: gather
+        // the voxels that differ from the background into aligned leaves instead.
+        let mut voxels = Vec::new();
+        for (i, &e) in g.table.iter().enumerate() {
+            let i = i as i32;
+            let origin = g.index_min + IVec3::new(i % n.x, (i / n.x) % n.y, i / (n.x * n.y)) * 8;
+            for k in 0..BRICK_VOXELS as i32 {
+                let l = IVec3::new(k & 7, k >> 3 & 7, k >> 6);
+                let v = if e & TILE_FLAG != 0 {
+                    g.tiles[(e & !TILE_FLAG) as usize]
+                } else {
+                    g.data[e as usize * BRICK_VOXELS + k as usize]
+                };
+                if v != bg_stored {
+                    voxels.push((origin + l, conv(v.load())));
+                }
+            }
+        }
+        return Tree::from_active_voxels(background, voxels);
+    }
+    let mut leaves = Vec::new();
+    let mut tiles = Vec::new();
+    for (i, &e) in g.table.iter().enumerate() {
+        let i = i as i32;
+        let origin = g.index_min + IVec3::new(i % n.x, (i / n.x) % n.y, i / (n.x * n.y)) * 8;
+        if e & TILE_FLAG != 0 {
+            let v = g.tiles[(e & !TILE_FLAG) as usize];
+            if v != bg_stored {
+                tiles.push(Tile {
+                    origin,
+                    level: 1,
+                    value: conv(v.load()),
+                    active: true,
+                });
+            }
+            continue;
+        }
+        let vox = &g.data[e as usize * BRICK_VOXELS..(e as usize + 1) * BRICK_VOXELS];
+        if vox.iter().all(|v| *v == bg_stored) {
+            continue;
+        }
+        let mut values = Box::new([background; 512]);
+        let mut value_mask = [0u64; 8];
+        for (k, v) in vox.iter().enumerate() {
+            // Ours: x fastest; VDB's slot: x << 6 | y << 3 | z.
+            let slot = (k & 7) << 6 | (k >> 3 & 7) << 3 | k >> 6;
+            values[slot] = conv(v.load());
+            if *v != bg_stored {
+                value_mask[slot / 64] |= 1 << (slot % 64);
+            }
+        }
+        leaves.push(Leaf {
+            origin,
+            values,
+            value_mask,
+        });
+    }
+    // Brick origins are distinct multiples of 8 and level-1 tiles are brick-sized, so the
+    // nodes never overlap and `Tree::new` cannot fail.
+    Tree::new(background, leaves, tiles).expect("bricks map to distinct aligned nodes")
+}
+
+/// A density grid as a VDB fog volume named `name`.
+pub fn density_grid<S: Voxel<Value = f32>>(name: &str, g: &SparseGrid<S>) -> VdbGrid {
+    let tree = sparse_to_tree(g, |v| v);
+    VdbGrid::new(name, vdb_transform(&g.transform), GridTree::Float(tree.into()))
+}
+
+/// A colour grid as a VDB vec3s fog volume named `name`.
+pub fn colour_grid<S: Voxel<Value = Vec3>>(name: &str, g: &SparseGrid<S>) -> VdbGrid {
+    let tree = sparse_to_tree(g, |v| v);
+    VdbGrid::new(name, vdb_transform(&g.transform), GridTree::Vec3(tree.into()))
+}
+
+/// Writes one `.vdb` file per object that has baked fields (`reports`, from
+/// [`crate::cache::apply`] on `scene`) into `dir`: `<material>-object<i>.vdb` with grids
+/// `density` and `color`. Returns the paths written.
+pub fn write_object_files(
+    scene: &crate::scene::Scene,
+    reports: &[crate::cache::FieldReport],
+    dir: &std::path::Path,
+) -> anyhow::Result<Vec<std::path::PathBuf>> {
+    use crate::cache::FieldRole;
+    use crate::field::{ColourField, DensityField};
+    let mut written = Vec::new();
+    let mut objects: Vec<usize> = reports.iter().map(|r| r.object).collect();
+    objects.dedup();
+    std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", dir.display()))?;
+    for i in objects {
+        let Some(m) = scene.material_of(i).translucent() else {
+            continue;
+        };
+        let mut grids = Vec::new();
+        for r in reports.iter().filter(|r| r.object == i) {
+            match (r.role, &m.density, &m.colour) {
+                (FieldRole::Density, DensityField::Grid(g), _) => grids.push(density_grid("density", g.as_ref())),
+                (FieldRole::Density, DensityField::GridHalf(g), _) => grids.push(density_grid("density", g.as_ref())),
+                (FieldRole::Colour, _, ColourField::Grid(g)) => grids.push(colour_grid("color", g.as_ref())),
+                (FieldRole::Colour, _, ColourField::GridHalf(g)) => grids.push(colour_grid("color", g.as_ref())),
+                _ => {}
+            }
+        }
+        if grids.is_empty() {
+            continue;
+        }
+        let name = &scene.material_names[scene.objects[i].material];
+        let path = dir.join(format!("{name}-object{i}.vdb"));
+        crate::vdb::VdbFile::new(grids).write(&path)?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::field::vdb_import::{grid_transform, tree_to_sparse, Placement};
+    use glam::UVec3;
+
+    #[test]
+    fn export_then_import_gives_the_same_grid_values() {
+        // Two bricks (a ramp and a constant tile) and the background, aligned or not.
+        for index_min in [IVec3::new(-8, 0, 8), IVec3::new(-13, 3, 1)] {
+            let f = |k: usize| 0.25 + k as f32 / 512.0;
+            let data: Vec<f32> = (0..512).map(f).collect();
+            let g = SparseGrid::new(
+                GridTransform {
+                    origin: [-1.0, 0.5, 2.0],
+                    voxel_size: [0.125; 3],
+                },
+                index_min,
+                UVec3::new(3, 1, 1),
+                vec![0, TILE_FLAG | 1, TILE_FLAG],
+                vec![0.0, 0.75],
+                data,
+                vec![0.25, f(511)],
+            );
+            let v = density_grid("density", &g);
+            let tree = v.float_tree().unwrap();
+            let t = grid_transform(&v.transform, &Placement::default()).unwrap();
+            assert_eq!(t, g.transform);
+            let back = tree_to_sparse::<f32, f32>(tree, t, |v| v).unwrap();
+            for z in -2..20 {
+                for y in -1..12 {
+                    for x in -16..20 {
+                        let p = IVec3::new(x, y, z);
+                        assert_eq!(back.value_at(p), g.value_at(p), "{p}");
+                        assert_eq!(tree.probe(p), (g.value_at(p), g.value_at(p) != 0.0), "{p}");
+                    }
+                }
+            }
+        }
+    }
+}

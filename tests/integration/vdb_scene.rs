@@ -1,0 +1,304 @@
+//! OpenVDB grids in scenes: `type = "vdb"` density and colour fields (values, transforms,
+//! errors), a VDB density rendered against the same values in a `.tcache` (bit-identical
+//! images), and `translucent bake --format vdb` read back by the reference library.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use glam::{DVec3, IVec3, Vec3};
+use translucent::field::grid::file::{read_grid, write_grid};
+use translucent::field::grid::CacheKey;
+use translucent::field::{ColourField, DensityField};
+use translucent::render::render;
+use translucent::scene::parse_scene;
+use translucent::vdb::{GridTree, Transform, Tree, VdbFile, VdbGrid};
+
+fn volumes() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("volumes")
+}
+
+/// A scene around one translucent sphere of radius 1.6 with the given fields.
+fn sphere_scene(density: &str, colour: &str, resolution: u32) -> String {
+    format!(
+        r#"
+[camera]
+position = [0.0, 0.3, 6.0]
+fov = 34.0
+resolution = [{resolution}, {resolution}]
+[render]
+view_steps = 24
+shadow_steps = 12
+spp = 1
+[[lights]]
+type = "directional"
+direction = [0.3, -0.6, 1.0]
+irradiance = [3.0, 3.0, 3.0]
+[materials.cloud]
+type = "translucent"
+sigma_t = [8.0, 8.0, 8.0]
+albedo = [0.9, 0.9, 0.9]
+eta = 1.0
+density = {density}
+colour = {colour}
+[[objects]]
+type = "sphere"
+radius = 1.6
+material = "cloud"
+"#
+    )
+}
+
+/// Writes a small float grid (and a vec3s grid) with `transform` to `path`.
+fn write_test_vdb(path: &Path, transform: Transform) -> (Tree<f32>, Tree<Vec3>) {
+    let mut pts = Vec::new();
+    let mut cols = Vec::new();
+    for z in -6..6 {
+        for y in -5..7 {
+            for x in -9..4 {
+                let p = IVec3::new(x, y, z);
+                let v = 0.1 + 0.02 * (x + 2 * y + 3 * z + 40) as f32;
+                pts.push((p, v));
+                cols.push((p, Vec3::new(0.5, 0.25 + 0.01 * (x + 9) as f32, 0.75)));
+            }
+        }
+    }
+    let d = Tree::from_active_voxels(0.0f32, pts);
+    let c = Tree::from_active_voxels(Vec3::ONE, cols);
+    let grids = vec![
+        VdbGrid::new("density", transform, GridTree::Float(d.clone().into())),
+        VdbGrid::new("color", transform, GridTree::Vec3(c.clone().into())),
+    ];
+    VdbFile::new(grids).write(path).unwrap();
+    (d, c)
+}
+
+#[test]
+fn vdb_fields_hold_the_files_values_where_its_transform_and_the_placement_put_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let transform = Transform::ScaleTranslate {
+        scale: DVec3::new(0.05, 0.0625, 0.04),
+        translation: DVec3::new(0.1, -0.2, 0.05),
+    };
+    let (d, c) = write_test_vdb(&dir.path().join("t.vdb"), transform);
+    let src = sphere_scene(
+        r#"{ type = "vdb", path = "t.vdb", translate = [0.25, 0.0, -0.5], scale = 2.0 }"#,
+        r#"{ type = "vdb", path = "t.vdb" }"#,
+        8,
+    );
+    let file = dir.path().join("s.toml").display().to_string();
+    let loaded = parse_scene(&file, &src).unwrap_or_else(|e| panic!("{e}"));
+    let m = loaded.scene.materials[0].translucent().unwrap();
+    let (DensityField::Grid(dg), ColourField::Grid(cg)) = (&m.density, &m.colour) else {
+        panic!("vdb fields load as f32 grids");
+    };
+    for z in -8..8 {
+        for y in -7..9 {
+            for x in -11..6 {
+                let ijk = IVec3::new(x, y, z);
+                // Object space: 2 * (file world) + translate.
+                let world = transform.index_to_world(ijk.as_dvec3()) * 2.0 + DVec3::new(0.25, 0.0, -0.5);
+                let p = world.as_vec3();
+                assert!((dg.sample(p) - d.value_at(ijk)).abs() < 1e-5, "density at {ijk}");
+                let cw = transform.index_to_world(ijk.as_dvec3()).as_vec3();
+                assert!((cg.sample(cw) - c.value_at(ijk)).length() < 1e-5, "colour at {ijk}");
+            }
+        }
+    }
+}
+
+#[test]
+fn bad_vdb_fields_fail_naming_the_key_and_the_problem() {
+    let dir = tempfile::tempdir().unwrap();
+    write_test_vdb(&dir.path().join("t.vdb"), Transform::uniform(0.05, DVec3::ZERO));
+    let rotated = Transform::Affine {
+        world_from_index: glam::DMat4::from_rotation_y(0.5) * glam::DMat4::from_scale(DVec3::splat(0.05)),
+    };
+    write_test_vdb(&dir.path().join("rot.vdb"), rotated);
+    std::fs::write(dir.path().join("junk.vdb"), b"not a vdb file at all").unwrap();
+    let file = dir.path().join("s.toml").display().to_string();
+    let white = r#"{ type = "constant" }"#;
+    let cases = [
+        (r#"{ type = "vdb", path = "missing.vdb" }"#, white, "density.path", "missing.vdb"),
+        (r#"{ type = "vdb", path = "junk.vdb" }"#, white, "density.path", "junk.vdb"),
+        (
+            r#"{ type = "vdb", path = "t.vdb", grid = "smoke" }"#,
+            white,
+            "density.grid",
+            r#"no grid named "smoke"; it holds "density" (float), "color" (vec3s)"#,
+        ),
+        (
+            r#"{ type = "vdb", path = "t.vdb", grid = "color" }"#,
+            white,
+            "density.grid",
+            "holds vec3s values; this field needs a float grid",
+        ),
+        (
+            r#"{ type = "constant" }"#,
+            r#"{ type = "vdb", path = "t.vdb", grid = "density" }"#,
+            "colour.grid",
+            "needs a vec3s grid",
+        ),
+        (r#"{ type = "vdb", path = "rot.vdb" }"#, white, "density.grid", "rotates or shears"),
+        (r#"{ type = "vdb", path = "t.vdb", scale = 0 }"#, white, "density.scale", "must be > 0"),
+    ];
+    for (density, colour, key, what) in cases {
+        let err = parse_scene(&file, &sphere_scene(density, colour, 8)).unwrap_err().to_string();
+        assert!(err.contains(&format!("materials.cloud.{key}")), "{density}: {err}");
+        assert!(err.contains(what), "{density}: {err}");
+    }
+}
+
+#[test]
+fn the_cloud_scene_loads_its_reference_vdb() {
+    let loaded = translucent::scene::load_scene(&volumes().join("cloud.toml")).unwrap();
+    let m = loaded.scene.materials[0].translucent().unwrap();
+    let DensityField::Grid(g) = &m.density else {
+        panic!("a grid density");
+    };
+    // tools/make_cloud_vdb.py: densities in [0, 1], peak 1, voxel 1/32, world origin at index 0.
+    assert_eq!(g.transform.voxel_size, [1.0 / 32.0; 3]);
+    assert_eq!(g.max_channel(0), 1.0);
+    assert!(g.allocated_bricks() > 50);
+}
+
+#[test]
+fn a_vdb_density_renders_bit_identically_to_the_same_values_in_a_tcache() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(volumes().join("cloud.vdb"), dir.path().join("cloud.vdb")).unwrap();
+    let file = dir.path().join("s.toml").display().to_string();
+    let vdb_fields = (
+        r#"{ type = "vdb", path = "cloud.vdb", grid = "density" }"#,
+        r#"{ type = "vdb", path = "cloud.vdb", grid = "color" }"#,
+    );
+    let a = parse_scene(&file, &sphere_scene(vdb_fields.0, vdb_fields.1, 40)).unwrap();
+    let m = a.scene.materials[0].translucent().unwrap();
+    let (DensityField::Grid(dg), ColourField::Grid(cg)) = (&m.density, &m.colour) else {
+        panic!("vdb fields load as f32 grids");
+    };
+    write_grid(&dir.path().join("d.tcache"), dg.as_ref(), &CacheKey::default()).unwrap();
+    write_grid(&dir.path().join("c.tcache"), cg.as_ref(), &CacheKey::default()).unwrap();
+    let b = parse_scene(
+        &file,
+        &sphere_scene(
+            r#"{ type = "grid", path = "d.tcache" }"#,
+            r#"{ type = "grid", path = "c.tcache" }"#,
+            40,
+        ),
+    )
+    .unwrap();
+    let (ra, rb) = (render(&a.scene, None), render(&b.scene, None));
+    assert!(ra.stats.cache_lookups > 0);
+    assert!(ra.film.combined().iter().any(|p| p.max_element() > 0.0), "the cloud is visible");
+    for ((na, la), (nb, lb)) in ra.film.layers.iter().zip(&rb.film.layers) {
+        assert_eq!(na, nb);
+        let same = la.iter().zip(lb).all(|(x, y)| x.to_array().map(f32::to_bits) == y.to_array().map(f32::to_bits));
+        assert!(same, "layer {na:?} differs");
+    }
+}
+
+/// Runs the reference library's dump of `path` (tools/vdb_dump.py), or `None` when
+/// /usr/bin/python3 with pyopenvdb is absent.
+fn reference_dump(path: &Path, out: &Path) -> Option<serde_json::Value> {
+    let ok = Command::new("/usr/bin/python3")
+        .args(["-c", "import pyopenvdb"])
+        .status()
+        .is_ok_and(|s| s.success());
+    if !ok {
+        println!("note: /usr/bin/python3 with pyopenvdb is absent; skipping the reference-library check");
+        return None;
+    }
+    let tool = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/vdb_dump.py");
+    let st = Command::new("/usr/bin/python3").arg(tool).arg(path).arg(out).status().unwrap();
+    assert!(st.success(), "vdb_dump.py failed on {}", path.display());
+    Some(serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap())
+}
+
+#[test]
+fn baked_caches_exported_as_vdb_read_back_identically_in_the_reference_library() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("s.toml");
+    let src = sphere_scene(
+        r#"{ type = "fbm", octaves = 3, frequency = 1.5, min = 0.05, max = 1.2 }"#,
+        r#"{ type = "fbm_blend", a = [1.0, 0.5, 0.25], b = [0.9, 0.9, 1.0], octaves = 2 }"#,
+        8,
+    );
+    std::fs::write(&scene, src).unwrap();
+    let bake = |format: &str, out: &str| {
+        let o = Command::new(env!("CARGO_BIN_EXE_translucent"))
+            .args(["bake", "-q", "--resolution", "24", "--format", format, "-o", out])
+            .arg(&scene)
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    bake("vdb", "vdb");
+    bake("tcache", "tc");
+    let vdb_path = dir.path().join("vdb/cloud-object0.vdb");
+    let names: Vec<String> = std::fs::read_dir(dir.path().join("vdb"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, ["cloud-object0.vdb"], "one .vdb per object, no .tcache left");
+    let mut caches: Vec<PathBuf> = std::fs::read_dir(dir.path().join("tc"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    caches.sort();
+    let density = caches.iter().find_map(|p| read_grid::<f32>(p).ok()).unwrap().0;
+    let colour = caches.iter().find_map(|p| read_grid::<[f32; 3]>(p).ok()).unwrap().0;
+
+    // Our own reader first (runs everywhere).
+    let ours = VdbFile::read(&vdb_path).unwrap();
+    assert_eq!(ours.grids.len(), 2);
+    let Some(dump) = reference_dump(&vdb_path, &dir.path().join("dump.json")) else {
+        return;
+    };
+    let grids = dump["grids"].as_array().unwrap();
+    let find = |n: &str| grids.iter().find(|g| g["name"] == n).unwrap_or_else(|| panic!("grid {n}"));
+    let vs = density.transform.voxel_size[0] as f64;
+    let origin = Vec3::from_array(density.transform.origin).as_dvec3();
+    for (name, vtype, bg) in [("density", "float", vec![0.0]), ("color", "vec3s", vec![1.0; 3])] {
+        let g = find(name);
+        assert_eq!(g["class"], "fog volume", "{name}");
+        assert_eq!(g["value_type"], vtype, "{name}");
+        let b = &g["background"];
+        let b: Vec<f64> = b.as_array().map_or_else(|| vec![b.as_f64().unwrap()], |a| a.iter().map(|x| x.as_f64().unwrap()).collect());
+        assert_eq!(b, bg, "{name} background");
+        assert_eq!(g["map_type"], "UniformScaleTranslateMap", "{name}");
+        let p0 = &g["index_to_world"][0];
+        let p1 = &g["index_to_world"][1];
+        for k in 0..3 {
+            assert_eq!(p0[k].as_f64().unwrap(), origin[k], "{name} origin");
+        }
+        assert!((p1[0].as_f64().unwrap() - p0[0].as_f64().unwrap() - vs).abs() < 1e-12, "{name} voxel size");
+        let mut leaves = 0;
+        for leaf in g["leaves"].as_array().unwrap() {
+            leaves += 1;
+            let o = leaf["origin"].as_array().unwrap();
+            let o = IVec3::new(o[0].as_i64().unwrap() as i32, o[1].as_i64().unwrap() as i32, o[2].as_i64().unwrap() as i32);
+            for (n, v) in leaf["values"].as_array().unwrap().iter().enumerate() {
+                let ijk = o + IVec3::new((n >> 6) as i32, (n >> 3 & 7) as i32, (n & 7) as i32);
+                if name == "density" {
+                    assert_eq!(v.as_f64().unwrap() as f32, density.value_at(ijk), "density at {ijk}");
+                } else {
+                    let c = colour.value_at(ijk);
+                    let r: Vec<f32> = v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap() as f32).collect();
+                    assert_eq!(r, c.to_array(), "colour at {ijk}");
+                }
+            }
+        }
+        assert!(leaves > 10, "{name}: {leaves} leaves");
+        // Probes everywhere (inside, between and far outside the leaves) match the cache.
+        for p in g["probes"].as_array().unwrap() {
+            let a = p["ijk"].as_array().unwrap();
+            let ijk = IVec3::new(a[0].as_i64().unwrap() as i32, a[1].as_i64().unwrap() as i32, a[2].as_i64().unwrap() as i32);
+            if name == "density" {
+                assert_eq!(p["value"].as_f64().unwrap() as f32, density.value_at(ijk), "probe {ijk}");
+            } else {
+                let r: Vec<f32> = p["value"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap() as f32).collect();
+                assert_eq!(r, colour.value_at(ijk).to_array(), "probe {ijk}");
+            }
+        }
+    }
+}
