@@ -48,14 +48,14 @@ def main():
         d = np.maximum(d, np.clip(1.0 - q * q, 0.0, None) ** 1.5)
     rng = np.random.default_rng(7)
     noise = np.zeros_like(d)
-    for octave in range(4):
+    for octave in range(5):
         f = 3.0 * 2.0**octave
-        for _ in range(3):
+        for _ in range(4):
             k = rng.normal(size=3)
             k *= f / np.linalg.norm(k)
             noise += 0.5**octave * np.sin(k[0] * x + k[1] * y + k[2] * z + rng.uniform(0, 2 * np.pi))
-    noise /= 3.0
-    d = np.clip(d * 1.25 - 0.25 + 0.2 * noise * np.sqrt(d), 0.0, 1.0)
+    noise /= 4.0
+    d = np.clip(d * 1.3 - 0.3 + 0.5 * noise * np.sqrt(d), 0.0, 1.0)
     d[d < 1e-3] = 0.0
     density = vdb.FloatGrid(0.0)
     density.copyFromArray(d.astype(np.float32), ijk=tuple(int(-o) for o in offset), tolerance=0.0)

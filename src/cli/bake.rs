@@ -7,8 +7,8 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::cache_args::apply_overrides;
 use super::{load, thousands};
-use crate::field::vdb_export::write_object_files;
 use crate::cache::{apply, default_dir, ApplyOptions, CacheMode, FieldReport};
+use crate::field::vdb_export::write_object_files;
 use crate::scene::build::scene_dir;
 
 /// Arguments of `translucent bake`.

@@ -88,7 +88,10 @@ pub fn grid_transform(t: &Transform, placement: &Placement) -> Result<GridTransf
         voxel_size: voxel.to_array(),
     };
     if !g.is_valid() {
-        return Err(format!("the grid's transform ({}) gives voxel size {voxel} in f32", t.describe()));
+        return Err(format!(
+            "the grid's transform ({}) gives voxel size {voxel} in f32",
+            t.describe()
+        ));
     }
     Ok(g)
 }
@@ -201,7 +204,11 @@ fn find_grid<'a>(file: &'a VdbFile, path: &Path, name: &str, want: ValueType) ->
             .iter()
             .map(|g| format!("{:?} ({})", g.name, type_word(g.value_type())))
             .collect();
-        names.extend(file.skipped.iter().map(|s| format!("{:?} ({}, unsupported)", s.name, s.grid_type)));
+        names.extend(
+            file.skipped
+                .iter()
+                .map(|s| format!("{:?} ({}, unsupported)", s.name, s.grid_type)),
+        );
         let present = if names.is_empty() {
             "it holds no grids".to_string()
         } else {
@@ -347,7 +354,17 @@ mod tests {
         let g = tree_to_sparse::<f32, f32>(&tree, GridTransform::uniform(1.0), |v| v).unwrap();
         assert_eq!(g.index_min, IVec3::new(-8, 0, 0));
         for z in -10..140 {
-            for (x, y) in [(-9, 3), (-8, 0), (-1, 7), (0, 5), (7, 7), (121, 9), (130, 4), (137, 1), (300, 0)] {
+            for (x, y) in [
+                (-9, 3),
+                (-8, 0),
+                (-1, 7),
+                (0, 5),
+                (7, 7),
+                (121, 9),
+                (130, 4),
+                (137, 1),
+                (300, 0),
+            ] {
                 let p = IVec3::new(x, y, z);
                 assert_eq!(g.value_at(p), tree.value_at(p), "{p}");
             }
@@ -376,7 +393,10 @@ mod tests {
         let diag = Transform::Affine {
             world_from_index: glam::DMat4::from_scale(DVec3::splat(0.1)),
         };
-        assert_eq!(grid_transform(&diag, &Placement::default()).unwrap().voxel_size, [0.1; 3]);
+        assert_eq!(
+            grid_transform(&diag, &Placement::default()).unwrap().voxel_size,
+            [0.1; 3]
+        );
         let mirror = Transform::Scale {
             scale: DVec3::new(-1.0, 1.0, 1.0),
         };

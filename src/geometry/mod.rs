@@ -1,8 +1,9 @@
-//! Geometry: rays, shapes (spheres, planes, triangle meshes over a BVH) and their intersection,
+//! Geometry: rays, shapes (spheres, planes, boxes, triangle meshes over a BVH) and their intersection,
 //! all in world space, scene units.
 
 pub mod aabb;
 pub mod bvh;
+pub mod cuboid;
 pub mod mesh;
 pub mod mesh_regions;
 mod mesh_topology;

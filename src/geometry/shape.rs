@@ -8,6 +8,7 @@ use std::sync::Arc;
 use glam::Vec3;
 
 use super::aabb::Aabb;
+use super::cuboid::Cuboid;
 use super::mesh::Mesh;
 use super::plane::Plane;
 use super::ray::Ray;
@@ -32,6 +33,8 @@ pub enum Shape {
     /// Triangle mesh (closed or not; only a closed one may hold a medium). Shared, so cloning
     /// a scene does not copy triangles.
     Mesh(Arc<Mesh>),
+    /// Axis-aligned box (closed): the boundary of a grid volume.
+    Cuboid(Cuboid),
 }
 
 impl Shape {
@@ -45,6 +48,7 @@ impl Shape {
             }),
             Shape::Plane(p) => p.intersect(ray, t_min, t_max).map(|t| SurfaceHit { t, n: p.normal }),
             Shape::Mesh(m) => m.intersect(ray, t_min, t_max),
+            Shape::Cuboid(c) => c.intersect(ray, t_min, t_max).map(|(t, n)| SurfaceHit { t, n }),
         }
     }
 
@@ -54,6 +58,7 @@ impl Shape {
             Shape::Sphere(_) => true,
             Shape::Plane(_) => false,
             Shape::Mesh(m) => m.is_closed(),
+            Shape::Cuboid(_) => true,
         }
     }
 
@@ -63,6 +68,7 @@ impl Shape {
             Shape::Sphere(s) => s.contains(p),
             Shape::Plane(_) => false,
             Shape::Mesh(m) => m.contains(p),
+            Shape::Cuboid(c) => c.contains(p),
         }
     }
 
@@ -75,6 +81,7 @@ impl Shape {
             )),
             Shape::Plane(_) => None,
             Shape::Mesh(m) => Some(m.bounds()),
+            Shape::Cuboid(c) => Some(c.aabb()),
         }
     }
 
@@ -88,6 +95,7 @@ impl Shape {
             }
             Shape::Plane(_) => true,
             Shape::Mesh(m) => m.overlaps_box(b),
+            Shape::Cuboid(c) => c.overlaps(b),
         }
     }
 
@@ -108,17 +116,23 @@ impl Shape {
                 ("object.shape", "mesh".into()),
                 ("object.mesh", format!("{:016x}", m.object_space_hash())),
             ],
+            Shape::Cuboid(c) => vec![
+                ("object.shape", "box".into()),
+                ("object.min", format!("{:?}", (c.min - c.origin).to_array())),
+                ("object.max", format!("{:?}", (c.max - c.origin).to_array())),
+            ],
         }
     }
 
     /// The origin of the shape's object space, where its density and colour fields live: a
-    /// sphere's centre, a plane's point, a mesh's `translate` (the model file's origin after
+    /// sphere's centre, a plane's point, a mesh's or volume's `translate` (the model file's origin after
     /// the transform; object space is not rotated or scaled with the model).
     pub fn object_origin(&self) -> Vec3 {
         match self {
             Shape::Sphere(s) => s.centre,
             Shape::Plane(p) => p.point,
             Shape::Mesh(m) => m.origin(),
+            Shape::Cuboid(c) => c.origin,
         }
     }
 }

@@ -166,7 +166,8 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
                         .map(|s| (s.p, s.n, s.area, s.p - o))
                         .collect()
                 }
-                Shape::Plane(_) => return None,
+                // Volumes (boxes) are refused with the dipole when the scene is built.
+                Shape::Plane(_) | Shape::Cuboid(_) => return None,
             };
             let local: Vec<Vec3> = samples.iter().map(|s| s.3).collect();
             let dipole = homogeneous_dipole(m, &local);

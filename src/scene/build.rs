@@ -14,6 +14,7 @@ use super::desc::{
 };
 use super::error::{at_path, from_toml, KeyPath, SceneError};
 use super::mesh_object::build_mesh;
+use super::volume_object::build_volume;
 use super::{CacheGrid, CacheSpec, Object, RenderSettings, Scene, StepRule};
 use crate::camera::Camera;
 use crate::field::vdb_import;
@@ -148,6 +149,19 @@ pub fn build(desc: &SceneDesc, base: &Path) -> BuildResult<Scene> {
     }
     let mut objects = Vec::new();
     for (i, o) in desc.objects.iter().enumerate() {
+        if let ObjectDesc::Volume { translate, material } = o {
+            let p = root("objects").index(i);
+            let m = material_index(&p, material, &material_names)?;
+            objects.push(build_volume(
+                &p,
+                *translate,
+                m,
+                desc,
+                &mut materials,
+                &mut material_names,
+            )?);
+            continue;
+        }
         objects.push(build_object(
             &root("objects").index(i),
             o,
@@ -644,5 +658,7 @@ fn build_object(
                 material,
             }
         }
+        // `build` builds volumes itself (they may add a material).
+        ObjectDesc::Volume { .. } => return fail(p.clone(), "a volume object must be built by build_volume"),
     })
 }

@@ -532,6 +532,16 @@ pub enum ObjectDesc {
         /// Name of an entry of `[materials]`; a translucent one needs a closed mesh.
         material: String,
     },
+    /// A grid medium on its own: an axis-aligned box around the support of the material's
+    /// density grid (`type = "vdb"` or `"grid"`), with index of refraction 1 unless the
+    /// material gives `eta`.
+    Volume {
+        /// World position of the grid's object-space origin, scene units.
+        #[serde(default)]
+        translate: [f32; 3],
+        /// Name of a translucent entry of `[materials]` with a grid density.
+        material: String,
+    },
 }
 
 /// A uniform or per-axis scale factor.

@@ -12,6 +12,7 @@ mod coefficient_tests;
 pub mod desc;
 pub mod error;
 mod mesh_object;
+mod volume_object;
 
 use std::sync::Arc;
 

@@ -118,8 +118,18 @@ fn bad_vdb_fields_fail_naming_the_key_and_the_problem() {
     let file = dir.path().join("s.toml").display().to_string();
     let white = r#"{ type = "constant" }"#;
     let cases = [
-        (r#"{ type = "vdb", path = "missing.vdb" }"#, white, "density.path", "missing.vdb"),
-        (r#"{ type = "vdb", path = "junk.vdb" }"#, white, "density.path", "junk.vdb"),
+        (
+            r#"{ type = "vdb", path = "missing.vdb" }"#,
+            white,
+            "density.path",
+            "missing.vdb",
+        ),
+        (
+            r#"{ type = "vdb", path = "junk.vdb" }"#,
+            white,
+            "density.path",
+            "junk.vdb",
+        ),
         (
             r#"{ type = "vdb", path = "t.vdb", grid = "smoke" }"#,
             white,
@@ -138,11 +148,23 @@ fn bad_vdb_fields_fail_naming_the_key_and_the_problem() {
             "colour.grid",
             "needs a vec3s grid",
         ),
-        (r#"{ type = "vdb", path = "rot.vdb" }"#, white, "density.grid", "rotates or shears"),
-        (r#"{ type = "vdb", path = "t.vdb", scale = 0 }"#, white, "density.scale", "must be > 0"),
+        (
+            r#"{ type = "vdb", path = "rot.vdb" }"#,
+            white,
+            "density.grid",
+            "rotates or shears",
+        ),
+        (
+            r#"{ type = "vdb", path = "t.vdb", scale = 0 }"#,
+            white,
+            "density.scale",
+            "must be > 0",
+        ),
     ];
     for (density, colour, key, what) in cases {
-        let err = parse_scene(&file, &sphere_scene(density, colour, 8)).unwrap_err().to_string();
+        let err = parse_scene(&file, &sphere_scene(density, colour, 8))
+            .unwrap_err()
+            .to_string();
         assert!(err.contains(&format!("materials.cloud.{key}")), "{density}: {err}");
         assert!(err.contains(what), "{density}: {err}");
     }
@@ -188,10 +210,16 @@ fn a_vdb_density_renders_bit_identically_to_the_same_values_in_a_tcache() {
     .unwrap();
     let (ra, rb) = (render(&a.scene, None), render(&b.scene, None));
     assert!(ra.stats.cache_lookups > 0);
-    assert!(ra.film.combined().iter().any(|p| p.max_element() > 0.0), "the cloud is visible");
+    assert!(
+        ra.film.combined().iter().any(|p| p.max_element() > 0.0),
+        "the cloud is visible"
+    );
     for ((na, la), (nb, lb)) in ra.film.layers.iter().zip(&rb.film.layers) {
         assert_eq!(na, nb);
-        let same = la.iter().zip(lb).all(|(x, y)| x.to_array().map(f32::to_bits) == y.to_array().map(f32::to_bits));
+        let same = la
+            .iter()
+            .zip(lb)
+            .all(|(x, y)| x.to_array().map(f32::to_bits) == y.to_array().map(f32::to_bits));
         assert!(same, "layer {na:?} differs");
     }
 }
@@ -208,7 +236,12 @@ fn reference_dump(path: &Path, out: &Path) -> Option<serde_json::Value> {
         return None;
     }
     let tool = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/vdb_dump.py");
-    let st = Command::new("/usr/bin/python3").arg(tool).arg(path).arg(out).status().unwrap();
+    let st = Command::new("/usr/bin/python3")
+        .arg(tool)
+        .arg(path)
+        .arg(out)
+        .status()
+        .unwrap();
     assert!(st.success(), "vdb_dump.py failed on {}", path.display());
     Some(serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap())
 }
@@ -255,7 +288,12 @@ fn baked_caches_exported_as_vdb_read_back_identically_in_the_reference_library()
         return;
     };
     let grids = dump["grids"].as_array().unwrap();
-    let find = |n: &str| grids.iter().find(|g| g["name"] == n).unwrap_or_else(|| panic!("grid {n}"));
+    let find = |n: &str| {
+        grids
+            .iter()
+            .find(|g| g["name"] == n)
+            .unwrap_or_else(|| panic!("grid {n}"))
+    };
     let vs = density.transform.voxel_size[0] as f64;
     let origin = Vec3::from_array(density.transform.origin).as_dvec3();
     for (name, vtype, bg) in [("density", "float", vec![0.0]), ("color", "vec3s", vec![1.0; 3])] {
@@ -263,7 +301,10 @@ fn baked_caches_exported_as_vdb_read_back_identically_in_the_reference_library()
         assert_eq!(g["class"], "fog volume", "{name}");
         assert_eq!(g["value_type"], vtype, "{name}");
         let b = &g["background"];
-        let b: Vec<f64> = b.as_array().map_or_else(|| vec![b.as_f64().unwrap()], |a| a.iter().map(|x| x.as_f64().unwrap()).collect());
+        let b: Vec<f64> = b.as_array().map_or_else(
+            || vec![b.as_f64().unwrap()],
+            |a| a.iter().map(|x| x.as_f64().unwrap()).collect(),
+        );
         assert_eq!(b, bg, "{name} background");
         assert_eq!(g["map_type"], "UniformScaleTranslateMap", "{name}");
         let p0 = &g["index_to_world"][0];
@@ -271,19 +312,31 @@ fn baked_caches_exported_as_vdb_read_back_identically_in_the_reference_library()
         for k in 0..3 {
             assert_eq!(p0[k].as_f64().unwrap(), origin[k], "{name} origin");
         }
-        assert!((p1[0].as_f64().unwrap() - p0[0].as_f64().unwrap() - vs).abs() < 1e-12, "{name} voxel size");
+        assert!(
+            (p1[0].as_f64().unwrap() - p0[0].as_f64().unwrap() - vs).abs() < 1e-12,
+            "{name} voxel size"
+        );
         let mut leaves = 0;
         for leaf in g["leaves"].as_array().unwrap() {
             leaves += 1;
             let o = leaf["origin"].as_array().unwrap();
-            let o = IVec3::new(o[0].as_i64().unwrap() as i32, o[1].as_i64().unwrap() as i32, o[2].as_i64().unwrap() as i32);
+            let o = IVec3::new(
+                o[0].as_i64().unwrap() as i32,
+                o[1].as_i64().unwrap() as i32,
+                o[2].as_i64().unwrap() as i32,
+            );
             for (n, v) in leaf["values"].as_array().unwrap().iter().enumerate() {
                 let ijk = o + IVec3::new((n >> 6) as i32, (n >> 3 & 7) as i32, (n & 7) as i32);
                 if name == "density" {
                     assert_eq!(v.as_f64().unwrap() as f32, density.value_at(ijk), "density at {ijk}");
                 } else {
                     let c = colour.value_at(ijk);
-                    let r: Vec<f32> = v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap() as f32).collect();
+                    let r: Vec<f32> = v
+                        .as_array()
+                        .unwrap()
+                        .iter()
+                        .map(|x| x.as_f64().unwrap() as f32)
+                        .collect();
                     assert_eq!(r, c.to_array(), "colour at {ijk}");
                 }
             }
@@ -292,13 +345,120 @@ fn baked_caches_exported_as_vdb_read_back_identically_in_the_reference_library()
         // Probes everywhere (inside, between and far outside the leaves) match the cache.
         for p in g["probes"].as_array().unwrap() {
             let a = p["ijk"].as_array().unwrap();
-            let ijk = IVec3::new(a[0].as_i64().unwrap() as i32, a[1].as_i64().unwrap() as i32, a[2].as_i64().unwrap() as i32);
+            let ijk = IVec3::new(
+                a[0].as_i64().unwrap() as i32,
+                a[1].as_i64().unwrap() as i32,
+                a[2].as_i64().unwrap() as i32,
+            );
             if name == "density" {
-                assert_eq!(p["value"].as_f64().unwrap() as f32, density.value_at(ijk), "probe {ijk}");
+                assert_eq!(
+                    p["value"].as_f64().unwrap() as f32,
+                    density.value_at(ijk),
+                    "probe {ijk}"
+                );
             } else {
-                let r: Vec<f32> = p["value"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap() as f32).collect();
+                let r: Vec<f32> = p["value"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|x| x.as_f64().unwrap() as f32)
+                    .collect();
                 assert_eq!(r, colour.value_at(ijk).to_array(), "probe {ijk}");
             }
         }
     }
+}
+
+/// A scene viewing `objects` (TOML) in front of a grey background, no lights.
+fn volume_scene(material_extra: &str, objects: &str) -> String {
+    format!(
+        r#"
+[camera]
+position = [0.0, 0.0, 5.0]
+fov = 0.01
+resolution = [1, 1]
+[render]
+view_steps = 2000
+spp = 1
+background = [1.0, 1.0, 1.0]
+[materials.block]
+type = "translucent"
+sigma_t = [0.5, 1.0, 2.0]
+albedo = [0.0, 0.0, 0.0]
+density = {{ type = "vdb", path = "block.vdb" }}
+{material_extra}
+{objects}
+"#
+    )
+}
+
+/// A 32^3-voxel cube of density 0.5 made of level-1 tiles, voxel size 1/16, at index 0..31.
+fn write_block(path: &Path) {
+    let mut tiles = Vec::new();
+    for z in 0..4 {
+        for y in 0..4 {
+            for x in 0..4 {
+                tiles.push(translucent::vdb::Tile {
+                    origin: IVec3::new(x, y, z) * 8,
+                    level: 1,
+                    value: 0.5f32,
+                    active: true,
+                });
+            }
+        }
+    }
+    let tree = Tree::new(0.0f32, vec![], tiles).unwrap();
+    let g = VdbGrid::new(
+        "density",
+        Transform::uniform(1.0 / 16.0, DVec3::ZERO),
+        GridTree::Float(tree.into()),
+    );
+    VdbFile::new(vec![g]).write(path).unwrap();
+}
+
+#[test]
+fn a_volume_is_an_invisible_box_around_its_grid_and_attenuates_by_beer_lambert() {
+    let dir = tempfile::tempdir().unwrap();
+    write_block(&dir.path().join("block.vdb"));
+    let file = dir.path().join("s.toml").display().to_string();
+    // Centre the cube (index 15.5 = 0.96875 units) on the origin.
+    let objects = "[[objects]]\ntype = \"volume\"\ntranslate = [-0.96875, -0.96875, -0.96875]\nmaterial = \"block\"";
+    let loaded = parse_scene(&file, &volume_scene("", objects)).unwrap_or_else(|e| panic!("{e}"));
+    let o = &loaded.scene.objects[0];
+    let b = o.shape.bounds().unwrap();
+    // The support (index 0..31) plus the one voxel trilinear interpolation reaches beyond it.
+    let (lo, hi) = (-1.0 / 16.0 - 0.96875, 32.0 / 16.0 - 0.96875);
+    assert!((b.min - Vec3::splat(lo)).abs().max_element() < 1e-6, "{:?}", b);
+    assert!((b.max - Vec3::splat(hi)).abs().max_element() < 1e-6, "{:?}", b);
+    assert_eq!(
+        loaded.scene.material_of(0).translucent().unwrap().eta,
+        1.0,
+        "eta 1 by default"
+    );
+    // Through the middle: 31 voxels at 0.5 plus two one-voxel ramps = 16 voxel lengths of
+    // density 1, so the optical depth is sigma_t * 16 / 16 = sigma_t.
+    let out = render(&loaded.scene, None);
+    let got = out.film.combined()[0];
+    let want = Vec3::new(0.5f32, 1.0, 2.0).map(|s| (-s).exp());
+    assert!(((got - want) / want).abs().max_element() < 1e-3, "{got} vs {want}");
+    // A material that gives eta keeps it; a volume needs a grid density and no dipole.
+    let glass = parse_scene(&file, &volume_scene("eta = 1.5", objects)).unwrap();
+    assert_eq!(glass.scene.material_of(0).translucent().unwrap().eta, 1.5);
+    let dipole = volume_scene("multiple_scattering = \"dipole\"", objects);
+    let e = parse_scene(&file, &dipole).unwrap_err().to_string();
+    assert!(
+        e.contains("objects[0].material") && e.contains("needs a sphere or mesh surface"),
+        "{e}"
+    );
+    let floor = "[materials.floor]\ntype = \"diffuse\"\nalbedo = [0.5, 0.5, 0.5]";
+    let on_floor = volume_scene(floor, &objects.replace("\"block\"", "\"floor\""));
+    let e = parse_scene(&file, &on_floor).unwrap_err().to_string();
+    assert!(
+        e.contains("objects[0].material") && e.contains("not translucent"),
+        "{e}"
+    );
+    let constant =
+        volume_scene("", objects).replace(r#"{ type = "vdb", path = "block.vdb" }"#, "{ type = \"constant\" }");
+    let e = parse_scene(&file, &constant).unwrap_err().to_string();
+    assert!(e.contains("has no grid density"), "{e}");
 }

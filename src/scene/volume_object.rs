@@ -1,0 +1,98 @@
+//! Building a `type = "volume"` object: a grid medium standing alone, bounded by an
+//! axis-aligned box around the support of its density grid (what artists expect of a cloud).
+//!
+//! The support is the index box of the voxels whose value differs from the grid's background
+//! (for a fog volume: the active voxels); trilinear interpolation reaches one voxel beyond
+//! it, so the box spans index `[lo - 1, hi + 1]`, mapped to object space by the grid's
+//! transform and moved to world space by `translate`. Outside the box the medium ends: a grid
+//! whose background is not 0 is cut off there. The boundary is meant to be invisible, so the
+//! material's index of refraction is 1 unless the material gives `eta` (then that is used,
+//! e.g. for a cloud in a glass box); a material shared with other objects keeps its own index
+//! there. The dipole needs a surface to sample, so `multiple_scattering = "dipole"` is refused.
+
+use glam::Vec3;
+
+use super::build::{fail, finite3, BuildResult};
+use super::desc::{MaterialDesc, SceneDesc};
+use super::error::KeyPath;
+use super::Object;
+use crate::field::grid::{SparseGrid, Voxel};
+use crate::field::vdb_import::support;
+use crate::field::DensityField;
+use crate::geometry::cuboid::Cuboid;
+use crate::geometry::Shape;
+use crate::medium::material::MultipleScattering;
+use crate::medium::Material;
+
+/// Object-space bounds of the non-background region of `g`, one voxel beyond it.
+fn grid_box<S: Voxel>(g: &SparseGrid<S>) -> Option<(Vec3, Vec3)> {
+    let (lo, hi) = support(g)?;
+    let a = g.transform.world_from_index((lo - 1).as_vec3());
+    let b = g.transform.world_from_index((hi + 1).as_vec3());
+    Some((a.min(b), a.max(b)))
+}
+
+/// Builds the volume object at key path `p`; may append a copy of its material with index 1
+/// to `materials` and `names`.
+pub(super) fn build_volume(
+    p: &KeyPath,
+    translate: [f32; 3],
+    material: usize,
+    desc: &SceneDesc,
+    materials: &mut Vec<Material>,
+    names: &mut Vec<String>,
+) -> BuildResult<Object> {
+    let origin = finite3(&p.key("translate"), translate)?;
+    let name = names[material].clone();
+    let Some(m) = materials[material].translucent() else {
+        return fail(
+            p.key("material"),
+            format!(
+                "material \"{name}\" is not translucent; a volume needs a translucent material with a grid density"
+            ),
+        );
+    };
+    if m.multiple == MultipleScattering::Dipole {
+        return fail(
+            p.key("material"),
+            format!("material \"{name}\" asks for the dipole, which needs a sphere or mesh surface; a volume has none"),
+        );
+    }
+    let bounds = match &m.density {
+        DensityField::Grid(g) => grid_box(g.as_ref()),
+        DensityField::GridHalf(g) => grid_box(g.as_ref()),
+        _ => {
+            return fail(
+                p.key("material"),
+                format!(
+                    "material \"{name}\" has no grid density; a volume is bounded by its density grid \
+                     (density = {{ type = \"vdb\", ... }} or {{ type = \"grid\", ... }})"
+                ),
+            )
+        }
+    };
+    let Some((lo, hi)) = bounds else {
+        return fail(
+            p.key("material"),
+            format!("the density grid of material \"{name}\" is empty (every voxel is the background)"),
+        );
+    };
+    let eta_given = matches!(desc.materials.get(&name), Some(MaterialDesc::Translucent(t)) if t.eta.is_some());
+    let material = if eta_given || m.eta == 1.0 {
+        material
+    } else {
+        let mut unit = m.clone();
+        unit.eta = 1.0;
+        materials.push(Material::Translucent(Box::new(unit)));
+        names.push(name);
+        materials.len() - 1
+    };
+    Ok(Object {
+        shape: Shape::Cuboid(Cuboid {
+            min: lo + origin,
+            max: hi + origin,
+            origin,
+        }),
+        material,
+    })
+}
