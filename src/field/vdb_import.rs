@@ -120,7 +120,8 @@ pub fn tree_to_sparse<T: VdbValue, S: Voxel>(
         hi = glam::I64Vec3::splat(8);
     }
     let nb = (hi - lo) / 8;
-    let n_table = nb.x as u64 * nb.y as u64 * nb.z as u64;
+    // Saturating: root tiles far apart can span 2^33 bricks per axis.
+    let n_table = (nb.x as u64).saturating_mul(nb.y as u64).saturating_mul(nb.z as u64);
     if n_table > MAX_TABLE_BRICKS || lo.min_element() < i32::MIN as i64 || hi.max_element() > i32::MAX as i64 {
         return Err(format!(
             "the grid's nodes span {} x {} x {} voxels ({n_table} bricks of 8^3), more than the {MAX_TABLE_BRICKS} \
@@ -414,6 +415,12 @@ mod tests {
             },
             Tile {
                 origin: IVec3::splat(4096 * 4),
+                level: 3,
+                value: 1.0,
+                active: true,
+            },
+            Tile {
+                origin: IVec3::splat(i32::MIN),
                 level: 3,
                 value: 1.0,
                 active: true,
