@@ -181,6 +181,49 @@ fn the_cloud_scene_loads_its_reference_vdb() {
     assert_eq!(g.transform.voxel_size, [1.0 / 32.0; 3]);
     assert_eq!(g.max_channel(0), 1.0);
     assert!(g.allocated_bricks() > 50);
+    // Every voxel of every leaf and the random probes equal the reference library's values.
+    let dir = tempfile::tempdir().unwrap();
+    let Some(dump) = reference_dump(&volumes().join("cloud.vdb"), &dir.path().join("dump.json")) else {
+        return;
+    };
+    let ColourField::Grid(c) = &m.colour else {
+        panic!("a grid colour");
+    };
+    let floats = |v: &serde_json::Value| -> Vec<f32> {
+        v.as_array().map_or_else(
+            || vec![v.as_f64().unwrap() as f32],
+            |a| a.iter().map(|x| x.as_f64().unwrap() as f32).collect(),
+        )
+    };
+    let ivec = |v: &serde_json::Value| {
+        let a: Vec<i32> = v
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_i64().unwrap() as i32)
+            .collect();
+        IVec3::new(a[0], a[1], a[2])
+    };
+    for grid in dump["grids"].as_array().unwrap() {
+        let ours = |ijk: IVec3| -> Vec<f32> {
+            if grid["name"] == "density" {
+                vec![g.value_at(ijk)]
+            } else {
+                c.value_at(ijk).to_array().to_vec()
+            }
+        };
+        for leaf in grid["leaves"].as_array().unwrap() {
+            let o = ivec(&leaf["origin"]);
+            for (n, v) in leaf["values"].as_array().unwrap().iter().enumerate() {
+                let ijk = o + IVec3::new((n >> 6) as i32, (n >> 3 & 7) as i32, (n & 7) as i32);
+                assert_eq!(floats(v), ours(ijk), "{} at {ijk}", grid["name"]);
+            }
+        }
+        for p in grid["probes"].as_array().unwrap() {
+            let ijk = ivec(&p["ijk"]);
+            assert_eq!(floats(&p["value"]), ours(ijk), "{} probe {ijk}", grid["name"]);
+        }
+    }
 }
 
 #[test]
