@@ -14,8 +14,10 @@ use super::desc::{
 };
 use super::error::{at_path, from_toml, KeyPath, SceneError};
 use super::mesh_object::build_mesh;
+use super::volume_object::build_volume;
 use super::{CacheGrid, CacheSpec, Object, RenderSettings, Scene, StepRule};
 use crate::camera::Camera;
+use crate::field::vdb_import;
 use crate::field::{BlendColour, ColourField, ConstantColour, ConstantDensity, DensityField, FbmDensity};
 use crate::geometry::plane::Plane;
 use crate::geometry::sphere::Sphere;
@@ -147,6 +149,19 @@ pub fn build(desc: &SceneDesc, base: &Path) -> BuildResult<Scene> {
     }
     let mut objects = Vec::new();
     for (i, o) in desc.objects.iter().enumerate() {
+        if let ObjectDesc::Volume { translate, material } = o {
+            let p = root("objects").index(i);
+            let m = material_index(&p, material, &material_names)?;
+            objects.push(build_volume(
+                &p,
+                *translate,
+                m,
+                desc,
+                &mut materials,
+                &mut material_names,
+            )?);
+            continue;
+        }
         objects.push(build_object(
             &root("objects").index(i),
             o,
@@ -474,6 +489,16 @@ fn build_density(p: &KeyPath, d: &DensityDesc, base: &Path) -> BuildResult<Densi
         DensityDesc::Grid { path } => {
             crate::cache::load_density_grid(&base.join(path)).map_err(|e| (p.key("path"), format!("{e:#}")))?
         }
+        DensityDesc::Vdb {
+            path,
+            grid,
+            translate,
+            scale,
+        } => {
+            let placement = placement(p, *translate, *scale)?;
+            let g = vdb_import::load_density(&base.join(path), grid, &placement).map_err(|e| vdb_fail(p, e))?;
+            DensityField::Grid(std::sync::Arc::new(g))
+        }
         DensityDesc::Fbm {
             octaves,
             frequency,
@@ -513,6 +538,16 @@ fn build_colour(p: &KeyPath, c: &ColourDesc, base: &Path) -> BuildResult<ColourF
         ColourDesc::Grid { path } => {
             crate::cache::load_colour_grid(&base.join(path)).map_err(|e| (p.key("path"), format!("{e:#}")))?
         }
+        ColourDesc::Vdb {
+            path,
+            grid,
+            translate,
+            scale,
+        } => {
+            let placement = placement(p, *translate, *scale)?;
+            let g = vdb_import::load_colour(&base.join(path), grid, &placement).map_err(|e| vdb_fail(p, e))?;
+            ColourField::Grid(std::sync::Arc::new(g))
+        }
         ColourDesc::FbmBlend {
             a,
             b,
@@ -535,6 +570,20 @@ fn build_colour(p: &KeyPath, c: &ColourDesc, base: &Path) -> BuildResult<ColourF
             ))
         }
     })
+}
+
+fn placement(p: &KeyPath, translate: [f32; 3], scale: f32) -> BuildResult<vdb_import::Placement> {
+    let translate = finite3(&p.key("translate"), translate)?;
+    let scale = finite(&p.key("scale"), scale)?;
+    if scale <= 0.0 {
+        return fail(p.key("scale"), format!("must be > 0, got {scale}"));
+    }
+    Ok(vdb_import::Placement { scale, translate })
+}
+
+/// A VDB load error on the key it names (`path` or `grid`).
+fn vdb_fail(p: &KeyPath, e: vdb_import::LoadError) -> (KeyPath, String) {
+    (p.key(e.0), e.1)
 }
 
 fn material_index(p: &KeyPath, name: &str, names: &[String]) -> BuildResult<usize> {
@@ -609,5 +658,7 @@ fn build_object(
                 material,
             }
         }
+        // `build` builds volumes itself (they may add a material).
+        ObjectDesc::Volume { .. } => return fail(p.clone(), "a volume object must be built by build_volume"),
     })
 }

@@ -12,6 +12,7 @@ mod finite;
 mod mesh;
 mod occlusion;
 mod reference;
+mod vdb_scene;
 
 use translucent::scene::{parse_scene, LoadedScene};
 
