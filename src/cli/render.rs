@@ -30,6 +30,13 @@ pub struct RenderArgs {
     /// Do not write a PNG.
     #[arg(long)]
     pub no_png: bool,
+    /// Also write the named layers side by side as one sRGB PNG, e.g.
+    /// `--layers-png layers.png --layers single,multiple,combined`.
+    #[arg(long)]
+    pub layers_png: Option<PathBuf>,
+    /// Layers for `--layers-png`, comma separated (`combined` is the full image).
+    #[arg(long, default_value = "surface,single,multiple,combined", value_delimiter = ',')]
+    pub layers: Vec<String>,
     /// Worker threads (default: all cores).
     #[arg(short = 'j', long)]
     pub threads: Option<usize>,
@@ -190,6 +197,15 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
             out.film.combined(),
             scene.settings.exposure,
         )?;
+    }
+    if let Some(path) = &args.layers_png {
+        let names: Vec<&str> = args
+            .layers
+            .iter()
+            .map(|l| if l == "combined" { "" } else { l.as_str() })
+            .collect();
+        let (w, h, strip) = out.film.side_by_side(&names)?;
+        write_png(path, w, h, &strip, scene.settings.exposure)?;
     }
     let s = &out.stats;
     eprintln!(

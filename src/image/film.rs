@@ -33,4 +33,70 @@ impl Film {
     pub fn layer(&self, name: &str) -> Option<&[Rgb]> {
         self.layers.iter().find(|(n, _)| n == name).map(|(_, p)| p.as_slice())
     }
+
+    /// The named layers (`""` for the combined image) side by side, left to right, with a
+    /// 2-pixel black gap: `(width, height, pixels)`.
+    pub fn side_by_side(&self, names: &[&str]) -> anyhow::Result<(u32, u32, Vec<Rgb>)> {
+        const GAP: u32 = 2;
+        let layers = names
+            .iter()
+            .map(|n| {
+                self.layer(n).ok_or_else(|| {
+                    let known: Vec<_> = self
+                        .layers
+                        .iter()
+                        .map(|(n, _)| if n.is_empty() { "combined" } else { n })
+                        .collect();
+                    anyhow::anyhow!("no layer {n:?}; the image has {}", known.join(", "))
+                })
+            })
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        let k = layers.len() as u32;
+        let width = k * self.width + k.saturating_sub(1) * GAP;
+        let mut out = vec![Rgb::ZERO; (width * self.height) as usize];
+        for (i, layer) in layers.iter().enumerate() {
+            let x0 = i as u32 * (self.width + GAP);
+            for y in 0..self.height {
+                for x in 0..self.width {
+                    out[(y * width + x0 + x) as usize] = layer[(y * self.width + x) as usize];
+                }
+            }
+        }
+        Ok((width, self.height, out))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn side_by_side_places_layers_left_to_right_and_names_missing_ones() {
+        let f = Film {
+            width: 2,
+            height: 1,
+            layers: vec![
+                (String::new(), vec![Rgb::ONE; 2]),
+                ("single".into(), vec![Rgb::splat(0.5); 2]),
+            ],
+        };
+        let (w, h, px) = f.side_by_side(&["single", ""]).unwrap();
+        assert_eq!((w, h), (6, 1));
+        assert_eq!(
+            px,
+            vec![
+                Rgb::splat(0.5),
+                Rgb::splat(0.5),
+                Rgb::ZERO,
+                Rgb::ZERO,
+                Rgb::ONE,
+                Rgb::ONE
+            ]
+        );
+        assert!(f
+            .side_by_side(&["multiple"])
+            .unwrap_err()
+            .to_string()
+            .contains("combined, single"));
+    }
 }
