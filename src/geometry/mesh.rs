@@ -13,8 +13,9 @@
 //!   report the outward geometric normal. A mesh that is not closed can still be opaque; the
 //!   scene builder refuses it as a translucent object with [`Mesh::topology_problem`].
 //!
-//! Hits report the geometric normal (from the winding) for inside/outside decisions; smooth
-//! shading normals from the file are kept per corner and available through [`MeshHit`].
+//! Hits report the geometric normal (from the winding) for inside/outside decisions and a
+//! shading normal interpolated from per-corner normals (the file's, or area-weighted vertex
+//! normals from [`Mesh::smooth_normals`]); see [`super::shading_normals`].
 //! The inside test casts rays in three fixed, irrational directions and counts signed
 //! crossings (the winding number along each ray); a ray through an edge or vertex may count
 //! one crossing twice, so the majority of the three votes decides.
@@ -25,6 +26,7 @@ use super::aabb::Aabb;
 use super::bvh::Bvh;
 use super::mesh_topology::{signed_volume, topology_problem};
 use super::ray::Ray;
+use super::shading_normals::{area_weighted, interpolate};
 use super::shape::SurfaceHit;
 use super::triangle::RayTri;
 
@@ -232,20 +234,14 @@ impl Mesh {
             let [a, b, c] = self.triangle(i);
             rt.intersect(a, b, c, tm).map(|h| h.t).filter(|&t| t > t_min)
         })?;
-        let [a, b, c] = self.triangle(tri);
-        let h = rt.intersect(a, b, c, f32::INFINITY).map_or([1.0 / 3.0; 3], |h| h.b);
         let n = self.geometric[tri];
         let ns = match &self.normals {
-            Some(ns) => {
-                let [na, nb, nc] = ns[tri];
-                let s = (na * h[0] + nb * h[1] + nc * h[2]).normalize_or_zero();
-                if s == Vec3::ZERO {
-                    n
-                } else if s.dot(n) < 0.0 {
-                    -s
-                } else {
-                    s
-                }
+            Some(corners) => {
+                let [a, b, c] = self.triangle(tri);
+                // The same test again, without the t bounds, for the barycentrics only (the
+                // BVH closure keeps t alone so the traversal stays lean for flat meshes).
+                let bary = rt.intersect(a, b, c, f32::INFINITY).map_or([1.0 / 3.0; 3], |h| h.b);
+                interpolate(&corners[tri], bary, n)
             }
             None => n,
         };
@@ -257,18 +253,27 @@ impl Mesh {
         })
     }
 
-    /// The closest hit with `t_min < t < t_max` and its outward geometric normal.
+    /// The closest hit with `t_min < t < t_max`: outward geometric and shading normals.
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<SurfaceHit> {
-        let rt = RayTri::new(ray.o, ray.d);
-        let (tri, t) = self.bvh.closest(ray.o, ray.d, t_max, |i, tm| {
-            let [a, b, c] = self.triangle(i);
-            rt.intersect(a, b, c, tm).map(|h| h.t).filter(|&t| t > t_min)
-        })?;
-        Some(SurfaceHit {
-            t,
-            n: self.geometric[tri],
-        })
+        self.intersect_detailed(ray, t_min, t_max)
+            .map(|h| SurfaceHit { t: h.t, n: h.n, ns: h.ns })
+    }
+
+    /// True when the mesh has shading normals (from the file or [`Mesh::smooth_normals`]).
+    pub fn has_shading_normals(&self) -> bool {
+        self.normals.is_some()
+    }
+
+    /// Replaces the shading normals by area-weighted vertex normals of the validated (and, if
+    /// need be, flipped) triangles: see [`super::shading_normals::area_weighted`].
+    pub fn smooth_normals(&mut self) {
+        self.normals = Some(area_weighted(&self.positions, &self.triangles));
+    }
+
+    /// Drops the shading normals: hits report the geometric normal as shading normal.
+    pub fn flat_normals(&mut self) {
+        self.normals = None;
     }
 
     /// True when some triangle is hit with `t_min < t < t_max` (shadow rays).

@@ -9,6 +9,7 @@ mod mesh_topology;
 pub mod obj;
 pub mod plane;
 pub mod ray;
+pub mod shading_normals;
 pub mod shape;
 pub mod sphere;
 pub mod surface_points;

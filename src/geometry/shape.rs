@@ -1,7 +1,8 @@
 //! The closed set of shapes, dispatched once per intersection query.
 //!
 //! Every query works in world space and returns the geometric, outward-facing normal, so the
-//! integrator decides entering/leaving from `dot(d, n)` alone.
+//! integrator decides entering/leaving from `dot(d, n)` alone, and a shading normal (smooth
+//! mesh normals; the geometric one for spheres and planes) for Fresnel, Snell and BRDFs.
 
 use std::sync::Arc;
 
@@ -13,13 +14,25 @@ use super::plane::Plane;
 use super::ray::Ray;
 use super::sphere::Sphere;
 
-/// A surface hit: ray parameter and outward geometric unit normal.
+/// A surface hit: ray parameter, outward geometric unit normal and shading normal.
 #[derive(Clone, Copy, Debug)]
 pub struct SurfaceHit {
     /// Ray parameter of the hit.
     pub t: f32,
-    /// Outward unit normal at the hit (for a plane: its stated normal).
+    /// Outward geometric unit normal at the hit (for a plane: its stated normal). Decides
+    /// inside/outside and the side rays are offset to.
     pub n: Vec3,
+    /// Unit shading normal, on the same side as `n` (`dot(ns, n) > 0`): interpolated vertex
+    /// normals on smooth meshes, else equal to `n`. Used for Fresnel, refraction and BRDFs.
+    pub ns: Vec3,
+}
+
+impl SurfaceHit {
+    /// A hit whose shading normal is its geometric normal.
+    #[inline]
+    pub fn flat(t: f32, n: Vec3) -> Self {
+        SurfaceHit { t, n, ns: n }
+    }
 }
 
 /// A shape in the scene.
@@ -39,11 +52,10 @@ impl Shape {
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<SurfaceHit> {
         match self {
-            Shape::Sphere(s) => s.intersect(ray, t_min, t_max).map(|t| SurfaceHit {
-                t,
-                n: s.normal(ray.at(t)),
-            }),
-            Shape::Plane(p) => p.intersect(ray, t_min, t_max).map(|t| SurfaceHit { t, n: p.normal }),
+            Shape::Sphere(s) => s
+                .intersect(ray, t_min, t_max)
+                .map(|t| SurfaceHit::flat(t, s.normal(ray.at(t)))),
+            Shape::Plane(p) => p.intersect(ray, t_min, t_max).map(|t| SurfaceHit::flat(t, p.normal)),
             Shape::Mesh(m) => m.intersect(ray, t_min, t_max),
         }
     }

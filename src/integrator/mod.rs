@@ -8,6 +8,7 @@ pub mod march;
 mod mesh_tests;
 pub mod octree;
 pub mod path;
+pub mod shading;
 pub mod single_scatter;
 pub mod surface;
 pub mod visibility;

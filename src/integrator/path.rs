@@ -11,10 +11,16 @@
 //! Where the material asks for the dipole, the entry point also emits the diffuse multiple
 //! scattering `F_t(eta, w_o) / pi * M(x_o)` from the scene's irradiance cloud
 //! ([`super::dipole_points`]) into the `multiple` layer; it consumes no random numbers.
+//!
+//! Fresnel, Snell, the mirror direction and the highlight use the hit's shading normal, or the
+//! geometric one where the shading normal would send the event across the geometric surface
+//! ([`super::shading::boundary_normal`]); entering/leaving and ray offsets use the geometric
+//! normal only.
 
 use glam::Vec3;
 
 use super::layers::Layers;
+use super::shading::boundary_normal;
 use super::single_scatter::{single_scatter, ViewSegment};
 use super::surface::{boundary_highlights, lambert};
 use crate::geometry::ray::offset_origin;
@@ -36,11 +42,11 @@ pub fn trace(scene: &Scene, ray: &Ray, depth: u32, rng: &mut Pcg32, stats: &mut 
         };
     };
     let p = ray.at(hit.surface.t);
-    let n = hit.surface.n;
+    let (n, ns) = (hit.surface.n, hit.surface.ns);
     let wo = -ray.d;
     match scene.material_of(hit.object) {
         Material::Diffuse { albedo } => Layers {
-            other: lambert(scene, p, n, wo, *albedo, rng, stats),
+            other: lambert(scene, p, n, ns, wo, *albedo, rng, stats),
             ..Default::default()
         },
         Material::Translucent(m) => {
@@ -57,10 +63,10 @@ pub fn trace(scene: &Scene, ray: &Ray, depth: u32, rng: &mut Pcg32, stats: &mut 
                     stats,
                 );
             }
-            let cos_i = wo.dot(n);
-            let f = fr_dielectric(cos_i, m.eta);
+            let e = boundary_normal(ray.d, n, ns, m.eta);
+            let f = fr_dielectric(wo.dot(e), m.eta);
             let mut out = Layers {
-                surface: boundary_highlights(scene, p, n, wo, m.roughness, m.eta, rng, stats),
+                surface: boundary_highlights(scene, p, n, e, wo, m.roughness, m.eta, rng, stats),
                 ..Default::default()
             };
             // Diffuse multiple scattering leaving here: F_t(w_o) / pi * sum Rd E A (the dipole).
@@ -71,10 +77,10 @@ pub fn trace(scene: &Scene, ray: &Ray, depth: u32, rng: &mut Pcg32, stats: &mut 
                 return out;
             }
             if f > 0.0 {
-                let r = Ray::new(offset_origin(p, n, n), reflect(ray.d, n));
+                let r = Ray::new(offset_origin(p, n, n), reflect(ray.d, e));
                 out.surface += trace(scene, &r, depth + 1, rng, stats).combined() * f;
             }
-            if let Some(wt) = refract(ray.d, n, m.eta) {
+            if let Some(wt) = refract(ray.d, e, m.eta) {
                 out += trace_inside(scene, hit.object, p, n, wt, depth + 1, rng, stats) * Rgb::splat(1.0 - f);
             }
             out
@@ -82,8 +88,8 @@ pub fn trace(scene: &Scene, ray: &Ray, depth: u32, rng: &mut Pcg32, stats: &mut 
     }
 }
 
-/// Radiance toward the boundary point `p` (outward normal `n`) from inside object `object`,
-/// along the inside direction `wt`.
+/// Radiance toward the boundary point `p` (geometric normal `n`, either orientation: it only
+/// offsets the start) from inside object `object`, along the inside direction `wt`.
 #[allow(clippy::too_many_arguments)]
 fn trace_inside(
     scene: &Scene,
@@ -124,11 +130,13 @@ fn trace_inside(
     }
     let q = inside.at(exit.t);
     let n_out = exit.n;
-    let f = fr_dielectric(wt.dot(n_out), 1.0 / m.eta);
+    // The incident side of the exit is the inside: normals pointing in.
+    let e = boundary_normal(wt, -n_out, -exit.ns, 1.0 / m.eta);
+    let f = fr_dielectric(-wt.dot(e), 1.0 / m.eta);
     let continued = if rng.next_f32() < f {
-        trace_inside(scene, object, q, -n_out, reflect(wt, n_out), depth + 1, rng, stats)
+        trace_inside(scene, object, q, -n_out, reflect(wt, e), depth + 1, rng, stats)
     } else {
-        match refract(wt, -n_out, 1.0 / m.eta) {
+        match refract(wt, e, 1.0 / m.eta) {
             Some(w) => trace(scene, &Ray::new(offset_origin(q, n_out, w), w), depth + 1, rng, stats),
             None => Layers::default(),
         }

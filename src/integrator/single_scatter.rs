@@ -9,7 +9,8 @@
 //! with `T_v(s) = exp(-sigma_t integral_0^s d)` the view transmittance, `T_l(x) =
 //! exp(-sigma_t integral d)` along the shadow ray from `x` to its exit `x_i` (scaled by the
 //! Jensen `s'_i / s_i` factor when `light_path = "refracted"`), `F_t(x_i) = 1 - F_r` at the
-//! exit for the light's incidence angle, `V` the transmittance through the rest of the scene
+//! exit for the light's incidence angle (measured from the exit's shading normal, see
+//! [`super::shading::crossing_cos`]), `V` the transmittance through the rest of the scene
 //! from `x_i` to the light (opaque occluders give 0) and `E_l` the light's irradiance at `x`
 //! (point lights: `I / r^2` with the straight distance). The Fresnel factors at `P` are the
 //! caller's. The factors `eta^2` of radiance crossing a boundary cancel between entry and exit.
@@ -20,6 +21,7 @@
 use glam::Vec3;
 
 use super::march::{cutoff, density_integral};
+use super::shading::crossing_cos;
 use super::visibility::transmittance_to;
 use crate::field::{ScalarField, VectorField};
 use crate::geometry::ray::offset_origin;
@@ -116,7 +118,7 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
                 // x lies on the boundary to within rounding, which happens on shapes that are
                 // large or far from the origin. The ray leaves at once; the boundary normal is
                 // unknown here, so its Fresnel factor is taken at normal incidence.
-                None => (0.0, Some(SurfaceHit { t: 0.0, n: ls.wi })),
+                None => (0.0, Some(SurfaceHit::flat(0.0, ls.wi))),
             };
             let r = density_integral(
                 density,
@@ -132,7 +134,8 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
             let mut tr = Rgb::ONE;
             let mut d_shadow = r.density_integral;
             if let Some(e) = exit_hit {
-                let cos_exit = ls.wi.dot(e.n).abs();
+                // The shading normal's cosine, for the exit Fresnel and the refracted path.
+                let cos_exit = crossing_cos(ls.wi, e.n, e.ns);
                 let straight = inside_len;
                 let actual = settings.light_path.distance(straight, cos_exit, m.eta);
                 if straight > 0.0 {

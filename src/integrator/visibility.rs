@@ -4,11 +4,15 @@
 //! where the straight ray enters and leaves (both evaluated with the outside cosine, the
 //! straight-ray model of the paper) times `exp(-sigma_t integral d ds)` along each inside
 //! segment, so light through a red wax sphere casts a red, soft shadow. The ray is straight:
-//! refraction of shadow rays is not followed (that would need caustics).
+//! refraction of shadow rays is not followed (that would need caustics). The Fresnel cosines
+//! come from the shading normal where it agrees with the geometric one on the crossing
+//! direction ([`super::shading::crossing_cos`]); the geometric normal decides entering and
+//! leaving and offsets the ray.
 
 use glam::Vec3;
 
 use super::march::{cutoff, density_integral};
+use super::shading::crossing_cos;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
 use crate::medium::fresnel::fr_dielectric;
@@ -40,7 +44,7 @@ pub fn transmittance_to(scene: &Scene, p: Vec3, wi: Vec3, dist: f32, rng: &mut P
         let n = hit.surface.n;
         let entry = ray.at(hit.surface.t);
         remaining -= hit.surface.t;
-        let cos = wi.dot(n).abs();
+        let cos = crossing_cos(wi, n, hit.surface.ns);
         tr *= 1.0 - fr_dielectric(cos, m.eta);
         if wi.dot(n) > 0.0 {
             // Leaving a medium we were not marching (overlapping objects): boundary only.
@@ -49,16 +53,17 @@ pub fn transmittance_to(scene: &Scene, p: Vec3, wi: Vec3, dist: f32, rng: &mut P
         }
         let inside = Ray::new(offset_origin(entry, n, wi), wi);
         let exit = obj.shape.intersect(&inside, 0.0, f32::INFINITY);
-        let (seg, exit_n) = match exit {
-            Some(e) if e.t < remaining => (e.t, Some(e.n)),
+        let (seg, exit_hit) = match exit {
+            Some(e) if e.t < remaining => (e.t, Some(e)),
             _ => (remaining.min(1e30), None),
         };
         tr *= medium_transmittance(m, obj.shape.object_origin(), inside.o, wi, seg, scene, rng, stats);
-        let Some(exit_n) = exit_n else {
+        let Some(exit_hit) = exit_hit else {
             // The light is inside this medium.
             return tr;
         };
-        tr *= 1.0 - fr_dielectric(wi.dot(exit_n).abs(), m.eta);
+        let exit_n = exit_hit.n;
+        tr *= 1.0 - fr_dielectric(crossing_cos(wi, exit_n, exit_hit.ns), m.eta);
         if tr.max_element() <= 0.0 {
             return Rgb::ZERO;
         }
