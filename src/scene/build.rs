@@ -13,7 +13,7 @@ use super::desc::{
     ColourDesc, DensityDesc, LightDesc, MaterialDesc, ObjectDesc, RenderDesc, SceneDesc, TranslucentDesc, DEFAULT_ETA,
 };
 use super::error::{at_path, from_toml, KeyPath, SceneError};
-use super::mesh_object::build_mesh;
+use super::mesh_object::{build_mesh, MeshTransform};
 use super::{CacheGrid, CacheSpec, Object, RenderSettings, Scene, StepRule};
 use crate::camera::Camera;
 use crate::field::{BlendColour, ColourField, ConstantColour, ConstantDensity, DensityField, FbmDensity};
@@ -599,11 +599,17 @@ fn build_object(
             translate,
             rotate,
             scale,
+            smooth,
             material,
         } => {
             let material = material_index(p, material, names)?;
             let translucent = materials[material].translucent().is_some();
-            let mesh = build_mesh(p, path, *translate, *rotate, *scale, translucent, base)?;
+            let transform = MeshTransform {
+                translate: *translate,
+                rotate: *rotate,
+                scale: *scale,
+            };
+            let mesh = build_mesh(p, path, transform, *smooth, translucent, base)?;
             Object {
                 shape: Shape::Mesh(mesh),
                 material,

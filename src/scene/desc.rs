@@ -495,6 +495,10 @@ pub enum ObjectDesc {
         /// Scale: one number (uniform) or `[x, y, z]`, applied before the rotation, non-zero.
         #[serde(default)]
         scale: ScaleDesc,
+        /// Shading normals: absent, the file's `vn` if it has them, else flat; `true`, the
+        /// file's, else area-weighted vertex normals computed at load; `false`, always flat.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        smooth: Option<bool>,
         /// Name of an entry of `[materials]`; a translucent one needs a closed mesh.
         material: String,
     },

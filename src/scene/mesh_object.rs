@@ -5,6 +5,9 @@
 //! Documented fallbacks, not errors: zero-area triangles are dropped; a closed mesh wound
 //! inward is flipped. A mesh that is not closed (some edge not shared by exactly two
 //! consistently oriented triangles) may be opaque but is refused as translucent.
+//!
+//! Shading normals follow the `smooth` key ([`ShadingNormals`]); they never change the
+//! geometry, the closedness check or the cache key (which depends on the inside test only).
 
 use std::path::Path;
 use std::sync::Arc;
@@ -16,17 +19,32 @@ use crate::geometry::mesh::Mesh;
 use crate::geometry::mesh_regions::hash_mesh_data;
 use crate::geometry::obj::{load_obj, Transform};
 
-/// Loads, transforms and validates the mesh of the object at key path `p`.
-#[allow(clippy::too_many_arguments)]
+/// The transform keys of a mesh object, as written.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct MeshTransform {
+    /// `translate`.
+    pub translate: [f32; 3],
+    /// `rotate`, degrees.
+    pub rotate: [f32; 3],
+    /// `scale`.
+    pub scale: ScaleDesc,
+}
+
+/// Loads, transforms and validates the mesh of the object at key path `p`; `smooth` is the
+/// object's `smooth` key (see [`ShadingNormals`]).
 pub(super) fn build_mesh(
     p: &KeyPath,
     path: &str,
-    translate: [f32; 3],
-    rotate: [f32; 3],
-    scale: ScaleDesc,
+    transform: MeshTransform,
+    smooth: Option<bool>,
     translucent: bool,
     base: &Path,
 ) -> BuildResult<Arc<Mesh>> {
+    let MeshTransform {
+        translate,
+        rotate,
+        scale,
+    } = transform;
     let transform = Transform {
         translate: finite3(&p.key("translate"), translate)?,
         rotate_deg: finite3(&p.key("rotate"), rotate)?,
@@ -56,6 +74,12 @@ pub(super) fn build_mesh(
     let (mut mesh, _report) =
         Mesh::new(data, transform.translate).map_err(|e| (p.key("path"), format!("{name}: {e}")))?;
     mesh.set_object_key(key);
+    match ShadingNormals::from_key(smooth) {
+        ShadingNormals::FileOrFlat => {}
+        ShadingNormals::FileOrComputed if !mesh.has_shading_normals() => mesh.smooth_normals(),
+        ShadingNormals::FileOrComputed => {}
+        ShadingNormals::Flat => mesh.flat_normals(),
+    }
     if translucent {
         if let Some(problem) = mesh.topology_problem() {
             return fail(
@@ -65,6 +89,28 @@ pub(super) fn build_mesh(
         }
     }
     Ok(Arc::new(mesh))
+}
+
+/// Where a mesh's shading normals come from, by its `smooth` key.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum ShadingNormals {
+    /// Key absent: the file's `vn` normals when every face has them, else flat shading.
+    FileOrFlat,
+    /// `smooth = true`: the file's normals, else area-weighted vertex normals (in world space,
+    /// after the transform; creases are rounded, so meant for curved models).
+    FileOrComputed,
+    /// `smooth = false`: geometric normals everywhere, even where the file has `vn`.
+    Flat,
+}
+
+impl ShadingNormals {
+    fn from_key(smooth: Option<bool>) -> Self {
+        match smooth {
+            None => ShadingNormals::FileOrFlat,
+            Some(true) => ShadingNormals::FileOrComputed,
+            Some(false) => ShadingNormals::Flat,
+        }
+    }
 }
 
 #[cfg(test)]
@@ -185,6 +231,43 @@ mod tests {
             "{e}"
         );
         assert!(parse_in(dir.path(), &scene("path = \"open.obj\"", "white")).is_ok());
+    }
+
+    /// The `smooth` key: absent keeps the file's `vn` (else flat), `true` computes vertex
+    /// normals for a file without them, `false` shades flat even with them. The geometry, and
+    /// so the geometric normal and the hit distance, never changes.
+    #[test]
+    fn smooth_key_chooses_the_shading_normals() {
+        let dir = tempfile::tempdir().unwrap();
+        let data = crate::geometry::tessellate::icosphere(1.0, 2);
+        write(dir.path(), "plain.obj", &to_obj(&data, "icosphere without normals"));
+        let mut with_vn = String::new();
+        for p in &data.positions {
+            with_vn.push_str(&format!("v {} {} {}\nvn {} {} {}\n", p.x, p.y, p.z, p.x, p.y, p.z));
+        }
+        for t in &data.triangles {
+            let [a, b, c] = t.map(|i| i + 1);
+            with_vn.push_str(&format!("f {a}//{a} {b}//{b} {c}//{c}\n"));
+        }
+        write(dir.path(), "vn.obj", &with_vn);
+        let ray = crate::geometry::Ray::new(Vec3::new(0.3, 0.2, 5.0), Vec3::NEG_Z);
+        let hit = |line: &str| {
+            let loaded = parse_in(dir.path(), &scene(line, "wax")).unwrap_or_else(|e| panic!("{e}"));
+            loaded.scene.objects[0].shape.intersect(&ray, 0.0, f32::INFINITY).unwrap()
+        };
+        let flat = hit("path = \"plain.obj\"");
+        assert_eq!(flat.ns, flat.n);
+        let computed = hit("path = \"plain.obj\"\nsmooth = true");
+        let from_file = hit("path = \"vn.obj\"");
+        let forced_flat = hit("path = \"vn.obj\"\nsmooth = false");
+        let truth = ray.at(flat.t).normalize();
+        for h in [computed, from_file, forced_flat] {
+            assert_eq!((h.t, h.n), (flat.t, flat.n));
+        }
+        assert_eq!(forced_flat.ns, forced_flat.n);
+        assert!(computed.ns.angle_between(truth) < 0.5 * flat.n.angle_between(truth));
+        assert!(from_file.ns.angle_between(truth) < 0.5 * flat.n.angle_between(truth));
+        assert_eq!(hit("path = \"vn.obj\"\nsmooth = true").ns, from_file.ns);
     }
 
     #[test]
