@@ -256,3 +256,56 @@ fn icosphere_converges_to_the_analytic_sphere() {
         last = worst;
     }
 }
+
+/// Smooth shading normals make a tessellated sphere converge to the analytic one faster than
+/// flat facets once the boundary refracts (`eta = 1.3`). A facet's normal is off the sphere's
+/// by up to the facet's angular size `h` (halving per subdivision), and the Fresnel factors and
+/// the refracted direction err by O(h); area-weighted vertex normals interpolated across a
+/// facet are off by O(h^2) (quartering per level), leaving the O(delta) = O(h^2) position
+/// error of the inscribed polyhedron. So at each of two levels the smooth mesh is closer to
+/// the analytic sphere, and its error falls by a larger factor from one level to the next
+/// (levels 2 to 5 measured: flat 0.034, 0.011, 0.0052, 0.0035; smooth 0.024, 0.0060, 0.0013,
+/// 0.00035; levels 3 and 4 are tested).
+/// `max_depth = 1` stops at the first exit, so the comparison has no random path choices.
+#[test]
+fn smooth_icosphere_converges_faster_than_faceted() {
+    let material = "sigma_a = [0.2, 0.4, 0.8]\nsigma_s = [1.5, 1.2, 0.9]\ng = 0.3\neta = 1.3\nroughness = 0.0";
+    let lights = "[[lights]]\ntype = \"point\"\nposition = [3, 2, 4]\nintensity = [20, 20, 20]\n\
+                  [[lights]]\ntype = \"point\"\nposition = [-2, 1, -4]\nintensity = [10, 10, 10]";
+    let mut reference = scene(material, lights);
+    reference.settings.max_depth = 1;
+    reference.objects[0].shape = Shape::Sphere(crate::geometry::sphere::Sphere {
+        centre: Vec3::ZERO,
+        radius: 1.0,
+    });
+    let rays: Vec<Ray> = [(0.0f32, 0.0f32), (0.31, -0.12), (-0.5, 0.42), (0.1, 0.7), (0.75, 0.3), (-0.2, -0.85)]
+        .iter()
+        .map(|p| Ray::new(Vec3::new(p.0, p.1, 5.0), Vec3::NEG_Z))
+        .collect();
+    let radiance = |s: &Scene, r: &Ray| shade_point(s, r, &mut Pcg32::new(9, 9), &mut Stats::default());
+    let worst = |s: &Scene| {
+        rays.iter()
+            .map(|r| {
+                let (a, b) = (radiance(&reference, r), radiance(s, r));
+                assert!(a.min_element() > 0.0 && b.is_finite());
+                ((b - a).abs() / a).max_element()
+            })
+            .fold(0.0f32, f32::max)
+    };
+    let mut errors = Vec::new();
+    for level in [3u32, 4] {
+        let (flat, _) = Mesh::new(icosphere(1.0, level), Vec3::ZERO).unwrap();
+        let mut smooth = Mesh::new(icosphere(1.0, level), Vec3::ZERO).unwrap().0;
+        smooth.smooth_normals();
+        let mut s = reference.clone();
+        s.objects[0].shape = Shape::Mesh(Arc::new(flat));
+        let e_flat = worst(&s);
+        s.objects[0].shape = Shape::Mesh(Arc::new(smooth));
+        let e_smooth = worst(&s);
+        assert!(e_smooth < e_flat, "level {level}: smooth {e_smooth} vs flat {e_flat}");
+        errors.push((e_flat, e_smooth));
+    }
+    let (flat_gain, smooth_gain) = (errors[0].0 / errors[1].0, errors[0].1 / errors[1].1);
+    // Second order: about 4x per level (3 leaves room for the position error's constant).
+    assert!(smooth_gain > 3.0 && smooth_gain > flat_gain, "{errors:?}");
+}
