@@ -1,6 +1,7 @@
 //! No NaN, no infinity, no negative radiance: on every example scene in `volumes/` and on
 //! adversarial set-ups (grazing rays, rays through the centre, lights inside the bounding box
-//! and inside the medium, eta < 1, eta = 1, g near +-1).
+//! and inside the medium, eta < 1, eta = 1, g near +-1, coarse meshes with smooth normals far
+//! from their facets').
 //!
 //! `render_pixel` drops non-finite samples and counts them, so the renders check that count;
 //! the adversarial rays go through `trace` directly so that nothing is hidden.
@@ -59,7 +60,12 @@ fn every_example_scene_renders_finite() {
 
 /// A unit sphere at the origin with the given medium and lights, plus a floor touching it.
 fn adversarial(eta: f32, g: f32, lights: &str, roughness: f32) -> Scene {
-    scene(&format!(
+    scene(&adversarial_source(eta, g, lights, roughness)).scene
+}
+
+/// The TOML of [`adversarial`].
+fn adversarial_source(eta: f32, g: f32, lights: &str, roughness: f32) -> String {
+    format!(
         r#"
 [camera]
 position = [0.0, 0.3, 4.0]
@@ -98,8 +104,7 @@ point = [0.0, -1.0, 0.0]
 normal = [0.0, 1.0, 0.0]
 material = "floor"
 "#
-    ))
-    .scene
+    )
 }
 
 fn point(p: [f32; 3]) -> String {
@@ -230,5 +235,29 @@ material = "m"
         ))
         .scene;
         check(&s, "large sphere");
+    }
+}
+
+/// A coarse icosphere (80 facets) with smooth vertex normals up to about 20 degrees off its
+/// facets, so the shading-normal guards fire at every silhouette: translucent at several
+/// indices, and diffuse, with lights on all sides and the same special rays as the sphere.
+#[test]
+fn coarse_smooth_meshes_at_silhouettes() {
+    let dir = tempfile::tempdir().unwrap();
+    let obj = dir.path().join("ico.obj");
+    let data = translucent::geometry::tessellate::icosphere(1.0, 1);
+    std::fs::write(&obj, translucent::geometry::tessellate::to_obj(&data, "coarse icosphere")).unwrap();
+    let lights = point([0.0, 3.0, 3.0]) + &point([0.5, 0.2, -3.0]) + &point([0.1, 0.0, 0.2]);
+    for (eta, material) in [(1.3, "m"), (0.7, "m"), (2.5, "m"), (1.3, "floor")] {
+        for roughness in [0.0, 0.3] {
+            let mut src = adversarial_source(eta, 0.3, &lights, roughness);
+            src = src.replacen(
+                "type = \"sphere\"\nradius = 1.0\nmaterial = \"m\"",
+                &format!("type = \"mesh\"\npath = {:?}\nsmooth = true\nmaterial = \"{material}\"", obj.display().to_string()),
+                1,
+            );
+            assert!(src.contains("smooth = true"));
+            check(&scene(&src).scene, &format!("smooth mesh, eta {eta}, {material}, roughness {roughness}"));
+        }
     }
 }
