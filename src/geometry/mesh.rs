@@ -235,15 +235,14 @@ impl Mesh {
             rt.intersect(a, b, c, tm).map(|h| h.t).filter(|&t| t > t_min)
         })?;
         let n = self.geometric[tri];
-        let ns = match &self.normals {
-            Some(corners) => {
-                let [a, b, c] = self.triangle(tri);
-                // The same test again, without the t bounds, for the barycentrics only (the
-                // BVH closure keeps t alone so the traversal stays lean for flat meshes).
-                let bary = rt.intersect(a, b, c, f32::INFINITY).map_or([1.0 / 3.0; 3], |h| h.b);
-                interpolate(&corners[tri], bary, n)
-            }
-            None => n,
+        let ns = if self.normals.is_some() {
+            let [a, b, c] = self.triangle(tri);
+            // The same test again, without the t bounds, for the barycentrics only (the BVH
+            // closure keeps t alone so the traversal stays lean for flat meshes).
+            let bary = rt.intersect(a, b, c, f32::INFINITY).map_or([1.0 / 3.0; 3], |h| h.b);
+            self.shading_normal(tri, bary)
+        } else {
+            n
         };
         Some(MeshHit {
             t,
@@ -256,8 +255,22 @@ impl Mesh {
     /// The closest hit with `t_min < t < t_max`: outward geometric and shading normals.
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<SurfaceHit> {
-        self.intersect_detailed(ray, t_min, t_max)
-            .map(|h| SurfaceHit { t: h.t, n: h.n, ns: h.ns })
+        self.intersect_detailed(ray, t_min, t_max).map(|h| SurfaceHit {
+            t: h.t,
+            n: h.n,
+            ns: h.ns,
+        })
+    }
+
+    /// The shading normal of triangle `i` at barycentrics `b` (weights of its three vertices):
+    /// interpolated corner normals on the geometric normal's side, or the geometric normal.
+    #[inline]
+    pub fn shading_normal(&self, i: usize, b: [f32; 3]) -> Vec3 {
+        let n = self.geometric[i];
+        match &self.normals {
+            Some(corners) => interpolate(&corners[i], b, n),
+            None => n,
+        }
     }
 
     /// True when the mesh has shading normals (from the file or [`Mesh::smooth_normals`]).

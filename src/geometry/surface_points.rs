@@ -12,6 +12,8 @@ pub struct SurfacePoint {
     pub p: Vec3,
     /// Outward geometric unit normal.
     pub n: Vec3,
+    /// Shading normal ([`Mesh::shading_normal`]), on `n`'s side.
+    pub ns: Vec3,
     /// Area the point stands for, scene units squared.
     pub area: f32,
 }
@@ -32,7 +34,7 @@ impl Mesh {
     /// for `area / n` (for point clouds over the surface, such as the dipole's irradiance
     /// samples). Deterministic: triangle choice by the inverse area CDF at `(k + 1/2) / n`,
     /// position inside it by the `R2` low-discrepancy sequence (Roberts 2018) folded into
-    /// the triangle. Normals are the outward geometric ones.
+    /// the triangle. Normals are the outward geometric ones, with the shading normals beside.
     pub fn surface_points(&self, n: u32) -> Vec<SurfacePoint> {
         let mut cdf = Vec::with_capacity(self.triangle_count());
         let mut total = 0.0f64;
@@ -59,6 +61,7 @@ impl Mesh {
                 SurfacePoint {
                     p: a + (b - a) * u + (c - a) * v,
                     n: self.geometric_normal(i),
+                    ns: self.shading_normal(i, [1.0 - u - v, u, v]),
                     area: weight,
                 }
             })

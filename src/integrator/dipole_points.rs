@@ -99,11 +99,26 @@ fn random_rotation(rng: &mut Pcg32) -> Mat3 {
 /// Irradiance at surface point `p` (outward normal `n`) transmitted into a medium of index
 /// `eta`, from every light, shadowed by the rest of the scene.
 pub fn transmitted_irradiance(scene: &Scene, p: Vec3, n: Vec3, eta: f32, rng: &mut Pcg32, stats: &mut Stats) -> Rgb {
+    transmitted_irradiance_shaded(scene, p, n, n, eta, rng, stats)
+}
+
+/// [`transmitted_irradiance`] with a shading normal `ns` (on `n`'s side) for the cosine and the
+/// Fresnel factor; a light must also be above the geometric surface, whose normal `n` offsets
+/// the shadow ray.
+pub fn transmitted_irradiance_shaded(
+    scene: &Scene,
+    p: Vec3,
+    n: Vec3,
+    ns: Vec3,
+    eta: f32,
+    rng: &mut Pcg32,
+    stats: &mut Stats,
+) -> Rgb {
     let mut e = Rgb::ZERO;
     for light in &scene.lights {
         let Some(ls) = light.sample(p) else { continue };
-        let cos = ls.wi.dot(n);
-        if cos <= 0.0 {
+        let cos = ls.wi.dot(ns);
+        if cos <= 0.0 || ls.wi.dot(n) <= 0.0 {
             continue;
         }
         let ft = 1.0 - fr_dielectric(cos, eta);
@@ -147,15 +162,16 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
             }
             let n = settings.dipole_points;
             let object_seed = mix64(settings.seed ^ mix64(i as u64 + 1));
-            // (position, outward normal, area, object-space position) of every sample point.
-            let samples: Vec<(Vec3, Vec3, f32, Vec3)> = match &obj.shape {
+            // (position, outward normal, shading normal, area, object-space position) of every
+            // sample point.
+            let samples: Vec<(Vec3, Vec3, Vec3, f32, Vec3)> = match &obj.shape {
                 Shape::Sphere(sphere) => {
                     let rot = random_rotation(&mut Pcg32::new(object_seed, 0));
                     let area = 4.0 * PI * sphere.radius * sphere.radius / n as f32;
                     fibonacci_directions(n)
                         .map(|d| {
                             let d = rot * d;
-                            (sphere.centre + d * sphere.radius, d, area, d * sphere.radius)
+                            (sphere.centre + d * sphere.radius, d, d, area, d * sphere.radius)
                         })
                         .collect()
                 }
@@ -163,19 +179,27 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
                     let o = mesh.origin();
                     mesh.surface_points(n)
                         .iter()
-                        .map(|s| (s.p, s.n, s.area, s.p - o))
+                        .map(|s| (s.p, s.n, s.ns, s.area, s.p - o))
                         .collect()
                 }
                 Shape::Plane(_) => return None,
             };
-            let local: Vec<Vec3> = samples.iter().map(|s| s.3).collect();
+            let local: Vec<Vec3> = samples.iter().map(|s| s.4).collect();
             let dipole = homogeneous_dipole(m, &local);
             let points: Vec<SamplePoint> = samples
                 .par_iter()
                 .enumerate()
-                .map(|(k, &(p, normal, area, _))| {
+                .map(|(k, &(p, normal, shading, area, _))| {
                     let mut rng = Pcg32::new(object_seed, k as u64 + 1);
-                    let e = transmitted_irradiance(scene, p, normal, m.eta, &mut rng, &mut Stats::default());
+                    let e = transmitted_irradiance_shaded(
+                        scene,
+                        p,
+                        normal,
+                        shading,
+                        m.eta,
+                        &mut rng,
+                        &mut Stats::default(),
+                    );
                     SamplePoint {
                         p,
                         area,

@@ -278,10 +278,17 @@ fn smooth_icosphere_converges_faster_than_faceted() {
         centre: Vec3::ZERO,
         radius: 1.0,
     });
-    let rays: Vec<Ray> = [(0.0f32, 0.0f32), (0.31, -0.12), (-0.5, 0.42), (0.1, 0.7), (0.75, 0.3), (-0.2, -0.85)]
-        .iter()
-        .map(|p| Ray::new(Vec3::new(p.0, p.1, 5.0), Vec3::NEG_Z))
-        .collect();
+    let rays: Vec<Ray> = [
+        (0.0f32, 0.0f32),
+        (0.31, -0.12),
+        (-0.5, 0.42),
+        (0.1, 0.7),
+        (0.75, 0.3),
+        (-0.2, -0.85),
+    ]
+    .iter()
+    .map(|p| Ray::new(Vec3::new(p.0, p.1, 5.0), Vec3::NEG_Z))
+    .collect();
     let radiance = |s: &Scene, r: &Ray| shade_point(s, r, &mut Pcg32::new(9, 9), &mut Stats::default());
     let worst = |s: &Scene| {
         rays.iter()

@@ -112,9 +112,8 @@ mod tests {
             }
             let f = fr_dielectric(-d.dot(e), eta);
             assert!((0.0..=1.0).contains(&f));
-            let safe = d.dot(ns) < 0.0
-                && reflect(d, ns).dot(n) > 0.0
-                && refract(d, ns, eta).is_none_or(|w| w.dot(n) < 0.0);
+            let safe =
+                d.dot(ns) < 0.0 && reflect(d, ns).dot(n) > 0.0 && refract(d, ns, eta).is_none_or(|w| w.dot(n) < 0.0);
             assert_eq!(e == ns, safe);
             kept += safe as u32;
         }

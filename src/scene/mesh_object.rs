@@ -253,7 +253,10 @@ mod tests {
         let ray = crate::geometry::Ray::new(Vec3::new(0.3, 0.2, 5.0), Vec3::NEG_Z);
         let hit = |line: &str| {
             let loaded = parse_in(dir.path(), &scene(line, "wax")).unwrap_or_else(|e| panic!("{e}"));
-            loaded.scene.objects[0].shape.intersect(&ray, 0.0, f32::INFINITY).unwrap()
+            loaded.scene.objects[0]
+                .shape
+                .intersect(&ray, 0.0, f32::INFINITY)
+                .unwrap()
         };
         let flat = hit("path = \"plain.obj\"");
         assert_eq!(flat.ns, flat.n);

@@ -246,18 +246,28 @@ fn coarse_smooth_meshes_at_silhouettes() {
     let dir = tempfile::tempdir().unwrap();
     let obj = dir.path().join("ico.obj");
     let data = translucent::geometry::tessellate::icosphere(1.0, 1);
-    std::fs::write(&obj, translucent::geometry::tessellate::to_obj(&data, "coarse icosphere")).unwrap();
+    std::fs::write(
+        &obj,
+        translucent::geometry::tessellate::to_obj(&data, "coarse icosphere"),
+    )
+    .unwrap();
     let lights = point([0.0, 3.0, 3.0]) + &point([0.5, 0.2, -3.0]) + &point([0.1, 0.0, 0.2]);
     for (eta, material) in [(1.3, "m"), (0.7, "m"), (2.5, "m"), (1.3, "floor")] {
         for roughness in [0.0, 0.3] {
             let mut src = adversarial_source(eta, 0.3, &lights, roughness);
             src = src.replacen(
                 "type = \"sphere\"\nradius = 1.0\nmaterial = \"m\"",
-                &format!("type = \"mesh\"\npath = {:?}\nsmooth = true\nmaterial = \"{material}\"", obj.display().to_string()),
+                &format!(
+                    "type = \"mesh\"\npath = {:?}\nsmooth = true\nmaterial = \"{material}\"",
+                    obj.display().to_string()
+                ),
                 1,
             );
             assert!(src.contains("smooth = true"));
-            check(&scene(&src).scene, &format!("smooth mesh, eta {eta}, {material}, roughness {roughness}"));
+            check(
+                &scene(&src).scene,
+                &format!("smooth mesh, eta {eta}, {material}, roughness {roughness}"),
+            );
         }
     }
 }
