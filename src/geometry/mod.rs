@@ -8,6 +8,7 @@ pub mod mesh_regions;
 mod mesh_topology;
 pub mod obj;
 pub mod plane;
+pub mod ply;
 pub mod ray;
 pub mod shading_normals;
 pub mod shape;

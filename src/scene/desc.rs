@@ -481,10 +481,12 @@ pub enum ObjectDesc {
         /// Name of an entry of `[materials]`.
         material: String,
     },
-    /// Triangle mesh from a Wavefront OBJ file. `world = T(translate) Rz Ry Rx S(scale) p`:
-    /// scale first, then rotate about x, then y, then z, then translate.
+    /// Triangle mesh from a Wavefront OBJ or Stanford PLY file.
+    /// `world = T(translate) Rz Ry Rx S(scale) p`: scale first, then rotate about x, then y,
+    /// then z, then translate.
     Mesh {
-        /// OBJ file; a relative path resolves against the scene file's folder.
+        /// OBJ file, or PLY file when it ends in `.ply`; a relative path resolves against the
+        /// scene file's folder.
         path: String,
         /// Translation, world units; also the origin of the object's field space.
         #[serde(default)]

@@ -1,5 +1,5 @@
-//! Building a `type = "mesh"` object: resolve the OBJ path, read it, transform it to world
-//! space and validate it (see [`crate::geometry::mesh`] for the checks and the fallbacks).
+//! Building a `type = "mesh"` object: resolve the model path, read it (Wavefront OBJ, or
+//! Stanford PLY for a `.ply` extension), transform it to world space and validate it (see [`crate::geometry::mesh`] for the checks and the fallbacks).
 //!
 //! Errors point at the object's key (`objects[2].path`, `objects[2].scale`) and name the file.
 //! Documented fallbacks, not errors: zero-area triangles are dropped; a closed mesh wound
@@ -18,6 +18,7 @@ use super::error::KeyPath;
 use crate::geometry::mesh::Mesh;
 use crate::geometry::mesh_regions::hash_mesh_data;
 use crate::geometry::obj::{load_obj, Transform};
+use crate::geometry::ply::load_ply;
 
 /// The transform keys of a mesh object, as written.
 #[derive(Clone, Copy, Debug)]
@@ -57,7 +58,7 @@ pub(super) fn build_mesh(
         );
     }
     if path.is_empty() {
-        return fail(p.key("path"), "must name an OBJ file");
+        return fail(p.key("path"), "must name an OBJ file or a PLY file");
     }
     let file = Path::new(path);
     let file = if file.is_relative() {
@@ -66,7 +67,12 @@ pub(super) fn build_mesh(
         file.to_path_buf()
     };
     let name = file.display();
-    let data = load_obj(&file).map_err(|e| (p.key("path"), format!("{name}: {e}")))?;
+    let is_ply = file
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("ply"));
+    let data = if is_ply { load_ply(&file) } else { load_obj(&file) };
+    let data = data.map_err(|e| (p.key("path"), format!("{name}: {e}")))?;
     // The cache key covers what shapes the object in its own space: the file's geometry,
     // rotation and scale, not the translation.
     let key = hash_mesh_data(&data, &[rotate, scale.per_axis()].concat());
@@ -271,6 +277,44 @@ mod tests {
         assert!(computed.ns.angle_between(truth) < 0.5 * flat.n.angle_between(truth));
         assert!(from_file.ns.angle_between(truth) < 0.5 * flat.n.angle_between(truth));
         assert_eq!(hit("path = \"vn.obj\"\nsmooth = true").ns, from_file.ns);
+    }
+
+    /// A `.ply` path is read as PLY (here a binary cube written by hand), with the same
+    /// transform, closedness check and errors as OBJ.
+    #[test]
+    fn ply_models_load_like_obj() {
+        let dir = tempfile::tempdir().unwrap();
+        let box_data = cuboid(Vec3::splat(-0.5), Vec3::splat(0.5));
+        let mut b = format!(
+            "ply\nformat binary_little_endian 1.0\nelement vertex {}\nproperty float x\nproperty float y\n\
+             property float z\nelement face {}\nproperty list uchar int vertex_indices\nend_header\n",
+            box_data.positions.len(),
+            box_data.triangles.len()
+        )
+        .into_bytes();
+        for p in &box_data.positions {
+            for c in p.to_array() {
+                b.extend(c.to_le_bytes());
+            }
+        }
+        for t in &box_data.triangles {
+            b.push(3);
+            for i in t {
+                b.extend((*i as i32).to_le_bytes());
+            }
+        }
+        std::fs::write(dir.path().join("box.PLY"), &b).unwrap();
+        let loaded = parse_in(dir.path(), &scene("path = \"box.PLY\"\nscale = [2, 1, 1]", "wax")).unwrap();
+        let shape = &loaded.scene.objects[0].shape;
+        assert!(shape.is_closed() && shape.contains(Vec3::new(0.9, 0.0, 0.0)));
+        assert!((shape.bounds().unwrap().max - Vec3::new(1.0, 0.5, 0.5)).length() < 1e-6);
+        b.truncate(b.len() - 5);
+        std::fs::write(dir.path().join("cut.ply"), &b).unwrap();
+        let e = error(dir.path(), "path = \"cut.ply\"", "wax");
+        assert!(
+            e.contains("objects[0].path") && e.contains("cut.ply") && e.contains("PLY"),
+            "{e}"
+        );
     }
 
     #[test]
