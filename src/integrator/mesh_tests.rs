@@ -316,3 +316,54 @@ fn smooth_icosphere_converges_faster_than_faceted() {
     // Second order: about 4x per level (3 leaves room for the position error's constant).
     assert!(smooth_gain > 3.0 && smooth_gain > flat_gain, "{errors:?}");
 }
+
+/// The shading-normal guard end to end: a slab whose corner normals are all tilted 70 degrees
+/// off its faces (the worst a careless exporter produces). Every camera ray that hits the top
+/// refracts into the slab and finds its exit (one shaded segment per ray), also where the
+/// guard ([`super::shading::boundary_normal`]) replaces the tilted normal by the face's
+/// because the mirror direction about it would dive into the slab (entering with eta > 1,
+/// refraction about a normal on the face's side always goes in; the leaving-side leak is
+/// checked in `shading`'s tests). The result is finite and non-negative throughout.
+#[test]
+fn tilted_shading_normals_do_not_leak_rays_through_the_surface() {
+    let material = "sigma_a = [0.2, 0.4, 0.8]\nsigma_s = [1.5, 1.2, 0.9]\ng = 0.3\neta = 1.5\nroughness = 0.2";
+    let lights = "[[lights]]\ntype = \"point\"\nposition = [0.5, 3, 2]\nintensity = [20, 20, 20]";
+    let mut s = scene(material, lights);
+    s.settings.max_depth = 1;
+    let mut data = cuboid(Vec3::new(-2.0, -2.0, -0.3), Vec3::new(2.0, 2.0, 0.3));
+    let tilt =
+        |n: Vec3| n * 70f32.to_radians().cos() + n.cross(Vec3::Y).normalize_or(Vec3::X) * 70f32.to_radians().sin();
+    data.normals = Some(
+        data.triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| data.positions[i as usize]);
+                [tilt((b - a).cross(c - a).normalize()); 3]
+            })
+            .collect(),
+    );
+    s.objects[0].shape = mesh(data);
+    let mut rng = Pcg32::new(5, 5);
+    let mut guarded = 0;
+    let n_rays = 400;
+    for _ in 0..n_rays {
+        let (phi, cos) = (rng.next_f32() * std::f32::consts::TAU, 0.05 + 0.95 * rng.next_f32());
+        let sin = (1.0 - cos * cos).sqrt();
+        let d = Vec3::new(sin * phi.cos(), sin * phi.sin(), -cos);
+        let target = Vec3::new(rng.next_f32() - 0.5, rng.next_f32() - 0.5, 0.3);
+        let ray = Ray::new(target - d * 0.5, d);
+        let hit = s.objects[0].shape.intersect(&ray, 0.0, f32::INFINITY).unwrap();
+        assert_eq!(hit.n, Vec3::Z);
+        if super::shading::boundary_normal(d, hit.n, hit.ns, 1.5) == hit.n {
+            guarded += 1;
+        }
+        let mut stats = Stats::default();
+        let out = trace(&s, &ray, 0, &mut Pcg32::new(1, 2), &mut stats);
+        assert_eq!(stats.shaded_points, 1, "{d}: the refracted ray left the slab");
+        for v in out.to_array() {
+            assert!(v.is_finite() && v.min_element() >= 0.0, "{v}");
+        }
+    }
+    // The guard fired on a good share of the rays, and not on all of them.
+    assert!(guarded > n_rays / 10 && guarded < n_rays, "{guarded}");
+}

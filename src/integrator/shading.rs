@@ -81,6 +81,25 @@ mod tests {
         assert_eq!(boundary_normal(grazing, n, ns, 1.3), n);
     }
 
+    /// Leaving a denser medium (eta < 1), refraction about a tilted shading normal can send
+    /// the ray back through the face it is leaving by: `w . n = (d . n) / eta + (ns . n)
+    /// (cos_i / eta - cos_t)`, and the second term is positive below the critical angle. Here
+    /// the mirror direction is fine, so it is the refraction alone that makes the event fall
+    /// back to the geometric normal, about which the ray does leave.
+    #[test]
+    fn a_leaking_refraction_falls_back_to_the_geometric_normal() {
+        let n = Vec3::Z;
+        let ns = Vec3::new(0.75f32.sqrt(), 0.0, 0.5);
+        let d = Vec3::new(-0.985, 0.0, -0.174).normalize();
+        let eta = 1.0 / 1.5;
+        assert!(d.dot(ns) < 0.0 && reflect(d, ns).dot(n) > 0.0);
+        let w = refract(d, ns, eta).unwrap();
+        assert!(w.dot(n) > 0.0, "about ns the refracted ray turns back: {w}");
+        assert_eq!(boundary_normal(d, n, ns, eta), n);
+        // About n it may be totally reflected (grazing); if it refracts, it crosses.
+        assert!(refract(d, n, eta).is_none_or(|w| w.dot(n) < 0.0));
+    }
+
     /// Over random geometry, entering (eta > 1) and leaving (eta < 1): the chosen normal
     /// always reflects to the incident side and refracts (when it does) to the other side of
     /// the geometric surface, the Fresnel split lies in [0, 1], and `ns` is kept whenever it
