@@ -10,6 +10,7 @@ mod mesh_tests;
 pub mod octree;
 pub mod path;
 pub mod reference;
+pub mod shading;
 pub mod single_scatter;
 pub mod surface;
 pub mod visibility;

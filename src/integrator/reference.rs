@@ -124,14 +124,14 @@ pub fn trace(scene: &Scene, ray: &Ray, max_scatter: u32, rng: &mut Pcg32, stats:
         let (p, n, wo) = (ray.at(hit.surface.t), hit.surface.n, -ray.d);
         let m = match scene.material_of(hit.object) {
             Material::Diffuse { albedo } => {
-                st.add(st.beta * lambert(scene, p, n, wo, *albedo, rng, stats));
+                st.add(st.beta * lambert(scene, p, n, hit.surface.ns, wo, *albedo, rng, stats));
                 return st.out;
             }
             Material::Translucent(m) => m,
         };
         let entering = ray.d.dot(n) < 0.0;
         if entering {
-            let highlights = boundary_highlights(scene, p, n, wo, m.roughness, m.eta, rng, stats);
+            let highlights = boundary_highlights(scene, p, n, hit.surface.ns, wo, m.roughness, m.eta, rng, stats);
             st.add(st.beta * highlights);
         }
         if st.depth >= scene.settings.max_depth {

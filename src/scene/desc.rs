@@ -515,10 +515,12 @@ pub enum ObjectDesc {
         /// Name of an entry of `[materials]`.
         material: String,
     },
-    /// Triangle mesh from a Wavefront OBJ file. `world = T(translate) Rz Ry Rx S(scale) p`:
-    /// scale first, then rotate about x, then y, then z, then translate.
+    /// Triangle mesh from a Wavefront OBJ or Stanford PLY file.
+    /// `world = T(translate) Rz Ry Rx S(scale) p`: scale first, then rotate about x, then y,
+    /// then z, then translate.
     Mesh {
-        /// OBJ file; a relative path resolves against the scene file's folder.
+        /// OBJ file, or PLY file when it ends in `.ply`; a relative path resolves against the
+        /// scene file's folder.
         path: String,
         /// Translation, world units; also the origin of the object's field space.
         #[serde(default)]
@@ -529,6 +531,10 @@ pub enum ObjectDesc {
         /// Scale: one number (uniform) or `[x, y, z]`, applied before the rotation, non-zero.
         #[serde(default)]
         scale: ScaleDesc,
+        /// Shading normals: absent, the file's `vn` if it has them, else flat; `true`, the
+        /// file's, else area-weighted vertex normals computed at load; `false`, always flat.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        smooth: Option<bool>,
         /// Name of an entry of `[materials]`; a translucent one needs a closed mesh.
         material: String,
     },
