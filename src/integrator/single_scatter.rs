@@ -79,19 +79,17 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
     let shadow_cut = d_cut_view;
     let wo = -seg.dir;
 
-    let mut radiance = Rgb::ZERO;
+    // Pass 1: the view march. Each scattering point keeps its weight `T_v sigma_s(x) dt`.
+    let mut points: Vec<(Vec3, Rgb)> = Vec::with_capacity(steps.min(4096) as usize);
     let mut s_prev = 0.0f32;
     let mut d_prev = density.eval(seg.start - origin);
     let mut d_view = 0.0f32;
     let mut density_evals = 1u64;
     let mut colour_evals = 0u64;
-    let mut shadow_evals = 0u64;
-
     for k in 0..steps {
         let s = (k as f32 + rng.next_f32()) * dt;
         let x = seg.start + seg.dir * s;
-        let local = x - origin;
-        let d = density.eval(local);
+        let d = density.eval(x - origin);
         density_evals += 1;
         d_view += 0.5 * (d_prev + d) * (s - s_prev);
         s_prev = s;
@@ -102,57 +100,24 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
         if d <= 0.0 {
             continue;
         }
-        let t_view = transmittance(m.sigma_t * d_view);
-        let c = colour.eval(local);
+        let c = colour.eval(x - origin);
         colour_evals += 1;
-        let scatter = m.sigma_s * c * d;
-        let mut in_light = Rgb::ZERO;
-        for light in &scene.lights {
+        points.push((x, transmittance(m.sigma_t * d_view) * m.sigma_s * c * (d * dt)));
+    }
+
+    // Pass 2: the shadow marches, light by light. Consecutive points' shadow rays toward one
+    // light are nearly parallel and a voxel or two apart, so marching them one after the other
+    // keeps the grid bricks they read in cache (interleaving the lights triples the working
+    // set; measured 1.5x slower with a baked cache).
+    let mut radiance = Rgb::ZERO;
+    let mut shadow_evals = 0u64;
+    for light in &scene.lights {
+        for &(x, weight) in &points {
             let Some(ls) = light.sample(x) else { continue };
-            let shadow = Ray::new(x, ls.wi);
-            let exit = obj.shape.intersect(&shadow, 0.0, f32::INFINITY);
-            let (inside_len, exit_hit) = match exit {
-                Some(e) if e.t < ls.dist => (e.t, Some(e)),
-                // The light is inside the object (or on its boundary): no boundary between.
-                Some(_) => (ls.dist, None),
-                None if ls.dist.is_finite() && obj.shape.contains(x + ls.wi * ls.dist) => (ls.dist, None),
-                // No exit ahead yet the light is outside (always so for a directional light):
-                // x lies on the boundary to within rounding, which happens on shapes that are
-                // large or far from the origin. The ray leaves at once; the boundary normal is
-                // unknown here, so its Fresnel factor is taken at normal incidence.
-                None => (0.0, Some(SurfaceHit::flat(0.0, ls.wi))),
-            };
-            let r = density_integral(
-                density,
-                local,
-                ls.wi,
-                inside_len,
-                settings.shadow.steps(inside_len, MAX_STEPS),
-                shadow_cut,
-                rng,
-            );
-            shadow_evals += r.evals as u64;
-            stats.shadow_marches += 1;
-            let mut tr = Rgb::ONE;
-            let mut d_shadow = r.density_integral;
-            if let Some(e) = exit_hit {
-                // The shading normal's cosine, for the exit Fresnel and the refracted path.
-                let cos_exit = crossing_cos(ls.wi, e.n, e.ns);
-                let straight = inside_len;
-                let actual = settings.light_path.distance(straight, cos_exit, m.eta);
-                if straight > 0.0 {
-                    d_shadow *= actual / straight;
-                }
-                tr *= 1.0 - fr_dielectric(cos_exit, m.eta);
-                let exit_p = offset_origin(shadow.at(e.t), e.n, ls.wi);
-                if tr.max_element() > 0.0 {
-                    tr *= transmittance_to(scene, exit_p, ls.wi, ls.dist - e.t, rng, stats);
-                }
-            }
-            tr *= transmittance(m.sigma_t * d_shadow);
-            in_light += tr * ls.irradiance * hg(wo.dot(ls.wi), m.g);
+            let (l, evals) = light_through_boundary(scene, m, density, obj, origin, x, &ls, shadow_cut, rng, stats);
+            shadow_evals += evals;
+            radiance += weight * l * hg(wo.dot(ls.wi), m.g);
         }
-        radiance += t_view * scatter * in_light * dt;
     }
     // Close the view integral to the exit with the last density sample.
     d_view += d_prev * (seg.length - s_prev).max(0.0);
@@ -162,4 +127,64 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
         radiance,
         transmittance: transmittance(m.sigma_t * d_view),
     }
+}
+
+/// The irradiance from light sample `ls` that reaches scattering point `x` inside `obj`: the
+/// shadow march to the boundary, the exit Fresnel, the refracted-distance factor and the rest
+/// of the scene. Returns it and the density evaluations made.
+#[allow(clippy::too_many_arguments)]
+fn light_through_boundary<D: ScalarField>(
+    scene: &Scene,
+    m: &Translucent,
+    density: &D,
+    obj: &crate::scene::Object,
+    origin: Vec3,
+    x: Vec3,
+    ls: &crate::light::LightSample,
+    shadow_cut: f32,
+    rng: &mut Pcg32,
+    stats: &mut Stats,
+) -> (Rgb, u64) {
+    let settings = &scene.settings;
+    let shadow = Ray::new(x, ls.wi);
+    let exit = obj.shape.intersect(&shadow, 0.0, f32::INFINITY);
+    let (inside_len, exit_hit) = match exit {
+        Some(e) if e.t < ls.dist => (e.t, Some(e)),
+        // The light is inside the object (or on its boundary): no boundary between.
+        Some(_) => (ls.dist, None),
+        None if ls.dist.is_finite() && obj.shape.contains(x + ls.wi * ls.dist) => (ls.dist, None),
+        // No exit ahead yet the light is outside (always so for a directional light):
+        // x lies on the boundary to within rounding, which happens on shapes that are
+        // large or far from the origin. The ray leaves at once; the boundary normal is
+        // unknown here, so its Fresnel factor is taken at normal incidence.
+        None => (0.0, Some(SurfaceHit::flat(0.0, ls.wi))),
+    };
+    let r = density_integral(
+        density,
+        x - origin,
+        ls.wi,
+        inside_len,
+        settings.shadow.steps(inside_len, MAX_STEPS),
+        shadow_cut,
+        rng,
+    );
+    stats.shadow_marches += 1;
+    let mut tr = Rgb::ONE;
+    let mut d_shadow = r.density_integral;
+    if let Some(e) = exit_hit {
+        // The shading normal's cosine, for the exit Fresnel and the refracted path.
+        let cos_exit = crossing_cos(ls.wi, e.n, e.ns);
+        let straight = inside_len;
+        let actual = settings.light_path.distance(straight, cos_exit, m.eta);
+        if straight > 0.0 {
+            d_shadow *= actual / straight;
+        }
+        tr *= 1.0 - fr_dielectric(cos_exit, m.eta);
+        let exit_p = offset_origin(shadow.at(e.t), e.n, ls.wi);
+        if tr.max_element() > 0.0 {
+            tr *= transmittance_to(scene, exit_p, ls.wi, ls.dist - e.t, rng, stats);
+        }
+    }
+    tr *= transmittance(m.sigma_t * d_shadow);
+    (tr * ls.irradiance, r.evals as u64)
 }
