@@ -111,7 +111,7 @@ impl ColourField {
 
 impl<S: Voxel<Value = f32>> ScalarField for SparseGrid<S> {
     const KIND: EvalKind = EvalKind::Cache;
-    #[inline]
+    #[inline(always)]
     fn eval(&self, p: Vec3) -> f32 {
         self.sample(p)
     }
@@ -127,7 +127,7 @@ impl<S: Voxel<Value = Vec3>> VectorField for SparseGrid<S> {
 
 impl<T: ScalarField + Send> ScalarField for Arc<T> {
     const KIND: EvalKind = T::KIND;
-    #[inline]
+    #[inline(always)]
     fn eval(&self, p: Vec3) -> f32 {
         (**self).eval(p)
     }

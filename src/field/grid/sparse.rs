@@ -214,7 +214,7 @@ impl<S: Voxel> SparseGrid<S> {
     }
 
     /// Trilinear interpolation at object-space point `p`.
-    #[inline]
+    #[inline(always)]
     pub fn sample(&self, p: Vec3) -> S::Value {
         self.sample_relative((p - self.first) * self.inv_voxel)
     }
