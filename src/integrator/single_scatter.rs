@@ -74,20 +74,26 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
     let obj = &scene.objects[seg.object];
     let origin = obj.shape.object_origin();
     let steps = settings.view.steps(seg.length, MAX_STEPS);
-    let dt = seg.length / steps as f32;
     let d_cut_view = cutoff(m.sigma_t.min_element(), settings.min_transmittance);
     let shadow_cut = d_cut_view;
     let wo = -seg.dir;
 
-    // Pass 1: the view march. Each scattering point keeps its weight `T_v sigma_s(x) dt`.
+    // Pass 1: the view march. Each scattering point keeps its weight `T_v sigma_s(x) w`, where
+    // `w` is the quadrature weight of its stratum.
     let mut points: Vec<(Vec3, Rgb)> = Vec::with_capacity(steps.min(4096) as usize);
     let mut s_prev = 0.0f32;
     let mut d_prev = density.eval(seg.start - origin);
+    let strata = Strata::new(
+        settings.view,
+        0.5 * m.sigma_t.min_element() * m.density_bound,
+        seg.length,
+        steps,
+    );
     let mut d_view = 0.0f32;
     let mut density_evals = 1u64;
     let mut colour_evals = 0u64;
     for k in 0..steps {
-        let s = (k as f32 + rng.next_f32()) * dt;
+        let (s, w) = strata.sample(k, rng.next_f32());
         let x = seg.start + seg.dir * s;
         let d = density.eval(x - origin);
         density_evals += 1;
@@ -102,7 +108,7 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
         }
         let c = colour.eval(x - origin);
         colour_evals += 1;
-        points.push((x, transmittance(m.sigma_t * d_view) * m.sigma_s * c * (d * dt)));
+        points.push((x, transmittance(m.sigma_t * d_view) * m.sigma_s * c * (d * w)));
     }
 
     // Pass 2: the shadow marches, light by light. Consecutive points' shadow rays toward one
@@ -187,4 +193,92 @@ fn light_through_boundary<D: ScalarField>(
     }
     tr *= transmittance(m.sigma_t * d_shadow);
     (tr * ls.irradiance, r.evals as u64)
+}
+
+/// Where the view march puts its samples.
+///
+/// With a step *length* the strata are equal. With a step *count* (the paper's "100 sample
+/// points") equal strata waste samples in optically thick media: a 2 cm chord through skin
+/// holds 20 mean free paths but almost all single scattering comes from the first 3. So the
+/// strata are made equal in the CDF of `p(s) ~ exp(-sigma s)` (stratified importance sampling
+/// of the view transmittance), each sample weighted by `1 / (N p(s))`: unbiased for any
+/// density. `sigma` is half the least extinction at the field's largest density (a property
+/// of the material, not of the sample, so a baked and a procedural field place their samples
+/// alike), so the samples reach twice as deep as a homogeneous medium's view transmittance
+/// needs: a colour channel that goes deeper keeps a bounded weight in the tail.
+/// Samples stay in increasing order, as the trapezoid view transmittance needs.
+struct Strata {
+    uniform: bool,
+    n: f32,
+    length: f32,
+    sigma: f32,
+    /// `1 - exp(-sigma length)`.
+    mass: f32,
+}
+
+impl Strata {
+    fn new(rule: crate::scene::StepRule, sigma: f32, length: f32, steps: u32) -> Self {
+        let tau = sigma * length;
+        let uniform = matches!(rule, crate::scene::StepRule::Length(_)) || tau.is_nan() || tau <= 1e-3;
+        Strata {
+            uniform,
+            n: steps as f32,
+            length,
+            sigma,
+            mass: -(-tau).exp_m1(),
+        }
+    }
+
+    /// Position and weight of stratum `k` for the jitter `u` in [0, 1).
+    #[inline]
+    fn sample(&self, k: u32, u: f32) -> (f32, f32) {
+        let v = (k as f32 + u) / self.n;
+        if self.uniform {
+            return (v * self.length, self.length / self.n);
+        }
+        // 1 - v * mass, computed so that it stays positive.
+        let rest = (1.0 - v * self.mass).max(f32::MIN_POSITIVE);
+        let s = (-rest.ln() / self.sigma).min(self.length);
+        (s, self.mass / (self.n * self.sigma * rest))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::StepRule;
+
+    #[test]
+    fn importance_strata_integrate_exactly_and_stay_ordered() {
+        // integral_0^L f(s) ds for f = exp(-a s): exact for a = sigma, unbiased otherwise.
+        let (len, n) = (5.0f32, 64);
+        for (sigma, a) in [(2.0f32, 2.0f32), (2.0, 0.5), (0.5, 3.0)] {
+            let strata = Strata::new(StepRule::Count(n), sigma, len, n);
+            let exact = (1.0 - (-a * len).exp()) / a;
+            let mut rng = Pcg32::new(4, 4);
+            let trials = 4000;
+            let (mut mean, mut sq) = (0.0f64, 0.0f64);
+            for _ in 0..trials {
+                let mut prev = -1.0;
+                let mut sum = 0.0f64;
+                for k in 0..n {
+                    let (s, w) = strata.sample(k, rng.next_f32());
+                    assert!(s > prev && s <= len);
+                    prev = s;
+                    sum += (w * (-a * s).exp()) as f64;
+                }
+                if sigma == a {
+                    assert!((sum / exact as f64 - 1.0).abs() < 1e-4, "{sum} vs {exact}");
+                }
+                mean += sum / trials as f64;
+                sq += sum * sum / trials as f64;
+            }
+            let se = ((sq - mean * mean).max(0.0) / trials as f64).sqrt();
+            let err = (mean - exact as f64).abs();
+            assert!(
+                err <= 4.0 * se + 1e-6 * exact as f64,
+                "sigma {sigma} a {a}: {mean} vs {exact} (se {se})"
+            );
+        }
+    }
 }

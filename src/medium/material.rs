@@ -27,6 +27,10 @@ pub struct Translucent {
     pub colour: ColourField,
     /// The multiple-scattering term added at the boundary.
     pub multiple: MultipleScattering,
+    /// Upper bound of the density as the scene describes it, fixed at load: sets where the
+    /// view march places its samples (`integrator::single_scatter`). It is not updated when a
+    /// baked cache replaces the field, so cached and procedural renders sample alike.
+    pub density_bound: f32,
 }
 
 /// Which multiple-scattering model a translucent material adds.

@@ -450,6 +450,7 @@ fn build_translucent(p: &KeyPath, t: &TranslucentDesc, base: &Path) -> BuildResu
     if eta <= 0.0 {
         return fail(p.key("eta"), format!("must be > 0 (index of refraction), got {eta}"));
     }
+    let density = build_density(&p.key("density"), &t.density, base)?;
     Ok(Translucent {
         sigma_a,
         sigma_s,
@@ -457,7 +458,8 @@ fn build_translucent(p: &KeyPath, t: &TranslucentDesc, base: &Path) -> BuildResu
         g,
         eta,
         roughness: in_range(&p.key("roughness"), t.roughness, 0.0, 1.0, "in [0, 1]")?,
-        density: build_density(&p.key("density"), &t.density, base)?,
+        density_bound: density.max_value(),
+        density,
         colour: build_colour(&p.key("colour"), &t.colour, base)?,
         multiple: t.multiple_scattering,
     })

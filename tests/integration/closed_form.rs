@@ -59,9 +59,16 @@ fn direction(mu: f32, phi_deg: f32) -> Vec3 {
     Vec3::new(sin * phi.cos(), mu, sin * phi.sin())
 }
 
-/// The half-space of radius `radius` with extinction `sigma_t`, marched at a twentieth of the
-/// mean free path.
-fn half_space_scene(to_light: Vec3, g: f32, radius: f32, sigma_t: f32) -> translucent::scene::LoadedScene {
+/// The half-space of radius `radius` with extinction `sigma_t`, its shadow rays marched at a
+/// twentieth of the mean free path, its view steps given by `view` (a `view_step` or
+/// `view_steps` key).
+fn half_space_scene_with(
+    to_light: Vec3,
+    g: f32,
+    radius: f32,
+    sigma_t: f32,
+    view: &str,
+) -> translucent::scene::LoadedScene {
     let d = -to_light;
     let step = 0.05 / sigma_t;
     scene(&format!(
@@ -73,7 +80,7 @@ up = [1.0, 0.0, 0.0]
 resolution = [1, 1]
 
 [render]
-view_step = {step:?}
+{view}
 shadow_step = {step:?}
 min_transmittance = 1e-6
 
@@ -103,9 +110,33 @@ material = "half_space"
 /// Mean single-scattered radiance over `samples` for the light at (`mu_i`, azimuth `phi`), the
 /// viewer at `mu_o`, against the closed form; returns the relative error of each channel.
 fn lommel_seeliger_error(radius: f32, sigma_t: f32, mu_i: f32, mu_o: f32, phi: f32, g: f32, seed: u64) -> [f64; 3] {
+    let step = 0.05 / sigma_t;
+    lommel_seeliger_error_with(
+        radius,
+        sigma_t,
+        mu_i,
+        mu_o,
+        phi,
+        g,
+        seed,
+        &format!("view_step = {step:?}"),
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+fn lommel_seeliger_error_with(
+    radius: f32,
+    sigma_t: f32,
+    mu_i: f32,
+    mu_o: f32,
+    phi: f32,
+    g: f32,
+    seed: u64,
+    view: &str,
+) -> [f64; 3] {
     let wi = direction(mu_i, phi);
     let wo = direction(mu_o, 0.0);
-    let loaded = half_space_scene(wi, g, radius, sigma_t);
+    let loaded = half_space_scene_with(wi, g, radius, sigma_t, view);
     let expected = (IRRADIANCE * ALBEDO * hg(wo.dot(wi), g) * mu_i / (mu_i + mu_o)) as f64;
     let ray = Ray::new(wo * (2.0 / sigma_t), -wo);
     let samples = 24;
@@ -246,4 +277,21 @@ fn transmittance_from_a_light_inside_the_sphere_crosses_one_boundary() {
         ((t / expected) - Vec3::ONE).abs().max_element() < 2e-3,
         "{t} vs {expected}"
     );
+}
+
+#[test]
+fn a_step_count_resolves_a_thick_half_space() {
+    // `view_steps = 100` over chords up to 2,000 mean free paths long: equal strata would put
+    // the first sample 20 mean free paths deep. The count rule's strata follow the view
+    // transmittance (see `integrator::single_scatter::Strata`), so 100 samples suffice.
+    for (i, &(mu_i, mu_o, phi, g)) in [(1.0, 1.0, 0.0, 0.0), (0.5, 0.9, 0.0, 0.3), (0.8, 0.4, 120.0, -0.5)]
+        .iter()
+        .enumerate()
+    {
+        let err = lommel_seeliger_error_with(RADIUS, SIGMA_T, mu_i, mu_o, phi, g, 40 + i as u64, "view_steps = 100");
+        assert!(
+            err.iter().all(|&e| e < 0.01),
+            "mu_i={mu_i} mu_o={mu_o} phi={phi} g={g}: relative errors {err:?}"
+        );
+    }
 }

@@ -34,6 +34,8 @@ pub struct SparseGrid<S: Voxel> {
     /// Derived: voxel counts per axis minus one, as floats (lookups with all corners inside
     /// the grid have relative coordinates in `[0, last)`).
     last: Vec3,
+    /// Derived: the largest stored value per channel (allocated bricks and tiles).
+    max: [f32; 3],
 }
 
 /// Index of voxel `(x, y, z)` inside a brick.
@@ -56,7 +58,21 @@ impl<S: Voxel> SparseGrid<S> {
         let inv_voxel = Vec3::ONE / Vec3::from_array(transform.voxel_size);
         let first = transform.world_from_index(index_min.as_vec3());
         let last = (bricks * BRICK as u32).as_vec3() - Vec3::ONE;
+        let n = S::CHANNELS;
+        let mut max = [f32::NEG_INFINITY; 3];
+        for r in ranges.chunks_exact(2 * n) {
+            for c in 0..n {
+                max[c] = max[c].max(r[n + c]);
+            }
+        }
+        for t in &tiles {
+            let v = S::channels(t.load());
+            for c in 0..n {
+                max[c] = max[c].max(v[c]);
+            }
+        }
         SparseGrid {
+            max,
             transform,
             index_min,
             bricks,
@@ -221,10 +237,7 @@ impl<S: Voxel> SparseGrid<S> {
 
     /// The largest value of channel `c` anywhere in the grid (allocated bricks and tiles).
     pub fn max_channel(&self, c: usize) -> f32 {
-        let n = S::CHANNELS;
-        let bricks = self.ranges.chunks_exact(2 * n).map(|r| r[n + c]);
-        let tiles = self.tiles.iter().map(|t| S::channels(t.load())[c]);
-        bricks.chain(tiles).fold(f32::NEG_INFINITY, f32::max)
+        self.max[c]
     }
 
     /// Checks internal consistency (array lengths, table entries in range, finite values):
