@@ -9,7 +9,6 @@ use super::cache_args::apply_overrides;
 use super::{load, thousands};
 use crate::cache::{apply, default_dir, ApplyOptions, CacheMode, FieldReport};
 use crate::field::vdb_export::write_object_files;
-use crate::scene::build::scene_dir;
 
 /// Arguments of `translucent bake`.
 #[derive(Debug, Args)]
@@ -73,11 +72,7 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
         bar.set_length(total);
         bar.set_position(done);
     };
-    let base = args
-        .scene
-        .as_deref()
-        .map(|p| scene_dir(&p.display().to_string()))
-        .unwrap_or_else(|| PathBuf::from("."));
+    let base = super::scene_base(args.scene.as_deref());
     let opts = ApplyOptions {
         mode: CacheMode::Dir(dir.clone()),
         force: true,

@@ -52,6 +52,13 @@ pub fn load(path: Option<&Path>) -> anyhow::Result<LoadedScene> {
     }
 }
 
+/// The folder that relative paths of the scene at `path` resolve against (the current folder
+/// for the built-in scene).
+pub fn scene_base(path: Option<&Path>) -> std::path::PathBuf {
+    path.map(|p| crate::scene::build::scene_dir(&p.display().to_string()))
+        .unwrap_or_else(|| ".".into())
+}
+
 /// `1234567` as `1,234,567`.
 pub fn thousands(n: u64) -> String {
     let s = n.to_string();

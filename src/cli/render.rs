@@ -13,7 +13,6 @@ use crate::cache::{apply, default_dir, ApplyOptions, CacheMode};
 use crate::image::exr_io::write_exr;
 use crate::image::png_out::write_png;
 use crate::render::{render_with, Integrator};
-use crate::scene::build::scene_dir;
 use crate::stats::Stats;
 
 /// Arguments of `translucent render`.
@@ -136,11 +135,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         "auto" => CacheMode::Dir(default_dir()),
         dir => CacheMode::Dir(PathBuf::from(dir)),
     };
-    let base = args
-        .scene
-        .as_deref()
-        .map(|p| scene_dir(&p.display().to_string()))
-        .unwrap_or_else(|| PathBuf::from("."));
+    let base = super::scene_base(args.scene.as_deref());
     let opts = ApplyOptions {
         mode,
         force: false,

@@ -3,7 +3,7 @@
 
 use glam::{IVec3, UVec3, Vec3};
 
-use super::sparse::trilinear;
+use super::sparse::{trilinear, trilinear_from};
 use super::transform::GridTransform;
 
 /// Dense f32 voxels over `[index_min, index_min + dims)`, x fastest.
@@ -87,19 +87,6 @@ impl DenseGrid {
             );
         }
         let i = f.as_ivec3();
-        let c = |dx, dy, dz| self.value_at(i + IVec3::new(dx, dy, dz));
-        trilinear(
-            [
-                c(0, 0, 0),
-                c(1, 0, 0),
-                c(0, 1, 0),
-                c(1, 1, 0),
-                c(0, 0, 1),
-                c(1, 0, 1),
-                c(0, 1, 1),
-                c(1, 1, 1),
-            ],
-            t,
-        )
+        trilinear_from(|v| self.value_at(v), i, t)
     }
 }

@@ -163,19 +163,7 @@ impl<S: Voxel> SparseGrid<S> {
         if !(r.cmpge(Vec3::ZERO).all() && r.cmplt(self.last).all()) {
             // Some corner lies outside the grid: per-corner lookups with the background.
             let f = r.floor();
-            let i = f.as_ivec3() + self.index_min;
-            let c = |dx, dy, dz| self.value_at(i + IVec3::new(dx, dy, dz));
-            let corners = [
-                c(0, 0, 0),
-                c(1, 0, 0),
-                c(0, 1, 0),
-                c(1, 1, 0),
-                c(0, 0, 1),
-                c(1, 0, 1),
-                c(0, 1, 1),
-                c(1, 1, 1),
-            ];
-            return trilinear(corners, r - f);
+            return trilinear_from(|v| self.value_at(v), f.as_ivec3() + self.index_min, r - f);
         }
         // r >= 0, so truncation is floor (and avoids a libm call on baseline x86-64).
         let ri = r.as_uvec3();
@@ -290,6 +278,26 @@ fn all_finite<S: Voxel>(values: &[S]) -> bool {
         let bits: &[u16] = bytemuck::cast_slice(values);
         bits.iter().fold(true, |ok, b| ok & (b & 0x7c00 != 0x7c00))
     }
+}
+
+/// Trilinear interpolation at `i + t` from a per-voxel lookup `value_at` (the slow path of a
+/// grid lookup: each corner fetched on its own, background outside).
+#[inline]
+pub fn trilinear_from<V: Lerp>(value_at: impl Fn(IVec3) -> V, i: IVec3, t: Vec3) -> V {
+    let c = |dx, dy, dz| value_at(i + IVec3::new(dx, dy, dz));
+    trilinear(
+        [
+            c(0, 0, 0),
+            c(1, 0, 0),
+            c(0, 1, 0),
+            c(1, 1, 0),
+            c(0, 0, 1),
+            c(1, 0, 1),
+            c(0, 1, 1),
+            c(1, 1, 1),
+        ],
+        t,
+    )
 }
 
 /// Trilinear interpolation of corners ordered (x fastest) `c000, c100, c010, c110, c001, ...`.
