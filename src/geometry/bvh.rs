@@ -70,7 +70,10 @@ impl Bvh {
     }
 
     fn ray(o: Vec3, d: Vec3, t_max: f32) -> ObRay {
-        ObRay::new(Vec3A::from(o), Vec3A::from(d), 0.0, t_max)
+        // `+ 0.0` turns negative zeros into positive ones: obvhs's slab test misses boxes for
+        // an axis-aligned direction with a -0.0 component (found with a shadow ray along +z
+        // whose direction came out as (-0, -0, 1)).
+        ObRay::new(Vec3A::from(o), Vec3A::from(d + Vec3::ZERO), 0.0, t_max)
     }
 
     /// The closest primitive hit with `t < t_max`: `hit(i, t_best)` tests primitive `i` and

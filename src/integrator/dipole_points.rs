@@ -324,6 +324,7 @@ mod tests {
         let data = crate::geometry::tessellate::icosphere(1.0, 4);
         let mesh = crate::geometry::mesh::Mesh::new(data, Vec3::ZERO).unwrap().0;
         scene.objects[0].shape = Shape::Mesh(Arc::new(mesh));
+        scene.rebuild_hierarchy();
         let clouds = build_clouds(&scene);
         let cloud = clouds[0].as_ref().expect("a cloud for the dipole mesh");
         let peak = sphere.radiant_exitance(Vec3::Z).x;
@@ -375,6 +376,7 @@ mod tests {
             }),
             material: blocked.materials.len(),
         });
+        blocked.rebuild_hierarchy();
         blocked
             .materials
             .push(crate::medium::Material::Diffuse { albedo: Rgb::ONE });

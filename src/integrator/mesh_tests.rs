@@ -95,6 +95,7 @@ fn view_ray_through_torus_marches_both_segments() {
     for n_minor in [12u32, 48] {
         let mut s = scene(ABSORBER, "");
         s.objects[0].shape = mesh(torus(R_MAJOR, R_MINOR, 64, n_minor));
+        s.rebuild_hierarchy();
         let ray = Ray::new(Vec3::new(-6.0, 0.0, h), Vec3::X);
         let out = trace(&s, &ray, 0, &mut Pcg32::new(1, 1), &mut Stats::default());
         let t = out.other;
@@ -127,6 +128,7 @@ fn shadow_rays_cross_several_torus_segments() {
         "[[lights]]\ntype = \"point\"\nposition = [6, 0, 0.1]\nintensity = [1, 1, 1]",
     );
     s.objects[0].shape = mesh(torus(R_MAJOR, R_MINOR, 64, n_minor));
+    s.rebuild_hierarchy();
     let h = 0.1;
     let (lo, hi) = polygon_span(h, R_MINOR, n_minor);
     let tol = offset_tolerance(4, R_MAJOR + R_MINOR, min_cos(h, n_minor));
@@ -187,6 +189,7 @@ fn opaque_occluder_blocks_and_translucent_one_attenuates() {
     let mut s = scene(ABSORBER, "");
     let (lo, hi) = (Vec3::new(-1.0, -0.7, -0.4), Vec3::new(1.0, 0.7, 0.4));
     s.objects[1].shape = mesh(cuboid(lo + Vec3::new(0.0, 0.0, 3.0), hi + Vec3::new(0.0, 0.0, 3.0)));
+    s.rebuild_hierarchy();
     let mut rng = Pcg32::new(4, 4);
     let blocked = transmittance_to(&s, Vec3::ZERO, Vec3::Z, 10.0, &mut rng, &mut Stats::default());
     assert_eq!(blocked, Vec3::ZERO);
@@ -195,6 +198,7 @@ fn opaque_occluder_blocks_and_translucent_one_attenuates() {
     assert_eq!(clear, Vec3::ONE);
 
     s.objects[0].shape = mesh(cuboid(lo, hi));
+    s.rebuild_hierarchy();
     for d in [Vec3::X, Vec3::new(1.0, 0.3, 0.2).normalize()] {
         let o = -d * 5.0;
         // Slab chord of the box along the line o + t d.
@@ -230,6 +234,7 @@ fn icosphere_converges_to_the_analytic_sphere() {
         centre: Vec3::ZERO,
         radius: 1.0,
     });
+    reference.rebuild_hierarchy();
     let rays: Vec<Ray> = [(0.0f32, 0.0f32), (0.31, -0.12), (-0.5, 0.42), (0.1, 0.7)]
         .iter()
         .map(|p| Ray::new(Vec3::new(p.0, p.1, 5.0), Vec3::NEG_Z))
@@ -245,6 +250,7 @@ fn icosphere_converges_to_the_analytic_sphere() {
             .fold(0.0f32, f32::max);
         let mut s = reference.clone();
         s.objects[0].shape = mesh(data);
+        s.rebuild_hierarchy();
         let mut worst = 0.0f32;
         for r in &rays {
             let (a, b) = (radiance(&reference, r), radiance(&s, r));
@@ -278,6 +284,7 @@ fn smooth_icosphere_converges_faster_than_faceted() {
         centre: Vec3::ZERO,
         radius: 1.0,
     });
+    reference.rebuild_hierarchy();
     let rays: Vec<Ray> = [
         (0.0f32, 0.0f32),
         (0.31, -0.12),
@@ -306,8 +313,10 @@ fn smooth_icosphere_converges_faster_than_faceted() {
         smooth.smooth_normals();
         let mut s = reference.clone();
         s.objects[0].shape = Shape::Mesh(Arc::new(flat));
+        s.rebuild_hierarchy();
         let e_flat = worst(&s);
         s.objects[0].shape = Shape::Mesh(Arc::new(smooth));
+        s.rebuild_hierarchy();
         let e_smooth = worst(&s);
         assert!(e_smooth < e_flat, "level {level}: smooth {e_smooth} vs flat {e_flat}");
         errors.push((e_flat, e_smooth));
@@ -343,6 +352,7 @@ fn tilted_shading_normals_do_not_leak_rays_through_the_surface() {
             .collect(),
     );
     s.objects[0].shape = mesh(data);
+    s.rebuild_hierarchy();
     let mut rng = Pcg32::new(5, 5);
     let mut guarded = 0;
     let n_rays = 400;

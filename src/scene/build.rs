@@ -178,7 +178,9 @@ pub fn build(desc: &SceneDesc, base: &Path) -> BuildResult<Scene> {
         objects,
         settings,
         dipoles: Vec::new(),
+        top: std::sync::Arc::new(super::top_level::TopLevel::build(&[])),
     };
+    scene.rebuild_hierarchy();
     if let Some(i) = scene.medium_at(scene.camera.origin()) {
         return fail(
             root("camera").key("position"),

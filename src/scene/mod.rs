@@ -12,6 +12,7 @@ mod coefficient_tests;
 pub mod desc;
 pub mod error;
 mod mesh_object;
+pub mod top_level;
 mod volume_object;
 
 use std::sync::Arc;
@@ -134,11 +135,21 @@ pub struct Scene {
     /// Per object: the clustered irradiance samples of its dipole multiple scattering, built
     /// once when the scene is built (`None` unless its material asks for the dipole).
     pub dipoles: Vec<Option<Arc<DipoleCloud>>>,
+    /// The object hierarchy over `objects` (rebuild it with [`Scene::rebuild_hierarchy`]
+    /// after changing shapes).
+    pub top: Arc<top_level::TopLevel>,
 }
 
 impl Scene {
-    /// The closest hit on any object with `t_min < t < t_max`.
+    /// The closest hit on any object with `t_min < t < t_max`, through the object hierarchy.
+    #[inline]
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
+        self.top.intersect(&self.objects, ray, t_min, t_max)
+    }
+
+    /// The closest hit found by testing every object in turn: the simple reference that the
+    /// hierarchy is checked against.
+    pub fn intersect_each(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
         let mut best: Option<Hit> = None;
         let mut t_best = t_max;
         for (i, o) in self.objects.iter().enumerate() {
@@ -148,6 +159,11 @@ impl Scene {
             }
         }
         best
+    }
+
+    /// Rebuilds the object hierarchy from the current shapes.
+    pub fn rebuild_hierarchy(&mut self) {
+        self.top = Arc::new(top_level::TopLevel::build(&self.objects));
     }
 
     /// The material of object `i`.
