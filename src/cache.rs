@@ -19,6 +19,7 @@ use anyhow::{bail, Context};
 use glam::Vec3;
 use half::f16;
 
+use crate::field::fbm::FbmParams;
 use crate::field::grid::bake::{bake, BakeStats};
 use crate::field::grid::file::{read_grid, read_header, write_grid, FORMAT_VERSION};
 use crate::field::grid::{CacheKey, SparseGrid};
@@ -126,14 +127,20 @@ fn common_key(role: FieldRole, shape: &Shape, h: f32, half: bool) -> CacheKey {
     k
 }
 
+/// Sets the noise parameters of an fbm-driven field under `prefix` (`density` or `colour`).
+fn set_noise(k: &mut CacheKey, prefix: &str, kind: &str, n: &FbmParams) {
+    k.set(&format!("{prefix}.type"), kind)
+        .set(&format!("{prefix}.noise"), NOISE_IMPL);
+    k.set(&format!("{prefix}.octaves"), n.octaves)
+        .set(&format!("{prefix}.frequency"), n.frequency)
+        .set(&format!("{prefix}.lacunarity"), n.lacunarity);
+    k.set(&format!("{prefix}.persistence"), n.persistence)
+        .set(&format!("{prefix}.seed"), n.seed);
+}
+
 /// The key of a procedural density on `shape`; `None` when the density is not procedural.
 pub fn density_key(d: &DensityDesc, shape: &Shape, h: f32, half: bool) -> Option<CacheKey> {
     let DensityDesc::Fbm {
-        octaves,
-        frequency,
-        lacunarity,
-        persistence,
-        seed,
         offset,
         scale,
         min,
@@ -144,15 +151,8 @@ pub fn density_key(d: &DensityDesc, shape: &Shape, h: f32, half: bool) -> Option
         return None;
     };
     let mut k = common_key(FieldRole::Density, shape, h, half);
-    k.set("density.type", "fbm")
-        .set("density.noise", NOISE_IMPL)
-        .set("density.octaves", octaves);
-    k.set("density.frequency", frequency)
-        .set("density.lacunarity", lacunarity)
-        .set("density.persistence", persistence);
-    k.set("density.seed", seed)
-        .set("density.offset", offset)
-        .set("density.scale", scale);
+    set_noise(&mut k, "density", "fbm", &d.fbm_params()?);
+    k.set("density.offset", offset).set("density.scale", scale);
     k.set("density.min", min).set("density.max", max);
     Some(k)
 }
@@ -160,32 +160,15 @@ pub fn density_key(d: &DensityDesc, shape: &Shape, h: f32, half: bool) -> Option
 /// The key of a procedural colour on `shape`; `None` when the colour is not procedural.
 pub fn colour_key(c: &ColourDesc, shape: &Shape, h: f32, half: bool) -> Option<CacheKey> {
     let ColourDesc::FbmBlend {
-        a,
-        b,
-        octaves,
-        frequency,
-        lacunarity,
-        persistence,
-        seed,
-        offset,
-        scale,
-        ..
+        a, b, offset, scale, ..
     } = c
     else {
         return None;
     };
     let mut k = common_key(FieldRole::Colour, shape, h, half);
-    k.set("colour.type", "fbm_blend")
-        .set("colour.noise", NOISE_IMPL)
-        .set("colour.a", a)
-        .set("colour.b", b);
-    k.set("colour.octaves", octaves)
-        .set("colour.frequency", frequency)
-        .set("colour.lacunarity", lacunarity);
-    k.set("colour.persistence", persistence)
-        .set("colour.seed", seed)
-        .set("colour.offset", offset)
-        .set("colour.scale", scale);
+    set_noise(&mut k, "colour", "fbm_blend", &c.fbm_params()?);
+    k.set("colour.a", a).set("colour.b", b);
+    k.set("colour.offset", offset).set("colour.scale", scale);
     Some(k)
 }
 
