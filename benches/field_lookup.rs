@@ -1,6 +1,7 @@
 //! One density lookup: procedural fbm (6 octaves) vs the baked sparse grid (trilinear) vs a
 //! dense 3D array (trilinear, the speed limit of a lookup), over the same random points inside
-//! the default scene's sphere. Run: `cargo bench --bench field_lookup`.
+//! the default scene's sphere; and one step of a shadow march (`ScalarField::sum_along`):
+//! fbm vs the grid's scalar loop vs its 8-lane kernel. Run: `cargo bench --bench field_lookup`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use glam::Vec3;
@@ -68,6 +69,53 @@ fn lookups(c: &mut Criterion) {
     for (name, pts) in [("random_points", points(4096)), ("along_rays", ray_points())] {
         group(c, name, &pts, fbm, &sparse, &dense);
     }
+    march(c, fbm, &sparse);
+}
+
+/// Shadow rays as the default scene's march makes them: from points along view chords of the
+/// sphere toward its key light, to the sphere's boundary, 100 steps each.
+fn shadow_rays() -> Vec<(Vec3, Vec3, f32)> {
+    let light = Vec3::new(-3.0, 3.0, 4.0);
+    let mut rng = Pcg32::new(5, 0);
+    let mut rays = Vec::new();
+    for _ in 0..8 {
+        let a = random_unit(&mut rng) * 0.99;
+        let b = random_unit(&mut rng) * 0.99;
+        for k in 0..64 {
+            let x = a.lerp(b, (k as f32 + 0.5) / 64.0);
+            let dir = (light - x).normalize();
+            // Exit from the unit sphere: the positive root of |x + t dir| = 1.
+            let bq = x.dot(dir);
+            rays.push((x, dir, -bq + (bq * bq - x.length_squared() + 1.0).sqrt()));
+        }
+    }
+    rays
+}
+
+const MARCH_STEPS: u32 = 100;
+
+fn march(c: &mut Criterion, fbm: &translucent::field::FbmDensity, sparse: &translucent::field::grid::SparseGrid<f32>) {
+    let rays = shadow_rays();
+    let mut g = c.benchmark_group("density_march_step");
+    g.throughput(Throughput::Elements(rays.len() as u64 * MARCH_STEPS as u64));
+    let run = |f: &dyn Fn(Vec3, Vec3, f32) -> f32| {
+        let mut rng = Pcg32::new(1, 1);
+        let mut s = 0.0;
+        for &(x, dir, len) in black_box(&rays) {
+            s += f(x, dir * (len / MARCH_STEPS as f32), rng.next_f32());
+        }
+        s
+    };
+    g.bench_function(BenchmarkId::new("fbm_procedural", "6_octaves"), |b| {
+        b.iter(|| run(&|o, step, u| fbm.sum_along(o, step, u, MARCH_STEPS, f32::INFINITY).0))
+    });
+    g.bench_function(BenchmarkId::new("sparse_grid", "scalar"), |b| {
+        b.iter(|| run(&|o, step, u| sparse.march_sum_with(o, step, u, MARCH_STEPS, f32::INFINITY, false).0))
+    });
+    g.bench_function(BenchmarkId::new("sparse_grid", "8_lanes"), |b| {
+        b.iter(|| run(&|o, step, u| sparse.march_sum_with(o, step, u, MARCH_STEPS, f32::INFINITY, true).0))
+    });
+    g.finish();
 }
 
 fn group(

@@ -49,6 +49,25 @@ pub trait ScalarField: Sync {
     const KIND: EvalKind;
     /// The value at object-space point `p`.
     fn eval(&self, p: Vec3) -> f32;
+
+    /// The sum of the field at the points `origin + step * (k + u)` for `k = 0, 1, ...,
+    /// steps - 1`, in order, stopping after the first point at which the running sum exceeds
+    /// `stop`. Returns the sum and the number of points evaluated.
+    ///
+    /// This is the inner loop of every march ([`crate::integrator::march`]). A field may
+    /// override it with a faster loop over the same points (the sparse grid steps through
+    /// its index space, see [`grid::march`]); this default is the reference.
+    #[inline]
+    fn sum_along(&self, origin: Vec3, step: Vec3, u: f32, steps: u32, stop: f32) -> (f32, u32) {
+        let mut sum = 0.0f32;
+        for k in 0..steps {
+            sum += self.eval(origin + step * (k as f32 + u));
+            if sum > stop {
+                return (sum, k + 1);
+            }
+        }
+        (sum, steps)
+    }
 }
 
 /// An RGB field (colour) over object space.
@@ -115,6 +134,10 @@ impl<S: Voxel<Value = f32>> ScalarField for SparseGrid<S> {
     fn eval(&self, p: Vec3) -> f32 {
         self.sample(p)
     }
+    #[inline]
+    fn sum_along(&self, origin: Vec3, step: Vec3, u: f32, steps: u32, stop: f32) -> (f32, u32) {
+        self.march_sum(origin, step, u, steps, stop)
+    }
 }
 
 impl<S: Voxel<Value = Vec3>> VectorField for SparseGrid<S> {
@@ -130,6 +153,10 @@ impl<T: ScalarField + Send> ScalarField for Arc<T> {
     #[inline(always)]
     fn eval(&self, p: Vec3) -> f32 {
         (**self).eval(p)
+    }
+    #[inline(always)]
+    fn sum_along(&self, origin: Vec3, step: Vec3, u: f32, steps: u32, stop: f32) -> (f32, u32) {
+        (**self).sum_along(origin, step, u, steps, stop)
     }
 }
 

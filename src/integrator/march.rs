@@ -1,8 +1,13 @@
 //! Ray marching of a density field: the optical-depth integral along a segment.
 //!
-//! The segment `[0, length]` is split into `n` equal strata and each stratum is sampled once
-//! at a jittered position (stratified sampling), so the estimate of `integral d(x(s)) ds` is
-//! unbiased and its error is noise, not banding. The march stops early once even the least
+//! The segment `[0, length]` is split into `n` equal strata and each is sampled once at the
+//! same random offset `u` within its stratum, `s_k = (k + u) length / n` (systematic
+//! sampling, pbrt-v2's `SingleScatteringIntegrator`): the estimate of `integral d(x(s)) ds` is
+//! unbiased for any density (averaged over `u`, the samples cover the segment uniformly) and
+//! its error is noise, not banding. One offset per ray rather than one per stratum makes the
+//! sample points an arithmetic progression, which a grid steps through in index space
+//! ([`crate::field::ScalarField::sum_along`]); for a smooth density it is also the more
+//! accurate of the two (its error falls faster with `n`). The march stops early once even the least
 //! extinguishing channel has transmittance below the scene's `min_transmittance`
 //! (`d_cut`), which bounds the bias by that fraction.
 //!
@@ -36,16 +41,10 @@ pub fn density_integral<F: ScalarField>(
     rng: &mut Pcg32,
 ) -> MarchResult {
     let dt = length / steps as f32;
-    let mut sum = 0.0f32;
-    let mut evals = 0u32;
-    for k in 0..steps {
-        let s = (k as f32 + rng.next_f32()) * dt;
-        sum += field.eval(origin + dir * s);
-        evals += 1;
-        if sum * dt > d_cut {
-            break;
-        }
-    }
+    let u = rng.next_f32();
+    // `sum * dt > d_cut`, without a multiply per step.
+    let stop = if dt > 0.0 { d_cut / dt } else { f32::INFINITY };
+    let (sum, evals) = field.sum_along(origin, dir * dt, u, steps, stop);
     MarchResult {
         density_integral: sum * dt,
         evals,

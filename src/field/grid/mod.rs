@@ -32,6 +32,9 @@ pub mod bake;
 pub mod dense;
 pub mod file;
 pub mod key;
+pub mod march;
+#[cfg(target_arch = "x86_64")]
+mod march_avx2;
 pub mod sparse;
 pub mod transform;
 pub mod voxel;

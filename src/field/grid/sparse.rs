@@ -28,12 +28,12 @@ pub struct SparseGrid<S: Voxel> {
     /// Per allocated brick: `CHANNELS` minima then `CHANNELS` maxima.
     pub ranges: Vec<f32>,
     /// Derived from `transform`: `1 / voxel_size`, so a lookup multiplies instead of divides.
-    inv_voxel: Vec3,
+    pub(super) inv_voxel: Vec3,
     /// Derived: object-space position of voxel `index_min`.
-    first: Vec3,
+    pub(super) first: Vec3,
     /// Derived: voxel counts per axis minus one, as floats (lookups with all corners inside
     /// the grid have relative coordinates in `[0, last)`).
-    last: Vec3,
+    pub(super) last: Vec3,
     /// Derived: the largest stored value per channel (allocated bricks and tiles).
     max: [f32; 3],
 }
@@ -57,7 +57,9 @@ impl<S: Voxel> SparseGrid<S> {
     ) -> Self {
         let inv_voxel = Vec3::ONE / Vec3::from_array(transform.voxel_size);
         let first = transform.world_from_index(index_min.as_vec3());
-        let last = (bricks * BRICK as u32).as_vec3() - Vec3::ONE;
+        // Capped at 2^24 so that a lookup's coordinates, once below `last`, convert exactly
+        // and safely to i32 (wider grids answer beyond the cap through the checked path).
+        let last = ((bricks * BRICK as u32).as_vec3() - Vec3::ONE).min(Vec3::splat(16_777_216.0));
         let n = S::CHANNELS;
         let mut max = [f32::NEG_INFINITY; 3];
         for r in ranges.chunks_exact(2 * n) {
@@ -154,20 +156,37 @@ impl<S: Voxel> SparseGrid<S> {
 
     #[inline(always)]
     fn entry_u(&self, b: UVec3) -> u32 {
-        self.table[((b.z * self.bricks.y + b.y) * self.bricks.x + b.x) as usize]
+        let (nx, ny) = (self.bricks.x as usize, self.bricks.y as usize);
+        self.table[(b.z as usize * ny + b.y as usize) * nx + b.x as usize]
     }
 
     /// Trilinear interpolation at fractional coordinates `r` relative to voxel `index_min`.
     #[inline(always)]
-    fn sample_relative(&self, r: Vec3) -> S::Value {
+    pub(super) fn sample_relative(&self, r: Vec3) -> S::Value {
         if !(r.cmpge(Vec3::ZERO).all() && r.cmplt(self.last).all()) {
             // Some corner lies outside the grid: per-corner lookups with the background.
             let f = r.floor();
             return trilinear_from(|v| self.value_at(v), f.as_ivec3() + self.index_min, r - f);
         }
-        // r >= 0, so truncation is floor (and avoids a libm call on baseline x86-64).
-        let ri = r.as_uvec3();
-        let t = r - ri.as_vec3();
+        self.sample_inside(r)
+    }
+
+    /// The voxel below `r` and the fractional offset from it, for `r` in `[0, last)`.
+    #[inline(always)]
+    fn split(&self, r: Vec3) -> (UVec3, Vec3) {
+        debug_assert!(r.cmpge(Vec3::ZERO).all() && r.cmplt(self.last).all(), "{r}");
+        // SAFETY: callers pass `r` in `[0, last)`, finite and below 2^24 (`last` is capped
+        // there in `new`), where truncation toward zero is in i32's range. It is floor for
+        // r >= 0, and it skips the NaN and saturation handling of `as`, a third of the
+        // instructions of a lookup.
+        let ri = unsafe { IVec3::new(r.x.to_int_unchecked(), r.y.to_int_unchecked(), r.z.to_int_unchecked()) };
+        (ri.as_uvec3(), r - ri.as_vec3())
+    }
+
+    /// [`Self::sample_relative`] for `r` in `[0, last)`: all 8 corners inside the grid.
+    #[inline(always)]
+    pub(super) fn sample_inside(&self, r: Vec3) -> S::Value {
+        let (ri, t) = self.split(r);
         let local = ri & 7;
         let b = ri >> 3;
         if local.cmplt(UVec3::splat(7)).all() {
