@@ -30,7 +30,20 @@ impl<S: Voxel<Value = f32>> SparseGrid<S> {
         let d = step * self.inv_voxel;
         let a = (origin - self.first) * self.inv_voxel + d * u;
         let at = |k: u32| a + d * k as f32;
-        let (lo, hi) = inside_run(a, d, self.last, steps);
+        let (mut lo, mut hi) = inside_run(a, d, self.last, steps);
+        // The run is shrunk against rounding; take back the end steps that are inside.
+        let inside = |k: u32| {
+            let r = at(k);
+            r.cmpge(Vec3::ZERO).all() && r.cmplt(self.last).all()
+        };
+        if hi > lo {
+            while lo > 0 && inside(lo - 1) {
+                lo -= 1;
+            }
+            while hi < steps && inside(hi) {
+                hi += 1;
+            }
+        }
         let top = self.last.to_array().map(just_below).into();
         let mut sum = 0.0f32;
         for k in 0..lo {
@@ -39,8 +52,7 @@ impl<S: Voxel<Value = f32>> SparseGrid<S> {
                 return (sum, k + 1);
             }
         }
-        // The run: 8 steps at a time where the CPU can, the rest one by one.
-        let mut lo = lo;
+        // The run: 8 steps at a time where the CPU can, one by one otherwise.
         if vector {
             let (s, k) = self.sum_blocks(a, d, top, lo, hi, stop, sum);
             sum = s;
@@ -66,16 +78,16 @@ impl<S: Voxel<Value = f32>> SparseGrid<S> {
 }
 
 impl<S: Voxel<Value = f32>> SparseGrid<S> {
-    /// The steps of the run `lo..hi` through the 8-lane kernel, in whole blocks of 8, where
-    /// the CPU and the grid allow it (see [`super::march_avx2::sum_blocks`]); otherwise none.
-    /// Returns the sum and the first step not taken.
+    /// The steps of the run `lo..hi` through the 8-lane kernel where the CPU and the grid
+    /// allow it (see [`super::march_avx2::sum_blocks`]); otherwise none. Returns the sum and
+    /// the first step not taken.
     #[allow(clippy::too_many_arguments)]
     #[inline]
     fn sum_blocks(&self, a: Vec3, d: Vec3, top: Vec3, lo: u32, hi: u32, stop: f32, sum: f32) -> (f32, u32) {
         #[cfg(target_arch = "x86_64")]
         if S::CHANNELS == 1
             && S::CHANNEL_BYTES == 4
-            && hi - lo >= 8
+            && hi > lo
             && super::march_avx2::fits(self)
             && super::march_avx2::available()
         {

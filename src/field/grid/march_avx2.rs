@@ -43,9 +43,9 @@ pub(super) fn fits<S: Voxel>(grid: &SparseGrid<S>) -> bool {
 }
 
 /// Sums the values at the points `a + d k` (index space relative to the first voxel, clamped
-/// into `[0, top]`) for `k = lo, lo + 1, ...` in blocks of 8 up to `hi`, starting from `sum`.
-/// Stops after a block that takes the sum above `stop`. Returns the sum and the first step
-/// not taken (`hi` minus fewer than 8 when it did not stop: the caller finishes the rest).
+/// into `[0, top]`) for `k = lo, lo + 1, ..., hi - 1` in blocks of 8 (the last one partial),
+/// starting from `sum`. Stops after a block that takes the sum above `stop`. Returns the sum
+/// and the first step not taken (`hi` when it did not stop).
 ///
 /// # Safety
 /// The CPU must support AVX2 and FMA ([`available`]), `data` must be `grid.data` viewed as
@@ -84,7 +84,9 @@ pub(super) unsafe fn sum_blocks<S: Voxel<Value = f32>>(
     let (tx, ty, tz) = (_mm256_set1_ps(top.x), _mm256_set1_ps(top.y), _mm256_set1_ps(top.z));
 
     let mut k = lo;
-    while hi - k >= 8 {
+    while k < hi {
+        // The last block may be partial: its lanes past `hi` read clamped points and count 0.
+        let active = _mm256_cmp_ps::<_CMP_LT_OQ>(lanes, _mm256_set1_ps((hi - k).min(8) as f32));
         let kf = _mm256_add_ps(_mm256_set1_ps(k as f32), lanes);
         let rx = _mm256_min_ps(_mm256_max_ps(_mm256_fmadd_ps(dx, kf, ax), zero), tx);
         let ry = _mm256_min_ps(_mm256_max_ps(_mm256_fmadd_ps(dy, kf, ay), zero), ty);
@@ -151,8 +153,8 @@ pub(super) unsafe fn sum_blocks<S: Voxel<Value = f32>>(
         let y0 = lerp(lerp(c000, c100, fx), lerp(c010, c110, fx), fy);
         let y1 = lerp(lerp(c001, c101, fx), lerp(c011, c111, fx), fy);
         let v = lerp(y0, y1, fz);
-        let tile_lanes = _mm256_castsi256_ps(_mm256_srai_epi32(tiles, 31));
-        sum += horizontal_sum(_mm256_andnot_ps(tile_lanes, v));
+        let tile_lanes = _mm256_and_ps(active, _mm256_castsi256_ps(_mm256_srai_epi32(tiles, 31)));
+        sum += horizontal_sum(_mm256_and_ps(active, _mm256_andnot_ps(tile_lanes, v)));
         let mut redo = _mm256_movemask_ps(tile_lanes) as u32;
         while redo != 0 {
             let j = redo.trailing_zeros();
@@ -160,7 +162,7 @@ pub(super) unsafe fn sum_blocks<S: Voxel<Value = f32>>(
             let r = (a + d * (k + j) as f32).clamp(Vec3::ZERO, top);
             sum += grid.sample_inside(r);
         }
-        k += 8;
+        k = hi.min(k + 8);
         if sum > stop {
             break;
         }
