@@ -17,8 +17,10 @@
 //! from point and directional lights enters as irradiance `(1 - F_r) E`, which has no `eta^2`
 //! gain, so the two boundary factors do not cancel (found by the Monte Carlo reference).
 //!
-//! The view integral uses the same stratified, jittered steps as [`super::march`]; the view
-//! transmittance between consecutive samples is integrated with the trapezoid rule.
+//! The view integral is stratified with one jitter per stratum (the strata follow the view
+//! transmittance, see `Strata`); the shadow marches use [`super::march`] (equal strata, one
+//! offset per ray). The view transmittance between consecutive samples is integrated with the
+//! trapezoid rule.
 
 use glam::Vec3;
 

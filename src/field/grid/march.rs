@@ -5,7 +5,7 @@
 //! each point from object to index space, the line is mapped once, `r(k) = a + d k` in index
 //! coordinates relative to the grid's first voxel, and each step is one fused multiply-add
 //! per axis. The line is clipped once to the run of steps whose 8 trilinear corners are all
-//! inside the grid ([`inside_run`]); there the per-step bounds check is replaced by a clamp
+//! inside the grid (`inside_run`); there the per-step bounds check is replaced by a clamp
 //! that changes no in-range coordinate (it only keeps rounding from reaching past the
 //! grid), and only the steps before and after the run take the checked lookup that
 //! falls back to the background. The values are those of [`SparseGrid::sample`] at the same

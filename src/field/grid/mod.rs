@@ -25,6 +25,10 @@
 //! domains of a cache (a 1024^3 domain needs a 2 M-entry, 8 MiB table), unlike OpenVDB's
 //! unbounded index space, which needs its tree.
 //!
+//! Marches do not call the lookup point by point: [`march`] steps a line through index space
+//! and, on CPUs with AVX2, runs 8 steps at once through a branch-free gather kernel
+//! (`march_avx2`), in which a corner across a brick face costs the same as one inside.
+//!
 //! Each allocated brick keeps its min and max per channel, to skip empty space and bound
 //! densities (majorants) later. Values are stored as f32 or, optionally, f16.
 
