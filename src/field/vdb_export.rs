@@ -10,7 +10,8 @@
 //! bricks equal to the background are left out, as OpenVDB's `prune` would. A voxel is active when its value differs from the
 //! background (a fog volume's convention), so every voxel keeps its value and the reference
 //! library's active bounding box is the field's support. The grid transform becomes a
-//! `UniformScaleTranslateMap` (equal voxel sizes) or a `ScaleTranslateMap`, in the object
+//! `UniformScaleTranslateMap` (equal voxel sizes) or a `ScaleTranslateMap` (an `AffineMap`
+//! for a grid with its own axes, as imported from a rotated VDB), in the object
 //! space of the baked object (its origin at the object's centre or mesh `translate`), so a
 //! file read back as a `type = "vdb"` field of the same object lands where it was baked.
 
@@ -20,10 +21,22 @@ use super::grid::sparse::TILE_FLAG;
 use super::grid::{GridTransform, SparseGrid, Voxel, BRICK_VOXELS};
 use crate::vdb::{GridTree, Leaf, Tile, Transform, Tree, VdbGrid, VdbValue};
 
-/// The VDB map of a grid transform.
+/// The VDB map of a grid transform: an `AffineMap` for a grid with its own axes (rotated,
+/// sheared or mirrored), a scale-translate map otherwise.
 pub fn vdb_transform(t: &GridTransform) -> Transform {
     let scale = Vec3::from_array(t.voxel_size).as_dvec3();
     let translation = Vec3::from_array(t.origin).as_dvec3();
+    if t.axes.is_some() {
+        let l = t.linear().as_dmat3();
+        return Transform::Affine {
+            world_from_index: glam::DMat4::from_cols(
+                l.x_axis.extend(0.0),
+                l.y_axis.extend(0.0),
+                l.z_axis.extend(0.0),
+                translation.extend(1.0),
+            ),
+        };
+    }
     if scale.x == scale.y && scale.y == scale.z {
         Transform::UniformScaleTranslate { scale, translation }
     } else {
@@ -163,10 +176,7 @@ mod tests {
             let f = |k: usize| 0.25 + k as f32 / 512.0;
             let data: Vec<f32> = (0..512).map(f).collect();
             let g = SparseGrid::new(
-                GridTransform {
-                    origin: [-1.0, 0.5, 2.0],
-                    voxel_size: [0.125; 3],
-                },
+                GridTransform::scale_translate(Vec3::new(-1.0, 0.5, 2.0), Vec3::splat(0.125)),
                 index_min,
                 UVec3::new(3, 1, 1),
                 vec![0, TILE_FLAG | 1, TILE_FLAG],
@@ -178,6 +188,16 @@ mod tests {
             let tree = v.float_tree().unwrap();
             let t = grid_transform(&v.transform, &Placement::default()).unwrap();
             assert_eq!(t, g.transform);
+            // A rotated, mirrored grid's transform goes out as an affine map and comes back.
+            let axes = glam::Mat3::from_rotation_y(0.7) * glam::Mat3::from_diagonal(Vec3::new(1.0, -1.0, 1.0));
+            let rotated = GridTransform {
+                axes: Some(axes.to_cols_array_2d()),
+                ..g.transform
+            };
+            let back = grid_transform(&vdb_transform(&rotated), &Placement::default()).unwrap();
+            let ijk = Vec3::new(3.0, -2.0, 7.0);
+            assert!((back.world_from_index(ijk) - rotated.world_from_index(ijk)).length() < 1e-5);
+            assert!(back.axes.is_some());
             let back = tree_to_sparse::<f32, f32>(tree, t, |v| v).unwrap();
             for z in -2..20 {
                 for y in -1..12 {

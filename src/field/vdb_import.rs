@@ -14,20 +14,19 @@
 //! all leaves and tiles, in bricks) is bounded by [`MAX_TABLE_BRICKS`] with an error.
 //!
 //! # Transforms
-//! Our grids map index to the object space of their object with an axis-aligned scale and
-//! translation ([`GridTransform`]). A VDB `UniformScaleMap`, `UniformScaleTranslateMap`,
-//! `ScaleMap`, `ScaleTranslateMap` or `TranslationMap` maps index to the file's world space;
-//! an `AffineMap` or `UnitaryMap` is accepted when its matrix is a positive diagonal scale
-//! plus translation (what some exporters write for a plain scale). Rotations, shears and
-//! mirrors are refused with an error: supporting them would need a full matrix in
-//! `GridTransform` and a rotated bounding box, which the lookup fast path does not need
-//! otherwise. The file's world space is then placed in object space by the field's
-//! [`Placement`], `object = scale * vdb_world + translate`; the object's own position (sphere
-//! centre, mesh or volume `translate`) composes on top as for every field.
+//! A VDB file maps index to its world space with one of OpenVDB's linear maps (scale,
+//! translation, or any invertible affine or unitary matrix). The field's [`Placement`] puts
+//! that world in the object space of its object, `object = translate + R (scale * vdb_world)`
+//! with `R = Rz Ry Rx` of `rotate` (degrees, the convention of mesh objects); the object's own
+//! position (sphere centre, mesh or volume `translate`) composes on top as for every field.
+//! The composed map becomes our [`GridTransform`]: its voxel sizes are the lengths of the
+//! linear part's columns and, when the columns are not the object's axes (a rotated, sheared
+//! or mirrored grid), their unit directions are kept as the transform's `axes`. A singular map
+//! is refused. Axis-aligned results (to 1e-9) keep the lookup's diagonal fast path.
 
 use std::path::Path;
 
-use glam::{DVec3, IVec3, UVec3, Vec3};
+use glam::{DMat3, DMat4, DQuat, DVec3, IVec3, UVec3, Vec3};
 
 use super::grid::sparse::TILE_FLAG;
 use super::grid::{GridTransform, SparseGrid, Voxel, BRICK_VOXELS};
@@ -36,12 +35,15 @@ use crate::vdb::{Transform, Tree, ValueType, VdbFile, VdbGrid, VdbValue};
 /// Largest brick table a VDB grid may need (entries; 4 bytes each): a 2560^3-voxel index box.
 pub const MAX_TABLE_BRICKS: u64 = 1 << 25;
 
-/// Where a VDB grid's world space sits in the object space of its object.
+/// Where a VDB grid's world space sits in the object space of its object:
+/// `object = translate + R (scale * vdb_world)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Placement {
     /// Uniform scale applied to the file's world coordinates, > 0.
     pub scale: f32,
-    /// Object-space offset added after the scale, scene units.
+    /// Rotation about x, then y, then z, degrees (applied after the scale).
+    pub rotate_deg: Vec3,
+    /// Object-space offset added last, scene units.
     pub translate: Vec3,
 }
 
@@ -49,48 +51,50 @@ impl Default for Placement {
     fn default() -> Self {
         Placement {
             scale: 1.0,
+            rotate_deg: Vec3::ZERO,
             translate: Vec3::ZERO,
         }
     }
 }
 
-/// The axis-aligned `(origin, voxel size)` of a VDB transform, or an error for rotations,
-/// shears and mirrors.
-pub fn axis_aligned(t: &Transform) -> Result<(DVec3, DVec3), String> {
-    let m = t.world_from_index();
-    let (o, d) = (m.w_axis.truncate(), DVec3::new(m.x_axis.x, m.y_axis.y, m.z_axis.z));
-    let off = [m.x_axis.y, m.x_axis.z, m.y_axis.x, m.y_axis.z, m.z_axis.x, m.z_axis.y];
-    let tol = 1e-9 * d.abs().max_element();
-    if off.iter().any(|v| v.abs() > tol) {
-        return Err(format!(
-            "the grid's transform ({}) rotates or shears the index axes; only axis-aligned scale and \
-             translation maps are supported (resample the grid without rotation)",
-            t.describe()
-        ));
+impl Placement {
+    /// The placement as a 4x4 matrix (f64).
+    pub fn matrix(&self) -> DMat4 {
+        let r = self.rotate_deg.as_dvec3() * (std::f64::consts::PI / 180.0);
+        let rot = DQuat::from_rotation_z(r.z) * DQuat::from_rotation_y(r.y) * DQuat::from_rotation_x(r.x);
+        DMat4::from_scale_rotation_translation(DVec3::splat(self.scale as f64), rot, self.translate.as_dvec3())
     }
-    if d.min_element() <= 0.0 {
-        return Err(format!(
-            "the grid's transform ({}) mirrors an axis (negative scale), which is not supported",
-            t.describe()
-        ));
-    }
-    Ok((o, d))
 }
 
-/// Our grid transform for VDB transform `t` under `placement`.
+/// Our grid transform for VDB transform `t` under `placement`: any invertible linear map plus
+/// translation; axis-aligned when the composed map's columns lie along the object axes.
 pub fn grid_transform(t: &Transform, placement: &Placement) -> Result<GridTransform, String> {
-    let (o, d) = axis_aligned(t)?;
-    let s = placement.scale as f64;
-    let origin = (o * s + placement.translate.as_dvec3()).as_vec3();
-    let voxel = (d * s).as_vec3();
+    let m = placement.matrix() * t.world_from_index();
+    let cols = [m.x_axis.truncate(), m.y_axis.truncate(), m.z_axis.truncate()];
+    let voxel = DVec3::new(cols[0].length(), cols[1].length(), cols[2].length());
+    let det = DMat3::from_cols(cols[0], cols[1], cols[2]).determinant();
+    let spans = voxel.min_element() > 0.0 && det.abs() > 1e-9 * voxel.x * voxel.y * voxel.z;
+    if !spans {
+        return Err(format!(
+            "the grid's transform ({}) is singular (it flattens the index space)",
+            t.describe()
+        ));
+    }
+    let axes = cols.map(|c| c / c.length());
+    let aligned = axes
+        .iter()
+        .enumerate()
+        .all(|(i, a)| (0..3).all(|j| (a[j] - if i == j { 1.0 } else { 0.0 }).abs() <= 1e-9));
     let g = GridTransform {
-        origin: origin.to_array(),
-        voxel_size: voxel.to_array(),
+        origin: m.w_axis.truncate().as_vec3().to_array(),
+        voxel_size: voxel.as_vec3().to_array(),
+        axes: (!aligned).then(|| axes.map(|a| a.as_vec3().to_array())),
     };
     if !g.is_valid() {
         return Err(format!(
-            "the grid's transform ({}) gives voxel size {voxel} in f32",
-            t.describe()
+            "the grid's transform ({}) gives voxel size {} in f32",
+            t.describe(),
+            voxel.as_vec3()
         ));
     }
     Ok(g)
@@ -374,34 +378,53 @@ mod tests {
     }
 
     #[test]
-    fn transforms_compose_with_the_placement_and_rotations_are_refused() {
-        let t = Transform::ScaleTranslate {
-            scale: DVec3::new(0.5, 0.25, 2.0),
-            translation: DVec3::new(1.0, 2.0, 3.0),
-        };
+    fn transforms_compose_with_the_placement_rotated_or_not() {
         let p = Placement {
             scale: 2.0,
+            rotate_deg: Vec3::ZERO,
             translate: Vec3::new(-1.0, 0.0, 0.5),
         };
-        let g = grid_transform(&t, &p).unwrap();
-        let ijk = DVec3::new(3.0, -2.0, 5.0);
-        let expect = t.index_to_world(ijk) * 2.0 + DVec3::new(-1.0, 0.0, 0.5);
-        assert!((g.world_from_index(ijk.as_vec3()).as_dvec3() - expect).length() < 1e-5);
-        let rot = Transform::Affine {
-            world_from_index: glam::DMat4::from_rotation_z(0.3),
+        let rotated = Placement {
+            rotate_deg: Vec3::new(30.0, -45.0, 10.0),
+            ..p
         };
-        assert!(grid_transform(&rot, &p).unwrap_err().contains("rotates"));
+        let shear = glam::DMat4::from_cols(
+            glam::DVec4::new(0.1, 0.0, 0.0, 0.0),
+            glam::DVec4::new(0.05, 0.1, 0.0, 0.0),
+            glam::DVec4::new(0.0, 0.02, -0.1, 0.0),
+            glam::DVec4::new(0.3, -0.2, 1.0, 1.0),
+        );
+        let cases = [
+            Transform::ScaleTranslate {
+                scale: DVec3::new(0.5, 0.25, 2.0),
+                translation: DVec3::new(1.0, 2.0, 3.0),
+            },
+            Transform::Unitary {
+                world_from_index: glam::DMat4::from_rotation_z(0.3),
+            },
+            Transform::Affine {
+                world_from_index: shear,
+            },
+        ];
+        for (n, t) in cases.iter().enumerate() {
+            for pl in [p, rotated] {
+                let g = grid_transform(t, &pl).unwrap();
+                let ijk = DVec3::new(3.0, -2.0, 5.0);
+                let expect = pl.matrix().transform_point3(t.index_to_world(ijk));
+                assert!((g.world_from_index(ijk.as_vec3()).as_dvec3() - expect).length() < 1e-5);
+                // Only the plain scale map placed without rotation stays axis-aligned.
+                assert_eq!(g.axes.is_none(), n == 0 && pl.rotate_deg == Vec3::ZERO, "case {n}");
+            }
+        }
         let diag = Transform::Affine {
             world_from_index: glam::DMat4::from_scale(DVec3::splat(0.1)),
         };
-        assert_eq!(
-            grid_transform(&diag, &Placement::default()).unwrap().voxel_size,
-            [0.1; 3]
-        );
-        let mirror = Transform::Scale {
-            scale: DVec3::new(-1.0, 1.0, 1.0),
+        let g = grid_transform(&diag, &Placement::default()).unwrap();
+        assert_eq!((g.voxel_size, g.axes), ([0.1; 3], None));
+        let flat = Transform::Affine {
+            world_from_index: glam::DMat4::from_scale(DVec3::new(0.1, 0.0, 0.1)),
         };
-        assert!(grid_transform(&mirror, &p).unwrap_err().contains("mirror"));
+        assert!(grid_transform(&flat, &p).unwrap_err().contains("singular"));
     }
 
     #[test]

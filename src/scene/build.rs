@@ -497,9 +497,10 @@ fn build_density(p: &KeyPath, d: &DensityDesc, base: &Path) -> BuildResult<Densi
             path,
             grid,
             translate,
+            rotate,
             scale,
         } => {
-            let placement = placement(p, *translate, *scale)?;
+            let placement = placement(p, *translate, *rotate, *scale)?;
             let g = vdb_import::load_density(&base.join(path), grid, &placement).map_err(|e| vdb_fail(p, e))?;
             DensityField::Grid(std::sync::Arc::new(g))
         }
@@ -546,9 +547,10 @@ fn build_colour(p: &KeyPath, c: &ColourDesc, base: &Path) -> BuildResult<ColourF
             path,
             grid,
             translate,
+            rotate,
             scale,
         } => {
-            let placement = placement(p, *translate, *scale)?;
+            let placement = placement(p, *translate, *rotate, *scale)?;
             let g = vdb_import::load_colour(&base.join(path), grid, &placement).map_err(|e| vdb_fail(p, e))?;
             ColourField::Grid(std::sync::Arc::new(g))
         }
@@ -576,13 +578,18 @@ fn build_colour(p: &KeyPath, c: &ColourDesc, base: &Path) -> BuildResult<ColourF
     })
 }
 
-fn placement(p: &KeyPath, translate: [f32; 3], scale: f32) -> BuildResult<vdb_import::Placement> {
+fn placement(p: &KeyPath, translate: [f32; 3], rotate: [f32; 3], scale: f32) -> BuildResult<vdb_import::Placement> {
     let translate = finite3(&p.key("translate"), translate)?;
+    let rotate_deg = finite3(&p.key("rotate"), rotate)?;
     let scale = finite(&p.key("scale"), scale)?;
     if scale <= 0.0 {
         return fail(p.key("scale"), format!("must be > 0, got {scale}"));
     }
-    Ok(vdb_import::Placement { scale, translate })
+    Ok(vdb_import::Placement {
+        scale,
+        rotate_deg,
+        translate,
+    })
 }
 
 /// A VDB load error on the key it names (`path` or `grid`).

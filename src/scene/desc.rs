@@ -336,9 +336,12 @@ pub enum DensityDesc {
         /// Name of the float grid.
         #[serde(default = "density_grid_name")]
         grid: String,
-        /// Object-space offset of the file's world origin, scene units (after `scale`).
+        /// Object-space offset of the file's world origin, scene units (after `rotate`).
         #[serde(default)]
         translate: [f32; 3],
+        /// Rotation of the file's world about x, then y, then z, degrees (after `scale`).
+        #[serde(default)]
+        rotate: [f32; 3],
         /// Uniform scale of the file's world coordinates into object space, > 0.
         #[serde(default = "one")]
         scale: f32,
@@ -451,9 +454,12 @@ pub enum ColourDesc {
         /// Name of the vec3s grid.
         #[serde(default = "colour_grid_name")]
         grid: String,
-        /// Object-space offset of the file's world origin, scene units (after `scale`).
+        /// Object-space offset of the file's world origin, scene units (after `rotate`).
         #[serde(default)]
         translate: [f32; 3],
+        /// Rotation of the file's world about x, then y, then z, degrees (after `scale`).
+        #[serde(default)]
+        rotate: [f32; 3],
         /// Uniform scale of the file's world coordinates into object space, > 0.
         #[serde(default = "one")]
         scale: f32,

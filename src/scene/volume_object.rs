@@ -1,5 +1,6 @@
 //! Building a `type = "volume"` object: a grid medium standing alone, bounded by an
-//! axis-aligned box around the support of its density grid (what artists expect of a cloud).
+//! axis-aligned box around the support of its density grid (what artists expect of a cloud;
+//! for a rotated grid, the box around the rotated support).
 //!
 //! The support is the index box of the voxels whose value differs from the grid's background
 //! (for a fog volume: the active voxels); trilinear interpolation reaches one voxel beyond
@@ -24,12 +25,19 @@ use crate::geometry::Shape;
 use crate::medium::material::MultipleScattering;
 use crate::medium::Material;
 
-/// Object-space bounds of the non-background region of `g`, one voxel beyond it.
+/// Object-space bounds of the non-background region of `g`, one voxel beyond it: the box
+/// around the 8 mapped corners of that index box (for a rotated grid, the box around the
+/// rotated index box).
 fn grid_box<S: Voxel>(g: &SparseGrid<S>) -> Option<(Vec3, Vec3)> {
     let (lo, hi) = support(g)?;
-    let a = g.transform.world_from_index((lo - 1).as_vec3());
-    let b = g.transform.world_from_index((hi + 1).as_vec3());
-    Some((a.min(b), a.max(b)))
+    let (lo, hi) = ((lo - 1).as_vec3(), (hi + 1).as_vec3());
+    let mut b = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for c in 0..8 {
+        let ijk = Vec3::select(glam::BVec3::new(c & 1 != 0, c & 2 != 0, c & 4 != 0), hi, lo);
+        let p = g.transform.world_from_index(ijk);
+        b = (b.0.min(p), b.1.max(p));
+    }
+    Some(b)
 }
 
 /// Builds the volume object at key path `p`; may append a copy of its material with index 1

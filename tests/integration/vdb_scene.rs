@@ -107,13 +107,142 @@ fn vdb_fields_hold_the_files_values_where_its_transform_and_the_placement_put_th
 }
 
 #[test]
+fn rotated_and_sheared_vdb_grids_hold_their_values_where_file_and_placement_put_them() {
+    // A sheared, mirrored file transform, then a placement that scales, rotates and moves it.
+    let dir = tempfile::tempdir().unwrap();
+    let m = glam::DMat4::from_cols(
+        glam::DVec4::new(0.05, 0.01, 0.0, 0.0),
+        glam::DVec4::new(0.0, -0.04, 0.02, 0.0),
+        glam::DVec4::new(0.01, 0.0, 0.06, 0.0),
+        glam::DVec4::new(0.1, -0.2, 0.05, 1.0),
+    );
+    let transform = Transform::Affine { world_from_index: m };
+    let (d, c) = write_test_vdb(&dir.path().join("t.vdb"), transform);
+    let src = sphere_scene(
+        r#"{ type = "vdb", path = "t.vdb", translate = [0.25, 0.0, -0.5], rotate = [20, -35, 50], scale = 2.0 }"#,
+        r#"{ type = "vdb", path = "t.vdb", rotate = [0, 90, 0] }"#,
+        8,
+    );
+    let file = dir.path().join("s.toml").display().to_string();
+    let loaded = parse_scene(&file, &src).unwrap_or_else(|e| panic!("{e}"));
+    let mat = loaded.scene.materials[0].translucent().unwrap();
+    let (DensityField::Grid(dg), ColourField::Grid(cg)) = (&mat.density, &mat.colour) else {
+        panic!("vdb fields load as f32 grids");
+    };
+    assert!(dg.transform.axes.is_some() && cg.transform.axes.is_some());
+    // The transform survives a trip through a cache file.
+    write_grid(&dir.path().join("d.tcache"), dg.as_ref(), &CacheKey::default()).unwrap();
+    let (back, _) = read_grid::<f32>(&dir.path().join("d.tcache")).unwrap();
+    assert_eq!(back.transform, dg.transform);
+    let r = |deg: [f64; 3]| {
+        let r = DVec3::from_array(deg) * (std::f64::consts::PI / 180.0);
+        glam::DMat4::from_quat(
+            glam::DQuat::from_rotation_z(r.z) * glam::DQuat::from_rotation_y(r.y) * glam::DQuat::from_rotation_x(r.x),
+        )
+    };
+    let density_place = glam::DMat4::from_translation(DVec3::new(0.25, 0.0, -0.5))
+        * r([20.0, -35.0, 50.0])
+        * glam::DMat4::from_scale(DVec3::splat(2.0));
+    for z in -8..8 {
+        for y in -7..9 {
+            for x in -11..6 {
+                let ijk = IVec3::new(x, y, z);
+                let world = transform.index_to_world(ijk.as_dvec3());
+                let p = density_place.transform_point3(world).as_vec3();
+                assert!((dg.sample(p) - d.value_at(ijk)).abs() < 1e-4, "density at {ijk}");
+                let q = r([0.0, 90.0, 0.0]).transform_point3(world).as_vec3();
+                assert!((cg.sample(q) - c.value_at(ijk)).length() < 1e-4, "colour at {ijk}");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_grid_rotated_by_its_transform_renders_like_the_same_values_stored_rotated() {
+    // File A: values v(i, j, k) with a map that turns the index axes 90 degrees about z, so
+    // that index (i, j, k) sits at h (-j, i, k). File B: the same values stored axis-aligned
+    // at index (-j, i, k). Both describe one field; their renders agree to rounding.
+    let dir = tempfile::tempdir().unwrap();
+    let h = 1.0 / 16.0;
+    let v = |p: IVec3| 0.2 + 0.03 * ((p.x * 7 + p.y * 3 + p.z * 5).rem_euclid(11)) as f32;
+    let mut a = Vec::new();
+    let mut b = Vec::new();
+    for k in 0..20 {
+        for j in 0..24 {
+            for i in 0..16 {
+                let p = IVec3::new(i, j, k);
+                a.push((p, v(p)));
+                b.push((IVec3::new(-j, i, k), v(p)));
+            }
+        }
+    }
+    let turn = Transform::Unitary {
+        world_from_index: glam::DMat4::from_rotation_z(std::f64::consts::FRAC_PI_2)
+            * glam::DMat4::from_scale(DVec3::splat(h)),
+    };
+    for (name, voxels, t) in [("a.vdb", a, turn), ("b.vdb", b, Transform::uniform(h, DVec3::ZERO))] {
+        let g = VdbGrid::new(
+            "density",
+            t,
+            GridTree::Float(Tree::from_active_voxels(0.0f32, voxels).into()),
+        );
+        VdbFile::new(vec![g]).write(&dir.path().join(name)).unwrap();
+    }
+    let file = dir.path().join("s.toml").display().to_string();
+    let scene = |vdb: &str| {
+        format!(
+            r#"
+[camera]
+position = [-0.6, 0.7, 4.0]
+look_at = [-0.75, 0.75, 0.6]
+fov = 40.0
+resolution = [24, 24]
+[render]
+view_steps = 64
+shadow_steps = 32
+spp = 1
+[[lights]]
+type = "point"
+position = [-3.0, 3.0, 3.0]
+intensity = [20.0, 20.0, 20.0]
+[materials.smoke]
+type = "translucent"
+sigma_t = [6.0, 6.0, 6.0]
+albedo = [0.9, 0.8, 0.7]
+density = {{ type = "vdb", path = "{vdb}" }}
+[[objects]]
+type = "volume"
+material = "smoke"
+"#
+        )
+    };
+    let la = parse_scene(&file, &scene("a.vdb")).unwrap_or_else(|e| panic!("{e}"));
+    let lb = parse_scene(&file, &scene("b.vdb")).unwrap_or_else(|e| panic!("{e}"));
+    let (ba, bb) = (
+        la.scene.objects[0].shape.bounds().unwrap(),
+        lb.scene.objects[0].shape.bounds().unwrap(),
+    );
+    assert!((ba.min - bb.min).abs().max_element() < 1e-5 && (ba.max - bb.max).abs().max_element() < 1e-5);
+    let (ra, rb) = (render(&la.scene, None), render(&lb.scene, None));
+    let (ia, ib) = (ra.film.combined(), rb.film.combined());
+    let peak = ib.iter().map(|p| p.max_element()).fold(0.0f32, f32::max);
+    assert!(peak > 0.0, "the volume is lit");
+    let worst = ia
+        .iter()
+        .zip(ib)
+        .map(|(x, y)| (*x - *y).abs().max_element())
+        .fold(0.0f32, f32::max);
+    assert!(worst < 1e-3 * peak, "max difference {worst} (peak {peak})");
+}
+
+#[test]
 fn bad_vdb_fields_fail_naming_the_key_and_the_problem() {
     let dir = tempfile::tempdir().unwrap();
     write_test_vdb(&dir.path().join("t.vdb"), Transform::uniform(0.05, DVec3::ZERO));
-    let rotated = Transform::Affine {
-        world_from_index: glam::DMat4::from_rotation_y(0.5) * glam::DMat4::from_scale(DVec3::splat(0.05)),
+    let flat = Transform::Affine {
+        world_from_index: glam::DMat4::from_scale(DVec3::new(0.05, 0.05, 0.0)),
     };
-    write_test_vdb(&dir.path().join("rot.vdb"), rotated);
+    write_test_vdb(&dir.path().join("flat.vdb"), flat);
     std::fs::write(dir.path().join("junk.vdb"), b"not a vdb file at all").unwrap();
     let file = dir.path().join("s.toml").display().to_string();
     let white = r#"{ type = "constant" }"#;
@@ -149,10 +278,16 @@ fn bad_vdb_fields_fail_naming_the_key_and_the_problem() {
             "needs a vec3s grid",
         ),
         (
-            r#"{ type = "vdb", path = "rot.vdb" }"#,
+            r#"{ type = "vdb", path = "flat.vdb" }"#,
             white,
-            "density.grid",
-            "rotates or shears",
+            "density.path",
+            "singular",
+        ),
+        (
+            r#"{ type = "vdb", path = "t.vdb", rotate = [0, 1e40, 0] }"#,
+            white,
+            "density.rotate",
+            "finite",
         ),
         (
             r#"{ type = "vdb", path = "t.vdb", scale = 0 }"#,

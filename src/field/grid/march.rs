@@ -27,8 +27,8 @@ impl<S: Voxel<Value = f32>> SparseGrid<S> {
     /// [`Self::march_sum`] with the 8-lane kernel allowed or not: `vector = false` is the
     /// scalar reference loop (tests and benchmarks compare the two).
     pub fn march_sum_with(&self, origin: Vec3, step: Vec3, u: f32, steps: u32, stop: f32, vector: bool) -> (f32, u32) {
-        let d = step * self.inv_voxel;
-        let a = (origin - self.first) * self.inv_voxel + d * u;
+        let d = self.relative_dir(step);
+        let a = self.relative(origin) + d * u;
         let at = |k: u32| a + d * k as f32;
         let (mut lo, mut hi) = inside_run(a, d, self.last, steps);
         // The run is shrunk against rounding; take back the end steps that are inside.

@@ -1,7 +1,7 @@
 //! The sparse brick grid and its trilinear sampler (see the module docs of `field::grid` for
 //! the layout and why). Index space; [`SparseGrid::sample`] takes object-space points.
 
-use glam::{IVec3, UVec3, Vec3};
+use glam::{IVec3, Mat3, UVec3, Vec3};
 
 use super::transform::GridTransform;
 use super::voxel::{Lerp, Voxel};
@@ -28,7 +28,10 @@ pub struct SparseGrid<S: Voxel> {
     /// Per allocated brick: `CHANNELS` minima then `CHANNELS` maxima.
     pub ranges: Vec<f32>,
     /// Derived from `transform`: `1 / voxel_size`, so a lookup multiplies instead of divides.
-    pub(super) inv_voxel: Vec3,
+    inv_voxel: Vec3,
+    /// Derived: the object-to-index linear map of a grid whose axes are not the object's
+    /// (rotated, sheared or mirrored); `None` for the axis-aligned fast path.
+    to_index: Option<Mat3>,
     /// Derived: object-space position of voxel `index_min`.
     pub(super) first: Vec3,
     /// Derived: voxel counts per axis minus one, as floats (lookups with all corners inside
@@ -56,6 +59,7 @@ impl<S: Voxel> SparseGrid<S> {
         ranges: Vec<f32>,
     ) -> Self {
         let inv_voxel = Vec3::ONE / Vec3::from_array(transform.voxel_size);
+        let to_index = transform.axes.map(|_| transform.inverse_linear());
         let first = transform.world_from_index(index_min.as_vec3());
         // Capped at 2^24 so that a lookup's coordinates, once below `last`, convert exactly
         // and safely to i32 (wider grids answer beyond the cap through the checked path).
@@ -83,6 +87,7 @@ impl<S: Voxel> SparseGrid<S> {
             data,
             ranges,
             inv_voxel,
+            to_index,
             first,
             last,
         }
@@ -239,7 +244,25 @@ impl<S: Voxel> SparseGrid<S> {
     /// Trilinear interpolation at object-space point `p`.
     #[inline(always)]
     pub fn sample(&self, p: Vec3) -> S::Value {
-        self.sample_relative((p - self.first) * self.inv_voxel)
+        self.sample_relative(self.relative(p))
+    }
+
+    /// Index coordinates of object-space point `p`, relative to voxel `index_min`.
+    #[inline(always)]
+    pub(super) fn relative(&self, p: Vec3) -> Vec3 {
+        match &self.to_index {
+            None => (p - self.first) * self.inv_voxel,
+            Some(m) => *m * (p - self.first),
+        }
+    }
+
+    /// Index displacement of object-space displacement `v`.
+    #[inline(always)]
+    pub(super) fn relative_dir(&self, v: Vec3) -> Vec3 {
+        match &self.to_index {
+            None => v * self.inv_voxel,
+            Some(m) => *m * v,
+        }
     }
 
     /// The largest value of channel `c` anywhere in the grid (allocated bricks and tiles).
