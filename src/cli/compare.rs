@@ -47,6 +47,11 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     let e = compare(la, lb);
     println!("rmse           {:.6e}", e.rmse);
     println!("relative rmse  {:.4} %", e.relative_rmse * 100.0);
+    println!(
+        "trimmed rel.   {:.4} % (relative rmse without the {} % of pixels with the largest errors)",
+        e.trimmed_relative_rmse * 100.0,
+        crate::image::metrics::TRIM * 100.0
+    );
     println!("relmse         {:.6e}", e.rel_mse);
     println!("max abs error  {:.6e}", e.max_abs);
     println!("max rel error  {:.4} %", e.max_rel * 100.0);

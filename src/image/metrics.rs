@@ -6,6 +6,11 @@
 //! - `rel_mse = mean((a - b)^2 / (b^2 + 0.01))` (Rousselle et al. 2011's relMSE, epsilon 0.01)
 //! - `max_abs = max |a - b|`; `max_rel = max |a - b| / max(|b|, 0.01 * peak)`
 //! - `psnr = 10 log10(peak^2 / mse)`, peak = the reference's largest value
+//! - `trimmed_relative_rmse`: `relative_rmse` over the pixels left after the [`TRIM`] fraction
+//!   with the largest squared error is set aside. Monte Carlo images converge slowly where
+//!   rare, bright paths land (fireflies): one such pixel, in the test image or the
+//!   reference, can dominate the plain RMSE and hide how the rest of the image converges.
+//!   Trimming is the usual remedy in rendering comparisons; the plain figure is kept beside it.
 
 use crate::spectrum::Rgb;
 
@@ -24,6 +29,31 @@ pub struct ImageError {
     pub max_rel: f64,
     /// Peak signal-to-noise ratio, dB (infinite for identical images).
     pub psnr: f64,
+    /// `relative_rmse` without the [`TRIM`] fraction of pixels with the largest errors.
+    pub trimmed_relative_rmse: f64,
+}
+
+/// Fraction of pixels (those with the largest squared error) left out of the trimmed RMSE.
+pub const TRIM: f64 = 0.01;
+
+/// `sqrt(sum se / sum ref2)` over pixels `(se, ref2)`, leaving out the `TRIM` fraction with
+/// the largest `se` (rounded down, so images of under 100 pixels keep all of them).
+fn trimmed(mut px: Vec<(f64, f64)>) -> f64 {
+    px.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let keep = px.len() - (px.len() as f64 * TRIM) as usize;
+    let (se, r2) = px[..keep].iter().fold((0.0, 0.0), |(s, r), p| (s + p.0, r + p.1));
+    ratio(se, r2)
+}
+
+/// `sqrt(se / ref2)`, 0 for identical zero images and infinite for a zero reference.
+fn ratio(se: f64, ref2: f64) -> f64 {
+    if ref2 > 0.0 {
+        (se / ref2).sqrt()
+    } else if se == 0.0 {
+        0.0
+    } else {
+        f64::INFINITY
+    }
 }
 
 /// Compares `a` with reference `b` (same length).
@@ -33,7 +63,9 @@ pub fn compare(a: &[Rgb], b: &[Rgb]) -> ImageError {
     let floor = (0.01 * peak).max(1e-12);
     let (mut se, mut ref2, mut rel, mut max_abs, mut max_rel) = (0.0, 0.0, 0.0, 0.0f64, 0.0f64);
     let n = (a.len() * 3) as f64;
+    let mut per_pixel = Vec::with_capacity(a.len());
     for (pa, pb) in a.iter().zip(b) {
+        let (se0, ref0) = (se, ref2);
         for c in 0..3 {
             let (x, y) = (pa[c] as f64, pb[c] as f64);
             let d = x - y;
@@ -43,17 +75,13 @@ pub fn compare(a: &[Rgb], b: &[Rgb]) -> ImageError {
             max_abs = max_abs.max(d.abs());
             max_rel = max_rel.max(d.abs() / y.abs().max(floor));
         }
+        per_pixel.push((se - se0, ref2 - ref0));
     }
     let mse = se / n;
     ImageError {
         rmse: mse.sqrt(),
-        relative_rmse: if ref2 > 0.0 {
-            (se / ref2).sqrt()
-        } else if se == 0.0 {
-            0.0
-        } else {
-            f64::INFINITY
-        },
+        relative_rmse: ratio(se, ref2),
+        trimmed_relative_rmse: trimmed(per_pixel),
         rel_mse: rel / n,
         max_abs,
         max_rel,
@@ -112,5 +140,22 @@ mod tests {
         assert!((e.relative_rmse - 0.1).abs() < 1e-6);
         assert!((e.max_rel - 0.1).abs() < 1e-6);
         assert!((e.psnr - 20.0).abs() < 1e-4);
+        assert!((e.trimmed_relative_rmse - 0.1).abs() < 1e-6);
+    }
+
+    #[test]
+    fn trimming_sets_aside_the_worst_one_percent_of_pixels() {
+        // 200 pixels 5 % off and two fireflies: the plain figure is the fireflies', the
+        // trimmed one the rest's.
+        let b = vec![Rgb::splat(1.0); 200];
+        let mut a = vec![Rgb::splat(1.05); 200];
+        a[17] = Rgb::splat(100.0);
+        a[150] = Rgb::splat(40.0);
+        let e = compare(&a, &b);
+        assert!(e.relative_rmse > 5.0, "{}", e.relative_rmse);
+        assert!((e.trimmed_relative_rmse - 0.05).abs() < 1e-6, "{}", e.trimmed_relative_rmse);
+        // A third firefly is more than 1 % and stays in.
+        a[3] = Rgb::splat(10.0);
+        assert!(compare(&a, &b).trimmed_relative_rmse > 0.5);
     }
 }
