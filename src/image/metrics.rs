@@ -153,7 +153,11 @@ mod tests {
         a[150] = Rgb::splat(40.0);
         let e = compare(&a, &b);
         assert!(e.relative_rmse > 5.0, "{}", e.relative_rmse);
-        assert!((e.trimmed_relative_rmse - 0.05).abs() < 1e-6, "{}", e.trimmed_relative_rmse);
+        assert!(
+            (e.trimmed_relative_rmse - 0.05).abs() < 1e-6,
+            "{}",
+            e.trimmed_relative_rmse
+        );
         // A third firefly is more than 1 % and stays in.
         a[3] = Rgb::splat(10.0);
         assert!(compare(&a, &b).trimmed_relative_rmse > 0.5);

@@ -44,7 +44,7 @@ impl<S: Voxel<Value = f32>> SparseGrid<S> {
                 hi += 1;
             }
         }
-        let top = self.last.to_array().map(just_below).into();
+        let top = self.top();
         let mut sum = 0.0f32;
         for k in 0..lo {
             sum += self.sample_relative(at(k));
@@ -102,7 +102,7 @@ impl<S: Voxel<Value = f32>> SparseGrid<S> {
 }
 
 /// The largest float below `x` for `x > 0` (`f32::next_down`, newer than our MSRV).
-fn just_below(x: f32) -> f32 {
+pub(super) fn just_below(x: f32) -> f32 {
     if x > 0.0 && x.is_finite() {
         f32::from_bits(x.to_bits() - 1)
     } else {
@@ -146,6 +146,23 @@ mod tests {
     use crate::geometry::Aabb;
     use crate::sampling::Pcg32;
 
+    /// A varying field over a box, bricks outside a ball left unallocated (background tiles),
+    /// and constant beyond x = 0.3, so that bricks there become tiles of value 2 in the ball.
+    fn test_grid() -> (SparseGrid<f32>, crate::field::grid::bake::BakeStats) {
+        let bounds = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
+        let f = |p: Vec3| {
+            if p.x > 0.3 {
+                2.0
+            } else {
+                1.0 + (3.0 * p.x).sin() * (2.0 * p.y).cos() + p.z * p.z
+            }
+        };
+        let ball = |b: &Aabb| Vec3::ZERO.clamp(b.min, b.max).length() <= 0.8;
+        let g = bake::<f32>(&bounds, 2.0 / 40.0, 0.0, f, ball, None).unwrap();
+        assert!(g.0.tiles.contains(&2.0) && g.0.allocated_bricks() > 8);
+        g
+    }
+
     #[test]
     fn inside_run_holds_only_inside_points() {
         let last = Vec3::new(15.0, 23.0, 7.0);
@@ -173,20 +190,8 @@ mod tests {
 
     #[test]
     fn march_sum_matches_pointwise_samples() {
-        // A varying field over a box with bricks outside a ball left unallocated, marched
-        // along lines that start and end outside the grid, inside it and across tiles.
-        let bounds = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
-        // Constant beyond x = 0.3, so that bricks there become tiles of value 2 inside the ball.
-        let f = |p: Vec3| {
-            if p.x > 0.3 {
-                2.0
-            } else {
-                1.0 + (3.0 * p.x).sin() * (2.0 * p.y).cos() + p.z * p.z
-            }
-        };
-        let ball = |b: &Aabb| Vec3::ZERO.clamp(b.min, b.max).length() <= 0.8;
-        let (grid, _) = bake::<f32>(&bounds, 2.0 / 40.0, 0.0, f, ball, None).unwrap();
-        assert!(grid.tiles.contains(&2.0) && grid.allocated_bricks() > 8);
+        // Lines that start and end outside the grid, inside it and across tiles.
+        let (grid, _) = test_grid();
         let mut rng = Pcg32::new(3, 3);
         for _ in 0..500 {
             let o = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 3.0 - 1.5;

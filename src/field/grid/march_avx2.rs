@@ -1,6 +1,9 @@
-//! The 8-lane AVX2 kernel of the grid march ([`super::march`]): eight consecutive steps of a
-//! line through a sparse `f32` grid per iteration, trilinear lookups included, with no
-//! data-dependent branch.
+//! The 8-lane AVX2 kernel of the grid march ([`super::march`]): eight trilinear lookups at
+//! consecutive steps of a line per iteration, with no data-dependent branch.
+//!
+//! A batched lookup at arbitrary points through the same kernel was measured and left out:
+//! for random points in a cache larger than L2 it was no faster than the scalar lookup (the
+//! time goes to cache misses, which gathers do not hide), and along rays 9 % faster.
 //!
 //! Why by hand: a scalar lookup mispredicts the brick-face test on a third of the steps and
 //! spends about 40 cycles a step; no crate vectorises a sparse trilinear gather (portable SIMD
@@ -42,6 +45,139 @@ pub(super) fn fits<S: Voxel>(grid: &SparseGrid<S>) -> bool {
         && nxy < i32::MAX as u64
 }
 
+/// The grid's arrays and the constants of one lookup, set up once per call.
+struct Kernel {
+    table: *const i32,
+    voxels: *const f32,
+    table_max: __m256i,
+    brick_max: __m256i,
+    stride_y: __m256i,
+    stride_z: __m256i,
+    one: __m256i,
+    seven: __m256i,
+    // Index inside a brick of the corner one voxel up, relative to the lower corner's: +1
+    // voxel along the axis, or back to the axis's first voxel of the next brick.
+    up: [__m256i; 3],
+    wrap: [__m256i; 3],
+}
+
+impl Kernel {
+    /// # Safety
+    /// AVX2 and FMA present; `data` is `grid.data` as f32; the grid passes [`fits`].
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn new<S: Voxel>(grid: &SparseGrid<S>, data: &[f32]) -> Self {
+        Kernel {
+            table: grid.table.as_ptr() as *const i32,
+            voxels: data.as_ptr(),
+            table_max: _mm256_set1_epi32(grid.table.len() as i32 - 1),
+            brick_max: _mm256_set1_epi32((data.len() / BRICK_VOXELS) as i32 - 1),
+            stride_y: _mm256_set1_epi32(grid.bricks.x as i32),
+            stride_z: _mm256_set1_epi32((grid.bricks.x * grid.bricks.y) as i32),
+            one: _mm256_set1_epi32(1),
+            seven: _mm256_set1_epi32(7),
+            up: [_mm256_set1_epi32(1), _mm256_set1_epi32(8), _mm256_set1_epi32(64)],
+            wrap: [_mm256_set1_epi32(-7), _mm256_set1_epi32(-56), _mm256_set1_epi32(-448)],
+        }
+    }
+
+    /// The voxels of one corner of 8 lookups: brick-table index `brick + db`, index `local +
+    /// dl` inside the brick. Table entries are ORed into `tiles`.
+    ///
+    /// # Safety
+    /// As [`Kernel::new`]; the indices are clamped into the arrays here.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn corner(&self, brick: __m256i, local: __m256i, db: __m256i, dl: __m256i, tiles: &mut __m256i) -> __m256 {
+        let t = _mm256_min_epi32(_mm256_add_epi32(brick, db), self.table_max);
+        let e = _mm256_i32gather_epi32::<4>(self.table, t);
+        *tiles = _mm256_or_si256(*tiles, e);
+        // A tile entry (flag bit set) clamps to the last brick: a safe read, discarded.
+        let b = _mm256_min_epu32(e, self.brick_max);
+        let i = _mm256_add_epi32(_mm256_slli_epi32(b, 9), _mm256_add_epi32(local, dl));
+        _mm256_i32gather_ps::<4>(self.voxels, i)
+    }
+
+    /// Trilinear values at 8 points `r` (index coordinates relative to the first voxel, in
+    /// `[0, top]`, so truncation is floor), and the mask of lanes with a corner in a tile
+    /// (their values are meaningless: redo them with the scalar lookup).
+    ///
+    /// # Safety
+    /// As [`Kernel::new`].
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn lookup(&self, rx: __m256, ry: __m256, rz: __m256) -> (__m256, __m256) {
+        let (ix, iy, iz) = (
+            _mm256_cvttps_epi32(rx),
+            _mm256_cvttps_epi32(ry),
+            _mm256_cvttps_epi32(rz),
+        );
+        let fx = _mm256_sub_ps(rx, _mm256_cvtepi32_ps(ix));
+        let fy = _mm256_sub_ps(ry, _mm256_cvtepi32_ps(iy));
+        let fz = _mm256_sub_ps(rz, _mm256_cvtepi32_ps(iz));
+        let seven = self.seven;
+        let (lx, ly, lz) = (
+            _mm256_and_si256(ix, seven),
+            _mm256_and_si256(iy, seven),
+            _mm256_and_si256(iz, seven),
+        );
+        let brick = _mm256_add_epi32(
+            _mm256_srli_epi32(ix, 3),
+            _mm256_add_epi32(
+                _mm256_mullo_epi32(_mm256_srli_epi32(iy, 3), self.stride_y),
+                _mm256_mullo_epi32(_mm256_srli_epi32(iz, 3), self.stride_z),
+            ),
+        );
+        let local = _mm256_add_epi32(lx, _mm256_add_epi32(_mm256_slli_epi32(ly, 3), _mm256_slli_epi32(lz, 6)));
+        let (sx, sy, sz) = (
+            _mm256_cmpeq_epi32(lx, seven),
+            _mm256_cmpeq_epi32(ly, seven),
+            _mm256_cmpeq_epi32(lz, seven),
+        );
+        let (bx, by, bz) = (
+            _mm256_and_si256(sx, self.one),
+            _mm256_and_si256(sy, self.stride_y),
+            _mm256_and_si256(sz, self.stride_z),
+        );
+        let qx = _mm256_blendv_epi8(self.up[0], self.wrap[0], sx);
+        let qy = _mm256_blendv_epi8(self.up[1], self.wrap[1], sy);
+        let qz = _mm256_blendv_epi8(self.up[2], self.wrap[2], sz);
+        let mut tiles = _mm256_setzero_si256();
+        let z = _mm256_setzero_si256();
+        let c000 = self.corner(brick, local, z, z, &mut tiles);
+        let c100 = self.corner(brick, local, bx, qx, &mut tiles);
+        let c010 = self.corner(brick, local, by, qy, &mut tiles);
+        let c110 = self.corner(brick, local, add(bx, by), add(qx, qy), &mut tiles);
+        let c001 = self.corner(brick, local, bz, qz, &mut tiles);
+        let c101 = self.corner(brick, local, add(bx, bz), add(qx, qz), &mut tiles);
+        let c011 = self.corner(brick, local, add(by, bz), add(qy, qz), &mut tiles);
+        let c111 = self.corner(brick, local, add(add(bx, by), bz), add(add(qx, qy), qz), &mut tiles);
+        let y0 = lerp(lerp(c000, c100, fx), lerp(c010, c110, fx), fy);
+        let y1 = lerp(lerp(c001, c101, fx), lerp(c011, c111, fx), fy);
+        (lerp(y0, y1, fz), _mm256_castsi256_ps(_mm256_srai_epi32(tiles, 31)))
+    }
+}
+
+/// Lane-wise `a + b` of 32-bit integers.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn add(a: __m256i, b: __m256i) -> __m256i {
+    _mm256_add_epi32(a, b)
+}
+
+/// `a + (b - a) t`.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn lerp(a: __m256, b: __m256, t: __m256) -> __m256 {
+    _mm256_fmadd_ps(_mm256_sub_ps(b, a), t, a)
+}
+
+/// `min(max(v, 0), top)`.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn clamp(v: __m256, top: f32) -> __m256 {
+    _mm256_min_ps(_mm256_max_ps(v, _mm256_setzero_ps()), _mm256_set1_ps(top))
+}
+
 /// Sums the values at the points `a + d k` (index space relative to the first voxel, clamped
 /// into `[0, top]`) for `k = lo, lo + 1, ..., hi - 1` in blocks of 8 (the last one partial),
 /// starting from `sum`. Stops after a block that takes the sum above `stop`. Returns the sum
@@ -63,99 +199,20 @@ pub(super) unsafe fn sum_blocks<S: Voxel<Value = f32>>(
     stop: f32,
     mut sum: f32,
 ) -> (f32, u32) {
-    let table = grid.table.as_ptr() as *const i32;
-    let voxels = data.as_ptr();
-    let table_max = _mm256_set1_epi32(grid.table.len() as i32 - 1);
-    let brick_max = _mm256_set1_epi32((data.len() / BRICK_VOXELS) as i32 - 1);
-    let nx = grid.bricks.x as i32;
-    let nxy = (grid.bricks.x * grid.bricks.y) as i32;
-    let (stride_y, stride_z) = (_mm256_set1_epi32(nx), _mm256_set1_epi32(nxy));
-    let one = _mm256_set1_epi32(1);
-    let seven = _mm256_set1_epi32(7);
-    // Index inside a brick of the corner one voxel up, relative to the lower corner's: +1
-    // voxel along the axis, or back to the axis's first voxel of the next brick.
-    let (up_x, wrap_x) = (_mm256_set1_epi32(1), _mm256_set1_epi32(-7));
-    let (up_y, wrap_y) = (_mm256_set1_epi32(8), _mm256_set1_epi32(-56));
-    let (up_z, wrap_z) = (_mm256_set1_epi32(64), _mm256_set1_epi32(-448));
+    let kernel = Kernel::new(grid, data);
     let lanes = _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0);
-    let zero = _mm256_setzero_ps();
-    let (ax, ay, az) = (_mm256_set1_ps(a.x), _mm256_set1_ps(a.y), _mm256_set1_ps(a.z));
-    let (dx, dy, dz) = (_mm256_set1_ps(d.x), _mm256_set1_ps(d.y), _mm256_set1_ps(d.z));
-    let (tx, ty, tz) = (_mm256_set1_ps(top.x), _mm256_set1_ps(top.y), _mm256_set1_ps(top.z));
-
     let mut k = lo;
     while k < hi {
         // The last block may be partial: its lanes past `hi` read clamped points and count 0.
         let active = _mm256_cmp_ps::<_CMP_LT_OQ>(lanes, _mm256_set1_ps((hi - k).min(8) as f32));
         let kf = _mm256_add_ps(_mm256_set1_ps(k as f32), lanes);
-        let rx = _mm256_min_ps(_mm256_max_ps(_mm256_fmadd_ps(dx, kf, ax), zero), tx);
-        let ry = _mm256_min_ps(_mm256_max_ps(_mm256_fmadd_ps(dy, kf, ay), zero), ty);
-        let rz = _mm256_min_ps(_mm256_max_ps(_mm256_fmadd_ps(dz, kf, az), zero), tz);
-        // r >= 0: truncation is floor.
-        let (ix, iy, iz) = (
-            _mm256_cvttps_epi32(rx),
-            _mm256_cvttps_epi32(ry),
-            _mm256_cvttps_epi32(rz),
-        );
-        let fx = _mm256_sub_ps(rx, _mm256_cvtepi32_ps(ix));
-        let fy = _mm256_sub_ps(ry, _mm256_cvtepi32_ps(iy));
-        let fz = _mm256_sub_ps(rz, _mm256_cvtepi32_ps(iz));
-        let (lx, ly, lz) = (
-            _mm256_and_si256(ix, seven),
-            _mm256_and_si256(iy, seven),
-            _mm256_and_si256(iz, seven),
-        );
-        let brick = _mm256_add_epi32(
-            _mm256_srli_epi32(ix, 3),
-            _mm256_add_epi32(
-                _mm256_mullo_epi32(_mm256_srli_epi32(iy, 3), stride_y),
-                _mm256_mullo_epi32(_mm256_srli_epi32(iz, 3), stride_z),
-            ),
-        );
-        let local = _mm256_add_epi32(lx, _mm256_add_epi32(_mm256_slli_epi32(ly, 3), _mm256_slli_epi32(lz, 6)));
-        let (sx, sy, sz) = (
-            _mm256_cmpeq_epi32(lx, seven),
-            _mm256_cmpeq_epi32(ly, seven),
-            _mm256_cmpeq_epi32(lz, seven),
-        );
-        let (bx, by, bz) = (
-            _mm256_and_si256(sx, one),
-            _mm256_and_si256(sy, stride_y),
-            _mm256_and_si256(sz, stride_z),
-        );
-        let qx = _mm256_blendv_epi8(up_x, wrap_x, sx);
-        let qy = _mm256_blendv_epi8(up_y, wrap_y, sy);
-        let qz = _mm256_blendv_epi8(up_z, wrap_z, sz);
-
-        let mut tiles = _mm256_setzero_si256();
-        let mut corner = |db: __m256i, dl: __m256i| {
-            let t = _mm256_min_epi32(_mm256_add_epi32(brick, db), table_max);
-            let e = _mm256_i32gather_epi32::<4>(table, t);
-            tiles = _mm256_or_si256(tiles, e);
-            // A tile entry (flag bit set) clamps to the last brick: a safe read, discarded.
-            let b = _mm256_min_epu32(e, brick_max);
-            let i = _mm256_add_epi32(_mm256_slli_epi32(b, 9), _mm256_add_epi32(local, dl));
-            _mm256_i32gather_ps::<4>(voxels, i)
-        };
-        let z = _mm256_setzero_si256();
-        let c000 = corner(z, z);
-        let c100 = corner(bx, qx);
-        let c010 = corner(by, qy);
-        let c110 = corner(_mm256_add_epi32(bx, by), _mm256_add_epi32(qx, qy));
-        let c001 = corner(bz, qz);
-        let c101 = corner(_mm256_add_epi32(bx, bz), _mm256_add_epi32(qx, qz));
-        let c011 = corner(_mm256_add_epi32(by, bz), _mm256_add_epi32(qy, qz));
-        let c111 = corner(
-            _mm256_add_epi32(_mm256_add_epi32(bx, by), bz),
-            _mm256_add_epi32(_mm256_add_epi32(qx, qy), qz),
-        );
-        let lerp = |a: __m256, b: __m256, t: __m256| _mm256_fmadd_ps(_mm256_sub_ps(b, a), t, a);
-        let y0 = lerp(lerp(c000, c100, fx), lerp(c010, c110, fx), fy);
-        let y1 = lerp(lerp(c001, c101, fx), lerp(c011, c111, fx), fy);
-        let v = lerp(y0, y1, fz);
-        let tile_lanes = _mm256_and_ps(active, _mm256_castsi256_ps(_mm256_srai_epi32(tiles, 31)));
-        sum += horizontal_sum(_mm256_and_ps(active, _mm256_andnot_ps(tile_lanes, v)));
-        let mut redo = _mm256_movemask_ps(tile_lanes) as u32;
+        let rx = clamp(_mm256_fmadd_ps(_mm256_set1_ps(d.x), kf, _mm256_set1_ps(a.x)), top.x);
+        let ry = clamp(_mm256_fmadd_ps(_mm256_set1_ps(d.y), kf, _mm256_set1_ps(a.y)), top.y);
+        let rz = clamp(_mm256_fmadd_ps(_mm256_set1_ps(d.z), kf, _mm256_set1_ps(a.z)), top.z);
+        let (v, tiles) = kernel.lookup(rx, ry, rz);
+        let tiles = _mm256_and_ps(active, tiles);
+        sum += horizontal_sum(_mm256_and_ps(active, _mm256_andnot_ps(tiles, v)));
+        let mut redo = _mm256_movemask_ps(tiles) as u32;
         while redo != 0 {
             let j = redo.trailing_zeros();
             redo &= redo - 1;
@@ -170,9 +227,10 @@ pub(super) unsafe fn sum_blocks<S: Voxel<Value = f32>>(
     (sum, k)
 }
 
+/// The sum of the 8 lanes.
 #[inline]
 #[target_feature(enable = "avx2,fma")]
-fn horizontal_sum(v: __m256) -> f32 {
+unsafe fn horizontal_sum(v: __m256) -> f32 {
     let s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
     let s = _mm_add_ps(s, _mm_movehl_ps(s, s));
     _mm_cvtss_f32(_mm_add_ss(s, _mm_shuffle_ps::<1>(s, s)))

@@ -256,6 +256,12 @@ impl<S: Voxel> SparseGrid<S> {
         }
     }
 
+    /// The largest relative coordinates a lookup's clamp may give: just below `last`.
+    #[inline]
+    pub(super) fn top(&self) -> Vec3 {
+        self.last.to_array().map(super::march::just_below).into()
+    }
+
     /// Index displacement of object-space displacement `v`.
     #[inline(always)]
     pub(super) fn relative_dir(&self, v: Vec3) -> Vec3 {
