@@ -76,7 +76,12 @@ impl GridTransform {
     /// Fractional index coordinates of object-space point `p`.
     #[inline]
     pub fn index_from_world(&self, p: Vec3) -> Vec3 {
-        self.inverse_linear() * (p - Vec3::from_array(self.origin))
+        let v = p - Vec3::from_array(self.origin);
+        let v = match self.axes {
+            None => v,
+            Some(a) => Mat3::from_cols_array_2d(&a).inverse() * v,
+        };
+        v / Vec3::from_array(self.voxel_size)
     }
 
     /// True when all entries are finite, voxel sizes positive and, for a grid with its own
