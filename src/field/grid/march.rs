@@ -85,16 +85,37 @@ impl<S: Voxel<Value = f32>> SparseGrid<S> {
     #[inline]
     fn sum_blocks(&self, a: Vec3, d: Vec3, top: Vec3, lo: u32, hi: u32, stop: f32, sum: f32) -> (f32, u32) {
         #[cfg(target_arch = "x86_64")]
-        if S::CHANNELS == 1
-            && S::CHANNEL_BYTES == 4
-            && hi > lo
-            && super::march_avx2::fits(self)
-            && super::march_avx2::available()
-        {
-            let data: &[f32] = bytemuck::cast_slice(&self.data);
-            // SAFETY: the CPU has AVX2 and FMA, `data` is the grid's voxels as f32, and the
-            // grid fits the kernel's 32-bit indices.
-            return unsafe { super::march_avx2::sum_blocks(self, data, a, d, top, lo, hi, stop, sum) };
+        if S::CHANNELS == 1 && hi > lo && super::march_avx2::fits(self) && super::march_avx2::available() {
+            use super::march_avx2::sum_blocks;
+            // SAFETY: the CPU has AVX2, FMA and F16C, `data` is the grid's voxels as f32 or
+            // as f16 bits, and the grid fits the kernel's 32-bit indices.
+            return unsafe {
+                if S::CHANNEL_BYTES == 4 {
+                    sum_blocks(
+                        self,
+                        bytemuck::cast_slice::<S, f32>(&self.data),
+                        a,
+                        d,
+                        top,
+                        lo,
+                        hi,
+                        stop,
+                        sum,
+                    )
+                } else {
+                    sum_blocks(
+                        self,
+                        bytemuck::cast_slice::<S, u16>(&self.data),
+                        a,
+                        d,
+                        top,
+                        lo,
+                        hi,
+                        stop,
+                        sum,
+                    )
+                }
+            };
         }
         let _ = (a, d, top, hi, stop);
         (sum, lo)
@@ -148,7 +169,7 @@ mod tests {
 
     /// A varying field over a box, bricks outside a ball left unallocated (background tiles),
     /// and constant beyond x = 0.3, so that bricks there become tiles of value 2 in the ball.
-    fn test_grid() -> (SparseGrid<f32>, crate::field::grid::bake::BakeStats) {
+    fn test_grid<S: Voxel<Value = f32>>() -> SparseGrid<S> {
         let bounds = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
         let f = |p: Vec3| {
             if p.x > 0.3 {
@@ -158,8 +179,8 @@ mod tests {
             }
         };
         let ball = |b: &Aabb| Vec3::ZERO.clamp(b.min, b.max).length() <= 0.8;
-        let g = bake::<f32>(&bounds, 2.0 / 40.0, 0.0, f, ball, None).unwrap();
-        assert!(g.0.tiles.contains(&2.0) && g.0.allocated_bricks() > 8);
+        let (g, _) = bake::<S>(&bounds, 2.0 / 40.0, 0.0, f, ball, None).unwrap();
+        assert!(g.tiles.iter().any(|t| t.load() == 2.0) && g.allocated_bricks() > 8);
         g
     }
 
@@ -190,8 +211,45 @@ mod tests {
 
     #[test]
     fn march_sum_matches_pointwise_samples() {
+        check_march_sum(&test_grid::<f32>());
+        check_march_sum(&test_grid::<half::f16>());
+    }
+
+    #[test]
+    fn march_reads_the_last_voxel_of_the_data() {
+        // One brick holding 0..512; steps near index (7, 7, 7) reach its last value, which
+        // the f16 gather reads through its end-of-array path.
+        let data: Vec<f32> = (0..512).map(|k| k as f32 / 512.0).collect();
+        let f32_grid = SparseGrid::new(
+            crate::field::grid::GridTransform::uniform(1.0),
+            glam::IVec3::ZERO,
+            glam::UVec3::ONE,
+            vec![0],
+            vec![0.0],
+            data.clone(),
+            vec![0.0, 511.0 / 512.0],
+        );
+        let half_grid = SparseGrid::new(
+            f32_grid.transform,
+            glam::IVec3::ZERO,
+            glam::UVec3::ONE,
+            vec![0],
+            vec![half::f16::ZERO],
+            data.iter().map(|&v| half::f16::from_f32(v)).collect(),
+            vec![0.0, 511.0 / 512.0],
+        );
+        let (o, step) = (Vec3::splat(6.5), Vec3::splat(0.049));
+        let at = |k: u32| o + step * (k as f32 + 0.5);
+        let (sum, n) = f32_grid.march_sum(o, step, 0.5, 10, f32::INFINITY);
+        let expect: f32 = (0..10).map(|k| f32_grid.sample(at(k))).sum();
+        assert!(n == 10 && (sum - expect).abs() < 1e-5, "{sum} vs {expect}");
+        let (sum, n) = half_grid.march_sum(o, step, 0.5, 10, f32::INFINITY);
+        let expect: f32 = (0..10).map(|k| half_grid.sample(at(k))).sum();
+        assert!(n == 10 && (sum - expect).abs() < 1e-5, "{sum} vs {expect}");
+    }
+
+    fn check_march_sum<S: Voxel<Value = f32>>(grid: &SparseGrid<S>) {
         // Lines that start and end outside the grid, inside it and across tiles.
-        let (grid, _) = test_grid();
         let mut rng = Pcg32::new(3, 3);
         for _ in 0..500 {
             let o = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 3.0 - 1.5;

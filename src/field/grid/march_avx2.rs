@@ -15,9 +15,12 @@
 //! 8 gathers of voxels and 7 vector lerps. A corner in a tile (a brick stored as one value) is
 //! rare inside an object; its lane is zeroed and redone by the scalar lookup.
 //!
+//! f16 grids are gathered as 32-bit words at 2-byte steps and converted with F16C, so a half
+//! cache marches as fast as a float one instead of converting in software lane by lane.
+//!
 //! Safety: every gather index is clamped into its array (table, brick data), so the kernel
-//! reads only inside the grid's arrays whatever their contents; the caller checks that AVX2
-//! and FMA are present and that the arrays' lengths fit the 32-bit gather indices.
+//! reads only inside the grid's arrays whatever their contents; the caller checks that AVX2,
+//! FMA and F16C are present and that the arrays' lengths fit the 32-bit gather indices.
 //!
 //! Index space relative to the grid's first voxel, as in [`super::march`].
 
@@ -30,9 +33,44 @@ use super::voxel::Voxel;
 use super::BRICK_VOXELS;
 
 /// True when this CPU runs the kernel (checked once per process by the standard library).
+/// Every CPU with AVX2 and FMA so far also has F16C (used for f16 grids).
 #[inline]
 pub(super) fn available() -> bool {
-    is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma")
+    is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") && is_x86_feature_detected!("f16c")
+}
+
+/// Voxel storage the kernel gathers from: `f32`, or `u16` holding f16 bits.
+pub(super) trait Lanes: Copy + bytemuck::Pod {
+    /// The 8 values at element indices `i` (each in `[0, len)`) of the `len` elements at
+    /// `ptr`, as f32.
+    ///
+    /// # Safety
+    /// AVX2, FMA and F16C present; `ptr` valid for `len >= 2` elements.
+    unsafe fn gather(ptr: *const Self, len: usize, i: __m256i) -> __m256;
+}
+
+impl Lanes for f32 {
+    #[inline]
+    #[target_feature(enable = "avx2,fma,f16c")]
+    unsafe fn gather(ptr: *const f32, _len: usize, i: __m256i) -> __m256 {
+        _mm256_i32gather_ps::<4>(ptr, i)
+    }
+}
+
+impl Lanes for u16 {
+    #[inline]
+    #[target_feature(enable = "avx2,fma,f16c")]
+    unsafe fn gather(ptr: *const u16, len: usize, i: __m256i) -> __m256 {
+        // There is no 16-bit gather: 32-bit gathers at 2-byte steps read each element with
+        // the next one. The last element would read 2 bytes past the array, so it is read
+        // one element early and shifted down.
+        let j = _mm256_min_epi32(i, _mm256_set1_epi32(len as i32 - 2));
+        let shift = _mm256_slli_epi32(_mm256_sub_epi32(i, j), 4);
+        let w = _mm256_srlv_epi32(_mm256_i32gather_epi32::<2>(ptr as *const i32, j), shift);
+        let w = _mm256_and_si256(w, _mm256_set1_epi32(0xffff));
+        let h = _mm_packus_epi32(_mm256_castsi256_si128(w), _mm256_extracti128_si256::<1>(w));
+        _mm256_cvtph_ps(h)
+    }
 }
 
 /// True when the grid's arrays fit the kernel's 32-bit indices and hold at least one brick.
@@ -46,9 +84,10 @@ pub(super) fn fits<S: Voxel>(grid: &SparseGrid<S>) -> bool {
 }
 
 /// The grid's arrays and the constants of one lookup, set up once per call.
-struct Kernel {
+struct Kernel<V: Lanes> {
     table: *const i32,
-    voxels: *const f32,
+    voxels: *const V,
+    len: usize,
     table_max: __m256i,
     brick_max: __m256i,
     stride_y: __m256i,
@@ -61,14 +100,15 @@ struct Kernel {
     wrap: [__m256i; 3],
 }
 
-impl Kernel {
+impl<V: Lanes> Kernel<V> {
     /// # Safety
-    /// AVX2 and FMA present; `data` is `grid.data` as f32; the grid passes [`fits`].
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn new<S: Voxel>(grid: &SparseGrid<S>, data: &[f32]) -> Self {
+    /// [`available`]; `data` is `grid.data` as `V`; the grid passes [`fits`].
+    #[target_feature(enable = "avx2,fma,f16c")]
+    unsafe fn new<S: Voxel>(grid: &SparseGrid<S>, data: &[V]) -> Self {
         Kernel {
             table: grid.table.as_ptr() as *const i32,
             voxels: data.as_ptr(),
+            len: data.len(),
             table_max: _mm256_set1_epi32(grid.table.len() as i32 - 1),
             brick_max: _mm256_set1_epi32((data.len() / BRICK_VOXELS) as i32 - 1),
             stride_y: _mm256_set1_epi32(grid.bricks.x as i32),
@@ -86,7 +126,7 @@ impl Kernel {
     /// # Safety
     /// As [`Kernel::new`]; the indices are clamped into the arrays here.
     #[inline]
-    #[target_feature(enable = "avx2,fma")]
+    #[target_feature(enable = "avx2,fma,f16c")]
     unsafe fn corner(&self, brick: __m256i, local: __m256i, db: __m256i, dl: __m256i, tiles: &mut __m256i) -> __m256 {
         let t = _mm256_min_epi32(_mm256_add_epi32(brick, db), self.table_max);
         let e = _mm256_i32gather_epi32::<4>(self.table, t);
@@ -94,7 +134,7 @@ impl Kernel {
         // A tile entry (flag bit set) clamps to the last brick: a safe read, discarded.
         let b = _mm256_min_epu32(e, self.brick_max);
         let i = _mm256_add_epi32(_mm256_slli_epi32(b, 9), _mm256_add_epi32(local, dl));
-        _mm256_i32gather_ps::<4>(self.voxels, i)
+        V::gather(self.voxels, self.len, i)
     }
 
     /// Trilinear values at 8 points `r` (index coordinates relative to the first voxel, in
@@ -104,7 +144,7 @@ impl Kernel {
     /// # Safety
     /// As [`Kernel::new`].
     #[inline]
-    #[target_feature(enable = "avx2,fma")]
+    #[target_feature(enable = "avx2,fma,f16c")]
     unsafe fn lookup(&self, rx: __m256, ry: __m256, rz: __m256) -> (__m256, __m256) {
         let (ix, iy, iz) = (
             _mm256_cvttps_epi32(rx),
@@ -159,21 +199,21 @@ impl Kernel {
 
 /// Lane-wise `a + b` of 32-bit integers.
 #[inline]
-#[target_feature(enable = "avx2,fma")]
+#[target_feature(enable = "avx2,fma,f16c")]
 unsafe fn add(a: __m256i, b: __m256i) -> __m256i {
     _mm256_add_epi32(a, b)
 }
 
 /// `a + (b - a) t`.
 #[inline]
-#[target_feature(enable = "avx2,fma")]
+#[target_feature(enable = "avx2,fma,f16c")]
 unsafe fn lerp(a: __m256, b: __m256, t: __m256) -> __m256 {
     _mm256_fmadd_ps(_mm256_sub_ps(b, a), t, a)
 }
 
 /// `min(max(v, 0), top)`.
 #[inline]
-#[target_feature(enable = "avx2,fma")]
+#[target_feature(enable = "avx2,fma,f16c")]
 unsafe fn clamp(v: __m256, top: f32) -> __m256 {
     _mm256_min_ps(_mm256_max_ps(v, _mm256_setzero_ps()), _mm256_set1_ps(top))
 }
@@ -184,13 +224,13 @@ unsafe fn clamp(v: __m256, top: f32) -> __m256 {
 /// and the first step not taken (`hi` when it did not stop).
 ///
 /// # Safety
-/// The CPU must support AVX2 and FMA ([`available`]), `data` must be `grid.data` viewed as
-/// `f32`, and the grid must pass [`fits`].
+/// The CPU must pass [`available`], `data` must be `grid.data` viewed as `V` (f32, or u16
+/// for f16 voxels), and the grid must pass [`fits`].
 #[allow(clippy::too_many_arguments)]
-#[target_feature(enable = "avx2,fma")]
-pub(super) unsafe fn sum_blocks<S: Voxel<Value = f32>>(
+#[target_feature(enable = "avx2,fma,f16c")]
+pub(super) unsafe fn sum_blocks<S: Voxel<Value = f32>, V: Lanes>(
     grid: &SparseGrid<S>,
-    data: &[f32],
+    data: &[V],
     a: Vec3,
     d: Vec3,
     top: Vec3,
@@ -229,7 +269,7 @@ pub(super) unsafe fn sum_blocks<S: Voxel<Value = f32>>(
 
 /// The sum of the 8 lanes.
 #[inline]
-#[target_feature(enable = "avx2,fma")]
+#[target_feature(enable = "avx2,fma,f16c")]
 unsafe fn horizontal_sum(v: __m256) -> f32 {
     let s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
     let s = _mm_add_ps(s, _mm_movehl_ps(s, s));
