@@ -4,7 +4,9 @@
 //! obviously correct. A camera path is followed through the scene with throughput `beta`:
 //! - **Boundary.** At a translucent boundary the path reflects with probability `F` (Fresnel,
 //!   [`fr_dielectric`]) and refracts otherwise, entering and leaving alike; the estimator
-//!   weight `F / P` is 1. Highlights and opaque surfaces use the fast path's
+//!   weight `F / P` is 1. Fresnel, reflection and refraction use the shading normal where
+//!   [`super::shading::boundary_normal`] allows it, and shadow rays' exit cosine
+//!   [`super::shading::crossing_cos`], exactly as the fast path does on smooth meshes. Highlights and opaque surfaces use the fast path's
 //!   [`super::surface`] functions, so the `surface` and `other` layers mean the same thing.
 //! - **Free flight** by delta tracking (Woodcock; pbrt-v4 `SampleT_maj`, eq. 14.3 of pbrt 4th
 //!   ed.) against the majorant `mu = sigma_t[c] * DensityField::max_value()` of the tracked
@@ -46,6 +48,7 @@
 use glam::Vec3;
 
 use super::layers::Layers;
+use super::shading::{boundary_normal, crossing_cos};
 use super::surface::{boundary_highlights, lambert};
 use super::visibility::transmittance_to;
 use crate::geometry::ray::offset_origin;
@@ -143,10 +146,13 @@ pub fn trace(scene: &Scene, ray: &Ray, max_scatter: u32, rng: &mut Pcg32, stats:
             ray = Ray::new(offset_origin(p, n, ray.d), ray.d);
             continue;
         }
-        let wt = refract(ray.d, n, m.eta);
-        if wt.is_none() || rng.next_f32() < fr_dielectric(wo.dot(n), m.eta) {
+        // Fresnel, reflection and refraction about the shading normal where it is safe, as
+        // in the fast path (`shading::boundary_normal`); offsets use the geometric normal.
+        let e = boundary_normal(ray.d, n, hit.surface.ns, m.eta);
+        let wt = refract(ray.d, e, m.eta);
+        if wt.is_none() || rng.next_f32() < fr_dielectric(wo.dot(e), m.eta) {
             st.reflected = true;
-            let r = reflect(ray.d, n);
+            let r = reflect(ray.d, e);
             ray = Ray::new(offset_origin(p, n, r), r);
             continue;
         }
@@ -205,12 +211,14 @@ pub fn walk_medium(
                 }
                 st.depth += 1;
             }
-            if rng.next_f32() < fr_dielectric(dir.dot(n_out), 1.0 / m.eta) {
-                dir = reflect(dir, n_out).normalize();
+            // The incident side is the inside: normals pointing in.
+            let e = boundary_normal(dir, -n_out, -exit.ns.normalize(), 1.0 / m.eta);
+            if rng.next_f32() < fr_dielectric(-dir.dot(e), 1.0 / m.eta) {
+                dir = reflect(dir, e).normalize();
                 start = offset_origin(q, n_out, dir);
                 continue;
             }
-            let w = refract(dir, -n_out, 1.0 / m.eta)?;
+            let w = refract(dir, e, 1.0 / m.eta)?;
             // Radiance entering the medium from the scene gains eta^2.
             st.beta *= m.eta * m.eta;
             return Some(Ray::new(offset_origin(q, n_out, w), w));
@@ -294,7 +302,7 @@ pub fn light_at(
         let mut scale = 1.0;
         let inside_len = match exit {
             Some(e) => {
-                let cos_exit = ls.wi.dot(e.n).abs();
+                let cos_exit = crossing_cos(ls.wi, e.n, e.ns);
                 if e.t > 0.0 {
                     scale = scene.settings.light_path.distance(e.t, cos_exit, m.eta) / e.t;
                 }

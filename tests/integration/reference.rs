@@ -231,6 +231,72 @@ fn one_scattering_event_agrees_with_single_scattering() {
     }
 }
 
+/// A closed UV sphere of radius 1 as OBJ text: one vertex at each pole, `seg / 2 - 1` rings
+/// of `seg` vertices, outward-facing triangles.
+fn uv_sphere_obj(seg: u32) -> String {
+    let rings = seg / 2;
+    let mut s = String::from("v 0 1 0\n");
+    for r in 1..rings {
+        let th = std::f32::consts::PI * r as f32 / rings as f32;
+        for k in 0..seg {
+            let ph = 2.0 * std::f32::consts::PI * k as f32 / seg as f32;
+            s += &format!("v {} {} {}\n", th.sin() * ph.cos(), th.cos(), -th.sin() * ph.sin());
+        }
+    }
+    s += "v 0 -1 0\n";
+    let bottom = 2 + (rings - 1) * seg;
+    // Vertex k of ring r (1-based OBJ index).
+    let v = |r: u32, k: u32| 2 + (r - 1) * seg + k % seg;
+    for k in 0..seg {
+        s += &format!("f 1 {} {}\n", v(1, k), v(1, k + 1));
+        s += &format!("f {bottom} {} {}\n", v(rings - 1, k + 1), v(rings - 1, k));
+    }
+    for r in 1..rings - 1 {
+        for k in 0..seg {
+            let (a, b, c, d) = (v(r, k), v(r, k + 1), v(r + 1, k + 1), v(r + 1, k));
+            s += &format!("f {a} {d} {c}\nf {a} {c} {b}\n");
+        }
+    }
+    s
+}
+
+#[test]
+fn one_scattering_event_agrees_with_single_scattering_on_a_smooth_mesh() {
+    // A coarse UV sphere (8 segments) with smooth normals, whose shading normals differ from
+    // the facets' by up to about 25 degrees: both integrators take Fresnel, refraction and the
+    // shadow rays' exit cosine from the shading normal where `shading::boundary_normal`
+    // allows it. (Measured: this block-averaged comparison does not separate that from the
+    // geometric normal, which the reference used before; it checks that the two integrators
+    // agree on a smooth mesh, BVH exits and all.)
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("ball.obj"), uv_sphere_obj(8)).unwrap();
+    let src = "[camera]\nposition = [0.0, 0.0, 4.0]\nlook_at = [0.0, 0.0, 0.0]\nfov = 30.0\nresolution = [16, 16]\n\n\
+               [render]\nseed = 3\nview_step = 0.02\nshadow_step = 0.02\nspp = 1\nlight_path = \"refracted\"\n\n\
+               [[lights]]\ntype = \"point\"\nposition = [-2.0, 2.0, 3.0]\nintensity = [12.0, 12.0, 12.0]\n\n\
+               [materials.m]\ntype = \"translucent\"\nsigma_s = [1.6, 1.2, 0.8]\nsigma_a = [0.4, 0.8, 1.2]\ng = 0.3\neta = 1.5\n\n\
+               [[objects]]\ntype = \"mesh\"\npath = \"ball.obj\"\nsmooth = true\nmaterial = \"m\"\n";
+    let file = dir.path().join("s.toml").display().to_string();
+    let scene = parse_scene(&file, src).unwrap_or_else(|e| panic!("{e}")).scene;
+    let reference = block_stats(&scene, 1024, reference_sample(1, |l| l.single));
+    let fast = block_stats(&scene, 8, |scene, x, y, rng| {
+        let ray = scene.camera.ray(x, y, rng.next_vec2());
+        path::trace(scene, &ray, 0, rng, &mut Stats::default()).single
+    });
+    for (k, ((r, r_se), (f, f_se))) in reference.iter().zip(&fast).enumerate() {
+        let se = (*r_se * *r_se + *f_se * *f_se).powf(0.5);
+        for c in 0..3 {
+            assert!(
+                (r[c] - f[c]).abs() <= 3.0 * se[c],
+                "block {k} channel {c}: reference {} +- {}, single scattering {} +- {}",
+                r[c],
+                r_se[c],
+                f[c],
+                f_se[c]
+            );
+        }
+    }
+}
+
 #[test]
 fn reference_renders_example_scenes_without_nan_or_negative_pixels() {
     let scenes = [
