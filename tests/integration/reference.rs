@@ -183,6 +183,34 @@ fn reference_sample(
     }
 }
 
+/// The reference limited to one scattering event (1024 spp) against the single-scattering
+/// integrator (8 spp), per 8x8 block and channel: within 3 combined standard errors; with
+/// `precise`, the reference's error must also be below 2 % of its value.
+fn assert_single_scattering_agrees(name: &str, scene: &Scene, precise: bool) {
+    let reference = block_stats(scene, 1024, reference_sample(1, |l| l.single));
+    let fast = block_stats(scene, 8, |scene, x, y, rng| {
+        let ray = scene.camera.ray(x, y, rng.next_vec2());
+        path::trace(scene, &ray, 0, rng, &mut Stats::default()).single
+    });
+    for (k, ((r, r_se), (f, f_se))) in reference.iter().zip(&fast).enumerate() {
+        let se = (*r_se * *r_se + *f_se * *f_se).powf(0.5);
+        for c in 0..3 {
+            assert!(
+                (r[c] - f[c]).abs() <= 3.0 * se[c],
+                "{name} block {k} channel {c}: reference {} +- {}, single scattering {} +- {}",
+                r[c],
+                r_se[c],
+                f[c],
+                f_se[c]
+            );
+            assert!(
+                !precise || r_se[c] <= 0.02 * r[c],
+                "{name} block {k}: too noisy to tell"
+            );
+        }
+    }
+}
+
 #[test]
 fn one_scattering_event_agrees_with_single_scattering() {
     // Fast path steps of 0.02 (100 strata across the sphere, on view and shadow rays): its
@@ -206,25 +234,7 @@ fn one_scattering_event_agrees_with_single_scattering() {
     for (name, material, light_path) in cases {
         let render = format!("view_step = 0.02\nshadow_step = 0.02\nspp = 1\n{light_path}");
         let scene = sphere_scene(material, &render, lights, 30.0, 16);
-        let reference = block_stats(&scene, 1024, reference_sample(1, |l| l.single));
-        let fast = block_stats(&scene, 8, |scene, x, y, rng| {
-            let ray = scene.camera.ray(x, y, rng.next_vec2());
-            path::trace(scene, &ray, 0, rng, &mut Stats::default()).single
-        });
-        for (k, ((r, r_se), (f, f_se))) in reference.iter().zip(&fast).enumerate() {
-            let se = (*r_se * *r_se + *f_se * *f_se).powf(0.5);
-            for c in 0..3 {
-                assert!(
-                    (r[c] - f[c]).abs() <= 3.0 * se[c],
-                    "{name} block {k} channel {c}: reference {} +- {}, single scattering {} +- {}",
-                    r[c],
-                    r_se[c],
-                    f[c],
-                    f_se[c]
-                );
-                assert!(r_se[c] <= 0.02 * r[c], "{name} block {k}: too noisy to tell");
-            }
-        }
+        assert_single_scattering_agrees(name, &scene, true);
         // Nothing past one event reaches the other layers.
         let multiple = block_stats(&scene, 4, reference_sample(1, |l| l.multiple));
         assert!(multiple.iter().all(|(m, _)| *m == Rgb::ZERO), "{name}");
@@ -277,24 +287,7 @@ fn one_scattering_event_agrees_with_single_scattering_on_a_smooth_mesh() {
                [[objects]]\ntype = \"mesh\"\npath = \"ball.obj\"\nsmooth = true\nmaterial = \"m\"\n";
     let file = dir.path().join("s.toml").display().to_string();
     let scene = parse_scene(&file, src).unwrap_or_else(|e| panic!("{e}")).scene;
-    let reference = block_stats(&scene, 1024, reference_sample(1, |l| l.single));
-    let fast = block_stats(&scene, 8, |scene, x, y, rng| {
-        let ray = scene.camera.ray(x, y, rng.next_vec2());
-        path::trace(scene, &ray, 0, rng, &mut Stats::default()).single
-    });
-    for (k, ((r, r_se), (f, f_se))) in reference.iter().zip(&fast).enumerate() {
-        let se = (*r_se * *r_se + *f_se * *f_se).powf(0.5);
-        for c in 0..3 {
-            assert!(
-                (r[c] - f[c]).abs() <= 3.0 * se[c],
-                "block {k} channel {c}: reference {} +- {}, single scattering {} +- {}",
-                r[c],
-                r_se[c],
-                f[c],
-                f_se[c]
-            );
-        }
-    }
+    assert_single_scattering_agrees("smooth mesh", &scene, false);
 }
 
 #[test]

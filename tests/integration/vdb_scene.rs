@@ -85,22 +85,58 @@ fn vdb_fields_hold_the_files_values_where_its_transform_and_the_placement_put_th
         r#"{ type = "vdb", path = "t.vdb" }"#,
         8,
     );
-    let file = dir.path().join("s.toml").display().to_string();
-    let loaded = parse_scene(&file, &src).unwrap_or_else(|e| panic!("{e}"));
+    let (dg, cg) = vdb_fields(dir.path(), &src);
+    // Density: object space = 2 * (file world) + translate; colour: the file's world.
+    let density_place =
+        glam::DMat4::from_translation(DVec3::new(0.25, 0.0, -0.5)) * glam::DMat4::from_scale(DVec3::splat(2.0));
+    check_vdb_fields(
+        &dg,
+        &cg,
+        (&d, &c),
+        &transform,
+        density_place,
+        glam::DMat4::IDENTITY,
+        1e-5,
+    );
+}
+
+/// The density and colour grids of the scene `src` (its VDB files in `dir`).
+fn vdb_fields(
+    dir: &Path,
+    src: &str,
+) -> (
+    std::sync::Arc<translucent::field::grid::SparseGrid<f32>>,
+    std::sync::Arc<translucent::field::grid::SparseGrid<[f32; 3]>>,
+) {
+    let file = dir.join("s.toml").display().to_string();
+    let loaded = parse_scene(&file, src).unwrap_or_else(|e| panic!("{e}"));
     let m = loaded.scene.materials[0].translucent().unwrap();
     let (DensityField::Grid(dg), ColourField::Grid(cg)) = (&m.density, &m.colour) else {
         panic!("vdb fields load as f32 grids");
     };
+    (dg.clone(), cg.clone())
+}
+
+/// Every voxel of the written trees `(d, c)` (index box of `write_test_vdb`, one voxel wider)
+/// is found where the file's `transform` and then each field's placement matrix put it.
+fn check_vdb_fields(
+    dg: &translucent::field::grid::SparseGrid<f32>,
+    cg: &translucent::field::grid::SparseGrid<[f32; 3]>,
+    (d, c): (&Tree<f32>, &Tree<Vec3>),
+    transform: &Transform,
+    density_place: glam::DMat4,
+    colour_place: glam::DMat4,
+    tol: f32,
+) {
     for z in -8..8 {
         for y in -7..9 {
             for x in -11..6 {
                 let ijk = IVec3::new(x, y, z);
-                // Object space: 2 * (file world) + translate.
-                let world = transform.index_to_world(ijk.as_dvec3()) * 2.0 + DVec3::new(0.25, 0.0, -0.5);
-                let p = world.as_vec3();
-                assert!((dg.sample(p) - d.value_at(ijk)).abs() < 1e-5, "density at {ijk}");
-                let cw = transform.index_to_world(ijk.as_dvec3()).as_vec3();
-                assert!((cg.sample(cw) - c.value_at(ijk)).length() < 1e-5, "colour at {ijk}");
+                let world = transform.index_to_world(ijk.as_dvec3());
+                let p = density_place.transform_point3(world).as_vec3();
+                assert!((dg.sample(p) - d.value_at(ijk)).abs() < tol, "density at {ijk}");
+                let q = colour_place.transform_point3(world).as_vec3();
+                assert!((cg.sample(q) - c.value_at(ijk)).length() < tol, "colour at {ijk}");
             }
         }
     }
@@ -123,12 +159,7 @@ fn rotated_and_sheared_vdb_grids_hold_their_values_where_file_and_placement_put_
         r#"{ type = "vdb", path = "t.vdb", rotate = [0, 90, 0] }"#,
         8,
     );
-    let file = dir.path().join("s.toml").display().to_string();
-    let loaded = parse_scene(&file, &src).unwrap_or_else(|e| panic!("{e}"));
-    let mat = loaded.scene.materials[0].translucent().unwrap();
-    let (DensityField::Grid(dg), ColourField::Grid(cg)) = (&mat.density, &mat.colour) else {
-        panic!("vdb fields load as f32 grids");
-    };
+    let (dg, cg) = vdb_fields(dir.path(), &src);
     assert!(dg.transform.axes.is_some() && cg.transform.axes.is_some());
     // The transform survives a trip through a cache file.
     write_grid(&dir.path().join("d.tcache"), dg.as_ref(), &CacheKey::default()).unwrap();
@@ -143,18 +174,7 @@ fn rotated_and_sheared_vdb_grids_hold_their_values_where_file_and_placement_put_
     let density_place = glam::DMat4::from_translation(DVec3::new(0.25, 0.0, -0.5))
         * r([20.0, -35.0, 50.0])
         * glam::DMat4::from_scale(DVec3::splat(2.0));
-    for z in -8..8 {
-        for y in -7..9 {
-            for x in -11..6 {
-                let ijk = IVec3::new(x, y, z);
-                let world = transform.index_to_world(ijk.as_dvec3());
-                let p = density_place.transform_point3(world).as_vec3();
-                assert!((dg.sample(p) - d.value_at(ijk)).abs() < 1e-4, "density at {ijk}");
-                let q = r([0.0, 90.0, 0.0]).transform_point3(world).as_vec3();
-                assert!((cg.sample(q) - c.value_at(ijk)).length() < 1e-4, "colour at {ijk}");
-            }
-        }
-    }
+    check_vdb_fields(&dg, &cg, (&d, &c), &transform, density_place, r([0.0, 90.0, 0.0]), 1e-4);
 }
 
 #[test]
