@@ -3,13 +3,19 @@
 //!
 //! The march visits the points `origin + step * (k + u)` (object space). Instead of mapping
 //! each point from object to index space, the line is mapped once, `r(k) = a + d k` in index
-//! coordinates relative to the grid's first voxel, and each step is one fused multiply-add
-//! per axis. The line is clipped once to the run of steps whose 8 trilinear corners are all
+//! coordinates relative to the grid's first voxel, and each step is one multiply-add per
+//! axis. The line is clipped once to the run of steps whose 8 trilinear corners are all
 //! inside the grid (`inside_run`); there the per-step bounds check is replaced by a clamp
 //! that changes no in-range coordinate (it only keeps rounding from reaching past the
 //! grid), and only the steps before and after the run take the checked lookup that
-//! falls back to the background. The values are those of [`SparseGrid::sample`] at the same
+//! falls back to the background. On CPUs with AVX2, FMA and F16C the run goes through the
+//! 8-lane kernel of `march_avx2` (f32 and f16 grids); elsewhere, and with `vector = false`,
+//! through the scalar lookup. The values are those of [`SparseGrid::sample`] at the same
 //! points up to float rounding of the positions (about 1e-6 voxels).
+//!
+//! A march may stop early (`stop`): the scalar loop right after the step that passes it, the
+//! kernel at the end of that block of 8 steps (up to 7 steps more; stopping later only
+//! lowers the bias of the early exit).
 
 use glam::Vec3;
 
