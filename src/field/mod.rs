@@ -51,8 +51,9 @@ pub trait ScalarField: Sync {
     fn eval(&self, p: Vec3) -> f32;
 
     /// The sum of the field at the points `origin + step * (k + u)` for `k = 0, 1, ...,
-    /// steps - 1`, in order, stopping after the first point at which the running sum exceeds
-    /// `stop`. Returns the sum and the number of points evaluated.
+    /// steps - 1`, in order, stopping once the running sum exceeds `stop` (this default right
+    /// after that point; a faster loop may finish its block of a few points first). Returns
+    /// the sum and the number of points evaluated, which is what the statistics count.
     ///
     /// This is the inner loop of every march ([`crate::integrator::march`]). A field may
     /// override it with a faster loop over the same points (the sparse grid steps through
