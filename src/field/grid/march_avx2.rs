@@ -73,14 +73,19 @@ impl Lanes for u16 {
     }
 }
 
-/// True when the grid's arrays fit the kernel's 32-bit indices and hold at least one brick.
+/// True when the grid's arrays fit the kernel's 32-bit indices, hold at least one brick, and
+/// agree with its brick counts: the table has one entry per brick and the lookup bound
+/// `last` is the one `SparseGrid::new` derives from them (the fields are public, so a march
+/// checks rather than trusts this). Then every brick index a lookup computes is below the
+/// table's length, with no 32-bit overflow on the way.
 pub(super) fn fits<S: Voxel>(grid: &SparseGrid<S>) -> bool {
-    let nxy = grid.bricks.x as u64 * grid.bricks.y as u64;
+    let b = grid.bricks.as_u64vec3();
     !grid.table.is_empty()
         && grid.table.len() < i32::MAX as usize
+        && b.x * b.y * b.z == grid.table.len() as u64
+        && grid.last == SparseGrid::<S>::lookup_bound(grid.bricks)
         && grid.data.len() >= BRICK_VOXELS
         && grid.data.len() < i32::MAX as usize
-        && nxy < i32::MAX as u64
 }
 
 /// The grid's arrays and the constants of one lookup, set up once per call.

@@ -61,9 +61,7 @@ impl<S: Voxel> SparseGrid<S> {
         let inv_voxel = Vec3::ONE / Vec3::from_array(transform.voxel_size);
         let to_index = transform.axes.map(|_| transform.inverse_linear());
         let first = transform.world_from_index(index_min.as_vec3());
-        // Capped at 2^24 so that a lookup's coordinates, once below `last`, convert exactly
-        // and safely to i32 (wider grids answer beyond the cap through the checked path).
-        let last = ((bricks * BRICK as u32).as_vec3() - Vec3::ONE).min(Vec3::splat(16_777_216.0));
+        let last = Self::lookup_bound(bricks);
         let n = S::CHANNELS;
         let mut max = [f32::NEG_INFINITY; 3];
         for r in ranges.chunks_exact(2 * n) {
@@ -91,6 +89,13 @@ impl<S: Voxel> SparseGrid<S> {
             first,
             last,
         }
+    }
+
+    /// The bound `last` of lookups whose 8 corners are inside a table of `bricks` bricks:
+    /// voxel counts minus one, capped at 2^24 so that coordinates below it convert exactly
+    /// and safely to i32 (wider grids answer beyond the cap through the checked path).
+    pub(super) fn lookup_bound(bricks: UVec3) -> Vec3 {
+        ((bricks.as_u64vec3() * BRICK as u64).as_vec3() - Vec3::ONE).min(Vec3::splat(16_777_216.0))
     }
 
     /// The background value.
