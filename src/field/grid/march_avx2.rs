@@ -1,10 +1,6 @@
 //! The 8-lane AVX2 kernel of the grid march ([`super::march`]): eight trilinear lookups at
 //! consecutive steps of a line per iteration, with no data-dependent branch.
 //!
-//! A batched lookup at arbitrary points through the same kernel was measured and left out:
-//! for random points in a cache larger than L2 it was no faster than the scalar lookup (the
-//! time goes to cache misses, which gathers do not hide), and along rays 9 % faster.
-//!
 //! Why by hand: a scalar lookup mispredicts the brick-face test on a third of the steps and
 //! spends about 40 cycles a step; no crate vectorises a sparse trilinear gather (portable SIMD
 //! is nightly-only, and `wide` has no gathers). Here each of the 8 corners of all 8 lookups
@@ -18,9 +14,14 @@
 //! f16 grids are gathered as 32-bit words at 2-byte steps and converted with F16C, so a half
 //! cache marches as fast as a float one instead of converting in software lane by lane.
 //!
-//! Safety: every gather index is clamped into its array (table, brick data), so the kernel
-//! reads only inside the grid's arrays whatever their contents; the caller checks that AVX2,
-//! FMA and F16C are present and that the arrays' lengths fit the 32-bit gather indices.
+//! Safety: every gather index is clamped into its array (table, brick data), and [`fits`]
+//! checks before each march that the arrays fit 32-bit indices and agree with the brick
+//! counts, so the kernel reads only inside the grid's arrays whatever their contents; the
+//! caller checks that AVX2, FMA and F16C are present.
+//!
+//! A batched lookup at arbitrary points through the same kernel was measured and left out:
+//! for random points in a cache larger than L2 it was no faster than the scalar lookup (the
+//! time goes to cache misses, which gathers do not hide), and along rays 9 % faster.
 //!
 //! Index space relative to the grid's first voxel, as in [`super::march`].
 
