@@ -10,7 +10,8 @@ use std::hint::black_box;
 use translucent::field::grid::bake::{bake, index_range};
 use translucent::field::grid::{DenseGrid, GridTransform};
 use translucent::field::{DensityField, ScalarField};
-use translucent::geometry::Aabb;
+use translucent::geometry::sphere::Sphere;
+use translucent::geometry::{Aabb, Ray};
 use translucent::sampling::Pcg32;
 use translucent::scene::{parse_scene, DEFAULT_SCENE};
 
@@ -77,6 +78,10 @@ fn lookups(c: &mut Criterion) {
 fn shadow_rays() -> Vec<(Vec3, Vec3, f32)> {
     let light = Vec3::new(-3.0, 3.0, 4.0);
     let mut rng = Pcg32::new(5, 0);
+    let ball = Sphere {
+        centre: Vec3::ZERO,
+        radius: 1.0,
+    };
     let mut rays = Vec::new();
     for _ in 0..8 {
         let a = random_unit(&mut rng) * 0.99;
@@ -84,9 +89,10 @@ fn shadow_rays() -> Vec<(Vec3, Vec3, f32)> {
         for k in 0..64 {
             let x = a.lerp(b, (k as f32 + 0.5) / 64.0);
             let dir = (light - x).normalize();
-            // Exit from the unit sphere: the positive root of |x + t dir| = 1.
-            let bq = x.dot(dir);
-            rays.push((x, dir, -bq + (bq * bq - x.length_squared() + 1.0).sqrt()));
+            let exit = ball
+                .intersect(&Ray::new(x, dir), 0.0, f32::INFINITY)
+                .expect("x is inside");
+            rays.push((x, dir, exit));
         }
     }
     rays

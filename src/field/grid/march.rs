@@ -38,10 +38,7 @@ impl<S: Voxel<Value = f32>> SparseGrid<S> {
         let at = |k: u32| a + d * k as f32;
         let (mut lo, mut hi) = inside_run(a, d, self.last, steps);
         // The run is shrunk against rounding; take back the end steps that are inside.
-        let inside = |k: u32| {
-            let r = at(k);
-            r.cmpge(Vec3::ZERO).all() && r.cmplt(self.last).all()
-        };
+        let inside = |k: u32| self.corners_inside(at(k));
         if hi > lo {
             while lo > 0 && inside(lo - 1) {
                 lo -= 1;
@@ -92,39 +89,41 @@ impl<S: Voxel<Value = f32>> SparseGrid<S> {
     fn sum_blocks(&self, a: Vec3, d: Vec3, top: Vec3, lo: u32, hi: u32, stop: f32, sum: f32) -> (f32, u32) {
         #[cfg(target_arch = "x86_64")]
         if S::CHANNELS == 1 && hi > lo && super::march_avx2::fits(self) && super::march_avx2::available() {
-            use super::march_avx2::sum_blocks;
-            // SAFETY: the CPU has AVX2, FMA and F16C, `data` is the grid's voxels as f32 or
-            // as f16 bits, and the grid fits the kernel's 32-bit indices.
+            // SAFETY: the CPU has AVX2, FMA and F16C and the grid fits the kernel's 32-bit
+            // indices; `kernel_sum` views the voxels as the kernel's f32 or f16 lanes.
             return unsafe {
                 if S::CHANNEL_BYTES == 4 {
-                    sum_blocks(
-                        self,
-                        bytemuck::cast_slice::<S, f32>(&self.data),
-                        a,
-                        d,
-                        top,
-                        lo,
-                        hi,
-                        stop,
-                        sum,
-                    )
+                    self.kernel_sum::<f32>(a, d, top, lo, hi, stop, sum)
                 } else {
-                    sum_blocks(
-                        self,
-                        bytemuck::cast_slice::<S, u16>(&self.data),
-                        a,
-                        d,
-                        top,
-                        lo,
-                        hi,
-                        stop,
-                        sum,
-                    )
+                    self.kernel_sum::<u16>(a, d, top, lo, hi, stop, sum)
                 }
             };
         }
         let _ = (a, d, top, hi, stop);
         (sum, lo)
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl<S: Voxel<Value = f32>> SparseGrid<S> {
+    /// [`super::march_avx2::sum_blocks`] with the voxels viewed as `V` (f32, or u16 holding
+    /// f16 bits; `V` must have `S`'s size).
+    ///
+    /// # Safety
+    /// As `sum_blocks`: the CPU passes `march_avx2::available` and the grid `fits`.
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn kernel_sum<V: super::march_avx2::Lanes>(
+        &self,
+        a: Vec3,
+        d: Vec3,
+        top: Vec3,
+        lo: u32,
+        hi: u32,
+        stop: f32,
+        sum: f32,
+    ) -> (f32, u32) {
+        let data: &[V] = bytemuck::cast_slice(&self.data);
+        super::march_avx2::sum_blocks(self, data, a, d, top, lo, hi, stop, sum)
     }
 }
 

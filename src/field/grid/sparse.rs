@@ -170,10 +170,17 @@ impl<S: Voxel> SparseGrid<S> {
         self.table[(b.z as usize * ny + b.y as usize) * nx + b.x as usize]
     }
 
+    /// True when all 8 trilinear corners of relative coordinates `r` are inside the grid
+    /// (`r` in `[0, last)`), so the unchecked lookup [`Self::sample_inside`] applies.
+    #[inline(always)]
+    pub(super) fn corners_inside(&self, r: Vec3) -> bool {
+        r.cmpge(Vec3::ZERO).all() && r.cmplt(self.last).all()
+    }
+
     /// Trilinear interpolation at fractional coordinates `r` relative to voxel `index_min`.
     #[inline(always)]
     pub(super) fn sample_relative(&self, r: Vec3) -> S::Value {
-        if !(r.cmpge(Vec3::ZERO).all() && r.cmplt(self.last).all()) {
+        if !self.corners_inside(r) {
             // Some corner lies outside the grid: per-corner lookups with the background.
             let f = r.floor();
             return trilinear_from(|v| self.value_at(v), f.as_ivec3() + self.index_min, r - f);
@@ -184,7 +191,7 @@ impl<S: Voxel> SparseGrid<S> {
     /// The voxel below `r` and the fractional offset from it, for `r` in `[0, last)`.
     #[inline(always)]
     fn split(&self, r: Vec3) -> (UVec3, Vec3) {
-        debug_assert!(r.cmpge(Vec3::ZERO).all() && r.cmplt(self.last).all(), "{r}");
+        debug_assert!(self.corners_inside(r), "{r}");
         // SAFETY: callers pass `r` in `[0, last)`, finite and below 2^24 (`last` is capped
         // there in `new`), where truncation toward zero is in i32's range. It is floor for
         // r >= 0, and it skips the NaN and saturation handling of `as`, a third of the
