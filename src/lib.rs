@@ -33,6 +33,7 @@
 pub mod cache;
 pub mod camera;
 pub mod cli;
+pub mod error;
 pub mod field;
 pub mod geometry;
 pub mod image;
@@ -44,4 +45,5 @@ pub mod sampling;
 pub mod scene;
 pub mod spectrum;
 pub mod stats;
-pub mod vdb;
+/// The OpenVDB reader and writer (the `translucent-vdb` crate of this workspace).
+pub use translucent_vdb as vdb;

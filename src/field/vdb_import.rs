@@ -244,7 +244,7 @@ fn type_word(t: ValueType) -> &'static str {
 pub type LoadError = (&'static str, String);
 
 fn read_file(path: &Path) -> Result<VdbFile, LoadError> {
-    VdbFile::read(path).map_err(|e| ("path", format!("{e:#}")))
+    VdbFile::read(path).map_err(|e| ("path", crate::error::chain(&e)))
 }
 
 fn grid_err(name: &str) -> impl Fn(String) -> LoadError + '_ {

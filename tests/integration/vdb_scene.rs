@@ -433,7 +433,7 @@ fn reference_dump(path: &Path, out: &Path) -> Option<serde_json::Value> {
         println!("note: /usr/bin/python3 with pyopenvdb is absent; skipping the reference-library check");
         return None;
     }
-    let tool = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/vdb_dump.py");
+    let tool = Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/vdb/tools/vdb_dump.py");
     let st = Command::new("/usr/bin/python3")
         .arg(tool)
         .arg(path)
@@ -659,4 +659,41 @@ fn a_volume_is_an_invisible_box_around_its_grid_and_attenuates_by_beer_lambert()
         volume_scene("", objects).replace(r#"{ type = "vdb", path = "block.vdb" }"#, "{ type = \"constant\" }");
     let e = parse_scene(&file, &constant).unwrap_err().to_string();
     assert!(e.contains("has no grid density"), "{e}");
+}
+
+/// A fixture file of the OpenVDB crate (`crates/vdb/tests/data/vdb`).
+fn vdb_fixture(name: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("crates/vdb/tests/data/vdb")
+        .join(name)
+}
+
+#[test]
+fn info_lists_the_grids_of_a_vdb_file() {
+    let exe = env!("CARGO_BIN_EXE_translucent");
+    let out = Command::new(exe)
+        .arg("info")
+        .arg(vdb_fixture("two_grids.vdb"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    for want in [
+        "\"density\"",
+        "\"surface\"",
+        "level set",
+        "half precision",
+        "full precision",
+        "UniformScaleMap",
+    ] {
+        assert!(text.contains(want), "missing {want:?} in:\n{text}");
+    }
+    assert!(text.contains("index bounds") && text.contains("world bounds") && text.contains("background"));
+    // A truncated file is a clear error with the byte offset, exit code 2, no panic.
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.vdb");
+    std::fs::write(&bad, &std::fs::read(vdb_fixture("two_grids.vdb")).unwrap()[..500]).unwrap();
+    let out = Command::new(exe).arg("info").arg(&bad).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("at byte"));
 }

@@ -8,7 +8,7 @@ use std::process::Command;
 
 use glam::{DVec3, IVec3, Vec3};
 use serde_json::Value as Json;
-use translucent::vdb::{Compression, GridTree, Leaf, Tile, Transform, Tree, Value, VdbFile, VdbGrid};
+use translucent_vdb::{Compression, GridTree, Leaf, Tile, Transform, Tree, Value, VdbFile, VdbGrid};
 
 fn data_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/vdb")
@@ -64,7 +64,7 @@ fn same(a: Value, b: Value) -> bool {
 }
 
 fn leaf_values(g: &VdbGrid, origin: IVec3) -> Option<(Vec<Value>, [u64; 8])> {
-    fn get<T: translucent::vdb::VdbValue>(
+    fn get<T: translucent_vdb::VdbValue>(
         t: &Tree<T>,
         o: IVec3,
         f: impl Fn(T) -> Value,
@@ -99,7 +99,7 @@ fn compare_grid(file: &str, g: &VdbGrid, d: &Json) -> usize {
         "{ctx}"
     );
     assert_eq!(g.half, d["half"].as_bool().unwrap(), "{ctx}");
-    assert_eq!(g.value_type() == translucent::vdb::ValueType::Vec3, vec3, "{ctx}");
+    assert_eq!(g.value_type() == translucent_vdb::ValueType::Vec3, vec3, "{ctx}");
     assert!(same(g.background(), value(&d["background"], vec3)), "{ctx}: background");
     assert_eq!(g.transform.map_type(), d["map_type"].as_str().unwrap(), "{ctx}");
     let pts = [DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z];
@@ -224,7 +224,7 @@ fn reference_files_read_value_by_value() {
             n += compare_grid(&name, g, d);
             seen_maps.insert(g.transform.map_type());
             seen.insert((
-                g.value_type() == translucent::vdb::ValueType::Vec3,
+                g.value_type() == translucent_vdb::ValueType::Vec3,
                 g.half,
                 g.compression.describe(),
             ));
@@ -248,7 +248,7 @@ fn level_set_keeps_background_and_inside_values() {
     let Value::Float(bg) = g.background() else {
         panic!("float grid")
     };
-    assert_eq!(g.grid_class, translucent::vdb::GridClass::LevelSet);
+    assert_eq!(g.grid_class, translucent_vdb::GridClass::LevelSet);
     assert!(bg > 0.0);
     // Centre (0.5, -0.5, 1.0) world = index (1, -1, 2) with 0.5 voxels: deep inside.
     assert_eq!(
@@ -265,7 +265,7 @@ fn level_set_keeps_background_and_inside_values() {
 
 /// A grid exercising every writer path: leaves with mixed inactive values, tiles at all levels.
 fn sample_grid(vec3: bool, half: bool, compression: Compression, transform: Transform) -> VdbGrid {
-    fn build<T: translucent::vdb::VdbValue>(bg: T, f: impl Fn(i32) -> T) -> Tree<T> {
+    fn build<T: translucent_vdb::VdbValue>(bg: T, f: impl Fn(i32) -> T) -> Tree<T> {
         let mut leaves = Vec::new();
         for (k, o) in [
             IVec3::ZERO,
@@ -337,7 +337,7 @@ fn sample_grid(vec3: bool, half: bool, compression: Compression, transform: Tran
     g.half = half;
     g.compression = compression;
     if vec3 {
-        g.grid_class = translucent::vdb::GridClass::Unknown;
+        g.grid_class = translucent_vdb::GridClass::Unknown;
     }
     g
 }
@@ -404,7 +404,7 @@ fn export_cases() -> Vec<(String, VdbGrid)> {
         Transform::uniform(0.05, DVec3::new(-1.0, 0.0, 0.5)),
         GridTree::Float(Tree::from_active_voxels(0.0, voxels).into()),
     );
-    g.grid_class = translucent::vdb::GridClass::LevelSet;
+    g.grid_class = translucent_vdb::GridClass::LevelSet;
     out.push(("out_baked".into(), g));
     out
 }
@@ -494,36 +494,6 @@ fn written_files_read_back_identically_by_the_reference_library() {
         }
         println!("{name}: reference read {n} values identically");
     }
-}
-
-#[test]
-fn info_lists_the_grids_of_a_vdb_file() {
-    let exe = env!("CARGO_BIN_EXE_translucent");
-    let out = Command::new(exe)
-        .arg("info")
-        .arg(data_dir().join("two_grids.vdb"))
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let text = String::from_utf8(out.stdout).unwrap();
-    for want in [
-        "\"density\"",
-        "\"surface\"",
-        "level set",
-        "half precision",
-        "full precision",
-        "UniformScaleMap",
-    ] {
-        assert!(text.contains(want), "missing {want:?} in:\n{text}");
-    }
-    assert!(text.contains("index bounds") && text.contains("world bounds") && text.contains("background"));
-    // A truncated file is a clear error with the byte offset, exit code 2, no panic.
-    let dir = tempfile::tempdir().unwrap();
-    let bad = dir.path().join("bad.vdb");
-    std::fs::write(&bad, &std::fs::read(data_dir().join("two_grids.vdb")).unwrap()[..500]).unwrap();
-    let out = Command::new(exe).arg("info").arg(&bad).output().unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("at byte"));
 }
 
 #[test]

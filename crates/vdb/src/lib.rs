@@ -1,5 +1,7 @@
-//! OpenVDB `.vdb` files: a bounded, validating reader and a writer for the standard 5-4-3
-//! tree of `float` and `vec3s` grids, full or half precision, file format 222-224.
+//! translucent-vdb: OpenVDB `.vdb` files, a bounded, validating reader and a writer for the
+//! standard 5-4-3 tree of `float` and `vec3s` grids, full or half precision, file format
+//! 222-224. It depends on nothing of the translucent renderer, which uses it for its volume
+//! fields; any Rust tool that needs a reader that never panics on a corrupt file can use it.
 //!
 //! Why our own reader: vdb-rs 0.6 panics or aborts on corrupt input (sizes from the file go
 //! straight into allocations), reads vec3s grids as empty, drops root tiles, hides the
@@ -21,8 +23,8 @@
 //! (origin, level, value, active) as plain lists, and [`VdbGrid::value_at`] looks up one voxel.
 //!
 //! ```no_run
-//! use translucent::vdb::{GridTree, Transform, Tree, VdbFile, VdbGrid};
-//! # fn main() -> anyhow::Result<()> {
+//! use translucent_vdb::{GridTree, Transform, Tree, VdbFile, VdbGrid};
+//! # fn main() -> Result<(), translucent_vdb::FileError> {
 //! let file = VdbFile::read("cloud.vdb".as_ref())?;
 //! let grid = file.grid("density").expect("a density grid");
 //! let tree = grid.float_tree().expect("a float grid");
@@ -55,7 +57,7 @@ pub mod tree;
 pub mod values;
 pub mod writer;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 pub use bytes::{VdbError, VdbResult};
 pub use compression::Compression;
@@ -121,9 +123,15 @@ impl VdbFile {
     }
 
     /// Reads and parses the file at `path`.
-    pub fn read(path: &Path) -> anyhow::Result<VdbFile> {
-        let data = std::fs::read(path).map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))?;
-        VdbFile::parse(&data).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+    pub fn read(path: &Path) -> Result<VdbFile, FileError> {
+        let data = std::fs::read(path).map_err(|source| FileError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        VdbFile::parse(&data).map_err(|source| FileError::Format {
+            path: path.to_path_buf(),
+            source,
+        })
     }
 
     /// The first grid named `name`.
@@ -137,10 +145,37 @@ impl VdbFile {
     }
 
     /// Writes the file to `path`.
-    pub fn write(&self, path: &Path) -> anyhow::Result<()> {
-        let bytes = self
-            .to_bytes()
-            .map_err(|e| anyhow::anyhow!("cannot encode {}: {e}", path.display()))?;
-        std::fs::write(path, bytes).map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))
+    pub fn write(&self, path: &Path) -> Result<(), FileError> {
+        let bytes = self.to_bytes().map_err(|source| FileError::Format {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        std::fs::write(path, bytes).map_err(|source| FileError::Io {
+            path: path.to_path_buf(),
+            source,
+        })
     }
+}
+
+/// An error reading or writing a `.vdb` file on disk: the file system's, or the format's
+/// ([`VdbError`], with its byte offset). The message names the path; the cause is the
+/// error's source.
+#[derive(Debug, thiserror::Error)]
+pub enum FileError {
+    /// The file could not be read or written.
+    #[error("cannot access {}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+    /// The bytes are not a valid file (reading), or the grids cannot be encoded (writing).
+    #[error("{}", path.display())]
+    Format {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, and where.
+        source: VdbError,
+    },
 }

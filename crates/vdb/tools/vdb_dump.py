@@ -7,7 +7,7 @@ Per grid: name, class, value type, half flag, background, transform (map type, i
 of 4 points, voxel size), active voxel count and bounding box, leaf count, every leaf (origin,
 512 values, active mask as 8 u64 words), every tile that is active or differs from the
 background (min corner, level 1-3, value, active), and value/active probes at fixed random
-index points. Used by make_vdb_fixtures.py and by tests/vdb_fixtures.rs (export check).
+index points. Used by make_vdb_fixtures.py and by tests/fixtures.rs (export check).
 Needs Debian's python3-openvdb, which only runs under /usr/bin/python3.
 """
 

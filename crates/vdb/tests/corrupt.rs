@@ -12,8 +12,34 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 
 use glam::{DVec3, IVec3, Vec3};
-use translucent::sampling::Pcg32;
-use translucent::vdb::{Compression, GridTree, Tile, Transform, Tree, VdbFile, VdbGrid};
+use translucent_vdb::{Compression, GridTree, Tile, Transform, Tree, VdbFile, VdbGrid};
+
+/// PCG32 (O'Neill 2014), the renderer's generator, so the corrupted inputs stay the ones this
+/// test has always used; written out here because this crate depends on nothing of the renderer.
+struct Pcg32 {
+    state: u64,
+    inc: u64,
+}
+
+impl Pcg32 {
+    fn new(seed: u64, stream: u64) -> Self {
+        let mut rng = Pcg32 {
+            state: 0,
+            inc: (stream << 1) | 1,
+        };
+        rng.next_u32();
+        rng.state = rng.state.wrapping_add(seed);
+        rng.next_u32();
+        rng
+    }
+
+    fn next_u32(&mut self) -> u32 {
+        let old = self.state;
+        self.state = old.wrapping_mul(0x5851_f42d_4c95_7f2d).wrapping_add(self.inc);
+        let xorshifted = (((old >> 18) ^ old) >> 27) as u32;
+        xorshifted.rotate_right((old >> 59) as u32)
+    }
+}
 
 struct Counting;
 

@@ -6,7 +6,7 @@
 The grid is a dense 256^3 float fog volume (a smooth ball with a sinusoidal ripple, values
 clamped at 0, so about half the voxels are active), written with OpenVDB's default
 compression (blosc + active mask). The script then times `pyopenvdb.read` of the whole grid
-(median of 7, after one warm-up read); `cargo bench --bench vdb_load` times translucent on
+(median of 7, after one warm-up read); `cargo bench -p translucent-vdb --bench load` times translucent on
 the same file. Needs Debian's python3-openvdb (which brings numpy).
 """
 

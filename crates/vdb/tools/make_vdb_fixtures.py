@@ -11,7 +11,7 @@ After writing, each file is read back with pyopenvdb and dumped to NAME.json: gr
 class, value type, half flag, background, transform (type and index-to-world of 4 points),
 active voxel count and bounding box, every leaf (origin, 512 values, active mask), every tile
 that is active or differs from the background, and value/active probes at fixed random
-points. tests/vdb_fixtures.rs compares translucent's reader with these dumps value by value.
+points. tests/fixtures.rs compares translucent's reader with these dumps value by value.
 
 Run with Debian's python, which is the only one with the `pyopenvdb` module:
     apt-get install -y python3-openvdb libopenvdb-dev libboost-dev g++

@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Renders every scene in volumes/ with two translucent binaries and compares the EXR files
+# byte for byte: the check that a refactoring changed no image.
+#
+#   tools/same_images.sh OLD_BINARY NEW_BINARY [SIZE]
+#
+# SIZE (default 64x64) overrides each scene's resolution so the run takes about a minute on
+# two cores; SIZE=full renders at the scenes' own settings. Both binaries bake their density
+# caches into folders of their own (so a cache-format change cannot leak between them) and
+# render with --cache auto, the default. Prints one line per scene and exits 1 when any
+# image differs, naming the differing layers and the number of differing pixels.
+set -euo pipefail
+old=$(realpath "$1")
+new=$(realpath "$2")
+size=${3:-64x64}
+root=$(cd "$(dirname "$0")/.." && pwd)
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+status=0
+size_args=()
+[ "$size" != full ] && size_args=(--size "$size")
+for scene in "$root"/volumes/*.toml; do
+    name=$(basename "$scene" .toml)
+    for side in old new; do
+        bin=$old
+        [ $side = new ] && bin=$new
+        TRANSLUCENT_CACHE_DIR="$work/cache-$side" "$bin" render "$scene" "${size_args[@]}" \
+            -o "$work/$name-$side.exr" --no-png -q >"$work/$name-$side.log" 2>&1 ||
+            { echo "$name: $side binary failed:"; cat "$work/$name-$side.log"; status=1; continue 2; }
+    done
+    if cmp -s "$work/$name-old.exr" "$work/$name-new.exr"; then
+        echo "$name: identical"
+    else
+        echo "$name: DIFFERS"
+        "$new" compare "$work/$name-old.exr" "$work/$name-new.exr" || true
+        status=1
+    fi
+done
+exit $status
