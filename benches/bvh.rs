@@ -15,7 +15,7 @@ use translucent::geometry::mesh::{Mesh, MeshData};
 use translucent::geometry::obj::load_obj;
 use translucent::geometry::sphere::Sphere;
 use translucent::geometry::{Ray, Shape};
-use translucent::integrator::path::shade_point;
+use translucent::prepare::Prepared;
 use translucent::sampling::Pcg32;
 use translucent::scene::load_scene;
 use translucent::stats::Stats;
@@ -90,10 +90,12 @@ fn bench_shading(c: &mut Criterion) {
     let loaded = load_scene(&volumes().join("bunny.toml")).expect("volumes/bunny.toml");
     let bunny_scene = loaded.scene;
     let mut sphere_scene = bunny_scene.clone();
-    let b = bunny_scene.objects[0].shape.bounds().unwrap();
-    sphere_scene.objects[0].shape = Shape::Sphere(Sphere {
-        centre: (b.min + b.max) * 0.5,
-        radius: b.extent().max_element() * 0.5,
+    let b = bunny_scene.objects()[0].shape().bounds().unwrap();
+    sphere_scene.edit_objects(|o| {
+        o[0].set_shape(Shape::Sphere(Sphere {
+            centre: (b.min + b.max) * 0.5,
+            radius: b.extent().max_element() * 0.5,
+        }))
     });
     let mut g = c.benchmark_group("shade_point");
     for (name, scene) in [("bunny", &bunny_scene), ("sphere", &sphere_scene)] {
@@ -106,12 +108,13 @@ fn bench_shading(c: &mut Criterion) {
             .filter(|r| scene.intersect(r, 0.0, f32::INFINITY).is_some_and(|h| h.object == 0))
             .collect();
         g.throughput(Throughput::Elements(rays.len() as u64));
+        let prepared = Prepared::procedural(scene.clone());
         g.bench_function(name, |bch| {
             bch.iter(|| {
                 let mut rng = Pcg32::new(7, 7);
                 let mut stats = Stats::default();
                 rays.iter()
-                    .map(|r| shade_point(scene, r, &mut rng, &mut stats))
+                    .map(|r| prepared.shade_point(r, &mut rng, &mut stats))
                     .sum::<Vec3>()
             })
         });

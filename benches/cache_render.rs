@@ -6,9 +6,8 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use glam::Vec2;
 use std::hint::black_box;
 
-use translucent::cache::{apply, ApplyOptions, CacheMode};
 use translucent::geometry::Ray;
-use translucent::integrator::path::shade_point;
+use translucent::prepare::{prepare, CacheMode, PrepareOptions, Prepared};
 use translucent::sampling::Pcg32;
 use translucent::scene::{parse_scene, Scene, DEFAULT_SCENE};
 use translucent::stats::Stats;
@@ -30,35 +29,36 @@ fn rays(scene: &Scene, n: u32) -> Vec<Ray> {
     v
 }
 
-fn shade_all(scene: &Scene, rays: &[Ray]) -> Stats {
+fn shade_all(prepared: &Prepared, rays: &[Ray]) -> Stats {
     let mut stats = Stats::default();
     let mut rng = Pcg32::new(1, 1);
     for r in rays {
-        black_box(shade_point(scene, r, &mut rng, &mut stats));
+        black_box(prepared.shade_point(r, &mut rng, &mut stats));
     }
     stats
 }
 
 fn bench(c: &mut Criterion) {
     let off = parse_scene("default", DEFAULT_SCENE).unwrap();
-    let res = std::env::var("BENCH_CACHE_RES").unwrap_or_else(|_| translucent::cache::DEFAULT_RESOLUTION.to_string());
+    let res =
+        std::env::var("BENCH_CACHE_RES").unwrap_or_else(|_| translucent::scene::DEFAULT_CACHE_RESOLUTION.to_string());
     let half = std::env::var("BENCH_CACHE_HALF").is_ok();
     let src = DEFAULT_SCENE.replace(
         "[render]",
         &format!("[render]\ncache_resolution = {res}\ncache_half = {half}"),
     );
-    let mut cached = parse_scene("default", &src).unwrap();
+    let cached = parse_scene("default", &src).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let opts = ApplyOptions {
-        mode: CacheMode::Dir(dir.path().to_path_buf()),
-        force: false,
-        base: ".".into(),
-        progress: None,
+    let opts = PrepareOptions {
+        cache: CacheMode::Dir(dir.path().to_path_buf()),
+        force_bake: false,
+        ..Default::default()
     };
-    apply(&mut cached.scene, &cached.desc, &opts).unwrap();
+    let cached = prepare(cached.scene, &opts).unwrap();
     let rays = rays(&off.scene, 6);
-    let s_off = shade_all(&off.scene, &rays);
-    let s_on = shade_all(&cached.scene, &rays);
+    let off = Prepared::procedural(off.scene);
+    let s_off = shade_all(&off, &rays);
+    let s_on = shade_all(&cached, &rays);
     eprintln!(
         "shaded points per iteration: {}; field evaluations per shaded point: off {:.0} (noise), cached {:.0} (cache)",
         s_off.shaded_points,
@@ -68,8 +68,8 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("default_scene_paper_settings");
     g.throughput(Throughput::Elements(s_off.shaded_points));
     g.sample_size(10);
-    g.bench_function("cache_off_procedural", |b| b.iter(|| shade_all(&off.scene, &rays)));
-    g.bench_function("cache_baked", |b| b.iter(|| shade_all(&cached.scene, &rays)));
+    g.bench_function("cache_off_procedural", |b| b.iter(|| shade_all(&off, &rays)));
+    g.bench_function("cache_baked", |b| b.iter(|| shade_all(&cached, &rays)));
     g.finish();
 }
 

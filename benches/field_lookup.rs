@@ -57,12 +57,12 @@ fn sum_over<F: ScalarField>(f: &F, pts: &[Vec3]) -> f32 {
 
 fn lookups(c: &mut Criterion) {
     let scene = parse_scene("default", DEFAULT_SCENE).unwrap().scene;
-    let m = scene.materials[0].translucent().unwrap();
-    let DensityField::Fbm(fbm) = &m.density else {
+    let m = scene.objects()[0].medium().unwrap();
+    let DensityField::Fbm(fbm) = m.density() else {
         panic!("default scene has an fbm density")
     };
     let bounds = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
-    let h = 2.0 / translucent::cache::DEFAULT_RESOLUTION as f32;
+    let h = 2.0 / translucent::scene::DEFAULT_CACHE_RESOLUTION as f32;
     let ball = |b: &Aabb| Vec3::ZERO.clamp(b.min, b.max).length() <= 1.0;
     let (sparse, _) = bake::<f32>(&bounds, h, 0.0, |p| fbm.eval(p), ball, None).unwrap();
     let (lo, dims) = index_range(&bounds, h);

@@ -21,8 +21,9 @@ use glam::Vec2;
 use translucent::geometry::ray::offset_origin;
 use translucent::geometry::Ray;
 use translucent::integrator::single_scatter::{single_scatter, ViewSegment};
-use translucent::integrator::trace;
+use translucent::integrator::Context;
 use translucent::medium::fresnel::refract;
+use translucent::prepare::Prepared;
 use translucent::sampling::Pcg32;
 use translucent::scene::{parse_scene, Scene, StepRule, DEFAULT_SCENE};
 use translucent::spectrum::Rgb;
@@ -52,14 +53,17 @@ fn segments(scene: &Scene) -> (Vec<Ray>, Vec<ViewSegment>) {
             let Some(hit) = scene.intersect(&ray, 0.0, f32::INFINITY) else {
                 continue;
             };
-            let Some(m) = scene.material_of(hit.object).translucent() else {
+            let Some(m) = scene.objects()[hit.object].medium() else {
                 continue;
             };
             let (p, n) = (ray.at(hit.surface.t), hit.surface.n);
-            let Some(wt) = refract(ray.d, n, m.eta) else { continue };
+            let Some(wt) = refract(ray.d, n, m.eta()) else { continue };
             let start = offset_origin(p, n, wt);
             let inside = Ray::new(start, wt);
-            let Some(exit) = scene.objects[hit.object].shape.intersect(&inside, 0.0, f32::INFINITY) else {
+            let Some(exit) = scene.objects()[hit.object]
+                .shape()
+                .intersect(&inside, 0.0, f32::INFINITY)
+            else {
                 continue;
             };
             rays.push(ray);
@@ -77,12 +81,10 @@ fn segments(scene: &Scene) -> (Vec<Ray>, Vec<ViewSegment>) {
 /// Shades every segment with the material's own density and colour fields.
 fn shade_all(scene: &Scene, segs: &[ViewSegment], rng: &mut Pcg32, stats: &mut Stats) -> Rgb {
     let mut sum = Rgb::ZERO;
+    let ctx = &mut Context::new(scene, rng, stats);
     for seg in segs {
-        let m = scene.material_of(seg.object).translucent().unwrap();
-        sum += with_fields!(&m.density, &m.colour, |d, c| single_scatter(
-            scene, m, d, c, seg, rng, stats
-        ))
-        .radiance;
+        let m = scene.objects()[seg.object].medium().unwrap();
+        sum += with_fields!(m.density(), m.colour(), |d, c| single_scatter(ctx, m, d, c, seg)).radiance;
     }
     sum
 }
@@ -121,13 +123,14 @@ fn bench_render(c: &mut Criterion) {
     let mut group = c.benchmark_group("trace");
     group.sample_size(10);
     group.throughput(Throughput::Elements(rays.len() as u64));
+    let prepared = Prepared::procedural(scene.clone());
     group.bench_function("camera_ray", |b| {
         let mut rng = Pcg32::new(9, 9);
         let mut stats = Stats::default();
         b.iter(|| {
             let mut sum = Rgb::ZERO;
             for r in &rays {
-                sum += trace(&scene, black_box(r), 0, &mut rng, &mut stats).combined();
+                sum += prepared.trace(black_box(r), &mut rng, &mut stats).combined();
             }
             black_box(sum)
         })

@@ -8,12 +8,12 @@ use translucent::scene::{parse_scene, DEFAULT_SCENE};
 
 fn main() {
     let scene = parse_scene("default", DEFAULT_SCENE).unwrap().scene;
-    let m = scene.materials[0].translucent().unwrap();
+    let m = scene.objects()[0].medium().unwrap();
     let bounds = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
     let ball = |b: &Aabb| Vec3::ZERO.clamp(b.min, b.max).length() <= 1.0;
     for n in [96u32, 128, 160, 192, 256, 320, 384] {
         let h = 2.0 / n as f32;
-        let (g, _) = bake::<f32>(&bounds, h, 0.0, |p| m.density.eval(p), ball, None).unwrap();
+        let (g, _) = bake::<f32>(&bounds, h, 0.0, |p| m.density().eval(p), ball, None).unwrap();
         let mut rng = Pcg32::new(5, 0);
         let (mut sum, mut max, mut k) = (0.0f64, 0.0f32, 0);
         while k < 100_000 {
@@ -22,7 +22,7 @@ fn main() {
                 continue;
             }
             k += 1;
-            let e = (g.sample(p) - m.density.eval(p)).abs();
+            let e = (g.sample(p) - m.density().eval(p)).abs();
             sum += e as f64;
             max = max.max(e);
         }

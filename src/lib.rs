@@ -30,9 +30,7 @@
 //!   sits at index point `(i, j, k)` (OpenVDB), with an explicit world-from-index transform.
 //! - Randomness is explicit: sample values are arguments, drawn from a per-pixel generator.
 
-pub mod cache;
 pub mod camera;
-pub mod cli;
 pub mod error;
 pub mod field;
 pub mod geometry;
@@ -40,6 +38,7 @@ pub mod image;
 pub mod integrator;
 pub mod light;
 pub mod medium;
+pub mod prepare;
 pub mod render;
 pub mod sampling;
 pub mod scene;

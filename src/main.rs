@@ -1,12 +1,17 @@
 //! The `translucent` command: parse arguments, run the subcommand, print the error chain.
+//!
+//! The command line lives here, in the binary; the library (`translucent`) holds the
+//! renderer and knows nothing of it.
+
+mod cli;
 
 use std::process::ExitCode;
 
 use clap::Parser;
 
 fn main() -> ExitCode {
-    let cli = translucent::cli::Cli::parse();
-    match translucent::cli::run(cli) {
+    let cli = cli::Cli::parse();
+    match cli::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");

@@ -2,9 +2,10 @@
 //!
 //! Each pixel owns a [`Pcg32`] seeded from (scene seed, x, y) and draws all of its samples'
 //! random numbers from it, so the image does not depend on the thread count or on how rows
-//! are scheduled. Samples are box-filtered (averaged) per pixel. The [`Integrator`] is chosen
-//! once per render: the fast one ([`crate::integrator::path`]) or the Monte Carlo reference
-//! ([`crate::integrator::reference`]).
+//! are scheduled. Samples are box-filtered (averaged) per pixel. The renderer reads a
+//! [`Prepared`] scene and nothing else; its [`crate::integrator::Integrator`] (the fast one or
+//! the Monte Carlo reference) was chosen when it was prepared and is dispatched once per
+//! camera sample.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
@@ -12,9 +13,9 @@ use std::time::{Duration, Instant};
 use rayon::prelude::*;
 
 use crate::image::film::Film;
-use crate::integrator::{reference, trace, Layers};
+use crate::integrator::{Context, Layers};
+use crate::prepare::Prepared;
 use crate::sampling::Pcg32;
-use crate::scene::Scene;
 use crate::spectrum::Rgb;
 use crate::stats::Stats;
 
@@ -31,35 +32,17 @@ pub struct RenderOutput {
     pub elapsed: Duration,
 }
 
-/// Which integrator renders the image.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Integrator {
-    /// Single scattering by marching, plus the dipole where materials ask for it.
-    #[default]
-    Fast,
-    /// The brute-force volumetric path tracer, with at most `max_scatter` scattering events.
-    Reference {
-        /// Scattering events per path (`u32::MAX`: unlimited; 1: single scattering only).
-        max_scatter: u32,
-    },
-}
-
-/// The layers of one pixel with the fast integrator, averaged over its samples.
-pub fn render_pixel(scene: &Scene, x: u32, y: u32, stats: &mut Stats) -> Layers {
-    render_pixel_with(scene, Integrator::Fast, x, y, stats)
-}
-
-/// The layers of one pixel with `integrator`, averaged over its samples.
-pub fn render_pixel_with(scene: &Scene, integrator: Integrator, x: u32, y: u32, stats: &mut Stats) -> Layers {
+/// The layers of one pixel, averaged over its samples.
+pub fn render_pixel(prepared: &Prepared, x: u32, y: u32, stats: &mut Stats) -> Layers {
+    let scene = prepared.scene();
     let spp = scene.settings.spp;
     let mut rng = Pcg32::for_pixel(scene.settings.seed, x, y);
     let mut sum = Layers::default();
     for _ in 0..spp {
         let ray = scene.camera.ray(x, y, rng.next_vec2());
-        let l = match integrator {
-            Integrator::Fast => trace(scene, &ray, 0, &mut rng, stats),
-            Integrator::Reference { max_scatter } => reference::trace(scene, &ray, max_scatter, &mut rng, stats),
-        };
+        let l = prepared
+            .integrator()
+            .trace(&mut Context::new(scene, &mut rng, stats), &ray);
         stats.camera_samples += 1;
         if l.is_finite() {
             sum += l;
@@ -70,23 +53,17 @@ pub fn render_pixel_with(scene: &Scene, integrator: Integrator, x: u32, y: u32, 
     sum * Rgb::splat(1.0 / spp as f32)
 }
 
-/// Renders `scene` with the fast integrator on the current rayon pool.
-pub fn render(scene: &Scene, progress: Option<Progress>) -> RenderOutput {
-    render_with(scene, Integrator::Fast, progress)
-}
-
-/// Renders `scene` with `integrator` on the current rayon pool.
-pub fn render_with(scene: &Scene, integrator: Integrator, progress: Option<Progress>) -> RenderOutput {
+/// Renders `prepared` on the current rayon pool; reads it and nothing else.
+pub fn render(prepared: &Prepared, progress: Option<Progress>) -> RenderOutput {
     let start = Instant::now();
-    let (w, h) = (scene.camera.width, scene.camera.height);
+    let camera = &prepared.scene().camera;
+    let (w, h) = (camera.width, camera.height);
     let done = AtomicU64::new(0);
     let rows: Vec<(Vec<Layers>, Stats)> = (0..h)
         .into_par_iter()
         .map(|y| {
             let mut stats = Stats::default();
-            let row: Vec<Layers> = (0..w)
-                .map(|x| render_pixel_with(scene, integrator, x, y, &mut stats))
-                .collect();
+            let row: Vec<Layers> = (0..w).map(|x| render_pixel(prepared, x, y, &mut stats)).collect();
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
             if let Some(p) = progress {
                 p(n, h as u64);
@@ -101,8 +78,18 @@ pub fn render_with(scene: &Scene, integrator: Integrator, progress: Option<Progr
         pixels.extend(row);
     }
     RenderOutput {
-        film: Film::from_layers(w, h, &pixels),
+        film: film_of(w, h, &pixels),
         stats,
         elapsed: start.elapsed(),
     }
+}
+
+/// The film of per-pixel layers: the combined image (named `""`), then one layer per
+/// component in [`Layers::NAMES`] order.
+pub fn film_of(width: u32, height: u32, pixels: &[Layers]) -> Film {
+    let mut layers = vec![(String::new(), pixels.iter().map(|l| l.combined()).collect())];
+    for (i, name) in Layers::NAMES.iter().enumerate() {
+        layers.push((name.to_string(), pixels.iter().map(|l| l.to_array()[i]).collect()));
+    }
+    Film { width, height, layers }
 }

@@ -7,8 +7,8 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::cache_args::apply_overrides;
 use super::{load, thousands};
-use crate::cache::{apply, default_dir, ApplyOptions, CacheMode, FieldReport};
-use crate::field::vdb_export::write_object_files;
+use translucent::prepare::vdb_files::write_object_files;
+use translucent::prepare::{default_dir, prepare_fields, CacheMode, FieldReport, PrepareOptions};
 
 /// Arguments of `translucent bake`.
 #[derive(Debug, Args)]
@@ -72,15 +72,14 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
         bar.set_length(total);
         bar.set_position(done);
     };
-    let base = super::scene_base(args.scene.as_deref());
-    let opts = ApplyOptions {
-        mode: CacheMode::Dir(dir.clone()),
-        force: true,
-        base,
+    let opts = PrepareOptions {
+        cache: CacheMode::Dir(dir.clone()),
+        force_bake: true,
         progress: Some(&progress),
+        ..Default::default()
     };
     let start = std::time::Instant::now();
-    let reports = pool.install(|| apply(&mut scene, &loaded.desc, &opts))?;
+    let reports = pool.install(|| prepare_fields(&mut scene, &opts))?;
     bar.finish_and_clear();
     if reports.is_empty() {
         println!("nothing to bake: the scene has no procedural density or colour field");

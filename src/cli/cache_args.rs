@@ -2,7 +2,7 @@
 
 use clap::Args;
 
-use crate::scene::{CacheGrid, Scene};
+use translucent::scene::{CacheGrid, Scene};
 
 /// Overrides of the scene's `render.cache_*` keys.
 #[derive(Debug, Args, Clone, Default)]

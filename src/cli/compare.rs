@@ -5,9 +5,9 @@ use std::path::PathBuf;
 use anyhow::{ensure, Context};
 use clap::Args;
 
-use crate::image::exr_io::read_exr;
-use crate::image::metrics::{compare, heatmap};
-use crate::image::png_out::write_png;
+use translucent::image::exr_io::read_exr;
+use translucent::image::metrics::{compare, heatmap};
+use translucent::image::png_out::write_png;
 
 /// Arguments of `translucent compare`.
 #[derive(Debug, Args)]
@@ -50,7 +50,7 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     println!(
         "trimmed rel.   {:.4} % (relative rmse without the {} % of pixels with the largest errors)",
         e.trimmed_relative_rmse * 100.0,
-        crate::image::metrics::TRIM * 100.0
+        translucent::image::metrics::TRIM * 100.0
     );
     println!("relmse         {:.6e}", e.rel_mse);
     println!("max abs error  {:.6e}", e.max_abs);

@@ -1,5 +1,5 @@
 //! `translucent info SCENE.toml`: the validated scene with every default, and the estimated work.
-//! `translucent info FILE.vdb`: the grids of an OpenVDB file ([`crate::vdb`]).
+//! `translucent info FILE.vdb`: the grids of an OpenVDB file ([`translucent::vdb`]).
 
 use std::path::{Path, PathBuf};
 
@@ -7,9 +7,9 @@ use clap::Args;
 use glam::Vec2;
 
 use super::{load, thousands};
-use crate::scene::build::MAX_STEPS;
-use crate::scene::desc::SceneDesc;
-use crate::scene::{Scene, StepRule};
+use translucent::scene::build::MAX_STEPS;
+use translucent::scene::desc::SceneDesc;
+use translucent::scene::{Scene, StepRule};
 
 /// Arguments of `translucent info`.
 #[derive(Debug, Args)]
@@ -71,7 +71,7 @@ fn with_step_defaults(desc: &SceneDesc, scene: &Scene) -> SceneDesc {
 /// Lists the grids of a `.vdb` file: name, type, class, precision, compression, transform,
 /// voxel size, background, active voxel count, index and world bounds.
 fn run_vdb(path: &Path) -> anyhow::Result<()> {
-    use crate::vdb::{Value, ValueType, VdbFile};
+    use translucent::vdb::{Value, ValueType, VdbFile};
     let file = VdbFile::read(path)?;
     let h = &file.header;
     println!(
@@ -151,13 +151,13 @@ pub fn estimate_work(scene: &Scene) -> WorkEstimate {
             if scene.material_of(hit.object).translucent().is_none() {
                 continue;
             }
-            let obj = &scene.objects[hit.object];
+            let obj = &scene.objects()[hit.object];
             let p = ray.at(hit.surface.t) + ray.d * 1e-4;
             let chord = obj
-                .shape
-                .intersect(&crate::geometry::Ray::new(p, ray.d), 0.0, f32::INFINITY)
+                .shape()
+                .intersect(&translucent::geometry::Ray::new(p, ray.d), 0.0, f32::INFINITY)
                 .map_or(0.0, |h| h.t);
-            let radius = obj.shape.bounds().map_or(1.0, |b| b.extent().max_element() * 0.5);
+            let radius = obj.shape().bounds().map_or(1.0, |b| b.extent().max_element() * 0.5);
             hits += 1;
             view_sum += scene.settings.view.steps(chord, MAX_STEPS) as f64;
             shadow_sum += match scene.settings.shadow {
@@ -177,5 +177,35 @@ pub fn estimate_work(scene: &Scene) -> WorkEstimate {
         shadow_steps,
         evals_per_point,
         total_evals: evals_per_point * (hits * spp) as f64,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `info` validates and describes; it never prepares: no cache is baked or loaded and no
+    /// dipole irradiance is computed, even for a scene with two million dipole points.
+    #[test]
+    fn info_does_no_preparation_work() {
+        let dir = tempfile::tempdir().unwrap();
+        let src = include_str!("../../volumes/skin.toml").replace("dipole_points = 50000", "dipole_points = 2000000");
+        assert!(src.contains("dipole_points = 2000000"));
+        let scene = dir.path().join("skin.toml");
+        std::fs::write(&scene, src).unwrap();
+        let (runs, points) = (
+            translucent::prepare::runs(),
+            translucent::integrator::dipole_points::points_computed(),
+        );
+        run(InfoArgs { scene: Some(scene) }).unwrap();
+        assert_eq!(translucent::prepare::runs(), runs);
+        assert_eq!(translucent::integrator::dipole_points::points_computed(), points);
+        // The same counters do count a preparation.
+        let loaded = translucent::scene::load_scene(&dir.path().join("skin.toml")).unwrap();
+        let mut small = loaded.scene;
+        small.settings.dipole_points = 1000;
+        translucent::prepare::Prepared::procedural(small);
+        assert_eq!(translucent::prepare::runs(), runs + 1);
+        assert!(translucent::integrator::dipole_points::points_computed() >= points + 1000);
     }
 }

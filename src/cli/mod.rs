@@ -10,7 +10,7 @@ use std::path::Path;
 
 use clap::{Parser, Subcommand};
 
-use crate::scene::{load_scene, parse_scene, LoadedScene, DEFAULT_SCENE};
+use translucent::scene::{load_scene, parse_scene, LoadedScene, DEFAULT_SCENE};
 
 /// translucent: a CPU renderer for translucent materials.
 #[derive(Debug, Parser)]
@@ -50,13 +50,6 @@ pub fn load(path: Option<&Path>) -> anyhow::Result<LoadedScene> {
         Some(p) => load_scene(p),
         None => Ok(parse_scene("<built-in default scene>", DEFAULT_SCENE)?),
     }
-}
-
-/// The folder that relative paths of the scene at `path` resolve against (the current folder
-/// for the built-in scene).
-pub fn scene_base(path: Option<&Path>) -> std::path::PathBuf {
-    path.map(|p| crate::scene::build::scene_dir(&p.display().to_string()))
-        .unwrap_or_else(|| ".".into())
 }
 
 /// `1234567` as `1,234,567`.

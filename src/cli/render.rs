@@ -9,11 +9,11 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::cache_args::{apply_overrides, CacheOverrides};
 use super::{load, thousands};
-use crate::cache::{apply, default_dir, ApplyOptions, CacheMode};
-use crate::image::exr_io::write_exr;
-use crate::image::png_out::write_png;
-use crate::render::{render_with, Integrator};
-use crate::stats::Stats;
+use translucent::image::exr_io::write_exr;
+use translucent::image::png_out::write_png;
+use translucent::prepare::{default_dir, prepare, CacheMode, IntegratorKind, PrepareOptions};
+use translucent::render::render;
+use translucent::stats::Stats;
 
 /// Arguments of `translucent render`.
 #[derive(Debug, Args)]
@@ -80,12 +80,12 @@ pub enum IntegratorArg {
     Reference,
 }
 
-fn integrator(args: &RenderArgs) -> anyhow::Result<Integrator> {
+fn integrator(args: &RenderArgs) -> anyhow::Result<IntegratorKind> {
     match (args.integrator, args.max_scatter) {
-        (IntegratorArg::Fast, None) => Ok(Integrator::Fast),
+        (IntegratorArg::Fast, None) => Ok(IntegratorKind::Fast),
         (IntegratorArg::Fast, Some(_)) => anyhow::bail!("--max-scatter needs --integrator reference"),
         (IntegratorArg::Reference, Some(0)) => anyhow::bail!("--max-scatter must be at least 1"),
-        (IntegratorArg::Reference, k) => Ok(Integrator::Reference {
+        (IntegratorArg::Reference, k) => Ok(IntegratorKind::Reference {
             max_scatter: k.unwrap_or(u32::MAX),
         }),
     }
@@ -97,10 +97,14 @@ fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
         .ok_or_else(|| format!("expected WIDTHxHEIGHT, got {s:?}"))?;
     let w: u32 = w.trim().parse().map_err(|_| format!("bad width in {s:?}"))?;
     let h: u32 = h.trim().parse().map_err(|_| format!("bad height in {s:?}"))?;
-    if w == 0 || h == 0 || w > crate::scene::build::MAX_RESOLUTION || h > crate::scene::build::MAX_RESOLUTION {
+    if w == 0
+        || h == 0
+        || w > translucent::scene::build::MAX_RESOLUTION
+        || h > translucent::scene::build::MAX_RESOLUTION
+    {
         return Err(format!(
             "resolution must be between 1 and {} per side",
-            crate::scene::build::MAX_RESOLUTION
+            translucent::scene::build::MAX_RESOLUTION
         ));
     }
     Ok((w, h))
@@ -121,7 +125,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     }
     if let Some((w, h)) = args.size {
         let c = &loaded.desc.camera;
-        scene.camera = crate::camera::Camera::new(c.position.into(), c.look_at.into(), c.up.into(), c.fov, w, h);
+        scene.camera = translucent::camera::Camera::new(c.position.into(), c.look_at.into(), c.up.into(), c.fov, w, h);
     }
     let threads = args.threads.unwrap_or(0);
     let pool = rayon::ThreadPoolBuilder::new()
@@ -135,15 +139,15 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         "auto" => CacheMode::Dir(default_dir()),
         dir => CacheMode::Dir(PathBuf::from(dir)),
     };
-    let base = super::scene_base(args.scene.as_deref());
-    let opts = ApplyOptions {
-        mode,
-        force: false,
-        base,
+    let opts = PrepareOptions {
+        cache: mode,
+        force_bake: false,
         progress: None,
+        integrator,
     };
-    let reports = pool.install(|| apply(&mut scene, &loaded.desc, &opts))?;
-    for r in &reports {
+    let prepared = pool.install(|| prepare(scene, &opts))?;
+    let scene = prepared.scene();
+    for r in prepared.field_reports() {
         match (&r.baked, &r.rebake_reason) {
             (Some(s), reason) => eprintln!(
                 "{}: baked {} of {} into {} ({:.2} s){}",
@@ -175,7 +179,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         b
     };
     let progress = |done: u64, _total: u64| bar.set_position(done);
-    let out = pool.install(|| render_with(&scene, integrator, Some(&progress)));
+    let out = pool.install(|| render(&prepared, Some(&progress)));
     bar.finish_and_clear();
 
     write_exr(&args.output, &out.film)?;

@@ -6,12 +6,14 @@
 use glam::Vec3;
 
 use super::fbm::{FbmNoise, FbmParams};
+use super::grid::CacheKey;
 use super::{EvalKind, VectorField};
 use crate::spectrum::Rgb;
 
 /// Two colours blended by noise.
 #[derive(Clone, Debug)]
 pub struct BlendColour {
+    params: FbmParams,
     noise: FbmNoise,
     /// Colour where `t = 0`.
     pub a: Rgb,
@@ -27,12 +29,23 @@ impl BlendColour {
     /// The blend between `a` and `b` driven by fbm with `params`.
     pub fn new(params: &FbmParams, a: Rgb, b: Rgb, offset: f32, scale: f32) -> Self {
         BlendColour {
+            params: *params,
             noise: FbmNoise::new(params),
             a,
             b,
             offset,
             scale,
         }
+    }
+}
+
+impl BlendColour {
+    /// Adds everything this field's values depend on to a cache key (`colour.*`; colours as
+    /// `[r, g, b]` arrays, as the scene file writes them).
+    pub fn add_to_key(&self, k: &mut CacheKey) {
+        self.params.add_to_key(k, "colour", "fbm_blend");
+        k.set("colour.a", self.a.to_array()).set("colour.b", self.b.to_array());
+        k.set("colour.offset", self.offset).set("colour.scale", self.scale);
     }
 }
 

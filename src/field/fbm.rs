@@ -10,6 +10,7 @@ use glam::Vec3;
 use noise::{Fbm, MultiFractal, NoiseFn, Perlin};
 use serde::{Deserialize, Serialize};
 
+use super::grid::CacheKey;
 use super::{EvalKind, ScalarField};
 
 /// The noise parameters shared by fbm densities and fbm colour blends.
@@ -87,9 +88,28 @@ impl FbmNoise {
     }
 }
 
+/// Identifies the procedural noise implementation in cache keys (a different noise crate
+/// version could change values).
+pub const NOISE_IMPL: &str = "noise-0.9 Fbm<Perlin>";
+
+impl FbmParams {
+    /// Sets the noise parameters of an fbm-driven field of type `kind` under `prefix`
+    /// (`density` or `colour`) in a cache key.
+    pub fn add_to_key(&self, k: &mut CacheKey, prefix: &str, kind: &str) {
+        k.set(&format!("{prefix}.type"), kind)
+            .set(&format!("{prefix}.noise"), NOISE_IMPL);
+        k.set(&format!("{prefix}.octaves"), self.octaves)
+            .set(&format!("{prefix}.frequency"), self.frequency)
+            .set(&format!("{prefix}.lacunarity"), self.lacunarity);
+        k.set(&format!("{prefix}.persistence"), self.persistence)
+            .set(&format!("{prefix}.seed"), self.seed);
+    }
+}
+
 /// Remapped fbm density.
 #[derive(Clone, Debug)]
 pub struct FbmDensity {
+    params: FbmParams,
     noise: FbmNoise,
     /// Added after scaling.
     pub offset: f32,
@@ -105,12 +125,20 @@ impl FbmDensity {
     /// The density `clamp(offset + scale * fbm(p), min, max)`.
     pub fn new(params: &FbmParams, offset: f32, scale: f32, min: f32, max: f32) -> Self {
         FbmDensity {
+            params: *params,
             noise: FbmNoise::new(params),
             offset,
             scale,
             min,
             max,
         }
+    }
+
+    /// Adds everything this field's values depend on to a cache key (`density.*`).
+    pub fn add_to_key(&self, k: &mut CacheKey) {
+        self.params.add_to_key(k, "density", "fbm");
+        k.set("density.offset", self.offset).set("density.scale", self.scale);
+        k.set("density.min", self.min).set("density.max", self.max);
     }
 
     /// Upper bound of the density: the clamp, or the remapped bound of fbm's [-1, 1] range.

@@ -13,6 +13,7 @@
 //! ray and runs a loop monomorphised for the concrete field type through the [`ScalarField`]
 //! and [`VectorField`] traits (pbrt-v4's `SampleT_maj` idea), so every step is a static call.
 
+pub mod cache_file;
 pub mod colour;
 pub mod constant;
 pub mod fbm;
@@ -111,6 +112,18 @@ impl DensityField {
         crate::with_density!(self, |d| d.eval(p))
     }
 
+    /// Adds this field's parameters to a cache key when it is procedural (a cache can stand
+    /// in for it); false for constants and grids, which are not baked.
+    pub fn add_to_key(&self, k: &mut grid::CacheKey) -> bool {
+        match self {
+            DensityField::Fbm(f) => {
+                f.add_to_key(k);
+                true
+            }
+            _ => false,
+        }
+    }
+
     /// An upper bound of the density over all space (used for majorants and early exits).
     pub fn max_value(&self) -> f32 {
         match self {
@@ -126,6 +139,17 @@ impl ColourField {
     /// Evaluates through the enum; for tests and tools, not for inner loops.
     pub fn eval(&self, p: Vec3) -> Rgb {
         crate::with_colour!(self, |c| c.eval(p))
+    }
+
+    /// Adds this field's parameters to a cache key when it is procedural; false otherwise.
+    pub fn add_to_key(&self, k: &mut grid::CacheKey) -> bool {
+        match self {
+            ColourField::Blend(c) => {
+                c.add_to_key(k);
+                true
+            }
+            _ => false,
+        }
     }
 }
 

@@ -1,6 +1,5 @@
 //! The rendered image: named RGB layers of linear radiance, row-major, top row first.
 
-use crate::integrator::Layers;
 use crate::spectrum::Rgb;
 
 /// An image with a combined layer and the per-component layers.
@@ -15,15 +14,6 @@ pub struct Film {
 }
 
 impl Film {
-    /// A film from per-pixel layer values.
-    pub fn from_layers(width: u32, height: u32, pixels: &[Layers]) -> Film {
-        let mut layers = vec![(String::new(), pixels.iter().map(|l| l.combined()).collect())];
-        for (i, name) in Layers::NAMES.iter().enumerate() {
-            layers.push((name.to_string(), pixels.iter().map(|l| l.to_array()[i]).collect()));
-        }
-        Film { width, height, layers }
-    }
-
     /// The combined image.
     pub fn combined(&self) -> &[Rgb] {
         &self.layers[0].1

@@ -19,18 +19,20 @@
 
 use std::f32::consts::PI;
 use std::fmt;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
 use glam::{Mat3, Vec3};
 use rayon::prelude::*;
 
+use super::context::Context;
 use super::octree::{Octree, SamplePoint};
 use super::visibility::transmittance_to;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Shape;
 use crate::medium::dipole::Dipole;
 use crate::medium::fresnel::fr_dielectric;
-use crate::medium::{MultipleScattering, Translucent};
+use crate::medium::{Medium, MultipleScattering};
 use crate::sampling::{mix64, Pcg32};
 use crate::scene::Scene;
 use crate::spectrum::Rgb;
@@ -98,22 +100,15 @@ fn random_rotation(rng: &mut Pcg32) -> Mat3 {
 
 /// Irradiance at surface point `p` (outward normal `n`) transmitted into a medium of index
 /// `eta`, from every light, shadowed by the rest of the scene.
-pub fn transmitted_irradiance(scene: &Scene, p: Vec3, n: Vec3, eta: f32, rng: &mut Pcg32, stats: &mut Stats) -> Rgb {
-    transmitted_irradiance_shaded(scene, p, n, n, eta, rng, stats)
+pub fn transmitted_irradiance(ctx: &mut Context, p: Vec3, n: Vec3, eta: f32) -> Rgb {
+    transmitted_irradiance_shaded(ctx, p, n, n, eta)
 }
 
 /// [`transmitted_irradiance`] with a shading normal `ns` (on `n`'s side) for the cosine and the
 /// Fresnel factor; a light must also be above the geometric surface, whose normal `n` offsets
 /// the shadow ray.
-pub fn transmitted_irradiance_shaded(
-    scene: &Scene,
-    p: Vec3,
-    n: Vec3,
-    ns: Vec3,
-    eta: f32,
-    rng: &mut Pcg32,
-    stats: &mut Stats,
-) -> Rgb {
+pub fn transmitted_irradiance_shaded(ctx: &mut Context, p: Vec3, n: Vec3, ns: Vec3, eta: f32) -> Rgb {
+    let scene = ctx.scene;
     let mut e = Rgb::ZERO;
     for light in &scene.lights {
         let Some(ls) = light.sample(p) else { continue };
@@ -122,7 +117,7 @@ pub fn transmitted_irradiance_shaded(
             continue;
         }
         let ft = 1.0 - fr_dielectric(cos, eta);
-        let v = transmittance_to(scene, offset_origin(p, n, ls.wi), ls.wi, ls.dist, rng, stats);
+        let v = transmittance_to(ctx, offset_origin(p, n, ls.wi), ls.wi, ls.dist);
         e += ls.irradiance * v * (ft * cos);
     }
     e
@@ -130,11 +125,11 @@ pub fn transmitted_irradiance_shaded(
 
 /// The homogeneous dipole of `m`: its coefficients at the mean density and colour over
 /// `points` (object space).
-fn homogeneous_dipole(m: &Translucent, points: &[Vec3]) -> Dipole {
+fn homogeneous_dipole(m: &Medium, points: &[Vec3]) -> Dipole {
     let (mut d_sum, mut dc_sum) = (0.0f64, [0.0f64; 3]);
     for &p in points {
-        let d = m.density.eval(p) as f64;
-        let c = m.colour.eval(p);
+        let d = m.density().eval(p) as f64;
+        let c = m.colour().eval(p);
         d_sum += d;
         for k in 0..3 {
             dc_sum[k] += d * c[k] as f64;
@@ -143,28 +138,37 @@ fn homogeneous_dipole(m: &Translucent, points: &[Vec3]) -> Dipole {
     let n = points.len().max(1) as f64;
     let d_mean = (d_sum / n) as f32;
     let dc_mean = Rgb::new((dc_sum[0] / n) as f32, (dc_sum[1] / n) as f32, (dc_sum[2] / n) as f32);
-    let sigma_s = m.sigma_s * dc_mean;
-    let sigma_a = (m.sigma_t * d_mean - sigma_s).max(Rgb::ZERO);
-    Dipole::new(sigma_a, sigma_s, m.g, m.eta)
+    let sigma_s = m.sigma_s() * dc_mean;
+    let sigma_a = (m.sigma_t() * d_mean - sigma_s).max(Rgb::ZERO);
+    Dipole::new(sigma_a, sigma_s, m.g(), m.eta())
+}
+
+/// Irradiance sample points computed in this process so far: a timing-free check that a
+/// command (`translucent info`) does no irradiance work.
+static POINTS_COMPUTED: AtomicU64 = AtomicU64::new(0);
+
+/// The number of irradiance sample points [`build_clouds`] has computed in this process.
+pub fn points_computed() -> u64 {
+    POINTS_COMPUTED.load(Ordering::Relaxed)
 }
 
 /// Builds the irradiance cloud of every dipole-lit object; `None` for the others.
 pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
     let settings = &scene.settings;
     scene
-        .objects
+        .objects()
         .iter()
         .enumerate()
         .map(|(i, obj)| {
-            let m = scene.materials[obj.material].translucent()?;
-            if m.multiple != MultipleScattering::Dipole {
+            let m = obj.medium()?;
+            if m.multiple() != MultipleScattering::Dipole {
                 return None;
             }
             let n = settings.dipole_points;
             let object_seed = mix64(settings.seed ^ mix64(i as u64 + 1));
             // (position, outward normal, shading normal, area, object-space position) of every
             // sample point.
-            let samples: Vec<(Vec3, Vec3, Vec3, f32, Vec3)> = match &obj.shape {
+            let samples: Vec<(Vec3, Vec3, Vec3, f32, Vec3)> = match obj.shape() {
                 Shape::Sphere(sphere) => {
                     let rot = random_rotation(&mut Pcg32::new(object_seed, 0));
                     let area = 4.0 * PI * sphere.radius * sphere.radius / n as f32;
@@ -185,6 +189,7 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
                 // Volumes (boxes) are refused with the dipole when the scene is built.
                 Shape::Plane(_) | Shape::Cuboid(_) => return None,
             };
+            POINTS_COMPUTED.fetch_add(samples.len() as u64, Ordering::Relaxed);
             let local: Vec<Vec3> = samples.iter().map(|s| s.4).collect();
             let dipole = homogeneous_dipole(m, &local);
             let points: Vec<SamplePoint> = samples
@@ -192,15 +197,9 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
                 .enumerate()
                 .map(|(k, &(p, normal, shading, area, _))| {
                     let mut rng = Pcg32::new(object_seed, k as u64 + 1);
-                    let e = transmitted_irradiance_shaded(
-                        scene,
-                        p,
-                        normal,
-                        shading,
-                        m.eta,
-                        &mut rng,
-                        &mut Stats::default(),
-                    );
+                    let mut stats = Stats::default();
+                    let mut ctx = Context::new(scene, &mut rng, &mut stats);
+                    let e = transmitted_irradiance_shaded(&mut ctx, p, normal, shading, m.eta());
                     SamplePoint {
                         p,
                         area,
@@ -221,6 +220,7 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
 mod tests {
     use super::*;
     use crate::geometry::Ray;
+    use crate::prepare::Prepared;
     use crate::scene::parse_scene;
 
     #[test]
@@ -277,6 +277,13 @@ mod tests {
         }
     }
 
+    fn fast_of(p: &Prepared) -> &crate::integrator::FastIntegrator {
+        match p.integrator() {
+            crate::integrator::Integrator::Fast(f) => f,
+            _ => unreachable!("prepared for the fast integrator"),
+        }
+    }
+
     fn sphere_scene(material: &str, extra: &str) -> Scene {
         let src = format!(
             "[camera]\nposition = [0, 0, 5]\nfov = 30\nresolution = [12, 12]\n\n[render]\nspp = 1\n\
@@ -295,7 +302,9 @@ mod tests {
             "sigma_a = [2, 2, 2]\nsigma_s = [18, 18, 18]\neta = 1.3\nmultiple_scattering = \"dipole\"",
             "dipole_points = 100000",
         );
-        let cloud = scene.dipoles[0].as_ref().expect("a cloud for the dipole sphere");
+        let prepared = Prepared::procedural(scene);
+        let fast = fast_of(&prepared);
+        let cloud = fast.dipole(0).expect("a cloud for the dipole sphere");
         let ft = 1.0 - fr_dielectric(1.0, 1.3);
         let expected = ft * cloud.dipole.total_reflectance().x;
         let pole = Vec3::Z;
@@ -304,7 +313,7 @@ mod tests {
         // The traced camera ray at the pole carries F_t(w_o) / pi of it in its multiple layer.
         let ray = Ray::new(Vec3::new(0.0, 0.0, 5.0), Vec3::NEG_Z);
         let mut rng = Pcg32::new(1, 1);
-        let l = crate::integrator::trace(&scene, &ray, 0, &mut rng, &mut Stats::default());
+        let l = prepared.trace(&ray, &mut rng, &mut Stats::default());
         assert!((l.multiple.x - ft / PI * m).abs() < 1e-3 * l.multiple.x, "{:?}", l);
         // The far side, which no light reaches, receives only what diffuses around: nothing.
         assert!(cloud.radiant_exitance(-pole).max_element() < 1e-6 * m);
@@ -320,11 +329,10 @@ mod tests {
             "sigma_a = [2, 2, 2]\nsigma_s = [18, 18, 18]\neta = 1.3\nmultiple_scattering = \"dipole\"",
             "dipole_points = 60000",
         );
-        let sphere = scene.dipoles[0].clone().unwrap();
+        let sphere = build_clouds(&scene)[0].clone().unwrap();
         let data = crate::geometry::tessellate::icosphere(1.0, 4);
         let mesh = crate::geometry::mesh::Mesh::new(data, Vec3::ZERO).unwrap().0;
-        scene.objects[0].shape = Shape::Mesh(Arc::new(mesh));
-        scene.rebuild_hierarchy();
+        scene.edit_objects(|o| o[0].set_shape(Shape::Mesh(Arc::new(mesh))));
         let clouds = build_clouds(&scene);
         let cloud = clouds[0].as_ref().expect("a cloud for the dipole mesh");
         let peak = sphere.radiant_exitance(Vec3::Z).x;
@@ -339,7 +347,7 @@ mod tests {
         for preset in ["skin1", "marble", "ketchup", "spectralon"] {
             let mat = format!("preset = \"{preset}\"\npreset_scale = 10\nmultiple_scattering = \"dipole\"");
             let scene = sphere_scene(&mat, "dipole_points = 4000");
-            let out = crate::render::render(&scene, None);
+            let out = crate::render::render(&Prepared::procedural(scene), None);
             assert_eq!(out.stats.nonfinite_samples, 0, "{preset}");
             for (name, px) in &out.film.layers {
                 assert!(
@@ -353,8 +361,8 @@ mod tests {
         }
         // Without the key the layer stays empty and no cloud is built.
         let scene = sphere_scene("preset = \"skin1\"\npreset_scale = 10", "");
-        assert!(scene.dipoles[0].is_none());
-        let out = crate::render::render(&scene, None);
+        assert!(build_clouds(&scene)[0].is_none());
+        let out = crate::render::render(&Prepared::procedural(scene), None);
         assert!(out.film.layer("multiple").unwrap().iter().all(|p| *p == Rgb::ZERO));
     }
 
@@ -365,22 +373,26 @@ mod tests {
             "dipole_points = 500",
         );
         let p = Vec3::Z;
-        let e = transmitted_irradiance(&scene, p, Vec3::Z, 1.3, &mut Pcg32::new(1, 1), &mut Stats::default());
+        let irradiance = |s: &Scene| {
+            let (mut rng, mut stats) = (Pcg32::new(1, 1), Stats::default());
+            transmitted_irradiance(&mut Context::new(s, &mut rng, &mut stats), p, Vec3::Z, 1.3)
+        };
+        let e = irradiance(&scene);
         assert!((e.x - (1.0 - fr_dielectric(1.0, 1.3))).abs() < 1e-5);
         // Add an opaque occluder between the light and the pole.
         let mut blocked = scene.clone();
-        blocked.objects.push(crate::scene::Object {
-            shape: Shape::Sphere(crate::geometry::sphere::Sphere {
-                centre: Vec3::new(0.0, 0.0, 3.0),
-                radius: 0.5,
-            }),
-            material: blocked.materials.len(),
-        });
-        blocked.rebuild_hierarchy();
         blocked
             .materials
             .push(crate::medium::Material::Diffuse { albedo: Rgb::ONE });
-        let e = transmitted_irradiance(&blocked, p, Vec3::Z, 1.3, &mut Pcg32::new(1, 1), &mut Stats::default());
+        let white = blocked.materials.len() - 1;
+        blocked.edit_objects(|o| {
+            let ball = crate::geometry::sphere::Sphere {
+                centre: Vec3::new(0.0, 0.0, 3.0),
+                radius: 0.5,
+            };
+            o.push(crate::scene::Object::new(Shape::Sphere(ball), white, None));
+        });
+        let e = irradiance(&blocked);
         assert_eq!(e, Rgb::ZERO);
     }
 
@@ -393,8 +405,9 @@ mod tests {
                     "sigma_a = [1, 2, 3]\nsigma_s = [5, 5, 5]\nmultiple_scattering = \"dipole\"",
                     "dipole_points = 3000",
                 );
-                let out = crate::render::render(&scene, None);
-                let points = scene.dipoles[0].as_ref().unwrap().octree.points().to_vec();
+                let prepared = Prepared::procedural(scene);
+                let out = crate::render::render(&prepared, None);
+                let points = fast_of(&prepared).dipole(0).unwrap().octree.points().to_vec();
                 (points, out.film)
             })
         };
@@ -411,14 +424,25 @@ mod tests {
     #[ignore = "prints a comparison for the docs"]
     fn skin_hierarchical_vs_brute_force() {
         let src = include_str!("../../volumes/skin.toml");
-        let mut scene = parse_scene("skin.toml", src).unwrap_or_else(|e| panic!("{e}")).scene;
-        let hier = crate::render::render(&scene, None);
-        for d in scene.dipoles.iter_mut().flatten() {
-            let mut exact = (**d).clone();
-            exact.epsilon = 0.0;
-            *d = Arc::new(exact);
-        }
-        let brute = crate::render::render(&scene, None);
+        let scene = parse_scene("skin.toml", src).unwrap_or_else(|e| panic!("{e}")).scene;
+        let mut prepared = Prepared::procedural(scene);
+        let hier = crate::render::render(&prepared, None);
+        let crate::integrator::Integrator::Fast(fast) = prepared.integrator_mut() else {
+            unreachable!("prepared for the fast integrator")
+        };
+        let exact: Vec<_> = fast
+            .dipoles()
+            .iter()
+            .map(|d| {
+                d.as_ref().map(|d| {
+                    let mut exact = (**d).clone();
+                    exact.epsilon = 0.0;
+                    Arc::new(exact)
+                })
+            })
+            .collect();
+        fast.set_dipoles(exact);
+        let brute = crate::render::render(&prepared, None);
         let (h, b) = (
             hier.film.layer("multiple").unwrap(),
             brute.film.layer("multiple").unwrap(),

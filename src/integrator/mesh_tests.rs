@@ -13,12 +13,13 @@ use std::sync::Arc;
 
 use glam::Vec3;
 
-use super::path::{shade_point, trace};
+use super::context::Context;
 use super::visibility::transmittance_to;
 use crate::geometry::mesh::{Mesh, MeshData};
 use crate::geometry::ray::SURFACE_EPSILON;
 use crate::geometry::tessellate::{cuboid, icosphere, torus};
 use crate::geometry::{Ray, Shape};
+use crate::prepare::Prepared;
 use crate::sampling::Pcg32;
 use crate::scene::{parse_scene, Scene};
 use crate::stats::Stats;
@@ -94,10 +95,9 @@ fn view_ray_through_torus_marches_both_segments() {
     let mut last_err = f32::INFINITY;
     for n_minor in [12u32, 48] {
         let mut s = scene(ABSORBER, "");
-        s.objects[0].shape = mesh(torus(R_MAJOR, R_MINOR, 64, n_minor));
-        s.rebuild_hierarchy();
+        s.edit_objects(|o| o[0].set_shape(mesh(torus(R_MAJOR, R_MINOR, 64, n_minor))));
         let ray = Ray::new(Vec3::new(-6.0, 0.0, h), Vec3::X);
-        let out = trace(&s, &ray, 0, &mut Pcg32::new(1, 1), &mut Stats::default());
+        let out = Prepared::procedural(s.clone()).trace(&ray, &mut Pcg32::new(1, 1), &mut Stats::default());
         let t = out.other;
         let (lo, hi) = polygon_span(h, R_MINOR, n_minor);
         let expected = 2.0 * (hi - lo);
@@ -127,18 +127,15 @@ fn shadow_rays_cross_several_torus_segments() {
         ABSORBER,
         "[[lights]]\ntype = \"point\"\nposition = [6, 0, 0.1]\nintensity = [1, 1, 1]",
     );
-    s.objects[0].shape = mesh(torus(R_MAJOR, R_MINOR, 64, n_minor));
-    s.rebuild_hierarchy();
+    s.edit_objects(|o| o[0].set_shape(mesh(torus(R_MAJOR, R_MINOR, 64, n_minor))));
     let h = 0.1;
     let (lo, hi) = polygon_span(h, R_MINOR, n_minor);
     let tol = offset_tolerance(4, R_MAJOR + R_MINOR, min_cos(h, n_minor));
     let from_outside = transmittance_to(
-        &s,
+        &mut Context::new(&s, &mut Pcg32::new(2, 2), &mut Stats::default()),
         Vec3::new(-6.0, 0.0, h),
         Vec3::X,
         12.0,
-        &mut Pcg32::new(2, 2),
-        &mut Stats::default(),
     );
     let l = length_of(from_outside);
     assert!((l - 2.0 * (hi - lo)).abs() < tol, "{l} vs {}", 2.0 * (hi - lo));
@@ -147,30 +144,34 @@ fn shadow_rays_cross_several_torus_segments() {
     let x0 = -(R_MAJOR + 0.5 * (lo + hi));
     // Give the medium some scattering so the single-scattering march sees the light; with
     // g = 0 and a segment of length `len`, L = len sigma_s T_shadow I / (4 pi d^2).
-    let mut m2 = s.material_of(0).translucent().unwrap().clone();
-    m2.sigma_s = Vec3::splat(0.25);
-    m2.sigma_t = m2.sigma_a + m2.sigma_s;
-    s.materials[0] = crate::medium::Material::Translucent(Box::new(m2.clone()));
+    let m1 = s.objects()[0].medium().unwrap().clone();
+    let t = m1.material();
+    let coefficients = crate::medium::Translucent::new(
+        t.sigma_a(),
+        Vec3::splat(0.25),
+        t.g(),
+        t.eta(),
+        t.roughness(),
+        t.multiple(),
+    );
+    let m2 = m1.with_material(coefficients);
+    s.edit_objects(|o| o[0].set_medium(Some(m2.clone())));
     let seg = super::single_scatter::ViewSegment {
         object: 0,
         start: Vec3::new(x0, 0.0, h),
         dir: Vec3::Z,
         length: 1e-5,
     };
-    let ss = crate::with_fields!(&m2.density, &m2.colour, |d, c| super::single_scatter::single_scatter(
-        &s,
-        &m2,
-        d,
-        c,
-        &seg,
-        &mut Pcg32::new(3, 3),
-        &mut Stats::default()
+    let (mut rng, mut stats) = (Pcg32::new(3, 3), Stats::default());
+    let ctx = &mut Context::new(&s, &mut rng, &mut stats);
+    let ss = crate::with_fields!(m2.density(), m2.colour(), |d, c| super::single_scatter::single_scatter(
+        ctx, &m2, d, c, &seg
     ));
     let dist = 6.0 - x0;
     let rest = -(R_MAJOR + lo) - x0;
     let other = hi - lo;
-    let t_shadow = ss.radiance * (4.0 * std::f32::consts::PI * dist * dist) / (seg.length * m2.sigma_s);
-    let sigma_t2 = m2.sigma_t;
+    let t_shadow = ss.radiance * (4.0 * std::f32::consts::PI * dist * dist) / (seg.length * m2.sigma_s());
+    let sigma_t2 = m2.sigma_t();
     for c in 0..3 {
         let want = (-sigma_t2[c] * (rest + other)).exp();
         let got = t_shadow[c];
@@ -188,23 +189,36 @@ fn shadow_rays_cross_several_torus_segments() {
 fn opaque_occluder_blocks_and_translucent_one_attenuates() {
     let mut s = scene(ABSORBER, "");
     let (lo, hi) = (Vec3::new(-1.0, -0.7, -0.4), Vec3::new(1.0, 0.7, 0.4));
-    s.objects[1].shape = mesh(cuboid(lo + Vec3::new(0.0, 0.0, 3.0), hi + Vec3::new(0.0, 0.0, 3.0)));
-    s.rebuild_hierarchy();
+    s.edit_objects(|o| {
+        o[1].set_shape(mesh(cuboid(
+            lo + Vec3::new(0.0, 0.0, 3.0),
+            hi + Vec3::new(0.0, 0.0, 3.0),
+        )))
+    });
     let mut rng = Pcg32::new(4, 4);
-    let blocked = transmittance_to(&s, Vec3::ZERO, Vec3::Z, 10.0, &mut rng, &mut Stats::default());
+    let blocked = transmittance_to(
+        &mut Context::new(&s, &mut rng, &mut Stats::default()),
+        Vec3::ZERO,
+        Vec3::Z,
+        10.0,
+    );
     assert_eq!(blocked, Vec3::ZERO);
     // Nothing in the way: exactly one.
-    let clear = transmittance_to(&s, Vec3::ZERO, Vec3::NEG_Z, 10.0, &mut rng, &mut Stats::default());
+    let clear = transmittance_to(
+        &mut Context::new(&s, &mut rng, &mut Stats::default()),
+        Vec3::ZERO,
+        Vec3::NEG_Z,
+        10.0,
+    );
     assert_eq!(clear, Vec3::ONE);
 
-    s.objects[0].shape = mesh(cuboid(lo, hi));
-    s.rebuild_hierarchy();
+    s.edit_objects(|o| o[0].set_shape(mesh(cuboid(lo, hi))));
     for d in [Vec3::X, Vec3::new(1.0, 0.3, 0.2).normalize()] {
         let o = -d * 5.0;
         // Slab chord of the box along the line o + t d.
         let (t0, t1) = (((lo - o) / d).min((hi - o) / d), ((lo - o) / d).max((hi - o) / d));
         let chord = t1.min_element() - t0.max_element();
-        let tr = transmittance_to(&s, o, d, 10.0, &mut rng, &mut Stats::default());
+        let tr = transmittance_to(&mut Context::new(&s, &mut rng, &mut Stats::default()), o, d, 10.0);
         let tol = offset_tolerance(2, 1.0, d.x);
         for c in 0..3 {
             let want = (-SIGMA_T[c] * chord).exp();
@@ -230,16 +244,19 @@ fn icosphere_converges_to_the_analytic_sphere() {
     let lights = "[[lights]]\ntype = \"point\"\nposition = [3, 2, 4]\nintensity = [20, 20, 20]\n\
                   [[lights]]\ntype = \"point\"\nposition = [-2, 1, -4]\nintensity = [10, 10, 10]";
     let mut reference = scene(material, lights);
-    reference.objects[0].shape = Shape::Sphere(crate::geometry::sphere::Sphere {
-        centre: Vec3::ZERO,
-        radius: 1.0,
+    reference.edit_objects(|o| {
+        o[0].set_shape(Shape::Sphere(crate::geometry::sphere::Sphere {
+            centre: Vec3::ZERO,
+            radius: 1.0,
+        }))
     });
-    reference.rebuild_hierarchy();
     let rays: Vec<Ray> = [(0.0f32, 0.0f32), (0.31, -0.12), (-0.5, 0.42), (0.1, 0.7)]
         .iter()
         .map(|p| Ray::new(Vec3::new(p.0, p.1, 5.0), Vec3::NEG_Z))
         .collect();
-    let radiance = |s: &Scene, r: &Ray| shade_point(s, r, &mut Pcg32::new(9, 9), &mut Stats::default());
+    let radiance = |s: &Scene, r: &Ray| {
+        Prepared::procedural(s.clone()).shade_point(r, &mut Pcg32::new(9, 9), &mut Stats::default())
+    };
     let mut last = f32::INFINITY;
     for level in [2u32, 3, 4] {
         let data = icosphere(1.0, level);
@@ -249,8 +266,7 @@ fn icosphere_converges_to_the_analytic_sphere() {
             .map(|t| 1.0 - (t.map(|i| data.positions[i as usize]).iter().sum::<Vec3>() / 3.0).length())
             .fold(0.0f32, f32::max);
         let mut s = reference.clone();
-        s.objects[0].shape = mesh(data);
-        s.rebuild_hierarchy();
+        s.edit_objects(|o| o[0].set_shape(mesh(data)));
         let mut worst = 0.0f32;
         for r in &rays {
             let (a, b) = (radiance(&reference, r), radiance(&s, r));
@@ -280,11 +296,12 @@ fn smooth_icosphere_converges_faster_than_faceted() {
                   [[lights]]\ntype = \"point\"\nposition = [-2, 1, -4]\nintensity = [10, 10, 10]";
     let mut reference = scene(material, lights);
     reference.settings.max_depth = 1;
-    reference.objects[0].shape = Shape::Sphere(crate::geometry::sphere::Sphere {
-        centre: Vec3::ZERO,
-        radius: 1.0,
+    reference.edit_objects(|o| {
+        o[0].set_shape(Shape::Sphere(crate::geometry::sphere::Sphere {
+            centre: Vec3::ZERO,
+            radius: 1.0,
+        }))
     });
-    reference.rebuild_hierarchy();
     let rays: Vec<Ray> = [
         (0.0f32, 0.0f32),
         (0.31, -0.12),
@@ -296,7 +313,9 @@ fn smooth_icosphere_converges_faster_than_faceted() {
     .iter()
     .map(|p| Ray::new(Vec3::new(p.0, p.1, 5.0), Vec3::NEG_Z))
     .collect();
-    let radiance = |s: &Scene, r: &Ray| shade_point(s, r, &mut Pcg32::new(9, 9), &mut Stats::default());
+    let radiance = |s: &Scene, r: &Ray| {
+        Prepared::procedural(s.clone()).shade_point(r, &mut Pcg32::new(9, 9), &mut Stats::default())
+    };
     let worst = |s: &Scene| {
         rays.iter()
             .map(|r| {
@@ -312,11 +331,9 @@ fn smooth_icosphere_converges_faster_than_faceted() {
         let mut smooth = Mesh::new(icosphere(1.0, level), Vec3::ZERO).unwrap().0;
         smooth.smooth_normals();
         let mut s = reference.clone();
-        s.objects[0].shape = Shape::Mesh(Arc::new(flat));
-        s.rebuild_hierarchy();
+        s.edit_objects(|o| o[0].set_shape(Shape::Mesh(Arc::new(flat))));
         let e_flat = worst(&s);
-        s.objects[0].shape = Shape::Mesh(Arc::new(smooth));
-        s.rebuild_hierarchy();
+        s.edit_objects(|o| o[0].set_shape(Shape::Mesh(Arc::new(smooth))));
         let e_smooth = worst(&s);
         assert!(e_smooth < e_flat, "level {level}: smooth {e_smooth} vs flat {e_flat}");
         errors.push((e_flat, e_smooth));
@@ -351,8 +368,7 @@ fn tilted_shading_normals_do_not_leak_rays_through_the_surface() {
             })
             .collect(),
     );
-    s.objects[0].shape = mesh(data);
-    s.rebuild_hierarchy();
+    s.edit_objects(|o| o[0].set_shape(mesh(data)));
     let mut rng = Pcg32::new(5, 5);
     let mut guarded = 0;
     let n_rays = 400;
@@ -362,13 +378,13 @@ fn tilted_shading_normals_do_not_leak_rays_through_the_surface() {
         let d = Vec3::new(sin * phi.cos(), sin * phi.sin(), -cos);
         let target = Vec3::new(rng.next_f32() - 0.5, rng.next_f32() - 0.5, 0.3);
         let ray = Ray::new(target - d * 0.5, d);
-        let hit = s.objects[0].shape.intersect(&ray, 0.0, f32::INFINITY).unwrap();
+        let hit = s.objects()[0].shape().intersect(&ray, 0.0, f32::INFINITY).unwrap();
         assert_eq!(hit.n, Vec3::Z);
         if super::shading::boundary_normal(d, hit.n, hit.ns, 1.5) == hit.n {
             guarded += 1;
         }
         let mut stats = Stats::default();
-        let out = trace(&s, &ray, 0, &mut Pcg32::new(1, 2), &mut stats);
+        let out = Prepared::procedural(s.clone()).trace(&ray, &mut Pcg32::new(1, 2), &mut stats);
         assert_eq!(stats.shaded_points, 1, "{d}: the refracted ray left the slab");
         for v in out.to_array() {
             assert!(v.is_finite() && v.min_element() >= 0.0, "{v}");

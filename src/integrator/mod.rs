@@ -1,9 +1,17 @@
-//! Integrators: the march, single scattering, dipole multiple scattering (irradiance points
-//! and their octree), surface lighting, the camera-path driver, and the brute-force Monte
-//! Carlo reference that checks them ([`reference`](mod@reference)).
+//! Integrators: the march, single scattering, the light connection both integrators share,
+//! dipole multiple scattering (irradiance points and their octree), surface lighting, the
+//! camera-path driver, and the brute-force Monte Carlo reference that checks them
+//! ([`reference`](mod@reference)).
+//!
+//! An [`Integrator`] holds what its integrator reads while rendering (the fast one's dipole
+//! clouds); the prepare stage builds it, the renderer only reads it. Every function that
+//! follows a sample takes one [`Context`] (scene, random numbers, statistics).
 
+pub mod context;
 pub mod dipole_points;
+pub mod fast;
 pub mod layers;
+pub mod light_connection;
 pub mod march;
 #[cfg(test)]
 mod mesh_tests;
@@ -15,5 +23,31 @@ pub mod single_scatter;
 pub mod surface;
 pub mod visibility;
 
+pub use context::Context;
+pub use fast::FastIntegrator;
 pub use layers::Layers;
-pub use path::trace;
+
+use crate::geometry::Ray;
+
+/// Which integrator renders an image, with the state it reads.
+#[derive(Clone, Debug)]
+pub enum Integrator {
+    /// Single scattering by marching, plus the dipole where materials ask for it.
+    Fast(FastIntegrator),
+    /// The brute-force volumetric path tracer, with at most `max_scatter` scattering events.
+    Reference {
+        /// Scattering events per path (`u32::MAX`: unlimited; 1: single scattering only).
+        max_scatter: u32,
+    },
+}
+
+impl Integrator {
+    /// Radiance along the camera ray `ray`, by layer. Dispatched once per camera sample.
+    #[inline]
+    pub fn trace(&self, ctx: &mut Context, ray: &Ray) -> Layers {
+        match self {
+            Integrator::Fast(f) => f.trace(ctx, ray),
+            Integrator::Reference { max_scatter } => reference::trace(ctx, ray, *max_scatter),
+        }
+    }
+}

@@ -19,6 +19,8 @@
 
 use glam::Vec3;
 
+use super::context::Context;
+use super::fast::FastIntegrator;
 use super::layers::Layers;
 use super::shading::boundary_normal;
 use super::single_scatter::{single_scatter, ViewSegment};
@@ -27,14 +29,12 @@ use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
 use crate::medium::fresnel::{fr_dielectric, reflect, refract};
 use crate::medium::Material;
-use crate::sampling::Pcg32;
-use crate::scene::Scene;
 use crate::spectrum::Rgb;
-use crate::stats::Stats;
 use crate::with_fields;
 
 /// Radiance along `ray` by layer. `depth` counts boundary events so far.
-pub fn trace(scene: &Scene, ray: &Ray, depth: u32, rng: &mut Pcg32, stats: &mut Stats) -> Layers {
+pub fn trace(ctx: &mut Context, fast: &FastIntegrator, ray: &Ray, depth: u32) -> Layers {
+    let scene = ctx.scene;
     let Some(hit) = scene.intersect(ray, 0.0, f32::INFINITY) else {
         return Layers {
             other: scene.settings.background,
@@ -44,87 +44,80 @@ pub fn trace(scene: &Scene, ray: &Ray, depth: u32, rng: &mut Pcg32, stats: &mut 
     let p = ray.at(hit.surface.t);
     let (n, ns) = (hit.surface.n, hit.surface.ns);
     let wo = -ray.d;
-    match scene.material_of(hit.object) {
-        Material::Diffuse { albedo } => Layers {
-            other: lambert(scene, p, n, ns, wo, *albedo, rng, stats),
+    let obj = &scene.objects()[hit.object];
+    let Some(m) = obj.medium() else {
+        let Material::Diffuse { albedo } = scene.material_of(hit.object) else {
+            unreachable!("an object without a medium has an opaque material")
+        };
+        return Layers {
+            other: lambert(ctx, p, n, ns, wo, *albedo),
             ..Default::default()
-        },
-        Material::Translucent(m) => {
-            if ray.d.dot(n) >= 0.0 {
-                // Leaving a medium we did not enter (overlapping objects): pass through.
-                if depth >= scene.settings.max_depth {
-                    return Layers::default();
-                }
-                return trace(
-                    scene,
-                    &Ray::new(offset_origin(p, n, ray.d), ray.d),
-                    depth + 1,
-                    rng,
-                    stats,
-                );
-            }
-            let e = boundary_normal(ray.d, n, ns, m.eta);
-            let f = fr_dielectric(wo.dot(e), m.eta);
-            let mut out = Layers {
-                surface: boundary_highlights(scene, p, n, e, wo, m.roughness, m.eta, rng, stats),
-                ..Default::default()
-            };
-            // Diffuse multiple scattering leaving here: F_t(w_o) / pi * sum Rd E A (the dipole).
-            if let Some(Some(cloud)) = scene.dipoles.get(hit.object) {
-                out.multiple = cloud.radiance(p, 1.0 - f);
-            }
-            if depth >= scene.settings.max_depth {
-                return out;
-            }
-            if f > 0.0 {
-                let r = Ray::new(offset_origin(p, n, n), reflect(ray.d, e));
-                out.surface += trace(scene, &r, depth + 1, rng, stats).combined() * f;
-            }
-            if let Some(wt) = refract(ray.d, e, m.eta) {
-                // Radiance leaving the medium toward the camera: Fresnel transmittance and the
-                // 1 / eta^2 of radiance crossing into the lower index (pbrt-v4 `DielectricBxDF`
-                // in radiance mode). Light from delta sources entered as irradiance, without the
-                // eta^2 gain, so this factor does not cancel.
-                let exit_factor = (1.0 - f) / (m.eta * m.eta);
-                out += trace_inside(scene, hit.object, p, n, wt, depth + 1, rng, stats) * Rgb::splat(exit_factor);
-            }
-            out
+        };
+    };
+    if ray.d.dot(n) >= 0.0 {
+        // Leaving a medium we did not enter (overlapping objects): pass through.
+        if depth >= scene.settings.max_depth {
+            return Layers::default();
         }
+        return trace(ctx, fast, &Ray::new(offset_origin(p, n, ray.d), ray.d), depth + 1);
     }
+    let e = boundary_normal(ray.d, n, ns, m.eta());
+    let f = fr_dielectric(wo.dot(e), m.eta());
+    let mut out = Layers {
+        surface: boundary_highlights(ctx, p, n, e, wo, m.roughness(), m.eta()),
+        ..Default::default()
+    };
+    // Diffuse multiple scattering leaving here: F_t(w_o) / pi * sum Rd E A (the dipole).
+    if let Some(cloud) = fast.dipole(hit.object) {
+        out.multiple = cloud.radiance(p, 1.0 - f);
+    }
+    if depth >= scene.settings.max_depth {
+        return out;
+    }
+    if f > 0.0 {
+        let r = Ray::new(offset_origin(p, n, n), reflect(ray.d, e));
+        out.surface += trace(ctx, fast, &r, depth + 1).combined() * f;
+    }
+    if let Some(wt) = refract(ray.d, e, m.eta()) {
+        // Radiance leaving the medium toward the camera: Fresnel transmittance and the
+        // 1 / eta^2 of radiance crossing into the lower index (pbrt-v4 `DielectricBxDF`
+        // in radiance mode). Light from delta sources entered as irradiance, without the
+        // eta^2 gain, so this factor does not cancel.
+        let exit_factor = (1.0 - f) / (m.eta() * m.eta());
+        out += trace_inside(ctx, fast, hit.object, p, n, wt, depth + 1) * Rgb::splat(exit_factor);
+    }
+    out
 }
 
 /// Radiance toward the boundary point `p` (geometric normal `n`, either orientation: it only
 /// offsets the start) from inside object `object`, along the inside direction `wt`.
-#[allow(clippy::too_many_arguments)]
 fn trace_inside(
-    scene: &Scene,
+    ctx: &mut Context,
+    fast: &FastIntegrator,
     object: usize,
     p: Vec3,
     n: Vec3,
     wt: Vec3,
     depth: u32,
-    rng: &mut Pcg32,
-    stats: &mut Stats,
 ) -> Layers {
-    let obj = &scene.objects[object];
-    let Some(m) = scene.materials[obj.material].translucent() else {
+    let scene = ctx.scene;
+    let obj = &scene.objects()[object];
+    let Some(m) = obj.medium() else {
         return Layers::default();
     };
     let start = offset_origin(p, n, wt);
     let inside = Ray::new(start, wt);
-    let Some(exit) = obj.shape.intersect(&inside, 0.0, f32::INFINITY) else {
+    let Some(exit) = obj.shape().intersect(&inside, 0.0, f32::INFINITY) else {
         return Layers::default();
     };
-    stats.shaded_points += 1;
+    ctx.stats.shaded_points += 1;
     let seg = ViewSegment {
         object,
         start,
         dir: wt,
         length: exit.t,
     };
-    let ss = with_fields!(&m.density, &m.colour, |d, c| single_scatter(
-        scene, m, d, c, &seg, rng, stats
-    ));
+    let ss = with_fields!(m.density(), m.colour(), |d, c| single_scatter(ctx, m, d, c, &seg));
     let mut out = Layers {
         single: ss.radiance,
         ..Default::default()
@@ -136,26 +129,19 @@ fn trace_inside(
     let q = inside.at(exit.t);
     let n_out = exit.n;
     // The incident side of the exit is the inside: normals pointing in.
-    let e = boundary_normal(wt, -n_out, -exit.ns, 1.0 / m.eta);
-    let f = fr_dielectric(-wt.dot(e), 1.0 / m.eta);
-    let continued = if rng.next_f32() < f {
-        trace_inside(scene, object, q, -n_out, reflect(wt, e), depth + 1, rng, stats)
+    let e = boundary_normal(wt, -n_out, -exit.ns, 1.0 / m.eta());
+    let f = fr_dielectric(-wt.dot(e), 1.0 / m.eta());
+    let continued = if ctx.rng.next_f32() < f {
+        trace_inside(ctx, fast, object, q, -n_out, reflect(wt, e), depth + 1)
     } else {
-        match refract(wt, e, 1.0 / m.eta) {
+        match refract(wt, e, 1.0 / m.eta()) {
             // Radiance from the scene behind enters the medium: it gains eta^2.
             Some(w) => {
-                trace(scene, &Ray::new(offset_origin(q, n_out, w), w), depth + 1, rng, stats)
-                    * Rgb::splat(m.eta * m.eta)
+                trace(ctx, fast, &Ray::new(offset_origin(q, n_out, w), w), depth + 1) * Rgb::splat(m.eta() * m.eta())
             }
             None => Layers::default(),
         }
     };
     out += continued * t;
     out
-}
-
-/// The single-scattering radiance of the first translucent hit along `ray`, for tests and
-/// benchmarks that need one shaded point.
-pub fn shade_point(scene: &Scene, ray: &Ray, rng: &mut Pcg32, stats: &mut Stats) -> Rgb {
-    trace(scene, ray, 0, rng, stats).single
 }

@@ -24,18 +24,19 @@
 //!   next-event estimation to every light ([`light_at`]), then a new direction from
 //!   [`sample_hg`] with weight `p / pdf` (= 1). Russian roulette from the [`RR_START`]-th event.
 //!
-//! **Light model.** Next-event estimation uses the single-scattering integrator's connection
-//! exactly ([`super::single_scatter`]): a straight shadow ray to the light, its optical depth
-//! inside the medium (here by ratio tracking, unbiased, instead of the stratified march),
-//! scaled by the `light_path` refracted-distance factor, Fresnel transmittance `1 - F_r` at the
-//! exit for the outside cosine, [`transmittance_to`] beyond the exit, the light's irradiance
-//! (`I / r^2`) and HG. That is the renderer's straight-shadow-ray light model, exact for
-//! `eta = 1`; the reference therefore checks the march and the dipole, not a different light
-//! model. Radiance crossing a boundary is scaled by `eta^2` entering and `1 / eta^2` leaving the
-//! medium (camera paths carry radiance; light from delta sources enters as irradiance and has
-//! no such factor). A path that has scattered and refracts out of its medium ends: light
-//! enters media only through next-event estimation (delta lights cannot be hit, and light
-//! scattered from one object into another is outside the model).
+//! **Light model.** Next-event estimation is the single-scattering integrator's light
+//! connection itself ([`super::light_connection`]): a straight shadow ray to the light, its
+//! optical depth inside the medium (here by ratio tracking, unbiased, instead of the
+//! stratified march), scaled by the `light_path` refracted-distance factor, Fresnel
+//! transmittance `1 - F_r` at the exit, [`super::visibility::transmittance_to`] beyond the
+//! exit, the light's irradiance (`I / r^2`) and HG. That is the renderer's
+//! straight-shadow-ray light model, exact for `eta = 1`; the reference therefore checks the
+//! march and the dipole, not a different light model. Radiance crossing a boundary is scaled
+//! by `eta^2` entering and `1 / eta^2` leaving the medium (camera paths carry radiance; light
+//! from delta sources enters as irradiance and has no such factor). A path that has scattered
+//! and refracts out of its medium ends: light enters media only through next-event estimation
+//! (delta lights cannot be hit, and light scattered from one object into another is outside
+//! the model).
 //!
 //! **Layers.** Light after `1` scattering event goes to `single`, after `>= 2` to `multiple`;
 //! anything seen through a Fresnel reflection off a translucent boundary goes to `surface`, as
@@ -47,19 +48,18 @@
 
 use glam::Vec3;
 
+use super::context::Context;
 use super::layers::Layers;
-use super::shading::{boundary_normal, crossing_cos};
+use super::light_connection::{light_through_boundary, InsideTransmittance};
+use super::shading::boundary_normal;
 use super::surface::{boundary_highlights, lambert};
-use super::visibility::transmittance_to;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
 use crate::medium::fresnel::{fr_dielectric, reflect, refract};
 use crate::medium::phase::{hg, sample_hg};
-use crate::medium::{Material, Translucent};
+use crate::medium::{Material, Medium};
 use crate::sampling::Pcg32;
-use crate::scene::Scene;
 use crate::spectrum::Rgb;
-use crate::stats::Stats;
 
 /// Scattering events before Russian roulette starts.
 pub const RR_START: u32 = 3;
@@ -116,7 +116,8 @@ impl PathState {
 }
 
 /// Radiance along the camera ray `ray` by layer, with at most `max_scatter` scattering events.
-pub fn trace(scene: &Scene, ray: &Ray, max_scatter: u32, rng: &mut Pcg32, stats: &mut Stats) -> Layers {
+pub fn trace(ctx: &mut Context, ray: &Ray, max_scatter: u32) -> Layers {
+    let scene = ctx.scene;
     let mut st = PathState::new(max_scatter);
     let mut ray = *ray;
     loop {
@@ -125,16 +126,16 @@ pub fn trace(scene: &Scene, ray: &Ray, max_scatter: u32, rng: &mut Pcg32, stats:
             return st.out;
         };
         let (p, n, wo) = (ray.at(hit.surface.t), hit.surface.n, -ray.d);
-        let m = match scene.material_of(hit.object) {
-            Material::Diffuse { albedo } => {
-                st.add(st.beta * lambert(scene, p, n, hit.surface.ns, wo, *albedo, rng, stats));
-                return st.out;
-            }
-            Material::Translucent(m) => m,
+        let Some(m) = scene.objects()[hit.object].medium() else {
+            let Material::Diffuse { albedo } = scene.material_of(hit.object) else {
+                unreachable!("an object without a medium has an opaque material")
+            };
+            st.add(st.beta * lambert(ctx, p, n, hit.surface.ns, wo, *albedo));
+            return st.out;
         };
         let entering = ray.d.dot(n) < 0.0;
         if entering {
-            let highlights = boundary_highlights(scene, p, n, hit.surface.ns, wo, m.roughness, m.eta, rng, stats);
+            let highlights = boundary_highlights(ctx, p, n, hit.surface.ns, wo, m.roughness(), m.eta());
             st.add(st.beta * highlights);
         }
         if st.depth >= scene.settings.max_depth {
@@ -148,9 +149,9 @@ pub fn trace(scene: &Scene, ray: &Ray, max_scatter: u32, rng: &mut Pcg32, stats:
         }
         // Fresnel, reflection and refraction about the shading normal where it is safe, as
         // in the fast path (`shading::boundary_normal`); offsets use the geometric normal.
-        let e = boundary_normal(ray.d, n, hit.surface.ns, m.eta);
-        let wt = refract(ray.d, e, m.eta);
-        if wt.is_none() || rng.next_f32() < fr_dielectric(wo.dot(e), m.eta) {
+        let e = boundary_normal(ray.d, n, hit.surface.ns, m.eta());
+        let wt = refract(ray.d, e, m.eta());
+        if wt.is_none() || ctx.rng.next_f32() < fr_dielectric(wo.dot(e), m.eta()) {
             st.reflected = true;
             let r = reflect(ray.d, e);
             ray = Ray::new(offset_origin(p, n, r), r);
@@ -158,8 +159,8 @@ pub fn trace(scene: &Scene, ray: &Ray, max_scatter: u32, rng: &mut Pcg32, stats:
         }
         let wt = wt.expect("checked above");
         // Radiance leaving the medium toward the camera loses 1 / eta^2 (see `path.rs`).
-        st.beta /= m.eta * m.eta;
-        match walk_medium(scene, hit.object, m, p, n, wt, &mut st, rng, stats) {
+        st.beta /= m.eta() * m.eta();
+        match walk_medium(ctx, hit.object, m, p, n, wt, &mut st) {
             Some(out) if st.scatters == 0 => ray = out,
             _ => return st.out,
         }
@@ -169,37 +170,36 @@ pub fn trace(scene: &Scene, ray: &Ray, max_scatter: u32, rng: &mut Pcg32, stats:
 /// Follows a path that has just refracted into object `object` (medium `m`) at boundary point
 /// `p` (outward normal `n`) along `dir`, until it leaves or ends. Returns the ray that leaves
 /// (scattered or not: the caller decides); `None` when the path ended inside.
-#[allow(clippy::too_many_arguments)]
 pub fn walk_medium(
-    scene: &Scene,
+    ctx: &mut Context,
     object: usize,
-    m: &Translucent,
+    m: &Medium,
     p: Vec3,
     n: Vec3,
     dir: Vec3,
     st: &mut PathState,
-    rng: &mut Pcg32,
-    stats: &mut Stats,
 ) -> Option<Ray> {
-    let grey = m.sigma_t.x == m.sigma_t.y && m.sigma_t.y == m.sigma_t.z;
+    let scene = ctx.scene;
+    let sigma_t = m.sigma_t();
+    let grey = sigma_t.x == sigma_t.y && sigma_t.y == sigma_t.z;
     if st.hero.is_none() && !grey {
-        let c = ((rng.next_f32() * 3.0) as usize).min(2);
+        let c = ((ctx.rng.next_f32() * 3.0) as usize).min(2);
         let mut b = Rgb::ZERO;
         b[c] = 3.0 * st.beta[c];
         st.beta = b;
         st.hero = Some(c);
     }
-    let sigma_track = m.sigma_t[st.hero.unwrap_or(0)];
-    let d_max = m.density.max_value();
+    let sigma_track = sigma_t[st.hero.unwrap_or(0)];
+    let d_max = m.density().max_value();
     let mu = sigma_track * d_max;
-    let shape = &scene.objects[object].shape;
+    let shape = scene.objects()[object].shape();
     let origin = shape.object_origin();
     let (mut start, mut dir) = (offset_origin(p, n, dir), dir);
-    stats.shaded_points += 1;
+    ctx.stats.shaded_points += 1;
     for _ in 0..MAX_EVENTS {
         let ray = Ray::new(start, dir);
         let exit = shape.intersect(&ray, 0.0, f32::INFINITY)?;
-        let collision = delta_tracking(m, origin, &ray, exit.t, mu, d_max, rng);
+        let collision = delta_tracking(m, origin, &ray, exit.t, mu, d_max, ctx.rng);
         let Some((x, inv_pdf)) = collision else {
             // At the boundary from inside.
             // Long paths renormalise directions: a rounding error in a unit vector compounds
@@ -212,39 +212,39 @@ pub fn walk_medium(
                 st.depth += 1;
             }
             // The incident side is the inside: normals pointing in.
-            let e = boundary_normal(dir, -n_out, -exit.ns.normalize(), 1.0 / m.eta);
-            if rng.next_f32() < fr_dielectric(-dir.dot(e), 1.0 / m.eta) {
+            let e = boundary_normal(dir, -n_out, -exit.ns.normalize(), 1.0 / m.eta());
+            if ctx.rng.next_f32() < fr_dielectric(-dir.dot(e), 1.0 / m.eta()) {
                 dir = reflect(dir, e).normalize();
                 start = offset_origin(q, n_out, dir);
                 continue;
             }
-            let w = refract(dir, e, 1.0 / m.eta)?;
+            let w = refract(dir, e, 1.0 / m.eta())?;
             // Radiance entering the medium from the scene gains eta^2.
-            st.beta *= m.eta * m.eta;
+            st.beta *= m.eta() * m.eta();
             return Some(Ray::new(offset_origin(q, n_out, w), w));
         };
         // Real collision: the estimator sigma_s(x) / (mu P_real) per channel.
         st.scatters += 1;
-        let sigma_s = m.sigma_s * m.colour.eval(x - origin);
+        let sigma_s = m.sigma_s() * m.colour().eval(x - origin);
         st.beta *= sigma_s * inv_pdf;
         let wo = -dir;
-        let l = light_at(scene, object, m, x, wo, rng, stats);
+        let l = light_at(ctx, object, m, x, wo);
         st.add(st.beta * l);
         if st.scatters >= st.max_scatter {
             return None;
         }
         if st.scatters >= RR_START {
             let q = st.beta.max_element().min(1.0);
-            if rng.next_f32() >= q {
+            if ctx.rng.next_f32() >= q {
                 return None;
             }
             st.beta /= q;
         }
-        let (wi, pdf) = sample_hg(wo, m.g, rng.next_vec2());
+        let (wi, pdf) = sample_hg(wo, m.g(), ctx.rng.next_vec2());
         if pdf <= 0.0 {
             return None;
         }
-        st.beta *= hg(wo.dot(wi), m.g) / pdf;
+        st.beta *= hg(wo.dot(wi), m.g()) / pdf;
         // wi points toward where the light comes from: the path continues along it.
         (start, dir) = (x, wi.normalize());
     }
@@ -255,7 +255,7 @@ pub fn walk_medium(
 /// the majorant `mu = sigma_track d_max`: the first real collision and its weight
 /// `d / (mu P_real)` (times `sigma_s c(x)` it is the collision estimator), or `None` at `t_max`.
 fn delta_tracking(
-    m: &Translucent,
+    m: &Medium,
     origin: Vec3,
     ray: &Ray,
     t_max: f32,
@@ -273,7 +273,7 @@ fn delta_tracking(
             return None;
         }
         let x = ray.at(t);
-        let d = m.density.eval(x - origin);
+        let d = m.density().eval(x - origin);
         let p_real = (d / d_max).clamp(0.0, 1.0);
         if rng.next_f32() < p_real {
             return Some((x, d / (mu * p_real)));
@@ -281,89 +281,60 @@ fn delta_tracking(
     }
 }
 
-/// In-scattered direct light at `x` inside object `object` toward `wo`: the single-scattering
-/// integrator's light connection (see the module docs), `sum p(wo, wi) F_t T_l V E`.
-pub fn light_at(
-    scene: &Scene,
-    object: usize,
-    m: &Translucent,
-    x: Vec3,
-    wo: Vec3,
-    rng: &mut Pcg32,
-    stats: &mut Stats,
-) -> Rgb {
-    let shape = &scene.objects[object].shape;
+/// In-scattered direct light at `x` inside object `object` toward `wo`: the shared light
+/// connection ([`super::light_connection`]) with ratio tracking inside, `sum p(wo, wi) L_i`.
+pub fn light_at(ctx: &mut Context, object: usize, m: &Medium, x: Vec3, wo: Vec3) -> Rgb {
+    let scene = ctx.scene;
     let mut sum = Rgb::ZERO;
     for light in &scene.lights {
         let Some(ls) = light.sample(x) else { continue };
-        let shadow = Ray::new(x, ls.wi);
-        let exit = shape.intersect(&shadow, 0.0, f32::INFINITY).filter(|e| e.t < ls.dist);
-        let mut tr = Rgb::ONE;
-        let mut scale = 1.0;
-        let inside_len = match exit {
-            Some(e) => {
-                let cos_exit = crossing_cos(ls.wi, e.n, e.ns);
-                if e.t > 0.0 {
-                    scale = scene.settings.light_path.distance(e.t, cos_exit, m.eta) / e.t;
-                }
-                tr *= 1.0 - fr_dielectric(cos_exit, m.eta);
-                if tr.max_element() > 0.0 {
-                    let exit_p = offset_origin(shadow.at(e.t), e.n, ls.wi);
-                    tr *= transmittance_to(scene, exit_p, ls.wi, ls.dist - e.t, rng, stats);
-                }
-                e.t
-            }
-            // The light is inside the object: no boundary between it and x.
-            None => ls.dist,
-        };
-        if tr.max_element() <= 0.0 {
-            continue;
-        }
-        tr *= ratio_tracking(scene, object, m, x, ls.wi, inside_len, scale, rng, stats);
-        sum += tr * ls.irradiance * hg(wo.dot(ls.wi), m.g);
+        let l = light_through_boundary(ctx, object, m, x, &ls, &mut RatioTracking);
+        sum += l * hg(wo.dot(ls.wi), m.g());
     }
     sum
 }
 
-/// Unbiased estimate of `exp(-sigma_t scale integral_0^length d(x + s w) ds)` by ratio tracking
-/// (Novak et al. 2014) against the max-channel majorant: every factor `1 - sigma_t d / mu` lies
-/// in [0, 1], so every channel stays unbiased. The path is sampled on the scaled length
-/// `scale * length` and looked up at the unscaled position, which scales the optical depth.
-#[allow(clippy::too_many_arguments)]
-fn ratio_tracking(
-    scene: &Scene,
-    object: usize,
-    m: &Translucent,
-    x: Vec3,
-    w: Vec3,
-    length: f32,
-    scale: f32,
-    rng: &mut Pcg32,
-    stats: &mut Stats,
-) -> Rgb {
-    let origin = scene.objects[object].shape.object_origin();
-    let mu = m.sigma_t.max_element() * m.density.max_value();
-    let end = length * scale;
-    stats.shadow_marches += 1;
-    if mu <= 0.0 || end <= 0.0 || !end.is_finite() {
-        return Rgb::ONE;
-    }
-    let mut tr = Rgb::ONE;
-    let mut t = 0.0f32;
-    loop {
-        t -= (1.0 - rng.next_f32()).ln() / mu;
-        if t >= end {
-            return tr;
+/// The reference's inside estimate: ratio tracking (Novak et al. 2014) against the
+/// max-channel majorant: every factor `1 - sigma_t d / mu` lies in [0, 1], so every channel
+/// stays unbiased. The path is sampled on the scaled length `scale * length` and looked up at
+/// the unscaled position, which scales the optical depth.
+pub struct RatioTracking;
+
+impl InsideTransmittance for RatioTracking {
+    fn estimate(
+        &mut self,
+        ctx: &mut Context,
+        m: &Medium,
+        origin: Vec3,
+        x: Vec3,
+        w: Vec3,
+        length: f32,
+        scale: f32,
+    ) -> Rgb {
+        let mu = m.sigma_t().max_element() * m.density().max_value();
+        let end = length * scale;
+        ctx.stats.shadow_marches += 1;
+        if mu <= 0.0 || end <= 0.0 || !end.is_finite() {
+            return Rgb::ONE;
         }
-        let d = m.density.eval(x + w * (t / scale) - origin);
-        tr *= (Rgb::ONE - m.sigma_t * (d / mu)).max(Rgb::ZERO);
-        // Roulette once the estimate is small, so thick media cost a bounded number of steps.
-        let big = tr.max_element();
-        if big < 0.1 {
-            if big <= 0.0 || rng.next_f32() >= 0.5 {
-                return Rgb::ZERO;
+        let rng = &mut *ctx.rng;
+        let mut tr = Rgb::ONE;
+        let mut t = 0.0f32;
+        loop {
+            t -= (1.0 - rng.next_f32()).ln() / mu;
+            if t >= end {
+                return tr;
             }
-            tr *= 2.0;
+            let d = m.density().eval(x + w * (t / scale) - origin);
+            tr *= (Rgb::ONE - m.sigma_t() * (d / mu)).max(Rgb::ZERO);
+            // Roulette once the estimate is small, so thick media cost a bounded number of steps.
+            let big = tr.max_element();
+            if big < 0.1 {
+                if big <= 0.0 || rng.next_f32() >= 0.5 {
+                    return Rgb::ZERO;
+                }
+                tr *= 2.0;
+            }
         }
     }
 }

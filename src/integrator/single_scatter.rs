@@ -20,24 +20,19 @@
 //! The view integral is stratified with one jitter per stratum (the strata follow the view
 //! transmittance, see `Strata`); the shadow marches use [`super::march`] (equal strata, one
 //! offset per ray). The view transmittance between consecutive samples is integrated with the
-//! trapezoid rule.
+//! trapezoid rule. What a light delivers to each scattering point is the shared light
+//! connection ([`super::light_connection`]), here with the march's inside estimate.
 
 use glam::Vec3;
 
-use super::march::{cutoff, density_integral};
-use super::shading::crossing_cos;
-use super::visibility::transmittance_to;
+use super::context::Context;
+use super::light_connection::{light_through_boundary, Marched};
+use super::march::cutoff;
 use crate::field::{ScalarField, VectorField};
-use crate::geometry::ray::offset_origin;
-use crate::geometry::{Ray, SurfaceHit};
-use crate::medium::fresnel::fr_dielectric;
 use crate::medium::phase::hg;
-use crate::medium::Translucent;
-use crate::sampling::Pcg32;
+use crate::medium::Medium;
 use crate::scene::build::MAX_STEPS;
-use crate::scene::Scene;
 use crate::spectrum::{transmittance, Rgb};
-use crate::stats::Stats;
 
 /// One refracted view segment through one object's medium.
 #[derive(Clone, Copy, Debug)]
@@ -62,21 +57,19 @@ pub struct SingleScatter {
 }
 
 /// Marches `seg` through medium `m` with concrete fields `density` and `colour`.
-#[allow(clippy::too_many_arguments)]
 pub fn single_scatter<D: ScalarField, C: VectorField>(
-    scene: &Scene,
-    m: &Translucent,
+    ctx: &mut Context,
+    m: &Medium,
     density: &D,
     colour: &C,
     seg: &ViewSegment,
-    rng: &mut Pcg32,
-    stats: &mut Stats,
 ) -> SingleScatter {
+    let scene = ctx.scene;
     let settings = &scene.settings;
-    let obj = &scene.objects[seg.object];
-    let origin = obj.shape.object_origin();
+    let obj = &scene.objects()[seg.object];
+    let origin = obj.shape().object_origin();
     let steps = settings.view.steps(seg.length, MAX_STEPS);
-    let d_cut_view = cutoff(m.sigma_t.min_element(), settings.min_transmittance);
+    let d_cut_view = cutoff(m.sigma_t().min_element(), settings.min_transmittance);
     let shadow_cut = d_cut_view;
     let wo = -seg.dir;
 
@@ -87,7 +80,7 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
     let mut d_prev = density.eval(seg.start - origin);
     let strata = Strata::new(
         settings.view,
-        0.5 * m.sigma_t.min_element() * m.density_bound,
+        0.5 * m.sigma_t().min_element() * m.density_bound(),
         seg.length,
         steps,
     );
@@ -95,7 +88,7 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
     let mut density_evals = 1u64;
     let mut colour_evals = 0u64;
     for k in 0..steps {
-        let (s, w) = strata.sample(k, rng.next_f32());
+        let (s, w) = strata.sample(k, ctx.rng.next_f32());
         let x = seg.start + seg.dir * s;
         let d = density.eval(x - origin);
         density_evals += 1;
@@ -110,7 +103,7 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
         }
         let c = colour.eval(x - origin);
         colour_evals += 1;
-        points.push((x, transmittance(m.sigma_t * d_view) * m.sigma_s * c * (d * w)));
+        points.push((x, transmittance(m.sigma_t() * d_view) * m.sigma_s() * c * (d * w)));
     }
 
     // Pass 2: the shadow marches, light by light. Consecutive points' shadow rays toward one
@@ -118,83 +111,26 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
     // keeps the grid bricks they read in cache (interleaving the lights triples the working
     // set; measured 1.5x slower with a baked cache).
     let mut radiance = Rgb::ZERO;
-    let mut shadow_evals = 0u64;
+    let mut inside = Marched {
+        density,
+        cut: shadow_cut,
+        evals: 0,
+    };
     for light in &scene.lights {
         for &(x, weight) in &points {
             let Some(ls) = light.sample(x) else { continue };
-            let (l, evals) = light_through_boundary(scene, m, density, obj, origin, x, &ls, shadow_cut, rng, stats);
-            shadow_evals += evals;
-            radiance += weight * l * hg(wo.dot(ls.wi), m.g);
+            let l = light_through_boundary(ctx, seg.object, m, x, &ls, &mut inside);
+            radiance += weight * l * hg(wo.dot(ls.wi), m.g());
         }
     }
     // Close the view integral to the exit with the last density sample.
     d_view += d_prev * (seg.length - s_prev).max(0.0);
-    stats.count_density(D::KIND, density_evals + shadow_evals);
-    stats.count(C::KIND, colour_evals);
+    ctx.stats.count_density(D::KIND, density_evals + inside.evals);
+    ctx.stats.count(C::KIND, colour_evals);
     SingleScatter {
         radiance,
-        transmittance: transmittance(m.sigma_t * d_view),
+        transmittance: transmittance(m.sigma_t() * d_view),
     }
-}
-
-/// The irradiance from light sample `ls` that reaches scattering point `x` inside `obj`: the
-/// shadow march to the boundary, the exit Fresnel, the refracted-distance factor and the rest
-/// of the scene. Returns it and the density evaluations made.
-#[allow(clippy::too_many_arguments)]
-fn light_through_boundary<D: ScalarField>(
-    scene: &Scene,
-    m: &Translucent,
-    density: &D,
-    obj: &crate::scene::Object,
-    origin: Vec3,
-    x: Vec3,
-    ls: &crate::light::LightSample,
-    shadow_cut: f32,
-    rng: &mut Pcg32,
-    stats: &mut Stats,
-) -> (Rgb, u64) {
-    let settings = &scene.settings;
-    let shadow = Ray::new(x, ls.wi);
-    let exit = obj.shape.intersect(&shadow, 0.0, f32::INFINITY);
-    let (inside_len, exit_hit) = match exit {
-        Some(e) if e.t < ls.dist => (e.t, Some(e)),
-        // The light is inside the object (or on its boundary): no boundary between.
-        Some(_) => (ls.dist, None),
-        None if ls.dist.is_finite() && obj.shape.contains(x + ls.wi * ls.dist) => (ls.dist, None),
-        // No exit ahead yet the light is outside (always so for a directional light):
-        // x lies on the boundary to within rounding, which happens on shapes that are
-        // large or far from the origin. The ray leaves at once; the boundary normal is
-        // unknown here, so its Fresnel factor is taken at normal incidence.
-        None => (0.0, Some(SurfaceHit::flat(0.0, ls.wi))),
-    };
-    let r = density_integral(
-        density,
-        x - origin,
-        ls.wi,
-        inside_len,
-        settings.shadow.steps(inside_len, MAX_STEPS),
-        shadow_cut,
-        rng,
-    );
-    stats.shadow_marches += 1;
-    let mut tr = Rgb::ONE;
-    let mut d_shadow = r.density_integral;
-    if let Some(e) = exit_hit {
-        // The shading normal's cosine, for the exit Fresnel and the refracted path.
-        let cos_exit = crossing_cos(ls.wi, e.n, e.ns);
-        let straight = inside_len;
-        let actual = settings.light_path.distance(straight, cos_exit, m.eta);
-        if straight > 0.0 {
-            d_shadow *= actual / straight;
-        }
-        tr *= 1.0 - fr_dielectric(cos_exit, m.eta);
-        let exit_p = offset_origin(shadow.at(e.t), e.n, ls.wi);
-        if tr.max_element() > 0.0 {
-            tr *= transmittance_to(scene, exit_p, ls.wi, ls.dist - e.t, rng, stats);
-        }
-    }
-    tr *= transmittance(m.sigma_t * d_shadow);
-    (tr * ls.irradiance, r.evals as u64)
 }
 
 /// Where the view march puts its samples.
@@ -248,6 +184,7 @@ impl Strata {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sampling::Pcg32;
     use crate::scene::StepRule;
 
     #[test]

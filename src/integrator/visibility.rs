@@ -11,16 +11,14 @@
 
 use glam::Vec3;
 
+use super::context::Context;
 use super::march::{cutoff, density_integral};
 use super::shading::crossing_cos;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
 use crate::medium::fresnel::fr_dielectric;
-use crate::medium::Translucent;
-use crate::sampling::Pcg32;
-use crate::scene::Scene;
+use crate::medium::Medium;
 use crate::spectrum::{transmittance, Rgb};
-use crate::stats::Stats;
 use crate::with_density;
 
 /// Most boundary crossings followed by one shadow ray; past that the light is taken as blocked.
@@ -28,7 +26,8 @@ const MAX_CROSSINGS: u32 = 64;
 
 /// Transmittance from `p` along unit `wi` over distance `dist` (infinite for directional
 /// lights). `p` must already be offset off its surface.
-pub fn transmittance_to(scene: &Scene, p: Vec3, wi: Vec3, dist: f32, rng: &mut Pcg32, stats: &mut Stats) -> Rgb {
+pub fn transmittance_to(ctx: &mut Context, p: Vec3, wi: Vec3, dist: f32) -> Rgb {
+    let scene = ctx.scene;
     let mut tr = Rgb::ONE;
     let mut origin = p;
     let mut remaining = dist;
@@ -37,33 +36,33 @@ pub fn transmittance_to(scene: &Scene, p: Vec3, wi: Vec3, dist: f32, rng: &mut P
         let Some(hit) = scene.intersect(&ray, 0.0, remaining) else {
             return tr;
         };
-        let obj = &scene.objects[hit.object];
-        let Some(m) = scene.materials[obj.material].translucent() else {
+        let obj = &scene.objects()[hit.object];
+        let Some(m) = obj.medium() else {
             return Rgb::ZERO;
         };
         let n = hit.surface.n;
         let entry = ray.at(hit.surface.t);
         remaining -= hit.surface.t;
         let cos = crossing_cos(wi, n, hit.surface.ns);
-        tr *= 1.0 - fr_dielectric(cos, m.eta);
+        tr *= 1.0 - fr_dielectric(cos, m.eta());
         if wi.dot(n) > 0.0 {
             // Leaving a medium we were not marching (overlapping objects): boundary only.
             origin = offset_origin(entry, n, wi);
             continue;
         }
         let inside = Ray::new(offset_origin(entry, n, wi), wi);
-        let exit = obj.shape.intersect(&inside, 0.0, f32::INFINITY);
+        let exit = obj.shape().intersect(&inside, 0.0, f32::INFINITY);
         let (seg, exit_hit) = match exit {
             Some(e) if e.t < remaining => (e.t, Some(e)),
             _ => (remaining.min(1e30), None),
         };
-        tr *= medium_transmittance(m, obj.shape.object_origin(), inside.o, wi, seg, scene, rng, stats);
+        tr *= medium_transmittance(ctx, m, obj.shape().object_origin(), inside.o, wi, seg);
         let Some(exit_hit) = exit_hit else {
             // The light is inside this medium.
             return tr;
         };
         let exit_n = exit_hit.n;
-        tr *= 1.0 - fr_dielectric(crossing_cos(wi, exit_n, exit_hit.ns), m.eta);
+        tr *= 1.0 - fr_dielectric(crossing_cos(wi, exit_n, exit_hit.ns), m.eta());
         if tr.max_element() <= 0.0 {
             return Rgb::ZERO;
         }
@@ -75,28 +74,25 @@ pub fn transmittance_to(scene: &Scene, p: Vec3, wi: Vec3, dist: f32, rng: &mut P
 }
 
 /// `exp(-sigma_t integral d ds)` along a segment inside medium `m` (world-space start `p`).
-#[allow(clippy::too_many_arguments)]
 pub fn medium_transmittance(
-    m: &Translucent,
+    ctx: &mut Context,
+    m: &Medium,
     object_origin: Vec3,
     p: Vec3,
     dir: Vec3,
     length: f32,
-    scene: &Scene,
-    rng: &mut Pcg32,
-    stats: &mut Stats,
 ) -> Rgb {
-    let settings = &scene.settings;
+    let settings = &ctx.scene.settings;
     let steps = settings.shadow.steps(length, crate::scene::build::MAX_STEPS);
-    let d_cut = cutoff(m.sigma_t.min_element(), settings.min_transmittance);
+    let d_cut = cutoff(m.sigma_t().min_element(), settings.min_transmittance);
     let local = p - object_origin;
-    let r = with_density!(&m.density, |d| {
-        let r = density_integral(d, local, dir, length, steps, d_cut, rng);
-        stats.count_density(kind_of(d), r.evals as u64);
+    let r = with_density!(m.density(), |d| {
+        let r = density_integral(d, local, dir, length, steps, d_cut, ctx.rng);
+        ctx.stats.count_density(kind_of(d), r.evals as u64);
         r
     });
-    stats.shadow_marches += 1;
-    transmittance(m.sigma_t * r.density_integral)
+    ctx.stats.shadow_marches += 1;
+    transmittance(m.sigma_t() * r.density_integral)
 }
 
 /// The evaluation kind of a concrete field value.

@@ -1,36 +1,90 @@
-//! Materials: the closed set a shape can carry, with their coefficients in world units.
+//! Materials: the closed set a shape's boundary can carry, with their coefficients in world
+//! units, as the scene file names them (one per `[materials.NAME]`, shared by the objects that
+//! use it).
 //!
-//! Coefficients are in inverse scene units. A translucent material's local extinction is
-//! `sigma_t d(x)` and its local scattering `sigma_s d(x) c(x)` (see the `field` module).
+//! Coefficients are in inverse scene units. A translucent material's coefficients are those of
+//! density 1; the fields that vary them in space belong to each object's [`super::Medium`].
 
-use crate::field::{ColourField, DensityField};
 use crate::spectrum::Rgb;
 
-/// A participating medium behind a smooth-or-rough dielectric boundary.
-#[derive(Clone, Debug)]
+/// The coefficients, phase function and boundary of a participating medium behind a
+/// smooth-or-rough dielectric boundary. Built by [`Translucent::new`], which derives
+/// `sigma_t`; the scene builder has checked every value.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Translucent {
+    sigma_a: Rgb,
+    sigma_s: Rgb,
+    sigma_t: Rgb,
+    g: f32,
+    eta: f32,
+    roughness: f32,
+    multiple: MultipleScattering,
+}
+
+impl Translucent {
+    /// A material with absorption `sigma_a` and scattering `sigma_s` (inverse scene units, at
+    /// density 1, each >= 0), Henyey-Greenstein asymmetry `g` in (-1, 1), index of refraction
+    /// `eta` > 0 (inside over outside), GGX `roughness` in [0, 1] and multiple-scattering model
+    /// `multiple`. The ranges are the scene format's; the scene builder checks them.
+    pub fn new(sigma_a: Rgb, sigma_s: Rgb, g: f32, eta: f32, roughness: f32, multiple: MultipleScattering) -> Self {
+        debug_assert!(g.abs() < 1.0 && eta > 0.0 && (0.0..=1.0).contains(&roughness));
+        Translucent {
+            sigma_a,
+            sigma_s,
+            sigma_t: sigma_a + sigma_s,
+            g,
+            eta,
+            roughness,
+            multiple,
+        }
+    }
+
+    /// The same material with index of refraction `eta` (a volume's invisible boundary).
+    pub fn with_eta(self, eta: f32) -> Self {
+        Translucent { eta, ..self }
+    }
+
     /// Absorption coefficient at density 1, inverse scene units.
-    pub sigma_a: Rgb,
+    #[inline]
+    pub fn sigma_a(&self) -> Rgb {
+        self.sigma_a
+    }
+
     /// Scattering coefficient at density 1, inverse scene units.
-    pub sigma_s: Rgb,
-    /// `sigma_a + sigma_s`.
-    pub sigma_t: Rgb,
+    #[inline]
+    pub fn sigma_s(&self) -> Rgb {
+        self.sigma_s
+    }
+
+    /// Extinction coefficient at density 1, `sigma_a + sigma_s`.
+    #[inline]
+    pub fn sigma_t(&self) -> Rgb {
+        self.sigma_t
+    }
+
     /// Henyey-Greenstein asymmetry, |g| < 1, pbrt sign convention.
-    pub g: f32,
+    #[inline]
+    pub fn g(&self) -> f32 {
+        self.g
+    }
+
     /// Inside over outside index of refraction.
-    pub eta: f32,
+    #[inline]
+    pub fn eta(&self) -> f32 {
+        self.eta
+    }
+
     /// GGX roughness of the boundary's highlight, [0, 1].
-    pub roughness: f32,
-    /// Density multiplier.
-    pub density: DensityField,
-    /// Scattering albedo tint.
-    pub colour: ColourField,
+    #[inline]
+    pub fn roughness(&self) -> f32 {
+        self.roughness
+    }
+
     /// The multiple-scattering term added at the boundary.
-    pub multiple: MultipleScattering,
-    /// Upper bound of the density as the scene describes it, fixed at load: sets where the
-    /// view march places its samples (`integrator::single_scatter`). It is not updated when a
-    /// baked cache replaces the field, so cached and procedural renders sample alike.
-    pub density_bound: f32,
+    #[inline]
+    pub fn multiple(&self) -> MultipleScattering {
+        self.multiple
+    }
 }
 
 /// Which multiple-scattering model a translucent material adds.
@@ -45,10 +99,10 @@ pub enum MultipleScattering {
 }
 
 /// A material.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Material {
     /// Participating medium; its shape must be closed.
-    Translucent(Box<Translucent>),
+    Translucent(Translucent),
     /// Opaque Lambertian reflector.
     Diffuse {
         /// Reflectance, [0, 1].
@@ -57,7 +111,7 @@ pub enum Material {
 }
 
 impl Material {
-    /// The medium, when translucent.
+    /// The medium's coefficients, when translucent.
     pub fn translucent(&self) -> Option<&Translucent> {
         match self {
             Material::Translucent(t) => Some(t),

@@ -1,12 +1,14 @@
 //! Media and boundaries: phase function, Fresnel, the inside light path, boundary highlights,
-//! the dipole diffusion profile, measured presets, and the material set.
+//! the dipole diffusion profile, measured presets, the material set and each object's medium.
 
 pub mod dipole;
 pub mod fresnel;
+mod interior;
 pub mod light_path;
 pub mod material;
 pub mod microfacet;
 pub mod phase;
 pub mod presets;
 
+pub use interior::Medium;
 pub use material::{Material, MultipleScattering, Translucent};

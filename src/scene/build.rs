@@ -22,9 +22,8 @@ use crate::field::{BlendColour, ColourField, ConstantColour, ConstantDensity, De
 use crate::geometry::plane::Plane;
 use crate::geometry::sphere::Sphere;
 use crate::geometry::Shape;
-use crate::integrator::dipole_points::build_clouds;
 use crate::light::Light;
-use crate::medium::{dipole, presets, Material, Translucent};
+use crate::medium::{dipole, presets, Material, Medium, Translucent};
 use crate::spectrum::Rgb;
 
 /// Largest accepted image side, pixels.
@@ -58,7 +57,7 @@ pub fn parse_scene(file: &str, src: &str) -> Result<LoadedScene, SceneError> {
     // The index depends on the preset, so it is filled in from the built material.
     for (m, built) in desc.materials.values_mut().zip(&scene.materials) {
         if let (MaterialDesc::Translucent(t), Some(b)) = (m, built.translucent()) {
-            t.eta.get_or_insert(b.eta);
+            t.eta.get_or_insert(b.eta());
         }
     }
     Ok(LoadedScene { desc, scene })
@@ -143,52 +142,31 @@ pub fn build(desc: &SceneDesc, base: &Path) -> BuildResult<Scene> {
         .collect::<BuildResult<Vec<_>>>()?;
     let mut materials = Vec::new();
     let mut material_names = Vec::new();
+    // Per material, the medium each object of it gets (fields built once, cloned per object).
+    let mut media = Vec::new();
     for (name, m) in &desc.materials {
-        materials.push(build_material(&root("materials").key(name), m, base)?);
+        let (material, medium) = build_material(&root("materials").key(name), m, base)?;
+        materials.push(material);
+        media.push(medium);
         material_names.push(name.clone());
     }
     let mut objects = Vec::new();
     for (i, o) in desc.objects.iter().enumerate() {
+        let p = root("objects").index(i);
         if let ObjectDesc::Volume { translate, material } = o {
-            let p = root("objects").index(i);
             let m = material_index(&p, material, &material_names)?;
-            objects.push(build_volume(
-                &p,
-                *translate,
-                m,
-                desc,
-                &mut materials,
-                &mut material_names,
-            )?);
+            objects.push(build_volume(&p, *translate, m, desc, &material_names, &media)?);
             continue;
         }
-        objects.push(build_object(
-            &root("objects").index(i),
-            o,
-            &materials,
-            &material_names,
-            base,
-        )?);
+        objects.push(build_object(&p, o, &media, &material_names, base)?);
     }
-    let mut scene = Scene {
-        camera,
-        lights,
-        materials,
-        material_names,
-        objects,
-        settings,
-        dipoles: Vec::new(),
-        top: std::sync::Arc::new(super::top_level::TopLevel::build(&[])),
-    };
-    scene.rebuild_hierarchy();
+    let scene = Scene::new(camera, lights, materials, material_names, objects, settings);
     if let Some(i) = scene.medium_at(scene.camera.origin()) {
         return fail(
             root("camera").key("position"),
             format!("the camera is inside translucent object {i}; place it outside every medium"),
         );
     }
-    // The first pass of the dipole integration: once per scene, before any pixel.
-    scene.dipoles = build_clouds(&scene);
     Ok(scene)
 }
 
@@ -303,7 +281,7 @@ fn cache_spec(p: &KeyPath, r: &RenderDesc) -> BuildResult<CacheSpec> {
             }
             CacheGrid::VoxelSize(h)
         }
-        (None, None) => CacheGrid::Resolution(crate::cache::DEFAULT_RESOLUTION),
+        (None, None) => CacheGrid::Resolution(super::DEFAULT_CACHE_RESOLUTION),
     };
     Ok(CacheSpec {
         grid,
@@ -327,12 +305,19 @@ fn build_light(p: &KeyPath, l: &LightDesc) -> BuildResult<Light> {
     })
 }
 
-fn build_material(p: &KeyPath, m: &MaterialDesc, base: &Path) -> BuildResult<Material> {
+/// The material and, for a translucent one, the medium an object of it holds.
+fn build_material(p: &KeyPath, m: &MaterialDesc, base: &Path) -> BuildResult<(Material, Option<Medium>)> {
     Ok(match m {
-        MaterialDesc::Diffuse { albedo } => Material::Diffuse {
-            albedo: unit3(&p.key("albedo"), *albedo)?,
-        },
-        MaterialDesc::Translucent(t) => Material::Translucent(Box::new(build_translucent(p, t, base)?)),
+        MaterialDesc::Diffuse { albedo } => (
+            Material::Diffuse {
+                albedo: unit3(&p.key("albedo"), *albedo)?,
+            },
+            None,
+        ),
+        MaterialDesc::Translucent(t) => {
+            let medium = build_translucent(p, t, base)?;
+            (Material::Translucent(*medium.material()), Some(medium))
+        }
     })
 }
 
@@ -440,7 +425,7 @@ fn coefficients(p: &KeyPath, t: &TranslucentDesc) -> BuildResult<(Rgb, Rgb, f32)
     }
 }
 
-fn build_translucent(p: &KeyPath, t: &TranslucentDesc, base: &Path) -> BuildResult<Translucent> {
+fn build_translucent(p: &KeyPath, t: &TranslucentDesc, base: &Path) -> BuildResult<Medium> {
     let g = finite(&p.key("g"), t.g)?;
     if g.abs() >= 1.0 {
         return fail(
@@ -453,18 +438,19 @@ fn build_translucent(p: &KeyPath, t: &TranslucentDesc, base: &Path) -> BuildResu
         return fail(p.key("eta"), format!("must be > 0 (index of refraction), got {eta}"));
     }
     let density = build_density(&p.key("density"), &t.density, base)?;
-    Ok(Translucent {
-        sigma_a,
-        sigma_s,
-        sigma_t: sigma_a + sigma_s,
-        g,
-        eta,
-        roughness: in_range(&p.key("roughness"), t.roughness, 0.0, 1.0, "in [0, 1]")?,
-        density_bound: density.max_value(),
-        density,
-        colour: build_colour(&p.key("colour"), &t.colour, base)?,
-        multiple: t.multiple_scattering,
-    })
+    let roughness = in_range(&p.key("roughness"), t.roughness, 0.0, 1.0, "in [0, 1]")?;
+    let colour = build_colour(&p.key("colour"), &t.colour, base)?;
+    let material = Translucent::new(sigma_a, sigma_s, g, eta, roughness, t.multiple_scattering);
+    // Baked files the scene names explicitly, resolved against its folder.
+    let density_cache = match &t.density {
+        DensityDesc::Fbm { cache: Some(c), .. } => Some(base.join(c)),
+        _ => None,
+    };
+    let colour_cache = match &t.colour {
+        ColourDesc::FbmBlend { cache: Some(c), .. } => Some(base.join(c)),
+        _ => None,
+    };
+    Ok(Medium::new(material, density, colour, density_cache, colour_cache))
 }
 
 fn check_noise(p: &KeyPath, octaves: u32, frequency: f32, lacunarity: f32, persistence: f32) -> BuildResult<()> {
@@ -490,9 +476,8 @@ fn build_density(p: &KeyPath, d: &DensityDesc, base: &Path) -> BuildResult<Densi
             }
             DensityField::Constant(ConstantDensity { value: v })
         }
-        DensityDesc::Grid { path } => {
-            crate::cache::load_density_grid(&base.join(path)).map_err(|e| (p.key("path"), format!("{e:#}")))?
-        }
+        DensityDesc::Grid { path } => crate::field::cache_file::load_density_grid(&base.join(path))
+            .map_err(|e| (p.key("path"), format!("{e:#}")))?,
         DensityDesc::Vdb {
             path,
             grid,
@@ -540,9 +525,8 @@ fn build_colour(p: &KeyPath, c: &ColourDesc, base: &Path) -> BuildResult<ColourF
         ColourDesc::Constant { value } => ColourField::Constant(ConstantColour {
             value: unit3(&p.key("value"), *value)?,
         }),
-        ColourDesc::Grid { path } => {
-            crate::cache::load_colour_grid(&base.join(path)).map_err(|e| (p.key("path"), format!("{e:#}")))?
-        }
+        ColourDesc::Grid { path } => crate::field::cache_file::load_colour_grid(&base.join(path))
+            .map_err(|e| (p.key("path"), format!("{e:#}")))?,
         ColourDesc::Vdb {
             path,
             grid,
@@ -614,7 +598,7 @@ fn material_index(p: &KeyPath, name: &str, names: &[String]) -> BuildResult<usiz
 fn build_object(
     p: &KeyPath,
     o: &ObjectDesc,
-    materials: &[Material],
+    media: &[Option<Medium>],
     names: &[String],
     base: &Path,
 ) -> BuildResult<Object> {
@@ -630,10 +614,11 @@ fn build_object(
                 return fail(p.key("radius"), format!("must be > 0, got {radius}"));
             }
             let material = material_index(p, material, names)?;
-            Object {
-                shape: Shape::Sphere(Sphere { centre, radius }),
+            Object::new(
+                Shape::Sphere(Sphere { centre, radius }),
                 material,
-            }
+                media[material].clone(),
+            )
         }
         ObjectDesc::Plane {
             point,
@@ -643,16 +628,13 @@ fn build_object(
             let point = finite3(&p.key("point"), *point)?;
             let normal = direction(&p.key("normal"), *normal)?;
             let material = material_index(p, material, names)?;
-            if materials[material].translucent().is_some() {
+            if media[material].is_some() {
                 return fail(
                     p.key("material"),
                     "a plane is open and cannot hold a translucent medium; use a diffuse material",
                 );
             }
-            Object {
-                shape: Shape::Plane(Plane { point, normal }),
-                material,
-            }
+            Object::new(Shape::Plane(Plane { point, normal }), material, None)
         }
         ObjectDesc::Mesh {
             path,
@@ -663,17 +645,14 @@ fn build_object(
             material,
         } => {
             let material = material_index(p, material, names)?;
-            let translucent = materials[material].translucent().is_some();
+            let translucent = media[material].is_some();
             let transform = MeshTransform {
                 translate: *translate,
                 rotate: *rotate,
                 scale: *scale,
             };
             let mesh = build_mesh(p, path, transform, *smooth, translucent, base)?;
-            Object {
-                shape: Shape::Mesh(mesh),
-                material,
-            }
+            Object::new(Shape::Mesh(mesh), material, media[material].clone())
         }
         // `build` builds volumes itself (they may add a material).
         ObjectDesc::Volume { .. } => return fail(p.clone(), "a volume object must be built by build_volume"),

@@ -18,7 +18,7 @@ fn scene_with(material: &str) -> String {
 fn medium(material: &str) -> Translucent {
     let src = scene_with(material);
     let loaded = parse_scene("test.toml", &src).unwrap_or_else(|e| panic!("{e}"));
-    loaded.scene.materials[0].translucent().unwrap().clone()
+    *loaded.scene.materials[0].translucent().unwrap()
 }
 
 fn error(material: &str) -> String {
@@ -34,23 +34,23 @@ fn preset_scale_converts_the_table_to_scene_units() {
     let row = presets::find("skin1").unwrap();
     // Scene in centimetres: 10 mm per unit.
     let m = medium("preset = \"skin1\"\npreset_scale = 10");
-    assert!((m.sigma_a - Rgb::from_array(row.sigma_a) * 10.0).abs().max_element() < 1e-5);
+    assert!((m.sigma_a() - Rgb::from_array(row.sigma_a) * 10.0).abs().max_element() < 1e-5);
     assert!(
-        (m.sigma_s - Rgb::from_array(row.sigma_s_prime) * 10.0)
+        (m.sigma_s() - Rgb::from_array(row.sigma_s_prime) * 10.0)
             .abs()
             .max_element()
             < 1e-4
     );
-    assert_eq!(m.eta, 1.3);
+    assert_eq!(m.eta(), 1.3);
     // Marble keeps its index 1.5 unless the material gives one; g keeps sigma_s' fixed.
-    assert_eq!(medium("preset = \"marble\"\npreset_scale = 1").eta, 1.5);
-    assert_eq!(medium("preset = \"Marble\"\npreset_scale = 1\neta = 1.4").eta, 1.4);
+    assert_eq!(medium("preset = \"marble\"\npreset_scale = 1").eta(), 1.5);
+    assert_eq!(medium("preset = \"Marble\"\npreset_scale = 1\neta = 1.4").eta(), 1.4);
     // The printed scene states the index it used.
     let loaded = parse_scene("t.toml", &scene_with("preset = \"marble\"\npreset_scale = 1")).unwrap();
     let printed = toml::to_string(&loaded.desc).unwrap();
     assert!(printed.contains("eta = 1.5"), "{printed}");
     let m = medium("preset = \"apple\"\npreset_scale = 1000\ng = 0.5");
-    let sp = m.sigma_s * (1.0 - m.g);
+    let sp = m.sigma_s() * (1.0 - m.g());
     assert!(
         (sp - Rgb::from_array(presets::find("apple").unwrap().sigma_s_prime) * 1000.0)
             .abs()
@@ -77,11 +77,11 @@ fn preset_needs_its_scale_and_a_known_name() {
 #[test]
 fn diffuse_reflectance_and_mean_free_path_give_that_look() {
     let m = medium("diffuse_reflectance = [0.8, 0.5, 0.2]\nmean_free_path = 0.1\neta = 1.5\ng = 0.3");
-    let d = Dipole::new(m.sigma_a, m.sigma_s, m.g, m.eta);
+    let d = Dipole::new(m.sigma_a(), m.sigma_s(), m.g(), m.eta());
     assert!((d.total_reflectance() - Rgb::new(0.8, 0.5, 0.2)).abs().max_element() < 1e-4);
     assert!((Rgb::ONE / d.sigma_tr - Rgb::splat(0.1)).abs().max_element() < 1e-5);
     let m = medium("diffuse_reflectance = [0.8, 0.5, 0.2]\nmean_free_path = [0.1, 0.2, 0.3]");
-    let d = Dipole::new(m.sigma_a, m.sigma_s, m.g, m.eta);
+    let d = Dipole::new(m.sigma_a(), m.sigma_s(), m.g(), m.eta());
     assert!((Rgb::ONE / d.sigma_tr - Rgb::new(0.1, 0.2, 0.3)).abs().max_element() < 1e-5);
     let e = error("diffuse_reflectance = [1.0, 0.5, 0.2]\nmean_free_path = 1");
     assert!(e.contains("diffuse_reflectance") && e.contains("[0, 1)"), "{e}");
@@ -94,11 +94,11 @@ fn diffuse_reflectance_and_mean_free_path_give_that_look() {
 #[test]
 fn multiple_scattering_key_selects_the_dipole() {
     assert_eq!(
-        medium("sigma_a = [1, 1, 1]\nsigma_s = [1, 1, 1]").multiple,
+        medium("sigma_a = [1, 1, 1]\nsigma_s = [1, 1, 1]").multiple(),
         MultipleScattering::None
     );
     let m = medium("sigma_a = [1, 1, 1]\nsigma_s = [1, 1, 1]\nmultiple_scattering = \"dipole\"");
-    assert_eq!(m.multiple, MultipleScattering::Dipole);
+    assert_eq!(m.multiple(), MultipleScattering::Dipole);
     let e = error("sigma_a = [1, 1, 1]\nsigma_s = [1, 1, 1]\nmultiple_scattering = \"photon\"");
     assert!(e.contains("multiple_scattering") || e.contains("photon"), "{e}");
     let e = error("sigma_a = [1, 1, 1]");
@@ -116,12 +116,17 @@ fn example_scenes_build_and_render_without_nan_or_negative_pixels() {
     for (name, src) in scenes {
         let loaded = parse_scene(name, src).unwrap_or_else(|e| panic!("{e}"));
         let mut scene = loaded.scene;
-        assert!(scene.dipoles.iter().any(|d| d.is_some()), "{name} uses the dipole");
+        assert!(
+            crate::integrator::dipole_points::build_clouds(&scene)
+                .iter()
+                .any(|d| d.is_some()),
+            "{name} uses the dipole"
+        );
         // A thumbnail of the same view is enough to look for bad values.
         let c = &loaded.desc.camera;
         scene.camera = crate::camera::Camera::new(c.position.into(), c.look_at.into(), c.up.into(), c.fov, 24, 24);
         scene.settings.spp = 1;
-        let out = crate::render::render(&scene, None);
+        let out = crate::render::render(&crate::prepare::Prepared::procedural(scene), None);
         assert_eq!(out.stats.nonfinite_samples, 0, "{name}");
         for (layer, px) in &out.film.layers {
             assert!(

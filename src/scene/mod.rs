@@ -21,10 +21,9 @@ use glam::Vec3;
 
 use crate::camera::Camera;
 use crate::geometry::{Ray, Shape, SurfaceHit};
-use crate::integrator::dipole_points::DipoleCloud;
 use crate::light::Light;
 use crate::medium::light_path::LightPath;
-use crate::medium::Material;
+use crate::medium::{Material, Medium};
 use crate::spectrum::Rgb;
 
 pub use build::{load_scene, parse_scene, LoadedScene};
@@ -51,6 +50,9 @@ impl StepRule {
         }
     }
 }
+
+/// Default cache resolution: voxels across an object's largest extent.
+pub const DEFAULT_CACHE_RESOLUTION: u32 = 192;
 
 /// How fine a baked cache is.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -99,13 +101,57 @@ pub struct RenderSettings {
     pub dipole_epsilon: f32,
 }
 
-/// A shape with its material.
+/// A shape, the material of its boundary, and the medium inside it.
 #[derive(Clone, Debug)]
 pub struct Object {
+    shape: Shape,
+    material: usize,
+    medium: Option<Medium>,
+}
+
+impl Object {
+    /// An object of `shape` with material `material` (an index into [`Scene::materials`]) and,
+    /// for a translucent material, the `medium` inside it.
+    pub fn new(shape: Shape, material: usize, medium: Option<Medium>) -> Self {
+        Object {
+            shape,
+            material,
+            medium,
+        }
+    }
+
     /// The shape, world space.
-    pub shape: Shape,
+    #[inline]
+    pub fn shape(&self) -> &Shape {
+        &self.shape
+    }
+
     /// Index into [`Scene::materials`].
-    pub material: usize,
+    #[inline]
+    pub fn material(&self) -> usize {
+        self.material
+    }
+
+    /// The medium inside, for a translucent material.
+    #[inline]
+    pub fn medium(&self) -> Option<&Medium> {
+        self.medium.as_ref()
+    }
+
+    /// Replaces the shape (inside [`Scene::edit_objects`], which rebuilds the hierarchy).
+    pub fn set_shape(&mut self, shape: Shape) {
+        self.shape = shape;
+    }
+
+    /// Replaces the medium (inside [`Scene::edit_objects`]).
+    pub fn set_medium(&mut self, medium: Option<Medium>) {
+        self.medium = medium;
+    }
+
+    /// The medium, for the prepare stage to put baked caches in place of procedural fields.
+    pub(crate) fn medium_mut(&mut self) -> Option<&mut Medium> {
+        self.medium.as_mut()
+    }
 }
 
 /// A hit on an object.
@@ -117,30 +163,69 @@ pub struct Hit {
     pub object: usize,
 }
 
-/// A render-ready scene.
+/// A render-ready scene: validated, its objects and their hierarchy fixed together.
+///
+/// The object list is private so the hierarchy over it can never go stale: it is built in
+/// [`Scene::new`] and rebuilt by [`Scene::edit_objects`], the only way to change shapes.
 #[derive(Clone, Debug)]
 pub struct Scene {
     /// The camera.
     pub camera: Camera,
     /// Lights.
     pub lights: Vec<Light>,
-    /// Materials, referenced by index.
+    /// Materials, referenced by index, one per `[materials.NAME]` of the scene file.
     pub materials: Vec<Material>,
     /// Material names, parallel to `materials`.
     pub material_names: Vec<String>,
-    /// Objects.
-    pub objects: Vec<Object>,
     /// Settings.
     pub settings: RenderSettings,
-    /// Per object: the clustered irradiance samples of its dipole multiple scattering, built
-    /// once when the scene is built (`None` unless its material asks for the dipole).
-    pub dipoles: Vec<Option<Arc<DipoleCloud>>>,
-    /// The object hierarchy over `objects` (rebuild it with [`Scene::rebuild_hierarchy`]
-    /// after changing shapes).
-    pub top: Arc<top_level::TopLevel>,
+    objects: Vec<Object>,
+    top: Arc<top_level::TopLevel>,
 }
 
 impl Scene {
+    /// A scene from its parts; builds the object hierarchy.
+    pub fn new(
+        camera: Camera,
+        lights: Vec<Light>,
+        materials: Vec<Material>,
+        material_names: Vec<String>,
+        objects: Vec<Object>,
+        settings: RenderSettings,
+    ) -> Self {
+        let top = Arc::new(top_level::TopLevel::build(&objects));
+        Scene {
+            camera,
+            lights,
+            materials,
+            material_names,
+            settings,
+            objects,
+            top,
+        }
+    }
+
+    /// The objects.
+    #[inline]
+    pub fn objects(&self) -> &[Object] {
+        &self.objects
+    }
+
+    /// Changes the objects with `f`, then rebuilds the hierarchy over them.
+    pub fn edit_objects(&mut self, f: impl FnOnce(&mut Vec<Object>)) {
+        f(&mut self.objects);
+        self.top = Arc::new(top_level::TopLevel::build(&self.objects));
+    }
+
+    /// The media of the objects, for the prepare stage (shapes stay as they are, so the
+    /// hierarchy stays valid).
+    pub(crate) fn media_mut(&mut self) -> impl Iterator<Item = (usize, &mut Medium)> {
+        self.objects
+            .iter_mut()
+            .enumerate()
+            .filter_map(|(i, o)| o.medium_mut().map(|m| (i, m)))
+    }
+
     /// The closest hit on any object with `t_min < t < t_max`, through the object hierarchy.
     #[inline]
     pub fn intersect(&self, ray: &Ray, t_min: f32, t_max: f32) -> Option<Hit> {
@@ -161,11 +246,6 @@ impl Scene {
         best
     }
 
-    /// Rebuilds the object hierarchy from the current shapes.
-    pub fn rebuild_hierarchy(&mut self) {
-        self.top = Arc::new(top_level::TopLevel::build(&self.objects));
-    }
-
     /// The material of object `i`.
     #[inline]
     pub fn material_of(&self, object: usize) -> &Material {
@@ -176,6 +256,6 @@ impl Scene {
     pub fn medium_at(&self, p: Vec3) -> Option<usize> {
         self.objects
             .iter()
-            .position(|o| o.shape.contains(p) && self.materials[o.material].translucent().is_some())
+            .position(|o| o.medium.is_some() && o.shape.contains(p))
     }
 }

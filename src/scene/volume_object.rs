@@ -7,9 +7,9 @@
 //! it, so the box spans index `[lo - 1, hi + 1]`, mapped to object space by the grid's
 //! transform and moved to world space by `translate`. Outside the box the medium ends: a grid
 //! whose background is not 0 is cut off there. The boundary is meant to be invisible, so the
-//! material's index of refraction is 1 unless the material gives `eta` (then that is used,
-//! e.g. for a cloud in a glass box); a material shared with other objects keeps its own index
-//! there. The dipole needs a surface to sample, so `multiple_scattering = "dipole"` is refused.
+//! medium's index of refraction is 1 unless the material gives `eta` (then that is used,
+//! e.g. for a cloud in a glass box); the material, shared with other objects, keeps its own
+//! index for them (the volume's index is its medium's). The dipole needs a surface to sample, so `multiple_scattering = "dipole"` is refused.
 
 use glam::Vec3;
 
@@ -23,7 +23,7 @@ use crate::field::DensityField;
 use crate::geometry::cuboid::Cuboid;
 use crate::geometry::Shape;
 use crate::medium::material::MultipleScattering;
-use crate::medium::Material;
+use crate::medium::Medium;
 
 /// Object-space bounds of the non-background region of `g`, one voxel beyond it: the box
 /// around the 8 mapped corners of that index box (for a rotated grid, the box around the
@@ -40,19 +40,19 @@ fn grid_box<S: Voxel>(g: &SparseGrid<S>) -> Option<(Vec3, Vec3)> {
     Some(b)
 }
 
-/// Builds the volume object at key path `p`; may append a copy of its material with index 1
-/// to `materials` and `names`.
+/// Builds the volume object at key path `p` with material `material`; its medium is the
+/// material's with index of refraction 1 unless the material gives `eta`.
 pub(super) fn build_volume(
     p: &KeyPath,
     translate: [f32; 3],
     material: usize,
     desc: &SceneDesc,
-    materials: &mut Vec<Material>,
-    names: &mut Vec<String>,
+    names: &[String],
+    media: &[Option<Medium>],
 ) -> BuildResult<Object> {
     let origin = finite3(&p.key("translate"), translate)?;
-    let name = names[material].clone();
-    let Some(m) = materials[material].translucent() else {
+    let name = &names[material];
+    let Some(m) = &media[material] else {
         return fail(
             p.key("material"),
             format!(
@@ -60,13 +60,13 @@ pub(super) fn build_volume(
             ),
         );
     };
-    if m.multiple == MultipleScattering::Dipole {
+    if m.multiple() == MultipleScattering::Dipole {
         return fail(
             p.key("material"),
             format!("material \"{name}\" asks for the dipole, which needs a sphere or mesh surface; a volume has none"),
         );
     }
-    let bounds = match &m.density {
+    let bounds = match m.density() {
         DensityField::Grid(g) => grid_box(g.as_ref()),
         DensityField::GridHalf(g) => grid_box(g.as_ref()),
         _ => {
@@ -85,22 +85,19 @@ pub(super) fn build_volume(
             format!("the density grid of material \"{name}\" is empty (every voxel is the background)"),
         );
     };
-    let eta_given = matches!(desc.materials.get(&name), Some(MaterialDesc::Translucent(t)) if t.eta.is_some());
-    let material = if eta_given || m.eta == 1.0 {
-        material
+    let eta_given = matches!(desc.materials.get(name), Some(MaterialDesc::Translucent(t)) if t.eta.is_some());
+    let medium = if eta_given {
+        m.clone()
     } else {
-        let mut unit = m.clone();
-        unit.eta = 1.0;
-        materials.push(Material::Translucent(Box::new(unit)));
-        names.push(name);
-        materials.len() - 1
+        m.with_material(m.material().with_eta(1.0))
     };
-    Ok(Object {
-        shape: Shape::Cuboid(Cuboid {
+    Ok(Object::new(
+        Shape::Cuboid(Cuboid {
             min: lo + origin,
             max: hi + origin,
             origin,
         }),
         material,
-    })
+        Some(medium),
+    ))
 }

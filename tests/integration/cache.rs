@@ -12,12 +12,13 @@ use std::path::Path;
 use std::process::Command;
 
 use glam::Vec3;
-use translucent::cache::{apply, default_dir, ApplyOptions, CacheMode, DEFAULT_RESOLUTION};
 use translucent::field::grid::bake::bake;
 use translucent::geometry::Aabb;
 use translucent::image::metrics::compare;
+use translucent::prepare::{default_dir, prepare_fields, CacheMode, PrepareOptions, Prepared};
 use translucent::render::render;
 use translucent::sampling::Pcg32;
+use translucent::scene::DEFAULT_CACHE_RESOLUTION as DEFAULT_RESOLUTION;
 use translucent::scene::{parse_scene, LoadedScene, StepRule, DEFAULT_SCENE};
 
 fn inside_points(n: usize, seed: u64) -> Vec<Vec3> {
@@ -43,13 +44,13 @@ fn default_scene() -> LoadedScene {
 /// Mean and max absolute error of a density baked at voxel size `h` (unit sphere).
 fn density_errors(h: f32) -> (f64, f32) {
     let s = default_scene().scene;
-    let m = s.materials[0].translucent().unwrap();
+    let m = s.objects()[0].medium().unwrap();
     let bounds = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
-    let (g, _) = bake::<f32>(&bounds, h, 0.0, |p| m.density.eval(p), ball, None).unwrap();
+    let (g, _) = bake::<f32>(&bounds, h, 0.0, |p| m.density().eval(p), ball, None).unwrap();
     let (mut sum, mut max) = (0.0f64, 0.0f32);
     let pts = inside_points(100_000, 9);
     for p in &pts {
-        let e = (g.sample(*p) - m.density.eval(*p)).abs();
+        let e = (g.sample(*p) - m.density().eval(*p)).abs();
         sum += e as f64;
         max = max.max(e);
     }
@@ -74,14 +75,14 @@ fn fbm_density_error_is_bounded_and_second_order() {
 #[test]
 fn colour_cache_matches_the_procedural_colour() {
     let s = default_scene().scene;
-    let m = s.materials[0].translucent().unwrap();
+    let m = s.objects()[0].medium().unwrap();
     let bounds = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
     let h = 2.0 / DEFAULT_RESOLUTION as f32;
-    let (g, _) = bake::<[f32; 3]>(&bounds, h, Vec3::ONE, |p| m.colour.eval(p), ball, None).unwrap();
+    let (g, _) = bake::<[f32; 3]>(&bounds, h, Vec3::ONE, |p| m.colour().eval(p), ball, None).unwrap();
     let (mut sum, mut max) = (0.0f64, 0.0f32);
     let pts = inside_points(100_000, 4);
     for p in &pts {
-        let e = (g.sample(*p) - m.colour.eval(*p)).abs();
+        let e = (g.sample(*p) - m.colour().eval(*p)).abs();
         sum += e.element_sum() as f64 / 3.0;
         max = max.max(e.max_element());
     }
@@ -102,20 +103,19 @@ fn small_default() -> LoadedScene {
 fn cached_render_agrees_with_procedural_and_makes_no_noise_evaluations() {
     let dir = tempfile::tempdir().unwrap();
     let procedural = small_default();
-    let reference = render(&procedural.scene, None);
+    let reference = render(&Prepared::procedural(procedural.scene.clone()), None);
     assert!(reference.stats.noise_evals > 0 && reference.stats.cache_lookups == 0);
 
     let mut cached = small_default();
-    let opts = ApplyOptions {
-        mode: CacheMode::Dir(dir.path().to_path_buf()),
-        force: false,
-        base: ".".into(),
-        progress: None,
+    let opts = PrepareOptions {
+        cache: CacheMode::Dir(dir.path().to_path_buf()),
+        force_bake: false,
+        ..Default::default()
     };
-    let reports = apply(&mut cached.scene, &cached.desc, &opts).unwrap();
+    let reports = prepare_fields(&mut cached.scene, &opts).unwrap();
     assert_eq!(reports.len(), 2, "density and colour are baked");
     assert!(reports.iter().all(|r| r.baked.is_some()));
-    let out = render(&cached.scene, None);
+    let out = render(&Prepared::procedural(cached.scene.clone()), None);
     assert_eq!(out.stats.noise_evals, 0, "a cached render evaluates no noise");
     assert_eq!(out.stats.cache_lookups, reference.stats.noise_evals);
     for layer in ["", "single"] {
@@ -134,22 +134,21 @@ fn cached_render_agrees_with_procedural_and_makes_no_noise_evaluations() {
 
     // A second apply reuses the files.
     let mut again = small_default();
-    let reports = apply(&mut again.scene, &again.desc, &opts).unwrap();
+    let reports = prepare_fields(&mut again.scene, &opts).unwrap();
     assert!(reports.iter().all(|r| r.baked.is_none()));
 }
 
 #[test]
 fn auto_rebakes_a_corrupt_cache_and_says_why() {
     let dir = tempfile::tempdir().unwrap();
-    let opts = ApplyOptions {
-        mode: CacheMode::Dir(dir.path().to_path_buf()),
-        force: false,
-        base: ".".into(),
-        progress: None,
+    let opts = PrepareOptions {
+        cache: CacheMode::Dir(dir.path().to_path_buf()),
+        force_bake: false,
+        ..Default::default()
     };
     let mut s = small_default();
     s.scene.settings.cache.grid = translucent::scene::CacheGrid::Resolution(32);
-    let reports = apply(&mut s.scene, &s.desc, &opts).unwrap();
+    let reports = prepare_fields(&mut s.scene, &opts).unwrap();
     let path = reports[0].path.clone();
     let mut bytes = std::fs::read(&path).unwrap();
     let n = bytes.len();
@@ -157,7 +156,7 @@ fn auto_rebakes_a_corrupt_cache_and_says_why() {
     std::fs::write(&path, bytes).unwrap();
     let mut s2 = small_default();
     s2.scene.settings.cache.grid = translucent::scene::CacheGrid::Resolution(32);
-    let reports = apply(&mut s2.scene, &s2.desc, &opts).unwrap();
+    let reports = prepare_fields(&mut s2.scene, &opts).unwrap();
     let r = &reports[0];
     assert!(r.baked.is_some());
     assert!(
@@ -171,15 +170,14 @@ fn auto_rebakes_a_corrupt_cache_and_says_why() {
 fn an_explicit_cache_with_other_parameters_is_an_error_naming_the_parameter() {
     let dir = tempfile::tempdir().unwrap();
     // Bake for the default scene at a coarse resolution.
-    let bake_opts = ApplyOptions {
-        mode: CacheMode::Dir(dir.path().to_path_buf()),
-        force: true,
-        base: ".".into(),
-        progress: None,
+    let bake_opts = PrepareOptions {
+        cache: CacheMode::Dir(dir.path().to_path_buf()),
+        force_bake: true,
+        ..Default::default()
     };
     let mut s = small_default();
     s.scene.settings.cache.grid = translucent::scene::CacheGrid::Resolution(32);
-    let reports = apply(&mut s.scene, &s.desc, &bake_opts).unwrap();
+    let reports = prepare_fields(&mut s.scene, &bake_opts).unwrap();
     let density_file = reports
         .iter()
         .find(|r| r.role.name() == "density")
@@ -194,13 +192,12 @@ fn an_explicit_cache_with_other_parameters_is_an_error_naming_the_parameter() {
         )
         .replace("[render]", "[render]\ncache_resolution = 32");
     let mut l = parse_scene("stale.toml", &src).unwrap();
-    let opts = ApplyOptions {
-        mode: CacheMode::Dir(dir.path().to_path_buf()),
-        force: false,
-        base: ".".into(),
-        progress: None,
+    let opts = PrepareOptions {
+        cache: CacheMode::Dir(dir.path().to_path_buf()),
+        force_bake: false,
+        ..Default::default()
     };
-    let err = format!("{:#}", apply(&mut l.scene, &l.desc, &opts).unwrap_err());
+    let err = format!("{:#}", prepare_fields(&mut l.scene, &opts).unwrap_err());
     assert!(
         err.contains("density.octaves") && err.contains("scene has 5") && err.contains("cache has 6"),
         "{err}"

@@ -38,10 +38,11 @@
 use glam::Vec3;
 use translucent::geometry::ray::SURFACE_EPSILON;
 use translucent::geometry::Ray;
-use translucent::integrator::path::shade_point;
 use translucent::integrator::visibility::transmittance_to;
+use translucent::integrator::Context;
 use translucent::medium::fresnel::fr_dielectric;
 use translucent::medium::phase::hg;
+use translucent::prepare::Prepared;
 use translucent::sampling::Pcg32;
 use translucent::stats::Stats;
 
@@ -143,8 +144,9 @@ fn lommel_seeliger_error_with(
     let mut rng = Pcg32::new(17, seed);
     let mut stats = Stats::default();
     let mut sum = Vec3::ZERO.as_dvec3();
+    let prepared = Prepared::procedural(loaded.scene.clone());
     for _ in 0..samples {
-        sum += shade_point(&loaded.scene, &ray, &mut rng, &mut stats).as_dvec3();
+        sum += prepared.shade_point(&ray, &mut rng, &mut stats).as_dvec3();
     }
     assert_eq!(stats.shaded_points, samples);
     let mean = sum / samples as f64;
@@ -223,7 +225,7 @@ fn chord_transmittance(eta: f32, density: f32, b: f32) -> (Vec3, Vec3) {
     let p = Vec3::new(0.5 + b, 0.0, -5.0);
     let mut rng = Pcg32::new(3, 4);
     let mut stats = Stats::default();
-    let t = transmittance_to(&loaded.scene, p, Vec3::Z, 10.0, &mut rng, &mut stats);
+    let t = transmittance_to(&mut Context::new(&loaded.scene, &mut rng, &mut stats), p, Vec3::Z, 10.0);
     let sigma_t = Vec3::new(0.5, 1.0, 1.9) * density;
     let chord = 2.0 * (1.0 - b * b).sqrt();
     let cos = (1.0 - b * b).sqrt();
@@ -265,12 +267,10 @@ fn transmittance_from_a_light_inside_the_sphere_crosses_one_boundary() {
     let mut rng = Pcg32::new(3, 4);
     let mut stats = Stats::default();
     let t = transmittance_to(
-        &loaded.scene,
+        &mut Context::new(&loaded.scene, &mut rng, &mut stats),
         Vec3::new(0.5, 0.0, -5.0),
         Vec3::Z,
         5.0,
-        &mut rng,
-        &mut stats,
     );
     let expected = (1.0 - fr_dielectric(1.0, 1.3)) * (-Vec3::new(0.5, 1.0, 1.9)).exp();
     assert!(

@@ -5,6 +5,7 @@
 //! of L lights), the paper's `V S L` plus the view samples.
 
 use translucent::camera::Camera;
+use translucent::prepare::Prepared;
 use translucent::render::{render, RenderOutput};
 use translucent::scene::{parse_scene, StepRule, DEFAULT_SCENE};
 
@@ -16,7 +17,7 @@ fn render_with_threads(threads: usize) -> RenderOutput {
     loaded.scene.settings.shadow = StepRule::Count(12);
     loaded.scene.settings.spp = 2;
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-    pool.install(|| render(&loaded.scene, None))
+    pool.install(|| render(&Prepared::procedural(loaded.scene.clone()), None))
 }
 
 #[test]

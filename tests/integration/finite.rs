@@ -9,7 +9,8 @@
 use glam::{Vec2, Vec3};
 use translucent::camera::Camera;
 use translucent::geometry::Ray;
-use translucent::integrator::{trace, Layers};
+use translucent::integrator::Layers;
+use translucent::prepare::Prepared;
 use translucent::render::render;
 use translucent::sampling::Pcg32;
 use translucent::scene::{load_scene, Scene, StepRule};
@@ -25,7 +26,7 @@ fn assert_sane(l: &Layers, what: &str) {
 
 /// Renders `scene` and checks every layer of every pixel.
 fn render_is_sane(scene: &Scene, what: &str) {
-    let out = render(scene, None);
+    let out = render(&Prepared::procedural(scene.clone()), None);
     assert_eq!(out.stats.nonfinite_samples, 0, "{what}: non-finite samples");
     for (name, px) in &out.film.layers {
         for p in px {
@@ -136,11 +137,12 @@ fn special_rays() -> Vec<Ray> {
 }
 
 fn check(scene: &Scene, what: &str) {
+    let prepared = Prepared::procedural(scene.clone());
     let mut stats = Stats::default();
     for (i, ray) in special_rays().iter().enumerate() {
         for s in 0..4 {
             let mut rng = Pcg32::new(s, i as u64);
-            assert_sane(&trace(scene, ray, 0, &mut rng, &mut stats), &format!("{what}, ray {i}"));
+            assert_sane(&prepared.trace(ray, &mut rng, &mut stats), &format!("{what}, ray {i}"));
         }
     }
     let mut rng = Pcg32::new(9, 9);
@@ -148,7 +150,7 @@ fn check(scene: &Scene, what: &str) {
         for x in 0..scene.camera.width {
             let ray = scene.camera.ray(x, y, Vec2::splat(0.5));
             assert_sane(
-                &trace(scene, &ray, 0, &mut rng, &mut stats),
+                &prepared.trace(&ray, &mut rng, &mut stats),
                 &format!("{what}, pixel {x},{y}"),
             );
         }

@@ -3,8 +3,8 @@
 //! bounding box), and the cached render agrees with the procedural one within the bounds the
 //! cache tests state for the default sphere (relative RMSE < 0.5 %, max relative error < 5 %).
 
-use translucent::cache::{apply, ApplyOptions, CacheMode};
 use translucent::image::metrics::compare;
+use translucent::prepare::{prepare_fields, CacheMode, PrepareOptions, Prepared};
 use translucent::render::render;
 use translucent::scene::{parse_scene, LoadedScene};
 
@@ -25,23 +25,22 @@ fn bunny_scene(translate: &str, rotate: &str) -> LoadedScene {
 fn bunny_cache_is_sparse_and_renders_like_the_procedural_density() {
     let dir = tempfile::tempdir().unwrap();
     let procedural = bunny_scene("[0.1, -1, 0]", "[0, 20, 0]");
-    let reference = render(&procedural.scene, None);
+    let reference = render(&Prepared::procedural(procedural.scene.clone()), None);
     assert!(reference.stats.noise_evals > 0);
 
     let mut cached = bunny_scene("[0.1, -1, 0]", "[0, 20, 0]");
-    let opts = ApplyOptions {
-        mode: CacheMode::Dir(dir.path().to_path_buf()),
-        force: false,
-        base: ".".into(),
-        progress: None,
+    let opts = PrepareOptions {
+        cache: CacheMode::Dir(dir.path().to_path_buf()),
+        force_bake: false,
+        ..Default::default()
     };
-    let reports = apply(&mut cached.scene, &cached.desc, &opts).unwrap();
+    let reports = prepare_fields(&mut cached.scene, &opts).unwrap();
     assert_eq!(reports.len(), 1, "the density is baked");
     let r = &reports[0];
     let needed = r.allocated_bricks + r.tile_bricks;
     assert!(needed * 2 < r.table_bricks, "{needed} of {} bricks", r.table_bricks);
 
-    let out = render(&cached.scene, None);
+    let out = render(&Prepared::procedural(cached.scene.clone()), None);
     assert_eq!(out.stats.noise_evals, 0, "a cached render evaluates no noise");
     let e = compare(
         out.film.layer("single").unwrap(),
@@ -56,9 +55,9 @@ fn bunny_cache_is_sparse_and_renders_like_the_procedural_density() {
 
     // Moving the bunny reuses the cache (its object space is unchanged); turning it rebakes.
     let mut moved = bunny_scene("[0.5, -1, 0.3]", "[0, 20, 0]");
-    let reports = apply(&mut moved.scene, &moved.desc, &opts).unwrap();
+    let reports = prepare_fields(&mut moved.scene, &opts).unwrap();
     assert!(reports.iter().all(|r| r.baked.is_none()), "moved: {reports:?}");
     let mut turned = bunny_scene("[0.1, -1, 0]", "[0, 30, 0]");
-    let reports = apply(&mut turned.scene, &turned.desc, &opts).unwrap();
+    let reports = prepare_fields(&mut turned.scene, &opts).unwrap();
     assert!(reports.iter().all(|r| r.baked.is_some()), "turned: {reports:?}");
 }

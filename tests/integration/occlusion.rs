@@ -8,6 +8,7 @@
 //! unobstructed. The occluder is outside the camera's view.
 
 use translucent::image::Film;
+use translucent::prepare::Prepared;
 use translucent::render::render;
 use translucent::spectrum::Rgb;
 
@@ -56,7 +57,7 @@ material = "wax"
         if occluder { OCCLUDER } else { "" }
     );
     let loaded = scene(&src);
-    let out = render(&loaded.scene, None);
+    let out = render(&Prepared::procedural(loaded.scene.clone()), None);
     assert_eq!(out.stats.nonfinite_samples, 0);
     out.film
 }

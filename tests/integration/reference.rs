@@ -8,11 +8,12 @@
 //! - Dipole vs reference: the bound stated in docs/dipole.md.
 
 use glam::{Vec2, Vec3};
-use translucent::integrator::path;
 use translucent::integrator::reference::{self, walk_medium, PathState};
+use translucent::integrator::Context;
 use translucent::medium::fresnel::refract;
 use translucent::medium::phase::sample_hg;
-use translucent::render::{render_with, Integrator};
+use translucent::prepare::{IntegratorKind, Prepared};
+use translucent::render::render;
 use translucent::sampling::Pcg32;
 use translucent::scene::{parse_scene, Scene};
 use translucent::spectrum::Rgb;
@@ -79,7 +80,7 @@ fn hg_sampling_passes_chi_square() {
 /// over the sphere's disk, and returns the mean and standard error per channel of the
 /// throughput they leave with (0 for a path that ends inside), and how many ended inside.
 fn furnace(scene: &Scene, n: usize, seed: u64) -> (Rgb, Rgb, usize) {
-    let m = scene.materials[0].translucent().unwrap();
+    let m = scene.objects()[0].medium().unwrap();
     let mut rng = Pcg32::new(seed, 5);
     let mut stats = Stats::default();
     let (mut sum, mut sum2, mut lost) = (Rgb::ZERO, Rgb::ZERO, 0);
@@ -96,12 +97,20 @@ fn furnace(scene: &Scene, n: usize, seed: u64) -> (Rgb, Rgb, usize) {
         // Refracted at entry, as a path from the light would be (the weight 1 - F of that
         // choice is the caller's): inside a sphere the chord then never meets total internal
         // reflection.
-        let dir = refract(Vec3::NEG_Z, n_out, m.eta).unwrap();
+        let dir = refract(Vec3::NEG_Z, n_out, m.eta()).unwrap();
         let mut st = PathState::new(u32::MAX);
-        let beta = match walk_medium(scene, 0, m, p, n_out, dir, &mut st, &mut rng, &mut stats) {
+        let beta = match walk_medium(
+            &mut Context::new(scene, &mut rng, &mut stats),
+            0,
+            m,
+            p,
+            n_out,
+            dir,
+            &mut st,
+        ) {
             // walk_medium carries radiance and multiplies it by eta^2 where the path leaves
             // (radiance compression at the boundary); the energy it carries out is beta / eta^2.
-            Some(_) => st.beta / (m.eta * m.eta),
+            Some(_) => st.beta / (m.eta() * m.eta()),
             None => {
                 lost += 1;
                 Rgb::ZERO
@@ -179,7 +188,11 @@ fn reference_sample(
 ) -> impl FnMut(&Scene, u32, u32, &mut Pcg32) -> Rgb {
     move |scene, x, y, rng| {
         let ray = scene.camera.ray(x, y, rng.next_vec2());
-        pick(&reference::trace(scene, &ray, max_scatter, rng, &mut Stats::default()))
+        pick(&reference::trace(
+            &mut Context::new(scene, rng, &mut Stats::default()),
+            &ray,
+            max_scatter,
+        ))
     }
 }
 
@@ -188,9 +201,10 @@ fn reference_sample(
 /// `precise`, the reference's error must also be below 2 % of its value.
 fn assert_single_scattering_agrees(name: &str, scene: &Scene, precise: bool) {
     let reference = block_stats(scene, 1024, reference_sample(1, |l| l.single));
+    let prepared = Prepared::procedural(scene.clone());
     let fast = block_stats(scene, 8, |scene, x, y, rng| {
         let ray = scene.camera.ray(x, y, rng.next_vec2());
-        path::trace(scene, &ray, 0, rng, &mut Stats::default()).single
+        prepared.trace(&ray, rng, &mut Stats::default()).single
     });
     for (k, ((r, r_se), (f, f_se))) in reference.iter().zip(&fast).enumerate() {
         let se = (*r_se * *r_se + *f_se * *f_se).powf(0.5);
@@ -304,7 +318,8 @@ fn reference_renders_example_scenes_without_nan_or_negative_pixels() {
         let c = &loaded.desc.camera;
         scene.camera = translucent::camera::Camera::new(c.position.into(), c.look_at.into(), c.up.into(), c.fov, 8, 8);
         scene.settings.spp = 1;
-        let out = render_with(&scene, Integrator::Reference { max_scatter: u32::MAX }, None);
+        let reference = IntegratorKind::Reference { max_scatter: u32::MAX };
+        let out = render(&Prepared::procedural_with(scene, reference), None);
         assert_eq!(out.stats.nonfinite_samples, 0, "{name}");
         for (layer, px) in &out.film.layers {
             assert!(
@@ -330,9 +345,10 @@ fn dipole_vs_reference(albedo: f32, eta: f32, spp: u32) -> (f32, f32, f32) {
     );
     let light = "[[lights]]\ntype = \"directional\"\ndirection = [0.0, 0.0, -1.0]\nirradiance = [1.0, 1.0, 1.0]";
     let scene = sphere_scene(&material, "spp = 1\ndipole_points = 50000", light, 8.0, 16);
+    let prepared = Prepared::procedural(scene.clone());
     let dipole = block_stats(&scene, 1, |scene, x, y, rng| {
         let ray = scene.camera.ray(x, y, rng.next_vec2());
-        path::trace(scene, &ray, 0, rng, &mut Stats::default()).multiple
+        prepared.trace(&ray, rng, &mut Stats::default()).multiple
     });
     let reference = block_stats(&scene, spp, reference_sample(u32::MAX, |l| l.multiple));
     let n = reference.len() as f32;

@@ -9,6 +9,7 @@ use glam::{DVec3, IVec3, Vec3};
 use translucent::field::grid::file::{read_grid, write_grid};
 use translucent::field::grid::CacheKey;
 use translucent::field::{ColourField, DensityField};
+use translucent::prepare::Prepared;
 use translucent::render::render;
 use translucent::scene::parse_scene;
 use translucent::vdb::{GridTree, Transform, Tree, VdbFile, VdbGrid};
@@ -110,8 +111,8 @@ fn vdb_fields(
 ) {
     let file = dir.join("s.toml").display().to_string();
     let loaded = parse_scene(&file, src).unwrap_or_else(|e| panic!("{e}"));
-    let m = loaded.scene.materials[0].translucent().unwrap();
-    let (DensityField::Grid(dg), ColourField::Grid(cg)) = (&m.density, &m.colour) else {
+    let m = loaded.scene.objects()[0].medium().unwrap();
+    let (DensityField::Grid(dg), ColourField::Grid(cg)) = (m.density(), m.colour()) else {
         panic!("vdb fields load as f32 grids");
     };
     (dg.clone(), cg.clone())
@@ -239,11 +240,14 @@ material = "smoke"
     let la = parse_scene(&file, &scene("a.vdb")).unwrap_or_else(|e| panic!("{e}"));
     let lb = parse_scene(&file, &scene("b.vdb")).unwrap_or_else(|e| panic!("{e}"));
     let (ba, bb) = (
-        la.scene.objects[0].shape.bounds().unwrap(),
-        lb.scene.objects[0].shape.bounds().unwrap(),
+        la.scene.objects()[0].shape().bounds().unwrap(),
+        lb.scene.objects()[0].shape().bounds().unwrap(),
     );
     assert!((ba.min - bb.min).abs().max_element() < 1e-5 && (ba.max - bb.max).abs().max_element() < 1e-5);
-    let (ra, rb) = (render(&la.scene, None), render(&lb.scene, None));
+    let (ra, rb) = (
+        render(&Prepared::procedural(la.scene.clone()), None),
+        render(&Prepared::procedural(lb.scene.clone()), None),
+    );
     let (ia, ib) = (ra.film.combined(), rb.film.combined());
     let peak = ib.iter().map(|p| p.max_element()).fold(0.0f32, f32::max);
     assert!(peak > 0.0, "the volume is lit");
@@ -328,8 +332,8 @@ fn bad_vdb_fields_fail_naming_the_key_and_the_problem() {
 #[test]
 fn the_cloud_scene_loads_its_reference_vdb() {
     let loaded = translucent::scene::load_scene(&volumes().join("cloud.toml")).unwrap();
-    let m = loaded.scene.materials[0].translucent().unwrap();
-    let DensityField::Grid(g) = &m.density else {
+    let m = loaded.scene.objects()[0].medium().unwrap();
+    let DensityField::Grid(g) = m.density() else {
         panic!("a grid density");
     };
     // tools/make_cloud_vdb.py: densities in [0, 1], peak 1, voxel 1/32, world origin at index 0.
@@ -341,7 +345,7 @@ fn the_cloud_scene_loads_its_reference_vdb() {
     let Some(dump) = reference_dump(&volumes().join("cloud.vdb"), &dir.path().join("dump.json")) else {
         return;
     };
-    let ColourField::Grid(c) = &m.colour else {
+    let ColourField::Grid(c) = m.colour() else {
         panic!("a grid colour");
     };
     let floats = |v: &serde_json::Value| -> Vec<f32> {
@@ -391,8 +395,8 @@ fn a_vdb_density_renders_bit_identically_to_the_same_values_in_a_tcache() {
         r#"{ type = "vdb", path = "cloud.vdb", grid = "color" }"#,
     );
     let a = parse_scene(&file, &sphere_scene(vdb_fields.0, vdb_fields.1, 40)).unwrap();
-    let m = a.scene.materials[0].translucent().unwrap();
-    let (DensityField::Grid(dg), ColourField::Grid(cg)) = (&m.density, &m.colour) else {
+    let m = a.scene.objects()[0].medium().unwrap();
+    let (DensityField::Grid(dg), ColourField::Grid(cg)) = (m.density(), m.colour()) else {
         panic!("vdb fields load as f32 grids");
     };
     write_grid(&dir.path().join("d.tcache"), dg.as_ref(), &CacheKey::default()).unwrap();
@@ -406,7 +410,10 @@ fn a_vdb_density_renders_bit_identically_to_the_same_values_in_a_tcache() {
         ),
     )
     .unwrap();
-    let (ra, rb) = (render(&a.scene, None), render(&b.scene, None));
+    let (ra, rb) = (
+        render(&Prepared::procedural(a.scene.clone()), None),
+        render(&Prepared::procedural(b.scene.clone()), None),
+    );
     assert!(ra.stats.cache_lookups > 0);
     assert!(
         ra.film.combined().iter().any(|p| p.max_element() > 0.0),
@@ -622,26 +629,26 @@ fn a_volume_is_an_invisible_box_around_its_grid_and_attenuates_by_beer_lambert()
     // Centre the cube (index 15.5 = 0.96875 units) on the origin.
     let objects = "[[objects]]\ntype = \"volume\"\ntranslate = [-0.96875, -0.96875, -0.96875]\nmaterial = \"block\"";
     let loaded = parse_scene(&file, &volume_scene("", objects)).unwrap_or_else(|e| panic!("{e}"));
-    let o = &loaded.scene.objects[0];
-    let b = o.shape.bounds().unwrap();
+    let o = &loaded.scene.objects()[0];
+    let b = o.shape().bounds().unwrap();
     // The support (index 0..31) plus the one voxel trilinear interpolation reaches beyond it.
     let (lo, hi) = (-1.0 / 16.0 - 0.96875, 32.0 / 16.0 - 0.96875);
     assert!((b.min - Vec3::splat(lo)).abs().max_element() < 1e-6, "{:?}", b);
     assert!((b.max - Vec3::splat(hi)).abs().max_element() < 1e-6, "{:?}", b);
     assert_eq!(
-        loaded.scene.material_of(0).translucent().unwrap().eta,
+        o.medium().unwrap().eta(),
         1.0,
-        "eta 1 by default"
+        "eta 1 by default (the volume's medium; the shared material keeps its own)"
     );
     // Through the middle: 31 voxels at 0.5 plus two one-voxel ramps = 16 voxel lengths of
     // density 1, so the optical depth is sigma_t * 16 / 16 = sigma_t.
-    let out = render(&loaded.scene, None);
+    let out = render(&Prepared::procedural(loaded.scene.clone()), None);
     let got = out.film.combined()[0];
     let want = Vec3::new(0.5f32, 1.0, 2.0).map(|s| (-s).exp());
     assert!(((got - want) / want).abs().max_element() < 1e-3, "{got} vs {want}");
     // A material that gives eta keeps it; a volume needs a grid density and no dipole.
     let glass = parse_scene(&file, &volume_scene("eta = 1.5", objects)).unwrap();
-    assert_eq!(glass.scene.material_of(0).translucent().unwrap().eta, 1.5);
+    assert_eq!(glass.scene.objects()[0].medium().unwrap().eta(), 1.5);
     let dipole = volume_scene("multiple_scattering = \"dipole\"", objects);
     let e = parse_scene(&file, &dipole).unwrap_err().to_string();
     assert!(

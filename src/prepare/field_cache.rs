@@ -1,5 +1,6 @@
-//! Scene-level management of baked caches: keys, lookup, baking, and swapping procedural
-//! fields for grids (`translucent bake`, `translucent render --cache auto|off|DIR`).
+//! The field-cache step of the prepare stage: keys, lookup, baking, and putting grids in
+//! place of procedural fields in each object's medium (`translucent bake`, `translucent render
+//! --cache auto|off|DIR`).
 //!
 //! Each procedural field (fbm density, fbm colour blend) of each translucent object is baked
 //! into its own grid over the object's bounds in object space. The grid's [`CacheKey`] holds
@@ -11,7 +12,6 @@
 //! (`cache = "..."`) is never re-baked: a mismatch is an error naming the parameter.
 
 use std::collections::HashMap;
-use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -19,22 +19,17 @@ use anyhow::{bail, Context};
 use glam::Vec3;
 use half::f16;
 
-use crate::field::fbm::FbmParams;
+use crate::field::cache_file::{load_colour_with_key, load_density_with_key};
 use crate::field::grid::bake::{bake, BakeStats};
-use crate::field::grid::file::{read_grid, read_header, write_grid, FORMAT_VERSION};
+use crate::field::grid::file::{write_grid, FORMAT_VERSION};
 use crate::field::grid::{CacheKey, SparseGrid};
 use crate::field::{ColourField, DensityField};
 use crate::geometry::{Aabb, Shape};
-use crate::scene::desc::{ColourDesc, DensityDesc, MaterialDesc, SceneDesc};
+use crate::medium::Medium;
 use crate::scene::{CacheGrid, CacheSpec, Scene};
 
-/// Default cache resolution: voxels across an object's largest extent.
-pub const DEFAULT_RESOLUTION: u32 = 192;
 /// File extension of cache files.
 pub const EXTENSION: &str = "tcache";
-/// Identifies the procedural noise implementation in cache keys (a different noise crate
-/// version could change values).
-pub const NOISE_IMPL: &str = "noise-0.9 Fbm<Perlin>";
 
 /// Where caches come from.
 #[derive(Clone, Debug, PartialEq)]
@@ -127,49 +122,15 @@ fn common_key(role: FieldRole, shape: &Shape, h: f32, half: bool) -> CacheKey {
     k
 }
 
-/// Sets the noise parameters of an fbm-driven field under `prefix` (`density` or `colour`).
-fn set_noise(k: &mut CacheKey, prefix: &str, kind: &str, n: &FbmParams) {
-    k.set(&format!("{prefix}.type"), kind)
-        .set(&format!("{prefix}.noise"), NOISE_IMPL);
-    k.set(&format!("{prefix}.octaves"), n.octaves)
-        .set(&format!("{prefix}.frequency"), n.frequency)
-        .set(&format!("{prefix}.lacunarity"), n.lacunarity);
-    k.set(&format!("{prefix}.persistence"), n.persistence)
-        .set(&format!("{prefix}.seed"), n.seed);
-}
-
-/// The key of a procedural density on `shape`; `None` when the density is not procedural.
-pub fn density_key(d: &DensityDesc, shape: &Shape, h: f32, half: bool) -> Option<CacheKey> {
-    let DensityDesc::Fbm {
-        offset,
-        scale,
-        min,
-        max,
-        ..
-    } = d
-    else {
-        return None;
+/// The key of `medium`'s field `role` on `shape` at voxel size `h`; `None` when that field is
+/// not procedural (a constant or a grid is used as it is).
+pub fn field_key(medium: &Medium, role: FieldRole, shape: &Shape, h: f32, half: bool) -> Option<CacheKey> {
+    let mut k = common_key(role, shape, h, half);
+    let procedural = match role {
+        FieldRole::Density => medium.density().add_to_key(&mut k),
+        FieldRole::Colour => medium.colour().add_to_key(&mut k),
     };
-    let mut k = common_key(FieldRole::Density, shape, h, half);
-    set_noise(&mut k, "density", "fbm", &d.fbm_params()?);
-    k.set("density.offset", offset).set("density.scale", scale);
-    k.set("density.min", min).set("density.max", max);
-    Some(k)
-}
-
-/// The key of a procedural colour on `shape`; `None` when the colour is not procedural.
-pub fn colour_key(c: &ColourDesc, shape: &Shape, h: f32, half: bool) -> Option<CacheKey> {
-    let ColourDesc::FbmBlend {
-        a, b, offset, scale, ..
-    } = c
-    else {
-        return None;
-    };
-    let mut k = common_key(FieldRole::Colour, shape, h, half);
-    set_noise(&mut k, "colour", "fbm_blend", &c.fbm_params()?);
-    k.set("colour.a", a).set("colour.b", b);
-    k.set("colour.offset", offset).set("colour.scale", scale);
-    Some(k)
+    procedural.then_some(k)
 }
 
 /// A grid of either role and storage.
@@ -177,38 +138,6 @@ pub fn colour_key(c: &ColourDesc, shape: &Shape, h: f32, half: bool) -> Option<C
 enum AnyGrid {
     Density(DensityField),
     Colour(ColourField),
-}
-
-fn voxel_name(path: &Path) -> anyhow::Result<String> {
-    let mut f = File::open(path).with_context(|| format!("cannot open cache {}", path.display()))?;
-    let len = f.metadata()?.len();
-    Ok(read_header(path, &mut f, len)?.0.voxel)
-}
-
-/// Loads a density cache file (f32 or f16) as a density field.
-pub fn load_density_grid(path: &Path) -> anyhow::Result<DensityField> {
-    Ok(load_density_with_key(path)?.0)
-}
-
-fn load_density_with_key(path: &Path) -> anyhow::Result<(DensityField, CacheKey)> {
-    match voxel_name(path)?.as_str() {
-        "f32" => read_grid::<f32>(path).map(|(g, k)| (DensityField::Grid(Arc::new(g)), k)),
-        "f16" => read_grid::<f16>(path).map(|(g, k)| (DensityField::GridHalf(Arc::new(g)), k)),
-        other => bail!("{}: holds {other} voxels, not a density grid", path.display()),
-    }
-}
-
-/// Loads a colour cache file (f32 or f16) as a colour field.
-pub fn load_colour_grid(path: &Path) -> anyhow::Result<ColourField> {
-    Ok(load_colour_with_key(path)?.0)
-}
-
-fn load_colour_with_key(path: &Path) -> anyhow::Result<(ColourField, CacheKey)> {
-    match voxel_name(path)?.as_str() {
-        "rgb_f32" => read_grid::<[f32; 3]>(path).map(|(g, k)| (ColourField::Grid(Arc::new(g)), k)),
-        "rgb_f16" => read_grid::<[f16; 3]>(path).map(|(g, k)| (ColourField::GridHalf(Arc::new(g)), k)),
-        other => bail!("{}: holds {other} voxels, not a colour grid", path.display()),
-    }
 }
 
 fn load_any(role: FieldRole, path: &Path) -> anyhow::Result<(AnyGrid, CacheKey)> {
@@ -306,49 +235,40 @@ pub struct ApplyOptions<'a> {
     pub mode: CacheMode,
     /// Re-bake even when a matching cache exists (`translucent bake`).
     pub force: bool,
-    /// Folder that explicit `cache = "..."` paths resolve against.
-    pub base: PathBuf,
     /// Bake progress.
     pub progress: BakeProgress<'a>,
 }
 
-/// Replaces every procedural field of every translucent object of `scene` by its cache, per
-/// `opts`. `desc` must be the description `scene` was built from. Returns one report per
-/// field that is now a grid.
-pub fn apply(scene: &mut Scene, desc: &SceneDesc, opts: &ApplyOptions) -> anyhow::Result<Vec<FieldReport>> {
+/// Puts its cache in place of every procedural field of every object's medium of `scene`,
+/// per `opts`. Returns one report per field that is now a grid.
+pub fn apply(scene: &mut Scene, opts: &ApplyOptions) -> anyhow::Result<Vec<FieldReport>> {
     let mut reports = Vec::new();
     let mut shared: HashMap<String, AnyGrid> = HashMap::new();
     let spec = scene.settings.cache;
-    for i in 0..scene.objects.len() {
-        let mat_index = scene.objects[i].material;
-        let name = scene.material_names[mat_index].clone();
-        let Some(MaterialDesc::Translucent(td)) = desc.materials.get(&name) else {
-            continue;
-        };
-        let Some(m) = scene.materials[mat_index].translucent() else {
-            continue;
-        };
-        let shape = scene.objects[i].shape.clone();
-        let h = voxel_size(&spec, &shape);
+    let names = scene.material_names.clone();
+    let materials: Vec<usize> = scene.objects().iter().map(|o| o.material()).collect();
+    let shapes: Vec<Shape> = scene.objects().iter().map(|o| o.shape().clone()).collect();
+    for (i, m) in scene.media_mut() {
+        let name = &names[materials[i]];
+        let shape = &shapes[i];
+        let h = voxel_size(&spec, shape);
         let jobs = [
             (
                 FieldRole::Density,
-                density_key(&td.density, &shape, h, spec.half),
-                explicit_density(&td.density),
+                field_key(m, FieldRole::Density, shape, h, spec.half),
+                m.density_cache().map(Path::to_path_buf),
             ),
             (
                 FieldRole::Colour,
-                colour_key(&td.colour, &shape, h, spec.half),
-                explicit_colour(&td.colour),
+                field_key(m, FieldRole::Colour, shape, h, spec.half),
+                m.colour_cache().map(Path::to_path_buf),
             ),
         ];
-        let mut new_m = m.clone();
-        let mut changed = false;
         for (role, key, explicit) in jobs {
             let Some(key) = key else { continue };
             let hash = key.hash_hex();
-            let (path, is_explicit) = match (&explicit, &opts.mode) {
-                (Some(p), _) if !opts.force => (opts.base.join(p), true),
+            let (path, is_explicit) = match (explicit, &opts.mode) {
+                (Some(p), _) if !opts.force => (p, true),
                 (_, CacheMode::Off) => continue,
                 (_, CacheMode::Dir(dir)) => (dir.join(format!("{hash}.{EXTENSION}")), false),
             };
@@ -390,9 +310,9 @@ pub fn apply(scene: &mut Scene, desc: &SceneDesc, opts: &ApplyOptions) -> anyhow
                     None => {
                         let job = BakeJob {
                             role,
-                            density: &m.density,
-                            colour: &m.colour,
-                            shape: &shape,
+                            density: m.density(),
+                            colour: m.colour(),
+                            shape,
                             h,
                             half: spec.half,
                             key: &key,
@@ -422,32 +342,10 @@ pub fn apply(scene: &mut Scene, desc: &SceneDesc, opts: &ApplyOptions) -> anyhow
                 payload_bytes,
             });
             match grid {
-                AnyGrid::Density(d) => new_m.density = d,
-                AnyGrid::Colour(c) => new_m.colour = c,
+                AnyGrid::Density(d) => m.set_density(d),
+                AnyGrid::Colour(c) => m.set_colour(c),
             }
-            changed = true;
-        }
-        if changed {
-            scene
-                .materials
-                .push(crate::medium::Material::Translucent(Box::new(new_m)));
-            scene.material_names.push(name);
-            scene.objects[i].material = scene.materials.len() - 1;
         }
     }
     Ok(reports)
-}
-
-fn explicit_density(d: &DensityDesc) -> Option<String> {
-    match d {
-        DensityDesc::Fbm { cache, .. } => cache.clone(),
-        _ => None,
-    }
-}
-
-fn explicit_colour(c: &ColourDesc) -> Option<String> {
-    match c {
-        ColourDesc::FbmBlend { cache, .. } => cache.clone(),
-        _ => None,
-    }
 }

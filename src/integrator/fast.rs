@@ -1,0 +1,55 @@
+//! The fast integrator and the state it reads: single scattering by marching
+//! ([`super::single_scatter`]) plus, where materials ask for it, the dipole from irradiance
+//! clouds built once per scene ([`super::dipole_points`]).
+//!
+//! The prepare stage ([`crate::prepare`]) builds this state from a validated scene; every
+//! pixel then reads it and nothing writes it (pbrt-v4's integrator `Preprocess`, Mitsuba
+//! 0.6's `Subsurface::preprocess`, which owns its irradiance octree).
+
+use std::sync::Arc;
+
+use super::context::Context;
+use super::dipole_points::{build_clouds, DipoleCloud};
+use super::layers::Layers;
+use super::path;
+use crate::geometry::Ray;
+use crate::scene::Scene;
+
+/// The prepared state of the fast integrator.
+#[derive(Clone, Debug, Default)]
+pub struct FastIntegrator {
+    dipoles: Vec<Option<Arc<DipoleCloud>>>,
+}
+
+impl FastIntegrator {
+    /// Builds the state for `scene` on the current rayon pool: the irradiance cloud of every
+    /// dipole-lit object, from the scene's fields as they are now (baked caches, once the
+    /// prepare stage has put them in place).
+    pub fn prepare(scene: &Scene) -> Self {
+        FastIntegrator {
+            dipoles: build_clouds(scene),
+        }
+    }
+
+    /// The dipole cloud of object `object`, if its material asks for the dipole.
+    #[inline]
+    pub fn dipole(&self, object: usize) -> Option<&DipoleCloud> {
+        self.dipoles.get(object).and_then(|d| d.as_deref())
+    }
+
+    /// The dipole clouds, per object.
+    pub fn dipoles(&self) -> &[Option<Arc<DipoleCloud>>] {
+        &self.dipoles
+    }
+
+    /// Replaces the dipole clouds (tests and measurements that compare summation settings).
+    pub fn set_dipoles(&mut self, dipoles: Vec<Option<Arc<DipoleCloud>>>) {
+        self.dipoles = dipoles;
+    }
+
+    /// Radiance along the camera ray `ray`, by layer.
+    #[inline]
+    pub fn trace(&self, ctx: &mut Context, ray: &Ray) -> Layers {
+        path::trace(ctx, self, ray, 0)
+    }
+}

@@ -1,0 +1,223 @@
+//! The light connection: what one light sample delivers to a scattering point `x` inside an
+//! object's medium. One function serves both integrators; they differ only in how the
+//! medium's transmittance along the inside part is estimated ([`InsideTransmittance`]: the
+//! stratified march of the fast path, ratio tracking in the Monte Carlo reference).
+//!
+//! For a light sample with direction `w_i`, distance `r` and irradiance `E` (world space):
+//!
+//! `L_i(x) = T_in(x, x_e) F_t(x_e) V(x_e, light) E`
+//!
+//! - `x_e`: where the straight shadow ray from `x` leaves the object (the paper's shadow ray;
+//!   refraction of shadow rays is not followed), found by intersecting the object's shape.
+//! - `T_in = exp(-sigma_t k integral_x^x_e d ds)`, where `k = s'_i / s_i` is the Jensen
+//!   refracted-distance factor for `light_path = "refracted"` (1 for `"straight"`), from the
+//!   exit cosine ([`crate::medium::light_path`]).
+//! - `F_t = 1 - F_r(cos_e)`, the Fresnel transmission at the exit for the shadow ray's cosine
+//!   measured from the exit's shading normal where it agrees with the geometric one
+//!   ([`super::shading::crossing_cos`]).
+//! - `V`: the transmittance through the rest of the scene from `x_e` to the light
+//!   ([`super::visibility::transmittance_to`]: opaque objects block, translucent ones attenuate).
+//!
+//! Cases without an exit: a light inside the object (or on its boundary) reaches `x` through
+//! the medium alone (`T_in` over the whole distance, no boundary). A shadow ray that finds no
+//! exit although the light is outside (always the case for a directional light) starts on the
+//! boundary to within rounding, which happens on shapes that are large or far from the
+//! origin: it leaves at once (`T_in = 1`), and since the boundary normal is unknown there the
+//! Fresnel factor is taken at normal incidence; `V` applies as for any exit. (The reference
+//! once returned `E` unattenuated here, without Fresnel or `V`: the drift this module ended.)
+//!
+//! Random numbers are drawn in a fixed order, the inside estimate first, then `V`.
+
+use glam::Vec3;
+
+use super::context::Context;
+use super::march::density_integral;
+use super::shading::crossing_cos;
+use super::visibility::transmittance_to;
+use crate::field::ScalarField;
+use crate::geometry::ray::offset_origin;
+use crate::geometry::{Ray, SurfaceHit};
+use crate::light::LightSample;
+use crate::medium::fresnel::fr_dielectric;
+use crate::medium::Medium;
+use crate::scene::build::MAX_STEPS;
+use crate::spectrum::{transmittance, Rgb};
+
+/// How an integrator estimates the medium's transmittance along the inside part of a light
+/// path.
+pub trait InsideTransmittance {
+    /// An estimate of `exp(-sigma_t scale integral_0^length d(x + s w) ds)` per channel in
+    /// medium `m` of the object with origin `origin` (fields are evaluated at `x - origin`),
+    /// from world-space point `x` along unit `w`.
+    #[allow(clippy::too_many_arguments)]
+    fn estimate(
+        &mut self,
+        ctx: &mut Context,
+        m: &Medium,
+        origin: Vec3,
+        x: Vec3,
+        w: Vec3,
+        length: f32,
+        scale: f32,
+    ) -> Rgb;
+}
+
+/// The fast path's estimate: the stratified march of [`super::march`] through the concrete
+/// density field `D` (one random offset per ray), stopping at the optical depth `cut`;
+/// counts the field evaluations it makes in `evals`.
+pub struct Marched<'d, D> {
+    /// The medium's density field, concrete.
+    pub density: &'d D,
+    /// Density integral beyond which the march stops ([`super::march::cutoff`]).
+    pub cut: f32,
+    /// Field evaluations made so far.
+    pub evals: u64,
+}
+
+impl<D: ScalarField> InsideTransmittance for Marched<'_, D> {
+    #[inline]
+    fn estimate(
+        &mut self,
+        ctx: &mut Context,
+        m: &Medium,
+        origin: Vec3,
+        x: Vec3,
+        w: Vec3,
+        length: f32,
+        scale: f32,
+    ) -> Rgb {
+        let steps = ctx.scene.settings.shadow.steps(length, MAX_STEPS);
+        let r = density_integral(self.density, x - origin, w, length, steps, self.cut, ctx.rng);
+        ctx.stats.shadow_marches += 1;
+        self.evals += r.evals as u64;
+        transmittance(m.sigma_t() * (r.density_integral * scale))
+    }
+}
+
+/// The irradiance that light sample `ls` delivers to point `x` inside object `object`, whose
+/// medium is `m`, with the inside transmittance estimated by `inside` (see the module docs).
+pub fn light_through_boundary<E: InsideTransmittance>(
+    ctx: &mut Context,
+    object: usize,
+    m: &Medium,
+    x: Vec3,
+    ls: &LightSample,
+    inside: &mut E,
+) -> Rgb {
+    let scene = ctx.scene;
+    let shape = scene.objects()[object].shape();
+    let origin = shape.object_origin();
+    let shadow = Ray::new(x, ls.wi);
+    let exit = shape.intersect(&shadow, 0.0, f32::INFINITY);
+    let (inside_len, exit_hit) = match exit {
+        Some(e) if e.t < ls.dist => (e.t, Some(e)),
+        // The light is inside the object (or on its boundary): no boundary between.
+        Some(_) => (ls.dist, None),
+        None if ls.dist.is_finite() && shape.contains(x + ls.wi * ls.dist) => (ls.dist, None),
+        // No exit ahead yet the light is outside: x is on the boundary to within rounding.
+        None => (0.0, Some(SurfaceHit::flat(0.0, ls.wi))),
+    };
+    let mut scale = 1.0;
+    let mut cos_exit = 1.0;
+    if let Some(e) = &exit_hit {
+        cos_exit = crossing_cos(ls.wi, e.n, e.ns);
+        let actual = scene.settings.light_path.distance(inside_len, cos_exit, m.eta());
+        if inside_len > 0.0 {
+            scale = actual / inside_len;
+        }
+    }
+    let t_inside = inside.estimate(ctx, m, origin, x, ls.wi, inside_len, scale);
+    let mut tr = Rgb::ONE;
+    if let Some(e) = exit_hit {
+        tr *= 1.0 - fr_dielectric(cos_exit, m.eta());
+        let exit_p = offset_origin(shadow.at(e.t), e.n, ls.wi);
+        if tr.max_element() > 0.0 {
+            tr *= transmittance_to(ctx, exit_p, ls.wi, ls.dist - e.t);
+        }
+    }
+    tr *= t_inside;
+    tr * ls.irradiance
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::field::ConstantDensity;
+    use crate::integrator::reference::RatioTracking;
+    use crate::sampling::Pcg32;
+    use crate::scene::{parse_scene, Scene};
+    use crate::stats::Stats;
+
+    fn scene(extra_objects: &str) -> Scene {
+        let src = format!(
+            "[camera]\nposition = [0, 0, 5]\n[render]\nshadow_steps = 8\n\
+             [[lights]]\ntype = \"directional\"\ndirection = [0, 0, -1]\nirradiance = [2, 2, 2]\n\
+             [materials.m]\ntype = \"translucent\"\nsigma_a = [0.5, 0.5, 0.5]\nsigma_s = [1, 1, 1]\neta = 1.3\n\
+             [materials.white]\ntype = \"diffuse\"\nalbedo = [1, 1, 1]\n\
+             [[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n{extra_objects}"
+        );
+        parse_scene("test.toml", &src).unwrap_or_else(|e| panic!("{e}")).scene
+    }
+
+    /// Both integrators' estimates of what the light delivers at `x`.
+    fn both(s: &Scene, x: Vec3) -> (Rgb, Rgb) {
+        let m = s.objects()[0].medium().unwrap();
+        let ls = s.lights[0].sample(x).unwrap();
+        let (mut rng, mut stats) = (Pcg32::new(1, 1), Stats::default());
+        let ctx = &mut Context::new(s, &mut rng, &mut stats);
+        let mut marched = Marched {
+            density: &ConstantDensity { value: 1.0 },
+            cut: f32::INFINITY,
+            evals: 0,
+        };
+        let fast = light_through_boundary(ctx, 0, m, x, &ls, &mut marched);
+        let reference = light_through_boundary(ctx, 0, m, x, &ls, &mut RatioTracking);
+        (fast, reference)
+    }
+
+    /// A shadow ray that finds no exit although the light is outside (a directional light,
+    /// from a point on the boundary to within rounding) leaves at once through a boundary of
+    /// unknown normal: Fresnel at normal incidence, then the rest of the scene. The fast path
+    /// and the reference agree on it (the reference used to return `E` unattenuated).
+    #[test]
+    fn no_exit_to_a_directional_light_crosses_the_boundary_at_normal_incidence() {
+        // Just outside the pole: the ray toward the light (+z) meets no boundary ahead.
+        let x = Vec3::new(0.0, 0.0, 1.0 + 1e-3);
+        let s = scene("");
+        let expected = Rgb::splat(2.0 * (1.0 - fr_dielectric(1.0, 1.3)));
+        let (fast, reference) = both(&s, x);
+        assert!((fast - expected).abs().max_element() < 1e-6, "{fast} vs {expected}");
+        assert_eq!(fast, reference);
+        // An opaque occluder between it and the light: V = 0 for both.
+        let blocked = scene("[[objects]]\ntype = \"sphere\"\ncentre = [0, 0, 3]\nradius = 0.5\nmaterial = \"white\"");
+        assert_eq!(both(&blocked, x), (Rgb::ZERO, Rgb::ZERO));
+    }
+
+    /// Inside a homogeneous sphere the two estimates agree in the mean: the march is exact for
+    /// a constant density, ratio tracking unbiased (within 4 standard errors over many draws).
+    #[test]
+    fn march_and_ratio_tracking_agree_inside() {
+        let s = scene("");
+        let m = s.objects()[0].medium().unwrap();
+        let x = Vec3::new(0.2, -0.1, 0.3);
+        let ls = s.lights[0].sample(x).unwrap();
+        let (mut rng, mut stats) = (Pcg32::new(3, 1), Stats::default());
+        let ctx = &mut Context::new(&s, &mut rng, &mut stats);
+        let mut marched = Marched {
+            density: &ConstantDensity { value: 1.0 },
+            cut: f32::INFINITY,
+            evals: 0,
+        };
+        let exact = light_through_boundary(ctx, 0, m, x, &ls, &mut marched).x as f64;
+        let n = 20_000;
+        let (mut sum, mut sq) = (0.0f64, 0.0f64);
+        for _ in 0..n {
+            let v = light_through_boundary(ctx, 0, m, x, &ls, &mut RatioTracking).x as f64;
+            sum += v;
+            sq += v * v;
+        }
+        let mean = sum / n as f64;
+        let se = ((sq / n as f64 - mean * mean).max(0.0) / n as f64).sqrt();
+        assert!((mean - exact).abs() < 4.0 * se + 1e-6, "{mean} vs {exact} (se {se})");
+    }
+}

@@ -1,0 +1,161 @@
+//! The prepare stage: from a validated [`Scene`] to everything the renderer reads, computed
+//! once, before any pixel (pbrt-v4's `cpu/render.cpp`: create the scene, then the
+//! integrator's preprocess, then render; Tungsten's `TraceableScene::prepareForRender`).
+//!
+//! In order, on the caller's rayon pool:
+//! 1. **Field caches** ([`field_cache`]): every procedural density and colour field of every
+//!    object's medium is replaced by its baked grid, loaded from the cache folder or baked
+//!    (`--cache auto|off|DIR`).
+//! 2. **The integrator's state**: for the fast integrator the dipole irradiance clouds
+//!    ([`crate::integrator::dipole_points`]), computed from the fields of step 1, so they see
+//!    the same density the render does.
+//!
+//! The result, [`Prepared`], is read-only: [`crate::render`] renders it. Building a scene
+//! ([`crate::scene::build`]) does none of this, so `translucent info` never prepares.
+
+pub mod field_cache;
+pub mod vdb_files;
+
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use crate::geometry::Ray;
+use crate::integrator::{Context, FastIntegrator, Integrator, Layers};
+use crate::sampling::Pcg32;
+use crate::scene::Scene;
+use crate::spectrum::Rgb;
+use crate::stats::Stats;
+
+pub use field_cache::{default_dir, BakeProgress, CacheMode, FieldReport, FieldRole};
+
+/// Which integrator to prepare.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum IntegratorKind {
+    /// Single scattering by marching, plus the dipole where materials ask for it.
+    #[default]
+    Fast,
+    /// The brute-force volumetric path tracer, with at most `max_scatter` scattering events.
+    Reference {
+        /// Scattering events per path (`u32::MAX`: unlimited; 1: single scattering only).
+        max_scatter: u32,
+    },
+}
+
+/// Options of [`prepare`].
+pub struct PrepareOptions<'a> {
+    /// Where field caches come from.
+    pub cache: CacheMode,
+    /// Re-bake every cache even when a matching one exists (`translucent bake`).
+    pub force_bake: bool,
+    /// Bake progress.
+    pub progress: BakeProgress<'a>,
+    /// The integrator whose state to build.
+    pub integrator: IntegratorKind,
+}
+
+impl Default for PrepareOptions<'_> {
+    /// Procedural fields (no cache files read or written), the fast integrator.
+    fn default() -> Self {
+        PrepareOptions {
+            cache: CacheMode::Off,
+            force_bake: false,
+            progress: None,
+            integrator: IntegratorKind::Fast,
+        }
+    }
+}
+
+/// A scene with its caches in place and its integrator's state built: what the renderer reads.
+#[derive(Clone, Debug)]
+pub struct Prepared {
+    scene: Scene,
+    integrator: Integrator,
+    fields: Vec<FieldReport>,
+}
+
+/// How many times the prepare stage (or its field step) has run in this process: a timing-free check that a
+/// command (`translucent info`) does no preparation work.
+static RUNS: AtomicU64 = AtomicU64::new(0);
+
+/// The number of [`prepare`] and [`prepare_fields`] calls in this process so far.
+pub fn runs() -> u64 {
+    RUNS.load(Ordering::Relaxed)
+}
+
+/// Prepares `scene` per `opts` on the current rayon pool (see the module docs).
+pub fn prepare(mut scene: Scene, opts: &PrepareOptions) -> anyhow::Result<Prepared> {
+    let fields = prepare_fields(&mut scene, opts)?;
+    let integrator = match opts.integrator {
+        IntegratorKind::Fast => Integrator::Fast(FastIntegrator::prepare(&scene)),
+        IntegratorKind::Reference { max_scatter } => Integrator::Reference { max_scatter },
+    };
+    Ok(Prepared {
+        scene,
+        integrator,
+        fields,
+    })
+}
+
+/// Step 1 alone: puts baked caches in place of `scene`'s procedural fields per `opts` (what
+/// `translucent bake` does); returns what happened to each field.
+pub fn prepare_fields(scene: &mut Scene, opts: &PrepareOptions) -> anyhow::Result<Vec<FieldReport>> {
+    RUNS.fetch_add(1, Ordering::Relaxed);
+    field_cache::apply(
+        scene,
+        &field_cache::ApplyOptions {
+            mode: opts.cache.clone(),
+            force: opts.force_bake,
+            progress: opts.progress,
+        },
+    )
+}
+
+impl Prepared {
+    /// `scene` prepared for the fast integrator with its fields as they are (procedural, no
+    /// cache files): what tests and benchmarks of the integrators use.
+    pub fn procedural(scene: Scene) -> Prepared {
+        prepare(scene, &PrepareOptions::default()).expect("preparing without caches does no I/O")
+    }
+
+    /// `scene` prepared for `integrator` with its fields as they are.
+    pub fn procedural_with(scene: Scene, integrator: IntegratorKind) -> Prepared {
+        let opts = PrepareOptions {
+            integrator,
+            ..Default::default()
+        };
+        prepare(scene, &opts).expect("preparing without caches does no I/O")
+    }
+
+    /// The scene, with baked grids in place of its procedural fields.
+    #[inline]
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// The integrator with its state.
+    #[inline]
+    pub fn integrator(&self) -> &Integrator {
+        &self.integrator
+    }
+
+    /// The integrator, to replace parts of its state (tests and measurements).
+    pub fn integrator_mut(&mut self) -> &mut Integrator {
+        &mut self.integrator
+    }
+
+    /// What happened to each cached field: loaded, baked or re-baked, and why.
+    pub fn field_reports(&self) -> &[FieldReport] {
+        &self.fields
+    }
+
+    /// Radiance along the camera ray `ray`, by layer.
+    pub fn trace(&self, ray: &Ray, rng: &mut Pcg32, stats: &mut Stats) -> Layers {
+        let mut ctx = Context::new(&self.scene, rng, stats);
+        self.integrator.trace(&mut ctx, ray)
+    }
+
+    /// The single-scattering radiance of the first translucent hit along `ray`, for tests and
+    /// benchmarks that need one shaded point.
+    pub fn shade_point(&self, ray: &Ray, rng: &mut Pcg32, stats: &mut Stats) -> Rgb {
+        self.trace(ray, rng, stats).single
+    }
+}
