@@ -1,5 +1,6 @@
 //! The default scene at the paper's settings (100 view steps, 100 shadow steps, 3 lights),
-//! per shaded point: procedural fbm (`--cache off`) vs the baked cache.
+//! per shaded point: procedural fbm (`--cache off`), the baked density cache with marched
+//! shadow rays (`--light-cache off`), and the density cache with light caches (the default).
 //! Run: `cargo bench --bench cache_render`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -54,22 +55,35 @@ fn bench(c: &mut Criterion) {
         force_bake: false,
         ..Default::default()
     };
+    let lit_scene = cached.scene.clone();
     let cached = prepare(cached.scene, &opts).unwrap();
+    let lit_opts = PrepareOptions {
+        light_cache: CacheMode::Dir(dir.path().to_path_buf()),
+        ..opts
+    };
+    let lit = prepare(lit_scene, &lit_opts).unwrap();
     let rays = rays(&off.scene, 6);
     let off = Prepared::procedural(off.scene);
     let s_off = shade_all(&off, &rays);
     let s_on = shade_all(&cached, &rays);
+    let s_lit = shade_all(&lit, &rays);
+    let per = |n: u64, s: &Stats| n as f64 / s.shaded_points as f64;
     eprintln!(
-        "shaded points per iteration: {}; field evaluations per shaded point: off {:.0} (noise), cached {:.0} (cache)",
+        "shaded points per iteration: {}; field evaluations per shaded point: off {:.0} (noise), cached {:.0} \
+         (cache), light-cached {:.0} (cache) + {:.0} light-cache lookups, {} shadow marches",
         s_off.shaded_points,
-        s_off.noise_evals as f64 / s_off.shaded_points as f64,
-        s_on.cache_lookups as f64 / s_on.shaded_points as f64
+        per(s_off.noise_evals, &s_off),
+        per(s_on.cache_lookups, &s_on),
+        per(s_lit.cache_lookups, &s_lit),
+        per(s_lit.light_cache_lookups, &s_lit),
+        s_lit.shadow_marches
     );
     let mut g = c.benchmark_group("default_scene_paper_settings");
     g.throughput(Throughput::Elements(s_off.shaded_points));
     g.sample_size(10);
     g.bench_function("cache_off_procedural", |b| b.iter(|| shade_all(&off, &rays)));
     g.bench_function("cache_baked", |b| b.iter(|| shade_all(&cached, &rays)));
+    g.bench_function("light_cached", |b| b.iter(|| shade_all(&lit, &rays)));
     g.finish();
 }
 

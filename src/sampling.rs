@@ -39,6 +39,15 @@ impl Pcg32 {
         Pcg32::new(mix64(seed ^ 0x9e37_79b9_7f4a_7c15), mix64(pixel))
     }
 
+    /// A generator of its own for one part of a sample's work, seeded from the next 64 bits
+    /// of this one: the shadow rays of a view march draw from it, so the view samples do not
+    /// depend on how many numbers the shadow rays take (none when a light cache serves them),
+    /// and a light-cached and a marched render place their view samples alike.
+    pub fn split(&mut self) -> Pcg32 {
+        let seed = (self.next_u32() as u64) << 32 | self.next_u32() as u64;
+        Pcg32::new(seed, 0x5348_4144_4f57)
+    }
+
     /// Next 32 uniformly distributed bits.
     #[inline]
     pub fn next_u32(&mut self) -> u32 {

@@ -26,6 +26,11 @@ pub struct Stats {
     pub density_evals: u64,
     /// Shadow-ray marches through a medium.
     pub shadow_marches: u64,
+    /// Light-cache lookups: one replaces the shadow ray of one light at one view step.
+    pub light_cache_lookups: u64,
+    /// Light-cache lookups whose corners straddled an edge of what lies beyond the exit, which
+    /// was then computed exactly (a subset of `light_cache_lookups`).
+    pub light_cache_exact: u64,
     /// Samples dropped because they were not finite (always 0 unless there is a bug).
     pub nonfinite_samples: u64,
 }
@@ -77,6 +82,8 @@ impl AddAssign for Stats {
         self.cache_lookups += o.cache_lookups;
         self.density_evals += o.density_evals;
         self.shadow_marches += o.shadow_marches;
+        self.light_cache_lookups += o.light_cache_lookups;
+        self.light_cache_exact += o.light_cache_exact;
         self.nonfinite_samples += o.nonfinite_samples;
     }
 }

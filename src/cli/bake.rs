@@ -1,4 +1,5 @@
-//! `translucent bake SCENE.toml [-o DIR] [--voxel-size H | --resolution N] [--half] [--format tcache|vdb]`.
+//! `translucent bake SCENE.toml [-o DIR] [--voxel-size H | --resolution N] [--half] [--format tcache|vdb]
+//! [--no-light-cache]`: density and colour caches, then light caches (from the baked fields).
 
 use std::path::PathBuf;
 
@@ -7,6 +8,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::cache_args::apply_overrides;
 use super::{load, thousands};
+use translucent::prepare::light_cache::{self, LightReport};
 use translucent::prepare::vdb_files::write_object_files;
 use translucent::prepare::{default_dir, prepare_fields, CacheMode, FieldReport, PrepareOptions};
 
@@ -34,6 +36,9 @@ pub struct BakeArgs {
     /// No progress bar.
     #[arg(short, long)]
     pub quiet: bool,
+    /// Do not bake light caches (the density and colour caches only).
+    #[arg(long)]
+    pub no_light_cache: bool,
     /// Output format: `tcache` (translucent's caches, what `render` reads) or `vdb` (one
     /// OpenVDB file per object with grids `density` and `color`, for other tools).
     #[arg(long, value_enum, default_value_t = BakeFormat::Tcache)]
@@ -103,7 +108,48 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
         dir.display(),
         start.elapsed().as_secs_f64()
     );
+    if args.format == BakeFormat::Tcache && !args.no_light_cache {
+        let start = std::time::Instant::now();
+        let mode = CacheMode::Dir(dir.clone());
+        let (_, lights) = pool.install(|| light_cache::apply(&scene, &mode, true, Some(&progress)))?;
+        bar.finish_and_clear();
+        for r in &lights {
+            print_light_report(r);
+        }
+        println!(
+            "baked {} light cache(s) into {} in {:.2} s",
+            lights.len(),
+            dir.display(),
+            start.elapsed().as_secs_f64()
+        );
+    }
     Ok(())
+}
+
+/// Prints what a light-cache bake produced.
+pub fn print_light_report(r: &LightReport) {
+    println!("light {} over object {}: {}", r.light, r.object, r.path.display());
+    println!(
+        "  grid           {} x {} x {} voxels, {} allocated bricks ({} voxels of 4 channels)",
+        r.dims[0],
+        r.dims[1],
+        r.dims[2],
+        thousands(r.allocated_bricks as u64),
+        thousands(r.allocated_bricks as u64 * 512)
+    );
+    println!(
+        "  bytes          {} on disk, {} in memory",
+        thousands(r.file_bytes),
+        thousands(r.memory_bytes as u64)
+    );
+    if let Some(s) = &r.baked {
+        println!(
+            "  bake           {:.3} s, {} voxels ({:.2} M voxels/s), one marched light connection each",
+            s.seconds,
+            thousands(s.evaluations),
+            s.evaluations as f64 / s.seconds.max(1e-9) / 1e6
+        );
+    }
 }
 
 /// Prints what a bake produced.

@@ -47,6 +47,58 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         thousands(w.total_evals as u64),
         w.evals_per_point
     );
+    let scene = &loaded.scene;
+    let lights = scene.lights.len() as f64;
+    let light_lookups = w.view_steps * lights;
+    println!(
+        "#   with light caches    {light_lookups:.0} light-cache lookups per shaded point (view steps x lights, \
+         {:.2} % of the {:.0} above) plus {:.0} density and colour lookups, no shadow march \
+         (render --light-cache auto, the default)",
+        if w.evals_per_point > 0.0 {
+            100.0 * light_lookups / w.evals_per_point
+        } else {
+            0.0
+        },
+        w.evals_per_point,
+        2.0 * w.view_steps
+    );
+    for (i, o) in scene.objects().iter().enumerate() {
+        if o.medium().is_none() || scene.lights.is_empty() {
+            continue;
+        }
+        let Some(bounds) = o.shape().object_bounds() else {
+            continue;
+        };
+        let res = scene.settings.light_cache_resolution;
+        let h = translucent::prepare::light_cache::voxel_size(res, o.shape());
+        let (index_min, dims) = translucent::field::grid::bake::index_range(&bounds, h);
+        let bricks = (dims + glam::UVec3::splat(7)) / 8;
+        let origin = o.shape().object_origin();
+        let mut needed = 0u64;
+        for z in 0..bricks.z as i32 {
+            for y in 0..bricks.y as i32 {
+                for x in 0..bricks.x as i32 {
+                    let lo = index_min + glam::IVec3::new(x, y, z) * 8;
+                    let b = translucent::geometry::Aabb::new(
+                        (lo - glam::IVec3::ONE).as_vec3() * h,
+                        (lo + glam::IVec3::splat(8)).as_vec3() * h,
+                    );
+                    needed += o.shape().overlaps_box(&b.translated(origin)) as u64;
+                }
+            }
+        }
+        let bytes = needed * 512 * 16 + bricks.x as u64 * bricks.y as u64 * bricks.z as u64 * 4;
+        println!(
+            "#   light caches         object {i}: one per light ({}), each a {} x {} x {} voxel grid \
+             (light_cache_resolution {res}) of at most {} bricks, about {} bytes in memory and on disk",
+            scene.lights.len(),
+            bricks.x * 8,
+            bricks.y * 8,
+            bricks.z * 8,
+            thousands(needed),
+            thousands(bytes)
+        );
+    }
     Ok(())
 }
 

@@ -55,6 +55,15 @@ pub struct RenderArgs {
     /// ./translucent-cache, baking missing ones), `off` (evaluate noise procedurally) or a folder.
     #[arg(long, default_value = "auto")]
     pub cache: String,
+    /// Light caches (what each light delivers to each translucent object, baked once): `auto`
+    /// (the folder of --cache auto, baking missing or stale ones), `off` (march every shadow
+    /// ray) or a folder. Fast integrator only.
+    #[arg(long, default_value = "auto")]
+    pub light_cache: String,
+    /// Voxels across each translucent object for light caches (overrides
+    /// render.light_cache_resolution).
+    #[arg(long)]
+    pub light_cache_resolution: Option<u32>,
     /// Cache grid overrides.
     #[command(flatten)]
     pub cache_overrides: CacheOverrides,
@@ -88,6 +97,15 @@ fn integrator(args: &RenderArgs) -> anyhow::Result<IntegratorKind> {
         (IntegratorArg::Reference, k) => Ok(IntegratorKind::Reference {
             max_scatter: k.unwrap_or(u32::MAX),
         }),
+    }
+}
+
+/// `auto`, `off` or a folder, as `--cache` and `--light-cache` take them.
+fn cache_mode(arg: &str) -> CacheMode {
+    match arg {
+        "off" => CacheMode::Off,
+        "auto" => CacheMode::Dir(default_dir()),
+        dir => CacheMode::Dir(PathBuf::from(dir)),
     }
 }
 
@@ -134,16 +152,22 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         .context("cannot start worker threads")?;
     let o = &args.cache_overrides;
     apply_overrides(&mut scene, o.cache_voxel_size, o.cache_resolution, o.cache_half)?;
-    let mode = match args.cache.as_str() {
-        "off" => CacheMode::Off,
-        "auto" => CacheMode::Dir(default_dir()),
-        dir => CacheMode::Dir(PathBuf::from(dir)),
-    };
+    if let Some(n) = args.light_cache_resolution {
+        let range = translucent::scene::LIGHT_CACHE_RESOLUTIONS;
+        anyhow::ensure!(
+            range.contains(&n),
+            "--light-cache-resolution must be in [{}, {}], got {n}",
+            range.start(),
+            range.end()
+        );
+        scene.settings.light_cache_resolution = n;
+    }
     let opts = PrepareOptions {
-        cache: mode,
+        cache: cache_mode(&args.cache),
         force_bake: false,
         progress: None,
         integrator,
+        light_cache: cache_mode(&args.light_cache),
     };
     let prepared = pool.install(|| prepare(scene, &opts))?;
     let scene = prepared.scene();
@@ -162,6 +186,29 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
                     .unwrap_or_default()
             ),
             (None, _) => eprintln!("cache: {} of {} from {}", r.role.name(), r.material, r.path.display()),
+        }
+    }
+    for r in prepared.light_reports() {
+        match (&r.baked, &r.rebake_reason) {
+            (Some(s), reason) => eprintln!(
+                "light cache: {} light {} over object {} into {} ({:.2} s, {:.1} M voxels/s){}",
+                if reason.is_some() { "re-baked" } else { "baked" },
+                r.light,
+                r.object,
+                r.path.display(),
+                s.seconds,
+                s.evaluations as f64 / s.seconds.max(1e-9) / 1e6,
+                reason
+                    .as_ref()
+                    .map(|w| format!(": previous file unusable: {w}"))
+                    .unwrap_or_default()
+            ),
+            (None, _) => eprintln!(
+                "light cache: light {} over object {} from {}",
+                r.light,
+                r.object,
+                r.path.display()
+            ),
         }
     }
 
@@ -256,6 +303,11 @@ fn print_stats(s: &Stats, secs: f64, threads: usize) {
         "shadow marches               {} ({:.1} per shaded point)",
         thousands(s.shadow_marches),
         per_point(s.shadow_marches)
+    );
+    println!(
+        "light-cache lookups          {} ({:.1} per shaded point)",
+        thousands(s.light_cache_lookups),
+        per_point(s.light_cache_lookups)
     );
     println!("non-finite samples dropped   {}", s.nonfinite_samples);
     if s.shaded_points > 0 {

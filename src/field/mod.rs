@@ -167,7 +167,7 @@ impl<S: Voxel<Value = f32>> ScalarField for SparseGrid<S> {
 
 impl<S: Voxel<Value = Vec3>> VectorField for SparseGrid<S> {
     const KIND: EvalKind = EvalKind::Cache;
-    #[inline]
+    #[inline(always)]
     fn eval(&self, p: Vec3) -> Rgb {
         self.sample(p)
     }
@@ -187,7 +187,7 @@ impl<T: ScalarField + Send> ScalarField for Arc<T> {
 
 impl<T: VectorField + Send> VectorField for Arc<T> {
     const KIND: EvalKind = T::KIND;
-    #[inline]
+    #[inline(always)]
     fn eval(&self, p: Vec3) -> Rgb {
         (**self).eval(p)
     }

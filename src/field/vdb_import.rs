@@ -169,7 +169,7 @@ pub fn tree_to_sparse<T: VdbValue, S: Voxel>(
                 }
             }
         }
-        let (mut mn, mut mx) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+        let (mut mn, mut mx) = ([f32::INFINITY; 4], [f32::NEG_INFINITY; 4]);
         for v in &data[start..] {
             let c = S::channels(v.load());
             for k in 0..S::CHANNELS {

@@ -11,14 +11,20 @@ use std::sync::Arc;
 use super::context::Context;
 use super::dipole_points::{build_clouds, DipoleCloud};
 use super::layers::Layers;
+use super::light_cache::LightCache;
 use super::path;
 use crate::geometry::Ray;
 use crate::scene::Scene;
+
+/// Per object, per light of the scene: the light cache that replaces that light's shadow rays
+/// (`None`, or an empty list for the object, where the light is marched).
+pub type LightCaches = Vec<Vec<Option<LightCache>>>;
 
 /// The prepared state of the fast integrator.
 #[derive(Clone, Debug, Default)]
 pub struct FastIntegrator {
     dipoles: Vec<Option<Arc<DipoleCloud>>>,
+    lights: LightCaches,
 }
 
 impl FastIntegrator {
@@ -28,7 +34,19 @@ impl FastIntegrator {
     pub fn prepare(scene: &Scene) -> Self {
         FastIntegrator {
             dipoles: build_clouds(scene),
+            lights: Vec::new(),
         }
+    }
+
+    /// Sets the light caches: per object, one entry per light of the scene.
+    pub fn set_light_caches(&mut self, lights: LightCaches) {
+        self.lights = lights;
+    }
+
+    /// The light caches of object `object`, one entry per light (empty without caches).
+    #[inline]
+    pub fn light_caches(&self, object: usize) -> &[Option<LightCache>] {
+        self.lights.get(object).map_or(&[], Vec::as_slice)
     }
 
     /// The dipole cloud of object `object`, if its material asks for the dipole.

@@ -94,6 +94,68 @@ impl<D: ScalarField> InsideTransmittance for Marched<'_, D> {
     }
 }
 
+/// The geometry of a light path from `x` inside an object: how far it runs inside, the
+/// Jensen distance scale of that part, and the exit it leaves by (with its Fresnel cosine),
+/// if any (see the module docs for the cases).
+#[derive(Clone, Copy, Debug)]
+pub struct ExitPath {
+    /// The straight shadow ray from `x` toward the light.
+    pub shadow: Ray,
+    /// Length of the inside part, scene units.
+    pub inside_len: f32,
+    /// `s'_i / s_i`: the optical depth of the inside part is scaled by this.
+    pub scale: f32,
+    /// The exit and the cosine its Fresnel factor uses; `None` when the light is inside.
+    pub exit: Option<(SurfaceHit, f32)>,
+}
+
+impl ExitPath {
+    /// The path from `x` inside object `object` (medium `m`) toward light sample `ls`.
+    pub fn new(ctx: &Context, object: usize, m: &Medium, x: Vec3, ls: &LightSample) -> ExitPath {
+        let scene = ctx.scene;
+        let shape = scene.objects()[object].shape();
+        let shadow = Ray::new(x, ls.wi);
+        let exit = shape.intersect(&shadow, 0.0, f32::INFINITY);
+        let (inside_len, exit_hit) = match exit {
+            Some(e) if e.t < ls.dist => (e.t, Some(e)),
+            // The light is inside the object (or on its boundary): no boundary between.
+            Some(_) => (ls.dist, None),
+            None if ls.dist.is_finite() && shape.contains(x + ls.wi * ls.dist) => (ls.dist, None),
+            // No exit ahead yet the light is outside: x is on the boundary to within rounding.
+            None => (0.0, Some(SurfaceHit::flat(0.0, ls.wi))),
+        };
+        let mut scale = 1.0;
+        let exit = exit_hit.map(|e| {
+            let cos_exit = crossing_cos(ls.wi, e.n, e.ns);
+            let actual = scene.settings.light_path.distance(inside_len, cos_exit, m.eta());
+            if inside_len > 0.0 {
+                scale = actual / inside_len;
+            }
+            (e, cos_exit)
+        });
+        ExitPath {
+            shadow,
+            inside_len,
+            scale,
+            exit,
+        }
+    }
+
+    /// What lies beyond the inside part, per channel: the exit's Fresnel transmission times the
+    /// transmittance through the rest of the scene to the light, `F_t V` (1 for a light inside).
+    pub fn beyond(&self, ctx: &mut Context, m: &Medium, ls: &LightSample) -> Rgb {
+        let mut tr = Rgb::ONE;
+        if let Some((e, cos_exit)) = self.exit {
+            tr *= 1.0 - fr_dielectric(cos_exit, m.eta());
+            let exit_p = offset_origin(self.shadow.at(e.t), e.n, ls.wi);
+            if tr.max_element() > 0.0 {
+                tr *= transmittance_to(ctx, exit_p, ls.wi, ls.dist - e.t);
+            }
+        }
+        tr
+    }
+}
+
 /// The irradiance that light sample `ls` delivers to point `x` inside object `object`, whose
 /// medium is `m`, with the inside transmittance estimated by `inside` (see the module docs).
 pub fn light_through_boundary<E: InsideTransmittance>(
@@ -104,37 +166,10 @@ pub fn light_through_boundary<E: InsideTransmittance>(
     ls: &LightSample,
     inside: &mut E,
 ) -> Rgb {
-    let scene = ctx.scene;
-    let shape = scene.objects()[object].shape();
-    let origin = shape.object_origin();
-    let shadow = Ray::new(x, ls.wi);
-    let exit = shape.intersect(&shadow, 0.0, f32::INFINITY);
-    let (inside_len, exit_hit) = match exit {
-        Some(e) if e.t < ls.dist => (e.t, Some(e)),
-        // The light is inside the object (or on its boundary): no boundary between.
-        Some(_) => (ls.dist, None),
-        None if ls.dist.is_finite() && shape.contains(x + ls.wi * ls.dist) => (ls.dist, None),
-        // No exit ahead yet the light is outside: x is on the boundary to within rounding.
-        None => (0.0, Some(SurfaceHit::flat(0.0, ls.wi))),
-    };
-    let mut scale = 1.0;
-    let mut cos_exit = 1.0;
-    if let Some(e) = &exit_hit {
-        cos_exit = crossing_cos(ls.wi, e.n, e.ns);
-        let actual = scene.settings.light_path.distance(inside_len, cos_exit, m.eta());
-        if inside_len > 0.0 {
-            scale = actual / inside_len;
-        }
-    }
-    let t_inside = inside.estimate(ctx, m, origin, x, ls.wi, inside_len, scale);
-    let mut tr = Rgb::ONE;
-    if let Some(e) = exit_hit {
-        tr *= 1.0 - fr_dielectric(cos_exit, m.eta());
-        let exit_p = offset_origin(shadow.at(e.t), e.n, ls.wi);
-        if tr.max_element() > 0.0 {
-            tr *= transmittance_to(ctx, exit_p, ls.wi, ls.dist - e.t);
-        }
-    }
+    let path = ExitPath::new(ctx, object, m, x, ls);
+    let origin = ctx.scene.objects()[object].shape().object_origin();
+    let t_inside = inside.estimate(ctx, m, origin, x, ls.wi, path.inside_len, path.scale);
+    let mut tr = path.beyond(ctx, m, ls);
     tr *= t_inside;
     tr * ls.irradiance
 }

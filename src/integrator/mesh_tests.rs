@@ -165,7 +165,12 @@ fn shadow_rays_cross_several_torus_segments() {
     let (mut rng, mut stats) = (Pcg32::new(3, 3), Stats::default());
     let ctx = &mut Context::new(&s, &mut rng, &mut stats);
     let ss = crate::with_fields!(m2.density(), m2.colour(), |d, c| super::single_scatter::single_scatter(
-        ctx, &m2, d, c, &seg
+        ctx,
+        &m2,
+        d,
+        c,
+        &seg,
+        &[]
     ));
     let dist = 6.0 - x0;
     let rest = -(R_MAJOR + lo) - x0;

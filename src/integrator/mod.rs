@@ -11,6 +11,7 @@ pub mod context;
 pub mod dipole_points;
 pub mod fast;
 pub mod layers;
+pub mod light_cache;
 pub mod light_connection;
 pub mod march;
 #[cfg(test)]

@@ -117,7 +117,10 @@ fn trace_inside(
         dir: wt,
         length: exit.t,
     };
-    let ss = with_fields!(m.density(), m.colour(), |d, c| single_scatter(ctx, m, d, c, &seg));
+    let caches = fast.light_caches(object);
+    let ss = with_fields!(m.density(), m.colour(), |d, c| single_scatter(
+        ctx, m, d, c, &seg, caches
+    ));
     let mut out = Layers {
         single: ss.radiance,
         ..Default::default()

@@ -26,6 +26,7 @@
 use glam::Vec3;
 
 use super::context::Context;
+use super::light_cache::LightCache;
 use super::light_connection::{light_through_boundary, Marched};
 use super::march::cutoff;
 use crate::field::{ScalarField, VectorField};
@@ -56,13 +57,16 @@ pub struct SingleScatter {
     pub transmittance: Rgb,
 }
 
-/// Marches `seg` through medium `m` with concrete fields `density` and `colour`.
+/// Marches `seg` through medium `m` with concrete fields `density` and `colour`; `caches`
+/// holds the object's light caches, one per light of the scene (`None` where a light is
+/// marched).
 pub fn single_scatter<D: ScalarField, C: VectorField>(
     ctx: &mut Context,
     m: &Medium,
     density: &D,
     colour: &C,
     seg: &ViewSegment,
+    caches: &[Option<LightCache>],
 ) -> SingleScatter {
     let scene = ctx.scene;
     let settings = &scene.settings;
@@ -110,21 +114,36 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
     // light are nearly parallel and a voxel or two apart, so marching them one after the other
     // keeps the grid bricks they read in cache (interleaving the lights triples the working
     // set; measured 1.5x slower with a baked cache).
+    // A light cache, where there is one, replaces the whole connection by one lookup.
     let mut radiance = Rgb::ZERO;
     let mut inside = Marched {
         density,
         cut: shadow_cut,
         evals: 0,
     };
-    for light in &scene.lights {
+    let (mut lookups, mut exact) = (0u64, 0u64);
+    let mut shadow_rng = ctx.rng.split();
+    let shadows = &mut Context::new(scene, &mut shadow_rng, ctx.stats);
+    for (i, light) in scene.lights.iter().enumerate() {
+        let cache = caches.get(i).and_then(Option::as_ref);
         for &(x, weight) in &points {
             let Some(ls) = light.sample(x) else { continue };
-            let l = light_through_boundary(ctx, seg.object, m, x, &ls, &mut inside);
+            let l = match cache {
+                Some(c) => {
+                    lookups += 1;
+                    let (l, computed) = c.delivered(shadows, seg.object, m, origin, x, &ls, &mut inside);
+                    exact += computed as u64;
+                    l
+                }
+                None => light_through_boundary(shadows, seg.object, m, x, &ls, &mut inside),
+            };
             radiance += weight * l * hg(wo.dot(ls.wi), m.g());
         }
     }
     // Close the view integral to the exit with the last density sample.
     d_view += d_prev * (seg.length - s_prev).max(0.0);
+    ctx.stats.light_cache_lookups += lookups;
+    ctx.stats.light_cache_exact += exact;
     ctx.stats.count_density(D::KIND, density_evals + inside.evals);
     ctx.stats.count(C::KIND, colour_evals);
     SingleScatter {

@@ -6,14 +6,17 @@
 //! 1. **Field caches** ([`field_cache`]): every procedural density and colour field of every
 //!    object's medium is replaced by its baked grid, loaded from the cache folder or baked
 //!    (`--cache auto|off|DIR`).
-//! 2. **The integrator's state**: for the fast integrator the dipole irradiance clouds
-//!    ([`crate::integrator::dipole_points`]), computed from the fields of step 1, so they see
-//!    the same density the render does.
+//! 2. **The integrator's state**, for the fast integrator: the light caches ([`light_cache`]:
+//!    per light and translucent object, what the light delivers to every point of the medium,
+//!    `--light-cache auto|off|DIR`), and the dipole irradiance clouds
+//!    ([`crate::integrator::dipole_points`]); both computed from the fields of step 1, so they
+//!    see the same density the render does.
 //!
 //! The result, [`Prepared`], is read-only: [`crate::render`] renders it. Building a scene
 //! ([`crate::scene::build`]) does none of this, so `translucent info` never prepares.
 
 pub mod field_cache;
+pub mod light_cache;
 pub mod vdb_files;
 
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -50,16 +53,20 @@ pub struct PrepareOptions<'a> {
     pub progress: BakeProgress<'a>,
     /// The integrator whose state to build.
     pub integrator: IntegratorKind,
+    /// Where light caches come from (fast integrator only).
+    pub light_cache: CacheMode,
 }
 
 impl Default for PrepareOptions<'_> {
-    /// Procedural fields (no cache files read or written), the fast integrator.
+    /// Procedural fields and no light caches (no cache files read or written), the fast
+    /// integrator.
     fn default() -> Self {
         PrepareOptions {
             cache: CacheMode::Off,
             force_bake: false,
             progress: None,
             integrator: IntegratorKind::Fast,
+            light_cache: CacheMode::Off,
         }
     }
 }
@@ -70,6 +77,7 @@ pub struct Prepared {
     scene: Scene,
     integrator: Integrator,
     fields: Vec<FieldReport>,
+    lights: Vec<light_cache::LightReport>,
 }
 
 /// How many times the prepare stage (or its field step) has run in this process: a timing-free check that a
@@ -84,14 +92,22 @@ pub fn runs() -> u64 {
 /// Prepares `scene` per `opts` on the current rayon pool (see the module docs).
 pub fn prepare(mut scene: Scene, opts: &PrepareOptions) -> anyhow::Result<Prepared> {
     let fields = prepare_fields(&mut scene, opts)?;
+    let mut lights = Vec::new();
     let integrator = match opts.integrator {
-        IntegratorKind::Fast => Integrator::Fast(FastIntegrator::prepare(&scene)),
+        IntegratorKind::Fast => {
+            let (caches, reports) = light_cache::apply(&scene, &opts.light_cache, opts.force_bake, opts.progress)?;
+            lights = reports;
+            let mut fast = FastIntegrator::prepare(&scene);
+            fast.set_light_caches(caches);
+            Integrator::Fast(fast)
+        }
         IntegratorKind::Reference { max_scatter } => Integrator::Reference { max_scatter },
     };
     Ok(Prepared {
         scene,
         integrator,
         fields,
+        lights,
     })
 }
 
@@ -145,6 +161,11 @@ impl Prepared {
     /// What happened to each cached field: loaded, baked or re-baked, and why.
     pub fn field_reports(&self) -> &[FieldReport] {
         &self.fields
+    }
+
+    /// What happened to each light cache: loaded, baked or re-baked, and why.
+    pub fn light_reports(&self) -> &[light_cache::LightReport] {
+        &self.lights
     }
 
     /// Radiance along the camera ray `ray`, by layer.

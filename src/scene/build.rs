@@ -250,6 +250,17 @@ fn build_settings(r: &RenderDesc) -> BuildResult<RenderSettings> {
         cache,
         dipole_points: r.dipole_points,
         dipole_epsilon,
+        light_cache_resolution: {
+            let n = r.light_cache_resolution;
+            let range = super::LIGHT_CACHE_RESOLUTIONS;
+            if !range.contains(&n) {
+                return fail(
+                    p.key("light_cache_resolution"),
+                    format!("must be in [{}, {}], got {n}", range.start(), range.end()),
+                );
+            }
+            n
+        },
         view,
         shadow,
         spp: r.spp,

@@ -120,6 +120,10 @@ pub struct RenderDesc {
     /// points is used as one cluster instead of descending.
     #[serde(default = "default_dipole_epsilon")]
     pub dipole_epsilon: f32,
+    /// Light caches: voxels across the largest extent of each translucent object (one grid
+    /// per light and object, see `integrator::light_cache`).
+    #[serde(default = "default_light_cache_resolution")]
+    pub light_cache_resolution: u32,
 }
 
 fn default_spp() -> u32 {
@@ -136,6 +140,9 @@ fn default_min_transmittance() -> f32 {
 }
 fn default_dipole_points() -> u32 {
     50_000
+}
+fn default_light_cache_resolution() -> u32 {
+    super::DEFAULT_LIGHT_CACHE_RESOLUTION
 }
 fn default_dipole_epsilon() -> f32 {
     0.05
@@ -160,6 +167,7 @@ impl Default for RenderDesc {
             cache_half: false,
             dipole_points: default_dipole_points(),
             dipole_epsilon: default_dipole_epsilon(),
+            light_cache_resolution: default_light_cache_resolution(),
         }
     }
 }

@@ -54,6 +54,11 @@ impl StepRule {
 /// Default cache resolution: voxels across an object's largest extent.
 pub const DEFAULT_CACHE_RESOLUTION: u32 = 192;
 
+/// Default light-cache resolution: voxels across an object's largest extent.
+pub const DEFAULT_LIGHT_CACHE_RESOLUTION: u32 = 96;
+/// Accepted light-cache resolutions.
+pub const LIGHT_CACHE_RESOLUTIONS: std::ops::RangeInclusive<u32> = 2..=1024;
+
 /// How fine a baked cache is.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum CacheGrid {
@@ -99,6 +104,8 @@ pub struct RenderSettings {
     pub dipole_points: u32,
     /// Clustering threshold of the dipole octree (node area / distance^2).
     pub dipole_epsilon: f32,
+    /// Light caches: voxels across each translucent object's largest extent.
+    pub light_cache_resolution: u32,
 }
 
 /// A shape, the material of its boundary, and the medium inside it.

@@ -62,6 +62,8 @@ fn render_writes_exr_with_layers_and_png() {
             "--threads",
             "2",
             "--stats",
+            "--light-cache",
+            "off",
         ],
     );
     let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));

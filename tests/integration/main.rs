@@ -9,6 +9,7 @@ mod cli;
 mod closed_form;
 mod determinism;
 mod finite;
+mod light_cache;
 mod mesh;
 mod occlusion;
 mod reference;

@@ -172,8 +172,8 @@ pub fn bake<S: Voxel>(
         stats.evaluations += BRICK_VOXELS as u64;
         stats.allocated_bricks += 1;
         let n = S::CHANNELS;
-        let mut lo = [f32::INFINITY; 3];
-        let mut hi = [f32::NEG_INFINITY; 3];
+        let mut lo = [f32::INFINITY; 4];
+        let mut hi = [f32::NEG_INFINITY; 4];
         for v in values {
             let c = S::channels(v.load());
             for i in 0..n {

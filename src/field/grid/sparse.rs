@@ -38,7 +38,7 @@ pub struct SparseGrid<S: Voxel> {
     /// the grid have relative coordinates in `[0, last)`).
     pub(super) last: Vec3,
     /// Derived: the largest stored value per channel (allocated bricks and tiles).
-    max: [f32; 3],
+    max: [f32; 4],
 }
 
 /// Index of voxel `(x, y, z)` inside a brick.
@@ -63,7 +63,7 @@ impl<S: Voxel> SparseGrid<S> {
         let first = transform.world_from_index(index_min.as_vec3());
         let last = Self::lookup_bound(bricks);
         let n = S::CHANNELS;
-        let mut max = [f32::NEG_INFINITY; 3];
+        let mut max = [f32::NEG_INFINITY; 4];
         for r in ranges.chunks_exact(2 * n) {
             for c in 0..n {
                 max[c] = max[c].max(r[n + c]);
@@ -204,17 +204,45 @@ impl<S: Voxel> SparseGrid<S> {
     #[inline(always)]
     pub(super) fn sample_inside(&self, r: Vec3) -> S::Value {
         let (ri, t) = self.split(r);
+        match self.gather(ri) {
+            Gathered::Tile(v) => v,
+            Gathered::Corners(c) => trilinear(c, t),
+        }
+    }
+
+    /// The 8 corner values of the lookup at object-space point `p` (ordered as
+    /// [`trilinear`] takes them, background outside the grid) and the fractional offset
+    /// within their cell: what a caller needs that interpolates them itself or looks at their
+    /// spread (a light cache's edge test).
+    #[inline(always)]
+    pub fn corners(&self, p: Vec3) -> ([S::Value; 8], Vec3) {
+        let r = self.relative(p);
+        if !self.corners_inside(r) {
+            let f = r.floor();
+            return (corners_from(|v| self.value_at(v), f.as_ivec3() + self.index_min), r - f);
+        }
+        let (ri, t) = self.split(r);
+        match self.gather(ri) {
+            Gathered::Tile(v) => ([v; 8], t),
+            Gathered::Corners(c) => (c, t),
+        }
+    }
+
+    /// The corners of the lookup whose first corner is voxel `ri` (relative to `index_min`;
+    /// all 8 inside the grid): one tile value when they all lie in a tile brick.
+    #[inline(always)]
+    fn gather(&self, ri: UVec3) -> Gathered<S::Value> {
         let local = ri & 7;
         let b = ri >> 3;
         if local.cmplt(UVec3::splat(7)).all() {
             // All 8 corners in one brick: one table read, 8 loads at fixed offsets.
             let e = self.entry_u(b);
             if e & TILE_FLAG != 0 {
-                return self.tiles[(e & !TILE_FLAG) as usize].load();
+                return Gathered::Tile(self.tiles[(e & !TILE_FLAG) as usize].load());
             }
             let base = e as usize * BRICK_VOXELS + local_index(local.as_ivec3());
             let d = &self.data[base..base + 74];
-            return trilinear([d[0], d[1], d[8], d[9], d[64], d[65], d[72], d[73]].map(Voxel::load), t);
+            return Gathered::Corners([d[0], d[1], d[8], d[9], d[64], d[65], d[72], d[73]].map(Voxel::load));
         }
         // The corners straddle a brick face: per axis, the second corner is in the next brick
         // exactly when the first is the brick's last voxel.
@@ -234,7 +262,7 @@ impl<S: Voxel> SparseGrid<S> {
             );
             self.fetch(self.entry_u(bb), ll)
         };
-        let corners = [
+        Gathered::Corners([
             pick(false, false, false),
             pick(true, false, false),
             pick(false, true, false),
@@ -243,8 +271,7 @@ impl<S: Voxel> SparseGrid<S> {
             pick(true, false, true),
             pick(false, true, true),
             pick(true, true, true),
-        ];
-        trilinear(corners, t)
+        ])
     }
 
     /// Trilinear interpolation at fractional index coordinates `u`.
@@ -340,24 +367,36 @@ fn all_finite<S: Voxel>(values: &[S]) -> bool {
     }
 }
 
+/// The corners of a lookup gathered by [`SparseGrid::gather`].
+enum Gathered<V> {
+    /// All 8 in one tile: that value.
+    Tile(V),
+    /// The 8 corner values.
+    Corners([V; 8]),
+}
+
+/// The 8 corners `i + (0|1, 0|1, 0|1)` from a per-voxel lookup `value_at`, in [`trilinear`]'s
+/// order.
+#[inline]
+fn corners_from<V>(value_at: impl Fn(IVec3) -> V, i: IVec3) -> [V; 8] {
+    let c = |dx, dy, dz| value_at(i + IVec3::new(dx, dy, dz));
+    [
+        c(0, 0, 0),
+        c(1, 0, 0),
+        c(0, 1, 0),
+        c(1, 1, 0),
+        c(0, 0, 1),
+        c(1, 0, 1),
+        c(0, 1, 1),
+        c(1, 1, 1),
+    ]
+}
+
 /// Trilinear interpolation at `i + t` from a per-voxel lookup `value_at` (the slow path of a
 /// grid lookup: each corner fetched on its own, background outside).
 #[inline]
 pub fn trilinear_from<V: Lerp>(value_at: impl Fn(IVec3) -> V, i: IVec3, t: Vec3) -> V {
-    let c = |dx, dy, dz| value_at(i + IVec3::new(dx, dy, dz));
-    trilinear(
-        [
-            c(0, 0, 0),
-            c(1, 0, 0),
-            c(0, 1, 0),
-            c(1, 1, 0),
-            c(0, 0, 1),
-            c(1, 0, 1),
-            c(0, 1, 1),
-            c(1, 1, 1),
-        ],
-        t,
-    )
+    trilinear(corners_from(value_at, i), t)
 }
 
 /// Trilinear interpolation of corners ordered (x fastest) `c000, c100, c010, c110, c001, ...`.

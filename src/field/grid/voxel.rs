@@ -1,7 +1,8 @@
-//! Storage types of grid voxels: scalar or RGB, f32 or f16. Sampling always returns f32.
+//! Storage types of grid voxels: scalar or RGB, f32 or f16, and the four-channel f32 voxel of
+//! light caches. Sampling always returns f32.
 
 use bytemuck::Pod;
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use half::f16;
 
 /// Values that can be interpolated.
@@ -24,11 +25,18 @@ impl Lerp for Vec3 {
     }
 }
 
+impl Lerp for Vec4 {
+    #[inline]
+    fn lerp(a: Vec4, b: Vec4, t: f32) -> Vec4 {
+        a + (b - a) * t
+    }
+}
+
 /// A stored voxel.
 pub trait Voxel: Pod + PartialEq + Send + Sync + std::fmt::Debug {
-    /// The sampled value type (f32 or RGB).
+    /// The sampled value type (f32, RGB or four channels).
     type Value: Lerp + Send + Sync + std::fmt::Debug;
-    /// Channels per value (1 or 3).
+    /// Channels per value (1, 3 or 4).
     const CHANNELS: usize;
     /// Bytes per channel (4 or 2).
     const CHANNEL_BYTES: usize;
@@ -38,8 +46,8 @@ pub trait Voxel: Pod + PartialEq + Send + Sync + std::fmt::Debug {
     fn load(self) -> Self::Value;
     /// Encodes (rounding to f16 where the storage is half).
     fn store(v: Self::Value) -> Self;
-    /// The channels of a value.
-    fn channels(v: Self::Value) -> [f32; 3];
+    /// The channels of a value (the first `CHANNELS` are used).
+    fn channels(v: Self::Value) -> [f32; 4];
 }
 
 impl Voxel for f32 {
@@ -55,8 +63,8 @@ impl Voxel for f32 {
     fn store(v: f32) -> f32 {
         v
     }
-    fn channels(v: f32) -> [f32; 3] {
-        [v, 0.0, 0.0]
+    fn channels(v: f32) -> [f32; 4] {
+        [v, 0.0, 0.0, 0.0]
     }
 }
 
@@ -73,8 +81,8 @@ impl Voxel for f16 {
     fn store(v: f32) -> f16 {
         f16::from_f32(v)
     }
-    fn channels(v: f32) -> [f32; 3] {
-        [v, 0.0, 0.0]
+    fn channels(v: f32) -> [f32; 4] {
+        [v, 0.0, 0.0, 0.0]
     }
 }
 
@@ -91,8 +99,8 @@ impl Voxel for [f32; 3] {
     fn store(v: Vec3) -> [f32; 3] {
         v.to_array()
     }
-    fn channels(v: Vec3) -> [f32; 3] {
-        v.to_array()
+    fn channels(v: Vec3) -> [f32; 4] {
+        v.extend(0.0).to_array()
     }
 }
 
@@ -109,7 +117,26 @@ impl Voxel for [f16; 3] {
     fn store(v: Vec3) -> [f16; 3] {
         [f16::from_f32(v.x), f16::from_f32(v.y), f16::from_f32(v.z)]
     }
-    fn channels(v: Vec3) -> [f32; 3] {
+    fn channels(v: Vec3) -> [f32; 4] {
+        v.extend(0.0).to_array()
+    }
+}
+
+/// The voxel of a light cache: four f32 channels (see `integrator::light_cache`).
+impl Voxel for [f32; 4] {
+    type Value = Vec4;
+    const CHANNELS: usize = 4;
+    const CHANNEL_BYTES: usize = 4;
+    const NAME: &'static str = "rgba_f32";
+    #[inline]
+    fn load(self) -> Vec4 {
+        Vec4::from_array(self)
+    }
+    #[inline]
+    fn store(v: Vec4) -> [f32; 4] {
+        v.to_array()
+    }
+    fn channels(v: Vec4) -> [f32; 4] {
         v.to_array()
     }
 }

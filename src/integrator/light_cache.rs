@@ -1,0 +1,265 @@
+//! Light caches: what one light delivers to the points of one object's medium, baked into a
+//! grid so that a scattering point reads it with one trilinear lookup instead of a shadow
+//! march (the paper's density pre-caching taken one step further; Lokovic and Veach 2000's
+//! deep shadow maps and production transmittance volumes store the same kind of quantity).
+//!
+//! # What is stored, and why
+//! The light connection ([`super::light_connection`]) is, for a scattering point `x`,
+//!
+//! `L_i(x) = exp(-sigma_t D(x)) B(x) E(x)`, with
+//! - `D(x) = k integral_x^x_e d ds`: the density integral along the straight shadow ray to the
+//!   exit `x_e`, scaled by the Jensen factor `k = s'_i / s_i` (`light_path = "refracted"`);
+//! - `B(x) = F_t(x_e) V(x_e)`: the exit's Fresnel transmission times the transmittance through
+//!   the rest of the scene to the light (RGB: translucent occluders colour it);
+//! - `E(x)`: the light's irradiance, `I / r^2` for a point light.
+//!
+//! A voxel stores `(D, B_r, B_g, B_b)` (four f32 channels, one lookup). `D` is stored rather
+//! than the transmittance because it is the smooth quantity: it varies linearly along the
+//! shadow ray and has the density's smoothness across rays, while `exp(-sigma_t D)` varies on
+//! the scale of a mean free path and is then applied per channel, exactly, at the lookup.
+//! `E` and the direction to the light (the phase function's argument) are evaluated exactly at
+//! the view step: `I / r^2` is singular at a point light, and the phase function depends on
+//! the view direction, which a static cache cannot know. The colour field does not change
+//! extinction, so it is not in the cache.
+//!
+//! # Interpolation error
+//! Trilinear interpolation of a C2 function has error at most `h^2 / 8` times the largest
+//! second derivative along the voxel axes (voxel size `h`), so where `D` and `B` are smooth
+//! the error falls 4x per halving of `h`. `D`'s second derivative is bounded by that of the
+//! integrated density (`k` L times `|d''|`, plus the curvature of the boundary through the
+//! exit point's motion). `B` is smooth except at shadow edges of opaque occluders, where it
+//! jumps from `F_t` to 0: there the lookup blurs the edge over one voxel, an error of O(1)
+//! confined to a band of width `h`, so its share of an image falls as `h` (2x per halving).
+//! Tests in `tests/integration/light_cache.rs` measure both, and the bound of the default
+//! resolution.
+//!
+//! # Near the boundary
+//! A lookup near the boundary interpolates voxels outside the medium. Their values continue
+//! the inside function smoothly along each shadow ray: a voxel between the object and the light
+//! stores the negative density integral back to the boundary point its ray left from (with that
+//! point's `k` and `B`), a voxel on the far side the integral through the object to its exit;
+//! so `D` stays linear along the ray across the boundary and the lookup keeps its
+//! second-order accuracy there. (A voxel whose line misses the object stores `D = 0`.)
+
+use std::sync::Arc;
+
+use glam::{Vec3, Vec4, Vec4Swizzles};
+
+use super::context::Context;
+use super::light_connection::{light_through_boundary, ExitPath, Marched};
+use super::march::density_integral;
+use crate::field::grid::sparse::trilinear;
+use crate::field::grid::SparseGrid;
+use crate::field::ScalarField;
+use crate::geometry::ray::offset_origin;
+use crate::geometry::Ray;
+use crate::light::LightSample;
+use crate::medium::fresnel::fr_dielectric;
+use crate::medium::Medium;
+use crate::scene::build::MAX_STEPS;
+use crate::spectrum::{transmittance, Rgb};
+
+use super::shading::crossing_cos;
+use super::visibility::transmittance_to;
+
+/// The baked light cache of one light over one object's medium: a four-channel grid in the
+/// object's space (see the module docs).
+#[derive(Clone, Debug)]
+pub struct LightCache {
+    grid: Arc<SparseGrid<[f32; 4]>>,
+    /// The spread of `D` over a lookup's corners above which they straddle a jump of it.
+    jump: f32,
+}
+
+impl LightCache {
+    /// A light cache over `grid` (object space; channels `D, B_r, B_g, B_b`) of a medium whose
+    /// density is at most `density_bound`, inside a shape that is `convex` or not.
+    pub fn new(grid: Arc<SparseGrid<[f32; 4]>>, density_bound: f32, convex: bool) -> Self {
+        // In a convex object a shadow ray's first exit moves continuously with its start, and
+        // so does D. In a non-convex one it can jump to another part of the object (a ray that
+        // grazes an inner surface), and D with it, by up to the chord between the two exits. A
+        // jump shows as a spread of D over the cell far above the change along the ray itself,
+        // which is at most sqrt(3) h d_max (k <= 1).
+        let h = Vec3::from_array(grid.transform.voxel_size).max_element();
+        LightCache {
+            jump: if convex {
+                f32::INFINITY
+            } else {
+                3.0 * h * density_bound.max(f32::MIN_POSITIVE)
+            },
+            grid,
+        }
+    }
+
+    /// The grid.
+    pub fn grid(&self) -> &SparseGrid<[f32; 4]> {
+        &self.grid
+    }
+
+    /// What light sample `ls` delivers at world point `x` inside object `object` (medium
+    /// `m`, object origin `origin`): `exp(-sigma_t D) B E` from one lookup, with `B` computed
+    /// exactly where the lookup's corners straddle an edge of it, and the whole connection
+    /// marched by `inside` where they straddle a jump of `D` (see the module docs). Returns
+    /// the value and whether anything was computed exactly.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub fn delivered<F: ScalarField>(
+        &self,
+        ctx: &mut Context,
+        object: usize,
+        m: &Medium,
+        origin: Vec3,
+        x: Vec3,
+        ls: &LightSample,
+        inside: &mut Marched<F>,
+    ) -> (Rgb, bool) {
+        let (c, t) = self.grid.corners(x - origin);
+        let v = trilinear(c, t);
+        let d = v.x.max(0.0);
+        let (lo, hi) = c.iter().fold((Vec4::INFINITY, Vec4::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(*v), hi.max(*v))
+        });
+        if hi.x - lo.x > self.jump {
+            return (light_through_boundary(ctx, object, m, x, ls, inside), true);
+        }
+        let spread = (hi - lo).yzw().max_element();
+        let (b, exact) = if spread > EDGE_SPREAD {
+            (ExitPath::new(ctx, object, m, x, ls).beyond(ctx, m, ls), true)
+        } else {
+            (v.yzw(), false)
+        };
+        (transmittance(m.sigma_t() * d) * b * ls.irradiance, exact)
+    }
+}
+
+/// The spread of `B` (largest minus smallest channel value over a lookup's 8 corners) above
+/// which the cell holds an edge of `B` (an occluder's shadow edge, a grazing exit) and `B` is
+/// computed exactly instead of interpolated. Where `B` is smooth its spread over a cell is
+/// `h |grad B|`, far below this at any useful resolution.
+pub const EDGE_SPREAD: f32 = 0.02;
+
+/// The cached value `(D, B)` at world point `x` (inside the object or within a voxel of it)
+/// for light sample `ls`, with the density field `density` (concrete, the medium's) and the
+/// march cut `cut` of the renderer: the bake's evaluation of one voxel.
+pub fn voxel_value<D: ScalarField>(
+    ctx: &mut Context,
+    object: usize,
+    m: &Medium,
+    density: &D,
+    cut: f32,
+    x: Vec3,
+    ls: &LightSample,
+) -> Vec4 {
+    let scene = ctx.scene;
+    let shape = scene.objects()[object].shape();
+    let origin = shape.object_origin();
+    let steps = |len: f32| scene.settings.shadow.steps(len, MAX_STEPS);
+    let integral = |ctx: &mut Context, from: Vec3, len: f32| {
+        density_integral(density, from - origin, ls.wi, len, steps(len), cut, ctx.rng).density_integral
+    };
+    let inside = |ctx: &mut Context, x: Vec3| {
+        let path = ExitPath::new(ctx, object, m, x, ls);
+        let d = integral(ctx, x, path.inside_len) * path.scale;
+        pack(d, path.beyond(ctx, m, ls))
+    };
+    if shape.contains(x) {
+        return inside(ctx, x);
+    }
+    // Outside: continue the inside function along the shadow ray's line (module docs).
+    let back = shape.intersect(&Ray::new(x, -ls.wi), 0.0, f32::INFINITY);
+    if let Some(back) = back.filter(|h| h.n.dot(ls.wi) > 0.0) {
+        // Between the object and the light: `back` is where an inside ray leaves toward x.
+        let b = x - ls.wi * back.t;
+        let cos = crossing_cos(ls.wi, back.n, back.ns);
+        let k = unit_scale(ctx, cos, m);
+        let d = -integral(ctx, b, back.t) * k;
+        let mut beyond = Rgb::splat(1.0 - fr_dielectric(cos, m.eta()));
+        if beyond.max_element() > 0.0 {
+            let from = offset_origin(b, back.n, ls.wi);
+            beyond *= transmittance_to(ctx, from, ls.wi, ls.dist + back.t);
+        }
+        return pack(d, beyond);
+    }
+    let ahead = shape.intersect(&Ray::new(x, ls.wi), 0.0, ls.dist);
+    if let Some(entry) = ahead.filter(|h| h.n.dot(ls.wi) < 0.0) {
+        // On the far side: through the object from here to its exit.
+        let inside_from = offset_origin(x + ls.wi * entry.t, entry.n, ls.wi);
+        let ls_inside = LightSample {
+            dist: ls.dist - entry.t,
+            ..*ls
+        };
+        let path = ExitPath::new(ctx, object, m, inside_from, &ls_inside);
+        let d = (integral(ctx, x, entry.t) + integral(ctx, inside_from, path.inside_len)) * path.scale;
+        return pack(d, path.beyond(ctx, m, &ls_inside));
+    }
+    if back.is_none() && ahead.is_none() {
+        // The line misses the object: no boundary on it.
+        let beyond = Rgb::splat(1.0 - fr_dielectric(1.0, m.eta())) * transmittance_to(ctx, x, ls.wi, ls.dist);
+        return pack(0.0, beyond);
+    }
+    // A crossing right behind or ahead leads into the object: x is on the boundary to within
+    // rounding (a voxel exactly on a sphere). Take the value just inside.
+    let nudge = ls.wi * (1e-4 * (1.0 + x.abs().max_element()));
+    let xi = if shape.contains(x - nudge) {
+        x - nudge
+    } else {
+        x + nudge
+    };
+    inside(ctx, xi)
+}
+
+/// `s'_i / s_i` for an exit cosine `cos` (independent of the length).
+fn unit_scale(ctx: &Context, cos: f32, m: &Medium) -> f32 {
+    ctx.scene.settings.light_path.distance(1.0, cos, m.eta())
+}
+
+fn pack(d: f32, b: Rgb) -> Vec4 {
+    Vec4::new(d, b.x, b.y, b.z)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::field::ConstantDensity;
+    use crate::sampling::Pcg32;
+    use crate::scene::parse_scene;
+    use crate::stats::Stats;
+
+    /// Along a line toward the light through the lit boundary, the stored `D` continues
+    /// linearly from inside to outside (negative there) and `B` continuously, so lookups near
+    /// the boundary interpolate a smooth function: second differences vanish to rounding, a
+    /// voxel exactly on the boundary included.
+    #[test]
+    fn values_continue_smoothly_across_the_boundary() {
+        let src = "[camera]\nposition = [0, 0, 5]\n[render]\nshadow_steps = 48\nlight_path = \"refracted\"\n\
+                   [[lights]]\ntype = \"directional\"\ndirection = [0, -1, 0]\nirradiance = [1, 1, 1]\n\
+                   [materials.m]\ntype = \"translucent\"\nsigma_a = [0.05, 0.1, 0.2]\nsigma_s = [2, 2.2, 2.4]\neta = 1.3\n\
+                   [[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n";
+        let s = parse_scene("t.toml", src).unwrap().scene;
+        let m = s.objects()[0].medium().unwrap();
+        let values: Vec<Vec4> = (0..=16)
+            .map(|i| {
+                let x = Vec3::new(0.1, 0.8 + 0.025 * i as f32, 0.05);
+                let ls = s.lights[0].sample(x).unwrap();
+                let (mut r, mut st) = (Pcg32::new(1, 1), Stats::default());
+                let ctx = &mut Context::new(&s, &mut r, &mut st);
+                voxel_value(ctx, 0, m, &ConstantDensity { value: 1.0 }, f32::INFINITY, x, &ls)
+            })
+            .collect();
+        assert!(values[0].x > 0.1 && values[16].x < -0.1, "{values:?}");
+        for w in values.windows(3) {
+            let second = w[0] - 2.0 * w[1] + w[2];
+            assert!(second.abs().max_element() < 1e-3, "{w:?}");
+        }
+        // On the boundary itself (y = 1 at x = z = 0) the value is the one just inside.
+        let x = Vec3::new(0.0, 1.0, 0.0);
+        let ls = s.lights[0].sample(x).unwrap();
+        let (mut r, mut st) = (Pcg32::new(1, 1), Stats::default());
+        let ctx = &mut Context::new(&s, &mut r, &mut st);
+        let v = voxel_value(ctx, 0, m, &ConstantDensity { value: 1.0 }, f32::INFINITY, x, &ls);
+        assert!(
+            v.x.abs() < 1e-3 && (v.y - (1.0 - fr_dielectric(1.0, 1.3))).abs() < 1e-3,
+            "{v}"
+        );
+    }
+}

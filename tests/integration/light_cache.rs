@@ -1,0 +1,276 @@
+//! Light caches: light-cached vs marched renders (both from density caches) on the default
+//! scene, an opaque occluder whose shadow edge crosses the medium, a translucent coloured
+//! occluder and the torus (shadow rays that leave and re-enter); the interpolation error's
+//! convergence with the voxel size; staleness of keys; corrupt and truncated files; the
+//! counters of a fully cached render.
+//!
+//! Stated bound (also in docs/light-cache.md): relative RMSE of the single-scattering image at
+//! most 0.5 % at the default light-cache resolution on each of the four scenes.
+
+use std::path::Path;
+
+use glam::Vec3;
+use translucent::image::metrics::compare;
+use translucent::integrator::light_cache::LightCache;
+use translucent::integrator::light_connection::{light_through_boundary, Marched};
+use translucent::integrator::{Context, Integrator};
+use translucent::prepare::light_cache::light_key;
+use translucent::prepare::{prepare, CacheMode, PrepareOptions, Prepared};
+use translucent::render::{render, RenderOutput};
+use translucent::sampling::Pcg32;
+use translucent::scene::{parse_scene, Scene, DEFAULT_SCENE};
+use translucent::stats::Stats;
+
+/// `scene` prepared with density caches in `dir`, and light caches there too when `lit`.
+fn prepared(scene: Scene, dir: &Path, lit: bool) -> Prepared {
+    let opts = PrepareOptions {
+        cache: CacheMode::Dir(dir.to_path_buf()),
+        light_cache: if lit {
+            CacheMode::Dir(dir.to_path_buf())
+        } else {
+            CacheMode::Off
+        },
+        ..Default::default()
+    };
+    prepare(scene, &opts).unwrap_or_else(|e| panic!("{e:#}"))
+}
+
+/// Renders `src` marched and light-cached; returns both and the error of the single layer.
+fn both(src: &str, size: u32, spp: u32) -> (RenderOutput, RenderOutput, f64) {
+    let dir = tempfile::tempdir().unwrap();
+    let loaded = parse_scene("test.toml", src).unwrap_or_else(|e| panic!("{e}"));
+    let mut scene = loaded.scene;
+    let c = &loaded.desc.camera;
+    scene.camera =
+        translucent::camera::Camera::new(c.position.into(), c.look_at.into(), c.up.into(), c.fov, size, size);
+    scene.settings.spp = spp;
+    let marched = render(&prepared(scene.clone(), dir.path(), false), None);
+    let cached = render(&prepared(scene, dir.path(), true), None);
+    let e = compare(
+        cached.film.layer("single").unwrap(),
+        marched.film.layer("single").unwrap(),
+    );
+    (marched, cached, e.relative_rmse)
+}
+
+fn assert_close(name: &str, src: &str) {
+    let (marched, cached, e) = both(src, 48, 2);
+    println!("{name}: relative RMSE {:.3} %", e * 100.0);
+    assert!(marched.stats.shadow_marches > 0);
+    assert!(e <= 0.005, "{name}: relative RMSE {:.3} % > 0.5 %", e * 100.0);
+    assert_eq!(cached.stats.shaded_points, marched.stats.shaded_points, "{name}");
+}
+
+#[test]
+fn default_scene_light_cached_matches_marched_with_no_shadow_march_or_noise() {
+    let (marched, cached, e) = both(DEFAULT_SCENE, 48, 2);
+    assert!(e <= 0.005, "relative RMSE {:.3} %", e * 100.0);
+    let s = &cached.stats;
+    assert_eq!(s.shadow_marches, 0, "a fully light-cached render marches no shadow ray");
+    assert_eq!(s.noise_evals, 0, "and evaluates no noise");
+    // One lookup per light per view step: 3 lights x 100 view steps.
+    let per_point = s.light_cache_lookups as f64 / s.shaded_points as f64;
+    assert!((per_point - 300.0).abs() < 1.0, "{per_point}");
+    assert!(marched.stats.shadow_marches as f64 / marched.stats.shaded_points as f64 > 299.0);
+    // At most 1 % of the paper's 30,101 evaluations for the lights.
+    assert!(per_point <= 301.0);
+}
+
+const SPHERE_SCENE: &str = r#"
+[camera]
+position = [0.0, 0.0, 5.0]
+fov = 30.0
+[render]
+view_steps = 48
+shadow_steps = 48
+seed = 3
+light_path = "refracted"
+[[lights]]
+type = "point"
+position = [0.3, 4.0, 0.5]
+intensity = [40.0, 40.0, 40.0]
+[materials.wax]
+type = "translucent"
+sigma_s = [2.0, 2.2, 2.4]
+sigma_a = [0.05, 0.1, 0.2]
+g = 0.3
+eta = 1.3
+roughness = 0.3
+density = { type = "fbm", octaves = 3, frequency = 1.0, seed = 2, offset = 0.7, scale = 0.6, min = 0.1, max = 1.4 }
+[materials.black]
+type = "diffuse"
+albedo = [0.0, 0.0, 0.0]
+[materials.red_glass]
+type = "translucent"
+sigma_a = [0.2, 3.0, 3.0]
+sigma_s = [0.0, 0.0, 0.0]
+eta = 1.2
+roughness = 0.0
+[[objects]]
+type = "sphere"
+radius = 1.0
+material = "wax"
+"#;
+
+#[test]
+fn an_opaque_occluder_shadow_edge_across_the_medium() {
+    // A small black ball between the light and the sphere: its shadow falls across the medium.
+    let src = format!(
+        "{SPHERE_SCENE}[[objects]]\ntype = \"sphere\"\ncentre = [0.15, 2.0, 0.25]\nradius = 0.3\nmaterial = \"black\"\n"
+    );
+    assert_close("opaque occluder", &src);
+}
+
+#[test]
+fn a_translucent_coloured_occluder() {
+    let src = format!(
+        "{SPHERE_SCENE}[[objects]]\ntype = \"sphere\"\ncentre = [0.15, 2.2, 0.25]\nradius = 0.45\nmaterial = \"red_glass\"\n"
+    );
+    assert_close("red glass occluder", &src);
+}
+
+#[test]
+fn the_torus_with_shadow_rays_that_re_enter() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("volumes/torus.toml");
+    let src = std::fs::read_to_string(&path).unwrap();
+    let src = src.replace(
+        "path = \"torus.obj\"",
+        &format!("path = {:?}", path.with_file_name("torus.obj")),
+    );
+    assert_close("torus", &src);
+}
+
+/// The cache's value at random interior points against the connection marched exactly (a
+/// constant density, where the march has no error): the mean absolute error of what one light
+/// delivers falls at least 3x per halving of the voxel size.
+#[test]
+fn interpolation_error_falls_with_the_voxel_size() {
+    let src = SPHERE_SCENE.replace(
+        "density = { type = \"fbm\", octaves = 3, frequency = 1.0, seed = 2, offset = 0.7, scale = 0.6, min = 0.1, max = 1.4 }",
+        "",
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let mut errors = Vec::new();
+    for res in [12u32, 24, 48] {
+        let mut scene = parse_scene("t.toml", &src).unwrap().scene;
+        scene.settings.light_cache_resolution = res;
+        let p = prepared(scene, dir.path(), true);
+        let Integrator::Fast(fast) = p.integrator() else {
+            unreachable!()
+        };
+        let cache: &LightCache = fast.light_caches(0)[0].as_ref().unwrap();
+        let scene = p.scene();
+        let m = scene.objects()[0].medium().unwrap();
+        let mut rng = Pcg32::new(5, 5);
+        let (mut sum, mut n) = (0.0f64, 0);
+        while n < 4000 {
+            let x = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 2.0 - 1.0;
+            if x.length() >= 0.999 {
+                continue;
+            }
+            n += 1;
+            let ls = scene.lights[0].sample(x).unwrap();
+            let (mut r, mut st) = (Pcg32::new(1, 1), Stats::default());
+            let ctx = &mut Context::new(scene, &mut r, &mut st);
+            let mut exact = Marched {
+                density: &translucent::field::ConstantDensity { value: 1.0 },
+                cut: f32::INFINITY,
+                evals: 0,
+            };
+            let want = light_through_boundary(ctx, 0, m, x, &ls, &mut exact);
+            // (The cache marches with `exact` only where its corners straddle a jump of D.)
+            let (got, _) = cache.delivered(ctx, 0, m, Vec3::ZERO, x, &ls, &mut exact);
+            sum += ((got - want).abs() / ls.irradiance).max_element() as f64;
+        }
+        errors.push(sum / n as f64);
+    }
+    println!("mean error at resolution 12, 24, 48: {errors:?}");
+    assert!(
+        errors[0] / errors[1] >= 3.0 && errors[1] / errors[2] >= 3.0,
+        "{errors:?}"
+    );
+}
+
+fn key_of(src: &str) -> translucent::field::grid::CacheKey {
+    let scene = parse_scene("t.toml", src).unwrap().scene;
+    light_key(&scene, 0, 0, 0.02)
+}
+
+/// Everything that determines a light cache's values is in its key, and a changed parameter
+/// is named: a moved light, a moved occluder, another density seed, other shadow steps and
+/// another light path. Intensity and colour are not (they are applied at the lookup).
+#[test]
+fn keys_change_with_every_parameter_that_changes_the_values() {
+    let occluded = format!(
+        "{SPHERE_SCENE}[[objects]]\ntype = \"sphere\"\ncentre = [0.15, 2.0, 0.25]\nradius = 0.3\nmaterial = \"black\"\n"
+    );
+    let base = key_of(&occluded);
+    let cases = [
+        (
+            "position = [0.3, 4.0, 0.5]",
+            "position = [0.3, 4.5, 0.5]",
+            "light.position",
+        ),
+        (
+            "centre = [0.15, 2.0, 0.25]",
+            "centre = [0.15, 2.1, 0.25]",
+            "scene.object1.origin",
+        ),
+        ("seed = 2, offset", "seed = 9, offset", "object.density.seed"),
+        ("shadow_steps = 48", "shadow_steps = 40", "render.shadow"),
+        (
+            "light_path = \"refracted\"",
+            "light_path = \"straight\"",
+            "render.light_path",
+        ),
+    ];
+    for (from, to, param) in cases {
+        let other = key_of(&occluded.replacen(from, to, 1));
+        assert_ne!(other.hash_hex(), base.hash_hex(), "{param}");
+        let why = other.mismatch(&base).unwrap();
+        assert!(why.contains(param), "{param}: {why}");
+    }
+    let brighter = key_of(&occluded.replace("intensity = [40.0, 40.0, 40.0]", "intensity = [80.0, 60.0, 40.0]"));
+    assert_eq!(brighter.hash_hex(), base.hash_hex());
+    let recoloured = key_of(&SPHERE_SCENE.replace(
+        "sigma_s = [2.0, 2.2, 2.4]",
+        "sigma_s = [2.0, 2.2, 2.4]\ncolour = { type = \"constant\", value = [1, 0.5, 0.5] }",
+    ));
+    assert_eq!(recoloured.hash_hex(), key_of(SPHERE_SCENE).hash_hex());
+}
+
+/// Auto mode: a second preparation loads what the first baked; a corrupted or truncated file
+/// is re-baked, saying why, and never used.
+#[test]
+fn corrupt_and_truncated_light_caches_are_rebaked_not_used() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut scene = parse_scene("t.toml", SPHERE_SCENE).unwrap().scene;
+    scene.settings.light_cache_resolution = 16;
+    let first = prepared(scene.clone(), dir.path(), true);
+    let r = &first.light_reports()[0];
+    assert!(r.baked.is_some() && r.rebake_reason.is_none());
+    let again = prepared(scene.clone(), dir.path(), true);
+    assert!(again.light_reports()[0].baked.is_none(), "loaded, not baked");
+    // Auto mode re-bakes for a moved light (another key, so another file), and the old file
+    // stays valid for the old placement.
+    let mut moved = parse_scene("t.toml", &SPHERE_SCENE.replace("[0.3, 4.0, 0.5]", "[0.3, 4.5, 0.5]"))
+        .unwrap()
+        .scene;
+    moved.settings.light_cache_resolution = 16;
+    let m = prepared(moved, dir.path(), true);
+    assert!(m.light_reports()[0].baked.is_some() && m.light_reports()[0].path != r.path);
+    let path = r.path.clone();
+    let bytes = std::fs::read(&path).unwrap();
+    let mut flipped = bytes.clone();
+    let n = flipped.len();
+    flipped[n - 40] ^= 0x10;
+    std::fs::write(&path, &flipped).unwrap();
+    let rebaked = prepared(scene.clone(), dir.path(), true);
+    let why = rebaked.light_reports()[0].rebake_reason.clone().unwrap();
+    assert!(why.contains("checksum"), "{why}");
+    std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
+    let rebaked = prepared(scene, dir.path(), true);
+    let why = rebaked.light_reports()[0].rebake_reason.clone().unwrap();
+    assert!(why.contains("truncated") || why.contains("corrupt"), "{why}");
+    assert_eq!(std::fs::read(&path).unwrap(), bytes, "the re-bake writes the same file");
+}
