@@ -305,9 +305,10 @@ fn print_stats(s: &Stats, secs: f64, threads: usize) {
         per_point(s.shadow_marches)
     );
     println!(
-        "light-cache lookups          {} ({:.1} per shaded point)",
+        "light-cache lookups          {} ({:.1} per shaded point; {} at edges, computed exactly)",
         thousands(s.light_cache_lookups),
-        per_point(s.light_cache_lookups)
+        per_point(s.light_cache_lookups),
+        thousands(s.light_cache_exact)
     );
     println!("non-finite samples dropped   {}", s.nonfinite_samples);
     if s.shaded_points > 0 {

@@ -135,8 +135,11 @@ impl LightCache {
 /// The spread of `B` (largest minus smallest channel value over a lookup's 8 corners) above
 /// which the cell holds an edge of `B` (an occluder's shadow edge, a grazing exit) and `B` is
 /// computed exactly instead of interpolated. Where `B` is smooth its spread over a cell is
-/// `h |grad B|`, far below this at any useful resolution.
-pub const EDGE_SPREAD: f32 = 0.02;
+/// `h |grad B|`, far below this at any useful resolution; an occluder's shadow edge spreads
+/// it by up to the whole `F_t`. (At 0.02 the steep Fresnel factor of grazing exits flagged 7 %
+/// of the default scene's lookups for no gain in accuracy; at 0.1, 1.7 %: measured with
+/// `render --stats`.)
+pub const EDGE_SPREAD: f32 = 0.1;
 
 /// The cached value `(D, B)` at world point `x` (inside the object or within a voxel of it)
 /// for light sample `ls`, with the density field `density` (concrete, the medium's) and the

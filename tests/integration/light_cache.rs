@@ -64,6 +64,7 @@ fn assert_close(name: &str, src: &str) {
 #[test]
 fn default_scene_light_cached_matches_marched_with_no_shadow_march_or_noise() {
     let (marched, cached, e) = both(DEFAULT_SCENE, 48, 2);
+    println!("default scene: relative RMSE {:.3} %", e * 100.0);
     assert!(e <= 0.005, "relative RMSE {:.3} %", e * 100.0);
     let s = &cached.stats;
     assert_eq!(s.shadow_marches, 0, "a fully light-cached render marches no shadow ray");
