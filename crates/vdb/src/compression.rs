@@ -114,6 +114,27 @@ pub fn read_chunk(c: &mut Cursor, nbytes: usize, comp: Compression) -> VdbResult
     }
 }
 
+/// Steps over one data chunk that must decode to exactly `nbytes` bytes, with every check of
+/// [`read_chunk`] except the decoding itself: the topology-only reader walks leaf buffers
+/// this way to find where each one starts, and decodes them later (or never).
+pub fn skip_chunk(c: &mut Cursor, nbytes: usize, comp: Compression) -> VdbResult<()> {
+    if !comp.blosc && !comp.zip {
+        c.take(nbytes, "uncompressed values")?;
+        return Ok(());
+    }
+    let n = c.i64("compressed chunk size")?;
+    if n <= 0 {
+        let raw = n.unsigned_abs();
+        if raw != nbytes as u64 {
+            return Err(c.err(format!("uncompressed chunk of {raw} bytes, expected {nbytes}")));
+        }
+        c.take(nbytes, "uncompressed values")?;
+        return Ok(());
+    }
+    c.take(n as usize, "compressed chunk")?;
+    Ok(())
+}
+
 /// Writes one data chunk in the form [`read_chunk`] reads. `half` grids write nothing at all
 /// for an empty chunk (OpenVDB's `HalfWriter` returns before touching the stream).
 pub fn write_chunk(out: &mut Vec<u8>, data: &[u8], comp: Compression, half: bool) {
@@ -161,6 +182,9 @@ mod tests {
                 let mut c = Cursor::new(&out);
                 assert_eq!(read_chunk(&mut c, d.len(), comp).unwrap(), d, "{comp:?}");
                 assert_eq!(c.remaining(), 0);
+                let mut c = Cursor::new(&out);
+                skip_chunk(&mut c, d.len(), comp).unwrap();
+                assert_eq!(c.remaining(), 0, "skipping steps over exactly the chunk");
             }
         }
     }
@@ -174,8 +198,14 @@ mod tests {
         let mut out = Vec::new();
         out.put_i64(i64::MAX);
         assert!(read_chunk(&mut Cursor::new(&out), 4, Compression::DEFAULT).is_err());
+        assert!(skip_chunk(&mut Cursor::new(&out), 4, Compression::DEFAULT).is_err());
         let mut out = Vec::new();
         out.put_i64(i64::MIN);
         assert!(read_chunk(&mut Cursor::new(&out), 4, Compression::ZIP).is_err());
+        assert!(skip_chunk(&mut Cursor::new(&out), 4, Compression::ZIP).is_err());
+        let mut out = Vec::new();
+        out.put_i64(-8);
+        out.extend_from_slice(&[0; 8]);
+        assert!(skip_chunk(&mut Cursor::new(&out), 4, Compression::ZIP).is_err());
     }
 }

@@ -197,18 +197,7 @@ impl VdbGrid {
     /// `[i - 1/2, i + 1/2]` in index space (voxel centres on integer index points).
     pub fn world_bounds(&self) -> Option<(DVec3, DVec3)> {
         let (lo, hi) = self.index_bounds()?;
-        let (lo, hi) = (lo.as_dvec3() - 0.5, hi.as_dvec3() + 0.5);
-        let mut b = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-        for corner in 0..8 {
-            let p = DVec3::new(
-                if corner & 1 == 0 { lo.x } else { hi.x },
-                if corner & 2 == 0 { lo.y } else { hi.y },
-                if corner & 4 == 0 { lo.z } else { hi.z },
-            );
-            let w = self.transform.index_to_world(p);
-            b = (b.0.min(w), b.1.max(w));
-        }
-        Some(b)
+        Some(world_box(&self.transform, lo, hi))
     }
 
     /// The descriptor's grid type, e.g. `Tree_float_5_4_3_HalfFloat`.
@@ -242,9 +231,39 @@ pub enum GridRecord {
     Skipped(SkippedGrid),
 }
 
-/// Reads one grid record. `earlier` holds the grids read so far with their unique names, for
-/// instances; `offsets` says whether the descriptor offsets are valid.
-pub fn read_grid(c: &mut Cursor, earlier: &[(String, GridTree)], offsets: bool) -> VdbResult<GridRecord> {
+/// A grid record up to its tree: the descriptor, compression flags, metadata and transform.
+pub(crate) struct GridHead {
+    /// The descriptor's unique name.
+    pub unique_name: String,
+    /// The value type the descriptor names.
+    pub value_type: ValueType,
+    /// Whether the values are stored as binary16.
+    pub half: bool,
+    /// The unique name of the grid this one is an instance of.
+    pub instance_parent: Option<String>,
+    /// Where the leaf buffers start and the record ends, when the file has grid offsets.
+    pub block_pos: i64,
+    /// Where the record ends, when the file has grid offsets.
+    pub end_pos: i64,
+    /// The compression flags.
+    pub compression: Compression,
+    /// The metadata, delayed-load tables dropped.
+    pub metadata: Vec<(String, MetaValue)>,
+    /// The index-to-world map.
+    pub transform: Transform,
+}
+
+/// What the start of a grid record says.
+pub(crate) enum Head {
+    /// A grid of a supported type; its tree follows at the cursor.
+    Grid(Box<GridHead>),
+    /// A grid of another type, skipped using its end offset.
+    Skipped(SkippedGrid),
+}
+
+/// Reads a grid record up to its tree (or skips an unsupported grid). `offsets` says
+/// whether the descriptor offsets are valid.
+pub(crate) fn read_grid_head(c: &mut Cursor, offsets: bool) -> VdbResult<Head> {
     let unique_name = c.string("grid name")?;
     let grid_type = c.string("grid type")?;
     let parent = c.string("grid instance parent")?;
@@ -269,16 +288,20 @@ pub fn read_grid(c: &mut Cursor, earlier: &[(String, GridTree)], offsets: bool) 
         Some(b) => (b, true),
         None => (grid_type.as_str(), false),
     };
-    if base != "Tree_float_5_4_3" && base != "Tree_vec3s_5_4_3" {
-        if !offsets {
-            return Err(c.err(format!("grid {unique_name:?} has unsupported type {grid_type:?}")));
+    let value_type = match base {
+        "Tree_float_5_4_3" => ValueType::Float,
+        "Tree_vec3s_5_4_3" => ValueType::Vec3,
+        _ => {
+            if !offsets {
+                return Err(c.err(format!("grid {unique_name:?} has unsupported type {grid_type:?}")));
+            }
+            c.seek(end_pos as usize)?;
+            return Ok(Head::Skipped(SkippedGrid {
+                name: unique_name,
+                grid_type,
+            }));
         }
-        c.seek(end_pos as usize)?;
-        return Ok(GridRecord::Skipped(SkippedGrid {
-            name: unique_name,
-            grid_type,
-        }));
-    }
+    };
     let flags = c.u32("grid compression")?;
     let compression = Compression::from_flags(flags, c)?;
     let mut metadata = read_meta_map(c)?;
@@ -287,55 +310,128 @@ pub fn read_grid(c: &mut Cursor, earlier: &[(String, GridTree)], offsets: bool) 
     metadata.retain(|(k, v)| k != "file_delayed_load" && !v.type_name().starts_with("__"));
     let transform = Transform::read(c)?;
     let instance_parent = if parent.is_empty() { None } else { Some(parent) };
-    let tree = if let Some(p) = &instance_parent {
-        let found = earlier.iter().find(|(n, _)| n == p).map(|(_, t)| t.clone());
-        let tree = found.ok_or_else(|| c.err(format!("instance parent {p:?} is not an earlier grid")))?;
-        let same_type = matches!(
-            (&tree, base),
-            (GridTree::Float(_), "Tree_float_5_4_3") | (GridTree::Vec3(_), "Tree_vec3s_5_4_3")
-        );
-        if !same_type {
-            return Err(c.err(format!("instance parent {p:?} has another value type")));
+    Ok(Head::Grid(Box::new(GridHead {
+        unique_name,
+        value_type,
+        half,
+        instance_parent,
+        block_pos,
+        end_pos,
+        compression,
+        metadata,
+        transform,
+    })))
+}
+
+impl GridHead {
+    /// Checks that an instance's parent has this grid's value type.
+    pub(crate) fn check_parent_type(&self, c: &Cursor, parent_type: Option<ValueType>) -> VdbResult<()> {
+        let p = self.instance_parent.as_deref().unwrap_or("");
+        match parent_type {
+            None => Err(c.err(format!("instance parent {p:?} is not an earlier grid"))),
+            Some(t) if t != self.value_type => Err(c.err(format!("instance parent {p:?} has another value type"))),
+            Some(_) => Ok(()),
         }
-        tree
-    } else {
-        let (tree, blocks) = if base == "Tree_float_5_4_3" {
-            let (t, b) = read_tree::<f32>(c, compression, half)?;
-            (GridTree::Float(Arc::new(t)), b)
-        } else {
-            let (t, b) = read_tree::<Vec3>(c, compression, half)?;
-            (GridTree::Vec3(Arc::new(t)), b)
-        };
-        if offsets && blocks as i64 != block_pos {
+    }
+
+    /// Checks that the tree's leaf buffers start where the descriptor says.
+    pub(crate) fn check_blocks(&self, c: &Cursor, blocks: usize, offsets: bool) -> VdbResult<()> {
+        if offsets && blocks as i64 != self.block_pos {
             return Err(c.err(format!(
-                "grid {unique_name:?}: leaf buffers at {blocks}, descriptor says {block_pos}"
+                "grid {:?}: leaf buffers at {blocks}, descriptor says {}",
+                self.unique_name, self.block_pos
             )));
         }
+        Ok(())
+    }
+
+    /// Checks that the record ends where the descriptor says.
+    pub(crate) fn check_end(&self, c: &Cursor, offsets: bool) -> VdbResult<()> {
+        if offsets && c.pos() as i64 != self.end_pos {
+            return Err(c.err(format!(
+                "grid {:?} ends at {}, descriptor says {}",
+                self.unique_name,
+                c.pos(),
+                self.end_pos
+            )));
+        }
+        Ok(())
+    }
+
+    /// The grid's name (`name` metadata, else the descriptor name without its `\x1e` suffix)
+    /// and class (`class` metadata).
+    pub(crate) fn name_and_class(&self) -> (String, GridClass) {
+        let name = match meta_get(&self.metadata, "name") {
+            Some(MetaValue::String(s)) => s.clone(),
+            _ => self.unique_name.split('\u{1e}').next().unwrap_or("").to_string(),
+        };
+        let grid_class = match meta_get(&self.metadata, "class") {
+            Some(MetaValue::String(s)) => GridClass::parse(s),
+            _ => GridClass::Unknown,
+        };
+        (name, grid_class)
+    }
+}
+
+/// World-space axis-aligned bounds of the inclusive index box `lo..=hi` of voxels, each voxel
+/// covering `[i - 1/2, i + 1/2]` in index space, through `transform`.
+pub(crate) fn world_box(transform: &Transform, lo: IVec3, hi: IVec3) -> (DVec3, DVec3) {
+    let (lo, hi) = (lo.as_dvec3() - 0.5, hi.as_dvec3() + 0.5);
+    let mut b = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    for corner in 0..8 {
+        let p = DVec3::new(
+            if corner & 1 == 0 { lo.x } else { hi.x },
+            if corner & 2 == 0 { lo.y } else { hi.y },
+            if corner & 4 == 0 { lo.z } else { hi.z },
+        );
+        let w = transform.index_to_world(p);
+        b = (b.0.min(w), b.1.max(w));
+    }
+    b
+}
+
+/// Reads one grid record. `earlier` holds the grids read so far with their unique names, for
+/// instances; `offsets` says whether the descriptor offsets are valid.
+pub fn read_grid(c: &mut Cursor, earlier: &[(String, GridTree)], offsets: bool) -> VdbResult<GridRecord> {
+    let head = match read_grid_head(c, offsets)? {
+        Head::Skipped(s) => return Ok(GridRecord::Skipped(s)),
+        Head::Grid(h) => h,
+    };
+    let tree = if let Some(p) = &head.instance_parent {
+        let found = earlier.iter().find(|(n, _)| n == p).map(|(_, t)| t.clone());
+        let parent_type = found.as_ref().map(|t| match t {
+            GridTree::Float(_) => ValueType::Float,
+            GridTree::Vec3(_) => ValueType::Vec3,
+        });
+        head.check_parent_type(c, parent_type)?;
+        found.ok_or_else(|| c.err("unreachable: parent checked"))?
+    } else {
+        let (comp, half) = (head.compression, head.half);
+        let (tree, blocks) = match head.value_type {
+            ValueType::Float => {
+                let (t, b) = read_tree::<f32>(c, comp, half)?;
+                (GridTree::Float(Arc::new(t)), b)
+            }
+            ValueType::Vec3 => {
+                let (t, b) = read_tree::<Vec3>(c, comp, half)?;
+                (GridTree::Vec3(Arc::new(t)), b)
+            }
+        };
+        head.check_blocks(c, blocks, offsets)?;
         tree
     };
-    if offsets && c.pos() as i64 != end_pos {
-        return Err(c.err(format!(
-            "grid {unique_name:?} ends at {}, descriptor says {end_pos}",
-            c.pos()
-        )));
-    }
-    let name = match meta_get(&metadata, "name") {
-        Some(MetaValue::String(s)) => s.clone(),
-        _ => unique_name.split('\u{1e}').next().unwrap_or("").to_string(),
-    };
-    let grid_class = match meta_get(&metadata, "class") {
-        Some(MetaValue::String(s)) => GridClass::parse(s),
-        _ => GridClass::Unknown,
-    };
+    head.check_end(c, offsets)?;
+    let (name, grid_class) = head.name_and_class();
+    let head = *head;
     let grid = VdbGrid {
         name,
         grid_class,
-        half,
-        compression,
-        transform,
-        metadata,
+        half: head.half,
+        compression: head.compression,
+        transform: head.transform,
+        metadata: head.metadata,
         tree,
-        instance_parent,
+        instance_parent: head.instance_parent,
     };
-    Ok(GridRecord::Grid(Box::new(grid), unique_name))
+    Ok(GridRecord::Grid(Box::new(grid), head.unique_name))
 }

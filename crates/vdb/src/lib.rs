@@ -15,7 +15,8 @@
 //! metadata maps), [`transform`] (linear maps), [`compression`] and [`blosc`] (data chunk
 //! codecs), [`values`] (value types and value blocks), [`tree`] (the in-memory sparse tree),
 //! [`topology`] (tree sections on disk, read and write), [`grid`] (grid records and the
-//! in-memory grid), [`writer`] (file and grid record encoding).
+//! in-memory grid), [`writer`] (file and grid record encoding), [`stream`] (topology-only
+//! reading of a mapped file and leaf-by-leaf decoding, for files of gigabytes).
 //!
 //! Coordinates: voxel `(i, j, k)` sits at index point `(i, j, k)` (it covers `[i - 1/2,
 //! i + 1/2]`), and each grid's [`Transform`] maps index to world space. For a consumer such as
@@ -32,6 +33,17 @@
 //! for leaf in &tree.leaves { /* leaf.origin, leaf.values[slot], leaf.is_active(slot) */ }
 //! for tile in &tree.tiles { /* tile.origin, tile.level, tile.value, tile.active */ }
 //! let v = grid.value_at(glam::IVec3::new(1, 2, 3));
+//!
+//! // A big file: its topology only (names, counts, bounds), then one grid's leaves decoded
+//! // one by one (or in parallel batches) into the caller's own storage.
+//! let (mapped, topo) = translucent_vdb::VdbTopology::open("cloud.vdb".as_ref())?;
+//! let t = topo.grid("density").and_then(|g| g.float_tree()).expect("a float grid");
+//! let mut values = [0.0f32; 512];
+//! for buf in t.buffers(mapped.bytes()) {
+//!     let buf = buf.map_err(|source| translucent_vdb::FileError::Format { path: "cloud.vdb".into(), source })?;
+//!     t.decode_leaf(mapped.bytes(), &buf, &mut values).ok();
+//!     // t.leaves[buf.leaf].origin, values[slot]
+//! }
 //!
 //! // Export: active voxels into leaves, then write.
 //! let baked = Tree::from_active_voxels(0.0f32, [(glam::IVec3::ZERO, 0.5)]);
@@ -51,6 +63,7 @@ pub mod bytes;
 pub mod compression;
 pub mod grid;
 pub mod metadata;
+pub mod stream;
 pub mod topology;
 pub mod transform;
 pub mod tree;
@@ -63,6 +76,8 @@ pub use bytes::{VdbError, VdbResult};
 pub use compression::Compression;
 pub use grid::{GridClass, GridTree, SkippedGrid, Value, ValueType, VdbGrid};
 pub use metadata::{FileHeader, MetaValue};
+pub use stream::{GridTopology, LeafBuffer, LeafBuffers, MappedFile, TopologyTree, TreeTopology, VdbTopology};
+pub use topology::LeafTopology;
 pub use transform::Transform;
 pub use tree::{Leaf, Tile, Tree};
 pub use values::VdbValue;

@@ -17,7 +17,7 @@ use glam::IVec3;
 use super::bytes::{Cursor, PutLe, VdbResult};
 use super::compression::Compression;
 use super::tree::{Leaf, Mask, Tile, Tree, LEAF_VOXELS};
-use super::values::{read_value, read_value_block, write_value_block, VdbValue};
+use super::values::{read_value, read_value_block, skip_value_block, write_value_block, VdbValue};
 
 /// log2 slots per axis and log2 child edge, for the upper (level 2) and lower (level 1) nodes.
 const UPPER: (u32, u32) = (5, 7);
@@ -39,11 +39,33 @@ fn slot_of(ijk: IVec3, (log2, child): (u32, u32)) -> usize {
 /// What the topology pass leaves for the buffer pass: the leaves of one root child.
 struct UpperTopo {
     origin: IVec3,
-    leaves: Vec<(IVec3, [u64; 8])>,
+    leaves: Vec<LeafTopology>,
 }
 
-/// Reads the topology and buffers of one tree.
-pub fn read_tree<T: VdbValue>(c: &mut Cursor, comp: Compression, half: bool) -> VdbResult<(Tree<T>, usize)> {
+/// One leaf as the topology section describes it: where it is and which voxels are active.
+/// Its values are in the leaf buffers, read later ([`read_leaf_buffer`]) or never.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LeafTopology {
+    /// Index of voxel 0 (a multiple of 8 on each axis).
+    pub origin: IVec3,
+    /// Active voxels (512 bits), slot order as [`Leaf::value_mask`].
+    pub value_mask: [u64; 8],
+}
+
+/// A tree's topology section: the background, the tiles (root, upper and lower internal
+/// nodes, kept as [`Tree`] keeps them, unsorted) and the leaves in the order of their
+/// buffers. The cursor is left at the first leaf buffer.
+pub struct TopologySection<T> {
+    /// The root background.
+    pub background: T,
+    /// Tiles that are active or differ from the background.
+    pub tiles: Vec<Tile<T>>,
+    /// Leaves in buffer order (root children sorted by origin, then ascending slots).
+    pub leaves: Vec<LeafTopology>,
+}
+
+/// Reads the topology section of one tree (everything before its leaf buffers).
+pub fn read_topology<T: VdbValue>(c: &mut Cursor, comp: Compression, half: bool) -> VdbResult<TopologySection<T>> {
     let buffers = c.i32("tree buffer count")?;
     if buffers != 1 {
         return Err(c.err(format!("tree buffer count {buffers}, expected 1")));
@@ -81,25 +103,69 @@ pub fn read_tree<T: VdbValue>(c: &mut Cursor, comp: Compression, half: bool) -> 
         read_internal(c, origin, UPPER, bg, comp, half, &mut tiles, &mut leaves)?;
         uppers.push(UpperTopo { origin, leaves });
     }
-    let block_pos = c.pos();
     uppers.sort_by_key(|u| (u.origin.x, u.origin.y, u.origin.z));
-    let mut leaves = Vec::new();
-    for u in &uppers {
-        for &(origin, topo_mask) in &u.leaves {
-            let mask = Mask::read(c, LEAF_VOXELS)?;
-            if mask.words[..] != topo_mask[..] {
-                return Err(c.err(format!("leaf {origin}: buffer mask differs from topology mask")));
-            }
-            let mut values = Box::new([bg; LEAF_VOXELS]);
-            read_value_block(c, &mut values[..], &mask, bg, comp, half)?;
-            leaves.push(Leaf {
-                origin,
-                values,
-                value_mask: topo_mask,
-            });
-        }
+    let mut leaves = Vec::with_capacity(uppers.iter().map(|u| u.leaves.len()).sum());
+    for u in uppers {
+        leaves.extend(u.leaves);
     }
-    let tree = Tree::new(bg, leaves, tiles).map_err(|m| c.err(m))?;
+    Ok(TopologySection {
+        background: bg,
+        tiles,
+        leaves,
+    })
+}
+
+/// Reads the mask copy at the start of a leaf buffer and checks it against the topology.
+fn read_buffer_mask(c: &mut Cursor, leaf: &LeafTopology) -> VdbResult<Mask> {
+    let mask = Mask::read(c, LEAF_VOXELS)?;
+    if mask.words[..] != leaf.value_mask[..] {
+        return Err(c.err(format!("leaf {}: buffer mask differs from topology mask", leaf.origin)));
+    }
+    Ok(mask)
+}
+
+/// Reads the buffer of `leaf` at the cursor into `dst` (512 values, slot order).
+pub fn read_leaf_buffer<T: VdbValue>(
+    c: &mut Cursor,
+    leaf: &LeafTopology,
+    bg: T,
+    comp: Compression,
+    half: bool,
+    dst: &mut [T; LEAF_VOXELS],
+) -> VdbResult<()> {
+    let mask = read_buffer_mask(c, leaf)?;
+    read_value_block(c, &mut dst[..], &mask, bg, comp, half)
+}
+
+/// Steps over the buffer of `leaf` at the cursor with every check of [`read_leaf_buffer`]
+/// except the decoding of its values.
+pub fn skip_leaf_buffer<T: VdbValue>(
+    c: &mut Cursor,
+    leaf: &LeafTopology,
+    bg: T,
+    comp: Compression,
+    half: bool,
+) -> VdbResult<()> {
+    let mask = read_buffer_mask(c, leaf)?;
+    skip_value_block(c, LEAF_VOXELS, &mask, bg, comp, half)
+}
+
+/// Reads the topology and buffers of one tree.
+pub fn read_tree<T: VdbValue>(c: &mut Cursor, comp: Compression, half: bool) -> VdbResult<(Tree<T>, usize)> {
+    let topo = read_topology::<T>(c, comp, half)?;
+    let bg = topo.background;
+    let block_pos = c.pos();
+    let mut leaves = Vec::with_capacity(topo.leaves.len());
+    for l in &topo.leaves {
+        let mut values = Box::new([bg; LEAF_VOXELS]);
+        read_leaf_buffer(c, l, bg, comp, half, &mut values)?;
+        leaves.push(Leaf {
+            origin: l.origin,
+            values,
+            value_mask: l.value_mask,
+        });
+    }
+    let tree = Tree::new(bg, leaves, topo.tiles).map_err(|m| c.err(m))?;
     Ok((tree, block_pos))
 }
 
@@ -128,7 +194,7 @@ fn read_internal<T: VdbValue>(
     comp: Compression,
     half: bool,
     tiles: &mut Vec<Tile<T>>,
-    leaves: &mut Vec<(IVec3, [u64; 8])>,
+    leaves: &mut Vec<LeafTopology>,
 ) -> VdbResult<()> {
     let slots = 1usize << (3 * shape.0);
     let child_mask = Mask::read(c, slots)?;
@@ -167,7 +233,10 @@ fn read_internal<T: VdbValue>(
             for (w, chunk) in m.iter_mut().zip(b.chunks_exact(8)) {
                 *w = u64::from_le_bytes(chunk.try_into().unwrap_or([0; 8]));
             }
-            leaves.push((child, m));
+            leaves.push(LeafTopology {
+                origin: child,
+                value_mask: m,
+            });
         }
     }
     Ok(())

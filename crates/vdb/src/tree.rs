@@ -154,6 +154,70 @@ fn tile_key<T>(t: &Tile<T>) -> (u8, i32, i32, i32) {
     (t.level, t.origin.x, t.origin.y, t.origin.z)
 }
 
+/// Checks tile levels and alignment, sorts the tiles by level then origin (the order
+/// [`Tree::tile_at`] searches) and refuses two tiles at one node.
+pub(crate) fn check_tiles<T>(tiles: &mut [Tile<T>]) -> Result<(), String> {
+    for t in tiles.iter() {
+        if !(1..=3).contains(&t.level) {
+            return Err(format!("tile level {} is not 1-3", t.level));
+        }
+        let m = (1 << LOG2_EDGE[t.level as usize]) - 1;
+        if t.origin & m != IVec3::ZERO {
+            return Err(format!("level-{} tile origin {} is not aligned", t.level, t.origin));
+        }
+    }
+    tiles.sort_unstable_by_key(tile_key);
+    if let Some(w) = tiles.windows(2).find(|w| tile_key(&w[0]) == tile_key(&w[1])) {
+        return Err(format!("two level-{} tiles at {}", w[0].level, w[0].origin));
+    }
+    Ok(())
+}
+
+/// Inclusive bounds of the active voxels of one leaf mask, relative to the leaf origin, from
+/// its words instead of its bits (a leaf is 8 words, one per x; byte y of a word holds z):
+/// the topology-only reader computes the bounds of a billion voxels this way in milliseconds.
+pub(crate) fn mask_bounds(mask: &[u64; 8]) -> Option<(IVec3, IVec3)> {
+    let x0 = mask.iter().position(|&w| w != 0)?;
+    let x1 = 7 - mask.iter().rev().position(|&w| w != 0)?;
+    let yz = mask.iter().fold(0u64, |a, &w| a | w);
+    let y0 = (yz.trailing_zeros() / 8) as i32;
+    let y1 = (7 - yz.leading_zeros() / 8) as i32;
+    let z = yz.to_le_bytes().iter().fold(0u8, |a, &b| a | b);
+    let z0 = z.trailing_zeros() as i32;
+    let z1 = 7 - z.leading_zeros() as i32;
+    Some((IVec3::new(x0 as i32, y0, z0), IVec3::new(x1 as i32, y1, z1)))
+}
+
+/// Active voxels of leaves (given by their masks) and tiles, saturating: a (huge, hostile)
+/// file could list enough active root tiles to overflow.
+pub(crate) fn count_active<'a, T: 'a>(masks: impl Iterator<Item = &'a [u64; 8]>, tiles: &[Tile<T>]) -> u64 {
+    let leaves = masks
+        .map(|m| m.iter().map(|w| w.count_ones() as u64).sum::<u64>())
+        .fold(0u64, u64::saturating_add);
+    let tiles = tiles.iter().filter(|t| t.active).map(|t| (t.edge() as u64).pow(3));
+    tiles.fold(leaves, u64::saturating_add)
+}
+
+/// Inclusive index bounds of the active voxels of leaves (origin and mask) and tiles.
+pub(crate) fn bounds_active<'a, T: 'a>(
+    leaves: impl Iterator<Item = (IVec3, &'a [u64; 8])>,
+    tiles: &[Tile<T>],
+) -> Option<(IVec3, IVec3)> {
+    let mut b: Option<(IVec3, IVec3)> = None;
+    let mut add = |lo: IVec3, hi: IVec3| {
+        b = Some(b.map_or((lo, hi), |(a, c)| (a.min(lo), c.max(hi))));
+    };
+    for (origin, mask) in leaves {
+        if let Some((lo, hi)) = mask_bounds(mask) {
+            add(origin + lo, origin + hi);
+        }
+    }
+    for t in tiles.iter().filter(|t| t.active) {
+        add(t.origin, t.origin + IVec3::splat((t.edge() - 1) as i32));
+    }
+    b
+}
+
 impl<T: VdbValue> Tree<T> {
     /// Builds a tree from leaves and tiles. Fails (with a message) when two entries cover the
     /// same node, a node origin is not aligned, or a tile level is not 1-3.
@@ -167,19 +231,7 @@ impl<T: VdbValue> Tree<T> {
                 return Err(format!("two leaves at {}", l.origin));
             }
         }
-        for t in &tiles {
-            if !(1..=3).contains(&t.level) {
-                return Err(format!("tile level {} is not 1-3", t.level));
-            }
-            let m = (1 << LOG2_EDGE[t.level as usize]) - 1;
-            if t.origin & m != IVec3::ZERO {
-                return Err(format!("level-{} tile origin {} is not aligned", t.level, t.origin));
-            }
-        }
-        tiles.sort_unstable_by_key(tile_key);
-        if let Some(w) = tiles.windows(2).find(|w| tile_key(&w[0]) == tile_key(&w[1])) {
-            return Err(format!("two level-{} tiles at {}", w[0].level, w[0].origin));
-        }
+        check_tiles(&mut tiles)?;
         Ok(Tree {
             background,
             leaves,
@@ -254,36 +306,12 @@ impl<T: VdbValue> Tree<T> {
 
     /// Active voxels: active leaf voxels plus the voxels of active tiles.
     pub fn active_voxel_count(&self) -> u64 {
-        // Saturating: a (huge, hostile) file could list enough active root tiles to overflow.
-        let leaves = self
-            .leaves
-            .iter()
-            .map(Leaf::active_count)
-            .fold(0u64, u64::saturating_add);
-        let tiles = self.tiles.iter().filter(|t| t.active).map(|t| (t.edge() as u64).pow(3));
-        tiles.fold(leaves, u64::saturating_add)
+        count_active(self.leaves.iter().map(|l| &l.value_mask), &self.tiles)
     }
 
     /// Inclusive index bounds `(min, max)` of the active voxels, `None` when there are none.
     pub fn active_bounds(&self) -> Option<(IVec3, IVec3)> {
-        let mut b: Option<(IVec3, IVec3)> = None;
-        let mut add = |lo: IVec3, hi: IVec3| {
-            b = Some(b.map_or((lo, hi), |(a, c)| (a.min(lo), c.max(hi))));
-        };
-        for l in &self.leaves {
-            for w in 0..8 {
-                let mut bits = l.value_mask[w];
-                while bits != 0 {
-                    let p = l.voxel(w * 64 + bits.trailing_zeros() as usize);
-                    add(p, p);
-                    bits &= bits - 1;
-                }
-            }
-        }
-        for t in self.tiles.iter().filter(|t| t.active) {
-            add(t.origin, t.origin + IVec3::splat((t.edge() - 1) as i32));
-        }
-        b
+        bounds_active(self.leaves.iter().map(|l| (l.origin, &l.value_mask)), &self.tiles)
     }
 }
 
@@ -325,6 +353,37 @@ mod tests {
         assert_eq!(t.probe(IVec3::new(4096, 0, 0)), (-1.0, false));
         assert_eq!(t.active_voxel_count(), 1 + 4096u64.pow(3));
         assert_eq!(t.active_bounds(), Some((IVec3::new(-7, 0, 0), IVec3::splat(4095))));
+    }
+
+    #[test]
+    fn mask_bounds_match_the_bits() {
+        // A small xorshift so the masks are irregular; sparse and dense masks both.
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        for case in 0..2000 {
+            let mut m = [0u64; 8];
+            for w in &mut m {
+                *w = match case % 4 {
+                    0 => next() & next() & next() & next(),
+                    1 => next(),
+                    2 => 1 << (next() % 64),
+                    _ => u64::MAX,
+                } * (next() % 3 != 0) as u64;
+            }
+            let mut want: Option<(IVec3, IVec3)> = None;
+            for n in 0..512 {
+                if m[n / 64] >> (n % 64) & 1 != 0 {
+                    let p = IVec3::new((n >> 6) as i32, (n >> 3 & 7) as i32, (n & 7) as i32);
+                    want = Some(want.map_or((p, p), |(a, b)| (a.min(p), b.max(p))));
+                }
+            }
+            assert_eq!(mask_bounds(&m), want, "{m:x?}");
+        }
     }
 
     #[test]

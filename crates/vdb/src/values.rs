@@ -21,7 +21,7 @@ use glam::Vec3;
 use half::f16;
 
 use super::bytes::{Cursor, VdbResult};
-use super::compression::{read_chunk, write_chunk, Compression};
+use super::compression::{read_chunk, skip_chunk, write_chunk, Compression};
 use super::tree::Mask;
 
 /// A voxel value type that a VDB tree can hold.
@@ -111,17 +111,33 @@ pub fn read_value<T: VdbValue>(c: &mut Cursor, what: &str) -> VdbResult<T> {
     Ok(T::from_le(c.take(T::SIZE, what)?))
 }
 
-/// Reads a value block over `N` slots into `dst` (`dst.len() == N`, `mask` = the node's value
-/// mask). `bg` is the root background, `half` whether the data chunk holds binary16.
-pub fn read_value_block<T: VdbValue>(
+/// The part of a value block before its data chunk: how the inactive slots are rebuilt and
+/// how many values the chunk holds.
+struct BlockHead<T> {
+    inactive0: T,
+    inactive1: T,
+    selection: Option<Mask>,
+    /// Values in the data chunk.
+    count: usize,
+    /// Bytes per stored value.
+    elem: usize,
+}
+
+impl<T> BlockHead<T> {
+    /// Half grids write no chunk at all for zero values (see [`write_chunk`]).
+    fn has_chunk(&self, half: bool) -> bool {
+        !(half && self.count == 0)
+    }
+}
+
+fn read_block_head<T: VdbValue>(
     c: &mut Cursor,
-    dst: &mut [T],
+    n: usize,
     mask: &Mask,
     bg: T,
     comp: Compression,
     half: bool,
-) -> VdbResult<()> {
-    let n = dst.len();
+) -> VdbResult<BlockHead<T>> {
     let meta = c.u8("value block metadata")?;
     if meta > 6 {
         return Err(c.err(format!("value block metadata {meta}, expected 0-6")));
@@ -145,10 +161,32 @@ pub fn read_value_block<T: VdbValue>(
         n
     };
     let elem = if half { 2 * T::COMPONENTS } else { T::SIZE };
-    let bytes = if half && count == 0 {
-        Vec::new()
-    } else {
+    Ok(BlockHead {
+        inactive0,
+        inactive1,
+        selection,
+        count,
+        elem,
+    })
+}
+
+/// Reads a value block over `N` slots into `dst` (`dst.len() == N`, `mask` = the node's value
+/// mask). `bg` is the root background, `half` whether the data chunk holds binary16.
+pub fn read_value_block<T: VdbValue>(
+    c: &mut Cursor,
+    dst: &mut [T],
+    mask: &Mask,
+    bg: T,
+    comp: Compression,
+    half: bool,
+) -> VdbResult<()> {
+    let n = dst.len();
+    let h = read_block_head(c, n, mask, bg, comp, half)?;
+    let (count, elem) = (h.count, h.elem);
+    let bytes = if h.has_chunk(half) {
         read_chunk(c, count * elem, comp)?
+    } else {
+        Vec::new()
     };
     let decode = |b: &[u8]| if half { T::from_half_le(b) } else { T::from_le(b) };
     let mut stored = bytes.chunks_exact(elem).map(decode);
@@ -158,13 +196,30 @@ pub fn read_value_block<T: VdbValue>(
         for (i, d) in dst.iter_mut().enumerate() {
             *d = if mask.get(i) {
                 // `count` is the mask's popcount here, so the stored values never run out.
-                stored.next().unwrap_or(inactive0)
-            } else if selection.as_ref().is_some_and(|s| s.get(i)) {
-                inactive1
+                stored.next().unwrap_or(h.inactive0)
+            } else if h.selection.as_ref().is_some_and(|s| s.get(i)) {
+                h.inactive1
             } else {
-                inactive0
+                h.inactive0
             };
         }
+    }
+    Ok(())
+}
+
+/// Steps over a value block of `n` slots with every check of [`read_value_block`] except the
+/// decoding of its data chunk (see [`super::compression::skip_chunk`]).
+pub fn skip_value_block<T: VdbValue>(
+    c: &mut Cursor,
+    n: usize,
+    mask: &Mask,
+    bg: T,
+    comp: Compression,
+    half: bool,
+) -> VdbResult<()> {
+    let h = read_block_head(c, n, mask, bg, comp, half)?;
+    if h.has_chunk(half) {
+        skip_chunk(c, h.count * h.elem, comp)?;
     }
     Ok(())
 }
@@ -255,6 +310,9 @@ mod tests {
         let mut c = Cursor::new(&out);
         read_value_block(&mut c, &mut dst, mask, 3.0, comp, half).unwrap();
         assert_eq!(c.remaining(), 0);
+        let mut c = Cursor::new(&out);
+        skip_value_block(&mut c, values.len(), mask, 3.0, comp, half).unwrap();
+        assert_eq!(c.remaining(), 0, "skipping steps over exactly the block");
         (out[0], dst)
     }
 

@@ -5,6 +5,10 @@
 //! A counting global allocator tracks, per thread, the bytes live during each parse, so the
 //! bound holds for the parse itself whatever other tests do in parallel. This binary holds
 //! only these tests so the allocator does not slow the others.
+//!
+//! Every input also goes through the streaming reader ([`VdbTopology`], then each grid's
+//! leaves walked and decoded one by one): under the same heap bound it must fail exactly when
+//! [`VdbFile::parse`] fails and otherwise give the same trees bit for bit.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -12,7 +16,9 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 
 use glam::{DVec3, IVec3, Vec3};
-use translucent_vdb::{Compression, GridTree, Tile, Transform, Tree, VdbFile, VdbGrid};
+use translucent_vdb::{
+    Compression, GridTree, Leaf, Tile, TopologyTree, Transform, Tree, VdbError, VdbFile, VdbGrid, VdbTopology, VdbValue,
+};
 
 /// PCG32 (O'Neill 2014), the renderer's generator, so the corrupted inputs stay the ones this
 /// test has always used; written out here because this crate depends on nothing of the renderer.
@@ -47,6 +53,7 @@ thread_local! {
     static LIVE: Cell<usize> = const { Cell::new(0) };
     static PEAK: Cell<usize> = const { Cell::new(0) };
     static LARGEST: Cell<usize> = const { Cell::new(0) };
+    static TOTAL: Cell<usize> = const { Cell::new(0) };
 }
 
 unsafe impl GlobalAlloc for Counting {
@@ -56,6 +63,7 @@ unsafe impl GlobalAlloc for Counting {
             l.set(now);
             let _ = PEAK.try_with(|p| p.set(p.get().max(now)));
             let _ = LARGEST.try_with(|m| m.set(m.get().max(layout.size())));
+            let _ = TOTAL.try_with(|t| t.set(t.get() + layout.size()));
         });
         unsafe { System.alloc(layout) }
     }
@@ -66,6 +74,7 @@ unsafe impl GlobalAlloc for Counting {
             l.set(now);
             let _ = PEAK.try_with(|p| p.set(p.get().max(now)));
             let _ = LARGEST.try_with(|m| m.set(m.get().max(new_size)));
+            let _ = TOTAL.try_with(|t| t.set(t.get() + new_size.saturating_sub(layout.size())));
         });
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -93,8 +102,93 @@ struct Tally {
     worst_ratio: f64,
 }
 
-/// Parses `data` under `catch_unwind`, checking the heap bound; returns whether it parsed.
+/// Bitwise equality of two trees (NaNs from corrupt bytes equal themselves).
+fn same_tree<T: VdbValue>(a: &Tree<T>, b: &Tree<T>) -> bool {
+    let bits = |v: &T| v.components().map(f32::to_bits);
+    let leaf = |x: &Leaf<T>, y: &Leaf<T>| {
+        x.origin == y.origin && x.value_mask == y.value_mask && x.values.iter().map(bits).eq(y.values.iter().map(bits))
+    };
+    let tile = |x: &Tile<T>, y: &Tile<T>| {
+        (x.origin, x.level, x.active) == (y.origin, y.level, y.active) && bits(&x.value) == bits(&y.value)
+    };
+    bits(&a.background) == bits(&b.background)
+        && a.leaves.len() == b.leaves.len()
+        && a.leaves.iter().zip(&b.leaves).all(|(x, y)| leaf(x, y))
+        && a.tiles.len() == b.tiles.len()
+        && a.tiles.iter().zip(&b.tiles).all(|(x, y)| tile(x, y))
+}
+
+/// The streaming reader over `data`: topology, then every grid's leaves decoded from their
+/// buffer offsets, then the counts and bounds `info` shows.
+fn stream(data: &[u8]) -> Result<Vec<GridTree>, VdbError> {
+    let topo = VdbTopology::parse(data)?;
+    let mut trees = Vec::new();
+    for g in &topo.grids {
+        let _ = (
+            g.active_voxel_count(),
+            g.index_bounds(),
+            g.world_bounds(),
+            g.node_counts(),
+        );
+        trees.push(match &g.tree {
+            TopologyTree::Float(t) => GridTree::Float(t.read_tree(data)?.into()),
+            TopologyTree::Vec3(t) => GridTree::Vec3(t.read_tree(data)?.into()),
+        });
+    }
+    Ok(trees)
+}
+
+/// Runs `f` under `catch_unwind`, checking the heap bound against `len` input bytes.
+fn bounded<R>(len: usize, what: &str, tally: &mut Tally, f: impl FnOnce() -> R) -> R {
+    let base = LIVE.with(Cell::get);
+    PEAK.with(|p| p.set(base));
+    LARGEST.with(|m| m.set(0));
+    let result = catch_unwind(AssertUnwindSafe(f));
+    let used = PEAK.with(Cell::get) - base;
+    let largest = LARGEST.with(Cell::get);
+    let Ok(result) = result else {
+        panic!("{what}: the reader panicked")
+    };
+    assert!(
+        used <= BYTES_PER_INPUT_BYTE * len + SLACK,
+        "{what}: {used} heap bytes for a {len}-byte file (largest allocation {largest})"
+    );
+    if len >= 8192 {
+        tally.worst_ratio = tally.worst_ratio.max(used as f64 / len as f64);
+    }
+    result
+}
+
+/// Parses `data` with both readers under `catch_unwind`, checking the heap bound, and that the
+/// streaming reader agrees with the full one; returns whether it parsed.
 fn parse_checked(data: &[u8], what: &str, tally: &mut Tally) -> bool {
+    let streamed = bounded(data.len(), &format!("{what} (streaming)"), tally, || stream(data));
+    let full = bounded(data.len(), what, tally, || VdbFile::parse(data));
+    match (&full, &streamed) {
+        (Ok(f), Ok(s)) => {
+            assert_eq!(f.grids.len(), s.len(), "{what}");
+            for (g, t) in f.grids.iter().zip(s) {
+                let same = match (&g.tree, t) {
+                    (GridTree::Float(a), GridTree::Float(b)) => same_tree(a, b),
+                    (GridTree::Vec3(a), GridTree::Vec3(b)) => same_tree(a, b),
+                    _ => false,
+                };
+                assert!(same, "{what}: grid {:?} streams other values", g.name);
+            }
+        }
+        (Err(_), Err(_)) => {}
+        (f, s) => panic!(
+            "{what}: the full reader says {:?}, the streaming reader {:?}",
+            f.as_ref().err(),
+            s.as_ref().err()
+        ),
+    }
+    parse_checked_full(data, what, tally)
+}
+
+/// Parses `data` with the full reader under `catch_unwind`, checking the heap bound and that
+/// whatever it accepts is safe to use; returns whether it parsed.
+fn parse_checked_full(data: &[u8], what: &str, tally: &mut Tally) -> bool {
     let base = LIVE.with(Cell::get);
     PEAK.with(|p| p.set(base));
     LARGEST.with(|m| m.set(0));
@@ -248,4 +342,45 @@ fn garbage_and_huge_sizes_are_errors() {
     let mut evil = data[..57].to_vec();
     evil.extend_from_slice(&u32::MAX.to_le_bytes());
     assert!(!parse_checked(&evil, "huge metadata count", &mut tally));
+}
+
+#[test]
+fn topology_reads_allocate_no_leaf_values() {
+    // A grid of 4096 full leaves (128^3 voxels, values varying) written by our writer, blosc
+    // and zip. Decoding a leaf allocates its values' bytes (the decoded chunk), so the full
+    // read allocates at least all of them; the topology read allocates, in all, less than
+    // half of that (its internal nodes' slot values and 80 bytes per leaf): it decodes none.
+    for comp in [Compression::DEFAULT, Compression::ZIP] {
+        let voxels = (0..1 << 21).map(|i| (IVec3::new(i & 127, i >> 7 & 127, i >> 14), (i % 977) as f32 * 0.25));
+        let tree = Tree::from_active_voxels(0.0f32, voxels);
+        let leaves = tree.leaves.len();
+        assert_eq!(leaves, 4096);
+        let mut g = VdbGrid::new(
+            "density",
+            Transform::uniform(0.1, DVec3::ZERO),
+            GridTree::Float(tree.into()),
+        );
+        g.compression = comp;
+        let data = VdbFile::new(vec![g]).to_bytes().unwrap();
+        let total = |f: &dyn Fn()| {
+            let before = TOTAL.with(Cell::get);
+            f();
+            TOTAL.with(Cell::get) - before
+        };
+        let topo_bytes = total(&|| {
+            let t = VdbTopology::parse(&data).unwrap();
+            assert_eq!(t.grids[0].active_voxel_count(), 1 << 21);
+            assert_eq!(t.grids[0].node_counts(), (leaves, 0));
+        });
+        let full_bytes = total(&|| {
+            VdbFile::parse(&data).unwrap();
+        });
+        let values = leaves * 512 * 4;
+        println!("{comp:?}: topology read allocated {topo_bytes} bytes, full read {full_bytes} ({values} of values)");
+        assert!(
+            topo_bytes < values / 2,
+            "{topo_bytes} bytes allocated for {leaves} leaves' topology"
+        );
+        assert!(full_bytes >= values, "the full read decodes every value");
+    }
 }

@@ -8,7 +8,9 @@ use std::process::Command;
 
 use glam::{DVec3, IVec3, Vec3};
 use serde_json::Value as Json;
-use translucent_vdb::{Compression, GridTree, Leaf, Tile, Transform, Tree, Value, VdbFile, VdbGrid};
+use translucent_vdb::{
+    Compression, GridTree, Leaf, Tile, TopologyTree, Transform, Tree, Value, VdbFile, VdbGrid, VdbTopology, VdbValue,
+};
 
 fn data_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/vdb")
@@ -239,6 +241,116 @@ fn reference_files_read_value_by_value() {
         "the fixture holds a real instance"
     );
     println!("covered: {seen:?}");
+}
+
+/// Bitwise equality of two trees (leaves in order with origins, masks and values; tiles;
+/// background), so NaNs from corrupt bytes compare equal to themselves.
+fn same_tree<T: VdbValue>(a: &Tree<T>, b: &Tree<T>) -> bool {
+    let bits = |v: &T| v.components().map(f32::to_bits);
+    let leaf = |x: &Leaf<T>, y: &Leaf<T>| {
+        x.origin == y.origin && x.value_mask == y.value_mask && x.values.iter().map(bits).eq(y.values.iter().map(bits))
+    };
+    let tile = |x: &Tile<T>, y: &Tile<T>| {
+        (x.origin, x.level, x.active) == (y.origin, y.level, y.active) && bits(&x.value) == bits(&y.value)
+    };
+    bits(&a.background) == bits(&b.background)
+        && a.leaves.len() == b.leaves.len()
+        && a.leaves.iter().zip(&b.leaves).all(|(x, y)| leaf(x, y))
+        && a.tiles.len() == b.tiles.len()
+        && a.tiles.iter().zip(&b.tiles).all(|(x, y)| tile(x, y))
+}
+
+#[test]
+fn stream_reads_every_fixture_like_the_full_reader() {
+    let mut compared = 0;
+    for (path, dump) in fixtures() {
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        let full = VdbFile::read(&path).unwrap();
+        let (mapped, topo) = VdbTopology::open(&path).unwrap();
+        let data = mapped.bytes();
+        assert_eq!(
+            data,
+            &std::fs::read(&path).unwrap()[..],
+            "{name}: the map holds the file"
+        );
+        assert_eq!(topo.header.version, full.header.version);
+        assert_eq!(topo.skipped, full.skipped, "{name}");
+        assert_eq!(topo.grids.len(), full.grids.len(), "{name}");
+        let dumps: Vec<&Json> = dump["grids"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|g| g["value_type"] == "float" || g["value_type"] == "vec3s")
+            .collect();
+        for ((t, g), d) in topo.grids.iter().zip(&full.grids).zip(dumps) {
+            let ctx = format!("{name} grid {}", g.name);
+            // What `info` shows, from the topology alone.
+            assert_eq!(
+                (&t.name, &t.grid_class, t.half),
+                (&g.name, &g.grid_class, g.half),
+                "{ctx}"
+            );
+            assert_eq!(
+                (t.compression, t.transform, &t.metadata),
+                (g.compression, g.transform, &g.metadata)
+            );
+            assert_eq!(t.instance_parent, g.instance_parent, "{ctx}");
+            assert_eq!(t.value_type(), g.value_type());
+            assert!(same(t.background(), g.background()), "{ctx}");
+            assert_eq!(t.active_voxel_count(), g.active_voxel_count(), "{ctx}");
+            assert_eq!(t.node_counts(), g.node_counts(), "{ctx}");
+            assert_eq!(t.index_bounds(), g.index_bounds(), "{ctx}");
+            assert_eq!(t.world_bounds(), g.world_bounds(), "{ctx}");
+            // Every leaf decoded from its buffer offset: today's reader's tree, bit for bit.
+            let tree = match (&t.tree, &g.tree) {
+                (TopologyTree::Float(s), GridTree::Float(f)) => {
+                    let r = s.read_tree(data).unwrap();
+                    assert!(same_tree(&r, f), "{ctx}");
+                    GridTree::Float(r.into())
+                }
+                (TopologyTree::Vec3(s), GridTree::Vec3(f)) => {
+                    let r = s.read_tree(data).unwrap();
+                    assert!(same_tree(&r, f), "{ctx}");
+                    GridTree::Vec3(r.into())
+                }
+                _ => panic!("{ctx}: value types differ"),
+            };
+            // And the reference library's dump, value by value.
+            let streamed = VdbGrid { tree, ..g.clone() };
+            compared += compare_grid(&name, &streamed, d);
+        }
+    }
+    assert!(compared > 10_000, "{compared} values compared");
+}
+
+#[test]
+fn stream_leaves_decode_in_any_order() {
+    // Leaves are independent: decoding them back to front from the offsets of one walk gives
+    // the values of the walk's own order (what a parallel decode relies on).
+    let path = data_dir().join("float_blosc.vdb");
+    let (mapped, topo) = VdbTopology::open(&path).unwrap();
+    let t = topo.grids[0].float_tree().unwrap();
+    let bufs: Vec<_> = t.buffers(mapped.bytes()).collect::<Result<_, _>>().unwrap();
+    assert_eq!(bufs.len(), t.leaves.len());
+    assert!(bufs.len() > 1, "the fixture has several leaves");
+    assert!(
+        bufs.windows(2).all(|w| w[0].end == w[1].offset),
+        "buffers are contiguous"
+    );
+    assert_eq!(bufs.last().unwrap().end, t.buffer_range().end);
+    let tree = t.read_tree(mapped.bytes()).unwrap();
+    for b in bufs.iter().rev() {
+        let mut v = [f32::NAN; 512];
+        t.decode_leaf(mapped.bytes(), b, &mut v).unwrap();
+        assert_eq!(&v, &*tree.leaves[b.leaf].values);
+    }
+    // A buffer offset that is not a leaf's start is an error, not a panic.
+    let mut v = [0.0f32; 512];
+    let wrong = translucent_vdb::LeafBuffer {
+        offset: bufs[0].offset + 1,
+        ..bufs[0]
+    };
+    assert!(t.decode_leaf(mapped.bytes(), &wrong, &mut v).is_err());
 }
 
 #[test]
