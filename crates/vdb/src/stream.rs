@@ -382,6 +382,17 @@ fn read_tree_topology<T: VdbValue>(c: &mut Cursor, head: &GridHead, offsets: boo
         buffers: start..start,
     };
     if offsets {
+        // Every leaf buffer holds at least its 64-byte mask copy and a metadata byte: a
+        // caller may size a grid by the leaf count before walking, so that count is bounded
+        // by the file's length here (the whole-file reader fails on such a file too).
+        let need = tree.leaves.len().saturating_mul(LEAF_VOXELS / 8 + 1);
+        let have = (head.end_pos as usize).saturating_sub(start);
+        if need > have {
+            return Err(c.err(format!(
+                "{} leaves need at least {need} bytes of leaf buffers, the grid record holds {have}",
+                tree.leaves.len()
+            )));
+        }
         // Checked against the file length by `read_grid_head`; the walk checks the rest.
         c.seek(head.end_pos as usize)?;
     } else {

@@ -36,10 +36,11 @@ fn slot_of(ijk: IVec3, (log2, child): (u32, u32)) -> usize {
     ((p.x as usize) << (2 * log2)) | ((p.y as usize) << log2) | p.z as usize
 }
 
-/// What the topology pass leaves for the buffer pass: the leaves of one root child.
+/// What the topology pass leaves for the buffer pass: where one root child's leaves are in
+/// the list of all leaves.
 struct UpperTopo {
     origin: IVec3,
-    leaves: Vec<LeafTopology>,
+    leaves: std::ops::Range<usize>,
 }
 
 /// One leaf as the topology section describes it: where it is and which voxels are active.
@@ -93,20 +94,31 @@ pub fn read_topology<T: VdbValue>(c: &mut Cursor, comp: Compression, half: bool)
             });
         }
     }
+    // All leaves go into one list, each root child's a range of it: the reference writes
+    // root children sorted (from a sorted map), so the list is already in buffer order and a
+    // gigabyte file's million leaves are not copied; otherwise it is rebuilt in that order.
     let mut uppers = Vec::new();
+    let mut leaves = Vec::new();
     for _ in 0..num_children {
         let origin = read_root_origin(c)?;
         if !seen.insert(origin) {
             return Err(c.err(format!("two root entries at {origin}")));
         }
-        let mut leaves = Vec::new();
+        let start = leaves.len();
         read_internal(c, origin, UPPER, bg, comp, half, &mut tiles, &mut leaves)?;
-        uppers.push(UpperTopo { origin, leaves });
+        uppers.push(UpperTopo {
+            origin,
+            leaves: start..leaves.len(),
+        });
     }
-    uppers.sort_by_key(|u| (u.origin.x, u.origin.y, u.origin.z));
-    let mut leaves = Vec::with_capacity(uppers.iter().map(|u| u.leaves.len()).sum());
-    for u in uppers {
-        leaves.extend(u.leaves);
+    let key = |u: &UpperTopo| (u.origin.x, u.origin.y, u.origin.z);
+    if !uppers.windows(2).all(|w| key(&w[0]) < key(&w[1])) {
+        uppers.sort_by_key(key);
+        let mut sorted = Vec::with_capacity(leaves.len());
+        for u in &uppers {
+            sorted.extend_from_slice(&leaves[u.leaves.clone()]);
+        }
+        leaves = sorted;
     }
     Ok(TopologySection {
         background: bg,
