@@ -69,10 +69,12 @@ fn with_step_defaults(desc: &SceneDesc, scene: &Scene) -> SceneDesc {
 }
 
 /// Lists the grids of a `.vdb` file: name, type, class, precision, compression, transform,
-/// voxel size, background, active voxel count, index and world bounds.
+/// voxel size, background, active voxel count, index and world bounds. Reads the topology
+/// only (node masks, tiles, metadata) from the mapped file, never a leaf value, as OpenVDB's
+/// delayed loading does: a gigabyte file is listed in the memory of its topology.
 fn run_vdb(path: &Path) -> anyhow::Result<()> {
-    use crate::vdb::{Value, ValueType, VdbFile};
-    let file = VdbFile::read(path)?;
+    use crate::vdb::{Value, ValueType, VdbTopology};
+    let (_mapped, file) = VdbTopology::open(path)?;
     let h = &file.header;
     println!(
         "{}: OpenVDB format {}, written by library {}.{}",

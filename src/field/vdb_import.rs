@@ -28,9 +28,13 @@ use std::path::Path;
 
 use glam::{DMat3, DMat4, DQuat, DVec3, IVec3, UVec3, Vec3};
 
+use rayon::prelude::*;
+
 use super::grid::sparse::TILE_FLAG;
 use super::grid::{GridTransform, SparseGrid, Voxel, BRICK_VOXELS};
-use crate::vdb::{Transform, Tree, ValueType, VdbFile, VdbGrid, VdbValue};
+use crate::vdb::{
+    GridTopology, MappedFile, Tile, Transform, Tree, TreeTopology, ValueType, VdbError, VdbTopology, VdbValue,
+};
 
 /// Largest brick table a VDB grid may need (entries; 4 bytes each): a 2560^3-voxel index box.
 pub const MAX_TABLE_BRICKS: u64 = 1 << 25;
@@ -100,21 +104,29 @@ pub fn grid_transform(t: &Transform, placement: &Placement) -> Result<GridTransf
     Ok(g)
 }
 
-/// Converts a VDB tree into a sparse grid with `transform`, each value through `conv`. The
-/// result is validated (finite values, consistent table).
-pub fn tree_to_sparse<T: VdbValue, S: Voxel>(
-    tree: &Tree<T>,
-    transform: GridTransform,
-    conv: impl Fn(T) -> S::Value,
-) -> Result<SparseGrid<S>, String> {
+/// The brick table of a tree's nodes before any voxel is stored: its index box, the table
+/// (leaf `i` at brick `i`, tiles as tile entries) and the tile values (`[0]` the background).
+struct Layout<S> {
+    index_min: IVec3,
+    bricks: UVec3,
+    table: Vec<u32>,
+    tiles: Vec<S>,
+}
+
+fn layout<T: VdbValue, S: Voxel>(
+    leaf_origins: impl Iterator<Item = IVec3> + Clone,
+    vdb_tiles: &[Tile<T>],
+    background: T,
+    conv: &impl Fn(T) -> S::Value,
+) -> Result<Layout<S>, String> {
     // Index box of all nodes, in i64 so root tiles near the i32 limits cannot overflow.
     let mut lo = glam::I64Vec3::splat(i64::MAX);
     let mut hi = glam::I64Vec3::splat(i64::MIN);
-    for l in &tree.leaves {
-        lo = lo.min(l.origin.as_i64vec3());
-        hi = hi.max(l.origin.as_i64vec3() + 8);
+    for o in leaf_origins.clone() {
+        lo = lo.min(o.as_i64vec3());
+        hi = hi.max(o.as_i64vec3() + 8);
     }
-    for t in &tree.tiles {
+    for t in vdb_tiles {
         lo = lo.min(t.origin.as_i64vec3());
         hi = hi.max(t.origin.as_i64vec3() + t.edge());
     }
@@ -138,10 +150,10 @@ pub fn tree_to_sparse<T: VdbValue, S: Voxel>(
     let index_min = lo.as_ivec3();
     let bricks = nb.as_uvec3();
     let mut table = vec![TILE_FLAG; n_table as usize];
-    let mut tiles = vec![S::store(conv(tree.background))];
+    let mut tiles = vec![S::store(conv(background))];
     let at = |b: UVec3| ((b.z * bricks.y + b.y) * bricks.x + b.x) as usize;
-    // `tree.tiles` is sorted by level (fine first); fill coarse levels first so finer ones win.
-    for t in tree.tiles.iter().rev() {
+    // `vdb_tiles` is sorted by level (fine first); fill coarse levels first so finer ones win.
+    for t in vdb_tiles.iter().rev() {
         let id = tiles.len() as u32;
         if id >= TILE_FLAG {
             return Err("the grid has more than 2^31 tiles".into());
@@ -157,32 +169,189 @@ pub fn tree_to_sparse<T: VdbValue, S: Voxel>(
             }
         }
     }
-    let mut data = Vec::with_capacity(tree.leaves.len() * BRICK_VOXELS);
-    let mut ranges = Vec::with_capacity(tree.leaves.len() * 2 * S::CHANNELS);
-    for (i, l) in tree.leaves.iter().enumerate() {
-        table[at(((l.origin - index_min) / 8).as_uvec3())] = i as u32;
-        let start = data.len();
-        for z in 0..8 {
-            for y in 0..8 {
-                for x in 0..8 {
-                    data.push(S::store(conv(l.values[x << 6 | y << 3 | z])));
-                }
+    for (i, o) in leaf_origins.enumerate() {
+        table[at(((o - index_min) / 8).as_uvec3())] = i as u32;
+    }
+    Ok(Layout {
+        index_min,
+        bricks,
+        table,
+        tiles,
+    })
+}
+
+/// Stores one leaf's values (VDB slot order, z fastest) into `brick` (x fastest) through
+/// `conv`, and the brick's per-channel minimum and maximum into `range` (mins, then maxes).
+fn fill_brick<T: VdbValue, S: Voxel>(
+    values: &[T; 512],
+    conv: &impl Fn(T) -> S::Value,
+    brick: &mut [S],
+    range: &mut [f32],
+) {
+    let mut k = 0;
+    for z in 0..8 {
+        for y in 0..8 {
+            for x in 0..8 {
+                brick[k] = S::store(conv(values[x << 6 | y << 3 | z]));
+                k += 1;
             }
         }
-        let (mut mn, mut mx) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
-        for v in &data[start..] {
+    }
+    // Eight running minima and maxima (one per x) with plain comparisons, not f32::min/max
+    // into one (whose NaN rules and dependency chain keep the loop scalar): lane-wise
+    // selects vectorise. A NaN brick fails `SparseGrid::validate` whatever its range says.
+    let (mut lo, mut hi) = ([[f32::INFINITY; 8]; 3], [[f32::NEG_INFINITY; 8]; 3]);
+    for row in brick.chunks_exact(8) {
+        for (x, v) in row.iter().enumerate() {
             let c = S::channels(v.load());
             for k in 0..S::CHANNELS {
-                mn[k] = mn[k].min(c[k]);
-                mx[k] = mx[k].max(c[k]);
+                lo[k][x] = if c[k] < lo[k][x] { c[k] } else { lo[k][x] };
+                hi[k][x] = if c[k] > hi[k][x] { c[k] } else { hi[k][x] };
             }
         }
-        ranges.extend_from_slice(&mn[..S::CHANNELS]);
-        ranges.extend_from_slice(&mx[..S::CHANNELS]);
     }
-    let g = SparseGrid::new(transform, index_min, bricks, table, tiles, data, ranges);
+    let (mut mn, mut mx) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+    for k in 0..S::CHANNELS {
+        mn[k] = lo[k].iter().fold(f32::INFINITY, |a, &b| a.min(b));
+        mx[k] = hi[k].iter().fold(f32::NEG_INFINITY, |a, &b| a.max(b));
+    }
+    range[..S::CHANNELS].copy_from_slice(&mn[..S::CHANNELS]);
+    range[S::CHANNELS..].copy_from_slice(&mx[..S::CHANNELS]);
+}
+
+/// Converts a VDB tree into a sparse grid with `transform`, each value through `conv`. The
+/// result is validated (finite values, consistent table).
+pub fn tree_to_sparse<T: VdbValue, S: Voxel>(
+    tree: &Tree<T>,
+    transform: GridTransform,
+    conv: impl Fn(T) -> S::Value,
+) -> Result<SparseGrid<S>, String> {
+    let l = layout::<T, S>(
+        tree.leaves.iter().map(|l| l.origin),
+        &tree.tiles,
+        tree.background,
+        &conv,
+    )?;
+    let mut data = vec![S::zeroed(); tree.leaves.len() * BRICK_VOXELS];
+    let mut ranges = vec![0.0f32; tree.leaves.len() * 2 * S::CHANNELS];
+    for ((leaf, brick), range) in tree
+        .leaves
+        .iter()
+        .zip(data.chunks_exact_mut(BRICK_VOXELS))
+        .zip(ranges.chunks_exact_mut(2 * S::CHANNELS))
+    {
+        fill_brick::<T, S>(&leaf.values, &conv, brick, range);
+    }
+    let g = SparseGrid::new(transform, l.index_min, l.bricks, l.table, l.tiles, data, ranges);
     g.validate()?;
     Ok(g)
+}
+
+/// Bytes of leaf buffers decoded per parallel batch: enough for every thread to have many
+/// leaves, small beside the grid (the batch's file pages are handed back after it).
+const BATCH_BYTES: usize = 16 << 20;
+
+/// Decodes the leaves of `tree` (the topology of a grid of `file`) straight into a sparse
+/// grid with `transform`, each value through `conv`: the brick table from the topology, then
+/// the leaf buffers in batches of about [`BATCH_BYTES`], each batch's leaves decoded in
+/// parallel on the rayon pool (the render's) into their bricks, and the batch's file pages
+/// handed back ([`MappedFile::release`]). So the peak is the grid plus the topology plus one
+/// batch of the file, never a tree of values or the whole file. Errors are the file's
+/// ([`VdbError`], a corrupt leaf buffer) or the grid's (its table or values, as a string).
+pub fn stream_to_sparse<T: VdbValue, S: Voxel>(
+    file: &MappedFile,
+    tree: &TreeTopology<T>,
+    transform: GridTransform,
+    conv: impl Fn(T) -> S::Value + Sync,
+) -> Result<SparseGrid<S>, StreamError> {
+    let l = layout::<T, S>(
+        tree.leaves.iter().map(|l| l.origin),
+        &tree.tiles,
+        tree.background,
+        &conv,
+    )
+    .map_err(StreamError::Grid)?;
+    let n = tree.leaves.len();
+    let bytes = file.bytes();
+    let mut data = Vec::with_capacity(n * BRICK_VOXELS);
+    advise_huge_pages(data.spare_capacity_mut());
+    // Zeroed in parallel, so the pages are first touched (faulted in) by both threads.
+    data.par_extend(rayon::iter::repeat_n(S::zeroed(), n * BRICK_VOXELS));
+    let mut ranges = vec![0.0f32; n * 2 * S::CHANNELS];
+    let mut walk = tree.buffers(bytes);
+    let mut batch = Vec::new();
+    let (mut done, mut released) = (0usize, walk.pos());
+    loop {
+        batch.clear();
+        let start = walk.pos();
+        for b in walk.by_ref() {
+            let b = b.map_err(StreamError::File)?;
+            let end = b.end;
+            batch.push(b);
+            if end - start >= BATCH_BYTES {
+                break;
+            }
+        }
+        if batch.is_empty() {
+            break;
+        }
+        let k = batch.len();
+        let bricks = &mut data[done * BRICK_VOXELS..(done + k) * BRICK_VOXELS];
+        let rs = &mut ranges[done * 2 * S::CHANNELS..(done + k) * 2 * S::CHANNELS];
+        bricks
+            .par_chunks_mut(BRICK_VOXELS)
+            .zip(rs.par_chunks_mut(2 * S::CHANNELS))
+            .zip(batch.par_iter())
+            .try_for_each(|((brick, range), b)| {
+                let mut values = [tree.background; 512];
+                tree.decode_leaf(bytes, b, &mut values)?;
+                fill_brick::<T, S>(&values, &conv, brick, range);
+                Ok(())
+            })
+            .map_err(StreamError::File)?;
+        done += k;
+        let end = walk.pos();
+        file.release(released..end);
+        // The page holding `end` also holds the next batch's first bytes: keep it mapped.
+        released = end / 4096 * 4096;
+    }
+    if done != n {
+        return Err(StreamError::Grid(format!("{done} of {n} leaves decoded")));
+    }
+    let g = SparseGrid::new(transform, l.index_min, l.bricks, l.table, l.tiles, data, ranges);
+    g.validate().map_err(StreamError::Grid)?;
+    Ok(g)
+}
+
+/// Asks the kernel to back `buf` with transparent huge pages before its first touch: a
+/// render of a 1024^3 cloud (a 1.7 GB grid) took 560,000 minor page faults and 1.5 s of
+/// system time without, 39,500 and about 0.4 s with. Advice only: where it fails, or off
+/// Linux, nothing changes.
+fn advise_huge_pages<T>(buf: &mut [T]) {
+    #[cfg(target_os = "linux")]
+    {
+        let start = buf.as_mut_ptr() as usize;
+        let end = start + std::mem::size_of_val(buf);
+        let (a, b) = (start.div_ceil(4096) * 4096, end / 4096 * 4096);
+        if b > a {
+            // SAFETY: [a, b) lies inside `buf`, memory this process owns; MADV_HUGEPAGE only
+            // changes how the kernel backs it, never its contents or its validity.
+            unsafe {
+                libc::madvise(a as *mut libc::c_void, b - a, libc::MADV_HUGEPAGE);
+            }
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = buf;
+}
+
+/// Why [`stream_to_sparse`] failed.
+#[derive(Debug)]
+pub enum StreamError {
+    /// A leaf buffer is corrupt.
+    File(VdbError),
+    /// The grid cannot become a sparse grid (its table, its values).
+    Grid(String),
 }
 
 /// The smallest and largest channel value anywhere in a grid (bricks and tiles).
@@ -202,7 +371,7 @@ fn value_range<S: Voxel>(g: &SparseGrid<S>) -> (f32, f32) {
     r
 }
 
-fn find_grid<'a>(file: &'a VdbFile, path: &Path, name: &str, want: ValueType) -> Result<&'a VdbGrid, String> {
+fn find_grid<'a>(file: &'a VdbTopology, path: &Path, name: &str, want: ValueType) -> Result<&'a GridTopology, String> {
     let Some(g) = file.grid(name) else {
         let mut names: Vec<String> = file
             .grids
@@ -243,22 +412,51 @@ fn type_word(t: ValueType) -> &'static str {
 /// file, `"grid"` for a missing or unusable grid) and the message.
 pub type LoadError = (&'static str, String);
 
-fn read_file(path: &Path) -> Result<VdbFile, LoadError> {
-    VdbFile::read(path).map_err(|e| ("path", crate::error::chain(&e)))
+/// Maps the file and reads its topology (no leaf values).
+fn open_file(path: &Path) -> Result<(MappedFile, VdbTopology), LoadError> {
+    VdbTopology::open(path).map_err(|e| ("path", crate::error::chain(&e)))
 }
 
 fn grid_err(name: &str) -> impl Fn(String) -> LoadError + '_ {
     move |e| ("grid", format!("grid {name:?}: {e}"))
 }
 
-/// Loads float grid `name` of the `.vdb` file at `path` as a density grid. Densities must be
-/// finite and >= 0 (a level set's negative inside is refused: convert it to a fog volume).
-pub fn load_density(path: &Path, name: &str, placement: &Placement) -> Result<SparseGrid<f32>, LoadError> {
-    let file = read_file(path)?;
+/// [`stream_to_sparse`] with its errors on the scene keys: a corrupt leaf buffer is the
+/// file's (`path`), an unusable grid the grid's.
+fn stream_grid<T: VdbValue, S: Voxel>(
+    file: &MappedFile,
+    path: &Path,
+    name: &str,
+    tree: &TreeTopology<T>,
+    transform: GridTransform,
+    conv: impl Fn(T) -> S::Value + Sync,
+) -> Result<SparseGrid<S>, LoadError> {
+    stream_to_sparse(file, tree, transform, conv).map_err(|e| match e {
+        StreamError::File(source) => {
+            let e = crate::vdb::FileError::Format {
+                path: path.to_path_buf(),
+                source,
+            };
+            ("path", crate::error::chain(&e))
+        }
+        StreamError::Grid(m) => grid_err(name)(m),
+    })
+}
+
+/// Loads float grid `name` of the `.vdb` file at `path` as a density grid of `S` voxels
+/// (f32, or f16 for `half = true`), streamed leaf by leaf ([`stream_to_sparse`]). Densities
+/// must be finite and >= 0 (a level set's negative inside is refused: convert it to a fog
+/// volume).
+pub fn load_density<S: Voxel<Value = f32>>(
+    path: &Path,
+    name: &str,
+    placement: &Placement,
+) -> Result<SparseGrid<S>, LoadError> {
+    let (mapped, file) = open_file(path)?;
     let g = find_grid(&file, path, name, ValueType::Float).map_err(|e| ("grid", e))?;
     let tree = g.float_tree().ok_or_else(|| ("grid", "not a float grid".to_string()))?;
     let t = grid_transform(&g.transform, placement).map_err(grid_err(name))?;
-    let grid = tree_to_sparse::<f32, f32>(tree, t, |v| v).map_err(grid_err(name))?;
+    let grid = stream_grid::<f32, S>(&mapped, path, name, tree, t, |v| v)?;
     let (lo, _) = value_range(&grid);
     if lo < 0.0 {
         return Err(grid_err(name)(format!(
@@ -270,13 +468,18 @@ pub fn load_density(path: &Path, name: &str, placement: &Placement) -> Result<Sp
     Ok(grid)
 }
 
-/// Loads vec3s grid `name` of the `.vdb` file at `path` as a colour grid (values in [0, 1]).
-pub fn load_colour(path: &Path, name: &str, placement: &Placement) -> Result<SparseGrid<[f32; 3]>, LoadError> {
-    let file = read_file(path)?;
+/// Loads vec3s grid `name` of the `.vdb` file at `path` as a colour grid of `S` voxels
+/// (values in [0, 1]; f32, or f16 for `half = true`), streamed leaf by leaf.
+pub fn load_colour<S: Voxel<Value = Vec3>>(
+    path: &Path,
+    name: &str,
+    placement: &Placement,
+) -> Result<SparseGrid<S>, LoadError> {
+    let (mapped, file) = open_file(path)?;
     let g = find_grid(&file, path, name, ValueType::Vec3).map_err(|e| ("grid", e))?;
     let tree = g.vec3_tree().ok_or_else(|| ("grid", "not a vec3s grid".to_string()))?;
     let t = grid_transform(&g.transform, placement).map_err(grid_err(name))?;
-    let grid = tree_to_sparse::<Vec3, [f32; 3]>(tree, t, |v| v).map_err(grid_err(name))?;
+    let grid = stream_grid::<Vec3, S>(&mapped, path, name, tree, t, |v| v)?;
     let (lo, hi) = value_range(&grid);
     if lo < 0.0 || hi > 1.0 {
         return Err(grid_err(name)(format!(
@@ -287,37 +490,69 @@ pub fn load_colour(path: &Path, name: &str, placement: &Placement) -> Result<Spa
 }
 
 /// Inclusive index bounds of the voxels whose value differs from the background (where the
-/// field is not the background), `None` when there are none.
+/// field is not the background), `None` when there are none. Bricks are scanned in parallel,
+/// each reduced to three 8-bit occupancy masks (one per axis) rather than a box per voxel:
+/// a 1024^3 cloud has 400 million voxels to look at.
 pub fn support<S: Voxel>(g: &SparseGrid<S>) -> Option<(IVec3, IVec3)> {
     let bg = g.tiles[0];
-    let mut b: Option<(IVec3, IVec3)> = None;
-    let mut add = |lo: IVec3, hi: IVec3| b = Some(b.map_or((lo, hi), |(a, c)| (a.min(lo), c.max(hi))));
     let n = g.bricks.as_ivec3();
-    for (i, &e) in g.table.iter().enumerate() {
-        let i = i as i32;
-        let base = g.index_min + IVec3::new(i % n.x, (i / n.x) % n.y, i / (n.x * n.y)) * 8;
-        if e & TILE_FLAG != 0 {
-            if g.tiles[(e & !TILE_FLAG) as usize] != bg {
-                add(base, base + IVec3::splat(7));
+    let merge = |a: Option<(IVec3, IVec3)>, b: Option<(IVec3, IVec3)>| match (a, b) {
+        (Some(a), Some(b)) => Some((a.0.min(b.0), a.1.max(b.1))),
+        (a, None) => a,
+        (None, b) => b,
+    };
+    g.table
+        .par_iter()
+        .enumerate()
+        .map(|(i, &e)| {
+            let i = i as i32;
+            let base = g.index_min + IVec3::new(i % n.x, (i / n.x) % n.y, i / (n.x * n.y)) * 8;
+            if e & TILE_FLAG != 0 {
+                return (g.tiles[(e & !TILE_FLAG) as usize] != bg).then(|| (base, base + IVec3::splat(7)));
             }
-            continue;
-        }
-        let vox = &g.data[e as usize * BRICK_VOXELS..(e as usize + 1) * BRICK_VOXELS];
-        for (k, v) in vox.iter().enumerate() {
-            if *v != bg {
-                let k = k as i32;
-                let p = base + IVec3::new(k & 7, (k >> 3) & 7, k >> 6);
-                add(p, p);
+            let vox = &g.data[e as usize * BRICK_VOXELS..(e as usize + 1) * BRICK_VOXELS];
+            // Most bricks of a cloud are wholly inside or wholly outside: two branch-free
+            // (vectorised) passes decide those before the voxel-by-voxel masks.
+            if vox.iter().fold(true, |all, v| all & (*v != bg)) {
+                return Some((base, base + IVec3::splat(7)));
             }
-        }
-    }
-    b
+            if !vox.iter().fold(false, |any, v| any | (*v != bg)) {
+                return None;
+            }
+            // Bricks are x fastest: voxel k is at (k & 7, k >> 3 & 7, k >> 6).
+            let (mut mx, mut my, mut mz) = (0u8, 0u8, 0u8);
+            for (row, r) in vox.chunks_exact(8).enumerate() {
+                let mut bits = 0u8;
+                for (x, v) in r.iter().enumerate() {
+                    bits |= ((*v != bg) as u8) << x;
+                }
+                mx |= bits;
+                let any = (bits != 0) as u8;
+                my |= any << (row & 7);
+                mz |= any << (row >> 3);
+            }
+            if mx == 0 {
+                return None;
+            }
+            let lo = IVec3::new(
+                mx.trailing_zeros() as i32,
+                my.trailing_zeros() as i32,
+                mz.trailing_zeros() as i32,
+            );
+            let hi = IVec3::new(
+                7 - mx.leading_zeros() as i32,
+                7 - my.leading_zeros() as i32,
+                7 - mz.leading_zeros() as i32,
+            );
+            Some((base + lo, base + hi))
+        })
+        .reduce(|| None, merge)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::vdb::{Leaf, Tile};
+    use crate::vdb::{Leaf, VdbFile};
 
     fn leaf(origin: IVec3, f: impl Fn(IVec3) -> f32) -> Leaf<f32> {
         let mut values = Box::new([0.0f32; 512]);
@@ -375,6 +610,235 @@ mod tests {
             }
         }
         assert_eq!(support(&g).map(|b| b.0), Some(IVec3::new(-8, 0, 0)));
+    }
+
+    #[test]
+    fn support_is_the_box_of_the_non_background_voxels() {
+        // Irregular sparse leaves (a few voxels each, some none) beside background tiles: the
+        // per-brick masks give the box a voxel-by-voxel scan of the tree gives.
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        for case in 0..40 {
+            let mut leaves = Vec::new();
+            for l in 0..(1 + case % 5) {
+                let origin = IVec3::new(8 * (l * 3 - 4), 8 * (case % 3), -8 * l);
+                let mut values = Box::new([0.5f32; 512]);
+                for _ in 0..(next() % 4) {
+                    values[(next() % 512) as usize] = 1.0 + (next() % 7) as f32;
+                }
+                leaves.push(Leaf {
+                    origin,
+                    values,
+                    value_mask: [0; 8],
+                });
+            }
+            let tiles = vec![Tile {
+                origin: IVec3::new(-128, -128, -128),
+                level: 2,
+                value: 0.5,
+                active: false,
+            }];
+            let tree = Tree::new(0.5f32, leaves, tiles).unwrap();
+            let g = tree_to_sparse::<f32, f32>(&tree, GridTransform::uniform(1.0), |v| v).unwrap();
+            let mut want: Option<(IVec3, IVec3)> = None;
+            for l in &tree.leaves {
+                for (k, v) in l.values.iter().enumerate() {
+                    if *v != 0.5 {
+                        let p = l.voxel(k);
+                        want = Some(want.map_or((p, p), |(a, b)| (a.min(p), b.max(p))));
+                    }
+                }
+            }
+            assert_eq!(support(&g), want, "case {case}");
+        }
+    }
+
+    fn fixture_dir() -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("crates/vdb/tests/data/vdb")
+    }
+
+    /// Every voxel of `a`'s index box (one brick beyond it on each side) equals `b`'s.
+    fn same_voxels<A: Voxel, B: Voxel>(a: &SparseGrid<A>, b: &SparseGrid<B>, eq: impl Fn(A::Value, B::Value) -> bool) {
+        assert_eq!(a.voxel_dims(), b.voxel_dims());
+        assert_eq!(a.allocated_bricks(), b.allocated_bricks());
+        let lo = a.index_min - 8;
+        let hi = a.index_min + a.voxel_dims().as_ivec3() + 8;
+        for z in lo.z..hi.z {
+            for y in lo.y..hi.y {
+                for x in lo.x..hi.x {
+                    let p = IVec3::new(x, y, z);
+                    assert!(eq(a.value_at(p), b.value_at(p)), "{p}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn streamed_grids_equal_the_converted_trees_of_every_fixture() {
+        let (mut grids, mut compared) = (0, 0);
+        for e in std::fs::read_dir(fixture_dir()).unwrap() {
+            let path = e.unwrap().path();
+            if path.extension().is_none_or(|x| x != "vdb") {
+                continue;
+            }
+            let full = VdbFile::read(&path).unwrap();
+            let (mapped, topo) = VdbTopology::open(&path).unwrap();
+            for (g, t) in full.grids.iter().zip(&topo.grids) {
+                grids += 1;
+                let tr = GridTransform::uniform(1.0);
+                if let (Some(tree), Some(st)) = (g.float_tree(), t.float_tree()) {
+                    let want = match tree_to_sparse::<f32, f32>(tree, tr, |v| v) {
+                        Ok(w) => w,
+                        Err(e) => {
+                            // Tiles too far apart for a dense table: refused the same way.
+                            let got = stream_to_sparse::<f32, f32>(&mapped, st, tr, |v| v);
+                            assert!(matches!(got, Err(StreamError::Grid(m)) if m == e));
+                            continue;
+                        }
+                    };
+                    let got = stream_to_sparse::<f32, f32>(&mapped, st, tr, |v| v).unwrap();
+                    same_voxels(&want, &got, |a, b| a.to_bits() == b.to_bits());
+                    // f16 storage: each voxel the f32 value rounded once.
+                    let half = stream_to_sparse::<f32, half::f16>(&mapped, st, tr, |v| v).unwrap();
+                    same_voxels(&want, &half, |a, b| half::f16::from_f32(a).to_f32() == b);
+                    compared += 1;
+                } else if let (Some(tree), Some(st)) = (g.vec3_tree(), t.vec3_tree()) {
+                    let want = match tree_to_sparse::<Vec3, [f32; 3]>(tree, tr, |v| v) {
+                        Ok(w) => w,
+                        Err(e) => {
+                            let got = stream_to_sparse::<Vec3, [f32; 3]>(&mapped, st, tr, |v| v);
+                            assert!(matches!(got, Err(StreamError::Grid(m)) if m == e));
+                            continue;
+                        }
+                    };
+                    let got = stream_to_sparse::<Vec3, [f32; 3]>(&mapped, st, tr, |v| v).unwrap();
+                    same_voxels(&want, &got, |a, b| a == b);
+                    compared += 1;
+                }
+            }
+        }
+        assert!(
+            grids >= 15 && compared >= 7,
+            "{grids} fixture grids, {compared} compared"
+        );
+    }
+
+    /// The density load before streaming: the whole file parsed, its tree converted, the
+    /// values checked; the error's scene key only.
+    fn todays_load(bytes: &[u8]) -> Result<SparseGrid<f32>, &'static str> {
+        let f = VdbFile::parse(bytes).map_err(|_| "path")?;
+        let g = f.grid("density").ok_or("grid")?;
+        let t = grid_transform(&g.transform, &Placement::default()).map_err(|_| "grid")?;
+        let grid = tree_to_sparse::<f32, f32>(g.float_tree().ok_or("grid")?, t, |v| v).map_err(|_| "grid")?;
+        if value_range(&grid).0 < 0.0 {
+            return Err("grid");
+        }
+        Ok(grid)
+    }
+
+    #[test]
+    fn corrupt_leaf_buffers_fail_the_streamed_load_as_the_full_read() {
+        // Bytes flipped in the leaf buffers of the first of two grids: the streamed load of
+        // that grid fails on the same key as today's load (the file's, naming the byte, or
+        // the grid's for values a density may not have), or holds the same values.
+        let src = fixture_dir().join("two_grids.vdb");
+        let data = std::fs::read(&src).unwrap();
+        let (mapped, topo) = VdbTopology::open(&src).unwrap();
+        let buffers = topo.grids[0].float_tree().unwrap().buffer_range();
+        drop((mapped, topo));
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("c.vdb");
+        let (mut errors, mut ok) = (0, 0);
+        for k in 0..60u32 {
+            let mut bad = data.clone();
+            let at = buffers.start + (k as usize * 7919) % buffers.len();
+            bad[at] ^= (k % 255 + 1) as u8;
+            std::fs::write(&path, &bad).unwrap();
+            let streamed = load_density::<f32>(&path, "density", &Placement::default());
+            match (todays_load(&bad), streamed) {
+                (Err(key), Err((got, msg))) => {
+                    assert_eq!(got, key, "byte {at}: {msg}");
+                    if key == "path" {
+                        assert!(msg.contains("at byte"), "{msg}");
+                    }
+                    errors += 1;
+                }
+                (Ok(want), Ok(g)) => {
+                    same_voxels(&want, &g, |a, b| a.to_bits() == b.to_bits());
+                    ok += 1;
+                }
+                (want, got) => panic!(
+                    "byte {at}: today's load gives {:?}, the streamed load {:?}",
+                    want.err(),
+                    got.err()
+                ),
+            }
+        }
+        assert!(errors > 0, "{errors} errors, {ok} accepted");
+    }
+
+    #[test]
+    fn half_vdb_fields_store_f16_voxels_at_half_the_memory() {
+        use crate::field::{ColourField, DensityField};
+        use crate::vdb::{GridTree, VdbGrid};
+        let dir = tempfile::tempdir().unwrap();
+        let f = |p: IVec3| 0.3 + 0.01 * (p.x * 7 + p.y * 3 - p.z) as f32;
+        let density = Tree::from_active_voxels(
+            0.0f32,
+            (0..4096)
+                .map(|i| IVec3::new(i % 16, i / 16 % 16, i / 256))
+                .map(|p| (p, f(p))),
+        );
+        let colour = Tree::from_active_voxels(
+            Vec3::ONE,
+            (0..4096)
+                .map(|i| IVec3::new(i % 16, i / 16 % 16, i / 256))
+                .map(|p| (p, Vec3::new(f(p) * 0.5, 0.25, 1.0 - f(p) * 0.5))),
+        );
+        let t = Transform::uniform(0.1, DVec3::ZERO);
+        let grids = vec![
+            VdbGrid::new("density", t, GridTree::Float(density.into())),
+            VdbGrid::new("color", t, GridTree::Vec3(colour.into())),
+        ];
+        VdbFile::new(grids).write(&dir.path().join("h.vdb")).unwrap();
+        let scene = |half: bool| {
+            let src = format!(
+                "[camera]\nposition = [0.0, 0.0, 5.0]\nresolution = [4, 4]\n[materials.m]\ntype = \"translucent\"\n\
+                 sigma_t = [1.0, 1.0, 1.0]\nalbedo = [0.9, 0.9, 0.9]\n\
+                 density = {{ type = \"vdb\", path = \"h.vdb\", half = {half} }}\n\
+                 colour = {{ type = \"vdb\", path = \"h.vdb\", half = {half} }}\n\
+                 [[objects]]\ntype = \"volume\"\nmaterial = \"m\"\n"
+            );
+            let file = dir.path().join("s.toml").display().to_string();
+            crate::scene::build::parse_scene(&file, &src).unwrap_or_else(|e| panic!("{e}"))
+        };
+        let (full, half) = (scene(false), scene(true));
+        let mf = full.scene.materials[0].translucent().unwrap();
+        let mh = half.scene.materials[0].translucent().unwrap();
+        let (DensityField::Grid(df), ColourField::Grid(cf)) = (&mf.density, &mf.colour) else {
+            panic!("half = false loads f32 grids");
+        };
+        let (DensityField::GridHalf(dh), ColourField::GridHalf(ch)) = (&mh.density, &mh.colour) else {
+            panic!("half = true loads f16 grids");
+        };
+        // Each voxel is the f32 voxel rounded once to f16 (relative error <= 2^-11).
+        same_voxels(df, dh, |a, b| {
+            half::f16::from_f32(a).to_f32() == b && (a - b).abs() <= a.abs() / 2048.0
+        });
+        same_voxels(cf, ch, |a, b| {
+            a.to_array().map(|c| half::f16::from_f32(c).to_f32()) == b.to_array()
+        });
+        assert!(dh.memory_bytes() * 10 < df.memory_bytes() * 6, "about half the memory");
+        // The key is written back only when set.
+        let text = toml::to_string(&half.desc).unwrap();
+        assert_eq!(text.matches("half = true").count(), 2, "{text}");
+        let text = toml::to_string(&full.desc).unwrap().replace("cache_half", "");
+        assert!(!text.contains("half"), "{text}");
     }
 
     #[test]

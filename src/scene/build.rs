@@ -499,10 +499,17 @@ fn build_density(p: &KeyPath, d: &DensityDesc, base: &Path) -> BuildResult<Densi
             translate,
             rotate,
             scale,
+            half,
         } => {
             let placement = placement(p, *translate, *rotate, *scale)?;
-            let g = vdb_import::load_density(&base.join(path), grid, &placement).map_err(|e| vdb_fail(p, e))?;
-            DensityField::Grid(std::sync::Arc::new(g))
+            let path = base.join(path);
+            if *half {
+                let g = vdb_import::load_density::<half::f16>(&path, grid, &placement).map_err(|e| vdb_fail(p, e))?;
+                DensityField::GridHalf(std::sync::Arc::new(g))
+            } else {
+                let g = vdb_import::load_density::<f32>(&path, grid, &placement).map_err(|e| vdb_fail(p, e))?;
+                DensityField::Grid(std::sync::Arc::new(g))
+            }
         }
         DensityDesc::Fbm {
             octaves,
@@ -549,10 +556,18 @@ fn build_colour(p: &KeyPath, c: &ColourDesc, base: &Path) -> BuildResult<ColourF
             translate,
             rotate,
             scale,
+            half,
         } => {
             let placement = placement(p, *translate, *rotate, *scale)?;
-            let g = vdb_import::load_colour(&base.join(path), grid, &placement).map_err(|e| vdb_fail(p, e))?;
-            ColourField::Grid(std::sync::Arc::new(g))
+            let path = base.join(path);
+            if *half {
+                let g =
+                    vdb_import::load_colour::<[half::f16; 3]>(&path, grid, &placement).map_err(|e| vdb_fail(p, e))?;
+                ColourField::GridHalf(std::sync::Arc::new(g))
+            } else {
+                let g = vdb_import::load_colour::<[f32; 3]>(&path, grid, &placement).map_err(|e| vdb_fail(p, e))?;
+                ColourField::Grid(std::sync::Arc::new(g))
+            }
         }
         ColourDesc::FbmBlend {
             a,

@@ -345,6 +345,10 @@ pub enum DensityDesc {
         /// Uniform scale of the file's world coordinates into object space, > 0.
         #[serde(default = "one")]
         scale: f32,
+        /// Store the loaded grid's voxels as f16 instead of f32: half the memory, values
+        /// rounded to 11 significant bits (relative error <= 2^-11, as f16 caches).
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        half: bool,
     },
 }
 
@@ -463,6 +467,10 @@ pub enum ColourDesc {
         /// Uniform scale of the file's world coordinates into object space, > 0.
         #[serde(default = "one")]
         scale: f32,
+        /// Store the loaded grid's voxels as f16 instead of f32: half the memory, values
+        /// rounded to 11 significant bits (relative error <= 2^-11, as f16 caches).
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        half: bool,
     },
 }
 
