@@ -197,26 +197,44 @@ fn fill_brick<T: VdbValue, S: Voxel>(
             }
         }
     }
-    // Eight running minima and maxima (one per x) with plain comparisons, not f32::min/max
-    // into one (whose NaN rules and dependency chain keep the loop scalar): lane-wise
-    // selects vectorise. A NaN brick fails `SparseGrid::validate` whatever its range says.
-    let (mut lo, mut hi) = ([[f32::INFINITY; 8]; 3], [[f32::NEG_INFINITY; 8]; 3]);
-    for row in brick.chunks_exact(8) {
-        for (x, v) in row.iter().enumerate() {
-            let c = S::channels(v.load());
-            for k in 0..S::CHANNELS {
-                lo[k][x] = if c[k] < lo[k][x] { c[k] } else { lo[k][x] };
-                hi[k][x] = if c[k] > hi[k][x] { c[k] } else { hi[k][x] };
-            }
-        }
-    }
-    let (mut mn, mut mx) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
-    for k in 0..S::CHANNELS {
-        mn[k] = lo[k].iter().fold(f32::INFINITY, |a, &b| a.min(b));
-        mx[k] = hi[k].iter().fold(f32::NEG_INFINITY, |a, &b| a.max(b));
-    }
+    let (mn, mx) = brick_range::<S>(brick);
     range[..S::CHANNELS].copy_from_slice(&mn[..S::CHANNELS]);
     range[S::CHANNELS..].copy_from_slice(&mx[..S::CHANNELS]);
+}
+
+/// Per-channel minimum and maximum of a brick's stored values. f32 storage is read as plain
+/// f32 lanes, 8 voxels at a time, with comparisons rather than f32::min/max (whose NaN rules
+/// and single dependency chain keep a loop scalar), so the loop vectorises; it was a fifth of
+/// a 1024^3 load's user time scalar. A NaN brick fails `SparseGrid::validate` whatever its
+/// range says. f16 storage takes the plain loop through `Voxel::load`.
+fn brick_range<S: Voxel>(brick: &[S]) -> ([f32; 3], [f32; 3]) {
+    let (mut mn, mut mx) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+    let n = S::CHANNELS;
+    if S::CHANNEL_BYTES == 4 && (n == 1 || n == 3) {
+        let vals: &[f32] = bytemuck::cast_slice(brick);
+        // 8 * n lanes: lane j always holds channel j % n.
+        let (mut lo, mut hi) = ([f32::INFINITY; 24], [f32::NEG_INFINITY; 24]);
+        let w = 8 * n;
+        for c in vals.chunks_exact(w) {
+            for j in 0..w {
+                lo[j] = if c[j] < lo[j] { c[j] } else { lo[j] };
+                hi[j] = if c[j] > hi[j] { c[j] } else { hi[j] };
+            }
+        }
+        for j in 0..w {
+            mn[j % n] = mn[j % n].min(lo[j]);
+            mx[j % n] = mx[j % n].max(hi[j]);
+        }
+        return (mn, mx);
+    }
+    for v in brick {
+        let c = S::channels(v.load());
+        for k in 0..n {
+            mn[k] = mn[k].min(c[k]);
+            mx[k] = mx[k].max(c[k]);
+        }
+    }
+    (mn, mx)
 }
 
 /// Converts a VDB tree into a sparse grid with `transform`, each value through `conv`. The
@@ -273,10 +291,12 @@ pub fn stream_to_sparse<T: VdbValue, S: Voxel>(
     .map_err(StreamError::Grid)?;
     let n = tree.leaves.len();
     let bytes = file.bytes();
-    let mut data = Vec::with_capacity(n * BRICK_VOXELS);
-    advise_huge_pages(data.spare_capacity_mut());
-    // Zeroed in parallel, so the pages are first touched (faulted in) by both threads.
-    data.par_extend(rayon::iter::repeat_n(S::zeroed(), n * BRICK_VOXELS));
+    // Zeroed, not filled: for f32 voxels the allocator's fresh zero pages are used as they
+    // are, first touched when their brick is decoded, by the thread decoding it. (Advising
+    // transparent huge pages for this buffer was measured: 40,000 page faults instead of
+    // 450,000, but 2-6x the system time on the shared development VM, where fresh huge
+    // pages are slow to clear, so it is not done.)
+    let mut data = vec![S::zeroed(); n * BRICK_VOXELS];
     let mut ranges = vec![0.0f32; n * 2 * S::CHANNELS];
     let mut walk = tree.buffers(bytes);
     let mut batch = Vec::new();
@@ -321,28 +341,6 @@ pub fn stream_to_sparse<T: VdbValue, S: Voxel>(
     let g = SparseGrid::new(transform, l.index_min, l.bricks, l.table, l.tiles, data, ranges);
     g.validate().map_err(StreamError::Grid)?;
     Ok(g)
-}
-
-/// Asks the kernel to back `buf` with transparent huge pages before its first touch: a
-/// render of a 1024^3 cloud (a 1.7 GB grid) took 560,000 minor page faults and 1.5 s of
-/// system time without, 39,500 and about 0.4 s with. Advice only: where it fails, or off
-/// Linux, nothing changes.
-fn advise_huge_pages<T>(buf: &mut [T]) {
-    #[cfg(target_os = "linux")]
-    {
-        let start = buf.as_mut_ptr() as usize;
-        let end = start + std::mem::size_of_val(buf);
-        let (a, b) = (start.div_ceil(4096) * 4096, end / 4096 * 4096);
-        if b > a {
-            // SAFETY: [a, b) lies inside `buf`, memory this process owns; MADV_HUGEPAGE only
-            // changes how the kernel backs it, never its contents or its validity.
-            unsafe {
-                libc::madvise(a as *mut libc::c_void, b - a, libc::MADV_HUGEPAGE);
-            }
-        }
-    }
-    #[cfg(not(target_os = "linux"))]
-    let _ = buf;
 }
 
 /// Why [`stream_to_sparse`] failed.
@@ -511,12 +509,13 @@ pub fn support<S: Voxel>(g: &SparseGrid<S>) -> Option<(IVec3, IVec3)> {
                 return (g.tiles[(e & !TILE_FLAG) as usize] != bg).then(|| (base, base + IVec3::splat(7)));
             }
             let vox = &g.data[e as usize * BRICK_VOXELS..(e as usize + 1) * BRICK_VOXELS];
-            // Most bricks of a cloud are wholly inside or wholly outside: two branch-free
-            // (vectorised) passes decide those before the voxel-by-voxel masks.
-            if vox.iter().fold(true, |all, v| all & (*v != bg)) {
+            // Most bricks of a cloud are wholly inside or wholly outside: one branch-free
+            // count (an integer sum, which vectorises) decides those before the masks.
+            let differ: u32 = vox.iter().map(|v| (*v != bg) as u32).sum();
+            if differ == BRICK_VOXELS as u32 {
                 return Some((base, base + IVec3::splat(7)));
             }
-            if !vox.iter().fold(false, |any, v| any | (*v != bg)) {
+            if differ == 0 {
                 return None;
             }
             // Bricks are x fastest: voxel k is at (k & 7, k >> 3 & 7, k >> 6).
