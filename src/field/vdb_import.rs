@@ -291,12 +291,13 @@ pub fn stream_to_sparse<T: VdbValue, S: Voxel>(
     .map_err(StreamError::Grid)?;
     let n = tree.leaves.len();
     let bytes = file.bytes();
-    // Zeroed, not filled: for f32 voxels the allocator's fresh zero pages are used as they
-    // are, first touched when their brick is decoded, by the thread decoding it. (Advising
+    // Zeroed, not filled (`zeroed_vec` allocates zeroed memory, so f16 voxels too skip a
+    // serial fill): the fresh zero pages are first touched when their brick is decoded, by
+    // the thread decoding it. (Advising
     // transparent huge pages for this buffer was measured: 40,000 page faults instead of
     // 450,000, but 2-6x the system time on the shared development VM, where fresh huge
     // pages are slow to clear, so it is not done.)
-    let mut data = vec![S::zeroed(); n * BRICK_VOXELS];
+    let mut data: Vec<S> = bytemuck::zeroed_vec(n * BRICK_VOXELS);
     let mut ranges = vec![0.0f32; n * 2 * S::CHANNELS];
     let mut walk = tree.buffers(bytes);
     let mut batch = Vec::new();
