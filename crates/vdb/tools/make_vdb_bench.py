@@ -19,7 +19,9 @@ import pyopenvdb as vdb
 
 
 def main():
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    # The workspace root (three levels up from crates/vdb/tools/this file): its target/ is
+    # where `cargo bench -p translucent-vdb --bench load` looks.
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
     out = sys.argv[1] if len(sys.argv) > 1 else os.path.join(root, "target", "fog256.vdb")
     os.makedirs(os.path.dirname(out), exist_ok=True)
     n = 256
