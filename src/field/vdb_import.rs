@@ -13,6 +13,14 @@
 //! equals `VdbGrid::value_at` everywhere. The table is dense, so its size (the index box of
 //! all leaves and tiles, in bricks) is bounded by [`MAX_TABLE_BRICKS`] with an error.
 //!
+//! # Streaming
+//! Scene loads never hold the file's bytes, a tree of values and the grid together
+//! ([`stream_to_sparse`], issue 17): the file is mapped, only its topology is parsed
+//! ([`VdbTopology`]), the table is built from the leaf origins and tiles, and the leaf
+//! buffers are decoded in batches, in parallel on the rayon pool, each leaf straight into its
+//! brick, each batch's file pages handed back after it. [`tree_to_sparse`] does the same
+//! conversion from a tree already in memory (exports, tests); both give the same grid.
+//!
 //! # Transforms
 //! A VDB file maps index to its world space with one of OpenVDB's linear maps (scale,
 //! translation, or any invertible affine or unitary matrix). The field's [`Placement`] puts
@@ -271,7 +279,7 @@ const BATCH_BYTES: usize = 16 << 20;
 
 /// Decodes the leaves of `tree` (the topology of a grid of `file`) straight into a sparse
 /// grid with `transform`, each value through `conv`: the brick table from the topology, then
-/// the leaf buffers in batches of about [`BATCH_BYTES`], each batch's leaves decoded in
+/// the leaf buffers in batches of about 16 MB (`BATCH_BYTES`), each batch's leaves decoded in
 /// parallel on the rayon pool (the render's) into their bricks, and the batch's file pages
 /// handed back ([`MappedFile::release`]). So the peak is the grid plus the topology plus one
 /// batch of the file, never a tree of values or the whole file. Errors are the file's
