@@ -4,7 +4,7 @@
 //! [`VdbTopology::parse`] reads every grid record up to its leaf buffers (descriptor,
 //! metadata, transform, root, internal nodes with their tiles, leaf masks) and steps over the
 //! buffers with the descriptor's end offset, so names, counts and bounds come without
-//! decoding one voxel and in the memory of the topology (76 bytes per leaf). A grid's values
+//! decoding one voxel and in the memory of the topology (80 bytes per leaf). A grid's values
 //! are then decoded when wanted: [`TreeTopology::buffers`] walks the leaf buffers in file
 //! order, checking each one's mask copy and chunk framing but decoding nothing, and gives
 //! each leaf's byte offset; [`TreeTopology::decode_leaf`] decodes one leaf from its offset.
@@ -469,5 +469,16 @@ impl MappedFile {
         unsafe {
             let _ = map.unchecked_advise_range(memmap2::UncheckedAdvice::DontNeed, start, end - start);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_leaf_costs_80_bytes_of_topology() {
+        // What the module docs and docs/vdb.md promise `info` holds per leaf.
+        assert_eq!(std::mem::size_of::<LeafTopology>(), 80);
     }
 }
