@@ -166,6 +166,52 @@ fn auto_rebakes_a_corrupt_cache_and_says_why() {
     );
 }
 
+/// Issue 12, item 1: a 2-byte edit of a cache header (the origin) rendered a 17 % wrong image
+/// in auto mode without a word. Now auto mode re-bakes it saying why, and a scene naming the
+/// file explicitly is refused.
+#[test]
+fn a_header_edit_is_rebaked_in_auto_mode_and_refused_when_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let opts = PrepareOptions {
+        cache: CacheMode::Dir(dir.path().to_path_buf()),
+        force_bake: false,
+        ..Default::default()
+    };
+    let mut s = small_default();
+    s.scene.settings.cache.grid = translucent::scene::CacheGrid::Resolution(32);
+    let reports = prepare_fields(&mut s.scene, &opts).unwrap();
+    let r = reports.iter().find(|r| r.role.name() == "density").unwrap();
+    let path = r.path.clone();
+    let mut bytes = std::fs::read(&path).unwrap();
+    let at = bytes.windows(10).position(|w| w == b"origin = [").unwrap() + 10;
+    // Two bytes: a baked grid's origin x "0.0" becomes "1.5", still valid TOML.
+    assert_eq!(&bytes[at..at + 3], b"0.0");
+    bytes[at] = b'1';
+    bytes[at + 2] = b'5';
+    std::fs::write(&path, &bytes).unwrap();
+
+    let src = DEFAULT_SCENE
+        .replace(
+            "octaves = 6,",
+            &format!("octaves = 6, cache = {:?},", path.display().to_string()),
+        )
+        .replace("[render]", "[render]\ncache_resolution = 32");
+    let mut named = parse_scene("named.toml", &src).unwrap();
+    let err = format!("{:#}", prepare_fields(&mut named.scene, &opts).unwrap_err());
+    assert!(
+        err.contains("materials.wax.density.cache") && err.contains("header checksum"),
+        "{err}"
+    );
+
+    let mut s2 = small_default();
+    s2.scene.settings.cache.grid = translucent::scene::CacheGrid::Resolution(32);
+    let reports = prepare_fields(&mut s2.scene, &opts).unwrap();
+    let r = reports.iter().find(|r| r.role.name() == "density").unwrap();
+    assert!(r.baked.is_some());
+    let why = r.rebake_reason.as_deref().unwrap_or_default();
+    assert!(why.contains("header checksum"), "{why}");
+}
+
 #[test]
 fn an_explicit_cache_with_other_parameters_is_an_error_naming_the_parameter() {
     let dir = tempfile::tempdir().unwrap();

@@ -5,7 +5,8 @@
 //!        8   u32 LE   format version (FORMAT_VERSION)
 //!        12  u32 LE   header length H (at most 1 MiB)
 //!        16  H bytes  header: TOML text (serde, the `toml` crate), see [`Header`]
-//!        ..  zero padding to a multiple of 64
+//!        16+H 8 bytes u64 LE xxh3-64 of bytes [0, 16 + H): magic, version, length and text
+//!        ..  zero padding to a multiple of 64 (checked to be zero)
 //!        P   payload: brick table (u32), tiles, brick voxels, per-brick ranges (f32), each
 //!            section padded to 64 bytes; lengths follow from the header's counts
 //! ```
@@ -15,8 +16,14 @@
 //! its 3.0.0 release is a `compile_error!` and the crate is unmaintained, RUSTSEC-2025-0141).
 //! The payload is the in-memory arrays' bytes, read straight into the final `Vec`s with one
 //! `read_exact` per section (no per-element decoding), so loading costs about the time to read
-//! the bytes. An xxh3-64 checksum over the payload catches corruption. Every count in the
-//! header is checked against the file's length before anything is allocated. Files are
+//! the bytes. Every byte read is checked: an xxh3-64 checksum over the header bytes (format
+//! version 2; version 1 had none, so a 2-byte edit of the origin went unnoticed) and one over
+//! the payload catch corruption, the padding must be zero, and every header field must lie in
+//! a documented range ([`check_header`]: a buggy writer with a valid checksum is refused too).
+//! Every count in the header is checked against the file's length before anything is
+//! allocated. The values are then checked for any grid (finite, per-brick ranges equal to the
+//! min and max of their voxels, [`SparseGrid::check_ranges`]); role-specific value bounds
+//! (density >= 0, colour in [0, 1]) are [`read_grid_within`]'s. Files are
 //! written to a temporary name and renamed, so an interrupted bake never leaves a partial file
 //! under the final name.
 
@@ -39,10 +46,20 @@ use super::BRICK_VOXELS;
 /// File magic.
 pub const MAGIC: &[u8; 8] = b"TLUCACHE";
 /// Current format version; files of other versions are refused.
-pub const FORMAT_VERSION: u32 = 1;
+///
+/// Version 2 added the header checksum after the header text.
+pub const FORMAT_VERSION: u32 = 2;
 /// Largest accepted header.
 pub const MAX_HEADER: u32 = 1 << 20;
 const ALIGN: u64 = 64;
+/// Largest accepted `|origin|` component and grid extent, scene units: the scene format's
+/// coordinate bound ([`crate::geometry::MAX_COORD`]), so lookups cannot overflow.
+pub const MAX_GRID_COORD: f32 = crate::geometry::MAX_COORD;
+/// Accepted voxel sizes, scene units: `[MIN_VOXEL_SIZE, MAX_GRID_COORD]`.
+pub const MIN_VOXEL_SIZE: f32 = 1e-6;
+/// Largest `|index|` of any voxel of a cache grid (index arithmetic stays exact in f32 and
+/// far from i32 overflow).
+pub const MAX_INDEX: i64 = 1 << 24;
 
 /// The header of a cache file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -158,7 +175,8 @@ pub fn write_grid<S: Voxel>(path: &Path, grid: &SparseGrid<S>, key: &CacheKey) -
         w.write_all(&FORMAT_VERSION.to_le_bytes())?;
         w.write_all(&(text.len() as u32).to_le_bytes())?;
         w.write_all(text.as_bytes())?;
-        let head = 16 + text.len() as u64;
+        w.write_all(&header_digest(text.len() as u32, text.as_bytes()).to_le_bytes())?;
+        let head = 16 + text.len() as u64 + 8;
         w.write_all(&vec![0u8; (pad(head) - head) as usize])?;
         for s in sections {
             w.write_all(s)?;
@@ -181,8 +199,92 @@ pub fn write_grid<S: Voxel>(path: &Path, grid: &SparseGrid<S>, key: &CacheKey) -
     }
 }
 
-/// Reads and validates the header of a cache file; returns it, the offset where its text ends
-/// (the file's read position) and the payload offset.
+/// The xxh3-64 of the fixed prefix and the header text (what the header checksum covers).
+fn header_digest(header_len: u32, text: &[u8]) -> u64 {
+    let mut h = Xxh3::new();
+    h.update(MAGIC);
+    h.update(&FORMAT_VERSION.to_le_bytes());
+    h.update(&header_len.to_le_bytes());
+    h.update(text);
+    h.digest()
+}
+
+fn is_hex(s: &str, digits: usize) -> bool {
+    s.len() == digits && s.bytes().all(|b| b.is_ascii_hexdigit() && !b.is_ascii_uppercase())
+}
+
+/// Checks that every field of a parsed header lies in its documented range and that the
+/// fields agree with each other; the error names the field. Holds for any grid role.
+pub fn check_header(h: &Header) -> Result<(), String> {
+    let t = &h.transform;
+    if !t.is_valid() {
+        return Err("transform: a non-finite entry, a voxel size <= 0 or degenerate axes".into());
+    }
+    if let Some(c) = t.origin.iter().find(|c| c.abs() > MAX_GRID_COORD) {
+        return Err(format!(
+            "transform.origin: {c} is outside [-{MAX_GRID_COORD:e}, {MAX_GRID_COORD:e}]"
+        ));
+    }
+    if let Some(v) = t
+        .voxel_size
+        .iter()
+        .find(|v| !(MIN_VOXEL_SIZE..=MAX_GRID_COORD).contains(*v))
+    {
+        return Err(format!(
+            "transform.voxel_size: {v} is outside [{MIN_VOXEL_SIZE:e}, {MAX_GRID_COORD:e}]"
+        ));
+    }
+    if h.bricks.contains(&0) {
+        return Err(format!("bricks: {:?} has an empty axis", h.bricks));
+    }
+    let n_table = h.bricks.iter().map(|&b| b as u64).product::<u64>();
+    if n_table > super::bake::MAX_TABLE_BRICKS {
+        return Err(format!(
+            "bricks: {:?} is {n_table} bricks, more than {}",
+            h.bricks,
+            super::bake::MAX_TABLE_BRICKS
+        ));
+    }
+    for a in 0..3 {
+        let lo = h.index_min[a] as i64;
+        let hi = lo + h.bricks[a] as i64 * super::BRICK as i64;
+        if lo.abs() > MAX_INDEX || hi.abs() > MAX_INDEX {
+            return Err(format!(
+                "index_min: axis {a} spans indices {lo}..{hi}, outside [-{MAX_INDEX}, {MAX_INDEX}]"
+            ));
+        }
+        // Every voxel's object-space position stays inside the coordinate bound.
+        let reach = t.origin[a].abs() as f64 + t.voxel_size[a] as f64 * lo.abs().max(hi.abs()) as f64;
+        if reach > MAX_GRID_COORD as f64 {
+            return Err(format!(
+                "index_min, bricks and transform: axis {a} reaches {reach:e} scene units, beyond {MAX_GRID_COORD:e}"
+            ));
+        }
+    }
+    if h.tiles == 0 || h.tiles > n_table + 1 {
+        return Err(format!("tiles: {} is not in [1, {}]", h.tiles, n_table + 1));
+    }
+    if h.allocated_bricks > n_table {
+        return Err(format!(
+            "allocated_bricks: {} is more than the table's {n_table} bricks",
+            h.allocated_bricks
+        ));
+    }
+    if !is_hex(&h.key, 32) {
+        return Err(format!("key: {:?} is not 32 lower-case hex digits", h.key));
+    }
+    if !is_hex(&h.payload_xxh3, 16) {
+        return Err(format!(
+            "payload_xxh3: {:?} is not 16 lower-case hex digits",
+            h.payload_xxh3
+        ));
+    }
+    Ok(())
+}
+
+/// Reads and validates the header of a cache file (its checksum and every field,
+/// [`check_header`]); returns it, the offset where the header and its checksum end (the
+/// file's read position) and the payload offset.
 pub fn read_header(path: &Path, file: &mut File, file_len: u64) -> anyhow::Result<(Header, u64, u64)> {
     let p = path.display();
     let mut fixed = [0u8; 16];
@@ -206,6 +308,18 @@ pub fn read_header(path: &Path, file: &mut File, file_len: u64) -> anyhow::Resul
     );
     let mut text = vec![0u8; header_len as usize];
     file.read_exact(&mut text).with_context(|| format!("cannot read {p}"))?;
+    let end = 16 + header_len as u64 + 8;
+    ensure!(end <= file_len, "{p}: truncated cache file (no header checksum)");
+    let mut stored = [0u8; 8];
+    file.read_exact(&mut stored)
+        .with_context(|| format!("cannot read {p}"))?;
+    let digest = header_digest(header_len, &text);
+    ensure!(
+        u64::from_le_bytes(stored) == digest,
+        "{p}: corrupt cache header (header checksum {:016x} does not match the stored {:016x})",
+        digest,
+        u64::from_le_bytes(stored)
+    );
     let text = std::str::from_utf8(&text).map_err(|_| anyhow::anyhow!("{p}: corrupt cache header (not UTF-8)"))?;
     let header: Header =
         toml::from_str(text).map_err(|e| anyhow::anyhow!("{p}: corrupt cache header: {}", e.message()))?;
@@ -213,7 +327,7 @@ pub fn read_header(path: &Path, file: &mut File, file_len: u64) -> anyhow::Resul
         header.format_version == FORMAT_VERSION,
         "{p}: corrupt cache header (version fields disagree)"
     );
-    let end = 16 + header_len as u64;
+    check_header(&header).map_err(|e| anyhow::anyhow!("{p}: corrupt cache header: {e}"))?;
     Ok((header, end, pad(end)))
 }
 
@@ -268,6 +382,10 @@ pub fn read_grid<S: Voxel>(path: &Path) -> anyhow::Result<(SparseGrid<S>, CacheK
     let mut padding = vec![0u8; (offset - header_end) as usize];
     file.read_exact(&mut padding)
         .with_context(|| format!("cannot read {p}"))?;
+    ensure!(
+        padding.iter().all(|&b| b == 0),
+        "{p}: corrupt cache file (non-zero bytes in the header's padding)"
+    );
     let mut hasher = Xxh3::new();
     let mut read = || -> std::io::Result<_> {
         let table: Vec<u32> = read_section(&mut file, &mut hasher, n_table)?;
@@ -293,12 +411,23 @@ pub fn read_grid<S: Voxel>(path: &Path) -> anyhow::Result<(SparseGrid<S>, CacheK
         ranges,
     );
     grid.validate()
+        .and_then(|()| grid.check_ranges())
         .map_err(|e| anyhow::anyhow!("{p}: corrupt cache file: {e}"))?;
     let key = CacheKey { params: h.params };
     ensure!(
         key.hash_hex() == h.key,
         "{p}: corrupt cache header (key hash does not match its parameters)"
     );
+    Ok((grid, key))
+}
+
+/// [`read_grid`], then checks that every stored value (tiles, the background and every voxel,
+/// each channel) lies in `[lo, hi]`: the role's bounds, such as `[0, inf)` for densities and
+/// optical depths or `[0, 1]` for colours and transmission factors.
+pub fn read_grid_within<S: Voxel>(path: &Path, lo: f32, hi: f32) -> anyhow::Result<(SparseGrid<S>, CacheKey)> {
+    let (grid, key) = read_grid::<S>(path)?;
+    grid.check_values(lo, hi)
+        .map_err(|e| anyhow::anyhow!("{}: impossible values in the cache: {e}", path.display()))?;
     Ok((grid, key))
 }
 
@@ -385,19 +514,132 @@ mod tests {
         assert!(e.contains("version 2") && e.contains("re-bake"), "{e}");
     }
 
-    #[test]
-    fn huge_counts_in_a_forged_header_do_not_allocate() {
-        let (_d, path, _, _) = written();
-        let bytes = std::fs::read(&path).unwrap();
+    /// Rewrites the header text of the cache at `path` with `f` and stores a valid header
+    /// checksum for it: what a buggy writer would produce.
+    fn forge_header(path: &Path, f: impl Fn(&str) -> String) {
+        let bytes = std::fs::read(path).unwrap();
         let len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
         let text = std::str::from_utf8(&bytes[16..16 + len]).unwrap();
-        let forged = text.replace("allocated_bricks = ", "allocated_bricks = 4000000000");
+        let forged = f(text);
         let mut out = bytes[..12].to_vec();
         out.extend_from_slice(&(forged.len() as u32).to_le_bytes());
         out.extend_from_slice(forged.as_bytes());
-        out.extend_from_slice(&bytes[16 + len..]);
-        std::fs::write(&path, &out).unwrap();
+        out.extend_from_slice(&header_digest(forged.len() as u32, forged.as_bytes()).to_le_bytes());
+        out.resize(pad(out.len() as u64) as usize, 0);
+        out.extend_from_slice(&bytes[pad(16 + len as u64 + 8) as usize..]);
+        std::fs::write(path, &out).unwrap();
+    }
+
+    /// Replaces the header line that starts with `key = ` by `key = value`.
+    fn with_line(text: &str, key: &str, value: &str) -> String {
+        let prefix = format!("{key} = ");
+        assert!(text.lines().any(|l| l.starts_with(&prefix)), "{key} not in {text}");
+        text.lines()
+            .map(|l| {
+                if l.starts_with(&prefix) {
+                    format!("{prefix}{value}")
+                } else {
+                    l.to_string()
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+            + "\n"
+    }
+
+    #[test]
+    fn huge_counts_in_a_forged_header_do_not_allocate() {
+        let (_d, path, _, _) = written();
+        forge_header(&path, |text| {
+            text.replace("allocated_bricks = ", "allocated_bricks = 4000000000")
+        });
         let e = err_of(&path);
         assert!(e.contains("corrupt") || e.contains("truncated"), "{e}");
+    }
+
+    /// Issue 12, item 1: a 2-byte edit of the header (the origin) was used silently; the
+    /// header checksum refuses it.
+    #[test]
+    fn a_two_byte_header_edit_fails_the_header_checksum() {
+        let (_d, path, _, _) = written();
+        let mut bytes = std::fs::read(&path).unwrap();
+        let at = bytes.windows(9).position(|w| w == b"origin = ").unwrap() + 10;
+        bytes[at] = if bytes[at] == b'1' { b'2' } else { b'1' };
+        bytes[at + 1] = if bytes[at + 1] == b'.' { b'5' } else { b'.' };
+        std::fs::write(&path, &bytes).unwrap();
+        let e = err_of(&path);
+        assert!(e.contains("header checksum"), "{e}");
+    }
+
+    /// Issue 12, item 1: a checksum-valid header with values outside the documented ranges
+    /// (a buggy writer) is refused, naming the field.
+    #[test]
+    fn out_of_range_header_fields_are_refused_by_name() {
+        for (key, value, named) in [
+            ("voxel_size", "[9.2e18, 0.1, 0.1]", "transform.voxel_size"),
+            ("origin", "[3.4e38, 0.0, 0.0]", "transform.origin"),
+            ("index_min", "[2000000000, 0, 0]", "index_min"),
+            ("tiles", "0", "tiles"),
+            ("key", "\"zz\"", "key"),
+        ] {
+            let (_d, path, _, _) = written();
+            forge_header(&path, |text| with_line(text, key, value));
+            let e = err_of(&path);
+            assert!(e.contains("corrupt cache header") && e.contains(named), "{key}: {e}");
+        }
+        // The forging itself keeps a valid file valid.
+        let (_d, path, g, _) = written();
+        forge_header(&path, |text| text.to_string());
+        assert_eq!(read_grid::<f32>(&path).unwrap().0, g);
+    }
+
+    /// Issue 12, item 1: non-zero padding after the header is refused (every byte read is
+    /// checked).
+    #[test]
+    fn non_zero_header_padding_is_refused() {
+        let (_d, path, _, _) = written();
+        let mut bytes = std::fs::read(&path).unwrap();
+        let len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+        let end = 16 + len + 8;
+        assert!(pad(end as u64) as usize > end, "no padding to test");
+        bytes[end] = 1;
+        std::fs::write(&path, &bytes).unwrap();
+        assert!(err_of(&path).contains("padding"));
+    }
+
+    /// Issue 12, item 2: per-brick ranges that are not their voxels' min and max (NaN, or
+    /// simply wrong) are refused even with a valid checksum; values outside a role's bounds
+    /// (every voxel -5 for a density) pass the generic read and fail `read_grid_within`.
+    #[test]
+    fn wrong_ranges_and_impossible_values_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("g.tcache");
+        let (mut g, key) = sample_grid();
+        g.ranges[0] = f32::NAN;
+        write_grid(&path, &g, &key).unwrap();
+        assert!(err_of(&path).contains("stored range"), "{}", err_of(&path));
+        let (mut g, key) = sample_grid();
+        g.ranges[1] += 1.0;
+        write_grid(&path, &g, &key).unwrap();
+        assert!(err_of(&path).contains("stored range"));
+
+        let (g, key) = sample_grid();
+        let constant = |v: f32| {
+            SparseGrid::new(
+                g.transform,
+                g.index_min,
+                g.bricks,
+                g.table.clone(),
+                vec![v; g.tiles.len()],
+                vec![v; g.data.len()],
+                vec![v; g.ranges.len()],
+            )
+        };
+        write_grid(&path, &constant(-5.0), &key).unwrap();
+        assert!(read_grid::<f32>(&path).is_ok());
+        let e = format!("{:#}", read_grid_within::<f32>(&path, 0.0, f32::MAX).unwrap_err());
+        assert!(e.contains("impossible values") && e.contains("-5"), "{e}");
+        write_grid(&path, &constant(0.5), &key).unwrap();
+        assert!(read_grid_within::<f32>(&path, 0.0, f32::MAX).is_ok());
     }
 }

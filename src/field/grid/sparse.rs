@@ -328,6 +328,64 @@ impl<S: Voxel> SparseGrid<S> {
     }
 }
 
+impl<S: Voxel> SparseGrid<S> {
+    /// Checks that each allocated brick's stored range is exactly the min and max per channel
+    /// of its voxels (as every writer computes it), so skipping and majorants built on the
+    /// ranges are sound. Call after [`Self::validate`] (array lengths).
+    pub fn check_ranges(&self) -> Result<(), String> {
+        let n = S::CHANNELS;
+        for (b, (voxels, r)) in self
+            .data
+            .chunks_exact(BRICK_VOXELS)
+            .zip(self.ranges.chunks_exact(2 * n))
+            .enumerate()
+        {
+            let mut lo = [f32::INFINITY; 3];
+            let mut hi = [f32::NEG_INFINITY; 3];
+            for v in voxels {
+                let c = S::channels(v.load());
+                for i in 0..n {
+                    lo[i] = lo[i].min(c[i]);
+                    hi[i] = hi[i].max(c[i]);
+                }
+            }
+            // Bit equality: a NaN range never matches.
+            let same = (0..n).all(|i| r[i].to_bits() == lo[i].to_bits() && r[n + i].to_bits() == hi[i].to_bits());
+            if !same {
+                return Err(format!(
+                    "brick {b}'s stored range {:?}..{:?} is not its voxels' {:?}..{:?}",
+                    &r[..n],
+                    &r[n..],
+                    &lo[..n],
+                    &hi[..n]
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks that every stored value (tiles and voxels, each channel) lies in `[lo, hi]`:
+    /// the role's bounds, which the generic [`Self::validate`] does not know.
+    pub fn check_values(&self, lo: f32, hi: f32) -> Result<(), String> {
+        let n = S::CHANNELS;
+        let bad = |v: &S| S::channels(v.load())[..n].iter().any(|c| !(lo..=hi).contains(c));
+        if let Some(t) = self.tiles.iter().position(bad) {
+            return Err(format!(
+                "tile {t} holds {:?}, outside [{lo}, {hi}]",
+                &S::channels(self.tiles[t].load())[..n]
+            ));
+        }
+        if let Some(i) = self.data.iter().position(bad) {
+            return Err(format!(
+                "brick {} holds {:?}, outside [{lo}, {hi}]",
+                i / BRICK_VOXELS,
+                &S::channels(self.data[i].load())[..n]
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// True when no channel of any voxel is NaN or infinite. Works on the bit patterns (exponent
 /// all ones), which vectorises, so validating a loaded cache costs little next to reading it.
 fn all_finite<S: Voxel>(values: &[S]) -> bool {
