@@ -26,7 +26,12 @@ pub fn apply_overrides(
     half: bool,
 ) -> anyhow::Result<()> {
     if let Some(h) = voxel_size {
-        anyhow::ensure!(h.is_finite() && h > 0.0, "the voxel size must be > 0, got {h}");
+        use translucent::field::grid::file::MIN_VOXEL_SIZE;
+        use translucent::geometry::MAX_COORD;
+        anyhow::ensure!(
+            h.is_finite() && (MIN_VOXEL_SIZE..=MAX_COORD).contains(&h),
+            "the voxel size must be in [{MIN_VOXEL_SIZE:e}, {MAX_COORD:e}] scene units, got {h}"
+        );
         scene.settings.cache.grid = CacheGrid::VoxelSize(h);
     }
     if let Some(n) = resolution {

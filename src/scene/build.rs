@@ -17,11 +17,12 @@ use super::mesh_object::{build_mesh, MeshTransform};
 use super::volume_object::build_volume;
 use super::{CacheGrid, CacheSpec, Object, RenderSettings, Scene, StepRule};
 use crate::camera::Camera;
+use crate::field::grid::file::MIN_VOXEL_SIZE;
 use crate::field::vdb_import;
 use crate::field::{BlendColour, ColourField, ConstantColour, ConstantDensity, DensityField, FbmDensity};
 use crate::geometry::plane::Plane;
 use crate::geometry::sphere::Sphere;
-use crate::geometry::Shape;
+use crate::geometry::{Shape, MAX_COORD, MAX_FREQUENCY};
 use crate::light::Light;
 use crate::medium::{dipole, presets, Material, Medium, Translucent};
 use crate::spectrum::Rgb;
@@ -30,6 +31,9 @@ use crate::spectrum::Rgb;
 pub const MAX_RESOLUTION: u32 = 32_768;
 /// Largest accepted number of march steps per segment.
 pub const MAX_STEPS: u32 = 1_000_000;
+/// Largest accepted `view_steps * shadow_steps` (march steps per shaded point and light):
+/// 1e8, ten thousand times the default 100 x 100, hours per pixel beyond it.
+pub const MAX_STEP_PRODUCT: u64 = 100_000_000;
 /// Largest accepted number of dipole irradiance points per object.
 pub const MAX_DIPOLE_POINTS: u32 = 10_000_000;
 
@@ -96,6 +100,32 @@ pub(super) fn finite3(path: &KeyPath, v: [f32; 3]) -> BuildResult<Vec3> {
         }
     }
     Ok(Vec3::from_array(v))
+}
+
+/// A position: finite and within `±MAX_COORD` on every axis.
+pub(super) fn coord3(path: &KeyPath, v: [f32; 3]) -> BuildResult<Vec3> {
+    let c = finite3(path, v)?;
+    if c.abs().max_element() > MAX_COORD {
+        return fail(
+            path.clone(),
+            format!(
+                "must be within ±{MAX_COORD:e} scene units on every axis (the documented coordinate bound), got {v:?}"
+            ),
+        );
+    }
+    Ok(c)
+}
+
+/// A length: finite, > 0 and at most `MAX_COORD`.
+fn length(path: &KeyPath, v: f32) -> BuildResult<f32> {
+    let v = finite(path, v)?;
+    if v <= 0.0 || v > MAX_COORD {
+        return fail(
+            path.clone(),
+            format!("must be > 0 and at most {MAX_COORD:e} scene units (the documented length bound), got {v}"),
+        );
+    }
+    Ok(v)
 }
 
 fn non_negative3(path: &KeyPath, v: [f32; 3]) -> BuildResult<Rgb> {
@@ -173,8 +203,8 @@ pub fn build(desc: &SceneDesc, base: &Path) -> BuildResult<Scene> {
 fn build_camera(desc: &SceneDesc) -> BuildResult<Camera> {
     let c = &desc.camera;
     let p = root("camera");
-    let position = finite3(&p.key("position"), c.position)?;
-    let look_at = finite3(&p.key("look_at"), c.look_at)?;
+    let position = coord3(&p.key("position"), c.position)?;
+    let look_at = coord3(&p.key("look_at"), c.look_at)?;
     let up = direction(&p.key("up"), c.up)?;
     let fov = finite(&p.key("fov"), c.fov)?;
     if fov <= 0.0 || fov >= 180.0 {
@@ -213,13 +243,7 @@ fn step_rule(
             fail(p.key(count_key), format!("must be in [1, {MAX_STEPS}], got {n}"))
         }
         (Some(n), None) => Ok(StepRule::Count(n)),
-        (None, Some(h)) => {
-            let h = finite(&p.key(len_key), h)?;
-            if h <= 0.0 {
-                return fail(p.key(len_key), format!("must be > 0, got {h}"));
-            }
-            Ok(StepRule::Length(h))
-        }
+        (None, Some(h)) => Ok(StepRule::Length(length(&p.key(len_key), h)?)),
         (None, None) => Ok(StepRule::Count(100)),
     }
 }
@@ -228,6 +252,18 @@ fn build_settings(r: &RenderDesc) -> BuildResult<RenderSettings> {
     let p = root("render");
     let view = step_rule(&p, r.view_steps, r.view_step, "view_steps", "view_step")?;
     let shadow = step_rule(&p, r.shadow_steps, r.shadow_step, "shadow_steps", "shadow_step")?;
+    // Each view step marches a shadow ray per light: the product is the work per shaded point.
+    if let (StepRule::Count(v), StepRule::Count(s)) = (view, shadow) {
+        let product = v as u64 * s as u64;
+        if product > MAX_STEP_PRODUCT {
+            return fail(
+                p.key("shadow_steps"),
+                format!(
+                    "view_steps * shadow_steps = {v} * {s} = {product} steps per shaded point and light, more than {MAX_STEP_PRODUCT}; lower one of them"
+                ),
+            );
+        }
+    }
     if r.spp == 0 || r.spp > 1 << 20 {
         return fail(p.key("spp"), format!("must be in [1, {}], got {}", 1 << 20, r.spp));
     }
@@ -275,9 +311,10 @@ fn cache_spec(p: &KeyPath, r: &RenderDesc) -> BuildResult<CacheSpec> {
         }
         (Some(n), None) => CacheGrid::Resolution(n),
         (None, Some(h)) => {
-            let h = finite(&p.key("cache_voxel_size"), h)?;
-            if h <= 0.0 {
-                return fail(p.key("cache_voxel_size"), format!("must be > 0, got {h}"));
+            let key = p.key("cache_voxel_size");
+            let h = length(&key, h)?;
+            if h < MIN_VOXEL_SIZE {
+                return fail(key, format!("must be at least {MIN_VOXEL_SIZE:e} scene units, got {h}"));
             }
             CacheGrid::VoxelSize(h)
         }
@@ -292,7 +329,7 @@ fn cache_spec(p: &KeyPath, r: &RenderDesc) -> BuildResult<CacheSpec> {
 fn build_light(p: &KeyPath, l: &LightDesc) -> BuildResult<Light> {
     Ok(match l {
         LightDesc::Point { position, intensity } => Light::Point {
-            position: finite3(&p.key("position"), *position)?,
+            position: coord3(&p.key("position"), *position)?,
             intensity: non_negative3(&p.key("intensity"), *intensity)?,
         },
         LightDesc::Directional {
@@ -463,6 +500,21 @@ fn check_noise(p: &KeyPath, octaves: u32, frequency: f32, lacunarity: f32, persi
     if finite(&p.key("lacunarity"), lacunarity)? <= 0.0 {
         return fail(p.key("lacunarity"), format!("must be > 0, got {lacunarity}"));
     }
+    // The noise crate converts lattice coordinates to isize and panics beyond its range.
+    let top = frequency as f64 * (lacunarity as f64).max(1.0).powi(octaves as i32 - 1);
+    if frequency > MAX_FREQUENCY || top > MAX_FREQUENCY as f64 {
+        let key = if frequency > MAX_FREQUENCY {
+            "frequency"
+        } else {
+            "lacunarity"
+        };
+        return fail(
+            p.key(key),
+            format!(
+                "the top octave's frequency (frequency * lacunarity^(octaves - 1) = {top:e}) must be at most {MAX_FREQUENCY:e} cycles per scene unit"
+            ),
+        );
+    }
     in_range(&p.key("persistence"), persistence, f32::MIN_POSITIVE, 1.0, "in (0, 1]")?;
     Ok(())
 }
@@ -563,12 +615,9 @@ fn build_colour(p: &KeyPath, c: &ColourDesc, base: &Path) -> BuildResult<ColourF
 }
 
 fn placement(p: &KeyPath, translate: [f32; 3], rotate: [f32; 3], scale: f32) -> BuildResult<vdb_import::Placement> {
-    let translate = finite3(&p.key("translate"), translate)?;
+    let translate = coord3(&p.key("translate"), translate)?;
     let rotate_deg = finite3(&p.key("rotate"), rotate)?;
-    let scale = finite(&p.key("scale"), scale)?;
-    if scale <= 0.0 {
-        return fail(p.key("scale"), format!("must be > 0, got {scale}"));
-    }
+    let scale = length(&p.key("scale"), scale)?;
     Ok(vdb_import::Placement {
         scale,
         rotate_deg,
@@ -608,10 +657,13 @@ fn build_object(
             radius,
             material,
         } => {
-            let centre = finite3(&p.key("centre"), *centre)?;
-            let radius = finite(&p.key("radius"), *radius)?;
-            if radius <= 0.0 {
-                return fail(p.key("radius"), format!("must be > 0, got {radius}"));
+            let centre = coord3(&p.key("centre"), *centre)?;
+            let radius = length(&p.key("radius"), *radius)?;
+            if (centre.abs() + Vec3::splat(radius)).max_element() > MAX_COORD {
+                return fail(
+                    p.key("radius"),
+                    format!("the sphere must lie within ±{MAX_COORD:e} scene units on every axis (centre {centre}, radius {radius})"),
+                );
             }
             let material = material_index(p, material, names)?;
             Object::new(
@@ -625,7 +677,7 @@ fn build_object(
             normal,
             material,
         } => {
-            let point = finite3(&p.key("point"), *point)?;
+            let point = coord3(&p.key("point"), *point)?;
             let normal = direction(&p.key("normal"), *normal)?;
             let material = material_index(p, material, names)?;
             if media[material].is_some() {

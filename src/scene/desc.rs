@@ -38,19 +38,42 @@ pub struct SceneDesc {
 #[serde(deny_unknown_fields)]
 pub struct CameraDesc {
     /// Eye position, world space.
+    #[serde(deserialize_with = "exact::deserialize")]
     pub position: [f32; 3],
     /// Point the camera looks at.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "exact::deserialize")]
     pub look_at: [f32; 3],
     /// Up vector (need not be orthogonal to the view direction).
-    #[serde(default = "default_up")]
+    #[serde(default = "default_up", deserialize_with = "exact::deserialize")]
     pub up: [f32; 3],
     /// Vertical field of view, degrees, in (0, 180).
     #[serde(default = "default_fov")]
     pub fov: f32,
     /// Image width and height in pixels.
-    #[serde(default = "default_resolution")]
+    #[serde(default = "default_resolution", deserialize_with = "exact::deserialize")]
     pub resolution: [u32; 2],
+}
+
+/// Fixed-size arrays of structs that toml deserialises directly (`[camera]`, `[render]`): its
+/// array deserialiser stops after N elements and drops the rest without a word, so
+/// `resolution = [8, 4, 3, 4]` rendered at 8 x 4. Reading a `Vec` first sees every element.
+/// (Keys inside tagged enums, such as `[[lights]]` and `[materials]`, go through serde's
+/// buffered content, which already refuses extra elements.)
+mod exact {
+    use serde::de::Error;
+    use serde::{Deserialize, Deserializer};
+
+    /// `[T; N]` from a sequence of exactly N elements.
+    pub fn deserialize<'de, D, T, const N: usize>(d: D) -> Result<[T; N], D::Error>
+    where
+        D: Deserializer<'de>,
+        T: Deserialize<'de>,
+    {
+        let v = Vec::<T>::deserialize(d)?;
+        let n = v.len();
+        v.try_into()
+            .map_err(|_| D::Error::invalid_length(n, &format!("an array of {N} elements").as_str()))
+    }
 }
 
 fn default_up() -> [f32; 3] {
@@ -93,7 +116,7 @@ pub struct RenderDesc {
     #[serde(default)]
     pub exposure: f32,
     /// Radiance of rays that leave the scene.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "exact::deserialize")]
     pub background: [f32; 3],
     /// Longest chain of specular boundary events (reflection or refraction) per camera path.
     #[serde(default = "default_max_depth")]

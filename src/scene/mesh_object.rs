@@ -12,13 +12,14 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use super::build::{fail, finite3, BuildResult};
+use super::build::{coord3, fail, finite3, BuildResult};
 use super::desc::ScaleDesc;
 use super::error::KeyPath;
 use crate::geometry::mesh::Mesh;
 use crate::geometry::mesh_regions::hash_mesh_data;
 use crate::geometry::obj::{load_obj, Transform};
 use crate::geometry::ply::load_ply;
+use crate::geometry::MAX_COORD;
 
 /// The transform keys of a mesh object, as written.
 #[derive(Clone, Copy, Debug)]
@@ -47,10 +48,19 @@ pub(super) fn build_mesh(
         scale,
     } = transform;
     let transform = Transform {
-        translate: finite3(&p.key("translate"), translate)?,
+        translate: coord3(&p.key("translate"), translate)?,
         rotate_deg: finite3(&p.key("rotate"), rotate)?,
         scale: finite3(&p.key("scale"), scale.per_axis())?,
     };
+    if transform.scale.abs().max_element() > MAX_COORD {
+        return fail(
+            p.key("scale"),
+            format!(
+                "must be at most {MAX_COORD:e} on every axis, got {:?}",
+                scale.per_axis()
+            ),
+        );
+    }
     if transform.scale.abs().min_element() < 1e-12 {
         return fail(
             p.key("scale"),
@@ -77,6 +87,23 @@ pub(super) fn build_mesh(
     // rotation and scale, not the translation.
     let key = hash_mesh_data(&data, &[rotate, scale.per_axis()].concat());
     let data = transform.apply(data);
+    // Bound every vertex after the transform (a vertex at 3e38 in the file, or a large scale
+    // or translation, would overflow the BVH build's arithmetic).
+    // (Non-finite vertices are Mesh::new's to report.)
+    if let Some(i) = data
+        .positions
+        .iter()
+        .position(|v| v.is_finite() && v.abs().max_element() > MAX_COORD)
+    {
+        return fail(
+            p.key("path"),
+            format!(
+                "{name}: vertex {} lies at {} after the object's transform, outside ±{MAX_COORD:e} scene units (the documented coordinate bound)",
+                i + 1,
+                data.positions[i]
+            ),
+        );
+    }
     let (mut mesh, _report) =
         Mesh::new(data, transform.translate).map_err(|e| (p.key("path"), format!("{name}: {e}")))?;
     mesh.set_object_key(key);
@@ -375,5 +402,23 @@ mod tests {
                 let _ = parse_in(dir.path(), &scene("path = \"fuzz.obj\"", material));
             }
         }
+    }
+
+    /// Issue 12, item 3: a vertex or a translation near f32::MAX panicked in the BVH build;
+    /// both are refused by the coordinate bound, naming the key.
+    #[test]
+    fn huge_vertices_and_translations_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        write(dir.path(), "huge.obj", "v 0 0 0\nv 1 0 0\nv 3e38 1 0\nf 1 2 3\n");
+        let e = error(dir.path(), "path = \"huge.obj\"", "white");
+        assert!(e.contains("objects[0].path") && e.contains("coordinate bound"), "{e}");
+        write(dir.path(), "tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+        let e = error(dir.path(), "path = \"tri.obj\"\ntranslate = [3e38, 0, 0]", "white");
+        assert!(
+            e.contains("objects[0].translate") && e.contains("coordinate bound"),
+            "{e}"
+        );
+        let e = error(dir.path(), "path = \"tri.obj\"\nscale = 1e30", "white");
+        assert!(e.contains("objects[0].scale"), "{e}");
     }
 }

@@ -13,7 +13,7 @@
 
 use glam::Vec3;
 
-use super::build::{fail, finite3, BuildResult};
+use super::build::{coord3, fail, BuildResult};
 use super::desc::{MaterialDesc, SceneDesc};
 use super::error::KeyPath;
 use super::Object;
@@ -22,6 +22,7 @@ use crate::field::vdb_import::support;
 use crate::field::DensityField;
 use crate::geometry::cuboid::Cuboid;
 use crate::geometry::Shape;
+use crate::geometry::MAX_COORD;
 use crate::medium::material::MultipleScattering;
 use crate::medium::Medium;
 
@@ -50,7 +51,7 @@ pub(super) fn build_volume(
     names: &[String],
     media: &[Option<Medium>],
 ) -> BuildResult<Object> {
-    let origin = finite3(&p.key("translate"), translate)?;
+    let origin = coord3(&p.key("translate"), translate)?;
     let name = &names[material];
     let Some(m) = &media[material] else {
         return fail(
@@ -85,6 +86,17 @@ pub(super) fn build_volume(
             format!("the density grid of material \"{name}\" is empty (every voxel is the background)"),
         );
     };
+    let reach = (lo + origin).abs().max((hi + origin).abs()).max_element();
+    if reach.is_nan() || reach > MAX_COORD {
+        return fail(
+            p.key("translate"),
+            format!(
+                "the volume's grid spans {} to {} in the scene, outside ±{MAX_COORD:e} scene units (the documented coordinate bound)",
+                lo + origin,
+                hi + origin
+            ),
+        );
+    }
     let eta_given = matches!(desc.materials.get(name), Some(MaterialDesc::Translucent(t)) if t.eta.is_some());
     let medium = if eta_given {
         m.clone()

@@ -301,3 +301,72 @@ fn the_documented_example_is_valid_and_every_key_it_fills_is_documented() {
         }
     }
 }
+
+// Issue 12, item 3: finite but huge numbers are refused by the documented coordinate,
+// length and frequency bounds, before they overflow in the BVH build or the noise crate.
+
+#[test]
+fn sphere_centre_near_f32_max() {
+    let src = edit("radius = 1.0", "radius = 1.0\ncentre = [3.4e38, 0.0, 0.0]");
+    rejects(&src, "3.4e38", "objects[0].centre", "coordinate bound");
+}
+
+#[test]
+fn huge_radius_beside_another_object() {
+    let src = edit("radius = 1.0", "radius = 1e20");
+    rejects(&src, "1e20", "objects[0].radius", "length bound");
+}
+
+#[test]
+fn huge_light_position() {
+    let src = edit("position = [0.0, 3.0, 3.0]", "position = [0.0, 3e38, 3.0]");
+    rejects(&src, "3e38", "lights[0].position", "coordinate bound");
+}
+
+#[test]
+fn huge_fbm_frequency() {
+    let src = edit("g = 0.3", "g = 0.3\ndensity = { type = \"fbm\", frequency = 1e30 }");
+    rejects(&src, "1e30", "materials.wax.density.frequency", "top octave");
+}
+
+#[test]
+fn huge_fbm_lacunarity() {
+    let src = edit("g = 0.3", "g = 0.3\ndensity = { type = \"fbm\", lacunarity = 1e30 }");
+    rejects(&src, "1e30", "materials.wax.density.lacunarity", "top octave");
+}
+
+#[test]
+fn huge_cache_voxel_size() {
+    let src = edit("spp = 1", "spp = 1\ncache_voxel_size = 1e30");
+    rejects(&src, "1e30", "render.cache_voxel_size", "length bound");
+}
+
+// Issue 12, item 5: the work of a render is bounded.
+
+#[test]
+fn view_steps_times_shadow_steps_is_bounded() {
+    let src = edit("spp = 1", "spp = 1\nview_steps = 1000000\nshadow_steps = 1000000");
+    let e = rejects(&src, "shadow_steps", "render.shadow_steps", "view_steps * shadow_steps");
+    assert!(e.message.contains("1000000000000"), "{e}");
+}
+
+// Issue 12, item 6: over-long arrays in `[camera]` and `[render]` are refused, as in
+// `[[lights]]` and `[materials]`, instead of being cut silently.
+
+#[test]
+fn over_long_camera_position() {
+    let src = edit("position = [0.0, 0.0, 5.0]", "position = [0.0, 0.0, 5.0, 1.0]");
+    rejects(&src, "5.0, 1.0", "camera.position", "invalid length 4");
+}
+
+#[test]
+fn over_long_resolution() {
+    let src = edit("resolution = [8, 8]", "resolution = [8, 4, 3, 4]");
+    rejects(&src, "resolution", "camera.resolution", "invalid length 4");
+}
+
+#[test]
+fn short_render_background() {
+    let src = edit("spp = 1", "spp = 1\nbackground = [0.5, 0.5]");
+    rejects(&src, "background", "render.background", "invalid length 2");
+}
