@@ -38,6 +38,7 @@ pub mod image;
 pub mod integrator;
 pub mod light;
 pub mod medium;
+pub mod memory;
 pub mod prepare;
 pub mod render;
 pub mod sampling;

@@ -1,4 +1,5 @@
-//! The `translucent` command: parse arguments, run the subcommand, print the error chain.
+//! The `translucent` command: parse arguments, run the subcommand, print the error chain (a
+//! broken pipe on standard output ends quietly with success).
 //!
 //! The command line lives here, in the binary; the library (`translucent`) holds the
 //! renderer and knows nothing of it.
@@ -13,6 +14,8 @@ fn main() -> ExitCode {
     let cli = cli::Cli::parse();
     match cli::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        // `translucent info x | head -1`: the reader has what it wanted.
+        Err(e) if cli::is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::from(2)

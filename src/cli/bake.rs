@@ -82,11 +82,11 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
     let reports = pool.install(|| prepare_fields(&mut scene, &opts))?;
     bar.finish_and_clear();
     if reports.is_empty() {
-        println!("nothing to bake: the scene has no procedural density or colour field");
+        outln!("nothing to bake: the scene has no procedural density or colour field");
     }
     if args.format == BakeFormat::Vdb {
         for path in write_object_files(&scene, &reports, &dir)? {
-            println!("wrote {}", path.display());
+            outln!("wrote {}", path.display());
         }
         // The caches were only the means: remove the .tcache files this bake wrote.
         for r in reports.iter().filter(|r| r.baked.is_some()) {
@@ -94,10 +94,10 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
         }
     } else {
         for r in &reports {
-            print_report(r);
+            print_report(r)?;
         }
     }
-    println!(
+    outln!(
         "baked {} field(s) into {} in {:.2} s",
         reports.len(),
         dir.display(),
@@ -107,30 +107,30 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
 }
 
 /// Prints what a bake produced.
-pub fn print_report(r: &FieldReport) {
+pub fn print_report(r: &FieldReport) -> std::io::Result<()> {
     let voxels = r.allocated_bricks as u64 * 512;
-    println!(
+    outln!(
         "object {} ({}), {}: {}",
         r.object,
         r.material,
         r.role.name(),
         r.path.display()
     );
-    println!(
+    outln!(
         "  grid           {} x {} x {} voxels, {} bricks of 8^3",
         r.dims[0],
         r.dims[1],
         r.dims[2],
         thousands(r.table_bricks as u64)
     );
-    println!(
+    outln!(
         "  allocated      {} bricks ({} voxels), {} constant tiles, {} background",
         thousands(r.allocated_bricks as u64),
         thousands(voxels),
         thousands(r.tile_bricks as u64),
         thousands((r.table_bricks - r.allocated_bricks - r.tile_bricks) as u64)
     );
-    println!(
+    outln!(
         "  bytes          {} on disk, {} in memory ({} payload, sparse overhead {:.2} %)",
         thousands(r.file_bytes),
         thousands(r.memory_bytes as u64),
@@ -142,12 +142,13 @@ pub fn print_report(r: &FieldReport) {
         }
     );
     match &r.baked {
-        Some(s) => println!(
+        Some(s) => outln!(
             "  bake           {:.3} s, {} evaluations ({:.1} M voxels/s)",
             s.seconds,
             thousands(s.evaluations),
             s.evaluations as f64 / s.seconds.max(1e-9) / 1e6
         ),
-        None => println!("  loaded from disk"),
+        None => outln!("  loaded from disk"),
     }
+    Ok(())
 }

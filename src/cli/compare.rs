@@ -45,21 +45,21 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
         .layer(&args.layer)
         .with_context(|| format!("{} has no layer {:?}", args.b.display(), args.layer))?;
     let e = compare(la, lb);
-    println!("rmse           {:.6e}", e.rmse);
-    println!("relative rmse  {:.4} %", e.relative_rmse * 100.0);
-    println!(
+    outln!("rmse           {:.6e}", e.rmse);
+    outln!("relative rmse  {:.4} %", e.relative_rmse * 100.0);
+    outln!(
         "trimmed rel.   {:.4} % (relative rmse without the {} % of pixels with the largest errors)",
         e.trimmed_relative_rmse * 100.0,
         translucent::image::metrics::TRIM * 100.0
     );
-    println!("relmse         {:.6e}", e.rel_mse);
-    println!("max abs error  {:.6e}", e.max_abs);
-    println!("max rel error  {:.4} %", e.max_rel * 100.0);
-    println!("psnr           {:.2} dB", e.psnr);
+    outln!("relmse         {:.6e}", e.rel_mse);
+    outln!("max abs error  {:.6e}", e.max_abs);
+    outln!("max rel error  {:.4} %", e.max_rel * 100.0);
+    outln!("psnr           {:.2} dB", e.psnr);
     if let Some(path) = &args.heatmap {
         let (map, max) = heatmap(la, lb);
         write_png(path, a.width, a.height, &map, 0.0)?;
-        println!(
+        outln!(
             "heatmap        {} (white = {:.3e} luminance difference)",
             path.display(),
             max

@@ -29,20 +29,20 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     }
     let loaded = load(args.scene.as_deref())?;
     let text = toml::to_string(&with_step_defaults(&loaded.desc, &loaded.scene))?;
-    println!("# validated scene, every default filled in");
-    println!("{text}");
+    outln!("# validated scene, every default filled in");
+    outln!("{text}");
     let w = estimate_work(&loaded.scene);
-    println!("# estimated work (from one primary ray per pixel)");
-    println!(
+    outln!("# estimated work (from one primary ray per pixel)");
+    outln!(
         "#   shaded points        {} ({} pixels x {} spp hitting a translucent object)",
         thousands(w.shaded_points),
         thousands(w.pixels_hit),
         loaded.scene.settings.spp
     );
-    println!("#   view steps / point   {:.1}", w.view_steps);
-    println!("#   shadow steps / ray   {:.1}", w.shadow_steps);
-    println!("#   lights               {}", loaded.scene.lights.len());
-    println!(
+    outln!("#   view steps / point   {:.1}", w.view_steps);
+    outln!("#   shadow steps / ray   {:.1}", w.shadow_steps);
+    outln!("#   lights               {}", loaded.scene.lights.len());
+    outln!(
         "#   density evaluations  {} = shaded points x view steps x (1 + shadow steps x lights), {:.0} per shaded point",
         thousands(w.total_evals as u64),
         w.evals_per_point
@@ -74,7 +74,7 @@ fn run_vdb(path: &Path) -> anyhow::Result<()> {
     use translucent::vdb::{Value, ValueType, VdbFile};
     let file = VdbFile::read(path)?;
     let h = &file.header;
-    println!(
+    outln!(
         "{}: OpenVDB format {}, written by library {}.{}",
         path.display(),
         h.version,
@@ -91,33 +91,33 @@ fn run_vdb(path: &Path) -> anyhow::Result<()> {
             Value::Vec3(v) => format!("{v}"),
         };
         let (leaves, tiles) = g.node_counts();
-        println!("grid {i}: {:?}", g.name);
-        println!(
+        outln!("grid {i}: {:?}", g.name);
+        outln!(
             "  type         {ty}, {} precision",
             if g.half { "half" } else { "full" }
         );
-        println!("  class        {}", g.grid_class.as_str());
-        println!("  compression  {}", g.compression.describe());
-        println!("  transform    {}", g.transform.describe());
-        println!("  voxel size   {}", g.transform.voxel_size());
-        println!("  background   {bg}");
-        println!(
+        outln!("  class        {}", g.grid_class.as_str());
+        outln!("  compression  {}", g.compression.describe());
+        outln!("  transform    {}", g.transform.describe());
+        outln!("  voxel size   {}", g.transform.voxel_size());
+        outln!("  background   {bg}");
+        outln!(
             "  active       {} voxels ({leaves} leaves, {tiles} tiles)",
             thousands(g.active_voxel_count())
         );
         match (g.index_bounds(), g.world_bounds()) {
             (Some((lo, hi)), Some((wlo, whi))) => {
-                println!("  index bounds {lo} to {hi} (inclusive)");
-                println!("  world bounds {wlo} to {whi}");
+                outln!("  index bounds {lo} to {hi} (inclusive)");
+                outln!("  world bounds {wlo} to {whi}");
             }
-            _ => println!("  bounds       none (no active voxels)"),
+            _ => outln!("  bounds       none (no active voxels)"),
         }
         if let Some(p) = &g.instance_parent {
-            println!("  instance of  {p:?}");
+            outln!("  instance of  {p:?}");
         }
     }
     for s in &file.skipped {
-        println!("skipped grid {:?}: type {} is not supported", s.name, s.grid_type);
+        outln!("skipped grid {:?}: type {} is not supported", s.name, s.grid_type);
     }
     Ok(())
 }

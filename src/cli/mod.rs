@@ -1,4 +1,16 @@
 //! Command-line interface: one file per subcommand, each an `Args` struct and a `run`.
+//!
+//! Standard output is written with [`outln!`], which returns write errors instead of
+//! panicking as `println!` does; `main` treats a broken pipe (`translucent info x | head -1`)
+//! as a quiet, successful end of output, as ripgrep and the coreutils do.
+
+/// `println!` that returns a write error (a closed pipe) from the enclosing function with `?`.
+macro_rules! outln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout(), $($t)*)?
+    }};
+}
 
 pub mod bake;
 pub mod cache_args;
@@ -50,6 +62,15 @@ pub fn load(path: Option<&Path>) -> anyhow::Result<LoadedScene> {
         Some(p) => load_scene(p),
         None => Ok(parse_scene("<built-in default scene>", DEFAULT_SCENE)?),
     }
+}
+
+/// True when `e` was caused by writing to a closed pipe (EPIPE): the reader stopped reading,
+/// which is a normal end of output, not a failure.
+pub fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
 }
 
 /// `1234567` as `1,234,567`.

@@ -127,6 +127,19 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         let c = &loaded.desc.camera;
         scene.camera = translucent::camera::Camera::new(c.position.into(), c.look_at.into(), c.up.into(), c.fov, w, h);
     }
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    translucent::memory::ensure_fits(
+        &format!("a {w} x {h} render"),
+        translucent::image::film::estimated_peak_bytes(w, h),
+        |f| {
+            let s = f.sqrt();
+            format!(
+                "at most about {} x {} pixels would fit (--size or camera.resolution)",
+                (w as f64 * s) as u64,
+                (h as f64 * s) as u64
+            )
+        },
+    )?;
     let threads = args.threads.unwrap_or(0);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -221,12 +234,12 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         png.map(|p| format!(", {}", p.display())).unwrap_or_default(),
     );
     if args.stats {
-        print_stats(s, out.elapsed.as_secs_f64(), pool.current_num_threads());
+        print_stats(s, out.elapsed.as_secs_f64(), pool.current_num_threads())?;
     }
     Ok(())
 }
 
-fn print_stats(s: &Stats, secs: f64, threads: usize) {
+fn print_stats(s: &Stats, secs: f64, threads: usize) -> std::io::Result<()> {
     let per_point = |n: u64| {
         if s.shaded_points == 0 {
             0.0
@@ -234,34 +247,35 @@ fn print_stats(s: &Stats, secs: f64, threads: usize) {
             n as f64 / s.shaded_points as f64
         }
     };
-    println!("threads                      {threads}");
-    println!("camera samples               {}", thousands(s.camera_samples));
-    println!("shaded points                {}", thousands(s.shaded_points));
-    println!(
+    outln!("threads                      {threads}");
+    outln!("camera samples               {}", thousands(s.camera_samples));
+    outln!("shaded points                {}", thousands(s.shaded_points));
+    outln!(
         "density evaluations          {} ({:.1} per shaded point)",
         thousands(s.density_evals),
         per_point(s.density_evals)
     );
-    println!(
+    outln!(
         "noise evaluations            {} ({:.1} per shaded point)",
         thousands(s.noise_evals),
         per_point(s.noise_evals)
     );
-    println!(
+    outln!(
         "cache lookups                {} ({:.1} per shaded point)",
         thousands(s.cache_lookups),
         per_point(s.cache_lookups)
     );
-    println!(
+    outln!(
         "shadow marches               {} ({:.1} per shaded point)",
         thousands(s.shadow_marches),
         per_point(s.shadow_marches)
     );
-    println!("non-finite samples dropped   {}", s.nonfinite_samples);
+    outln!("non-finite samples dropped   {}", s.nonfinite_samples);
     if s.shaded_points > 0 {
-        println!(
+        outln!(
             "time per shaded point        {:.2} us (wall, all threads)",
             secs * 1e6 / s.shaded_points as f64
         );
     }
+    Ok(())
 }

@@ -33,10 +33,26 @@ pub fn load_ply(path: &Path) -> Result<MeshData, String> {
         Parser::<DefaultElement>::new().read_ply(&mut reader)
     }))
     .map_err(|_| "the PLY parser failed on this file".to_string())?;
-    let ply = parsed.map_err(|e| format!("not a valid PLY file: {e}"))?;
+    let ply = parsed.map_err(|e| format!("not a valid PLY file: {}", one_line(&e.to_string())))?;
     let vertices = ply.payload.get("vertex").ok_or("the file has no vertex element")?;
     let faces = ply.payload.get("face").map(Vec::as_slice).unwrap_or(&[]);
     from_elements(vertices, faces)
+}
+
+/// The first line of a parser message, trimmed: `ply-rs-bw` appends the offending text and
+/// its parser's debug output on further lines (3 to 7 in all), which do not belong in an
+/// error message; the first line says what is wrong and on which line.
+fn one_line(message: &str) -> String {
+    let first = message
+        .lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty())
+        .unwrap_or("unknown error");
+    let mut s: String = first.chars().take(200).collect();
+    if s.len() < first.len() {
+        s.push_str("...");
+    }
+    s
 }
 
 /// A scalar property as f32.
@@ -200,6 +216,17 @@ mod tests {
         // The header promises more vertices than the data holds.
         let short = ascii_cube().replace("element vertex 8", "element vertex 4000000000");
         assert!(load_bytes(short.as_bytes()).is_err());
+    }
+
+    /// Issue 12, item 8: a parse error is one line (the crate's message spans 3 to 7 lines with
+    /// the offending text and its parser's debug output). Smallest input: a bad number.
+    #[test]
+    fn parse_errors_are_one_line() {
+        let bad = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\nzz\n";
+        let e = load_bytes(bad.as_bytes()).unwrap_err();
+        assert!(e.starts_with("not a valid PLY file: "), "{e}");
+        assert!(!e.contains('\n') && !e.contains('\t'), "{e:?}");
+        assert_eq!(one_line("first\n\tString: 'x'\n\tError: Debug"), "first");
     }
 
     /// Randomly corrupted PLY files, ASCII and binary (bytes replaced by PLY punctuation,

@@ -2,6 +2,16 @@
 
 use crate::spectrum::Rgb;
 
+/// Peak bytes per pixel of a render's film, measured from the code path: per-pixel layers
+/// (48 B) while the film's five RGB f32 layers (60 B) are built, then the EXR writer's copy
+/// of every channel (60 B); rounded up.
+pub const PEAK_BYTES_PER_PIXEL: u64 = 176;
+
+/// The peak memory of rendering a `width` x `height` film (see [`PEAK_BYTES_PER_PIXEL`]).
+pub fn estimated_peak_bytes(width: u32, height: u32) -> u64 {
+    width as u64 * height as u64 * PEAK_BYTES_PER_PIXEL
+}
+
 /// An image with a combined layer and the per-component layers.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Film {

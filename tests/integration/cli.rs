@@ -167,3 +167,47 @@ fn a_bad_scene_fails_with_a_clear_message_and_no_panic() {
         "{stderr}"
     );
 }
+
+/// Runs `translucent args` in `dir` with standard output a pipe whose reader is already
+/// closed (what `| head -1` leaves after its first line): every write fails with EPIPE.
+/// (The pipe is the standard input of a `true` that has exited, its only reader:
+/// `std::io::pipe` would need Rust 1.87.)
+#[cfg(unix)]
+fn into_closed_pipe(dir: &Path, args: &[&str]) -> Output {
+    let mut sink = Command::new("true")
+        .stdin(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let writer = sink.stdin.take().unwrap();
+    sink.wait().unwrap();
+    Command::new(env!("CARGO_BIN_EXE_translucent"))
+        .args(args)
+        .current_dir(dir)
+        .stdout(std::process::Stdio::from(writer))
+        .output()
+        .unwrap()
+}
+
+/// Issue 12, item 4: `translucent info volumes/cloud.vdb | head -1` exited 101 (a panic in
+/// `println!`); a closed pipe is a quiet, successful end of output, for `info` and `compare`.
+#[cfg(unix)]
+#[test]
+fn a_closed_pipe_ends_output_quietly_and_successfully() {
+    let dir = tempfile::tempdir().unwrap();
+    let vdb = concat!(env!("CARGO_MANIFEST_DIR"), "/volumes/cloud.vdb");
+    let out = into_closed_pipe(dir.path(), &["info", vdb]);
+    assert_eq!(out.status.code(), Some(0), "stderr: {}", text(&out.stderr));
+    assert_eq!(text(&out.stderr), "", "not quiet");
+
+    let film = translucent::image::film::Film {
+        width: 1,
+        height: 1,
+        layers: vec![(String::new(), vec![translucent::spectrum::Rgb::ONE])],
+    };
+    let exr = dir.path().join("a.exr");
+    translucent::image::exr_io::write_exr(&exr, &film).unwrap();
+    let exr = exr.display().to_string();
+    let out = into_closed_pipe(dir.path(), &["compare", &exr, &exr]);
+    assert_eq!(out.status.code(), Some(0), "stderr: {}", text(&out.stderr));
+    assert_eq!(text(&out.stderr), "");
+}

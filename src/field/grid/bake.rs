@@ -79,20 +79,42 @@ pub fn bake<S: Voxel>(
         dims.z,
         n_table
     );
+    // First voxel of brick `b` and the object-space box its lookups reach.
+    let brick_at = |b: u64| {
+        let bi = IVec3::new(
+            (b % bricks.x as u64) as i32,
+            ((b / bricks.x as u64) % bricks.y as u64) as i32,
+            (b / (bricks.x as u64 * bricks.y as u64)) as i32,
+        );
+        let lo = index_min + bi * BRICK;
+        let reach = Aabb::new(
+            transform.world_from_index((lo - IVec3::ONE).as_vec3()),
+            transform.world_from_index((lo + IVec3::splat(BRICK)).as_vec3()),
+        );
+        (lo, reach)
+    };
+    // Memory is bounded before it is taken (issue 12, item 5): each needed brick holds its
+    // voxels twice (baked, then in the final array), each table brick about 48 bytes of
+    // bookkeeping. Only when the worst case (every brick needed) exceeds the memory available
+    // are the needed bricks counted, which costs little next to evaluating them.
+    let per_brick = 2 * (BRICK_VOXELS * std::mem::size_of::<S>()) as u64;
+    let table_bytes = n_table * 48;
+    if crate::memory::available_bytes().is_some_and(|a| n_table * per_brick + table_bytes > a) {
+        let needed_bricks = (0..n_table).into_par_iter().filter(|&b| needed(&brick_at(b).1)).count() as u64;
+        crate::memory::ensure_fits(
+            &format!(
+                "baking a {}x{}x{}-voxel cache ({needed_bricks} bricks)",
+                dims.x, dims.y, dims.z
+            ),
+            needed_bricks * per_brick + table_bytes,
+            |f| format!("a voxel size of at least {:.3e} would fit", h / f.cbrt() as f32),
+        )?;
+    }
     let done = AtomicU64::new(0);
     let baked: Vec<Baked<S>> = (0..n_table)
         .into_par_iter()
         .map(|b| {
-            let bi = IVec3::new(
-                (b % bricks.x as u64) as i32,
-                ((b / bricks.x as u64) % bricks.y as u64) as i32,
-                (b / (bricks.x as u64 * bricks.y as u64)) as i32,
-            );
-            let lo = index_min + bi * BRICK;
-            let reach = Aabb::new(
-                transform.world_from_index((lo - IVec3::ONE).as_vec3()),
-                transform.world_from_index((lo + IVec3::splat(BRICK)).as_vec3()),
-            );
+            let (lo, reach) = brick_at(b);
             let result = if !needed(&reach) {
                 Baked::Background
             } else {
