@@ -88,9 +88,11 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
         for path in write_object_files(&scene, &reports, &dir)? {
             outln!("wrote {}", path.display());
         }
-        // The caches were only the means: remove the .tcache files this bake wrote.
+        // The caches were only the means: remove the .tcache files this bake wrote, and their
+        // (released) lock files.
         for r in reports.iter().filter(|r| r.baked.is_some()) {
             let _ = std::fs::remove_file(&r.path);
+            let _ = std::fs::remove_file(translucent::field::grid::lock::lock_file_of(&r.path));
         }
     } else {
         for r in &reports {

@@ -288,6 +288,9 @@ pub fn apply(scene: &mut Scene, opts: &ApplyOptions) -> anyhow::Result<Vec<Field
                 }
                 g
             } else {
+                // Held until the file is written: a concurrent render of the same key waits,
+                // then loads this one's file (issue 12, item 7); stale temporaries go.
+                let _lock = crate::field::grid::lock::lock_key(&path)?;
                 let existing = if opts.force || !path.exists() {
                     None
                 } else {

@@ -212,6 +212,38 @@ fn a_header_edit_is_rebaked_in_auto_mode_and_refused_when_named() {
     assert!(why.contains("header checksum"), "{why}");
 }
 
+/// Issue 12, item 7: two renders in auto mode on the same new cache folder both baked
+/// everything. With the per-key lock the second waits and loads the first one's files.
+#[test]
+fn concurrent_prepares_bake_each_cache_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let opts = PrepareOptions {
+        cache: CacheMode::Dir(dir.path().to_path_buf()),
+        force_bake: false,
+        ..Default::default()
+    };
+    let baked: Vec<usize> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..2)
+            .map(|_| {
+                scope.spawn(|| {
+                    let mut s = small_default();
+                    s.scene.settings.cache.grid = translucent::scene::CacheGrid::Resolution(32);
+                    let reports = prepare_fields(&mut s.scene, &opts).unwrap();
+                    reports.iter().filter(|r| r.baked.is_some()).count()
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    // Two fields (density, colour), each baked by exactly one of the two.
+    assert_eq!(baked.iter().sum::<usize>(), 2, "{baked:?}");
+    let temporaries = std::fs::read_dir(dir.path())
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().contains(".tmp."))
+        .count();
+    assert_eq!(temporaries, 0);
+}
+
 #[test]
 fn an_explicit_cache_with_other_parameters_is_an_error_naming_the_parameter() {
     let dir = tempfile::tempdir().unwrap();

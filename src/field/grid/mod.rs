@@ -36,6 +36,7 @@ pub mod bake;
 pub mod dense;
 pub mod file;
 pub mod key;
+pub mod lock;
 pub mod march;
 #[cfg(target_arch = "x86_64")]
 mod march_avx2;
