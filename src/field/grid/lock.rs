@@ -17,6 +17,7 @@
 //! a lock file another process is about to open would break the lock).
 
 use std::fs::{File, OpenOptions};
+use std::io::ErrorKind;
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
@@ -25,7 +26,9 @@ use fs4::fs_std::FileExt;
 /// An exclusive advisory lock on one cache file's key, released when dropped.
 #[derive(Debug)]
 pub struct KeyLock {
-    _file: File,
+    /// `None` in a folder where no lock file can be created (read-only caches): nothing can
+    /// be baked there either, so there is nothing to serialise.
+    _file: Option<File>,
     /// The lock file.
     pub path: PathBuf,
     /// Stale temporaries removed when the lock was taken.
@@ -73,12 +76,23 @@ pub fn lock_key(path: &Path) -> anyhow::Result<KeyLock> {
         .to_string_lossy()
         .into_owned();
     let lp = lock_path(dir, &name);
-    let file = open_lock(&lp).with_context(|| format!("cannot open the cache lock {}", lp.display()))?;
+    let file = match open_lock(&lp) {
+        Ok(f) => f,
+        // A read-only cache folder (shipped caches) is still readable without a lock.
+        Err(e) if matches!(e.kind(), ErrorKind::PermissionDenied | ErrorKind::ReadOnlyFilesystem) => {
+            return Ok(KeyLock {
+                _file: None,
+                path: lp,
+                removed: Vec::new(),
+            })
+        }
+        Err(e) => return Err(e).with_context(|| format!("cannot open the cache lock {}", lp.display())),
+    };
     file.lock_exclusive()
         .with_context(|| format!("cannot lock {}", lp.display()))?;
     let removed = remove_stale_temporaries(dir, &name);
     Ok(KeyLock {
-        _file: file,
+        _file: Some(file),
         path: lp,
         removed,
     })
