@@ -3,7 +3,8 @@
 //!
 //! A [`Mesh`] is built from a triangle soup ([`MeshData`]) that is already in world space
 //! (the loader applies the object's transform first). Construction validates and repairs:
-//! - non-finite vertex coordinates and out-of-range indices are errors;
+//! - non-finite vertex coordinates, coordinates beyond `geometry::MAX_COORD` (they overflow the
+//!   BVH build) and out-of-range indices are errors;
 //! - triangles whose geometric normal cannot be computed (zero area, repeated vertex) are
 //!   dropped and counted in [`MeshReport::dropped_degenerate`] (a documented fallback: they
 //!   bound no volume and no ray can hit them);
@@ -105,6 +106,19 @@ impl Mesh {
         } = data;
         if let Some((i, p)) = positions.iter().enumerate().find(|(_, p)| !p.is_finite()) {
             return Err(format!("vertex {} has a non-finite coordinate {p}", i + 1));
+        }
+        // Finite but huge coordinates overflow the BVH build's arithmetic (obvhs panics with
+        // an index out of bounds), so the scene's coordinate bound holds here too.
+        if let Some((i, p)) = positions
+            .iter()
+            .enumerate()
+            .find(|(_, p)| p.abs().max_element() > super::MAX_COORD)
+        {
+            return Err(format!(
+                "vertex {} lies at {p}, outside ±{:e} scene units (the documented coordinate bound)",
+                i + 1,
+                super::MAX_COORD
+            ));
         }
         if let Some(ns) = &normals {
             if ns.len() != triangles.len() {
@@ -340,6 +354,21 @@ mod tests {
                 return v.normalize();
             }
         }
+    }
+
+    /// Issue 12, item 3 (found by the long fuzz run): a finite vertex near f32::MAX made
+    /// the BVH build panic (index out of bounds inside obvhs); it is an error naming the
+    /// vertex.
+    #[test]
+    fn huge_finite_vertices_are_refused_not_a_bvh_panic() {
+        let data = |x: f32| MeshData {
+            positions: vec![Vec3::ZERO, Vec3::X, Vec3::new(x, 1.0, 0.0)],
+            triangles: vec![[0, 1, 2]],
+            normals: None,
+        };
+        let e = Mesh::new(data(3e38), Vec3::ZERO).unwrap_err();
+        assert!(e.contains("vertex 3") && e.contains("coordinate bound"), "{e}");
+        assert!(Mesh::new(data(1e6), Vec3::ZERO).is_ok());
     }
 
     #[test]

@@ -189,8 +189,11 @@ fn checked(
     let result = catch_unwind(AssertUnwindSafe(|| load(data, path)));
     let used = PEAK.with(Cell::get) - base;
     let Ok(ok) = result else {
-        std::fs::write(path.with_extension("panic"), data).unwrap();
-        panic!("{what}: the loader panicked (input kept beside {})", path.display())
+        // Kept outside the temporary folder, which the unwinding test removes.
+        let name = path.file_name().unwrap().to_string_lossy();
+        let kept = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("fuzz-panic-{name}"));
+        std::fs::write(&kept, data).unwrap();
+        panic!("{what}: the loader panicked (input kept in {})", kept.display())
     };
     let limit = bound.ratio * data.len() + bound.slack;
     assert!(
