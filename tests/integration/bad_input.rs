@@ -366,7 +366,7 @@ fn over_long_resolution() {
 }
 
 #[test]
-fn short_render_background() {
-    let src = edit("spp = 1", "spp = 1\nbackground = [0.5, 0.5]");
-    rejects(&src, "background", "render.background", "invalid length 2");
+fn over_long_render_background() {
+    let src = edit("spp = 1", "spp = 1\nbackground = [0.5, 0.5, 0.5, 0.5]");
+    rejects(&src, "background", "render.background", "invalid length 4");
 }
