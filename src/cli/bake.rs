@@ -87,22 +87,24 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
     let reports = pool.install(|| prepare_fields(&mut scene, &opts))?;
     bar.finish_and_clear();
     if reports.is_empty() {
-        println!("nothing to bake: the scene has no procedural density or colour field");
+        outln!("nothing to bake: the scene has no procedural density or colour field");
     }
     if args.format == BakeFormat::Vdb {
         for path in write_object_files(&scene, &reports, &dir)? {
-            println!("wrote {}", path.display());
+            outln!("wrote {}", path.display());
         }
-        // The caches were only the means: remove the .tcache files this bake wrote.
+        // The caches were only the means: remove the .tcache files this bake wrote, and their
+        // (released) lock files.
         for r in reports.iter().filter(|r| r.baked.is_some()) {
             let _ = std::fs::remove_file(&r.path);
+            let _ = std::fs::remove_file(translucent::field::grid::lock::lock_file_of(&r.path));
         }
     } else {
         for r in &reports {
-            print_report(r);
+            print_report(r)?;
         }
     }
-    println!(
+    outln!(
         "baked {} field(s) into {} in {:.2} s",
         reports.len(),
         dir.display(),
@@ -114,9 +116,9 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
         let (_, lights) = pool.install(|| light_cache::apply(&scene, &mode, true, Some(&progress)))?;
         bar.finish_and_clear();
         for r in &lights {
-            print_light_report(r);
+            print_light_report(r)?;
         }
-        println!(
+        outln!(
             "baked {} light cache(s) into {} in {:.2} s",
             lights.len(),
             dir.display(),
@@ -127,9 +129,9 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
 }
 
 /// Prints what a light-cache bake produced.
-pub fn print_light_report(r: &LightReport) {
-    println!("light {} over object {}: {}", r.light, r.object, r.path.display());
-    println!(
+pub fn print_light_report(r: &LightReport) -> std::io::Result<()> {
+    outln!("light {} over object {}: {}", r.light, r.object, r.path.display());
+    outln!(
         "  grid           {} x {} x {} voxels, {} allocated bricks ({} voxels of 4 channels)",
         r.dims[0],
         r.dims[1],
@@ -137,46 +139,47 @@ pub fn print_light_report(r: &LightReport) {
         thousands(r.allocated_bricks as u64),
         thousands(r.allocated_bricks as u64 * 512)
     );
-    println!(
+    outln!(
         "  bytes          {} on disk, {} in memory",
         thousands(r.file_bytes),
         thousands(r.memory_bytes as u64)
     );
     if let Some(s) = &r.baked {
-        println!(
+        outln!(
             "  bake           {:.3} s, {} voxels ({:.2} M voxels/s), one marched light connection each",
             s.seconds,
             thousands(s.evaluations),
             s.evaluations as f64 / s.seconds.max(1e-9) / 1e6
         );
     }
+    Ok(())
 }
 
 /// Prints what a bake produced.
-pub fn print_report(r: &FieldReport) {
+pub fn print_report(r: &FieldReport) -> std::io::Result<()> {
     let voxels = r.allocated_bricks as u64 * 512;
-    println!(
+    outln!(
         "object {} ({}), {}: {}",
         r.object,
         r.material,
         r.role.name(),
         r.path.display()
     );
-    println!(
+    outln!(
         "  grid           {} x {} x {} voxels, {} bricks of 8^3",
         r.dims[0],
         r.dims[1],
         r.dims[2],
         thousands(r.table_bricks as u64)
     );
-    println!(
+    outln!(
         "  allocated      {} bricks ({} voxels), {} constant tiles, {} background",
         thousands(r.allocated_bricks as u64),
         thousands(voxels),
         thousands(r.tile_bricks as u64),
         thousands((r.table_bricks - r.allocated_bricks - r.tile_bricks) as u64)
     );
-    println!(
+    outln!(
         "  bytes          {} on disk, {} in memory ({} payload, sparse overhead {:.2} %)",
         thousands(r.file_bytes),
         thousands(r.memory_bytes as u64),
@@ -188,12 +191,13 @@ pub fn print_report(r: &FieldReport) {
         }
     );
     match &r.baked {
-        Some(s) => println!(
+        Some(s) => outln!(
             "  bake           {:.3} s, {} evaluations ({:.1} M voxels/s)",
             s.seconds,
             thousands(s.evaluations),
             s.evaluations as f64 / s.seconds.max(1e-9) / 1e6
         ),
-        None => println!("  loaded from disk"),
+        None => outln!("  loaded from disk"),
     }
+    Ok(())
 }

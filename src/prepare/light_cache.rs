@@ -246,6 +246,8 @@ fn load_or_bake(
     force: bool,
     progress: BakeProgress,
 ) -> anyhow::Result<Loaded> {
+    // One process bakes a key at a time; a second waits and then finds the file.
+    let _lock = crate::field::grid::lock::lock_key(path)?;
     let mut reason = None;
     if !force && path.exists() {
         match read_grid::<[f32; 4]>(path) {
