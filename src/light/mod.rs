@@ -50,11 +50,15 @@ impl Light {
                 if d2 <= 1e-12 {
                     return None;
                 }
+                // One division for the direction and the inverse square (a light sample is
+                // taken per light per view step; six divisions were a tenth of a light-cached
+                // shaded point).
                 let dist = d2.sqrt();
+                let inv = 1.0 / dist;
                 Some(LightSample {
-                    wi: v / dist,
+                    wi: v * inv,
                     dist,
-                    irradiance: intensity / d2,
+                    irradiance: intensity * (inv * inv),
                 })
             }
             Light::Directional { to_light, irradiance } => Some(LightSample {
