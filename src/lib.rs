@@ -1,26 +1,30 @@
 //! translucent: a CPU renderer for translucent materials (skin, wax, marble, milk, leaves).
 //!
 //! # Pipeline
+//! The stages and the layering between them are described in `ARCHITECTURE.md`.
 //! 1. [`scene`]: a TOML file is parsed into [`scene::desc`] (serde mirror, defaults filled),
-//!    validated and built into a render-ready [`scene::Scene`]; errors name file, line and key.
-//!    Shapes are analytic spheres and planes or triangle meshes with a BVH ([`geometry`]).
-//! 2. [`cache`]: every procedural field (fbm density, colour function) of every translucent
-//!    object is baked once into a sparse brick grid ([`field::grid`]) and the renderer samples
-//!    it trilinearly instead of calling noise (`--cache auto`, the default; `off` for the
-//!    paper's way); `.tcache` files are keyed by everything that determines their values.
+//!    validated and built into a [`scene::Scene`]; errors name file, line and key. Each
+//!    object owns its [`medium::Medium`]. Shapes are analytic spheres and planes or triangle
+//!    meshes with a BVH ([`geometry`]). Building computes nothing a pixel needs.
+//! 2. [`prepare`]: procedural fields (fbm density, colour function) are replaced by baked
+//!    sparse brick grids ([`field::grid`], `--cache auto`), then the fast integrator's state is
+//!    built from them: per light and translucent object a light cache
+//!    ([`integrator::light_cache`], `--light-cache auto`) and the dipole irradiance clouds.
 //! 3. [`render`]: pixels in parallel, each with its own seeded [`sampling::Pcg32`], so images
-//!    are identical for any thread count.
+//!    are identical for any thread count; it reads a [`prepare::Prepared`] and nothing else.
 //! 4. [`integrator`]: camera paths split at dielectric boundaries ([`medium::fresnel`]); inside
-//!    a medium the refracted ray is marched ([`integrator::single_scatter`]) with shadow rays
-//!    to every light through the density field ([`field`]), Henyey-Greenstein phase
-//!    ([`medium::phase`]) and Beer-Lambert attenuation; shadows through the rest of the scene
-//!    come from [`integrator::visibility`]. Materials with `multiple_scattering = "dipole"`
-//!    add Jensen et al. 2001's dipole at the entry point, summed over irradiance points built
-//!    once per scene ([`integrator::dipole_points`], [`integrator::octree`]). The brute-force
-//!    Monte Carlo reference ([`integrator::reference`](mod@integrator::reference), `--integrator reference`) checks both.
+//!    a medium the refracted ray is marched ([`integrator::single_scatter`]) and each light's
+//!    contribution comes from its light cache or from the shared light connection
+//!    ([`integrator::light_connection`]: a shadow march through the density, Fresnel at the
+//!    exit, the rest of the scene through [`integrator::visibility`]), with Henyey-Greenstein
+//!    phase ([`medium::phase`]). Materials with `multiple_scattering = "dipole"` add Jensen et
+//!    al. 2001's dipole ([`integrator::dipole_points`], [`integrator::octree`]). The Monte
+//!    Carlo reference ([`integrator::reference`](mod@integrator::reference), `--integrator
+//!    reference`) checks both.
 //! 5. [`image`]: EXR with layers (combined, surface, single, multiple, other) and sRGB PNG.
 //!
-//! [`vdb`] reads and writes OpenVDB files with every size bounded by the file's length.
+//! [`vdb`] (the `translucent-vdb` crate) reads and writes OpenVDB files with every size
+//! bounded by the file's length.
 //!
 //! # Conventions
 //! - Linear RGB ([`spectrum::Rgb`]); coefficients in inverse scene units.
@@ -29,6 +33,8 @@
 //! - Fields are evaluated in object space (world minus object origin). Grid voxel `(i, j, k)`
 //!   sits at index point `(i, j, k)` (OpenVDB), with an explicit world-from-index transform.
 //! - Randomness is explicit: sample values are arguments, drawn from a per-pixel generator.
+
+#![deny(missing_docs)]
 
 pub mod camera;
 pub mod error;

@@ -211,8 +211,20 @@ pub fn apply(
         let mut per_light = Vec::new();
         for l in 0..scene.lights.len() {
             let key = light_key(scene, i, l, h);
-            let path = dir.join(format!("{}.{EXTENSION}", key.hash_hex()));
-            let (grid, baked, rebake_reason) = load_or_bake(scene, i, l, h, &key, &path, force, progress)?;
+            let explicit = scene.light_cache_files.get(l).cloned().flatten();
+            let (grid, baked, rebake_reason, path) = match explicit {
+                // Named in the scene: used as it is (never re-baked by a render); `bake` writes it.
+                Some(path) if !force => (load_named(&path, &key, l)?, None, None, path),
+                Some(path) => {
+                    let (g, b, r) = load_or_bake(scene, i, l, h, &key, &path, true, progress)?;
+                    (g, b, r, path)
+                }
+                None => {
+                    let path = dir.join(format!("{}.{EXTENSION}", key.hash_hex()));
+                    let (g, b, r) = load_or_bake(scene, i, l, h, &key, &path, force, progress)?;
+                    (g, b, r, path)
+                }
+            };
             reports.push(LightReport {
                 object: i,
                 light: l,
@@ -234,6 +246,21 @@ pub fn apply(
 }
 
 type Loaded = (SparseGrid<[f32; 4]>, Option<BakeStats>, Option<String>);
+
+/// Loads the light cache the scene names for light `light`; an unreadable file, or one baked
+/// from other parameters, is an error naming the key and the first parameter that differs.
+fn load_named(path: &Path, key: &CacheKey, light: usize) -> anyhow::Result<SparseGrid<[f32; 4]>> {
+    let (g, found) = read_grid::<[f32; 4]>(path)
+        .with_context(|| format!("lights[{light}].cache: bake it with `translucent bake`"))?;
+    if let Some(why) = key.mismatch(&found) {
+        anyhow::bail!(
+            "lights[{light}].cache: {} was baked from other parameters than the scene's: {why}; \
+             re-bake it with `translucent bake`",
+            path.display()
+        );
+    }
+    Ok(g)
+}
 
 #[allow(clippy::too_many_arguments)]
 fn load_or_bake(

@@ -190,7 +190,22 @@ pub fn build(desc: &SceneDesc, base: &Path) -> BuildResult<Scene> {
         }
         objects.push(build_object(&p, o, &media, &material_names, base)?);
     }
-    let scene = Scene::new(camera, lights, materials, material_names, objects, settings);
+    let translucent = objects.iter().filter(|o| o.medium().is_some()).count();
+    let mut light_cache_files = Vec::new();
+    for (i, l) in desc.lights.iter().enumerate() {
+        if l.cache().is_some() && translucent != 1 {
+            return fail(
+                root("lights").index(i).key("cache"),
+                format!(
+                    "a light's cache file holds its cache over one translucent object; this scene has {translucent} \
+                     (leave `cache` out: render --light-cache auto names the files itself)"
+                ),
+            );
+        }
+        light_cache_files.push(l.cache().map(|c| base.join(c)));
+    }
+    let mut scene = Scene::new(camera, lights, materials, material_names, objects, settings);
+    scene.light_cache_files = light_cache_files;
     if let Some(i) = scene.medium_at(scene.camera.origin()) {
         return fail(
             root("camera").key("position"),
@@ -339,13 +354,16 @@ fn cache_spec(p: &KeyPath, r: &RenderDesc) -> BuildResult<CacheSpec> {
 
 fn build_light(p: &KeyPath, l: &LightDesc) -> BuildResult<Light> {
     Ok(match l {
-        LightDesc::Point { position, intensity } => Light::Point {
+        LightDesc::Point {
+            position, intensity, ..
+        } => Light::Point {
             position: coord3(&p.key("position"), *position)?,
             intensity: non_negative3(&p.key("intensity"), *intensity)?,
         },
         LightDesc::Directional {
             direction: d,
             irradiance,
+            ..
         } => Light::Directional {
             to_light: -direction(&p.key("direction"), *d)?,
             irradiance: non_negative3(&p.key("irradiance"), *irradiance)?,

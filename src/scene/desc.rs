@@ -205,6 +205,10 @@ pub enum LightDesc {
         position: [f32; 3],
         /// Radiant intensity, W/sr per channel.
         intensity: [f32; 3],
+        /// A light-cache file for this light over the scene's translucent object (relative to
+        /// the scene file's folder): `render` reads it, checking its key, and `bake` writes it.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        cache: Option<String>,
     },
     /// Distant light.
     Directional {
@@ -212,7 +216,19 @@ pub enum LightDesc {
         direction: [f32; 3],
         /// Irradiance on a surface facing the light, W/m^2 per channel.
         irradiance: [f32; 3],
+        /// A light-cache file for this light over the scene's translucent object (see `Point`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        cache: Option<String>,
     },
+}
+
+impl LightDesc {
+    /// The light-cache file the scene names for this light, if any.
+    pub fn cache(&self) -> Option<&str> {
+        match self {
+            LightDesc::Point { cache, .. } | LightDesc::Directional { cache, .. } => cache.as_deref(),
+        }
+    }
 }
 
 /// A material.

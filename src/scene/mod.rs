@@ -186,6 +186,9 @@ pub struct Scene {
     pub material_names: Vec<String>,
     /// Settings.
     pub settings: RenderSettings,
+    /// Per light, the light-cache file the scene names for it (`[[lights]] cache`), resolved
+    /// against the scene's folder; valid when the scene has one translucent object.
+    pub light_cache_files: Vec<Option<std::path::PathBuf>>,
     objects: Vec<Object>,
     top: Arc<top_level::TopLevel>,
 }
@@ -207,6 +210,7 @@ impl Scene {
             materials,
             material_names,
             settings,
+            light_cache_files: Vec::new(),
             objects,
             top,
         }

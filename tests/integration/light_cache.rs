@@ -275,3 +275,75 @@ fn corrupt_and_truncated_light_caches_are_rebaked_not_used() {
     assert!(why.contains("truncated") || why.contains("corrupt"), "{why}");
     assert_eq!(std::fs::read(&path).unwrap(), bytes, "the re-bake writes the same file");
 }
+
+/// A light-cache file named in the scene (`[[lights]] cache`): `bake` writes it, `render`
+/// reads it, and once the scene has changed (a moved light, a moved occluder, another density
+/// seed, other shadow steps, another light path) it is an error naming the parameter, not a
+/// silent re-bake.
+#[test]
+fn an_explicit_stale_light_cache_is_an_error_naming_the_parameter() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("key.tcache");
+    let occluded = format!(
+        "{}[[objects]]\ntype = \"sphere\"\ncentre = [0.15, 2.0, 0.25]\nradius = 0.3\nmaterial = \"black\"\n",
+        SPHERE_SCENE.replace(
+            "intensity = [40.0, 40.0, 40.0]",
+            &format!(
+                "intensity = [40.0, 40.0, 40.0]\ncache = {:?}",
+                file.display().to_string()
+            ),
+        )
+    );
+    let scene_of = |src: &str| {
+        let mut s = parse_scene("t.toml", src).unwrap_or_else(|e| panic!("{e}")).scene;
+        s.settings.light_cache_resolution = 12;
+        s
+    };
+    // What `translucent bake` does: bake the density cache, then the light caches from it.
+    let bake = PrepareOptions {
+        cache: CacheMode::Dir(dir.path().to_path_buf()),
+        light_cache: CacheMode::Dir(dir.path().to_path_buf()),
+        force_bake: true,
+        ..Default::default()
+    };
+    let baked = prepare(scene_of(&occluded), &bake).unwrap();
+    assert_eq!(baked.light_reports()[0].path, file);
+    assert!(file.exists(), "bake writes the named file");
+    let ok = prepared(scene_of(&occluded), dir.path(), true);
+    assert!(ok.light_reports()[0].baked.is_none(), "render reads the named file");
+    let cases = [
+        (
+            "position = [0.3, 4.0, 0.5]",
+            "position = [0.3, 4.5, 0.5]",
+            "light.position",
+        ),
+        (
+            "centre = [0.15, 2.0, 0.25]",
+            "centre = [0.15, 2.1, 0.25]",
+            "scene.object1.origin",
+        ),
+        ("seed = 2, offset", "seed = 9, offset", "density"),
+        ("shadow_steps = 48", "shadow_steps = 40", "render.shadow"),
+        (
+            "light_path = \"refracted\"",
+            "light_path = \"straight\"",
+            "render.light_path",
+        ),
+    ];
+    for (from, to, param) in cases {
+        let opts = PrepareOptions {
+            cache: CacheMode::Dir(dir.path().to_path_buf()),
+            light_cache: CacheMode::Dir(dir.path().to_path_buf()),
+            ..Default::default()
+        };
+        let e = format!(
+            "{:#}",
+            prepare(scene_of(&occluded.replacen(from, to, 1)), &opts).unwrap_err()
+        );
+        assert!(e.contains("lights[0].cache") && e.contains(param), "{param}: {e}");
+    }
+    // A named light cache needs exactly one translucent object to belong to.
+    let two = format!("{occluded}[[objects]]\ntype = \"sphere\"\ncentre = [3, 0, 0]\nmaterial = \"wax\"\n");
+    let e = parse_scene("t.toml", &two).unwrap_err().to_string();
+    assert!(e.contains("lights[0].cache") && e.contains("has 2"), "{e}");
+}

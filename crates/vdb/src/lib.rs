@@ -58,6 +58,8 @@
 //! [`VdbFile::skipped`]); frustum transforms, bit-shuffled or blosclz/snappy/zstd blosc frames
 //! and format versions before 222 are refused with an error.
 
+#![deny(missing_docs)]
+
 pub mod blosc;
 pub mod bytes;
 pub mod compression;
