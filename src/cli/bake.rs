@@ -56,13 +56,14 @@ pub enum BakeFormat {
 
 /// Runs `translucent bake`.
 pub fn run(args: BakeArgs) -> anyhow::Result<()> {
-    let loaded = load(args.scene.as_deref())?;
-    let mut scene = loaded.scene;
-    apply_overrides(&mut scene, args.voxel_size, args.resolution, args.half)?;
-    let dir = args.output.clone().unwrap_or_else(default_dir);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
         .build()?;
+    // Loading decodes VDB grids in parallel: on this pool, so --threads holds there too.
+    let loaded = pool.install(|| load(args.scene.as_deref()))?;
+    let mut scene = loaded.scene;
+    apply_overrides(&mut scene, args.voxel_size, args.resolution, args.half)?;
+    let dir = args.output.clone().unwrap_or_else(default_dir);
     let bar = if args.quiet {
         ProgressBar::hidden()
     } else {

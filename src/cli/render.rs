@@ -131,7 +131,13 @@ fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
 /// Runs `translucent render`.
 pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     let integrator = integrator(&args)?;
-    let loaded = load(args.scene.as_deref())?;
+    let threads = args.threads.unwrap_or(0);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("cannot start worker threads")?;
+    // Loading decodes VDB grids in parallel: on the render's pool, so --threads holds there too.
+    let loaded = pool.install(|| load(args.scene.as_deref()))?;
     let mut scene = loaded.scene;
     if let Some(spp) = args.spp {
         anyhow::ensure!(spp > 0, "--spp must be at least 1");
@@ -158,11 +164,6 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
             )
         },
     )?;
-    let threads = args.threads.unwrap_or(0);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .context("cannot start worker threads")?;
     let o = &args.cache_overrides;
     apply_overrides(&mut scene, o.cache_voxel_size, o.cache_resolution, o.cache_half)?;
     if let Some(n) = args.light_cache_resolution {
