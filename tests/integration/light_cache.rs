@@ -192,6 +192,29 @@ fn interpolation_error_falls_with_the_voxel_size() {
     );
 }
 
+/// Edits of the occluded sphere scene that change a light cache's values, and the key
+/// parameter each one changes: a moved light, a moved occluder, another density seed, other
+/// shadow steps, another light path.
+const STALE_CASES: [(&str, &str, &str); 5] = [
+    (
+        "position = [0.3, 4.0, 0.5]",
+        "position = [0.3, 4.5, 0.5]",
+        "light.position",
+    ),
+    (
+        "centre = [0.15, 2.0, 0.25]",
+        "centre = [0.15, 2.1, 0.25]",
+        "scene.object1.origin",
+    ),
+    ("seed = 2, offset", "seed = 9, offset", "object.density.seed"),
+    ("shadow_steps = 48", "shadow_steps = 40", "render.shadow"),
+    (
+        "light_path = \"refracted\"",
+        "light_path = \"straight\"",
+        "render.light_path",
+    ),
+];
+
 fn key_of(src: &str) -> translucent::field::grid::CacheKey {
     let scene = parse_scene("t.toml", src).unwrap().scene;
     light_key(&scene, 0, 0, 0.02)
@@ -206,26 +229,7 @@ fn keys_change_with_every_parameter_that_changes_the_values() {
         "{SPHERE_SCENE}[[objects]]\ntype = \"sphere\"\ncentre = [0.15, 2.0, 0.25]\nradius = 0.3\nmaterial = \"black\"\n"
     );
     let base = key_of(&occluded);
-    let cases = [
-        (
-            "position = [0.3, 4.0, 0.5]",
-            "position = [0.3, 4.5, 0.5]",
-            "light.position",
-        ),
-        (
-            "centre = [0.15, 2.0, 0.25]",
-            "centre = [0.15, 2.1, 0.25]",
-            "scene.object1.origin",
-        ),
-        ("seed = 2, offset", "seed = 9, offset", "object.density.seed"),
-        ("shadow_steps = 48", "shadow_steps = 40", "render.shadow"),
-        (
-            "light_path = \"refracted\"",
-            "light_path = \"straight\"",
-            "render.light_path",
-        ),
-    ];
-    for (from, to, param) in cases {
+    for (from, to, param) in STALE_CASES {
         let other = key_of(&occluded.replacen(from, to, 1));
         assert_ne!(other.hash_hex(), base.hash_hex(), "{param}");
         let why = other.mismatch(&base).unwrap();
@@ -311,26 +315,7 @@ fn an_explicit_stale_light_cache_is_an_error_naming_the_parameter() {
     assert!(file.exists(), "bake writes the named file");
     let ok = prepared(scene_of(&occluded), dir.path(), true);
     assert!(ok.light_reports()[0].baked.is_none(), "render reads the named file");
-    let cases = [
-        (
-            "position = [0.3, 4.0, 0.5]",
-            "position = [0.3, 4.5, 0.5]",
-            "light.position",
-        ),
-        (
-            "centre = [0.15, 2.0, 0.25]",
-            "centre = [0.15, 2.1, 0.25]",
-            "scene.object1.origin",
-        ),
-        ("seed = 2, offset", "seed = 9, offset", "density"),
-        ("shadow_steps = 48", "shadow_steps = 40", "render.shadow"),
-        (
-            "light_path = \"refracted\"",
-            "light_path = \"straight\"",
-            "render.light_path",
-        ),
-    ];
-    for (from, to, param) in cases {
+    for (from, to, param) in STALE_CASES {
         let opts = PrepareOptions {
             cache: CacheMode::Dir(dir.path().to_path_buf()),
             light_cache: CacheMode::Dir(dir.path().to_path_buf()),
@@ -340,6 +325,12 @@ fn an_explicit_stale_light_cache_is_an_error_naming_the_parameter() {
             "{:#}",
             prepare(scene_of(&occluded.replacen(from, to, 1)), &opts).unwrap_err()
         );
+        // From the density cache the density enters the key by its voxels' hash.
+        let param = if param.starts_with("object.density") {
+            "object.density.grid"
+        } else {
+            param
+        };
         assert!(e.contains("lights[0].cache") && e.contains(param), "{param}: {e}");
     }
     // A named light cache needs exactly one translucent object to belong to.
