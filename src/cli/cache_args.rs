@@ -18,13 +18,9 @@ pub struct CacheOverrides {
     pub cache_half: bool,
 }
 
-/// Applies overrides, checking them like the scene keys.
-pub fn apply_overrides(
-    scene: &mut Scene,
-    voxel_size: Option<f32>,
-    resolution: Option<u32>,
-    half: bool,
-) -> anyhow::Result<()> {
+/// Checks overrides like the scene keys, without a scene: `render` calls it before loading
+/// one, so that a bad flag is reported before any work.
+pub fn check_overrides(voxel_size: Option<f32>, resolution: Option<u32>) -> anyhow::Result<()> {
     if let Some(h) = voxel_size {
         use translucent::field::grid::file::MIN_VOXEL_SIZE;
         use translucent::geometry::MAX_COORD;
@@ -32,13 +28,28 @@ pub fn apply_overrides(
             h.is_finite() && (MIN_VOXEL_SIZE..=MAX_COORD).contains(&h),
             "the voxel size must be in [{MIN_VOXEL_SIZE:e}, {MAX_COORD:e}] scene units, got {h}"
         );
-        scene.settings.cache.grid = CacheGrid::VoxelSize(h);
     }
     if let Some(n) = resolution {
         anyhow::ensure!(
             (2..=4096).contains(&n),
             "the cache resolution must be in [2, 4096], got {n}"
         );
+    }
+    Ok(())
+}
+
+/// Applies overrides, checking them like the scene keys.
+pub fn apply_overrides(
+    scene: &mut Scene,
+    voxel_size: Option<f32>,
+    resolution: Option<u32>,
+    half: bool,
+) -> anyhow::Result<()> {
+    check_overrides(voxel_size, resolution)?;
+    if let Some(h) = voxel_size {
+        scene.settings.cache.grid = CacheGrid::VoxelSize(h);
+    }
+    if let Some(n) = resolution {
         scene.settings.cache.grid = CacheGrid::Resolution(n);
     }
     if half {

@@ -16,6 +16,7 @@ pub mod bake;
 pub mod cache_args;
 pub mod compare;
 pub mod info;
+pub mod progress;
 pub mod render;
 
 use std::path::Path;

@@ -1,16 +1,22 @@
-//! `translucent render [SCENE.toml] [-o OUT.exr] [--png OUT.png] [--threads N] [--stats]
+//! `translucent render [SCENE.toml] [-o OUT.exr|OUT.png] [--png OUT.png] [--threads N] [--stats]
 //! [--integrator fast|reference] [--max-scatter K]`.
+//!
+//! Every flag is checked ([`Outputs::from_args`], [`check_flags`]) before the scene is loaded,
+//! so a typo costs nothing: no cache is baked and no pixel rendered before it is reported. A
+//! scene without lights or objects renders, with a warning ([`scene_warnings`]). Progress goes
+//! to standard error ([`super::progress`]): a bar on a terminal, plain lines elsewhere.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use clap::{Args, ValueEnum};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use super::cache_args::{apply_overrides, CacheOverrides};
+use super::cache_args::{apply_overrides, check_overrides, CacheOverrides};
+use super::progress::RenderProgress;
 use super::{load, thousands};
 use translucent::image::exr_io::write_exr;
 use translucent::image::png_out::write_png;
+use translucent::integrator::Layers;
 use translucent::prepare::{default_dir, prepare, CacheMode, IntegratorKind, PrepareOptions};
 use translucent::render::render;
 use translucent::stats::Stats;
@@ -20,22 +26,27 @@ use translucent::stats::Stats;
 pub struct RenderArgs {
     /// Scene file (TOML). Without one, the built-in default scene is rendered.
     pub scene: Option<PathBuf>,
-    /// EXR output (linear, with layers).
+    /// Output image, its format from its extension: `OUT.exr` writes the EXR (linear, with
+    /// layers) and a PNG beside it (unless --no-png); `OUT.png` writes only the PNG (sRGB).
+    /// Any other extension is refused.
     #[arg(short, long, default_value = "render.exr")]
     pub output: PathBuf,
-    /// PNG output (sRGB); defaults to the EXR path with a .png extension.
+    /// PNG output (sRGB, must end in .png) beside an `-o OUT.exr`; defaults to the EXR path
+    /// with a .png extension.
     #[arg(long)]
     pub png: Option<PathBuf>,
-    /// Do not write a PNG.
+    /// Do not write a PNG (with `-o OUT.exr` only).
     #[arg(long)]
     pub no_png: bool,
-    /// Also write the named layers side by side as one sRGB PNG, e.g.
+    /// Also write the named layers side by side as one sRGB PNG (must end in .png), e.g.
     /// `--layers-png layers.png --layers single,multiple,combined`.
     #[arg(long)]
     pub layers_png: Option<PathBuf>,
-    /// Layers for `--layers-png`, comma separated (`combined` is the full image).
-    #[arg(long, default_value = "surface,single,multiple,combined", value_delimiter = ',')]
-    pub layers: Vec<String>,
+    /// Layers for `--layers-png` (an error without it), comma separated, from `combined` (the
+    /// full image), `surface`, `single`, `multiple`, `other`. Default:
+    /// surface,single,multiple,combined.
+    #[arg(long, value_delimiter = ',')]
+    pub layers: Option<Vec<String>>,
     /// Worker threads (default: all cores).
     #[arg(short = 'j', long)]
     pub threads: Option<usize>,
@@ -67,7 +78,7 @@ pub struct RenderArgs {
     /// Cache grid overrides.
     #[command(flatten)]
     pub cache_overrides: CacheOverrides,
-    /// No progress bar.
+    /// No progress: neither the bar (on a terminal) nor the progress lines (otherwise).
     #[arg(short, long)]
     pub quiet: bool,
     /// `fast`: single scattering by marching plus the dipole; `reference`: the brute-force
@@ -87,6 +98,175 @@ pub enum IntegratorArg {
     Fast,
     /// Brute-force volumetric path tracing.
     Reference,
+}
+
+/// The `--layers` of `--layers-png` when none are given.
+const DEFAULT_LAYERS: [&str; 4] = ["surface", "single", "multiple", "combined"];
+
+/// The files a render writes, decided from the flags alone (before any work).
+#[derive(Debug, PartialEq)]
+pub struct Outputs {
+    /// The EXR (`-o OUT.exr`).
+    pub exr: Option<PathBuf>,
+    /// The PNG of the combined image.
+    pub png: Option<PathBuf>,
+    /// `--layers-png` and its layers, as [`Film::layer`](translucent::image::film::Film::layer)
+    /// names them (`""` for `combined`).
+    pub layers_png: Option<(PathBuf, Vec<String>)>,
+}
+
+/// True when `path` ends in `.ext`, in any case (`OUT.EXR` is an EXR).
+fn has_extension(path: &Path, ext: &str) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case(ext))
+}
+
+/// Refuses an output whose folder does not exist, which would otherwise fail only after the
+/// render.
+fn check_folder(flag: &str, path: &Path) -> anyhow::Result<()> {
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    anyhow::ensure!(
+        dir.is_dir(),
+        "{flag} {}: the folder {} does not exist",
+        path.display(),
+        dir.display()
+    );
+    Ok(())
+}
+
+/// True when `a` and `b` name the same file as written (`x.png` and `./x.png`); links and
+/// `..` are not resolved, as the files need not exist yet.
+fn same_file(a: &Path, b: &Path) -> bool {
+    fn parts(p: &Path) -> Vec<std::path::Component<'_>> {
+        p.components().filter(|c| *c != std::path::Component::CurDir).collect()
+    }
+    parts(a) == parts(b)
+}
+
+impl Outputs {
+    /// The outputs of `args`, or an error naming the flag at fault: `-o` must end in `.exr` or
+    /// `.png`, `--png` and `--layers-png` in `.png`; `--layers` needs `--layers-png` and known
+    /// layer names; two outputs may not be the same file.
+    pub fn from_args(args: &RenderArgs) -> anyhow::Result<Outputs> {
+        let o = &args.output;
+        let (exr, png) = if has_extension(o, "exr") {
+            if let Some(p) = &args.png {
+                anyhow::ensure!(!args.no_png, "--png {} and --no-png contradict each other", p.display());
+            }
+            let png = (!args.no_png).then(|| args.png.clone().unwrap_or_else(|| o.with_extension("png")));
+            (Some(o.clone()), png)
+        } else if has_extension(o, "png") {
+            // A PNG alone: the EXR is not written, rather than written under a PNG's name.
+            if let Some(p) = &args.png {
+                anyhow::bail!(
+                    "--png {}: -o {} already writes the PNG (and no EXR); use -o OUT.exr --png OUT.png for both",
+                    p.display(),
+                    o.display()
+                );
+            }
+            anyhow::ensure!(
+                !args.no_png,
+                "--no-png: -o {} writes only a PNG, so nothing would be written; use -o OUT.exr --no-png for the EXR alone",
+                o.display()
+            );
+            (None, Some(o.clone()))
+        } else {
+            anyhow::bail!(
+                "-o {}: expected OUT.exr (the EXR, and a PNG beside it unless --no-png) or OUT.png (the PNG alone); {}",
+                o.display(),
+                match o.extension() {
+                    Some(e) => format!(
+                        "the extension .{} is not an image format translucent writes",
+                        e.to_string_lossy()
+                    ),
+                    None => "it has no extension".to_string(),
+                }
+            )
+        };
+        if let Some(p) = &args.png {
+            anyhow::ensure!(has_extension(p, "png"), "--png {}: must end in .png", p.display());
+        }
+        let layers_png = match (&args.layers_png, &args.layers) {
+            (None, Some(_)) => anyhow::bail!(
+                "--layers chooses the layers of --layers-png, which is not given; add --layers-png OUT.png"
+            ),
+            (None, None) => None,
+            (Some(p), layers) => {
+                anyhow::ensure!(
+                    has_extension(p, "png"),
+                    "--layers-png {}: must end in .png",
+                    p.display()
+                );
+                let names: Vec<String> = match layers {
+                    Some(l) => l.clone(),
+                    None => DEFAULT_LAYERS.iter().map(|s| s.to_string()).collect(),
+                };
+                let known: Vec<&str> = std::iter::once("combined").chain(Layers::NAMES).collect();
+                let mut film_names = Vec::with_capacity(names.len());
+                for n in &names {
+                    anyhow::ensure!(
+                        known.contains(&n.as_str()),
+                        "--layers: no layer {n:?}; the layers are {}",
+                        known.join(", ")
+                    );
+                    film_names.push(if n == "combined" { String::new() } else { n.clone() });
+                }
+                Some((p.clone(), film_names))
+            }
+        };
+        let outputs = Outputs { exr, png, layers_png };
+        let files = outputs.files();
+        for (i, (flag, path)) in files.iter().enumerate() {
+            check_folder(flag, path)?;
+            if let Some((other, _)) = files[..i].iter().find(|(_, p)| same_file(p, path)) {
+                anyhow::bail!(
+                    "{flag} {} is also the file of {other}; give each output its own file",
+                    path.display()
+                );
+            }
+        }
+        Ok(outputs)
+    }
+
+    /// Every file to write, with the flag that names it, in the order they are written.
+    pub fn files(&self) -> Vec<(&'static str, &Path)> {
+        let mut files = Vec::new();
+        if let Some(p) = &self.exr {
+            files.push(("-o", p.as_path()));
+        }
+        if let Some(p) = &self.png {
+            // `-o OUT.png`, `--png` or the default beside the EXR.
+            files.push((if self.exr.is_some() { "--png" } else { "-o" }, p.as_path()));
+        }
+        if let Some((p, _)) = &self.layers_png {
+            files.push(("--layers-png", p.as_path()));
+        }
+        files
+    }
+}
+
+/// The flags that need no scene, checked before it is loaded.
+fn check_flags(args: &RenderArgs) -> anyhow::Result<()> {
+    if let Some(spp) = args.spp {
+        anyhow::ensure!(spp > 0, "--spp must be at least 1");
+    }
+    if let Some(e) = args.exposure {
+        anyhow::ensure!(e.is_finite(), "--exposure must be finite");
+    }
+    if let Some(n) = args.light_cache_resolution {
+        let range = translucent::scene::LIGHT_CACHE_RESOLUTIONS;
+        anyhow::ensure!(
+            range.contains(&n),
+            "--light-cache-resolution must be in [{}, {}], got {n}",
+            range.start(),
+            range.end()
+        );
+    }
+    Ok(())
 }
 
 fn integrator(args: &RenderArgs) -> anyhow::Result<IntegratorKind> {
@@ -128,22 +308,51 @@ fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
     Ok((w, h))
 }
 
+/// Warnings about a scene that renders but not as meant: without lights or without objects
+/// the image is black (or the background alone), which a render farm would otherwise deliver
+/// without a word.
+pub fn scene_warnings(scene: &translucent::scene::Scene) -> Vec<String> {
+    let black = scene.settings.background.max_element() <= 0.0;
+    let mut warnings = Vec::new();
+    if scene.lights.is_empty() {
+        warnings.push(if black {
+            "the scene has no [[lights]] and render.background is black: the image will be black".to_string()
+        } else {
+            "the scene has no [[lights]]: only render.background lights it".to_string()
+        });
+    }
+    if scene.objects().is_empty() {
+        warnings.push(format!(
+            "the scene has no [[objects]]: the image will be render.background alone{}",
+            if black { " (black)" } else { "" }
+        ));
+    }
+    warnings
+}
+
 /// Runs `translucent render`.
 pub fn run(args: RenderArgs) -> anyhow::Result<()> {
+    // Every flag first: nothing is loaded, baked or rendered with a bad one.
+    let outputs = Outputs::from_args(&args)?;
+    check_flags(&args)?;
     let integrator = integrator(&args)?;
+    let o = &args.cache_overrides;
+    check_overrides(o.cache_voxel_size, o.cache_resolution)?;
+
     let loaded = load(args.scene.as_deref())?;
     let mut scene = loaded.scene;
     if let Some(spp) = args.spp {
-        anyhow::ensure!(spp > 0, "--spp must be at least 1");
         scene.settings.spp = spp;
     }
     if let Some(e) = args.exposure {
-        anyhow::ensure!(e.is_finite(), "--exposure must be finite");
         scene.settings.exposure = e;
     }
     if let Some((w, h)) = args.size {
         let c = &loaded.desc.camera;
         scene.camera = translucent::camera::Camera::new(c.position.into(), c.look_at.into(), c.up.into(), c.fov, w, h);
+    }
+    for w in scene_warnings(&scene) {
+        eprintln!("warning: {w}");
     }
     let (w, h) = (scene.camera.width, scene.camera.height);
     translucent::memory::ensure_fits(
@@ -163,16 +372,8 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         .num_threads(threads)
         .build()
         .context("cannot start worker threads")?;
-    let o = &args.cache_overrides;
     apply_overrides(&mut scene, o.cache_voxel_size, o.cache_resolution, o.cache_half)?;
     if let Some(n) = args.light_cache_resolution {
-        let range = translucent::scene::LIGHT_CACHE_RESOLUTIONS;
-        anyhow::ensure!(
-            range.contains(&n),
-            "--light-cache-resolution must be in [{}, {}], got {n}",
-            range.start(),
-            range.end()
-        );
         scene.settings.light_cache_resolution = n;
     }
     let opts = PrepareOptions {
@@ -225,30 +426,15 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         }
     }
 
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        let b = ProgressBar::with_draw_target(Some(scene.camera.height as u64), ProgressDrawTarget::stderr());
-        b.set_style(
-            ProgressStyle::with_template(
-                "{spinner} rendering [{bar:40}] {percent:>3}% rows {pos}/{len}, {elapsed} elapsed, ~{eta} left",
-            )
-            .expect("valid template")
-            .progress_chars("=> "),
-        );
-        b
-    };
-    let progress = |done: u64, _total: u64| bar.set_position(done);
+    let bar = RenderProgress::new(scene.camera.height as u64, args.quiet);
+    let progress = |done: u64, _total: u64| bar.rows_done(done);
     let out = pool.install(|| render(&prepared, Some(&progress)));
-    bar.finish_and_clear();
+    bar.finish();
 
-    write_exr(&args.output, &out.film)?;
-    let png = if args.no_png {
-        None
-    } else {
-        Some(args.png.clone().unwrap_or_else(|| args.output.with_extension("png")))
-    };
-    if let Some(png) = &png {
+    if let Some(exr) = &outputs.exr {
+        write_exr(exr, &out.film)?;
+    }
+    if let Some(png) = &outputs.png {
         write_png(
             png,
             out.film.width,
@@ -257,18 +443,14 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
             scene.settings.exposure,
         )?;
     }
-    if let Some(path) = &args.layers_png {
-        let names: Vec<&str> = args
-            .layers
-            .iter()
-            .map(|l| if l == "combined" { "" } else { l.as_str() })
-            .collect();
+    if let Some((path, names)) = &outputs.layers_png {
+        let names: Vec<&str> = names.iter().map(String::as_str).collect();
         let (w, h, strip) = out.film.side_by_side(&names)?;
         write_png(path, w, h, &strip, scene.settings.exposure)?;
     }
     let s = &out.stats;
     eprintln!(
-        "rendered {}x{} at {} spp in {:.2} s: {} shaded points, {:.0} density evaluations per shaded point ({} noise evaluations, {} cache lookups in all) -> {}{}",
+        "rendered {}x{} at {} spp in {:.2} s: {} shaded points, {:.0} density evaluations per shaded point ({} noise evaluations, {} cache lookups in all) -> {}",
         out.film.width,
         out.film.height,
         scene.settings.spp,
@@ -277,8 +459,12 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         s.density_evals_per_shaded_point(),
         thousands(s.noise_evals),
         thousands(s.cache_lookups),
-        args.output.display(),
-        png.map(|p| format!(", {}", p.display())).unwrap_or_default(),
+        outputs
+            .files()
+            .iter()
+            .map(|(_, p)| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", "),
     );
     if args.stats {
         print_stats(s, out.elapsed.as_secs_f64(), pool.current_num_threads())?;

@@ -213,3 +213,232 @@ fn a_closed_pipe_ends_output_quietly_and_successfully() {
     assert_eq!(out.status.code(), Some(0), "stderr: {}", text(&out.stderr));
     assert_eq!(text(&out.stderr), "");
 }
+
+/// The names in `dir`, sorted: what a command left there.
+fn entries(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+/// True when the file at `path` starts with the PNG signature.
+fn is_png(path: &Path) -> bool {
+    std::fs::read(path).unwrap().starts_with(b"\x89PNG\r\n\x1a\n")
+}
+
+/// Issue 16, output item 1: `-o out.png` wrote the EXR into out.png and then the PNG over it
+/// (the summary said `-> out.png, out.png`); the extension of `-o` now chooses the format.
+#[test]
+fn the_extension_of_o_chooses_the_output_format() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("scene.toml"), SCENE).unwrap();
+    let fast = ["--cache", "off", "--light-cache", "off", "-q"];
+
+    let out = translucent(
+        dir.path(),
+        &[&["render", "scene.toml", "-o", "only.png"][..], &fast].concat(),
+    );
+    let stderr = text(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.trim_end().ends_with("-> only.png"), "{stderr}");
+    assert!(is_png(&dir.path().join("only.png")));
+    assert_eq!(entries(dir.path()), ["only.png", "scene.toml"]);
+
+    // `.exr` in any case: the EXR, and the PNG beside it.
+    let out = translucent(
+        dir.path(),
+        &[&["render", "scene.toml", "-o", "pic.EXR"][..], &fast].concat(),
+    );
+    let stderr = text(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.trim_end().ends_with("-> pic.EXR, pic.png"), "{stderr}");
+    assert_eq!(read_exr(&dir.path().join("pic.EXR")).unwrap().width, 16);
+    assert!(is_png(&dir.path().join("pic.png")));
+}
+
+/// Issue 16, output items 1 and 2: an output the renderer cannot write as asked, or two flags
+/// that contradict each other, are refused before the scene is even loaded: nothing is baked
+/// (the default `--cache auto` would make ./translucent-cache) and nothing written.
+#[test]
+fn bad_output_flags_are_refused_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("scene.toml"), SCENE).unwrap();
+    let cases: [(&[&str], &str); 12] = [
+        (&["-o", "out.jpg"], "-o out.jpg: expected OUT.exr"),
+        (&["-o", "out"], "-o out: expected OUT.exr (the EXR, and a PNG beside it unless --no-png) or OUT.png (the PNG alone); it has no extension"),
+        (&["-o", "out.exr.tmp"], "the extension .tmp is not an image format"),
+        (&["--png", "out.jpg"], "--png out.jpg: must end in .png"),
+        (&["--png", "out.exr"], "--png out.exr: must end in .png"),
+        (&["--layers-png", "layers.tif"], "--layers-png layers.tif: must end in .png"),
+        (&["-o", "out.png", "--png", "b.png"], "--png b.png: -o out.png already writes the PNG"),
+        (&["-o", "out.png", "--no-png"], "--no-png: -o out.png writes only a PNG"),
+        (&["--png", "a.png", "--no-png"], "--png a.png and --no-png contradict each other"),
+        (&["--png", "x.png", "--layers-png", "x.png"], "--layers-png x.png is also the file of --png"),
+        (&["-o", "out.png", "--layers-png", "./out.png"], "--layers-png ./out.png is also the file of -o"),
+        (&["-o", "missing/out.exr"], "-o missing/out.exr: the folder missing does not exist"),
+    ];
+    for (flags, expected) in cases {
+        let out = translucent(dir.path(), &[&["render", "scene.toml"][..], flags].concat());
+        let stderr = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flags:?}: {stderr}");
+        assert!(stderr.contains(expected), "{flags:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{stderr}");
+        assert_eq!(entries(dir.path()), ["scene.toml"], "{flags:?} left files behind");
+    }
+}
+
+/// Issue 16, output item 2: a bad `--layers` name was rejected only after the render, and
+/// `--layers` without `--layers-png` was ignored. Both are refused before any work: the cache
+/// folder that the same command bakes into once its flags are right is never made.
+#[test]
+fn layers_flags_are_checked_before_the_render() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("scene.toml"), SCENE).unwrap();
+    let small = ["--cache-resolution", "16", "--light-cache-resolution", "8", "-q"];
+    let cases: [(&[&str], &str); 3] = [
+        (
+            &["--layers-png", "l.png", "--layers", "single,bogus"],
+            "--layers: no layer \"bogus\"; the layers are combined, surface, single, multiple, other",
+        ),
+        (
+            &["--layers-png", "l.png", "--layers", "single,,combined"],
+            "--layers: no layer \"\"",
+        ),
+        (
+            &["--layers", "single,combined"],
+            "--layers chooses the layers of --layers-png, which is not given",
+        ),
+    ];
+    for (flags, expected) in cases {
+        let out = translucent(dir.path(), &[&["render", "scene.toml"][..], flags, &small].concat());
+        let stderr = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{flags:?}: {stderr}");
+        assert!(stderr.contains(expected), "{flags:?}: {stderr}");
+        assert_eq!(entries(dir.path()), ["scene.toml"], "{flags:?}: work was done");
+    }
+    // The same command with good layers bakes its caches, renders and writes the strip.
+    let out = translucent(
+        dir.path(),
+        &[
+            &[
+                "render",
+                "scene.toml",
+                "--layers-png",
+                "l.png",
+                "--layers",
+                "single,combined",
+            ][..],
+            &small,
+        ]
+        .concat(),
+    );
+    let stderr = text(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.trim_end().ends_with("-> render.exr, render.png, l.png"),
+        "{stderr}"
+    );
+    assert!(std::fs::read_dir(dir.path().join("translucent-cache")).unwrap().count() > 0);
+    let file = std::fs::File::open(dir.path().join("l.png")).unwrap();
+    let info = png::Decoder::new(std::io::BufReader::new(file)).read_info().unwrap();
+    // Two 16-pixel layers and the 2-pixel gap between them.
+    assert_eq!((info.info().width, info.info().height), (34, 12));
+}
+
+/// Issue 16, output item 3: a scene without lights, or without objects, rendered black with
+/// exit 0 and no word. It still renders (exit 0), with a warning on standard error.
+#[test]
+fn a_scene_without_lights_or_objects_renders_with_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let light = "[[lights]]\ntype = \"point\"\nposition = [2.0, 3.0, 3.0]\nintensity = [20.0, 20.0, 20.0]\n";
+    let object = "[[objects]]\ntype = \"sphere\"\nradius = 1.0\nmaterial = \"wax\"\n";
+    assert!(SCENE.contains(light) && SCENE.contains(object));
+    let scenes = [
+        ("lit.toml", SCENE.to_string(), None),
+        (
+            "dark.toml",
+            SCENE.replace(light, ""),
+            Some("warning: the scene has no [[lights]] and render.background is black: the image will be black"),
+        ),
+        (
+            "grey.toml",
+            SCENE
+                .replace(light, "")
+                .replace("spp = 1\n", "spp = 1\nbackground = [0.5, 0.5, 0.5]\n"),
+            Some("warning: the scene has no [[lights]]: only render.background lights it"),
+        ),
+        (
+            "empty.toml",
+            SCENE.replace(object, ""),
+            Some("warning: the scene has no [[objects]]: the image will be render.background alone (black)"),
+        ),
+    ];
+    for (name, src, warning) in scenes {
+        std::fs::write(dir.path().join(name), src).unwrap();
+        let exr = name.replace(".toml", ".exr");
+        let out = translucent(
+            dir.path(),
+            &[
+                "render",
+                name,
+                "-o",
+                &exr,
+                "--no-png",
+                "--cache",
+                "off",
+                "--light-cache",
+                "off",
+                "-q",
+            ],
+        );
+        let stderr = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(0), "{name}: {stderr}");
+        let film = read_exr(&dir.path().join(&exr)).unwrap();
+        let lit = film.combined().iter().any(|p| p.max_element() > 0.0);
+        match warning {
+            None => assert!(!stderr.contains("warning") && lit, "{name}: {stderr}"),
+            Some(w) => {
+                assert!(stderr.contains(w), "{name}: {stderr}");
+                assert_eq!(stderr.matches("warning:").count(), 1, "{name}: {stderr}");
+                assert_eq!(lit, name == "grey.toml", "{name}");
+            }
+        }
+    }
+}
+
+/// Issue 16, output item 4: the progress bar is drawn only on a terminal, so a farm's log got
+/// no progress at all. Off a terminal (the test's pipe) plain lines come instead; `-q` has none.
+#[test]
+fn progress_lines_are_written_off_a_terminal_and_not_with_q() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("scene.toml"), SCENE).unwrap();
+    let args = [
+        "render",
+        "scene.toml",
+        "--cache",
+        "off",
+        "--light-cache",
+        "off",
+        "--no-png",
+    ];
+    let out = translucent(dir.path(), &args);
+    let stderr = text(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let lines: Vec<&str> = stderr.lines().filter(|l| l.starts_with("rendering: rows ")).collect();
+    // 12 rows: one line per row that starts a new tenth of them, the last one at 100 %.
+    assert!((2..=12).contains(&lines.len()), "{stderr}");
+    let last = lines.last().unwrap();
+    assert!(last.starts_with("rendering: rows 12/12 (100%), "), "{stderr}");
+    assert!(last.contains(" elapsed, ~") && last.ends_with(" left"), "{stderr}");
+    // Nothing a terminal would need: no carriage returns, no escape sequences.
+    assert!(!stderr.contains('\r') && !stderr.contains('\x1b'), "{stderr:?}");
+
+    let quiet = translucent(dir.path(), &[&args[..], &["-q"]].concat());
+    let stderr = text(&quiet.stderr);
+    assert!(quiet.status.success(), "{stderr}");
+    assert!(!stderr.contains("rendering:"), "{stderr}");
+    assert!(stderr.contains("rendered 16x12"), "{stderr}");
+}
