@@ -13,6 +13,7 @@ macro_rules! outln {
 }
 
 pub mod bake;
+pub mod cache;
 pub mod cache_args;
 pub mod compare;
 pub mod info;
@@ -45,6 +46,8 @@ pub enum Command {
     Bake(bake::BakeArgs),
     /// Compare two EXR images: RMSE, relative errors, PSNR, optional error heatmap.
     Compare(compare::CompareArgs),
+    /// List or remove the cache files ($TRANSLUCENT_CACHE_DIR, else ./translucent-cache).
+    Cache(cache::CacheArgs),
 }
 
 /// Runs a parsed command line.
@@ -54,6 +57,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Info(a) => info::run(a),
         Command::Bake(a) => bake::run(a),
         Command::Compare(a) => compare::run(a),
+        Command::Cache(a) => cache::run(a),
     }
 }
 

@@ -442,3 +442,117 @@ fn progress_lines_are_written_off_a_terminal_and_not_with_q() {
     assert!(!stderr.contains("rendering:"), "{stderr}");
     assert!(stderr.contains("rendered 16x12"), "{stderr}");
 }
+
+/// The `.tcache` files left in `dir`, sorted.
+fn cache_files(dir: &Path) -> Vec<String> {
+    entries(dir).into_iter().filter(|n| n.ends_with(".tcache")).collect()
+}
+
+/// Issue 16, caches: the hash-named cache files said nothing of themselves and could only be
+/// removed by hand. `cache list` tells what each is; `cache clean` removes all of them or the
+/// old ones, in the folder given, else `$TRANSLUCENT_CACHE_DIR`, else ./translucent-cache.
+#[test]
+fn cache_list_and_clean_show_and_remove_the_cache_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("translucent-cache");
+    std::fs::write(dir.path().join("scene.toml"), SCENE).unwrap();
+    let out = translucent(dir.path(), &["cache", "list"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert_eq!(
+        text(&out.stdout),
+        "translucent-cache: no cache folder (nothing cached yet)\n"
+    );
+
+    // The scene's fbm density and its one light over the sphere: two cache files.
+    let small = [
+        "--cache-resolution",
+        "16",
+        "--light-cache-resolution",
+        "8",
+        "-q",
+        "--no-png",
+    ];
+    let out = translucent(dir.path(), &[&["render", "scene.toml"][..], &small].concat());
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let files = cache_files(&cache);
+    assert_eq!(files.len(), 2, "{files:?}");
+    std::fs::write(cache.join("junk.tcache"), b"not a cache").unwrap();
+    std::fs::write(cache.join("notes.txt"), b"kept").unwrap();
+
+    let out = translucent(dir.path(), &["cache", "list"]);
+    let stdout = text(&out.stdout);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let lines: Vec<&str> = stdout.lines().collect();
+    assert!(lines[0].starts_with("translucent-cache: 3 cache files, "), "{stdout}");
+    assert_eq!(lines.len(), 4, "{stdout}");
+    let line_of = |kind: &str| {
+        let found: Vec<&&str> = lines[1..].iter().filter(|l| l.contains(kind)).collect();
+        assert_eq!(found.len(), 1, "{kind:?} in\n{stdout}");
+        found[0].to_string()
+    };
+    let field = line_of("  field density  ");
+    let light = line_of("  light  ");
+    let junk = line_of("unreadable: ");
+    assert!(
+        junk.starts_with("junk.tcache  unreadable: ") && junk.contains("not a translucent cache file"),
+        "{junk}"
+    );
+    for line in [&field, &light] {
+        let name = line.split_whitespace().next().unwrap();
+        assert!(files.iter().any(|f| f == name), "{line}");
+        assert!(
+            line.contains(" kB  modified 20") || line.contains(" MB  modified 20"),
+            "{line}"
+        );
+        assert!(line.ends_with(" UTC"), "{line}");
+    }
+
+    // Age the light cache by ten days: `--older-than 5` removes it alone.
+    let light_name = light.split_whitespace().next().unwrap().to_string();
+    let ten_days = std::time::Duration::from_secs(10 * 86_400);
+    std::fs::File::options()
+        .write(true)
+        .open(cache.join(&light_name))
+        .unwrap()
+        .set_modified(std::time::SystemTime::now() - ten_days)
+        .unwrap();
+    let out = translucent(dir.path(), &["cache", "clean", "--older-than", "5"]);
+    let stdout = text(&out.stdout);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(stdout.contains("removed 1 cache file ("), "{stdout}");
+    assert!(stdout.contains("kept 2"), "{stdout}");
+    let left = cache_files(&cache);
+    assert_eq!(left.len(), 2, "{left:?}");
+    assert!(!left.contains(&light_name), "{left:?}");
+
+    let out = translucent(dir.path(), &["cache", "clean", "--older-than", "NaN"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        text(&out.stderr).contains("--older-than must be a number of days"),
+        "{}",
+        text(&out.stderr)
+    );
+
+    // $TRANSLUCENT_CACHE_DIR moves the default folder: cleaning it leaves this one alone...
+    let elsewhere = Command::new(env!("CARGO_BIN_EXE_translucent"))
+        .args(["cache", "clean"])
+        .env("TRANSLUCENT_CACHE_DIR", dir.path().join("elsewhere"))
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert!(elsewhere.status.success(), "{}", text(&elsewhere.stderr));
+    assert!(
+        text(&elsewhere.stdout).starts_with(&format!("{}: no cache folder", dir.path().join("elsewhere").display()))
+    );
+    assert_eq!(cache_files(&cache).len(), 2);
+    // ...and a folder named on the command line is cleaned of every cache file, only those.
+    let out = translucent(dir.path(), &["cache", "clean", "translucent-cache"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stdout).contains("removed 2 cache files"),
+        "{}",
+        text(&out.stdout)
+    );
+    assert!(cache_files(&cache).is_empty());
+    assert!(cache.join("notes.txt").is_file());
+}
