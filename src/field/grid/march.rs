@@ -65,7 +65,8 @@ impl<S: Voxel<Value = f32>> SparseGrid<S> {
             lo = k;
         }
         for k in lo..hi {
-            sum += self.sample_inside(at(k).clamp(Vec3::ZERO, top));
+            // SAFETY: clamped into [0, top], top just below `last` (a NaN clamps to 0).
+            sum += unsafe { self.sample_inside(at(k).clamp(Vec3::ZERO, top)) };
             if sum > stop {
                 return (sum, k + 1);
             }

@@ -263,7 +263,8 @@ pub(super) unsafe fn sum_blocks<S: Voxel<Value = f32>, V: Lanes>(
             let j = redo.trailing_zeros();
             redo &= redo - 1;
             let r = (a + d * (k + j) as f32).clamp(Vec3::ZERO, top);
-            sum += grid.sample_inside(r);
+            // SAFETY: clamped into [0, top], top just below `last` (a NaN clamps to 0).
+            sum += unsafe { grid.sample_inside(r) };
         }
         k = hi.min(k + 8);
         if sum > stop {

@@ -185,25 +185,34 @@ impl<S: Voxel> SparseGrid<S> {
             let f = r.floor();
             return trilinear_from(|v| self.value_at(v), f.as_ivec3() + self.index_min, r - f);
         }
-        self.sample_inside(r)
+        // SAFETY: `corners_inside(r)` holds: `r` is in `[0, last)`.
+        unsafe { self.sample_inside(r) }
     }
 
-    /// The voxel below `r` and the fractional offset from it, for `r` in `[0, last)`.
+    /// The voxel below `r` and the fractional offset from it.
+    ///
+    /// # Safety
+    /// `r` must be in `[0, last)` ([`Self::corners_inside`]): finite and below 2^24 (`last` is
+    /// capped there in `new`), where truncation toward zero is in i32's range and is floor.
+    /// Skipping the NaN and saturation handling of `as` saves a third of the instructions of
+    /// a lookup.
     #[inline(always)]
-    fn split(&self, r: Vec3) -> (UVec3, Vec3) {
+    unsafe fn split(&self, r: Vec3) -> (UVec3, Vec3) {
         debug_assert!(self.corners_inside(r), "{r}");
-        // SAFETY: callers pass `r` in `[0, last)`, finite and below 2^24 (`last` is capped
-        // there in `new`), where truncation toward zero is in i32's range. It is floor for
-        // r >= 0, and it skips the NaN and saturation handling of `as`, a third of the
-        // instructions of a lookup.
+        // SAFETY: the caller guarantees `r` in `[0, last)` (see above).
         let ri = unsafe { IVec3::new(r.x.to_int_unchecked(), r.y.to_int_unchecked(), r.z.to_int_unchecked()) };
         (ri.as_uvec3(), r - ri.as_vec3())
     }
 
     /// [`Self::sample_relative`] for `r` in `[0, last)`: all 8 corners inside the grid.
+    ///
+    /// # Safety
+    /// `r` must be in `[0, last)`, as for [`Self::split`]; callers clamp into `[0, top()]`
+    /// or check [`Self::corners_inside`].
     #[inline(always)]
-    pub(super) fn sample_inside(&self, r: Vec3) -> S::Value {
-        let (ri, t) = self.split(r);
+    pub(super) unsafe fn sample_inside(&self, r: Vec3) -> S::Value {
+        // SAFETY: the caller guarantees `r` in `[0, last)`.
+        let (ri, t) = unsafe { self.split(r) };
         match self.gather(ri) {
             Gathered::Tile(v) => v,
             Gathered::Corners(c) => trilinear(c, t),
@@ -221,7 +230,8 @@ impl<S: Voxel> SparseGrid<S> {
             let f = r.floor();
             return (corners_from(|v| self.value_at(v), f.as_ivec3() + self.index_min), r - f);
         }
-        let (ri, t) = self.split(r);
+        // SAFETY: `corners_inside(r)` holds, checked just above.
+        let (ri, t) = unsafe { self.split(r) };
         match self.gather(ri) {
             Gathered::Tile(v) => ([v; 8], t),
             Gathered::Corners(c) => (c, t),
