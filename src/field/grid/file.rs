@@ -123,6 +123,22 @@ fn padding_of(bytes: &[u8]) -> Vec<u8> {
     vec![0u8; (pad(bytes.len() as u64) - bytes.len() as u64) as usize]
 }
 
+/// The folder of cache file `path` (created if missing; `.` for a bare name) and the file's
+/// name: where its temporaries and its lock file go.
+pub(super) fn folder_and_name(path: &Path) -> anyhow::Result<(&Path, String)> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create cache folder {}", dir.display()))?;
+    let name = path
+        .file_name()
+        .context("cache path has no file name")?
+        .to_string_lossy()
+        .into_owned();
+    Ok((dir, name))
+}
+
 /// Writes `grid` with its `key` to `path` atomically (temporary file, then rename).
 pub fn write_grid<S: Voxel>(path: &Path, grid: &SparseGrid<S>, key: &CacheKey) -> anyhow::Result<u64> {
     ensure!(
@@ -158,15 +174,7 @@ pub fn write_grid<S: Voxel>(path: &Path, grid: &SparseGrid<S>, key: &CacheKey) -
     let text = toml::to_string(&header).context("cannot encode cache header")?;
     ensure!(text.len() as u64 <= MAX_HEADER as u64, "cache header too large");
 
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create cache folder {}", dir.display()))?;
-    let name = path
-        .file_name()
-        .context("cache path has no file name")?
-        .to_string_lossy();
+    let (dir, name) = folder_and_name(path)?;
     let tmp = dir.join(format!(".{name}.tmp.{}", std::process::id()));
     let result = (|| -> anyhow::Result<u64> {
         let file = File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;

@@ -65,16 +65,7 @@ fn temporary_of(file_name: &str) -> Option<&str> {
 /// process or thread holds it, then removes stale temporaries in the folder (see the module
 /// docs).
 pub fn lock_key(path: &Path) -> anyhow::Result<KeyLock> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create cache folder {}", dir.display()))?;
-    let name = path
-        .file_name()
-        .context("cache path has no file name")?
-        .to_string_lossy()
-        .into_owned();
+    let (dir, name) = super::file::folder_and_name(path)?;
     let lp = lock_path(dir, &name);
     let file = match open_lock(&lp) {
         Ok(f) => f,
