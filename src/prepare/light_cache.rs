@@ -107,17 +107,28 @@ fn add_density(k: &mut CacheKey, prefix: &str, d: &DensityField) {
 
 /// The key of the cache of light `light` over object `object` at voxel size `h`.
 pub fn light_key(scene: &Scene, object: usize, light: usize, h: f32) -> CacheKey {
-    let mut k = CacheKey::default();
-    k.set("format.version", FORMAT_VERSION)
-        .set("cache", "light")
-        .set("grid.voxel_size", h)
-        .set("grid.storage", <[f32; 4] as Voxel>::NAME);
-    match &scene.lights[light] {
+    with_light(object_key(scene, object, h), &scene.lights[light])
+}
+
+/// `object_key` with the placement of `light` added.
+fn with_light(mut k: CacheKey, light: &Light) -> CacheKey {
+    match light {
         Light::Point { position, .. } => k.set("light.type", "point").set("light.position", position.to_array()),
         Light::Directional { to_light, .. } => k
             .set("light.type", "directional")
             .set("light.to_light", to_light.to_array()),
     };
+    k
+}
+
+/// Everything in the key of a light cache over object `object` at voxel size `h` but the
+/// light: shared by the caches of all lights, so the density grids are hashed once per object.
+fn object_key(scene: &Scene, object: usize, h: f32) -> CacheKey {
+    let mut k = CacheKey::default();
+    k.set("format.version", FORMAT_VERSION)
+        .set("cache", "light")
+        .set("grid.voxel_size", h)
+        .set("grid.storage", <[f32; 4] as Voxel>::NAME);
     let s = &scene.settings;
     k.set("render.shadow", s.shadow)
         .set("render.light_path", s.light_path)
@@ -209,8 +220,9 @@ pub fn apply(
         }
         let h = voxel_size(scene.settings.light_cache_resolution, o.shape());
         let mut per_light = Vec::new();
+        let shared = object_key(scene, i, h);
         for l in 0..scene.lights.len() {
-            let key = light_key(scene, i, l, h);
+            let key = with_light(shared.clone(), &scene.lights[l]);
             let explicit = scene.light_cache_files.get(l).cloned().flatten();
             let (grid, baked, rebake_reason, path) = match explicit {
                 // Named in the scene: used as it is (never re-baked by a render); `bake` writes it.
