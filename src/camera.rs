@@ -44,6 +44,12 @@ impl Camera {
         self.origin
     }
 
+    /// Unit view axis (camera space -z), world space: camera-space depth is `dot(p - origin,
+    /// forward)`.
+    pub fn forward(&self) -> Vec3 {
+        self.forward
+    }
+
     /// The primary ray through raster position `(x + u.x, y + u.y)`.
     #[inline]
     pub fn ray(&self, x: u32, y: u32, u: Vec2) -> Ray {

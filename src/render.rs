@@ -5,7 +5,8 @@
 //! are scheduled. Samples are box-filtered (averaged) per pixel. The renderer reads a
 //! [`Prepared`] scene and nothing else; its [`crate::integrator::Integrator`] (the fast one or
 //! the Monte Carlo reference) was chosen when it was prepared and is dispatched once per
-//! camera sample.
+//! camera sample. Alpha and the optional AOVs of `settings.aovs` are gathered beside the
+//! beauty by [`AovPixel`] (first hits, light groups), filtered the same way.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
@@ -13,6 +14,7 @@ use std::time::{Duration, Instant};
 use rayon::prelude::*;
 
 use crate::image::film::Film;
+use crate::integrator::aovs::{aov_channels, AovPixel, AovValues};
 use crate::integrator::{Context, Layers};
 use crate::prepare::Prepared;
 use crate::sampling::Pcg32;
@@ -32,19 +34,21 @@ pub struct RenderOutput {
     pub elapsed: Duration,
 }
 
-/// The layers of one pixel, averaged over its samples.
-pub fn render_pixel(prepared: &Prepared, x: u32, y: u32, stats: &mut Stats) -> Layers {
+/// The layers of one pixel, averaged over its samples; its AOVs go to `aov`.
+pub fn render_pixel(prepared: &Prepared, x: u32, y: u32, stats: &mut Stats, aov: &mut AovPixel) -> Layers {
     let scene = prepared.scene();
     let spp = scene.settings.spp;
     let mut rng = Pcg32::for_pixel(scene.settings.seed, x, y);
     let mut sum = Layers::default();
     for _ in 0..spp {
         let ray = scene.camera.ray(x, y, rng.next_vec2());
-        let l = prepared
-            .integrator()
-            .trace(&mut Context::new(scene, &mut rng, stats), &ray);
+        aov.add_first_hit(scene, &ray);
+        let mut ctx = Context::new(scene, &mut rng, stats);
+        ctx.groups = aov.sample_groups();
+        let l = prepared.integrator().trace(&mut ctx, &ray);
         stats.camera_samples += 1;
         if l.is_finite() {
+            aov.keep_sample();
             sum += l;
         } else {
             stats.nonfinite_samples += 1;
@@ -59,11 +63,19 @@ pub fn render(prepared: &Prepared, progress: Option<Progress>) -> RenderOutput {
     let camera = &prepared.scene().camera;
     let (w, h) = (camera.width, camera.height);
     let done = AtomicU64::new(0);
-    let rows: Vec<(Vec<Layers>, Stats)> = (0..h)
+    let scene = prepared.scene();
+    let set = scene.settings.aovs;
+    let rows: Vec<(Vec<(Layers, AovValues)>, Stats)> = (0..h)
         .into_par_iter()
         .map(|y| {
             let mut stats = Stats::default();
-            let row: Vec<Layers> = (0..w).map(|x| render_pixel(prepared, x, y, &mut stats)).collect();
+            let row: Vec<(Layers, AovValues)> = (0..w)
+                .map(|x| {
+                    let mut aov = AovPixel::new(scene, set);
+                    let l = render_pixel(prepared, x, y, &mut stats, &mut aov);
+                    (l, aov.finish())
+                })
+                .collect();
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
             if let Some(p) = progress {
                 p(n, h as u64);
@@ -73,23 +85,39 @@ pub fn render(prepared: &Prepared, progress: Option<Progress>) -> RenderOutput {
         .collect();
     let mut stats = Stats::default();
     let mut pixels = Vec::with_capacity((w * h) as usize);
+    let mut aovs = Vec::with_capacity((w * h) as usize);
     for (row, s) in rows {
         stats += s;
-        pixels.extend(row);
+        for (l, a) in row {
+            pixels.push(l);
+            aovs.push(a);
+        }
     }
+    let mut film = film_of(w, h, &pixels);
+    drop(pixels);
+    let names: Vec<String> = (0..scene.lights.len()).map(|i| scene.light_name(i)).collect();
+    let (channels, layers) = aov_channels(set, &names, &aovs);
+    film.channels = channels;
+    film.layers.extend(layers);
     RenderOutput {
-        film: film_of(w, h, &pixels),
+        film,
         stats,
         elapsed: start.elapsed(),
     }
 }
 
 /// The film of per-pixel layers: the combined image (named `""`), then one layer per
-/// component in [`Layers::NAMES`] order.
+/// component in [`Layers::NAMES`] order; no single channels (the renderer adds alpha and
+/// the AOVs).
 pub fn film_of(width: u32, height: u32, pixels: &[Layers]) -> Film {
     let mut layers = vec![(String::new(), pixels.iter().map(|l| l.combined()).collect())];
     for (i, name) in Layers::NAMES.iter().enumerate() {
         layers.push((name.to_string(), pixels.iter().map(|l| l.to_array()[i]).collect()));
     }
-    Film { width, height, layers }
+    Film {
+        width,
+        height,
+        layers,
+        channels: Vec::new(),
+    }
 }

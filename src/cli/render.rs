@@ -1,5 +1,5 @@
 //! `translucent render [SCENE.toml] [-o OUT.exr|OUT.png] [--png OUT.png] [--threads N] [--stats]
-//! [--integrator fast|reference] [--max-scatter K]`.
+//! [--integrator fast|reference] [--max-scatter K] [--aov Z,P,N,albedo,id,lights]`.
 //!
 //! Every flag is checked ([`Outputs::from_args`], [`check_flags`]) before the scene is loaded,
 //! so a typo costs nothing: no cache is baked and no pixel rendered before it is reported. A
@@ -19,6 +19,7 @@ use translucent::image::png_out::write_png;
 use translucent::integrator::Layers;
 use translucent::prepare::{default_dir, prepare, CacheMode, IntegratorKind, PrepareOptions};
 use translucent::render::render;
+use translucent::scene::aov::AovSet;
 use translucent::stats::Stats;
 
 /// Arguments of `translucent render`.
@@ -47,6 +48,12 @@ pub struct RenderArgs {
     /// surface,single,multiple,combined.
     #[arg(long, value_delimiter = ',')]
     pub layers: Option<Vec<String>>,
+    /// Optional EXR outputs beside the beauty and alpha `A`, comma separated (added to the
+    /// scene's `render.aovs`): `Z` (camera depth), `P` (world position), `N` (world normal),
+    /// `albedo`, `id` (object ids), `lights` (one layer per light and `background`), or `all`.
+    /// See docs/layers.md.
+    #[arg(long, value_delimiter = ',', value_name = "AOVS")]
+    pub aov: Option<Vec<String>>,
     /// Worker threads (default: all cores).
     #[arg(short = 'j', long)]
     pub threads: Option<usize>,
@@ -249,6 +256,20 @@ impl Outputs {
     }
 }
 
+/// The AOVs `--aov` asks for (none without it).
+fn aov_set(args: &RenderArgs) -> anyhow::Result<AovSet> {
+    match &args.aov {
+        Some(names) => AovSet::parse(names).map_err(|e| anyhow::anyhow!("--aov: {e}")),
+        None => Ok(AovSet::default()),
+    }
+}
+
+/// The number of optional f32 channels the AOVs `set` add for `lights` lights.
+fn aov_channel_count(set: AovSet, lights: usize) -> u32 {
+    let lights = if set.lights { 3 * (lights as u32 + 1) } else { 0 };
+    set.depth as u32 + 3 * set.position as u32 + 3 * set.normal as u32 + 3 * set.albedo as u32 + set.id as u32 + lights
+}
+
 /// The flags that need no scene, checked before it is loaded.
 fn check_flags(args: &RenderArgs) -> anyhow::Result<()> {
     if let Some(spp) = args.spp {
@@ -257,6 +278,7 @@ fn check_flags(args: &RenderArgs) -> anyhow::Result<()> {
     if let Some(e) = args.exposure {
         anyhow::ensure!(e.is_finite(), "--exposure must be finite");
     }
+    aov_set(args)?;
     if let Some(n) = args.light_cache_resolution {
         let range = translucent::scene::LIGHT_CACHE_RESOLUTIONS;
         anyhow::ensure!(
@@ -335,6 +357,11 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     // Every flag first: nothing is loaded, baked or rendered with a bad one.
     let outputs = Outputs::from_args(&args)?;
     check_flags(&args)?;
+    anyhow::ensure!(
+        args.aov.is_none() || outputs.exr.is_some(),
+        "--aov: AOVs are EXR channels, and -o {} writes only a PNG; use -o OUT.exr",
+        args.output.display()
+    );
     let integrator = integrator(&args)?;
     let o = &args.cache_overrides;
     check_overrides(o.cache_voxel_size, o.cache_resolution)?;
@@ -353,6 +380,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     if let Some(e) = args.exposure {
         scene.settings.exposure = e;
     }
+    scene.settings.aovs = scene.settings.aovs.union(aov_set(&args)?);
     if let Some((w, h)) = args.size {
         let c = &loaded.desc.camera;
         scene.camera = translucent::camera::Camera::new(c.position.into(), c.look_at.into(), c.up.into(), c.fov, w, h);
@@ -363,7 +391,11 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     let (w, h) = (scene.camera.width, scene.camera.height);
     translucent::memory::ensure_fits(
         &format!("a {w} x {h} render"),
-        translucent::image::film::estimated_peak_bytes(w, h),
+        translucent::image::film::estimated_peak_bytes(
+            w,
+            h,
+            aov_channel_count(scene.settings.aovs, scene.lights.len()),
+        ),
         |f| {
             let s = f.sqrt();
             format!(

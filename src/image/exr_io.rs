@@ -3,7 +3,8 @@
 //! A render is written as one single-part scanline file (readable by every OpenEXR version,
 //! Nuke, Houdini, Blender) with 32-bit float channels: `R`, `G`, `B` for the combined image
 //! and `<layer>.R`, `<layer>.G`, `<layer>.B` for each component layer (the OpenEXR layer
-//! naming convention), ZIP compressed (lossless).
+//! naming convention), and single channels under their own names (`A`, `Z`, `P.X`, `N.X`,
+//! `id`: see [`Film::channels`]), ZIP compressed (lossless).
 //!
 //! Reading checks the size the header claims before the `exr` crate allocates it (the crate
 //! allocates a whole image before reading a byte of it, so a 297-byte file claiming
@@ -38,6 +39,9 @@ pub fn write_exr(path: &Path, film: &Film) -> anyhow::Result<()> {
                 FlatSamples::F32(samples),
             ));
         }
+    }
+    for (name, values) in &film.channels {
+        channels.push(AnyChannel::new(name.as_str(), FlatSamples::F32(values.clone())));
     }
     let layer = Layer::new(
         (film.width as usize, film.height as usize),
@@ -95,7 +99,8 @@ fn check_claimed_size(path: &Path) -> anyhow::Result<()> {
 }
 
 /// Reads an EXR written by [`write_exr`] or any RGB EXR: the first part's `R`, `G`, `B` become
-/// the combined layer and `<layer>.R/G/B` triples become named layers.
+/// the combined layer, `<layer>.R/G/B` triples become named layers, and every other channel
+/// a single channel.
 pub fn read_exr(path: &Path) -> anyhow::Result<Film> {
     check_claimed_size(path)?;
     let image = read_all_flat_layers_from_file(path).with_context(|| format!("cannot read EXR {}", path.display()))?;
@@ -133,10 +138,23 @@ pub fn read_exr(path: &Path) -> anyhow::Result<Film> {
         let pixels: Vec<Rgb> = (0..w * h).map(|i| Rgb::new(r[i], g[i], b[i])).collect();
         layers.push((prefix, pixels));
     }
+    let in_layer = |n: &str| {
+        ["R", "G", "B"]
+            .iter()
+            .any(|c| layers.iter().any(|(prefix, _)| channel_name(prefix, c) == n))
+    };
+    let channels = layer
+        .channel_data
+        .list
+        .iter()
+        .filter(|c| !in_layer(&c.name.to_string()))
+        .map(|c| (c.name.to_string(), c.sample_data.values_as_f32().collect()))
+        .collect();
     Ok(Film {
         width: w as u32,
         height: h as u32,
         layers,
+        channels,
     })
 }
 
@@ -156,6 +174,10 @@ mod tests {
                 (String::new(), px.clone()),
                 ("single".into(), px.iter().map(|p| *p * 2.0).collect()),
             ],
+            channels: vec![
+                ("A".into(), vec![0.0, 0.25, 0.5, 0.75, 1.0, 1.0]),
+                ("P.X".into(), vec![-1.0, 2.0, 3.5, f32::INFINITY, 0.0, 1e-7]),
+            ],
         };
         write_exr(&path, &film).unwrap();
         let back = read_exr(&path).unwrap();
@@ -172,6 +194,7 @@ mod tests {
             width: 1,
             height: 1,
             layers: vec![(String::new(), vec![Rgb::ONE])],
+            channels: Vec::new(),
         };
         write_exr(&path, &film).unwrap();
         let mut bytes = std::fs::read(&path).unwrap();

@@ -1,15 +1,22 @@
-//! The rendered image: named RGB layers of linear radiance, row-major, top row first.
+//! The rendered image: named RGB layers of linear radiance and named single channels (alpha,
+//! depth, positions, normals, ids), row-major, top row first.
 
 use crate::spectrum::Rgb;
 
-/// Peak bytes per pixel of a render's film, measured from the code path: per-pixel layers
-/// (48 B) while the film's five RGB f32 layers (60 B) are built, then the EXR writer's copy
-/// of every channel (60 B); rounded up.
-pub const PEAK_BYTES_PER_PIXEL: u64 = 176;
+/// Peak bytes per pixel of a render's film without optional AOVs, from the code path:
+/// per-pixel layers (48 B) and AOV values (at most 112 B, checked by a test in
+/// `crate::render`) while the film's five RGB f32 layers and alpha (64 B) are built, then the
+/// EXR writer's copy of every channel (64 B); rounded up.
+pub const PEAK_BYTES_PER_PIXEL: u64 = 288;
 
-/// The peak memory of rendering a `width` x `height` film (see [`PEAK_BYTES_PER_PIXEL`]).
-pub fn estimated_peak_bytes(width: u32, height: u32) -> u64 {
-    width as u64 * height as u64 * PEAK_BYTES_PER_PIXEL
+/// Peak bytes per pixel of each optional f32 channel (an AOV channel, a light group's R, G
+/// or B): its per-pixel value, its film copy and the EXR writer's copy.
+pub const PEAK_BYTES_PER_AOV_CHANNEL: u64 = 12;
+
+/// The peak memory of rendering a `width` x `height` film with `aov_channels` optional f32
+/// channels (see [`PEAK_BYTES_PER_PIXEL`]).
+pub fn estimated_peak_bytes(width: u32, height: u32, aov_channels: u32) -> u64 {
+    width as u64 * height as u64 * (PEAK_BYTES_PER_PIXEL + aov_channels as u64 * PEAK_BYTES_PER_AOV_CHANNEL)
 }
 
 /// An image with a combined layer and the per-component layers.
@@ -21,6 +28,8 @@ pub struct Film {
     pub height: u32,
     /// `(name, pixels)`; the first is the combined image, named `""`.
     pub layers: Vec<(String, Vec<Rgb>)>,
+    /// `(channel name, values)` of single channels: `A`, `Z`, `P.X`, ... (full EXR names).
+    pub channels: Vec<(String, Vec<f32>)>,
 }
 
 impl Film {
@@ -32,6 +41,11 @@ impl Film {
     /// A layer by name (`""` for the combined image).
     pub fn layer(&self, name: &str) -> Option<&[Rgb]> {
         self.layers.iter().find(|(n, _)| n == name).map(|(_, p)| p.as_slice())
+    }
+
+    /// A single channel by its EXR name (`A`, `Z`, `P.X`, ...).
+    pub fn channel(&self, name: &str) -> Option<&[f32]> {
+        self.channels.iter().find(|(n, _)| n == name).map(|(_, p)| p.as_slice())
     }
 
     /// The named layers (`""` for the combined image) side by side, left to right, with a
@@ -79,6 +93,7 @@ mod tests {
                 (String::new(), vec![Rgb::ONE; 2]),
                 ("single".into(), vec![Rgb::splat(0.5); 2]),
             ],
+            channels: Vec::new(),
         };
         let (w, h, px) = f.side_by_side(&["single", ""]).unwrap();
         assert_eq!((w, h), (6, 1));

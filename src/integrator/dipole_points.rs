@@ -16,6 +16,15 @@
 //! its fields over the sample points (exact for constant fields). At a surface point `x_o` the
 //! multiple-scattering radiance is `F_t(eta, w_o) / pi * M(x_o)` with
 //! `M = sum_i Rd(|x_i - x_o|) E_i A_i` (Jensen 2001 eq. 5 with `S_d = F_t Rd F_t / pi`).
+//!
+//! **Light groups.** The cloud sums every light's irradiance. Where the render writes light
+//! groups (`[render] aovs` with `lights`), each point also keeps its irradiance per light (the
+//! same shadow rays, so no extra work at the points) and one more octree per light is built
+//! over those powers: `K` lights cost `K` more octrees (memory `K` times the cloud's) and `K`
+//! more hierarchical sums per shaded point. The radiance `F_t / pi M` of the beauty is then
+//! split between the lights in proportion to their own sums `M_k` (per channel), so the groups
+//! add up to the beauty's multiple scattering exactly (up to rounding) even where the
+//! clustering approximates each sum differently.
 
 use std::f32::consts::PI;
 use std::fmt;
@@ -47,6 +56,9 @@ pub struct DipoleCloud {
     pub octree: Octree,
     /// The clustering threshold (node area / distance^2).
     pub epsilon: f32,
+    /// Per light, the points with that light's power alone (empty unless the render writes
+    /// light groups).
+    pub per_light: Vec<Octree>,
 }
 
 impl fmt::Debug for DipoleCloud {
@@ -55,6 +67,7 @@ impl fmt::Debug for DipoleCloud {
             .field("dipole", &self.dipole)
             .field("points", &self.octree.len())
             .field("epsilon", &self.epsilon)
+            .field("per_light", &self.per_light.len())
             .finish()
     }
 }
@@ -70,6 +83,26 @@ impl DipoleCloud {
     #[inline]
     pub fn radiance(&self, x: Vec3, ft: f32) -> Rgb {
         self.radiant_exitance(x) * (ft / PI)
+    }
+
+    /// Adds the multiple-scattering radiance `total` leaving `x` (from [`Self::radiance`]) to
+    /// the light groups of `ctx`, split between the lights in proportion to each light's own
+    /// hierarchical sum `M_k(x)` per channel. Nothing without groups or per-light octrees.
+    pub fn add_light_groups(&self, ctx: &mut Context, x: Vec3, total: Rgb) {
+        if ctx.groups.is_none() || self.per_light.is_empty() {
+            return;
+        }
+        let parts: Vec<Rgb> = self
+            .per_light
+            .iter()
+            .map(|o| o.radiant_exitance(x, &self.dipole, self.epsilon))
+            .collect();
+        let sum = parts.iter().fold(Rgb::ZERO, |a, &b| a + b);
+        // A channel no light reaches has no radiance to split.
+        let inv = Rgb::select(sum.cmpgt(Rgb::ZERO), total / sum, Rgb::ZERO);
+        for (k, m) in parts.into_iter().enumerate() {
+            ctx.add_light(k, m * inv);
+        }
     }
 }
 
@@ -108,9 +141,22 @@ pub fn transmitted_irradiance(ctx: &mut Context, p: Vec3, n: Vec3, eta: f32) -> 
 /// Fresnel factor; a light must also be above the geometric surface, whose normal `n` offsets
 /// the shadow ray.
 pub fn transmitted_irradiance_shaded(ctx: &mut Context, p: Vec3, n: Vec3, ns: Vec3, eta: f32) -> Rgb {
+    transmitted_irradiance_each(ctx, p, n, ns, eta, None)
+}
+
+/// [`transmitted_irradiance_shaded`], also writing each light's part into `per_light` (one
+/// entry per light of the scene) when given.
+fn transmitted_irradiance_each(
+    ctx: &mut Context,
+    p: Vec3,
+    n: Vec3,
+    ns: Vec3,
+    eta: f32,
+    mut per_light: Option<&mut [Rgb]>,
+) -> Rgb {
     let scene = ctx.scene;
     let mut e = Rgb::ZERO;
-    for light in &scene.lights {
+    for (i, light) in scene.lights.iter().enumerate() {
         let Some(ls) = light.sample(p) else { continue };
         let cos = ls.wi.dot(ns);
         if cos <= 0.0 || ls.wi.dot(n) <= 0.0 {
@@ -118,7 +164,11 @@ pub fn transmitted_irradiance_shaded(ctx: &mut Context, p: Vec3, n: Vec3, ns: Ve
         }
         let ft = 1.0 - fr_dielectric(cos, eta);
         let v = transmittance_to(ctx, offset_origin(p, n, ls.wi), ls.wi, ls.dist);
-        e += ls.irradiance * v * (ft * cos);
+        let ei = ls.irradiance * v * (ft * cos);
+        e += ei;
+        if let Some(per) = per_light.as_deref_mut() {
+            per[i] = ei;
+        }
     }
     e
 }
@@ -192,25 +242,53 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
             POINTS_COMPUTED.fetch_add(samples.len() as u64, Ordering::Relaxed);
             let local: Vec<Vec3> = samples.iter().map(|s| s.4).collect();
             let dipole = homogeneous_dipole(m, &local);
-            let points: Vec<SamplePoint> = samples
+            let groups = settings.aovs.lights;
+            let lights = scene.lights.len();
+            // Per point: the sample over every light, and each light's power where light
+            // groups are written.
+            let points: Vec<(SamplePoint, Vec<Rgb>)> = samples
                 .par_iter()
                 .enumerate()
                 .map(|(k, &(p, normal, shading, area, _))| {
                     let mut rng = Pcg32::new(object_seed, k as u64 + 1);
                     let mut stats = Stats::default();
                     let mut ctx = Context::new(scene, &mut rng, &mut stats);
-                    let e = transmitted_irradiance_shaded(&mut ctx, p, normal, shading, m.eta());
-                    SamplePoint {
+                    let mut per = vec![Rgb::ZERO; if groups { lights } else { 0 }];
+                    let e = transmitted_irradiance_each(
+                        &mut ctx,
+                        p,
+                        normal,
+                        shading,
+                        m.eta(),
+                        groups.then_some(per.as_mut_slice()),
+                    );
+                    let point = SamplePoint {
                         p,
                         area,
                         power: e * area,
-                    }
+                    };
+                    (point, per.into_iter().map(|e| e * area).collect())
                 })
                 .collect();
+            let per_light = if groups {
+                (0..lights)
+                    .map(|l| {
+                        Octree::new(
+                            points
+                                .iter()
+                                .map(|(s, per)| SamplePoint { power: per[l], ..*s })
+                                .collect(),
+                        )
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            };
             Some(Arc::new(DipoleCloud {
                 dipole,
-                octree: Octree::new(points),
+                octree: Octree::new(points.into_iter().map(|(s, _)| s).collect()),
                 epsilon: settings.dipole_epsilon,
+                per_light,
             }))
         })
         .collect()

@@ -7,12 +7,14 @@
 //! clouds); the prepare stage builds it, the renderer only reads it. Every function that
 //! follows a sample takes one [`Context`] (scene, random numbers, statistics).
 
+pub mod aovs;
 pub mod context;
 pub mod dipole_points;
 pub mod fast;
 pub mod layers;
 pub mod light_cache;
 pub mod light_connection;
+pub mod light_groups;
 pub mod march;
 #[cfg(test)]
 mod mesh_tests;

@@ -16,6 +16,11 @@
 //! geometric one where the shading normal would send the event across the geometric surface
 //! ([`super::shading::boundary_normal`]); entering/leaving and ray offsets use the geometric
 //! normal only.
+//!
+//! Light groups ([`super::light_groups`]): every leaf term (background, direct light,
+//! highlights, single scattering, the dipole) also goes to its light's group through the
+//! context; the factors applied to a recursive call's result (Fresnel `F`, the exit factor,
+//! the view transmittance, `eta^2`) scale the groups' path weight around that call.
 
 use glam::Vec3;
 
@@ -36,6 +41,7 @@ use crate::with_fields;
 pub fn trace(ctx: &mut Context, fast: &FastIntegrator, ray: &Ray, depth: u32) -> Layers {
     let scene = ctx.scene;
     let Some(hit) = scene.intersect(ray, 0.0, f32::INFINITY) else {
+        ctx.add_unlit(scene.settings.background);
         return Layers {
             other: scene.settings.background,
             ..Default::default()
@@ -70,13 +76,16 @@ pub fn trace(ctx: &mut Context, fast: &FastIntegrator, ray: &Ray, depth: u32) ->
     // Diffuse multiple scattering leaving here: F_t(w_o) / pi * sum Rd E A (the dipole).
     if let Some(cloud) = fast.dipole(hit.object) {
         out.multiple = cloud.radiance(p, 1.0 - f);
+        cloud.add_light_groups(ctx, p, out.multiple);
     }
     if depth >= scene.settings.max_depth {
         return out;
     }
     if f > 0.0 {
         let r = Ray::new(offset_origin(p, n, n), reflect(ray.d, e));
+        let w = ctx.scale_weight(Rgb::splat(f));
         out.surface += trace(ctx, fast, &r, depth + 1).combined() * f;
+        ctx.set_weight(w);
     }
     if let Some(wt) = refract(ray.d, e, m.eta()) {
         // Radiance leaving the medium toward the camera: Fresnel transmittance and the
@@ -84,7 +93,9 @@ pub fn trace(ctx: &mut Context, fast: &FastIntegrator, ray: &Ray, depth: u32) ->
         // in radiance mode). Light from delta sources entered as irradiance, without the
         // eta^2 gain, so this factor does not cancel.
         let exit_factor = (1.0 - f) / (m.eta() * m.eta());
+        let w = ctx.scale_weight(Rgb::splat(exit_factor));
         out += trace_inside(ctx, fast, hit.object, p, n, wt, depth + 1) * Rgb::splat(exit_factor);
+        ctx.set_weight(w);
     }
     out
 }
@@ -134,17 +145,23 @@ fn trace_inside(
     // The incident side of the exit is the inside: normals pointing in.
     let e = boundary_normal(wt, -n_out, -exit.ns, 1.0 / m.eta());
     let f = fr_dielectric(-wt.dot(e), 1.0 / m.eta());
+    let w = ctx.scale_weight(t);
     let continued = if ctx.rng.next_f32() < f {
         trace_inside(ctx, fast, object, q, -n_out, reflect(wt, e), depth + 1)
     } else {
         match refract(wt, e, 1.0 / m.eta()) {
             // Radiance from the scene behind enters the medium: it gains eta^2.
             Some(w) => {
-                trace(ctx, fast, &Ray::new(offset_origin(q, n_out, w), w), depth + 1) * Rgb::splat(m.eta() * m.eta())
+                let gain = m.eta() * m.eta();
+                let before = ctx.scale_weight(Rgb::splat(gain));
+                let l = trace(ctx, fast, &Ray::new(offset_origin(q, n_out, w), w), depth + 1) * Rgb::splat(gain);
+                ctx.set_weight(before);
+                l
             }
             None => Layers::default(),
         }
     };
+    ctx.set_weight(w);
     out += continued * t;
     out
 }

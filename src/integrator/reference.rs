@@ -38,9 +38,13 @@
 //! (delta lights cannot be hit, and light scattered from one object into another is outside
 //! the model).
 //!
-//! **Layers.** Light after `1` scattering event goes to `single`, after `>= 2` to `multiple`;
-//! anything seen through a Fresnel reflection off a translucent boundary goes to `surface`, as
-//! in the fast path. `max_scatter` ends paths after that many events (1: the single-scattering
+//! **Layers** (the same meaning as the fast path's, see `docs/layers.md`): highlights on
+//! translucent boundaries and anything seen through a Fresnel reflection off one go to
+//! `surface`; otherwise light after `1` scattering event goes to `single`, after `>= 2` to
+//! `multiple`, and unscattered light (opaque surfaces' direct light, the background) to
+//! `other`. **Light groups**: each term also goes to its light's group (or the unlit
+//! background) with the throughput `beta` as the path weight ([`super::light_groups`]).
+//! `max_scatter` ends paths after that many events (1: the single-scattering
 //! integrator's quantity). `settings.max_depth` limits boundary events before the first
 //! scattering event, as in the fast path; after it, paths end by roulette or by leaving.
 //!
@@ -101,6 +105,11 @@ impl PathState {
         }
     }
 
+    /// Adds highlight radiance `l` (throughput already applied): always `surface`.
+    fn add_surface(&mut self, l: Rgb) {
+        self.out.surface += l;
+    }
+
     /// Adds radiance `l` (throughput already applied) to its layer.
     fn add(&mut self, l: Rgb) {
         if self.reflected {
@@ -121,7 +130,10 @@ pub fn trace(ctx: &mut Context, ray: &Ray, max_scatter: u32) -> Layers {
     let mut st = PathState::new(max_scatter);
     let mut ray = *ray;
     loop {
+        // The light groups' path weight is the throughput.
+        ctx.set_weight(st.beta);
         let Some(hit) = scene.intersect(&ray, 0.0, f32::INFINITY) else {
+            ctx.add_unlit(scene.settings.background);
             st.add(st.beta * scene.settings.background);
             return st.out;
         };
@@ -136,7 +148,7 @@ pub fn trace(ctx: &mut Context, ray: &Ray, max_scatter: u32) -> Layers {
         let entering = ray.d.dot(n) < 0.0;
         if entering {
             let highlights = boundary_highlights(ctx, p, n, hit.surface.ns, wo, m.roughness(), m.eta());
-            st.add(st.beta * highlights);
+            st.add_surface(st.beta * highlights);
         }
         if st.depth >= scene.settings.max_depth {
             return st.out;
@@ -227,6 +239,7 @@ pub fn walk_medium(
         st.scatters += 1;
         let sigma_s = m.sigma_s() * m.colour().eval(x - origin);
         st.beta *= sigma_s * inv_pdf;
+        ctx.set_weight(st.beta);
         let wo = -dir;
         let l = light_at(ctx, object, m, x, wo);
         st.add(st.beta * l);
@@ -286,10 +299,11 @@ fn delta_tracking(
 pub fn light_at(ctx: &mut Context, object: usize, m: &Medium, x: Vec3, wo: Vec3) -> Rgb {
     let scene = ctx.scene;
     let mut sum = Rgb::ZERO;
-    for light in &scene.lights {
+    for (i, light) in scene.lights.iter().enumerate() {
         let Some(ls) = light.sample(x) else { continue };
-        let l = light_through_boundary(ctx, object, m, x, &ls, &mut RatioTracking);
-        sum += l * hg(wo.dot(ls.wi), m.g());
+        let l = light_through_boundary(ctx, object, m, x, &ls, &mut RatioTracking) * hg(wo.dot(ls.wi), m.g());
+        sum += l;
+        ctx.add_light(i, l);
     }
     sum
 }

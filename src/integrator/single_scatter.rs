@@ -126,6 +126,8 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
     let shadows = &mut Context::new(scene, &mut shadow_rng, ctx.stats);
     for (i, light) in scene.lights.iter().enumerate() {
         let cache = caches.get(i).and_then(Option::as_ref);
+        // This light's part, for its light group (the beauty's sum stays as it was).
+        let mut of_light = Rgb::ZERO;
         for &(x, weight) in &points {
             let Some(ls) = light.sample(x) else { continue };
             let l = match cache {
@@ -137,7 +139,12 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
                 }
                 None => light_through_boundary(shadows, seg.object, m, x, &ls, &mut inside),
             };
-            radiance += weight * l * hg(wo.dot(ls.wi), m.g());
+            let contribution = weight * l * hg(wo.dot(ls.wi), m.g());
+            radiance += contribution;
+            of_light += contribution;
+        }
+        if let Some(g) = ctx.groups.as_deref_mut() {
+            g.add_light(i, of_light);
         }
     }
     // Close the view integral to the exit with the last density sample.

@@ -16,10 +16,11 @@ use crate::spectrum::Rgb;
 
 /// Sum over lights of `f(wo, wi) E cos(theta_i) V` for a BRDF `f`, at `p` with geometric
 /// normal `n` facing `wo` and shading normal `ns` on its side (`theta_i` is measured from `ns`).
+/// Each light's term also goes to its light group ([`Context::add_light`]).
 fn direct(ctx: &mut Context, p: Vec3, n: Vec3, ns: Vec3, f: impl Fn(Vec3) -> Rgb) -> Rgb {
     let scene = ctx.scene;
     let mut sum = Rgb::ZERO;
-    for light in &scene.lights {
+    for (i, light) in scene.lights.iter().enumerate() {
         let Some(ls) = light.sample(p) else { continue };
         let cos = ls.wi.dot(ns);
         if cos <= 0.0 || ls.wi.dot(n) <= 0.0 {
@@ -30,7 +31,9 @@ fn direct(ctx: &mut Context, p: Vec3, n: Vec3, ns: Vec3, f: impl Fn(Vec3) -> Rgb
             continue;
         }
         let v = transmittance_to(ctx, offset_origin(p, n, ls.wi), ls.wi, ls.dist);
-        sum += fv * ls.irradiance * v * cos;
+        let l = fv * ls.irradiance * v * cos;
+        sum += l;
+        ctx.add_light(i, l);
     }
     sum
 }

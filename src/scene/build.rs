@@ -204,8 +204,10 @@ pub fn build(desc: &SceneDesc, base: &Path) -> BuildResult<Scene> {
         }
         light_cache_files.push(l.cache().map(|c| base.join(c)));
     }
+    let light_names = light_names(desc)?;
     let mut scene = Scene::new(camera, lights, materials, material_names, objects, settings);
     scene.light_cache_files = light_cache_files;
+    scene.light_names = light_names;
     if let Some(i) = scene.medium_at(scene.camera.origin()) {
         return fail(
             root("camera").key("position"),
@@ -321,6 +323,7 @@ fn build_settings(r: &RenderDesc) -> BuildResult<RenderSettings> {
         background: non_negative3(&p.key("background"), r.background)?,
         max_depth: r.max_depth,
         min_transmittance: min_t,
+        aovs: super::aov::AovSet::parse(&r.aovs).or_else(|e| fail(p.key("aovs"), e))?,
     })
 }
 
@@ -350,6 +353,35 @@ fn cache_spec(p: &KeyPath, r: &RenderDesc) -> BuildResult<CacheSpec> {
         grid,
         half: r.cache_half,
     })
+}
+
+/// Every light's name (its own or `light<i>`): non-empty, letters, digits, `_` and `-` only
+/// (an EXR layer name, where `.` separates layer and channel), unique in the scene.
+fn light_names(desc: &SceneDesc) -> BuildResult<Vec<String>> {
+    let mut names: Vec<String> = Vec::new();
+    for (i, l) in desc.lights.iter().enumerate() {
+        let p = root("lights").index(i).key("name");
+        let name = match l.name() {
+            Some(n) => {
+                if n.is_empty() || !n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
+                    return fail(
+                        p,
+                        format!("must be letters, digits, '_' or '-' (it names an EXR layer), got {n:?}"),
+                    );
+                }
+                n.to_string()
+            }
+            None => super::default_light_name(i),
+        };
+        if let Some(j) = names.iter().position(|m| *m == name) {
+            return fail(
+                p,
+                format!("{name:?} is also the name of light {j}; light names must be unique"),
+            );
+        }
+        names.push(name);
+    }
+    Ok(names)
 }
 
 fn build_light(p: &KeyPath, l: &LightDesc) -> BuildResult<Light> {

@@ -147,6 +147,10 @@ pub struct RenderDesc {
     /// per light and object, see `integrator::light_cache`).
     #[serde(default = "default_light_cache_resolution")]
     pub light_cache_resolution: u32,
+    /// Optional outputs beside the beauty (see `scene::aov`): any of `Z`, `P`, `N`, `albedo`,
+    /// `id`, `lights`, or `all`. Alpha `A` is always written.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub aovs: Vec<String>,
 }
 
 fn default_spp() -> u32 {
@@ -191,6 +195,7 @@ impl Default for RenderDesc {
             dipole_points: default_dipole_points(),
             dipole_epsilon: default_dipole_epsilon(),
             light_cache_resolution: default_light_cache_resolution(),
+            aovs: Vec::new(),
         }
     }
 }
@@ -205,6 +210,10 @@ pub enum LightDesc {
         position: [f32; 3],
         /// Radiant intensity, W/sr per channel.
         intensity: [f32; 3],
+        /// The light's name: its light-group layer in the EXR (`light_<name>`); unique in the
+        /// scene. Default `light<i>` (its index in `[[lights]]`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        name: Option<String>,
         /// A light-cache file for this light over the scene's translucent object (relative to
         /// the scene file's folder): `render` reads it, checking its key, and `bake` writes it.
         #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -216,6 +225,9 @@ pub enum LightDesc {
         direction: [f32; 3],
         /// Irradiance on a surface facing the light, W/m^2 per channel.
         irradiance: [f32; 3],
+        /// The light's name (see `Point`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        name: Option<String>,
         /// A light-cache file for this light over the scene's translucent object (see `Point`).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         cache: Option<String>,
@@ -223,6 +235,13 @@ pub enum LightDesc {
 }
 
 impl LightDesc {
+    /// The name the scene gives this light, if any.
+    pub fn name(&self) -> Option<&str> {
+        match self {
+            LightDesc::Point { name, .. } | LightDesc::Directional { name, .. } => name.as_deref(),
+        }
+    }
+
     /// The light-cache file the scene names for this light, if any.
     pub fn cache(&self) -> Option<&str> {
         match self {

@@ -6,6 +6,7 @@
 //! checks every value and reference and derives the render-time constants. All errors name
 //! the file, line and key ([`error::SceneError`]).
 
+pub mod aov;
 pub mod build;
 #[cfg(test)]
 mod coefficient_tests;
@@ -106,6 +107,13 @@ pub struct RenderSettings {
     pub dipole_epsilon: f32,
     /// Light caches: voxels across each translucent object's largest extent.
     pub light_cache_resolution: u32,
+    /// Optional outputs beside the beauty and alpha.
+    pub aovs: aov::AovSet,
+}
+
+/// The name of light `i` when the scene gives it none.
+pub fn default_light_name(i: usize) -> String {
+    format!("light{i}")
 }
 
 /// A shape, the material of its boundary, and the medium inside it.
@@ -189,6 +197,8 @@ pub struct Scene {
     /// Per light, the light-cache file the scene names for it (`[[lights]] cache`), resolved
     /// against the scene's folder; valid when the scene has one translucent object.
     pub light_cache_files: Vec<Option<std::path::PathBuf>>,
+    /// Per light, its name (`[[lights]] name`, unique; empty: see [`Scene::light_name`]).
+    pub light_names: Vec<String>,
     objects: Vec<Object>,
     top: Arc<top_level::TopLevel>,
 }
@@ -211,9 +221,18 @@ impl Scene {
             material_names,
             settings,
             light_cache_files: Vec::new(),
+            light_names: Vec::new(),
             objects,
             top,
         }
+    }
+
+    /// The name of light `i`: the scene's `name`, else `light<i>`.
+    pub fn light_name(&self, i: usize) -> String {
+        self.light_names
+            .get(i)
+            .cloned()
+            .unwrap_or_else(|| default_light_name(i))
     }
 
     /// The objects.

@@ -333,6 +333,7 @@ fn exr_bytes() -> Vec<u8> {
         width: 4,
         height: 3,
         layers: vec![(String::new(), px.clone()), ("single".into(), px)],
+        channels: Vec::new(),
     };
     write_exr(&path, &film).unwrap();
     std::fs::read(&path).unwrap()

@@ -205,6 +205,7 @@ fn a_closed_pipe_ends_output_quietly_and_successfully() {
         width: 1,
         height: 1,
         layers: vec![(String::new(), vec![translucent::spectrum::Rgb::ONE])],
+        channels: Vec::new(),
     };
     let exr = dir.path().join("a.exr");
     translucent::image::exr_io::write_exr(&exr, &film).unwrap();
