@@ -1,4 +1,7 @@
-//! The radiance of one camera sample split into the layers written to EXR.
+//! The radiance of one camera sample split into the layers written to EXR. Both integrators
+//! fill them with the same meaning (docs/layers.md): `surface` for highlights and reflections
+//! off translucent boundaries, `single` and `multiple` for light scattered once or more in a
+//! medium, `other` for unscattered light (opaque surfaces, the background).
 
 use std::ops::{Add, AddAssign, Mul};
 

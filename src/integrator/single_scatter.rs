@@ -21,7 +21,9 @@
 //! transmittance, see `Strata`); the shadow marches use [`super::march`] (equal strata, one
 //! offset per ray). The view transmittance between consecutive samples is integrated with the
 //! trapezoid rule. What a light delivers to each scattering point is the shared light
-//! connection ([`super::light_connection`]), here with the march's inside estimate.
+//! connection ([`super::light_connection`]), here with the march's inside estimate. Each
+//! light's part of `L` also goes to its light group ([`super::light_groups`]) when the sample
+//! has them.
 
 use glam::Vec3;
 

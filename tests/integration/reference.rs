@@ -404,3 +404,41 @@ fn cli_renders_with_the_reference_and_rejects_max_scatter_without_it() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--integrator reference"));
 }
+
+/// The layers mean the same in both integrators (docs/layers.md): on a rough translucent
+/// sphere above a diffuse floor, the reference's `surface` (highlights, the floor in the
+/// sphere's reflection) and `other` (the lit floor, also seen through the sphere) agree with
+/// the fast path's per 8x8 block and channel within 4 combined standard errors (reference
+/// limited to one scattering event, 256 spp; fast 16 spp).
+#[test]
+fn layers_mean_the_same_in_both_integrators() {
+    let lights = "[[lights]]\ntype = \"point\"\nposition = [2.0, 3.0, 3.0]\nintensity = [12.0, 12.0, 12.0]\n\n\
+                  [materials.floor]\ntype = \"diffuse\"\nalbedo = [0.6, 0.5, 0.4]\n\n\
+                  [[objects]]\ntype = \"plane\"\npoint = [0.0, -1.0, 0.0]\nnormal = [0.0, 1.0, 0.0]\nmaterial = \"floor\"";
+    let material = "sigma_s = [1.0, 0.8, 0.6]\nsigma_a = [0.2, 0.3, 0.4]\ng = 0.3\neta = 1.4\nroughness = 0.25";
+    let scene = sphere_scene(material, "view_steps = 8\nshadow_steps = 8\nspp = 1", lights, 45.0, 16);
+    let prepared = Prepared::procedural(scene.clone());
+    type Pick = fn(&translucent::integrator::Layers) -> Rgb;
+    let layers: [(&str, Pick); 2] = [("surface", |l| l.surface), ("other", |l| l.other)];
+    for (name, pick) in layers {
+        let reference = block_stats(&scene, 256, reference_sample(1, pick));
+        let fast = block_stats(&scene, 16, |scene, x, y, rng| {
+            let ray = scene.camera.ray(x, y, rng.next_vec2());
+            pick(&prepared.trace(&ray, rng, &mut Stats::default()))
+        });
+        assert!(reference.iter().any(|(m, _)| m.min_element() > 0.0), "no {name} light");
+        for (k, ((r, r_se), (f, f_se))) in reference.iter().zip(&fast).enumerate() {
+            let se = (*r_se * *r_se + *f_se * *f_se).powf(0.5);
+            for c in 0..3 {
+                assert!(
+                    (r[c] - f[c]).abs() <= 4.0 * se[c] + 1e-6,
+                    "{name} block {k} channel {c}: reference {} +- {}, fast {} +- {}",
+                    r[c],
+                    r_se[c],
+                    f[c],
+                    f_se[c]
+                );
+            }
+        }
+    }
+}
