@@ -20,11 +20,11 @@
 //! **Light groups.** The cloud sums every light's irradiance. Where the render writes light
 //! groups (`[render] aovs` with `lights`), each point also keeps its irradiance per light (the
 //! same shadow rays, so no extra work at the points) and one more octree per light is built
-//! over those powers: `K` lights cost `K` more octrees (memory `K` times the cloud's) and `K`
-//! more hierarchical sums per shaded point. The radiance `F_t / pi M` of the beauty is then
-//! split between the lights in proportion to their own sums `M_k` (per channel), so the groups
-//! add up to the beauty's multiple scattering exactly (up to rounding) even where the
-//! clustering approximates each sum differently.
+//! over those powers, with the same nodes as the cloud's (the partition depends on positions
+//! only): `K` lights cost `K` more octrees (memory `K` times the cloud's) and one more
+//! traversal per shaded point, with `K` products per cluster or point instead of one. The
+//! traversal and the clusters' centroids are the cloud's own, so the lights' parts add up to
+//! the beauty's `M` up to rounding.
 
 use std::f32::consts::PI;
 use std::fmt;
@@ -85,23 +85,19 @@ impl DipoleCloud {
         self.radiant_exitance(x) * (ft / PI)
     }
 
-    /// Adds the multiple-scattering radiance `total` leaving `x` (from [`Self::radiance`]) to
-    /// the light groups of `ctx`, split between the lights in proportion to each light's own
-    /// hierarchical sum `M_k(x)` per channel. Nothing without groups or per-light octrees.
-    pub fn add_light_groups(&self, ctx: &mut Context, x: Vec3, total: Rgb) {
+    /// Adds the multiple-scattering radiance leaving `x` with exit transmission `ft` to the
+    /// light groups of `ctx`, light by light: one traversal of the cloud's octree, each
+    /// cluster and point weighted by each light's own power. Nothing without groups or
+    /// per-light octrees.
+    pub fn add_light_groups(&self, ctx: &mut Context, x: Vec3, ft: f32) {
         if ctx.groups.is_none() || self.per_light.is_empty() {
             return;
         }
-        let parts: Vec<Rgb> = self
-            .per_light
-            .iter()
-            .map(|o| o.radiant_exitance(x, &self.dipole, self.epsilon))
-            .collect();
-        let sum = parts.iter().fold(Rgb::ZERO, |a, &b| a + b);
-        // A channel no light reaches has no radiance to split.
-        let inv = Rgb::select(sum.cmpgt(Rgb::ZERO), total / sum, Rgb::ZERO);
+        let mut parts = vec![Rgb::ZERO; self.per_light.len()];
+        self.octree
+            .radiant_exitance_by_light(x, &self.dipole, self.epsilon, &self.per_light, &mut parts);
         for (k, m) in parts.into_iter().enumerate() {
-            ctx.add_light(k, m * inv);
+            ctx.add_light(k, m * (ft / PI));
         }
     }
 }

@@ -193,6 +193,50 @@ impl Octree {
         self.traverse::<true>(x, rd, epsilon)
     }
 
+    /// The hierarchical sum at `x` split by light: `out[k]` gets light `k`'s part, with the
+    /// powers of `lights[k]`, a tree over the same points in the same order as this one (so the
+    /// same nodes: the partition depends on positions only), holding that light's power alone.
+    /// The traversal, its clusters and their centroids are this tree's, so the parts sum to
+    /// [`Self::radiant_exitance`] up to rounding when the lights' powers sum to this tree's.
+    pub fn radiant_exitance_by_light(&self, x: Vec3, rd: &Dipole, epsilon: f32, lights: &[Octree], out: &mut [Rgb]) {
+        debug_assert!(lights.iter().all(|l| l.nodes.len() == self.nodes.len()));
+        if self.nodes.is_empty() {
+            return;
+        }
+        let mut stack = [0u32; STACK];
+        let mut top = 1usize;
+        while top > 0 {
+            top -= 1;
+            let i = stack[top] as usize;
+            let node = &self.nodes[i];
+            if !node.bounds.contains(x) {
+                let d2 = (x - node.centroid).length_squared();
+                if node.area < epsilon * d2 {
+                    let w = rd.rd_squared(d2);
+                    for (o, l) in out.iter_mut().zip(lights) {
+                        *o += w * l.nodes[i].power;
+                    }
+                    continue;
+                }
+            }
+            if node.children.iter().all(|&c| c == NONE) {
+                for j in node.start as usize..node.end as usize {
+                    let w = rd.rd_squared((x - self.points[j].p).length_squared());
+                    for (o, l) in out.iter_mut().zip(lights) {
+                        *o += w * l.points[j].power;
+                    }
+                }
+                continue;
+            }
+            for &c in &node.children {
+                if c != NONE {
+                    stack[top] = c;
+                    top += 1;
+                }
+            }
+        }
+    }
+
     fn traverse<const BOUND: bool>(&self, x: Vec3, rd: &Dipole, epsilon: f32) -> (Rgb, Rgb) {
         let mut sum = Rgb::ZERO;
         let mut bound = Rgb::ZERO;
@@ -313,6 +357,47 @@ mod tests {
             let (_, b) = tree.radiant_exitance_bounded(x, &rd, eps);
             assert!(b.max_element() <= prev * (1.0 + 1e-5), "eps {eps}");
             prev = b.max_element();
+        }
+    }
+
+    /// Split by light over trees of the same points, the parts sum to the whole sum.
+    #[test]
+    fn sums_by_light_add_up_to_the_sum() {
+        let pts = cloud(3000, 5, true);
+        let (a, b): (Vec<_>, Vec<_>) = pts
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let f = (i % 7) as f32 / 6.0;
+                (
+                    SamplePoint {
+                        power: s.power * f,
+                        ..*s
+                    },
+                    SamplePoint {
+                        power: s.power * (1.0 - f),
+                        ..*s
+                    },
+                )
+            })
+            .unzip();
+        let whole = Octree::new(pts);
+        let lights = [Octree::new(a), Octree::new(b)];
+        for rd in profiles() {
+            for x in [
+                Vec3::new(0.3, 0.2, 0.93),
+                Vec3::new(-0.9, 0.1, 0.4),
+                Vec3::new(0.0, 0.0, -1.0),
+            ] {
+                for eps in [0.0, 0.05, 1.0] {
+                    let mut out = [Rgb::ZERO; 2];
+                    whole.radiant_exitance_by_light(x, &rd, eps, &lights, &mut out);
+                    let m = whole.radiant_exitance(x, &rd, eps);
+                    let err = (out[0] + out[1] - m).abs().max_element();
+                    assert!(err <= 1e-5 * m.max_element(), "{} + {} vs {m}", out[0], out[1]);
+                    assert!(out[0].min_element() > 0.0 && out[1].min_element() > 0.0);
+                }
+            }
         }
     }
 

@@ -76,7 +76,7 @@ pub fn trace(ctx: &mut Context, fast: &FastIntegrator, ray: &Ray, depth: u32) ->
     // Diffuse multiple scattering leaving here: F_t(w_o) / pi * sum Rd E A (the dipole).
     if let Some(cloud) = fast.dipole(hit.object) {
         out.multiple = cloud.radiance(p, 1.0 - f);
-        cloud.add_light_groups(ctx, p, out.multiple);
+        cloud.add_light_groups(ctx, p, 1.0 - f);
     }
     if depth >= scene.settings.max_depth {
         return out;

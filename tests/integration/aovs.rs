@@ -178,7 +178,8 @@ fn assert_groups_sum_to_the_beauty(film: &Film, what: &str) {
 
 #[test]
 fn light_groups_sum_to_the_beauty_in_both_integrators() {
-    let src = lit_scene(KEY, RIM);
+    // The dipole's default clustering: the lights' parts are sums over the same clusters.
+    let src = lit_scene(KEY, RIM).replace("dipole_epsilon = 0.0", "dipole_epsilon = 0.05");
     assert_groups_sum_to_the_beauty(&render_fast(&src), "fast");
     let reference = Prepared::procedural_with(scene(&src).scene, IntegratorKind::Reference { max_scatter: u32::MAX });
     assert_groups_sum_to_the_beauty(&render(&reference, None).film, "reference");
@@ -309,4 +310,20 @@ fn aov_channels_are_read_back_from_the_exr_and_bad_names_refused() {
     let out = run(&["render", "dup.toml", "-o", "bad.exr"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("lights[1].name") && err.contains("unique"), "{err}");
+}
+
+/// A light name must be usable as an EXR layer name: no `.` (the layer separator), not empty.
+#[test]
+fn light_names_that_are_not_layer_names_are_refused() {
+    for bad in ["rim.1", "", "rim light"] {
+        let src = lit_scene(KEY, RIM).replace("\"rim\"", &format!("{bad:?}"));
+        let Err(e) = translucent::scene::parse_scene("t.toml", &src) else {
+            panic!("{bad:?} accepted");
+        };
+        let e = e.to_string();
+        assert!(
+            e.contains("lights[1].name") && e.contains("letters, digits"),
+            "{bad:?}: {e}"
+        );
+    }
 }
