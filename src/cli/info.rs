@@ -8,7 +8,7 @@ use glam::Vec2;
 
 use super::{load, thousands};
 use translucent::scene::build::MAX_STEPS;
-use translucent::scene::desc::SceneDesc;
+use translucent::scene::desc::{LightDesc, SceneDesc};
 use translucent::scene::{Scene, StepRule};
 
 /// Arguments of `translucent info`.
@@ -116,6 +116,11 @@ fn with_step_defaults(desc: &SceneDesc, scene: &Scene) -> SceneDesc {
         if let StepRule::Count(n) = scene.settings.shadow {
             r.shadow_steps = Some(n);
         }
+    }
+    // Every light's name, its light-group layer (`light<i>` where the file gives none).
+    for (i, l) in desc.lights.iter_mut().enumerate() {
+        let (LightDesc::Point { name, .. } | LightDesc::Directional { name, .. }) = l;
+        name.get_or_insert_with(|| scene.light_name(i));
     }
     desc
 }

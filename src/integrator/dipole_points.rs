@@ -21,8 +21,9 @@
 //! groups (`[render] aovs` with `lights`), each point also keeps its irradiance per light (the
 //! same shadow rays, so no extra work at the points) and one more octree per light is built
 //! over those powers, with the same nodes as the cloud's (the partition depends on positions
-//! only): `K` lights cost `K` more octrees (memory `K` times the cloud's) and one more
-//! traversal per shaded point, with `K` products per cluster or point instead of one. The
+//! only); their node and point powers are kept in one table, `K` colours per node and point
+//! (`12 K` bytes each, against the cloud's 92 per node and 28 per point), and one more
+//! traversal per shaded point makes `K` products per cluster or point instead of one. The
 //! traversal and the clusters' centroids are the cloud's own, so the lights' parts add up to
 //! the beauty's `M` up to rounding.
 
@@ -35,7 +36,7 @@ use glam::{Mat3, Vec3};
 use rayon::prelude::*;
 
 use super::context::Context;
-use super::octree::{Octree, SamplePoint};
+use super::octree::{LightPowers, Octree, SamplePoint};
 use super::visibility::transmittance_to;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Shape;
@@ -56,9 +57,9 @@ pub struct DipoleCloud {
     pub octree: Octree,
     /// The clustering threshold (node area / distance^2).
     pub epsilon: f32,
-    /// Per light, the points with that light's power alone (empty unless the render writes
-    /// light groups).
-    pub per_light: Vec<Octree>,
+    /// Per node and point of `octree`, each light's power alone (no lights unless the render
+    /// writes light groups).
+    pub per_light: LightPowers,
 }
 
 impl fmt::Debug for DipoleCloud {
@@ -67,7 +68,7 @@ impl fmt::Debug for DipoleCloud {
             .field("dipole", &self.dipole)
             .field("points", &self.octree.len())
             .field("epsilon", &self.epsilon)
-            .field("per_light", &self.per_light.len())
+            .field("per_light", &self.per_light.lights())
             .finish()
     }
 }
@@ -90,10 +91,10 @@ impl DipoleCloud {
     /// cluster and point weighted by each light's own power. Nothing without groups or
     /// per-light octrees.
     pub fn add_light_groups(&self, ctx: &mut Context, x: Vec3, ft: f32) {
-        if ctx.groups.is_none() || self.per_light.is_empty() {
+        if ctx.groups.is_none() || self.per_light.lights() == 0 {
             return;
         }
-        let mut parts = vec![Rgb::ZERO; self.per_light.len()];
+        let mut parts = vec![Rgb::ZERO; self.per_light.lights()];
         self.octree
             .radiant_exitance_by_light(x, &self.dipole, self.epsilon, &self.per_light, &mut parts);
         for (k, m) in parts.into_iter().enumerate() {
@@ -266,8 +267,9 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
                     (point, per.into_iter().map(|e| e * area).collect())
                 })
                 .collect();
+            let octree = Octree::new(points.iter().map(|(s, _)| *s).collect());
             let per_light = if groups {
-                (0..lights)
+                let trees: Vec<Octree> = (0..lights)
                     .map(|l| {
                         Octree::new(
                             points
@@ -276,13 +278,14 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
                                 .collect(),
                         )
                     })
-                    .collect()
+                    .collect();
+                octree.light_powers(&trees)
             } else {
-                Vec::new()
+                LightPowers::default()
             };
             Some(Arc::new(DipoleCloud {
                 dipole,
-                octree: Octree::new(points.into_iter().map(|(s, _)| s).collect()),
+                octree,
                 epsilon: settings.dipole_epsilon,
                 per_light,
             }))

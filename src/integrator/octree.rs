@@ -56,6 +56,22 @@ struct Node {
     end: u32,
 }
 
+/// Per-light powers of an octree's nodes and points ([`Octree::light_powers`]): light `k` of
+/// node `i` at `i * lights + k`, so one cluster's lights lie together.
+#[derive(Clone, Debug, Default)]
+pub struct LightPowers {
+    lights: usize,
+    nodes: Vec<Rgb>,
+    points: Vec<Rgb>,
+}
+
+impl LightPowers {
+    /// The number of lights.
+    pub fn lights(&self) -> usize {
+        self.lights
+    }
+}
+
 /// An octree over sample points.
 #[derive(Clone, Debug)]
 pub struct Octree {
@@ -193,13 +209,31 @@ impl Octree {
         self.traverse::<true>(x, rd, epsilon)
     }
 
-    /// The hierarchical sum at `x` split by light: `out[k]` gets light `k`'s part, with the
-    /// powers of `lights[k]`, a tree over the same points in the same order as this one (so the
-    /// same nodes: the partition depends on positions only), holding that light's power alone.
-    /// The traversal, its clusters and their centroids are this tree's, so the parts sum to
+    /// Per node then per light, the powers of `lights` (trees over the same points in the
+    /// same order as this one, so with the same nodes: the partition depends on positions
+    /// only), and the same per point in leaf order: the tables of
+    /// [`Self::radiant_exitance_by_light`].
+    pub fn light_powers(&self, lights: &[Octree]) -> LightPowers {
+        assert!(lights.iter().all(|l| l.nodes.len() == self.nodes.len()));
+        let k = lights.len();
+        LightPowers {
+            lights: k,
+            nodes: (0..self.nodes.len() * k)
+                .map(|i| lights[i % k].nodes[i / k].power)
+                .collect(),
+            points: (0..self.points.len() * k)
+                .map(|i| lights[i % k].points[i / k].power)
+                .collect(),
+        }
+    }
+
+    /// The hierarchical sum at `x` split by light: `out[k]` gets light `k`'s part. The
+    /// traversal, its clusters and their centroids are this tree's, each weighted by each
+    /// light's power from `powers` ([`Self::light_powers`]), so the parts sum to
     /// [`Self::radiant_exitance`] up to rounding when the lights' powers sum to this tree's.
-    pub fn radiant_exitance_by_light(&self, x: Vec3, rd: &Dipole, epsilon: f32, lights: &[Octree], out: &mut [Rgb]) {
-        debug_assert!(lights.iter().all(|l| l.nodes.len() == self.nodes.len()));
+    pub fn radiant_exitance_by_light(&self, x: Vec3, rd: &Dipole, epsilon: f32, powers: &LightPowers, out: &mut [Rgb]) {
+        let k = powers.lights;
+        debug_assert!(out.len() == k && powers.nodes.len() == self.nodes.len() * k);
         if self.nodes.is_empty() {
             return;
         }
@@ -213,8 +247,8 @@ impl Octree {
                 let d2 = (x - node.centroid).length_squared();
                 if node.area < epsilon * d2 {
                     let w = rd.rd_squared(d2);
-                    for (o, l) in out.iter_mut().zip(lights) {
-                        *o += w * l.nodes[i].power;
+                    for (o, p) in out.iter_mut().zip(&powers.nodes[i * k..(i + 1) * k]) {
+                        *o += w * *p;
                     }
                     continue;
                 }
@@ -222,8 +256,8 @@ impl Octree {
             if node.children.iter().all(|&c| c == NONE) {
                 for j in node.start as usize..node.end as usize {
                     let w = rd.rd_squared((x - self.points[j].p).length_squared());
-                    for (o, l) in out.iter_mut().zip(lights) {
-                        *o += w * l.points[j].power;
+                    for (o, p) in out.iter_mut().zip(&powers.points[j * k..(j + 1) * k]) {
+                        *o += w * *p;
                     }
                 }
                 continue;
@@ -382,7 +416,7 @@ mod tests {
             })
             .unzip();
         let whole = Octree::new(pts);
-        let lights = [Octree::new(a), Octree::new(b)];
+        let lights = whole.light_powers(&[Octree::new(a), Octree::new(b)]);
         for rd in profiles() {
             for x in [
                 Vec3::new(0.3, 0.2, 0.93),

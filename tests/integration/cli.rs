@@ -127,6 +127,7 @@ fn info_prints_the_validated_scene_and_the_work() {
         "roughness = 0.3",
         "min_transmittance = 0.0001",
         "lacunarity = 2.0",
+        "name = \"light0\"",
     ] {
         assert!(stdout.contains(key), "{key:?} missing from\n{stdout}");
     }
