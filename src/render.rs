@@ -121,3 +121,21 @@ pub fn film_of(width: u32, height: u32, pixels: &[Layers]) -> Film {
         channels: Vec::new(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The per-pixel values a render holds before its film is built stay within the budget
+    /// [`crate::image::film::PEAK_BYTES_PER_PIXEL`] counts for them (48 B of layers, at most
+    /// 112 B of AOV values; light groups' own heap is counted per channel).
+    #[test]
+    fn per_pixel_values_fit_the_peak_memory_estimate() {
+        assert_eq!(std::mem::size_of::<Layers>(), 48);
+        assert!(
+            std::mem::size_of::<AovValues>() <= 112,
+            "{}",
+            std::mem::size_of::<AovValues>()
+        );
+    }
+}
