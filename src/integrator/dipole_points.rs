@@ -16,6 +16,16 @@
 //! its fields over the sample points (exact for constant fields). At a surface point `x_o` the
 //! multiple-scattering radiance is `F_t(eta, w_o) / pi * M(x_o)` with
 //! `M = sum_i Rd(|x_i - x_o|) E_i A_i` (Jensen 2001 eq. 5 with `S_d = F_t Rd F_t / pi`).
+//!
+//! **Light groups.** The cloud sums every light's irradiance. Where the render writes light
+//! groups (`[render] aovs` with `lights`), each point also keeps its irradiance per light (the
+//! same shadow rays, so no extra work at the points) and one more octree per light is built
+//! over those powers, with the same nodes as the cloud's (the partition depends on positions
+//! only); their node and point powers are kept in one table, `K` colours per node and point
+//! (`12 K` bytes each, against the cloud's 92 per node and 28 per point), and one more
+//! traversal per shaded point makes `K` products per cluster or point instead of one. The
+//! traversal and the clusters' centroids are the cloud's own, so the lights' parts add up to
+//! the beauty's `M` up to rounding.
 
 use std::f32::consts::PI;
 use std::fmt;
@@ -26,7 +36,7 @@ use glam::{Mat3, Vec3};
 use rayon::prelude::*;
 
 use super::context::Context;
-use super::octree::{Octree, SamplePoint};
+use super::octree::{LightPowers, Octree, SamplePoint};
 use super::visibility::transmittance_to;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Shape;
@@ -47,6 +57,9 @@ pub struct DipoleCloud {
     pub octree: Octree,
     /// The clustering threshold (node area / distance^2).
     pub epsilon: f32,
+    /// Per node and point of `octree`, each light's power alone (no lights unless the render
+    /// writes light groups).
+    pub per_light: LightPowers,
 }
 
 impl fmt::Debug for DipoleCloud {
@@ -55,6 +68,7 @@ impl fmt::Debug for DipoleCloud {
             .field("dipole", &self.dipole)
             .field("points", &self.octree.len())
             .field("epsilon", &self.epsilon)
+            .field("per_light", &self.per_light.lights())
             .finish()
     }
 }
@@ -70,6 +84,22 @@ impl DipoleCloud {
     #[inline]
     pub fn radiance(&self, x: Vec3, ft: f32) -> Rgb {
         self.radiant_exitance(x) * (ft / PI)
+    }
+
+    /// Adds the multiple-scattering radiance leaving `x` with exit transmission `ft` to the
+    /// light groups of `ctx`, light by light: one traversal of the cloud's octree, each
+    /// cluster and point weighted by each light's own power. Nothing without groups or
+    /// per-light octrees.
+    pub fn add_light_groups(&self, ctx: &mut Context, x: Vec3, ft: f32) {
+        if ctx.groups.is_none() || self.per_light.lights() == 0 {
+            return;
+        }
+        let mut parts = vec![Rgb::ZERO; self.per_light.lights()];
+        self.octree
+            .radiant_exitance_by_light(x, &self.dipole, self.epsilon, &self.per_light, &mut parts);
+        for (k, m) in parts.into_iter().enumerate() {
+            ctx.add_light(k, m * (ft / PI));
+        }
     }
 }
 
@@ -108,9 +138,22 @@ pub fn transmitted_irradiance(ctx: &mut Context, p: Vec3, n: Vec3, eta: f32) -> 
 /// Fresnel factor; a light must also be above the geometric surface, whose normal `n` offsets
 /// the shadow ray.
 pub fn transmitted_irradiance_shaded(ctx: &mut Context, p: Vec3, n: Vec3, ns: Vec3, eta: f32) -> Rgb {
+    transmitted_irradiance_each(ctx, p, n, ns, eta, None)
+}
+
+/// [`transmitted_irradiance_shaded`], also writing each light's part into `per_light` (one
+/// entry per light of the scene) when given.
+fn transmitted_irradiance_each(
+    ctx: &mut Context,
+    p: Vec3,
+    n: Vec3,
+    ns: Vec3,
+    eta: f32,
+    mut per_light: Option<&mut [Rgb]>,
+) -> Rgb {
     let scene = ctx.scene;
     let mut e = Rgb::ZERO;
-    for light in &scene.lights {
+    for (i, light) in scene.lights.iter().enumerate() {
         let Some(ls) = light.sample(p) else { continue };
         let cos = ls.wi.dot(ns);
         if cos <= 0.0 || ls.wi.dot(n) <= 0.0 {
@@ -118,7 +161,11 @@ pub fn transmitted_irradiance_shaded(ctx: &mut Context, p: Vec3, n: Vec3, ns: Ve
         }
         let ft = 1.0 - fr_dielectric(cos, eta);
         let v = transmittance_to(ctx, offset_origin(p, n, ls.wi), ls.wi, ls.dist);
-        e += ls.irradiance * v * (ft * cos);
+        let ei = ls.irradiance * v * (ft * cos);
+        e += ei;
+        if let Some(per) = per_light.as_deref_mut() {
+            per[i] = ei;
+        }
     }
     e
 }
@@ -192,25 +239,55 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
             POINTS_COMPUTED.fetch_add(samples.len() as u64, Ordering::Relaxed);
             let local: Vec<Vec3> = samples.iter().map(|s| s.4).collect();
             let dipole = homogeneous_dipole(m, &local);
-            let points: Vec<SamplePoint> = samples
+            let groups = settings.aovs.lights;
+            let lights = scene.lights.len();
+            // Per point: the sample over every light, and each light's power where light
+            // groups are written.
+            let points: Vec<(SamplePoint, Vec<Rgb>)> = samples
                 .par_iter()
                 .enumerate()
                 .map(|(k, &(p, normal, shading, area, _))| {
                     let mut rng = Pcg32::new(object_seed, k as u64 + 1);
                     let mut stats = Stats::default();
                     let mut ctx = Context::new(scene, &mut rng, &mut stats);
-                    let e = transmitted_irradiance_shaded(&mut ctx, p, normal, shading, m.eta());
-                    SamplePoint {
+                    let mut per = vec![Rgb::ZERO; if groups { lights } else { 0 }];
+                    let e = transmitted_irradiance_each(
+                        &mut ctx,
+                        p,
+                        normal,
+                        shading,
+                        m.eta(),
+                        groups.then_some(per.as_mut_slice()),
+                    );
+                    let point = SamplePoint {
                         p,
                         area,
                         power: e * area,
-                    }
+                    };
+                    (point, per.into_iter().map(|e| e * area).collect())
                 })
                 .collect();
+            let octree = Octree::new(points.iter().map(|(s, _)| *s).collect());
+            let per_light = if groups {
+                let trees: Vec<Octree> = (0..lights)
+                    .map(|l| {
+                        Octree::new(
+                            points
+                                .iter()
+                                .map(|(s, per)| SamplePoint { power: per[l], ..*s })
+                                .collect(),
+                        )
+                    })
+                    .collect();
+                octree.light_powers(&trees)
+            } else {
+                LightPowers::default()
+            };
             Some(Arc::new(DipoleCloud {
                 dipole,
-                octree: Octree::new(points),
+                octree,
                 epsilon: settings.dipole_epsilon,
+                per_light,
             }))
         })
         .collect()

@@ -127,6 +127,7 @@ fn info_prints_the_validated_scene_and_the_work() {
         "roughness = 0.3",
         "min_transmittance = 0.0001",
         "lacunarity = 2.0",
+        "name = \"light0\"",
     ] {
         assert!(stdout.contains(key), "{key:?} missing from\n{stdout}");
     }
@@ -205,6 +206,7 @@ fn a_closed_pipe_ends_output_quietly_and_successfully() {
         width: 1,
         height: 1,
         layers: vec![(String::new(), vec![translucent::spectrum::Rgb::ONE])],
+        channels: Vec::new(),
     };
     let exr = dir.path().join("a.exr");
     translucent::image::exr_io::write_exr(&exr, &film).unwrap();
