@@ -47,6 +47,7 @@ pub mod medium;
 pub mod memory;
 pub mod prepare;
 pub mod render;
+pub mod render_header;
 pub mod sampling;
 pub mod scene;
 pub mod spectrum;

@@ -6,6 +6,9 @@
 //! [`Prepared`] scene and nothing else; its [`crate::integrator::Integrator`] (the fast one or
 //! the Monte Carlo reference) was chosen when it was prepared and is dispatched once per
 //! camera sample.
+//!
+//! A [`PixelWindow`] (a crop or a farm tile) renders a rectangle of the image; the full image
+//! is the window that covers it, so a tile's pixels equal the full render's bit for bit.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
@@ -13,6 +16,7 @@ use std::time::{Duration, Instant};
 use rayon::prelude::*;
 
 use crate::image::film::Film;
+pub use crate::image::window::PixelWindow;
 use crate::integrator::{Context, Layers};
 use crate::prepare::Prepared;
 use crate::sampling::Pcg32;
@@ -53,17 +57,28 @@ pub fn render_pixel(prepared: &Prepared, x: u32, y: u32, stats: &mut Stats) -> L
     sum * Rgb::splat(1.0 / spp as f32)
 }
 
-/// Renders `prepared` on the current rayon pool; reads it and nothing else.
+/// Renders `prepared` on the current rayon pool; reads it and nothing else. The whole image:
+/// [`render_window`] over [`PixelWindow::full`].
 pub fn render(prepared: &Prepared, progress: Option<Progress>) -> RenderOutput {
-    let start = Instant::now();
     let camera = &prepared.scene().camera;
-    let (w, h) = (camera.width, camera.height);
+    render_window(prepared, PixelWindow::full(camera.width, camera.height), progress)
+}
+
+/// Renders the pixels of `window` (in full-image coordinates) on the current rayon pool. Each
+/// pixel is seeded by its own (x, y), so every pixel equals the same pixel of a full render;
+/// the film is the window's size, row-major from its top-left pixel. Progress counts the
+/// window's rows.
+pub fn render_window(prepared: &Prepared, window: PixelWindow, progress: Option<Progress>) -> RenderOutput {
+    let start = Instant::now();
+    let (w, h) = (window.width(), window.height());
     let done = AtomicU64::new(0);
-    let rows: Vec<(Vec<Layers>, Stats)> = (0..h)
+    let rows: Vec<(Vec<Layers>, Stats)> = (window.y0..window.y1)
         .into_par_iter()
         .map(|y| {
             let mut stats = Stats::default();
-            let row: Vec<Layers> = (0..w).map(|x| render_pixel(prepared, x, y, &mut stats)).collect();
+            let row: Vec<Layers> = (window.x0..window.x1)
+                .map(|x| render_pixel(prepared, x, y, &mut stats))
+                .collect();
             let n = done.fetch_add(1, Ordering::Relaxed) + 1;
             if let Some(p) = progress {
                 p(n, h as u64);

@@ -16,7 +16,9 @@ pub mod bake;
 pub mod cache;
 pub mod cache_args;
 pub mod compare;
+pub mod frame_pattern;
 pub mod info;
+pub mod merge;
 pub mod progress;
 pub mod render;
 
@@ -46,6 +48,8 @@ pub enum Command {
     Bake(bake::BakeArgs),
     /// Compare two EXR images: RMSE, relative errors, PSNR, optional error heatmap.
     Compare(compare::CompareArgs),
+    /// Join the EXR tiles of one image (`render --tile I/N` or `--crop`) into the full image.
+    Merge(merge::MergeArgs),
     /// List or remove the cache files ($TRANSLUCENT_CACHE_DIR, else ./translucent-cache).
     Cache(cache::CacheArgs),
 }
@@ -58,6 +62,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bake(a) => bake::run(a),
         Command::Compare(a) => compare::run(a),
         Command::Cache(a) => cache::run(a),
+        Command::Merge(a) => merge::run(a),
     }
 }
 

@@ -1,5 +1,10 @@
 //! `translucent render [SCENE.toml] [-o OUT.exr|OUT.png] [--png OUT.png] [--threads N] [--stats]
-//! [--integrator fast|reference] [--max-scatter K]`.
+//! [--integrator fast|reference] [--max-scatter K] [--crop X0 Y0 X1 Y1 | --tile I/N] [--frame K]
+//! [--reproducible]`.
+//!
+//! A crop or tile renders a window of the image ([`PixelWindow`]); every pixel equals the same
+//! pixel of a full render. The EXR's header carries the windows, the camera matrices, the
+//! render settings and the scene hash ([`translucent::render_header`]).
 //!
 //! Every flag is checked ([`Outputs::from_args`], [`check_flags`]) before the scene is loaded,
 //! so a typo costs nothing: no cache is baked and no pixel rendered before it is reported. A
@@ -12,13 +17,16 @@ use anyhow::Context;
 use clap::{Args, ValueEnum};
 
 use super::cache_args::{apply_overrides, check_overrides, CacheOverrides};
+use super::frame_pattern;
 use super::progress::RenderProgress;
 use super::{load, thousands};
-use translucent::image::exr_io::write_exr;
+use translucent::image::exr_io::write_exr_meta;
 use translucent::image::png_out::write_png;
+use translucent::image::window::PixelWindow;
 use translucent::integrator::Layers;
 use translucent::prepare::{default_dir, prepare, CacheMode, IntegratorKind, PrepareOptions};
-use translucent::render::render;
+use translucent::render::render_window;
+use translucent::render_header::{exr_meta, scene_hash, RenderSetup};
 use translucent::stats::Stats;
 
 /// Arguments of `translucent render`.
@@ -89,6 +97,37 @@ pub struct RenderArgs {
     /// single-scattering integrator's quantity). Default: unlimited.
     #[arg(long, value_name = "K")]
     pub max_scatter: Option<u32>,
+    /// Render only the pixels X0 <= x < X1, Y0 <= y < Y1 (full-image coordinates, (0, 0) the
+    /// top-left pixel). The EXR holds the window as its data window within the full display
+    /// window; the PNG is the window alone.
+    #[arg(long, num_args = 4, value_names = ["X0", "Y0", "X1", "Y1"], conflicts_with = "tile")]
+    pub crop: Option<Vec<u32>>,
+    /// Render tile I of N (0-based): the full width and rows floor(I*H/N) <= y <
+    /// floor((I+1)*H/N), so tiles 0..N-1 cover the image once. `translucent merge` joins them.
+    #[arg(long, value_name = "I/N", value_parser = parse_tile)]
+    pub tile: Option<(u32, u32)>,
+    /// Render frame K of the camera animation (`[camera.animation]`; a static camera is the
+    /// same in every frame). `-o`, `--png` and `--layers-png` may hold a frame pattern: a run
+    /// of `#` (`render.####.exr` gives `render.0007.exr` for K = 7) or `%d` / `%0Nd`.
+    #[arg(long, value_name = "K", allow_hyphen_values = true)]
+    pub frame: Option<i64>,
+    /// Leave the wall time out of the EXR header, so the file's bytes depend only on the scene
+    /// and settings (two runs, or merged tiles and a one-process render, are byte-identical).
+    #[arg(long)]
+    pub reproducible: bool,
+}
+
+/// `I/N` of `--tile`.
+fn parse_tile(s: &str) -> Result<(u32, u32), String> {
+    let (i, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("expected I/N (tile I of N, 0-based), got {s:?}"))?;
+    let i: u32 = i.trim().parse().map_err(|_| format!("bad tile index in {s:?}"))?;
+    let n: u32 = n.trim().parse().map_err(|_| format!("bad tile count in {s:?}"))?;
+    if n == 0 || i >= n {
+        return Err(format!("tile {i}/{n}: expected 0 <= I < N (tiles are 0-based)"));
+    }
+    Ok((i, n))
 }
 
 /// The `--integrator` values.
@@ -249,6 +288,31 @@ impl Outputs {
     }
 }
 
+/// Puts `--frame`'s number into the frame patterns of the output paths (see
+/// [`super::frame_pattern`]); a pattern without `--frame` is refused.
+fn expand_frame_patterns(args: &mut RenderArgs) -> anyhow::Result<()> {
+    let frame = args.frame;
+    let expand = |flag: &str, p: &mut PathBuf| -> anyhow::Result<()> {
+        match (frame_pattern::expand(p, frame.unwrap_or(0)), frame) {
+            (Some(_), None) => anyhow::bail!(
+                "{flag} {}: has a frame pattern (# or %d) but no --frame K was given",
+                p.display()
+            ),
+            (Some(e), Some(_)) => *p = e,
+            (None, _) => {}
+        }
+        Ok(())
+    };
+    expand("-o", &mut args.output)?;
+    if let Some(p) = args.png.as_mut() {
+        expand("--png", p)?;
+    }
+    if let Some(p) = args.layers_png.as_mut() {
+        expand("--layers-png", p)?;
+    }
+    Ok(())
+}
+
 /// The flags that need no scene, checked before it is loaded.
 fn check_flags(args: &RenderArgs) -> anyhow::Result<()> {
     if let Some(spp) = args.spp {
@@ -331,8 +395,9 @@ pub fn scene_warnings(scene: &translucent::scene::Scene) -> Vec<String> {
 }
 
 /// Runs `translucent render`.
-pub fn run(args: RenderArgs) -> anyhow::Result<()> {
+pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
     // Every flag first: nothing is loaded, baked or rendered with a bad one.
+    expand_frame_patterns(&mut args)?;
     let outputs = Outputs::from_args(&args)?;
     check_flags(&args)?;
     let integrator = integrator(&args)?;
@@ -353,14 +418,26 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     if let Some(e) = args.exposure {
         scene.settings.exposure = e;
     }
-    if let Some((w, h)) = args.size {
-        let c = &loaded.desc.camera;
-        scene.camera = translucent::camera::Camera::new(c.position.into(), c.look_at.into(), c.up.into(), c.fov, w, h);
+    if args.size.is_some() || args.frame.is_some() {
+        scene.camera =
+            translucent::scene::animation::camera_for_frame(&loaded.desc, args.frame, args.size).map_err(|e| {
+                let file = args
+                    .scene
+                    .as_deref()
+                    .map_or("<built-in default scene>".into(), |p| p.display().to_string());
+                anyhow::anyhow!("{file}: {e}")
+            })?;
     }
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let window = match (&args.crop, args.tile) {
+        (Some(c), _) => PixelWindow::crop(c[0], c[1], c[2], c[3], w, h).context("--crop")?,
+        (None, Some((i, n))) => PixelWindow::tile(i, n, w, h).context("--tile")?,
+        (None, None) => PixelWindow::full(w, h),
+    };
     for w in scene_warnings(&scene) {
         eprintln!("warning: {w}");
     }
-    let (w, h) = (scene.camera.width, scene.camera.height);
+    let (w, h) = (window.width(), window.height());
     translucent::memory::ensure_fits(
         &format!("a {w} x {h} render"),
         translucent::image::film::estimated_peak_bytes(w, h),
@@ -384,6 +461,13 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         integrator,
         light_cache: cache_mode(&args.light_cache),
     };
+    let setup = RenderSetup {
+        integrator,
+        field_caches: !matches!(opts.cache, CacheMode::Off),
+        light_caches: !matches!(opts.light_cache, CacheMode::Off),
+        frame: args.frame,
+    };
+    let hash = scene_hash(&scene, &setup);
     let prepared = pool.install(|| prepare(scene, &opts))?;
     let scene = prepared.scene();
     for r in prepared.field_reports() {
@@ -427,13 +511,14 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         }
     }
 
-    let bar = RenderProgress::new(scene.camera.height as u64, args.quiet);
+    let bar = RenderProgress::new(window.height() as u64, args.quiet);
     let progress = |done: u64, _total: u64| bar.rows_done(done);
-    let out = pool.install(|| render(&prepared, Some(&progress)));
+    let out = pool.install(|| render_window(&prepared, window, Some(&progress)));
     bar.finish();
 
     if let Some(exr) = &outputs.exr {
-        write_exr(exr, &out.film)?;
+        let elapsed = (!args.reproducible).then_some(out.elapsed);
+        write_exr_meta(exr, &out.film, &exr_meta(scene, &setup, &hash, window, elapsed))?;
     }
     if let Some(png) = &outputs.png {
         write_png(

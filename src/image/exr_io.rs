@@ -3,7 +3,9 @@
 //! A render is written as one single-part scanline file (readable by every OpenEXR version,
 //! Nuke, Houdini, Blender) with 32-bit float channels: `R`, `G`, `B` for the combined image
 //! and `<layer>.R`, `<layer>.G`, `<layer>.B` for each component layer (the OpenEXR layer
-//! naming convention), ZIP compressed (lossless).
+//! naming convention), ZIP compressed (lossless). The file's `dataWindow` is the film (a crop
+//! or tile in full-image coordinates) and its `displayWindow` the full image; the attributes
+//! are [`super::exr_header`]'s. Files are written atomically ([`super::atomic_file`]).
 //!
 //! Reading checks the size the header claims before the `exr` crate allocates it (the crate
 //! allocates a whole image before reading a byte of it, so a 297-byte file claiming
@@ -16,6 +18,8 @@ use std::path::Path;
 use anyhow::{bail, Context};
 use exr::prelude::*;
 
+use super::atomic_file::write_atomically;
+use super::exr_header::{sort_header_attributes, ExrMeta};
 use super::film::Film;
 use crate::spectrum::Rgb;
 
@@ -27,29 +31,86 @@ fn channel_name(layer: &str, c: &str) -> String {
     }
 }
 
-/// Writes every layer of `film`.
-pub fn write_exr(path: &Path, film: &Film) -> anyhow::Result<()> {
+/// One named channel of an EXR, as stored (any sample type): what [`read_channels`] returns
+/// and [`write_channels`] takes, so a tool such as `translucent merge` carries every channel,
+/// whatever the film's layers are, unchanged.
+pub type Channel = (String, FlatSamples);
+
+/// The channels of `film`: each layer's `R`, `G`, `B` as 32-bit floats.
+pub fn film_channels(film: &Film) -> Vec<Channel> {
     let mut channels = Vec::new();
     for (name, pixels) in &film.layers {
         for (ci, c) in ["R", "G", "B"].iter().enumerate() {
             let samples: Vec<f32> = pixels.iter().map(|p| p[ci]).collect();
-            channels.push(AnyChannel::new(
-                channel_name(name, c).as_str(),
-                FlatSamples::F32(samples),
-            ));
+            channels.push((channel_name(name, c), FlatSamples::F32(samples)));
         }
     }
+    channels
+}
+
+/// Writes every layer of `film` as a full image without attributes.
+pub fn write_exr(path: &Path, film: &Film) -> anyhow::Result<()> {
+    write_exr_meta(path, film, &ExrMeta::full(film.width, film.height))
+}
+
+/// Writes every layer of `film` with the windows and attributes of `meta` (the film is the
+/// size of `meta.window`).
+pub fn write_exr_meta(path: &Path, film: &Film, meta: &ExrMeta) -> anyhow::Result<()> {
+    write_channels(path, meta, film_channels(film))
+}
+
+/// Writes `channels` (each `meta.window`'s size, row-major) with the windows and attributes of
+/// `meta`: the header in name order, the file written atomically
+/// ([`super::atomic_file`]). The same channels and metadata give the same bytes.
+pub fn write_channels(path: &Path, meta: &ExrMeta, channels: Vec<Channel>) -> anyhow::Result<()> {
+    let (image_attributes, layer_attributes) = meta.to_exr();
+    let size = (meta.window.width() as usize, meta.window.height() as usize);
+    let channels: Vec<AnyChannel<FlatSamples>> = channels
+        .into_iter()
+        .map(|(name, samples)| AnyChannel::new(name.as_str(), samples))
+        .collect();
     let layer = Layer::new(
-        (film.width as usize, film.height as usize),
-        LayerAttributes::default(),
+        size,
+        layer_attributes,
         Encoding::SMALL_LOSSLESS,
         AnyChannels::sort(SmallVec::from_vec(channels)),
     );
-    Image::from_layer(layer)
+    let mut bytes = std::io::Cursor::new(Vec::new());
+    Image::from_layers(image_attributes, vec![layer])
         .write()
-        .to_file(path)
+        .to_buffered(&mut bytes)
         .with_context(|| format!("cannot write EXR {}", path.display()))?;
+    let mut bytes = bytes.into_inner();
+    sort_header_attributes(&mut bytes).map_err(|e| anyhow::anyhow!("cannot write EXR {}: {e}", path.display()))?;
+    write_atomically(path, &bytes).with_context(|| format!("cannot write EXR {}", path.display()))?;
     Ok(())
+}
+
+/// The windows and attributes of the EXR at `path`, from its header alone.
+pub fn read_exr_meta(path: &Path) -> anyhow::Result<ExrMeta> {
+    let meta = exr::meta::MetaData::read_from_file(path, false)
+        .with_context(|| format!("cannot read EXR {}", path.display()))?;
+    let Some(h) = meta.headers.first() else {
+        bail!("{}: the EXR file has no image part", path.display());
+    };
+    Ok(ExrMeta::from_exr(&h.shared_attributes, &h.own_attributes, h.layer_size))
+}
+
+/// The metadata and every channel of the first part of the EXR at `path`, as stored.
+pub fn read_channels(path: &Path) -> anyhow::Result<(ExrMeta, Vec<Channel>)> {
+    check_claimed_size(path)?;
+    let image = read_all_flat_layers_from_file(path).with_context(|| format!("cannot read EXR {}", path.display()))?;
+    let Some(layer) = image.layer_data.into_iter().next() else {
+        bail!("{}: the EXR file has no image part", path.display());
+    };
+    let meta = ExrMeta::from_exr(&image.attributes, &layer.attributes, layer.size);
+    let channels = layer
+        .channel_data
+        .list
+        .into_iter()
+        .map(|c| (c.name.to_string(), c.sample_data))
+        .collect();
+    Ok((meta, channels))
 }
 
 /// Largest accepted ratio of decoded sample bytes to file bytes: above deflate's maximum
@@ -95,7 +156,8 @@ fn check_claimed_size(path: &Path) -> anyhow::Result<()> {
 }
 
 /// Reads an EXR written by [`write_exr`] or any RGB EXR: the first part's `R`, `G`, `B` become
-/// the combined layer and `<layer>.R/G/B` triples become named layers.
+/// the combined layer and `<layer>.R/G/B` triples become named layers. The film is the data
+/// window (see [`read_exr_meta`] for where it lies in the image).
 pub fn read_exr(path: &Path) -> anyhow::Result<Film> {
     check_claimed_size(path)?;
     let image = read_all_flat_layers_from_file(path).with_context(|| format!("cannot read EXR {}", path.display()))?;

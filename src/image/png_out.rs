@@ -1,13 +1,14 @@
 //! 8-bit sRGB PNG output with exposure, via the `png` crate.
 //!
 //! Linear radiance is scaled by `2^exposure`, clamped to [0, 1] and encoded with the sRGB
-//! transfer function (IEC 61966-2-1); the file carries an sRGB chunk.
+//! transfer function (IEC 61966-2-1); the file carries an sRGB chunk. Files are written
+//! atomically (a temporary name, then a rename).
 
-use std::io::BufWriter;
 use std::path::Path;
 
 use anyhow::Context;
 
+use super::atomic_file::write_atomically;
 use crate::spectrum::Rgb;
 
 /// sRGB encoding of a linear value in [0, 1].
@@ -30,10 +31,11 @@ pub fn to_srgb8(pixels: &[Rgb], exposure: f32) -> Vec<u8> {
         .collect()
 }
 
-/// Writes `pixels` (row-major, top row first) as an sRGB PNG.
+/// Writes `pixels` (row-major, top row first) as an sRGB PNG, atomically
+/// ([`super::atomic_file`]).
 pub fn write_png(path: &Path, width: u32, height: u32, pixels: &[Rgb], exposure: f32) -> anyhow::Result<()> {
-    let file = std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
-    let mut enc = png::Encoder::new(BufWriter::new(file), width, height);
+    let mut bytes = Vec::new();
+    let mut enc = png::Encoder::new(&mut bytes, width, height);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
     enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
@@ -44,6 +46,7 @@ pub fn write_png(path: &Path, width: u32, height: u32, pixels: &[Rgb], exposure:
         .with_context(|| format!("cannot write {}", path.display()))?;
     w.finish()
         .with_context(|| format!("cannot finish {}", path.display()))?;
+    write_atomically(path, &bytes).with_context(|| format!("cannot create {}", path.display()))?;
     Ok(())
 }
 

@@ -85,7 +85,7 @@ fn root(k: &str) -> KeyPath {
     KeyPath::default().key(k)
 }
 
-fn finite(path: &KeyPath, v: f32) -> BuildResult<f32> {
+pub(super) fn finite(path: &KeyPath, v: f32) -> BuildResult<f32> {
     if v.is_finite() {
         Ok(v)
     } else {
@@ -144,7 +144,7 @@ fn unit3(path: &KeyPath, v: [f32; 3]) -> BuildResult<Rgb> {
     Ok(c)
 }
 
-fn direction(path: &KeyPath, v: [f32; 3]) -> BuildResult<Vec3> {
+pub(super) fn direction(path: &KeyPath, v: [f32; 3]) -> BuildResult<Vec3> {
     let d = finite3(path, v)?;
     if d.length_squared() < 1e-12 {
         return fail(path.clone(), "must be a non-zero vector");
@@ -218,28 +218,15 @@ pub fn build(desc: &SceneDesc, base: &Path) -> BuildResult<Scene> {
 fn build_camera(desc: &SceneDesc) -> BuildResult<Camera> {
     let c = &desc.camera;
     let p = root("camera");
-    let position = coord3(&p.key("position"), c.position)?;
-    let look_at = coord3(&p.key("look_at"), c.look_at)?;
-    let up = direction(&p.key("up"), c.up)?;
-    let fov = finite(&p.key("fov"), c.fov)?;
-    if fov <= 0.0 || fov >= 180.0 {
-        return fail(p.key("fov"), format!("must be in (0, 180) degrees, got {fov}"));
-    }
-    let forward = look_at - position;
-    if forward.length_squared() < 1e-12 {
-        return fail(p.key("look_at"), "must differ from camera.position");
-    }
-    if forward.normalize().cross(up).length_squared() < 1e-8 {
-        return fail(p.key("up"), "must not be parallel to the view direction");
-    }
-    let [w, h] = c.resolution;
-    if w == 0 || h == 0 || w > MAX_RESOLUTION || h > MAX_RESOLUTION {
-        return fail(
-            p.key("resolution"),
-            format!("must be between 1 and {MAX_RESOLUTION} pixels per side, got [{w}, {h}]"),
-        );
-    }
-    Ok(Camera::new(position, look_at, up, fov, w, h))
+    let pose = super::animation::CameraPose {
+        position: coord3(&p.key("position"), c.position)?,
+        look_at: coord3(&p.key("look_at"), c.look_at)?,
+        up: direction(&p.key("up"), c.up)?,
+        fov: finite(&p.key("fov"), c.fov)?,
+    };
+    let camera = super::animation::camera_from_pose(&p, pose, c.resolution)?;
+    super::animation::validate(&p.key("animation"), c)?;
+    Ok(camera)
 }
 
 fn step_rule(

@@ -52,6 +52,62 @@ pub struct CameraDesc {
     /// Image width and height in pixels.
     #[serde(default = "default_resolution", deserialize_with = "exact::deserialize")]
     pub resolution: [u32; 2],
+    /// Camera animation over frames (`render --frame K`); without one the camera is the same
+    /// in every frame.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub animation: Option<CameraAnimationDesc>,
+}
+
+/// `[camera.animation]`: how the camera moves from frame to frame (see
+/// [`super::animation`] for the interpolation).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum CameraAnimationDesc {
+    /// Keyframes, interpolated linearly between neighbours and held before the first and
+    /// after the last.
+    Keyframes {
+        /// `[[camera.animation.keys]]`, in increasing `frame` order.
+        keys: Vec<CameraKeyDesc>,
+    },
+    /// An orbit of `[camera] position` about an axis through `centre`, one turn in `frames`
+    /// frames, starting at `first_frame`; `look_at`, `up` and `fov` stay as `[camera]` has them.
+    Turntable {
+        /// Frames per turn (frame `first_frame + frames` is back at the start).
+        frames: u32,
+        /// The first frame (the camera as `[camera]` places it).
+        #[serde(default = "default_first_frame")]
+        first_frame: i64,
+        /// The rotation axis (right-handed: counter-clockwise seen from its tip).
+        #[serde(default = "default_up", deserialize_with = "exact::deserialize")]
+        axis: [f32; 3],
+        /// A point on the axis; default: `[camera] look_at`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        centre: Option<[f32; 3]>,
+    },
+}
+
+/// One keyframe of `[[camera.animation.keys]]`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraKeyDesc {
+    /// The frame number.
+    pub frame: i64,
+    /// Eye position, world space.
+    #[serde(deserialize_with = "exact::deserialize")]
+    pub position: [f32; 3],
+    /// Point looked at; default: `[camera] look_at`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub look_at: Option<[f32; 3]>,
+    /// Up vector; default: `[camera] up`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub up: Option<[f32; 3]>,
+    /// Vertical field of view, degrees; default: `[camera] fov`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fov: Option<f32>,
+}
+
+fn default_first_frame() -> i64 {
+    1
 }
 
 /// Fixed-size arrays of structs that toml deserialises directly (`[camera]`, `[render]`): its

@@ -6,6 +6,7 @@
 //! checks every value and reference and derives the render-time constants. All errors name
 //! the file, line and key ([`error::SceneError`]).
 
+pub mod animation;
 pub mod build;
 #[cfg(test)]
 mod coefficient_tests;

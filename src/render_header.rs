@@ -1,0 +1,125 @@
+//! What a render's EXR header says about it: the scene hash and the render settings
+//! ([`crate::image::exr_header`] writes them).
+//!
+//! The scene hash (`translucent/sceneHash`, 128-bit XXH3, hex) identifies everything that
+//! decides a pixel's value: the scene as built (the `Debug` form of [`Scene`], which holds the
+//! camera of the frame, its resolution, every light, material, object, mesh and grid value and
+//! every render setting, after the command line's overrides such as `--spp` and `--size`),
+//! the integrator (and its `--max-scatter`), whether field caches and light caches are used
+//! (`--cache off` and `--light-cache off` change pixels; the cache folder does not), and the
+//! frame number. It leaves out what does not change a pixel: the crop or tile window, the
+//! output paths, the thread count, and the wall time. Tiles with equal hashes are tiles of
+//! one image; `translucent merge` refuses any other.
+
+use std::fmt::Write as _;
+use std::time::Duration;
+
+use xxhash_rust::xxh3::Xxh3;
+
+use crate::image::exr_header::{ExrMeta, MetaValue};
+use crate::image::window::PixelWindow;
+use crate::prepare::IntegratorKind;
+use crate::scene::{Scene, StepRule};
+
+/// The settings of a render beside its scene: what the header records and the hash covers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderSetup {
+    /// The integrator.
+    pub integrator: IntegratorKind,
+    /// Field caches in use (not `--cache off`).
+    pub field_caches: bool,
+    /// Light caches in use (not `--light-cache off`).
+    pub light_caches: bool,
+    /// The frame (`render --frame K`), when one was given.
+    pub frame: Option<i64>,
+}
+
+/// Streams formatted text into a hasher, so a large scene is hashed without a copy of its text.
+struct HashWriter(Xxh3);
+
+impl std::fmt::Write for HashWriter {
+    fn write_str(&mut self, s: &str) -> std::fmt::Result {
+        self.0.update(s.as_bytes());
+        Ok(())
+    }
+}
+
+/// The scene hash of `scene` (as built, before the prepare stage) rendered with `setup` (see
+/// the module doc), 32 hex digits.
+pub fn scene_hash(scene: &Scene, setup: &RenderSetup) -> String {
+    let mut h = HashWriter(Xxh3::new());
+    // Writing into a hasher cannot fail.
+    let _ = write!(
+        h,
+        "translucent scene hash v1\n{:?}\n{:?}\nfield caches {}\nlight caches {}\nframe {:?}\n{scene:?}",
+        env!("CARGO_PKG_VERSION"),
+        setup.integrator,
+        setup.field_caches,
+        setup.light_caches,
+        setup.frame,
+    );
+    format!("{:032x}", h.0.digest128())
+}
+
+fn steps(rule: StepRule) -> String {
+    match rule {
+        StepRule::Count(n) => format!("{n}"),
+        StepRule::Length(l) => format!("length {l}"),
+    }
+}
+
+/// The header of the EXR of `window` of `scene` rendered with `setup`: windows, camera
+/// matrices and the `translucent/` attributes (`version`, `sceneHash`, `spp`, `seed`,
+/// `integrator`, `maxScatter` (reference only), `viewSteps`, `shadowSteps` (a count, or
+/// `length L`), `fieldCaches`, `lightCaches` (`on`/`off`), `exposure` (stops, for PNGs made
+/// from the file), `frame` (with `--frame`) and `renderTime` (wall seconds of the render
+/// stage; left out when `elapsed` is `None`, for files whose bytes must not depend on the
+/// run). `hash` is [`scene_hash`]'s.
+pub fn exr_meta(
+    scene: &Scene,
+    setup: &RenderSetup,
+    hash: &str,
+    window: PixelWindow,
+    elapsed: Option<Duration>,
+) -> ExrMeta {
+    let c = &scene.camera;
+    let s = &scene.settings;
+    let mut m = ExrMeta::full(c.width, c.height);
+    m.window = window;
+    m.world_to_camera = Some(c.world_to_camera());
+    m.world_to_ndc = Some(c.world_to_ndc());
+    let on = |b: bool| MetaValue::Text(if b { "on" } else { "off" }.into());
+    let a = &mut m.attributes;
+    a.insert("version".into(), MetaValue::Text(env!("CARGO_PKG_VERSION").into()));
+    a.insert("sceneHash".into(), MetaValue::Text(hash.into()));
+    a.insert("spp".into(), MetaValue::Int(s.spp.min(i32::MAX as u32) as i32));
+    a.insert("seed".into(), MetaValue::Text(s.seed.to_string()));
+    let integrator = match setup.integrator {
+        IntegratorKind::Fast => "fast",
+        IntegratorKind::Reference { max_scatter } => {
+            if max_scatter != u32::MAX {
+                a.insert(
+                    "maxScatter".into(),
+                    MetaValue::Int(max_scatter.min(i32::MAX as u32) as i32),
+                );
+            }
+            "reference"
+        }
+    };
+    a.insert("integrator".into(), MetaValue::Text(integrator.into()));
+    a.insert("viewSteps".into(), MetaValue::Text(steps(s.view)));
+    a.insert("shadowSteps".into(), MetaValue::Text(steps(s.shadow)));
+    a.insert("fieldCaches".into(), on(setup.field_caches));
+    a.insert("lightCaches".into(), on(setup.light_caches));
+    a.insert("exposure".into(), MetaValue::Double(s.exposure as f64));
+    if let Some(f) = setup.frame {
+        a.insert(
+            "frame".into(),
+            MetaValue::Int(f.clamp(i32::MIN as i64, i32::MAX as i64) as i32),
+        );
+    }
+    if let Some(e) = elapsed {
+        a.insert("renderTime".into(), MetaValue::Double(e.as_secs_f64()));
+    }
+    m
+}

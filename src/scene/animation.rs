@@ -1,0 +1,293 @@
+//! Camera animation: the camera of frame K, from `[camera.animation]` (keyframes or a
+//! turntable orbit), and its validation.
+//!
+//! Positions and directions are in world space, the field of view in degrees; frames are
+//! integers (`render --frame K`).
+//! - **Keyframes**: between keys at frames `a < b`, with `t = (K - a) / (b - a)`, position,
+//!   look-at point, up vector and field of view are interpolated linearly (`(1 - t) x_a + t
+//!   x_b`, the up vector then made orthogonal to the view as for any camera); before the first
+//!   key and after the last the end key holds. At a key's frame the camera is that key.
+//! - **Turntable**: `[camera] position` rotated about the axis through `centre` (default the
+//!   look-at point) by `2 pi (K - first_frame) / frames` radians, right-handed (counter-clockwise
+//!   seen from the axis's tip); look-at point, up and fov fixed. Frame `first_frame` is the
+//!   `[camera]` placement and so is frame `first_frame + frames`.
+//!
+//! Without `--frame` a render uses `[camera]` as written. Nothing here enters a cache key: the
+//! caches of every frame are the same files.
+
+use glam::{Quat, Vec3};
+
+use super::build::{coord3, direction, fail, finite, BuildResult};
+use super::desc::{CameraAnimationDesc, CameraDesc, SceneDesc};
+use super::error::KeyPath;
+use crate::camera::Camera;
+
+/// The most frames a turntable turn may have (each is checked at load).
+pub const MAX_TURNTABLE_FRAMES: u32 = 1_000_000;
+
+/// Where a camera is and how it looks, before the image size is applied.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraPose {
+    /// Eye position.
+    pub position: Vec3,
+    /// Point looked at.
+    pub look_at: Vec3,
+    /// Up vector (not necessarily orthogonal to the view).
+    pub up: Vec3,
+    /// Vertical field of view, degrees.
+    pub fov: f32,
+}
+
+impl CameraPose {
+    /// The pose `[camera]` writes, without its animation.
+    pub fn of(c: &CameraDesc) -> Self {
+        CameraPose {
+            position: c.position.into(),
+            look_at: c.look_at.into(),
+            up: c.up.into(),
+            fov: c.fov,
+        }
+    }
+
+    fn lerp(&self, b: &CameraPose, t: f32) -> CameraPose {
+        CameraPose {
+            position: self.position.lerp(b.position, t),
+            look_at: self.look_at.lerp(b.look_at, t),
+            up: self.up.lerp(b.up, t),
+            fov: self.fov + (b.fov - self.fov) * t,
+        }
+    }
+}
+
+/// The pose of frame `frame` (see the module doc); `[camera]` itself without an animation.
+pub fn pose_at(c: &CameraDesc, frame: i64) -> CameraPose {
+    let base = CameraPose::of(c);
+    match &c.animation {
+        None => base,
+        Some(CameraAnimationDesc::Keyframes { keys }) => {
+            let pose = |i: usize| {
+                let k = &keys[i];
+                CameraPose {
+                    position: k.position.into(),
+                    look_at: k.look_at.map_or(base.look_at, Vec3::from),
+                    up: k.up.map_or(base.up, Vec3::from),
+                    fov: k.fov.unwrap_or(base.fov),
+                }
+            };
+            if keys.is_empty() {
+                return base;
+            }
+            let after = keys.iter().position(|k| k.frame > frame);
+            match after {
+                Some(0) => pose(0),
+                None => pose(keys.len() - 1),
+                Some(b) => {
+                    let (fa, fb) = (keys[b - 1].frame, keys[b].frame);
+                    // In f64: frame numbers may be large, and t must be exactly 0 at a key.
+                    let t = ((frame - fa) as f64 / (fb - fa) as f64) as f32;
+                    pose(b - 1).lerp(&pose(b), t)
+                }
+            }
+        }
+        Some(CameraAnimationDesc::Turntable {
+            frames,
+            first_frame,
+            axis,
+            centre,
+        }) => {
+            let centre = centre.map_or(base.look_at, Vec3::from);
+            let turns = (frame - first_frame).rem_euclid(*frames as i64) as f64 / *frames as f64;
+            let q = Quat::from_axis_angle(Vec3::from(*axis).normalize(), (turns * std::f64::consts::TAU) as f32);
+            CameraPose {
+                position: centre + q * (base.position - centre),
+                ..base
+            }
+        }
+    }
+}
+
+/// The camera of a valid pose at `resolution`, or the key at fault.
+pub(super) fn camera_from_pose(p: &KeyPath, pose: CameraPose, resolution: [u32; 2]) -> BuildResult<Camera> {
+    let fov = pose.fov;
+    if fov <= 0.0 || fov >= 180.0 {
+        return fail(p.key("fov"), format!("must be in (0, 180) degrees, got {fov}"));
+    }
+    let forward = pose.look_at - pose.position;
+    if forward.length_squared() < 1e-12 {
+        return fail(p.key("look_at"), "must differ from camera.position");
+    }
+    if forward.normalize().cross(pose.up.normalize()).length_squared() < 1e-8 {
+        return fail(p.key("up"), "must not be parallel to the view direction");
+    }
+    let [w, h] = resolution;
+    let max = super::build::MAX_RESOLUTION;
+    if w == 0 || h == 0 || w > max || h > max {
+        return fail(
+            p.key("resolution"),
+            format!("must be between 1 and {max} pixels per side, got [{w}, {h}]"),
+        );
+    }
+    Ok(Camera::new(pose.position, pose.look_at, pose.up, fov, w, h))
+}
+
+/// Checks `[camera.animation]` of `c` at `p` (`camera.animation`): keys in increasing frame
+/// order, every key a valid camera; a turntable with at least one frame, a non-zero axis and
+/// a valid camera in every frame of its turn.
+pub(super) fn validate(p: &KeyPath, c: &CameraDesc) -> BuildResult<()> {
+    let base = CameraPose::of(c);
+    match &c.animation {
+        None => Ok(()),
+        Some(CameraAnimationDesc::Keyframes { keys }) => {
+            if keys.is_empty() {
+                return fail(p.key("keys"), "needs at least one [[camera.animation.keys]]");
+            }
+            for (i, k) in keys.iter().enumerate() {
+                let kp = p.key("keys").index(i);
+                if i > 0 && k.frame <= keys[i - 1].frame {
+                    return fail(
+                        kp.key("frame"),
+                        format!(
+                            "keys must be in increasing frame order: {} follows {}",
+                            k.frame,
+                            keys[i - 1].frame
+                        ),
+                    );
+                }
+                let pose = CameraPose {
+                    position: coord3(&kp.key("position"), k.position)?,
+                    look_at: match k.look_at {
+                        Some(l) => coord3(&kp.key("look_at"), l)?,
+                        None => base.look_at,
+                    },
+                    up: match k.up {
+                        Some(u) => direction(&kp.key("up"), u)?,
+                        None => base.up,
+                    },
+                    fov: match k.fov {
+                        Some(f) => finite(&kp.key("fov"), f)?,
+                        None => base.fov,
+                    },
+                };
+                camera_from_pose(&kp, pose, c.resolution)?;
+            }
+            Ok(())
+        }
+        Some(CameraAnimationDesc::Turntable {
+            frames,
+            first_frame,
+            axis,
+            centre,
+        }) => {
+            if *frames == 0 || *frames > MAX_TURNTABLE_FRAMES {
+                return fail(
+                    p.key("frames"),
+                    format!("must be in [1, {MAX_TURNTABLE_FRAMES}], got {frames}"),
+                );
+            }
+            direction(&p.key("axis"), *axis)?;
+            if let Some(ce) = centre {
+                coord3(&p.key("centre"), *ce)?;
+            }
+            for k in 0..*frames as i64 {
+                let pose = pose_at(c, first_frame + k);
+                camera_from_pose(&p.key("axis"), pose, c.resolution).map_err(|(_, m)| {
+                    (
+                        p.key("axis"),
+                        format!("frame {} of the turn gives an invalid camera: {m}", first_frame + k),
+                    )
+                })?;
+            }
+            Ok(())
+        }
+    }
+}
+
+/// The camera of `frame` (or `[camera]` as written without one) at `size` (or
+/// `camera.resolution`), for `render --frame K` and `--size`.
+pub fn camera_for_frame(desc: &SceneDesc, frame: Option<i64>, size: Option<(u32, u32)>) -> Result<Camera, String> {
+    let c = &desc.camera;
+    let pose = frame.map_or(CameraPose::of(c), |k| pose_at(c, k));
+    let resolution = size.map_or(c.resolution, |(w, h)| [w, h]);
+    let at = KeyPath::default().key("camera").key("animation");
+    camera_from_pose(&at, pose, resolution).map_err(|(key, m)| match frame {
+        Some(k) => format!("{key} at frame {k}: {m}"),
+        None => format!("{key}: {m}"),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::parse_scene;
+
+    fn camera(animation: &str) -> CameraDesc {
+        let src =
+            format!("[camera]\nposition = [0, 1, 10]\nlook_at = [0, 1, 0]\nfov = 40\nresolution = [8, 8]\n{animation}");
+        parse_scene("anim.toml", &src).unwrap().desc.camera
+    }
+
+    #[test]
+    fn the_camera_at_a_keyframe_is_the_keyframe() {
+        let c = camera(
+            "[camera.animation]\ntype = \"keyframes\"\n\
+             [[camera.animation.keys]]\nframe = 1\nposition = [0, 1, 10]\n\
+             [[camera.animation.keys]]\nframe = 11\nposition = [10, 3, 0]\nlook_at = [1, 0, 0]\nfov = 20\n\
+             [[camera.animation.keys]]\nframe = 12\nposition = [0.1, 0.2, 7.3]\nup = [1, 1, 0]\n",
+        );
+        let Some(CameraAnimationDesc::Keyframes { keys }) = &c.animation else {
+            panic!()
+        };
+        for k in keys {
+            let p = pose_at(&c, k.frame);
+            assert_eq!(p.position, Vec3::from(k.position), "frame {}", k.frame);
+            assert_eq!(p.look_at, k.look_at.map_or(Vec3::new(0.0, 1.0, 0.0), Vec3::from));
+            assert_eq!(p.up, k.up.map_or(Vec3::Y, Vec3::from));
+            assert_eq!(p.fov, k.fov.unwrap_or(40.0));
+        }
+        // Linear between keys, held outside them.
+        let mid = pose_at(&c, 6);
+        assert!((mid.position - Vec3::new(5.0, 2.0, 5.0)).length() < 1e-6, "{mid:?}");
+        assert!((mid.fov - 30.0).abs() < 1e-5);
+        assert_eq!(pose_at(&c, -5), pose_at(&c, 1));
+        assert_eq!(pose_at(&c, 99), pose_at(&c, 12));
+    }
+
+    #[test]
+    fn a_turntable_returns_to_its_start() {
+        let c = camera("[camera.animation]\ntype = \"turntable\"\nframes = 24\n");
+        let start = pose_at(&c, 1);
+        assert_eq!(start, CameraPose::of(&c));
+        let end = pose_at(&c, 25);
+        assert!((end.position - start.position).length() < 1e-6, "{end:?}");
+        // A quarter turn about +Y, counter-clockwise from above: +Z goes to +X.
+        let q = pose_at(&c, 7);
+        assert!((q.position - Vec3::new(10.0, 1.0, 0.0)).length() < 1e-4, "{q:?}");
+        // The distance to the centre is kept in every frame.
+        for k in 1..=25 {
+            let d = (pose_at(&c, k).position - Vec3::new(0.0, 1.0, 0.0)).length();
+            assert!((d - 10.0).abs() < 1e-4, "frame {k}: {d}");
+        }
+    }
+
+    #[test]
+    fn bad_animations_name_their_key() {
+        for (anim, key) in [
+            ("type = \"keyframes\"\nkeys = []\n", "camera.animation.keys"),
+            (
+                "type = \"keyframes\"\n[[camera.animation.keys]]\nframe = 2\nposition = [0, 0, 5]\n[[camera.animation.keys]]\nframe = 2\nposition = [0, 0, 6]\n",
+                "camera.animation.keys[1].frame",
+            ),
+            (
+                "type = \"keyframes\"\n[[camera.animation.keys]]\nframe = 2\nposition = [0, 1, 0]\n",
+                "camera.animation.keys[0].look_at",
+            ),
+            ("type = \"turntable\"\nframes = 0\n", "camera.animation.frames"),
+            ("type = \"turntable\"\nframes = 4\naxis = [0, 0, 0]\n", "camera.animation.axis"),
+            ("type = \"orbit\"\n", "camera.animation"),
+        ] {
+            let src = format!("[camera]\nposition = [0, 1, 10]\nlook_at = [0, 1, 0]\n[camera.animation]\n{anim}");
+            let e = parse_scene("anim.toml", &src).err().expect(anim).to_string();
+            assert!(e.contains(key) && e.contains("anim.toml"), "{anim}: {e}");
+        }
+    }
+}
