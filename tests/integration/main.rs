@@ -8,11 +8,13 @@ mod cache;
 mod cli;
 mod closed_form;
 mod determinism;
+mod farm;
 mod finite;
 mod light_cache;
 mod mesh;
 mod occlusion;
 mod reference;
+mod tiles;
 mod vdb_scene;
 
 use translucent::scene::{parse_scene, LoadedScene};
