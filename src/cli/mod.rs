@@ -41,7 +41,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Render a scene (the built-in default scene when none is given) to EXR and PNG.
-    Render(render::RenderArgs),
+    Render(Box<render::RenderArgs>),
     /// Print a validated scene with every default filled in, and the estimated work.
     Info(info::InfoArgs),
     /// Bake every procedural density and colour field of a scene into cache grids.
@@ -57,7 +57,7 @@ pub enum Command {
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Render(a) => render::run(a),
+        Command::Render(a) => render::run(*a),
         Command::Info(a) => info::run(a),
         Command::Bake(a) => bake::run(a),
         Command::Compare(a) => compare::run(a),

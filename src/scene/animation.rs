@@ -286,7 +286,10 @@ mod tests {
             ("type = \"orbit\"\n", "camera.animation"),
         ] {
             let src = format!("[camera]\nposition = [0, 1, 10]\nlook_at = [0, 1, 0]\n[camera.animation]\n{anim}");
-            let e = parse_scene("anim.toml", &src).err().expect(anim).to_string();
+            let Err(e) = parse_scene("anim.toml", &src) else {
+                panic!("accepted: {anim}")
+            };
+            let e = e.to_string();
             assert!(e.contains(key) && e.contains("anim.toml"), "{anim}: {e}");
         }
     }

@@ -12,16 +12,23 @@ use std::time::{Duration, Instant};
 
 use super::tiles::TURNTABLE;
 
-/// The Python with `distributed`, or `None` (with a note) when there is none.
+/// The Python with `distributed`, or `None` (with a note) when there is none. One named by
+/// `TRANSLUCENT_FARM_PYTHON` must work: CI sets it, and a broken one fails the test.
 fn farm_python() -> Option<PathBuf> {
-    let python = std::env::var_os("TRANSLUCENT_FARM_PYTHON")
-        .map(PathBuf::from)
+    let named = std::env::var_os("TRANSLUCENT_FARM_PYTHON").map(PathBuf::from);
+    let python = named
+        .clone()
         .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("target/farm-venv/bin/python"));
     let ok = Command::new(&python)
         .args(["-c", "import dask, distributed"])
         .stderr(Stdio::null())
         .status()
         .is_ok_and(|s| s.success());
+    assert!(
+        ok || named.is_none(),
+        "TRANSLUCENT_FARM_PYTHON={} cannot import dask and distributed",
+        python.display()
+    );
     if !ok {
         println!(
             "note: {} with dask and distributed is absent (.ci/run creates it); skipping the render-farm cluster test",
