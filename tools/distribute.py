@@ -3,7 +3,7 @@
 
     tools/distribute.py SCENE.toml --frames 1-240 --tiles 4 --scheduler ADDRESS|local
         [-o OUT/render.####.exr] [--cache-dir DIR] [--workers N] [--threads T] [--retries R]
-        [--png] [--keep-tiles] [--binary PATH] [--log-dir DIR]
+        [--png] [--keep-tiles] [--skip-bake] [--binary PATH] [--log-dir DIR] [--summary FILE]
         [--tls-ca-file CA --tls-cert CERT --tls-key KEY] [-- RENDER_ARGS...]
 
 The task graph (docs/farm.md):
@@ -147,6 +147,8 @@ def main(argv):
     ap.add_argument("--threads", type=int, default=0, help="render threads per task (default: all cores / workers locally, all cores remotely)")
     ap.add_argument("--retries", type=int, default=3, help="retries of a failed task")
     ap.add_argument("--png", action="store_true", help="write a PNG beside every frame")
+    ap.add_argument("--skip-bake", action="store_true",
+                    help="the cache folder is already baked for this scene: no bake task")
     ap.add_argument("--keep-tiles", action="store_true")
     ap.add_argument("--binary", default=None, help="translucent binary (default: target/release/translucent)")
     ap.add_argument("--log-dir", default=None, help="task logs (default: OUTPUT's folder/farm-logs)")
@@ -186,10 +188,14 @@ def main(argv):
 
     start = time.time()
     try:
-        bake = client.submit(bake_task, binary, scene, cache_dir, threads, log_dir,
-                             key="bake", retries=opts.retries, pure=False)
+        if opts.skip_bake:
+            bake = None
+            tasks = []
+        else:
+            bake = client.submit(bake_task, binary, scene, cache_dir, threads, log_dir,
+                                 key="bake", retries=opts.retries, pure=False)
+            tasks = [bake]
         finals = []
-        tasks = [bake]
         for f in frames:
             final = expand_frame(out_pattern, f)
             finals.append(final)

@@ -8,7 +8,11 @@
 # two cores; SIZE=full renders at the scenes' own settings. Both binaries bake their density
 # caches into folders of their own (so a cache-format change cannot leak between them) and
 # render with --cache auto, the default. Prints one line per scene and exits 1 when any
-# image differs, naming the differing layers and the number of differing pixels.
+# image differs, naming the differing layers and the number of differing pixels. Binaries that
+# know `render --reproducible` get it (no wall time in the header), so equal renders are equal
+# bytes; when the bytes differ but every layer's pixels are equal (max abs error 0: a header
+# change, such as a binary without the header attributes against one with them), the scene
+# is reported as "same pixels, header differs" and does not fail the check.
 set -euo pipefail
 old=$(realpath "$1")
 new=$(realpath "$2")
@@ -24,12 +28,18 @@ for scene in "$root"/volumes/*.toml; do
     for side in old new; do
         bin=$old
         [ $side = new ] && bin=$new
-        TRANSLUCENT_CACHE_DIR="$work/cache-$side" "$bin" render "$scene" "${size_args[@]}" \
+        repro=()
+        "$bin" render --help | grep -- --reproducible >/dev/null && repro=(--reproducible)
+        TRANSLUCENT_CACHE_DIR="$work/cache-$side" "$bin" render "$scene" "${size_args[@]}" "${repro[@]}" \
             -o "$work/$name-$side.exr" --no-png -q >"$work/$name-$side.log" 2>&1 ||
             { echo "$name: $side binary failed:"; cat "$work/$name-$side.log"; status=1; continue 2; }
     done
     if cmp -s "$work/$name-old.exr" "$work/$name-new.exr"; then
         echo "$name: identical"
+    elif same=1 && for layer in "" surface single multiple other; do
+        "$new" compare "$work/$name-old.exr" "$work/$name-new.exr" --layer "$layer" | grep '^max abs error  0\.000000e0$' >/dev/null || same=0
+    done && [ $same = 1 ]; then
+        echo "$name: same pixels, header differs"
     else
         echo "$name: DIFFERS"
         "$new" compare "$work/$name-old.exr" "$work/$name-new.exr" || true
