@@ -427,6 +427,11 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
                     .map_or("<built-in default scene>".into(), |p| p.display().to_string());
                 anyhow::anyhow!("{file}: {e}")
             })?;
+        if let (Some(k), Some(i)) = (args.frame, scene.medium_at(scene.camera.origin())) {
+            anyhow::bail!(
+                "frame {k}: the camera is inside translucent object {i}; keep the animation outside every medium"
+            );
+        }
     }
     let (w, h) = (scene.camera.width, scene.camera.height);
     let window = match (&args.crop, args.tile) {

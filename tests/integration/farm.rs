@@ -62,7 +62,6 @@ fn wait_for(what: &str, timeout: Duration, mut ready: impl FnMut() -> bool) {
 #[test]
 fn a_local_cluster_renders_4_tiles_x_2_frames_identically_despite_a_killed_worker() {
     let Some(python) = farm_python() else { return };
-    let dask = python.with_file_name("dask");
     let bin = env!("CARGO_BIN_EXE_translucent");
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
@@ -92,9 +91,10 @@ fn a_local_cluster_renders_4_tiles_x_2_frames_identically_despite_a_killed_worke
     let mut procs = Procs(Vec::new());
     let quiet = || Stdio::null();
     procs.0.push(
-        Command::new(&dask)
+        Command::new(&python)
             .args([
-                "scheduler",
+                "-m",
+                "distributed.cli.dask_scheduler",
                 "--host",
                 "127.0.0.1",
                 "--port",
@@ -109,16 +109,18 @@ fn a_local_cluster_renders_4_tiles_x_2_frames_identically_despite_a_killed_worke
             .expect("dask scheduler starts"),
     );
     wait_for("the scheduler file", Duration::from_secs(30), || {
-        std::fs::read_to_string(&sched_file).is_ok_and(|s| s.contains("address"))
+        std::fs::read_to_string(&sched_file)
+            .is_ok_and(|s| serde_json::from_str::<serde_json::Value>(&s).is_ok_and(|v| v["address"].is_string()))
     });
     let info: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&sched_file).unwrap()).unwrap();
     let address = info["address"].as_str().unwrap().to_string();
     assert!(address.starts_with("tcp://127.0.0.1:"), "{address}");
     for _ in 0..2 {
         procs.0.push(
-            Command::new(&dask)
+            Command::new(&python)
                 .args([
-                    "worker",
+                    "-m",
+                    "distributed.cli.dask_worker",
                     "--nthreads",
                     "1",
                     "--no-nanny",
