@@ -171,7 +171,7 @@ def main(argv):
     out_dir = Path(out_pattern).parent
     log_dir = str(Path(opts.log_dir).resolve() if opts.log_dir else out_dir / "farm-logs")
     tile_dir = out_dir / "tiles"
-    for d in (out_dir, Path(log_dir), tile_dir):
+    for d in (out_dir, Path(log_dir)) + ((tile_dir,) if opts.tiles > 1 else ()):
         d.mkdir(parents=True, exist_ok=True)
 
     threads = opts.threads

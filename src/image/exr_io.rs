@@ -224,6 +224,53 @@ mod tests {
         assert_eq!(back, film);
     }
 
+    /// The `exr` crate keeps custom attributes in a `HashMap` (a new order for every map):
+    /// the header is sorted, so equal films and metadata give equal bytes, and the window and
+    /// attributes read back.
+    #[test]
+    fn equal_films_and_metadata_give_equal_bytes_and_read_back() {
+        use super::super::exr_header::MetaValue;
+        use super::super::window::PixelWindow;
+        let dir = tempfile::tempdir().unwrap();
+        let film = Film {
+            width: 3,
+            height: 2,
+            layers: vec![(String::new(), vec![Rgb::splat(0.25); 6])],
+        };
+        let mut meta = ExrMeta::full(5, 4);
+        meta.window = PixelWindow::crop(1, 2, 4, 4, 5, 4).unwrap();
+        for i in 0..12 {
+            meta.attributes.insert(format!("attr{i}"), MetaValue::Int(i));
+        }
+        let bytes: Vec<Vec<u8>> = (0..4)
+            .map(|i| {
+                let p = dir.path().join(format!("{i}.exr"));
+                write_exr_meta(&p, &film, &meta).unwrap();
+                std::fs::read(&p).unwrap()
+            })
+            .collect();
+        assert!(bytes.iter().all(|b| *b == bytes[0]));
+        let p = dir.path().join("0.exr");
+        assert_eq!(read_exr_meta(&p).unwrap(), meta);
+        assert_eq!(read_exr(&p).unwrap(), film);
+        // The header's attribute names are in byte order.
+        let names: Vec<&[u8]> = {
+            let b = &bytes[0];
+            let mut at = 8;
+            let mut names = Vec::new();
+            while b[at] != 0 {
+                let n = b[at..].iter().position(|&c| c == 0).unwrap();
+                let t = b[at + n + 1..].iter().position(|&c| c == 0).unwrap();
+                let size_at = at + n + 1 + t + 1;
+                let size = i32::from_le_bytes(b[size_at..size_at + 4].try_into().unwrap()) as usize;
+                names.push(&b[at..at + n]);
+                at = size_at + 4 + size;
+            }
+            names
+        };
+        assert!(names.len() > 12 && names.windows(2).all(|w| w[0] < w[1]), "{names:?}");
+    }
+
     /// Issue 12, item 5: a valid 1 x 1 EXR whose header is edited to claim 46341 x 46341
     /// pixels is refused from its length, before the crate allocates 25 GB for it.
     #[test]
