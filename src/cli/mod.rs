@@ -16,7 +16,9 @@ pub mod bake;
 pub mod cache;
 pub mod cache_args;
 pub mod compare;
+pub mod frame_pattern;
 pub mod info;
+pub mod merge;
 pub mod progress;
 pub mod render;
 
@@ -39,13 +41,15 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Render a scene (the built-in default scene when none is given) to EXR and PNG.
-    Render(render::RenderArgs),
+    Render(Box<render::RenderArgs>),
     /// Print a validated scene with every default filled in, and the estimated work.
     Info(info::InfoArgs),
     /// Bake every procedural density and colour field of a scene into cache grids.
     Bake(bake::BakeArgs),
     /// Compare two EXR images: RMSE, relative errors, PSNR, optional error heatmap.
     Compare(compare::CompareArgs),
+    /// Join the EXR tiles of one image (`render --tile I/N` or `--crop`) into the full image.
+    Merge(merge::MergeArgs),
     /// List or remove the cache files ($TRANSLUCENT_CACHE_DIR, else ./translucent-cache).
     Cache(cache::CacheArgs),
 }
@@ -53,11 +57,12 @@ pub enum Command {
 /// Runs a parsed command line.
 pub fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Render(a) => render::run(a),
+        Command::Render(a) => render::run(*a),
         Command::Info(a) => info::run(a),
         Command::Bake(a) => bake::run(a),
         Command::Compare(a) => compare::run(a),
         Command::Cache(a) => cache::run(a),
+        Command::Merge(a) => merge::run(a),
     }
 }
 
