@@ -96,7 +96,8 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
         }
         // The caches were only the means: remove the .tcache files this bake wrote, and their
         // (released) lock files.
-        for r in reports.iter().filter(|r| r.baked.is_some()) {
+        // Files the scene names stay: they are what its renders read.
+        for r in reports.iter().filter(|r| r.baked.is_some() && !r.named) {
             let _ = std::fs::remove_file(&r.path);
             let _ = std::fs::remove_file(translucent::field::grid::lock::lock_file_of(&r.path));
         }

@@ -9,7 +9,9 @@
 //! file is named by the key's hash, so `auto` finds the right one without an index; the key
 //! inside the file is still compared, and a file that cannot be used (corrupt, stale, other
 //! version) is re-baked with a message saying why. A cache named explicitly in the scene
-//! (`cache = "..."`) is never re-baked: a mismatch is an error naming the parameter.
+//! (`cache = "..."`) is never re-baked by a render: a mismatch is an error naming the
+//! parameter, and `translucent bake` (`force`) writes that named file. `--cache off` evaluates
+//! every field procedurally, named caches included.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -78,6 +80,9 @@ pub struct FieldReport {
     pub role: FieldRole,
     /// The cache file.
     pub path: PathBuf,
+    /// True when the scene names the file (`cache = "..."`): `bake` writes it there, whatever
+    /// its output folder or format.
+    pub named: bool,
     /// Baked now (false: loaded from disk or shared with another object).
     pub baked: Option<BakeStats>,
     /// Why an existing file was not used, when it was re-baked.
@@ -267,21 +272,23 @@ pub fn apply(scene: &mut Scene, opts: &ApplyOptions) -> anyhow::Result<Vec<Field
         for (role, key, explicit) in jobs {
             let Some(key) = key else { continue };
             let hash = key.hash_hex();
+            // `off` is procedural for every field, named caches included; a named cache is
+            // read (never re-baked) by a render and written by `bake` (`force`).
             let (path, is_explicit) = match (explicit, &opts.mode) {
-                (Some(p), _) if !opts.force => (p, true),
                 (_, CacheMode::Off) => continue,
-                (_, CacheMode::Dir(dir)) => (dir.join(format!("{hash}.{EXTENSION}")), false),
+                (Some(p), _) => (p, true),
+                (None, CacheMode::Dir(dir)) => (dir.join(format!("{hash}.{EXTENSION}")), false),
             };
             let mut report_baked = None;
             let mut rebake_reason = None;
             let grid = if let Some(g) = shared.get(&hash).filter(|_| !is_explicit) {
                 g.clone()
-            } else if is_explicit {
+            } else if is_explicit && !opts.force {
                 let (g, found) =
                     load_any(role, &path).with_context(|| format!("materials.{name}.{}.cache", role.name()))?;
                 if let Some(why) = key.mismatch(&found) {
                     bail!(
-                        "materials.{name}.{}.cache: {} was baked from other parameters than the scene's: {why}; re-bake it with `translucent bake`",
+                        "materials.{name}.{}.cache: {} was baked from other parameters than the scene's: {why}; re-bake it with `translucent bake` on this scene (it writes the named file)",
                         role.name(),
                         path.display()
                     );
@@ -291,7 +298,7 @@ pub fn apply(scene: &mut Scene, opts: &ApplyOptions) -> anyhow::Result<Vec<Field
                 // Held until the file is written: a concurrent render of the same key waits,
                 // then loads this one's file (issue 12, item 7); stale temporaries go.
                 let _lock = crate::field::grid::lock::lock_key(&path)?;
-                let existing = if opts.force || !path.exists() {
+                let existing = if opts.force || is_explicit || !path.exists() {
                     None
                 } else {
                     match load_any(role, &path) {
@@ -330,6 +337,7 @@ pub fn apply(scene: &mut Scene, opts: &ApplyOptions) -> anyhow::Result<Vec<Field
             shared.insert(hash, grid.clone());
             let (dims, allocated_bricks, table_bricks, tile_bricks, memory_bytes, payload_bytes) = grid_stats(&grid);
             reports.push(FieldReport {
+                named: is_explicit,
                 object: i,
                 material: name.clone(),
                 role,

@@ -351,3 +351,60 @@ fn cli_bake_render_compare_round_trip() {
     assert!(err.contains("baked density"), "{err}");
     let _ = default_dir();
 }
+
+/// Issue 16: the advice of a stale named cache ("re-bake it with `translucent bake`") works:
+/// `bake` writes the file the scene names, after which the render reads it; `--cache off` is
+/// procedural for named caches too.
+#[test]
+fn bake_rewrites_a_named_cache_and_off_ignores_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let small = |octaves: u32| {
+        DEFAULT_SCENE
+            .replace("resolution = [256, 256]", "resolution = [12, 12]")
+            .replace("view_steps = 100", "view_steps = 8")
+            .replace("shadow_steps = 100", "shadow_steps = 8")
+            .replace("octaves = 6,", &format!("octaves = {octaves}, cache = \"wax.tcache\","))
+            .replace("[render]", "[render]\ncache_resolution = 16")
+    };
+    let named = dir.path().join("wax.tcache");
+    std::fs::write(dir.path().join("s.toml"), small(6)).unwrap();
+    let bake = ["bake", "s.toml", "-o", "caches", "-q", "--no-light-cache"];
+    let (ok, out, err) = run(dir.path(), &bake);
+    assert!(ok, "{err}");
+    assert!(named.exists() && out.contains("wax.tcache"), "{out}");
+    let render = ["render", "s.toml", "-o", "a.exr", "-q", "--light-cache", "off"];
+    let (ok, _, err) = run(dir.path(), &render);
+    assert!(ok && err.contains("(0 noise evaluations,"), "{err}");
+    // Other parameters: the render refuses the file and says what to run; that command works.
+    std::fs::write(dir.path().join("s.toml"), small(5)).unwrap();
+    let (ok, _, err) = run(dir.path(), &render);
+    assert!(
+        !ok && err.contains("density.octaves") && err.contains("translucent bake"),
+        "{err}"
+    );
+    let before = std::fs::read(&named).unwrap();
+    let (ok, _, err) = run(dir.path(), &bake);
+    assert!(ok, "{err}");
+    assert_ne!(std::fs::read(&named).unwrap(), before, "bake left the named file stale");
+    let (ok, _, err) = run(dir.path(), &render);
+    assert!(ok && err.contains("(0 noise evaluations,"), "{err}");
+    // `--cache off`: procedural, even with a named file that is not a cache at all.
+    std::fs::write(&named, b"not a cache").unwrap();
+    let off = [
+        "render",
+        "s.toml",
+        "-o",
+        "b.exr",
+        "-q",
+        "--cache",
+        "off",
+        "--light-cache",
+        "off",
+    ];
+    let (ok, _, err) = run(dir.path(), &off);
+    assert!(ok && err.contains(" 0 cache lookups"), "{err}");
+    // The VDB export keeps the named file (it is what renders read).
+    let (ok, _, err) = run(dir.path(), &["bake", "s.toml", "-o", "vdb", "-q", "--format", "vdb"]);
+    assert!(ok, "{err}");
+    assert!(named.exists());
+}
