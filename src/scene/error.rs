@@ -215,6 +215,16 @@ pub fn from_toml(file: &str, src: &str, err: &toml::de::Error) -> SceneError {
         }
     } else {
         let path = path_at(src, span.start);
+        if let Some((p, r, words)) = in_scene_words(src, &path, &message) {
+            (line, col) = line_col(src, r.start);
+            return SceneError {
+                file: file.to_string(),
+                line,
+                col,
+                key: p.to_string(),
+                message: words,
+            };
+        }
         match narrow(src, &path, &message) {
             Some((p, r)) => {
                 (line, col) = line_col(src, r.start);
@@ -237,6 +247,80 @@ fn quoted_after<'m>(msg: &'m str, prefix: &str, quote: char) -> Option<&'m str> 
     let rest = &msg[msg.find(prefix)? + prefix.len()..];
     let rest = rest.strip_prefix(quote)?;
     Some(&rest[..rest.find(quote)?])
+}
+
+/// The value text and the expectation of a serde type error: "invalid type: integer `60`,
+/// expected an array of length 3" gives ("60", "an array of length 3").
+fn invalid_type(msg: &str) -> Option<(&str, &str)> {
+    let rest = msg.strip_prefix("invalid type: ")?;
+    let (found, expected) = rest.split_once(", expected ")?;
+    let text = match found.find('`') {
+        Some(i) => found[i + 1..].strip_suffix('`')?,
+        None => found,
+    };
+    Some((text, expected))
+}
+
+/// Two serde messages said in the scene's words, with the key they are about (issue 16): a
+/// number where three are expected ("expected an array of length 3") and an array where a
+/// field table is expected ("expected variant identifier", serde reading the array's first
+/// element as the `type`).
+fn in_scene_words(src: &str, path: &KeyPath, msg: &str) -> Option<(KeyPath, Range<usize>, String)> {
+    let (text, expected) = invalid_type(msg)?;
+    let doc = DeTable::parse(src).ok()?;
+    let mut value = DeValue::Table(doc.get_ref().clone());
+    for seg in &path.0 {
+        let next = match (seg, &value) {
+            (PathSeg::Key(k), DeValue::Table(t)) => t.iter().find(|(key, _)| key.get_ref() == k)?.1.get_ref().clone(),
+            (PathSeg::Index(i), DeValue::Array(a)) => a.get(*i)?.get_ref().clone(),
+            _ => return None,
+        };
+        value = next;
+    }
+    let source = |r: &Range<usize>| src.get(r.clone()).unwrap_or("").trim();
+    if let Some(n) = expected.strip_prefix("an array of length ") {
+        // The key holding the scalar the message quotes.
+        let quoted = |k: &str, v: &DeValue, parent: &DeTable| {
+            !matches!(v, DeValue::Array(_) | DeValue::Table(_))
+                && parent
+                    .iter()
+                    .find(|(key, _)| key.get_ref() == k)
+                    .is_some_and(|(_, v)| source(&v.span()) == text)
+        };
+        let (p, r) = find_in(&value, path, &quoted, false)?;
+        let key = match p.0.last() {
+            Some(PathSeg::Key(k)) => k.clone(),
+            _ => return None,
+        };
+        let example = if n == "3" {
+            format!(" (linear RGB or x, y, z), e.g. `{key} = [{text}, {text}, {text}]`")
+        } else {
+            String::new()
+        };
+        return Some((p, r, format!("expected an array of {n} numbers{example}, got `{text}`")));
+    }
+    if expected == "variant identifier" {
+        // The key whose value is an array starting with the quoted element.
+        let (p, r) = find_in(
+            &value,
+            path,
+            &|_, v, _| matches!(v, DeValue::Array(a) if a.first().is_some_and(|f| src.get(f.span()).is_some_and(|t| t.trim() == text))),
+            false,
+        )?;
+        let key = match p.0.last() {
+            Some(PathSeg::Key(k)) => k.clone(),
+            _ => return None,
+        };
+        let arr = source(&r).to_string();
+        return Some((
+            p,
+            r,
+            format!(
+                "expected a table with a `type` (e.g. `{key} = {{ type = \"constant\", value = {arr} }}`), got the array `{arr}`"
+            ),
+        ));
+    }
+    None
 }
 
 /// Narrows an error at table `path` to the key or value inside it that `msg` names.

@@ -370,3 +370,42 @@ fn over_long_render_background() {
     let src = edit("spp = 1", "spp = 1\nbackground = [0.5, 0.5, 0.5, 0.5]");
     rejects(&src, "background", "render.background", "invalid length 4");
 }
+
+#[test]
+fn a_colour_given_as_an_array_says_a_table_is_expected() {
+    let src = edit("g = 0.3", "g = 0.3\ncolour = [0.9, 0.5, 0.3]");
+    let e = rejects(
+        &src,
+        "colour =",
+        "materials.wax.colour",
+        "expected a table with a `type`",
+    );
+    assert!(
+        e.message
+            .contains("colour = { type = \"constant\", value = [0.9, 0.5, 0.3] }")
+            && !e.message.contains("variant"),
+        "{e}"
+    );
+}
+
+#[test]
+fn one_number_where_three_are_expected_says_so() {
+    let src = edit("intensity = [10.0, 10.0, 10.0]", "intensity = 60");
+    let e = rejects(
+        &src,
+        "intensity = 60",
+        "lights[0].intensity",
+        "expected an array of 3 numbers",
+    );
+    assert!(
+        e.message.contains("intensity = [60, 60, 60]") && e.message.contains("got `60`"),
+        "{e}"
+    );
+    let src = edit("sigma_a = [0.1, 0.1, 0.1]", "sigma_a = 0.1");
+    rejects(
+        &src,
+        "sigma_a = 0.1",
+        "materials.wax.sigma_a",
+        "expected an array of 3 numbers",
+    );
+}
