@@ -8,7 +8,7 @@ use glam::Vec2;
 
 use super::{load, thousands};
 use translucent::scene::build::MAX_STEPS;
-use translucent::scene::desc::SceneDesc;
+use translucent::scene::desc::{MaterialDesc, SceneDesc};
 use translucent::scene::{Scene, StepRule};
 
 /// Arguments of `translucent info`.
@@ -31,6 +31,7 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     let text = toml::to_string(&with_step_defaults(&loaded.desc, &loaded.scene))?;
     outln!("# validated scene, every default filled in");
     outln!("{text}");
+    print_derived_coefficients(&loaded.desc, &loaded.scene)?;
     let w = estimate_work(&loaded.scene);
     outln!("# estimated work (from one primary ray per pixel)");
     outln!(
@@ -43,7 +44,8 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     outln!("#   shadow steps / ray   {:.1}", w.shadow_steps);
     outln!("#   lights               {}", loaded.scene.lights.len());
     outln!(
-        "#   density evaluations  {} = shaded points x view steps x (1 + shadow steps x lights), {:.0} per shaded point",
+        "#   density evaluations  {} = shaded points x (1 + view steps x (1 + shadow steps x lights)), {:.0} per shaded point \
+         (the 1: the density where the view march enters; what `render --stats` counts)",
         thousands(w.total_evals as u64),
         w.evals_per_point
     );
@@ -102,11 +104,52 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// `desc` with the step rule the scene uses written out: when a file gives neither
-/// `view_steps` nor `view_step` (or the shadow pair), the default count is shown.
+/// The coefficients of each translucent material given by a `preset` or by the look
+/// (`diffuse_reflectance` + `mean_free_path`), as comments: what the renderer uses.
+fn print_derived_coefficients(desc: &SceneDesc, scene: &Scene) -> std::io::Result<()> {
+    for (name, m) in &desc.materials {
+        let MaterialDesc::Translucent(t) = m else { continue };
+        let how = if t.preset.is_some() {
+            "preset and preset_scale give"
+        } else if t.diffuse_reflectance.is_some() {
+            "diffuse_reflectance and mean_free_path invert to"
+        } else {
+            continue;
+        };
+        let Some(tr) = scene
+            .material_names
+            .iter()
+            .position(|n| n == name)
+            .and_then(|i| scene.materials[i].translucent())
+        else {
+            continue;
+        };
+        let (a, s) = (tr.sigma_a(), tr.sigma_s());
+        outln!(
+            "# materials.{name}: {how} sigma_a = [{:.6}, {:.6}, {:.6}], sigma_s = [{:.6}, {:.6}, {:.6}] (per scene unit), eta = {}",
+            a.x,
+            a.y,
+            a.z,
+            s.x,
+            s.y,
+            s.z,
+            tr.eta()
+        );
+    }
+    Ok(())
+}
+
+/// `desc` with the rules the scene uses written out: when a file gives neither `view_steps`
+/// nor `view_step` (or the shadow pair), the default count is shown; when it gives neither
+/// `cache_resolution` nor `cache_voxel_size`, the default resolution.
 fn with_step_defaults(desc: &SceneDesc, scene: &Scene) -> SceneDesc {
     let mut desc = desc.clone();
     let r = &mut desc.render;
+    if r.cache_resolution.is_none() && r.cache_voxel_size.is_none() {
+        if let translucent::scene::CacheGrid::Resolution(n) = scene.settings.cache.grid {
+            r.cache_resolution = Some(n);
+        }
+    }
     if r.view_steps.is_none() && r.view_step.is_none() {
         if let StepRule::Count(n) = scene.settings.view {
             r.view_steps = Some(n);
@@ -223,7 +266,13 @@ pub fn estimate_work(scene: &Scene) -> WorkEstimate {
     let spp = scene.settings.spp as u64;
     let mean = |s: f64| if hits == 0 { 0.0 } else { s / hits as f64 };
     let (view_steps, shadow_steps) = (mean(view_sum), mean(shadow_sum));
-    let evals_per_point = view_steps * (1.0 + shadow_steps * scene.lights.len() as f64);
+    // The view march samples the density where it enters, then once per step
+    // (`integrator::single_scatter`); each step's point marches a shadow ray per light.
+    let evals_per_point = if hits == 0 {
+        0.0
+    } else {
+        1.0 + view_steps * (1.0 + shadow_steps * scene.lights.len() as f64)
+    };
     WorkEstimate {
         pixels_hit: hits,
         shaded_points: hits * spp,

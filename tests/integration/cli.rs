@@ -139,8 +139,95 @@ fn info_prints_the_validated_scene_and_the_work() {
         plain.contains("view_steps = 100") && plain.contains("shadow_steps = 100"),
         "{plain}"
     );
-    // 8 view steps x (1 + 8 shadow steps x 1 light) = 72 per shaded point.
-    assert!(stdout.contains("72 per shaded point"), "{stdout}");
+    // 1 entry sample + 8 view steps x (1 + 8 shadow steps x 1 light) = 73 per shaded point,
+    // what `render --stats` counts for the same scene (render_writes_exr_with_layers_and_png).
+    assert!(stdout.contains(", 73 per shaded point"), "{stdout}");
+    // Every default the docs list is shown, the cache resolution included.
+    assert!(stdout.contains("cache_resolution = 192"), "{stdout}");
+}
+
+/// `info`'s estimate and `render --stats` count the same evaluations per shaded point (issue
+/// 16: they said 30,100 and 30,101): the default step counts, three lights, a thin fbm medium
+/// that is never 0 (constant fields are not counted) and that no march leaves early.
+#[test]
+fn info_estimate_and_render_count_agree() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = SCENE
+        .replace("view_steps = 8\nshadow_steps = 8\n", "")
+        .replace(
+            "density = { type = \"fbm\", octaves = 2 }",
+            "eta = 1.0\ndensity = { type = \"fbm\", octaves = 2, offset = 0.5, scale = 0.01 }",
+        )
+        .replace("sigma_s = [2.0, 2.0, 2.0]", "sigma_s = [0.2, 0.2, 0.2]")
+        .replace("resolution = [16, 12]", "resolution = [4, 4]")
+        .replace("[[lights]]", "[[lights]]\ntype = \"point\"\nposition = [0.0, 3.0, 3.0]\nintensity = [1.0, 1.0, 1.0]\n\n[[lights]]\ntype = \"point\"\nposition = [-3.0, 0.0, 3.0]\nintensity = [1.0, 1.0, 1.0]\n\n[[lights]]");
+    std::fs::write(dir.path().join("s.toml"), scene).unwrap();
+    let info = text(&translucent(dir.path(), &["info", "s.toml"]).stdout);
+    assert!(info.contains("lights               3"), "{info}");
+    let estimate = info
+        .split("per shaded point")
+        .next()
+        .and_then(|s| s.rsplit(", ").next())
+        .unwrap()
+        .trim()
+        .to_string();
+    let out = translucent(
+        dir.path(),
+        &[
+            "render",
+            "s.toml",
+            "-o",
+            "o.exr",
+            "-q",
+            "--stats",
+            "--light-cache",
+            "off",
+            "--cache",
+            "off",
+        ],
+    );
+    let stats = text(&out.stdout);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let counted = stats
+        .lines()
+        .find(|l| l.starts_with("density evaluations"))
+        .and_then(|l| l.split('(').nth(1))
+        .and_then(|s| s.split(' ').next())
+        .unwrap()
+        .to_string();
+    assert_eq!(estimate, "30101", "{info}");
+    assert_eq!(counted, "30101.0", "{stats}");
+}
+
+/// The coefficients a preset or a look stands for are printed.
+#[test]
+fn info_prints_the_coefficients_a_look_inverts_to() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = SCENE.replace(
+        "sigma_a = [0.1, 0.2, 0.4]\nsigma_s = [2.0, 2.0, 2.0]",
+        "diffuse_reflectance = [0.8, 0.6, 0.4]\nmean_free_path = 0.2",
+    );
+    std::fs::write(dir.path().join("s.toml"), scene).unwrap();
+    let out = translucent(dir.path(), &["info", "s.toml"]);
+    let stdout = text(&out.stdout);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let line = stdout
+        .lines()
+        .find(|l| l.contains("diffuse_reflectance and mean_free_path invert to"))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    let loaded = translucent::scene::load_scene(&dir.path().join("s.toml")).unwrap();
+    let t = loaded.scene.materials[0].translucent().unwrap();
+    let want = format!(
+        "sigma_a = [{:.6}, {:.6}, {:.6}]",
+        t.sigma_a().x,
+        t.sigma_a().y,
+        t.sigma_a().z
+    );
+    assert!(
+        line.contains(&want) && line.contains("sigma_s = ["),
+        "{line} lacks {want}"
+    );
+    assert!(t.sigma_a().x > 0.0 && t.sigma_s().x > t.sigma_a().x);
 }
 
 #[test]
