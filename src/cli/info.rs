@@ -68,7 +68,7 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         if o.medium().is_none() || scene.lights.is_empty() {
             continue;
         }
-        let Some(bounds) = o.shape().object_bounds() else {
+        let Some(bounds) = o.shape().origin_bounds() else {
             continue;
         };
         let res = scene.settings.light_cache_resolution;

@@ -25,6 +25,7 @@ use glam::Vec3;
 
 use super::aabb::Aabb;
 use super::bvh::Bvh;
+use super::frame::FieldFrame;
 use super::mesh_topology::{signed_volume, topology_problem};
 use super::ray::Ray;
 use super::shading_normals::{area_weighted, interpolate};
@@ -73,6 +74,8 @@ pub struct Mesh {
     bvh: Bvh,
     bounds: Aabb,
     origin: Vec3,
+    frame: FieldFrame,
+    object_bounds: Aabb,
     topology_problem: Option<String>,
     object_key: Option<u64>,
 }
@@ -188,6 +191,8 @@ impl Mesh {
             bvh,
             bounds,
             origin,
+            frame: FieldFrame::Translate(origin),
+            object_bounds: bounds.translated(-origin),
             topology_problem,
             object_key: None,
         };
@@ -230,9 +235,32 @@ impl Mesh {
         self.object_key
     }
 
-    /// The origin of object space (see [`super::Shape::object_origin`]).
+    /// The world position of the object's `translate` (see [`super::Shape::object_origin`]).
     pub fn origin(&self) -> Vec3 {
         self.origin
+    }
+
+    /// Places the fields in the model's own space (the object's transform, inverted), whose
+    /// vertices (the model file's) have bounds `file_bounds`; by default the fields live in
+    /// world space moved to [`Mesh::origin`]. The file's bounds, not the world vertices mapped
+    /// back, so that every placement of a model gives the same bounds to the bit (and so the
+    /// same cache key and grid).
+    pub fn set_field_frame(&mut self, frame: FieldFrame, file_bounds: Aabb) {
+        self.frame = frame;
+        self.object_bounds = match frame {
+            FieldFrame::Translate(o) => self.bounds.translated(-o),
+            FieldFrame::Affine { .. } => file_bounds,
+        };
+    }
+
+    /// The map from world space to the space of the mesh's fields.
+    pub fn field_frame(&self) -> FieldFrame {
+        self.frame
+    }
+
+    /// Bounds of the vertices in field space.
+    pub fn object_bounds(&self) -> Aabb {
+        self.object_bounds
     }
 
     /// Outward geometric unit normal of triangle `i`.

@@ -4,6 +4,7 @@
 pub mod aabb;
 pub mod bvh;
 pub mod cuboid;
+pub mod frame;
 pub mod mesh;
 pub mod mesh_regions;
 mod mesh_topology;
@@ -29,6 +30,7 @@ pub const MAX_COORD: f32 = 1e6;
 pub const MAX_FREQUENCY: f32 = 1e9;
 
 pub use aabb::Aabb;
+pub use frame::FieldFrame;
 pub use mesh::Mesh;
 pub use ray::Ray;
 pub use shape::{Shape, SurfaceHit};

@@ -10,6 +10,7 @@ use glam::Vec3;
 
 use super::aabb::Aabb;
 use super::cuboid::Cuboid;
+use super::frame::FieldFrame;
 use super::mesh::Mesh;
 use super::plane::Plane;
 use super::ray::Ray;
@@ -111,9 +112,26 @@ impl Shape {
         }
     }
 
-    /// Bounds in the shape's object space (world minus [`Self::object_origin`]).
+    /// Bounds in the shape's field space ([`Self::field_frame`]).
     pub fn object_bounds(&self) -> Option<Aabb> {
+        match self {
+            Shape::Mesh(m) => Some(m.object_bounds()),
+            _ => self.bounds().map(|b| b.translated(-self.object_origin())),
+        }
+    }
+
+    /// World-axis bounds about [`Self::object_origin`] (world bounds minus the origin): the
+    /// frame of light caches, which depend on the placement anyway.
+    pub fn origin_bounds(&self) -> Option<Aabb> {
         self.bounds().map(|b| b.translated(-self.object_origin()))
+    }
+
+    /// The map from world space to the space the shape's density and colour fields live in.
+    pub fn field_frame(&self) -> FieldFrame {
+        match self {
+            Shape::Mesh(m) => m.field_frame(),
+            _ => FieldFrame::Translate(self.object_origin()),
+        }
     }
 
     /// The object-space description of the shape that decides which cache bricks exist.
@@ -136,9 +154,9 @@ impl Shape {
         }
     }
 
-    /// The origin of the shape's object space, where its density and colour fields live: a
-    /// sphere's centre, a plane's point, a mesh's or volume's `translate` (the model file's origin after
-    /// the transform; object space is not rotated or scaled with the model).
+    /// The world position of the shape's object-space origin: a sphere's centre, a plane's
+    /// point, a mesh's or volume's `translate` (the model file's origin after the transform).
+    /// A mesh's fields also turn and scale with it: see [`Self::field_frame`].
     pub fn object_origin(&self) -> Vec3 {
         match self {
             Shape::Sphere(s) => s.centre,

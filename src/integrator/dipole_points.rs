@@ -180,10 +180,10 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
                         .collect()
                 }
                 Shape::Mesh(mesh) => {
-                    let o = mesh.origin();
+                    let frame = mesh.field_frame();
                     mesh.surface_points(n)
                         .iter()
-                        .map(|s| (s.p, s.n, s.ns, s.area, s.p - o))
+                        .map(|s| (s.p, s.n, s.ns, s.area, frame.point(s.p)))
                         .collect()
                 }
                 // Volumes (boxes) are refused with the dipole when the scene is built.

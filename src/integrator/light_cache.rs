@@ -155,10 +155,19 @@ pub fn voxel_value<D: ScalarField>(
 ) -> Vec4 {
     let scene = ctx.scene;
     let shape = scene.objects()[object].shape();
-    let origin = shape.object_origin();
+    let frame = shape.field_frame();
     let steps = |len: f32| scene.settings.shadow.steps(len, MAX_STEPS);
     let integral = |ctx: &mut Context, from: Vec3, len: f32| {
-        density_integral(density, from - origin, ls.wi, len, steps(len), cut, ctx.rng).density_integral
+        density_integral(
+            density,
+            frame.point(from),
+            frame.vector(ls.wi),
+            len,
+            steps(len),
+            cut,
+            ctx.rng,
+        )
+        .density_integral
     };
     let inside = |ctx: &mut Context, x: Vec3| {
         let path = ExitPath::new(ctx, object, m, x, ls);

@@ -36,6 +36,7 @@ use super::shading::crossing_cos;
 use super::visibility::transmittance_to;
 use crate::field::ScalarField;
 use crate::geometry::ray::offset_origin;
+use crate::geometry::FieldFrame;
 use crate::geometry::{Ray, SurfaceHit};
 use crate::light::LightSample;
 use crate::medium::fresnel::fr_dielectric;
@@ -47,14 +48,14 @@ use crate::spectrum::{transmittance, Rgb};
 /// path.
 pub trait InsideTransmittance {
     /// An estimate of `exp(-sigma_t scale integral_0^length d(x + s w) ds)` per channel in
-    /// medium `m` of the object with origin `origin` (fields are evaluated at `x - origin`),
-    /// from world-space point `x` along unit `w`.
+    /// medium `m` of the object whose fields live in `frame` (evaluated at `frame.point(x)`),
+    /// from world-space point `x` along unit `w` (`length` in world units).
     #[allow(clippy::too_many_arguments)]
     fn estimate(
         &mut self,
         ctx: &mut Context,
         m: &Medium,
-        origin: Vec3,
+        frame: FieldFrame,
         x: Vec3,
         w: Vec3,
         length: f32,
@@ -80,14 +81,22 @@ impl<D: ScalarField> InsideTransmittance for Marched<'_, D> {
         &mut self,
         ctx: &mut Context,
         m: &Medium,
-        origin: Vec3,
+        frame: FieldFrame,
         x: Vec3,
         w: Vec3,
         length: f32,
         scale: f32,
     ) -> Rgb {
         let steps = ctx.scene.settings.shadow.steps(length, MAX_STEPS);
-        let r = density_integral(self.density, x - origin, w, length, steps, self.cut, ctx.rng);
+        let r = density_integral(
+            self.density,
+            frame.point(x),
+            frame.vector(w),
+            length,
+            steps,
+            self.cut,
+            ctx.rng,
+        );
         ctx.stats.shadow_marches += 1;
         self.evals += r.evals as u64;
         transmittance(m.sigma_t() * (r.density_integral * scale))
@@ -167,8 +176,8 @@ pub fn light_through_boundary<E: InsideTransmittance>(
     inside: &mut E,
 ) -> Rgb {
     let path = ExitPath::new(ctx, object, m, x, ls);
-    let origin = ctx.scene.objects()[object].shape().object_origin();
-    let t_inside = inside.estimate(ctx, m, origin, x, ls.wi, path.inside_len, path.scale);
+    let frame = ctx.scene.objects()[object].shape().field_frame();
+    let t_inside = inside.estimate(ctx, m, frame, x, ls.wi, path.inside_len, path.scale);
     let mut tr = path.beyond(ctx, m, ls);
     tr *= t_inside;
     tr * ls.irradiance

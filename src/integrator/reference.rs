@@ -54,7 +54,7 @@ use super::light_connection::{light_through_boundary, InsideTransmittance};
 use super::shading::boundary_normal;
 use super::surface::{boundary_highlights, lambert};
 use crate::geometry::ray::offset_origin;
-use crate::geometry::Ray;
+use crate::geometry::{FieldFrame, Ray};
 use crate::medium::fresnel::{fr_dielectric, reflect, refract};
 use crate::medium::phase::{hg, sample_hg};
 use crate::medium::{Material, Medium};
@@ -193,13 +193,13 @@ pub fn walk_medium(
     let d_max = m.density().max_value();
     let mu = sigma_track * d_max;
     let shape = scene.objects()[object].shape();
-    let origin = shape.object_origin();
+    let frame = shape.field_frame();
     let (mut start, mut dir) = (offset_origin(p, n, dir), dir);
     ctx.stats.shaded_points += 1;
     for _ in 0..MAX_EVENTS {
         let ray = Ray::new(start, dir);
         let exit = shape.intersect(&ray, 0.0, f32::INFINITY)?;
-        let collision = delta_tracking(m, origin, &ray, exit.t, mu, d_max, ctx.rng);
+        let collision = delta_tracking(m, frame, &ray, exit.t, mu, d_max, ctx.rng);
         let Some((x, inv_pdf)) = collision else {
             // At the boundary from inside.
             // Long paths renormalise directions: a rounding error in a unit vector compounds
@@ -225,7 +225,7 @@ pub fn walk_medium(
         };
         // Real collision: the estimator sigma_s(x) / (mu P_real) per channel.
         st.scatters += 1;
-        let sigma_s = m.sigma_s() * m.colour().eval(x - origin);
+        let sigma_s = m.sigma_s() * m.colour().eval(frame.point(x));
         st.beta *= sigma_s * inv_pdf;
         let wo = -dir;
         let l = light_at(ctx, object, m, x, wo);
@@ -251,12 +251,12 @@ pub fn walk_medium(
     None
 }
 
-/// Delta tracking along `ray` inside medium `m` (object origin `origin`) up to `t_max`, against
+/// Delta tracking along `ray` inside medium `m` (fields in `frame`) up to `t_max`, against
 /// the majorant `mu = sigma_track d_max`: the first real collision and its weight
 /// `d / (mu P_real)` (times `sigma_s c(x)` it is the collision estimator), or `None` at `t_max`.
 fn delta_tracking(
     m: &Medium,
-    origin: Vec3,
+    frame: FieldFrame,
     ray: &Ray,
     t_max: f32,
     mu: f32,
@@ -273,7 +273,7 @@ fn delta_tracking(
             return None;
         }
         let x = ray.at(t);
-        let d = m.density().eval(x - origin);
+        let d = m.density().eval(frame.point(x));
         let p_real = (d / d_max).clamp(0.0, 1.0);
         if rng.next_f32() < p_real {
             return Some((x, d / (mu * p_real)));
@@ -305,7 +305,7 @@ impl InsideTransmittance for RatioTracking {
         &mut self,
         ctx: &mut Context,
         m: &Medium,
-        origin: Vec3,
+        frame: FieldFrame,
         x: Vec3,
         w: Vec3,
         length: f32,
@@ -325,7 +325,7 @@ impl InsideTransmittance for RatioTracking {
             if t >= end {
                 return tr;
             }
-            let d = m.density().eval(x + w * (t / scale) - origin);
+            let d = m.density().eval(frame.point(x + w * (t / scale)));
             tr *= (Rgb::ONE - m.sigma_t() * (d / mu)).max(Rgb::ZERO);
             // Roulette once the estimate is small, so thick media cost a bounded number of steps.
             let big = tr.max_element();

@@ -71,6 +71,8 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
     let scene = ctx.scene;
     let settings = &scene.settings;
     let obj = &scene.objects()[seg.object];
+    let frame = obj.shape().field_frame();
+    // Light caches are world-axis grids about the object origin (they depend on placement).
     let origin = obj.shape().object_origin();
     let steps = settings.view.steps(seg.length, MAX_STEPS);
     let d_cut_view = cutoff(m.sigma_t().min_element(), settings.min_transmittance);
@@ -81,7 +83,7 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
     // `w` is the quadrature weight of its stratum.
     let mut points: Vec<(Vec3, Rgb)> = Vec::with_capacity(steps.min(4096) as usize);
     let mut s_prev = 0.0f32;
-    let mut d_prev = density.eval(seg.start - origin);
+    let mut d_prev = density.eval(frame.point(seg.start));
     let strata = Strata::new(
         settings.view,
         0.5 * m.sigma_t().min_element() * m.density_bound(),
@@ -94,7 +96,7 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
     for k in 0..steps {
         let (s, w) = strata.sample(k, ctx.rng.next_f32());
         let x = seg.start + seg.dir * s;
-        let d = density.eval(x - origin);
+        let d = density.eval(frame.point(x));
         density_evals += 1;
         d_view += 0.5 * (d_prev + d) * (s - s_prev);
         s_prev = s;
@@ -105,7 +107,7 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
         if d <= 0.0 {
             continue;
         }
-        let c = colour.eval(x - origin);
+        let c = colour.eval(frame.point(x));
         colour_evals += 1;
         points.push((x, transmittance(m.sigma_t() * d_view) * m.sigma_s() * c * (d * w)));
     }

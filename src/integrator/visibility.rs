@@ -15,7 +15,7 @@ use super::context::Context;
 use super::march::{cutoff, density_integral};
 use super::shading::crossing_cos;
 use crate::geometry::ray::offset_origin;
-use crate::geometry::Ray;
+use crate::geometry::{FieldFrame, Ray};
 use crate::medium::fresnel::fr_dielectric;
 use crate::medium::Medium;
 use crate::spectrum::{transmittance, Rgb};
@@ -56,7 +56,7 @@ pub fn transmittance_to(ctx: &mut Context, p: Vec3, wi: Vec3, dist: f32) -> Rgb 
             Some(e) if e.t < remaining => (e.t, Some(e)),
             _ => (remaining.min(1e30), None),
         };
-        tr *= medium_transmittance(ctx, m, obj.shape().object_origin(), inside.o, wi, seg);
+        tr *= medium_transmittance(ctx, m, obj.shape().field_frame(), inside.o, wi, seg);
         let Some(exit_hit) = exit_hit else {
             // The light is inside this medium.
             return tr;
@@ -74,20 +74,13 @@ pub fn transmittance_to(ctx: &mut Context, p: Vec3, wi: Vec3, dist: f32) -> Rgb 
 }
 
 /// `exp(-sigma_t integral d ds)` along a segment inside medium `m` (world-space start `p`).
-pub fn medium_transmittance(
-    ctx: &mut Context,
-    m: &Medium,
-    object_origin: Vec3,
-    p: Vec3,
-    dir: Vec3,
-    length: f32,
-) -> Rgb {
+pub fn medium_transmittance(ctx: &mut Context, m: &Medium, frame: FieldFrame, p: Vec3, dir: Vec3, length: f32) -> Rgb {
     let settings = &ctx.scene.settings;
     let steps = settings.shadow.steps(length, crate::scene::build::MAX_STEPS);
     let d_cut = cutoff(m.sigma_t().min_element(), settings.min_transmittance);
-    let local = p - object_origin;
+    let local = frame.point(p);
     let r = with_density!(m.density(), |d| {
-        let r = density_integral(d, local, dir, length, steps, d_cut, ctx.rng);
+        let r = density_integral(d, local, frame.vector(dir), length, steps, d_cut, ctx.rng);
         ctx.stats.count_density(kind_of(d), r.evals as u64);
         r
     });

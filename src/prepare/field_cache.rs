@@ -191,8 +191,9 @@ fn bake_and_write(job: &BakeJob, progress: BakeProgress) -> anyhow::Result<(AnyG
         path,
     } = *job;
     let bounds = shape.object_bounds().context("only closed shapes can be baked")?;
-    let origin = shape.object_origin();
-    let needed = |b: &Aabb| shape.overlaps_box(&b.translated(origin));
+    // Bricks are object-space boxes: one is needed when its world image meets the shape.
+    let frame = shape.field_frame();
+    let needed = |b: &Aabb| shape.overlaps_box(&frame.world_box(b));
     macro_rules! go {
         ($voxel:ty, $eval:expr, $bg:expr, $wrap:expr) => {{
             let (g, s) = bake::<$voxel>(&bounds, h, $bg, $eval, needed, progress)?;

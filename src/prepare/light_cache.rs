@@ -70,7 +70,7 @@ pub struct LightReport {
 
 /// The voxel size of light caches on `shape` at `resolution` voxels across.
 pub fn voxel_size(resolution: u32, shape: &Shape) -> f32 {
-    shape.object_bounds().map_or(1.0, |b| b.extent().max_element()) / resolution as f32
+    shape.origin_bounds().map_or(1.0, |b| b.extent().max_element()) / resolution as f32
 }
 
 /// A 64-bit hash of a grid's contents (transform, layout and voxels).
@@ -145,6 +145,11 @@ fn object_key(scene: &Scene, object: usize, h: f32) -> CacheKey {
             k.params.insert(format!("{prefix}.{name}"), v);
         }
         k.set(&format!("{prefix}.origin"), o.shape().object_origin().to_array());
+        // A mesh's shape key is its file's geometry; its rotation and scale place it (and
+        // its fields) in the world, which a light cache depends on.
+        if let Some(linear) = o.shape().field_frame().linear_key() {
+            k.params.insert(format!("{prefix}.linear"), linear);
+        }
         match o.shape() {
             Shape::Plane(p) => {
                 k.set(&format!("{prefix}.normal"), p.normal.to_array());
@@ -180,7 +185,7 @@ fn bake_one(
     let obj = &scene.objects()[object];
     let m = obj.medium().context("only translucent objects have light caches")?;
     let shape = obj.shape();
-    let bounds = shape.object_bounds().context("only closed shapes have light caches")?;
+    let bounds = shape.origin_bounds().context("only closed shapes have light caches")?;
     let origin = shape.object_origin();
     let cut = cutoff(m.sigma_t().min_element(), scene.settings.min_transmittance);
     let seed = u64::from_str_radix(&key.hash_hex()[..16], 16).unwrap_or(0);
@@ -214,7 +219,7 @@ pub fn apply(
         return Ok((caches, reports));
     };
     for (i, o) in scene.objects().iter().enumerate() {
-        if o.medium().is_none() || o.shape().object_bounds().is_none() {
+        if o.medium().is_none() || o.shape().origin_bounds().is_none() {
             caches.push(Vec::new());
             continue;
         }

@@ -342,7 +342,7 @@ pub enum DensityDesc {
         /// fbm octaves, 1 to 16.
         #[serde(default = "default_octaves")]
         octaves: u32,
-        /// fbm base frequency, cycles per scene unit, > 0.
+        /// fbm base frequency, cycles per object-space unit (a mesh's: per model-file unit), > 0.
         #[serde(default = "default_frequency")]
         frequency: f32,
         /// fbm frequency multiplier between octaves, > 0.
@@ -471,7 +471,7 @@ pub enum ColourDesc {
         /// fbm octaves, 1 to 16.
         #[serde(default = "default_octaves")]
         octaves: u32,
-        /// fbm base frequency, cycles per scene unit, > 0.
+        /// fbm base frequency, cycles per object-space unit (a mesh's: per model-file unit), > 0.
         #[serde(default = "default_frequency")]
         frequency: f32,
         /// fbm frequency multiplier between octaves, > 0.

@@ -83,9 +83,14 @@ pub(super) fn build_mesh(
         .is_some_and(|e| e.eq_ignore_ascii_case("ply"));
     let data = if is_ply { load_ply(&file) } else { load_obj(&file) };
     let data = data.map_err(|e| (p.key("path"), format!("{name}: {e}")))?;
-    // The cache key covers what shapes the object in its own space: the file's geometry,
-    // rotation and scale, not the translation.
-    let key = hash_mesh_data(&data, &[rotate, scale.per_axis()].concat());
+    // The cache key covers what shapes the object in its own space: the file's geometry, not
+    // the placement, which the fields follow (`FieldFrame`). (The identity rotation and scale
+    // are hashed too, so keys of unplaced meshes are what they were.)
+    let key = hash_mesh_data(&data, &[[0.0; 3], [1.0; 3]].concat());
+    let file_bounds = data.positions.iter().fold(
+        crate::geometry::Aabb::new(glam::Vec3::INFINITY, glam::Vec3::NEG_INFINITY),
+        |b, &p| crate::geometry::Aabb::new(b.min.min(p), b.max.max(p)),
+    );
     let data = transform.apply(data);
     // Bound every vertex after the transform (a vertex at 3e38 in the file, or a large scale
     // or translation, would overflow the BVH build's arithmetic).
@@ -107,6 +112,7 @@ pub(super) fn build_mesh(
     let (mut mesh, _report) =
         Mesh::new(data, transform.translate).map_err(|e| (p.key("path"), format!("{name}: {e}")))?;
     mesh.set_object_key(key);
+    mesh.set_field_frame(crate::geometry::FieldFrame::of_transform(&transform), file_bounds);
     match ShadingNormals::from_key(smooth) {
         ShadingNormals::FileOrFlat => {}
         ShadingNormals::FileOrComputed if !mesh.has_shading_normals() => mesh.smooth_normals(),
@@ -199,7 +205,7 @@ mod tests {
         assert!((b.max - Vec3::new(1.5, 3.0, 3.5)).length() < 1e-5, "{b:?}");
         assert_eq!(shape.object_origin(), Vec3::new(1.0, 2.0, 3.0));
         assert!(shape.contains(Vec3::new(1.0, 2.0, 3.0)) && shape.is_closed());
-        // The cache key ignores the translation, not the rotation.
+        // The cache key ignores the placement (the fields follow it), translation and rotation.
         let key = |line: &str| {
             parse_in(dir.path(), &scene(line, "wax")).unwrap().scene.objects[0]
                 .shape
@@ -207,7 +213,7 @@ mod tests {
         };
         let at = |t: &str, r: &str| key(&format!("path = \"models/box.obj\"\ntranslate = {t}\nrotate = {r}"));
         assert_eq!(at("[0, 0, 0]", "[0, 0, 10]"), at("[5, 1, 2]", "[0, 0, 10]"));
-        assert_ne!(at("[0, 0, 0]", "[0, 0, 10]"), at("[0, 0, 0]", "[0, 0, 20]"));
+        assert_eq!(at("[0, 0, 0]", "[0, 0, 10]"), at("[0, 0, 0]", "[0, 0, 20]"));
         // A uniform scale is one number.
         let line = "path = \"models/box.obj\"\nscale = 3";
         assert!(parse_in(dir.path(), &scene(line, "wax")).is_ok());

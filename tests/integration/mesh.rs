@@ -8,6 +8,8 @@ use translucent::prepare::{prepare_fields, CacheMode, PrepareOptions, Prepared};
 use translucent::render::render;
 use translucent::scene::{parse_scene, LoadedScene};
 
+/// The bunny at scale 0.2 with an fbm density; its frequency is per model-file unit (0.3 per
+/// file unit is 1.5 per scene unit), since fields follow the object's scale.
 fn bunny_scene(translate: &str, rotate: &str) -> LoadedScene {
     let obj = concat!(env!("CARGO_MANIFEST_DIR"), "/volumes/bunny.obj");
     let src = format!(
@@ -15,7 +17,7 @@ fn bunny_scene(translate: &str, rotate: &str) -> LoadedScene {
          [render]\nview_steps = 24\nshadow_steps = 16\nspp = 1\nseed = 3\ncache_resolution = 96\n\
          [[lights]]\ntype = \"point\"\nposition = [-3, 3, 4]\nintensity = [30, 30, 30]\n\
          [materials.marble]\ntype = \"translucent\"\nsigma_s = [2.6, 2.7, 2.9]\nsigma_a = [0.03, 0.05, 0.09]\n\
-         density = {{ type = \"fbm\", octaves = 4, frequency = 1.5, seed = 7, offset = 0.6, scale = 0.8, min = 0.05, max = 1.5 }}\n\
+         density = {{ type = \"fbm\", octaves = 4, frequency = 0.3, seed = 7, offset = 0.6, scale = 0.8, min = 0.05, max = 1.5 }}\n\
          [[objects]]\ntype = \"mesh\"\npath = \"{obj}\"\ntranslate = {translate}\nrotate = {rotate}\nscale = 0.2\nmaterial = \"marble\"\n"
     );
     parse_scene("bunny-test.toml", &src).unwrap_or_else(|e| panic!("{e}"))
@@ -53,11 +55,12 @@ fn bunny_cache_is_sparse_and_renders_like_the_procedural_density() {
     );
     assert!(e.max_rel < 0.05, "max relative error {:.3} %", e.max_rel * 100.0);
 
-    // Moving the bunny reuses the cache (its object space is unchanged); turning it rebakes.
+    // Moving or turning the bunny reuses the cache: its field turns with it, so its object
+    // space (the model file's) is unchanged (issue 16).
     let mut moved = bunny_scene("[0.5, -1, 0.3]", "[0, 20, 0]");
     let reports = prepare_fields(&mut moved.scene, &opts).unwrap();
     assert!(reports.iter().all(|r| r.baked.is_none()), "moved: {reports:?}");
     let mut turned = bunny_scene("[0.1, -1, 0]", "[0, 30, 0]");
     let reports = prepare_fields(&mut turned.scene, &opts).unwrap();
-    assert!(reports.iter().all(|r| r.baked.is_some()), "turned: {reports:?}");
+    assert!(reports.iter().all(|r| r.baked.is_none()), "turned: {reports:?}");
 }
