@@ -11,11 +11,12 @@
 //! background (a fog volume's convention), so every voxel keeps its value and the reference
 //! library's active bounding box is the field's support. The grid transform becomes a
 //! `UniformScaleTranslateMap` (equal voxel sizes) or a `ScaleTranslateMap` (an `AffineMap`
-//! for a grid with its own axes, as imported from a rotated VDB), in the object
-//! space of the baked object (its origin at the object's centre or mesh `translate`), so a
-//! file read back as a `type = "vdb"` field of the same object lands where it was baked.
+//! for a grid with its own axes, as imported from a rotated VDB) in the grid's own space;
+//! [`density_grid_placed`] and [`colour_grid_placed`] put it in world space with the object's
+//! placement and keep only the voxels inside the object (`translucent bake --format vdb`,
+//! [`crate::prepare::vdb_files`]).
 
-use glam::{IVec3, Vec3};
+use glam::{Affine3A, IVec3, Vec3};
 
 use super::grid::sparse::TILE_FLAG;
 use super::grid::{GridTransform, SparseGrid, Voxel, BRICK_VOXELS};
@@ -44,14 +45,49 @@ pub fn vdb_transform(t: &GridTransform) -> Transform {
     }
 }
 
+/// The VDB map of grid transform `t` (index to object space) placed in the world by
+/// `world_from_object`: a scale-translate map for a translation, an `AffineMap` otherwise.
+pub fn vdb_transform_placed(t: &GridTransform, world_from_object: Affine3A) -> Transform {
+    if world_from_object.matrix3 == glam::Mat3A::IDENTITY {
+        let origin = Vec3::from_array(t.origin) + Vec3::from(world_from_object.translation);
+        return vdb_transform(&GridTransform {
+            origin: origin.to_array(),
+            ..*t
+        });
+    }
+    let l = (glam::Mat3::from(world_from_object.matrix3) * t.linear()).as_dmat3();
+    let translation = world_from_object
+        .transform_point3(Vec3::from_array(t.origin))
+        .as_dvec3();
+    Transform::Affine {
+        world_from_index: glam::DMat4::from_cols(
+            l.x_axis.extend(0.0),
+            l.y_axis.extend(0.0),
+            l.z_axis.extend(0.0),
+            translation.extend(1.0),
+        ),
+    }
+}
+
 /// The VDB tree holding the values of `g`, each through `conv`.
 pub fn sparse_to_tree<S: Voxel, T: VdbValue>(g: &SparseGrid<S>, conv: impl Fn(S::Value) -> T) -> Tree<T> {
+    sparse_to_tree_where(g, conv, None)
+}
+
+/// [`sparse_to_tree`] keeping only the voxels for which `keep` (of the voxel's index) holds;
+/// the others are the background, inactive.
+pub fn sparse_to_tree_where<S: Voxel, T: VdbValue>(
+    g: &SparseGrid<S>,
+    conv: impl Fn(S::Value) -> T,
+    keep: Option<&dyn Fn(IVec3) -> bool>,
+) -> Tree<T> {
     let bg_stored = g.tiles[0];
     let background = conv(bg_stored.load());
     let n = g.bricks.as_ivec3();
-    if g.index_min & 7 != IVec3::ZERO {
-        // Bricks of a baked cache start at the object's bounds, not at multiples of 8: gather
-        // the voxels that differ from the background into aligned leaves instead.
+    if g.index_min & 7 != IVec3::ZERO || keep.is_some() {
+        // Bricks of a baked cache start at the object's bounds, not at multiples of 8 (and a
+        // kept subset is no whole brick): gather the voxels that differ from the background
+        // into aligned leaves instead.
         let mut voxels = Vec::new();
         for (i, &e) in g.table.iter().enumerate() {
             let i = i as i32;
@@ -63,7 +99,7 @@ pub fn sparse_to_tree<S: Voxel, T: VdbValue>(g: &SparseGrid<S>, conv: impl Fn(S:
                 } else {
                     g.data[e as usize * BRICK_VOXELS + k as usize]
                 };
-                if v != bg_stored {
+                if v != bg_stored && keep.is_none_or(|keep| keep(origin + l)) {
                     voxels.push((origin + l, conv(v.load())));
                 }
             }
@@ -116,6 +152,37 @@ pub fn sparse_to_tree<S: Voxel, T: VdbValue>(g: &SparseGrid<S>, conv: impl Fn(S:
 pub fn density_grid<S: Voxel<Value = f32>>(name: &str, g: &SparseGrid<S>) -> VdbGrid {
     let tree = sparse_to_tree(g, |v| v);
     VdbGrid::new(name, vdb_transform(&g.transform), GridTree::Float(tree.into()))
+}
+
+/// A density grid as a VDB fog volume named `name` in world space (`world_from_object`),
+/// with only the voxels `keep` accepts (the object's inside: see [`sparse_to_tree_where`]).
+pub fn density_grid_placed<S: Voxel<Value = f32>>(
+    name: &str,
+    g: &SparseGrid<S>,
+    world_from_object: Affine3A,
+    keep: &dyn Fn(IVec3) -> bool,
+) -> VdbGrid {
+    let tree = sparse_to_tree_where(g, |v| v, Some(keep));
+    VdbGrid::new(
+        name,
+        vdb_transform_placed(&g.transform, world_from_object),
+        GridTree::Float(tree.into()),
+    )
+}
+
+/// A colour grid as a VDB vec3s fog volume, placed and kept as in [`density_grid_placed`].
+pub fn colour_grid_placed<S: Voxel<Value = Vec3>>(
+    name: &str,
+    g: &SparseGrid<S>,
+    world_from_object: Affine3A,
+    keep: &dyn Fn(IVec3) -> bool,
+) -> VdbGrid {
+    let tree = sparse_to_tree_where(g, |v| v, Some(keep));
+    VdbGrid::new(
+        name,
+        vdb_transform_placed(&g.transform, world_from_object),
+        GridTree::Vec3(tree.into()),
+    )
 }
 
 /// A colour grid as a VDB vec3s fog volume named `name`.

@@ -486,9 +486,48 @@ fn baked_caches_exported_as_vdb_read_back_identically_in_the_reference_library()
     let density = caches.iter().find_map(|p| read_grid::<f32>(p).ok()).unwrap().0;
     let colour = caches.iter().find_map(|p| read_grid::<[f32; 3]>(p).ok()).unwrap().0;
 
-    // Our own reader first (runs everywhere).
+    // The export holds what lies inside the object (radius 1.6 about the origin, the world
+    // space the file is in): the cache's value there, the inactive background outside.
+    let inside = |ijk: IVec3| {
+        let p = density.transform.world_from_index(ijk.as_vec3()).as_dvec3();
+        p.length_squared() < 1.6f64 * 1.6
+    };
+    let want_density = |ijk: IVec3| if inside(ijk) { density.value_at(ijk) } else { 0.0 };
+    let want_colour = |ijk: IVec3| if inside(ijk) { colour.value_at(ijk) } else { Vec3::ONE };
+
+    // Our own reader first (runs everywhere): every active voxel lies inside the object,
+    // although the cache's bricks reach beyond it.
     let ours = VdbFile::read(&vdb_path).unwrap();
     assert_eq!(ours.grids.len(), 2);
+    let tree = ours
+        .grids
+        .iter()
+        .find(|g| g.name == "density")
+        .unwrap()
+        .float_tree()
+        .unwrap();
+    let mut active = 0;
+    for leaf in &tree.leaves {
+        for n in 0..512 {
+            if leaf.is_active(n) {
+                active += 1;
+                assert!(
+                    inside(leaf.voxel(n)),
+                    "active voxel {} outside the object",
+                    leaf.voxel(n)
+                );
+            }
+        }
+    }
+    let d = density.voxel_dims().as_ivec3();
+    let outside_in_cache = (0..d.x * d.y * d.z)
+        .map(|k| density.index_min + IVec3::new(k % d.x, k / d.x % d.y, k / (d.x * d.y)))
+        .filter(|&ijk| density.value_at(ijk) != 0.0 && !inside(ijk))
+        .count();
+    assert!(
+        active > 1000 && outside_in_cache > 1000,
+        "{active} active, {outside_in_cache} cached outside"
+    );
     let Some(dump) = reference_dump(&vdb_path, &dir.path().join("dump.json")) else {
         return;
     };
@@ -533,9 +572,9 @@ fn baked_caches_exported_as_vdb_read_back_identically_in_the_reference_library()
             for (n, v) in leaf["values"].as_array().unwrap().iter().enumerate() {
                 let ijk = o + IVec3::new((n >> 6) as i32, (n >> 3 & 7) as i32, (n & 7) as i32);
                 if name == "density" {
-                    assert_eq!(v.as_f64().unwrap() as f32, density.value_at(ijk), "density at {ijk}");
+                    assert_eq!(v.as_f64().unwrap() as f32, want_density(ijk), "density at {ijk}");
                 } else {
-                    let c = colour.value_at(ijk);
+                    let c = want_colour(ijk);
                     let r: Vec<f32> = v
                         .as_array()
                         .unwrap()
@@ -556,11 +595,7 @@ fn baked_caches_exported_as_vdb_read_back_identically_in_the_reference_library()
                 a[2].as_i64().unwrap() as i32,
             );
             if name == "density" {
-                assert_eq!(
-                    p["value"].as_f64().unwrap() as f32,
-                    density.value_at(ijk),
-                    "probe {ijk}"
-                );
+                assert_eq!(p["value"].as_f64().unwrap() as f32, want_density(ijk), "probe {ijk}");
             } else {
                 let r: Vec<f32> = p["value"]
                     .as_array()
@@ -568,7 +603,7 @@ fn baked_caches_exported_as_vdb_read_back_identically_in_the_reference_library()
                     .iter()
                     .map(|x| x.as_f64().unwrap() as f32)
                     .collect();
-                assert_eq!(r, colour.value_at(ijk).to_array(), "probe {ijk}");
+                assert_eq!(r, want_colour(ijk).to_array(), "probe {ijk}");
             }
         }
     }
