@@ -8,6 +8,7 @@ mod cache;
 mod cli;
 mod closed_form;
 mod determinism;
+mod example_scenes;
 mod field_transform;
 mod finite;
 mod light_cache;
