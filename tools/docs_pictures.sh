@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Regenerates every picture in docs/ (and the README's) from the command its page documents,
+# so pictures and commands cannot drift apart (issue 16):
+#
+#   tools/docs_pictures.sh [BINARY]        (default: target/release/translucent)
+#
+# - docs/default.png (README.md): `translucent render` (the default scene; the README's
+#   `cargo run --release -- render`), its render.png;
+# - docs/dipole-NAME.png (docs/dipole.md): `translucent render volumes/NAME.toml --layers-png
+#   docs/dipole-NAME.png --layers single,multiple,combined` for skin, marble, milk, ketchup.
+#
+# Renders run in a temporary folder with their caches baked there (TRANSLUCENT_CACHE_DIR), so
+# the repository gets only the pictures; caches are deterministic, so the images are those the
+# documented commands give with a fresh cache folder. Prints each picture with its time.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+bin=$(realpath "${1:-$root/target/release/translucent}")
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+export TRANSLUCENT_CACHE_DIR="$work/cache"
+cd "$work"
+timed() {
+    local start end
+    start=$(date +%s.%N)
+    "$@" -q 2>"$work/last.log" || { cat "$work/last.log"; exit 1; }
+    end=$(date +%s.%N)
+    printf '%.1f s\n' "$(echo "$end - $start" | bc)"
+}
+echo -n "docs/default.png: "
+timed "$bin" render
+cp render.png "$root/docs/default.png"
+for name in skin marble milk ketchup; do
+    echo -n "docs/dipole-$name.png: "
+    timed "$bin" render "$root/volumes/$name.toml" -o "$name.exr" --no-png \
+        --layers-png "$root/docs/dipole-$name.png" --layers single,multiple,combined
+done
