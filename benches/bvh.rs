@@ -17,7 +17,7 @@ use translucent::geometry::sphere::Sphere;
 use translucent::geometry::{Ray, Shape};
 use translucent::prepare::Prepared;
 use translucent::sampling::Pcg32;
-use translucent::scene::load_scene;
+use translucent::scene::parse_scene;
 use translucent::stats::Stats;
 
 fn volumes() -> &'static Path {
@@ -84,10 +84,14 @@ fn bench_bvh(c: &mut Criterion) {
     g.finish();
 }
 
-/// Single scattering per shaded point: the bunny scene, and the same scene with the bunny
-/// replaced by an analytic sphere of its bounding radius at equal settings.
+/// Single scattering per shaded point: the bunny scene (its dipole turned off, so the figure
+/// stays the mesh's single-scattering cost), and the same scene with the bunny replaced by an
+/// analytic sphere of its bounding radius at equal settings.
 fn bench_shading(c: &mut Criterion) {
-    let loaded = load_scene(&volumes().join("bunny.toml")).expect("volumes/bunny.toml");
+    let path = volumes().join("bunny.toml");
+    let src = std::fs::read_to_string(&path).expect("volumes/bunny.toml");
+    let src = src.replace("multiple_scattering = \"dipole\"", "multiple_scattering = \"none\"");
+    let loaded = parse_scene(&path.display().to_string(), &src).expect("volumes/bunny.toml");
     let bunny_scene = loaded.scene;
     let mut sphere_scene = bunny_scene.clone();
     let b = bunny_scene.objects()[0].shape().bounds().unwrap();
