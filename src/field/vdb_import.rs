@@ -842,11 +842,11 @@ mod tests {
             a.to_array().map(|c| half::f16::from_f32(c).to_f32()) == b.to_array()
         });
         assert!(dh.memory_bytes() * 10 < df.memory_bytes() * 6, "about half the memory");
-        // The key is written back only when set.
+        // The key is written back, its default too (`translucent info` shows every default).
         let text = toml::to_string(&half.desc).unwrap();
         assert_eq!(text.matches("half = true").count(), 2, "{text}");
         let text = toml::to_string(&full.desc).unwrap().replace("cache_half", "");
-        assert!(!text.contains("half"), "{text}");
+        assert_eq!(text.matches("half = false").count(), 2, "{text}");
     }
 
     #[test]

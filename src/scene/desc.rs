@@ -394,7 +394,7 @@ pub enum DensityDesc {
         scale: f32,
         /// Store the loaded grid's voxels as f16 instead of f32: half the memory, values
         /// rounded to 11 significant bits (relative error <= 2^-11, as f16 caches).
-        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        #[serde(default)]
         half: bool,
     },
 }
@@ -516,7 +516,7 @@ pub enum ColourDesc {
         scale: f32,
         /// Store the loaded grid's voxels as f16 instead of f32: half the memory, values
         /// rounded to 11 significant bits (relative error <= 2^-11, as f16 caches).
-        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        #[serde(default)]
         half: bool,
     },
 }

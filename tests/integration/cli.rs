@@ -144,6 +144,10 @@ fn info_prints_the_validated_scene_and_the_work() {
     assert!(stdout.contains(", 73 per shaded point"), "{stdout}");
     // Every default the docs list is shown, the cache resolution included.
     assert!(stdout.contains("cache_resolution = 192"), "{stdout}");
+    // And a vdb field's `half` (default false).
+    let out = translucent(Path::new(env!("CARGO_MANIFEST_DIR")), &["info", "volumes/cloud.toml"]);
+    let cloud = text(&out.stdout);
+    assert!(out.status.success() && cloud.contains("half = false"), "{cloud}");
 }
 
 /// `info`'s estimate and `render --stats` count the same evaluations per shaded point (issue
