@@ -167,7 +167,7 @@ pub fn albedo_at(scene: &Scene, object: usize, p: Vec3) -> Rgb {
     let obj = &scene.objects()[object];
     match obj.medium() {
         Some(m) => {
-            let c = m.colour().eval(p - obj.shape().object_origin());
+            let c = m.colour().eval(obj.shape().field_frame().point(p));
             let st = m.sigma_t();
             let a = m.sigma_s() * c / st;
             Rgb::select(st.cmpgt(Rgb::ZERO), a.min(Rgb::ONE), Rgb::ZERO)

@@ -417,7 +417,7 @@ pub enum DensityDesc {
         /// fbm octaves, 1 to 16.
         #[serde(default = "default_octaves")]
         octaves: u32,
-        /// fbm base frequency, cycles per scene unit, > 0.
+        /// fbm base frequency, cycles per object-space unit (a mesh's: per model-file unit), > 0.
         #[serde(default = "default_frequency")]
         frequency: f32,
         /// fbm frequency multiplier between octaves, > 0.
@@ -469,7 +469,7 @@ pub enum DensityDesc {
         scale: f32,
         /// Store the loaded grid's voxels as f16 instead of f32: half the memory, values
         /// rounded to 11 significant bits (relative error <= 2^-11, as f16 caches).
-        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        #[serde(default)]
         half: bool,
     },
 }
@@ -546,7 +546,7 @@ pub enum ColourDesc {
         /// fbm octaves, 1 to 16.
         #[serde(default = "default_octaves")]
         octaves: u32,
-        /// fbm base frequency, cycles per scene unit, > 0.
+        /// fbm base frequency, cycles per object-space unit (a mesh's: per model-file unit), > 0.
         #[serde(default = "default_frequency")]
         frequency: f32,
         /// fbm frequency multiplier between octaves, > 0.
@@ -591,7 +591,7 @@ pub enum ColourDesc {
         scale: f32,
         /// Store the loaded grid's voxels as f16 instead of f32: half the memory, values
         /// rounded to 11 significant bits (relative error <= 2^-11, as f16 caches).
-        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        #[serde(default)]
         half: bool,
     },
 }
