@@ -91,7 +91,8 @@ fn check_claimed_size(path: &Path) -> anyhow::Result<()> {
     }
     crate::memory::ensure_fits(&format!("reading {p}"), total, |_| {
         "the image is too large for this machine".into()
-    })
+    })?;
+    Ok(())
 }
 
 /// Reads an EXR written by [`write_exr`] or any RGB EXR: the first part's `R`, `G`, `B` become

@@ -10,6 +10,7 @@ mod closed_form;
 mod determinism;
 mod finite;
 mod light_cache;
+mod memory;
 mod mesh;
 mod occlusion;
 mod reference;
