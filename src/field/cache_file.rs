@@ -78,6 +78,7 @@ mod tests {
             vec![v; BRICK_VOXELS],
             vec![range; 2 * S::CHANNELS],
         )
+        .unwrap()
     }
 
     /// Issue 12, item 2: a checksum-valid density cache with every voxel at -5 (a buggy
@@ -93,13 +94,11 @@ mod tests {
         assert!(load_density_grid(&path).is_ok());
 
         // The range check comes first; give the brick its true ranges.
-        let mut g = one_brick([1.5f32, 0.5, 0.5], 0.0);
-        g.ranges = vec![1.5, 0.5, 0.5, 1.5, 0.5, 0.5];
+        let g = one_brick([1.5f32, 0.5, 0.5], 0.0).with_ranges(vec![1.5, 0.5, 0.5, 1.5, 0.5, 0.5]);
         write_grid(&path, &g, &CacheKey::default()).unwrap();
         let e = format!("{:#}", load_colour_grid(&path).unwrap_err());
         assert!(e.contains("impossible values") && e.contains("1.5"), "{e}");
-        let mut g = one_brick([1.0f32, 0.5, 0.0], 0.0);
-        g.ranges = vec![1.0, 0.5, 0.0, 1.0, 0.5, 0.0];
+        let g = one_brick([1.0f32, 0.5, 0.0], 0.0).with_ranges(vec![1.0, 0.5, 0.0, 1.0, 0.5, 0.0]);
         write_grid(&path, &g, &CacheKey::default()).unwrap();
         assert!(load_colour_grid(&path).is_ok());
     }

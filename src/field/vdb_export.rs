@@ -46,22 +46,22 @@ pub fn vdb_transform(t: &GridTransform) -> Transform {
 
 /// The VDB tree holding the values of `g`, each through `conv`.
 pub fn sparse_to_tree<S: Voxel, T: VdbValue>(g: &SparseGrid<S>, conv: impl Fn(S::Value) -> T) -> Tree<T> {
-    let bg_stored = g.tiles[0];
+    let bg_stored = g.tiles()[0];
     let background = conv(bg_stored.load());
-    let n = g.bricks.as_ivec3();
-    if g.index_min & 7 != IVec3::ZERO {
+    let n = g.bricks().as_ivec3();
+    if g.index_min() & 7 != IVec3::ZERO {
         // Bricks of a baked cache start at the object's bounds, not at multiples of 8: gather
         // the voxels that differ from the background into aligned leaves instead.
         let mut voxels = Vec::new();
-        for (i, &e) in g.table.iter().enumerate() {
+        for (i, &e) in g.table().iter().enumerate() {
             let i = i as i32;
-            let origin = g.index_min + IVec3::new(i % n.x, (i / n.x) % n.y, i / (n.x * n.y)) * 8;
+            let origin = g.index_min() + IVec3::new(i % n.x, (i / n.x) % n.y, i / (n.x * n.y)) * 8;
             for k in 0..BRICK_VOXELS as i32 {
                 let l = IVec3::new(k & 7, k >> 3 & 7, k >> 6);
                 let v = if e & TILE_FLAG != 0 {
-                    g.tiles[(e & !TILE_FLAG) as usize]
+                    g.tiles()[(e & !TILE_FLAG) as usize]
                 } else {
-                    g.data[e as usize * BRICK_VOXELS + k as usize]
+                    g.data()[e as usize * BRICK_VOXELS + k as usize]
                 };
                 if v != bg_stored {
                     voxels.push((origin + l, conv(v.load())));
@@ -72,11 +72,11 @@ pub fn sparse_to_tree<S: Voxel, T: VdbValue>(g: &SparseGrid<S>, conv: impl Fn(S:
     }
     let mut leaves = Vec::new();
     let mut tiles = Vec::new();
-    for (i, &e) in g.table.iter().enumerate() {
+    for (i, &e) in g.table().iter().enumerate() {
         let i = i as i32;
-        let origin = g.index_min + IVec3::new(i % n.x, (i / n.x) % n.y, i / (n.x * n.y)) * 8;
+        let origin = g.index_min() + IVec3::new(i % n.x, (i / n.x) % n.y, i / (n.x * n.y)) * 8;
         if e & TILE_FLAG != 0 {
-            let v = g.tiles[(e & !TILE_FLAG) as usize];
+            let v = g.tiles()[(e & !TILE_FLAG) as usize];
             if v != bg_stored {
                 tiles.push(Tile {
                     origin,
@@ -87,7 +87,7 @@ pub fn sparse_to_tree<S: Voxel, T: VdbValue>(g: &SparseGrid<S>, conv: impl Fn(S:
             }
             continue;
         }
-        let vox = &g.data[e as usize * BRICK_VOXELS..(e as usize + 1) * BRICK_VOXELS];
+        let vox = &g.data()[e as usize * BRICK_VOXELS..(e as usize + 1) * BRICK_VOXELS];
         if vox.iter().all(|v| *v == bg_stored) {
             continue;
         }
@@ -115,13 +115,13 @@ pub fn sparse_to_tree<S: Voxel, T: VdbValue>(g: &SparseGrid<S>, conv: impl Fn(S:
 /// A density grid as a VDB fog volume named `name`.
 pub fn density_grid<S: Voxel<Value = f32>>(name: &str, g: &SparseGrid<S>) -> VdbGrid {
     let tree = sparse_to_tree(g, |v| v);
-    VdbGrid::new(name, vdb_transform(&g.transform), GridTree::Float(tree.into()))
+    VdbGrid::new(name, vdb_transform(&g.transform()), GridTree::Float(tree.into()))
 }
 
 /// A colour grid as a VDB vec3s fog volume named `name`.
 pub fn colour_grid<S: Voxel<Value = Vec3>>(name: &str, g: &SparseGrid<S>) -> VdbGrid {
     let tree = sparse_to_tree(g, |v| v);
-    VdbGrid::new(name, vdb_transform(&g.transform), GridTree::Vec3(tree.into()))
+    VdbGrid::new(name, vdb_transform(&g.transform()), GridTree::Vec3(tree.into()))
 }
 
 #[cfg(test)]
@@ -144,16 +144,17 @@ mod tests {
                 vec![0.0, 0.75],
                 data,
                 vec![0.25, f(511)],
-            );
+            )
+            .unwrap();
             let v = density_grid("density", &g);
             let tree = v.float_tree().unwrap();
             let t = grid_transform(&v.transform, &Placement::default()).unwrap();
-            assert_eq!(t, g.transform);
+            assert_eq!(t, g.transform());
             // A rotated, mirrored grid's transform goes out as an affine map and comes back.
             let axes = glam::Mat3::from_rotation_y(0.7) * glam::Mat3::from_diagonal(Vec3::new(1.0, -1.0, 1.0));
             let rotated = GridTransform {
                 axes: Some(axes.to_cols_array_2d()),
-                ..g.transform
+                ..g.transform()
             };
             let back = grid_transform(&vdb_transform(&rotated), &Placement::default()).unwrap();
             let ijk = Vec3::new(3.0, -2.0, 7.0);

@@ -268,9 +268,15 @@ pub fn tree_to_sparse<T: VdbValue, S: Voxel>(
     {
         fill_brick::<T, S>(&leaf.values, &conv, brick, range);
     }
-    let g = SparseGrid::new(transform, l.index_min, l.bricks, l.table, l.tiles, data, ranges);
-    g.validate()?;
-    Ok(g)
+    Ok(SparseGrid::new(
+        transform,
+        l.index_min,
+        l.bricks,
+        l.table,
+        l.tiles,
+        data,
+        ranges,
+    )?)
 }
 
 /// Bytes of leaf buffers decoded per parallel batch: enough for every thread to have many
@@ -347,9 +353,8 @@ pub fn stream_to_sparse<T: VdbValue, S: Voxel>(
     if done != n {
         return Err(StreamError::Grid(format!("{done} of {n} leaves decoded")));
     }
-    let g = SparseGrid::new(transform, l.index_min, l.bricks, l.table, l.tiles, data, ranges);
-    g.validate().map_err(StreamError::Grid)?;
-    Ok(g)
+    SparseGrid::new(transform, l.index_min, l.bricks, l.table, l.tiles, data, ranges)
+        .map_err(|e| StreamError::Grid(e.into()))
 }
 
 /// Why [`stream_to_sparse`] failed.
@@ -365,12 +370,12 @@ pub enum StreamError {
 fn value_range<S: Voxel>(g: &SparseGrid<S>) -> (f32, f32) {
     let n = S::CHANNELS;
     let mut r = (f32::INFINITY, f32::NEG_INFINITY);
-    for b in g.ranges.chunks_exact(2 * n) {
+    for b in g.ranges().chunks_exact(2 * n) {
         for k in 0..n {
             r = (r.0.min(b[k]), r.1.max(b[n + k]));
         }
     }
-    for t in &g.tiles {
+    for t in g.tiles() {
         for c in &S::channels(t.load())[..n] {
             r = (r.0.min(*c), r.1.max(*c));
         }
@@ -501,23 +506,23 @@ pub fn load_colour<S: Voxel<Value = Vec3>>(
 /// each reduced to three 8-bit occupancy masks (one per axis) rather than a box per voxel:
 /// a 1024^3 cloud has 400 million voxels to look at.
 pub fn support<S: Voxel>(g: &SparseGrid<S>) -> Option<(IVec3, IVec3)> {
-    let bg = g.tiles[0];
-    let n = g.bricks.as_ivec3();
+    let bg = g.tiles()[0];
+    let n = g.bricks().as_ivec3();
     let merge = |a: Option<(IVec3, IVec3)>, b: Option<(IVec3, IVec3)>| match (a, b) {
         (Some(a), Some(b)) => Some((a.0.min(b.0), a.1.max(b.1))),
         (a, None) => a,
         (None, b) => b,
     };
-    g.table
+    g.table()
         .par_iter()
         .enumerate()
         .map(|(i, &e)| {
             let i = i as i32;
-            let base = g.index_min + IVec3::new(i % n.x, (i / n.x) % n.y, i / (n.x * n.y)) * 8;
+            let base = g.index_min() + IVec3::new(i % n.x, (i / n.x) % n.y, i / (n.x * n.y)) * 8;
             if e & TILE_FLAG != 0 {
-                return (g.tiles[(e & !TILE_FLAG) as usize] != bg).then(|| (base, base + IVec3::splat(7)));
+                return (g.tiles()[(e & !TILE_FLAG) as usize] != bg).then(|| (base, base + IVec3::splat(7)));
             }
-            let vox = &g.data[e as usize * BRICK_VOXELS..(e as usize + 1) * BRICK_VOXELS];
+            let vox = &g.data()[e as usize * BRICK_VOXELS..(e as usize + 1) * BRICK_VOXELS];
             // Most bricks of a cloud are wholly inside or wholly outside: one branch-free
             // count (an integer sum, which vectorises) decides those before the masks.
             let differ: u32 = vox.iter().map(|v| (*v != bg) as u32).sum();
@@ -600,7 +605,7 @@ mod tests {
         ];
         let tree = Tree::new(0.5f32, leaves, tiles).unwrap();
         let g = tree_to_sparse::<f32, f32>(&tree, GridTransform::uniform(1.0), |v| v).unwrap();
-        assert_eq!(g.index_min, IVec3::new(-8, 0, 0));
+        assert_eq!(g.index_min(), IVec3::new(-8, 0, 0));
         for z in -10..140 {
             for (x, y) in [
                 (-9, 3),
@@ -674,8 +679,8 @@ mod tests {
     fn same_voxels<A: Voxel, B: Voxel>(a: &SparseGrid<A>, b: &SparseGrid<B>, eq: impl Fn(A::Value, B::Value) -> bool) {
         assert_eq!(a.voxel_dims(), b.voxel_dims());
         assert_eq!(a.allocated_bricks(), b.allocated_bricks());
-        let lo = a.index_min - 8;
-        let hi = a.index_min + a.voxel_dims().as_ivec3() + 8;
+        let lo = a.index_min() - 8;
+        let hi = a.index_min() + a.voxel_dims().as_ivec3() + 8;
         for z in lo.z..hi.z {
             for y in lo.y..hi.y {
                 for x in lo.x..hi.x {

@@ -80,7 +80,7 @@ impl LightCache {
         // grazes an inner surface), and D with it, by up to the chord between the two exits. A
         // jump shows as a spread of D over the cell far above the change along the ray itself,
         // which is at most sqrt(3) h d_max (k <= 1).
-        let h = Vec3::from_array(grid.transform.voxel_size).max_element();
+        let h = Vec3::from_array(grid.transform().voxel_size).max_element();
         LightCache {
             jump: if convex {
                 f32::INFINITY

@@ -154,7 +154,7 @@ fn stats_of<S: crate::field::grid::Voxel>(g: &SparseGrid<S>) -> ([u32; 3], usize
     (
         g.voxel_dims().to_array(),
         g.allocated_bricks(),
-        g.table.len(),
+        g.table().len(),
         g.tile_bricks(),
         g.memory_bytes(),
         g.payload_bytes(),

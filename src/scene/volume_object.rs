@@ -35,7 +35,7 @@ fn grid_box<S: Voxel>(g: &SparseGrid<S>) -> Option<(Vec3, Vec3)> {
     let mut b = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
     for c in 0..8 {
         let ijk = Vec3::select(glam::BVec3::new(c & 1 != 0, c & 2 != 0, c & 4 != 0), hi, lo);
-        let p = g.transform.world_from_index(ijk);
+        let p = g.transform().world_from_index(ijk);
         b = (b.0.min(p), b.1.max(p));
     }
     Some(b)

@@ -161,11 +161,11 @@ fn rotated_and_sheared_vdb_grids_hold_their_values_where_file_and_placement_put_
         8,
     );
     let (dg, cg) = vdb_fields(dir.path(), &src);
-    assert!(dg.transform.axes.is_some() && cg.transform.axes.is_some());
+    assert!(dg.transform().axes.is_some() && cg.transform().axes.is_some());
     // The transform survives a trip through a cache file.
     write_grid(&dir.path().join("d.tcache"), dg.as_ref(), &CacheKey::default()).unwrap();
     let (back, _) = read_grid::<f32>(&dir.path().join("d.tcache")).unwrap();
-    assert_eq!(back.transform, dg.transform);
+    assert_eq!(back.transform(), dg.transform());
     let r = |deg: [f64; 3]| {
         let r = DVec3::from_array(deg) * (std::f64::consts::PI / 180.0);
         glam::DMat4::from_quat(
@@ -337,7 +337,7 @@ fn the_cloud_scene_loads_its_reference_vdb() {
         panic!("a grid density");
     };
     // tools/make_cloud_vdb.py: densities in [0, 1], peak 1, voxel 1/32, world origin at index 0.
-    assert_eq!(g.transform.voxel_size, [1.0 / 32.0; 3]);
+    assert_eq!(g.transform().voxel_size, [1.0 / 32.0; 3]);
     assert_eq!(g.max_channel(0), 1.0);
     assert!(g.allocated_bricks() > 50);
     // Every voxel of every leaf and the random probes equal the reference library's values.
@@ -499,8 +499,8 @@ fn baked_caches_exported_as_vdb_read_back_identically_in_the_reference_library()
             .find(|g| g["name"] == n)
             .unwrap_or_else(|| panic!("grid {n}"))
     };
-    let vs = density.transform.voxel_size[0] as f64;
-    let origin = Vec3::from_array(density.transform.origin).as_dvec3();
+    let vs = density.transform().voxel_size[0] as f64;
+    let origin = Vec3::from_array(density.transform().origin).as_dvec3();
     for (name, vtype, bg) in [("density", "float", vec![0.0]), ("color", "vec3s", vec![1.0; 3])] {
         let g = find(name);
         assert_eq!(g["class"], "fog volume", "{name}");

@@ -208,7 +208,9 @@ pub fn bake<S: Voxel>(
         data.extend_from_slice(values);
     }
     stats.seconds = start.elapsed().as_secs_f64();
-    let grid = SparseGrid::new(transform, index_min, bricks, table, tiles, data, ranges);
+    // A field that evaluates to NaN or infinity somewhere gives an invalid grid: refused here.
+    let grid = SparseGrid::new(transform, index_min, bricks, table, tiles, data, ranges)
+        .map_err(|e| anyhow::anyhow!("the baked field is not a valid cache: {e}"))?;
     Ok((grid, stats))
 }
 
@@ -250,7 +252,7 @@ mod tests {
         let f = |p: Vec3| 0.3 + 1.5 * p.x - 0.7 * p.y + 2.25 * p.z;
         let bounds = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
         let (g, _) = bake::<f32>(&bounds, 0.05, 0.0, f, ball(1.0), None).unwrap();
-        g.validate().unwrap();
+
         let mut rng = crate::sampling::Pcg32::new(11, 0);
         let mut worst = 0.0f32;
         let mut n = 0;
@@ -278,10 +280,15 @@ mod tests {
         // Bricks beyond the ball (corners of the box) hold the background.
         assert_eq!(g.value_at(IVec3::splat(31)), 0.0);
         // The per-brick ranges bound every stored value, and the bound is attained.
-        let stored_max = g.data.iter().chain(&g.tiles).copied().fold(f32::NEG_INFINITY, f32::max);
+        let stored_max = g
+            .data()
+            .iter()
+            .chain(g.tiles())
+            .copied()
+            .fold(f32::NEG_INFINITY, f32::max);
         assert_eq!(g.max_channel(0), stored_max);
-        for (b, r) in g.ranges.chunks_exact(2).enumerate() {
-            let vals = &g.data[b * 512..(b + 1) * 512];
+        for (b, r) in g.ranges().chunks_exact(2).enumerate() {
+            let vals = &g.data()[b * 512..(b + 1) * 512];
             assert!(vals.iter().all(|v| *v >= r[0] && *v <= r[1]));
         }
     }
@@ -292,7 +299,7 @@ mod tests {
         let f = |p: Vec3| 0.5 + 0.4 * (7.0 * p.x).sin();
         let (g, _) = bake::<half::f16>(&bounds, 0.02, 0.0, f, ball(0.5), None).unwrap();
         let v = g.value_at(IVec3::new(3, 2, 1));
-        let exact = f(g.transform.world_from_index(Vec3::new(3.0, 2.0, 1.0)));
+        let exact = f(g.transform().world_from_index(Vec3::new(3.0, 2.0, 1.0)));
         assert!((v - exact).abs() < 1e-3 && v != exact);
     }
 

@@ -146,10 +146,10 @@ pub fn write_grid<S: Voxel>(path: &Path, grid: &SparseGrid<S>, key: &CacheKey) -
         "cache files are little-endian; this host is not"
     );
     let sections: [&[u8]; 4] = [
-        bytemuck::cast_slice(&grid.table),
-        bytemuck::cast_slice(&grid.tiles),
-        bytemuck::cast_slice(&grid.data),
-        bytemuck::cast_slice(&grid.ranges),
+        bytemuck::cast_slice(&grid.table()),
+        bytemuck::cast_slice(&grid.tiles()),
+        bytemuck::cast_slice(&grid.data()),
+        bytemuck::cast_slice(&grid.ranges()),
     ];
     let mut hasher = Xxh3::new();
     let mut payload_bytes = 0;
@@ -163,10 +163,10 @@ pub fn write_grid<S: Voxel>(path: &Path, grid: &SparseGrid<S>, key: &CacheKey) -
         voxel: S::NAME.to_string(),
         key: key.hash_hex(),
         params: key.params.clone(),
-        transform: grid.transform,
-        index_min: grid.index_min.to_array(),
-        bricks: grid.bricks.to_array(),
-        tiles: grid.tiles.len() as u64,
+        transform: grid.transform(),
+        index_min: grid.index_min().to_array(),
+        bricks: grid.bricks().to_array(),
+        tiles: grid.tiles().len() as u64,
         allocated_bricks: grid.allocated_bricks() as u64,
         payload_bytes,
         payload_xxh3: format!("{:016x}", hasher.digest()),
@@ -417,10 +417,10 @@ pub fn read_grid<S: Voxel>(path: &Path) -> anyhow::Result<(SparseGrid<S>, CacheK
         tiles,
         data,
         ranges,
-    );
-    grid.validate()
-        .and_then(|()| grid.check_ranges())
-        .map_err(|e| anyhow::anyhow!("{p}: corrupt cache file: {e}"))?;
+    )
+    .map_err(String::from)
+    .and_then(|grid| grid.check_ranges().map(|()| grid))
+    .map_err(|e| anyhow::anyhow!("{p}: corrupt cache file: {e}"))?;
     let key = CacheKey { params: h.params };
     ensure!(
         key.hash_hex() == h.key,
@@ -622,26 +622,31 @@ mod tests {
     fn wrong_ranges_and_impossible_values_are_refused() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("g.tcache");
-        let (mut g, key) = sample_grid();
-        g.ranges[0] = f32::NAN;
+        let (g, key) = sample_grid();
+        let mut r = g.ranges().to_vec();
+        r[0] = f32::NAN;
+        let g = g.with_ranges(r);
         write_grid(&path, &g, &key).unwrap();
         assert!(err_of(&path).contains("stored range"), "{}", err_of(&path));
-        let (mut g, key) = sample_grid();
-        g.ranges[1] += 1.0;
+        let (g, key) = sample_grid();
+        let mut r = g.ranges().to_vec();
+        r[1] += 1.0;
+        let g = g.with_ranges(r);
         write_grid(&path, &g, &key).unwrap();
         assert!(err_of(&path).contains("stored range"));
 
         let (g, key) = sample_grid();
         let constant = |v: f32| {
             SparseGrid::new(
-                g.transform,
-                g.index_min,
-                g.bricks,
-                g.table.clone(),
-                vec![v; g.tiles.len()],
-                vec![v; g.data.len()],
-                vec![v; g.ranges.len()],
+                g.transform(),
+                g.index_min(),
+                g.bricks(),
+                g.table().to_vec(),
+                vec![v; g.tiles().len()],
+                vec![v; g.data().len()],
+                vec![v; g.ranges().len()],
             )
+            .unwrap()
         };
         write_grid(&path, &constant(-5.0), &key).unwrap();
         assert!(read_grid::<f32>(&path).is_ok());

@@ -36,7 +36,7 @@ impl<S: Voxel<Value = f32>> SparseGrid<S> {
         let d = self.relative_dir(step);
         let a = self.relative(origin) + d * u;
         let at = |k: u32| a + d * k as f32;
-        let (mut lo, mut hi) = inside_run(a, d, self.last, steps);
+        let (mut lo, mut hi) = inside_run(a, d, self.last(), steps);
         // The run is shrunk against rounding; take back the end steps that are inside.
         let inside = |k: u32| self.corners_inside(at(k));
         if hi > lo {
@@ -123,7 +123,7 @@ impl<S: Voxel<Value = f32>> SparseGrid<S> {
         stop: f32,
         sum: f32,
     ) -> (f32, u32) {
-        let data: &[V] = bytemuck::cast_slice(&self.data);
+        let data: &[V] = bytemuck::cast_slice(&self.data());
         super::march_avx2::sum_blocks(self, data, a, d, top, lo, hi, stop, sum)
     }
 }
@@ -186,7 +186,7 @@ mod tests {
         };
         let ball = |b: &Aabb| Vec3::ZERO.clamp(b.min, b.max).length() <= 0.8;
         let (g, _) = bake::<S>(&bounds, 2.0 / 40.0, 0.0, f, ball, None).unwrap();
-        assert!(g.tiles.iter().any(|t| t.load() == 2.0) && g.allocated_bricks() > 8);
+        assert!(g.tiles().iter().any(|t| t.load() == 2.0) && g.allocated_bricks() > 8);
         g
     }
 
@@ -234,16 +234,18 @@ mod tests {
             vec![0.0],
             data.clone(),
             vec![0.0, 511.0 / 512.0],
-        );
+        )
+        .unwrap();
         let half_grid = SparseGrid::new(
-            f32_grid.transform,
+            f32_grid.transform(),
             glam::IVec3::ZERO,
             glam::UVec3::ONE,
             vec![0],
             vec![half::f16::ZERO],
             data.iter().map(|&v| half::f16::from_f32(v)).collect(),
             vec![0.0, 511.0 / 512.0],
-        );
+        )
+        .unwrap();
         let (o, step) = (Vec3::splat(6.5), Vec3::splat(0.049));
         let at = |k: u32| o + step * (k as f32 + 0.5);
         let (sum, n) = f32_grid.march_sum(o, step, 0.5, 10, f32::INFINITY);

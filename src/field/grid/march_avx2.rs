@@ -74,19 +74,15 @@ impl Lanes for u16 {
     }
 }
 
-/// True when the grid's arrays fit the kernel's 32-bit indices, hold at least one brick, and
-/// agree with its brick counts: the table has one entry per brick and the lookup bound
-/// `last` is the one `SparseGrid::new` derives from them (the fields are public, so a march
-/// checks rather than trusts this). Then every brick index a lookup computes is below the
-/// table's length, with no 32-bit overflow on the way.
+/// True when the grid's arrays fit the kernel's 32-bit indices and hold at least one brick
+/// ([`SparseGrid::vector_ok`], derived once in `SparseGrid::new`). The rest the kernel relies
+/// on is the grid's type invariant, checked once by `SparseGrid::new`: the table has one
+/// entry per brick and the lookup bound `last` is derived from the brick counts. Then every
+/// brick index a lookup computes is below the table's length, with no 32-bit overflow on the
+/// way.
+#[inline]
 pub(super) fn fits<S: Voxel>(grid: &SparseGrid<S>) -> bool {
-    let b = grid.bricks.as_u64vec3();
-    !grid.table.is_empty()
-        && grid.table.len() < i32::MAX as usize
-        && b.x * b.y * b.z == grid.table.len() as u64
-        && grid.last == SparseGrid::<S>::lookup_bound(grid.bricks)
-        && grid.data.len() >= BRICK_VOXELS
-        && grid.data.len() < i32::MAX as usize
+    grid.vector_ok()
 }
 
 /// The grid's arrays and the constants of one lookup, set up once per call.
@@ -112,13 +108,13 @@ impl<V: Lanes> Kernel<V> {
     #[target_feature(enable = "avx2,fma,f16c")]
     unsafe fn new<S: Voxel>(grid: &SparseGrid<S>, data: &[V]) -> Self {
         Kernel {
-            table: grid.table.as_ptr() as *const i32,
+            table: grid.table().as_ptr() as *const i32,
             voxels: data.as_ptr(),
             len: data.len(),
-            table_max: _mm256_set1_epi32(grid.table.len() as i32 - 1),
+            table_max: _mm256_set1_epi32(grid.table().len() as i32 - 1),
             brick_max: _mm256_set1_epi32((data.len() / BRICK_VOXELS) as i32 - 1),
-            stride_y: _mm256_set1_epi32(grid.bricks.x as i32),
-            stride_z: _mm256_set1_epi32((grid.bricks.x * grid.bricks.y) as i32),
+            stride_y: _mm256_set1_epi32(grid.bricks().x as i32),
+            stride_z: _mm256_set1_epi32((grid.bricks().x * grid.bricks().y) as i32),
             one: _mm256_set1_epi32(1),
             seven: _mm256_set1_epi32(7),
             up: [_mm256_set1_epi32(1), _mm256_set1_epi32(8), _mm256_set1_epi32(64)],

@@ -10,35 +10,53 @@ use super::{BRICK, BRICK_VOXELS};
 /// Flag bit of a brick-table entry that names a tile instead of an allocated brick.
 pub const TILE_FLAG: u32 = 1 << 31;
 
-/// A sparse grid of `S` voxels.
+/// A sparse grid of `S` voxels: opaque, so the invariants [`SparseGrid::new`] checks once
+/// (array lengths agree with the brick counts, every table entry names an existing brick or
+/// tile, a background tile exists, values are finite) hold for its whole life, and the
+/// lookups and the AVX2 march kernel trust them instead of re-checking.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SparseGrid<S: Voxel> {
     /// Index space to object space.
-    pub transform: GridTransform,
+    transform: GridTransform,
     /// Index of the first voxel of brick (0, 0, 0).
-    pub index_min: IVec3,
+    index_min: IVec3,
     /// Bricks per axis.
-    pub bricks: UVec3,
+    bricks: UVec3,
     /// One entry per brick, x fastest: an allocated brick's number, or `TILE_FLAG | tile`.
-    pub table: Vec<u32>,
+    table: Vec<u32>,
     /// Tile values; `tiles[0]` is the background (the value outside the grid).
-    pub tiles: Vec<S>,
+    tiles: Vec<S>,
     /// Allocated bricks' voxels, 512 per brick, x fastest within a brick.
-    pub data: Vec<S>,
+    data: Vec<S>,
     /// Per allocated brick: `CHANNELS` minima then `CHANNELS` maxima.
-    pub ranges: Vec<f32>,
+    ranges: Vec<f32>,
     /// Derived from `transform`: `1 / voxel_size`, so a lookup multiplies instead of divides.
     inv_voxel: Vec3,
     /// Derived: the object-to-index linear map of a grid whose axes are not the object's
     /// (rotated, sheared or mirrored); `None` for the axis-aligned fast path.
     to_index: Option<Mat3>,
     /// Derived: object-space position of voxel `index_min`.
-    pub(super) first: Vec3,
+    first: Vec3,
     /// Derived: voxel counts per axis minus one, as floats (lookups with all corners inside
     /// the grid have relative coordinates in `[0, last)`).
-    pub(super) last: Vec3,
+    last: Vec3,
     /// Derived: the largest stored value per channel (allocated bricks and tiles).
     max: [f32; 4],
+    /// Derived: the arrays suit the 8-lane march kernel (`march_avx2`): at least one
+    /// allocated brick, and table and voxel arrays addressable with 32-bit indices.
+    vector_ok: bool,
+}
+
+/// Parts of a [`SparseGrid`] that break its invariants (from a corrupt file or a buggy
+/// writer): what [`SparseGrid::new`] refuses.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct InvalidGrid(String);
+
+impl From<InvalidGrid> for String {
+    fn from(e: InvalidGrid) -> String {
+        e.0
+    }
 }
 
 /// Index of voxel `(x, y, z)` inside a brick.
@@ -48,7 +66,11 @@ pub fn local_index(l: IVec3) -> usize {
 }
 
 impl<S: Voxel> SparseGrid<S> {
-    /// A grid from its parts (unchecked: call [`Self::validate`] on untrusted parts).
+    /// A grid from its parts, checked once (see [`SparseGrid`]): the transform finite with
+    /// voxel sizes > 0, one table entry per brick, each naming an existing brick or tile, a
+    /// background tile (`tiles[0]`), whole bricks of voxels, `2 * CHANNELS` range values per
+    /// brick, every value finite. Whether the ranges match their voxels ([`Self::check_ranges`])
+    /// and the values suit a role ([`Self::check_values`]) are separate checks, for files.
     pub fn new(
         transform: GridTransform,
         index_min: IVec3,
@@ -57,7 +79,8 @@ impl<S: Voxel> SparseGrid<S> {
         tiles: Vec<S>,
         data: Vec<S>,
         ranges: Vec<f32>,
-    ) -> Self {
+    ) -> Result<Self, InvalidGrid> {
+        validate::<S>(&transform, bricks, &table, &tiles, &data, &ranges).map_err(InvalidGrid)?;
         let inv_voxel = Vec3::ONE / Vec3::from_array(transform.voxel_size);
         let to_index = transform.axes.map(|_| transform.inverse_linear());
         let first = transform.world_from_index(index_min.as_vec3());
@@ -75,7 +98,11 @@ impl<S: Voxel> SparseGrid<S> {
                 max[c] = max[c].max(v[c]);
             }
         }
-        SparseGrid {
+        let vector_ok = !table.is_empty()
+            && table.len() < i32::MAX as usize
+            && data.len() >= BRICK_VOXELS
+            && data.len() < i32::MAX as usize;
+        Ok(SparseGrid {
             max,
             transform,
             index_min,
@@ -88,7 +115,79 @@ impl<S: Voxel> SparseGrid<S> {
             to_index,
             first,
             last,
-        }
+            vector_ok,
+        })
+    }
+
+    /// This grid with other per-brick ranges (tests that write files with wrong ranges).
+    #[cfg(test)]
+    pub(crate) fn with_ranges(self, ranges: Vec<f32>) -> Self {
+        let SparseGrid {
+            transform,
+            index_min,
+            bricks,
+            table,
+            tiles,
+            data,
+            ..
+        } = self;
+        Self::new(transform, index_min, bricks, table, tiles, data, ranges).expect("valid parts")
+    }
+
+    /// Index space to object space.
+    #[inline]
+    pub fn transform(&self) -> GridTransform {
+        self.transform
+    }
+
+    /// Index of the first voxel of brick (0, 0, 0).
+    #[inline]
+    pub fn index_min(&self) -> IVec3 {
+        self.index_min
+    }
+
+    /// Bricks per axis.
+    #[inline]
+    pub fn bricks(&self) -> UVec3 {
+        self.bricks
+    }
+
+    /// The brick table: one entry per brick, x fastest, an allocated brick's number or
+    /// `TILE_FLAG | tile`.
+    #[inline]
+    pub fn table(&self) -> &[u32] {
+        &self.table
+    }
+
+    /// Tile values; `tiles()[0]` is the background.
+    #[inline]
+    pub fn tiles(&self) -> &[S] {
+        &self.tiles
+    }
+
+    /// Allocated bricks' voxels, 512 per brick, x fastest within a brick.
+    #[inline]
+    pub fn data(&self) -> &[S] {
+        &self.data
+    }
+
+    /// Per allocated brick: `CHANNELS` minima then `CHANNELS` maxima.
+    #[inline]
+    pub fn ranges(&self) -> &[f32] {
+        &self.ranges
+    }
+
+    /// Voxel counts per axis minus one, as floats: lookups whose 8 corners are inside the
+    /// grid have relative coordinates in `[0, last)`.
+    #[inline(always)]
+    pub(super) fn last(&self) -> Vec3 {
+        self.last
+    }
+
+    /// True when the arrays suit the 8-lane march kernel (see the `vector_ok` field).
+    #[inline]
+    pub(super) fn vector_ok(&self) -> bool {
+        self.vector_ok
     }
 
     /// The bound `last` of lookups whose 8 corners are inside a table of `bricks` bricks:
@@ -324,51 +423,12 @@ impl<S: Voxel> SparseGrid<S> {
     pub fn max_channel(&self, c: usize) -> f32 {
         self.max[c]
     }
-
-    /// Checks internal consistency (array lengths, table entries in range, finite values):
-    /// a grid read from a file is only used after this passed.
-    pub fn validate(&self) -> Result<(), String> {
-        if !self.transform.is_valid() {
-            return Err("the grid transform has a non-finite entry or a voxel size <= 0".into());
-        }
-        let n_table = self.bricks.x as u64 * self.bricks.y as u64 * self.bricks.z as u64;
-        if n_table != self.table.len() as u64 {
-            return Err(format!(
-                "brick table has {} entries, expected {n_table}",
-                self.table.len()
-            ));
-        }
-        if self.tiles.is_empty() {
-            return Err("the grid has no background tile".into());
-        }
-        if self.data.len() % BRICK_VOXELS != 0 {
-            return Err("brick data is not a whole number of bricks".into());
-        }
-        let n_bricks = self.allocated_bricks();
-        if self.ranges.len() != n_bricks * 2 * S::CHANNELS {
-            return Err("per-brick ranges do not match the brick count".into());
-        }
-        for &e in &self.table {
-            let ok = if e & TILE_FLAG != 0 {
-                ((e & !TILE_FLAG) as usize) < self.tiles.len()
-            } else {
-                (e as usize) < n_bricks
-            };
-            if !ok {
-                return Err(format!("brick table entry {e:#x} points outside the grid's arrays"));
-            }
-        }
-        if !all_finite::<S>(&self.tiles) || !all_finite::<S>(&self.data) {
-            return Err("the grid holds non-finite values".into());
-        }
-        Ok(())
-    }
 }
 
 impl<S: Voxel> SparseGrid<S> {
     /// Checks that each allocated brick's stored range is exactly the min and max per channel
     /// of its voxels (as every writer computes it), so skipping and majorants built on the
-    /// ranges are sound. Call after [`Self::validate`] (array lengths).
+    /// ranges are sound. (The array lengths are [`Self::new`]'s.)
     pub fn check_ranges(&self) -> Result<(), String> {
         let n = S::CHANNELS;
         for (b, (voxels, r)) in self
@@ -402,7 +462,7 @@ impl<S: Voxel> SparseGrid<S> {
     }
 
     /// Checks that every stored value (tiles and voxels, each channel) lies in `[lo, hi]`:
-    /// the role's bounds, which the generic [`Self::validate`] does not know.
+    /// the role's bounds, which the generic [`Self::new`] does not know.
     pub fn check_values(&self, lo: f32, hi: f32) -> Result<(), String> {
         let n = S::CHANNELS;
         let bad = |v: &S| S::channels(v.load())[..n].iter().any(|c| !(lo..=hi).contains(c));
@@ -421,6 +481,48 @@ impl<S: Voxel> SparseGrid<S> {
         }
         Ok(())
     }
+}
+
+/// The checks of [`SparseGrid::new`] on its parts.
+fn validate<S: Voxel>(
+    transform: &GridTransform,
+    bricks: UVec3,
+    table: &[u32],
+    tiles: &[S],
+    data: &[S],
+    ranges: &[f32],
+) -> Result<(), String> {
+    if !transform.is_valid() {
+        return Err("the grid transform has a non-finite entry or a voxel size <= 0".into());
+    }
+    let n_table = bricks.x as u64 * bricks.y as u64 * bricks.z as u64;
+    if n_table != table.len() as u64 {
+        return Err(format!("brick table has {} entries, expected {n_table}", table.len()));
+    }
+    if tiles.is_empty() {
+        return Err("the grid has no background tile".into());
+    }
+    if data.len() % BRICK_VOXELS != 0 {
+        return Err("brick data is not a whole number of bricks".into());
+    }
+    let n_bricks = data.len() / BRICK_VOXELS;
+    if ranges.len() != n_bricks * 2 * S::CHANNELS {
+        return Err("per-brick ranges do not match the brick count".into());
+    }
+    for &e in table {
+        let ok = if e & TILE_FLAG != 0 {
+            ((e & !TILE_FLAG) as usize) < tiles.len()
+        } else {
+            (e as usize) < n_bricks
+        };
+        if !ok {
+            return Err(format!("brick table entry {e:#x} points outside the grid's arrays"));
+        }
+    }
+    if !all_finite::<S>(tiles) || !all_finite::<S>(data) {
+        return Err("the grid holds non-finite values".into());
+    }
+    Ok(())
 }
 
 /// True when no channel of any voxel is NaN or infinite. Works on the bit patterns (exponent
@@ -482,30 +584,53 @@ mod tests {
     use super::*;
     use half::f16;
 
-    fn one_brick<S: Voxel>(v: S) -> SparseGrid<S> {
-        SparseGrid::new(
+    /// One allocated brick of `v` with voxel `bad` set to `odd`, its table entry `entry`.
+    fn one_brick<S: Voxel>(v: S, bad: usize, odd: S, entry: u32) -> Result<SparseGrid<S>, String> {
+        let mut data = vec![v; BRICK_VOXELS];
+        data[bad] = odd;
+        let g = SparseGrid::new(
             GridTransform::uniform(1.0),
             IVec3::ZERO,
             UVec3::ONE,
-            vec![0],
+            vec![entry],
             vec![v],
-            vec![v; BRICK_VOXELS],
+            data,
             vec![0.0; 2 * S::CHANNELS],
-        )
+        )?;
+        Ok(g)
     }
 
     #[test]
-    fn validate_rejects_non_finite_values_and_bad_entries() {
-        assert!(one_brick(1.0f32).validate().is_ok());
-        let mut g = one_brick(1.0f32);
-        g.data[77] = f32::NAN;
-        assert!(g.validate().unwrap_err().contains("non-finite"));
-        let mut h = one_brick(f16::ONE);
-        h.data[5] = f16::INFINITY;
-        assert!(h.validate().is_err());
-        let mut e = one_brick(1.0f32);
-        e.table[0] = 3;
-        assert!(e.validate().unwrap_err().contains("outside"));
+    fn new_rejects_non_finite_values_and_bad_entries() {
+        assert!(one_brick(1.0f32, 0, 1.0, 0).is_ok());
+        assert!(one_brick(1.0f32, 77, f32::NAN, 0).unwrap_err().contains("non-finite"));
+        assert!(one_brick(f16::ONE, 5, f16::INFINITY, 0).is_err());
+        assert!(one_brick(1.0f32, 0, 1.0, 3).unwrap_err().contains("outside"));
+        assert!(one_brick(1.0f32, 0, 1.0, TILE_FLAG | 1)
+            .unwrap_err()
+            .contains("outside"));
+        let short = SparseGrid::new(
+            GridTransform::uniform(1.0),
+            IVec3::ZERO,
+            UVec3::new(2, 1, 1),
+            vec![TILE_FLAG],
+            vec![0.0f32],
+            vec![],
+            vec![],
+        );
+        assert!(short.unwrap_err().to_string().contains("expected 2"));
+        // No allocated brick: valid, but not for the 8-lane kernel.
+        let tiles_only = SparseGrid::new(
+            GridTransform::uniform(1.0),
+            IVec3::ZERO,
+            UVec3::ONE,
+            vec![TILE_FLAG],
+            vec![0.0f32],
+            vec![],
+            vec![],
+        )
+        .unwrap();
+        assert!(!tiles_only.vector_ok() && one_brick(1.0f32, 0, 1.0, 0).unwrap().vector_ok());
     }
 
     #[test]
@@ -530,7 +655,8 @@ mod tests {
             vec![0.0],
             data,
             vec![0.0; 4],
-        );
+        )
+        .unwrap();
         for u in [
             Vec3::new(7.5, 3.25, 2.5),
             Vec3::new(7.9, 6.99, 6.5),
