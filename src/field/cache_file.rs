@@ -7,9 +7,9 @@ use std::fs::File;
 use std::path::Path;
 use std::sync::Arc;
 
-use anyhow::{bail, Context};
 use half::f16;
 
+use super::grid::error::{invalid, CacheResult, IoContext};
 use super::grid::file::{read_grid_within, read_header};
 use super::grid::CacheKey;
 use super::{ColourField, DensityField};
@@ -22,33 +22,36 @@ pub const MAX_DENSITY: f32 = f32::MAX;
 /// `a + (b - a) t` between two colours in `[0, 1]`.
 pub const MAX_COLOUR: f32 = 1.0 + 4.0 * f32::EPSILON;
 
-fn voxel_name(path: &Path) -> anyhow::Result<String> {
-    let mut f = File::open(path).with_context(|| format!("cannot open cache {}", path.display()))?;
-    let len = f.metadata()?.len();
+fn voxel_name(path: &Path) -> CacheResult<String> {
+    let mut f = File::open(path).at(|| format!("cannot open cache {}", path.display()))?;
+    let len = f
+        .metadata()
+        .at(|| format!("cannot stat cache {}", path.display()))?
+        .len();
     Ok(read_header(path, &mut f, len)?.0.voxel)
 }
 
 /// Loads a density cache file (f32 or f16) as a density field.
-pub fn load_density_grid(path: &Path) -> anyhow::Result<DensityField> {
+pub fn load_density_grid(path: &Path) -> CacheResult<DensityField> {
     Ok(load_density_with_key(path)?.0)
 }
 
 /// A density cache file as a field, with the key stored in it.
-pub fn load_density_with_key(path: &Path) -> anyhow::Result<(DensityField, CacheKey)> {
+pub fn load_density_with_key(path: &Path) -> CacheResult<(DensityField, CacheKey)> {
     match voxel_name(path)?.as_str() {
         "f32" => read_grid_within::<f32>(path, 0.0, MAX_DENSITY).map(|(g, k)| (DensityField::Grid(Arc::new(g)), k)),
         "f16" => read_grid_within::<f16>(path, 0.0, MAX_DENSITY).map(|(g, k)| (DensityField::GridHalf(Arc::new(g)), k)),
-        other => bail!("{}: holds {other} voxels, not a density grid", path.display()),
+        other => invalid!("{}: holds {other} voxels, not a density grid", path.display()),
     }
 }
 
 /// Loads a colour cache file (f32 or f16) as a colour field.
-pub fn load_colour_grid(path: &Path) -> anyhow::Result<ColourField> {
+pub fn load_colour_grid(path: &Path) -> CacheResult<ColourField> {
     Ok(load_colour_with_key(path)?.0)
 }
 
 /// A colour cache file as a field, with the key stored in it.
-pub fn load_colour_with_key(path: &Path) -> anyhow::Result<(ColourField, CacheKey)> {
+pub fn load_colour_with_key(path: &Path) -> CacheResult<(ColourField, CacheKey)> {
     match voxel_name(path)?.as_str() {
         "rgb_f32" => {
             read_grid_within::<[f32; 3]>(path, 0.0, MAX_COLOUR).map(|(g, k)| (ColourField::Grid(Arc::new(g)), k))
@@ -56,7 +59,7 @@ pub fn load_colour_with_key(path: &Path) -> anyhow::Result<(ColourField, CacheKe
         "rgb_f16" => {
             read_grid_within::<[f16; 3]>(path, 0.0, MAX_COLOUR).map(|(g, k)| (ColourField::GridHalf(Arc::new(g)), k))
         }
-        other => bail!("{}: holds {other} voxels, not a colour grid", path.display()),
+        other => invalid!("{}: holds {other} voxels, not a colour grid", path.display()),
     }
 }
 

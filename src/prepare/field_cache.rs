@@ -142,8 +142,8 @@ enum AnyGrid {
 
 fn load_any(role: FieldRole, path: &Path) -> anyhow::Result<(AnyGrid, CacheKey)> {
     match role {
-        FieldRole::Density => load_density_with_key(path).map(|(g, k)| (AnyGrid::Density(g), k)),
-        FieldRole::Colour => load_colour_with_key(path).map(|(g, k)| (AnyGrid::Colour(g), k)),
+        FieldRole::Density => Ok(load_density_with_key(path).map(|(g, k)| (AnyGrid::Density(g), k))?),
+        FieldRole::Colour => Ok(load_colour_with_key(path).map(|(g, k)| (AnyGrid::Colour(g), k))?),
     }
 }
 

@@ -196,7 +196,7 @@ fn bake_one(
         with_density!(m.density(), |d| voxel_value(ctx, object, m, d, cut, x, &ls))
     };
     let needed = |b: &crate::geometry::Aabb| shape.overlaps_box(&b.translated(origin));
-    bake::<[f32; 4]>(&bounds, h, Vec4::ZERO, eval, needed, progress)
+    Ok(bake::<[f32; 4]>(&bounds, h, Vec4::ZERO, eval, needed, progress)?)
 }
 
 /// Loads or bakes every light cache of `scene` per `mode` (`force`: bake even when a matching
@@ -294,7 +294,7 @@ fn load_or_bake(
                 None => return Ok((g, None, None)),
                 Some(why) => reason = Some(format!("stale light cache ({why})")),
             },
-            Err(e) => reason = Some(format!("{e:#}")),
+            Err(e) => reason = Some(crate::error::chain(&e)),
         }
     }
     let (g, stats) = bake_one(scene, object, light, h, key, progress)?;

@@ -14,6 +14,7 @@ use std::time::Instant;
 use glam::{IVec3, UVec3, Vec3};
 use rayon::prelude::*;
 
+use super::error::{CacheError, CacheResult};
 use super::sparse::{SparseGrid, TILE_FLAG};
 use super::transform::GridTransform;
 use super::voxel::Voxel;
@@ -64,21 +65,21 @@ pub fn bake<S: Voxel>(
     eval: impl Fn(Vec3) -> S::Value + Sync,
     needed: impl Fn(&Aabb) -> bool + Sync,
     progress: Option<&(dyn Fn(u64, u64) + Sync)>,
-) -> anyhow::Result<(SparseGrid<S>, BakeStats)> {
+) -> CacheResult<(SparseGrid<S>, BakeStats)> {
     let start = Instant::now();
-    anyhow::ensure!(h.is_finite() && h > 0.0, "voxel size must be > 0, got {h}");
+    if !(h.is_finite() && h > 0.0) {
+        return Err(CacheError::Unsupported(format!("voxel size must be > 0, got {h}")));
+    }
     let transform = GridTransform::uniform(h);
     let (index_min, dims) = index_range(bounds, h);
     let bricks = (dims + UVec3::splat(BRICK as u32 - 1)) / BRICK as u32;
     let n_table = bricks.x as u64 * bricks.y as u64 * bricks.z as u64;
-    anyhow::ensure!(
-        n_table <= MAX_TABLE_BRICKS,
-        "a grid of {}x{}x{} voxels is too large for a cache ({} bricks, at most {MAX_TABLE_BRICKS}); use a larger voxel size",
-        dims.x,
-        dims.y,
-        dims.z,
-        n_table
-    );
+    if n_table > MAX_TABLE_BRICKS {
+        return Err(CacheError::Unsupported(format!(
+            "a grid of {}x{}x{} voxels is too large for a cache ({} bricks, at most {MAX_TABLE_BRICKS}); use a larger voxel size",
+            dims.x, dims.y, dims.z, n_table
+        )));
+    }
     // First voxel of brick `b` and the object-space box its lookups reach.
     let brick_at = |b: u64| {
         let bi = IVec3::new(
@@ -210,7 +211,7 @@ pub fn bake<S: Voxel>(
     stats.seconds = start.elapsed().as_secs_f64();
     // A field that evaluates to NaN or infinity somewhere gives an invalid grid: refused here.
     let grid = SparseGrid::new(transform, index_min, bricks, table, tiles, data, ranges)
-        .map_err(|e| anyhow::anyhow!("the baked field is not a valid cache: {e}"))?;
+        .map_err(|e| CacheError::Unsupported(format!("the baked field is not a valid cache: {e}")))?;
     Ok((grid, stats))
 }
 

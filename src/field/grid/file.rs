@@ -32,7 +32,7 @@ use std::fs::File;
 use std::io::{BufWriter, Read, Write};
 use std::path::Path;
 
-use anyhow::{bail, ensure, Context};
+use super::error::{ensure_valid, invalid, CacheError, CacheResult, IoContext};
 use glam::{IVec3, UVec3};
 use serde::{Deserialize, Serialize};
 use xxhash_rust::xxh3::Xxh3;
@@ -125,26 +125,27 @@ fn padding_of(bytes: &[u8]) -> Vec<u8> {
 
 /// The folder of cache file `path` (created if missing; `.` for a bare name) and the file's
 /// name: where its temporaries and its lock file go.
-pub(super) fn folder_and_name(path: &Path) -> anyhow::Result<(&Path, String)> {
+pub(super) fn folder_and_name(path: &Path) -> CacheResult<(&Path, String)> {
     let dir = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create cache folder {}", dir.display()))?;
+    std::fs::create_dir_all(dir).at(|| format!("cannot create cache folder {}", dir.display()))?;
     let name = path
         .file_name()
-        .context("cache path has no file name")?
+        .ok_or_else(|| CacheError::Unsupported(format!("cache path {} has no file name", path.display())))?
         .to_string_lossy()
         .into_owned();
     Ok((dir, name))
 }
 
 /// Writes `grid` with its `key` to `path` atomically (temporary file, then rename).
-pub fn write_grid<S: Voxel>(path: &Path, grid: &SparseGrid<S>, key: &CacheKey) -> anyhow::Result<u64> {
-    ensure!(
-        cfg!(target_endian = "little"),
-        "cache files are little-endian; this host is not"
-    );
+pub fn write_grid<S: Voxel>(path: &Path, grid: &SparseGrid<S>, key: &CacheKey) -> CacheResult<u64> {
+    if cfg!(target_endian = "big") {
+        return Err(CacheError::Unsupported(
+            "cache files are little-endian; this host is not".into(),
+        ));
+    }
     let sections: [&[u8]; 4] = [
         bytemuck::cast_slice(&grid.table()),
         bytemuck::cast_slice(&grid.tiles()),
@@ -171,13 +172,16 @@ pub fn write_grid<S: Voxel>(path: &Path, grid: &SparseGrid<S>, key: &CacheKey) -
         payload_bytes,
         payload_xxh3: format!("{:016x}", hasher.digest()),
     };
-    let text = toml::to_string(&header).context("cannot encode cache header")?;
-    ensure!(text.len() as u64 <= MAX_HEADER as u64, "cache header too large");
+    let text =
+        toml::to_string(&header).map_err(|e| CacheError::Unsupported(format!("cannot encode cache header: {e}")))?;
+    if text.len() as u64 > MAX_HEADER as u64 {
+        return Err(CacheError::Unsupported("cache header too large".into()));
+    }
 
     let (dir, name) = folder_and_name(path)?;
     let tmp = dir.join(format!(".{name}.tmp.{}", std::process::id()));
-    let result = (|| -> anyhow::Result<u64> {
-        let file = File::create(&tmp).with_context(|| format!("cannot create {}", tmp.display()))?;
+    let result = (|| -> std::io::Result<u64> {
+        let file = File::create(&tmp)?;
         let mut w = BufWriter::new(file);
         w.write_all(MAGIC)?;
         w.write_all(&FORMAT_VERSION.to_le_bytes())?;
@@ -196,13 +200,12 @@ pub fn write_grid<S: Voxel>(path: &Path, grid: &SparseGrid<S>, key: &CacheKey) -
     })();
     match result {
         Ok(size) => {
-            std::fs::rename(&tmp, path)
-                .with_context(|| format!("cannot move the cache into place at {}", path.display()))?;
+            std::fs::rename(&tmp, path).at(|| format!("cannot move the cache into place at {}", path.display()))?;
             Ok(size)
         }
         Err(e) => {
             let _ = std::fs::remove_file(&tmp);
-            Err(e.context(format!("cannot write cache {}", path.display())))
+            Err(e).at(|| format!("cannot write cache {} (through {})", path.display(), tmp.display()))
         }
     }
 }
@@ -293,49 +296,48 @@ pub fn check_header(h: &Header) -> Result<(), String> {
 /// Reads and validates the header of a cache file (its checksum and every field,
 /// [`check_header`]); returns it, the offset where the header and its checksum end (the
 /// file's read position) and the payload offset.
-pub fn read_header(path: &Path, file: &mut File, file_len: u64) -> anyhow::Result<(Header, u64, u64)> {
+pub fn read_header(path: &Path, file: &mut File, file_len: u64) -> CacheResult<(Header, u64, u64)> {
     let p = path.display();
     let mut fixed = [0u8; 16];
-    ensure!(
+    ensure_valid!(
         file_len >= 16,
         "{p}: not a translucent cache file (only {file_len} bytes)"
     );
-    file.read_exact(&mut fixed)
-        .with_context(|| format!("cannot read {p}"))?;
+    file.read_exact(&mut fixed).at(|| format!("cannot read {p}"))?;
     if &fixed[..8] != MAGIC {
-        bail!("{p}: not a translucent cache file (wrong magic)");
+        invalid!("{p}: not a translucent cache file (wrong magic)");
     }
     let version = u32::from_le_bytes(fixed[8..12].try_into().expect("4 bytes"));
     if version != FORMAT_VERSION {
-        bail!("{p}: cache format version {version} is not supported (this build reads version {FORMAT_VERSION}); re-bake it");
+        invalid!("{p}: cache format version {version} is not supported (this build reads version {FORMAT_VERSION}); re-bake it");
     }
     let header_len = u32::from_le_bytes(fixed[12..16].try_into().expect("4 bytes"));
-    ensure!(
+    ensure_valid!(
         header_len <= MAX_HEADER && 16 + header_len as u64 <= file_len,
         "{p}: corrupt cache file (header length {header_len} exceeds the file)"
     );
     let mut text = vec![0u8; header_len as usize];
-    file.read_exact(&mut text).with_context(|| format!("cannot read {p}"))?;
+    file.read_exact(&mut text).at(|| format!("cannot read {p}"))?;
     let end = 16 + header_len as u64 + 8;
-    ensure!(end <= file_len, "{p}: truncated cache file (no header checksum)");
+    ensure_valid!(end <= file_len, "{p}: truncated cache file (no header checksum)");
     let mut stored = [0u8; 8];
-    file.read_exact(&mut stored)
-        .with_context(|| format!("cannot read {p}"))?;
+    file.read_exact(&mut stored).at(|| format!("cannot read {p}"))?;
     let digest = header_digest(header_len, &text);
-    ensure!(
+    ensure_valid!(
         u64::from_le_bytes(stored) == digest,
         "{p}: corrupt cache header (header checksum {:016x} does not match the stored {:016x})",
         digest,
         u64::from_le_bytes(stored)
     );
-    let text = std::str::from_utf8(&text).map_err(|_| anyhow::anyhow!("{p}: corrupt cache header (not UTF-8)"))?;
+    let text = std::str::from_utf8(&text)
+        .map_err(|_| CacheError::Invalid(format!("{p}: corrupt cache header (not UTF-8)")))?;
     let header: Header =
-        toml::from_str(text).map_err(|e| anyhow::anyhow!("{p}: corrupt cache header: {}", e.message()))?;
-    ensure!(
+        toml::from_str(text).map_err(|e| CacheError::Invalid(format!("{p}: corrupt cache header: {}", e.message())))?;
+    ensure_valid!(
         header.format_version == FORMAT_VERSION,
         "{p}: corrupt cache header (version fields disagree)"
     );
-    check_header(&header).map_err(|e| anyhow::anyhow!("{p}: corrupt cache header: {e}"))?;
+    check_header(&header).map_err(|e| CacheError::Invalid(format!("{p}: corrupt cache header: {e}")))?;
     Ok((header, end, pad(end)))
 }
 
@@ -353,16 +355,16 @@ fn read_section<T: bytemuck::Pod>(file: &mut File, hasher: &mut Xxh3, count: u64
 
 /// Reads a cache file written by [`write_grid`]; the grid's voxel type must be `S`.
 /// Returns the grid and the key stored with it.
-pub fn read_grid<S: Voxel>(path: &Path) -> anyhow::Result<(SparseGrid<S>, CacheKey)> {
-    ensure!(
+pub fn read_grid<S: Voxel>(path: &Path) -> CacheResult<(SparseGrid<S>, CacheKey)> {
+    ensure_valid!(
         cfg!(target_endian = "little"),
         "cache files are little-endian; this host is not"
     );
     let p = path.display();
-    let mut file = File::open(path).with_context(|| format!("cannot open cache {p}"))?;
-    let file_len = file.metadata().with_context(|| format!("cannot stat {p}"))?.len();
+    let mut file = File::open(path).at(|| format!("cannot open cache {p}"))?;
+    let file_len = file.metadata().at(|| format!("cannot stat {p}"))?.len();
     let (h, header_end, offset) = read_header(path, &mut file, file_len)?;
-    ensure!(
+    ensure_valid!(
         h.voxel == S::NAME,
         "{p}: the cache holds {} voxels, expected {}",
         h.voxel,
@@ -375,9 +377,9 @@ pub fn read_grid<S: Voxel>(path: &Path) -> anyhow::Result<(SparseGrid<S>, CacheK
     let layout = n_table.and_then(|n| Layout::new::<S>(n, h.tiles, h.allocated_bricks));
     let total = layout.as_ref().and_then(Layout::total);
     let (Some(n_table), Some(layout), Some(total)) = (n_table, layout, total) else {
-        bail!("{p}: corrupt cache header (counts overflow)");
+        invalid!("{p}: corrupt cache header (counts overflow)");
     };
-    ensure!(
+    ensure_valid!(
         total == h.payload_bytes && offset.checked_add(total) == Some(file_len),
         "{p}: truncated or corrupt cache file ({file_len} bytes; the header describes {})",
         offset.saturating_add(total)
@@ -388,9 +390,8 @@ pub fn read_grid<S: Voxel>(path: &Path) -> anyhow::Result<(SparseGrid<S>, CacheK
     );
     // read_header stopped at the end of the header text; skip its padding.
     let mut padding = vec![0u8; (offset - header_end) as usize];
-    file.read_exact(&mut padding)
-        .with_context(|| format!("cannot read {p}"))?;
-    ensure!(
+    file.read_exact(&mut padding).at(|| format!("cannot read {p}"))?;
+    ensure_valid!(
         padding.iter().all(|&b| b == 0),
         "{p}: corrupt cache file (non-zero bytes in the header's padding)"
     );
@@ -402,9 +403,9 @@ pub fn read_grid<S: Voxel>(path: &Path) -> anyhow::Result<(SparseGrid<S>, CacheK
         let ranges: Vec<f32> = read_section(&mut file, &mut hasher, h.allocated_bricks * 2 * S::CHANNELS as u64)?;
         Ok((table, tiles, data, ranges))
     };
-    let (table, tiles, data, ranges) = read().with_context(|| format!("{p}: truncated cache file"))?;
+    let (table, tiles, data, ranges) = read().at(|| format!("{p}: truncated cache file"))?;
     let digest = format!("{:016x}", hasher.digest());
-    ensure!(
+    ensure_valid!(
         digest == h.payload_xxh3,
         "{p}: corrupt cache file (payload checksum {digest} does not match the header's {})",
         h.payload_xxh3
@@ -420,9 +421,9 @@ pub fn read_grid<S: Voxel>(path: &Path) -> anyhow::Result<(SparseGrid<S>, CacheK
     )
     .map_err(String::from)
     .and_then(|grid| grid.check_ranges().map(|()| grid))
-    .map_err(|e| anyhow::anyhow!("{p}: corrupt cache file: {e}"))?;
+    .map_err(|e| CacheError::Invalid(format!("{p}: corrupt cache file: {e}")))?;
     let key = CacheKey { params: h.params };
-    ensure!(
+    ensure_valid!(
         key.hash_hex() == h.key,
         "{p}: corrupt cache header (key hash does not match its parameters)"
     );
@@ -432,10 +433,10 @@ pub fn read_grid<S: Voxel>(path: &Path) -> anyhow::Result<(SparseGrid<S>, CacheK
 /// [`read_grid`], then checks that every stored value (tiles, the background and every voxel,
 /// each channel) lies in `[lo, hi]`: the role's bounds, such as `[0, inf)` for densities and
 /// optical depths or `[0, 1]` for colours and transmission factors.
-pub fn read_grid_within<S: Voxel>(path: &Path, lo: f32, hi: f32) -> anyhow::Result<(SparseGrid<S>, CacheKey)> {
+pub fn read_grid_within<S: Voxel>(path: &Path, lo: f32, hi: f32) -> CacheResult<(SparseGrid<S>, CacheKey)> {
     let (grid, key) = read_grid::<S>(path)?;
     grid.check_values(lo, hi)
-        .map_err(|e| anyhow::anyhow!("{}: impossible values in the cache: {e}", path.display()))?;
+        .map_err(|e| CacheError::Invalid(format!("{}: impossible values in the cache: {e}", path.display())))?;
     Ok((grid, key))
 }
 

@@ -20,8 +20,9 @@ use std::fs::{File, OpenOptions};
 use std::io::ErrorKind;
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
 use fs4::fs_std::FileExt;
+
+use super::error::{CacheResult, IoContext};
 
 /// An exclusive advisory lock on one cache file's key, released when dropped.
 #[derive(Debug)]
@@ -64,7 +65,7 @@ fn temporary_of(file_name: &str) -> Option<&str> {
 /// Takes the advisory lock of cache file `path` (creating its folder), waiting while another
 /// process or thread holds it, then removes stale temporaries in the folder (see the module
 /// docs).
-pub fn lock_key(path: &Path) -> anyhow::Result<KeyLock> {
+pub fn lock_key(path: &Path) -> CacheResult<KeyLock> {
     let (dir, name) = super::file::folder_and_name(path)?;
     let lp = lock_path(dir, &name);
     let file = match open_lock(&lp) {
@@ -77,10 +78,9 @@ pub fn lock_key(path: &Path) -> anyhow::Result<KeyLock> {
                 removed: Vec::new(),
             })
         }
-        Err(e) => return Err(e).with_context(|| format!("cannot open the cache lock {}", lp.display())),
+        Err(e) => return Err(e).at(|| format!("cannot open the cache lock {}", lp.display())),
     };
-    file.lock_exclusive()
-        .with_context(|| format!("cannot lock {}", lp.display()))?;
+    file.lock_exclusive().at(|| format!("cannot lock {}", lp.display()))?;
     let removed = remove_stale_temporaries(dir, &name);
     Ok(KeyLock {
         _file: Some(file),

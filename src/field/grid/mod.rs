@@ -34,6 +34,7 @@
 
 pub mod bake;
 pub mod dense;
+pub mod error;
 pub mod file;
 pub mod key;
 pub mod lock;
@@ -45,6 +46,7 @@ pub mod transform;
 pub mod voxel;
 
 pub use dense::DenseGrid;
+pub use error::{CacheError, CacheResult};
 pub use key::CacheKey;
 pub use sparse::SparseGrid;
 pub use transform::GridTransform;
