@@ -21,18 +21,23 @@ pub struct CacheOverrides {
 /// Checks overrides like the scene keys, without a scene: `render` calls it before loading
 /// one, so that a bad flag is reported before any work.
 pub fn check_overrides(voxel_size: Option<f32>, resolution: Option<u32>) -> anyhow::Result<()> {
+    // The scene format's ranges (render.cache_voxel_size, render.cache_resolution).
     if let Some(h) = voxel_size {
-        use translucent::field::grid::file::MIN_VOXEL_SIZE;
-        use translucent::geometry::MAX_COORD;
+        let r = translucent::scene::CACHE_VOXEL_SIZES;
         anyhow::ensure!(
-            h.is_finite() && (MIN_VOXEL_SIZE..=MAX_COORD).contains(&h),
-            "the voxel size must be in [{MIN_VOXEL_SIZE:e}, {MAX_COORD:e}] scene units, got {h}"
+            h.is_finite() && r.contains(&h),
+            "the voxel size must be in [{:e}, {:e}] scene units, got {h}",
+            r.start(),
+            r.end()
         );
     }
     if let Some(n) = resolution {
+        let r = translucent::scene::CACHE_RESOLUTIONS;
         anyhow::ensure!(
-            (2..=4096).contains(&n),
-            "the cache resolution must be in [2, 4096], got {n}"
+            r.contains(&n),
+            "the cache resolution must be in [{}, {}], got {n}",
+            r.start(),
+            r.end()
         );
     }
     Ok(())

@@ -34,17 +34,31 @@ pub struct FbmParams {
     pub seed: u32,
 }
 
-fn default_octaves() -> u32 {
-    6
+/// Default number of octaves: the one definition, read by the scene format (`scene::desc`)
+/// and checked against docs/scene-format.md by a test.
+pub const DEFAULT_OCTAVES: u32 = 6;
+/// Default base frequency, cycles per scene unit.
+pub const DEFAULT_FREQUENCY: f32 = 2.0;
+/// Default frequency multiplier between octaves.
+pub const DEFAULT_LACUNARITY: f32 = 2.0;
+/// Default amplitude multiplier between octaves.
+pub const DEFAULT_PERSISTENCE: f32 = 0.5;
+
+/// [`DEFAULT_OCTAVES`], for `#[serde(default)]`.
+pub fn default_octaves() -> u32 {
+    DEFAULT_OCTAVES
 }
-fn default_frequency() -> f32 {
-    2.0
+/// [`DEFAULT_FREQUENCY`], for `#[serde(default)]`.
+pub fn default_frequency() -> f32 {
+    DEFAULT_FREQUENCY
 }
-fn default_lacunarity() -> f32 {
-    2.0
+/// [`DEFAULT_LACUNARITY`], for `#[serde(default)]`.
+pub fn default_lacunarity() -> f32 {
+    DEFAULT_LACUNARITY
 }
-fn default_persistence() -> f32 {
-    0.5
+/// [`DEFAULT_PERSISTENCE`], for `#[serde(default)]`.
+pub fn default_persistence() -> f32 {
+    DEFAULT_PERSISTENCE
 }
 
 impl Default for FbmParams {

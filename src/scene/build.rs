@@ -17,7 +17,6 @@ use super::mesh_object::{build_mesh, MeshTransform};
 use super::volume_object::build_volume;
 use super::{CacheGrid, CacheSpec, Object, RenderSettings, Scene, StepRule};
 use crate::camera::Camera;
-use crate::field::grid::file::MIN_VOXEL_SIZE;
 use crate::field::vdb_import;
 use crate::field::{BlendColour, ColourField, ConstantColour, ConstantDensity, DensityField, FbmDensity};
 use crate::geometry::plane::Plane;
@@ -332,15 +331,20 @@ fn cache_spec(p: &KeyPath, r: &RenderDesc) -> BuildResult<CacheSpec> {
                 "give either cache_resolution or cache_voxel_size, not both",
             )
         }
-        (Some(n), None) if !(2..=4096).contains(&n) => {
-            return fail(p.key("cache_resolution"), format!("must be in [2, 4096], got {n}"))
+        (Some(n), None) if !super::CACHE_RESOLUTIONS.contains(&n) => {
+            let r = super::CACHE_RESOLUTIONS;
+            return fail(
+                p.key("cache_resolution"),
+                format!("must be in [{}, {}], got {n}", r.start(), r.end()),
+            );
         }
         (Some(n), None) => CacheGrid::Resolution(n),
         (None, Some(h)) => {
             let key = p.key("cache_voxel_size");
             let h = length(&key, h)?;
-            if h < MIN_VOXEL_SIZE {
-                return fail(key, format!("must be at least {MIN_VOXEL_SIZE:e} scene units, got {h}"));
+            if h < *super::CACHE_VOXEL_SIZES.start() {
+                let min = super::CACHE_VOXEL_SIZES.start();
+                return fail(key, format!("must be at least {min:e} scene units, got {h}"));
             }
             CacheGrid::VoxelSize(h)
         }

@@ -340,16 +340,16 @@ pub enum DensityDesc {
     /// `clamp(offset + scale * fbm(p), min, max)`.
     Fbm {
         /// fbm octaves, 1 to 16.
-        #[serde(default = "default_octaves")]
+        #[serde(default = "crate::field::fbm::default_octaves")]
         octaves: u32,
         /// fbm base frequency, cycles per scene unit, > 0.
-        #[serde(default = "default_frequency")]
+        #[serde(default = "crate::field::fbm::default_frequency")]
         frequency: f32,
         /// fbm frequency multiplier between octaves, > 0.
-        #[serde(default = "two")]
+        #[serde(default = "crate::field::fbm::default_lacunarity")]
         lacunarity: f32,
         /// fbm amplitude multiplier between octaves, (0, 1].
-        #[serde(default = "half")]
+        #[serde(default = "crate::field::fbm::default_persistence")]
         persistence: f32,
         /// Noise seed.
         #[serde(default)]
@@ -469,16 +469,16 @@ pub enum ColourDesc {
         /// Colour at t = 1.
         b: [f32; 3],
         /// fbm octaves, 1 to 16.
-        #[serde(default = "default_octaves")]
+        #[serde(default = "crate::field::fbm::default_octaves")]
         octaves: u32,
         /// fbm base frequency, cycles per scene unit, > 0.
-        #[serde(default = "default_frequency")]
+        #[serde(default = "crate::field::fbm::default_frequency")]
         frequency: f32,
         /// fbm frequency multiplier between octaves, > 0.
-        #[serde(default = "two")]
+        #[serde(default = "crate::field::fbm::default_lacunarity")]
         lacunarity: f32,
         /// fbm amplitude multiplier between octaves, (0, 1].
-        #[serde(default = "half")]
+        #[serde(default = "crate::field::fbm::default_persistence")]
         persistence: f32,
         /// Noise seed.
         #[serde(default)]
@@ -532,15 +532,6 @@ fn density_grid_name() -> String {
 }
 fn colour_grid_name() -> String {
     "color".into()
-}
-fn default_octaves() -> u32 {
-    6
-}
-fn default_frequency() -> f32 {
-    2.0
-}
-fn two() -> f32 {
-    2.0
 }
 fn one() -> f32 {
     1.0

@@ -53,6 +53,13 @@ impl StepRule {
 
 /// Default cache resolution: voxels across an object's largest extent.
 pub const DEFAULT_CACHE_RESOLUTION: u32 = 192;
+/// Accepted cache resolutions (scene key `render.cache_resolution` and the CLI's
+/// `--cache-resolution`/`--resolution`).
+pub const CACHE_RESOLUTIONS: std::ops::RangeInclusive<u32> = 2..=4096;
+/// Accepted cache voxel sizes, scene units (`render.cache_voxel_size`, `--cache-voxel-size`,
+/// `--voxel-size`): from the cache format's smallest to the coordinate bound.
+pub const CACHE_VOXEL_SIZES: std::ops::RangeInclusive<f32> =
+    crate::field::grid::file::MIN_VOXEL_SIZE..=crate::geometry::MAX_COORD;
 
 /// Default light-cache resolution: voxels across an object's largest extent.
 pub const DEFAULT_LIGHT_CACHE_RESOLUTION: u32 = 96;

@@ -8,6 +8,7 @@ mod cache;
 mod cli;
 mod closed_form;
 mod determinism;
+mod docs_defaults;
 mod finite;
 mod light_cache;
 mod memory;
