@@ -12,6 +12,16 @@ pub fn estimated_peak_bytes(width: u32, height: u32) -> u64 {
     width as u64 * height as u64 * PEAK_BYTES_PER_PIXEL
 }
 
+/// A layer asked for by name that the film does not have.
+#[derive(Debug, thiserror::Error)]
+#[error("no layer {name:?}; the image has {known}")]
+pub struct NoSuchLayer {
+    /// The name asked for.
+    pub name: String,
+    /// The film's layers, comma separated (`combined` for the combined image).
+    pub known: String,
+}
+
 /// An image with a combined layer and the per-component layers.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Film {
@@ -36,7 +46,7 @@ impl Film {
 
     /// The named layers (`""` for the combined image) side by side, left to right, with a
     /// 2-pixel black gap: `(width, height, pixels)`.
-    pub fn side_by_side(&self, names: &[&str]) -> anyhow::Result<(u32, u32, Vec<Rgb>)> {
+    pub fn side_by_side(&self, names: &[&str]) -> Result<(u32, u32, Vec<Rgb>), NoSuchLayer> {
         const GAP: u32 = 2;
         let layers = names
             .iter()
@@ -47,10 +57,13 @@ impl Film {
                         .iter()
                         .map(|(n, _)| if n.is_empty() { "combined" } else { n })
                         .collect();
-                    anyhow::anyhow!("no layer {n:?}; the image has {}", known.join(", "))
+                    NoSuchLayer {
+                        name: n.to_string(),
+                        known: known.join(", "),
+                    }
                 })
             })
-            .collect::<anyhow::Result<Vec<_>>>()?;
+            .collect::<Result<Vec<_>, _>>()?;
         let k = layers.len() as u32;
         let width = k * self.width + k.saturating_sub(1) * GAP;
         let mut out = vec![Rgb::ZERO; (width * self.height) as usize];

@@ -6,9 +6,32 @@
 use std::io::BufWriter;
 use std::path::Path;
 
-use anyhow::Context;
+use thiserror::Error;
 
 use crate::spectrum::Rgb;
+
+/// A PNG that could not be written: the operation and path, and the cause.
+#[derive(Debug, Error)]
+pub enum PngError {
+    /// The file could not be created.
+    #[error("cannot create {path}")]
+    Create {
+        /// The PNG's path.
+        path: std::path::PathBuf,
+        /// The system's error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Encoding or writing failed.
+    #[error("cannot write {path}")]
+    Write {
+        /// The PNG's path.
+        path: std::path::PathBuf,
+        /// The encoder's error.
+        #[source]
+        source: png::EncodingError,
+    },
+}
 
 /// sRGB encoding of a linear value in [0, 1].
 #[inline]
@@ -31,19 +54,22 @@ pub fn to_srgb8(pixels: &[Rgb], exposure: f32) -> Vec<u8> {
 }
 
 /// Writes `pixels` (row-major, top row first) as an sRGB PNG.
-pub fn write_png(path: &Path, width: u32, height: u32, pixels: &[Rgb], exposure: f32) -> anyhow::Result<()> {
-    let file = std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+pub fn write_png(path: &Path, width: u32, height: u32, pixels: &[Rgb], exposure: f32) -> Result<(), PngError> {
+    let file = std::fs::File::create(path).map_err(|source| PngError::Create {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let failed = |source| PngError::Write {
+        path: path.to_path_buf(),
+        source,
+    };
     let mut enc = png::Encoder::new(BufWriter::new(file), width, height);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
     enc.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-    let mut w = enc
-        .write_header()
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    w.write_image_data(&to_srgb8(pixels, exposure))
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    w.finish()
-        .with_context(|| format!("cannot finish {}", path.display()))?;
+    let mut w = enc.write_header().map_err(failed)?;
+    w.write_image_data(&to_srgb8(pixels, exposure)).map_err(failed)?;
+    w.finish().map_err(failed)?;
     Ok(())
 }
 
