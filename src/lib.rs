@@ -37,12 +37,12 @@
 #![deny(missing_docs)]
 
 pub mod camera;
-pub mod error;
+pub(crate) mod error;
 pub mod field;
 pub mod geometry;
 pub mod image;
 pub mod integrator;
-pub mod light;
+pub(crate) mod light;
 pub mod medium;
 pub mod memory;
 pub mod prepare;

@@ -14,8 +14,8 @@
 //! and [`VectorField`] traits (pbrt-v4's `SampleT_maj` idea), so every step is a static call.
 
 pub mod cache_file;
-pub mod colour;
-pub mod constant;
+pub(crate) mod colour;
+pub(crate) mod constant;
 pub mod fbm;
 pub mod grid;
 pub mod vdb_export;

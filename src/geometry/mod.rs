@@ -3,20 +3,20 @@
 
 pub mod aabb;
 pub mod bvh;
-pub mod cuboid;
+pub(crate) mod cuboid;
 pub mod mesh;
-pub mod mesh_regions;
+pub(crate) mod mesh_regions;
 mod mesh_topology;
 pub mod obj;
-pub mod plane;
+pub(crate) mod plane;
 pub mod ply;
 pub mod ray;
-pub mod shading_normals;
-pub mod shape;
+pub(crate) mod shading_normals;
+pub(crate) mod shape;
 pub mod sphere;
-pub mod surface_points;
+pub(crate) mod surface_points;
 pub mod tessellate;
-pub mod triangle;
+pub(crate) mod triangle;
 
 /// Largest accepted `|coordinate|` and length anywhere in a scene, scene units (positions,
 /// translations, radii, scales, mesh vertices after their transform, grid extents). Sums and

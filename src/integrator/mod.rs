@@ -7,21 +7,21 @@
 //! clouds); the prepare stage builds it, the renderer only reads it. Every function that
 //! follows a sample takes one [`Context`] (scene, random numbers, statistics).
 
-pub mod context;
+pub(crate) mod context;
 pub mod dipole_points;
-pub mod fast;
-pub mod layers;
+pub(crate) mod fast;
+pub(crate) mod layers;
 pub mod light_cache;
 pub mod light_connection;
-pub mod march;
+pub(crate) mod march;
 #[cfg(test)]
 mod mesh_tests;
 pub mod octree;
-pub mod path;
+pub(crate) mod path;
 pub mod reference;
-pub mod shading;
+pub(crate) mod shading;
 pub mod single_scatter;
-pub mod surface;
+pub(crate) mod surface;
 pub mod visibility;
 
 pub use context::Context;

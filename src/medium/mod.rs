@@ -4,9 +4,9 @@
 pub mod dipole;
 pub mod fresnel;
 mod interior;
-pub mod light_path;
-pub mod material;
-pub mod microfacet;
+pub(crate) mod light_path;
+pub(crate) mod material;
+pub(crate) mod microfacet;
 pub mod phase;
 pub mod presets;
 

@@ -77,9 +77,9 @@ pub fn voxel_size(resolution: u32, shape: &Shape) -> f32 {
 fn grid_hash<S: Voxel>(g: &SparseGrid<S>) -> String {
     let mut h = Xxh3::new();
     h.update(format!("{:?}{:?}{:?}", g.transform(), g.index_min(), g.bricks()).as_bytes());
-    h.update(bytemuck::cast_slice(&g.table()));
-    h.update(bytemuck::cast_slice(&g.tiles()));
-    h.update(bytemuck::cast_slice(&g.data()));
+    h.update(bytemuck::cast_slice(g.table()));
+    h.update(bytemuck::cast_slice(g.tiles()));
+    h.update(bytemuck::cast_slice(g.data()));
     format!("{:016x}", h.digest())
 }
 

@@ -12,7 +12,7 @@ mod coefficient_tests;
 pub mod desc;
 pub mod error;
 mod mesh_object;
-pub mod top_level;
+pub(crate) mod top_level;
 mod volume_object;
 
 use std::sync::Arc;

@@ -147,10 +147,10 @@ pub fn write_grid<S: Voxel>(path: &Path, grid: &SparseGrid<S>, key: &CacheKey) -
         ));
     }
     let sections: [&[u8]; 4] = [
-        bytemuck::cast_slice(&grid.table()),
-        bytemuck::cast_slice(&grid.tiles()),
-        bytemuck::cast_slice(&grid.data()),
-        bytemuck::cast_slice(&grid.ranges()),
+        bytemuck::cast_slice(grid.table()),
+        bytemuck::cast_slice(grid.tiles()),
+        bytemuck::cast_slice(grid.data()),
+        bytemuck::cast_slice(grid.ranges()),
     ];
     let mut hasher = Xxh3::new();
     let mut payload_bytes = 0;
@@ -209,6 +209,12 @@ pub fn write_grid<S: Voxel>(path: &Path, grid: &SparseGrid<S>, key: &CacheKey) -
         }
     }
 }
+
+/// True only in the coverage-guided fuzz targets (`--cfg fuzzing`, tools/fuzz.sh): a mutated
+/// file then reaches the checks behind the two checksums (header fields, structure, ranges,
+/// values) instead of failing at the checksum, as fuzzing a format with checksums needs.
+/// Never set in a build of the library or the CLI.
+const CHECKSUMS_OFF: bool = cfg!(fuzzing);
 
 /// The xxh3-64 of the fixed prefix and the header text (what the header checksum covers).
 fn header_digest(header_len: u32, text: &[u8]) -> u64 {
@@ -324,7 +330,7 @@ pub fn read_header(path: &Path, file: &mut File, file_len: u64) -> CacheResult<(
     file.read_exact(&mut stored).at(|| format!("cannot read {p}"))?;
     let digest = header_digest(header_len, &text);
     ensure_valid!(
-        u64::from_le_bytes(stored) == digest,
+        CHECKSUMS_OFF || u64::from_le_bytes(stored) == digest,
         "{p}: corrupt cache header (header checksum {:016x} does not match the stored {:016x})",
         digest,
         u64::from_le_bytes(stored)
@@ -406,7 +412,7 @@ pub fn read_grid<S: Voxel>(path: &Path) -> CacheResult<(SparseGrid<S>, CacheKey)
     let (table, tiles, data, ranges) = read().at(|| format!("{p}: truncated cache file"))?;
     let digest = format!("{:016x}", hasher.digest());
     ensure_valid!(
-        digest == h.payload_xxh3,
+        CHECKSUMS_OFF || digest == h.payload_xxh3,
         "{p}: corrupt cache file (payload checksum {digest} does not match the header's {})",
         h.payload_xxh3
     );

@@ -123,7 +123,7 @@ impl<S: Voxel<Value = f32>> SparseGrid<S> {
         stop: f32,
         sum: f32,
     ) -> (f32, u32) {
-        let data: &[V] = bytemuck::cast_slice(&self.data());
+        let data: &[V] = bytemuck::cast_slice(self.data());
         super::march_avx2::sum_blocks(self, data, a, d, top, lo, hi, stop, sum)
     }
 }

@@ -33,17 +33,17 @@
 //! densities (majorants) later. Values are stored as f32 or, optionally, f16.
 
 pub mod bake;
-pub mod dense;
-pub mod error;
+pub(crate) mod dense;
+pub(crate) mod error;
 pub mod file;
-pub mod key;
+pub(crate) mod key;
 pub mod lock;
-pub mod march;
+pub(crate) mod march;
 #[cfg(target_arch = "x86_64")]
 mod march_avx2;
-pub mod sparse;
-pub mod transform;
-pub mod voxel;
+pub(crate) mod sparse;
+pub(crate) mod transform;
+pub(crate) mod voxel;
 
 pub use dense::DenseGrid;
 pub use error::{CacheError, CacheResult};
