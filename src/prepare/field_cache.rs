@@ -147,8 +147,8 @@ enum AnyGrid {
 
 fn load_any(role: FieldRole, path: &Path) -> anyhow::Result<(AnyGrid, CacheKey)> {
     match role {
-        FieldRole::Density => load_density_with_key(path).map(|(g, k)| (AnyGrid::Density(g), k)),
-        FieldRole::Colour => load_colour_with_key(path).map(|(g, k)| (AnyGrid::Colour(g), k)),
+        FieldRole::Density => Ok(load_density_with_key(path).map(|(g, k)| (AnyGrid::Density(g), k))?),
+        FieldRole::Colour => Ok(load_colour_with_key(path).map(|(g, k)| (AnyGrid::Colour(g), k))?),
     }
 }
 
@@ -159,7 +159,7 @@ fn stats_of<S: crate::field::grid::Voxel>(g: &SparseGrid<S>) -> ([u32; 3], usize
     (
         g.voxel_dims().to_array(),
         g.allocated_bricks(),
-        g.table.len(),
+        g.table().len(),
         g.tile_bricks(),
         g.memory_bytes(),
         g.payload_bytes(),

@@ -76,10 +76,10 @@ pub fn voxel_size(resolution: u32, shape: &Shape) -> f32 {
 /// A 64-bit hash of a grid's contents (transform, layout and voxels).
 fn grid_hash<S: Voxel>(g: &SparseGrid<S>) -> String {
     let mut h = Xxh3::new();
-    h.update(format!("{:?}{:?}{:?}", g.transform, g.index_min, g.bricks).as_bytes());
-    h.update(bytemuck::cast_slice(&g.table));
-    h.update(bytemuck::cast_slice(&g.tiles));
-    h.update(bytemuck::cast_slice(&g.data));
+    h.update(format!("{:?}{:?}{:?}", g.transform(), g.index_min(), g.bricks()).as_bytes());
+    h.update(bytemuck::cast_slice(g.table()));
+    h.update(bytemuck::cast_slice(g.tiles()));
+    h.update(bytemuck::cast_slice(g.data()));
     format!("{:016x}", h.digest())
 }
 
@@ -201,7 +201,7 @@ fn bake_one(
         with_density!(m.density(), |d| voxel_value(ctx, object, m, d, cut, x, &ls))
     };
     let needed = |b: &crate::geometry::Aabb| shape.overlaps_box(&b.translated(origin));
-    bake::<[f32; 4]>(&bounds, h, Vec4::ZERO, eval, needed, progress)
+    Ok(bake::<[f32; 4]>(&bounds, h, Vec4::ZERO, eval, needed, progress)?)
 }
 
 /// Loads or bakes every light cache of `scene` per `mode` (`force`: bake even when a matching
@@ -299,7 +299,7 @@ fn load_or_bake(
                 None => return Ok((g, None, None)),
                 Some(why) => reason = Some(format!("stale light cache ({why})")),
             },
-            Err(e) => reason = Some(format!("{e:#}")),
+            Err(e) => reason = Some(crate::error::chain(&e)),
         }
     }
     let (g, stats) = bake_one(scene, object, light, h, key, progress)?;

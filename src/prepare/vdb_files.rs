@@ -28,7 +28,7 @@ fn world_from_object(frame: FieldFrame) -> Affine3A {
 
 /// True when voxel `ijk` of `g` (in `shape`'s field space) has its index point inside `shape`.
 fn inside<S: Voxel>(shape: &Shape, frame: FieldFrame, g: &SparseGrid<S>, ijk: IVec3) -> bool {
-    shape.contains(frame.world_point(g.transform.world_from_index(ijk.as_vec3())))
+    shape.contains(frame.world_point(g.transform().world_from_index(ijk.as_vec3())))
 }
 
 /// Writes one `.vdb` file per object that has baked fields (`reports`, from

@@ -161,11 +161,11 @@ fn rotated_and_sheared_vdb_grids_hold_their_values_where_file_and_placement_put_
         8,
     );
     let (dg, cg) = vdb_fields(dir.path(), &src);
-    assert!(dg.transform.axes.is_some() && cg.transform.axes.is_some());
+    assert!(dg.transform().axes.is_some() && cg.transform().axes.is_some());
     // The transform survives a trip through a cache file.
     write_grid(&dir.path().join("d.tcache"), dg.as_ref(), &CacheKey::default()).unwrap();
     let (back, _) = read_grid::<f32>(&dir.path().join("d.tcache")).unwrap();
-    assert_eq!(back.transform, dg.transform);
+    assert_eq!(back.transform(), dg.transform());
     let r = |deg: [f64; 3]| {
         let r = DVec3::from_array(deg) * (std::f64::consts::PI / 180.0);
         glam::DMat4::from_quat(
@@ -337,7 +337,7 @@ fn the_cloud_scene_loads_its_reference_vdb() {
         panic!("a grid density");
     };
     // tools/make_cloud_vdb.py: densities in [0, 1], peak 1, voxel 1/32, world origin at index 0.
-    assert_eq!(g.transform.voxel_size, [1.0 / 32.0; 3]);
+    assert_eq!(g.transform().voxel_size, [1.0 / 32.0; 3]);
     assert_eq!(g.max_channel(0), 1.0);
     assert!(g.allocated_bricks() > 50);
     // Every voxel of every leaf and the random probes equal the reference library's values.
@@ -489,7 +489,7 @@ fn baked_caches_exported_as_vdb_read_back_identically_in_the_reference_library()
     // The export holds what lies inside the object (radius 1.6 about the origin, the world
     // space the file is in): the cache's value there, the inactive background outside.
     let inside = |ijk: IVec3| {
-        let p = density.transform.world_from_index(ijk.as_vec3()).as_dvec3();
+        let p = density.transform().world_from_index(ijk.as_vec3()).as_dvec3();
         p.length_squared() < 1.6f64 * 1.6
     };
     let want_density = |ijk: IVec3| if inside(ijk) { density.value_at(ijk) } else { 0.0 };
@@ -521,7 +521,7 @@ fn baked_caches_exported_as_vdb_read_back_identically_in_the_reference_library()
     }
     let d = density.voxel_dims().as_ivec3();
     let outside_in_cache = (0..d.x * d.y * d.z)
-        .map(|k| density.index_min + IVec3::new(k % d.x, k / d.x % d.y, k / (d.x * d.y)))
+        .map(|k| density.index_min() + IVec3::new(k % d.x, k / d.x % d.y, k / (d.x * d.y)))
         .filter(|&ijk| density.value_at(ijk) != 0.0 && !inside(ijk))
         .count();
     assert!(
@@ -538,8 +538,8 @@ fn baked_caches_exported_as_vdb_read_back_identically_in_the_reference_library()
             .find(|g| g["name"] == n)
             .unwrap_or_else(|| panic!("grid {n}"))
     };
-    let vs = density.transform.voxel_size[0] as f64;
-    let origin = Vec3::from_array(density.transform.origin).as_dvec3();
+    let vs = density.transform().voxel_size[0] as f64;
+    let origin = Vec3::from_array(density.transform().origin).as_dvec3();
     for (name, vtype, bg) in [("density", "float", vec![0.0]), ("color", "vec3s", vec![1.0; 3])] {
         let g = find(name);
         assert_eq!(g["class"], "fog volume", "{name}");

@@ -14,6 +14,7 @@ use std::time::Instant;
 use glam::{IVec3, UVec3, Vec3};
 use rayon::prelude::*;
 
+use super::error::{CacheError, CacheResult};
 use super::sparse::{SparseGrid, TILE_FLAG};
 use super::transform::GridTransform;
 use super::voxel::Voxel;
@@ -64,21 +65,21 @@ pub fn bake<S: Voxel>(
     eval: impl Fn(Vec3) -> S::Value + Sync,
     needed: impl Fn(&Aabb) -> bool + Sync,
     progress: Option<&(dyn Fn(u64, u64) + Sync)>,
-) -> anyhow::Result<(SparseGrid<S>, BakeStats)> {
+) -> CacheResult<(SparseGrid<S>, BakeStats)> {
     let start = Instant::now();
-    anyhow::ensure!(h.is_finite() && h > 0.0, "voxel size must be > 0, got {h}");
+    if !(h.is_finite() && h > 0.0) {
+        return Err(CacheError::Unsupported(format!("voxel size must be > 0, got {h}")));
+    }
     let transform = GridTransform::uniform(h);
     let (index_min, dims) = index_range(bounds, h);
     let bricks = (dims + UVec3::splat(BRICK as u32 - 1)) / BRICK as u32;
     let n_table = bricks.x as u64 * bricks.y as u64 * bricks.z as u64;
-    anyhow::ensure!(
-        n_table <= MAX_TABLE_BRICKS,
-        "a grid of {}x{}x{} voxels is too large for a cache ({} bricks, at most {MAX_TABLE_BRICKS}); use a larger voxel size",
-        dims.x,
-        dims.y,
-        dims.z,
-        n_table
-    );
+    if n_table > MAX_TABLE_BRICKS {
+        return Err(CacheError::Unsupported(format!(
+            "a grid of {}x{}x{} voxels is too large for a cache ({} bricks, at most {MAX_TABLE_BRICKS}); use a larger voxel size",
+            dims.x, dims.y, dims.z, n_table
+        )));
+    }
     // First voxel of brick `b` and the object-space box its lookups reach.
     let brick_at = |b: u64| {
         let bi = IVec3::new(
@@ -208,7 +209,9 @@ pub fn bake<S: Voxel>(
         data.extend_from_slice(values);
     }
     stats.seconds = start.elapsed().as_secs_f64();
-    let grid = SparseGrid::new(transform, index_min, bricks, table, tiles, data, ranges);
+    // A field that evaluates to NaN or infinity somewhere gives an invalid grid: refused here.
+    let grid = SparseGrid::new(transform, index_min, bricks, table, tiles, data, ranges)
+        .map_err(|e| CacheError::Unsupported(format!("the baked field is not a valid cache: {e}")))?;
     Ok((grid, stats))
 }
 
@@ -250,7 +253,7 @@ mod tests {
         let f = |p: Vec3| 0.3 + 1.5 * p.x - 0.7 * p.y + 2.25 * p.z;
         let bounds = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
         let (g, _) = bake::<f32>(&bounds, 0.05, 0.0, f, ball(1.0), None).unwrap();
-        g.validate().unwrap();
+
         let mut rng = crate::sampling::Pcg32::new(11, 0);
         let mut worst = 0.0f32;
         let mut n = 0;
@@ -278,10 +281,15 @@ mod tests {
         // Bricks beyond the ball (corners of the box) hold the background.
         assert_eq!(g.value_at(IVec3::splat(31)), 0.0);
         // The per-brick ranges bound every stored value, and the bound is attained.
-        let stored_max = g.data.iter().chain(&g.tiles).copied().fold(f32::NEG_INFINITY, f32::max);
+        let stored_max = g
+            .data()
+            .iter()
+            .chain(g.tiles())
+            .copied()
+            .fold(f32::NEG_INFINITY, f32::max);
         assert_eq!(g.max_channel(0), stored_max);
-        for (b, r) in g.ranges.chunks_exact(2).enumerate() {
-            let vals = &g.data[b * 512..(b + 1) * 512];
+        for (b, r) in g.ranges().chunks_exact(2).enumerate() {
+            let vals = &g.data()[b * 512..(b + 1) * 512];
             assert!(vals.iter().all(|v| *v >= r[0] && *v <= r[1]));
         }
     }
@@ -292,7 +300,7 @@ mod tests {
         let f = |p: Vec3| 0.5 + 0.4 * (7.0 * p.x).sin();
         let (g, _) = bake::<half::f16>(&bounds, 0.02, 0.0, f, ball(0.5), None).unwrap();
         let v = g.value_at(IVec3::new(3, 2, 1));
-        let exact = f(g.transform.world_from_index(Vec3::new(3.0, 2.0, 1.0)));
+        let exact = f(g.transform().world_from_index(Vec3::new(3.0, 2.0, 1.0)));
         assert!((v - exact).abs() < 1e-3 && v != exact);
     }
 
