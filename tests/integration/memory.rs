@@ -32,7 +32,8 @@ fn stderr(o: &Output) -> String {
 #[test]
 fn a_film_that_cannot_fit_is_refused_before_it_is_allocated() {
     let dir = tempfile::tempdir().unwrap();
-    // 8192 x 8192 pixels at 176 bytes each: 11.0 GiB, past the 4 GiB cap.
+    // 8192 x 8192 pixels at translucent::image::film::PEAK_BYTES_PER_PIXEL bytes each (18 GiB
+    // at 288), past the 4 GiB cap.
     let o = capped(
         dir.path(),
         &[
@@ -50,8 +51,10 @@ fn a_film_that_cannot_fit_is_refused_before_it_is_allocated() {
     );
     let e = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{e}");
+    let need = translucent::image::film::estimated_peak_bytes(8192, 8192, 0) as f64 / (1u64 << 30) as f64;
+    assert!(need > 4.0, "{need}");
     assert!(
-        e.contains("a 8192 x 8192 render needs about 11.0 GiB of memory but"),
+        e.contains(&format!("a 8192 x 8192 render needs about {need:.1} GiB of memory but")),
         "{e}"
     );
     assert!(e.contains("pixels would fit (--size or camera.resolution)"), "{e}");
