@@ -1,8 +1,8 @@
 //! Image rendering: pixels in parallel over rayon, deterministic per-pixel seeding.
 //!
-//! Each pixel owns a [`Pcg32`] seeded from (scene seed, x, y) and draws all of its samples'
-//! random numbers from it, so the image does not depend on the thread count or on how rows
-//! are scheduled. Samples are box-filtered (averaged) per pixel. The renderer reads a
+//! Each pixel owns a [`Pcg32`] seeded from (scene seed, x, y), and each camera sample its
+//! sampler state ([`CameraSample`]: Sobol streams seeded by the same and the sample index),
+//! so the image does not depend on the thread count or on how rows are scheduled. Samples are box-filtered (averaged) per pixel. The renderer reads a
 //! [`Prepared`] scene and nothing else; its [`crate::integrator::Integrator`] (the fast one or
 //! the Monte Carlo reference) was chosen when it was prepared and is dispatched once per
 //! camera sample.
@@ -15,7 +15,7 @@ use rayon::prelude::*;
 use crate::image::film::Film;
 use crate::integrator::{Context, Layers};
 use crate::prepare::Prepared;
-use crate::sampling::Pcg32;
+use crate::sampling::{CameraSample, Dim, Pcg32};
 use crate::spectrum::Rgb;
 use crate::stats::Stats;
 
@@ -32,17 +32,20 @@ pub struct RenderOutput {
     pub elapsed: Duration,
 }
 
-/// The layers of one pixel, averaged over its samples.
+/// The layers of one pixel, averaged over its samples. Sample `i`'s values come from the
+/// scene's sampler ([`crate::sampling`]): its Sobol streams for sample index `i`, or the
+/// pixel's generator, which carries on from sample to sample.
 pub fn render_pixel(prepared: &Prepared, x: u32, y: u32, stats: &mut Stats) -> Layers {
     let scene = prepared.scene();
-    let spp = scene.settings.spp;
-    let mut rng = Pcg32::for_pixel(scene.settings.seed, x, y);
+    let settings = &scene.settings;
+    let spp = settings.spp;
+    let mut rng = Pcg32::for_pixel(settings.seed, x, y);
     let mut sum = Layers::default();
-    for _ in 0..spp {
-        let ray = scene.camera.ray(x, y, rng.next_vec2());
-        let l = prepared
-            .integrator()
-            .trace(&mut Context::new(scene, &mut rng, stats), &ray);
+    for i in 0..spp {
+        let sample = CameraSample::new(settings.sampler, settings.seed, x, y, i);
+        let ctx = &mut Context::for_sample(scene, &mut rng, stats, sample);
+        let ray = scene.camera.ray(x, y, ctx.get2d(Dim::Pixel));
+        let l = prepared.integrator().trace(ctx, &ray);
         stats.camera_samples += 1;
         if l.is_finite() {
             sum += l;

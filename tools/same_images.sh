@@ -9,6 +9,10 @@
 # caches into folders of their own (so a cache-format change cannot leak between them) and
 # render with --cache auto, the default. Prints one line per scene and exits 1 when any
 # image differs, naming the differing layers and the number of differing pixels.
+# NEW_ARGS (environment) adds render flags to the new binary's renders only, e.g.
+#   NEW_ARGS="--sampler independent --view-sampling transmittance" tools/same_images.sh OLD NEW
+# checks that a binary with the Sobol sampler and MIS still renders its predecessor's images
+# when both are switched off.
 set -euo pipefail
 old=$(realpath "$1")
 new=$(realpath "$2")
@@ -18,13 +22,15 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 status=0
 size_args=()
+read -r -a new_args <<<"${NEW_ARGS:-}"
 [ "$size" != full ] && size_args=(--size "$size")
 for scene in "$root"/volumes/*.toml; do
     name=$(basename "$scene" .toml)
     for side in old new; do
         bin=$old
-        [ $side = new ] && bin=$new
-        TRANSLUCENT_CACHE_DIR="$work/cache-$side" "$bin" render "$scene" "${size_args[@]}" \
+        extra=()
+        [ $side = new ] && bin=$new && extra=("${new_args[@]}")
+        TRANSLUCENT_CACHE_DIR="$work/cache-$side" "$bin" render "$scene" "${size_args[@]}" "${extra[@]}" \
             -o "$work/$name-$side.exr" --no-png -q >"$work/$name-$side.log" 2>&1 ||
             { echo "$name: $side binary failed:"; cat "$work/$name-$side.log"; status=1; continue 2; }
     done

@@ -7,6 +7,9 @@ use clap::Args;
 use glam::Vec2;
 
 use super::{load, thousands};
+use translucent::integrator::single_scatter::equiangular_samples;
+use translucent::light::Light;
+use translucent::sampling::ViewSampling;
 use translucent::scene::build::MAX_STEPS;
 use translucent::scene::desc::SceneDesc;
 use translucent::scene::{Scene, StepRule};
@@ -43,7 +46,7 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     outln!("#   shadow steps / ray   {:.1}", w.shadow_steps);
     outln!("#   lights               {}", loaded.scene.lights.len());
     outln!(
-        "#   density evaluations  {} = shaded points x view steps x (1 + shadow steps x lights), {:.0} per shaded point",
+        "#   density evaluations  {} = shaded points x (view steps x (1 + shadow steps x lights) + equiangular points), {:.0} per shaded point",
         thousands(w.total_evals as u64),
         w.evals_per_point
     );
@@ -195,7 +198,7 @@ pub struct WorkEstimate {
 
 /// Estimates the work of a render from one primary ray per pixel.
 pub fn estimate_work(scene: &Scene) -> WorkEstimate {
-    let (mut hits, mut view_sum, mut shadow_sum) = (0u64, 0f64, 0f64);
+    let (mut hits, mut view_sum, mut shadow_sum, mut eq_sum) = (0u64, 0f64, 0f64, 0f64);
     for y in 0..scene.camera.height {
         for x in 0..scene.camera.width {
             let ray = scene.camera.ray(x, y, Vec2::splat(0.5));
@@ -213,7 +216,9 @@ pub fn estimate_work(scene: &Scene) -> WorkEstimate {
                 .map_or(0.0, |h| h.t);
             let radius = obj.shape().bounds().map_or(1.0, |b| b.extent().max_element() * 0.5);
             hits += 1;
-            view_sum += scene.settings.view.steps(chord, MAX_STEPS) as f64;
+            let steps = scene.settings.view.steps(chord, MAX_STEPS);
+            view_sum += steps as f64;
+            eq_sum += equiangular_samples(steps) as f64;
             shadow_sum += match scene.settings.shadow {
                 StepRule::Count(n) => n as f64,
                 r => r.steps(radius, MAX_STEPS) as f64,
@@ -223,7 +228,14 @@ pub fn estimate_work(scene: &Scene) -> WorkEstimate {
     let spp = scene.settings.spp as u64;
     let mean = |s: f64| if hits == 0 { 0.0 } else { s / hits as f64 };
     let (view_steps, shadow_steps) = (mean(view_sum), mean(shadow_sum));
-    let evals_per_point = view_steps * (1.0 + shadow_steps * scene.lights.len() as f64);
+    // With view_sampling = "mis", each point light adds its equiangular points, each with a
+    // density lookup and a shadow march (integrator::single_scatter).
+    let point_lights = match scene.settings.view_sampling {
+        ViewSampling::Mis => scene.lights.iter().filter(|l| matches!(l, Light::Point { .. })).count(),
+        ViewSampling::Transmittance => 0,
+    };
+    let evals_per_point = view_steps * (1.0 + shadow_steps * scene.lights.len() as f64)
+        + mean(eq_sum) * point_lights as f64 * (1.0 + shadow_steps);
     WorkEstimate {
         pixels_hit: hits,
         shaded_points: hits * spp,

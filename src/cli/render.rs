@@ -19,6 +19,7 @@ use translucent::image::png_out::write_png;
 use translucent::integrator::Layers;
 use translucent::prepare::{default_dir, prepare, CacheMode, IntegratorKind, PrepareOptions};
 use translucent::render::render;
+use translucent::sampling::{SamplerKind, ViewSampling};
 use translucent::stats::Stats;
 
 /// Arguments of `translucent render`.
@@ -56,6 +57,12 @@ pub struct RenderArgs {
     /// Override the scene's samples per pixel.
     #[arg(long)]
     pub spp: Option<u32>,
+    /// Override the scene's sampler (render.sampler): `sobol` or `independent`.
+    #[arg(long, value_enum)]
+    pub sampler: Option<SamplerArg>,
+    /// Override the scene's view sampling (render.view_sampling): `mis` or `transmittance`.
+    #[arg(long, value_enum)]
+    pub view_sampling: Option<ViewSamplingArg>,
     /// Override the scene's PNG exposure, stops.
     #[arg(long, allow_hyphen_values = true)]
     pub exposure: Option<f32>,
@@ -89,6 +96,24 @@ pub struct RenderArgs {
     /// single-scattering integrator's quantity). Default: unlimited.
     #[arg(long, value_name = "K")]
     pub max_scatter: Option<u32>,
+}
+
+/// The `--sampler` values (see `translucent::sampling::SamplerKind`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SamplerArg {
+    /// Owen-scrambled Sobol points.
+    Sobol,
+    /// Independent values from each pixel's PCG32 stream.
+    Independent,
+}
+
+/// The `--view-sampling` values (see `translucent::sampling::ViewSampling`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ViewSamplingArg {
+    /// View-transmittance strata and equiangular samples toward point lights, by MIS.
+    Mis,
+    /// View-transmittance strata alone.
+    Transmittance,
 }
 
 /// The `--integrator` values.
@@ -352,6 +377,18 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     }
     if let Some(e) = args.exposure {
         scene.settings.exposure = e;
+    }
+    if let Some(k) = args.sampler {
+        scene.settings.sampler = match k {
+            SamplerArg::Sobol => SamplerKind::Sobol,
+            SamplerArg::Independent => SamplerKind::Independent,
+        };
+    }
+    if let Some(v) = args.view_sampling {
+        scene.settings.view_sampling = match v {
+            ViewSamplingArg::Mis => ViewSampling::Mis,
+            ViewSamplingArg::Transmittance => ViewSampling::Transmittance,
+        };
     }
     if let Some((w, h)) = args.size {
         let c = &loaded.desc.camera;

@@ -1,24 +1,58 @@
 //! The trace context: what every integrator function reads and updates while it follows one
-//! camera sample (the scene, the sample's random numbers, the render statistics), passed as
-//! one `&mut Context` instead of three arguments.
+//! camera sample (the scene, the sample's values, the render statistics), passed as one
+//! `&mut Context` instead of four arguments.
 
-use crate::sampling::Pcg32;
+use glam::Vec2;
+
+use crate::sampling::{CameraSample, Dim, Pcg32, Stream};
 use crate::scene::Scene;
 use crate::stats::Stats;
 
-/// The scene, the per-pixel generator and the statistics of the sample being traced.
+/// The scene, the camera sample's sampler state, the per-pixel generator and the statistics.
 pub struct Context<'a> {
     /// The scene (read only).
     pub scene: &'a Scene,
-    /// The pixel's random numbers (see [`crate::sampling`]).
+    /// The pixel's random numbers (see [`crate::sampling`]): every value outside the dimension
+    /// table, and all of them under the independent sampler.
     pub rng: &'a mut Pcg32,
+    /// The camera sample's Sobol streams, if any ([`crate::sampling::dimensions`]).
+    pub sample: CameraSample,
     /// Counters of this pixel row.
     pub stats: &'a mut Stats,
 }
 
 impl<'a> Context<'a> {
-    /// A context over `scene` drawing from `rng` and counting into `stats`.
+    /// A context over `scene` drawing from `rng` only (no Sobol streams) and counting into
+    /// `stats`: what traces outside a render use (bakes, tests).
     pub fn new(scene: &'a Scene, rng: &'a mut Pcg32, stats: &'a mut Stats) -> Self {
-        Context { scene, rng, stats }
+        Context::for_sample(scene, rng, stats, CameraSample::independent())
+    }
+
+    /// A context for camera sample `sample`, falling back to `rng` past its table.
+    pub fn for_sample(scene: &'a Scene, rng: &'a mut Pcg32, stats: &'a mut Stats, sample: CameraSample) -> Self {
+        Context {
+            scene,
+            rng,
+            sample,
+            stats,
+        }
+    }
+
+    /// One value of table row `dim` (the generator's next under the independent sampler).
+    #[inline]
+    pub fn get1d(&mut self, dim: Dim) -> f32 {
+        self.sample.get1d(self.rng, dim)
+    }
+
+    /// One 2D value of table row `dim`.
+    #[inline]
+    pub fn get2d(&mut self, dim: Dim) -> Vec2 {
+        self.sample.get2d(self.rng, dim)
+    }
+
+    /// The next stream of row `dim`, `None` under the independent sampler.
+    #[inline]
+    pub fn stream(&mut self, dim: Dim) -> Option<Stream> {
+        self.sample.stream(dim)
     }
 }

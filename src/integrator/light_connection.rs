@@ -31,7 +31,7 @@
 use glam::Vec3;
 
 use super::context::Context;
-use super::march::density_integral;
+use super::march::{density_integral, density_integral_at};
 use super::shading::crossing_cos;
 use super::visibility::transmittance_to;
 use crate::field::ScalarField;
@@ -72,6 +72,10 @@ pub struct Marched<'d, D> {
     pub cut: f32,
     /// Field evaluations made so far.
     pub evals: u64,
+    /// The next march's offset where the sampler gives one (a Sobol value of
+    /// [`crate::sampling::Dim::ShadowOffset`]), taken by that march; `None`: drawn from the
+    /// context's generator.
+    pub offset: Option<f32>,
 }
 
 impl<D: ScalarField> InsideTransmittance for Marched<'_, D> {
@@ -87,7 +91,10 @@ impl<D: ScalarField> InsideTransmittance for Marched<'_, D> {
         scale: f32,
     ) -> Rgb {
         let steps = ctx.scene.settings.shadow.steps(length, MAX_STEPS);
-        let r = density_integral(self.density, x - origin, w, length, steps, self.cut, ctx.rng);
+        let r = match self.offset.take() {
+            Some(u) => density_integral_at(self.density, x - origin, w, length, steps, self.cut, u),
+            None => density_integral(self.density, x - origin, w, length, steps, self.cut, ctx.rng),
+        };
         ctx.stats.shadow_marches += 1;
         self.evals += r.evals as u64;
         transmittance(m.sigma_t() * (r.density_integral * scale))
@@ -204,6 +211,7 @@ mod tests {
             density: &ConstantDensity { value: 1.0 },
             cut: f32::INFINITY,
             evals: 0,
+            offset: None,
         };
         let fast = light_through_boundary(ctx, 0, m, x, &ls, &mut marched);
         let reference = light_through_boundary(ctx, 0, m, x, &ls, &mut RatioTracking);
@@ -242,6 +250,7 @@ mod tests {
             density: &ConstantDensity { value: 1.0 },
             cut: f32::INFINITY,
             evals: 0,
+            offset: None,
         };
         let exact = light_through_boundary(ctx, 0, m, x, &ls, &mut marched).x as f64;
         let n = 20_000;

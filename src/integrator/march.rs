@@ -28,8 +28,8 @@ pub struct MarchResult {
     pub evals: u32,
 }
 
-/// Integrates `field` from `origin` along unit `dir` over `[0, length]` with `steps` strata.
-/// Stops once the integral exceeds `d_cut`.
+/// Integrates `field` from `origin` along unit `dir` over `[0, length]` with `steps` strata,
+/// at an offset drawn from `rng`. Stops once the integral exceeds `d_cut`.
 #[inline]
 pub fn density_integral<F: ScalarField>(
     field: &F,
@@ -40,8 +40,21 @@ pub fn density_integral<F: ScalarField>(
     d_cut: f32,
     rng: &mut Pcg32,
 ) -> MarchResult {
+    density_integral_at(field, origin, dir, length, steps, d_cut, rng.next_f32())
+}
+
+/// [`density_integral`] at the given offset `u` in [0, 1) (a sampler's value).
+#[inline]
+pub fn density_integral_at<F: ScalarField>(
+    field: &F,
+    origin: Vec3,
+    dir: Vec3,
+    length: f32,
+    steps: u32,
+    d_cut: f32,
+    u: f32,
+) -> MarchResult {
     let dt = length / steps as f32;
-    let u = rng.next_f32();
     // `sum * dt > d_cut`, without a multiply per step.
     let stop = if dt > 0.0 { d_cut / dt } else { f32::INFINITY };
     let (sum, evals) = field.sum_along(origin, dir * dt, u, steps, stop);

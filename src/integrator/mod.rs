@@ -9,6 +9,7 @@
 
 pub mod context;
 pub mod dipole_points;
+pub mod equiangular;
 pub mod fast;
 pub mod layers;
 pub mod light_cache;

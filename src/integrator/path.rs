@@ -29,6 +29,7 @@ use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
 use crate::medium::fresnel::{fr_dielectric, reflect, refract};
 use crate::medium::Material;
+use crate::sampling::Dim;
 use crate::spectrum::Rgb;
 use crate::with_fields;
 
@@ -134,7 +135,7 @@ fn trace_inside(
     // The incident side of the exit is the inside: normals pointing in.
     let e = boundary_normal(wt, -n_out, -exit.ns, 1.0 / m.eta());
     let f = fr_dielectric(-wt.dot(e), 1.0 / m.eta());
-    let continued = if ctx.rng.next_f32() < f {
+    let continued = if ctx.get1d(Dim::ExitChoice) < f {
         trace_inside(ctx, fast, object, q, -n_out, reflect(wt, e), depth + 1)
     } else {
         match refract(wt, e, 1.0 / m.eta()) {

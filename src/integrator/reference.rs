@@ -44,7 +44,10 @@
 //! integrator's quantity). `settings.max_depth` limits boundary events before the first
 //! scattering event, as in the fast path; after it, paths end by roulette or by leaving.
 //!
-//! Randomness comes only from the per-pixel [`Pcg32`].
+//! Sample values: the boundary choices, the hero channel, the HG directions and the roulette
+//! take rows of the sampler's dimension table ([`crate::sampling::dimensions`]; a row's
+//! k-th use in a path is its k-th stream); delta and ratio tracking draw a variable number of
+//! values per flight and take them from the per-pixel [`Pcg32`].
 
 use glam::Vec3;
 
@@ -58,7 +61,7 @@ use crate::geometry::Ray;
 use crate::medium::fresnel::{fr_dielectric, reflect, refract};
 use crate::medium::phase::{hg, sample_hg};
 use crate::medium::{Material, Medium};
-use crate::sampling::Pcg32;
+use crate::sampling::{Dim, Pcg32};
 use crate::spectrum::Rgb;
 
 /// Scattering events before Russian roulette starts.
@@ -151,7 +154,7 @@ pub fn trace(ctx: &mut Context, ray: &Ray, max_scatter: u32) -> Layers {
         // in the fast path (`shading::boundary_normal`); offsets use the geometric normal.
         let e = boundary_normal(ray.d, n, hit.surface.ns, m.eta());
         let wt = refract(ray.d, e, m.eta());
-        if wt.is_none() || ctx.rng.next_f32() < fr_dielectric(wo.dot(e), m.eta()) {
+        if wt.is_none() || ctx.get1d(Dim::Boundary) < fr_dielectric(wo.dot(e), m.eta()) {
             st.reflected = true;
             let r = reflect(ray.d, e);
             ray = Ray::new(offset_origin(p, n, r), r);
@@ -183,7 +186,7 @@ pub fn walk_medium(
     let sigma_t = m.sigma_t();
     let grey = sigma_t.x == sigma_t.y && sigma_t.y == sigma_t.z;
     if st.hero.is_none() && !grey {
-        let c = ((ctx.rng.next_f32() * 3.0) as usize).min(2);
+        let c = ((ctx.get1d(Dim::Hero) * 3.0) as usize).min(2);
         let mut b = Rgb::ZERO;
         b[c] = 3.0 * st.beta[c];
         st.beta = b;
@@ -213,7 +216,7 @@ pub fn walk_medium(
             }
             // The incident side is the inside: normals pointing in.
             let e = boundary_normal(dir, -n_out, -exit.ns.normalize(), 1.0 / m.eta());
-            if ctx.rng.next_f32() < fr_dielectric(-dir.dot(e), 1.0 / m.eta()) {
+            if ctx.get1d(Dim::Boundary) < fr_dielectric(-dir.dot(e), 1.0 / m.eta()) {
                 dir = reflect(dir, e).normalize();
                 start = offset_origin(q, n_out, dir);
                 continue;
@@ -235,12 +238,12 @@ pub fn walk_medium(
         }
         if st.scatters >= RR_START {
             let q = st.beta.max_element().min(1.0);
-            if ctx.rng.next_f32() >= q {
+            if ctx.get1d(Dim::Roulette) >= q {
                 return None;
             }
             st.beta /= q;
         }
-        let (wi, pdf) = sample_hg(wo, m.g(), ctx.rng.next_vec2());
+        let (wi, pdf) = sample_hg(wo, m.g(), ctx.get2d(Dim::Direction));
         if pdf <= 0.0 {
             return None;
         }

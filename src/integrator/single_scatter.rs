@@ -17,21 +17,55 @@
 //! from point and directional lights enters as irradiance `(1 - F_r) E`, which has no `eta^2`
 //! gain, so the two boundary factors do not cancel (found by the Monte Carlo reference).
 //!
-//! The view integral is stratified with one jitter per stratum (the strata follow the view
-//! transmittance, see `Strata`); the shadow marches use [`super::march`] (equal strata, one
-//! offset per ray). The view transmittance between consecutive samples is integrated with the
-//! trapezoid rule. What a light delivers to each scattering point is the shared light
-//! connection ([`super::light_connection`]), here with the march's inside estimate.
+//! **The view estimator.** The integral is split per light, `L = sum_l integral f_l(s) ds`,
+//! and each light's term is estimated from two sets of points (Veach's multi-sample MIS):
+//! - the *view strata*: `N` points, one jitter per stratum, following the view transmittance
+//!   (see `Strata`), shared by all lights; their sample density is `N p_T(s)`;
+//! - the *equiangular points* of each point light ([`super::equiangular`]; Kulla and Fajardo
+//!   2012): `n_e = ceil(N / 2)` points in equal strata of the angle under which the light sees
+//!   the segment, density `n_e p_E,l(s)`, proportional to the light's `1 / r^2`, so a light
+//!   close to the surface no longer makes the integrand a spike between two strata.
+//!
+//! A point of either set contributes `f_l(s) / (N p_T(s) + n_e p_E,l(s))` to light `l`: the
+//! balance heuristic. Balance rather than power: the two sets are stratified and both pdfs are
+//! smooth, so neither technique is near-perfect where the other is poor (the case the power
+//! heuristic gains on), and the balance weights are provably within a factor of the best
+//! combination (Veach 1997, theorem 9.2); they also need no square of a pdf that spans orders
+//! of magnitude near a light. The weights sum to one for every `s`, and each set is unbiased
+//! for its own density (stratified samples included), so the sum is unbiased. Equiangular
+//! points serve only their own light; directional lights, lights on the segment's line and
+//! `view_sampling = "transmittance"` keep the strata alone (weight 1). `f_l` needs `T_v` at
+//! an equiangular point: the trapezoid integral from the last view sample before it with the
+//! density at the point (`density_integral_to`), exact for a constant density. Points where
+//! `T_v` is below the cut-off are dropped, as the strata stop there.
+//!
+//! The shadow marches use [`super::march`] (equal strata, one offset per ray). The view
+//! transmittance between consecutive samples is integrated with the trapezoid rule. What a
+//! light delivers to each scattering point, of either set, is the shared light connection
+//! ([`super::light_connection`]), here with the march's inside estimate, or the light cache
+//! looked up at that point.
+//!
+//! **Sample values** (rows of [`crate::sampling::dimensions`]): the stratum jitters are
+//! [`Dim::ViewJitter`] padded by stratum, the equiangular jitters [`Dim::Equiangular`] padded
+//! by light and stratum, the shadow offsets [`Dim::ShadowOffset`] padded by light and point
+//! (strata points first, then the light's equiangular points). Under the independent sampler
+//! the jitters come from the pixel's generator in stratum order, the equiangular ones from a
+//! generator split off it after the view march, the shadow offsets from another split off
+//! after that, so `view_sampling = "transmittance"` draws exactly what it drew before either
+//! existed.
 
 use glam::Vec3;
 
 use super::context::Context;
+use super::equiangular::Equiangular;
 use super::light_cache::LightCache;
 use super::light_connection::{light_through_boundary, Marched};
 use super::march::cutoff;
 use crate::field::{ScalarField, VectorField};
+use crate::light::Light;
 use crate::medium::phase::hg;
 use crate::medium::Medium;
+use crate::sampling::{draw1d, Dim, ViewSampling};
 use crate::scene::build::MAX_STEPS;
 use crate::spectrum::{transmittance, Rgb};
 
@@ -57,6 +91,32 @@ pub struct SingleScatter {
     pub transmittance: Rgb,
 }
 
+/// Equiangular samples per point light and view segment, for `steps` view strata: half as
+/// many (a light's equiangular point costs one connection, a stratum's point one per light;
+/// the strata still carry the transmittance and the directional lights).
+#[inline]
+pub fn equiangular_samples(steps: u32) -> u32 {
+    steps.div_ceil(2)
+}
+
+/// The optical-depth record at one view sample: where it is, the density there and the
+/// trapezoid density integral up to it. Equiangular points read the view transmittance from
+/// these.
+#[derive(Clone, Copy, Debug)]
+struct Knot {
+    s: f32,
+    d: f32,
+    d_view: f32,
+}
+
+/// The trapezoid density integral to `t` (density `d_t` there) from the last knot before it:
+/// the same quadrature as the view march's, exact for a constant density.
+#[inline]
+fn density_integral_to(knots: &[Knot], t: f32, d_t: f32) -> f32 {
+    let k = knots[knots.partition_point(|k| k.s <= t).saturating_sub(1)];
+    k.d_view + 0.5 * (k.d + d_t) * (t - k.s).max(0.0)
+}
+
 /// Marches `seg` through medium `m` with concrete fields `density` and `colour`; `caches`
 /// holds the object's light caches, one per light of the scene (`None` where a light is
 /// marched).
@@ -76,10 +136,25 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
     let d_cut_view = cutoff(m.sigma_t().min_element(), settings.min_transmittance);
     let shadow_cut = d_cut_view;
     let wo = -seg.dir;
+    // The equiangular technique of each light (none for directional lights, degenerate
+    // geometry, or `view_sampling = "transmittance"`).
+    let equiangular: Vec<Option<Equiangular>> = match settings.view_sampling {
+        ViewSampling::Transmittance => Vec::new(),
+        ViewSampling::Mis => scene
+            .lights
+            .iter()
+            .map(|light| match *light {
+                Light::Point { position, .. } => Equiangular::new(seg.start, seg.dir, seg.length, position),
+                Light::Directional { .. } => None,
+            })
+            .collect(),
+    };
+    let any_equiangular = equiangular.iter().any(Option::is_some);
 
     // Pass 1: the view march. Each scattering point keeps its weight `T_v sigma_s(x) w`, where
-    // `w` is the quadrature weight of its stratum.
-    let mut points: Vec<(Vec3, Rgb)> = Vec::with_capacity(steps.min(4096) as usize);
+    // `w` is the quadrature weight of its stratum, and its distance `s` (for the MIS weights).
+    let mut points: Vec<(Vec3, Rgb, f32)> = Vec::with_capacity(steps.min(4096) as usize);
+    let mut knots: Vec<Knot> = Vec::new();
     let mut s_prev = 0.0f32;
     let mut d_prev = density.eval(seg.start - origin);
     let strata = Strata::new(
@@ -88,17 +163,29 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
         seg.length,
         steps,
     );
+    if any_equiangular {
+        knots.reserve(steps.min(4096) as usize + 1);
+        knots.push(Knot {
+            s: 0.0,
+            d: d_prev,
+            d_view: 0.0,
+        });
+    }
+    let jitter = ctx.stream(Dim::ViewJitter);
     let mut d_view = 0.0f32;
     let mut density_evals = 1u64;
     let mut colour_evals = 0u64;
     for k in 0..steps {
-        let (s, w) = strata.sample(k, ctx.rng.next_f32());
+        let (s, w) = strata.sample(k, draw1d(jitter.as_ref(), k as u64, ctx.rng));
         let x = seg.start + seg.dir * s;
         let d = density.eval(x - origin);
         density_evals += 1;
         d_view += 0.5 * (d_prev + d) * (s - s_prev);
         s_prev = s;
         d_prev = d;
+        if any_equiangular {
+            knots.push(Knot { s, d, d_view });
+        }
         if d_view > d_cut_view {
             break;
         }
@@ -107,7 +194,45 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
         }
         let c = colour.eval(x - origin);
         colour_evals += 1;
-        points.push((x, transmittance(m.sigma_t() * d_view) * m.sigma_s() * c * (d * w)));
+        points.push((x, transmittance(m.sigma_t() * d_view) * m.sigma_s() * c * (d * w), s));
+    }
+
+    // Pass 1b: equiangular points toward each point light, `n_e` per light in equal strata of
+    // the angle. A point's weight is `T_v sigma_s(x) / (N p_T + n_e p_E)`: the balance
+    // heuristic (module docs). Where `T_v` falls below the cut the point is dropped, as the
+    // strata stop there.
+    let n_e = equiangular_samples(steps);
+    let mut eq_points: Vec<(Vec3, Rgb)> = Vec::new();
+    let mut eq_ranges: Vec<std::ops::Range<usize>> = Vec::new();
+    if any_equiangular {
+        let eq_stream = ctx.stream(Dim::Equiangular);
+        let mut eq_rng = ctx.rng.split();
+        for (i, e) in equiangular.iter().enumerate() {
+            let first = eq_points.len();
+            if let Some(e) = e {
+                for j in 0..n_e {
+                    let pad = (i as u64) << 32 | j as u64;
+                    let u = (j as f32 + draw1d(eq_stream.as_ref(), pad, &mut eq_rng)) / n_e as f32;
+                    let t = e.sample(u).clamp(0.0, seg.length);
+                    let x = seg.start + seg.dir * t;
+                    let d = density.eval(x - origin);
+                    density_evals += 1;
+                    if d <= 0.0 {
+                        continue;
+                    }
+                    let d_t = density_integral_to(&knots, t, d);
+                    if d_t > d_cut_view {
+                        continue;
+                    }
+                    let c = colour.eval(x - origin);
+                    colour_evals += 1;
+                    let f = transmittance(m.sigma_t() * d_t) * m.sigma_s() * c * d;
+                    let sum_pdf = strata.density(t) + n_e as f32 * e.pdf(t);
+                    eq_points.push((x, f * (1.0 / sum_pdf)));
+                }
+            }
+            eq_ranges.push(first..eq_points.len());
+        }
     }
 
     // Pass 2: the shadow marches, light by light. Consecutive points' shadow rays toward one
@@ -120,14 +245,30 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
         density,
         cut: shadow_cut,
         evals: 0,
+        offset: None,
     };
     let (mut lookups, mut exact) = (0u64, 0u64);
+    let offsets = ctx.stream(Dim::ShadowOffset);
     let mut shadow_rng = ctx.rng.split();
     let shadows = &mut Context::new(scene, &mut shadow_rng, ctx.stats);
     for (i, light) in scene.lights.iter().enumerate() {
         let cache = caches.get(i).and_then(Option::as_ref);
-        for &(x, weight) in &points {
+        let eq = equiangular.get(i).copied().flatten();
+        let eq_range = eq_ranges.get(i).cloned().unwrap_or(0..0);
+        let strata_points = points.iter().map(|&(x, weight, s)| {
+            // The strata's balance-heuristic weight N p_T / (N p_T + n_e p_E) for this light.
+            let weight = match eq {
+                Some(e) => {
+                    let n_pt = strata.density(s);
+                    weight * (n_pt / (n_pt + n_e as f32 * e.pdf(s)))
+                }
+                None => weight,
+            };
+            (x, weight)
+        });
+        for (k, (x, weight)) in strata_points.chain(eq_points[eq_range].iter().copied()).enumerate() {
             let Some(ls) = light.sample(x) else { continue };
+            inside.offset = offsets.map(|o| o.get1d((i as u64) << 32 | k as u64));
             let l = match cache {
                 Some(c) => {
                     lookups += 1;
@@ -186,6 +327,17 @@ impl Strata {
         }
     }
 
+    /// The density of the strata's samples at `s` in `[0, length]`: `N p_T(s)`, the reciprocal
+    /// of the weight [`Strata::sample`] gives a sample there.
+    #[inline]
+    fn density(&self, s: f32) -> f32 {
+        if self.uniform {
+            self.n / self.length
+        } else {
+            self.n * self.sigma * (-self.sigma * s).exp() / self.mass
+        }
+    }
+
     /// Position and weight of stratum `k` for the jitter `u` in [0, 1).
     #[inline]
     fn sample(&self, k: u32, u: f32) -> (f32, f32) {
@@ -205,6 +357,46 @@ mod tests {
     use super::*;
     use crate::sampling::Pcg32;
     use crate::scene::StepRule;
+
+    /// The MIS weights need the strata's sample density anywhere on the segment: it is the
+    /// reciprocal of the weight of a sample there, for both kinds of strata.
+    #[test]
+    fn strata_density_is_the_reciprocal_of_the_sample_weight() {
+        for rule in [StepRule::Count(16), StepRule::Length(0.1)] {
+            let strata = Strata::new(rule, 1.5, 3.0, 16);
+            for k in 0..16 {
+                let (s, w) = strata.sample(k, 0.37);
+                let rel = (strata.density(s) * w - 1.0).abs();
+                assert!(rel < 1e-4, "{rule:?} k {k}: {rel}");
+            }
+        }
+    }
+
+    /// The trapezoid to an equiangular point from the last knot before it, exact for a
+    /// constant density, and zero before the first sample.
+    #[test]
+    fn density_integral_to_a_point_continues_the_trapezoid() {
+        let knots = [
+            Knot {
+                s: 0.0,
+                d: 2.0,
+                d_view: 0.0,
+            },
+            Knot {
+                s: 1.0,
+                d: 2.0,
+                d_view: 2.0,
+            },
+            Knot {
+                s: 2.0,
+                d: 2.0,
+                d_view: 4.0,
+            },
+        ];
+        for t in [0.0f32, 0.3, 1.0, 1.7, 2.5] {
+            assert!((density_integral_to(&knots, t, 2.0) - 2.0 * t).abs() < 1e-6, "{t}");
+        }
+    }
 
     #[test]
     fn importance_strata_integrate_exactly_and_stay_ordered() {

@@ -317,6 +317,8 @@ fn build_settings(r: &RenderDesc) -> BuildResult<RenderSettings> {
         spp: r.spp,
         seed: r.seed,
         light_path: r.light_path,
+        sampler: r.sampler,
+        view_sampling: r.view_sampling,
         exposure: in_range(&p.key("exposure"), r.exposure, -64.0, 64.0, "in [-64, 64] stops")?,
         background: non_negative3(&p.key("background"), r.background)?,
         max_depth: r.max_depth,

@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 use crate::field::fbm::FbmParams;
 use crate::medium::light_path::LightPath;
 use crate::medium::material::MultipleScattering;
+use crate::sampling::{SamplerKind, ViewSampling};
 
 /// A whole scene file.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -112,6 +113,14 @@ pub struct RenderDesc {
     /// Inside distance the light travels: `straight` (the paper) or `refracted` (Jensen 2001).
     #[serde(default = "default_light_path")]
     pub light_path: LightPath,
+    /// Where camera samples' values come from: `sobol` (Owen-scrambled Sobol points) or
+    /// `independent` (the pixel's PCG32 stream).
+    #[serde(default = "default_sampler")]
+    pub sampler: SamplerKind,
+    /// How view segments place their scattering points: `mis` (view-transmittance strata and
+    /// equiangular samples toward point lights) or `transmittance` (the strata alone).
+    #[serde(default = "default_view_sampling")]
+    pub view_sampling: ViewSampling,
     /// Exposure in stops applied when writing PNG (EXR stays linear and unscaled).
     #[serde(default)]
     pub exposure: f32,
@@ -155,6 +164,12 @@ fn default_spp() -> u32 {
 fn default_light_path() -> LightPath {
     LightPath::Straight
 }
+fn default_sampler() -> SamplerKind {
+    SamplerKind::Sobol
+}
+fn default_view_sampling() -> ViewSampling {
+    ViewSampling::Mis
+}
 fn default_max_depth() -> u32 {
     4
 }
@@ -181,6 +196,8 @@ impl Default for RenderDesc {
             spp: default_spp(),
             seed: 0,
             light_path: default_light_path(),
+            sampler: default_sampler(),
+            view_sampling: default_view_sampling(),
             exposure: 0.0,
             background: [0.0; 3],
             max_depth: default_max_depth(),

@@ -24,6 +24,7 @@ use crate::geometry::{Ray, Shape, SurfaceHit};
 use crate::light::Light;
 use crate::medium::light_path::LightPath;
 use crate::medium::{Material, Medium};
+use crate::sampling::{SamplerKind, ViewSampling};
 use crate::spectrum::Rgb;
 
 pub use build::{load_scene, parse_scene, LoadedScene};
@@ -92,6 +93,10 @@ pub struct RenderSettings {
     pub seed: u64,
     /// Inside light distance model.
     pub light_path: LightPath,
+    /// Where camera samples' values come from.
+    pub sampler: SamplerKind,
+    /// How view segments place their scattering points.
+    pub view_sampling: ViewSampling,
     /// PNG exposure, stops.
     pub exposure: f32,
     /// Radiance of escaping rays.

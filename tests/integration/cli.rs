@@ -72,9 +72,10 @@ fn render_writes_exr_with_layers_and_png() {
     assert!(stderr.contains("density evaluations per shaded point"), "{stderr}");
     assert!(stdout.contains("threads                      2"), "{stdout}");
     assert!(stdout.contains("non-finite samples dropped   0"), "{stdout}");
-    // 8 view steps x (1 + 8 shadow steps x 1 light) + 1 entry sample: the fbm density is never
-    // 0 and the medium is too thin to stop a march early.
-    assert!(stdout.contains("(73.0 per shaded point)"), "{stdout}");
+    // 8 view steps x (1 + 8 shadow steps x 1 light) + 1 entry sample, plus the point light's
+    // 4 equiangular points x (1 + 8 shadow steps) (`view_sampling = "mis"`): the fbm density is
+    // never 0 and the medium is too thin to stop a march early.
+    assert!(stdout.contains("(109.0 per shaded point)"), "{stdout}");
 
     let film = read_exr(&dir.path().join("out.exr")).unwrap();
     assert_eq!((film.width, film.height), (16, 12));
@@ -139,8 +140,10 @@ fn info_prints_the_validated_scene_and_the_work() {
         plain.contains("view_steps = 100") && plain.contains("shadow_steps = 100"),
         "{plain}"
     );
-    // 8 view steps x (1 + 8 shadow steps x 1 light) = 72 per shaded point.
-    assert!(stdout.contains("72 per shaded point"), "{stdout}");
+    // 8 view steps x (1 + 8 shadow steps x 1 light) + 4 equiangular points x (1 + 8) of the
+    // point light = 108 per shaded point; and the samplers are shown.
+    assert!(stdout.contains("108 per shaded point"), "{stdout}");
+    assert!(stdout.contains("sampler = \"sobol\"") && stdout.contains("view_sampling = \"mis\""), "{stdout}");
 }
 
 #[test]

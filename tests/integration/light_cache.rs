@@ -69,12 +69,13 @@ fn default_scene_light_cached_matches_marched_with_no_shadow_march_or_noise() {
     let s = &cached.stats;
     assert_eq!(s.shadow_marches, 0, "a fully light-cached render marches no shadow ray");
     assert_eq!(s.noise_evals, 0, "and evaluates no noise");
-    // One lookup per light per view step: 3 lights x 100 view steps.
+    // One lookup per light per view step and per equiangular point of the light
+    // (`view_sampling = "mis"`): 3 lights x (100 view steps + 50 equiangular points).
     let per_point = s.light_cache_lookups as f64 / s.shaded_points as f64;
-    assert!((per_point - 300.0).abs() < 1.0, "{per_point}");
-    assert!(marched.stats.shadow_marches as f64 / marched.stats.shaded_points as f64 > 299.0);
-    // At most 1 % of the paper's 30,101 evaluations for the lights.
-    assert!(per_point <= 301.0);
+    assert!((per_point - 450.0).abs() < 1.0, "{per_point}");
+    assert!(marched.stats.shadow_marches as f64 / marched.stats.shaded_points as f64 > 449.0);
+    // At most 1.5 % of the paper's 30,101 evaluations for the lights.
+    assert!(per_point <= 451.0);
 }
 
 const SPHERE_SCENE: &str = r#"
@@ -177,6 +178,7 @@ fn interpolation_error_falls_with_the_voxel_size() {
                 density: &translucent::field::ConstantDensity { value: 1.0 },
                 cut: f32::INFINITY,
                 evals: 0,
+                offset: None,
             };
             let want = light_through_boundary(ctx, 0, m, x, &ls, &mut exact);
             // (The cache marches with `exact` only where its corners straddle a jump of D.)

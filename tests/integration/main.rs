@@ -8,11 +8,13 @@ mod cache;
 mod cli;
 mod closed_form;
 mod determinism;
+mod exact_single_scatter;
 mod finite;
 mod light_cache;
 mod mesh;
 mod occlusion;
 mod reference;
+mod sampling;
 mod vdb_scene;
 
 use translucent::scene::{parse_scene, LoadedScene};

@@ -1,9 +1,10 @@
-//! Explicit randomness: a small PCG32 generator and per-pixel seeding.
+//! The pixel's pseudo-random stream: a small PCG32 generator and per-pixel seeding.
 //!
-//! Every random decision in the renderer takes its sample values as arguments (`u: f32` or
-//! `u: Vec2`), so physics functions stay pure and testable. The values come from one [`Pcg32`]
-//! per pixel, seeded from (scene seed, pixel x, pixel y) only, so an image is bit-identical for
-//! any thread count or tile split.
+//! One [`Pcg32`] per pixel, seeded from (scene seed, pixel x, pixel y) only, so an image is
+//! bit-identical for any thread count or tile split. It gives every value of the independent
+//! sampler, and under the Sobol sampler every value outside the dimension table
+//! ([`super::dimensions`]): the variable-length draws of delta and ratio tracking, the
+//! visibility marches through other objects.
 //!
 //! Why hand-written: the image must not change when a dependency changes its stream (rand's
 //! generators are explicitly allowed to change between versions); PCG32 is 20 lines, specified
