@@ -3,9 +3,10 @@
 //! Sobol sampler with equiangular MIS ("after"), on an index-matched single-scattering
 //! sphere lit by three point lights, with a constant density and with a 64^3 grid density.
 //!
-//!   cargo run --release --example sampling_convergence -- [SIZE] [constant|grid|both]
+//!   cargo run --release --example sampling_convergence -- [SIZE] [constant|grid|both] [VIEW] [SHADOW]
 //!
-//! SIZE (default 256) is the image's side. The exact image of each scene is computed first by
+//! SIZE (default 256) is the image's side, VIEW and SHADOW the view and shadow step counts
+//! (default 8 and 16). The exact image of each scene is computed first by
 //! `tests/integration/exact_single_scatter.rs` (Gauss-Legendre along each camera ray, a
 //! regular sub-pixel grid, finer on the silhouette; included here by path). The grid is the
 //! scene's fbm density baked at `cache_resolution = 64` into a temporary folder; the exact
@@ -14,7 +15,9 @@
 //! channels) is below 1 %, and the time to 1 % is interpolated log-log between the two
 //! renders that bracket it (RMSE falls as a power of the time). Render times are the
 //! renderer's own wall time (all cores, light caches off, no I/O). Prints one table row per
-//! render and the ratio per scene.
+//! render and the ratio per scene. With `SAMPLING_REFERENCE_DIR` set, each exact image is
+//! also written there as `exact-constant.f32` / `exact-grid.f32` (row-major little-endian
+//! f32, one grey value per pixel) for `tools/mitsuba_compare.sh`.
 
 #[path = "../tests/integration/exact_single_scatter.rs"]
 mod exact_single_scatter;
@@ -41,7 +44,7 @@ fn lights() -> Vec<(DVec3, f64)> {
     ]
 }
 
-fn scene_text(size: u32, grid: bool) -> String {
+fn scene_text(size: u32, grid: bool, view: u32, shadow: u32) -> String {
     let density = if grid {
         "density = { type = \"fbm\", octaves = 4, frequency = 1.5, seed = 7, offset = 0.6, scale = 1.0, min = 0.05, max = 1.5 }\n"
     } else {
@@ -49,7 +52,7 @@ fn scene_text(size: u32, grid: bool) -> String {
     };
     let mut src = format!(
         "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 36\nresolution = [{size}, {size}]\n\
-         [render]\nview_steps = 8\nshadow_steps = 16\nspp = 1\nmin_transmittance = 0\ncache_resolution = 64\n\
+         [render]\nview_steps = {view}\nshadow_steps = {shadow}\nspp = 1\nmin_transmittance = 0\ncache_resolution = 64\n\
          [materials.m]\ntype = \"translucent\"\nsigma_s = [1.5, 1.5, 1.5]\nsigma_a = [0.3, 0.3, 0.3]\n\
          g = 0.3\neta = 1.0\nroughness = 0\nmultiple_scattering = \"none\"\n{density}\
          [[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n"
@@ -104,13 +107,15 @@ fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let size: u32 = args.first().map(|s| s.parse()).transpose()?.unwrap_or(256);
     let which = args.get(1).map(String::as_str).unwrap_or("both");
+    let view: u32 = args.get(2).map(|s| s.parse()).transpose()?.unwrap_or(8);
+    let shadow: u32 = args.get(3).map(|s| s.parse()).transpose()?.unwrap_or(16);
     let cache_dir = tempfile::tempdir()?;
     for grid in [false, true] {
         if (grid && which == "constant") || (!grid && which == "grid") {
             continue;
         }
         let name = if grid { "grid 64^3" } else { "constant" };
-        let loaded = parse_scene("sampling.toml", &scene_text(size, grid))?;
+        let loaded = parse_scene("sampling.toml", &scene_text(size, grid, view, shadow))?;
         let opts = PrepareOptions {
             cache: if grid {
                 CacheMode::Dir(cache_dir.path().to_path_buf())
@@ -135,12 +140,12 @@ fn main() -> anyhow::Result<()> {
                 Density::Constant(1.0)
             },
             lights: lights(),
-            panels: if grid { 4 } else { 12 },
-            depth_panels: 4,
+            panels: if grid { 3 } else { 12 },
+            depth_panels: if grid { 2 } else { 4 },
         };
         let start = Instant::now();
         let camera = &prepared.scene().camera;
-        let (grid_n, edge_n) = if grid { (4, 16) } else { (8, 32) };
+        let (grid_n, edge_n) = if grid { (3, 12) } else { (8, 32) };
         let exact: Vec<Rgb> = (0..camera.height)
             .into_par_iter()
             .flat_map_iter(|y| {
@@ -148,6 +153,11 @@ fn main() -> anyhow::Result<()> {
                 (0..camera.width).map(move |x| Rgb::splat(sphere.pixel(camera, x, y, grid_n, edge_n).0 as f32))
             })
             .collect();
+        if let Some(dir) = std::env::var_os("SAMPLING_REFERENCE_DIR") {
+            let file = if grid { "exact-grid.f32" } else { "exact-constant.f32" };
+            let bytes: Vec<u8> = exact.iter().flat_map(|p| p.x.to_le_bytes()).collect();
+            std::fs::write(std::path::Path::new(&dir).join(file), bytes)?;
+        }
         println!(
             "\n{name} sphere, {size}x{size}: exact image in {:.1} s\n\n| configuration | spp | render s | rel. RMSE % |\n|---|---|---|---|",
             start.elapsed().as_secs_f64()

@@ -10,8 +10,10 @@
 //!    sparse brick grids ([`field::grid`], `--cache auto`), then the fast integrator's state is
 //!    built from them: per light and translucent object a light cache
 //!    ([`integrator::light_cache`], `--light-cache auto`) and the dipole irradiance clouds.
-//! 3. [`render`]: pixels in parallel, each with its own seeded [`sampling::Pcg32`], so images
-//!    are identical for any thread count; it reads a [`prepare::Prepared`] and nothing else.
+//! 3. [`render`]: pixels in parallel, each with its own seeded [`sampling::Pcg32`] and, under
+//!    the default Sobol sampler, Owen-scrambled Sobol streams per camera sample
+//!    ([`sampling`]), so images are identical for any thread count; it reads a
+//!    [`prepare::Prepared`] and nothing else.
 //! 4. [`integrator`]: camera paths split at dielectric boundaries ([`medium::fresnel`]); inside
 //!    a medium the refracted ray is marched ([`integrator::single_scatter`]) and each light's
 //!    contribution comes from its light cache or from the shared light connection

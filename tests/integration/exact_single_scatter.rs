@@ -13,7 +13,8 @@
 //! itself when the light is inside), `p` the HG phase function. Every integral is composite
 //! Gauss-Legendre (8 nodes per panel) in f64: the view integral is split at each light's
 //! closest approach (where `1 / r^2` peaks) and each piece into `panels` panels; optical
-//! depths of a constant density are exact, of any other density composite Gauss-Legendre too.
+//! depths of a constant density are exact; of any other density, composite Gauss-Legendre
+//! along shadow rays and a fine trapezoid table along the view ray (64 steps per depth panel).
 //! A pixel's value is the mean over a regular grid of `grid x grid` sub-pixel positions (the
 //! box filter), `edge_grid x edge_grid` for pixels the sphere's silhouette crosses (any
 //! position of the coarse grid missing the sphere while another hits it).
@@ -122,6 +123,33 @@ impl ExactSphere<'_> {
         }
         cuts.sort_by(f64::total_cmp);
         let entry = o + w * t0;
+        // The view optical depth of a non-constant density: a table of the trapezoid integral
+        // over 64 steps per depth panel (interpolated linearly), instead of one integral per
+        // node from the entry.
+        let table: Vec<f64> = match &self.density {
+            Density::Constant(_) => Vec::new(),
+            Density::Field(f) => {
+                let n = 64 * self.depth_panels as usize;
+                let h = (t1 - t0) / n as f64;
+                let mut acc = vec![0.0; n + 1];
+                let mut prev = f(entry - self.centre);
+                for i in 1..=n {
+                    let d = f(entry + w * (i as f64 * h) - self.centre);
+                    acc[i] = acc[i - 1] + 0.5 * (prev + d) * h;
+                    prev = d;
+                }
+                acc
+            }
+        };
+        let tau_view_at = |t: f64| -> f64 {
+            if table.is_empty() {
+                return self.density.integral(entry - self.centre, w, t - t0, 1);
+            }
+            let n = table.len() - 1;
+            let x = ((t - t0) / (t1 - t0) * n as f64).clamp(0.0, n as f64);
+            let i = (x as usize).min(n - 1);
+            table[i] + (table[i + 1] - table[i]) * (x - i as f64)
+        };
         let mut sum = 0.0;
         for piece in cuts.windows(2) {
             sum += gauss_legendre(piece[0], piece[1], self.panels, |t| {
@@ -131,7 +159,7 @@ impl ExactSphere<'_> {
                 if d <= 0.0 {
                     return 0.0;
                 }
-                let tau_view = self.density.integral(entry - self.centre, w, t - t0, self.depth_panels);
+                let tau_view = tau_view_at(t);
                 let mut light = 0.0;
                 for &(p, intensity) in &self.lights {
                     let v = p - x;

@@ -1,0 +1,102 @@
+"""Mitsuba 3's time to 1 % relative RMSE on the constant-density sphere of
+examples/sampling_convergence.rs, against the exact image that example wrote.
+
+Run by tools/mitsuba_compare.sh (which installs Mitsuba in its own venv); not part of CI.
+
+    python tools/mitsuba_compare.py VARIANT SIZE EXACT.f32
+
+The scene is the example's: a sphere of radius 1 with an index-matched boundary (`null` BSDF),
+a homogeneous medium (sigma_t 1.8, albedo 1.5 / 1.8, HG g = 0.3), three point lights, a
+36-degree camera at z = 4, a box pixel filter (`rfilter = box`, as translucent's pixels). The
+volumetric path tracer's max_depth is the one whose converged mean matches the exact single
+scattering (2 or 3, depending on whether the null boundary counts as a bounce; printed).
+Renders at 1, 2, 4, ... spp, times each `mi.render` after a warm-up render of the same spp
+(the JIT compile is not counted), and interpolates the time to 1 % log-log; once a render
+takes over 30 s it extrapolates along the last two renders instead (and says so).
+"""
+import math
+import sys
+import time
+
+import mitsuba as mi
+import numpy as np
+
+variant, size, exact_path = sys.argv[1], int(sys.argv[2]), sys.argv[3]
+mi.set_variant(variant)
+exact = np.fromfile(exact_path, dtype="<f4").astype(np.float64).reshape(size, size)
+
+LIGHTS = [((-2.0, 2.0, 3.0), 10.0), (tuple(1.3 * c / math.sqrt(1 + 0.09 + 0.81) for c in (1.0, -0.3, 0.9)), 0.6),
+          ((1.0, 1.0, -2.5), 20.0)]
+
+
+def scene(spp, max_depth):
+    d = {
+        "type": "scene",
+        "integrator": {"type": "volpath", "max_depth": max_depth, "rr_depth": 1000},
+        "sensor": {
+            "type": "perspective",
+            "fov": 36.0,
+            "fov_axis": "y",
+            "to_world": mi.ScalarTransform4f().look_at(origin=[0, 0, 4], target=[0, 0, 0], up=[0, 1, 0]),
+            "film": {"type": "hdrfilm", "width": size, "height": size, "rfilter": {"type": "box"},
+                     "pixel_format": "rgb"},
+            "sampler": {"type": "independent", "sample_count": spp},
+        },
+        "sphere": {
+            "type": "sphere", "center": [0, 0, 0], "radius": 1.0, "bsdf": {"type": "null"},
+            "interior": {"type": "homogeneous", "sigma_t": 1.8, "albedo": 1.5 / 1.8,
+                         "phase": {"type": "hg", "g": 0.3}},
+        },
+    }
+    for i, (p, intensity) in enumerate(LIGHTS):
+        d[f"light{i}"] = {"type": "point", "position": list(p),
+                          "intensity": {"type": "rgb", "value": [intensity] * 3}}
+    return mi.load_dict(d)
+
+
+def render(spp, max_depth, seed=0):
+    img = np.array(mi.render(scene(spp, max_depth), seed=seed), dtype=np.float64)
+    return img[:, :, 0]
+
+
+def rel_rmse(img):
+    return math.sqrt(((img - exact) ** 2).sum() / (exact ** 2).sum())
+
+
+# Which max_depth is single scattering, and whether Mitsuba's image is mirrored relative to
+# translucent's (its camera frame is left-handed).
+best = None
+for depth in (2, 3):
+    img = render(64, depth)
+    for flip in (False, True):
+        e = rel_rmse(img[:, ::-1] if flip else img)
+        print(f"calibration: max_depth {depth}, mirrored {flip}: mean ratio {img.mean() / exact.mean():.4f}, "
+              f"rel. RMSE at 64 spp {100 * e:.2f} %")
+        if best is None or e < best[0]:
+            best = (e, depth, flip)
+_, depth, flip = best
+print(f"using max_depth {depth}, mirrored {flip}")
+print("| configuration | spp | render s | rel. RMSE % |\n|---|---|---|---|")
+prev = None
+result = float("nan")
+for k in range(16):
+    spp = 1 << k
+    render(spp, depth, seed=1)  # warm-up: JIT compile of this spp's kernels
+    start = time.perf_counter()
+    img = render(spp, depth, seed=2 + k)
+    t = time.perf_counter() - start
+    e = rel_rmse(img[:, ::-1] if flip else img)
+    print(f"| mitsuba {variant} | {spp} | {t:.3f} | {100 * e:.3f} |")
+    # Past 30 s a render, the time to 1 % is extrapolated along the last two renders' slope
+    # (the error falls as 1 / sqrt(time) once the JIT cost is amortised; printed as such).
+    if e <= 0.01 or (t > 30.0 and prev):
+        if prev and prev[1] > e and t > prev[0]:
+            b = math.log(e / prev[1]) / math.log(t / prev[0])
+            result = prev[0] * (0.01 / prev[1]) ** (1 / b)
+        else:
+            result = t
+        if e > 0.01:
+            print(f"not reached at {spp} spp: extrapolated with slope {b:.3f} (-0.5 is 1 / sqrt(time))")
+        break
+    prev = (t, e)
+print(f"mitsuba time to 1 %: {result:.3f} s")
