@@ -143,7 +143,10 @@ fn info_prints_the_validated_scene_and_the_work() {
     // 8 view steps x (1 + 8 shadow steps x 1 light) + 4 equiangular points x (1 + 8) of the
     // point light = 108 per shaded point; and the samplers are shown.
     assert!(stdout.contains("108 per shaded point"), "{stdout}");
-    assert!(stdout.contains("sampler = \"sobol\"") && stdout.contains("view_sampling = \"mis\""), "{stdout}");
+    assert!(
+        stdout.contains("sampler = \"sobol\"") && stdout.contains("view_sampling = \"mis\""),
+        "{stdout}"
+    );
 }
 
 #[test]
