@@ -52,9 +52,9 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     );
     let scene = &loaded.scene;
     let lights = scene.lights.len() as f64;
-    let light_lookups = w.view_steps * lights;
+    let light_lookups = w.view_steps * lights + w.equiangular_points;
     outln!(
-        "#   with light caches    {light_lookups:.0} light-cache lookups per shaded point (view steps x lights, \
+        "#   with light caches    {light_lookups:.0} light-cache lookups per shaded point (view steps x lights + equiangular points, \
          {:.2} % of the {:.0} above) plus {:.0} density and colour lookups, no shadow march \
          (render --light-cache auto, the default)",
         if w.evals_per_point > 0.0 {
@@ -190,6 +190,9 @@ pub struct WorkEstimate {
     pub view_steps: f64,
     /// Mean shadow steps per shadow ray.
     pub shadow_steps: f64,
+    /// Equiangular points per shaded point, all point lights together (0 with
+    /// `view_sampling = "transmittance"`).
+    pub equiangular_points: f64,
     /// Density evaluations per shaded point.
     pub evals_per_point: f64,
     /// Density evaluations in all.
@@ -234,13 +237,15 @@ pub fn estimate_work(scene: &Scene) -> WorkEstimate {
         ViewSampling::Mis => scene.lights.iter().filter(|l| matches!(l, Light::Point { .. })).count(),
         ViewSampling::Transmittance => 0,
     };
-    let evals_per_point = view_steps * (1.0 + shadow_steps * scene.lights.len() as f64)
-        + mean(eq_sum) * point_lights as f64 * (1.0 + shadow_steps);
+    let equiangular_points = mean(eq_sum) * point_lights as f64;
+    let evals_per_point =
+        view_steps * (1.0 + shadow_steps * scene.lights.len() as f64) + equiangular_points * (1.0 + shadow_steps);
     WorkEstimate {
         pixels_hit: hits,
         shaded_points: hits * spp,
         view_steps,
         shadow_steps,
+        equiangular_points,
         evals_per_point,
         total_evals: evals_per_point * (hits * spp) as f64,
     }
