@@ -1,8 +1,9 @@
 //! Image rendering: pixels in parallel over rayon, deterministic per-pixel seeding.
 //!
-//! Each pixel owns a [`Pcg32`] seeded from (scene seed, x, y) and draws all of its samples'
-//! random numbers from it, so the image does not depend on the thread count or on how rows
-//! are scheduled. Samples are box-filtered (averaged) per pixel. The renderer reads a
+//! Each pixel owns a [`Pcg32`] seeded from (scene seed, x, y), and each camera sample its
+//! sampler state ([`CameraSample`]: Sobol streams seeded by the same and the sample index),
+//! so the image does not depend on the thread count or on how rows are scheduled. Samples
+//! are box-filtered (averaged) per pixel. The renderer reads a
 //! [`Prepared`] scene and nothing else; its [`crate::integrator::Integrator`] (the fast one or
 //! the Monte Carlo reference) was chosen when it was prepared and is dispatched once per
 //! camera sample. Alpha and the optional AOVs of `settings.aovs` are gathered beside the
@@ -21,7 +22,7 @@ pub use crate::image::window::PixelWindow;
 use crate::integrator::aovs::{aov_channels, AovPixel, AovValues};
 use crate::integrator::{Context, Layers};
 use crate::prepare::Prepared;
-use crate::sampling::Pcg32;
+use crate::sampling::{CameraSample, Dim, Pcg32};
 use crate::spectrum::Rgb;
 use crate::stats::Stats;
 
@@ -38,16 +39,20 @@ pub struct RenderOutput {
     pub elapsed: Duration,
 }
 
-/// The layers of one pixel, averaged over its samples; its AOVs go to `aov`.
+/// The layers of one pixel, averaged over its samples. Sample `i`'s values come from the
+/// scene's sampler ([`crate::sampling`]): its Sobol streams for sample index `i`, or the
+/// pixel's generator, which carries on from sample to sample. Its AOVs go to `aov`.
 pub fn render_pixel(prepared: &Prepared, x: u32, y: u32, stats: &mut Stats, aov: &mut AovPixel) -> Layers {
     let scene = prepared.scene();
-    let spp = scene.settings.spp;
-    let mut rng = Pcg32::for_pixel(scene.settings.seed, x, y);
+    let settings = &scene.settings;
+    let spp = settings.spp;
+    let mut rng = Pcg32::for_pixel(settings.seed, x, y);
     let mut sum = Layers::default();
-    for _ in 0..spp {
-        let ray = scene.camera.ray(x, y, rng.next_vec2());
+    for i in 0..spp {
+        let sample = CameraSample::new(settings.sampler, settings.seed, x, y, i);
+        let mut ctx = Context::for_sample(scene, &mut rng, stats, sample);
+        let ray = scene.camera.ray(x, y, ctx.get2d(Dim::Pixel));
         aov.add_first_hit(scene, &ray);
-        let mut ctx = Context::new(scene, &mut rng, stats);
         ctx.groups = aov.sample_groups();
         let l = prepared.integrator().trace(&mut ctx, &ray);
         stats.camera_samples += 1;

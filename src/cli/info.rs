@@ -7,6 +7,9 @@ use clap::Args;
 use glam::Vec2;
 
 use super::{load, thousands};
+use translucent::integrator::single_scatter::equiangular_samples;
+use translucent::light::Light;
+use translucent::sampling::ViewSampling;
 use translucent::scene::build::MAX_STEPS;
 use translucent::scene::desc::{LightDesc, MaterialDesc, SceneDesc};
 use translucent::scene::{Scene, StepRule};
@@ -44,16 +47,16 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     outln!("#   shadow steps / ray   {:.1}", w.shadow_steps);
     outln!("#   lights               {}", loaded.scene.lights.len());
     outln!(
-        "#   density evaluations  {} = shaded points x (1 + view steps x (1 + shadow steps x lights)), {:.0} per shaded point \
-         (the 1: the density where the view march enters; what `render --stats` counts)",
+        "#   density evaluations  {} = shaded points x (1 + view steps x (1 + shadow steps x lights) + equiangular points x (1 + shadow steps)), \
+         {:.0} per shaded point (the 1: the density where the view march enters; what `render --stats` counts)",
         thousands(w.total_evals as u64),
         w.evals_per_point
     );
     let scene = &loaded.scene;
     let lights = scene.lights.len() as f64;
-    let light_lookups = w.view_steps * lights;
+    let light_lookups = w.view_steps * lights + w.equiangular_points;
     outln!(
-        "#   with light caches    {light_lookups:.0} light-cache lookups per shaded point (view steps x lights, \
+        "#   with light caches    {light_lookups:.0} light-cache lookups per shaded point (view steps x lights + equiangular points, \
          {:.2} % of the {:.0} above) plus {:.0} density and colour lookups, no shadow march \
          (render --light-cache auto, the default)",
         if w.evals_per_point > 0.0 {
@@ -235,6 +238,9 @@ pub struct WorkEstimate {
     pub view_steps: f64,
     /// Mean shadow steps per shadow ray.
     pub shadow_steps: f64,
+    /// Equiangular points per shaded point, all point lights together (0 with
+    /// `view_sampling = "transmittance"`).
+    pub equiangular_points: f64,
     /// Density evaluations per shaded point.
     pub evals_per_point: f64,
     /// Density evaluations in all.
@@ -243,7 +249,7 @@ pub struct WorkEstimate {
 
 /// Estimates the work of a render from one primary ray per pixel.
 pub fn estimate_work(scene: &Scene) -> WorkEstimate {
-    let (mut hits, mut view_sum, mut shadow_sum) = (0u64, 0f64, 0f64);
+    let (mut hits, mut view_sum, mut shadow_sum, mut eq_sum) = (0u64, 0f64, 0f64, 0f64);
     for y in 0..scene.camera.height {
         for x in 0..scene.camera.width {
             let ray = scene.camera.ray(x, y, Vec2::splat(0.5));
@@ -261,7 +267,9 @@ pub fn estimate_work(scene: &Scene) -> WorkEstimate {
                 .map_or(0.0, |h| h.t);
             let radius = obj.shape().bounds().map_or(1.0, |b| b.extent().max_element() * 0.5);
             hits += 1;
-            view_sum += scene.settings.view.steps(chord, MAX_STEPS) as f64;
+            let steps = scene.settings.view.steps(chord, MAX_STEPS);
+            view_sum += steps as f64;
+            eq_sum += equiangular_samples(steps) as f64;
             shadow_sum += match scene.settings.shadow {
                 StepRule::Count(n) => n as f64,
                 r => r.steps(radius, MAX_STEPS) as f64,
@@ -272,17 +280,25 @@ pub fn estimate_work(scene: &Scene) -> WorkEstimate {
     let mean = |s: f64| if hits == 0 { 0.0 } else { s / hits as f64 };
     let (view_steps, shadow_steps) = (mean(view_sum), mean(shadow_sum));
     // The view march samples the density where it enters, then once per step
-    // (`integrator::single_scatter`); each step's point marches a shadow ray per light.
+    // (`integrator::single_scatter`); each step's point marches a shadow ray per light. With
+    // view_sampling = "mis", each point light adds its equiangular points, each with a density
+    // lookup and a shadow march.
+    let point_lights = match scene.settings.view_sampling {
+        ViewSampling::Mis => scene.lights.iter().filter(|l| matches!(l, Light::Point { .. })).count(),
+        ViewSampling::Transmittance => 0,
+    };
+    let equiangular_points = mean(eq_sum) * point_lights as f64;
     let evals_per_point = if hits == 0 {
         0.0
     } else {
-        1.0 + view_steps * (1.0 + shadow_steps * scene.lights.len() as f64)
+        1.0 + view_steps * (1.0 + shadow_steps * scene.lights.len() as f64) + equiangular_points * (1.0 + shadow_steps)
     };
     WorkEstimate {
         pixels_hit: hits,
         shaded_points: hits * spp,
         view_steps,
         shadow_steps,
+        equiangular_points,
         evals_per_point,
         total_evals: evals_per_point * (hits * spp) as f64,
     }

@@ -72,9 +72,10 @@ fn render_writes_exr_with_layers_and_png() {
     assert!(stderr.contains("density evaluations per shaded point"), "{stderr}");
     assert!(stdout.contains("threads                      2"), "{stdout}");
     assert!(stdout.contains("non-finite samples dropped   0"), "{stdout}");
-    // 8 view steps x (1 + 8 shadow steps x 1 light) + 1 entry sample: the fbm density is never
-    // 0 and the medium is too thin to stop a march early.
-    assert!(stdout.contains("(73.0 per shaded point)"), "{stdout}");
+    // 8 view steps x (1 + 8 shadow steps x 1 light) + 1 entry sample, plus the point light's
+    // 4 equiangular points x (1 + 8 shadow steps) (`view_sampling = "mis"`): the fbm density is
+    // never 0 and the medium is too thin to stop a march early.
+    assert!(stdout.contains("(109.0 per shaded point)"), "{stdout}");
 
     let film = read_exr(&dir.path().join("out.exr")).unwrap();
     assert_eq!((film.width, film.height), (16, 12));
@@ -140,9 +141,14 @@ fn info_prints_the_validated_scene_and_the_work() {
         plain.contains("view_steps = 100") && plain.contains("shadow_steps = 100"),
         "{plain}"
     );
-    // 1 entry sample + 8 view steps x (1 + 8 shadow steps x 1 light) = 73 per shaded point,
-    // what `render --stats` counts for the same scene (render_writes_exr_with_layers_and_png).
-    assert!(stdout.contains(", 73 per shaded point"), "{stdout}");
+    // 1 entry sample + 8 view steps x (1 + 8 shadow steps x 1 light) + 4 equiangular points x
+    // (1 + 8) of the point light = 109 per shaded point, what `render --stats` counts for the
+    // same scene (render_writes_exr_with_layers_and_png); and the samplers are shown.
+    assert!(stdout.contains(", 109 per shaded point"), "{stdout}");
+    assert!(
+        stdout.contains("sampler = \"sobol\"") && stdout.contains("view_sampling = \"mis\""),
+        "{stdout}"
+    );
     // Every default the docs list is shown, the cache resolution included.
     assert!(stdout.contains("cache_resolution = 192"), "{stdout}");
     // And a vdb field's `half` (default false).
@@ -152,13 +158,14 @@ fn info_prints_the_validated_scene_and_the_work() {
 }
 
 /// `info`'s estimate and `render --stats` count the same evaluations per shaded point (issue
-/// 16: they said 30,100 and 30,101): the default step counts, three lights, a thin fbm medium
-/// that is never 0 (constant fields are not counted) and that no march leaves early.
+/// 16: they said 30,100 and 30,101): the default step counts, three lights, the paper's view
+/// sampling (the transmittance strata alone), a thin fbm medium that is never 0 (constant
+/// fields are not counted) and that no march leaves early.
 #[test]
 fn info_estimate_and_render_count_agree() {
     let dir = tempfile::tempdir().unwrap();
     let scene = SCENE
-        .replace("view_steps = 8\nshadow_steps = 8\n", "")
+        .replace("view_steps = 8\nshadow_steps = 8\n", "view_sampling = \"transmittance\"\n")
         .replace(
             "density = { type = \"fbm\", octaves = 2 }",
             "eta = 1.0\ndensity = { type = \"fbm\", octaves = 2, offset = 0.5, scale = 0.01 }",
