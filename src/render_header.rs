@@ -19,6 +19,7 @@ use xxhash_rust::xxh3::Xxh3;
 use crate::image::exr_header::{ExrMeta, MetaValue};
 use crate::image::window::PixelWindow;
 use crate::prepare::IntegratorKind;
+use crate::sampling::{SamplerKind, ViewSampling};
 use crate::scene::{Scene, StepRule};
 
 /// The settings of a render beside its scene: what the header records and the hash covers.
@@ -71,7 +72,7 @@ fn steps(rule: StepRule) -> String {
 /// The header of the EXR of `window` of `scene` rendered with `setup`: windows, camera
 /// matrices and the `translucent/` attributes (`version`, `sceneHash`, `spp`, `seed`,
 /// `integrator`, `maxScatter` (reference only), `viewSteps`, `shadowSteps` (a count, or
-/// `length L`), `fieldCaches`, `lightCaches` (`on`/`off`), `exposure` (stops, for PNGs made
+/// `length L`), `sampler`, `viewSampling`, `fieldCaches`, `lightCaches` (`on`/`off`), `exposure` (stops, for PNGs made
 /// from the file), `frame` (with `--frame`) and `renderTime` (wall seconds of the render
 /// stage; left out when `elapsed` is `None`, for files whose bytes must not depend on the
 /// run). `hash` is [`scene_hash`]'s.
@@ -109,6 +110,16 @@ pub fn exr_meta(
     a.insert("integrator".into(), MetaValue::Text(integrator.into()));
     a.insert("viewSteps".into(), MetaValue::Text(steps(s.view)));
     a.insert("shadowSteps".into(), MetaValue::Text(steps(s.shadow)));
+    let sampler = match s.sampler {
+        SamplerKind::Sobol => "sobol",
+        SamplerKind::Independent => "independent",
+    };
+    a.insert("sampler".into(), MetaValue::Text(sampler.into()));
+    let view_sampling = match s.view_sampling {
+        ViewSampling::Mis => "mis",
+        ViewSampling::Transmittance => "transmittance",
+    };
+    a.insert("viewSampling".into(), MetaValue::Text(view_sampling.into()));
     a.insert("fieldCaches".into(), on(setup.field_caches));
     a.insert("lightCaches".into(), on(setup.light_caches));
     a.insert("exposure".into(), MetaValue::Double(s.exposure as f64));

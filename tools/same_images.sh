@@ -13,6 +13,10 @@
 # bytes; when the bytes differ but every layer's pixels are equal (max abs error 0: a header
 # change, such as a binary without the header attributes against one with them), the scene
 # is reported as "same pixels, header differs" and does not fail the check.
+# NEW_ARGS (environment) adds render flags to the new binary's renders only, e.g.
+#   NEW_ARGS="--sampler independent --view-sampling transmittance" tools/same_images.sh OLD NEW
+# checks that a binary with the Sobol sampler and MIS still renders its predecessor's images
+# when both are switched off.
 set -euo pipefail
 old=$(realpath "$1")
 new=$(realpath "$2")
@@ -22,15 +26,17 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 status=0
 size_args=()
+read -r -a new_args <<<"${NEW_ARGS:-}"
 [ "$size" != full ] && size_args=(--size "$size")
 for scene in "$root"/volumes/*.toml; do
     name=$(basename "$scene" .toml)
     for side in old new; do
         bin=$old
-        [ $side = new ] && bin=$new
+        extra=()
+        [ $side = new ] && bin=$new && extra=("${new_args[@]}")
         repro=()
         "$bin" render --help | grep -- --reproducible >/dev/null && repro=(--reproducible)
-        TRANSLUCENT_CACHE_DIR="$work/cache-$side" "$bin" render "$scene" "${size_args[@]}" "${repro[@]}" \
+        TRANSLUCENT_CACHE_DIR="$work/cache-$side" "$bin" render "$scene" "${size_args[@]}" "${repro[@]}" "${extra[@]}" \
             -o "$work/$name-$side.exr" --no-png -q >"$work/$name-$side.log" 2>&1 ||
             { echo "$name: $side binary failed:"; cat "$work/$name-$side.log"; status=1; continue 2; }
     done

@@ -28,6 +28,7 @@ use translucent::prepare::{default_dir, prepare, CacheMode, IntegratorKind, Prep
 use translucent::render::render_window;
 use translucent::render_header::{exr_meta, scene_hash, RenderSetup};
 use translucent::scene::aov::AovSet;
+use translucent::sampling::{SamplerKind, ViewSampling};
 use translucent::stats::Stats;
 
 /// Arguments of `translucent render`.
@@ -71,6 +72,12 @@ pub struct RenderArgs {
     /// Override the scene's samples per pixel.
     #[arg(long)]
     pub spp: Option<u32>,
+    /// Override the scene's sampler (render.sampler): `sobol` or `independent`.
+    #[arg(long, value_enum)]
+    pub sampler: Option<SamplerArg>,
+    /// Override the scene's view sampling (render.view_sampling): `mis` or `transmittance`.
+    #[arg(long, value_enum)]
+    pub view_sampling: Option<ViewSamplingArg>,
     /// Override the scene's PNG exposure, stops.
     #[arg(long, allow_hyphen_values = true)]
     pub exposure: Option<f32>,
@@ -135,6 +142,24 @@ fn parse_tile(s: &str) -> Result<(u32, u32), String> {
         return Err(format!("tile {i}/{n}: expected 0 <= I < N (tiles are 0-based)"));
     }
     Ok((i, n))
+}
+
+/// The `--sampler` values (see `translucent::sampling::SamplerKind`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SamplerArg {
+    /// Owen-scrambled Sobol points.
+    Sobol,
+    /// Independent values from each pixel's PCG32 stream.
+    Independent,
+}
+
+/// The `--view-sampling` values (see `translucent::sampling::ViewSampling`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ViewSamplingArg {
+    /// View-transmittance strata and equiangular samples toward point lights, by MIS.
+    Mis,
+    /// View-transmittance strata alone.
+    Transmittance,
 }
 
 /// The `--integrator` values.
@@ -444,6 +469,18 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
     }
     if let Some(e) = args.exposure {
         scene.settings.exposure = e;
+    }
+    if let Some(k) = args.sampler {
+        scene.settings.sampler = match k {
+            SamplerArg::Sobol => SamplerKind::Sobol,
+            SamplerArg::Independent => SamplerKind::Independent,
+        };
+    }
+    if let Some(v) = args.view_sampling {
+        scene.settings.view_sampling = match v {
+            ViewSamplingArg::Mis => ViewSampling::Mis,
+            ViewSamplingArg::Transmittance => ViewSampling::Transmittance,
+        };
     }
     scene.settings.aovs = scene.settings.aovs.union(aov_set(&args)?);
     if args.size.is_some() || args.frame.is_some() {

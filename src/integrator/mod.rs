@@ -10,6 +10,7 @@
 pub mod aovs;
 pub(crate) mod context;
 pub mod dipole_points;
+pub mod equiangular;
 pub(crate) mod fast;
 pub(crate) mod layers;
 pub mod light_cache;

@@ -11,6 +11,7 @@ mod closed_form;
 mod determinism;
 mod docs_defaults;
 mod example_scenes;
+mod exact_single_scatter;
 mod farm;
 mod field_transform;
 mod finite;
@@ -19,6 +20,7 @@ mod memory;
 mod mesh;
 mod occlusion;
 mod reference;
+mod sampling;
 mod tiles;
 mod vdb_scene;
 
