@@ -44,7 +44,7 @@ pub mod field;
 pub mod geometry;
 pub mod image;
 pub mod integrator;
-pub(crate) mod light;
+pub mod light;
 pub mod medium;
 pub mod memory;
 pub mod prepare;

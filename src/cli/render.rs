@@ -27,8 +27,8 @@ use translucent::integrator::Layers;
 use translucent::prepare::{default_dir, prepare, CacheMode, IntegratorKind, PrepareOptions};
 use translucent::render::render_window;
 use translucent::render_header::{exr_meta, scene_hash, RenderSetup};
-use translucent::scene::aov::AovSet;
 use translucent::sampling::{SamplerKind, ViewSampling};
+use translucent::scene::aov::AovSet;
 use translucent::stats::Stats;
 
 /// Arguments of `translucent render`.

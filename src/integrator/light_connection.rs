@@ -93,8 +93,24 @@ impl<D: ScalarField> InsideTransmittance for Marched<'_, D> {
     ) -> Rgb {
         let steps = ctx.scene.settings.shadow.steps(length, MAX_STEPS);
         let r = match self.offset.take() {
-            Some(u) => density_integral_at(self.density, frame.point(x), frame.vector(w), length, steps, self.cut, u),
-            None => density_integral(self.density, frame.point(x), frame.vector(w), length, steps, self.cut, ctx.rng),
+            Some(u) => density_integral_at(
+                self.density,
+                frame.point(x),
+                frame.vector(w),
+                length,
+                steps,
+                self.cut,
+                u,
+            ),
+            None => density_integral(
+                self.density,
+                frame.point(x),
+                frame.vector(w),
+                length,
+                steps,
+                self.cut,
+                ctx.rng,
+            ),
         };
         ctx.stats.shadow_marches += 1;
         self.evals += r.evals as u64;

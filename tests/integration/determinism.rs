@@ -75,6 +75,7 @@ fn every_shaded_point_costs_one_plus_v_times_one_plus_s_l_density_evaluations() 
 /// reverse order, or column by column, gives the parallel render's bits, under both samplers.
 #[test]
 fn pixels_do_not_depend_on_the_order_they_are_rendered_in() {
+    use translucent::integrator::aovs::AovPixel;
     use translucent::render::render_pixel;
     use translucent::sampling::SamplerKind;
     use translucent::stats::Stats;
@@ -92,13 +93,15 @@ fn pixels_do_not_depend_on_the_order_they_are_rendered_in() {
         let mut stats = Stats::default();
         for y in (0..h).rev() {
             for x in (0..w).rev() {
-                let l = render_pixel(&prepared, x, y, &mut stats).combined();
+                let mut aov = AovPixel::new(prepared.scene(), prepared.scene().settings.aovs);
+                let l = render_pixel(&prepared, x, y, &mut stats, &mut aov).combined();
                 assert_eq!(bits(l), bits(parallel[(y * w + x) as usize]), "{sampler:?} ({x}, {y})");
             }
         }
         for x in 0..w {
             for y in 0..h {
-                let l = render_pixel(&prepared, x, y, &mut stats).combined();
+                let mut aov = AovPixel::new(prepared.scene(), prepared.scene().settings.aovs);
+                let l = render_pixel(&prepared, x, y, &mut stats, &mut aov).combined();
                 assert_eq!(bits(l), bits(parallel[(y * w + x) as usize]), "{sampler:?} ({x}, {y})");
             }
         }
