@@ -15,8 +15,7 @@
 # The instrumentation is libFuzzer's SanitizerCoverage (inline 8-bit counters, PC table,
 # compare tracing) passed to the stable rustc through -Cpasses/-Cllvm-args: no nightly
 # toolchain and no cargo-fuzz needed. Rust's debug assertions and overflow checks are on.
-# FUZZ_ASAN=1 adds AddressSanitizer, which needs -Zsanitizer and so RUSTC_BOOTSTRAP=1 on
-# the stable compiler (a separate build folder, fuzz/target-asan).
+# No AddressSanitizer: it needs the nightly -Zsanitizer flag (see docs/fuzzing.md).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 targets="scene_toml obj ply tcache vdb exr"
@@ -38,11 +37,6 @@ flags="-Cpasses=sancov-module -Cllvm-args=-sanitizer-coverage-level=4"
 flags+=" -Cllvm-args=-sanitizer-coverage-inline-8bit-counters -Cllvm-args=-sanitizer-coverage-pc-table"
 flags+=" -Cllvm-args=-sanitizer-coverage-trace-compares --cfg fuzzing -Cdebug-assertions -Coverflow-checks"
 dir="$root/fuzz/target"
-if [ "${FUZZ_ASAN:-0}" = 1 ]; then
-  flags+=" -Zsanitizer=address"
-  export RUSTC_BOOTSTRAP=1
-  dir="$root/fuzz/target-asan"
-fi
 # --target keeps the flags off build scripts and proc macros (they run on the host).
 RUSTFLAGS="$flags" CARGO_TARGET_DIR="$dir" nice -n 19 cargo build --release --quiet \
   --manifest-path "$root/fuzz/Cargo.toml" --target "$host" --bin "$target"
