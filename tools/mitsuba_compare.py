@@ -20,7 +20,8 @@ volumetric path tracer's max_depth is the one whose converged mean matches the e
 scattering (2 or 3, depending on whether the null boundary counts as a bounce; printed).
 Renders at 1, 2, 4, ... spp (up to 2^23), times each `mi.render` after a warm-up render of the same spp
 (the JIT compile is not counted), and interpolates the time to 1 % log-log; once a render
-takes over 30 s it extrapolates along the last two renders instead (and says so).
+takes over 30 s (MITSUBA_MAX_RENDER_S) it extrapolates along the last two renders instead (and
+says so).
 """
 import math
 import os
@@ -34,6 +35,7 @@ import numpy as np
 
 variant, size, exact_path = sys.argv[1], int(sys.argv[2]), sys.argv[3]
 vol_path = sys.argv[4] if len(sys.argv) > 4 else None
+max_render_s = float(os.environ.get("MITSUBA_MAX_RENDER_S", "30"))
 if os.environ.get("MITSUBA_THREADS"):
     dr.set_thread_count(int(os.environ["MITSUBA_THREADS"]))
 mi.set_variant(variant)
@@ -119,9 +121,9 @@ for k in range(24):
     t = time.perf_counter() - start
     e = rel_rmse(img[:, ::-1] if flip else img)
     print(f"| mitsuba {variant} | {spp} | {t:.3f} | {100 * e:.3f} |")
-    # Past 30 s a render, the time to 1 % is extrapolated along the last two renders' slope
+    # Past MITSUBA_MAX_RENDER_S (default 30 s) a render, the time to 1 % is extrapolated along the last two renders' slope
     # (the error falls as 1 / sqrt(time) once the JIT cost is amortised; printed as such).
-    if e <= 0.01 or (t > 30.0 and prev):
+    if e <= 0.01 or (t > max_render_s and prev):
         if prev and prev[1] > e and t > prev[0]:
             b = math.log(e / prev[1]) / math.log(t / prev[0])
             result = prev[0] * (0.01 / prev[1]) ** (1 / b)

@@ -16,7 +16,12 @@
 # scene's baked density goes to Mitsuba as a `gridvolume` .vol file written by the example,
 # its box chosen so Mitsuba's voxel centres ((i + 0.5) / n of the box) fall on translucent's
 # index points; the Python side's calibration (mean of a 1024-spp render against the exact
-# mean) checks that. THREADS=N (default: all cores) sets RAYON_NUM_THREADS and Dr.Jit's pool.
+# mean) checks that. THREADS=N (default: all cores) sets RAYON_NUM_THREADS and Dr.Jit's pool;
+# MITSUBA_MAX_RENDER_S (default 30) is the render time past which Mitsuba's time to 1 % is
+# extrapolated instead of rendered. BENCHMARKS.md "Sampling" has the figures, from
+#
+#   THREADS=1 nice -n 19 tools/mitsuba_compare.sh 64 both
+#   THREADS=1 MITSUBA_MAX_RENDER_S=120 nice -n 19 tools/mitsuba_compare.sh 64 grid
 set -euo pipefail
 size=${1:-256}
 which=${2:-both}
@@ -29,12 +34,14 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
 variant=llvm_ad_rgb
-if ! ldconfig -p | grep -q 'libLLVM.so.19\|libLLVM-19'; then
-    if [ "$(id -u)" = 0 ] && apt-cache policy libllvm19 2>/dev/null | grep -q 'Candidate: [0-9]'; then
+# (Not `ldconfig -p | grep -q`: under pipefail, grep's early exit can fail the pipeline.)
+has_llvm19() { ldconfig -p | grep -c 'libLLVM.so.19\|libLLVM-19' >/dev/null; }
+if ! has_llvm19; then
+    if [ "$(id -u)" = 0 ] && apt-cache policy libllvm19 2>/dev/null | grep -c 'Candidate: [0-9]' >/dev/null; then
         apt-get install -y -q libllvm19 >/dev/null
     fi
 fi
-if ! ldconfig -p | grep -q 'libLLVM.so.19\|libLLVM-19'; then
+if ! has_llvm19; then
     echo "libllvm19 is not installed and cannot be installed here: falling back to scalar_rgb" >&2
     variant=scalar_rgb
 fi
@@ -43,7 +50,7 @@ if [ ! -x "$venv/bin/python" ]; then
     "$venv/bin/pip" install -q mitsuba==3.9.1 numpy
 fi
 if [ $variant = llvm_ad_rgb ]; then
-    lib=$(ldconfig -p | grep -o '/[^ ]*libLLVM\(-19\|\.so\.19\)[^ ]*' | head -1)
+    lib=$(ldconfig -p | grep -o '/[^ ]*libLLVM\(-19\|\.so\.19\)[^ ]*' | sed -n 1p)
     export DRJIT_LIBLLVM_PATH=$lib
 fi
 
