@@ -69,7 +69,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
 /// Loads the scene at `path`, or the built-in default scene when `path` is `None`.
 pub fn load(path: Option<&Path>) -> anyhow::Result<LoadedScene> {
     match path {
-        Some(p) => load_scene(p),
+        Some(p) => Ok(load_scene(p)?),
         None => Ok(parse_scene("<built-in default scene>", DEFAULT_SCENE)?),
     }
 }

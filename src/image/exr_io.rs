@@ -16,13 +16,16 @@
 
 use std::path::Path;
 
-use anyhow::{bail, Context};
 use exr::prelude::*;
 
 use super::atomic_file::write_atomically;
+pub use super::exr_error::ExrError;
 use super::exr_header::{sort_header_attributes, ExrMeta};
 use super::film::Film;
 use crate::spectrum::Rgb;
+
+/// A result with an [`ExrError`].
+pub type ExrResult<T> = std::result::Result<T, ExrError>;
 
 fn channel_name(layer: &str, c: &str) -> String {
     if layer.is_empty() {
@@ -53,20 +56,20 @@ pub fn film_channels(film: &Film) -> Vec<Channel> {
 }
 
 /// Writes every layer of `film` as a full image without attributes.
-pub fn write_exr(path: &Path, film: &Film) -> anyhow::Result<()> {
+pub fn write_exr(path: &Path, film: &Film) -> ExrResult<()> {
     write_exr_meta(path, film, &ExrMeta::full(film.width, film.height))
 }
 
 /// Writes every layer of `film` with the windows and attributes of `meta` (the film is the
 /// size of `meta.window`).
-pub fn write_exr_meta(path: &Path, film: &Film, meta: &ExrMeta) -> anyhow::Result<()> {
+pub fn write_exr_meta(path: &Path, film: &Film, meta: &ExrMeta) -> ExrResult<()> {
     write_channels(path, meta, film_channels(film))
 }
 
 /// Writes `channels` (each `meta.window`'s size, row-major) with the windows and attributes of
 /// `meta`: the header in name order, the file written atomically
 /// ([`super::atomic_file`]). The same channels and metadata give the same bytes.
-pub fn write_channels(path: &Path, meta: &ExrMeta, channels: Vec<Channel>) -> anyhow::Result<()> {
+pub fn write_channels(path: &Path, meta: &ExrMeta, channels: Vec<Channel>) -> ExrResult<()> {
     let (image_attributes, layer_attributes) = meta.to_exr();
     let size = (meta.window.width() as usize, meta.window.height() as usize);
     let channels: Vec<AnyChannel<FlatSamples>> = channels
@@ -83,29 +86,37 @@ pub fn write_channels(path: &Path, meta: &ExrMeta, channels: Vec<Channel>) -> an
     Image::from_layers(image_attributes, vec![layer])
         .write()
         .to_buffered(&mut bytes)
-        .with_context(|| format!("cannot write EXR {}", path.display()))?;
+        .map_err(|source| ExrError::Encode {
+            path: path.to_path_buf(),
+            source,
+        })?;
     let mut bytes = bytes.into_inner();
-    sort_header_attributes(&mut bytes).map_err(|e| anyhow::anyhow!("cannot write EXR {}: {e}", path.display()))?;
-    write_atomically(path, &bytes).with_context(|| format!("cannot write EXR {}", path.display()))?;
+    sort_header_attributes(&mut bytes).map_err(|why| ExrError::SortHeader {
+        path: path.to_path_buf(),
+        why,
+    })?;
+    write_atomically(path, &bytes).map_err(|source| ExrError::Write {
+        path: path.to_path_buf(),
+        source,
+    })?;
     Ok(())
 }
 
 /// The windows and attributes of the EXR at `path`, from its header alone.
-pub fn read_exr_meta(path: &Path) -> anyhow::Result<ExrMeta> {
-    let meta = exr::meta::MetaData::read_from_file(path, false)
-        .with_context(|| format!("cannot read EXR {}", path.display()))?;
+pub fn read_exr_meta(path: &Path) -> ExrResult<ExrMeta> {
+    let meta = exr::meta::MetaData::read_from_file(path, false).map_err(read_failed(path))?;
     let Some(h) = meta.headers.first() else {
-        bail!("{}: the EXR file has no image part", path.display());
+        return Err(ExrError::NoImagePart { path: path.into() });
     };
     Ok(ExrMeta::from_exr(&h.shared_attributes, &h.own_attributes, h.layer_size))
 }
 
 /// The metadata and every channel of the first part of the EXR at `path`, as stored.
-pub fn read_channels(path: &Path) -> anyhow::Result<(ExrMeta, Vec<Channel>)> {
+pub fn read_channels(path: &Path) -> ExrResult<(ExrMeta, Vec<Channel>)> {
     check_claimed_size(path)?;
-    let image = read_all_flat_layers_from_file(path).with_context(|| format!("cannot read EXR {}", path.display()))?;
+    let image = read_all_flat_layers_from_file(path).map_err(read_failed(path))?;
     let Some(layer) = image.layer_data.into_iter().next() else {
-        bail!("{}: the EXR file has no image part", path.display());
+        return Err(ExrError::NoImagePart { path: path.into() });
     };
     let meta = ExrMeta::from_exr(&image.attributes, &layer.attributes, layer.size);
     let channels = layer
@@ -117,6 +128,14 @@ pub fn read_channels(path: &Path) -> anyhow::Result<(ExrMeta, Vec<Channel>)> {
     Ok((meta, channels))
 }
 
+/// The error of the `exr` crate failing to read `path`.
+fn read_failed(path: &Path) -> impl FnOnce(exr::error::Error) -> ExrError + '_ {
+    move |source| ExrError::Read {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
 /// Largest accepted ratio of decoded sample bytes to file bytes: above deflate's maximum
 /// compression (about 1032:1, the best any EXR compression achieves on a constant image:
 /// ZIP and PXR24 are deflate, RLE is at most 64:1, PIZ's run codes at most about 450:1).
@@ -124,12 +143,21 @@ pub const MAX_EXR_EXPANSION: u64 = 2048;
 
 /// Checks the sizes the header of the EXR at `path` claims against the file's length and
 /// the memory available, before anything is allocated for the pixels.
-fn check_claimed_size(path: &Path) -> anyhow::Result<()> {
+fn check_claimed_size(path: &Path) -> ExrResult<()> {
     let p = path.display();
     let file_len = std::fs::metadata(path)
-        .with_context(|| format!("cannot read EXR {p}"))?
+        .map_err(|source| ExrError::Access {
+            path: path.into(),
+            source,
+        })?
         .len();
-    let meta = exr::meta::MetaData::read_from_file(path, false).with_context(|| format!("cannot read EXR {p}"))?;
+    let meta = exr::meta::MetaData::read_from_file(path, false).map_err(read_failed(path))?;
+    let corrupt = |what: String| {
+        Err(ExrError::Corrupt {
+            path: path.into(),
+            what,
+        })
+    };
     let mut total: u64 = 0;
     for (i, h) in meta.headers.iter().enumerate() {
         let (w, ht) = (h.layer_size.width() as u64, h.layer_size.height() as u64);
@@ -137,18 +165,20 @@ fn check_claimed_size(path: &Path) -> anyhow::Result<()> {
             .checked_mul(ht)
             .and_then(|n| n.checked_mul(h.channels.bytes_per_pixel as u64));
         let Some(claimed) = claimed else {
-            bail!("{p}: corrupt EXR (part {i} claims {w} x {ht} pixels, more than any file can hold)");
+            return corrupt(format!(
+                "corrupt EXR (part {i} claims {w} x {ht} pixels, more than any file can hold)"
+            ));
         };
         if (h.chunk_count as u64).saturating_mul(8) > file_len {
-            bail!(
-                "{p}: corrupt or truncated EXR (part {i} claims {w} x {ht} pixels in {} chunks; the file's {file_len} bytes cannot hold even their offset table)",
+            return corrupt(format!(
+                "corrupt or truncated EXR (part {i} claims {w} x {ht} pixels in {} chunks; the file's {file_len} bytes cannot hold even their offset table)",
                 h.chunk_count
-            );
+            ));
         }
         if claimed > file_len.saturating_mul(MAX_EXR_EXPANSION) {
-            bail!(
-                "{p}: corrupt EXR (part {i} claims {w} x {ht} pixels, {claimed} bytes of samples, more than {MAX_EXR_EXPANSION} times the file's {file_len} bytes)"
-            );
+            return corrupt(format!(
+                "corrupt EXR (part {i} claims {w} x {ht} pixels, {claimed} bytes of samples, more than {MAX_EXR_EXPANSION} times the file's {file_len} bytes)"
+            ));
         }
         // Decoded samples, their f32 copies and the film.
         let channels = h.channels.list.len() as u64;
@@ -164,11 +194,11 @@ fn check_claimed_size(path: &Path) -> anyhow::Result<()> {
 /// the combined layer, `<layer>.R/G/B` triples become named layers, and every other channel
 /// a single channel. The film is the data window (see [`read_exr_meta`] for where it lies in
 /// the image).
-pub fn read_exr(path: &Path) -> anyhow::Result<Film> {
+pub fn read_exr(path: &Path) -> ExrResult<Film> {
     check_claimed_size(path)?;
-    let image = read_all_flat_layers_from_file(path).with_context(|| format!("cannot read EXR {}", path.display()))?;
+    let image = read_all_flat_layers_from_file(path).map_err(read_failed(path))?;
     let Some(layer) = image.layer_data.first() else {
-        bail!("{}: the EXR file has no image part", path.display());
+        return Err(ExrError::NoImagePart { path: path.into() });
     };
     let (w, h) = (layer.size.width(), layer.size.height());
     let find = |name: &str| -> Option<Vec<f32>> {
@@ -194,7 +224,7 @@ pub fn read_exr(path: &Path) -> anyhow::Result<Film> {
             find(&channel_name(&prefix, "B")),
         ) else {
             if prefix.is_empty() {
-                bail!("{}: the EXR file has no R, G, B channels", path.display());
+                return Err(ExrError::NoRgb { path: path.into() });
             }
             continue;
         };

@@ -17,7 +17,6 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use anyhow::{bail, Context};
 use glam::Vec3;
 use half::f16;
 
@@ -29,6 +28,8 @@ use crate::field::{ColourField, DensityField};
 use crate::geometry::{Aabb, Shape};
 use crate::medium::Medium;
 use crate::scene::{CacheGrid, CacheSpec, Scene};
+
+use super::error::{PrepareError, PrepareResult};
 
 /// File extension of cache files.
 pub const EXTENSION: &str = "tcache";
@@ -145,10 +146,10 @@ enum AnyGrid {
     Colour(ColourField),
 }
 
-fn load_any(role: FieldRole, path: &Path) -> anyhow::Result<(AnyGrid, CacheKey)> {
+fn load_any(role: FieldRole, path: &Path) -> crate::field::grid::CacheResult<(AnyGrid, CacheKey)> {
     match role {
-        FieldRole::Density => Ok(load_density_with_key(path).map(|(g, k)| (AnyGrid::Density(g), k))?),
-        FieldRole::Colour => Ok(load_colour_with_key(path).map(|(g, k)| (AnyGrid::Colour(g), k))?),
+        FieldRole::Density => load_density_with_key(path).map(|(g, k)| (AnyGrid::Density(g), k)),
+        FieldRole::Colour => load_colour_with_key(path).map(|(g, k)| (AnyGrid::Colour(g), k)),
     }
 }
 
@@ -179,7 +180,7 @@ struct BakeJob<'a> {
 }
 
 /// Bakes one field of one object and writes it to its path.
-fn bake_and_write(job: &BakeJob, progress: BakeProgress) -> anyhow::Result<(AnyGrid, BakeStats, u64)> {
+fn bake_and_write(job: &BakeJob, progress: BakeProgress) -> PrepareResult<(AnyGrid, BakeStats, u64)> {
     let BakeJob {
         role,
         density,
@@ -190,7 +191,9 @@ fn bake_and_write(job: &BakeJob, progress: BakeProgress) -> anyhow::Result<(AnyG
         key,
         path,
     } = *job;
-    let bounds = shape.object_bounds().context("only closed shapes can be baked")?;
+    let bounds = shape
+        .object_bounds()
+        .ok_or(PrepareError::NotBakeable("only closed shapes can be baked"))?;
     // Bricks are object-space boxes: one is needed when its world image meets the shape.
     let frame = shape.field_frame();
     let needed = |b: &Aabb| shape.overlaps_box(&frame.world_box(b));
@@ -247,7 +250,7 @@ pub struct ApplyOptions<'a> {
 
 /// Puts its cache in place of every procedural field of every object's medium of `scene`,
 /// per `opts`. Returns one report per field that is now a grid.
-pub fn apply(scene: &mut Scene, opts: &ApplyOptions) -> anyhow::Result<Vec<FieldReport>> {
+pub fn apply(scene: &mut Scene, opts: &ApplyOptions) -> PrepareResult<Vec<FieldReport>> {
     let mut reports = Vec::new();
     let mut shared: HashMap<String, AnyGrid> = HashMap::new();
     let spec = scene.settings.cache;
@@ -285,14 +288,19 @@ pub fn apply(scene: &mut Scene, opts: &ApplyOptions) -> anyhow::Result<Vec<Field
             let grid = if let Some(g) = shared.get(&hash).filter(|_| !is_explicit) {
                 g.clone()
             } else if is_explicit && !opts.force {
-                let (g, found) =
-                    load_any(role, &path).with_context(|| format!("materials.{name}.{}.cache", role.name()))?;
+                let key_path = format!("materials.{name}.{}.cache", role.name());
+                let (g, found) = load_any(role, &path).map_err(|source| PrepareError::NamedCache {
+                    key: key_path.clone(),
+                    advice: "",
+                    source,
+                })?;
                 if let Some(why) = key.mismatch(&found) {
-                    bail!(
-                        "materials.{name}.{}.cache: {} was baked from other parameters than the scene's: {why}; re-bake it with `translucent bake` on this scene (it writes the named file)",
-                        role.name(),
-                        path.display()
-                    );
+                    return Err(PrepareError::StaleNamedCache {
+                        key: key_path,
+                        path,
+                        why,
+                        rebake: "on this scene (it writes the named file)",
+                    });
                 }
                 g
             } else {
@@ -311,7 +319,7 @@ pub fn apply(scene: &mut Scene, opts: &ApplyOptions) -> anyhow::Result<Vec<Field
                             }
                         },
                         Err(e) => {
-                            rebake_reason = Some(format!("{e:#}"));
+                            rebake_reason = Some(crate::error::chain(&e));
                             None
                         }
                     }

@@ -25,10 +25,10 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use anyhow::Context as _;
 use glam::{Vec3, Vec4};
 use xxhash_rust::xxh3::Xxh3;
 
+use super::error::{PrepareError, PrepareResult};
 use super::field_cache::{BakeProgress, CacheMode, EXTENSION};
 use crate::field::grid::bake::{bake, BakeStats};
 use crate::field::grid::file::{read_grid, write_grid, FORMAT_VERSION};
@@ -181,11 +181,15 @@ fn bake_one(
     h: f32,
     key: &CacheKey,
     progress: BakeProgress,
-) -> anyhow::Result<(SparseGrid<[f32; 4]>, BakeStats)> {
+) -> PrepareResult<(SparseGrid<[f32; 4]>, BakeStats)> {
     let obj = &scene.objects()[object];
-    let m = obj.medium().context("only translucent objects have light caches")?;
+    let m = obj
+        .medium()
+        .ok_or(PrepareError::NotBakeable("only translucent objects have light caches"))?;
     let shape = obj.shape();
-    let bounds = shape.origin_bounds().context("only closed shapes have light caches")?;
+    let bounds = shape
+        .origin_bounds()
+        .ok_or(PrepareError::NotBakeable("only closed shapes have light caches"))?;
     let origin = shape.object_origin();
     let cut = cutoff(m.sigma_t().min_element(), scene.settings.min_transmittance);
     let seed = u64::from_str_radix(&key.hash_hex()[..16], 16).unwrap_or(0);
@@ -212,7 +216,7 @@ pub fn apply(
     mode: &CacheMode,
     force: bool,
     progress: BakeProgress,
-) -> anyhow::Result<(LightCaches, Vec<LightReport>)> {
+) -> PrepareResult<(LightCaches, Vec<LightReport>)> {
     let mut caches = Vec::new();
     let mut reports = Vec::new();
     let CacheMode::Dir(dir) = mode else {
@@ -266,15 +270,19 @@ type Loaded = (SparseGrid<[f32; 4]>, Option<BakeStats>, Option<String>);
 
 /// Loads the light cache the scene names for light `light`; an unreadable file, or one baked
 /// from other parameters, is an error naming the key and the first parameter that differs.
-fn load_named(path: &Path, key: &CacheKey, light: usize) -> anyhow::Result<SparseGrid<[f32; 4]>> {
-    let (g, found) = read_grid::<[f32; 4]>(path)
-        .with_context(|| format!("lights[{light}].cache: bake it with `translucent bake`"))?;
+fn load_named(path: &Path, key: &CacheKey, light: usize) -> PrepareResult<SparseGrid<[f32; 4]>> {
+    let (g, found) = read_grid::<[f32; 4]>(path).map_err(|source| PrepareError::NamedCache {
+        key: format!("lights[{light}].cache"),
+        advice: "bake it with `translucent bake`",
+        source,
+    })?;
     if let Some(why) = key.mismatch(&found) {
-        anyhow::bail!(
-            "lights[{light}].cache: {} was baked from other parameters than the scene's: {why}; \
-             re-bake it with `translucent bake`",
-            path.display()
-        );
+        return Err(PrepareError::StaleNamedCache {
+            key: format!("lights[{light}].cache"),
+            path: path.to_path_buf(),
+            why,
+            rebake: "",
+        });
     }
     Ok(g)
 }
@@ -289,7 +297,7 @@ fn load_or_bake(
     path: &Path,
     force: bool,
     progress: BakeProgress,
-) -> anyhow::Result<Loaded> {
+) -> PrepareResult<Loaded> {
     // One process bakes a key at a time; a second waits and then finds the file.
     let _lock = crate::field::grid::lock::lock_key(path)?;
     let mut reason = None;

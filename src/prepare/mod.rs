@@ -15,6 +15,7 @@
 //! The result, [`Prepared`], is read-only: [`crate::render`] renders it. Building a scene
 //! ([`crate::scene::build`]) does none of this, so `translucent info` never prepares.
 
+pub mod error;
 pub mod field_cache;
 pub mod light_cache;
 pub mod vdb_files;
@@ -28,6 +29,7 @@ use crate::scene::Scene;
 use crate::spectrum::Rgb;
 use crate::stats::Stats;
 
+pub use error::{PrepareError, PrepareResult};
 pub use field_cache::{default_dir, BakeProgress, CacheMode, FieldReport, FieldRole};
 
 /// Which integrator to prepare.
@@ -90,7 +92,7 @@ pub fn runs() -> u64 {
 }
 
 /// Prepares `scene` per `opts` on the current rayon pool (see the module docs).
-pub fn prepare(mut scene: Scene, opts: &PrepareOptions) -> anyhow::Result<Prepared> {
+pub fn prepare(mut scene: Scene, opts: &PrepareOptions) -> PrepareResult<Prepared> {
     let fields = prepare_fields(&mut scene, opts)?;
     let mut lights = Vec::new();
     let integrator = match opts.integrator {
@@ -113,7 +115,7 @@ pub fn prepare(mut scene: Scene, opts: &PrepareOptions) -> anyhow::Result<Prepar
 
 /// Step 1 alone: puts baked caches in place of `scene`'s procedural fields per `opts` (what
 /// `translucent bake` does); returns what happened to each field.
-pub fn prepare_fields(scene: &mut Scene, opts: &PrepareOptions) -> anyhow::Result<Vec<FieldReport>> {
+pub fn prepare_fields(scene: &mut Scene, opts: &PrepareOptions) -> PrepareResult<Vec<FieldReport>> {
     RUNS.fetch_add(1, Ordering::Relaxed);
     field_cache::apply(
         scene,

@@ -38,11 +38,14 @@ pub fn write_object_files(
     scene: &Scene,
     reports: &[FieldReport],
     dir: &std::path::Path,
-) -> anyhow::Result<Vec<std::path::PathBuf>> {
+) -> super::PrepareResult<Vec<std::path::PathBuf>> {
     let mut written = Vec::new();
     let mut objects: Vec<usize> = reports.iter().map(|r| r.object).collect();
     objects.dedup();
-    std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", dir.display()))?;
+    std::fs::create_dir_all(dir).map_err(|source| super::PrepareError::CreateDir {
+        path: dir.to_path_buf(),
+        source,
+    })?;
     for i in objects {
         let Some(m) = scene.objects()[i].medium() else {
             continue;

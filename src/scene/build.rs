@@ -6,13 +6,13 @@
 
 use std::path::Path;
 
-use anyhow::Context;
 use glam::Vec3;
 
 use super::desc::{
     ColourDesc, DensityDesc, LightDesc, MaterialDesc, ObjectDesc, RenderDesc, SceneDesc, TranslucentDesc, DEFAULT_ETA,
 };
 use super::error::{at_path, from_toml, KeyPath, SceneError};
+use super::load_error::LoadError;
 use super::mesh_object::{build_mesh, MeshTransform};
 use super::volume_object::build_volume;
 use super::{CacheGrid, CacheSpec, Object, RenderSettings, Scene, StepRule};
@@ -46,8 +46,11 @@ pub struct LoadedScene {
 }
 
 /// Reads, parses and builds a scene file.
-pub fn load_scene(path: &Path) -> anyhow::Result<LoadedScene> {
-    let src = std::fs::read_to_string(path).with_context(|| format!("cannot read scene file {}", path.display()))?;
+pub fn load_scene(path: &Path) -> Result<LoadedScene, LoadError> {
+    let src = std::fs::read_to_string(path).map_err(|source| LoadError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
     Ok(parse_scene(&path.display().to_string(), &src)?)
 }
 

@@ -13,6 +13,7 @@ pub mod build;
 mod coefficient_tests;
 pub mod desc;
 pub mod error;
+pub mod load_error;
 mod mesh_object;
 pub(crate) mod top_level;
 mod volume_object;
@@ -30,6 +31,7 @@ use crate::sampling::{SamplerKind, ViewSampling};
 use crate::spectrum::Rgb;
 
 pub use build::{load_scene, parse_scene, LoadedScene};
+pub use load_error::LoadError;
 
 /// The default scene, the paper's set-up; also shipped as `volumes/default.toml`.
 pub const DEFAULT_SCENE: &str = include_str!("../../volumes/default.toml");
