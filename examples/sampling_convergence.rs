@@ -84,12 +84,12 @@ fn scene_text(size: u32, grid: bool, view: u32, shadow: u32) -> String {
 /// it as the volume's `to_world` itself. Axis-aligned grids only (baked caches are).
 fn write_mitsuba_vol<S: Voxel<Value = f32>>(path: &std::path::Path, grid: &SparseGrid<S>) -> anyhow::Result<()> {
     anyhow::ensure!(
-        grid.transform.axes.is_none(),
+        grid.transform().axes.is_none(),
         "only axis-aligned grids map to a gridvolume box"
     );
     let dims = grid.voxel_dims();
-    let h = glam::Vec3::from_array(grid.transform.voxel_size);
-    let first = grid.transform.world_from_index(grid.index_min.as_vec3());
+    let h = glam::Vec3::from_array(grid.transform().voxel_size);
+    let first = grid.transform().world_from_index(grid.index_min().as_vec3());
     let lo = first - 0.5 * h;
     let hi = first + (dims.as_vec3() - 0.5) * h;
     let mut bytes = b"VOL\x03".to_vec();
@@ -102,7 +102,7 @@ fn write_mitsuba_vol<S: Voxel<Value = f32>>(path: &std::path::Path, grid: &Spars
     for k in 0..dims.z as i32 {
         for j in 0..dims.y as i32 {
             for i in 0..dims.x as i32 {
-                let v = grid.value_at(grid.index_min + glam::IVec3::new(i, j, k));
+                let v = grid.value_at(grid.index_min() + glam::IVec3::new(i, j, k));
                 bytes.extend_from_slice(&v.to_le_bytes());
             }
         }

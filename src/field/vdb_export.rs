@@ -163,11 +163,7 @@ pub fn density_grid_placed<S: Voxel<Value = f32>>(
     keep: &dyn Fn(IVec3) -> bool,
 ) -> VdbGrid {
     let tree = sparse_to_tree_where(g, |v| v, Some(keep));
-    VdbGrid::new(
-        name,
-        vdb_transform_placed(&g.transform(), world_from_object),
-        GridTree::Float(tree.into()),
-    )
+    placed(name, g, world_from_object, GridTree::Float(tree.into()))
 }
 
 /// A colour grid as a VDB vec3s fog volume, placed and kept as in [`density_grid_placed`].
@@ -178,11 +174,12 @@ pub fn colour_grid_placed<S: Voxel<Value = Vec3>>(
     keep: &dyn Fn(IVec3) -> bool,
 ) -> VdbGrid {
     let tree = sparse_to_tree_where(g, |v| v, Some(keep));
-    VdbGrid::new(
-        name,
-        vdb_transform_placed(&g.transform(), world_from_object),
-        GridTree::Vec3(tree.into()),
-    )
+    placed(name, g, world_from_object, GridTree::Vec3(tree.into()))
+}
+
+/// The VDB grid `name` holding `tree`, with `g`'s map placed by `world_from_object`.
+fn placed<S: Voxel>(name: &str, g: &SparseGrid<S>, world_from_object: Affine3A, tree: GridTree) -> VdbGrid {
+    VdbGrid::new(name, vdb_transform_placed(&g.transform(), world_from_object), tree)
 }
 
 /// A colour grid as a VDB vec3s fog volume named `name`.

@@ -31,7 +31,7 @@
 use glam::Vec3;
 
 use super::context::Context;
-use super::march::{density_integral, density_integral_at};
+use super::march::density_integral_at;
 use super::shading::crossing_cos;
 use super::visibility::transmittance_to;
 use crate::field::ScalarField;
@@ -92,26 +92,18 @@ impl<D: ScalarField> InsideTransmittance for Marched<'_, D> {
         scale: f32,
     ) -> Rgb {
         let steps = ctx.scene.settings.shadow.steps(length, MAX_STEPS);
-        let r = match self.offset.take() {
-            Some(u) => density_integral_at(
-                self.density,
-                frame.point(x),
-                frame.vector(w),
-                length,
-                steps,
-                self.cut,
-                u,
-            ),
-            None => density_integral(
-                self.density,
-                frame.point(x),
-                frame.vector(w),
-                length,
-                steps,
-                self.cut,
-                ctx.rng,
-            ),
-        };
+        // The sampler's offset where it gives one, else the generator's next value (what
+        // `density_integral` draws).
+        let u = self.offset.take().unwrap_or_else(|| ctx.rng.next_f32());
+        let r = density_integral_at(
+            self.density,
+            frame.point(x),
+            frame.vector(w),
+            length,
+            steps,
+            self.cut,
+            u,
+        );
         ctx.stats.shadow_marches += 1;
         self.evals += r.evals as u64;
         transmittance(m.sigma_t() * (r.density_integral * scale))
