@@ -72,7 +72,8 @@ fn steps(rule: StepRule) -> String {
 /// The header of the EXR of `window` of `scene` rendered with `setup`: windows, camera
 /// matrices and the `translucent/` attributes (`version`, `sceneHash`, `spp`, `seed`,
 /// `integrator`, `maxScatter` (reference only), `viewSteps`, `shadowSteps` (a count, or
-/// `length L`), `sampler`, `viewSampling`, `fieldCaches`, `lightCaches` (`on`/`off`), `exposure` (stops, for PNGs made
+/// `length L`), `sampler`, `viewSampling`, `objectIds` (with the `id` AOV: what each id
+/// names, see [`object_ids`]), `fieldCaches`, `lightCaches` (`on`/`off`), `exposure` (stops, for PNGs made
 /// from the file), `frame` (with `--frame`) and `renderTime` (wall seconds of the render
 /// stage; left out when `elapsed` is `None`, for files whose bytes must not depend on the
 /// run). `hash` is [`scene_hash`]'s.
@@ -129,8 +130,34 @@ pub fn exr_meta(
             MetaValue::Int(f.clamp(i32::MIN as i64, i32::MAX as i64) as i32),
         );
     }
+    if s.aovs.id {
+        a.insert("objectIds".into(), MetaValue::Text(object_ids(scene)));
+    }
     if let Some(e) = elapsed {
         a.insert("renderTime".into(), MetaValue::Double(e.as_secs_f64()));
     }
     m
+}
+
+/// What each value of the `id` AOV names, one entry per object: `ID=objects[I] SHAPE MATERIAL`
+/// separated by `; ` (`1=objects[0] sphere wax; 2=objects[1] plane floor`), 0 being the
+/// background. The `translucent/objectIds` attribute of a render with the `id` AOV.
+pub fn object_ids(scene: &Scene) -> String {
+    use crate::geometry::shape::Shape;
+    let entries: Vec<String> = scene
+        .objects()
+        .iter()
+        .enumerate()
+        .map(|(i, o)| {
+            let shape = match o.shape() {
+                Shape::Sphere(_) => "sphere",
+                Shape::Plane(_) => "plane",
+                Shape::Mesh(_) => "mesh",
+                Shape::Cuboid(_) => "volume",
+            };
+            let material = scene.material_names.get(o.material()).map_or("?", String::as_str);
+            format!("{}=objects[{i}] {shape} {material}", i + 1)
+        })
+        .collect();
+    entries.join("; ")
 }

@@ -270,6 +270,14 @@ fn the_header_carries_windows_camera_settings_version_and_hash() {
     assert_eq!(m.get("frame"), Some(&MetaValue::Int(2)));
     assert!(matches!(m.get("renderTime"), Some(MetaValue::Double(t)) if *t > 0.0));
     assert_eq!(text("sceneHash").len(), 32);
+    assert_eq!(text("sampler"), "sobol");
+    assert_eq!(text("viewSampling"), "mis");
+    // The id mapping is written with the id AOV only.
+    assert!(m.text("objectIds").is_none());
+    render(d, "ids.exr", &["--aov", "id"]);
+    let ids = read_exr_meta(&d.join("ids.exr")).unwrap();
+    let ids = ids.text("objectIds").unwrap_or_else(|| panic!("no objectIds"));
+    assert!(ids.starts_with("1=objects[0] "), "{ids}");
 
     // The hash covers the settings that change pixels and not the window or the output.
     let hash = |extra: &[&str]| {
