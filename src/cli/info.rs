@@ -68,7 +68,7 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         2.0 * w.view_steps
     );
     for (i, o) in scene.objects().iter().enumerate() {
-        if o.medium().is_none() || scene.lights.is_empty() {
+        if o.medium().is_none() || scene.lights.iter().all(|l| !l.is_delta()) {
             continue;
         }
         let Some(bounds) = o.shape().origin_bounds() else {
@@ -96,13 +96,20 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         outln!(
             "#   light caches         object {i}: one per light ({}), each a {} x {} x {} voxel grid \
              (light_cache_resolution {res}) of at most {} bricks, about {} bytes in memory and on disk",
-            scene.lights.len(),
+            scene.lights.iter().filter(|l| l.is_delta()).count(),
             bricks.x * 8,
             bricks.y * 8,
             bricks.z * 8,
             thousands(needed),
             thousands(bytes)
         );
+        let spheres = scene.lights.iter().filter(|l| !l.is_delta()).count();
+        if spheres > 0 {
+            outln!(
+                "#   light caches         object {i}: none for the {spheres} sphere light(s): a cache holds light per \
+                 direction to a point or directional light, so sphere lights are always marched"
+            );
+        }
     }
     Ok(())
 }
@@ -165,7 +172,7 @@ fn with_step_defaults(desc: &SceneDesc, scene: &Scene) -> SceneDesc {
     }
     // Every light's name, its light-group layer (`light<i>` where the file gives none).
     for (i, l) in desc.lights.iter_mut().enumerate() {
-        let (LightDesc::Point { name, .. } | LightDesc::Directional { name, .. }) = l;
+        let (LightDesc::Point { name, .. } | LightDesc::Directional { name, .. } | LightDesc::Sphere { name, .. }) = l;
         name.get_or_insert_with(|| scene.light_name(i));
     }
     desc
@@ -284,7 +291,11 @@ pub fn estimate_work(scene: &Scene) -> WorkEstimate {
     // view_sampling = "mis", each point light adds its equiangular points, each with a density
     // lookup and a shadow march.
     let point_lights = match scene.settings.view_sampling {
-        ViewSampling::Mis => scene.lights.iter().filter(|l| matches!(l, Light::Point { .. })).count(),
+        ViewSampling::Mis => scene
+            .lights
+            .iter()
+            .filter(|l| matches!(l, Light::Point { .. } | Light::Sphere { .. }))
+            .count(),
         ViewSampling::Transmittance => 0,
     };
     let equiangular_points = mean(eq_sum) * point_lights as f64;

@@ -101,3 +101,15 @@ impl<'a> Context<'a> {
         }
     }
 }
+
+/// The 2D sample for a light sample of `light`: a fresh [`Dim::LightPosition`] value for an
+/// area light, nothing drawn (zero) for a delta light, so scenes without area lights draw
+/// exactly the values they drew before.
+#[inline]
+pub fn light_u(ctx: &mut Context, light: &crate::light::Light) -> glam::Vec2 {
+    if light.is_delta() {
+        glam::Vec2::ZERO
+    } else {
+        ctx.get2d(Dim::LightPosition)
+    }
+}

@@ -35,7 +35,7 @@ use std::sync::Arc;
 use glam::{Mat3, Vec3};
 use rayon::prelude::*;
 
-use super::context::Context;
+use super::context::{light_u, Context};
 use super::octree::{LightPowers, Octree, SamplePoint};
 use super::visibility::transmittance_to;
 use crate::geometry::ray::offset_origin;
@@ -154,7 +154,8 @@ fn transmitted_irradiance_each(
     let scene = ctx.scene;
     let mut e = Rgb::ZERO;
     for (i, light) in scene.lights.iter().enumerate() {
-        let Some(ls) = light.sample(p) else { continue };
+        let u = light_u(ctx, light);
+        let Some(ls) = light.sample(p, u) else { continue };
         let cos = ls.wi.dot(ns);
         if cos <= 0.0 || ls.wi.dot(n) <= 0.0 {
             continue;

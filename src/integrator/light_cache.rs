@@ -252,7 +252,7 @@ mod tests {
         let values: Vec<Vec4> = (0..=16)
             .map(|i| {
                 let x = Vec3::new(0.1, 0.8 + 0.025 * i as f32, 0.05);
-                let ls = s.lights[0].sample(x).unwrap();
+                let ls = s.lights[0].sample(x, glam::Vec2::ZERO).unwrap();
                 let (mut r, mut st) = (Pcg32::new(1, 1), Stats::default());
                 let ctx = &mut Context::new(&s, &mut r, &mut st);
                 voxel_value(ctx, 0, m, &ConstantDensity { value: 1.0 }, f32::INFINITY, x, &ls)
@@ -265,7 +265,7 @@ mod tests {
         }
         // On the boundary itself (y = 1 at x = z = 0) the value is the one just inside.
         let x = Vec3::new(0.0, 1.0, 0.0);
-        let ls = s.lights[0].sample(x).unwrap();
+        let ls = s.lights[0].sample(x, glam::Vec2::ZERO).unwrap();
         let (mut r, mut st) = (Pcg32::new(1, 1), Stats::default());
         let ctx = &mut Context::new(&s, &mut r, &mut st);
         let v = voxel_value(ctx, 0, m, &ConstantDensity { value: 1.0 }, f32::INFINITY, x, &ls);

@@ -213,7 +213,7 @@ mod tests {
     /// Both integrators' estimates of what the light delivers at `x`.
     fn both(s: &Scene, x: Vec3) -> (Rgb, Rgb) {
         let m = s.objects()[0].medium().unwrap();
-        let ls = s.lights[0].sample(x).unwrap();
+        let ls = s.lights[0].sample(x, glam::Vec2::ZERO).unwrap();
         let (mut rng, mut stats) = (Pcg32::new(1, 1), Stats::default());
         let ctx = &mut Context::new(s, &mut rng, &mut stats);
         let mut marched = Marched {
@@ -252,7 +252,7 @@ mod tests {
         let s = scene("");
         let m = s.objects()[0].medium().unwrap();
         let x = Vec3::new(0.2, -0.1, 0.3);
-        let ls = s.lights[0].sample(x).unwrap();
+        let ls = s.lights[0].sample(x, glam::Vec2::ZERO).unwrap();
         let (mut rng, mut stats) = (Pcg32::new(3, 1), Stats::default());
         let ctx = &mut Context::new(&s, &mut rng, &mut stats);
         let mut marched = Marched {

@@ -32,6 +32,7 @@ use super::single_scatter::{single_scatter, ViewSegment};
 use super::surface::{boundary_highlights, lambert};
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
+use crate::light::nearest_emitter;
 use crate::medium::fresnel::{fr_dielectric, reflect, refract};
 use crate::medium::Material;
 use crate::sampling::Dim;
@@ -41,7 +42,21 @@ use crate::with_fields;
 /// Radiance along `ray` by layer. `depth` counts boundary events so far.
 pub fn trace(ctx: &mut Context, fast: &FastIntegrator, ray: &Ray, depth: u32) -> Layers {
     let scene = ctx.scene;
-    let Some(hit) = scene.intersect(ray, 0.0, f32::INFINITY) else {
+    let hit = scene.intersect(ray, 0.0, f32::INFINITY);
+    // A camera ray that meets a sphere light before any object sees its radiance (the
+    // `other` layer, the light's group). Only camera rays: a boundary's mirror reflection of
+    // the light would count it twice beside the GGX highlight that samples it.
+    if depth == 0 {
+        let t_max = hit.as_ref().map_or(f32::INFINITY, |h| h.surface.t);
+        if let Some((i, _, l)) = nearest_emitter(&scene.lights, ray.o, ray.d, t_max) {
+            ctx.add_light(i, l);
+            return Layers {
+                other: l,
+                ..Default::default()
+            };
+        }
+    }
+    let Some(hit) = hit else {
         ctx.add_unlit(scene.settings.background);
         return Layers {
             other: scene.settings.background,

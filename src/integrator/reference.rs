@@ -55,13 +55,14 @@
 
 use glam::Vec3;
 
-use super::context::Context;
+use super::context::{light_u, Context};
 use super::layers::Layers;
 use super::light_connection::{light_through_boundary, InsideTransmittance};
 use super::shading::boundary_normal;
 use super::surface::{boundary_highlights, lambert};
 use crate::geometry::ray::offset_origin;
 use crate::geometry::{FieldFrame, Ray};
+use crate::light::{nearest_emitter, LightSample};
 use crate::medium::fresnel::{fr_dielectric, reflect, refract};
 use crate::medium::phase::{hg, sample_hg};
 use crate::medium::{Material, Medium};
@@ -135,7 +136,18 @@ pub fn trace(ctx: &mut Context, ray: &Ray, max_scatter: u32) -> Layers {
     loop {
         // The light groups' path weight is the throughput.
         ctx.set_weight(st.beta);
-        let Some(hit) = scene.intersect(&ray, 0.0, f32::INFINITY) else {
+        let hit = scene.intersect(&ray, 0.0, f32::INFINITY);
+        // A sphere light met before any object and before any boundary event is seen, as
+        // in the fast path (`path.rs`): later, a boundary's GGX highlight stands for it.
+        if st.depth == 0 {
+            let t_max = hit.as_ref().map_or(f32::INFINITY, |h| h.surface.t);
+            if let Some((i, _, l)) = nearest_emitter(&scene.lights, ray.o, ray.d, t_max) {
+                ctx.add_light(i, l);
+                st.add(st.beta * l);
+                return st.out;
+            }
+        }
+        let Some(hit) = hit else {
             ctx.add_unlit(scene.settings.background);
             st.add(st.beta * scene.settings.background);
             return st.out;
@@ -244,9 +256,19 @@ pub fn walk_medium(
         st.beta *= sigma_s * inv_pdf;
         ctx.set_weight(st.beta);
         let wo = -dir;
-        let l = light_at(ctx, object, m, x, wo);
+        // Area lights: light sampling here, MIS-weighted against the phase-sampled direction
+        // below (also drawn at the last event, where only its light hits count).
+        let area = scene.lights.iter().any(|l| !l.is_delta());
+        let l = light_at(ctx, object, m, x, wo, area);
         st.add(st.beta * l);
         if st.scatters >= st.max_scatter {
+            if area {
+                let (wi, pdf) = sample_hg(wo, m.g(), ctx.get2d(Dim::Direction));
+                if pdf > 0.0 {
+                    let beta = st.beta * (hg(wo.dot(wi), m.g()) / pdf);
+                    phase_sampled_lights(ctx, object, m, x, wi.normalize(), pdf, beta, st);
+                }
+            }
             return None;
         }
         if st.scatters >= RR_START {
@@ -261,10 +283,46 @@ pub fn walk_medium(
             return None;
         }
         st.beta *= hg(wo.dot(wi), m.g()) / pdf;
+        if area {
+            let beta = st.beta;
+            phase_sampled_lights(ctx, object, m, x, wi.normalize(), pdf, beta, st);
+        }
         // wi points toward where the light comes from: the path continues along it.
         (start, dir) = (x, wi.normalize());
     }
     None
+}
+
+/// The phase-sampled half of the MIS for area lights at `x`: the light connection along the
+/// sampled `wi` (pdf `pdf`) to every sphere light it meets, with the balance-heuristic weight
+/// `p_phase / (p_phase + p_light)`, times the throughput `beta` (phase / pdf applied). Sphere
+/// lights do not occlude one another, as in light sampling.
+#[allow(clippy::too_many_arguments)]
+fn phase_sampled_lights(
+    ctx: &mut Context,
+    object: usize,
+    m: &Medium,
+    x: Vec3,
+    wi: Vec3,
+    pdf: f32,
+    beta: Rgb,
+    st: &mut PathState,
+) {
+    let scene = ctx.scene;
+    ctx.set_weight(beta);
+    for (i, light) in scene.lights.iter().enumerate() {
+        let Some((t, radiance)) = light.hit(x, wi) else { continue };
+        let w = pdf / (pdf + light.pdf(x));
+        let ls = LightSample {
+            wi,
+            dist: t,
+            irradiance: radiance,
+        };
+        let l = light_through_boundary(ctx, object, m, x, &ls, &mut RatioTracking) * w;
+        ctx.add_light(i, l);
+        st.add(beta * l);
+    }
+    ctx.set_weight(st.beta);
 }
 
 /// Delta tracking along `ray` inside medium `m` (fields in `frame`) up to `t_max`, against
@@ -299,12 +357,23 @@ fn delta_tracking(
 
 /// In-scattered direct light at `x` inside object `object` toward `wo`: the shared light
 /// connection ([`super::light_connection`]) with ratio tracking inside, `sum p(wo, wi) L_i`.
-pub fn light_at(ctx: &mut Context, object: usize, m: &Medium, x: Vec3, wo: Vec3) -> Rgb {
+/// With `mis`, an area light's sample takes the balance-heuristic weight
+/// `p_light / (p_light + p_phase)` (the caller adds the phase-sampled half); delta lights
+/// always take weight 1 (phase sampling never hits them).
+pub fn light_at(ctx: &mut Context, object: usize, m: &Medium, x: Vec3, wo: Vec3, mis: bool) -> Rgb {
     let scene = ctx.scene;
     let mut sum = Rgb::ZERO;
     for (i, light) in scene.lights.iter().enumerate() {
-        let Some(ls) = light.sample(x) else { continue };
-        let l = light_through_boundary(ctx, object, m, x, &ls, &mut RatioTracking) * hg(wo.dot(ls.wi), m.g());
+        let u = light_u(ctx, light);
+        let Some(ls) = light.sample(x, u) else { continue };
+        let phase = hg(wo.dot(ls.wi), m.g());
+        let w = if mis && !light.is_delta() {
+            let p_light = light.pdf(x);
+            p_light / (p_light + phase)
+        } else {
+            1.0
+        };
+        let l = light_through_boundary(ctx, object, m, x, &ls, &mut RatioTracking) * (phase * w);
         sum += l;
         ctx.add_light(i, l);
     }

@@ -55,7 +55,7 @@
 //! after that, so `view_sampling = "transmittance"` draws exactly what it drew before either
 //! existed.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use super::context::Context;
 use super::equiangular::Equiangular;
@@ -148,6 +148,8 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
             .iter()
             .map(|light| match *light {
                 Light::Point { position, .. } => Equiangular::new(seg.start, seg.dir, seg.length, position),
+                // Equiangular toward the centre: any distance pdf keeps the MIS unbiased.
+                Light::Sphere { centre, .. } => Equiangular::new(seg.start, seg.dir, seg.length, centre),
                 Light::Directional { .. } => None,
             })
             .collect(),
@@ -252,6 +254,7 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
     };
     let (mut lookups, mut exact) = (0u64, 0u64);
     let offsets = ctx.stream(Dim::ShadowOffset);
+    let light_positions = ctx.stream(Dim::LightPosition);
     let mut shadow_rng = ctx.rng.split();
     let shadows = &mut Context::new(scene, &mut shadow_rng, ctx.stats);
     for (i, light) in scene.lights.iter().enumerate() {
@@ -272,8 +275,17 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
             (x, weight)
         });
         for (k, (x, weight)) in strata_points.chain(eq_points[eq_range].iter().copied()).enumerate() {
-            let Some(ls) = light.sample(x) else { continue };
-            inside.offset = offsets.map(|o| o.get1d((i as u64) << 32 | k as u64));
+            let pad = (i as u64) << 32 | k as u64;
+            let u = if light.is_delta() {
+                Vec2::ZERO
+            } else {
+                match &light_positions {
+                    Some(st) => st.get2d(pad),
+                    None => shadows.rng.next_vec2(),
+                }
+            };
+            let Some(ls) = light.sample(x, u) else { continue };
+            inside.offset = offsets.map(|o| o.get1d(pad));
             let l = match cache {
                 Some(c) => {
                     lookups += 1;

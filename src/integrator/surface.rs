@@ -8,7 +8,7 @@
 use glam::Vec3;
 use std::f32::consts::FRAC_1_PI;
 
-use super::context::Context;
+use super::context::{light_u, Context};
 use super::visibility::transmittance_to;
 use crate::geometry::ray::offset_origin;
 use crate::medium::microfacet::ggx_reflection;
@@ -21,7 +21,8 @@ fn direct(ctx: &mut Context, p: Vec3, n: Vec3, ns: Vec3, f: impl Fn(Vec3) -> Rgb
     let scene = ctx.scene;
     let mut sum = Rgb::ZERO;
     for (i, light) in scene.lights.iter().enumerate() {
-        let Some(ls) = light.sample(p) else { continue };
+        let u = light_u(ctx, light);
+        let Some(ls) = light.sample(p, u) else { continue };
         let cos = ls.wi.dot(ns);
         if cos <= 0.0 || ls.wi.dot(n) <= 0.0 {
             continue;

@@ -4,8 +4,16 @@
 //! facing the light at distance `r` is `I / r^2`. Directional lights give the irradiance `E`
 //! on a surface facing them. Both are delta lights: [`Light::sample`] returns the direction to
 //! the light and the irradiance it delivers perpendicular to that direction.
+//!
+//! Sphere lights ([`sphere`]) are area lights: [`Light::sample`] takes a 2D sample `u`
+//! (table row `Dim::LightPosition`) and returns one direction toward the sphere with the
+//! radiance-over-pdf estimate `L / p(wi)` in place of the irradiance, so a caller that forms
+//! `irradiance * f(wi) * cos` (or `* phase`) estimates `∫ L f cos dω` without bias. Delta
+//! lights ignore `u` and callers draw it only for area lights ([`Light::is_delta`]).
 
-use glam::Vec3;
+pub mod sphere;
+
+use glam::{Vec2, Vec3};
 
 use crate::spectrum::Rgb;
 
@@ -26,6 +34,15 @@ pub enum Light {
         /// Irradiance on a surface facing the light.
         irradiance: Rgb,
     },
+    /// A sphere emitting uniform radiance outward from its surface ([`sphere`]).
+    Sphere {
+        /// Centre, world space.
+        centre: Vec3,
+        /// Radius, scene units (> 0).
+        radius: f32,
+        /// Emitted radiance, W/(sr scene unit^2).
+        radiance: Rgb,
+    },
 }
 
 /// What a light delivers to a point.
@@ -33,16 +50,25 @@ pub enum Light {
 pub struct LightSample {
     /// Unit direction from the point toward the light.
     pub wi: Vec3,
-    /// Distance to the light (infinite for directional lights).
+    /// Distance to the light (infinite for directional lights); for a sphere light, to the
+    /// sampled point on its surface (shadow rays stop there).
     pub dist: f32,
-    /// Irradiance perpendicular to `wi`, before any occlusion or attenuation.
+    /// Irradiance perpendicular to `wi`, before any occlusion or attenuation; for an area
+    /// light its one-sample estimate `L / p(wi)` (solid-angle pdf).
     pub irradiance: Rgb,
 }
 
 impl Light {
-    /// The light as seen from `p`. `None` when `p` is at the light's position.
+    /// Whether the light is a delta light (point, directional): its sample ignores `u`.
     #[inline]
-    pub fn sample(&self, p: Vec3) -> Option<LightSample> {
+    pub fn is_delta(&self) -> bool {
+        !matches!(self, Light::Sphere { .. })
+    }
+
+    /// The light as seen from `p`, with 2D sample `u` for area lights. `None` when `p` is at
+    /// a point light's position or inside a sphere light.
+    #[inline]
+    pub fn sample(&self, p: Vec3, u: Vec2) -> Option<LightSample> {
         match *self {
             Light::Point { position, intensity } => {
                 let v = position - p;
@@ -66,8 +92,63 @@ impl Light {
                 dist: f32::INFINITY,
                 irradiance,
             }),
+            Light::Sphere {
+                centre,
+                radius,
+                radiance,
+            } => {
+                let s = sphere::sample(centre, radius, p, u)?;
+                Some(LightSample {
+                    wi: s.wi,
+                    dist: s.dist,
+                    irradiance: radiance * s.solid_angle,
+                })
+            }
         }
     }
+
+    /// The solid-angle pdf of [`Light::sample`] from `p` for any direction toward the light
+    /// (uniform over the cone; 0 for delta lights and points inside the sphere).
+    pub fn pdf(&self, p: Vec3) -> f32 {
+        match *self {
+            Light::Sphere { centre, radius, .. } => {
+                let a = sphere::solid_angle(centre, radius, p);
+                if a > 0.0 {
+                    1.0 / a
+                } else {
+                    0.0
+                }
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// Where the ray (`o`, unit `d`) meets the emitting surface and the radiance it sees
+    /// there, for area lights: `(t, L)`.
+    pub fn hit(&self, o: Vec3, d: Vec3) -> Option<(f32, Rgb)> {
+        match *self {
+            Light::Sphere {
+                centre,
+                radius,
+                radiance,
+            } => sphere::intersect(centre, radius, o, d).map(|t| (t, radiance)),
+            _ => None,
+        }
+    }
+}
+
+/// The nearest emitting surface of `lights` along the ray (`o`, unit `d`) before `t_max`:
+/// `(light index, t, radiance)`.
+pub fn nearest_emitter(lights: &[Light], o: Vec3, d: Vec3, t_max: f32) -> Option<(usize, f32, Rgb)> {
+    let mut best: Option<(usize, f32, Rgb)> = None;
+    for (i, l) in lights.iter().enumerate() {
+        if let Some((t, radiance)) = l.hit(o, d) {
+            if t < t_max && best.is_none_or(|b| t < b.1) {
+                best = Some((i, t, radiance));
+            }
+        }
+    }
+    best
 }
 
 #[cfg(test)]
@@ -80,9 +161,9 @@ mod tests {
             position: Vec3::new(0.0, 0.0, 4.0),
             intensity: Rgb::splat(32.0),
         };
-        let s = l.sample(Vec3::ZERO).unwrap();
+        let s = l.sample(Vec3::ZERO, Vec2::ZERO).unwrap();
         assert!((s.irradiance.x - 2.0).abs() < 1e-6 && (s.wi - Vec3::Z).length() < 1e-6);
         assert!((s.dist - 4.0).abs() < 1e-6);
-        assert!(l.sample(Vec3::new(0.0, 0.0, 4.0)).is_none());
+        assert!(l.sample(Vec3::new(0.0, 0.0, 4.0), Vec2::ZERO).is_none());
     }
 }

@@ -25,7 +25,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use glam::{Vec3, Vec4};
+use glam::{Vec2, Vec3, Vec4};
 use xxhash_rust::xxh3::Xxh3;
 
 use super::error::{PrepareError, PrepareResult};
@@ -117,6 +117,10 @@ fn with_light(mut k: CacheKey, light: &Light) -> CacheKey {
         Light::Directional { to_light, .. } => k
             .set("light.type", "directional")
             .set("light.to_light", to_light.to_array()),
+        Light::Sphere { centre, radius, .. } => k
+            .set("light.type", "sphere")
+            .set("light.position", centre.to_array())
+            .set("light.radius", *radius),
     };
     k
 }
@@ -195,7 +199,7 @@ fn bake_one(
     let seed = u64::from_str_radix(&key.hash_hex()[..16], 16).unwrap_or(0);
     let eval = |p: Vec3| {
         let x = p + origin;
-        let Some(ls) = scene.lights[light].sample(x) else {
+        let Some(ls) = scene.lights[light].sample(x, Vec2::ZERO) else {
             return Vec4::ZERO;
         };
         let bits = mix64(p.x.to_bits() as u64 | (p.y.to_bits() as u64) << 32) ^ p.z.to_bits() as u64;
@@ -231,6 +235,12 @@ pub fn apply(
         let mut per_light = Vec::new();
         let shared = object_key(scene, i, h);
         for l in 0..scene.lights.len() {
+            // A cache holds light per direction to a delta light; an area light has no one
+            // direction, so sphere lights are marched (docs/light-cache.md).
+            if !scene.lights[l].is_delta() {
+                per_light.push(None);
+                continue;
+            }
             let key = with_light(shared.clone(), &scene.lights[l]);
             let explicit = scene.light_cache_files.get(l).cloned().flatten();
             let (grid, baked, rebake_reason, path) = match explicit {

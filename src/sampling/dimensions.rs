@@ -21,6 +21,10 @@
 //! | [`Dim::Hero`] | 1D: the hero channel of a chromatic medium | none | `integrator::reference` |
 //! | [`Dim::Direction`] | 2D: HG scattering direction | none | `integrator::reference` |
 //! | [`Dim::Roulette`] | 1D: Russian roulette | none | `integrator::reference` |
+//! | [`Dim::LightPosition`] | 2D: the point sampled on an area (sphere) light | light `i`, point | `integrator::single_scatter`, `surface`, `dipole_points`, `reference` |
+//!
+//! [`Dim::LightPosition`] is drawn only for area lights, so scenes with point and
+//! directional lights alone draw exactly the values they drew before it existed.
 //!
 //! Past the table's end, values come from the pixel's PCG32 stream under either sampler:
 //! the reference's delta and ratio tracking (a variable number of values per flight), the
@@ -49,11 +53,13 @@ pub enum Dim {
     Direction,
     /// The reference's Russian roulette.
     Roulette,
+    /// The 2D sample of a point on an area light, padded by light and point.
+    LightPosition,
 }
 
 impl Dim {
     /// Rows in the table.
-    pub const COUNT: usize = 9;
+    pub const COUNT: usize = 10;
 
     /// The row's index, 0 to [`Dim::COUNT`] - 1.
     #[inline]

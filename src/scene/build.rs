@@ -216,6 +216,7 @@ pub fn build(desc: &SceneDesc, base: &Path) -> BuildResult<Scene> {
             format!("the camera is inside translucent object {i}; place it outside every medium"),
         );
     }
+    check_sphere_lights(&scene)?;
     Ok(scene)
 }
 
@@ -380,6 +381,47 @@ fn light_names(desc: &SceneDesc) -> BuildResult<Vec<String>> {
     Ok(names)
 }
 
+/// Sphere lights stay clear of the camera (it would see the inside of an emitter, which
+/// emits outward only) and of every translucent object's bounding box (the light connection
+/// assumes light reaches a medium from outside it, through its boundary).
+fn check_sphere_lights(scene: &Scene) -> BuildResult<()> {
+    for (i, l) in scene.lights.iter().enumerate() {
+        let Light::Sphere { centre, radius, .. } = *l else { continue };
+        let p = root("lights").index(i);
+        if (scene.camera.origin() - centre).length() <= radius {
+            return fail(
+                p.key("radius"),
+                format!("the camera is inside or on sphere light {i}; the sphere must not contain the camera"),
+            );
+        }
+        for (j, o) in scene.objects().iter().enumerate() {
+            if o.medium().is_none() {
+                continue;
+            }
+            let shape = o.shape();
+            let bounds = shape
+                .bounds()
+                .or_else(|| shape.origin_bounds().map(|b| b.translated(shape.object_origin())));
+            let overlaps = match bounds {
+                Some(b) => (centre.clamp(b.min, b.max) - centre).length() < radius,
+                // Unbounded shapes (planes) hold no medium.
+                None => false,
+            };
+            if overlaps {
+                return fail(
+                    p.key("radius"),
+                    format!(
+                        "sphere light {i} (centre {:?}, radius {radius}) reaches the bounding box of translucent object {j}; \
+                         sphere lights must lie outside every translucent object",
+                        centre.to_array()
+                    ),
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
 fn build_light(p: &KeyPath, l: &LightDesc) -> BuildResult<Light> {
     Ok(match l {
         LightDesc::Point {
@@ -396,6 +438,38 @@ fn build_light(p: &KeyPath, l: &LightDesc) -> BuildResult<Light> {
             to_light: -direction(&p.key("direction"), *d)?,
             irradiance: non_negative3(&p.key("irradiance"), *irradiance)?,
         },
+        LightDesc::Sphere {
+            position,
+            radius,
+            radiance,
+            power,
+            ..
+        } => {
+            let r = length(&p.key("radius"), *radius)?;
+            let radiance = match (radiance, power) {
+                (Some(l), None) => non_negative3(&p.key("radiance"), *l)?,
+                (None, Some(w)) => {
+                    non_negative3(&p.key("power"), *w)? * crate::light::sphere::radiance_from_power(1.0, r)
+                }
+                (Some(_), Some(_)) => {
+                    return fail(
+                        p.key("power"),
+                        "give either `radiance` or `power` of a sphere light, not both",
+                    )
+                }
+                (None, None) => {
+                    return fail(
+                        p.key("radiance"),
+                        "a sphere light needs `radiance` (W/(sr unit^2)) or `power` (W)",
+                    )
+                }
+            };
+            Light::Sphere {
+                centre: coord3(&p.key("position"), *position)?,
+                radius: r,
+                radiance,
+            }
+        }
     })
 }
 

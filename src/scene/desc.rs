@@ -305,13 +305,32 @@ pub enum LightDesc {
         #[serde(default, skip_serializing_if = "Option::is_none")]
         cache: Option<String>,
     },
+    /// A sphere emitting uniform radiance outward from its surface (no light cache: it is
+    /// marched). Exactly one of `radiance` and `power`.
+    Sphere {
+        /// Centre, world space.
+        position: [f32; 3],
+        /// Radius, scene units (> 0).
+        radius: f32,
+        /// Emitted radiance, W/(sr scene unit^2) per channel.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        radiance: Option<[f32; 3]>,
+        /// Emitted power, W per channel: radiance `power / (4 pi^2 radius^2)`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        power: Option<[f32; 3]>,
+        /// The light's name (see `Point`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        name: Option<String>,
+    },
 }
 
 impl LightDesc {
     /// The name the scene gives this light, if any.
     pub fn name(&self) -> Option<&str> {
         match self {
-            LightDesc::Point { name, .. } | LightDesc::Directional { name, .. } => name.as_deref(),
+            LightDesc::Point { name, .. } | LightDesc::Directional { name, .. } | LightDesc::Sphere { name, .. } => {
+                name.as_deref()
+            }
         }
     }
 
@@ -319,6 +338,7 @@ impl LightDesc {
     pub fn cache(&self) -> Option<&str> {
         match self {
             LightDesc::Point { cache, .. } | LightDesc::Directional { cache, .. } => cache.as_deref(),
+            LightDesc::Sphere { .. } => None,
         }
     }
 }

@@ -171,7 +171,7 @@ fn interpolation_error_falls_with_the_voxel_size() {
                 continue;
             }
             n += 1;
-            let ls = scene.lights[0].sample(x).unwrap();
+            let ls = scene.lights[0].sample(x, glam::Vec2::ZERO).unwrap();
             let (mut r, mut st) = (Pcg32::new(1, 1), Stats::default());
             let ctx = &mut Context::new(scene, &mut r, &mut st);
             let mut exact = Marched {

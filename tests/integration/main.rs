@@ -22,6 +22,7 @@ mod mesh;
 mod occlusion;
 mod reference;
 mod sampling;
+mod sphere_light;
 mod tiles;
 mod vdb_scene;
 

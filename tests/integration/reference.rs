@@ -255,6 +255,17 @@ fn one_scattering_event_agrees_with_single_scattering() {
     }
 }
 
+#[test]
+fn one_scattering_event_agrees_with_single_scattering_under_a_sphere_light() {
+    // Light sampling (cone) and MIS with phase sampling in the reference, cone sampling alone
+    // in the fast path: same 3 standard errors per block and channel.
+    let lights = "[[lights]]\ntype = \"sphere\"\nposition = [-1.5, 1.5, 1.5]\nradius = 0.6\npower = [60.0, 60.0, 60.0]";
+    let material = "sigma_s = [1.6, 1.2, 0.8]\nsigma_a = [0.4, 0.8, 1.2]\ng = 0.3\neta = 1.3";
+    let render = "view_step = 0.02\nshadow_step = 0.02\nspp = 1\nlight_path = \"straight\"";
+    let scene = sphere_scene(material, render, lights, 30.0, 16);
+    assert_single_scattering_agrees("sphere light", &scene, true);
+}
+
 /// A closed UV sphere of radius 1 as OBJ text: one vertex at each pole, `seg / 2 - 1` rings
 /// of `seg` vertices, outward-facing triangles.
 fn uv_sphere_obj(seg: u32) -> String {
