@@ -68,7 +68,7 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         2.0 * w.view_steps
     );
     for (i, o) in scene.objects().iter().enumerate() {
-        if o.medium().is_none() || scene.lights.iter().all(|l| !l.is_delta()) {
+        if o.medium().is_none() || scene.lights.is_empty() {
             continue;
         }
         let Some(bounds) = o.shape().origin_bounds() else {
@@ -93,16 +93,19 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
             }
         }
         let bytes = needed * 512 * 16 + bricks.x as u64 * bricks.y as u64 * bricks.z as u64 * 4;
-        outln!(
-            "#   light caches         object {i}: one per light ({}), each a {} x {} x {} voxel grid \
+        let delta = scene.lights.iter().filter(|l| l.is_delta()).count();
+        if delta > 0 {
+            outln!(
+                "#   light caches         object {i}: one per light ({}), each a {} x {} x {} voxel grid \
              (light_cache_resolution {res}) of at most {} bricks, about {} bytes in memory and on disk",
-            scene.lights.iter().filter(|l| l.is_delta()).count(),
-            bricks.x * 8,
-            bricks.y * 8,
-            bricks.z * 8,
-            thousands(needed),
-            thousands(bytes)
-        );
+                delta,
+                bricks.x * 8,
+                bricks.y * 8,
+                bricks.z * 8,
+                thousands(needed),
+                thousands(bytes)
+            );
+        }
         let spheres = scene.lights.iter().filter(|l| !l.is_delta()).count();
         if spheres > 0 {
             outln!(

@@ -311,7 +311,9 @@ fn phase_sampled_lights(
     let scene = ctx.scene;
     ctx.set_weight(beta);
     for (i, light) in scene.lights.iter().enumerate() {
-        let Some((t, radiance)) = light.hit(x, wi) else { continue };
+        let Some((t, radiance)) = light.hit(x, wi) else {
+            continue;
+        };
         let w = pdf / (pdf + light.pdf(x));
         let ls = LightSample {
             wi,

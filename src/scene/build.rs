@@ -386,7 +386,9 @@ fn light_names(desc: &SceneDesc) -> BuildResult<Vec<String>> {
 /// assumes light reaches a medium from outside it, through its boundary).
 fn check_sphere_lights(scene: &Scene) -> BuildResult<()> {
     for (i, l) in scene.lights.iter().enumerate() {
-        let Light::Sphere { centre, radius, .. } = *l else { continue };
+        let Light::Sphere { centre, radius, .. } = *l else {
+            continue;
+        };
         let p = root("lights").index(i);
         if (scene.camera.origin() - centre).length() <= radius {
             return fail(

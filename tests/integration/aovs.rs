@@ -327,3 +327,39 @@ fn light_names_that_are_not_layer_names_are_refused() {
         );
     }
 }
+
+/// A sphere light beside the key and the rim, in view of the camera: its group holds its
+/// light on every surface and medium and the camera rays that see it, and the groups still sum
+/// to the beauty in both integrators.
+#[test]
+fn light_groups_sum_to_the_beauty_with_a_sphere_light() {
+    let src = lit_scene(KEY, RIM).replace(
+        "[materials.wax]",
+        "[[lights]]\ntype = \"sphere\"\nname = \"lamp\"\nposition = [-1.2, 1.0, -1.5]\nradius = 0.3\npower = [30.0, 25.0, 20.0]\n\n[materials.wax]",
+    );
+    let fast = render_fast(&src);
+    let reference = Prepared::procedural_with(scene(&src).scene, IntegratorKind::Reference { max_scatter: u32::MAX });
+    let reference = render(&reference, None).film;
+    for (film, what) in [(&fast, "fast"), (&reference, "reference")] {
+        let groups: Vec<&[Rgb]> = ["light_key", "light_rim", "light_lamp", "background"]
+            .iter()
+            .map(|n| film.layer(n).unwrap())
+            .collect();
+        for (i, c) in film.combined().iter().enumerate() {
+            let sum = groups.iter().fold(Rgb::ZERO, |s, g| s + g[i]);
+            let err = (sum - *c).abs().max_element();
+            assert!(
+                err <= ROUNDING * c.max_element() + 1e-7,
+                "{what} pixel {i}: groups sum to {sum}, beauty {c}"
+            );
+        }
+        let lamp = groups[2];
+        // Some pixels see the lamp itself: its radiance, power / (4 pi^2 r^2), times coverage.
+        let l = 30.0 / (4.0 * std::f32::consts::PI.powi(2) * 0.09);
+        assert!(lamp.iter().any(|p| p.x > 0.2 * l), "{what}: the lamp is not in view");
+        assert!(
+            lamp.iter().filter(|p| p.x > 0.0).count() > 20,
+            "{what}: the lamp lights nothing"
+        );
+    }
+}

@@ -38,7 +38,11 @@ fn sampled_irradiance_matches_the_closed_form() {
         let e = irradiance(&l, Vec3::ZERO, Vec3::Y, 48);
         for c in 0..3 {
             let want = std::f32::consts::PI * (c + 1) as f32 * (r / d).powi(2);
-            assert!((e[c] - want).abs() < 2e-3 * want, "r {r} d {d} channel {c}: {} vs {want}", e[c]);
+            assert!(
+                (e[c] - want).abs() < 2e-3 * want,
+                "r {r} d {d} channel {c}: {} vs {want}",
+                e[c]
+            );
         }
     }
 }
@@ -110,14 +114,21 @@ fn a_shrinking_sphere_of_fixed_power_becomes_the_point_light() {
         let img = single_image(&scene_src(&src, camera));
         img_errs.push(((img - img_point).abs() / img_point).max_element());
     }
-    assert!(errs[0] > errs[1] && errs[1] > errs[2] && errs[2] < 1e-3, "irradiance errors {errs:?}");
-    assert!(img_errs[0] > img_errs[2] && img_errs[2] < 0.01, "image errors {img_errs:?}");
+    assert!(
+        errs[0] > errs[1] && errs[1] > errs[2] && errs[2] < 1e-3,
+        "irradiance errors {errs:?}"
+    );
+    assert!(
+        img_errs[0] > img_errs[2] && img_errs[2] < 0.01,
+        "image errors {img_errs:?}"
+    );
 }
 
 #[test]
 fn a_camera_ray_that_hits_the_light_sees_its_radiance() {
     // The camera looks past the translucent sphere at the light behind it, off to the side.
-    let light = "[[lights]]\ntype = \"sphere\"\nname = \"lamp\"\nposition = [3, 0, -3]\nradius = 1\nradiance = [2, 3, 4]\n";
+    let light =
+        "[[lights]]\ntype = \"sphere\"\nname = \"lamp\"\nposition = [3, 0, -3]\nradius = 1\nradiance = [2, 3, 4]\n";
     let src = scene_src(light, "position = [0, 0, 4]\nlook_at = [3, 0, -3]");
     let scene = parse_scene("t.toml", &src).unwrap_or_else(|e| panic!("{e}")).scene;
     let prepared = Prepared::procedural(scene.clone());
@@ -131,7 +142,10 @@ fn a_camera_ray_that_hits_the_light_sees_its_radiance() {
     // A ray that misses it sees the background.
     let away = scene.camera.ray(0, 0, Vec2::splat(0.5));
     let far = translucent::geometry::Ray::new(away.o, -away.d);
-    assert_eq!(prepared.trace(&far, &mut rng, &mut Stats::default()).other, scene.settings.background);
+    assert_eq!(
+        prepared.trace(&far, &mut rng, &mut Stats::default()).other,
+        scene.settings.background
+    );
 }
 
 #[test]
@@ -147,14 +161,18 @@ fn bad_sphere_lights_are_refused_with_the_key() {
     ];
     for (body, want) in cases {
         let light = format!("[[lights]]\ntype = \"sphere\"\nposition = [0, 3, 0]\n{body}\n");
-        let e = parse_scene("t.toml", &scene_src(&light, camera)).err().unwrap_or_else(|| panic!("{body} accepted"));
+        let e = parse_scene("t.toml", &scene_src(&light, camera))
+            .err()
+            .unwrap_or_else(|| panic!("{body} accepted"));
         let msg = e.to_string();
         assert!(msg.contains(want) && msg.contains("t.toml"), "{body}: {msg}");
     }
     // Touching the translucent object, or holding the camera.
     for (pos, r) in [("[0, 1.5, 0]", 0.6), ("[0, 0, 4]", 0.5)] {
         let light = format!("[[lights]]\ntype = \"sphere\"\nposition = {pos}\nradius = {r}\nradiance = [1, 1, 1]\n");
-        let e = parse_scene("t.toml", &scene_src(&light, camera)).err().unwrap_or_else(|| panic!("{pos} accepted"));
+        let e = parse_scene("t.toml", &scene_src(&light, camera))
+            .err()
+            .unwrap_or_else(|| panic!("{pos} accepted"));
         assert!(e.to_string().contains("lights[0].radius"), "{e}");
     }
     // A light cache cannot be named for a sphere light.
