@@ -340,3 +340,26 @@ fn an_explicit_stale_light_cache_is_an_error_naming_the_parameter() {
     let e = parse_scene("t.toml", &two).unwrap_err().to_string();
     assert!(e.contains("lights[0].cache") && e.contains("has 2"), "{e}");
 }
+
+/// A sphere light beside the default scene's three point lights: no cache is baked for it (a
+/// cache holds light per direction to a delta light), the point lights keep theirs and are
+/// looked up, the sphere light's shadow rays are marched, and the cached render matches the
+/// marched one within the stated bound.
+#[test]
+fn sphere_lights_are_marched_beside_cached_point_lights() {
+    let src = DEFAULT_SCENE.replace(
+        "[[lights]]\ntype = \"point\"            # key light",
+        "[[lights]]\ntype = \"sphere\"\nposition = [-2.5, -1.5, 3.0]\nradius = 0.5\npower = [150.0, 150.0, 150.0]\n\n\
+         [[lights]]\ntype = \"point\"            # key light",
+    );
+    assert_ne!(src, DEFAULT_SCENE);
+    let dir = tempfile::tempdir().unwrap();
+    let scene = parse_scene("test.toml", &src).unwrap_or_else(|e| panic!("{e}")).scene;
+    assert!(matches!(scene.lights[0], translucent::light::Light::Sphere { .. }));
+    let p = prepared(scene, dir.path(), true);
+    let lights: Vec<usize> = p.light_reports().iter().map(|r| r.light).collect();
+    assert_eq!(lights, vec![1, 2, 3], "caches for the point lights only");
+    assert_close("sphere light beside point lights", &src);
+    let (_, cached, _) = both(&src, 16, 1);
+    assert!(cached.stats.light_cache_lookups > 0 && cached.stats.shadow_marches > 0);
+}
