@@ -53,11 +53,24 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         w.evals_per_point
     );
     let scene = &loaded.scene;
-    let lights = scene.lights.len() as f64;
-    let light_lookups = w.view_steps * lights + w.equiangular_points;
+    // Sphere lights have no light cache: their points are marched.
+    let delta = scene.lights.iter().filter(|l| l.is_delta()).count();
+    let points = scene.lights.iter().filter(|l| matches!(l, Light::Point { .. })).count();
+    let spheres = scene.lights.len() - delta;
+    let eq_delta = if points + spheres > 0 {
+        w.equiangular_points * points as f64 / (points + spheres) as f64
+    } else {
+        0.0
+    };
+    let light_lookups = w.view_steps * delta as f64 + eq_delta;
+    let marches = if spheres > 0 {
+        "shadow marches for the sphere lights only"
+    } else {
+        "no shadow march"
+    };
     outln!(
         "#   with light caches    {light_lookups:.0} light-cache lookups per shaded point (view steps x lights + equiangular points, \
-         {:.2} % of the {:.0} above) plus {:.0} density and colour lookups, no shadow march \
+         {:.2} % of the {:.0} above) plus {:.0} density and colour lookups, {marches} \
          (render --light-cache auto, the default)",
         if w.evals_per_point > 0.0 {
             100.0 * light_lookups / w.evals_per_point
