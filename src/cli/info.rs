@@ -53,11 +53,24 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         w.evals_per_point
     );
     let scene = &loaded.scene;
-    let lights = scene.lights.len() as f64;
-    let light_lookups = w.view_steps * lights + w.equiangular_points;
+    // Sphere lights have no light cache: their points are marched.
+    let delta = scene.lights.iter().filter(|l| l.is_delta()).count();
+    let points = scene.lights.iter().filter(|l| matches!(l, Light::Point { .. })).count();
+    let spheres = scene.lights.len() - delta;
+    let eq_delta = if points + spheres > 0 {
+        w.equiangular_points * points as f64 / (points + spheres) as f64
+    } else {
+        0.0
+    };
+    let light_lookups = w.view_steps * delta as f64 + eq_delta;
+    let marches = if spheres > 0 {
+        "shadow marches for the sphere lights only"
+    } else {
+        "no shadow march"
+    };
     outln!(
         "#   with light caches    {light_lookups:.0} light-cache lookups per shaded point (view steps x lights + equiangular points, \
-         {:.2} % of the {:.0} above) plus {:.0} density and colour lookups, no shadow march \
+         {:.2} % of the {:.0} above) plus {:.0} density and colour lookups, {marches} \
          (render --light-cache auto, the default)",
         if w.evals_per_point > 0.0 {
             100.0 * light_lookups / w.evals_per_point
@@ -93,16 +106,26 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
             }
         }
         let bytes = needed * 512 * 16 + bricks.x as u64 * bricks.y as u64 * bricks.z as u64 * 4;
-        outln!(
-            "#   light caches         object {i}: one per light ({}), each a {} x {} x {} voxel grid \
+        let delta = scene.lights.iter().filter(|l| l.is_delta()).count();
+        if delta > 0 {
+            outln!(
+                "#   light caches         object {i}: one per light ({}), each a {} x {} x {} voxel grid \
              (light_cache_resolution {res}) of at most {} bricks, about {} bytes in memory and on disk",
-            scene.lights.len(),
-            bricks.x * 8,
-            bricks.y * 8,
-            bricks.z * 8,
-            thousands(needed),
-            thousands(bytes)
-        );
+                delta,
+                bricks.x * 8,
+                bricks.y * 8,
+                bricks.z * 8,
+                thousands(needed),
+                thousands(bytes)
+            );
+        }
+        let spheres = scene.lights.iter().filter(|l| !l.is_delta()).count();
+        if spheres > 0 {
+            outln!(
+                "#   light caches         object {i}: none for the {spheres} sphere light(s): a cache holds light per \
+                 direction to a point or directional light, so sphere lights are always marched"
+            );
+        }
     }
     Ok(())
 }
@@ -165,7 +188,7 @@ fn with_step_defaults(desc: &SceneDesc, scene: &Scene) -> SceneDesc {
     }
     // Every light's name, its light-group layer (`light<i>` where the file gives none).
     for (i, l) in desc.lights.iter_mut().enumerate() {
-        let (LightDesc::Point { name, .. } | LightDesc::Directional { name, .. }) = l;
+        let (LightDesc::Point { name, .. } | LightDesc::Directional { name, .. } | LightDesc::Sphere { name, .. }) = l;
         name.get_or_insert_with(|| scene.light_name(i));
     }
     desc
@@ -284,7 +307,11 @@ pub fn estimate_work(scene: &Scene) -> WorkEstimate {
     // view_sampling = "mis", each point light adds its equiangular points, each with a density
     // lookup and a shadow march.
     let point_lights = match scene.settings.view_sampling {
-        ViewSampling::Mis => scene.lights.iter().filter(|l| matches!(l, Light::Point { .. })).count(),
+        ViewSampling::Mis => scene
+            .lights
+            .iter()
+            .filter(|l| matches!(l, Light::Point { .. } | Light::Sphere { .. }))
+            .count(),
         ViewSampling::Transmittance => 0,
     };
     let equiangular_points = mean(eq_sum) * point_lights as f64;
