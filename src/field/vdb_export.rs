@@ -166,7 +166,8 @@ pub fn density_grid_placed<S: Voxel<Value = f32>>(
     placed(name, g, world_from_object, GridTree::Float(tree.into()))
 }
 
-/// A colour grid as a VDB vec3s fog volume, placed and kept as in [`density_grid_placed`].
+/// A colour grid as a VDB vec3s fog volume named `name`, placed and kept as in
+/// [`density_grid_placed`].
 pub fn colour_grid_placed<S: Voxel<Value = Vec3>>(
     name: &str,
     g: &SparseGrid<S>,
@@ -180,12 +181,6 @@ pub fn colour_grid_placed<S: Voxel<Value = Vec3>>(
 /// The VDB grid `name` holding `tree`, with `g`'s map placed by `world_from_object`.
 fn placed<S: Voxel>(name: &str, g: &SparseGrid<S>, world_from_object: Affine3A, tree: GridTree) -> VdbGrid {
     VdbGrid::new(name, vdb_transform_placed(&g.transform(), world_from_object), tree)
-}
-
-/// A colour grid as a VDB vec3s fog volume named `name`.
-pub fn colour_grid<S: Voxel<Value = Vec3>>(name: &str, g: &SparseGrid<S>) -> VdbGrid {
-    let tree = sparse_to_tree(g, |v| v);
-    VdbGrid::new(name, vdb_transform(&g.transform()), GridTree::Vec3(tree.into()))
 }
 
 #[cfg(test)]
