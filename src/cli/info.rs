@@ -53,7 +53,7 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         w.evals_per_point
     );
     let scene = &loaded.scene;
-    // Sphere lights have no light cache: their points are marched.
+    // Sphere and rectangle lights have no light cache: their points are marched.
     let delta = scene.lights.iter().filter(|l| l.is_delta()).count();
     let points = scene.lights.iter().filter(|l| matches!(l, Light::Point { .. })).count();
     let spheres = scene.lights.len() - delta;
@@ -64,7 +64,7 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     };
     let light_lookups = w.view_steps * delta as f64 + eq_delta;
     let marches = if spheres > 0 {
-        "shadow marches for the sphere lights only"
+        "shadow marches for the sphere and rectangle lights only"
     } else {
         "no shadow march"
     };
@@ -122,8 +122,8 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         let spheres = scene.lights.iter().filter(|l| !l.is_delta()).count();
         if spheres > 0 {
             outln!(
-                "#   light caches         object {i}: none for the {spheres} sphere light(s): a cache holds light per \
-                 direction to a point or directional light, so sphere lights are always marched"
+                "#   light caches         object {i}: none for the {spheres} sphere or rectangle light(s): a cache holds light per \
+                 direction to a point or directional light, so area lights are always marched"
             );
         }
     }
@@ -188,7 +188,10 @@ fn with_step_defaults(desc: &SceneDesc, scene: &Scene) -> SceneDesc {
     }
     // Every light's name, its light-group layer (`light<i>` where the file gives none).
     for (i, l) in desc.lights.iter_mut().enumerate() {
-        let (LightDesc::Point { name, .. } | LightDesc::Directional { name, .. } | LightDesc::Sphere { name, .. }) = l;
+        let (LightDesc::Point { name, .. }
+        | LightDesc::Directional { name, .. }
+        | LightDesc::Sphere { name, .. }
+        | LightDesc::Rect { name, .. }) = l;
         name.get_or_insert_with(|| scene.light_name(i));
     }
     desc
@@ -310,7 +313,7 @@ pub fn estimate_work(scene: &Scene) -> WorkEstimate {
         ViewSampling::Mis => scene
             .lights
             .iter()
-            .filter(|l| matches!(l, Light::Point { .. } | Light::Sphere { .. }))
+            .filter(|l| matches!(l, Light::Point { .. } | Light::Sphere { .. } | Light::Rect { .. }))
             .count(),
         ViewSampling::Transmittance => 0,
     };

@@ -314,7 +314,7 @@ fn phase_sampled_lights(
         let Some((t, radiance)) = light.hit(x, wi) else {
             continue;
         };
-        let w = pdf / (pdf + light.pdf(x));
+        let w = pdf / (pdf + light.pdf(x, wi));
         let ls = LightSample {
             wi,
             dist: t,
@@ -370,7 +370,7 @@ pub fn light_at(ctx: &mut Context, object: usize, m: &Medium, x: Vec3, wo: Vec3,
         let Some(ls) = light.sample(x, u) else { continue };
         let phase = hg(wo.dot(ls.wi), m.g());
         let w = if mis && !light.is_delta() {
-            let p_light = light.pdf(x);
+            let p_light = light.pdf(x, ls.wi);
             p_light / (p_light + phase)
         } else {
             1.0

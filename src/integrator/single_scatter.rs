@@ -150,6 +150,7 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
                 Light::Point { position, .. } => Equiangular::new(seg.start, seg.dir, seg.length, position),
                 // Equiangular toward the centre: any distance pdf keeps the MIS unbiased.
                 Light::Sphere { centre, .. } => Equiangular::new(seg.start, seg.dir, seg.length, centre),
+                Light::Rect { ref rect, .. } => Equiangular::new(seg.start, seg.dir, seg.length, rect.centre()),
                 Light::Directional { .. } => None,
             })
             .collect(),

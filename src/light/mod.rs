@@ -5,12 +5,13 @@
 //! on a surface facing them. Both are delta lights: [`Light::sample`] returns the direction to
 //! the light and the irradiance it delivers perpendicular to that direction.
 //!
-//! Sphere lights ([`sphere`]) are area lights: [`Light::sample`] takes a 2D sample `u`
+//! Sphere lights ([`sphere`]) and rectangle lights ([`rect`]) are area lights: [`Light::sample`] takes a 2D sample `u`
 //! (table row `Dim::LightPosition`) and returns one direction toward the sphere with the
 //! radiance-over-pdf estimate `L / p(wi)` in place of the irradiance, so a caller that forms
 //! `irradiance * f(wi) * cos` (or `* phase`) estimates `∫ L f cos dω` without bias. Delta
 //! lights ignore `u` and callers draw it only for area lights ([`Light::is_delta`]).
 
+pub mod rect;
 pub mod sphere;
 
 use glam::{Vec2, Vec3};
@@ -43,6 +44,13 @@ pub enum Light {
         /// Emitted radiance, W/(sr scene unit^2).
         radiance: Rgb,
     },
+    /// A rectangle emitting uniform radiance from one or both sides ([`rect`]).
+    Rect {
+        /// Placement, edges and sides.
+        rect: rect::Rect,
+        /// Emitted radiance, W/(sr scene unit^2).
+        radiance: Rgb,
+    },
 }
 
 /// What a light delivers to a point.
@@ -62,11 +70,12 @@ impl Light {
     /// Whether the light is a delta light (point, directional): its sample ignores `u`.
     #[inline]
     pub fn is_delta(&self) -> bool {
-        !matches!(self, Light::Sphere { .. })
+        !matches!(self, Light::Sphere { .. } | Light::Rect { .. })
     }
 
     /// The light as seen from `p`, with 2D sample `u` for area lights. `None` when `p` is at
-    /// a point light's position or inside a sphere light.
+    /// a point light's position, inside a sphere light, or sees no emitting side of a
+    /// rectangle light (behind a one-sided one, or in its plane).
     #[inline]
     pub fn sample(&self, p: Vec3, u: Vec2) -> Option<LightSample> {
         match *self {
@@ -104,12 +113,21 @@ impl Light {
                     irradiance: radiance * s.solid_angle,
                 })
             }
+            Light::Rect { ref rect, radiance } => {
+                let s = rect.sample(p, u)?;
+                Some(LightSample {
+                    wi: s.wi,
+                    dist: s.dist,
+                    irradiance: radiance / s.pdf,
+                })
+            }
         }
     }
 
-    /// The solid-angle pdf of [`Light::sample`] from `p` for any direction toward the light
-    /// (uniform over the cone; 0 for delta lights and points inside the sphere).
-    pub fn pdf(&self, p: Vec3) -> f32 {
+    /// The solid-angle pdf of [`Light::sample`] from `p` for the direction `wi` (0 for delta
+    /// lights). Sphere lights: uniform over the cone, for a `wi` toward the sphere (callers
+    /// pass a sampled or hit direction); 0 inside. Rectangle lights: 0 where `wi` misses.
+    pub fn pdf(&self, p: Vec3, wi: Vec3) -> f32 {
         match *self {
             Light::Sphere { centre, radius, .. } => {
                 let a = sphere::solid_angle(centre, radius, p);
@@ -119,6 +137,7 @@ impl Light {
                     0.0
                 }
             }
+            Light::Rect { ref rect, .. } => rect.pdf(p, wi),
             _ => 0.0,
         }
     }
@@ -132,6 +151,7 @@ impl Light {
                 radius,
                 radiance,
             } => sphere::intersect(centre, radius, o, d).map(|t| (t, radiance)),
+            Light::Rect { ref rect, radiance } => rect.intersect(o, d).map(|t| (t, radiance)),
             _ => None,
         }
     }

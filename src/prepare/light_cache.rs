@@ -121,6 +121,12 @@ fn with_light(mut k: CacheKey, light: &Light) -> CacheKey {
             .set("light.type", "sphere")
             .set("light.position", centre.to_array())
             .set("light.radius", *radius),
+        Light::Rect { rect, .. } => k
+            .set("light.type", "rect")
+            .set("light.position", rect.centre().to_array())
+            .set("light.edge_u", rect.edge_u().to_array())
+            .set("light.edge_v", rect.edge_v().to_array())
+            .set("light.two_sided", rect.two_sided()),
     };
     k
 }
@@ -236,7 +242,7 @@ pub fn apply(
         let shared = object_key(scene, i, h);
         for l in 0..scene.lights.len() {
             // A cache holds light per direction to a delta light; an area light has no one
-            // direction, so sphere lights are marched (docs/light-cache.md).
+            // direction, so sphere and rectangle lights are marched (docs/light-cache.md).
             if !scene.lights[l].is_delta() {
                 per_light.push(None);
                 continue;

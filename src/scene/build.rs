@@ -217,6 +217,7 @@ pub fn build(desc: &SceneDesc, base: &Path) -> BuildResult<Scene> {
         );
     }
     check_sphere_lights(&scene)?;
+    check_rect_lights(&scene)?;
     Ok(scene)
 }
 
@@ -472,7 +473,95 @@ fn build_light(p: &KeyPath, l: &LightDesc) -> BuildResult<Light> {
                 radiance,
             }
         }
+        LightDesc::Rect {
+            position,
+            edge_u,
+            edge_v,
+            two_sided,
+            radiance,
+            power,
+            ..
+        } => build_rect_light(p, *position, *edge_u, *edge_v, *two_sided, *radiance, *power)?,
     })
+}
+
+/// A rectangle light: edges non-zero, perpendicular and within the coordinate bound; exactly
+/// one of `radiance` and `power`.
+fn build_rect_light(
+    p: &KeyPath,
+    position: [f32; 3],
+    edge_u: [f32; 3],
+    edge_v: [f32; 3],
+    two_sided: bool,
+    radiance: Option<[f32; 3]>,
+    power: Option<[f32; 3]>,
+) -> BuildResult<Light> {
+    use crate::light::rect::{self, Rect, RectError};
+    let centre = coord3(&p.key("position"), position)?;
+    let eu = coord3(&p.key("edge_u"), edge_u)?;
+    let ev = coord3(&p.key("edge_v"), edge_v)?;
+    let rect = Rect::new(centre, eu, ev, two_sided).or_else(|e| {
+        let key = match e {
+            RectError::ZeroEdgeU => "edge_u",
+            _ => "edge_v",
+        };
+        fail(
+            p.key(key),
+            format!("{e} (a rectangle light needs two perpendicular, non-zero edges)"),
+        )
+    })?;
+    let radiance = match (radiance, power) {
+        (Some(l), None) => non_negative3(&p.key("radiance"), l)?,
+        (None, Some(w)) => non_negative3(&p.key("power"), w)? * rect::radiance_from_power(1.0, rect.area(), two_sided),
+        (Some(_), Some(_)) => {
+            return fail(
+                p.key("power"),
+                "give either `radiance` or `power` of a rectangle light, not both",
+            )
+        }
+        (None, None) => {
+            return fail(
+                p.key("radiance"),
+                "a rectangle light needs `radiance` (W/(sr unit^2)) or `power` (W)",
+            )
+        }
+    };
+    if !radiance.is_finite() {
+        return fail(p.key("power"), "gives a radiance beyond the f32 range for this area");
+    }
+    Ok(Light::Rect { rect, radiance })
+}
+
+/// Rectangle lights stay clear of every translucent object's bounding box, as sphere lights
+/// do: the light connection reaches a medium through its boundary from outside, and a light
+/// partly inside would light the medium without the boundary's Fresnel factor and be seen
+/// (by a reference path hitting it from inside) as no other integrator sees it.
+fn check_rect_lights(scene: &Scene) -> BuildResult<()> {
+    for (i, l) in scene.lights.iter().enumerate() {
+        let Light::Rect { rect, .. } = l else {
+            continue;
+        };
+        for (j, o) in scene.objects().iter().enumerate() {
+            if o.medium().is_none() {
+                continue;
+            }
+            let shape = o.shape();
+            let bounds = shape
+                .bounds()
+                .or_else(|| shape.origin_bounds().map(|b| b.translated(shape.object_origin())));
+            if bounds.is_some_and(|b| rect.overlaps_box(b.min, b.max)) {
+                return fail(
+                    root("lights").index(i).key("position"),
+                    format!(
+                        "rectangle light {i} (centre {:?}) reaches the bounding box of translucent object {j}; \
+                         rectangle lights must lie outside every translucent object's bounding box",
+                        rect.centre().to_array()
+                    ),
+                );
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The material and, for a translucent one, the medium an object of it holds.

@@ -322,15 +322,42 @@ pub enum LightDesc {
         #[serde(default, skip_serializing_if = "Option::is_none")]
         name: Option<String>,
     },
+    /// A rectangle emitting uniform radiance from one side (the side its normal
+    /// `edge_u x edge_v` points to) or both (no light cache: it is marched). Exactly one of
+    /// `radiance` and `power`. `type = "rectangle"` is accepted too.
+    #[serde(alias = "rectangle")]
+    Rect {
+        /// Centre, world space: the rectangle spans `position + s edge_u + t edge_v`,
+        /// `s, t` in [-1/2, 1/2].
+        position: [f32; 3],
+        /// First edge vector, scene units (non-zero; its length is the edge's).
+        edge_u: [f32; 3],
+        /// Second edge vector, scene units (non-zero, perpendicular to `edge_u`).
+        edge_v: [f32; 3],
+        /// Whether both sides emit (default: only the side `edge_u x edge_v` points to).
+        #[serde(default)]
+        two_sided: bool,
+        /// Emitted radiance, W/(sr scene unit^2) per channel.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        radiance: Option<[f32; 3]>,
+        /// Emitted power, W per channel: radiance `power / (pi A)` one-sided,
+        /// `power / (2 pi A)` two-sided (`A = |edge_u| |edge_v|`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        power: Option<[f32; 3]>,
+        /// The light's name (see `Point`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        name: Option<String>,
+    },
 }
 
 impl LightDesc {
     /// The name the scene gives this light, if any.
     pub fn name(&self) -> Option<&str> {
         match self {
-            LightDesc::Point { name, .. } | LightDesc::Directional { name, .. } | LightDesc::Sphere { name, .. } => {
-                name.as_deref()
-            }
+            LightDesc::Point { name, .. }
+            | LightDesc::Directional { name, .. }
+            | LightDesc::Sphere { name, .. }
+            | LightDesc::Rect { name, .. } => name.as_deref(),
         }
     }
 
@@ -338,7 +365,7 @@ impl LightDesc {
     pub fn cache(&self) -> Option<&str> {
         match self {
             LightDesc::Point { cache, .. } | LightDesc::Directional { cache, .. } => cache.as_deref(),
-            LightDesc::Sphere { .. } => None,
+            LightDesc::Sphere { .. } | LightDesc::Rect { .. } => None,
         }
     }
 }

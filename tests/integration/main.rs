@@ -20,6 +20,7 @@ mod light_cache;
 mod memory;
 mod mesh;
 mod occlusion;
+mod rect_light;
 mod reference;
 mod sampling;
 mod sphere_light;

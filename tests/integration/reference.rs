@@ -20,7 +20,7 @@ use translucent::spectrum::Rgb;
 use translucent::stats::Stats;
 
 /// A unit sphere of material `material` (TOML body) seen from +z, with `extra` appended.
-fn sphere_scene(material: &str, render: &str, lights: &str, fov: f32, size: u32) -> Scene {
+pub(crate) fn sphere_scene(material: &str, render: &str, lights: &str, fov: f32, size: u32) -> Scene {
     let src = format!(
         "[camera]\nposition = [0.0, 0.0, 4.0]\nlook_at = [0.0, 0.0, 0.0]\nfov = {fov}\nresolution = [{size}, {size}]\n\n\
          [render]\nseed = 3\n{render}\n\n{lights}\n\n[materials.m]\ntype = \"translucent\"\n{material}\n\n\
@@ -199,7 +199,7 @@ fn reference_sample(
 /// The reference limited to one scattering event (1024 spp) against the single-scattering
 /// integrator (8 spp), per 8x8 block and channel: within 3 combined standard errors; with
 /// `precise`, the reference's error must also be below 2 % of its value.
-fn assert_single_scattering_agrees(name: &str, scene: &Scene, precise: bool) {
+pub(crate) fn assert_single_scattering_agrees(name: &str, scene: &Scene, precise: bool) {
     let reference = block_stats(scene, 1024, reference_sample(1, |l| l.single));
     let prepared = Prepared::procedural(scene.clone());
     let fast = block_stats(scene, 8, |scene, x, y, rng| {

@@ -1,0 +1,299 @@
+//! Rectangle lights (`[[lights]] type = "rect"`): the sampled irradiance against Lambert's
+//! closed form for a polygonal luminaire, the far-field point-light limit of `power`, camera
+//! rays that see the emitter (and not its back), bad input, and the fast path against the
+//! Monte Carlo reference in single scattering.
+//!
+//! Statistical thresholds (fixed seeds, so the tests are deterministic): the irradiance
+//! estimates must lie within 4 standard errors (plus 1e-5 relative for f32 rounding) of the
+//! closed form; fast path against reference: 3 combined standard errors per 8 x 8 block and
+//! channel, as for the other lights (`reference.rs`).
+
+use glam::{DVec3, Vec2, Vec3};
+use translucent::integrator::reference;
+use translucent::integrator::Context;
+use translucent::light::rect::Rect;
+use translucent::light::Light;
+use translucent::prepare::Prepared;
+use translucent::sampling::Pcg32;
+use translucent::scene::parse_scene;
+use translucent::spectrum::Rgb;
+use translucent::stats::Stats;
+
+use super::reference::{assert_single_scattering_agrees, sphere_scene};
+
+/// Lambert's formula for a uniform polygonal luminaire of radiance `l` (Arvo 1994, eq. 4 and
+/// 5): the irradiance vector `Phi = 1/2 sum_i beta_i gamma_i` over the edges, with `beta_i`
+/// the angle the edge `(v_i, v_i+1)` subtends from `p` and `gamma_i` the unit normal of the
+/// plane through `p` and that edge; `E = l |n . Phi|`. The polygon is first clipped to the
+/// receiver's upper half-space (what lies below its horizon sends it nothing), which makes
+/// the formula exact for partly grazing luminaires too.
+fn lambert(verts: &[DVec3], p: DVec3, n: DVec3, l: f64) -> f64 {
+    let rel: Vec<DVec3> = verts.iter().map(|v| *v - p).collect();
+    // Sutherland-Hodgman against the plane n . w = 0.
+    let mut clipped = Vec::new();
+    for i in 0..rel.len() {
+        let (a, b) = (rel[i], rel[(i + 1) % rel.len()]);
+        let (da, db) = (a.dot(n), b.dot(n));
+        if da >= 0.0 {
+            clipped.push(a);
+        }
+        if (da >= 0.0) != (db >= 0.0) {
+            clipped.push(a + (b - a) * (da / (da - db)));
+        }
+    }
+    let mut phi = DVec3::ZERO;
+    for i in 0..clipped.len() {
+        let (a, b) = (clipped[i].normalize(), clipped[(i + 1) % clipped.len()].normalize());
+        let c = a.cross(b);
+        if c.length_squared() == 0.0 {
+            continue;
+        }
+        let beta = c.length().atan2(a.dot(b));
+        phi += c.normalize() * beta;
+    }
+    0.5 * l * n.dot(phi).abs()
+}
+
+fn corners(r: &Rect) -> Vec<DVec3> {
+    let (c, u, v) = (
+        r.centre().as_dvec3(),
+        r.edge_u().as_dvec3() * 0.5,
+        r.edge_v().as_dvec3() * 0.5,
+    );
+    vec![c - u - v, c + u - v, c + u + v, c - u + v]
+}
+
+/// Mean and standard error of `irradiance * max(0, cos)` toward `n` over `count` independent
+/// light samples at `p`.
+fn sampled_irradiance(light: &Light, p: Vec3, n: Vec3, count: u32, seed: u64) -> (f64, f64) {
+    let mut rng = Pcg32::new(seed, 11);
+    let (mut s, mut s2) = (0.0f64, 0.0f64);
+    for _ in 0..count {
+        let x = light
+            .sample(p, rng.next_vec2())
+            .map_or(0.0, |ls| (ls.irradiance.x * ls.wi.dot(n).max(0.0)) as f64);
+        s += x;
+        s2 += x * x;
+    }
+    let mean = s / count as f64;
+    (mean, ((s2 / count as f64 - mean * mean).max(0.0) / count as f64).sqrt())
+}
+
+#[test]
+fn sampled_irradiance_matches_lamberts_formula() {
+    // A 2 x 1.2 rectangle tilted out of every axis plane, radiance 3; its normal is
+    // edge_u x edge_v.
+    let eu = Vec3::new(1.6, 0.0, 1.2);
+    let ev = Vec3::new(0.36, -1.0, -0.48).normalize() * 1.2;
+    let ev = (ev - eu * (ev.dot(eu) / eu.length_squared())).normalize() * 1.2;
+    let centre = Vec3::new(0.4, 2.0, -0.3);
+    let radiance = 3.0f32;
+    for two_sided in [false, true] {
+        let rect = Rect::new(centre, eu, ev, two_sided).unwrap();
+        let nl = rect.normal();
+        let light = Light::Rect {
+            rect: rect.clone(),
+            radiance: Rgb::splat(radiance),
+        };
+        let front = centre + nl * 1.5;
+        let tilted = |a: f32| {
+            let side = nl.cross(eu).normalize();
+            -nl * a.to_radians().cos() + side * a.to_radians().sin()
+        };
+        // (point, receiver normal, what it checks)
+        let cases = [
+            (front, -nl, "facing, on the axis"),
+            (front + eu * 0.3, tilted(50.0), "tilted 50 degrees"),
+            (front, tilted(80.0), "partly below the horizon (grazing)"),
+            (centre + eu * 1.4 + nl * 0.4, -nl, "beside the rectangle"),
+            (
+                centre + eu * 1.2 + nl * 0.01,
+                -eu.normalize(),
+                "nearly edge-on (area sampling)",
+            ),
+            (centre + nl * 0.02, -nl, "close (solid angle near 2 pi)"),
+            (centre + nl * 60.0, -nl, "far (area sampling)"),
+            (centre - nl * 1.5, nl, "behind"),
+        ];
+        for (p, n, what) in cases {
+            let want = if !two_sided && (p - centre).dot(nl) < 0.0 {
+                0.0
+            } else {
+                lambert(&corners(&rect), p.as_dvec3(), n.as_dvec3(), radiance as f64)
+            };
+            let (got, se) = sampled_irradiance(&light, p, n, 40_000, 5);
+            assert!(
+                (got - want).abs() <= 4.0 * se + 1e-5 * want,
+                "two_sided {two_sided}, {what}: {got} +- {se} vs Lambert {want}"
+            );
+            if what == "behind" && !two_sided {
+                assert_eq!(got, 0.0);
+            } else {
+                assert!(want > 0.0, "{what}");
+            }
+        }
+    }
+}
+
+#[test]
+fn a_small_far_rectangle_of_fixed_power_is_the_point_light_of_intensity_power_over_pi() {
+    // Along its normal a one-sided rectangle of power Phi far away gives E = (Phi / pi) / d^2.
+    let power = 12.0f32;
+    for d in [5.0f32, 50.0] {
+        let src = format!(
+            "{}[[lights]]\ntype = \"rectangle\"\nposition = [0, 0, {d}]\nedge_u = [0.1, 0, 0]\nedge_v = [0, -0.05, 0]\n\
+             power = [{power}, {power}, {power}]\n",
+            scene_src("", "position = [0, 0, -4]\nlook_at = [0, 0, 0]")
+        );
+        let scene = parse_scene("t.toml", &src).unwrap_or_else(|e| panic!("{e}")).scene;
+        let Light::Rect { ref rect, radiance } = scene.lights[0] else {
+            panic!("not a rect light")
+        };
+        assert!((rect.normal() - Vec3::new(0.0, 0.0, -1.0)).length() < 1e-6);
+        assert!((radiance.x - power / (std::f32::consts::PI * 0.005)).abs() < 1e-6 * radiance.x);
+        let (e, se) = sampled_irradiance(&scene.lights[0], Vec3::ZERO, Vec3::Z, 4096, 3);
+        let want = (power / std::f32::consts::PI / (d * d)) as f64;
+        // The exact irradiance of the finite rectangle differs from the point light's by
+        // about A / (pi d^2) relative: 6e-5 at d = 5.
+        assert!(
+            (e - want).abs() <= 4.0 * se + 1e-4 * want,
+            "d {d}: {e} +- {se} vs {want}"
+        );
+    }
+}
+
+fn scene_src(light: &str, camera: &str) -> String {
+    format!(
+        "[camera]\n{camera}\nfov = 30\nresolution = [8, 8]\n[render]\nseed = 3\nspp = 4\nview_step = 0.05\nshadow_step = 0.05\n\
+         {light}\n[materials.m]\ntype = \"translucent\"\nsigma_s = [1.5, 1.0, 0.6]\nsigma_a = [0.3, 0.5, 0.9]\ng = 0.2\neta = 1.3\n\
+         [[objects]]\ntype = \"sphere\"\ncentre = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n"
+    )
+}
+
+#[test]
+fn a_camera_ray_that_hits_the_light_sees_its_radiance_and_not_its_back() {
+    // A one-sided rectangle beside the translucent sphere, its normal facing the camera.
+    let light = "[[lights]]\ntype = \"rect\"\nname = \"panel\"\nposition = [3, 0, -3]\nedge_u = [2, 0, 0]\n\
+                 edge_v = [0, 2, 0]\nradiance = [2, 3, 4]\n";
+    let src = scene_src(light, "position = [0, 0, 4]\nlook_at = [3, 0, -3]");
+    let scene = parse_scene("t.toml", &src).unwrap_or_else(|e| panic!("{e}")).scene;
+    let prepared = Prepared::procedural(scene.clone());
+    let ray = scene.camera.ray(4, 4, Vec2::splat(0.5));
+    let mut rng = Pcg32::new(1, 1);
+    let fast = prepared.trace(&ray, &mut rng, &mut Stats::default());
+    assert_eq!(fast.other, Rgb::new(2.0, 3.0, 4.0));
+    assert_eq!(fast.combined(), Rgb::new(2.0, 3.0, 4.0));
+    let r = reference::trace(&mut Context::new(&scene, &mut rng, &mut Stats::default()), &ray, 4);
+    assert_eq!(r.other, Rgb::new(2.0, 3.0, 4.0));
+    // The same rectangle turned around (edges swapped: its normal faces away) is invisible
+    // from the camera: the ray sees the background, and the sphere gets none of its light.
+    let back = light.replace(
+        "edge_u = [2, 0, 0]\nedge_v = [0, 2, 0]",
+        "edge_u = [0, 2, 0]\nedge_v = [2, 0, 0]",
+    );
+    assert_ne!(back, light);
+    let scene = parse_scene(
+        "t.toml",
+        &scene_src(&back, "position = [0, 0, 4]\nlook_at = [3, 0, -3]"),
+    )
+    .unwrap_or_else(|e| panic!("{e}"))
+    .scene;
+    let prepared = Prepared::procedural(scene.clone());
+    let fast = prepared.trace(&ray, &mut rng, &mut Stats::default());
+    assert_eq!(fast.combined(), scene.settings.background);
+    let r = reference::trace(&mut Context::new(&scene, &mut rng, &mut Stats::default()), &ray, 4);
+    assert_eq!(r.other, scene.settings.background);
+    let at_sphere = scene.camera.ray(0, 0, Vec2::splat(0.5));
+    let toward = translucent::geometry::Ray::new(at_sphere.o, (Vec3::ZERO - at_sphere.o).normalize());
+    let lit = prepared.trace(&toward, &mut rng, &mut Stats::default());
+    assert_eq!(
+        lit.single + lit.multiple + lit.surface,
+        Rgb::ZERO,
+        "lit from behind a one-sided light"
+    );
+}
+
+#[test]
+fn bad_rect_lights_are_refused_with_the_key() {
+    let camera = "position = [0, 0, 4]\nlook_at = [0, 0, 0]";
+    let cases = [
+        (
+            "edge_u = [0, 0, 0]\nedge_v = [0, 0, 1]\nradiance = [1, 1, 1]",
+            "lights[0].edge_u",
+        ),
+        (
+            "edge_u = [1, 0, 0]\nedge_v = [0, 0, 0]\nradiance = [1, 1, 1]",
+            "lights[0].edge_v",
+        ),
+        (
+            "edge_u = [1, 0, 0]\nedge_v = [-2, 0, 0]\nradiance = [1, 1, 1]",
+            "parallel",
+        ),
+        (
+            "edge_u = [1, 0, 0]\nedge_v = [1, 0, 1]\nradiance = [1, 1, 1]",
+            "perpendicular",
+        ),
+        (
+            "edge_u = [1, 0, 0]\nedge_v = [0, 0, 1]\nradiance = [1, 1, 1]\npower = [1, 1, 1]",
+            "not both",
+        ),
+        ("edge_u = [1, 0, 0]\nedge_v = [0, 0, 1]", "needs `radiance`"),
+        (
+            "edge_u = [1, 0, 0]\nedge_v = [0, 0, 1]\nradiance = [1, -1, 1]",
+            "lights[0].radiance",
+        ),
+        (
+            "edge_u = [1, 0, 0]\nedge_v = [0, 0, 1]\npower = [-1, 1, 1]",
+            "lights[0].power",
+        ),
+        (
+            "edge_u = [1e30, 0, 0]\nedge_v = [0, 0, 1]\nradiance = [1, 1, 1]",
+            "lights[0].edge_u",
+        ),
+        // Reaching into the translucent sphere's bounding box.
+        (
+            "edge_u = [4, 0, 0]\nedge_v = [0, 0, 1]\nradiance = [1, 1, 1]\nposition = [0, 1.0, 0]",
+            "lights[0].position",
+        ),
+        // No light cache until the rectangle has one.
+        (
+            "edge_u = [1, 0, 0]\nedge_v = [0, 0, 1]\nradiance = [1, 1, 1]\ncache = \"x.lcache\"",
+            "cache",
+        ),
+    ];
+    for (body, want) in cases {
+        let pos = if body.contains("position") {
+            ""
+        } else {
+            "position = [0, 3, 0]\n"
+        };
+        let light = format!("[[lights]]\ntype = \"rect\"\n{pos}{body}\n");
+        let e = parse_scene("t.toml", &scene_src(&light, camera))
+            .err()
+            .unwrap_or_else(|| panic!("{body} accepted"));
+        let msg = e.to_string();
+        assert!(msg.contains(want) && msg.contains("t.toml"), "{body}: {msg}");
+    }
+    // Tilted beside the box (its own bounding box overlaps the sphere's; the rectangle does not).
+    let light = "[[lights]]\ntype = \"rect\"\nposition = [1.1, 1.1, 0]\nedge_u = [2, -2, 0]\nedge_v = [0, 0, 1]\n\
+                 radiance = [1, 1, 1]\ntwo_sided = true\n";
+    parse_scene("t.toml", &scene_src(light, camera)).unwrap_or_else(|e| panic!("{e}"));
+}
+
+#[test]
+fn one_scattering_event_agrees_with_single_scattering_under_a_rect_light() {
+    // Spherical-rectangle sampling and MIS with phase sampling in the reference, spherical-
+    // rectangle sampling alone in the fast path (one light sample per view step); the
+    // rectangle faces the sphere from the upper left front, its normal edge_u x edge_v
+    // pointing at the origin.
+    let lights = "[[lights]]\ntype = \"rect\"\nposition = [-1.5, 1.5, 1.5]\nedge_u = [0.6, 0.6, 0.0]\n\
+                  edge_v = [0.3, -0.3, 0.6]\npower = [40.0, 40.0, 40.0]";
+    let material = "sigma_s = [1.6, 1.2, 0.8]\nsigma_a = [0.4, 0.8, 1.2]\ng = 0.3\neta = 1.3";
+    let render = "view_step = 0.02\nshadow_step = 0.02\nspp = 1\nlight_path = \"straight\"";
+    let scene = sphere_scene(material, render, lights, 30.0, 16);
+    let Light::Rect { ref rect, .. } = scene.lights[0] else {
+        panic!("not a rect light")
+    };
+    assert!(rect.normal().dot(-rect.centre().normalize()) > 0.99);
+    assert_single_scattering_agrees("rect light", &scene, true);
+}
