@@ -35,6 +35,7 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     outln!("# validated scene, every default filled in");
     outln!("{text}");
     print_derived_coefficients(&loaded.desc, &loaded.scene)?;
+    print_rect_lights(&loaded.scene)?;
     let w = estimate_work(&loaded.scene);
     outln!("# estimated work (from one primary ray per pixel)");
     outln!(
@@ -160,6 +161,34 @@ fn print_derived_coefficients(desc: &SceneDesc, scene: &Scene) -> std::io::Resul
             s.y,
             s.z,
             tr.eta()
+        );
+    }
+    Ok(())
+}
+
+/// What each rectangle light is, as comments: its normal (the emitting side), area, sides,
+/// radiance (derived where the file gives `power`) and power.
+fn print_rect_lights(scene: &Scene) -> std::io::Result<()> {
+    for (i, l) in scene.lights.iter().enumerate() {
+        let Light::Rect { rect, radiance } = l else { continue };
+        let n = rect.normal();
+        let sides = if rect.two_sided() { 2.0 } else { 1.0 };
+        let power = *radiance * (sides * std::f32::consts::PI * rect.area());
+        outln!(
+            "# lights[{i}] ({}): rectangle, normal [{:.4}, {:.4}, {:.4}] (edge_u x edge_v), area {} square units, {}, \
+             radiance [{:.6}, {:.6}, {:.6}] W/(sr unit^2), power [{:.4}, {:.4}, {:.4}] W, marched (no light cache)",
+            scene.light_name(i),
+            n.x,
+            n.y,
+            n.z,
+            rect.area(),
+            if rect.two_sided() { "two-sided" } else { "one-sided" },
+            radiance.x,
+            radiance.y,
+            radiance.z,
+            power.x,
+            power.y,
+            power.z
         );
     }
     Ok(())

@@ -363,3 +363,40 @@ fn light_groups_sum_to_the_beauty_with_a_sphere_light() {
         );
     }
 }
+
+/// A one-sided rectangle light behind the sphere, facing it and the camera: as for the sphere
+/// light, its group holds its light and the camera rays that see it, and the groups still sum
+/// to the beauty in both integrators.
+#[test]
+fn light_groups_sum_to_the_beauty_with_a_rect_light() {
+    let src = lit_scene(KEY, RIM).replace(
+        "[materials.wax]",
+        "[[lights]]\ntype = \"rect\"\nname = \"panel\"\nposition = [-1.6, 0.8, -1.5]\nedge_u = [0.8, 0.0, 0.0]\n\
+         edge_v = [0.0, 0.6, 0.0]\npower = [20.0, 18.0, 16.0]\n\n[materials.wax]",
+    );
+    let fast = render_fast(&src);
+    let reference = Prepared::procedural_with(scene(&src).scene, IntegratorKind::Reference { max_scatter: u32::MAX });
+    let reference = render(&reference, None).film;
+    for (film, what) in [(&fast, "fast"), (&reference, "reference")] {
+        let groups: Vec<&[Rgb]> = ["light_key", "light_rim", "light_panel", "background"]
+            .iter()
+            .map(|n| film.layer(n).unwrap())
+            .collect();
+        for (i, c) in film.combined().iter().enumerate() {
+            let sum = groups.iter().fold(Rgb::ZERO, |s, g| s + g[i]);
+            let err = (sum - *c).abs().max_element();
+            assert!(
+                err <= ROUNDING * c.max_element() + 1e-7,
+                "{what} pixel {i}: groups sum to {sum}, beauty {c}"
+            );
+        }
+        let panel = groups[2];
+        // Some pixels see the panel itself: its radiance, power / (pi A), times coverage.
+        let l = 20.0 / (std::f32::consts::PI * 0.48);
+        assert!(panel.iter().any(|p| p.x > 0.2 * l), "{what}: the panel is not in view");
+        assert!(
+            panel.iter().filter(|p| p.x > 0.0).count() > 20,
+            "{what}: the panel lights nothing"
+        );
+    }
+}

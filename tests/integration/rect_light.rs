@@ -297,3 +297,69 @@ fn one_scattering_event_agrees_with_single_scattering_under_a_rect_light() {
     assert!(rect.normal().dot(-rect.centre().normalize()) > 0.99);
     assert_single_scattering_agrees("rect light", &scene, true);
 }
+
+/// With light caches on, a rectangle light gets none (it is marched) while the point light
+/// beside it keeps its cache and is looked up.
+#[test]
+fn rect_lights_are_marched_beside_a_cached_point_light() {
+    let lights = "[[lights]]\ntype = \"rect\"\nposition = [0, 2.5, 0]\nedge_u = [1, 0, 0]\nedge_v = [0, 0, 1]\n\
+                  power = [30, 30, 30]\n[[lights]]\ntype = \"point\"\nposition = [2, 2, 2]\nintensity = [5, 5, 5]\n";
+    let src = scene_src(lights, "position = [0, 0, 4]\nlook_at = [0, 0, 0]");
+    let scene = parse_scene("t.toml", &src).unwrap_or_else(|e| panic!("{e}")).scene;
+    // edge_u x edge_v = x cross z = -y: the panel faces down onto the sphere.
+    let Light::Rect { ref rect, .. } = scene.lights[0] else {
+        panic!("not a rect light")
+    };
+    assert_eq!(rect.normal(), Vec3::NEG_Y);
+    let dir = tempfile::tempdir().unwrap();
+    let opts = translucent::prepare::PrepareOptions {
+        cache: translucent::prepare::CacheMode::Dir(dir.path().to_path_buf()),
+        light_cache: translucent::prepare::CacheMode::Dir(dir.path().to_path_buf()),
+        ..Default::default()
+    };
+    let prepared = translucent::prepare::prepare(scene, &opts).unwrap_or_else(|e| panic!("{e:#}"));
+    let cached: Vec<usize> = prepared.light_reports().iter().map(|r| r.light).collect();
+    assert_eq!(cached, vec![1], "a cache for the point light only");
+    let out = translucent::render::render(&prepared, None);
+    assert!(out.stats.light_cache_lookups > 0 && out.stats.shadow_marches > 0);
+    assert!(out.film.layer("single").unwrap().iter().any(|p| p.x > 0.0));
+}
+
+/// `translucent info` lists the light with its name filled in and states its normal, area,
+/// sides, radiance derived from `power`, and that it is marched.
+#[test]
+fn info_reports_the_rect_light() {
+    let dir = tempfile::tempdir().unwrap();
+    let light = "[[lights]]\ntype = \"rectangle\"\nposition = [0, 3, 0]\nedge_u = [2, 0, 0]\nedge_v = [0, 0, 0.5]\n\
+                 power = [6.2831855, 6.2831855, 6.2831855]\ntwo_sided = true\n";
+    std::fs::write(
+        dir.path().join("s.toml"),
+        scene_src(light, "position = [0, 0, 4]\nlook_at = [0, 0, 0]"),
+    )
+    .unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_translucent"))
+        .current_dir(dir.path())
+        .args(["info", "s.toml"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("type = \"rect\"") && text.contains("name = \"light0\""),
+        "{text}"
+    );
+    // Two-sided, A = 1, power 2 pi: radiance 1. The normal x cross z is -y.
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("# lights[0]"))
+        .unwrap_or_else(|| panic!("{text}"));
+    for want in [
+        "normal [0.0000, -1.0000, 0.0000]",
+        "area 1 ",
+        "two-sided",
+        "radiance [1.000000,",
+        "marched",
+    ] {
+        assert!(line.contains(want), "{want}: {line}");
+    }
+}
