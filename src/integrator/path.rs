@@ -43,7 +43,7 @@ use crate::with_fields;
 pub fn trace(ctx: &mut Context, fast: &FastIntegrator, ray: &Ray, depth: u32) -> Layers {
     let scene = ctx.scene;
     let hit = scene.intersect(ray, 0.0, f32::INFINITY);
-    // A camera ray that meets a sphere light before any object sees its radiance (the
+    // A camera ray that meets an area light (sphere, rectangle) before any object sees its radiance (the
     // `other` layer, the light's group). Only camera rays: a boundary's mirror reflection of
     // the light would count it twice beside the GGX highlight that samples it.
     if depth == 0 {

@@ -137,7 +137,7 @@ pub fn trace(ctx: &mut Context, ray: &Ray, max_scatter: u32) -> Layers {
         // The light groups' path weight is the throughput.
         ctx.set_weight(st.beta);
         let hit = scene.intersect(&ray, 0.0, f32::INFINITY);
-        // A sphere light met before any object and before any boundary event is seen, as
+        // An area light met before any object and before any boundary event is seen, as
         // in the fast path (`path.rs`): later, a boundary's GGX highlight stands for it.
         if st.depth == 0 {
             let t_max = hit.as_ref().map_or(f32::INFINITY, |h| h.surface.t);
@@ -294,8 +294,8 @@ pub fn walk_medium(
 }
 
 /// The phase-sampled half of the MIS for area lights at `x`: the light connection along the
-/// sampled `wi` (pdf `pdf`) to every sphere light it meets, with the balance-heuristic weight
-/// `p_phase / (p_phase + p_light)`, times the throughput `beta` (phase / pdf applied). Sphere
+/// sampled `wi` (pdf `pdf`) to every area light it meets, with the balance-heuristic weight
+/// `p_phase / (p_phase + p_light)`, times the throughput `beta` (phase / pdf applied). Area
 /// lights do not occlude one another, as in light sampling.
 #[allow(clippy::too_many_arguments)]
 fn phase_sampled_lights(
