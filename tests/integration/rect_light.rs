@@ -112,6 +112,7 @@ fn sampled_irradiance_matches_lamberts_formula() {
                 "nearly edge-on (area sampling)",
             ),
             (centre + nl * 0.02, -nl, "close (solid angle near 2 pi)"),
+            (centre + eu * 0.2 + nl * 1e-4, -nl, "hovering 1e-4 in front"),
             (centre + nl * 60.0, -nl, "far (area sampling)"),
             (centre - nl * 1.5, nl, "behind"),
         ];
@@ -133,6 +134,49 @@ fn sampled_irradiance_matches_lamberts_formula() {
             }
         }
     }
+}
+
+#[test]
+fn sampled_irradiance_matches_lamberts_formula_in_random_configurations() {
+    // 60 rectangles of random size (0.01 to 3 units a side), orientation and sides, seen from
+    // random points at 0.05 to 20 units with random receiver normals.
+    let mut rng = Pcg32::new(17, 3);
+    let mut unit = |rng: &mut Pcg32| {
+        let u = rng.next_vec2();
+        let z = 1.0 - 2.0 * u.x;
+        let r = (1.0 - z * z).max(0.0).sqrt();
+        let phi = std::f32::consts::TAU * u.y;
+        Vec3::new(r * phi.cos(), r * phi.sin(), z)
+    };
+    let mut lit = 0;
+    for k in 0..60 {
+        let sizes = rng.next_vec2();
+        let (a, b) = (0.01 * 300f32.powf(sizes.x), 0.01 * 300f32.powf(sizes.y));
+        let eu = unit(&mut rng) * a;
+        let (t, bt) = eu.normalize().any_orthonormal_pair();
+        let turn = std::f32::consts::TAU * rng.next_f32();
+        let ev = (t * turn.cos() + bt * turn.sin()) * b;
+        let centre = unit(&mut rng) * 2.0;
+        let rect = Rect::new(centre, eu, ev, rng.next_f32() < 0.5).unwrap();
+        let p = centre + unit(&mut rng) * (0.05 * 400f32.powf(rng.next_f32()));
+        let n = unit(&mut rng);
+        let light = Light::Rect {
+            rect: rect.clone(),
+            radiance: Rgb::ONE,
+        };
+        let want = if !rect.two_sided() && (p - centre).dot(rect.normal()) < 0.0 {
+            0.0
+        } else {
+            lambert(&corners(&rect), p.as_dvec3(), n.as_dvec3(), 1.0)
+        };
+        lit += (want > 0.0) as u32;
+        let (got, se) = sampled_irradiance(&light, p, n, 8192, k);
+        assert!(
+            (got - want).abs() <= 4.0 * se + 1e-5 * want + 1e-12,
+            "case {k} ({rect:?}, p {p}, n {n}): {got} +- {se} vs Lambert {want}"
+        );
+    }
+    assert!(lit > 20, "only {lit} cases lit");
 }
 
 #[test]
