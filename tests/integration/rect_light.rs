@@ -141,7 +141,7 @@ fn sampled_irradiance_matches_lamberts_formula_in_random_configurations() {
     // 60 rectangles of random size (0.01 to 3 units a side), orientation and sides, seen from
     // random points at 0.05 to 20 units with random receiver normals.
     let mut rng = Pcg32::new(17, 3);
-    let mut unit = |rng: &mut Pcg32| {
+    let unit = |rng: &mut Pcg32| {
         let u = rng.next_vec2();
         let z = 1.0 - 2.0 * u.x;
         let r = (1.0 - z * z).max(0.0).sqrt();
