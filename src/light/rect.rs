@@ -103,9 +103,18 @@ pub fn radiance_from_power(power: f32, area: f32, two_sided: bool) -> f32 {
     power / (sides * std::f32::consts::PI * area)
 }
 
-/// The angle between unit vectors `a` and `b`, precise near 0 and pi.
-fn angle_between(a: DVec3, b: DVec3) -> f64 {
-    a.cross(b).length().atan2(a.dot(b))
+/// The sum of the angles `arg a + arg b` in (0, 2 pi) of two complex numbers `(re, im)` with
+/// `im > 0`, from one `atan2` of their product. Near 0 both lie in the first quadrant and near
+/// 2 pi both in the second, so the product's imaginary part is a sum of two terms of one sign
+/// there: its sign is exact where the branch cut would make it matter.
+fn arg_sum(a: (f64, f64), b: (f64, f64)) -> f64 {
+    let (re, im) = (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0);
+    let t = im.atan2(re);
+    if t < 0.0 {
+        t + TAU
+    } else {
+        t
+    }
 }
 
 impl Rect {
@@ -203,25 +212,30 @@ impl Rect {
     /// its solid angle is below [`MIN_SOLID_ANGLE`] (area sampling).
     fn spherical(l: &Local) -> Option<Spherical> {
         let (x0, y0, z0, x1, y1) = (l.x0, l.y0, l.z0, l.x1, l.y1);
-        // Normals of the planes through p and each edge, in closed form.
-        let n0 = DVec3::new(0.0, z0, -y0).normalize();
-        let n1 = DVec3::new(-z0, 0.0, x1).normalize();
-        let n2 = DVec3::new(0.0, -z0, y1).normalize();
-        let n3 = DVec3::new(z0, 0.0, -x0).normalize();
-        let g0 = angle_between(-n0, n1);
-        let g1 = angle_between(-n1, n2);
-        let g2 = angle_between(-n2, n3);
-        let g3 = angle_between(-n3, n0);
-        let solid_angle = g0 + g1 + g2 + g3 - TAU;
+        // The interior angle gamma_i at each corner is the angle between -n_i and n_i+1, the
+        // normals of the planes through p and the edges meeting there (n0 = (0, z0, -y0) /
+        // |.|, n1 = (-z0, 0, x1) / |.|, n2 = (0, -z0, y1) / |.|, n3 = (z0, 0, -x0) / |.|). In
+        // closed form, with the normalisations cancelling: gamma = atan2(|z0| |v|, c) for
+        // the corner v and c = y0 x1, -x1 y1, x0 y1, -x0 y0. Pairs are summed by `arg_sum`
+        // (two atan2 for four angles).
+        let az = -z0;
+        let z2 = z0 * z0;
+        let g0 = (y0 * x1, az * (x1 * x1 + y0 * y0 + z2).sqrt());
+        let g1 = (-x1 * y1, az * (x1 * x1 + y1 * y1 + z2).sqrt());
+        let g2 = (x0 * y1, az * (x0 * x0 + y1 * y1 + z2).sqrt());
+        let g3 = (-x0 * y0, az * (x0 * x0 + y0 * y0 + z2).sqrt());
+        let g2_g3 = arg_sum(g2, g3);
+        let solid_angle = arg_sum(g0, g1) + g2_g3 - TAU;
         // NaN (degenerate frames) falls back to area sampling too.
         if solid_angle.is_nan() || solid_angle < MIN_SOLID_ANGLE {
             return None;
         }
         Some(Spherical {
             solid_angle,
-            g2_g3: g2 + g3,
-            b0: n0.z,
-            b1: n2.z,
+            g2_g3,
+            // n0.z and n2.z.
+            b0: -y0 / (z2 + y0 * y0).sqrt(),
+            b1: y1 / (z2 + y1 * y1).sqrt(),
         })
     }
 
@@ -248,7 +262,8 @@ impl Rect {
                 // Algorithm 1 of Urena et al.: the x coordinate from the sub-rectangle of
                 // solid angle u.x S, then y uniform in the arc's height h.
                 let au = ux * s.solid_angle + TAU - s.g2_g3;
-                let fu = (au.cos() * s.b0 - s.b1) / au.sin();
+                let (sin_au, cos_au) = au.sin_cos();
+                let fu = (cos_au * s.b0 - s.b1) / sin_au;
                 let cu = (1.0 / (fu * fu + s.b0 * s.b0).sqrt())
                     .copysign(fu)
                     .clamp(-1.0 + 1e-15, 1.0 - 1e-15);
@@ -430,6 +445,42 @@ mod tests {
         assert!(one.intersect(Vec3::new(0.2, 0.0, -0.1), Vec3::Y).is_some());
         // A ray past the edge misses.
         assert!(one.intersect(Vec3::new(3.0, 0.0, 0.0), Vec3::Y).is_none());
+    }
+
+    /// The constants as the paper computes them, from the normalised edge-plane normals and
+    /// one angle each: the simple reference for `Rect::spherical`'s closed form.
+    fn spherical_by_normals(l: &Local) -> (f64, f64, f64, f64) {
+        let angle = |a: DVec3, b: DVec3| a.cross(b).length().atan2(a.dot(b));
+        let (x0, y0, z0, x1, y1) = (l.x0, l.y0, l.z0, l.x1, l.y1);
+        let n0 = DVec3::new(0.0, z0, -y0).normalize();
+        let n1 = DVec3::new(-z0, 0.0, x1).normalize();
+        let n2 = DVec3::new(0.0, -z0, y1).normalize();
+        let n3 = DVec3::new(z0, 0.0, -x0).normalize();
+        let g = [angle(-n0, n1), angle(-n1, n2), angle(-n2, n3), angle(-n3, n0)];
+        (g.iter().sum::<f64>() - TAU, g[2] + g[3], n0.z, n2.z)
+    }
+
+    #[test]
+    fn closed_form_constants_match_the_papers() {
+        let r = rect(true);
+        let mut rng = Pcg32::new(9, 9);
+        let mut checked = 0;
+        for k in 0..4000 {
+            let scale = [0.01f32, 0.3, 3.0, 30.0][k % 4];
+            let p = r.centre() + (Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 2.0 - Vec3::ONE) * scale;
+            let Some(l) = r.local(p) else { continue };
+            let want = spherical_by_normals(&l);
+            let Some(s) = Rect::spherical(&l) else {
+                assert!(want.0 < MIN_SOLID_ANGLE + 1e-9, "{p}: {want:?}");
+                continue;
+            };
+            let got = (s.solid_angle, s.g2_g3, s.b0, s.b1);
+            for (a, b) in [(got.0, want.0), (got.1, want.1), (got.2, want.2), (got.3, want.3)] {
+                assert!((a - b).abs() <= 1e-9 * (1.0 + b.abs()), "{p}: {got:?} vs {want:?}");
+            }
+            checked += 1;
+        }
+        assert!(checked > 1000, "{checked}");
     }
 
     #[test]
