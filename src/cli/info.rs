@@ -35,6 +35,7 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     outln!("# validated scene, every default filled in");
     outln!("{text}");
     print_derived_coefficients(&loaded.desc, &loaded.scene)?;
+    print_environment(&loaded.scene)?;
     let w = estimate_work(&loaded.scene);
     outln!("# estimated work (from one primary ray per pixel)");
     outln!(
@@ -53,18 +54,22 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         w.evals_per_point
     );
     let scene = &loaded.scene;
-    // Sphere lights have no light cache: their points are marched.
+    // Sphere and environment lights have no light cache: their points are marched.
     let delta = scene.lights.iter().filter(|l| l.is_delta()).count();
     let points = scene.lights.iter().filter(|l| matches!(l, Light::Point { .. })).count();
-    let spheres = scene.lights.len() - delta;
+    let spheres = scene
+        .lights
+        .iter()
+        .filter(|l| matches!(l, Light::Sphere { .. }))
+        .count();
     let eq_delta = if points + spheres > 0 {
         w.equiangular_points * points as f64 / (points + spheres) as f64
     } else {
         0.0
     };
     let light_lookups = w.view_steps * delta as f64 + eq_delta;
-    let marches = if spheres > 0 {
-        "shadow marches for the sphere lights only"
+    let marches = if scene.lights.len() > delta {
+        "shadow marches for the sphere and environment lights only"
     } else {
         "no shadow march"
     };
@@ -119,13 +124,40 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
                 thousands(bytes)
             );
         }
-        let spheres = scene.lights.iter().filter(|l| !l.is_delta()).count();
-        if spheres > 0 {
+        let marched = scene.lights.iter().filter(|l| !l.is_delta()).count();
+        if marched > 0 {
             outln!(
-                "#   light caches         object {i}: none for the {spheres} sphere light(s): a cache holds light per \
-                 direction to a point or directional light, so sphere lights are always marched"
+                "#   light caches         object {i}: none for the {marched} sphere or environment light(s): a cache holds light per \
+                 direction to a point or directional light, so these lights are always marched"
             );
         }
+    }
+    Ok(())
+}
+
+/// The environment light, if any, as a comment: its map's size or its constant radiance, the
+/// rotation and the mean radiance over the sphere (what lights a white furnace).
+fn print_environment(scene: &Scene) -> std::io::Result<()> {
+    for (i, l) in scene.lights.iter().enumerate() {
+        let Some(env) = l.environment() else { continue };
+        let what = match (env.map_size(), env.constant_radiance()) {
+            (Some((w, h)), _) => format!("a {w} x {h} lat-long map"),
+            (None, Some(c)) => format!("constant radiance {:?}", c.to_array()),
+            (None, None) => unreachable!("an environment is a map or a constant"),
+        };
+        outln!(
+            "# environment light {i} ({:?}, light group light_{}; seen directly in the background group): {what}, \
+             rotated {} degrees about +Y, mean radiance {:?} W/(sr unit^2), importance sampled{}",
+            scene.light_name(i),
+            scene.light_name(i),
+            env.rotation_deg(),
+            env.mean_radiance().to_array(),
+            if env.map_size().is_some() {
+                " by luminance x sin(theta)"
+            } else {
+                " uniformly over the sphere"
+            }
+        );
     }
     Ok(())
 }
@@ -188,7 +220,10 @@ fn with_step_defaults(desc: &SceneDesc, scene: &Scene) -> SceneDesc {
     }
     // Every light's name, its light-group layer (`light<i>` where the file gives none).
     for (i, l) in desc.lights.iter_mut().enumerate() {
-        let (LightDesc::Point { name, .. } | LightDesc::Directional { name, .. } | LightDesc::Sphere { name, .. }) = l;
+        let (LightDesc::Point { name, .. }
+        | LightDesc::Directional { name, .. }
+        | LightDesc::Sphere { name, .. }
+        | LightDesc::Environment { name, .. }) = l;
         name.get_or_insert_with(|| scene.light_name(i));
     }
     desc

@@ -57,9 +57,12 @@ pub fn trace(ctx: &mut Context, fast: &FastIntegrator, ray: &Ray, depth: u32) ->
         }
     }
     let Some(hit) = hit else {
-        ctx.add_unlit(scene.settings.background);
+        // The background, or the environment light seen (its `background` group): camera
+        // rays, the boundary's mirrored rays and rays leaving a medium alike.
+        let bg = scene.background(ray.d);
+        ctx.add_unlit(bg);
         return Layers {
-            other: scene.settings.background,
+            other: bg,
             ..Default::default()
         };
     };

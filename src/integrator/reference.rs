@@ -148,8 +148,10 @@ pub fn trace(ctx: &mut Context, ray: &Ray, max_scatter: u32) -> Layers {
             }
         }
         let Some(hit) = hit else {
-            ctx.add_unlit(scene.settings.background);
-            st.add(st.beta * scene.settings.background);
+            // The background, or the environment light seen (its `background` group).
+            let bg = scene.background(ray.d);
+            ctx.add_unlit(bg);
+            st.add(st.beta * bg);
             return st.out;
         };
         let (p, n, wo) = (ray.at(hit.surface.t), hit.surface.n, -ray.d);
@@ -294,9 +296,11 @@ pub fn walk_medium(
 }
 
 /// The phase-sampled half of the MIS for area lights at `x`: the light connection along the
-/// sampled `wi` (pdf `pdf`) to every sphere light it meets, with the balance-heuristic weight
-/// `p_phase / (p_phase + p_light)`, times the throughput `beta` (phase / pdf applied). Sphere
-/// lights do not occlude one another, as in light sampling.
+/// sampled `wi` (pdf `pdf`) to every sphere light it meets and to the environment (which every
+/// direction meets, at infinity, past whatever the connection's visibility finds in the
+/// way), with the balance-heuristic weight `p_phase / (p_phase + p_light)`, times the
+/// throughput `beta` (phase / pdf applied). Sphere lights do not occlude one another, as in
+/// light sampling.
 #[allow(clippy::too_many_arguments)]
 fn phase_sampled_lights(
     ctx: &mut Context,
@@ -314,7 +318,7 @@ fn phase_sampled_lights(
         let Some((t, radiance)) = light.hit(x, wi) else {
             continue;
         };
-        let w = pdf / (pdf + light.pdf(x));
+        let w = pdf / (pdf + light.pdf(x, wi));
         let ls = LightSample {
             wi,
             dist: t,
@@ -370,7 +374,7 @@ pub fn light_at(ctx: &mut Context, object: usize, m: &Medium, x: Vec3, wo: Vec3,
         let Some(ls) = light.sample(x, u) else { continue };
         let phase = hg(wo.dot(ls.wi), m.g());
         let w = if mis && !light.is_delta() {
-            let p_light = light.pdf(x);
+            let p_light = light.pdf(x, ls.wi);
             p_light / (p_light + phase)
         } else {
             1.0

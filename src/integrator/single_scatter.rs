@@ -150,7 +150,7 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
                 Light::Point { position, .. } => Equiangular::new(seg.start, seg.dir, seg.length, position),
                 // Equiangular toward the centre: any distance pdf keeps the MIS unbiased.
                 Light::Sphere { centre, .. } => Equiangular::new(seg.start, seg.dir, seg.length, centre),
-                Light::Directional { .. } => None,
+                Light::Directional { .. } | Light::Environment(_) => None,
             })
             .collect(),
     };

@@ -16,11 +16,15 @@ use crate::spectrum::Rgb;
 
 /// Sum over lights of `f(wo, wi) E cos(theta_i) V` for a BRDF `f`, at `p` with geometric
 /// normal `n` facing `wo` and shading normal `ns` on its side (`theta_i` is measured from `ns`).
-/// Each light's term also goes to its light group ([`Context::add_light`]).
-fn direct(ctx: &mut Context, p: Vec3, n: Vec3, ns: Vec3, f: impl Fn(Vec3) -> Rgb) -> Rgb {
+/// Each light's term also goes to its light group ([`Context::add_light`]). Without
+/// `environment` the environment light is left out.
+fn direct(ctx: &mut Context, p: Vec3, n: Vec3, ns: Vec3, environment: bool, f: impl Fn(Vec3) -> Rgb) -> Rgb {
     let scene = ctx.scene;
     let mut sum = Rgb::ZERO;
     for (i, light) in scene.lights.iter().enumerate() {
+        if !environment && light.environment().is_some() {
+            continue;
+        }
         let u = light_u(ctx, light);
         let Some(ls) = light.sample(p, u) else { continue };
         let cos = ls.wi.dot(ns);
@@ -41,12 +45,13 @@ fn direct(ctx: &mut Context, p: Vec3, n: Vec3, ns: Vec3, f: impl Fn(Vec3) -> Rgb
 
 /// Highlights of a rough dielectric boundary at `p` (outward geometric normal `n`, shading
 /// normal `ns` from [`super::shading::boundary_normal`]) seen from `wo`, for a boundary of
-/// GGX `roughness` and relative index `eta`.
+/// GGX `roughness` and relative index `eta`. The environment light is left out: the
+/// boundary's mirrored ray sees it (it is the background), and both would count it twice.
 pub fn boundary_highlights(ctx: &mut Context, p: Vec3, n: Vec3, ns: Vec3, wo: Vec3, roughness: f32, eta: f32) -> Rgb {
     if roughness <= 0.0 {
         return Rgb::ZERO;
     }
-    direct(ctx, p, n, ns, |wi| {
+    direct(ctx, p, n, ns, false, |wi| {
         Rgb::splat(ggx_reflection(wo, wi, ns, roughness, eta))
     })
 }
@@ -55,5 +60,5 @@ pub fn boundary_highlights(ctx: &mut Context, p: Vec3, n: Vec3, ns: Vec3, wo: Ve
 /// to the side of `wo` by the geometric normal (surfaces are two-sided).
 pub fn lambert(ctx: &mut Context, p: Vec3, n: Vec3, ns: Vec3, wo: Vec3, albedo: Rgb) -> Rgb {
     let (n, ns) = if n.dot(wo) < 0.0 { (-n, -ns) } else { (n, ns) };
-    direct(ctx, p, n, ns, |_| albedo * FRAC_1_PI)
+    direct(ctx, p, n, ns, true, |_| albedo * FRAC_1_PI)
 }

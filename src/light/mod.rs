@@ -10,10 +10,22 @@
 //! radiance-over-pdf estimate `L / p(wi)` in place of the irradiance, so a caller that forms
 //! `irradiance * f(wi) * cos` (or `* phase`) estimates `∫ L f cos dω` without bias. Delta
 //! lights ignore `u` and callers draw it only for area lights ([`Light::is_delta`]).
+//!
+//! The environment light ([`environment`]) is the radiance of infinitely far surroundings, a
+//! constant or a lat-long map importance sampled by its luminance ([`distribution2d`]): it
+//! samples like an area light, with `dist = f32::INFINITY` (shadow rays run to infinity, as
+//! for directional lights). [`Light::hit`] finds it along any ray, at infinity; camera rays
+//! that leave the scene see it as the background ([`background`]).
 
+pub mod distribution2d;
+pub mod environment;
 pub mod sphere;
 
+use std::sync::Arc;
+
 use glam::{Vec2, Vec3};
+
+pub use environment::Environment;
 
 use crate::spectrum::Rgb;
 
@@ -43,6 +55,9 @@ pub enum Light {
         /// Emitted radiance, W/(sr scene unit^2).
         radiance: Rgb,
     },
+    /// Radiance from infinitely far away by direction: a constant or a lat-long map
+    /// ([`environment`]). At most one per scene.
+    Environment(Arc<Environment>),
 }
 
 /// What a light delivers to a point.
@@ -50,7 +65,7 @@ pub enum Light {
 pub struct LightSample {
     /// Unit direction from the point toward the light.
     pub wi: Vec3,
-    /// Distance to the light (infinite for directional lights); for a sphere light, to the
+    /// Distance to the light (infinite for directional and environment lights); for a sphere light, to the
     /// sampled point on its surface (shadow rays stop there).
     pub dist: f32,
     /// Irradiance perpendicular to `wi`, before any occlusion or attenuation; for an area
@@ -62,7 +77,7 @@ impl Light {
     /// Whether the light is a delta light (point, directional): its sample ignores `u`.
     #[inline]
     pub fn is_delta(&self) -> bool {
-        !matches!(self, Light::Sphere { .. })
+        matches!(self, Light::Point { .. } | Light::Directional { .. })
     }
 
     /// The light as seen from `p`, with 2D sample `u` for area lights. `None` when `p` is at
@@ -104,12 +119,22 @@ impl Light {
                     irradiance: radiance * s.solid_angle,
                 })
             }
+            Light::Environment(ref env) => {
+                let s = env.sample(u)?;
+                Some(LightSample {
+                    wi: s.wi,
+                    dist: f32::INFINITY,
+                    irradiance: s.radiance / s.pdf,
+                })
+            }
         }
     }
 
-    /// The solid-angle pdf of [`Light::sample`] from `p` for any direction toward the light
-    /// (uniform over the cone; 0 for delta lights and points inside the sphere).
-    pub fn pdf(&self, p: Vec3) -> f32 {
+    /// The solid-angle pdf of [`Light::sample`] from `p` for direction `wi` (unit): uniform
+    /// over a sphere light's cone (`wi` is taken to point into it, as every caller's does: a
+    /// sampled or hit direction; 0 for points inside the sphere), the map's density for an
+    /// environment, 0 for delta lights.
+    pub fn pdf(&self, p: Vec3, wi: Vec3) -> f32 {
         match *self {
             Light::Sphere { centre, radius, .. } => {
                 let a = sphere::solid_angle(centre, radius, p);
@@ -119,12 +144,13 @@ impl Light {
                     0.0
                 }
             }
-            _ => 0.0,
+            Light::Environment(ref env) => env.pdf(wi),
+            Light::Point { .. } | Light::Directional { .. } => 0.0,
         }
     }
 
     /// Where the ray (`o`, unit `d`) meets the emitting surface and the radiance it sees
-    /// there, for area lights: `(t, L)`.
+    /// there, for area lights: `(t, L)`; every ray meets the environment, at `t = infinity`.
     pub fn hit(&self, o: Vec3, d: Vec3) -> Option<(f32, Rgb)> {
         match *self {
             Light::Sphere {
@@ -132,13 +158,34 @@ impl Light {
                 radius,
                 radiance,
             } => sphere::intersect(centre, radius, o, d).map(|t| (t, radiance)),
+            Light::Environment(ref env) => Some((f32::INFINITY, env.radiance(d))),
+            Light::Point { .. } | Light::Directional { .. } => None,
+        }
+    }
+
+    /// The environment, if this is the environment light.
+    pub fn environment(&self) -> Option<&Environment> {
+        match self {
+            Light::Environment(env) => Some(env),
             _ => None,
         }
     }
 }
 
+/// The radiance a ray of unit direction `d` that leaves the scene sees: the environment
+/// light's, where `lights` has one, else `fallback` (`[render] background`, which a scene
+/// with an environment light may not set).
+#[inline]
+pub fn background(lights: &[Light], fallback: Rgb, d: Vec3) -> Rgb {
+    match lights.iter().find_map(Light::environment) {
+        Some(env) => env.radiance(d),
+        None => fallback,
+    }
+}
+
 /// The nearest emitting surface of `lights` along the ray (`o`, unit `d`) before `t_max`:
-/// `(light index, t, radiance)`.
+/// `(light index, t, radiance)`. The environment, at infinity, is never before `t_max` (a ray
+/// that leaves the scene sees it through [`background`]).
 pub fn nearest_emitter(lights: &[Light], o: Vec3, d: Vec3, t_max: f32) -> Option<(usize, f32, Rgb)> {
     let mut best: Option<(usize, f32, Rgb)> = None;
     for (i, l) in lights.iter().enumerate() {

@@ -121,6 +121,11 @@ fn with_light(mut k: CacheKey, light: &Light) -> CacheKey {
             .set("light.type", "sphere")
             .set("light.position", centre.to_array())
             .set("light.radius", *radius),
+        // The content hash covers the map's texels (after scale), size and rotation, or the
+        // constant radiance: a cache over it would hold direction-dependent light.
+        Light::Environment(env) => k
+            .set("light.type", "environment")
+            .set("light.content", format!("{:016x}", env.content_hash())),
     };
     k
 }

@@ -170,8 +170,9 @@ pub fn build(desc: &SceneDesc, base: &Path) -> BuildResult<Scene> {
         .lights
         .iter()
         .enumerate()
-        .map(|(i, l)| build_light(&root("lights").index(i), l))
+        .map(|(i, l)| build_light(&root("lights").index(i), l, base))
         .collect::<BuildResult<Vec<_>>>()?;
+    super::environment_map::check_environments(&lights, settings.background)?;
     let mut materials = Vec::new();
     let mut material_names = Vec::new();
     // Per material, the medium each object of it gets (fields built once, cloned per object).
@@ -424,8 +425,9 @@ fn check_sphere_lights(scene: &Scene) -> BuildResult<()> {
     Ok(())
 }
 
-fn build_light(p: &KeyPath, l: &LightDesc) -> BuildResult<Light> {
+fn build_light(p: &KeyPath, l: &LightDesc, base: &Path) -> BuildResult<Light> {
     Ok(match l {
+        LightDesc::Environment { .. } => super::environment_map::build_environment(p, l, base)?,
         LightDesc::Point {
             position, intensity, ..
         } => Light::Point {

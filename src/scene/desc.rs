@@ -322,15 +322,41 @@ pub enum LightDesc {
         #[serde(default, skip_serializing_if = "Option::is_none")]
         name: Option<String>,
     },
+    /// Radiance from infinitely far away (at most one per scene; no light cache: it is
+    /// marched). Exactly one of `radiance` and `map`. See [`crate::light::environment`] for
+    /// the lat-long convention.
+    Environment {
+        /// Constant radiance, W/(sr scene unit^2) per channel.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        radiance: Option<[f32; 3]>,
+        /// A latitude-longitude EXR map of linear radiance (its `R`, `G`, `B`), relative to the
+        /// scene file's folder.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        map: Option<String>,
+        /// Intensity multiplier, >= 0.
+        #[serde(default = "default_scale")]
+        scale: f32,
+        /// Degrees about the world +Y axis, counter-clockwise seen from above.
+        #[serde(default)]
+        rotation: f32,
+        /// The light's name (see `Point`).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        name: Option<String>,
+    },
+}
+
+fn default_scale() -> f32 {
+    1.0
 }
 
 impl LightDesc {
     /// The name the scene gives this light, if any.
     pub fn name(&self) -> Option<&str> {
         match self {
-            LightDesc::Point { name, .. } | LightDesc::Directional { name, .. } | LightDesc::Sphere { name, .. } => {
-                name.as_deref()
-            }
+            LightDesc::Point { name, .. }
+            | LightDesc::Directional { name, .. }
+            | LightDesc::Sphere { name, .. }
+            | LightDesc::Environment { name, .. } => name.as_deref(),
         }
     }
 
@@ -338,7 +364,7 @@ impl LightDesc {
     pub fn cache(&self) -> Option<&str> {
         match self {
             LightDesc::Point { cache, .. } | LightDesc::Directional { cache, .. } => cache.as_deref(),
-            LightDesc::Sphere { .. } => None,
+            LightDesc::Sphere { .. } | LightDesc::Environment { .. } => None,
         }
     }
 }

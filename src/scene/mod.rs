@@ -12,6 +12,7 @@ pub mod build;
 #[cfg(test)]
 mod coefficient_tests;
 pub mod desc;
+pub mod environment_map;
 pub mod error;
 pub mod load_error;
 mod mesh_object;
@@ -240,6 +241,13 @@ impl Scene {
             objects,
             top,
         }
+    }
+
+    /// The radiance a ray of unit direction `d` that leaves the scene sees: the environment
+    /// light's in that direction where the scene has one, else `[render] background`.
+    #[inline]
+    pub fn background(&self, d: glam::Vec3) -> crate::spectrum::Rgb {
+        crate::light::background(&self.lights, self.settings.background, d)
     }
 
     /// The name of light `i`: the scene's `name`, else `light<i>`.
