@@ -363,3 +363,46 @@ fn light_groups_sum_to_the_beauty_with_a_sphere_light() {
         );
     }
 }
+
+/// An environment map beside the key and the rim, in place of the coloured background: its
+/// light on the floor, the wax and the dipole's points goes to `light_sky`, what rays leaving
+/// the scene see of it (directly, mirrored, through the wax) to `background`, and the groups
+/// still sum to the beauty in both integrators.
+#[test]
+fn light_groups_sum_to_the_beauty_with_an_environment_light() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = dir.path().join("sky.exr");
+    super::environment::write_map(&map, 32, 16, super::environment::sky);
+    let src = lit_scene(KEY, RIM)
+        .replace("background = [0.05, 0.1, 0.2]\n", "")
+        .replace(
+            "[materials.wax]",
+            &format!(
+                "[[lights]]\ntype = \"environment\"\nname = \"sky\"\nmap = {:?}\nscale = 0.5\n\n[materials.wax]",
+                map.display().to_string()
+            ),
+        );
+    let fast = render_fast(&src);
+    let reference = Prepared::procedural_with(scene(&src).scene, IntegratorKind::Reference { max_scatter: u32::MAX });
+    let reference = render(&reference, None).film;
+    for (film, what) in [(&fast, "fast"), (&reference, "reference")] {
+        let groups: Vec<&[Rgb]> = ["light_key", "light_rim", "light_sky", "background"]
+            .iter()
+            .map(|n| film.layer(n).unwrap())
+            .collect();
+        for (i, c) in film.combined().iter().enumerate() {
+            let sum = groups.iter().fold(Rgb::ZERO, |s, g| s + g[i]);
+            let err = (sum - *c).abs().max_element();
+            assert!(
+                err <= ROUNDING * c.max_element() + 1e-7,
+                "{what} pixel {i}: groups sum to {sum}, beauty {c}"
+            );
+        }
+        for (k, name) in [(2, "light_sky"), (3, "background")] {
+            assert!(
+                groups[k].iter().filter(|p| p.min_element() > 0.0).count() > 20,
+                "{what}: {name} is mostly black"
+            );
+        }
+    }
+}

@@ -269,3 +269,223 @@ fn environment_light_samples_are_at_infinity() {
         assert!((s.irradiance * pdf - l).abs().max_element() <= 1e-3 * (1.0 + l.max_element()));
     }
 }
+
+/// An index-matched (`eta = 1`), non-absorbing sphere of grey scattering `sigma_s` and HG `g`
+/// under the constant environment `l`, seen whole from +Z.
+fn furnace_scene(dir: &Path, sigma_s: f32, g: f32, l: [f32; 3], spp: u32) -> translucent::scene::Scene {
+    let light = format!("[[lights]]\ntype = \"environment\"\nradiance = {l:?}\n");
+    let material = format!("sigma_s = [{sigma_s}, {sigma_s}, {sigma_s}]\nsigma_a = [0, 0, 0]\ng = {g}\neta = 1.0\n");
+    let path = scene_file(dir, &light, &material, "");
+    let src = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("position = [0, 0.3, 4]", "position = [0, 0, 4]")
+        .replace("fov = 40", "fov = 25")
+        .replace("resolution = [12, 10]", "resolution = [8, 8]")
+        .replace("spp = 4", &format!("spp = {spp}"));
+    std::fs::write(&path, src).unwrap();
+    load(&path)
+}
+
+/// Mean and standard error over `film`'s pixels of the combined image, per channel.
+fn pixel_stats(film: &Film) -> (Rgb, Rgb) {
+    let img = film.combined();
+    let n = img.len() as f32;
+    let mean = img.iter().sum::<Rgb>() / n;
+    let var = img.iter().map(|p| (*p - mean) * (*p - mean)).sum::<Rgb>() / (n - 1.0);
+    (mean, (var / n).powf(0.5))
+}
+
+#[test]
+fn white_furnace_the_reference_returns_the_environments_radiance() {
+    // A constant environment seen through an index-matched medium that only scatters: every
+    // path carries the environment's radiance out, however often it scatters (optical
+    // diameter 6, forward and backward HG), so every pixel is L. The reference's paths never
+    // end by roulette here (their throughput stays 1), so any error in the environment's
+    // light sampling, its MIS with phase sampling or its pdf moves the mean.
+    let dir = tempfile::tempdir().unwrap();
+    let l = Rgb::new(0.5, 1.0, 2.0);
+    for g in [0.6f32, -0.3] {
+        let scene = furnace_scene(dir.path(), 3.0, g, l.to_array(), 4096);
+        let film = render_with(scene, IntegratorKind::Reference { max_scatter: u32::MAX });
+        let (mean, se) = pixel_stats(&film);
+        for c in 0..3 {
+            // Within 4 standard errors of L over the 64 pixels, the standard error itself
+            // below 0.25 % of L (so a bias of 1 % cannot pass).
+            let err = (mean[c] - l[c]).abs();
+            assert!(
+                err <= 4.0 * se[c] && se[c] <= 0.0025 * l[c],
+                "g {g} channel {c}: mean {} +- {} vs {}",
+                mean[c],
+                se[c],
+                l[c]
+            );
+        }
+    }
+}
+
+#[test]
+fn white_furnace_the_fast_path_misses_only_multiple_scattering() {
+    // The fast path is unscattered light plus single scattering: in the furnace it returns L
+    // less the light scattered twice or more. Along a chord of optical length tau that is at
+    // most 1 - e^-tau (1 + tau) <= tau^2 / 2 of L; with tau <= 0.2 (the diameter) at most
+    // 2 % of L, and the mean over the disk far less. So every pixel lies in
+    // [L (1 - 0.02), L] up to the single-scattering estimate's noise (1 %, stated), and the
+    // mean over pixels within 0.5 % of the mean's own expected deficit bound.
+    let dir = tempfile::tempdir().unwrap();
+    let l = Rgb::new(0.5, 1.0, 2.0);
+    let scene = furnace_scene(dir.path(), 0.1, 0.4, l.to_array(), 16);
+    let film = render_with(scene, IntegratorKind::Fast);
+    let (mean, _) = pixel_stats(&film);
+    for (i, p) in film.combined().iter().enumerate() {
+        let r = *p / l;
+        assert!(
+            r.min_element() >= 0.97 && r.max_element() <= 1.01,
+            "pixel {i}: {p} ({r})"
+        );
+    }
+    let r = mean / l;
+    assert!(
+        r.min_element() >= 0.985 && r.max_element() <= 1.003,
+        "mean {mean} ({r})"
+    );
+}
+
+/// Per 4x4 block of `scene`'s image: mean and standard error per channel of `f` over `spp`
+/// samples per pixel (each pixel seeded as the renderer seeds it).
+fn block_stats(
+    scene: &translucent::scene::Scene,
+    spp: u32,
+    mut f: impl FnMut(&translucent::geometry::Ray, &mut Pcg32) -> Rgb,
+) -> Vec<(Rgb, Rgb)> {
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let (bw, bh) = (w / 4, h / 4);
+    let mut acc = vec![(Rgb::ZERO, Rgb::ZERO); (bw * bh) as usize];
+    for y in 0..bh * 4 {
+        for x in 0..bw * 4 {
+            let mut rng = Pcg32::for_pixel(scene.settings.seed, x, y);
+            let b = &mut acc[((y / 4) * bw + x / 4) as usize];
+            for _ in 0..spp {
+                let ray = scene.camera.ray(x, y, rng.next_vec2());
+                let v = f(&ray, &mut rng);
+                assert!(v.is_finite() && v.min_element() >= 0.0, "{v}");
+                b.0 += v;
+                b.1 += v * v;
+            }
+        }
+    }
+    let n = (16 * spp) as f32;
+    acc.into_iter()
+        .map(|(s, s2)| {
+            let mean = s / n;
+            let var = (s2 / n - mean * mean).max(Rgb::ZERO);
+            (mean, (var / n).powf(0.5))
+        })
+        .collect()
+}
+
+#[test]
+fn one_scattering_event_agrees_with_single_scattering_under_an_environment_map() {
+    // The sky (a sun texel holding most of the light, a dark ground) on a wax sphere (eta
+    // 1.3, rough): the reference limited to one scattering event (light sampling of the map
+    // and phase sampling by MIS, 8192 paths per pixel) against the fast path's single
+    // scattering (one map sample per view step, 64 per pixel), per 4x4 block and channel:
+    // within 3.5 combined standard errors (the reference's own error below 5 % of its value:
+    // the corner blocks hold little of the sphere), and over the image within 2 %. Fast path
+    // steps of 0.02: its quadrature bias is far below that.
+    let dir = tempfile::tempdir().unwrap();
+    write_map(&dir.path().join("sky.exr"), 32, 16, sky);
+    let light = "[[lights]]\ntype = \"environment\"\nmap = \"sky.exr\"\nrotation = -40\n";
+    let path = scene_file(dir.path(), light, WAX, "");
+    let src = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace(
+            "view_step = 0.05\nshadow_step = 0.05",
+            "view_step = 0.02\nshadow_step = 0.02",
+        )
+        .replace("resolution = [12, 10]", "resolution = [8, 8]")
+        .replace("fov = 40", "fov = 30");
+    std::fs::write(&path, src).unwrap();
+    let scene = load(&path);
+    let mut stats = Stats::default();
+    let reference = block_stats(&scene, 8192, |ray, rng| {
+        let mut ctx = translucent::integrator::Context::new(&scene, rng, &mut stats);
+        translucent::integrator::reference::trace(&mut ctx, ray, 1).single
+    });
+    let prepared = Prepared::procedural(scene.clone());
+    let fast = block_stats(&scene, 64, |ray, rng| {
+        prepared.trace(ray, rng, &mut Stats::default()).single
+    });
+    for (k, ((r, r_se), (f, f_se))) in reference.iter().zip(&fast).enumerate() {
+        let se = (*r_se * *r_se + *f_se * *f_se).powf(0.5);
+        for c in 0..3 {
+            assert!(
+                (r[c] - f[c]).abs() <= 3.5 * se[c] && r_se[c] <= 0.05 * r[c],
+                "block {k} channel {c}: reference {} +- {}, fast {} +- {}",
+                r[c],
+                r_se[c],
+                f[c],
+                f_se[c]
+            );
+        }
+    }
+    // Over the whole image: within 2 % and 3.5 standard errors (the reference's below 1 %).
+    let nb = reference.len() as f32;
+    let total = |b: &[(Rgb, Rgb)]| {
+        let mean = b.iter().map(|x| x.0).sum::<Rgb>() / nb;
+        let se = b.iter().map(|x| x.1 * x.1).sum::<Rgb>().powf(0.5) / nb;
+        (mean, se)
+    };
+    let ((r, r_se), (f, f_se)) = (total(&reference), total(&fast));
+    let se = (r_se * r_se + f_se * f_se).powf(0.5);
+    for c in 0..3 {
+        let diff = (r[c] - f[c]).abs();
+        assert!(
+            diff <= 3.5 * se[c] && diff <= 0.02 * r[c] && r_se[c] <= 0.01 * r[c],
+            "image channel {c}: reference {} +- {}, fast {} +- {}",
+            r[c],
+            r_se[c],
+            f[c],
+            f_se[c]
+        );
+    }
+}
+
+#[test]
+fn rotating_the_map_equals_rotating_the_scene() {
+    // The sphere sits at the origin, so turning the camera and the environment together by
+    // 90 degrees about +Y turns every ray, light sample and shadow ray with them: the image is
+    // the same, pixel by pixel, up to float rounding (the fast path; the same random numbers).
+    let dir = tempfile::tempdir().unwrap();
+    write_map(&dir.path().join("sky.exr"), 32, 16, sky);
+    let light = |rot: f32| format!("[[lights]]\ntype = \"environment\"\nmap = \"sky.exr\"\nrotation = {rot}\n");
+    let a = load(&scene_file(dir.path(), &light(0.0), WAX, ""));
+    let path = scene_file(dir.path(), &light(90.0), WAX, "");
+    let src = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("position = [0, 0.3, 4]", "position = [4, 0.3, 0]");
+    std::fs::write(&path, src).unwrap();
+    let b = load(&path);
+    let (fa, fb) = (
+        render_with(a, IntegratorKind::Fast),
+        render_with(b, IntegratorKind::Fast),
+    );
+    let (ia, ib) = (fa.combined(), fb.combined());
+    let mut worst = 0.0f32;
+    for (p, q) in ia.iter().zip(ib) {
+        worst = worst.max(((*p - *q).abs() / (p.abs() + 1e-3)).max_element());
+    }
+    assert!(worst < 2e-3, "largest relative difference {worst}");
+    // And it is not the unrotated map seen from the turned camera.
+    let turned_camera_only = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("rotation = 90", "rotation = 0");
+    std::fs::write(&path, turned_camera_only).unwrap();
+    let c = load(&path);
+    let ic = render_with(c, IntegratorKind::Fast).combined().to_vec();
+    let differs = ia
+        .iter()
+        .zip(&ic)
+        .filter(|(p, q)| ((**p - **q).abs() / (p.abs() + 1e-3)).max_element() > 0.05)
+        .count();
+    assert!(differs > ia.len() / 4, "{differs}");
+}
