@@ -145,12 +145,15 @@ fn print_environment(scene: &Scene) -> std::io::Result<()> {
             (None, Some(c)) => format!("constant radiance {:?}", c.to_array()),
             (None, None) => unreachable!("an environment is a map or a constant"),
         };
+        let rotated = match env.map_size() {
+            Some(_) => format!(", rotated {} degrees about +Y", env.rotation_deg()),
+            None => String::new(),
+        };
         outln!(
-            "# environment light {i} ({:?}, light group light_{}; seen directly in the background group): {what}, \
-             rotated {} degrees about +Y, mean radiance {:?} W/(sr unit^2), importance sampled{}",
+            "# environment light {i} ({:?}, light group light_{}; seen directly in the background group): {what}{rotated}, \
+             mean radiance {:?} W/(sr unit^2), importance sampled{}",
             scene.light_name(i),
             scene.light_name(i),
-            env.rotation_deg(),
             env.mean_radiance().to_array(),
             if env.map_size().is_some() {
                 " by luminance x sin(theta)"

@@ -432,7 +432,10 @@ pub fn scene_warnings(scene: &translucent::scene::Scene) -> Vec<String> {
             "the scene has no [[lights]]: only render.background lights it".to_string()
         });
     }
-    if scene.objects().is_empty() {
+    let environment = scene.lights.iter().any(|l| l.environment().is_some());
+    if scene.objects().is_empty() && environment {
+        warnings.push("the scene has no [[objects]]: the image will be the environment light alone".to_string());
+    } else if scene.objects().is_empty() {
         warnings.push(format!(
             "the scene has no [[objects]]: the image will be render.background alone{}",
             if black { " (black)" } else { "" }

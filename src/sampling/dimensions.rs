@@ -21,7 +21,7 @@
 //! | [`Dim::Hero`] | 1D: the hero channel of a chromatic medium | none | `integrator::reference` |
 //! | [`Dim::Direction`] | 2D: HG scattering direction | none | `integrator::reference` |
 //! | [`Dim::Roulette`] | 1D: Russian roulette | none | `integrator::reference` |
-//! | [`Dim::LightPosition`] | 2D: the point sampled on an area (sphere) light | light `i`, point | `integrator::single_scatter`, `surface`, `dipole_points`, `reference` |
+//! | [`Dim::LightPosition`] | 2D: the point sampled on an area (sphere) light, or the environment's direction | light `i`, point | `integrator::single_scatter`, `surface`, `dipole_points`, `reference` |
 //!
 //! [`Dim::LightPosition`] is drawn only for area lights, so scenes with point and
 //! directional lights alone draw exactly the values they drew before it existed.
@@ -53,7 +53,8 @@ pub enum Dim {
     Direction,
     /// The reference's Russian roulette.
     Roulette,
-    /// The 2D sample of a point on an area light, padded by light and point.
+    /// The 2D sample of a point on an area light (or a direction of the environment), padded
+    /// by light and point.
     LightPosition,
 }
 

@@ -489,3 +489,28 @@ fn rotating_the_map_equals_rotating_the_scene() {
         .count();
     assert!(differs > ia.len() / 4, "{differs}");
 }
+
+#[test]
+fn info_reports_the_environment_light() {
+    let dir = tempfile::tempdir().unwrap();
+    write_map(&dir.path().join("sky.exr"), 32, 16, sky);
+    let light = "[[lights]]\ntype = \"environment\"\nname = \"sky\"\nmap = \"sky.exr\"\nrotation = 30\n";
+    let path = scene_file(dir.path(), light, WAX, "");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_translucent"))
+        .args(["info", path.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for want in [
+        "type = \"environment\"",
+        "map = \"sky.exr\"",
+        "scale = 1.0",
+        "# environment light 0 (\"sky\", light group light_sky",
+        "a 32 x 16 lat-long map, rotated 30 degrees about +Y",
+        "importance sampled by luminance x sin(theta)",
+        "none for the 1 sphere or environment light(s)",
+    ] {
+        assert!(text.contains(want), "no {want:?} in\n{text}");
+    }
+}
