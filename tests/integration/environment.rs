@@ -514,3 +514,57 @@ fn info_reports_the_environment_light() {
         assert!(text.contains(want), "no {want:?} in\n{text}");
     }
 }
+
+#[test]
+fn a_diffuse_plane_under_a_constant_environment_reflects_albedo_times_its_radiance() {
+    // Lambert: the irradiance of a constant environment over the upper hemisphere is pi L, so
+    // a plane of albedo a has radiance a L, whatever the direction it is seen from. Half the
+    // uniform light samples fall below the horizon: the estimate is unbiased, not noiseless.
+    let src = "[camera]\nposition = [0, 2, 3]\nlook_at = [0, 0, 0]\nfov = 30\nresolution = [8, 8]\n\
+               [render]\nspp = 256\nseed = 2\n\
+               [[lights]]\ntype = \"environment\"\nradiance = [0.5, 1.0, 2.0]\n\
+               [materials.floor]\ntype = \"diffuse\"\nalbedo = [0.8, 0.5, 0.2]\n\
+               [[objects]]\ntype = \"plane\"\npoint = [0, 0, 0]\nnormal = [0, 1, 0]\nmaterial = \"floor\"\n";
+    let scene = super::scene(src).scene;
+    let want = Rgb::new(0.4, 0.5, 0.4);
+    for kind in [
+        IntegratorKind::Fast,
+        IntegratorKind::Reference { max_scatter: u32::MAX },
+    ] {
+        let film = render_with(scene.clone(), kind);
+        let (mean, se) = pixel_stats(&film);
+        for c in 0..3 {
+            let err = (mean[c] - want[c]).abs();
+            assert!(
+                err <= 4.0 * se[c] && se[c] <= 0.005 * want[c],
+                "{kind:?} channel {c}: {} +- {} vs {}",
+                mean[c],
+                se[c],
+                want[c]
+            );
+        }
+    }
+}
+
+#[test]
+fn the_light_cache_key_covers_the_map() {
+    // Environments are marched today; the key still names what a cache of one would hold.
+    let dir = tempfile::tempdir().unwrap();
+    write_map(&dir.path().join("sky.exr"), 32, 16, sky);
+    write_map(&dir.path().join("sky2.exr"), 32, 16, |i, j| sky(i, j) * 1.01);
+    let key = |light: &str| {
+        let scene = load(&scene_file(dir.path(), light, WAX, ""));
+        translucent::prepare::light_cache::light_key(&scene, 0, 0, 0.05).hash_hex()
+    };
+    let env = "[[lights]]\ntype = \"environment\"\n";
+    let base = key(&format!("{env}map = \"sky.exr\"\n"));
+    assert_eq!(base, key(&format!("{env}map = \"sky.exr\"\nname = \"other\"\n")));
+    for other in [
+        format!("{env}map = \"sky2.exr\"\n"),
+        format!("{env}map = \"sky.exr\"\nscale = 2\n"),
+        format!("{env}map = \"sky.exr\"\nrotation = 10\n"),
+        format!("{env}radiance = [1, 1, 1]\n"),
+    ] {
+        assert_ne!(base, key(&other), "{other}");
+    }
+}
