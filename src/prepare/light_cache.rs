@@ -127,6 +127,11 @@ fn with_light(mut k: CacheKey, light: &Light) -> CacheKey {
             .set("light.edge_u", rect.edge_u().to_array())
             .set("light.edge_v", rect.edge_v().to_array())
             .set("light.two_sided", rect.two_sided()),
+        // The content hash covers the map's texels (after scale), size and rotation, or the
+        // constant radiance: a cache over it would hold direction-dependent light.
+        Light::Environment(env) => k
+            .set("light.type", "environment")
+            .set("light.content", format!("{:016x}", env.content_hash())),
     };
     k
 }
