@@ -509,7 +509,7 @@ fn info_reports_the_environment_light() {
         "# environment light 0 (\"sky\", light group light_sky",
         "a 32 x 16 lat-long map, rotated 30 degrees about +Y",
         "importance sampled by luminance x sin(theta)",
-        "none for the 1 sphere or environment light(s)",
+        "none for the 1 sphere, rectangle or environment light(s)",
     ] {
         assert!(text.contains(want), "no {want:?} in\n{text}");
     }
