@@ -247,6 +247,15 @@ fn a_camera_ray_that_hits_the_light_sees_its_radiance_and_not_its_back() {
     assert_eq!(fast.combined(), scene.settings.background);
     let r = reference::trace(&mut Context::new(&scene, &mut rng, &mut Stats::default()), &ray, 4);
     assert_eq!(r.other, scene.settings.background);
+    // Two-sided, its back is lit too.
+    let two = format!("{back}two_sided = true\n");
+    let scene2 = parse_scene("t.toml", &scene_src(&two, "position = [0, 0, 4]\nlook_at = [3, 0, -3]"))
+        .unwrap_or_else(|e| panic!("{e}"))
+        .scene;
+    let fast = Prepared::procedural(scene2.clone()).trace(&ray, &mut rng, &mut Stats::default());
+    assert_eq!(fast.other, Rgb::new(2.0, 3.0, 4.0));
+    let r = reference::trace(&mut Context::new(&scene2, &mut rng, &mut Stats::default()), &ray, 4);
+    assert_eq!(r.other, Rgb::new(2.0, 3.0, 4.0));
     let at_sphere = scene.camera.ray(0, 0, Vec2::splat(0.5));
     let toward = translucent::geometry::Ray::new(at_sphere.o, (Vec3::ZERO - at_sphere.o).normalize());
     let lit = prepared.trace(&toward, &mut rng, &mut Stats::default());
@@ -405,5 +414,46 @@ fn info_reports_the_rect_light() {
         "marched",
     ] {
         assert!(line.contains(want), "{want}: {line}");
+    }
+}
+
+/// A diffuse plane under a rectangle light, seen through one pixel from above (through the
+/// back of the one-sided light, which does not occlude): its radiance `albedo / pi * E` with
+/// `E` from Lambert's formula, in the fast path (`other` layer) and the reference alike.
+#[test]
+fn a_diffuse_plane_sees_lamberts_irradiance() {
+    let src = "[camera]\nposition = [0.7, 5.0, 0.2]\nlook_at = [0.7, 0.0, 0.2]\nup = [0.0, 0.0, -1.0]\nfov = 10\n\
+               resolution = [5, 5]\n[render]\nseed = 1\n\
+               [[lights]]\ntype = \"rect\"\nposition = [0, 1.5, 0]\nedge_u = [1.2, 0, 0]\nedge_v = [0, 0, 0.8]\n\
+               radiance = [2, 2, 2]\n\
+               [materials.grey]\ntype = \"diffuse\"\nalbedo = [0.5, 0.5, 0.5]\n\
+               [[objects]]\ntype = \"plane\"\npoint = [0, 0, 0]\nnormal = [0, 1, 0]\nmaterial = \"grey\"\n";
+    let scene = parse_scene("t.toml", src).unwrap_or_else(|e| panic!("{e}")).scene;
+    let Light::Rect { ref rect, .. } = scene.lights[0] else {
+        panic!("not a rect light")
+    };
+    assert_eq!(rect.normal(), Vec3::NEG_Y, "x cross z is -y: the light faces the plane");
+    let ray = scene.camera.ray(2, 2, Vec2::splat(0.5));
+    let t = -ray.o.y / ray.d.y;
+    let p = ray.o + ray.d * t;
+    let want = 0.5 / std::f64::consts::PI * lambert(&corners(rect), p.as_dvec3(), DVec3::Y, 2.0);
+    let prepared = Prepared::procedural(scene.clone());
+    let mut rng = Pcg32::new(4, 4);
+    let n = 20_000;
+    let (mut fast, mut fast2, mut refr, mut refr2) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for _ in 0..n {
+        let f = prepared.trace(&ray, &mut rng, &mut Stats::default()).combined().x as f64;
+        let r = reference::trace(&mut Context::new(&scene, &mut rng, &mut Stats::default()), &ray, 4)
+            .combined()
+            .x as f64;
+        (fast, fast2, refr, refr2) = (fast + f, fast2 + f * f, refr + r, refr2 + r * r);
+    }
+    for (what, s, s2) in [("fast", fast, fast2), ("reference", refr, refr2)] {
+        let mean = s / n as f64;
+        let se = ((s2 / n as f64 - mean * mean).max(0.0) / n as f64).sqrt();
+        assert!(
+            se > 0.0 && (mean - want).abs() <= 4.0 * se,
+            "{what}: {mean} +- {se} vs {want}"
+        );
     }
 }
