@@ -34,8 +34,10 @@ pub const MIN_SOLID_ANGLE: f64 = 1e-3;
 pub const IN_PLANE: f64 = 1e-6;
 
 /// The largest `|cos|` of the angle between the edges that is taken as perpendicular
-/// (about 0.006 degrees); `e_v` is then made exactly perpendicular to `e_u`.
-pub const MAX_EDGE_COS: f32 = 1e-4;
+/// (within 0.11 degrees of 90: edges typed with three decimals, such as a rotated unit
+/// frame, pass); `e_v` is then turned in their plane to be exactly perpendicular to `e_u`,
+/// keeping its length.
+pub const MAX_EDGE_COS: f32 = 2e-3;
 
 /// Why a rectangle's edges are refused.
 #[derive(Clone, Copy, Debug, Error, PartialEq)]

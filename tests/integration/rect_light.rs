@@ -331,6 +331,11 @@ fn bad_rect_lights_are_refused_with_the_key() {
     let light = "[[lights]]\ntype = \"rect\"\nposition = [1.1, 1.1, 0]\nedge_u = [2, -2, 0]\nedge_v = [0, 0, 1]\n\
                  radiance = [1, 1, 1]\ntwo_sided = true\n";
     parse_scene("t.toml", &scene_src(light, camera)).unwrap_or_else(|e| panic!("{e}"));
+    // Edges typed with three decimals (a frame rotated 30 degrees about z, then tilted): cos
+    // 6e-4 between them, taken as perpendicular.
+    let light = "[[lights]]\ntype = \"rect\"\nposition = [0, 3, 0]\nedge_u = [0.866, 0.5, 0.0]\n\
+                 edge_v = [0.354, -0.612, 0.707]\nradiance = [1, 1, 1]\n";
+    parse_scene("t.toml", &scene_src(light, camera)).unwrap_or_else(|e| panic!("{e}"));
 }
 
 #[test]
