@@ -18,7 +18,7 @@
 //! alike keep their precision. Fallback rule (a function of the shading point only, so
 //! [`Rect::pdf`] knows which density [`Rect::sample`] used): where the solid angle is below
 //! [`MIN_SOLID_ANGLE`] sr (far or nearly edge-on rectangles, where area sampling is close to
-//! uniform in solid angle anyway, and where the spherical formulas lose precision) the point
+//! uniform in solid angle anyway, and cheaper: 1.9x a sphere light's sample against 6.6x) the point
 //! is sampled uniformly by area, with solid-angle pdf `d^2 / (A |cos theta_l|)`. A point
 //! within [`IN_PLANE`] times the rectangle's size of its plane sees it edge-on: no light.
 

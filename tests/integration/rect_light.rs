@@ -21,10 +21,11 @@ use translucent::stats::Stats;
 
 use super::reference::{assert_single_scattering_agrees, sphere_scene};
 
-/// Lambert's formula for a uniform polygonal luminaire of radiance `l` (Arvo 1994, eq. 4 and
-/// 5): the irradiance vector `Phi = 1/2 sum_i beta_i gamma_i` over the edges, with `beta_i`
-/// the angle the edge `(v_i, v_i+1)` subtends from `p` and `gamma_i` the unit normal of the
-/// plane through `p` and that edge; `E = l |n . Phi|`. The polygon is first clipped to the
+/// Lambert's formula for a uniform polygonal luminaire of radiance `l` (as Arvo 1994 states
+/// it, "The irradiance Jacobian for partially occluded polyhedral sources"): the irradiance
+/// vector `Phi = 1/2 sum_i beta_i gamma_i` over the edges, with `beta_i` the angle the edge
+/// `(v_i, v_i+1)` subtends from `p` and `gamma_i` the unit normal of the plane through `p`
+/// and that edge; `E = l |n . Phi|`. The polygon is first clipped to the
 /// receiver's upper half-space (what lies below its horizon sends it nothing), which makes
 /// the formula exact for partly grazing luminaires too.
 fn lambert(verts: &[DVec3], p: DVec3, n: DVec3, l: f64) -> f64 {
