@@ -497,6 +497,47 @@ mod tests {
     }
 
     #[test]
+    fn samples_are_finite_at_awkward_points() {
+        // In the plane beside an edge, on the lines through edges and corners, just off a
+        // corner, far away, and for a huge and a tiny rectangle.
+        let mut rng = Pcg32::new(5, 5);
+        for r in [
+            rect(true),
+            Rect::new(Vec3::ZERO, Vec3::X * 1e5, Vec3::Z * 2e5, true).unwrap(),
+            Rect::new(Vec3::ONE, Vec3::X * 1e-4, Vec3::Y * 1e-4, true).unwrap(),
+        ] {
+            let (c, u, v, n) = (r.centre(), r.edge_u() * 0.5, r.edge_v() * 0.5, r.normal());
+            let size = u.length() + v.length();
+            let pts = [
+                c + u * 3.0,
+                c + u + v * 4.0,
+                c + u + v + n * size * 1e-5,
+                c + u * 1.000_01 + n * size * 1e-3,
+                c + n * size * 1e-5,
+                c + u + v + (u + v + n) * 1e-6 * size,
+                c + n * size * 1e4,
+                c + (u + n) * size * 1e3,
+            ];
+            for p in pts {
+                for _ in 0..200 {
+                    let uv = rng.next_vec2();
+                    if let Some(s) = r.sample(p, uv) {
+                        assert!(
+                            s.wi.is_finite() && s.dist.is_finite() && s.pdf.is_finite() && s.pdf > 0.0,
+                            "{p} {s:?}"
+                        );
+                        assert!((s.wi.length() - 1.0).abs() < 1e-5);
+                        let pdf = r.pdf(p, s.wi);
+                        assert!(pdf.is_finite() && pdf >= 0.0, "{p} {pdf}");
+                    }
+                }
+                let a = r.solid_angle(p);
+                assert!(a.is_finite() && (0.0..=std::f32::consts::TAU).contains(&a), "{p} {a}");
+            }
+        }
+    }
+
+    #[test]
     fn bad_edges_are_refused() {
         let c = Vec3::ZERO;
         assert_eq!(
