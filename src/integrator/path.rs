@@ -43,9 +43,9 @@ use crate::with_fields;
 pub fn trace(ctx: &mut Context, fast: &FastIntegrator, ray: &Ray, depth: u32) -> Layers {
     let scene = ctx.scene;
     let hit = scene.intersect(ray, 0.0, f32::INFINITY);
-    // A camera ray that meets an area light (sphere, rectangle) before any object sees its radiance (the
-    // `other` layer, the light's group). Only camera rays: a boundary's mirror reflection of
-    // the light would count it twice beside the GGX highlight that samples it.
+    // A camera ray that meets an area light (sphere, rectangle) before any object sees its
+    // radiance (the `other` layer, the light's group). Only camera rays: a boundary's mirror
+    // reflection of the light would count it twice beside the GGX highlight that samples it.
     if depth == 0 {
         let t_max = hit.as_ref().map_or(f32::INFINITY, |h| h.surface.t);
         if let Some((i, _, l)) = nearest_emitter(&scene.lights, ray.o, ray.d, t_max) {

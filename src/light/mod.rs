@@ -5,11 +5,12 @@
 //! on a surface facing them. Both are delta lights: [`Light::sample`] returns the direction to
 //! the light and the irradiance it delivers perpendicular to that direction.
 //!
-//! Sphere lights ([`sphere`]) and rectangle lights ([`rect`]) are area lights: [`Light::sample`] takes a 2D sample `u`
-//! (table row `Dim::LightPosition`) and returns one direction toward the sphere with the
-//! radiance-over-pdf estimate `L / p(wi)` in place of the irradiance, so a caller that forms
-//! `irradiance * f(wi) * cos` (or `* phase`) estimates `∫ L f cos dω` without bias. Delta
-//! lights ignore `u` and callers draw it only for area lights ([`Light::is_delta`]).
+//! Sphere lights ([`sphere`]) and rectangle lights ([`rect`]) are area lights:
+//! [`Light::sample`] takes a 2D sample `u` (table row `Dim::LightPosition`) and returns one
+//! direction toward the light with the radiance-over-pdf estimate `L / p(wi)` in place of the
+//! irradiance, so a caller that forms `irradiance * f(wi) * cos` (or `* phase`) estimates
+//! `∫ L f cos dω` without bias. Delta lights ignore `u` and callers draw it only for area
+//! lights ([`Light::is_delta`]).
 
 pub mod rect;
 pub mod sphere;
