@@ -20,6 +20,7 @@ use translucent::spectrum::Rgb;
 use translucent::stats::Stats;
 
 use super::reference::{assert_single_scattering_agrees, sphere_scene};
+use super::sphere_light::scene_src;
 
 /// Lambert's formula for a uniform polygonal luminaire of radiance `l` (as Arvo 1994 states
 /// it, "The irradiance Jacobian for partially occluded polyhedral sources"): the irradiance
@@ -198,21 +199,13 @@ fn a_small_far_rectangle_of_fixed_power_is_the_point_light_of_intensity_power_ov
         assert!((radiance.x - power / (std::f32::consts::PI * 0.005)).abs() < 1e-6 * radiance.x);
         let (e, se) = sampled_irradiance(&scene.lights[0], Vec3::ZERO, Vec3::Z, 4096, 3);
         let want = (power / std::f32::consts::PI / (d * d)) as f64;
-        // The exact irradiance of the finite rectangle differs from the point light's by
-        // about A / (pi d^2) relative: 6e-5 at d = 5.
+        // The finite rectangle's exact irradiance (half-sides a, b) falls short of the point
+        // light's by about 4 (a^2 + b^2) / (3 d^2) relative: 8.3e-5 at d = 5, 8.3e-7 at 50.
         assert!(
             (e - want).abs() <= 4.0 * se + 1e-4 * want,
             "d {d}: {e} +- {se} vs {want}"
         );
     }
-}
-
-fn scene_src(light: &str, camera: &str) -> String {
-    format!(
-        "[camera]\n{camera}\nfov = 30\nresolution = [8, 8]\n[render]\nseed = 3\nspp = 4\nview_step = 0.05\nshadow_step = 0.05\n\
-         {light}\n[materials.m]\ntype = \"translucent\"\nsigma_s = [1.5, 1.0, 0.6]\nsigma_a = [0.3, 0.5, 0.9]\ng = 0.2\neta = 1.3\n\
-         [[objects]]\ntype = \"sphere\"\ncentre = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n"
-    )
 }
 
 #[test]
