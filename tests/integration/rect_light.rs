@@ -200,7 +200,7 @@ fn a_small_far_rectangle_of_fixed_power_is_the_point_light_of_intensity_power_ov
         let (e, se) = sampled_irradiance(&scene.lights[0], Vec3::ZERO, Vec3::Z, 4096, 3);
         let want = (power / std::f32::consts::PI / (d * d)) as f64;
         // The finite rectangle's exact irradiance (half-sides a, b) falls short of the point
-        // light's by about 4 (a^2 + b^2) / (3 d^2) relative: 8.3e-5 at d = 5, 8.3e-7 at 50.
+        // light's by about 2 (a^2 + b^2) / (3 d^2) relative: 8.3e-5 at d = 5, 8.3e-7 at 50.
         assert!(
             (e - want).abs() <= 4.0 * se + 1e-4 * want,
             "d {d}: {e} +- {se} vs {want}"
