@@ -18,7 +18,7 @@
 //! alike keep their precision. Fallback rule (a function of the shading point only, so
 //! [`Rect::pdf`] knows which density [`Rect::sample`] used): where the solid angle is below
 //! [`MIN_SOLID_ANGLE`] sr (far or nearly edge-on rectangles, where area sampling is close to
-//! uniform in solid angle anyway, and where the spherical formulas lose precision) the point
+//! uniform in solid angle anyway, and cheaper: 1.9x a sphere light's sample against 6.6x) the point
 //! is sampled uniformly by area, with solid-angle pdf `d^2 / (A |cos theta_l|)`. A point
 //! within [`IN_PLANE`] times the rectangle's size of its plane sees it edge-on: no light.
 
@@ -34,8 +34,10 @@ pub const MIN_SOLID_ANGLE: f64 = 1e-3;
 pub const IN_PLANE: f64 = 1e-6;
 
 /// The largest `|cos|` of the angle between the edges that is taken as perpendicular
-/// (about 0.006 degrees); `e_v` is then made exactly perpendicular to `e_u`.
-pub const MAX_EDGE_COS: f32 = 1e-4;
+/// (within 0.11 degrees of 90: edges typed with three decimals, such as a rotated unit
+/// frame, pass); `e_v` is then turned in their plane to be exactly perpendicular to `e_u`,
+/// keeping its length.
+pub const MAX_EDGE_COS: f32 = 2e-3;
 
 /// Why a rectangle's edges are refused.
 #[derive(Clone, Copy, Debug, Error, PartialEq)]
@@ -491,6 +493,47 @@ mod tests {
             let want = 4.0 * (1.0 / (1.0 + d * d)).asin();
             let got = r.solid_angle(Vec3::new(0.0, 0.0, d));
             assert!((got - want).abs() < 1e-5 * want, "{d}: {got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn samples_are_finite_at_awkward_points() {
+        // In the plane beside an edge, on the lines through edges and corners, just off a
+        // corner, far away, and for a huge and a tiny rectangle.
+        let mut rng = Pcg32::new(5, 5);
+        for r in [
+            rect(true),
+            Rect::new(Vec3::ZERO, Vec3::X * 1e5, Vec3::Z * 2e5, true).unwrap(),
+            Rect::new(Vec3::ONE, Vec3::X * 1e-4, Vec3::Y * 1e-4, true).unwrap(),
+        ] {
+            let (c, u, v, n) = (r.centre(), r.edge_u() * 0.5, r.edge_v() * 0.5, r.normal());
+            let size = u.length() + v.length();
+            let pts = [
+                c + u * 3.0,
+                c + u + v * 4.0,
+                c + u + v + n * size * 1e-5,
+                c + u * 1.000_01 + n * size * 1e-3,
+                c + n * size * 1e-5,
+                c + u + v + (u + v + n) * 1e-6 * size,
+                c + n * size * 1e4,
+                c + (u + n) * size * 1e3,
+            ];
+            for p in pts {
+                for _ in 0..200 {
+                    let uv = rng.next_vec2();
+                    if let Some(s) = r.sample(p, uv) {
+                        assert!(
+                            s.wi.is_finite() && s.dist.is_finite() && s.pdf.is_finite() && s.pdf > 0.0,
+                            "{p} {s:?}"
+                        );
+                        assert!((s.wi.length() - 1.0).abs() < 1e-5);
+                        let pdf = r.pdf(p, s.wi);
+                        assert!(pdf.is_finite() && pdf >= 0.0, "{p} {pdf}");
+                    }
+                }
+                let a = r.solid_angle(p);
+                assert!(a.is_finite() && (0.0..=std::f32::consts::TAU).contains(&a), "{p} {a}");
+            }
         }
     }
 

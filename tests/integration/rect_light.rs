@@ -20,11 +20,13 @@ use translucent::spectrum::Rgb;
 use translucent::stats::Stats;
 
 use super::reference::{assert_single_scattering_agrees, sphere_scene};
+use super::sphere_light::scene_src;
 
-/// Lambert's formula for a uniform polygonal luminaire of radiance `l` (Arvo 1994, eq. 4 and
-/// 5): the irradiance vector `Phi = 1/2 sum_i beta_i gamma_i` over the edges, with `beta_i`
-/// the angle the edge `(v_i, v_i+1)` subtends from `p` and `gamma_i` the unit normal of the
-/// plane through `p` and that edge; `E = l |n . Phi|`. The polygon is first clipped to the
+/// Lambert's formula for a uniform polygonal luminaire of radiance `l` (as Arvo 1994 states
+/// it, "The irradiance Jacobian for partially occluded polyhedral sources"): the irradiance
+/// vector `Phi = 1/2 sum_i beta_i gamma_i` over the edges, with `beta_i` the angle the edge
+/// `(v_i, v_i+1)` subtends from `p` and `gamma_i` the unit normal of the plane through `p`
+/// and that edge; `E = l |n . Phi|`. The polygon is first clipped to the
 /// receiver's upper half-space (what lies below its horizon sends it nothing), which makes
 /// the formula exact for partly grazing luminaires too.
 fn lambert(verts: &[DVec3], p: DVec3, n: DVec3, l: f64) -> f64 {
@@ -197,21 +199,13 @@ fn a_small_far_rectangle_of_fixed_power_is_the_point_light_of_intensity_power_ov
         assert!((radiance.x - power / (std::f32::consts::PI * 0.005)).abs() < 1e-6 * radiance.x);
         let (e, se) = sampled_irradiance(&scene.lights[0], Vec3::ZERO, Vec3::Z, 4096, 3);
         let want = (power / std::f32::consts::PI / (d * d)) as f64;
-        // The exact irradiance of the finite rectangle differs from the point light's by
-        // about A / (pi d^2) relative: 6e-5 at d = 5.
+        // The finite rectangle's exact irradiance (half-sides a, b) falls short of the point
+        // light's by about 2 (a^2 + b^2) / (3 d^2) relative: 8.3e-5 at d = 5, 8.3e-7 at 50.
         assert!(
             (e - want).abs() <= 4.0 * se + 1e-4 * want,
             "d {d}: {e} +- {se} vs {want}"
         );
     }
-}
-
-fn scene_src(light: &str, camera: &str) -> String {
-    format!(
-        "[camera]\n{camera}\nfov = 30\nresolution = [8, 8]\n[render]\nseed = 3\nspp = 4\nview_step = 0.05\nshadow_step = 0.05\n\
-         {light}\n[materials.m]\ntype = \"translucent\"\nsigma_s = [1.5, 1.0, 0.6]\nsigma_a = [0.3, 0.5, 0.9]\ng = 0.2\neta = 1.3\n\
-         [[objects]]\ntype = \"sphere\"\ncentre = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n"
-    )
 }
 
 #[test]
@@ -247,6 +241,15 @@ fn a_camera_ray_that_hits_the_light_sees_its_radiance_and_not_its_back() {
     assert_eq!(fast.combined(), scene.settings.background);
     let r = reference::trace(&mut Context::new(&scene, &mut rng, &mut Stats::default()), &ray, 4);
     assert_eq!(r.other, scene.settings.background);
+    // Two-sided, its back is lit too.
+    let two = format!("{back}two_sided = true\n");
+    let scene2 = parse_scene("t.toml", &scene_src(&two, "position = [0, 0, 4]\nlook_at = [3, 0, -3]"))
+        .unwrap_or_else(|e| panic!("{e}"))
+        .scene;
+    let fast = Prepared::procedural(scene2.clone()).trace(&ray, &mut rng, &mut Stats::default());
+    assert_eq!(fast.other, Rgb::new(2.0, 3.0, 4.0));
+    let r = reference::trace(&mut Context::new(&scene2, &mut rng, &mut Stats::default()), &ray, 4);
+    assert_eq!(r.other, Rgb::new(2.0, 3.0, 4.0));
     let at_sphere = scene.camera.ray(0, 0, Vec2::splat(0.5));
     let toward = translucent::geometry::Ray::new(at_sphere.o, (Vec3::ZERO - at_sphere.o).normalize());
     let lit = prepared.trace(&toward, &mut rng, &mut Stats::default());
@@ -321,6 +324,11 @@ fn bad_rect_lights_are_refused_with_the_key() {
     // Tilted beside the box (its own bounding box overlaps the sphere's; the rectangle does not).
     let light = "[[lights]]\ntype = \"rect\"\nposition = [1.1, 1.1, 0]\nedge_u = [2, -2, 0]\nedge_v = [0, 0, 1]\n\
                  radiance = [1, 1, 1]\ntwo_sided = true\n";
+    parse_scene("t.toml", &scene_src(light, camera)).unwrap_or_else(|e| panic!("{e}"));
+    // Edges typed with three decimals (a frame rotated 30 degrees about z, then tilted): cos
+    // 6e-4 between them, taken as perpendicular.
+    let light = "[[lights]]\ntype = \"rect\"\nposition = [0, 3, 0]\nedge_u = [0.866, 0.5, 0.0]\n\
+                 edge_v = [0.354, -0.612, 0.707]\nradiance = [1, 1, 1]\n";
     parse_scene("t.toml", &scene_src(light, camera)).unwrap_or_else(|e| panic!("{e}"));
 }
 
@@ -405,5 +413,46 @@ fn info_reports_the_rect_light() {
         "marched",
     ] {
         assert!(line.contains(want), "{want}: {line}");
+    }
+}
+
+/// A diffuse plane under a rectangle light, seen through one pixel from above (through the
+/// back of the one-sided light, which does not occlude): its radiance `albedo / pi * E` with
+/// `E` from Lambert's formula, in the fast path (`other` layer) and the reference alike.
+#[test]
+fn a_diffuse_plane_sees_lamberts_irradiance() {
+    let src = "[camera]\nposition = [0.7, 5.0, 0.2]\nlook_at = [0.7, 0.0, 0.2]\nup = [0.0, 0.0, -1.0]\nfov = 10\n\
+               resolution = [5, 5]\n[render]\nseed = 1\n\
+               [[lights]]\ntype = \"rect\"\nposition = [0, 1.5, 0]\nedge_u = [1.2, 0, 0]\nedge_v = [0, 0, 0.8]\n\
+               radiance = [2, 2, 2]\n\
+               [materials.grey]\ntype = \"diffuse\"\nalbedo = [0.5, 0.5, 0.5]\n\
+               [[objects]]\ntype = \"plane\"\npoint = [0, 0, 0]\nnormal = [0, 1, 0]\nmaterial = \"grey\"\n";
+    let scene = parse_scene("t.toml", src).unwrap_or_else(|e| panic!("{e}")).scene;
+    let Light::Rect { ref rect, .. } = scene.lights[0] else {
+        panic!("not a rect light")
+    };
+    assert_eq!(rect.normal(), Vec3::NEG_Y, "x cross z is -y: the light faces the plane");
+    let ray = scene.camera.ray(2, 2, Vec2::splat(0.5));
+    let t = -ray.o.y / ray.d.y;
+    let p = ray.o + ray.d * t;
+    let want = 0.5 / std::f64::consts::PI * lambert(&corners(rect), p.as_dvec3(), DVec3::Y, 2.0);
+    let prepared = Prepared::procedural(scene.clone());
+    let mut rng = Pcg32::new(4, 4);
+    let n = 20_000;
+    let (mut fast, mut fast2, mut refr, mut refr2) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for _ in 0..n {
+        let f = prepared.trace(&ray, &mut rng, &mut Stats::default()).combined().x as f64;
+        let r = reference::trace(&mut Context::new(&scene, &mut rng, &mut Stats::default()), &ray, 4)
+            .combined()
+            .x as f64;
+        (fast, fast2, refr, refr2) = (fast + f, fast2 + f * f, refr + r, refr2 + r * r);
+    }
+    for (what, s, s2) in [("fast", fast, fast2), ("reference", refr, refr2)] {
+        let mean = s / n as f64;
+        let se = ((s2 / n as f64 - mean * mean).max(0.0) / n as f64).sqrt();
+        assert!(
+            se > 0.0 && (mean - want).abs() <= 4.0 * se,
+            "{what}: {mean} +- {se} vs {want}"
+        );
     }
 }
