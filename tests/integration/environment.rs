@@ -327,10 +327,11 @@ fn white_furnace_the_reference_returns_the_environments_radiance() {
 fn white_furnace_the_fast_path_misses_only_multiple_scattering() {
     // The fast path is unscattered light plus single scattering: in the furnace it returns L
     // less the light scattered twice or more. Along a chord of optical length tau that is at
-    // most 1 - e^-tau (1 + tau) <= tau^2 / 2 of L; with tau <= 0.2 (the diameter) at most
-    // 2 % of L, and the mean over the disk far less. So every pixel lies in
-    // [L (1 - 0.02), L] up to the single-scattering estimate's noise (1 %, stated), and the
-    // mean over pixels within 0.5 % of the mean's own expected deficit bound.
+    // most 1 - e^-tau (1 + tau) <= tau^2 / 2 of L; with tau <= 0.2 (sigma_s 0.1 across the
+    // diameter 2) at most 2 % of L, and over the sphere's disk on average at most
+    // sigma_s^2 E[l^2] / 2 = 1 % (the mean squared chord over the disk is 2 r^2). So every
+    // pixel lies in [0.98 L, L] and the mean over the pixels in [0.99 L, L], each up to the
+    // single-scattering estimate's noise (allowed: 1 % per pixel, 0.5 % and 0.3 % on the mean).
     let dir = tempfile::tempdir().unwrap();
     let l = Rgb::new(0.5, 1.0, 2.0);
     let scene = furnace_scene(dir.path(), 0.1, 0.4, l.to_array(), 16);
