@@ -101,11 +101,17 @@ pub struct EnvironmentSample {
 
 /// The map-frame direction of lat-long coordinates `(u, v)`.
 pub fn direction_of(uv: Vec2) -> Vec3 {
+    direction_and_sin_theta(uv).0
+}
+
+/// [`direction_of`] and `sin(theta)` (the lat-long Jacobian's factor) from the same sines.
+#[inline]
+fn direction_and_sin_theta(uv: Vec2) -> (Vec3, f32) {
     let theta = PI * uv.y;
     let phi = 2.0 * PI * (uv.x - 0.5);
     let (st, ct) = theta.sin_cos();
     let (sp, cp) = phi.sin_cos();
-    Vec3::new(st * sp, ct, -st * cp)
+    (Vec3::new(st * sp, ct, -st * cp), st)
 }
 
 /// The lat-long coordinates `(u, v)` in `[0, 1)` x `[0, 1]` of the map-frame unit direction `d`.
@@ -250,11 +256,11 @@ impl Environment {
             }
             Radiance::Map(m) => {
                 let (uv, p, texel) = m.distribution.sample(s);
-                let sin_theta = (PI * uv.y).sin();
+                let (d, sin_theta) = direction_and_sin_theta(uv);
                 if p <= 0.0 || sin_theta <= 0.0 {
                     return None;
                 }
-                let wi = (self.world_from_env * direction_of(uv)).normalize();
+                let wi = (self.world_from_env * d).normalize();
                 Some(EnvironmentSample {
                     wi,
                     radiance: m.lookup(uv),
@@ -290,10 +296,11 @@ impl LatLong {
         let y = uv.y * self.height as f32 - 0.5;
         let (x0, y0) = (x.floor(), y.floor());
         let (fx, fy) = (x - x0, y - y0);
-        let w = self.width as i64;
-        let h = self.height as i64 - 1;
-        let i0 = (x0 as i64).rem_euclid(w) as usize;
-        let i1 = (x0 as i64 + 1).rem_euclid(w) as usize;
+        // u in [0, 1) puts x0 in [-1, width - 1]: one wrap at either end (no division).
+        let (w, h) = (self.width as i64, self.height as i64 - 1);
+        let x0 = (x0 as i64).clamp(-1, w - 1);
+        let i0 = if x0 < 0 { w - 1 } else { x0 } as usize;
+        let i1 = if x0 + 1 >= w { 0 } else { x0 + 1 } as usize;
         let j0 = (y0 as i64).clamp(0, h) as usize;
         let j1 = (y0 as i64 + 1).clamp(0, h) as usize;
         let t = |i: usize, j: usize| self.texels[j * self.width + i];
