@@ -548,24 +548,31 @@ fn a_diffuse_plane_under_a_constant_environment_reflects_albedo_times_its_radian
 }
 
 #[test]
-fn the_light_cache_key_covers_the_map() {
+fn the_light_cache_key_and_the_scene_hash_cover_the_map() {
     // Environments are marched today; the key still names what a cache of one would hold.
     let dir = tempfile::tempdir().unwrap();
     write_map(&dir.path().join("sky.exr"), 32, 16, sky);
     write_map(&dir.path().join("sky2.exr"), 32, 16, |i, j| sky(i, j) * 1.01);
+    // The render header's scene hash hashes the built scene's `Debug` text, which carries the
+    // environment's content hash in place of its texels: it must change with the map too.
     let key = |light: &str| {
         let scene = load(&scene_file(dir.path(), light, WAX, ""));
-        translucent::prepare::light_cache::light_key(&scene, 0, 0, 0.05).hash_hex()
+        let debug = format!("{:?}", scene.lights);
+        (
+            translucent::prepare::light_cache::light_key(&scene, 0, 0, 0.05).hash_hex(),
+            debug,
+        )
     };
     let env = "[[lights]]\ntype = \"environment\"\n";
     let base = key(&format!("{env}map = \"sky.exr\"\n"));
-    assert_eq!(base, key(&format!("{env}map = \"sky.exr\"\nname = \"other\"\n")));
+    assert_eq!(base.0, key(&format!("{env}map = \"sky.exr\"\nname = \"other\"\n")).0);
     for other in [
         format!("{env}map = \"sky2.exr\"\n"),
         format!("{env}map = \"sky.exr\"\nscale = 2\n"),
         format!("{env}map = \"sky.exr\"\nrotation = 10\n"),
         format!("{env}radiance = [1, 1, 1]\n"),
     ] {
-        assert_ne!(base, key(&other), "{other}");
+        let (k, debug) = key(&other);
+        assert!(k != base.0 && debug != base.1, "{other}");
     }
 }
