@@ -146,7 +146,10 @@ fn print_environment(scene: &Scene) -> std::io::Result<()> {
             (None, None) => unreachable!("an environment is a map or a constant"),
         };
         let rotated = match env.map_size() {
-            Some(_) => format!(", rotated {} degrees about +Y", env.rotation_deg()),
+            Some(_) => match env.rotation_deg().to_array() {
+                [0.0, y, 0.0] => format!(", rotated {y} degrees about +Y"),
+                [x, y, z] => format!(", rotated {x}, {y}, {z} degrees about X, then Y, then Z"),
+            },
             None => String::new(),
         };
         outln!(

@@ -15,7 +15,9 @@
 //! interpolation between texel centres, wrapping around in `u` and clamped to the first and
 //! last rows in `v`. `rotation` (degrees) turns the whole environment about the world +Y axis,
 //! counter-clockwise seen from above (right-handed): the map's -Z column then lies along
-//! `R_y(rotation) (-Z)`, so +90 degrees brings it to -X.
+//! `R_y(rotation) (-Z)`, so +90 degrees brings it to -X. Three angles `[x, y, z]` turn it about
+//! the world X, then Y, then Z axes (`R = R_z R_y R_x`, each right-handed): `[90, 0, 0]` puts
+//! the map's zenith on +Z and its centre column on +Y, for a Z-up scene.
 //!
 //! **Sampling** (pbrt-v4's `ImageInfiniteLight`, pbrt 4th ed. section 12.5.2): a
 //! [`Distribution2D`] over the texels of `f_ij = Y_ij sin(theta_j)`, where `Y_ij` is the
@@ -64,8 +66,8 @@ struct LatLong {
 #[derive(Clone)]
 pub struct Environment {
     radiance: Radiance,
-    /// The rotation about +Y, degrees (as given).
-    rotation_deg: f32,
+    /// The rotation, degrees about world X, then Y, then Z (as given).
+    rotation_deg: Vec3,
     world_from_env: Mat3,
     env_from_world: Mat3,
     /// A hash of everything that determines the radiance by direction.
@@ -128,26 +130,29 @@ pub fn uv_of(d: Vec3) -> Vec2 {
     Vec2::new(u.min(f32::from_bits(1.0f32.to_bits() - 1)), v)
 }
 
-fn hasher(kind: &str, rotation_deg: f32) -> Xxh3 {
+fn hasher(kind: &str, rotation_deg: Vec3) -> Xxh3 {
     let mut h = Xxh3::new();
     h.update(kind.as_bytes());
-    h.update(&rotation_deg.to_le_bytes());
+    h.update(bytemuck::cast_slice(&rotation_deg.to_array()));
     h
 }
 
-fn rotation(rotation_deg: f32) -> (Mat3, Mat3) {
-    let r = Mat3::from_rotation_y(rotation_deg.to_radians());
+/// `R = R_z R_y R_x` of angles in degrees, and its inverse.
+fn rotation(deg: Vec3) -> (Mat3, Mat3) {
+    let r = Mat3::from_rotation_z(deg.z.to_radians())
+        * Mat3::from_rotation_y(deg.y.to_radians())
+        * Mat3::from_rotation_x(deg.x.to_radians());
     (r, r.transpose())
 }
 
 impl Environment {
     /// A constant environment of radiance `radiance` (finite, >= 0).
     pub fn constant(radiance: Rgb) -> Self {
-        let mut h = hasher("constant", 0.0);
+        let mut h = hasher("constant", Vec3::ZERO);
         h.update(bytemuck::cast_slice(&radiance.to_array()));
         Environment {
             radiance: Radiance::Constant(radiance),
-            rotation_deg: 0.0,
+            rotation_deg: Vec3::ZERO,
             world_from_env: Mat3::IDENTITY,
             env_from_world: Mat3::IDENTITY,
             content_hash: h.digest(),
@@ -157,6 +162,12 @@ impl Environment {
     /// A lat-long map of `width x height` texels (row-major, row 0 the top; finite, >= 0),
     /// each multiplied by `scale` (finite, >= 0), turned by `rotation_deg` about +Y.
     pub fn map(width: usize, height: usize, texels: Vec<Rgb>, scale: f32, rotation_deg: f32) -> Self {
+        Self::map_rotated(width, height, texels, scale, Vec3::new(0.0, rotation_deg, 0.0))
+    }
+
+    /// [`Self::map`] turned by `rotation_deg` degrees about world X, then Y, then Z
+    /// (`R = R_z R_y R_x`; finite).
+    pub fn map_rotated(width: usize, height: usize, texels: Vec<Rgb>, scale: f32, rotation_deg: Vec3) -> Self {
         assert!(
             width > 0 && height > 0 && texels.len() == width * height,
             "a map of width x height texels"
@@ -184,8 +195,8 @@ impl Environment {
         }
     }
 
-    /// The rotation about +Y, degrees.
-    pub fn rotation_deg(&self) -> f32 {
+    /// The rotation: degrees about world X, then Y, then Z.
+    pub fn rotation_deg(&self) -> Vec3 {
         self.rotation_deg
     }
 
@@ -537,6 +548,19 @@ mod tests {
             assert!((a.radiance(d) - b.radiance(rd)).length() < 1e-3 * (1.0 + a.radiance(d).length()));
             assert!((a.pdf(d) - b.pdf(rd)).abs() < 1e-3 * a.pdf(d).max(1e-3));
         }
+        // Three angles: [90, 0, 0] turns the zenith (+Y) to +Z; [0, 90, 0] is the number 90.
+        let (w, h, t) = sun_map();
+        let z_up = Environment::map_rotated(w, h, t.clone(), 1.0, Vec3::new(90.0, 0.0, 0.0));
+        let c = Environment::map_rotated(w, h, t, 1.0, Vec3::new(0.0, 90.0, 0.0));
+        for k in 0..100 {
+            let d = direction_of(Vec2::new((k as f32 * 0.618_034).fract(), 0.05 + 0.9 * k as f32 / 100.0));
+            let rd = Mat3::from_rotation_x(90f32.to_radians()) * d;
+            assert!((a.radiance(d) - z_up.radiance(rd)).length() < 1e-3 * (1.0 + a.radiance(d).length()));
+            assert!((b.radiance(d) - c.radiance(d)).length() < 1e-5 * (1.0 + b.radiance(d).length()));
+        }
+        // The zenith texel row is where [90, 0, 0] says: straight up +Z sees row 0.
+        let rows = Environment::map_rotated(1, 2, vec![Rgb::ONE, Rgb::ZERO], 1.0, Vec3::new(90.0, 0.0, 0.0));
+        assert!((rows.radiance(Vec3::Z) - Rgb::ONE).length() < 1e-5 && rows.radiance(Vec3::NEG_Z) == Rgb::ZERO);
         // The map's centre column (-Z) now lies along -X.
         let centre = Environment::map(3, 1, vec![Rgb::ZERO, Rgb::ONE, Rgb::ZERO], 1.0, 90.0);
         assert!((centre.radiance(Vec3::NEG_X) - Rgb::ONE).length() < 1e-5);

@@ -336,9 +336,10 @@ pub enum LightDesc {
         /// Intensity multiplier, >= 0.
         #[serde(default = "default_scale")]
         scale: f32,
-        /// Degrees about the world +Y axis, counter-clockwise seen from above.
+        /// Degrees about the world +Y axis, counter-clockwise seen from above; or `[x, y, z]`,
+        /// degrees about world X, then Y, then Z.
         #[serde(default)]
-        rotation: f32,
+        rotation: RotationDesc,
         /// The light's name (see `Point`).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         name: Option<String>,
@@ -347,6 +348,51 @@ pub enum LightDesc {
 
 fn default_scale() -> f32 {
     1.0
+}
+
+/// An environment's rotation: one angle about +Y, or three about X, then Y, then Z (degrees).
+#[derive(Clone, Copy, Debug, Serialize)]
+#[serde(untagged)]
+pub enum RotationDesc {
+    /// Degrees about the world +Y axis (right-handed: counter-clockwise seen from above).
+    AboutUp(f32),
+    /// Degrees about world X, then Y, then Z (`R = R_z R_y R_x`).
+    Euler([f32; 3]),
+}
+
+impl Default for RotationDesc {
+    fn default() -> Self {
+        RotationDesc::AboutUp(0.0)
+    }
+}
+
+impl<'de> Deserialize<'de> for RotationDesc {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        /// The same shapes, for serde's untagged matching; its error names neither.
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            AboutUp(f32),
+            Euler([f32; 3]),
+        }
+        match Raw::deserialize(d) {
+            Ok(Raw::AboutUp(y)) => Ok(RotationDesc::AboutUp(y)),
+            Ok(Raw::Euler(a)) => Ok(RotationDesc::Euler(a)),
+            Err(_) => Err(serde::de::Error::custom(
+                "`rotation` must be a number (degrees about +Y) or [x, y, z] (degrees about X, then Y, then Z)",
+            )),
+        }
+    }
+}
+
+impl RotationDesc {
+    /// The angles about X, Y and Z, degrees.
+    pub fn to_array(self) -> [f32; 3] {
+        match self {
+            RotationDesc::AboutUp(y) => [0.0, y, 0.0],
+            RotationDesc::Euler(a) => a,
+        }
+    }
 }
 
 impl LightDesc {

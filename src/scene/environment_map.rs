@@ -39,11 +39,14 @@ pub(super) fn build_environment(p: &KeyPath, l: &LightDesc, base: &Path) -> Buil
     if scale < 0.0 {
         return fail(p.key("scale"), format!("must be >= 0, got {scale}"));
     }
-    let rotation = finite(&p.key("rotation"), *rotation)?;
-    if rotation.abs() > MAX_ROTATION_DEG {
+    let rotation = super::build::finite3(&p.key("rotation"), rotation.to_array())?;
+    if rotation.abs().max_element() > MAX_ROTATION_DEG {
         return fail(
             p.key("rotation"),
-            format!("must be within ±{MAX_ROTATION_DEG} degrees, got {rotation}"),
+            format!(
+                "must be within ±{MAX_ROTATION_DEG} degrees, got {:?}",
+                rotation.to_array()
+            ),
         );
     }
     let env = match (radiance, map) {
@@ -72,7 +75,7 @@ pub(super) fn build_environment(p: &KeyPath, l: &LightDesc, base: &Path) -> Buil
             let key = p.key("map");
             let path = base.join(file);
             let (w, h, texels) = read_map(&key, &path)?;
-            Environment::map(w, h, texels, scale, rotation)
+            Environment::map_rotated(w, h, texels, scale, rotation)
         }
     };
     Ok(Light::Environment(Arc::new(env)))

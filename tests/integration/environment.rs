@@ -206,6 +206,21 @@ fn bad_environment_lights_are_refused_naming_the_key() {
             &["lights[0].rotation", "finite"],
         ),
         (
+            format!("{env}map = \"ok.exr\"\nrotation = [0, nan, 0]\n"),
+            "",
+            &["lights[0].rotation", "finite"],
+        ),
+        (
+            format!("{env}map = \"ok.exr\"\nrotation = [0, 1e9, 0]\n"),
+            "",
+            &["lights[0].rotation", "within"],
+        ),
+        (
+            format!("{env}map = \"ok.exr\"\nrotation = [10, 20]\n"),
+            "",
+            &["rotation"],
+        ),
+        (
             format!("{env}radiance = [1, -1, 1]\n"),
             "",
             &["lights[0].radiance", ">= 0"],
@@ -242,8 +257,14 @@ fn bad_environment_lights_are_refused_naming_the_key() {
             assert!(e.contains(want), "{light}: {e}\n(wanted {want:?})");
         }
     }
-    // The good map loads.
+    // The good map loads, turned by one angle or three.
     load(&scene_file(d, &format!("{env}map = \"ok.exr\"\n"), WAX, ""));
+    load(&scene_file(
+        d,
+        &format!("{env}map = \"ok.exr\"\nrotation = [-90, 0, 30]\n"),
+        WAX,
+        "",
+    ));
 }
 
 /// The sampled direction of the environment, at the scene's light-sample values, for
