@@ -206,6 +206,21 @@ fn bad_environment_lights_are_refused_naming_the_key() {
             &["lights[0].rotation", "finite"],
         ),
         (
+            format!("{env}map = \"ok.exr\"\nrotation = [0, nan, 0]\n"),
+            "",
+            &["lights[0].rotation", "finite"],
+        ),
+        (
+            format!("{env}map = \"ok.exr\"\nrotation = [0, 1e9, 0]\n"),
+            "",
+            &["lights[0].rotation", "within"],
+        ),
+        (
+            format!("{env}map = \"ok.exr\"\nrotation = [10, 20]\n"),
+            "",
+            &["rotation"],
+        ),
+        (
             format!("{env}radiance = [1, -1, 1]\n"),
             "",
             &["lights[0].radiance", ">= 0"],
@@ -242,8 +257,14 @@ fn bad_environment_lights_are_refused_naming_the_key() {
             assert!(e.contains(want), "{light}: {e}\n(wanted {want:?})");
         }
     }
-    // The good map loads.
+    // The good map loads, turned by one angle or three.
     load(&scene_file(d, &format!("{env}map = \"ok.exr\"\n"), WAX, ""));
+    load(&scene_file(
+        d,
+        &format!("{env}map = \"ok.exr\"\nrotation = [-90, 0, 30]\n"),
+        WAX,
+        "",
+    ));
 }
 
 /// The sampled direction of the environment, at the scene's light-sample values, for
@@ -327,10 +348,11 @@ fn white_furnace_the_reference_returns_the_environments_radiance() {
 fn white_furnace_the_fast_path_misses_only_multiple_scattering() {
     // The fast path is unscattered light plus single scattering: in the furnace it returns L
     // less the light scattered twice or more. Along a chord of optical length tau that is at
-    // most 1 - e^-tau (1 + tau) <= tau^2 / 2 of L; with tau <= 0.2 (the diameter) at most
-    // 2 % of L, and the mean over the disk far less. So every pixel lies in
-    // [L (1 - 0.02), L] up to the single-scattering estimate's noise (1 %, stated), and the
-    // mean over pixels within 0.5 % of the mean's own expected deficit bound.
+    // most 1 - e^-tau (1 + tau) <= tau^2 / 2 of L; with tau <= 0.2 (sigma_s 0.1 across the
+    // diameter 2) at most 2 % of L, and over the sphere's disk on average at most
+    // sigma_s^2 E[l^2] / 2 = 1 % (the mean squared chord over the disk is 2 r^2). So every
+    // pixel lies in [0.98 L, L] and the mean over the pixels in [0.99 L, L], each up to the
+    // single-scattering estimate's noise (allowed: 1 % per pixel, 0.5 % and 0.3 % on the mean).
     let dir = tempfile::tempdir().unwrap();
     let l = Rgb::new(0.5, 1.0, 2.0);
     let scene = furnace_scene(dir.path(), 0.1, 0.4, l.to_array(), 16);
@@ -547,24 +569,31 @@ fn a_diffuse_plane_under_a_constant_environment_reflects_albedo_times_its_radian
 }
 
 #[test]
-fn the_light_cache_key_covers_the_map() {
+fn the_light_cache_key_and_the_scene_hash_cover_the_map() {
     // Environments are marched today; the key still names what a cache of one would hold.
     let dir = tempfile::tempdir().unwrap();
     write_map(&dir.path().join("sky.exr"), 32, 16, sky);
     write_map(&dir.path().join("sky2.exr"), 32, 16, |i, j| sky(i, j) * 1.01);
+    // The render header's scene hash hashes the built scene's `Debug` text, which carries the
+    // environment's content hash in place of its texels: it must change with the map too.
     let key = |light: &str| {
         let scene = load(&scene_file(dir.path(), light, WAX, ""));
-        translucent::prepare::light_cache::light_key(&scene, 0, 0, 0.05).hash_hex()
+        let debug = format!("{:?}", scene.lights);
+        (
+            translucent::prepare::light_cache::light_key(&scene, 0, 0, 0.05).hash_hex(),
+            debug,
+        )
     };
     let env = "[[lights]]\ntype = \"environment\"\n";
     let base = key(&format!("{env}map = \"sky.exr\"\n"));
-    assert_eq!(base, key(&format!("{env}map = \"sky.exr\"\nname = \"other\"\n")));
+    assert_eq!(base.0, key(&format!("{env}map = \"sky.exr\"\nname = \"other\"\n")).0);
     for other in [
         format!("{env}map = \"sky2.exr\"\n"),
         format!("{env}map = \"sky.exr\"\nscale = 2\n"),
         format!("{env}map = \"sky.exr\"\nrotation = 10\n"),
         format!("{env}radiance = [1, 1, 1]\n"),
     ] {
-        assert_ne!(base, key(&other), "{other}");
+        let (k, debug) = key(&other);
+        assert!(k != base.0 && debug != base.1, "{other}");
     }
 }
