@@ -72,7 +72,8 @@ fn steps(rule: StepRule) -> String {
 /// The header of the EXR of `window` of `scene` rendered with `setup`: windows, camera
 /// matrices and the `translucent/` attributes (`version`, `sceneHash`, `spp`, `seed`,
 /// `integrator`, `maxScatter` (reference only), `viewSteps`, `shadowSteps` (a count, or
-/// `length L`), `sampler`, `viewSampling`, `objectIds` (with the `id` AOV: what each id
+/// `length L`), `lightSamples` (shadow rays per view step toward a marched area light),
+/// `sampler`, `viewSampling`, `objectIds` (with the `id` AOV: what each id
 /// names, see [`object_ids`]), `fieldCaches`, `lightCaches` (`on`/`off`), `exposure` (stops, for PNGs made
 /// from the file), `frame` (with `--frame`) and `renderTime` (wall seconds of the render
 /// stage; left out when `elapsed` is `None`, for files whose bytes must not depend on the
@@ -111,6 +112,10 @@ pub fn exr_meta(
     a.insert("integrator".into(), MetaValue::Text(integrator.into()));
     a.insert("viewSteps".into(), MetaValue::Text(steps(s.view)));
     a.insert("shadowSteps".into(), MetaValue::Text(steps(s.shadow)));
+    a.insert(
+        "lightSamples".into(),
+        MetaValue::Int(s.light_samples.min(i32::MAX as u32) as i32),
+    );
     let sampler = match s.sampler {
         SamplerKind::Sobol => "sobol",
         SamplerKind::Independent => "independent",

@@ -47,6 +47,11 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     outln!("#   shadow steps / ray   {:.1}", w.shadow_steps);
     outln!("#   lights               {}", loaded.scene.lights.len());
     outln!(
+        "#   light samples        {} stratified shadow ray(s) per view step and surface point toward each marched area light \
+         (render.light_samples; delta lights take one)",
+        loaded.scene.settings.light_samples
+    );
+    outln!(
         "#   density evaluations  {} = shaded points x (1 + view steps x (1 + shadow steps x lights) + equiangular points x (1 + shadow steps)), \
          {:.0} per shaded point (the 1: the density where the view march enters; what `render --stats` counts)",
         thousands(w.total_evals as u64),

@@ -113,3 +113,49 @@ pub fn light_u(ctx: &mut Context, light: &crate::light::Light) -> glam::Vec2 {
         ctx.get2d(Dim::LightPosition)
     }
 }
+
+/// The light samples of one shading point toward one light: `[render] light_samples`
+/// stratified 2D values ([`crate::sampling::light_net`]) of one [`Dim::LightPosition`] stream
+/// for an area light, one zero value (nothing drawn) for a delta light. With one light sample
+/// the values are [`light_u`]'s.
+pub struct LightDraws {
+    stream: Option<crate::sampling::Stream>,
+    count: u32,
+    delta: bool,
+}
+
+impl LightDraws {
+    /// The draws toward `light` from one point (takes the row's next stream for an area light).
+    #[inline]
+    pub fn new(ctx: &mut Context, light: &crate::light::Light) -> Self {
+        if light.is_delta() {
+            LightDraws {
+                stream: None,
+                count: 1,
+                delta: true,
+            }
+        } else {
+            LightDraws {
+                stream: ctx.stream(Dim::LightPosition),
+                count: ctx.scene.settings.light_samples,
+                delta: false,
+            }
+        }
+    }
+
+    /// How many samples: `light_samples` for an area light, 1 for a delta light.
+    #[inline]
+    pub fn count(&self) -> u32 {
+        self.count
+    }
+
+    /// Sample `j` of [`Self::count`].
+    #[inline]
+    pub fn get(&self, ctx: &mut Context, j: u32) -> glam::Vec2 {
+        if self.delta {
+            glam::Vec2::ZERO
+        } else {
+            crate::sampling::light_net::light_value(self.stream.as_ref(), 0, j, self.count, ctx.rng)
+        }
+    }
+}

@@ -35,7 +35,7 @@ use std::sync::Arc;
 use glam::{Mat3, Vec3};
 use rayon::prelude::*;
 
-use super::context::{light_u, Context};
+use super::context::{Context, LightDraws};
 use super::octree::{LightPowers, Octree, SamplePoint};
 use super::visibility::transmittance_to;
 use crate::geometry::ray::offset_origin;
@@ -154,18 +154,25 @@ fn transmitted_irradiance_each(
     let scene = ctx.scene;
     let mut e = Rgb::ZERO;
     for (i, light) in scene.lights.iter().enumerate() {
-        let u = light_u(ctx, light);
-        let Some(ls) = light.sample(p, u) else { continue };
-        let cos = ls.wi.dot(ns);
-        if cos <= 0.0 || ls.wi.dot(n) <= 0.0 {
-            continue;
+        // `light_samples` stratified shadow rays toward an area light, each weighted 1 / N.
+        let draws = LightDraws::new(ctx, light);
+        let inv_n = 1.0 / draws.count() as f32;
+        let mut of_light = Rgb::ZERO;
+        for j in 0..draws.count() {
+            let u = draws.get(ctx, j);
+            let Some(ls) = light.sample(p, u) else { continue };
+            let cos = ls.wi.dot(ns);
+            if cos <= 0.0 || ls.wi.dot(n) <= 0.0 {
+                continue;
+            }
+            let ft = 1.0 - fr_dielectric(cos, eta);
+            let v = transmittance_to(ctx, offset_origin(p, n, ls.wi), ls.wi, ls.dist);
+            let ei = ls.irradiance * v * (ft * cos * inv_n);
+            e += ei;
+            of_light += ei;
         }
-        let ft = 1.0 - fr_dielectric(cos, eta);
-        let v = transmittance_to(ctx, offset_origin(p, n, ls.wi), ls.wi, ls.dist);
-        let ei = ls.irradiance * v * (ft * cos);
-        e += ei;
         if let Some(per) = per_light.as_deref_mut() {
-            per[i] = ei;
+            per[i] = of_light;
         }
     }
     e

@@ -46,10 +46,18 @@
 //! looked up at that point. Each light's part of `L` also goes to its light group
 //! ([`super::light_groups`]) when the sample has them.
 //!
+//! **Area lights.** A marched area light takes `N = [render] light_samples` shadow rays per
+//! scattering point (either set), each a light sample with its own stratified 2D value
+//! ([`crate::sampling::light_net`]) and shadow offset, weighted `1 / N`: the mean of `N`
+//! unbiased one-sample estimates of the point's in-scattered light, so the sum stays
+//! unbiased and its light-sampling variance falls as `1 / N` or faster (measured in
+//! `tests/integration/light_samples.rs`). Delta lights take one.
+//!
 //! **Sample values** (rows of [`crate::sampling::dimensions`]): the stratum jitters are
 //! [`Dim::ViewJitter`] padded by stratum, the equiangular jitters [`Dim::Equiangular`] padded
 //! by light and stratum, the shadow offsets [`Dim::ShadowOffset`] padded by light and point
-//! (strata points first, then the light's equiangular points). Under the independent sampler
+//! (strata points first, then the light's equiangular points), an area light's 2D values
+//! [`Dim::LightPosition`] padded alike (`N` per pad). Under the independent sampler
 //! the jitters come from the pixel's generator in stratum order, the equiangular ones from a
 //! generator split off it after the view march, the shadow offsets from another split off
 //! after that, so `view_sampling = "transmittance"` draws exactly what it drew before either
@@ -66,6 +74,7 @@ use crate::field::{ScalarField, VectorField};
 use crate::light::Light;
 use crate::medium::phase::hg;
 use crate::medium::Medium;
+use crate::sampling::light_net::{light_value, net1d};
 use crate::sampling::{draw1d, Dim, ViewSampling};
 use crate::scene::build::MAX_STEPS;
 use crate::spectrum::{transmittance, Rgb};
@@ -274,30 +283,34 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
             };
             (x, weight)
         });
+        // A marched area light takes `light_samples` stratified shadow rays per point, each
+        // weighted 1 / N; a delta light has one direction and takes one.
+        let n_light = if light.is_delta() { 1 } else { settings.light_samples };
+        let inv_n = 1.0 / n_light as f32;
         for (k, (x, weight)) in strata_points.chain(eq_points[eq_range].iter().copied()).enumerate() {
             let pad = (i as u64) << 32 | k as u64;
-            let u = if light.is_delta() {
-                Vec2::ZERO
-            } else {
-                match &light_positions {
-                    Some(st) => st.get2d(pad),
-                    None => shadows.rng.next_vec2(),
-                }
-            };
-            let Some(ls) = light.sample(x, u) else { continue };
-            inside.offset = offsets.map(|o| o.get1d(pad));
-            let l = match cache {
-                Some(c) => {
-                    lookups += 1;
-                    let (l, computed) = c.delivered(shadows, seg.object, m, origin, x, &ls, &mut inside);
-                    exact += computed as u64;
-                    l
-                }
-                None => light_through_boundary(shadows, seg.object, m, x, &ls, &mut inside),
-            };
-            let contribution = weight * l * hg(wo.dot(ls.wi), m.g());
-            radiance += contribution;
-            of_light += contribution;
+            let weight = weight * inv_n;
+            for j in 0..n_light {
+                let u = if light.is_delta() {
+                    Vec2::ZERO
+                } else {
+                    light_value(light_positions.as_ref(), pad, j, n_light, shadows.rng)
+                };
+                let Some(ls) = light.sample(x, u) else { continue };
+                inside.offset = offsets.map(|o| net1d(&o, pad, j, n_light));
+                let l = match cache {
+                    Some(c) => {
+                        lookups += 1;
+                        let (l, computed) = c.delivered(shadows, seg.object, m, origin, x, &ls, &mut inside);
+                        exact += computed as u64;
+                        l
+                    }
+                    None => light_through_boundary(shadows, seg.object, m, x, &ls, &mut inside),
+                };
+                let contribution = weight * l * hg(wo.dot(ls.wi), m.g());
+                radiance += contribution;
+                of_light += contribution;
+            }
         }
         if let Some(g) = ctx.groups.as_deref_mut() {
             g.add_light(i, of_light);

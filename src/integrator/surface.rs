@@ -8,7 +8,7 @@
 use glam::Vec3;
 use std::f32::consts::FRAC_1_PI;
 
-use super::context::{light_u, Context};
+use super::context::{Context, LightDraws};
 use super::visibility::transmittance_to;
 use crate::geometry::ray::offset_origin;
 use crate::medium::microfacet::ggx_reflection;
@@ -21,20 +21,25 @@ fn direct(ctx: &mut Context, p: Vec3, n: Vec3, ns: Vec3, f: impl Fn(Vec3) -> Rgb
     let scene = ctx.scene;
     let mut sum = Rgb::ZERO;
     for (i, light) in scene.lights.iter().enumerate() {
-        let u = light_u(ctx, light);
-        let Some(ls) = light.sample(p, u) else { continue };
-        let cos = ls.wi.dot(ns);
-        if cos <= 0.0 || ls.wi.dot(n) <= 0.0 {
-            continue;
+        // `light_samples` stratified shadow rays toward an area light, each weighted 1 / N.
+        let draws = LightDraws::new(ctx, light);
+        let inv_n = 1.0 / draws.count() as f32;
+        for j in 0..draws.count() {
+            let u = draws.get(ctx, j);
+            let Some(ls) = light.sample(p, u) else { continue };
+            let cos = ls.wi.dot(ns);
+            if cos <= 0.0 || ls.wi.dot(n) <= 0.0 {
+                continue;
+            }
+            let fv = f(ls.wi);
+            if fv.max_element() <= 0.0 {
+                continue;
+            }
+            let v = transmittance_to(ctx, offset_origin(p, n, ls.wi), ls.wi, ls.dist);
+            let l = fv * ls.irradiance * v * (cos * inv_n);
+            sum += l;
+            ctx.add_light(i, l);
         }
-        let fv = f(ls.wi);
-        if fv.max_element() <= 0.0 {
-            continue;
-        }
-        let v = transmittance_to(ctx, offset_origin(p, n, ls.wi), ls.wi, ls.dist);
-        let l = fv * ls.irradiance * v * cos;
-        sum += l;
-        ctx.add_light(i, l);
     }
     sum
 }

@@ -56,8 +56,15 @@ impl Stream {
         )
     }
 
+    /// The sample index of the stream's camera sample.
     #[inline]
-    fn pad_seed(&self, pad: u64) -> u32 {
+    pub fn index(&self) -> u32 {
+        self.index
+    }
+
+    /// The scramble seed of pad `pad`.
+    #[inline]
+    pub fn pad_seed(&self, pad: u64) -> u32 {
         (mix64(self.seed ^ pad.wrapping_mul(0x9e37_79b9_7f4a_7c15)) >> 32) as u32
     }
 }

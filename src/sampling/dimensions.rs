@@ -21,10 +21,15 @@
 //! | [`Dim::Hero`] | 1D: the hero channel of a chromatic medium | none | `integrator::reference` |
 //! | [`Dim::Direction`] | 2D: HG scattering direction | none | `integrator::reference` |
 //! | [`Dim::Roulette`] | 1D: Russian roulette | none | `integrator::reference` |
-//! | [`Dim::LightPosition`] | 2D: the point sampled on an area (sphere) light | light `i`, point | `integrator::single_scatter`, `surface`, `dipole_points`, `reference` |
+//! | [`Dim::LightPosition`] | 2D: the point sampled on an area (sphere) light, `N` per pad | light `i`, point (`single_scatter`); none elsewhere | `integrator::single_scatter`, `surface`, `dipole_points`, `reference` |
 //!
 //! [`Dim::LightPosition`] is drawn only for area lights, so scenes with point and
-//! directional lights alone draw exactly the values they drew before it existed.
+//! directional lights alone draw exactly the values they drew before it existed. Where the fast
+//! path takes `N = render.light_samples` shadow rays per point, the `N` values of one pad are a
+//! block of `N` consecutive points of the pad's Sobol sequence, `s N .. s N + N - 1` for sample
+//! `s` ([`super::light_net`]: a (0, m, 2)-net per sample for `N = 2^m`), and the `N` shadow
+//! offsets of [`Dim::ShadowOffset`] are the same block's first dimension; `N = 1` is the
+//! stream's own value, as before.
 //!
 //! Past the table's end, values come from the pixel's PCG32 stream under either sampler:
 //! the reference's delta and ratio tracking (a variable number of values per flight), the

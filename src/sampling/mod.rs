@@ -18,6 +18,7 @@
 
 pub mod camera_sample;
 pub mod dimensions;
+pub mod light_net;
 pub mod pcg;
 
 pub use camera_sample::{draw1d, CameraSample, Stream};

@@ -304,6 +304,17 @@ fn build_settings(r: &RenderDesc) -> BuildResult<RenderSettings> {
             }
             n
         },
+        light_samples: {
+            let n = r.light_samples;
+            let range = super::LIGHT_SAMPLES;
+            if !range.contains(&n) {
+                return fail(
+                    p.key("light_samples"),
+                    format!("must be in [{}, {}], got {n}", range.start(), range.end()),
+                );
+            }
+            n
+        },
         view,
         shadow,
         spp: r.spp,

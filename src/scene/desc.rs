@@ -212,6 +212,10 @@ pub struct RenderDesc {
     /// per light and object, see `integrator::light_cache`).
     #[serde(default = "default_light_cache_resolution")]
     pub light_cache_resolution: u32,
+    /// Shadow rays per view step (and per lit surface point) toward each area light that is
+    /// marched, stratified by the sampler, each weighted `1 / light_samples`.
+    #[serde(default = "default_light_samples")]
+    pub light_samples: u32,
     /// Optional outputs beside the beauty (see `scene::aov`): any of `Z`, `P`, `N`, `albedo`,
     /// `id`, `lights`, or `all`. Alpha `A` is always written.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -242,6 +246,9 @@ fn default_dipole_points() -> u32 {
 fn default_light_cache_resolution() -> u32 {
     super::DEFAULT_LIGHT_CACHE_RESOLUTION
 }
+fn default_light_samples() -> u32 {
+    super::DEFAULT_LIGHT_SAMPLES
+}
 fn default_dipole_epsilon() -> f32 {
     0.05
 }
@@ -268,6 +275,7 @@ impl Default for RenderDesc {
             dipole_points: default_dipole_points(),
             dipole_epsilon: default_dipole_epsilon(),
             light_cache_resolution: default_light_cache_resolution(),
+            light_samples: default_light_samples(),
             aovs: Vec::new(),
         }
     }

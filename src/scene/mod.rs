@@ -71,6 +71,12 @@ pub const DEFAULT_LIGHT_CACHE_RESOLUTION: u32 = 96;
 /// Accepted light-cache resolutions.
 pub const LIGHT_CACHE_RESOLUTIONS: std::ops::RangeInclusive<u32> = 2..=1024;
 
+/// Default shadow rays per view step (and per shading point) toward each marched area light
+/// (`render.light_samples`; see `integrator::single_scatter`).
+pub const DEFAULT_LIGHT_SAMPLES: u32 = 1;
+/// Accepted `render.light_samples`.
+pub const LIGHT_SAMPLES: std::ops::RangeInclusive<u32> = 1..=64;
+
 /// How fine a baked cache is.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum CacheGrid {
@@ -122,6 +128,8 @@ pub struct RenderSettings {
     pub dipole_epsilon: f32,
     /// Light caches: voxels across each translucent object's largest extent.
     pub light_cache_resolution: u32,
+    /// Stratified shadow rays per view step and shading point toward each marched area light.
+    pub light_samples: u32,
     /// Optional outputs beside the beauty and alpha.
     pub aovs: aov::AovSet,
 }

@@ -54,6 +54,13 @@ fn the_scene_format_states_the_codes_defaults_and_ranges() {
         Some(&format!("{} to {}", r.start(), r.end())),
         1,
     );
+    let r = scene::LIGHT_SAMPLES;
+    states(
+        "light_samples",
+        &scene::DEFAULT_LIGHT_SAMPLES.to_string(),
+        Some(&format!("{} to {}", r.start(), r.end())),
+        1,
+    );
     let r = scene::LIGHT_CACHE_RESOLUTIONS;
     states(
         "light_cache_resolution",

@@ -17,6 +17,7 @@ mod farm;
 mod field_transform;
 mod finite;
 mod light_cache;
+mod light_samples;
 mod memory;
 mod mesh;
 mod occlusion;

@@ -264,6 +264,10 @@ fn one_scattering_event_agrees_with_single_scattering_under_a_sphere_light() {
     let render = "view_step = 0.02\nshadow_step = 0.02\nspp = 1\nlight_path = \"straight\"";
     let scene = sphere_scene(material, render, lights, 30.0, 16);
     assert_single_scattering_agrees("sphere light", &scene, true);
+    // A wide source close to the object with four stratified shadow rays per view step.
+    let wide = "[[lights]]\ntype = \"sphere\"\nposition = [-1.6, 1.8, 1.6]\nradius = 0.9\npower = [60.0, 60.0, 60.0]";
+    let scene = sphere_scene(material, &format!("{render}\nlight_samples = 4"), wide, 30.0, 16);
+    assert_single_scattering_agrees("wide sphere light, 4 light samples", &scene, true);
 }
 
 /// A closed UV sphere of radius 1 as OBJ text: one vertex at each pole, `seg / 2 - 1` rings
