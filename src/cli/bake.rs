@@ -8,7 +8,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::cache_args::apply_overrides;
 use super::{load, thousands};
-use translucent::prepare::light_cache::{self, LightReport};
+use translucent::prepare::light_cache::{self, LightCacheKind, LightReport};
 use translucent::prepare::vdb_files::write_object_files;
 use translucent::prepare::{default_dir, prepare_fields, CacheMode, FieldReport, PrepareOptions};
 
@@ -132,7 +132,42 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
 
 /// Prints what a light-cache bake produced.
 pub fn print_light_report(r: &LightReport) -> std::io::Result<()> {
-    outln!("light {} over object {}: {}", r.light, r.object, r.path.display());
+    match r.kind {
+        LightCacheKind::Marched { choice } => {
+            outln!(
+                "light {} over object {}: no cache, marched with render.light_samples shadow rays per view step",
+                r.light,
+                r.object
+            );
+            if let Some(c) = choice {
+                outln!(
+                    "  SH rule        source half-angle {:.1} deg, g = {}: predicted truncation error {:.1} %, above the bound",
+                    c.theta.to_degrees(),
+                    c.g,
+                    100.0 * c.predicted_error
+                );
+            }
+            return Ok(());
+        }
+        LightCacheKind::Sh { settings, choice } => {
+            outln!(
+                "light {} over object {}: SH light cache (band {}, {} grids, first {})",
+                r.light,
+                r.object,
+                settings.order,
+                settings.grids(),
+                r.path.display()
+            );
+            outln!(
+                "  SH rule        source half-angle {:.1} deg, g = {}: predicted truncation error {:.1} % (bound {:.0} %)",
+                choice.theta.to_degrees(),
+                choice.g,
+                100.0 * choice.predicted_error,
+                100.0 * settings.max_error
+            );
+        }
+        LightCacheKind::Delta => outln!("light {} over object {}: {}", r.light, r.object, r.path.display()),
+    }
     outln!(
         "  grid           {} x {} x {} voxels, {} allocated bricks ({} voxels of 4 channels)",
         r.dims[0],
@@ -147,8 +182,12 @@ pub fn print_light_report(r: &LightReport) -> std::io::Result<()> {
         thousands(r.memory_bytes as u64)
     );
     if let Some(s) = &r.baked {
+        let per_voxel = match r.kind {
+            LightCacheKind::Sh { settings, .. } => settings.samples,
+            _ => 1,
+        };
         outln!(
-            "  bake           {:.3} s, {} voxels ({:.2} M voxels/s), one marched light connection each",
+            "  bake           {:.3} s, {} voxels ({:.2} M voxels/s), {per_voxel} marched light connection(s) each",
             s.seconds,
             thousands(s.evaluations),
             s.evaluations as f64 / s.seconds.max(1e-9) / 1e6

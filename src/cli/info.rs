@@ -124,12 +124,35 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
                 thousands(bytes)
             );
         }
-        let spheres = scene.lights.iter().filter(|l| !l.is_delta()).count();
-        if spheres > 0 {
-            outln!(
-                "#   light caches         object {i}: none for the {spheres} sphere light(s): a cache holds light per \
-                 direction to a point or directional light, so sphere lights are always marched"
-            );
+        let sh = translucent::integrator::sh_light_cache::ShSettings::default();
+        for (l, _) in scene.lights.iter().enumerate().filter(|(_, l)| !l.is_delta()) {
+            let Some(c) = translucent::integrator::sh_light_cache::choose(scene, i, l, &sh) else {
+                continue;
+            };
+            if c.cached {
+                outln!(
+                    "#   light caches         object {i}, light {l}: SH light cache (band {}, {} light samples per voxel, \
+                     {} grids of the size above): source half-angle {:.1} deg, g = {}, predicted truncation error {:.1} % \
+                     (bound {:.0} %); looked up once per view step, no shadow rays",
+                    sh.order,
+                    sh.samples,
+                    sh.grids(),
+                    c.theta.to_degrees(),
+                    c.g,
+                    100.0 * c.predicted_error,
+                    100.0 * sh.max_error
+                );
+            } else {
+                outln!(
+                    "#   light caches         object {i}, light {l}: marched ({} shadow ray(s) per view step): source half-angle \
+                     {:.1} deg, g = {}, predicted SH truncation error {:.1} % is above the bound {:.0} %",
+                    scene.settings.light_samples,
+                    c.theta.to_degrees(),
+                    c.g,
+                    100.0 * c.predicted_error,
+                    100.0 * sh.max_error
+                );
+            }
         }
     }
     Ok(())

@@ -24,6 +24,7 @@ use translucent::image::exr_io::write_exr_meta;
 use translucent::image::png_out::write_png;
 use translucent::image::window::PixelWindow;
 use translucent::integrator::Layers;
+use translucent::prepare::light_cache::LightCacheKind;
 use translucent::prepare::{default_dir, prepare, CacheMode, IntegratorKind, PrepareOptions};
 use translucent::render::render_window;
 use translucent::render_header::{exr_meta, scene_hash, RenderSetup};
@@ -562,9 +563,29 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
         }
     }
     for r in prepared.light_reports() {
+        if let LightCacheKind::Marched { choice } = r.kind {
+            eprintln!(
+                "light cache: none for light {} over object {}: marched with {} shadow ray(s) per view step{}",
+                r.light,
+                r.object,
+                scene.settings.light_samples,
+                choice
+                    .map(|c| format!(
+                        " (SH truncation error predicted {:.1} %, above the bound)",
+                        100.0 * c.predicted_error
+                    ))
+                    .unwrap_or_default()
+            );
+            continue;
+        }
+        let what = if matches!(r.kind, LightCacheKind::Sh { .. }) {
+            "SH light cache"
+        } else {
+            "light cache"
+        };
         match (&r.baked, &r.rebake_reason) {
             (Some(s), reason) => eprintln!(
-                "light cache: {} light {} over object {} into {} ({:.2} s, {:.1} M voxels/s){}",
+                "{what}: {} light {} over object {} into {} ({:.2} s, {:.1} M voxels/s){}",
                 if reason.is_some() { "re-baked" } else { "baked" },
                 r.light,
                 r.object,
@@ -577,7 +598,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
                     .unwrap_or_default()
             ),
             (None, _) => eprintln!(
-                "light cache: light {} over object {} from {}",
+                "{what}: light {} over object {} from {}",
                 r.light,
                 r.object,
                 r.path.display()

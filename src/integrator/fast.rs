@@ -13,12 +13,22 @@ use super::dipole_points::{build_clouds, DipoleCloud};
 use super::layers::Layers;
 use super::light_cache::LightCache;
 use super::path;
+use super::sh_light_cache::ShLightCache;
 use crate::geometry::Ray;
 use crate::scene::Scene;
 
+/// A light's cache over one object: what replaces its shadow rays there.
+#[derive(Clone, Debug)]
+pub enum CachedLight {
+    /// A delta light's `(D, B)` grid ([`super::light_cache`]).
+    Delta(LightCache),
+    /// An area or environment light's spherical-harmonics grid ([`super::sh_light_cache`]).
+    Sh(ShLightCache),
+}
+
 /// Per object, per light of the scene: the light cache that replaces that light's shadow rays
 /// (`None`, or an empty list for the object, where the light is marched).
-pub type LightCaches = Vec<Vec<Option<LightCache>>>;
+pub type LightCaches = Vec<Vec<Option<CachedLight>>>;
 
 /// The prepared state of the fast integrator.
 #[derive(Clone, Debug, Default)]
@@ -45,7 +55,7 @@ impl FastIntegrator {
 
     /// The light caches of object `object`, one entry per light (empty without caches).
     #[inline]
-    pub fn light_caches(&self, object: usize) -> &[Option<LightCache>] {
+    pub fn light_caches(&self, object: usize) -> &[Option<CachedLight>] {
         self.lights.get(object).map_or(&[], Vec::as_slice)
     }
 

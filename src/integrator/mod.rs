@@ -22,13 +22,14 @@ mod mesh_tests;
 pub mod octree;
 pub(crate) mod path;
 pub mod reference;
+pub mod sh_light_cache;
 pub(crate) mod shading;
 pub mod single_scatter;
 pub(crate) mod surface;
 pub mod visibility;
 
 pub use context::Context;
-pub use fast::FastIntegrator;
+pub use fast::{CachedLight, FastIntegrator};
 pub use layers::Layers;
 
 use crate::geometry::Ray;

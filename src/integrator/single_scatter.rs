@@ -67,7 +67,7 @@ use glam::{Vec2, Vec3};
 
 use super::context::Context;
 use super::equiangular::Equiangular;
-use super::light_cache::LightCache;
+use super::fast::CachedLight;
 use super::light_connection::{light_through_boundary, Marched};
 use super::march::cutoff;
 use crate::field::{ScalarField, VectorField};
@@ -129,14 +129,14 @@ fn density_integral_to(knots: &[Knot], t: f32, d_t: f32) -> f32 {
 
 /// Marches `seg` through medium `m` with concrete fields `density` and `colour`; `caches`
 /// holds the object's light caches, one per light of the scene (`None` where a light is
-/// marched).
+/// marched): a delta light's `(D, B)` grid or an area light's SH grid.
 pub fn single_scatter<D: ScalarField, C: VectorField>(
     ctx: &mut Context,
     m: &Medium,
     density: &D,
     colour: &C,
     seg: &ViewSegment,
-    caches: &[Option<LightCache>],
+    caches: &[Option<CachedLight>],
 ) -> SingleScatter {
     let scene = ctx.scene;
     let settings = &scene.settings;
@@ -155,7 +155,10 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
         ViewSampling::Mis => scene
             .lights
             .iter()
-            .map(|light| match *light {
+            .enumerate()
+            .map(|(i, light)| match *light {
+                // An SH-cached light has no shadow rays and no equiangular points.
+                _ if matches!(caches.get(i), Some(Some(CachedLight::Sh(_)))) => None,
                 Light::Point { position, .. } => Equiangular::new(seg.start, seg.dir, seg.length, position),
                 // Equiangular toward the centre: any distance pdf keeps the MIS unbiased.
                 Light::Sphere { centre, .. } => Equiangular::new(seg.start, seg.dir, seg.length, centre),
@@ -267,9 +270,25 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
     let mut shadow_rng = ctx.rng.split();
     let shadows = &mut Context::new(scene, &mut shadow_rng, ctx.stats);
     for (i, light) in scene.lights.iter().enumerate() {
-        let cache = caches.get(i).and_then(Option::as_ref);
         // This light's part, for its light group (the beauty's sum stays as it was).
         let mut of_light = Rgb::ZERO;
+        let cache = match caches.get(i).and_then(Option::as_ref) {
+            Some(CachedLight::Sh(sh)) => {
+                // The phase-convolved incident radiance from one lookup per view step.
+                for &(x, weight, _) in &points {
+                    let contribution = weight * sh.in_scattered(x - origin, wo, m.g());
+                    radiance += contribution;
+                    of_light += contribution;
+                }
+                lookups += points.len() as u64;
+                if let Some(g) = ctx.groups.as_deref_mut() {
+                    g.add_light(i, of_light);
+                }
+                continue;
+            }
+            Some(CachedLight::Delta(c)) => Some(c),
+            None => None,
+        };
         let eq = equiangular.get(i).copied().flatten();
         let eq_range = eq_ranges.get(i).cloned().unwrap_or(0..0);
         let strata_points = points.iter().map(|&(x, weight, s)| {

@@ -9,6 +9,7 @@ pub(crate) mod material;
 pub(crate) mod microfacet;
 pub mod phase;
 pub mod presets;
+pub mod sh;
 
 pub use interior::Medium;
 pub use material::{Material, MultipleScattering, Translucent};

@@ -35,9 +35,10 @@ use crate::field::grid::file::{read_grid, write_grid, FORMAT_VERSION};
 use crate::field::grid::{CacheKey, SparseGrid, Voxel};
 use crate::field::DensityField;
 use crate::geometry::Shape;
-use crate::integrator::fast::LightCaches;
+use crate::integrator::fast::{CachedLight, LightCaches};
 use crate::integrator::light_cache::{voxel_value, LightCache};
 use crate::integrator::march::cutoff;
+use crate::integrator::sh_light_cache::{self, ShChoice, ShLightCache, ShSettings};
 use crate::integrator::Context;
 use crate::light::Light;
 use crate::sampling::{mix64, Pcg32};
@@ -45,14 +46,37 @@ use crate::scene::Scene;
 use crate::stats::Stats;
 use crate::with_density;
 
-/// What happened to one light cache.
+/// What serves one light over one object.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LightCacheKind {
+    /// A delta light's `(D, B)` grid.
+    Delta,
+    /// An SH light cache of `grids` files (the report's `path` is the first, the others differ
+    /// in the part index `-shK`), chosen by the rule's `choice`.
+    Sh {
+        /// The settings it was baked with.
+        settings: ShSettings,
+        /// The rule's figures.
+        choice: ShChoice,
+    },
+    /// No cache: the light is marched with `light_samples` shadow rays, because the SH
+    /// truncation error the rule predicts is too large (or it cannot be assessed: `None`).
+    Marched {
+        /// The rule's figures.
+        choice: Option<ShChoice>,
+    },
+}
+
+/// What happened to one light cache (or, for a marched light, why there is none).
 #[derive(Clone, Debug)]
 pub struct LightReport {
     /// Object index.
     pub object: usize,
     /// Light index.
     pub light: usize,
-    /// The cache file.
+    /// Delta, SH or marched.
+    pub kind: LightCacheKind,
+    /// The cache file (empty for a marched light).
     pub path: PathBuf,
     /// Baked now (`None`: loaded from disk).
     pub baked: Option<BakeStats>,
@@ -221,6 +245,17 @@ pub fn apply(
     force: bool,
     progress: BakeProgress,
 ) -> PrepareResult<(LightCaches, Vec<LightReport>)> {
+    apply_with(scene, mode, force, progress, &ShSettings::default())
+}
+
+/// [`apply`] with SH light caches made and chosen by `sh` (measurements and tests).
+pub fn apply_with(
+    scene: &Scene,
+    mode: &CacheMode,
+    force: bool,
+    progress: BakeProgress,
+    sh: &ShSettings,
+) -> PrepareResult<(LightCaches, Vec<LightReport>)> {
     let mut caches = Vec::new();
     let mut reports = Vec::new();
     let CacheMode::Dir(dir) = mode else {
@@ -234,11 +269,20 @@ pub fn apply(
         let h = voxel_size(scene.settings.light_cache_resolution, o.shape());
         let mut per_light = Vec::new();
         let shared = object_key(scene, i, h);
+        // The SH caches' grid: coarser where `sh.max_resolution` caps it.
+        let mut shared_sh: Option<(f32, CacheKey)> = None;
         for l in 0..scene.lights.len() {
-            // A cache holds light per direction to a delta light; an area light has no one
-            // direction, so sphere lights are marched (docs/light-cache.md).
+            // An area light arrives from many directions: an SH cache where its truncation is
+            // accurate (the rule of `sh_light_cache::choose`), else marched.
             if !scene.lights[l].is_delta() {
-                per_light.push(None);
+                let (h_sh, shared_sh) = shared_sh.get_or_insert_with(|| {
+                    let res = scene.settings.light_cache_resolution.min(sh.max_resolution);
+                    let h_sh = voxel_size(res, o.shape());
+                    (h_sh, object_key(scene, i, h_sh))
+                });
+                let (cache, report) = sh_cache(scene, i, l, *h_sh, shared_sh, dir, sh, force, progress)?;
+                per_light.push(cache);
+                reports.push(report);
                 continue;
             }
             let key = with_light(shared.clone(), &scene.lights[l]);
@@ -259,6 +303,7 @@ pub fn apply(
             reports.push(LightReport {
                 object: i,
                 light: l,
+                kind: LightCacheKind::Delta,
                 file_bytes: std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0),
                 path,
                 baked,
@@ -269,7 +314,7 @@ pub fn apply(
             });
             let bound = o.medium().map_or(1.0, |m| m.density_bound());
             let convex = matches!(o.shape(), Shape::Sphere(_) | Shape::Cuboid(_));
-            per_light.push(Some(LightCache::new(Arc::new(grid), bound, convex)));
+            per_light.push(Some(CachedLight::Delta(LightCache::new(Arc::new(grid), bound, convex))));
         }
         caches.push(per_light);
     }
@@ -323,4 +368,198 @@ fn load_or_bake(
     let (g, stats) = bake_one(scene, object, light, h, key, progress)?;
     write_grid(path, &g, key)?;
     Ok((g, Some(stats), reason))
+}
+
+/// The key of part `part` of the SH cache of `light` over the object of `shared`: the light
+/// cache's key with the light's placement, plus everything the baked radiance depends on (the
+/// light's whole description, emission and map included, by a hash of its `Debug` form, since
+/// `L` is baked in), the SH settings and the part.
+pub fn sh_key(shared: &CacheKey, light: &Light, settings: &ShSettings, part: usize) -> CacheKey {
+    let mut k = with_light(shared.clone(), light);
+    let emission = xxhash_rust::xxh3::xxh3_64(format!("{light:?}").as_bytes());
+    k.set("cache", "sh_light")
+        .set("sh.format", SH_FORMAT)
+        .set("sh.order", settings.order)
+        .set("sh.samples", settings.samples)
+        .set("sh.part", part)
+        .set("light.description", format!("{emission:016x}"));
+    k
+}
+
+/// Version of the SH cache's layout (coefficient order, channel-major values, grid split).
+pub const SH_FORMAT: u32 = 1;
+
+/// The file of part `part` of the SH cache with part-0 key `key0`.
+fn sh_path(dir: &Path, key0: &CacheKey, part: usize) -> PathBuf {
+    dir.join(format!("{}-sh{part}.{EXTENSION}", key0.hash_hex()))
+}
+
+/// Loads or bakes the SH cache of light `light` over object `object`, where the rule chooses
+/// one; otherwise reports the light as marched.
+#[allow(clippy::too_many_arguments)]
+fn sh_cache(
+    scene: &Scene,
+    object: usize,
+    light: usize,
+    h: f32,
+    shared: &CacheKey,
+    dir: &Path,
+    sh: &ShSettings,
+    force: bool,
+    progress: BakeProgress,
+) -> PrepareResult<(Option<CachedLight>, LightReport)> {
+    let choice = sh_light_cache::choose(scene, object, light, sh);
+    let empty = |kind| LightReport {
+        object,
+        light,
+        kind,
+        path: PathBuf::new(),
+        baked: None,
+        rebake_reason: None,
+        dims: [0; 3],
+        allocated_bricks: 0,
+        memory_bytes: 0,
+        file_bytes: 0,
+    };
+    let Some(choice) = choice.filter(|c| c.cached) else {
+        return Ok((None, empty(LightCacheKind::Marched { choice })));
+    };
+    let l = &scene.lights[light];
+    let keys: Vec<CacheKey> = (0..sh.grids()).map(|p| sh_key(shared, l, sh, p)).collect();
+    let paths: Vec<PathBuf> = (0..sh.grids()).map(|p| sh_path(dir, &keys[0], p)).collect();
+    let _lock = crate::field::grid::lock::lock_key(&paths[0])?;
+    let mut reason = None;
+    let mut loaded = None;
+    if !force && paths[0].exists() {
+        let mut grids = Vec::new();
+        for (path, key) in paths.iter().zip(&keys) {
+            match read_grid::<[f32; 4]>(path) {
+                Ok((g, found)) => match key.mismatch(&found) {
+                    None => grids.push(g),
+                    Some(why) => {
+                        reason = Some(format!("stale SH light cache ({why})"));
+                        break;
+                    }
+                },
+                Err(e) => {
+                    reason = Some(crate::error::chain(&e));
+                    break;
+                }
+            }
+        }
+        if grids.len() == keys.len() {
+            loaded = Some(grids);
+        }
+    }
+    let (grids, baked) = match loaded {
+        Some(g) => (g, None),
+        None => {
+            let (grids, stats) = bake_sh(scene, object, light, h, &keys[0], sh, progress)?;
+            for ((g, path), key) in grids.iter().zip(&paths).zip(&keys) {
+                write_grid(path, g, key)?;
+            }
+            (grids, Some(stats))
+        }
+    };
+    let report = LightReport {
+        dims: grids[0].voxel_dims().to_array(),
+        allocated_bricks: grids[0].allocated_bricks(),
+        memory_bytes: grids.iter().map(|g| g.memory_bytes()).sum(),
+        file_bytes: paths
+            .iter()
+            .map(|p| std::fs::metadata(p).map(|m| m.len()).unwrap_or(0))
+            .sum(),
+        path: paths[0].clone(),
+        baked,
+        rebake_reason: if baked.is_some() { reason } else { None },
+        ..empty(LightCacheKind::Sh { settings: *sh, choice })
+    };
+    let cache = ShLightCache::new(grids.into_iter().map(Arc::new).collect(), sh.order);
+    Ok((Some(CachedLight::Sh(cache)), report))
+}
+
+/// Bakes the SH cache of light `light` over object `object` at voxel size `h`: one projection
+/// per voxel ([`sh_light_cache::project`]), split into the grids of four channels.
+fn bake_sh(
+    scene: &Scene,
+    object: usize,
+    light: usize,
+    h: f32,
+    key0: &CacheKey,
+    sh: &ShSettings,
+    progress: BakeProgress,
+) -> PrepareResult<(Vec<SparseGrid<[f32; 4]>>, BakeStats)> {
+    use std::collections::HashMap;
+    use std::sync::Mutex;
+    let obj = &scene.objects()[object];
+    let m = obj
+        .medium()
+        .ok_or(PrepareError::NotBakeable("only translucent objects have light caches"))?;
+    let shape = obj.shape();
+    let bounds = shape
+        .origin_bounds()
+        .ok_or(PrepareError::NotBakeable("only closed shapes have light caches"))?;
+    let origin = shape.object_origin();
+    let cut = cutoff(m.sigma_t().min_element(), scene.settings.min_transmittance);
+    let seed = u64::from_str_radix(&key0.hash_hex()[..16], 16).unwrap_or(0);
+    let bits = |p: Vec3| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()];
+    let values = |p: Vec3| -> Vec<f32> {
+        let x = p + origin;
+        let [a, b, c] = bits(p);
+        let voxel = mix64(mix64(a as u64 | (b as u64) << 32) ^ c as u64);
+        let mut rng = Pcg32::new(seed, voxel);
+        let mut stats = Stats::default();
+        let ctx = &mut Context::new(scene, &mut rng, &mut stats);
+        let sobol_seed = (mix64(seed ^ voxel) >> 32) as u32;
+        with_density!(m.density(), |d| sh_light_cache::project(
+            ctx,
+            object,
+            m,
+            d,
+            cut,
+            x,
+            &scene.lights[light],
+            sh,
+            sobol_seed
+        ))
+    };
+    // The first pass projects every voxel and keeps the values; the others read them.
+    let memo: Mutex<HashMap<[u32; 3], Vec<f32>>> = Mutex::new(HashMap::new());
+    let needed = |b: &crate::geometry::Aabb| shape.overlaps_box(&b.translated(origin));
+    let mut grids = Vec::with_capacity(sh.grids());
+    let mut total = BakeStats::default();
+    for part in 0..sh.grids() {
+        let eval = |p: Vec3| {
+            let v = if part == 0 {
+                let v = values(p);
+                memo.lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .insert(bits(p), v.clone());
+                v
+            } else {
+                let found = memo.lock().unwrap_or_else(|e| e.into_inner()).get(&bits(p)).cloned();
+                found.unwrap_or_else(|| values(p))
+            };
+            let mut out = [0.0f32; 4];
+            for (o, x) in out.iter_mut().zip(v.iter().skip(4 * part)) {
+                *o = *x;
+            }
+            Vec4::from_array(out)
+        };
+        let (g, stats) = bake::<[f32; 4]>(
+            &bounds,
+            h,
+            Vec4::ZERO,
+            eval,
+            needed,
+            if part == 0 { progress } else { None },
+        )?;
+        if part == 0 {
+            total = stats;
+        } else {
+            total.seconds += stats.seconds;
+        }
+        grids.push(g);
+    }
+    Ok((grids, total))
 }

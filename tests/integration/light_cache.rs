@@ -13,8 +13,9 @@ use glam::Vec3;
 use translucent::image::metrics::compare;
 use translucent::integrator::light_cache::LightCache;
 use translucent::integrator::light_connection::{light_through_boundary, Marched};
+use translucent::integrator::CachedLight;
 use translucent::integrator::{Context, Integrator};
-use translucent::prepare::light_cache::light_key;
+use translucent::prepare::light_cache::{light_key, LightCacheKind};
 use translucent::prepare::{prepare, CacheMode, PrepareOptions, Prepared};
 use translucent::render::{render, RenderOutput};
 use translucent::sampling::Pcg32;
@@ -160,7 +161,10 @@ fn interpolation_error_falls_with_the_voxel_size() {
         let Integrator::Fast(fast) = p.integrator() else {
             unreachable!()
         };
-        let cache: &LightCache = fast.light_caches(0)[0].as_ref().unwrap();
+        let Some(CachedLight::Delta(cache)) = fast.light_caches(0)[0].as_ref() else {
+            panic!("a delta light cache")
+        };
+        let cache: &LightCache = cache;
         let scene = p.scene();
         let m = scene.objects()[0].medium().unwrap();
         let mut rng = Pcg32::new(5, 5);
@@ -357,8 +361,19 @@ fn sphere_lights_are_marched_beside_cached_point_lights() {
     let scene = parse_scene("test.toml", &src).unwrap_or_else(|e| panic!("{e}")).scene;
     assert!(matches!(scene.lights[0], translucent::light::Light::Sphere { .. }));
     let p = prepared(scene, dir.path(), true);
-    let lights: Vec<usize> = p.light_reports().iter().map(|r| r.light).collect();
+    let lights: Vec<usize> = p
+        .light_reports()
+        .iter()
+        .filter(|r| !matches!(r.kind, LightCacheKind::Marched { .. }))
+        .map(|r| r.light)
+        .collect();
     assert_eq!(lights, vec![1, 2, 3], "caches for the point lights only");
+    // A compact sphere light over g = 0.4: the SH rule keeps it marched, and says so.
+    let marched = &p.light_reports()[0];
+    assert!(
+        marched.light == 0 && matches!(marched.kind, LightCacheKind::Marched { choice: Some(c) } if !c.cached),
+        "{marched:?}"
+    );
     assert_close("sphere light beside point lights", &src);
     let (_, cached, _) = both(&src, 16, 1);
     assert!(cached.stats.light_cache_lookups > 0 && cached.stats.shadow_marches > 0);

@@ -23,6 +23,7 @@ mod mesh;
 mod occlusion;
 mod reference;
 mod sampling;
+mod sh_light_cache;
 mod sphere_light;
 mod tiles;
 mod vdb_scene;

@@ -1,0 +1,302 @@
+//! The SH light cache of an area or environment light over one translucent object: per voxel,
+//! the incident radiance `L_i(x, w)` projected onto real spherical harmonics to band
+//! [`ShSettings::order`] per RGB channel, and the lookup that convolves it with the phase
+//! function exactly for the stored bands. World-axis grids about the object origin, scene
+//! units, coefficients in W/(sr scene unit^2).
+//!
+//! **What is stored.** `L_i(x, w)` is what arrives at `x` from direction `w`: the emitted
+//! radiance `L` times the light connection of [`super::light_connection`] (the transmittance
+//! through the medium to the exit, the exit's Fresnel transmission `F_t`, the transmittance
+//! `V` through the rest of the scene). Its coefficients `L_lm(x) = int L_i(x, w) Y_lm(w) dw`
+//! are estimated at each voxel from [`ShSettings::samples`] light samples
+//! `w_k = Light::sample(x, u_k)`, each through the marched connection the fast path uses
+//! (`light_through_boundary`, here as the delta cache's voxel value
+//! [`super::light_cache::voxel_value`]: the same connection inside the object, its smooth
+//! continuation along the sample's line at voxels just outside), which gives
+//! `L_i(w_k) / pdf(w_k)`:
+//! `L_lm ~ (1 / M) sum_k Y_lm(w_k) L_i(w_k) / pdf(w_k)`, unbiased for any light that samples
+//! its own directions. The `u_k` are the first `M` points of an Owen-scrambled Sobol
+//! (0, 2)-sequence (a third dimension gives each march its offset) seeded by the cache key and
+//! the voxel, so a bake is identical for any thread count.
+//!
+//! **The lookup** ([`ShLightCache::in_scattered`]): the trilinear coefficients at `x`, then
+//! `int p(wo, wi) L_i(x, wi) dwi = sum_lm g^l L_lm Y_lm(-wo)` (Funk-Hecke with HG's Legendre
+//! moments `g^l`, [`crate::medium::sh`]), clamped at 0 per channel. One view step contributes
+//! `sigma_s c d` times it, with no shadow ray and no equiangular points.
+//!
+//! **Where it is used** ([`choose`]): truncation at a low band errs where both the source and
+//! the phase lobe are narrow. The rule models the light, seen from the object, as a uniform
+//! cap whose half-angle `theta` has the light's spread of directions (the irradiance-weighted
+//! mean direction of its samples has length `(1 + cos theta) / 2` for a uniform cap), taken at
+//! the point of the object's bounding box where it is narrowest, and computes the truncation
+//! error of that cap under the medium's `g` ([`crate::medium::sh::cap_truncation_error`]: the
+//! worst view direction's error over the largest in-scattered radiance). A light whose error
+//! exceeds [`ShSettings::max_error`] is marched with `light_samples` stratified shadow rays
+//! instead; `info` and the bake report say which.
+//!
+//! **Storage.** `3 (order + 1)^2` values per voxel, channel-major (`c (order + 1)^2 + i`), in
+//! `ceil(3 (order + 1)^2 / 4)` grids of four f32 channels (the light cache's voxel type and
+//! file format, one file per grid, the part index in the key).
+
+use std::sync::Arc;
+
+use glam::{Vec2, Vec3, Vec4, Vec4Swizzles};
+
+use super::context::Context;
+use super::light_cache::voxel_value;
+use crate::field::grid::sparse::trilinear;
+use crate::field::grid::SparseGrid;
+use crate::field::ScalarField;
+use crate::light::Light;
+use crate::medium::sh::{basis, cap_truncation_error, coeff_count, MAX_COEFFS};
+use crate::medium::Medium;
+use crate::scene::Scene;
+use crate::spectrum::{transmittance, Rgb};
+
+/// Most values per voxel: 16 coefficients x RGB.
+pub const MAX_VALUES: usize = 3 * MAX_COEFFS;
+
+/// How SH light caches are made and when they are used.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShSettings {
+    /// Highest band stored (2: 9 coefficients per channel; 3: 16).
+    pub order: u32,
+    /// Light samples per voxel in the bake.
+    pub samples: u32,
+    /// Largest predicted relative truncation error ([`choose`]) for which a light is cached.
+    pub max_error: f32,
+    /// Most voxels across the object: the grid is `render.light_cache_resolution` or this,
+    /// whichever is coarser (a voxel costs `samples` light connections to bake).
+    pub max_resolution: u32,
+}
+
+impl Default for ShSettings {
+    /// Band 3, 64 samples per voxel, 5 %, at most 48 voxels across (docs/light-cache.md
+    /// gives the measurements behind each).
+    fn default() -> Self {
+        ShSettings {
+            order: 3,
+            samples: 64,
+            max_error: 0.05,
+            max_resolution: 48,
+        }
+    }
+}
+
+impl ShSettings {
+    /// Values per voxel: `3 (order + 1)^2`.
+    #[inline]
+    pub fn values(&self) -> usize {
+        3 * coeff_count(self.order)
+    }
+
+    /// Grids of four channels that hold them.
+    #[inline]
+    pub fn grids(&self) -> usize {
+        self.values().div_ceil(4)
+    }
+}
+
+/// The SH cache of one area light over one object.
+#[derive(Clone, Debug)]
+pub struct ShLightCache {
+    grids: Vec<Arc<SparseGrid<[f32; 4]>>>,
+    order: u32,
+}
+
+impl ShLightCache {
+    /// A cache of band `order` from its grids (`ShSettings::grids` of them, in part order).
+    pub fn new(grids: Vec<Arc<SparseGrid<[f32; 4]>>>, order: u32) -> Self {
+        debug_assert_eq!(grids.len(), (3 * coeff_count(order)).div_ceil(4));
+        ShLightCache { grids, order }
+    }
+
+    /// The grids, in part order.
+    pub fn grids(&self) -> &[Arc<SparseGrid<[f32; 4]>>] {
+        &self.grids
+    }
+
+    /// The highest stored band.
+    pub fn order(&self) -> u32 {
+        self.order
+    }
+
+    /// The interpolated values at object-relative point `p` (`x - origin`), channel-major.
+    #[inline]
+    pub fn values_at(&self, p: Vec3) -> [f32; MAX_VALUES] {
+        let mut v = [0.0f32; MAX_VALUES];
+        for (k, g) in self.grids.iter().enumerate() {
+            let (c, t) = g.corners(p);
+            let x: Vec4 = trilinear(c, t);
+            let n = (MAX_VALUES - 4 * k).min(4);
+            v[4 * k..4 * k + n].copy_from_slice(&x.to_array()[..n]);
+        }
+        v
+    }
+
+    /// `int p(wo, wi) L_i(x, wi) dwi` per channel for HG `g`, at object-relative point `p`,
+    /// clamped at 0 (see the module docs).
+    #[inline]
+    pub fn in_scattered(&self, p: Vec3, wo: Vec3, g: f32) -> Rgb {
+        let n = coeff_count(self.order);
+        let v = self.values_at(p);
+        // The zonal factors g^l times Y_lm(-wo), once for the three channels.
+        let y = basis(-wo);
+        let mut w = [0.0f32; MAX_COEFFS];
+        let mut gl = 1.0;
+        for l in 0..=self.order as usize {
+            for i in l * l..(l + 1) * (l + 1) {
+                w[i] = gl * y[i];
+            }
+            gl *= g;
+        }
+        let channel = |c: usize| {
+            v[c * n..(c + 1) * n]
+                .iter()
+                .zip(&w[..n])
+                .map(|(a, b)| a * b)
+                .sum::<f32>()
+                .max(0.0)
+        };
+        Rgb::new(channel(0), channel(1), channel(2))
+    }
+}
+
+/// The bake's evaluation of one voxel at world point `x`: the `3 (order + 1)^2` projected
+/// coefficients of the light `light`'s incident radiance through object `object` (medium `m`,
+/// its concrete density `density`, march cut `cut`), from `settings.samples` light samples of
+/// the Sobol sequence under `seed` (see the module docs).
+#[allow(clippy::too_many_arguments)]
+pub fn project<D: ScalarField>(
+    ctx: &mut Context,
+    object: usize,
+    m: &Medium,
+    density: &D,
+    cut: f32,
+    x: Vec3,
+    light: &Light,
+    settings: &ShSettings,
+    seed: u32,
+) -> Vec<f32> {
+    let n = coeff_count(settings.order);
+    let mut acc = vec![0.0f64; 3 * n];
+    for k in 0..settings.samples {
+        let u = Vec2::new(sobol_burley::sample(k, 0, seed), sobol_burley::sample(k, 1, seed));
+        let Some(ls) = light.sample(x, u) else { continue };
+        // The delta cache's `(D, B)` of this direction: inside the object the marched
+        // connection, outside it the inside function continued along the sample's line, so
+        // lookups next to the boundary interpolate a smooth function.
+        let v = voxel_value(ctx, object, m, density, cut, x, &ls);
+        let l = transmittance(m.sigma_t() * v.x) * v.yzw() * ls.irradiance;
+        if l.max_element() <= 0.0 {
+            continue;
+        }
+        let y = basis(ls.wi);
+        for c in 0..3 {
+            for i in 0..n {
+                acc[c * n + i] += (l[c] * y[i]) as f64;
+            }
+        }
+    }
+    let inv = 1.0 / settings.samples.max(1) as f64;
+    acc.into_iter().map(|a| (a * inv) as f32).collect()
+}
+
+/// Whether light `light` over object `object` gets an SH cache, and why ([`choose`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShChoice {
+    /// The light's narrowest angular half-width from the object, radians (the cap model).
+    pub theta: f32,
+    /// The medium's HG asymmetry.
+    pub g: f32,
+    /// The predicted relative truncation error at the settings' band.
+    pub predicted_error: f32,
+    /// Cached (`predicted_error <= max_error`) or marched.
+    pub cached: bool,
+}
+
+/// The rule of the module docs for non-delta light `light` over translucent object `object`.
+/// `None` for delta lights, opaque objects and unbounded shapes.
+pub fn choose(scene: &Scene, object: usize, light: usize, settings: &ShSettings) -> Option<ShChoice> {
+    let l = &scene.lights[light];
+    let o = &scene.objects()[object];
+    let m = o.medium()?;
+    if l.is_delta() {
+        return None;
+    }
+    let b = o.shape().origin_bounds()?.translated(o.shape().object_origin());
+    // The box's corners and centre: the light is narrowest (farthest) at one of them for a
+    // compact source, and an environment's spread is the same everywhere.
+    let mut cos_theta = -1.0f32;
+    let (lo, hi) = (b.min, b.max);
+    let points = (0..8)
+        .map(|i| {
+            Vec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            )
+        })
+        .chain(std::iter::once(0.5 * (lo + hi)));
+    for p in points {
+        cos_theta = cos_theta.max(spread_cos(l, p));
+    }
+    let g = m.g();
+    let predicted_error = cap_truncation_error(cos_theta, g, settings.order);
+    Some(ShChoice {
+        theta: cos_theta.clamp(-1.0, 1.0).acos(),
+        g,
+        predicted_error,
+        cached: predicted_error <= settings.max_error,
+    })
+}
+
+/// The cosine of the half-angle of the uniform cap with the same spread of directions as
+/// `light` seen from `p`: `2 |mean w| - 1`, the mean weighted by the samples' luminance, over
+/// a 16 x 16 stratified grid of light samples. 1 for a point-like light, -1 for a uniform
+/// sphere of directions.
+pub fn spread_cos(light: &Light, p: Vec3) -> f32 {
+    let (mut mean, mut total) = (Vec3::ZERO, 0.0f32);
+    for i in 0..16 {
+        for j in 0..16 {
+            let u = Vec2::new((i as f32 + 0.5) / 16.0, (j as f32 + 0.5) / 16.0);
+            if let Some(ls) = light.sample(p, u) {
+                let w = ls.irradiance.dot(Rgb::splat(1.0 / 3.0));
+                mean += ls.wi * w;
+                total += w;
+            }
+        }
+    }
+    if total <= 0.0 {
+        return 1.0;
+    }
+    (2.0 * (mean / total).length() - 1.0).clamp(-1.0, 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_uniform_cap_has_its_own_spread() {
+        // A sphere of radius r at distance d is a uniform cap of sin(theta) = r / d.
+        for (r, d) in [(0.5f32, 1.0f32), (0.2, 3.0), (0.9, 1.0)] {
+            let light = Light::Sphere {
+                centre: Vec3::new(0.0, 0.0, d),
+                radius: r,
+                radiance: Rgb::ONE,
+            };
+            let want = (1.0 - (r / d).powi(2)).sqrt();
+            let got = spread_cos(&light, Vec3::ZERO);
+            assert!((got - want).abs() < 2e-3, "r {r} d {d}: {got} vs {want}");
+        }
+    }
+
+    #[test]
+    fn settings_count_their_values_and_grids() {
+        let s = ShSettings::default();
+        assert_eq!((s.values(), s.grids()), (48, 12));
+        let s2 = ShSettings { order: 2, ..s };
+        assert_eq!((s2.values(), s2.grids()), (27, 7));
+    }
+}

@@ -1,0 +1,167 @@
+//! The SH light cache of area lights (`integrator::sh_light_cache`): its error against the
+//! marched fast path (itself checked against the Monte Carlo reference in `reference.rs`) for
+//! a wide and a compact sphere light at g = 0 and g = 0.8, bands 2 and 3; the rule that keeps
+//! the inaccurate cases marched; keys, files and the fast path's use of the cache.
+
+use std::path::Path;
+
+use translucent::image::metrics::compare;
+use translucent::integrator::sh_light_cache::ShSettings;
+use translucent::integrator::{CachedLight, Integrator};
+use translucent::prepare::light_cache::{apply_with, LightCacheKind};
+use translucent::prepare::{CacheMode, Prepared};
+use translucent::render::{render, RenderOutput};
+use translucent::scene::{parse_scene, Scene};
+
+/// A wide source: a sphere of radius 3 whose centre is 4.5 above the object's (42 degrees
+/// across from the centre, 32 from the far corners of the object's box).
+const WIDE: &str =
+    "[[lights]]\ntype = \"sphere\"\nposition = [0.0, 4.5, 0.0]\nradius = 3.0\nradiance = [0.4, 0.4, 0.4]\n";
+/// A compact one: radius 0.2 at 4.3 from the centre (2.7 degrees).
+const COMPACT: &str =
+    "[[lights]]\ntype = \"sphere\"\nposition = [-2.5, 2.5, 2.5]\nradius = 0.2\npower = [60.0, 60.0, 60.0]\n";
+
+fn scene(light: &str, g: f32, light_samples: u32, spp: u32) -> Scene {
+    let src = format!(
+        "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 32\nresolution = [16, 16]\n\
+         [render]\nseed = 5\nspp = {spp}\nview_step = 0.05\nshadow_step = 0.05\nlight_cache_resolution = 32\nlight_samples = {light_samples}\n\
+         {light}\n[materials.m]\ntype = \"translucent\"\nsigma_s = [1.5, 1.0, 0.6]\nsigma_a = [0.3, 0.5, 0.9]\ng = {g}\neta = 1.3\n\
+         [[objects]]\ntype = \"sphere\"\ncentre = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n"
+    );
+    parse_scene("t.toml", &src).unwrap_or_else(|e| panic!("{e}")).scene
+}
+
+/// `scene` with the fast integrator reading the light caches `apply_with` makes in `dir`.
+fn with_sh(scene: Scene, dir: &Path, sh: &ShSettings) -> (Prepared, Vec<LightCacheKind>) {
+    let (caches, reports) =
+        apply_with(&scene, &CacheMode::Dir(dir.to_path_buf()), false, None, sh).unwrap_or_else(|e| panic!("{e:#}"));
+    let mut p = Prepared::procedural(scene);
+    if let Integrator::Fast(f) = p.integrator_mut() {
+        f.set_light_caches(caches);
+    }
+    (p, reports.iter().map(|r| r.kind).collect())
+}
+
+/// The single layer's error of `test` against `truth`: (|mean difference| / mean, relative
+/// RMSE).
+fn error(test: &RenderOutput, truth: &RenderOutput) -> (f64, f64) {
+    let (a, b) = (test.film.layer("single").unwrap(), truth.film.layer("single").unwrap());
+    let mean =
+        |l: &[translucent::spectrum::Rgb]| l.iter().map(|p| p.element_sum() as f64).sum::<f64>() / l.len() as f64;
+    let (ma, mb) = (mean(a), mean(b));
+    ((ma - mb).abs() / mb, compare(a, b).relative_rmse)
+}
+
+/// Measures the SH cache (forced on for every light) against the marched fast path with 16
+/// stratified shadow rays per view step at 16 spp, per source, g and band: the table of
+/// docs/light-cache.md. Asserts what the rule relies on: where the rule caches (here g = 0,
+/// both sources) the image mean is within 2 % at both bands; a compact source at g = 0.8 is
+/// far off at both bands (the truncation's clamped ringing), so the rule keeps it marched.
+#[test]
+fn sh_cache_error_against_the_marched_path_and_the_rule() {
+    let dir = tempfile::tempdir().unwrap();
+    let forced = |order| ShSettings {
+        order,
+        max_error: f32::INFINITY,
+        ..ShSettings::default()
+    };
+    let rule = ShSettings::default();
+    let mut table = Vec::new();
+    for (name, light) in [("wide", WIDE), ("compact", COMPACT)] {
+        for g in [0.0f32, 0.3, 0.8] {
+            let truth = render(&Prepared::procedural(scene(light, g, 16, 16)), None);
+            let (_, kinds) = with_sh(scene(light, g, 1, 4), dir.path(), &rule);
+            let cached = matches!(kinds[..], [LightCacheKind::Sh { .. }]);
+            for order in [2u32, 3] {
+                let (p, kinds) = with_sh(scene(light, g, 1, 4), dir.path(), &forced(order));
+                assert!(matches!(kinds[..], [LightCacheKind::Sh { .. }]), "{kinds:?}");
+                let out = render(&p, None);
+                assert_eq!(out.stats.shadow_marches, 0, "an SH-cached light marches no shadow ray");
+                assert!(out.stats.light_cache_lookups > 0);
+                let (mean_err, rmse) = error(&out, &truth);
+                eprintln!(
+                    "SH cache {name} g {g} band {order}: image mean error {:.2} %, relative RMSE {:.2} % (rule: {})",
+                    100.0 * mean_err,
+                    100.0 * rmse,
+                    if cached { "cached" } else { "marched" }
+                );
+                if cached {
+                    assert!(
+                        mean_err < 0.02,
+                        "{name} g {g} band {order}: cached with {:.2} % error",
+                        100.0 * mean_err
+                    );
+                }
+                table.push((name, g, order, mean_err, cached));
+            }
+        }
+    }
+    let find = |n: &str, g: f32, o: u32| *table.iter().find(|r| r.0 == n && r.1 == g && r.2 == o).unwrap();
+    // The rule caches both sources in an isotropic medium and neither under g = 0.8.
+    for n in ["wide", "compact"] {
+        assert!(find(n, 0.0, 3).4, "{n} g 0 should be cached");
+        assert!(!find(n, 0.8, 3).4, "{n} g 0.8 should be marched");
+    }
+    for o in [2, 3] {
+        let c = find("compact", 0.8, o);
+        assert!(c.3 > 0.05, "compact g 0.8 band {o} should be poor: {c:?}");
+    }
+}
+
+/// The fast path with the rule's choice renders an SH-cached light from its files: a second
+/// prepare loads what the first baked, a changed radiance or band is another key, and the
+/// marched light of a forward-scattering medium keeps its shadow rays.
+#[test]
+fn sh_caches_are_keyed_loaded_and_chosen() {
+    let dir = tempfile::tempdir().unwrap();
+    let sh = ShSettings::default();
+    let (caches, first) = apply_with(
+        &scene(WIDE, 0.0, 1, 1),
+        &CacheMode::Dir(dir.path().to_path_buf()),
+        false,
+        None,
+        &sh,
+    )
+    .unwrap();
+    assert!(matches!(caches[0][0], Some(CachedLight::Sh(_))));
+    let (_, again) = apply_with(
+        &scene(WIDE, 0.0, 1, 1),
+        &CacheMode::Dir(dir.path().to_path_buf()),
+        false,
+        None,
+        &sh,
+    )
+    .unwrap();
+    assert!(
+        first[0].baked.is_some() && again[0].baked.is_none(),
+        "loaded, not baked"
+    );
+    assert_eq!(first[0].path, again[0].path);
+    let brighter = WIDE.replace("radiance = [0.4, 0.4, 0.4]", "radiance = [0.5, 0.4, 0.4]");
+    let (_, other) = apply_with(
+        &scene(&brighter, 0.0, 1, 1),
+        &CacheMode::Dir(dir.path().to_path_buf()),
+        false,
+        None,
+        &sh,
+    )
+    .unwrap();
+    assert!(
+        other[0].baked.is_some() && other[0].path != first[0].path,
+        "the radiance is in the key"
+    );
+    let band2 = ShSettings { order: 2, ..sh };
+    let (_, b2) = apply_with(
+        &scene(WIDE, 0.0, 1, 1),
+        &CacheMode::Dir(dir.path().to_path_buf()),
+        false,
+        None,
+        &band2,
+    )
+    .unwrap();
+    assert!(b2[0].path != first[0].path, "the band is in the key");
+    // Forward scattering: marched, with shadow rays, and the report says why.
+    let (p, kinds) = with_sh(scene(WIDE, 0.8, 1, 1), dir.path(), &sh);
+    assert!(matches!(kinds[..], [LightCacheKind::Marched { choice: Some(c) }] if c.predicted_error > sh.max_error));
+    assert!(render(&p, None).stats.shadow_marches > 0);
+}
