@@ -2,6 +2,12 @@
 //! per shaded point: procedural fbm (`--cache off`), the baked density cache with marched
 //! shadow rays (`--light-cache off`), and the density cache with light caches (the default).
 //! Run: `cargo bench --bench cache_render`.
+//!
+//! Group `area_light_sphere`: a translucent fbm sphere (g = 0, its density cache baked) lit by
+//! one wide sphere light, 100 view and 100 shadow steps, per shaded point: the light marched
+//! with `light_samples` 1 and 4 (`--light-cache off`), and read from its SH light cache (the
+//! default; the bake is outside the timing). Run alone:
+//! `cargo bench --bench cache_render -- area_light_sphere`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use glam::Vec2;
@@ -87,5 +93,58 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// The area-lit sphere of the `area_light_sphere` group with `light_samples = n`.
+fn area_scene(n: u32) -> Scene {
+    let src = format!(
+        "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 32\nresolution = [64, 64]\n\
+         [render]\nview_steps = 100\nshadow_steps = 100\nlight_samples = {n}\n\
+         [[lights]]\ntype = \"sphere\"\nposition = [0.0, 4.5, 0.0]\nradius = 3.0\nradiance = [0.4, 0.4, 0.4]\n\
+         [materials.m]\ntype = \"translucent\"\nsigma_s = [1.5, 1.0, 0.6]\nsigma_a = [0.3, 0.5, 0.9]\ng = 0.0\neta = 1.3\n\
+         density = {{ type = \"fbm\", octaves = 6, frequency = 1.5, seed = 7, offset = 0.5, scale = 1.2, min = 0.05, max = 1.5 }}\n\
+         [[objects]]\ntype = \"sphere\"\ncentre = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n"
+    );
+    parse_scene("area", &src).unwrap().scene
+}
+
+fn bench_area_light(c: &mut Criterion) {
+    let dir = tempfile::tempdir().unwrap();
+    // Both from the baked density cache, as a render with `--cache auto`.
+    let marched = |n| {
+        prepare(
+            area_scene(n),
+            &PrepareOptions {
+                cache: CacheMode::Dir(dir.path().to_path_buf()),
+                light_cache: CacheMode::Off,
+                ..Default::default()
+            },
+        )
+        .unwrap()
+    };
+    let (m1, m4) = (marched(1), marched(4));
+    let sh = prepare(
+        area_scene(1),
+        &PrepareOptions {
+            cache: CacheMode::Dir(dir.path().to_path_buf()),
+            light_cache: CacheMode::Dir(dir.path().to_path_buf()),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        matches!(
+            sh.light_reports()[0].kind,
+            translucent::prepare::light_cache::LightCacheKind::Sh { .. }
+        ),
+        "the wide light over g = 0 gets an SH cache"
+    );
+    let rays = rays(&m1.scene().clone(), 16);
+    let mut g = c.benchmark_group("area_light_sphere");
+    g.throughput(Throughput::Elements(rays.len() as u64));
+    g.bench_function("marched_light_samples_1", |b| b.iter(|| shade_all(&m1, &rays)));
+    g.bench_function("marched_light_samples_4", |b| b.iter(|| shade_all(&m4, &rays)));
+    g.bench_function("sh_cached", |b| b.iter(|| shade_all(&sh, &rays)));
+    g.finish();
+}
+
+criterion_group!(benches, bench, bench_area_light);
 criterion_main!(benches);

@@ -69,7 +69,7 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     };
     let light_lookups = w.view_steps * delta as f64 + eq_delta;
     let marches = if spheres > 0 {
-        "shadow marches for the sphere lights only"
+        "shadow marches for the area lights only (an SH-cached one adds a lookup per view step instead, below)"
     } else {
         "no shadow march"
     };

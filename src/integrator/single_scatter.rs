@@ -43,7 +43,10 @@
 //! transmittance between consecutive samples is integrated with the trapezoid rule. What a
 //! light delivers to each scattering point, of either set, is the shared light connection
 //! ([`super::light_connection`]), here with the march's inside estimate, or the light cache
-//! looked up at that point. Each light's part of `L` also goes to its light group
+//! looked up at that point. An area light with an SH light cache ([`super::sh_light_cache`])
+//! instead adds, at each stratum point, the stratum's weight times the cache's
+//! phase-convolved incident radiance `int p L_i dw`: no shadow ray and no equiangular points
+//! (its strata weights are then the plain ones). Each light's part of `L` also goes to its light group
 //! ([`super::light_groups`]) when the sample has them.
 //!
 //! **Area lights.** A marched area light takes `N = [render] light_samples` shadow rays per

@@ -165,3 +165,33 @@ fn sh_caches_are_keyed_loaded_and_chosen() {
     assert!(matches!(kinds[..], [LightCacheKind::Marched { choice: Some(c) }] if c.predicted_error > sh.max_error));
     assert!(render(&p, None).stats.shadow_marches > 0);
 }
+
+/// `translucent info` says per light and object whether the SH cache serves it or it is
+/// marched, with the rule's figures, and shows `light_samples`.
+#[test]
+fn info_says_what_is_cached_and_what_is_marched() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = |g: f32| {
+        format!(
+            "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nresolution = [8, 8]\n[render]\nlight_samples = 4\n\
+             {WIDE}\n[materials.m]\ntype = \"translucent\"\nsigma_s = [1, 1, 1]\nsigma_a = [0.1, 0.1, 0.1]\ng = {g}\n\
+             [[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n"
+        )
+    };
+    for (g, want) in [
+        (0.0f32, "SH light cache"),
+        (0.8, "marched (4 shadow ray(s) per view step)"),
+    ] {
+        std::fs::write(dir.path().join("s.toml"), src(g)).unwrap();
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_translucent"))
+            .args(["info", "s.toml"])
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(text.contains("light samples        4"), "{text}");
+        assert!(text.contains(&format!("object 0, light 0: {want}")), "g {g}: {text}");
+        assert!(text.contains("predicted"), "{text}");
+    }
+}
