@@ -22,9 +22,13 @@ const COMPACT: &str =
     "[[lights]]\ntype = \"sphere\"\nposition = [-2.5, 2.5, 2.5]\nradius = 0.2\npower = [60.0, 60.0, 60.0]\n";
 
 fn scene(light: &str, g: f32, light_samples: u32, spp: u32) -> Scene {
+    scene_at(light, g, light_samples, spp, 32)
+}
+
+fn scene_at(light: &str, g: f32, light_samples: u32, spp: u32, res: u32) -> Scene {
     let src = format!(
         "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 32\nresolution = [16, 16]\n\
-         [render]\nseed = 5\nspp = {spp}\nview_step = 0.05\nshadow_step = 0.05\nlight_cache_resolution = 32\nlight_samples = {light_samples}\n\
+         [render]\nseed = 5\nspp = {spp}\nview_step = 0.05\nshadow_step = 0.05\nlight_cache_resolution = {res}\nlight_samples = {light_samples}\n\
          {light}\n[materials.m]\ntype = \"translucent\"\nsigma_s = [1.5, 1.0, 0.6]\nsigma_a = [0.3, 0.5, 0.9]\ng = {g}\neta = 1.3\n\
          [[objects]]\ntype = \"sphere\"\ncentre = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n"
     );
@@ -194,4 +198,51 @@ fn info_says_what_is_cached_and_what_is_marched() {
         assert!(text.contains(&format!("object 0, light 0: {want}")), "g {g}: {text}");
         assert!(text.contains("predicted"), "{text}");
     }
+}
+
+/// The bake is identical for one and two threads (each voxel's samples are seeded by the key
+/// and the voxel), and the projection noise of 64 samples per voxel, measured as the image
+/// difference against a 256-sample bake with the same view samples, is small.
+#[test]
+fn sh_bake_is_thread_independent_and_its_noise_is_small() {
+    let bake = |threads: usize, samples: u32| {
+        let dir = tempfile::tempdir().unwrap();
+        let sh = ShSettings {
+            samples,
+            ..ShSettings::default()
+        };
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let scene = scene_at(WIDE, 0.0, 1, 2, 16);
+        let (caches, _) = pool
+            .install(|| apply_with(&scene, &CacheMode::Dir(dir.path().to_path_buf()), false, None, &sh))
+            .unwrap();
+        let Some(CachedLight::Sh(c)) = caches[0][0].clone() else {
+            panic!("an SH cache")
+        };
+        (scene, caches, c)
+    };
+    let (_, _, one) = bake(1, 64);
+    let (scene, caches, two) = bake(2, 64);
+    for (a, b) in one.grids().iter().zip(two.grids()) {
+        assert!(
+            a.data() == b.data() && a.table() == b.table(),
+            "bakes differ between thread counts"
+        );
+    }
+    let (_, fine_caches, _) = bake(2, 256);
+    let image = |caches| {
+        let mut p = Prepared::procedural(scene.clone());
+        if let Integrator::Fast(f) = p.integrator_mut() {
+            f.set_light_caches(caches);
+        }
+        render(&p, None)
+    };
+    let (coarse, fine) = (image(caches), image(fine_caches));
+    let (mean_err, rmse) = error(&coarse, &fine);
+    eprintln!(
+        "SH projection noise, 64 vs 256 samples per voxel: image mean {:.3} %, relative RMSE {:.3} %",
+        100.0 * mean_err,
+        100.0 * rmse
+    );
+    assert!(mean_err < 0.005 && rmse < 0.02, "{mean_err} {rmse}");
 }
