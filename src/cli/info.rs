@@ -132,11 +132,12 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
             if c.cached {
                 outln!(
                     "#   light caches         object {i}, light {l}: SH light cache (band {}, {} light samples per voxel, \
-                     {} grids of the size above): source half-angle {:.1} deg, g = {}, predicted truncation error {:.1} % \
+                     {} grids at resolution {}): source half-angle {:.1} deg, g = {}, predicted truncation error {:.1} % \
                      (bound {:.0} %); looked up once per view step, no shadow rays",
                     sh.order,
                     sh.samples,
                     sh.grids(),
+                    res.min(sh.max_resolution),
                     c.theta.to_degrees(),
                     c.g,
                     100.0 * c.predicted_error,
