@@ -6,7 +6,7 @@
 //! Group `area_light_sphere`: a translucent fbm sphere (g = 0, its density cache baked) lit by
 //! one wide sphere light, 100 view and 100 shadow steps, per shaded point: the light marched
 //! with `light_samples` 1 and 4 (`--light-cache off`), and read from its SH light cache (the
-//! default; the bake is outside the timing). Run alone:
+//! default, band 3; and band 2 for comparison; the bakes are outside the timing). Run alone:
 //! `cargo bench --bench cache_render -- area_light_sphere`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -137,12 +137,34 @@ fn bench_area_light(c: &mut Criterion) {
         ),
         "the wide light over g = 0 gets an SH cache"
     );
+    // Band 2 for comparison: the same scene's SH caches at 9 coefficients per channel.
+    let band2 = {
+        let scene = sh.scene().clone();
+        let settings = translucent::integrator::sh_light_cache::ShSettings {
+            order: 2,
+            ..Default::default()
+        };
+        let (caches, _) = translucent::prepare::light_cache::apply_with(
+            &scene,
+            &CacheMode::Dir(dir.path().to_path_buf()),
+            false,
+            None,
+            &settings,
+        )
+        .unwrap();
+        let mut p = Prepared::procedural(scene);
+        if let translucent::integrator::Integrator::Fast(f) = p.integrator_mut() {
+            f.set_light_caches(caches);
+        }
+        p
+    };
     let rays = rays(&m1.scene().clone(), 16);
     let mut g = c.benchmark_group("area_light_sphere");
     g.throughput(Throughput::Elements(rays.len() as u64));
     g.bench_function("marched_light_samples_1", |b| b.iter(|| shade_all(&m1, &rays)));
     g.bench_function("marched_light_samples_4", |b| b.iter(|| shade_all(&m4, &rays)));
     g.bench_function("sh_cached", |b| b.iter(|| shade_all(&sh, &rays)));
+    g.bench_function("sh_cached_band2", |b| b.iter(|| shade_all(&band2, &rays)));
     g.finish();
 }
 
