@@ -427,7 +427,12 @@ fn sh_cache(
     let l = &scene.lights[light];
     let keys: Vec<CacheKey> = (0..sh.grids()).map(|p| sh_key(shared, l, sh, p)).collect();
     let paths: Vec<PathBuf> = (0..sh.grids()).map(|p| sh_path(dir, &keys[0], p)).collect();
-    let _lock = crate::field::grid::lock::lock_key(&paths[0])?;
+    // Every part's lock, in part order (so two processes cannot deadlock): `cache clean` locks
+    // each file by its own name.
+    let _locks = paths
+        .iter()
+        .map(|p| crate::field::grid::lock::lock_key(p))
+        .collect::<Result<Vec<_>, _>>()?;
     let mut reason = None;
     let mut loaded = None;
     if !force && paths[0].exists() {
