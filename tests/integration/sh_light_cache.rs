@@ -246,3 +246,25 @@ fn sh_bake_is_thread_independent_and_its_noise_is_small() {
     );
     assert!(mean_err < 0.005 && rmse < 0.02, "{mean_err} {rmse}");
 }
+
+/// An SH-cached light's part goes to its light group: the groups still sum to the beauty.
+#[test]
+fn light_groups_sum_to_the_beauty_with_an_sh_cached_light() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut s = scene_at(WIDE, 0.0, 1, 1, 16);
+    s.settings.aovs = translucent::scene::aov::AovSet::parse(&["lights".to_string()]).unwrap();
+    let (p, kinds) = with_sh(s, dir.path(), &ShSettings::default());
+    assert!(matches!(kinds[..], [LightCacheKind::Sh { .. }]));
+    let out = render(&p, None);
+    let (light, bg) = (
+        out.film.layer("light_light0").unwrap(),
+        out.film.layer("background").unwrap(),
+    );
+    let beauty = out.film.combined();
+    let peak = beauty.iter().map(|c| c.max_element()).fold(0.0f32, f32::max);
+    assert!(peak > 0.0);
+    for (i, c) in beauty.iter().enumerate() {
+        let sum = light[i] + bg[i];
+        assert!((*c - sum).abs().max_element() <= 1e-5 * peak, "pixel {i}: {c} vs {sum}");
+    }
+}
