@@ -268,3 +268,37 @@ fn light_groups_sum_to_the_beauty_with_an_sh_cached_light() {
         assert!((*c - sum).abs().max_element() <= 1e-5 * peak, "pixel {i}: {c} vs {sum}");
     }
 }
+
+/// An opaque ball between the wide light and the medium (g = 0): its soft shadow inside the
+/// medium is interpolated at the SH grid's resolution (no exact edge path); measured against the
+/// marched path.
+#[test]
+fn an_occluders_shadow_across_an_sh_cached_medium() {
+    let ball = "[materials.ball]\ntype = \"diffuse\"\nalbedo = [0.5, 0.5, 0.5]\n\
+                [[objects]]\ntype = \"sphere\"\ncentre = [0.5, 1.25, 0.5]\nradius = 0.2\nmaterial = \"ball\"\n";
+    let with_ball = |ls: u32, spp: u32| {
+        let src = format!(
+            "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 32\nresolution = [16, 16]\n\
+             [render]\nseed = 5\nspp = {spp}\nview_step = 0.05\nshadow_step = 0.05\nlight_cache_resolution = 32\nlight_samples = {ls}\n\
+             {WIDE}\n[materials.m]\ntype = \"translucent\"\nsigma_s = [1.5, 1.0, 0.6]\nsigma_a = [0.3, 0.5, 0.9]\ng = 0.0\neta = 1.3\n\
+             [[objects]]\ntype = \"sphere\"\ncentre = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n{ball}"
+        );
+        parse_scene("t.toml", &src).unwrap_or_else(|e| panic!("{e}")).scene
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let truth = render(&Prepared::procedural(with_ball(16, 16)), None);
+    let (p, kinds) = with_sh(with_ball(1, 4), dir.path(), &ShSettings::default());
+    assert!(matches!(kinds[..], [LightCacheKind::Sh { .. }]));
+    let (mean_err, rmse) = error(&render(&p, None), &truth);
+    // How much the shadow takes: the same truth without the ball.
+    let open = render(&Prepared::procedural(scene_at(WIDE, 0.0, 16, 16, 32)), None);
+    let (shadow, _) = error(&truth, &open);
+    eprintln!(
+        "SH cache with an occluder's shadow (the ball changes the image mean by {:.1} %): image mean error {:.2} %, relative RMSE {:.2} %",
+        100.0 * shadow,
+        100.0 * mean_err,
+        100.0 * rmse
+    );
+    assert!(shadow > 0.02, "the ball must shadow the medium: {shadow}");
+    assert!(mean_err < 0.02, "{mean_err}");
+}
