@@ -49,13 +49,18 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     outln!("#   shadow steps / ray   {:.1}", w.shadow_steps);
     outln!("#   lights               {}", loaded.scene.lights.len());
     outln!(
+        "#   light samples        {} stratified shadow ray(s) per view step and surface point toward each marched area light \
+         (render.light_samples; delta lights take one)",
+        loaded.scene.settings.light_samples
+    );
+    outln!(
         "#   density evaluations  {} = shaded points x (1 + view steps x (1 + shadow steps x lights) + equiangular points x (1 + shadow steps)), \
          {:.0} per shaded point (the 1: the density where the view march enters; what `render --stats` counts)",
         thousands(w.total_evals as u64),
         w.evals_per_point
     );
     let scene = &loaded.scene;
-    // Sphere, rectangle and environment lights have no light cache: their points are marched.
+    // Area and environment lights have no (D, B) light cache: SH-cached or marched.
     let delta = scene.lights.iter().filter(|l| l.is_delta()).count();
     let points = scene.lights.iter().filter(|l| matches!(l, Light::Point { .. })).count();
     let spheres = scene
@@ -70,7 +75,7 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     };
     let light_lookups = w.view_steps * delta as f64 + eq_delta;
     let marches = if scene.lights.len() > delta {
-        "shadow marches for the sphere, rectangle and environment lights only"
+        "shadow marches for the area and environment lights only (an SH-cached one adds a lookup per view step instead, below)"
     } else {
         "no shadow march"
     };
@@ -125,12 +130,36 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
                 thousands(bytes)
             );
         }
-        let marched = scene.lights.iter().filter(|l| !l.is_delta()).count();
-        if marched > 0 {
-            outln!(
-                "#   light caches         object {i}: none for the {marched} sphere, rectangle or environment light(s): a cache holds light per \
-                 direction to a point or directional light, so these lights are always marched"
-            );
+        let sh = translucent::integrator::sh_light_cache::ShSettings::default();
+        for (l, _) in scene.lights.iter().enumerate().filter(|(_, l)| !l.is_delta()) {
+            let Some(c) = translucent::integrator::sh_light_cache::choose(scene, i, l, &sh) else {
+                continue;
+            };
+            if c.cached {
+                outln!(
+                    "#   light caches         object {i}, light {l}: SH light cache (band {}, {} light samples per voxel, \
+                     {} grids at resolution {}): source half-angle {:.1} deg, g = {}, predicted truncation error {:.1} % \
+                     (bound {:.0} %); looked up once per view step, no shadow rays",
+                    sh.order,
+                    sh.samples,
+                    sh.grids(),
+                    res.min(sh.max_resolution),
+                    c.theta.to_degrees(),
+                    c.g,
+                    100.0 * c.predicted_error,
+                    100.0 * sh.max_error
+                );
+            } else {
+                outln!(
+                    "#   light caches         object {i}, light {l}: marched ({} shadow ray(s) per view step): source half-angle \
+                     {:.1} deg, g = {}, predicted SH truncation error {:.1} % is above the bound {:.0} %",
+                    scene.settings.light_samples,
+                    c.theta.to_degrees(),
+                    c.g,
+                    100.0 * c.predicted_error,
+                    100.0 * sh.max_error
+                );
+            }
         }
     }
     Ok(())

@@ -43,13 +43,24 @@
 //! transmittance between consecutive samples is integrated with the trapezoid rule. What a
 //! light delivers to each scattering point, of either set, is the shared light connection
 //! ([`super::light_connection`]), here with the march's inside estimate, or the light cache
-//! looked up at that point. Each light's part of `L` also goes to its light group
+//! looked up at that point. An area light with an SH light cache ([`super::sh_light_cache`])
+//! instead adds, at each stratum point, the stratum's weight times the cache's
+//! phase-convolved incident radiance `int p L_i dw`: no shadow ray and no equiangular points
+//! (its strata weights are then the plain ones). Each light's part of `L` also goes to its light group
 //! ([`super::light_groups`]) when the sample has them.
+//!
+//! **Area lights.** A marched area light takes `N = [render] light_samples` shadow rays per
+//! scattering point (either set), each a light sample with its own stratified 2D value
+//! ([`crate::sampling::light_net`]) and shadow offset, weighted `1 / N`: the mean of `N`
+//! unbiased one-sample estimates of the point's in-scattered light, so the sum stays
+//! unbiased and its light-sampling variance falls as `1 / N` or faster (measured in
+//! `tests/integration/light_samples.rs`). Delta lights take one.
 //!
 //! **Sample values** (rows of [`crate::sampling::dimensions`]): the stratum jitters are
 //! [`Dim::ViewJitter`] padded by stratum, the equiangular jitters [`Dim::Equiangular`] padded
 //! by light and stratum, the shadow offsets [`Dim::ShadowOffset`] padded by light and point
-//! (strata points first, then the light's equiangular points). Under the independent sampler
+//! (strata points first, then the light's equiangular points), an area light's 2D values
+//! [`Dim::LightPosition`] padded alike (`N` per pad). Under the independent sampler
 //! the jitters come from the pixel's generator in stratum order, the equiangular ones from a
 //! generator split off it after the view march, the shadow offsets from another split off
 //! after that, so `view_sampling = "transmittance"` draws exactly what it drew before either
@@ -59,13 +70,14 @@ use glam::{Vec2, Vec3};
 
 use super::context::Context;
 use super::equiangular::Equiangular;
-use super::light_cache::LightCache;
+use super::fast::CachedLight;
 use super::light_connection::{light_through_boundary, Marched};
 use super::march::cutoff;
 use crate::field::{ScalarField, VectorField};
 use crate::light::Light;
 use crate::medium::phase::hg;
 use crate::medium::Medium;
+use crate::sampling::light_net::{light_value, net1d};
 use crate::sampling::{draw1d, Dim, ViewSampling};
 use crate::scene::build::MAX_STEPS;
 use crate::spectrum::{transmittance, Rgb};
@@ -120,14 +132,14 @@ fn density_integral_to(knots: &[Knot], t: f32, d_t: f32) -> f32 {
 
 /// Marches `seg` through medium `m` with concrete fields `density` and `colour`; `caches`
 /// holds the object's light caches, one per light of the scene (`None` where a light is
-/// marched).
+/// marched): a delta light's `(D, B)` grid or an area light's SH grid.
 pub fn single_scatter<D: ScalarField, C: VectorField>(
     ctx: &mut Context,
     m: &Medium,
     density: &D,
     colour: &C,
     seg: &ViewSegment,
-    caches: &[Option<LightCache>],
+    caches: &[Option<CachedLight>],
 ) -> SingleScatter {
     let scene = ctx.scene;
     let settings = &scene.settings;
@@ -146,7 +158,10 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
         ViewSampling::Mis => scene
             .lights
             .iter()
-            .map(|light| match *light {
+            .enumerate()
+            .map(|(i, light)| match *light {
+                // An SH-cached light has no shadow rays and no equiangular points.
+                _ if matches!(caches.get(i), Some(Some(CachedLight::Sh(_)))) => None,
                 Light::Point { position, .. } => Equiangular::new(seg.start, seg.dir, seg.length, position),
                 // Equiangular toward the centre: any distance pdf keeps the MIS unbiased.
                 Light::Sphere { centre, .. } => Equiangular::new(seg.start, seg.dir, seg.length, centre),
@@ -259,9 +274,25 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
     let mut shadow_rng = ctx.rng.split();
     let shadows = &mut Context::new(scene, &mut shadow_rng, ctx.stats);
     for (i, light) in scene.lights.iter().enumerate() {
-        let cache = caches.get(i).and_then(Option::as_ref);
         // This light's part, for its light group (the beauty's sum stays as it was).
         let mut of_light = Rgb::ZERO;
+        let cache = match caches.get(i).and_then(Option::as_ref) {
+            Some(CachedLight::Sh(sh)) => {
+                // The phase-convolved incident radiance from one lookup per view step.
+                for &(x, weight, _) in &points {
+                    let contribution = weight * sh.in_scattered(x - origin, wo, m.g());
+                    radiance += contribution;
+                    of_light += contribution;
+                }
+                lookups += points.len() as u64;
+                if let Some(g) = ctx.groups.as_deref_mut() {
+                    g.add_light(i, of_light);
+                }
+                continue;
+            }
+            Some(CachedLight::Delta(c)) => Some(c),
+            None => None,
+        };
         let eq = equiangular.get(i).copied().flatten();
         let eq_range = eq_ranges.get(i).cloned().unwrap_or(0..0);
         let strata_points = points.iter().map(|&(x, weight, s)| {
@@ -275,30 +306,34 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
             };
             (x, weight)
         });
+        // A marched area light takes `light_samples` stratified shadow rays per point, each
+        // weighted 1 / N; a delta light has one direction and takes one.
+        let n_light = if light.is_delta() { 1 } else { settings.light_samples };
+        let inv_n = 1.0 / n_light as f32;
         for (k, (x, weight)) in strata_points.chain(eq_points[eq_range].iter().copied()).enumerate() {
             let pad = (i as u64) << 32 | k as u64;
-            let u = if light.is_delta() {
-                Vec2::ZERO
-            } else {
-                match &light_positions {
-                    Some(st) => st.get2d(pad),
-                    None => shadows.rng.next_vec2(),
-                }
-            };
-            let Some(ls) = light.sample(x, u) else { continue };
-            inside.offset = offsets.map(|o| o.get1d(pad));
-            let l = match cache {
-                Some(c) => {
-                    lookups += 1;
-                    let (l, computed) = c.delivered(shadows, seg.object, m, origin, x, &ls, &mut inside);
-                    exact += computed as u64;
-                    l
-                }
-                None => light_through_boundary(shadows, seg.object, m, x, &ls, &mut inside),
-            };
-            let contribution = weight * l * hg(wo.dot(ls.wi), m.g());
-            radiance += contribution;
-            of_light += contribution;
+            let weight = weight * inv_n;
+            for j in 0..n_light {
+                let u = if light.is_delta() {
+                    Vec2::ZERO
+                } else {
+                    light_value(light_positions.as_ref(), pad, j, n_light, shadows.rng)
+                };
+                let Some(ls) = light.sample(x, u) else { continue };
+                inside.offset = offsets.map(|o| net1d(&o, pad, j, n_light));
+                let l = match cache {
+                    Some(c) => {
+                        lookups += 1;
+                        let (l, computed) = c.delivered(shadows, seg.object, m, origin, x, &ls, &mut inside);
+                        exact += computed as u64;
+                        l
+                    }
+                    None => light_through_boundary(shadows, seg.object, m, x, &ls, &mut inside),
+                };
+                let contribution = weight * l * hg(wo.dot(ls.wi), m.g());
+                radiance += contribution;
+                of_light += contribution;
+            }
         }
         if let Some(g) = ctx.groups.as_deref_mut() {
             g.add_light(i, of_light);

@@ -531,7 +531,7 @@ fn info_reports_the_environment_light() {
         "# environment light 0 (\"sky\", light group light_sky",
         "a 32 x 16 lat-long map, rotated 30 degrees about +Y",
         "importance sampled by luminance x sin(theta)",
-        "none for the 1 sphere, rectangle or environment light(s)",
+        "object 0, light 0: ",
     ] {
         assert!(text.contains(want), "no {want:?} in\n{text}");
     }

@@ -350,13 +350,14 @@ fn one_scattering_event_agrees_with_single_scattering_under_a_rect_light() {
     assert_single_scattering_agrees("rect light", &scene, true);
 }
 
-/// With light caches on, a rectangle light gets none (it is marched) while the point light
-/// beside it keeps its cache and is looked up.
+/// With light caches on, a rectangle light over a forward-scattering medium (g = 0.8, where
+/// the SH cache's truncation is too coarse) is marched while the point light beside it keeps
+/// its `(D, B)` cache and is looked up.
 #[test]
 fn rect_lights_are_marched_beside_a_cached_point_light() {
     let lights = "[[lights]]\ntype = \"rect\"\nposition = [0, 2.5, 0]\nedge_u = [1, 0, 0]\nedge_v = [0, 0, 1]\n\
                   power = [30, 30, 30]\n[[lights]]\ntype = \"point\"\nposition = [2, 2, 2]\nintensity = [5, 5, 5]\n";
-    let src = scene_src(lights, "position = [0, 0, 4]\nlook_at = [0, 0, 0]");
+    let src = scene_src(lights, "position = [0, 0, 4]\nlook_at = [0, 0, 0]").replace("g = 0.2", "g = 0.8");
     let scene = parse_scene("t.toml", &src).unwrap_or_else(|e| panic!("{e}")).scene;
     // edge_u x edge_v = x cross z = -y: the panel faces down onto the sphere.
     let Light::Rect { ref rect, .. } = scene.lights[0] else {
@@ -370,8 +371,15 @@ fn rect_lights_are_marched_beside_a_cached_point_light() {
         ..Default::default()
     };
     let prepared = translucent::prepare::prepare(scene, &opts).unwrap_or_else(|e| panic!("{e:#}"));
-    let cached: Vec<usize> = prepared.light_reports().iter().map(|r| r.light).collect();
-    assert_eq!(cached, vec![1], "a cache for the point light only");
+    use translucent::prepare::light_cache::LightCacheKind;
+    let kinds: Vec<(usize, LightCacheKind)> = prepared.light_reports().iter().map(|r| (r.light, r.kind)).collect();
+    assert!(
+        matches!(
+            kinds[..],
+            [(0, LightCacheKind::Marched { .. }), (1, LightCacheKind::Delta)]
+        ),
+        "the rect light marched, a cache for the point light: {kinds:?}"
+    );
     let out = translucent::render::render(&prepared, None);
     assert!(out.stats.light_cache_lookups > 0 && out.stats.shadow_marches > 0);
     assert!(out.film.layer("single").unwrap().iter().any(|p| p.x > 0.0));
