@@ -6,17 +6,22 @@
         [--png] [--keep-tiles] [--skip-bake] [--binary PATH] [--log-dir DIR] [--summary FILE]
         [--tls-ca-file CA --tls-cert CERT --tls-key KEY] [-- RENDER_ARGS...]
 
-The task graph (docs/farm.md):
+The stages (docs/farm.md):
   1. `bake`: `translucent bake SCENE -o CACHE_DIR`, once: every density, colour and light
      cache, content-keyed files in one folder on storage the workers share.
-  2. `tile-F-I` for every frame F and tile I (depends on `bake`): `translucent render SCENE
-     --frame F --tile I/N --cache CACHE_DIR --light-cache CACHE_DIR -o TILE.exr ...`, which
-     loads the baked caches and bakes nothing.
-  3. `merge-F` per frame (depends on its tiles): `translucent merge TILES -o FRAME.exr`.
-     With --tiles 1 the render writes the frame itself.
-Every task runs the translucent binary with an argument list (never a shell string), is
-retried up to --retries times when it fails or its worker dies (Dask's `retries=`; a task on
-a worker that died is also rescheduled by the scheduler), and writes its file atomically
+  2. `tile-F-I` for every frame F and tile I, submitted once the bake has finished:
+     `translucent render SCENE --frame F --tile I/N --cache CACHE_DIR --light-cache CACHE_DIR
+     -o TILE.exr ...`, which loads the baked caches and bakes nothing.
+  3. `merge-F` per frame, submitted once its tiles have finished: `translucent merge TILES -o
+     FRAME.exr`; the driver then removes the tiles. With --tiles 1 the render writes the frame.
+The stages pass files on shared storage, never task results: the driver waits for a stage's
+tasks and submits the next ones without Dask dependencies, and releases every task as soon as
+it has finished. So a worker that dies loses nothing another task needs, and Dask never runs a
+finished task again (a dependency whose result died with its worker, or a result a client
+still holds, is recomputed: that re-ran the bake). Every task runs the translucent binary with
+an argument list (never a shell string), is retried up to --retries times when it fails (Dask's
+`retries=`); a task running on a worker that dies is rescheduled by the scheduler (up to
+`distributed.scheduler.allowed-failures` times); every task writes its file atomically
 (translucent writes a temporary name and renames it), so a killed task leaves no partial
 image. Progress: one line per finished task on standard error.
 
@@ -92,10 +97,9 @@ def bake_task(binary, scene, cache_dir, threads, log_dir):
     if threads:
         args += ["-j", str(threads)]
     run_binary(args, os.path.join(log_dir, "bake.log"))
-    return cache_dir
 
 
-def render_task(binary, scene, frame, tile, tiles, out, cache_dir, threads, png, render_args, log_dir, _bake):
+def render_task(binary, scene, frame, tile, tiles, out, cache_dir, threads, png, render_args, log_dir):
     args = [binary, "render", scene, "--frame", str(frame), "-o", out, "-q",
             "--cache", cache_dir, "--light-cache", cache_dir]
     if tiles > 1:
@@ -106,21 +110,15 @@ def render_task(binary, scene, frame, tile, tiles, out, cache_dir, threads, png,
         args += ["-j", str(threads)]
     args += list(render_args)
     run_binary(args, os.path.join(log_dir, f"render-{frame}-{tile}.log"))
-    return out
 
 
-def merge_task(binary, out, png, keep, log_dir, *tile_paths):
+def merge_task(binary, out, png, log_dir, tile_paths):
+    """Merges the tiles; they stay (the driver removes them once the merge has finished), so a
+    merge that runs again, on another worker, still finds them."""
     args = [binary, "merge", *tile_paths, "-o", out]
     if not png:
         args.append("--no-png")
     run_binary(args, os.path.join(log_dir, f"merge-{Path(out).name}.log"))
-    if not keep:
-        for t in tile_paths:
-            try:
-                os.remove(t)
-            except FileNotFoundError:
-                pass
-    return out
 
 
 def security_of(opts):
@@ -188,36 +186,62 @@ def main(argv):
 
     start = time.time()
     try:
-        if opts.skip_bake:
-            bake = None
-            tasks = []
-        else:
-            bake = client.submit(bake_task, binary, scene, cache_dir, threads, log_dir,
-                                 key="bake", retries=opts.retries, pure=False)
-            tasks = [bake]
-        finals = []
-        for f in frames:
-            final = expand_frame(out_pattern, f)
-            finals.append(final)
-            if opts.tiles == 1:
-                tasks.append(client.submit(render_task, binary, scene, f, 0, 1, final, cache_dir, threads,
-                                           opts.png, render_args, log_dir, bake,
-                                           key=f"render-{f}", retries=opts.retries, pure=False))
-                continue
-            tiles = []
-            for i in range(opts.tiles):
-                tile_out = str(tile_dir / f"{Path(final).stem}.tile{i}of{opts.tiles}.exr")
-                tiles.append(client.submit(render_task, binary, scene, f, i, opts.tiles, tile_out, cache_dir,
-                                           threads, False, render_args, log_dir, bake,
-                                           key=f"tile-{f}-{i}", retries=opts.retries, pure=False))
-            tasks += tiles
-            tasks.append(client.submit(merge_task, binary, final, opts.png, opts.keep_tiles, log_dir, *tiles,
-                                       key=f"merge-{f}", retries=opts.retries, pure=False))
+        finals = [expand_frame(out_pattern, f) for f in frames]
+        tile_paths = {f: [str(tile_dir / f"{Path(final).stem}.tile{i}of{opts.tiles}.exr") for i in range(opts.tiles)]
+                      for f, final in zip(frames, finals)}
+        total = (0 if opts.skip_bake else 1) + len(frames) * (opts.tiles + 1 if opts.tiles > 1 else 1)
         done = 0
-        for fut in as_completed(tasks):
-            fut.result()  # raises the task's error once its retries are spent
+        tiles_left = {f: opts.tiles for f in frames}
+        frame_of = {}  # tile or merge key -> its frame
+
+        def submit_renders():
+            futs = []
+            for f, final in zip(frames, finals):
+                if opts.tiles == 1:
+                    futs.append(client.submit(render_task, binary, scene, f, 0, 1, final, cache_dir, threads,
+                                              opts.png, render_args, log_dir,
+                                              key=f"render-{f}", retries=opts.retries, pure=False))
+                    continue
+                for i, tile_out in enumerate(tile_paths[f]):
+                    frame_of[f"tile-{f}-{i}"] = f
+                    futs.append(client.submit(render_task, binary, scene, f, i, opts.tiles, tile_out, cache_dir,
+                                              threads, False, render_args, log_dir,
+                                              key=f"tile-{f}-{i}", retries=opts.retries, pure=False))
+            return futs
+
+        if opts.skip_bake:
+            running = as_completed(submit_renders())
+        else:
+            running = as_completed([client.submit(bake_task, binary, scene, cache_dir, threads, log_dir,
+                                                  key="bake", retries=opts.retries, pure=False)])
+        for fut in running:
+            key = fut.key
+            if fut.status == "error":
+                raise fut.exception()  # the task's error once its retries are spent
+            if fut.status == "cancelled":
+                raise RuntimeError(f"{key} was cancelled")
+            # "finished", or "lost" when its (unused) result died with its worker since.
+            # Nothing is read from the finished task (its files are on shared storage), and
+            # releasing it at once means Dask never runs it again if its worker dies.
+            fut.release()
             done += 1
-            print(f"[{done}/{len(tasks)}] {fut.key} done, {time.time() - start:.1f} s", file=sys.stderr, flush=True)
+            print(f"[{done}/{total}] {key} done, {time.time() - start:.1f} s", file=sys.stderr, flush=True)
+            if key == "bake":
+                running.update(submit_renders())
+            elif key.startswith("tile-"):
+                f = frame_of[key]
+                tiles_left[f] -= 1
+                if tiles_left[f] == 0:
+                    final = finals[frames.index(f)]
+                    frame_of[f"merge-{f}"] = f
+                    running.add(client.submit(merge_task, binary, final, opts.png, log_dir, tile_paths[f],
+                                              key=f"merge-{f}", retries=opts.retries, pure=False))
+            elif key.startswith("merge-") and not opts.keep_tiles:
+                for t in tile_paths[frame_of[key]]:
+                    try:
+                        os.remove(t)
+                    except FileNotFoundError:
+                        pass
         elapsed = time.time() - start
         print(f"rendered {len(frames)} frames x {opts.tiles} tiles in {elapsed:.2f} s -> "
               f"{finals[0]}{' ...' if len(finals) > 1 else ''}", file=sys.stderr)
