@@ -10,6 +10,7 @@ mod cli;
 mod closed_form;
 mod determinism;
 mod docs_defaults;
+mod env_map;
 mod error_style;
 mod exact_single_scatter;
 mod example_scenes;
