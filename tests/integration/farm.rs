@@ -266,7 +266,15 @@ fn a_local_cluster_renders_4_tiles_x_2_frames_identically_despite_a_killed_worke
     // load (CI's two cores shared) starting Python processes that import distributed takes
     // seconds each.
     let tiles = d.join("out/tiles");
+    // A driver that stops early fails the test at once with its status (and the logs), rather
+    // than as a timeout waiting for a tile or a worker that will never come.
+    let driver_alive = |procs: &mut Procs| {
+        if let Some(st) = procs.0[run].1.try_wait().unwrap() {
+            panic!("distribute.py exited ({st}) before a worker was killed");
+        }
+    };
     wait_for("the first tile", Duration::from_secs(180), || {
+        driver_alive(&mut procs);
         std::fs::read_dir(&tiles).is_ok_and(|r| {
             r.filter_map(Result::ok)
                 .any(|e| e.path().extension().is_some_and(|x| x == "exr"))
@@ -274,6 +282,7 @@ fn a_local_cluster_renders_4_tiles_x_2_frames_identically_despite_a_killed_worke
     });
     let mut victim = None;
     wait_for("a worker running a tile", Duration::from_secs(120), || {
+        driver_alive(&mut procs);
         victim = workers.iter().find_map(|&w| {
             let renders = render_children(procs.0[w].1.id());
             (!renders.is_empty()).then_some((w, renders))
