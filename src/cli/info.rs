@@ -35,6 +35,7 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     outln!("# validated scene, every default filled in");
     outln!("{text}");
     print_derived_coefficients(&loaded.desc, &loaded.scene)?;
+    print_rect_lights(&loaded.scene)?;
     let w = estimate_work(&loaded.scene);
     outln!("# estimated work (from one primary ray per pixel)");
     outln!(
@@ -53,7 +54,7 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         w.evals_per_point
     );
     let scene = &loaded.scene;
-    // Sphere lights have no light cache: their points are marched.
+    // Sphere and rectangle lights have no light cache: their points are marched.
     let delta = scene.lights.iter().filter(|l| l.is_delta()).count();
     let points = scene.lights.iter().filter(|l| matches!(l, Light::Point { .. })).count();
     let spheres = scene.lights.len() - delta;
@@ -64,7 +65,7 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     };
     let light_lookups = w.view_steps * delta as f64 + eq_delta;
     let marches = if spheres > 0 {
-        "shadow marches for the sphere lights only"
+        "shadow marches for the sphere and rectangle lights only"
     } else {
         "no shadow march"
     };
@@ -122,8 +123,8 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         let spheres = scene.lights.iter().filter(|l| !l.is_delta()).count();
         if spheres > 0 {
             outln!(
-                "#   light caches         object {i}: none for the {spheres} sphere light(s): a cache holds light per \
-                 direction to a point or directional light, so sphere lights are always marched"
+                "#   light caches         object {i}: none for the {spheres} sphere or rectangle light(s): a cache holds light per \
+                 direction to a point or directional light, so area lights are always marched"
             );
         }
     }
@@ -165,6 +166,34 @@ fn print_derived_coefficients(desc: &SceneDesc, scene: &Scene) -> std::io::Resul
     Ok(())
 }
 
+/// What each rectangle light is, as comments: its normal (the emitting side), area, sides,
+/// radiance (derived where the file gives `power`) and power.
+fn print_rect_lights(scene: &Scene) -> std::io::Result<()> {
+    for (i, l) in scene.lights.iter().enumerate() {
+        let Light::Rect { rect, radiance } = l else { continue };
+        let n = rect.normal();
+        let sides = if rect.two_sided() { 2.0 } else { 1.0 };
+        let power = *radiance * (sides * std::f32::consts::PI * rect.area());
+        outln!(
+            "# lights[{i}] ({}): rectangle, normal [{:.4}, {:.4}, {:.4}] (edge_u x edge_v), area {} square units, {}, \
+             radiance [{:.6}, {:.6}, {:.6}] W/(sr unit^2), power [{:.4}, {:.4}, {:.4}] W, marched (no light cache)",
+            scene.light_name(i),
+            n.x,
+            n.y,
+            n.z,
+            rect.area(),
+            if rect.two_sided() { "two-sided" } else { "one-sided" },
+            radiance.x,
+            radiance.y,
+            radiance.z,
+            power.x,
+            power.y,
+            power.z
+        );
+    }
+    Ok(())
+}
+
 /// `desc` with the rules the scene uses written out: when a file gives neither `view_steps`
 /// nor `view_step` (or the shadow pair), the default count is shown; when it gives neither
 /// `cache_resolution` nor `cache_voxel_size`, the default resolution.
@@ -188,7 +217,10 @@ fn with_step_defaults(desc: &SceneDesc, scene: &Scene) -> SceneDesc {
     }
     // Every light's name, its light-group layer (`light<i>` where the file gives none).
     for (i, l) in desc.lights.iter_mut().enumerate() {
-        let (LightDesc::Point { name, .. } | LightDesc::Directional { name, .. } | LightDesc::Sphere { name, .. }) = l;
+        let (LightDesc::Point { name, .. }
+        | LightDesc::Directional { name, .. }
+        | LightDesc::Sphere { name, .. }
+        | LightDesc::Rect { name, .. }) = l;
         name.get_or_insert_with(|| scene.light_name(i));
     }
     desc
@@ -310,7 +342,7 @@ pub fn estimate_work(scene: &Scene) -> WorkEstimate {
         ViewSampling::Mis => scene
             .lights
             .iter()
-            .filter(|l| matches!(l, Light::Point { .. } | Light::Sphere { .. }))
+            .filter(|l| matches!(l, Light::Point { .. } | Light::Sphere { .. } | Light::Rect { .. }))
             .count(),
         ViewSampling::Transmittance => 0,
     };

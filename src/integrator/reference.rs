@@ -137,7 +137,7 @@ pub fn trace(ctx: &mut Context, ray: &Ray, max_scatter: u32) -> Layers {
         // The light groups' path weight is the throughput.
         ctx.set_weight(st.beta);
         let hit = scene.intersect(&ray, 0.0, f32::INFINITY);
-        // A sphere light met before any object and before any boundary event is seen, as
+        // An area light met before any object and before any boundary event is seen, as
         // in the fast path (`path.rs`): later, a boundary's GGX highlight stands for it.
         if st.depth == 0 {
             let t_max = hit.as_ref().map_or(f32::INFINITY, |h| h.surface.t);
@@ -294,8 +294,8 @@ pub fn walk_medium(
 }
 
 /// The phase-sampled half of the MIS for area lights at `x`: the light connection along the
-/// sampled `wi` (pdf `pdf`) to every sphere light it meets, with the balance-heuristic weight
-/// `p_phase / (p_phase + p_light)`, times the throughput `beta` (phase / pdf applied). Sphere
+/// sampled `wi` (pdf `pdf`) to every area light it meets, with the balance-heuristic weight
+/// `p_phase / (p_phase + p_light)`, times the throughput `beta` (phase / pdf applied). Area
 /// lights do not occlude one another, as in light sampling.
 #[allow(clippy::too_many_arguments)]
 fn phase_sampled_lights(
@@ -314,7 +314,7 @@ fn phase_sampled_lights(
         let Some((t, radiance)) = light.hit(x, wi) else {
             continue;
         };
-        let w = pdf / (pdf + light.pdf(x));
+        let w = pdf / (pdf + light.pdf(x, wi));
         let ls = LightSample {
             wi,
             dist: t,
@@ -370,7 +370,7 @@ pub fn light_at(ctx: &mut Context, object: usize, m: &Medium, x: Vec3, wo: Vec3,
         let Some(ls) = light.sample(x, u) else { continue };
         let phase = hg(wo.dot(ls.wi), m.g());
         let w = if mis && !light.is_delta() {
-            let p_light = light.pdf(x);
+            let p_light = light.pdf(x, ls.wi);
             p_light / (p_light + phase)
         } else {
             1.0
