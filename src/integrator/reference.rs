@@ -148,8 +148,10 @@ pub fn trace(ctx: &mut Context, ray: &Ray, max_scatter: u32) -> Layers {
             }
         }
         let Some(hit) = hit else {
-            ctx.add_unlit(scene.settings.background);
-            st.add(st.beta * scene.settings.background);
+            // The background, or the environment light seen (its `background` group).
+            let bg = scene.background(ray.d);
+            ctx.add_unlit(bg);
+            st.add(st.beta * bg);
             return st.out;
         };
         let (p, n, wo) = (ray.at(hit.surface.t), hit.surface.n, -ray.d);
@@ -294,9 +296,11 @@ pub fn walk_medium(
 }
 
 /// The phase-sampled half of the MIS for area lights at `x`: the light connection along the
-/// sampled `wi` (pdf `pdf`) to every area light it meets, with the balance-heuristic weight
-/// `p_phase / (p_phase + p_light)`, times the throughput `beta` (phase / pdf applied). Area
-/// lights do not occlude one another, as in light sampling.
+/// sampled `wi` (pdf `pdf`) to every area light (sphere, rectangle) it meets and to the
+/// environment (which every direction meets, at infinity, past whatever the connection's
+/// visibility finds in the way), with the balance-heuristic weight `p_phase / (p_phase +
+/// p_light)`, times the throughput `beta` (phase / pdf applied). Area lights do not occlude
+/// one another, as in light sampling.
 #[allow(clippy::too_many_arguments)]
 fn phase_sampled_lights(
     ctx: &mut Context,

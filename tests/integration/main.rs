@@ -11,6 +11,7 @@ mod closed_form;
 mod determinism;
 mod docs_defaults;
 mod env_map;
+mod environment;
 mod error_style;
 mod exact_single_scatter;
 mod example_scenes;
