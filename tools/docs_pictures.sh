@@ -7,7 +7,9 @@
 # - docs/default.png (README.md): `translucent render` (the default scene; the README's
 #   `cargo run --release -- render`), its render.png;
 # - docs/dipole-NAME.png (docs/dipole.md): `translucent render volumes/NAME.toml --layers-png
-#   docs/dipole-NAME.png --layers single,multiple,combined` for skin, marble, milk, ketchup.
+#   docs/dipole-NAME.png --layers single,multiple,combined` for skin, marble, milk, ketchup;
+# - docs/NAME_studio.png (README.md): `translucent render volumes/NAME_studio.toml -o
+#   NAME_studio.png` for skin, marble, jade (the studio environment map and a rectangle key).
 #
 # Renders run in a temporary folder with their caches baked there (TRANSLUCENT_CACHE_DIR), so
 # the repository gets only the pictures; caches are deterministic, so the images are those the
@@ -33,4 +35,9 @@ for name in skin marble milk ketchup; do
     echo -n "docs/dipole-$name.png: "
     timed "$bin" render "$root/volumes/$name.toml" -o "$name.exr" --no-png \
         --layers-png "$root/docs/dipole-$name.png" --layers single,multiple,combined
+done
+for name in skin marble jade; do
+    echo -n "docs/${name}_studio.png: "
+    timed "$bin" render "$root/volumes/${name}_studio.toml" -o "${name}_studio.png"
+    cp "${name}_studio.png" "$root/docs/${name}_studio.png"
 done

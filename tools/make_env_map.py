@@ -111,7 +111,7 @@ def studio(_opts):
         SoftBox(100.0, 10.0, 25.0, 60.0, (1.1, 1.3, 1.6)),  # fill: cool strip on the right
         SoftBox(-120.0, -5.0, 20.0, 20.0, (2.0, 1.9, 1.8)),  # kicker: small, low on the left
     ]
-    floor, ceiling = (0.015, 0.014, 0.013), (0.06, 0.06, 0.065)
+    floor, ceiling = (0.005, 0.0047, 0.0044), (0.025, 0.025, 0.028)
 
     def radiance(d):
         t = smoothstep(-0.3, 0.6, d[1])

@@ -1,13 +1,20 @@
 //! The procedural environment maps (`tools/make_env_map.py`, issue 14's example scenes): the
 //! committed map reads back through the renderer's EXR reader, in the lat-long convention of
-//! the environment light (docs/scene-format.md), and is exactly what its documented command
+//! the environment light (docs/scene-format.md), the environment light sees its soft boxes in
+//! the directions the script put them, and the map is exactly what its documented command
 //! writes (run with `python3` when there is one; the script is standard library only).
 
 use std::path::Path;
 use std::process::Command;
 
 use exr::prelude::FlatSamples;
+use glam::Vec3;
+use translucent::geometry::Ray;
 use translucent::image::exr_io::{read_channels, Channel};
+use translucent::prepare::Prepared;
+use translucent::sampling::Pcg32;
+use translucent::scene::load_scene;
+use translucent::stats::Stats;
 
 const STUDIO: &str = "volumes/studio_env.exr";
 
@@ -58,13 +65,13 @@ fn the_studio_map_reads_back_with_its_soft_boxes_where_the_lat_long_convention_p
     let (w, h, kind, t) = read_map(&repo(STUDIO));
     assert_eq!((w, h, kind), (256, 128, "half"));
     let close = |a: [f32; 3], b: [f32; 3], tol: f32| (0..3).all(|k| (a[k] - b[k]).abs() <= tol * b[k].abs().max(0.01));
-    // The boxes' centres: constant radiance plus the dim gradient behind (at most 0.065).
+    // The boxes' centres: constant radiance plus the dim gradient behind (at most 0.028).
     let rim = t[texel_of(az_el(10.0, 40.0), w, h)];
-    assert!(close(rim, [5.05, 4.65, 4.05], 0.02), "rim box {rim:?}");
+    assert!(close(rim, [5.03, 4.63, 4.03], 0.02), "rim box {rim:?}");
     let fill = t[texel_of(az_el(100.0, 10.0), w, h)];
-    assert!(close(fill, [1.13, 1.33, 1.63], 0.03), "fill box {fill:?}");
+    assert!(close(fill, [1.12, 1.32, 1.62], 0.03), "fill box {fill:?}");
     let kicker = t[texel_of(az_el(-120.0, -5.0), w, h)];
-    assert!(close(kicker, [2.02, 1.92, 1.82], 0.03), "kicker box {kicker:?}");
+    assert!(close(kicker, [2.01, 1.91, 1.81], 0.03), "kicker box {kicker:?}");
     // Mirrored in azimuth (a flipped u) or in elevation (a flipped v), there is no box.
     for (what, d) in [
         ("fill mirrored", az_el(-100.0, 10.0)),
@@ -75,10 +82,56 @@ fn the_studio_map_reads_back_with_its_soft_boxes_where_the_lat_long_convention_p
     }
     // The gradient: the floor at the nadir row, the ceiling at the zenith row, everywhere.
     for i in 0..w as usize {
-        assert!(close(t[(h as usize - 1) * w as usize + i], [0.015, 0.014, 0.013], 0.01));
-        assert!(close(t[i], [0.06, 0.06, 0.065], 0.01));
+        assert!(close(
+            t[(h as usize - 1) * w as usize + i],
+            [0.005, 0.0047, 0.0044],
+            0.01
+        ));
+        assert!(close(t[i], [0.025, 0.025, 0.028], 0.01));
     }
     assert!(t.iter().flatten().all(|x| x.is_finite() && *x >= 0.0));
+}
+
+#[test]
+fn the_environment_light_sees_the_studio_boxes_where_the_script_put_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let map = repo(STUDIO);
+    let src = format!(
+        "[camera]\nposition = [0, 0, 5]\nlook_at = [0, 0, 0]\nresolution = [4, 4]\n\
+         [[lights]]\ntype = \"environment\"\nmap = {:?}\n\
+         [materials.grey]\ntype = \"diffuse\"\nalbedo = [0.5, 0.5, 0.5]\n\
+         [[objects]]\ntype = \"sphere\"\ncentre = [0, -100, 0]\nradius = 1\nmaterial = \"grey\"\n",
+        map.to_str().unwrap()
+    );
+    std::fs::write(dir.path().join("s.toml"), src).unwrap();
+    let scene = load_scene(&dir.path().join("s.toml"))
+        .unwrap_or_else(|e| panic!("{e:#}"))
+        .scene;
+    let p = Prepared::procedural(scene);
+    let mut rng = Pcg32::new(1, 1);
+    let mut seen = |az: f32, el: f32| {
+        let [x, y, z] = az_el(az, el);
+        let l = p
+            .trace(
+                &Ray::new(Vec3::ZERO, Vec3::new(x, y, z)),
+                &mut rng,
+                &mut Stats::default(),
+            )
+            .other;
+        [l.x, l.y, l.z]
+    };
+    let near = |a: [f32; 3], b: [f32; 3]| (0..3).all(|k| (a[k] - b[k]).abs() <= 0.03 * b[k]);
+    let (rim, fill, kicker) = (seen(10.0, 40.0), seen(100.0, 10.0), seen(-120.0, -5.0));
+    assert!(near(rim, [5.03, 4.63, 4.03]), "rim {rim:?}");
+    assert!(near(fill, [1.12, 1.32, 1.62]), "fill {fill:?}");
+    assert!(near(kicker, [2.01, 1.91, 1.81]), "kicker {kicker:?}");
+    for (az, el) in [(-100.0, 10.0), (10.0, -40.0), (180.0, 0.0)] {
+        let c = seen(az, el);
+        assert!(
+            c.iter().all(|&x| x < 0.05),
+            "no box at azimuth {az}, elevation {el}: {c:?}"
+        );
+    }
 }
 
 #[test]
