@@ -17,9 +17,9 @@
 //! for directional lights). [`Light::hit`] finds it along any ray, at infinity; camera rays
 //! that leave the scene see it as the background ([`background`]).
 
-pub mod rect;
 pub mod distribution2d;
 pub mod environment;
+pub mod rect;
 pub mod sphere;
 
 use std::sync::Arc;
