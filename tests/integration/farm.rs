@@ -1,5 +1,7 @@
 //! The render-farm driver (`tools/distribute.py`) on a real local Dask cluster: a scheduler and
-//! two worker processes on 127.0.0.1, one of which is killed during the run.
+//! two worker processes on 127.0.0.1, one of which is killed while it runs a tile (found through
+//! Linux's /proc). Every process logs to a file in the test's folder, and a failure prints them
+//! all.
 //!
 //! The driver needs Python with `dask` and `distributed`: `.ci/run` creates the pinned virtual
 //! environment `target/farm-venv` and sets `TRANSLUCENT_FARM_PYTHON` to its interpreter. Without
