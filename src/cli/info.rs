@@ -243,7 +243,7 @@ fn print_rect_lights(scene: &Scene) -> std::io::Result<()> {
         let power = *radiance * (sides * std::f32::consts::PI * rect.area());
         outln!(
             "# lights[{i}] ({}): rectangle, normal [{:.4}, {:.4}, {:.4}] (edge_u x edge_v), area {} square units, {}, \
-             radiance [{:.6}, {:.6}, {:.6}] W/(sr unit^2), power [{:.4}, {:.4}, {:.4}] W, marched (no light cache)",
+             radiance [{:.6}, {:.6}, {:.6}] W/(sr unit^2), power [{:.4}, {:.4}, {:.4}] W (light caches: see below)",
             scene.light_name(i),
             n.x,
             n.y,

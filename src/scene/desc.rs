@@ -313,8 +313,8 @@ pub enum LightDesc {
         #[serde(default, skip_serializing_if = "Option::is_none")]
         cache: Option<String>,
     },
-    /// A sphere emitting uniform radiance outward from its surface (no light cache: it is
-    /// marched). Exactly one of `radiance` and `power`.
+    /// A sphere emitting uniform radiance outward from its surface (no `cache` key: SH-cached
+    /// or marched, by the rule of `integrator::sh_light_cache`). Exactly one of `radiance` and `power`.
     Sphere {
         /// Centre, world space.
         position: [f32; 3],
@@ -331,7 +331,7 @@ pub enum LightDesc {
         name: Option<String>,
     },
     /// A rectangle emitting uniform radiance from one side (the side its normal
-    /// `edge_u x edge_v` points to) or both (no light cache: it is marched). Exactly one of
+    /// `edge_u x edge_v` points to) or both (no `cache` key: SH-cached or marched). Exactly one of
     /// `radiance` and `power`. `type = "rectangle"` is accepted too.
     #[serde(alias = "rectangle")]
     Rect {
@@ -356,7 +356,7 @@ pub enum LightDesc {
         #[serde(default, skip_serializing_if = "Option::is_none")]
         name: Option<String>,
     },
-    /// Radiance from infinitely far away (at most one per scene; no light cache: it is
+    /// Radiance from infinitely far away (at most one per scene; no `cache` key: SH-cached or
     /// marched). Exactly one of `radiance` and `map`. See [`crate::light::environment`] for
     /// the lat-long convention.
     Environment {
