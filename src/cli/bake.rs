@@ -141,10 +141,10 @@ pub fn print_light_report(r: &LightReport) -> std::io::Result<()> {
             );
             if let Some(c) = choice {
                 outln!(
-                    "  SH rule        source half-angle {:.1} deg, g = {}: predicted truncation error {:.1} %, above the bound",
+                    "  SH rule        source half-angle {:.1} deg, g = {}: {}",
                     c.theta.to_degrees(),
                     c.g,
-                    100.0 * c.predicted_error
+                    c.why_marched(&translucent::integrator::sh_light_cache::ShSettings::default())
                 );
             }
             return Ok(());

@@ -139,7 +139,7 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
                 outln!(
                     "#   light caches         object {i}, light {l}: SH light cache (band {}, {} light samples per voxel, \
                      {} grids at resolution {}): source half-angle {:.1} deg, g = {}, predicted truncation error {:.1} % \
-                     (bound {:.0} %); looked up once per view step, no shadow rays",
+                     (bound {:.0} %), {:.2} optical depths per voxel (bound {}); looked up once per view step, no shadow rays",
                     sh.order,
                     sh.samples,
                     sh.grids(),
@@ -147,17 +147,18 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
                     c.theta.to_degrees(),
                     c.g,
                     100.0 * c.predicted_error,
-                    100.0 * sh.max_error
+                    100.0 * sh.max_error,
+                    c.voxel_optical_depth,
+                    translucent::integrator::sh_light_cache::MAX_VOXEL_OPTICAL_DEPTH
                 );
             } else {
                 outln!(
                     "#   light caches         object {i}, light {l}: marched ({} shadow ray(s) per view step): source half-angle \
-                     {:.1} deg, g = {}, predicted SH truncation error {:.1} % is above the bound {:.0} %",
+                     {:.1} deg, g = {}: {}",
                     scene.settings.light_samples,
                     c.theta.to_degrees(),
                     c.g,
-                    100.0 * c.predicted_error,
-                    100.0 * sh.max_error
+                    c.why_marched(&sh)
                 );
             }
         }

@@ -574,8 +574,8 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
                 scene.settings.light_samples,
                 choice
                     .map(|c| format!(
-                        " (SH truncation error predicted {:.1} %, above the bound)",
-                        100.0 * c.predicted_error
+                        " ({})",
+                        c.why_marched(&translucent::integrator::sh_light_cache::ShSettings::default())
                     ))
                     .unwrap_or_default()
             );

@@ -53,6 +53,14 @@ use crate::medium::Medium;
 use crate::scene::Scene;
 use crate::spectrum::{transmittance, Rgb};
 
+/// Largest optical depth across one voxel, `sigma_t,max h`, at which an SH cache is used
+/// ([`choose`]). The coefficients hold the attenuated radiance itself, which falls by
+/// `exp(-sigma_t s)` along each direction; trilinear interpolation of an exponential between
+/// nodes `h` apart errs by up to about `(sigma_t h)^2 / 8` of it, so 0.25 bounds that part at
+/// 0.8 %. (The `(D, B)` cache of delta lights stores the density integral instead, which is
+/// linear along its one direction, and needs no such bound.) Denser media are marched.
+pub const MAX_VOXEL_OPTICAL_DEPTH: f32 = 0.25;
+
 /// Most values per voxel: 16 coefficients x RGB.
 pub const MAX_VALUES: usize = 3 * MAX_COEFFS;
 
@@ -211,8 +219,34 @@ pub struct ShChoice {
     pub g: f32,
     /// The predicted relative truncation error at the settings' band.
     pub predicted_error: f32,
-    /// Cached (`predicted_error <= max_error`) or marched.
+    /// The optical depth across one voxel of the SH grid at the medium's densest,
+    /// `max(sigma_t) max(d) h` (see [`MAX_VOXEL_OPTICAL_DEPTH`]).
+    pub voxel_optical_depth: f32,
+    /// Cached (`predicted_error <= max_error` and `voxel_optical_depth <=
+    /// MAX_VOXEL_OPTICAL_DEPTH`) or marched.
     pub cached: bool,
+}
+
+impl ShChoice {
+    /// Why the light is marched, in words (empty when it is cached).
+    pub fn why_marched(&self, settings: &ShSettings) -> String {
+        let mut why = Vec::new();
+        if self.predicted_error > settings.max_error {
+            why.push(format!(
+                "predicted SH truncation error {:.1} % is above the bound {:.0} %",
+                100.0 * self.predicted_error,
+                100.0 * settings.max_error
+            ));
+        }
+        if self.voxel_optical_depth > MAX_VOXEL_OPTICAL_DEPTH {
+            why.push(format!(
+                "an SH voxel is {:.2} optical depths across at the densest, above {MAX_VOXEL_OPTICAL_DEPTH} \
+                 (the interpolated attenuated radiance would band)",
+                self.voxel_optical_depth
+            ));
+        }
+        why.join("; ")
+    }
 }
 
 /// The rule of the module docs for non-delta light `light` over translucent object `object`.
@@ -243,11 +277,20 @@ pub fn choose(scene: &Scene, object: usize, light: usize, settings: &ShSettings)
     }
     let g = m.g();
     let predicted_error = cap_truncation_error(cos_theta, g, settings.order);
+    // The SH grid's voxel: as `prepare::light_cache::voxel_size` at the capped resolution.
+    let res = scene
+        .settings
+        .light_cache_resolution
+        .min(settings.max_resolution)
+        .max(1);
+    let h = b.extent().max_element() / res as f32;
+    let voxel_optical_depth = m.sigma_t().max_element() * m.density().max_value() * h;
     Some(ShChoice {
         theta: cos_theta.clamp(-1.0, 1.0).acos(),
         g,
         predicted_error,
-        cached: predicted_error <= settings.max_error,
+        voxel_optical_depth,
+        cached: predicted_error <= settings.max_error && voxel_optical_depth <= MAX_VOXEL_OPTICAL_DEPTH,
     })
 }
 
