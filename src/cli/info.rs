@@ -149,7 +149,7 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
                     100.0 * c.predicted_error,
                     100.0 * sh.max_error,
                     c.voxel_optical_depth,
-                    translucent::integrator::sh_light_cache::MAX_VOXEL_OPTICAL_DEPTH
+                    sh.max_voxel_optical_depth
                 );
             } else {
                 outln!(

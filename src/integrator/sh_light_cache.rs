@@ -53,13 +53,18 @@ use crate::medium::Medium;
 use crate::scene::Scene;
 use crate::spectrum::{transmittance, Rgb};
 
-/// Largest optical depth across one voxel, `sigma_t,max h`, at which an SH cache is used
-/// ([`choose`]). The coefficients hold the attenuated radiance itself, which falls by
-/// `exp(-sigma_t s)` along each direction; trilinear interpolation of an exponential between
-/// nodes `h` apart errs by up to about `(sigma_t h)^2 / 8` of it, so 0.25 bounds that part at
-/// 0.8 %. (The `(D, B)` cache of delta lights stores the density integral instead, which is
-/// linear along its one direction, and needs no such bound.) Denser media are marched.
-pub const MAX_VOXEL_OPTICAL_DEPTH: f32 = 0.25;
+/// The default [`ShSettings::max_voxel_optical_depth`]: the largest optical depth across one
+/// voxel, `sigma_t,max h`, at which an SH cache is used ([`choose`]). The coefficients hold
+/// the attenuated radiance itself, which falls by `exp(-sigma_t s)` along each direction, so
+/// trilinear interpolation between nodes `h` apart errs by a share that grows with
+/// `sigma_t h` (about `(sigma_t h)^2 / 8` per axis for the exponential alone; more near the
+/// boundary, where the grid continues it outside). Measured on a wide sphere light over a
+/// homogeneous unit sphere at g = 0 (image mean against the marched path,
+/// tests/integration/sh_light_cache.rs): 1.2 % at 0.11 optical depths per voxel, 4.0 % at
+/// 0.23, 74 % at 0.94; at 0.15 about 2 %. (The `(D, B)` cache of delta lights stores the
+/// density integral instead, which is linear along its one direction, and needs no such
+/// bound.) Denser media are marched.
+pub const MAX_VOXEL_OPTICAL_DEPTH: f32 = 0.15;
 
 /// Most values per voxel: 16 coefficients x RGB.
 pub const MAX_VALUES: usize = 3 * MAX_COEFFS;
@@ -76,6 +81,9 @@ pub struct ShSettings {
     /// Most voxels across the object: the grid is `render.light_cache_resolution` or this,
     /// whichever is coarser (a voxel costs `samples` light connections to bake).
     pub max_resolution: u32,
+    /// Largest optical depth across one voxel of the SH grid at the medium's densest for which
+    /// a light is cached ([`MAX_VOXEL_OPTICAL_DEPTH`] by default).
+    pub max_voxel_optical_depth: f32,
 }
 
 impl Default for ShSettings {
@@ -87,6 +95,7 @@ impl Default for ShSettings {
             samples: 64,
             max_error: 0.05,
             max_resolution: 48,
+            max_voxel_optical_depth: MAX_VOXEL_OPTICAL_DEPTH,
         }
     }
 }
@@ -223,7 +232,7 @@ pub struct ShChoice {
     /// `max(sigma_t) max(d) h` (see [`MAX_VOXEL_OPTICAL_DEPTH`]).
     pub voxel_optical_depth: f32,
     /// Cached (`predicted_error <= max_error` and `voxel_optical_depth <=
-    /// MAX_VOXEL_OPTICAL_DEPTH`) or marched.
+    /// max_voxel_optical_depth`) or marched.
     pub cached: bool,
 }
 
@@ -238,11 +247,11 @@ impl ShChoice {
                 100.0 * settings.max_error
             ));
         }
-        if self.voxel_optical_depth > MAX_VOXEL_OPTICAL_DEPTH {
+        if self.voxel_optical_depth > settings.max_voxel_optical_depth {
             why.push(format!(
-                "an SH voxel is {:.2} optical depths across at the densest, above {MAX_VOXEL_OPTICAL_DEPTH} \
+                "an SH voxel is {:.2} optical depths across at the densest, above {} \
                  (the interpolated attenuated radiance would band)",
-                self.voxel_optical_depth
+                self.voxel_optical_depth, settings.max_voxel_optical_depth
             ));
         }
         why.join("; ")
@@ -290,7 +299,7 @@ pub fn choose(scene: &Scene, object: usize, light: usize, settings: &ShSettings)
         g,
         predicted_error,
         voxel_optical_depth,
-        cached: predicted_error <= settings.max_error && voxel_optical_depth <= MAX_VOXEL_OPTICAL_DEPTH,
+        cached: predicted_error <= settings.max_error && voxel_optical_depth <= settings.max_voxel_optical_depth,
     })
 }
 

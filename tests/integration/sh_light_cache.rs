@@ -207,8 +207,11 @@ fn info_says_what_is_cached_and_what_is_marched() {
 fn sh_bake_is_thread_independent_and_its_noise_is_small() {
     let bake = |threads: usize, samples: u32| {
         let dir = tempfile::tempdir().unwrap();
+        // Resolution 16 keeps the bake quick; its voxels are 0.23 optical depths across, past
+        // the rule's bound, which this test does not check: lifted.
         let sh = ShSettings {
             samples,
+            max_voxel_optical_depth: f32::INFINITY,
             ..ShSettings::default()
         };
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
@@ -253,7 +256,12 @@ fn light_groups_sum_to_the_beauty_with_an_sh_cached_light() {
     let dir = tempfile::tempdir().unwrap();
     let mut s = scene_at(WIDE, 0.0, 1, 1, 16);
     s.settings.aovs = translucent::scene::aov::AovSet::parse(&["lights".to_string()]).unwrap();
-    let (p, kinds) = with_sh(s, dir.path(), &ShSettings::default());
+    // As in the bake test: resolution 16, the voxel bound lifted (the rule is not checked here).
+    let sh = ShSettings {
+        max_voxel_optical_depth: f32::INFINITY,
+        ..ShSettings::default()
+    };
+    let (p, kinds) = with_sh(s, dir.path(), &sh);
     assert!(matches!(kinds[..], [LightCacheKind::Sh { .. }]));
     let out = render(&p, None);
     let (light, bg) = (
@@ -301,4 +309,62 @@ fn an_occluders_shadow_across_an_sh_cached_medium() {
     );
     assert!(shadow > 0.02, "the ball must shadow the medium: {shadow}");
     assert!(mean_err < 0.02, "{mean_err}");
+}
+
+/// A dense medium (10x the extinction of `scene`'s: 0.94 optical depths across a voxel of the
+/// 32-voxel grid) is marched by the rule, although its truncation error is nil at g = 0: the
+/// SH coefficients hold the attenuated radiance, which falls by `exp(-sigma_t s)` along each
+/// direction, and trilinear interpolation over a voxel of that many optical depths bands
+/// (seen as rings on `volumes/marble_studio.toml`). Forced on, the SH cache errs well beyond
+/// the thin medium's error, which the same comparison measures.
+#[test]
+fn a_dense_medium_is_marched_because_its_voxels_are_optically_thick() {
+    let dir = tempfile::tempdir().unwrap();
+    let dense = |light_samples: u32, spp: u32| {
+        let src = format!(
+            "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 32\nresolution = [16, 16]\n\
+             [render]\nseed = 5\nspp = {spp}\nview_step = 0.005\nshadow_step = 0.005\nlight_cache_resolution = 32\n\
+             light_samples = {light_samples}\n{WIDE}\n[materials.m]\ntype = \"translucent\"\nsigma_s = [15.0, 10.0, 6.0]\n\
+             sigma_a = [3.0, 5.0, 9.0]\ng = 0\neta = 1.3\n[[objects]]\ntype = \"sphere\"\ncentre = [0, 0, 0]\nradius = 1\n\
+             material = \"m\"\n"
+        );
+        parse_scene("t.toml", &src).unwrap_or_else(|e| panic!("{e}")).scene
+    };
+    let rule = ShSettings::default();
+    let forced = ShSettings {
+        max_error: f32::INFINITY,
+        max_voxel_optical_depth: f32::INFINITY,
+        ..rule
+    };
+    let (_, kinds) = with_sh(dense(1, 4), dir.path(), &rule);
+    match kinds[..] {
+        [LightCacheKind::Marched { choice: Some(c) }] => {
+            assert!(c.voxel_optical_depth > 0.9 && c.predicted_error < 0.01, "{c:?}")
+        }
+        _ => panic!("the dense medium should be marched: {kinds:?}"),
+    }
+    let (_, kinds) = with_sh(scene(WIDE, 0.0, 1, 4), dir.path(), &rule);
+    assert!(
+        matches!(kinds[..], [LightCacheKind::Sh { .. }]),
+        "the thin medium is cached: {kinds:?}"
+    );
+    let mut rmse = Vec::new();
+    for (what, make) in [
+        ("thin", &(|l, s| scene(WIDE, 0.0, l, s)) as &dyn Fn(u32, u32) -> Scene),
+        ("dense", &dense),
+    ] {
+        let truth = render(&Prepared::procedural(make(16, 16)), None);
+        let (p, _) = with_sh(make(1, 4), dir.path(), &forced);
+        let (mean_err, e) = error(&render(&p, None), &truth);
+        eprintln!(
+            "SH cache forced on, {what} medium: image mean error {:.2} %, relative RMSE {:.2} %",
+            100.0 * mean_err,
+            100.0 * e
+        );
+        rmse.push(e);
+    }
+    assert!(
+        rmse[1] > 2.0 * rmse[0],
+        "the dense medium's SH error should stand out: {rmse:?}"
+    );
 }
