@@ -48,7 +48,7 @@ use crate::field::grid::sparse::trilinear;
 use crate::field::grid::SparseGrid;
 use crate::field::ScalarField;
 use crate::light::Light;
-use crate::medium::sh::{basis, cap_truncation_error, coeff_count, MAX_COEFFS};
+use crate::medium::sh::{basis, cap_truncation_error, coeff_count, two_cap_truncation_error, MAX_COEFFS};
 use crate::medium::Medium;
 use crate::scene::Scene;
 use crate::spectrum::{transmittance, Rgb};
@@ -211,6 +211,9 @@ pub struct ShChoice {
     pub g: f32,
     /// The predicted relative truncation error at the settings' band.
     pub predicted_error: f32,
+    /// The largest share of the light's energy in a compact part ([`spread`]; 0 where none is
+    /// modelled apart), whose error the prediction also bounds.
+    pub compact_fraction: f32,
     /// Cached (`predicted_error <= max_error`) or marched.
     pub cached: bool,
 }
@@ -227,7 +230,6 @@ pub fn choose(scene: &Scene, object: usize, light: usize, settings: &ShSettings)
     let b = o.shape().origin_bounds()?.translated(o.shape().object_origin());
     // The box's corners and centre: the light is narrowest (farthest) at one of them for a
     // compact source, and an environment's spread is the same everywhere.
-    let mut cos_theta = -1.0f32;
     let (lo, hi) = (b.min, b.max);
     let points = (0..8)
         .map(|i| {
@@ -238,17 +240,59 @@ pub fn choose(scene: &Scene, object: usize, light: usize, settings: &ShSettings)
             )
         })
         .chain(std::iter::once(0.5 * (lo + hi)));
-    for p in points {
-        cos_theta = cos_theta.max(spread_cos(l, p));
-    }
     let g = m.g();
-    let predicted_error = cap_truncation_error(cos_theta, g, settings.order);
+    let (mut cos_theta, mut predicted_error, mut compact_fraction) = (-1.0f32, 0.0f32, 0.0f32);
+    for p in points {
+        let s = spread(l, p);
+        cos_theta = cos_theta.max(s.cos_all);
+        predicted_error = predicted_error.max(cap_truncation_error(s.cos_all, g, settings.order));
+        if let Some(c) = s.concentrated {
+            compact_fraction = compact_fraction.max(c.fraction);
+            predicted_error = predicted_error.max(two_cap_truncation_error(
+                c.fraction,
+                c.cos_compact,
+                c.cos_rest,
+                g,
+                settings.order,
+            ));
+        }
+    }
     Some(ShChoice {
         theta: cos_theta.clamp(-1.0, 1.0).acos(),
         g,
         predicted_error,
+        compact_fraction,
         cached: predicted_error <= settings.max_error,
     })
+}
+
+/// Half-angle of the cone about a light's densest direction that [`spread`] calls its compact
+/// part: a sun texel of a 32 x 16 map with its bilinear spread fits in it.
+pub const COMPACT_HALF_ANGLE_DEG: f32 = 15.0;
+
+/// How much denser than the light's mean over its cap the compact part must be to be modelled
+/// apart: a uniform cap (a sphere light) is at most 1, a rectangle seen obliquely near it.
+pub const CONCENTRATION: f32 = 2.0;
+
+/// A light's spread of directions seen from a point ([`spread`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Spread {
+    /// The cosine of the uniform cap with the whole light's spread ([`spread_cos`]).
+    pub cos_all: f32,
+    /// Where much of the light comes from a small solid angle (a sun in a sky): that part and
+    /// the rest, each as its own cap.
+    pub concentrated: Option<Concentrated>,
+}
+
+/// The compact part of a concentrated light ([`Spread`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Concentrated {
+    /// Its share of the light's energy.
+    pub fraction: f32,
+    /// The cosine of its own cap (its samples' spread).
+    pub cos_compact: f32,
+    /// The cosine of the cap of the rest.
+    pub cos_rest: f32,
 }
 
 /// The cosine of the half-angle of the uniform cap with the same spread of directions as
@@ -256,26 +300,67 @@ pub fn choose(scene: &Scene, object: usize, light: usize, settings: &ShSettings)
 /// a 16 x 16 stratified grid of light samples. 1 for a point-like light, -1 for a uniform
 /// sphere of directions.
 pub fn spread_cos(light: &Light, p: Vec3) -> f32 {
-    let (mut mean, mut total) = (Vec3::ZERO, 0.0f32);
+    spread(light, p).cos_all
+}
+
+/// `light`'s spread seen from `p` from a 16 x 16 stratified grid of its samples (weights their
+/// luminance over pdf): the whole light's cap ([`spread_cos`]) and, where the energy within
+/// [`COMPACT_HALF_ANGLE_DEG`] of the sample direction that has the most of it is more than
+/// [`CONCENTRATION`] times denser than the whole cap's mean, that part's share and spread
+/// and the rest's.
+pub fn spread(light: &Light, p: Vec3) -> Spread {
+    let mut samples = Vec::with_capacity(256);
     for i in 0..16 {
         for j in 0..16 {
             let u = Vec2::new((i as f32 + 0.5) / 16.0, (j as f32 + 0.5) / 16.0);
             if let Some(ls) = light.sample(p, u) {
                 let w = ls.irradiance.dot(Rgb::splat(1.0 / 3.0));
-                mean += ls.wi * w;
-                total += w;
+                if w > 0.0 && w.is_finite() {
+                    samples.push((ls.wi, w));
+                }
             }
         }
     }
+    let cap = |s: &mut dyn Iterator<Item = &(Vec3, f32)>| {
+        let (mut mean, mut total) = (Vec3::ZERO, 0.0f32);
+        for (wi, w) in s {
+            mean += *wi * *w;
+            total += w;
+        }
+        if total <= 0.0 {
+            (1.0, 0.0)
+        } else {
+            ((2.0 * (mean / total).length() - 1.0).clamp(-1.0, 1.0), total)
+        }
+    };
+    let (cos_all, total) = cap(&mut samples.iter());
     if total <= 0.0 {
-        return 1.0;
+        return Spread {
+            cos_all,
+            concentrated: None,
+        };
     }
-    (2.0 * (mean / total).length() - 1.0).clamp(-1.0, 1.0)
+    let cos_delta = COMPACT_HALF_ANGLE_DEG.to_radians().cos();
+    let near = |a: Vec3| samples.iter().filter(move |(b, _)| a.dot(*b) >= cos_delta);
+    let (axis, inside) = samples
+        .iter()
+        .map(|(a, _)| (*a, near(*a).map(|x| x.1).sum::<f32>()))
+        .fold((Vec3::ZERO, 0.0f32), |best, x| if x.1 > best.1 { x } else { best });
+    let fraction = inside / total;
+    // Energy per solid angle of the cone against the whole cap's (solid angles 2 pi (1 - cos)).
+    let density = (fraction / (1.0 - cos_delta)) * (1.0 - cos_all).max(1e-6);
+    let concentrated = (density >= CONCENTRATION).then(|| Concentrated {
+        fraction,
+        cos_compact: cap(&mut near(axis)).0,
+        cos_rest: cap(&mut samples.iter().filter(|(b, _)| axis.dot(*b) < cos_delta)).0,
+    });
+    Spread { cos_all, concentrated }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::light::environment::Environment;
 
     #[test]
     fn a_uniform_cap_has_its_own_spread() {
@@ -290,6 +375,41 @@ mod tests {
             let got = spread_cos(&light, Vec3::ZERO);
             assert!((got - want).abs() < 2e-3, "r {r} d {d}: {got} vs {want}");
         }
+    }
+
+    #[test]
+    fn a_sun_in_a_sky_is_modelled_apart_and_uniform_sources_are_not() {
+        // A uniform cap (a sphere light) and a constant environment: no compact part.
+        let sphere = Light::Sphere {
+            centre: Vec3::new(0.0, 0.0, 2.0),
+            radius: 1.5,
+            radiance: Rgb::ONE,
+        };
+        let constant = Light::Environment(Arc::new(Environment::constant(Rgb::ONE)));
+        for light in [&sphere, &constant] {
+            assert_eq!(spread(light, Vec3::ZERO).concentrated, None, "{light:?}");
+        }
+        // A dim sky with one texel of a 32 x 16 map 1,000 times brighter: the texel holds most
+        // of the light, in a cap narrower than the compact cone, the rest is wide.
+        let (w, h) = (32, 16);
+        let texels = (0..w * h)
+            .map(|k| {
+                if k == 4 * w + 20 {
+                    Rgb::splat(1000.0)
+                } else {
+                    Rgb::splat(0.5)
+                }
+            })
+            .collect();
+        let sky = Light::Environment(Arc::new(Environment::map(w, h, texels, 1.0, 0.0)));
+        let s = spread(&sky, Vec3::ZERO);
+        let c = s.concentrated.expect("a compact part");
+        assert!(c.fraction > 0.5 && c.fraction < 1.0, "{c:?}");
+        assert!(
+            c.cos_compact > COMPACT_HALF_ANGLE_DEG.to_radians().cos().min(0.97),
+            "{c:?}"
+        );
+        assert!(c.cos_rest < 0.0 && s.cos_all < c.cos_compact, "{s:?}");
     }
 
     #[test]

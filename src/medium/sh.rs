@@ -94,6 +94,17 @@ pub fn hg_convolve(coeffs: &[f32], g: f32, wo: Vec3) -> f32 {
 /// `|g| <= 0.99` the omitted tail is below 1e-17 of the first term) and both are sampled at
 /// 181 angles.
 pub fn cap_truncation_error(cos_theta: f32, g: f32, order: u32) -> f32 {
+    cap_profile(cos_theta, g, order)
+        .iter()
+        .filter(|(exact, _)| *exact > 1e-12)
+        .map(|(exact, truncated)| (truncated - exact).abs() / exact)
+        .fold(0.0f64, f64::max) as f32
+}
+
+/// The in-scattered radiance of a uniform cap of unit radiance (cosine `cos_theta`) under HG
+/// `g`, exact and truncated at band `order` (clamped at 0), at the 181 angles of 0 to 180
+/// degrees between the view's `-wo` and the cap's axis (see [`cap_truncation_error`]).
+pub fn cap_profile(cos_theta: f32, g: f32, order: u32) -> Vec<(f64, f64)> {
     const BANDS: usize = 4000;
     let c = cos_theta.clamp(-1.0, 1.0) as f64;
     let g = (g as f64).clamp(-0.99, 0.99);
@@ -113,25 +124,58 @@ pub fn cap_truncation_error(cos_theta: f32, g: f32, order: u32) -> f32 {
         gl *= g;
         w[l] = gl * 0.5 * (p_c[l - 1] - p_c[l + 1]);
     }
-    let mut max_err = 0.0f64;
-    for k in 0..=180 {
-        let x = (k as f64).to_radians().cos();
-        let (mut p0, mut p1) = (1.0f64, x);
-        let (mut exact, mut truncated) = (w[0], w[0]);
-        for (l, wl) in w.iter().enumerate().skip(1) {
-            exact += wl * p1;
-            if l as u32 <= order {
-                truncated += wl * p1;
+    (0..=180)
+        .map(|k| {
+            let x = (k as f64).to_radians().cos();
+            let (mut p0, mut p1) = (1.0f64, x);
+            let (mut exact, mut truncated) = (w[0], w[0]);
+            for (l, wl) in w.iter().enumerate().skip(1) {
+                exact += wl * p1;
+                if l as u32 <= order {
+                    truncated += wl * p1;
+                }
+                let p2 = ((2 * l + 1) as f64 * x * p1 - l as f64 * p0) / (l + 1) as f64;
+                p0 = p1;
+                p1 = p2;
             }
-            let p2 = ((2 * l + 1) as f64 * x * p1 - l as f64 * p0) / (l + 1) as f64;
-            p0 = p1;
-            p1 = p2;
-        }
-        if exact > 1e-12 {
-            max_err = max_err.max((truncated.max(0.0) - exact).abs() / exact);
-        }
-    }
-    max_err as f32
+            (exact, truncated.max(0.0))
+        })
+        .collect()
+}
+
+/// A bound on the relative truncation error of a source made of two parts: a compact cap
+/// (cosine `cos_compact`) holding the fraction `f` of the light's energy, and the rest, itself
+/// modelled as a cap (cosine `cos_rest`) in an unknown direction. Per view direction `k` of
+/// the compact part's profile, the errors add (triangle inequality) and the rest contributes
+/// its worst error over the least radiance it can add there:
+/// `(f E_c(k) + (1 - f) max E_r) / (f S_c(k) + (1 - f) min S_r)`, each part per unit energy
+/// (its profile over its solid angle). For `f = 1` it is [`cap_truncation_error`] of the
+/// compact cap.
+pub fn two_cap_truncation_error(f: f32, cos_compact: f32, cos_rest: f32, g: f32, order: u32) -> f32 {
+    let f = f.clamp(0.0, 1.0) as f64;
+    let per_energy = |cos: f32| {
+        let omega = (1.0 - cos.clamp(-1.0, 1.0) as f64).max(1e-12);
+        cap_profile(cos, g, order)
+            .into_iter()
+            .map(move |(e, t)| (e / omega, (t - e).abs() / omega))
+            .collect::<Vec<_>>()
+    };
+    let compact = per_energy(cos_compact);
+    let (rest_min, rest_err) = if f < 1.0 {
+        let rest = per_energy(cos_rest);
+        (
+            rest.iter().map(|x| x.0).fold(f64::INFINITY, f64::min),
+            rest.iter().map(|x| x.1).fold(0.0, f64::max),
+        )
+    } else {
+        (0.0, 0.0)
+    };
+    compact
+        .iter()
+        .map(|(s, e)| (f * s + (1.0 - f) * rest_min, f * e + (1.0 - f) * rest_err))
+        .filter(|(s, _)| *s > 1e-12)
+        .map(|(s, e)| e / s)
+        .fold(0.0f64, f64::max) as f32
 }
 
 #[cfg(test)]
@@ -201,6 +245,22 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn the_two_cap_bound_is_the_caps_own_error_at_its_ends_and_grows_with_the_compact_share() {
+        let (compact, wide) = (6f32.to_radians().cos(), 60f32.to_radians().cos());
+        for g in [0.2f32, 0.5] {
+            let alone = cap_truncation_error(compact, g, 3);
+            assert!((two_cap_truncation_error(1.0, compact, wide, g, 3) - alone).abs() <= 1e-4 * alone);
+            // No compact part: the rest's worst error over its least radiance, at least its
+            // own per-direction error.
+            assert!(two_cap_truncation_error(0.0, compact, wide, g, 3) >= cap_truncation_error(wide, g, 3));
+            let shares = [0.2f32, 0.5, 0.8].map(|f| two_cap_truncation_error(f, compact, wide, g, 3));
+            assert!(shares[0] < shares[1] && shares[1] < shares[2], "g {g}: {shares:?}");
+        }
+        // Isotropic: exact at band 0 whatever the parts.
+        assert!(two_cap_truncation_error(0.7, compact, wide, 0.0, 3) < 1e-6);
     }
 
     #[test]

@@ -8,6 +8,7 @@ use std::path::Path;
 use translucent::image::metrics::compare;
 use translucent::integrator::sh_light_cache::ShSettings;
 use translucent::integrator::{CachedLight, Integrator};
+use translucent::medium::sh::cap_truncation_error;
 use translucent::prepare::light_cache::{apply_with, LightCacheKind};
 use translucent::prepare::{CacheMode, Prepared};
 use translucent::render::{render, RenderOutput};
@@ -301,4 +302,146 @@ fn an_occluders_shadow_across_an_sh_cached_medium() {
     );
     assert!(shadow > 0.02, "the ball must shadow the medium: {shadow}");
     assert!(mean_err < 0.02, "{mean_err}");
+}
+
+/// A rectangle key above the object: 2 x 2 at 3 above its centre, facing down.
+const RECT: &str = "[[lights]]\ntype = \"rectangle\"\nposition = [0.5, 3.0, 0.5]\nedge_u = [2.0, 0.0, 0.0]\n\
+                    edge_v = [0.0, 0.0, 2.0]\nradiance = [1.5, 1.5, 1.5]\n";
+/// A constant environment.
+const CONSTANT_ENV: &str = "[[lights]]\ntype = \"environment\"\nradiance = [0.3, 0.35, 0.4]\n";
+/// The sky of `environment.rs` (a sun texel holding most of its light, a dark ground) turned by
+/// `rotation` degrees: -40 puts the sun to the camera's right (side scattering, 90 degrees), 50
+/// behind the object (forward scattering).
+fn sky_env(rotation: i32) -> String {
+    format!("[[lights]]\ntype = \"environment\"\nmap = \"sky.exr\"\nrotation = {rotation}\n")
+}
+
+/// `scene_at`'s scene at resolution 32, written into `dir` (beside the sky's map) and loaded.
+fn scene_in(dir: &Path, light: &str, g: f32, light_samples: u32, spp: u32) -> Scene {
+    let probe = format!(
+        "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 32\nresolution = [16, 16]\n\
+         [render]\nseed = 5\nspp = {spp}\nview_step = 0.05\nshadow_step = 0.05\nlight_cache_resolution = 32\nlight_samples = {light_samples}\n\
+         {light}\n[materials.m]\ntype = \"translucent\"\nsigma_s = [1.5, 1.0, 0.6]\nsigma_a = [0.3, 0.5, 0.9]\ng = {g}\neta = 1.3\n\
+         [[objects]]\ntype = \"sphere\"\ncentre = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n"
+    );
+    let path = dir.join("scene.toml");
+    std::fs::write(&path, probe).unwrap();
+    translucent::scene::load_scene(&path)
+        .unwrap_or_else(|e| panic!("{e:#}"))
+        .scene
+}
+
+/// The largest relative error of a 4 x 4 block's single-layer sum among the blocks that hold at
+/// least 5 % of the image's mean per block (the corners see little of the sphere).
+fn block_error(test: &RenderOutput, truth: &RenderOutput) -> f64 {
+    let (a, b) = (test.film.layer("single").unwrap(), truth.film.layer("single").unwrap());
+    let w = truth.film.width as usize;
+    let h = truth.film.height as usize;
+    let sum = |l: &[translucent::spectrum::Rgb], bx: usize, by: usize| {
+        let mut s = 0.0f64;
+        for y in by * 4..(by * 4 + 4).min(h) {
+            for x in bx * 4..(bx * 4 + 4).min(w) {
+                s += l[y * w + x].element_sum() as f64;
+            }
+        }
+        s
+    };
+    let blocks: Vec<(f64, f64)> = (0..h.div_ceil(4))
+        .flat_map(|by| (0..w.div_ceil(4)).map(move |bx| (bx, by)))
+        .map(|(bx, by)| (sum(a, bx, by), sum(b, bx, by)))
+        .collect();
+    let mean = blocks.iter().map(|x| x.1).sum::<f64>() / blocks.len() as f64;
+    blocks
+        .iter()
+        .filter(|x| x.1 >= 0.05 * mean)
+        .map(|(t, r)| (t - r).abs() / r)
+        .fold(0.0, f64::max)
+}
+
+/// Rectangle and environment lights reach the SH cache through the generic `Light::sample`:
+/// per light (a rectangle key, a constant environment, the sky map with its sun) and g (0, 0.3),
+/// the SH cache forced on at band 3 against the marched fast path (16 stratified shadow rays
+/// per view step, 16 spp), as in `sh_cache_error_against_the_marched_path_and_the_rule`: the
+/// table of docs/light-cache.md. Where the rule caches, the image mean is within the 5 % it
+/// promises and every 4 x 4 block that holds light within 10 %; a constant environment is
+/// cached at any g (its predicted error is 0 up to rounding). The sky's sun is modelled apart
+/// from the sky (`sh_light_cache::spread`): at g = 0.5 the one-cap model predicted 3 % and would
+/// cache it, where the image is 12 to 15 % off; the rule marches it.
+#[test]
+fn sh_cache_with_rectangle_and_environment_lights() {
+    // Every 4 x 4 block that holds light (measured at most 4.4 % where cached).
+    const BLOCK: f64 = 0.08;
+    let dir = tempfile::tempdir().unwrap();
+    crate::environment::write_map(&dir.path().join("sky.exr"), 32, 16, crate::environment::sky);
+    let caches = tempfile::tempdir().unwrap();
+    let forced = ShSettings {
+        max_error: f32::INFINITY,
+        ..ShSettings::default()
+    };
+    let rule = ShSettings::default();
+    let lights = [
+        ("rectangle".to_string(), RECT.to_string()),
+        ("constant environment".to_string(), CONSTANT_ENV.to_string()),
+    ]
+    .into_iter()
+    .chain([-40, 50].map(|r| (format!("sky map, rotation {r}"), sky_env(r))));
+    for (name, light) in lights {
+        let light = light.as_str();
+        for g in [0.0f32, 0.3, 0.5] {
+            let truth = render(&Prepared::procedural(scene_in(dir.path(), light, g, 16, 16)), None);
+            let (_, kinds) = with_sh(scene_in(dir.path(), light, g, 1, 4), caches.path(), &rule);
+            let choice = match kinds[..] {
+                [LightCacheKind::Sh { choice, .. }] => Some((true, choice)),
+                [LightCacheKind::Marched { choice: Some(c) }] => Some((false, c)),
+                _ => None,
+            };
+            let (cached, c) = choice.unwrap_or_else(|| panic!("{name}: {kinds:?}"));
+            let (p, kinds) = with_sh(scene_in(dir.path(), light, g, 1, 16), caches.path(), &forced);
+            assert!(matches!(kinds[..], [LightCacheKind::Sh { .. }]), "{kinds:?}");
+            let out = render(&p, None);
+            assert_eq!(out.stats.shadow_marches, 0, "an SH-cached light marches no shadow ray");
+            let (mean_err, rmse) = error(&out, &truth);
+            let block = block_error(&out, &truth);
+            // What the one-cap model alone (the rule before the compact part) predicts.
+            let one_cap = cap_truncation_error(c.theta.cos(), g, 3);
+            eprintln!(
+                "SH cache {name} g {g} band 3: image mean error {:.2} %, worst block {:.2} %, relative RMSE {:.2} % \
+                 (rule: {}, spread {:.1} deg, compact part {:.0} %, predicted {:.2} %, one cap alone {:.2} %)",
+                100.0 * mean_err,
+                100.0 * block,
+                100.0 * rmse,
+                if cached { "cached" } else { "marched" },
+                c.theta.to_degrees(),
+                100.0 * c.compact_fraction,
+                100.0 * c.predicted_error,
+                100.0 * one_cap
+            );
+            if name.starts_with("sky map") {
+                // The sun holds most of the sky's light: modelled apart, so the rule does not
+                // take the sky for one wide cap.
+                assert!(c.compact_fraction > 0.5, "{name}: {c:?}");
+                if g == 0.5 {
+                    // The one-cap model would cache it (about 3 %), and the image is far off.
+                    assert!(
+                        one_cap <= rule.max_error && mean_err > 0.05,
+                        "{name}: {one_cap} {mean_err}"
+                    );
+                }
+            }
+            if cached {
+                assert!(
+                    mean_err <= rule.max_error as f64 && block <= BLOCK,
+                    "{name} g {g}: cached with image mean error {:.2} %, worst block {:.2} %",
+                    100.0 * mean_err,
+                    100.0 * block
+                );
+            }
+            if name == "constant environment" {
+                assert!(cached && c.predicted_error < 1e-3 && c.compact_fraction == 0.0, "{c:?}");
+            }
+            if g == 0.0 {
+                assert!(cached, "{name}: isotropic media cache every light (band 0 is exact)");
+            }
+        }
+    }
 }
