@@ -138,13 +138,14 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
             if c.cached {
                 outln!(
                     "#   light caches         object {i}, light {l}: SH light cache (band {}, {} light samples per voxel, \
-                     {} grids at resolution {}): source half-angle {:.1} deg, g = {}, predicted truncation error {:.1} % \
+                     {} grids at resolution {}): source half-angle {:.1} deg{}, g = {}, predicted truncation error {:.1} % \
                      (bound {:.0} %); looked up once per view step, no shadow rays",
                     sh.order,
                     sh.samples,
                     sh.grids(),
                     res.min(sh.max_resolution),
                     c.theta.to_degrees(),
+                    compact(c.compact_fraction),
                     c.g,
                     100.0 * c.predicted_error,
                     100.0 * sh.max_error
@@ -152,9 +153,10 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
             } else {
                 outln!(
                     "#   light caches         object {i}, light {l}: marched ({} shadow ray(s) per view step): source half-angle \
-                     {:.1} deg, g = {}, predicted SH truncation error {:.1} % is above the bound {:.0} %",
+                     {:.1} deg{}, g = {}, predicted SH truncation error {:.1} % is above the bound {:.0} %",
                     scene.settings.light_samples,
                     c.theta.to_degrees(),
+                    compact(c.compact_fraction),
                     c.g,
                     100.0 * c.predicted_error,
                     100.0 * sh.max_error
@@ -163,6 +165,18 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         }
     }
     Ok(())
+}
+
+/// The SH rule's note on a light's compact part (a sun in a sky), empty where none was modelled.
+fn compact(fraction: f32) -> String {
+    if fraction > 0.0 {
+        format!(
+            " (a compact part holding {:.0} % of its light bounded apart)",
+            100.0 * fraction
+        )
+    } else {
+        String::new()
+    }
 }
 
 /// The environment light, if any, as a comment: its map's size or its constant radiance, the

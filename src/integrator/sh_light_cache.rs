@@ -27,12 +27,19 @@
 //! **Where it is used** ([`choose`]): truncation at a low band errs where both the source and
 //! the phase lobe are narrow. The rule models the light, seen from the object, as a uniform
 //! cap whose half-angle `theta` has the light's spread of directions (the irradiance-weighted
-//! mean direction of its samples has length `(1 + cos theta) / 2` for a uniform cap), taken at
-//! the point of the object's bounding box where it is narrowest, and computes the truncation
-//! error of that cap under the medium's `g` ([`crate::medium::sh::cap_truncation_error`]: the
-//! worst view direction's error over the largest in-scattered radiance). A light whose error
-//! exceeds [`ShSettings::max_error`] is marched with `light_samples` stratified shadow rays
-//! instead; `info` and the bake report say which.
+//! mean direction of its samples has length `(1 + cos theta) / 2` for a uniform cap), at the
+//! object's bounding-box corners and centre, and computes the truncation error of that cap
+//! under the medium's `g` ([`crate::medium::sh::cap_truncation_error`]: the worst view
+//! direction's relative error). One cap misjudges a light whose energy sits in a small solid
+//! angle inside a wide spread (a sun in a sky: the mean direction says "wide", the sun rings
+//! like a compact source), so where the energy within [`COMPACT_HALF_ANGLE_DEG`] of the
+//! densest sample direction is [`CONCENTRATION`] times denser than the whole cap's mean
+//! ([`spread`]), that compact part and the rest are two caps and the prediction is also at
+//! least their bound ([`crate::medium::sh::two_cap_truncation_error`]; measured in
+//! `tests/integration/sh_light_cache.rs`: a sky at g = 0.5, predicted 3 % by one cap, renders
+//! 12 to 15 % off and is marched). A light whose predicted error exceeds
+//! [`ShSettings::max_error`] at any of those points is marched with `light_samples` stratified
+//! shadow rays instead; `info` and the bake report say which.
 //!
 //! **Storage.** `3 (order + 1)^2` values per voxel, channel-major (`c (order + 1)^2 + i`), in
 //! `ceil(3 (order + 1)^2 / 4)` grids of four f32 channels (the light cache's voxel type and

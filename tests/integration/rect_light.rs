@@ -418,7 +418,7 @@ fn info_reports_the_rect_light() {
         "area 1 ",
         "two-sided",
         "radiance [1.000000,",
-        "marched",
+        "(light caches: see below)",
     ] {
         assert!(line.contains(want), "{want}: {line}");
     }
