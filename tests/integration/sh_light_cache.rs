@@ -359,20 +359,24 @@ fn block_error(test: &RenderOutput, truth: &RenderOutput) -> f64 {
 }
 
 /// Rectangle and environment lights reach the SH cache through the generic `Light::sample`:
-/// per light (a rectangle key, a constant environment, the sky map with its sun) and g (0, 0.3),
-/// the SH cache forced on at band 3 against the marched fast path (16 stratified shadow rays
-/// per view step, 16 spp), as in `sh_cache_error_against_the_marched_path_and_the_rule`: the
-/// table of docs/light-cache.md. Where the rule caches, the image mean is within the 5 % it
-/// promises and every 4 x 4 block that holds light within 10 %; a constant environment is
-/// cached at any g (its predicted error is 0 up to rounding). The sky's sun is modelled apart
-/// from the sky (`sh_light_cache::spread`): at g = 0.5 the one-cap model predicted 3 % and would
-/// cache it, where the image is 12 to 15 % off; the rule marches it.
+/// per light (a rectangle key, a constant environment, the sky map with its sun turned two
+/// ways, the studio scenes' map) and g (0, 0.3, 0.5), the SH cache forced on at band 3 against
+/// the marched fast path (16 stratified shadow rays per view step, 16 spp, the SH image at 16
+/// spp too), as in `sh_cache_error_against_the_marched_path_and_the_rule`: the table of
+/// docs/light-cache.md. Where the rule caches, the image mean is within the 5 % it promises
+/// and every 4 x 4 block that holds light within 8 %; every light is cached at g = 0; a
+/// constant environment is cached at any g (its predicted error is 0 up to rounding). The
+/// sky's sun is modelled apart from the sky (`sh_light_cache::spread`): at g = 0.5 the one-cap
+/// model predicted 3 % and would cache it, where the image is 12 to 15 % off; the rule marches
+/// it.
 #[test]
 fn sh_cache_with_rectangle_and_environment_lights() {
     // Every 4 x 4 block that holds light (measured at most 4.4 % where cached).
     const BLOCK: f64 = 0.08;
     let dir = tempfile::tempdir().unwrap();
     crate::environment::write_map(&dir.path().join("sky.exr"), 32, 16, crate::environment::sky);
+    let studio = Path::new(env!("CARGO_MANIFEST_DIR")).join("volumes/studio_env.exr");
+    std::fs::copy(studio, dir.path().join("studio_env.exr")).unwrap();
     let caches = tempfile::tempdir().unwrap();
     let forced = ShSettings {
         max_error: f32::INFINITY,
@@ -384,7 +388,11 @@ fn sh_cache_with_rectangle_and_environment_lights() {
         ("constant environment".to_string(), CONSTANT_ENV.to_string()),
     ]
     .into_iter()
-    .chain([-40, 50].map(|r| (format!("sky map, rotation {r}"), sky_env(r))));
+    .chain([-40, 50].map(|r| (format!("sky map, rotation {r}"), sky_env(r))))
+    .chain(std::iter::once((
+        "studio map".to_string(),
+        "[[lights]]\ntype = \"environment\"\nmap = \"studio_env.exr\"\n".to_string(),
+    )));
     for (name, light) in lights {
         let light = light.as_str();
         for g in [0.0f32, 0.3, 0.5] {
