@@ -588,13 +588,13 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
         };
         match (&r.baked, &r.rebake_reason) {
             (Some(s), reason) => eprintln!(
-                "{what}: {} light {} over object {} into {} ({:.2} s, {:.1} M voxels/s){}",
+                "{what}: {} light {} over object {} into {} ({:.2} s, {} voxels/s){}",
                 if reason.is_some() { "re-baked" } else { "baked" },
                 r.light,
                 r.object,
                 r.path.display(),
                 s.seconds,
-                s.evaluations as f64 / s.seconds.max(1e-9) / 1e6,
+                rate(s.evaluations as f64 / s.seconds.max(1e-9)),
                 reason
                     .as_ref()
                     .map(|w| format!(": previous file unusable: {w}"))
@@ -701,4 +701,14 @@ fn print_stats(s: &Stats, secs: f64, threads: usize) -> std::io::Result<()> {
         );
     }
     Ok(())
+}
+
+/// A rate for humans: `1.2 M` or, below a million (an SH bake's 64 connections per voxel),
+/// `15.3 k`.
+fn rate(per_second: f64) -> String {
+    if per_second >= 1e6 {
+        format!("{:.1} M", per_second / 1e6)
+    } else {
+        format!("{:.1} k", per_second / 1e3)
+    }
 }
