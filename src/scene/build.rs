@@ -462,24 +462,13 @@ fn build_light(p: &KeyPath, l: &LightDesc, base: &Path) -> BuildResult<Light> {
             ..
         } => {
             let r = length(&p.key("radius"), *radius)?;
-            let radiance = match (radiance, power) {
-                (Some(l), None) => non_negative3(&p.key("radiance"), *l)?,
-                (None, Some(w)) => {
-                    non_negative3(&p.key("power"), *w)? * crate::light::sphere::radiance_from_power(1.0, r)
-                }
-                (Some(_), Some(_)) => {
-                    return fail(
-                        p.key("power"),
-                        "give either `radiance` or `power` of a sphere light, not both",
-                    )
-                }
-                (None, None) => {
-                    return fail(
-                        p.key("radiance"),
-                        "a sphere light needs `radiance` (W/(sr unit^2)) or `power` (W)",
-                    )
-                }
-            };
+            let radiance = radiance_or_power(
+                p,
+                "sphere",
+                *radiance,
+                *power,
+                crate::light::sphere::radiance_from_power(1.0, r),
+            )?;
             Light::Sphere {
                 centre: coord3(&p.key("position"), *position)?,
                 radius: r,
@@ -496,6 +485,29 @@ fn build_light(p: &KeyPath, l: &LightDesc, base: &Path) -> BuildResult<Light> {
             ..
         } => build_rect_light(p, *position, *edge_u, *edge_v, *two_sided, *radiance, *power)?,
     })
+}
+
+/// An area light's radiance from exactly one of `radiance` (W/(sr unit^2)) and `power` (W),
+/// each >= 0 per channel; `per_watt` is the radiance of one watt for this light's shape.
+fn radiance_or_power(
+    p: &KeyPath,
+    what: &str,
+    radiance: Option<[f32; 3]>,
+    power: Option<[f32; 3]>,
+    per_watt: f32,
+) -> BuildResult<Rgb> {
+    match (radiance, power) {
+        (Some(l), None) => non_negative3(&p.key("radiance"), l),
+        (None, Some(w)) => Ok(non_negative3(&p.key("power"), w)? * per_watt),
+        (Some(_), Some(_)) => fail(
+            p.key("power"),
+            format!("give either `radiance` or `power` of a {what} light, not both"),
+        ),
+        (None, None) => fail(
+            p.key("radiance"),
+            format!("a {what} light needs `radiance` (W/(sr unit^2)) or `power` (W)"),
+        ),
+    }
 }
 
 /// A rectangle light: edges non-zero, perpendicular and within the coordinate bound; exactly
@@ -523,22 +535,8 @@ fn build_rect_light(
             format!("{e} (a rectangle light needs two perpendicular, non-zero edges)"),
         )
     })?;
-    let radiance = match (radiance, power) {
-        (Some(l), None) => non_negative3(&p.key("radiance"), l)?,
-        (None, Some(w)) => non_negative3(&p.key("power"), w)? * rect::radiance_from_power(1.0, rect.area(), two_sided),
-        (Some(_), Some(_)) => {
-            return fail(
-                p.key("power"),
-                "give either `radiance` or `power` of a rectangle light, not both",
-            )
-        }
-        (None, None) => {
-            return fail(
-                p.key("radiance"),
-                "a rectangle light needs `radiance` (W/(sr unit^2)) or `power` (W)",
-            )
-        }
-    };
+    let per_watt = rect::radiance_from_power(1.0, rect.area(), two_sided);
+    let radiance = radiance_or_power(p, "rectangle", radiance, power, per_watt)?;
     if !radiance.is_finite() {
         return fail(p.key("power"), "gives a radiance beyond the f32 range for this area");
     }
