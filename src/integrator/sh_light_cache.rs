@@ -19,6 +19,14 @@
 //! (0, 2)-sequence (a third dimension gives each march its offset) seeded by the cache key and
 //! the voxel, so a bake is identical for any thread count.
 //!
+//! **Relative to a reference depth.** `L_i` falls by `exp(-sigma_t D)` along each direction,
+//! which trilinear interpolation follows poorly where a voxel is optically thick. So a voxel
+//! stores, beside the coefficients, a reference density integral `D_ref` (the soft minimum of
+//! its samples' `D_k` at the largest extinction, weighted by their unoccluded light: smooth,
+//! and continuous across shadow edges), and the coefficients of `L_i exp(sigma_t D_ref)`; the
+//! lookup interpolates both and multiplies by `exp(-sigma_t D_ref)` per channel, as the `(D, B)`
+//! cache interpolates `D` and applies the exponential at the lookup.
+//!
 //! **The lookup** ([`ShLightCache::in_scattered`]): the trilinear coefficients at `x`, then
 //! `int p(wo, wi) L_i(x, wi) dwi = sum_lm g^l L_lm Y_lm(-wo)` (Funk-Hecke with HG's Legendre
 //! moments `g^l`, [`crate::medium::sh`]), clamped at 0 per channel. One view step contributes
@@ -41,9 +49,10 @@
 //! [`ShSettings::max_error`] at any of those points is marched with `light_samples` stratified
 //! shadow rays instead; `info` and the bake report say which.
 //!
-//! **Storage.** `3 (order + 1)^2` values per voxel, channel-major (`c (order + 1)^2 + i`), in
-//! `ceil(3 (order + 1)^2 / 4)` grids of four f32 channels (the light cache's voxel type and
-//! file format, one file per grid, the part index in the key).
+//! **Storage.** `3 (order + 1)^2 + 1` values per voxel: the coefficients channel-major
+//! (`c (order + 1)^2 + i`), then `D_ref`; in `ceil((3 (order + 1)^2 + 1) / 4)` grids of four
+//! f32 channels (the light cache's voxel type and file format, one file per grid, the part
+//! index in the key).
 
 use std::sync::Arc;
 
@@ -61,20 +70,19 @@ use crate::scene::Scene;
 use crate::spectrum::{transmittance, Rgb};
 
 /// The default [`ShSettings::max_voxel_optical_depth`]: the largest optical depth across one
-/// voxel, `sigma_t,max h`, at which an SH cache is used ([`choose`]). The coefficients hold
-/// the attenuated radiance itself, which falls by `exp(-sigma_t s)` along each direction, so
-/// trilinear interpolation between nodes `h` apart errs by a share that grows with
-/// `sigma_t h` (about `(sigma_t h)^2 / 8` per axis for the exponential alone; more near the
-/// boundary, where the grid continues it outside). Measured on a wide sphere light over a
-/// homogeneous unit sphere at g = 0 (image mean against the marched path,
-/// tests/integration/sh_light_cache.rs): 1.2 % at 0.11 optical depths per voxel, 4.0 % at
-/// 0.23, 74 % at 0.94; at 0.15 about 2 %. (The `(D, B)` cache of delta lights stores the
-/// density integral instead, which is linear along its one direction, and needs no such
-/// bound.) Denser media are marched.
+/// voxel, `sigma_t,max h`, at which an SH cache is used ([`choose`]). The attenuated radiance
+/// falls by `exp(-sigma_t s)` along each direction and varies fastest in the first mean free
+/// path under the boundary; the reference depth (module docs) takes most of the exponential
+/// out, but not all, so the lookup's error still grows with `sigma_t h`. Measured on a wide
+/// sphere light over a homogeneous unit sphere at g = 0 (image mean against the marched path,
+/// tests/integration/sh_light_cache.rs), with the reference depth / without it: 1.0 / 1.2 % at
+/// 0.11 optical depths per voxel, 2.7 / 4.0 % at 0.23, 5.9 % / - at 0.45, 14 / 74 % at 0.94;
+/// at 0.15 about 1.6 %. (The `(D, B)` cache of delta lights stores the density integral along
+/// its one direction, linear, and needs no such bound.) Denser media are marched.
 pub const MAX_VOXEL_OPTICAL_DEPTH: f32 = 0.15;
 
-/// Most values per voxel: 16 coefficients x RGB.
-pub const MAX_VALUES: usize = 3 * MAX_COEFFS;
+/// Most values per voxel: 16 coefficients x RGB and the reference depth `D_ref`.
+pub const MAX_VALUES: usize = 3 * MAX_COEFFS + 1;
 
 /// How SH light caches are made and when they are used.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -108,10 +116,10 @@ impl Default for ShSettings {
 }
 
 impl ShSettings {
-    /// Values per voxel: `3 (order + 1)^2`.
+    /// Values per voxel: `3 (order + 1)^2` coefficients and the reference depth `D_ref`.
     #[inline]
     pub fn values(&self) -> usize {
-        3 * coeff_count(self.order)
+        3 * coeff_count(self.order) + 1
     }
 
     /// Grids of four channels that hold them.
@@ -131,7 +139,7 @@ pub struct ShLightCache {
 impl ShLightCache {
     /// A cache of band `order` from its grids (`ShSettings::grids` of them, in part order).
     pub fn new(grids: Vec<Arc<SparseGrid<[f32; 4]>>>, order: u32) -> Self {
-        debug_assert_eq!(grids.len(), (3 * coeff_count(order)).div_ceil(4));
+        debug_assert_eq!(grids.len(), (3 * coeff_count(order) + 1).div_ceil(4));
         ShLightCache { grids, order }
     }
 
@@ -159,11 +167,13 @@ impl ShLightCache {
     }
 
     /// `int p(wo, wi) L_i(x, wi) dwi` per channel for HG `g`, at object-relative point `p`,
-    /// clamped at 0 (see the module docs).
+    /// clamped at 0, in a medium of extinction `sigma_t` (see the module docs: the stored
+    /// coefficients are relative to `exp(-sigma_t D_ref)`).
     #[inline]
-    pub fn in_scattered(&self, p: Vec3, wo: Vec3, g: f32) -> Rgb {
+    pub fn in_scattered(&self, p: Vec3, wo: Vec3, g: f32, sigma_t: Rgb) -> Rgb {
         let n = coeff_count(self.order);
         let v = self.values_at(p);
+        let back = transmittance(sigma_t * v[3 * n]);
         // The zonal factors g^l times Y_lm(-wo), once for the three channels.
         let y = basis(-wo);
         let mut w = [0.0f32; MAX_COEFFS];
@@ -182,7 +192,7 @@ impl ShLightCache {
                 .sum::<f32>()
                 .max(0.0)
         };
-        Rgb::new(channel(0), channel(1), channel(2))
+        Rgb::new(channel(0), channel(1), channel(2)) * back
     }
 }
 
@@ -203,16 +213,22 @@ pub fn project<D: ScalarField>(
     seed: u32,
 ) -> Vec<f32> {
     let n = coeff_count(settings.order);
-    let mut acc = vec![0.0f64; 3 * n];
+    // The delta cache's `(D, B)` of each sample's direction: inside the object the marched
+    // connection, outside it the inside function continued along the sample's line, so
+    // lookups next to the boundary interpolate a smooth function.
+    let mut samples = Vec::with_capacity(settings.samples as usize);
     for k in 0..settings.samples {
         let u = Vec2::new(sobol_burley::sample(k, 0, seed), sobol_burley::sample(k, 1, seed));
         let Some(ls) = light.sample(x, u) else { continue };
-        // The delta cache's `(D, B)` of this direction: inside the object the marched
-        // connection, outside it the inside function continued along the sample's line, so
-        // lookups next to the boundary interpolate a smooth function.
         let v = voxel_value(ctx, object, m, density, cut, x, &ls);
-        let l = transmittance(m.sigma_t() * v.x) * v.yzw() * ls.irradiance;
-        if l.max_element() <= 0.0 {
+        samples.push((ls, v));
+    }
+    let d_ref = reference_depth(&samples, m.sigma_t().max_element());
+    let mut acc = vec![0.0f64; 3 * n];
+    for (ls, v) in &samples {
+        // Relative to exp(-sigma_t D_ref): exp(-sigma_t (D - D_ref)) B L / pdf.
+        let l = transmittance(m.sigma_t() * (v.x - d_ref)) * v.yzw() * ls.irradiance;
+        if l.max_element().partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) || !l.is_finite() {
             continue;
         }
         let y = basis(ls.wi);
@@ -223,7 +239,31 @@ pub fn project<D: ScalarField>(
         }
     }
     let inv = 1.0 / settings.samples.max(1) as f64;
-    acc.into_iter().map(|a| (a * inv) as f32).collect()
+    let mut out: Vec<f32> = acc.into_iter().map(|a| (a * inv) as f32).collect();
+    out.push(d_ref);
+    out
+}
+
+/// The reference depth `D_ref` of a voxel's samples `(light sample, (D, B))`: the density
+/// integral of their effective transmittance at extinction `sigma` (the medium's largest),
+/// `-ln(sum_k w_k exp(-sigma D_k) / sum_k w_k) / sigma`, weighted by the unoccluded light
+/// `w_k = lum(L / pdf)` (so it does not jump at an occluder's shadow edge, where `B` does).
+/// A soft minimum of the `D_k`: every sample's factor `exp(-sigma_c (D_k - D_ref))` in the
+/// stored coefficients is at most `sum w / w_k` for the largest channel. 0 without samples.
+fn reference_depth(samples: &[(crate::light::LightSample, Vec4)], sigma: f32) -> f32 {
+    let w = |ls: &crate::light::LightSample| ls.irradiance.dot(Rgb::splat(1.0 / 3.0)) as f64;
+    let d_min = samples.iter().map(|(_, v)| v.x).fold(f32::INFINITY, f32::min);
+    let total: f64 = samples.iter().map(|(ls, _)| w(ls)).sum();
+    if total.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) || !d_min.is_finite() || sigma <= 0.0 {
+        return 0.0;
+    }
+    let s = sigma as f64;
+    let mean: f64 = samples
+        .iter()
+        .map(|(ls, v)| w(ls) * (-s * (v.x - d_min) as f64).exp())
+        .sum::<f64>()
+        / total;
+    (d_min as f64 - mean.ln() / s) as f32
 }
 
 /// Whether light `light` over object `object` gets an SH cache, and why ([`choose`]).
@@ -474,8 +514,8 @@ mod tests {
     #[test]
     fn settings_count_their_values_and_grids() {
         let s = ShSettings::default();
-        assert_eq!((s.values(), s.grids()), (48, 12));
+        assert_eq!((s.values(), s.grids()), (49, 13));
         let s2 = ShSettings { order: 2, ..s };
-        assert_eq!((s2.values(), s2.grids()), (27, 7));
+        assert_eq!((s2.values(), s2.grids()), (28, 7));
     }
 }

@@ -280,7 +280,7 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
             Some(CachedLight::Sh(sh)) => {
                 // The phase-convolved incident radiance from one lookup per view step.
                 for &(x, weight, _) in &points {
-                    let contribution = weight * sh.in_scattered(x - origin, wo, m.g());
+                    let contribution = weight * sh.in_scattered(x - origin, wo, m.g(), m.sigma_t());
                     radiance += contribution;
                     of_light += contribution;
                 }

@@ -398,7 +398,7 @@ pub fn sh_key(shared: &CacheKey, light: &Light, settings: &ShSettings, part: usi
 }
 
 /// Version of the SH cache's layout (coefficient order, channel-major values, grid split).
-pub const SH_FORMAT: u32 = 1;
+pub const SH_FORMAT: u32 = 2;
 
 /// The file of part `part` of the SH cache with part-0 key `key0`.
 fn sh_path(dir: &Path, key0: &CacheKey, part: usize) -> PathBuf {
