@@ -129,6 +129,38 @@ fn add_density(k: &mut CacheKey, prefix: &str, d: &DensityField) {
     }
 }
 
+/// What both light-cache bakes (the `(D, B)` grid and the SH grids) need of one object: its
+/// medium, shape, object-space bounds and origin, the march cut, and the seed of the key.
+struct BakeSetup<'s> {
+    m: &'s crate::medium::Medium,
+    shape: &'s Shape,
+    bounds: crate::geometry::Aabb,
+    origin: Vec3,
+    cut: f32,
+    seed: u64,
+}
+
+impl<'s> BakeSetup<'s> {
+    fn new(scene: &'s Scene, object: usize, key: &CacheKey) -> PrepareResult<Self> {
+        let obj = &scene.objects()[object];
+        let m = obj
+            .medium()
+            .ok_or(PrepareError::NotBakeable("only translucent objects have light caches"))?;
+        let shape = obj.shape();
+        let bounds = shape
+            .origin_bounds()
+            .ok_or(PrepareError::NotBakeable("only closed shapes have light caches"))?;
+        Ok(BakeSetup {
+            m,
+            shape,
+            bounds,
+            origin: shape.object_origin(),
+            cut: cutoff(m.sigma_t().min_element(), scene.settings.min_transmittance),
+            seed: u64::from_str_radix(&key.hash_hex()[..16], 16).unwrap_or(0),
+        })
+    }
+}
+
 /// The key of the cache of light `light` over object `object` at voxel size `h`.
 pub fn light_key(scene: &Scene, object: usize, light: usize, h: f32) -> CacheKey {
     with_light(object_key(scene, object, h), &scene.lights[light])
@@ -221,17 +253,14 @@ fn bake_one(
     key: &CacheKey,
     progress: BakeProgress,
 ) -> PrepareResult<(SparseGrid<[f32; 4]>, BakeStats)> {
-    let obj = &scene.objects()[object];
-    let m = obj
-        .medium()
-        .ok_or(PrepareError::NotBakeable("only translucent objects have light caches"))?;
-    let shape = obj.shape();
-    let bounds = shape
-        .origin_bounds()
-        .ok_or(PrepareError::NotBakeable("only closed shapes have light caches"))?;
-    let origin = shape.object_origin();
-    let cut = cutoff(m.sigma_t().min_element(), scene.settings.min_transmittance);
-    let seed = u64::from_str_radix(&key.hash_hex()[..16], 16).unwrap_or(0);
+    let BakeSetup {
+        m,
+        shape,
+        bounds,
+        origin,
+        cut,
+        seed,
+    } = BakeSetup::new(scene, object, key)?;
     let eval = |p: Vec3| {
         let x = p + origin;
         let Some(ls) = scene.lights[light].sample(x, Vec2::ZERO) else {
@@ -507,17 +536,14 @@ fn bake_sh(
 ) -> PrepareResult<(Vec<SparseGrid<[f32; 4]>>, BakeStats)> {
     use std::collections::HashMap;
     use std::sync::Mutex;
-    let obj = &scene.objects()[object];
-    let m = obj
-        .medium()
-        .ok_or(PrepareError::NotBakeable("only translucent objects have light caches"))?;
-    let shape = obj.shape();
-    let bounds = shape
-        .origin_bounds()
-        .ok_or(PrepareError::NotBakeable("only closed shapes have light caches"))?;
-    let origin = shape.object_origin();
-    let cut = cutoff(m.sigma_t().min_element(), scene.settings.min_transmittance);
-    let seed = u64::from_str_radix(&key0.hash_hex()[..16], 16).unwrap_or(0);
+    let BakeSetup {
+        m,
+        shape,
+        bounds,
+        origin,
+        cut,
+        seed,
+    } = BakeSetup::new(scene, object, key0)?;
     let bits = |p: Vec3| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()];
     let values = |p: Vec3| -> Vec<f32> {
         let x = p + origin;
