@@ -409,20 +409,8 @@ fn check_sphere_lights(scene: &Scene) -> BuildResult<()> {
                 format!("the camera is inside or on sphere light {i}; the sphere must not contain the camera"),
             );
         }
-        for (j, o) in scene.objects().iter().enumerate() {
-            if o.medium().is_none() {
-                continue;
-            }
-            let shape = o.shape();
-            let bounds = shape
-                .bounds()
-                .or_else(|| shape.origin_bounds().map(|b| b.translated(shape.object_origin())));
-            let overlaps = match bounds {
-                Some(b) => (centre.clamp(b.min, b.max) - centre).length() < radius,
-                // Unbounded shapes (planes) hold no medium.
-                None => false,
-            };
-            if overlaps {
+        for (j, b) in translucent_bounds(scene) {
+            if (centre.clamp(b.min, b.max) - centre).length() < radius {
                 return fail(
                     p.key("radius"),
                     format!(
@@ -543,6 +531,19 @@ fn build_rect_light(
     Ok(Light::Rect { rect, radiance })
 }
 
+/// The world-space bounding boxes of the translucent objects, with their indices: what an
+/// area light must stay out of (unbounded shapes, planes, hold no medium and are skipped).
+fn translucent_bounds(scene: &Scene) -> impl Iterator<Item = (usize, crate::geometry::Aabb)> + '_ {
+    scene.objects().iter().enumerate().filter_map(|(j, o)| {
+        o.medium()?;
+        let shape = o.shape();
+        let b = shape
+            .bounds()
+            .or_else(|| shape.origin_bounds().map(|b| b.translated(shape.object_origin())))?;
+        Some((j, b))
+    })
+}
+
 /// Rectangle lights stay clear of every translucent object's bounding box, as sphere lights
 /// do: the light connection reaches a medium through its boundary from outside, and a light
 /// partly inside would light the medium without the boundary's Fresnel factor and be seen
@@ -552,15 +553,8 @@ fn check_rect_lights(scene: &Scene) -> BuildResult<()> {
         let Light::Rect { rect, .. } = l else {
             continue;
         };
-        for (j, o) in scene.objects().iter().enumerate() {
-            if o.medium().is_none() {
-                continue;
-            }
-            let shape = o.shape();
-            let bounds = shape
-                .bounds()
-                .or_else(|| shape.origin_bounds().map(|b| b.translated(shape.object_origin())));
-            if bounds.is_some_and(|b| rect.overlaps_box(b.min, b.max)) {
+        for (j, b) in translucent_bounds(scene) {
+            if rect.overlaps_box(b.min, b.max) {
                 return fail(
                     root("lights").index(i).key("position"),
                     format!(
