@@ -159,3 +159,30 @@ impl LightDraws {
         }
     }
 }
+
+/// The light samples of `light` that reach a surface point `p` from above: its
+/// [`LightDraws`] (`light_samples` stratified ones for an area light), each passed to `visit`
+/// with `cos = wi . ns > 0` and the weight `1 / N`, where `wi` is also above the geometric
+/// normal `n` (so smooth normals never let light in from behind a facet). Shadowing is the
+/// visitor's: surfaces and the dipole's irradiance points weigh the sample before tracing it.
+#[inline]
+pub fn facing_light_samples(
+    ctx: &mut Context,
+    light: &crate::light::Light,
+    p: glam::Vec3,
+    n: glam::Vec3,
+    ns: glam::Vec3,
+    mut visit: impl FnMut(&mut Context, &crate::light::LightSample, f32, f32),
+) {
+    let draws = LightDraws::new(ctx, light);
+    let inv_n = 1.0 / draws.count() as f32;
+    for j in 0..draws.count() {
+        let u = draws.get(ctx, j);
+        let Some(ls) = light.sample(p, u) else { continue };
+        let cos = ls.wi.dot(ns);
+        if cos <= 0.0 || ls.wi.dot(n) <= 0.0 {
+            continue;
+        }
+        visit(ctx, &ls, cos, inv_n);
+    }
+}

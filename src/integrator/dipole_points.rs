@@ -35,7 +35,7 @@ use std::sync::Arc;
 use glam::{Mat3, Vec3};
 use rayon::prelude::*;
 
-use super::context::{Context, LightDraws};
+use super::context::{facing_light_samples, Context};
 use super::octree::{LightPowers, Octree, SamplePoint};
 use super::visibility::transmittance_to;
 use crate::geometry::ray::offset_origin;
@@ -155,22 +155,14 @@ fn transmitted_irradiance_each(
     let mut e = Rgb::ZERO;
     for (i, light) in scene.lights.iter().enumerate() {
         // `light_samples` stratified shadow rays toward an area light, each weighted 1 / N.
-        let draws = LightDraws::new(ctx, light);
-        let inv_n = 1.0 / draws.count() as f32;
         let mut of_light = Rgb::ZERO;
-        for j in 0..draws.count() {
-            let u = draws.get(ctx, j);
-            let Some(ls) = light.sample(p, u) else { continue };
-            let cos = ls.wi.dot(ns);
-            if cos <= 0.0 || ls.wi.dot(n) <= 0.0 {
-                continue;
-            }
+        facing_light_samples(ctx, light, p, n, ns, |ctx, ls, cos, inv_n| {
             let ft = 1.0 - fr_dielectric(cos, eta);
             let v = transmittance_to(ctx, offset_origin(p, n, ls.wi), ls.wi, ls.dist);
             let ei = ls.irradiance * v * (ft * cos * inv_n);
             e += ei;
             of_light += ei;
-        }
+        });
         if let Some(per) = per_light.as_deref_mut() {
             per[i] = of_light;
         }

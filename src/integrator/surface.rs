@@ -8,7 +8,7 @@
 use glam::Vec3;
 use std::f32::consts::FRAC_1_PI;
 
-use super::context::{Context, LightDraws};
+use super::context::{facing_light_samples, Context};
 use super::visibility::transmittance_to;
 use crate::geometry::ray::offset_origin;
 use crate::medium::microfacet::ggx_reflection;
@@ -26,24 +26,16 @@ fn direct(ctx: &mut Context, p: Vec3, n: Vec3, ns: Vec3, environment: bool, f: i
             continue;
         }
         // `light_samples` stratified shadow rays toward an area light, each weighted 1 / N.
-        let draws = LightDraws::new(ctx, light);
-        let inv_n = 1.0 / draws.count() as f32;
-        for j in 0..draws.count() {
-            let u = draws.get(ctx, j);
-            let Some(ls) = light.sample(p, u) else { continue };
-            let cos = ls.wi.dot(ns);
-            if cos <= 0.0 || ls.wi.dot(n) <= 0.0 {
-                continue;
-            }
+        facing_light_samples(ctx, light, p, n, ns, |ctx, ls, cos, inv_n| {
             let fv = f(ls.wi);
             if fv.max_element() <= 0.0 {
-                continue;
+                return;
             }
             let v = transmittance_to(ctx, offset_origin(p, n, ls.wi), ls.wi, ls.dist);
             let l = fv * ls.irradiance * v * (cos * inv_n);
             sum += l;
             ctx.add_light(i, l);
-        }
+        });
     }
     sum
 }
