@@ -22,6 +22,7 @@ mod mesh_tests;
 pub mod octree;
 pub(crate) mod path;
 pub mod reference;
+pub mod refracted_path;
 pub mod sh_light_cache;
 pub(crate) mod shading;
 pub mod single_scatter;
