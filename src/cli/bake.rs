@@ -133,6 +133,14 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
 /// Prints what a light-cache bake produced.
 pub fn print_light_report(r: &LightReport) -> std::io::Result<()> {
     match r.kind {
+        LightCacheKind::MarchedExact => {
+            outln!(
+                "light {} over object {}: no cache, marched: the exact connection through a refractive boundary is not cached",
+                r.light,
+                r.object
+            );
+            return Ok(());
+        }
         LightCacheKind::Marched { choice } => {
             outln!(
                 "light {} over object {}: no cache, marched with render.light_samples shadow rays per view step",

@@ -566,6 +566,13 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
         }
     }
     for r in prepared.light_reports() {
+        if r.kind == LightCacheKind::MarchedExact {
+            eprintln!(
+                "light cache: none for light {} over object {}: marched, the exact connection through a refractive boundary is not cached",
+                r.light, r.object
+            );
+            continue;
+        }
         if let LightCacheKind::Marched { choice } = r.kind {
             eprintln!(
                 "light cache: none for light {} over object {}: marched with {} shadow ray(s) per view step{}",

@@ -46,14 +46,14 @@ use std::sync::Arc;
 use glam::{Vec3, Vec4, Vec4Swizzles};
 
 use super::context::Context;
-use super::light_connection::{light_through_boundary, ExitPath, Marched};
+use super::light_connection::{deliver, light_through_boundary, Delivery, ExitPath, Marched};
 use super::march::density_integral;
 use crate::field::grid::sparse::trilinear;
 use crate::field::grid::SparseGrid;
 use crate::field::ScalarField;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
-use crate::light::LightSample;
+use crate::light::{Light, LightSample};
 use crate::medium::fresnel::fr_dielectric;
 use crate::medium::Medium;
 use crate::scene::build::MAX_STEPS;
@@ -69,6 +69,9 @@ pub struct LightCache {
     grid: Arc<SparseGrid<[f32; 4]>>,
     /// The spread of `D` over a lookup's corners above which they straddle a jump of it.
     jump: f32,
+    /// Under the exact connection, the paths' weighted directions, on `grid`'s layout
+    /// ([`super::exact_light_cache`]); `None` for the straight connections.
+    dirs: Option<Arc<SparseGrid<[f32; 4]>>>,
 }
 
 impl LightCache {
@@ -88,7 +91,20 @@ impl LightCache {
                 3.0 * h * density_bound.max(f32::MIN_POSITIVE)
             },
             grid,
+            dirs: None,
         }
+    }
+
+    /// The cache with the exact connection's direction grid `dirs` (same layout as the
+    /// value grid).
+    pub fn with_directions(mut self, dirs: Arc<SparseGrid<[f32; 4]>>) -> Self {
+        self.dirs = Some(dirs);
+        self
+    }
+
+    /// The exact connection's direction grid, if any.
+    pub fn directions(&self) -> Option<&SparseGrid<[f32; 4]>> {
+        self.dirs.as_deref()
     }
 
     /// The grid.
@@ -96,11 +112,13 @@ impl LightCache {
         &self.grid
     }
 
-    /// What light sample `ls` delivers at world point `x` inside object `object` (medium
-    /// `m`, object origin `origin`): `exp(-sigma_t D) B E` from one lookup, with `B` computed
-    /// exactly where the lookup's corners straddle an edge of it, and the whole connection
-    /// marched by `inside` where they straddle a jump of `D` (see the module docs). Returns
-    /// the value and whether anything was computed exactly.
+    /// What light sample `ls` of `light` delivers at world point `x` inside object `object`
+    /// (medium `m`, object origin `origin`): `exp(-sigma_t D) B E` from one lookup, with `B`
+    /// computed exactly where the lookup's corners straddle an edge of it, and the whole
+    /// connection marched by `inside` where they straddle a jump of `D` (see the module
+    /// docs), along the sample's direction, or under the exact connection along the cached
+    /// direction (and exactly where either test fires). Returns the delivery and whether
+    /// anything was computed exactly.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub fn delivered<F: ScalarField>(
@@ -110,25 +128,41 @@ impl LightCache {
         m: &Medium,
         origin: Vec3,
         x: Vec3,
+        light: &Light,
         ls: &LightSample,
         inside: &mut Marched<F>,
-    ) -> (Rgb, bool) {
+    ) -> (Delivery, bool) {
         let (c, t) = self.grid.corners(x - origin);
         let v = trilinear(c, t);
         let d = v.x.max(0.0);
         let (lo, hi) = c.iter().fold((Vec4::INFINITY, Vec4::NEG_INFINITY), |(lo, hi), v| {
             (lo.min(*v), hi.max(*v))
         });
-        if hi.x - lo.x > self.jump {
-            return (light_through_boundary(ctx, object, m, x, ls, inside), true);
-        }
         let spread = (hi - lo).yzw().max_element();
+        if let Some(dirs) = &self.dirs {
+            if hi.x - lo.x > self.jump || spread > EDGE_SPREAD {
+                return (deliver(ctx, object, m, x, light, ls, inside), true);
+            }
+            let (cd, td) = dirs.corners(x - origin);
+            let w = trilinear(cd, td).truncate().normalize_or(ls.wi);
+            let e = transmittance(m.sigma_t() * d) * v.yzw() * ls.irradiance;
+            return (Delivery::one(w, e), false);
+        }
+        if hi.x - lo.x > self.jump {
+            return (
+                Delivery::one(ls.wi, light_through_boundary(ctx, object, m, x, ls, inside)),
+                true,
+            );
+        }
         let (b, exact) = if spread > EDGE_SPREAD {
             (ExitPath::new(ctx, object, m, x, ls).beyond(ctx, m, ls), true)
         } else {
             (v.yzw(), false)
         };
-        (transmittance(m.sigma_t() * d) * b * ls.irradiance, exact)
+        (
+            Delivery::one(ls.wi, transmittance(m.sigma_t() * d) * b * ls.irradiance),
+            exact,
+        )
     }
 }
 

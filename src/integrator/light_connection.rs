@@ -1,9 +1,32 @@
 //! The light connection: what one light sample delivers to a scattering point `x` inside an
-//! object's medium. One function serves both integrators; they differ only in how the
-//! medium's transmittance along the inside part is estimated ([`InsideTransmittance`]: the
-//! stratified march of the fast path, ratio tracking in the Monte Carlo reference).
+//! object's medium. One function serves both integrators ([`deliver`]); they differ only in
+//! how the medium's transmittance along the inside part is estimated
+//! ([`InsideTransmittance`]: the stratified march of the fast path, ratio tracking in the
+//! Monte Carlo reference).
 //!
-//! For a light sample with direction `w_i`, distance `r` and irradiance `E` (world space):
+//! **The exact connection** (`light_path = "exact"`, the default, at a refractive boundary:
+//! `eta != 1`). The light reaches `x` along each refracted path `x -> x_e -> y` that obeys
+//! Snell's law at `x_e` ([`super::refracted_path`]), and each delivers, along its own inside
+//! direction `w_k` (the phase function's argument),
+//!
+//! `E_k = E_s (eta^2 / J_k) F_t(x_e) T_in(x, x_e) V(x_e, y)`
+//!
+//! where `E_s` is the straight sample's irradiance (`I / r^2`, or an area light's `L / p`),
+//! `J_k` converts the light's sampling density into the density of `w_k` (for a light point
+//! `y` at straight distance `r`: `J = S / (r^2 c)`, `S = dA_perp(y) / dω_x` the refracted
+//! ray tube's spread and `c` the ratio of the light's emission cosines along the refracted
+//! and the straight direction; for a light at infinity: `J = dω_out / dω_x`), `F_t = 1 -
+//! F_r` at the inside cosine, `T_in` the medium's transmittance along the refracted segment
+//! and `V` the rest of the scene's from the exit along the outgoing direction. `eta^2 / J`
+//! is the irradiance ratio of the refracted ray tube to the straight one: flux is conserved
+//! across the boundary, radiance scales by `eta^2`. A light inside the object is reached
+//! through the medium alone, straight, as below. What the exact connection leaves out:
+//! beyond the exit the path is straight (a path that re-enters the same object or another
+//! one crosses them as a shadow ray does, [`super::visibility`]), and on shapes other than a
+//! sphere only the solution nearest the straight ray is found.
+//!
+//! **The paper's connections** (`"straight"`, `"refracted"`, and every index-matched
+//! boundary, where the exact path is the straight one):
 //!
 //! `L_i(x) = T_in(x, x_e) F_t(x_e) V(x_e, light) E`
 //!
@@ -26,20 +49,23 @@
 //! Fresnel factor is taken at normal incidence; `V` applies as for any exit. (The reference
 //! once returned `E` unattenuated here, without Fresnel or `V`: the drift this module ended.)
 //!
-//! Random numbers are drawn in a fixed order, the inside estimate first, then `V`.
+//! Random numbers are drawn in a fixed order, the inside estimate first, then `V` (path by
+//! path for the exact connection).
 
 use glam::Vec3;
 
 use super::context::Context;
 use super::march::density_integral_at;
+use super::refracted_path::{refracted_paths, Target, MAX_PATHS};
 use super::shading::crossing_cos;
 use super::visibility::transmittance_to;
 use crate::field::ScalarField;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::FieldFrame;
 use crate::geometry::{Ray, SurfaceHit};
-use crate::light::LightSample;
+use crate::light::{Light, LightSample};
 use crate::medium::fresnel::fr_dielectric;
+use crate::medium::light_path::LightPath;
 use crate::medium::Medium;
 use crate::scene::build::MAX_STEPS;
 use crate::spectrum::{transmittance, Rgb};
@@ -188,6 +214,126 @@ pub fn light_through_boundary<E: InsideTransmittance>(
     let mut tr = path.beyond(ctx, m, ls);
     tr *= t_inside;
     tr * ls.irradiance
+}
+
+/// What one light sample delivers to a point: one irradiance per light path, each with the
+/// direction it arrives from (the straight connections have one path, along the sample's
+/// `wi`; the exact one may have several, or none).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Delivery {
+    paths: [(Vec3, Rgb, f32); MAX_PATHS],
+    len: usize,
+}
+
+impl Delivery {
+    /// One path along `wi` delivering `e` (the straight connections', a cached lookup's).
+    pub fn one(wi: Vec3, e: Rgb) -> Self {
+        let mut d = Delivery::default();
+        d.paths[0] = (wi, e, 1.0);
+        d.len = 1;
+        d
+    }
+
+    /// Each path's `(unit direction from the point toward the light's exit, irradiance,
+    /// J)`: `J` is the factor from the light's solid-angle sampling density of the sample's
+    /// `wi` to the density of this path's direction (1 for the straight connections): MIS
+    /// weights take `p_light(wi) J`.
+    pub fn iter(&self) -> impl Iterator<Item = (Vec3, Rgb, f32)> + '_ {
+        self.paths[..self.len].iter().copied()
+    }
+
+    /// The sum of the paths' irradiance.
+    pub fn total(&self) -> Rgb {
+        self.iter().fold(Rgb::ZERO, |a, (_, e, _)| a + e)
+    }
+}
+
+/// Whether `m`'s boundary takes the exact connection: `light_path = "exact"` and a
+/// refractive boundary (`eta != 1`; index-matched boundaries take the straight one, which is
+/// exact there and renders as before to the bit).
+#[inline]
+pub fn is_exact(ctx: &Context, m: &Medium) -> bool {
+    ctx.scene.settings.light_path == LightPath::Exact && m.eta() != 1.0
+}
+
+/// What light sample `ls` of `light` delivers to point `x` inside object `object`, whose
+/// medium is `m`, with the inside transmittance estimated by `inside`: the exact connection
+/// or the paper's, as the scene asks (module docs).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+pub fn deliver<E: InsideTransmittance>(
+    ctx: &mut Context,
+    object: usize,
+    m: &Medium,
+    x: Vec3,
+    light: &Light,
+    ls: &LightSample,
+    inside: &mut E,
+) -> Delivery {
+    if is_exact(ctx, m) {
+        exact(ctx, object, m, x, light, ls, inside)
+    } else {
+        Delivery::one(ls.wi, light_through_boundary(ctx, object, m, x, ls, inside))
+    }
+}
+
+/// The exact connection (module docs).
+fn exact<E: InsideTransmittance>(
+    ctx: &mut Context,
+    object: usize,
+    m: &Medium,
+    x: Vec3,
+    light: &Light,
+    ls: &LightSample,
+    inside: &mut E,
+) -> Delivery {
+    let shape = ctx.scene.objects()[object].shape();
+    let target = if ls.dist.is_finite() {
+        let y = x + ls.wi * ls.dist;
+        if shape.contains(y) {
+            // Reached through the medium alone: the straight connection handles it.
+            return Delivery::one(ls.wi, light_through_boundary(ctx, object, m, x, ls, inside));
+        }
+        Target::Point(y)
+    } else {
+        Target::Direction(ls.wi)
+    };
+    let paths = refracted_paths(shape, x, m.eta(), target);
+    if paths.is_empty() && shape.intersect(&Ray::new(x, ls.wi), 0.0, ls.dist).is_none() {
+        // No exit ahead of the straight ray either: x is on the boundary to within rounding.
+        return Delivery::one(ls.wi, light_through_boundary(ctx, object, m, x, ls, inside));
+    }
+    let frame = shape.field_frame();
+    let eta2 = m.eta() * m.eta();
+    let mut out = Delivery::default();
+    for p in paths.iter() {
+        let j = match target {
+            Target::Point(y) => {
+                // The emission cosines' ratio (1 for point lights); a path that reaches the
+                // back of the light (a sphere light's far side) brings nothing.
+                let c_out = light.emitted_cos(y, -p.w_out);
+                let c_straight = light.emitted_cos(y, -ls.wi);
+                if c_out <= 0.0 || c_straight <= 0.0 {
+                    continue;
+                }
+                p.spread / (ls.dist * ls.dist) * (c_straight / c_out)
+            }
+            Target::Direction(_) => p.spread,
+        };
+        let ft = 1.0 - fr_dielectric(p.cos_exit, 1.0 / m.eta());
+        if !(ft > 0.0 && j > 0.0 && j.is_finite()) {
+            continue;
+        }
+        let t_in = inside.estimate(ctx, m, frame, x, p.wi, p.exit.t, 1.0);
+        let from = offset_origin(p.exit_point, p.exit.n, p.w_out);
+        let v = transmittance_to(ctx, from, p.w_out, p.dist_out);
+        let e = ls.irradiance * (eta2 / j * ft) * t_in * v;
+        if out.len < MAX_PATHS {
+            out.paths[out.len] = (p.wi, e, j);
+            out.len += 1;
+        }
+    }
+    out
 }
 
 #[cfg(test)]

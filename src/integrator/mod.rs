@@ -11,6 +11,7 @@ pub mod aovs;
 pub(crate) mod context;
 pub mod dipole_points;
 pub mod equiangular;
+pub mod exact_light_cache;
 pub(crate) mod fast;
 pub(crate) mod layers;
 pub mod light_cache;

@@ -57,9 +57,11 @@ use glam::Vec3;
 
 use super::context::{light_u, Context};
 use super::layers::Layers;
-use super::light_connection::{light_through_boundary, InsideTransmittance};
+use super::light_connection::{deliver, is_exact, light_through_boundary, InsideTransmittance};
+use super::refracted_path::{exit_along, spread_at, Target};
 use super::shading::boundary_normal;
 use super::surface::{boundary_highlights, lambert};
+use super::visibility::transmittance_to;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::{FieldFrame, Ray};
 use crate::light::{nearest_emitter, LightSample};
@@ -314,6 +316,11 @@ fn phase_sampled_lights(
 ) {
     let scene = ctx.scene;
     ctx.set_weight(beta);
+    if is_exact(ctx, m) {
+        phase_sampled_lights_exact(ctx, object, m, x, wi, pdf, beta, st);
+        ctx.set_weight(st.beta);
+        return;
+    }
     for (i, light) in scene.lights.iter().enumerate() {
         let Some((t, radiance)) = light.hit(x, wi) else {
             continue;
@@ -329,6 +336,64 @@ fn phase_sampled_lights(
         st.add(beta * l);
     }
     ctx.set_weight(st.beta);
+}
+
+/// [`phase_sampled_lights`] through a refractive boundary under the exact connection: the
+/// sampled direction is followed to its exit, refracts out (nothing under total internal
+/// reflection) and meets the area lights and the environment along the outgoing direction;
+/// radiance entering gains `eta^2` and `F_t`. The balance heuristic weighs it against the
+/// light sample that the exact connection forms for the same path, whose density in `wi`
+/// is `p_A(y) S / cos_y` for a light point `y` (`p_A` the area density of sampling `y` from
+/// `x`, `S` the path's spread, [`super::refracted_path`]) and `p(w_out) S` for the
+/// environment.
+#[allow(clippy::too_many_arguments)]
+fn phase_sampled_lights_exact(
+    ctx: &mut Context,
+    object: usize,
+    m: &Medium,
+    x: Vec3,
+    wi: Vec3,
+    pdf: f32,
+    beta: Rgb,
+    st: &mut PathState,
+) {
+    let scene = ctx.scene;
+    let shape = scene.objects()[object].shape();
+    let Some((hit, xe, w_out, cos)) = exit_along(shape, x, wi, m.eta()) else {
+        return;
+    };
+    let ft = 1.0 - fr_dielectric(cos, 1.0 / m.eta());
+    if ft <= 0.0 {
+        return;
+    }
+    let from = offset_origin(xe, hit.n, w_out);
+    let mut t_in = None;
+    for (i, light) in scene.lights.iter().enumerate() {
+        let Some((t, radiance)) = light.hit(from, w_out) else {
+            continue;
+        };
+        let (target, p_light) = if t.is_finite() {
+            let y = from + w_out * t;
+            let c = light.emitted_cos(y, -w_out);
+            (Target::Point(y), if c > 0.0 { light.pdf_area(x, y) / c } else { 0.0 })
+        } else {
+            (Target::Direction(w_out), light.pdf(x, w_out))
+        };
+        let p_light = if p_light > 0.0 {
+            spread_at(shape, x, m.eta(), target, wi).map_or(0.0, |s| p_light * s)
+        } else {
+            0.0
+        };
+        let w = pdf / (pdf + p_light);
+        let t_in = *t_in.get_or_insert_with(|| {
+            let frame = shape.field_frame();
+            RatioTracking.estimate(ctx, m, frame, x, wi, hit.t, 1.0)
+        });
+        let v = transmittance_to(ctx, from, w_out, t);
+        let l = radiance * (m.eta() * m.eta() * ft * w) * t_in * v;
+        ctx.add_light(i, l);
+        st.add(beta * l);
+    }
 }
 
 /// Delta tracking along `ray` inside medium `m` (fields in `frame`) up to `t_max`, against
@@ -372,16 +437,24 @@ pub fn light_at(ctx: &mut Context, object: usize, m: &Medium, x: Vec3, wo: Vec3,
     for (i, light) in scene.lights.iter().enumerate() {
         let u = light_u(ctx, light);
         let Some(ls) = light.sample(x, u) else { continue };
-        let phase = hg(wo.dot(ls.wi), m.g());
-        let w = if mis && !light.is_delta() {
-            let p_light = light.pdf(x, ls.wi);
-            p_light / (p_light + phase)
+        let p_light = if mis && !light.is_delta() {
+            light.pdf(x, ls.wi)
         } else {
-            1.0
+            0.0
         };
-        let l = light_through_boundary(ctx, object, m, x, &ls, &mut RatioTracking) * (phase * w);
-        sum += l;
-        ctx.add_light(i, l);
+        // Each light path along its own direction, MIS-weighted by its own density `p J`.
+        for (wi, e, j) in deliver(ctx, object, m, x, light, &ls, &mut RatioTracking).iter() {
+            let phase = hg(wo.dot(wi), m.g());
+            let w = if mis && !light.is_delta() {
+                let p = p_light * j;
+                p / (p + phase)
+            } else {
+                1.0
+            };
+            let l = e * (phase * w);
+            sum += l;
+            ctx.add_light(i, l);
+        }
     }
     sum
 }

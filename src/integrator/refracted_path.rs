@@ -40,7 +40,7 @@
 //! Fresnel transmission, the medium's transmittance and the visibility beyond are the
 //! caller's ([`super::light_connection`]).
 
-use glam::{DVec3, Vec3};
+use glam::Vec3;
 
 use super::shading::boundary_normal;
 use crate::geometry::{Ray, Shape, SurfaceHit};
@@ -49,7 +49,7 @@ use crate::medium::fresnel::refract;
 /// Most solutions kept for one point and light (a sphere has at most three in practice).
 pub const MAX_PATHS: usize = 4;
 /// Angles at which a sphere's optical path derivative is sampled for sign changes.
-pub const SPHERE_SAMPLES: usize = 16;
+pub const SPHERE_SAMPLES: usize = 12;
 /// Newton iterations before a solve gives up.
 const MAX_ITERATIONS: usize = 24;
 /// The central-difference step of the Jacobian, radians of the direction at `x`.
@@ -384,22 +384,42 @@ fn sphere_directions(
     }
     let e2 = e2.normalize();
     let point = |phi: f64| c + (e1 * phi.cos() + e2 * phi.sin()) * r;
-    // d/dphi of eta |x_e - x| + |y - x_e| (or - w . x_e for a direction).
-    let derivative = |phi: f64| -> f64 {
-        let xe = point(phi);
-        let t = (e2 * phi.cos() - e1 * phi.sin()) * r;
-        let inside = (xe - x).normalize_or_zero();
-        let outside: DVec3 = match target {
-            Target::Point(y) => (y.as_dvec3() - xe).normalize_or_zero(),
-            Target::Direction(_) => e1,
-        };
-        eta * inside.dot(t) - outside.dot(t)
+    // The optical path's first and second derivatives in phi, in closed form: with
+    // `a = x_e - x = A u`, `b = y - x_e = B v`, `t = dx_e/dphi`, `t' = -(x_e - c)`:
+    // `f' = eta u.t - v.t` and `f'' = eta ((t.t - (u.t)^2) / A + u.t') + (t.t - (v.t)^2) / B
+    // - v.t'` (for a direction `v = e1` and its `1 / B` term vanishes).
+    let derivatives_at = |sin: f64, cos: f64| -> (f64, f64) {
+        let radial = e1 * cos + e2 * sin;
+        let xe = c + radial * r;
+        let t = (e2 * cos - e1 * sin) * r;
+        let t2 = -radial * r;
+        let a = xe - x;
+        let big_a = a.length().max(1e-300);
+        let u = a / big_a;
+        let (ut, tt) = (u.dot(t), t.dot(t));
+        let inside = eta * ut;
+        let inside2 = eta * ((tt - ut * ut) / big_a + u.dot(t2));
+        match target {
+            Target::Point(y) => {
+                let b = y.as_dvec3() - xe;
+                let big_b = b.length().max(1e-300);
+                let v = b / big_b;
+                let vt = v.dot(t);
+                (inside - vt, inside2 + (tt - vt * vt) / big_b - v.dot(t2))
+            }
+            Target::Direction(_) => (inside - e1.dot(t), inside2 - e1.dot(t2)),
+        }
     };
+    let derivatives = |phi: f64| {
+        let (sin, cos) = phi.sin_cos();
+        derivatives_at(sin, cos)
+    };
+    let derivative = |phi: f64| derivatives(phi).0;
+    let second = |phi: f64| derivatives(phi).1;
     // The open arc the target sees; its ends are grazing exits, whose transmission is zero.
     let lim = phi_max * (1.0 - 1e-6);
     let n = samples;
     let at = |i: usize| -lim + 2.0 * lim * (i as f64) / (n as f64);
-    let second = |phi: f64| (derivative(phi + 1e-6) - derivative(phi - 1e-6)) * 5e5;
     let mut k = 0;
     let mut keep = |root: f64| {
         if k < MAX_PATHS {
@@ -407,10 +427,15 @@ fn sphere_directions(
             k += 1;
         }
     };
-    let (mut a, mut fa, mut sa) = (at(0), derivative(at(0)), second(at(0)));
+    // The samples' sines and cosines by rotation (one sin_cos for the step): the search is
+    // most of the exact connection's cost.
+    let (step_sin, step_cos) = (2.0 * lim / n as f64).sin_cos();
+    let (mut sin, mut cos) = (-lim).sin_cos();
+    let (mut a, (mut fa, mut sa)) = (at(0), derivatives_at(sin, cos));
     for i in 1..=n {
         let b = at(i);
-        let (fb, sb) = (derivative(b), second(b));
+        (sin, cos) = (sin * step_cos + cos * step_sin, cos * step_cos - sin * step_sin);
+        let (fb, sb) = derivatives_at(sin, cos);
         if fa == 0.0 || fa * fb < 0.0 {
             keep(secant_root(&derivative, a, b, fa, fb));
         } else if sa * sb < 0.0 {
@@ -440,7 +465,7 @@ fn secant_root(f: &impl Fn(f64) -> f64, a: f64, b: f64, fa: f64, fb: f64) -> f64
     let mut root = 0.5 * (a + b);
     let mut side = 0;
     for _ in 0..40 {
-        if (hi - lo).abs() < 1e-13 {
+        if (hi - lo).abs() < 1e-11 {
             break;
         }
         root = (lo * fhi - hi * flo) / (fhi - flo);
@@ -569,7 +594,7 @@ mod tests {
     /// What the sphere search's [`SPHERE_SAMPLES`] angles miss against a dense search (1024
     /// angles): the light, weighted as the renderer weighs it (`F_t eta^2 r^2 / S` times the
     /// transmittance of an extinction 4), summed over points throughout a unit sphere and
-    /// lights around it at eta 1.3 and 1.5, differs by at most 0.1 %. (Missed pairs of
+    /// lights around it at eta 1.3 and 1.5, differs by at most 0.02 %. (Missed pairs of
     /// solutions lie at a caustic's fold, where they are close and their sum small.)
     #[test]
     fn the_sphere_search_finds_the_light_of_a_dense_search() {
@@ -604,7 +629,7 @@ mod tests {
                 sparse += a;
                 dense += b;
             }
-            assert!((sparse / dense - 1.0).abs() < 1e-3, "eta {eta}: {sparse} vs {dense}");
+            assert!((sparse / dense - 1.0).abs() < 2e-4, "eta {eta}: {sparse} vs {dense}");
         }
     }
 

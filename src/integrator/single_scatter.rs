@@ -71,7 +71,7 @@ use glam::{Vec2, Vec3};
 use super::context::Context;
 use super::equiangular::Equiangular;
 use super::fast::CachedLight;
-use super::light_connection::{light_through_boundary, Marched};
+use super::light_connection::{deliver, Marched};
 use super::march::cutoff;
 use crate::field::{ScalarField, VectorField};
 use crate::light::Light;
@@ -321,18 +321,23 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
                 };
                 let Some(ls) = light.sample(x, u) else { continue };
                 inside.offset = offsets.map(|o| net1d(&o, pad, j, n_light));
-                let l = match cache {
+                let delivery = match cache {
                     Some(c) => {
                         lookups += 1;
-                        let (l, computed) = c.delivered(shadows, seg.object, m, origin, x, &ls, &mut inside);
+                        let (delivery, computed) =
+                            c.delivered(shadows, seg.object, m, origin, x, light, &ls, &mut inside);
                         exact += computed as u64;
-                        l
+                        delivery
                     }
-                    None => light_through_boundary(shadows, seg.object, m, x, &ls, &mut inside),
+                    None => deliver(shadows, seg.object, m, x, light, &ls, &mut inside),
                 };
-                let contribution = weight * l * hg(wo.dot(ls.wi), m.g());
-                radiance += contribution;
-                of_light += contribution;
+                // Each light path along its own direction (one for the straight connections,
+                // along `ls.wi`).
+                for (wi, l, _) in delivery.iter() {
+                    let contribution = weight * l * hg(wo.dot(wi), m.g());
+                    radiance += contribution;
+                    of_light += contribution;
+                }
             }
         }
         if let Some(g) = ctx.groups.as_deref_mut() {

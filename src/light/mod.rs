@@ -183,6 +183,45 @@ impl Light {
         }
     }
 
+    /// The cosine factor of the light's emission at its surface point `y` toward unit `w`
+    /// (pointing away from the light): `n_y . w` for a sphere, `|n . w|` for a two-sided
+    /// rectangle and `n . w` for a one-sided one, 0 where that side does not emit; 1 for
+    /// delta and environment lights. The exact light connection
+    /// ([`crate::integrator::light_connection`]) rescales a straight sample by the ratio of
+    /// two of these.
+    pub fn emitted_cos(&self, y: Vec3, w: Vec3) -> f32 {
+        match *self {
+            Light::Sphere { centre, .. } => (y - centre).normalize_or_zero().dot(w).max(0.0),
+            Light::Rect { ref rect, .. } => {
+                let c = rect.normal().dot(w);
+                if rect.two_sided() {
+                    c.abs()
+                } else {
+                    c.max(0.0)
+                }
+            }
+            Light::Point { .. } | Light::Directional { .. } | Light::Environment(_) => 1.0,
+        }
+    }
+
+    /// The area-measure pdf with which [`Light::sample`] from `p` picks the light's surface
+    /// point `y` (sphere and rectangle lights): the solid-angle pdf times `cos_y / r^2`, 0
+    /// where `p` does not see `y` from the emitting side (the back of a sphere light). 0 for
+    /// delta and environment lights.
+    pub fn pdf_area(&self, p: Vec3, y: Vec3) -> f32 {
+        let v = y - p;
+        let r2 = v.length_squared();
+        if !(r2 > 0.0) || self.is_delta() || self.environment().is_some() {
+            return 0.0;
+        }
+        let wi = v / r2.sqrt();
+        let cos = self.emitted_cos(y, -wi);
+        if cos <= 0.0 {
+            return 0.0;
+        }
+        self.pdf(p, wi) * cos / r2
+    }
+
     /// The environment, if this is the environment light.
     pub fn environment(&self) -> Option<&Environment> {
         match self {

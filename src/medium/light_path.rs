@@ -18,6 +18,10 @@ pub enum LightPath {
     Straight,
     /// Jensen et al. 2001's refracted-distance correction `s'_i`.
     Refracted,
+    /// The exact refracted path: Snell's law at the exit, its generalized geometry term
+    /// ([`crate::integrator::refracted_path`]); the default. Its inside distance is the
+    /// refracted segment's own, so [`LightPath::distance`] leaves a length unchanged.
+    Exact,
 }
 
 /// The factor `s'_i / s_i` for `cos_i = |w_i . n_i|` and the material's relative index `eta`.
@@ -38,7 +42,7 @@ impl LightPath {
     #[inline]
     pub fn distance(self, s_i: f32, cos_i: f32, eta: f32) -> f32 {
         match self {
-            LightPath::Straight => s_i,
+            LightPath::Straight | LightPath::Exact => s_i,
             LightPath::Refracted => s_i * refracted_distance_factor(cos_i, eta),
         }
     }

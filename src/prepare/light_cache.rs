@@ -35,12 +35,14 @@ use crate::field::grid::file::{read_grid, write_grid, FORMAT_VERSION};
 use crate::field::grid::{CacheKey, SparseGrid, Voxel};
 use crate::field::DensityField;
 use crate::geometry::Shape;
+use crate::integrator::exact_light_cache::exact_voxel_value;
 use crate::integrator::fast::{CachedLight, LightCaches};
 use crate::integrator::light_cache::{voxel_value, LightCache};
 use crate::integrator::march::cutoff;
 use crate::integrator::sh_light_cache::{self, ShChoice, ShLightCache, ShSettings};
 use crate::integrator::Context;
 use crate::light::Light;
+use crate::medium::light_path::LightPath;
 use crate::sampling::{mix64, Pcg32};
 use crate::scene::Scene;
 use crate::stats::Stats;
@@ -65,6 +67,10 @@ pub enum LightCacheKind {
         /// The rule's figures.
         choice: Option<ShChoice>,
     },
+    /// No cache: the light reaches a refractive boundary's medium by the exact connection
+    /// (`light_path = "exact"`, `eta != 1`), which this kind of light cache does not store;
+    /// marched.
+    MarchedExact,
 }
 
 /// What happened to one light cache (or, for a marched light, why there is none).
@@ -90,6 +96,22 @@ pub struct LightReport {
     pub memory_bytes: usize,
     /// Bytes on disk.
     pub file_bytes: u64,
+}
+
+/// The report of a light that has no cache over object `object`.
+fn marched_report(object: usize, light: usize, kind: LightCacheKind) -> LightReport {
+    LightReport {
+        object,
+        light,
+        kind,
+        path: PathBuf::new(),
+        baked: None,
+        rebake_reason: None,
+        dims: [0; 3],
+        allocated_bricks: 0,
+        memory_bytes: 0,
+        file_bytes: 0,
+    }
 }
 
 /// The voxel size of light caches on `shape` at `resolution` voxels across.
@@ -311,7 +333,20 @@ pub fn apply_with(
         let shared = object_key(scene, i, h);
         // The SH caches' grid: coarser where `sh.max_resolution` caps it.
         let mut shared_sh: Option<(f32, CacheKey)> = None;
+        let exact = scene.settings.light_path == LightPath::Exact && o.medium().is_some_and(|m| m.eta() != 1.0);
         for l in 0..scene.lights.len() {
+            if exact && !scene.lights[l].is_delta() {
+                per_light.push(None);
+                reports.push(marched_report(i, l, LightCacheKind::MarchedExact));
+                continue;
+            }
+            if exact {
+                let key = with_light(shared.clone(), &scene.lights[l]);
+                let (cache, report) = exact_delta_cache(scene, i, l, h, &key, dir, force, progress)?;
+                per_light.push(Some(cache));
+                reports.push(report);
+                continue;
+            }
             // An area light arrives from many directions: an SH cache where its truncation is
             // accurate (the rule of `sh_light_cache::choose`), else marched.
             if !scene.lights[l].is_delta() {
@@ -449,18 +484,7 @@ fn sh_cache(
     progress: BakeProgress,
 ) -> PrepareResult<(Option<CachedLight>, LightReport)> {
     let choice = sh_light_cache::choose(scene, object, light, sh);
-    let empty = |kind| LightReport {
-        object,
-        light,
-        kind,
-        path: PathBuf::new(),
-        baked: None,
-        rebake_reason: None,
-        dims: [0; 3],
-        allocated_bricks: 0,
-        memory_bytes: 0,
-        file_bytes: 0,
-    };
+    let empty = |kind| marched_report(object, light, kind);
     let Some(choice) = choice.filter(|c| c.cached) else {
         return Ok((None, empty(LightCacheKind::Marched { choice })));
     };
@@ -473,29 +497,11 @@ fn sh_cache(
         .iter()
         .map(|p| crate::field::grid::lock::lock_key(p))
         .collect::<Result<Vec<_>, _>>()?;
-    let mut reason = None;
-    let mut loaded = None;
-    if !force && paths[0].exists() {
-        let mut grids = Vec::new();
-        for (path, key) in paths.iter().zip(&keys) {
-            match read_grid::<[f32; 4]>(path) {
-                Ok((g, found)) => match key.mismatch(&found) {
-                    None => grids.push(g),
-                    Some(why) => {
-                        reason = Some(format!("stale SH light cache ({why})"));
-                        break;
-                    }
-                },
-                Err(e) => {
-                    reason = Some(crate::error::chain(&e));
-                    break;
-                }
-            }
-        }
-        if grids.len() == keys.len() {
-            loaded = Some(grids);
-        }
-    }
+    let (loaded, reason) = if force {
+        (None, None)
+    } else {
+        load_parts(&paths, &keys, "SH light cache")
+    };
     let (grids, baked) = match loaded {
         Some(g) => (g, None),
         None => {
@@ -523,6 +529,103 @@ fn sh_cache(
     Ok((Some(CachedLight::Sh(cache)), report))
 }
 
+/// Reads the grids of a cache in parts (`paths[k]` under `keys[k]`): all of them, or
+/// `None` with the reason the first unusable one gives (`None` too when part 0 is missing).
+fn load_parts(paths: &[PathBuf], keys: &[CacheKey], what: &str) -> (Option<Vec<SparseGrid<[f32; 4]>>>, Option<String>) {
+    if !paths[0].exists() {
+        return (None, None);
+    }
+    let mut grids = Vec::new();
+    for (path, key) in paths.iter().zip(keys) {
+        match read_grid::<[f32; 4]>(path) {
+            Ok((g, found)) => match key.mismatch(&found) {
+                None => grids.push(g),
+                Some(why) => return (None, Some(format!("stale {what} ({why})"))),
+            },
+            Err(e) => return (None, Some(crate::error::chain(&e))),
+        }
+    }
+    (Some(grids), None)
+}
+
+/// Loads or bakes the cache of delta light `light` over object `object` under the exact
+/// connection: two grids (`(D, B)` and the directions,
+/// [`crate::integrator::exact_light_cache`]) in two files, the second named `-dir`. A file
+/// the scene names is used as it is, as for the straight cache (an unusable one is an
+/// error); `force` bakes it.
+#[allow(clippy::too_many_arguments)]
+fn exact_delta_cache(
+    scene: &Scene,
+    object: usize,
+    light: usize,
+    h: f32,
+    key: &CacheKey,
+    dir: &Path,
+    force: bool,
+    progress: BakeProgress,
+) -> PrepareResult<(CachedLight, LightReport)> {
+    let mut dir_key = key.clone();
+    dir_key.set("light.cache_part", "directions");
+    let explicit = scene.light_cache_files.get(light).cloned().flatten();
+    let first = explicit
+        .clone()
+        .unwrap_or_else(|| dir.join(format!("{}.{EXTENSION}", key.hash_hex())));
+    let second = first.with_file_name(format!(
+        "{}-dir.{EXTENSION}",
+        first.file_stem().map(|s| s.to_string_lossy()).unwrap_or_default()
+    ));
+    let (paths, keys) = ([first, second], [key.clone(), dir_key]);
+    let _locks = paths
+        .iter()
+        .map(|p| crate::field::grid::lock::lock_key(p))
+        .collect::<Result<Vec<_>, _>>()?;
+    let (loaded, reason) = if force {
+        (None, None)
+    } else {
+        load_parts(&paths, &keys, "light cache")
+    };
+    let (grids, baked) = match loaded {
+        Some(g) => (g, None),
+        None if explicit.is_some() && !force => {
+            // Named files are never re-baked by a render: the first unusable one is the error.
+            for (path, key) in paths.iter().zip(&keys) {
+                load_named(path, key, light)?;
+            }
+            unreachable!("load_parts and load_named agree on usable files")
+        }
+        None => {
+            let (grids, stats) = bake_exact(scene, object, light, h, key, progress)?;
+            for ((g, path), key) in grids.iter().zip(&paths).zip(&keys) {
+                write_grid(path, g, key)?;
+            }
+            (grids, Some(stats))
+        }
+    };
+    let report = LightReport {
+        dims: grids[0].voxel_dims().to_array(),
+        allocated_bricks: grids[0].allocated_bricks(),
+        memory_bytes: grids.iter().map(|g| g.memory_bytes()).sum(),
+        file_bytes: paths
+            .iter()
+            .map(|p| std::fs::metadata(p).map(|m| m.len()).unwrap_or(0))
+            .sum(),
+        path: paths[0].clone(),
+        baked,
+        rebake_reason: if baked.is_some() { reason } else { None },
+        ..marched_report(object, light, LightCacheKind::Delta)
+    };
+    let o = &scene.objects()[object];
+    let bound = o.medium().map_or(1.0, |m| m.density_bound());
+    let convex = matches!(o.shape(), Shape::Sphere(_) | Shape::Cuboid(_));
+    let mut grids = grids.into_iter().map(Arc::new);
+    let values = grids.next().expect("two parts");
+    let dirs = grids.next().expect("two parts");
+    Ok((
+        CachedLight::Delta(LightCache::new(values, bound, convex).with_directions(dirs)),
+        report,
+    ))
+}
+
 /// Bakes the SH cache of light `light` over object `object` at voxel size `h`: one projection
 /// per voxel ([`sh_light_cache::project`]), split into the grids of four channels.
 fn bake_sh(
@@ -534,15 +637,84 @@ fn bake_sh(
     sh: &ShSettings,
     progress: BakeProgress,
 ) -> PrepareResult<(Vec<SparseGrid<[f32; 4]>>, BakeStats)> {
+    let m = scene.objects()[object]
+        .medium()
+        .ok_or(PrepareError::NotBakeable("only translucent objects have light caches"))?;
+    bake_parts(
+        scene,
+        object,
+        h,
+        key0,
+        sh.grids(),
+        progress,
+        |ctx, x, cut, seed, voxel| {
+            let sobol_seed = (mix64(seed ^ voxel) >> 32) as u32;
+            with_density!(m.density(), |d| sh_light_cache::project(
+                ctx,
+                object,
+                m,
+                d,
+                cut,
+                x,
+                &scene.lights[light],
+                sh,
+                sobol_seed
+            ))
+        },
+    )
+}
+
+/// Bakes the two grids of a delta light's cache under the exact connection
+/// ([`crate::integrator::exact_light_cache`]): `(D, B)` and the paths' direction.
+fn bake_exact(
+    scene: &Scene,
+    object: usize,
+    light: usize,
+    h: f32,
+    key0: &CacheKey,
+    progress: BakeProgress,
+) -> PrepareResult<(Vec<SparseGrid<[f32; 4]>>, BakeStats)> {
+    let m = scene.objects()[object]
+        .medium()
+        .ok_or(PrepareError::NotBakeable("only translucent objects have light caches"))?;
+    let l = &scene.lights[light];
+    bake_parts(scene, object, h, key0, 2, progress, |ctx, x, cut, _, _| {
+        let Some(ls) = l.sample(x, Vec2::ZERO) else {
+            return vec![0.0; 8];
+        };
+        let (v, w) = with_density!(m.density(), |d| {
+            exact_voxel_value(ctx, object, m, d, cut, x, l, &ls)
+                .unwrap_or_else(|| (voxel_value(ctx, object, m, d, cut, x, &ls), ls.wi.extend(0.0)))
+        });
+        let mut out = v.to_array().to_vec();
+        out.extend_from_slice(&w.to_array());
+        out
+    })
+}
+
+/// Bakes `parts` four-channel grids over object `object` at voxel size `h` from one
+/// evaluation per voxel: `values(ctx, world point, march cut, seed, voxel hash)` returns
+/// `4 parts` floats, part `k`'s four at `4 k`. Each voxel has its own generator, so the bake
+/// does not depend on threads.
+#[allow(clippy::type_complexity)]
+fn bake_parts(
+    scene: &Scene,
+    object: usize,
+    h: f32,
+    key0: &CacheKey,
+    parts: usize,
+    progress: BakeProgress,
+    values: impl Fn(&mut Context, Vec3, f32, u64, u64) -> Vec<f32> + Sync,
+) -> PrepareResult<(Vec<SparseGrid<[f32; 4]>>, BakeStats)> {
     use std::collections::HashMap;
     use std::sync::Mutex;
     let BakeSetup {
-        m,
         shape,
         bounds,
         origin,
         cut,
         seed,
+        ..
     } = BakeSetup::new(scene, object, key0)?;
     let bits = |p: Vec3| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()];
     let values = |p: Vec3| -> Vec<f32> {
@@ -552,25 +724,14 @@ fn bake_sh(
         let mut rng = Pcg32::new(seed, voxel);
         let mut stats = Stats::default();
         let ctx = &mut Context::new(scene, &mut rng, &mut stats);
-        let sobol_seed = (mix64(seed ^ voxel) >> 32) as u32;
-        with_density!(m.density(), |d| sh_light_cache::project(
-            ctx,
-            object,
-            m,
-            d,
-            cut,
-            x,
-            &scene.lights[light],
-            sh,
-            sobol_seed
-        ))
+        values(ctx, x, cut, seed, voxel)
     };
-    // The first pass projects every voxel and keeps the values; the others read them.
+    // The first pass evaluates every voxel and keeps the values; the others read them.
     let memo: Mutex<HashMap<[u32; 3], Vec<f32>>> = Mutex::new(HashMap::new());
     let needed = |b: &crate::geometry::Aabb| shape.overlaps_box(&b.translated(origin));
-    let mut grids = Vec::with_capacity(sh.grids());
+    let mut grids = Vec::with_capacity(parts);
     let mut total = BakeStats::default();
-    for part in 0..sh.grids() {
+    for part in 0..parts {
         let eval = |p: Vec3| {
             let v = if part == 0 {
                 let v = values(p);

@@ -226,7 +226,7 @@ fn default_spp() -> u32 {
     4
 }
 fn default_light_path() -> LightPath {
-    LightPath::Straight
+    LightPath::Exact
 }
 fn default_sampler() -> SamplerKind {
     SamplerKind::Sobol
