@@ -9,7 +9,17 @@
 
 use std::ops::AddAssign;
 
-use crate::field::EvalKind;
+/// How a field evaluation is counted in the render statistics (each field type names its
+/// kind: `field::ScalarField::KIND`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EvalKind {
+    /// Free: a constant, not counted.
+    Constant,
+    /// A procedural noise evaluation (fbm).
+    Noise,
+    /// A lookup in a baked cache grid.
+    Cache,
+}
 
 /// Counters of one render (or one part of it).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

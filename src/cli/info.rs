@@ -10,7 +10,6 @@ use super::{load, thousands};
 use translucent::integrator::single_scatter::equiangular_samples;
 use translucent::light::Light;
 use translucent::sampling::ViewSampling;
-use translucent::scene::build::MAX_STEPS;
 use translucent::scene::desc::{LightDesc, MaterialDesc, SceneDesc};
 use translucent::scene::{Scene, StepRule};
 
@@ -405,12 +404,12 @@ pub fn estimate_work(scene: &Scene) -> WorkEstimate {
                 .map_or(0.0, |h| h.t);
             let radius = obj.shape().bounds().map_or(1.0, |b| b.extent().max_element() * 0.5);
             hits += 1;
-            let steps = scene.settings.view.steps(chord, MAX_STEPS);
+            let steps = scene.settings.view.steps(chord);
             view_sum += steps as f64;
             eq_sum += equiangular_samples(steps) as f64;
             shadow_sum += match scene.settings.shadow {
                 StepRule::Count(n) => n as f64,
-                r => r.steps(radius, MAX_STEPS) as f64,
+                r => r.steps(radius) as f64,
             };
         }
     }

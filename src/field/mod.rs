@@ -33,16 +33,8 @@ pub use colour::BlendColour;
 pub use constant::{ConstantColour, ConstantDensity};
 pub use fbm::{FbmDensity, FbmNoise};
 
-/// How an evaluation is counted in the render statistics.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum EvalKind {
-    /// Free: a constant, not counted.
-    Constant,
-    /// A procedural noise evaluation (fbm).
-    Noise,
-    /// A lookup in a baked cache grid.
-    Cache,
-}
+/// How an evaluation is counted: defined by the statistics that count it (a lower layer).
+pub use crate::stats::EvalKind;
 
 /// A scalar field (density) over object space.
 pub trait ScalarField: Sync {

@@ -56,7 +56,6 @@ use crate::geometry::Ray;
 use crate::light::LightSample;
 use crate::medium::fresnel::fr_dielectric;
 use crate::medium::Medium;
-use crate::scene::build::MAX_STEPS;
 use crate::spectrum::{transmittance, Rgb};
 
 use super::shading::crossing_cos;
@@ -156,7 +155,7 @@ pub fn voxel_value<D: ScalarField>(
     let scene = ctx.scene;
     let shape = scene.objects()[object].shape();
     let frame = shape.field_frame();
-    let steps = |len: f32| scene.settings.shadow.steps(len, MAX_STEPS);
+    let steps = |len: f32| scene.settings.shadow.steps(len);
     let integral = |ctx: &mut Context, from: Vec3, len: f32| {
         density_integral(
             density,

@@ -41,7 +41,6 @@ use crate::geometry::{Ray, SurfaceHit};
 use crate::light::LightSample;
 use crate::medium::fresnel::fr_dielectric;
 use crate::medium::Medium;
-use crate::scene::build::MAX_STEPS;
 use crate::spectrum::{transmittance, Rgb};
 
 /// How an integrator estimates the medium's transmittance along the inside part of a light
@@ -91,7 +90,7 @@ impl<D: ScalarField> InsideTransmittance for Marched<'_, D> {
         length: f32,
         scale: f32,
     ) -> Rgb {
-        let steps = ctx.scene.settings.shadow.steps(length, MAX_STEPS);
+        let steps = ctx.scene.settings.shadow.steps(length);
         // The sampler's offset where it gives one, else the generator's next value (what
         // `density_integral` draws).
         let u = self.offset.take().unwrap_or_else(|| ctx.rng.next_f32());

@@ -79,7 +79,6 @@ use crate::medium::phase::hg;
 use crate::medium::Medium;
 use crate::sampling::light_net::{light_value, net1d};
 use crate::sampling::{draw1d, Dim, ViewSampling};
-use crate::scene::build::MAX_STEPS;
 use crate::spectrum::{transmittance, Rgb};
 
 /// One refracted view segment through one object's medium.
@@ -147,7 +146,7 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
     let frame = obj.shape().field_frame();
     // Light caches are world-axis grids about the object origin (they depend on placement).
     let origin = obj.shape().object_origin();
-    let steps = settings.view.steps(seg.length, MAX_STEPS);
+    let steps = settings.view.steps(seg.length);
     let d_cut_view = cutoff(m.sigma_t().min_element(), settings.min_transmittance);
     let shadow_cut = d_cut_view;
     let wo = -seg.dir;

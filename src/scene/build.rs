@@ -15,7 +15,7 @@ use super::error::{at_path, from_toml, KeyPath, SceneError};
 use super::load_error::LoadError;
 use super::mesh_object::{build_mesh, MeshTransform};
 use super::volume_object::build_volume;
-use super::{CacheGrid, CacheSpec, Object, RenderSettings, Scene, StepRule};
+use super::{CacheGrid, CacheSpec, Object, RenderSettings, Scene, StepRule, MAX_STEPS};
 use crate::camera::Camera;
 use crate::field::vdb_import;
 use crate::field::{BlendColour, ColourField, ConstantColour, ConstantDensity, DensityField, FbmDensity};
@@ -28,8 +28,6 @@ use crate::spectrum::Rgb;
 
 /// Largest accepted image side, pixels.
 pub const MAX_RESOLUTION: u32 = 32_768;
-/// Largest accepted number of march steps per segment.
-pub const MAX_STEPS: u32 = 1_000_000;
 /// Largest accepted `view_steps * shadow_steps` (march steps per shaded point and light):
 /// 1e8, ten thousand times the default 100 x 100, hours per pixel beyond it.
 pub const MAX_STEP_PRODUCT: u64 = 100_000_000;

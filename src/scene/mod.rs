@@ -46,13 +46,17 @@ pub enum StepRule {
     Length(f32),
 }
 
+/// Largest accepted number of march steps per segment: the bound of a `Count` (checked by the
+/// build) and the cap of a `Length` rule over a long segment.
+pub const MAX_STEPS: u32 = 1_000_000;
+
 impl StepRule {
-    /// The number of strata for a segment of `length`; at least one, at most `cap`.
+    /// The number of strata for a segment of `length`; at least one, at most [`MAX_STEPS`].
     #[inline]
-    pub fn steps(self, length: f32, cap: u32) -> u32 {
+    pub fn steps(self, length: f32) -> u32 {
         match self {
             StepRule::Count(n) => n,
-            StepRule::Length(h) => ((length / h).ceil() as u32).clamp(1, cap),
+            StepRule::Length(h) => ((length / h).ceil() as u32).clamp(1, MAX_STEPS),
         }
     }
 }

@@ -1,8 +1,10 @@
 // Times a full (not delayed) read of every grid of a .vdb file with the OpenVDB reference
 // library: File::open(delayLoad = false) then getGrids(), median of 7 after one warm-up.
 //
-//   g++ -std=c++17 -O2 tools/vdb_read_time.cpp -o vdb_read_time -lopenvdb -ltbb
-//   ./vdb_read_time target/fog256.vdb
+// From the repository root (as BENCHMARKS.md runs it):
+//
+//   g++ -std=c++17 -O2 crates/vdb/tools/vdb_read_time.cpp -o /tmp/vdb_read_time -lopenvdb -ltbb
+//   /tmp/vdb_read_time target/fog256.vdb
 #include <openvdb/openvdb.h>
 #include <algorithm>
 #include <chrono>
