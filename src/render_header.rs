@@ -1,17 +1,19 @@
 //! What a render's EXR header says about it: the scene hash and the render settings
 //! ([`crate::image::exr_header`] writes them).
 //!
-//! The scene hash (`translucent/sceneHash`, 128-bit XXH3, hex) identifies everything that
-//! decides a pixel's value: the scene as built (the `Debug` form of [`Scene`], which holds the
-//! camera of the frame, its resolution, every light, material, object, mesh and grid value and
-//! every render setting, after the command line's overrides such as `--spp` and `--size`),
-//! the integrator (and its `--max-scatter`), whether field caches and light caches are used
-//! (`--cache off` and `--light-cache off` change pixels; the cache folder does not), and the
-//! frame number. It leaves out what does not change a pixel: the crop or tile window, the
-//! output paths, the thread count, and the wall time. Tiles with equal hashes are tiles of
-//! one image; `translucent merge` refuses any other.
+//! The scene hash (`translucent/sceneHash`, 128-bit XXH3, hex; `translucent/sceneHashVersion`
+//! [`SCENE_HASH_VERSION`]) identifies everything that decides a pixel's value: the scene's
+//! [`Fingerprint`] (its description with every default filled in and every command-line
+//! override applied, such as `--spp` and `--size`, plus the content of every file it names:
+//! meshes, VDB files, named caches, environment maps; and the translucent version), the
+//! integrator (and its `--max-scatter`), and whether field caches and light caches are used
+//! (`--cache off` and `--light-cache off` change pixels; the cache folder does not). It leaves
+//! out what does not change a pixel or differs between the parts of one job: the crop or tile
+//! window, the frame (`translucent merge` compares the header's `frame` and camera matrices
+//! besides), the output paths, the thread count, the scene file's own path and the wall time.
+//! Tiles with equal hashes and headers are tiles of one image; `translucent merge` refuses any
+//! other.
 
-use std::fmt::Write as _;
 use std::time::Duration;
 
 use xxhash_rust::xxh3::Xxh3;
@@ -20,7 +22,11 @@ use crate::image::exr_header::{ExrMeta, MetaValue};
 use crate::image::window::PixelWindow;
 use crate::prepare::IntegratorKind;
 use crate::sampling::{SamplerKind, ViewSampling};
-use crate::scene::{Scene, StepRule};
+use crate::scene::{Fingerprint, Scene, StepRule};
+
+/// Version of the scene hash (the header's `translucent/sceneHashVersion`): 1 hashed the
+/// built scene's `Debug` text, 2 the [`Fingerprint`].
+pub const SCENE_HASH_VERSION: i32 = 2;
 
 /// The settings of a render beside its scene: what the header records and the hash covers.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -31,35 +37,25 @@ pub struct RenderSetup {
     pub field_caches: bool,
     /// Light caches in use (not `--light-cache off`).
     pub light_caches: bool,
-    /// The frame (`render --frame K`), when one was given.
+    /// The frame (`render --frame K`), when one was given: in the header, not in the hash.
     pub frame: Option<i64>,
 }
 
-/// Streams formatted text into a hasher, so a large scene is hashed without a copy of its text.
-struct HashWriter(Xxh3);
-
-impl std::fmt::Write for HashWriter {
-    fn write_str(&mut self, s: &str) -> std::fmt::Result {
-        self.0.update(s.as_bytes());
-        Ok(())
-    }
-}
-
-/// The scene hash of `scene` (as built, before the prepare stage) rendered with `setup` (see
-/// the module doc), 32 hex digits.
-pub fn scene_hash(scene: &Scene, setup: &RenderSetup) -> String {
-    let mut h = HashWriter(Xxh3::new());
-    // Writing into a hasher cannot fail.
-    let _ = write!(
-        h,
-        "translucent scene hash v1\n{:?}\n{:?}\nfield caches {}\nlight caches {}\nframe {:?}\n{scene:?}",
-        env!("CARGO_PKG_VERSION"),
-        setup.integrator,
-        setup.field_caches,
-        setup.light_caches,
-        setup.frame,
+/// The scene hash of the scene of `fingerprint` rendered with `setup` (see the module doc),
+/// 32 hex digits.
+pub fn scene_hash(fingerprint: &Fingerprint, setup: &RenderSetup) -> String {
+    let mut h = Xxh3::new();
+    h.update(
+        format!(
+            "translucent scene hash v{SCENE_HASH_VERSION}\n{:?}\nfield caches {}\nlight caches {}\n{:032x}",
+            setup.integrator,
+            setup.field_caches,
+            setup.light_caches,
+            fingerprint.hash(),
+        )
+        .as_bytes(),
     );
-    format!("{:032x}", h.0.digest128())
+    format!("{:032x}", h.digest128())
 }
 
 fn steps(rule: StepRule) -> String {
@@ -70,8 +66,8 @@ fn steps(rule: StepRule) -> String {
 }
 
 /// The header of the EXR of `window` of `scene` rendered with `setup`: windows, camera
-/// matrices and the `translucent/` attributes (`version`, `sceneHash`, `spp`, `seed`,
-/// `integrator`, `maxScatter` (reference only), `viewSteps`, `shadowSteps` (a count, or
+/// matrices and the `translucent/` attributes (`version`, `sceneHash`, `sceneHashVersion`,
+/// `spp`, `seed`, `integrator`, `maxScatter` (reference only), `viewSteps`, `shadowSteps` (a count, or
 /// `length L`), `lightSamples` (shadow rays per view step toward a marched area light),
 /// `sampler`, `viewSampling`, `objectIds` (with the `id` AOV: what each id
 /// names, see [`object_ids`]), `fieldCaches`, `lightCaches` (`on`/`off`), `exposure` (stops, for PNGs made
@@ -95,6 +91,7 @@ pub fn exr_meta(
     let a = &mut m.attributes;
     a.insert("version".into(), MetaValue::Text(env!("CARGO_PKG_VERSION").into()));
     a.insert("sceneHash".into(), MetaValue::Text(hash.into()));
+    a.insert("sceneHashVersion".into(), MetaValue::Int(SCENE_HASH_VERSION));
     a.insert("spp".into(), MetaValue::Int(s.spp.min(i32::MAX as u32) as i32));
     a.insert("seed".into(), MetaValue::Text(s.seed.to_string()));
     let integrator = match setup.integrator {

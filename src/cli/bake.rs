@@ -6,8 +6,8 @@ use std::path::PathBuf;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use super::cache_args::apply_overrides;
-use super::{load, thousands};
+use super::cache_args::{apply_overrides, CacheFlagNames};
+use super::{source, thousands};
 use translucent::prepare::light_cache::{self, LightCacheKind, LightReport};
 use translucent::prepare::vdb_files::write_object_files;
 use translucent::prepare::{default_dir, prepare_fields, CacheMode, FieldReport, PrepareOptions};
@@ -60,9 +60,14 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
         .num_threads(args.threads.unwrap_or(0))
         .build()?;
     // Loading decodes VDB grids in parallel: on this pool, so --threads holds there too.
-    let loaded = pool.install(|| load(args.scene.as_deref()))?;
-    let mut scene = loaded.scene;
-    apply_overrides(&mut scene, args.voxel_size, args.resolution, args.half)?;
+    let mut scene_source = source(args.scene.as_deref())?;
+    let names = CacheFlagNames {
+        voxel_size: "--voxel-size",
+        resolution: "--resolution",
+        half: "--half",
+    };
+    apply_overrides(&mut scene_source, &names, args.voxel_size, args.resolution, args.half);
+    let mut scene = pool.install(|| scene_source.build(None))?.scene;
     let dir = args.output.clone().unwrap_or_else(default_dir);
     let bar = if args.quiet {
         ProgressBar::hidden()

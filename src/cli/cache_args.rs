@@ -1,8 +1,9 @@
-//! Cache flags shared by `render` and `bake`, applied over the scene's own cache settings.
+//! Cache flags shared by `render` and `bake`: edits of the scene's `render.cache_*` keys,
+//! checked by the scene's build with the file's ranges (an error names the flag).
 
 use clap::Args;
 
-use translucent::scene::{CacheGrid, Scene};
+use translucent::scene::SceneSource;
 
 /// Overrides of the scene's `render.cache_*` keys.
 #[derive(Debug, Args, Clone, Default)]
@@ -18,47 +19,45 @@ pub struct CacheOverrides {
     pub cache_half: bool,
 }
 
-/// Checks overrides like the scene keys, without a scene: `render` calls it before loading
-/// one, so that a bad flag is reported before any work.
-pub fn check_overrides(voxel_size: Option<f32>, resolution: Option<u32>) -> anyhow::Result<()> {
-    // The scene format's ranges (render.cache_voxel_size, render.cache_resolution).
-    if let Some(h) = voxel_size {
-        let r = translucent::scene::CACHE_VOXEL_SIZES;
-        anyhow::ensure!(
-            h.is_finite() && r.contains(&h),
-            "the voxel size must be in [{:e}, {:e}] scene units, got {h}",
-            r.start(),
-            r.end()
-        );
-    }
-    if let Some(n) = resolution {
-        let r = translucent::scene::CACHE_RESOLUTIONS;
-        anyhow::ensure!(
-            r.contains(&n),
-            "the cache resolution must be in [{}, {}], got {n}",
-            r.start(),
-            r.end()
-        );
-    }
-    Ok(())
+/// The flags' names: `render`'s (`--cache-voxel-size`, ...) or `bake`'s (`--voxel-size`, ...).
+pub struct CacheFlagNames {
+    /// Of the voxel size.
+    pub voxel_size: &'static str,
+    /// Of the resolution.
+    pub resolution: &'static str,
+    /// Of f16 storage.
+    pub half: &'static str,
 }
 
-/// Applies overrides, checking them like the scene keys.
+/// `render`'s names.
+pub const RENDER_FLAGS: CacheFlagNames = CacheFlagNames {
+    voxel_size: "--cache-voxel-size",
+    resolution: "--cache-resolution",
+    half: "--cache-half",
+};
+
+/// Edits `source`'s cache keys: a voxel size or a resolution replaces whichever of the two the
+/// file gives (they are exclusive), `half` sets `render.cache_half`.
 pub fn apply_overrides(
-    scene: &mut Scene,
+    source: &mut SceneSource,
+    names: &CacheFlagNames,
     voxel_size: Option<f32>,
     resolution: Option<u32>,
     half: bool,
-) -> anyhow::Result<()> {
-    check_overrides(voxel_size, resolution)?;
+) {
     if let Some(h) = voxel_size {
-        scene.settings.cache.grid = CacheGrid::VoxelSize(h);
+        source.edit(&format!("{} {h}", names.voxel_size), "render.cache_voxel_size", |d| {
+            d.render.cache_voxel_size = Some(h);
+            d.render.cache_resolution = None;
+        });
     }
     if let Some(n) = resolution {
-        scene.settings.cache.grid = CacheGrid::Resolution(n);
+        source.edit(&format!("{} {n}", names.resolution), "render.cache_resolution", |d| {
+            d.render.cache_resolution = Some(n);
+            d.render.cache_voxel_size = None;
+        });
     }
     if half {
-        scene.settings.cache.half = true;
+        source.edit(names.half, "render.cache_half", |d| d.render.cache_half = true);
     }
-    Ok(())
 }

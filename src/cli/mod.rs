@@ -26,7 +26,7 @@ use std::path::Path;
 
 use clap::{Parser, Subcommand};
 
-use translucent::scene::{load_scene, parse_scene, LoadedScene, DEFAULT_SCENE};
+use translucent::scene::{LoadedScene, SceneSource, DEFAULT_SCENE};
 
 /// translucent: a CPU renderer for translucent materials.
 #[derive(Debug, Parser)]
@@ -68,9 +68,15 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
 
 /// Loads the scene at `path`, or the built-in default scene when `path` is `None`.
 pub fn load(path: Option<&Path>) -> anyhow::Result<LoadedScene> {
+    Ok(source(path)?.build(None)?)
+}
+
+/// Reads and parses the scene at `path` (or the built-in default scene) for flags to edit
+/// before its build.
+pub fn source(path: Option<&Path>) -> anyhow::Result<SceneSource> {
     match path {
-        Some(p) => Ok(load_scene(p)?),
-        None => Ok(parse_scene("<built-in default scene>", DEFAULT_SCENE)?),
+        Some(p) => Ok(SceneSource::read(p)?),
+        None => Ok(SceneSource::parse("<built-in default scene>", DEFAULT_SCENE)?),
     }
 }
 

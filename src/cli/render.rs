@@ -6,8 +6,12 @@
 //! pixel of a full render. The EXR's header carries the windows, the camera matrices, the
 //! render settings and the scene hash ([`translucent::render_header`]).
 //!
-//! Every flag is checked ([`Outputs::from_args`], [`check_flags`]) before the scene is loaded,
-//! so a typo costs nothing: no cache is baked and no pixel rendered before it is reported. A
+//! Every flag is checked before any work, so a typo costs nothing: no cache is baked and no
+//! pixel rendered before it is reported. The outputs ([`Outputs::from_args`]) and the flags
+//! that are no scene key ([`check_flags`]) before the scene is read; those that stand for a
+//! scene key (`--spp`, `--size`, `--exposure`, the cache flags, ...: [`edit_scene`]) edit its
+//! description, and the build checks them with the file's ranges before it reads any file the
+//! scene names, each error naming the flag. A
 //! scene without lights or objects renders, with a warning ([`scene_warnings`]). Progress goes
 //! to standard error ([`super::progress`]): a bar on a terminal, plain lines elsewhere.
 
@@ -16,10 +20,10 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use clap::{Args, ValueEnum};
 
-use super::cache_args::{apply_overrides, check_overrides, CacheOverrides};
+use super::cache_args::{apply_overrides, CacheOverrides, RENDER_FLAGS};
 use super::frame_pattern;
 use super::progress::RenderProgress;
-use super::{load, thousands};
+use super::{source, thousands};
 use translucent::image::exr_io::write_exr_meta;
 use translucent::image::png_out::write_png;
 use translucent::image::window::PixelWindow;
@@ -30,6 +34,7 @@ use translucent::render::render_window;
 use translucent::render_header::{exr_meta, scene_hash, RenderSetup};
 use translucent::sampling::{SamplerKind, ViewSampling};
 use translucent::scene::aov::AovSet;
+use translucent::scene::SceneSource;
 use translucent::stats::Stats;
 
 /// Arguments of `translucent render`.
@@ -360,25 +365,63 @@ fn expand_frame_patterns(args: &mut RenderArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The flags that need no scene, checked before it is loaded.
+/// The flags that are no scene key, checked before the scene is read (the ones that are,
+/// [`edit_scene`]'s, are checked by its build with the file's ranges).
 fn check_flags(args: &RenderArgs) -> anyhow::Result<()> {
+    aov_set(args)?;
+    Ok(())
+}
+
+/// Puts the flags that stand for scene keys into the description, for its build to check
+/// (each error names its flag).
+fn edit_scene(source: &mut SceneSource, args: &RenderArgs) {
     if let Some(spp) = args.spp {
-        anyhow::ensure!(spp > 0, "--spp must be at least 1");
+        source.edit(&format!("--spp {spp}"), "render.spp", |d| d.render.spp = spp);
     }
     if let Some(e) = args.exposure {
-        anyhow::ensure!(e.is_finite(), "--exposure must be finite");
+        source.edit(&format!("--exposure {e}"), "render.exposure", |d| d.render.exposure = e);
     }
-    aov_set(args)?;
+    if let Some(k) = args.sampler {
+        let kind = match k {
+            SamplerArg::Sobol => SamplerKind::Sobol,
+            SamplerArg::Independent => SamplerKind::Independent,
+        };
+        source.edit("--sampler", "render.sampler", |d| d.render.sampler = kind);
+    }
+    if let Some(v) = args.view_sampling {
+        let sampling = match v {
+            ViewSamplingArg::Mis => ViewSampling::Mis,
+            ViewSamplingArg::Transmittance => ViewSampling::Transmittance,
+        };
+        source.edit("--view-sampling", "render.view_sampling", |d| {
+            d.render.view_sampling = sampling
+        });
+    }
+    if let Some(names) = &args.aov {
+        source.edit(&format!("--aov {}", names.join(",")), "render.aovs", |d| {
+            d.render.aovs.extend(names.iter().cloned())
+        });
+    }
+    if let Some((w, h)) = args.size {
+        source.edit(&format!("--size {w}x{h}"), "camera.resolution", |d| {
+            d.camera.resolution = [w, h]
+        });
+    }
+    let o = &args.cache_overrides;
+    apply_overrides(
+        source,
+        &RENDER_FLAGS,
+        o.cache_voxel_size,
+        o.cache_resolution,
+        o.cache_half,
+    );
     if let Some(n) = args.light_cache_resolution {
-        let range = translucent::scene::LIGHT_CACHE_RESOLUTIONS;
-        anyhow::ensure!(
-            range.contains(&n),
-            "--light-cache-resolution must be in [{}, {}], got {n}",
-            range.start(),
-            range.end()
+        source.edit(
+            &format!("--light-cache-resolution {n}"),
+            "render.light_cache_resolution",
+            |d| d.render.light_cache_resolution = n,
         );
     }
-    Ok(())
 }
 
 fn integrator(args: &RenderArgs) -> anyhow::Result<IntegratorKind> {
@@ -401,22 +444,13 @@ fn cache_mode(arg: &str) -> CacheMode {
     }
 }
 
+/// `WxH` of `--size`; the range is the scene's `camera.resolution`'s, checked by the build.
 fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
     let (w, h) = s
         .split_once(['x', 'X'])
         .ok_or_else(|| format!("expected WIDTHxHEIGHT, got {s:?}"))?;
     let w: u32 = w.trim().parse().map_err(|_| format!("bad width in {s:?}"))?;
     let h: u32 = h.trim().parse().map_err(|_| format!("bad height in {s:?}"))?;
-    if w == 0
-        || h == 0
-        || w > translucent::scene::build::MAX_RESOLUTION
-        || h > translucent::scene::build::MAX_RESOLUTION
-    {
-        return Err(format!(
-            "resolution must be between 1 and {} per side",
-            translucent::scene::build::MAX_RESOLUTION
-        ));
-    }
     Ok((w, h))
 }
 
@@ -457,51 +491,17 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
         args.output.display()
     );
     let integrator = integrator(&args)?;
-    let o = &args.cache_overrides;
-    check_overrides(o.cache_voxel_size, o.cache_resolution)?;
 
     let threads = args.threads.unwrap_or(0);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .context("cannot start worker threads")?;
+    let mut scene_source = source(args.scene.as_deref())?;
+    edit_scene(&mut scene_source, &args);
     // Loading decodes VDB grids in parallel: on the render's pool, so --threads holds there too.
-    let loaded = pool.install(|| load(args.scene.as_deref()))?;
-    let mut scene = loaded.scene;
-    if let Some(spp) = args.spp {
-        scene.settings.spp = spp;
-    }
-    if let Some(e) = args.exposure {
-        scene.settings.exposure = e;
-    }
-    if let Some(k) = args.sampler {
-        scene.settings.sampler = match k {
-            SamplerArg::Sobol => SamplerKind::Sobol,
-            SamplerArg::Independent => SamplerKind::Independent,
-        };
-    }
-    if let Some(v) = args.view_sampling {
-        scene.settings.view_sampling = match v {
-            ViewSamplingArg::Mis => ViewSampling::Mis,
-            ViewSamplingArg::Transmittance => ViewSampling::Transmittance,
-        };
-    }
-    scene.settings.aovs = scene.settings.aovs.union(aov_set(&args)?);
-    if args.size.is_some() || args.frame.is_some() {
-        scene.camera =
-            translucent::scene::animation::camera_for_frame(&loaded.desc, args.frame, args.size).map_err(|e| {
-                let file = args
-                    .scene
-                    .as_deref()
-                    .map_or("<built-in default scene>".into(), |p| p.display().to_string());
-                anyhow::anyhow!("{file}: {e}")
-            })?;
-        if let (Some(k), Some(i)) = (args.frame, scene.medium_at(scene.camera.origin())) {
-            anyhow::bail!(
-                "frame {k}: the camera is inside translucent object {i}; keep the animation outside every medium"
-            );
-        }
-    }
+    let loaded = pool.install(|| scene_source.build(args.frame))?;
+    let scene = loaded.scene;
     let (w, h) = (scene.camera.width, scene.camera.height);
     let window = match (&args.crop, args.tile) {
         (Some(c), _) => PixelWindow::crop(c[0], c[1], c[2], c[3], w, h).context("--crop")?,
@@ -528,10 +528,6 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
             )
         },
     )?;
-    apply_overrides(&mut scene, o.cache_voxel_size, o.cache_resolution, o.cache_half)?;
-    if let Some(n) = args.light_cache_resolution {
-        scene.settings.light_cache_resolution = n;
-    }
     let opts = PrepareOptions {
         cache: cache_mode(&args.cache),
         force_bake: false,
@@ -545,7 +541,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
         light_caches: !matches!(opts.light_cache, CacheMode::Off),
         frame: args.frame,
     };
-    let hash = scene_hash(&scene, &setup);
+    let hash = scene_hash(&loaded.fingerprint, &setup);
     let prepared = pool.install(|| prepare(scene, &opts))?;
     let scene = prepared.scene();
     for r in prepared.field_reports() {

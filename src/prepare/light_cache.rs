@@ -412,17 +412,16 @@ fn load_or_bake(
 
 /// The key of part `part` of the SH cache of `light` over the object of `shared`: the light
 /// cache's key with the light's placement, plus everything the baked radiance depends on (the
-/// light's whole description, emission and map included, by a hash of its `Debug` form, since
-/// `L` is baked in), the SH settings and the part.
-pub fn sh_key(shared: &CacheKey, light: &Light, settings: &ShSettings, part: usize) -> CacheKey {
+/// light's whole description, emission and map included: `identity`, its
+/// [`crate::scene::Fingerprint::light`], since `L` is baked in), the SH settings and the part.
+pub fn sh_key(shared: &CacheKey, light: &Light, identity: &str, settings: &ShSettings, part: usize) -> CacheKey {
     let mut k = with_light(shared.clone(), light);
-    let emission = xxhash_rust::xxh3::xxh3_64(format!("{light:?}").as_bytes());
     k.set("cache", "sh_light")
         .set("sh.format", SH_FORMAT)
         .set("sh.order", settings.order)
         .set("sh.samples", settings.samples)
         .set("sh.part", part)
-        .set("light.description", format!("{emission:016x}"));
+        .set("light.description", identity);
     k
 }
 
@@ -465,7 +464,10 @@ fn sh_cache(
         return Ok((None, empty(LightCacheKind::Marched { choice })));
     };
     let l = &scene.lights[light];
-    let keys: Vec<CacheKey> = (0..sh.grids()).map(|p| sh_key(shared, l, sh, p)).collect();
+    let identity = scene.light_identities.get(light).ok_or(PrepareError::NotBakeable(
+        "an SH light cache is keyed by its light's description, and this scene was not built from one",
+    ))?;
+    let keys: Vec<CacheKey> = (0..sh.grids()).map(|p| sh_key(shared, l, identity, sh, p)).collect();
     let paths: Vec<PathBuf> = (0..sh.grids()).map(|p| sh_path(dir, &keys[0], p)).collect();
     // Every part's lock, in part order (so two processes cannot deadlock): `cache clean` locks
     // each file by its own name.

@@ -11,7 +11,7 @@ use glam::Vec3;
 use super::desc::{
     ColourDesc, DensityDesc, LightDesc, MaterialDesc, ObjectDesc, RenderDesc, SceneDesc, TranslucentDesc, DEFAULT_ETA,
 };
-use super::error::{at_path, from_toml, KeyPath, SceneError};
+use super::error::{KeyPath, SceneError};
 use super::load_error::LoadError;
 use super::mesh_object::{build_mesh, MeshTransform};
 use super::volume_object::build_volume;
@@ -34,37 +34,26 @@ pub const MAX_STEP_PRODUCT: u64 = 100_000_000;
 /// Largest accepted number of dipole irradiance points per object.
 pub const MAX_DIPOLE_POINTS: u32 = 10_000_000;
 
-/// A parsed and built scene with its description (defaults filled in).
+/// A parsed and built scene with its description (defaults filled in) and fingerprint.
 #[derive(Clone, Debug)]
 pub struct LoadedScene {
-    /// The description, every default filled in.
+    /// The description, every default filled in (and every edit of [`super::SceneSource`]).
     pub desc: SceneDesc,
     /// The render-ready scene.
     pub scene: Scene,
+    /// The identity of the description and the files it references.
+    pub fingerprint: super::fingerprint::Fingerprint,
 }
 
-/// Reads, parses and builds a scene file.
+/// Reads, parses and builds a scene file (see [`super::SceneSource`] for one edited first).
 pub fn load_scene(path: &Path) -> Result<LoadedScene, LoadError> {
-    let src = std::fs::read_to_string(path).map_err(|source| LoadError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    Ok(parse_scene(&path.display().to_string(), &src)?)
+    Ok(super::SceneSource::read(path)?.build(None)?)
 }
 
 /// Parses and builds a scene from TOML source; `file` names it in errors, and relative paths
 /// (meshes, grids) resolve against its folder ([`scene_dir`]).
 pub fn parse_scene(file: &str, src: &str) -> Result<LoadedScene, SceneError> {
-    let mut desc: SceneDesc = toml::from_str(src).map_err(|e| from_toml(file, src, &e))?;
-    let base = scene_dir(file);
-    let scene = build(&desc, &base).map_err(|(path, msg)| at_path(file, src, &path, msg))?;
-    // The index depends on the preset, so it is filled in from the built material.
-    for (m, built) in desc.materials.values_mut().zip(&scene.materials) {
-        if let (MaterialDesc::Translucent(t), Some(b)) = (m, built.translucent()) {
-            t.eta.get_or_insert(b.eta());
-        }
-    }
-    Ok(LoadedScene { desc, scene })
+    super::SceneSource::parse(file, src)?.build(None)
 }
 
 /// The folder that relative paths in scene `file` resolve against.

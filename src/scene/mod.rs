@@ -14,6 +14,8 @@ mod coefficient_tests;
 pub mod desc;
 pub mod environment_map;
 pub mod error;
+pub mod fingerprint;
+mod load;
 pub mod load_error;
 mod mesh_object;
 pub(crate) mod top_level;
@@ -32,6 +34,8 @@ use crate::sampling::{SamplerKind, ViewSampling};
 use crate::spectrum::Rgb;
 
 pub use build::{load_scene, parse_scene, LoadedScene};
+pub use fingerprint::Fingerprint;
+pub use load::SceneSource;
 pub use load_error::LoadError;
 
 /// The default scene, the paper's set-up; also shipped as `volumes/default.toml`.
@@ -227,6 +231,9 @@ pub struct Scene {
     pub light_cache_files: Vec<Option<std::path::PathBuf>>,
     /// Per light, its name (`[[lights]] name`, unique; empty: see [`Scene::light_name`]).
     pub light_names: Vec<String>,
+    /// Per light, its identity in its description ([`Fingerprint::light`]): what an SH light
+    /// cache's key holds of the light's emission. Empty for a scene not built from a file.
+    pub light_identities: Vec<String>,
     objects: Vec<Object>,
     top: Arc<top_level::TopLevel>,
 }
@@ -250,6 +257,7 @@ impl Scene {
             settings,
             light_cache_files: Vec::new(),
             light_names: Vec::new(),
+            light_identities: Vec::new(),
             objects,
             top,
         }

@@ -518,7 +518,7 @@ fn info_reports_the_environment_light() {
     write_map(&dir.path().join("sky.exr"), 32, 16, sky);
     let light = "[[lights]]\ntype = \"environment\"\nname = \"sky\"\nmap = \"sky.exr\"\nrotation = 30\n";
     let path = scene_file(dir.path(), light, WAX, "");
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_translucent"))
+    let out = crate::util::command(dir.path())
         .args(["info", path.to_str().unwrap()])
         .output()
         .unwrap();
@@ -574,14 +574,12 @@ fn the_light_cache_key_and_the_scene_hash_cover_the_map() {
     let dir = tempfile::tempdir().unwrap();
     write_map(&dir.path().join("sky.exr"), 32, 16, sky);
     write_map(&dir.path().join("sky2.exr"), 32, 16, |i, j| sky(i, j) * 1.01);
-    // The render header's scene hash hashes the built scene's `Debug` text, which carries the
-    // environment's content hash in place of its texels: it must change with the map too.
+    // The render header's scene hash is the fingerprint's: the map enters by its bytes.
     let key = |light: &str| {
-        let scene = load(&scene_file(dir.path(), light, WAX, ""));
-        let debug = format!("{:?}", scene.lights);
+        let loaded = load_scene(&scene_file(dir.path(), light, WAX, "")).unwrap_or_else(|e| panic!("{e:#}"));
         (
-            translucent::prepare::light_cache::light_key(&scene, 0, 0, 0.05).hash_hex(),
-            debug,
+            translucent::prepare::light_cache::light_key(&loaded.scene, 0, 0, 0.05).hash_hex(),
+            loaded.fingerprint.hash(),
         )
     };
     let env = "[[lights]]\ntype = \"environment\"\n";
@@ -593,7 +591,7 @@ fn the_light_cache_key_and_the_scene_hash_cover_the_map() {
         format!("{env}map = \"sky.exr\"\nrotation = 10\n"),
         format!("{env}radiance = [1, 1, 1]\n"),
     ] {
-        let (k, debug) = key(&other);
-        assert!(k != base.0 && debug != base.1, "{other}");
+        let (k, fingerprint) = key(&other);
+        assert!(k != base.0 && fingerprint != base.1, "{other}");
     }
 }

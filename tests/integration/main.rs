@@ -26,9 +26,11 @@ mod occlusion;
 mod rect_light;
 mod reference;
 mod sampling;
+mod scene_identity;
 mod sh_light_cache;
 mod sphere_light;
 mod tiles;
+mod util;
 mod vdb_scene;
 
 use translucent::scene::{parse_scene, LoadedScene};

@@ -3,7 +3,6 @@
 //! is about caches.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use translucent::image::exr_header::{MetaValue, REC709_D65};
 use translucent::image::exr_io::{read_channels, read_exr_meta};
@@ -57,29 +56,7 @@ type = "diffuse"
 albedo = [0.5, 0.5, 0.5]
 "#;
 
-fn run(dir: &Path, args: &[&str]) -> Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_translucent"))
-        .args(args)
-        .current_dir(dir)
-        .env("TRANSLUCENT_CACHE_DIR", dir.join("cache"))
-        .output()
-        .expect("the binary runs");
-    out
-}
-
-fn ok(dir: &Path, args: &[&str]) -> String {
-    let out = run(dir, args);
-    let err = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(out.status.success(), "{args:?} failed: {err}");
-    err
-}
-
-fn fails(dir: &Path, args: &[&str]) -> String {
-    let out = run(dir, args);
-    let err = String::from_utf8_lossy(&out.stderr).into_owned();
-    assert!(!out.status.success(), "{args:?} should fail");
-    err
-}
+use crate::util::{fails, ok};
 
 fn setup() -> (tempfile::TempDir, PathBuf) {
     let dir = tempfile::tempdir().unwrap();
@@ -161,7 +138,10 @@ fn a_crop_holds_exactly_the_full_renders_pixels_in_its_data_window() {
     assert!(e.contains("0-based"), "{e}");
     let e = fails(d, &["render", "s.toml", "--tile", "0/11", "-o", "x.exr"]);
     assert!(e.contains("N <= 10"), "{e}");
-    assert!(!d.join("cache").exists(), "nothing baked for a refused flag");
+    assert!(
+        !d.join("translucent-cache").exists(),
+        "nothing baked for a refused flag"
+    );
 }
 
 #[test]
@@ -270,6 +250,7 @@ fn the_header_carries_windows_camera_settings_version_and_hash() {
     assert_eq!(m.get("frame"), Some(&MetaValue::Int(2)));
     assert!(matches!(m.get("renderTime"), Some(MetaValue::Double(t)) if *t > 0.0));
     assert_eq!(text("sceneHash").len(), 32);
+    assert_eq!(m.get("sceneHashVersion"), Some(&MetaValue::Int(2)));
     assert_eq!(text("sampler"), "sobol");
     assert_eq!(text("viewSampling"), "mis");
     // The id mapping is written with the id AOV only.
@@ -291,9 +272,10 @@ fn the_header_carries_windows_camera_settings_version_and_hash() {
     let base = hash(&["--frame", "2"]);
     assert_eq!(base, text("sceneHash"), "window and wall time are not hashed");
     assert_eq!(base, hash(&["--frame", "2", "--crop", "1", "1", "3", "3", "-j", "1"]));
+    // Nor the frame: every frame of one job has one hash (the header's `frame` tells them apart).
+    assert_eq!(base, hash(&["--frame", "3"]));
     for extra in [
-        &["--frame", "3"][..],
-        &["--frame", "2", "--spp", "2"],
+        &["--frame", "2", "--spp", "2"][..],
         &["--frame", "2", "--size", "12x11"],
         &["--frame", "2", "--integrator", "reference"],
     ] {
@@ -331,7 +313,7 @@ fn frames_follow_the_animation_and_share_the_caches() {
     };
     let first = cached("1", "r.####.exr");
     assert!(first.contains("baked"), "{first}");
-    let files = |d: &Path| std::fs::read_dir(d.join("cache")).unwrap().count();
+    let files = |d: &Path| std::fs::read_dir(d.join("translucent-cache")).unwrap().count();
     let baked = files(d);
     // A second frame (another camera) bakes nothing: the camera is in no cache key.
     let second = cached("2", "r.%04d.exr");
