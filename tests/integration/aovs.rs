@@ -3,8 +3,6 @@
 //! group equal to the image lit by that light alone, the AOV names read back from the file
 //! the binary writes, and bad AOV names refused before any work.
 
-use std::process::Command;
-
 use glam::Vec3;
 use translucent::image::exr_io::read_exr;
 use translucent::image::Film;
@@ -231,10 +229,9 @@ fn aov_channels_are_read_back_from_the_exr_and_bad_names_refused() {
     .unwrap();
     // Light caches (baked once, in a folder of the test's own) serve both renders.
     let run = |args: &[&str]| {
-        Command::new(env!("CARGO_BIN_EXE_translucent"))
+        crate::util::command(dir.path())
             .args(args)
             .env("TRANSLUCENT_CACHE_DIR", dir.path().join("caches"))
-            .current_dir(dir.path())
             .output()
             .expect("the binary runs")
     };

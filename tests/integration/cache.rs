@@ -9,7 +9,6 @@
 //! - default scene, cached vs `--cache off`: relative RMSE < 0.5 %, max relative error < 5 %.
 
 use std::path::Path;
-use std::process::Command;
 
 use glam::Vec3;
 use translucent::field::grid::bake::bake;
@@ -283,12 +282,9 @@ fn an_explicit_cache_with_other_parameters_is_an_error_naming_the_parameter() {
     assert!(err.contains("materials.wax.density.cache"), "{err}");
 }
 
+/// [`crate::util::run`]'s result as (success, standard output, standard error).
 fn run(dir: &Path, args: &[&str]) -> (bool, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_translucent"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap();
+    let out = crate::util::run(dir, args);
     (
         out.status.success(),
         String::from_utf8_lossy(&out.stdout).into_owned(),

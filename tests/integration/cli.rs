@@ -5,6 +5,8 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
+use crate::util::run;
+
 use translucent::image::exr_io::read_exr;
 
 const SCENE: &str = r#"# A small test scene.
@@ -34,14 +36,6 @@ radius = 1.0
 material = "wax"
 "#;
 
-fn translucent(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_translucent"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the binary runs")
-}
-
 fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
@@ -50,7 +44,7 @@ fn text(b: &[u8]) -> String {
 fn render_writes_exr_with_layers_and_png() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("scene.toml"), SCENE).unwrap();
-    let out = translucent(
+    let out = run(
         dir.path(),
         &[
             "render",
@@ -109,7 +103,7 @@ fn render_writes_exr_with_layers_and_png() {
 fn render_defaults_the_png_path_next_to_the_exr() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("scene.toml"), SCENE).unwrap();
-    let out = translucent(dir.path(), &["render", "scene.toml", "-o", "pic.exr", "--quiet"]);
+    let out = run(dir.path(), &["render", "scene.toml", "-o", "pic.exr", "--quiet"]);
     assert!(out.status.success(), "{}", text(&out.stderr));
     assert!(dir.path().join("pic.exr").is_file() && dir.path().join("pic.png").is_file());
 }
@@ -118,7 +112,7 @@ fn render_defaults_the_png_path_next_to_the_exr() {
 fn info_prints_the_validated_scene_and_the_work() {
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("scene.toml"), SCENE).unwrap();
-    let out = translucent(dir.path(), &["info", "scene.toml"]);
+    let out = run(dir.path(), &["info", "scene.toml"]);
     let stdout = text(&out.stdout);
     assert!(out.status.success(), "{}", text(&out.stderr));
     // Defaults the file does not give are filled in.
@@ -136,7 +130,7 @@ fn info_prints_the_validated_scene_and_the_work() {
     // The default step counts are shown when the file gives no steps.
     let no_steps = SCENE.replace("view_steps = 8\nshadow_steps = 8\n", "");
     std::fs::write(dir.path().join("plain.toml"), no_steps).unwrap();
-    let plain = text(&translucent(dir.path(), &["info", "plain.toml"]).stdout);
+    let plain = text(&run(dir.path(), &["info", "plain.toml"]).stdout);
     assert!(
         plain.contains("view_steps = 100") && plain.contains("shadow_steps = 100"),
         "{plain}"
@@ -152,7 +146,7 @@ fn info_prints_the_validated_scene_and_the_work() {
     // Every default the docs list is shown, the cache resolution included.
     assert!(stdout.contains("cache_resolution = 192"), "{stdout}");
     // And a vdb field's `half` (default false).
-    let out = translucent(Path::new(env!("CARGO_MANIFEST_DIR")), &["info", "volumes/cloud.toml"]);
+    let out = run(Path::new(env!("CARGO_MANIFEST_DIR")), &["info", "volumes/cloud.toml"]);
     let cloud = text(&out.stdout);
     assert!(out.status.success() && cloud.contains("half = false"), "{cloud}");
 }
@@ -174,7 +168,7 @@ fn info_estimate_and_render_count_agree() {
         .replace("resolution = [16, 12]", "resolution = [4, 4]")
         .replace("[[lights]]", "[[lights]]\ntype = \"point\"\nposition = [0.0, 3.0, 3.0]\nintensity = [1.0, 1.0, 1.0]\n\n[[lights]]\ntype = \"point\"\nposition = [-3.0, 0.0, 3.0]\nintensity = [1.0, 1.0, 1.0]\n\n[[lights]]");
     std::fs::write(dir.path().join("s.toml"), scene).unwrap();
-    let info = text(&translucent(dir.path(), &["info", "s.toml"]).stdout);
+    let info = text(&run(dir.path(), &["info", "s.toml"]).stdout);
     assert!(info.contains("lights               3"), "{info}");
     let estimate = info
         .split("per shaded point")
@@ -183,7 +177,7 @@ fn info_estimate_and_render_count_agree() {
         .unwrap()
         .trim()
         .to_string();
-    let out = translucent(
+    let out = run(
         dir.path(),
         &[
             "render",
@@ -220,7 +214,7 @@ fn info_prints_the_coefficients_a_look_inverts_to() {
         "diffuse_reflectance = [0.8, 0.6, 0.4]\nmean_free_path = 0.2",
     );
     std::fs::write(dir.path().join("s.toml"), scene).unwrap();
-    let out = translucent(dir.path(), &["info", "s.toml"]);
+    let out = run(dir.path(), &["info", "s.toml"]);
     let stdout = text(&out.stdout);
     assert!(out.status.success(), "{}", text(&out.stderr));
     let line = stdout
@@ -248,7 +242,7 @@ fn a_bad_scene_fails_with_a_clear_message_and_no_panic() {
     let bad = SCENE.replace("sigma_a = [0.1, 0.2, 0.4]", "sigma_a = [0.1, 0.2, 0.4]\ng = 1.5");
     std::fs::write(dir.path().join("bad.toml"), bad).unwrap();
     for cmd in ["render", "info"] {
-        let out = translucent(
+        let out = run(
             dir.path(),
             &[cmd, "bad.toml", "-o", "x.exr"][..if cmd == "render" { 4 } else { 2 }],
         );
@@ -261,7 +255,7 @@ fn a_bad_scene_fails_with_a_clear_message_and_no_panic() {
         assert!(!stderr.contains("panicked"), "{stderr}");
     }
     assert!(!dir.path().join("x.exr").exists());
-    let out = translucent(dir.path(), &["render", "missing.toml"]);
+    let out = run(dir.path(), &["render", "missing.toml"]);
     let stderr = text(&out.stderr);
     assert!(
         !out.status.success() && stderr.contains("missing.toml") && !stderr.contains("panicked"),
@@ -281,9 +275,8 @@ fn into_closed_pipe(dir: &Path, args: &[&str]) -> Output {
         .unwrap();
     let writer = sink.stdin.take().unwrap();
     sink.wait().unwrap();
-    Command::new(env!("CARGO_BIN_EXE_translucent"))
+    crate::util::command(dir)
         .args(args)
-        .current_dir(dir)
         .stdout(std::process::Stdio::from(writer))
         .output()
         .unwrap()
@@ -337,7 +330,7 @@ fn the_extension_of_o_chooses_the_output_format() {
     std::fs::write(dir.path().join("scene.toml"), SCENE).unwrap();
     let fast = ["--cache", "off", "--light-cache", "off", "-q"];
 
-    let out = translucent(
+    let out = run(
         dir.path(),
         &[&["render", "scene.toml", "-o", "only.png"][..], &fast].concat(),
     );
@@ -348,7 +341,7 @@ fn the_extension_of_o_chooses_the_output_format() {
     assert_eq!(entries(dir.path()), ["only.png", "scene.toml"]);
 
     // `.exr` in any case: the EXR, and the PNG beside it.
-    let out = translucent(
+    let out = run(
         dir.path(),
         &[&["render", "scene.toml", "-o", "pic.EXR"][..], &fast].concat(),
     );
@@ -381,7 +374,7 @@ fn bad_output_flags_are_refused_before_any_work() {
         (&["-o", "missing/out.exr"], "-o missing/out.exr: the folder missing does not exist"),
     ];
     for (flags, expected) in cases {
-        let out = translucent(dir.path(), &[&["render", "scene.toml"][..], flags].concat());
+        let out = run(dir.path(), &[&["render", "scene.toml"][..], flags].concat());
         let stderr = text(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{flags:?}: {stderr}");
         assert!(stderr.contains(expected), "{flags:?}: {stderr}");
@@ -413,14 +406,14 @@ fn layers_flags_are_checked_before_the_render() {
         ),
     ];
     for (flags, expected) in cases {
-        let out = translucent(dir.path(), &[&["render", "scene.toml"][..], flags, &small].concat());
+        let out = run(dir.path(), &[&["render", "scene.toml"][..], flags, &small].concat());
         let stderr = text(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{flags:?}: {stderr}");
         assert!(stderr.contains(expected), "{flags:?}: {stderr}");
         assert_eq!(entries(dir.path()), ["scene.toml"], "{flags:?}: work was done");
     }
     // The same command with good layers bakes its caches, renders and writes the strip.
-    let out = translucent(
+    let out = run(
         dir.path(),
         &[
             &[
@@ -479,7 +472,7 @@ fn a_scene_without_lights_or_objects_renders_with_a_warning() {
     for (name, src, warning) in scenes {
         std::fs::write(dir.path().join(name), src).unwrap();
         let exr = name.replace(".toml", ".exr");
-        let out = translucent(
+        let out = run(
             dir.path(),
             &[
                 "render",
@@ -524,7 +517,7 @@ fn progress_lines_are_written_off_a_terminal_and_not_with_q() {
         "off",
         "--no-png",
     ];
-    let out = translucent(dir.path(), &args);
+    let out = run(dir.path(), &args);
     let stderr = text(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     let lines: Vec<&str> = stderr.lines().filter(|l| l.starts_with("rendering: rows ")).collect();
@@ -536,7 +529,7 @@ fn progress_lines_are_written_off_a_terminal_and_not_with_q() {
     // Nothing a terminal would need: no carriage returns, no escape sequences.
     assert!(!stderr.contains('\r') && !stderr.contains('\x1b'), "{stderr:?}");
 
-    let quiet = translucent(dir.path(), &[&args[..], &["-q"]].concat());
+    let quiet = run(dir.path(), &[&args[..], &["-q"]].concat());
     let stderr = text(&quiet.stderr);
     assert!(quiet.status.success(), "{stderr}");
     assert!(!stderr.contains("rendering:"), "{stderr}");
@@ -556,7 +549,7 @@ fn cache_list_and_clean_show_and_remove_the_cache_files() {
     let dir = tempfile::tempdir().unwrap();
     let cache = dir.path().join("translucent-cache");
     std::fs::write(dir.path().join("scene.toml"), SCENE).unwrap();
-    let out = translucent(dir.path(), &["cache", "list"]);
+    let out = run(dir.path(), &["cache", "list"]);
     assert!(out.status.success(), "{}", text(&out.stderr));
     assert_eq!(
         text(&out.stdout),
@@ -572,14 +565,14 @@ fn cache_list_and_clean_show_and_remove_the_cache_files() {
         "-q",
         "--no-png",
     ];
-    let out = translucent(dir.path(), &[&["render", "scene.toml"][..], &small].concat());
+    let out = run(dir.path(), &[&["render", "scene.toml"][..], &small].concat());
     assert!(out.status.success(), "{}", text(&out.stderr));
     let files = cache_files(&cache);
     assert_eq!(files.len(), 2, "{files:?}");
     std::fs::write(cache.join("junk.tcache"), b"not a cache").unwrap();
     std::fs::write(cache.join("notes.txt"), b"kept").unwrap();
 
-    let out = translucent(dir.path(), &["cache", "list"]);
+    let out = run(dir.path(), &["cache", "list"]);
     let stdout = text(&out.stdout);
     assert!(out.status.success(), "{}", text(&out.stderr));
     let lines: Vec<&str> = stdout.lines().collect();
@@ -616,7 +609,7 @@ fn cache_list_and_clean_show_and_remove_the_cache_files() {
         .unwrap()
         .set_modified(std::time::SystemTime::now() - ten_days)
         .unwrap();
-    let out = translucent(dir.path(), &["cache", "clean", "--older-than", "5"]);
+    let out = run(dir.path(), &["cache", "clean", "--older-than", "5"]);
     let stdout = text(&out.stdout);
     assert!(out.status.success(), "{}", text(&out.stderr));
     assert!(stdout.contains("removed 1 cache file ("), "{stdout}");
@@ -625,7 +618,7 @@ fn cache_list_and_clean_show_and_remove_the_cache_files() {
     assert_eq!(left.len(), 2, "{left:?}");
     assert!(!left.contains(&light_name), "{left:?}");
 
-    let out = translucent(dir.path(), &["cache", "clean", "--older-than", "NaN"]);
+    let out = run(dir.path(), &["cache", "clean", "--older-than", "NaN"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(
         text(&out.stderr).contains("--older-than must be a number of days"),
@@ -634,10 +627,9 @@ fn cache_list_and_clean_show_and_remove_the_cache_files() {
     );
 
     // $TRANSLUCENT_CACHE_DIR moves the default folder: cleaning it leaves this one alone...
-    let elsewhere = Command::new(env!("CARGO_BIN_EXE_translucent"))
+    let elsewhere = crate::util::command(dir.path())
         .args(["cache", "clean"])
         .env("TRANSLUCENT_CACHE_DIR", dir.path().join("elsewhere"))
-        .current_dir(dir.path())
         .output()
         .unwrap();
     assert!(elsewhere.status.success(), "{}", text(&elsewhere.stderr));
@@ -646,7 +638,7 @@ fn cache_list_and_clean_show_and_remove_the_cache_files() {
     );
     assert_eq!(cache_files(&cache).len(), 2);
     // ...and a folder named on the command line is cleaned of every cache file, only those.
-    let out = translucent(dir.path(), &["cache", "clean", "translucent-cache"]);
+    let out = run(dir.path(), &["cache", "clean", "translucent-cache"]);
     assert!(out.status.success(), "{}", text(&out.stderr));
     assert!(
         text(&out.stdout).contains("removed 2 cache files"),

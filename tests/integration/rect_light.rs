@@ -397,8 +397,7 @@ fn info_reports_the_rect_light() {
         scene_src(light, "position = [0, 0, 4]\nlook_at = [0, 0, 0]"),
     )
     .unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_translucent"))
-        .current_dir(dir.path())
+    let out = crate::util::command(dir.path())
         .args(["info", "s.toml"])
         .output()
         .unwrap();

@@ -403,8 +403,7 @@ fn dipole_vs_reference_at_high_albedo_is_within_stated_bound() {
 fn cli_renders_with_the_reference_and_rejects_max_scatter_without_it() {
     let dir = tempfile::tempdir().unwrap();
     let run = |extra: &[&str]| {
-        std::process::Command::new(env!("CARGO_BIN_EXE_translucent"))
-            .current_dir(dir.path())
+        crate::util::command(dir.path())
             .args([
                 "render", "--size", "8x8", "--spp", "1", "-q", "--no-png", "--cache", "off", "-o", "r.exr",
             ])

@@ -188,9 +188,8 @@ fn info_says_what_is_cached_and_what_is_marched() {
         (0.8, "marched (4 shadow ray(s) per view step)"),
     ] {
         std::fs::write(dir.path().join("s.toml"), src(g)).unwrap();
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_translucent"))
+        let out = crate::util::command(dir.path())
             .args(["info", "s.toml"])
-            .current_dir(dir.path())
             .output()
             .unwrap();
         let text = String::from_utf8_lossy(&out.stdout);

@@ -462,10 +462,9 @@ fn baked_caches_exported_as_vdb_read_back_identically_in_the_reference_library()
     );
     std::fs::write(&scene, src).unwrap();
     let bake = |format: &str, out: &str| {
-        let o = Command::new(env!("CARGO_BIN_EXE_translucent"))
+        let o = crate::util::command(dir.path())
             .args(["bake", "-q", "--resolution", "24", "--format", format, "-o", out])
             .arg(&scene)
-            .current_dir(dir.path())
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -712,8 +711,8 @@ fn vdb_fixture(name: &str) -> std::path::PathBuf {
 
 #[test]
 fn info_lists_the_grids_of_a_vdb_file() {
-    let exe = env!("CARGO_BIN_EXE_translucent");
-    let out = Command::new(exe)
+    let dir = tempfile::tempdir().unwrap();
+    let out = crate::util::command(dir.path())
         .arg("info")
         .arg(vdb_fixture("two_grids.vdb"))
         .output()
@@ -732,10 +731,9 @@ fn info_lists_the_grids_of_a_vdb_file() {
     }
     assert!(text.contains("index bounds") && text.contains("world bounds") && text.contains("background"));
     // A truncated file is a clear error with the byte offset, exit code 2, no panic.
-    let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.vdb");
     std::fs::write(&bad, &std::fs::read(vdb_fixture("two_grids.vdb")).unwrap()[..500]).unwrap();
-    let out = Command::new(exe).arg("info").arg(&bad).output().unwrap();
+    let out = crate::util::command(dir.path()).arg("info").arg(&bad).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("at byte"));
 }
