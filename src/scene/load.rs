@@ -162,6 +162,13 @@ mod tests {
         assert_eq!(s.flag_of("camera.resolution[0]"), Some("--size 0x4"));
         assert_eq!(s.flag_of("camera.resolutions"), None);
         assert_eq!(s.build(None).unwrap_err().file, "--size 0x4");
+
+        // Settings are checked before any file is read: a missing mesh is not reached.
+        let mesh = "[[objects]]\ntype = \"mesh\"\npath = \"missing.obj\"\nmaterial = \"m\"\n\
+                    [materials.m]\ntype = \"diffuse\"\nalbedo = [1, 1, 1]\n";
+        let mut s = SceneSource::parse("s.toml", &format!("{SCENE}{mesh}")).unwrap();
+        s.edit("--spp 0", "render.spp", |d| d.render.spp = 0);
+        assert_eq!(s.build(None).unwrap_err().file, "--spp 0");
     }
 
     /// An edit applies: the built scene and its fingerprint see it.
