@@ -71,7 +71,7 @@ fn steps(rule: StepRule) -> String {
 
 /// The header of the EXR of `window` of `scene` rendered with `setup`: windows, camera
 /// matrices and the `translucent/` attributes (`version`, `sceneHash`, `spp`, `seed`,
-/// `integrator`, `maxScatter` (reference only), `viewSteps`, `shadowSteps` (a count, or
+/// `integrator`, `maxScatter` and `referenceLights` (reference only), `viewSteps`, `shadowSteps` (a count, or
 /// `length L`), `lightSamples` (shadow rays per view step toward a marched area light),
 /// `sampler`, `viewSampling`, `objectIds` (with the `id` AOV: what each id
 /// names, see [`object_ids`]), `fieldCaches`, `lightCaches` (`on`/`off`), `exposure` (stops, for PNGs made
@@ -100,6 +100,10 @@ pub fn exr_meta(
     let integrator = match setup.integrator {
         IntegratorKind::Fast => "fast",
         IntegratorKind::Reference { max_scatter } => {
+            a.insert(
+                "referenceLights".into(),
+                MetaValue::Text(s.reference_lights.name().into()),
+            );
             if max_scatter != u32::MAX {
                 a.insert(
                     "maxScatter".into(),

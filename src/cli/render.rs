@@ -1,5 +1,5 @@
 //! `translucent render [SCENE.toml] [-o OUT.exr|OUT.png] [--png OUT.png] [--threads N] [--stats]
-//! [--integrator fast|reference] [--max-scatter K] [--aov Z,P,N,albedo,id,lights]
+//! [--integrator fast|reference] [--max-scatter K] [--reference-lights connect|hit] [--aov Z,P,N,albedo,id,lights]
 //! [--crop X0 Y0 X1 Y1 | --tile I/N] [--frame K] [--reproducible]`.
 //!
 //! A crop or tile renders a window of the image ([`PixelWindow`]); every pixel equals the same
@@ -30,6 +30,7 @@ use translucent::render::render_window;
 use translucent::render_header::{exr_meta, scene_hash, RenderSetup};
 use translucent::sampling::{SamplerKind, ViewSampling};
 use translucent::scene::aov::AovSet;
+use translucent::scene::ReferenceLights;
 use translucent::stats::Stats;
 
 /// Arguments of `translucent render`.
@@ -112,6 +113,12 @@ pub struct RenderArgs {
     /// single-scattering integrator's quantity). Default: unlimited.
     #[arg(long, value_name = "K")]
     pub max_scatter: Option<u32>,
+    /// With `--integrator reference`: how scattering points in media reach lights (overrides
+    /// render.reference_lights): `connect` (next-event estimation through the light
+    /// connection) or `hit` (only the lights a path hits once out of the medium: area and
+    /// environment lights).
+    #[arg(long, value_enum)]
+    pub reference_lights: Option<ReferenceLightsArg>,
     /// Render only the pixels X0 <= x < X1, Y0 <= y < Y1 (full-image coordinates, (0, 0) the
     /// top-left pixel). The EXR holds the window as its data window within the full display
     /// window; the PNG is the window alone.
@@ -170,6 +177,15 @@ pub enum IntegratorArg {
     Fast,
     /// Brute-force volumetric path tracing.
     Reference,
+}
+
+/// The `--reference-lights` values (see `translucent::scene::ReferenceLights`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ReferenceLightsArg {
+    /// Next-event estimation through the light connection.
+    Connect,
+    /// Lights count where the path hits them.
+    Hit,
 }
 
 /// The `--layers` of `--layers-png` when none are given.
@@ -382,6 +398,9 @@ fn check_flags(args: &RenderArgs) -> anyhow::Result<()> {
 }
 
 fn integrator(args: &RenderArgs) -> anyhow::Result<IntegratorKind> {
+    if let (IntegratorArg::Fast, Some(_)) = (args.integrator, args.reference_lights) {
+        anyhow::bail!("--reference-lights needs --integrator reference");
+    }
     match (args.integrator, args.max_scatter) {
         (IntegratorArg::Fast, None) => Ok(IntegratorKind::Fast),
         (IntegratorArg::Fast, Some(_)) => anyhow::bail!("--max-scatter needs --integrator reference"),
@@ -486,6 +505,20 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
             ViewSamplingArg::Transmittance => ViewSampling::Transmittance,
         };
     }
+    if let Some(r) = args.reference_lights {
+        scene.settings.reference_lights = match r {
+            ReferenceLightsArg::Connect => ReferenceLights::Connect,
+            ReferenceLightsArg::Hit => ReferenceLights::Hit,
+        };
+    }
+    anyhow::ensure!(
+        integrator != IntegratorKind::Fast || scene.settings.reference_lights == ReferenceLights::Connect,
+        "{}: render.reference_lights = \"hit\" is a mode of the reference integrator; render with \
+         --integrator reference (the fast integrator connects to lights)",
+        args.scene
+            .as_deref()
+            .map_or("<built-in default scene>".into(), |p| p.display().to_string())
+    );
     scene.settings.aovs = scene.settings.aovs.union(aov_set(&args)?);
     if args.size.is_some() || args.frame.is_some() {
         scene.camera =

@@ -322,6 +322,7 @@ fn build_settings(r: &RenderDesc) -> BuildResult<RenderSettings> {
         spp: r.spp,
         seed: r.seed,
         light_path: r.light_path,
+        reference_lights: r.reference_lights,
         sampler: r.sampler,
         view_sampling: r.view_sampling,
         exposure: in_range(&p.key("exposure"), r.exposure, -64.0, 64.0, "in [-64, 64] stops")?,

@@ -169,6 +169,11 @@ pub struct RenderDesc {
     /// Inside distance the light travels: `straight` (the paper) or `refracted` (Jensen 2001).
     #[serde(default = "default_light_path")]
     pub light_path: LightPath,
+    /// How the Monte Carlo reference lights scattering points in media: `connect` (next-event
+    /// estimation through the light connection) or `hit` (only lights its paths hit; see
+    /// `scene::reference_lights`).
+    #[serde(default)]
+    pub reference_lights: super::ReferenceLights,
     /// Where camera samples' values come from: `sobol` (Owen-scrambled Sobol points) or
     /// `independent` (the pixel's PCG32 stream).
     #[serde(default = "default_sampler")]
@@ -263,6 +268,7 @@ impl Default for RenderDesc {
             spp: default_spp(),
             seed: 0,
             light_path: default_light_path(),
+            reference_lights: Default::default(),
             sampler: default_sampler(),
             view_sampling: default_view_sampling(),
             exposure: 0.0,

@@ -16,6 +16,7 @@ pub mod environment_map;
 pub mod error;
 pub mod load_error;
 mod mesh_object;
+pub mod reference_lights;
 pub(crate) mod top_level;
 mod volume_object;
 
@@ -33,6 +34,7 @@ use crate::spectrum::Rgb;
 
 pub use build::{load_scene, parse_scene, LoadedScene};
 pub use load_error::LoadError;
+pub use reference_lights::ReferenceLights;
 
 /// The default scene, the paper's set-up; also shipped as `volumes/default.toml`.
 pub const DEFAULT_SCENE: &str = include_str!("../../volumes/default.toml");
@@ -111,6 +113,8 @@ pub struct RenderSettings {
     pub seed: u64,
     /// Inside light distance model.
     pub light_path: LightPath,
+    /// How the Monte Carlo reference lights scattering points in media.
+    pub reference_lights: ReferenceLights,
     /// Where camera samples' values come from.
     pub sampler: SamplerKind,
     /// How view segments place their scattering points.

@@ -61,6 +61,8 @@ fn the_scene_format_states_the_codes_defaults_and_ranges() {
         Some(&format!("{} to {}", r.start(), r.end())),
         1,
     );
+    let reference_lights = format!("\"{}\"", scene::ReferenceLights::default().name());
+    states("reference_lights", &reference_lights, None, 1);
     let r = scene::LIGHT_CACHE_RESOLUTIONS;
     states(
         "light_cache_resolution",
