@@ -22,6 +22,7 @@ mod mesh_tests;
 pub mod octree;
 pub(crate) mod path;
 pub mod reference;
+mod reference_hit;
 pub mod sh_light_cache;
 pub(crate) mod shading;
 pub mod single_scatter;

@@ -21,10 +21,14 @@
 //!   bound in chromatic media (ketchup's `sigma_t` spans a factor 6); the hero path's weight
 //!   never exceeds 3.
 //! - **Scattering.** At a real collision `beta *= sigma_s(x) / (mu P_real)` (= the albedo),
-//!   next-event estimation to every light ([`light_at`]), then a new direction from
-//!   [`sample_hg`] with weight `p / pdf` (= 1). Russian roulette from the [`RR_START`]-th event.
+//!   next-event estimation to every light ([`light_at`], `"connect"` only), then a new direction
+//!   from [`sample_hg`] with weight `p / pdf` (= 1). Russian roulette from the [`RR_START`]-th event.
 //!
-//! **Light model.** Next-event estimation is the single-scattering integrator's light
+//! **Two light models** (`[render] reference_lights`, [`crate::scene::reference_lights`]).
+//! `"hit"` makes no light connection from any medium: a scattered path refracts out and counts
+//! the area or environment light it hits (`reference_hit.rs`, whose docs give the rules), so it
+//! is exact through any boundary and checks the connection below. `"connect"`, the default:
+//! next-event estimation is the single-scattering integrator's light
 //! connection itself ([`super::light_connection`]): a straight shadow ray to the light, its
 //! optical depth inside the medium (here by ratio tracking, unbiased, instead of the
 //! stratified march), scaled by the `light_path` refracted-distance factor, Fresnel
@@ -33,10 +37,10 @@
 //! straight-shadow-ray light model, exact for `eta = 1`; the reference therefore checks the
 //! march and the dipole, not a different light model. Radiance crossing a boundary is scaled
 //! by `eta^2` entering and `1 / eta^2` leaving the medium (camera paths carry radiance; light
-//! from delta sources enters as irradiance and has no such factor). A path that has scattered
-//! and refracts out of its medium ends: light enters media only through next-event estimation
-//! (delta lights cannot be hit, and light scattered from one object into another is outside
-//! the model).
+//! from delta sources enters as irradiance and has no such factor). In `"connect"` a path that
+//! has scattered and refracts out of its medium ends: light enters media only through
+//! next-event estimation (delta lights cannot be hit, and light scattered from one object into
+//! another is outside the model).
 //!
 //! **Layers** (the same meaning as the fast path's, see `docs/layers.md`): highlights on
 //! translucent boundaries and anything seen through a Fresnel reflection off one go to
@@ -44,9 +48,13 @@
 //! `multiple`, and unscattered light (opaque surfaces' direct light, the background) to
 //! `other`. **Light groups**: each term also goes to its light's group (or the unlit
 //! background) with the throughput `beta` as the path weight ([`super::light_groups`]).
-//! `max_scatter` ends paths after that many events (1: the single-scattering
-//! integrator's quantity). `settings.max_depth` limits boundary events before the first
-//! scattering event, as in the fast path; after it, paths end by roulette or by leaving.
+//! `max_scatter` limits scattering events (1: the single-scattering integrator's quantity):
+//! in `"connect"` the path ends at its last event (after the event's light connection); in
+//! `"hit"` it goes on from there without scattering, through the medium with the
+//! transmittance to the boundary as weight ([`RatioTracking`]), by Fresnel choices at
+//! boundaries, until it leaves and hits a light or ends. `settings.max_depth` limits boundary
+//! events before the first scattering event, as in the fast path; after it, paths end by
+//! roulette, by the transmittance's roulette or by leaving.
 //!
 //! Sample values: the boundary choices, the hero channel, the HG directions and the roulette
 //! take rows of the sampler's dimension table ([`crate::sampling::dimensions`]; a row's
@@ -58,6 +66,7 @@ use glam::Vec3;
 use super::context::{light_u, Context};
 use super::layers::Layers;
 use super::light_connection::{light_through_boundary, InsideTransmittance};
+use super::reference_hit::light_side;
 use super::shading::boundary_normal;
 use super::surface::{boundary_highlights, lambert};
 use crate::geometry::ray::offset_origin;
@@ -67,6 +76,7 @@ use crate::medium::fresnel::{fr_dielectric, reflect, refract};
 use crate::medium::phase::{hg, sample_hg};
 use crate::medium::{Material, Medium};
 use crate::sampling::{Dim, Pcg32};
+use crate::scene::ReferenceLights;
 use crate::spectrum::Rgb;
 
 /// Scattering events before Russian roulette starts.
@@ -89,8 +99,11 @@ pub struct PathState {
     pub depth: u32,
     /// True once the path has reflected off a translucent boundary from outside.
     pub reflected: bool,
-    /// Path ends after this many scattering events.
+    /// Scattering events allowed: the path ends after this many (`"connect"`), or goes on
+    /// without scattering again (`"hit"`).
     pub max_scatter: u32,
+    /// Boundary events outside media after the first scattering event (hit mode).
+    pub light_side_events: u32,
     /// Accumulated radiance.
     pub out: Layers,
 }
@@ -105,6 +118,7 @@ impl PathState {
             depth: 0,
             reflected: false,
             max_scatter,
+            light_side_events: 0,
             out: Layers::default(),
         }
     }
@@ -115,7 +129,7 @@ impl PathState {
     }
 
     /// Adds radiance `l` (throughput already applied) to its layer.
-    fn add(&mut self, l: Rgb) {
+    pub(super) fn add(&mut self, l: Rgb) {
         if self.reflected {
             self.out.surface += l;
         } else {
@@ -191,6 +205,10 @@ pub fn trace(ctx: &mut Context, ray: &Ray, max_scatter: u32) -> Layers {
         st.beta /= m.eta() * m.eta();
         match walk_medium(ctx, hit.object, m, p, n, wt, &mut st) {
             Some(out) if st.scatters == 0 => ray = out,
+            Some(out) if scene.settings.reference_lights == ReferenceLights::Hit => {
+                light_side(ctx, out, &mut st);
+                return st.out;
+            }
             _ => return st.out,
         }
     }
@@ -225,10 +243,21 @@ pub fn walk_medium(
     let frame = shape.field_frame();
     let (mut start, mut dir) = (offset_origin(p, n, dir), dir);
     ctx.stats.shaded_points += 1;
+    let hit_mode = scene.settings.reference_lights == ReferenceLights::Hit;
     for _ in 0..MAX_EVENTS {
         let ray = Ray::new(start, dir);
         let exit = shape.intersect(&ray, 0.0, f32::INFINITY)?;
-        let collision = delta_tracking(m, frame, &ray, exit.t, mu, d_max, ctx.rng);
+        let collision = if st.scatters >= st.max_scatter {
+            // Hit mode past its last scattering event: through the medium without scattering,
+            // weighted by the transmittance to the boundary (ratio tracking, unbiased).
+            st.beta *= RatioTracking.estimate(ctx, m, frame, start, dir, exit.t, 1.0);
+            if st.beta.max_element() <= 0.0 {
+                return None;
+            }
+            None
+        } else {
+            delta_tracking(m, frame, &ray, exit.t, mu, d_max, ctx.rng)
+        };
         let Some((x, inv_pdf)) = collision else {
             // At the boundary from inside.
             // Long paths renormalise directions: a rounding error in a unit vector compounds
@@ -259,11 +288,14 @@ pub fn walk_medium(
         ctx.set_weight(st.beta);
         let wo = -dir;
         // Area lights: light sampling here, MIS-weighted against the phase-sampled direction
-        // below (also drawn at the last event, where only its light hits count).
-        let area = scene.lights.iter().any(|l| !l.is_delta());
-        let l = light_at(ctx, object, m, x, wo, area);
-        st.add(st.beta * l);
-        if st.scatters >= st.max_scatter {
+        // below (also drawn at the last event, where only its light hits count). In hit mode
+        // no light is sampled here: the path finds lights by hitting them.
+        let area = !hit_mode && scene.lights.iter().any(|l| !l.is_delta());
+        if !hit_mode {
+            let l = light_at(ctx, object, m, x, wo, area);
+            st.add(st.beta * l);
+        }
+        if st.scatters >= st.max_scatter && !hit_mode {
             if area {
                 let (wi, pdf) = sample_hg(wo, m.g(), ctx.get2d(Dim::Direction));
                 if pdf > 0.0 {
@@ -273,7 +305,7 @@ pub fn walk_medium(
             }
             return None;
         }
-        if st.scatters >= RR_START {
+        if st.scatters >= RR_START && st.scatters < st.max_scatter {
             let q = st.beta.max_element().min(1.0);
             if ctx.get1d(Dim::Roulette) >= q {
                 return None;

@@ -25,6 +25,7 @@ mod mesh;
 mod occlusion;
 mod rect_light;
 mod reference;
+mod reference_hit;
 mod sampling;
 mod sh_light_cache;
 mod sphere_light;
