@@ -24,11 +24,11 @@
 //!
 //! Light that reaches a scattering point after reflecting inside the boundary is counted too
 //! (the path reflects with probability `F` and may leave later); a connection through one
-//! boundary point (straight or by Snell's law) leaves it out. Measured on a unit sphere of
-//! `sigma_t = 4`, `eta = 1.3` (tests/integration/reference_hit.rs): of 4 M single-scattering
-//! paths, none that had reflected inside after scattering reached the light (a reflected
-//! path crosses a chord of at least `2 cos(theta_c) = 1.28` and keeps `< e^-5` of its weight);
-//! in thin media the difference grows.
+//! boundary point (straight or by Snell's law) leaves it out. In a sphere a reflection keeps
+//! the angle of incidence, so only paths below the critical angle `theta_c` ever leave, and
+//! they cross a chord of at least `2 R cos(theta_c)` first (1.28 R at `eta = 1.3`): in the
+//! tests' medium (`sigma_t = 4`, `R = 1`) that part is below `e^-5 = 0.6 %` of the light; in
+//! thin media, and in shapes that do not keep the angle, it grows.
 //!
 //! Delta lights (point, directional) are never hit, so they light no medium in this mode;
 //! surfaces and highlights, which do not look through a boundary, keep their own light
