@@ -1,5 +1,5 @@
 //! `translucent render [SCENE.toml] [-o OUT.exr|OUT.png] [--png OUT.png] [--threads N] [--stats]
-//! [--integrator fast|reference] [--max-scatter K] [--aov Z,P,N,albedo,id,lights]
+//! [--integrator fast|reference] [--max-scatter K] [--reference-lights connect|hit] [--aov Z,P,N,albedo,id,lights]
 //! [--crop X0 Y0 X1 Y1 | --tile I/N] [--frame K] [--reproducible]`.
 //!
 //! A crop or tile renders a window of the image ([`PixelWindow`]); every pixel equals the same
@@ -34,6 +34,7 @@ use translucent::render::render_window;
 use translucent::render_header::{exr_meta, scene_hash, RenderSetup};
 use translucent::sampling::{SamplerKind, ViewSampling};
 use translucent::scene::aov::AovSet;
+use translucent::scene::ReferenceLights;
 use translucent::scene::SceneSource;
 use translucent::stats::Stats;
 
@@ -117,6 +118,12 @@ pub struct RenderArgs {
     /// single-scattering integrator's quantity). Default: unlimited.
     #[arg(long, value_name = "K")]
     pub max_scatter: Option<u32>,
+    /// With `--integrator reference`: how scattering points in media reach lights (overrides
+    /// render.reference_lights): `connect` (next-event estimation through the light
+    /// connection) or `hit` (only the lights a path hits once out of the medium: area and
+    /// environment lights).
+    #[arg(long, value_enum)]
+    pub reference_lights: Option<ReferenceLightsArg>,
     /// Render only the pixels X0 <= x < X1, Y0 <= y < Y1 (full-image coordinates, (0, 0) the
     /// top-left pixel). The EXR holds the window as its data window within the full display
     /// window; the PNG is the window alone.
@@ -175,6 +182,15 @@ pub enum IntegratorArg {
     Fast,
     /// Brute-force volumetric path tracing.
     Reference,
+}
+
+/// The `--reference-lights` values (see `translucent::scene::ReferenceLights`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ReferenceLightsArg {
+    /// Next-event estimation through the light connection.
+    Connect,
+    /// Lights count where the path hits them.
+    Hit,
 }
 
 /// The `--layers` of `--layers-png` when none are given.
@@ -415,6 +431,15 @@ fn edit_scene(source: &mut SceneSource, args: &RenderArgs) {
         o.cache_resolution,
         o.cache_half,
     );
+    if let Some(r) = args.reference_lights {
+        let lights = match r {
+            ReferenceLightsArg::Connect => ReferenceLights::Connect,
+            ReferenceLightsArg::Hit => ReferenceLights::Hit,
+        };
+        source.edit("--reference-lights", "render.reference_lights", |d| {
+            d.render.reference_lights = lights
+        });
+    }
     if let Some(n) = args.light_cache_resolution {
         source.edit(
             &format!("--light-cache-resolution {n}"),
@@ -425,6 +450,9 @@ fn edit_scene(source: &mut SceneSource, args: &RenderArgs) {
 }
 
 fn integrator(args: &RenderArgs) -> anyhow::Result<IntegratorKind> {
+    if let (IntegratorArg::Fast, Some(_)) = (args.integrator, args.reference_lights) {
+        anyhow::bail!("--reference-lights needs --integrator reference");
+    }
     match (args.integrator, args.max_scatter) {
         (IntegratorArg::Fast, None) => Ok(IntegratorKind::Fast),
         (IntegratorArg::Fast, Some(_)) => anyhow::bail!("--max-scatter needs --integrator reference"),
@@ -502,6 +530,14 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
     // Loading decodes VDB grids in parallel: on the render's pool, so --threads holds there too.
     let loaded = pool.install(|| scene_source.build(args.frame))?;
     let scene = loaded.scene;
+    anyhow::ensure!(
+        integrator != IntegratorKind::Fast || scene.settings.reference_lights == ReferenceLights::Connect,
+        "{}: render.reference_lights = \"hit\" is a mode of the reference integrator; render with \
+         --integrator reference (the fast integrator connects to lights)",
+        args.scene
+            .as_deref()
+            .map_or("<built-in default scene>".into(), |p| p.display().to_string())
+    );
     let (w, h) = (scene.camera.width, scene.camera.height);
     let window = match (&args.crop, args.tile) {
         (Some(c), _) => PixelWindow::crop(c[0], c[1], c[2], c[3], w, h).context("--crop")?,

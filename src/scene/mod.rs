@@ -18,6 +18,7 @@ pub mod fingerprint;
 mod load;
 pub mod load_error;
 mod mesh_object;
+pub mod reference_lights;
 pub(crate) mod top_level;
 mod volume_object;
 
@@ -37,6 +38,7 @@ pub use build::{load_scene, parse_scene, LoadedScene};
 pub use fingerprint::Fingerprint;
 pub use load::SceneSource;
 pub use load_error::LoadError;
+pub use reference_lights::ReferenceLights;
 
 /// The default scene, the paper's set-up; also shipped as `volumes/default.toml`.
 pub const DEFAULT_SCENE: &str = include_str!("../../volumes/default.toml");
@@ -119,6 +121,8 @@ pub struct RenderSettings {
     pub seed: u64,
     /// Inside light distance model.
     pub light_path: LightPath,
+    /// How the Monte Carlo reference lights scattering points in media.
+    pub reference_lights: ReferenceLights,
     /// Where camera samples' values come from.
     pub sampler: SamplerKind,
     /// How view segments place their scattering points.
