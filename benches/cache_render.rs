@@ -8,6 +8,11 @@
 //! with `light_samples` 1 and 4 (`--light-cache off`), and read from its SH light cache (the
 //! default, band 3; and band 2 for comparison; the bakes are outside the timing). Run alone:
 //! `cargo bench --bench cache_render -- area_light_sphere`.
+//!
+//! Group `light_path`: the default scene (density cache baked) per shaded point with the
+//! straight shadow ray (`light_path = "straight"`) and the exact connection through the
+//! boundary (`"exact"`, eta 1.4), each marched (`--light-cache off`) and light-cached (the
+//! bakes outside the timing). Run alone: `cargo bench --bench cache_render -- light_path`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use glam::Vec2;
@@ -93,6 +98,37 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
+fn bench_light_path(c: &mut Criterion) {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = |path: &str| {
+        let src = DEFAULT_SCENE.replace("light_path = \"refracted\"", &format!("light_path = \"{path}\""));
+        assert!(src.contains(&format!("light_path = \"{path}\"")));
+        parse_scene("default", &src).unwrap().scene
+    };
+    let field = PrepareOptions {
+        cache: CacheMode::Dir(dir.path().to_path_buf()),
+        force_bake: false,
+        ..Default::default()
+    };
+    let lit = PrepareOptions {
+        cache: CacheMode::Dir(dir.path().to_path_buf()),
+        light_cache: CacheMode::Dir(dir.path().to_path_buf()),
+        ..Default::default()
+    };
+    let rays = rays(&scene("straight"), 6);
+    let mut g = c.benchmark_group("light_path");
+    g.sample_size(10);
+    for path in ["straight", "exact"] {
+        let marched = prepare(scene(path), &field).unwrap();
+        let cached = prepare(scene(path), &lit).unwrap();
+        let points = shade_all(&marched, &rays).shaded_points;
+        g.throughput(Throughput::Elements(points));
+        g.bench_function(format!("{path}_marched"), |b| b.iter(|| shade_all(&marched, &rays)));
+        g.bench_function(format!("{path}_light_cached"), |b| b.iter(|| shade_all(&cached, &rays)));
+    }
+    g.finish();
+}
+
 /// The area-lit sphere of the `area_light_sphere` group with `light_samples = n`.
 fn area_scene(n: u32) -> Scene {
     let src = format!(
@@ -168,5 +204,5 @@ fn bench_area_light(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench, bench_area_light);
+criterion_group!(benches, bench, bench_area_light, bench_light_path);
 criterion_main!(benches);

@@ -115,13 +115,22 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
                 }
             }
         }
-        let bytes = needed * 512 * 16 + bricks.x as u64 * bricks.y as u64 * bricks.z as u64 * 4;
+        let exact = scene.settings.light_path == translucent::medium::light_path::LightPath::Exact
+            && o.medium().is_some_and(|m| m.eta() != 1.0);
+        // Under the exact connection a delta light's cache has a second grid, its directions.
+        let grids = if exact { 2 } else { 1 };
+        let bytes = grids * (needed * 512 * 16 + bricks.x as u64 * bricks.y as u64 * bricks.z as u64 * 4);
         let delta = scene.lights.iter().filter(|l| l.is_delta()).count();
         if delta > 0 {
             outln!(
-                "#   light caches         object {i}: one per light ({}), each a {} x {} x {} voxel grid \
+                "#   light caches         object {i}: one per light ({}){}, each a {} x {} x {} voxel grid \
              (light_cache_resolution {res}) of at most {} bricks, about {} bytes in memory and on disk",
                 delta,
+                if exact {
+                    " of the exact connection (two grids: (D, B) and the paths' directions)"
+                } else {
+                    ""
+                },
                 bricks.x * 8,
                 bricks.y * 8,
                 bricks.z * 8,
@@ -131,6 +140,14 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         }
         let sh = translucent::integrator::sh_light_cache::ShSettings::default();
         for (l, _) in scene.lights.iter().enumerate().filter(|(_, l)| !l.is_delta()) {
+            if exact {
+                outln!(
+                    "#   light caches         object {i}, light {l}: marched ({} shadow ray(s) per view step): the exact \
+                     connection through a refractive boundary has no SH cache",
+                    scene.settings.light_samples
+                );
+                continue;
+            }
             let Some(c) = translucent::integrator::sh_light_cache::choose(scene, i, l, &sh) else {
                 continue;
             };

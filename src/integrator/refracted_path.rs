@@ -40,7 +40,7 @@
 //! Fresnel transmission, the medium's transmittance and the visibility beyond are the
 //! caller's ([`super::light_connection`]).
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 
 use super::shading::boundary_normal;
 use crate::geometry::{Ray, Shape, SurfaceHit};
@@ -221,7 +221,11 @@ fn finish(shape: &Shape, x: Vec3, eta: f32, target: Target, d: Vec3, tol: f32) -
     if norm(r) > tol {
         return None;
     }
-    let spread = spread_of(&map, d)?;
+    let spread = match shape {
+        // Flat faces: the closed form, free of the difference quotient's rounding.
+        Shape::Cuboid(_) => analytic_spread(x.as_dvec3(), xe.as_dvec3(), hit.n.as_dvec3(), 0.0, eta as f64, target)?,
+        _ => spread_of(&map, d)?,
+    };
     Some(RefractedPath {
         wi: d,
         exit: hit,
@@ -231,6 +235,92 @@ fn finish(shape: &Shape, x: Vec3, eta: f32, target: Target, d: Vec3, tol: f32) -
         cos_exit: cos,
         spread,
     })
+}
+
+/// The path on a sphere (centre `c`, radius `r`) through the exit point `xe` that the arc
+/// search found, in f64: its direction, the refraction and the spread in closed form
+/// ([`analytic_spread`]). `None` under total internal reflection or at a caustic point.
+fn finish_sphere(c: Vec3, r: f32, x: Vec3, eta: f32, target: Target, xe: DVec3) -> Option<RefractedPath> {
+    let (x64, eta64) = (x.as_dvec3(), eta as f64);
+    let n = (xe - c.as_dvec3()) / r as f64;
+    let v = xe - x64;
+    let t = v.length();
+    let d = v / t;
+    let ci = d.dot(n);
+    let ct2 = 1.0 - eta64 * eta64 * (1.0 - ci * ci);
+    if ci <= 0.0 || ct2 <= 0.0 {
+        return None;
+    }
+    let w = (d * eta64 + n * (ct2.sqrt() - eta64 * ci)).normalize();
+    let dist_out = match target {
+        Target::Point(y) => {
+            let b = y.as_dvec3() - xe;
+            // The search's root makes `w` point at the light; a stray root does not.
+            if w.dot(b) < b.length() * (1.0 - 1e-6) {
+                return None;
+            }
+            b.length() as f32
+        }
+        Target::Direction(to) => {
+            if w.dot(to.as_dvec3()) < 1.0 - 1e-6 {
+                return None;
+            }
+            f32::INFINITY
+        }
+    };
+    let spread = analytic_spread(x64, xe, n, 1.0 / r as f64, eta64, target)?;
+    Some(RefractedPath {
+        wi: d.as_vec3(),
+        exit: SurfaceHit::flat(t as f32, n.as_vec3()),
+        exit_point: xe.as_vec3(),
+        w_out: w.as_vec3(),
+        dist_out,
+        cos_exit: ci as f32,
+        spread,
+    })
+}
+
+/// The spread `S` of the path from `x` through the exit `p` (outward unit normal `n`, normal
+/// curvature `curvature`: `1 / R` for a sphere, 0 for a flat face) in closed form, by ray
+/// differentials (Igehy, "Tracing Ray Differentials", SIGGRAPH 1999) in f64: a change `a` of
+/// the direction at `x` (normal to it) moves the exit within the tangent plane by
+/// `dp = t (a - d (a.n) / (d.n))`, turns the normal by `dn = curvature dp`, and the refracted
+/// direction `w = eta d + (c_t - eta c_i) n` by `dw = eta a + (eta^2 c_i / c_t - eta) dc_i n +
+/// (c_t - eta c_i) dn` with `dc_i = a.n + d.dn`; the spread is `|det|` of the map from `a` to
+/// the change where the outgoing ray crosses the plane normal to `w` at the light point
+/// (`dp + s dw` projected; for a direction, `dw` projected). At `eta = 1` with no curvature it
+/// is `r^2`; across a flat boundary `(a + eta b)^2` on the normal.
+fn analytic_spread(x: DVec3, p: DVec3, n: DVec3, curvature: f64, eta: f64, target: Target) -> Option<f32> {
+    let v = p - x;
+    let t = v.length();
+    let d = v / t;
+    let ci = d.dot(n);
+    let ct2 = 1.0 - eta * eta * (1.0 - ci * ci);
+    if ci <= 0.0 || ct2 <= 0.0 {
+        return None;
+    }
+    let ct = ct2.sqrt();
+    let w = (d * eta + n * (ct - eta * ci)).normalize();
+    let s = match target {
+        Target::Point(y) => (y.as_dvec3() - p).length(),
+        Target::Direction(_) => 0.0,
+    };
+    let (a1, a2) = d.any_orthonormal_pair();
+    let (b1, b2) = w.any_orthonormal_pair();
+    let column = |a: DVec3| -> (f64, f64) {
+        let dp = (a - d * (a.dot(n) / ci)) * t;
+        let dn = dp * curvature;
+        let dci = a.dot(n) + d.dot(dn);
+        let dw = a * eta + n * ((eta * eta * ci / ct - eta) * dci) + dn * (ct - eta * ci);
+        let q = match target {
+            Target::Point(_) => dp + dw * s,
+            Target::Direction(_) => dw,
+        };
+        (q.dot(b1), q.dot(b2))
+    };
+    let (c1, c2) = (column(a1), column(a2));
+    let spread = (c1.0 * c2.1 - c2.0 * c1.1).abs() as f32;
+    (spread > 0.0 && spread.is_finite()).then_some(spread)
 }
 
 /// `|det J|` of `map` at `d`, where positive and finite.
@@ -244,7 +334,15 @@ fn spread_of(map: &Map, d: Vec3) -> Option<f32> {
 /// out, reaches `target` (the caller knows it does: a path traced to a light), or `None`
 /// without an exit, under total internal reflection or at a caustic point.
 pub fn spread_at(shape: &Shape, x: Vec3, eta: f32, target: Target, d: Vec3) -> Option<f32> {
-    let (_, xe, w, _) = exit_along(shape, x, d, eta)?;
+    let (hit, xe, w, _) = exit_along(shape, x, d, eta)?;
+    let curvature = match shape {
+        Shape::Sphere(s) => Some(1.0 / s.radius as f64),
+        Shape::Cuboid(_) => Some(0.0),
+        _ => None,
+    };
+    if let Some(k) = curvature {
+        return analytic_spread(x.as_dvec3(), xe.as_dvec3(), hit.n.as_dvec3(), k, eta as f64, target);
+    }
     let w_ref = match target {
         Target::Point(y) => (y - xe).normalize_or(w),
         Target::Direction(t) => t,
@@ -268,11 +366,11 @@ pub fn refracted_paths(shape: &Shape, x: Vec3, eta: f32, target: Target) -> Refr
     let tol = tolerance(x, target);
     match shape {
         Shape::Sphere(s) => {
-            for d in sphere_directions(s.centre, s.radius, x, eta, target, SPHERE_SAMPLES)
+            for xe in sphere_directions(s.centre, s.radius, x, eta, target, SPHERE_SAMPLES)
                 .into_iter()
                 .flatten()
             {
-                if let Some(p) = finish(shape, x, eta, target, d, tol) {
+                if let Some(p) = finish_sphere(s.centre, s.radius, x, eta, target, xe) {
                     out.push(p);
                 }
             }
@@ -362,7 +460,7 @@ fn sphere_directions(
     eta: f32,
     target: Target,
     samples: usize,
-) -> [Option<Vec3>; MAX_PATHS] {
+) -> [Option<DVec3>; MAX_PATHS] {
     let mut found = [None; MAX_PATHS];
     let (c, x, r, eta) = (c.as_dvec3(), x.as_dvec3(), radius as f64, eta as f64);
     let (e1, phi_max) = match target {
@@ -423,7 +521,7 @@ fn sphere_directions(
     let mut k = 0;
     let mut keep = |root: f64| {
         if k < MAX_PATHS {
-            found[k] = Some((point(root) - x).normalize().as_vec3());
+            found[k] = Some(point(root));
             k += 1;
         }
     };
@@ -574,6 +672,24 @@ mod tests {
         }
     }
 
+    /// The closed-form spread of a sphere's path (ray differentials in f64) agrees with the
+    /// difference quotient of the map the solver inverts (the meshes' spread), for a light
+    /// point and a direction.
+    #[test]
+    fn the_closed_form_spread_agrees_with_the_difference_quotient() {
+        let s = sphere();
+        let x = Vec3::new(0.2, -0.3, 0.1);
+        for target in [
+            Target::Point(Vec3::new(2.0, 2.5, 1.0)),
+            Target::Direction(Vec3::new(-0.3, 0.8, 0.5).normalize()),
+        ] {
+            let p = refracted_paths(&s, x, 1.4, target);
+            let p = p.iter().next().expect("a path");
+            let fd = finish(&s, x, 1.4, target, p.wi, 1e-3).expect("the same path").spread;
+            assert!((fd / p.spread - 1.0).abs() < 2e-3, "{fd} vs {}", p.spread);
+        }
+    }
+
     /// Newton's method (the path of meshes and boxes) finds the sphere's principal solution.
     #[test]
     fn newton_agrees_with_the_sphere_search() {
@@ -598,7 +714,6 @@ mod tests {
     /// solutions lie at a caustic's fold, where they are close and their sum small.)
     #[test]
     fn the_sphere_search_finds_the_light_of_a_dense_search() {
-        let s = sphere();
         let mut rng = crate::sampling::Pcg32::new(7, 1);
         for eta in [1.3f32, 1.5] {
             let (mut sparse, mut dense) = (0.0f64, 0.0f64);
@@ -618,7 +733,7 @@ mod tests {
                     sphere_directions(Vec3::ZERO, 1.0, x, eta, target, n)
                         .into_iter()
                         .flatten()
-                        .filter_map(|d| finish(&s, x, eta, target, d, tolerance(x, target)))
+                        .filter_map(|xe| finish_sphere(Vec3::ZERO, 1.0, x, eta, target, xe))
                         .map(|p| {
                             let ft = 1.0 - crate::medium::fresnel::fr_dielectric(p.cos_exit, 1.0 / eta);
                             (ft * eta * eta * r2 / p.spread * (-4.0 * p.exit.t).exp()) as f64

@@ -4,7 +4,7 @@
 pub mod dipole;
 pub mod fresnel;
 mod interior;
-pub(crate) mod light_path;
+pub mod light_path;
 pub(crate) mod material;
 pub(crate) mod microfacet;
 pub mod phase;

@@ -18,6 +18,9 @@ resolution = [16, 12]
 view_steps = 8
 shadow_steps = 8
 spp = 1
+# The paper's connection: one shadow march per light and step, one light-cache file per
+# light, which these tests count (the exact connection's are in exact_connection.rs).
+light_path = "straight"
 
 [[lights]]
 type = "point"
@@ -249,7 +252,7 @@ fn a_bad_scene_fails_with_a_clear_message_and_no_panic() {
         let stderr = text(&out.stderr);
         assert!(!out.status.success());
         assert!(
-            stderr.contains("bad.toml:19:1: materials.wax.g: must be in (-1, 1)"),
+            stderr.contains("bad.toml:22:1: materials.wax.g: must be in (-1, 1)"),
             "{stderr}"
         );
         assert!(!stderr.contains("panicked"), "{stderr}");

@@ -12,7 +12,7 @@ use std::path::Path;
 use glam::Vec3;
 use translucent::image::metrics::compare;
 use translucent::integrator::light_cache::LightCache;
-use translucent::integrator::light_connection::{light_through_boundary, Marched};
+use translucent::integrator::light_connection::{deliver, Marched};
 use translucent::integrator::CachedLight;
 use translucent::integrator::{Context, Integrator};
 use translucent::prepare::light_cache::{light_key, LightCacheKind};
@@ -184,9 +184,11 @@ fn interpolation_error_falls_with_the_voxel_size() {
                 evals: 0,
                 offset: None,
             };
-            let want = light_through_boundary(ctx, 0, m, x, &ls, &mut exact);
+            let light = &scene.lights[0];
+            let want = deliver(ctx, 0, m, x, light, &ls, &mut exact).total();
             // (The cache marches with `exact` only where its corners straddle a jump of D.)
-            let (got, _) = cache.delivered(ctx, 0, m, Vec3::ZERO, x, &ls, &mut exact);
+            let (got, _) = cache.delivered(ctx, 0, m, Vec3::ZERO, x, light, &ls, &mut exact);
+            let got = got.total();
             sum += ((got - want).abs() / ls.irradiance).max_element() as f64;
         }
         errors.push(sum / n as f64);

@@ -13,6 +13,7 @@ mod docs_defaults;
 mod env_map;
 mod environment;
 mod error_style;
+mod exact_connection;
 mod exact_single_scatter;
 mod example_scenes;
 mod farm;

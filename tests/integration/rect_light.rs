@@ -376,7 +376,10 @@ fn rect_lights_are_marched_beside_a_cached_point_light() {
     assert!(
         matches!(
             kinds[..],
-            [(0, LightCacheKind::Marched { .. }), (1, LightCacheKind::Delta)]
+            [
+                (0, LightCacheKind::Marched { .. } | LightCacheKind::MarchedExact),
+                (1, LightCacheKind::Delta)
+            ]
         ),
         "the rect light marched, a cache for the point light: {kinds:?}"
     );

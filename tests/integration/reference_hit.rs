@@ -16,6 +16,7 @@ use rayon::prelude::*;
 use translucent::geometry::Ray;
 use translucent::integrator::{reference, Context, Layers};
 use translucent::medium::fresnel::fr_dielectric;
+use translucent::medium::light_path::LightPath;
 use translucent::medium::phase::hg;
 use translucent::prepare::{IntegratorKind, Prepared};
 use translucent::render::render;
@@ -216,7 +217,13 @@ fn hit_mode_agrees_with_the_connection_where_it_is_exact() {
 /// below the straight connection by more than 4 standard errors.
 #[test]
 fn hit_mode_measures_the_straight_connection_at_eta_1_3() {
-    let scene = sphere_scene(&material(1.3), "spp = 1", SPHERE_LIGHT, 30.0, 16);
+    let scene = sphere_scene(
+        &material(1.3),
+        "spp = 1\nlight_path = \"straight\"",
+        SPHERE_LIGHT,
+        30.0,
+        16,
+    );
     let single = hit_and_connect(&scene, 1, 1024, 16384, 8, |l| l.single);
     let (ratio, se) = image_ratio(&single);
     let blocks: Vec<String> = single
@@ -347,8 +354,9 @@ fn hit_mode_matches_the_half_space_closed_form_behind_a_refractive_boundary() {
     // Hanrahan and Krueger's single scattering below a smooth boundary of eta 1.3 (a sphere
     // of radius 1000 touching the origin from below: the half-space of closed_form.rs, mean
     // free path 0.1), lit by a sphere light 14 units away of angular radius 0.22 rad. Hit
-    // mode against the exact closed form, the straight connection against its own: each
-    // within 4 standard errors plus 0.5 % (the finite light distance and the curvature).
+    // mode and the exact connection against the exact closed form, the straight connection
+    // against its own: each within 4 standard errors plus 0.5 % (the finite light distance
+    // and the curvature).
     // The straight connection over-estimates grazing light the most (measured
     // straight / exact, also in the closed forms: the panics' messages print them).
     let (eta, albedo, g, sigma_t) = (1.3f32, 0.8f32, 0.3f32, 10.0f32);
@@ -370,11 +378,13 @@ fn hit_mode_matches_the_half_space_closed_form_behind_a_refractive_boundary() {
         let ray = Ray::new(wo * 0.2, -wo);
         let alpha = (radius / dist).asin();
         let mut results = Vec::new();
-        for (mode, samples, refracted) in [
-            (ReferenceLights::Hit, 8_000_000u64, true),
-            (ReferenceLights::Connect, 100_000, false),
+        for (mode, samples, refracted, path) in [
+            (ReferenceLights::Hit, 8_000_000u64, true, LightPath::Exact),
+            (ReferenceLights::Connect, 100_000, false, LightPath::Straight),
+            (ReferenceLights::Connect, 100_000, true, LightPath::Exact),
         ] {
             scene.settings.reference_lights = mode;
+            scene.settings.light_path = path;
             let chunks = 64u64;
             let (sum, sum2) = (0..chunks)
                 .into_par_iter()

@@ -1,7 +1,10 @@
 //! The SH light cache of area lights (`integrator::sh_light_cache`): its error against the
 //! marched fast path (itself checked against the Monte Carlo reference in `reference.rs`) for
 //! a wide and a compact sphere light at g = 0 and g = 0.8, bands 2 and 3; the rule that keeps
-//! the inaccurate cases marched; keys, files and the fast path's use of the cache.
+//! the inaccurate cases marched; keys, files and the fast path's use of the cache. The SH cache
+//! stores the paper's straight connection (and so every index-matched one): the scenes here take
+//! `light_path = "straight"`; under the exact connection an area light behind a refractive
+//! boundary is marched (`exact_connection.rs`).
 
 use std::path::Path;
 
@@ -29,7 +32,7 @@ fn scene(light: &str, g: f32, light_samples: u32, spp: u32) -> Scene {
 fn scene_at(light: &str, g: f32, light_samples: u32, spp: u32, res: u32) -> Scene {
     let src = format!(
         "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 32\nresolution = [16, 16]\n\
-         [render]\nseed = 5\nspp = {spp}\nview_step = 0.05\nshadow_step = 0.05\nlight_cache_resolution = {res}\nlight_samples = {light_samples}\n\
+         [render]\nlight_path = \"straight\"\nseed = 5\nspp = {spp}\nview_step = 0.05\nshadow_step = 0.05\nlight_cache_resolution = {res}\nlight_samples = {light_samples}\n\
          {light}\n[materials.m]\ntype = \"translucent\"\nsigma_s = [1.5, 1.0, 0.6]\nsigma_a = [0.3, 0.5, 0.9]\ng = {g}\neta = 1.3\n\
          [[objects]]\ntype = \"sphere\"\ncentre = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n"
     );
@@ -178,7 +181,7 @@ fn info_says_what_is_cached_and_what_is_marched() {
     let dir = tempfile::tempdir().unwrap();
     let src = |g: f32| {
         format!(
-            "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nresolution = [8, 8]\n[render]\nlight_samples = 4\n\
+            "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nresolution = [8, 8]\n[render]\nlight_path = \"straight\"\nlight_samples = 4\n\
              {WIDE}\n[materials.m]\ntype = \"translucent\"\nsigma_s = [1, 1, 1]\nsigma_a = [0.1, 0.1, 0.1]\ng = {g}\n\
              [[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n"
         )
@@ -287,7 +290,7 @@ fn an_occluders_shadow_across_an_sh_cached_medium() {
     let with_ball = |ls: u32, spp: u32| {
         let src = format!(
             "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 32\nresolution = [16, 16]\n\
-             [render]\nseed = 5\nspp = {spp}\nview_step = 0.05\nshadow_step = 0.05\nlight_cache_resolution = 32\nlight_samples = {ls}\n\
+             [render]\nlight_path = \"straight\"\nseed = 5\nspp = {spp}\nview_step = 0.05\nshadow_step = 0.05\nlight_cache_resolution = 32\nlight_samples = {ls}\n\
              {WIDE}\n[materials.m]\ntype = \"translucent\"\nsigma_s = [1.5, 1.0, 0.6]\nsigma_a = [0.3, 0.5, 0.9]\ng = 0.0\neta = 1.3\n\
              [[objects]]\ntype = \"sphere\"\ncentre = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n{ball}"
         );
@@ -323,7 +326,7 @@ fn a_dense_medium_is_marched_because_its_voxels_are_optically_thick() {
     let dense = |light_samples: u32, spp: u32| {
         let src = format!(
             "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 32\nresolution = [16, 16]\n\
-             [render]\nseed = 5\nspp = {spp}\nview_step = 0.005\nshadow_step = 0.005\nlight_cache_resolution = 32\n\
+             [render]\nlight_path = \"straight\"\nseed = 5\nspp = {spp}\nview_step = 0.005\nshadow_step = 0.005\nlight_cache_resolution = 32\n\
              light_samples = {light_samples}\n{WIDE}\n[materials.m]\ntype = \"translucent\"\nsigma_s = [15.0, 10.0, 6.0]\n\
              sigma_a = [3.0, 5.0, 9.0]\ng = 0\neta = 1.3\n[[objects]]\ntype = \"sphere\"\ncentre = [0, 0, 0]\nradius = 1\n\
              material = \"m\"\n"
@@ -385,7 +388,7 @@ fn sky_env(rotation: i32) -> String {
 fn scene_in(dir: &Path, light: &str, g: f32, light_samples: u32, spp: u32) -> Scene {
     let probe = format!(
         "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 32\nresolution = [16, 16]\n\
-         [render]\nseed = 5\nspp = {spp}\nview_step = 0.05\nshadow_step = 0.05\nlight_cache_resolution = 32\nlight_samples = {light_samples}\n\
+         [render]\nlight_path = \"straight\"\nseed = 5\nspp = {spp}\nview_step = 0.05\nshadow_step = 0.05\nlight_cache_resolution = 32\nlight_samples = {light_samples}\n\
          {light}\n[materials.m]\ntype = \"translucent\"\nsigma_s = [1.5, 1.0, 0.6]\nsigma_a = [0.3, 0.5, 0.9]\ng = {g}\neta = 1.3\n\
          [[objects]]\ntype = \"sphere\"\ncentre = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n"
     );
