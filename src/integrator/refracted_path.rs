@@ -122,7 +122,7 @@ impl RefractedPaths {
 /// Where the ray from `x` along unit `d` leaves the shape and where it goes after refracting
 /// out (relative index `1 / eta` from inside): `(exit hit, exit point, outside direction,
 /// Fresnel cosine)`, or `None` without an exit or under total internal reflection.
-pub fn exit_along(shape: &Shape, x: Vec3, d: Vec3, eta: f32) -> Option<(SurfaceHit, Vec3, Vec3, f32)> {
+pub fn exit_along(shape: &Shape, x: Vec3, d: Vec3, eta: f32) -> Option<Exit> {
     let hit = shape.intersect(&Ray::new(x, d), 0.0, f32::INFINITY)?;
     if d.dot(hit.n) <= 0.0 {
         return None;
@@ -131,6 +131,9 @@ pub fn exit_along(shape: &Shape, x: Vec3, d: Vec3, eta: f32) -> Option<(SurfaceH
     let w = refract(d, e, 1.0 / eta)?;
     Some((hit, x + d * hit.t, w, -d.dot(e)))
 }
+
+/// An exit: the hit, the exit point, the outside direction and the Fresnel cosine.
+pub type Exit = (SurfaceHit, Vec3, Vec3, f32);
 
 /// An orthonormal pair spanning the plane normal to unit `v`.
 fn basis(v: Vec3) -> (Vec3, Vec3) {
@@ -166,7 +169,7 @@ impl Map<'_> {
         }
     }
 
-    fn eval(&self, d: Vec3) -> Option<([f32; 2], (SurfaceHit, Vec3, Vec3, f32))> {
+    fn eval(&self, d: Vec3) -> Option<([f32; 2], Exit)> {
         let e = exit_along(self.shape, self.x, d, self.eta)?;
         let (_, xe, w, _) = e;
         let v = match self.target {

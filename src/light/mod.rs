@@ -211,7 +211,7 @@ impl Light {
     pub fn pdf_area(&self, p: Vec3, y: Vec3) -> f32 {
         let v = y - p;
         let r2 = v.length_squared();
-        if !(r2 > 0.0) || self.is_delta() || self.environment().is_some() {
+        if r2.is_nan() || r2 <= 0.0 || self.is_delta() || self.environment().is_some() {
             return 0.0;
         }
         let wi = v / r2.sqrt();

@@ -531,9 +531,12 @@ fn sh_cache(
     Ok((Some(CachedLight::Sh(cache)), report))
 }
 
+/// The grids of a cache in parts.
+type Grids = Vec<SparseGrid<[f32; 4]>>;
+
 /// Reads the grids of a cache in parts (`paths[k]` under `keys[k]`): all of them, or
 /// `None` with the reason the first unusable one gives (`None` too when part 0 is missing).
-fn load_parts(paths: &[PathBuf], keys: &[CacheKey], what: &str) -> (Option<Vec<SparseGrid<[f32; 4]>>>, Option<String>) {
+fn load_parts(paths: &[PathBuf], keys: &[CacheKey], what: &str) -> (Option<Grids>, Option<String>) {
     if !paths[0].exists() {
         return (None, None);
     }
