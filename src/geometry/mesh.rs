@@ -320,6 +320,20 @@ impl Mesh {
         self.normals.is_some()
     }
 
+    /// A 64-bit hash of the shading normals' bit patterns (corner by corner, in triangle
+    /// order), `None` without them: for light-cache keys, since the shading normal changes
+    /// the Fresnel factor where a shadow ray crosses the boundary.
+    pub fn shading_normals_hash(&self) -> Option<u64> {
+        let corners = self.normals.as_ref()?;
+        let mut h = xxhash_rust::xxh3::Xxh3::new();
+        for n in corners.iter().flatten() {
+            for x in n.to_array() {
+                h.update(&x.to_bits().to_le_bytes());
+            }
+        }
+        Some(h.digest())
+    }
+
     /// Replaces the shading normals by area-weighted vertex normals of the validated (and, if
     /// need be, flipped) triangles: see [`super::shading_normals::area_weighted`].
     pub fn smooth_normals(&mut self) {

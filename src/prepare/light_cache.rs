@@ -7,7 +7,8 @@
 //! colour: those are applied at the lookup), on its own object (shape, placement, index of
 //! refraction, extinction through the march cut, the density field), on every other object
 //! that can block or attenuate the light (shape, placement, opaque or its medium's index,
-//! extinction and density), on the shadow-step rule, `light_path`, `min_transmittance` and the
+//! extinction and density; a mesh's shading normals, which set the Fresnel factor of a shadow
+//! ray's crossing), on the shadow-step rule, `light_path`, `min_transmittance` and the
 //! grid's voxel size. All of it is in the key; density fields enter by their parameters when
 //! procedural and by a hash of their voxels when they are grids (baked caches, imported VDB
 //! grids), so a changed seed, a moved occluder or a moved light each give another key and so
@@ -226,7 +227,12 @@ fn object_key(scene: &Scene, object: usize, h: f32) -> CacheKey {
                 k.set(&format!("{prefix}.normal"), p.normal.to_array());
             }
             Shape::Mesh(m) => {
-                k.set(&format!("{prefix}.shading_normals"), m.has_shading_normals());
+                // The normals themselves, not only whether there are any: they change the
+                // Fresnel factor of every shadow ray that crosses the boundary.
+                let normals = m
+                    .shading_normals_hash()
+                    .map_or_else(|| "none".to_string(), |h| format!("{h:016x}"));
+                k.set(&format!("{prefix}.shading_normals"), normals);
             }
             _ => {}
         }

@@ -378,3 +378,55 @@ fn sphere_lights_are_marched_beside_cached_point_lights() {
     let (_, cached, _) = both(&src, 16, 1);
     assert!(cached.stats.light_cache_lookups > 0 && cached.stats.shadow_marches > 0);
 }
+
+/// A closed unit cube about the origin as OBJ text, its corners' shading normals all `vn`.
+fn cube_obj(vn: [f32; 3]) -> String {
+    let mut s = format!("vn {} {} {}\n", vn[0], vn[1], vn[2]);
+    for i in 0..8 {
+        let c = |bit: i32| if i & bit != 0 { 0.5 } else { -0.5 };
+        s += &format!("v {} {} {}\n", c(1), c(2), c(4));
+    }
+    // Two outward triangles per face (vertex k = x + 2y + 4z, one-based below).
+    for [a, b, c, d] in [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ] {
+        let f = |x: i32| format!("{}//1", x + 1);
+        s += &format!("f {} {} {}\nf {} {} {}\n", f(a), f(b), f(c), f(a), f(c), f(d));
+    }
+    s
+}
+
+/// A mesh's shading normals set the Fresnel factor where a shadow ray leaves it, so edited
+/// `vn` lines give another light-cache key (named `shading_normals`), and the second render
+/// bakes instead of reading the first's cache.
+#[test]
+fn edited_shading_normals_give_another_light_cache_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let key_with = |vn: [f32; 3]| {
+        std::fs::write(dir.path().join("cube.obj"), cube_obj(vn)).unwrap();
+        let src = SPHERE_SCENE.replace(
+            "type = \"sphere\"\nradius = 1.0",
+            "type = \"mesh\"\npath = \"cube.obj\"\nsmooth = true",
+        );
+        std::fs::write(dir.path().join("s.toml"), src).unwrap();
+        let scene = translucent::scene::load_scene(&dir.path().join("s.toml"))
+            .unwrap_or_else(|e| panic!("{e:#}"))
+            .scene;
+        light_key(&scene, 0, 0, 0.05)
+    };
+    let up = key_with([0.0, 1.0, 0.0]);
+    let tilted = key_with([0.0, 0.8, 0.6]);
+    assert_eq!(
+        up.hash_hex(),
+        key_with([0.0, 1.0, 0.0]).hash_hex(),
+        "the same normals, the same key"
+    );
+    assert_ne!(up.hash_hex(), tilted.hash_hex());
+    let why = tilted.mismatch(&up).unwrap();
+    assert!(why.contains("shading_normals"), "{why}");
+}
