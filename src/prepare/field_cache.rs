@@ -7,8 +7,10 @@
 //! everything its values depend on: the field's parameters, the noise implementation, the
 //! object's shape, the voxel size and storage type, and the file format version. A cache
 //! file is named by the key's hash, so `auto` finds the right one without an index; the key
-//! inside the file is still compared, and a file that cannot be used (corrupt, stale, other
-//! version) is re-baked with a message saying why. A cache named explicitly in the scene
+//! inside the file is still compared, and so is every header field the key determines (the
+//! layout a bake over the shape at the key's voxel size gives, `unusable`); a file that cannot
+//! be used (corrupt, stale, other version, another layout) is re-baked with a message saying
+//! why. A cache named explicitly in the scene
 //! (`cache = "..."`) is never re-baked by a render: a mismatch is an error naming the
 //! parameter, and `translucent bake` (`force`) writes that named file. `--cache off` evaluates
 //! every field procedurally, named caches included.
@@ -21,7 +23,7 @@ use glam::Vec3;
 use half::f16;
 
 use crate::field::cache_file::{load_colour_with_key, load_density_with_key};
-use crate::field::grid::bake::{bake, BakeStats};
+use crate::field::grid::bake::{bake, check_layout, BakeStats};
 use crate::field::grid::file::{write_grid, FORMAT_VERSION};
 use crate::field::grid::{CacheKey, SparseGrid};
 use crate::field::{ColourField, DensityField};
@@ -151,6 +153,28 @@ fn load_any(role: FieldRole, path: &Path) -> crate::field::grid::CacheResult<(An
         FieldRole::Density => load_density_with_key(path).map(|(g, k)| (AnyGrid::Density(g), k)),
         FieldRole::Colour => load_colour_with_key(path).map(|(g, k)| (AnyGrid::Colour(g), k)),
     }
+}
+
+/// Why `grid`, read from a file whose stored key is `found`, cannot serve `key` on `shape` at
+/// voxel size `h`; `None` when it can. Besides the key, every header field the key determines
+/// must be what a bake gives ([`check_layout`]: transform, first index, bricks, background):
+/// a checksum proves the bytes are the ones written, not the ones this key needs. (The
+/// values' bounds per role, density >= 0 and colour in [0, 1], are the loaders'.)
+fn unusable(shape: &Shape, h: f32, key: &CacheKey, found: &CacheKey, grid: &AnyGrid) -> Option<String> {
+    if let Some(why) = key.mismatch(found) {
+        return Some(format!("stale cache ({why})"));
+    }
+    let bounds = shape.object_bounds()?;
+    let layout = match grid {
+        AnyGrid::Density(DensityField::Grid(g)) => check_layout(g.as_ref(), &bounds, h, 0.0),
+        AnyGrid::Density(DensityField::GridHalf(g)) => check_layout(g.as_ref(), &bounds, h, 0.0),
+        AnyGrid::Colour(ColourField::Grid(g)) => check_layout(g.as_ref(), &bounds, h, Vec3::ONE),
+        AnyGrid::Colour(ColourField::GridHalf(g)) => check_layout(g.as_ref(), &bounds, h, Vec3::ONE),
+        _ => Ok(()),
+    };
+    layout
+        .err()
+        .map(|e| format!("cache contents do not match its key ({e})"))
 }
 
 /// Progress callback of bakes: (bricks done, bricks in all).
@@ -294,7 +318,7 @@ pub fn apply(scene: &mut Scene, opts: &ApplyOptions) -> PrepareResult<Vec<FieldR
                     advice: "",
                     source,
                 })?;
-                if let Some(why) = key.mismatch(&found) {
+                if let Some(why) = unusable(shape, h, &key, &found, &g) {
                     return Err(PrepareError::StaleNamedCache {
                         key: key_path,
                         path,
@@ -311,10 +335,10 @@ pub fn apply(scene: &mut Scene, opts: &ApplyOptions) -> PrepareResult<Vec<FieldR
                     None
                 } else {
                     match load_any(role, &path) {
-                        Ok((g, found)) => match key.mismatch(&found) {
+                        Ok((g, found)) => match unusable(shape, h, &key, &found, &g) {
                             None => Some(g),
                             Some(why) => {
-                                rebake_reason = Some(format!("stale cache ({why})"));
+                                rebake_reason = Some(why);
                                 None
                             }
                         },

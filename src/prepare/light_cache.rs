@@ -14,7 +14,10 @@
 //! grids), so a changed seed, a moved occluder or a moved light each give another key and so
 //! another file. The colour field does not change extinction and is not in the key. Files are
 //! the density cache's format ([`crate::field::grid::file`]): checksum, atomic write, bounded
-//! reads; a file that cannot be used is re-baked with the reason.
+//! reads. A file is used only when its key matches and its contents are what that key gives
+//! (the layout of a bake over the object at the key's voxel size, transmission factors in
+//! [0, 1]: `unusable`); otherwise it is re-baked with the reason (auto mode) or refused (a
+//! file the scene names).
 //!
 //! **Baking.** Every voxel of every brick that a lookup inside the object can read marches its
 //! own shadow ray (the connection of the fast path, through the baked density grid and the
@@ -31,7 +34,7 @@ use xxhash_rust::xxh3::Xxh3;
 
 use super::error::{PrepareError, PrepareResult};
 use super::field_cache::{BakeProgress, CacheMode, EXTENSION};
-use crate::field::grid::bake::{bake, BakeStats};
+use crate::field::grid::bake::{bake, check_layout, BakeStats};
 use crate::field::grid::file::{read_grid, write_grid, FORMAT_VERSION};
 use crate::field::grid::{CacheKey, SparseGrid, Voxel};
 use crate::field::DensityField;
@@ -335,7 +338,7 @@ pub fn apply_with(
             let explicit = scene.light_cache_files.get(l).cloned().flatten();
             let (grid, baked, rebake_reason, path) = match explicit {
                 // Named in the scene: used as it is (never re-baked by a render); `bake` writes it.
-                Some(path) if !force => (load_named(&path, &key, l)?, None, None, path),
+                Some(path) if !force => (load_named(scene, i, h, &path, &key, l)?, None, None, path),
                 Some(path) => {
                     let (g, b, r) = load_or_bake(scene, i, l, h, &key, &path, true, progress)?;
                     (g, b, r, path)
@@ -369,15 +372,55 @@ pub fn apply_with(
 
 type Loaded = (SparseGrid<[f32; 4]>, Option<BakeStats>, Option<String>);
 
+/// Why light-cache grid `g`, read from a file whose stored key is `found`, cannot serve `key`
+/// over object `object` at voxel size `h`; `None` when it can. A checksum proves the bytes are
+/// the ones written, not that they are the ones this key needs, so besides the key every
+/// header field the key determines is checked (the layout of a bake over the object's bounds
+/// at `h`, [`check_layout`]) and the values' bounds per channel role: a `(D, B)` grid's
+/// transmission factors `B` in [0, 1] (`D`, a signed density integral, only finite), an SH
+/// grid's coefficients finite (every grid's values are, [`SparseGrid::new`]).
+fn unusable(
+    scene: &Scene,
+    object: usize,
+    h: f32,
+    key: &CacheKey,
+    found: &CacheKey,
+    g: &SparseGrid<[f32; 4]>,
+    delta: bool,
+) -> Option<String> {
+    let what = |delta| if delta { "light cache" } else { "SH light cache" };
+    if let Some(why) = key.mismatch(found) {
+        return Some(format!("stale {} ({why})", what(delta)));
+    }
+    let bounds = scene.objects()[object].shape().origin_bounds()?;
+    let contents = check_layout(g, &bounds, h, Vec4::ZERO).and_then(|()| {
+        if delta {
+            g.check_channels(&[f32::MIN, 0.0, 0.0, 0.0], &[f32::MAX, 1.0, 1.0, 1.0])
+        } else {
+            Ok(())
+        }
+    });
+    contents
+        .err()
+        .map(|e| format!("{} contents do not match its key ({e})", what(delta)))
+}
+
 /// Loads the light cache the scene names for light `light`; an unreadable file, or one baked
 /// from other parameters, is an error naming the key and the first parameter that differs.
-fn load_named(path: &Path, key: &CacheKey, light: usize) -> PrepareResult<SparseGrid<[f32; 4]>> {
+fn load_named(
+    scene: &Scene,
+    object: usize,
+    h: f32,
+    path: &Path,
+    key: &CacheKey,
+    light: usize,
+) -> PrepareResult<SparseGrid<[f32; 4]>> {
     let (g, found) = read_grid::<[f32; 4]>(path).map_err(|source| PrepareError::NamedCache {
         key: format!("lights[{light}].cache"),
         advice: "bake it with `translucent bake`",
         source,
     })?;
-    if let Some(why) = key.mismatch(&found) {
+    if let Some(why) = unusable(scene, object, h, key, &found, &g, true) {
         return Err(PrepareError::StaleNamedCache {
             key: format!("lights[{light}].cache"),
             path: path.to_path_buf(),
@@ -404,9 +447,9 @@ fn load_or_bake(
     let mut reason = None;
     if !force && path.exists() {
         match read_grid::<[f32; 4]>(path) {
-            Ok((g, found)) => match key.mismatch(&found) {
+            Ok((g, found)) => match unusable(scene, object, h, key, &found, &g, true) {
                 None => return Ok((g, None, None)),
-                Some(why) => reason = Some(format!("stale light cache ({why})")),
+                Some(why) => reason = Some(why),
             },
             Err(e) => reason = Some(crate::error::chain(&e)),
         }
@@ -485,10 +528,10 @@ fn sh_cache(
         let mut grids = Vec::new();
         for (path, key) in paths.iter().zip(&keys) {
             match read_grid::<[f32; 4]>(path) {
-                Ok((g, found)) => match key.mismatch(&found) {
+                Ok((g, found)) => match unusable(scene, object, h, key, &found, &g, false) {
                     None => grids.push(g),
                     Some(why) => {
-                        reason = Some(format!("stale SH light cache ({why})"));
+                        reason = Some(why);
                         break;
                     }
                 },

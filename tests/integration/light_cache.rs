@@ -430,3 +430,107 @@ fn edited_shading_normals_give_another_light_cache_key() {
     let why = tilted.mismatch(&up).unwrap();
     assert!(why.contains("shading_normals"), "{why}");
 }
+
+/// Rewrites the grid of cache file `path` through `edit` (transform, first index, voxels and
+/// ranges), with the file's own key and fresh checksums: a forged or buggy writer's file.
+fn forge<S: translucent::field::grid::Voxel>(
+    path: &Path,
+    edit: impl Fn(&mut translucent::field::grid::GridTransform, &mut glam::IVec3, &mut Vec<S>, &mut Vec<f32>),
+) {
+    use translucent::field::grid::file::{read_grid, write_grid};
+    let (g, key) = read_grid::<S>(path).unwrap();
+    let (mut t, mut lo, mut data, mut ranges) = (g.transform(), g.index_min(), g.data().to_vec(), g.ranges().to_vec());
+    edit(&mut t, &mut lo, &mut data, &mut ranges);
+    let forged = translucent::field::grid::SparseGrid::new(
+        t,
+        lo,
+        g.bricks(),
+        g.table().to_vec(),
+        g.tiles().to_vec(),
+        data,
+        ranges,
+    )
+    .unwrap();
+    write_grid(path, &forged, &key).unwrap();
+}
+
+/// A checksum proves the bytes are the ones written, not the ones a key needs: a light cache
+/// with another voxel size (another resolution), a shifted first index or transmission
+/// factors above 1, and a density cache with a shifted brick layout, each with its own key and
+/// valid checksums, are re-baked (auto mode) with the field named, never used; a named light
+/// cache so forged is refused.
+#[test]
+fn caches_whose_contents_do_not_match_their_key_are_rebaked_or_refused() {
+    type Rgba = [f32; 4];
+    let dir = tempfile::tempdir().unwrap();
+    let mut scene = parse_scene("t.toml", SPHERE_SCENE).unwrap().scene;
+    scene.settings.light_cache_resolution = 16;
+    let first = prepared(scene.clone(), dir.path(), true);
+    let light = first.light_reports()[0].path.clone();
+    let density = first.field_reports()[0].path.clone();
+    let bytes = std::fs::read(&light).unwrap();
+    let rebaked_light = |forgery: &str, field: &str| {
+        let p = prepared(scene.clone(), dir.path(), true);
+        let r = &p.light_reports()[0];
+        let why = r.rebake_reason.clone().unwrap_or_default();
+        assert!(r.baked.is_some() && why.contains(field), "{forgery}: {why}");
+        assert_eq!(
+            std::fs::read(&light).unwrap(),
+            bytes,
+            "{forgery}: the re-bake mends the file"
+        );
+    };
+    forge::<Rgba>(&light, |t, _, _, _| t.voxel_size = t.voxel_size.map(|h| h * 0.5));
+    rebaked_light("half the voxel size", "transform");
+    forge::<Rgba>(&light, |_, lo, _, _| lo.x += 1);
+    rebaked_light("a shifted first index", "index_min");
+    // Doubling the transmission factors keeps every brick's range consistent (checksums and
+    // ranges hold), but a factor above 1 is impossible.
+    forge::<Rgba>(&light, |_, _, data, ranges| {
+        for v in data.iter_mut() {
+            v[1] *= 2.0;
+        }
+        for r in ranges.chunks_exact_mut(8) {
+            r[1] *= 2.0;
+            r[5] *= 2.0;
+        }
+    });
+    rebaked_light("transmission above 1", "channel 1 outside [0, 1]");
+
+    let density_bytes = std::fs::read(&density).unwrap();
+    forge::<f32>(&density, |_, lo, _, _| lo.y -= 8);
+    let p = prepared(scene.clone(), dir.path(), true);
+    let why = p.field_reports()[0].rebake_reason.clone().unwrap_or_default();
+    assert!(
+        p.field_reports()[0].baked.is_some() && why.contains("index_min"),
+        "{why}"
+    );
+    assert_eq!(std::fs::read(&density).unwrap(), density_bytes);
+
+    // A named light cache: refused, naming the key and the field.
+    let named = dir.path().join("named.tcache");
+    let src = SPHERE_SCENE.replace(
+        "intensity = [40.0, 40.0, 40.0]",
+        &format!(
+            "intensity = [40.0, 40.0, 40.0]\ncache = {:?}",
+            named.display().to_string()
+        ),
+    );
+    let mut scene = parse_scene("t.toml", &src).unwrap().scene;
+    scene.settings.light_cache_resolution = 16;
+    let bake = PrepareOptions {
+        cache: CacheMode::Dir(dir.path().to_path_buf()),
+        light_cache: CacheMode::Dir(dir.path().to_path_buf()),
+        force_bake: true,
+        ..Default::default()
+    };
+    prepare(scene.clone(), &bake).unwrap();
+    forge::<Rgba>(&named, |_, lo, _, _| lo.z += 2);
+    let opts = PrepareOptions {
+        cache: CacheMode::Dir(dir.path().to_path_buf()),
+        light_cache: CacheMode::Dir(dir.path().to_path_buf()),
+        ..Default::default()
+    };
+    let e = format!("{:#}", prepare(scene, &opts).unwrap_err());
+    assert!(e.contains("lights[0].cache") && e.contains("index_min"), "{e}");
+}

@@ -48,6 +48,45 @@ pub fn index_range(bounds: &Aabb, h: f32) -> (IVec3, UVec3) {
     (lo, dims)
 }
 
+/// Checks that `grid` has the layout that [`bake`] over object-space `bounds` at voxel size
+/// `h` with `background` gives: its transform, first index, brick counts and background tile.
+/// A cache's key determines these (bounds and `h` follow from its shape and resolution), so a
+/// file whose checksums hold but whose layout differs was not baked for that key (a forged or
+/// buggy writer's file): the error names the first field that differs, with both values.
+pub fn check_layout<S: Voxel>(grid: &SparseGrid<S>, bounds: &Aabb, h: f32, background: S::Value) -> Result<(), String> {
+    let transform = GridTransform::uniform(h);
+    if grid.transform() != transform {
+        return Err(format!(
+            "transform: the file's {:?} is not the key's {:?}",
+            grid.transform(),
+            transform
+        ));
+    }
+    let (index_min, dims) = index_range(bounds, h);
+    if grid.index_min() != index_min {
+        return Err(format!(
+            "index_min: the file's {} is not the key's {index_min}",
+            grid.index_min()
+        ));
+    }
+    let bricks = (dims + UVec3::splat(BRICK as u32 - 1)) / BRICK as u32;
+    if grid.bricks() != bricks {
+        return Err(format!(
+            "bricks: the file's {} is not the key's {bricks}",
+            grid.bricks()
+        ));
+    }
+    let expected = S::store(background);
+    if bytemuck::bytes_of(&grid.tiles()[0]) != bytemuck::bytes_of(&expected) {
+        return Err(format!(
+            "background: the file's {:?} is not the key's {:?}",
+            grid.tiles()[0],
+            expected
+        ));
+    }
+    Ok(())
+}
+
 enum Baked<S> {
     Background,
     Tile(S),

@@ -464,20 +464,35 @@ impl<S: Voxel> SparseGrid<S> {
     /// Checks that every stored value (tiles and voxels, each channel) lies in `[lo, hi]`:
     /// the role's bounds, which the generic [`Self::new`] does not know.
     pub fn check_values(&self, lo: f32, hi: f32) -> Result<(), String> {
+        self.check_channels(&[lo; 4], &[hi; 4])
+    }
+
+    /// Checks that channel `c` of every stored value (tiles and voxels) lies in
+    /// `[lo[c], hi[c]]`: bounds per channel role, such as a light cache's density integral
+    /// (any finite number) beside its transmission factors (in [0, 1]).
+    pub fn check_channels(&self, lo: &[f32; 4], hi: &[f32; 4]) -> Result<(), String> {
         let n = S::CHANNELS;
-        let bad = |v: &S| S::channels(v.load())[..n].iter().any(|c| !(lo..=hi).contains(c));
-        if let Some(t) = self.tiles.iter().position(bad) {
-            return Err(format!(
-                "tile {t} holds {:?}, outside [{lo}, {hi}]",
-                &S::channels(self.tiles[t].load())[..n]
-            ));
+        let outside = |v: &S| {
+            let c = S::channels(v.load());
+            (0..n).find(|&i| !(lo[i]..=hi[i]).contains(&c[i]))
+        };
+        let say = |what: String, v: &S, i: usize| {
+            format!(
+                "{what} holds {:?}, channel {i} outside [{}, {}]",
+                &S::channels(v.load())[..n],
+                lo[i],
+                hi[i]
+            )
+        };
+        for (t, v) in self.tiles.iter().enumerate() {
+            if let Some(i) = outside(v) {
+                return Err(say(format!("tile {t}"), v, i));
+            }
         }
-        if let Some(i) = self.data.iter().position(bad) {
-            return Err(format!(
-                "brick {} holds {:?}, outside [{lo}, {hi}]",
-                i / BRICK_VOXELS,
-                &S::channels(self.data[i].load())[..n]
-            ));
+        for (k, v) in self.data.iter().enumerate() {
+            if let Some(i) = outside(v) {
+                return Err(say(format!("brick {}", k / BRICK_VOXELS), v, i));
+            }
         }
         Ok(())
     }
