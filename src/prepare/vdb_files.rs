@@ -8,7 +8,8 @@
 //! bricks over the object's bounds, which reach beyond its surface). The grids' transform is
 //! the cache's (index to object space) followed by the object's placement (object to world:
 //! a translation, or an `AffineMap` for a rotated or scaled mesh), so in Houdini or Blender the
-//! volume sits where the object sits in the scene.
+//! volume sits where the object sits in the scene. Files are written atomically and replace
+//! only a regular file or nothing ([`crate::image::atomic_file`]).
 
 use super::field_cache::{FieldReport, FieldRole};
 use crate::field::grid::{SparseGrid, Voxel};
@@ -80,7 +81,18 @@ pub fn write_object_files(
         }
         let name = &scene.material_names[scene.objects()[i].material()];
         let path = dir.join(format!("{name}-object{i}.vdb"));
-        crate::vdb::VdbFile::new(grids).write(&path)?;
+        // Encoded by the vdb crate, written by the renderer's one rule for outputs: atomically,
+        // and replacing only a regular file or nothing (`image::atomic_file`).
+        let bytes = crate::vdb::VdbFile::new(grids)
+            .to_bytes()
+            .map_err(|source| crate::vdb::FileError::Format {
+                path: path.clone(),
+                source,
+            })?;
+        crate::image::atomic_file::write_atomically(&path, &bytes).map_err(|source| crate::vdb::FileError::Io {
+            path: path.clone(),
+            source,
+        })?;
         written.push(path);
     }
     Ok(written)

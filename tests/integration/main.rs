@@ -23,6 +23,7 @@ mod light_samples;
 mod memory;
 mod mesh;
 mod occlusion;
+mod outputs;
 mod rect_light;
 mod reference;
 mod sampling;

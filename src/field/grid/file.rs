@@ -25,7 +25,8 @@
 //! min and max of their voxels, [`SparseGrid::check_ranges`]); role-specific value bounds
 //! (density >= 0, colour in [0, 1]) are [`read_grid_within`]'s. Files are
 //! written to a temporary name and renamed, so an interrupted bake never leaves a partial file
-//! under the final name.
+//! under the final name, and replace only a regular file or nothing (a symbolic link is
+//! refused: [`crate::image::atomic_file`]).
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -180,8 +181,11 @@ pub fn write_grid<S: Voxel>(path: &Path, grid: &SparseGrid<S>, key: &CacheKey) -
 
     let (dir, name) = folder_and_name(path)?;
     let tmp = dir.join(format!(".{name}.tmp.{}", std::process::id()));
+    // An output replaces only a regular file or nothing (`image::atomic_file`'s rule): refused
+    // before the work of writing.
+    crate::image::atomic_file::check_replaceable(path).at(|| format!("cannot write cache {}", path.display()))?;
     let result = (|| -> std::io::Result<u64> {
-        let file = File::create(&tmp)?;
+        let file = crate::image::atomic_file::create_temporary(&tmp)?;
         let mut w = BufWriter::new(file);
         w.write_all(MAGIC)?;
         w.write_all(&FORMAT_VERSION.to_le_bytes())?;
@@ -200,7 +204,8 @@ pub fn write_grid<S: Voxel>(path: &Path, grid: &SparseGrid<S>, key: &CacheKey) -
     })();
     match result {
         Ok(size) => {
-            std::fs::rename(&tmp, path).at(|| format!("cannot move the cache into place at {}", path.display()))?;
+            crate::image::atomic_file::replace_with(&tmp, path)
+                .at(|| format!("cannot move the cache into place at {}", path.display()))?;
             Ok(size)
         }
         Err(e) => {

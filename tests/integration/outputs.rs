@@ -1,0 +1,147 @@
+//! What the built executable writes, and what it must never do while writing: replace
+//! anything but a regular file (a FIFO, a device, a symbolic link), panic when standard error
+//! cannot be written, leave killed writers' temporaries for ever, or find an unwritable
+//! output folder only after the render.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+/// A scene that renders in a moment (no fields to bake).
+const SCENE: &str = r#"
+[camera]
+position = [0.0, 0.0, 4.0]
+resolution = [8, 6]
+[render]
+view_steps = 4
+shadow_steps = 4
+spp = 1
+[[lights]]
+type = "point"
+position = [2.0, 3.0, 3.0]
+intensity = [20.0, 20.0, 20.0]
+[materials.wax]
+type = "translucent"
+sigma_a = [0.1, 0.2, 0.4]
+sigma_s = [2.0, 2.0, 2.0]
+[[objects]]
+type = "sphere"
+radius = 1.0
+material = "wax"
+"#;
+
+fn translucent(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_translucent"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("the binary runs")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// A folder holding `scene.toml` and its render `a.exr`.
+fn rendered() -> tempfile::TempDir {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("scene.toml"), SCENE).unwrap();
+    let out = translucent(
+        dir.path(),
+        &[
+            "render",
+            "scene.toml",
+            "-o",
+            "a.exr",
+            "--no-png",
+            "--cache",
+            "off",
+            "--light-cache",
+            "off",
+            "-q",
+        ],
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    dir
+}
+
+/// Issue 25, item 3: `compare --heatmap PATH` renamed its PNG over whatever PATH was (run as
+/// root it replaced a device node). A FIFO and a symbolic link are refused and left as they
+/// were (the link's target too), by `compare --heatmap`, `render -o` and `merge -o`.
+#[cfg(unix)]
+#[test]
+fn outputs_never_replace_a_fifo_or_a_symbolic_link() {
+    let dir = rendered();
+    let d = dir.path();
+    let made = Command::new("mkfifo").arg(d.join("fifo.png")).status();
+    let fifo = made.is_ok_and(|s| s.success());
+    std::fs::write(d.join("target.png"), b"kept").unwrap();
+    std::os::unix::fs::symlink("target.png", d.join("link.png")).unwrap();
+    std::os::unix::fs::symlink("a.exr", d.join("link.exr")).unwrap();
+    let mut cases: Vec<Vec<&str>> = vec![
+        vec!["compare", "a.exr", "a.exr", "--heatmap", "link.png"],
+        vec![
+            "render",
+            "scene.toml",
+            "-o",
+            "link.exr",
+            "--no-png",
+            "--cache",
+            "off",
+            "--light-cache",
+            "off",
+            "-q",
+        ],
+        vec![
+            "render",
+            "scene.toml",
+            "-o",
+            "link.png",
+            "--cache",
+            "off",
+            "--light-cache",
+            "off",
+            "-q",
+        ],
+        vec!["merge", "a.exr", "-o", "link.exr"],
+    ];
+    if fifo {
+        cases.push(vec!["compare", "a.exr", "a.exr", "--heatmap", "fifo.png"]);
+        cases.push(vec![
+            "render",
+            "scene.toml",
+            "-o",
+            "fifo.png",
+            "--cache",
+            "off",
+            "--light-cache",
+            "off",
+            "-q",
+        ]);
+    }
+    let exr = std::fs::read(d.join("a.exr")).unwrap();
+    for args in cases {
+        let out = translucent(d, &args);
+        let stderr = text(&out.stderr);
+        assert!(!out.status.success(), "{args:?} succeeded");
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("symbolic link") || stderr.contains("not a regular file"),
+            "{args:?}: {stderr}"
+        );
+        let link = |n: &str| std::fs::symlink_metadata(d.join(n)).unwrap().file_type().is_symlink();
+        assert!(link("link.png") && link("link.exr"), "{args:?} replaced a link");
+        assert_eq!(std::fs::read(d.join("target.png")).unwrap(), b"kept");
+        assert_eq!(std::fs::read(d.join("a.exr")).unwrap(), exr);
+        if fifo {
+            use std::os::unix::fs::FileTypeExt;
+            let t = std::fs::symlink_metadata(d.join("fifo.png")).unwrap().file_type();
+            assert!(t.is_fifo(), "{args:?} replaced the FIFO");
+        }
+        let left: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.contains(".tmp-"))
+            .collect();
+        assert!(left.is_empty(), "{args:?} left {left:?}");
+    }
+}
