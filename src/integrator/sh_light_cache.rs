@@ -408,28 +408,39 @@ pub fn spread_cos(light: &Light, p: Vec3) -> f32 {
 /// [`CONCENTRATION`] times denser than the whole cap's mean, that part's share and spread
 /// and the rest's.
 pub fn spread(light: &Light, p: Vec3) -> Spread {
+    // An unassessable light (a sample whose irradiance overflowed) is given the widest spread,
+    // so the rule marches it: dropping such samples would drop the brightest part (a sun) and
+    // make a sky look narrow enough to cache.
+    let widest = Spread {
+        cos_all: -1.0,
+        concentrated: None,
+    };
     let mut samples = Vec::with_capacity(256);
     for i in 0..16 {
         for j in 0..16 {
             let u = Vec2::new((i as f32 + 0.5) / 16.0, (j as f32 + 0.5) / 16.0);
             if let Some(ls) = light.sample(p, u) {
-                let w = ls.irradiance.dot(Rgb::splat(1.0 / 3.0));
-                if w > 0.0 && w.is_finite() {
+                // Weights and sums in f64: 256 weights near the f32 range must not overflow.
+                let w = ls.irradiance.to_array().iter().map(|&c| c as f64).sum::<f64>() / 3.0;
+                if !w.is_finite() || !ls.wi.is_finite() {
+                    return widest;
+                }
+                if w > 0.0 {
                     samples.push((ls.wi, w));
                 }
             }
         }
     }
-    let cap = |s: &mut dyn Iterator<Item = &(Vec3, f32)>| {
-        let (mut mean, mut total) = (Vec3::ZERO, 0.0f32);
+    let cap = |s: &mut dyn Iterator<Item = &(Vec3, f64)>| {
+        let (mut mean, mut total) = (glam::DVec3::ZERO, 0.0f64);
         for (wi, w) in s {
-            mean += *wi * *w;
+            mean += wi.as_dvec3() * *w;
             total += w;
         }
         if total <= 0.0 {
             (1.0, 0.0)
         } else {
-            ((2.0 * (mean / total).length() - 1.0).clamp(-1.0, 1.0), total)
+            ((2.0 * (mean / total).length() - 1.0).clamp(-1.0, 1.0) as f32, total)
         }
     };
     let (cos_all, total) = cap(&mut samples.iter());
@@ -443,9 +454,9 @@ pub fn spread(light: &Light, p: Vec3) -> Spread {
     let near = |a: Vec3| samples.iter().filter(move |(b, _)| a.dot(*b) >= cos_delta);
     let (axis, inside) = samples
         .iter()
-        .map(|(a, _)| (*a, near(*a).map(|x| x.1).sum::<f32>()))
-        .fold((Vec3::ZERO, 0.0f32), |best, x| if x.1 > best.1 { x } else { best });
-    let fraction = inside / total;
+        .map(|(a, _)| (*a, near(*a).map(|x| x.1).sum::<f64>()))
+        .fold((Vec3::ZERO, 0.0f64), |best, x| if x.1 > best.1 { x } else { best });
+    let fraction = (inside / total) as f32;
     // Energy per solid angle of the cone against the whole cap's (solid angles 2 pi (1 - cos)).
     let density = (fraction / (1.0 - cos_delta)) * (1.0 - cos_all).max(1e-6);
     let concentrated = (density >= CONCENTRATION).then(|| Concentrated {
@@ -509,6 +520,38 @@ mod tests {
             "{c:?}"
         );
         assert!(c.cos_rest < 0.0 && s.cos_all < c.cos_compact, "{s:?}");
+    }
+
+    /// Issue 25, item 10: the spread is a ratio of weights, so it must not change with the
+    /// light's brightness; at radiances near the f32 range the sums overflowed (and samples
+    /// whose irradiance overflowed were dropped, the sun's first), so a sun sky looked narrow
+    /// enough to cache. Now the figures are the same, or the widest spread (marched), never a
+    /// narrower one.
+    #[test]
+    fn the_spread_of_a_sun_sky_does_not_narrow_with_its_brightness() {
+        let (w, h) = (32, 16);
+        let sky = |scale: f32| {
+            let texels = (0..w * h)
+                .map(|k| {
+                    if k == 4 * w + 20 {
+                        Rgb::splat(1000.0)
+                    } else {
+                        Rgb::splat(0.5)
+                    }
+                })
+                .collect();
+            Light::Environment(Arc::new(Environment::map(w, h, texels, scale, 0.0)))
+        };
+        let base = spread(&sky(1.0), Vec3::ZERO);
+        for scale in [1e10f32, 1e30, 1e33, 1e34, 1e35, 3e35] {
+            let s = spread(&sky(scale), Vec3::ZERO);
+            let same =
+                (s.cos_all - base.cos_all).abs() < 1e-4 && s.concentrated.is_some() == base.concentrated.is_some();
+            assert!(
+                same || (s.cos_all == -1.0 && s.concentrated.is_none()),
+                "scale {scale:e}: {s:?} vs {base:?}"
+            );
+        }
     }
 
     #[test]

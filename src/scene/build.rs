@@ -457,6 +457,7 @@ fn build_light(p: &KeyPath, l: &LightDesc, base: &Path) -> BuildResult<Light> {
                 *power,
                 crate::light::sphere::radiance_from_power(1.0, r),
             )?;
+            check_radiance(p, power.is_some(), "sphere", "radius", radiance)?;
             Light::Sphere {
                 centre: coord3(&p.key("position"), *position)?,
                 radius: r,
@@ -525,10 +526,31 @@ fn build_rect_light(
     })?;
     let per_watt = rect::radiance_from_power(1.0, rect.area(), two_sided);
     let radiance = radiance_or_power(p, "rectangle", radiance, power, per_watt)?;
-    if !radiance.is_finite() {
-        return fail(p.key("power"), "gives a radiance beyond the f32 range for this area");
-    }
+    check_radiance(p, power.is_some(), "rectangle", "area", radiance)?;
     Ok(Light::Rect { rect, radiance })
+}
+
+/// Largest accepted radiance of an area light or environment, W/(sr unit^2) per channel,
+/// after `power` is turned into radiance or `scale` applied: far above any physical source
+/// (the sun's is about 2e7 W/(sr m^2)), and far enough below the f32 range that what the
+/// renderer derives from it (irradiance over a sample's pdf, sums of samples, SH
+/// coefficients) stays finite.
+pub const MAX_RADIANCE: f32 = 1e20;
+
+/// Refuses a radiance above [`MAX_RADIANCE`] (or not finite): a `what` light's `power` over a
+/// tiny `size`, or a huge `radiance`, would otherwise overflow and render black. The error is
+/// at `power` when the radiance came from it.
+pub(super) fn check_radiance(p: &KeyPath, from_power: bool, what: &str, size: &str, radiance: Rgb) -> BuildResult<()> {
+    if radiance.is_finite() && radiance.max_element() <= MAX_RADIANCE {
+        return Ok(());
+    }
+    fail(
+        p.key(if from_power { "power" } else { "radiance" }),
+        format!(
+            "the {what} light's radiance {:?} is above {MAX_RADIANCE:e} W/(sr unit^2) (from `radiance`, or `power` over its {size}); lower it",
+            radiance.to_array()
+        ),
+    )
 }
 
 /// The world-space bounding boxes of the translucent objects, with their indices: what an

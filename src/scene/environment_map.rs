@@ -68,6 +68,7 @@ pub(super) fn build_environment(p: &KeyPath, l: &LightDesc, base: &Path) -> Buil
             if c.min_element() < 0.0 {
                 return fail(key, format!("must be >= 0 in every channel, got {l:?}"));
             }
+            super::build::check_radiance(p, false, "environment", "scale", c * scale)?;
             // A constant looks the same turned any way: rotation is kept for `info` only.
             Environment::constant(c * scale)
         }
@@ -75,6 +76,19 @@ pub(super) fn build_environment(p: &KeyPath, l: &LightDesc, base: &Path) -> Buil
             let key = p.key("map");
             let path = base.join(file);
             let (w, h, texels) = read_map(&key, &path)?;
+            // The brightest texel after `scale`: the map's radiance times its scale must stay
+            // below the bound (a texel of 1e30 or a scale of 1e38 overflowed, rendering black).
+            let brightest = texels.iter().fold(0.0f32, |m, t| m.max(t.max_element()));
+            if !(brightest * scale).is_finite() || brightest * scale > super::build::MAX_RADIANCE {
+                return fail(
+                    p.key("scale"),
+                    format!(
+                        "environment map {}: its brightest texel {brightest:e} times `scale` {scale:e} is above {:e} W/(sr unit^2); lower the scale",
+                        path.display(),
+                        super::build::MAX_RADIANCE
+                    ),
+                );
+            }
             Environment::map_rotated(w, h, texels, scale, rotation)
         }
     };

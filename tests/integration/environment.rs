@@ -269,6 +269,73 @@ fn bad_environment_lights_are_refused_naming_the_key() {
 
 /// The sampled direction of the environment, at the scene's light-sample values, for
 /// completeness of the public API: `Light::sample` of the environment is at infinity.
+/// Issue 25, item 10: radiances that overflow (or come near the f32 range, where what the
+/// renderer derives from them does) are refused at load, naming the key, as rectangle lights'
+/// were: a sphere light's power over a tiny radius, an environment's scale times its texels
+/// or its constant radiance. On main the first two were accepted and rendered black.
+#[test]
+fn radiances_that_overflow_are_refused_at_load() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_map(&d.join("ok.exr"), 4, 2, |i, _| Rgb::splat(1.0 + i as f32));
+    let env = "[[lights]]\ntype = \"environment\"\n";
+    let sphere = "[[lights]]\ntype = \"sphere\"\nposition = [0, 3, 0]\n";
+    let rect = "[[lights]]\ntype = \"rect\"\nposition = [0, 3, 0]\nedge_u = [1, 0, 0]\nedge_v = [0, 0, 1]\n";
+    let cases: Vec<(String, &[&str])> = vec![
+        (
+            format!("{sphere}radius = 1e-9\npower = [1e30, 1e30, 1e30]\n"),
+            &["lights[0].power", "above 1e20"],
+        ),
+        (
+            format!("{sphere}radius = 1e-3\npower = [1e18, 1, 1]\n"),
+            &["lights[0].power", "above 1e20"],
+        ),
+        (
+            format!("{sphere}radius = 0.5\nradiance = [1, 3e20, 1]\n"),
+            &["lights[0].radiance", "above 1e20"],
+        ),
+        (
+            format!("{rect}power = [1e38, 1e38, 1e38]\n"),
+            &["lights[0].power", "above 1e20"],
+        ),
+        (
+            format!("{env}map = \"ok.exr\"\nscale = 1e38\n"),
+            &["lights[0].scale", "brightest texel"],
+        ),
+        (
+            format!("{env}map = \"ok.exr\"\nscale = 1e20\n"),
+            &["lights[0].scale", "brightest texel"],
+        ),
+        (
+            format!("{env}radiance = [1e30, 1, 1]\nscale = 1e10\n"),
+            &["lights[0].radiance", "above 1e20"],
+        ),
+    ];
+    for (light, wants) in cases {
+        let path = scene_file(d, &light, WAX, "");
+        let e = match load_scene(&path) {
+            Ok(_) => panic!("accepted:\n{light}"),
+            Err(e) => format!("{e:#}"),
+        };
+        for want in wants {
+            assert!(e.contains(want), "{light}: {e}\n(wanted {want:?})");
+        }
+    }
+    // Bright but bounded lights load.
+    load(&scene_file(
+        d,
+        &format!("{env}map = \"ok.exr\"\nscale = 1e19\n"),
+        WAX,
+        "",
+    ));
+    load(&scene_file(
+        d,
+        &format!("{sphere}radius = 1e-3\npower = [1e10, 1, 1]\n"),
+        WAX,
+        "",
+    ));
+}
+
 #[test]
 fn environment_light_samples_are_at_infinity() {
     let dir = tempfile::tempdir().unwrap();
