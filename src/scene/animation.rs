@@ -5,8 +5,10 @@
 //! integers (`render --frame K`).
 //! - **Keyframes**: between keys at frames `a < b`, with `t = (K - a) / (b - a)`, position,
 //!   look-at point, up vector and field of view are interpolated linearly (`(1 - t) x_a + t
-//!   x_b`, the up vector then made orthogonal to the view as for any camera); before the first
-//!   key and after the last the end key holds. At a key's frame the camera is that key.
+//!   x_b`, kept within the two keys' values, the up vector then made orthogonal to the view as
+//!   for any camera); before the first key and after the last the end key holds. At a key's
+//!   frame the camera is that key. Key frames lie within ±[`MAX_FRAME`], and the arithmetic on
+//!   frame numbers is in i128, so no frame overflows.
 //! - **Turntable**: `[camera] position` rotated about the axis through `centre` (default the
 //!   look-at point) by `2 pi (K - first_frame) / frames` radians, right-handed (counter-clockwise
 //!   seen from the axis's tip); look-at point, up and fov fixed. Frame `first_frame` is the
@@ -24,6 +26,11 @@ use crate::camera::Camera;
 
 /// The most frames a turntable turn may have (each is checked at load).
 pub const MAX_TURNTABLE_FRAMES: u32 = 1_000_000;
+
+/// Largest `|frame|` of a key or of a turntable's `first_frame`: 2^53, so frame numbers and
+/// their differences are exact in f64 and far from i64 overflow (keys at `i64::MIN` and
+/// `i64::MAX` overflowed the interpolation's `b - a`).
+pub const MAX_FRAME: i64 = 1 << 53;
 
 /// Where a camera is and how it looks, before the image size is applied.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -49,13 +56,23 @@ impl CameraPose {
         }
     }
 
+    /// `(1 - t) a + t b` per component for `t` in [0, 1], kept within the two keys' values:
+    /// rounding never takes the camera outside its keys.
     fn lerp(&self, b: &CameraPose, t: f32) -> CameraPose {
+        let t = t.clamp(0.0, 1.0);
+        let mix = |x: f32, y: f32| ((1.0 - t) * x + t * y).clamp(x.min(y), x.max(y));
+        let mix3 = |x: Vec3, y: Vec3| Vec3::new(mix(x.x, y.x), mix(x.y, y.y), mix(x.z, y.z));
         CameraPose {
-            position: self.position.lerp(b.position, t),
-            look_at: self.look_at.lerp(b.look_at, t),
-            up: self.up.lerp(b.up, t),
-            fov: self.fov + (b.fov - self.fov) * t,
+            position: mix3(self.position, b.position),
+            look_at: mix3(self.look_at, b.look_at),
+            up: mix3(self.up, b.up),
+            fov: mix(self.fov, b.fov),
         }
+    }
+
+    /// True when every component is finite.
+    fn is_finite(&self) -> bool {
+        self.position.is_finite() && self.look_at.is_finite() && self.up.is_finite() && self.fov.is_finite()
     }
 }
 
@@ -83,8 +100,9 @@ pub fn pose_at(c: &CameraDesc, frame: i64) -> CameraPose {
                 None => pose(keys.len() - 1),
                 Some(b) => {
                     let (fa, fb) = (keys[b - 1].frame, keys[b].frame);
-                    // In f64: frame numbers may be large, and t must be exactly 0 at a key.
-                    let t = ((frame - fa) as f64 / (fb - fa) as f64) as f32;
+                    // In i128, then f64: any two i64 frames' difference fits (a --frame far
+                    // from the keys too), and t must be exactly 0 at a key.
+                    let t = ((frame as i128 - fa as i128) as f64 / (fb as i128 - fa as i128) as f64) as f32;
                     pose(b - 1).lerp(&pose(b), t)
                 }
             }
@@ -96,7 +114,8 @@ pub fn pose_at(c: &CameraDesc, frame: i64) -> CameraPose {
             centre,
         }) => {
             let centre = centre.map_or(base.look_at, Vec3::from);
-            let turns = (frame - first_frame).rem_euclid(*frames as i64) as f64 / *frames as f64;
+            // In i128: `frame - first_frame` of any two i64 frames fits.
+            let turns = (frame as i128 - *first_frame as i128).rem_euclid(*frames as i128) as f64 / *frames as f64;
             let q = Quat::from_axis_angle(Vec3::from(*axis).normalize(), (turns * std::f64::consts::TAU) as f32);
             CameraPose {
                 position: centre + q * (base.position - centre),
@@ -108,6 +127,9 @@ pub fn pose_at(c: &CameraDesc, frame: i64) -> CameraPose {
 
 /// The camera of a valid pose at `resolution`, or the key at fault.
 pub(super) fn camera_from_pose(p: &KeyPath, pose: CameraPose, resolution: [u32; 2]) -> BuildResult<Camera> {
+    if !pose.is_finite() {
+        return fail(p.key("position"), format!("the camera is not finite: {pose:?}"));
+    }
     let fov = pose.fov;
     if fov <= 0.0 || fov >= 180.0 {
         return fail(p.key("fov"), format!("must be in (0, 180) degrees, got {fov}"));
@@ -143,6 +165,12 @@ pub(super) fn validate(p: &KeyPath, c: &CameraDesc) -> BuildResult<()> {
             }
             for (i, k) in keys.iter().enumerate() {
                 let kp = p.key("keys").index(i);
+                if k.frame.unsigned_abs() > MAX_FRAME as u64 {
+                    return fail(
+                        kp.key("frame"),
+                        format!("must be within ±{MAX_FRAME} (2^53), got {}", k.frame),
+                    );
+                }
                 if i > 0 && k.frame <= keys[i - 1].frame {
                     return fail(
                         kp.key("frame"),
@@ -182,6 +210,12 @@ pub(super) fn validate(p: &KeyPath, c: &CameraDesc) -> BuildResult<()> {
                 return fail(
                     p.key("frames"),
                     format!("must be in [1, {MAX_TURNTABLE_FRAMES}], got {frames}"),
+                );
+            }
+            if first_frame.unsigned_abs() > MAX_FRAME as u64 {
+                return fail(
+                    p.key("first_frame"),
+                    format!("must be within ±{MAX_FRAME} (2^53), got {first_frame}"),
                 );
             }
             direction(&p.key("axis"), *axis)?;
@@ -267,6 +301,68 @@ mod tests {
             let d = (pose_at(&c, k).position - Vec3::new(0.0, 1.0, 0.0)).length();
             assert!((d - 10.0).abs() < 1e-4, "frame {k}: {d}");
         }
+    }
+
+    /// Issue 25, item 9: keys far apart overflowed the interpolation (`b - a` of frames near
+    /// the i64 ends; a panic in debug builds, a wrapped `t` outside [0, 1] in release, so a
+    /// camera outside its keys). Every frame of two keys as far apart as i64 allows, and far
+    /// outside them, gives a finite pose within the keys; such keys are refused at load.
+    #[test]
+    fn keys_far_apart_interpolate_finitely_within_their_keys() {
+        let mut c = camera(
+            "[camera.animation]\ntype = \"keyframes\"\n\
+             [[camera.animation.keys]]\nframe = 1\nposition = [-1e6, 1, 10]\nfov = 10\n\
+             [[camera.animation.keys]]\nframe = 2\nposition = [1e6, -3, 5]\nfov = 170\n",
+        );
+        for (fa, fb) in [(i64::MIN, i64::MAX), (-MAX_FRAME, MAX_FRAME), (i64::MAX - 1, i64::MAX)] {
+            let Some(CameraAnimationDesc::Keyframes { keys }) = &mut c.animation else {
+                panic!()
+            };
+            (keys[0].frame, keys[1].frame) = (fa, fb);
+            let (a, b) = (Vec3::from(keys[0].position), Vec3::from(keys[1].position));
+            for k in [i64::MIN, fa, fa / 2 + fb / 2, fb - 1, fb, i64::MAX, 0, -7, 12345] {
+                let p = pose_at(&c, k);
+                assert!(p.is_finite(), "keys {fa} {fb}, frame {k}: {p:?}");
+                assert!(
+                    p.position.cmpge(a.min(b)).all() && p.position.cmple(a.max(b)).all(),
+                    "keys {fa} {fb}, frame {k}: {p:?}"
+                );
+                assert!((10.0..=170.0).contains(&p.fov), "{p:?}");
+            }
+        }
+        let turntable = |first: i64| {
+            let mut c = camera("[camera.animation]\ntype = \"turntable\"\nframes = 24\n");
+            if let Some(CameraAnimationDesc::Turntable { first_frame, .. }) = &mut c.animation {
+                *first_frame = first;
+            }
+            c
+        };
+        for (first, k) in [(i64::MIN, i64::MAX), (i64::MAX, i64::MIN), (0, i64::MIN)] {
+            let p = pose_at(&turntable(first), k);
+            assert!(
+                p.is_finite() && ((p.position - Vec3::Y).length() - 10.0).abs() < 1e-3,
+                "{p:?}"
+            );
+        }
+        // At load: frames beyond ±2^53 are refused, naming the key.
+        let far = format!(
+            "[camera]\nposition = [0, 1, 10]\nlook_at = [0, 1, 0]\n[camera.animation]\ntype = \"keyframes\"\n\
+             [[camera.animation.keys]]\nframe = {}\nposition = [0, 0, 5]\n\
+             [[camera.animation.keys]]\nframe = {}\nposition = [0, 0, 6]\n",
+            i64::MIN,
+            i64::MAX
+        );
+        let e = parse_scene("anim.toml", &far).err().expect("refused").to_string();
+        assert!(
+            e.contains("camera.animation.keys[0].frame") && e.contains("2^53"),
+            "{e}"
+        );
+        let far = format!(
+            "[camera]\nposition = [0, 1, 10]\nlook_at = [0, 1, 0]\n[camera.animation]\ntype = \"turntable\"\nframes = 4\nfirst_frame = {}\n",
+            i64::MAX
+        );
+        let e = parse_scene("anim.toml", &far).err().expect("refused").to_string();
+        assert!(e.contains("camera.animation.first_frame"), "{e}");
     }
 
     #[test]
