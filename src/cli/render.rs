@@ -342,7 +342,7 @@ fn aov_channel_count(set: AovSet, lights: usize) -> u32 {
 fn expand_frame_patterns(args: &mut RenderArgs) -> anyhow::Result<()> {
     let frame = args.frame;
     let expand = |flag: &str, p: &mut PathBuf| -> anyhow::Result<()> {
-        match (frame_pattern::expand(p, frame.unwrap_or(0)), frame) {
+        match (frame_pattern::expand(p, frame.unwrap_or(0))?, frame) {
             (Some(_), None) => anyhow::bail!(
                 "{flag} {}: has a frame pattern (# or %d) but no --frame K was given",
                 p.display()

@@ -145,3 +145,28 @@ fn outputs_never_replace_a_fifo_or_a_symbolic_link() {
         assert!(left.is_empty(), "{args:?} left {left:?}");
     }
 }
+
+/// Issue 25, item 8: `-o r.%065536d.exr` (or as many `#`) panicked in the formatter (exit
+/// 101); a frame pattern wider than 64 digits is a usage error naming it, before any work.
+#[test]
+fn frame_patterns_of_65536_digits_are_refused_not_a_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("scene.toml"), SCENE).unwrap();
+    let hashes = format!("r.{}.exr", "#".repeat(65_536));
+    for o in ["r.%065536d.exr", "r.%0999999999999999999999999d.exr", hashes.as_str()] {
+        let out = translucent(dir.path(), &["render", "scene.toml", "--frame", "3", "-o", o, "-q"]);
+        let stderr = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(
+            stderr.contains("frame pattern") && stderr.contains("at most 64"),
+            "{stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{stderr}");
+    }
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name())
+        .collect();
+    assert_eq!(names.len(), 1, "nothing but the scene: {names:?}");
+}
