@@ -118,7 +118,7 @@ pub fn run(args: MergeArgs) -> anyhow::Result<()> {
     if let (Some(path), Some(px)) = (&png, rgb) {
         write_png(path, w, h, &px, exposure)?;
     }
-    eprintln!(
+    errln!(
         "merged {} tiles into {w} x {h} -> {}",
         tiles.len(),
         exr.iter()

@@ -2,13 +2,24 @@
 //!
 //! Standard output is written with [`outln!`], which returns write errors instead of
 //! panicking as `println!` does; `main` treats a broken pipe (`translucent info x | head -1`)
-//! as a quiet, successful end of output, as ripgrep and the coreutils do.
+//! as a quiet, successful end of output, as ripgrep and the coreutils do. Standard error is
+//! written with `errln!`, which ignores write errors (`eprintln!` panics on them).
 
 /// `println!` that returns a write error (a closed pipe) from the enclosing function with `?`.
 macro_rules! outln {
     ($($t:tt)*) => {{
         use std::io::Write as _;
         writeln!(std::io::stdout(), $($t)*)?
+    }};
+}
+
+/// `eprintln!` that never panics: a failed write to standard error (a full disk, a closed
+/// descriptor, a pipe whose reader is gone) is ignored, since there is nowhere left to report
+/// it, and must not turn a finished render into a panic (exit 101).
+macro_rules! errln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($t)*);
     }};
 }
 

@@ -100,7 +100,7 @@ impl Lines {
         // Printed under the lock, so that lines from different workers come in order.
         let mut state = self.state.lock().unwrap_or_else(|e| e.into_inner());
         if let Some(line) = self.next_line(&mut state, done, now) {
-            eprintln!("{line}");
+            errln!("{line}");
         }
     }
 

@@ -511,7 +511,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
         (None, None) => PixelWindow::full(w, h),
     };
     for w in scene_warnings(&scene) {
-        eprintln!("warning: {w}");
+        errln!("warning: {w}");
     }
     let (w, h) = (window.width(), window.height());
     translucent::memory::ensure_fits(
@@ -552,7 +552,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
     let scene = prepared.scene();
     for r in prepared.field_reports() {
         match (&r.baked, &r.rebake_reason) {
-            (Some(s), reason) => eprintln!(
+            (Some(s), reason) => errln!(
                 "{}: baked {} of {} into {} ({:.2} s){}",
                 if reason.is_some() { "re-baked" } else { "cache" },
                 r.role.name(),
@@ -564,12 +564,12 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
                     .map(|w| format!(": previous file unusable: {w}"))
                     .unwrap_or_default()
             ),
-            (None, _) => eprintln!("cache: {} of {} from {}", r.role.name(), r.material, r.path.display()),
+            (None, _) => errln!("cache: {} of {} from {}", r.role.name(), r.material, r.path.display()),
         }
     }
     for r in prepared.light_reports() {
         if let LightCacheKind::Marched { choice } = r.kind {
-            eprintln!(
+            errln!(
                 "light cache: none for light {} over object {}: marched with {} shadow ray(s) per view step{}",
                 r.light,
                 r.object,
@@ -589,7 +589,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
             "light cache"
         };
         match (&r.baked, &r.rebake_reason) {
-            (Some(s), reason) => eprintln!(
+            (Some(s), reason) => errln!(
                 "{what}: {} light {} over object {} into {} ({:.2} s, {} voxels/s){}",
                 if reason.is_some() { "re-baked" } else { "baked" },
                 r.light,
@@ -602,7 +602,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
                     .map(|w| format!(": previous file unusable: {w}"))
                     .unwrap_or_default()
             ),
-            (None, _) => eprintln!(
+            (None, _) => errln!(
                 "{what}: light {} over object {} from {}",
                 r.light,
                 r.object,
@@ -635,7 +635,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
         write_png(path, w, h, &strip, scene.settings.exposure)?;
     }
     let s = &out.stats;
-    eprintln!(
+    errln!(
         "rendered {}x{} at {} spp in {:.2} s: {} shaded points, {:.0} density evaluations per shaded point ({} noise evaluations, {} cache lookups in all) -> {}",
         out.film.width,
         out.film.height,

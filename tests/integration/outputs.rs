@@ -170,3 +170,48 @@ fn frame_patterns_of_65536_digits_are_refused_not_a_panic() {
         .collect();
     assert_eq!(names.len(), 1, "nothing but the scene: {names:?}");
 }
+
+/// Runs `translucent args` in `dir` with standard error on `/dev/full`: every write to it
+/// fails with ENOSPC (not EPIPE).
+#[cfg(target_os = "linux")]
+fn stderr_full(dir: &Path, args: &[&str]) -> Output {
+    let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
+    Command::new(env!("CARGO_BIN_EXE_translucent"))
+        .args(args)
+        .current_dir(dir)
+        .stderr(std::process::Stdio::from(full))
+        .output()
+        .unwrap()
+}
+
+/// Issue 25, item 6: with standard error full, `render` exited 101 before rendering (a panic
+/// in `eprintln!`) and `merge` after writing. Both now finish their work and exit 0 (and a
+/// failing command still exits 2, its message lost).
+#[cfg(target_os = "linux")]
+#[test]
+fn a_full_standard_error_is_no_panic() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("scene.toml"), SCENE).unwrap();
+    // Progress lines, cache lines, the summary: every kind of standard-error output.
+    let out = stderr_full(
+        d,
+        &[
+            "render",
+            "scene.toml",
+            "-o",
+            "a.exr",
+            "--cache",
+            "auto",
+            "--light-cache",
+            "off",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(0), "render: {:?}", out.status);
+    assert!(d.join("a.exr").is_file() && d.join("a.png").is_file());
+    let out = stderr_full(d, &["merge", "a.exr", "-o", "m.exr"]);
+    assert_eq!(out.status.code(), Some(0), "merge: {:?}", out.status);
+    assert!(d.join("m.exr").is_file());
+    let out = stderr_full(d, &["render", "missing.toml"]);
+    assert_eq!(out.status.code(), Some(2), "a failure: {:?}", out.status);
+}
