@@ -65,6 +65,14 @@ pub enum ExrError {
         /// What the header claims and why it cannot be, e.g. "corrupt EXR (part 0 claims ...)".
         what: String,
     },
+    /// The data window cannot be placed in the display window (it starts left of or above
+    /// it): `<path>: <what>`.
+    Window {
+        /// The EXR's path.
+        path: PathBuf,
+        /// Where the windows lie.
+        what: String,
+    },
     /// The decoded image would not fit in memory.
     Memory(NotEnoughMemory),
 }
@@ -84,7 +92,9 @@ impl fmt::Display for ExrError {
             }
             ExrError::NoImagePart { path } => write!(f, "{}: the EXR file has no image part", path.display()),
             ExrError::NoRgb { path } => write!(f, "{}: the EXR file has no R, G, B channels", path.display()),
-            ExrError::Corrupt { path, what } => write!(f, "{}: {what}", path.display()),
+            ExrError::Corrupt { path, what } | ExrError::Window { path, what } => {
+                write!(f, "{}: {what}", path.display())
+            }
             ExrError::Memory(e) => fmt::Display::fmt(e, f),
         }
     }
@@ -97,7 +107,7 @@ impl std::error::Error for ExrError {
             ExrError::Write { source, .. } | ExrError::Access { source, .. } => Some(source),
             ExrError::Memory(e) => e.source(),
             ExrError::SortHeader { .. } | ExrError::NoImagePart { .. } | ExrError::NoRgb { .. } => None,
-            ExrError::Corrupt { .. } => None,
+            ExrError::Corrupt { .. } | ExrError::Window { .. } => None,
         }
     }
 }

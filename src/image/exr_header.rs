@@ -119,8 +119,15 @@ impl ExrMeta {
         (image, layer)
     }
 
-    /// The metadata of a read file.
-    pub(crate) fn from_exr(image: &ImageAttributes, layer: &LayerAttributes, size: Vec2<usize>) -> Self {
+    /// The metadata of a read file; an error (for the caller to name the file) when its data
+    /// window starts left of or above its display window, or lies beyond the u32 range
+    /// relative to it: windows here are pixels of the display window, and moving such a
+    /// window to the corner would misplace its pixels (issue 25, item 4: `merge` did).
+    pub(crate) fn from_exr(
+        image: &ImageAttributes,
+        layer: &LayerAttributes,
+        size: Vec2<usize>,
+    ) -> std::result::Result<Self, String> {
         let d = image.display_window;
         let (x0, y0) = (layer.layer_position.x(), layer.layer_position.y());
         let mut attributes = BTreeMap::new();
@@ -138,21 +145,34 @@ impl ExrMeta {
             attributes.insert(name, value);
         }
         // Files from elsewhere may place the display window away from the origin; windows
-        // here are relative to its top-left corner.
-        let rel = |v: i32, o: i32| (v - o).max(0) as u32;
-        let (ox, oy) = (d.position.x(), d.position.y());
-        ExrMeta {
+        // here are relative to its top-left corner, in i64 so no difference overflows.
+        let (ox, oy) = (d.position.x() as i64, d.position.y() as i64);
+        let (dx, dy) = (x0 as i64 - ox, y0 as i64 - oy);
+        if dx < 0 || dy < 0 {
+            return Err(format!(
+                "its data window starts at ({x0}, {y0}), left of or above its display window's corner ({ox}, {oy}); \
+                 only data windows inside the display window are read (overscan is not supported)"
+            ));
+        }
+        let (x1, y1) = (dx + size.width() as i64, dy + size.height() as i64);
+        let fits = |v: i64| u32::try_from(v).is_ok();
+        if !(fits(x1) && fits(y1)) {
+            return Err(format!(
+                "its data window ends at ({x1}, {y1}) past its display window's corner, beyond the u32 range"
+            ));
+        }
+        Ok(ExrMeta {
             display: (d.size.width() as u32, d.size.height() as u32),
             window: PixelWindow {
-                x0: rel(x0, ox),
-                y0: rel(y0, oy),
-                x1: rel(x0, ox) + size.width() as u32,
-                y1: rel(y0, oy) + size.height() as u32,
+                x0: dx as u32,
+                y0: dy as u32,
+                x1: x1 as u32,
+                y1: y1 as u32,
             },
             world_to_camera: layer.world_to_camera,
             world_to_ndc: layer.world_to_normalized_device,
             attributes,
-        }
+        })
     }
 }
 
@@ -215,6 +235,6 @@ mod tests {
         m.attributes.insert("renderTime".into(), MetaValue::Double(1.5));
         let (image, layer) = m.to_exr();
         assert_eq!(image.chromaticities, Some(REC709_D65));
-        assert_eq!(ExrMeta::from_exr(&image, &layer, Vec2(5, 3)), m);
+        assert_eq!(ExrMeta::from_exr(&image, &layer, Vec2(5, 3)).unwrap(), m);
     }
 }

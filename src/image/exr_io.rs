@@ -108,7 +108,7 @@ pub fn read_exr_meta(path: &Path) -> ExrResult<ExrMeta> {
     let Some(h) = meta.headers.first() else {
         return Err(ExrError::NoImagePart { path: path.into() });
     };
-    Ok(ExrMeta::from_exr(&h.shared_attributes, &h.own_attributes, h.layer_size))
+    ExrMeta::from_exr(&h.shared_attributes, &h.own_attributes, h.layer_size).map_err(window_error(path))
 }
 
 /// The metadata and every channel of the first part of the EXR at `path`, as stored.
@@ -118,7 +118,7 @@ pub fn read_channels(path: &Path) -> ExrResult<(ExrMeta, Vec<Channel>)> {
     let Some(layer) = image.layer_data.into_iter().next() else {
         return Err(ExrError::NoImagePart { path: path.into() });
     };
-    let meta = ExrMeta::from_exr(&image.attributes, &layer.attributes, layer.size);
+    let meta = ExrMeta::from_exr(&image.attributes, &layer.attributes, layer.size).map_err(window_error(path))?;
     let channels = layer
         .channel_data
         .list
@@ -126,6 +126,14 @@ pub fn read_channels(path: &Path) -> ExrResult<(ExrMeta, Vec<Channel>)> {
         .map(|c| (c.name.to_string(), c.sample_data))
         .collect();
     Ok((meta, channels))
+}
+
+/// The error of a data window that cannot be placed in the display window of `path`.
+fn window_error(path: &Path) -> impl FnOnce(String) -> ExrError + '_ {
+    move |what| ExrError::Window {
+        path: path.to_path_buf(),
+        what,
+    }
 }
 
 /// The error of the `exr` crate failing to read `path`.

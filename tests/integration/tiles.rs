@@ -351,3 +351,44 @@ fn frames_follow_the_animation_and_share_the_caches() {
     let e = fails(d, &["render", "s.toml", "-o", "r.####.exr"]);
     assert!(e.contains("frame pattern") && e.contains("--frame"), "{e}");
 }
+
+/// Moves the display window of the EXR at `path` by `dx` pixels in x (its `displayWindow`
+/// box2i, edited in place: same size, the data window left where it was).
+fn shift_display_window(path: &Path, dx: i32) {
+    let mut bytes = std::fs::read(path).unwrap();
+    let tag = b"displayWindow\0box2i\0";
+    let at = bytes
+        .windows(tag.len())
+        .position(|w| w == tag)
+        .expect("a displayWindow")
+        + tag.len()
+        + 4;
+    for off in [at, at + 8] {
+        let v = i32::from_le_bytes(bytes[off..off + 4].try_into().unwrap()) + dx;
+        bytes[off..off + 4].copy_from_slice(&v.to_le_bytes());
+    }
+    std::fs::write(path, bytes).unwrap();
+}
+
+/// Issue 25, item 4: a tile whose data window starts left of (or above) its display window
+/// was clamped to the corner and merged (82 fuzz cases), misplacing its pixels. It is refused,
+/// naming the tile and the windows; the unshifted tiles still merge.
+#[test]
+fn a_tile_whose_data_window_starts_outside_the_display_window_is_refused() {
+    let (dir, _) = setup();
+    let d = dir.path();
+    render(d, "t0.exr", &["--tile", "0/2"]);
+    render(d, "t1.exr", &["--tile", "1/2"]);
+    ok(d, &["merge", "t0.exr", "t1.exr", "-o", "good.exr", "--no-png"]);
+    shift_display_window(&d.join("t0.exr"), 2);
+    let e = fails(d, &["merge", "t0.exr", "t1.exr", "-o", "bad.exr", "--no-png"]);
+    assert!(
+        e.contains("t0.exr") && e.contains("left of or above its display window"),
+        "{e}"
+    );
+    assert!(!d.join("bad.exr").exists());
+    assert!(
+        read_exr_meta(&d.join("t0.exr")).is_err(),
+        "the header reader refuses it too"
+    );
+}
