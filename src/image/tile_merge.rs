@@ -7,7 +7,8 @@
 //! not overlap, and together they must cover the display window. Each refusal names the tile
 //! at fault. The result's header is the tiles' with the data window made the display window
 //! and `renderTime` the sum of the tiles' (left out when any tile has none), so merging the
-//! tiles of a `--reproducible` render gives the bytes of the one-process render.
+//! tiles of a `--reproducible` render gives the bytes of the one-process render. The full
+//! image is allocated only after a memory check ([`crate::memory`]), as the loaders do.
 
 use exr::prelude::FlatSamples;
 use thiserror::Error;
@@ -90,6 +91,9 @@ pub enum MergeError {
         /// One past the last row, from `y` on, that lacks column `x`.
         y_end: u32,
     },
+    /// The merged image would not fit in memory (its estimate, the memory available).
+    #[error("{0}")]
+    NotEnoughMemory(String),
     /// A channel's samples do not fill its tile's window (a corrupt file).
     #[error("{tile}: channel {channel} holds {len} samples, not the {want} of its window")]
     BadChannel {
@@ -144,8 +148,34 @@ fn blit<T: Copy>(dst: &mut [T], full_w: usize, src: &[T], win: &PixelWindow) {
     }
 }
 
+/// Bytes per pixel of the merge beyond the tiles already read: the merged channels twice
+/// (the image, then its encoded copy), plus the PNG's RGB and its three f32 copies of R, G, B.
+fn merged_bytes_per_pixel(first: &Tile) -> u64 {
+    let samples: u64 = first
+        .channels
+        .iter()
+        .map(|(_, s)| match s {
+            FlatSamples::F16(_) => 2,
+            FlatSamples::F32(_) | FlatSamples::U32(_) => 4,
+        })
+        .sum();
+    2 * samples + 24
+}
+
+/// Refuses a merge whose full image (the display window of `first`, with its channels) does
+/// not fit in `available` bytes (`None`: no bound), before it is allocated, as the other
+/// loaders do ([`crate::memory`]).
+fn check_memory(first: &Tile, available: Option<u64>) -> Result<(), MergeError> {
+    let (w, h) = first.meta.display;
+    let bytes = (w as u64 * h as u64).saturating_mul(merged_bytes_per_pixel(first));
+    crate::memory::check_against(&format!("merging a {w} x {h} image"), bytes, available, |_| {
+        "merge on a machine with more memory, or fewer channels".into()
+    })
+    .map_err(|e| MergeError::NotEnoughMemory(e.to_string()))
+}
+
 /// Checks `tiles` (see the module doc) and joins them into the full image's header and
-/// channels.
+/// channels; the full image is allocated only when it fits in memory.
 pub fn merge_tiles(tiles: &[Tile]) -> Result<(ExrMeta, Vec<Channel>), MergeError> {
     let first = tiles.first().ok_or(MergeError::NoTiles)?;
     let hash_of = |t: &Tile| {
@@ -198,6 +228,8 @@ pub fn merge_tiles(tiles: &[Tile]) -> Result<(ExrMeta, Vec<Channel>), MergeError
             }
         }
     }
+    // Before the windows' checks too: the search for a gap walks the display window.
+    check_memory(first, crate::memory::available_bytes())?;
     let (w, h) = first.meta.display;
     let full = PixelWindow::full(w, h);
     for (i, a) in tiles.iter().enumerate() {
@@ -324,6 +356,26 @@ mod tests {
         assert_eq!(ch[0].1, FlatSamples::U32((0..24).collect()));
         let FlatSamples::F16(z) = &ch[1].1 else { panic!() };
         assert_eq!(z[23].to_f32(), 23.0);
+    }
+
+    /// Issue 25, item 5: the full image was allocated without a memory check; a merge whose
+    /// image cannot fit is refused with the estimate, before allocating.
+    #[test]
+    fn a_merge_that_cannot_fit_is_refused_before_it_is_allocated() {
+        let t = tiles(&bands(2), "h");
+        // 4 x 6 pixels of a u32 and a half channel: (2 * 6 + 24) bytes each.
+        let need = 24 * merged_bytes_per_pixel(&t[0]);
+        assert_eq!(need, 24 * 36);
+        assert!(check_memory(&t[0], Some(need)).is_ok() && check_memory(&t[0], None).is_ok());
+        let e = check_memory(&t[0], Some(need - 1)).unwrap_err().to_string();
+        assert!(
+            e.contains("merging a 4 x 6 image needs about") && e.contains("available"),
+            "{e}"
+        );
+        // A display window of 2^31 x 2^31 pixels from a forged tile: refused, not attempted.
+        let mut big = tiles(&bands(1), "h");
+        big[0].meta.display = (1 << 31, 1 << 31);
+        assert!(check_memory(&big[0], Some(1 << 40)).is_err());
     }
 
     #[test]
