@@ -549,9 +549,7 @@ fn sh_cache(
         Some(g) => (g, None),
         None => {
             let (grids, stats) = bake_sh(scene, object, light, h, &keys[0], sh, progress)?;
-            for ((g, path), key) in grids.iter().zip(&paths).zip(&keys) {
-                write_grid(path, g, key)?;
-            }
+            write_sh_parts(&grids, &paths, &keys)?;
             (grids, Some(stats))
         }
     };
@@ -570,6 +568,25 @@ fn sh_cache(
     };
     let cache = ShLightCache::new(grids.into_iter().map(Arc::new).collect(), sh.order);
     Ok((Some(CachedLight::Sh(cache)), report))
+}
+
+/// Writes the parts of an SH cache as a set: the last part first and part 0, the one a loader
+/// looks for, last, so a set without part 0 is never read; when a write fails (a full disk)
+/// every part of the set is removed, so no partial set is left to fill the disk and trip the
+/// renders that follow (issue 25, item 12).
+fn write_sh_parts(grids: &[SparseGrid<[f32; 4]>], paths: &[PathBuf], keys: &[CacheKey]) -> PrepareResult<()> {
+    for ((g, path), key) in grids.iter().zip(paths).zip(keys).rev() {
+        if let Err(e) = write_grid(path, g, key) {
+            for p in paths {
+                // Only regular files: a part's name may hold what made the write fail.
+                if std::fs::symlink_metadata(p).is_ok_and(|m| m.is_file()) {
+                    let _ = std::fs::remove_file(p);
+                }
+            }
+            return Err(e.into());
+        }
+    }
+    Ok(())
 }
 
 /// Bakes the SH cache of light `light` over object `object` at voxel size `h`: one projection

@@ -215,3 +215,23 @@ fn a_full_standard_error_is_no_panic() {
     let out = stderr_full(d, &["render", "missing.toml"]);
     assert_eq!(out.status.code(), Some(2), "a failure: {:?}", out.status);
 }
+
+/// Issue 25, item 12: a killed render or merge left `.NAME.tmp-PID` beside its output for
+/// ever. Its writer gone (the temporary's lock free), the next write of NAME removes it.
+#[test]
+fn a_killed_writers_temporaries_are_removed_by_the_next_write() {
+    let dir = rendered();
+    let d = dir.path();
+    let stale = [".a.exr.tmp-999999991", ".a.png.tmp-999999992", ".m.exr.tmp-999999993"];
+    for s in stale {
+        std::fs::write(d.join(s), b"partial").unwrap();
+    }
+    let fast = ["--cache", "off", "--light-cache", "off", "-q"];
+    let out = translucent(d, &[&["render", "scene.toml", "-o", "a.exr"][..], &fast].concat());
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let out = translucent(d, &["merge", "a.exr", "-o", "m.exr", "--no-png"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    for s in stale {
+        assert!(!d.join(s).exists(), "{s} left behind");
+    }
+}

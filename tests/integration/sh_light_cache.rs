@@ -171,6 +171,34 @@ fn sh_caches_are_keyed_loaded_and_chosen() {
     assert!(render(&p, None).stats.shadow_marches > 0);
 }
 
+/// Issue 25, item 12: a bake whose writes fail part-way (a full disk; here a folder in the
+/// way of part 5) left the parts written before, a partial set that every later render read,
+/// re-baked and failed on. The failed bake leaves no part, and once the obstacle is gone the
+/// next render bakes the whole set and the one after loads it.
+#[test]
+fn a_failed_sh_bake_leaves_no_partial_set_of_parts() {
+    let dir = tempfile::tempdir().unwrap();
+    let sh = ShSettings::default();
+    let mode = CacheMode::Dir(dir.path().to_path_buf());
+    let (_, first) = apply_with(&scene(WIDE, 0.0, 1, 1), &mode, false, None, &sh).unwrap();
+    let part0 = first[0].path.clone();
+    let name = part0.file_name().unwrap().to_string_lossy().into_owned();
+    let part = |k: usize| dir.path().join(name.replace("-sh0.", &format!("-sh{k}.")));
+    assert!((0..sh.grids()).all(|k| part(k).is_file()));
+    for k in 0..sh.grids() {
+        std::fs::remove_file(part(k)).unwrap();
+    }
+    std::fs::create_dir(part(5)).unwrap();
+    let parts = || (0..sh.grids()).filter(|&k| part(k).is_file()).count();
+    assert!(apply_with(&scene(WIDE, 0.0, 1, 1), &mode, false, None, &sh).is_err());
+    assert_eq!(parts(), 0, "a failed bake leaves no part");
+    std::fs::remove_dir(part(5)).unwrap();
+    let (_, baked) = apply_with(&scene(WIDE, 0.0, 1, 1), &mode, false, None, &sh).unwrap();
+    assert!(baked[0].baked.is_some() && parts() == sh.grids());
+    let (_, loaded) = apply_with(&scene(WIDE, 0.0, 1, 1), &mode, false, None, &sh).unwrap();
+    assert!(loaded[0].baked.is_none());
+}
+
 /// `translucent info` says per light and object whether the SH cache serves it or it is
 /// marched, with the rule's figures, and shows `light_samples`.
 #[test]
