@@ -78,9 +78,30 @@ fn as_f32(channels: &[Channel], name: &str) -> Option<Vec<f32>> {
     })
 }
 
+/// Refuses an output that is one of the tiles (the merge would replace its own input: `merge
+/// A.exr B.exr -o A.exr`), compared as files (links and `..` resolved), and an output that
+/// cannot be written ([`translucent::image::atomic_file::check_writable`]), before any tile is
+/// read.
+fn check_outputs(tiles: &[PathBuf], outputs: &[&PathBuf]) -> anyhow::Result<()> {
+    for o in outputs {
+        translucent::image::atomic_file::check_writable(o).map_err(|e| anyhow::anyhow!("{}: {e}", o.display()))?;
+        if let Ok(out) = std::fs::canonicalize(o) {
+            if let Some(t) = tiles.iter().find(|t| std::fs::canonicalize(t).is_ok_and(|t| t == out)) {
+                anyhow::bail!(
+                    "{} is also the tile {}; a merge must not replace its own input",
+                    o.display(),
+                    t.display()
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Runs `translucent merge`.
 pub fn run(args: MergeArgs) -> anyhow::Result<()> {
     let (exr, png) = outputs(&args)?;
+    check_outputs(&args.tiles, &exr.iter().chain(png.iter()).collect::<Vec<_>>())?;
     if let Some(e) = args.exposure {
         anyhow::ensure!(e.is_finite(), "--exposure must be finite");
     }

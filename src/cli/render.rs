@@ -194,9 +194,9 @@ fn has_extension(path: &Path, ext: &str) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case(ext))
 }
 
-/// Refuses an output whose folder does not exist, or that names something other than a
-/// regular file (a folder, a device, a symbolic link: the rule of
-/// [`translucent::image::atomic_file`]), which would otherwise fail only after the render.
+/// Refuses an output whose folder does not exist or takes no new file (read-only), or that
+/// names something other than a regular file (a folder, a device, a symbolic link: the rule
+/// of [`translucent::image::atomic_file`]), which would otherwise fail only after the render.
 fn check_folder(flag: &str, path: &Path) -> anyhow::Result<()> {
     let dir = path
         .parent()
@@ -208,7 +208,7 @@ fn check_folder(flag: &str, path: &Path) -> anyhow::Result<()> {
         path.display(),
         dir.display()
     );
-    translucent::image::atomic_file::check_replaceable(path).map_err(|e| anyhow::anyhow!("{flag}: {e}"))?;
+    translucent::image::atomic_file::check_writable(path).map_err(|e| anyhow::anyhow!("{flag}: {e}"))?;
     Ok(())
 }
 

@@ -65,6 +65,23 @@ pub fn check_replaceable(path: &Path) -> std::io::Result<()> {
     ))
 }
 
+/// Checks, before any work, that `path` can be written: it may be replaced
+/// ([`check_replaceable`]) and its folder takes a new file (a temporary is created there and
+/// removed), so an unwritable or read-only folder is found before a render, not after it.
+pub fn check_writable(path: &Path) -> std::io::Result<()> {
+    check_replaceable(path)?;
+    let probe = path.with_file_name(format!(".{}.probe-{}", file_name(path), std::process::id()));
+    create_temporary(&probe).map_err(|e| {
+        let dir = path
+            .parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        Error::new(e.kind(), format!("cannot write in the folder {}: {e}", dir.display()))
+    })?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
 /// Creates temporary file `tmp` for writing, locked (advisory, exclusive) until it is closed:
 /// whatever is at that name first is removed (a stale temporary of a dead process with this
 /// process's id, or a link planted there), and the file is created new, never opened through
@@ -190,6 +207,20 @@ mod tests {
             .unwrap()
             .flatten()
             .all(|e| !e.file_name().to_string_lossy().contains(".tmp-")));
+    }
+
+    /// A folder that takes no new file is found by the check before the work, and the
+    /// check leaves nothing behind where it can write.
+    #[test]
+    fn an_unwritable_folder_is_found_before_writing() {
+        let dir = tempfile::tempdir().unwrap();
+        check_writable(&dir.path().join("a.exr")).unwrap();
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+        #[cfg(target_os = "linux")]
+        {
+            let e = check_writable(Path::new("/proc/a.exr")).unwrap_err().to_string();
+            assert!(e.contains("cannot write in the folder /proc"), "{e}");
+        }
     }
 
     /// A killed writer's temporary (its lock free) is removed by the next write of the same

@@ -27,6 +27,10 @@ use crate::camera::Camera;
 /// The most frames a turntable turn may have (each is checked at load).
 pub const MAX_TURNTABLE_FRAMES: u32 = 1_000_000;
 
+/// The most keys `[camera.animation]` may have: far more than any shot needs (a key per
+/// frame of a 7-minute shot at 24 fps), while 1,000,000 keys took 30 s and 2.9 GB to load.
+pub const MAX_KEYFRAMES: usize = 10_000;
+
 /// Largest `|frame|` of a key or of a turntable's `first_frame`: 2^53, so frame numbers and
 /// their differences are exact in f64 and far from i64 overflow (keys at `i64::MIN` and
 /// `i64::MAX` overflowed the interpolation's `b - a`).
@@ -162,6 +166,12 @@ pub(super) fn validate(p: &KeyPath, c: &CameraDesc) -> BuildResult<()> {
         Some(CameraAnimationDesc::Keyframes { keys }) => {
             if keys.is_empty() {
                 return fail(p.key("keys"), "needs at least one [[camera.animation.keys]]");
+            }
+            if keys.len() > MAX_KEYFRAMES {
+                return fail(
+                    p.key("keys"),
+                    format!("has {} keys; at most {MAX_KEYFRAMES}", keys.len()),
+                );
             }
             for (i, k) in keys.iter().enumerate() {
                 let kp = p.key("keys").index(i);
@@ -363,6 +373,36 @@ mod tests {
         );
         let e = parse_scene("anim.toml", &far).err().expect("refused").to_string();
         assert!(e.contains("camera.animation.first_frame"), "{e}");
+    }
+
+    /// Issue 25, item 13: the keyframe count is bounded (stated in docs/scene-format.md).
+    #[test]
+    fn more_keys_than_the_bound_are_refused() {
+        let keys = |n: usize| {
+            (0..n)
+                .map(|i| {
+                    format!(
+                        "[[camera.animation.keys]]\nframe = {i}\nposition = [0, 1, {}]\n",
+                        5 + i % 3
+                    )
+                })
+                .collect::<String>()
+        };
+        let src = |n| {
+            format!(
+                "[camera]\nposition = [0, 1, 10]\nlook_at = [0, 1, 0]\n[camera.animation]\ntype = \"keyframes\"\n{}",
+                keys(n)
+            )
+        };
+        parse_scene("anim.toml", &src(MAX_KEYFRAMES)).unwrap();
+        let e = parse_scene("anim.toml", &src(MAX_KEYFRAMES + 1))
+            .err()
+            .expect("refused")
+            .to_string();
+        assert!(
+            e.contains("camera.animation.keys") && e.contains("at most 10000"),
+            "{e}"
+        );
     }
 
     #[test]

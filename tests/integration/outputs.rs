@@ -235,3 +235,48 @@ fn a_killed_writers_temporaries_are_removed_by_the_next_write() {
         assert!(!d.join(s).exists(), "{s} left behind");
     }
 }
+
+/// Issue 25, item 13: an unwritable output folder was found only after the whole render
+/// (a missing one before it); `merge -o A.exr` replaced its own input tile A. Both are
+/// refused before any work, and A is left as it was.
+#[cfg(target_os = "linux")]
+#[test]
+fn unwritable_folders_and_a_merge_onto_its_own_tile_are_refused_first() {
+    let dir = rendered();
+    let d = dir.path();
+    let fast = ["--cache", "off", "--light-cache", "off"];
+    // /proc takes no new file, even for root (permissions would not stop root).
+    let out = translucent(
+        d,
+        &[&["render", "scene.toml", "-o", "/proc/out.exr"][..], &fast].concat(),
+    );
+    let stderr = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("cannot write in the folder /proc"), "{stderr}");
+    assert!(!stderr.contains("rendered"), "refused after the render: {stderr}");
+    let exr = std::fs::read(d.join("a.exr")).unwrap();
+    for args in [
+        &["merge", "a.exr", "-o", "a.exr", "--no-png"][..],
+        &["merge", "a.exr", "-o", "./a.exr", "--no-png"],
+        &["merge", "a.exr", "-o", "b.exr", "--png", "a.exr"],
+    ] {
+        let out = translucent(d, args);
+        let stderr = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains("is also the tile a.exr") || stderr.contains("must end in .png"),
+            "{args:?}: {stderr}"
+        );
+        assert_eq!(
+            std::fs::read(d.join("a.exr")).unwrap(),
+            exr,
+            "{args:?} replaced its tile"
+        );
+    }
+    let out = translucent(d, &["merge", "a.exr", "-o", "/proc/m.exr", "--no-png"]);
+    assert!(
+        text(&out.stderr).contains("cannot write in the folder /proc"),
+        "{}",
+        text(&out.stderr)
+    );
+}
