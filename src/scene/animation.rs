@@ -362,7 +362,10 @@ mod tests {
             i64::MIN,
             i64::MAX
         );
-        let e = parse_scene("anim.toml", &far).err().expect("refused").to_string();
+        let e = match parse_scene("anim.toml", &far) {
+            Ok(_) => panic!("accepted"),
+            Err(e) => e.to_string(),
+        };
         assert!(
             e.contains("camera.animation.keys[0].frame") && e.contains("2^53"),
             "{e}"
@@ -371,7 +374,10 @@ mod tests {
             "[camera]\nposition = [0, 1, 10]\nlook_at = [0, 1, 0]\n[camera.animation]\ntype = \"turntable\"\nframes = 4\nfirst_frame = {}\n",
             i64::MAX
         );
-        let e = parse_scene("anim.toml", &far).err().expect("refused").to_string();
+        let e = match parse_scene("anim.toml", &far) {
+            Ok(_) => panic!("accepted"),
+            Err(e) => e.to_string(),
+        };
         assert!(e.contains("camera.animation.first_frame"), "{e}");
     }
 
@@ -395,10 +401,10 @@ mod tests {
             )
         };
         parse_scene("anim.toml", &src(MAX_KEYFRAMES)).unwrap();
-        let e = parse_scene("anim.toml", &src(MAX_KEYFRAMES + 1))
-            .err()
-            .expect("refused")
-            .to_string();
+        let e = match parse_scene("anim.toml", &src(MAX_KEYFRAMES + 1)) {
+            Ok(_) => panic!("accepted"),
+            Err(e) => e.to_string(),
+        };
         assert!(
             e.contains("camera.animation.keys") && e.contains("at most 10000"),
             "{e}"
