@@ -1,5 +1,6 @@
 //! The fuzz harness of every loader (issue 12): mutated valid inputs of the scene TOML, the
-//! `.tcache` cache (density and colour), `.vdb` import, OBJ, PLY and EXR must load or fail with
+//! `.tcache` cache (density and colour), `.vdb` import, OBJ, PLY, EXR and merged EXR tiles
+//! (issue 25: their windows) must load or fail with
 //! an error; never a panic, never an abort, and never more heap than a small multiple of the
 //! input's size.
 //!
@@ -455,6 +456,90 @@ fn exr_images() {
         &load,
     );
     assert_mixed("exr", &t);
+}
+
+/// Tile `index` of 2 of a 6 x 4 image (rows 0..2 or 2..4) whose channel `V` (f32) holds each
+/// pixel's index in the full image, with a scene hash: what `merge` reads.
+fn merge_tile(index: u32) -> Vec<u8> {
+    use translucent::image::exr_header::{ExrMeta, MetaValue};
+    use translucent::image::window::PixelWindow;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("t.exr");
+    let mut meta = ExrMeta::full(6, 4);
+    meta.window = PixelWindow::tile(index, 2, 6, 4).unwrap();
+    meta.attributes.insert("sceneHash".into(), MetaValue::Text("h".into()));
+    let w = meta.window;
+    let v: Vec<f32> = (w.y0..w.y1)
+        .flat_map(|y| (w.x0..w.x1).map(move |x| (y * 6 + x) as f32))
+        .collect();
+    translucent::image::exr_io::write_channels(&path, &meta, vec![("V".into(), exr::prelude::FlatSamples::F32(v))])
+        .unwrap();
+    std::fs::read(&path).unwrap()
+}
+
+/// Issue 25, item 4's class: mutated first tiles (windows, display window, attributes) merged
+/// with an intact second one. Never a panic; and when the merge is accepted, every pixel holds
+/// its own index (no tile misplaced: a window clamped to the corner would move its pixels).
+#[test]
+fn merge_windows() {
+    use translucent::image::exr_io::read_channels;
+    use translucent::image::tile_merge::{merge_tiles, Tile};
+    let dir = tempfile::tempdir().unwrap();
+    let second = dir.path().join("t1.exr");
+    std::fs::write(&second, merge_tile(1)).unwrap();
+    // The first four i32 after the attribute `name` of type box2i in `data` (xmin, ymin, ...).
+    let box2i = |data: &[u8], name: &str| {
+        let tag = [name.as_bytes(), b"\0box2i\0"].concat();
+        let at = data.windows(tag.len()).position(|w| w == tag.as_slice())? + tag.len() + 4;
+        let int = |k: usize| {
+            Some(i32::from_le_bytes(
+                data.get(at + 4 * k..at + 4 * k + 4)?.try_into().ok()?,
+            ))
+        };
+        Some([int(0)?, int(1)?])
+    };
+    let load = |data: &[u8], p: &Path| {
+        let read = |p: &Path| {
+            read_channels(p).map(|(meta, channels)| Tile {
+                name: p.display().to_string(),
+                meta,
+                channels,
+            })
+        };
+        let (Ok(a), Ok(b)) = (read(p), read(&second)) else {
+            return false;
+        };
+        let Ok((meta, channels)) = merge_tiles(&[a, b]) else {
+            return false;
+        };
+        // Accepted: the first tile's data window starts inside its display window, as stored.
+        if let (Some(d), Some(o)) = (box2i(data, "dataWindow"), box2i(data, "displayWindow")) {
+            assert!(
+                d[0] >= o[0] && d[1] >= o[1],
+                "accepted a data window at {d:?} outside the display window at {o:?}"
+            );
+        }
+        if let Some((_, exr::prelude::FlatSamples::F32(v))) = channels.iter().find(|(n, _)| n == "V") {
+            if meta.display == (6, 4) {
+                // Rows 2..4 come from the intact tile, so they must hold their indices.
+                for (i, x) in v.iter().enumerate().skip(12) {
+                    assert_eq!(*x, i as f32, "pixel {i} misplaced");
+                }
+            }
+        }
+        true
+    };
+    let t = fuzz_bytes(
+        "merge",
+        "exr",
+        &[merge_tile(0)],
+        Bound {
+            ratio: 4 * 2048,
+            slack: 1 << 20,
+        },
+        &load,
+    );
+    assert_mixed("merge", &t);
 }
 
 // ---------------------------------------------------------------------------------------
