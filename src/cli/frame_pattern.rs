@@ -87,6 +87,30 @@ mod tests {
         assert_eq!(e("r.%064d.exr", -3).map(|n| n.len()), Some(2 + 64 + 4));
     }
 
+    /// Generated patterns (runs of `#`, `%`, zeros, digits and `d` of any length, 2,000 from a
+    /// fixed seed, frames from i64::MIN to i64::MAX): an expansion or an error, never a panic;
+    /// an expansion keeps the rest of the name and is at most the bound wider per pattern.
+    #[test]
+    fn generated_patterns_expand_or_are_refused() {
+        let mut rng = translucent::sampling::Pcg32::new(25, 8);
+        let pieces = ["#", "%", "0", "7", "d", "%0", "%d", ".", "a"];
+        for _ in 0..2000 {
+            let mut name = String::from("r");
+            for _ in 0..rng.next_u32() % 8 {
+                let piece = pieces[(rng.next_u32() as usize) % pieces.len()];
+                let repeat = [1usize, 2, 63, 64, 65, 70_000][(rng.next_u32() % 6) as usize];
+                name += &piece.repeat(if piece.len() == 1 { repeat } else { 1 });
+            }
+            name += ".exr";
+            let frame = [i64::MIN, -1, 0, 7, i64::MAX][(rng.next_u32() % 5) as usize];
+            if let Ok(Some(p)) = expand(Path::new(&name), frame) {
+                let n = p.file_name().unwrap().to_str().unwrap().len();
+                assert!(n <= name.len() + MAX_WIDTH + 20, "{} -> {n} bytes", name.len());
+                assert!(p.to_str().unwrap().ends_with(".exr"));
+            }
+        }
+    }
+
     /// Issue 25, item 8: a pattern of 65,536 or more digits panicked in the formatter; any
     /// pattern wider than the bound is an error naming it, never a panic.
     #[test]
