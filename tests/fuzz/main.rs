@@ -613,7 +613,16 @@ fn scenes() {
     let body = &docs[docs.find("## Example").unwrap()..];
     let start = body.find("```toml\n").unwrap() + "```toml\n".len();
     let example = body[start..start + body[start..].find("```").unwrap()].to_string();
-    let bases = [DEFAULT_SCENE.to_string(), example];
+    // A third base with area lights whose radiance comes from a power over a small size, so
+    // hostile values reach `power`, `radius` and the edges (issue 25, item 10).
+    let lit = format!(
+        "{DEFAULT_SCENE}\n[[lights]]\ntype = \"sphere\"\nposition = [0.0, 8.0, 0.0]\nradius = 0.01\npower = [50.0, 50.0, 50.0]\n\
+         [[lights]]\ntype = \"rect\"\nposition = [0.0, -8.0, 0.0]\nedge_u = [0.001, 0.0, 0.0]\nedge_v = [0.0, 0.0, 0.001]\npower = [10.0, 10.0, 10.0]\n"
+    );
+    if let Err(e) = parse_scene("lit.toml", &lit) {
+        panic!("the lit base does not load: {e}");
+    }
+    let bases = [DEFAULT_SCENE.to_string(), example, lit];
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("s.toml");
     // A scene is small; building it makes noise tables, lights and a BVH.
@@ -625,7 +634,22 @@ fn scenes() {
         let Ok(src) = std::str::from_utf8(data) else {
             return false;
         };
-        parse_scene("fuzz.toml", src).is_ok()
+        let Ok(loaded) = parse_scene("fuzz.toml", src) else {
+            return false;
+        };
+        // Issue 25, item 10: an accepted area light's radiance is finite and within the bound
+        // (a power over a tiny radius, or a huge radiance, was accepted and rendered black).
+        for l in &loaded.scene.lights {
+            use translucent::light::Light;
+            if let Light::Sphere { radiance, .. } | Light::Rect { radiance, .. } = l {
+                let max = translucent::scene::build::MAX_RADIANCE;
+                assert!(
+                    radiance.is_finite() && radiance.max_element() <= max,
+                    "accepted radiance {radiance:?}"
+                );
+            }
+        }
+        true
     };
     let mut tally = Tally::default();
     let mut rng = Pcg32::new(SEED, 99);
