@@ -534,3 +534,43 @@ fn caches_whose_contents_do_not_match_their_key_are_rebaked_or_refused() {
     let e = format!("{:#}", prepare(scene, &opts).unwrap_err());
     assert!(e.contains("lights[0].cache") && e.contains("index_min"), "{e}");
 }
+
+/// The fuzz class of issue 25, item 11: forgeries drawn from a fixed seed (the voxel size
+/// scaled, the first index moved on one axis, one transmission channel scaled above 1), each
+/// with the file's key and valid checksums: every one is re-baked, never used.
+#[test]
+fn generated_forgeries_of_a_light_cache_are_never_used() {
+    type Rgba = [f32; 4];
+    let dir = tempfile::tempdir().unwrap();
+    let mut scene = parse_scene("t.toml", SPHERE_SCENE).unwrap().scene;
+    scene.settings.light_cache_resolution = 12;
+    let first = prepared(scene.clone(), dir.path(), true);
+    let light = first.light_reports()[0].path.clone();
+    let mut rng = Pcg32::new(25, 11);
+    for case in 0..24 {
+        let kind = rng.next_u32() % 3;
+        let axis = (rng.next_u32() % 3) as usize;
+        let amount = 1 + (rng.next_u32() % 8) as i32;
+        let sign = if rng.next_u32() % 2 == 0 { 1 } else { -1 };
+        forge::<Rgba>(&light, |t, lo, data, ranges| match kind {
+            0 => t.voxel_size[axis] *= [0.5, 2.0, 1.001][amount as usize % 3],
+            1 => lo[axis] += sign * amount,
+            _ => {
+                let k = 1.5 + amount as f32;
+                let c = 1 + axis;
+                data.iter_mut().for_each(|v| v[c] *= k);
+                for r in ranges.chunks_exact_mut(8) {
+                    r[c] *= k;
+                    r[4 + c] *= k;
+                }
+            }
+        });
+        let p = prepared(scene.clone(), dir.path(), true);
+        let r = &p.light_reports()[0];
+        let why = r.rebake_reason.clone().unwrap_or_default();
+        assert!(
+            r.baked.is_some() && why.contains("do not match its key"),
+            "case {case} (kind {kind}): {why}"
+        );
+    }
+}
