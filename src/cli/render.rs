@@ -215,8 +215,9 @@ fn has_extension(path: &Path, ext: &str) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case(ext))
 }
 
-/// Refuses an output whose folder does not exist, which would otherwise fail only after the
-/// render.
+/// Refuses an output whose folder does not exist or takes no new file (read-only), or that
+/// names something other than a regular file (a folder, a device, a symbolic link: the rule
+/// of [`translucent::image::atomic_file`]), which would otherwise fail only after the render.
 fn check_folder(flag: &str, path: &Path) -> anyhow::Result<()> {
     let dir = path
         .parent()
@@ -228,6 +229,7 @@ fn check_folder(flag: &str, path: &Path) -> anyhow::Result<()> {
         path.display(),
         dir.display()
     );
+    translucent::image::atomic_file::check_writable(path).map_err(|e| anyhow::anyhow!("{flag}: {e}"))?;
     Ok(())
 }
 
@@ -361,7 +363,7 @@ fn aov_channel_count(set: AovSet, lights: usize) -> u32 {
 fn expand_frame_patterns(args: &mut RenderArgs) -> anyhow::Result<()> {
     let frame = args.frame;
     let expand = |flag: &str, p: &mut PathBuf| -> anyhow::Result<()> {
-        match (frame_pattern::expand(p, frame.unwrap_or(0)), frame) {
+        match (frame_pattern::expand(p, frame.unwrap_or(0))?, frame) {
             (Some(_), None) => anyhow::bail!(
                 "{flag} {}: has a frame pattern (# or %d) but no --frame K was given",
                 p.display()
@@ -545,7 +547,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
         (None, None) => PixelWindow::full(w, h),
     };
     for w in scene_warnings(&scene) {
-        eprintln!("warning: {w}");
+        errln!("warning: {w}");
     }
     let (w, h) = (window.width(), window.height());
     translucent::memory::ensure_fits(
@@ -582,7 +584,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
     let scene = prepared.scene();
     for r in prepared.field_reports() {
         match (&r.baked, &r.rebake_reason) {
-            (Some(s), reason) => eprintln!(
+            (Some(s), reason) => errln!(
                 "{}: baked {} of {} into {} ({:.2} s){}",
                 if reason.is_some() { "re-baked" } else { "cache" },
                 r.role.name(),
@@ -594,7 +596,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
                     .map(|w| format!(": previous file unusable: {w}"))
                     .unwrap_or_default()
             ),
-            (None, _) => eprintln!("cache: {} of {} from {}", r.role.name(), r.material, r.path.display()),
+            (None, _) => errln!("cache: {} of {} from {}", r.role.name(), r.material, r.path.display()),
         }
     }
     for r in prepared.light_reports() {
@@ -606,7 +608,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
             continue;
         }
         if let LightCacheKind::Marched { choice } = r.kind {
-            eprintln!(
+            errln!(
                 "light cache: none for light {} over object {}: marched with {} shadow ray(s) per view step{}",
                 r.light,
                 r.object,
@@ -626,7 +628,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
             "light cache"
         };
         match (&r.baked, &r.rebake_reason) {
-            (Some(s), reason) => eprintln!(
+            (Some(s), reason) => errln!(
                 "{what}: {} light {} over object {} into {} ({:.2} s, {} voxels/s){}",
                 if reason.is_some() { "re-baked" } else { "baked" },
                 r.light,
@@ -639,7 +641,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
                     .map(|w| format!(": previous file unusable: {w}"))
                     .unwrap_or_default()
             ),
-            (None, _) => eprintln!(
+            (None, _) => errln!(
                 "{what}: light {} over object {} from {}",
                 r.light,
                 r.object,
@@ -672,7 +674,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
         write_png(path, w, h, &strip, scene.settings.exposure)?;
     }
     let s = &out.stats;
-    eprintln!(
+    errln!(
         "rendered {}x{} at {} spp in {:.2} s: {} shaded points, {:.0} density evaluations per shaded point ({} noise evaluations, {} cache lookups in all) -> {}",
         out.film.width,
         out.film.height,

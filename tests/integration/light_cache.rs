@@ -380,3 +380,199 @@ fn sphere_lights_are_marched_beside_cached_point_lights() {
     let (_, cached, _) = both(&src, 16, 1);
     assert!(cached.stats.light_cache_lookups > 0 && cached.stats.shadow_marches > 0);
 }
+
+/// A closed unit cube about the origin as OBJ text, its corners' shading normals all `vn`.
+fn cube_obj(vn: [f32; 3]) -> String {
+    let mut s = format!("vn {} {} {}\n", vn[0], vn[1], vn[2]);
+    for i in 0..8 {
+        let c = |bit: i32| if i & bit != 0 { 0.5 } else { -0.5 };
+        s += &format!("v {} {} {}\n", c(1), c(2), c(4));
+    }
+    // Two outward triangles per face (vertex k = x + 2y + 4z, one-based below).
+    for [a, b, c, d] in [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ] {
+        let f = |x: i32| format!("{}//1", x + 1);
+        s += &format!("f {} {} {}\nf {} {} {}\n", f(a), f(b), f(c), f(a), f(c), f(d));
+    }
+    s
+}
+
+/// A mesh's shading normals set the Fresnel factor where a shadow ray leaves it, so edited
+/// `vn` lines give another light-cache key (named `shading_normals`), and the second render
+/// bakes instead of reading the first's cache.
+#[test]
+fn edited_shading_normals_give_another_light_cache_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let key_with = |vn: [f32; 3]| {
+        std::fs::write(dir.path().join("cube.obj"), cube_obj(vn)).unwrap();
+        let src = SPHERE_SCENE.replace(
+            "type = \"sphere\"\nradius = 1.0",
+            "type = \"mesh\"\npath = \"cube.obj\"\nsmooth = true",
+        );
+        std::fs::write(dir.path().join("s.toml"), src).unwrap();
+        let scene = translucent::scene::load_scene(&dir.path().join("s.toml"))
+            .unwrap_or_else(|e| panic!("{e:#}"))
+            .scene;
+        light_key(&scene, 0, 0, 0.05)
+    };
+    let up = key_with([0.0, 1.0, 0.0]);
+    let tilted = key_with([0.0, 0.8, 0.6]);
+    assert_eq!(
+        up.hash_hex(),
+        key_with([0.0, 1.0, 0.0]).hash_hex(),
+        "the same normals, the same key"
+    );
+    assert_ne!(up.hash_hex(), tilted.hash_hex());
+    let why = tilted.mismatch(&up).unwrap();
+    assert!(why.contains("shading_normals"), "{why}");
+}
+
+/// Rewrites the grid of cache file `path` through `edit` (transform, first index, voxels and
+/// ranges), with the file's own key and fresh checksums: a forged or buggy writer's file.
+fn forge<S: translucent::field::grid::Voxel>(
+    path: &Path,
+    edit: impl Fn(&mut translucent::field::grid::GridTransform, &mut glam::IVec3, &mut Vec<S>, &mut Vec<f32>),
+) {
+    use translucent::field::grid::file::{read_grid, write_grid};
+    let (g, key) = read_grid::<S>(path).unwrap();
+    let (mut t, mut lo, mut data, mut ranges) = (g.transform(), g.index_min(), g.data().to_vec(), g.ranges().to_vec());
+    edit(&mut t, &mut lo, &mut data, &mut ranges);
+    let forged = translucent::field::grid::SparseGrid::new(
+        t,
+        lo,
+        g.bricks(),
+        g.table().to_vec(),
+        g.tiles().to_vec(),
+        data,
+        ranges,
+    )
+    .unwrap();
+    write_grid(path, &forged, &key).unwrap();
+}
+
+/// A checksum proves the bytes are the ones written, not the ones a key needs: a light cache
+/// with another voxel size (another resolution), a shifted first index or transmission
+/// factors above 1, and a density cache with a shifted brick layout, each with its own key and
+/// valid checksums, are re-baked (auto mode) with the field named, never used; a named light
+/// cache so forged is refused.
+#[test]
+fn caches_whose_contents_do_not_match_their_key_are_rebaked_or_refused() {
+    type Rgba = [f32; 4];
+    let dir = tempfile::tempdir().unwrap();
+    let mut scene = parse_scene("t.toml", SPHERE_SCENE).unwrap().scene;
+    scene.settings.light_cache_resolution = 16;
+    let first = prepared(scene.clone(), dir.path(), true);
+    let light = first.light_reports()[0].path.clone();
+    let density = first.field_reports()[0].path.clone();
+    let bytes = std::fs::read(&light).unwrap();
+    let rebaked_light = |forgery: &str, field: &str| {
+        let p = prepared(scene.clone(), dir.path(), true);
+        let r = &p.light_reports()[0];
+        let why = r.rebake_reason.clone().unwrap_or_default();
+        assert!(r.baked.is_some() && why.contains(field), "{forgery}: {why}");
+        assert_eq!(
+            std::fs::read(&light).unwrap(),
+            bytes,
+            "{forgery}: the re-bake mends the file"
+        );
+    };
+    forge::<Rgba>(&light, |t, _, _, _| t.voxel_size = t.voxel_size.map(|h| h * 0.5));
+    rebaked_light("half the voxel size", "transform");
+    forge::<Rgba>(&light, |_, lo, _, _| lo.x += 1);
+    rebaked_light("a shifted first index", "index_min");
+    // Doubling the transmission factors keeps every brick's range consistent (checksums and
+    // ranges hold), but a factor above 1 is impossible.
+    forge::<Rgba>(&light, |_, _, data, ranges| {
+        for v in data.iter_mut() {
+            v[1] *= 2.0;
+        }
+        for r in ranges.chunks_exact_mut(8) {
+            r[1] *= 2.0;
+            r[5] *= 2.0;
+        }
+    });
+    rebaked_light("transmission above 1", "channel 1 outside [0, 1]");
+
+    let density_bytes = std::fs::read(&density).unwrap();
+    forge::<f32>(&density, |_, lo, _, _| lo.y -= 8);
+    let p = prepared(scene.clone(), dir.path(), true);
+    let why = p.field_reports()[0].rebake_reason.clone().unwrap_or_default();
+    assert!(
+        p.field_reports()[0].baked.is_some() && why.contains("index_min"),
+        "{why}"
+    );
+    assert_eq!(std::fs::read(&density).unwrap(), density_bytes);
+
+    // A named light cache: refused, naming the key and the field.
+    let named = dir.path().join("named.tcache");
+    let src = SPHERE_SCENE.replace(
+        "intensity = [40.0, 40.0, 40.0]",
+        &format!(
+            "intensity = [40.0, 40.0, 40.0]\ncache = {:?}",
+            named.display().to_string()
+        ),
+    );
+    let mut scene = parse_scene("t.toml", &src).unwrap().scene;
+    scene.settings.light_cache_resolution = 16;
+    let bake = PrepareOptions {
+        cache: CacheMode::Dir(dir.path().to_path_buf()),
+        light_cache: CacheMode::Dir(dir.path().to_path_buf()),
+        force_bake: true,
+        ..Default::default()
+    };
+    prepare(scene.clone(), &bake).unwrap();
+    forge::<Rgba>(&named, |_, lo, _, _| lo.z += 2);
+    let opts = PrepareOptions {
+        cache: CacheMode::Dir(dir.path().to_path_buf()),
+        light_cache: CacheMode::Dir(dir.path().to_path_buf()),
+        ..Default::default()
+    };
+    let e = format!("{:#}", prepare(scene, &opts).unwrap_err());
+    assert!(e.contains("lights[0].cache") && e.contains("index_min"), "{e}");
+}
+
+/// The fuzz class of issue 25, item 11: forgeries drawn from a fixed seed (the voxel size
+/// scaled, the first index moved on one axis, one transmission channel scaled above 1), each
+/// with the file's key and valid checksums: every one is re-baked, never used.
+#[test]
+fn generated_forgeries_of_a_light_cache_are_never_used() {
+    type Rgba = [f32; 4];
+    let dir = tempfile::tempdir().unwrap();
+    let mut scene = parse_scene("t.toml", SPHERE_SCENE).unwrap().scene;
+    scene.settings.light_cache_resolution = 12;
+    let first = prepared(scene.clone(), dir.path(), true);
+    let light = first.light_reports()[0].path.clone();
+    let mut rng = Pcg32::new(25, 11);
+    for case in 0..24 {
+        let kind = rng.next_u32() % 3;
+        let axis = (rng.next_u32() % 3) as usize;
+        let amount = 1 + (rng.next_u32() % 8) as i32;
+        let sign = if rng.next_u32() % 2 == 0 { 1 } else { -1 };
+        forge::<Rgba>(&light, |t, lo, data, ranges| match kind {
+            0 => t.voxel_size[axis] *= [0.5, 2.0, 1.001][amount as usize % 3],
+            1 => lo[axis] += sign * amount,
+            _ => {
+                let k = 1.5 + amount as f32;
+                let c = 1 + axis;
+                data.iter_mut().for_each(|v| v[c] *= k);
+                for r in ranges.chunks_exact_mut(8) {
+                    r[c] *= k;
+                    r[4 + c] *= k;
+                }
+            }
+        });
+        let p = prepared(scene.clone(), dir.path(), true);
+        let r = &p.light_reports()[0];
+        let why = r.rebake_reason.clone().unwrap_or_default();
+        assert!(
+            r.baked.is_some() && why.contains("do not match its key"),
+            "case {case} (kind {kind}): {why}"
+        );
+    }
+}
