@@ -301,6 +301,12 @@ fn smooth_icosphere_converges_faster_than_faceted() {
                   [[lights]]\ntype = \"point\"\nposition = [-2, 1, -4]\nintensity = [10, 10, 10]";
     let mut reference = scene(material, lights);
     reference.settings.max_depth = 1;
+    // The straight light connection: this checks what the shading normals do on the camera
+    // side. Under the exact one the mesh's light paths are found one per point, where the
+    // sphere's are all found, and the back light's caustic lies on the view rays (measured:
+    // worst ray 58 % / 56 % flat, 5.1 % / 10 % smooth at levels 3 / 4;
+    // docs/exact-light-connection.md).
+    reference.settings.light_path = crate::medium::light_path::LightPath::Straight;
     reference.edit_objects(|o| {
         o[0].set_shape(Shape::Sphere(crate::geometry::sphere::Sphere {
             centre: Vec3::ZERO,

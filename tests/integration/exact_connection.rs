@@ -122,3 +122,35 @@ fn the_fast_path_agrees_with_the_reference_under_the_exact_connection() {
     );
     crate::reference::assert_single_scattering_agrees("exact connection", &scene, false);
 }
+
+/// At an index-matched boundary (eta 1) the exact connection is the straight one: the image
+/// is the same to the bit, fast path and reference alike.
+#[test]
+fn index_matched_scenes_render_as_with_the_straight_connection() {
+    let lights = format!(
+        "[[lights]]\ntype = \"point\"\nposition = [-2.0, 2.0, 3.0]\nintensity = [12.0, 12.0, 12.0]\n{SPHERE_LIGHT}"
+    );
+    let render = |path: &str, integrator| {
+        let scene = sphere_scene(
+            &material(1.0),
+            &format!("spp = 2\nlight_path = \"{path}\""),
+            &lights,
+            30.0,
+            8,
+        );
+        let opts = translucent::prepare::PrepareOptions {
+            integrator,
+            ..Default::default()
+        };
+        let prepared = translucent::prepare::prepare(scene, &opts).unwrap();
+        translucent::render::render(&prepared, None).film.combined().to_vec()
+    };
+    use translucent::prepare::IntegratorKind;
+    for integrator in [IntegratorKind::Fast, IntegratorKind::Reference { max_scatter: 1 }] {
+        assert_eq!(
+            render("exact", integrator),
+            render("straight", integrator),
+            "{integrator:?}"
+        );
+    }
+}
