@@ -139,7 +139,11 @@ impl LightCache {
         });
         let spread = (hi - lo).yzw().max_element();
         if let Some(dirs) = &self.dirs {
-            if hi.x - lo.x > self.jump || spread > EDGE_SPREAD {
+            // `B` holds the ray tube's gain here, which lensing varies smoothly by more than
+            // the straight cache's `B` varies: an edge is a spread of at least EDGE_SPREAD and
+            // of EXACT_EDGE_FRACTION of the largest corner (a shadow edge spreads it wholly).
+            let edge = spread > EDGE_SPREAD.max(EXACT_EDGE_FRACTION * hi.yzw().max_element());
+            if hi.x - lo.x > self.jump || edge {
                 return (deliver(ctx, object, m, x, light, ls, inside), true);
             }
             let (cd, td) = dirs.corners(x - origin);
@@ -173,6 +177,12 @@ impl LightCache {
 /// of the default scene's lookups for no gain in accuracy; at 0.1, 1.7 %: measured with
 /// `render --stats`.)
 pub const EDGE_SPREAD: f32 = 0.1;
+
+/// Under the exact connection, the fraction of the largest corner's `B` that a lookup's
+/// spread of `B` must also exceed to be taken for an edge ([`EDGE_SPREAD`] alone flagged a
+/// third of the default scene's lookups, where the lensing gain varies smoothly; measured
+/// with `render --stats`, BENCHMARKS.md "Light path").
+pub const EXACT_EDGE_FRACTION: f32 = 0.3;
 
 /// The cached value `(D, B)` at world point `x` (inside the object or within a voxel of it)
 /// for light sample `ls`, with the density field `density` (concrete, the medium's) and the
