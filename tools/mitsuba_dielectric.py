@@ -57,7 +57,9 @@ split by what happens after the scattering event, each kept as its own image:
 - `all`: reflections too (internal reflections inside the boundary before the light leaves,
   reflections off the outside of the other tube), up to 8 light-side events.
 
-The comparison uses `direct` unless `--mitsuba-term` names another; all three are printed.
+Mitsuba's passes are kept in `--out` (`mitsuba-*.npz`, named by the scene, size, spp, passes
+and variant) and reused by later runs of the same scene, so translucent's options (its
+`--light-path`, spp) can be compared against one Mitsuba render. The comparison uses `direct` unless `--mitsuba-term` names another; all three are printed.
 
 Noise: the `--spp` samples per pixel are split into `--passes` independent passes (seeds
 differ); per 8 x 8 block the standard error of Mitsuba's mean is the passes' standard
@@ -66,7 +68,8 @@ deviation / sqrt(passes), printed as a relative figure (median and RMS over the 
 ## Comparisons
 
 translucent renders the same scene (its TOML is written beside the images) with the release
-binary, once with the fast integrator and once with `--integrator reference --max-scatter 1`,
+binary (`--light-cache off`: the fast path's marched connection, not a light cache's
+approximation of it), once with the fast integrator and once with `--integrator reference --max-scatter 1`,
 `--translucent-spp` samples each, and the `single.R/G/B` layer (channel mean: the scene is
 grey except the environment map, and both sides average the channels alike) is compared with
 Mitsuba's: the image mean ratio (translucent / Mitsuba), the 5th and 95th percentiles of the
@@ -368,7 +371,10 @@ def mitsuba_render(a, scene, env):
 
 
 def translucent_render(a, toml, exr, reference):
-    cmd = [os.path.join(ROOT, "target", "release", "translucent"), "render", toml, "-o", exr, "--no-png", "-q"]
+    # Light caches off: the fast path's own light connection, marched, not a cache's
+    # approximation of it (docs/light-cache.md measures those separately).
+    cmd = [os.path.join(ROOT, "target", "release", "translucent"), "render", toml, "-o", exr, "--no-png", "-q",
+           "--light-cache", "off"]
     if reference:
         cmd += ["--integrator", "reference", "--max-scatter", "1"]
     start = time.perf_counter()
@@ -428,9 +434,16 @@ def main():
         timg[integ] = np.stack([r[0] for r in runs])
         alpha = runs[0][1]
         print(f"translucent {integ}: {runs[0][2]:.1f} s per render", flush=True)
-    scene = mitsuba_scene(a, obj_path)
-    passes, cover = mitsuba_render(a, scene, env)
-    np.save(os.path.join(a.out, name + "-mitsuba.npy"), passes.mean(0))
+    # Mitsuba's passes do not depend on translucent's options: kept and reused (delete to redo).
+    cache = os.path.join(a.out, f"mitsuba-{a.shape}-eta{a.eta}-r{a.roughness}-{a.light}-{a.size}px-"
+                                f"{a.spp}x{a.passes}-{a.variant}.npz")
+    if os.path.exists(cache):
+        with np.load(cache) as f:
+            passes, cover = f["passes"], f["cover"]
+        print(f"mitsuba: the passes of {cache}")
+    else:
+        passes, cover = mitsuba_render(a, mitsuba_scene(a, obj_path), env)
+        np.savez(cache, passes=passes, cover=cover)
     i = TERMS.index(a.mitsuba_term)
     m_img = passes[:, i].mean(0)
     pb = blocks(passes[:, i])
