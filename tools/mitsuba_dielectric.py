@@ -463,6 +463,14 @@ def main():
     print("|---|---|---|---|---|---|")
     compare(f"fast, {a.translucent_spp} spp x 2", timg["fast"], m_img, m_se_rel, mask)
     compare(f"reference --max-scatter 1, {a.reference_spp} spp x 2", timg["reference"], m_img, m_se_rel, mask)
+    # Where the difference is: the fast path's block ratios (x 100, rows top to bottom; "." a
+    # block left out), and Mitsuba's image as an EXR beside translucent's.
+    r = blocks(timg["fast"].mean(0)) / np.maximum(blocks(m_img), 1e-30)
+    print("fast / mitsuba per 8x8 block (x 100):")
+    for row, keep in zip(r, mask):
+        print(" ".join(f"{100 * v:4.0f}" if k else "   ." for v, k in zip(row, keep)))
+    mi.Bitmap(np.repeat(m_img[..., None], 3, 2).astype(np.float32)).write(
+        os.path.join(a.out, f"{name}-mitsuba-{a.mitsuba_term}.exr"))
 
 
 if __name__ == "__main__":
