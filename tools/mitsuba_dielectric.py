@@ -59,7 +59,11 @@ split by what happens after the scattering event, each kept as its own image:
 
 Mitsuba's passes are kept in `--out` (`mitsuba-*.npz`, named by the scene, size, spp, passes
 and variant) and reused by later runs of the same scene, so translucent's options (its
-`--light-path`, spp) can be compared against one Mitsuba render. The comparison uses `direct` unless `--mitsuba-term` names another; all three are printed.
+`--light-path`, spp) can be compared against one Mitsuba render; `--reuse` also takes
+translucent's EXRs already there (to compare them with another `--mitsuba-term`). The comparison uses `refractions` unless `--mitsuba-term` names another (on the sphere it
+is `direct`: a convex shape is left once; on the torus it is the exact answer of a connection
+that refracts at each crossing, and at eta 1 translucent's straight connection through the
+other tube is exactly it); the image means of all three are printed.
 
 Noise: the `--spp` samples per pixel are split into `--passes` independent passes (seeds
 differ); per 8 x 8 block the standard error of Mitsuba's mean is the passes' standard
@@ -127,9 +131,11 @@ def parse_args():
     p.add_argument("--translucent-spp", type=int, default=64, help="per render of the fast integrator")
     p.add_argument("--reference-spp", type=int, default=1024, help="per render of the reference")
     p.add_argument("--light-path", default=None, help="translucent's [render] light_path (default: its own)")
-    p.add_argument("--mitsuba-term", choices=TERMS, default="direct")
+    p.add_argument("--mitsuba-term", choices=TERMS, default="refractions")
     p.add_argument("--out", default=os.path.join(ROOT, "target", "mitsuba-dielectric"))
     p.add_argument("--lanes", type=int, default=1 << 20, help="paths traced at once")
+    p.add_argument("--reuse", action="store_true",
+                   help="use translucent's EXRs already in --out (same scene and options) instead of rendering")
     return p.parse_args()
 
 
@@ -378,7 +384,8 @@ def translucent_render(a, toml, exr, reference):
     if reference:
         cmd += ["--integrator", "reference", "--max-scatter", "1"]
     start = time.perf_counter()
-    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    if not (a.reuse and os.path.exists(exr)):
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
     took = time.perf_counter() - start
     layers = dict(mi.Bitmap(exr).split())
     single = np.array(layers["single"], dtype=np.float64).mean(2)
