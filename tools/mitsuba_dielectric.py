@@ -57,13 +57,15 @@ split by what happens after the scattering event, each kept as its own image:
 - `all`: reflections too (internal reflections inside the boundary before the light leaves,
   reflections off the outside of the other tube), up to 8 light-side events.
 
+The comparison uses `refractions` unless `--mitsuba-term` names another: on the sphere it is
+`direct` (a convex shape is left once); on the torus it is the exact answer of a connection
+that refracts at each crossing (and at eta 1 translucent's straight connection through the
+other tube is exactly it). The image means of all three are printed.
+
 Mitsuba's passes are kept in `--out` (`mitsuba-*.npz`, named by the scene, size, spp, passes
 and variant) and reused by later runs of the same scene, so translucent's options (its
 `--light-path`, spp) can be compared against one Mitsuba render; `--reuse` also takes
-translucent's EXRs already there (to compare them with another `--mitsuba-term`). The comparison uses `refractions` unless `--mitsuba-term` names another (on the sphere it
-is `direct`: a convex shape is left once; on the torus it is the exact answer of a connection
-that refracts at each crossing, and at eta 1 translucent's straight connection through the
-other tube is exactly it); the image means of all three are printed.
+translucent's EXRs already there (to compare them with another `--mitsuba-term`).
 
 Noise: the `--spp` samples per pixel are split into `--passes` independent passes (seeds
 differ); per 8 x 8 block the standard error of Mitsuba's mean is the passes' standard
