@@ -472,6 +472,15 @@ def main():
     print("|---|---|---|---|---|---|")
     compare(f"fast, {a.translucent_spp} spp x 2", timg["fast"], m_img, m_se_rel, mask)
     compare(f"reference --max-scatter 1, {a.reference_spp} spp x 2", timg["reference"], m_img, m_se_rel, mask)
+    # Fireflies: pixels above 3 x Mitsuba's in either seed (Mitsuba's own per-pixel noise is
+    # about 8 x its per-block figure, under 25 %), and the mean ratio with them set to Mitsuba's.
+    lit = m_img > 0.1 * m_img[m_img > 0].mean()
+    for integ in ("fast", "reference"):
+        hot = lit & np.any(timg[integ] > 3 * m_img, 0)
+        kept = np.where(hot, m_img, timg[integ].mean(0))
+        print(f"{integ}: {hot.sum()} of {lit.sum()} lit pixels above 3x mitsuba's, holding "
+              f"{100 * timg[integ].mean(0)[hot].sum() / timg[integ].mean(0).sum():.2f} % of the light; "
+              f"mean ratio with them set to mitsuba's {kept.mean() / m_img.mean():.4f}")
     # Where the difference is: the fast path's block ratios (x 100, rows top to bottom; "." a
     # block left out), and Mitsuba's image as an EXR beside translucent's.
     r = blocks(timg["fast"].mean(0)) / np.maximum(blocks(m_img), 1e-30)
