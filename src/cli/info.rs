@@ -10,7 +10,6 @@ use super::{load, thousands};
 use translucent::integrator::single_scatter::equiangular_samples;
 use translucent::light::Light;
 use translucent::sampling::ViewSampling;
-use translucent::scene::build::MAX_STEPS;
 use translucent::scene::desc::{LightDesc, MaterialDesc, SceneDesc};
 use translucent::scene::{Scene, StepRule};
 
@@ -116,13 +115,22 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
                 }
             }
         }
-        let bytes = needed * 512 * 16 + bricks.x as u64 * bricks.y as u64 * bricks.z as u64 * 4;
+        let exact = scene.settings.light_path == translucent::medium::light_path::LightPath::Exact
+            && o.medium().is_some_and(|m| m.eta() != 1.0);
+        // Under the exact connection a delta light's cache has a second grid, its directions.
+        let grids = if exact { 2 } else { 1 };
+        let bytes = grids * (needed * 512 * 16 + bricks.x as u64 * bricks.y as u64 * bricks.z as u64 * 4);
         let delta = scene.lights.iter().filter(|l| l.is_delta()).count();
         if delta > 0 {
             outln!(
-                "#   light caches         object {i}: one per light ({}), each a {} x {} x {} voxel grid \
+                "#   light caches         object {i}: one per light ({}){}, each a {} x {} x {} voxel grid \
              (light_cache_resolution {res}) of at most {} bricks, about {} bytes in memory and on disk",
                 delta,
+                if exact {
+                    " of the exact connection (two grids: (D, B) and the paths' directions)"
+                } else {
+                    ""
+                },
                 bricks.x * 8,
                 bricks.y * 8,
                 bricks.z * 8,
@@ -132,6 +140,14 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
         }
         let sh = translucent::integrator::sh_light_cache::ShSettings::default();
         for (l, _) in scene.lights.iter().enumerate().filter(|(_, l)| !l.is_delta()) {
+            if exact {
+                outln!(
+                    "#   light caches         object {i}, light {l}: marched ({} shadow ray(s) per view step): the exact \
+                     connection through a refractive boundary has no SH cache",
+                    scene.settings.light_samples
+                );
+                continue;
+            }
             let Some(c) = translucent::integrator::sh_light_cache::choose(scene, i, l, &sh) else {
                 continue;
             };
@@ -405,12 +421,12 @@ pub fn estimate_work(scene: &Scene) -> WorkEstimate {
                 .map_or(0.0, |h| h.t);
             let radius = obj.shape().bounds().map_or(1.0, |b| b.extent().max_element() * 0.5);
             hits += 1;
-            let steps = scene.settings.view.steps(chord, MAX_STEPS);
+            let steps = scene.settings.view.steps(chord);
             view_sum += steps as f64;
             eq_sum += equiangular_samples(steps) as f64;
             shadow_sum += match scene.settings.shadow {
                 StepRule::Count(n) => n as f64,
-                r => r.steps(radius, MAX_STEPS) as f64,
+                r => r.steps(radius) as f64,
             };
         }
     }

@@ -1,13 +1,17 @@
 //! `translucent render [SCENE.toml] [-o OUT.exr|OUT.png] [--png OUT.png] [--threads N] [--stats]
-//! [--integrator fast|reference] [--max-scatter K] [--aov Z,P,N,albedo,id,lights]
+//! [--integrator fast|reference] [--max-scatter K] [--reference-lights connect|hit] [--aov Z,P,N,albedo,id,lights]
 //! [--crop X0 Y0 X1 Y1 | --tile I/N] [--frame K] [--reproducible]`.
 //!
 //! A crop or tile renders a window of the image ([`PixelWindow`]); every pixel equals the same
 //! pixel of a full render. The EXR's header carries the windows, the camera matrices, the
 //! render settings and the scene hash ([`translucent::render_header`]).
 //!
-//! Every flag is checked ([`Outputs::from_args`], [`check_flags`]) before the scene is loaded,
-//! so a typo costs nothing: no cache is baked and no pixel rendered before it is reported. A
+//! Every flag is checked before any work, so a typo costs nothing: no cache is baked and no
+//! pixel rendered before it is reported. The outputs ([`Outputs::from_args`]) and the flags
+//! that are no scene key ([`check_flags`]) before the scene is read; those that stand for a
+//! scene key (`--spp`, `--size`, `--exposure`, the cache flags, ...: [`edit_scene`]) edit its
+//! description, and the build checks them with the file's ranges before it reads any file the
+//! scene names, each error naming the flag. A
 //! scene without lights or objects renders, with a warning ([`scene_warnings`]). Progress goes
 //! to standard error ([`super::progress`]): a bar on a terminal, plain lines elsewhere.
 
@@ -16,10 +20,10 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use clap::{Args, ValueEnum};
 
-use super::cache_args::{apply_overrides, check_overrides, CacheOverrides};
+use super::cache_args::{apply_overrides, CacheOverrides, RENDER_FLAGS};
 use super::frame_pattern;
 use super::progress::RenderProgress;
-use super::{load, thousands};
+use super::{source, thousands};
 use translucent::image::exr_io::write_exr_meta;
 use translucent::image::png_out::write_png;
 use translucent::image::window::PixelWindow;
@@ -30,6 +34,8 @@ use translucent::render::render_window;
 use translucent::render_header::{exr_meta, scene_hash, RenderSetup};
 use translucent::sampling::{SamplerKind, ViewSampling};
 use translucent::scene::aov::AovSet;
+use translucent::scene::ReferenceLights;
+use translucent::scene::SceneSource;
 use translucent::stats::Stats;
 
 /// Arguments of `translucent render`.
@@ -112,6 +118,12 @@ pub struct RenderArgs {
     /// single-scattering integrator's quantity). Default: unlimited.
     #[arg(long, value_name = "K")]
     pub max_scatter: Option<u32>,
+    /// With `--integrator reference`: how scattering points in media reach lights (overrides
+    /// render.reference_lights): `connect` (next-event estimation through the light
+    /// connection) or `hit` (only the lights a path hits once out of the medium: area and
+    /// environment lights).
+    #[arg(long, value_enum)]
+    pub reference_lights: Option<ReferenceLightsArg>,
     /// Render only the pixels X0 <= x < X1, Y0 <= y < Y1 (full-image coordinates, (0, 0) the
     /// top-left pixel). The EXR holds the window as its data window within the full display
     /// window; the PNG is the window alone.
@@ -172,6 +184,15 @@ pub enum IntegratorArg {
     Reference,
 }
 
+/// The `--reference-lights` values (see `translucent::scene::ReferenceLights`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ReferenceLightsArg {
+    /// Next-event estimation through the light connection.
+    Connect,
+    /// Lights count where the path hits them.
+    Hit,
+}
+
 /// The `--layers` of `--layers-png` when none are given.
 const DEFAULT_LAYERS: [&str; 4] = ["surface", "single", "multiple", "combined"];
 
@@ -194,8 +215,9 @@ fn has_extension(path: &Path, ext: &str) -> bool {
         .is_some_and(|e| e.eq_ignore_ascii_case(ext))
 }
 
-/// Refuses an output whose folder does not exist, which would otherwise fail only after the
-/// render.
+/// Refuses an output whose folder does not exist or takes no new file (read-only), or that
+/// names something other than a regular file (a folder, a device, a symbolic link: the rule
+/// of [`translucent::image::atomic_file`]), which would otherwise fail only after the render.
 fn check_folder(flag: &str, path: &Path) -> anyhow::Result<()> {
     let dir = path
         .parent()
@@ -207,6 +229,7 @@ fn check_folder(flag: &str, path: &Path) -> anyhow::Result<()> {
         path.display(),
         dir.display()
     );
+    translucent::image::atomic_file::check_writable(path).map_err(|e| anyhow::anyhow!("{flag}: {e}"))?;
     Ok(())
 }
 
@@ -340,7 +363,7 @@ fn aov_channel_count(set: AovSet, lights: usize) -> u32 {
 fn expand_frame_patterns(args: &mut RenderArgs) -> anyhow::Result<()> {
     let frame = args.frame;
     let expand = |flag: &str, p: &mut PathBuf| -> anyhow::Result<()> {
-        match (frame_pattern::expand(p, frame.unwrap_or(0)), frame) {
+        match (frame_pattern::expand(p, frame.unwrap_or(0))?, frame) {
             (Some(_), None) => anyhow::bail!(
                 "{flag} {}: has a frame pattern (# or %d) but no --frame K was given",
                 p.display()
@@ -360,28 +383,78 @@ fn expand_frame_patterns(args: &mut RenderArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The flags that need no scene, checked before it is loaded.
+/// The flags that are no scene key, checked before the scene is read (the ones that are,
+/// [`edit_scene`]'s, are checked by its build with the file's ranges).
 fn check_flags(args: &RenderArgs) -> anyhow::Result<()> {
-    if let Some(spp) = args.spp {
-        anyhow::ensure!(spp > 0, "--spp must be at least 1");
-    }
-    if let Some(e) = args.exposure {
-        anyhow::ensure!(e.is_finite(), "--exposure must be finite");
-    }
     aov_set(args)?;
-    if let Some(n) = args.light_cache_resolution {
-        let range = translucent::scene::LIGHT_CACHE_RESOLUTIONS;
-        anyhow::ensure!(
-            range.contains(&n),
-            "--light-cache-resolution must be in [{}, {}], got {n}",
-            range.start(),
-            range.end()
-        );
-    }
     Ok(())
 }
 
+/// Puts the flags that stand for scene keys into the description, for its build to check
+/// (each error names its flag).
+fn edit_scene(source: &mut SceneSource, args: &RenderArgs) {
+    if let Some(spp) = args.spp {
+        source.edit(&format!("--spp {spp}"), "render.spp", |d| d.render.spp = spp);
+    }
+    if let Some(e) = args.exposure {
+        source.edit(&format!("--exposure {e}"), "render.exposure", |d| d.render.exposure = e);
+    }
+    if let Some(k) = args.sampler {
+        let kind = match k {
+            SamplerArg::Sobol => SamplerKind::Sobol,
+            SamplerArg::Independent => SamplerKind::Independent,
+        };
+        source.edit("--sampler", "render.sampler", |d| d.render.sampler = kind);
+    }
+    if let Some(v) = args.view_sampling {
+        let sampling = match v {
+            ViewSamplingArg::Mis => ViewSampling::Mis,
+            ViewSamplingArg::Transmittance => ViewSampling::Transmittance,
+        };
+        source.edit("--view-sampling", "render.view_sampling", |d| {
+            d.render.view_sampling = sampling
+        });
+    }
+    if let Some(names) = &args.aov {
+        source.edit(&format!("--aov {}", names.join(",")), "render.aovs", |d| {
+            d.render.aovs.extend(names.iter().cloned())
+        });
+    }
+    if let Some((w, h)) = args.size {
+        source.edit(&format!("--size {w}x{h}"), "camera.resolution", |d| {
+            d.camera.resolution = [w, h]
+        });
+    }
+    let o = &args.cache_overrides;
+    apply_overrides(
+        source,
+        &RENDER_FLAGS,
+        o.cache_voxel_size,
+        o.cache_resolution,
+        o.cache_half,
+    );
+    if let Some(r) = args.reference_lights {
+        let lights = match r {
+            ReferenceLightsArg::Connect => ReferenceLights::Connect,
+            ReferenceLightsArg::Hit => ReferenceLights::Hit,
+        };
+        source.edit("--reference-lights", "render.reference_lights", |d| {
+            d.render.reference_lights = lights
+        });
+    }
+    if let Some(n) = args.light_cache_resolution {
+        source.edit(
+            &format!("--light-cache-resolution {n}"),
+            "render.light_cache_resolution",
+            |d| d.render.light_cache_resolution = n,
+        );
+    }
+}
+
 fn integrator(args: &RenderArgs) -> anyhow::Result<IntegratorKind> {
+    if let (IntegratorArg::Fast, Some(_)) = (args.integrator, args.reference_lights) {
+        anyhow::bail!("--reference-lights needs --integrator reference");
+    }
     match (args.integrator, args.max_scatter) {
         (IntegratorArg::Fast, None) => Ok(IntegratorKind::Fast),
         (IntegratorArg::Fast, Some(_)) => anyhow::bail!("--max-scatter needs --integrator reference"),
@@ -401,22 +474,13 @@ fn cache_mode(arg: &str) -> CacheMode {
     }
 }
 
+/// `WxH` of `--size`; the range is the scene's `camera.resolution`'s, checked by the build.
 fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
     let (w, h) = s
         .split_once(['x', 'X'])
         .ok_or_else(|| format!("expected WIDTHxHEIGHT, got {s:?}"))?;
     let w: u32 = w.trim().parse().map_err(|_| format!("bad width in {s:?}"))?;
     let h: u32 = h.trim().parse().map_err(|_| format!("bad height in {s:?}"))?;
-    if w == 0
-        || h == 0
-        || w > translucent::scene::build::MAX_RESOLUTION
-        || h > translucent::scene::build::MAX_RESOLUTION
-    {
-        return Err(format!(
-            "resolution must be between 1 and {} per side",
-            translucent::scene::build::MAX_RESOLUTION
-        ));
-    }
     Ok((w, h))
 }
 
@@ -457,51 +521,25 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
         args.output.display()
     );
     let integrator = integrator(&args)?;
-    let o = &args.cache_overrides;
-    check_overrides(o.cache_voxel_size, o.cache_resolution)?;
 
     let threads = args.threads.unwrap_or(0);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .context("cannot start worker threads")?;
+    let mut scene_source = source(args.scene.as_deref())?;
+    edit_scene(&mut scene_source, &args);
     // Loading decodes VDB grids in parallel: on the render's pool, so --threads holds there too.
-    let loaded = pool.install(|| load(args.scene.as_deref()))?;
-    let mut scene = loaded.scene;
-    if let Some(spp) = args.spp {
-        scene.settings.spp = spp;
-    }
-    if let Some(e) = args.exposure {
-        scene.settings.exposure = e;
-    }
-    if let Some(k) = args.sampler {
-        scene.settings.sampler = match k {
-            SamplerArg::Sobol => SamplerKind::Sobol,
-            SamplerArg::Independent => SamplerKind::Independent,
-        };
-    }
-    if let Some(v) = args.view_sampling {
-        scene.settings.view_sampling = match v {
-            ViewSamplingArg::Mis => ViewSampling::Mis,
-            ViewSamplingArg::Transmittance => ViewSampling::Transmittance,
-        };
-    }
-    scene.settings.aovs = scene.settings.aovs.union(aov_set(&args)?);
-    if args.size.is_some() || args.frame.is_some() {
-        scene.camera =
-            translucent::scene::animation::camera_for_frame(&loaded.desc, args.frame, args.size).map_err(|e| {
-                let file = args
-                    .scene
-                    .as_deref()
-                    .map_or("<built-in default scene>".into(), |p| p.display().to_string());
-                anyhow::anyhow!("{file}: {e}")
-            })?;
-        if let (Some(k), Some(i)) = (args.frame, scene.medium_at(scene.camera.origin())) {
-            anyhow::bail!(
-                "frame {k}: the camera is inside translucent object {i}; keep the animation outside every medium"
-            );
-        }
-    }
+    let loaded = pool.install(|| scene_source.build(args.frame))?;
+    let scene = loaded.scene;
+    anyhow::ensure!(
+        integrator != IntegratorKind::Fast || scene.settings.reference_lights == ReferenceLights::Connect,
+        "{}: render.reference_lights = \"hit\" is a mode of the reference integrator; render with \
+         --integrator reference (the fast integrator connects to lights)",
+        args.scene
+            .as_deref()
+            .map_or("<built-in default scene>".into(), |p| p.display().to_string())
+    );
     let (w, h) = (scene.camera.width, scene.camera.height);
     let window = match (&args.crop, args.tile) {
         (Some(c), _) => PixelWindow::crop(c[0], c[1], c[2], c[3], w, h).context("--crop")?,
@@ -509,7 +547,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
         (None, None) => PixelWindow::full(w, h),
     };
     for w in scene_warnings(&scene) {
-        eprintln!("warning: {w}");
+        errln!("warning: {w}");
     }
     let (w, h) = (window.width(), window.height());
     translucent::memory::ensure_fits(
@@ -528,10 +566,6 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
             )
         },
     )?;
-    apply_overrides(&mut scene, o.cache_voxel_size, o.cache_resolution, o.cache_half)?;
-    if let Some(n) = args.light_cache_resolution {
-        scene.settings.light_cache_resolution = n;
-    }
     let opts = PrepareOptions {
         cache: cache_mode(&args.cache),
         force_bake: false,
@@ -545,12 +579,12 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
         light_caches: !matches!(opts.light_cache, CacheMode::Off),
         frame: args.frame,
     };
-    let hash = scene_hash(&scene, &setup);
+    let hash = scene_hash(&loaded.fingerprint, &setup);
     let prepared = pool.install(|| prepare(scene, &opts))?;
     let scene = prepared.scene();
     for r in prepared.field_reports() {
         match (&r.baked, &r.rebake_reason) {
-            (Some(s), reason) => eprintln!(
+            (Some(s), reason) => errln!(
                 "{}: baked {} of {} into {} ({:.2} s){}",
                 if reason.is_some() { "re-baked" } else { "cache" },
                 r.role.name(),
@@ -562,7 +596,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
                     .map(|w| format!(": previous file unusable: {w}"))
                     .unwrap_or_default()
             ),
-            (None, _) => eprintln!("cache: {} of {} from {}", r.role.name(), r.material, r.path.display()),
+            (None, _) => errln!("cache: {} of {} from {}", r.role.name(), r.material, r.path.display()),
         }
     }
     for r in prepared.light_reports() {
@@ -574,7 +608,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
             continue;
         }
         if let LightCacheKind::Marched { choice } = r.kind {
-            eprintln!(
+            errln!(
                 "light cache: none for light {} over object {}: marched with {} shadow ray(s) per view step{}",
                 r.light,
                 r.object,
@@ -594,7 +628,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
             "light cache"
         };
         match (&r.baked, &r.rebake_reason) {
-            (Some(s), reason) => eprintln!(
+            (Some(s), reason) => errln!(
                 "{what}: {} light {} over object {} into {} ({:.2} s, {} voxels/s){}",
                 if reason.is_some() { "re-baked" } else { "baked" },
                 r.light,
@@ -607,7 +641,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
                     .map(|w| format!(": previous file unusable: {w}"))
                     .unwrap_or_default()
             ),
-            (None, _) => eprintln!(
+            (None, _) => errln!(
                 "{what}: light {} over object {} from {}",
                 r.light,
                 r.object,
@@ -640,7 +674,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
         write_png(path, w, h, &strip, scene.settings.exposure)?;
     }
     let s = &out.stats;
-    eprintln!(
+    errln!(
         "rendered {}x{} at {} spp in {:.2} s: {} shaded points, {:.0} density evaluations per shaded point ({} noise evaluations, {} cache lookups in all) -> {}",
         out.film.width,
         out.film.height,

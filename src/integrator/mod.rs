@@ -23,6 +23,7 @@ mod mesh_tests;
 pub mod octree;
 pub(crate) mod path;
 pub mod reference;
+mod reference_hit;
 pub mod refracted_path;
 pub mod sh_light_cache;
 pub(crate) mod shading;

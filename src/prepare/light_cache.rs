@@ -7,13 +7,17 @@
 //! colour: those are applied at the lookup), on its own object (shape, placement, index of
 //! refraction, extinction through the march cut, the density field), on every other object
 //! that can block or attenuate the light (shape, placement, opaque or its medium's index,
-//! extinction and density), on the shadow-step rule, `light_path`, `min_transmittance` and the
+//! extinction and density; a mesh's shading normals, which set the Fresnel factor of a shadow
+//! ray's crossing), on the shadow-step rule, `light_path`, `min_transmittance` and the
 //! grid's voxel size. All of it is in the key; density fields enter by their parameters when
 //! procedural and by a hash of their voxels when they are grids (baked caches, imported VDB
 //! grids), so a changed seed, a moved occluder or a moved light each give another key and so
 //! another file. The colour field does not change extinction and is not in the key. Files are
 //! the density cache's format ([`crate::field::grid::file`]): checksum, atomic write, bounded
-//! reads; a file that cannot be used is re-baked with the reason.
+//! reads. A file is used only when its key matches and its contents are what that key gives
+//! (the layout of a bake over the object at the key's voxel size, transmission factors in
+//! [0, 1]: `unusable`); otherwise it is re-baked with the reason (auto mode) or refused (a
+//! file the scene names).
 //!
 //! **Baking.** Every voxel of every brick that a lookup inside the object can read marches its
 //! own shadow ray (the connection of the fast path, through the baked density grid and the
@@ -30,7 +34,7 @@ use xxhash_rust::xxh3::Xxh3;
 
 use super::error::{PrepareError, PrepareResult};
 use super::field_cache::{BakeProgress, CacheMode, EXTENSION};
-use crate::field::grid::bake::{bake, BakeStats};
+use crate::field::grid::bake::{bake, check_layout, BakeStats};
 use crate::field::grid::file::{read_grid, write_grid, FORMAT_VERSION};
 use crate::field::grid::{CacheKey, SparseGrid, Voxel};
 use crate::field::DensityField;
@@ -248,7 +252,12 @@ fn object_key(scene: &Scene, object: usize, h: f32) -> CacheKey {
                 k.set(&format!("{prefix}.normal"), p.normal.to_array());
             }
             Shape::Mesh(m) => {
-                k.set(&format!("{prefix}.shading_normals"), m.has_shading_normals());
+                // The normals themselves, not only whether there are any: they change the
+                // Fresnel factor of every shadow ray that crosses the boundary.
+                let normals = m
+                    .shading_normals_hash()
+                    .map_or_else(|| "none".to_string(), |h| format!("{h:016x}"));
+                k.set(&format!("{prefix}.shading_normals"), normals);
             }
             _ => {}
         }
@@ -364,7 +373,12 @@ pub fn apply_with(
             let explicit = scene.light_cache_files.get(l).cloned().flatten();
             let (grid, baked, rebake_reason, path) = match explicit {
                 // Named in the scene: used as it is (never re-baked by a render); `bake` writes it.
-                Some(path) if !force => (load_named(&path, &key, l)?, None, None, path),
+                Some(path) if !force => (
+                    load_named(scene, i, h, &path, &key, l, Contents::Delta)?,
+                    None,
+                    None,
+                    path,
+                ),
                 Some(path) => {
                     let (g, b, r) = load_or_bake(scene, i, l, h, &key, &path, true, progress)?;
                     (g, b, r, path)
@@ -398,15 +412,83 @@ pub fn apply_with(
 
 type Loaded = (SparseGrid<[f32; 4]>, Option<BakeStats>, Option<String>);
 
+/// Why light-cache grid `g`, read from a file whose stored key is `found`, cannot serve `key`
+/// over object `object` at voxel size `h`; `None` when it can. A checksum proves the bytes are
+/// the ones written, not that they are the ones this key needs, so besides the key every
+/// header field the key determines is checked (the layout of a bake over the object's bounds
+/// at `h`, [`check_layout`]) and the values' bounds per channel role: a `(D, B)` grid's
+/// transmission factors `B` in [0, 1] (`D`, a signed density integral, only finite), an SH
+/// grid's coefficients finite (every grid's values are, [`SparseGrid::new`]).
+fn unusable(
+    scene: &Scene,
+    object: usize,
+    h: f32,
+    key: &CacheKey,
+    found: &CacheKey,
+    g: &SparseGrid<[f32; 4]>,
+    contents: Contents,
+) -> Option<String> {
+    let what = if contents == Contents::Sh {
+        "SH light cache"
+    } else {
+        "light cache"
+    };
+    if let Some(why) = key.mismatch(found) {
+        return Some(format!("stale {what} ({why})"));
+    }
+    let bounds = scene.objects()[object].shape().origin_bounds()?;
+    let checked = check_layout(g, &bounds, h, Vec4::ZERO).and_then(|()| match contents {
+        Contents::Delta => g.check_channels(&[f32::MIN, 0.0, 0.0, 0.0], &[f32::MAX, 1.0, 1.0, 1.0]),
+        // The exact connection's `B` holds the ray tube's gain `eta^2 / J`, unbounded above.
+        Contents::Exact => g.check_channels(&[f32::MIN, 0.0, 0.0, 0.0], &[f32::MAX; 4]),
+        Contents::Directions => g.check_channels(&[-1.0 - 1e-3; 4], &[1.0 + 1e-3; 4]),
+        Contents::Sh => Ok(()),
+    });
+    checked
+        .err()
+        .map(|e| format!("{what} contents do not match its key ({e})"))
+}
+
+/// What a light-cache grid holds, for the value bounds checked on load.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Contents {
+    /// The straight connection's `(D, B)`: `B` (Fresnel times visibility) in [0, 1].
+    Delta,
+    /// The exact connection's `(D, B)` (part 0; part 1 is [`Contents::Directions`]).
+    Exact,
+    /// The exact connection's weighted unit directions.
+    Directions,
+    /// SH coefficients: any finite value.
+    Sh,
+}
+
+impl Contents {
+    /// What part `k` of a cache of this kind holds.
+    fn part(self, k: usize) -> Contents {
+        match (self, k) {
+            (Contents::Exact, 1) => Contents::Directions,
+            _ => self,
+        }
+    }
+}
+
 /// Loads the light cache the scene names for light `light`; an unreadable file, or one baked
 /// from other parameters, is an error naming the key and the first parameter that differs.
-fn load_named(path: &Path, key: &CacheKey, light: usize) -> PrepareResult<SparseGrid<[f32; 4]>> {
+fn load_named(
+    scene: &Scene,
+    object: usize,
+    h: f32,
+    path: &Path,
+    key: &CacheKey,
+    light: usize,
+    contents: Contents,
+) -> PrepareResult<SparseGrid<[f32; 4]>> {
     let (g, found) = read_grid::<[f32; 4]>(path).map_err(|source| PrepareError::NamedCache {
         key: format!("lights[{light}].cache"),
         advice: "bake it with `translucent bake`",
         source,
     })?;
-    if let Some(why) = key.mismatch(&found) {
+    if let Some(why) = unusable(scene, object, h, key, &found, &g, contents) {
         return Err(PrepareError::StaleNamedCache {
             key: format!("lights[{light}].cache"),
             path: path.to_path_buf(),
@@ -433,9 +515,9 @@ fn load_or_bake(
     let mut reason = None;
     if !force && path.exists() {
         match read_grid::<[f32; 4]>(path) {
-            Ok((g, found)) => match key.mismatch(&found) {
+            Ok((g, found)) => match unusable(scene, object, h, key, &found, &g, Contents::Delta) {
                 None => return Ok((g, None, None)),
-                Some(why) => reason = Some(format!("stale light cache ({why})")),
+                Some(why) => reason = Some(why),
             },
             Err(e) => reason = Some(crate::error::chain(&e)),
         }
@@ -447,17 +529,16 @@ fn load_or_bake(
 
 /// The key of part `part` of the SH cache of `light` over the object of `shared`: the light
 /// cache's key with the light's placement, plus everything the baked radiance depends on (the
-/// light's whole description, emission and map included, by a hash of its `Debug` form, since
-/// `L` is baked in), the SH settings and the part.
-pub fn sh_key(shared: &CacheKey, light: &Light, settings: &ShSettings, part: usize) -> CacheKey {
+/// light's whole description, emission and map included: `identity`, its
+/// [`crate::scene::Fingerprint::light`], since `L` is baked in), the SH settings and the part.
+pub fn sh_key(shared: &CacheKey, light: &Light, identity: &str, settings: &ShSettings, part: usize) -> CacheKey {
     let mut k = with_light(shared.clone(), light);
-    let emission = xxhash_rust::xxh3::xxh3_64(format!("{light:?}").as_bytes());
     k.set("cache", "sh_light")
         .set("sh.format", SH_FORMAT)
         .set("sh.order", settings.order)
         .set("sh.samples", settings.samples)
         .set("sh.part", part)
-        .set("light.description", format!("{emission:016x}"));
+        .set("light.description", identity);
     k
 }
 
@@ -489,7 +570,10 @@ fn sh_cache(
         return Ok((None, empty(LightCacheKind::Marched { choice })));
     };
     let l = &scene.lights[light];
-    let keys: Vec<CacheKey> = (0..sh.grids()).map(|p| sh_key(shared, l, sh, p)).collect();
+    let identity = scene.light_identities.get(light).ok_or(PrepareError::NotBakeable(
+        "an SH light cache is keyed by its light's description, and this scene was not built from one",
+    ))?;
+    let keys: Vec<CacheKey> = (0..sh.grids()).map(|p| sh_key(shared, l, identity, sh, p)).collect();
     let paths: Vec<PathBuf> = (0..sh.grids()).map(|p| sh_path(dir, &keys[0], p)).collect();
     // Every part's lock, in part order (so two processes cannot deadlock): `cache clean` locks
     // each file by its own name.
@@ -500,15 +584,13 @@ fn sh_cache(
     let (loaded, reason) = if force {
         (None, None)
     } else {
-        load_parts(&paths, &keys, "SH light cache")
+        load_parts(scene, object, h, &paths, &keys, Contents::Sh)
     };
     let (grids, baked) = match loaded {
         Some(g) => (g, None),
         None => {
             let (grids, stats) = bake_sh(scene, object, light, h, &keys[0], sh, progress)?;
-            for ((g, path), key) in grids.iter().zip(&paths).zip(&keys) {
-                write_grid(path, g, key)?;
-            }
+            write_parts(&grids, &paths, &keys)?;
             (grids, Some(stats))
         }
     };
@@ -529,18 +611,28 @@ fn sh_cache(
     Ok((Some(CachedLight::Sh(cache)), report))
 }
 
+/// The grids of a cache in parts.
+type Grids = Vec<SparseGrid<[f32; 4]>>;
+
 /// Reads the grids of a cache in parts (`paths[k]` under `keys[k]`): all of them, or
 /// `None` with the reason the first unusable one gives (`None` too when part 0 is missing).
-fn load_parts(paths: &[PathBuf], keys: &[CacheKey], what: &str) -> (Option<Vec<SparseGrid<[f32; 4]>>>, Option<String>) {
+fn load_parts(
+    scene: &Scene,
+    object: usize,
+    h: f32,
+    paths: &[PathBuf],
+    keys: &[CacheKey],
+    contents: Contents,
+) -> (Option<Grids>, Option<String>) {
     if !paths[0].exists() {
         return (None, None);
     }
     let mut grids = Vec::new();
-    for (path, key) in paths.iter().zip(keys) {
+    for (k, (path, key)) in paths.iter().zip(keys).enumerate() {
         match read_grid::<[f32; 4]>(path) {
-            Ok((g, found)) => match key.mismatch(&found) {
+            Ok((g, found)) => match unusable(scene, object, h, key, &found, &g, contents.part(k)) {
                 None => grids.push(g),
-                Some(why) => return (None, Some(format!("stale {what} ({why})"))),
+                Some(why) => return (None, Some(why)),
             },
             Err(e) => return (None, Some(crate::error::chain(&e))),
         }
@@ -582,22 +674,20 @@ fn exact_delta_cache(
     let (loaded, reason) = if force {
         (None, None)
     } else {
-        load_parts(&paths, &keys, "light cache")
+        load_parts(scene, object, h, &paths, &keys, Contents::Exact)
     };
     let (grids, baked) = match loaded {
         Some(g) => (g, None),
         None if explicit.is_some() && !force => {
             // Named files are never re-baked by a render: the first unusable one is the error.
-            for (path, key) in paths.iter().zip(&keys) {
-                load_named(path, key, light)?;
+            for (k, (path, key)) in paths.iter().zip(&keys).enumerate() {
+                load_named(scene, object, h, path, key, light, Contents::Exact.part(k))?;
             }
             unreachable!("load_parts and load_named agree on usable files")
         }
         None => {
             let (grids, stats) = bake_exact(scene, object, light, h, key, progress)?;
-            for ((g, path), key) in grids.iter().zip(&paths).zip(&keys) {
-                write_grid(path, g, key)?;
-            }
+            write_parts(&grids, &paths, &keys)?;
             (grids, Some(stats))
         }
     };
@@ -624,6 +714,25 @@ fn exact_delta_cache(
         CachedLight::Delta(LightCache::new(values, bound, convex).with_directions(dirs)),
         report,
     ))
+}
+
+/// Writes the parts of a cache in parts (SH, the exact connection's) as a set: the last part first and part 0, the one a loader
+/// looks for, last, so a set without part 0 is never read; when a write fails (a full disk)
+/// every part of the set is removed, so no partial set is left to fill the disk and trip the
+/// renders that follow (issue 25, item 12).
+fn write_parts(grids: &[SparseGrid<[f32; 4]>], paths: &[PathBuf], keys: &[CacheKey]) -> PrepareResult<()> {
+    for ((g, path), key) in grids.iter().zip(paths).zip(keys).rev() {
+        if let Err(e) = write_grid(path, g, key) {
+            for p in paths {
+                // Only regular files: a part's name may hold what made the write fail.
+                if std::fs::symlink_metadata(p).is_ok_and(|m| m.is_file()) {
+                    let _ = std::fs::remove_file(p);
+                }
+            }
+            return Err(e.into());
+        }
+    }
+    Ok(())
 }
 
 /// Bakes the SH cache of light `light` over object `object` at voxel size `h`: one projection

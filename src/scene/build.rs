@@ -11,11 +11,11 @@ use glam::Vec3;
 use super::desc::{
     ColourDesc, DensityDesc, LightDesc, MaterialDesc, ObjectDesc, RenderDesc, SceneDesc, TranslucentDesc, DEFAULT_ETA,
 };
-use super::error::{at_path, from_toml, KeyPath, SceneError};
+use super::error::{KeyPath, SceneError};
 use super::load_error::LoadError;
 use super::mesh_object::{build_mesh, MeshTransform};
 use super::volume_object::build_volume;
-use super::{CacheGrid, CacheSpec, Object, RenderSettings, Scene, StepRule};
+use super::{CacheGrid, CacheSpec, Object, RenderSettings, Scene, StepRule, MAX_STEPS};
 use crate::camera::Camera;
 use crate::field::vdb_import;
 use crate::field::{BlendColour, ColourField, ConstantColour, ConstantDensity, DensityField, FbmDensity};
@@ -28,45 +28,32 @@ use crate::spectrum::Rgb;
 
 /// Largest accepted image side, pixels.
 pub const MAX_RESOLUTION: u32 = 32_768;
-/// Largest accepted number of march steps per segment.
-pub const MAX_STEPS: u32 = 1_000_000;
 /// Largest accepted `view_steps * shadow_steps` (march steps per shaded point and light):
 /// 1e8, ten thousand times the default 100 x 100, hours per pixel beyond it.
 pub const MAX_STEP_PRODUCT: u64 = 100_000_000;
 /// Largest accepted number of dipole irradiance points per object.
 pub const MAX_DIPOLE_POINTS: u32 = 10_000_000;
 
-/// A parsed and built scene with its description (defaults filled in).
+/// A parsed and built scene with its description (defaults filled in) and fingerprint.
 #[derive(Clone, Debug)]
 pub struct LoadedScene {
-    /// The description, every default filled in.
+    /// The description, every default filled in (and every edit of [`super::SceneSource`]).
     pub desc: SceneDesc,
     /// The render-ready scene.
     pub scene: Scene,
+    /// The identity of the description and the files it references.
+    pub fingerprint: super::fingerprint::Fingerprint,
 }
 
-/// Reads, parses and builds a scene file.
+/// Reads, parses and builds a scene file (see [`super::SceneSource`] for one edited first).
 pub fn load_scene(path: &Path) -> Result<LoadedScene, LoadError> {
-    let src = std::fs::read_to_string(path).map_err(|source| LoadError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    Ok(parse_scene(&path.display().to_string(), &src)?)
+    Ok(super::SceneSource::read(path)?.build(None)?)
 }
 
 /// Parses and builds a scene from TOML source; `file` names it in errors, and relative paths
 /// (meshes, grids) resolve against its folder ([`scene_dir`]).
 pub fn parse_scene(file: &str, src: &str) -> Result<LoadedScene, SceneError> {
-    let mut desc: SceneDesc = toml::from_str(src).map_err(|e| from_toml(file, src, &e))?;
-    let base = scene_dir(file);
-    let scene = build(&desc, &base).map_err(|(path, msg)| at_path(file, src, &path, msg))?;
-    // The index depends on the preset, so it is filled in from the built material.
-    for (m, built) in desc.materials.values_mut().zip(&scene.materials) {
-        if let (MaterialDesc::Translucent(t), Some(b)) = (m, built.translucent()) {
-            t.eta.get_or_insert(b.eta());
-        }
-    }
-    Ok(LoadedScene { desc, scene })
+    super::SceneSource::parse(file, src)?.build(None)
 }
 
 /// The folder that relative paths in scene `file` resolve against.
@@ -322,6 +309,7 @@ fn build_settings(r: &RenderDesc) -> BuildResult<RenderSettings> {
         spp: r.spp,
         seed: r.seed,
         light_path: r.light_path,
+        reference_lights: r.reference_lights,
         sampler: r.sampler,
         view_sampling: r.view_sampling,
         exposure: in_range(&p.key("exposure"), r.exposure, -64.0, 64.0, "in [-64, 64] stops")?,
@@ -457,6 +445,7 @@ fn build_light(p: &KeyPath, l: &LightDesc, base: &Path) -> BuildResult<Light> {
                 *power,
                 crate::light::sphere::radiance_from_power(1.0, r),
             )?;
+            check_radiance(p, power.is_some(), "sphere", "radius", radiance)?;
             Light::Sphere {
                 centre: coord3(&p.key("position"), *position)?,
                 radius: r,
@@ -525,10 +514,31 @@ fn build_rect_light(
     })?;
     let per_watt = rect::radiance_from_power(1.0, rect.area(), two_sided);
     let radiance = radiance_or_power(p, "rectangle", radiance, power, per_watt)?;
-    if !radiance.is_finite() {
-        return fail(p.key("power"), "gives a radiance beyond the f32 range for this area");
-    }
+    check_radiance(p, power.is_some(), "rectangle", "area", radiance)?;
     Ok(Light::Rect { rect, radiance })
+}
+
+/// Largest accepted radiance of an area light or environment, W/(sr unit^2) per channel,
+/// after `power` is turned into radiance or `scale` applied: far above any physical source
+/// (the sun's is about 2e7 W/(sr m^2)), and far enough below the f32 range that what the
+/// renderer derives from it (irradiance over a sample's pdf, sums of samples, SH
+/// coefficients) stays finite.
+pub const MAX_RADIANCE: f32 = 1e20;
+
+/// Refuses a radiance above [`MAX_RADIANCE`] (or not finite): a `what` light's `power` over a
+/// tiny `size`, or a huge `radiance`, would otherwise overflow and render black. The error is
+/// at `power` when the radiance came from it.
+pub(super) fn check_radiance(p: &KeyPath, from_power: bool, what: &str, size: &str, radiance: Rgb) -> BuildResult<()> {
+    if radiance.is_finite() && radiance.max_element() <= MAX_RADIANCE {
+        return Ok(());
+    }
+    fail(
+        p.key(if from_power { "power" } else { "radiance" }),
+        format!(
+            "the {what} light's radiance {:?} is above {MAX_RADIANCE:e} W/(sr unit^2) (from `radiance`, or `power` over its {size}); lower it",
+            radiance.to_array()
+        ),
+    )
 }
 
 /// The world-space bounding boxes of the translucent objects, with their indices: what an

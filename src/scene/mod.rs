@@ -14,8 +14,11 @@ mod coefficient_tests;
 pub mod desc;
 pub mod environment_map;
 pub mod error;
+pub mod fingerprint;
+mod load;
 pub mod load_error;
 mod mesh_object;
+pub mod reference_lights;
 pub(crate) mod top_level;
 mod volume_object;
 
@@ -32,7 +35,10 @@ use crate::sampling::{SamplerKind, ViewSampling};
 use crate::spectrum::Rgb;
 
 pub use build::{load_scene, parse_scene, LoadedScene};
+pub use fingerprint::Fingerprint;
+pub use load::SceneSource;
 pub use load_error::LoadError;
+pub use reference_lights::ReferenceLights;
 
 /// The default scene, the paper's set-up; also shipped as `volumes/default.toml`.
 pub const DEFAULT_SCENE: &str = include_str!("../../volumes/default.toml");
@@ -46,13 +52,17 @@ pub enum StepRule {
     Length(f32),
 }
 
+/// Largest accepted number of march steps per segment: the bound of a `Count` (checked by the
+/// build) and the cap of a `Length` rule over a long segment.
+pub const MAX_STEPS: u32 = 1_000_000;
+
 impl StepRule {
-    /// The number of strata for a segment of `length`; at least one, at most `cap`.
+    /// The number of strata for a segment of `length`; at least one, at most [`MAX_STEPS`].
     #[inline]
-    pub fn steps(self, length: f32, cap: u32) -> u32 {
+    pub fn steps(self, length: f32) -> u32 {
         match self {
             StepRule::Count(n) => n,
-            StepRule::Length(h) => ((length / h).ceil() as u32).clamp(1, cap),
+            StepRule::Length(h) => ((length / h).ceil() as u32).clamp(1, MAX_STEPS),
         }
     }
 }
@@ -111,6 +121,8 @@ pub struct RenderSettings {
     pub seed: u64,
     /// Inside light distance model.
     pub light_path: LightPath,
+    /// How the Monte Carlo reference lights scattering points in media.
+    pub reference_lights: ReferenceLights,
     /// Where camera samples' values come from.
     pub sampler: SamplerKind,
     /// How view segments place their scattering points.
@@ -223,6 +235,9 @@ pub struct Scene {
     pub light_cache_files: Vec<Option<std::path::PathBuf>>,
     /// Per light, its name (`[[lights]] name`, unique; empty: see [`Scene::light_name`]).
     pub light_names: Vec<String>,
+    /// Per light, its identity in its description ([`Fingerprint::light`]): what an SH light
+    /// cache's key holds of the light's emission. Empty for a scene not built from a file.
+    pub light_identities: Vec<String>,
     objects: Vec<Object>,
     top: Arc<top_level::TopLevel>,
 }
@@ -246,6 +261,7 @@ impl Scene {
             settings,
             light_cache_files: Vec::new(),
             light_names: Vec::new(),
+            light_identities: Vec::new(),
             objects,
             top,
         }

@@ -376,7 +376,10 @@ fn rect_lights_are_marched_beside_a_cached_point_light() {
     assert!(
         matches!(
             kinds[..],
-            [(0, LightCacheKind::Marched { .. }), (1, LightCacheKind::Delta)]
+            [
+                (0, LightCacheKind::Marched { .. } | LightCacheKind::MarchedExact),
+                (1, LightCacheKind::Delta)
+            ]
         ),
         "the rect light marched, a cache for the point light: {kinds:?}"
     );
@@ -397,8 +400,7 @@ fn info_reports_the_rect_light() {
         scene_src(light, "position = [0, 0, 4]\nlook_at = [0, 0, 0]"),
     )
     .unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_translucent"))
-        .current_dir(dir.path())
+    let out = crate::util::command(dir.path())
         .args(["info", "s.toml"])
         .output()
         .unwrap();

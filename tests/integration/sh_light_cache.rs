@@ -1,7 +1,10 @@
 //! The SH light cache of area lights (`integrator::sh_light_cache`): its error against the
 //! marched fast path (itself checked against the Monte Carlo reference in `reference.rs`) for
 //! a wide and a compact sphere light at g = 0 and g = 0.8, bands 2 and 3; the rule that keeps
-//! the inaccurate cases marched; keys, files and the fast path's use of the cache.
+//! the inaccurate cases marched; keys, files and the fast path's use of the cache. The SH cache
+//! stores the paper's straight connection (and so every index-matched one): the scenes here take
+//! `light_path = "straight"`; under the exact connection an area light behind a refractive
+//! boundary is marched (`exact_connection.rs`).
 
 use std::path::Path;
 
@@ -29,7 +32,7 @@ fn scene(light: &str, g: f32, light_samples: u32, spp: u32) -> Scene {
 fn scene_at(light: &str, g: f32, light_samples: u32, spp: u32, res: u32) -> Scene {
     let src = format!(
         "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 32\nresolution = [16, 16]\n\
-         [render]\nseed = 5\nspp = {spp}\nview_step = 0.05\nshadow_step = 0.05\nlight_cache_resolution = {res}\nlight_samples = {light_samples}\n\
+         [render]\nlight_path = \"straight\"\nseed = 5\nspp = {spp}\nview_step = 0.05\nshadow_step = 0.05\nlight_cache_resolution = {res}\nlight_samples = {light_samples}\n\
          {light}\n[materials.m]\ntype = \"translucent\"\nsigma_s = [1.5, 1.0, 0.6]\nsigma_a = [0.3, 0.5, 0.9]\ng = {g}\neta = 1.3\n\
          [[objects]]\ntype = \"sphere\"\ncentre = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n"
     );
@@ -171,6 +174,34 @@ fn sh_caches_are_keyed_loaded_and_chosen() {
     assert!(render(&p, None).stats.shadow_marches > 0);
 }
 
+/// Issue 25, item 12: a bake whose writes fail part-way (a full disk; here a folder in the
+/// way of part 5) left the parts written before, a partial set that every later render read,
+/// re-baked and failed on. The failed bake leaves no part, and once the obstacle is gone the
+/// next render bakes the whole set and the one after loads it.
+#[test]
+fn a_failed_sh_bake_leaves_no_partial_set_of_parts() {
+    let dir = tempfile::tempdir().unwrap();
+    let sh = ShSettings::default();
+    let mode = CacheMode::Dir(dir.path().to_path_buf());
+    let (_, first) = apply_with(&scene(WIDE, 0.0, 1, 1), &mode, false, None, &sh).unwrap();
+    let part0 = first[0].path.clone();
+    let name = part0.file_name().unwrap().to_string_lossy().into_owned();
+    let part = |k: usize| dir.path().join(name.replace("-sh0.", &format!("-sh{k}.")));
+    assert!((0..sh.grids()).all(|k| part(k).is_file()));
+    for k in 0..sh.grids() {
+        std::fs::remove_file(part(k)).unwrap();
+    }
+    std::fs::create_dir(part(5)).unwrap();
+    let parts = || (0..sh.grids()).filter(|&k| part(k).is_file()).count();
+    assert!(apply_with(&scene(WIDE, 0.0, 1, 1), &mode, false, None, &sh).is_err());
+    assert_eq!(parts(), 0, "a failed bake leaves no part");
+    std::fs::remove_dir(part(5)).unwrap();
+    let (_, baked) = apply_with(&scene(WIDE, 0.0, 1, 1), &mode, false, None, &sh).unwrap();
+    assert!(baked[0].baked.is_some() && parts() == sh.grids());
+    let (_, loaded) = apply_with(&scene(WIDE, 0.0, 1, 1), &mode, false, None, &sh).unwrap();
+    assert!(loaded[0].baked.is_none());
+}
+
 /// `translucent info` says per light and object whether the SH cache serves it or it is
 /// marched, with the rule's figures, and shows `light_samples`.
 #[test]
@@ -178,7 +209,7 @@ fn info_says_what_is_cached_and_what_is_marched() {
     let dir = tempfile::tempdir().unwrap();
     let src = |g: f32| {
         format!(
-            "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nresolution = [8, 8]\n[render]\nlight_samples = 4\n\
+            "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nresolution = [8, 8]\n[render]\nlight_path = \"straight\"\nlight_samples = 4\n\
              {WIDE}\n[materials.m]\ntype = \"translucent\"\nsigma_s = [1, 1, 1]\nsigma_a = [0.1, 0.1, 0.1]\ng = {g}\n\
              [[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n"
         )
@@ -188,9 +219,8 @@ fn info_says_what_is_cached_and_what_is_marched() {
         (0.8, "marched (4 shadow ray(s) per view step)"),
     ] {
         std::fs::write(dir.path().join("s.toml"), src(g)).unwrap();
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_translucent"))
+        let out = crate::util::command(dir.path())
             .args(["info", "s.toml"])
-            .current_dir(dir.path())
             .output()
             .unwrap();
         let text = String::from_utf8_lossy(&out.stdout);
@@ -288,7 +318,7 @@ fn an_occluders_shadow_across_an_sh_cached_medium() {
     let with_ball = |ls: u32, spp: u32| {
         let src = format!(
             "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 32\nresolution = [16, 16]\n\
-             [render]\nseed = 5\nspp = {spp}\nview_step = 0.05\nshadow_step = 0.05\nlight_cache_resolution = 32\nlight_samples = {ls}\n\
+             [render]\nlight_path = \"straight\"\nseed = 5\nspp = {spp}\nview_step = 0.05\nshadow_step = 0.05\nlight_cache_resolution = 32\nlight_samples = {ls}\n\
              {WIDE}\n[materials.m]\ntype = \"translucent\"\nsigma_s = [1.5, 1.0, 0.6]\nsigma_a = [0.3, 0.5, 0.9]\ng = 0.0\neta = 1.3\n\
              [[objects]]\ntype = \"sphere\"\ncentre = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n{ball}"
         );
@@ -324,7 +354,7 @@ fn a_dense_medium_is_marched_because_its_voxels_are_optically_thick() {
     let dense = |light_samples: u32, spp: u32| {
         let src = format!(
             "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 32\nresolution = [16, 16]\n\
-             [render]\nseed = 5\nspp = {spp}\nview_step = 0.005\nshadow_step = 0.005\nlight_cache_resolution = 32\n\
+             [render]\nlight_path = \"straight\"\nseed = 5\nspp = {spp}\nview_step = 0.005\nshadow_step = 0.005\nlight_cache_resolution = 32\n\
              light_samples = {light_samples}\n{WIDE}\n[materials.m]\ntype = \"translucent\"\nsigma_s = [15.0, 10.0, 6.0]\n\
              sigma_a = [3.0, 5.0, 9.0]\ng = 0\neta = 1.3\n[[objects]]\ntype = \"sphere\"\ncentre = [0, 0, 0]\nradius = 1\n\
              material = \"m\"\n"
@@ -386,7 +416,7 @@ fn sky_env(rotation: i32) -> String {
 fn scene_in(dir: &Path, light: &str, g: f32, light_samples: u32, spp: u32) -> Scene {
     let probe = format!(
         "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 32\nresolution = [16, 16]\n\
-         [render]\nseed = 5\nspp = {spp}\nview_step = 0.05\nshadow_step = 0.05\nlight_cache_resolution = 32\nlight_samples = {light_samples}\n\
+         [render]\nlight_path = \"straight\"\nseed = 5\nspp = {spp}\nview_step = 0.05\nshadow_step = 0.05\nlight_cache_resolution = 32\nlight_samples = {light_samples}\n\
          {light}\n[materials.m]\ntype = \"translucent\"\nsigma_s = [1.5, 1.0, 0.6]\nsigma_a = [0.3, 0.5, 0.9]\ng = {g}\neta = 1.3\n\
          [[objects]]\ntype = \"sphere\"\ncentre = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n"
     );
