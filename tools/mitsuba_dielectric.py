@@ -5,8 +5,9 @@ Run by tools/mitsuba_dielectric.sh (which installs the pinned Mitsuba 3.9.1 in i
 and picks the llvm_ad_rgb or scalar_rgb variant):
 
     python tools/mitsuba_dielectric.py VARIANT [--shape sphere|torus] [--eta 1.3]
-        [--roughness 0] [--light spheres|rect|env] [--size 64] [--spp 4096] [--passes 8]
-        [--translucent-spp 256] [--light-path straight|refracted|exact] [--out DIR]
+        [--roughness 0] [--light spheres|rect|env] [--size 96] [--spp 16384] [--passes 8]
+        [--translucent-spp 16] [--reference-spp 256] [--light-path straight|refracted|exact]
+        [--mitsuba-term direct|refractions|all] [--reuse] [--out DIR]
 
 The scene (one per run): a homogeneous medium (sigma_t 4, albedo 0.8, HG g = 0.3, grey), a
 sphere of radius 1 at the origin or the torus of tools/make_obj.py (R = 1, r = 0.4) turned
@@ -75,8 +76,8 @@ deviation / sqrt(passes), printed as a relative figure (median and RMS over the 
 
 translucent renders the same scene (its TOML is written beside the images) with the release
 binary (`--light-cache off`: the fast path's marched connection, not a light cache's
-approximation of it), once with the fast integrator and once with `--integrator reference --max-scatter 1`,
-`--translucent-spp` samples each, and the `single.R/G/B` layer (channel mean: the scene is
+approximation of it), with the fast integrator (`--translucent-spp` samples) and with
+`--integrator reference --max-scatter 1` (`--reference-spp`), two seeds each, and the `single.R/G/B` layer (channel mean: the scene is
 grey except the environment map, and both sides average the channels alike) is compared with
 Mitsuba's: the image mean ratio (translucent / Mitsuba), the 5th and 95th percentiles of the
 8 x 8-block ratios and the blocks' relative RMS (`sqrt(mean((t_b / m_b - 1)^2))`), over the
@@ -130,8 +131,8 @@ def parse_args():
     p.add_argument("--size", type=int, default=96)
     p.add_argument("--spp", type=int, default=16384, help="Mitsuba samples per pixel, all passes")
     p.add_argument("--passes", type=int, default=8)
-    p.add_argument("--translucent-spp", type=int, default=64, help="per render of the fast integrator")
-    p.add_argument("--reference-spp", type=int, default=1024, help="per render of the reference")
+    p.add_argument("--translucent-spp", type=int, default=16, help="per render of the fast integrator")
+    p.add_argument("--reference-spp", type=int, default=256, help="per render of the reference")
     p.add_argument("--light-path", default=None, help="translucent's [render] light_path (default: its own)")
     p.add_argument("--mitsuba-term", choices=TERMS, default="refractions")
     p.add_argument("--out", default=os.path.join(ROOT, "target", "mitsuba-dielectric"))
