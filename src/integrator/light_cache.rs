@@ -144,7 +144,7 @@ impl LightCache {
             // of EXACT_EDGE_FRACTION of the largest corner (a shadow edge spreads it wholly).
             let edge = spread > EDGE_SPREAD.max(EXACT_EDGE_FRACTION * hi.yzw().max_element());
             if hi.x - lo.x > self.jump || edge {
-                return (deliver(ctx, object, m, x, light, ls, inside), true);
+                return (deliver(ctx, object, m, x, light, ls, glam::Vec2::ZERO, inside), true);
             }
             let (cd, td) = dirs.corners(x - origin);
             let w = trilinear(cd, td).truncate().normalize_or(ls.wi);

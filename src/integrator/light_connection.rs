@@ -52,7 +52,7 @@
 //! Random numbers are drawn in a fixed order, the inside estimate first, then `V` (path by
 //! path for the exact connection).
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use super::context::Context;
 use super::march::density_integral_at;
@@ -267,13 +267,100 @@ pub fn deliver<E: InsideTransmittance>(
     x: Vec3,
     light: &Light,
     ls: &LightSample,
+    u: Vec2,
     inside: &mut E,
 ) -> Delivery {
     if is_exact(ctx, m) {
+        if let Light::Sphere {
+            centre,
+            radius,
+            radiance,
+        } = *light
+        {
+            if let Some(d) = exact_sphere_light(ctx, object, m, x, (centre, radius, radiance), light, ls, u, inside) {
+                return d;
+            }
+        }
         exact(ctx, object, m, x, light, ls, inside)
     } else {
         Delivery::one(ls.wi, light_through_boundary(ctx, object, m, x, ls, inside))
     }
+}
+
+/// Where a sphere light (centre, radius) is sampled from for the exact connection at `x`:
+/// the exit of the refracted path from `x` to its centre, offset outside; `None` where there
+/// is none (the centre inside the object, total internal reflection all round).
+fn sphere_light_viewpoint(shape: &crate::geometry::Shape, x: Vec3, eta: f32, centre: Vec3) -> Option<Vec3> {
+    if shape.contains(centre) {
+        return None;
+    }
+    let main = refracted_paths(shape, x, eta, Target::Point(centre));
+    let p = main.iter().next()?;
+    Some(offset_origin(p.exit_point, p.exit.n, p.w_out))
+}
+
+/// The area density with which [`deliver`] samples the point `y` of sphere light `light`
+/// for the exact connection at `x` (a uniform cone as seen from the exit toward the light's
+/// centre, [`sphere_light_viewpoint`]); other area lights: [`Light::pdf_area`] from `x`.
+pub fn exact_area_pdf(shape: &crate::geometry::Shape, x: Vec3, eta: f32, light: &Light, y: Vec3) -> f32 {
+    if let Light::Sphere { centre, .. } = *light {
+        return match sphere_light_viewpoint(shape, x, eta, centre) {
+            Some(from) => light.pdf_area(from, y),
+            None => light.pdf_area(x, y),
+        };
+    }
+    light.pdf_area(x, y)
+}
+
+/// The exact connection to a sphere light, its point sampled as seen from the exit toward
+/// its centre rather than from `x`: a straight sample from `x` weighs a point near the
+/// light's limb (as `x` sees it) by `1 / cos` of the straight direction, while the refracted
+/// path reaches it at another angle, so the estimator's weight `c_out / c_straight` had no
+/// bound (fireflies, measured against Mitsuba); from the exit the two cosines nearly agree.
+/// `E_k = L c_out eta^2 / (S_k p_A) F_t T_in V`. `None` where no viewpoint exists (the caller
+/// falls back to the straight sample `ls`).
+#[allow(clippy::too_many_arguments)]
+fn exact_sphere_light<E: InsideTransmittance>(
+    ctx: &mut Context,
+    object: usize,
+    m: &Medium,
+    x: Vec3,
+    (centre, radius, radiance): (Vec3, f32, Rgb),
+    light: &Light,
+    ls: &LightSample,
+    u: Vec2,
+    inside: &mut E,
+) -> Option<Delivery> {
+    let shape = ctx.scene.objects()[object].shape();
+    let from = sphere_light_viewpoint(shape, x, m.eta(), centre)?;
+    let s = crate::light::sphere::sample(centre, radius, from, u)?;
+    let y = from + s.wi * s.dist;
+    let p_area = light.pdf_area(from, y);
+    // The straight sample's density of `ls.wi` from x, to which `J` is relative.
+    let p_straight = light.pdf(x, ls.wi);
+    if !(p_area > 0.0 && p_straight > 0.0) || shape.contains(y) {
+        return None;
+    }
+    let frame = shape.field_frame();
+    let eta2 = m.eta() * m.eta();
+    let mut out = Delivery::default();
+    for p in refracted_paths(shape, x, m.eta(), Target::Point(y)).iter() {
+        let c_out = light.emitted_cos(y, -p.w_out);
+        let ft = 1.0 - fr_dielectric(p.cos_exit, 1.0 / m.eta());
+        if !(c_out > 0.0 && ft > 0.0) {
+            continue;
+        }
+        let pdf_dir = p_area * p.spread / c_out;
+        let t_in = inside.estimate(ctx, m, frame, x, p.wi, p.exit.t, 1.0);
+        let from_exit = offset_origin(p.exit_point, p.exit.n, p.w_out);
+        let v = transmittance_to(ctx, from_exit, p.w_out, p.dist_out);
+        let e = radiance * (eta2 * ft / pdf_dir) * t_in * v;
+        if out.len < MAX_PATHS && e.is_finite() {
+            out.paths[out.len] = (p.wi, e, pdf_dir / p_straight);
+            out.len += 1;
+        }
+    }
+    Some(out)
 }
 
 /// The exact connection (module docs).

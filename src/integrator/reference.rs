@@ -65,7 +65,7 @@ use glam::Vec3;
 
 use super::context::{light_u, Context};
 use super::layers::Layers;
-use super::light_connection::{deliver, is_exact, light_through_boundary, InsideTransmittance};
+use super::light_connection::{deliver, exact_area_pdf, is_exact, light_through_boundary, InsideTransmittance};
 use super::reference_hit::light_side;
 use super::refracted_path::{exit_along, spread_at, Target};
 use super::shading::boundary_normal;
@@ -407,7 +407,14 @@ fn phase_sampled_lights_exact(
         let (target, p_light) = if t.is_finite() {
             let y = from + w_out * t;
             let c = light.emitted_cos(y, -w_out);
-            (Target::Point(y), if c > 0.0 { light.pdf_area(x, y) / c } else { 0.0 })
+            (
+                Target::Point(y),
+                if c > 0.0 {
+                    exact_area_pdf(shape, x, m.eta(), light, y) / c
+                } else {
+                    0.0
+                },
+            )
         } else {
             (Target::Direction(w_out), light.pdf(x, w_out))
         };
@@ -475,7 +482,7 @@ pub fn light_at(ctx: &mut Context, object: usize, m: &Medium, x: Vec3, wo: Vec3,
             0.0
         };
         // Each light path along its own direction, MIS-weighted by its own density `p J`.
-        for (wi, e, j) in deliver(ctx, object, m, x, light, &ls, &mut RatioTracking).iter() {
+        for (wi, e, j) in deliver(ctx, object, m, x, light, &ls, u, &mut RatioTracking).iter() {
             let phase = hg(wo.dot(wi), m.g());
             let w = if mis && !light.is_delta() {
                 let p = p_light * j;

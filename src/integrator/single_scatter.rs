@@ -328,7 +328,7 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
                         exact += computed as u64;
                         delivery
                     }
-                    None => deliver(shadows, seg.object, m, x, light, &ls, &mut inside),
+                    None => deliver(shadows, seg.object, m, x, light, &ls, u, &mut inside),
                 };
                 // Each light path along its own direction (one for the straight connections,
                 // along `ls.wi`).

@@ -185,7 +185,7 @@ fn interpolation_error_falls_with_the_voxel_size() {
                 offset: None,
             };
             let light = &scene.lights[0];
-            let want = deliver(ctx, 0, m, x, light, &ls, &mut exact).total();
+            let want = deliver(ctx, 0, m, x, light, &ls, glam::Vec2::ZERO, &mut exact).total();
             // (The cache marches with `exact` only where its corners straddle a jump of D.)
             let (got, _) = cache.delivered(ctx, 0, m, Vec3::ZERO, x, light, &ls, &mut exact);
             let got = got.total();
