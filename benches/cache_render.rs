@@ -6,7 +6,8 @@
 //! Group `area_light_sphere`: a translucent fbm sphere (g = 0, its density cache baked) lit by
 //! one wide sphere light, 100 view and 100 shadow steps, per shaded point: the light marched
 //! with `light_samples` 1 and 4 (`--light-cache off`), and read from its SH light cache (the
-//! default, band 3; and band 2 for comparison; the bakes are outside the timing). Run alone:
+//! default, band 3; and band 2 for comparison; the bakes are outside the timing; the straight
+//! connection, which the SH cache stores). Run alone:
 //! `cargo bench --bench cache_render -- area_light_sphere`.
 //!
 //! Group `light_path`: the default scene (density cache baked) per shaded point with the
@@ -133,7 +134,7 @@ fn bench_light_path(c: &mut Criterion) {
 fn area_scene(n: u32) -> Scene {
     let src = format!(
         "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 32\nresolution = [64, 64]\n\
-         [render]\nview_steps = 100\nshadow_steps = 100\nlight_samples = {n}\n\
+         [render]\nlight_path = \"straight\"\nview_steps = 100\nshadow_steps = 100\nlight_samples = {n}\n\
          [[lights]]\ntype = \"sphere\"\nposition = [0.0, 4.5, 0.0]\nradius = 3.0\nradiance = [0.4, 0.4, 0.4]\n\
          [materials.m]\ntype = \"translucent\"\nsigma_s = [1.5, 1.0, 0.6]\nsigma_a = [0.3, 0.5, 0.9]\ng = 0.0\neta = 1.3\n\
          density = {{ type = \"fbm\", octaves = 6, frequency = 1.5, seed = 7, offset = 0.5, scale = 1.2, min = 0.05, max = 1.5 }}\n\
