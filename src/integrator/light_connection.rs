@@ -233,6 +233,14 @@ impl Delivery {
         d
     }
 
+    /// Adds a path (finite ones, at most [`MAX_PATHS`]).
+    fn push(&mut self, wi: Vec3, e: Rgb, j: f32) {
+        if self.len < MAX_PATHS && e.is_finite() {
+            self.paths[self.len] = (wi, e, j);
+            self.len += 1;
+        }
+    }
+
     /// Each path's `(unit direction from the point toward the light's exit, irradiance,
     /// J)`: `J` is the factor from the light's solid-angle sampling density of the sample's
     /// `wi` to the density of this path's direction (1 for the straight connections): MIS
@@ -351,14 +359,8 @@ fn exact_sphere_light<E: InsideTransmittance>(
             continue;
         }
         let pdf_dir = p_area * p.spread / c_out;
-        let t_in = inside.estimate(ctx, m, frame, x, p.wi, p.exit.t, 1.0);
-        let from_exit = offset_origin(p.exit_point, p.exit.n, p.w_out);
-        let v = transmittance_to(ctx, from_exit, p.w_out, p.dist_out);
-        let e = radiance * (eta2 * ft / pdf_dir) * t_in * v;
-        if out.len < MAX_PATHS && e.is_finite() {
-            out.paths[out.len] = (p.wi, e, pdf_dir / p_straight);
-            out.len += 1;
-        }
+        let e = radiance * (eta2 * ft / pdf_dir) * through(ctx, m, frame, x, p, inside);
+        out.push(p.wi, e, pdf_dir / p_straight);
     }
     Some(out)
 }
@@ -410,16 +412,25 @@ fn exact<E: InsideTransmittance>(
         if !(ft > 0.0 && j > 0.0 && j.is_finite()) {
             continue;
         }
-        let t_in = inside.estimate(ctx, m, frame, x, p.wi, p.exit.t, 1.0);
-        let from = offset_origin(p.exit_point, p.exit.n, p.w_out);
-        let v = transmittance_to(ctx, from, p.w_out, p.dist_out);
-        let e = ls.irradiance * (eta2 / j * ft) * t_in * v;
-        if out.len < MAX_PATHS {
-            out.paths[out.len] = (p.wi, e, j);
-            out.len += 1;
-        }
+        let e = ls.irradiance * (eta2 / j * ft) * through(ctx, m, frame, x, p, inside);
+        out.push(p.wi, e, j);
     }
     out
+}
+
+/// The transmittance along refracted path `p` from `x`: the medium's inside (estimated by
+/// `inside`, drawn first) times the rest of the scene's from the exit to the light.
+fn through<E: InsideTransmittance>(
+    ctx: &mut Context,
+    m: &Medium,
+    frame: crate::geometry::FieldFrame,
+    x: Vec3,
+    p: &super::refracted_path::RefractedPath,
+    inside: &mut E,
+) -> Rgb {
+    let t_in = inside.estimate(ctx, m, frame, x, p.wi, p.exit.t, 1.0);
+    let from = offset_origin(p.exit_point, p.exit.n, p.w_out);
+    t_in * transmittance_to(ctx, from, p.w_out, p.dist_out)
 }
 
 #[cfg(test)]

@@ -594,7 +594,24 @@ fn sh_cache(
             (grids, Some(stats))
         }
     };
-    let report = LightReport {
+    let kind = LightCacheKind::Sh { settings: *sh, choice };
+    let report = parts_report(object, light, kind, &grids, &paths, baked, reason);
+    let cache = ShLightCache::new(grids.into_iter().map(Arc::new).collect(), sh.order);
+    Ok((Some(CachedLight::Sh(cache)), report))
+}
+
+/// The report of a cache in parts (`grids` in `paths`, the first named), baked now
+/// (`baked`) or loaded, with the reason an earlier file was not used.
+fn parts_report(
+    object: usize,
+    light: usize,
+    kind: LightCacheKind,
+    grids: &[SparseGrid<[f32; 4]>],
+    paths: &[PathBuf],
+    baked: Option<BakeStats>,
+    reason: Option<String>,
+) -> LightReport {
+    LightReport {
         dims: grids[0].voxel_dims().to_array(),
         allocated_bricks: grids[0].allocated_bricks(),
         memory_bytes: grids.iter().map(|g| g.memory_bytes()).sum(),
@@ -605,10 +622,8 @@ fn sh_cache(
         path: paths[0].clone(),
         baked,
         rebake_reason: if baked.is_some() { reason } else { None },
-        ..empty(LightCacheKind::Sh { settings: *sh, choice })
-    };
-    let cache = ShLightCache::new(grids.into_iter().map(Arc::new).collect(), sh.order);
-    Ok((Some(CachedLight::Sh(cache)), report))
+        ..marched_report(object, light, kind)
+    }
 }
 
 /// The grids of a cache in parts.
@@ -691,19 +706,7 @@ fn exact_delta_cache(
             (grids, Some(stats))
         }
     };
-    let report = LightReport {
-        dims: grids[0].voxel_dims().to_array(),
-        allocated_bricks: grids[0].allocated_bricks(),
-        memory_bytes: grids.iter().map(|g| g.memory_bytes()).sum(),
-        file_bytes: paths
-            .iter()
-            .map(|p| std::fs::metadata(p).map(|m| m.len()).unwrap_or(0))
-            .sum(),
-        path: paths[0].clone(),
-        baked,
-        rebake_reason: if baked.is_some() { reason } else { None },
-        ..marched_report(object, light, LightCacheKind::Delta)
-    };
+    let report = parts_report(object, light, LightCacheKind::Delta, &grids, &paths, baked, reason);
     let o = &scene.objects()[object];
     let bound = o.medium().map_or(1.0, |m| m.density_bound());
     let convex = matches!(o.shape(), Shape::Sphere(_) | Shape::Cuboid(_));
