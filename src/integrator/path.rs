@@ -1,7 +1,9 @@
 //! The camera-path driver of the single-scattering integrator.
 //!
 //! A camera ray that hits a translucent object splits deterministically at the boundary: the
-//! Fresnel-reflected part (highlights from lights, plus the mirrored scene while depth allows)
+//! Fresnel-reflected part (highlights from lights, plus the mirrored scene while depth allows;
+//! on a smooth boundary the mirrored scene includes the area lights, which have no highlight
+//! there: [`super::surface::mirror_sees_area_lights`])
 //! and the transmitted part `1 - F`, which refracts (Snell) and is marched to its exact exit
 //! ([`super::single_scatter`]). At the exit the unscattered remainder either reflects back
 //! inside (total internal reflection, or with probability `F`) or refracts out and continues
@@ -29,7 +31,7 @@ use super::fast::FastIntegrator;
 use super::layers::Layers;
 use super::shading::boundary_normal;
 use super::single_scatter::{single_scatter, ViewSegment};
-use super::surface::{boundary_highlights, lambert};
+use super::surface::{boundary_highlights, lambert, mirror_sees_area_lights};
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
 use crate::light::nearest_emitter;
@@ -39,14 +41,24 @@ use crate::sampling::Dim;
 use crate::spectrum::Rgb;
 use crate::with_fields;
 
-/// Radiance along `ray` by layer. `depth` counts boundary events so far.
+/// Radiance along the camera ray `ray` by layer. `depth` counts boundary events so far (0
+/// for a camera ray, which sees the area lights it meets).
 pub fn trace(ctx: &mut Context, fast: &FastIntegrator, ray: &Ray, depth: u32) -> Layers {
+    trace_ray(ctx, fast, ray, depth, depth == 0)
+}
+
+/// [`trace`] with `sees_lights`: whether an area light (sphere, rectangle) that `ray` meets
+/// before any object is seen. True for camera rays and for the mirrored rays of smooth
+/// boundaries ([`mirror_sees_area_lights`]), whose Fresnel reflection is a delta lobe that
+/// light sampling cannot find; false for the mirrored rays of rough boundaries (their GGX
+/// highlight samples the light, and seeing it as well would count it twice) and for rays
+/// leaving a medium (light reaches the inside through the light connection).
+fn trace_ray(ctx: &mut Context, fast: &FastIntegrator, ray: &Ray, depth: u32, sees_lights: bool) -> Layers {
     let scene = ctx.scene;
     let hit = scene.intersect(ray, 0.0, f32::INFINITY);
-    // A camera ray that meets an area light (sphere, rectangle) before any object sees its
-    // radiance (the `other` layer, the light's group). Only camera rays: a boundary's mirror
-    // reflection of the light would count it twice beside the GGX highlight that samples it.
-    if depth == 0 {
+    // An area light met before any object is seen (the `other` layer, the light's group;
+    // through a mirror the caller moves it to `surface` with its Fresnel factor).
+    if sees_lights {
         let t_max = hit.as_ref().map_or(f32::INFINITY, |h| h.surface.t);
         if let Some((i, _, l)) = nearest_emitter(&scene.lights, ray.o, ray.d, t_max) {
             ctx.add_light(i, l);
@@ -84,7 +96,13 @@ pub fn trace(ctx: &mut Context, fast: &FastIntegrator, ray: &Ray, depth: u32) ->
         if depth >= scene.settings.max_depth {
             return Layers::default();
         }
-        return trace(ctx, fast, &Ray::new(offset_origin(p, n, ray.d), ray.d), depth + 1);
+        return trace_ray(
+            ctx,
+            fast,
+            &Ray::new(offset_origin(p, n, ray.d), ray.d),
+            depth + 1,
+            false,
+        );
     }
     let e = boundary_normal(ray.d, n, ns, m.eta());
     let f = fr_dielectric(wo.dot(e), m.eta());
@@ -103,7 +121,8 @@ pub fn trace(ctx: &mut Context, fast: &FastIntegrator, ray: &Ray, depth: u32) ->
     if f > 0.0 {
         let r = Ray::new(offset_origin(p, n, n), reflect(ray.d, e));
         let w = ctx.scale_weight(Rgb::splat(f));
-        out.surface += trace(ctx, fast, &r, depth + 1).combined() * f;
+        let sees_lights = mirror_sees_area_lights(m.roughness());
+        out.surface += trace_ray(ctx, fast, &r, depth + 1, sees_lights).combined() * f;
         ctx.set_weight(w);
     }
     if let Some(wt) = refract(ray.d, e, m.eta()) {

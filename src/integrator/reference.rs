@@ -8,6 +8,9 @@
 //!   [`super::shading::boundary_normal`] allows it, and shadow rays' exit cosine
 //!   [`super::shading::crossing_cos`], exactly as the fast path does on smooth meshes. Highlights and opaque surfaces use the fast path's
 //!   [`super::surface`] functions, so the `surface` and `other` layers mean the same thing.
+//!   The camera ray, and the path reflected off a smooth boundary (roughness 0, which has no
+//!   highlight), see the area lights they meet; after a rough boundary's reflection the
+//!   highlight stands for them ([`super::surface::mirror_sees_area_lights`]).
 //! - **Free flight** by delta tracking (Woodcock; pbrt-v4 `SampleT_maj`, eq. 14.3 of pbrt 4th
 //!   ed.) against the majorant `mu = sigma_t[c] * DensityField::max_value()` of the tracked
 //!   channel `c` (see RGB). A tentative
@@ -69,7 +72,7 @@ use super::light_connection::{deliver, is_exact, light_through_boundary, InsideT
 use super::reference_hit::light_side;
 use super::refracted_path::{exit_along, spread_at, Target};
 use super::shading::boundary_normal;
-use super::surface::{boundary_highlights, lambert};
+use super::surface::{boundary_highlights, lambert, mirror_sees_area_lights};
 use super::visibility::transmittance_to;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::{FieldFrame, Ray};
@@ -149,13 +152,17 @@ pub fn trace(ctx: &mut Context, ray: &Ray, max_scatter: u32) -> Layers {
     let scene = ctx.scene;
     let mut st = PathState::new(max_scatter);
     let mut ray = *ray;
+    // Whether the ray sees the area lights it meets, as in the fast path (`path.rs`): the
+    // camera ray and a smooth boundary's mirrored ray do; after a rough boundary's reflection
+    // its GGX highlight stands for them ([`mirror_sees_area_lights`]), and other boundary
+    // events end seeing them.
+    let mut sees_lights = true;
     loop {
         // The light groups' path weight is the throughput.
         ctx.set_weight(st.beta);
         let hit = scene.intersect(&ray, 0.0, f32::INFINITY);
-        // An area light met before any object and before any boundary event is seen, as
-        // in the fast path (`path.rs`): later, a boundary's GGX highlight stands for it.
-        if st.depth == 0 {
+        // An area light met before any object is seen (`surface` once reflected).
+        if sees_lights {
             let t_max = hit.as_ref().map_or(f32::INFINITY, |h| h.surface.t);
             if let Some((i, _, l)) = nearest_emitter(&scene.lights, ray.o, ray.d, t_max) {
                 ctx.add_light(i, l);
@@ -187,6 +194,7 @@ pub fn trace(ctx: &mut Context, ray: &Ray, max_scatter: u32) -> Layers {
             return st.out;
         }
         st.depth += 1;
+        sees_lights = false;
         if !entering {
             // Leaving a medium we did not enter (overlapping objects): pass through.
             ray = Ray::new(offset_origin(p, n, ray.d), ray.d);
@@ -198,6 +206,7 @@ pub fn trace(ctx: &mut Context, ray: &Ray, max_scatter: u32) -> Layers {
         let wt = refract(ray.d, e, m.eta());
         if wt.is_none() || ctx.get1d(Dim::Boundary) < fr_dielectric(wo.dot(e), m.eta()) {
             st.reflected = true;
+            sees_lights = mirror_sees_area_lights(m.roughness());
             let r = reflect(ray.d, e);
             ray = Ray::new(offset_origin(p, n, r), r);
             continue;

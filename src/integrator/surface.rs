@@ -1,5 +1,6 @@
 //! Direct lighting of surfaces: GGX highlights on translucent boundaries and Lambertian
-//! opaque surfaces, both shadowed through [`super::visibility`].
+//! opaque surfaces, both shadowed through [`super::visibility`], and the rule by which a
+//! boundary's mirrored ray sees area lights instead of its highlight (smooth boundaries).
 //!
 //! Cosines and BRDFs use the shading normal `ns`; a light is seen only when it is also above
 //! the geometric surface (normal `n`), so smooth normals never let light in from behind a
@@ -44,13 +45,25 @@ fn direct(ctx: &mut Context, p: Vec3, n: Vec3, ns: Vec3, environment: bool, f: i
 /// normal `ns` from [`super::shading::boundary_normal`]) seen from `wo`, for a boundary of
 /// GGX `roughness` and relative index `eta`. The environment light is left out: the
 /// boundary's mirrored ray sees it (it is the background), and both would count it twice.
+/// 0 on a smooth boundary: its delta reflection of area lights is what its mirrored ray sees
+/// ([`mirror_sees_area_lights`]), and point and directional lights have no reflection there.
 pub fn boundary_highlights(ctx: &mut Context, p: Vec3, n: Vec3, ns: Vec3, wo: Vec3, roughness: f32, eta: f32) -> Rgb {
-    if roughness <= 0.0 {
+    if mirror_sees_area_lights(roughness) {
         return Rgb::ZERO;
     }
     direct(ctx, p, n, ns, false, |wi| {
         Rgb::splat(ggx_reflection(wo, wi, ns, roughness, eta))
     })
+}
+
+/// Whether the mirrored ray of a boundary of GGX `roughness` sees the area lights (sphere,
+/// rectangle) it meets: exactly where the boundary is smooth (`roughness <= 0`), whose
+/// Fresnel reflection is a delta lobe, so it has no highlight ([`boundary_highlights`] is 0)
+/// and the mirrored ray is the only way its reflection of an area light is found. A rough
+/// boundary's highlight light-samples its GGX lobe and stands for the area lights; its mirrored
+/// ray leaves them out, so nothing is counted twice. Both integrators follow this rule.
+pub fn mirror_sees_area_lights(roughness: f32) -> bool {
+    roughness <= 0.0
 }
 
 /// Lambertian reflection at `p` (geometric normal `n`, shading normal `ns`); both are flipped
