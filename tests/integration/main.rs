@@ -31,6 +31,7 @@ mod reference_hit;
 mod sampling;
 mod scene_identity;
 mod sh_light_cache;
+mod smooth_reflection;
 mod sphere_light;
 mod tiles;
 mod util;
