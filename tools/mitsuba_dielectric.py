@@ -113,7 +113,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SIGMA_T, ALBEDO, G = 4.0, 0.8, 0.3
 # The camera: 36 degrees vertical, looking at the origin from z = 4 (sphere) or 5 (torus).
 CAMERA = dict(position=(0.0, 0.0, 4.0), look_at=(0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0), fov=36.0)
-CAMERA_Z = {"sphere": 4.0, "torus": 5.0}
+CAMERA_Z = {"sphere": 4.0, "torus": 5.0, "torus-smooth": 5.0}
 MAX_DEPTH = 4  # translucent's default [render] max_depth: boundary events on the camera side
 LIGHT_EVENTS = 8  # boundary events allowed after the scattering event (the `all` term)
 SPHERE_LIGHTS = [((-2.5, 2.5, 2.5), 0.6, 6.0), ((2.8, -0.5, 1.5), 0.5, 3.0), ((1.0, 1.5, -3.0), 0.6, 8.0)]
@@ -124,7 +124,7 @@ TERMS = ("direct", "refractions", "all")
 def parse_args():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("variant")
-    p.add_argument("--shape", choices=("sphere", "torus"), default="sphere")
+    p.add_argument("--shape", choices=("sphere", "torus", "torus-smooth"), default="sphere")
     p.add_argument("--eta", type=float, default=1.3)
     p.add_argument("--roughness", type=float, default=0.0)
     p.add_argument("--light", choices=("spheres", "rect", "env"), default="spheres")
@@ -145,19 +145,31 @@ def parse_args():
 # ---------------------------------------------------------------- scene files
 
 
-def torus_obj(path):
-    """tools/make_obj.py's torus (R = 1, r = 0.4, 96 x 48), turned -60 degrees about x."""
+def torus_obj(path, smooth):
+    """tools/make_obj.py's torus (R = 1, r = 0.4, 96 x 48), turned -60 degrees about x; with
+    `smooth`, area-weighted vertex normals as `vn` (what translucent's `smooth = true` computes,
+    written so that both renderers read the same ones)."""
     sys.path.insert(0, os.path.join(ROOT, "tools"))
     from make_obj import torus
 
     v, f = torus()
     c, s = math.cos(math.radians(-60.0)), math.sin(math.radians(-60.0))
+    pts = np.array([(x, c * y - s * z, s * y + c * z) for x, y, z in v])
+    tri = np.array(f)
+    normals = np.zeros_like(pts)
+    face_n = np.cross(pts[tri[:, 1]] - pts[tri[:, 0]], pts[tri[:, 2]] - pts[tri[:, 0]])  # 2 x area
+    for k in range(3):
+        np.add.at(normals, tri[:, k], face_n)
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
     with open(path, "w") as out:
         out.write("# tools/make_obj.py torus turned -60 degrees about x (tools/mitsuba_dielectric.py)\n")
-        for x, y, z in v:
-            out.write(f"v {x:.7f} {c * y - s * z:.7f} {s * y + c * z:.7f}\n")
-        for a, b, d in f:
-            out.write(f"f {a + 1} {b + 1} {d + 1}\n")
+        for x, y, z in pts:
+            out.write(f"v {x:.7f} {y:.7f} {z:.7f}\n")
+        if smooth:
+            for x, y, z in normals:
+                out.write(f"vn {x:.7f} {y:.7f} {z:.7f}\n")
+        for a, b, d in tri + 1:
+            out.write(f"f {a}//{a} {b}//{b} {d}//{d}\n" if smooth else f"f {a} {b} {d}\n")
 
 
 def env_map():
@@ -220,7 +232,8 @@ def translucent_toml(a, obj_path, env_path, seed, spp):
     if a.shape == "sphere":
         lines += ['type = "sphere"', "radius = 1.0"]
     else:
-        lines += ['type = "mesh"', f'path = "{os.path.basename(obj_path)}"', "smooth = false"]
+        lines += ['type = "mesh"', f'path = "{os.path.basename(obj_path)}"',
+                  "smooth = true" if a.shape == "torus-smooth" else "smooth = false"]
     lines += ['material = "m"', ""]
     return "\n".join(lines)
 
@@ -234,7 +247,7 @@ def mitsuba_scene(a, obj_path):
     if a.shape == "sphere":
         obj = {"type": "sphere", "center": [0, 0, 0], "radius": 1.0, "bsdf": bsdf}
     else:
-        obj = {"type": "obj", "filename": obj_path, "face_normals": True, "bsdf": bsdf}
+        obj = {"type": "obj", "filename": obj_path, "face_normals": a.shape == "torus", "bsdf": bsdf}
     d = {"type": "scene", "object": obj}
     if a.light == "spheres":
         for i, (p, r, radiance) in enumerate(SPHERE_LIGHTS):
@@ -423,10 +436,10 @@ def main():
     CAMERA["position"] = (0.0, 0.0, CAMERA_Z[a.shape])
     os.makedirs(a.out, exist_ok=True)
     name = f"{a.shape}-eta{a.eta}-r{a.roughness}-{a.light}-{a.light_path or 'default'}"
-    obj_path = os.path.join(a.out, "torus_turned.obj")
+    obj_path = os.path.join(a.out, f"{a.shape}_turned.obj")
     env_path = os.path.join(a.out, "dielectric_env.exr")
-    if a.shape == "torus":
-        torus_obj(obj_path)
+    if a.shape != "sphere":
+        torus_obj(obj_path, a.shape == "torus-smooth")
     env = None
     if a.light == "env":
         env = env_map()
