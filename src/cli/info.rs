@@ -115,8 +115,9 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
                 }
             }
         }
-        let exact = scene.settings.light_path == translucent::medium::light_path::LightPath::Exact
-            && o.medium().is_some_and(|m| m.eta() != 1.0);
+        let exact = o
+            .medium()
+            .is_some_and(|m| translucent::integrator::light_connection::exact_for(scene, i, m));
         // Under the exact connection a delta light's cache has a second grid, its directions.
         let grids = if exact { 2 } else { 1 };
         let bytes = grids * (needed * 512 * 16 + bricks.x as u64 * bricks.y as u64 * bricks.z as u64 * 4);

@@ -255,12 +255,25 @@ impl Delivery {
     }
 }
 
-/// Whether `m`'s boundary takes the exact connection: `light_path = "exact"` and a
-/// refractive boundary (`eta != 1`; index-matched boundaries take the straight one, which is
-/// exact there and renders as before to the bit).
+/// Whether object `object` (medium `m`) takes the exact connection: `light_path = "exact"`
+/// and a refractive boundary (`eta != 1`; index-matched boundaries take the straight one,
+/// which is exact there and renders as before to the bit), and not a mesh without shading
+/// normals: across flat facets the Snell map jumps at every edge, where Newton's method from
+/// the straight ray cannot follow it, and the faceted torus came out 30 % too dark against
+/// Mitsuba (docs/exact-light-connection.md); such meshes keep the straight connection.
 #[inline]
-pub fn is_exact(ctx: &Context, m: &Medium) -> bool {
-    ctx.scene.settings.light_path == LightPath::Exact && m.eta() != 1.0
+pub fn is_exact(ctx: &Context, object: usize, m: &Medium) -> bool {
+    exact_for(ctx.scene, object, m)
+}
+
+/// [`is_exact`] from the scene alone (the prepare stage and `info` ask it too).
+pub fn exact_for(scene: &crate::scene::Scene, object: usize, m: &Medium) -> bool {
+    scene.settings.light_path == LightPath::Exact
+        && m.eta() != 1.0
+        && match scene.objects()[object].shape() {
+            crate::geometry::Shape::Mesh(mesh) => mesh.has_shading_normals(),
+            _ => true,
+        }
 }
 
 /// What light sample `ls` of `light` delivers to point `x` inside object `object`, whose
@@ -278,7 +291,7 @@ pub fn deliver<E: InsideTransmittance>(
     u: Vec2,
     inside: &mut E,
 ) -> Delivery {
-    if is_exact(ctx, m) {
+    if is_exact(ctx, object, m) {
         if let Light::Sphere {
             centre,
             radius,

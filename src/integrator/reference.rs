@@ -357,7 +357,7 @@ fn phase_sampled_lights(
 ) {
     let scene = ctx.scene;
     ctx.set_weight(beta);
-    if is_exact(ctx, m) {
+    if is_exact(ctx, object, m) {
         phase_sampled_lights_exact(ctx, object, m, x, wi, pdf, beta, st);
         ctx.set_weight(st.beta);
         return;

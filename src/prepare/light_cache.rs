@@ -46,7 +46,6 @@ use crate::integrator::march::cutoff;
 use crate::integrator::sh_light_cache::{self, ShChoice, ShLightCache, ShSettings};
 use crate::integrator::Context;
 use crate::light::Light;
-use crate::medium::light_path::LightPath;
 use crate::sampling::{mix64, Pcg32};
 use crate::scene::Scene;
 use crate::stats::Stats;
@@ -342,7 +341,9 @@ pub fn apply_with(
         let shared = object_key(scene, i, h);
         // The SH caches' grid: coarser where `sh.max_resolution` caps it.
         let mut shared_sh: Option<(f32, CacheKey)> = None;
-        let exact = scene.settings.light_path == LightPath::Exact && o.medium().is_some_and(|m| m.eta() != 1.0);
+        let exact = o
+            .medium()
+            .is_some_and(|m| crate::integrator::light_connection::exact_for(scene, i, m));
         for l in 0..scene.lights.len() {
             if exact && !scene.lights[l].is_delta() {
                 per_light.push(None);
