@@ -25,14 +25,14 @@
 use glam::{Vec3, Vec4};
 
 use super::context::Context;
+use super::light_connection::{path_weight, target_of};
 use super::march::density_integral;
-use super::refracted_path::{refracted_paths, Target};
+use super::refracted_path::refracted_paths;
 use super::visibility::transmittance_to;
 use crate::field::ScalarField;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
 use crate::light::{Light, LightSample};
-use crate::medium::fresnel::fr_dielectric;
 use crate::medium::Medium;
 use crate::spectrum::Rgb;
 
@@ -72,31 +72,16 @@ pub fn exact_voxel_value<F: ScalarField>(
     } else {
         return None;
     };
-    let target = if ls.dist.is_finite() {
-        Target::Point(x + ls.wi * ls.dist)
-    } else {
-        Target::Direction(ls.wi)
-    };
+    let target = target_of(x, ls);
     let d_start = density.eval(frame.point(start));
     let eta2 = m.eta() * m.eta();
     let sigma = m.sigma_t();
     let mut paths: [(Vec3, f32, Rgb); super::refracted_path::MAX_PATHS] = Default::default();
     let mut n = 0;
     for p in refracted_paths(shape, start, m.eta(), target).iter() {
-        let j = match target {
-            Target::Point(y) => {
-                let (c_out, c_straight) = (light.emitted_cos(y, -p.w_out), light.emitted_cos(y, -ls.wi));
-                if c_out <= 0.0 || c_straight <= 0.0 {
-                    continue;
-                }
-                p.spread / (ls.dist * ls.dist) * (c_straight / c_out)
-            }
-            Target::Direction(_) => p.spread,
-        };
-        let ft = 1.0 - fr_dielectric(p.cos_exit, 1.0 / m.eta());
-        if !(ft > 0.0 && j.is_finite() && j > 0.0) {
+        let Some((j, ft)) = path_weight(light, ls, target, p, m.eta()) else {
             continue;
-        }
+        };
         let len = p.exit.t;
         let steps = scene.settings.shadow.steps(len);
         let integral = density_integral(

@@ -101,11 +101,6 @@ impl LightCache {
         self
     }
 
-    /// The exact connection's direction grid, if any.
-    pub fn directions(&self) -> Option<&SparseGrid<[f32; 4]>> {
-        self.dirs.as_deref()
-    }
-
     /// The grid.
     pub fn grid(&self) -> &SparseGrid<[f32; 4]> {
         &self.grid

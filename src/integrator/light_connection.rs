@@ -389,16 +389,13 @@ fn exact<E: InsideTransmittance>(
     inside: &mut E,
 ) -> Delivery {
     let shape = ctx.scene.objects()[object].shape();
-    let target = if ls.dist.is_finite() {
-        let y = x + ls.wi * ls.dist;
+    let target = target_of(x, ls);
+    if let Target::Point(y) = target {
         if shape.contains(y) {
             // Reached through the medium alone: the straight connection handles it.
             return Delivery::one(ls.wi, light_through_boundary(ctx, object, m, x, ls, inside));
         }
-        Target::Point(y)
-    } else {
-        Target::Direction(ls.wi)
-    };
+    }
     let paths = refracted_paths(shape, x, m.eta(), target);
     if paths.is_empty() && shape.intersect(&Ray::new(x, ls.wi), 0.0, ls.dist).is_none() {
         // No exit ahead of the straight ray either: x is on the boundary to within rounding.
@@ -408,27 +405,50 @@ fn exact<E: InsideTransmittance>(
     let eta2 = m.eta() * m.eta();
     let mut out = Delivery::default();
     for p in paths.iter() {
-        let j = match target {
-            Target::Point(y) => {
-                // The emission cosines' ratio (1 for point lights); a path that reaches the
-                // back of the light (a sphere light's far side) brings nothing.
-                let c_out = light.emitted_cos(y, -p.w_out);
-                let c_straight = light.emitted_cos(y, -ls.wi);
-                if c_out <= 0.0 || c_straight <= 0.0 {
-                    continue;
-                }
-                p.spread / (ls.dist * ls.dist) * (c_straight / c_out)
-            }
-            Target::Direction(_) => p.spread,
-        };
-        let ft = 1.0 - fr_dielectric(p.cos_exit, 1.0 / m.eta());
-        if !(ft > 0.0 && j > 0.0 && j.is_finite()) {
+        let Some((j, ft)) = path_weight(light, ls, target, p, m.eta()) else {
             continue;
-        }
+        };
         let e = ls.irradiance * (eta2 / j * ft) * through(ctx, m, frame, x, p, inside);
         out.push(p.wi, e, j);
     }
     out
+}
+
+/// The straight sample `ls` of `light` as the refracted-path solver's target: its point, or
+/// its direction for a light at infinity.
+pub fn target_of(x: Vec3, ls: &LightSample) -> Target {
+    if ls.dist.is_finite() {
+        Target::Point(x + ls.wi * ls.dist)
+    } else {
+        Target::Direction(ls.wi)
+    }
+}
+
+/// The weight factors of refracted path `p` to `target` for the straight sample `ls` of
+/// `light` (module docs): `J`, its sampling density relative to the sample's, and the Fresnel
+/// transmission `F_t`; `None` where the path brings nothing (it reaches the back of the light,
+/// a sphere light's far side; grazing or degenerate).
+pub fn path_weight(
+    light: &Light,
+    ls: &LightSample,
+    target: Target,
+    p: &super::refracted_path::RefractedPath,
+    eta: f32,
+) -> Option<(f32, f32)> {
+    let j = match target {
+        Target::Point(y) => {
+            // The emission cosines' ratio (1 for point lights).
+            let c_out = light.emitted_cos(y, -p.w_out);
+            let c_straight = light.emitted_cos(y, -ls.wi);
+            if c_out <= 0.0 || c_straight <= 0.0 {
+                return None;
+            }
+            p.spread / (ls.dist * ls.dist) * (c_straight / c_out)
+        }
+        Target::Direction(_) => p.spread,
+    };
+    let ft = 1.0 - fr_dielectric(p.cos_exit, 1.0 / eta);
+    (ft > 0.0 && j > 0.0 && j.is_finite()).then_some((j, ft))
 }
 
 /// The transmittance along refracted path `p` from `x`: the medium's inside (estimated by

@@ -576,8 +576,34 @@ fn sh_cache(
     ))?;
     let keys: Vec<CacheKey> = (0..sh.grids()).map(|p| sh_key(shared, l, identity, sh, p)).collect();
     let paths: Vec<PathBuf> = (0..sh.grids()).map(|p| sh_path(dir, &keys[0], p)).collect();
-    // Every part's lock, in part order (so two processes cannot deadlock): `cache clean` locks
-    // each file by its own name.
+    let (grids, baked, reason) =
+        load_or_bake_parts(scene, object, h, &paths, &keys, Contents::Sh, force, None, || {
+            bake_sh(scene, object, light, h, &keys[0], sh, progress)
+        })?;
+    let kind = LightCacheKind::Sh { settings: *sh, choice };
+    let report = parts_report(object, light, kind, &grids, &paths, baked, reason);
+    let cache = ShLightCache::new(grids.into_iter().map(Arc::new).collect(), sh.order);
+    Ok((Some(CachedLight::Sh(cache)), report))
+}
+
+/// A cache in parts (`paths[k]` under `keys[k]`, holding `contents`): every part's lock taken
+/// in part order (so two processes cannot deadlock; `cache clean` locks each file by its own
+/// name), the parts loaded unless `force`, else baked by `bake` and written as a set. Files
+/// the scene names for light `named` are never re-baked by a render: the first unusable one is
+/// the error. Returns the grids, the bake's figures (`None`: loaded) and why an earlier set was
+/// not used.
+#[allow(clippy::too_many_arguments)]
+fn load_or_bake_parts(
+    scene: &Scene,
+    object: usize,
+    h: f32,
+    paths: &[PathBuf],
+    keys: &[CacheKey],
+    contents: Contents,
+    force: bool,
+    named: Option<usize>,
+    bake: impl FnOnce() -> PrepareResult<(Grids, BakeStats)>,
+) -> PrepareResult<(Grids, Option<BakeStats>, Option<String>)> {
     let _locks = paths
         .iter()
         .map(|p| crate::field::grid::lock::lock_key(p))
@@ -585,20 +611,20 @@ fn sh_cache(
     let (loaded, reason) = if force {
         (None, None)
     } else {
-        load_parts(scene, object, h, &paths, &keys, Contents::Sh)
+        load_parts(scene, object, h, paths, keys, contents)
     };
-    let (grids, baked) = match loaded {
-        Some(g) => (g, None),
-        None => {
-            let (grids, stats) = bake_sh(scene, object, light, h, &keys[0], sh, progress)?;
-            write_parts(&grids, &paths, &keys)?;
-            (grids, Some(stats))
+    if let Some(grids) = loaded {
+        return Ok((grids, None, reason));
+    }
+    if let (Some(light), false) = (named, force) {
+        for (k, (path, key)) in paths.iter().zip(keys).enumerate() {
+            load_named(scene, object, h, path, key, light, contents.part(k))?;
         }
-    };
-    let kind = LightCacheKind::Sh { settings: *sh, choice };
-    let report = parts_report(object, light, kind, &grids, &paths, baked, reason);
-    let cache = ShLightCache::new(grids.into_iter().map(Arc::new).collect(), sh.order);
-    Ok((Some(CachedLight::Sh(cache)), report))
+        unreachable!("load_parts and load_named agree on usable files")
+    }
+    let (grids, stats) = bake()?;
+    write_parts(&grids, paths, keys)?;
+    Ok((grids, Some(stats), reason))
 }
 
 /// The report of a cache in parts (`grids` in `paths`, the first named), baked now
@@ -683,30 +709,11 @@ fn exact_delta_cache(
         first.file_stem().map(|s| s.to_string_lossy()).unwrap_or_default()
     ));
     let (paths, keys) = ([first, second], [key.clone(), dir_key]);
-    let _locks = paths
-        .iter()
-        .map(|p| crate::field::grid::lock::lock_key(p))
-        .collect::<Result<Vec<_>, _>>()?;
-    let (loaded, reason) = if force {
-        (None, None)
-    } else {
-        load_parts(scene, object, h, &paths, &keys, Contents::Exact)
-    };
-    let (grids, baked) = match loaded {
-        Some(g) => (g, None),
-        None if explicit.is_some() && !force => {
-            // Named files are never re-baked by a render: the first unusable one is the error.
-            for (k, (path, key)) in paths.iter().zip(&keys).enumerate() {
-                load_named(scene, object, h, path, key, light, Contents::Exact.part(k))?;
-            }
-            unreachable!("load_parts and load_named agree on usable files")
-        }
-        None => {
-            let (grids, stats) = bake_exact(scene, object, light, h, key, progress)?;
-            write_parts(&grids, &paths, &keys)?;
-            (grids, Some(stats))
-        }
-    };
+    let named = explicit.is_some().then_some(light);
+    let (grids, baked, reason) =
+        load_or_bake_parts(scene, object, h, &paths, &keys, Contents::Exact, force, named, || {
+            bake_exact(scene, object, light, h, key, progress)
+        })?;
     let report = parts_report(object, light, LightCacheKind::Delta, &grids, &paths, baked, reason);
     let o = &scene.objects()[object];
     let bound = o.medium().map_or(1.0, |m| m.density_bound());
