@@ -538,7 +538,7 @@ fn sphere_directions(
         (sin, cos) = (sin * step_cos + cos * step_sin, cos * step_cos - sin * step_sin);
         let (fb, sb) = derivatives_at(sin, cos);
         if fa == 0.0 || fa * fb < 0.0 {
-            keep(secant_root(&derivative, a, b, fa, fb));
+            keep(newton_root(&derivatives, a, b, fa, fb));
         } else if sa * sb < 0.0 {
             // f' turns inside the interval without changing sign at its ends: where it turns
             // back across zero there are two roots, a pair at a caustic's fold (one sample
@@ -546,13 +546,53 @@ fn sphere_directions(
             let e = secant_root(&second, a, b, sa, sb);
             let fe = derivative(e);
             if fe * fa < 0.0 {
-                keep(secant_root(&derivative, a, e, fa, fe));
-                keep(secant_root(&derivative, e, b, fe, fb));
+                keep(newton_root(&derivatives, a, e, fa, fe));
+                keep(newton_root(&derivatives, e, b, fe, fb));
             }
         }
         (a, fa, sa) = (b, fb, sb);
     }
     found
+}
+
+/// A root of `f` in `[a, b]`, where `f(a) = fa` and `f(b) = fb` differ in sign (or `fa` is
+/// 0), with `fd(x) = (f(x), f'(x))`: Newton's method kept inside the bracket, which it
+/// shrinks at every step (a step that would leave it bisects instead). From the secant
+/// point of the bracket it reaches f64 precision in three or four steps where the Illinois
+/// method ([`secant_root`]) takes about ten: this search is most of the exact connection's
+/// cost.
+fn newton_root(fd: &impl Fn(f64) -> (f64, f64), a: f64, b: f64, fa: f64, fb: f64) -> f64 {
+    if fa == 0.0 {
+        return a;
+    }
+    if fb == 0.0 {
+        return b;
+    }
+    // Oriented so that f(lo) < 0 < f(hi).
+    let (mut lo, mut hi) = if fa < 0.0 { (a, b) } else { (b, a) };
+    let mut x = (a * fb - b * fa) / (fb - fa);
+    for _ in 0..40 {
+        let (f, d) = fd(x);
+        if f == 0.0 {
+            return x;
+        }
+        if f < 0.0 {
+            lo = x;
+        } else {
+            hi = x;
+        }
+        let newton = x - f / d;
+        let next = if newton.is_finite() && (newton - lo) * (newton - hi) < 0.0 {
+            newton
+        } else {
+            0.5 * (lo + hi)
+        };
+        if (next - x).abs() <= 1e-12 * (1.0 + x.abs()) || (hi - lo).abs() < 1e-13 {
+            return next;
+        }
+        x = next;
+    }
+    x
 }
 
 /// A root of `f` in `[a, b]`, where `f(a) = fa` and `f(b) = fb` differ in sign (or `fa`
