@@ -194,6 +194,15 @@ pub fn print_light_report(r: &LightReport) -> std::io::Result<()> {
         thousands(r.file_bytes),
         thousands(r.memory_bytes as u64)
     );
+    if r.kind == LightCacheKind::Delta {
+        let voxels = r.allocated_bricks as u64 * 512;
+        outln!(
+            "  computed       {} cells ({:.2} % of the allocated voxels) whose estimated interpolation error is above {:.0} %: lookups there compute the connection",
+            thousands(r.flagged_cells),
+            100.0 * r.flagged_cells as f64 / voxels.max(1) as f64,
+            100.0 * translucent::integrator::light_cache::CELL_ERROR_BOUND
+        );
+    }
     if let Some(s) = &r.baked {
         let per_voxel = match r.kind {
             LightCacheKind::Sh { settings, .. } => settings.samples,

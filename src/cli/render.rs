@@ -729,7 +729,7 @@ fn print_stats(s: &Stats, secs: f64, threads: usize) -> std::io::Result<()> {
         per_point(s.shadow_marches)
     );
     outln!(
-        "light-cache lookups          {} ({:.1} per shaded point; {} at edges, computed exactly)",
+        "light-cache lookups          {} ({:.1} per shaded point; {} in cells above the error bound, computed)",
         thousands(s.light_cache_lookups),
         per_point(s.light_cache_lookups),
         thousands(s.light_cache_exact)

@@ -24,14 +24,17 @@
 //!
 //! # Interpolation error
 //! Trilinear interpolation of a C2 function has error at most `h^2 / 8` times the largest
-//! second derivative along the voxel axes (voxel size `h`), so where `D` and `B` are smooth
-//! the error falls 4x per halving of `h`. `D`'s second derivative is bounded by that of the
-//! integrated density (`k` L times `|d''|`, plus the curvature of the boundary through the
-//! exit point's motion). `B` is smooth except at shadow edges of opaque occluders, where it
-//! jumps from `F_t` to 0: there the lookup blurs the edge over one voxel, an error of O(1)
-//! confined to a band of width `h`, so its share of an image falls as `h` (2x per halving).
-//! Tests in `tests/integration/light_cache.rs` measure both, and the bound of the default
-//! resolution.
+//! second derivative along each voxel axis (voxel size `h`), so where `D` and `B` are smooth
+//! the error falls 4x per halving of `h`. Where they are not, it does not: `B` jumps at the
+//! shadow edges of opaque occluders, and `D` curves steeply near a grazing exit (the chord to
+//! the exit of a shadow ray nearly tangent to the boundary grows as the square root of the
+//! depth below it: a back-lit rim), and under the exact connection `B` holds the ray tube's
+//! gain, which peaks as `1 / sqrt` of the distance to the fold of a caustic. Each cell's error
+//! is estimated from the second differences of the stored values when the cache is loaded
+//! ([`super::cell_error`]); a lookup in a cell whose estimate exceeds [`CELL_ERROR_BOUND`]
+//! computes the connection instead of interpolating it. Tests in
+//! `tests/integration/light_cache.rs` and `light_cache_bias.rs` measure the bound on scenes
+//! with shadow edges, back-lit rims and caustics against marched and exact images.
 //!
 //! # Near the boundary
 //! A lookup near the boundary interpolates voxels outside the medium. Their values continue
@@ -45,8 +48,9 @@ use std::sync::Arc;
 
 use glam::{Vec3, Vec4, Vec4Swizzles};
 
+use super::cell_error::CellFlags;
 use super::context::Context;
-use super::light_connection::{deliver, light_through_boundary, Delivery, ExitPath, Marched};
+use super::light_connection::{deliver, exact, light_through_boundary, Delivery, ExitPath, Marched};
 use super::march::density_integral;
 use crate::field::grid::sparse::trilinear;
 use crate::field::grid::SparseGrid;
@@ -62,33 +66,38 @@ use super::shading::crossing_cos;
 use super::visibility::transmittance_to;
 
 /// The baked light cache of one light over one object's medium: a four-channel grid in the
-/// object's space (see the module docs).
+/// object's space (see the module docs), and the flags of its cells whose interpolation error
+/// exceeds the bound ([`super::cell_error`]).
 #[derive(Clone, Debug)]
 pub struct LightCache {
     grid: Arc<SparseGrid<[f32; 4]>>,
     /// The spread of `D` over a lookup's corners above which they straddle a jump of it.
     jump: f32,
+    /// The largest spread of `D` over a cell where it is continuous: the change along the ray
+    /// itself, at most `sqrt(3) h d_max` (`k <= 1`), with a margin.
+    continuous: f32,
+    /// The cells whose estimated error exceeds [`CELL_ERROR_BOUND`].
+    flags: CellFlags,
     /// Under the exact connection, the paths' weighted directions, on `grid`'s layout
     /// ([`super::exact_light_cache`]); `None` for the straight connections.
     dirs: Option<Arc<SparseGrid<[f32; 4]>>>,
 }
 
 impl LightCache {
-    /// A light cache over `grid` (object space; channels `D, B_r, B_g, B_b`) of a medium whose
-    /// density is at most `density_bound`, inside a shape that is `convex` or not.
-    pub fn new(grid: Arc<SparseGrid<[f32; 4]>>, density_bound: f32, convex: bool) -> Self {
+    /// A light cache over `grid` (object space; channels `D, B_r, B_g, B_b`) of a medium of
+    /// extinction `sigma_t` whose density is at most `density_bound`, inside a shape that is
+    /// `convex` or not. Estimates every cell's interpolation error ([`CellFlags::estimate`]).
+    pub fn new(grid: Arc<SparseGrid<[f32; 4]>>, sigma_t: Rgb, density_bound: f32, convex: bool) -> Self {
         // In a convex object a shadow ray's first exit moves continuously with its start, and
         // so does D. In a non-convex one it can jump to another part of the object (a ray that
         // grazes an inner surface), and D with it, by up to the chord between the two exits. A
-        // jump shows as a spread of D over the cell far above the change along the ray itself,
-        // which is at most sqrt(3) h d_max (k <= 1).
+        // jump shows as a spread of D over the cell far above the change along the ray itself.
         let h = Vec3::from_array(grid.transform().voxel_size).max_element();
+        let continuous = 3.0 * h * density_bound.max(f32::MIN_POSITIVE);
         LightCache {
-            jump: if convex {
-                f32::INFINITY
-            } else {
-                3.0 * h * density_bound.max(f32::MIN_POSITIVE)
-            },
+            jump: if convex { f32::INFINITY } else { continuous },
+            continuous,
+            flags: CellFlags::estimate(&grid, sigma_t, CELL_ERROR_BOUND),
             grid,
             dirs: None,
         }
@@ -106,13 +115,19 @@ impl LightCache {
         &self.grid
     }
 
+    /// The flags of the cells that lookups compute instead of interpolating.
+    pub fn flags(&self) -> &CellFlags {
+        &self.flags
+    }
+
     /// What light sample `ls` of `light` delivers at world point `x` inside object `object`
-    /// (medium `m`, object origin `origin`): `exp(-sigma_t D) B E` from one lookup, with `B`
-    /// computed exactly where the lookup's corners straddle an edge of it, and the whole
-    /// connection marched by `inside` where they straddle a jump of `D` (see the module
-    /// docs), along the sample's direction, or under the exact connection along the cached
-    /// direction (and exactly where either test fires). Returns the delivery and whether
-    /// anything was computed exactly.
+    /// (medium `m`, object origin `origin`): `exp(-sigma_t D) B E` from one lookup, along the
+    /// sample's direction, or under the exact connection along the cached direction. In a
+    /// flagged cell ([`super::cell_error`]) or across a jump of `D` the connection is computed
+    /// instead, marched by `inside` (under the exact connection a lone path in a cell where
+    /// `D` is continuous takes its transmittance from the cached `D`: there only `B`, the
+    /// lensing and Fresnel factors, is far from trilinear). Returns the delivery and whether
+    /// it was computed.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub fn delivered<F: ScalarField>(
@@ -126,58 +141,45 @@ impl LightCache {
         ls: &LightSample,
         inside: &mut Marched<F>,
     ) -> (Delivery, bool) {
-        let (c, t) = self.grid.corners(x - origin);
+        let p = x - origin;
+        let (c, t) = self.grid.corners(p);
         let v = trilinear(c, t);
         let d = v.x.max(0.0);
-        let (lo, hi) = c.iter().fold((Vec4::INFINITY, Vec4::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(*v), hi.max(*v))
+        let (lo, hi) = c.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v.x), hi.max(v.x))
         });
-        let spread = (hi - lo).yzw().max_element();
+        let flagged = self.flags.get(self.grid.cell_of(p));
         if let Some(dirs) = &self.dirs {
-            // `B` holds the ray tube's gain here, which lensing varies smoothly by more than
-            // the straight cache's `B` varies: an edge is a spread of at least EDGE_SPREAD and
-            // of EXACT_EDGE_FRACTION of the largest corner (a shadow edge spreads it wholly).
-            let edge = spread > EDGE_SPREAD.max(EXACT_EDGE_FRACTION * hi.yzw().max_element());
-            if hi.x - lo.x > self.jump || edge {
+            if hi - lo > self.jump || (flagged && hi - lo > self.continuous) {
                 return (deliver(ctx, object, m, x, light, ls, glam::Vec2::ZERO, inside), true);
             }
-            let (cd, td) = dirs.corners(x - origin);
+            if flagged {
+                let lone = transmittance(m.sigma_t() * d);
+                return (exact(ctx, object, m, x, light, ls, inside, Some(lone)), true);
+            }
+            let (cd, td) = dirs.corners(p);
             let w = trilinear(cd, td).truncate().normalize_or(ls.wi);
             let e = transmittance(m.sigma_t() * d) * v.yzw() * ls.irradiance;
             return (Delivery::one(w, e), false);
         }
-        if hi.x - lo.x > self.jump {
+        if flagged || hi - lo > self.jump {
             return (
                 Delivery::one(ls.wi, light_through_boundary(ctx, object, m, x, ls, inside)),
                 true,
             );
         }
-        let (b, exact) = if spread > EDGE_SPREAD {
-            (ExitPath::new(ctx, object, m, x, ls).beyond(ctx, m, ls), true)
-        } else {
-            (v.yzw(), false)
-        };
         (
-            Delivery::one(ls.wi, transmittance(m.sigma_t() * d) * b * ls.irradiance),
-            exact,
+            Delivery::one(ls.wi, transmittance(m.sigma_t() * d) * v.yzw() * ls.irradiance),
+            false,
         )
     }
 }
 
-/// The spread of `B` (largest minus smallest channel value over a lookup's 8 corners) above
-/// which the cell holds an edge of `B` (an occluder's shadow edge, a grazing exit) and `B` is
-/// computed exactly instead of interpolated. Where `B` is smooth its spread over a cell is
-/// `h |grad B|`, far below this at any useful resolution; an occluder's shadow edge spreads
-/// it by up to the whole `F_t`. (At 0.02 the steep Fresnel factor of grazing exits flagged 7 %
-/// of the default scene's lookups for no gain in accuracy; at 0.1, 1.7 %: measured with
-/// `render --stats`.)
-pub const EDGE_SPREAD: f32 = 0.1;
-
-/// Under the exact connection, the fraction of the largest corner's `B` that a lookup's
-/// spread of `B` must also exceed to be taken for an edge ([`EDGE_SPREAD`] alone flagged a
-/// third of the default scene's lookups, where the lensing gain varies smoothly; measured
-/// with `render --stats`, BENCHMARKS.md "Light path").
-pub const EXACT_EDGE_FRACTION: f32 = 0.3;
+/// The estimated relative error of the light a lookup delivers ([`super::cell_error`]) above
+/// which a cell's lookups compute the connection instead of interpolating it. (It replaced a
+/// test of the spread of `B` over the corners, which missed the curvature of `D` on back-lit
+/// rims, issue 24, and under the exact connection flagged smooth lensing gradients.)
+pub const CELL_ERROR_BOUND: f32 = 0.05;
 
 /// The cached value `(D, B)` at world point `x` (inside the object or within a voxel of it)
 /// for light sample `ls`, with the density field `density` (concrete, the medium's) and the

@@ -302,7 +302,7 @@ pub fn deliver<E: InsideTransmittance>(
                 return d;
             }
         }
-        exact(ctx, object, m, x, light, ls, inside)
+        exact(ctx, object, m, x, light, ls, inside, None)
     } else {
         Delivery::one(ls.wi, light_through_boundary(ctx, object, m, x, ls, inside))
     }
@@ -378,8 +378,12 @@ fn exact_sphere_light<E: InsideTransmittance>(
     Some(out)
 }
 
-/// The exact connection (module docs).
-fn exact<E: InsideTransmittance>(
+/// The exact connection (module docs), with the inside transmittance of a lone path given
+/// as `lone` when the caller knows it (a light cache whose `D` interpolates where its `B`
+/// does not, [`super::light_cache::LightCache::delivered`]); every other path's is estimated
+/// by `inside`.
+#[allow(clippy::too_many_arguments)]
+pub fn exact<E: InsideTransmittance>(
     ctx: &mut Context,
     object: usize,
     m: &Medium,
@@ -387,6 +391,7 @@ fn exact<E: InsideTransmittance>(
     light: &Light,
     ls: &LightSample,
     inside: &mut E,
+    lone: Option<Rgb>,
 ) -> Delivery {
     let shape = ctx.scene.objects()[object].shape();
     let target = target_of(x, ls);
@@ -403,13 +408,17 @@ fn exact<E: InsideTransmittance>(
     }
     let frame = shape.field_frame();
     let eta2 = m.eta() * m.eta();
+    let lone = lone.filter(|_| paths.len() == 1);
     let mut out = Delivery::default();
     for p in paths.iter() {
         let Some((j, ft)) = path_weight(light, ls, target, p, m.eta()) else {
             continue;
         };
-        let e = ls.irradiance * (eta2 / j * ft) * through(ctx, m, frame, x, p, inside);
-        out.push(p.wi, e, j);
+        let t = match lone {
+            Some(t_in) => t_in * beyond(ctx, p),
+            None => through(ctx, m, frame, x, p, inside),
+        };
+        out.push(p.wi, ls.irradiance * (eta2 / j * ft) * t, j);
     }
     out
 }
@@ -462,8 +471,14 @@ fn through<E: InsideTransmittance>(
     inside: &mut E,
 ) -> Rgb {
     let t_in = inside.estimate(ctx, m, frame, x, p.wi, p.exit.t, 1.0);
+    t_in * beyond(ctx, p)
+}
+
+/// The transmittance of the rest of the scene along refracted path `p`, from its exit to the
+/// light.
+fn beyond(ctx: &mut Context, p: &super::refracted_path::RefractedPath) -> Rgb {
     let from = offset_origin(p.exit_point, p.exit.n, p.w_out);
-    t_in * transmittance_to(ctx, from, p.w_out, p.dist_out)
+    transmittance_to(ctx, from, p.w_out, p.dist_out)
 }
 
 #[cfg(test)]

@@ -8,6 +8,7 @@
 //! follows a sample takes one [`Context`] (scene, random numbers, statistics).
 
 pub mod aovs;
+pub mod cell_error;
 pub(crate) mod context;
 pub mod dipole_points;
 pub mod equiangular;

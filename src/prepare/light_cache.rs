@@ -48,6 +48,7 @@ use crate::integrator::Context;
 use crate::light::Light;
 use crate::sampling::{mix64, Pcg32};
 use crate::scene::Scene;
+use crate::spectrum::Rgb;
 use crate::stats::Stats;
 use crate::with_density;
 
@@ -99,6 +100,9 @@ pub struct LightReport {
     pub memory_bytes: usize,
     /// Bytes on disk.
     pub file_bytes: u64,
+    /// Cells of a delta cache whose estimated interpolation error exceeds the bound, so that
+    /// their lookups compute the connection ([`crate::integrator::cell_error`]); 0 for others.
+    pub flagged_cells: u64,
 }
 
 /// The report of a light that has no cache over object `object`.
@@ -114,6 +118,7 @@ fn marched_report(object: usize, light: usize, kind: LightCacheKind) -> LightRep
         allocated_bricks: 0,
         memory_bytes: 0,
         file_bytes: 0,
+        flagged_cells: 0,
     }
 }
 
@@ -401,10 +406,17 @@ pub fn apply_with(
                 dims: grid.voxel_dims().to_array(),
                 allocated_bricks: grid.allocated_bricks(),
                 memory_bytes: grid.memory_bytes(),
+                flagged_cells: 0,
             });
             let bound = o.medium().map_or(1.0, |m| m.density_bound());
             let convex = matches!(o.shape(), Shape::Sphere(_) | Shape::Cuboid(_));
-            per_light.push(Some(CachedLight::Delta(LightCache::new(Arc::new(grid), bound, convex))));
+            let sigma_t = o.medium().map_or(Rgb::ZERO, |m| m.sigma_t());
+            let cache = LightCache::new(Arc::new(grid), sigma_t, bound, convex);
+            if let Some(r) = reports.last_mut() {
+                r.flagged_cells = cache.flags().count();
+                r.memory_bytes += cache.flags().memory_bytes();
+            }
+            per_light.push(Some(CachedLight::Delta(cache)));
         }
         caches.push(per_light);
     }
@@ -714,17 +726,18 @@ fn exact_delta_cache(
         load_or_bake_parts(scene, object, h, &paths, &keys, Contents::Exact, force, named, || {
             bake_exact(scene, object, light, h, key, progress)
         })?;
-    let report = parts_report(object, light, LightCacheKind::Delta, &grids, &paths, baked, reason);
+    let mut report = parts_report(object, light, LightCacheKind::Delta, &grids, &paths, baked, reason);
     let o = &scene.objects()[object];
     let bound = o.medium().map_or(1.0, |m| m.density_bound());
     let convex = matches!(o.shape(), Shape::Sphere(_) | Shape::Cuboid(_));
     let mut grids = grids.into_iter().map(Arc::new);
     let values = grids.next().expect("two parts");
     let dirs = grids.next().expect("two parts");
-    Ok((
-        CachedLight::Delta(LightCache::new(values, bound, convex).with_directions(dirs)),
-        report,
-    ))
+    let sigma_t = o.medium().map_or(Rgb::ZERO, |m| m.sigma_t());
+    let cache = LightCache::new(values, sigma_t, bound, convex).with_directions(dirs);
+    report.flagged_cells = cache.flags().count();
+    report.memory_bytes += cache.flags().memory_bytes();
+    Ok((CachedLight::Delta(cache), report))
 }
 
 /// Writes the parts of a cache in parts (SH, the exact connection's) as a set: the last part first and part 0, the one a loader

@@ -20,6 +20,7 @@ mod farm;
 mod field_transform;
 mod finite;
 mod light_cache;
+mod light_cache_bias;
 mod light_samples;
 mod memory;
 mod mesh;

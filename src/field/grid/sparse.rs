@@ -253,6 +253,16 @@ impl<S: Voxel> SparseGrid<S> {
         }
     }
 
+    /// Whether voxel `ijk` lies outside the grid or in a brick that holds the background
+    /// tile: one the bake did not evaluate (outside every lookup's reach) or that evaluated
+    /// to the background everywhere.
+    #[inline]
+    pub fn is_background_at(&self, ijk: IVec3) -> bool {
+        let r = ijk - self.index_min;
+        let dims = self.voxel_dims().as_ivec3();
+        r.cmplt(IVec3::ZERO).any() || r.cmpge(dims).any() || self.entry(r >> 3) == TILE_FLAG
+    }
+
     /// The value of voxel `local` in the brick with table entry `e`.
     #[inline(always)]
     fn fetch(&self, e: u32, local: UVec3) -> S::Value {
@@ -316,6 +326,13 @@ impl<S: Voxel> SparseGrid<S> {
             Gathered::Tile(v) => v,
             Gathered::Corners(c) => trilinear(c, t),
         }
+    }
+
+    /// The first corner (index space) of the cell that the lookup at object-space point `p`
+    /// interpolates in.
+    #[inline(always)]
+    pub fn cell_of(&self, p: Vec3) -> IVec3 {
+        self.relative(p).floor().as_ivec3() + self.index_min
     }
 
     /// The 8 corner values of the lookup at object-space point `p` (ordered as
