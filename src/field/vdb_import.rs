@@ -112,25 +112,29 @@ pub fn grid_transform(t: &Transform, placement: &Placement) -> Result<GridTransf
     Ok(g)
 }
 
-/// The brick table of a tree's nodes before any voxel is stored: its index box, the table
-/// (leaf `i` at brick `i`, tiles as tile entries) and the tile values (`[0]` the background).
-struct Layout<S> {
+/// The index box of a tree's nodes in bricks, checked against [`MAX_TABLE_BRICKS`] before
+/// anything is allocated ([`plan`]).
+#[derive(Clone, Copy)]
+struct Plan {
     index_min: IVec3,
     bricks: UVec3,
+    n_table: usize,
+}
+
+/// The brick table of a tree's nodes ([`layout`]): the table (leaf `i` at brick `i`, tiles as
+/// tile entries) and the tile values (`[0]` the background).
+struct Layout<S> {
     table: Vec<u32>,
     tiles: Vec<S>,
 }
 
-fn layout<T: VdbValue, S: Voxel>(
-    leaf_origins: impl Iterator<Item = IVec3> + Clone,
-    vdb_tiles: &[Tile<T>],
-    background: T,
-    conv: &impl Fn(T) -> S::Value,
-) -> Result<Layout<S>, String> {
+/// The index box of all leaves and tiles, refused when its dense table would pass
+/// [`MAX_TABLE_BRICKS`] or leave the i32 index range. Allocates nothing.
+fn plan<T: VdbValue>(leaf_origins: impl Iterator<Item = IVec3>, vdb_tiles: &[Tile<T>]) -> Result<Plan, String> {
     // Index box of all nodes, in i64 so root tiles near the i32 limits cannot overflow.
     let mut lo = glam::I64Vec3::splat(i64::MAX);
     let mut hi = glam::I64Vec3::splat(i64::MIN);
-    for o in leaf_origins.clone() {
+    for o in leaf_origins {
         lo = lo.min(o.as_i64vec3());
         hi = hi.max(o.as_i64vec3() + 8);
     }
@@ -155,9 +159,30 @@ fn layout<T: VdbValue, S: Voxel>(
             nb.z * 8
         ));
     }
-    let index_min = lo.as_ivec3();
-    let bricks = nb.as_uvec3();
-    let mut table = vec![TILE_FLAG; n_table as usize];
+    Ok(Plan {
+        index_min: lo.as_ivec3(),
+        bricks: nb.as_uvec3(),
+        n_table: n_table as usize,
+    })
+}
+
+/// Allocates and fills the dense brick table of `plan` (its size is the index box's, not the
+/// file's: a few leaves far apart need a large table), so a streamed load calls it only once
+/// the leaf buffers have decoded (issue 25 fuzzing: a corrupt 78 KB file held a 33 MB table
+/// before its first bad buffer was found).
+fn layout<T: VdbValue, S: Voxel>(
+    plan: &Plan,
+    leaf_origins: impl Iterator<Item = IVec3>,
+    vdb_tiles: &[Tile<T>],
+    background: T,
+    conv: &impl Fn(T) -> S::Value,
+) -> Result<Layout<S>, String> {
+    let Plan {
+        index_min,
+        bricks,
+        n_table,
+    } = *plan;
+    let mut table = vec![TILE_FLAG; n_table];
     let mut tiles = vec![S::store(conv(background))];
     let at = |b: UVec3| ((b.z * bricks.y + b.y) * bricks.x + b.x) as usize;
     // `vdb_tiles` is sorted by level (fine first); fill coarse levels first so finer ones win.
@@ -180,12 +205,7 @@ fn layout<T: VdbValue, S: Voxel>(
     for (i, o) in leaf_origins.enumerate() {
         table[at(((o - index_min) / 8).as_uvec3())] = i as u32;
     }
-    Ok(Layout {
-        index_min,
-        bricks,
-        table,
-        tiles,
-    })
+    Ok(Layout { table, tiles })
 }
 
 /// Stores one leaf's values (VDB slot order, z fastest) into `brick` (x fastest) through
@@ -252,12 +272,9 @@ pub fn tree_to_sparse<T: VdbValue, S: Voxel>(
     transform: GridTransform,
     conv: impl Fn(T) -> S::Value,
 ) -> Result<SparseGrid<S>, String> {
-    let l = layout::<T, S>(
-        tree.leaves.iter().map(|l| l.origin),
-        &tree.tiles,
-        tree.background,
-        &conv,
-    )?;
+    let origins = || tree.leaves.iter().map(|l| l.origin);
+    let p = plan(origins(), &tree.tiles)?;
+    let l = layout::<T, S>(&p, origins(), &tree.tiles, tree.background, &conv)?;
     let mut data = vec![S::zeroed(); tree.leaves.len() * BRICK_VOXELS];
     let mut ranges = vec![0.0f32; tree.leaves.len() * 2 * S::CHANNELS];
     for ((leaf, brick), range) in tree
@@ -270,8 +287,8 @@ pub fn tree_to_sparse<T: VdbValue, S: Voxel>(
     }
     Ok(SparseGrid::new(
         transform,
-        l.index_min,
-        l.bricks,
+        p.index_min,
+        p.bricks,
         l.table,
         l.tiles,
         data,
@@ -296,13 +313,8 @@ pub fn stream_to_sparse<T: VdbValue, S: Voxel>(
     transform: GridTransform,
     conv: impl Fn(T) -> S::Value + Sync,
 ) -> Result<SparseGrid<S>, StreamError> {
-    let l = layout::<T, S>(
-        tree.leaves.iter().map(|l| l.origin),
-        &tree.tiles,
-        tree.background,
-        &conv,
-    )
-    .map_err(StreamError::Grid)?;
+    let origins = || tree.leaves.iter().map(|l| l.origin);
+    let p = plan(origins(), &tree.tiles).map_err(StreamError::Grid)?;
     let n = tree.leaves.len();
     let bytes = file.bytes();
     // Zeroed, not filled (`zeroed_vec` allocates zeroed memory, so f16 voxels too skip a
@@ -353,7 +365,9 @@ pub fn stream_to_sparse<T: VdbValue, S: Voxel>(
     if done != n {
         return Err(StreamError::Grid(format!("{done} of {n} leaves decoded")));
     }
-    SparseGrid::new(transform, l.index_min, l.bricks, l.table, l.tiles, data, ranges)
+    // The table last: a file whose buffers are corrupt is refused before it is allocated.
+    let l = layout::<T, S>(&p, origins(), &tree.tiles, tree.background, &conv).map_err(StreamError::Grid)?;
+    SparseGrid::new(transform, p.index_min, p.bricks, l.table, l.tiles, data, ranges)
         .map_err(|e| StreamError::Grid(e.into()))
 }
 
