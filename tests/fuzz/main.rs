@@ -29,7 +29,7 @@ use glam::Vec3;
 use translucent::field::cache_file::{load_colour_grid, load_density_grid};
 use translucent::field::grid::bake::bake;
 use translucent::field::grid::file::write_grid;
-use translucent::field::grid::CacheKey;
+use translucent::field::grid::{CacheKey, SparseGrid};
 use translucent::field::{vdb_export, vdb_import};
 use translucent::geometry::mesh::Mesh;
 use translucent::geometry::obj::load_obj;
@@ -42,6 +42,9 @@ use translucent::scene::{parse_scene, DEFAULT_SCENE};
 use translucent::spectrum::Rgb;
 use translucent::vdb::VdbFile;
 
+mod lights;
+mod merge;
+
 /// Cases per loader in the suite (issue 12: at least 2,000).
 const DEFAULT_CASES: usize = 2000;
 /// The fixed seed of every mutation.
@@ -52,6 +55,15 @@ struct Counting;
 thread_local! {
     static LIVE: Cell<usize> = const { Cell::new(0) };
     static PEAK: Cell<usize> = const { Cell::new(0) };
+    /// Heap an accepted result may hold beyond its loader's bound, set by the load ([`allow`]).
+    static ALLOWED: Cell<usize> = const { Cell::new(0) };
+}
+
+/// Lets the current load hold `bytes` beyond its bound: what an accepted result holds by
+/// design whatever the input's length (a VDB grid's dense brick table spans the index box of
+/// its nodes: a few leaves far apart need a large table, bounded by `MAX_TABLE_BRICKS`).
+fn allow(bytes: usize) {
+    ALLOWED.with(|a| a.set(a.get() + bytes));
 }
 
 unsafe impl GlobalAlloc for Counting {
@@ -85,6 +97,13 @@ fn cases() -> usize {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(DEFAULT_CASES)
+}
+
+/// `TRANSLUCENT_FUZZ_CASE=I`: run only generated case `I` of each loader (the cases before it
+/// are generated, not loaded, so case `I` is the same input as in a full run); a failure's
+/// message names its case, so this replays it alone.
+fn only_case() -> Option<usize> {
+    std::env::var("TRANSLUCENT_FUZZ_CASE").ok().and_then(|s| s.parse().ok())
 }
 
 fn below(rng: &mut Pcg32, n: usize) -> usize {
@@ -187,6 +206,7 @@ fn checked(
     std::fs::write(path, data).unwrap();
     let base = LIVE.with(Cell::get);
     PEAK.with(|p| p.set(base));
+    ALLOWED.with(|a| a.set(0));
     let result = catch_unwind(AssertUnwindSafe(|| load(data, path)));
     let used = PEAK.with(Cell::get) - base;
     let Ok(ok) = result else {
@@ -196,7 +216,7 @@ fn checked(
         std::fs::write(&kept, data).unwrap();
         panic!("{what}: the loader panicked (input kept in {})", kept.display())
     };
-    let limit = bound.ratio * data.len() + bound.slack;
+    let limit = bound.ratio * data.len() + bound.slack + ALLOWED.with(Cell::get);
     assert!(
         used <= limit,
         "{what}: {used} heap bytes for a {}-byte input (bound {limit})",
@@ -223,10 +243,14 @@ fn fuzz_bytes(name: &str, ext: &str, bases: &[Vec<u8>], bound: Bound, load: &dyn
         checked(base, &path, &bound, &format!("{name} base {k}"), &mut tally, load);
         assert_eq!(tally.accepted, k + 1, "{name}: base input {k} does not load");
     }
-    let n = cases();
+    let only = only_case();
+    let n = only.map_or_else(cases, |i| i + 1);
     for i in 0..n {
         let base = &bases[i % bases.len()];
         let data = mutate(&mut rng, base);
+        if only.is_some_and(|o| o != i) {
+            continue;
+        }
         checked(
             &data,
             &path,
@@ -241,6 +265,9 @@ fn fuzz_bytes(name: &str, ext: &str, bases: &[Vec<u8>], bound: Bound, load: &dyn
 }
 
 fn assert_mixed(name: &str, t: &Tally) {
+    if only_case().is_some() {
+        return;
+    }
     assert!(t.errors > 0, "{name}: no mutation was refused: {t:?}");
 }
 
@@ -371,23 +398,18 @@ fn tcache_density_and_colour() {
 
 #[test]
 fn vdb_import() {
-    let placement = vdb_import::Placement {
-        scale: 1.0,
-        rotate_deg: Vec3::ZERO,
-        translate: Vec3::ZERO,
-    };
-    let load = move |_: &[u8], p: &Path| match vdb_import::load_density::<f32>(p, "density", &placement) {
-        Ok(g) => {
+    let load = |_: &[u8], p: &Path| match load_vdb_density(p) {
+        Some(g) => {
             // Whatever is accepted must be safe to sample.
             for q in [Vec3::ZERO, Vec3::splat(0.3), Vec3::splat(1e6)] {
                 let _ = g.sample(q);
             }
             true
         }
-        Err(_) => false,
+        None => false,
     };
     // The crate's own bound is 192 bytes per byte plus 1 MiB (crates/vdb/tests/corrupt.rs); the
-    // brick table of the converted grid adds up to 4 bytes per table brick.
+    // brick table of an accepted grid is allowed on top (above).
     let t = fuzz_bytes(
         "vdb",
         "vdb",
@@ -399,6 +421,94 @@ fn vdb_import() {
         &load,
     );
     assert_mixed("vdb", &t);
+}
+
+/// A VDB density grid as a scene loads it, `None` when refused. The dense brick table of an
+/// accepted grid is sized by the index box of its nodes, not by the file, and bounded by
+/// `MAX_TABLE_BRICKS`: it is allowed beyond the loader's bound ([`allow`]). A refused file
+/// never holds it (the table is built after the leaf buffers decode).
+fn load_vdb_density(p: &Path) -> Option<SparseGrid<f32>> {
+    let g = vdb_import::load_density::<f32>(p, "density", &vdb_import::Placement::default()).ok()?;
+    assert!(g.table().len() as u64 <= vdb_import::MAX_TABLE_BRICKS);
+    allow(std::mem::size_of_val(g.table()));
+    Some(g)
+}
+
+/// The 100,000-case run's one failure (issue 25; seed 12, VDB case 59,665), replayed as the
+/// two edits the mutation made to the base file: a byte of the header, and the first root
+/// child's origin x moved from -4096 to 2^24 (a multiple of 4096, so accepted), which also
+/// breaks the order of the leaf buffers. The import held a 33.6 MB dense brick table (the
+/// index box of nodes 16.7 million voxels apart) before it found the first buffer wrong;
+/// now the table is built only after the buffers decode, and the refusal stays in the bound.
+#[test]
+fn vdb_case_59665_is_refused_within_the_bound() {
+    let mut data = vdb_bytes();
+    // Offsets of the base file as the exporter writes it today; if it changes, find the first
+    // root entry origin again (the first (-4096, -4096, -4096) triple after the header).
+    let at = 19330;
+    assert_eq!(data[19], 0, "the exporter's header changed: update this case");
+    assert_eq!(
+        data[at..at + 4],
+        (-4096i32).to_le_bytes(),
+        "the exporter changed: update this case"
+    );
+    data[19] = 0x28;
+    data[at..at + 4].copy_from_slice(&(1i32 << 24).to_le_bytes());
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("case-59665.vdb");
+    let mut tally = Tally::default();
+    let bound = Bound {
+        ratio: 256,
+        slack: 4 << 20,
+    };
+    checked(&data, &path, &bound, "vdb case 59665", &mut tally, &|_, p| {
+        load_vdb_density(p).is_some()
+    });
+    assert_eq!(tally.errors, 1, "{tally:?}");
+}
+
+/// The class of case 59,665, built: two leaves 4096 x 4096 x 512 voxels apart (a dense table
+/// of 17 million bricks, 68 MB, under `MAX_TABLE_BRICKS`) in a file of a few KB. Intact, it is
+/// accepted and holds its table; with its last leaf buffer's copy of the leaf mask changed (the
+/// case's error) it is refused holding no table (the bound of a small file, 256 bytes per
+/// byte + 4 MiB).
+#[test]
+fn vdb_far_apart_leaves_hold_their_table_only_when_accepted() {
+    use translucent::vdb::{GridTree, Transform, Tree, VdbGrid};
+    let far = glam::IVec3::new(4096, 4096, 512);
+    let tree = Tree::from_active_voxels(0.0f32, [(glam::IVec3::ZERO, 1.0), (far, 0.5)]);
+    let transform = Transform::Scale {
+        scale: glam::DVec3::splat(0.01),
+    };
+    let grid = VdbGrid::new("density", transform, GridTree::Float(tree.into()));
+    let intact = VdbFile::new(vec![grid]).to_bytes().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("far.vdb");
+    let bound = Bound {
+        ratio: 256,
+        slack: 4 << 20,
+    };
+    let mut tally = Tally::default();
+    let entries = std::cell::Cell::new(0);
+    let load = |_: &[u8], p: &Path| {
+        let g = load_vdb_density(p);
+        entries.set(g.as_ref().map_or(0, |g| g.table().len()));
+        g.is_some()
+    };
+    checked(&intact, &path, &bound, "far leaves, intact", &mut tally, &load);
+    assert_eq!(tally.accepted, 1, "the intact file is refused: {tally:?}");
+    assert_eq!(entries.get(), 513 * 513 * 65);
+    // The table alone is above the bound of a small file: only the allowance let it pass.
+    assert!(tally.worst.0 > 256 * intact.len() + (4 << 20), "{tally:?}");
+    // Both leaves have voxel 0 alone active: mask words (1, 0, ..., 0). Its last copy is the
+    // last leaf buffer's.
+    let mask: Vec<u8> = (0..8u64).flat_map(|w| u64::from(w == 0).to_le_bytes()).collect();
+    let at = intact.windows(64).rposition(|w| w == mask.as_slice()).unwrap();
+    let mut bad = intact.clone();
+    bad[at] = 3;
+    let mut refused = Tally::default();
+    checked(&bad, &path, &bound, "far leaves, last buffer mask", &mut refused, &load);
+    assert_eq!(refused.errors, 1, "{refused:?}");
 }
 
 #[test]
@@ -456,90 +566,6 @@ fn exr_images() {
         &load,
     );
     assert_mixed("exr", &t);
-}
-
-/// Tile `index` of 2 of a 6 x 4 image (rows 0..2 or 2..4) whose channel `V` (f32) holds each
-/// pixel's index in the full image, with a scene hash: what `merge` reads.
-fn merge_tile(index: u32) -> Vec<u8> {
-    use translucent::image::exr_header::{ExrMeta, MetaValue};
-    use translucent::image::window::PixelWindow;
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("t.exr");
-    let mut meta = ExrMeta::full(6, 4);
-    meta.window = PixelWindow::tile(index, 2, 6, 4).unwrap();
-    meta.attributes.insert("sceneHash".into(), MetaValue::Text("h".into()));
-    let w = meta.window;
-    let v: Vec<f32> = (w.y0..w.y1)
-        .flat_map(|y| (w.x0..w.x1).map(move |x| (y * 6 + x) as f32))
-        .collect();
-    translucent::image::exr_io::write_channels(&path, &meta, vec![("V".into(), exr::prelude::FlatSamples::F32(v))])
-        .unwrap();
-    std::fs::read(&path).unwrap()
-}
-
-/// Issue 25, item 4's class: mutated first tiles (windows, display window, attributes) merged
-/// with an intact second one. Never a panic; and when the merge is accepted, every pixel holds
-/// its own index (no tile misplaced: a window clamped to the corner would move its pixels).
-#[test]
-fn merge_windows() {
-    use translucent::image::exr_io::read_channels;
-    use translucent::image::tile_merge::{merge_tiles, Tile};
-    let dir = tempfile::tempdir().unwrap();
-    let second = dir.path().join("t1.exr");
-    std::fs::write(&second, merge_tile(1)).unwrap();
-    // The first four i32 after the attribute `name` of type box2i in `data` (xmin, ymin, ...).
-    let box2i = |data: &[u8], name: &str| {
-        let tag = [name.as_bytes(), b"\0box2i\0"].concat();
-        let at = data.windows(tag.len()).position(|w| w == tag.as_slice())? + tag.len() + 4;
-        let int = |k: usize| {
-            Some(i32::from_le_bytes(
-                data.get(at + 4 * k..at + 4 * k + 4)?.try_into().ok()?,
-            ))
-        };
-        Some([int(0)?, int(1)?])
-    };
-    let load = |data: &[u8], p: &Path| {
-        let read = |p: &Path| {
-            read_channels(p).map(|(meta, channels)| Tile {
-                name: p.display().to_string(),
-                meta,
-                channels,
-            })
-        };
-        let (Ok(a), Ok(b)) = (read(p), read(&second)) else {
-            return false;
-        };
-        let Ok((meta, channels)) = merge_tiles(&[a, b]) else {
-            return false;
-        };
-        // Accepted: the first tile's data window starts inside its display window, as stored.
-        if let (Some(d), Some(o)) = (box2i(data, "dataWindow"), box2i(data, "displayWindow")) {
-            assert!(
-                d[0] >= o[0] && d[1] >= o[1],
-                "accepted a data window at {d:?} outside the display window at {o:?}"
-            );
-        }
-        if let Some((_, exr::prelude::FlatSamples::F32(v))) = channels.iter().find(|(n, _)| n == "V") {
-            if meta.display == (6, 4) {
-                // Rows 2..4 come from the intact tile, so they must hold their indices.
-                for (i, x) in v.iter().enumerate().skip(12) {
-                    assert_eq!(*x, i as f32, "pixel {i} misplaced");
-                }
-            }
-        }
-        true
-    };
-    let t = fuzz_bytes(
-        "merge",
-        "exr",
-        &[merge_tile(0)],
-        Bound {
-            ratio: 4 * 2048,
-            slack: 1 << 20,
-        },
-        &load,
-    );
-    assert_mixed("merge", &t);
 }
 
 // ---------------------------------------------------------------------------------------
