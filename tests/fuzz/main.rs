@@ -42,6 +42,8 @@ use translucent::scene::{parse_scene, DEFAULT_SCENE};
 use translucent::spectrum::Rgb;
 use translucent::vdb::VdbFile;
 
+mod cache_keys;
+mod cli;
 mod lights;
 mod merge;
 
