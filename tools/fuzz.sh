@@ -6,9 +6,9 @@
 #   tools/fuzz.sh list                 # the targets
 #   tools/fuzz.sh build TARGET         # build only
 #
-# Targets: scene_toml obj ply tcache vdb exr. The corpus is fuzz/corpus/TARGET (seeds
-# committed; new inputs libFuzzer finds are written to fuzz/corpus/TARGET/.work, not
-# committed); crashes go to fuzz/artifacts/TARGET/. Every input is capped at 2 GiB of RSS
+# Targets: scene_toml obj ply tcache vdb exr, and for issue 25's classes merge overrides
+# lights cache_key. The corpus is fuzz/corpus/TARGET (seeds committed; new inputs libFuzzer
+# finds are written to fuzz/corpus/TARGET/.work, not committed); crashes go to fuzz/artifacts/TARGET/. Every input is capped at 2 GiB of RSS
 # and 1 GiB per allocation, and at 10 s; a panic, an abort, a timeout or a cap exceeded
 # is a crash.
 #
@@ -18,7 +18,7 @@
 # No AddressSanitizer: it needs the nightly -Zsanitizer flag (see docs/fuzzing.md).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
-targets="scene_toml obj ply tcache vdb exr"
+targets="scene_toml obj ply tcache vdb exr merge overrides lights cache_key"
 usage() { echo "usage: $0 TARGET SECONDS [libFuzzer flags...] | build TARGET | list (targets: $targets)" >&2; exit 2; }
 [ $# -ge 1 ] || usage
 if [ "$1" = list ]; then echo "$targets"; exit 0; fi
