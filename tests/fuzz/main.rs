@@ -4,6 +4,12 @@
 //! an error; never a panic, never an abort, and never more heap than a small multiple of the
 //! input's size.
 //!
+//! Issue 25's classes are generated, not mutated, each with an oracle of its own computed
+//! apart from the code it checks: `merge` (tile windows left of, above, into and past the
+//! display window, huge displays), `lights` (radiance extremes), `cache_keys` (forged cache
+//! headers with valid checksums) and `cli` (overrides, and the binary's frame patterns and
+//! flags). docs/fuzzing.md lists them and their results.
+//!
 //! Mutations, from a fixed seed: bit flips, random bytes, truncations, inserted and deleted
 //! runs, and huge integers (and float bit patterns: inf, NaN, f32::MAX) written at 4- and
 //! 8-byte aligned offsets; in half the cases the offset falls in the first 512 bytes, where
@@ -18,7 +24,8 @@
 //!
 //! `cargo test --test fuzz` runs [`DEFAULT_CASES`] cases per loader (the suite's budget);
 //! `TRANSLUCENT_FUZZ_CASES=100000 cargo test --release --test fuzz -- --nocapture` is the long
-//! run (its result is in BENCHMARKS.md). Each test prints its tally.
+//! run (its result is in docs/fuzzing.md). Each test prints its tally. A failure names its case;
+//! `TRANSLUCENT_FUZZ_CASE=I` replays case `I` of every test alone ([`only_case`]).
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -681,7 +688,8 @@ fn scenes() {
     };
     let mut tally = Tally::default();
     let mut rng = Pcg32::new(SEED, 99);
-    let n = cases();
+    let only = only_case();
+    let n = only.map_or_else(cases, |i| i + 1);
     let mut i = 0;
     // Every numeric value of every base, by each hostile value (always all of them).
     for base in &bases {
@@ -690,14 +698,16 @@ fn scenes() {
         for &span in &spans {
             for h in HOSTILE {
                 let src = replace_span(base, span, h);
-                checked(
-                    src.as_bytes(),
-                    &path,
-                    &bound,
-                    &format!("scene {span:?} = {h}"),
-                    &mut tally,
-                    &load,
-                );
+                if only.is_none_or(|o| o == i) {
+                    checked(
+                        src.as_bytes(),
+                        &path,
+                        &bound,
+                        &format!("scene case {i}: {span:?} = {h}"),
+                        &mut tally,
+                        &load,
+                    );
+                }
                 i += 1;
             }
         }
@@ -720,17 +730,19 @@ fn scenes() {
         } else {
             src.into_bytes()
         };
-        checked(
-            &data,
-            &path,
-            &bound,
-            &format!("scene case {i} (seed {SEED})"),
-            &mut tally,
-            &load,
-        );
+        if only.is_none_or(|o| o == i) {
+            checked(
+                &data,
+                &path,
+                &bound,
+                &format!("scene case {i} (seed {SEED})"),
+                &mut tally,
+                &load,
+            );
+        }
         i += 1;
     }
     eprintln!("fuzz scenes: {systematic} systematic, {tally:?}");
-    assert!(tally.cases >= 2000.min(n), "{tally:?}");
+    assert!(only.is_some() || tally.cases >= 2000.min(n), "{tally:?}");
     assert_mixed("scenes", &tally);
 }
