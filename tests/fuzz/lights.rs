@@ -14,8 +14,9 @@
 use std::f64::consts::PI;
 use std::path::Path;
 
-use translucent::image::exr_io::write_exr;
-use translucent::image::film::Film;
+use exr::prelude::{
+    AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, SmallVec, Vec2, WritableImage,
+};
 use translucent::light::Light;
 use translucent::sampling::Pcg32;
 use translucent::scene::build::MAX_RADIANCE;
@@ -199,6 +200,29 @@ fn draw(rng: &mut Pcg32, map: &Path) -> (String, Verdict, Option<Vec<Rgb>>, bool
     }
 }
 
+/// A lat-long map of `texels` (a row) as EXR bytes with `R`, `G`, `B` channels, written in
+/// memory (the library's writer syncs each file to disk: 20 ms a case here).
+fn map_bytes(texels: &[Rgb]) -> Vec<u8> {
+    let channel = |name: &str, c: usize| {
+        let v = texels.iter().map(|t| t.to_array()[c]).collect();
+        AnyChannel::new(name, FlatSamples::F32(v))
+    };
+    let channels = AnyChannels::sort(SmallVec::from_vec(vec![
+        channel("R", 0),
+        channel("G", 1),
+        channel("B", 2),
+    ]));
+    let layer = Layer::new(
+        Vec2(texels.len(), 1),
+        LayerAttributes::default(),
+        Encoding::UNCOMPRESSED,
+        channels,
+    );
+    let mut out = std::io::Cursor::new(Vec::new());
+    Image::from_layer(layer).write().to_buffered(&mut out).unwrap();
+    out.into_inner()
+}
+
 /// The generated radiance class of issue 25, item 10 (see the module doc).
 #[test]
 fn light_radiance_extremes() {
@@ -219,14 +243,9 @@ fn light_radiance_extremes() {
         }
         let mut data = src.clone().into_bytes();
         if let Some(texels) = texels {
-            let film = Film {
-                width: 2,
-                height: 1,
-                layers: vec![(String::new(), texels)],
-                channels: Vec::new(),
-            };
-            write_exr(&map, &film).unwrap();
-            data.extend(std::fs::read(&map).unwrap());
+            let bytes = map_bytes(&texels);
+            std::fs::write(&map, &bytes).unwrap();
+            data.extend(bytes);
         }
         unsure += (verdict.is_err() && !overflow) as usize;
         overflows += overflow as usize;
