@@ -8,9 +8,9 @@
 #
 # Targets: scene_toml obj ply tcache vdb exr, and for issue 25's classes merge overrides
 # lights cache_key. The corpus is fuzz/corpus/TARGET (seeds committed; new inputs libFuzzer
-# finds are written to fuzz/corpus/TARGET/.work, not committed); crashes go to fuzz/artifacts/TARGET/. Every input is capped at 2 GiB of RSS
-# and 1 GiB per allocation, and at 10 s; a panic, an abort, a timeout or a cap exceeded
-# is a crash.
+# finds are written to fuzz/corpus/TARGET/.work, not committed); crashes go to
+# fuzz/artifacts/TARGET/. Every input is capped at 2 GiB of RSS and 1 GiB per allocation,
+# and at 10 s; a panic, an abort, a timeout or a cap exceeded is a crash.
 #
 # The instrumentation is libFuzzer's SanitizerCoverage (inline 8-bit counters, PC table,
 # compare tracing) passed to the stable rustc through -Cpasses/-Cllvm-args: no nightly
