@@ -66,6 +66,7 @@ const FRAME: [i64; 8] = [0, 1, -1, 1 << 53, (1 << 53) + 1, -(1 << 53) - 1, i64::
 #[test]
 fn overrides_are_refused_by_flag_or_give_a_camera_within_the_keys() {
     let source = SceneSource::parse("cli.toml", SCENE).unwrap();
+    let dir = tempfile::tempdir().unwrap();
     let mut rng = Pcg32::new(SEED, 7);
     let bound = Bound {
         ratio: 64,
@@ -123,7 +124,7 @@ fn overrides_are_refused_by_flag_or_give_a_camera_within_the_keys() {
         };
         checked(
             SCENE.as_bytes(),
-            &std::env::temp_dir().join("unused"),
+            &dir.path().join("cli.toml"),
             &bound,
             &what,
             &mut tally,

@@ -36,8 +36,8 @@ use glam::Vec3;
 use translucent::field::cache_file::{load_colour_grid, load_density_grid};
 use translucent::field::grid::bake::bake;
 use translucent::field::grid::file::write_grid;
-use translucent::field::grid::{CacheKey, SparseGrid};
-use translucent::field::{vdb_export, vdb_import};
+use translucent::field::grid::CacheKey;
+use translucent::field::vdb_export;
 use translucent::geometry::mesh::Mesh;
 use translucent::geometry::obj::load_obj;
 use translucent::geometry::ply::load_ply;
@@ -45,7 +45,6 @@ use translucent::geometry::Aabb;
 use translucent::image::exr_io::{read_exr, write_exr};
 use translucent::image::film::Film;
 use translucent::sampling::Pcg32;
-use translucent::scene::{parse_scene, DEFAULT_SCENE};
 use translucent::spectrum::Rgb;
 use translucent::vdb::VdbFile;
 
@@ -53,6 +52,8 @@ mod cache_keys;
 mod cli;
 mod lights;
 mod merge;
+mod scenes;
+mod vdb;
 
 /// Cases per loader in the suite (issue 12: at least 2,000).
 const DEFAULT_CASES: usize = 2000;
@@ -406,121 +407,6 @@ fn tcache_density_and_colour() {
 }
 
 #[test]
-fn vdb_import() {
-    let load = |_: &[u8], p: &Path| match load_vdb_density(p) {
-        Some(g) => {
-            // Whatever is accepted must be safe to sample.
-            for q in [Vec3::ZERO, Vec3::splat(0.3), Vec3::splat(1e6)] {
-                let _ = g.sample(q);
-            }
-            true
-        }
-        None => false,
-    };
-    // The crate's own bound is 192 bytes per byte plus 1 MiB (crates/vdb/tests/corrupt.rs); the
-    // brick table of an accepted grid is allowed on top (above).
-    let t = fuzz_bytes(
-        "vdb",
-        "vdb",
-        &[vdb_bytes()],
-        Bound {
-            ratio: 256,
-            slack: 4 << 20,
-        },
-        &load,
-    );
-    assert_mixed("vdb", &t);
-}
-
-/// A VDB density grid as a scene loads it, `None` when refused. The dense brick table of an
-/// accepted grid is sized by the index box of its nodes, not by the file, and bounded by
-/// `MAX_TABLE_BRICKS`: it is allowed beyond the loader's bound ([`allow`]). A refused file
-/// never holds it (the table is built after the leaf buffers decode).
-fn load_vdb_density(p: &Path) -> Option<SparseGrid<f32>> {
-    let g = vdb_import::load_density::<f32>(p, "density", &vdb_import::Placement::default()).ok()?;
-    assert!(g.table().len() as u64 <= vdb_import::MAX_TABLE_BRICKS);
-    allow(std::mem::size_of_val(g.table()));
-    Some(g)
-}
-
-/// The 100,000-case run's one failure (issue 25; seed 12, VDB case 59,665), replayed as the
-/// two edits the mutation made to the base file: a byte of the header, and the first root
-/// child's origin x moved from -4096 to 2^24 (a multiple of 4096, so accepted), which also
-/// breaks the order of the leaf buffers. The import held a 33.6 MB dense brick table (the
-/// index box of nodes 16.7 million voxels apart) before it found the first buffer wrong;
-/// now the table is built only after the buffers decode, and the refusal stays in the bound.
-#[test]
-fn vdb_case_59665_is_refused_within_the_bound() {
-    let mut data = vdb_bytes();
-    // Offsets of the base file as the exporter writes it today; if it changes, find the first
-    // root entry origin again (the first (-4096, -4096, -4096) triple after the header).
-    let at = 19330;
-    assert_eq!(data[19], 0, "the exporter's header changed: update this case");
-    assert_eq!(
-        data[at..at + 4],
-        (-4096i32).to_le_bytes(),
-        "the exporter changed: update this case"
-    );
-    data[19] = 0x28;
-    data[at..at + 4].copy_from_slice(&(1i32 << 24).to_le_bytes());
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("case-59665.vdb");
-    let mut tally = Tally::default();
-    let bound = Bound {
-        ratio: 256,
-        slack: 4 << 20,
-    };
-    checked(&data, &path, &bound, "vdb case 59665", &mut tally, &|_, p| {
-        load_vdb_density(p).is_some()
-    });
-    assert_eq!(tally.errors, 1, "{tally:?}");
-}
-
-/// The class of case 59,665, built: two leaves 4096 x 4096 x 512 voxels apart (a dense table
-/// of 17 million bricks, 68 MB, under `MAX_TABLE_BRICKS`) in a file of a few KB. Intact, it is
-/// accepted and holds its table; with its last leaf buffer's copy of the leaf mask changed (the
-/// case's error) it is refused holding no table (the bound of a small file, 256 bytes per
-/// byte + 4 MiB).
-#[test]
-fn vdb_far_apart_leaves_hold_their_table_only_when_accepted() {
-    use translucent::vdb::{GridTree, Transform, Tree, VdbGrid};
-    let far = glam::IVec3::new(4096, 4096, 512);
-    let tree = Tree::from_active_voxels(0.0f32, [(glam::IVec3::ZERO, 1.0), (far, 0.5)]);
-    let transform = Transform::Scale {
-        scale: glam::DVec3::splat(0.01),
-    };
-    let grid = VdbGrid::new("density", transform, GridTree::Float(tree.into()));
-    let intact = VdbFile::new(vec![grid]).to_bytes().unwrap();
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("far.vdb");
-    let bound = Bound {
-        ratio: 256,
-        slack: 4 << 20,
-    };
-    let mut tally = Tally::default();
-    let entries = std::cell::Cell::new(0);
-    let load = |_: &[u8], p: &Path| {
-        let g = load_vdb_density(p);
-        entries.set(g.as_ref().map_or(0, |g| g.table().len()));
-        g.is_some()
-    };
-    checked(&intact, &path, &bound, "far leaves, intact", &mut tally, &load);
-    assert_eq!(tally.accepted, 1, "the intact file is refused: {tally:?}");
-    assert_eq!(entries.get(), 513 * 513 * 65);
-    // The table alone is above the bound of a small file: only the allowance let it pass.
-    assert!(tally.worst.0 > 256 * intact.len() + (4 << 20), "{tally:?}");
-    // Both leaves have voxel 0 alone active: mask words (1, 0, ..., 0). Its last copy is the
-    // last leaf buffer's.
-    let mask: Vec<u8> = (0..8u64).flat_map(|w| u64::from(w == 0).to_le_bytes()).collect();
-    let at = intact.windows(64).rposition(|w| w == mask.as_slice()).unwrap();
-    let mut bad = intact.clone();
-    bad[at] = 3;
-    let mut refused = Tally::default();
-    checked(&bad, &path, &bound, "far leaves, last buffer mask", &mut refused, &load);
-    assert_eq!(refused.errors, 1, "{refused:?}");
-}
-
-#[test]
 fn obj_meshes() {
     let block = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/volumes/block.obj")).unwrap();
     let load = |_: &[u8], p: &Path| match load_obj(p) {
@@ -575,174 +461,4 @@ fn exr_images() {
         &load,
     );
     assert_mixed("exr", &t);
-}
-
-// ---------------------------------------------------------------------------------------
-// Scenes: every numeric value replaced by each hostile value, then combinations.
-
-/// Replacements of a numeric value: non-finite, extreme, overflowing and wrongly typed.
-const HOSTILE: [&str; 22] = [
-    "nan",
-    "inf",
-    "-inf",
-    "1e308",
-    "-1e308",
-    "1e-308",
-    "-0.0",
-    "-0",
-    "9223372036854775808",
-    "-9223372036854775809",
-    "18446744073709551616",
-    "4294967296",
-    "-1",
-    "1e999",
-    "3.4e38",
-    "1e30",
-    "\"x\"",
-    "true",
-    "[1, 2]",
-    "[]",
-    "{}",
-    "0x7fffffff",
-];
-
-/// Byte spans of the numeric values in a TOML text (after `=`, `[` or `,`).
-fn numeric_spans(src: &str) -> Vec<(usize, usize)> {
-    let b = src.as_bytes();
-    let mut spans = Vec::new();
-    let mut prev = b'\n';
-    let mut i = 0;
-    let mut comment = false;
-    while i < b.len() {
-        let c = b[i];
-        if c == b'\n' {
-            comment = false;
-        } else if c == b'#' {
-            comment = true;
-        }
-        let starts = c.is_ascii_digit() || ((c == b'-' || c == b'+') && b.get(i + 1).is_some_and(u8::is_ascii_digit));
-        if !comment && starts && matches!(prev, b'=' | b'[' | b',') {
-            let s = i;
-            while i < b.len() && (b[i].is_ascii_alphanumeric() || matches!(b[i], b'.' | b'+' | b'-' | b'_')) {
-                i += 1;
-            }
-            spans.push((s, i));
-            prev = b[i - 1];
-            continue;
-        }
-        if !c.is_ascii_whitespace() {
-            prev = c;
-        }
-        i += 1;
-    }
-    spans
-}
-
-fn replace_span(src: &str, (s, e): (usize, usize), with: &str) -> String {
-    format!("{}{with}{}", &src[..s], &src[e..])
-}
-
-#[test]
-fn scenes() {
-    let docs = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/scene-format.md")).unwrap();
-    let body = &docs[docs.find("## Example").unwrap()..];
-    let start = body.find("```toml\n").unwrap() + "```toml\n".len();
-    let example = body[start..start + body[start..].find("```").unwrap()].to_string();
-    // A third base with area lights whose radiance comes from a power over a small size, so
-    // hostile values reach `power`, `radius` and the edges (issue 25, item 10).
-    let lit = format!(
-        "{DEFAULT_SCENE}\n[[lights]]\ntype = \"sphere\"\nposition = [0.0, 8.0, 0.0]\nradius = 0.01\npower = [50.0, 50.0, 50.0]\n\
-         [[lights]]\ntype = \"rect\"\nposition = [0.0, -8.0, 0.0]\nedge_u = [0.001, 0.0, 0.0]\nedge_v = [0.0, 0.0, 0.001]\npower = [10.0, 10.0, 10.0]\n"
-    );
-    if let Err(e) = parse_scene("lit.toml", &lit) {
-        panic!("the lit base does not load: {e}");
-    }
-    let bases = [DEFAULT_SCENE.to_string(), example, lit];
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("s.toml");
-    // A scene is small; building it makes noise tables, lights and a BVH.
-    let bound = Bound {
-        ratio: 64,
-        slack: 2 << 20,
-    };
-    let load = |data: &[u8], _: &Path| {
-        let Ok(src) = std::str::from_utf8(data) else {
-            return false;
-        };
-        let Ok(loaded) = parse_scene("fuzz.toml", src) else {
-            return false;
-        };
-        // Issue 25, item 10: an accepted area light's radiance is finite and within the bound
-        // (a power over a tiny radius, or a huge radiance, was accepted and rendered black).
-        for l in &loaded.scene.lights {
-            use translucent::light::Light;
-            if let Light::Sphere { radiance, .. } | Light::Rect { radiance, .. } = l {
-                let max = translucent::scene::build::MAX_RADIANCE;
-                assert!(
-                    radiance.is_finite() && radiance.max_element() <= max,
-                    "accepted radiance {radiance:?}"
-                );
-            }
-        }
-        true
-    };
-    let mut tally = Tally::default();
-    let mut rng = Pcg32::new(SEED, 99);
-    let only = only_case();
-    let n = only.map_or_else(cases, |i| i + 1);
-    let mut i = 0;
-    // Every numeric value of every base, by each hostile value (always all of them).
-    for base in &bases {
-        let spans = numeric_spans(base);
-        assert!(spans.len() > 20, "too few numeric values found: {spans:?}");
-        for &span in &spans {
-            for h in HOSTILE {
-                let src = replace_span(base, span, h);
-                if only.is_none_or(|o| o == i) {
-                    checked(
-                        src.as_bytes(),
-                        &path,
-                        &bound,
-                        &format!("scene case {i}: {span:?} = {h}"),
-                        &mut tally,
-                        &load,
-                    );
-                }
-                i += 1;
-            }
-        }
-    }
-    let systematic = i;
-    // Then combinations: a few hostile values at once, sometimes with byte mutations.
-    while i < n {
-        let base = &bases[below(&mut rng, bases.len())];
-        let mut src = base.clone();
-        for _ in 0..1 + below(&mut rng, 3) {
-            let spans = numeric_spans(&src);
-            if spans.is_empty() {
-                break;
-            }
-            let span = spans[below(&mut rng, spans.len())];
-            src = replace_span(&src, span, HOSTILE[below(&mut rng, HOSTILE.len())]);
-        }
-        let data = if rng.next_u32() % 3 == 0 {
-            mutate(&mut rng, src.as_bytes())
-        } else {
-            src.into_bytes()
-        };
-        if only.is_none_or(|o| o == i) {
-            checked(
-                &data,
-                &path,
-                &bound,
-                &format!("scene case {i} (seed {SEED})"),
-                &mut tally,
-                &load,
-            );
-        }
-        i += 1;
-    }
-    eprintln!("fuzz scenes: {systematic} systematic, {tally:?}");
-    assert!(only.is_some() || tally.cases >= 2000.min(n), "{tally:?}");
-    assert_mixed("scenes", &tally);
 }
