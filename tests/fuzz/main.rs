@@ -4,6 +4,12 @@
 //! an error; never a panic, never an abort, and never more heap than a small multiple of the
 //! input's size.
 //!
+//! Issue 25's classes are generated, not mutated, each with an oracle of its own computed
+//! apart from the code it checks: `merge` (tile windows left of, above, into and past the
+//! display window, huge displays), `lights` (radiance extremes), `cache_keys` (forged cache
+//! headers with valid checksums) and `cli` (overrides, and the binary's frame patterns and
+//! flags). docs/fuzzing.md lists them and their results.
+//!
 //! Mutations, from a fixed seed: bit flips, random bytes, truncations, inserted and deleted
 //! runs, and huge integers (and float bit patterns: inf, NaN, f32::MAX) written at 4- and
 //! 8-byte aligned offsets; in half the cases the offset falls in the first 512 bytes, where
@@ -18,7 +24,8 @@
 //!
 //! `cargo test --test fuzz` runs [`DEFAULT_CASES`] cases per loader (the suite's budget);
 //! `TRANSLUCENT_FUZZ_CASES=100000 cargo test --release --test fuzz -- --nocapture` is the long
-//! run (its result is in BENCHMARKS.md). Each test prints its tally.
+//! run (its result is in docs/fuzzing.md). Each test prints its tally. A failure names its case;
+//! `TRANSLUCENT_FUZZ_CASE=I` replays case `I` of every test alone ([`only_case`]).
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -30,7 +37,7 @@ use translucent::field::cache_file::{load_colour_grid, load_density_grid};
 use translucent::field::grid::bake::bake;
 use translucent::field::grid::file::write_grid;
 use translucent::field::grid::CacheKey;
-use translucent::field::{vdb_export, vdb_import};
+use translucent::field::vdb_export;
 use translucent::geometry::mesh::Mesh;
 use translucent::geometry::obj::load_obj;
 use translucent::geometry::ply::load_ply;
@@ -38,9 +45,15 @@ use translucent::geometry::Aabb;
 use translucent::image::exr_io::{read_exr, write_exr};
 use translucent::image::film::Film;
 use translucent::sampling::Pcg32;
-use translucent::scene::{parse_scene, DEFAULT_SCENE};
 use translucent::spectrum::Rgb;
 use translucent::vdb::VdbFile;
+
+mod cache_keys;
+mod cli;
+mod lights;
+mod merge;
+mod scenes;
+mod vdb;
 
 /// Cases per loader in the suite (issue 12: at least 2,000).
 const DEFAULT_CASES: usize = 2000;
@@ -52,6 +65,15 @@ struct Counting;
 thread_local! {
     static LIVE: Cell<usize> = const { Cell::new(0) };
     static PEAK: Cell<usize> = const { Cell::new(0) };
+    /// Heap an accepted result may hold beyond its loader's bound, set by the load ([`allow`]).
+    static ALLOWED: Cell<usize> = const { Cell::new(0) };
+}
+
+/// Lets the current load hold `bytes` beyond its bound: what an accepted result holds by
+/// design whatever the input's length (a VDB grid's dense brick table spans the index box of
+/// its nodes: a few leaves far apart need a large table, bounded by `MAX_TABLE_BRICKS`).
+fn allow(bytes: usize) {
+    ALLOWED.with(|a| a.set(a.get() + bytes));
 }
 
 unsafe impl GlobalAlloc for Counting {
@@ -85,6 +107,13 @@ fn cases() -> usize {
         .ok()
         .and_then(|s| s.parse().ok())
         .unwrap_or(DEFAULT_CASES)
+}
+
+/// `TRANSLUCENT_FUZZ_CASE=I`: run only generated case `I` of each loader (the cases before it
+/// are generated, not loaded, so case `I` is the same input as in a full run); a failure's
+/// message names its case, so this replays it alone.
+fn only_case() -> Option<usize> {
+    std::env::var("TRANSLUCENT_FUZZ_CASE").ok().and_then(|s| s.parse().ok())
 }
 
 fn below(rng: &mut Pcg32, n: usize) -> usize {
@@ -187,6 +216,7 @@ fn checked(
     std::fs::write(path, data).unwrap();
     let base = LIVE.with(Cell::get);
     PEAK.with(|p| p.set(base));
+    ALLOWED.with(|a| a.set(0));
     let result = catch_unwind(AssertUnwindSafe(|| load(data, path)));
     let used = PEAK.with(Cell::get) - base;
     let Ok(ok) = result else {
@@ -196,7 +226,7 @@ fn checked(
         std::fs::write(&kept, data).unwrap();
         panic!("{what}: the loader panicked (input kept in {})", kept.display())
     };
-    let limit = bound.ratio * data.len() + bound.slack;
+    let limit = bound.ratio * data.len() + bound.slack + ALLOWED.with(Cell::get);
     assert!(
         used <= limit,
         "{what}: {used} heap bytes for a {}-byte input (bound {limit})",
@@ -223,10 +253,14 @@ fn fuzz_bytes(name: &str, ext: &str, bases: &[Vec<u8>], bound: Bound, load: &dyn
         checked(base, &path, &bound, &format!("{name} base {k}"), &mut tally, load);
         assert_eq!(tally.accepted, k + 1, "{name}: base input {k} does not load");
     }
-    let n = cases();
+    let only = only_case();
+    let n = only.map_or_else(cases, |i| i + 1);
     for i in 0..n {
         let base = &bases[i % bases.len()];
         let data = mutate(&mut rng, base);
+        if only.is_some_and(|o| o != i) {
+            continue;
+        }
         checked(
             &data,
             &path,
@@ -241,6 +275,9 @@ fn fuzz_bytes(name: &str, ext: &str, bases: &[Vec<u8>], bound: Bound, load: &dyn
 }
 
 fn assert_mixed(name: &str, t: &Tally) {
+    if only_case().is_some() {
+        return;
+    }
     assert!(t.errors > 0, "{name}: no mutation was refused: {t:?}");
 }
 
@@ -370,38 +407,6 @@ fn tcache_density_and_colour() {
 }
 
 #[test]
-fn vdb_import() {
-    let placement = vdb_import::Placement {
-        scale: 1.0,
-        rotate_deg: Vec3::ZERO,
-        translate: Vec3::ZERO,
-    };
-    let load = move |_: &[u8], p: &Path| match vdb_import::load_density::<f32>(p, "density", &placement) {
-        Ok(g) => {
-            // Whatever is accepted must be safe to sample.
-            for q in [Vec3::ZERO, Vec3::splat(0.3), Vec3::splat(1e6)] {
-                let _ = g.sample(q);
-            }
-            true
-        }
-        Err(_) => false,
-    };
-    // The crate's own bound is 192 bytes per byte plus 1 MiB (crates/vdb/tests/corrupt.rs); the
-    // brick table of the converted grid adds up to 4 bytes per table brick.
-    let t = fuzz_bytes(
-        "vdb",
-        "vdb",
-        &[vdb_bytes()],
-        Bound {
-            ratio: 256,
-            slack: 4 << 20,
-        },
-        &load,
-    );
-    assert_mixed("vdb", &t);
-}
-
-#[test]
 fn obj_meshes() {
     let block = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/volumes/block.obj")).unwrap();
     let load = |_: &[u8], p: &Path| match load_obj(p) {
@@ -456,253 +461,4 @@ fn exr_images() {
         &load,
     );
     assert_mixed("exr", &t);
-}
-
-/// Tile `index` of 2 of a 6 x 4 image (rows 0..2 or 2..4) whose channel `V` (f32) holds each
-/// pixel's index in the full image, with a scene hash: what `merge` reads.
-fn merge_tile(index: u32) -> Vec<u8> {
-    use translucent::image::exr_header::{ExrMeta, MetaValue};
-    use translucent::image::window::PixelWindow;
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("t.exr");
-    let mut meta = ExrMeta::full(6, 4);
-    meta.window = PixelWindow::tile(index, 2, 6, 4).unwrap();
-    meta.attributes.insert("sceneHash".into(), MetaValue::Text("h".into()));
-    let w = meta.window;
-    let v: Vec<f32> = (w.y0..w.y1)
-        .flat_map(|y| (w.x0..w.x1).map(move |x| (y * 6 + x) as f32))
-        .collect();
-    translucent::image::exr_io::write_channels(&path, &meta, vec![("V".into(), exr::prelude::FlatSamples::F32(v))])
-        .unwrap();
-    std::fs::read(&path).unwrap()
-}
-
-/// Issue 25, item 4's class: mutated first tiles (windows, display window, attributes) merged
-/// with an intact second one. Never a panic; and when the merge is accepted, every pixel holds
-/// its own index (no tile misplaced: a window clamped to the corner would move its pixels).
-#[test]
-fn merge_windows() {
-    use translucent::image::exr_io::read_channels;
-    use translucent::image::tile_merge::{merge_tiles, Tile};
-    let dir = tempfile::tempdir().unwrap();
-    let second = dir.path().join("t1.exr");
-    std::fs::write(&second, merge_tile(1)).unwrap();
-    // The first four i32 after the attribute `name` of type box2i in `data` (xmin, ymin, ...).
-    let box2i = |data: &[u8], name: &str| {
-        let tag = [name.as_bytes(), b"\0box2i\0"].concat();
-        let at = data.windows(tag.len()).position(|w| w == tag.as_slice())? + tag.len() + 4;
-        let int = |k: usize| {
-            Some(i32::from_le_bytes(
-                data.get(at + 4 * k..at + 4 * k + 4)?.try_into().ok()?,
-            ))
-        };
-        Some([int(0)?, int(1)?])
-    };
-    let load = |data: &[u8], p: &Path| {
-        let read = |p: &Path| {
-            read_channels(p).map(|(meta, channels)| Tile {
-                name: p.display().to_string(),
-                meta,
-                channels,
-            })
-        };
-        let (Ok(a), Ok(b)) = (read(p), read(&second)) else {
-            return false;
-        };
-        let Ok((meta, channels)) = merge_tiles(&[a, b]) else {
-            return false;
-        };
-        // Accepted: the first tile's data window starts inside its display window, as stored.
-        if let (Some(d), Some(o)) = (box2i(data, "dataWindow"), box2i(data, "displayWindow")) {
-            assert!(
-                d[0] >= o[0] && d[1] >= o[1],
-                "accepted a data window at {d:?} outside the display window at {o:?}"
-            );
-        }
-        if let Some((_, exr::prelude::FlatSamples::F32(v))) = channels.iter().find(|(n, _)| n == "V") {
-            if meta.display == (6, 4) {
-                // Rows 2..4 come from the intact tile, so they must hold their indices.
-                for (i, x) in v.iter().enumerate().skip(12) {
-                    assert_eq!(*x, i as f32, "pixel {i} misplaced");
-                }
-            }
-        }
-        true
-    };
-    let t = fuzz_bytes(
-        "merge",
-        "exr",
-        &[merge_tile(0)],
-        Bound {
-            ratio: 4 * 2048,
-            slack: 1 << 20,
-        },
-        &load,
-    );
-    assert_mixed("merge", &t);
-}
-
-// ---------------------------------------------------------------------------------------
-// Scenes: every numeric value replaced by each hostile value, then combinations.
-
-/// Replacements of a numeric value: non-finite, extreme, overflowing and wrongly typed.
-const HOSTILE: [&str; 22] = [
-    "nan",
-    "inf",
-    "-inf",
-    "1e308",
-    "-1e308",
-    "1e-308",
-    "-0.0",
-    "-0",
-    "9223372036854775808",
-    "-9223372036854775809",
-    "18446744073709551616",
-    "4294967296",
-    "-1",
-    "1e999",
-    "3.4e38",
-    "1e30",
-    "\"x\"",
-    "true",
-    "[1, 2]",
-    "[]",
-    "{}",
-    "0x7fffffff",
-];
-
-/// Byte spans of the numeric values in a TOML text (after `=`, `[` or `,`).
-fn numeric_spans(src: &str) -> Vec<(usize, usize)> {
-    let b = src.as_bytes();
-    let mut spans = Vec::new();
-    let mut prev = b'\n';
-    let mut i = 0;
-    let mut comment = false;
-    while i < b.len() {
-        let c = b[i];
-        if c == b'\n' {
-            comment = false;
-        } else if c == b'#' {
-            comment = true;
-        }
-        let starts = c.is_ascii_digit() || ((c == b'-' || c == b'+') && b.get(i + 1).is_some_and(u8::is_ascii_digit));
-        if !comment && starts && matches!(prev, b'=' | b'[' | b',') {
-            let s = i;
-            while i < b.len() && (b[i].is_ascii_alphanumeric() || matches!(b[i], b'.' | b'+' | b'-' | b'_')) {
-                i += 1;
-            }
-            spans.push((s, i));
-            prev = b[i - 1];
-            continue;
-        }
-        if !c.is_ascii_whitespace() {
-            prev = c;
-        }
-        i += 1;
-    }
-    spans
-}
-
-fn replace_span(src: &str, (s, e): (usize, usize), with: &str) -> String {
-    format!("{}{with}{}", &src[..s], &src[e..])
-}
-
-#[test]
-fn scenes() {
-    let docs = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/scene-format.md")).unwrap();
-    let body = &docs[docs.find("## Example").unwrap()..];
-    let start = body.find("```toml\n").unwrap() + "```toml\n".len();
-    let example = body[start..start + body[start..].find("```").unwrap()].to_string();
-    // A third base with area lights whose radiance comes from a power over a small size, so
-    // hostile values reach `power`, `radius` and the edges (issue 25, item 10).
-    let lit = format!(
-        "{DEFAULT_SCENE}\n[[lights]]\ntype = \"sphere\"\nposition = [0.0, 8.0, 0.0]\nradius = 0.01\npower = [50.0, 50.0, 50.0]\n\
-         [[lights]]\ntype = \"rect\"\nposition = [0.0, -8.0, 0.0]\nedge_u = [0.001, 0.0, 0.0]\nedge_v = [0.0, 0.0, 0.001]\npower = [10.0, 10.0, 10.0]\n"
-    );
-    if let Err(e) = parse_scene("lit.toml", &lit) {
-        panic!("the lit base does not load: {e}");
-    }
-    let bases = [DEFAULT_SCENE.to_string(), example, lit];
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("s.toml");
-    // A scene is small; building it makes noise tables, lights and a BVH.
-    let bound = Bound {
-        ratio: 64,
-        slack: 2 << 20,
-    };
-    let load = |data: &[u8], _: &Path| {
-        let Ok(src) = std::str::from_utf8(data) else {
-            return false;
-        };
-        let Ok(loaded) = parse_scene("fuzz.toml", src) else {
-            return false;
-        };
-        // Issue 25, item 10: an accepted area light's radiance is finite and within the bound
-        // (a power over a tiny radius, or a huge radiance, was accepted and rendered black).
-        for l in &loaded.scene.lights {
-            use translucent::light::Light;
-            if let Light::Sphere { radiance, .. } | Light::Rect { radiance, .. } = l {
-                let max = translucent::scene::build::MAX_RADIANCE;
-                assert!(
-                    radiance.is_finite() && radiance.max_element() <= max,
-                    "accepted radiance {radiance:?}"
-                );
-            }
-        }
-        true
-    };
-    let mut tally = Tally::default();
-    let mut rng = Pcg32::new(SEED, 99);
-    let n = cases();
-    let mut i = 0;
-    // Every numeric value of every base, by each hostile value (always all of them).
-    for base in &bases {
-        let spans = numeric_spans(base);
-        assert!(spans.len() > 20, "too few numeric values found: {spans:?}");
-        for &span in &spans {
-            for h in HOSTILE {
-                let src = replace_span(base, span, h);
-                checked(
-                    src.as_bytes(),
-                    &path,
-                    &bound,
-                    &format!("scene {span:?} = {h}"),
-                    &mut tally,
-                    &load,
-                );
-                i += 1;
-            }
-        }
-    }
-    let systematic = i;
-    // Then combinations: a few hostile values at once, sometimes with byte mutations.
-    while i < n {
-        let base = &bases[below(&mut rng, bases.len())];
-        let mut src = base.clone();
-        for _ in 0..1 + below(&mut rng, 3) {
-            let spans = numeric_spans(&src);
-            if spans.is_empty() {
-                break;
-            }
-            let span = spans[below(&mut rng, spans.len())];
-            src = replace_span(&src, span, HOSTILE[below(&mut rng, HOSTILE.len())]);
-        }
-        let data = if rng.next_u32() % 3 == 0 {
-            mutate(&mut rng, src.as_bytes())
-        } else {
-            src.into_bytes()
-        };
-        checked(
-            &data,
-            &path,
-            &bound,
-            &format!("scene case {i} (seed {SEED})"),
-            &mut tally,
-            &load,
-        );
-        i += 1;
-    }
-    eprintln!("fuzz scenes: {systematic} systematic, {tally:?}");
-    assert!(tally.cases >= 2000.min(n), "{tally:?}");
-    assert_mixed("scenes", &tally);
 }
