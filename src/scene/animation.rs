@@ -19,7 +19,7 @@
 
 use glam::{Quat, Vec3};
 
-use super::build::{coord3, direction, fail, finite, BuildResult};
+use super::check::{coord3, direction, fail, finite, BuildResult};
 use super::desc::{CameraAnimationDesc, CameraDesc, SceneDesc};
 use super::error::KeyPath;
 use crate::camera::Camera;
@@ -146,7 +146,7 @@ pub(super) fn camera_from_pose(p: &KeyPath, pose: CameraPose, resolution: [u32; 
         return fail(p.key("up"), "must not be parallel to the view direction");
     }
     let [w, h] = resolution;
-    let max = super::build::MAX_RESOLUTION;
+    let max = super::camera::MAX_RESOLUTION;
     if w == 0 || h == 0 || w > max || h > max {
         return fail(
             p.key("resolution"),

@@ -12,9 +12,10 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use super::build::{fail, finite, BuildResult};
+use super::check::{fail, finite, finite3, BuildResult};
 use super::desc::LightDesc;
 use super::error::KeyPath;
+use super::light::{check_radiance, MAX_RADIANCE};
 use crate::image::exr_io::{read_exr, ExrError};
 use crate::light::{Environment, Light};
 use crate::spectrum::Rgb;
@@ -39,7 +40,7 @@ pub(super) fn build_environment(p: &KeyPath, l: &LightDesc, base: &Path) -> Buil
     if scale < 0.0 {
         return fail(p.key("scale"), format!("must be >= 0, got {scale}"));
     }
-    let rotation = super::build::finite3(&p.key("rotation"), rotation.to_array())?;
+    let rotation = finite3(&p.key("rotation"), rotation.to_array())?;
     if rotation.abs().max_element() > MAX_ROTATION_DEG {
         return fail(
             p.key("rotation"),
@@ -64,11 +65,11 @@ pub(super) fn build_environment(p: &KeyPath, l: &LightDesc, base: &Path) -> Buil
         }
         (Some(l), None) => {
             let key = p.key("radiance");
-            let c = super::build::finite3(&key, *l)?;
+            let c = finite3(&key, *l)?;
             if c.min_element() < 0.0 {
                 return fail(key, format!("must be >= 0 in every channel, got {l:?}"));
             }
-            super::build::check_radiance(p, false, "environment", "scale", c * scale)?;
+            check_radiance(p, false, "environment", "scale", c * scale)?;
             // A constant looks the same turned any way: rotation is kept for `info` only.
             Environment::constant(c * scale)
         }
@@ -79,13 +80,13 @@ pub(super) fn build_environment(p: &KeyPath, l: &LightDesc, base: &Path) -> Buil
             // The brightest texel after `scale`: the map's radiance times its scale must stay
             // below the bound (a texel of 1e30 or a scale of 1e38 overflowed, rendering black).
             let brightest = texels.iter().fold(0.0f32, |m, t| m.max(t.max_element()));
-            if !(brightest * scale).is_finite() || brightest * scale > super::build::MAX_RADIANCE {
+            if !(brightest * scale).is_finite() || brightest * scale > MAX_RADIANCE {
                 return fail(
                     p.key("scale"),
                     format!(
                         "environment map {}: its brightest texel {brightest:e} times `scale` {scale:e} is above {:e} W/(sr unit^2); lower the scale",
                         path.display(),
-                        super::build::MAX_RADIANCE
+                        MAX_RADIANCE
                     ),
                 );
             }

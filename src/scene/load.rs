@@ -11,15 +11,47 @@
 //!
 //! The build's result carries the scene's [`Fingerprint`] (taken from the edited description)
 //! and, for an animation's frame K, the camera of frame K (the frame is not in the description,
-//! so every frame has one fingerprint).
+//! so every frame has one fingerprint). [`load_scene`] and [`parse_scene`] do the three
+//! steps for a scene without edits.
 
 use std::path::{Path, PathBuf};
 
-use super::build::{build, scene_dir, LoadedScene};
+use super::build::build;
 use super::desc::{MaterialDesc, SceneDesc};
 use super::error::{at_path, from_toml, KeyPath, SceneError};
 use super::fingerprint::Fingerprint;
 use super::load_error::LoadError;
+use super::Scene;
+
+/// A parsed and built scene with its description (defaults filled in) and fingerprint.
+#[derive(Clone, Debug)]
+pub struct LoadedScene {
+    /// The description, every default filled in (and every edit of [`super::SceneSource`]).
+    pub desc: SceneDesc,
+    /// The render-ready scene.
+    pub scene: Scene,
+    /// The identity of the description and the files it references.
+    pub fingerprint: Fingerprint,
+}
+
+/// Reads, parses and builds a scene file (see [`super::SceneSource`] for one edited first).
+pub fn load_scene(path: &Path) -> Result<LoadedScene, LoadError> {
+    Ok(super::SceneSource::read(path)?.build(None)?)
+}
+
+/// Parses and builds a scene from TOML source; `file` names it in errors, and relative paths
+/// (meshes, grids) resolve against its folder ([`scene_dir`]).
+pub fn parse_scene(file: &str, src: &str) -> Result<LoadedScene, SceneError> {
+    super::SceneSource::parse(file, src)?.build(None)
+}
+
+/// The folder that relative paths in scene `file` resolve against.
+pub fn scene_dir(file: &str) -> std::path::PathBuf {
+    match Path::new(file).parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => std::path::PathBuf::from("."),
+    }
+}
 
 /// A parsed scene file whose description may still be edited before the build.
 #[derive(Clone, Debug)]

@@ -12,7 +12,7 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use super::build::{coord3, fail, finite3, BuildResult};
+use super::check::{coord3, fail, finite3, BuildResult};
 use super::desc::ScaleDesc;
 use super::error::KeyPath;
 use crate::geometry::mesh::Mesh;

@@ -9,16 +9,23 @@
 pub mod animation;
 pub mod aov;
 pub mod build;
+mod camera;
+mod check;
 #[cfg(test)]
 mod coefficient_tests;
 pub mod desc;
 pub mod environment_map;
 pub mod error;
+mod field;
 pub mod fingerprint;
+mod light;
 mod load;
 pub mod load_error;
+mod material;
 mod mesh_object;
+mod object;
 pub mod reference_lights;
+mod settings;
 pub(crate) mod top_level;
 mod volume_object;
 
@@ -34,9 +41,9 @@ use crate::medium::{Material, Medium};
 use crate::sampling::{SamplerKind, ViewSampling};
 use crate::spectrum::Rgb;
 
-pub use build::{load_scene, parse_scene, LoadedScene};
 pub use fingerprint::Fingerprint;
 pub use load::SceneSource;
+pub use load::{load_scene, parse_scene, LoadedScene};
 pub use load_error::LoadError;
 pub use reference_lights::ReferenceLights;
 

@@ -13,7 +13,7 @@
 
 use glam::Vec3;
 
-use super::build::{coord3, fail, BuildResult};
+use super::check::{coord3, fail, BuildResult};
 use super::desc::{MaterialDesc, SceneDesc};
 use super::error::KeyPath;
 use super::Object;

@@ -1,0 +1,259 @@
+//! `[materials.NAME]`: a material's description (translucent or diffuse) and its build: the
+//! four ways of giving a translucent medium's coefficients (Jensen et al. 2001 table 1
+//! presets, the dipole inversion of a look), its phase function, boundary and fields (built
+//! by [`super::field`]). Coefficients in inverse scene units.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use super::check::{fail, finite, finite3, in_range, non_negative3, unit3, BuildResult};
+use super::error::KeyPath;
+use super::field::{build_colour, build_density, ColourDesc, DensityDesc};
+use crate::medium::material::MultipleScattering;
+use crate::medium::{dipole, presets, Material, Medium, Translucent};
+use crate::spectrum::Rgb;
+
+/// A material.
+// Parsed once per scene file; boxing the large variant would only complicate the serde mirror.
+#[allow(clippy::large_enum_variant)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum MaterialDesc {
+    /// A participating medium behind a dielectric boundary.
+    Translucent(TranslucentDesc),
+    /// Opaque Lambertian surface.
+    Diffuse {
+        /// Reflectance per channel, [0, 1].
+        albedo: [f32; 3],
+    },
+}
+
+/// A translucent medium: coefficients, phase function, boundary and fields.
+///
+/// The coefficients come one of four ways: `sigma_a` + `sigma_s`; `sigma_t` + `albedo`; a
+/// measured `preset` with its `preset_scale`; or the look, `diffuse_reflectance` +
+/// `mean_free_path`, inverted through the dipole (see [`crate::medium::dipole`]).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TranslucentDesc {
+    /// A row of Jensen et al. 2001 table 1 by name (`skin1`, `marble`, ...; see
+    /// [`crate::medium::presets`]), in mm^-1; needs `preset_scale`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub preset: Option<String>,
+    /// Millimetres per scene unit for `preset` (1000 for a scene in metres), > 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub preset_scale: Option<f32>,
+    /// Total diffuse reflectance per channel, [0, 1) (with `mean_free_path`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diffuse_reflectance: Option<[f32; 3]>,
+    /// Diffuse mean free path `1 / sigma_tr`, scene units, one number or one per channel (with
+    /// `diffuse_reflectance`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean_free_path: Option<OneOrThree>,
+    /// Absorption coefficient per channel, inverse scene units (with `sigma_s`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma_a: Option<[f32; 3]>,
+    /// Scattering coefficient per channel, inverse scene units (with `sigma_a`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma_s: Option<[f32; 3]>,
+    /// Extinction coefficient per channel, inverse scene units (with `albedo`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma_t: Option<[f32; 3]>,
+    /// Single-scattering albedo sigma_s / sigma_t per channel (with `sigma_t`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub albedo: Option<[f32; 3]>,
+    /// Henyey-Greenstein asymmetry, (-1, 1); > 0 scatters forward (pbrt convention).
+    #[serde(default)]
+    pub g: f32,
+    /// Index of refraction inside over outside, > 0. Default 1.3, or the preset's index.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eta: Option<f32>,
+    /// Perceptual GGX roughness of the boundary's specular reflection, [0, 1].
+    #[serde(default = "default_roughness")]
+    pub roughness: f32,
+    /// Density multiplier field.
+    #[serde(default)]
+    pub density: DensityDesc,
+    /// Colour (scattering albedo tint) field.
+    #[serde(default, alias = "color")]
+    pub colour: ColourDesc,
+    /// The multiple-scattering term: `none` (single scattering only) or `dipole`.
+    #[serde(default)]
+    pub multiple_scattering: MultipleScattering,
+}
+
+/// Index of refraction of a translucent material that gives none and uses no preset.
+pub const DEFAULT_ETA: f32 = 1.3;
+
+/// One number for all channels, or one per channel.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum OneOrThree {
+    /// The same value in every channel.
+    One(f32),
+    /// Red, green, blue.
+    Three([f32; 3]),
+}
+
+impl OneOrThree {
+    /// The per-channel values.
+    pub fn to_array(self) -> [f32; 3] {
+        match self {
+            OneOrThree::One(v) => [v; 3],
+            OneOrThree::Three(v) => v,
+        }
+    }
+}
+
+fn default_roughness() -> f32 {
+    0.3
+}
+
+/// The material and, for a translucent one, the medium an object of it holds.
+pub(super) fn build_material(p: &KeyPath, m: &MaterialDesc, base: &Path) -> BuildResult<(Material, Option<Medium>)> {
+    Ok(match m {
+        MaterialDesc::Diffuse { albedo } => (
+            Material::Diffuse {
+                albedo: unit3(&p.key("albedo"), *albedo)?,
+            },
+            None,
+        ),
+        MaterialDesc::Translucent(t) => {
+            let medium = build_translucent(p, t, base)?;
+            (Material::Translucent(*medium.material()), Some(medium))
+        }
+    })
+}
+
+/// The keys of each way of giving coefficients, in the order the errors name them.
+const COEFFICIENT_WAYS: [(&str, &str); 4] = [
+    ("sigma_a", "sigma_s"),
+    ("sigma_t", "albedo"),
+    ("preset", "preset_scale"),
+    ("diffuse_reflectance", "mean_free_path"),
+];
+
+/// Resolves the four ways of giving coefficients into `(sigma_a, sigma_s, eta)` in inverse
+/// scene units. Exactly one way must be complete; a half-given pair or two ways are errors.
+fn coefficients(p: &KeyPath, t: &TranslucentDesc) -> BuildResult<(Rgb, Rgb, f32)> {
+    let given = [
+        (t.sigma_a.is_some(), t.sigma_s.is_some()),
+        (t.sigma_t.is_some(), t.albedo.is_some()),
+        (t.preset.is_some(), t.preset_scale.is_some()),
+        (t.diffuse_reflectance.is_some(), t.mean_free_path.is_some()),
+    ];
+    for (i, &(a, b)) in given.iter().enumerate() {
+        let (ka, kb) = COEFFICIENT_WAYS[i];
+        if a != b {
+            let (have, missing) = if a { (ka, kb) } else { (kb, ka) };
+            let why = if i == 2 {
+                " (millimetres per scene unit: the table is in mm^-1; 1000 for a scene in metres)"
+            } else {
+                ""
+            };
+            return fail(
+                p.key(have),
+                format!("{ka} and {kb} go together: give {missing} too{why}"),
+            );
+        }
+    }
+    let used: Vec<usize> = (0..4).filter(|&i| given[i].0).collect();
+    let eta = match t.eta {
+        Some(e) => finite(&p.key("eta"), e)?,
+        None => DEFAULT_ETA,
+    };
+    match used.as_slice() {
+        [] => fail(
+            p.clone(),
+            "give the coefficients: sigma_a and sigma_s, sigma_t and albedo, preset and preset_scale, \
+             or diffuse_reflectance and mean_free_path",
+        ),
+        [0] => Ok((
+            non_negative3(&p.key("sigma_a"), t.sigma_a.unwrap_or_default())?,
+            non_negative3(&p.key("sigma_s"), t.sigma_s.unwrap_or_default())?,
+            eta,
+        )),
+        [1] => {
+            let st = non_negative3(&p.key("sigma_t"), t.sigma_t.unwrap_or_default())?;
+            let al = unit3(&p.key("albedo"), t.albedo.unwrap_or_default())?;
+            Ok((st * (Rgb::ONE - al), st * al, eta))
+        }
+        [2] => {
+            let name = t.preset.as_deref().unwrap_or_default();
+            let Some(preset) = presets::find(name) else {
+                return fail(
+                    p.key("preset"),
+                    format!("unknown preset \"{name}\" (known: {})", presets::names()),
+                );
+            };
+            let scale = finite(&p.key("preset_scale"), t.preset_scale.unwrap_or_default())?;
+            if scale <= 0.0 {
+                return fail(
+                    p.key("preset_scale"),
+                    format!("must be > 0 millimetres per scene unit (1000 for metres), got {scale}"),
+                );
+            }
+            let eta = if t.eta.is_some() { eta } else { preset.eta };
+            let g = t.g.clamp(-0.999, 0.999);
+            let (a, s) = preset.coefficients(scale, g);
+            Ok((a, s, eta))
+        }
+        [3] => {
+            let key = p.key("diffuse_reflectance");
+            let rd = non_negative3(&key, t.diffuse_reflectance.unwrap_or_default())?;
+            if rd.max_element() >= 1.0 {
+                return fail(key, format!("must be in [0, 1) in every channel, got {}", rd));
+            }
+            let key = p.key("mean_free_path");
+            let mfp = finite3(&key, t.mean_free_path.map(|m| m.to_array()).unwrap_or_default())?;
+            if mfp.min_element() <= 0.0 {
+                return fail(key, format!("must be > 0 scene units in every channel, got {mfp}"));
+            }
+            if eta <= 0.0 {
+                return fail(p.key("eta"), format!("must be > 0 (index of refraction), got {eta}"));
+            }
+            let g = t.g.clamp(-0.999, 0.999);
+            let (a, sp) = dipole::from_diffuse_reflectance(rd, mfp, eta);
+            Ok((a, sp / (1.0 - g), eta))
+        }
+        _ => {
+            let names: Vec<String> = used
+                .iter()
+                .map(|&i| format!("{} + {}", COEFFICIENT_WAYS[i].0, COEFFICIENT_WAYS[i].1))
+                .collect();
+            fail(
+                p.key(COEFFICIENT_WAYS[used[1]].0),
+                format!("give the coefficients one way only, not {}", names.join(" and ")),
+            )
+        }
+    }
+}
+
+fn build_translucent(p: &KeyPath, t: &TranslucentDesc, base: &Path) -> BuildResult<Medium> {
+    let g = finite(&p.key("g"), t.g)?;
+    if g.abs() >= 1.0 {
+        return fail(
+            p.key("g"),
+            format!("must be in (-1, 1) (Henyey-Greenstein asymmetry), got {g}"),
+        );
+    }
+    let (sigma_a, sigma_s, eta) = coefficients(p, t)?;
+    if eta <= 0.0 {
+        return fail(p.key("eta"), format!("must be > 0 (index of refraction), got {eta}"));
+    }
+    let density = build_density(&p.key("density"), &t.density, base)?;
+    let roughness = in_range(&p.key("roughness"), t.roughness, 0.0, 1.0, "in [0, 1]")?;
+    let colour = build_colour(&p.key("colour"), &t.colour, base)?;
+    let material = Translucent::new(sigma_a, sigma_s, g, eta, roughness, t.multiple_scattering);
+    // Baked files the scene names explicitly, resolved against its folder.
+    let density_cache = match &t.density {
+        DensityDesc::Fbm { cache: Some(c), .. } => Some(base.join(c)),
+        _ => None,
+    };
+    let colour_cache = match &t.colour {
+        ColourDesc::FbmBlend { cache: Some(c), .. } => Some(base.join(c)),
+        _ => None,
+    };
+    Ok(Medium::new(material, density, colour, density_cache, colour_cache))
+}

@@ -1,0 +1,186 @@
+//! `[[objects]]`: each object's description (sphere, plane, mesh, volume) and the build of
+//! the analytic ones; a mesh is built by [`super::mesh_object`], a volume by
+//! [`super::volume_object`]. World space, scene units.
+
+use std::path::Path;
+
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+
+use super::check::{coord3, direction, fail, length, BuildResult};
+use super::desc::one;
+use super::error::KeyPath;
+use super::mesh_object::{build_mesh, MeshTransform};
+use super::Object;
+use crate::geometry::plane::Plane;
+use crate::geometry::sphere::Sphere;
+use crate::geometry::{Shape, MAX_COORD};
+use crate::medium::Medium;
+
+/// A shape with a material.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ObjectDesc {
+    /// Analytic sphere.
+    Sphere {
+        /// Centre, world space.
+        #[serde(default, alias = "center")]
+        centre: [f32; 3],
+        /// Radius, scene units, > 0.
+        #[serde(default = "one")]
+        radius: f32,
+        /// Name of an entry of `[materials]`.
+        material: String,
+    },
+    /// Infinite plane (opaque materials only).
+    Plane {
+        /// A point on the plane.
+        point: [f32; 3],
+        /// Normal (normalised at load).
+        normal: [f32; 3],
+        /// Name of an entry of `[materials]`.
+        material: String,
+    },
+    /// Triangle mesh from a Wavefront OBJ or Stanford PLY file.
+    /// `world = T(translate) Rz Ry Rx S(scale) p`: scale first, then rotate about x, then y,
+    /// then z, then translate.
+    Mesh {
+        /// OBJ file, or PLY file when it ends in `.ply`; a relative path resolves against the
+        /// scene file's folder.
+        path: String,
+        /// Translation, world units; also the origin of the object's field space.
+        #[serde(default)]
+        translate: [f32; 3],
+        /// Rotation about the x, y and z axes, degrees, applied in that order.
+        #[serde(default)]
+        rotate: [f32; 3],
+        /// Scale: one number (uniform) or `[x, y, z]`, applied before the rotation, non-zero.
+        #[serde(default)]
+        scale: ScaleDesc,
+        /// Shading normals: absent, the file's `vn` if it has them, else flat; `true`, the
+        /// file's, else area-weighted vertex normals computed at load; `false`, always flat.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        smooth: Option<bool>,
+        /// Name of an entry of `[materials]`; a translucent one needs a closed mesh.
+        material: String,
+    },
+    /// A grid medium on its own: an axis-aligned box around the support of the material's
+    /// density grid (`type = "vdb"` or `"grid"`), with index of refraction 1 unless the
+    /// material gives `eta`.
+    Volume {
+        /// World position of the grid's object-space origin, scene units.
+        #[serde(default)]
+        translate: [f32; 3],
+        /// Name of a translucent entry of `[materials]` with a grid density.
+        material: String,
+    },
+}
+
+/// A uniform or per-axis scale factor.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum ScaleDesc {
+    /// The same factor on every axis.
+    Uniform(f32),
+    /// One factor per axis.
+    PerAxis([f32; 3]),
+}
+
+impl Default for ScaleDesc {
+    fn default() -> Self {
+        ScaleDesc::Uniform(1.0)
+    }
+}
+
+impl ScaleDesc {
+    /// The per-axis factors.
+    pub fn per_axis(self) -> [f32; 3] {
+        match self {
+            ScaleDesc::Uniform(s) => [s; 3],
+            ScaleDesc::PerAxis(v) => v,
+        }
+    }
+}
+
+/// The index of material `name` among `names`, or an error at `p.material` listing them.
+pub(super) fn material_index(p: &KeyPath, name: &str, names: &[String]) -> BuildResult<usize> {
+    names.iter().position(|n| n == name).ok_or_else(|| {
+        let known = if names.is_empty() {
+            "none are defined".to_string()
+        } else {
+            format!("defined: {}", names.join(", "))
+        };
+        (
+            p.key("material"),
+            format!("material \"{name}\" is not defined under [materials] ({known})"),
+        )
+    })
+}
+
+/// The sphere, plane or mesh object at key path `p`.
+pub(super) fn build_object(
+    p: &KeyPath,
+    o: &ObjectDesc,
+    media: &[Option<Medium>],
+    names: &[String],
+    base: &Path,
+) -> BuildResult<Object> {
+    Ok(match o {
+        ObjectDesc::Sphere {
+            centre,
+            radius,
+            material,
+        } => {
+            let centre = coord3(&p.key("centre"), *centre)?;
+            let radius = length(&p.key("radius"), *radius)?;
+            if (centre.abs() + Vec3::splat(radius)).max_element() > MAX_COORD {
+                return fail(
+                    p.key("radius"),
+                    format!("the sphere must lie within ±{MAX_COORD:e} scene units on every axis (centre {centre}, radius {radius})"),
+                );
+            }
+            let material = material_index(p, material, names)?;
+            Object::new(
+                Shape::Sphere(Sphere { centre, radius }),
+                material,
+                media[material].clone(),
+            )
+        }
+        ObjectDesc::Plane {
+            point,
+            normal,
+            material,
+        } => {
+            let point = coord3(&p.key("point"), *point)?;
+            let normal = direction(&p.key("normal"), *normal)?;
+            let material = material_index(p, material, names)?;
+            if media[material].is_some() {
+                return fail(
+                    p.key("material"),
+                    "a plane is open and cannot hold a translucent medium; use a diffuse material",
+                );
+            }
+            Object::new(Shape::Plane(Plane { point, normal }), material, None)
+        }
+        ObjectDesc::Mesh {
+            path,
+            translate,
+            rotate,
+            scale,
+            smooth,
+            material,
+        } => {
+            let material = material_index(p, material, names)?;
+            let translucent = media[material].is_some();
+            let transform = MeshTransform {
+                translate: *translate,
+                rotate: *rotate,
+                scale: *scale,
+            };
+            let mesh = build_mesh(p, path, transform, *smooth, translucent, base)?;
+            Object::new(Shape::Mesh(mesh), material, media[material].clone())
+        }
+        // `build` builds volumes itself (they may add a material).
+        ObjectDesc::Volume { .. } => return fail(p.clone(), "a volume object must be built by build_volume"),
+    })
+}
