@@ -3,7 +3,9 @@
 //! [`DensityField`] and [`ColourField`] the medium samples, in object space (a mesh's: its
 //! model file's coordinates).
 
+use std::marker::PhantomData;
 use std::path::Path;
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
@@ -11,9 +13,110 @@ use super::check::{coord3, fail, finite, finite3, in_range, length, unit3, Build
 use super::desc::one;
 use super::error::KeyPath;
 use crate::field::fbm::FbmParams;
+use crate::field::grid::CacheResult;
 use crate::field::vdb_import;
 use crate::field::{BlendColour, ColourField, ConstantColour, ConstantDensity, DensityField, FbmDensity};
 use crate::geometry::MAX_FREQUENCY;
+
+/// What differs between a density and a colour field where both come from a file: the
+/// built field, the VDB grid read by default, and how a `.tcache` file or a VDB grid becomes
+/// the field. The file-based keys and their build are written once, generic over it.
+pub trait FieldKind: Clone + std::fmt::Debug {
+    /// The built field.
+    type Field;
+    /// The VDB grid a `type = "vdb"` field reads when it names none.
+    fn default_grid() -> String;
+    /// A cache file (`translucent bake`) as the field.
+    fn load_cache(path: &Path) -> CacheResult<Self::Field>;
+    /// A VDB grid as the field, f16 voxels when `half`.
+    fn load_vdb(
+        path: &Path,
+        grid: &str,
+        placement: &vdb_import::Placement,
+        half: bool,
+    ) -> Result<Self::Field, vdb_import::LoadError>;
+}
+
+/// The density role: a float grid, default name `density`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Density;
+
+/// The colour role: a vec3s grid, default name `color`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Colour;
+
+impl FieldKind for Density {
+    type Field = DensityField;
+    fn default_grid() -> String {
+        "density".into()
+    }
+    fn load_cache(path: &Path) -> CacheResult<DensityField> {
+        crate::field::cache_file::load_density_grid(path)
+    }
+    fn load_vdb(
+        path: &Path,
+        grid: &str,
+        placement: &vdb_import::Placement,
+        half: bool,
+    ) -> Result<DensityField, vdb_import::LoadError> {
+        Ok(if half {
+            DensityField::GridHalf(Arc::new(vdb_import::load_density::<half::f16>(path, grid, placement)?))
+        } else {
+            DensityField::Grid(Arc::new(vdb_import::load_density::<f32>(path, grid, placement)?))
+        })
+    }
+}
+
+impl FieldKind for Colour {
+    type Field = ColourField;
+    fn default_grid() -> String {
+        "color".into()
+    }
+    fn load_cache(path: &Path) -> CacheResult<ColourField> {
+        crate::field::cache_file::load_colour_grid(path)
+    }
+    fn load_vdb(
+        path: &Path,
+        grid: &str,
+        placement: &vdb_import::Placement,
+        half: bool,
+    ) -> Result<ColourField, vdb_import::LoadError> {
+        Ok(if half {
+            ColourField::GridHalf(Arc::new(vdb_import::load_colour::<[half::f16; 3]>(
+                path, grid, placement,
+            )?))
+        } else {
+            ColourField::Grid(Arc::new(vdb_import::load_colour::<[f32; 3]>(path, grid, placement)?))
+        })
+    }
+}
+
+/// A grid of an OpenVDB file, converted at load into a sparse grid (`type = "vdb"`): a float
+/// grid for a density, a vec3s grid for a colour.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, bound = "")]
+pub struct VdbDesc<K: FieldKind> {
+    /// Path of the `.vdb` file, relative to the scene file's folder.
+    pub path: String,
+    /// Name of the grid (default: `density` for a density, `color` for a colour).
+    #[serde(default = "K::default_grid")]
+    pub grid: String,
+    /// Object-space offset of the file's world origin, scene units (after `rotate`).
+    #[serde(default)]
+    pub translate: [f32; 3],
+    /// Rotation of the file's world about x, then y, then z, degrees (after `scale`).
+    #[serde(default)]
+    pub rotate: [f32; 3],
+    /// Uniform scale of the file's world coordinates into object space, > 0.
+    #[serde(default = "one")]
+    pub scale: f32,
+    /// Store the loaded grid's voxels as f16 instead of f32: half the memory, values
+    /// rounded to 11 significant bits (relative error <= 2^-11, as f16 caches).
+    #[serde(default)]
+    pub half: bool,
+    #[serde(skip)]
+    kind: PhantomData<K>,
+}
 
 /// A density field.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -65,26 +168,7 @@ pub enum DensityDesc {
         path: String,
     },
     /// A float grid of an OpenVDB file, converted at load into a sparse grid.
-    Vdb {
-        /// Path of the `.vdb` file, relative to the scene file's folder.
-        path: String,
-        /// Name of the float grid.
-        #[serde(default = "density_grid_name")]
-        grid: String,
-        /// Object-space offset of the file's world origin, scene units (after `rotate`).
-        #[serde(default)]
-        translate: [f32; 3],
-        /// Rotation of the file's world about x, then y, then z, degrees (after `scale`).
-        #[serde(default)]
-        rotate: [f32; 3],
-        /// Uniform scale of the file's world coordinates into object space, > 0.
-        #[serde(default = "one")]
-        scale: f32,
-        /// Store the loaded grid's voxels as f16 instead of f32: half the memory, values
-        /// rounded to 11 significant bits (relative error <= 2^-11, as f16 caches).
-        #[serde(default)]
-        half: bool,
-    },
+    Vdb(VdbDesc<Density>),
 }
 
 /// The noise parameters of an fbm-driven field, gathered from its flat keys.
@@ -112,7 +196,25 @@ impl DensityDesc {
                 seed,
                 ..
             } => Some(fbm_params!(octaves, frequency, lacunarity, persistence, seed)),
-            _ => None,
+            DensityDesc::Constant { .. } | DensityDesc::Grid { .. } | DensityDesc::Vdb(_) => None,
+        }
+    }
+
+    /// The baked cache file the scene names for an fbm density (`cache`), if any.
+    pub fn cache(&self) -> Option<&str> {
+        match self {
+            DensityDesc::Fbm { cache, .. } => cache.as_deref(),
+            DensityDesc::Constant { .. } | DensityDesc::Grid { .. } | DensityDesc::Vdb(_) => None,
+        }
+    }
+
+    /// The file this field names, with the key that names it (`cache` or `path`), if any:
+    /// what the fingerprint replaces by the file's content hash.
+    pub fn file_mut(&mut self) -> Option<(&'static str, &mut String)> {
+        match self {
+            DensityDesc::Fbm { cache, .. } => cache.as_mut().map(|c| ("cache", c)),
+            DensityDesc::Grid { path } | DensityDesc::Vdb(VdbDesc { path, .. }) => Some(("path", path)),
+            DensityDesc::Constant { .. } => None,
         }
     }
 }
@@ -129,7 +231,24 @@ impl ColourDesc {
                 seed,
                 ..
             } => Some(fbm_params!(octaves, frequency, lacunarity, persistence, seed)),
-            _ => None,
+            ColourDesc::Constant { .. } | ColourDesc::Grid { .. } | ColourDesc::Vdb(_) => None,
+        }
+    }
+
+    /// The baked cache file the scene names for an fbm blend (`cache`), if any.
+    pub fn cache(&self) -> Option<&str> {
+        match self {
+            ColourDesc::FbmBlend { cache, .. } => cache.as_deref(),
+            ColourDesc::Constant { .. } | ColourDesc::Grid { .. } | ColourDesc::Vdb(_) => None,
+        }
+    }
+
+    /// The file this field names, with the key that names it (see [`DensityDesc::file_mut`]).
+    pub fn file_mut(&mut self) -> Option<(&'static str, &mut String)> {
+        match self {
+            ColourDesc::FbmBlend { cache, .. } => cache.as_mut().map(|c| ("cache", c)),
+            ColourDesc::Grid { path } | ColourDesc::Vdb(VdbDesc { path, .. }) => Some(("path", path)),
+            ColourDesc::Constant { .. } => None,
         }
     }
 }
@@ -187,26 +306,7 @@ pub enum ColourDesc {
         path: String,
     },
     /// A vec3s grid of an OpenVDB file, converted at load into a sparse grid.
-    Vdb {
-        /// Path of the `.vdb` file, relative to the scene file's folder.
-        path: String,
-        /// Name of the vec3s grid.
-        #[serde(default = "colour_grid_name")]
-        grid: String,
-        /// Object-space offset of the file's world origin, scene units (after `rotate`).
-        #[serde(default)]
-        translate: [f32; 3],
-        /// Rotation of the file's world about x, then y, then z, degrees (after `scale`).
-        #[serde(default)]
-        rotate: [f32; 3],
-        /// Uniform scale of the file's world coordinates into object space, > 0.
-        #[serde(default = "one")]
-        scale: f32,
-        /// Store the loaded grid's voxels as f16 instead of f32: half the memory, values
-        /// rounded to 11 significant bits (relative error <= 2^-11, as f16 caches).
-        #[serde(default)]
-        half: bool,
-    },
+    Vdb(VdbDesc<Colour>),
 }
 
 impl Default for ColourDesc {
@@ -215,12 +315,6 @@ impl Default for ColourDesc {
     }
 }
 
-fn density_grid_name() -> String {
-    "density".into()
-}
-fn colour_grid_name() -> String {
-    "color".into()
-}
 fn half() -> f32 {
     0.5
 }
@@ -268,26 +362,8 @@ pub(super) fn build_density(p: &KeyPath, d: &DensityDesc, base: &Path) -> BuildR
             }
             DensityField::Constant(ConstantDensity { value: v })
         }
-        DensityDesc::Grid { path } => crate::field::cache_file::load_density_grid(&base.join(path))
-            .map_err(|e| (p.key("path"), format!("{e:#}")))?,
-        DensityDesc::Vdb {
-            path,
-            grid,
-            translate,
-            rotate,
-            scale,
-            half,
-        } => {
-            let placement = placement(p, *translate, *rotate, *scale)?;
-            let path = base.join(path);
-            if *half {
-                let g = vdb_import::load_density::<half::f16>(&path, grid, &placement).map_err(|e| vdb_fail(p, e))?;
-                DensityField::GridHalf(std::sync::Arc::new(g))
-            } else {
-                let g = vdb_import::load_density::<f32>(&path, grid, &placement).map_err(|e| vdb_fail(p, e))?;
-                DensityField::Grid(std::sync::Arc::new(g))
-            }
-        }
+        DensityDesc::Grid { path } => build_cache_file::<Density>(p, path, base)?,
+        DensityDesc::Vdb(v) => build_vdb(p, v, base)?,
         DensityDesc::Fbm {
             octaves,
             frequency,
@@ -325,27 +401,8 @@ pub(super) fn build_colour(p: &KeyPath, c: &ColourDesc, base: &Path) -> BuildRes
         ColourDesc::Constant { value } => ColourField::Constant(ConstantColour {
             value: unit3(&p.key("value"), *value)?,
         }),
-        ColourDesc::Grid { path } => crate::field::cache_file::load_colour_grid(&base.join(path))
-            .map_err(|e| (p.key("path"), format!("{e:#}")))?,
-        ColourDesc::Vdb {
-            path,
-            grid,
-            translate,
-            rotate,
-            scale,
-            half,
-        } => {
-            let placement = placement(p, *translate, *rotate, *scale)?;
-            let path = base.join(path);
-            if *half {
-                let g =
-                    vdb_import::load_colour::<[half::f16; 3]>(&path, grid, &placement).map_err(|e| vdb_fail(p, e))?;
-                ColourField::GridHalf(std::sync::Arc::new(g))
-            } else {
-                let g = vdb_import::load_colour::<[f32; 3]>(&path, grid, &placement).map_err(|e| vdb_fail(p, e))?;
-                ColourField::Grid(std::sync::Arc::new(g))
-            }
-        }
+        ColourDesc::Grid { path } => build_cache_file::<Colour>(p, path, base)?,
+        ColourDesc::Vdb(v) => build_vdb(p, v, base)?,
         ColourDesc::FbmBlend {
             a,
             b,
@@ -370,19 +427,73 @@ pub(super) fn build_colour(p: &KeyPath, c: &ColourDesc, base: &Path) -> BuildRes
     })
 }
 
-/// Where a VDB file's world lands in object space.
-fn placement(p: &KeyPath, translate: [f32; 3], rotate: [f32; 3], scale: f32) -> BuildResult<vdb_import::Placement> {
-    let translate = coord3(&p.key("translate"), translate)?;
-    let rotate_deg = finite3(&p.key("rotate"), rotate)?;
-    let scale = length(&p.key("scale"), scale)?;
-    Ok(vdb_import::Placement {
-        scale,
-        rotate_deg,
-        translate,
-    })
+/// A cache file (`type = "grid"`) as a field of kind `K`, resolved against `base`.
+fn build_cache_file<K: FieldKind>(p: &KeyPath, path: &str, base: &Path) -> BuildResult<K::Field> {
+    K::load_cache(&base.join(path)).map_err(|e| (p.key("path"), format!("{e:#}")))
 }
 
-/// A VDB load error on the key it names (`path` or `grid`).
-fn vdb_fail(p: &KeyPath, e: vdb_import::LoadError) -> (KeyPath, String) {
-    (p.key(e.0), e.1)
+/// A VDB grid (`type = "vdb"`) as a field of kind `K`: its placement checked, the file
+/// resolved against `base`; a load error is on the key it names (`path` or `grid`).
+fn build_vdb<K: FieldKind>(p: &KeyPath, v: &VdbDesc<K>, base: &Path) -> BuildResult<K::Field> {
+    let placement = vdb_import::Placement {
+        translate: coord3(&p.key("translate"), v.translate)?,
+        rotate_deg: finite3(&p.key("rotate"), v.rotate)?,
+        scale: length(&p.key("scale"), v.scale)?,
+    };
+    K::load_vdb(&base.join(&v.path), &v.grid, &placement, v.half).map_err(|e| (p.key(e.0), e.1))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A field as a TOML table (a bare enum serialises only inside a table).
+    #[derive(Serialize, Deserialize)]
+    struct Table<T> {
+        f: T,
+    }
+
+    fn parse<T: serde::de::DeserializeOwned>(src: &str) -> Result<T, toml::de::Error> {
+        toml::from_str::<Table<T>>(&format!("f = {src}")).map(|t| t.f)
+    }
+
+    /// The VDB keys, written once for both roles, read each role's default grid and
+    /// serialise in the order of the file format (the canonical text of the fingerprint).
+    #[test]
+    fn vdb_keys_are_shared_and_each_role_has_its_default_grid() {
+        let d: DensityDesc = parse(r#"{ type = "vdb", path = "a.vdb" }"#).unwrap();
+        let c: ColourDesc = parse(r#"{ type = "vdb", path = "a.vdb", half = true }"#).unwrap();
+        let (DensityDesc::Vdb(dv), ColourDesc::Vdb(cv)) = (&d, &c) else {
+            panic!("{d:?} {c:?}")
+        };
+        assert_eq!((dv.grid.as_str(), cv.grid.as_str()), ("density", "color"));
+        assert!(cv.half && !dv.half);
+        let text = toml::to_string(&Table { f: d }).unwrap();
+        assert_eq!(
+            text,
+            "[f]\ntype = \"vdb\"\npath = \"a.vdb\"\ngrid = \"density\"\ntranslate = [0.0, 0.0, 0.0]\n\
+             rotate = [0.0, 0.0, 0.0]\nscale = 1.0\nhalf = false\n"
+        );
+        let e = parse::<ColourDesc>(r#"{ type = "vdb", path = "a.vdb", grids = "x" }"#).unwrap_err();
+        assert!(e.to_string().contains("unknown field `grids`"), "{e}");
+    }
+
+    /// Every file a field names is the one its `file_mut` gives, under its key.
+    #[test]
+    fn a_field_answers_its_file_and_its_cache() {
+        let mut fbm: DensityDesc = parse(r#"{ type = "fbm", cache = "d.tcache" }"#).unwrap();
+        assert_eq!(fbm.cache(), Some("d.tcache"));
+        assert_eq!(
+            fbm.file_mut().map(|(k, f)| (k, f.clone())),
+            Some(("cache", "d.tcache".into()))
+        );
+        let mut grid: ColourDesc = parse(r#"{ type = "grid", path = "c.tcache" }"#).unwrap();
+        assert_eq!(grid.cache(), None);
+        assert_eq!(
+            grid.file_mut().map(|(k, f)| (k, f.clone())),
+            Some(("path", "c.tcache".into()))
+        );
+        assert!(DensityDesc::default().file_mut().is_none());
+        assert!(ColourDesc::default().fbm_params().is_none());
+    }
 }

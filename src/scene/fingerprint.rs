@@ -27,7 +27,7 @@ use std::path::{Path, PathBuf};
 use thiserror::Error;
 use xxhash_rust::xxh3::Xxh3;
 
-use super::desc::{ColourDesc, DensityDesc, LightDesc, MaterialDesc, ObjectDesc, SceneDesc};
+use super::desc::{LightDesc, SceneDesc};
 
 /// Version of the canonical form: bump it when the text or what it covers changes, so that
 /// hashes of two versions never compare equal by accident.
@@ -118,52 +118,25 @@ impl Fingerprint {
         };
         let mut d = desc.clone();
         for (i, l) in d.lights.iter_mut().enumerate() {
-            let key = |k: &str| format!("lights[{i}].{k}");
-            match l {
-                LightDesc::Point { cache: Some(c), .. } | LightDesc::Directional { cache: Some(c), .. } => {
-                    files.replace(key("cache"), c)?
-                }
-                LightDesc::Environment { map: Some(m), .. } => files.replace(key("map"), m)?,
-                _ => {}
+            if let Some((k, file)) = l.file_mut() {
+                files.replace(format!("lights[{i}].{k}"), file)?;
             }
         }
         for (name, m) in d.materials.iter_mut() {
-            let MaterialDesc::Translucent(t) = m else { continue };
-            let key = |k: &str| format!("materials.{name}.{k}");
-            match &mut t.density {
-                DensityDesc::Fbm { cache: Some(p), .. } => files.replace(key("density.cache"), p)?,
-                DensityDesc::Grid { path } | DensityDesc::Vdb { path, .. } => {
-                    files.replace(key("density.path"), path)?
-                }
-                _ => {}
-            }
-            match &mut t.colour {
-                ColourDesc::FbmBlend { cache: Some(p), .. } => files.replace(key("colour.cache"), p)?,
-                ColourDesc::Grid { path } | ColourDesc::Vdb { path, .. } => files.replace(key("colour.path"), path)?,
-                _ => {}
+            for (k, file) in m.files_mut() {
+                files.replace(format!("materials.{name}.{k}"), file)?;
             }
         }
         for (i, o) in d.objects.iter_mut().enumerate() {
-            if let ObjectDesc::Mesh { path, .. } = o {
-                files.replace(format!("objects[{i}].path"), path)?;
+            if let Some((k, file)) = o.file_mut() {
+                files.replace(format!("objects[{i}].{k}"), file)?;
             }
         }
         let lights = d
             .lights
             .iter()
             .map(|l| {
-                let mut l = l.clone();
-                // Neither the name (a layer's) nor the file a cache is kept in decides a
-                // cached value.
-                match &mut l {
-                    LightDesc::Point { name, cache, .. } | LightDesc::Directional { name, cache, .. } => {
-                        *name = None;
-                        *cache = None;
-                    }
-                    LightDesc::Sphere { name, .. }
-                    | LightDesc::Rect { name, .. }
-                    | LightDesc::Environment { name, .. } => *name = None,
-                }
+                let l = l.identity();
                 let text = toml::to_string(&Tagged { light: l })?;
                 Ok(format!("{:032x}", xxhash_rust::xxh3::xxh3_128(text.as_bytes())))
             })

@@ -182,6 +182,41 @@ impl LightDesc {
             LightDesc::Sphere { .. } | LightDesc::Rect { .. } | LightDesc::Environment { .. } => None,
         }
     }
+
+    /// The name, to be filled in (`translucent info` writes every light's).
+    pub fn name_mut(&mut self) -> &mut Option<String> {
+        match self {
+            LightDesc::Point { name, .. }
+            | LightDesc::Directional { name, .. }
+            | LightDesc::Sphere { name, .. }
+            | LightDesc::Rect { name, .. }
+            | LightDesc::Environment { name, .. } => name,
+        }
+    }
+
+    /// The file this light names, with its key (`cache` or `map`), if any: what the
+    /// fingerprint replaces by the file's content hash.
+    pub fn file_mut(&mut self) -> Option<(&'static str, &mut String)> {
+        match self {
+            LightDesc::Point { cache, .. } | LightDesc::Directional { cache, .. } => {
+                cache.as_mut().map(|c| ("cache", c))
+            }
+            LightDesc::Environment { map, .. } => map.as_mut().map(|m| ("map", m)),
+            LightDesc::Sphere { .. } | LightDesc::Rect { .. } => None,
+        }
+    }
+
+    /// The light less what decides no cached value: its name (a layer's) and the file its
+    /// cache is kept in (the fingerprint's [`super::Fingerprint::light`]).
+    pub fn identity(&self) -> LightDesc {
+        let mut l = self.clone();
+        *l.name_mut() = None;
+        match &mut l {
+            LightDesc::Point { cache, .. } | LightDesc::Directional { cache, .. } => *cache = None,
+            LightDesc::Sphere { .. } | LightDesc::Rect { .. } | LightDesc::Environment { .. } => {}
+        }
+        l
+    }
 }
 
 /// Every light's name (its own or `light<i>`): non-empty, letters, digits, `_` and `-` only

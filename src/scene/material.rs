@@ -29,6 +29,21 @@ pub enum MaterialDesc {
     },
 }
 
+impl MaterialDesc {
+    /// The files this material's fields name, each with its key below the material
+    /// (`density.path`, `colour.cache`): what the fingerprint replaces by content hashes.
+    pub fn files_mut(&mut self) -> Vec<(String, &mut String)> {
+        match self {
+            MaterialDesc::Translucent(t) => {
+                let density = t.density.file_mut().map(|(k, f)| (format!("density.{k}"), f));
+                let colour = t.colour.file_mut().map(|(k, f)| (format!("colour.{k}"), f));
+                density.into_iter().chain(colour).collect()
+            }
+            MaterialDesc::Diffuse { .. } => Vec::new(),
+        }
+    }
+}
+
 /// A translucent medium: coefficients, phase function, boundary and fields.
 ///
 /// The coefficients come one of four ways: `sigma_a` + `sigma_s`; `sigma_t` + `albedo`; a
@@ -247,13 +262,7 @@ fn build_translucent(p: &KeyPath, t: &TranslucentDesc, base: &Path) -> BuildResu
     let colour = build_colour(&p.key("colour"), &t.colour, base)?;
     let material = Translucent::new(sigma_a, sigma_s, g, eta, roughness, t.multiple_scattering);
     // Baked files the scene names explicitly, resolved against its folder.
-    let density_cache = match &t.density {
-        DensityDesc::Fbm { cache: Some(c), .. } => Some(base.join(c)),
-        _ => None,
-    };
-    let colour_cache = match &t.colour {
-        ColourDesc::FbmBlend { cache: Some(c), .. } => Some(base.join(c)),
-        _ => None,
-    };
+    let density_cache = t.density.cache().map(|c| base.join(c));
+    let colour_cache = t.colour.cache().map(|c| base.join(c));
     Ok(Medium::new(material, density, colour, density_cache, colour_cache))
 }

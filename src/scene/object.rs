@@ -76,6 +76,17 @@ pub enum ObjectDesc {
     },
 }
 
+impl ObjectDesc {
+    /// The model file this object names, with its key (`path`), if any: what the fingerprint
+    /// replaces by the file's content hash.
+    pub fn file_mut(&mut self) -> Option<(&'static str, &mut String)> {
+        match self {
+            ObjectDesc::Mesh { path, .. } => Some(("path", path)),
+            ObjectDesc::Sphere { .. } | ObjectDesc::Plane { .. } | ObjectDesc::Volume { .. } => None,
+        }
+    }
+}
+
 /// A uniform or per-axis scale factor.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
