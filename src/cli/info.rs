@@ -10,7 +10,7 @@ use super::{load, thousands};
 use translucent::integrator::single_scatter::equiangular_samples;
 use translucent::light::Light;
 use translucent::sampling::ViewSampling;
-use translucent::scene::desc::{LightDesc, MaterialDesc, SceneDesc};
+use translucent::scene::desc::{MaterialDesc, SceneDesc};
 use translucent::scene::{Scene, StepRule};
 
 /// Arguments of `translucent info`.
@@ -34,7 +34,7 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     outln!("# validated scene, every default filled in");
     outln!("{text}");
     print_derived_coefficients(&loaded.desc, &loaded.scene)?;
-    print_rect_lights(&loaded.scene)?;
+    print_light_info(&loaded.scene)?;
     print_environment(&loaded.scene)?;
     let w = estimate_work(&loaded.scene);
     outln!("# estimated work (from one primary ray per pixel)");
@@ -61,12 +61,10 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     let scene = &loaded.scene;
     // Area and environment lights have no (D, B) light cache: SH-cached or marched.
     let delta = scene.lights.iter().filter(|l| l.is_delta()).count();
-    let points = scene.lights.iter().filter(|l| matches!(l, Light::Point { .. })).count();
-    let spheres = scene
-        .lights
-        .iter()
-        .filter(|l| matches!(l, Light::Sphere { .. } | Light::Rect { .. }))
-        .count();
+    // Equiangular points go toward delta lights with a position (points) and area lights.
+    let aimed = |l: &&Light| l.equiangular_centre().is_some();
+    let points = scene.lights.iter().filter(aimed).filter(|l| l.is_delta()).count();
+    let spheres = scene.lights.iter().filter(aimed).filter(|l| !l.is_delta()).count();
     let eq_delta = if points + spheres > 0 {
         w.equiangular_points * points as f64 / (points + spheres) as f64
     } else {
@@ -265,30 +263,16 @@ fn print_derived_coefficients(desc: &SceneDesc, scene: &Scene) -> std::io::Resul
     Ok(())
 }
 
-/// What each rectangle light is, as comments: its normal (the emitting side), area, sides,
-/// radiance (derived where the file gives `power`) and power.
-fn print_rect_lights(scene: &Scene) -> std::io::Result<()> {
+/// What each light is beyond its description, as comments ([`Light::info`]: for a rectangle,
+/// its normal, area, sides, radiance and power).
+fn print_light_info(scene: &Scene) -> std::io::Result<()> {
     for (i, l) in scene.lights.iter().enumerate() {
-        let Light::Rect { rect, radiance } = l else { continue };
-        let n = rect.normal();
-        let sides = if rect.two_sided() { 2.0 } else { 1.0 };
-        let power = *radiance * (sides * std::f32::consts::PI * rect.area());
-        outln!(
-            "# lights[{i}] ({}): rectangle, normal [{:.4}, {:.4}, {:.4}] (edge_u x edge_v), area {} square units, {}, \
-             radiance [{:.6}, {:.6}, {:.6}] W/(sr unit^2), power [{:.4}, {:.4}, {:.4}] W (light caches: see below)",
-            scene.light_name(i),
-            n.x,
-            n.y,
-            n.z,
-            rect.area(),
-            if rect.two_sided() { "two-sided" } else { "one-sided" },
-            radiance.x,
-            radiance.y,
-            radiance.z,
-            power.x,
-            power.y,
-            power.z
-        );
+        if let Some(info) = l.info() {
+            outln!(
+                "# lights[{i}] ({}): {info} (light caches: see below)",
+                scene.light_name(i)
+            );
+        }
     }
     Ok(())
 }
@@ -316,12 +300,7 @@ fn with_step_defaults(desc: &SceneDesc, scene: &Scene) -> SceneDesc {
     }
     // Every light's name, its light-group layer (`light<i>` where the file gives none).
     for (i, l) in desc.lights.iter_mut().enumerate() {
-        let (LightDesc::Point { name, .. }
-        | LightDesc::Directional { name, .. }
-        | LightDesc::Sphere { name, .. }
-        | LightDesc::Rect { name, .. }
-        | LightDesc::Environment { name, .. }) = l;
-        name.get_or_insert_with(|| scene.light_name(i));
+        l.name_mut().get_or_insert_with(|| scene.light_name(i));
     }
     desc
 }
@@ -439,11 +418,7 @@ pub fn estimate_work(scene: &Scene) -> WorkEstimate {
     // view_sampling = "mis", each point light adds its equiangular points, each with a density
     // lookup and a shadow march.
     let point_lights = match scene.settings.view_sampling {
-        ViewSampling::Mis => scene
-            .lights
-            .iter()
-            .filter(|l| matches!(l, Light::Point { .. } | Light::Sphere { .. } | Light::Rect { .. }))
-            .count(),
+        ViewSampling::Mis => scene.lights.iter().filter(|l| l.equiangular_centre().is_some()).count(),
         ViewSampling::Transmittance => 0,
     };
     let equiangular_points = mean(eq_sum) * point_lights as f64;

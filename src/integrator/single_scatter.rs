@@ -74,7 +74,6 @@ use super::fast::CachedLight;
 use super::light_connection::{deliver, Marched};
 use super::march::cutoff;
 use crate::field::{ScalarField, VectorField};
-use crate::light::Light;
 use crate::medium::phase::hg;
 use crate::medium::Medium;
 use crate::sampling::light_net::{light_value, net1d};
@@ -158,14 +157,12 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
             .lights
             .iter()
             .enumerate()
-            .map(|(i, light)| match *light {
+            .map(|(i, light)| {
                 // An SH-cached light has no shadow rays and no equiangular points.
-                _ if matches!(caches.get(i), Some(Some(CachedLight::Sh(_)))) => None,
-                Light::Point { position, .. } => Equiangular::new(seg.start, seg.dir, seg.length, position),
-                // Equiangular toward the centre: any distance pdf keeps the MIS unbiased.
-                Light::Sphere { centre, .. } => Equiangular::new(seg.start, seg.dir, seg.length, centre),
-                Light::Rect { ref rect, .. } => Equiangular::new(seg.start, seg.dir, seg.length, rect.centre()),
-                Light::Directional { .. } | Light::Environment(_) => None,
+                if matches!(caches.get(i), Some(Some(CachedLight::Sh(_)))) {
+                    return None;
+                }
+                Equiangular::new(seg.start, seg.dir, seg.length, light.equiangular_centre()?)
             })
             .collect(),
     };

@@ -17,6 +17,12 @@
 //! samples like an area light, with `dist = f32::INFINITY` (shadow rays run to infinity, as
 //! for directional lights). [`Light::hit`] finds it along any ray, at infinity; camera rays
 //! that leave the scene see it as the background ([`background`]).
+//!
+//! A variant answers for itself (pbrt-v4's `Light::Bounds`, Mitsuba's `bbox`/`to_string`):
+//! where equiangular sampling aims ([`Light::equiangular_centre`]), whether it reaches a box
+//! ([`Light::reaches_box`]), its light-cache key ([`Light::add_to_key`]) and what `info`
+//! prints of it ([`Light::info`]), each an exhaustive `match`, so a new kind is a compile
+//! error at every answer it must give. Its description and build are `scene/light.rs`.
 
 pub mod distribution2d;
 pub mod environment;
@@ -29,6 +35,7 @@ use glam::{Vec2, Vec3};
 
 pub use environment::Environment;
 
+use crate::field::grid::CacheKey;
 use crate::spectrum::Rgb;
 
 /// A light source.
@@ -86,7 +93,10 @@ impl Light {
     /// Whether the light is a delta light (point, directional): its sample ignores `u`.
     #[inline]
     pub fn is_delta(&self) -> bool {
-        matches!(self, Light::Point { .. } | Light::Directional { .. })
+        match self {
+            Light::Point { .. } | Light::Directional { .. } => true,
+            Light::Sphere { .. } | Light::Rect { .. } | Light::Environment(_) => false,
+        }
     }
 
     /// The light as seen from `p`, with 2D sample `u` for area lights. `None` when `p` is at
@@ -226,7 +236,85 @@ impl Light {
     pub fn environment(&self) -> Option<&Environment> {
         match self {
             Light::Environment(env) => Some(env),
-            _ => None,
+            Light::Point { .. } | Light::Directional { .. } | Light::Sphere { .. } | Light::Rect { .. } => None,
+        }
+    }
+
+    /// The point that equiangular sampling of a view segment aims at for this light (see
+    /// `integrator::equiangular`): a point light's position, a sphere's or a rectangle's
+    /// centre (any distance pdf keeps the MIS unbiased); `None` for lights at infinity.
+    pub fn equiangular_centre(&self) -> Option<Vec3> {
+        match *self {
+            Light::Point { position, .. } => Some(position),
+            Light::Sphere { centre, .. } => Some(centre),
+            Light::Rect { ref rect, .. } => Some(rect.centre()),
+            Light::Directional { .. } | Light::Environment(_) => None,
+        }
+    }
+
+    /// Whether the emitting surface reaches into the axis-aligned box `[min, max]` (world
+    /// space): what keeps area lights outside every translucent object. Delta and environment
+    /// lights have no surface: false.
+    pub fn reaches_box(&self, min: Vec3, max: Vec3) -> bool {
+        match *self {
+            Light::Sphere { centre, radius, .. } => (centre.clamp(min, max) - centre).length() < radius,
+            Light::Rect { ref rect, .. } => rect.overlaps_box(min, max),
+            Light::Point { .. } | Light::Directional { .. } | Light::Environment(_) => false,
+        }
+    }
+
+    /// Adds what a light cache over this light depends on of it to the cache key `k`: its
+    /// type and placement (the emission scales a cached value and is not in the key), for an
+    /// environment the content hash of its map (texels after scale, size, rotation) or its
+    /// constant radiance, since a cache over it would hold direction-dependent light.
+    pub fn add_to_key(&self, k: &mut CacheKey) {
+        match self {
+            Light::Point { position, .. } => k.set("light.type", "point").set("light.position", position.to_array()),
+            Light::Directional { to_light, .. } => k
+                .set("light.type", "directional")
+                .set("light.to_light", to_light.to_array()),
+            Light::Sphere { centre, radius, .. } => k
+                .set("light.type", "sphere")
+                .set("light.position", centre.to_array())
+                .set("light.radius", *radius),
+            Light::Rect { rect, .. } => k
+                .set("light.type", "rect")
+                .set("light.position", rect.centre().to_array())
+                .set("light.edge_u", rect.edge_u().to_array())
+                .set("light.edge_v", rect.edge_v().to_array())
+                .set("light.two_sided", rect.two_sided()),
+            Light::Environment(env) => k
+                .set("light.type", "environment")
+                .set("light.content", format!("{:016x}", env.content_hash())),
+        };
+    }
+
+    /// What `translucent info` prints of the light beyond its description, if anything: for a
+    /// rectangle, its normal (the emitting side), area, sides, radiance (derived where the
+    /// file gives `power`) and power.
+    pub fn info(&self) -> Option<String> {
+        match self {
+            Light::Rect { rect, radiance } => {
+                let n = rect.normal();
+                let sides = if rect.two_sided() { 2.0 } else { 1.0 };
+                let power = *radiance * (sides * std::f32::consts::PI * rect.area());
+                Some(format!(
+                    "rectangle, normal [{:.4}, {:.4}, {:.4}] (edge_u x edge_v), area {} square units, {}, \
+                     radiance [{:.6}, {:.6}, {:.6}] W/(sr unit^2), power [{:.4}, {:.4}, {:.4}] W",
+                    n.x,
+                    n.y,
+                    n.z,
+                    rect.area(),
+                    if rect.two_sided() { "two-sided" } else { "one-sided" },
+                    radiance.x,
+                    radiance.y,
+                    radiance.z,
+                    power.x,
+                    power.y,
+                    power.z
+                ))
+            }
+            Light::Point { .. } | Light::Directional { .. } | Light::Sphere { .. } | Light::Environment(_) => None,
         }
     }
 }
@@ -260,6 +348,63 @@ pub fn nearest_emitter(lights: &[Light], o: Vec3, d: Vec3, t_max: f32) -> Option
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Each light answers where equiangular sampling aims, whether it reaches a box, and its
+    /// cache key, itself: every kind a different key, the lights at infinity no centre.
+    #[test]
+    fn each_light_answers_its_centre_its_reach_and_its_key() {
+        let rect = rect::Rect::new(Vec3::new(0.0, 3.0, 0.0), Vec3::X, Vec3::Z, false).unwrap();
+        let lights = [
+            Light::Point {
+                position: Vec3::new(0.0, 0.0, 4.0),
+                intensity: Rgb::ONE,
+            },
+            Light::Directional {
+                to_light: Vec3::Y,
+                irradiance: Rgb::ONE,
+            },
+            Light::Sphere {
+                centre: Vec3::new(2.0, 0.0, 0.0),
+                radius: 0.5,
+                radiance: Rgb::ONE,
+            },
+            Light::Rect {
+                rect,
+                radiance: Rgb::ONE,
+            },
+            Light::Environment(Arc::new(Environment::constant(Rgb::ONE))),
+        ];
+        let centres: Vec<Option<Vec3>> = lights.iter().map(Light::equiangular_centre).collect();
+        assert_eq!(
+            centres,
+            [
+                Some(Vec3::new(0.0, 0.0, 4.0)),
+                None,
+                Some(Vec3::new(2.0, 0.0, 0.0)),
+                Some(Vec3::new(0.0, 3.0, 0.0)),
+                None
+            ]
+        );
+        // A unit box at the origin: the sphere reaches it only when grown, the rectangle only
+        // when the box is raised to its plane.
+        let (lo, hi) = (Vec3::splat(-1.0), Vec3::splat(1.0));
+        assert!(lights.iter().all(|l| !l.reaches_box(lo, hi)));
+        assert!(lights[2].reaches_box(lo + Vec3::X * 0.6, hi + Vec3::X * 0.6));
+        assert!(lights[3].reaches_box(lo + Vec3::Y * 2.5, hi + Vec3::Y * 2.5));
+        let keys: Vec<String> = lights
+            .iter()
+            .map(|l| {
+                let mut k = CacheKey::default();
+                l.add_to_key(&mut k);
+                format!("{:?}", k.params)
+            })
+            .collect();
+        for (i, a) in keys.iter().enumerate() {
+            assert!(keys[i + 1..].iter().all(|b| b != a), "{a}");
+        }
+        assert!(lights[3].info().is_some_and(|t| t.starts_with("rectangle, normal")));
+        assert!(lights.iter().filter(|l| l.info().is_some()).count() == 1);
+    }
 
     #[test]
     fn point_light_falls_off_with_inverse_square() {

@@ -193,27 +193,7 @@ pub fn light_key(scene: &Scene, object: usize, light: usize, h: f32) -> CacheKey
 
 /// `object_key` with the placement of `light` added.
 fn with_light(mut k: CacheKey, light: &Light) -> CacheKey {
-    match light {
-        Light::Point { position, .. } => k.set("light.type", "point").set("light.position", position.to_array()),
-        Light::Directional { to_light, .. } => k
-            .set("light.type", "directional")
-            .set("light.to_light", to_light.to_array()),
-        Light::Sphere { centre, radius, .. } => k
-            .set("light.type", "sphere")
-            .set("light.position", centre.to_array())
-            .set("light.radius", *radius),
-        Light::Rect { rect, .. } => k
-            .set("light.type", "rect")
-            .set("light.position", rect.centre().to_array())
-            .set("light.edge_u", rect.edge_u().to_array())
-            .set("light.edge_v", rect.edge_v().to_array())
-            .set("light.two_sided", rect.two_sided()),
-        // The content hash covers the map's texels (after scale), size and rotation, or the
-        // constant radiance: a cache over it would hold direction-dependent light.
-        Light::Environment(env) => k
-            .set("light.type", "environment")
-            .set("light.content", format!("{:016x}", env.content_hash())),
-    };
+    light.add_to_key(&mut k);
     k
 }
 

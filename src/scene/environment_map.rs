@@ -13,7 +13,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use super::check::{fail, finite, finite3, BuildResult};
-use super::desc::LightDesc;
+use super::desc::RotationDesc;
 use super::error::KeyPath;
 use super::light::{check_radiance, MAX_RADIANCE};
 use crate::image::exr_io::{read_exr, ExrError};
@@ -23,20 +23,17 @@ use crate::spectrum::Rgb;
 /// Largest accepted rotation magnitude, degrees (a turn is 360; beyond this a typo).
 pub const MAX_ROTATION_DEG: f32 = 36_000.0;
 
-/// The environment light of `[[lights]]` entry `p` (an [`LightDesc::Environment`]), its map
-/// resolved against `base`.
-pub(super) fn build_environment(p: &KeyPath, l: &LightDesc, base: &Path) -> BuildResult<Light> {
-    let LightDesc::Environment {
-        radiance,
-        map,
-        scale,
-        rotation,
-        ..
-    } = l
-    else {
-        unreachable!("called for environment lights only")
-    };
-    let scale = finite(&p.key("scale"), *scale)?;
+/// The environment light of `[[lights]]` entry `p` from its keys (see
+/// [`super::desc::LightDesc::Environment`]), its map resolved against `base`.
+pub(super) fn build_environment(
+    p: &KeyPath,
+    radiance: Option<[f32; 3]>,
+    map: Option<&str>,
+    scale: f32,
+    rotation: RotationDesc,
+    base: &Path,
+) -> BuildResult<Light> {
+    let scale = finite(&p.key("scale"), scale)?;
     if scale < 0.0 {
         return fail(p.key("scale"), format!("must be >= 0, got {scale}"));
     }
@@ -65,7 +62,7 @@ pub(super) fn build_environment(p: &KeyPath, l: &LightDesc, base: &Path) -> Buil
         }
         (Some(l), None) => {
             let key = p.key("radiance");
-            let c = finite3(&key, *l)?;
+            let c = finite3(&key, l)?;
             if c.min_element() < 0.0 {
                 return fail(key, format!("must be >= 0 in every channel, got {l:?}"));
             }

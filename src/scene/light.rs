@@ -253,8 +253,10 @@ pub(super) fn light_names(desc: &SceneDesc) -> BuildResult<Vec<String>> {
 /// assumes light reaches a medium from outside it, through its boundary).
 pub(super) fn check_sphere_lights(scene: &Scene) -> BuildResult<()> {
     for (i, l) in scene.lights.iter().enumerate() {
-        let Light::Sphere { centre, radius, .. } = *l else {
-            continue;
+        let (centre, radius) = match *l {
+            Light::Sphere { centre, radius, .. } => (centre, radius),
+            // Rectangles: `check_rect_lights`; delta and environment lights have no surface.
+            Light::Rect { .. } | Light::Point { .. } | Light::Directional { .. } | Light::Environment(_) => continue,
         };
         let p = root("lights").index(i);
         if (scene.camera.origin() - centre).length() <= radius {
@@ -264,7 +266,7 @@ pub(super) fn check_sphere_lights(scene: &Scene) -> BuildResult<()> {
             );
         }
         for (j, b) in translucent_bounds(scene) {
-            if (centre.clamp(b.min, b.max) - centre).length() < radius {
+            if l.reaches_box(b.min, b.max) {
                 return fail(
                     p.key("radius"),
                     format!(
@@ -282,7 +284,13 @@ pub(super) fn check_sphere_lights(scene: &Scene) -> BuildResult<()> {
 /// The light of `[[lights]]` entry `p`, every value checked; a map resolves against `base`.
 pub(super) fn build_light(p: &KeyPath, l: &LightDesc, base: &Path) -> BuildResult<Light> {
     Ok(match l {
-        LightDesc::Environment { .. } => super::environment_map::build_environment(p, l, base)?,
+        LightDesc::Environment {
+            radiance,
+            map,
+            scale,
+            rotation,
+            ..
+        } => super::environment_map::build_environment(p, *radiance, map.as_deref(), *scale, *rotation, base)?,
         LightDesc::Point {
             position, intensity, ..
         } => Light::Point {
@@ -427,11 +435,13 @@ fn translucent_bounds(scene: &Scene) -> impl Iterator<Item = (usize, crate::geom
 /// (by a reference path hitting it from inside) as no other integrator sees it.
 pub(super) fn check_rect_lights(scene: &Scene) -> BuildResult<()> {
     for (i, l) in scene.lights.iter().enumerate() {
-        let Light::Rect { rect, .. } = l else {
-            continue;
+        let rect = match l {
+            Light::Rect { rect, .. } => rect,
+            // Spheres: `check_sphere_lights`; delta and environment lights have no surface.
+            Light::Sphere { .. } | Light::Point { .. } | Light::Directional { .. } | Light::Environment(_) => continue,
         };
         for (j, b) in translucent_bounds(scene) {
-            if rect.overlaps_box(b.min, b.max) {
+            if l.reaches_box(b.min, b.max) {
                 return fail(
                     root("lights").index(i).key("position"),
                     format!(
