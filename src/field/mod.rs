@@ -112,7 +112,7 @@ impl DensityField {
                 f.add_to_key(k);
                 true
             }
-            _ => false,
+            DensityField::Constant(_) | DensityField::Grid(_) | DensityField::GridHalf(_) => false,
         }
     }
 
@@ -140,7 +140,7 @@ impl ColourField {
                 c.add_to_key(k);
                 true
             }
-            _ => false,
+            ColourField::Constant(_) | ColourField::Grid(_) | ColourField::GridHalf(_) => false,
         }
     }
 }

@@ -70,7 +70,7 @@ pub(super) fn build_volume(
     let bounds = match m.density() {
         DensityField::Grid(g) => grid_box(g.as_ref()),
         DensityField::GridHalf(g) => grid_box(g.as_ref()),
-        _ => {
+        DensityField::Constant(_) | DensityField::Fbm(_) => {
             return fail(
                 p.key("material"),
                 format!(
