@@ -39,7 +39,7 @@ use glam::{DMat3, DMat4, DQuat, DVec3, IVec3, UVec3, Vec3};
 use rayon::prelude::*;
 
 use super::grid::sparse::TILE_FLAG;
-use super::grid::{GridTransform, SparseGrid, Voxel, BRICK_VOXELS};
+use super::grid::{GridCheckError, GridTransform, SparseGrid, Voxel, BRICK_VOXELS};
 use crate::vdb::{
     GridTopology, MappedFile, Tile, Transform, Tree, TreeTopology, ValueType, VdbError, VdbTopology, VdbValue,
 };
@@ -80,7 +80,7 @@ impl Placement {
 
 /// Our grid transform for VDB transform `t` under `placement`: any invertible linear map plus
 /// translation; axis-aligned when the composed map's columns lie along the object axes.
-pub fn grid_transform(t: &Transform, placement: &Placement) -> Result<GridTransform, String> {
+pub fn grid_transform(t: &Transform, placement: &Placement) -> Result<GridTransform, GridCheckError> {
     let m = placement.matrix() * t.world_from_index();
     let cols = [m.x_axis.truncate(), m.y_axis.truncate(), m.z_axis.truncate()];
     let voxel = DVec3::new(cols[0].length(), cols[1].length(), cols[2].length());
@@ -90,7 +90,8 @@ pub fn grid_transform(t: &Transform, placement: &Placement) -> Result<GridTransf
         return Err(format!(
             "the grid's transform ({}) is singular (it flattens the index space)",
             t.describe()
-        ));
+        )
+        .into());
     }
     let axes = cols.map(|c| c / c.length());
     let aligned = axes
@@ -107,7 +108,8 @@ pub fn grid_transform(t: &Transform, placement: &Placement) -> Result<GridTransf
             "the grid's transform ({}) gives voxel size {} in f32",
             t.describe(),
             voxel.as_vec3()
-        ));
+        )
+        .into());
     }
     Ok(g)
 }
@@ -251,7 +253,7 @@ pub fn tree_to_sparse<T: VdbValue, S: Voxel>(
     tree: &Tree<T>,
     transform: GridTransform,
     conv: impl Fn(T) -> S::Value,
-) -> Result<SparseGrid<S>, String> {
+) -> Result<SparseGrid<S>, GridCheckError> {
     let l = layout::<T, S>(
         tree.leaves.iter().map(|l| l.origin),
         &tree.tiles,
@@ -429,7 +431,7 @@ fn open_file(path: &Path) -> Result<(MappedFile, VdbTopology), LoadError> {
     VdbTopology::open(path).map_err(|e| ("path", crate::error::chain(&e)))
 }
 
-fn grid_err(name: &str) -> impl Fn(String) -> LoadError + '_ {
+fn grid_err<E: std::fmt::Display>(name: &str) -> impl Fn(E) -> LoadError + '_ {
     move |e| ("grid", format!("grid {name:?}: {e}"))
 }
 
@@ -710,7 +712,7 @@ mod tests {
                         Err(e) => {
                             // Tiles too far apart for a dense table: refused the same way.
                             let got = stream_to_sparse::<f32, f32>(&mapped, st, tr, |v| v);
-                            assert!(matches!(got, Err(StreamError::Grid(m)) if m == e));
+                            assert!(matches!(got, Err(StreamError::Grid(m)) if m == e.0));
                             continue;
                         }
                     };
@@ -725,7 +727,7 @@ mod tests {
                         Ok(w) => w,
                         Err(e) => {
                             let got = stream_to_sparse::<Vec3, [f32; 3]>(&mapped, st, tr, |v| v);
-                            assert!(matches!(got, Err(StreamError::Grid(m)) if m == e));
+                            assert!(matches!(got, Err(StreamError::Grid(m)) if m == e.0));
                             continue;
                         }
                     };
@@ -901,7 +903,7 @@ mod tests {
         let flat = Transform::Affine {
             world_from_index: glam::DMat4::from_scale(DVec3::new(0.1, 0.0, 0.1)),
         };
-        assert!(grid_transform(&flat, &p).unwrap_err().contains("singular"));
+        assert!(grid_transform(&flat, &p).unwrap_err().0.contains("singular"));
     }
 
     #[test]
@@ -928,6 +930,6 @@ mod tests {
         ];
         let tree = Tree::new(0.0f32, vec![], tiles).unwrap();
         let e = tree_to_sparse::<f32, f32>(&tree, GridTransform::uniform(1.0), |v| v).unwrap_err();
-        assert!(e.contains("brick table"), "{e}");
+        assert!(e.0.contains("brick table"), "{e}");
     }
 }

@@ -32,6 +32,25 @@ use super::shading_normals::{area_weighted, interpolate};
 use super::shape::SurfaceHit;
 use super::triangle::RayTri;
 
+/// Why a mesh cannot be built or read: a bad vertex or index, a degenerate soup, or a file
+/// that is not a valid OBJ or PLY. The message names the vertex, face or problem; the caller
+/// adds the file name.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct MeshError(pub String);
+
+impl From<String> for MeshError {
+    fn from(s: String) -> Self {
+        MeshError(s)
+    }
+}
+
+impl From<&str> for MeshError {
+    fn from(s: &str) -> Self {
+        MeshError(s.to_string())
+    }
+}
+
 /// A triangle soup in world space, before validation.
 #[derive(Clone, Debug, Default)]
 pub struct MeshData {
@@ -101,14 +120,14 @@ const INSIDE_DIRS: [Vec3; 3] = [
 
 impl Mesh {
     /// Validates `data` and builds the BVH. `origin` is the object-space origin for fields.
-    pub fn new(data: MeshData, origin: Vec3) -> Result<(Mesh, MeshReport), String> {
+    pub fn new(data: MeshData, origin: Vec3) -> Result<(Mesh, MeshReport), MeshError> {
         let MeshData {
             positions,
             triangles,
             normals,
         } = data;
         if let Some((i, p)) = positions.iter().enumerate().find(|(_, p)| !p.is_finite()) {
-            return Err(format!("vertex {} has a non-finite coordinate {p}", i + 1));
+            return Err(format!("vertex {} has a non-finite coordinate {p}", i + 1).into());
         }
         // Finite but huge coordinates overflow the BVH build's arithmetic (obvhs panics with
         // an index out of bounds), so the scene's coordinate bound holds here too.
@@ -121,7 +140,8 @@ impl Mesh {
                 "vertex {} lies at {p}, outside ±{:e} scene units (the documented coordinate bound)",
                 i + 1,
                 super::MAX_COORD
-            ));
+            )
+            .into());
         }
         if let Some(ns) = &normals {
             if ns.len() != triangles.len() {
@@ -138,7 +158,8 @@ impl Mesh {
                     "triangle {} uses vertex {} but there are only {nv} vertices",
                     k + 1,
                     i as u64 + 1
-                ));
+                )
+                .into());
             }
             let [a, b, c] = t.map(|i| positions[i as usize]);
             if (b - a).cross(c - a).normalize_or_zero() == Vec3::ZERO {
@@ -408,7 +429,7 @@ mod tests {
             triangles: vec![[0, 1, 2]],
             normals: None,
         };
-        let e = Mesh::new(data(3e38), Vec3::ZERO).unwrap_err();
+        let e = Mesh::new(data(3e38), Vec3::ZERO).unwrap_err().0;
         assert!(e.contains("vertex 3") && e.contains("coordinate bound"), "{e}");
         assert!(Mesh::new(data(1e6), Vec3::ZERO).is_ok());
     }
@@ -465,10 +486,10 @@ mod tests {
 
         let mut bad = cuboid(Vec3::ZERO, Vec3::ONE);
         bad.triangles.push([0, 1, 99]);
-        assert!(Mesh::new(bad, Vec3::ZERO).unwrap_err().contains("vertex 100"));
+        assert!(Mesh::new(bad, Vec3::ZERO).unwrap_err().0.contains("vertex 100"));
         let mut nan = cuboid(Vec3::ZERO, Vec3::ONE);
         nan.positions[3].y = f32::NAN;
-        assert!(Mesh::new(nan, Vec3::ZERO).unwrap_err().contains("vertex 4"));
+        assert!(Mesh::new(nan, Vec3::ZERO).unwrap_err().0.contains("vertex 4"));
         let flat = MeshData {
             positions: vec![Vec3::ZERO, Vec3::X, Vec3::X * 2.0],
             triangles: vec![[0, 1, 2]],

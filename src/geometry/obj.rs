@@ -17,7 +17,7 @@ use std::path::Path;
 
 use glam::{Affine3A, Mat3, Quat, Vec3};
 
-use super::mesh::MeshData;
+use super::mesh::{MeshData, MeshError};
 
 /// Scale, rotation (degrees about x, y, z, applied in that order) and translation.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -67,7 +67,7 @@ impl Transform {
 
 /// Reads an OBJ file into a soup in file coordinates. Errors name what is wrong (the caller
 /// adds the file name).
-pub fn load_obj(path: &Path) -> Result<MeshData, String> {
+pub fn load_obj(path: &Path) -> Result<MeshData, MeshError> {
     let file = std::fs::File::open(path).map_err(|e| format!("cannot open: {e}"))?;
     let opts = tobj::LoadOptions {
         triangulate: true,
@@ -83,7 +83,7 @@ pub fn load_obj(path: &Path) -> Result<MeshData, String> {
     }))
     .map_err(|_| "the OBJ parser failed on this file".to_string())?;
     let (models, _materials) = loaded.map_err(|e| format!("not a valid OBJ file: {e}"))?;
-    from_models(&models)
+    Ok(from_models(&models)?)
 }
 
 /// Merges tobj models into one welded soup.

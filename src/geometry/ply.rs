@@ -20,11 +20,11 @@ use glam::Vec3;
 use ply_rs_bw::parser::Parser;
 use ply_rs_bw::ply::{DefaultElement, Property};
 
-use super::mesh::MeshData;
+use super::mesh::{MeshData, MeshError};
 
 /// Reads a PLY file into a soup in file coordinates. Errors name what is wrong (the caller
 /// adds the file name).
-pub fn load_ply(path: &Path) -> Result<MeshData, String> {
+pub fn load_ply(path: &Path) -> Result<MeshData, MeshError> {
     let file = std::fs::File::open(path).map_err(|e| format!("cannot open: {e}"))?;
     let mut reader = BufReader::new(file);
     // The crate reports bad input as errors; the unwind guard turns any panic it might still
@@ -36,7 +36,7 @@ pub fn load_ply(path: &Path) -> Result<MeshData, String> {
     let ply = parsed.map_err(|e| format!("not a valid PLY file: {}", one_line(&e.to_string())))?;
     let vertices = ply.payload.get("vertex").ok_or("the file has no vertex element")?;
     let faces = ply.payload.get("face").map(Vec::as_slice).unwrap_or(&[]);
-    from_elements(vertices, faces)
+    Ok(from_elements(vertices, faces)?)
 }
 
 /// The first line of a parser message, trimmed: `ply-rs-bw` appends the offending text and
@@ -172,7 +172,7 @@ mod tests {
         b
     }
 
-    fn load_bytes(bytes: &[u8]) -> Result<MeshData, String> {
+    fn load_bytes(bytes: &[u8]) -> Result<MeshData, MeshError> {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("m.ply");
         std::fs::write(&path, bytes).unwrap();
@@ -197,21 +197,22 @@ mod tests {
 
     #[test]
     fn bad_files_give_clear_errors() {
-        let e = load_ply(Path::new("/nonexistent/x.ply")).unwrap_err();
+        let e = load_ply(Path::new("/nonexistent/x.ply")).unwrap_err().0;
         assert!(e.contains("cannot open"), "{e}");
         let bad_index = ascii_cube().replace("4 0 4 6 2", "4 0 4 6 9");
-        let e = load_bytes(bad_index.as_bytes()).unwrap_err();
+        let e = load_bytes(bad_index.as_bytes()).unwrap_err().0;
         assert!(e.contains("face 1") && e.contains("vertex 10"), "{e}");
         let negative = ascii_cube().replace("4 0 4 6 2", "4 0 4 6 -2");
-        assert!(load_bytes(negative.as_bytes()).unwrap_err().contains("negative"));
+        assert!(load_bytes(negative.as_bytes()).unwrap_err().0.contains("negative"));
         let no_faces = ascii_cube().replace("element face 6", "element face 0");
         let cut = &no_faces[..no_faces.find("4 0 4").unwrap()];
-        assert!(load_bytes(cut.as_bytes()).unwrap_err().contains("no faces"));
+        assert!(load_bytes(cut.as_bytes()).unwrap_err().0.contains("no faces"));
         let no_z = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n0 0\n";
         assert!(load_bytes(no_z.as_bytes())
             .unwrap_err()
+            .0
             .contains("no numeric x, y and z"));
-        let e = load_bytes(b"not a ply file\n").unwrap_err();
+        let e = load_bytes(b"not a ply file\n").unwrap_err().0;
         assert!(e.contains("not a valid PLY"), "{e}");
         // The header promises more vertices than the data holds.
         let short = ascii_cube().replace("element vertex 8", "element vertex 4000000000");
@@ -223,7 +224,7 @@ mod tests {
     #[test]
     fn parse_errors_are_one_line() {
         let bad = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\nzz\n";
-        let e = load_bytes(bad.as_bytes()).unwrap_err();
+        let e = load_bytes(bad.as_bytes()).unwrap_err().0;
         assert!(e.starts_with("not a valid PLY file: "), "{e}");
         assert!(!e.contains('\n') && !e.contains('\t'), "{e:?}");
         assert_eq!(one_line("first\n\tString: 'x'\n\tError: Debug"), "first");

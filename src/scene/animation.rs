@@ -248,15 +248,29 @@ pub(super) fn validate(p: &KeyPath, c: &CameraDesc) -> BuildResult<()> {
 
 /// The camera of `frame` (or `[camera]` as written without one) at `size` (or
 /// `camera.resolution`), for `render --frame K` and `--size`.
-pub fn camera_for_frame(desc: &SceneDesc, frame: Option<i64>, size: Option<(u32, u32)>) -> Result<Camera, String> {
+pub fn camera_for_frame(desc: &SceneDesc, frame: Option<i64>, size: Option<(u32, u32)>) -> Result<Camera, FrameError> {
     let c = &desc.camera;
     let pose = frame.map_or(CameraPose::of(c), |k| pose_at(c, k));
     let resolution = size.map_or(c.resolution, |(w, h)| [w, h]);
     let at = KeyPath::default().key("camera").key("animation");
-    camera_from_pose(&at, pose, resolution).map_err(|(key, m)| match frame {
-        Some(k) => format!("{key} at frame {k}: {m}"),
-        None => format!("{key}: {m}"),
+    camera_from_pose(&at, pose, resolution).map_err(|(key, message)| FrameError {
+        key: key.to_string(),
+        frame,
+        message,
     })
+}
+
+/// Why [`camera_for_frame`] gives no camera: the pose of the frame (or the size asked for)
+/// makes an invalid camera. Prints `camera.animation.KEY at frame K: why`.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{key}{}: {message}", frame.map(|k| format!(" at frame {k}")).unwrap_or_default())]
+pub struct FrameError {
+    /// The key path of the value that is wrong (`camera.animation.fov`).
+    pub key: String,
+    /// The frame, when one was asked for.
+    pub frame: Option<i64>,
+    /// What is wrong.
+    pub message: String,
 }
 
 #[cfg(test)]

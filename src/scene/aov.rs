@@ -8,6 +8,14 @@
 //! OIDN takes beside the beauty), `id` (object ids) and `lights` (one RGB layer per light, the
 //! light groups, plus the unlit `background`). Alpha (`A`) is always written.
 
+/// An AOV name that is not one of [`AovSet::NAMES`] (nor `all`); the message lists them.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("no AOV {name:?}; the AOVs are {} (or all)", AovSet::NAMES.join(", "))]
+pub struct UnknownAov {
+    /// The name asked for.
+    pub name: String,
+}
+
 /// The optional outputs of a render.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct AovSet {
@@ -41,7 +49,7 @@ impl AovSet {
 
     /// The set of `names`; an unknown name is an error that lists the known ones. `all`
     /// stands for every name.
-    pub fn parse<S: AsRef<str>>(names: &[S]) -> Result<AovSet, String> {
+    pub fn parse<S: AsRef<str>>(names: &[S]) -> Result<AovSet, UnknownAov> {
         let mut set = AovSet::default();
         for n in names {
             match n.as_ref().trim() {
@@ -53,10 +61,9 @@ impl AovSet {
                 "lights" => set.lights = true,
                 "all" => set = AovSet::ALL,
                 other => {
-                    return Err(format!(
-                        "no AOV {other:?}; the AOVs are {} (or all)",
-                        Self::NAMES.join(", ")
-                    ))
+                    return Err(UnknownAov {
+                        name: other.to_string(),
+                    })
                 }
             }
         }
@@ -86,7 +93,7 @@ mod tests {
         assert!(s.depth && s.normal && s.lights && !s.position && !s.albedo && !s.id);
         assert_eq!(AovSet::parse(&["all"]).unwrap(), AovSet::ALL);
         assert_eq!(AovSet::parse::<&str>(&[]).unwrap(), AovSet::default());
-        let e = AovSet::parse(&["Z", "depth"]).unwrap_err();
+        let e = AovSet::parse(&["Z", "depth"]).unwrap_err().to_string();
         assert!(
             e.contains("\"depth\"") && e.contains("Z, P, N, albedo, id, lights"),
             "{e}"

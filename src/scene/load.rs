@@ -136,7 +136,8 @@ impl SceneSource {
                 key: String::new(),
                 message,
             };
-            scene.camera = super::animation::camera_for_frame(&desc, Some(k), None).map_err(whole)?;
+            scene.camera =
+                super::animation::camera_for_frame(&desc, Some(k), None).map_err(|e| whole(e.to_string()))?;
             if let Some(i) = scene.medium_at(scene.camera.origin()) {
                 return Err(whole(format!(
                     "frame {k}: the camera is inside translucent object {i}; keep the animation outside every medium"

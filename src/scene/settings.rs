@@ -256,7 +256,7 @@ pub(super) fn build_settings(r: &RenderDesc) -> BuildResult<RenderSettings> {
         background: non_negative3(&p.key("background"), r.background)?,
         max_depth: r.max_depth,
         min_transmittance: min_t,
-        aovs: super::aov::AovSet::parse(&r.aovs).or_else(|e| fail(p.key("aovs"), e))?,
+        aovs: super::aov::AovSet::parse(&r.aovs).or_else(|e| fail(p.key("aovs"), e.to_string()))?,
     })
 }
 

@@ -81,7 +81,7 @@ pub use metadata::{FileHeader, MetaValue};
 pub use stream::{GridTopology, LeafBuffer, LeafBuffers, MappedFile, TopologyTree, TreeTopology, VdbTopology};
 pub use topology::LeafTopology;
 pub use transform::Transform;
-pub use tree::{Leaf, Tile, Tree};
+pub use tree::{InvalidTree, Leaf, Tile, Tree};
 pub use values::VdbValue;
 
 use bytes::Cursor;

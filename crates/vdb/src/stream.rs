@@ -116,7 +116,7 @@ impl<T: VdbValue> TreeTopology<T> {
         }
         Tree::new(self.background, leaves, self.tiles.clone()).map_err(|m| crate::VdbError {
             offset: self.buffers.end as u64,
-            message: m,
+            message: m.0,
         })
     }
 

@@ -177,7 +177,7 @@ pub fn read_tree<T: VdbValue>(c: &mut Cursor, comp: Compression, half: bool) -> 
             value_mask: l.value_mask,
         });
     }
-    let tree = Tree::new(bg, leaves, topo.tiles).map_err(|m| c.err(m))?;
+    let tree = Tree::new(bg, leaves, topo.tiles).map_err(|m| c.err(m.0))?;
     Ok((tree, block_pos))
 }
 

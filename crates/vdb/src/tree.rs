@@ -218,17 +218,28 @@ pub(crate) fn bounds_active<'a, T: 'a>(
     b
 }
 
+/// Leaves and tiles that do not make a tree: [`Tree::new`] refuses them, naming the entry.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct InvalidTree(pub String);
+
+impl From<String> for InvalidTree {
+    fn from(s: String) -> Self {
+        InvalidTree(s)
+    }
+}
+
 impl<T: VdbValue> Tree<T> {
     /// Builds a tree from leaves and tiles. Fails (with a message) when two entries cover the
     /// same node, a node origin is not aligned, or a tile level is not 1-3.
-    pub fn new(background: T, leaves: Vec<Leaf<T>>, mut tiles: Vec<Tile<T>>) -> Result<Tree<T>, String> {
+    pub fn new(background: T, leaves: Vec<Leaf<T>>, mut tiles: Vec<Tile<T>>) -> Result<Tree<T>, InvalidTree> {
         let mut leaf_index = HashMap::with_capacity(leaves.len());
         for (i, l) in leaves.iter().enumerate() {
             if l.origin & 7 != IVec3::ZERO {
-                return Err(format!("leaf origin {} is not a multiple of 8", l.origin));
+                return Err(format!("leaf origin {} is not a multiple of 8", l.origin).into());
             }
             if leaf_index.insert(l.origin, i as u32).is_some() {
-                return Err(format!("two leaves at {}", l.origin));
+                return Err(format!("two leaves at {}", l.origin).into());
             }
         }
         check_tiles(&mut tiles)?;

@@ -82,8 +82,10 @@ fn write_tree_rounded<T: VdbValue>(out: &mut Vec<u8>, t: &Tree<T>, grid: &VdbGri
             ..*x
         })
         .collect();
-    let rounded =
-        Tree::new(t.background.round_to_half(), leaves, tiles).map_err(|m| VdbError { offset: 0, message: m })?;
+    let rounded = Tree::new(t.background.round_to_half(), leaves, tiles).map_err(|m| VdbError {
+        offset: 0,
+        message: m.0,
+    })?;
     write_tree(out, &rounded, grid.compression, true)
 }
 

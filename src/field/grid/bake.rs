@@ -14,7 +14,7 @@ use std::time::Instant;
 use glam::{IVec3, UVec3, Vec3};
 use rayon::prelude::*;
 
-use super::error::{CacheError, CacheResult};
+use super::error::{CacheError, CacheResult, GridCheckError};
 use super::sparse::{SparseGrid, TILE_FLAG};
 use super::transform::GridTransform;
 use super::voxel::Voxel;
@@ -53,28 +53,32 @@ pub fn index_range(bounds: &Aabb, h: f32) -> (IVec3, UVec3) {
 /// A cache's key determines these (bounds and `h` follow from its shape and resolution), so a
 /// file whose checksums hold but whose layout differs was not baked for that key (a forged or
 /// buggy writer's file): the error names the first field that differs, with both values.
-pub fn check_layout<S: Voxel>(grid: &SparseGrid<S>, bounds: &Aabb, h: f32, background: S::Value) -> Result<(), String> {
+pub fn check_layout<S: Voxel>(
+    grid: &SparseGrid<S>,
+    bounds: &Aabb,
+    h: f32,
+    background: S::Value,
+) -> Result<(), GridCheckError> {
     let transform = GridTransform::uniform(h);
     if grid.transform() != transform {
         return Err(format!(
             "transform: the file's {:?} is not the key's {:?}",
             grid.transform(),
             transform
-        ));
+        )
+        .into());
     }
     let (index_min, dims) = index_range(bounds, h);
     if grid.index_min() != index_min {
         return Err(format!(
             "index_min: the file's {} is not the key's {index_min}",
             grid.index_min()
-        ));
+        )
+        .into());
     }
     let bricks = (dims + UVec3::splat(BRICK as u32 - 1)) / BRICK as u32;
     if grid.bricks() != bricks {
-        return Err(format!(
-            "bricks: the file's {} is not the key's {bricks}",
-            grid.bricks()
-        ));
+        return Err(format!("bricks: the file's {} is not the key's {bricks}", grid.bricks()).into());
     }
     let expected = S::store(background);
     if bytemuck::bytes_of(&grid.tiles()[0]) != bytemuck::bytes_of(&expected) {
@@ -82,7 +86,8 @@ pub fn check_layout<S: Voxel>(grid: &SparseGrid<S>, bounds: &Aabb, h: f32, backg
             "background: the file's {:?} is not the key's {:?}",
             grid.tiles()[0],
             expected
-        ));
+        )
+        .into());
     }
     Ok(())
 }

@@ -33,6 +33,25 @@ pub enum CacheError {
     Memory(#[from] NotEnoughMemory),
 }
 
+/// A grid or cache header that fails one of its checks (per-brick ranges, value bounds,
+/// header fields, the layout a key gives, an imported transform): the message names the
+/// field or voxel and the check. The caller adds the path ([`CacheError::Invalid`]).
+#[derive(Clone, Debug, PartialEq, Eq, Error)]
+#[error("{0}")]
+pub struct GridCheckError(pub String);
+
+impl From<String> for GridCheckError {
+    fn from(s: String) -> Self {
+        GridCheckError(s)
+    }
+}
+
+impl From<&str> for GridCheckError {
+    fn from(s: &str) -> Self {
+        GridCheckError(s.to_string())
+    }
+}
+
 /// A result with a [`CacheError`].
 pub type CacheResult<T> = Result<T, CacheError>;
 

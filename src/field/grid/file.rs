@@ -33,7 +33,7 @@ use std::fs::File;
 use std::io::{BufWriter, Read, Write};
 use std::path::Path;
 
-use super::error::{ensure_valid, invalid, CacheError, CacheResult, IoContext};
+use super::error::{ensure_valid, invalid, CacheError, CacheResult, GridCheckError, IoContext};
 use glam::{IVec3, UVec3};
 use serde::{Deserialize, Serialize};
 use xxhash_rust::xxh3::Xxh3;
@@ -215,7 +215,7 @@ pub fn write_grid<S: Voxel>(path: &Path, grid: &SparseGrid<S>, key: &CacheKey) -
     }
 }
 
-/// True only in the coverage-guided fuzz targets (`--cfg fuzzing`, tools/fuzz.sh): a mutated
+/// True only in the coverage-guided fuzz targets (`--cfg fuzzing`, tools/checks/fuzz.sh): a mutated
 /// file then reaches the checks behind the two checksums (header fields, structure, ranges,
 /// values) instead of failing at the checksum, as fuzzing a format with checksums needs.
 /// Never set in a build of the library or the CLI.
@@ -237,27 +237,23 @@ fn is_hex(s: &str, digits: usize) -> bool {
 
 /// Checks that every field of a parsed header lies in its documented range and that the
 /// fields agree with each other; the error names the field. Holds for any grid role.
-pub fn check_header(h: &Header) -> Result<(), String> {
+pub fn check_header(h: &Header) -> Result<(), GridCheckError> {
     let t = &h.transform;
     if !t.is_valid() {
         return Err("transform: a non-finite entry, a voxel size <= 0 or degenerate axes".into());
     }
     if let Some(c) = t.origin.iter().find(|c| c.abs() > MAX_GRID_COORD) {
-        return Err(format!(
-            "transform.origin: {c} is outside [-{MAX_GRID_COORD:e}, {MAX_GRID_COORD:e}]"
-        ));
+        return Err(format!("transform.origin: {c} is outside [-{MAX_GRID_COORD:e}, {MAX_GRID_COORD:e}]").into());
     }
     if let Some(v) = t
         .voxel_size
         .iter()
         .find(|v| !(MIN_VOXEL_SIZE..=MAX_GRID_COORD).contains(*v))
     {
-        return Err(format!(
-            "transform.voxel_size: {v} is outside [{MIN_VOXEL_SIZE:e}, {MAX_GRID_COORD:e}]"
-        ));
+        return Err(format!("transform.voxel_size: {v} is outside [{MIN_VOXEL_SIZE:e}, {MAX_GRID_COORD:e}]").into());
     }
     if h.bricks.contains(&0) {
-        return Err(format!("bricks: {:?} has an empty axis", h.bricks));
+        return Err(format!("bricks: {:?} has an empty axis", h.bricks).into());
     }
     let n_table = h.bricks.iter().map(|&b| b as u64).product::<u64>();
     if n_table > super::bake::MAX_TABLE_BRICKS {
@@ -265,41 +261,41 @@ pub fn check_header(h: &Header) -> Result<(), String> {
             "bricks: {:?} is {n_table} bricks, more than {}",
             h.bricks,
             super::bake::MAX_TABLE_BRICKS
-        ));
+        )
+        .into());
     }
     for a in 0..3 {
         let lo = h.index_min[a] as i64;
         let hi = lo + h.bricks[a] as i64 * super::BRICK as i64;
         if lo.abs() > MAX_INDEX || hi.abs() > MAX_INDEX {
-            return Err(format!(
-                "index_min: axis {a} spans indices {lo}..{hi}, outside [-{MAX_INDEX}, {MAX_INDEX}]"
-            ));
+            return Err(
+                format!("index_min: axis {a} spans indices {lo}..{hi}, outside [-{MAX_INDEX}, {MAX_INDEX}]").into(),
+            );
         }
         // Every voxel's object-space position stays inside the coordinate bound.
         let reach = t.origin[a].abs() as f64 + t.voxel_size[a] as f64 * lo.abs().max(hi.abs()) as f64;
         if reach > MAX_GRID_COORD as f64 {
             return Err(format!(
                 "index_min, bricks and transform: axis {a} reaches {reach:e} scene units, beyond {MAX_GRID_COORD:e}"
-            ));
+            )
+            .into());
         }
     }
     if h.tiles == 0 || h.tiles > n_table + 1 {
-        return Err(format!("tiles: {} is not in [1, {}]", h.tiles, n_table + 1));
+        return Err(format!("tiles: {} is not in [1, {}]", h.tiles, n_table + 1).into());
     }
     if h.allocated_bricks > n_table {
         return Err(format!(
             "allocated_bricks: {} is more than the table's {n_table} bricks",
             h.allocated_bricks
-        ));
+        )
+        .into());
     }
     if !is_hex(&h.key, 32) {
-        return Err(format!("key: {:?} is not 32 lower-case hex digits", h.key));
+        return Err(format!("key: {:?} is not 32 lower-case hex digits", h.key).into());
     }
     if !is_hex(&h.payload_xxh3, 16) {
-        return Err(format!(
-            "payload_xxh3: {:?} is not 16 lower-case hex digits",
-            h.payload_xxh3
-        ));
+        return Err(format!("payload_xxh3: {:?} is not 16 lower-case hex digits", h.payload_xxh3).into());
     }
     Ok(())
 }
@@ -430,7 +426,7 @@ pub fn read_grid<S: Voxel>(path: &Path) -> CacheResult<(SparseGrid<S>, CacheKey)
         data,
         ranges,
     )
-    .map_err(String::from)
+    .map_err(|e| GridCheckError(e.into()))
     .and_then(|grid| grid.check_ranges().map(|()| grid))
     .map_err(|e| CacheError::Invalid(format!("{p}: corrupt cache file: {e}")))?;
     let key = CacheKey { params: h.params };

@@ -46,7 +46,7 @@ pub(crate) mod transform;
 pub(crate) mod voxel;
 
 pub use dense::DenseGrid;
-pub use error::{CacheError, CacheResult};
+pub use error::{CacheError, CacheResult, GridCheckError};
 pub use key::CacheKey;
 pub use sparse::SparseGrid;
 pub use transform::GridTransform;

@@ -3,6 +3,7 @@
 
 use glam::{IVec3, Mat3, UVec3, Vec3};
 
+use super::error::GridCheckError;
 use super::transform::GridTransform;
 use super::voxel::{Lerp, Voxel};
 use super::{BRICK, BRICK_VOXELS};
@@ -56,6 +57,12 @@ pub struct InvalidGrid(String);
 impl From<InvalidGrid> for String {
     fn from(e: InvalidGrid) -> String {
         e.0
+    }
+}
+
+impl From<InvalidGrid> for GridCheckError {
+    fn from(e: InvalidGrid) -> GridCheckError {
+        GridCheckError(e.0)
     }
 }
 
@@ -429,7 +436,7 @@ impl<S: Voxel> SparseGrid<S> {
     /// Checks that each allocated brick's stored range is exactly the min and max per channel
     /// of its voxels (as every writer computes it), so skipping and majorants built on the
     /// ranges are sound. (The array lengths are [`Self::new`]'s.)
-    pub fn check_ranges(&self) -> Result<(), String> {
+    pub fn check_ranges(&self) -> Result<(), GridCheckError> {
         let n = S::CHANNELS;
         for (b, (voxels, r)) in self
             .data
@@ -455,7 +462,8 @@ impl<S: Voxel> SparseGrid<S> {
                     &r[n..],
                     &lo[..n],
                     &hi[..n]
-                ));
+                )
+                .into());
             }
         }
         Ok(())
@@ -463,14 +471,14 @@ impl<S: Voxel> SparseGrid<S> {
 
     /// Checks that every stored value (tiles and voxels, each channel) lies in `[lo, hi]`:
     /// the role's bounds, which the generic [`Self::new`] does not know.
-    pub fn check_values(&self, lo: f32, hi: f32) -> Result<(), String> {
+    pub fn check_values(&self, lo: f32, hi: f32) -> Result<(), GridCheckError> {
         self.check_channels(&[lo; 4], &[hi; 4])
     }
 
     /// Checks that channel `c` of every stored value (tiles and voxels) lies in
     /// `[lo[c], hi[c]]`: bounds per channel role, such as a light cache's density integral
     /// (any finite number) beside its transmission factors (in [0, 1]).
-    pub fn check_channels(&self, lo: &[f32; 4], hi: &[f32; 4]) -> Result<(), String> {
+    pub fn check_channels(&self, lo: &[f32; 4], hi: &[f32; 4]) -> Result<(), GridCheckError> {
         let n = S::CHANNELS;
         let outside = |v: &S| {
             let c = S::channels(v.load());
@@ -486,12 +494,12 @@ impl<S: Voxel> SparseGrid<S> {
         };
         for (t, v) in self.tiles.iter().enumerate() {
             if let Some(i) = outside(v) {
-                return Err(say(format!("tile {t}"), v, i));
+                return Err(say(format!("tile {t}"), v, i).into());
             }
         }
         for (k, v) in self.data.iter().enumerate() {
             if let Some(i) = outside(v) {
-                return Err(say(format!("brick {}", k / BRICK_VOXELS), v, i));
+                return Err(say(format!("brick {}", k / BRICK_VOXELS), v, i).into());
             }
         }
         Ok(())
