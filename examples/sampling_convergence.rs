@@ -17,7 +17,7 @@
 //! renderer's own wall time (all cores, light caches off, no I/O). Prints one table row per
 //! render and the ratio per scene. With `SAMPLING_REFERENCE_DIR` set, each exact image is
 //! also written there as `exact-constant.f32` / `exact-grid.f32` (row-major little-endian
-//! f32, one grey value per pixel) for `tools/mitsuba_compare.sh`, and the grid scene's baked
+//! f32, one grey value per pixel) for `tools/compare/mitsuba_compare.sh`, and the grid scene's baked
 //! density as `grid.vol` (Mitsuba's `gridvolume` format: see [`write_mitsuba_vol`]).
 
 #[path = "../tests/integration/exact_single_scatter.rs"]
@@ -80,7 +80,7 @@ fn scene_text(size: u32, grid: bool, view: u32, shadow: u32) -> String {
 /// `[first - h / 2, first + (n - 1/2) h]` (the voxel centres' hull grown by half a voxel),
 /// `min + (i + 0.5) / n * n h = first + i h`: the two lookups agree everywhere, edges included
 /// (both clamp to the edge voxel outside the centres' hull). The box is the file's bounding
-/// box; Mitsuba ignores it unless `use_grid_bbox` is set, so `tools/mitsuba_compare.py` passes
+/// box; Mitsuba ignores it unless `use_grid_bbox` is set, so `tools/compare/mitsuba_compare.py` passes
 /// it as the volume's `to_world` itself. Axis-aligned grids only (baked caches are).
 fn write_mitsuba_vol<S: Voxel<Value = f32>>(path: &std::path::Path, grid: &SparseGrid<S>) -> anyhow::Result<()> {
     anyhow::ensure!(

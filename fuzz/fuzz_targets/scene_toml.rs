@@ -9,7 +9,7 @@ fuzz_target!(|data: &[u8]| {
     let Ok(src) = std::str::from_utf8(data) else {
         return;
     };
-    // Meshes and volumes a scene names resolve against the working folder: tools/fuzz.sh
+    // Meshes and volumes a scene names resolve against the working folder: tools/checks/fuzz.sh
     // runs from the repository root, so the seeds' `volumes/...` paths load.
     if let Ok(loaded) = parse_scene("fuzz.toml", src) {
         for o in loaded.scene.objects() {

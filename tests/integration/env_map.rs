@@ -1,4 +1,4 @@
-//! The procedural environment maps (`tools/make_env_map.py`, issue 14's example scenes): the
+//! The procedural environment maps (`tools/assets/make_env_map.py`, issue 14's example scenes): the
 //! committed map reads back through the renderer's EXR reader, in the lat-long convention of
 //! the environment light (docs/scene-format.md), the environment light sees its soft boxes in
 //! the directions the script put them, and the map is exactly what its documented command
@@ -142,7 +142,7 @@ fn the_committed_maps_are_what_make_env_map_py_writes() {
     };
     assert!(st.status.success());
     let dir = tempfile::tempdir().unwrap();
-    let script = repo("tools/make_env_map.py");
+    let script = repo("tools/assets/make_env_map.py");
     let make = |args: &[&str]| {
         let out = Command::new("python3")
             .arg(&script)

@@ -1,4 +1,4 @@
-//! The render-farm driver (`tools/distribute.py`) on a real local Dask cluster: a scheduler and
+//! The render-farm driver (`tools/farm/distribute.py`) on a real local Dask cluster: a scheduler and
 //! two worker processes on 127.0.0.1, one of which is killed while it runs a tile (found through
 //! Linux's /proc). Every process logs to a file in the test's folder, and a failure prints them
 //! all.
@@ -232,7 +232,7 @@ fn a_local_cluster_renders_4_tiles_x_2_frames_identically_despite_a_killed_worke
         );
     }
 
-    let driver = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/distribute.py");
+    let driver = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/farm/distribute.py");
     let run = procs.spawn(
         d,
         "driver",

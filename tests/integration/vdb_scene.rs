@@ -336,7 +336,7 @@ fn the_cloud_scene_loads_its_reference_vdb() {
     let DensityField::Grid(g) = m.density() else {
         panic!("a grid density");
     };
-    // tools/make_cloud_vdb.py: densities in [0, 1], peak 1, voxel 1/32, world origin at index 0.
+    // tools/assets/make_cloud_vdb.py: densities in [0, 1], peak 1, voxel 1/32, world origin at index 0.
     assert_eq!(g.transform().voxel_size, [1.0 / 32.0; 3]);
     assert_eq!(g.max_channel(0), 1.0);
     assert!(g.allocated_bricks() > 50);

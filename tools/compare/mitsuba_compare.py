@@ -1,9 +1,9 @@
 """Mitsuba 3's time to 1 % relative RMSE on the constant-density or the 64^3-grid-density sphere
 of examples/sampling_convergence.rs, against the exact image that example wrote.
 
-Run by tools/mitsuba_compare.sh (which installs Mitsuba in its own venv); not part of CI.
+Run by tools/compare/mitsuba_compare.sh (which installs Mitsuba in its own venv); not part of CI.
 
-    python tools/mitsuba_compare.py VARIANT SIZE EXACT.f32 [GRID.vol]
+    python tools/compare/mitsuba_compare.py VARIANT SIZE EXACT.f32 [GRID.vol]
 
 With GRID.vol (the example's baked density, written as a Mitsuba `gridvolume` file) the medium
 is `heterogeneous` with that grid as its density (`sigma_t` = 1.8 x the grid, `scale`), else

@@ -2,7 +2,7 @@
 # Regenerates every picture in docs/ (and the README's) from the command its page documents,
 # so pictures and commands cannot drift apart (issue 16):
 #
-#   tools/docs_pictures.sh [BINARY]        (default: target/release/translucent)
+#   tools/assets/docs_pictures.sh [BINARY]        (default: target/release/translucent)
 #
 # - docs/default.png (README.md): `translucent render` (the default scene; the README's
 #   `cargo run --release -- render`), its render.png;
@@ -15,7 +15,7 @@
 # the repository gets only the pictures; caches are deterministic, so the images are those the
 # documented commands give with a fresh cache folder. Prints each picture with its time.
 set -euo pipefail
-root=$(cd "$(dirname "$0")/.." && pwd)
+root=$(cd "$(dirname "$0")/../.." && pwd)
 bin=$(realpath "${1:-$root/target/release/translucent}")
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT

@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # Runs every benchmark quoted in BENCHMARKS.md, in one session, and the bake used for the
 # throughput, memory and break-even figures. Output goes to stdout; run on a quiet machine.
-#   bash tools/bench_all.sh 2>&1 | tee /tmp/bench.txt
+#   bash tools/bench/bench_all.sh 2>&1 | tee /tmp/bench.txt
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 echo "== machine"; nproc; uptime; date -u
 cargo build --release --quiet
 echo "== bake throughput and memory (default scene, both cores)"

@@ -2,7 +2,7 @@
 # Renders every scene in volumes/ with two translucent binaries and compares the EXR files
 # byte for byte: the check that a refactoring changed no image.
 #
-#   tools/same_images.sh OLD_BINARY NEW_BINARY [SIZE]
+#   tools/checks/same_images.sh OLD_BINARY NEW_BINARY [SIZE]
 #
 # SIZE (default 64x64) overrides each scene's resolution so the run takes about a minute on
 # two cores; SIZE=full renders at the scenes' own settings. Both binaries bake their density
@@ -14,14 +14,14 @@
 # change, such as a binary without the header attributes against one with them), the scene
 # is reported as "same pixels, header differs" and does not fail the check.
 # NEW_ARGS (environment) adds render flags to the new binary's renders only, e.g.
-#   NEW_ARGS="--sampler independent --view-sampling transmittance" tools/same_images.sh OLD NEW
+#   NEW_ARGS="--sampler independent --view-sampling transmittance" tools/checks/same_images.sh OLD NEW
 # checks that a binary with the Sobol sampler and MIS still renders its predecessor's images
 # when both are switched off.
 set -euo pipefail
 old=$(realpath "$1")
 new=$(realpath "$2")
 size=${3:-64x64}
-root=$(cd "$(dirname "$0")/.." && pwd)
+root=$(cd "$(dirname "$0")/../.." && pwd)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 status=0

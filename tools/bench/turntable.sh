@@ -5,9 +5,9 @@
 # once with light caches (--light-cache auto, the default: baked by the first frame, read by
 # the other seven). Prints each frame's wall time and both totals, bakes included.
 #
-#   tools/turntable.sh [BINARY]        (default target/release/translucent)
+#   tools/bench/turntable.sh [BINARY]        (default target/release/translucent)
 set -euo pipefail
-root=$(cd "$(dirname "$0")/.." && pwd)
+root=$(cd "$(dirname "$0")/../.." && pwd)
 bin=$(realpath "${1:-$root/target/release/translucent}")
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT

@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Writes a procedural HDR environment map as a latitude-longitude OpenEXR file.
 
-    tools/make_env_map.py studio volumes/studio_env.exr [--size 256x128] [--float] [--no-zip]
-    tools/make_env_map.py sky volumes/sky_env.exr [--sun-elevation 35] [--sun-azimuth 60]
+    tools/assets/make_env_map.py studio volumes/studio_env.exr [--size 256x128] [--float] [--no-zip]
+    tools/assets/make_env_map.py sky volumes/sky_env.exr [--sun-elevation 35] [--sun-azimuth 60]
 
 Python 3 standard library only (struct, zlib): nothing is downloaded, and the committed maps are
 exactly what these commands write (the scene files that use them name the command).

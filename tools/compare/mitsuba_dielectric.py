@@ -1,16 +1,16 @@
 """Single scattering behind a dielectric boundary: translucent's `single` layer against an
 independent, physically exact estimate computed with Mitsuba 3 (issue 22). Not part of CI.
 
-Run by tools/mitsuba_dielectric.sh (which installs the pinned Mitsuba 3.9.1 in its own venv
+Run by tools/compare/mitsuba_dielectric.sh (which installs the pinned Mitsuba 3.9.1 in its own venv
 and picks the llvm_ad_rgb or scalar_rgb variant):
 
-    python tools/mitsuba_dielectric.py VARIANT [--shape sphere|torus] [--eta 1.3]
+    python tools/compare/mitsuba_dielectric.py VARIANT [--shape sphere|torus] [--eta 1.3]
         [--roughness 0] [--light spheres|rect|env] [--size 96] [--spp 16384] [--passes 8]
         [--translucent-spp 16] [--reference-spp 256] [--light-path straight|refracted|exact]
         [--mitsuba-term direct|refractions|all] [--reuse] [--out DIR]
 
 The scene (one per run): a homogeneous medium (sigma_t 4, albedo 0.8, HG g = 0.3, grey), a
-sphere of radius 1 at the origin or the torus of tools/make_obj.py (R = 1, r = 0.4) turned
+sphere of radius 1 at the origin or the torus of tools/assets/make_obj.py (R = 1, r = 0.4) turned
 -60 degrees about x (the OBJ this tool writes, vertices already placed, so both renderers read
 the same triangles; flat facets in both: translucent `smooth = false`, Mitsuba
 `face_normals = true`), behind a boundary of index `--eta` (smooth dielectric; `--roughness`
@@ -109,7 +109,7 @@ import drjit as dr
 import mitsuba as mi
 import numpy as np
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SIGMA_T, ALBEDO, G = 4.0, 0.8, 0.3
 # The camera: 36 degrees vertical, looking at the origin from z = 4 (sphere) or 5 (torus).
 CAMERA = dict(position=(0.0, 0.0, 4.0), look_at=(0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0), fov=36.0)
@@ -146,10 +146,10 @@ def parse_args():
 
 
 def torus_obj(path, smooth):
-    """tools/make_obj.py's torus (R = 1, r = 0.4, 96 x 48), turned -60 degrees about x; with
+    """tools/assets/make_obj.py's torus (R = 1, r = 0.4, 96 x 48), turned -60 degrees about x; with
     `smooth`, area-weighted vertex normals as `vn` (what translucent's `smooth = true` computes,
     written so that both renderers read the same ones)."""
-    sys.path.insert(0, os.path.join(ROOT, "tools"))
+    sys.path.insert(0, os.path.join(ROOT, "tools", "assets"))
     from make_obj import torus
 
     v, f = torus()
@@ -162,7 +162,7 @@ def torus_obj(path, smooth):
         np.add.at(normals, tri[:, k], face_n)
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
     with open(path, "w") as out:
-        out.write("# tools/make_obj.py torus turned -60 degrees about x (tools/mitsuba_dielectric.py)\n")
+        out.write("# tools/assets/make_obj.py torus turned -60 degrees about x (tools/compare/mitsuba_dielectric.py)\n")
         for x, y, z in pts:
             out.write(f"v {x:.7f} {y:.7f} {z:.7f}\n")
         if smooth:
@@ -209,7 +209,7 @@ def env_lookup(img, d):
 
 def translucent_toml(a, obj_path, env_path, seed, spp):
     cam = CAMERA
-    lines = ["# Written by tools/mitsuba_dielectric.py (issue 22)", "[camera]",
+    lines = ["# Written by tools/compare/mitsuba_dielectric.py (issue 22)", "[camera]",
              f"position = {list(cam['position'])}", f"look_at = {list(cam['look_at'])}",
              f"fov = {cam['fov']}", f"resolution = [{a.size}, {a.size}]", "", "[render]",
              f"spp = {spp}", f"seed = {seed}"]

@@ -2,13 +2,13 @@
 """Farm figures for BENCHMARKS.md ("Farm"): the default scene rendered
   (a) by one process, and as N = 1, 4, 16 tiles (one process per tile, one after another, then
       `translucent merge`): the overhead of tiling;
-  (b) by tools/distribute.py on a local Dask cluster with 1 worker (2 render threads) and with
+  (b) by tools/farm/distribute.py on a local Dask cluster with 1 worker (2 render threads) and with
       2 workers (1 render thread each), 4 frames x 4 tiles: both cores either way.
 The caches are baked once before any timing (`translucent bake`), so every figure is the
 render fan-out, not the bake. Each figure is the median of --repeats runs, all in one run of
 this script; run it with the venv's Python:
 
-    target/farm-venv/bin/python tools/farm_bench.py [--binary target/release/translucent] [--repeats 3]
+    target/farm-venv/bin/python tools/bench/farm_bench.py [--binary target/release/translucent] [--repeats 3]
 """
 
 import argparse
@@ -20,7 +20,7 @@ import tempfile
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def timed(args, cwd):
@@ -61,7 +61,7 @@ def main():
             with open(os.path.join(tmp, f"m{n}.exr"), "rb") as a, open(os.path.join(tmp, "one.exr"), "rb") as c:
                 assert a.read() == c.read(), f"{n} merged tiles differ from the one-process render"
 
-        driver = str(ROOT / "tools/distribute.py")
+        driver = str(ROOT / "tools/farm/distribute.py")
         for workers, threads in ((1, opts.threads), (2, max(1, opts.threads // 2))):
             def farm(workers=workers, threads=threads):
                 return timed([sys.executable, driver, scene, "--frames", "1-4", "--tiles", "4", "--scheduler", "local",

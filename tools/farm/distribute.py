@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Render a scene's frames and tiles on a Dask distributed cluster, then merge the tiles.
 
-    tools/distribute.py SCENE.toml --frames 1-240 --tiles 4 --scheduler ADDRESS|local
+    tools/farm/distribute.py SCENE.toml --frames 1-240 --tiles 4 --scheduler ADDRESS|local
         [-o OUT/render.####.exr] [--cache-dir DIR] [--workers N] [--threads T] [--retries R]
         [--png] [--keep-tiles] [--skip-bake] [--binary PATH] [--log-dir DIR] [--summary FILE]
         [--tls-ca-file CA --tls-cert CERT --tls-key KEY] [-- RENDER_ARGS...]
@@ -158,7 +158,7 @@ def main(argv):
 
     from distributed import Client, LocalCluster, as_completed
 
-    root = Path(__file__).resolve().parent.parent
+    root = Path(__file__).resolve().parents[2]
     binary = str(Path(opts.binary or root / "target" / "release" / "translucent").resolve())
     scene = str(Path(opts.scene).resolve())
     frames = parse_frames(opts.frames)

@@ -9,14 +9,14 @@
 //
 // Usage (the package is installed into a temporary folder, not into the project):
 //   npm install --prefix /tmp/bunny-npm bunny
-//   node tools/bunny_to_obj.mjs /tmp/bunny-npm volumes/bunny.obj
+//   node tools/assets/bunny_to_obj.mjs /tmp/bunny-npm volumes/bunny.obj
 import { createRequire } from "node:module";
 import { writeFileSync } from "node:fs";
 import { join, resolve } from "node:path";
 
 const [prefix, out] = process.argv.slice(2);
 if (!prefix || !out) {
-  console.error("usage: node tools/bunny_to_obj.mjs NPM_PREFIX OUT.obj");
+  console.error("usage: node tools/assets/bunny_to_obj.mjs NPM_PREFIX OUT.obj");
   process.exit(2);
 }
 const require = createRequire(join(resolve(prefix), "node_modules", "index.js"));
@@ -24,7 +24,7 @@ const bunny = require("bunny");
 const version = require("bunny/package.json").version;
 const lines = [
   "# The Stanford bunny (Stanford 3D Scanning Repository, graphics.stanford.edu/data/3Dscanrep),",
-  `# converted from the npm package bunny ${version} (Mikola Lysenko) by tools/bunny_to_obj.mjs.`,
+  `# converted from the npm package bunny ${version} (Mikola Lysenko) by tools/assets/bunny_to_obj.mjs.`,
   `# ${bunny.positions.length} vertices, ${bunny.cells.length} triangles; y up, base at y = 0.`,
 ];
 for (const [x, y, z] of bunny.positions) lines.push(`v ${x} ${y} ${z}`);

@@ -4,8 +4,8 @@
 # of examples/sampling_convergence.rs: the constant-density one and the 64^3-grid-density one.
 # Not part of CI.
 #
-#   tools/mitsuba_compare.sh [SIZE] [constant|grid|both]     # defaults: 256, both
-#   THREADS=1 tools/mitsuba_compare.sh 64 both                # both renderers on one thread
+#   tools/compare/mitsuba_compare.sh [SIZE] [constant|grid|both]     # defaults: 256, both
+#   THREADS=1 tools/compare/mitsuba_compare.sh 64 both                # both renderers on one thread
 #
 # Installs Mitsuba 3 (PyPI mitsuba==3.9.1, pinned, with numpy) in a virtual environment of
 # its own, $MITSUBA_VENV (default target/mitsuba-venv). Its llvm_ad_rgb variant needs Debian's
@@ -20,15 +20,15 @@
 # MITSUBA_MAX_RENDER_S (default 30) is the render time past which Mitsuba's time to 1 % is
 # extrapolated instead of rendered. BENCHMARKS.md "Sampling" has the figures, from
 #
-#   THREADS=1 nice -n 19 tools/mitsuba_compare.sh 64 both
-#   THREADS=1 MITSUBA_MAX_RENDER_S=120 nice -n 19 tools/mitsuba_compare.sh 64 grid
+#   THREADS=1 nice -n 19 tools/compare/mitsuba_compare.sh 64 both
+#   THREADS=1 MITSUBA_MAX_RENDER_S=120 nice -n 19 tools/compare/mitsuba_compare.sh 64 grid
 set -euo pipefail
 size=${1:-256}
 which=${2:-both}
 if [ -n "${THREADS:-}" ]; then
     export RAYON_NUM_THREADS=$THREADS MITSUBA_THREADS=$THREADS
 fi
-root=$(cd "$(dirname "$0")/.." && pwd)
+root=$(cd "$(dirname "$0")/../.." && pwd)
 venv=${MITSUBA_VENV:-$root/target/mitsuba-venv}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
@@ -66,7 +66,7 @@ for scene in constant grid; do
         tee "$work/translucent-$scene.txt"
     ours=$(sed -n 's/.*after \([0-9.]*\) s, ratio.*/\1/p' "$work/translucent-$scene.txt")
     # shellcheck disable=SC2086
-    "$venv/bin/python" tools/mitsuba_compare.py "$variant" "$size" "$work/exact-$scene.f32" $vol |
+    "$venv/bin/python" tools/compare/mitsuba_compare.py "$variant" "$size" "$work/exact-$scene.f32" $vol |
         tee "$work/mitsuba-$scene.txt"
     theirs=$(sed -n 's/^mitsuba time to 1 %: \([0-9.a-z]*\) s/\1/p' "$work/mitsuba-$scene.txt")
     python3 -c "print(f'$scene sphere, time to 1 % relative RMSE, {$size}x{$size}, threads ${THREADS:-all}: translucent (sobol + MIS) {$ours} s, mitsuba ($variant) {float(\"$theirs\")} s: translucent {float(\"$theirs\") / $ours:.1f}x sooner')"

@@ -4,9 +4,9 @@
 # reach the fast path's error. Errors: relative RMSE, plain and trimmed (the 1 % of pixels with
 # the largest errors left out, so that fireflies of the reference do not decide the figure).
 # Run from the repository root on a quiet machine:
-#   bash tools/dipole_vs_reference.sh 2>&1 | tee /tmp/dvr.txt
+#   bash tools/compare/dipole_vs_reference.sh 2>&1 | tee /tmp/dvr.txt
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 cargo build --release --quiet
 bin=$PWD/target/release/translucent
 work=$(mktemp -d)

@@ -9,13 +9,13 @@
 # load from other processes hits both readers alike. "peak / grid" is the f32 render's max RSS
 # over its grid's voxel bytes (leaves x 512 x 4).
 #
-#   tools/vdb_scaling.sh [DIR] [N...]      (default DIR /tmp/vdb_scaling, N = 128 256 512 1024)
+#   tools/bench/vdb_scaling.sh [DIR] [N...]      (default DIR /tmp/vdb_scaling, N = 128 256 512 1024)
 #
 # The balls come from crates/vdb/tools/make_vdb_ball.py and are written to DIR when missing
 # (the 1024^3 one is 1.2 GB: never commit it). Needs a release build (cargo build --release)
 # and Debian's python3-openvdb. Prints one markdown table row per N.
 set -euo pipefail
-root=$(cd "$(dirname "$0")/.." && pwd)
+root=$(cd "$(dirname "$0")/../.." && pwd)
 bin="$root/target/release/translucent"
 dir=${1:-/tmp/vdb_scaling}
 shift || true

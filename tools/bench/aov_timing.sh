@@ -4,7 +4,7 @@
 # warm-up render of each binary (caches baked). Prints each variant's render times (the
 # "rendered ... in X s" of the summary, without loading and preparing), sorted.
 #
-#   tools/aov_timing.sh OLD_BINARY NEW_BINARY SCENE SIZE RUNS
+#   tools/bench/aov_timing.sh OLD_BINARY NEW_BINARY SCENE SIZE RUNS
 set -u
 old=$1; new=$2; scene=$3; size=$4; runs=$5
 w=$(mktemp -d)

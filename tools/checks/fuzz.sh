@@ -2,9 +2,9 @@
 # Runs one coverage-guided fuzz target (libFuzzer, fuzz/fuzz_targets/TARGET.rs) for SECONDS
 # seconds on the stable toolchain: see docs/fuzzing.md.
 #
-#   tools/fuzz.sh TARGET SECONDS [libFuzzer flags...]
-#   tools/fuzz.sh list                 # the targets
-#   tools/fuzz.sh build TARGET         # build only
+#   tools/checks/fuzz.sh TARGET SECONDS [libFuzzer flags...]
+#   tools/checks/fuzz.sh list                 # the targets
+#   tools/checks/fuzz.sh build TARGET         # build only
 #
 # Targets: scene_toml obj ply tcache vdb exr. The corpus is fuzz/corpus/TARGET (seeds
 # committed; new inputs libFuzzer finds are written to fuzz/corpus/TARGET/.work, not
@@ -17,7 +17,7 @@
 # toolchain and no cargo-fuzz needed. Rust's debug assertions and overflow checks are on.
 # No AddressSanitizer: it needs the nightly -Zsanitizer flag (see docs/fuzzing.md).
 set -euo pipefail
-root="$(cd "$(dirname "$0")/.." && pwd)"
+root="$(cd "$(dirname "$0")/../.." && pwd)"
 targets="scene_toml obj ply tcache vdb exr"
 usage() { echo "usage: $0 TARGET SECONDS [libFuzzer flags...] | build TARGET | list (targets: $targets)" >&2; exit 2; }
 [ $# -ge 1 ] || usage
