@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 
 pub use super::camera::{CameraAnimationDesc, CameraDesc, CameraKeyDesc};
 pub use super::field::{ColourDesc, DensityDesc};
+pub use super::field_file::{Colour, Density, FieldKind, VdbDesc};
 pub use super::light::{LightDesc, RotationDesc};
 pub use super::material::{MaterialDesc, OneOrThree, TranslucentDesc, DEFAULT_ETA};
 pub use super::object::{ObjectDesc, ScaleDesc};

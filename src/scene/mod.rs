@@ -17,6 +17,7 @@ pub mod desc;
 pub mod environment_map;
 pub mod error;
 mod field;
+mod field_file;
 pub mod fingerprint;
 mod light;
 mod load;
