@@ -9,24 +9,24 @@
 pub mod animation;
 pub mod aov;
 pub mod build;
-mod camera;
+pub mod camera;
 mod check;
 #[cfg(test)]
 mod coefficient_tests;
 pub mod desc;
 pub mod environment_map;
 pub mod error;
-mod field;
-mod field_file;
+pub mod field;
+pub mod field_file;
 pub mod fingerprint;
-mod light;
+pub mod light;
 mod load;
 pub mod load_error;
-mod material;
+pub mod material;
 mod mesh_object;
-mod object;
+pub mod object;
 pub mod reference_lights;
-mod settings;
+pub mod settings;
 pub(crate) mod top_level;
 mod volume_object;
 

@@ -1,6 +1,6 @@
 //! `[[objects]]`: each object's description (sphere, plane, mesh, volume) and the build of
-//! the analytic ones; a mesh is built by [`super::mesh_object`], a volume by
-//! [`super::volume_object`]. World space, scene units.
+//! the analytic ones; a mesh is built by `mesh_object.rs`, a volume by
+//! `volume_object.rs`. World space, scene units.
 
 use std::path::Path;
 
