@@ -9,16 +9,24 @@
 pub mod animation;
 pub mod aov;
 pub mod build;
+pub mod camera;
+mod check;
 #[cfg(test)]
 mod coefficient_tests;
 pub mod desc;
 pub mod environment_map;
 pub mod error;
+pub mod field;
+pub mod field_file;
 pub mod fingerprint;
+pub mod light;
 mod load;
 pub mod load_error;
+pub mod material;
 mod mesh_object;
+pub mod object;
 pub mod reference_lights;
+pub mod settings;
 pub(crate) mod top_level;
 mod volume_object;
 
@@ -34,9 +42,9 @@ use crate::medium::{Material, Medium};
 use crate::sampling::{SamplerKind, ViewSampling};
 use crate::spectrum::Rgb;
 
-pub use build::{load_scene, parse_scene, LoadedScene};
 pub use fingerprint::Fingerprint;
 pub use load::SceneSource;
+pub use load::{load_scene, parse_scene, LoadedScene};
 pub use load_error::LoadError;
 pub use reference_lights::ReferenceLights;
 
