@@ -99,12 +99,6 @@ struct Spherical {
     b1: f64,
 }
 
-/// Radiance of a rectangle of `power` (W) and `area`, one- or two-sided.
-pub fn radiance_from_power(power: f32, area: f32, two_sided: bool) -> f32 {
-    let sides = if two_sided { 2.0 } else { 1.0 };
-    power / (sides * std::f32::consts::PI * area)
-}
-
 /// The sum of the angles `arg a + arg b` in (0, 2 pi) of two complex numbers `(re, im)` with
 /// `im > 0`, from one `atan2` of their product. Near 0 both lie in the first quadrant and near
 /// 2 pi both in the second, so the product's imaginary part is a sum of two terms of one sign

@@ -16,11 +16,6 @@
 use glam::{Vec2, Vec3};
 use std::f32::consts::TAU;
 
-/// Radiance of a uniformly emitting sphere of `power` (W) and `radius`.
-pub fn radiance_from_power(power: f32, radius: f32) -> f32 {
-    power / (4.0 * std::f32::consts::PI * std::f32::consts::PI * radius * radius)
-}
-
 /// A direction toward the sphere and the point it reaches, from `p`.
 #[derive(Clone, Copy, Debug)]
 pub struct ConeSample {

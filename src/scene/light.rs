@@ -313,13 +313,10 @@ pub(super) fn build_light(p: &KeyPath, l: &LightDesc, base: &Path) -> BuildResul
             ..
         } => {
             let r = length(&p.key("radius"), *radius)?;
-            let radiance = radiance_or_power(
-                p,
-                "sphere",
-                *radiance,
-                *power,
-                crate::light::sphere::radiance_from_power(1.0, r),
-            )?;
+            // In f64: the radiance of one watt overflows f32 for radii below about 1e-20, where
+            // a light's radiance can still be within the bound (found by the fuzz tests).
+            let per_unit_power = 4.0 * std::f64::consts::PI * std::f64::consts::PI * (r as f64) * (r as f64);
+            let radiance = radiance_or_power(p, "sphere", *radiance, *power, |w| (w as f64 / per_unit_power) as f32)?;
             check_radiance(p, power.is_some(), "sphere", "radius", radiance)?;
             Light::Sphere {
                 centre: coord3(&p.key("position"), *position)?,
@@ -340,17 +337,21 @@ pub(super) fn build_light(p: &KeyPath, l: &LightDesc, base: &Path) -> BuildResul
 }
 
 /// An area light's radiance from exactly one of `radiance` (W/(sr unit^2)) and `power` (W),
-/// each >= 0 per channel; `per_watt` is the radiance of one watt for this light's shape.
+/// each >= 0 per channel; `from_power` turns one channel's power into its radiance for this
+/// light's shape (in f64: a tiny light's radiance per watt is beyond f32).
 fn radiance_or_power(
     p: &KeyPath,
     what: &str,
     radiance: Option<[f32; 3]>,
     power: Option<[f32; 3]>,
-    per_watt: f32,
+    from_power: impl Fn(f32) -> f32,
 ) -> BuildResult<Rgb> {
     match (radiance, power) {
         (Some(l), None) => non_negative3(&p.key("radiance"), l),
-        (None, Some(w)) => Ok(non_negative3(&p.key("power"), w)? * per_watt),
+        (None, Some(w)) => {
+            let w = non_negative3(&p.key("power"), w)?;
+            Ok(Rgb::new(from_power(w.x), from_power(w.y), from_power(w.z)))
+        }
         (Some(_), Some(_)) => fail(
             p.key("power"),
             format!("give either `radiance` or `power` of a {what} light, not both"),
@@ -373,7 +374,7 @@ fn build_rect_light(
     radiance: Option<[f32; 3]>,
     power: Option<[f32; 3]>,
 ) -> BuildResult<Light> {
-    use crate::light::rect::{self, Rect, RectError};
+    use crate::light::rect::{Rect, RectError};
     let centre = coord3(&p.key("position"), position)?;
     let eu = coord3(&p.key("edge_u"), edge_u)?;
     let ev = coord3(&p.key("edge_v"), edge_v)?;
@@ -387,8 +388,10 @@ fn build_rect_light(
             format!("{e} (a rectangle light needs two perpendicular, non-zero edges)"),
         )
     })?;
-    let per_watt = rect::radiance_from_power(1.0, rect.area(), two_sided);
-    let radiance = radiance_or_power(p, "rectangle", radiance, power, per_watt)?;
+    // In f64, as for sphere lights: the area of tiny edges underflows f32.
+    let sides = if two_sided { 2.0 } else { 1.0 };
+    let per_unit_power = sides * std::f64::consts::PI * eu.as_dvec3().length() * ev.as_dvec3().length();
+    let radiance = radiance_or_power(p, "rectangle", radiance, power, |w| (w as f64 / per_unit_power) as f32)?;
     check_radiance(p, power.is_some(), "rectangle", "area", radiance)?;
     Ok(Light::Rect { rect, radiance })
 }

@@ -336,6 +336,47 @@ fn radiances_that_overflow_are_refused_at_load() {
     ));
 }
 
+/// A tiny sphere or rectangle light whose power over its size is an ordinary radiance is
+/// accepted with that radiance: the radiance of one watt is computed in f64, where in f32 it
+/// overflowed for radii below about 1e-20 and every such light was refused as infinitely
+/// bright (found by the fuzz tests' light class, issue 25).
+#[test]
+fn tiny_lights_of_ordinary_radiance_are_accepted() {
+    use translucent::light::Light;
+    let scene = |light: &str| {
+        let src = format!(
+            "[camera]\nposition = [0, 0, 5]\n{light}[materials.m]\ntype = \"diffuse\"\nalbedo = [0.5, 0.5, 0.5]\n\
+             [[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n"
+        );
+        translucent::scene::parse_scene("t.toml", &src)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .scene
+    };
+    // 1.4e-45 W over r = 4.8e-25: 1.4e-45 / (4 pi^2 2.3e-49) = 154 W/(sr unit^2).
+    let (power, r) = (1.4e-45f64, 4.8e-25f64);
+    let want = power / (4.0 * std::f64::consts::PI.powi(2) * r * r);
+    let s = scene(&format!(
+        "[[lights]]\ntype = \"sphere\"\nposition = [0, 3, 0]\nradius = {r:e}\npower = [{power:e}, {power:e}, 0]\n"
+    ));
+    let Light::Sphere { radiance, .. } = s.lights[0] else {
+        panic!()
+    };
+    assert!(
+        ((radiance.x as f64) - want).abs() < 1e-3 * want && radiance.z == 0.0,
+        "{radiance} against {want}"
+    );
+    // Edges of 1e-21 (an area of 1e-42, below f32's normal range), 1e-40 W one-sided.
+    let s = scene("[[lights]]\ntype = \"rect\"\nposition = [0, 3, 0]\nedge_u = [1e-21, 0, 0]\nedge_v = [0, 0, 1e-21]\npower = [1e-40, 1e-40, 1e-40]\n");
+    let Light::Rect { radiance, .. } = s.lights[0] else {
+        panic!()
+    };
+    let want = 1e-40 / (std::f64::consts::PI * 1e-42);
+    assert!(
+        ((radiance.x as f64) - want).abs() < 1e-3 * want,
+        "{radiance} against {want}"
+    );
+}
+
 #[test]
 fn environment_light_samples_are_at_infinity() {
     let dir = tempfile::tempdir().unwrap();
