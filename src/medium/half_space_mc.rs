@@ -1,0 +1,427 @@
+//! The project's own Monte Carlo of the searchlight problem: a pencil beam entering a
+//! semi-infinite homogeneous medium along its normal, traced through Henyey-Greenstein
+//! scattering and a smooth Fresnel boundary, with the exit radii of the light that leaves
+//! binned into a radial profile. The tabulated diffusion profile ([`super::profile_table`],
+//! `examples/profile_table.rs`) is computed with it.
+//!
+//! Why a simulator of its own rather than the reference renderer
+//! ([`crate::integrator::reference`]): the renderer's scenes are finite objects seen by a camera,
+//! while the profile is a property of the half-space (no curvature, no far side) and is needed as
+//! exit flux per radius, which a camera does not measure; a dedicated loop over one geometry is
+//! also a hundred times faster, which the table (a hundred albedos per boundary) needs. The
+//! physics is the reference's: exponential free paths, HG sampling (pbrt's sign convention,
+//! `g > 0` forward), Fresnel reflection and transmission of unpolarised light.
+//!
+//! Units are optical: lengths in mean free paths (`sigma_t = 1`), depth `z >= 0` into the
+//! medium. The beam is the *transmitted* one: every path starts at the origin heading straight
+//! down (`+z`) with weight 1, so the results are per unit flux that entered the medium (at normal
+//! incidence the entry does not bend the beam; the entry transmission `1 - F_r(1)` is the
+//! renderer's, see `integrator::dipole_points`).
+//!
+//! Estimator (unbiased, not analog, for less noise at low albedo): at each scattering the weight
+//! is multiplied by the albedo instead of ending the path with probability `1 - albedo`
+//! ("implicit capture"); at the boundary the weight splits into the transmitted part `w (1 - F)`,
+//! which is tallied, and the reflected part `w F`, which goes on (total internal reflection past
+//! the critical angle); a path whose weight falls below 0.01 survives Russian roulette with
+//! probability 0.1. A path that is still inside after [`MAX_EVENTS`] events is counted as lost
+//! (its weight is reported; it matters only for albedo 1).
+//!
+//! The radial grid is pbrt-v4's (`BSSRDFTable`): `r_0 = 0`, `r_j = r_1 m^(j - 1)`. Exits are
+//! binned in `ln r` around the nodes `j >= 1` (edges `r_j m^(+-1/2)`), so a bin's weight over
+//! `ln m` estimates `dF/d ln r = 2 pi r^2 R(r)` at its node up to second order in `ln m`, and
+//! `R(r_j)` (exit flux per unit area per unit entered flux, per mean free path squared) follows.
+
+use rayon::prelude::*;
+
+use crate::sampling::{mix64, Pcg32};
+
+/// Events after which a path still inside is given up (and its weight reported as lost).
+pub const MAX_EVENTS: u32 = 1 << 20;
+
+/// A homogeneous half-space in optical units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HalfSpace {
+    /// Single-scattering albedo `sigma_s / sigma_t`, in `[0, 1]`.
+    pub albedo: f64,
+    /// Henyey-Greenstein asymmetry, `|g| < 1`.
+    pub g: f64,
+    /// Relative index of the boundary, inside over outside, `>= 1`.
+    pub eta: f64,
+}
+
+/// The geometric radius grid: `r_0 = 0`, `r_j = r1 ratio^(j - 1)` for `j` in `1..n`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RadialGrid {
+    /// The first non-zero radius, mean free paths.
+    pub r1: f64,
+    /// The ratio of neighbouring radii, `> 1`.
+    pub ratio: f64,
+    /// The number of nodes, `r_0 = 0` included.
+    pub n: usize,
+}
+
+impl RadialGrid {
+    /// pbrt-v4's grid: 64 radii from 0 and 2.5e-3 up by factors of 1.2 (to about 203).
+    pub const PBRT: RadialGrid = RadialGrid {
+        r1: 2.5e-3,
+        ratio: 1.2,
+        n: 64,
+    };
+
+    /// Radius of node `j`.
+    pub fn radius(&self, j: usize) -> f64 {
+        if j == 0 {
+            0.0
+        } else {
+            self.r1 * self.ratio.powi(j as i32 - 1)
+        }
+    }
+
+    /// The bin (node index `>= 1`) whose `ln r` interval holds `r`, if any.
+    fn bin(&self, r: f64) -> Option<usize> {
+        if r <= 0.0 {
+            return None;
+        }
+        let k = ((r / self.r1).ln() / self.ratio.ln()).round();
+        (k >= 0.0 && k < (self.n - 1) as f64).then(|| k as usize + 1)
+    }
+}
+
+/// The sums of a set of paths.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Tally {
+    /// Paths traced.
+    pub paths: u64,
+    /// Per path, exited weight of all orders: sum and sum of squares.
+    pub total: (f64, f64),
+    /// The same for light scattered exactly once.
+    pub single: (f64, f64),
+    /// The same for light scattered twice or more.
+    pub multiple: (f64, f64),
+    /// Weight of paths given up after [`MAX_EVENTS`].
+    pub lost: f64,
+    /// Exited weight scattered twice or more, per radial bin (index = node, 0 unused).
+    pub bins: Vec<f64>,
+    /// Scattering events, all paths.
+    pub events: u64,
+}
+
+/// Uniform in the open interval (0, 1).
+#[inline]
+fn uniform(rng: &mut Pcg32) -> f64 {
+    (rng.next_u32() as f64 + 0.5) * (1.0 / 4_294_967_296.0)
+}
+
+/// Fresnel reflectance of unpolarised light meeting the boundary from inside at cosine `cos_i`,
+/// for relative index `eta` (inside over outside): 1 past the critical angle.
+fn fresnel_inside(cos_i: f64, eta: f64) -> f64 {
+    if eta == 1.0 {
+        return 0.0;
+    }
+    let sin2_t = (1.0 - cos_i * cos_i).max(0.0) * eta * eta;
+    if sin2_t >= 1.0 {
+        return 1.0;
+    }
+    let cos_t = (1.0 - sin2_t).sqrt();
+    // Outside over inside is 1 / eta.
+    let e = 1.0 / eta;
+    let r_parl = (e * cos_i - cos_t) / (e * cos_i + cos_t);
+    let r_perp = (cos_i - e * cos_t) / (cos_i + e * cos_t);
+    0.5 * (r_parl * r_parl + r_perp * r_perp)
+}
+
+/// A direction at cosine `cos_t` and azimuth `phi` from unit `d`.
+fn deflect(d: [f64; 3], cos_t: f64, phi: f64) -> [f64; 3] {
+    let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
+    // Frisvad-style basis (Duff et al. 2017's branchless form).
+    let s = 1f64.copysign(d[2]);
+    let a = -1.0 / (s + d[2]);
+    let b = d[0] * d[1] * a;
+    let t1 = [1.0 + s * d[0] * d[0] * a, s * b, -s * d[0]];
+    let t2 = [b, s + d[1] * d[1] * a, -d[1]];
+    let (sp, cp) = phi.sin_cos();
+    let (x, y) = (sin_t * cp, sin_t * sp);
+    [
+        x * t1[0] + y * t2[0] + cos_t * d[0],
+        x * t1[1] + y * t2[1] + cos_t * d[1],
+        x * t1[2] + y * t2[2] + cos_t * d[2],
+    ]
+}
+
+/// HG cosine between the old and new directions for sample `u` (pbrt's convention).
+fn hg_cos(g: f64, u: f64) -> f64 {
+    if g.abs() < 1e-3 {
+        return 1.0 - 2.0 * u;
+    }
+    let s = (1.0 - g * g) / (1.0 - g + 2.0 * g * u);
+    ((1.0 + g * g - s * s) / (2.0 * g)).clamp(-1.0, 1.0)
+}
+
+/// Traces `paths` paths with the generator `(seed, stream)`.
+pub fn trace(medium: HalfSpace, grid: RadialGrid, paths: u64, seed: u64, stream: u64) -> Tally {
+    let mut rng = Pcg32::new(seed, stream);
+    let mut t = Tally {
+        bins: vec![0.0; grid.n],
+        ..Tally::default()
+    };
+    for _ in 0..paths {
+        let (mut p, mut d) = ([0.0f64; 3], [0.0, 0.0, 1.0f64]);
+        let (mut w, mut order) = (1.0f64, 0u32);
+        let (mut single, mut multiple) = (0.0f64, 0.0f64);
+        let mut events = 0u32;
+        loop {
+            let s = -uniform(&mut rng).ln();
+            let z = p[2] + s * d[2];
+            if z < 0.0 {
+                // Reaches the boundary: transmit w (1 - F), reflect w F.
+                let t_hit = p[2] / -d[2];
+                p = [p[0] + t_hit * d[0], p[1] + t_hit * d[1], 0.0];
+                let f = fresnel_inside(-d[2], medium.eta);
+                let out = w * (1.0 - f);
+                if out > 0.0 {
+                    if order == 1 {
+                        single += out;
+                    } else if order >= 2 {
+                        multiple += out;
+                        if let Some(k) = grid.bin(p[0].hypot(p[1])) {
+                            t.bins[k] += out;
+                        }
+                    }
+                }
+                w *= f;
+                d[2] = -d[2];
+                if w <= 0.0 {
+                    break;
+                }
+            } else {
+                p = [p[0] + s * d[0], p[1] + s * d[1], z];
+                w *= medium.albedo;
+                order += 1;
+                let cos_t = hg_cos(medium.g, uniform(&mut rng));
+                d = deflect(d, cos_t, 2.0 * std::f64::consts::PI * uniform(&mut rng));
+            }
+            events += 1;
+            if w < 0.01 {
+                if uniform(&mut rng) < 0.1 {
+                    w *= 10.0;
+                } else {
+                    break;
+                }
+            }
+            if events >= MAX_EVENTS {
+                t.lost += w;
+                break;
+            }
+        }
+        let total = single + multiple;
+        t.paths += 1;
+        t.events += events as u64;
+        t.total.0 += total;
+        t.total.1 += total * total;
+        t.single.0 += single;
+        t.single.1 += single * single;
+        t.multiple.0 += multiple;
+        t.multiple.1 += multiple * multiple;
+    }
+    t
+}
+
+/// A mean and its standard error from a per-path sum and sum of squares over `n` paths.
+pub fn mean_se(sums: (f64, f64), n: u64) -> (f64, f64) {
+    let n = n as f64;
+    let mean = sums.0 / n;
+    let var = (sums.1 / n - mean * mean).max(0.0);
+    (mean, (var / (n - 1.0).max(1.0)).sqrt())
+}
+
+/// A profile estimated from batches of paths.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Estimate {
+    /// Paths traced.
+    pub paths: u64,
+    /// Scattering events traced.
+    pub events: u64,
+    /// Total reflectance (all orders) per unit entered flux, and its standard error.
+    pub total: (f64, f64),
+    /// Once-scattered reflectance and its standard error.
+    pub single: (f64, f64),
+    /// Reflectance of light scattered twice or more and its standard error.
+    pub multiple: (f64, f64),
+    /// Fraction of the entered flux given up after [`MAX_EVENTS`] events.
+    pub lost: f64,
+    /// `R(r_j)` of light scattered twice or more, per unit area (mean free paths^-2) per unit
+    /// entered flux, node `j = 0` copied from `j = 1`.
+    pub profile: Vec<f64>,
+    /// The standard error of each `profile` entry, from the spread of the batches.
+    pub profile_se: Vec<f64>,
+}
+
+/// `batches` batches of `per_batch` paths, in parallel, each with its own stream of `seed`:
+/// the result does not depend on the thread count.
+pub fn estimate(medium: HalfSpace, grid: RadialGrid, batches: u64, per_batch: u64, seed: u64) -> Estimate {
+    let tallies: Vec<Tally> = (0..batches)
+        .into_par_iter()
+        .map(|b| trace(medium, grid, per_batch, mix64(seed), b))
+        .collect();
+    let mut sum = Tally {
+        bins: vec![0.0; grid.n],
+        ..Tally::default()
+    };
+    for t in &tallies {
+        sum.paths += t.paths;
+        sum.events += t.events;
+        sum.lost += t.lost;
+        for (a, b) in [
+            (&mut sum.total, t.total),
+            (&mut sum.single, t.single),
+            (&mut sum.multiple, t.multiple),
+        ] {
+            a.0 += b.0;
+            a.1 += b.1;
+        }
+        for (a, b) in sum.bins.iter_mut().zip(&t.bins) {
+            *a += b;
+        }
+    }
+    // Bin weight per path per ln r, then per unit area: dF/dln r = 2 pi r^2 R.
+    let to_profile = |j: usize, w: f64, n: f64| {
+        let r = grid.radius(j);
+        w / (n * grid.ratio.ln() * 2.0 * std::f64::consts::PI * r * r)
+    };
+    let mut profile = vec![0.0; grid.n];
+    let mut profile_se = vec![0.0; grid.n];
+    let n = sum.paths as f64;
+    for j in 1..grid.n {
+        profile[j] = to_profile(j, sum.bins[j], n);
+        if batches > 1 {
+            let per: Vec<f64> = tallies
+                .iter()
+                .map(|t| to_profile(j, t.bins[j], t.paths as f64))
+                .collect();
+            let var = per.iter().map(|v| (v - profile[j]).powi(2)).sum::<f64>() / (batches - 1) as f64;
+            profile_se[j] = (var / batches as f64).sqrt();
+        }
+    }
+    profile[0] = profile[1];
+    profile_se[0] = profile_se[1];
+    Estimate {
+        paths: sum.paths,
+        events: sum.events,
+        total: mean_se(sum.total, sum.paths),
+        single: mean_se(sum.single, sum.paths),
+        multiple: mean_se(sum.multiple, sum.paths),
+        lost: sum.lost / n,
+        profile,
+        profile_se,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::medium::chandrasekhar::{normal_incidence_reflectance, normal_incidence_single_reflectance};
+
+    /// At eta 1 and isotropic scattering the total reflectance is `1 - H(1) sqrt(1 - w)` and
+    /// the once-scattered part `(w/2)(1 - ln 2)`: both within 3 standard errors (per-path
+    /// variance of 4000 paths; plus 1e-4 absolute for the radial bins' nothing and rounding).
+    #[test]
+    fn monte_carlo_matches_chandrasekhars_reflectance_at_eta_one() {
+        for (k, albedo) in [0.3, 0.8, 0.99].into_iter().enumerate() {
+            let m = HalfSpace {
+                albedo,
+                g: 0.0,
+                eta: 1.0,
+            };
+            let e = estimate(m, RadialGrid::PBRT, 4, 1000, 29 + k as u64);
+            let exact = normal_incidence_reflectance(albedo);
+            let (r, se) = e.total;
+            assert!(se > 0.0 && se < 0.05 * exact, "albedo {albedo}: se {se}");
+            assert!((r - exact).abs() < 3.0 * se, "albedo {albedo}: {r} +- {se} vs {exact}");
+            let single = normal_incidence_single_reflectance(albedo);
+            assert!(
+                (e.single.0 - single).abs() < 3.0 * e.single.1,
+                "albedo {albedo}: single {:?} vs {single}",
+                e.single
+            );
+            assert!((e.single.0 + e.multiple.0 - r).abs() < 1e-12);
+            assert_eq!(e.lost, 0.0);
+        }
+    }
+
+    /// The binned profile integrates back to the multiple-scattering reflectance: the bins cover
+    /// `r_1 / sqrt(m)` to `r_63 sqrt(m)`, and (midpoint rule in `ln r`) integrate exactly what
+    /// fell into them.
+    #[test]
+    fn profile_integrates_to_the_binned_reflectance() {
+        let grid = RadialGrid::PBRT;
+        let m = HalfSpace {
+            albedo: 0.9,
+            g: 0.0,
+            eta: 1.3,
+        };
+        let e = estimate(m, grid, 4, 500, 7);
+        let integral: f64 = (1..grid.n)
+            .map(|j| {
+                let r = grid.radius(j);
+                e.profile[j] * 2.0 * std::f64::consts::PI * r * r * grid.ratio.ln()
+            })
+            .sum();
+        // Nearly all of the multiply scattered light lands inside [r_1/sqrt(m), r_63 sqrt(m)].
+        assert!(
+            integral <= e.multiple.0 * (1.0 + 1e-12) && integral > 0.99 * e.multiple.0,
+            "{integral} vs {:?}",
+            e.multiple
+        );
+        assert!(e.profile_se.iter().all(|s| s.is_finite() && *s >= 0.0));
+    }
+
+    /// Nothing absorbs at albedo 1, so everything that enters leaves (or is reported lost):
+    /// exactly at eta 1, where no weight is split; within 3 standard errors behind a Fresnel
+    /// boundary, where Russian roulette makes the per-path weight vary.
+    #[test]
+    fn conservative_medium_returns_all_light() {
+        let e = estimate(
+            HalfSpace {
+                albedo: 1.0,
+                g: 0.5,
+                eta: 1.0,
+            },
+            RadialGrid::PBRT,
+            2,
+            200,
+            3,
+        );
+        assert!((e.total.0 + e.lost - 1.0).abs() < 1e-9, "{:?} lost {}", e.total, e.lost);
+        let e = estimate(
+            HalfSpace {
+                albedo: 1.0,
+                g: 0.0,
+                eta: 1.5,
+            },
+            RadialGrid::PBRT,
+            2,
+            400,
+            3,
+        );
+        assert!(
+            (e.total.0 + e.lost - 1.0).abs() < 3.0 * e.total.1,
+            "{:?} lost {}",
+            e.total,
+            e.lost
+        );
+    }
+
+    #[test]
+    fn fresnel_inside_is_continuous_and_total_past_the_critical_angle() {
+        let eta = 1.5f64;
+        let critical = (1.0 - 1.0 / (eta * eta)).sqrt();
+        assert_eq!(fresnel_inside(critical * 0.999, eta), 1.0);
+        let normal = ((eta - 1.0) / (eta + 1.0)).powi(2);
+        assert!((fresnel_inside(1.0, eta) - normal).abs() < 1e-12);
+        // Agrees with the renderer's Fresnel (relative index outside over inside).
+        for c in [0.8f64, 0.9, 0.99] {
+            let r = crate::medium::fresnel::fr_dielectric(c as f32, 1.0 / eta as f32) as f64;
+            assert!((fresnel_inside(c, eta) - r).abs() < 1e-5, "{c}");
+        }
+    }
+}
