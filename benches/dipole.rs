@@ -7,6 +7,11 @@
 //! at 10 mm per scene unit. Each iteration evaluates one surface point, cycling through 256
 //! fixed points over the sphere; the threshold is the renderer's default `dipole_epsilon`.
 //!
+//! The `profile_eval` group (issue 29) times one profile evaluation `Rd(r^2)` (all three
+//! channels) of the dipole against the tabulated profile of the same skin1 coefficients,
+//! cycling through 1024 squared distances spread geometrically over the distances the sum sees;
+//! `dipole_sum/*_tabulated` is the hierarchical and brute-force sum with the tabulated profile.
+//!
 //! `cargo bench --bench dipole -- --warm-up-time 1 --measurement-time 3`
 
 use std::hint::black_box;
@@ -19,6 +24,7 @@ use translucent::integrator::octree::{Octree, SamplePoint};
 use translucent::medium::dipole::Dipole;
 use translucent::medium::fresnel::fr_dielectric;
 use translucent::medium::presets;
+use translucent::medium::tabulated_profile::TabulatedProfile;
 use translucent::spectrum::Rgb;
 
 fn cloud(n: u32) -> Octree {
@@ -41,7 +47,25 @@ fn bench(c: &mut Criterion) {
     let skin = presets::find("skin1").expect("skin1 preset");
     let (sigma_a, sigma_s) = skin.coefficients(10.0, 0.0);
     let rd = Dipole::new(sigma_a, sigma_s, 0.0, skin.eta);
+    let tab = TabulatedProfile::new(sigma_a, sigma_s, 0.0, skin.eta).expect("skin's eta 1.3 is tabulated");
     let epsilon = 0.05;
+    let r2s: Vec<f32> = (0..1024).map(|k| 1e-6 * 1e7f32.powf(k as f32 / 1023.0)).collect();
+    let mut eval = c.benchmark_group("profile_eval");
+    eval.bench_function("dipole", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            i = (i + 1) % r2s.len();
+            black_box(rd.rd_squared(black_box(r2s[i])))
+        })
+    });
+    eval.bench_function("tabulated", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            i = (i + 1) % r2s.len();
+            black_box(tab.rd_squared(black_box(r2s[i])))
+        })
+    });
+    eval.finish();
     let queries: Vec<Vec3> = fibonacci_directions(256).collect();
     let mut group = c.benchmark_group("dipole_sum");
     for n in [1_000u32, 10_000, 100_000] {
@@ -60,6 +84,22 @@ fn bench(c: &mut Criterion) {
                 black_box(tree.radiant_exitance_exact(black_box(queries[i]), &rd))
             })
         });
+        group.bench_with_input(BenchmarkId::new("hierarchical_tabulated", n), &tree, |b, tree| {
+            let mut i = 0;
+            b.iter(|| {
+                i = (i + 1) % queries.len();
+                black_box(tree.radiant_exitance(black_box(queries[i]), &tab, epsilon))
+            })
+        });
+        if n <= 10_000 {
+            group.bench_with_input(BenchmarkId::new("brute_force_tabulated", n), &tree, |b, tree| {
+                let mut i = 0;
+                b.iter(|| {
+                    i = (i + 1) % queries.len();
+                    black_box(tree.radiant_exitance_exact(black_box(queries[i]), &tab))
+                })
+            });
+        }
     }
     group.finish();
 }

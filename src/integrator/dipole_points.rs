@@ -1,7 +1,9 @@
 //! The first pass of Jensen and Buhler 2002 ("A Rapid Hierarchical Rendering Technique for
 //! Translucent Materials", section 3.1): irradiance samples over each dipole-lit object.
 //!
-//! For every sphere whose material has `multiple_scattering = "dipole"`, `render.dipole_points`
+//! For every sphere whose material has `multiple_scattering = "dipole"` (or `"tabulated"`: the
+//! same points and sum with the tabulated profile of [`crate::medium::tabulated_profile`] in
+//! the dipole's place), `render.dipole_points`
 //! points are placed evenly over its surface on a spherical Fibonacci lattice (Marques et al.
 //! 2013), rotated by a rotation drawn from the scene seed; each stands for `4 pi R^2 / n` of
 //! area. On a triangle mesh the points are spread by area
@@ -42,6 +44,7 @@ use crate::geometry::ray::offset_origin;
 use crate::geometry::Shape;
 use crate::medium::dipole::Dipole;
 use crate::medium::fresnel::fr_dielectric;
+use crate::medium::tabulated_profile::TabulatedProfile;
 use crate::medium::{Medium, MultipleScattering};
 use crate::sampling::{mix64, Pcg32};
 use crate::scene::Scene;
@@ -53,6 +56,9 @@ use crate::stats::Stats;
 pub struct DipoleCloud {
     /// The homogeneous dipole of the object's medium.
     pub dipole: Dipole,
+    /// The tabulated profile of the same coefficients, used in the dipole's place when the
+    /// material asks for `multiple_scattering = "tabulated"`.
+    pub tabulated: Option<TabulatedProfile>,
     /// The clustered sample points.
     pub octree: Octree,
     /// The clustering threshold (node area / distance^2).
@@ -66,6 +72,7 @@ impl fmt::Debug for DipoleCloud {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.debug_struct("DipoleCloud")
             .field("dipole", &self.dipole)
+            .field("tabulated", &self.tabulated.is_some())
             .field("points", &self.octree.len())
             .field("epsilon", &self.epsilon)
             .field("per_light", &self.per_light.lights())
@@ -77,7 +84,10 @@ impl DipoleCloud {
     /// `M(x) = sum_i Rd(|x - x_i|) E_i A_i` at surface point `x`, evaluated hierarchically.
     #[inline]
     pub fn radiant_exitance(&self, x: Vec3) -> Rgb {
-        self.octree.radiant_exitance(x, &self.dipole, self.epsilon)
+        match &self.tabulated {
+            Some(t) => self.octree.radiant_exitance(x, t, self.epsilon),
+            None => self.octree.radiant_exitance(x, &self.dipole, self.epsilon),
+        }
     }
 
     /// The multiple-scattering radiance leaving `x` with exit transmission `ft = 1 - F_r`.
@@ -95,8 +105,14 @@ impl DipoleCloud {
             return;
         }
         let mut parts = vec![Rgb::ZERO; self.per_light.lights()];
-        self.octree
-            .radiant_exitance_by_light(x, &self.dipole, self.epsilon, &self.per_light, &mut parts);
+        match &self.tabulated {
+            Some(t) => self
+                .octree
+                .radiant_exitance_by_light(x, t, self.epsilon, &self.per_light, &mut parts),
+            None => self
+                .octree
+                .radiant_exitance_by_light(x, &self.dipole, self.epsilon, &self.per_light, &mut parts),
+        }
         for (k, m) in parts.into_iter().enumerate() {
             ctx.add_light(k, m * (ft / PI));
         }
@@ -171,8 +187,9 @@ fn transmitted_irradiance_each(
 }
 
 /// The homogeneous dipole of `m`: its coefficients at the mean density and colour over
-/// `points` (object space).
-fn homogeneous_dipole(m: &Medium, points: &[Vec3]) -> Dipole {
+/// `points` (object space); with the tabulated profile of the same coefficients where the
+/// material asks for it (the scene builder has checked that the table has its `eta`).
+fn homogeneous_profiles(m: &Medium, points: &[Vec3]) -> (Dipole, Option<TabulatedProfile>) {
     let (mut d_sum, mut dc_sum) = (0.0f64, [0.0f64; 3]);
     for &p in points {
         let d = m.density().eval(p) as f64;
@@ -187,7 +204,10 @@ fn homogeneous_dipole(m: &Medium, points: &[Vec3]) -> Dipole {
     let dc_mean = Rgb::new((dc_sum[0] / n) as f32, (dc_sum[1] / n) as f32, (dc_sum[2] / n) as f32);
     let sigma_s = m.sigma_s() * dc_mean;
     let sigma_a = (m.sigma_t() * d_mean - sigma_s).max(Rgb::ZERO);
-    Dipole::new(sigma_a, sigma_s, m.g(), m.eta())
+    let tabulated = (m.multiple() == MultipleScattering::Tabulated).then(|| {
+        TabulatedProfile::new(sigma_a, sigma_s, m.g(), m.eta()).expect("the scene builder checks the tabulated eta")
+    });
+    (Dipole::new(sigma_a, sigma_s, m.g(), m.eta()), tabulated)
 }
 
 /// Irradiance sample points computed in this process so far: a timing-free check that a
@@ -208,7 +228,7 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
         .enumerate()
         .map(|(i, obj)| {
             let m = obj.medium()?;
-            if m.multiple() != MultipleScattering::Dipole {
+            if !m.multiple().uses_points() {
                 return None;
             }
             let n = settings.dipole_points;
@@ -238,7 +258,7 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
             };
             POINTS_COMPUTED.fetch_add(samples.len() as u64, Ordering::Relaxed);
             let local: Vec<Vec3> = samples.iter().map(|s| s.4).collect();
-            let dipole = homogeneous_dipole(m, &local);
+            let (dipole, tabulated) = homogeneous_profiles(m, &local);
             let groups = settings.aovs.lights;
             let lights = scene.lights.len();
             // Per point: the sample over every light, and each light's power where light
@@ -285,6 +305,7 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
             };
             Some(Arc::new(DipoleCloud {
                 dipole,
+                tabulated,
                 octree,
                 epsilon: settings.dipole_epsilon,
                 per_light,
@@ -394,6 +415,27 @@ mod tests {
         assert!((l.multiple.x - ft / PI * m).abs() < 1e-3 * l.multiple.x, "{:?}", l);
         // The far side, which no light reaches, receives only what diffuses around: nothing.
         assert!(cloud.radiant_exitance(-pole).max_element() < 1e-6 * m);
+    }
+
+    /// The tabulated profile in the same sum (issue 29): at the lit pole of a sphere of 90 mean
+    /// free paths' radius, nearly a uniformly lit plane, `M = E F_t(normal) R_multiple / c`.
+    #[test]
+    fn tabulated_sphere_exits_the_tables_multiple_reflectance_at_its_pole() {
+        let scene = sphere_scene(
+            "sigma_a = [2, 2, 2]\nsigma_s = [18, 18, 18]\neta = 1.3\nmultiple_scattering = \"tabulated\"",
+            "dipole_points = 100000",
+        );
+        let clouds = build_clouds(&scene);
+        let cloud = clouds[0].as_ref().expect("a cloud for the tabulated sphere");
+        let tab = cloud.tabulated.as_ref().expect("the tabulated profile");
+        let ft = 1.0 - fr_dielectric(1.0, 1.3);
+        let expected = ft * tab.multiple.x / tab.c;
+        let m = cloud.radiant_exitance(Vec3::Z).x;
+        assert!((m - expected).abs() < 0.03 * expected, "{m} vs {expected}");
+        // Not the dipole's number: the dipole overestimates this albedo (0.9) by far more.
+        let dipole = ft * cloud.dipole.total_reflectance().x;
+        assert!(dipole > 1.2 * m, "dipole {dipole} vs tabulated {m}");
+        assert!(cloud.radiant_exitance(-Vec3::Z).max_element() < 1e-6 * m);
     }
 
     /// A dipole-lit icosphere mesh exits the same as the analytic sphere: its cloud (points

@@ -11,6 +11,8 @@
 //! `A_node / |x - centroid|^2` is below `epsilon` contributes `Rd(|x - centroid|) P_node`;
 //! otherwise its children are visited, or, for a leaf, its points are summed one by one.
 //!
+//! The profile is any [`RadialProfile`]: the dipole or the tabulated profile.
+//!
 //! **Error criterion.** `Rd` decreases with distance ([`crate::medium::dipole`]), and every
 //! point of a node, and its centroid, lie in the node's bounds, so a clustered node's error is
 //! at most `P_node (Rd(d_min) - Rd(d_max))` per channel, with `d_min` and `d_max` the nearest
@@ -22,7 +24,29 @@ use glam::Vec3;
 
 use crate::geometry::Aabb;
 use crate::medium::dipole::Dipole;
+use crate::medium::tabulated_profile::TabulatedProfile;
 use crate::spectrum::{luminance, Rgb};
+
+/// A radial diffusion profile `Rd(r)` the sum can use: the dipole or the tabulated profile
+/// (issue 29), in inverse scene units squared, decreasing with distance for the error bound.
+pub trait RadialProfile {
+    /// `Rd` at squared distance `r2`.
+    fn rd_squared(&self, r2: f32) -> Rgb;
+}
+
+impl RadialProfile for Dipole {
+    #[inline]
+    fn rd_squared(&self, r2: f32) -> Rgb {
+        Dipole::rd_squared(self, r2)
+    }
+}
+
+impl RadialProfile for TabulatedProfile {
+    #[inline]
+    fn rd_squared(&self, r2: f32) -> Rgb {
+        TabulatedProfile::rd_squared(self, r2)
+    }
+}
 
 /// One irradiance sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -193,20 +217,20 @@ impl Octree {
     }
 
     /// `sum_i Rd(|x - p_i|) E_i A_i` over every point: the brute-force reference.
-    pub fn radiant_exitance_exact(&self, x: Vec3, rd: &Dipole) -> Rgb {
+    pub fn radiant_exitance_exact(&self, x: Vec3, rd: &impl RadialProfile) -> Rgb {
         self.points.iter().fold(Rgb::ZERO, |acc, s| {
             acc + rd.rd_squared((x - s.p).length_squared()) * s.power
         })
     }
 
     /// The hierarchical sum at `x` with threshold `epsilon` (see the module docs).
-    pub fn radiant_exitance(&self, x: Vec3, rd: &Dipole, epsilon: f32) -> Rgb {
-        self.traverse::<false>(x, rd, epsilon).0
+    pub fn radiant_exitance(&self, x: Vec3, rd: &impl RadialProfile, epsilon: f32) -> Rgb {
+        self.traverse::<false, _>(x, rd, epsilon).0
     }
 
     /// The hierarchical sum and a guaranteed bound on its error, per channel.
-    pub fn radiant_exitance_bounded(&self, x: Vec3, rd: &Dipole, epsilon: f32) -> (Rgb, Rgb) {
-        self.traverse::<true>(x, rd, epsilon)
+    pub fn radiant_exitance_bounded(&self, x: Vec3, rd: &impl RadialProfile, epsilon: f32) -> (Rgb, Rgb) {
+        self.traverse::<true, _>(x, rd, epsilon)
     }
 
     /// Per node then per light, the powers of `lights` (trees over the same points in the
@@ -231,7 +255,14 @@ impl Octree {
     /// traversal, its clusters and their centroids are this tree's, each weighted by each
     /// light's power from `powers` ([`Self::light_powers`]), so the parts sum to
     /// [`Self::radiant_exitance`] up to rounding when the lights' powers sum to this tree's.
-    pub fn radiant_exitance_by_light(&self, x: Vec3, rd: &Dipole, epsilon: f32, powers: &LightPowers, out: &mut [Rgb]) {
+    pub fn radiant_exitance_by_light(
+        &self,
+        x: Vec3,
+        rd: &impl RadialProfile,
+        epsilon: f32,
+        powers: &LightPowers,
+        out: &mut [Rgb],
+    ) {
         let k = powers.lights;
         debug_assert!(out.len() == k && powers.nodes.len() == self.nodes.len() * k);
         if self.nodes.is_empty() {
@@ -271,7 +302,7 @@ impl Octree {
         }
     }
 
-    fn traverse<const BOUND: bool>(&self, x: Vec3, rd: &Dipole, epsilon: f32) -> (Rgb, Rgb) {
+    fn traverse<const BOUND: bool, P: RadialProfile>(&self, x: Vec3, rd: &P, epsilon: f32) -> (Rgb, Rgb) {
         let mut sum = Rgb::ZERO;
         let mut bound = Rgb::ZERO;
         if self.nodes.is_empty() {

@@ -112,6 +112,17 @@ pub fn normal_incidence_single_reflectance(albedo: f64) -> f64 {
     0.5 * albedo * (1.0 - std::f64::consts::LN_2)
 }
 
+/// The radiance leaving along the normal, per unit incident flux per unit area, of the light
+/// scattered twice or more, under normal incidence at eta 1: `w (H(1)^2 - 1) / (8 pi)`, from
+/// Chandrasekhar's reflection law `I(mu, mu_0) = (w/4) F mu_0 / (mu + mu_0) H(mu) H(mu_0)` (all
+/// orders; Chandrasekhar 1950 section 47) less its single-scattering part `(w/4) F mu_0 / (mu +
+/// mu_0)`, with `pi F = 1`. A model that exits this flux as a cosine lobe gives
+/// `R_multiple / pi` instead: the ratio of the two is the head-on error of that assumption.
+pub fn normal_exit_multiple_radiance(albedo: f64) -> f64 {
+    let h = h_function(1.0, albedo);
+    albedo * (h * h - 1.0) / (8.0 * PI)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -155,6 +166,36 @@ mod tests {
                 let rhs = 1.0 + 0.5 * w * mu * h * integral;
                 assert!((h - rhs).abs() < 1e-8 * h, "w {w} mu {mu}: {h} vs {rhs}");
             }
+        }
+    }
+
+    /// Prints, for docs/dipole.md, what a flat, uniformly lit half-space at eta 1 gives head-on:
+    /// the exact multiple radiance and that of a cosine lobe carrying the exact multiple flux
+    /// (the tabulated profile's assumption), and their ratio; not a check.
+    /// `cargo test --lib chandrasekhar::tests::head_on_table -- --ignored --nocapture`
+    #[test]
+    #[ignore = "prints a table for the docs"]
+    fn head_on_table() {
+        for w in [0.3, 0.5, 0.7, 0.9, 0.95, 0.99] {
+            let exact = normal_exit_multiple_radiance(w);
+            let lobe = (normal_incidence_reflectance(w) - normal_incidence_single_reflectance(w)) / PI;
+            println!(
+                "albedo {w}: head-on multiple radiance {exact:.5}, cosine lobe {lobe:.5}, lobe / exact {:.3}",
+                lobe / exact
+            );
+        }
+    }
+
+    /// The reflection law's normalisation (used by [`normal_exit_multiple_radiance`]): its
+    /// flux over the hemisphere, `2 pi integral I(mu, 1) mu dmu` with `pi F = 1`, is the plane
+    /// albedo `1 - H(1) sqrt(1 - w)`.
+    #[test]
+    fn reflection_law_integrates_to_the_plane_albedo() {
+        for w in ALBEDOS {
+            let h1 = h_function(1.0, w);
+            let flux = 2.0 * PI * over_unit(|mu| w / (4.0 * PI) / (mu + 1.0) * h_function(mu, w) * h1 * mu);
+            let r = normal_incidence_reflectance(w);
+            assert!((flux - r).abs() < 1e-9, "w {w}: {flux} vs {r}");
         }
     }
 

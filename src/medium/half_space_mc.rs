@@ -36,7 +36,7 @@ use rayon::prelude::*;
 use crate::sampling::{mix64, Pcg32};
 
 /// Events after which a path still inside is given up (and its weight reported as lost).
-pub const MAX_EVENTS: u32 = 1 << 20;
+pub const MAX_EVENTS: u32 = 1 << 24;
 
 /// A homogeneous half-space in optical units.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -96,6 +96,17 @@ pub enum MultipleScattering {
     None,
     /// Jensen et al. 2001's dipole, integrated hierarchically (Jensen and Buhler 2002).
     Dipole,
+    /// The profile tabulated from the project's Monte Carlo ([`super::profile_table`], issue
+    /// 29), in the dipole's place in the same hierarchical integration.
+    Tabulated,
+}
+
+impl MultipleScattering {
+    /// Whether the term is a diffusion profile summed over irradiance points (the dipole or the
+    /// tabulated profile), which needs a surface to place them on.
+    pub fn uses_points(self) -> bool {
+        matches!(self, MultipleScattering::Dipole | MultipleScattering::Tabulated)
+    }
 }
 
 /// A material.

@@ -1,6 +1,8 @@
 //! Media and boundaries: phase function, Fresnel, the inside light path, boundary highlights,
-//! the dipole diffusion profile, measured presets, the material set and each object's medium.
+//! the dipole diffusion profile, the tabulated profile (its Monte Carlo, Chandrasekhar's exact
+//! check, the table and its Catmull-Rom lookup), measured presets, the material set and each object's medium.
 
+pub mod catmull_rom;
 pub mod chandrasekhar;
 pub mod dipole;
 pub mod fresnel;
@@ -11,7 +13,9 @@ pub(crate) mod material;
 pub(crate) mod microfacet;
 pub mod phase;
 pub mod presets;
+pub mod profile_table;
 pub mod sh;
+pub mod tabulated_profile;
 
 pub use interior::Medium;
 pub use material::{Material, MultipleScattering, Translucent};

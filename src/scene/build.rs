@@ -23,7 +23,9 @@ use crate::geometry::plane::Plane;
 use crate::geometry::sphere::Sphere;
 use crate::geometry::{Shape, MAX_COORD, MAX_FREQUENCY};
 use crate::light::Light;
-use crate::medium::{dipole, presets, Material, Medium, Translucent};
+use crate::medium::{
+    dipole, presets, profile_table, tabulated_profile, Material, Medium, MultipleScattering, Translucent,
+};
 use crate::spectrum::Rgb;
 
 /// Largest accepted image side, pixels.
@@ -683,7 +685,16 @@ fn coefficients(p: &KeyPath, t: &TranslucentDesc) -> BuildResult<(Rgb, Rgb, f32)
                 return fail(p.key("eta"), format!("must be > 0 (index of refraction), got {eta}"));
             }
             let g = t.g.clamp(-0.999, 0.999);
-            let (a, sp) = dipole::from_diffuse_reflectance(rd, mfp, eta);
+            let (a, sp) = if t.multiple_scattering == MultipleScattering::Tabulated {
+                // Issue 29: through the table's total reflectance, so the colour asked is the
+                // tabulated profile's.
+                match tabulated_profile::from_diffuse_reflectance(rd, mfp, eta) {
+                    Ok(c) => c,
+                    Err(e) => return fail(p.key("eta"), e.to_string()),
+                }
+            } else {
+                dipole::from_diffuse_reflectance(rd, mfp, eta)
+            };
             Ok((a, sp / (1.0 - g), eta))
         }
         _ => {
@@ -710,6 +721,14 @@ fn build_translucent(p: &KeyPath, t: &TranslucentDesc, base: &Path) -> BuildResu
     let (sigma_a, sigma_s, eta) = coefficients(p, t)?;
     if eta <= 0.0 {
         return fail(p.key("eta"), format!("must be > 0 (index of refraction), got {eta}"));
+    }
+    if t.multiple_scattering == MultipleScattering::Tabulated {
+        if let Err(e) = profile_table::embedded().eta_index(eta) {
+            return fail(
+                p.key("eta"),
+                format!("{e} (use multiple_scattering = \"dipole\" for others)"),
+            );
+        }
     }
     let density = build_density(&p.key("density"), &t.density, base)?;
     let roughness = in_range(&p.key("roughness"), t.roughness, 0.0, 1.0, "in [0, 1]")?;

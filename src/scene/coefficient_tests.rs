@@ -105,6 +105,29 @@ fn multiple_scattering_key_selects_the_dipole() {
     assert!(e.contains("sigma_s"), "{e}");
 }
 
+/// Issue 29: `multiple_scattering = "tabulated"`, its eta check, and `diffuse_reflectance`
+/// inverted through the table (not the dipole) with it.
+#[test]
+fn multiple_scattering_key_selects_the_tabulated_profile() {
+    let m = medium("sigma_a = [1, 1, 1]\nsigma_s = [1, 1, 1]\neta = 1.5\nmultiple_scattering = \"tabulated\"");
+    assert_eq!(m.multiple(), MultipleScattering::Tabulated);
+    let e = error("sigma_a = [1, 1, 1]\nsigma_s = [1, 1, 1]\neta = 1.4\nmultiple_scattering = \"tabulated\"");
+    assert!(e.contains("eta") && e.contains("1.4"), "{e}");
+    let look = "diffuse_reflectance = [0.8, 0.5, 0.2]\nmean_free_path = 0.5\neta = 1.3\n";
+    let t = medium(&format!("{look}multiple_scattering = \"tabulated\""));
+    let p = crate::medium::tabulated_profile::TabulatedProfile::new(t.sigma_a(), t.sigma_s(), t.g(), t.eta()).unwrap();
+    assert!(
+        (p.total - Rgb::new(0.8, 0.5, 0.2)).abs().max_element() < 2e-4,
+        "{}",
+        p.total
+    );
+    let d = medium(&format!("{look}multiple_scattering = \"dipole\""));
+    assert!(
+        (d.sigma_s() - t.sigma_s()).abs().max_element() > 1e-3,
+        "the two inversions differ"
+    );
+}
+
 #[test]
 fn example_scenes_build_and_render_without_nan_or_negative_pixels() {
     let scenes = [

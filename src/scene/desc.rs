@@ -475,7 +475,8 @@ pub enum MaterialDesc {
 ///
 /// The coefficients come one of four ways: `sigma_a` + `sigma_s`; `sigma_t` + `albedo`; a
 /// measured `preset` with its `preset_scale`; or the look, `diffuse_reflectance` +
-/// `mean_free_path`, inverted through the dipole (see [`crate::medium::dipole`]).
+/// `mean_free_path`, inverted through the dipole (see [`crate::medium::dipole`]), or through the
+/// table with `multiple_scattering = "tabulated"` ([`crate::medium::tabulated_profile`]).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TranslucentDesc {
@@ -520,7 +521,8 @@ pub struct TranslucentDesc {
     /// Colour (scattering albedo tint) field.
     #[serde(default, alias = "color")]
     pub colour: ColourDesc,
-    /// The multiple-scattering term: `none` (single scattering only) or `dipole`.
+    /// The multiple-scattering term: `none` (single scattering only), `dipole` or `tabulated`
+    /// (the Monte Carlo profile of [`crate::medium::profile_table`]; `eta` 1, 1.3 or 1.5).
     #[serde(default)]
     pub multiple_scattering: MultipleScattering,
 }

@@ -61,10 +61,13 @@ pub(super) fn build_volume(
             ),
         );
     };
-    if m.multiple() == MultipleScattering::Dipole {
+    if m.multiple().uses_points() {
         return fail(
             p.key("material"),
-            format!("material \"{name}\" asks for the dipole, which needs a sphere or mesh surface; a volume has none"),
+            format!(
+                "material \"{name}\" asks for a diffusion profile (multiple_scattering = \"{}\"), which needs a sphere or mesh surface; a volume has none",
+                if m.multiple() == MultipleScattering::Dipole { "dipole" } else { "tabulated" }
+            ),
         );
     }
     let bounds = match m.density() {

@@ -104,3 +104,20 @@ material = "m"
         );
     }
 }
+
+/// `multiple_scattering` (issue 29 added `"tabulated"`): the docs state the code's default and
+/// list every model the scene format accepts.
+#[test]
+fn the_scene_format_states_every_multiple_scattering_model() {
+    use translucent::medium::MultipleScattering;
+    let name = |m: MultipleScattering| serde_json::to_string(&m).unwrap();
+    states("multiple_scattering", &name(MultipleScattering::default()), None, 1);
+    let rows = rows("multiple_scattering");
+    for m in [
+        MultipleScattering::None,
+        MultipleScattering::Dipole,
+        MultipleScattering::Tabulated,
+    ] {
+        assert!(rows.iter().all(|r| r[1].contains(&name(m))), "{}: {rows:?}", name(m));
+    }
+}

@@ -352,10 +352,16 @@ fn reference_renders_example_scenes_without_nan_or_negative_pixels() {
 /// field of view (the central 0.42 x 0.42 of the lit face: slab-like). Returns the image mean
 /// of the `multiple` layer from the dipole, and from the reference with its standard error.
 fn dipole_vs_reference(albedo: f32, eta: f32, spp: u32) -> (f32, f32, f32) {
+    profile_vs_reference("dipole", albedo, eta, spp)
+}
+
+/// The `multiple` layer's image mean with the diffusion profile `model` (`dipole` or
+/// `tabulated`) and the reference's, with the reference's standard error.
+fn profile_vs_reference(model: &str, albedo: f32, eta: f32, spp: u32) -> (f32, f32, f32) {
     let sigma_s = 20.0 * albedo;
     let material = format!(
         "sigma_s = [{sigma_s}, {sigma_s}, {sigma_s}]\nsigma_a = [{a}, {a}, {a}]\ng = 0.0\neta = {eta}\n\
-         multiple_scattering = \"dipole\"",
+         multiple_scattering = \"{model}\"",
         a = 20.0 - sigma_s
     );
     let light = "[[lights]]\ntype = \"directional\"\ndirection = [0.0, 0.0, -1.0]\nirradiance = [1.0, 1.0, 1.0]";
@@ -381,6 +387,26 @@ fn dipole_vs_reference_table() {
             let (d, r, se) = dipole_vs_reference(albedo, eta, 256);
             println!(
                 "eta {eta} albedo {albedo}: dipole {d:.5}, reference {r:.5} +- {se:.5}, dipole / reference {:.3}",
+                d / r
+            );
+        }
+    }
+}
+
+/// Issue 29's comparison, with the tabulated profile beside the dipole (same scene, same
+/// reference): `cargo test --release --test integration reference::tabulated_vs_reference_table
+/// -- --ignored --nocapture`.
+#[test]
+#[ignore = "measurement for docs/dipole.md; run with --ignored --nocapture"]
+fn tabulated_vs_reference_table() {
+    for eta in [1.0, 1.3] {
+        for albedo in [0.3, 0.5, 0.7, 0.9, 0.95, 0.99] {
+            let (t, r, se) = profile_vs_reference("tabulated", albedo, eta, 256);
+            let (d, _, _) = profile_vs_reference("dipole", albedo, eta, 1);
+            println!(
+                "eta {eta} albedo {albedo}: tabulated {t:.5}, dipole {d:.5}, reference {r:.5} +- {se:.5}, \
+                 tabulated / reference {:.3}, dipole / reference {:.3}",
+                t / r,
                 d / r
             );
         }

@@ -1,0 +1,383 @@
+//! The tabulated diffusion profile (issue 29): radial searchlight profiles `R(r)` of a
+//! semi-infinite medium computed by the project's own Monte Carlo ([`super::half_space_mc`]) on
+//! pbrt-v4's grid (Pharr, Jakob and Humphreys, *Physically Based Rendering*, 4th ed., section
+//! 11.4: `BSSRDFTable`, `TabulatedBSSRDF`), stored in `data/profile_table.bin` and compiled into
+//! the binary; `examples/profile_table.rs` regenerates it.
+//!
+//! **Layout.** Per boundary index `eta` of [`ETAS`], per reduced single-scattering albedo of the
+//! grid `rho_i = (1 - e^(-8 i / (n - 1))) / (1 - e^(-8))` (pbrt-v4's, 100 albedos, denser near
+//! 1), per radius of [`RadialGrid::PBRT`] (64 radii, `r_j = 2.5e-3 * 1.2^(j - 1)` mean free
+//! paths): `R(r_j)` of the light scattered **twice or more** (the once-scattered light is the
+//! single-scattering integrator's, and the renderer's `multiple` layer holds orders `>= 2`), per
+//! unit area in mean free paths^-2 per unit flux *entered*, with its standard error; per albedo
+//! the total (all orders), once-scattered and multiply scattered reflectances with their standard
+//! errors, the paths, scattering events and wall time the Monte Carlo took.
+//!
+//! **Reduced coefficients.** The table is computed for isotropic scattering and is used through
+//! similarity theory: a medium with `sigma_s`, `g` is looked up at `sigma_s' = sigma_s (1 - g)`,
+//! `sigma_t' = sigma_a + sigma_s'` and `alpha' = sigma_s' / sigma_t'`, with radii in units of
+//! `1 / sigma_t'` (as the dipole does). The error of that is not in the table's noise.
+//!
+//! **Lookup.** Per material and channel, the 64 radial values are interpolated in albedo by a
+//! Catmull-Rom spline ([`super::catmull_rom`]) once; at run time `R(r)` is the uniform
+//! Catmull-Rom spline in `ln r` over the nodes (`r < r_1` takes `R(r_1)`, beyond `r_63` (about
+//! 203 mean free paths) zero). In scene units `R_scene(r) = sigma_t'^2 R(sigma_t' r) / c`, where
+//! `c = 2 integral_0^1 (1 - F_r(mu)) mu dmu` normalises the renderer's exit lobe `F_t(w_o) / pi`
+//! (`integrator::dipole_points`) so that the flux leaving is the table's (pbrt-v4's `Sw`).
+//!
+//! **File format** (little-endian): magic `TLPT`, format version `u32`, counts `n_eta`,
+//! `n_albedo`, `n_radius` (`u32`), `r_1` and the ratio (`f64`), the etas (`f32`), the albedos
+//! (`f64`), then per (eta, albedo) row: paths and events (`u64`), wall seconds, total, its error,
+//! single, its error, multiple, its error, lost (`f32`), the profile and its errors (`n_radius`
+//! `f32` each); last the xxh3-64 of everything before it (`u64`).
+
+use std::sync::OnceLock;
+
+use super::catmull_rom;
+use super::half_space_mc::RadialGrid;
+
+/// The boundary indices (inside over outside) the table holds: index matched, Jensen 2001's
+/// measured materials (1.3) and marble (1.5).
+pub const ETAS: [f32; 3] = [1.0, 1.3, 1.5];
+
+/// The number of albedos (pbrt-v4's).
+pub const ALBEDOS: usize = 100;
+
+/// The file format's version; a reader refuses other versions.
+pub const FORMAT_VERSION: u32 = 1;
+
+const MAGIC: &[u8; 4] = b"TLPT";
+
+/// What is wrong with a table file or a lookup.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum TableError {
+    /// The bytes do not parse as a table.
+    #[error("profile table: {0}")]
+    Format(String),
+    /// The checksum at the end does not match the contents.
+    #[error("profile table: checksum mismatch (file corrupt or edited)")]
+    Checksum,
+    /// The table holds no profile for the boundary index.
+    #[error("the tabulated profile has boundary indices {ETAS:?} only, got eta {0}")]
+    Eta(f32),
+}
+
+/// pbrt-v4's albedo grid with `n` values from 0 to 1.
+pub fn albedo_grid(n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| (1.0 - (-8.0 * i as f64 / (n - 1) as f64).exp()) / (1.0 - (-8.0f64).exp()))
+        .collect()
+}
+
+/// The Monte Carlo's result for one (eta, albedo).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    /// Paths traced.
+    pub paths: u64,
+    /// Scattering events traced.
+    pub events: u64,
+    /// Wall time of this row's Monte Carlo, seconds.
+    pub wall_s: f32,
+    /// Total reflectance (all orders) per unit entered flux, and its standard error.
+    pub total: (f32, f32),
+    /// Once-scattered reflectance and its standard error.
+    pub single: (f32, f32),
+    /// Reflectance scattered twice or more and its standard error.
+    pub multiple: (f32, f32),
+    /// Fraction of the flux given up by the Monte Carlo (long paths at albedo 1).
+    pub lost: f32,
+    /// `R(r_j)` of orders `>= 2`, mean free paths^-2 per unit entered flux.
+    pub profile: Vec<f32>,
+    /// The standard error of each `profile` entry.
+    pub profile_se: Vec<f32>,
+}
+
+/// The whole table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProfileTable {
+    /// Boundary indices.
+    pub etas: Vec<f32>,
+    /// Reduced single-scattering albedos, increasing from 0 to 1.
+    pub albedos: Vec<f64>,
+    /// The radii.
+    pub grid: RadialGrid,
+    /// Row of (eta `e`, albedo `a`) at `e * albedos.len() + a`.
+    pub rows: Vec<Row>,
+}
+
+struct Reader<'a>(&'a [u8]);
+
+impl Reader<'_> {
+    fn take<const N: usize>(&mut self) -> Result<[u8; N], TableError> {
+        if self.0.len() < N {
+            return Err(TableError::Format("truncated".into()));
+        }
+        let (a, b) = self.0.split_at(N);
+        self.0 = b;
+        Ok(a.try_into().expect("N bytes"))
+    }
+    fn u32(&mut self) -> Result<u32, TableError> {
+        self.take().map(u32::from_le_bytes)
+    }
+    fn u64(&mut self) -> Result<u64, TableError> {
+        self.take().map(u64::from_le_bytes)
+    }
+    fn f32(&mut self) -> Result<f32, TableError> {
+        self.take().map(f32::from_le_bytes)
+    }
+    fn f64(&mut self) -> Result<f64, TableError> {
+        self.take().map(f64::from_le_bytes)
+    }
+}
+
+impl ProfileTable {
+    /// The table as bytes of the file format, checksum included.
+    pub fn encode(&self) -> Vec<u8> {
+        let mut b = Vec::new();
+        b.extend_from_slice(MAGIC);
+        b.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+        for n in [self.etas.len(), self.albedos.len(), self.grid.n] {
+            b.extend_from_slice(&(n as u32).to_le_bytes());
+        }
+        b.extend_from_slice(&self.grid.r1.to_le_bytes());
+        b.extend_from_slice(&self.grid.ratio.to_le_bytes());
+        self.etas.iter().for_each(|e| b.extend_from_slice(&e.to_le_bytes()));
+        self.albedos.iter().for_each(|a| b.extend_from_slice(&a.to_le_bytes()));
+        for r in &self.rows {
+            b.extend_from_slice(&r.paths.to_le_bytes());
+            b.extend_from_slice(&r.events.to_le_bytes());
+            for v in [
+                r.wall_s,
+                r.total.0,
+                r.total.1,
+                r.single.0,
+                r.single.1,
+                r.multiple.0,
+                r.multiple.1,
+                r.lost,
+            ] {
+                b.extend_from_slice(&v.to_le_bytes());
+            }
+            r.profile
+                .iter()
+                .chain(&r.profile_se)
+                .for_each(|v| b.extend_from_slice(&v.to_le_bytes()));
+        }
+        let sum = xxhash_rust::xxh3::xxh3_64(&b);
+        b.extend_from_slice(&sum.to_le_bytes());
+        b
+    }
+
+    /// Parses and checks the file format.
+    pub fn decode(bytes: &[u8]) -> Result<ProfileTable, TableError> {
+        if bytes.len() < 8 + 4 {
+            return Err(TableError::Format("too short".into()));
+        }
+        let (body, sum) = bytes.split_at(bytes.len() - 8);
+        if xxhash_rust::xxh3::xxh3_64(body) != u64::from_le_bytes(sum.try_into().expect("8 bytes")) {
+            return Err(TableError::Checksum);
+        }
+        let mut r = Reader(body);
+        if &r.take::<4>()? != MAGIC {
+            return Err(TableError::Format("not a profile table".into()));
+        }
+        let version = r.u32()?;
+        if version != FORMAT_VERSION {
+            return Err(TableError::Format(format!(
+                "version {version}, this build reads {FORMAT_VERSION}"
+            )));
+        }
+        let (ne, na, nr) = (r.u32()? as usize, r.u32()? as usize, r.u32()? as usize);
+        if ne == 0 || ne > 64 || !(2..=4096).contains(&na) || !(4..=1024).contains(&nr) {
+            return Err(TableError::Format(format!("bad sizes {ne} x {na} x {nr}")));
+        }
+        let grid = RadialGrid {
+            r1: r.f64()?,
+            ratio: r.f64()?,
+            n: nr,
+        };
+        let etas = (0..ne).map(|_| r.f32()).collect::<Result<Vec<_>, _>>()?;
+        let albedos = (0..na).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
+        let mut rows = Vec::with_capacity(ne * na);
+        for _ in 0..ne * na {
+            let (paths, events) = (r.u64()?, r.u64()?);
+            let v: Vec<f32> = (0..8).map(|_| r.f32()).collect::<Result<_, _>>()?;
+            let profile = (0..nr).map(|_| r.f32()).collect::<Result<Vec<_>, _>>()?;
+            let profile_se = (0..nr).map(|_| r.f32()).collect::<Result<Vec<_>, _>>()?;
+            rows.push(Row {
+                paths,
+                events,
+                wall_s: v[0],
+                total: (v[1], v[2]),
+                single: (v[3], v[4]),
+                multiple: (v[5], v[6]),
+                lost: v[7],
+                profile,
+                profile_se,
+            });
+        }
+        if !r.0.is_empty() {
+            return Err(TableError::Format("trailing bytes".into()));
+        }
+        Ok(ProfileTable {
+            etas,
+            albedos,
+            grid,
+            rows,
+        })
+    }
+
+    /// The index of boundary `eta` in the table (within 1e-3).
+    pub fn eta_index(&self, eta: f32) -> Result<usize, TableError> {
+        self.etas
+            .iter()
+            .position(|e| (e - eta).abs() < 1e-3)
+            .ok_or(TableError::Eta(eta))
+    }
+
+    /// The rows of boundary `e`.
+    pub fn rows_of(&self, e: usize) -> &[Row] {
+        &self.rows[e * self.albedos.len()..(e + 1) * self.albedos.len()]
+    }
+
+    /// The interpolated total reflectance (all orders, per unit entered flux) at reduced albedo
+    /// `albedo` for boundary `e`.
+    pub fn total_reflectance(&self, e: usize, albedo: f64) -> f64 {
+        let totals: Vec<f64> = self.rows_of(e).iter().map(|r| r.total.0 as f64).collect();
+        catmull_rom::eval(&self.albedos, &totals, albedo)
+    }
+
+    /// The reduced albedo whose interpolated total reflectance is `reflectance` (boundary `e`).
+    pub fn albedo_for(&self, e: usize, reflectance: f64) -> f64 {
+        let totals: Vec<f64> = self.rows_of(e).iter().map(|r| r.total.0 as f64).collect();
+        catmull_rom::invert(&self.albedos, &totals, reflectance)
+    }
+}
+
+/// The bytes of `data/profile_table.bin`, compiled in.
+const EMBEDDED: &[u8] = include_bytes!("../../data/profile_table.bin");
+
+/// The table compiled into this build; its decoding is checked by the tests, so a failure here
+/// is a build from a corrupt checkout.
+pub fn embedded() -> &'static ProfileTable {
+    static TABLE: OnceLock<ProfileTable> = OnceLock::new();
+    TABLE.get_or_init(|| ProfileTable::decode(EMBEDDED).expect("data/profile_table.bin: run examples/profile_table.rs"))
+}
+
+/// `c = 2 integral_0^1 (1 - F_r(mu, eta)) mu dmu`: the fraction of a cosine-weighted lobe that
+/// the boundary transmits, from outside (composite Simpson, 512 panels).
+pub fn exit_normalisation(eta: f32) -> f32 {
+    let n = 512;
+    let f = |mu: f64| 2.0 * (1.0 - super::fresnel::fr_dielectric(mu as f32, eta) as f64) * mu;
+    let h = 1.0 / n as f64;
+    let mut s = f(0.0) + f(1.0);
+    for i in 1..n {
+        s += f(i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 };
+    }
+    (s * h / 3.0) as f32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::medium::chandrasekhar::{normal_incidence_reflectance, normal_incidence_single_reflectance};
+
+    #[test]
+    fn embedded_table_decodes_round_trips_and_has_the_stated_layout() {
+        let t = embedded();
+        assert_eq!(t.etas, ETAS.to_vec());
+        assert_eq!(t.albedos, albedo_grid(ALBEDOS));
+        assert_eq!(t.grid, RadialGrid::PBRT);
+        assert_eq!(t.rows.len(), ETAS.len() * ALBEDOS);
+        assert_eq!(t.encode(), EMBEDDED);
+        assert!(t.rows.iter().all(|r| r.paths >= 8192 && r.profile.len() == 64));
+        // A flipped byte is caught by the checksum, a wrong version by the header.
+        let mut bad = EMBEDDED.to_vec();
+        bad[100] ^= 1;
+        assert_eq!(ProfileTable::decode(&bad), Err(TableError::Checksum));
+        let mut other = t.clone();
+        other.rows.truncate(1);
+        other.etas.truncate(1);
+        other.albedos.truncate(1);
+        assert!(matches!(
+            ProfileTable::decode(&other.encode()),
+            Err(TableError::Format(_))
+        ));
+    }
+
+    /// Issue 29's exact check: at eta 1 every tabulated albedo's total reflectance is within
+    /// 0.5 % of `1 - H(1) sqrt(1 - albedo)` (the Monte Carlo is isotropic and index-matched, so
+    /// nothing but its noise, about 0.07 % (1 sigma) by construction, separates them).
+    #[test]
+    fn total_reflectance_matches_chandrasekhar_at_every_albedo() {
+        let t = embedded();
+        let e = t.eta_index(1.0).unwrap();
+        for (row, &albedo) in t.rows_of(e).iter().zip(&t.albedos) {
+            let exact = normal_incidence_reflectance(albedo);
+            let got = row.total.0 as f64;
+            assert!(
+                (got - exact).abs() <= 5e-3 * exact + 1e-9,
+                "albedo {albedo}: {got} vs {exact}"
+            );
+            let single = normal_incidence_single_reflectance(albedo);
+            assert!(
+                (row.single.0 as f64 - single).abs() <= 4.0 * row.single.1 as f64 + 1e-7,
+                "albedo {albedo}: single {:?} vs {single}",
+                row.single
+            );
+        }
+    }
+
+    /// The radial profile integrates to the multiply scattered reflectance: midpoint rule in
+    /// `ln r` over the nodes, within 1 % (the flux inside `r_1 / sqrt(1.2)` and beyond
+    /// `r_63 sqrt(1.2)` is missing) for albedos up to 0.999, at every eta.
+    #[test]
+    fn profiles_integrate_to_the_multiple_reflectance() {
+        let t = embedded();
+        for e in 0..t.etas.len() {
+            for (row, &albedo) in t.rows_of(e).iter().zip(&t.albedos) {
+                if albedo > 0.999 || row.multiple.0 < 1e-4 {
+                    continue;
+                }
+                let integral: f64 = (1..t.grid.n)
+                    .map(|j| {
+                        let r = t.grid.radius(j);
+                        row.profile[j] as f64 * 2.0 * std::f64::consts::PI * r * r * t.grid.ratio.ln()
+                    })
+                    .sum();
+                let m = row.multiple.0 as f64;
+                assert!(
+                    (integral - m).abs() < 0.01 * m,
+                    "eta {} albedo {albedo}: {integral} vs {m}",
+                    t.etas[e]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn reflectance_rises_with_albedo_and_falls_with_eta() {
+        let t = embedded();
+        for e in 0..t.etas.len() {
+            let rows = t.rows_of(e);
+            for k in 1..rows.len() {
+                assert!(rows[k].total.0 > rows[k - 1].total.0, "eta {} row {k}", t.etas[e]);
+            }
+        }
+        for a in [0.5, 0.9, 0.99] {
+            let r: Vec<f64> = (0..t.etas.len()).map(|e| t.total_reflectance(e, a)).collect();
+            assert!(r[0] > r[1] && r[1] > r[2], "{a}: {r:?}");
+        }
+    }
+
+    #[test]
+    fn exit_normalisation_is_one_when_index_matched_and_the_known_hemispherical_value() {
+        assert!((exit_normalisation(1.0) - 1.0).abs() < 1e-6);
+        // 1 - 2 integral F_r mu dmu from outside: 0.0918 of a cosine lobe reflects at 1.5.
+        assert!(
+            (exit_normalisation(1.5) - (1.0 - 0.0918)).abs() < 2e-3,
+            "{}",
+            exit_normalisation(1.5)
+        );
+    }
+}

@@ -1,0 +1,249 @@
+//! One material's tabulated diffusion profile: the table of [`super::profile_table`] looked up at
+//! the material's reduced albedo per RGB channel and scaled to scene units, and the colour
+//! inversion of `diffuse_reflectance` + `mean_free_path` through the table's total reflectance
+//! (pbrt-v4's `SubsurfaceFromDiffuse` with `InvertCatmullRom`; Pharr, Jakob and Humphreys,
+//! *Physically Based Rendering*, 4th ed., section 11.4.4).
+//!
+//! `R(r)` here is in inverse scene units squared, per unit flux entered at the point of
+//! incidence, normalised by the exit lobe's `c` (see [`super::profile_table`]): the renderer's
+//! `F_t(w_o) / pi * sum R E A` then leaves with the table's flux. Evaluation costs one `ln` per
+//! call (shared by the channels: `ln(sigma_t' r) = ln r + ln sigma_t'`) and a four-tap uniform
+//! Catmull-Rom spline in `ln r` per channel.
+
+use super::catmull_rom;
+use super::profile_table::{embedded, exit_normalisation, ProfileTable, TableError};
+use crate::spectrum::Rgb;
+
+/// Radii per channel (the table's grid, pbrt-v4's 64).
+pub const RADII: usize = 64;
+
+/// The tabulated profile of one homogeneous medium, per channel. Lengths in scene units.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TabulatedProfile {
+    /// `R(r_j)` in mean free paths^-2 at the channel's reduced albedo, node by node.
+    radial: [[f32; RADII]; 3],
+    /// `ln sigma_t' - ln r_1` per channel, to turn `ln r` into a node coordinate.
+    offset: [f32; 3],
+    /// `sigma_t'^2 / c` per channel (0 for an empty channel).
+    scale: [f32; 3],
+    /// `1 / ln(ratio)` of the radial grid.
+    inv_ln_ratio: f32,
+    /// Reduced albedo `alpha'` per channel.
+    pub alpha_prime: Rgb,
+    /// Reduced extinction `sigma_t'`, inverse scene units.
+    pub sigma_t_prime: Rgb,
+    /// The table's total reflectance (all orders, per unit entered flux) at `alpha'`.
+    pub total: Rgb,
+    /// The table's reflectance of orders `>= 2` at `alpha'` (what the profile integrates to,
+    /// times `1 / c`, up to interpolation and the tail beyond the last radius).
+    pub multiple: Rgb,
+    /// The exit lobe's normalisation `c` at the medium's index.
+    pub c: f32,
+}
+
+impl TabulatedProfile {
+    /// The profile of a medium with `sigma_a`, `sigma_s` (>= 0), HG `g` and index `eta`, from
+    /// the compiled-in table; an error when the table has no profile for `eta`.
+    pub fn new(sigma_a: Rgb, sigma_s: Rgb, g: f32, eta: f32) -> Result<TabulatedProfile, TableError> {
+        Self::from_table(embedded(), sigma_a, sigma_s, g, eta)
+    }
+
+    /// [`Self::new`] from a given table (which must have [`RADII`] radii).
+    pub fn from_table(
+        t: &ProfileTable,
+        sigma_a: Rgb,
+        sigma_s: Rgb,
+        g: f32,
+        eta: f32,
+    ) -> Result<TabulatedProfile, TableError> {
+        if t.grid.n != RADII {
+            return Err(TableError::Format(format!(
+                "{} radii, this build uses {RADII}",
+                t.grid.n
+            )));
+        }
+        let e = t.eta_index(eta)?;
+        let rows = t.rows_of(e);
+        let c = exit_normalisation(eta);
+        let sigma_sp = sigma_s * (1.0 - g);
+        let sigma_tp = sigma_a + sigma_sp;
+        let mut out = TabulatedProfile {
+            radial: [[0.0; RADII]; 3],
+            offset: [0.0; 3],
+            scale: [0.0; 3],
+            inv_ln_ratio: (1.0 / t.grid.ratio.ln()) as f32,
+            alpha_prime: Rgb::ZERO,
+            sigma_t_prime: sigma_tp,
+            total: Rgb::ZERO,
+            multiple: Rgb::ZERO,
+            c,
+        };
+        let (mut alpha, mut total, mut multiple) = ([0.0f32; 3], [0.0f32; 3], [0.0f32; 3]);
+        for ch in 0..3 {
+            if sigma_tp[ch] <= 0.0 {
+                continue;
+            }
+            let a = (sigma_sp[ch] / sigma_tp[ch]).clamp(0.0, 1.0) as f64;
+            alpha[ch] = a as f32;
+            let (offset, w) = catmull_rom::weights(&t.albedos, a).expect("albedo in [0, 1]");
+            for (k, wk) in w.iter().enumerate() {
+                let i = offset + k as isize;
+                if *wk == 0.0 || i < 0 || i as usize >= rows.len() {
+                    continue;
+                }
+                let row = &rows[i as usize];
+                for j in 0..RADII {
+                    out.radial[ch][j] += (*wk * row.profile[j] as f64) as f32;
+                }
+                total[ch] += (*wk * row.total.0 as f64) as f32;
+                multiple[ch] += (*wk * row.multiple.0 as f64) as f32;
+            }
+            out.offset[ch] = sigma_tp[ch].ln() - t.grid.r1.ln() as f32;
+            out.scale[ch] = sigma_tp[ch] * sigma_tp[ch] / c;
+        }
+        out.alpha_prime = Rgb::from_array(alpha);
+        out.total = Rgb::from_array(total);
+        out.multiple = Rgb::from_array(multiple);
+        Ok(out)
+    }
+
+    /// `R` at squared distance `r2` from the point of incidence, per scene unit squared.
+    #[inline]
+    pub fn rd_squared(&self, r2: f32) -> Rgb {
+        let ln_r = 0.5 * r2.ln();
+        let mut out = [0.0f32; 3];
+        for (ch, o) in out.iter_mut().enumerate() {
+            let p = &self.radial[ch];
+            // Node coordinate: node j >= 1 sits at u = j.
+            let u = (ln_r + self.offset[ch]) * self.inv_ln_ratio + 1.0;
+            let v = if u.is_nan() || u < 1.0 {
+                // Inside the first radius (or r = 0): the profile's value there.
+                p[1]
+            } else if u >= (RADII - 1) as f32 {
+                0.0
+            } else {
+                let i = u as usize;
+                let t = u - i as f32;
+                let p0 = p[(i - 1).max(1)];
+                let (p1, p2) = (p[i], p[i + 1]);
+                let p3 = p[(i + 2).min(RADII - 1)];
+                // Uniform Catmull-Rom (tangents (p2 - p0)/2, (p3 - p1)/2).
+                let s = 2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3 + t * (3.0 * (p1 - p2) + p3 - p0);
+                (p1 + 0.5 * t * (p2 - p0 + t * s)).max(0.0)
+            };
+            *o = v * self.scale[ch];
+        }
+        Rgb::from_array(out)
+    }
+
+    /// `R(r)`, per scene unit squared.
+    #[inline]
+    pub fn rd(&self, r: f32) -> Rgb {
+        self.rd_squared(r * r)
+    }
+}
+
+/// `(sigma_a, sigma_s')` per channel, inverse scene units, of a medium whose tabulated total
+/// reflectance (all orders, per unit entered flux, at the boundary `eta`) is `reflectance`
+/// (each channel in `[0, 1)`) and whose diffuse mean free path `1 / sigma_tr`, `sigma_tr =
+/// sqrt(3 sigma_a sigma_t')`, is `mean_free_path` (scene units, > 0): the same meaning of the
+/// two keys as the dipole's inversion ([`super::dipole::from_diffuse_reflectance`]).
+pub fn from_diffuse_reflectance(reflectance: Rgb, mean_free_path: Rgb, eta: f32) -> Result<(Rgb, Rgb), TableError> {
+    let t = embedded();
+    let e = t.eta_index(eta)?;
+    let mut sigma_a = [0.0f32; 3];
+    let mut sigma_sp = [0.0f32; 3];
+    for c in 0..3 {
+        let alpha = t.albedo_for(e, reflectance[c] as f64).min(1.0 - 1e-7);
+        let sigma_tr = 1.0 / mean_free_path[c] as f64;
+        let sigma_tp = sigma_tr / (3.0 * (1.0 - alpha)).sqrt();
+        sigma_sp[c] = (alpha * sigma_tp) as f32;
+        sigma_a[c] = (sigma_tp - alpha * sigma_tp) as f32;
+    }
+    Ok((Rgb::from_array(sigma_a), Rgb::from_array(sigma_sp)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::medium::profile_table::ETAS;
+
+    /// `2 pi integral R(r) r dr` in scene units by the midpoint rule in `ln r`.
+    fn integral(p: &TabulatedProfile, c: usize) -> f64 {
+        let (lo, hi, n) = (
+            1e-5f64 / p.sigma_t_prime[c] as f64,
+            400.0 / p.sigma_t_prime[c] as f64,
+            20000,
+        );
+        let h = (hi / lo).ln() / n as f64;
+        (0..n)
+            .map(|k| {
+                let r = lo * ((k as f64 + 0.5) * h).exp();
+                2.0 * std::f64::consts::PI * r * r * h * p.rd(r as f32)[c] as f64
+            })
+            .sum()
+    }
+
+    #[test]
+    fn profile_in_scene_units_integrates_to_the_table_reflectance_over_c() {
+        for eta in ETAS {
+            let p = TabulatedProfile::new(Rgb::new(0.02, 0.3, 2.0), Rgb::new(2.0, 1.5, 1.0), 0.0, eta).unwrap();
+            for c in 0..3 {
+                let want = p.multiple[c] as f64 / p.c as f64;
+                let got = integral(&p, c);
+                assert!(
+                    (got - want).abs() < 0.015 * want,
+                    "eta {eta} channel {c}: {got} vs {want}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn profile_is_finite_non_negative_and_falls_far_out() {
+        let p = TabulatedProfile::new(Rgb::new(0.01, 0.1, 1.0), Rgb::splat(10.0), 0.0, 1.3).unwrap();
+        for r in [0.0f32, 1e-6, 1e-3, 0.05, 0.3, 1.0, 3.0, 10.0, 30.0] {
+            let v = p.rd(r);
+            assert!(v.is_finite() && v.min_element() >= 0.0, "{r}: {v}");
+        }
+        assert!(p.rd(0.3).cmplt(p.rd(0.01)).all());
+        assert_eq!(p.rd(1e4), Rgb::ZERO);
+        // An empty channel has a zero profile.
+        let empty = TabulatedProfile::new(Rgb::new(0.0, 1.0, 1.0), Rgb::new(0.0, 1.0, 1.0), 0.0, 1.0).unwrap();
+        assert_eq!(empty.rd(0.1).x, 0.0);
+    }
+
+    #[test]
+    fn anisotropy_enters_through_the_reduced_coefficients() {
+        let a = TabulatedProfile::new(Rgb::splat(0.1), Rgb::splat(4.0), 0.75, 1.3).unwrap();
+        let b = TabulatedProfile::new(Rgb::splat(0.1), Rgb::splat(1.0), 0.0, 1.3).unwrap();
+        assert!((a.rd(0.3) - b.rd(0.3)).abs().max_element() < 1e-5 * b.rd(0.3).max_element());
+    }
+
+    #[test]
+    fn untabulated_eta_is_an_error() {
+        let e = TabulatedProfile::new(Rgb::ONE, Rgb::ONE, 0.0, 1.33).unwrap_err();
+        assert_eq!(e, TableError::Eta(1.33));
+        assert!(from_diffuse_reflectance(Rgb::splat(0.5), Rgb::ONE, 1.2).is_err());
+    }
+
+    /// Colour inversion: the asked total reflectance comes back from the table at the inverted
+    /// albedo, and the mean free path from the coefficients.
+    #[test]
+    fn diffuse_reflectance_inversion_round_trips() {
+        for eta in ETAS {
+            let colour = Rgb::new(0.83, 0.41, 0.05);
+            let mfp = Rgb::new(1.2, 0.5, 0.25);
+            let (sigma_a, sigma_sp) = from_diffuse_reflectance(colour, mfp, eta).unwrap();
+            assert!(sigma_a.min_element() > 0.0 && sigma_sp.min_element() > 0.0);
+            let p = TabulatedProfile::new(sigma_a, sigma_sp, 0.0, eta).unwrap();
+            assert!(
+                (p.total - colour).abs().max_element() < 2e-4,
+                "eta {eta}: {} vs {colour}",
+                p.total
+            );
+            let sigma_tr = (3.0 * sigma_a * (sigma_a + sigma_sp)).powf(0.5);
+            assert!(((Rgb::ONE / sigma_tr - mfp) / mfp).abs().max_element() < 1e-4);
+        }
+    }
+}
