@@ -87,6 +87,7 @@ fn main() {
                 lost: est.lost as f32,
                 profile: est.profile.iter().map(|v| *v as f32).collect(),
                 profile_se: est.profile_se.iter().map(|v| *v as f32).collect(),
+                exit: est.exit.iter().map(|v| *v as f32).collect(),
             });
         }
     }

@@ -90,17 +90,29 @@ impl DipoleCloud {
         }
     }
 
-    /// The multiple-scattering radiance leaving `x` with exit transmission `ft = 1 - F_r`.
+    /// The multiple-scattering radiance leaving `x` with exit transmission `ft = 1 - F_r` at
+    /// exit cosine `cos_o` (outside).
     #[inline]
-    pub fn radiance(&self, x: Vec3, ft: f32) -> Rgb {
-        self.radiant_exitance(x) * (ft / PI)
+    pub fn radiance(&self, x: Vec3, ft: f32, cos_o: f32) -> Rgb {
+        self.radiant_exitance(x) * self.exit_factor(ft, cos_o)
+    }
+
+    /// Radiance per unit `M` leaving at exit cosine `cos_o`: the dipole's cosine lobe `F_t / pi`,
+    /// or the tabulated profile's measured angular distribution
+    /// ([`TabulatedProfile::exit_factor`]).
+    #[inline]
+    pub fn exit_factor(&self, ft: f32, cos_o: f32) -> Rgb {
+        match &self.tabulated {
+            Some(t) => t.exit_factor(cos_o),
+            None => Rgb::splat(ft / PI),
+        }
     }
 
     /// Adds the multiple-scattering radiance leaving `x` with exit transmission `ft` to the
     /// light groups of `ctx`, light by light: one traversal of the cloud's octree, each
     /// cluster and point weighted by each light's own power. Nothing without groups or
     /// per-light octrees.
-    pub fn add_light_groups(&self, ctx: &mut Context, x: Vec3, ft: f32) {
+    pub fn add_light_groups(&self, ctx: &mut Context, x: Vec3, ft: f32, cos_o: f32) {
         if ctx.groups.is_none() || self.per_light.lights() == 0 {
             return;
         }
@@ -113,8 +125,9 @@ impl DipoleCloud {
                 .octree
                 .radiant_exitance_by_light(x, &self.dipole, self.epsilon, &self.per_light, &mut parts),
         }
+        let w = self.exit_factor(ft, cos_o);
         for (k, m) in parts.into_iter().enumerate() {
-            ctx.add_light(k, m * (ft / PI));
+            ctx.add_light(k, m * w);
         }
     }
 }
@@ -413,6 +426,7 @@ mod tests {
         let mut rng = Pcg32::new(1, 1);
         let l = prepared.trace(&ray, &mut rng, &mut Stats::default());
         assert!((l.multiple.x - ft / PI * m).abs() < 1e-3 * l.multiple.x, "{:?}", l);
+        assert_eq!(cloud.exit_factor(ft, 1.0), Rgb::splat(ft / PI));
         // The far side, which no light reaches, receives only what diffuses around: nothing.
         assert!(cloud.radiant_exitance(-pole).max_element() < 1e-6 * m);
     }

@@ -110,10 +110,12 @@ fn trace_ray(ctx: &mut Context, fast: &FastIntegrator, ray: &Ray, depth: u32, se
         surface: boundary_highlights(ctx, p, n, e, wo, m.roughness(), m.eta()),
         ..Default::default()
     };
-    // Diffuse multiple scattering leaving here: F_t(w_o) / pi * sum Rd E A (the dipole).
+    // Diffuse multiple scattering leaving here: F_t(w_o) / pi * sum Rd E A (the dipole), or
+    // the tabulated profile's measured exit distribution in place of F_t(w_o) / pi.
     if let Some(cloud) = fast.dipole(hit.object) {
-        out.multiple = cloud.radiance(p, 1.0 - f);
-        cloud.add_light_groups(ctx, p, 1.0 - f);
+        let cos_o = wo.dot(e);
+        out.multiple = cloud.radiance(p, 1.0 - f, cos_o);
+        cloud.add_light_groups(ctx, p, 1.0 - f, cos_o);
     }
     if depth >= scene.settings.max_depth {
         return out;

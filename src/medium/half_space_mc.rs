@@ -35,6 +35,9 @@ use rayon::prelude::*;
 
 use crate::sampling::{mix64, Pcg32};
 
+/// Bins of the exit cosine (outside, uniform in `mu_o` over `[0, 1]`) of the angular tally.
+pub const EXIT_BINS: usize = 16;
+
 /// Events after which a path still inside is given up (and its weight reported as lost).
 pub const MAX_EVENTS: u32 = 1 << 24;
 
@@ -102,6 +105,8 @@ pub struct Tally {
     pub lost: f64,
     /// Exited weight scattered twice or more, per radial bin (index = node, 0 unused).
     pub bins: Vec<f64>,
+    /// Exited weight scattered twice or more, per bin of the exit cosine outside.
+    pub exit: [f64; EXIT_BINS],
     /// Scattering events, all paths.
     pub events: u64,
 }
@@ -186,6 +191,10 @@ pub fn trace(medium: HalfSpace, grid: RadialGrid, paths: u64, seed: u64, stream:
                         if let Some(k) = grid.bin(p[0].hypot(p[1])) {
                             t.bins[k] += out;
                         }
+                        // Snell: the cosine outside of the direction leaving.
+                        let sin2_o = (1.0 - d[2] * d[2]).max(0.0) * medium.eta * medium.eta;
+                        let mu_o = (1.0 - sin2_o).max(0.0).sqrt();
+                        t.exit[((mu_o * EXIT_BINS as f64) as usize).min(EXIT_BINS - 1)] += out;
                     }
                 }
                 w *= f;
@@ -254,6 +263,10 @@ pub struct Estimate {
     pub profile: Vec<f64>,
     /// The standard error of each `profile` entry, from the spread of the batches.
     pub profile_se: Vec<f64>,
+    /// The radiance leaving a uniformly lit plane per unit entered irradiance, orders `>= 2`,
+    /// averaged (cosine-weighted) over each bin of the exit cosine `mu_o`: bin weight over
+    /// `2 pi integral mu dmu = pi (mu_(k+1)^2 - mu_k^2)`, per path.
+    pub exit: [f64; EXIT_BINS],
 }
 
 /// `batches` batches of `per_batch` paths, in parallel, each with its own stream of `seed`:
@@ -282,6 +295,9 @@ pub fn estimate(medium: HalfSpace, grid: RadialGrid, batches: u64, per_batch: u6
         for (a, b) in sum.bins.iter_mut().zip(&t.bins) {
             *a += b;
         }
+        for (a, b) in sum.exit.iter_mut().zip(&t.exit) {
+            *a += b;
+        }
     }
     // Bin weight per path per ln r, then per unit area: dF/dln r = 2 pi r^2 R.
     let to_profile = |j: usize, w: f64, n: f64| {
@@ -304,6 +320,11 @@ pub fn estimate(medium: HalfSpace, grid: RadialGrid, batches: u64, per_batch: u6
     }
     profile[0] = profile[1];
     profile_se[0] = profile_se[1];
+    let mut exit = [0.0; EXIT_BINS];
+    for (k, e) in exit.iter_mut().enumerate() {
+        let (a, b) = (k as f64 / EXIT_BINS as f64, (k + 1) as f64 / EXIT_BINS as f64);
+        *e = sum.exit[k] / (n * std::f64::consts::PI * (b * b - a * a));
+    }
     Estimate {
         paths: sum.paths,
         events: sum.events,
@@ -313,6 +334,7 @@ pub fn estimate(medium: HalfSpace, grid: RadialGrid, batches: u64, per_batch: u6
         lost: sum.lost / n,
         profile,
         profile_se,
+        exit,
     }
 }
 
@@ -346,6 +368,35 @@ mod tests {
             assert!((e.single.0 + e.multiple.0 - r).abs() < 1e-12);
             assert_eq!(e.lost, 0.0);
         }
+    }
+
+    /// The angular tally holds the multiply scattered flux, and at eta 1 its most normal bin
+    /// (cosines 15/16 to 1) is near the exact head-on radiance `w (H(1)^2 - 1) / (8 pi)` (within
+    /// 5 %: the bin's average, and its noise).
+    #[test]
+    fn exit_radiance_adds_up_and_is_chandrasekhars_head_on() {
+        use crate::medium::chandrasekhar::normal_exit_multiple_radiance;
+        let e = estimate(
+            HalfSpace {
+                albedo: 0.9,
+                g: 0.0,
+                eta: 1.0,
+            },
+            RadialGrid::PBRT,
+            16,
+            4000,
+            5,
+        );
+        let flux: f64 = (0..EXIT_BINS)
+            .map(|k| {
+                let (a, b) = (k as f64 / EXIT_BINS as f64, (k + 1) as f64 / EXIT_BINS as f64);
+                e.exit[k] * std::f64::consts::PI * (b * b - a * a)
+            })
+            .sum();
+        assert!((flux - e.multiple.0).abs() < 1e-9, "{flux} vs {:?}", e.multiple);
+        let exact = normal_exit_multiple_radiance(0.9);
+        let top = e.exit[EXIT_BINS - 1];
+        assert!((top - exact).abs() < 0.05 * exact, "{top} vs {exact}");
     }
 
     /// The binned profile integrates back to the multiple-scattering reflectance: the bins cover

@@ -26,15 +26,15 @@
 //! (`integrator::dipole_points`) so that the flux leaving is the table's (pbrt-v4's `Sw`).
 //!
 //! **File format** (little-endian): magic `TLPT`, format version `u32`, counts `n_eta`,
-//! `n_albedo`, `n_radius` (`u32`), `r_1` and the ratio (`f64`), the etas (`f32`), the albedos
+//! `n_albedo`, `n_radius`, `n_exit` (`u32`), `r_1` and the ratio (`f64`), the etas (`f32`), the albedos
 //! (`f64`), then per (eta, albedo) row: paths and events (`u64`), wall seconds, total, its error,
 //! single, its error, multiple, its error, lost (`f32`), the profile and its errors (`n_radius`
-//! `f32` each); last the xxh3-64 of everything before it (`u64`).
+//! `f32` each), the exit radiance (`n_exit` `f32`); last the xxh3-64 of everything before it (`u64`).
 
 use std::sync::OnceLock;
 
 use super::catmull_rom;
-use super::half_space_mc::RadialGrid;
+use super::half_space_mc::{RadialGrid, EXIT_BINS};
 
 /// The boundary indices (inside over outside) the table holds: index matched, Jensen 2001's
 /// measured materials (1.3) and marble (1.5).
@@ -44,7 +44,7 @@ pub const ETAS: [f32; 3] = [1.0, 1.3, 1.5];
 pub const ALBEDOS: usize = 100;
 
 /// The file format's version; a reader refuses other versions.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 const MAGIC: &[u8; 4] = b"TLPT";
 
@@ -90,6 +90,10 @@ pub struct Row {
     pub profile: Vec<f32>,
     /// The standard error of each `profile` entry.
     pub profile_se: Vec<f32>,
+    /// The radiance leaving a uniformly lit plane per unit entered irradiance, orders `>= 2`,
+    /// per bin of the exit cosine outside (uniform over `[0, 1]`; see
+    /// [`super::half_space_mc::Estimate::exit`]).
+    pub exit: Vec<f32>,
 }
 
 /// The whole table.
@@ -136,7 +140,7 @@ impl ProfileTable {
         let mut b = Vec::new();
         b.extend_from_slice(MAGIC);
         b.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
-        for n in [self.etas.len(), self.albedos.len(), self.grid.n] {
+        for n in [self.etas.len(), self.albedos.len(), self.grid.n, EXIT_BINS] {
             b.extend_from_slice(&(n as u32).to_le_bytes());
         }
         b.extend_from_slice(&self.grid.r1.to_le_bytes());
@@ -161,6 +165,7 @@ impl ProfileTable {
             r.profile
                 .iter()
                 .chain(&r.profile_se)
+                .chain(&r.exit)
                 .for_each(|v| b.extend_from_slice(&v.to_le_bytes()));
         }
         let sum = xxhash_rust::xxh3::xxh3_64(&b);
@@ -188,6 +193,12 @@ impl ProfileTable {
             )));
         }
         let (ne, na, nr) = (r.u32()? as usize, r.u32()? as usize, r.u32()? as usize);
+        let nx = r.u32()? as usize;
+        if nx != EXIT_BINS {
+            return Err(TableError::Format(format!(
+                "{nx} exit bins, this build uses {EXIT_BINS}"
+            )));
+        }
         if ne == 0 || ne > 64 || !(2..=4096).contains(&na) || !(4..=1024).contains(&nr) {
             return Err(TableError::Format(format!("bad sizes {ne} x {na} x {nr}")));
         }
@@ -204,6 +215,7 @@ impl ProfileTable {
             let v: Vec<f32> = (0..8).map(|_| r.f32()).collect::<Result<_, _>>()?;
             let profile = (0..nr).map(|_| r.f32()).collect::<Result<Vec<_>, _>>()?;
             let profile_se = (0..nr).map(|_| r.f32()).collect::<Result<Vec<_>, _>>()?;
+            let exit = (0..nx).map(|_| r.f32()).collect::<Result<Vec<_>, _>>()?;
             rows.push(Row {
                 paths,
                 events,
@@ -214,6 +226,7 @@ impl ProfileTable {
                 lost: v[7],
                 profile,
                 profile_se,
+                exit,
             });
         }
         if !r.0.is_empty() {

@@ -11,6 +11,7 @@
 //! Catmull-Rom spline in `ln r` per channel.
 
 use super::catmull_rom;
+use super::half_space_mc::EXIT_BINS;
 use super::profile_table::{embedded, exit_normalisation, ProfileTable, TableError};
 use crate::spectrum::Rgb;
 
@@ -39,6 +40,9 @@ pub struct TabulatedProfile {
     pub multiple: Rgb,
     /// The exit lobe's normalisation `c` at the medium's index.
     pub c: f32,
+    /// Per channel and bin of the exit cosine, `c L_k / R_multiple`: the tabulated radiance
+    /// leaving a uniformly lit plane over its flux, times `c` (see [`Self::exit_factor`]).
+    exit: [[f32; EXIT_BINS]; 3],
 }
 
 impl TabulatedProfile {
@@ -77,6 +81,7 @@ impl TabulatedProfile {
             total: Rgb::ZERO,
             multiple: Rgb::ZERO,
             c,
+            exit: [[0.0; EXIT_BINS]; 3],
         };
         let (mut alpha, mut total, mut multiple) = ([0.0f32; 3], [0.0f32; 3], [0.0f32; 3]);
         for ch in 0..3 {
@@ -97,7 +102,12 @@ impl TabulatedProfile {
                 }
                 total[ch] += (*wk * row.total.0 as f64) as f32;
                 multiple[ch] += (*wk * row.multiple.0 as f64) as f32;
+                for k in 0..EXIT_BINS {
+                    out.exit[ch][k] += (*wk * row.exit[k] as f64) as f32;
+                }
             }
+            let norm = if multiple[ch] > 0.0 { c / multiple[ch] } else { 0.0 };
+            out.exit[ch].iter_mut().for_each(|v| *v = (*v * norm).max(0.0));
             out.offset[ch] = sigma_tp[ch].ln() - t.grid.r1.ln() as f32;
             out.scale[ch] = sigma_tp[ch] * sigma_tp[ch] / c;
         }
@@ -140,6 +150,18 @@ impl TabulatedProfile {
     #[inline]
     pub fn rd(&self, r: f32) -> Rgb {
         self.rd_squared(r * r)
+    }
+
+    /// The factor that turns the sum `M = sum R E A` into radiance leaving at exit cosine
+    /// `cos_o` (outside), in place of the dipole's cosine lobe `F_t(cos_o) / pi`: the table's
+    /// angular distribution of the multiply scattered light of a uniformly lit plane, `c L(mu_o)
+    /// / R_multiple`, linear between the bins' centres. It carries the same flux as the lobe
+    /// (both integrate to `c` against `cos_o`), shaped as the Monte Carlo found it.
+    pub fn exit_factor(&self, cos_o: f32) -> Rgb {
+        let x = (cos_o.clamp(0.0, 1.0) * EXIT_BINS as f32 - 0.5).clamp(0.0, (EXIT_BINS - 1) as f32);
+        let k = (x as usize).min(EXIT_BINS - 2);
+        let t = x - k as f32;
+        Rgb::from_array([0, 1, 2].map(|c| self.exit[c][k] * (1.0 - t) + self.exit[c][k + 1] * t))
     }
 }
 
@@ -197,6 +219,32 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The exit factor carries the same flux as the cosine lobe `F_t / pi` it replaces:
+    /// `2 pi integral factor(mu) mu dmu = c` (within the linear interpolation's 1 %), and at
+    /// eta 1, albedo 0.99, it is about 5 % above the lobe head-on (Chandrasekhar's reflection
+    /// law: `w (H(1)^2 - 1) / 8` against `R_multiple`; `chandrasekhar::tests::head_on_table`).
+    #[test]
+    fn exit_factor_keeps_the_flux_of_the_cosine_lobe() {
+        for eta in ETAS {
+            let p = TabulatedProfile::new(Rgb::new(0.01, 0.3, 3.0), Rgb::new(1.0, 1.0, 1.0), 0.0, eta).unwrap();
+            let n = 2000;
+            let flux: Rgb = (0..n)
+                .map(|k| {
+                    let mu = (k as f32 + 0.5) / n as f32;
+                    p.exit_factor(mu) * (2.0 * std::f32::consts::PI * mu / n as f32)
+                })
+                .fold(Rgb::ZERO, |a, b| a + b);
+            assert!(
+                ((flux - Rgb::splat(p.c)) / p.c).abs().max_element() < 0.01,
+                "eta {eta}: {flux} vs {}",
+                p.c
+            );
+        }
+        let p = TabulatedProfile::new(Rgb::splat(0.01), Rgb::splat(0.99), 0.0, 1.0).unwrap();
+        let head_on = p.exit_factor(1.0).x * std::f32::consts::PI;
+        assert!(head_on > 1.0 && head_on < 1.15, "{head_on}");
     }
 
     #[test]
