@@ -399,6 +399,29 @@ mod tests {
         assert!((top - exact).abs() < 0.05 * exact, "{top} vs {exact}");
     }
 
+    /// Behind a Fresnel boundary the once-scattered reflectance has a closed form (a photon
+    /// scattered at depth `z` toward `mu` leaves with `e^(-z/mu) (1 - F(mu))`, isotropic phase):
+    /// `(w/2) integral_0^1 mu / (1 + mu) (1 - F(mu)) dmu`; the Monte Carlo matches it within 3
+    /// standard errors at eta 1.3 and 1.5, a check of its boundary.
+    #[test]
+    fn once_scattered_light_matches_its_closed_form_behind_a_fresnel_boundary() {
+        for eta in [1.3, 1.5] {
+            let albedo = 0.6;
+            let n = 20000;
+            let exact: f64 = (0..n)
+                .map(|i| {
+                    let mu = (i as f64 + 0.5) / n as f64;
+                    mu / (1.0 + mu) * (1.0 - fresnel_inside(mu, eta)) / n as f64
+                })
+                .sum::<f64>()
+                * albedo
+                / 2.0;
+            let e = estimate(HalfSpace { albedo, g: 0.0, eta }, RadialGrid::PBRT, 4, 5000, 11);
+            let (s, se) = e.single;
+            assert!((s - exact).abs() < 3.0 * se, "eta {eta}: {s} +- {se} vs {exact}");
+        }
+    }
+
     /// The binned profile integrates back to the multiple-scattering reflectance: the bins cover
     /// `r_1 / sqrt(m)` to `r_63 sqrt(m)`, and (midpoint rule in `ln r`) integrate exactly what
     /// fell into them.

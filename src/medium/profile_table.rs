@@ -22,8 +22,10 @@
 //! Catmull-Rom spline ([`super::catmull_rom`]) once; at run time `R(r)` is the uniform
 //! Catmull-Rom spline in `ln r` over the nodes (`r < r_1` takes `R(r_1)`, beyond `r_63` (about
 //! 203 mean free paths) zero). In scene units `R_scene(r) = sigma_t'^2 R(sigma_t' r) / c`, where
-//! `c = 2 integral_0^1 (1 - F_r(mu)) mu dmu` normalises the renderer's exit lobe `F_t(w_o) / pi`
-//! (`integrator::dipole_points`) so that the flux leaving is the table's (pbrt-v4's `Sw`).
+//! `c = 2 integral_0^1 (1 - F_r(mu)) mu dmu` is the fraction of a cosine lobe the boundary
+//! passes (pbrt-v4's `Sw` normalisation); the radiance leaving is then shaped by the table's
+//! exit distribution ([`super::tabulated_profile::TabulatedProfile::exit_factor`]), whose flux
+//! is `c` per unit of the sum, so the flux leaving is the table's.
 //!
 //! **File format** (little-endian): magic `TLPT`, format version `u32`, counts `n_eta`,
 //! `n_albedo`, `n_radius`, `n_exit` (`u32`), `r_1` and the ratio (`f64`), the etas (`f32`), the albedos

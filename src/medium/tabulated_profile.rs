@@ -5,8 +5,9 @@
 //! *Physically Based Rendering*, 4th ed., section 11.4.4).
 //!
 //! `R(r)` here is in inverse scene units squared, per unit flux entered at the point of
-//! incidence, normalised by the exit lobe's `c` (see [`super::profile_table`]): the renderer's
-//! `F_t(w_o) / pi * sum R E A` then leaves with the table's flux. Evaluation costs one `ln` per
+//! incidence, normalised by the exit lobe's `c` (see [`super::profile_table`]); the radiance
+//! leaving is `exit_factor(cos_o) * sum R E A`, the table's measured exit distribution in place
+//! of the dipole's `F_t(w_o) / pi`, with the table's flux. Evaluation costs one `ln` per
 //! call (shared by the channels: `ln(sigma_t' r) = ln r + ln sigma_t'`) and a four-tap uniform
 //! Catmull-Rom spline in `ln r` per channel.
 
