@@ -1,0 +1,162 @@
+//! Tests of the half-space Monte Carlo ([`super`]): against Chandrasekhar's exact reflectance at
+//! eta 1, the closed-form once-scattered light behind a Fresnel boundary, energy at albedo 1, and
+//! the consistency of its radial and angular tallies.
+
+use super::*;
+use crate::medium::chandrasekhar::{normal_incidence_reflectance, normal_incidence_single_reflectance};
+
+/// At eta 1 and isotropic scattering the total reflectance is `1 - H(1) sqrt(1 - w)` and
+/// the once-scattered part `(w/2)(1 - ln 2)`: both within 3 standard errors (per-path
+/// variance of 4000 paths; plus 1e-4 absolute for the radial bins' nothing and rounding).
+#[test]
+fn monte_carlo_matches_chandrasekhars_reflectance_at_eta_one() {
+    for (k, albedo) in [0.3, 0.8, 0.99].into_iter().enumerate() {
+        let m = HalfSpace {
+            albedo,
+            g: 0.0,
+            eta: 1.0,
+        };
+        let e = estimate(m, RadialGrid::PBRT, 4, 1000, 29 + k as u64);
+        let exact = normal_incidence_reflectance(albedo);
+        let (r, se) = e.total;
+        assert!(se > 0.0 && se < 0.05 * exact, "albedo {albedo}: se {se}");
+        assert!((r - exact).abs() < 3.0 * se, "albedo {albedo}: {r} +- {se} vs {exact}");
+        let single = normal_incidence_single_reflectance(albedo);
+        assert!(
+            (e.single.0 - single).abs() < 3.0 * e.single.1,
+            "albedo {albedo}: single {:?} vs {single}",
+            e.single
+        );
+        assert!((e.single.0 + e.multiple.0 - r).abs() < 1e-12);
+        assert_eq!(e.lost, 0.0);
+    }
+}
+
+/// The angular tally holds the multiply scattered flux, and at eta 1 its most normal bin
+/// (cosines 15/16 to 1) is near the exact head-on radiance `w (H(1)^2 - 1) / (8 pi)` (within
+/// 5 %: the bin's average, and its noise).
+#[test]
+fn exit_radiance_adds_up_and_is_chandrasekhars_head_on() {
+    use crate::medium::chandrasekhar::normal_exit_multiple_radiance;
+    let e = estimate(
+        HalfSpace {
+            albedo: 0.9,
+            g: 0.0,
+            eta: 1.0,
+        },
+        RadialGrid::PBRT,
+        16,
+        4000,
+        5,
+    );
+    let flux: f64 = (0..EXIT_BINS)
+        .map(|k| {
+            let (a, b) = (k as f64 / EXIT_BINS as f64, (k + 1) as f64 / EXIT_BINS as f64);
+            e.exit[k] * std::f64::consts::PI * (b * b - a * a)
+        })
+        .sum();
+    assert!((flux - e.multiple.0).abs() < 1e-9, "{flux} vs {:?}", e.multiple);
+    let exact = normal_exit_multiple_radiance(0.9);
+    let top = e.exit[EXIT_BINS - 1];
+    assert!((top - exact).abs() < 0.05 * exact, "{top} vs {exact}");
+}
+
+/// Behind a Fresnel boundary the once-scattered reflectance has a closed form (a photon
+/// scattered at depth `z` toward `mu` leaves with `e^(-z/mu) (1 - F(mu))`, isotropic phase):
+/// `(w/2) integral_0^1 mu / (1 + mu) (1 - F(mu)) dmu`; the Monte Carlo matches it within 3
+/// standard errors at eta 1.3 and 1.5, a check of its boundary.
+#[test]
+fn once_scattered_light_matches_its_closed_form_behind_a_fresnel_boundary() {
+    for eta in [1.3, 1.5] {
+        let albedo = 0.6;
+        let n = 20000;
+        let exact: f64 = (0..n)
+            .map(|i| {
+                let mu = (i as f64 + 0.5) / n as f64;
+                mu / (1.0 + mu) * (1.0 - fresnel_inside(mu, eta)) / n as f64
+            })
+            .sum::<f64>()
+            * albedo
+            / 2.0;
+        let e = estimate(HalfSpace { albedo, g: 0.0, eta }, RadialGrid::PBRT, 4, 5000, 11);
+        let (s, se) = e.single;
+        assert!((s - exact).abs() < 3.0 * se, "eta {eta}: {s} +- {se} vs {exact}");
+    }
+}
+
+/// The binned profile integrates back to the multiple-scattering reflectance: the bins cover
+/// `r_1 / sqrt(m)` to `r_63 sqrt(m)`, and (midpoint rule in `ln r`) integrate exactly what
+/// fell into them.
+#[test]
+fn profile_integrates_to_the_binned_reflectance() {
+    let grid = RadialGrid::PBRT;
+    let m = HalfSpace {
+        albedo: 0.9,
+        g: 0.0,
+        eta: 1.3,
+    };
+    let e = estimate(m, grid, 4, 500, 7);
+    let integral: f64 = (1..grid.n)
+        .map(|j| {
+            let r = grid.radius(j);
+            e.profile[j] * 2.0 * std::f64::consts::PI * r * r * grid.ratio.ln()
+        })
+        .sum();
+    // Nearly all of the multiply scattered light lands inside [r_1/sqrt(m), r_63 sqrt(m)].
+    assert!(
+        integral <= e.multiple.0 * (1.0 + 1e-12) && integral > 0.99 * e.multiple.0,
+        "{integral} vs {:?}",
+        e.multiple
+    );
+    assert!(e.profile_se.iter().all(|s| s.is_finite() && *s >= 0.0));
+}
+
+/// Nothing absorbs at albedo 1, so everything that enters leaves (or is reported lost):
+/// exactly at eta 1, where no weight is split; within 3 standard errors behind a Fresnel
+/// boundary, where Russian roulette makes the per-path weight vary.
+#[test]
+fn conservative_medium_returns_all_light() {
+    let e = estimate(
+        HalfSpace {
+            albedo: 1.0,
+            g: 0.5,
+            eta: 1.0,
+        },
+        RadialGrid::PBRT,
+        2,
+        200,
+        3,
+    );
+    assert!((e.total.0 + e.lost - 1.0).abs() < 1e-9, "{:?} lost {}", e.total, e.lost);
+    let e = estimate(
+        HalfSpace {
+            albedo: 1.0,
+            g: 0.0,
+            eta: 1.5,
+        },
+        RadialGrid::PBRT,
+        2,
+        400,
+        3,
+    );
+    assert!(
+        (e.total.0 + e.lost - 1.0).abs() < 3.0 * e.total.1,
+        "{:?} lost {}",
+        e.total,
+        e.lost
+    );
+}
+
+#[test]
+fn fresnel_inside_is_continuous_and_total_past_the_critical_angle() {
+    let eta = 1.5f64;
+    let critical = (1.0 - 1.0 / (eta * eta)).sqrt();
+    assert_eq!(fresnel_inside(critical * 0.999, eta), 1.0);
+    let normal = ((eta - 1.0) / (eta + 1.0)).powi(2);
+    assert!((fresnel_inside(1.0, eta) - normal).abs() < 1e-12);
+    // Agrees with the renderer's Fresnel (relative index outside over inside).
+    for c in [0.8f64, 0.9, 0.99] {
+        let r = crate::medium::fresnel::fr_dielectric(c as f32, 1.0 / eta as f32) as f64;
+        assert!((fresnel_inside(c, eta) - r).abs() < 1e-5, "{c}");
+    }
+}
