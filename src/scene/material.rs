@@ -11,7 +11,7 @@ use super::check::{fail, finite, finite3, in_range, non_negative3, unit3, BuildR
 use super::error::KeyPath;
 use super::field::{build_colour, build_density, ColourDesc, DensityDesc};
 use crate::medium::material::MultipleScattering;
-use crate::medium::{dipole, presets, Material, Medium, Translucent};
+use crate::medium::{dipole, presets, profile_table, tabulated_profile, Material, Medium, Translucent};
 use crate::spectrum::Rgb;
 
 /// A material.
@@ -48,7 +48,8 @@ impl MaterialDesc {
 ///
 /// The coefficients come one of four ways: `sigma_a` + `sigma_s`; `sigma_t` + `albedo`; a
 /// measured `preset` with its `preset_scale`; or the look, `diffuse_reflectance` +
-/// `mean_free_path`, inverted through the dipole (see [`crate::medium::dipole`]).
+/// `mean_free_path`, inverted through the dipole (see [`crate::medium::dipole`]), or through the
+/// table with `multiple_scattering = "tabulated"` ([`crate::medium::tabulated_profile`]).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TranslucentDesc {
@@ -93,7 +94,8 @@ pub struct TranslucentDesc {
     /// Colour (scattering albedo tint) field.
     #[serde(default, alias = "color")]
     pub colour: ColourDesc,
-    /// The multiple-scattering term: `none` (single scattering only) or `dipole`.
+    /// The multiple-scattering term: `none` (single scattering only), `dipole` or `tabulated`
+    /// (the Monte Carlo profile of [`crate::medium::profile_table`]; `eta` 1, 1.3 or 1.5).
     #[serde(default)]
     pub multiple_scattering: MultipleScattering,
 }
@@ -229,7 +231,16 @@ fn coefficients(p: &KeyPath, t: &TranslucentDesc) -> BuildResult<(Rgb, Rgb, f32)
                 return fail(p.key("eta"), format!("must be > 0 (index of refraction), got {eta}"));
             }
             let g = t.g.clamp(-0.999, 0.999);
-            let (a, sp) = dipole::from_diffuse_reflectance(rd, mfp, eta);
+            let (a, sp) = if t.multiple_scattering == MultipleScattering::Tabulated {
+                // Issue 29: through the table's total reflectance, so the colour asked is the
+                // tabulated profile's.
+                match tabulated_profile::from_diffuse_reflectance(rd, mfp, eta) {
+                    Ok(c) => c,
+                    Err(e) => return fail(p.key("eta"), e.to_string()),
+                }
+            } else {
+                dipole::from_diffuse_reflectance(rd, mfp, eta)
+            };
             Ok((a, sp / (1.0 - g), eta))
         }
         _ => {
@@ -256,6 +267,14 @@ fn build_translucent(p: &KeyPath, t: &TranslucentDesc, base: &Path) -> BuildResu
     let (sigma_a, sigma_s, eta) = coefficients(p, t)?;
     if eta <= 0.0 {
         return fail(p.key("eta"), format!("must be > 0 (index of refraction), got {eta}"));
+    }
+    if t.multiple_scattering == MultipleScattering::Tabulated {
+        if let Err(e) = profile_table::embedded().eta_index(eta) {
+            return fail(
+                p.key("eta"),
+                format!("{e} (use multiple_scattering = \"dipole\" for others)"),
+            );
+        }
     }
     let density = build_density(&p.key("density"), &t.density, base)?;
     let roughness = in_range(&p.key("roughness"), t.roughness, 0.0, 1.0, "in [0, 1]")?;
