@@ -146,6 +146,18 @@ pub fn print_light_report(r: &LightReport) -> std::io::Result<()> {
             );
             return Ok(());
         }
+        LightCacheKind::MarchedFlagged { fraction } => {
+            outln!(
+                "light {} over object {}: baked into {}, not used: {:.0} % of its cells are above the {:.0} % interpolation error bound (at most {:.0} %), marched",
+                r.light,
+                r.object,
+                r.path.display(),
+                100.0 * fraction,
+                100.0 * translucent::integrator::light_cache::CELL_ERROR_BOUND,
+                100.0 * translucent::prepare::light_cache::MAX_FLAGGED_FRACTION
+            );
+            return Ok(());
+        }
         LightCacheKind::Marched { choice } => {
             outln!(
                 "light {} over object {}: no cache, marched with render.light_samples shadow rays per view step",

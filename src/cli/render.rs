@@ -600,6 +600,16 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
         }
     }
     for r in prepared.light_reports() {
+        if let LightCacheKind::MarchedFlagged { fraction } = r.kind {
+            errln!(
+                "light cache: not used for light {} over object {}: {:.0} % of its cells are above the {:.0} % interpolation error bound; marched",
+                r.light,
+                r.object,
+                100.0 * fraction,
+                100.0 * translucent::integrator::light_cache::CELL_ERROR_BOUND
+            );
+            continue;
+        }
         if r.kind == LightCacheKind::MarchedExact {
             eprintln!(
                 "light cache: none for light {} over object {}: marched, the exact connection through a refractive boundary is not cached",

@@ -21,7 +21,13 @@
 //! separately, so the relative error of `q` is at most `sigma_t e_D + e_B / B`: with `B` the
 //! cell's largest corner value (the error relative to the cell's brightest light), and never
 //! divided by less than [`B_FLOOR`] (light below it is too dim to matter, and a cell in full
-//! shadow has `e_B = 0`). The estimate is the largest over the three channels.
+//! shadow has `e_B = 0`). Where the cell's brightest light `exp(-sigma_t D) B` is below
+//! [`LIGHT_FLOOR`] (1 % of the light unattenuated) the error is taken relative to that floor
+//! instead: deep in a dense medium (skin, marble, milk) `D` curves over most cells, but the
+//! light there is orders of magnitude below what reaches the points a camera sees, and an
+//! error relative to it would compute nearly every lookup for nothing. (A medium lit only
+//! through such depths, with nothing brighter in view, is then held to 1 % of 1 % absolute.)
+//! The estimate is the largest over the three channels.
 //!
 //! Neighbours in bricks that the bake did not evaluate (the background, outside the reach of
 //! every lookup) are not values of the function: a second difference that needs one is left
@@ -40,6 +46,10 @@ use crate::spectrum::Rgb;
 /// The smallest `B` a relative error is taken against (see the module docs).
 pub const B_FLOOR: f32 = 1e-3;
 
+/// The light `exp(-sigma_t D) B` (a share of the unattenuated light) below which a cell's
+/// error counts as absolute, relative to this share (see the module docs).
+pub const LIGHT_FLOOR: f32 = 0.01;
+
 /// The estimated relative error (module docs) of the light delivered by a trilinear lookup
 /// in the cell whose first corner is voxel `i` of the `(D, B)` grid `values`, for a medium of
 /// extinction `sigma_t` (inverse scene units: `D` is a density integral in scene units).
@@ -47,12 +57,17 @@ pub fn cell_error(values: &SparseGrid<[f32; 4]>, i: IVec3, sigma_t: Rgb) -> f32 
     let known = |v: IVec3| (!values.is_background_at(v)).then(|| values.value_at(v));
     let mut sum = Vec4::ZERO;
     let mut bright = Vec4::ZERO;
+    // The cell's brightest delivered light per channel, exp(-sigma_t D) B at a corner.
+    let mut light = [0.0f32; 3];
     for axis in [IVec3::X, IVec3::Y, IVec3::Z] {
         let mut largest = Vec4::ZERO;
         for c in 0..8 {
             let corner = i + IVec3::new(c & 1, (c >> 1) & 1, (c >> 2) & 1);
             let Some(v) = known(corner) else { continue };
             bright = bright.max(v);
+            for (c, l) in light.iter_mut().enumerate() {
+                *l = l.max((-sigma_t[c] * v.x).exp() * v[c + 1]);
+            }
             if let (Some(a), Some(b)) = (known(corner - axis), known(corner + axis)) {
                 largest = largest.max((a - 2.0 * v + b).abs());
             }
@@ -60,7 +75,10 @@ pub fn cell_error(values: &SparseGrid<[f32; 4]>, i: IVec3, sigma_t: Rgb) -> f32 
         sum += largest;
     }
     let e = sum / 8.0;
-    let relative = |c: usize| sigma_t[c] * e.x + e[c + 1] / bright[c + 1].max(B_FLOOR);
+    // Relative to the cell's light, or to LIGHT_FLOOR of the unattenuated light where the
+    // cell's is dimmer: light attenuated below it is an absolute error too small to show.
+    let relative =
+        |c: usize| (sigma_t[c] * e.x + e[c + 1] / bright[c + 1].max(B_FLOOR)) * (light[c] / LIGHT_FLOOR).min(1.0);
     let worst = relative(0).max(relative(1)).max(relative(2));
     if worst.is_nan() {
         f32::INFINITY

@@ -76,8 +76,11 @@ pub struct LightCache {
     /// The largest spread of `D` over a cell where it is continuous: the change along the ray
     /// itself, at most `sqrt(3) h d_max` (`k <= 1`), with a margin.
     continuous: f32,
-    /// The cells whose estimated error exceeds [`CELL_ERROR_BOUND`].
+    /// The cells whose estimated error exceeds [`CELL_ERROR_BOUND`] (convex shapes; empty for
+    /// meshes, which keep the corner-spread test, [`EDGE_SPREAD`]).
     flags: CellFlags,
+    /// Whether `flags` decide (convex shapes) or the corner-spread test does (meshes).
+    estimated: bool,
     /// Under the exact connection, the paths' weighted directions, on `grid`'s layout
     /// ([`super::exact_light_cache`]); `None` for the straight connections.
     dirs: Option<Arc<SparseGrid<[f32; 4]>>>,
@@ -97,7 +100,15 @@ impl LightCache {
         LightCache {
             jump: if convex { f32::INFINITY } else { continuous },
             continuous,
-            flags: CellFlags::estimate(&grid, sigma_t, CELL_ERROR_BOUND),
+            // Meshes keep the corner-spread test: a faceted boundary kinks `D` at every facet,
+            // so the estimate flagged half of the bunny's cells, which cost a frame twice the
+            // time for an image 0.014 % closer to marched (docs/light-cache.md).
+            flags: if convex {
+                CellFlags::estimate(&grid, sigma_t, CELL_ERROR_BOUND)
+            } else {
+                CellFlags::default()
+            },
+            estimated: convex,
             grid,
             dirs: None,
         }
@@ -148,6 +159,9 @@ impl LightCache {
         let (lo, hi) = c.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| {
             (lo.min(v.x), hi.max(v.x))
         });
+        if !self.estimated {
+            return self.delivered_by_spread(ctx, object, m, x, p, light, ls, inside, (c, v, lo, hi));
+        }
         let flagged = self.flags.get(self.grid.cell_of(p));
         if let Some(dirs) = &self.dirs {
             if hi - lo > self.jump || (flagged && hi - lo > self.continuous) {
@@ -174,6 +188,71 @@ impl LightCache {
         )
     }
 }
+
+impl LightCache {
+    /// [`Self::delivered`] in a cache without cell estimates (meshes): where the corners spread
+    /// `B` by more than [`EDGE_SPREAD`] (under the exact connection also by
+    /// [`EXACT_EDGE_FRACTION`] of the largest corner) `B` is computed, or the whole exact
+    /// connection; where they spread `D` across a jump the connection is marched.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn delivered_by_spread<F: ScalarField>(
+        &self,
+        ctx: &mut Context,
+        object: usize,
+        m: &Medium,
+        x: Vec3,
+        p: Vec3,
+        light: &Light,
+        ls: &LightSample,
+        inside: &mut Marched<F>,
+        (c, v, lo_d, hi_d): ([Vec4; 8], Vec4, f32, f32),
+    ) -> (Delivery, bool) {
+        let (lo, hi) = c.iter().fold((Vec4::INFINITY, Vec4::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(*v), hi.max(*v))
+        });
+        let spread = (hi - lo).yzw().max_element();
+        let d = v.x.max(0.0);
+        if let Some(dirs) = &self.dirs {
+            let edge = spread > EDGE_SPREAD.max(EXACT_EDGE_FRACTION * hi.yzw().max_element());
+            if hi_d - lo_d > self.jump || edge {
+                return (deliver(ctx, object, m, x, light, ls, glam::Vec2::ZERO, inside), true);
+            }
+            let (cd, td) = dirs.corners(p);
+            let w = trilinear(cd, td).truncate().normalize_or(ls.wi);
+            let e = transmittance(m.sigma_t() * d) * v.yzw() * ls.irradiance;
+            return (Delivery::one(w, e), false);
+        }
+        if hi_d - lo_d > self.jump {
+            return (
+                Delivery::one(ls.wi, light_through_boundary(ctx, object, m, x, ls, inside)),
+                true,
+            );
+        }
+        let (b, exact) = if spread > EDGE_SPREAD {
+            (ExitPath::new(ctx, object, m, x, ls).beyond(ctx, m, ls), true)
+        } else {
+            (v.yzw(), false)
+        };
+        (
+            Delivery::one(ls.wi, transmittance(m.sigma_t() * d) * b * ls.irradiance),
+            exact,
+        )
+    }
+}
+
+/// Meshes' edge test: the spread of `B` (largest minus smallest channel value over a lookup's
+/// 8 corners) above which the cell holds an edge of `B` (an occluder's shadow edge, a grazing
+/// exit) and `B` is computed exactly instead of interpolated. (At 0.02 the steep Fresnel
+/// factor of grazing exits flagged 7 % of the default scene's lookups for no gain in accuracy;
+/// at 0.1, 1.7 %: measured with `render --stats`.)
+pub const EDGE_SPREAD: f32 = 0.1;
+
+/// Meshes' edge test under the exact connection: the fraction of the largest corner's `B`
+/// that a lookup's spread of `B` must also exceed to be taken for an edge ([`EDGE_SPREAD`]
+/// alone flagged a third of the default scene's lookups, where the lensing gain varies
+/// smoothly).
+pub const EXACT_EDGE_FRACTION: f32 = 0.3;
 
 /// The estimated relative error of the light a lookup delivers ([`super::cell_error`]) above
 /// which a cell's lookups compute the connection instead of interpolating it. (It replaced a

@@ -75,6 +75,32 @@ pub enum LightCacheKind {
     /// (`light_path = "exact"`, `eta != 1`), which this kind of light cache does not store;
     /// marched.
     MarchedExact,
+    /// No cache: the delta cache was baked (and kept on disk), but more than
+    /// [`MAX_FLAGGED_FRACTION`] of its cells are above the interpolation error bound
+    /// ([`crate::integrator::cell_error`]), so its lookups would mostly compute the connection
+    /// anyway; marched.
+    MarchedFlagged {
+        /// The flagged cells' share of the allocated voxels.
+        fraction: f32,
+    },
+}
+
+/// The share of a delta light cache's cells above the interpolation error bound beyond which
+/// the light is marched instead: there a lookup computes the connection in most cells (a
+/// march, or the exact paths), so the cache saves less than half of the work it cannot
+/// vouch for, and the lookup's own reads are added to it.
+pub const MAX_FLAGGED_FRACTION: f32 = 0.5;
+
+/// `cache` and its report, or no cache and a marched report where more than
+/// [`MAX_FLAGGED_FRACTION`] of its cells are flagged.
+fn keep_unless_flagged(cache: CachedLight, mut report: LightReport) -> (Option<CachedLight>, LightReport) {
+    let voxels = (report.allocated_bricks * 512).max(1) as f32;
+    let fraction = report.flagged_cells as f32 / voxels;
+    if fraction > MAX_FLAGGED_FRACTION {
+        report.kind = LightCacheKind::MarchedFlagged { fraction };
+        return (None, report);
+    }
+    (Some(cache), report)
 }
 
 /// What happened to one light cache (or, for a marched light, why there is none).
@@ -338,7 +364,8 @@ pub fn apply_with(
             if exact {
                 let key = with_light(shared.clone(), &scene.lights[l]);
                 let (cache, report) = exact_delta_cache(scene, i, l, h, &key, dir, force, progress)?;
-                per_light.push(Some(cache));
+                let (cache, report) = keep_unless_flagged(cache, report);
+                per_light.push(cache);
                 reports.push(report);
                 continue;
             }
@@ -392,11 +419,12 @@ pub fn apply_with(
             let convex = matches!(o.shape(), Shape::Sphere(_) | Shape::Cuboid(_));
             let sigma_t = o.medium().map_or(Rgb::ZERO, |m| m.sigma_t());
             let cache = LightCache::new(Arc::new(grid), sigma_t, bound, convex);
-            if let Some(r) = reports.last_mut() {
-                r.flagged_cells = cache.flags().count();
-                r.memory_bytes += cache.flags().memory_bytes();
-            }
-            per_light.push(Some(CachedLight::Delta(cache)));
+            let mut report = reports.pop().expect("pushed above");
+            report.flagged_cells = cache.flags().count();
+            report.memory_bytes += cache.flags().memory_bytes();
+            let (cache, report) = keep_unless_flagged(CachedLight::Delta(cache), report);
+            per_light.push(cache);
+            reports.push(report);
         }
         caches.push(per_light);
     }

@@ -160,3 +160,38 @@ fn cached_minus_marched_is_noise() {
     println!("4x4 block ratio: marched - marched {noise:.3}, cached - marched {cache:.3}");
     assert!(cache <= 1.6 * noise, "cached - marched {cache} against noise {noise}");
 }
+
+/// A medium whose light cache could vouch for few of its cells (fbm detail finer than the
+/// cache's voxels: `D` curves within every voxel) is marched instead, and says so: the report names
+/// the flagged share, and the render is the marched one, bit for bit.
+#[test]
+fn a_cache_mostly_above_its_bound_is_not_used() {
+    use translucent::prepare::light_cache::{LightCacheKind, MAX_FLAGGED_FRACTION};
+    let src = "[camera]\nposition = [0, 0, 5]\nfov = 30\nresolution = [12, 12]\n\
+               [render]\nview_steps = 16\nshadow_steps = 32\nlight_path = \"straight\"\n\
+               [[lights]]\ntype = \"point\"\nposition = [2, 3, 4]\nintensity = [20, 20, 20]\n\
+               [materials.m]\ntype = \"translucent\"\nsigma_s = [1.8, 1.8, 1.8]\nsigma_a = [0.2, 0.2, 0.2]\neta = 1.3\n\
+               multiple_scattering = \"none\"\n\
+               density = { type = \"fbm\", octaves = 4, frequency = 24.0, seed = 3, offset = 0.5, scale = 1.5, min = 0.0, max = 2.0 }\n\
+               [[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n";
+    let scene = scene(src).scene;
+    let dir = tempfile::tempdir().unwrap();
+    let opts = |lit: bool| PrepareOptions {
+        cache: CacheMode::Dir(dir.path().to_path_buf()),
+        light_cache: if lit {
+            CacheMode::Dir(dir.path().to_path_buf())
+        } else {
+            CacheMode::Off
+        },
+        ..Default::default()
+    };
+    let lit = prepare(scene.clone(), &opts(true)).unwrap();
+    let LightCacheKind::MarchedFlagged { fraction } = lit.light_reports()[0].kind else {
+        panic!("{:?}", lit.light_reports()[0].kind)
+    };
+    assert!(fraction > MAX_FLAGGED_FRACTION && fraction <= 1.0, "{fraction}");
+    let marched = prepare(scene, &opts(false)).unwrap();
+    let (a, b) = (render(&lit, None), render(&marched, None));
+    assert_eq!(a.film.layers[0].1, b.film.layers[0].1);
+    assert_eq!(a.stats.light_cache_lookups, 0);
+}
