@@ -27,6 +27,7 @@ mod mesh_object;
 pub mod object;
 pub mod reference_lights;
 pub mod settings;
+mod toml_error;
 pub(crate) mod top_level;
 mod volume_object;
 
