@@ -77,7 +77,8 @@ pub struct RenderArgs {
     #[arg(long)]
     pub stats: bool,
     /// Override the scene's samples per pixel.
-    #[arg(long)]
+    // (Hyphen values allowed so that `--spp -64` is refused naming the flag, not read as `-6`.)
+    #[arg(long, allow_hyphen_values = true)]
     pub spp: Option<u32>,
     /// Override the scene's sampler (render.sampler): `sobol` or `independent`.
     #[arg(long, value_enum)]

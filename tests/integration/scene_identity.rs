@@ -285,7 +285,9 @@ fn every_override_out_of_range_is_refused_naming_the_flag() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     std::fs::write(d.join("s.toml"), crate::tiles::TURNTABLE).unwrap();
-    let cases: [(&[&str], &str); 11] = [
+    let cases: [(&[&str], &str); 12] = [
+        // A negative value with a space is the flag's value, not a short flag `-6`.
+        (&["--spp", "-64"], "invalid value '-64' for '--spp <SPP>'"),
         (
             &["--spp", "4294967295"],
             "--spp 4294967295: render.spp: must be in [1, 1048576]",
