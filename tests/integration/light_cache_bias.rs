@@ -57,19 +57,23 @@ fn dense_scene() -> (Scene, ExactSphere<'static>) {
 /// the combined image and the render's counters.
 fn image(scene: &Scene, lit: bool, seed: u64) -> (Vec<f64>, RenderOutput) {
     let dir = tempfile::tempdir().unwrap();
-    let opts = PrepareOptions {
-        cache: CacheMode::Dir(dir.path().to_path_buf()),
+    let mut scene = scene.clone();
+    scene.settings.seed = seed;
+    let out = render(&prepare(scene, &options(dir.path(), lit)).unwrap(), None);
+    (out.film.layers[0].1.iter().map(|p| p.x as f64).collect(), out)
+}
+
+/// Caches in `dir`: density caches, and light caches too when `lit`.
+fn options(dir: &std::path::Path, lit: bool) -> PrepareOptions<'static> {
+    PrepareOptions {
+        cache: CacheMode::Dir(dir.to_path_buf()),
         light_cache: if lit {
-            CacheMode::Dir(dir.path().to_path_buf())
+            CacheMode::Dir(dir.to_path_buf())
         } else {
             CacheMode::Off
         },
         ..Default::default()
-    };
-    let mut scene = scene.clone();
-    scene.settings.seed = seed;
-    let out = render(&prepare(scene, &opts).unwrap(), None);
-    (out.film.layers[0].1.iter().map(|p| p.x as f64).collect(), out)
+    }
 }
 
 fn relative_rmse(img: &[f64], exact: &[(f64, bool)]) -> f64 {
@@ -176,21 +180,12 @@ fn a_cache_mostly_above_its_bound_is_not_used() {
                [[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n";
     let scene = scene(src).scene;
     let dir = tempfile::tempdir().unwrap();
-    let opts = |lit: bool| PrepareOptions {
-        cache: CacheMode::Dir(dir.path().to_path_buf()),
-        light_cache: if lit {
-            CacheMode::Dir(dir.path().to_path_buf())
-        } else {
-            CacheMode::Off
-        },
-        ..Default::default()
-    };
-    let lit = prepare(scene.clone(), &opts(true)).unwrap();
+    let lit = prepare(scene.clone(), &options(dir.path(), true)).unwrap();
     let LightCacheKind::MarchedFlagged { fraction } = lit.light_reports()[0].kind else {
         panic!("{:?}", lit.light_reports()[0].kind)
     };
     assert!(fraction > MAX_FLAGGED_FRACTION && fraction <= 1.0, "{fraction}");
-    let marched = prepare(scene, &opts(false)).unwrap();
+    let marched = prepare(scene, &options(dir.path(), false)).unwrap();
     let (a, b) = (render(&lit, None), render(&marched, None));
     assert_eq!(a.film.layers[0].1, b.film.layers[0].1);
     assert_eq!(a.stats.light_cache_lookups, 0);
