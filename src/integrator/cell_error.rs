@@ -55,26 +55,25 @@ pub const LIGHT_FLOOR: f32 = 0.01;
 /// extinction `sigma_t` (inverse scene units: `D` is a density integral in scene units).
 pub fn cell_error(values: &SparseGrid<[f32; 4]>, i: IVec3, sigma_t: Rgb) -> f32 {
     let known = |v: IVec3| (!values.is_background_at(v)).then(|| values.value_at(v));
-    let mut sum = Vec4::ZERO;
     let mut bright = Vec4::ZERO;
     // The cell's brightest delivered light per channel, exp(-sigma_t D) B at a corner.
     let mut light = [0.0f32; 3];
-    for axis in [IVec3::X, IVec3::Y, IVec3::Z] {
-        let mut largest = Vec4::ZERO;
-        for c in 0..8 {
-            let corner = i + IVec3::new(c & 1, (c >> 1) & 1, (c >> 2) & 1);
-            let Some(v) = known(corner) else { continue };
-            bright = bright.max(v);
-            for (c, l) in light.iter_mut().enumerate() {
-                *l = l.max((-sigma_t[c] * v.x).exp() * v[c + 1]);
-            }
+    // Per axis, the largest second difference over the corners.
+    let mut largest = [Vec4::ZERO; 3];
+    for c in 0..8 {
+        let corner = i + IVec3::new(c & 1, (c >> 1) & 1, (c >> 2) & 1);
+        let Some(v) = known(corner) else { continue };
+        bright = bright.max(v);
+        for (c, l) in light.iter_mut().enumerate() {
+            *l = l.max((-sigma_t[c] * v.x).exp() * v[c + 1]);
+        }
+        for (axis, big) in [IVec3::X, IVec3::Y, IVec3::Z].into_iter().zip(&mut largest) {
             if let (Some(a), Some(b)) = (known(corner - axis), known(corner + axis)) {
-                largest = largest.max((a - 2.0 * v + b).abs());
+                *big = big.max((a - 2.0 * v + b).abs());
             }
         }
-        sum += largest;
     }
-    let e = sum / 8.0;
+    let e = (largest[0] + largest[1] + largest[2]) / 8.0;
     // Relative to the cell's light, or to LIGHT_FLOOR of the unattenuated light where the
     // cell's is dimmer: light attenuated below it is an absolute error too small to show.
     let relative =

@@ -19,8 +19,10 @@
 //! Outside the medium a voxel continues the inside function, as the straight cache does
 //! (its module docs): from the boundary point `x'` where the straight line toward the light
 //! leaves (or enters) the object, `D(x) = D_k(x') - d(x') (x - x') . w_k`, linear along the
-//! path, and `B`, `w` of `x'`. Lookups whose corners straddle an edge of `B` or a jump of `D`
-//! compute the exact connection instead ([`super::light_cache::LightCache::delivered`]).
+//! path, and `B`, `w` of `x'`. Lookups in cells whose estimated interpolation error exceeds
+//! the bound ([`super::cell_error`]; on meshes, whose corners straddle an edge of `B` or a jump
+//! of `D`) compute the exact connection instead
+//! ([`super::light_cache::LightCache::delivered`]).
 
 use glam::{Vec3, Vec4};
 

@@ -155,19 +155,20 @@ impl LightCache {
         let p = x - origin;
         let (c, t) = self.grid.corners(p);
         let v = trilinear(c, t);
-        let d = v.x.max(0.0);
-        let (lo, hi) = c.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(v.x), hi.max(v.x))
-        });
         if !self.estimated {
-            return self.delivered_by_spread(ctx, object, m, x, p, light, ls, inside, (c, v, lo, hi));
+            return self.delivered_by_spread(ctx, object, m, x, p, light, ls, inside, (c, v));
         }
+        // (Only convex shapes are estimated, where `D` has no jumps: `jump` is for meshes.)
+        let d = v.x.max(0.0);
         let flagged = self.flags.get(self.grid.cell_of(p));
         if let Some(dirs) = &self.dirs {
-            if hi - lo > self.jump || (flagged && hi - lo > self.continuous) {
-                return (deliver(ctx, object, m, x, light, ls, glam::Vec2::ZERO, inside), true);
-            }
             if flagged {
+                let (lo, hi) = c.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| {
+                    (lo.min(v.x), hi.max(v.x))
+                });
+                if hi - lo > self.continuous {
+                    return (deliver(ctx, object, m, x, light, ls, glam::Vec2::ZERO, inside), true);
+                }
                 let lone = transmittance(m.sigma_t() * d);
                 return (exact(ctx, object, m, x, light, ls, inside, Some(lone)), true);
             }
@@ -176,7 +177,7 @@ impl LightCache {
             let e = transmittance(m.sigma_t() * d) * v.yzw() * ls.irradiance;
             return (Delivery::one(w, e), false);
         }
-        if flagged || hi - lo > self.jump {
+        if flagged {
             return (
                 Delivery::one(ls.wi, light_through_boundary(ctx, object, m, x, ls, inside)),
                 true,
@@ -187,9 +188,7 @@ impl LightCache {
             false,
         )
     }
-}
 
-impl LightCache {
     /// [`Self::delivered`] in a cache without cell estimates (meshes): where the corners spread
     /// `B` by more than [`EDGE_SPREAD`] (under the exact connection also by
     /// [`EXACT_EDGE_FRACTION`] of the largest corner) `B` is computed, or the whole exact
@@ -206,16 +205,17 @@ impl LightCache {
         light: &Light,
         ls: &LightSample,
         inside: &mut Marched<F>,
-        (c, v, lo_d, hi_d): ([Vec4; 8], Vec4, f32, f32),
+        (c, v): ([Vec4; 8], Vec4),
     ) -> (Delivery, bool) {
         let (lo, hi) = c.iter().fold((Vec4::INFINITY, Vec4::NEG_INFINITY), |(lo, hi), v| {
             (lo.min(*v), hi.max(*v))
         });
+        let jumps = hi.x - lo.x > self.jump;
         let spread = (hi - lo).yzw().max_element();
         let d = v.x.max(0.0);
         if let Some(dirs) = &self.dirs {
             let edge = spread > EDGE_SPREAD.max(EXACT_EDGE_FRACTION * hi.yzw().max_element());
-            if hi_d - lo_d > self.jump || edge {
+            if jumps || edge {
                 return (deliver(ctx, object, m, x, light, ls, glam::Vec2::ZERO, inside), true);
             }
             let (cd, td) = dirs.corners(p);
@@ -223,7 +223,7 @@ impl LightCache {
             let e = transmittance(m.sigma_t() * d) * v.yzw() * ls.irradiance;
             return (Delivery::one(w, e), false);
         }
-        if hi_d - lo_d > self.jump {
+        if jumps {
             return (
                 Delivery::one(ls.wi, light_through_boundary(ctx, object, m, x, ls, inside)),
                 true,

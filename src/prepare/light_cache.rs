@@ -91,16 +91,30 @@ pub enum LightCacheKind {
 /// vouch for, and the lookup's own reads are added to it.
 pub const MAX_FLAGGED_FRACTION: f32 = 0.5;
 
-/// `cache` and its report, or no cache and a marched report where more than
-/// [`MAX_FLAGGED_FRACTION`] of its cells are flagged.
-fn keep_unless_flagged(cache: CachedLight, mut report: LightReport) -> (Option<CachedLight>, LightReport) {
+/// The delta light cache over object `o` from its `(D, B)` grid: the medium's extinction and
+/// density bound, and whether the shape is convex.
+fn delta_cache(o: &crate::scene::Object, grid: Arc<SparseGrid<[f32; 4]>>) -> LightCache {
+    let m = o.medium();
+    LightCache::new(
+        grid,
+        m.map_or(Rgb::ZERO, |m| m.sigma_t()),
+        m.map_or(1.0, |m| m.density_bound()),
+        matches!(o.shape(), Shape::Sphere(_) | Shape::Cuboid(_)),
+    )
+}
+
+/// `cache` with its flagged cells counted into `report`, or no cache and a marched report
+/// where more than [`MAX_FLAGGED_FRACTION`] of its cells are flagged.
+fn keep_unless_flagged(cache: LightCache, mut report: LightReport) -> (Option<CachedLight>, LightReport) {
+    report.flagged_cells = cache.flags().count();
+    report.memory_bytes += cache.flags().memory_bytes();
     let voxels = (report.allocated_bricks * 512).max(1) as f32;
     let fraction = report.flagged_cells as f32 / voxels;
     if fraction > MAX_FLAGGED_FRACTION {
         report.kind = LightCacheKind::MarchedFlagged { fraction };
         return (None, report);
     }
-    (Some(cache), report)
+    (Some(CachedLight::Delta(cache)), report)
 }
 
 /// What happened to one light cache (or, for a marched light, why there is none).
@@ -415,14 +429,8 @@ pub fn apply_with(
                 memory_bytes: grid.memory_bytes(),
                 flagged_cells: 0,
             });
-            let bound = o.medium().map_or(1.0, |m| m.density_bound());
-            let convex = matches!(o.shape(), Shape::Sphere(_) | Shape::Cuboid(_));
-            let sigma_t = o.medium().map_or(Rgb::ZERO, |m| m.sigma_t());
-            let cache = LightCache::new(Arc::new(grid), sigma_t, bound, convex);
-            let mut report = reports.pop().expect("pushed above");
-            report.flagged_cells = cache.flags().count();
-            report.memory_bytes += cache.flags().memory_bytes();
-            let (cache, report) = keep_unless_flagged(CachedLight::Delta(cache), report);
+            let report = reports.pop().expect("pushed above");
+            let (cache, report) = keep_unless_flagged(delta_cache(o, Arc::new(grid)), report);
             per_light.push(cache);
             reports.push(report);
         }
@@ -717,7 +725,7 @@ fn exact_delta_cache(
     dir: &Path,
     force: bool,
     progress: BakeProgress,
-) -> PrepareResult<(CachedLight, LightReport)> {
+) -> PrepareResult<(LightCache, LightReport)> {
     let mut dir_key = key.clone();
     dir_key.set("light.cache_part", "directions");
     let explicit = scene.light_cache_files.get(light).cloned().flatten();
@@ -734,18 +742,14 @@ fn exact_delta_cache(
         load_or_bake_parts(scene, object, h, &paths, &keys, Contents::Exact, force, named, || {
             bake_exact(scene, object, light, h, key, progress)
         })?;
-    let mut report = parts_report(object, light, LightCacheKind::Delta, &grids, &paths, baked, reason);
-    let o = &scene.objects()[object];
-    let bound = o.medium().map_or(1.0, |m| m.density_bound());
-    let convex = matches!(o.shape(), Shape::Sphere(_) | Shape::Cuboid(_));
+    let report = parts_report(object, light, LightCacheKind::Delta, &grids, &paths, baked, reason);
     let mut grids = grids.into_iter().map(Arc::new);
     let values = grids.next().expect("two parts");
     let dirs = grids.next().expect("two parts");
-    let sigma_t = o.medium().map_or(Rgb::ZERO, |m| m.sigma_t());
-    let cache = LightCache::new(values, sigma_t, bound, convex).with_directions(dirs);
-    report.flagged_cells = cache.flags().count();
-    report.memory_bytes += cache.flags().memory_bytes();
-    Ok((CachedLight::Delta(cache), report))
+    Ok((
+        delta_cache(&scene.objects()[object], values).with_directions(dirs),
+        report,
+    ))
 }
 
 /// Writes the parts of a cache in parts (SH, the exact connection's) as a set: the last part first and part 0, the one a loader
