@@ -1,5 +1,5 @@
 //! A translucent material's `density` and `colour` fields: their descriptions (constant,
-//! fbm noise, a baked cache file, an OpenVDB grid: the last two in [`super::field_file`]) and their build into the
+//! fbm noise (its tables in [`super::fbm_desc`]), a baked cache file, an OpenVDB grid: the last two in [`super::field_file`]) and their build into the
 //! [`DensityField`] and [`ColourField`] the medium samples, in object space (a mesh's: its
 //! model file's coordinates).
 
@@ -7,14 +7,15 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use super::check::{fail, finite, in_range, unit3, BuildResult};
+use super::check::{fail, finite, unit3, BuildResult};
 use super::desc::one;
 use super::error::KeyPath;
+use super::fbm_desc::check_noise;
+pub use super::fbm_desc::{FbmBlendDesc, FbmDensityDesc};
 use super::field_file::{build_cache_file, build_vdb};
 use super::field_file::{Colour, Density, VdbDesc};
 use crate::field::fbm::FbmParams;
 use crate::field::{BlendColour, ColourField, ConstantColour, ConstantDensity, DensityField, FbmDensity};
-use crate::geometry::MAX_FREQUENCY;
 
 /// A density field.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -27,39 +28,7 @@ pub enum DensityDesc {
         value: f32,
     },
     /// `clamp(offset + scale * fbm(p), min, max)`.
-    Fbm {
-        /// fbm octaves, 1 to 16.
-        #[serde(default = "crate::field::fbm::default_octaves")]
-        octaves: u32,
-        /// fbm base frequency, cycles per object-space unit (a mesh's: per model-file unit), > 0.
-        #[serde(default = "crate::field::fbm::default_frequency")]
-        frequency: f32,
-        /// fbm frequency multiplier between octaves, > 0.
-        #[serde(default = "crate::field::fbm::default_lacunarity")]
-        lacunarity: f32,
-        /// fbm amplitude multiplier between octaves, (0, 1].
-        #[serde(default = "crate::field::fbm::default_persistence")]
-        persistence: f32,
-        /// Noise seed.
-        #[serde(default)]
-        seed: u32,
-        /// Added after scaling.
-        #[serde(default = "half")]
-        offset: f32,
-        /// Multiplies the raw fbm value (about [-1, 1]).
-        #[serde(default = "half")]
-        scale: f32,
-        /// Lower clamp, >= 0.
-        #[serde(default)]
-        min: f32,
-        /// Upper clamp, >= min.
-        #[serde(default = "one")]
-        max: f32,
-        /// A baked cache file to render from; it must have been baked from exactly these
-        /// parameters (its key is checked). Relative to the scene file's folder.
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        cache: Option<String>,
-    },
+    Fbm(FbmDensityDesc),
     /// A cache file (`translucent bake`) used as the field itself, without a key check.
     Grid {
         /// Path of the `.tcache` file, relative to the scene file's folder.
@@ -69,31 +38,11 @@ pub enum DensityDesc {
     Vdb(VdbDesc<Density>),
 }
 
-/// The noise parameters of an fbm-driven field, gathered from its flat keys.
-macro_rules! fbm_params {
-    ($octaves:expr, $frequency:expr, $lacunarity:expr, $persistence:expr, $seed:expr) => {
-        FbmParams {
-            octaves: *$octaves,
-            frequency: *$frequency,
-            lacunarity: *$lacunarity,
-            persistence: *$persistence,
-            seed: *$seed,
-        }
-    };
-}
-
 impl DensityDesc {
     /// The fbm parameters, for an fbm density.
     pub fn fbm_params(&self) -> Option<FbmParams> {
         match self {
-            DensityDesc::Fbm {
-                octaves,
-                frequency,
-                lacunarity,
-                persistence,
-                seed,
-                ..
-            } => Some(fbm_params!(octaves, frequency, lacunarity, persistence, seed)),
+            DensityDesc::Fbm(f) => Some(f.noise()),
             DensityDesc::Constant { .. } | DensityDesc::Grid { .. } | DensityDesc::Vdb(_) => None,
         }
     }
@@ -101,7 +50,7 @@ impl DensityDesc {
     /// The baked cache file the scene names for an fbm density (`cache`), if any.
     pub fn cache(&self) -> Option<&str> {
         match self {
-            DensityDesc::Fbm { cache, .. } => cache.as_deref(),
+            DensityDesc::Fbm(f) => f.cache.as_deref(),
             DensityDesc::Constant { .. } | DensityDesc::Grid { .. } | DensityDesc::Vdb(_) => None,
         }
     }
@@ -110,7 +59,7 @@ impl DensityDesc {
     /// what the fingerprint replaces by the file's content hash.
     pub fn file_mut(&mut self) -> Option<(&'static str, &mut String)> {
         match self {
-            DensityDesc::Fbm { cache, .. } => cache.as_mut().map(|c| ("cache", c)),
+            DensityDesc::Fbm(f) => f.cache.as_mut().map(|c| ("cache", c)),
             DensityDesc::Grid { path } | DensityDesc::Vdb(VdbDesc { path, .. }) => Some(("path", path)),
             DensityDesc::Constant { .. } => None,
         }
@@ -121,14 +70,7 @@ impl ColourDesc {
     /// The fbm parameters, for an fbm blend.
     pub fn fbm_params(&self) -> Option<FbmParams> {
         match self {
-            ColourDesc::FbmBlend {
-                octaves,
-                frequency,
-                lacunarity,
-                persistence,
-                seed,
-                ..
-            } => Some(fbm_params!(octaves, frequency, lacunarity, persistence, seed)),
+            ColourDesc::FbmBlend(f) => Some(f.noise()),
             ColourDesc::Constant { .. } | ColourDesc::Grid { .. } | ColourDesc::Vdb(_) => None,
         }
     }
@@ -136,7 +78,7 @@ impl ColourDesc {
     /// The baked cache file the scene names for an fbm blend (`cache`), if any.
     pub fn cache(&self) -> Option<&str> {
         match self {
-            ColourDesc::FbmBlend { cache, .. } => cache.as_deref(),
+            ColourDesc::FbmBlend(f) => f.cache.as_deref(),
             ColourDesc::Constant { .. } | ColourDesc::Grid { .. } | ColourDesc::Vdb(_) => None,
         }
     }
@@ -144,7 +86,7 @@ impl ColourDesc {
     /// The file this field names, with the key that names it (see [`DensityDesc::file_mut`]).
     pub fn file_mut(&mut self) -> Option<(&'static str, &mut String)> {
         match self {
-            ColourDesc::FbmBlend { cache, .. } => cache.as_mut().map(|c| ("cache", c)),
+            ColourDesc::FbmBlend(f) => f.cache.as_mut().map(|c| ("cache", c)),
             ColourDesc::Grid { path } | ColourDesc::Vdb(VdbDesc { path, .. }) => Some(("path", path)),
             ColourDesc::Constant { .. } => None,
         }
@@ -168,36 +110,7 @@ pub enum ColourDesc {
         value: [f32; 3],
     },
     /// `lerp(a, b, clamp(offset + scale * fbm(p), 0, 1))`.
-    FbmBlend {
-        /// Colour at t = 0.
-        a: [f32; 3],
-        /// Colour at t = 1.
-        b: [f32; 3],
-        /// fbm octaves, 1 to 16.
-        #[serde(default = "crate::field::fbm::default_octaves")]
-        octaves: u32,
-        /// fbm base frequency, cycles per object-space unit (a mesh's: per model-file unit), > 0.
-        #[serde(default = "crate::field::fbm::default_frequency")]
-        frequency: f32,
-        /// fbm frequency multiplier between octaves, > 0.
-        #[serde(default = "crate::field::fbm::default_lacunarity")]
-        lacunarity: f32,
-        /// fbm amplitude multiplier between octaves, (0, 1].
-        #[serde(default = "crate::field::fbm::default_persistence")]
-        persistence: f32,
-        /// Noise seed.
-        #[serde(default)]
-        seed: u32,
-        /// Added after scaling.
-        #[serde(default = "half")]
-        offset: f32,
-        /// Multiplies the raw fbm value.
-        #[serde(default = "half")]
-        scale: f32,
-        /// A baked cache file to render from (key checked), relative to the scene's folder.
-        #[serde(default, skip_serializing_if = "Option::is_none")]
-        cache: Option<String>,
-    },
+    FbmBlend(FbmBlendDesc),
     /// A cache file (`translucent bake`) used as the field itself, without a key check.
     Grid {
         /// Path of the `.tcache` file, relative to the scene file's folder.
@@ -213,41 +126,8 @@ impl Default for ColourDesc {
     }
 }
 
-fn half() -> f32 {
-    0.5
-}
 fn white() -> [f32; 3] {
     [1.0; 3]
-}
-
-/// The fbm keys shared by density and colour.
-fn check_noise(p: &KeyPath, octaves: u32, frequency: f32, lacunarity: f32, persistence: f32) -> BuildResult<()> {
-    if !(1..=16).contains(&octaves) {
-        return fail(p.key("octaves"), format!("must be in [1, 16], got {octaves}"));
-    }
-    if finite(&p.key("frequency"), frequency)? <= 0.0 {
-        return fail(p.key("frequency"), format!("must be > 0, got {frequency}"));
-    }
-    if finite(&p.key("lacunarity"), lacunarity)? <= 0.0 {
-        return fail(p.key("lacunarity"), format!("must be > 0, got {lacunarity}"));
-    }
-    // The noise crate converts lattice coordinates to isize and panics beyond its range.
-    let top = frequency as f64 * (lacunarity as f64).max(1.0).powi(octaves as i32 - 1);
-    if frequency > MAX_FREQUENCY || top > MAX_FREQUENCY as f64 {
-        let key = if frequency > MAX_FREQUENCY {
-            "frequency"
-        } else {
-            "lacunarity"
-        };
-        return fail(
-            p.key(key),
-            format!(
-                "the top octave's frequency (frequency * lacunarity^(octaves - 1) = {top:e}) must be at most {MAX_FREQUENCY:e} cycles per scene unit"
-            ),
-        );
-    }
-    in_range(&p.key("persistence"), persistence, f32::MIN_POSITIVE, 1.0, "in (0, 1]")?;
-    Ok(())
 }
 
 /// The density field of key path `p`, files resolved against `base`.
@@ -262,22 +142,13 @@ pub(super) fn build_density(p: &KeyPath, d: &DensityDesc, base: &Path) -> BuildR
         }
         DensityDesc::Grid { path } => build_cache_file::<Density>(p, path, base)?,
         DensityDesc::Vdb(v) => build_vdb(p, v, base)?,
-        DensityDesc::Fbm {
-            octaves,
-            frequency,
-            lacunarity,
-            persistence,
-            offset,
-            scale,
-            min,
-            max,
-            ..
-        } => {
-            check_noise(p, *octaves, *frequency, *lacunarity, *persistence)?;
-            let offset = finite(&p.key("offset"), *offset)?;
-            let scale = finite(&p.key("scale"), *scale)?;
-            let lo = finite(&p.key("min"), *min)?;
-            let hi = finite(&p.key("max"), *max)?;
+        DensityDesc::Fbm(f) => {
+            let noise = f.noise();
+            check_noise(p, &noise)?;
+            let offset = finite(&p.key("offset"), f.offset)?;
+            let scale = finite(&p.key("scale"), f.scale)?;
+            let lo = finite(&p.key("min"), f.min)?;
+            let hi = finite(&p.key("max"), f.max)?;
             if lo < 0.0 {
                 return fail(
                     p.key("min"),
@@ -287,8 +158,7 @@ pub(super) fn build_density(p: &KeyPath, d: &DensityDesc, base: &Path) -> BuildR
             if hi < lo {
                 return fail(p.key("max"), format!("must be >= min ({lo}), got {hi}"));
             }
-            let params = d.fbm_params().expect("fbm density has fbm parameters");
-            DensityField::Fbm(FbmDensity::new(&params, offset, scale, lo, hi))
+            DensityField::Fbm(FbmDensity::new(&noise, offset, scale, lo, hi))
         }
     })
 }
@@ -301,25 +171,15 @@ pub(super) fn build_colour(p: &KeyPath, c: &ColourDesc, base: &Path) -> BuildRes
         }),
         ColourDesc::Grid { path } => build_cache_file::<Colour>(p, path, base)?,
         ColourDesc::Vdb(v) => build_vdb(p, v, base)?,
-        ColourDesc::FbmBlend {
-            a,
-            b,
-            octaves,
-            frequency,
-            lacunarity,
-            persistence,
-            offset,
-            scale,
-            ..
-        } => {
-            check_noise(p, *octaves, *frequency, *lacunarity, *persistence)?;
-            let params = c.fbm_params().expect("fbm blend has fbm parameters");
+        ColourDesc::FbmBlend(f) => {
+            let noise = f.noise();
+            check_noise(p, &noise)?;
             ColourField::Blend(BlendColour::new(
-                &params,
-                unit3(&p.key("a"), *a)?,
-                unit3(&p.key("b"), *b)?,
-                finite(&p.key("offset"), *offset)?,
-                finite(&p.key("scale"), *scale)?,
+                &noise,
+                unit3(&p.key("a"), f.a)?,
+                unit3(&p.key("b"), f.b)?,
+                finite(&p.key("offset"), f.offset)?,
+                finite(&p.key("scale"), f.scale)?,
             ))
         }
     })
@@ -358,6 +218,37 @@ mod tests {
         );
         let e = parse::<ColourDesc>(r#"{ type = "vdb", path = "a.vdb", grids = "x" }"#).unwrap_err();
         assert!(e.to_string().contains("unknown field `grids`"), "{e}");
+    }
+
+    /// The fbm noise keys, written once (`fbm_table!`) for both roles, are read with their
+    /// defaults, refuse unknown keys with the list of expected ones (what the loader's error
+    /// narrowing reads), and serialise in the order of the file format.
+    #[test]
+    fn fbm_noise_keys_are_shared_and_strict() {
+        let d: DensityDesc = parse(r#"{ type = "fbm", octaves = 3, seed = 7 }"#).unwrap();
+        let c: ColourDesc =
+            parse(r#"{ type = "fbm_blend", a = [0.0, 0.0, 0.0], b = [1.0, 1.0, 1.0], frequency = 4 }"#).unwrap();
+        let (dn, cn) = (d.fbm_params().unwrap(), c.fbm_params().unwrap());
+        assert_eq!(
+            (dn.octaves, dn.seed, dn.frequency),
+            (3, 7, crate::field::fbm::DEFAULT_FREQUENCY)
+        );
+        assert_eq!((cn.octaves, cn.frequency), (crate::field::fbm::DEFAULT_OCTAVES, 4.0));
+        let e = parse::<DensityDesc>(r#"{ type = "fbm", octave = 3 }"#).unwrap_err();
+        assert!(e.to_string().contains("unknown field `octave`, expected one of"), "{e}");
+        let e = parse::<ColourDesc>(r#"{ type = "fbm_blend", a = [0.0, 0.0, 0.0], b = [1.0, 1.0, 1.0], min = 0.1 }"#)
+            .unwrap_err();
+        assert!(e.to_string().contains("unknown field `min`"), "{e}");
+        assert_eq!(
+            toml::to_string(&Table { f: d }).unwrap(),
+            "[f]\ntype = \"fbm\"\noctaves = 3\nfrequency = 2.0\nlacunarity = 2.0\npersistence = 0.5\n\
+             seed = 7\noffset = 0.5\nscale = 0.5\nmin = 0.0\nmax = 1.0\n"
+        );
+        assert_eq!(
+            toml::to_string(&Table { f: c }).unwrap(),
+            "[f]\ntype = \"fbm_blend\"\na = [0.0, 0.0, 0.0]\nb = [1.0, 1.0, 1.0]\noctaves = 6\nfrequency = 4.0\n\
+             lacunarity = 2.0\npersistence = 0.5\nseed = 0\noffset = 0.5\nscale = 0.5\n"
+        );
     }
 
     /// Every file a field names is the one its `file_mut` gives, under its key.

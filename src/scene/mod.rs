@@ -16,6 +16,7 @@ mod coefficient_tests;
 pub mod desc;
 pub mod environment_map;
 pub mod error;
+pub mod fbm_desc;
 pub mod field;
 pub mod field_file;
 pub mod fingerprint;
