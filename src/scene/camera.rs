@@ -110,6 +110,6 @@ pub(super) fn build_camera(desc: &SceneDesc) -> BuildResult<Camera> {
         fov: finite(&p.key("fov"), c.fov)?,
     };
     let camera = super::animation::camera_from_pose(&p, pose, c.resolution)?;
-    super::animation::validate(&p.key("animation"), c)?;
+    super::animation_check::validate(&p.key("animation"), c)?;
     Ok(camera)
 }

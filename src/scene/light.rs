@@ -1,7 +1,7 @@
 //! `[[lights]]`: each light's description ([`LightDesc`]: point, directional, sphere,
 //! rectangle, environment), its build into a [`Light`] with every value checked, its name
-//! (its light-group layer), and the rules that place area lights outside every translucent
-//! object. The environment's map is read by [`super::environment_map`]. World space; radiance
+//! (its light-group layer); where area lights may stand is [`super::light_placement`]'s. The
+//! environment's map is read by [`super::environment_map`]. World space; radiance
 //! in W/(sr scene unit^2), intensity in W/sr, irradiance in W/m^2, power in W.
 
 use std::path::Path;
@@ -11,7 +11,6 @@ use serde::{Deserialize, Serialize};
 use super::check::{coord3, direction, fail, length, non_negative3, root, BuildResult};
 use super::desc::SceneDesc;
 use super::error::KeyPath;
-use super::Scene;
 use crate::light::Light;
 use crate::spectrum::Rgb;
 
@@ -248,39 +247,6 @@ pub(super) fn light_names(desc: &SceneDesc) -> BuildResult<Vec<String>> {
     Ok(names)
 }
 
-/// Sphere lights stay clear of the camera (it would see the inside of an emitter, which
-/// emits outward only) and of every translucent object's bounding box (the light connection
-/// assumes light reaches a medium from outside it, through its boundary).
-pub(super) fn check_sphere_lights(scene: &Scene) -> BuildResult<()> {
-    for (i, l) in scene.lights.iter().enumerate() {
-        let (centre, radius) = match *l {
-            Light::Sphere { centre, radius, .. } => (centre, radius),
-            // Rectangles: `check_rect_lights`; delta and environment lights have no surface.
-            Light::Rect { .. } | Light::Point { .. } | Light::Directional { .. } | Light::Environment(_) => continue,
-        };
-        let p = root("lights").index(i);
-        if (scene.camera.origin() - centre).length() <= radius {
-            return fail(
-                p.key("radius"),
-                format!("the camera is inside or on sphere light {i}; the sphere must not contain the camera"),
-            );
-        }
-        for (j, b) in translucent_bounds(scene) {
-            if l.reaches_box(b.min, b.max) {
-                return fail(
-                    p.key("radius"),
-                    format!(
-                        "sphere light {i} (centre {:?}, radius {radius}) reaches the bounding box of translucent object {j}; \
-                         sphere lights must lie outside every translucent object",
-                        centre.to_array()
-                    ),
-                );
-            }
-        }
-    }
-    Ok(())
-}
-
 /// The light of `[[lights]]` entry `p`, every value checked; a map resolves against `base`.
 pub(super) fn build_light(p: &KeyPath, l: &LightDesc, base: &Path) -> BuildResult<Light> {
     Ok(match l {
@@ -417,44 +383,4 @@ pub(super) fn check_radiance(p: &KeyPath, from_power: bool, what: &str, size: &s
             radiance.to_array()
         ),
     )
-}
-
-/// The world-space bounding boxes of the translucent objects, with their indices: what an
-/// area light must stay out of (unbounded shapes, planes, hold no medium and are skipped).
-fn translucent_bounds(scene: &Scene) -> impl Iterator<Item = (usize, crate::geometry::Aabb)> + '_ {
-    scene.objects().iter().enumerate().filter_map(|(j, o)| {
-        o.medium()?;
-        let shape = o.shape();
-        let b = shape
-            .bounds()
-            .or_else(|| shape.origin_bounds().map(|b| b.translated(shape.object_origin())))?;
-        Some((j, b))
-    })
-}
-
-/// Rectangle lights stay clear of every translucent object's bounding box, as sphere lights
-/// do: the light connection reaches a medium through its boundary from outside, and a light
-/// partly inside would light the medium without the boundary's Fresnel factor and be seen
-/// (by a reference path hitting it from inside) as no other integrator sees it.
-pub(super) fn check_rect_lights(scene: &Scene) -> BuildResult<()> {
-    for (i, l) in scene.lights.iter().enumerate() {
-        let rect = match l {
-            Light::Rect { rect, .. } => rect,
-            // Spheres: `check_sphere_lights`; delta and environment lights have no surface.
-            Light::Sphere { .. } | Light::Point { .. } | Light::Directional { .. } | Light::Environment(_) => continue,
-        };
-        for (j, b) in translucent_bounds(scene) {
-            if l.reaches_box(b.min, b.max) {
-                return fail(
-                    root("lights").index(i).key("position"),
-                    format!(
-                        "rectangle light {i} (centre {:?}) reaches the bounding box of translucent object {j}; \
-                         rectangle lights must lie outside every translucent object's bounding box",
-                        rect.centre().to_array()
-                    ),
-                );
-            }
-        }
-    }
-    Ok(())
 }

@@ -7,6 +7,7 @@
 //! the file, line and key ([`error::SceneError`]).
 
 pub mod animation;
+mod animation_check;
 pub mod aov;
 pub mod build;
 pub mod camera;
@@ -21,6 +22,7 @@ pub mod field;
 pub mod field_file;
 pub mod fingerprint;
 pub mod light;
+mod light_placement;
 mod load;
 pub mod load_error;
 pub mod material;
