@@ -48,6 +48,7 @@ pub mod light;
 pub mod medium;
 pub mod memory;
 pub mod prepare;
+pub mod progressive;
 pub mod render;
 pub mod render_header;
 pub mod sampling;

@@ -43,14 +43,35 @@ pub struct RenderOutput {
 /// scene's sampler ([`crate::sampling`]): its Sobol streams for sample index `i`, or the
 /// pixel's generator, which carries on from sample to sample. Its AOVs go to `aov`.
 pub fn render_pixel(prepared: &Prepared, x: u32, y: u32, stats: &mut Stats, aov: &mut AovPixel) -> Layers {
-    let scene = prepared.scene();
-    let settings = &scene.settings;
+    let settings = &prepared.scene().settings;
     let spp = settings.spp;
     let mut rng = Pcg32::for_pixel(settings.seed, x, y);
     let mut sum = Layers::default();
-    for i in 0..spp {
+    trace_samples(prepared, x, y, 0..spp, &mut rng, stats, aov, &mut sum, &mut |_| {});
+    sum * Rgb::splat(1.0 / spp as f32)
+}
+
+/// Traces camera samples `samples` of pixel (`x`, `y`) in order, adding their layers to `sum`
+/// and passing each finite sample's combined radiance to `each`; `rng` is the pixel's
+/// generator, carried on from the samples before (so samples traced in several calls, as the
+/// passes of [`crate::progressive`] trace them, are the samples of one call).
+#[allow(clippy::too_many_arguments)]
+pub fn trace_samples(
+    prepared: &Prepared,
+    x: u32,
+    y: u32,
+    samples: std::ops::Range<u32>,
+    rng: &mut Pcg32,
+    stats: &mut Stats,
+    aov: &mut AovPixel,
+    sum: &mut Layers,
+    each: &mut dyn FnMut(Rgb),
+) {
+    let scene = prepared.scene();
+    let settings = &scene.settings;
+    for i in samples {
         let sample = CameraSample::new(settings.sampler, settings.seed, x, y, i);
-        let mut ctx = Context::for_sample(scene, &mut rng, stats, sample);
+        let mut ctx = Context::for_sample(scene, rng, stats, sample);
         let ray = scene.camera.ray(x, y, ctx.get2d(Dim::Pixel));
         aov.add_first_hit(scene, &ray);
         ctx.groups = aov.sample_groups();
@@ -58,12 +79,12 @@ pub fn render_pixel(prepared: &Prepared, x: u32, y: u32, stats: &mut Stats, aov:
         stats.camera_samples += 1;
         if l.is_finite() {
             aov.keep_sample();
-            sum += l;
+            *sum += l;
+            each(l.combined());
         } else {
             stats.nonfinite_samples += 1;
         }
     }
-    sum * Rgb::splat(1.0 / spp as f32)
 }
 
 /// Renders `prepared` on the current rayon pool; reads it and nothing else. The whole image:
@@ -111,17 +132,25 @@ pub fn render_window(prepared: &Prepared, window: PixelWindow, progress: Option<
             aovs.push(a);
         }
     }
-    let mut film = film_of(w, h, &pixels);
-    drop(pixels);
-    let names: Vec<String> = (0..scene.lights.len()).map(|i| scene.light_name(i)).collect();
-    let (channels, layers) = aov_channels(set, &names, &aovs);
-    film.channels = channels;
-    film.layers.extend(layers);
+    let film = film_with_aovs(prepared, w, h, pixels, &aovs);
     RenderOutput {
         film,
         stats,
         elapsed: start.elapsed(),
     }
+}
+
+/// The film of a `w` x `h` window from its pixels' layers and AOV values, row-major: the
+/// layers ([`film_of`]), alpha and the AOVs the scene asks for.
+pub fn film_with_aovs(prepared: &Prepared, w: u32, h: u32, pixels: Vec<Layers>, aovs: &[AovValues]) -> Film {
+    let scene = prepared.scene();
+    let mut film = film_of(w, h, &pixels);
+    drop(pixels);
+    let names: Vec<String> = (0..scene.lights.len()).map(|i| scene.light_name(i)).collect();
+    let (channels, layers) = aov_channels(scene.settings.aovs, &names, aovs);
+    film.channels = channels;
+    film.layers.extend(layers);
+    film
 }
 
 /// The film of per-pixel layers: the combined image (named `""`), then one layer per

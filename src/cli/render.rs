@@ -80,6 +80,19 @@ pub struct RenderArgs {
     // (Hyphen values allowed so that `--spp -64` is refused naming the flag, not read as `-6`.)
     #[arg(long, allow_hyphen_values = true)]
     pub spp: Option<u32>,
+    /// Adaptive sampling (render.noise_target): a pixel stops taking samples once the relative
+    /// standard error of its luminance is at most E (e.g. 0.01); --spp is then the most a
+    /// pixel takes. 0 turns it off.
+    #[arg(long, value_name = "E", allow_hyphen_values = true)]
+    pub noise_target: Option<f32>,
+    /// Stop after about S seconds of rendering: the first pass always completes, then no
+    /// pixel starts more samples past the limit (the image is written as it is).
+    #[arg(long, value_name = "S", allow_hyphen_values = true)]
+    pub time_limit: Option<f64>,
+    /// Write the outputs after every pass of a progressive render (atomically: a reader sees
+    /// the previous pass's file or this one's), so a viewer or a farm can watch the frame.
+    #[arg(long)]
+    pub checkpoint: bool,
     /// Override the scene's sampler (render.sampler): `sobol` or `independent`.
     #[arg(long, value_enum)]
     pub sampler: Option<SamplerArg>,
@@ -388,6 +401,12 @@ fn expand_frame_patterns(args: &mut RenderArgs) -> anyhow::Result<()> {
 /// [`edit_scene`]'s, are checked by its build with the file's ranges).
 fn check_flags(args: &RenderArgs) -> anyhow::Result<()> {
     aov_set(args)?;
+    if let Some(t) = args.time_limit {
+        anyhow::ensure!(
+            t.is_finite() && t > 0.0 && t <= 1e9,
+            "--time-limit: must be a number of seconds in (0, 1e9], got {t}"
+        );
+    }
     Ok(())
 }
 
@@ -399,6 +418,11 @@ fn edit_scene(source: &mut SceneSource, args: &RenderArgs) {
     }
     if let Some(e) = args.exposure {
         source.edit(&format!("--exposure {e}"), "render.exposure", |d| d.render.exposure = e);
+    }
+    if let Some(e) = args.noise_target {
+        source.edit(&format!("--noise-target {e}"), "render.noise_target", |d| {
+            d.render.noise_target = e
+        });
     }
     if let Some(k) = args.sampler {
         let kind = match k {
@@ -661,29 +685,73 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
         }
     }
 
-    let bar = RenderProgress::new(window.height() as u64, args.quiet);
-    let progress = |done: u64, _total: u64| bar.rows_done(done);
-    let out = pool.install(|| render_window(&prepared, window, Some(&progress)));
-    bar.finish();
-
-    if let Some(exr) = &outputs.exr {
-        let elapsed = (!args.reproducible).then_some(out.elapsed);
-        write_exr_meta(exr, &out.film, &exr_meta(scene, &setup, &hash, window, elapsed))?;
-    }
-    if let Some(png) = &outputs.png {
-        write_png(
-            png,
-            out.film.width,
-            out.film.height,
-            out.film.combined(),
-            scene.settings.exposure,
-        )?;
-    }
-    if let Some((path, names)) = &outputs.layers_png {
-        let names: Vec<&str> = names.iter().map(String::as_str).collect();
-        let (w, h, strip) = out.film.side_by_side(&names)?;
-        write_png(path, w, h, &strip, scene.settings.exposure)?;
-    }
+    let write = |film: &translucent::image::film::Film, elapsed: std::time::Duration| -> anyhow::Result<()> {
+        if let Some(exr) = &outputs.exr {
+            let elapsed = (!args.reproducible).then_some(elapsed);
+            write_exr_meta(exr, film, &exr_meta(scene, &setup, &hash, window, elapsed))?;
+        }
+        if let Some(png) = &outputs.png {
+            write_png(png, film.width, film.height, film.combined(), scene.settings.exposure)?;
+        }
+        if let Some((path, names)) = &outputs.layers_png {
+            let names: Vec<&str> = names.iter().map(String::as_str).collect();
+            let (w, h, strip) = film.side_by_side(&names)?;
+            write_png(path, w, h, &strip, scene.settings.exposure)?;
+        }
+        Ok(())
+    };
+    let progressive = scene.settings.noise_target > 0.0 || args.time_limit.is_some() || args.checkpoint;
+    let out = if progressive {
+        let limits = translucent::progressive::Limits {
+            time: args.time_limit.map(std::time::Duration::from_secs_f64),
+        };
+        let mut failed = None;
+        let mut on_pass = |pass: &translucent::progressive::Pass| {
+            if !args.quiet {
+                errln!(
+                    "pass {}: {} of {} pixels still sampling, {:.2} s{}",
+                    pass.number,
+                    thousands(pass.active),
+                    thousands(pass.pixels),
+                    pass.elapsed.as_secs_f64(),
+                    if pass.timed_out { " (time limit reached)" } else { "" }
+                );
+            }
+            if args.checkpoint && failed.is_none() {
+                let mut film = pass.film();
+                add_sample_counts(&mut film, &pass.samples(), scene.settings.noise_target);
+                if let Err(e) = write(&film, pass.elapsed) {
+                    failed = Some(e);
+                }
+            }
+        };
+        let p = pool.install(|| translucent::progressive::render_progressive(&prepared, window, limits, &mut on_pass));
+        if let Some(e) = failed {
+            return Err(e.context("writing a checkpoint"));
+        }
+        let (min, max, sum) = p
+            .samples
+            .iter()
+            .fold((u32::MAX, 0, 0u64), |(a, b, s), &n| (a.min(n), b.max(n), s + n as u64));
+        errln!(
+            "progressive: {} passes, samples per pixel {} to {} (mean {:.1}){}",
+            p.passes,
+            min,
+            max,
+            sum as f64 / p.samples.len().max(1) as f64,
+            if p.timed_out { ", stopped by --time-limit" } else { "" }
+        );
+        let mut out = p.output;
+        add_sample_counts(&mut out.film, &p.samples, scene.settings.noise_target);
+        out
+    } else {
+        let bar = RenderProgress::new(window.height() as u64, args.quiet);
+        let progress = |done: u64, _total: u64| bar.rows_done(done);
+        let out = pool.install(|| render_window(&prepared, window, Some(&progress)));
+        bar.finish();
+        out
+    };
+    write(&out.film, out.elapsed)?;
     let s = &out.stats;
     errln!(
         "rendered {}x{} at {} spp in {:.2} s: {} shaded points, {:.0} density evaluations per shaded point ({} noise evaluations, {} cache lookups in all) -> {}",
@@ -706,6 +774,18 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
         print_stats(s, out.elapsed.as_secs_f64(), pool.current_num_threads())?;
     }
     Ok(())
+}
+
+/// The EXR channel of each pixel's sample count under adaptive sampling.
+pub const SAMPLES_CHANNEL: &str = "adaptive.samples";
+
+/// Adds each pixel's sample count to `film` as [`SAMPLES_CHANNEL`] where adaptive sampling
+/// (`noise_target > 0`) made the counts differ.
+fn add_sample_counts(film: &mut translucent::image::film::Film, samples: &[u32], noise_target: f32) {
+    if noise_target > 0.0 {
+        film.channels
+            .push((SAMPLES_CHANNEL.to_string(), samples.iter().map(|&n| n as f32).collect()));
+    }
 }
 
 fn print_stats(s: &Stats, secs: f64, threads: usize) -> std::io::Result<()> {

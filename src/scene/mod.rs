@@ -127,8 +127,10 @@ pub struct RenderSettings {
     pub view: StepRule,
     /// Steps along shadow rays inside media.
     pub shadow: StepRule,
-    /// Samples per pixel.
+    /// Samples per pixel (the most, under adaptive sampling).
     pub spp: u32,
+    /// Adaptive sampling's per-pixel relative error target; 0: off.
+    pub noise_target: f32,
     /// Image seed.
     pub seed: u64,
     /// Inside light distance model.

@@ -34,9 +34,14 @@ pub struct RenderDesc {
     /// Step length along shadow rays, scene units. Exclusive with `shadow_steps`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shadow_step: Option<f32>,
-    /// Camera samples per pixel (jittered, box filter).
+    /// Camera samples per pixel (jittered, box filter); with `noise_target`, the most a pixel
+    /// takes.
     #[serde(default = "default_spp")]
     pub spp: u32,
+    /// Adaptive sampling: the relative standard error of its luminance at which a pixel stops
+    /// taking samples (0: every pixel takes `spp`; see `progressive`).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub noise_target: f32,
     /// Seed of every random number of the image.
     #[serde(default)]
     pub seed: u64,
@@ -104,6 +109,9 @@ pub struct RenderDesc {
 fn default_spp() -> u32 {
     4
 }
+fn is_zero(x: &f32) -> bool {
+    *x == 0.0
+}
 fn default_light_path() -> LightPath {
     LightPath::Exact
 }
@@ -140,6 +148,7 @@ impl Default for RenderDesc {
             shadow_steps: None,
             shadow_step: None,
             spp: default_spp(),
+            noise_target: 0.0,
             seed: 0,
             light_path: default_light_path(),
             reference_lights: Default::default(),
@@ -247,6 +256,7 @@ pub(super) fn build_settings(r: &RenderDesc) -> BuildResult<RenderSettings> {
         view,
         shadow,
         spp: r.spp,
+        noise_target: in_range(&p.key("noise_target"), r.noise_target, 0.0, 1.0, "in [0, 1]")?,
         seed: r.seed,
         light_path: r.light_path,
         reference_lights: r.reference_lights,

@@ -3,6 +3,7 @@
 //!
 //! Scenes are written inline as TOML so that each test states its whole set-up.
 
+mod adaptive;
 mod aovs;
 mod bad_input;
 mod cache;
