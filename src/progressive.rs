@@ -12,12 +12,20 @@
 //! **Adaptive sampling** (`render.noise_target = E > 0`; Cycles' adaptive sampling works
 //! alike): after each pass a pixel's error is the standard error of its mean luminance
 //! (Rec. 709, of the combined radiance of its finite samples) over `max(mean, floor)`, where
-//! `floor` is 1 % of the window's mean luminance after the first pass, so a pixel near black
-//! is held to an error that is small against the image and not against itself. A pixel
-//! stops when its error and that of each of its 8 neighbours is at most `E` (the neighbours'
-//! test, Cycles' dilation of the convergence mask, keeps a lone pixel whose few samples
-//! missed a rare bright path from stopping among noisy ones). The decisions depend on the
-//! samples only, so the image is the same for any thread count.
+//! `floor` is the radiance that displays as [`DISPLAY_FLOOR`] at the scene's exposure
+//! (`DISPLAY_FLOOR / 2^exposure`), so a near-black pixel is held to an error small on screen
+//! and not against itself. A pixel stops when its error and that of each of its 8 neighbours
+//! is at most `E` (the neighbours' test, Cycles' dilation of the convergence mask, keeps a
+//! lone pixel whose few samples missed a rare bright path from stopping among noisy ones).
+//! A stopped pixel does not resume. Each neighbour's error is taken at its count then: the
+//! pass's, or the count it stopped at.
+//!
+//! **The same image for any tile split and thread count.** The decisions depend on the
+//! samples only, and a pixel's state after pass `k` depends on the pixels within `k` of it
+//! (one ring per pass, through the neighbours' test). So a window is rendered with an apron
+//! of [`max_passes`] pixels around it (within the image), which gives every pixel of the
+//! window the state it has in a render of the whole image; the apron's pixels cost samples
+//! (counted in the stats) and are not written. A full image has no apron.
 //!
 //! **Time limit.** After the first pass (which always completes, so every pixel has samples),
 //! no pixel starts a batch of samples after the deadline; the pass in progress ends with the
@@ -38,9 +46,26 @@ use crate::sampling::Pcg32;
 use crate::spectrum::{luminance, Rgb};
 use crate::stats::Stats;
 
-/// The luminance floor of the error's denominator, as a fraction of the window's mean
-/// luminance after the first pass.
-pub const FLOOR_FRACTION: f64 = 0.01;
+/// The displayed value (after the exposure) below which a pixel's error is measured against
+/// this value instead of its own mean: a quarter of an 8-bit step.
+pub const DISPLAY_FLOOR: f64 = 1e-3;
+
+/// The luminance floor of the error's denominator at `exposure` stops.
+pub fn luminance_floor(exposure: f32) -> f64 {
+    DISPLAY_FLOOR / 2f64.powf(exposure as f64)
+}
+
+/// The most passes a render of `spp` samples per pixel makes: the first, then one per doubling
+/// up to `spp`.
+pub fn max_passes(spp: u32) -> u32 {
+    let mut n = first_pass_spp(spp);
+    let mut passes = 1;
+    while n < spp {
+        n = n.saturating_mul(2).min(spp);
+        passes += 1;
+    }
+    passes
+}
 
 /// The sample count of the first pass for a pixel budget of `spp`: `spp / 16`, at least 8
 /// (enough for a variance), at most `spp`.
@@ -72,16 +97,26 @@ pub struct Pass<'a> {
     window: PixelWindow,
 }
 
+/// Whether pixel `st` is in `w` (not in the apron around it).
+fn inside(w: &PixelWindow, st: &PixelState) -> bool {
+    st.x >= w.x0 && st.x < w.x1 && st.y >= w.y0 && st.y < w.y1
+}
+
 impl Pass<'_> {
     /// The image so far: each pixel's mean over the samples it has, with its AOVs.
     pub fn film(&self) -> Film {
-        let (pixels, aovs) = snapshot(self.pixels_state, |st| st.aov.clone().finish());
+        let (pixels, aovs) = snapshot(self.pixels_state, &self.window, |st| st.aov.clone().finish());
         film_with_aovs(self.prepared, self.window.width(), self.window.height(), pixels, &aovs)
     }
 
-    /// Each pixel's sample count so far, row-major.
+    /// Each pixel's sample count so far, row-major over the window.
     pub fn samples(&self) -> Vec<u32> {
-        self.pixels_state.iter().map(|st| st.n).collect()
+        let w = &self.window;
+        self.pixels_state
+            .iter()
+            .filter(|st| inside(w, st))
+            .map(|st| st.n)
+            .collect()
     }
 }
 
@@ -132,10 +167,15 @@ impl PixelState {
     }
 }
 
-/// The layers (mean over each pixel's samples) and AOVs of every pixel.
-fn snapshot(states: &[PixelState], aov: impl Fn(&PixelState) -> AovValues + Sync) -> (Vec<Layers>, Vec<AovValues>) {
+/// The layers (mean over each pixel's samples) and AOVs of every pixel of `window`.
+fn snapshot(
+    states: &[PixelState],
+    window: &PixelWindow,
+    aov: impl Fn(&PixelState) -> AovValues + Sync,
+) -> (Vec<Layers>, Vec<AovValues>) {
     states
         .par_iter()
+        .filter(|st| inside(window, st))
         .map(|st| (st.sum * Rgb::splat(1.0 / st.n.max(1) as f32), aov(st)))
         .unzip()
 }
@@ -152,9 +192,23 @@ pub fn render_progressive(
     let deadline = limits.time.map(|t| start + t);
     let scene = prepared.scene();
     let settings = &scene.settings;
-    let (w, h) = (window.width(), window.height());
-    let mut states: Vec<PixelState> = (window.y0..window.y1)
-        .flat_map(|y| (window.x0..window.x1).map(move |x| (x, y)))
+    let spp = settings.spp;
+    // The window and its apron (see the module docs), within the image.
+    let apron = if settings.noise_target > 0.0 {
+        max_passes(spp)
+    } else {
+        0
+    };
+    let (iw, ih) = (scene.camera.width, scene.camera.height);
+    let grown = PixelWindow {
+        x0: window.x0.saturating_sub(apron),
+        y0: window.y0.saturating_sub(apron),
+        x1: window.x1.saturating_add(apron).min(iw.max(window.x1)),
+        y1: window.y1.saturating_add(apron).min(ih.max(window.y1)),
+    };
+    let (w, h) = (grown.width(), grown.height());
+    let mut states: Vec<PixelState> = (grown.y0..grown.y1)
+        .flat_map(|y| (grown.x0..grown.x1).map(move |x| (x, y)))
         .map(|(x, y)| PixelState {
             x,
             y,
@@ -168,11 +222,10 @@ pub fn render_progressive(
             active: true,
         })
         .collect();
-    let spp = settings.spp;
     let target_error = settings.noise_target as f64;
+    let floor = luminance_floor(settings.exposure);
     let mut target = first_pass_spp(spp);
     let mut stats = Stats::default();
-    let mut floor = None;
     let mut number = 0;
     let timed_out = AtomicBool::new(false);
     loop {
@@ -211,14 +264,6 @@ pub fn render_progressive(
                 a
             });
         number += 1;
-        let floor = *floor.get_or_insert_with(|| {
-            let mean = states
-                .iter()
-                .map(|st| st.lum / st.finite_samples().max(1.0))
-                .sum::<f64>()
-                / states.len().max(1) as f64;
-            (FLOOR_FRACTION * mean).max(f64::MIN_POSITIVE)
-        });
         if target_error > 0.0 {
             let converged: Vec<bool> = states.par_iter().map(|st| st.error(floor) <= target_error).collect();
             let at = |x: i64, y: i64| converged[(y * w as i64 + x) as usize];
@@ -234,8 +279,10 @@ pub fn render_progressive(
                     })
                 })
                 .collect();
+            // A pixel that stops does not resume (its neighbours' counts then stay what they
+            // were when it stopped, or grow with theirs: what a test can recompute).
             for (st, stop) in states.iter_mut().zip(stop) {
-                st.active = st.n < spp && !stop;
+                st.active = st.active && st.n < spp && !stop;
             }
         } else {
             for st in &mut states {
@@ -243,11 +290,11 @@ pub fn render_progressive(
             }
         }
         let timed = timed_out.load(Ordering::Relaxed);
-        let active = states.iter().filter(|st| st.active).count() as u64;
+        let active = states.iter().filter(|st| st.active && inside(&window, st)).count() as u64;
         on_pass(&Pass {
             number,
             active,
-            pixels: states.len() as u64,
+            pixels: window.width() as u64 * window.height() as u64,
             elapsed: start.elapsed(),
             timed_out: timed,
             pixels_state: &states,
@@ -259,15 +306,13 @@ pub fn render_progressive(
         }
         target = target.saturating_mul(2).min(spp);
     }
-    let samples = states.iter().map(|st| st.n).collect();
-    let (pixels, aovs) = {
-        let (layers, aov): (Vec<Layers>, Vec<AovValues>) = states
-            .into_par_iter()
-            .map(|st| (st.sum * Rgb::splat(1.0 / st.n.max(1) as f32), st.aov.finish()))
-            .unzip();
-        (layers, aov)
-    };
-    let film = film_with_aovs(prepared, w, h, pixels, &aovs);
+    let samples = states.iter().filter(|st| inside(&window, st)).map(|st| st.n).collect();
+    let (pixels, aovs): (Vec<Layers>, Vec<AovValues>) = states
+        .into_par_iter()
+        .filter(|st| inside(&window, st))
+        .map(|st| (st.sum * Rgb::splat(1.0 / st.n.max(1) as f32), st.aov.finish()))
+        .unzip();
+    let film = film_with_aovs(prepared, window.width(), window.height(), pixels, &aovs);
     ProgressiveOutput {
         output: RenderOutput {
             film,

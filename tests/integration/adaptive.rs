@@ -8,7 +8,7 @@ use glam::Vec3;
 use translucent::integrator::aovs::AovPixel;
 use translucent::integrator::Layers;
 use translucent::prepare::Prepared;
-use translucent::progressive::{first_pass_spp, render_progressive, Limits, FLOOR_FRACTION};
+use translucent::progressive::{first_pass_spp, render_progressive, Limits};
 use translucent::render::{render_window, trace_samples, PixelWindow};
 use translucent::sampling::Pcg32;
 use translucent::scene::{parse_scene, Scene};
@@ -92,7 +92,7 @@ fn luminance_moments(prepared: &Prepared, x: u32, y: u32, n: u32) -> (f64, f64, 
 
 /// A pixel stopped before `spp` only where the standard error of its mean luminance,
 /// recomputed here from its samples, over `max(mean, floor)`, is at most the target, and so
-/// is each neighbour's at the same pass; the black surround stops after the first pass and
+/// is each neighbour's at its count then; the black surround stops after the first pass and
 /// the sphere takes more samples.
 #[test]
 fn pixels_stop_only_where_their_samples_say_they_converged() {
@@ -102,15 +102,7 @@ fn pixels_stop_only_where_their_samples_say_they_converged() {
     let first = first_pass_spp(spp);
     assert_eq!(first, 8);
     let at = |x: u32, y: u32| p.samples[(y * SIZE + x) as usize];
-    // The floor: a fraction of the window's mean luminance after the first pass.
-    let mut mean = 0.0;
-    for y in 0..SIZE {
-        for x in 0..SIZE {
-            let (k, s, _) = luminance_moments(&prepared, x, y, first);
-            mean += s / k.max(1.0);
-        }
-    }
-    let floor = FLOOR_FRACTION * mean / (SIZE * SIZE) as f64;
+    let floor = translucent::progressive::luminance_floor(prepared.scene().settings.exposure);
     let error = |x: u32, y: u32, n: u32| {
         let (k, s, s2) = luminance_moments(&prepared, x, y, n);
         let m = s / k;
@@ -126,15 +118,15 @@ fn pixels_stop_only_where_their_samples_say_they_converged() {
                 continue;
             }
             early += 1;
-            // Stopped at pass `n`: it and its neighbours had converged with `n` samples
-            // (a neighbour still sampling then had at least `n`, its first `n` the ones tested).
+            // Stopped with `n` samples: it and each neighbour had converged, the neighbour with
+            // its count then: `n` if it was still sampling, else the count it had stopped at.
             for dy in -1i32..=1 {
                 for dx in -1i32..=1 {
                     let (nx, ny) = (x as i32 + dx, y as i32 + dy);
                     if nx < 0 || ny < 0 || nx >= SIZE as i32 || ny >= SIZE as i32 {
                         continue;
                     }
-                    let e = error(nx as u32, ny as u32, n);
+                    let e = error(nx as u32, ny as u32, n.min(at(nx as u32, ny as u32)));
                     assert!(
                         e <= target as f64,
                         "({x}, {y}) stopped at {n} samples, but ({nx}, {ny}) had error {e}"
@@ -148,6 +140,39 @@ fn pixels_stop_only_where_their_samples_say_they_converged() {
     // The corners see only the black background; the centre the lit sphere.
     assert_eq!(at(0, 0), first);
     assert!(at(SIZE / 2, SIZE / 2) > first, "{}", at(SIZE / 2, SIZE / 2));
+}
+
+/// Tiles of an adaptive render, each rendered with its apron, are the full render's pixels,
+/// layer for layer and bit for bit, with the same sample counts.
+#[test]
+fn adaptive_tiles_are_the_full_render_bit_for_bit() {
+    let prepared = Prepared::procedural(scene(256, 0.1));
+    let full_render = render_progressive(&prepared, full(), Limits::default(), &mut |_| {});
+    // Its edges cut through the sphere, where pixels stop at 64, 128 and 256 samples.
+    let tile = PixelWindow::crop(9, 4, 13, 10, SIZE, SIZE).unwrap();
+    let t = render_progressive(&prepared, tile, Limits::default(), &mut |_| {});
+    let (tw, th) = (tile.width(), tile.height());
+    assert_eq!(t.samples.len() as u32, tw * th);
+    assert!(
+        t.samples.iter().any(|&n| n < 64) && t.samples.iter().any(|&n| n > 8),
+        "{:?}",
+        t.samples
+    );
+    for ((name, a), (_, b)) in t.output.film.layers.iter().zip(&full_render.output.film.layers) {
+        for y in 0..th {
+            for x in 0..tw {
+                let (fx, fy) = (tile.x0 + x, tile.y0 + y);
+                let i = (y * tw + x) as usize;
+                let j = (fy * SIZE + fx) as usize;
+                assert_eq!(t.samples[i], full_render.samples[j], "samples at ({fx}, {fy})");
+                assert_eq!(
+                    a[i].to_array().map(f32::to_bits),
+                    b[j].to_array().map(f32::to_bits),
+                    "{name:?} at ({fx}, {fy})"
+                );
+            }
+        }
+    }
 }
 
 /// At an equal number of camera samples (the adaptive render's total, spread evenly), the
