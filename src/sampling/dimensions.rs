@@ -22,6 +22,7 @@
 //! | [`Dim::Direction`] | 2D: HG scattering direction | none | `integrator::reference` |
 //! | [`Dim::Roulette`] | 1D: Russian roulette | none | `integrator::reference` |
 //! | [`Dim::LightPosition`] | 2D: the point sampled on an area (sphere, rectangle) light, or the environment's direction, `N` per pad | light `i`, point (`single_scatter`); none elsewhere | `integrator::single_scatter`, `surface`, `dipole_points`, `reference` |
+//! | [`Dim::Highlight`] | 2D: the GGX lobe sample of a rough boundary's highlight, where the scene has an area light | none | `integrator::surface` |
 //!
 //! [`Dim::LightPosition`] is drawn only for area lights, so scenes with point and
 //! directional lights alone draw exactly the values they drew before it existed. Where the fast
@@ -61,11 +62,14 @@ pub enum Dim {
     /// The 2D sample of a point on an area light (or a direction of the environment), padded
     /// by light and point.
     LightPosition,
+    /// The 2D visible-normal sample of a rough boundary's highlight (drawn only in scenes
+    /// with a sphere or rectangle light).
+    Highlight,
 }
 
 impl Dim {
     /// Rows in the table.
-    pub const COUNT: usize = 10;
+    pub const COUNT: usize = 11;
 
     /// The row's index, 0 to [`Dim::COUNT`] - 1.
     #[inline]
