@@ -43,6 +43,7 @@ pub(crate) mod error;
 pub mod field;
 pub mod geometry;
 pub mod image;
+pub mod info;
 pub mod integrator;
 pub mod light;
 pub mod medium;

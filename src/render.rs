@@ -12,7 +12,7 @@
 //! A [`PixelWindow`] (a crop or a farm tile) renders a rectangle of the image; the full image
 //! is the window that covers it, so a tile's pixels equal the full render's bit for bit.
 
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
@@ -78,6 +78,24 @@ pub fn render(prepared: &Prepared, progress: Option<Progress>) -> RenderOutput {
 /// the film is the window's size, row-major from its top-left pixel. Progress counts the
 /// window's rows.
 pub fn render_window(prepared: &Prepared, window: PixelWindow, progress: Option<Progress>) -> RenderOutput {
+    let never = AtomicBool::new(false);
+    render_window_cancellable(prepared, window, progress, &never).expect("a render that is never cancelled finishes")
+}
+
+/// The render was cancelled: its flag was set before every row was rendered.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("the render was cancelled")]
+pub struct Cancelled;
+
+/// [`render_window`] that stops early once `cancel` is set: each row checks the flag before it
+/// starts (a row in flight finishes), and a render with a skipped row returns [`Cancelled`].
+/// The Python module sets it from a Ctrl-C or a progress callback's exception.
+pub fn render_window_cancellable(
+    prepared: &Prepared,
+    window: PixelWindow,
+    progress: Option<Progress>,
+    cancel: &AtomicBool,
+) -> Result<RenderOutput, Cancelled> {
     let start = Instant::now();
     let (w, h) = (window.width(), window.height());
     let done = AtomicU64::new(0);
@@ -87,6 +105,9 @@ pub fn render_window(prepared: &Prepared, window: PixelWindow, progress: Option<
         .into_par_iter()
         .map(|y| {
             let mut stats = Stats::default();
+            if cancel.load(Ordering::Relaxed) {
+                return (Vec::new(), stats);
+            }
             let row: Vec<(Layers, AovValues)> = (window.x0..window.x1)
                 .map(|x| {
                     let mut aov = AovPixel::new(scene, set);
@@ -101,6 +122,9 @@ pub fn render_window(prepared: &Prepared, window: PixelWindow, progress: Option<
             (row, stats)
         })
         .collect();
+    if cancel.load(Ordering::Relaxed) && rows.iter().any(|(row, _)| row.is_empty()) {
+        return Err(Cancelled);
+    }
     let mut stats = Stats::default();
     let mut pixels = Vec::with_capacity((w * h) as usize);
     let mut aovs = Vec::with_capacity((w * h) as usize);
@@ -117,11 +141,11 @@ pub fn render_window(prepared: &Prepared, window: PixelWindow, progress: Option<
     let (channels, layers) = aov_channels(set, &names, &aovs);
     film.channels = channels;
     film.layers.extend(layers);
-    RenderOutput {
+    Ok(RenderOutput {
         film,
         stats,
         elapsed: start.elapsed(),
-    }
+    })
 }
 
 /// The film of per-pixel layers: the combined image (named `""`), then one layer per
@@ -143,6 +167,28 @@ pub fn film_of(width: u32, height: u32, pixels: &[Layers]) -> Film {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A flag set before the render stops it with [`Cancelled`]; a flag never set gives the
+    /// image of [`render_window`], bit for bit.
+    #[test]
+    fn a_cancelled_render_stops_and_an_uncancelled_one_is_unchanged() {
+        let src = "[camera]\nposition = [0, 0, 5]\nresolution = [6, 4]\n[render]\nspp = 1\n\
+                   [[lights]]\ntype = \"point\"\nposition = [0, 3, 3]\nintensity = [5, 5, 5]\n\
+                   [materials.m]\ntype = \"diffuse\"\nalbedo = [0.5, 0.5, 0.5]\n\
+                   [[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n";
+        let scene = crate::scene::parse_scene("s.toml", src).unwrap().scene;
+        let prepared = Prepared::procedural(scene);
+        let window = PixelWindow::full(6, 4);
+        let cancel = AtomicBool::new(true);
+        assert_eq!(
+            render_window_cancellable(&prepared, window, None, &cancel).err(),
+            Some(Cancelled)
+        );
+        cancel.store(false, Ordering::Relaxed);
+        let out = render_window_cancellable(&prepared, window, None, &cancel).unwrap();
+        assert_eq!(out.film, render_window(&prepared, window, None).film);
+        assert!(out.film.combined().iter().any(|p| p.max_element() > 0.0));
+    }
 
     /// The per-pixel values a render holds before its film is built stay within the budget
     /// [`crate::image::film::PEAK_BYTES_PER_PIXEL`] counts for them (48 B of layers, at most
