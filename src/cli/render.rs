@@ -353,12 +353,6 @@ fn aov_set(args: &RenderArgs) -> anyhow::Result<AovSet> {
     }
 }
 
-/// The number of optional f32 channels the AOVs `set` add for `lights` lights.
-fn aov_channel_count(set: AovSet, lights: usize) -> u32 {
-    let lights = if set.lights { 3 * (lights as u32 + 1) } else { 0 };
-    set.depth as u32 + 3 * set.position as u32 + 3 * set.normal as u32 + 3 * set.albedo as u32 + set.id as u32 + lights
-}
-
 /// Puts `--frame`'s number into the frame patterns of the output paths (see
 /// [`super::frame_pattern`]); a pattern without `--frame` is refused.
 fn expand_frame_patterns(args: &mut RenderArgs) -> anyhow::Result<()> {
@@ -553,11 +547,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
     let (w, h) = (window.width(), window.height());
     translucent::memory::ensure_fits(
         &format!("a {w} x {h} render"),
-        translucent::image::film::estimated_peak_bytes(
-            w,
-            h,
-            aov_channel_count(scene.settings.aovs, scene.lights.len()),
-        ),
+        translucent::image::film::estimated_peak_bytes(w, h, scene.settings.aovs.channel_count(scene.lights.len())),
         |f| {
             let s = f.sqrt();
             format!(

@@ -47,6 +47,18 @@ impl AovSet {
         lights: true,
     };
 
+    /// The number of optional f32 channels this set adds for `lights` lights (what the film's
+    /// peak-memory estimate counts beside the beauty and alpha).
+    pub fn channel_count(self, lights: usize) -> u32 {
+        let lights = if self.lights { 3 * (lights as u32 + 1) } else { 0 };
+        self.depth as u32
+            + 3 * self.position as u32
+            + 3 * self.normal as u32
+            + 3 * self.albedo as u32
+            + self.id as u32
+            + lights
+    }
+
     /// The set of `names`; an unknown name is an error that lists the known ones. `all`
     /// stands for every name.
     pub fn parse<S: AsRef<str>>(names: &[S]) -> Result<AovSet, UnknownAov> {

@@ -100,6 +100,11 @@ impl SceneSource {
         self.edits.push((key.to_string(), flag.to_string()));
     }
 
+    /// The edits so far, each `(key, flag)`, in the order they were made.
+    pub fn edits(&self) -> &[(String, String)] {
+        &self.edits
+    }
+
     /// The flag that set `key` or a key above it, the latest first.
     fn flag_of(&self, key: &str) -> Option<&str> {
         self.edits
