@@ -32,6 +32,9 @@ use translucent::stats::Stats;
 use crate::errors::image_error;
 use crate::render::Rendered;
 
+/// Named single channels, as the film holds them.
+type Channels = Vec<(String, Vec<f32>)>;
+
 /// Where a film entry's values are: an array and the components of its last axis.
 struct Source {
     array: Py<PyArrayDyn<f32>>,
@@ -162,7 +165,7 @@ impl Image {
         }
 
         // Channels named `P.X`, `P.Y`, `P.Z` make one array `P`; the others are their own.
-        let mut groups: Vec<(String, Vec<(String, Vec<f32>)>)> = Vec::new();
+        let mut groups: Vec<(String, Channels)> = Vec::new();
         for (name, values) in channels {
             let prefix = name.split_once('.').map_or(name.as_str(), |(p, _)| p).to_string();
             match groups.iter_mut().find(|(p, _)| *p == prefix && prefix != name) {
