@@ -24,7 +24,7 @@ use pyo3::types::{PyDict, PySlice, PyTuple};
 use translucent::image::exr_header::ExrMeta;
 use translucent::image::exr_io::write_exr_meta;
 use translucent::image::film::Film;
-use translucent::image::png_out::write_png;
+use translucent::image::png_out;
 use translucent::integrator::Layers;
 use translucent::spectrum::Rgb;
 use translucent::stats::Stats;
@@ -356,7 +356,7 @@ impl Image {
                 .detach(|| write_exr_meta(&path, &film, meta))
                 .map_err(|e| image_error(&e)),
             "png" => py
-                .detach(|| write_png(&path, film.width, film.height, film.combined(), self.exposure))
+                .detach(|| png_out::write_png(&path, film.width, film.height, film.combined(), self.exposure))
                 .map_err(|e| image_error(&e)),
             _ => Err(PyValueError::new_err(format!(
                 "{}: expected OUT.exr (the EXR with every layer) or OUT.png (sRGB)",
@@ -383,4 +383,37 @@ impl Image {
             names(&self.lights)?
         ))
     }
+}
+
+/// Writes an `(H, W, 3)` or `(H, W, 4)` array of linear RGB(A) as an sRGB PNG at `exposure`
+/// stops (alpha is dropped), as `translucent render` writes its PNG: for contact sheets and
+/// other images assembled in numpy.
+#[pyfunction]
+#[pyo3(signature = (path, pixels, exposure = 0.0))]
+pub fn write_png(
+    py: Python<'_>,
+    path: std::path::PathBuf,
+    pixels: numpy::PyReadonlyArrayDyn<'_, f32>,
+    exposure: f32,
+) -> PyResult<()> {
+    let view = pixels.as_array();
+    let shape = view.shape().to_vec();
+    if shape.len() != 3 || !(shape[2] == 3 || shape[2] == 4) {
+        return Err(PyValueError::new_err(format!(
+            "write_png takes an (H, W, 3) or (H, W, 4) float32 array, got shape {shape:?}"
+        )));
+    }
+    let (h, w) = (shape[0], shape[1]);
+    let mut rgb = Vec::with_capacity(w * h);
+    for y in 0..h {
+        for x in 0..w {
+            rgb.push(Rgb::new(
+                view[[y, x, 0].as_slice()],
+                view[[y, x, 1].as_slice()],
+                view[[y, x, 2].as_slice()],
+            ));
+        }
+    }
+    py.detach(|| png_out::write_png(&path, w as u32, h as u32, &rgb, exposure))
+        .map_err(|e| image_error(&e))
 }

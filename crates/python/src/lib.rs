@@ -42,7 +42,10 @@ fn from_dict(py: Python<'_>, d: &Bound<'_, PyDict>, path: Option<PathBuf>) -> Py
     scene::load_text(py, &scene::dict_to_toml(d)?, &name)
 }
 
-/// The module.
+/// translucent: a CPU renderer for translucent materials, from Python. Load a scene
+/// (`load`, `from_toml`, `from_dict`), edit it through its description
+/// (`scene.render_settings.spp = 16`), render it to float32 numpy arrays with the GIL released
+/// (`scene.render()`), write the CLI's EXR (`img.write("out.exr")`). See docs/python.md.
 #[pymodule(name = "translucent")]
 fn translucent_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scene::Scene>()?;
@@ -51,6 +54,7 @@ fn translucent_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(load, m)?)?;
     m.add_function(wrap_pyfunction!(from_toml, m)?)?;
     m.add_function(wrap_pyfunction!(from_dict, m)?)?;
+    m.add_function(wrap_pyfunction!(image::write_png, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     errors::register(m)?;
     Ok(())
