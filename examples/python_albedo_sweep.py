@@ -12,9 +12,11 @@ the file's own jade, eight frames of one turn of the camera about the scene's up
 
 Every image is a `Scene.render` of the file edited through its description, the keys a TOML
 file holds (`scene.materials["jade"].albedo = ...`), so each render equals `translucent
-render` of the same keys. Small and cheap on purpose (about 40 s on 2 cores): 96 x 96 pixels, 2
-samples per pixel; the light caches bake once per albedo (the medium is in their key) into the
-cache folder, and the turntable reuses one set (the camera is in no cache key).
+render` of the same keys. Small on purpose: 96 x 96 pixels, 2 samples per pixel. The light
+caches bake once per albedo (the medium is in their key) into the cache folder, and the
+turntable's frames share one set (the camera is in no cache key); each render prepares its
+dipole irradiance again. Time: 287 s wall clock with an empty cache folder, the release build,
+on the project's 2-core machine shared at load 6 to 11 (measured by `/usr/bin/time`).
 """
 
 import pathlib
