@@ -12,6 +12,7 @@ rounds of:
 - python: in this process, `tl.load` (or `Scene.default()`) + `render(threads=2)` +
   `write(OUT.exr, reproducible=True)`, wall clock (the interpreter's start-up and `import` are
   not in it: they are paid once per session, not per render);
+- cli_stage, py_stage: the render stage alone (the CLI's "rendered ... in X s", `Image.elapsed`);
 - arrays: `Image.conversion_seconds` of that render (film to numpy arrays), and the time to read
   every array back in numpy (`sum()` of each), to show they are ordinary arrays.
 Prints the medians and the ratios python / (cli - startup) and arrays / python.
@@ -41,8 +42,11 @@ def main():
 
     def cli():
         t = time.perf_counter()
-        subprocess.run(cli_args, check=True)
-        return time.perf_counter() - t
+        r = subprocess.run(cli_args, check=True, capture_output=True, text=True)
+        wall = time.perf_counter() - t
+        # The render stage alone: the summary line's "rendered WxH at N spp in X s".
+        stage = float(r.stderr.split("rendered ")[-1].split(" in ")[1].split(" s")[0])
+        return wall, stage
 
     def startup():
         t = time.perf_counter()
@@ -58,12 +62,15 @@ def main():
 
     cli()
     python()
-    samples = {"cli": [], "startup": [], "python": [], "arrays": [], "read": []}
+    samples = {"cli": [], "cli_stage": [], "startup": [], "python": [], "py_stage": [], "arrays": [], "read": []}
     for _ in range(runs):
-        samples["cli"].append(cli())
+        wall, stage = cli()
+        samples["cli"].append(wall)
+        samples["cli_stage"].append(stage)
         samples["startup"].append(startup())
         t, img = python()
         samples["python"].append(t)
+        samples["py_stage"].append(img.elapsed)
         samples["arrays"].append(img.conversion_seconds)
         t = time.perf_counter()
         arrays = [img.beauty, *img.layers.values(), *img.aovs.values(), *img.lights.values()]
@@ -76,6 +83,7 @@ def main():
         print(f"{k:8} median {m[k]:.4f} s  runs {' '.join(f'{x:.4f}' for x in sorted(v))}")
     print(f"python / (cli - startup) = {m['python'] / (m['cli'] - m['startup']):.4f}")
     print(f"python / cli             = {m['python'] / m['cli']:.4f}")
+    print(f"render stage python / cli = {m['py_stage'] / m['cli_stage']:.4f}")
     print(f"arrays / python          = {m['arrays'] / m['python']:.5f}")
     print(f"EXRs identical: {same}; image {img.width}x{img.height}, {len(arrays)} arrays")
 
