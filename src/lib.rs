@@ -55,5 +55,8 @@ pub mod sampling;
 pub mod scene;
 pub mod spectrum;
 pub mod stats;
+/// An error and its chain of sources as one line, `outer: inner: innermost` (what the CLI
+/// prints after `error: `, anyhow's `{:#}`): the Python module's exception messages.
+pub use error::chain as error_chain;
 /// The OpenVDB reader and writer (the `translucent-vdb` crate of this workspace).
 pub use translucent_vdb as vdb;

@@ -45,16 +45,7 @@ create_exception!(
 );
 
 /// The error and its causes, `outer: cause: ...` (what the CLI prints, anyhow's `{:#}`).
-pub fn chain(e: &(dyn std::error::Error + 'static)) -> String {
-    let mut text = e.to_string();
-    let mut cause = e.source();
-    while let Some(c) = cause {
-        text.push_str(": ");
-        text.push_str(&c.to_string());
-        cause = c.source();
-    }
-    text
-}
+pub use translucent::error_chain as chain;
 
 /// A scene error with its position as attributes (`file`, `line`, `col`, `key`).
 pub fn scene_error(e: &translucent::scene::error::SceneError) -> PyErr {
