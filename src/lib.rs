@@ -43,6 +43,7 @@ pub(crate) mod error;
 pub mod field;
 pub mod geometry;
 pub mod image;
+pub mod info;
 pub mod integrator;
 pub mod light;
 pub mod medium;
@@ -55,5 +56,8 @@ pub mod sampling;
 pub mod scene;
 pub mod spectrum;
 pub mod stats;
+/// An error and its chain of sources as one line, `outer: inner: innermost` (what the CLI
+/// prints after `error: `, anyhow's `{:#}`): the Python module's exception messages.
+pub use error::chain as error_chain;
 /// The OpenVDB reader and writer (the `translucent-vdb` crate of this workspace).
 pub use translucent_vdb as vdb;
