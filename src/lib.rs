@@ -54,5 +54,6 @@ pub mod sampling;
 pub mod scene;
 pub mod spectrum;
 pub mod stats;
+pub mod texture;
 /// The OpenVDB reader and writer (the `translucent-vdb` crate of this workspace).
 pub use translucent_vdb as vdb;

@@ -18,6 +18,7 @@ pub(crate) mod colour;
 pub(crate) mod constant;
 pub mod fbm;
 pub mod grid;
+pub mod texture;
 pub mod vdb_export;
 pub mod vdb_import;
 
@@ -32,6 +33,7 @@ use grid::{SparseGrid, Voxel};
 pub use colour::BlendColour;
 pub use constant::{ConstantColour, ConstantDensity};
 pub use fbm::{FbmDensity, FbmNoise};
+pub use texture::{TextureColour, TextureDensity};
 
 /// How an evaluation is counted: defined by the statistics that count it (a lower layer).
 pub use crate::stats::EvalKind;
@@ -79,6 +81,8 @@ pub enum DensityField {
     Constant(ConstantDensity),
     /// Remapped fractional Brownian motion, evaluated procedurally.
     Fbm(FbmDensity),
+    /// An image texture read at the nearest surface point (issue 27), evaluated procedurally.
+    Texture(TextureDensity),
     /// A baked cache or imported grid, f32 voxels.
     Grid(Arc<SparseGrid<f32>>),
     /// A baked cache or imported grid, f16 voxels.
@@ -92,6 +96,8 @@ pub enum ColourField {
     Constant(ConstantColour),
     /// Blend between two colours driven by fbm noise.
     Blend(BlendColour),
+    /// An image texture read at the nearest surface point (issue 27), evaluated procedurally.
+    Texture(TextureColour),
     /// A baked cache, f32 voxels.
     Grid(Arc<SparseGrid<[f32; 3]>>),
     /// A baked cache, f16 voxels.
@@ -112,6 +118,10 @@ impl DensityField {
                 f.add_to_key(k);
                 true
             }
+            DensityField::Texture(f) => {
+                f.add_to_key(k);
+                true
+            }
             DensityField::Constant(_) | DensityField::Grid(_) | DensityField::GridHalf(_) => false,
         }
     }
@@ -121,6 +131,7 @@ impl DensityField {
         match self {
             DensityField::Constant(f) => f.value,
             DensityField::Fbm(f) => f.max_value(),
+            DensityField::Texture(f) => f.max_value(),
             DensityField::Grid(g) => g.max_channel(0),
             DensityField::GridHalf(g) => g.max_channel(0),
         }
@@ -137,6 +148,10 @@ impl ColourField {
     pub fn add_to_key(&self, k: &mut grid::CacheKey) -> bool {
         match self {
             ColourField::Blend(c) => {
+                c.add_to_key(k);
+                true
+            }
+            ColourField::Texture(c) => {
                 c.add_to_key(k);
                 true
             }
@@ -194,6 +209,7 @@ macro_rules! with_density {
         match $density {
             __D::Constant($d) => $body,
             __D::Fbm($d) => $body,
+            __D::Texture($d) => $body,
             __D::Grid($d) => $body,
             __D::GridHalf($d) => $body,
         }
@@ -208,6 +224,7 @@ macro_rules! with_colour {
         match $colour {
             __C::Constant($c) => $body,
             __C::Blend($c) => $body,
+            __C::Texture($c) => $body,
             __C::Grid($c) => $body,
             __C::GridHalf($c) => $body,
         }

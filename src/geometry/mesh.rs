@@ -21,7 +21,7 @@
 //! crossings (the winding number along each ray); a ray through an edge or vertex may count
 //! one crossing twice, so the majority of the three votes decides.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use super::aabb::Aabb;
 use super::bvh::Bvh;
@@ -60,6 +60,9 @@ pub struct MeshData {
     pub triangles: Vec<[u32; 3]>,
     /// Optional shading normals per triangle corner (parallel to `triangles`).
     pub normals: Option<Vec<[Vec3; 3]>>,
+    /// Optional texture coordinates per triangle corner (parallel to `triangles`): per corner,
+    /// not per welded vertex, so a UV seam (one position, two UVs) keeps both sides' values.
+    pub uvs: Option<Vec<[Vec2; 3]>>,
 }
 
 /// What construction repaired.
@@ -89,6 +92,7 @@ pub struct Mesh {
     positions: Vec<Vec3>,
     triangles: Vec<[u32; 3]>,
     normals: Option<Vec<[Vec3; 3]>>,
+    uvs: Option<Vec<[Vec2; 3]>>,
     geometric: Vec<Vec3>,
     bvh: Bvh,
     bounds: Aabb,
@@ -125,6 +129,7 @@ impl Mesh {
             positions,
             triangles,
             normals,
+            uvs,
         } = data;
         if let Some((i, p)) = positions.iter().enumerate().find(|(_, p)| !p.is_finite()) {
             return Err(format!("vertex {} has a non-finite coordinate {p}", i + 1).into());
@@ -148,10 +153,19 @@ impl Mesh {
                 return Err("normals do not match the triangles".into());
             }
         }
+        if let Some(uv) = &uvs {
+            if uv.len() != triangles.len() {
+                return Err("texture coordinates do not match the triangles".into());
+            }
+            if let Some(k) = uv.iter().position(|c| c.iter().any(|t| !t.is_finite())) {
+                return Err(format!("triangle {} has a non-finite texture coordinate", k + 1).into());
+            }
+        }
         let nv = positions.len();
         let mut report = MeshReport::default();
         let mut tris = Vec::with_capacity(triangles.len());
         let mut corner_normals = normals.as_ref().map(|_| Vec::with_capacity(triangles.len()));
+        let mut corner_uvs = uvs.as_ref().map(|_| Vec::with_capacity(triangles.len()));
         for (k, t) in triangles.iter().enumerate() {
             if let Some(&i) = t.iter().find(|&&i| i as usize >= nv) {
                 return Err(format!(
@@ -170,6 +184,9 @@ impl Mesh {
             if let (Some(out), Some(ns)) = (corner_normals.as_mut(), normals.as_ref()) {
                 out.push(ns[k]);
             }
+            if let (Some(out), Some(uv)) = (corner_uvs.as_mut(), uvs.as_ref()) {
+                out.push(uv[k]);
+            }
         }
         if tris.is_empty() {
             return Err("the mesh has no triangle of non-zero area".into());
@@ -182,6 +199,11 @@ impl Mesh {
             if let Some(ns) = corner_normals.as_mut() {
                 for n in ns.iter_mut() {
                     n.swap(1, 2);
+                }
+            }
+            if let Some(uv) = corner_uvs.as_mut() {
+                for c in uv.iter_mut() {
+                    c.swap(1, 2);
                 }
             }
             report.flipped = true;
@@ -208,6 +230,7 @@ impl Mesh {
             positions,
             triangles: tris,
             normals: corner_normals,
+            uvs: corner_uvs,
             geometric,
             bvh,
             bounds,
@@ -336,6 +359,25 @@ impl Mesh {
         }
     }
 
+    /// True when the mesh has texture coordinates (OBJ `vt`, PLY `u v` or `s t`).
+    pub fn has_uvs(&self) -> bool {
+        self.uvs.is_some()
+    }
+
+    /// The texture coordinates of triangle `i` at barycentrics `b` (weights of its three
+    /// vertices, as [`Mesh::triangle`] orders them), `None` without UVs. Interpolated per
+    /// triangle from its own corners, so a hit on either side of a seam reads its side's UVs.
+    #[inline]
+    pub fn uv(&self, i: usize, b: [f32; 3]) -> Option<Vec2> {
+        let c = self.uvs.as_ref()?[i];
+        Some(c[0] * b[0] + c[1] * b[1] + c[2] * b[2])
+    }
+
+    /// The corner texture coordinates of every triangle (parallel to [`Mesh::triangle`]).
+    pub fn corner_uvs(&self) -> Option<&[[Vec2; 3]]> {
+        self.uvs.as_deref()
+    }
+
     /// True when the mesh has shading normals (from the file or [`Mesh::smooth_normals`]).
     pub fn has_shading_normals(&self) -> bool {
         self.normals.is_some()
@@ -428,6 +470,7 @@ mod tests {
             positions: vec![Vec3::ZERO, Vec3::X, Vec3::new(x, 1.0, 0.0)],
             triangles: vec![[0, 1, 2]],
             normals: None,
+            uvs: None,
         };
         let e = Mesh::new(data(3e38), Vec3::ZERO).unwrap_err().0;
         assert!(e.contains("vertex 3") && e.contains("coordinate bound"), "{e}");
@@ -494,6 +537,7 @@ mod tests {
             positions: vec![Vec3::ZERO, Vec3::X, Vec3::X * 2.0],
             triangles: vec![[0, 1, 2]],
             normals: None,
+            uvs: None,
         };
         assert!(Mesh::new(flat, Vec3::ZERO).is_err());
     }

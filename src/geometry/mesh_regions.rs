@@ -83,6 +83,7 @@ impl Mesh {
                 positions,
                 triangles,
                 normals: None,
+                uvs: None,
             },
             &[],
         )

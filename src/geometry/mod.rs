@@ -3,6 +3,7 @@
 
 pub mod aabb;
 pub mod bvh;
+pub mod closest_point;
 pub(crate) mod cuboid;
 pub mod frame;
 pub mod mesh;

@@ -3,8 +3,10 @@
 //! All groups and objects of the file become one triangle soup; polygons are triangulated
 //! (fans) by tobj; points and lines are ignored; materials (`mtllib`) are not read. Vertices
 //! with bit-identical positions are welded across groups, so a closed model split into groups
-//! stays closed for the topology check of [`super::mesh::Mesh`]. Shading normals (`vn`) are
-//! kept per triangle corner when every face has them.
+//! stays closed for the topology check of [`super::mesh::Mesh`]. Shading normals (`vn`) and
+//! texture coordinates (`vt`, `u v`; a third `w` is ignored) are kept per triangle corner when
+//! every face has them; since positions are welded and UVs are per corner, a UV seam (one
+//! position with a UV on each side) stays closed and keeps both sides' coordinates.
 //!
 //! The transform maps file coordinates to world space: `world = T(translate) Rz Ry Rx S p`,
 //! i.e. scale first, then rotate about x, then y, then z (degrees, right-handed), then
@@ -15,7 +17,7 @@ use std::collections::HashMap;
 use std::io::BufReader;
 use std::path::Path;
 
-use glam::{Affine3A, Mat3, Quat, Vec3};
+use glam::{Affine3A, Mat3, Quat, Vec2, Vec3};
 
 use super::mesh::{MeshData, MeshError};
 
@@ -93,6 +95,8 @@ fn from_models(models: &[tobj::Model]) -> Result<MeshData, String> {
     let mut triangles = Vec::new();
     let has_normals = !models.is_empty() && models.iter().all(|m| !m.mesh.normal_indices.is_empty());
     let mut normals = Vec::new();
+    let has_uvs = !models.is_empty() && models.iter().all(|m| !m.mesh.texcoord_indices.is_empty());
+    let mut uvs = Vec::new();
     for model in models {
         let mesh = &model.mesh;
         if mesh.positions.len() % 3 != 0 || mesh.indices.len() % 3 != 0 {
@@ -136,6 +140,22 @@ fn from_models(models: &[tobj::Model]) -> Result<MeshData, String> {
                 }
                 normals.push(corner);
             }
+            if has_uvs {
+                let mut corner = [Vec2::ZERO; 3];
+                for (c, j) in corner.iter_mut().zip(k * 3..k * 3 + 3) {
+                    let ti = mesh.texcoord_indices.get(j).copied().unwrap_or(u32::MAX) as usize;
+                    let uv = mesh.texcoords.get(2 * ti..2 * ti + 2).ok_or_else(|| {
+                        format!(
+                            "a face of group \"{}\" uses texture coordinate {} but the group has {}",
+                            model.name,
+                            ti as u64 + 1,
+                            mesh.texcoords.len() / 2
+                        )
+                    })?;
+                    *c = Vec2::new(uv[0], uv[1]);
+                }
+                uvs.push(corner);
+            }
         }
     }
     if triangles.is_empty() {
@@ -145,6 +165,7 @@ fn from_models(models: &[tobj::Model]) -> Result<MeshData, String> {
         positions,
         triangles,
         normals: has_normals.then_some(normals),
+        uvs: has_uvs.then_some(uvs),
     })
 }
 
@@ -179,6 +200,7 @@ mod tests {
             positions: vec![Vec3::ZERO, Vec3::new(1.0, -1.0, 0.0), Vec3::Z],
             triangles: vec![[0, 1, 2]],
             normals: Some(vec![[n; 3]]),
+            uvs: None,
         };
         let out = t.apply(data);
         let m = out.normals.unwrap()[0][0];
@@ -202,6 +224,24 @@ mod tests {
         std::fs::write(&path, "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n").unwrap();
         let data = load_obj(&path).unwrap();
         assert_eq!(data.triangles.len(), 2);
-        assert!(data.normals.is_none());
+        assert!(data.normals.is_none() && data.uvs.is_none());
+    }
+
+    /// `vt` coordinates are kept per corner; a seam (one position, a UV on each side) is
+    /// welded in position and keeps both UVs.
+    #[test]
+    fn reads_texture_coordinates_per_corner_across_a_seam() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("seam.obj");
+        let text = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0.25 0\nvt 1 0\nvt 1 1\nvt 0 1\nvt 0 0\n\
+                    f 1/1 2/2 3/3\nf 1/5 3/3 4/4\n";
+        std::fs::write(&path, text).unwrap();
+        let data = load_obj(&path).unwrap();
+        assert_eq!(data.positions.len(), 4);
+        let uvs = data.uvs.unwrap();
+        assert_eq!(uvs[0], [Vec2::new(0.25, 0.0), Vec2::X, Vec2::ONE]);
+        assert_eq!(uvs[1], [Vec2::ZERO, Vec2::ONE, Vec2::Y]);
+        std::fs::write(&path, "v 0 0 0\nv 1 0 0\nv 1 1 0\nvt 0 0\nf 1/1 2/1 3/9\n").unwrap();
+        assert!(load_obj(&path).is_err());
     }
 }

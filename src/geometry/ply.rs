@@ -3,8 +3,10 @@
 //!
 //! Read: the `vertex` element's `x`, `y`, `z` (any scalar type) and, when every vertex has
 //! them, `nx`, `ny`, `nz` as shading normals; the `face` element's `vertex_indices` (or
-//! `vertex_index`) lists, polygons triangulated as fans. Other elements and properties
-//! (colours, texture coordinates, edges) are ignored. Faces with fewer than three vertices are
+//! `vertex_index`) lists, polygons triangulated as fans. Texture coordinates, when every vertex
+//! has them, are the vertex's `u v` (else `s t`, else `texture_u texture_v`), copied to each
+//! triangle corner (a PLY vertex has one UV, so a seam is split into two vertices by the
+//! exporter). Other elements and properties (colours, edges) are ignored. Faces with fewer than three vertices are
 //! skipped. Errors, never panics: a file the crate cannot parse (truncated, corrupt header,
 //! counts larger than the data), missing coordinates, non-finite coordinates (reported by
 //! [`super::mesh::Mesh`]), negative or out-of-range indices. `ply-rs-bw` was chosen over the
@@ -16,7 +18,7 @@
 use std::io::BufReader;
 use std::path::Path;
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 use ply_rs_bw::parser::Parser;
 use ply_rs_bw::ply::{DefaultElement, Property};
 
@@ -65,6 +67,8 @@ fn from_elements(vertices: &[DefaultElement], faces: &[DefaultElement]) -> Resul
     let mut positions = Vec::with_capacity(vertices.len());
     let mut vn = Vec::with_capacity(vertices.len());
     let mut has_normals = !vertices.is_empty();
+    let mut vt = Vec::with_capacity(vertices.len());
+    let mut has_uvs = !vertices.is_empty();
     for (i, v) in vertices.iter().enumerate() {
         let (Some(x), Some(y), Some(z)) = (scalar(v, "x"), scalar(v, "y"), scalar(v, "z")) else {
             return Err(format!("vertex {} has no numeric x, y and z", i + 1));
@@ -73,6 +77,12 @@ fn from_elements(vertices: &[DefaultElement], faces: &[DefaultElement]) -> Resul
         match (scalar(v, "nx"), scalar(v, "ny"), scalar(v, "nz")) {
             (Some(a), Some(b), Some(c)) if has_normals => vn.push(Vec3::new(a, b, c)),
             _ => has_normals = false,
+        }
+        if has_uvs {
+            match texture_coordinate(v) {
+                Some(uv) => vt.push(uv),
+                None => has_uvs = false,
+            }
         }
     }
     let nv = positions.len();
@@ -108,11 +118,21 @@ fn from_elements(vertices: &[DefaultElement], faces: &[DefaultElement]) -> Resul
             })
             .collect()
     });
+    let uvs = has_uvs.then(|| triangles.iter().map(|t| t.map(|i| vt[i as usize])).collect());
     Ok(MeshData {
         positions,
         triangles,
         normals,
+        uvs,
     })
+}
+
+/// A vertex's texture coordinates under the names exporters use: `u v`, `s t`, `texture_u
+/// texture_v`.
+fn texture_coordinate(v: &DefaultElement) -> Option<Vec2> {
+    [("u", "v"), ("s", "t"), ("texture_u", "texture_v")]
+        .iter()
+        .find_map(|(a, b)| Some(Vec2::new(scalar(v, a)?, scalar(v, b)?)))
 }
 
 #[cfg(test)]
@@ -193,6 +213,22 @@ mod tests {
         let (m, report) = Mesh::new(b, Vec3::ZERO).unwrap();
         assert!(m.is_closed() && !report.flipped);
         assert!(m.contains(Vec3::splat(0.5)) && !m.contains(Vec3::splat(1.5)));
+    }
+
+    /// `u v` and `s t` are read per vertex and copied to the corners; without them, none.
+    #[test]
+    fn reads_texture_coordinates_under_either_name() {
+        for (a, b) in [("u", "v"), ("s", "t")] {
+            let text = format!(
+                "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
+                 property float {a}\nproperty float {b}\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n\
+                 0 0 0 0.1 0.2\n1 0 0 0.9 0.2\n0 1 0 0.1 0.8\n3 0 1 2\n"
+            );
+            let data = load_bytes(text.as_bytes()).unwrap();
+            let uv = data.uvs.unwrap()[0];
+            assert_eq!(uv, [Vec2::new(0.1, 0.2), Vec2::new(0.9, 0.2), Vec2::new(0.1, 0.8)]);
+        }
+        assert!(load_bytes(ascii_cube().as_bytes()).unwrap().uvs.is_none());
     }
 
     #[test]

@@ -76,6 +76,7 @@ pub fn icosphere(radius: f32, level: u32) -> MeshData {
         positions: p.into_iter().map(|v| v * radius).collect(),
         triangles: t,
         normals: None,
+        uvs: None,
     }
 }
 
@@ -107,6 +108,7 @@ pub fn torus(major: f32, minor: f32, n_major: u32, n_minor: u32) -> MeshData {
         positions,
         triangles,
         normals: None,
+        uvs: None,
     }
 }
 
@@ -134,6 +136,7 @@ pub fn cuboid(min: Vec3, max: Vec3) -> MeshData {
         positions,
         triangles,
         normals: None,
+        uvs: None,
     }
 }
 

@@ -93,6 +93,17 @@ impl Medium {
         self.density = density;
     }
 
+    /// Sets the filter footprint of texture fields to `footprint` scene units (the prepare
+    /// stage, to the cache's voxel size before baking: see [`crate::field::texture`]).
+    pub(crate) fn set_texture_footprint(&mut self, footprint: f32) {
+        if let DensityField::Texture(t) = &mut self.density {
+            t.lookup = t.lookup.with_footprint(footprint);
+        }
+        if let ColourField::Texture(t) = &mut self.colour {
+            t.lookup = t.lookup.with_footprint(footprint);
+        }
+    }
+
     /// Puts a baked grid in place of the colour field (the prepare stage).
     pub(crate) fn set_colour(&mut self, colour: ColourField) {
         self.colour = colour;

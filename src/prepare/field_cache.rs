@@ -285,6 +285,11 @@ pub fn apply(scene: &mut Scene, opts: &ApplyOptions) -> PrepareResult<Vec<FieldR
         let name = &names[materials[i]];
         let shape = &shapes[i];
         let h = voxel_size(&spec, shape);
+        // A texture baked at voxel size h is filtered over h (its mip level); procedural
+        // evaluation (`off`) keeps the bilinear lookup.
+        if opts.mode != CacheMode::Off {
+            m.set_texture_footprint(h);
+        }
         let jobs = [
             (
                 FieldRole::Density,

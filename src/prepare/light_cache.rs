@@ -184,7 +184,7 @@ fn add_density(k: &mut CacheKey, prefix: &str, d: &DensityField) {
         DensityField::Constant(c) => {
             sub.set("density.constant", c.value);
         }
-        DensityField::Fbm(_) => {
+        DensityField::Fbm(_) | DensityField::Texture(_) => {
             d.add_to_key(&mut sub);
         }
         DensityField::Grid(g) => {

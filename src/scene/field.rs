@@ -12,6 +12,7 @@ use super::desc::one;
 use super::error::KeyPath;
 use super::field_file::{build_cache_file, build_vdb};
 use super::field_file::{Colour, Density, VdbDesc};
+use super::texture_field::{build_texture, TextureDesc};
 use crate::field::fbm::FbmParams;
 use crate::field::{BlendColour, ColourField, ConstantColour, ConstantDensity, DensityField, FbmDensity};
 use crate::geometry::MAX_FREQUENCY;
@@ -67,6 +68,8 @@ pub enum DensityDesc {
     },
     /// A float grid of an OpenVDB file, converted at load into a sparse grid.
     Vdb(VdbDesc<Density>),
+    /// An image texture's red channel at the nearest surface point ([`super::texture_field`]).
+    Texture(TextureDesc<Density>),
 }
 
 /// The noise parameters of an fbm-driven field, gathered from its flat keys.
@@ -94,7 +97,7 @@ impl DensityDesc {
                 seed,
                 ..
             } => Some(fbm_params!(octaves, frequency, lacunarity, persistence, seed)),
-            DensityDesc::Constant { .. } | DensityDesc::Grid { .. } | DensityDesc::Vdb(_) => None,
+            DensityDesc::Constant { .. } | DensityDesc::Grid { .. } | DensityDesc::Vdb(_) | DensityDesc::Texture(_) => None,
         }
     }
 
@@ -102,7 +105,7 @@ impl DensityDesc {
     pub fn cache(&self) -> Option<&str> {
         match self {
             DensityDesc::Fbm { cache, .. } => cache.as_deref(),
-            DensityDesc::Constant { .. } | DensityDesc::Grid { .. } | DensityDesc::Vdb(_) => None,
+            DensityDesc::Constant { .. } | DensityDesc::Grid { .. } | DensityDesc::Vdb(_) | DensityDesc::Texture(_) => None,
         }
     }
 
@@ -111,7 +114,9 @@ impl DensityDesc {
     pub fn file_mut(&mut self) -> Option<(&'static str, &mut String)> {
         match self {
             DensityDesc::Fbm { cache, .. } => cache.as_mut().map(|c| ("cache", c)),
-            DensityDesc::Grid { path } | DensityDesc::Vdb(VdbDesc { path, .. }) => Some(("path", path)),
+            DensityDesc::Grid { path }
+            | DensityDesc::Vdb(VdbDesc { path, .. })
+            | DensityDesc::Texture(TextureDesc { path, .. }) => Some(("path", path)),
             DensityDesc::Constant { .. } => None,
         }
     }
@@ -129,7 +134,7 @@ impl ColourDesc {
                 seed,
                 ..
             } => Some(fbm_params!(octaves, frequency, lacunarity, persistence, seed)),
-            ColourDesc::Constant { .. } | ColourDesc::Grid { .. } | ColourDesc::Vdb(_) => None,
+            ColourDesc::Constant { .. } | ColourDesc::Grid { .. } | ColourDesc::Vdb(_) | ColourDesc::Texture(_) => None,
         }
     }
 
@@ -137,7 +142,7 @@ impl ColourDesc {
     pub fn cache(&self) -> Option<&str> {
         match self {
             ColourDesc::FbmBlend { cache, .. } => cache.as_deref(),
-            ColourDesc::Constant { .. } | ColourDesc::Grid { .. } | ColourDesc::Vdb(_) => None,
+            ColourDesc::Constant { .. } | ColourDesc::Grid { .. } | ColourDesc::Vdb(_) | ColourDesc::Texture(_) => None,
         }
     }
 
@@ -145,7 +150,9 @@ impl ColourDesc {
     pub fn file_mut(&mut self) -> Option<(&'static str, &mut String)> {
         match self {
             ColourDesc::FbmBlend { cache, .. } => cache.as_mut().map(|c| ("cache", c)),
-            ColourDesc::Grid { path } | ColourDesc::Vdb(VdbDesc { path, .. }) => Some(("path", path)),
+            ColourDesc::Grid { path }
+            | ColourDesc::Vdb(VdbDesc { path, .. })
+            | ColourDesc::Texture(TextureDesc { path, .. }) => Some(("path", path)),
             ColourDesc::Constant { .. } => None,
         }
     }
@@ -205,6 +212,8 @@ pub enum ColourDesc {
     },
     /// A vec3s grid of an OpenVDB file, converted at load into a sparse grid.
     Vdb(VdbDesc<Colour>),
+    /// An image texture at the nearest surface point ([`super::texture_field`]).
+    Texture(TextureDesc<Colour>),
 }
 
 impl Default for ColourDesc {
@@ -262,6 +271,7 @@ pub(super) fn build_density(p: &KeyPath, d: &DensityDesc, base: &Path) -> BuildR
         }
         DensityDesc::Grid { path } => build_cache_file::<Density>(p, path, base)?,
         DensityDesc::Vdb(v) => build_vdb(p, v, base)?,
+        DensityDesc::Texture(t) => build_texture(p, t, base)?,
         DensityDesc::Fbm {
             octaves,
             frequency,
@@ -301,6 +311,7 @@ pub(super) fn build_colour(p: &KeyPath, c: &ColourDesc, base: &Path) -> BuildRes
         }),
         ColourDesc::Grid { path } => build_cache_file::<Colour>(p, path, base)?,
         ColourDesc::Vdb(v) => build_vdb(p, v, base)?,
+        ColourDesc::Texture(t) => build_texture(p, t, base)?,
         ColourDesc::FbmBlend {
             a,
             b,

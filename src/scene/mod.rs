@@ -28,6 +28,7 @@ pub mod object;
 pub mod reference_lights;
 pub mod settings;
 mod toml_error;
+pub mod texture_field;
 pub(crate) mod top_level;
 mod volume_object;
 

@@ -11,6 +11,7 @@ use super::check::{coord3, direction, fail, length, BuildResult};
 use super::desc::one;
 use super::error::KeyPath;
 use super::mesh_object::{build_mesh, MeshTransform};
+use super::texture_field::place_textures;
 use super::Object;
 use crate::geometry::plane::Plane;
 use crate::geometry::sphere::Sphere;
@@ -151,11 +152,12 @@ pub(super) fn build_object(
                 );
             }
             let material = material_index(p, material, names)?;
-            Object::new(
-                Shape::Sphere(Sphere { centre, radius }),
-                material,
-                media[material].clone(),
-            )
+            let shape = Shape::Sphere(Sphere { centre, radius });
+            let mut medium = media[material].clone();
+            if let Some(m) = medium.as_mut() {
+                place_textures(p, m, &shape, &names[material])?;
+            }
+            Object::new(shape, material, medium)
         }
         ObjectDesc::Plane {
             point,
@@ -189,7 +191,12 @@ pub(super) fn build_object(
                 scale: *scale,
             };
             let mesh = build_mesh(p, path, transform, *smooth, translucent, base)?;
-            Object::new(Shape::Mesh(mesh), material, media[material].clone())
+            let shape = Shape::Mesh(mesh);
+            let mut medium = media[material].clone();
+            if let Some(m) = medium.as_mut() {
+                place_textures(p, m, &shape, &names[material])?;
+            }
+            Object::new(shape, material, medium)
         }
         // `build` builds volumes itself (they may add a material).
         ObjectDesc::Volume { .. } => return fail(p.clone(), "a volume object must be built by build_volume"),

@@ -73,7 +73,7 @@ pub(super) fn build_volume(
     let bounds = match m.density() {
         DensityField::Grid(g) => grid_box(g.as_ref()),
         DensityField::GridHalf(g) => grid_box(g.as_ref()),
-        DensityField::Constant(_) | DensityField::Fbm(_) => {
+        DensityField::Constant(_) | DensityField::Fbm(_) | DensityField::Texture(_) => {
             return fail(
                 p.key("material"),
                 format!(

@@ -1,0 +1,303 @@
+//! Image textures as fields of a medium (issue 27): a point inside an object takes the
+//! texture at the texture coordinates of its nearest surface point, optionally fading with
+//! its depth below the surface. Object space (the shape's field space: a mesh's model-file
+//! coordinates, a sphere's centre at the origin), scene units.
+//!
+//! For a point `p` with nearest surface point `q` at depth `d = |p - q|` (a sphere's:
+//! `radius - |p|`), the texture value `t(q)` (see [`crate::texture::mapping`]) gives
+//!
+//! `f(p) = interior + (t(q) - interior) w(d)`, `w(d) = exp(-d / fade_depth)`,
+//!
+//! or `w = 1` everywhere when `fade_depth` is 0 (the texture carried straight through the
+//! object, constant along each surface normal). A colour is `t` itself; a density is `scale`
+//! times `t`'s red channel (a grey image's value). The nearest point comes from
+//! [`crate::geometry::closest_point::Surface`] (a distance BVH over the triangles).
+//!
+//! Filtering: a lookup stands for a region of `footprint` scene units on the surface
+//! ([`TextureLookup::with_footprint`]; the prepare stage sets it to the cache's voxel size
+//! before baking, 0 means bilinear), turned into UV units by the nearest triangle's UV scale
+//! (`sqrt(uv area / area)`), `tiling` for triplanar, or `1 / (pi radius)` for lat-long, and
+//! read by [`crate::texture::Pyramid::lookup`]. These fields are procedural (counted as
+//! noise evaluations) and are baked into the colour and density caches like fbm, so a
+//! render's lookups stay trilinear; their cache keys hold the image's content hash.
+
+use std::sync::Arc;
+
+use glam::{Vec2, Vec3};
+
+use super::grid::CacheKey;
+use super::{EvalKind, ScalarField, VectorField};
+use crate::geometry::closest_point::Surface;
+use crate::spectrum::Rgb;
+use crate::texture::mapping::{latlong_uv, triplanar};
+use crate::texture::{Mapping, Texture, Wrap};
+
+/// The surface a texture field reads its coordinates on.
+#[derive(Clone, Debug)]
+pub enum Support {
+    /// A mesh's triangles in field space, with their UVs when they have them.
+    Mesh(Arc<Surface>),
+    /// A sphere of this radius centred at the field space's origin.
+    Sphere {
+        /// Radius, scene units.
+        radius: f32,
+    },
+}
+
+/// The texture, how it is read, and the surface it is read on.
+#[derive(Clone, Debug)]
+pub struct TextureLookup {
+    texture: Arc<Texture>,
+    wrap: Wrap,
+    mapping: Mapping,
+    tiling: f32,
+    fade_depth: f32,
+    footprint: f32,
+    support: Option<Support>,
+}
+
+/// Where a point reads the texture: the texture's value there and the depth of the point.
+struct Reading {
+    value: Vec3,
+    depth: f32,
+}
+
+impl TextureLookup {
+    /// A lookup of `texture` not yet placed on a surface ([`TextureLookup::on`]); `tiling`
+    /// is the triplanar scale (UV units per scene unit), `fade_depth` as in the module doc.
+    pub fn new(texture: Arc<Texture>, wrap: Wrap, mapping: Mapping, tiling: f32, fade_depth: f32) -> Self {
+        TextureLookup {
+            texture,
+            wrap,
+            mapping,
+            tiling,
+            fade_depth,
+            footprint: 0.0,
+            support: None,
+        }
+    }
+
+    /// The same lookup on `support`.
+    pub fn on(&self, support: Support) -> Self {
+        TextureLookup {
+            support: Some(support),
+            ..self.clone()
+        }
+    }
+
+    /// The same lookup with a filter footprint of `footprint` scene units (>= 0).
+    pub fn with_footprint(&self, footprint: f32) -> Self {
+        TextureLookup {
+            footprint,
+            ..self.clone()
+        }
+    }
+
+    /// The mapping.
+    pub fn mapping(&self) -> Mapping {
+        self.mapping
+    }
+
+    /// True once placed on a surface.
+    pub fn is_placed(&self) -> bool {
+        self.support.is_some()
+    }
+
+    /// The texture.
+    pub fn texture(&self) -> &Texture {
+        &self.texture
+    }
+
+    /// The fade weight `w(d)`.
+    #[inline]
+    fn weight(&self, depth: f32) -> f32 {
+        if self.fade_depth > 0.0 {
+            (-depth / self.fade_depth).exp()
+        } else {
+            1.0
+        }
+    }
+
+    /// The texture at the nearest surface point of `p`, and `p`'s depth; `None` before the
+    /// lookup is placed (the scene builder places every one).
+    #[inline]
+    fn read(&self, p: Vec3) -> Option<Reading> {
+        let wrap = self.wrap;
+        match self.support.as_ref()? {
+            Support::Sphere { radius } => {
+                let r = p.length();
+                let d = if r > 0.0 { p / r } else { Vec3::Y };
+                let value = match self.mapping {
+                    Mapping::Uv | Mapping::Latlong => {
+                        let f = self.footprint / (std::f32::consts::PI * radius);
+                        self.texture.lookup(latlong_uv(d), f, wrap)
+                    }
+                    Mapping::Triplanar => self.planar(d * *radius, d),
+                };
+                Some(Reading {
+                    value,
+                    depth: (radius - r).max(0.0),
+                })
+            }
+            Support::Mesh(s) => {
+                let n = s.closest(p);
+                let value = match self.mapping {
+                    Mapping::Uv => {
+                        let uv = s.uv(n.triangle, n.bary).unwrap_or(Vec2::ZERO);
+                        let f = self.footprint * s.uv_per_area(n.triangle).sqrt();
+                        self.texture.lookup(uv, f, wrap)
+                    }
+                    Mapping::Triplanar => self.planar(n.point, s.normal(n.triangle)),
+                    Mapping::Latlong => {
+                        let d = n.point.normalize_or(Vec3::Y);
+                        let r = n.point.length().max(f32::MIN_POSITIVE);
+                        let f = self.footprint / (std::f32::consts::PI * r);
+                        self.texture.lookup(latlong_uv(d), f, wrap)
+                    }
+                };
+                Some(Reading {
+                    value,
+                    depth: n.distance,
+                })
+            }
+        }
+    }
+
+    /// The triplanar value at surface point `q` with normal `n`.
+    #[inline]
+    fn planar(&self, q: Vec3, n: Vec3) -> Vec3 {
+        let f = self.footprint * self.tiling;
+        triplanar(q, n, self.tiling)
+            .iter()
+            .filter(|(_, w)| *w > 0.0)
+            .map(|&(uv, w)| self.texture.lookup(uv, f, self.wrap) * w)
+            .sum()
+    }
+
+    /// Adds what the lookup's values depend on to a cache key under `prefix` (the surface's
+    /// shape is in the key already: the common key's shape parameters; its UVs are not, so
+    /// their hash is added here).
+    pub fn add_to_key(&self, k: &mut CacheKey, prefix: &str) {
+        k.set(&format!("{prefix}.type"), "texture")
+            .set(&format!("{prefix}.texture"), format!("{:016x}", self.texture.content_hash()))
+            .set(&format!("{prefix}.encoding"), self.texture.encoding().name())
+            .set(&format!("{prefix}.wrap"), self.wrap.name())
+            .set(&format!("{prefix}.mapping"), self.mapping.name());
+        k.set(&format!("{prefix}.tiling"), self.tiling)
+            .set(&format!("{prefix}.fade_depth"), self.fade_depth)
+            .set(&format!("{prefix}.footprint"), self.footprint);
+        if let Some(Support::Mesh(s)) = &self.support {
+            k.set(&format!("{prefix}.uvs"), format!("{:016x}", s.uv_hash()));
+        }
+    }
+}
+
+/// A colour field from a texture.
+#[derive(Clone, Debug)]
+pub struct TextureColour {
+    /// The lookup.
+    pub lookup: TextureLookup,
+    /// Multiplies the texture's colour, [0, 1].
+    pub scale: f32,
+    /// The colour deep inside, where the fade has gone (unused when `fade_depth` is 0).
+    pub interior: Rgb,
+}
+
+impl TextureColour {
+    /// Adds everything this field's values depend on to a cache key (`colour.*`).
+    pub fn add_to_key(&self, k: &mut CacheKey) {
+        self.lookup.add_to_key(k, "colour");
+        k.set("colour.scale", self.scale).set("colour.interior", self.interior.to_array());
+    }
+}
+
+impl VectorField for TextureColour {
+    const KIND: EvalKind = EvalKind::Noise;
+    #[inline]
+    fn eval(&self, p: Vec3) -> Rgb {
+        match self.lookup.read(p) {
+            Some(r) => self.interior.lerp(r.value * self.scale, self.lookup.weight(r.depth)),
+            None => self.interior,
+        }
+    }
+}
+
+/// A density field from a texture's red channel.
+#[derive(Clone, Debug)]
+pub struct TextureDensity {
+    /// The lookup.
+    pub lookup: TextureLookup,
+    /// Multiplies the texture's value.
+    pub scale: f32,
+    /// The density deep inside, where the fade has gone (unused when `fade_depth` is 0).
+    pub interior: f32,
+}
+
+impl TextureDensity {
+    /// Adds everything this field's values depend on to a cache key (`density.*`).
+    pub fn add_to_key(&self, k: &mut CacheKey) {
+        self.lookup.add_to_key(k, "density");
+        k.set("density.scale", self.scale).set("density.interior", self.interior);
+    }
+
+    /// An upper bound of the density: filtering only averages texels.
+    pub fn max_value(&self) -> f32 {
+        (self.scale * self.lookup.texture.max_value()).max(self.interior)
+    }
+}
+
+impl ScalarField for TextureDensity {
+    const KIND: EvalKind = EvalKind::Noise;
+    #[inline]
+    fn eval(&self, p: Vec3) -> f32 {
+        match self.lookup.read(p) {
+            Some(r) => {
+                let t = self.scale * r.value.x;
+                self.interior + (t - self.interior) * self.lookup.weight(r.depth)
+            }
+            None => self.interior,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::texture::{Encoding, Level};
+
+    fn checker(n: usize) -> Arc<Texture> {
+        let texels = (0..n * n)
+            .map(|k| Vec3::splat(((k % n + k / n) % 2) as f32))
+            .collect();
+        Arc::new(Texture::from_level(Level { w: n, h: n, texels }, 1, Encoding::Linear))
+    }
+
+    /// On a sphere, the lat-long texel under a point is the value at every depth, and with
+    /// a fade the value goes from the texel at the surface to the interior colour.
+    #[test]
+    fn sphere_reads_lat_long_and_fades_with_depth() {
+        let look = TextureLookup::new(checker(8), Wrap::Repeat, Mapping::Uv, 1.0, 0.0).on(Support::Sphere { radius: 2.0 });
+        let c = TextureColour {
+            lookup: look.clone(),
+            scale: 1.0,
+            interior: Rgb::splat(0.5),
+        };
+        // Texel (4, 4) of the 8 x 8 checker (even sum: 0) at its centre, u = v = 9/16.
+        let uv = Vec2::splat(9.0 / 16.0);
+        let phi = (uv.x - 0.5) * 2.0 * std::f32::consts::PI;
+        let theta = (1.0 - uv.y) * std::f32::consts::PI;
+        let d = Vec3::new(theta.sin() * phi.sin(), theta.cos(), -theta.sin() * phi.cos());
+        for r in [2.0, 1.0, 0.3] {
+            assert!(c.eval(d * r).abs().max_element() < 1e-4, "{r}");
+        }
+        let faded = TextureColour {
+            lookup: TextureLookup::new(checker(8), Wrap::Repeat, Mapping::Uv, 1.0, 0.5).on(Support::Sphere { radius: 2.0 }),
+            scale: 1.0,
+            interior: Rgb::splat(0.5),
+        };
+        let at = |depth: f32| faded.eval(d * (2.0 - depth)).x;
+        assert!(at(0.0).abs() < 1e-4);
+        assert!((at(0.5) - 0.5 * (1.0 - (-1.0f32).exp())).abs() < 1e-4);
+        assert!((at(1.9) - 0.5).abs() < 0.02);
+    }
+}
