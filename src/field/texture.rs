@@ -17,7 +17,13 @@
 //! ([`TextureLookup::with_footprint`]; the prepare stage sets it to the cache's voxel size
 //! before baking, 0 means bilinear), turned into UV units by the nearest triangle's UV scale
 //! (`sqrt(uv area / area)`), `tiling` for triplanar, or `1 / (pi radius)` for lat-long, and
-//! read by [`crate::texture::Pyramid::lookup`]. These fields are procedural (counted as
+//! read by [`crate::texture::Pyramid::lookup`].
+//!
+//! Where the nearest surface point jumps (the medial axis of a mesh, a sphere's centre) or
+//! the mapping is singular (a lat-long map's pole axis, where every `u` meets), the field is
+//! discontinuous and a cache interpolates across the jump within a voxel of it; elsewhere a
+//! cache agrees with direct evaluation within the colour cache's bound
+//! (`scene::texture_tests`). These fields are procedural (counted as
 //! noise evaluations) and are baked into the colour and density caches like fbm, so a
 //! render's lookups stay trilinear; their cache keys hold the image's content hash.
 
@@ -122,7 +128,9 @@ impl TextureLookup {
     /// lookup is placed (the scene builder places every one).
     #[inline]
     fn read(&self, p: Vec3) -> Option<Reading> {
-        let wrap = self.wrap;
+        let wrap = [self.wrap; 2];
+        // A lat-long map's poles are its top and bottom edges, not a seam: v is clamped.
+        let latlong = [self.wrap, Wrap::Clamp];
         match self.support.as_ref()? {
             Support::Sphere { radius } => {
                 let r = p.length();
@@ -130,7 +138,7 @@ impl TextureLookup {
                 let value = match self.mapping {
                     Mapping::Uv | Mapping::Latlong => {
                         let f = self.footprint / (std::f32::consts::PI * radius);
-                        self.texture.lookup(latlong_uv(d), f, wrap)
+                        self.texture.lookup(latlong_uv(d), f, latlong)
                     }
                     Mapping::Triplanar => self.planar(d * *radius, d),
                 };
@@ -152,7 +160,7 @@ impl TextureLookup {
                         let d = n.point.normalize_or(Vec3::Y);
                         let r = n.point.length().max(f32::MIN_POSITIVE);
                         let f = self.footprint / (std::f32::consts::PI * r);
-                        self.texture.lookup(latlong_uv(d), f, wrap)
+                        self.texture.lookup(latlong_uv(d), f, latlong)
                     }
                 };
                 Some(Reading {
@@ -170,7 +178,7 @@ impl TextureLookup {
         triplanar(q, n, self.tiling)
             .iter()
             .filter(|(_, w)| *w > 0.0)
-            .map(|&(uv, w)| self.texture.lookup(uv, f, self.wrap) * w)
+            .map(|&(uv, w)| self.texture.lookup(uv, f, [self.wrap; 2]) * w)
             .sum()
     }
 
@@ -179,7 +187,10 @@ impl TextureLookup {
     /// their hash is added here).
     pub fn add_to_key(&self, k: &mut CacheKey, prefix: &str) {
         k.set(&format!("{prefix}.type"), "texture")
-            .set(&format!("{prefix}.texture"), format!("{:016x}", self.texture.content_hash()))
+            .set(
+                &format!("{prefix}.texture"),
+                format!("{:016x}", self.texture.content_hash()),
+            )
             .set(&format!("{prefix}.encoding"), self.texture.encoding().name())
             .set(&format!("{prefix}.wrap"), self.wrap.name())
             .set(&format!("{prefix}.mapping"), self.mapping.name());
@@ -207,7 +218,8 @@ impl TextureColour {
     /// Adds everything this field's values depend on to a cache key (`colour.*`).
     pub fn add_to_key(&self, k: &mut CacheKey) {
         self.lookup.add_to_key(k, "colour");
-        k.set("colour.scale", self.scale).set("colour.interior", self.interior.to_array());
+        k.set("colour.scale", self.scale)
+            .set("colour.interior", self.interior.to_array());
     }
 }
 
@@ -237,7 +249,8 @@ impl TextureDensity {
     /// Adds everything this field's values depend on to a cache key (`density.*`).
     pub fn add_to_key(&self, k: &mut CacheKey) {
         self.lookup.add_to_key(k, "density");
-        k.set("density.scale", self.scale).set("density.interior", self.interior);
+        k.set("density.scale", self.scale)
+            .set("density.interior", self.interior);
     }
 
     /// An upper bound of the density: filtering only averages texels.
@@ -266,9 +279,7 @@ mod tests {
     use crate::texture::{Encoding, Level};
 
     fn checker(n: usize) -> Arc<Texture> {
-        let texels = (0..n * n)
-            .map(|k| Vec3::splat(((k % n + k / n) % 2) as f32))
-            .collect();
+        let texels = (0..n * n).map(|k| Vec3::splat(((k % n + k / n) % 2) as f32)).collect();
         Arc::new(Texture::from_level(Level { w: n, h: n, texels }, 1, Encoding::Linear))
     }
 
@@ -276,7 +287,8 @@ mod tests {
     /// a fade the value goes from the texel at the surface to the interior colour.
     #[test]
     fn sphere_reads_lat_long_and_fades_with_depth() {
-        let look = TextureLookup::new(checker(8), Wrap::Repeat, Mapping::Uv, 1.0, 0.0).on(Support::Sphere { radius: 2.0 });
+        let look =
+            TextureLookup::new(checker(8), Wrap::Repeat, Mapping::Uv, 1.0, 0.0).on(Support::Sphere { radius: 2.0 });
         let c = TextureColour {
             lookup: look.clone(),
             scale: 1.0,
@@ -291,7 +303,8 @@ mod tests {
             assert!(c.eval(d * r).abs().max_element() < 1e-4, "{r}");
         }
         let faded = TextureColour {
-            lookup: TextureLookup::new(checker(8), Wrap::Repeat, Mapping::Uv, 1.0, 0.5).on(Support::Sphere { radius: 2.0 }),
+            lookup: TextureLookup::new(checker(8), Wrap::Repeat, Mapping::Uv, 1.0, 0.5)
+                .on(Support::Sphere { radius: 2.0 }),
             scale: 1.0,
             interior: Rgb::splat(0.5),
         };

@@ -292,7 +292,10 @@ mod tests {
     #[test]
     fn triangle_regions() {
         let (a, b, c) = (Vec3::ZERO, Vec3::X, Vec3::Y);
-        assert_eq!(closest_on_triangle(Vec3::new(-1.0, -1.0, 0.5), a, b, c).1, [1.0, 0.0, 0.0]);
+        assert_eq!(
+            closest_on_triangle(Vec3::new(-1.0, -1.0, 0.5), a, b, c).1,
+            [1.0, 0.0, 0.0]
+        );
         let (q, w) = closest_on_triangle(Vec3::new(0.5, -2.0, 0.0), a, b, c);
         assert_eq!((q, w), (Vec3::new(0.5, 0.0, 0.0), [0.5, 0.5, 0.0]));
         let (q, _) = closest_on_triangle(Vec3::new(0.2, 0.3, 4.0), a, b, c);

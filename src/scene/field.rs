@@ -97,7 +97,9 @@ impl DensityDesc {
                 seed,
                 ..
             } => Some(fbm_params!(octaves, frequency, lacunarity, persistence, seed)),
-            DensityDesc::Constant { .. } | DensityDesc::Grid { .. } | DensityDesc::Vdb(_) | DensityDesc::Texture(_) => None,
+            DensityDesc::Constant { .. } | DensityDesc::Grid { .. } | DensityDesc::Vdb(_) | DensityDesc::Texture(_) => {
+                None
+            }
         }
     }
 
@@ -105,7 +107,9 @@ impl DensityDesc {
     pub fn cache(&self) -> Option<&str> {
         match self {
             DensityDesc::Fbm { cache, .. } => cache.as_deref(),
-            DensityDesc::Constant { .. } | DensityDesc::Grid { .. } | DensityDesc::Vdb(_) | DensityDesc::Texture(_) => None,
+            DensityDesc::Constant { .. } | DensityDesc::Grid { .. } | DensityDesc::Vdb(_) | DensityDesc::Texture(_) => {
+                None
+            }
         }
     }
 

@@ -27,8 +27,10 @@ mod mesh_object;
 pub mod object;
 pub mod reference_lights;
 pub mod settings;
-mod toml_error;
 pub mod texture_field;
+#[cfg(test)]
+mod texture_tests;
+mod toml_error;
 pub(crate) mod top_level;
 mod volume_object;
 

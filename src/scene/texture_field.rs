@@ -24,7 +24,7 @@ use super::field_file::{Colour, Density};
 use crate::field::texture::{Support, TextureLookup};
 use crate::field::{ColourField, DensityField, TextureColour, TextureDensity};
 use crate::geometry::closest_point::Surface;
-use crate::geometry::Shape;
+use crate::geometry::{Mesh, Shape};
 use crate::medium::Medium;
 use crate::texture::{Encoding, Format, Mapping, Texture, Wrap};
 
@@ -90,7 +90,13 @@ impl TextureRole for Density {
     fn default_encoding(_: Format) -> Encoding {
         Encoding::Linear
     }
-    fn build(p: &KeyPath, texture: Arc<Texture>, lookup: TextureLookup, scale: f32, interior: f32) -> BuildResult<DensityField> {
+    fn build(
+        p: &KeyPath,
+        texture: Arc<Texture>,
+        lookup: TextureLookup,
+        scale: f32,
+        interior: f32,
+    ) -> BuildResult<DensityField> {
         if scale < 0.0 {
             return fail(p.key("scale"), format!("must be >= 0, got {scale}"));
         }
@@ -123,7 +129,13 @@ impl TextureRole for Colour {
             Format::Exr => Encoding::Linear,
         }
     }
-    fn build(p: &KeyPath, texture: Arc<Texture>, lookup: TextureLookup, scale: f32, interior: [f32; 3]) -> BuildResult<ColourField> {
+    fn build(
+        p: &KeyPath,
+        texture: Arc<Texture>,
+        lookup: TextureLookup,
+        scale: f32,
+        interior: [f32; 3],
+    ) -> BuildResult<ColourField> {
         let interior = super::check::unit3(&p.key("interior"), interior)?;
         if !(0.0..=1.0).contains(&scale) {
             return fail(p.key("scale"), format!("must be in [0, 1] for a colour, got {scale}"));
@@ -155,14 +167,33 @@ pub(super) fn build_texture<R: TextureRole>(p: &KeyPath, t: &TextureDesc<R>, bas
     }
     let fade = finite(&p.key("fade_depth"), t.fade_depth)?;
     if fade < 0.0 {
-        return fail(p.key("fade_depth"), format!("must be >= 0 scene units (0: no fade), got {fade}"));
+        return fail(
+            p.key("fade_depth"),
+            format!("must be >= 0 scene units (0: no fade), got {fade}"),
+        );
     }
     let scale = finite(&p.key("scale"), t.scale)?;
-    let texture = Texture::load(&file, encoding)
-        .map_err(|e| (p.key("path"), format!("texture {}: {}", file.display(), crate::error::chain(&e))))?;
+    let texture = Texture::load(&file, encoding).map_err(|e| {
+        (
+            p.key("path"),
+            format!("texture {}: {}", file.display(), crate::error::chain(&e)),
+        )
+    })?;
     let texture = Arc::new(texture);
     let lookup = TextureLookup::new(texture.clone(), t.wrap, t.mapping, tiling, fade);
     R::build(p, texture, lookup, scale, t.interior)
+}
+
+/// The triangles of `mesh` in its field space with their corner UVs: the world triangles
+/// mapped back by the field frame (for a placed mesh they differ from the model file's by
+/// rounding, ~1e-7 relative; the cache key is the file's, so a cache baked for one placement
+/// serves another with texture values equal to that rounding).
+pub(crate) fn mesh_surface(mesh: &Mesh) -> Surface {
+    let frame = mesh.field_frame();
+    let n = mesh.triangle_count();
+    let positions = (0..n).flat_map(|i| mesh.triangle(i)).map(|v| frame.point(v)).collect();
+    let triangles = (0..n as u32).map(|i| [3 * i, 3 * i + 1, 3 * i + 2]).collect();
+    Surface::new(positions, triangles, mesh.corner_uvs().map(<[_]>::to_vec))
 }
 
 /// The surface a texture reads on `shape`, or why it cannot: a mesh's triangles in its field
@@ -170,14 +201,7 @@ pub(super) fn build_texture<R: TextureRole>(p: &KeyPath, t: &TextureDesc<R>, bas
 fn support(shape: &Shape) -> Option<Support> {
     match shape {
         Shape::Sphere(s) => Some(Support::Sphere { radius: s.radius }),
-        Shape::Mesh(m) => {
-            let frame = m.field_frame();
-            let n = m.triangle_count();
-            let positions = (0..n).flat_map(|i| m.triangle(i)).map(|v| frame.point(v)).collect();
-            let triangles = (0..n as u32).map(|i| [3 * i, 3 * i + 1, 3 * i + 2]).collect();
-            let uvs = m.corner_uvs().map(<[_]>::to_vec);
-            Some(Support::Mesh(Arc::new(Surface::new(positions, triangles, uvs))))
-        }
+        Shape::Mesh(m) => Some(Support::Mesh(Arc::new(mesh_surface(m)))),
         _ => None,
     }
 }

@@ -57,9 +57,7 @@ pub fn check_size(w: u64, h: u64, bytes_per_texel: u64) -> Result<(), TextureErr
     }
     // Decoded bytes, the f32 texels, and the pyramid (a third more).
     let bytes = texels * bytes_per_texel + texels * 12 * 7 / 3;
-    crate::memory::ensure_fits(&format!("a {w} x {h} texture"), bytes, |_| {
-        "use a smaller image".into()
-    })?;
+    crate::memory::ensure_fits(&format!("a {w} x {h} texture"), bytes, |_| "use a smaller image".into())?;
     Ok(())
 }
 
@@ -126,7 +124,11 @@ pub fn read_exr(path: &Path, encoding: Encoding) -> Result<Level, TextureError> 
     let rgb = match (find("R"), find("G"), find("B"), find("Y")) {
         (Some(r), Some(g), Some(b), _) => [r, g, b],
         (_, _, _, Some(y)) => [y.clone(), y.clone(), y],
-        _ => return Err(TextureError::Corrupt("the EXR has neither R, G, B nor Y channels".into())),
+        _ => {
+            return Err(TextureError::Corrupt(
+                "the EXR has neither R, G, B nor Y channels".into(),
+            ))
+        }
     };
     let (w, h) = (w as usize, h as usize);
     if rgb.iter().any(|c| c.len() != w * h) {

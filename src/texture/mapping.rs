@@ -10,7 +10,9 @@
 //! - `latlong`: the equirectangular map of the direction from the object's origin to the
 //!   point: `u = 0.5 + atan2(x, -z) / (2 pi)` (as the environment light's map, so `u = 0.5`
 //!   faces -Z), `v = 1 - acos(y) / pi` (`v = 1` the +Y pole, the image's top row). The seam
-//!   at `u = 0 = 1` reads continuously under `wrap = "repeat"`.
+//!   at `u = 0 = 1` reads continuously under `wrap = "repeat"`; `v` is always clamped (the
+//!   poles are the image's edges: repeating v would blend the north pole's row with the
+//!   south's). A sphere's `uv` mapping is this one.
 
 use std::f32::consts::PI;
 

@@ -26,15 +26,16 @@ pub struct Level {
 }
 
 impl Level {
-    /// The texel at column `i`, row `j` (from the bottom), wrapped by `wrap`.
+    /// The texel at column `i`, row `j` (from the bottom), wrapped by `wrap` (across u, then
+    /// across v).
     #[inline]
-    pub fn texel(&self, i: i64, j: i64, wrap: Wrap) -> Vec3 {
-        self.texels[wrap.index(j, self.h) * self.w + wrap.index(i, self.w)]
+    pub fn texel(&self, i: i64, j: i64, wrap: [Wrap; 2]) -> Vec3 {
+        self.texels[wrap[1].index(j, self.h) * self.w + wrap[0].index(i, self.w)]
     }
 
-    /// The bilinear value at `uv`.
+    /// The bilinear value at `uv`, wrapped by `wrap` across u and across v.
     #[inline]
-    pub fn bilinear(&self, uv: Vec2, wrap: Wrap) -> Vec3 {
+    pub fn bilinear(&self, uv: Vec2, wrap: [Wrap; 2]) -> Vec3 {
         let x = uv.x as f64 * self.w as f64 - 0.5;
         let y = uv.y as f64 * self.h as f64 - 0.5;
         let (x0, y0) = (x.floor(), y.floor());
@@ -89,9 +90,10 @@ impl Pyramid {
         &self.levels
     }
 
-    /// The filtered value at `uv` for a lookup of footprint `footprint` (UV units, >= 0).
+    /// The filtered value at `uv` for a lookup of footprint `footprint` (UV units, >= 0),
+    /// wrapped by `wrap` across u and across v.
     #[inline]
-    pub fn lookup(&self, uv: Vec2, footprint: f32, wrap: Wrap) -> Vec3 {
+    pub fn lookup(&self, uv: Vec2, footprint: f32, wrap: [Wrap; 2]) -> Vec3 {
         let base = &self.levels[0];
         let texels = footprint * base.w.max(base.h) as f32;
         if !(texels > 1.0) {
@@ -110,7 +112,10 @@ impl Pyramid {
 
     /// The bytes of the pyramid's texels.
     pub fn memory_bytes(&self) -> usize {
-        self.levels.iter().map(|l| l.texels.len() * std::mem::size_of::<Vec3>()).sum()
+        self.levels
+            .iter()
+            .map(|l| l.texels.len() * std::mem::size_of::<Vec3>())
+            .sum()
     }
 }
 
@@ -119,9 +124,7 @@ mod tests {
     use super::*;
 
     fn checker(n: usize) -> Level {
-        let texels = (0..n * n)
-            .map(|k| Vec3::splat(((k % n + k / n) % 2) as f32))
-            .collect();
+        let texels = (0..n * n).map(|k| Vec3::splat(((k % n + k / n) % 2) as f32)).collect();
         Level { w: n, h: n, texels }
     }
 
@@ -133,10 +136,10 @@ mod tests {
         for j in 0..4 {
             for i in 0..4 {
                 let uv = Vec2::new((i as f32 + 0.5) / 4.0, (j as f32 + 0.5) / 4.0);
-                assert_eq!(l.bilinear(uv, Wrap::Clamp), l.texels[j * 4 + i]);
+                assert_eq!(l.bilinear(uv, [Wrap::Clamp; 2]), l.texels[j * 4 + i]);
             }
         }
-        assert_eq!(l.bilinear(Vec2::new(0.25, 0.125), Wrap::Clamp), Vec3::splat(0.5));
+        assert_eq!(l.bilinear(Vec2::new(0.25, 0.125), [Wrap::Clamp; 2]), Vec3::splat(0.5));
         let ramp = Level {
             w: 8,
             h: 1,
@@ -144,7 +147,7 @@ mod tests {
         };
         for k in 0..50 {
             let x = 0.5 + k as f32 * 0.14;
-            assert!((ramp.bilinear(Vec2::new(x / 8.0, 0.5), Wrap::Clamp).x - x + 0.5).abs() < 1e-5);
+            assert!((ramp.bilinear(Vec2::new(x / 8.0, 0.5), [Wrap::Clamp; 2]).x - x + 0.5).abs() < 1e-5);
         }
     }
 
@@ -157,8 +160,8 @@ mod tests {
         assert_eq!(p.levels().len(), 5);
         assert_eq!(p.levels()[4].texels, [Vec3::splat(0.5)]);
         let uv = Vec2::new(0.5 / 16.0, 0.5 / 16.0);
-        assert_eq!(p.lookup(uv, 0.01, Wrap::Repeat), Vec3::ZERO);
-        assert!((p.lookup(uv, 4.0 / 16.0, Wrap::Repeat) - Vec3::splat(0.5)).length() < 1e-6);
+        assert_eq!(p.lookup(uv, 0.01, [Wrap::Repeat; 2]), Vec3::ZERO);
+        assert!((p.lookup(uv, 4.0 / 16.0, [Wrap::Repeat; 2]) - Vec3::splat(0.5)).length() < 1e-6);
         let odd = Pyramid::new(Level {
             w: 3,
             h: 1,

@@ -122,9 +122,10 @@ impl Texture {
             .map(|k| (k % b.w, b.h - 1 - k / b.w, b.texels[k]))
     }
 
-    /// The filtered value at `uv` for a lookup of footprint `footprint` (UV units).
+    /// The filtered value at `uv` for a lookup of footprint `footprint` (UV units), wrapped
+    /// by `wrap` across u and across v.
     #[inline]
-    pub fn lookup(&self, uv: Vec2, footprint: f32, wrap: Wrap) -> Vec3 {
+    pub fn lookup(&self, uv: Vec2, footprint: f32, wrap: [Wrap; 2]) -> Vec3 {
         self.pyramid.lookup(uv, footprint, wrap)
     }
 
