@@ -6,7 +6,9 @@
 //! Bounded memory: the header's width x height x channels is checked against
 //! [`MAX_TEXELS`] and the memory available ([`crate::memory::ensure_fits`], counting the
 //! decoded bytes, the f32 texels and the mip pyramid) before any pixel buffer is allocated, so
-//! a 100000 x 100000 header in a file of a few bytes is refused, not attempted. Values are
+//! a 100000 x 100000 header in a file of a few bytes is refused, not attempted; so is a
+//! header claiming more image data than deflate can pack into the file
+//! ([`MAX_PNG_EXPANSION`]). Values are
 //! decoded by the chosen [`Encoding`]; PNG samples are normalised (`/255`, `/65535`) first.
 //! Rows are returned bottom row first (see [`super::mip`] for the UV convention).
 
@@ -21,6 +23,10 @@ use super::TextureError;
 
 /// Most texels accepted in a texture: 2^28 (16384 x 16384), 3 GiB of f32 RGB texels.
 pub const MAX_TEXELS: u64 = 1 << 28;
+
+/// Largest accepted ratio of a PNG's raw image bytes to its file bytes: above deflate's
+/// maximum compression (about 1032:1), as `image::exr_io::MAX_EXR_EXPANSION` for EXR.
+pub const MAX_PNG_EXPANSION: u64 = 2048;
 
 /// The file formats read.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -66,12 +72,21 @@ pub fn read_png(bytes: &[u8], encoding: Encoding) -> Result<Level, TextureError>
     let corrupt = |e: png::DecodingError| TextureError::Corrupt(format!("not a valid PNG file: {e}"));
     let mut decoder = png::Decoder::new(Cursor::new(bytes));
     decoder.set_transformations(png::Transformations::EXPAND);
-    let (w, h) = {
+    let (w, h, raw) = {
         let info = decoder.read_header_info().map_err(corrupt)?;
-        (info.width as u64, info.height as u64)
+        (info.width as u64, info.height as u64, info.raw_bytes() as u64)
     };
     // Up to 8 bytes a texel (16-bit RGBA) decoded.
     check_size(w, h, 8)?;
+    // The image data is deflated: at most about 1032:1, so a header claiming more bytes than
+    // that ratio of the file is corrupt, refused before its buffer is allocated.
+    // Texels too: a 1-bit image packs 8 in a raw byte.
+    if raw.max(w * h) > (bytes.len() as u64).saturating_mul(MAX_PNG_EXPANSION) {
+        return Err(TextureError::Corrupt(format!(
+            "corrupt PNG (it claims {w} x {h} texels, {raw} bytes of image data, more than {MAX_PNG_EXPANSION} times the file's {} bytes)",
+            bytes.len()
+        )));
+    }
     let mut reader = decoder.read_info().map_err(corrupt)?;
     let size = reader
         .output_buffer_size()

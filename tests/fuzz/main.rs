@@ -1,5 +1,5 @@
 //! The fuzz harness of every loader (issue 12): mutated valid inputs of the scene TOML, the
-//! `.tcache` cache (density and colour), `.vdb` import, OBJ, PLY, EXR and merged EXR tiles
+//! `.tcache` cache (density and colour), `.vdb` import, OBJ, PLY, EXR, PNG textures (issue 27) and merged EXR tiles
 //! (issue 25: their windows) must load or fail with
 //! an error; never a panic, never an abort, and never more heap than a small multiple of the
 //! input's size.
@@ -461,4 +461,79 @@ fn exr_images() {
         &load,
     );
     assert_mixed("exr", &t);
+}
+
+/// A small PNG: 8-bit RGB or 16-bit grey, `w x h`.
+fn png_bytes(w: u32, h: u32, wide: bool) -> Vec<u8> {
+    let mut out = Vec::new();
+    let mut enc = png::Encoder::new(&mut out, w, h);
+    let data: Vec<u8> = if wide {
+        enc.set_color(png::ColorType::Grayscale);
+        enc.set_depth(png::BitDepth::Sixteen);
+        (0..w * h).flat_map(|i| ((i * 4099) as u16).to_be_bytes()).collect()
+    } else {
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        (0..w * h * 3).map(|i| (i * 37) as u8).collect()
+    };
+    enc.write_header().unwrap().write_image_data(&data).unwrap();
+    out
+}
+
+/// Issue 27: image textures (PNG 8 and 16 bit). A PNG may claim at most 2048 texels and raw
+/// bytes per file byte (`MAX_PNG_EXPANSION`); each texel costs up to 8 decoded bytes, 12 as
+/// f32 and 16 in the pyramid (a third more, and its Vec3 alignment): the bound.
+#[test]
+fn png_textures() {
+    use translucent::texture::{Encoding, Texture};
+    let load = |_: &[u8], p: &Path| Texture::load(p, Encoding::Srgb).is_ok();
+    let bases = [png_bytes(8, 4, false), png_bytes(5, 3, true)];
+    let t = fuzz_bytes(
+        "png",
+        "png",
+        &bases,
+        Bound {
+            ratio: 2048 * 40,
+            slack: 1 << 20,
+        },
+        &load,
+    );
+    assert_mixed("png", &t);
+    // A header claiming 100000 x 100000 texels in 33 bytes: refused before allocating.
+    let mut huge = png_bytes(1, 1, false);
+    huge[16..20].copy_from_slice(&100_000u32.to_be_bytes());
+    huge[20..24].copy_from_slice(&100_000u32.to_be_bytes());
+    let crc = crc32(&huge[12..29]);
+    huge[29..33].copy_from_slice(&crc.to_be_bytes());
+    let dir = tempfile::tempdir().unwrap();
+    let mut tally = Tally::default();
+    let refused = |_: &[u8], p: &Path| {
+        let e = Texture::load(p, Encoding::Srgb).unwrap_err().to_string();
+        assert!(e.contains("100000 x 100000"), "{e}");
+        false
+    };
+    let bound = Bound {
+        ratio: 4,
+        slack: 1 << 20,
+    };
+    checked(
+        &huge,
+        &dir.path().join("huge.png"),
+        &bound,
+        "png 100000 x 100000 header",
+        &mut tally,
+        &refused,
+    );
+}
+
+/// The CRC-32 of PNG chunks (ISO 3309).
+fn crc32(data: &[u8]) -> u32 {
+    let mut c = 0xffff_ffffu32;
+    for &b in data {
+        c ^= b as u32;
+        for _ in 0..8 {
+            c = if c & 1 != 0 { 0xedb8_8320 ^ (c >> 1) } else { c >> 1 };
+        }
+    }
+    !c
 }

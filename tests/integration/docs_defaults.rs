@@ -121,3 +121,24 @@ fn the_scene_format_states_every_multiple_scattering_model() {
         assert!(rows.iter().all(|r| r[1].contains(&name(m))), "{}: {rows:?}", name(m));
     }
 }
+
+/// Issue 27: the texture keys' defaults, read from a description that gives only `path`, are
+/// what docs/scene-format.md states (each key's one row).
+#[test]
+fn the_scene_format_states_the_texture_keys_defaults() {
+    use translucent::scene::field_file::{Colour, Density};
+    use translucent::scene::texture_field::TextureDesc;
+    let d: TextureDesc<Density> = toml::from_str("path = \"a.png\"").unwrap();
+    let c: TextureDesc<Colour> = toml::from_str("path = \"a.png\"").unwrap();
+    states("tiling", &float(d.tiling), Some("> 0"), 1);
+    states("fade_depth", &float(d.fade_depth), Some(">= 0"), 1);
+    states("wrap", &format!("\"{}\"", d.wrap.name()), None, 1);
+    states("mapping", &format!("\"{}\"", d.mapping.name()), None, 1);
+    assert_eq!((d.interior, c.interior), (1.0, [1.0; 3]));
+    let interior = rows("interior");
+    assert!(
+        interior.len() == 2 && interior[0][2] == "`1.0`" && interior[1][2] == "`[1, 1, 1]`",
+        "{interior:?}"
+    );
+    assert!(d.encoding.is_none() && rows("encoding")[0][2].contains("`\"srgb\"` for a colour PNG"));
+}
