@@ -95,7 +95,7 @@ impl Medium {
 
     /// Sets the filter footprint of texture fields to `footprint` scene units (the prepare
     /// stage, to the cache's voxel size before baking: see [`crate::field::texture`]).
-    pub(crate) fn set_texture_footprint(&mut self, footprint: f32) {
+    pub fn set_texture_footprint(&mut self, footprint: f32) {
         if let DensityField::Texture(t) = &mut self.density {
             t.lookup = t.lookup.with_footprint(footprint);
         }
