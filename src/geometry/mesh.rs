@@ -85,6 +85,9 @@ pub struct MeshHit {
     pub ns: Vec3,
     /// Index of the triangle hit.
     pub triangle: usize,
+    /// Texture coordinates at the hit (barycentric interpolation of the triangle's corner
+    /// UVs), when the mesh has them.
+    pub uv: Option<Vec2>,
 }
 
 /// A validated triangle mesh with its BVH.
@@ -321,20 +324,21 @@ impl Mesh {
             rt.intersect(a, b, c, tm).map(|h| h.t).filter(|&t| t > t_min)
         })?;
         let n = self.geometric[tri];
-        let ns = if self.normals.is_some() {
+        let (ns, uv) = if self.normals.is_some() || self.uvs.is_some() {
             let [a, b, c] = self.triangle(tri);
             // The same test again, without the t bounds, for the barycentrics only (the BVH
             // closure keeps t alone so the traversal stays lean for flat meshes).
             let bary = rt.intersect(a, b, c, f32::INFINITY).map_or([1.0 / 3.0; 3], |h| h.b);
-            self.shading_normal(tri, bary)
+            (self.shading_normal(tri, bary), self.uv(tri, bary))
         } else {
-            n
+            (n, None)
         };
         Some(MeshHit {
             t,
             n,
             ns,
             triangle: tri,
+            uv,
         })
     }
 
@@ -668,6 +672,31 @@ mod tests {
                 assert!(e.is_some_and(|h| h.t > 0.0));
             }
         }
+    }
+
+    /// A hit's UV is the barycentric interpolation of its triangle's corner UVs: on a square
+    /// whose UVs are its (x, y), the UV of every hit is the hit point's (x, y).
+    #[test]
+    fn hits_interpolate_corner_uvs() {
+        let mut data = cuboid(Vec3::ZERO, Vec3::ONE);
+        data.uvs = Some(
+            data.triangles
+                .iter()
+                .map(|t| t.map(|i| Vec2::new(data.positions[i as usize].x, data.positions[i as usize].y)))
+                .collect(),
+        );
+        let m = build(data);
+        let mut rng = Pcg32::new(2, 7);
+        for _ in 0..200 {
+            let (x, y) = (rng.next_f32(), rng.next_f32());
+            let h = m
+                .intersect_detailed(&Ray::new(Vec3::new(x, y, 3.0), Vec3::NEG_Z), 0.0, f32::INFINITY)
+                .unwrap();
+            assert!((h.uv.unwrap() - Vec2::new(x, y)).length() < 1e-5, "{:?}", h.uv);
+        }
+        assert!(build(cuboid(Vec3::ZERO, Vec3::ONE))
+            .intersect_detailed(&Ray::new(Vec3::new(0.5, 0.5, 3.0), Vec3::NEG_Z), 0.0, f32::INFINITY)
+            .is_some_and(|h| h.uv.is_none()));
     }
 
     /// Shading normals interpolate the file's corner normals: on an icosphere whose corner

@@ -96,7 +96,8 @@ impl Pyramid {
     pub fn lookup(&self, uv: Vec2, footprint: f32, wrap: [Wrap; 2]) -> Vec3 {
         let base = &self.levels[0];
         let texels = footprint * base.w.max(base.h) as f32;
-        if !(texels > 1.0) {
+        // NaN footprints (never built: footprints are checked lengths) read level 0 too.
+        if texels.is_nan() || texels <= 1.0 {
             return base.bilinear(uv, wrap);
         }
         let top = (self.levels.len() - 1) as f32;
