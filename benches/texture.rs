@@ -105,13 +105,21 @@ fn bench(c: &mut Criterion) {
         cache: CacheMode::Dir(dir.path().join("cache")),
         ..Default::default()
     };
-    let constant = prepare(scene_with_colour("{ type = \"constant\", value = [1.0, 0.7, 0.5] }"), &opts).unwrap();
+    let constant = prepare(
+        scene_with_colour("{ type = \"constant\", value = [1.0, 0.7, 0.5] }"),
+        &opts,
+    )
+    .unwrap();
     let fbm = prepare(parse_scene("default", DEFAULT_SCENE).unwrap().scene, &opts).unwrap();
     let textured = prepare(scene_with_colour(&texture), &opts).unwrap();
     let rays = rays(constant.scene(), 6);
     let mut g = c.benchmark_group("texture_render");
     g.sample_size(20);
-    for (name, p) in [("constant", &constant), ("fbm_cached", &fbm), ("texture_cached", &textured)] {
+    for (name, p) in [
+        ("constant", &constant),
+        ("fbm_cached", &fbm),
+        ("texture_cached", &textured),
+    ] {
         g.bench_function(name, |b| b.iter(|| shade_all(p, &rays)));
     }
     g.finish();
