@@ -313,4 +313,39 @@ mod tests {
         assert!((at(0.5) - 0.5 * (1.0 - (-1.0f32).exp())).abs() < 1e-4);
         assert!((at(1.9) - 0.5).abs() < 0.02);
     }
+
+    /// Triplanar on a box: below its top face (normal +y) a point reads the texture at its
+    /// nearest point's (x, z) times `tiling`, below a side face (normal +x) at (z, y); a
+    /// ramp texture shows which.
+    #[test]
+    fn triplanar_projects_along_the_nearest_face_normal() {
+        let ramp = Level {
+            w: 16,
+            h: 16,
+            texels: (0..256)
+                .map(|k| Vec3::new((k % 16) as f32, (k / 16) as f32, 0.0) / 16.0)
+                .collect(),
+        };
+        let texture = Arc::new(Texture::from_level(ramp, 2, Encoding::Linear));
+        let data = crate::geometry::tessellate::cuboid(Vec3::ZERO, Vec3::ONE);
+        let surface = Arc::new(Surface::new(data.positions, data.triangles, None));
+        let d = TextureDensity {
+            lookup: TextureLookup::new(texture, Wrap::Clamp, Mapping::Triplanar, 0.5, 0.0).on(Support::Mesh(surface)),
+            scale: 1.0,
+            interior: 0.0,
+        };
+        let colour = |p: Vec3| d.lookup.read(p).unwrap().value;
+        // Bilinear on a ramp is exact: the red channel is u - 0.5 / 16, the green v - 0.5 / 16.
+        let top = colour(Vec3::new(0.6, 0.98, 0.3));
+        assert!(
+            (top - Vec3::new(0.3 - 1.0 / 32.0, 0.15 - 1.0 / 32.0, 0.0)).length() < 1e-5,
+            "{top}"
+        );
+        let side = colour(Vec3::new(0.97, 0.5, 0.8));
+        assert!(
+            (side - Vec3::new(0.4 - 1.0 / 32.0, 0.25 - 1.0 / 32.0, 0.0)).length() < 1e-5,
+            "{side}"
+        );
+        assert!((d.eval(Vec3::new(0.6, 0.98, 0.3)) - top.x).abs() < 1e-6);
+    }
 }

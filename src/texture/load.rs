@@ -158,3 +158,79 @@ pub fn read_exr(path: &Path, encoding: Encoding) -> Result<Level, TextureError> 
     }
     Ok(Level { w, h, texels })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::texture::{srgb_to_linear, Texture};
+
+    /// A 16-bit RGB PNG's samples are read as `v / 65535`, bottom row first, and decoded by
+    /// the chosen encoding.
+    #[test]
+    fn sixteen_bit_png_reads_every_sample() {
+        let (w, h) = (3u32, 2u32);
+        let value = |i: u32, j: u32, c: u32| (i * 20_000 + j * 7_000 + c * 1_000) as u16;
+        let mut data = Vec::new();
+        for j in 0..h {
+            for i in 0..w {
+                for c in 0..3 {
+                    data.extend(value(i, j, c).to_be_bytes());
+                }
+            }
+        }
+        let mut bytes = Vec::new();
+        let mut enc = png::Encoder::new(&mut bytes, w, h);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Sixteen);
+        enc.write_header().unwrap().write_image_data(&data).unwrap();
+        let linear = read_png(&bytes, Encoding::Linear).unwrap();
+        let srgb = read_png(&bytes, Encoding::Srgb).unwrap();
+        assert_eq!((linear.w, linear.h), (3, 2));
+        for j in 0..h {
+            for i in 0..w {
+                // File row j is level row h - 1 - j.
+                let k = ((h - 1 - j) * w + i) as usize;
+                for c in 0..3 {
+                    let v = value(i, j, c as u32) as f32 / 65535.0;
+                    assert_eq!(linear.texels[k][c], v);
+                    assert!((srgb.texels[k][c] - srgb_to_linear(v)).abs() < 1e-7);
+                }
+            }
+        }
+    }
+
+    /// An EXR's linear values are read as stored (rows flipped to bottom first); a file that
+    /// is not an EXR is an error, not a panic.
+    #[test]
+    fn exr_textures_read_their_rgb() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.exr");
+        let px: Vec<Vec3> = (0..6).map(|k| Vec3::new(k as f32 * 0.1, 0.5, 2.0)).collect();
+        let film = crate::image::film::Film {
+            width: 3,
+            height: 2,
+            layers: vec![(String::new(), px.clone())],
+            channels: Vec::new(),
+        };
+        crate::image::exr_io::write_exr(&path, &film).unwrap();
+        let t = Texture::load(&path, Encoding::Linear).unwrap();
+        assert_eq!(t.base().texels[0], px[3]);
+        assert_eq!(t.base().texels[5], px[2]);
+        assert_eq!(t.max_value(), 2.0);
+        std::fs::write(&path, b"not an exr").unwrap();
+        assert!(matches!(
+            Texture::load(&path, Encoding::Linear),
+            Err(TextureError::Corrupt(_))
+        ));
+    }
+
+    #[test]
+    fn sizes_are_checked_before_allocation() {
+        assert!(matches!(
+            check_size(100_000, 100_000, 3),
+            Err(TextureError::TooLarge { .. })
+        ));
+        assert!(matches!(check_size(0, 5, 3), Err(TextureError::Corrupt(_))));
+        assert!(check_size(64, 64, 3).is_ok());
+    }
+}
