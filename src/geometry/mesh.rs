@@ -17,6 +17,9 @@
 //! Hits report the geometric normal (from the winding) for inside/outside decisions and a
 //! shading normal interpolated from per-corner normals (the file's, or area-weighted vertex
 //! normals from [`Mesh::smooth_normals`]); see [`super::shading_normals`].
+//! Texture coordinates (OBJ `vt`, PLY `u v`), when the file has them, are kept per triangle
+//! corner like the normals (flipped with them), so a seam keeps each side's UVs; a hit's UV is
+//! their barycentric interpolation ([`MeshHit::uv`], [`Mesh::uv`]).
 //! The inside test casts rays in three fixed, irrational directions and counts signed
 //! crossings (the winding number along each ray); a ray through an edge or vertex may count
 //! one crossing twice, so the majority of the three votes decides.
