@@ -19,7 +19,9 @@
 //! (`sqrt(uv area / area)`), `tiling` for triplanar, or `1 / (pi radius)` for lat-long, and
 //! read by [`crate::texture::Pyramid::lookup`].
 //!
-//! Where the nearest surface point jumps (the medial axis of a mesh, a sphere's centre) or
+//! Where the nearest surface point jumps (the medial axis of a mesh: on a faceted mesh also
+//! the planes bisecting neighbouring facets, by about depth times their angle; a sphere's
+//! centre) or
 //! the mapping is singular (a lat-long map's pole axis, where every `u` meets), the field is
 //! discontinuous and a cache interpolates across the jump within a voxel of it; elsewhere a
 //! cache agrees with direct evaluation within the colour cache's bound

@@ -387,3 +387,59 @@ fn cached_texture_matches_direct_evaluation_within_the_colour_bound() {
     let mean = sum / n as f64;
     assert!(mean < 2e-3 && max < 1e-2, "mean {mean:.3e}, max {max:.3e}");
 }
+
+/// Mean and max absolute error of a baked density map against direct evaluation of the
+/// field it baked, on the object `object` (radius 1 at the origin), in the shell
+/// 0.5 < r < 0.95 away from the pole axis.
+fn density_map_errors(object: &str) -> (f64, f32) {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("ball.obj"), uv_sphere_obj(48, 24)).unwrap();
+    write_png(&dir.path().join("bumps.png"), 64, 32, |i, j| {
+        let (x, y) = (i as f32 / 64.0 * 2.0 * PI, j as f32 / 32.0 * PI);
+        let g = ((0.5 + 0.4 * (3.0 * x).sin() * y.sin()) * 255.0) as u8;
+        [g, g, g]
+    });
+    let src = format!(
+        "[camera]\nposition = [0, 0, 10]\n\n[materials.wax]\ntype = \"translucent\"\nsigma_a = [1, 1, 1]\n\
+         sigma_s = [1, 1, 1]\ndensity = {{ type = \"texture\", path = \"bumps.png\", scale = 1.5, fade_depth = 0.4, interior = 0.2 }}\n\n\
+         [[objects]]\n{object}\nmaterial = \"wax\"\n"
+    );
+    let mut l = parse_in(dir.path(), &src).unwrap();
+    let opts = PrepareOptions {
+        cache: CacheMode::Dir(dir.path().join("cache")),
+        ..Default::default()
+    };
+    let h = crate::prepare::field_cache::voxel_size(&l.scene.settings.cache, l.scene.objects()[0].shape());
+    let mut direct = l.scene.objects()[0].medium().unwrap().clone();
+    direct.set_texture_footprint(h);
+    let reports = prepare_fields(&mut l.scene, &opts).unwrap();
+    assert!(reports.iter().any(|r| r.role.name() == "density" && r.baked.is_some()));
+    let cached = l.scene.objects()[0].medium().unwrap().density();
+    let mut rng = crate::sampling::Pcg32::new(27, 2);
+    let (mut sum, mut max, mut n) = (0.0f64, 0.0f32, 0);
+    while n < 20_000 {
+        let p = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 2.0 - 1.0;
+        if !(0.5..0.95).contains(&p.length()) || Vec3::new(p.x, 0.0, p.z).length() < 2.0 * h {
+            continue;
+        }
+        let e = (cached.eval(p) - direct.density().eval(p)).abs();
+        sum += e as f64;
+        max = max.max(e);
+        n += 1;
+    }
+    (sum / n as f64, max)
+}
+
+/// A density map (with a fade below the surface) baked and read back: on the analytic sphere
+/// within the density cache's stated bound (tests/integration/cache.rs: mean < 3e-3, max <
+/// 2e-2). On a faceted mesh (a 48 x 24 UV sphere, nearest points by the closest-point query)
+/// the mean holds; the max does not: inside a polyhedron the nearest point jumps across the
+/// planes that bisect neighbouring facets (by about depth times the angle between them), so
+/// the field has small jumps there that a trilinear cache smooths over a voxel.
+#[test]
+fn cached_density_map_matches_direct_evaluation_within_the_density_bound() {
+    let (mean, max) = density_map_errors(SPHERE);
+    assert!(mean < 3e-3 && max < 2e-2, "sphere: mean {mean:.3e}, max {max:.3e}");
+    let (mean, max) = density_map_errors("type = \"mesh\"\npath = \"ball.obj\"");
+    assert!(mean < 3e-3 && max < 0.1, "mesh: mean {mean:.3e}, max {max:.3e}");
+}
