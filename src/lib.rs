@@ -56,6 +56,7 @@ pub mod sampling;
 pub mod scene;
 pub mod spectrum;
 pub mod stats;
+pub mod texture;
 /// An error and its chain of sources as one line, `outer: inner: innermost` (what the CLI
 /// prints after `error: `, anyhow's `{:#}`): the Python module's exception messages.
 pub use error::chain as error_chain;

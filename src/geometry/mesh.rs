@@ -17,11 +17,14 @@
 //! Hits report the geometric normal (from the winding) for inside/outside decisions and a
 //! shading normal interpolated from per-corner normals (the file's, or area-weighted vertex
 //! normals from [`Mesh::smooth_normals`]); see [`super::shading_normals`].
+//! Texture coordinates (OBJ `vt`, PLY `u v`), when the file has them, are kept per triangle
+//! corner like the normals (flipped with them), so a seam keeps each side's UVs; a hit's UV is
+//! their barycentric interpolation ([`MeshHit::uv`], [`Mesh::uv`]).
 //! The inside test casts rays in three fixed, irrational directions and counts signed
 //! crossings (the winding number along each ray); a ray through an edge or vertex may count
 //! one crossing twice, so the majority of the three votes decides.
 
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 use super::aabb::Aabb;
 use super::bvh::Bvh;
@@ -60,6 +63,9 @@ pub struct MeshData {
     pub triangles: Vec<[u32; 3]>,
     /// Optional shading normals per triangle corner (parallel to `triangles`).
     pub normals: Option<Vec<[Vec3; 3]>>,
+    /// Optional texture coordinates per triangle corner (parallel to `triangles`): per corner,
+    /// not per welded vertex, so a UV seam (one position, two UVs) keeps both sides' values.
+    pub uvs: Option<Vec<[Vec2; 3]>>,
 }
 
 /// What construction repaired.
@@ -82,6 +88,9 @@ pub struct MeshHit {
     pub ns: Vec3,
     /// Index of the triangle hit.
     pub triangle: usize,
+    /// Texture coordinates at the hit (barycentric interpolation of the triangle's corner
+    /// UVs), when the mesh has them.
+    pub uv: Option<Vec2>,
 }
 
 /// A validated triangle mesh with its BVH.
@@ -89,6 +98,7 @@ pub struct Mesh {
     positions: Vec<Vec3>,
     triangles: Vec<[u32; 3]>,
     normals: Option<Vec<[Vec3; 3]>>,
+    uvs: Option<Vec<[Vec2; 3]>>,
     geometric: Vec<Vec3>,
     bvh: Bvh,
     bounds: Aabb,
@@ -125,6 +135,7 @@ impl Mesh {
             positions,
             triangles,
             normals,
+            uvs,
         } = data;
         if let Some((i, p)) = positions.iter().enumerate().find(|(_, p)| !p.is_finite()) {
             return Err(format!("vertex {} has a non-finite coordinate {p}", i + 1).into());
@@ -148,10 +159,19 @@ impl Mesh {
                 return Err("normals do not match the triangles".into());
             }
         }
+        if let Some(uv) = &uvs {
+            if uv.len() != triangles.len() {
+                return Err("texture coordinates do not match the triangles".into());
+            }
+            if let Some(k) = uv.iter().position(|c| c.iter().any(|t| !t.is_finite())) {
+                return Err(format!("triangle {} has a non-finite texture coordinate", k + 1).into());
+            }
+        }
         let nv = positions.len();
         let mut report = MeshReport::default();
         let mut tris = Vec::with_capacity(triangles.len());
         let mut corner_normals = normals.as_ref().map(|_| Vec::with_capacity(triangles.len()));
+        let mut corner_uvs = uvs.as_ref().map(|_| Vec::with_capacity(triangles.len()));
         for (k, t) in triangles.iter().enumerate() {
             if let Some(&i) = t.iter().find(|&&i| i as usize >= nv) {
                 return Err(format!(
@@ -170,6 +190,9 @@ impl Mesh {
             if let (Some(out), Some(ns)) = (corner_normals.as_mut(), normals.as_ref()) {
                 out.push(ns[k]);
             }
+            if let (Some(out), Some(uv)) = (corner_uvs.as_mut(), uvs.as_ref()) {
+                out.push(uv[k]);
+            }
         }
         if tris.is_empty() {
             return Err("the mesh has no triangle of non-zero area".into());
@@ -182,6 +205,11 @@ impl Mesh {
             if let Some(ns) = corner_normals.as_mut() {
                 for n in ns.iter_mut() {
                     n.swap(1, 2);
+                }
+            }
+            if let Some(uv) = corner_uvs.as_mut() {
+                for c in uv.iter_mut() {
+                    c.swap(1, 2);
                 }
             }
             report.flipped = true;
@@ -208,6 +236,7 @@ impl Mesh {
             positions,
             triangles: tris,
             normals: corner_normals,
+            uvs: corner_uvs,
             geometric,
             bvh,
             bounds,
@@ -298,20 +327,21 @@ impl Mesh {
             rt.intersect(a, b, c, tm).map(|h| h.t).filter(|&t| t > t_min)
         })?;
         let n = self.geometric[tri];
-        let ns = if self.normals.is_some() {
+        let (ns, uv) = if self.normals.is_some() || self.uvs.is_some() {
             let [a, b, c] = self.triangle(tri);
             // The same test again, without the t bounds, for the barycentrics only (the BVH
             // closure keeps t alone so the traversal stays lean for flat meshes).
             let bary = rt.intersect(a, b, c, f32::INFINITY).map_or([1.0 / 3.0; 3], |h| h.b);
-            self.shading_normal(tri, bary)
+            (self.shading_normal(tri, bary), self.uv(tri, bary))
         } else {
-            n
+            (n, None)
         };
         Some(MeshHit {
             t,
             n,
             ns,
             triangle: tri,
+            uv,
         })
     }
 
@@ -334,6 +364,25 @@ impl Mesh {
             Some(corners) => interpolate(&corners[i], b, n),
             None => n,
         }
+    }
+
+    /// True when the mesh has texture coordinates (OBJ `vt`, PLY `u v` or `s t`).
+    pub fn has_uvs(&self) -> bool {
+        self.uvs.is_some()
+    }
+
+    /// The texture coordinates of triangle `i` at barycentrics `b` (weights of its three
+    /// vertices, as [`Mesh::triangle`] orders them), `None` without UVs. Interpolated per
+    /// triangle from its own corners, so a hit on either side of a seam reads its side's UVs.
+    #[inline]
+    pub fn uv(&self, i: usize, b: [f32; 3]) -> Option<Vec2> {
+        let c = self.uvs.as_ref()?[i];
+        Some(c[0] * b[0] + c[1] * b[1] + c[2] * b[2])
+    }
+
+    /// The corner texture coordinates of every triangle (parallel to [`Mesh::triangle`]).
+    pub fn corner_uvs(&self) -> Option<&[[Vec2; 3]]> {
+        self.uvs.as_deref()
     }
 
     /// True when the mesh has shading normals (from the file or [`Mesh::smooth_normals`]).
@@ -428,6 +477,7 @@ mod tests {
             positions: vec![Vec3::ZERO, Vec3::X, Vec3::new(x, 1.0, 0.0)],
             triangles: vec![[0, 1, 2]],
             normals: None,
+            uvs: None,
         };
         let e = Mesh::new(data(3e38), Vec3::ZERO).unwrap_err().0;
         assert!(e.contains("vertex 3") && e.contains("coordinate bound"), "{e}");
@@ -494,6 +544,7 @@ mod tests {
             positions: vec![Vec3::ZERO, Vec3::X, Vec3::X * 2.0],
             triangles: vec![[0, 1, 2]],
             normals: None,
+            uvs: None,
         };
         assert!(Mesh::new(flat, Vec3::ZERO).is_err());
     }
@@ -624,6 +675,31 @@ mod tests {
                 assert!(e.is_some_and(|h| h.t > 0.0));
             }
         }
+    }
+
+    /// A hit's UV is the barycentric interpolation of its triangle's corner UVs: on a square
+    /// whose UVs are its (x, y), the UV of every hit is the hit point's (x, y).
+    #[test]
+    fn hits_interpolate_corner_uvs() {
+        let mut data = cuboid(Vec3::ZERO, Vec3::ONE);
+        data.uvs = Some(
+            data.triangles
+                .iter()
+                .map(|t| t.map(|i| Vec2::new(data.positions[i as usize].x, data.positions[i as usize].y)))
+                .collect(),
+        );
+        let m = build(data);
+        let mut rng = Pcg32::new(2, 7);
+        for _ in 0..200 {
+            let (x, y) = (rng.next_f32(), rng.next_f32());
+            let h = m
+                .intersect_detailed(&Ray::new(Vec3::new(x, y, 3.0), Vec3::NEG_Z), 0.0, f32::INFINITY)
+                .unwrap();
+            assert!((h.uv.unwrap() - Vec2::new(x, y)).length() < 1e-5, "{:?}", h.uv);
+        }
+        assert!(build(cuboid(Vec3::ZERO, Vec3::ONE))
+            .intersect_detailed(&Ray::new(Vec3::new(0.5, 0.5, 3.0), Vec3::NEG_Z), 0.0, f32::INFINITY)
+            .is_some_and(|h| h.uv.is_none()));
     }
 
     /// Shading normals interpolate the file's corner normals: on an icosphere whose corner

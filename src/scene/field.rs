@@ -14,6 +14,7 @@ use super::fbm_desc::check_noise;
 pub use super::fbm_desc::{FbmBlendDesc, FbmDensityDesc};
 use super::field_file::{build_cache_file, build_vdb};
 use super::field_file::{Colour, Density, VdbDesc};
+use super::texture_field::{build_texture, TextureDesc};
 use crate::field::fbm::FbmParams;
 use crate::field::{BlendColour, ColourField, ConstantColour, ConstantDensity, DensityField, FbmDensity};
 
@@ -36,6 +37,8 @@ pub enum DensityDesc {
     },
     /// A float grid of an OpenVDB file, converted at load into a sparse grid.
     Vdb(VdbDesc<Density>),
+    /// An image texture's red channel at the nearest surface point ([`super::texture_field`]).
+    Texture(TextureDesc<Density>),
 }
 
 impl DensityDesc {
@@ -43,7 +46,9 @@ impl DensityDesc {
     pub fn fbm_params(&self) -> Option<FbmParams> {
         match self {
             DensityDesc::Fbm(f) => Some(f.noise()),
-            DensityDesc::Constant { .. } | DensityDesc::Grid { .. } | DensityDesc::Vdb(_) => None,
+            DensityDesc::Constant { .. } | DensityDesc::Grid { .. } | DensityDesc::Vdb(_) | DensityDesc::Texture(_) => {
+                None
+            }
         }
     }
 
@@ -51,7 +56,9 @@ impl DensityDesc {
     pub fn cache(&self) -> Option<&str> {
         match self {
             DensityDesc::Fbm(f) => f.cache.as_deref(),
-            DensityDesc::Constant { .. } | DensityDesc::Grid { .. } | DensityDesc::Vdb(_) => None,
+            DensityDesc::Constant { .. } | DensityDesc::Grid { .. } | DensityDesc::Vdb(_) | DensityDesc::Texture(_) => {
+                None
+            }
         }
     }
 
@@ -60,7 +67,9 @@ impl DensityDesc {
     pub fn file_mut(&mut self) -> Option<(&'static str, &mut String)> {
         match self {
             DensityDesc::Fbm(f) => f.cache.as_mut().map(|c| ("cache", c)),
-            DensityDesc::Grid { path } | DensityDesc::Vdb(VdbDesc { path, .. }) => Some(("path", path)),
+            DensityDesc::Grid { path }
+            | DensityDesc::Vdb(VdbDesc { path, .. })
+            | DensityDesc::Texture(TextureDesc { path, .. }) => Some(("path", path)),
             DensityDesc::Constant { .. } => None,
         }
     }
@@ -71,7 +80,7 @@ impl ColourDesc {
     pub fn fbm_params(&self) -> Option<FbmParams> {
         match self {
             ColourDesc::FbmBlend(f) => Some(f.noise()),
-            ColourDesc::Constant { .. } | ColourDesc::Grid { .. } | ColourDesc::Vdb(_) => None,
+            ColourDesc::Constant { .. } | ColourDesc::Grid { .. } | ColourDesc::Vdb(_) | ColourDesc::Texture(_) => None,
         }
     }
 
@@ -79,7 +88,7 @@ impl ColourDesc {
     pub fn cache(&self) -> Option<&str> {
         match self {
             ColourDesc::FbmBlend(f) => f.cache.as_deref(),
-            ColourDesc::Constant { .. } | ColourDesc::Grid { .. } | ColourDesc::Vdb(_) => None,
+            ColourDesc::Constant { .. } | ColourDesc::Grid { .. } | ColourDesc::Vdb(_) | ColourDesc::Texture(_) => None,
         }
     }
 
@@ -87,7 +96,9 @@ impl ColourDesc {
     pub fn file_mut(&mut self) -> Option<(&'static str, &mut String)> {
         match self {
             ColourDesc::FbmBlend(f) => f.cache.as_mut().map(|c| ("cache", c)),
-            ColourDesc::Grid { path } | ColourDesc::Vdb(VdbDesc { path, .. }) => Some(("path", path)),
+            ColourDesc::Grid { path }
+            | ColourDesc::Vdb(VdbDesc { path, .. })
+            | ColourDesc::Texture(TextureDesc { path, .. }) => Some(("path", path)),
             ColourDesc::Constant { .. } => None,
         }
     }
@@ -118,6 +129,8 @@ pub enum ColourDesc {
     },
     /// A vec3s grid of an OpenVDB file, converted at load into a sparse grid.
     Vdb(VdbDesc<Colour>),
+    /// An image texture at the nearest surface point ([`super::texture_field`]).
+    Texture(TextureDesc<Colour>),
 }
 
 impl Default for ColourDesc {
@@ -142,6 +155,7 @@ pub(super) fn build_density(p: &KeyPath, d: &DensityDesc, base: &Path) -> BuildR
         }
         DensityDesc::Grid { path } => build_cache_file::<Density>(p, path, base)?,
         DensityDesc::Vdb(v) => build_vdb(p, v, base)?,
+        DensityDesc::Texture(t) => build_texture(p, t, base)?,
         DensityDesc::Fbm(f) => {
             let noise = f.noise();
             check_noise(p, &noise)?;
@@ -171,6 +185,7 @@ pub(super) fn build_colour(p: &KeyPath, c: &ColourDesc, base: &Path) -> BuildRes
         }),
         ColourDesc::Grid { path } => build_cache_file::<Colour>(p, path, base)?,
         ColourDesc::Vdb(v) => build_vdb(p, v, base)?,
+        ColourDesc::Texture(t) => build_texture(p, t, base)?,
         ColourDesc::FbmBlend(f) => {
             let noise = f.noise();
             check_noise(p, &noise)?;
