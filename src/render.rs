@@ -113,8 +113,7 @@ pub fn render_window(prepared: &Prepared, window: PixelWindow, progress: Option<
     }
     let mut film = film_of(w, h, &pixels);
     drop(pixels);
-    let names: Vec<String> = (0..scene.lights.len()).map(|i| scene.light_name(i)).collect();
-    let (channels, layers) = aov_channels(set, &names, &aovs);
+    let (channels, layers) = aov_channels(scene, set, &aovs);
     film.channels = channels;
     film.layers.extend(layers);
     RenderOutput {

@@ -70,7 +70,8 @@ fn steps(rule: StepRule) -> String {
 /// `spp`, `seed`, `integrator`, `maxScatter` and `referenceLights` (reference only), `viewSteps`, `shadowSteps` (a count, or
 /// `length L`), `lightSamples` (shadow rays per view step toward a marched area light),
 /// `sampler`, `viewSampling`, `objectIds` (with the `id` AOV: what each id
-/// names, see [`object_ids`]), `fieldCaches`, `lightCaches` (`on`/`off`), `exposure` (stops, for PNGs made
+/// names, see [`object_ids`]), Cryptomatte's attributes (with the `cryptomatte` AOV, see
+/// [`cryptomatte_metadata`]), `fieldCaches`, `lightCaches` (`on`/`off`), `exposure` (stops, for PNGs made
 /// from the file), `frame` (with `--frame`) and `renderTime` (wall seconds of the render
 /// stage; left out when `elapsed` is `None`, for files whose bytes must not depend on the
 /// run). `hash` is [`scene_hash`]'s.
@@ -139,10 +140,25 @@ pub fn exr_meta(
     if s.aovs.id {
         a.insert("objectIds".into(), MetaValue::Text(object_ids(scene)));
     }
+    if s.aovs.cryptomatte {
+        m.cryptomatte = cryptomatte_metadata(scene).into_iter().collect();
+    }
     if let Some(e) = elapsed {
         a.insert("renderTime".into(), MetaValue::Double(e.as_secs_f64()));
     }
     m
+}
+
+/// Cryptomatte's header attributes (`cryptomatte/KEY/name`, `hash`, `conversion`,
+/// `manifest`) for the object and material mattes of `scene`: every object's name
+/// ([`Scene::object_name`]) and every material's, seen or not, so every tile of a render has
+/// the same header.
+pub fn cryptomatte_metadata(scene: &Scene) -> Vec<(String, String)> {
+    use crate::image::cryptomatte::{metadata, MATERIAL_TYPE, OBJECT_TYPE};
+    let objects: Vec<String> = (0..scene.objects().len()).map(|i| scene.object_name(i)).collect();
+    let mut out = metadata(OBJECT_TYPE, &objects);
+    out.extend(metadata(MATERIAL_TYPE, &scene.material_names));
+    out
 }
 
 /// What each value of the `id` AOV names, one entry per object: `ID=objects[I] SHAPE MATERIAL`
@@ -162,7 +178,7 @@ pub fn object_ids(scene: &Scene) -> String {
                 Shape::Cuboid(_) => "volume",
             };
             let material = scene.material_names.get(o.material()).map_or("?", String::as_str);
-            format!("{}=objects[{i}] {shape} {material}", i + 1)
+            format!("{}={} {shape} {material}", i + 1, scene.object_name(i))
         })
         .collect();
     entries.join("; ")

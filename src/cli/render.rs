@@ -1,5 +1,5 @@
 //! `translucent render [SCENE.toml] [-o OUT.exr|OUT.png] [--png OUT.png] [--threads N] [--stats]
-//! [--integrator fast|reference] [--max-scatter K] [--reference-lights connect|hit] [--aov Z,P,N,albedo,id,lights]
+//! [--integrator fast|reference] [--max-scatter K] [--reference-lights connect|hit] [--aov Z,P,N,albedo,id,lights,cryptomatte]
 //! [--crop X0 Y0 X1 Y1 | --tile I/N] [--frame K] [--reproducible]`.
 //!
 //! A crop or tile renders a window of the image ([`PixelWindow`]); every pixel equals the same
@@ -66,7 +66,8 @@ pub struct RenderArgs {
     pub layers: Option<Vec<String>>,
     /// Optional EXR outputs beside the beauty and alpha `A`, comma separated (added to the
     /// scene's `render.aovs`): `Z` (camera depth), `P` (world position), `N` (world normal),
-    /// `albedo`, `id` (object ids), `lights` (one layer per light and `background`), or `all`.
+    /// `albedo`, `id` (object ids), `lights` (one layer per light and `background`),
+    /// `cryptomatte` (object and material mattes), or `all`.
     /// See docs/layers.md.
     #[arg(long, value_delimiter = ',', value_name = "AOVS")]
     pub aov: Option<Vec<String>>,
@@ -356,7 +357,15 @@ fn aov_set(args: &RenderArgs) -> anyhow::Result<AovSet> {
 /// The number of optional f32 channels the AOVs `set` add for `lights` lights.
 fn aov_channel_count(set: AovSet, lights: usize) -> u32 {
     let lights = if set.lights { 3 * (lights as u32 + 1) } else { 0 };
-    set.depth as u32 + 3 * set.position as u32 + 3 * set.normal as u32 + 3 * set.albedo as u32 + set.id as u32 + lights
+    // Cryptomatte: two types (objects, materials) of RANKS (id, coverage) pairs.
+    let crypto = 2 * 2 * translucent::image::cryptomatte::RANKS as u32 * set.cryptomatte as u32;
+    set.depth as u32
+        + 3 * set.position as u32
+        + 3 * set.normal as u32
+        + 3 * set.albedo as u32
+        + set.id as u32
+        + lights
+        + crypto
 }
 
 /// Puts `--frame`'s number into the frame patterns of the output paths (see

@@ -18,8 +18,9 @@
 //! Both matrices are Imath's: row vectors (`p' = p M`), stored row by row, translation in the
 //! last row.
 //!
-//! Every other attribute is named `translucent/NAME` ([`ExrMeta::attributes`]) and sorted by
-//! name. The `exr` crate keeps such attributes in a `HashMap`, whose order differs from run to
+//! Cryptomatte's attributes keep their own names, `cryptomatte/KEY/NAME` ([`ExrMeta::cryptomatte`],
+//! see [`super::cryptomatte`]). Every other attribute is named `translucent/NAME`
+//! ([`ExrMeta::attributes`]). All are sorted by name. The `exr` crate keeps such attributes in a `HashMap`, whose order differs from run to
 //! run; [`sort_header_attributes`] puts the written header in name order (as OpenEXR's own
 //! library writes it), so the same render gives the same bytes.
 
@@ -43,6 +44,8 @@ pub struct ExrMeta {
     pub world_to_ndc: Option<[f32; 16]>,
     /// `translucent/NAME` attributes by `NAME`.
     pub attributes: BTreeMap<String, MetaValue>,
+    /// Cryptomatte's text attributes by their full names (`cryptomatte/KEY/NAME`).
+    pub cryptomatte: BTreeMap<String, String>,
 }
 
 /// The value of a `translucent/NAME` attribute.
@@ -58,6 +61,13 @@ pub enum MetaValue {
 
 /// The prefix of translucent's own attributes.
 pub const PREFIX: &str = "translucent/";
+
+/// The prefix of Cryptomatte's attributes.
+pub const CRYPTOMATTE_PREFIX: &str = "cryptomatte/";
+
+fn text(s: &str) -> AttributeValue {
+    AttributeValue::Text(Text::new_or_none(s).unwrap_or_else(|| Text::from("?")))
+}
 
 /// Linear Rec.709 / sRGB primaries, D65 white (ITU-R BT.709-6, table 1).
 pub const REC709_D65: Chromaticities = Chromaticities {
@@ -76,6 +86,7 @@ impl ExrMeta {
             world_to_camera: None,
             world_to_ndc: None,
             attributes: BTreeMap::new(),
+            cryptomatte: BTreeMap::new(),
         }
     }
 
@@ -108,13 +119,16 @@ impl ExrMeta {
         };
         for (name, v) in &self.attributes {
             let value = match v {
-                MetaValue::Text(s) => AttributeValue::Text(Text::new_or_none(s).unwrap_or_else(|| Text::from("?"))),
+                MetaValue::Text(s) => text(s),
                 MetaValue::Int(i) => AttributeValue::I32(*i),
                 MetaValue::Double(d) => AttributeValue::F64(*d),
             };
             layer
                 .other
                 .insert(Text::from(format!("{PREFIX}{name}").as_str()), value);
+        }
+        for (name, v) in &self.cryptomatte {
+            layer.other.insert(Text::from(name.as_str()), text(v));
         }
         (image, layer)
     }
@@ -131,7 +145,12 @@ impl ExrMeta {
         let d = image.display_window;
         let (x0, y0) = (layer.layer_position.x(), layer.layer_position.y());
         let mut attributes = BTreeMap::new();
+        let mut cryptomatte = BTreeMap::new();
         for (name, v) in layer.other.iter().chain(image.other.iter()) {
+            if let (true, AttributeValue::Text(t)) = (name.to_string().starts_with(CRYPTOMATTE_PREFIX), v) {
+                cryptomatte.insert(name.to_string(), t.to_string());
+                continue;
+            }
             let Some(name) = name.to_string().strip_prefix(PREFIX).map(str::to_string) else {
                 continue;
             };
@@ -172,6 +191,7 @@ impl ExrMeta {
             world_to_camera: layer.world_to_camera,
             world_to_ndc: layer.world_to_normalized_device,
             attributes,
+            cryptomatte,
         })
     }
 }
@@ -233,6 +253,8 @@ mod tests {
         m.attributes.insert("spp".into(), MetaValue::Int(4));
         m.attributes.insert("sceneHash".into(), MetaValue::Text("abc".into()));
         m.attributes.insert("renderTime".into(), MetaValue::Double(1.5));
+        m.cryptomatte
+            .insert("cryptomatte/0123456/name".into(), "CryptoObject".into());
         let (image, layer) = m.to_exr();
         assert_eq!(image.chromaticities, Some(REC709_D65));
         assert_eq!(ExrMeta::from_exr(&image, &layer, Vec2(5, 3)).unwrap(), m);

@@ -2,6 +2,7 @@
 //! between images.
 
 pub mod atomic_file;
+pub mod cryptomatte;
 pub mod exr_error;
 pub mod exr_header;
 pub mod exr_io;

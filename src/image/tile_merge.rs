@@ -132,11 +132,11 @@ fn layout(t: &Tile) -> String {
         .join(",")
 }
 
-/// The attributes that must agree, as text: all but `renderTime`.
+/// The attributes that must agree, as text: all but `renderTime` (Cryptomatte's included).
 fn fixed_attributes(m: &ExrMeta) -> String {
     let mut a = m.attributes.clone();
     a.remove("renderTime");
-    format!("{a:?} {:?} {:?}", m.world_to_camera, m.world_to_ndc)
+    format!("{a:?} {:?} {:?} {:?}", m.cryptomatte, m.world_to_camera, m.world_to_ndc)
 }
 
 /// Copies the rows of `src` (a `w`-wide window at `(x0, y0)`) into `dst` (`full_w` wide).

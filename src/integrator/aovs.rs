@@ -16,9 +16,14 @@
 //!   premultiplied by `A`): across an edge a pixel holds the mean of what it covers, and `N`
 //!   is the mean of unit normals (shorter than 1 where they differ). A pixel no sample
 //!   covers has `Z = +inf` (nothing in front of infinity) and zero `P`, `N`, `albedo`.
-//! - `id`: the object (its index in the scene's `[[objects]]` plus 1; 0 is the background)
-//!   that most of the pixel's samples hit first (ties: the lowest id): a value, not an
-//!   average, so a matte can select it exactly.
+//! - `id.object`: the object (its index in the scene's `[[objects]]` plus 1; 0 is the
+//!   background) that most of the pixel's samples hit first (ties: the lowest id): a value,
+//!   not an average, so a matte can select it exactly, but aliased at edges.
+//! - `CryptoObject00.R/G/B/A`, ... and `CryptoMaterial00.R/G/B/A`, ...: Cryptomatte
+//!   ([`crate::image::cryptomatte`]) of the names [`Scene::object_name`] and the material
+//!   names: each object's coverage is the fraction of the pixel's samples (the box filter's
+//!   weights, those of the beauty) whose first hit is it, so a pixel's coverages sum to `A`
+//!   and an edge pixel carries every object it covers.
 //!
 //! Geometry comes from one extra intersection of the camera ray (no random numbers, so the
 //! beauty is unchanged); samples whose radiance is not finite are dropped from the light
@@ -28,6 +33,7 @@ use glam::Vec3;
 
 use super::light_groups::LightGroups;
 use crate::geometry::Ray;
+use crate::image::cryptomatte;
 use crate::medium::Material;
 use crate::scene::aov::AovSet;
 use crate::scene::Scene;
@@ -43,7 +49,7 @@ pub struct AovPixel {
     position: Vec3,
     normal: Vec3,
     albedo: Rgb,
-    /// `(id, samples)` of the ids hit so far.
+    /// `(id, samples)` of the ids hit so far (0: the background).
     ids: Vec<(u32, u32)>,
     /// The sample being traced (`None` without light groups).
     sample: Option<LightGroups>,
@@ -65,6 +71,9 @@ pub struct AovValues {
     pub albedo: Rgb,
     /// Object index + 1 of the most-hit object; 0: background.
     pub id: f32,
+    /// `(object index, coverage)` of each object the pixel's samples hit first, coverage
+    /// being its fraction of the samples (empty without Cryptomatte).
+    pub coverage: Box<[(u32, f32)]>,
     /// Radiance per light and unlit, averaged like the beauty (`None` without light groups).
     pub groups: Option<LightGroups>,
 }
@@ -108,7 +117,7 @@ impl AovPixel {
     }
 
     fn count_id(&mut self, id: u32) {
-        if !self.set.id {
+        if !(self.set.id || self.set.cryptomatte) {
             return;
         }
         match self.ids.iter_mut().find(|(i, _)| *i == id) {
@@ -145,6 +154,15 @@ impl AovPixel {
             self.groups.scale(1.0 / spp);
             std::mem::take(&mut self.groups)
         });
+        let coverage = if self.set.cryptomatte {
+            self.ids
+                .iter()
+                .filter(|(id, _)| *id > 0)
+                .map(|&(id, n)| (id - 1, n as f32 / spp))
+                .collect()
+        } else {
+            Box::default()
+        };
         AovValues {
             alpha: self.hits as f32 / spp,
             depth: if self.hits == 0 {
@@ -156,6 +174,7 @@ impl AovPixel {
             normal: self.normal / hits,
             albedo: self.albedo / hits,
             id: id as f32,
+            coverage,
             groups,
         }
     }
@@ -179,15 +198,20 @@ pub fn albedo_at(scene: &Scene, object: usize, p: Vec3) -> Rgb {
     }
 }
 
-/// The EXR channels of the AOVs `set` for per-pixel `values`: single channels (`A`, `Z`,
-/// `P.X`..., `N.X`..., `id`) and RGB layers (`albedo`, `light_<name>` per light in
-/// `light_names` order, `background`).
+/// The EXR name of the `id` AOV's channel: layer `id`, channel `object`. A bare `id` would
+/// land in Nuke's catch-all layer `other` (translucent 0.1 wrote it so; see docs/layers.md).
+pub const ID_CHANNEL: &str = "id.object";
+
+/// The EXR channels of the AOVs `set` of `scene` for per-pixel `values`: single channels
+/// (`A`, `Z`, `P.X`..., `N.X`..., [`ID_CHANNEL`], Cryptomatte's) and RGB layers (`albedo`,
+/// `light_<name>` per light in the scene's order, `background`).
 #[allow(clippy::type_complexity)]
 pub fn aov_channels(
+    scene: &Scene,
     set: AovSet,
-    light_names: &[String],
     values: &[AovValues],
 ) -> (Vec<(String, Vec<f32>)>, Vec<(String, Vec<Rgb>)>) {
+    let light_names: Vec<String> = (0..scene.lights.len()).map(|i| scene.light_name(i)).collect();
     let mut channels = vec![("A".to_string(), values.iter().map(|v| v.alpha).collect())];
     let mut layers = Vec::new();
     if set.depth {
@@ -208,7 +232,10 @@ pub fn aov_channels(
         }
     }
     if set.id {
-        channels.push(("id".into(), values.iter().map(|v| v.id).collect()));
+        channels.push((ID_CHANNEL.into(), values.iter().map(|v| v.id).collect()));
+    }
+    if set.cryptomatte {
+        channels.extend(cryptomatte_channels(scene, values));
     }
     if set.albedo {
         layers.push(("albedo".into(), values.iter().map(|v| v.albedo).collect()));
@@ -226,4 +253,29 @@ pub fn aov_channels(
         layers.push(("background".into(), values.iter().map(|v| group(v).unlit).collect()));
     }
     (channels, layers)
+}
+
+/// Cryptomatte's channels for objects and materials (see the module doc): each object's
+/// coverage goes to its name's id and to its material's (objects sharing a material add up).
+fn cryptomatte_channels(scene: &Scene, values: &[AovValues]) -> Vec<(String, Vec<f32>)> {
+    let objects = scene.objects();
+    let object_ids: Vec<f32> = (0..objects.len())
+        .map(|i| cryptomatte::id_of_name(&scene.object_name(i)))
+        .collect();
+    let material_ids: Vec<f32> = objects
+        .iter()
+        .map(|o| cryptomatte::id_of_name(&scene.material_names[o.material()]))
+        .collect();
+    let mut out = Vec::new();
+    for (type_name, ids) in [
+        (cryptomatte::OBJECT_TYPE, &object_ids),
+        (cryptomatte::MATERIAL_TYPE, &material_ids),
+    ] {
+        let ranked: Vec<_> = values
+            .iter()
+            .map(|v| cryptomatte::ranked(v.coverage.iter().map(|&(o, c)| (ids[o as usize], c))))
+            .collect();
+        out.extend(cryptomatte::channels(type_name, &ranked));
+    }
+    out
 }

@@ -5,8 +5,9 @@
 //!
 //! The names are those a compositor expects (OpenEXR's and Nuke's conventions): `Z` (depth),
 //! `P` (world position), `N` (shading normal, world space), `albedo` (what a denoiser such as
-//! OIDN takes beside the beauty), `id` (object ids) and `lights` (one RGB layer per light, the
-//! light groups, plus the unlit `background`). Alpha (`A`) is always written.
+//! OIDN takes beside the beauty), `id` (object ids), `cryptomatte` (Cryptomatte's object and
+//! material mattes) and `lights` (one RGB layer per light, the light groups, plus the unlit
+//! `background`). Alpha (`A`) is always written.
 
 /// An AOV name that is not one of [`AovSet::NAMES`] (nor `all`); the message lists them.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
@@ -31,11 +32,14 @@ pub struct AovSet {
     pub id: bool,
     /// `light_<name>.R/G/B` per light and `background.R/G/B`: the light groups.
     pub lights: bool,
+    /// `CryptoObject00.R/G/B/A`, ... and `CryptoMaterial00.R/G/B/A`, ...: Cryptomatte's
+    /// ranked ids and coverages ([`crate::image::cryptomatte`]).
+    pub cryptomatte: bool,
 }
 
 impl AovSet {
     /// The names a user may ask for, in the order they are written.
-    pub const NAMES: [&'static str; 6] = ["Z", "P", "N", "albedo", "id", "lights"];
+    pub const NAMES: [&'static str; 7] = ["Z", "P", "N", "albedo", "id", "lights", "cryptomatte"];
 
     /// Every optional output.
     pub const ALL: AovSet = AovSet {
@@ -45,6 +49,7 @@ impl AovSet {
         albedo: true,
         id: true,
         lights: true,
+        cryptomatte: true,
     };
 
     /// The set of `names`; an unknown name is an error that lists the known ones. `all`
@@ -59,6 +64,7 @@ impl AovSet {
                 "albedo" => set.albedo = true,
                 "id" => set.id = true,
                 "lights" => set.lights = true,
+                "cryptomatte" => set.cryptomatte = true,
                 "all" => set = AovSet::ALL,
                 other => {
                     return Err(UnknownAov {
@@ -79,6 +85,7 @@ impl AovSet {
             albedo: self.albedo || o.albedo,
             id: self.id || o.id,
             lights: self.lights || o.lights,
+            cryptomatte: self.cryptomatte || o.cryptomatte,
         }
     }
 }
@@ -90,12 +97,13 @@ mod tests {
     #[test]
     fn names_parse_and_unknown_ones_are_refused_with_the_list() {
         let s = AovSet::parse(&["Z", "N", "lights"]).unwrap();
-        assert!(s.depth && s.normal && s.lights && !s.position && !s.albedo && !s.id);
+        assert!(s.depth && s.normal && s.lights && !s.position && !s.albedo && !s.id && !s.cryptomatte);
+        assert!(AovSet::parse(&["cryptomatte"]).unwrap().cryptomatte);
         assert_eq!(AovSet::parse(&["all"]).unwrap(), AovSet::ALL);
         assert_eq!(AovSet::parse::<&str>(&[]).unwrap(), AovSet::default());
         let e = AovSet::parse(&["Z", "depth"]).unwrap_err().to_string();
         assert!(
-            e.contains("\"depth\"") && e.contains("Z, P, N, albedo, id, lights"),
+            e.contains("\"depth\"") && e.contains("Z, P, N, albedo, id, lights, cryptomatte"),
             "{e}"
         );
     }

@@ -291,6 +291,12 @@ impl Scene {
             .unwrap_or_else(|| default_light_name(i))
     }
 
+    /// The name of object `i`, `objects[i]` (its key path in the scene file): what
+    /// Cryptomatte's object mattes hash and the header's `translucent/objectIds` lists.
+    pub fn object_name(&self, i: usize) -> String {
+        format!("objects[{i}]")
+    }
+
     /// The objects.
     #[inline]
     pub fn objects(&self) -> &[Object] {

@@ -77,7 +77,7 @@ fn z_of_a_plane_is_its_distance_along_the_view_axis() {
         assert!((p.z + 5.0).abs() < 1e-5 && p.x.abs() < 3.0, "pixel {i}: P {p}");
         assert!((vec3_at(&film, "N", i) - Vec3::Z).length() < 1e-6);
         assert_eq!(film.layer("albedo").unwrap()[i], Rgb::new(0.2, 0.4, 0.6));
-        assert_eq!(channel(&film, "id")[i], 1.0);
+        assert_eq!(channel(&film, "id.object")[i], 1.0);
         assert_eq!(channel(&film, "A")[i], 1.0);
     }
     // The corner's rays are longer than 5: Z is not the ray length.
@@ -104,7 +104,7 @@ fn n_of_a_sphere_is_its_radial_direction() {
         if a == 0.0 {
             outside += 1;
             assert_eq!(channel(&film, "Z")[i], f32::INFINITY);
-            assert_eq!(channel(&film, "id")[i], 0.0);
+            assert_eq!(channel(&film, "id.object")[i], 0.0);
             assert_eq!(vec3_at(&film, "N", i), Vec3::ZERO);
             continue;
         }
@@ -119,7 +119,7 @@ fn n_of_a_sphere_is_its_radial_direction() {
         if a == 1.0 {
             inside += 1;
             assert!((n.length() - 1.0).abs() < 0.02, "pixel {i}: |N| {}", n.length());
-            assert_eq!(channel(&film, "id")[i], 1.0);
+            assert_eq!(channel(&film, "id.object")[i], 1.0);
         }
     }
     assert!(inside > 50 && outside > 50, "{inside} {outside}");
@@ -259,13 +259,38 @@ fn aov_channels_are_read_back_from_the_exr_and_bad_names_refused() {
     let all = read_exr(&dir.path().join("all.exr")).unwrap();
     let mut names: Vec<&str> = all.channels.iter().map(|(n, _)| n.as_str()).collect();
     names.sort();
-    assert_eq!(names, ["A", "N.X", "N.Y", "N.Z", "P.X", "P.Y", "P.Z", "Z", "id"]);
+    assert_eq!(
+        names,
+        [
+            "A",
+            "CryptoMaterial00.A",
+            "CryptoMaterial01.A",
+            "CryptoMaterial02.A",
+            "CryptoObject00.A",
+            "CryptoObject01.A",
+            "CryptoObject02.A",
+            "N.X",
+            "N.Y",
+            "N.Z",
+            "P.X",
+            "P.Y",
+            "P.Z",
+            "Z",
+            "id.object"
+        ]
+    );
     let mut layers: Vec<&str> = all.layers.iter().map(|(n, _)| n.as_str()).collect();
     layers.sort();
     assert_eq!(
         layers,
         [
             "",
+            "CryptoMaterial00",
+            "CryptoMaterial01",
+            "CryptoMaterial02",
+            "CryptoObject00",
+            "CryptoObject01",
+            "CryptoObject02",
             "albedo",
             "background",
             "light_key",

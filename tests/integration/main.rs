@@ -8,6 +8,7 @@ mod bad_input;
 mod cache;
 mod cli;
 mod closed_form;
+mod cryptomatte;
 mod determinism;
 mod docs_defaults;
 mod env_map;
