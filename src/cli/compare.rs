@@ -19,9 +19,22 @@ pub struct CompareArgs {
     /// Write a false-colour picture of the difference.
     #[arg(long)]
     pub heatmap: Option<PathBuf>,
-    /// Compare this layer (e.g. `single`) instead of the combined image.
+    /// Compare this layer (e.g. `single`) instead of the combined image (`unscattered` and
+    /// `other`, its name before issue 31, stand for each other).
     #[arg(long, default_value = "")]
     pub layer: String,
+}
+
+/// Layer `name` of `film`; `unscattered` and its old name `other` stand for each other, so a
+/// render from before the rename compares with one from after it.
+fn layer<'f>(film: &'f translucent::image::Film, name: &str) -> Option<&'f [translucent::spectrum::Rgb]> {
+    use translucent::integrator::Layers;
+    let (new, old) = (Layers::NAMES[3], Layers::OLD_OTHER);
+    film.layer(name).or_else(|| match name {
+        n if n == new => film.layer(old),
+        n if n == old => film.layer(new),
+        _ => None,
+    })
 }
 
 /// Runs `translucent compare`.
@@ -38,12 +51,8 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
         b.width,
         b.height
     );
-    let la = a
-        .layer(&args.layer)
-        .with_context(|| format!("{} has no layer {:?}", args.a.display(), args.layer))?;
-    let lb = b
-        .layer(&args.layer)
-        .with_context(|| format!("{} has no layer {:?}", args.b.display(), args.layer))?;
+    let la = layer(&a, &args.layer).with_context(|| format!("{} has no layer {:?}", args.a.display(), args.layer))?;
+    let lb = layer(&b, &args.layer).with_context(|| format!("{} has no layer {:?}", args.b.display(), args.layer))?;
     let e = compare(la, lb);
     outln!("rmse           {:.6e}", e.rmse);
     outln!("relative rmse  {:.4} %", e.relative_rmse * 100.0);

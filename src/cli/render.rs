@@ -60,7 +60,8 @@ pub struct RenderArgs {
     #[arg(long)]
     pub layers_png: Option<PathBuf>,
     /// Layers for `--layers-png` (an error without it), comma separated, from `combined` (the
-    /// full image), `surface`, `single`, `multiple`, `other`. Default:
+    /// full image), `surface`, `single`, `multiple`, `unscattered` (`other` is its old name).
+    /// Default:
     /// surface,single,multiple,combined.
     #[arg(long, value_delimiter = ',')]
     pub layers: Option<Vec<String>>,
@@ -305,6 +306,12 @@ impl Outputs {
                 let known: Vec<&str> = std::iter::once("combined").chain(Layers::NAMES).collect();
                 let mut film_names = Vec::with_capacity(names.len());
                 for n in &names {
+                    // The layer's name before it was renamed (Nuke's catch-all layer is `other`).
+                    let n = &if n == Layers::OLD_OTHER {
+                        Layers::NAMES[3].to_string()
+                    } else {
+                        n.clone()
+                    };
                     anyhow::ensure!(
                         known.contains(&n.as_str()),
                         "--layers: no layer {n:?}; the layers are {}",

@@ -10,8 +10,8 @@
 //! - `Z`: camera-space depth along the view axis (`dot(hit - eye, forward)`, not the ray
 //!   length), the planar depth of OpenEXR's and Nuke's `Z`; `P.X/Y/Z`: world position;
 //!   `N.X/Y/Z`: world-space shading normal facing the camera; `albedo.R/G/B`: an opaque
-//!   surface's albedo, or for a translucent object the single-scattering albedo
-//!   `sigma_s c(x) / sigma_t` at the hit (the medium's colour tints it), what a denoiser such
+//!   surface's albedo, or for a translucent object its visible diffuse colour at the hit
+//!   ([`crate::medium::visible_albedo`]; the medium's colour tints it), what a denoiser such
 //!   as OIDN takes. These are averaged over the samples that hit (box filter, not
 //!   premultiplied by `A`): across an edge a pixel holds the mean of what it covers, and `N`
 //!   is the mean of unit normals (shorter than 1 where they differ). A pixel no sample
@@ -34,6 +34,7 @@ use glam::Vec3;
 use super::light_groups::LightGroups;
 use crate::geometry::Ray;
 use crate::image::cryptomatte;
+use crate::medium::visible_albedo::visible_albedo;
 use crate::medium::Material;
 use crate::scene::aov::AovSet;
 use crate::scene::Scene;
@@ -180,16 +181,18 @@ impl AovPixel {
     }
 }
 
-/// The denoiser albedo at `p` on object `object`: an opaque surface's albedo, or the
-/// single-scattering albedo `sigma_s c(p) / sigma_t` of a translucent object's medium.
+/// The denoiser albedo at `p` on object `object`: an opaque surface's albedo, or the visible
+/// diffuse colour of a translucent object's medium with its colour at `p`
+/// ([`visible_albedo`]: the dipole's total diffuse reflectance, the table's, or for single
+/// scattering only its first-order half-space reflectance).
 pub fn albedo_at(scene: &Scene, object: usize, p: Vec3) -> Rgb {
     let obj = &scene.objects()[object];
     match obj.medium() {
         Some(m) => {
             let c = m.colour().eval(obj.shape().field_frame().point(p));
-            let st = m.sigma_t();
-            let a = m.sigma_s() * c / st;
-            Rgb::select(st.cmpgt(Rgb::ZERO), a.min(Rgb::ONE), Rgb::ZERO)
+            let sigma_s = m.sigma_s() * c;
+            let sigma_a = (m.sigma_t() - sigma_s).max(Rgb::ZERO);
+            visible_albedo(sigma_a, sigma_s, m.g(), m.eta(), m.multiple())
         }
         None => match scene.material_of(object) {
             Material::Diffuse { albedo } => *albedo,

@@ -1,7 +1,9 @@
 //! The radiance of one camera sample split into the layers written to EXR. Both integrators
 //! fill them with the same meaning (docs/layers.md): `surface` for highlights and reflections
 //! off translucent boundaries, `single` and `multiple` for light scattered once or more in a
-//! medium, `other` for unscattered light (opaque surfaces, the background).
+//! medium, `other` for unscattered light (opaque surfaces, the background), written as the EXR
+//! layer `unscattered` (a layer named `other` would merge, in Nuke, with its catch-all layer
+//! of unprefixed channels; docs/layers.md keeps the compatibility note).
 
 use std::ops::{Add, AddAssign, Mul};
 
@@ -22,7 +24,11 @@ pub struct Layers {
 
 impl Layers {
     /// Names of the layers, in EXR order after the combined image.
-    pub const NAMES: [&'static str; 4] = ["surface", "single", "multiple", "other"];
+    pub const NAMES: [&'static str; 4] = ["surface", "single", "multiple", "unscattered"];
+
+    /// The layer name translucent 0.1 wrote for [`Layers::other`], still accepted by
+    /// `render --layers` for [`Self::NAMES`]' `unscattered`.
+    pub const OLD_OTHER: &'static str = "other";
 
     /// The full image value.
     #[inline]

@@ -16,6 +16,7 @@ pub mod presets;
 pub mod profile_table;
 pub mod sh;
 pub mod tabulated_profile;
+pub mod visible_albedo;
 
 pub use interior::Medium;
 pub use material::{Material, MultipleScattering, Translucent};

@@ -88,8 +88,8 @@ fn z_of_a_plane_is_its_distance_along_the_view_axis() {
 /// On a unit sphere at the origin the normal at a hit is its position, so the box-filtered
 /// `N` of every covered pixel equals its box-filtered `P` (to rounding) and faces the camera;
 /// inside the silhouette `N` is a unit vector up to the spread of normals over a pixel.
-/// Outside it `Z` is infinite and `id` 0; the albedo of the translucent sphere is its
-/// single-scattering albedo `sigma_s / sigma_t`.
+/// Outside it `Z` is infinite and `id` 0; the albedo of the translucent sphere (single
+/// scattering only) is its first-order reflectance, `sigma_s / sigma_t` times that of albedo 1.
 #[test]
 fn n_of_a_sphere_is_its_radial_direction() {
     let src = "[camera]\nposition = [0.0, 0.0, 4.0]\nlook_at = [0.0, 0.0, 0.0]\nfov = 40.0\nresolution = [16, 16]\n\n\
@@ -112,8 +112,11 @@ fn n_of_a_sphere_is_its_radial_direction() {
         assert!((n - p).length() < 1e-5, "pixel {i}: N {n} P {p}");
         assert!(n.z > 0.0, "pixel {i}: N {n} faces away");
         let albedo = film.layer("albedo").unwrap()[i];
+        // Single scattering only: the first-order half-space reflectance of the
+        // single-scattering albedo sigma_s / sigma_t (isotropic: (1 - ln 2) / 2 of it).
+        let first = translucent::medium::visible_albedo::first_order_reflectance(0.0);
         assert!(
-            (albedo - Rgb::new(0.75, 0.5, 0.25)).abs().max_element() < 1e-6,
+            (albedo - Rgb::new(0.75, 0.5, 0.25) * first).abs().max_element() < 1e-6,
             "{albedo}"
         );
         if a == 1.0 {
@@ -166,7 +169,7 @@ fn assert_groups_sum_to_the_beauty(film: &Film, what: &str) {
     for (name, layer) in [("key", key), ("rim", rim), ("background", bg)] {
         assert!(layer.iter().any(|p| p.min_element() > 0.0), "{what}: {name} is black");
     }
-    for name in ["surface", "single", "multiple", "other"] {
+    for name in ["surface", "single", "multiple", "unscattered"] {
         assert!(
             film.layer(name).unwrap().iter().any(|p| p.max_element() > 0.0),
             "{what}: the scene has no {name} light"
@@ -250,7 +253,7 @@ fn aov_channels_are_read_back_from_the_exr_and_bad_names_refused() {
     let names: Vec<&str> = plain.channels.iter().map(|(n, _)| n.as_str()).collect();
     assert_eq!(names, ["A"]);
     let layers: Vec<&str> = plain.layers.iter().map(|(n, _)| n.as_str()).collect();
-    assert_eq!(layers, ["", "multiple", "other", "single", "surface"]);
+    assert_eq!(layers, ["", "multiple", "single", "surface", "unscattered"]);
 
     let out = run(&[
         "render", "s.toml", "-o", "all.exr", "--no-png", "-q", "--aov", "all", "--cache", "off",
@@ -296,9 +299,9 @@ fn aov_channels_are_read_back_from_the_exr_and_bad_names_refused() {
             "light_key",
             "light_rim",
             "multiple",
-            "other",
             "single",
-            "surface"
+            "surface",
+            "unscattered"
         ]
     );
     // The AOVs change nothing of the beauty and its layers.

@@ -77,7 +77,7 @@ fn render_writes_exr_with_layers_and_png() {
     let film = read_exr(&dir.path().join("out.exr")).unwrap();
     assert_eq!((film.width, film.height), (16, 12));
     let names: Vec<&str> = film.layers.iter().map(|(n, _)| n.as_str()).collect();
-    for name in ["", "surface", "single", "other"] {
+    for name in ["", "surface", "single", "unscattered"] {
         assert!(names.contains(&name), "layer {name:?} missing from {names:?}");
     }
     assert!(film.layer("single").unwrap().iter().any(|p| p.max_element() > 0.0));
@@ -86,7 +86,7 @@ fn render_writes_exr_with_layers_and_png() {
     let (surface, single, other) = (
         film.layer("surface").unwrap(),
         film.layer("single").unwrap(),
-        film.layer("other").unwrap(),
+        film.layer("unscattered").unwrap(),
     );
     for (i, c) in comb.iter().enumerate() {
         let sum = surface[i] + single[i] + other[i];
@@ -397,7 +397,7 @@ fn layers_flags_are_checked_before_the_render() {
     let cases: [(&[&str], &str); 3] = [
         (
             &["--layers-png", "l.png", "--layers", "single,bogus"],
-            "--layers: no layer \"bogus\"; the layers are combined, surface, single, multiple, other",
+            "--layers: no layer \"bogus\"; the layers are combined, surface, single, multiple, unscattered",
         ),
         (
             &["--layers-png", "l.png", "--layers", "single,,combined"],
@@ -425,7 +425,8 @@ fn layers_flags_are_checked_before_the_render() {
                 "--layers-png",
                 "l.png",
                 "--layers",
-                "single,combined",
+                // `other`, the old name of `unscattered`, is still accepted.
+                "single,combined,other",
             ][..],
             &small,
         ]
@@ -440,8 +441,8 @@ fn layers_flags_are_checked_before_the_render() {
     assert!(std::fs::read_dir(dir.path().join("translucent-cache")).unwrap().count() > 0);
     let file = std::fs::File::open(dir.path().join("l.png")).unwrap();
     let info = png::Decoder::new(std::io::BufReader::new(file)).read_info().unwrap();
-    // Two 16-pixel layers and the 2-pixel gap between them.
-    assert_eq!((info.info().width, info.info().height), (34, 12));
+    // Three 16-pixel layers and the 2-pixel gaps between them.
+    assert_eq!((info.info().width, info.info().height), (52, 12));
 }
 
 /// Issue 16, output item 3: a scene without lights, or without objects, rendered black with

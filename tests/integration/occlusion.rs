@@ -78,7 +78,7 @@ fn an_occluded_light_gives_exactly_zero() {
         "light A should light the sphere when unblocked"
     );
     let shadowed = render_scene(&[LIGHT_A], true, 1);
-    for name in ["", "surface", "single", "other"] {
+    for name in ["", "surface", "single", "unscattered"] {
         assert!(
             layer(&shadowed, name).iter().all(|p| *p == Rgb::ZERO),
             "layer {name:?} is not black in the shadow"

@@ -42,7 +42,7 @@ for scene in "$root"/volumes/*.toml; do
     done
     if cmp -s "$work/$name-old.exr" "$work/$name-new.exr"; then
         echo "$name: identical"
-    elif same=1 && for layer in "" surface single multiple other; do
+    elif same=1 && for layer in "" surface single multiple unscattered; do
         "$new" compare "$work/$name-old.exr" "$work/$name-new.exr" --layer "$layer" | grep '^max abs error  0\.000000e0$' >/dev/null || same=0
     done && [ $same = 1 ]; then
         echo "$name: same pixels, header differs"

@@ -1,0 +1,129 @@
+//! The visible diffuse colour of a medium: what the `albedo` AOV holds for a translucent
+//! object (the colour a denoiser such as OIDN is given, and a lookdev TD reads as the
+//! material's colour), from the local coefficients at a point.
+//!
+//! The single-scattering albedo `sigma_s / sigma_t` is not that colour: green jade's
+//! (0.92, 0.99, 0.97) is near white, yet the stone looks green, because the colour comes from
+//! absorption over many scattering events. So, per the material's multiple-scattering model:
+//!
+//! - `dipole`: the dipole's total diffuse reflectance `Rd(alpha')` (Jensen et al. 2001,
+//!   eq. 4 integrated; [`super::dipole::total_diffuse_reflectance`]) with the boundary's `A`:
+//!   for a material given as `diffuse_reflectance` it is that value.
+//! - `tabulated`: the table's total reflectance (all orders, per unit entered flux,
+//!   [`super::tabulated_profile`]), the quantity its `diffuse_reflectance` inverts.
+//! - `none` (single scattering only): the first-order reflectance of a half-space of the
+//!   medium lit and seen along the normal, boundary ignored: light entering straight down,
+//!   scattered once at depth `z` into exit cosine `mu`, leaves with radiance
+//!   `alpha p(mu) / (1 + mu)` (`p` in pbrt's convention, [`super::phase`]: `mu` is the cosine
+//!   between the exit direction and the direction back to the light) (the two attenuations `e^(-sigma_t z)` and `e^(-sigma_t z / mu)`
+//!   integrated over depth), so the directional-hemispherical reflectance is
+//!   `2 pi alpha integral_0^1 p(mu) mu / (1 + mu) dmu` (HG phase `p`); isotropic:
+//!   `alpha (1 - ln 2) / 2`, about 0.153 `alpha`. That is what such a render shows: single
+//!   scattering alone is dark.
+//!
+//! Inputs are the local coefficients (density and colour applied), inverse scene units; the
+//! result does not depend on the density's scale, only on the ratios.
+
+use super::dipole::{boundary_a, total_diffuse_reflectance};
+use super::material::MultipleScattering;
+use super::phase::hg;
+use super::tabulated_profile::TabulatedProfile;
+use crate::spectrum::Rgb;
+
+/// The visible diffuse colour of a medium with local `sigma_a`, `sigma_s`, HG `g`, boundary
+/// index `eta` and multiple-scattering model `multiple` (see the module doc), each channel in
+/// `[0, 1]`.
+pub fn visible_albedo(sigma_a: Rgb, sigma_s: Rgb, g: f32, eta: f32, multiple: MultipleScattering) -> Rgb {
+    let sigma_t = sigma_a + sigma_s;
+    let per_channel = |f: &dyn Fn(usize) -> f32| {
+        Rgb::from_array([0, 1, 2].map(|c| if sigma_t[c] > 0.0 { f(c).clamp(0.0, 1.0) } else { 0.0 }))
+    };
+    match multiple {
+        MultipleScattering::Dipole => {
+            let a = boundary_a(eta) as f64;
+            per_channel(&|c| {
+                let sp = sigma_s[c] * (1.0 - g);
+                let alpha_prime = sp / (sigma_a[c] + sp);
+                total_diffuse_reflectance(alpha_prime as f64, a) as f32
+            })
+        }
+        MultipleScattering::Tabulated => match TabulatedProfile::new(sigma_a, sigma_s, g, eta) {
+            Ok(t) => per_channel(&|c| t.total[c]),
+            // The scene builder checks the table has `eta`; were it missing, the dipole's.
+            Err(_) => visible_albedo(sigma_a, sigma_s, g, eta, MultipleScattering::Dipole),
+        },
+        MultipleScattering::None => {
+            let first = first_order_reflectance(g);
+            per_channel(&|c| sigma_s[c] / sigma_t[c] * first)
+        }
+    }
+}
+
+/// `2 pi integral_0^1 p(mu) mu / (1 + mu) dmu` for the HG phase of `g` (per unit albedo):
+/// 64-point midpoint rule (the integrand is smooth; error below 1e-4 for |g| <= 0.9).
+pub fn first_order_reflectance(g: f32) -> f32 {
+    const N: usize = 64;
+    let mut sum = 0.0f64;
+    for i in 0..N {
+        let mu = (i as f64 + 0.5) / N as f64;
+        // pbrt's convention (`super::phase`): `wi` points back up toward the light, `wo` up
+        // out at cosine `mu`, so `dot(wo, wi) = mu` (the deflection from straight down is
+        // `-mu`, backward).
+        sum += hg(mu as f32, g) as f64 * mu / (1.0 + mu);
+    }
+    (2.0 * std::f64::consts::PI * sum / N as f64) as f32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::dipole::from_diffuse_reflectance;
+    use super::*;
+
+    /// A dipole material given by its diffuse reflectance shows that reflectance.
+    #[test]
+    fn a_dipole_material_shows_its_diffuse_reflectance() {
+        let want = Rgb::new(0.8, 0.45, 0.1);
+        let (sigma_a, sigma_s) = from_diffuse_reflectance(want, Rgb::splat(0.3), 1.3);
+        let got = visible_albedo(sigma_a, sigma_s, 0.0, 1.3, MultipleScattering::Dipole);
+        assert!((got - want).abs().max_element() < 1e-4, "{got} vs {want}");
+        // Not the single-scattering albedo, which is much paler.
+        let ssa = sigma_s / (sigma_a + sigma_s);
+        assert!((ssa - want).min_element() > 0.1, "{ssa}");
+    }
+
+    /// A tabulated material given by its reflectance through the table shows it too.
+    #[test]
+    fn a_tabulated_material_shows_its_reflectance() {
+        let want = Rgb::new(0.7, 0.4, 0.2);
+        let (sigma_a, sigma_sp) =
+            super::super::tabulated_profile::from_diffuse_reflectance(want, Rgb::splat(0.5), 1.3).unwrap();
+        let got = visible_albedo(sigma_a, sigma_sp, 0.0, 1.3, MultipleScattering::Tabulated);
+        assert!((got - want).abs().max_element() < 2e-3, "{got} vs {want}");
+    }
+
+    /// The isotropic first-order reflectance is `(1 - ln 2) / 2`; forward scattering sends
+    /// less light back.
+    #[test]
+    fn single_scattering_reflectance_matches_the_isotropic_closed_form() {
+        let iso = first_order_reflectance(0.0);
+        let exact = 0.5 * (1.0 - std::f32::consts::LN_2);
+        assert!((iso - exact).abs() < 1e-4, "{iso} vs {exact}");
+        assert!(first_order_reflectance(0.6) < iso && first_order_reflectance(-0.6) > iso);
+        let got = visible_albedo(Rgb::new(0.0, 1.0, 3.0), Rgb::ONE, 0.0, 1.3, MultipleScattering::None);
+        let want = Rgb::new(1.0, 0.5, 0.25) * exact;
+        assert!((got - want).abs().max_element() < 1e-4, "{got}");
+    }
+
+    #[test]
+    fn an_empty_channel_is_black_and_values_stay_in_range() {
+        let got = visible_albedo(
+            Rgb::new(0.0, 0.0, 1.0),
+            Rgb::new(0.0, 5.0, 0.0),
+            0.0,
+            1.0,
+            MultipleScattering::Dipole,
+        );
+        assert_eq!(got[0], 0.0);
+        assert!((got[1] - 1.0).abs() < 1e-6 && got[2] == 0.0, "{got}");
+    }
+}
