@@ -2,6 +2,7 @@
 //! [--no-light-cache]`: density and colour caches, then light caches (from the baked fields).
 
 use std::path::PathBuf;
+use translucent::scene::guard_rails::guard_rails;
 
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -67,7 +68,11 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
         half: "--half",
     };
     apply_overrides(&mut scene_source, &names, args.voxel_size, args.resolution, args.half);
-    let mut scene = pool.install(|| scene_source.build(None))?.scene;
+    let loaded = pool.install(|| scene_source.build(None))?;
+    for r in guard_rails(&loaded.desc, &loaded.scene) {
+        errln!("warning: {r}");
+    }
+    let mut scene = loaded.scene;
     let dir = args.output.clone().unwrap_or_else(default_dir);
     let bar = if args.quiet {
         ProgressBar::hidden()

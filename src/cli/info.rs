@@ -2,6 +2,7 @@
 //! `translucent info FILE.vdb`: the grids of an OpenVDB file ([`translucent::vdb`]).
 
 use std::path::{Path, PathBuf};
+use translucent::scene::guard_rails::guard_rails;
 
 use clap::Args;
 use glam::Vec2;
@@ -34,6 +35,13 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     outln!("# validated scene, every default filled in");
     outln!("{text}");
     print_derived_coefficients(&loaded.desc, &loaded.scene)?;
+    let rails = guard_rails(&loaded.desc, &loaded.scene);
+    if !rails.is_empty() {
+        outln!("# guard rails: values far outside the usual (render and bake print them as warnings)");
+        for r in &rails {
+            outln!("#   warning: {r}");
+        }
+    }
     print_light_info(&loaded.scene)?;
     print_environment(&loaded.scene)?;
     let w = estimate_work(&loaded.scene);

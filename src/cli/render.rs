@@ -548,6 +548,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
     edit_scene(&mut scene_source, &args);
     // Loading decodes VDB grids in parallel: on the render's pool, so --threads holds there too.
     let loaded = pool.install(|| scene_source.build(args.frame))?;
+    let rails = translucent::scene::guard_rails::guard_rails(&loaded.desc, &loaded.scene);
     let scene = loaded.scene;
     anyhow::ensure!(
         integrator != IntegratorKind::Fast || scene.settings.reference_lights == ReferenceLights::Connect,
@@ -565,6 +566,9 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
     };
     for w in scene_warnings(&scene) {
         errln!("warning: {w}");
+    }
+    for r in rails {
+        errln!("warning: {r}");
     }
     let (w, h) = (window.width(), window.height());
     translucent::memory::ensure_fits(

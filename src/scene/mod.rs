@@ -19,6 +19,7 @@ pub mod error;
 pub mod field;
 pub mod field_file;
 pub mod fingerprint;
+pub mod guard_rails;
 pub mod light;
 mod load;
 pub mod load_error;

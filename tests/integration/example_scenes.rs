@@ -48,3 +48,21 @@ fn every_example_scene_renders_small_with_a_finite_visible_image() {
         assert_eq!(out.stats.nonfinite_samples, 0, "{name}: non-finite samples dropped");
     }
 }
+
+/// No example scene sets off a guard rail (issue 31): their values are the usual ones the
+/// rails' thresholds are measured against. The optical size of each translucent object is
+/// printed (`--nocapture`) to show the margin to the thresholds.
+#[test]
+fn no_example_scene_sets_off_a_guard_rail() {
+    use translucent::scene::guard_rails::{guard_rails, optical_size};
+    for path in example_scenes() {
+        let loaded = load_scene(&path).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
+        for (i, o) in loaded.scene.objects().iter().enumerate() {
+            if let Some(tau) = optical_size(o) {
+                println!("{} objects[{i}]: optical size {tau:.2}", path.display());
+            }
+        }
+        let rails = guard_rails(&loaded.desc, &loaded.scene);
+        assert!(rails.is_empty(), "{}: {rails:?}", path.display());
+    }
+}

@@ -20,6 +20,7 @@ mod example_scenes;
 mod farm;
 mod field_transform;
 mod finite;
+mod guard_rails;
 mod light_cache;
 mod light_cache_bias;
 mod light_samples;
