@@ -57,6 +57,8 @@ pub enum BakeFormat {
 
 /// Runs `translucent bake`.
 pub fn run(args: BakeArgs) -> anyhow::Result<()> {
+    // A bad cap is refused before any work.
+    translucent::prepare::cache_folder::cap_from_env().map_err(anyhow::Error::msg)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
         .build()?;
@@ -108,8 +110,7 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
         // (released) lock files.
         // Files the scene names stay: they are what its renders read.
         for r in reports.iter().filter(|r| r.baked.is_some() && !r.named) {
-            let _ = std::fs::remove_file(&r.path);
-            let _ = std::fs::remove_file(translucent::field::grid::lock::lock_file_of(&r.path));
+            let _ = translucent::prepare::cache_folder::remove_cache_file(&r.path);
         }
     } else {
         for r in &reports {
@@ -137,6 +138,7 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
             start.elapsed().as_secs_f64()
         );
     }
+    super::cache::enforce_cap(&dir, args.quiet)?;
     Ok(())
 }
 

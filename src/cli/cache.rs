@@ -3,12 +3,13 @@
 //! (73 MB for the default sphere, in the working folder unless `$TRANSLUCENT_CACHE_DIR` moves
 //! them).
 //!
-//! `list` reads each file's header ([`read_header`]) for its kind: a field cache (its header's
-//! `params` has the key `field`, `density` or `colour`) or a light cache (key `cache`,
-//! `light`). `clean` removes `.tcache` files, each under its key's advisory lock
-//! ([`lock_key`]), so a render that is loading or baking that file finishes first; taking a
-//! lock also removes the stale temporaries of killed bakes. Lock files stay: they are empty,
-//! and removing one another process is about to open would break its lock.
+//! `list` reads each file's header for its kind (a field cache: its `params` have `field`,
+//! `density` or `colour`; a light cache: `cache`, `light`, ...) and what it was baked for (the
+//! scene, object and light, format version 3), and says the folder's cap
+//! (`TRANSLUCENT_CACHE_MAX`, [`translucent::prepare::cache_folder`]). `clean` removes `.tcache`
+//! files and their lock files, each under its key's advisory lock, so a render that is loading
+//! or baking that file finishes first; taking a lock also removes the stale temporaries of
+//! killed bakes.
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime};
@@ -17,10 +18,10 @@ use anyhow::Context;
 use clap::{Args, Subcommand};
 
 use super::thousands;
-use translucent::field::grid::file::read_header;
-use translucent::field::grid::lock::lock_key;
+use translucent::prepare::cache_folder::{
+    cache_files, cap_from_env, evict_to, remove_cache_file, CacheFile, CAP_VARIABLE,
+};
 use translucent::prepare::default_dir;
-use translucent::prepare::field_cache::EXTENSION;
 
 /// Arguments of `translucent cache`.
 #[derive(Debug, Args)]
@@ -33,16 +34,18 @@ pub struct CacheArgs {
 /// `cache` subcommands.
 #[derive(Debug, Subcommand)]
 pub enum CacheCommand {
-    /// List the cache files: name, kind (field or light), size, last modified.
+    /// List the cache files: name, kind (field or light), size, last used, what it was baked
+    /// for (scene, object, light).
     List {
         /// Cache folder (default: $TRANSLUCENT_CACHE_DIR, else ./translucent-cache).
         dir: Option<PathBuf>,
     },
-    /// Remove cache files (every one, or those older than --older-than).
+    /// Remove cache files and their lock files (every one, or those older than --older-than).
     Clean {
         /// Cache folder (default: $TRANSLUCENT_CACHE_DIR, else ./translucent-cache).
         dir: Option<PathBuf>,
-        /// Remove only files last modified more than DAYS days ago (fractions allowed).
+        /// Remove only files last used (written, or loaded by a render) more than DAYS days ago
+        /// (fractions allowed).
         #[arg(long, value_name = "DAYS")]
         older_than: Option<f64>,
     },
@@ -65,61 +68,6 @@ pub fn run(args: CacheArgs) -> anyhow::Result<()> {
             clean(&dir.unwrap_or_else(default_dir), max_age)
         }
     }
-}
-
-/// One `.tcache` file of the folder.
-struct Entry {
-    path: PathBuf,
-    bytes: u64,
-    modified: SystemTime,
-}
-
-/// The `.tcache` files of `dir`, by name; `None` when the folder does not exist.
-fn entries(dir: &Path) -> anyhow::Result<Option<Vec<Entry>>> {
-    if !dir.exists() {
-        return Ok(None);
-    }
-    let mut out = Vec::new();
-    for e in std::fs::read_dir(dir).with_context(|| format!("cannot read the cache folder {}", dir.display()))? {
-        let e = e.with_context(|| format!("cannot read the cache folder {}", dir.display()))?;
-        let path = e.path();
-        // Temporaries (`.NAME.tmp.PID`) and locks (`.NAME.lock`) start with a dot.
-        let name = e.file_name().to_string_lossy().into_owned();
-        if name.starts_with('.') || path.extension().is_none_or(|x| x != EXTENSION) {
-            continue;
-        }
-        let meta = e
-            .metadata()
-            .with_context(|| format!("cannot read {}", path.display()))?;
-        if !meta.is_file() {
-            continue;
-        }
-        out.push(Entry {
-            path,
-            bytes: meta.len(),
-            modified: meta.modified().unwrap_or(SystemTime::UNIX_EPOCH),
-        });
-    }
-    out.sort_by(|a, b| a.path.cmp(&b.path));
-    Ok(Some(out))
-}
-
-/// What a cache file holds, from its header: `field density`, `field colour`, `light`, or why
-/// it cannot be told (`unreadable: ...`, which `clean` removes like any other).
-fn kind(path: &Path) -> String {
-    let read = || -> anyhow::Result<String> {
-        let mut file = std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
-        let len = file.metadata()?.len();
-        let (header, _, _) = read_header(path, &mut file, len)?;
-        // Parameter values are written with `{:?}`: strings are quoted.
-        let value = |k: &str| header.params.get(k).map(|v| v.trim_matches('"').to_string());
-        Ok(match (value("field"), value("cache")) {
-            (Some(role), _) => format!("field {role}"),
-            (None, Some(c)) => c,
-            (None, None) => "unknown".to_string(),
-        })
-    };
-    read().unwrap_or_else(|e| format!("unreadable: {e:#}"))
 }
 
 /// `1.5 MB`: decimal units, as `ls -h --si` and file managers show them.
@@ -161,27 +109,90 @@ fn utc(t: SystemTime) -> String {
     )
 }
 
+/// The `.tcache` files of `dir`, by name; `None` when the folder does not exist.
+fn entries(dir: &Path) -> anyhow::Result<Option<Vec<CacheFile>>> {
+    cache_files(dir).with_context(|| format!("cannot read the cache folder {}", dir.display()))
+}
+
+/// `scene s.toml, objects[0] (wax), light key`, or `-` when unknown.
+fn baked_for(f: &CacheFile) -> String {
+    let p = &f.baked_for;
+    let parts: Vec<String> = [("scene", &p.scene), ("", &p.object), ("light", &p.light)]
+        .iter()
+        .filter(|(_, v)| !v.is_empty())
+        .map(|(k, v)| {
+            if k.is_empty() {
+                v.to_string()
+            } else {
+                format!("{k} {v}")
+            }
+        })
+        .collect();
+    if parts.is_empty() {
+        "-".into()
+    } else {
+        parts.join(", ")
+    }
+}
+
+/// Evicts least-recently-used caches of `dir` past `TRANSLUCENT_CACHE_MAX`, if set (see
+/// [`translucent::prepare::cache_folder`]), and says what it did unless `quiet`; after a
+/// render or bake has written its caches.
+pub fn enforce_cap(dir: &Path, quiet: bool) -> anyhow::Result<()> {
+    let Some(cap) = cap_from_env().map_err(anyhow::Error::msg)? else {
+        return Ok(());
+    };
+    let e = evict_to(dir, cap)?;
+    if !quiet && (!e.removed.is_empty() || e.in_use > 0) {
+        let bytes: u64 = e.removed.iter().map(|f| f.bytes).sum();
+        errln!(
+            "cache: evicted {} least recently used file{} ({}) to keep {} within {CAP_VARIABLE} = {}{}",
+            e.removed.len(),
+            if e.removed.len() == 1 { "" } else { "s" },
+            size(bytes),
+            dir.display(),
+            size(cap),
+            if e.in_use > 0 {
+                format!(
+                    "; {} in use by another process kept, {} left",
+                    e.in_use,
+                    size(e.bytes_after)
+                )
+            } else {
+                String::new()
+            }
+        );
+    }
+    Ok(())
+}
+
 fn list(dir: &Path) -> anyhow::Result<()> {
+    let cap = cap_from_env().map_err(anyhow::Error::msg)?;
     let Some(files) = entries(dir)? else {
         outln!("{}: no cache folder (nothing cached yet)", dir.display());
         return Ok(());
     };
     let total: u64 = files.iter().map(|f| f.bytes).sum();
     outln!(
-        "{}: {} cache file{}, {} ({} bytes)",
+        "{}: {} cache file{}, {} ({} bytes); {}",
         dir.display(),
         files.len(),
         if files.len() == 1 { "" } else { "s" },
         size(total),
-        thousands(total)
+        thousands(total),
+        match cap {
+            Some(c) => format!("{CAP_VARIABLE} = {}, least recently used evicted past it", size(c)),
+            None => format!("no cap ({CAP_VARIABLE} unset)"),
+        }
     );
     for f in &files {
         let name = f.path.file_name().unwrap_or_default().to_string_lossy();
         outln!(
-            "{name}  {:<13}  {:>9}  modified {}",
-            kind(&f.path),
+            "{name}  {:<13}  {:>9}  used {}  baked for {}",
+            f.kind,
             size(f.bytes),
-            utc(f.modified)
+            utc(f.used),
+            baked_for(f)
         );
     }
     Ok(())
@@ -196,24 +207,19 @@ fn clean(dir: &Path, max_age: Option<Duration>) -> anyhow::Result<()> {
     let (mut removed, mut bytes, mut kept) = (0usize, 0u64, 0usize);
     for f in files {
         // A file modified in the future (clock skew) has age 0: kept by any --older-than.
-        let age = now.duration_since(f.modified).unwrap_or(Duration::ZERO);
+        let age = now.duration_since(f.used).unwrap_or(Duration::ZERO);
         if max_age.is_some_and(|m| age <= m) {
             kept += 1;
             continue;
         }
-        let _lock = lock_key(&f.path)?;
-        match std::fs::remove_file(&f.path) {
-            Ok(()) => {
-                removed += 1;
-                bytes += f.bytes;
-            }
-            // Removed meanwhile by another `clean`.
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-            Err(e) => return Err(e).with_context(|| format!("cannot remove {}", f.path.display())),
+        // False: removed meanwhile by another `clean`.
+        if remove_cache_file(&f.path)? {
+            removed += 1;
+            bytes += f.bytes;
         }
     }
     outln!(
-        "{}: removed {removed} cache file{} ({}), kept {kept}",
+        "{}: removed {removed} cache file{} ({}) with their lock files, kept {kept}",
         dir.display(),
         if removed == 1 { "" } else { "s" },
         size(bytes)

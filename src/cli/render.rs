@@ -538,6 +538,8 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
         args.output.display()
     );
     let integrator = integrator(&args)?;
+    // A bad cap is refused before any work, as a bad flag is.
+    translucent::prepare::cache_folder::cap_from_env().map_err(anyhow::Error::msg)?;
 
     let threads = args.threads.unwrap_or(0);
     let pool = rayon::ThreadPoolBuilder::new()
@@ -602,6 +604,18 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
     };
     let hash = scene_hash(&loaded.fingerprint, &setup);
     let prepared = pool.install(|| prepare(scene, &opts))?;
+    // Past the cap, least recently used caches go, now that this render's are in place.
+    let mut dirs = Vec::new();
+    for mode in [&opts.cache, &opts.light_cache] {
+        if let CacheMode::Dir(d) = mode {
+            if !dirs.contains(&d) {
+                dirs.push(d);
+            }
+        }
+    }
+    for d in dirs {
+        super::cache::enforce_cap(d, args.quiet)?;
+    }
     let scene = prepared.scene();
     for r in prepared.field_reports() {
         match (&r.baked, &r.rebake_reason) {

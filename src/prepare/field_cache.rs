@@ -24,7 +24,7 @@ use half::f16;
 
 use crate::field::cache_file::{load_colour_with_key, load_density_with_key};
 use crate::field::grid::bake::{bake, check_layout, BakeStats};
-use crate::field::grid::file::{write_grid, FORMAT_VERSION};
+use crate::field::grid::file::{write_grid_for, Provenance, KEY_FORMAT_VERSION};
 use crate::field::grid::{CacheKey, SparseGrid};
 use crate::field::{ColourField, DensityField};
 use crate::geometry::{Aabb, Shape};
@@ -119,7 +119,7 @@ pub fn voxel_size(spec: &CacheSpec, shape: &Shape) -> f32 {
 
 fn common_key(role: FieldRole, shape: &Shape, h: f32, half: bool) -> CacheKey {
     let mut k = CacheKey::default();
-    k.set("format.version", FORMAT_VERSION)
+    k.set("format.version", KEY_FORMAT_VERSION)
         .set("field", role.name())
         .set("grid.voxel_size", h);
     k.params
@@ -201,6 +201,7 @@ struct BakeJob<'a> {
     half: bool,
     key: &'a CacheKey,
     path: &'a Path,
+    baked_for: &'a Provenance,
 }
 
 /// Bakes one field of one object and writes it to its path.
@@ -214,6 +215,7 @@ fn bake_and_write(job: &BakeJob, progress: BakeProgress) -> PrepareResult<(AnyGr
         half,
         key,
         path,
+        baked_for,
     } = *job;
     let bounds = shape
         .object_bounds()
@@ -224,7 +226,7 @@ fn bake_and_write(job: &BakeJob, progress: BakeProgress) -> PrepareResult<(AnyGr
     macro_rules! go {
         ($voxel:ty, $eval:expr, $bg:expr, $wrap:expr) => {{
             let (g, s) = bake::<$voxel>(&bounds, h, $bg, $eval, needed, progress)?;
-            let bytes = write_grid(path, &g, key)?;
+            let bytes = write_grid_for(path, &g, key, baked_for)?;
             ($wrap(Arc::new(g)), s, bytes)
         }};
     }
@@ -281,6 +283,7 @@ pub fn apply(scene: &mut Scene, opts: &ApplyOptions) -> PrepareResult<Vec<FieldR
     let names = scene.material_names.clone();
     let materials: Vec<usize> = scene.objects().iter().map(|o| o.material()).collect();
     let shapes: Vec<Shape> = scene.objects().iter().map(|o| o.shape().clone()).collect();
+    let scene_file = scene.file.clone();
     for (i, m) in scene.media_mut() {
         let name = &names[materials[i]];
         let shape = &shapes[i];
@@ -349,8 +352,17 @@ pub fn apply(scene: &mut Scene, opts: &ApplyOptions) -> PrepareResult<Vec<FieldR
                     }
                 };
                 match existing {
-                    Some(g) => g,
+                    Some(g) => {
+                        // Used now: last in line for least-recently-used eviction.
+                        super::cache_folder::touch(&path);
+                        g
+                    }
                     None => {
+                        let baked_for = Provenance {
+                            scene: scene_file.clone(),
+                            object: format!("objects[{i}] ({name})"),
+                            light: String::new(),
+                        };
                         let job = BakeJob {
                             role,
                             density: m.density(),
@@ -360,6 +372,7 @@ pub fn apply(scene: &mut Scene, opts: &ApplyOptions) -> PrepareResult<Vec<FieldR
                             half: spec.half,
                             key: &key,
                             path: &path,
+                            baked_for: &baked_for,
                         };
                         let (g, s, _) = bake_and_write(&job, opts.progress)?;
                         report_baked = Some(s);

@@ -35,7 +35,7 @@ use xxhash_rust::xxh3::Xxh3;
 use super::error::{PrepareError, PrepareResult};
 use super::field_cache::{BakeProgress, CacheMode, EXTENSION};
 use crate::field::grid::bake::{bake, check_layout, BakeStats};
-use crate::field::grid::file::{read_grid, write_grid, FORMAT_VERSION};
+use crate::field::grid::file::{read_grid, write_grid_for, Provenance, KEY_FORMAT_VERSION};
 use crate::field::grid::{CacheKey, SparseGrid, Voxel};
 use crate::field::DensityField;
 use crate::geometry::Shape;
@@ -246,7 +246,7 @@ fn with_light(mut k: CacheKey, light: &Light) -> CacheKey {
 /// light: shared by the caches of all lights, so the density grids are hashed once per object.
 fn object_key(scene: &Scene, object: usize, h: f32) -> CacheKey {
     let mut k = CacheKey::default();
-    k.set("format.version", FORMAT_VERSION)
+    k.set("format.version", KEY_FORMAT_VERSION)
         .set("cache", "light")
         .set("grid.voxel_size", h)
         .set("grid.storage", <[f32; 4] as Voxel>::NAME);
@@ -545,14 +545,22 @@ fn load_or_bake(
     if !force && path.exists() {
         match read_grid::<[f32; 4]>(path) {
             Ok((g, found)) => match unusable(scene, object, h, key, &found, &g, Contents::Delta) {
-                None => return Ok((g, None, None)),
+                None => {
+                    super::cache_folder::touch(path);
+                    return Ok((g, None, None));
+                }
                 Some(why) => reason = Some(why),
             },
             Err(e) => reason = Some(crate::error::chain(&e)),
         }
     }
     let (g, stats) = bake_one(scene, object, light, h, key, progress)?;
-    write_grid(path, &g, key)?;
+    write_grid_for(
+        path,
+        &g,
+        key,
+        &super::cache_folder::provenance(scene, object, Some(light)),
+    )?;
     Ok((g, Some(stats), reason))
 }
 
@@ -604,10 +612,18 @@ fn sh_cache(
     ))?;
     let keys: Vec<CacheKey> = (0..sh.grids()).map(|p| sh_key(shared, l, identity, sh, p)).collect();
     let paths: Vec<PathBuf> = (0..sh.grids()).map(|p| sh_path(dir, &keys[0], p)).collect();
-    let (grids, baked, reason) =
-        load_or_bake_parts(scene, object, h, &paths, &keys, Contents::Sh, force, None, || {
-            bake_sh(scene, object, light, h, &keys[0], sh, progress)
-        })?;
+    let (grids, baked, reason) = load_or_bake_parts(
+        scene,
+        object,
+        light,
+        h,
+        &paths,
+        &keys,
+        Contents::Sh,
+        force,
+        None,
+        || bake_sh(scene, object, light, h, &keys[0], sh, progress),
+    )?;
     let kind = LightCacheKind::Sh { settings: *sh, choice };
     let report = parts_report(object, light, kind, &grids, &paths, baked, reason);
     let cache = ShLightCache::new(grids.into_iter().map(Arc::new).collect(), sh.order);
@@ -624,6 +640,7 @@ fn sh_cache(
 fn load_or_bake_parts(
     scene: &Scene,
     object: usize,
+    light: usize,
     h: f32,
     paths: &[PathBuf],
     keys: &[CacheKey],
@@ -642,6 +659,7 @@ fn load_or_bake_parts(
         load_parts(scene, object, h, paths, keys, contents)
     };
     if let Some(grids) = loaded {
+        paths.iter().for_each(|p| super::cache_folder::touch(p));
         return Ok((grids, None, reason));
     }
     if let (Some(light), false) = (named, force) {
@@ -651,7 +669,12 @@ fn load_or_bake_parts(
         unreachable!("load_parts and load_named agree on usable files")
     }
     let (grids, stats) = bake()?;
-    write_parts(&grids, paths, keys)?;
+    write_parts(
+        &grids,
+        paths,
+        keys,
+        &super::cache_folder::provenance(scene, object, Some(light)),
+    )?;
     Ok((grids, Some(stats), reason))
 }
 
@@ -738,10 +761,18 @@ fn exact_delta_cache(
     ));
     let (paths, keys) = ([first, second], [key.clone(), dir_key]);
     let named = explicit.is_some().then_some(light);
-    let (grids, baked, reason) =
-        load_or_bake_parts(scene, object, h, &paths, &keys, Contents::Exact, force, named, || {
-            bake_exact(scene, object, light, h, key, progress)
-        })?;
+    let (grids, baked, reason) = load_or_bake_parts(
+        scene,
+        object,
+        light,
+        h,
+        &paths,
+        &keys,
+        Contents::Exact,
+        force,
+        named,
+        || bake_exact(scene, object, light, h, key, progress),
+    )?;
     let report = parts_report(object, light, LightCacheKind::Delta, &grids, &paths, baked, reason);
     let mut grids = grids.into_iter().map(Arc::new);
     let values = grids.next().expect("two parts");
@@ -756,9 +787,14 @@ fn exact_delta_cache(
 /// looks for, last, so a set without part 0 is never read; when a write fails (a full disk)
 /// every part of the set is removed, so no partial set is left to fill the disk and trip the
 /// renders that follow (issue 25, item 12).
-fn write_parts(grids: &[SparseGrid<[f32; 4]>], paths: &[PathBuf], keys: &[CacheKey]) -> PrepareResult<()> {
+fn write_parts(
+    grids: &[SparseGrid<[f32; 4]>],
+    paths: &[PathBuf],
+    keys: &[CacheKey],
+    baked_for: &Provenance,
+) -> PrepareResult<()> {
     for ((g, path), key) in grids.iter().zip(paths).zip(keys).rev() {
-        if let Err(e) = write_grid(path, g, key) {
+        if let Err(e) = write_grid_for(path, g, key, baked_for) {
             for p in paths {
                 // Only regular files: a part's name may hold what made the write fail.
                 if std::fs::symlink_metadata(p).is_ok_and(|m| m.is_file()) {

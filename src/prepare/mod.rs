@@ -15,6 +15,7 @@
 //! The result, [`Prepared`], is read-only: [`crate::render`] renders it. Building a scene
 //! ([`crate::scene::build`]) does none of this, so `translucent info` never prepares.
 
+pub mod cache_folder;
 pub mod error;
 pub mod field_cache;
 pub mod light_cache;

@@ -157,6 +157,7 @@ impl SceneSource {
             key: String::new(),
             message: crate::error::chain(&e),
         })?;
+        scene.file = self.file.clone();
         scene.light_identities = (0..desc.lights.len())
             .filter_map(|i| fingerprint.light(i).map(str::to_string))
             .collect();

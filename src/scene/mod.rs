@@ -248,6 +248,9 @@ pub struct Scene {
     /// Per light, its identity in its description ([`Fingerprint::light`]): what an SH light
     /// cache's key holds of the light's emission. Empty for a scene not built from a file.
     pub light_identities: Vec<String>,
+    /// The scene file as it was named (empty for a scene not built from a file): what a
+    /// cache baked for it records ([`crate::field::grid::file::Provenance`]).
+    pub file: String,
     objects: Vec<Object>,
     top: Arc<top_level::TopLevel>,
 }
@@ -272,6 +275,7 @@ impl Scene {
             light_cache_files: Vec::new(),
             light_names: Vec::new(),
             light_identities: Vec::new(),
+            file: String::new(),
             objects,
             top,
         }

@@ -594,15 +594,18 @@ fn cache_list_and_clean_show_and_remove_the_cache_files() {
         junk.starts_with("junk.tcache  unreadable: ") && junk.contains("not a translucent cache file"),
         "{junk}"
     );
-    for line in [&field, &light] {
+    for (line, baked_for) in [
+        (&field, "baked for scene scene.toml, objects[0] (wax)"),
+        (&light, "baked for scene scene.toml, objects[0] (wax), light light0"),
+    ] {
         let name = line.split_whitespace().next().unwrap();
         assert!(files.iter().any(|f| f == name), "{line}");
-        assert!(
-            line.contains(" kB  modified 20") || line.contains(" MB  modified 20"),
-            "{line}"
-        );
-        assert!(line.ends_with(" UTC"), "{line}");
+        assert!(line.contains(" kB  used 20") || line.contains(" MB  used 20"), "{line}");
+        // Issue 31: what each file was baked for.
+        assert!(line.ends_with(&format!(" UTC  {baked_for}")), "{line}");
     }
+    assert!(junk.ends_with(" UTC  baked for -"), "{junk}");
+    assert!(lines[0].ends_with("; no cap (TRANSLUCENT_CACHE_MAX unset)"), "{stdout}");
 
     // Age the light cache by ten days: `--older-than 5` removes it alone.
     let light_name = light.split_whitespace().next().unwrap().to_string();
@@ -651,4 +654,47 @@ fn cache_list_and_clean_show_and_remove_the_cache_files() {
     );
     assert!(cache_files(&cache).is_empty());
     assert!(cache.join("notes.txt").is_file());
+    // Issue 31: the lock files went with their caches.
+    assert_eq!(entries(&cache), ["notes.txt"]);
+}
+
+/// Issue 31: `TRANSLUCENT_CACHE_MAX` caps the cache folder. A bad value is refused before any
+/// work; past the cap a render evicts the least recently used files once its own are in place
+/// (here a cap below one file's size evicts both of this render's), lock files with them.
+#[test]
+fn the_cache_cap_evicts_after_a_render_and_a_bad_cap_is_refused_first() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("translucent-cache");
+    std::fs::write(dir.path().join("scene.toml"), SCENE).unwrap();
+    let small = ["--cache-resolution", "16", "--light-cache-resolution", "8", "--no-png"];
+    let render = |cap: &str| {
+        crate::util::command(dir.path())
+            .args([&["render", "scene.toml"][..], &small].concat())
+            .env("TRANSLUCENT_CACHE_MAX", cap)
+            .output()
+            .unwrap()
+    };
+    let out = render("lots");
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("TRANSLUCENT_CACHE_MAX=\"lots\""),
+        "{}",
+        text(&out.stderr)
+    );
+    assert_eq!(entries(dir.path()), ["scene.toml"], "work was done");
+
+    // A cap far above: nothing evicted, nothing said.
+    let out = render("1G");
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(!text(&out.stderr).contains("evicted"), "{}", text(&out.stderr));
+    assert_eq!(cache_files(&cache).len(), 2);
+    let out = render("1k");
+    let stderr = text(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("cache: evicted 2 least recently used files ("),
+        "{stderr}"
+    );
+    assert!(stderr.contains("TRANSLUCENT_CACHE_MAX = 1.0 kB"), "{stderr}");
+    assert!(entries(&cache).is_empty(), "{:?}", entries(&cache));
 }

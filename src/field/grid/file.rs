@@ -2,7 +2,7 @@
 //!
 //! ```text
 //! offset 0   8 bytes  magic "TLUCACHE"
-//!        8   u32 LE   format version (FORMAT_VERSION)
+//!        8   u32 LE   format version (FORMAT_VERSION, 3; 2 is read too)
 //!        12  u32 LE   header length H (at most 1 MiB)
 //!        16  H bytes  header: TOML text (serde, the `toml` crate), see [`Header`]
 //!        16+H 8 bytes u64 LE xxh3-64 of bytes [0, 16 + H): magic, version, length and text
@@ -46,10 +46,21 @@ use super::BRICK_VOXELS;
 
 /// File magic.
 pub const MAGIC: &[u8; 8] = b"TLUCACHE";
-/// Current format version; files of other versions are refused.
+/// Current format version, the one written; files of versions other than
+/// [`READABLE_VERSIONS`] are refused.
 ///
-/// Version 2 added the header checksum after the header text.
-pub const FORMAT_VERSION: u32 = 2;
+/// Version 2 added the header checksum after the header text; version 3 the header's
+/// `baked_for` ([`Provenance`]: the scene, object and light a cache was baked for), which
+/// changes no value, so version-2 files are still read (without provenance).
+pub const FORMAT_VERSION: u32 = 3;
+
+/// The versions read: 2 (no `baked_for`) and 3.
+pub const READABLE_VERSIONS: [u32; 2] = [2, 3];
+
+/// The layout version of a cache's values, in every cache key (`format.version`): 2 since
+/// format version 2 (version 3 added only provenance), so a version-2 cache keeps its name
+/// and key and is read, not re-baked. Raise it with any change to what the values mean.
+pub const KEY_FORMAT_VERSION: u32 = 2;
 /// Largest accepted header.
 pub const MAX_HEADER: u32 = 1 << 20;
 const ALIGN: u64 = 64;
@@ -61,6 +72,30 @@ pub const MIN_VOXEL_SIZE: f32 = 1e-6;
 /// Largest `|index|` of any voxel of a cache grid (index arithmetic stays exact in f32 and
 /// far from i32 overflow).
 pub const MAX_INDEX: i64 = 1 << 24;
+
+/// What a cache was baked for (format version 3): names for people (`cache list`), in no key,
+/// so a cache another scene also uses records the first scene that baked it. Empty strings:
+/// not known (a version-2 file, a bake outside a scene file).
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Provenance {
+    /// The scene file, as the command line named it.
+    #[serde(default)]
+    pub scene: String,
+    /// The object (`objects[I]`) and its material: `objects[0] (marble)`.
+    #[serde(default)]
+    pub object: String,
+    /// The light's name, for a light cache.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub light: String,
+}
+
+impl Provenance {
+    /// True when nothing is known.
+    pub fn is_empty(&self) -> bool {
+        self.scene.is_empty() && self.object.is_empty() && self.light.is_empty()
+    }
+}
 
 /// The header of a cache file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -88,6 +123,9 @@ pub struct Header {
     pub payload_bytes: u64,
     /// xxh3-64 of the payload, 16 hex digits.
     pub payload_xxh3: String,
+    /// What the cache was baked for (version 3; empty in version 2).
+    #[serde(default, skip_serializing_if = "Provenance::is_empty")]
+    pub baked_for: Provenance,
 }
 
 fn pad(n: u64) -> u64 {
@@ -140,8 +178,20 @@ pub(super) fn folder_and_name(path: &Path) -> CacheResult<(&Path, String)> {
     Ok((dir, name))
 }
 
-/// Writes `grid` with its `key` to `path` atomically (temporary file, then rename).
+/// Writes `grid` with its `key` to `path` atomically (temporary file, then rename), with no
+/// provenance ([`write_grid_for`]).
 pub fn write_grid<S: Voxel>(path: &Path, grid: &SparseGrid<S>, key: &CacheKey) -> CacheResult<u64> {
+    write_grid_for(path, grid, key, &Provenance::default())
+}
+
+/// Writes `grid` with its `key` and what it was baked for to `path` atomically (temporary file,
+/// then rename); returns the bytes written.
+pub fn write_grid_for<S: Voxel>(
+    path: &Path,
+    grid: &SparseGrid<S>,
+    key: &CacheKey,
+    baked_for: &Provenance,
+) -> CacheResult<u64> {
     if cfg!(target_endian = "big") {
         return Err(CacheError::Unsupported(
             "cache files are little-endian; this host is not".into(),
@@ -172,6 +222,7 @@ pub fn write_grid<S: Voxel>(path: &Path, grid: &SparseGrid<S>, key: &CacheKey) -
         allocated_bricks: grid.allocated_bricks() as u64,
         payload_bytes,
         payload_xxh3: format!("{:016x}", hasher.digest()),
+        baked_for: baked_for.clone(),
     };
     let text =
         toml::to_string(&header).map_err(|e| CacheError::Unsupported(format!("cannot encode cache header: {e}")))?;
@@ -191,7 +242,7 @@ pub fn write_grid<S: Voxel>(path: &Path, grid: &SparseGrid<S>, key: &CacheKey) -
         w.write_all(&FORMAT_VERSION.to_le_bytes())?;
         w.write_all(&(text.len() as u32).to_le_bytes())?;
         w.write_all(text.as_bytes())?;
-        w.write_all(&header_digest(text.len() as u32, text.as_bytes()).to_le_bytes())?;
+        w.write_all(&header_digest(FORMAT_VERSION, text.len() as u32, text.as_bytes()).to_le_bytes())?;
         let head = 16 + text.len() as u64 + 8;
         w.write_all(&vec![0u8; (pad(head) - head) as usize])?;
         for s in sections {
@@ -221,11 +272,12 @@ pub fn write_grid<S: Voxel>(path: &Path, grid: &SparseGrid<S>, key: &CacheKey) -
 /// Never set in a build of the library or the CLI.
 const CHECKSUMS_OFF: bool = cfg!(fuzzing);
 
-/// The xxh3-64 of the fixed prefix and the header text (what the header checksum covers).
-fn header_digest(header_len: u32, text: &[u8]) -> u64 {
+/// The xxh3-64 of the fixed prefix (with the file's `version`) and the header text (what the
+/// header checksum covers).
+fn header_digest(version: u32, header_len: u32, text: &[u8]) -> u64 {
     let mut h = Xxh3::new();
     h.update(MAGIC);
-    h.update(&FORMAT_VERSION.to_le_bytes());
+    h.update(&version.to_le_bytes());
     h.update(&header_len.to_le_bytes());
     h.update(text);
     h.digest()
@@ -315,8 +367,12 @@ pub fn read_header(path: &Path, file: &mut File, file_len: u64) -> CacheResult<(
         invalid!("{p}: not a translucent cache file (wrong magic)");
     }
     let version = u32::from_le_bytes(fixed[8..12].try_into().expect("4 bytes"));
-    if version != FORMAT_VERSION {
-        invalid!("{p}: cache format version {version} is not supported (this build reads version {FORMAT_VERSION}); re-bake it");
+    if !READABLE_VERSIONS.contains(&version) {
+        invalid!(
+            "{p}: cache format version {version} is not supported (this build reads versions {} and {}); re-bake it",
+            READABLE_VERSIONS[0],
+            READABLE_VERSIONS[1]
+        );
     }
     let header_len = u32::from_le_bytes(fixed[12..16].try_into().expect("4 bytes"));
     ensure_valid!(
@@ -329,7 +385,7 @@ pub fn read_header(path: &Path, file: &mut File, file_len: u64) -> CacheResult<(
     ensure_valid!(end <= file_len, "{p}: truncated cache file (no header checksum)");
     let mut stored = [0u8; 8];
     file.read_exact(&mut stored).at(|| format!("cannot read {p}"))?;
-    let digest = header_digest(header_len, &text);
+    let digest = header_digest(version, header_len, &text);
     ensure_valid!(
         CHECKSUMS_OFF || u64::from_le_bytes(stored) == digest,
         "{p}: corrupt cache header (header checksum {:016x} does not match the stored {:016x})",
@@ -341,7 +397,7 @@ pub fn read_header(path: &Path, file: &mut File, file_len: u64) -> CacheResult<(
     let header: Header =
         toml::from_str(text).map_err(|e| CacheError::Invalid(format!("{p}: corrupt cache header: {}", e.message())))?;
     ensure_valid!(
-        header.format_version == FORMAT_VERSION,
+        header.format_version == version,
         "{p}: corrupt cache header (version fields disagree)"
     );
     check_header(&header).map_err(|e| CacheError::Invalid(format!("{p}: corrupt cache header: {e}")))?;
@@ -527,7 +583,51 @@ mod tests {
         bytes[8..12].copy_from_slice(&(FORMAT_VERSION + 1).to_le_bytes());
         std::fs::write(&path, &bytes).unwrap();
         let e = err_of(&path);
-        assert!(e.contains("version 2") && e.contains("re-bake"), "{e}");
+        assert!(
+            e.contains(&format!("version {} is not supported", FORMAT_VERSION + 1)) && e.contains("re-bake"),
+            "{e}"
+        );
+    }
+
+    /// A version-3 file carries what it was baked for; a version-2 file (no `baked_for`, its
+    /// checksum over version 2) is read, grid and key equal, provenance empty.
+    #[test]
+    fn provenance_is_written_and_version_2_files_are_still_read() {
+        let (_d, path, grid, key) = written();
+        let baked_for = Provenance {
+            scene: "volumes/marble.toml".into(),
+            object: "objects[0] (marble)".into(),
+            light: "key".into(),
+        };
+        write_grid_for(&path, &grid, &key, &baked_for).unwrap();
+        let header = |p: &Path| {
+            let mut f = File::open(p).unwrap();
+            let len = f.metadata().unwrap().len();
+            read_header(p, &mut f, len).unwrap().0
+        };
+        assert_eq!(header(&path).baked_for, baked_for);
+        assert_eq!(header(&path).format_version, 3);
+        // The same file as version 2 wrote it.
+        let bytes = std::fs::read(&path).unwrap();
+        let len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+        let text = std::str::from_utf8(&bytes[16..16 + len]).unwrap();
+        let v2: String = text
+            .split("\n[baked_for]")
+            .next()
+            .unwrap()
+            .replace("format_version = 3", "format_version = 2");
+        assert!(!v2.contains("baked_for") && v2 != text, "{v2}");
+        let mut out = bytes[..8].to_vec();
+        out.extend_from_slice(&2u32.to_le_bytes());
+        out.extend_from_slice(&(v2.len() as u32).to_le_bytes());
+        out.extend_from_slice(v2.as_bytes());
+        out.extend_from_slice(&header_digest(2, v2.len() as u32, v2.as_bytes()).to_le_bytes());
+        out.resize(pad(out.len() as u64) as usize, 0);
+        out.extend_from_slice(&bytes[pad(16 + len as u64 + 8) as usize..]);
+        std::fs::write(&path, &out).unwrap();
+        assert_eq!(header(&path).baked_for, Provenance::default());
+        let (back, back_key) = read_grid::<f32>(&path).unwrap();
+        assert_eq!((back.data(), back_key), (grid.data(), key));
     }
 
     /// Rewrites the header text of the cache at `path` with `f` and stores a valid header
@@ -540,7 +640,7 @@ mod tests {
         let mut out = bytes[..12].to_vec();
         out.extend_from_slice(&(forged.len() as u32).to_le_bytes());
         out.extend_from_slice(forged.as_bytes());
-        out.extend_from_slice(&header_digest(forged.len() as u32, forged.as_bytes()).to_le_bytes());
+        out.extend_from_slice(&header_digest(FORMAT_VERSION, forged.len() as u32, forged.as_bytes()).to_le_bytes());
         out.resize(pad(out.len() as u64) as usize, 0);
         out.extend_from_slice(&bytes[pad(16 + len as u64 + 8) as usize..]);
         std::fs::write(path, &out).unwrap();

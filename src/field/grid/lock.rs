@@ -13,8 +13,13 @@
 //! killed before the rename leaves that file forever (138 MB of a 303 MB cache observed).
 //! Every writer holds the key's lock while it writes, so a temporary whose key's lock can be
 //! taken has no writer: [`lock_key`] removes the temporaries of its own key (it holds the
-//! lock) and those of any other key whose lock is free. Lock files are empty and stay (removing
-//! a lock file another process is about to open would break the lock).
+//! lock) and those of any other key whose lock is free.
+//!
+//! Lock files are removed with their caches ([`remove_locked`]: `cache clean`, eviction). A
+//! process that opened the lock file before it was unlinked would then hold a lock on a file no
+//! one else can open, so [`lock_key`] checks, once it holds the lock, that the path still names
+//! the file it locked (same device and inode) and otherwise opens the new one and locks again.
+//! Where that cannot be checked (not Unix) lock files stay, as they did before.
 
 use std::fs::{File, OpenOptions};
 use std::io::ErrorKind;
@@ -81,12 +86,68 @@ pub fn lock_key(path: &Path) -> CacheResult<KeyLock> {
         Err(e) => return Err(e).at(|| format!("cannot open the cache lock {}", lp.display())),
     };
     file.lock_exclusive().at(|| format!("cannot lock {}", lp.display()))?;
+    if !still_named(&file, &lp) {
+        // Removed with its cache while this process waited: lock the file the name has now.
+        drop(file);
+        return lock_key(path);
+    }
     let removed = remove_stale_temporaries(dir, &name);
     Ok(KeyLock {
         _file: Some(file),
         path: lp,
         removed,
     })
+}
+
+/// The lock of cache file `path` if no one holds it now (`None` when another process or
+/// thread does: the file is in use, being loaded or baked), without waiting.
+pub fn try_lock_key(path: &Path) -> CacheResult<Option<KeyLock>> {
+    let (dir, name) = super::file::folder_and_name(path)?;
+    let lp = lock_path(dir, &name);
+    let file = open_lock(&lp).at(|| format!("cannot open the cache lock {}", lp.display()))?;
+    if !file.try_lock_exclusive().unwrap_or(false) || !still_named(&file, &lp) {
+        return Ok(None);
+    }
+    Ok(Some(KeyLock {
+        _file: Some(file),
+        path: lp,
+        removed: Vec::new(),
+    }))
+}
+
+/// Removes cache file `path` and then its lock file, under `lock` (its key's, held): the file
+/// first, so a process that takes the lock next finds no cache and bakes it. Returns whether
+/// the cache file was there. The lock file stays where it cannot be checked (see the module
+/// doc).
+pub fn remove_locked(path: &Path, lock: KeyLock) -> std::io::Result<bool> {
+    let existed = match std::fs::remove_file(path) {
+        Ok(()) => true,
+        Err(e) if e.kind() == ErrorKind::NotFound => false,
+        Err(e) => return Err(e),
+    };
+    if cfg!(unix) && lock._file.is_some() {
+        let _ = std::fs::remove_file(&lock.path);
+    }
+    drop(lock);
+    Ok(existed)
+}
+
+/// Whether `lp` still names the open lock file `file` (not removed or replaced since it was
+/// opened). Always true where device and inode are not available.
+fn still_named(file: &File, lp: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        match (file.metadata(), std::fs::metadata(lp)) {
+            (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+            _ => false,
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = (file, lp);
+        true
+    }
 }
 
 /// Removes the temporaries in `dir` that no writer holds: those of `held` (whose lock the
@@ -151,6 +212,27 @@ mod tests {
         std::fs::write(&live, b"being written").unwrap();
         let _other = lock_key(&dir.path().join("a.tcache")).unwrap();
         assert!(live.exists());
+    }
+
+    /// A cache removed with its lock file while a second process waits for the lock: the
+    /// waiter ends up holding the lock of the file the name has now, so a third taker waits for
+    /// it (one holder per key, never two).
+    #[test]
+    fn removing_a_lock_file_under_its_lock_keeps_one_holder_per_key() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("k.tcache");
+        std::fs::write(&path, b"cache").unwrap();
+        let first = lock_key(&path).unwrap();
+        let p = path.clone();
+        let waiter = std::thread::spawn(move || lock_key(&p).unwrap());
+        std::thread::sleep(Duration::from_millis(100));
+        assert!(remove_locked(&path, first).unwrap());
+        assert!(!path.exists());
+        let second = waiter.join().unwrap();
+        // The second holds the live lock: no one else can take it.
+        assert!(try_lock_key(&path).unwrap().is_none());
+        drop(second);
+        assert!(try_lock_key(&path).unwrap().is_some());
     }
 
     /// The second taker of a key's lock waits until the first releases it.
