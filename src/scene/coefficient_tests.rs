@@ -91,6 +91,21 @@ fn diffuse_reflectance_and_mean_free_path_give_that_look() {
     assert!(e.contains("diffuse_reflectance"), "{e}");
 }
 
+/// Issue 31: the range is [0, 1), as documented. 0 is a black absorber with that diffuse mean
+/// free path (no scattering, `sigma_a = 1 / (sqrt 3 mfp)`, reflectance 0); 1 has no
+/// absorption and so no finite diffuse mean free path, and is refused.
+#[test]
+fn a_diffuse_reflectance_of_zero_is_a_black_absorber() {
+    let m = medium("diffuse_reflectance = [0.0, 0.5, 0.2]\nmean_free_path = 0.1");
+    // The bisection for alpha' ends within 2^-64 of 0.
+    assert!(m.sigma_s()[0].abs() < 1e-6, "{}", m.sigma_s());
+    let want = 1.0 / (3f32.sqrt() * 0.1);
+    assert!((m.sigma_a()[0] - want).abs() < 1e-4 * want, "{}", m.sigma_a());
+    let d = Dipole::new(m.sigma_a(), m.sigma_s(), m.g(), m.eta());
+    assert!(d.total_reflectance()[0] < 1e-6, "{}", d.total_reflectance());
+    assert!((1.0 / d.sigma_tr[0] - 0.1).abs() < 1e-5);
+}
+
 #[test]
 fn multiple_scattering_key_selects_the_dipole() {
     assert_eq!(
