@@ -58,7 +58,7 @@ pub enum BakeFormat {
 /// Runs `translucent bake`.
 pub fn run(args: BakeArgs) -> anyhow::Result<()> {
     // A bad cap is refused before any work.
-    translucent::prepare::cache_folder::cap_from_env().map_err(anyhow::Error::msg)?;
+    translucent::prepare::cache_folder::cap_from_env()?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
         .build()?;

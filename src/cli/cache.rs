@@ -139,7 +139,7 @@ fn baked_for(f: &CacheFile) -> String {
 /// [`translucent::prepare::cache_folder`]), and says what it did unless `quiet`; after a
 /// render or bake has written its caches.
 pub fn enforce_cap(dir: &Path, quiet: bool) -> anyhow::Result<()> {
-    let Some(cap) = cap_from_env().map_err(anyhow::Error::msg)? else {
+    let Some(cap) = cap_from_env()? else {
         return Ok(());
     };
     let e = evict_to(dir, cap)?;
@@ -167,7 +167,7 @@ pub fn enforce_cap(dir: &Path, quiet: bool) -> anyhow::Result<()> {
 }
 
 fn list(dir: &Path) -> anyhow::Result<()> {
-    let cap = cap_from_env().map_err(anyhow::Error::msg)?;
+    let cap = cap_from_env()?;
     let Some(files) = entries(dir)? else {
         outln!("{}: no cache folder (nothing cached yet)", dir.display());
         return Ok(());

@@ -539,7 +539,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
     );
     let integrator = integrator(&args)?;
     // A bad cap is refused before any work, as a bad flag is.
-    translucent::prepare::cache_folder::cap_from_env().map_err(anyhow::Error::msg)?;
+    translucent::prepare::cache_folder::cap_from_env()?;
 
     let threads = args.threads.unwrap_or(0);
     let pool = rayon::ThreadPoolBuilder::new()

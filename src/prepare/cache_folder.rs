@@ -142,10 +142,19 @@ fn describe(path: &Path) -> (String, Provenance) {
     })
 }
 
+/// A size that cannot be read (the message names the text and what a size is).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct BadSize(pub String);
+
 /// A size as ccache's `max_size` takes it: a number with an optional suffix, `k`, `M`, `G`,
 /// `T` (powers of 1000) or `Ki`, `Mi`, `Gi`, `Ti` (powers of 1024), each optionally followed
 /// by `B`; a bare number is gigabytes (ccache's default unit). `0` is no cap.
-pub fn parse_size(text: &str) -> Result<u64, String> {
+pub fn parse_size(text: &str) -> Result<u64, BadSize> {
+    parse_bytes(text).map_err(BadSize)
+}
+
+fn parse_bytes(text: &str) -> Result<u64, String> {
     let t = text.trim();
     let t = t.strip_suffix('B').unwrap_or(t);
     let split = t.find(|c: char| !(c.is_ascii_digit() || c == '.')).unwrap_or(t.len());
@@ -177,12 +186,12 @@ pub fn parse_size(text: &str) -> Result<u64, String> {
 
 /// The cap `TRANSLUCENT_CACHE_MAX` sets (`None`: unset, empty or `0`, no cap); an error
 /// naming the variable when its value is not a size.
-pub fn cap_from_env() -> Result<Option<u64>, String> {
+pub fn cap_from_env() -> Result<Option<u64>, BadSize> {
     match std::env::var(CAP_VARIABLE) {
         Ok(v) if v.trim().is_empty() => Ok(None),
-        Ok(v) => parse_size(&v)
+        Ok(v) => parse_bytes(&v)
             .map(|b| (b > 0).then_some(b))
-            .map_err(|e| format!("{CAP_VARIABLE}={e}")),
+            .map_err(|e| BadSize(format!("{CAP_VARIABLE}={e}"))),
         Err(_) => Ok(None),
     }
 }
@@ -288,7 +297,7 @@ mod tests {
         assert_eq!(parse_size("1Ki"), Ok(1024));
         assert_eq!(parse_size("10k"), Ok(10_000));
         assert_eq!(parse_size("0"), Ok(0));
-        assert!(parse_size("5X").unwrap_err().contains("suffix"));
+        assert!(parse_size("5X").unwrap_err().0.contains("suffix"));
         assert!(parse_size("lots").is_err());
     }
 
