@@ -47,6 +47,16 @@ fn write_info(loaded: &LoadedScene) -> Result<String, TextError> {
     writeln!(out, "# validated scene, every default filled in")?;
     writeln!(out, "{text}")?;
     print_derived_coefficients(&mut out, &loaded.desc, &loaded.scene)?;
+    let rails = crate::scene::guard_rails::guard_rails(&loaded.desc, &loaded.scene);
+    if !rails.is_empty() {
+        writeln!(
+            out,
+            "# guard rails: values far outside the usual (render and bake print them as warnings)"
+        )?;
+        for r in &rails {
+            writeln!(out, "#   warning: {r}")?;
+        }
+    }
     print_light_info(&mut out, &loaded.scene)?;
     print_environment(&mut out, &loaded.scene)?;
     let w = estimate_work(&loaded.scene);

@@ -170,8 +170,7 @@ pub fn film_with_aovs(prepared: &Prepared, w: u32, h: u32, pixels: Vec<Layers>, 
     let scene = prepared.scene();
     let mut film = film_of(w, h, &pixels);
     drop(pixels);
-    let names: Vec<String> = (0..scene.lights.len()).map(|i| scene.light_name(i)).collect();
-    let (channels, layers) = aov_channels(scene.settings.aovs, &names, aovs);
+    let (channels, layers) = aov_channels(scene, scene.settings.aovs, aovs);
     film.channels = channels;
     film.layers.extend(layers);
     film

@@ -2,6 +2,7 @@
 //! [--no-light-cache]`: density and colour caches, then light caches (from the baked fields).
 
 use std::path::PathBuf;
+use translucent::scene::guard_rails::guard_rails;
 
 use clap::Args;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -56,6 +57,8 @@ pub enum BakeFormat {
 
 /// Runs `translucent bake`.
 pub fn run(args: BakeArgs) -> anyhow::Result<()> {
+    // A bad cap is refused before any work.
+    translucent::prepare::cache_folder::cap_from_env()?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads.unwrap_or(0))
         .build()?;
@@ -67,7 +70,11 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
         half: "--half",
     };
     apply_overrides(&mut scene_source, &names, args.voxel_size, args.resolution, args.half);
-    let mut scene = pool.install(|| scene_source.build(None))?.scene;
+    let loaded = pool.install(|| scene_source.build(None))?;
+    for r in guard_rails(&loaded.desc, &loaded.scene) {
+        errln!("warning: {r}");
+    }
+    let mut scene = loaded.scene;
     let dir = args.output.clone().unwrap_or_else(default_dir);
     let bar = if args.quiet {
         ProgressBar::hidden()
@@ -103,8 +110,7 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
         // (released) lock files.
         // Files the scene names stay: they are what its renders read.
         for r in reports.iter().filter(|r| r.baked.is_some() && !r.named) {
-            let _ = std::fs::remove_file(&r.path);
-            let _ = std::fs::remove_file(translucent::field::grid::lock::lock_file_of(&r.path));
+            let _ = translucent::prepare::cache_folder::remove_cache_file(&r.path);
         }
     } else {
         for r in &reports {
@@ -132,6 +138,7 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
             start.elapsed().as_secs_f64()
         );
     }
+    super::cache::enforce_cap(&dir, args.quiet)?;
     Ok(())
 }
 

@@ -1,5 +1,5 @@
 //! `translucent render [SCENE.toml] [-o OUT.exr|OUT.png] [--png OUT.png] [--threads N] [--stats]
-//! [--integrator fast|reference] [--max-scatter K] [--reference-lights connect|hit] [--aov Z,P,N,albedo,id,lights]
+//! [--integrator fast|reference] [--max-scatter K] [--reference-lights connect|hit] [--aov Z,P,N,albedo,id,lights,cryptomatte]
 //! [--crop X0 Y0 X1 Y1 | --tile I/N] [--frame K] [--reproducible]`.
 //!
 //! A crop or tile renders a window of the image ([`PixelWindow`]); every pixel equals the same
@@ -60,13 +60,15 @@ pub struct RenderArgs {
     #[arg(long)]
     pub layers_png: Option<PathBuf>,
     /// Layers for `--layers-png` (an error without it), comma separated, from `combined` (the
-    /// full image), `surface`, `single`, `multiple`, `other`. Default:
+    /// full image), `surface`, `single`, `multiple`, `unscattered` (`other` is its old name).
+    /// Default:
     /// surface,single,multiple,combined.
     #[arg(long, value_delimiter = ',')]
     pub layers: Option<Vec<String>>,
     /// Optional EXR outputs beside the beauty and alpha `A`, comma separated (added to the
     /// scene's `render.aovs`): `Z` (camera depth), `P` (world position), `N` (world normal),
-    /// `albedo`, `id` (object ids), `lights` (one layer per light and `background`), or `all`.
+    /// `albedo`, `id` (object ids), `lights` (one layer per light and `background`),
+    /// `cryptomatte` (object and material mattes), or `all`.
     /// See docs/layers.md.
     #[arg(long, value_delimiter = ',', value_name = "AOVS")]
     pub aov: Option<Vec<String>>,
@@ -317,6 +319,12 @@ impl Outputs {
                 let known: Vec<&str> = std::iter::once("combined").chain(Layers::NAMES).collect();
                 let mut film_names = Vec::with_capacity(names.len());
                 for n in &names {
+                    // The layer's name before it was renamed (Nuke's catch-all layer is `other`).
+                    let n = &if n == Layers::OLD_OTHER {
+                        Layers::NAMES[3].to_string()
+                    } else {
+                        n.clone()
+                    };
                     anyhow::ensure!(
                         known.contains(&n.as_str()),
                         "--layers: no layer {n:?}; the layers are {}",
@@ -540,6 +548,8 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
         args.output.display()
     );
     let integrator = integrator(&args)?;
+    // A bad cap is refused before any work, as a bad flag is.
+    translucent::prepare::cache_folder::cap_from_env()?;
 
     let threads = args.threads.unwrap_or(0);
     let pool = rayon::ThreadPoolBuilder::new()
@@ -550,6 +560,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
     edit_scene(&mut scene_source, &args);
     // Loading decodes VDB grids in parallel: on the render's pool, so --threads holds there too.
     let loaded = pool.install(|| scene_source.build(args.frame))?;
+    let rails = translucent::scene::guard_rails::guard_rails(&loaded.desc, &loaded.scene);
     let scene = loaded.scene;
     anyhow::ensure!(
         integrator != IntegratorKind::Fast || scene.settings.reference_lights == ReferenceLights::Connect,
@@ -567,6 +578,9 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
     };
     for w in scene_warnings(&scene) {
         errln!("warning: {w}");
+    }
+    for r in rails {
+        errln!("warning: {r}");
     }
     let (w, h) = (window.width(), window.height());
     translucent::memory::ensure_fits(
@@ -596,6 +610,18 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
     };
     let hash = scene_hash(&loaded.fingerprint, &setup);
     let prepared = pool.install(|| prepare(scene, &opts))?;
+    // Past the cap, least recently used caches go, now that this render's are in place.
+    let mut dirs = Vec::new();
+    for mode in [&opts.cache, &opts.light_cache] {
+        if let CacheMode::Dir(d) = mode {
+            if !dirs.contains(&d) {
+                dirs.push(d);
+            }
+        }
+    }
+    for d in dirs {
+        super::cache::enforce_cap(d, args.quiet)?;
+    }
     let scene = prepared.scene();
     for r in prepared.field_reports() {
         match (&r.baked, &r.rebake_reason) {

@@ -21,6 +21,7 @@ pub mod fbm_desc;
 pub mod field;
 pub mod field_file;
 pub mod fingerprint;
+pub mod guard_rails;
 pub mod light;
 mod light_placement;
 mod load;
@@ -255,6 +256,9 @@ pub struct Scene {
     /// Per light, its identity in its description ([`Fingerprint::light`]): what an SH light
     /// cache's key holds of the light's emission. Empty for a scene not built from a file.
     pub light_identities: Vec<String>,
+    /// The scene file as it was named (empty for a scene not built from a file): what a
+    /// cache baked for it records ([`crate::field::grid::file::Provenance`]).
+    pub file: String,
     objects: Vec<Object>,
     top: Arc<top_level::TopLevel>,
 }
@@ -279,6 +283,7 @@ impl Scene {
             light_cache_files: Vec::new(),
             light_names: Vec::new(),
             light_identities: Vec::new(),
+            file: String::new(),
             objects,
             top,
         }
@@ -297,6 +302,12 @@ impl Scene {
             .get(i)
             .cloned()
             .unwrap_or_else(|| default_light_name(i))
+    }
+
+    /// The name of object `i`, `objects[i]` (its key path in the scene file): what
+    /// Cryptomatte's object mattes hash and the header's `translucent/objectIds` lists.
+    pub fn object_name(&self, i: usize) -> String {
+        format!("objects[{i}]")
     }
 
     /// The objects.

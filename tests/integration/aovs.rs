@@ -77,7 +77,7 @@ fn z_of_a_plane_is_its_distance_along_the_view_axis() {
         assert!((p.z + 5.0).abs() < 1e-5 && p.x.abs() < 3.0, "pixel {i}: P {p}");
         assert!((vec3_at(&film, "N", i) - Vec3::Z).length() < 1e-6);
         assert_eq!(film.layer("albedo").unwrap()[i], Rgb::new(0.2, 0.4, 0.6));
-        assert_eq!(channel(&film, "id")[i], 1.0);
+        assert_eq!(channel(&film, "id.object")[i], 1.0);
         assert_eq!(channel(&film, "A")[i], 1.0);
     }
     // The corner's rays are longer than 5: Z is not the ray length.
@@ -88,8 +88,8 @@ fn z_of_a_plane_is_its_distance_along_the_view_axis() {
 /// On a unit sphere at the origin the normal at a hit is its position, so the box-filtered
 /// `N` of every covered pixel equals its box-filtered `P` (to rounding) and faces the camera;
 /// inside the silhouette `N` is a unit vector up to the spread of normals over a pixel.
-/// Outside it `Z` is infinite and `id` 0; the albedo of the translucent sphere is its
-/// single-scattering albedo `sigma_s / sigma_t`.
+/// Outside it `Z` is infinite and `id` 0; the albedo of the translucent sphere (single
+/// scattering only) is its first-order reflectance, `sigma_s / sigma_t` times that of albedo 1.
 #[test]
 fn n_of_a_sphere_is_its_radial_direction() {
     let src = "[camera]\nposition = [0.0, 0.0, 4.0]\nlook_at = [0.0, 0.0, 0.0]\nfov = 40.0\nresolution = [16, 16]\n\n\
@@ -104,7 +104,7 @@ fn n_of_a_sphere_is_its_radial_direction() {
         if a == 0.0 {
             outside += 1;
             assert_eq!(channel(&film, "Z")[i], f32::INFINITY);
-            assert_eq!(channel(&film, "id")[i], 0.0);
+            assert_eq!(channel(&film, "id.object")[i], 0.0);
             assert_eq!(vec3_at(&film, "N", i), Vec3::ZERO);
             continue;
         }
@@ -112,14 +112,17 @@ fn n_of_a_sphere_is_its_radial_direction() {
         assert!((n - p).length() < 1e-5, "pixel {i}: N {n} P {p}");
         assert!(n.z > 0.0, "pixel {i}: N {n} faces away");
         let albedo = film.layer("albedo").unwrap()[i];
+        // Single scattering only: the first-order half-space reflectance of the
+        // single-scattering albedo sigma_s / sigma_t (isotropic: (1 - ln 2) / 2 of it).
+        let first = translucent::medium::visible_albedo::first_order_reflectance(0.0);
         assert!(
-            (albedo - Rgb::new(0.75, 0.5, 0.25)).abs().max_element() < 1e-6,
+            (albedo - Rgb::new(0.75, 0.5, 0.25) * first).abs().max_element() < 1e-6,
             "{albedo}"
         );
         if a == 1.0 {
             inside += 1;
             assert!((n.length() - 1.0).abs() < 0.02, "pixel {i}: |N| {}", n.length());
-            assert_eq!(channel(&film, "id")[i], 1.0);
+            assert_eq!(channel(&film, "id.object")[i], 1.0);
         }
     }
     assert!(inside > 50 && outside > 50, "{inside} {outside}");
@@ -166,7 +169,7 @@ fn assert_groups_sum_to_the_beauty(film: &Film, what: &str) {
     for (name, layer) in [("key", key), ("rim", rim), ("background", bg)] {
         assert!(layer.iter().any(|p| p.min_element() > 0.0), "{what}: {name} is black");
     }
-    for name in ["surface", "single", "multiple", "other"] {
+    for name in ["surface", "single", "multiple", "unscattered"] {
         assert!(
             film.layer(name).unwrap().iter().any(|p| p.max_element() > 0.0),
             "{what}: the scene has no {name} light"
@@ -250,7 +253,7 @@ fn aov_channels_are_read_back_from_the_exr_and_bad_names_refused() {
     let names: Vec<&str> = plain.channels.iter().map(|(n, _)| n.as_str()).collect();
     assert_eq!(names, ["A"]);
     let layers: Vec<&str> = plain.layers.iter().map(|(n, _)| n.as_str()).collect();
-    assert_eq!(layers, ["", "multiple", "other", "single", "surface"]);
+    assert_eq!(layers, ["", "multiple", "single", "surface", "unscattered"]);
 
     let out = run(&[
         "render", "s.toml", "-o", "all.exr", "--no-png", "-q", "--aov", "all", "--cache", "off",
@@ -259,21 +262,46 @@ fn aov_channels_are_read_back_from_the_exr_and_bad_names_refused() {
     let all = read_exr(&dir.path().join("all.exr")).unwrap();
     let mut names: Vec<&str> = all.channels.iter().map(|(n, _)| n.as_str()).collect();
     names.sort();
-    assert_eq!(names, ["A", "N.X", "N.Y", "N.Z", "P.X", "P.Y", "P.Z", "Z", "id"]);
+    assert_eq!(
+        names,
+        [
+            "A",
+            "CryptoMaterial00.A",
+            "CryptoMaterial01.A",
+            "CryptoMaterial02.A",
+            "CryptoObject00.A",
+            "CryptoObject01.A",
+            "CryptoObject02.A",
+            "N.X",
+            "N.Y",
+            "N.Z",
+            "P.X",
+            "P.Y",
+            "P.Z",
+            "Z",
+            "id.object"
+        ]
+    );
     let mut layers: Vec<&str> = all.layers.iter().map(|(n, _)| n.as_str()).collect();
     layers.sort();
     assert_eq!(
         layers,
         [
             "",
+            "CryptoMaterial00",
+            "CryptoMaterial01",
+            "CryptoMaterial02",
+            "CryptoObject00",
+            "CryptoObject01",
+            "CryptoObject02",
             "albedo",
             "background",
             "light_key",
             "light_rim",
             "multiple",
-            "other",
             "single",
-            "surface"
+            "surface",
+            "unscattered"
         ]
     );
     // The AOVs change nothing of the beauty and its layers.
