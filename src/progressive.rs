@@ -75,9 +75,24 @@ pub fn first_pass_spp(spp: u32) -> u32 {
 
 /// When a progressive render stops early.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct Limits {
+pub struct Limits<'a> {
     /// Wall-clock limit from the start of the render.
     pub time: Option<Duration>,
+    /// Once set, no pixel starts more samples (the Python module's Ctrl-C); the output then
+    /// says [`ProgressiveOutput::cancelled`].
+    pub cancel: Option<&'a AtomicBool>,
+}
+
+/// The EXR channel of each pixel's sample count under adaptive sampling.
+pub const SAMPLES_CHANNEL: &str = "adaptive.samples";
+
+/// Adds each pixel's sample count to `film` as [`SAMPLES_CHANNEL`] where adaptive sampling
+/// (`noise_target > 0`) made the counts differ.
+pub fn add_sample_counts(film: &mut Film, samples: &[u32], noise_target: f32) {
+    if noise_target > 0.0 {
+        film.channels
+            .push((SAMPLES_CHANNEL.to_string(), samples.iter().map(|&n| n as f32).collect()));
+    }
 }
 
 /// The state of the render after a pass.
@@ -130,6 +145,8 @@ pub struct ProgressiveOutput {
     pub passes: u32,
     /// Whether the time limit stopped the render.
     pub timed_out: bool,
+    /// Whether [`Limits::cancel`] stopped it (some pixels may have no samples).
+    pub cancelled: bool,
 }
 
 /// One pixel between passes.
@@ -185,7 +202,7 @@ fn snapshot(
 pub fn render_progressive(
     prepared: &Prepared,
     window: PixelWindow,
-    limits: Limits,
+    limits: Limits<'_>,
     on_pass: &mut dyn FnMut(&Pass),
 ) -> ProgressiveOutput {
     let start = Instant::now();
@@ -228,12 +245,17 @@ pub fn render_progressive(
     let mut stats = Stats::default();
     let mut number = 0;
     let timed_out = AtomicBool::new(false);
+    let cancelled = AtomicBool::new(false);
     loop {
         stats += states
             .par_iter_mut()
             .filter(|st| st.active)
             .map(|st| {
                 let mut s = Stats::default();
+                if limits.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                    cancelled.store(true, Ordering::Relaxed);
+                    return s;
+                }
                 // The first pass always completes, so every pixel has samples.
                 if number > 0 && deadline.is_some_and(|d| Instant::now() >= d) {
                     timed_out.store(true, Ordering::Relaxed);
@@ -289,7 +311,7 @@ pub fn render_progressive(
                 st.active = st.n < spp;
             }
         }
-        let timed = timed_out.load(Ordering::Relaxed);
+        let timed = timed_out.load(Ordering::Relaxed) || cancelled.load(Ordering::Relaxed);
         let active = states.iter().filter(|st| st.active && inside(&window, st)).count() as u64;
         on_pass(&Pass {
             number,
@@ -322,5 +344,6 @@ pub fn render_progressive(
         samples,
         passes: number,
         timed_out: timed_out.load(Ordering::Relaxed),
+        cancelled: cancelled.load(Ordering::Relaxed),
     }
 }

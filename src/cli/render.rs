@@ -720,6 +720,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
     let out = if progressive {
         let limits = translucent::progressive::Limits {
             time: args.time_limit.map(std::time::Duration::from_secs_f64),
+            cancel: None,
         };
         let mut failed = None;
         let mut on_pass = |pass: &translucent::progressive::Pass| {
@@ -735,7 +736,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
             }
             if args.checkpoint && failed.is_none() {
                 let mut film = pass.film();
-                add_sample_counts(&mut film, &pass.samples(), scene.settings.noise_target);
+                translucent::progressive::add_sample_counts(&mut film, &pass.samples(), scene.settings.noise_target);
                 if let Err(e) = write(&film, pass.elapsed) {
                     failed = Some(e);
                 }
@@ -758,7 +759,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
             if p.timed_out { ", stopped by --time-limit" } else { "" }
         );
         let mut out = p.output;
-        add_sample_counts(&mut out.film, &p.samples, scene.settings.noise_target);
+        translucent::progressive::add_sample_counts(&mut out.film, &p.samples, scene.settings.noise_target);
         out
     } else {
         let bar = RenderProgress::new(window.height() as u64, args.quiet);
@@ -790,18 +791,6 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
         print_stats(s, out.elapsed.as_secs_f64(), pool.current_num_threads())?;
     }
     Ok(())
-}
-
-/// The EXR channel of each pixel's sample count under adaptive sampling.
-pub const SAMPLES_CHANNEL: &str = "adaptive.samples";
-
-/// Adds each pixel's sample count to `film` as [`SAMPLES_CHANNEL`] where adaptive sampling
-/// (`noise_target > 0`) made the counts differ.
-fn add_sample_counts(film: &mut translucent::image::film::Film, samples: &[u32], noise_target: f32) {
-    if noise_target > 0.0 {
-        film.channels
-            .push((SAMPLES_CHANNEL.to_string(), samples.iter().map(|&n| n as f32).collect()));
-    }
 }
 
 fn print_stats(s: &Stats, secs: f64, threads: usize) -> std::io::Result<()> {

@@ -188,9 +188,31 @@ fn work(
     let progress = |done: u64, _total: u64| {
         rows.fetch_max(done, Ordering::Relaxed);
     };
-    let out = pool
-        .install(|| render_window_cancellable(&prepared, window, Some(&progress), cancel))
-        .map_err(|_| Failure::Cancelled)?;
+    let noise_target = prepared.scene().settings.noise_target;
+    let out = if noise_target > 0.0 {
+        // Adaptive sampling, as `translucent render` does it (with its sample-count channel).
+        let limits = translucent::progressive::Limits {
+            time: None,
+            cancel: Some(cancel),
+        };
+        let h = window.height() as u64;
+        let p = pool.install(|| {
+            translucent::progressive::render_progressive(&prepared, window, limits, &mut |pass| {
+                // Progress as rows: the share of pixels that stopped sampling.
+                let done = pass.pixels - pass.active;
+                rows.fetch_max(done * h / pass.pixels.max(1), Ordering::Relaxed);
+            })
+        });
+        if p.cancelled {
+            return Err(Failure::Cancelled);
+        }
+        let mut out = p.output;
+        translucent::progressive::add_sample_counts(&mut out.film, &p.samples, noise_target);
+        out
+    } else {
+        pool.install(|| render_window_cancellable(&prepared, window, Some(&progress), cancel))
+            .map_err(|_| Failure::Cancelled)?
+    };
     let scene = prepared.scene();
     Ok(Rendered {
         meta: exr_meta(scene, &setup, &hash, window, Some(out.elapsed)),
