@@ -45,6 +45,7 @@ use crate::geometry::Shape;
 use crate::medium::dipole::Dipole;
 use crate::medium::fresnel::fr_dielectric;
 use crate::medium::tabulated_profile::TabulatedProfile;
+use crate::medium::visible_albedo::visible_albedo;
 use crate::medium::{Medium, MultipleScattering};
 use crate::sampling::{mix64, Pcg32};
 use crate::scene::Scene;
@@ -201,8 +202,9 @@ fn transmitted_irradiance_each(
 
 /// The homogeneous dipole of `m`: its coefficients at the mean density and colour over
 /// `points` (object space); with the tabulated profile of the same coefficients where the
-/// material asks for it (the scene builder has checked that the table has its `eta`).
-fn homogeneous_profiles(m: &Medium, points: &[Vec3]) -> (Dipole, Option<TabulatedProfile>) {
+/// material asks for it (the scene builder has checked that the table has its `eta`), and
+/// those coefficients `(sigma_a, sigma_s)`.
+fn homogeneous_profiles(m: &Medium, points: &[Vec3]) -> (Dipole, Option<TabulatedProfile>, (Rgb, Rgb)) {
     let (mut d_sum, mut dc_sum) = (0.0f64, [0.0f64; 3]);
     for &p in points {
         let d = m.density().eval(p) as f64;
@@ -220,7 +222,47 @@ fn homogeneous_profiles(m: &Medium, points: &[Vec3]) -> (Dipole, Option<Tabulate
     let tabulated = (m.multiple() == MultipleScattering::Tabulated).then(|| {
         TabulatedProfile::new(sigma_a, sigma_s, m.g(), m.eta()).expect("the scene builder checks the tabulated eta")
     });
-    (Dipole::new(sigma_a, sigma_s, m.g(), m.eta()), tabulated)
+    (
+        Dipole::new(sigma_a, sigma_s, m.g(), m.eta()),
+        tabulated,
+        (sigma_a, sigma_s),
+    )
+}
+
+/// The local colour of a medium whose colour field varies (a painted texture, fbm, a grid):
+/// each irradiance point's power is scaled by `R(c(x_i)) / R(mean)`, the visible diffuse
+/// reflectance ([`visible_albedo`]: the dipole's or the table's total diffuse reflectance) of
+/// the coefficients at the point's colour over that of the cloud's mean coefficients. The
+/// profile's shape stays the mean's (one dipole per cloud, so the octree's clusters stay
+/// exact sums), and the colour enters where the light does, at the entry points, as Cycles
+/// reads its subsurface colour at the entry. Uniformly lit, a region of one colour wider than
+/// the diffusion radius exits `E R(c)`: the painted colour is the colour rendered.
+struct Tint {
+    /// The visible reflectance of the cloud's mean coefficients, per channel.
+    mean: Rgb,
+}
+
+impl Tint {
+    /// The tint of `m`, whose cloud has mean coefficients `sigma_a`, `sigma_s`; `None` for a
+    /// constant colour (every point is the mean).
+    fn of(m: &Medium, sigma_a: Rgb, sigma_s: Rgb) -> Option<Tint> {
+        if matches!(m.colour(), crate::field::ColourField::Constant(_)) {
+            return None;
+        }
+        Some(Tint {
+            mean: visible_albedo(sigma_a, sigma_s, m.g(), m.eta(), m.multiple()),
+        })
+    }
+
+    /// `R(c(local)) / R(mean)` per channel (1 where the mean reflects nothing). The density
+    /// cancels in `R` (a ratio of coefficients), except where it is 0 (nothing scatters).
+    fn at(&self, m: &Medium, local: Vec3) -> Rgb {
+        let d = m.density().eval(local);
+        let sigma_s = m.sigma_s() * m.colour().eval(local) * d;
+        let sigma_a = (m.sigma_t() * d - sigma_s).max(Rgb::ZERO);
+        let r = visible_albedo(sigma_a, sigma_s, m.g(), m.eta(), m.multiple());
+        Rgb::from_array([0, 1, 2].map(|c| if self.mean[c] > 0.0 { r[c] / self.mean[c] } else { 1.0 }))
+    }
 }
 
 /// Irradiance sample points computed in this process so far: a timing-free check that a
@@ -271,7 +313,8 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
             };
             POINTS_COMPUTED.fetch_add(samples.len() as u64, Ordering::Relaxed);
             let local: Vec<Vec3> = samples.iter().map(|s| s.4).collect();
-            let (dipole, tabulated) = homogeneous_profiles(m, &local);
+            let (dipole, tabulated, (sigma_a, sigma_s)) = homogeneous_profiles(m, &local);
+            let tint = Tint::of(m, sigma_a, sigma_s);
             let groups = settings.aovs.lights;
             let lights = scene.lights.len();
             // Per point: the sample over every light, and each light's power where light
@@ -279,7 +322,7 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
             let points: Vec<(SamplePoint, Vec<Rgb>)> = samples
                 .par_iter()
                 .enumerate()
-                .map(|(k, &(p, normal, shading, area, _))| {
+                .map(|(k, &(p, normal, shading, area, local))| {
                     let mut rng = Pcg32::new(object_seed, k as u64 + 1);
                     let mut stats = Stats::default();
                     let mut ctx = Context::new(scene, &mut rng, &mut stats);
@@ -292,12 +335,9 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
                         m.eta(),
                         groups.then_some(per.as_mut_slice()),
                     );
-                    let point = SamplePoint {
-                        p,
-                        area,
-                        power: e * area,
-                    };
-                    (point, per.into_iter().map(|e| e * area).collect())
+                    let a = area * tint.as_ref().map_or(Rgb::ONE, |t| t.at(m, local));
+                    let point = SamplePoint { p, area, power: e * a };
+                    (point, per.into_iter().map(|e| e * a).collect())
                 })
                 .collect();
             let octree = Octree::new(points.iter().map(|(s, _)| *s).collect());
@@ -429,6 +469,67 @@ mod tests {
         assert_eq!(cloud.exit_factor(ft, 1.0), Rgb::splat(ft / PI));
         // The far side, which no light reaches, receives only what diffuses around: nothing.
         assert!(cloud.radiant_exitance(-pole).max_element() < 1e-6 * m);
+    }
+
+    /// A painted colour is the colour rendered (issue 27): on a sphere whose colour field is
+    /// white in some regions and dark grey in others, two points equally lit (the same height
+    /// under a light from above) deep inside regions of either colour exit in the ratio of the
+    /// two colours' visible diffuse reflectances, not in the ratio 1 of one mean dipole.
+    #[test]
+    fn a_painted_colour_is_the_colour_the_dipole_renders() {
+        let scene = sphere_scene(
+            "sigma_a = [2, 2, 2]\nsigma_s = [18, 18, 18]\neta = 1.3\nmultiple_scattering = \"dipole\"\n\
+             colour = { type = \"fbm_blend\", a = [1, 1, 1], b = [0.2, 0.2, 0.2], octaves = 1, frequency = 1.5, scale = 30, seed = 4 }",
+            "dipole_points = 100000",
+        );
+        let prepared = Prepared::procedural(scene);
+        let m = prepared.scene().objects()[0].medium().unwrap();
+        let cloud = fast_of(&prepared).dipole(0).expect("a cloud");
+        // Points at height 0.9 whose neighbourhood (0.25 across, five diffusion lengths) is of
+        // one colour.
+        let uniform = |p: Vec3| {
+            let c = m.colour().eval(p);
+            let (t, b) = p.any_orthonormal_pair();
+            (0..48)
+                .all(|k| {
+                    let a = k as f32 * 0.7;
+                    let r = 0.25 * ((k % 6) as f32 + 1.0) / 6.0;
+                    let q = (p + r * (a.cos() * t + a.sin() * b)).normalize();
+                    (m.colour().eval(q) - c).abs().max_element() < 1e-6
+                })
+                .then_some(c.x)
+        };
+        // The first height (from the top) whose ring holds both.
+        let (mut white, mut grey) = (None, None);
+        for z in [0.95f32, 0.92, 0.9, 0.88, 0.85, 0.82, 0.8] {
+            let r = (1.0 - z * z).sqrt();
+            let (mut w, mut g) = (None, None);
+            for i in 0..360 {
+                let phi = i as f32 * std::f32::consts::TAU / 360.0;
+                let p = Vec3::new(r * phi.cos(), r * phi.sin(), z);
+                match uniform(p) {
+                    Some(c) if c > 0.99 => w = w.or(Some(p)),
+                    Some(c) if c < 0.21 => g = g.or(Some(p)),
+                    _ => {}
+                }
+            }
+            if w.is_some() && g.is_some() {
+                (white, grey) = (w, g);
+                break;
+            }
+        }
+        let (white, grey) = (white.expect("a white region"), grey.expect("a grey region"));
+        let reflectance = |c: f32| {
+            let sigma_s = m.sigma_s() * c;
+            visible_albedo(m.sigma_t() - sigma_s, sigma_s, m.g(), m.eta(), m.multiple()).x
+        };
+        let expected = reflectance(1.0) / reflectance(0.2);
+        let measured = cloud.radiant_exitance(white).x / cloud.radiant_exitance(grey).x;
+        assert!(expected > 3.0, "{expected}");
+        assert!(
+            (measured / expected - 1.0).abs() < 0.1,
+            "white over grey exitance {measured}, expected {expected}"
+        );
     }
 
     /// The tabulated profile in the same sum (issue 29): at the lit pole of a sphere of 90 mean
