@@ -308,28 +308,13 @@ mod tests {
                    [[lights]]\ntype = \"point\"\nposition = [-3, 1, 2]\nintensity = [2, 2, 2]\n";
         let s = parse_scene("delta", src).unwrap().scene;
         let (mut a, mut b) = (Pcg32::new(5, 5), Pcg32::new(5, 5));
-        let mut stats = Stats::default();
         let p = Vec3::Z;
-        let l = highlights(
-            &mut Context::new(&s, &mut a, &mut stats),
-            p,
-            p,
-            p,
-            Vec3::Z,
-            0.3,
-            1.5,
-            HighlightSampling::Mis,
-        );
-        let k = highlights(
-            &mut Context::new(&s, &mut b, &mut stats),
-            p,
-            p,
-            p,
-            Vec3::Z,
-            0.3,
-            1.5,
-            HighlightSampling::LightOnly,
-        );
+        let run = |rng: &mut Pcg32, how| {
+            let mut stats = Stats::default();
+            highlights(&mut Context::new(&s, rng, &mut stats), p, p, p, Vec3::Z, 0.3, 1.5, how)
+        };
+        let l = run(&mut a, HighlightSampling::Mis);
+        let k = run(&mut b, HighlightSampling::LightOnly);
         assert_eq!(l, k);
         assert!(l.max_element() > 0.0);
         assert_eq!(a.next_u32(), b.next_u32());
