@@ -186,11 +186,12 @@ class Image:
     @property
     def layers(self) -> dict[str, FloatArray]:
         """``combined`` (a view of the beauty's RGB), ``surface``, ``single``, ``multiple``,
-        ``other``: each (H, W, 3)."""
+        ``unscattered``: each (H, W, 3)."""
     @property
     def aovs(self) -> dict[str, FloatArray]:
         """``A`` (alpha) and those ``render.aovs`` asks for: ``Z``, ``id`` (H, W); ``P``, ``N``,
-        ``albedo`` (H, W, 3)."""
+        ``albedo`` (H, W, 3); ``CryptoObject00`` ... ``CryptoMaterial02`` (H, W, 4); with
+        ``render.noise_target``, ``adaptive`` (each pixel's sample count) (H, W)."""
     @property
     def lights(self) -> dict[str, FloatArray]:
         """The light groups (``render.aovs`` with ``lights``): (H, W, 3) per light by name, and

@@ -174,10 +174,12 @@ impl Image {
             }
         }
         for (prefix, members) in groups {
-            if members.len() == 1 && members[0].0 == prefix {
+            // A layer of one channel (`A`, `Z`, `id.object`, `adaptive.samples`) is an (H, W)
+            // array under its layer's name.
+            if members.len() == 1 {
                 let (name, values) = members.into_iter().next().expect("one member");
                 let array = owned(py, &[h, w], values)?;
-                aovs.set_item(&name, &array)?;
+                aovs.set_item(&prefix, &array)?;
                 film_channels.push((
                     name,
                     Source {
@@ -275,14 +277,16 @@ impl Image {
     }
 
     /// The layers, each `(H, W, 3)`: `combined` (a view of the beauty's RGB), `surface`,
-    /// `single`, `multiple`, `other`.
+    /// `single`, `multiple`, `unscattered`.
     #[getter]
     fn layers<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         self.layers.bind(py).copy()
     }
 
-    /// The AOVs: `A` (alpha), and those `render.aovs` asks for: `Z` and `id` `(H, W)`, `P`, `N`
-    /// and `albedo` `(H, W, 3)`.
+    /// The AOVs: `A` (alpha), and those `render.aovs` asks for: `Z` and `id` (the EXR's
+    /// `id.object`) `(H, W)`, `P`, `N` and `albedo` `(H, W, 3)`, Cryptomatte's `CryptoObject00`
+    /// ... `(H, W, 4)`; under adaptive sampling `adaptive` (the EXR's `adaptive.samples`,
+    /// each pixel's sample count) `(H, W)`.
     #[getter]
     fn aovs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         self.aovs.bind(py).copy()

@@ -2,6 +2,7 @@
 errors with the CLI's messages, the GIL released, cancellation and progress."""
 
 import os
+import re
 import signal
 import threading
 
@@ -38,6 +39,21 @@ def test_caches_off_and_a_crop_match_the_cli_too(tmp_path, cli):
     assert ours.read_bytes() == theirs.read_bytes()
 
 
+def test_adaptive_sampling_matches_the_cli_byte_for_byte(tmp_path, cli):
+    scene = tiny(width=16, height=12)
+    scene.render_settings.spp = 32
+    scene.render_settings.noise_target = 0.05
+    img = scene.render(threads=2)
+    counts = img.aovs["adaptive"]
+    assert counts.shape == (12, 16) and counts.min() >= 8 and counts.max() <= 32
+    ours = tmp_path / "python.exr"
+    img.write(ours, reproducible=True)
+    theirs = tmp_path / "cli.exr"
+    cli("render", ROOT / "volumes" / "default.toml", "--spp", 32, "--noise-target", 0.05, "--size", "16x12",
+        "-j", 1, "--reproducible", "--no-png", "-q", "-o", theirs)
+    assert ours.read_bytes() == theirs.read_bytes()
+
+
 def test_the_render_time_is_in_the_header_unless_reproducible(tmp_path):
     img = tiny().render()
     img.write(tmp_path / "a.exr", reproducible=True)
@@ -56,21 +72,24 @@ def test_arrays_dtype_shape_and_strides():
     assert b.dtype == np.float32 and b.shape == (h, w, 4)
     assert b.strides == (w * 16, 16, 4) and b.flags.c_contiguous
     assert not b.flags.writeable
-    assert set(img.layers) == {"combined", "surface", "single", "multiple", "other"}
+    assert set(img.layers) == {"combined", "surface", "single", "multiple", "unscattered"}
     for name, layer in img.layers.items():
         assert layer.dtype == np.float32 and layer.shape == (h, w, 3), name
     # combined is a view of the beauty's RGB; the others own the renderer's buffers.
     assert np.shares_memory(img.layers["combined"], b)
     assert img.layers["single"].strides == (w * 12, 12, 4)
-    assert set(img.aovs) == {"A", "Z", "P", "N", "albedo", "id"}
+    crypto = {f"Crypto{kind}0{rank}" for kind in ("Object", "Material") for rank in range(3)}
+    assert set(img.aovs) == {"A", "Z", "P", "N", "albedo", "id"} | crypto
     for name in ("A", "Z", "id"):
         assert img.aovs[name].shape == (h, w) and img.aovs[name].strides == (w * 4, 4)
     for name in ("P", "N", "albedo"):
         assert img.aovs[name].shape == (h, w, 3)
+    for name in crypto:
+        assert img.aovs[name].shape == (h, w, 4), name
     assert set(img.lights) == {"light0", "light1", "light2", "background"}
     np.testing.assert_array_equal(b[..., 3], img.aovs["A"])
     # The four layers sum to the combined image, and the light groups to the beauty.
-    parts = sum(img.layers[n] for n in ("surface", "single", "multiple", "other"))
+    parts = sum(img.layers[n] for n in ("surface", "single", "multiple", "unscattered"))
     np.testing.assert_allclose(parts, img.layers["combined"], rtol=1e-5, atol=1e-6)
     groups = sum(img.lights.values())
     np.testing.assert_allclose(groups, img.layers["combined"], rtol=1e-4, atol=1e-5)
@@ -111,8 +130,13 @@ def test_a_render_too_large_for_memory_is_not_enough_memory(tmp_path, cli):
         scene.render()
     r = cli("render", ROOT / "volumes" / "default.toml", "--size", "32768x32768", "-q", "-o", tmp_path / "x.exr",
             check=False)
-    # The CLI names its flag beside the key.
-    assert r.stderr.replace("(--size or camera.resolution)", "(camera.resolution)").endswith(f"error: {e.value}\n")
+    # The CLI names its flag beside the key. The free memory (and so the size that would fit)
+    # can move between the two calls: those numbers are compared as placeholders.
+    def masked(text):
+        return re.sub(r"[0-9.]+ GiB are available; at most about [0-9]+ x [0-9]+", "N GiB are available; at most about W x H", text)
+
+    assert masked(r.stderr.replace("(--size or camera.resolution)", "(camera.resolution)")).endswith(
+        masked(f"error: {e.value}\n"))
 
 
 def test_an_image_that_cannot_be_written_is_an_image_error(tmp_path):
