@@ -60,7 +60,27 @@ fn direct(ctx: &mut Context, p: Vec3, n: Vec3, ns: Vec3, environment: bool, f: i
 /// its mirrored ray sees ([`mirror_sees_area_lights`]), and point and directional lights have
 /// no reflection there.
 pub fn boundary_highlights(ctx: &mut Context, p: Vec3, n: Vec3, ns: Vec3, wo: Vec3, roughness: f32, eta: f32) -> Rgb {
-    highlights(ctx, p, n, ns, wo, roughness, eta, HighlightSampling::Mis)
+    let b = Glossy {
+        p,
+        n,
+        ns,
+        wo,
+        roughness,
+        eta,
+    };
+    highlights(ctx, &b, HighlightSampling::Mis)
+}
+
+/// A point of a rough dielectric boundary seen from `wo`: position, geometric and shading
+/// normals (outward, on `wo`'s side), GGX roughness and relative index.
+#[derive(Clone, Copy, Debug)]
+struct Glossy {
+    p: Vec3,
+    n: Vec3,
+    ns: Vec3,
+    wo: Vec3,
+    roughness: f32,
+    eta: f32,
 }
 
 /// How [`highlights`] estimates a rough boundary's reflection of area lights.
@@ -78,18 +98,16 @@ fn is_area(light: &Light) -> bool {
     !light.is_delta() && light.environment().is_none()
 }
 
-/// [`boundary_highlights`] with the estimator for area lights chosen by `how`.
-#[allow(clippy::too_many_arguments)]
-fn highlights(
-    ctx: &mut Context,
-    p: Vec3,
-    n: Vec3,
-    ns: Vec3,
-    wo: Vec3,
-    roughness: f32,
-    eta: f32,
-    how: HighlightSampling,
-) -> Rgb {
+/// [`boundary_highlights`] at `b` with the estimator for area lights chosen by `how`.
+fn highlights(ctx: &mut Context, b: &Glossy, how: HighlightSampling) -> Rgb {
+    let Glossy {
+        p,
+        n,
+        ns,
+        wo,
+        roughness,
+        eta,
+    } = *b;
     if mirror_sees_area_lights(roughness) {
         return Rgb::ZERO;
     }
@@ -124,25 +142,23 @@ fn highlights(
         // Drawn only where an area light may be met, so scenes of point and directional
         // lights draw what they drew before.
         let u = ctx.get2d(Dim::Highlight);
-        sum += lobe_sampled_lights(ctx, p, n, ns, wo, roughness, eta, u);
+        sum += lobe_sampled_lights(ctx, b, u);
     }
     sum
 }
 
-/// The lobe-sampled half of the MIS: one direction from the GGX lobe at `p` (2D sample `u`)
+/// The lobe-sampled half of the MIS: one direction from the GGX lobe at `b` (2D sample `u`)
 /// and every area light it meets, each shadowed as its light samples are (area lights do
 /// not occlude one another, as in light sampling), weighted `p_lobe / (p_lobe + N p_light)`.
-#[allow(clippy::too_many_arguments)]
-fn lobe_sampled_lights(
-    ctx: &mut Context,
-    p: Vec3,
-    n: Vec3,
-    ns: Vec3,
-    wo: Vec3,
-    roughness: f32,
-    eta: f32,
-    u: glam::Vec2,
-) -> Rgb {
+fn lobe_sampled_lights(ctx: &mut Context, b: &Glossy, u: glam::Vec2) -> Rgb {
+    let Glossy {
+        p,
+        n,
+        ns,
+        wo,
+        roughness,
+        eta,
+    } = *b;
     let Some(wi) = sample_ggx_reflection(wo, ns, roughness, u) else {
         return Rgb::ZERO;
     };
@@ -229,7 +245,15 @@ mod tests {
         let (mut sum, mut sum2) = (Rgb::ZERO, Rgb::ZERO);
         for _ in 0..samples {
             let ctx = &mut Context::new(s, &mut rng, &mut stats);
-            let l = highlights(ctx, p, p, p, wo, roughness, 1.5, how);
+            let b = Glossy {
+                p,
+                n: p,
+                ns: p,
+                wo,
+                roughness,
+                eta: 1.5,
+            };
+            let l = highlights(ctx, &b, how);
             sum += l;
             sum2 += l * l;
         }
@@ -311,7 +335,15 @@ mod tests {
         let p = Vec3::Z;
         let run = |rng: &mut Pcg32, how| {
             let mut stats = Stats::default();
-            highlights(&mut Context::new(&s, rng, &mut stats), p, p, p, Vec3::Z, 0.3, 1.5, how)
+            let b = Glossy {
+                p,
+                n: p,
+                ns: p,
+                wo: Vec3::Z,
+                roughness: 0.3,
+                eta: 1.5,
+            };
+            highlights(&mut Context::new(&s, rng, &mut stats), &b, how)
         };
         let l = run(&mut a, HighlightSampling::Mis);
         let k = run(&mut b, HighlightSampling::LightOnly);
