@@ -200,21 +200,20 @@ fn transmitted_irradiance_each(
     e
 }
 
-/// The homogeneous dipole of `m`: its coefficients at the mean density and colour over
-/// `points` (object space); with the tabulated profile of the same coefficients where the
-/// material asks for it (the scene builder has checked that the table has its `eta`), and
-/// those coefficients `(sigma_a, sigma_s)`.
-fn homogeneous_profiles(m: &Medium, points: &[Vec3]) -> (Dipole, Option<TabulatedProfile>, (Rgb, Rgb)) {
+/// The homogeneous dipole of `m`: its coefficients at the mean density and colour over the
+/// `(density, colour)` of its irradiance points; with the tabulated profile of the same
+/// coefficients where the material asks for it (the scene builder has checked that the table
+/// has its `eta`), and those coefficients `(sigma_a, sigma_s)`.
+fn homogeneous_profiles(m: &Medium, fields: &[(f32, Rgb)]) -> (Dipole, Option<TabulatedProfile>, (Rgb, Rgb)) {
     let (mut d_sum, mut dc_sum) = (0.0f64, [0.0f64; 3]);
-    for &p in points {
-        let d = m.density().eval(p) as f64;
-        let c = m.colour().eval(p);
+    for &(d, c) in fields {
+        let d = d as f64;
         d_sum += d;
         for k in 0..3 {
             dc_sum[k] += d * c[k] as f64;
         }
     }
-    let n = points.len().max(1) as f64;
+    let n = fields.len().max(1) as f64;
     let d_mean = (d_sum / n) as f32;
     let dc_mean = Rgb::new((dc_sum[0] / n) as f32, (dc_sum[1] / n) as f32, (dc_sum[2] / n) as f32);
     let sigma_s = m.sigma_s() * dc_mean;
@@ -254,11 +253,11 @@ impl Tint {
         })
     }
 
-    /// `R(c(local)) / R(mean)` per channel (1 where the mean reflects nothing). The density
-    /// cancels in `R` (a ratio of coefficients), except where it is 0 (nothing scatters).
-    fn at(&self, m: &Medium, local: Vec3) -> Rgb {
-        let d = m.density().eval(local);
-        let sigma_s = m.sigma_s() * m.colour().eval(local) * d;
+    /// `R(c) / R(mean)` per channel at a point of density `d` and colour `c` (1 where the mean
+    /// reflects nothing). The density cancels in `R` (a ratio of coefficients), except where it
+    /// is 0 (nothing scatters).
+    fn at(&self, m: &Medium, d: f32, c: Rgb) -> Rgb {
+        let sigma_s = m.sigma_s() * c * d;
         let sigma_a = (m.sigma_t() * d - sigma_s).max(Rgb::ZERO);
         let r = visible_albedo(sigma_a, sigma_s, m.g(), m.eta(), m.multiple());
         Rgb::from_array([0, 1, 2].map(|c| if self.mean[c] > 0.0 { r[c] / self.mean[c] } else { 1.0 }))
@@ -312,8 +311,13 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
                 Shape::Plane(_) | Shape::Cuboid(_) => return None,
             };
             POINTS_COMPUTED.fetch_add(samples.len() as u64, Ordering::Relaxed);
-            let local: Vec<Vec3> = samples.iter().map(|s| s.4).collect();
-            let (dipole, tabulated, (sigma_a, sigma_s)) = homogeneous_profiles(m, &local);
+            // The density and colour at each point, evaluated once: for the mean coefficients
+            // and for each point's tint.
+            let fields: Vec<(f32, Rgb)> = samples
+                .iter()
+                .map(|s| (m.density().eval(s.4), m.colour().eval(s.4)))
+                .collect();
+            let (dipole, tabulated, (sigma_a, sigma_s)) = homogeneous_profiles(m, &fields);
             let tint = Tint::of(m, sigma_a, sigma_s);
             let groups = settings.aovs.lights;
             let lights = scene.lights.len();
@@ -322,7 +326,7 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
             let points: Vec<(SamplePoint, Vec<Rgb>)> = samples
                 .par_iter()
                 .enumerate()
-                .map(|(k, &(p, normal, shading, area, local))| {
+                .map(|(k, &(p, normal, shading, area, _))| {
                     let mut rng = Pcg32::new(object_seed, k as u64 + 1);
                     let mut stats = Stats::default();
                     let mut ctx = Context::new(scene, &mut rng, &mut stats);
@@ -335,7 +339,7 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
                         m.eta(),
                         groups.then_some(per.as_mut_slice()),
                     );
-                    let a = area * tint.as_ref().map_or(Rgb::ONE, |t| t.at(m, local));
+                    let a = area * tint.as_ref().map_or(Rgb::ONE, |t| t.at(m, fields[k].0, fields[k].1));
                     let point = SamplePoint { p, area, power: e * a };
                     (point, per.into_iter().map(|e| e * a).collect())
                 })
