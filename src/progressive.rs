@@ -61,10 +61,15 @@ pub fn max_passes(spp: u32) -> u32 {
     let mut n = first_pass_spp(spp);
     let mut passes = 1;
     while n < spp {
-        n = n.saturating_mul(2).min(spp);
+        n = next_pass_spp(n, spp);
         passes += 1;
     }
     passes
+}
+
+/// The sample count of the pass after one that took pixels to `n`: double, at most `spp`.
+fn next_pass_spp(n: u32, spp: u32) -> u32 {
+    n.saturating_mul(2).min(spp)
 }
 
 /// The sample count of the first pass for a pixel budget of `spp`: `spp / 16`, at least 8
@@ -105,7 +110,7 @@ pub struct Pass<'a> {
     pub pixels: u64,
     /// Wall time so far.
     pub elapsed: Duration,
-    /// Whether the time limit ended this pass (no pass follows).
+    /// Whether the time limit (or [`Limits::cancel`]) ended this pass (no pass follows).
     pub timed_out: bool,
     pixels_state: &'a [PixelState],
     prepared: &'a Prepared,
@@ -170,7 +175,7 @@ impl PixelState {
     /// The error of the pixel's mean luminance relative to `max(mean, floor)`; infinite with
     /// fewer than two samples.
     fn error(&self, floor: f64) -> f64 {
-        let k = self.finite_samples();
+        let k = self.finite as f64;
         if k < 2.0 {
             return f64::INFINITY;
         }
@@ -179,8 +184,9 @@ impl PixelState {
         (var / k).sqrt() / mean.max(floor)
     }
 
-    fn finite_samples(&self) -> f64 {
-        self.finite as f64
+    /// The pixel's layers: the mean over its samples.
+    fn mean(&self) -> Layers {
+        self.sum * Rgb::splat(1.0 / self.n.max(1) as f32)
     }
 }
 
@@ -193,7 +199,7 @@ fn snapshot(
     states
         .par_iter()
         .filter(|st| inside(window, st))
-        .map(|st| (st.sum * Rgb::splat(1.0 / st.n.max(1) as f32), aov(st)))
+        .map(|st| (st.mean(), aov(st)))
         .unzip()
 }
 
@@ -326,13 +332,13 @@ pub fn render_progressive(
         if timed || active == 0 || target >= spp {
             break;
         }
-        target = target.saturating_mul(2).min(spp);
+        target = next_pass_spp(target, spp);
     }
     let samples = states.iter().filter(|st| inside(&window, st)).map(|st| st.n).collect();
     let (pixels, aovs): (Vec<Layers>, Vec<AovValues>) = states
         .into_par_iter()
         .filter(|st| inside(&window, st))
-        .map(|st| (st.sum * Rgb::splat(1.0 / st.n.max(1) as f32), st.aov.finish()))
+        .map(|st| (st.mean(), st.aov.finish()))
         .unzip();
     let film = film_with_aovs(prepared, window.width(), window.height(), pixels, &aovs);
     ProgressiveOutput {
