@@ -16,40 +16,13 @@
 //! bakes outside the timing). Run alone: `cargo bench --bench cache_render -- light_path`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use glam::Vec2;
-use std::hint::black_box;
 
-use translucent::geometry::Ray;
 use translucent::prepare::{prepare, CacheMode, PrepareOptions, Prepared};
-use translucent::sampling::Pcg32;
 use translucent::scene::{parse_scene, Scene, DEFAULT_SCENE};
 use translucent::stats::Stats;
 
-/// Camera rays through a grid of pixels that hit the sphere.
-fn rays(scene: &Scene, n: u32) -> Vec<Ray> {
-    let (w, h) = (scene.camera.width, scene.camera.height);
-    let mut v = Vec::new();
-    for j in 0..n {
-        for i in 0..n {
-            let r = scene
-                .camera
-                .ray(w * (2 * i + 1) / (2 * n), h * (2 * j + 1) / (2 * n), Vec2::splat(0.5));
-            if scene.intersect(&r, 0.0, f32::INFINITY).is_some() {
-                v.push(r);
-            }
-        }
-    }
-    v
-}
-
-fn shade_all(prepared: &Prepared, rays: &[Ray]) -> Stats {
-    let mut stats = Stats::default();
-    let mut rng = Pcg32::new(1, 1);
-    for r in rays {
-        black_box(prepared.shade_point(r, &mut rng, &mut stats));
-    }
-    stats
-}
+mod common;
+use common::{rays, shade_all};
 
 fn bench(c: &mut Criterion) {
     let off = parse_scene("default", DEFAULT_SCENE).unwrap();

@@ -14,15 +14,16 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use glam::{Vec2, Vec3};
+use glam::Vec3;
 
 use translucent::field::grid::bake::bake;
-use translucent::geometry::{Aabb, Ray};
-use translucent::prepare::{prepare, CacheMode, PrepareOptions, Prepared};
-use translucent::sampling::Pcg32;
+use translucent::geometry::Aabb;
+use translucent::prepare::{prepare, CacheMode, PrepareOptions};
 use translucent::scene::{parse_scene, Scene, DEFAULT_CACHE_RESOLUTION, DEFAULT_SCENE};
-use translucent::stats::Stats;
 use translucent::texture::{Encoding, Texture};
+
+mod common;
+use common::{rays, shade_all};
 
 /// A `n x n` RGB PNG of dark veins (ridges of two sine waves) on a warm ground.
 fn write_veins(path: &Path, n: u32) {
@@ -48,32 +49,6 @@ fn scene_with_colour(colour: &str) -> Scene {
     let line = DEFAULT_SCENE.lines().find(|l| l.starts_with("colour = ")).unwrap();
     let src = DEFAULT_SCENE.replace(line, &format!("colour = {colour}"));
     parse_scene("default", &src).unwrap().scene
-}
-
-/// Camera rays through a grid of pixels that hit the sphere.
-fn rays(scene: &Scene, n: u32) -> Vec<Ray> {
-    let (w, h) = (scene.camera.width, scene.camera.height);
-    let mut v = Vec::new();
-    for j in 0..n {
-        for i in 0..n {
-            let r = scene
-                .camera
-                .ray(w * (2 * i + 1) / (2 * n), h * (2 * j + 1) / (2 * n), Vec2::splat(0.5));
-            if scene.intersect(&r, 0.0, f32::INFINITY).is_some() {
-                v.push(r);
-            }
-        }
-    }
-    v
-}
-
-fn shade_all(prepared: &Prepared, rays: &[Ray]) -> Stats {
-    let mut stats = Stats::default();
-    let mut rng = Pcg32::new(1, 1);
-    for r in rays {
-        black_box(prepared.shade_point(r, &mut rng, &mut stats));
-    }
-    stats
 }
 
 fn bench(c: &mut Criterion) {
