@@ -768,7 +768,10 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
         bar.finish();
         out
     };
-    write(&out.film, out.elapsed)?;
+    // With --checkpoint the last pass's outputs are the final ones (the same film): written.
+    if !(progressive && args.checkpoint) {
+        write(&out.film, out.elapsed)?;
+    }
     let s = &out.stats;
     errln!(
         "rendered {}x{} at {} spp in {:.2} s: {} shaded points, {:.0} density evaluations per shaded point ({} noise evaluations, {} cache lookups in all) -> {}",
