@@ -84,7 +84,16 @@ fn shade_all(scene: &Scene, segs: &[ViewSegment], rng: &mut Pcg32, stats: &mut S
     let ctx = &mut Context::new(scene, rng, stats);
     for seg in segs {
         let m = scene.objects()[seg.object].medium().unwrap();
-        sum += with_fields!(m.density(), m.colour(), |d, c| single_scatter(ctx, m, d, c, seg, &[])).radiance;
+        sum += with_fields!(m.density(), m.colour(), |d, c| single_scatter(
+            ctx,
+            m,
+            d,
+            c,
+            seg,
+            &[],
+            None
+        ))
+        .radiance;
     }
     sum
 }

@@ -58,6 +58,7 @@ fn write_info(loaded: &LoadedScene) -> Result<String, TextError> {
         }
     }
     print_light_info(&mut out, &loaded.scene)?;
+    print_multiple_info(&mut out, &loaded.scene)?;
     print_environment(&mut out, &loaded.scene)?;
     let w = estimate_work(&loaded.scene);
     writeln!(out, "# estimated work (from one primary ray per pixel)")?;
@@ -304,6 +305,51 @@ fn print_derived_coefficients(out: &mut String, desc: &SceneDesc, scene: &Scene)
             s.y,
             s.z,
             tr.eta()
+        )?;
+    }
+    Ok(())
+}
+
+/// Per translucent object, which multiple-scattering model serves it; for the cache, its grid,
+/// paths and band, and the rule's figure (the optical depth per voxel against
+/// [`crate::integrator::ms_cache::MAX_VOXEL_OPTICAL_DEPTH`]).
+fn print_multiple_info(out: &mut String, scene: &Scene) -> fmt::Result {
+    use crate::integrator::ms_cache::{grids_per_light, voxel_optical_depth, MAX_VOXEL_OPTICAL_DEPTH};
+    use crate::medium::MultipleScattering;
+    for (i, o) in scene.objects().iter().enumerate() {
+        let Some(m) = o.medium() else { continue };
+        let model = match m.multiple() {
+            MultipleScattering::None => "none (single scattering only)",
+            MultipleScattering::Dipole => "the dipole (Jensen et al. 2001), hierarchically over irradiance points",
+            MultipleScattering::Tabulated => "the tabulated profile, hierarchically over irradiance points",
+            MultipleScattering::Cache => "the multiple-scattering cache",
+        };
+        if m.multiple() != MultipleScattering::Cache {
+            writeln!(out, "# multiple scattering   object {i}: {model}")?;
+            continue;
+        }
+        let c = scene.settings.ms_cache;
+        let h = crate::prepare::light_cache::voxel_size(c.resolution, o.shape());
+        let depth = voxel_optical_depth(m, h);
+        let verdict = if depth <= MAX_VOXEL_OPTICAL_DEPTH {
+            "within the bound: the cache serves it".to_string()
+        } else {
+            format!(
+                "above the bound: the medium is optically thick per voxel, where a diffusion profile                  (multiple_scattering = \"dipole\" or \"tabulated\") is the right tool, or raise ms_cache_resolution                  to {} or more",
+                (c.resolution as f32 * depth / MAX_VOXEL_OPTICAL_DEPTH).ceil()
+            )
+        };
+        writeln!(
+            out,
+            "# multiple scattering   object {i}: {model}, {} voxels across (ms_cache_resolution), {} paths per voxel, \
+             band {} ({} grids per light, {} light(s)); baked once, shared by every frame; {:.2} optical depths per voxel \
+             (bound {MAX_VOXEL_OPTICAL_DEPTH}): {verdict}",
+            c.resolution,
+            c.paths,
+            c.order,
+            grids_per_light(c.order),
+            scene.lights.len(),
+            depth
         )?;
     }
     Ok(())

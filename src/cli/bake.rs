@@ -10,6 +10,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use super::cache_args::{apply_overrides, CacheFlagNames};
 use super::{source, thousands};
 use translucent::prepare::light_cache::{self, LightCacheKind, LightReport};
+use translucent::prepare::ms_cache::{self, MsReport};
 use translucent::prepare::vdb_files::write_object_files;
 use translucent::prepare::{default_dir, prepare_fields, CacheMode, FieldReport, PrepareOptions};
 
@@ -126,7 +127,7 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
     if args.format == BakeFormat::Tcache && !args.no_light_cache {
         let start = std::time::Instant::now();
         let mode = CacheMode::Dir(dir.clone());
-        let (_, lights) = pool.install(|| light_cache::apply(&scene, &mode, true, Some(&progress)))?;
+        let (caches, lights) = pool.install(|| light_cache::apply(&scene, &mode, true, Some(&progress)))?;
         bar.finish_and_clear();
         for r in &lights {
             print_light_report(r)?;
@@ -137,8 +138,52 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
             dir.display(),
             start.elapsed().as_secs_f64()
         );
+        let (_, multiple) = pool.install(|| ms_cache::apply(&scene, &caches, &mode, true, Some(&progress)))?;
+        bar.finish_and_clear();
+        for r in &multiple {
+            print_ms_report(r, false)?;
+        }
     }
     super::cache::enforce_cap(&dir, args.quiet)?;
+    Ok(())
+}
+
+/// Prints what happened to a multiple-scattering cache: on stderr (`render`) or stdout
+/// (`bake`).
+pub fn print_ms_report(r: &MsReport, stderr: bool) -> std::io::Result<()> {
+    let s = r.settings;
+    let what = format!(
+        "multiple-scattering cache of object {} ({} voxels across, {} paths per voxel, band {})",
+        r.object, s.resolution, s.paths, s.order
+    );
+    let line = match (&r.baked, &r.rebake_reason) {
+        (Some(b), reason) => format!(
+            "{what}: {} {} ({:.2} s, {} voxels, {:.1} MB in memory){}",
+            if reason.is_some() {
+                "re-baked into"
+            } else {
+                "baked into"
+            },
+            if r.path.as_os_str().is_empty() {
+                "memory (--light-cache off: not written)".to_string()
+            } else {
+                r.path.display().to_string()
+            },
+            b.seconds,
+            b.evaluations,
+            r.memory_bytes as f64 / 1e6,
+            reason
+                .as_ref()
+                .map(|w| format!(": previous file unusable: {w}"))
+                .unwrap_or_default()
+        ),
+        (None, _) => format!("{what}: from {}", r.path.display()),
+    };
+    if stderr {
+        errln!("{line}");
+    } else {
+        outln!("{line}");
+    }
     Ok(())
 }
 

@@ -1,6 +1,7 @@
 //! The fast integrator and the state it reads: single scattering by marching
 //! ([`super::single_scatter`]) plus, where materials ask for it, the dipole from irradiance
-//! clouds built once per scene ([`super::dipole_points`]).
+//! clouds built once per scene ([`super::dipole_points`]) or the multiple-scattering cache
+//! ([`super::ms_cache`]) baked in the prepare stage.
 //!
 //! The prepare stage ([`crate::prepare`]) builds this state from a validated scene; every
 //! pixel then reads it and nothing writes it (pbrt-v4's integrator `Preprocess`, Mitsuba
@@ -12,6 +13,7 @@ use super::context::Context;
 use super::dipole_points::{build_clouds, DipoleCloud};
 use super::layers::Layers;
 use super::light_cache::LightCache;
+use super::ms_cache::MsCache;
 use super::path;
 use super::sh_light_cache::ShLightCache;
 use crate::geometry::Ray;
@@ -30,11 +32,15 @@ pub enum CachedLight {
 /// (`None`, or an empty list for the object, where the light is marched).
 pub type LightCaches = Vec<Vec<Option<CachedLight>>>;
 
+/// Per object, its multiple-scattering cache (`None` where the material asks for none).
+pub type MsCaches = Vec<Option<Arc<MsCache>>>;
+
 /// The prepared state of the fast integrator.
 #[derive(Clone, Debug, Default)]
 pub struct FastIntegrator {
     dipoles: Vec<Option<Arc<DipoleCloud>>>,
     lights: LightCaches,
+    multiple: MsCaches,
 }
 
 impl FastIntegrator {
@@ -45,6 +51,7 @@ impl FastIntegrator {
         FastIntegrator {
             dipoles: build_clouds(scene),
             lights: Vec::new(),
+            multiple: Vec::new(),
         }
     }
 
@@ -57,6 +64,18 @@ impl FastIntegrator {
     #[inline]
     pub fn light_caches(&self, object: usize) -> &[Option<CachedLight>] {
         self.lights.get(object).map_or(&[], Vec::as_slice)
+    }
+
+    /// Sets the multiple-scattering caches, per object (`None` where the material asks for
+    /// none).
+    pub fn set_ms_caches(&mut self, caches: MsCaches) {
+        self.multiple = caches;
+    }
+
+    /// The multiple-scattering cache of object `object`, if its material asks for one.
+    #[inline]
+    pub fn ms_cache(&self, object: usize) -> Option<&MsCache> {
+        self.multiple.get(object).and_then(|c| c.as_deref())
     }
 
     /// The dipole cloud of object `object`, if its material asks for the dipole.

@@ -170,7 +170,8 @@ fn shadow_rays_cross_several_torus_segments() {
         d,
         c,
         &seg,
-        &[]
+        &[],
+        None
     ));
     let dist = 6.0 - x0;
     let rest = -(R_MAJOR + lo) - x0;

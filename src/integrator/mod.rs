@@ -21,6 +21,8 @@ pub mod light_groups;
 pub(crate) mod march;
 #[cfg(test)]
 mod mesh_tests;
+pub mod ms_cache;
+pub mod ms_walk;
 pub mod octree;
 pub(crate) mod path;
 pub mod reference;

@@ -169,11 +169,13 @@ fn trace_inside(
         length: exit.t,
     };
     let caches = fast.light_caches(object);
+    let ms = fast.ms_cache(object);
     let ss = with_fields!(m.density(), m.colour(), |d, c| single_scatter(
-        ctx, m, d, c, &seg, caches
+        ctx, m, d, c, &seg, caches, ms
     ));
     let mut out = Layers {
         single: ss.radiance,
+        multiple: ss.multiple,
         ..Default::default()
     };
     let t = ss.transmittance;

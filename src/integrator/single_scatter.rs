@@ -73,6 +73,7 @@ use super::equiangular::Equiangular;
 use super::fast::CachedLight;
 use super::light_connection::{deliver, Marched};
 use super::march::cutoff;
+use super::ms_cache::MsCache;
 use crate::field::{ScalarField, VectorField};
 use crate::medium::phase::hg;
 use crate::medium::Medium;
@@ -98,6 +99,8 @@ pub struct ViewSegment {
 pub struct SingleScatter {
     /// Single-scattered radiance leaving toward the segment start (before entry Fresnel).
     pub radiance: Rgb,
+    /// Radiance scattered twice or more, from the multiple-scattering cache (zero without).
+    pub multiple: Rgb,
     /// View transmittance over the whole segment.
     pub transmittance: Rgb,
 }
@@ -138,6 +141,7 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
     colour: &C,
     seg: &ViewSegment,
     caches: &[Option<CachedLight>],
+    ms: Option<&MsCache>,
 ) -> SingleScatter {
     let scene = ctx.scene;
     let settings = &scene.settings;
@@ -340,6 +344,29 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
             g.add_light(i, of_light);
         }
     }
+    // Light scattered twice or more, from the multiple-scattering cache at the strata points
+    // (plain weights: the cache has no equiangular points), light by light for the groups.
+    let mut multiple = Rgb::ZERO;
+    if let Some(ms) = ms {
+        match ctx.groups.as_deref_mut() {
+            None => {
+                for &(x, weight, _) in &points {
+                    multiple += weight * ms.in_scattered(x - origin, wo, m.g());
+                }
+            }
+            Some(g) => {
+                for i in 0..scene.lights.len() {
+                    let mut of_light = Rgb::ZERO;
+                    for &(x, weight, _) in &points {
+                        of_light += weight * ms.in_scattered_of(i, x - origin, wo, m.g());
+                    }
+                    multiple += of_light;
+                    g.add_light(i, of_light);
+                }
+            }
+        }
+        ctx.stats.light_cache_lookups += points.len() as u64;
+    }
     // Close the view integral to the exit with the last density sample.
     d_view += d_prev * (seg.length - s_prev).max(0.0);
     ctx.stats.light_cache_lookups += lookups;
@@ -348,6 +375,7 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
     ctx.stats.count(C::KIND, colour_evals);
     SingleScatter {
         radiance,
+        multiple,
         transmittance: transmittance(m.sigma_t() * d_view),
     }
 }

@@ -99,6 +99,11 @@ pub enum MultipleScattering {
     /// The profile tabulated from the project's Monte Carlo ([`super::profile_table`], issue
     /// 29), in the dipole's place in the same hierarchical integration.
     Tabulated,
+    /// The in-scattered radiance of light scattered two or more times, baked per object into
+    /// a spherical-harmonics grid by path tracing ([`crate::integrator::ms_cache`], issue 28)
+    /// and added at every step of the view march: full transport in heterogeneous media,
+    /// where the diffusion profiles' homogeneous half-space does not hold.
+    Cache,
 }
 
 impl MultipleScattering {

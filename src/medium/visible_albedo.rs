@@ -11,6 +11,9 @@
 //!   for a material given as `diffuse_reflectance` it is that value.
 //! - `tabulated`: the table's total reflectance (all orders, per unit entered flux,
 //!   [`super::tabulated_profile`]), the quantity its `diffuse_reflectance` inverts.
+//! - `cache` (the path-traced multiple-scattering cache, all orders): the tabulated profile's
+//!   total reflectance where the table has the boundary's `eta` (it is the same transport,
+//!   measured by Monte Carlo on a half-space), the dipole's elsewhere.
 //! - `none` (single scattering only): the first-order reflectance of a half-space of the
 //!   medium lit and seen along the normal, boundary ignored: light entering straight down,
 //!   scattered once at depth `z` into exit cosine `mu`, leaves with radiance
@@ -47,11 +50,13 @@ pub fn visible_albedo(sigma_a: Rgb, sigma_s: Rgb, g: f32, eta: f32, multiple: Mu
                 total_diffuse_reflectance(alpha_prime as f64, a) as f32
             })
         }
-        MultipleScattering::Tabulated => match TabulatedProfile::new(sigma_a, sigma_s, g, eta) {
-            Ok(t) => per_channel(&|c| t.total[c]),
-            // The scene builder checks the table has `eta`; were it missing, the dipole's.
-            Err(_) => visible_albedo(sigma_a, sigma_s, g, eta, MultipleScattering::Dipole),
-        },
+        MultipleScattering::Tabulated | MultipleScattering::Cache => {
+            match TabulatedProfile::new(sigma_a, sigma_s, g, eta) {
+                Ok(t) => per_channel(&|c| t.total[c]),
+                // The scene builder checks the table has `eta`; were it missing, the dipole's.
+                Err(_) => visible_albedo(sigma_a, sigma_s, g, eta, MultipleScattering::Dipole),
+            }
+        }
         MultipleScattering::None => {
             let first = first_order_reflectance(g);
             per_channel(&|c| sigma_s[c] / sigma_t[c] * first)

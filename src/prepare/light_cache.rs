@@ -168,7 +168,7 @@ pub fn voxel_size(resolution: u32, shape: &Shape) -> f32 {
 }
 
 /// A 64-bit hash of a grid's contents (transform, layout and voxels).
-fn grid_hash<S: Voxel>(g: &SparseGrid<S>) -> String {
+pub(super) fn grid_hash<S: Voxel>(g: &SparseGrid<S>) -> String {
     let mut h = Xxh3::new();
     h.update(format!("{:?}{:?}{:?}", g.transform(), g.index_min(), g.bricks()).as_bytes());
     h.update(bytemuck::cast_slice(g.table()));
@@ -244,7 +244,7 @@ fn with_light(mut k: CacheKey, light: &Light) -> CacheKey {
 
 /// Everything in the key of a light cache over object `object` at voxel size `h` but the
 /// light: shared by the caches of all lights, so the density grids are hashed once per object.
-fn object_key(scene: &Scene, object: usize, h: f32) -> CacheKey {
+pub(super) fn object_key(scene: &Scene, object: usize, h: f32) -> CacheKey {
     let mut k = CacheKey::default();
     k.set("format.version", KEY_FORMAT_VERSION)
         .set("cache", "light")
@@ -480,7 +480,7 @@ fn unusable(
 
 /// What a light-cache grid holds, for the value bounds checked on load.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Contents {
+pub(super) enum Contents {
     /// The straight connection's `(D, B)`: `B` (Fresnel times visibility) in [0, 1].
     Delta,
     /// The exact connection's `(D, B)` (part 0; part 1 is [`Contents::Directions`]).
@@ -615,7 +615,7 @@ fn sh_cache(
     let (grids, baked, reason) = load_or_bake_parts(
         scene,
         object,
-        light,
+        Some(light),
         h,
         &paths,
         &keys,
@@ -637,10 +637,10 @@ fn sh_cache(
 /// the error. Returns the grids, the bake's figures (`None`: loaded) and why an earlier set was
 /// not used.
 #[allow(clippy::too_many_arguments)]
-fn load_or_bake_parts(
+pub(super) fn load_or_bake_parts(
     scene: &Scene,
     object: usize,
-    light: usize,
+    light: Option<usize>,
     h: f32,
     paths: &[PathBuf],
     keys: &[CacheKey],
@@ -673,7 +673,7 @@ fn load_or_bake_parts(
         &grids,
         paths,
         keys,
-        &super::cache_folder::provenance(scene, object, Some(light)),
+        &super::cache_folder::provenance(scene, object, light),
     )?;
     Ok((grids, Some(stats), reason))
 }
@@ -705,7 +705,7 @@ fn parts_report(
 }
 
 /// The grids of a cache in parts.
-type Grids = Vec<SparseGrid<[f32; 4]>>;
+pub(super) type Grids = Vec<SparseGrid<[f32; 4]>>;
 
 /// Reads the grids of a cache in parts (`paths[k]` under `keys[k]`): all of them, or
 /// `None` with the reason the first unusable one gives (`None` too when part 0 is missing).
@@ -764,7 +764,7 @@ fn exact_delta_cache(
     let (grids, baked, reason) = load_or_bake_parts(
         scene,
         object,
-        light,
+        Some(light),
         h,
         &paths,
         &keys,
@@ -878,7 +878,7 @@ fn bake_exact(
 /// `4 parts` floats, part `k`'s four at `4 k`. Each voxel has its own generator, so the bake
 /// does not depend on threads.
 #[allow(clippy::type_complexity)]
-fn bake_parts(
+pub(super) fn bake_parts(
     scene: &Scene,
     object: usize,
     h: f32,

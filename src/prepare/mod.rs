@@ -9,8 +9,9 @@
 //! 2. **The integrator's state**, for the fast integrator: the light caches ([`light_cache`]:
 //!    per light and translucent object, what the light delivers to every point of the medium,
 //!    `--light-cache auto|off|DIR`), and the dipole irradiance clouds
-//!    ([`crate::integrator::dipole_points`]); both computed from the fields of step 1, so they
-//!    see the same density the render does.
+//!    ([`crate::integrator::dipole_points`]), and the multiple-scattering caches
+//!    ([`ms_cache`], `multiple_scattering = "cache"`, in the light-cache folder); all computed
+//!    from the fields of step 1, so they see the same density the render does.
 //!
 //! The result, [`Prepared`], is read-only: [`crate::render`] renders it. Building a scene
 //! ([`crate::scene::build`]) does none of this, so `translucent info` never prepares.
@@ -19,6 +20,7 @@ pub mod cache_folder;
 pub mod error;
 pub mod field_cache;
 pub mod light_cache;
+pub mod ms_cache;
 pub mod vdb_files;
 
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -81,6 +83,7 @@ pub struct Prepared {
     integrator: Integrator,
     fields: Vec<FieldReport>,
     lights: Vec<light_cache::LightReport>,
+    multiple: Vec<ms_cache::MsReport>,
 }
 
 /// How many times the prepare stage (or its field step) has run in this process: a timing-free check that a
@@ -95,13 +98,16 @@ pub fn runs() -> u64 {
 /// Prepares `scene` per `opts` on the current rayon pool (see the module docs).
 pub fn prepare(mut scene: Scene, opts: &PrepareOptions) -> PrepareResult<Prepared> {
     let fields = prepare_fields(&mut scene, opts)?;
-    let mut lights = Vec::new();
+    let (mut lights, mut multiple) = (Vec::new(), Vec::new());
     let integrator = match opts.integrator {
         IntegratorKind::Fast => {
             let (caches, reports) = light_cache::apply(&scene, &opts.light_cache, opts.force_bake, opts.progress)?;
             lights = reports;
+            let (ms, ms_reports) = ms_cache::apply(&scene, &caches, &opts.light_cache, opts.force_bake, opts.progress)?;
+            multiple = ms_reports;
             let mut fast = FastIntegrator::prepare(&scene);
             fast.set_light_caches(caches);
+            fast.set_ms_caches(ms);
             Integrator::Fast(fast)
         }
         IntegratorKind::Reference { max_scatter } => Integrator::Reference { max_scatter },
@@ -111,6 +117,7 @@ pub fn prepare(mut scene: Scene, opts: &PrepareOptions) -> PrepareResult<Prepare
         integrator,
         fields,
         lights,
+        multiple,
     })
 }
 
@@ -169,6 +176,11 @@ impl Prepared {
     /// What happened to each light cache: loaded, baked or re-baked, and why.
     pub fn light_reports(&self) -> &[light_cache::LightReport] {
         &self.lights
+    }
+
+    /// What happened to each multiple-scattering cache: loaded, baked or re-baked, and why.
+    pub fn ms_reports(&self) -> &[ms_cache::MsReport] {
+        &self.multiple
     }
 
     /// Radiance along the camera ray `ray`, by layer.

@@ -104,6 +104,32 @@ pub const DEFAULT_LIGHT_SAMPLES: u32 = 1;
 /// Accepted `render.light_samples`.
 pub const LIGHT_SAMPLES: std::ops::RangeInclusive<u32> = 1..=64;
 
+/// The multiple-scattering cache's settings (`render.ms_cache_*`; see
+/// `integrator::ms_cache`): how fine its grid is, how many paths each voxel traces, and the
+/// highest spherical-harmonics band it stores.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MsCacheSettings {
+    /// Voxels across the object's largest extent.
+    pub resolution: u32,
+    /// Paths traced from each voxel (Sobol directions over the sphere).
+    pub paths: u32,
+    /// Highest SH band stored (0 to 3).
+    pub order: u32,
+}
+
+/// Defaults of [`MsCacheSettings`] (docs/multiple-scattering-cache.md gives the measurements).
+pub const DEFAULT_MS_CACHE: MsCacheSettings = MsCacheSettings {
+    resolution: 16,
+    paths: 256,
+    order: 2,
+};
+/// Accepted `render.ms_cache_resolution`.
+pub const MS_CACHE_RESOLUTIONS: std::ops::RangeInclusive<u32> = 2..=256;
+/// Accepted `render.ms_cache_paths`.
+pub const MS_CACHE_PATHS: std::ops::RangeInclusive<u32> = 1..=65536;
+/// Accepted `render.ms_cache_order` (the SH basis's bands, [`crate::medium::sh::MAX_COEFFS`]).
+pub const MS_CACHE_ORDERS: std::ops::RangeInclusive<u32> = 0..=3;
+
 /// How fine a baked cache is.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum CacheGrid {
@@ -161,6 +187,8 @@ pub struct RenderSettings {
     pub light_cache_resolution: u32,
     /// Stratified shadow rays per view step and shading point toward each marched area light.
     pub light_samples: u32,
+    /// The multiple-scattering cache of `multiple_scattering = "cache"` materials.
+    pub ms_cache: MsCacheSettings,
     /// Optional outputs beside the beauty and alpha.
     pub aovs: aov::AovSet,
 }

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::check::{fail, finite, in_range, length, non_negative3, root, BuildResult};
 use super::desc::exact;
 use super::error::KeyPath;
-use super::{CacheGrid, CacheSpec, RenderSettings, StepRule, MAX_STEPS};
+use super::{CacheGrid, CacheSpec, MsCacheSettings, RenderSettings, StepRule, MAX_STEPS};
 use crate::medium::light_path::LightPath;
 use crate::sampling::{SamplerKind, ViewSampling};
 
@@ -100,6 +100,16 @@ pub struct RenderDesc {
     /// marched, stratified by the sampler, each weighted `1 / light_samples`.
     #[serde(default = "default_light_samples")]
     pub light_samples: u32,
+    /// The multiple-scattering cache (`multiple_scattering = "cache"`): voxels across each
+    /// such object's largest extent.
+    #[serde(default = "default_ms_cache_resolution")]
+    pub ms_cache_resolution: u32,
+    /// The multiple-scattering cache: paths traced from each voxel.
+    #[serde(default = "default_ms_cache_paths")]
+    pub ms_cache_paths: u32,
+    /// The multiple-scattering cache: highest spherical-harmonics band stored.
+    #[serde(default = "default_ms_cache_order")]
+    pub ms_cache_order: u32,
     /// Optional outputs beside the beauty (see `scene::aov`): any of `Z`, `P`, `N`, `albedo`,
     /// `id`, `lights`, or `all`. Alpha `A` is always written.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
@@ -136,6 +146,15 @@ fn default_light_cache_resolution() -> u32 {
 fn default_light_samples() -> u32 {
     super::DEFAULT_LIGHT_SAMPLES
 }
+fn default_ms_cache_resolution() -> u32 {
+    super::DEFAULT_MS_CACHE.resolution
+}
+fn default_ms_cache_paths() -> u32 {
+    super::DEFAULT_MS_CACHE.paths
+}
+fn default_ms_cache_order() -> u32 {
+    super::DEFAULT_MS_CACHE.order
+}
 fn default_dipole_epsilon() -> f32 {
     0.05
 }
@@ -165,6 +184,9 @@ impl Default for RenderDesc {
             dipole_epsilon: default_dipole_epsilon(),
             light_cache_resolution: default_light_cache_resolution(),
             light_samples: default_light_samples(),
+            ms_cache_resolution: default_ms_cache_resolution(),
+            ms_cache_paths: default_ms_cache_paths(),
+            ms_cache_order: default_ms_cache_order(),
             aovs: Vec::new(),
         }
     }
@@ -253,6 +275,16 @@ pub(super) fn build_settings(r: &RenderDesc) -> BuildResult<RenderSettings> {
             }
             n
         },
+        ms_cache: MsCacheSettings {
+            resolution: in_set(
+                &p,
+                "ms_cache_resolution",
+                r.ms_cache_resolution,
+                super::MS_CACHE_RESOLUTIONS,
+            )?,
+            paths: in_set(&p, "ms_cache_paths", r.ms_cache_paths, super::MS_CACHE_PATHS)?,
+            order: in_set(&p, "ms_cache_order", r.ms_cache_order, super::MS_CACHE_ORDERS)?,
+        },
         view,
         shadow,
         spp: r.spp,
@@ -268,6 +300,18 @@ pub(super) fn build_settings(r: &RenderDesc) -> BuildResult<RenderSettings> {
         min_transmittance: min_t,
         aovs: super::aov::AovSet::parse(&r.aovs).or_else(|e| fail(p.key("aovs"), e.to_string()))?,
     })
+}
+
+/// `n`, the value of key `name` under `p`, when `range` holds it.
+fn in_set(p: &KeyPath, name: &str, n: u32, range: std::ops::RangeInclusive<u32>) -> BuildResult<u32> {
+    if range.contains(&n) {
+        Ok(n)
+    } else {
+        fail(
+            p.key(name),
+            format!("must be in [{}, {}], got {n}", range.start(), range.end()),
+        )
+    }
 }
 
 /// The baked caches' grid and precision.

@@ -61,6 +61,19 @@ fn the_scene_format_states_the_codes_defaults_and_ranges() {
         Some(&format!("{} to {}", r.start(), r.end())),
         1,
     );
+    let d = scene::DEFAULT_MS_CACHE;
+    for (key, default, r) in [
+        ("ms_cache_resolution", d.resolution, scene::MS_CACHE_RESOLUTIONS),
+        ("ms_cache_paths", d.paths, scene::MS_CACHE_PATHS),
+        ("ms_cache_order", d.order, scene::MS_CACHE_ORDERS),
+    ] {
+        states(
+            key,
+            &default.to_string(),
+            Some(&format!("{} to {}", r.start(), r.end())),
+            1,
+        );
+    }
     let reference_lights = format!("\"{}\"", scene::ReferenceLights::default().name());
     states("reference_lights", &reference_lights, None, 1);
     let r = scene::LIGHT_CACHE_RESOLUTIONS;

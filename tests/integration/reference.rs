@@ -156,7 +156,11 @@ fn white_furnace_conserves_energy() {
 
 /// Per 8x8 block of the image: mean and standard error of `f` per channel over `spp` samples
 /// per pixel.
-fn block_stats(scene: &Scene, spp: u32, mut f: impl FnMut(&Scene, u32, u32, &mut Pcg32) -> Rgb) -> Vec<(Rgb, Rgb)> {
+pub(crate) fn block_stats(
+    scene: &Scene,
+    spp: u32,
+    mut f: impl FnMut(&Scene, u32, u32, &mut Pcg32) -> Rgb,
+) -> Vec<(Rgb, Rgb)> {
     let (w, h) = (scene.camera.width, scene.camera.height);
     let (bw, bh) = (w / 8, h / 8);
     let mut acc = vec![(Rgb::ZERO, Rgb::ZERO); (bw * bh) as usize];
@@ -182,7 +186,7 @@ fn block_stats(scene: &Scene, spp: u32, mut f: impl FnMut(&Scene, u32, u32, &mut
         .collect()
 }
 
-fn reference_sample(
+pub(crate) fn reference_sample(
     max_scatter: u32,
     pick: fn(&translucent::integrator::Layers) -> Rgb,
 ) -> impl FnMut(&Scene, u32, u32, &mut Pcg32) -> Rgb {
@@ -272,7 +276,7 @@ fn one_scattering_event_agrees_with_single_scattering_under_a_sphere_light() {
 
 /// A closed UV sphere of radius 1 as OBJ text: one vertex at each pole, `seg / 2 - 1` rings
 /// of `seg` vertices, outward-facing triangles.
-fn uv_sphere_obj(seg: u32) -> String {
+pub(crate) fn uv_sphere_obj(seg: u32) -> String {
     let rings = seg / 2;
     let mut s = String::from("v 0 1 0\n");
     for r in 1..rings {

@@ -1,0 +1,179 @@
+//! The path the multiple-scattering cache's bake follows from a voxel ([`super::ms_cache`]):
+//! the reference's random walk (pbrt-v4's `SimpleVolPathIntegrator` inside one medium), with
+//! next-event estimation through the single-scattering light caches where the object has them.
+//! World space, scene units; radiance in the medium.
+//!
+//! From `x` along `w` the path is followed with throughput `beta`:
+//! - **Free flight** by delta tracking against the majorant `sigma_t[c] d_max` of the tracked
+//!   channel; in a chromatic medium the path tracks one channel `c` chosen uniformly, with
+//!   weight `3 e_c` (the reference's hero estimator, [`super::reference`]'s docs say why).
+//! - **Boundary from inside**: Fresnel reflection with probability `F` (total internal
+//!   reflection included), else the path leaves and ends: light that leaves the object is not
+//!   the cache's (the reference's `"connect"` model).
+//! - **Scattering**: `beta *= sigma_s c(y) / (mu P_real)` (the albedo), then the direct light
+//!   in-scattered at `y` toward `-dir` for every light, added to that light's sum: through
+//!   the object's light cache where it has one (a delta light's `(D, B)` grid, the cell's
+//!   computed connection where its error bound is exceeded; an area light's SH grid,
+//!   phase-convolved), otherwise the shared connection itself, marched
+//!   ([`super::light_connection::deliver`]; an area light by one light sample). Then an HG
+//!   direction (weight 1), and Russian roulette from the third event.
+//!
+//! The light caches' lookups carry their bounded interpolation error into the cache (a
+//! second-order effect: they light the second and later events); with `--light-cache off`
+//! every connection is computed, unbiased.
+
+use glam::{Vec2, Vec3};
+
+use super::context::{light_u, Context};
+use super::fast::CachedLight;
+use super::light_connection::{deliver, Delivery, Marched};
+use super::shading::boundary_normal;
+use crate::field::ScalarField;
+use crate::geometry::ray::offset_origin;
+use crate::geometry::Ray;
+use crate::medium::fresnel::{fr_dielectric, reflect};
+use crate::medium::phase::{hg, sample_hg};
+use crate::medium::Medium;
+use crate::spectrum::Rgb;
+
+/// Scattering events before Russian roulette starts (as the reference's).
+const RR_START: u32 = 3;
+/// Events after which a path is abandoned (a bound on rounding loops; never reached by a
+/// path of finite optical depth in practice).
+const MAX_EVENTS: u32 = 100_000;
+
+/// What one walk needs of its object: the medium and its concrete density field, the march
+/// cut, the object's light caches (one entry per light, empty without caches) and origin.
+pub struct Walk<'a, D> {
+    /// Object index.
+    pub object: usize,
+    /// Its medium.
+    pub m: &'a Medium,
+    /// The medium's density field, concrete.
+    pub density: &'a D,
+    /// The march cut of computed connections.
+    pub cut: f32,
+    /// The object's light caches, per light (empty: none).
+    pub caches: &'a [Option<CachedLight>],
+}
+
+impl<D: ScalarField> Walk<'_, D> {
+    /// Follows one path from `x` along unit `w` and adds each light's scattered radiance
+    /// arriving at `x` from `w` to `sums[light]` (the estimate of `L_ind(x, w)` per light).
+    pub fn trace(&self, ctx: &mut Context, x: Vec3, w: Vec3, sums: &mut [Rgb]) {
+        let scene = ctx.scene;
+        let m = self.m;
+        let shape = scene.objects()[self.object].shape();
+        let frame = shape.field_frame();
+        let origin = shape.object_origin();
+        let sigma_t = m.sigma_t();
+        let mut beta = Rgb::ONE;
+        let mut track = 0;
+        if !(sigma_t.x == sigma_t.y && sigma_t.y == sigma_t.z) {
+            track = ((ctx.rng.next_f32() * 3.0) as usize).min(2);
+            let mut b = Rgb::ZERO;
+            b[track] = 3.0;
+            beta = b;
+        }
+        let d_max = m.density().max_value();
+        let mu = sigma_t[track] * d_max;
+        if mu <= 0.0 {
+            return;
+        }
+        let (mut start, mut dir) = (offset_origin(x, w, w), w);
+        let mut scatters = 0u32;
+        let mut reflections = 0u32;
+        for _ in 0..MAX_EVENTS {
+            let ray = Ray::new(start, dir);
+            let Some(exit) = shape.intersect(&ray, 0.0, f32::INFINITY) else {
+                return;
+            };
+            // Delta tracking to the first real collision before the boundary.
+            let mut t = 0.0f32;
+            let collision = loop {
+                t -= (1.0 - ctx.rng.next_f32()).ln() / mu;
+                if t >= exit.t {
+                    break None;
+                }
+                let y = ray.at(t);
+                let d = self.density.eval(frame.point(y));
+                if ctx.rng.next_f32() * d_max < d {
+                    break Some(y);
+                }
+            };
+            let Some(y) = collision else {
+                // At the boundary from inside: reflect by Fresnel, or leave and end.
+                let (q, n_out) = (ray.at(exit.t), exit.n.normalize());
+                if scatters == 0 {
+                    reflections += 1;
+                    if reflections > scene.settings.max_depth {
+                        return;
+                    }
+                }
+                let e = boundary_normal(dir, -n_out, -exit.ns.normalize(), 1.0 / m.eta());
+                if ctx.rng.next_f32() >= fr_dielectric(-dir.dot(e), 1.0 / m.eta()) {
+                    return;
+                }
+                dir = reflect(dir, e).normalize();
+                start = offset_origin(q, n_out, dir);
+                continue;
+            };
+            // A real collision: the collision estimator's weight sigma_s c / sigma_t is the
+            // albedo (per channel, for the tracked channel's free flight).
+            scatters += 1;
+            let sigma_s = m.sigma_s() * m.colour().eval(frame.point(y));
+            beta *= sigma_s / sigma_t[track];
+            let wo = -dir;
+            for (i, sum) in sums.iter_mut().enumerate() {
+                *sum += beta * self.direct(ctx, i, y, wo, origin);
+            }
+            if scatters >= RR_START {
+                let q = beta.max_element().min(1.0);
+                if ctx.rng.next_f32() >= q {
+                    return;
+                }
+                beta /= q;
+            }
+            let (wi, pdf) = sample_hg(wo, m.g(), ctx.rng.next_vec2());
+            if pdf <= 0.0 {
+                return;
+            }
+            beta *= hg(wo.dot(wi), m.g()) / pdf;
+            (start, dir) = (y, wi.normalize());
+        }
+    }
+
+    /// Light `light`'s direct radiance in-scattered at `y` toward `wo`, `int p L_d`: its cache
+    /// where there is one, else the computed connection (module docs).
+    fn direct(&self, ctx: &mut Context, light: usize, y: Vec3, wo: Vec3, origin: Vec3) -> Rgb {
+        let m = self.m;
+        let l = &ctx.scene.lights[light];
+        let mut inside = Marched {
+            density: self.density,
+            cut: self.cut,
+            evals: 0,
+            offset: None,
+        };
+        let phase = |d: Delivery| {
+            d.iter()
+                .map(|(wi, e, _)| e * hg(wo.dot(wi), m.g()))
+                .fold(Rgb::ZERO, |a, b| a + b)
+        };
+        match self.caches.get(light).and_then(Option::as_ref) {
+            Some(CachedLight::Sh(sh)) => sh.in_scattered(y - origin, wo, m.g(), m.sigma_t()),
+            Some(CachedLight::Delta(c)) => {
+                let Some(ls) = l.sample(y, Vec2::ZERO) else {
+                    return Rgb::ZERO;
+                };
+                phase(c.delivered(ctx, self.object, m, origin, y, l, &ls, &mut inside).0)
+            }
+            None => {
+                let u = light_u(ctx, l);
+                let Some(ls) = l.sample(y, u) else {
+                    return Rgb::ZERO;
+                };
+                phase(deliver(ctx, self.object, m, y, l, &ls, u, &mut inside))
+            }
+        }
+    }
+}

@@ -1,0 +1,281 @@
+//! The multiple-scattering cache (`multiple_scattering = "cache"`, `integrator::ms_cache`)
+//! against the Monte Carlo reference's full transport, per 8x8 block: the image mean and the
+//! blocks' relative RMS beyond the reference's own noise, on constant and fbm media, a sphere,
+//! a mesh and the VDB cloud; the error's fall with the cache's resolution; one bake for every
+//! frame. Thresholds: issue 28's (mean within 2 %, blocks within 3 % beyond the noise), the
+//! measured figures in docs/multiple-scattering-cache.md.
+
+use translucent::integrator::Layers;
+use translucent::prepare::{prepare, CacheMode, PrepareOptions, Prepared};
+use translucent::scene::{parse_scene, Scene};
+use translucent::spectrum::Rgb;
+use translucent::stats::Stats;
+
+use super::reference::{block_stats, reference_sample, uv_sphere_obj};
+
+/// Per-block means and standard errors.
+type Blocks = Vec<(Rgb, Rgb)>;
+
+/// How a fast-path layer agrees with the reference's: the image means' ratio, the 8x8 blocks'
+/// relative RMS difference, the reference's own relative noise per block (both over the
+/// blocks whose reference value is at least a tenth of the brightest's), and the RMS beyond
+/// that noise, `sqrt(rms^2 - noise^2)`.
+#[derive(Debug)]
+#[allow(dead_code)]
+pub(crate) struct Agreement {
+    pub mean_ratio: f32,
+    pub block_rms: f32,
+    pub noise: f32,
+    pub excess: f32,
+}
+
+fn lum(c: Rgb) -> f32 {
+    (c.x + c.y + c.z) / 3.0
+}
+
+fn multiple(l: &Layers) -> Rgb {
+    l.multiple
+}
+
+/// `scene` prepared for the fast path with light caches (and the multiple-scattering cache)
+/// in a fresh folder, as a render does by default.
+fn prepared(scene: &Scene) -> (Prepared, tempfile::TempDir) {
+    let dir = tempfile::tempdir().unwrap();
+    let opts = PrepareOptions {
+        light_cache: CacheMode::Dir(dir.path().to_path_buf()),
+        ..Default::default()
+    };
+    (prepare(scene.clone(), &opts).unwrap(), dir)
+}
+
+/// The fast path's `multiple` layer per block, `spp` samples per pixel.
+fn fast_blocks(scene: &Scene, spp: u32) -> Blocks {
+    let (prepared, _dir) = prepared(scene);
+    block_stats(scene, spp, |scene, x, y, rng| {
+        let ray = scene.camera.ray(x, y, rng.next_vec2());
+        multiple(&prepared.trace(&ray, rng, &mut Stats::default()))
+    })
+}
+
+/// The reference's `multiple` layer (full transport: two or more events) per block.
+fn reference_blocks(scene: &Scene, spp: u32) -> Blocks {
+    block_stats(scene, spp, reference_sample(u32::MAX, multiple))
+}
+
+fn agreement(fast: &Blocks, reference: &Blocks) -> Agreement {
+    let (sum_f, sum_r) = fast
+        .iter()
+        .zip(reference)
+        .fold((0.0, 0.0), |(a, b), (f, r)| (a + lum(f.0), b + lum(r.0)));
+    let brightest = reference.iter().map(|r| lum(r.0)).fold(0.0f32, f32::max);
+    let (mut sq, mut noise, mut n) = (0.0f32, 0.0f32, 0);
+    for (f, r) in fast.iter().zip(reference) {
+        let rv = lum(r.0);
+        if rv < 0.1 * brightest {
+            continue;
+        }
+        sq += ((lum(f.0) - rv) / rv).powi(2);
+        noise += (lum(r.1) / rv).powi(2);
+        n += 1;
+    }
+    assert!(n >= 4, "only {n} lit blocks");
+    let (block_rms, noise) = ((sq / n as f32).sqrt(), (noise / n as f32).sqrt());
+    Agreement {
+        mean_ratio: sum_f / sum_r,
+        block_rms,
+        noise,
+        excess: (block_rms * block_rms - noise * noise).max(0.0).sqrt(),
+    }
+}
+
+/// Asserts issue 28's bound: the mean within 2 %, the blocks within 3 % beyond the noise.
+fn assert_agrees(name: &str, a: &Agreement) {
+    eprintln!("{name}: {a:?}");
+    assert!(a.noise < 0.05, "{name}: the reference is too noisy to tell: {a:?}");
+    assert!((a.mean_ratio - 1.0).abs() < 0.02, "{name}: image mean off: {a:?}");
+    assert!(a.excess < 0.03, "{name}: blocks off beyond the noise: {a:?}");
+}
+
+const LIGHTS: &str = "[[lights]]\ntype = \"point\"\nposition = [3.0, 3.0, 3.0]\nintensity = [10.0, 10.0, 10.0]\n\n\
+                      [[lights]]\ntype = \"point\"\nposition = [-3.0, 1.0, -2.0]\nintensity = [6.0, 6.0, 6.0]";
+
+/// A scene of one object (`object`: its TOML table's body) of albedo `albedo` (extinction 4 at
+/// density 1; `extra` adds material keys such as a density field), HG 0.3, boundary `eta`,
+/// two point lights, `size` pixels square; `render` adds `[render]` keys. `file` is the
+/// scene's path (meshes are found beside it).
+fn scene(file: &str, object: &str, albedo: f32, eta: f32, extra: &str, render: &str, size: u32) -> Scene {
+    let s = 4.0 * albedo;
+    let render = if render.contains("light_cache_resolution") {
+        render.to_string()
+    } else {
+        format!("light_cache_resolution = 48\n{render}")
+    };
+    let src = format!(
+        "[camera]\nposition = [0.0, 0.0, 4.0]\nlook_at = [0.0, 0.0, 0.0]\nfov = 35\nresolution = [{size}, {size}]\n\n\
+         [render]\nseed = 3\nspp = 1\n{render}\n\n{LIGHTS}\n\n\
+         [materials.m]\ntype = \"translucent\"\nsigma_s = [{s}, {s}, {s}]\nsigma_a = [{a}, {a}, {a}]\ng = 0.3\neta = {eta}\n\
+         multiple_scattering = \"cache\"\n{extra}\n\n[[objects]]\n{object}\nmaterial = \"m\"\n",
+        a = 4.0 - s
+    );
+    parse_scene(file, &src).unwrap_or_else(|e| panic!("{e}")).scene
+}
+
+const SPHERE: &str = "type = \"sphere\"\ncentre = [0.0, 0.0, 0.0]\nradius = 1.0";
+
+const FBM: &str = "density = { type = \"fbm\", octaves = 4, frequency = 1.5, seed = 7, offset = 0.6, scale = 1.0, min = 0.1, max = 1.5 }";
+
+fn sphere(albedo: f32, render: &str) -> Scene {
+    scene("test.toml", SPHERE, albedo, 1.3, "", render, 32)
+}
+
+#[test]
+fn the_cache_matches_the_reference_on_constant_spheres() {
+    for albedo in [0.9, 0.99] {
+        let s = sphere(albedo, "");
+        let a = agreement(&fast_blocks(&s, 2), &reference_blocks(&s, 256));
+        assert_agrees(&format!("albedo {albedo}"), &a);
+    }
+}
+
+#[test]
+fn the_cache_matches_the_reference_in_fbm_media_on_a_sphere_and_a_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("ball.obj"), uv_sphere_obj(24)).unwrap();
+    let file = dir.path().join("s.toml").display().to_string();
+    let mesh = "type = \"mesh\"\npath = \"ball.obj\"\nsmooth = true";
+    for (name, object) in [("fbm sphere", SPHERE), ("fbm mesh", mesh)] {
+        let s = scene(&file, object, 0.9, 1.3, FBM, "", 32);
+        let a = agreement(&fast_blocks(&s, 2), &reference_blocks(&s, 256));
+        assert_agrees(name, &a);
+    }
+}
+
+#[test]
+fn the_cache_matches_the_reference_on_the_cloud() {
+    // The VDB cloud of volumes/cloud.toml at albedo 0.99 (a volume: eta 1), seen small.
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/volumes/cloud.toml");
+    let src = std::fs::read_to_string(file)
+        .unwrap()
+        .replace(
+            "albedo = [0.97, 0.97, 0.97]",
+            "albedo = [0.99, 0.99, 0.99]\nmultiple_scattering = \"cache\"",
+        )
+        .replace("resolution = [240, 160]", "resolution = [48, 32]")
+        .replace(
+            "spp = 2",
+            "spp = 1\nlight_cache_resolution = 48\nms_cache_resolution = 24",
+        );
+    let s = parse_scene(file, &src).unwrap_or_else(|e| panic!("{e}")).scene;
+    let a = agreement(&fast_blocks(&s, 2), &reference_blocks(&s, 128));
+    assert_agrees("cloud", &a);
+}
+
+#[test]
+fn the_error_falls_as_the_resolution_rises() {
+    // docs/multiple-scattering-cache.md: at albedo 0.9 the excess over the reference's noise
+    // is about 3.4 % at 8 voxels across (1 optical depth per voxel) and 1.4 % at 16; at 4
+    // voxels across (2 optical depths) the cache is far off. One reference for all three.
+    let reference = reference_blocks(&sphere(0.9, ""), 256);
+    let excess: Vec<f32> = [4, 8, 16]
+        .iter()
+        .map(|r| {
+            let s = sphere(0.9, &format!("ms_cache_resolution = {r}"));
+            agreement(&fast_blocks(&s, 2), &reference).excess
+        })
+        .collect();
+    assert!(excess[0] > excess[1] && excess[1] > excess[2], "{excess:?}");
+}
+
+#[test]
+fn one_bake_serves_every_frame_and_an_edit_of_the_albedo_bakes_again() {
+    let dir = tempfile::tempdir().unwrap();
+    let opts = PrepareOptions {
+        light_cache: CacheMode::Dir(dir.path().to_path_buf()),
+        ..Default::default()
+    };
+    let at = |camera_x: f32, albedo: f32| {
+        let s = sphere(albedo, "ms_cache_resolution = 6\nms_cache_paths = 16");
+        let mut s = s;
+        s.camera = translucent::camera::Camera::new(
+            glam::Vec3::new(camera_x, 0.0, 4.0),
+            glam::Vec3::ZERO,
+            glam::Vec3::Y,
+            35.0,
+            32,
+            32,
+        );
+        prepare(s, &opts).unwrap()
+    };
+    let first = at(0.0, 0.9);
+    assert!(first.ms_reports()[0].baked.is_some());
+    // Another frame of a turntable: the camera moved, the cache is the same file.
+    let second = at(1.0, 0.9);
+    let r = &second.ms_reports()[0];
+    assert!(r.baked.is_none(), "{r:?}");
+    assert_eq!(r.path, first.ms_reports()[0].path);
+    // The albedo is in the key: another set of files, baked.
+    let third = at(0.0, 0.5);
+    let r = &third.ms_reports()[0];
+    assert!(r.baked.is_some() && r.path != first.ms_reports()[0].path, "{r:?}");
+}
+
+#[test]
+fn info_says_which_model_serves_each_object_and_why() {
+    let dir = tempfile::tempdir().unwrap();
+    let fine = dir.path().join("fine.toml");
+    let thick = dir.path().join("thick.toml");
+    let body = |res: u32| {
+        format!(
+            "[camera]\nposition = [0.0, 0.0, 4.0]\nlook_at = [0.0, 0.0, 0.0]\n\n\
+             [render]\nms_cache_resolution = {res}\n\n{LIGHTS}\n\n[materials.m]\ntype = \"translucent\"\n\
+             sigma_s = [3.6, 3.6, 3.6]\nsigma_a = [0.4, 0.4, 0.4]\nmultiple_scattering = \"cache\"\n\n\
+             [[objects]]\n{SPHERE}\nmaterial = \"m\"\n"
+        )
+    };
+    std::fs::write(&fine, body(16)).unwrap();
+    std::fs::write(&thick, body(4)).unwrap();
+    let info = |path: &std::path::Path| {
+        let out = super::util::run(dir.path(), &["info", path.to_str().unwrap()]);
+        assert!(out.status.success());
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let out = info(&fine);
+    assert!(
+        out.contains("object 0: the multiple-scattering cache, 16 voxels across")
+            && out.contains("0.50 optical depths per voxel")
+            && out.contains("within the bound"),
+        "{out}"
+    );
+    let out = info(&thick);
+    assert!(
+        out.contains("2.00 optical depths per voxel") && out.contains("above the bound") && out.contains("dipole"),
+        "{out}"
+    );
+}
+
+/// The measurements of docs/multiple-scattering-cache.md: `cargo test --release --test
+/// integration ms_cache::table -- --ignored --nocapture`.
+#[test]
+#[ignore = "measurement for docs/multiple-scattering-cache.md; run with --ignored --nocapture"]
+fn table() {
+    for albedo in [0.9, 0.99] {
+        let reference = reference_blocks(&sphere(albedo, ""), 1024);
+        for render in [
+            "ms_cache_resolution = 8",
+            "ms_cache_resolution = 16",
+            "ms_cache_resolution = 16\nms_cache_paths = 1024",
+            "ms_cache_resolution = 32",
+            "ms_cache_resolution = 16\nms_cache_order = 1",
+            "ms_cache_resolution = 16\nms_cache_order = 3",
+            "ms_cache_resolution = 16\nlight_cache_resolution = 96",
+        ] {
+            let t = std::time::Instant::now();
+            let a = agreement(&fast_blocks(&sphere(albedo, render), 4), &reference);
+            println!(
+                "albedo {albedo} [{}]: {a:?} ({:.1} s)",
+                render.replace('\n', ", "),
+                t.elapsed().as_secs_f32()
+            );
+        }
+    }
+}
