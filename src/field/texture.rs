@@ -25,7 +25,14 @@
 //! the mapping is singular (a lat-long map's pole axis, where every `u` meets), the field is
 //! discontinuous and a cache interpolates across the jump within a voxel of it; elsewhere a
 //! cache agrees with direct evaluation within the colour cache's bound
-//! (`scene::texture_tests`). These fields are procedural (counted as
+//! (`scene::texture_tests`).
+//!
+//! **A painted reflectance** (`diffuse_reflectance = { type = "texture", ... }`): a colour
+//! texture whose faded value `f(p)` is a diffuse reflectance, turned per channel into the
+//! single-scattering albedo that reflects it by a [`ReflectanceInversion`] (built by the scene
+//! from the material's model, `g` and `eta`: the physics is in
+//! [`crate::medium::visible_albedo::albedo_for_reflectance`], a layer above), so the field's
+//! value, and what the colour cache bakes, is that albedo. These fields are procedural (counted as
 //! noise evaluations) and are baked into the colour and density caches like fbm, so a
 //! render's lookups stay trilinear; their cache keys hold the image's content hash.
 
@@ -205,6 +212,48 @@ impl TextureLookup {
     }
 }
 
+/// The albedo of each reflectance in [0, 1]: [`Self::SAMPLES`] values at evenly spaced
+/// reflectances, read by linear interpolation (the inversions are smooth: the dipole's
+/// reduced albedo goes as `1 - k (1 - R)^2` near `R = 1` and linearly near 0, so the
+/// interpolation error is below 1e-7 there and everywhere far below the caches' bounds).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReflectanceInversion {
+    albedo: Vec<f32>,
+    hash: u64,
+}
+
+impl ReflectanceInversion {
+    /// Samples of the table.
+    pub const SAMPLES: usize = 1025;
+
+    /// The table of `albedo_of(R)` at `R = k / (SAMPLES - 1)`; each value in [0, 1].
+    pub fn new(albedo_of: impl Fn(f64) -> f32) -> Self {
+        let n = Self::SAMPLES - 1;
+        let albedo: Vec<f32> = (0..=n)
+            .map(|k| albedo_of(k as f64 / n as f64).clamp(0.0, 1.0))
+            .collect();
+        let bytes: Vec<u8> = albedo.iter().flat_map(|a| a.to_le_bytes()).collect();
+        ReflectanceInversion {
+            hash: xxhash_rust::xxh3::xxh3_64(&bytes),
+            albedo,
+        }
+    }
+
+    /// The albedo that reflects `r` (clamped to [0, 1]).
+    #[inline]
+    pub fn albedo(&self, r: f32) -> f32 {
+        let x = r.clamp(0.0, 1.0) * (Self::SAMPLES - 1) as f32;
+        let i = (x as usize).min(Self::SAMPLES - 2);
+        let t = x - i as f32;
+        self.albedo[i] + (self.albedo[i + 1] - self.albedo[i]) * t
+    }
+
+    /// The hash of the table's values (what a cache key holds).
+    pub fn content_hash(&self) -> u64 {
+        self.hash
+    }
+}
+
 /// A colour field from a texture.
 #[derive(Clone, Debug)]
 pub struct TextureColour {
@@ -214,6 +263,9 @@ pub struct TextureColour {
     pub scale: f32,
     /// The colour deep inside, where the fade has gone (unused when `fade_depth` is 0).
     pub interior: Rgb,
+    /// For a painted reflectance: the inversion of the faded value to the albedo (`None`: the
+    /// value is the albedo tint itself).
+    pub inversion: Option<Arc<ReflectanceInversion>>,
 }
 
 impl TextureColour {
@@ -222,6 +274,19 @@ impl TextureColour {
         self.lookup.add_to_key(k, "colour");
         k.set("colour.scale", self.scale)
             .set("colour.interior", self.interior.to_array());
+        if let Some(inv) = &self.inversion {
+            k.set("colour.means", "diffuse_reflectance")
+                .set("colour.inversion", format!("{:016x}", inv.content_hash()));
+        }
+    }
+
+    /// The scene key the texture was given at: `diffuse_reflectance` or `colour`.
+    pub fn key(&self) -> &'static str {
+        if self.inversion.is_some() {
+            "diffuse_reflectance"
+        } else {
+            "colour"
+        }
     }
 }
 
@@ -229,9 +294,13 @@ impl VectorField for TextureColour {
     const KIND: EvalKind = EvalKind::Noise;
     #[inline]
     fn eval(&self, p: Vec3) -> Rgb {
-        match self.lookup.read(p) {
+        let value = match self.lookup.read(p) {
             Some(r) => self.interior.lerp(r.value * self.scale, self.lookup.weight(r.depth)),
             None => self.interior,
+        };
+        match &self.inversion {
+            Some(inv) => Rgb::from_array(value.to_array().map(|r| inv.albedo(r))),
+            None => value,
         }
     }
 }
@@ -295,6 +364,7 @@ mod tests {
             lookup: look.clone(),
             scale: 1.0,
             interior: Rgb::splat(0.5),
+            inversion: None,
         };
         // Texel (4, 4) of the 8 x 8 checker (even sum: 0) at its centre, u = v = 9/16.
         let uv = Vec2::splat(9.0 / 16.0);
@@ -309,11 +379,28 @@ mod tests {
                 .on(Support::Sphere { radius: 2.0 }),
             scale: 1.0,
             interior: Rgb::splat(0.5),
+            inversion: None,
         };
         let at = |depth: f32| faded.eval(d * (2.0 - depth)).x;
         assert!(at(0.0).abs() < 1e-4);
         assert!((at(0.5) - 0.5 * (1.0 - (-1.0f32).exp())).abs() < 1e-4);
         assert!((at(1.9) - 0.5).abs() < 0.02);
+    }
+
+    /// The inversion table reads its function at the samples and interpolates linearly
+    /// between them (exact for a linear function, within the curvature bound for `R^2`).
+    #[test]
+    fn reflectance_inversion_interpolates_its_samples() {
+        let line = ReflectanceInversion::new(|r| 0.25 + 0.5 * r as f32);
+        let square = ReflectanceInversion::new(|r| (r * r) as f32);
+        let h = 1.0 / (ReflectanceInversion::SAMPLES - 1) as f32;
+        for k in 0..=200 {
+            let r = k as f32 / 200.0;
+            assert!((line.albedo(r) - (0.25 + 0.5 * r)).abs() < 1e-6, "{r}");
+            assert!((square.albedo(r) - r * r).abs() <= h * h / 4.0 + 1e-6, "{r}");
+        }
+        assert_eq!((line.albedo(-1.0), line.albedo(2.0)), (0.25, 0.75));
+        assert_ne!(line.content_hash(), square.content_hash());
     }
 
     /// Triplanar on a box: below its top face (normal +y) a point reads the texture at its

@@ -14,10 +14,22 @@
 //! of its shadow marches come from a generator seeded by (scene seed, object, point), so the
 //! cloud is the same for any thread count. An [`Octree`] clusters the points.
 //!
-//! The dipole uses homogeneous coefficients: the material's at the mean density and colour of
-//! its fields over the sample points (exact for constant fields). At a surface point `x_o` the
-//! multiple-scattering radiance is `F_t(eta, w_o) / pi * M(x_o)` with
-//! `M = sum_i Rd(|x_i - x_o|) E_i A_i` (Jensen 2001 eq. 5 with `S_d = F_t Rd F_t / pi`).
+//! At a surface point `x_o` the multiple-scattering radiance is `F_t(eta, w_o) / pi * M(x_o)`
+//! with `M = sum_i Rd_{x_o}(|x_i - x_o|) E_i A_i` (Jensen 2001 eq. 5 with `S_d = F_t Rd F_t /
+//! pi`), where the profile `Rd_{x_o}` is that of the medium's local coefficients at the exit
+//! point, `sigma_t d(x_o)` and `sigma_s d(x_o) c(x_o)` (the density and colour fields, baked
+//! or not, read once per shading point): Jensen and Buhler 2002's hierarchical evaluation
+//! takes the exit point's parameters. So the octree's points and clusters stay exact sums of
+//! `E_i A_i`, whatever the fields; a region of one colour and density wider than the diffusion
+//! radius, evenly lit, exits `E R(c)` with that region's profile shape (its density scales the
+//! mean free path, issue 27); and a painted reflectance map, whose colour field is the albedo
+//! inverted from the texel (`scene::material`), exits `E` times the texel. At an edge between
+//! paints the exit point's paint decides, so a painted edge stays sharp rather than blurring
+//! over a diffusion radius (the light entering across it is counted with the exit side's
+//! profile). Constant fields give one profile, built once: the material's coefficients at
+//! that density and colour (the cloud's `dipole` and `tabulated`, for varying fields the
+//! coefficients at the mean density and colour over the points, which `translucent info`
+//! and tests read).
 //!
 //! **Light groups.** The cloud sums every light's irradiance. Where the render writes light
 //! groups (`[render] aovs` with `lights`), each point also keeps its irradiance per light (the
@@ -29,6 +41,7 @@
 //! traversal and the clusters' centroids are the cloud's own, so the lights' parts add up to
 //! the beauty's `M` up to rounding.
 
+use std::borrow::Cow;
 use std::f32::consts::PI;
 use std::fmt;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -40,12 +53,12 @@ use rayon::prelude::*;
 use super::context::{facing_light_samples, Context};
 use super::octree::{LightPowers, Octree, SamplePoint};
 use super::visibility::transmittance_to;
+use crate::field::{ColourField, DensityField};
 use crate::geometry::ray::offset_origin;
-use crate::geometry::Shape;
+use crate::geometry::{FieldFrame, Shape};
 use crate::medium::dipole::Dipole;
 use crate::medium::fresnel::fr_dielectric;
 use crate::medium::tabulated_profile::TabulatedProfile;
-use crate::medium::visible_albedo::visible_albedo;
 use crate::medium::{Medium, MultipleScattering};
 use crate::sampling::{mix64, Pcg32};
 use crate::scene::Scene;
@@ -67,6 +80,38 @@ pub struct DipoleCloud {
     /// Per node and point of `octree`, each light's power alone (no lights unless the render
     /// writes light groups).
     pub per_light: LightPowers,
+    /// Where the density or colour varies: the medium and the map into its field space, whose
+    /// coefficients at each exit point give that point's profile.
+    pub local: Option<LocalCoefficients>,
+}
+
+/// The medium of a cloud whose fields vary, and the map from world space into its fields.
+#[derive(Clone, Debug)]
+pub struct LocalCoefficients {
+    medium: Medium,
+    frame: FieldFrame,
+}
+
+impl LocalCoefficients {
+    /// `(sigma_a, sigma_s)` at world point `x`: `sigma_t d` and `sigma_s d c`.
+    pub fn at(&self, x: Vec3) -> (Rgb, Rgb) {
+        let q = self.frame.point(x);
+        let m = &self.medium;
+        local_coefficients(m, m.density().eval(q), m.colour().eval(q))
+    }
+}
+
+/// `(sigma_a, sigma_s)` of `m` at density `d` and colour `c`.
+fn local_coefficients(m: &Medium, d: f32, c: Rgb) -> (Rgb, Rgb) {
+    let sigma_s = m.sigma_s() * c * d;
+    (Rgb::max(m.sigma_t() * d - sigma_s, Rgb::ZERO), sigma_s)
+}
+
+/// The diffusion profile at one exit point: the cloud's own, or one built from the point's
+/// coefficients.
+enum Profile<'a> {
+    Dipole(Dipole),
+    Tabulated(Cow<'a, TabulatedProfile>),
 }
 
 impl fmt::Debug for DipoleCloud {
@@ -77,17 +122,43 @@ impl fmt::Debug for DipoleCloud {
             .field("points", &self.octree.len())
             .field("epsilon", &self.epsilon)
             .field("per_light", &self.per_light.lights())
+            .field("local", &self.local.is_some())
             .finish()
     }
 }
 
 impl DipoleCloud {
-    /// `M(x) = sum_i Rd(|x - x_i|) E_i A_i` at surface point `x`, evaluated hierarchically.
+    /// The profile at exit point `x` (world space): the cloud's, or the one of the local
+    /// coefficients where the fields vary.
+    fn profile_at(&self, x: Vec3) -> Profile<'_> {
+        let Some(local) = &self.local else {
+            return match &self.tabulated {
+                Some(t) => Profile::Tabulated(Cow::Borrowed(t)),
+                None => Profile::Dipole(self.dipole),
+            };
+        };
+        let (sigma_a, sigma_s) = local.at(x);
+        let m = &local.medium;
+        match &self.tabulated {
+            Some(_) => Profile::Tabulated(Cow::Owned(
+                TabulatedProfile::new(sigma_a, sigma_s, m.g(), m.eta())
+                    .expect("the scene builder checks the tabulated eta"),
+            )),
+            None => Profile::Dipole(Dipole::new(sigma_a, sigma_s, m.g(), m.eta())),
+        }
+    }
+
+    /// `M(x) = sum_i Rd_x(|x - x_i|) E_i A_i` at surface point `x`, evaluated hierarchically
+    /// with the profile of `x`'s coefficients.
     #[inline]
     pub fn radiant_exitance(&self, x: Vec3) -> Rgb {
-        match &self.tabulated {
-            Some(t) => self.octree.radiant_exitance(x, t, self.epsilon),
-            None => self.octree.radiant_exitance(x, &self.dipole, self.epsilon),
+        self.exitance_with(&self.profile_at(x), x)
+    }
+
+    fn exitance_with(&self, profile: &Profile, x: Vec3) -> Rgb {
+        match profile {
+            Profile::Tabulated(t) => self.octree.radiant_exitance(x, t.as_ref(), self.epsilon),
+            Profile::Dipole(d) => self.octree.radiant_exitance(x, d, self.epsilon),
         }
     }
 
@@ -95,18 +166,16 @@ impl DipoleCloud {
     /// exit cosine `cos_o` (outside).
     #[inline]
     pub fn radiance(&self, x: Vec3, ft: f32, cos_o: f32) -> Rgb {
-        self.radiant_exitance(x) * self.exit_factor(ft, cos_o)
+        let profile = self.profile_at(x);
+        self.exitance_with(&profile, x) * exit_factor(&profile, ft, cos_o)
     }
 
-    /// Radiance per unit `M` leaving at exit cosine `cos_o`: the dipole's cosine lobe `F_t / pi`,
-    /// or the tabulated profile's measured angular distribution
-    /// ([`TabulatedProfile::exit_factor`]).
+    /// Radiance per unit `M` leaving `x` at exit cosine `cos_o`: the dipole's cosine lobe
+    /// `F_t / pi`, or the tabulated profile's measured angular distribution
+    /// ([`TabulatedProfile::exit_factor`]) at `x`'s coefficients.
     #[inline]
-    pub fn exit_factor(&self, ft: f32, cos_o: f32) -> Rgb {
-        match &self.tabulated {
-            Some(t) => t.exit_factor(cos_o),
-            None => Rgb::splat(ft / PI),
-        }
+    pub fn exit_factor(&self, x: Vec3, ft: f32, cos_o: f32) -> Rgb {
+        exit_factor(&self.profile_at(x), ft, cos_o)
     }
 
     /// Adds the multiple-scattering radiance leaving `x` with exit transmission `ft` to the
@@ -118,18 +187,30 @@ impl DipoleCloud {
             return;
         }
         let mut parts = vec![Rgb::ZERO; self.per_light.lights()];
-        match &self.tabulated {
-            Some(t) => self
-                .octree
-                .radiant_exitance_by_light(x, t, self.epsilon, &self.per_light, &mut parts),
-            None => self
-                .octree
-                .radiant_exitance_by_light(x, &self.dipole, self.epsilon, &self.per_light, &mut parts),
+        let profile = self.profile_at(x);
+        match &profile {
+            Profile::Tabulated(t) => {
+                self.octree
+                    .radiant_exitance_by_light(x, t.as_ref(), self.epsilon, &self.per_light, &mut parts)
+            }
+            Profile::Dipole(d) => {
+                self.octree
+                    .radiant_exitance_by_light(x, d, self.epsilon, &self.per_light, &mut parts)
+            }
         }
-        let w = self.exit_factor(ft, cos_o);
+        let w = exit_factor(&profile, ft, cos_o);
         for (k, m) in parts.into_iter().enumerate() {
             ctx.add_light(k, m * w);
         }
+    }
+}
+
+/// Radiance per unit `M` of `profile` leaving at exit cosine `cos_o` with exit transmission
+/// `ft` (see [`DipoleCloud::exit_factor`]).
+fn exit_factor(profile: &Profile, ft: f32, cos_o: f32) -> Rgb {
+    match profile {
+        Profile::Tabulated(t) => t.exit_factor(cos_o),
+        Profile::Dipole(_) => Rgb::splat(ft / PI),
     }
 }
 
@@ -203,8 +284,8 @@ fn transmitted_irradiance_each(
 /// The homogeneous dipole of `m`: its coefficients at the mean density and colour over the
 /// `(density, colour)` of its irradiance points; with the tabulated profile of the same
 /// coefficients where the material asks for it (the scene builder has checked that the table
-/// has its `eta`), and those coefficients `(sigma_a, sigma_s)`.
-fn homogeneous_profiles(m: &Medium, fields: &[(f32, Rgb)]) -> (Dipole, Option<TabulatedProfile>, (Rgb, Rgb)) {
+/// has its `eta`).
+fn homogeneous_profiles(m: &Medium, fields: &[(f32, Rgb)]) -> (Dipole, Option<TabulatedProfile>) {
     let (mut d_sum, mut dc_sum) = (0.0f64, [0.0f64; 3]);
     for &(d, c) in fields {
         let d = d as f64;
@@ -221,47 +302,7 @@ fn homogeneous_profiles(m: &Medium, fields: &[(f32, Rgb)]) -> (Dipole, Option<Ta
     let tabulated = (m.multiple() == MultipleScattering::Tabulated).then(|| {
         TabulatedProfile::new(sigma_a, sigma_s, m.g(), m.eta()).expect("the scene builder checks the tabulated eta")
     });
-    (
-        Dipole::new(sigma_a, sigma_s, m.g(), m.eta()),
-        tabulated,
-        (sigma_a, sigma_s),
-    )
-}
-
-/// The local colour of a medium whose colour field varies (a painted texture, fbm, a grid):
-/// each irradiance point's power is scaled by `R(c(x_i)) / R(mean)`, the visible diffuse
-/// reflectance ([`visible_albedo`]: the dipole's or the table's total diffuse reflectance) of
-/// the coefficients at the point's colour over that of the cloud's mean coefficients. The
-/// profile's shape stays the mean's (one dipole per cloud, so the octree's clusters stay
-/// exact sums), and the colour enters where the light does, at the entry points, as Cycles
-/// reads its subsurface colour at the entry. Uniformly lit, a region of one colour wider than
-/// the diffusion radius exits `E R(c)`: the painted colour is the colour rendered.
-struct Tint {
-    /// The visible reflectance of the cloud's mean coefficients, per channel.
-    mean: Rgb,
-}
-
-impl Tint {
-    /// The tint of `m`, whose cloud has mean coefficients `sigma_a`, `sigma_s`; `None` for a
-    /// constant colour (every point is the mean).
-    fn of(m: &Medium, sigma_a: Rgb, sigma_s: Rgb) -> Option<Tint> {
-        if matches!(m.colour(), crate::field::ColourField::Constant(_)) {
-            return None;
-        }
-        Some(Tint {
-            mean: visible_albedo(sigma_a, sigma_s, m.g(), m.eta(), m.multiple()),
-        })
-    }
-
-    /// `R(c) / R(mean)` per channel at a point of density `d` and colour `c` (1 where the mean
-    /// reflects nothing). The density cancels in `R` (a ratio of coefficients), except where it
-    /// is 0 (nothing scatters).
-    fn at(&self, m: &Medium, d: f32, c: Rgb) -> Rgb {
-        let sigma_s = m.sigma_s() * c * d;
-        let sigma_a = (m.sigma_t() * d - sigma_s).max(Rgb::ZERO);
-        let r = visible_albedo(sigma_a, sigma_s, m.g(), m.eta(), m.multiple());
-        Rgb::from_array([0, 1, 2].map(|c| if self.mean[c] > 0.0 { r[c] / self.mean[c] } else { 1.0 }))
-    }
+    (Dipole::new(sigma_a, sigma_s, m.g(), m.eta()), tabulated)
 }
 
 /// Irradiance sample points computed in this process so far: a timing-free check that a
@@ -311,14 +352,18 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
                 Shape::Plane(_) | Shape::Cuboid(_) => return None,
             };
             POINTS_COMPUTED.fetch_add(samples.len() as u64, Ordering::Relaxed);
-            // The density and colour at each point, evaluated once: for the mean coefficients
-            // and for each point's tint.
+            // The density and colour at each point, for the mean coefficients.
             let fields: Vec<(f32, Rgb)> = samples
                 .iter()
                 .map(|s| (m.density().eval(s.4), m.colour().eval(s.4)))
                 .collect();
-            let (dipole, tabulated, (sigma_a, sigma_s)) = homogeneous_profiles(m, &fields);
-            let tint = Tint::of(m, sigma_a, sigma_s);
+            let (dipole, tabulated) = homogeneous_profiles(m, &fields);
+            let constant =
+                matches!(m.density(), DensityField::Constant(_)) && matches!(m.colour(), ColourField::Constant(_));
+            let local = (!constant).then(|| LocalCoefficients {
+                medium: m.clone(),
+                frame: obj.shape().field_frame(),
+            });
             let groups = settings.aovs.lights;
             let lights = scene.lights.len();
             // Per point: the sample over every light, and each light's power where light
@@ -339,9 +384,12 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
                         m.eta(),
                         groups.then_some(per.as_mut_slice()),
                     );
-                    let a = area * tint.as_ref().map_or(Rgb::ONE, |t| t.at(m, fields[k].0, fields[k].1));
-                    let point = SamplePoint { p, area, power: e * a };
-                    (point, per.into_iter().map(|e| e * a).collect())
+                    let point = SamplePoint {
+                        p,
+                        area,
+                        power: e * area,
+                    };
+                    (point, per.into_iter().map(|e| e * area).collect())
                 })
                 .collect();
             let octree = Octree::new(points.iter().map(|(s, _)| *s).collect());
@@ -366,6 +414,7 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
                 octree,
                 epsilon: settings.dipole_epsilon,
                 per_light,
+                local,
             }))
         })
         .collect()
@@ -375,6 +424,7 @@ pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
 mod tests {
     use super::*;
     use crate::geometry::Ray;
+    use crate::medium::visible_albedo::visible_albedo;
     use crate::prepare::Prepared;
     use crate::scene::parse_scene;
 
@@ -470,7 +520,7 @@ mod tests {
         let mut rng = Pcg32::new(1, 1);
         let l = prepared.trace(&ray, &mut rng, &mut Stats::default());
         assert!((l.multiple.x - ft / PI * m).abs() < 1e-3 * l.multiple.x, "{:?}", l);
-        assert_eq!(cloud.exit_factor(ft, 1.0), Rgb::splat(ft / PI));
+        assert_eq!(cloud.exit_factor(pole, ft, 1.0), Rgb::splat(ft / PI));
         // The far side, which no light reaches, receives only what diffuses around: nothing.
         assert!(cloud.radiant_exitance(-pole).max_element() < 1e-6 * m);
     }

@@ -23,8 +23,15 @@
 //!
 //! Inputs are the local coefficients (density and colour applied), inverse scene units; the
 //! result does not depend on the density's scale, only on the ratios.
+//!
+//! [`albedo_for_reflectance`] is the inverse, per channel, for a painted reflectance map
+//! (`diffuse_reflectance = { type = "texture", ... }`, issue 27): the single-scattering albedo
+//! `alpha` whose reduced albedo `alpha' = alpha (1 - g) / (1 - g alpha)` the dipole (or the
+//! table) reflects as the texel, so `alpha = alpha' / (1 - g + g alpha')`. Under `none` it is
+//! the dipole's inversion, as for a material's `diffuse_reflectance`: turning the multiple
+//! layer on or off keeps the medium.
 
-use super::dipole::{boundary_a, total_diffuse_reflectance};
+use super::dipole::{alpha_prime_from_reflectance, boundary_a, total_diffuse_reflectance};
 use super::material::MultipleScattering;
 use super::phase::hg;
 use super::tabulated_profile::TabulatedProfile;
@@ -57,6 +64,23 @@ pub fn visible_albedo(sigma_a: Rgb, sigma_s: Rgb, g: f32, eta: f32, multiple: Mu
             per_channel(&|c| sigma_s[c] / sigma_t[c] * first)
         }
     }
+}
+
+/// The single-scattering albedo `sigma_s / sigma_t` in [0, 1] whose visible diffuse colour
+/// under `multiple` (the dipole's total diffuse reflectance, or the table's total reflectance;
+/// the dipole's under `none`) is `reflectance` (in [0, 1]), for HG `g` and index `eta` (see
+/// the module doc).
+pub fn albedo_for_reflectance(reflectance: f64, g: f32, eta: f32, multiple: MultipleScattering) -> f32 {
+    let r = reflectance.clamp(0.0, 1.0);
+    let table = super::profile_table::embedded();
+    let alpha_prime = match (multiple, table.eta_index(eta)) {
+        (MultipleScattering::Tabulated, Ok(e)) => table.albedo_for(e, r),
+        // The scene builder checks the table has `eta`; were it missing, the dipole's.
+        _ => alpha_prime_from_reflectance(r, boundary_a(eta) as f64),
+    }
+    .clamp(0.0, 1.0);
+    let g = g as f64;
+    (alpha_prime / (1.0 - g + g * alpha_prime)).clamp(0.0, 1.0) as f32
 }
 
 /// `2 pi integral_0^1 p(mu) mu / (1 + mu) dmu` for the HG phase of `g` (per unit albedo):
@@ -112,6 +136,30 @@ mod tests {
         let got = visible_albedo(Rgb::new(0.0, 1.0, 3.0), Rgb::ONE, 0.0, 1.3, MultipleScattering::None);
         let want = Rgb::new(1.0, 0.5, 0.25) * exact;
         assert!((got - want).abs().max_element() < 1e-4, "{got}");
+    }
+
+    /// The inverse for painted maps: the albedo it gives is visible as the reflectance asked,
+    /// for the dipole and the table, forward and backward scattering.
+    #[test]
+    fn albedo_for_reflectance_inverts_the_visible_colour() {
+        for multiple in [MultipleScattering::Dipole, MultipleScattering::Tabulated] {
+            for g in [0.0, 0.6, -0.3] {
+                for want in [0.0, 0.05, 0.2, 0.5, 0.8, 0.95] {
+                    let alpha = albedo_for_reflectance(want, g, 1.3, multiple);
+                    let (sigma_a, sigma_s) = (Rgb::splat(4.0 * (1.0 - alpha)), Rgb::splat(4.0 * alpha));
+                    let got = visible_albedo(sigma_a, sigma_s, g, 1.3, multiple).x as f64;
+                    let tol = if multiple == MultipleScattering::Dipole {
+                        1e-5
+                    } else {
+                        2e-3
+                    };
+                    assert!((got - want).abs() < tol, "{multiple:?} g {g}: {got} vs {want}");
+                }
+            }
+        }
+        // `none` inverts through the dipole, like a material's `diffuse_reflectance`.
+        let none = albedo_for_reflectance(0.5, 0.2, 1.3, MultipleScattering::None);
+        assert_eq!(none, albedo_for_reflectance(0.5, 0.2, 1.3, MultipleScattering::Dipole));
     }
 
     #[test]

@@ -2,15 +2,28 @@
 //! four ways of giving a translucent medium's coefficients (Jensen et al. 2001 table 1
 //! presets, the dipole inversion of a look), its phase function, boundary and fields (built
 //! by [`super::field`]). Coefficients in inverse scene units.
+//!
+//! A look may be painted (issue 27): `diffuse_reflectance = { type = "texture", ... }` with
+//! `mean_free_path`. The extinction is the inversion's at the map's mean reflectance (where
+//! `mean_free_path` holds), the material's albedo is 1, and the colour field is the map
+//! inverted per point to the single-scattering albedo whose diffuse reflectance is the texel
+//! ([`crate::medium::visible_albedo::albedo_for_reflectance`]), so `sigma_s(x) = sigma_t d(x)
+//! alpha(x)` in the march and in the dipole alike, and a region painted `R` renders `R`.
+//! Brighter paint diffuses farther (the extinction stays, the absorption falls), as pigment
+//! absorbing in one scattering base does; a per-channel extinction varying with the paint
+//! (one mean free path everywhere) would need a per-channel density, which no field has.
 
 use std::path::Path;
 
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Deserializer, Serialize};
 
 use super::check::{fail, finite, finite3, in_range, non_negative3, unit3, BuildResult};
 use super::error::KeyPath;
 use super::field::{build_colour, build_density, ColourDesc, DensityDesc};
+use super::field_file::Colour;
+use super::texture_field::{build_reflectance_map, invert_reflectance, TextureDesc};
 use crate::medium::material::MultipleScattering;
+use crate::medium::visible_albedo::albedo_for_reflectance;
 use crate::medium::{dipole, presets, profile_table, tabulated_profile, Material, Medium, Translucent};
 use crate::spectrum::Rgb;
 
@@ -37,7 +50,13 @@ impl MaterialDesc {
             MaterialDesc::Translucent(t) => {
                 let density = t.density.file_mut().map(|(k, f)| (format!("density.{k}"), f));
                 let colour = t.colour.file_mut().map(|(k, f)| (format!("colour.{k}"), f));
-                density.into_iter().chain(colour).collect()
+                let map = match &mut t.diffuse_reflectance {
+                    Some(ReflectanceDesc::Map(ReflectanceMap::Texture(m))) => {
+                        Some(("diffuse_reflectance.path".to_string(), &mut m.path))
+                    }
+                    _ => None,
+                };
+                density.into_iter().chain(colour).chain(map).collect()
             }
             MaterialDesc::Diffuse { .. } => Vec::new(),
         }
@@ -60,9 +79,10 @@ pub struct TranslucentDesc {
     /// Millimetres per scene unit for `preset` (1000 for a scene in metres), > 0.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub preset_scale: Option<f32>,
-    /// Total diffuse reflectance per channel, [0, 1) (with `mean_free_path`).
+    /// Total diffuse reflectance per channel, [0, 1), or a painted map of it (with
+    /// `mean_free_path`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub diffuse_reflectance: Option<[f32; 3]>,
+    pub diffuse_reflectance: Option<ReflectanceDesc>,
     /// Diffuse mean free path `1 / sigma_tr`, scene units, one number or one per channel (with
     /// `diffuse_reflectance`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -98,6 +118,47 @@ pub struct TranslucentDesc {
     /// (the Monte Carlo profile of [`crate::medium::profile_table`]; `eta` 1, 1.3 or 1.5).
     #[serde(default)]
     pub multiple_scattering: MultipleScattering,
+}
+
+/// `diffuse_reflectance`: one RGB value, or a painted map (issue 27; see the module doc).
+#[derive(Clone, Debug, Serialize)]
+#[serde(untagged)]
+pub enum ReflectanceDesc {
+    /// Red, green, blue, each in [0, 1).
+    Rgb([f32; 3]),
+    /// `{ type = "texture", ... }`: the colour texture's keys, its texels reflectances.
+    Map(ReflectanceMap),
+}
+
+/// A painted reflectance map.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ReflectanceMap {
+    /// An image texture ([`super::texture_field`]).
+    Texture(TextureDesc<Colour>),
+}
+
+/// An array is an RGB value, a table a map: read by the value's own shape, so a bad key in a
+/// map is reported as the map's error (an untagged enum would only say that neither fits).
+impl<'de> Deserialize<'de> for ReflectanceDesc {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::value::{MapAccessDeserializer, SeqAccessDeserializer};
+        use serde::de::{MapAccess, SeqAccess, Visitor};
+        struct Shape;
+        impl<'de> Visitor<'de> for Shape {
+            type Value = ReflectanceDesc;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("an RGB array or a texture table { type = \"texture\", path = ... }")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, seq: A) -> Result<ReflectanceDesc, A::Error> {
+                Deserialize::deserialize(SeqAccessDeserializer::new(seq)).map(ReflectanceDesc::Rgb)
+            }
+            fn visit_map<A: MapAccess<'de>>(self, map: A) -> Result<ReflectanceDesc, A::Error> {
+                Deserialize::deserialize(MapAccessDeserializer::new(map)).map(ReflectanceDesc::Map)
+            }
+        }
+        d.deserialize_any(Shape)
+    }
 }
 
 /// Index of refraction of a translucent material that gives none and uses no preset.
@@ -153,7 +214,9 @@ const COEFFICIENT_WAYS: [(&str, &str); 4] = [
 
 /// Resolves the four ways of giving coefficients into `(sigma_a, sigma_s, eta)` in inverse
 /// scene units. Exactly one way must be complete; a half-given pair or two ways are errors.
-fn coefficients(p: &KeyPath, t: &TranslucentDesc) -> BuildResult<(Rgb, Rgb, f32)> {
+/// `map_mean` is the mean reflectance of a painted `diffuse_reflectance` map, which stands for
+/// the map's value in the inversion.
+fn coefficients(p: &KeyPath, t: &TranslucentDesc, map_mean: Option<Rgb>) -> BuildResult<(Rgb, Rgb, f32)> {
     let given = [
         (t.sigma_a.is_some(), t.sigma_s.is_some()),
         (t.sigma_t.is_some(), t.albedo.is_some()),
@@ -218,7 +281,22 @@ fn coefficients(p: &KeyPath, t: &TranslucentDesc) -> BuildResult<(Rgb, Rgb, f32)
         }
         [3] => {
             let key = p.key("diffuse_reflectance");
-            let rd = non_negative3(&key, t.diffuse_reflectance.unwrap_or_default())?;
+            let rd = match (&t.diffuse_reflectance, map_mean) {
+                (_, Some(mean)) => {
+                    if mean.max_element() >= 1.0 {
+                        return fail(
+                            key.key("path"),
+                            format!(
+                                "the map's mean reflectance is {mean}: it must be below 1 in every channel \
+                                 (mean_free_path holds at the mean, and a reflectance of 1 has none)"
+                            ),
+                        );
+                    }
+                    mean
+                }
+                (Some(ReflectanceDesc::Rgb(v)), None) => non_negative3(&key, *v)?,
+                _ => unreachable!("a map's mean is given with its map"),
+            };
             if rd.max_element() >= 1.0 {
                 return fail(key, format!("must be in [0, 1) in every channel, got {}", rd));
             }
@@ -264,7 +342,20 @@ fn build_translucent(p: &KeyPath, t: &TranslucentDesc, base: &Path) -> BuildResu
             format!("must be in (-1, 1) (Henyey-Greenstein asymmetry), got {g}"),
         );
     }
-    let (sigma_a, sigma_s, eta) = coefficients(p, t)?;
+    let map = match &t.diffuse_reflectance {
+        Some(ReflectanceDesc::Map(ReflectanceMap::Texture(m))) => {
+            let given = !matches!(t.colour, ColourDesc::Constant { value } if value == [1.0; 3]);
+            if given {
+                return fail(
+                    p.key("colour"),
+                    "diffuse_reflectance is a painted map, which sets the colour: give no colour",
+                );
+            }
+            Some(build_reflectance_map(&p.key("diffuse_reflectance"), m, base)?)
+        }
+        _ => None,
+    };
+    let (mut sigma_a, mut sigma_s, eta) = coefficients(p, t, map.as_ref().map(|m| m.1))?;
     if eta <= 0.0 {
         return fail(p.key("eta"), format!("must be > 0 (index of refraction), got {eta}"));
     }
@@ -278,7 +369,16 @@ fn build_translucent(p: &KeyPath, t: &TranslucentDesc, base: &Path) -> BuildResu
     }
     let density = build_density(&p.key("density"), &t.density, base)?;
     let roughness = in_range(&p.key("roughness"), t.roughness, 0.0, 1.0, "in [0, 1]")?;
-    let colour = build_colour(&p.key("colour"), &t.colour, base)?;
+    let colour = match map {
+        // The painted map is the albedo: the material scatters all it extinguishes, and the
+        // colour field (the map inverted point by point) sets the albedo.
+        Some((map, _)) => {
+            (sigma_a, sigma_s) = (Rgb::ZERO, sigma_a + sigma_s);
+            let multiple = t.multiple_scattering;
+            invert_reflectance(map, |r| albedo_for_reflectance(r, g, eta, multiple))
+        }
+        None => build_colour(&p.key("colour"), &t.colour, base)?,
+    };
     let material = Translucent::new(sigma_a, sigma_s, g, eta, roughness, t.multiple_scattering);
     // Baked files the scene names explicitly, resolved against its folder.
     let density_cache = t.density.cache().map(|c| base.join(c));

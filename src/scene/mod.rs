@@ -29,6 +29,8 @@ pub mod load_error;
 pub mod material;
 mod mesh_object;
 pub mod object;
+#[cfg(test)]
+mod painted_tests;
 pub mod reference_lights;
 pub mod settings;
 pub mod texture_field;

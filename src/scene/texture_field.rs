@@ -1,5 +1,7 @@
-//! `density = { type = "texture", ... }` and `colour = { type = "texture", ... }` (issue 27):
-//! the keys of an image texture as a field, written once for both roles ([`TextureRole`]),
+//! `density = { type = "texture", ... }`, `colour = { type = "texture", ... }` and
+//! `diffuse_reflectance = { type = "texture", ... }` (issue 27): the keys of an image texture
+//! as a field, written once for both roles ([`TextureRole`]; a reflectance map has the colour's
+//! keys and is inverted to albedos by the material: [`build_reflectance_map`]),
 //! their build into an unplaced [`crate::field::texture::TextureLookup`], and its placement
 //! on the surface of each object that uses the material ([`place_textures`]). Object space
 //! (the shape's field space), scene units.
@@ -21,11 +23,12 @@ use super::check::{fail, finite, BuildResult};
 use super::desc::one;
 use super::error::KeyPath;
 use super::field_file::{Colour, Density};
-use crate::field::texture::{Support, TextureLookup};
+use crate::field::texture::{ReflectanceInversion, Support, TextureLookup};
 use crate::field::{ColourField, DensityField, TextureColour, TextureDensity};
 use crate::geometry::closest_point::Surface;
 use crate::geometry::{Mesh, Shape};
 use crate::medium::Medium;
+use crate::spectrum::Rgb;
 use crate::texture::{Encoding, Format, Mapping, Texture, Wrap};
 
 /// What differs between a density and a colour texture: the interior value's type and
@@ -150,6 +153,7 @@ impl TextureRole for Colour {
             lookup,
             scale,
             interior,
+            inversion: None,
         }))
     }
 }
@@ -184,6 +188,35 @@ pub(super) fn build_texture<R: TextureRole>(p: &KeyPath, t: &TextureDesc<R>, bas
     R::build(p, texture, lookup, scale, t.interior)
 }
 
+/// `diffuse_reflectance = { type = "texture", ... }` (key path `p`): the colour texture of the
+/// same keys, not yet inverted (the material attaches its [`ReflectanceInversion`] once its
+/// index and model are known), and the mean reflectance of its texels times `scale` (where
+/// the material's `mean_free_path` holds).
+pub(super) fn build_reflectance_map(
+    p: &KeyPath,
+    t: &TextureDesc<Colour>,
+    base: &Path,
+) -> BuildResult<(TextureColour, Rgb)> {
+    let ColourField::Texture(map) = build_texture(p, t, base)? else {
+        unreachable!("a colour texture builds a texture field")
+    };
+    let texels = &map.lookup.texture().base().texels;
+    let sum = texels.iter().fold([0.0f64; 3], |mut s, t| {
+        (0..3).for_each(|c| s[c] += t[c] as f64);
+        s
+    });
+    let mean = Rgb::from_array(sum.map(|s| (s / texels.len().max(1) as f64) as f32)) * map.scale;
+    Ok((map, mean))
+}
+
+/// The inverted map: `map` reading albedos, inverted per channel by `albedo_of(R)`.
+pub(super) fn invert_reflectance(map: TextureColour, albedo_of: impl Fn(f64) -> f32) -> ColourField {
+    ColourField::Texture(TextureColour {
+        inversion: Some(Arc::new(ReflectanceInversion::new(albedo_of))),
+        ..map
+    })
+}
+
 /// The triangles of `mesh` in its field space with their corner UVs: the world triangles
 /// mapped back by the field frame (for a placed mesh they differ from the model file's by
 /// rounding, ~1e-7 relative; the cache key is the file's, so a cache baked for one placement
@@ -214,9 +247,9 @@ pub(super) fn place_textures(p: &KeyPath, medium: &mut Medium, shape: &Shape, ma
         DensityField::Texture(t) => Some(t.lookup.clone()),
         _ => None,
     };
-    let colour = match medium.colour() {
-        ColourField::Texture(t) => Some(t.lookup.clone()),
-        _ => None,
+    let (colour, colour_key) = match medium.colour() {
+        ColourField::Texture(t) => (Some(t.lookup.clone()), t.key()),
+        _ => (None, "colour"),
     };
     if density.is_none() && colour.is_none() {
         return Ok(());
@@ -227,7 +260,7 @@ pub(super) fn place_textures(p: &KeyPath, medium: &mut Medium, shape: &Shape, ma
             format!("material \"{material}\" has a texture field, which needs a sphere or mesh surface"),
         );
     };
-    for (role, lookup) in [("density", &density), ("colour", &colour)] {
+    for (role, lookup) in [("density", &density), (colour_key, &colour)] {
         let Some(lookup) = lookup else { continue };
         if let (Shape::Mesh(m), Mapping::Uv) = (shape, lookup.mapping()) {
             if !m.has_uvs() {
