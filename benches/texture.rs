@@ -5,6 +5,15 @@
 //! a colour cache at the default resolution (`bake`, voxel size 2 / DEFAULT_CACHE_RESOLUTION,
 //! filtered over one voxel, the bake the prepare stage runs).
 //!
+//! Group `texture_mesh_bake`: the bake on a mesh, where each voxel's texture value needs a
+//! closest-point query over the triangles: `volumes/leaf_veins.toml`'s leaf (`leaf_uv.obj`,
+//! 6396 triangles, 1.9 x 1.9 x 0.06 in its model space), its 256^2 colour map baked at the
+//! default resolution over the bricks the prepare stage bakes (`colour_texture`), beside the
+//! same bake of a constant colour (`constant`: the bake's own cost, no field work) and of the
+//! default fbm blend (`fbm_blend`: six octaves of noise per voxel). `(texture - constant) /
+//! voxels` is the texture field's cost per voxel, closest point included; the voxel count is
+//! printed once.
+//!
 //! Group `texture_render`: the default scene per shaded point (100 view and 100 shadow
 //! steps, density cache baked, light caches off), its colour a constant, its fbm blend baked,
 //! and the 2048^2 texture baked: a baked texture is read as a trilinear cache lookup like the
@@ -18,8 +27,9 @@ use glam::Vec3;
 
 use translucent::field::grid::bake::bake;
 use translucent::geometry::Aabb;
+use translucent::prepare::field_cache::voxel_size;
 use translucent::prepare::{prepare, CacheMode, PrepareOptions};
-use translucent::scene::{parse_scene, Scene, DEFAULT_CACHE_RESOLUTION, DEFAULT_SCENE};
+use translucent::scene::{load_scene, parse_scene, Scene, DEFAULT_CACHE_RESOLUTION, DEFAULT_SCENE};
 use translucent::texture::{Encoding, Texture};
 
 mod common;
@@ -76,6 +86,8 @@ fn bench(c: &mut Criterion) {
     });
     g.finish();
 
+    mesh_bake(c);
+
     let opts = PrepareOptions {
         cache: CacheMode::Dir(dir.path().join("cache")),
         ..Default::default()
@@ -97,6 +109,43 @@ fn bench(c: &mut Criterion) {
     ] {
         g.bench_function(name, |b| b.iter(|| shade_all(p, &rays)));
     }
+    g.finish();
+}
+
+/// The colour bakes of `texture_mesh_bake` (see the module doc) on the leaf mesh.
+fn mesh_bake(c: &mut Criterion) {
+    let leaf = concat!(env!("CARGO_MANIFEST_DIR"), "/volumes/leaf_veins.toml");
+    let scene = load_scene(Path::new(leaf)).unwrap().scene;
+    let object = &scene.objects()[0];
+    let shape = object.shape();
+    let h = voxel_size(&scene.settings.cache, shape);
+    let mut medium = object.medium().unwrap().clone();
+    medium.set_texture_footprint(h);
+    let blend = scene_with_colour("{ type = \"fbm_blend\", a = [1.0, 0.7, 0.5], b = [0.6, 0.3, 0.2] }");
+    let blend = blend.objects()[0].medium().unwrap().colour().clone();
+    // The bricks the prepare stage bakes: those whose world image meets the shape.
+    let bounds = shape.object_bounds().unwrap();
+    let frame = shape.field_frame();
+    let needed = |b: &Aabb| shape.overlaps_box(&frame.world_box(b));
+    let colour = medium.colour();
+    let (_, stats) = bake::<[f32; 3]>(&bounds, h, Vec3::ONE, |p| colour.eval(p), needed, None).unwrap();
+    println!(
+        "texture_mesh_bake: voxel {h:.5}, {} evaluations, {} allocated and {} tile bricks",
+        stats.evaluations, stats.allocated_bricks, stats.tile_bricks
+    );
+    let mut g = c.benchmark_group("texture_mesh_bake");
+    g.sample_size(10);
+    g.bench_function("colour_texture", |b| {
+        b.iter(|| black_box(bake::<[f32; 3]>(&bounds, h, Vec3::ONE, |p| colour.eval(p), needed, None).unwrap()))
+    });
+    g.bench_function("constant", |b| {
+        b.iter(|| {
+            black_box(bake::<[f32; 3]>(&bounds, h, Vec3::ONE, |_| Vec3::new(1.0, 0.7, 0.5), needed, None).unwrap())
+        })
+    });
+    g.bench_function("fbm_blend", |b| {
+        b.iter(|| black_box(bake::<[f32; 3]>(&bounds, h, Vec3::ONE, |p| blend.eval(p), needed, None).unwrap()))
+    });
     g.finish();
 }
 

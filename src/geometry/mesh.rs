@@ -18,8 +18,11 @@
 //! shading normal interpolated from per-corner normals (the file's, or area-weighted vertex
 //! normals from [`Mesh::smooth_normals`]); see [`super::shading_normals`].
 //! Texture coordinates (OBJ `vt`, PLY `u v`), when the file has them, are kept per triangle
-//! corner like the normals (flipped with them), so a seam keeps each side's UVs; a hit's UV is
-//! their barycentric interpolation ([`MeshHit::uv`], [`Mesh::uv`]).
+//! corner like the normals (flipped with them), so a seam keeps each side's UVs
+//! ([`Mesh::corner_uvs`]). Hits do not interpolate them: texture fields read a point's UV at
+//! its nearest surface point ([`super::closest_point::Surface`]) and are baked into caches, so
+//! no lookup needs a hit's UV, and a ray hit costs one triangle test more only for the
+//! barycentrics of shading normals.
 //! The inside test casts rays in three fixed, irrational directions and counts signed
 //! crossings (the winding number along each ray); a ray through an edge or vertex may count
 //! one crossing twice, so the majority of the three votes decides.
@@ -88,9 +91,6 @@ pub struct MeshHit {
     pub ns: Vec3,
     /// Index of the triangle hit.
     pub triangle: usize,
-    /// Texture coordinates at the hit (barycentric interpolation of the triangle's corner
-    /// UVs), when the mesh has them.
-    pub uv: Option<Vec2>,
 }
 
 /// A validated triangle mesh with its BVH.
@@ -327,21 +327,20 @@ impl Mesh {
             rt.intersect(a, b, c, tm).map(|h| h.t).filter(|&t| t > t_min)
         })?;
         let n = self.geometric[tri];
-        let (ns, uv) = if self.normals.is_some() || self.uvs.is_some() {
+        let ns = if self.normals.is_some() {
             let [a, b, c] = self.triangle(tri);
             // The same test again, without the t bounds, for the barycentrics only (the BVH
             // closure keeps t alone so the traversal stays lean for flat meshes).
             let bary = rt.intersect(a, b, c, f32::INFINITY).map_or([1.0 / 3.0; 3], |h| h.b);
-            (self.shading_normal(tri, bary), self.uv(tri, bary))
+            self.shading_normal(tri, bary)
         } else {
-            (n, None)
+            n
         };
         Some(MeshHit {
             t,
             n,
             ns,
             triangle: tri,
-            uv,
         })
     }
 
@@ -369,15 +368,6 @@ impl Mesh {
     /// True when the mesh has texture coordinates (OBJ `vt`, PLY `u v` or `s t`).
     pub fn has_uvs(&self) -> bool {
         self.uvs.is_some()
-    }
-
-    /// The texture coordinates of triangle `i` at barycentrics `b` (weights of its three
-    /// vertices, as [`Mesh::triangle`] orders them), `None` without UVs. Interpolated per
-    /// triangle from its own corners, so a hit on either side of a seam reads its side's UVs.
-    #[inline]
-    pub fn uv(&self, i: usize, b: [f32; 3]) -> Option<Vec2> {
-        let c = self.uvs.as_ref()?[i];
-        Some(c[0] * b[0] + c[1] * b[1] + c[2] * b[2])
     }
 
     /// The corner texture coordinates of every triangle (parallel to [`Mesh::triangle`]).
@@ -675,31 +665,6 @@ mod tests {
                 assert!(e.is_some_and(|h| h.t > 0.0));
             }
         }
-    }
-
-    /// A hit's UV is the barycentric interpolation of its triangle's corner UVs: on a square
-    /// whose UVs are its (x, y), the UV of every hit is the hit point's (x, y).
-    #[test]
-    fn hits_interpolate_corner_uvs() {
-        let mut data = cuboid(Vec3::ZERO, Vec3::ONE);
-        data.uvs = Some(
-            data.triangles
-                .iter()
-                .map(|t| t.map(|i| Vec2::new(data.positions[i as usize].x, data.positions[i as usize].y)))
-                .collect(),
-        );
-        let m = build(data);
-        let mut rng = Pcg32::new(2, 7);
-        for _ in 0..200 {
-            let (x, y) = (rng.next_f32(), rng.next_f32());
-            let h = m
-                .intersect_detailed(&Ray::new(Vec3::new(x, y, 3.0), Vec3::NEG_Z), 0.0, f32::INFINITY)
-                .unwrap();
-            assert!((h.uv.unwrap() - Vec2::new(x, y)).length() < 1e-5, "{:?}", h.uv);
-        }
-        assert!(build(cuboid(Vec3::ZERO, Vec3::ONE))
-            .intersect_detailed(&Ray::new(Vec3::new(0.5, 0.5, 3.0), Vec3::NEG_Z), 0.0, f32::INFINITY)
-            .is_some_and(|h| h.uv.is_none()));
     }
 
     /// Shading normals interpolate the file's corner normals: on an icosphere whose corner

@@ -109,6 +109,8 @@ fn local_coefficients(m: &Medium, d: f32, c: Rgb) -> (Rgb, Rgb) {
 
 /// The diffusion profile at one exit point: the cloud's own, or one built from the point's
 /// coefficients.
+// One per shaded point, on the stack: boxing the table would allocate per point.
+#[allow(clippy::large_enum_variant)]
 enum Profile<'a> {
     Dipole(Dipole),
     Tabulated(Cow<'a, TabulatedProfile>),
