@@ -233,3 +233,67 @@ fn a_density_map_gives_each_exit_point_its_profile() {
         exits[0].1
     );
 }
+
+/// A painted map is a file of the scene: editing it changes the scene's hash and the colour
+/// cache's key. Mistakes are errors naming their key: a `colour` beside the map, a map whose
+/// mean reflectance is 1, an unknown key in the map's table, a missing image.
+#[test]
+fn a_reflectance_map_is_keyed_by_its_image_and_its_errors_name_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    write_bands(dir.path());
+    let light = "type = \"directional\"\ndirection = [0, 0, -1]\nirradiance = [1, 1, 1]";
+    let material = format!("diffuse_reflectance = {BANDS_MAP}\nmean_free_path = 0.1");
+    let key = |l: &LoadedScene| {
+        let m = l.scene.objects()[0].medium().unwrap();
+        let shape = l.scene.objects()[0].shape();
+        let h = crate::prepare::field_cache::voxel_size(&l.scene.settings.cache, shape);
+        let role = crate::prepare::field_cache::FieldRole::Colour;
+        crate::prepare::field_cache::field_key(m, role, shape, h, false)
+            .expect("a procedural colour")
+            .hash_hex()
+    };
+    let first = scene_in(dir.path(), light, &material, "");
+    write_png(&dir.path().join("bands.png"), 8, 9, |i, j| {
+        if (i, j) == (2, 4) {
+            [255, 0, 0]
+        } else {
+            BANDS[j as usize / 3]
+        }
+    });
+    let edited = scene_in(dir.path(), light, &material, "");
+    assert_ne!(first.fingerprint.hash(), edited.fingerprint.hash());
+    assert_ne!(key(&first), key(&edited));
+
+    let error = |material: &str| {
+        let src = format!(
+            "[camera]\nposition = [0, 0, 5]\n\n[materials.m]\ntype = \"translucent\"\n{material}\n\n\
+             [[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n"
+        );
+        match parse_scene(&dir.path().join("s.toml").display().to_string(), &src) {
+            Ok(_) => panic!("{material}: accepted"),
+            Err(e) => e.to_string(),
+        }
+    };
+    let e = error(&format!(
+        "{material}\ncolour = {{ type = \"constant\", value = [0.5, 0.5, 0.5] }}"
+    ));
+    assert!(e.contains("materials.m.colour") && e.contains("painted map"), "{e}");
+    write_png(&dir.path().join("white.png"), 2, 2, |_, _| [255, 255, 255]);
+    let e = error("diffuse_reflectance = { type = \"texture\", path = \"white.png\" }\nmean_free_path = 0.1");
+    assert!(
+        e.contains("materials.m.diffuse_reflectance.path") && e.contains("mean reflectance"),
+        "{e}"
+    );
+    let e = error("diffuse_reflectance = { type = \"texture\", pth = \"bands.png\" }\nmean_free_path = 0.1");
+    assert!(
+        e.contains("diffuse_reflectance") && e.contains("unknown field `pth`"),
+        "{e}"
+    );
+    let e = error("diffuse_reflectance = { type = \"texture\", path = \"none.png\" }\nmean_free_path = 0.1");
+    assert!(
+        e.contains("materials.m.diffuse_reflectance.path") && e.contains("none.png"),
+        "{e}"
+    );
+    let e = error("diffuse_reflectance = { type = \"texture\", path = \"bands.png\" }");
+    assert!(e.contains("mean_free_path"), "{e}");
+}
