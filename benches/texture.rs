@@ -78,6 +78,9 @@ fn bench(c: &mut Criterion) {
     medium.set_texture_footprint(h);
     let bounds = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
     let ball = |b: &Aabb| Vec3::ZERO.clamp(b.min, b.max).length() <= 1.0;
+    let colour = medium.colour();
+    let (_, stats) = bake::<[f32; 3]>(&bounds, h, Vec3::ONE, |p| colour.eval(p), ball, None).unwrap();
+    println!("texture_bake: {} evaluations", stats.evaluations);
     g.bench_function("bake_2048_default_resolution", |b| {
         b.iter(|| {
             let colour = medium.colour();
