@@ -12,6 +12,11 @@
 //! cycling through 1024 squared distances spread geometrically over the distances the sum sees;
 //! `dipole_sum/*_tabulated` is the hierarchical and brute-force sum with the tabulated profile.
 //!
+//! The `profile_build` group (issue 27) times building one profile from coefficients, what
+//! each shaded point of an object whose density or colour varies pays before its sum (the
+//! exit point's profile): `Dipole::new` and `TabulatedProfile::new` of skin1's coefficients
+//! at a density cycling through 64 values.
+//!
 //! `cargo bench --bench dipole -- --warm-up-time 1 --measurement-time 3`
 
 use std::hint::black_box;
@@ -66,6 +71,25 @@ fn bench(c: &mut Criterion) {
         })
     });
     eval.finish();
+    let densities: Vec<f32> = (0..64).map(|k| 0.5 + k as f32 / 32.0).collect();
+    let mut build = c.benchmark_group("profile_build");
+    build.bench_function("dipole", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            i = (i + 1) % densities.len();
+            let d = black_box(densities[i]);
+            black_box(Dipole::new(sigma_a * d, sigma_s * d, 0.0, skin.eta))
+        })
+    });
+    build.bench_function("tabulated", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            i = (i + 1) % densities.len();
+            let d = black_box(densities[i]);
+            black_box(TabulatedProfile::new(sigma_a * d, sigma_s * d, 0.0, skin.eta).unwrap())
+        })
+    });
+    build.finish();
     let queries: Vec<Vec3> = fibonacci_directions(256).collect();
     let mut group = c.benchmark_group("dipole_sum");
     for n in [1_000u32, 10_000, 100_000] {
