@@ -27,9 +27,9 @@
 //! paints the exit point's paint decides, so a painted edge stays sharp rather than blurring
 //! over a diffusion radius (the light entering across it is counted with the exit side's
 //! profile). Constant fields give one profile, built once: the material's coefficients at
-//! that density and colour (the cloud's `dipole` and `tabulated`, for varying fields the
-//! coefficients at the mean density and colour over the points, which `translucent info`
-//! and tests read).
+//! that density and colour (the cloud's `dipole` and `tabulated`; for varying fields these
+//! hold the coefficients at the mean density and colour over the points, a summary that no
+//! shaded point uses).
 //!
 //! **Light groups.** The cloud sums every light's irradiance. Where the render writes light
 //! groups (`[render] aovs` with `lights`), each point also keeps its irradiance per light (the
@@ -68,7 +68,8 @@ use crate::stats::Stats;
 /// The irradiance samples of one object, clustered, with its dipole.
 #[derive(Clone)]
 pub struct DipoleCloud {
-    /// The homogeneous dipole of the object's medium.
+    /// The homogeneous dipole of the object's medium (where the fields vary, of its mean
+    /// coefficients: each exit point's profile comes from `local`).
     pub dipole: Dipole,
     /// The tabulated profile of the same coefficients, used in the dipole's place when the
     /// material asks for `multiple_scattering = "tabulated"`.
