@@ -11,7 +11,7 @@
 # - docs/NAME_studio.png (README.md): `translucent render volumes/NAME_studio.toml -o
 #   NAME_studio.png` for skin, marble, jade (the studio environment map and a rectangle key);
 # - docs/NAME.png (README.md): `translucent render volumes/NAME.toml -o NAME.png` for
-#   leaf_veins and marble_veins (issue 27's image textures).
+#   leaf_veins, marble_veins and marble_painted (issue 27's image textures).
 #
 # Renders run in a temporary folder with their caches baked there (TRANSLUCENT_CACHE_DIR), so
 # the repository gets only the pictures; caches are deterministic, so the images are those the
@@ -44,7 +44,7 @@ for name in skin marble jade; do
     cp "${name}_studio.png" "$root/docs/${name}_studio.png"
 done
 # Issue 27's painted looks (README.md): image textures baked into the density and colour caches.
-for name in leaf_veins marble_veins; do
+for name in leaf_veins marble_veins marble_painted; do
     echo -n "docs/$name.png: "
     timed "$bin" render "$root/volumes/$name.toml" -o "$name.png"
     cp "$name.png" "$root/docs/$name.png"
