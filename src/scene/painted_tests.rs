@@ -38,10 +38,16 @@ fn texel(k: usize) -> Rgb {
     Rgb::from_array(BANDS[k].map(|b| b as f32 / 255.0))
 }
 
+/// A unit sphere of `material` (under the dipole unless it names its `multiple_scattering`).
 fn scene_in(dir: &Path, light: &str, material: &str, render: &str) -> LoadedScene {
+    let model = if material.contains("multiple_scattering") {
+        ""
+    } else {
+        "multiple_scattering = \"dipole\"\n"
+    };
     let src = format!(
         "[camera]\nposition = [0, 0, 5]\n\n[render]\n{render}\n\n[[lights]]\n{light}\n\n\
-         [materials.m]\ntype = \"translucent\"\nroughness = 0\nmultiple_scattering = \"dipole\"\n{material}\n\n\
+         [materials.m]\ntype = \"translucent\"\nroughness = 0\n{model}{material}\n\n\
          [[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n"
     );
     parse_scene(&dir.join("s.toml").display().to_string(), &src).unwrap_or_else(|e| panic!("{e}"))
@@ -133,6 +139,42 @@ fn a_painted_reflectance_is_the_reflectance_the_dipole_renders() {
             texel(k)
         );
     }
+}
+
+/// Under `multiple_scattering = "tabulated"` the map inverts through the table: at each
+/// band's centre the local coefficients' visible colour (the table's total reflectance, all
+/// orders) is the texel within 2e-3 (the table's own inversion, `visible_albedo`'s test),
+/// for forward scattering too; the dipole's inversion of the same texels gives other albedos
+/// (by more than 0.01 in some band: the two models agree near a reflectance of 0.5).
+#[test]
+fn a_tabulated_reflectance_map_inverts_through_the_table() {
+    use crate::medium::visible_albedo::visible_albedo;
+    use crate::medium::MultipleScattering;
+    let dir = tempfile::tempdir().unwrap();
+    write_bands(dir.path());
+    let material = |model: &str| {
+        format!("diffuse_reflectance = {BANDS_MAP}\nmean_free_path = 0.1\ng = 0.5\nmultiple_scattering = \"{model}\"")
+    };
+    let table = scene_in(dir.path(), UNIFORM, &material("tabulated"), "");
+    let dipole = scene_in(dir.path(), UNIFORM, &material("dipole"), "");
+    let (t, d) = (
+        table.scene.objects()[0].medium().unwrap(),
+        dipole.scene.objects()[0].medium().unwrap(),
+    );
+    let mut differ = 0.0f32;
+    for k in 0..3 {
+        let x = band_point(k, 0.4);
+        let alpha = t.colour().eval(x);
+        let sigma_s = t.sigma_t() * alpha;
+        let shown = visible_albedo(t.sigma_t() - sigma_s, sigma_s, 0.5, 1.3, MultipleScattering::Tabulated);
+        assert!(
+            (shown - texel(k)).abs().max_element() < 2e-3,
+            "band {k}: {shown} vs {}",
+            texel(k)
+        );
+        differ = differ.max((alpha - d.colour().eval(x)).abs().max_element());
+    }
+    assert!(differ > 1e-2, "the table's albedos are the dipole's within {differ}");
 }
 
 /// The reflectance map is baked into the colour cache as the albedo it inverts to, under a
