@@ -189,6 +189,24 @@ impl LightCache {
         )
     }
 
+    /// The interpolated delivery at world point `x` (object origin `origin`) for light sample
+    /// `ls`, never computed: no cell's error bound is consulted. For light that is scattered
+    /// again before anyone sees it (the multiple-scattering cache's paths,
+    /// [`super::ms_walk`]), where the cache's bounded interpolation error in a few cells is
+    /// averaged over many vertices and a computed connection would cost more than the rest
+    /// of the path.
+    #[inline]
+    pub fn interpolated(&self, m: &Medium, origin: Vec3, x: Vec3, ls: &LightSample) -> Delivery {
+        let p = x - origin;
+        let v: Vec4 = trilinear_at(&self.grid, p);
+        let e = transmittance(m.sigma_t() * v.x.max(0.0)) * v.yzw() * ls.irradiance;
+        let w = match &self.dirs {
+            Some(dirs) => trilinear_at(dirs, p).truncate().normalize_or(ls.wi),
+            None => ls.wi,
+        };
+        Delivery::one(w, e)
+    }
+
     /// [`Self::delivered`] in a cache without cell estimates (meshes): where the corners spread
     /// `B` by more than [`EDGE_SPREAD`] (under the exact connection also by
     /// [`EXACT_EDGE_FRACTION`] of the largest corner) `B` is computed, or the whole exact
@@ -393,4 +411,11 @@ mod tests {
             "{v}"
         );
     }
+}
+
+/// The trilinear value of `g` at object-relative point `p`.
+#[inline]
+fn trilinear_at(g: &SparseGrid<[f32; 4]>, p: Vec3) -> Vec4 {
+    let (c, t) = g.corners(p);
+    trilinear(c, t)
 }

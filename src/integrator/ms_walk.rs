@@ -12,9 +12,10 @@
 //!   the cache's (the reference's `"connect"` model).
 //! - **Scattering**: `beta *= sigma_s c(y) / (mu P_real)` (the albedo), then the direct light
 //!   in-scattered at `y` toward `-dir` for every light, added to that light's sum: through
-//!   the object's light cache where it has one (a delta light's `(D, B)` grid, the cell's
-//!   computed connection where its error bound is exceeded; an area light's SH grid,
-//!   phase-convolved), otherwise the shared connection itself, marched
+//!   the object's light cache where it has one (a delta light's `(D, B)` grid, interpolated
+//!   in every cell, [`super::light_cache::LightCache::interpolated`]: the cells whose error
+//!   bound a view lookup would not trust light only the second and later events here; an
+//!   area light's SH grid, phase-convolved), otherwise the shared connection itself, marched
 //!   ([`super::light_connection::deliver`]; an area light by one light sample). Then an HG
 //!   direction (weight 1), and Russian roulette from the third event.
 //!
@@ -165,7 +166,7 @@ impl<D: ScalarField> Walk<'_, D> {
                 let Some(ls) = l.sample(y, Vec2::ZERO) else {
                     return Rgb::ZERO;
                 };
-                phase(c.delivered(ctx, self.object, m, origin, y, l, &ls, &mut inside).0)
+                phase(c.interpolated(m, origin, y, &ls))
             }
             None => {
                 let u = light_u(ctx, l);
