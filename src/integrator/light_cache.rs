@@ -366,6 +366,13 @@ fn pack(d: f32, b: Rgb) -> Vec4 {
     Vec4::new(d, b.x, b.y, b.z)
 }
 
+/// The trilinear value of `g` at object-relative point `p`.
+#[inline]
+fn trilinear_at(g: &SparseGrid<[f32; 4]>, p: Vec3) -> Vec4 {
+    let (c, t) = g.corners(p);
+    trilinear(c, t)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -411,11 +418,4 @@ mod tests {
             "{v}"
         );
     }
-}
-
-/// The trilinear value of `g` at object-relative point `p`.
-#[inline]
-fn trilinear_at(g: &SparseGrid<[f32; 4]>, p: Vec3) -> Vec4 {
-    let (c, t) = g.corners(p);
-    trilinear(c, t)
 }
