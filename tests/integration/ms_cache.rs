@@ -151,6 +151,31 @@ fn the_cache_matches_the_reference_in_fbm_media_on_a_sphere_and_a_mesh() {
 }
 
 #[test]
+fn the_cache_matches_the_reference_on_the_64_cubed_grid_sphere() {
+    // The fbm density baked into a 64^3 grid (the sampling and Mitsuba comparisons' grid
+    // sphere), behind the eta 1.3 boundary; both integrators read the same baked grid.
+    let s = scene("test.toml", SPHERE, 0.9, 1.3, FBM, "cache_resolution = 64", 32);
+    let dir = tempfile::tempdir().unwrap();
+    let opts = PrepareOptions {
+        cache: CacheMode::Dir(dir.path().to_path_buf()),
+        light_cache: CacheMode::Dir(dir.path().to_path_buf()),
+        ..Default::default()
+    };
+    let prepared = prepare(s, &opts).unwrap();
+    let grid = prepared.scene();
+    assert!(matches!(
+        grid.objects()[0].medium().unwrap().density(),
+        translucent::field::DensityField::Grid(_) | translucent::field::DensityField::GridHalf(_)
+    ));
+    let fast = block_stats(grid, 2, |scene, x, y, rng| {
+        let ray = scene.camera.ray(x, y, rng.next_vec2());
+        multiple(&prepared.trace(&ray, rng, &mut Stats::default()))
+    });
+    let a = agreement(&fast, &reference_blocks(grid, 256));
+    assert_agrees("64^3 grid sphere", &a);
+}
+
+#[test]
 fn the_cache_matches_the_reference_on_the_cloud() {
     // The VDB cloud of volumes/cloud.toml at albedo 0.99 (a volume: eta 1), seen small.
     let file = concat!(env!("CARGO_MANIFEST_DIR"), "/volumes/cloud.toml");
