@@ -126,6 +126,29 @@ impl DensityField {
         }
     }
 
+    /// Bounds of the density per region, for delta and ratio tracking: a grid's own
+    /// [`grid::MajorantGrid`] (built on first use, see `grid/majorant.rs`), one bound over all
+    /// space otherwise (exact for a constant; the global bounds of a procedural field, which
+    /// has no cheap conservative local bound).
+    pub fn majorants(&self) -> std::borrow::Cow<'_, grid::MajorantGrid> {
+        use grid::{DensityBounds, MajorantGrid};
+        use std::borrow::Cow;
+        match self {
+            DensityField::Grid(g) => Cow::Borrowed(g.majorants()),
+            DensityField::GridHalf(g) => Cow::Borrowed(g.majorants()),
+            DensityField::Constant(f) => Cow::Owned(MajorantGrid::uniform(DensityBounds::point(f.value))),
+            // The clamp bounds the fbm density below; textures' densities are >= 0.
+            DensityField::Fbm(f) => Cow::Owned(MajorantGrid::uniform(DensityBounds {
+                min: f.min.min(f.max_value()),
+                max: f.max_value(),
+            })),
+            DensityField::Texture(f) => Cow::Owned(MajorantGrid::uniform(DensityBounds {
+                min: 0.0,
+                max: f.max_value(),
+            })),
+        }
+    }
+
     /// An upper bound of the density over all space (used for majorants and early exits).
     pub fn max_value(&self) -> f32 {
         match self {

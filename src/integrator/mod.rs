@@ -30,6 +30,7 @@ pub mod sh_light_cache;
 pub(crate) mod shading;
 pub mod single_scatter;
 pub(crate) mod surface;
+pub mod tracking;
 pub mod visibility;
 
 pub use context::Context;

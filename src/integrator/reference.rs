@@ -73,14 +73,16 @@ use super::reference_hit::light_side;
 use super::refracted_path::{exit_along, spread_at, Target};
 use super::shading::boundary_normal;
 use super::surface::{boundary_highlights, lambert, mirror_sees_area_lights};
+use super::tracking::{delta_tracking, majorants_of};
+pub use super::tracking::{RatioTracking, ResidualRatioTracking, Tracking};
 use super::visibility::transmittance_to;
 use crate::geometry::ray::offset_origin;
-use crate::geometry::{FieldFrame, Ray};
+use crate::geometry::Ray;
 use crate::light::{nearest_emitter, LightSample};
 use crate::medium::fresnel::{fr_dielectric, reflect, refract};
 use crate::medium::phase::{hg, sample_hg};
 use crate::medium::{Material, Medium};
-use crate::sampling::{Dim, Pcg32};
+use crate::sampling::Dim;
 use crate::scene::ReferenceLights;
 use crate::spectrum::Rgb;
 
@@ -111,6 +113,9 @@ pub struct PathState {
     pub light_side_events: u32,
     /// Accumulated radiance.
     pub out: Layers,
+    /// The free-flight and transmittance estimators ([`Tracking`]; [`PathState::new`] takes
+    /// the default, the majorant grid).
+    pub tracking: Tracking,
 }
 
 impl PathState {
@@ -125,6 +130,7 @@ impl PathState {
             max_scatter,
             light_side_events: 0,
             out: Layers::default(),
+            tracking: Tracking::default(),
         }
     }
 
@@ -149,8 +155,15 @@ impl PathState {
 
 /// Radiance along the camera ray `ray` by layer, with at most `max_scatter` scattering events.
 pub fn trace(ctx: &mut Context, ray: &Ray, max_scatter: u32) -> Layers {
+    trace_with(ctx, ray, max_scatter, Tracking::default())
+}
+
+/// [`trace`] with the estimators `tracking` (the old ones, [`Tracking::Global`], for checks
+/// and benchmarks).
+pub fn trace_with(ctx: &mut Context, ray: &Ray, max_scatter: u32, tracking: Tracking) -> Layers {
     let scene = ctx.scene;
     let mut st = PathState::new(max_scatter);
+    st.tracking = tracking;
     let mut ray = *ray;
     // Whether the ray sees the area lights it meets, as in the fast path (`path.rs`): the
     // camera ray and a smooth boundary's mirrored ray do; after a rough boundary's reflection
@@ -248,8 +261,7 @@ pub fn walk_medium(
         st.hero = Some(c);
     }
     let sigma_track = sigma_t[st.hero.unwrap_or(0)];
-    let d_max = m.density().max_value();
-    let mu = sigma_track * d_max;
+    let majorants = majorants_of(m, st.tracking);
     let shape = scene.objects()[object].shape();
     let frame = shape.field_frame();
     let (mut start, mut dir) = (offset_origin(p, n, dir), dir);
@@ -261,13 +273,13 @@ pub fn walk_medium(
         let collision = if st.scatters >= st.max_scatter {
             // Hit mode past its last scattering event: through the medium without scattering,
             // weighted by the transmittance to the boundary (ratio tracking, unbiased).
-            st.beta *= RatioTracking.estimate(ctx, m, frame, start, dir, exit.t, 1.0);
+            st.beta *= inside_transmittance(ctx, st.tracking, m, frame, start, dir, exit.t);
             if st.beta.max_element() <= 0.0 {
                 return None;
             }
             None
         } else {
-            delta_tracking(m, frame, &ray, exit.t, mu, d_max, ctx.rng)
+            delta_tracking(ctx, m, frame, &ray, exit.t, sigma_track, majorants.as_deref())
         };
         let Some((x, inv_pdf)) = collision else {
             // At the boundary from inside.
@@ -303,7 +315,7 @@ pub fn walk_medium(
         // no light is sampled here: the path finds lights by hitting them.
         let area = !hit_mode && scene.lights.iter().any(|l| !l.is_delta());
         if !hit_mode {
-            let l = light_at(ctx, object, m, x, wo, area);
+            let l = light_at_with(ctx, object, m, x, wo, area, st.tracking);
             st.add(st.beta * l);
         }
         if st.scatters >= st.max_scatter && !hit_mode {
@@ -372,7 +384,10 @@ fn phase_sampled_lights(
             dist: t,
             irradiance: radiance,
         };
-        let l = light_through_boundary(ctx, object, m, x, &ls, &mut RatioTracking) * w;
+        let l = match st.tracking {
+            Tracking::Global => light_through_boundary(ctx, object, m, x, &ls, &mut RatioTracking),
+            Tracking::MajorantGrid => light_through_boundary(ctx, object, m, x, &ls, &mut ResidualRatioTracking),
+        } * w;
         ctx.add_light(i, l);
         st.add(beta * l);
     }
@@ -433,10 +448,8 @@ fn phase_sampled_lights_exact(
             0.0
         };
         let w = pdf / (pdf + p_light);
-        let t_in = *t_in.get_or_insert_with(|| {
-            let frame = shape.field_frame();
-            RatioTracking.estimate(ctx, m, frame, x, wi, hit.t, 1.0)
-        });
+        let t_in =
+            *t_in.get_or_insert_with(|| inside_transmittance(ctx, st.tracking, m, shape.field_frame(), x, wi, hit.t));
         let v = transmittance_to(ctx, from, w_out, t);
         let l = radiance * (m.eta() * m.eta() * ft * w) * t_in * v;
         ctx.add_light(i, l);
@@ -444,42 +457,26 @@ fn phase_sampled_lights_exact(
     }
 }
 
-/// Delta tracking along `ray` inside medium `m` (fields in `frame`) up to `t_max`, against
-/// the majorant `mu = sigma_track d_max`: the first real collision and its weight
-/// `d / (mu P_real)` (times `sigma_s c(x)` it is the collision estimator), or `None` at `t_max`.
-fn delta_tracking(
-    m: &Medium,
-    frame: FieldFrame,
-    ray: &Ray,
-    t_max: f32,
-    mu: f32,
-    d_max: f32,
-    rng: &mut Pcg32,
-) -> Option<(Vec3, f32)> {
-    if mu <= 0.0 {
-        return None;
-    }
-    let mut t = 0.0f32;
-    loop {
-        t -= (1.0 - rng.next_f32()).ln() / mu;
-        if t >= t_max {
-            return None;
-        }
-        let x = ray.at(t);
-        let d = m.density().eval(frame.point(x));
-        let p_real = (d / d_max).clamp(0.0, 1.0);
-        if rng.next_f32() < p_real {
-            return Some((x, d / (mu * p_real)));
-        }
-    }
-}
-
 /// In-scattered direct light at `x` inside object `object` toward `wo`: the shared light
 /// connection ([`super::light_connection`]) with ratio tracking inside, `sum p(wo, wi) L_i`.
 /// With `mis`, an area light's sample takes the balance-heuristic weight
 /// `p_light / (p_light + p_phase)` (the caller adds the phase-sampled half); delta lights
-/// always take weight 1 (phase sampling never hits them).
+/// always take weight 1 (phase sampling never hits them). The transmittance inside is
+/// [`Tracking::default`]'s ([`ResidualRatioTracking`]).
 pub fn light_at(ctx: &mut Context, object: usize, m: &Medium, x: Vec3, wo: Vec3, mis: bool) -> Rgb {
+    light_at_with(ctx, object, m, x, wo, mis, Tracking::default())
+}
+
+/// [`light_at`] with the transmittance estimator of `tracking`.
+pub fn light_at_with(
+    ctx: &mut Context,
+    object: usize,
+    m: &Medium,
+    x: Vec3,
+    wo: Vec3,
+    mis: bool,
+    tracking: Tracking,
+) -> Rgb {
     let scene = ctx.scene;
     let mut sum = Rgb::ZERO;
     for (i, light) in scene.lights.iter().enumerate() {
@@ -491,7 +488,11 @@ pub fn light_at(ctx: &mut Context, object: usize, m: &Medium, x: Vec3, wo: Vec3,
             0.0
         };
         // Each light path along its own direction, MIS-weighted by its own density `p J`.
-        for (wi, e, j) in deliver(ctx, object, m, x, light, &ls, u, &mut RatioTracking).iter() {
+        let delivery = match tracking {
+            Tracking::Global => deliver(ctx, object, m, x, light, &ls, u, &mut RatioTracking),
+            Tracking::MajorantGrid => deliver(ctx, object, m, x, light, &ls, u, &mut ResidualRatioTracking),
+        };
+        for (wi, e, j) in delivery.iter() {
             let phase = hg(wo.dot(wi), m.g());
             let w = if mis && !light.is_delta() {
                 let p = p_light * j;
@@ -507,47 +508,18 @@ pub fn light_at(ctx: &mut Context, object: usize, m: &Medium, x: Vec3, wo: Vec3,
     sum
 }
 
-/// The reference's inside estimate: ratio tracking (Novak et al. 2014) against the
-/// max-channel majorant: every factor `1 - sigma_t d / mu` lies in [0, 1], so every channel
-/// stays unbiased. The path is sampled on the scaled length `scale * length` and looked up at
-/// the unscaled position, which scales the optical depth.
-pub struct RatioTracking;
-
-impl InsideTransmittance for RatioTracking {
-    fn estimate(
-        &mut self,
-        ctx: &mut Context,
-        m: &Medium,
-        frame: FieldFrame,
-        x: Vec3,
-        w: Vec3,
-        length: f32,
-        scale: f32,
-    ) -> Rgb {
-        let mu = m.sigma_t().max_element() * m.density().max_value();
-        let end = length * scale;
-        ctx.stats.shadow_marches += 1;
-        if mu <= 0.0 || end <= 0.0 || !end.is_finite() {
-            return Rgb::ONE;
-        }
-        let rng = &mut *ctx.rng;
-        let mut tr = Rgb::ONE;
-        let mut t = 0.0f32;
-        loop {
-            t -= (1.0 - rng.next_f32()).ln() / mu;
-            if t >= end {
-                return tr;
-            }
-            let d = m.density().eval(frame.point(x + w * (t / scale)));
-            tr *= (Rgb::ONE - m.sigma_t() * (d / mu)).max(Rgb::ZERO);
-            // Roulette once the estimate is small, so thick media cost a bounded number of steps.
-            let big = tr.max_element();
-            if big < 0.1 {
-                if big <= 0.0 || rng.next_f32() >= 0.5 {
-                    return Rgb::ZERO;
-                }
-                tr *= 2.0;
-            }
-        }
+/// The transmittance inside `m` from `x` along `w` over `length` by `tracking`'s estimator.
+fn inside_transmittance(
+    ctx: &mut Context,
+    tracking: Tracking,
+    m: &Medium,
+    frame: crate::geometry::FieldFrame,
+    x: Vec3,
+    w: Vec3,
+    length: f32,
+) -> Rgb {
+    match tracking {
+        Tracking::Global => RatioTracking.estimate(ctx, m, frame, x, w, length, 1.0),
+        Tracking::MajorantGrid => ResidualRatioTracking.estimate(ctx, m, frame, x, w, length, 1.0),
     }
 }

@@ -29,8 +29,9 @@
 //! and, on CPUs with AVX2, runs 8 steps at once through a branch-free gather kernel
 //! (`march_avx2`), in which a corner across a brick face costs the same as one inside.
 //!
-//! Each allocated brick keeps its min and max per channel, to skip empty space and bound
-//! densities (majorants) later. Values are stored as f32 or, optionally, f16.
+//! Each allocated brick keeps its min and max per channel, to skip empty space; a density
+//! grid's [`MajorantGrid`] (`majorant.rs`, built on first use) bounds its trilinear values per
+//! brick-sized cell for the reference's delta and ratio tracking. Values are stored as f32 or, optionally, f16.
 
 pub mod bake;
 pub(crate) mod dense;
@@ -38,6 +39,7 @@ pub(crate) mod error;
 pub mod file;
 pub(crate) mod key;
 pub mod lock;
+pub mod majorant;
 pub(crate) mod march;
 #[cfg(target_arch = "x86_64")]
 mod march_avx2;
@@ -48,6 +50,7 @@ pub(crate) mod voxel;
 pub use dense::DenseGrid;
 pub use error::{CacheError, CacheResult, GridCheckError};
 pub use key::CacheKey;
+pub use majorant::{DensityBounds, MajorantGrid, MajorantSegment, MajorantWalk};
 pub use sparse::SparseGrid;
 pub use transform::GridTransform;
 pub use voxel::Voxel;

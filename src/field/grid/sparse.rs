@@ -4,6 +4,7 @@
 use glam::{IVec3, Mat3, UVec3, Vec3};
 
 use super::error::GridCheckError;
+use super::majorant::MajorantGrid;
 use super::transform::GridTransform;
 use super::voxel::{Lerp, Voxel};
 use super::{BRICK, BRICK_VOXELS};
@@ -46,6 +47,29 @@ pub struct SparseGrid<S: Voxel> {
     /// Derived: the arrays suit the 8-lane march kernel (`march_avx2`): at least one
     /// allocated brick, and table and voxel arrays addressable with 32-bit indices.
     vector_ok: bool,
+    /// Derived on first use: the majorant grid of a density grid ([`Self::majorants`]).
+    majorants: LazyMajorants,
+}
+
+/// A [`MajorantGrid`] built on first use. Derived data: it takes no part in equality and
+/// prints as whether it is built.
+#[derive(Clone, Default)]
+struct LazyMajorants(std::sync::OnceLock<MajorantGrid>);
+
+impl PartialEq for LazyMajorants {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for LazyMajorants {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "LazyMajorants({})",
+            if self.0.get().is_some() { "built" } else { "not built" }
+        )
+    }
 }
 
 /// Parts of a [`SparseGrid`] that break its invariants (from a corrupt file or a buggy
@@ -123,6 +147,7 @@ impl<S: Voxel> SparseGrid<S> {
             first,
             last,
             vector_ok,
+            majorants: LazyMajorants::default(),
         })
     }
 
@@ -446,6 +471,24 @@ impl<S: Voxel> SparseGrid<S> {
     /// The largest value of channel `c` anywhere in the grid (allocated bricks and tiles).
     pub fn max_channel(&self, c: usize) -> f32 {
         self.max[c]
+    }
+
+    /// The linear part of [`Self::relative`]: relative index displacement per object-space unit.
+    pub(super) fn relative_linear(&self) -> Mat3 {
+        self.to_index.unwrap_or(Mat3::from_diagonal(self.inv_voxel))
+    }
+
+    /// Object-space position of voxel `index_min` (where relative coordinates are 0).
+    pub(super) fn first(&self) -> Vec3 {
+        self.first
+    }
+}
+
+impl<S: Voxel<Value = f32>> SparseGrid<S> {
+    /// The majorant grid of this (density) grid, built on the first call
+    /// ([`MajorantGrid::of_grid`]) and kept with the grid.
+    pub fn majorants(&self) -> &MajorantGrid {
+        self.majorants.0.get_or_init(|| MajorantGrid::of_grid(self))
     }
 }
 

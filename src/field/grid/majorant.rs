@@ -1,0 +1,491 @@
+//! Majorant grids (pbrt-v4's `MajorantGrid` and `DDAMajorantIterator`, `media.h`): coarse
+//! cells over a density field, each holding a lower and an upper bound of the density over
+//! the cell, walked along a ray by a 3D DDA so that delta and ratio tracking sample against
+//! the local bound instead of one global majorant (Mitsuba 3's, whose null collisions scale
+//! with max / mean density).
+//!
+//! # Cells of a sparse grid
+//! Cell coordinates are the grid's index coordinates relative to voxel `index_min` divided by
+//! [`CELL_VOXELS`], shifted by one cell: cell `j` (per axis) covers relative coordinates
+//! `[k (j - 1), k j)` (`k` = [`CELL_VOXELS`]), so cell 0 is the layer just below the grid
+//! whose lookups still interpolate toward its first voxels, and the last cell the layer whose
+//! upper corners lie past the brick table (the background). A trilinear lookup at a point of
+//! cell `j` interpolates the voxels `[k (j - 1), k j]`: the cell's own voxels *and the first
+//! voxel layer of the next cell* (for a cell that ends a brick, that layer lies in the next
+//! brick). A cell's bounds are the minimum and maximum over exactly those `(k + 1)^3`
+//! voxels (the background where they fall outside the table), so they bound every trilinear
+//! value inside the cell: a trilinear value is a convex combination of its 8 corners. Points
+//! outside all cells interpolate the background alone, [`MajorantGrid`]'s `outside` bounds.
+//! The bounds are computed from the voxels themselves, not from the bricks' stored ranges, so
+//! they hold for any grid `SparseGrid::new` accepts (its ranges are only checked for files),
+//! and a cell inside a tile (or in background bricks) takes the tile values without reading
+//! voxels.
+//!
+//! # Other fields
+//! A constant density is one bound everywhere (`min = max`, which makes residual ratio
+//! tracking exact, see `integrator::tracking`); procedural fields (fbm, textures) have no
+//! cheap conservative local bound, so they fall back to one cell over all space, their global
+//! bounds ([`MajorantGrid::uniform`]): the global majorant of before. Baked caches are grids.
+//!
+//! Units: bounds are dimensionless densities (multipliers of `sigma_t`); the walk's `t` is the
+//! caller's ray parameter (world length), kept exactly by the affine map to cell space.
+
+use glam::{IVec3, Mat3, Vec3};
+
+use super::sparse::SparseGrid;
+use super::voxel::Voxel;
+use super::BRICK;
+
+/// Voxels per cell side of a sparse grid's majorant grid: one brick. Smaller cells bound more
+/// tightly but cost more DDA steps and `(k + 1)^3 / k^3` voxel reads per voxel to build.
+pub const CELL_VOXELS: i32 = 8;
+
+/// A lower and an upper bound of a density over a region.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DensityBounds {
+    /// A lower bound (with `max`, it sets the control density of residual ratio tracking).
+    pub min: f32,
+    /// An upper bound (the majorant, times `sigma_t`).
+    pub max: f32,
+}
+
+impl DensityBounds {
+    /// Nothing bounded yet: the identity of [`DensityBounds::union`].
+    const EMPTY: DensityBounds = DensityBounds {
+        min: f32::INFINITY,
+        max: f32::NEG_INFINITY,
+    };
+
+    /// The bounds of the single value `v`.
+    pub const fn point(v: f32) -> Self {
+        DensityBounds { min: v, max: v }
+    }
+
+    /// The bounds of both regions.
+    #[inline]
+    fn union(self, o: DensityBounds) -> Self {
+        DensityBounds {
+            min: self.min.min(o.min),
+            max: self.max.max(o.max),
+        }
+    }
+}
+
+/// Coarse cells bounding a density field; see the module docs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MajorantGrid {
+    /// Object space to cell coordinates: `linear * p + offset`.
+    linear: Mat3,
+    offset: Vec3,
+    /// Cells per axis (zero for a uniform grid: everything is `outside`).
+    res: IVec3,
+    /// Per cell, x fastest.
+    cells: Vec<DensityBounds>,
+    /// The bounds outside every cell.
+    outside: DensityBounds,
+}
+
+/// One piece of a ray over which the bounds are constant: parameters `[t0, t1)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MajorantSegment {
+    /// Start of the piece.
+    pub t0: f32,
+    /// End of the piece.
+    pub t1: f32,
+    /// The density's bounds over it.
+    pub bounds: DensityBounds,
+}
+
+impl MajorantGrid {
+    /// One bound over all space (no cells).
+    pub fn uniform(bounds: DensityBounds) -> Self {
+        MajorantGrid {
+            linear: Mat3::ZERO,
+            offset: Vec3::ZERO,
+            res: IVec3::ZERO,
+            cells: Vec::new(),
+            outside: bounds,
+        }
+    }
+
+    /// The majorant grid of `grid` (channel 0), with cells of [`CELL_VOXELS`] voxels.
+    pub fn of_grid<S: Voxel<Value = f32>>(grid: &SparseGrid<S>) -> Self {
+        let k = CELL_VOXELS;
+        debug_assert!(BRICK % k == 0, "cells tile the bricks");
+        let bricks = grid.bricks().as_ivec3();
+        let dims = bricks * BRICK;
+        let res = dims / k + IVec3::ONE;
+        let background = DensityBounds::point(grid.background());
+        // Bounds of brick `b`'s values when it is a tile or outside the table, `None` for an
+        // allocated brick (whose voxels must be read).
+        let brick_value = |b: IVec3| -> Option<DensityBounds> {
+            if b.cmplt(IVec3::ZERO).any() || b.cmpge(bricks).any() {
+                return Some(background);
+            }
+            let e = grid.table()[((b.z * bricks.y + b.y) * bricks.x + b.x) as usize];
+            (e & super::sparse::TILE_FLAG != 0)
+                .then(|| DensityBounds::point(grid.tiles()[(e & !super::sparse::TILE_FLAG) as usize].load()))
+        };
+        let mut cells = Vec::with_capacity((res.x * res.y * res.z) as usize);
+        for z in 0..res.z {
+            for y in 0..res.y {
+                for x in 0..res.x {
+                    // The support: relative voxels lo..=hi per axis.
+                    let lo = (IVec3::new(x, y, z) - IVec3::ONE) * k;
+                    let hi = lo + IVec3::splat(k);
+                    let (b_lo, b_hi): (IVec3, IVec3) = (lo >> IVec3::splat(3), hi >> IVec3::splat(3));
+                    let mut b = DensityBounds::EMPTY;
+                    let mut all_tiles = true;
+                    'bricks: for bz in b_lo.z..=b_hi.z {
+                        for by in b_lo.y..=b_hi.y {
+                            for bx in b_lo.x..=b_hi.x {
+                                match brick_value(IVec3::new(bx, by, bz)) {
+                                    Some(v) => b = b.union(v),
+                                    None => {
+                                        all_tiles = false;
+                                        break 'bricks;
+                                    }
+                                }
+                            }
+                        }
+                    }
+                    if !all_tiles {
+                        b = DensityBounds::EMPTY;
+                        for vz in lo.z..=hi.z {
+                            for vy in lo.y..=hi.y {
+                                for vx in lo.x..=hi.x {
+                                    let v = grid.value_at(grid.index_min() + IVec3::new(vx, vy, vz));
+                                    b = b.union(DensityBounds::point(v));
+                                }
+                            }
+                        }
+                    }
+                    cells.push(b);
+                }
+            }
+        }
+        let to_relative = grid.relative_linear();
+        let linear = to_relative * (1.0 / k as f32);
+        let offset = Vec3::ONE - linear * grid.first();
+        MajorantGrid {
+            linear,
+            offset,
+            res,
+            cells,
+            outside: background,
+        }
+    }
+
+    /// Cells per axis (zero for a uniform grid).
+    pub fn resolution(&self) -> IVec3 {
+        self.res
+    }
+
+    /// The bounds over all space: the union of every cell and the outside.
+    pub fn global(&self) -> DensityBounds {
+        self.cells.iter().fold(self.outside, |a, &b| a.union(b))
+    }
+
+    /// The cell of cell-space point `c`, if inside the grid.
+    #[inline]
+    fn cell_index(&self, c: IVec3) -> Option<usize> {
+        if c.cmplt(IVec3::ZERO).any() || c.cmpge(self.res).any() {
+            return None;
+        }
+        Some(((c.z * self.res.y + c.y) * self.res.x + c.x) as usize)
+    }
+
+    /// The bounds of the cell holding object-space point `p`.
+    pub fn bounds_at(&self, p: Vec3) -> DensityBounds {
+        let c = (self.linear * p + self.offset).floor();
+        if !c.is_finite() {
+            return self.outside;
+        }
+        self.cell_index(c.as_ivec3()).map_or(self.outside, |i| self.cells[i])
+    }
+
+    /// The pieces of the ray `o + t v` (object space; `v` need not be unit) for `t` in
+    /// `[0, t_max)`, in order, each with its cell's bounds (the outside bounds before and
+    /// after the grid).
+    pub fn walk(&self, o: Vec3, v: Vec3, t_max: f32) -> MajorantWalk<'_> {
+        let mut w = MajorantWalk {
+            grid: self,
+            t: 0.0,
+            t_max,
+            t_exit: t_max,
+            phase: Phase::After,
+            cell: IVec3::ZERO,
+            next: Vec3::ZERO,
+            delta: Vec3::ZERO,
+            step: IVec3::ZERO,
+        };
+        if t_max.is_nan() || t_max <= 0.0 {
+            w.phase = Phase::Done;
+            return w;
+        }
+        if self.cells.is_empty() {
+            return w;
+        }
+        let (oc, dc) = (self.linear * o + self.offset, self.linear * v);
+        // Slabs of the box [0, res] (pbrt's Bounds3::IntersectP).
+        let (mut t0, mut t1) = (0.0f32, t_max);
+        let hi = self.res.as_vec3();
+        for a in 0..3 {
+            let inv = 1.0 / dc[a];
+            let (mut near, mut far) = ((0.0 - oc[a]) * inv, (hi[a] - oc[a]) * inv);
+            if near > far {
+                std::mem::swap(&mut near, &mut far);
+            }
+            // NaN (a zero direction component on a face) keeps the previous bounds.
+            if near > t0 {
+                t0 = near;
+            }
+            if far < t1 {
+                t1 = far;
+            }
+        }
+        if t0 >= t1 {
+            return w;
+        }
+        let p = oc + dc * t0;
+        let cell = p.floor().as_ivec3().clamp(IVec3::ZERO, self.res - IVec3::ONE);
+        for a in 0..3 {
+            if dc[a] > 0.0 {
+                w.next[a] = t0 + (cell[a] as f32 + 1.0 - p[a]) / dc[a];
+                w.delta[a] = 1.0 / dc[a];
+                w.step[a] = 1;
+            } else if dc[a] < 0.0 {
+                w.next[a] = t0 + (cell[a] as f32 - p[a]) / dc[a];
+                w.delta[a] = -1.0 / dc[a];
+                w.step[a] = -1;
+            } else {
+                w.next[a] = f32::INFINITY;
+                w.delta[a] = f32::INFINITY;
+            }
+        }
+        w.cell = cell;
+        w.t_exit = t1;
+        w.phase = if t0 > 0.0 { Phase::Before(t0) } else { Phase::Inside };
+        w
+    }
+}
+
+/// Where a [`MajorantWalk`] is.
+#[derive(Clone, Copy, Debug)]
+enum Phase {
+    /// Before the grid, which starts at this parameter.
+    Before(f32),
+    /// In the grid, at `cell`.
+    Inside,
+    /// Past the grid (or no grid): one outside piece to `t_max` left.
+    After,
+    Done,
+}
+
+/// The iterator of [`MajorantGrid::walk`].
+#[derive(Clone, Debug)]
+pub struct MajorantWalk<'g> {
+    grid: &'g MajorantGrid,
+    t: f32,
+    t_max: f32,
+    t_exit: f32,
+    phase: Phase,
+    cell: IVec3,
+    /// Parameter of the next crossing per axis.
+    next: Vec3,
+    /// Parameter between crossings per axis.
+    delta: Vec3,
+    step: IVec3,
+}
+
+impl Iterator for MajorantWalk<'_> {
+    type Item = MajorantSegment;
+
+    #[inline]
+    fn next(&mut self) -> Option<MajorantSegment> {
+        let g = self.grid;
+        let seg = |t0: f32, t1: f32, bounds| Some(MajorantSegment { t0, t1, bounds });
+        match self.phase {
+            Phase::Done => None,
+            Phase::After => {
+                self.phase = Phase::Done;
+                if self.t < self.t_max {
+                    seg(self.t, self.t_max, g.outside)
+                } else {
+                    None
+                }
+            }
+            Phase::Before(t0) => {
+                self.phase = Phase::Inside;
+                let t = self.t;
+                self.t = t0;
+                seg(t, t0, g.outside)
+            }
+            Phase::Inside => {
+                let Some(i) = g.cell_index(self.cell) else {
+                    self.phase = Phase::After;
+                    return self.next();
+                };
+                let a = if self.next.x < self.next.y {
+                    if self.next.x < self.next.z {
+                        0
+                    } else {
+                        2
+                    }
+                } else if self.next.y < self.next.z {
+                    1
+                } else {
+                    2
+                };
+                let t1 = self.next[a].min(self.t_exit);
+                let t0 = self.t;
+                self.t = t1;
+                if t1 >= self.t_exit {
+                    self.phase = Phase::After;
+                } else {
+                    self.cell[a] += self.step[a];
+                    self.next[a] += self.delta[a];
+                }
+                seg(t0, t1, g.cells[i])
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::sparse::TILE_FLAG;
+    use super::super::{GridTransform, BRICK_VOXELS};
+    use super::*;
+    use crate::sampling::Pcg32;
+
+    /// A grid of 3 x 2 x 2 bricks: allocated bricks of random values whose scale differs by
+    /// brick (so a brick's own range misses its neighbour's larger values), one tile of 4.0,
+    /// and the background 0.25; voxel size 0.1, first voxel at `index_min` (-5, 0, 3).
+    fn test_grid(transform: GridTransform) -> SparseGrid<f32> {
+        let mut rng = Pcg32::new(9, 1);
+        let bricks = glam::UVec3::new(3, 2, 2);
+        let n = (bricks.x * bricks.y * bricks.z) as usize;
+        let (mut table, mut data, mut ranges) = (Vec::new(), Vec::new(), Vec::new());
+        for b in 0..n {
+            if b == 4 {
+                table.push(TILE_FLAG | 1);
+                continue;
+            }
+            table.push((data.len() / BRICK_VOXELS) as u32);
+            let scale = 1.0 + 3.0 * (b % 3) as f32;
+            let vals: Vec<f32> = (0..BRICK_VOXELS).map(|_| scale * rng.next_f32()).collect();
+            ranges.push(vals.iter().copied().fold(f32::INFINITY, f32::min));
+            ranges.push(vals.iter().copied().fold(f32::NEG_INFINITY, f32::max));
+            data.extend(vals);
+        }
+        SparseGrid::new(
+            transform,
+            IVec3::new(-5, 0, 3),
+            bricks,
+            table,
+            vec![0.25, 4.0],
+            data,
+            ranges,
+        )
+        .unwrap()
+    }
+
+    /// Random object-space points over the grid and a margin around it, half of them in the
+    /// last voxel layer of a brick along some axis (whose trilinear support is the next brick).
+    fn points(g: &SparseGrid<f32>, n: usize) -> Vec<Vec3> {
+        let mut rng = Pcg32::new(3, 7);
+        let dims = g.voxel_dims().as_vec3();
+        (0..n)
+            .map(|i| {
+                let mut r = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * (dims + 6.0) - 3.0;
+                if i % 2 == 0 {
+                    let a = i / 2 % 3;
+                    r[a] = 7.0 + 8.0 * (rng.next_f32() * 3.0).floor() + rng.next_f32();
+                }
+                g.transform().world_from_index(r + g.index_min().as_vec3())
+            })
+            .collect()
+    }
+
+    fn assert_bounds_hold(g: &SparseGrid<f32>) {
+        let m = MajorantGrid::of_grid(g);
+        let (mut tight_max, mut hits) = (0.0f32, 0);
+        for p in points(g, 200_000) {
+            let v = g.sample(p);
+            let b = m.bounds_at(p);
+            // Trilinear rounding may pass a corner value by an ulp or two.
+            let eps = 1e-5 * b.max.abs().max(1.0);
+            assert!(v <= b.max + eps && v >= b.min - eps, "{p}: {v} outside {b:?}");
+            tight_max = tight_max.max(v / b.max);
+            hits += 1;
+        }
+        assert!(hits > 0 && tight_max > 0.9, "bounds far from the values: {tight_max}");
+        // The global bounds are the grid's.
+        assert_eq!(m.global().max, g.max_channel(0));
+    }
+
+    #[test]
+    fn cell_bounds_hold_for_every_trilinear_value() {
+        assert_bounds_hold(&test_grid(GridTransform::uniform(0.1)));
+    }
+
+    #[test]
+    fn cell_bounds_hold_for_a_rotated_grid() {
+        let mut t = GridTransform::uniform(0.1);
+        let r = Mat3::from_rotation_y(0.7) * Mat3::from_rotation_x(-0.3);
+        t.axes = Some([r.x_axis.to_array(), r.y_axis.to_array(), r.z_axis.to_array()]);
+        t.origin = [0.3, -0.2, 0.5];
+        assert_bounds_hold(&test_grid(t));
+    }
+
+    #[test]
+    fn a_brick_own_range_is_not_enough() {
+        // What the support rule guards against: a point in the last voxel layer of brick 0
+        // (scale 1) interpolates toward brick 1 (scale 4), above brick 0's own maximum.
+        let g = test_grid(GridTransform::uniform(0.1));
+        let own_max = g.ranges()[1];
+        let mut rng = Pcg32::new(5, 5);
+        let above = (0..1000).any(|_| {
+            let r = Vec3::new(7.5 + 0.5 * rng.next_f32(), 8.0 * rng.next_f32(), 8.0 * rng.next_f32());
+            g.sample_index(r + g.index_min().as_vec3()) > own_max
+        });
+        assert!(above);
+    }
+
+    #[test]
+    fn walk_covers_the_ray_with_each_pieces_cell() {
+        let g = test_grid(GridTransform::uniform(0.1));
+        let m = MajorantGrid::of_grid(&g);
+        let mut rng = Pcg32::new(1, 2);
+        for _ in 0..2000 {
+            let o = points(&g, 1)[0] + Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5;
+            let mut v = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 2.0 - 1.0;
+            if rng.next_f32() < 0.2 {
+                v.y = 0.0;
+            }
+            let t_max = 3.0 * rng.next_f32();
+            let mut t = 0.0;
+            for s in m.walk(o, v, t_max) {
+                assert!((s.t0 - t).abs() <= 1e-5 && s.t1 >= s.t0, "{s:?} after {t}");
+                t = s.t1;
+                if s.t1 - s.t0 > 1e-4 {
+                    let mid = o + v * (0.5 * (s.t0 + s.t1));
+                    assert_eq!(m.bounds_at(mid), s.bounds, "{s:?}");
+                }
+            }
+            assert!((t - t_max).abs() <= 1e-5 * t_max.max(1.0), "ended at {t} of {t_max}");
+        }
+        let u = MajorantGrid::uniform(DensityBounds::point(2.0));
+        let all: Vec<_> = u.walk(Vec3::ZERO, Vec3::X, 1.5).collect();
+        assert_eq!(
+            all,
+            vec![MajorantSegment {
+                t0: 0.0,
+                t1: 1.5,
+                bounds: DensityBounds::point(2.0)
+            }]
+        );
+        assert_eq!(u.walk(Vec3::ZERO, Vec3::X, 0.0).count(), 0);
+    }
+}

@@ -1,0 +1,460 @@
+//! The reference's free-flight and transmittance estimators (`reference.rs`), in two sets
+//! chosen by [`Tracking`]; both unbiased, the second with fewer density lookups.
+//!
+//! - [`Tracking::Global`], the seed's: delta tracking (Woodcock; pbrt-v4 `SampleT_maj`, eq.
+//!   14.3 of pbrt 4th ed.) against one majorant `mu = sigma_t[c] max d` over all space, and
+//!   ratio tracking (Novak et al. 2014, "Residual ratio tracking for estimating attenuation
+//!   in participating media", sec. 3) against `max_c sigma_t[c] max d` ([`RatioTracking`]).
+//!   Null collisions scale with max / mean density (Mitsuba 3's `volpath` does the same).
+//! - [`Tracking::MajorantGrid`], the default: the density's [`MajorantGrid`] (per brick-sized
+//!   cell a lower and an upper bound, `field/grid/majorant.rs`) walked by a 3D DDA along the
+//!   ray (pbrt-v4's `DDAMajorantIterator`). Delta tracking samples each piece against its
+//!   cell's `mu = sigma_t[c] d_max(cell)`: the exponential is memoryless, so a tentative
+//!   distance past the piece's end restarts at the next piece with that piece's majorant, and
+//!   empty cells (`d_max = 0`) cost no lookup. The transmittance is *residual* ratio tracking
+//!   (Novak et al. 2014, sec. 4, eq. 11) with a control density `d_c` per cell:
+//!   `T = exp(-sigma_t integral d_c) * prod_i (1 - sigma_t (d(x_i) - d_c) / mu_r)`, tentative
+//!   collisions at rate `mu_r = max_c sigma_t[c] (d_max - d_c)` per piece
+//!   ([`ResidualRatioTracking`]). The control is the middle of the cell's bounds, `d_c =
+//!   (d_min + d_max) / 2`, so `|d - d_c| <= d_max - d_c` and every factor lies in [0, 2]:
+//!   every channel stays unbiased and non-negative. Novak et al. recommend a control near the
+//!   mean; the cell minimum (factors in [0, 1]) was measured too, and is worse: in
+//!   `tests::both_ratio_trackings_are_unbiased_in_a_linear_grid`'s three rays it made 65 % of
+//!   the plain estimator's lookups but 1.1 to 1.4x its standard error, while the middle makes
+//!   32 to 45 % of its lookups at 0.1 to 0.55x its standard error (a residual `r` uniform over a
+//!   width `D` adds about `sigma^2 E[r^2] / mu_r` per unit length to the log of the second
+//!   moment: `D / 3` for the minimum, `D / 6` for the middle, at half the lookups). A
+//!   constant density (`d_min = d_max`) gives the exact `exp(-sigma_t d L)` with no lookup at
+//!   all, and a smooth grid pays only for its variation within a cell.
+//!
+//! Both transmittance estimators end by Russian roulette once the estimate falls below 0.1
+//! (survival 1/2, weight 2), so thick media cost a bounded number of lookups. Delta and ratio
+//! tracking draw a variable number of values per flight and take them from the per-pixel
+//! [`Pcg32`] (past the dimension table, `sampling/dimensions.rs`).
+
+use std::borrow::Cow;
+
+use glam::Vec3;
+
+use super::context::Context;
+use super::light_connection::InsideTransmittance;
+use crate::field::grid::MajorantGrid;
+use crate::field::ScalarField;
+use crate::geometry::{FieldFrame, Ray};
+use crate::medium::Medium;
+use crate::sampling::Pcg32;
+use crate::spectrum::Rgb;
+
+/// Which free-flight and transmittance estimators the reference uses (see the module docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Tracking {
+    /// One global majorant; plain ratio tracking: the seed's estimators, kept as the check
+    /// of the others and the benchmark's baseline.
+    Global,
+    /// The majorant grid walked by DDA; residual ratio tracking against the middle of each
+    /// cell's bounds.
+    #[default]
+    MajorantGrid,
+}
+
+/// The majorants of `m`'s density that `tracking` samples against: `None` for the global one.
+pub(super) fn majorants_of(m: &Medium, tracking: Tracking) -> Option<Cow<'_, MajorantGrid>> {
+    (tracking == Tracking::MajorantGrid).then(|| m.density().majorants())
+}
+
+/// Delta tracking along `ray` inside medium `m` (fields in `frame`) up to `t_max` for a
+/// channel of extinction `sigma_track` (per unit density): the first real collision and its
+/// weight `d / (mu P_real)` (times `sigma_s c(x)` it is the collision estimator, in both
+/// sets `1 / sigma_track`), or `None` at `t_max`. Against `grid` when given, else the global
+/// majorant `sigma_track max d`.
+pub(super) fn delta_tracking(
+    ctx: &mut Context,
+    m: &Medium,
+    frame: FieldFrame,
+    ray: &Ray,
+    t_max: f32,
+    sigma_track: f32,
+    grid: Option<&MajorantGrid>,
+) -> Option<(Vec3, f32)> {
+    let (hit, evals) = match grid {
+        None => delta_tracking_global(m, frame, ray, t_max, sigma_track, ctx.rng),
+        Some(g) => crate::with_density!(m.density(), |d| delta_tracking_grid(
+            d,
+            frame,
+            ray,
+            t_max,
+            sigma_track,
+            g,
+            ctx.rng
+        )),
+    };
+    ctx.stats.density_evals += evals;
+    hit
+}
+
+/// [`delta_tracking`] against the global majorant; also returns the lookups made.
+fn delta_tracking_global(
+    m: &Medium,
+    frame: FieldFrame,
+    ray: &Ray,
+    t_max: f32,
+    sigma_track: f32,
+    rng: &mut Pcg32,
+) -> (Option<(Vec3, f32)>, u64) {
+    let d_max = m.density().max_value();
+    let mu = sigma_track * d_max;
+    if mu <= 0.0 {
+        return (None, 0);
+    }
+    let mut t = 0.0f32;
+    let mut evals = 0;
+    loop {
+        t -= (1.0 - rng.next_f32()).ln() / mu;
+        if t >= t_max {
+            return (None, evals);
+        }
+        let x = ray.at(t);
+        let d = m.density().eval(frame.point(x));
+        evals += 1;
+        let p_real = (d / d_max).clamp(0.0, 1.0);
+        if rng.next_f32() < p_real {
+            return (Some((x, d / (mu * p_real))), evals);
+        }
+    }
+}
+
+/// [`delta_tracking`] against the pieces of `grid` along the ray, through the concrete
+/// density `density`; also returns the lookups made.
+fn delta_tracking_grid<D: ScalarField>(
+    density: &D,
+    frame: FieldFrame,
+    ray: &Ray,
+    t_max: f32,
+    sigma_track: f32,
+    grid: &MajorantGrid,
+    rng: &mut Pcg32,
+) -> (Option<(Vec3, f32)>, u64) {
+    if sigma_track <= 0.0 {
+        return (None, 0);
+    }
+    let mut evals = 0;
+    for seg in grid.walk(frame.point(ray.o), frame.vector(ray.d), t_max) {
+        let d_max = seg.bounds.max;
+        if d_max <= 0.0 {
+            continue;
+        }
+        let mu = sigma_track * d_max;
+        let mut t = seg.t0;
+        loop {
+            t -= (1.0 - rng.next_f32()).ln() / mu;
+            if t >= seg.t1 {
+                break;
+            }
+            let x = ray.at(t);
+            let d = density.eval(frame.point(x));
+            evals += 1;
+            // Rounding in the trilinear weights may pass the cell's bound by an ulp.
+            let p_real = (d / d_max).clamp(0.0, 1.0);
+            if rng.next_f32() < p_real {
+                return (Some((x, d / (mu * p_real))), evals);
+            }
+        }
+    }
+    (None, evals)
+}
+
+/// Russian roulette of a transmittance estimate `tr` once its largest channel is below 0.1:
+/// false when the estimate ends (zero), else `tr` doubled on survival.
+#[inline]
+fn roulette(tr: &mut Rgb, rng: &mut Pcg32) -> bool {
+    let big = tr.max_element();
+    if big < 0.1 {
+        if big <= 0.0 || rng.next_f32() >= 0.5 {
+            return false;
+        }
+        *tr *= 2.0;
+    }
+    true
+}
+
+/// The seed's inside estimate: ratio tracking (Novak et al. 2014) against the
+/// max-channel global majorant: every factor `1 - sigma_t d / mu` lies in [0, 1], so every
+/// channel stays unbiased. The path is sampled on the scaled length `scale * length` and
+/// looked up at the unscaled position, which scales the optical depth.
+pub struct RatioTracking;
+
+impl InsideTransmittance for RatioTracking {
+    fn estimate(
+        &mut self,
+        ctx: &mut Context,
+        m: &Medium,
+        frame: FieldFrame,
+        x: Vec3,
+        w: Vec3,
+        length: f32,
+        scale: f32,
+    ) -> Rgb {
+        let mu = m.sigma_t().max_element() * m.density().max_value();
+        let end = length * scale;
+        ctx.stats.shadow_marches += 1;
+        if mu <= 0.0 || end <= 0.0 || !end.is_finite() {
+            return Rgb::ONE;
+        }
+        let rng = &mut *ctx.rng;
+        let mut tr = Rgb::ONE;
+        let mut t = 0.0f32;
+        let mut evals = 0;
+        loop {
+            t -= (1.0 - rng.next_f32()).ln() / mu;
+            if t >= end {
+                break;
+            }
+            let d = m.density().eval(frame.point(x + w * (t / scale)));
+            evals += 1;
+            tr *= (Rgb::ONE - m.sigma_t() * (d / mu)).max(Rgb::ZERO);
+            if !roulette(&mut tr, rng) {
+                tr = Rgb::ZERO;
+                break;
+            }
+        }
+        ctx.stats.density_evals += evals;
+        tr
+    }
+}
+
+/// The default inside estimate: residual ratio tracking over the density's majorant grid,
+/// the middle of each cell's bounds as the control (see the module docs), `scale`
+/// multiplying the optical depth as for [`RatioTracking`].
+pub struct ResidualRatioTracking;
+
+impl InsideTransmittance for ResidualRatioTracking {
+    fn estimate(
+        &mut self,
+        ctx: &mut Context,
+        m: &Medium,
+        frame: FieldFrame,
+        x: Vec3,
+        w: Vec3,
+        length: f32,
+        scale: f32,
+    ) -> Rgb {
+        ctx.stats.shadow_marches += 1;
+        let sigma = m.sigma_t() * scale;
+        let sigma_max = sigma.max_element();
+        if sigma_max <= 0.0 || length <= 0.0 || !length.is_finite() || !scale.is_finite() {
+            return Rgb::ONE;
+        }
+        let grid = m.density().majorants();
+        let (tr, evals) = crate::with_density!(m.density(), |d| residual_ratio(
+            d, frame, x, w, length, sigma, &grid, ctx.rng
+        ));
+        ctx.stats.density_evals += evals;
+        tr
+    }
+}
+
+/// [`ResidualRatioTracking`] through the concrete density `density`, extinction `sigma` per
+/// unit density and length; also returns the lookups made.
+#[allow(clippy::too_many_arguments)]
+fn residual_ratio<D: ScalarField>(
+    density: &D,
+    frame: FieldFrame,
+    x: Vec3,
+    w: Vec3,
+    length: f32,
+    sigma: Rgb,
+    grid: &MajorantGrid,
+    rng: &mut Pcg32,
+) -> (Rgb, u64) {
+    let sigma_max = sigma.max_element();
+    // The control's optical depth so far per unit sigma: the integral of d_c.
+    let mut control = 0.0f32;
+    let mut tr = Rgb::ONE;
+    let mut evals = 0;
+    let (o, v) = (frame.point(x), frame.vector(w));
+    for seg in grid.walk(o, v, length) {
+        let (min, max) = (seg.bounds.min, seg.bounds.max);
+        let c = 0.5 * (min + max);
+        control += c * (seg.t1 - seg.t0);
+        let mu = sigma_max * (max - c);
+        if mu > 0.0 {
+            let mut t = seg.t0;
+            loop {
+                t -= (1.0 - rng.next_f32()).ln() / mu;
+                if t >= seg.t1 {
+                    break;
+                }
+                let d = density.eval(o + v * t);
+                evals += 1;
+                tr *= (Rgb::ONE - sigma * ((d - c) / mu)).max(Rgb::ZERO);
+            }
+        }
+        // Roulette on the whole estimate (the control's factor included) at the end of each
+        // piece, so a thick medium stops early whether its depth is in the control or the
+        // residual; the survivor's doubling is carried by the residual's product.
+        let big = (tr * (-sigma * control).exp()).max_element();
+        if big < 0.1 {
+            if big <= 0.0 || rng.next_f32() >= 0.5 {
+                return (Rgb::ZERO, evals);
+            }
+            tr *= 2.0;
+        }
+    }
+    (tr * (-sigma * control).exp(), evals)
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use glam::{IVec3, UVec3};
+
+    use super::*;
+    use crate::field::grid::{GridTransform, SparseGrid, BRICK_VOXELS};
+    use crate::field::{ConstantDensity, DensityField};
+    use crate::scene::parse_scene;
+    use crate::stats::Stats;
+
+    /// `d(p) = 0.3 + 0.8 p.x + 0.4 p.y - 0.2 p.z` on 2 x 2 x 2 bricks of voxel size 0.1 (object
+    /// space `[0, 1.5]^3` inside every lookup's corners): trilinear interpolation reproduces
+    /// it exactly, so the optical depth of a segment is its length times `d` at its midpoint.
+    fn linear(p: Vec3) -> f32 {
+        0.3 + 0.8 * p.x + 0.4 * p.y - 0.2 * p.z
+    }
+
+    fn linear_grid() -> SparseGrid<f32> {
+        let (mut data, mut ranges, mut table) = (Vec::new(), Vec::new(), Vec::new());
+        for bz in 0..2 {
+            for by in 0..2 {
+                for bx in 0..2 {
+                    table.push((data.len() / BRICK_VOXELS) as u32);
+                    let start = data.len();
+                    for z in 0..8 {
+                        for y in 0..8 {
+                            for x in 0..8 {
+                                let i = IVec3::new(bx * 8 + x, by * 8 + y, bz * 8 + z);
+                                data.push(linear(i.as_vec3() * 0.1));
+                            }
+                        }
+                    }
+                    let b = &data[start..];
+                    ranges.push(b.iter().copied().fold(f32::INFINITY, f32::min));
+                    ranges.push(b.iter().copied().fold(f32::NEG_INFINITY, f32::max));
+                }
+            }
+        }
+        SparseGrid::new(
+            GridTransform::uniform(0.1),
+            IVec3::ZERO,
+            UVec3::splat(2),
+            table,
+            vec![0.0],
+            data,
+            ranges,
+        )
+        .unwrap()
+    }
+
+    /// A medium of chromatic `sigma_t` (1, 3, 6) with density `density`.
+    fn medium(density: DensityField) -> Medium {
+        let src = "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\n[materials.m]\ntype = \"translucent\"\n\
+                   sigma_s = [0.5, 2.0, 5.0]\nsigma_a = [0.5, 1.0, 1.0]\n[[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n";
+        let scene = parse_scene("t.toml", src).unwrap().scene;
+        let mut m = scene.objects()[0].medium().unwrap().clone();
+        m.set_density(density);
+        m
+    }
+
+    /// Mean and standard error per channel of `n` estimates, and the lookups per estimate.
+    fn estimates(
+        e: &mut impl InsideTransmittance,
+        m: &Medium,
+        x: Vec3,
+        w: Vec3,
+        len: f32,
+        n: usize,
+    ) -> (Rgb, Rgb, f64) {
+        let scene = parse_scene("t.toml", "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\n")
+            .unwrap()
+            .scene;
+        let (mut rng, mut stats) = (Pcg32::new(4, 9), Stats::default());
+        let ctx = &mut Context::new(&scene, &mut rng, &mut stats);
+        let (mut s, mut s2) = (Rgb::ZERO, Rgb::ZERO);
+        for _ in 0..n {
+            let t = e.estimate(ctx, m, FieldFrame::Translate(Vec3::ZERO), x, w, len, 1.0);
+            s += t;
+            s2 += t * t;
+        }
+        let mean = s / n as f32;
+        let se = ((s2 / n as f32 - mean * mean).max(Rgb::ZERO) / n as f32).powf(0.5);
+        (mean, se, stats.density_evals as f64 / n as f64)
+    }
+
+    #[test]
+    fn residual_ratio_tracking_is_exact_in_a_constant_medium() {
+        let m = medium(DensityField::Constant(ConstantDensity { value: 0.7 }));
+        let (x, w, len) = (Vec3::ZERO, Vec3::new(0.6, 0.0, 0.8), 0.9);
+        let exact = (-m.sigma_t() * 0.7 * len).exp();
+        let scene = parse_scene("t.toml", "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\n")
+            .unwrap()
+            .scene;
+        let (mut rng, mut stats) = (Pcg32::new(4, 9), Stats::default());
+        let ctx = &mut Context::new(&scene, &mut rng, &mut stats);
+        for _ in 0..100 {
+            let t = ResidualRatioTracking.estimate(ctx, &m, FieldFrame::Translate(Vec3::ZERO), x, w, len, 1.0);
+            assert!(((t - exact) / exact).abs().max_element() < 1e-5, "{t} vs {exact}");
+        }
+        assert_eq!(stats.density_evals, 0, "the control is the whole density: no lookup");
+        // The seed's ratio tracking agrees within its noise.
+        let (old, old_se, _) = estimates(&mut RatioTracking, &m, x, w, len, 40_000);
+        for c in 0..3 {
+            assert!(
+                (old[c] - exact[c]).abs() <= 3.0 * old_se[c],
+                "channel {c}: {old} +- {old_se} vs {exact}"
+            );
+        }
+    }
+
+    #[test]
+    fn both_ratio_trackings_are_unbiased_in_a_linear_grid() {
+        let m = medium(DensityField::Grid(Arc::new(linear_grid())));
+        // Across several cells, and from inside the grid to past its end (the background 0).
+        let cases = [
+            (Vec3::new(0.1, 0.2, 0.3), Vec3::new(1.0, 0.5, 0.2).normalize(), 1.2),
+            (Vec3::new(1.4, 1.3, 0.1), Vec3::new(-0.7, -0.2, 0.6).normalize(), 1.5),
+            (Vec3::new(0.3, 0.7, 0.7), Vec3::new(0.0, 1.0, 0.0), 0.75),
+        ];
+        for (x, w, len) in cases {
+            let end = x + w * len;
+            let inside = end.cmplt(Vec3::splat(1.5)).all() && end.cmpgt(Vec3::ZERO).all();
+            // Past the grid's last voxels the lookups fade to the background: no closed form.
+            let exact = inside.then(|| (-m.sigma_t() * (linear(0.5 * (x + end)) * len)).exp());
+            let (new, new_se, new_evals) = estimates(&mut ResidualRatioTracking, &m, x, w, len, 40_000);
+            let (old, old_se, old_evals) = estimates(&mut RatioTracking, &m, x, w, len, 40_000);
+            for c in 0..3 {
+                let se = (new_se[c] * new_se[c] + old_se[c] * old_se[c]).sqrt();
+                assert!(
+                    (new[c] - old[c]).abs() <= 3.0 * se,
+                    "{x} {w}: channel {c}: {new} +- {new_se} vs {old} +- {old_se}"
+                );
+                if let Some(exact) = exact {
+                    assert!(
+                        (new[c] - exact[c]).abs() <= 3.0 * new_se[c],
+                        "{x}: channel {c}: {new} +- {new_se} vs {exact}"
+                    );
+                    assert!(
+                        (old[c] - exact[c]).abs() <= 3.0 * old_se[c],
+                        "{x}: channel {c}: {old} +- {old_se} vs {exact}"
+                    );
+                }
+            }
+            eprintln!("{x}: new {new} +- {new_se} ({new_evals} lookups), old {old} +- {old_se} ({old_evals})");
+            // The control carries most of the depth: fewer lookups and less noise (the module
+            // docs quote these figures).
+            assert!(new_evals < 0.5 * old_evals, "{new_evals} vs {old_evals} lookups");
+            for c in 0..3 {
+                assert!(new_se[c] < 0.7 * old_se[c], "channel {c}: {new_se} vs {old_se}");
+            }
+        }
+    }
+}
