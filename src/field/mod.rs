@@ -138,14 +138,11 @@ impl DensityField {
             DensityField::GridHalf(g) => Cow::Borrowed(g.majorants()),
             DensityField::Constant(f) => Cow::Owned(MajorantGrid::uniform(DensityBounds::point(f.value))),
             // The clamp bounds the fbm density below; textures' densities are >= 0.
-            DensityField::Fbm(f) => Cow::Owned(MajorantGrid::uniform(DensityBounds {
-                min: f.min.min(f.max_value()),
-                max: f.max_value(),
-            })),
-            DensityField::Texture(f) => Cow::Owned(MajorantGrid::uniform(DensityBounds {
-                min: 0.0,
-                max: f.max_value(),
-            })),
+            DensityField::Fbm(f) => Cow::Owned(MajorantGrid::uniform(DensityBounds::range(
+                f.min.min(f.max_value()),
+                f.max_value(),
+            ))),
+            DensityField::Texture(f) => Cow::Owned(MajorantGrid::uniform(DensityBounds::range(0.0, f.max_value()))),
         }
     }
 

@@ -9,23 +9,33 @@
 //! - [`Tracking::MajorantGrid`], the default: the density's [`MajorantGrid`] (per brick-sized
 //!   cell a lower and an upper bound, `field/grid/majorant.rs`) walked by a 3D DDA along the
 //!   ray (pbrt-v4's `DDAMajorantIterator`). Delta tracking samples each piece against its
-//!   cell's `mu = sigma_t[c] d_max(cell)`: the exponential is memoryless, so a tentative
-//!   distance past the piece's end restarts at the next piece with that piece's majorant, and
-//!   empty cells (`d_max = 0`) cost no lookup. The transmittance is *residual* ratio tracking
+//!   cell's `mu = sigma_t[c] d_max(cell)`: the optical depth to the next tentative collision,
+//!   `-ln(1 - u)`, is drawn once and consumed piece by piece (`mu` times each piece's length;
+//!   pbrt-v4 draws a new exponential per piece instead, the same distribution but one
+//!   logarithm per piece, which cost more than the lookups saved here), and empty cells
+//!   (`d_max = 0`) cost no lookup. The transmittance is *residual* ratio tracking
 //!   (Novak et al. 2014, sec. 4, eq. 11) with a control density `d_c` per cell:
 //!   `T = exp(-sigma_t integral d_c) * prod_i (1 - sigma_t (d(x_i) - d_c) / mu_r)`, tentative
-//!   collisions at rate `mu_r = max_c sigma_t[c] (d_max - d_c)` per piece
-//!   ([`ResidualRatioTracking`]). The control is the middle of the cell's bounds, `d_c =
-//!   (d_min + d_max) / 2`, so `|d - d_c| <= d_max - d_c` and every factor lies in [0, 2]:
-//!   every channel stays unbiased and non-negative. Novak et al. recommend a control near the
-//!   mean; the cell minimum (factors in [0, 1]) was measured too, and is worse: in
-//!   `tests::both_ratio_trackings_are_unbiased_in_a_linear_grid`'s three rays it made 65 % of
-//!   the plain estimator's lookups but 1.1 to 1.4x its standard error, while the middle makes
-//!   32 to 45 % of its lookups at 0.1 to 0.55x its standard error (a residual `r` uniform over a
-//!   width `D` adds about `sigma^2 E[r^2] / mu_r` per unit length to the log of the second
-//!   moment: `D / 3` for the minimum, `D / 6` for the middle, at half the lookups). A
-//!   constant density (`d_min = d_max`) gives the exact `exp(-sigma_t d L)` with no lookup at
-//!   all, and a smooth grid pays only for its variation within a cell.
+//!   collisions at rate `mu_r = max_c sigma_t[c] (d_max - d_min)` per piece
+//!   ([`ResidualRatioTracking`]). The control is the cell's mean over its support voxels
+//!   ([`crate::field::grid::DensityBounds::control`]), so `|d - d_c| <= d_max - d_min` and
+//!   every factor lies in [0, 2]: every channel stays unbiased and non-negative.
+//!
+//!   Why this control and this rate (measured; Novak et al. recommend a control near the
+//!   mean). A residual `r = d - d_c` adds about `sigma^2 E[r^2] / mu_r` per unit length to the
+//!   log of the estimate's second moment, at `mu_r` lookups per unit length. The cell
+//!   minimum as control (factors in [0, 1], the residual always >= 0) keeps `E[r^2]` large:
+//!   in `tests::both_ratio_trackings_are_unbiased_in_a_linear_grid`'s three rays it made 65 %
+//!   of the plain estimator's lookups at 1.1 to 1.4x its standard error. The mean (or the
+//!   middle, the same for that linear field) with the tightest rate `max_c sigma_t[c]
+//!   max(d_max - d_c, d_c - d_min)` made 35 to 52 % of its lookups at 0.05 to 0.35x its
+//!   standard error, but was noisier than the plain estimator in the thick VDB cloud of
+//!   `benches/reference.rs` (variance 1.11x, BENCHMARKS.md); the rate over the whole range
+//!   `d_max - d_min` (here, up to twice as many collisions, each factor nearer 1) makes 65
+//!   to 89 % of the lookups at 0.04 to 0.24x the standard error on those rays and 1.02x the
+//!   variance in the thick cloud, and was faster at equal noise than the tightest rate on three
+//!   of the benchmark's four scenes (the thin cloud: 0.97x against 1.02x, within noise). A constant density (`d_min = d_max`) gives the exact `exp(-sigma_t d L)` with
+//!   no lookup at all, and a smooth grid pays only for its variation within a cell.
 //!
 //! Both transmittance estimators end by Russian roulette once the estimate falls below 0.1
 //! (survival 1/2, weight 2), so thick media cost a bounded number of lookups. Delta and ratio
@@ -51,8 +61,7 @@ pub enum Tracking {
     /// One global majorant; plain ratio tracking: the seed's estimators, kept as the check
     /// of the others and the benchmark's baseline.
     Global,
-    /// The majorant grid walked by DDA; residual ratio tracking against the middle of each
-    /// cell's bounds.
+    /// The majorant grid walked by DDA; residual ratio tracking against each cell's mean.
     #[default]
     MajorantGrid,
 }
@@ -138,6 +147,10 @@ fn delta_tracking_grid<D: ScalarField>(
         return (None, 0);
     }
     let mut evals = 0;
+    // The optical depth (against the majorant) to the next tentative collision, consumed
+    // piece by piece: one exponential per collision, not per piece (the same distribution,
+    // the exponential being memoryless).
+    let mut tau = -(1.0 - rng.next_f32()).ln();
     for seg in grid.walk(frame.point(ray.o), frame.vector(ray.d), t_max) {
         let d_max = seg.bounds.max;
         if d_max <= 0.0 {
@@ -146,10 +159,12 @@ fn delta_tracking_grid<D: ScalarField>(
         let mu = sigma_track * d_max;
         let mut t = seg.t0;
         loop {
-            t -= (1.0 - rng.next_f32()).ln() / mu;
-            if t >= seg.t1 {
+            let next = t + tau / mu;
+            if next >= seg.t1 {
+                tau = (tau - (seg.t1 - t) * mu).max(0.0);
                 break;
             }
+            t = next;
             let x = ray.at(t);
             let d = density.eval(frame.point(x));
             evals += 1;
@@ -158,6 +173,7 @@ fn delta_tracking_grid<D: ScalarField>(
             if rng.next_f32() < p_real {
                 return (Some((x, d / (mu * p_real))), evals);
             }
+            tau = -(1.0 - rng.next_f32()).ln();
         }
     }
     (None, evals)
@@ -223,7 +239,7 @@ impl InsideTransmittance for RatioTracking {
 }
 
 /// The default inside estimate: residual ratio tracking over the density's majorant grid,
-/// the middle of each cell's bounds as the control (see the module docs), `scale`
+/// each cell's mean as the control (see the module docs), `scale`
 /// multiplying the optical depth as for [`RatioTracking`].
 pub struct ResidualRatioTracking;
 
@@ -272,32 +288,38 @@ fn residual_ratio<D: ScalarField>(
     let mut tr = Rgb::ONE;
     let mut evals = 0;
     let (o, v) = (frame.point(x), frame.vector(w));
+    // The residual's optical depth (against its majorant) to the next tentative collision,
+    // consumed piece by piece, as in delta tracking.
+    let mut tau = -(1.0 - rng.next_f32()).ln();
     for seg in grid.walk(o, v, length) {
-        let (min, max) = (seg.bounds.min, seg.bounds.max);
-        let c = 0.5 * (min + max);
+        let (min, max, c) = (seg.bounds.min, seg.bounds.max, seg.bounds.control);
         control += c * (seg.t1 - seg.t0);
-        let mu = sigma_max * (max - c);
-        if mu > 0.0 {
-            let mut t = seg.t0;
-            loop {
-                t -= (1.0 - rng.next_f32()).ln() / mu;
-                if t >= seg.t1 {
-                    break;
-                }
-                let d = density.eval(o + v * t);
-                evals += 1;
-                tr *= (Rgb::ONE - sigma * ((d - c) / mu)).max(Rgb::ZERO);
-            }
+        // The whole range, not the tightest `max(max - c, c - min)`: see the module docs.
+        let mu = sigma_max * (max - min);
+        if mu <= 0.0 {
+            continue;
         }
-        // Roulette on the whole estimate (the control's factor included) at the end of each
-        // piece, so a thick medium stops early whether its depth is in the control or the
-        // residual; the survivor's doubling is carried by the residual's product.
-        let big = (tr * (-sigma * control).exp()).max_element();
-        if big < 0.1 {
-            if big <= 0.0 || rng.next_f32() >= 0.5 {
-                return (Rgb::ZERO, evals);
+        let mut t = seg.t0;
+        loop {
+            let next = t + tau / mu;
+            if next >= seg.t1 {
+                tau = (tau - (seg.t1 - t) * mu).max(0.0);
+                break;
             }
-            tr *= 2.0;
+            t = next;
+            let d = density.eval(o + v * t);
+            evals += 1;
+            tr *= (Rgb::ONE - sigma * ((d - c) / mu)).max(Rgb::ZERO);
+            // Roulette on the whole estimate (the control's factor included) where the
+            // residual's product changes: the lookups it bounds happen only here.
+            let big = (tr * (-sigma * control).exp()).max_element();
+            if big < 0.1 {
+                if big <= 0.0 || rng.next_f32() >= 0.5 {
+                    return (Rgb::ZERO, evals);
+                }
+                tr *= 2.0;
+            }
+            tau = -(1.0 - rng.next_f32()).ln();
         }
     }
     (tr * (-sigma * control).exp(), evals)
@@ -451,9 +473,9 @@ mod tests {
             eprintln!("{x}: new {new} +- {new_se} ({new_evals} lookups), old {old} +- {old_se} ({old_evals})");
             // The control carries most of the depth: fewer lookups and less noise (the module
             // docs quote these figures).
-            assert!(new_evals < 0.5 * old_evals, "{new_evals} vs {old_evals} lookups");
+            assert!(new_evals < old_evals, "{new_evals} vs {old_evals} lookups");
             for c in 0..3 {
-                assert!(new_se[c] < 0.7 * old_se[c], "channel {c}: {new_se} vs {old_se}");
+                assert!(new_se[c] < 0.3 * old_se[c], "channel {c}: {new_se} vs {old_se}");
             }
         }
     }

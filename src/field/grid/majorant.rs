@@ -40,13 +40,17 @@ use super::BRICK;
 /// tightly but cost more DDA steps and `(k + 1)^3 / k^3` voxel reads per voxel to build.
 pub const CELL_VOXELS: i32 = 8;
 
-/// A lower and an upper bound of a density over a region.
+/// A lower and an upper bound of a density over a region, and the control density of
+/// residual ratio tracking there (`integrator::tracking`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DensityBounds {
-    /// A lower bound (with `max`, it sets the control density of residual ratio tracking).
+    /// A lower bound.
     pub min: f32,
     /// An upper bound (the majorant, times `sigma_t`).
     pub max: f32,
+    /// A value in `[min, max]` near the region's mean density: a grid cell's mean over its
+    /// support voxels, a constant's value, the lower bound where the mean is unknown.
+    pub control: f32,
 }
 
 impl DensityBounds {
@@ -54,19 +58,39 @@ impl DensityBounds {
     const EMPTY: DensityBounds = DensityBounds {
         min: f32::INFINITY,
         max: f32::NEG_INFINITY,
+        control: f32::INFINITY,
     };
 
     /// The bounds of the single value `v`.
     pub const fn point(v: f32) -> Self {
-        DensityBounds { min: v, max: v }
+        DensityBounds {
+            min: v,
+            max: v,
+            control: v,
+        }
     }
 
-    /// The bounds of both regions.
+    /// The bounds `[min, max]` of a region whose mean is unknown (the control is `min`).
+    pub const fn range(min: f32, max: f32) -> Self {
+        DensityBounds { min, max, control: min }
+    }
+
+    /// The bounds of both regions (the control is the lower bound).
     #[inline]
     fn union(self, o: DensityBounds) -> Self {
+        let min = self.min.min(o.min);
         DensityBounds {
-            min: self.min.min(o.min),
+            min,
             max: self.max.max(o.max),
+            control: min,
+        }
+    }
+
+    /// These bounds with the control `mean`, kept in `[min, max]`.
+    fn with_control(self, mean: f32) -> Self {
+        DensityBounds {
+            control: mean.clamp(self.min, self.max),
+            ..self
         }
     }
 }
@@ -108,13 +132,14 @@ impl MajorantGrid {
         }
     }
 
-    /// The majorant grid of `grid` (channel 0), with cells of [`CELL_VOXELS`] voxels.
-    pub fn of_grid<S: Voxel<Value = f32>>(grid: &SparseGrid<S>) -> Self {
-        let k = CELL_VOXELS;
-        debug_assert!(BRICK % k == 0, "cells tile the bricks");
+    /// The majorant grid of `grid` (channel 0), with cells of `k` voxels per side (`k` >= 1;
+    /// [`CELL_VOXELS`] is the grids' own, [`SparseGrid::majorants`]).
+    pub fn of_grid<S: Voxel<Value = f32>>(grid: &SparseGrid<S>, k: i32) -> Self {
+        assert!(k >= 1, "a cell holds at least one voxel");
         let bricks = grid.bricks().as_ivec3();
         let dims = bricks * BRICK;
-        let res = dims / k + IVec3::ONE;
+        // Cells up to the first whose support lies wholly past the table (background).
+        let res = (dims + IVec3::splat(k - 1)) / k + IVec3::ONE;
         let background = DensityBounds::point(grid.background());
         // Bounds of brick `b`'s values when it is a tile or outside the table, `None` for an
         // allocated brick (whose voxels must be read).
@@ -135,12 +160,19 @@ impl MajorantGrid {
                     let hi = lo + IVec3::splat(k);
                     let (b_lo, b_hi): (IVec3, IVec3) = (lo >> IVec3::splat(3), hi >> IVec3::splat(3));
                     let mut b = DensityBounds::EMPTY;
+                    // The control: the mean of the support's values (of the tiles' values,
+                    // unweighted, when they are all tiles: any value in the bounds is valid).
+                    let (mut sum, mut count) = (0.0f64, 0u32);
                     let mut all_tiles = true;
                     'bricks: for bz in b_lo.z..=b_hi.z {
                         for by in b_lo.y..=b_hi.y {
                             for bx in b_lo.x..=b_hi.x {
                                 match brick_value(IVec3::new(bx, by, bz)) {
-                                    Some(v) => b = b.union(v),
+                                    Some(v) => {
+                                        b = b.union(v);
+                                        sum += v.min as f64;
+                                        count += 1;
+                                    }
                                     None => {
                                         all_tiles = false;
                                         break 'bricks;
@@ -150,16 +182,19 @@ impl MajorantGrid {
                         }
                     }
                     if !all_tiles {
-                        b = DensityBounds::EMPTY;
+                        (b, sum, count) = (DensityBounds::EMPTY, 0.0, 0);
                         for vz in lo.z..=hi.z {
                             for vy in lo.y..=hi.y {
                                 for vx in lo.x..=hi.x {
                                     let v = grid.value_at(grid.index_min() + IVec3::new(vx, vy, vz));
                                     b = b.union(DensityBounds::point(v));
+                                    sum += v as f64;
+                                    count += 1;
                                 }
                             }
                         }
                     }
+                    let b = b.with_control((sum / count as f64) as f32);
                     cells.push(b);
                 }
             }
@@ -181,7 +216,8 @@ impl MajorantGrid {
         self.res
     }
 
-    /// The bounds over all space: the union of every cell and the outside.
+    /// The bounds over all space: the union of every cell and the outside (control: the
+    /// lower bound).
     pub fn global(&self) -> DensityBounds {
         self.cells.iter().fold(self.outside, |a, &b| a.union(b))
     }
@@ -409,20 +445,22 @@ mod tests {
     }
 
     fn assert_bounds_hold(g: &SparseGrid<f32>) {
-        let m = MajorantGrid::of_grid(g);
-        let (mut tight_max, mut hits) = (0.0f32, 0);
-        for p in points(g, 200_000) {
-            let v = g.sample(p);
-            let b = m.bounds_at(p);
-            // Trilinear rounding may pass a corner value by an ulp or two.
-            let eps = 1e-5 * b.max.abs().max(1.0);
-            assert!(v <= b.max + eps && v >= b.min - eps, "{p}: {v} outside {b:?}");
-            tight_max = tight_max.max(v / b.max);
-            hits += 1;
+        // The grids' own cells, cells smaller than a brick, of no divisor of 8, and larger.
+        for k in [CELL_VOXELS, 1, 3, 16] {
+            let m = MajorantGrid::of_grid(g, k);
+            let mut tight_max = 0.0f32;
+            for p in points(g, 100_000) {
+                let v = g.sample(p);
+                let b = m.bounds_at(p);
+                // Trilinear rounding may pass a corner value by an ulp or two.
+                let eps = 1e-5 * b.max.abs().max(1.0);
+                assert!(v <= b.max + eps && v >= b.min - eps, "k = {k}, {p}: {v} outside {b:?}");
+                tight_max = tight_max.max(v / b.max);
+            }
+            assert!(tight_max > 0.9, "k = {k}: bounds far from the values: {tight_max}");
+            // The global bounds are the grid's.
+            assert_eq!(m.global().max, g.max_channel(0), "k = {k}");
         }
-        assert!(hits > 0 && tight_max > 0.9, "bounds far from the values: {tight_max}");
-        // The global bounds are the grid's.
-        assert_eq!(m.global().max, g.max_channel(0));
     }
 
     #[test]
@@ -456,7 +494,7 @@ mod tests {
     #[test]
     fn walk_covers_the_ray_with_each_pieces_cell() {
         let g = test_grid(GridTransform::uniform(0.1));
-        let m = MajorantGrid::of_grid(&g);
+        let m = MajorantGrid::of_grid(&g, CELL_VOXELS);
         let mut rng = Pcg32::new(1, 2);
         for _ in 0..2000 {
             let o = points(&g, 1)[0] + Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5;

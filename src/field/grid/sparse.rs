@@ -488,7 +488,9 @@ impl<S: Voxel<Value = f32>> SparseGrid<S> {
     /// The majorant grid of this (density) grid, built on the first call
     /// ([`MajorantGrid::of_grid`]) and kept with the grid.
     pub fn majorants(&self) -> &MajorantGrid {
-        self.majorants.0.get_or_init(|| MajorantGrid::of_grid(self))
+        self.majorants
+            .0
+            .get_or_init(|| MajorantGrid::of_grid(self, super::majorant::CELL_VOXELS))
     }
 }
 
