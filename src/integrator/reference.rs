@@ -12,9 +12,12 @@
 //!   highlight), see the area lights they meet; after a rough boundary's reflection the
 //!   highlight stands for them ([`super::surface::mirror_sees_area_lights`]).
 //! - **Free flight** by delta tracking (Woodcock; pbrt-v4 `SampleT_maj`, eq. 14.3 of pbrt 4th
-//!   ed.) against the majorant `mu = sigma_t[c] * DensityField::max_value()` of the tracked
-//!   channel `c` (see RGB). A tentative
-//!   collision at density `d` is real with probability `d / d_max`, otherwise null.
+//!   ed.) against the majorant `mu = sigma_t[c] d_max` of the tracked channel `c` (see RGB).
+//!   A tentative collision at density `d` is real with probability `d / d_max`, otherwise
+//!   null. `d_max` is local by default: the density's majorant grid (a grid's per-cell bounds
+//!   over the trilinear support, walked by a 3D DDA; one global bound for procedural fields),
+//!   [`Tracking::MajorantGrid`]; [`Tracking::Global`] keeps the seed's one global
+//!   `DensityField::max_value()`. Both live in [`super::tracking`], whose docs give them.
 //! - **RGB.** Distances are sampled for one channel. In a medium whose `sigma_t` is grey that
 //!   is every channel at once and `beta` stays RGB. Otherwise the path picks a *hero* channel
 //!   `c` uniformly on first entering such a medium and continues as a scalar path of channel
@@ -33,8 +36,9 @@
 //! is exact through any boundary and checks the connection below. `"connect"`, the default:
 //! next-event estimation is the single-scattering integrator's light
 //! connection itself ([`super::light_connection`]): a straight shadow ray to the light, its
-//! optical depth inside the medium (here by ratio tracking, unbiased, instead of the
-//! stratified march), scaled by the `light_path` refracted-distance factor, Fresnel
+//! optical depth inside the medium (here by residual ratio tracking over the majorant grid,
+//! [`ResidualRatioTracking`], or under [`Tracking::Global`] plain ratio tracking,
+//! [`RatioTracking`]: unbiased both, instead of the stratified march), scaled by the `light_path` refracted-distance factor, Fresnel
 //! transmittance `1 - F_r` at the exit, [`super::visibility::transmittance_to`] beyond the
 //! exit, the light's irradiance (`I / r^2`) and HG. That is the renderer's
 //! straight-shadow-ray light model, exact for `eta = 1`; the reference therefore checks the
@@ -59,10 +63,17 @@
 //! events before the first scattering event, as in the fast path; after it, paths end by
 //! roulette, by the transmittance's roulette or by leaving.
 //!
+//! **Estimators** ([`Tracking`]): [`trace`], [`walk_medium`] (through [`PathState::new`]) and
+//! [`light_at`] use the default, the majorant grid; [`trace_with`], the `tracking` field of
+//! [`PathState`] and [`light_at_with`] choose the seed's global majorant instead, which
+//! `tests/integration/reference_tracking.rs` and `benches/reference.rs` compare against.
+//! The hero-channel estimator is kept for chromatic media (issue 28's spectral MIS over
+//! channels, Mitsuba 3's `volpathmis`, is not done).
+//!
 //! Sample values: the boundary choices, the hero channel, the HG directions and the roulette
 //! take rows of the sampler's dimension table ([`crate::sampling::dimensions`]; a row's
 //! k-th use in a path is its k-th stream); delta and ratio tracking draw a variable number of
-//! values per flight and take them from the per-pixel [`Pcg32`].
+//! values per flight and take them from the per-pixel [`crate::sampling::Pcg32`].
 
 use glam::Vec3;
 
