@@ -106,7 +106,12 @@ fn noise(scene: &Scene, tracking: Tracking, spp: u32) -> Noise {
 
 fn bench_reference(c: &mut Criterion) {
     let scenes = [
-        ("grid_sphere", grid_sphere::grid_sphere(SIDE), NOISE_SPP),
+        ("grid_sphere", grid_sphere::grid_sphere(SIDE, 1.0), NOISE_SPP),
+        (
+            "grid_sphere_8x_thicker",
+            grid_sphere::grid_sphere(SIDE, 8.0),
+            NOISE_SPP / 4,
+        ),
         (
             "constant_sphere_albedo_0.9",
             grid_sphere::constant_sphere(

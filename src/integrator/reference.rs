@@ -272,7 +272,7 @@ pub fn walk_medium(
         st.hero = Some(c);
     }
     let sigma_track = sigma_t[st.hero.unwrap_or(0)];
-    let majorants = majorants_of(m, st.tracking);
+    let majorants = majorants_of(m, st.tracking, sigma_track);
     let shape = scene.objects()[object].shape();
     let frame = shape.field_frame();
     let (mut start, mut dir) = (offset_origin(p, n, dir), dir);

@@ -66,10 +66,30 @@ pub enum Tracking {
     MajorantGrid,
 }
 
-/// The majorants of `m`'s density that `tracking` samples against: `None` for the global one.
-pub(super) fn majorants_of(m: &Medium, tracking: Tracking) -> Option<Cow<'_, MajorantGrid>> {
-    (tracking == Tracking::MajorantGrid).then(|| m.density().majorants())
+/// The majorants of `m`'s density that `tracking` samples against for extinction `sigma`
+/// (per unit density): `None` for the seed's global one. Under [`Tracking::MajorantGrid`],
+/// the grid, or its one global bound ([`MajorantGrid::collapsed`], with the grid's mean as
+/// the residual's control) where the global majorant meets fewer than
+/// [`MIN_COLLISIONS_PER_CELL`] tentative collisions per cell: there a DDA step costs more
+/// than the lookups it saves.
+pub(super) fn majorants_of(m: &Medium, tracking: Tracking, sigma: f32) -> Option<Cow<'_, MajorantGrid>> {
+    if tracking == Tracking::Global {
+        return None;
+    }
+    let grid = m.density().majorants();
+    let per_cell = sigma * grid.global().max * grid.cell_length();
+    Some(if per_cell < MIN_COLLISIONS_PER_CELL {
+        Cow::Owned(grid.collapsed())
+    } else {
+        grid
+    })
 }
+
+/// Tentative collisions per cell edge (against the global majorant) below which the
+/// majorant grid is not walked (see [`majorants_of`]). Measured on `benches/reference.rs`'s
+/// scenes (BENCHMARKS.md): the 64^3-grid sphere meets 0.7 per cell and ran 1.33x slower per
+/// path through the grid; the thick VDB cloud meets 10 and ran 1.33x faster.
+pub const MIN_COLLISIONS_PER_CELL: f32 = 2.0;
 
 /// Delta tracking along `ray` inside medium `m` (fields in `frame`) up to `t_max` for a
 /// channel of extinction `sigma_track` (per unit density): the first real collision and its
@@ -260,7 +280,7 @@ impl InsideTransmittance for ResidualRatioTracking {
         if sigma_max <= 0.0 || length <= 0.0 || !length.is_finite() || !scale.is_finite() {
             return Rgb::ONE;
         }
-        let grid = m.density().majorants();
+        let grid = majorants_of(m, Tracking::MajorantGrid, sigma_max).expect("the grid's tracking");
         let (tr, evals) = crate::with_density!(m.density(), |d| residual_ratio(
             d, frame, x, w, length, sigma, &grid, ctx.rng
         ));

@@ -23,11 +23,13 @@ fn sphere_text(size: u32, material: &str, density: &str) -> String {
     )
 }
 
-/// The 64^3-grid sphere: the fbm density baked into a temporary cache folder.
-pub fn grid_sphere(size: u32) -> Scene {
-    let material = "sigma_s = [1.5, 1.5, 1.5]\nsigma_a = [0.3, 0.3, 0.3]\ng = 0.3\neta = 1.0\nroughness = 0";
+/// The 64^3-grid sphere: the fbm density baked into a temporary cache folder, the
+/// coefficients times `thicker` (1: the sampling benchmark's).
+pub fn grid_sphere(size: u32, thicker: f32) -> Scene {
+    let (s, a) = (1.5 * thicker, 0.3 * thicker);
+    let material = format!("sigma_s = [{s}, {s}, {s}]\nsigma_a = [{a}, {a}, {a}]\ng = 0.3\neta = 1.0\nroughness = 0");
     let density = "density = { type = \"fbm\", octaves = 4, frequency = 1.5, seed = 7, offset = 0.6, scale = 1.0, min = 0.05, max = 1.5 }";
-    let scene = parse_scene("grid.toml", &sphere_text(size, material, density))
+    let scene = parse_scene("grid.toml", &sphere_text(size, &material, density))
         .unwrap_or_else(|e| panic!("{e}"))
         .scene;
     let dir = tempfile::tempdir().unwrap();

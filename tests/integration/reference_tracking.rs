@@ -2,7 +2,8 @@
 //! ratio tracking ([`Tracking::MajorantGrid`], the default) against the seed's global
 //! majorant with plain ratio tracking ([`Tracking::Global`]), full transport, on the same
 //! scenes and pixels: a sphere with the 64^3-grid density (the sampling benchmark's fbm baked
-//! at `cache_resolution = 64`, index-matched, three point lights) and constant spheres at
+//! at `cache_resolution = 64`, index-matched, three point lights; as is, where the majorant
+//! grid collapses to its global bound, and 8x thicker, where the DDA walks it) and constant spheres at
 //! albedo 0.9 (grey, and chromatic for the hero-channel path), behind a refractive boundary.
 //!
 //! Each estimator's image mean per channel and layer (all, single, multiple) must agree within
@@ -76,7 +77,11 @@ fn assert_agree(name: &str, scene: &Scene, spp: u32) {
 
 #[test]
 fn majorant_grid_agrees_with_the_global_majorant_on_the_grid_sphere() {
-    assert_agree("grid sphere", &grid_sphere(16), 512);
+    // As thin as the sampling benchmark's, the grid collapses to its global bound (below
+    // `MIN_COLLISIONS_PER_CELL`): residual ratio tracking against the grid's mean.
+    assert_agree("grid sphere", &grid_sphere(16, 1.0), 512);
+    // Eight times thicker, the DDA walks the grid's cells.
+    assert_agree("grid sphere, 8x thicker", &grid_sphere(16, 8.0), 64);
 }
 
 #[test]

@@ -107,6 +107,10 @@ pub struct MajorantGrid {
     cells: Vec<DensityBounds>,
     /// The bounds outside every cell.
     outside: DensityBounds,
+    /// The bounds over all space, the control the mean of the cells' controls.
+    global: DensityBounds,
+    /// The shortest edge of a cell, object-space units (infinite for a uniform grid).
+    cell_length: f32,
 }
 
 /// One piece of a ray over which the bounds are constant: parameters `[t0, t1)`.
@@ -129,6 +133,8 @@ impl MajorantGrid {
             res: IVec3::ZERO,
             cells: Vec::new(),
             outside: bounds,
+            global: bounds,
+            cell_length: f32::INFINITY,
         }
     }
 
@@ -202,13 +208,31 @@ impl MajorantGrid {
         let to_relative = grid.relative_linear();
         let linear = to_relative * (1.0 / k as f32);
         let offset = Vec3::ONE - linear * grid.first();
+        let mean = cells.iter().map(|c| c.control as f64).sum::<f64>() / cells.len().max(1) as f64;
+        let global = cells
+            .iter()
+            .fold(background, |a, &b| a.union(b))
+            .with_control(mean as f32);
+        let voxel = grid.transform().voxel_size;
         MajorantGrid {
             linear,
             offset,
             res,
             cells,
             outside: background,
+            global,
+            cell_length: k as f32 * voxel[0].min(voxel[1]).min(voxel[2]),
         }
+    }
+
+    /// One cell over all space with this grid's global bounds ([`Self::global`]).
+    pub fn collapsed(&self) -> MajorantGrid {
+        MajorantGrid::uniform(self.global)
+    }
+
+    /// The shortest edge of a cell, object-space units (infinite for a uniform grid).
+    pub fn cell_length(&self) -> f32 {
+        self.cell_length
     }
 
     /// Cells per axis (zero for a uniform grid).
@@ -217,9 +241,9 @@ impl MajorantGrid {
     }
 
     /// The bounds over all space: the union of every cell and the outside (control: the
-    /// lower bound).
+    /// mean of the cells' controls).
     pub fn global(&self) -> DensityBounds {
-        self.cells.iter().fold(self.outside, |a, &b| a.union(b))
+        self.global
     }
 
     /// The cell of cell-space point `c`, if inside the grid.
