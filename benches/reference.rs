@@ -1,7 +1,7 @@
 //! The Monte Carlo reference's speed at equal noise (issue 28), full transport: the majorant
 //! grid with residual ratio tracking (`Tracking::MajorantGrid`, the default) against the
 //! seed's global majorant with plain ratio tracking (`Tracking::Global`), on the 64^3-grid
-//! sphere and a constant sphere at albedo 0.9 (`tests/integration/grid_sphere.rs`).
+//! sphere and a constant sphere at albedo 0.9 and the VDB cloud, as is and 8x thicker (`tests/integration/tracking_scenes.rs`).
 //!
 //! Before timing, each estimator renders every pixel of a `SIDE` x `SIDE` image `NOISE_SPP`
 //! times and prints its per-sample variance (of each pixel's grey value, the mean of the
@@ -12,8 +12,8 @@
 //!
 //!   nice -n 10 cargo bench --bench reference -- --warm-up-time 2 --measurement-time 10
 
-#[path = "../tests/integration/grid_sphere.rs"]
-mod grid_sphere;
+#[path = "../tests/integration/tracking_scenes.rs"]
+mod tracking_scenes;
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -22,7 +22,7 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use translucent::integrator::reference::{trace_with, Tracking};
 use translucent::integrator::Context;
 use translucent::sampling::Pcg32;
-use translucent::scene::{parse_scene, Scene};
+use translucent::scene::Scene;
 use translucent::spectrum::Rgb;
 use translucent::stats::Stats;
 
@@ -30,25 +30,6 @@ use translucent::stats::Stats;
 const SIDE: u32 = 32;
 /// Samples per pixel of the variance pass (the clouds' paths are longer: they take less).
 const NOISE_SPP: u32 = 256;
-
-/// `volumes/cloud.toml` (the VDB cloud, two directional lights) at `SIDE` x `SIDE` pixels,
-/// its `sigma_t` times `thicker` and its albedo `albedo`.
-fn cloud(thicker: f32, albedo: f32) -> Scene {
-    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/volumes/cloud.toml");
-    let src = std::fs::read_to_string(file).expect("volumes/cloud.toml");
-    let (s, a) = (5.0 * thicker, albedo);
-    let edits = [
-        ("resolution = [240, 160]", format!("resolution = [{SIDE}, {SIDE}]")),
-        ("sigma_t = [5.0, 5.0, 5.0]", format!("sigma_t = [{s}, {s}, {s}]")),
-        ("albedo = [0.97, 0.97, 0.97]", format!("albedo = [{a}, {a}, {a}]")),
-    ];
-    let mut src = src;
-    for (from, to) in edits {
-        assert!(src.contains(from), "volumes/cloud.toml no longer says {from}");
-        src = src.replace(from, &to);
-    }
-    parse_scene(file, &src).unwrap_or_else(|e| panic!("{e}")).scene
-}
 
 /// One sample of pixel `(x, y)`: the sum of the layers.
 #[inline]
@@ -106,26 +87,39 @@ fn noise(scene: &Scene, tracking: Tracking, spp: u32) -> Noise {
 
 fn bench_reference(c: &mut Criterion) {
     let scenes = [
-        ("grid_sphere", grid_sphere::grid_sphere(SIDE, 1.0), NOISE_SPP),
+        ("grid_sphere", tracking_scenes::grid_sphere(SIDE, 1.0), NOISE_SPP),
         (
             "grid_sphere_8x_thicker",
-            grid_sphere::grid_sphere(SIDE, 8.0),
+            tracking_scenes::grid_sphere(SIDE, 8.0),
             NOISE_SPP / 4,
         ),
         (
             "constant_sphere_albedo_0.9",
-            grid_sphere::constant_sphere(
+            tracking_scenes::constant_sphere(
                 SIDE,
                 "sigma_s = [1.8, 1.8, 1.8]\nsigma_a = [0.2, 0.2, 0.2]\ng = 0.3\neta = 1.3",
             ),
             NOISE_SPP,
         ),
-        ("vdb_cloud", cloud(1.0, 0.97), NOISE_SPP / 4),
-        ("vdb_cloud_8x_thicker_albedo_0.99", cloud(8.0, 0.99), NOISE_SPP / 16),
+        ("vdb_cloud", tracking_scenes::cloud(SIDE, 1.0, 0.97), NOISE_SPP / 4),
+        (
+            "vdb_cloud_8x_thicker_albedo_0.99",
+            tracking_scenes::cloud(SIDE, 8.0, 0.99),
+            NOISE_SPP / 16,
+        ),
     ];
     // `REFERENCE_BENCH_SCENE=NAME` keeps the scenes whose name contains NAME (for profiling).
     let only = std::env::var("REFERENCE_BENCH_SCENE").unwrap_or_default();
     for (name, scene, spp) in scenes.iter().filter(|s| s.0.contains(&only)) {
+        if let Some(m) = scene.objects().iter().find_map(|o| o.medium()) {
+            let g = m.density().majorants();
+            eprintln!(
+                "{name}: majorant grid {} cells, fill {:.3}, {:.2} tentative collisions per cell edge",
+                g.resolution(),
+                g.fill(),
+                m.sigma_t().max_element() * g.global().max * g.cell_length()
+            );
+        }
         let old = noise(scene, Tracking::Global, *spp);
         let new = noise(scene, Tracking::MajorantGrid, *spp);
         for (label, n) in [("global", &old), ("majorant_grid", &new)] {

@@ -69,27 +69,31 @@ pub enum Tracking {
 /// The majorants of `m`'s density that `tracking` samples against for extinction `sigma`
 /// (per unit density): `None` for the seed's global one. Under [`Tracking::MajorantGrid`],
 /// the grid, or its one global bound ([`MajorantGrid::collapsed`], with the grid's mean as
-/// the residual's control) where the global majorant meets fewer than
-/// [`MIN_COLLISIONS_PER_CELL`] tentative collisions per cell: there a DDA step costs more
-/// than the lookups it saves.
+/// the residual's control) where walking the cells would save fewer than
+/// [`MIN_SAVED_LOOKUPS_PER_CELL`] tentative collisions per cell crossed: `(1 - fill) sigma
+/// d_max h` ([`MajorantGrid::fill`], `h` the cell's edge), the global majorant's collisions
+/// along a cell edge that the cells' own maxima avoid. There a DDA step costs more than the
+/// lookups it saves.
 pub(super) fn majorants_of(m: &Medium, tracking: Tracking, sigma: f32) -> Option<Cow<'_, MajorantGrid>> {
     if tracking == Tracking::Global {
         return None;
     }
     let grid = m.density().majorants();
-    let per_cell = sigma * grid.global().max * grid.cell_length();
-    Some(if per_cell < MIN_COLLISIONS_PER_CELL {
+    let saved = (1.0 - grid.fill()) * sigma * grid.global().max * grid.cell_length();
+    // A uniform grid (fill 1, infinite cells: NaN) is its own collapse.
+    Some(if saved < MIN_SAVED_LOOKUPS_PER_CELL {
         Cow::Owned(grid.collapsed())
     } else {
         grid
     })
 }
 
-/// Tentative collisions per cell edge (against the global majorant) below which the
-/// majorant grid is not walked (see [`majorants_of`]). Measured on `benches/reference.rs`'s
-/// scenes (BENCHMARKS.md): the 64^3-grid sphere meets 0.7 per cell and ran 1.33x slower per
-/// path through the grid; the thick VDB cloud meets 10 and ran 1.33x faster.
-pub const MIN_COLLISIONS_PER_CELL: f32 = 2.0;
+/// Tentative collisions saved per cell crossed below which the majorant grid is not walked
+/// (see [`majorants_of`]). Measured on `benches/reference.rs`'s scenes (BENCHMARKS.md): the
+/// 64^3-grid sphere 8x thicker (2.1 saved per cell) ran no faster at equal noise through its
+/// cells than with the global bound, the thin VDB cloud (1.0) slower, the thick VDB cloud
+/// (7.9) 1.3x faster.
+pub const MIN_SAVED_LOOKUPS_PER_CELL: f32 = 4.0;
 
 /// Delta tracking along `ray` inside medium `m` (fields in `frame`) up to `t_max` for a
 /// channel of extinction `sigma_track` (per unit density): the first real collision and its
@@ -281,12 +285,27 @@ impl InsideTransmittance for ResidualRatioTracking {
             return Rgb::ONE;
         }
         let grid = majorants_of(m, Tracking::MajorantGrid, sigma_max).expect("the grid's tracking");
-        let (tr, evals) = crate::with_density!(m.density(), |d| residual_ratio(
-            d, frame, x, w, length, sigma, &grid, ctx.rng
-        ));
-        ctx.stats.density_evals += evals;
-        tr
+        residual_ratio_over(ctx, m, frame, x, w, length, sigma, &grid)
     }
+}
+
+/// [`ResidualRatioTracking`] over the majorants `grid`, dispatched to the concrete density.
+#[allow(clippy::too_many_arguments)]
+fn residual_ratio_over(
+    ctx: &mut Context,
+    m: &Medium,
+    frame: FieldFrame,
+    x: Vec3,
+    w: Vec3,
+    length: f32,
+    sigma: Rgb,
+    grid: &MajorantGrid,
+) -> Rgb {
+    let (tr, evals) = crate::with_density!(m.density(), |d| residual_ratio(
+        d, frame, x, w, length, sigma, grid, ctx.rng
+    ));
+    ctx.stats.density_evals += evals;
+    tr
 }
 
 /// [`ResidualRatioTracking`] through the concrete density `density`, extinction `sigma` per
@@ -457,6 +476,34 @@ mod tests {
         }
     }
 
+    /// Residual ratio tracking over the cells of the density's majorant grid, or (`collapsed`)
+    /// over its one global bound, whatever [`majorants_of`] would choose.
+    struct Residual {
+        collapsed: bool,
+    }
+
+    impl InsideTransmittance for Residual {
+        fn estimate(
+            &mut self,
+            ctx: &mut Context,
+            m: &Medium,
+            frame: FieldFrame,
+            x: Vec3,
+            w: Vec3,
+            len: f32,
+            scale: f32,
+        ) -> Rgb {
+            ctx.stats.shadow_marches += 1;
+            let grid = m.density().majorants();
+            let grid = if self.collapsed {
+                Cow::Owned(grid.collapsed())
+            } else {
+                grid
+            };
+            residual_ratio_over(ctx, m, frame, x, w, len, m.sigma_t() * scale, &grid)
+        }
+    }
+
     #[test]
     fn both_ratio_trackings_are_unbiased_in_a_linear_grid() {
         let m = medium(DensityField::Grid(Arc::new(linear_grid())));
@@ -471,8 +518,23 @@ mod tests {
             let inside = end.cmplt(Vec3::splat(1.5)).all() && end.cmpgt(Vec3::ZERO).all();
             // Past the grid's last voxels the lookups fade to the background: no closed form.
             let exact = inside.then(|| (-m.sigma_t() * (linear(0.5 * (x + end)) * len)).exp());
-            let (new, new_se, new_evals) = estimates(&mut ResidualRatioTracking, &m, x, w, len, 40_000);
+            let (new, new_se, new_evals) = estimates(&mut Residual { collapsed: false }, &m, x, w, len, 40_000);
             let (old, old_se, old_evals) = estimates(&mut RatioTracking, &m, x, w, len, 40_000);
+            // Over the global bound (the grid's mean as the control): unbiased too.
+            let (one, one_se, _) = estimates(&mut Residual { collapsed: true }, &m, x, w, len, 40_000);
+            for c in 0..3 {
+                let se = (one_se[c] * one_se[c] + old_se[c] * old_se[c]).sqrt();
+                assert!(
+                    (one[c] - old[c]).abs() <= 3.0 * se,
+                    "{x}: channel {c}: {one} +- {one_se} vs {old} +- {old_se}"
+                );
+                if let Some(exact) = exact {
+                    assert!(
+                        (one[c] - exact[c]).abs() <= 3.0 * one_se[c],
+                        "{x}: channel {c}: {one} +- {one_se} vs {exact}"
+                    );
+                }
+            }
             for c in 0..3 {
                 let se = (new_se[c] * new_se[c] + old_se[c] * old_se[c]).sqrt();
                 assert!(

@@ -21,7 +21,6 @@ mod example_scenes;
 mod farm;
 mod field_transform;
 mod finite;
-mod grid_sphere;
 mod guard_rails;
 mod light_cache;
 mod light_cache_bias;
@@ -40,6 +39,7 @@ mod sh_light_cache;
 mod smooth_reflection;
 mod sphere_light;
 mod tiles;
+mod tracking_scenes;
 mod util;
 mod vdb_scene;
 

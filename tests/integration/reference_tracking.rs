@@ -2,8 +2,9 @@
 //! ratio tracking ([`Tracking::MajorantGrid`], the default) against the seed's global
 //! majorant with plain ratio tracking ([`Tracking::Global`]), full transport, on the same
 //! scenes and pixels: a sphere with the 64^3-grid density (the sampling benchmark's fbm baked
-//! at `cache_resolution = 64`, index-matched, three point lights; as is, where the majorant
-//! grid collapses to its global bound, and 8x thicker, where the DDA walks it) and constant spheres at
+//! at `cache_resolution = 64`, index-matched, three point lights; as is and 8x thicker, where
+//! the majorant grid collapses to its global bound), the VDB cloud 8x thicker at albedo 0.99
+//! (where the DDA walks the grid) and constant spheres at
 //! albedo 0.9 (grey, and chromatic for the hero-channel path), behind a refractive boundary.
 //!
 //! Each estimator's image mean per channel and layer (all, single, multiple) must agree within
@@ -14,7 +15,7 @@
 
 use std::time::Instant;
 
-use super::grid_sphere::{constant_sphere, grid_sphere};
+use super::tracking_scenes::{cloud, constant_sphere, grid_sphere};
 
 use translucent::integrator::reference::{trace_with, Tracking};
 use translucent::integrator::{Context, Layers};
@@ -80,8 +81,14 @@ fn majorant_grid_agrees_with_the_global_majorant_on_the_grid_sphere() {
     // As thin as the sampling benchmark's, the grid collapses to its global bound (below
     // `MIN_COLLISIONS_PER_CELL`): residual ratio tracking against the grid's mean.
     assert_agree("grid sphere", &grid_sphere(16, 1.0), 512);
-    // Eight times thicker, the DDA walks the grid's cells.
+    // Eight times thicker: the same (its cells' bounds save too few lookups).
     assert_agree("grid sphere, 8x thicker", &grid_sphere(16, 8.0), 64);
+}
+
+#[test]
+fn majorant_grid_agrees_with_the_global_majorant_in_a_thick_cloud() {
+    // The VDB cloud 8x thicker at albedo 0.99, mostly empty cells: the DDA walks the grid.
+    assert_agree("thick cloud", &cloud(16, 8.0, 0.99), 128);
 }
 
 #[test]

@@ -111,6 +111,8 @@ pub struct MajorantGrid {
     global: DensityBounds,
     /// The shortest edge of a cell, object-space units (infinite for a uniform grid).
     cell_length: f32,
+    /// The mean of the cells' maxima over the global maximum (1 for a uniform grid).
+    fill: f32,
 }
 
 /// One piece of a ray over which the bounds are constant: parameters `[t0, t1)`.
@@ -135,6 +137,7 @@ impl MajorantGrid {
             outside: bounds,
             global: bounds,
             cell_length: f32::INFINITY,
+            fill: 1.0,
         }
     }
 
@@ -214,6 +217,12 @@ impl MajorantGrid {
             .fold(background, |a, &b| a.union(b))
             .with_control(mean as f32);
         let voxel = grid.transform().voxel_size;
+        let mean_max = cells.iter().map(|c| c.max as f64).sum::<f64>() / cells.len().max(1) as f64;
+        let fill = if global.max > 0.0 {
+            (mean_max / global.max as f64) as f32
+        } else {
+            1.0
+        };
         MajorantGrid {
             linear,
             offset,
@@ -222,6 +231,7 @@ impl MajorantGrid {
             outside: background,
             global,
             cell_length: k as f32 * voxel[0].min(voxel[1]).min(voxel[2]),
+            fill,
         }
     }
 
@@ -233,6 +243,13 @@ impl MajorantGrid {
     /// The shortest edge of a cell, object-space units (infinite for a uniform grid).
     pub fn cell_length(&self) -> f32 {
         self.cell_length
+    }
+
+    /// The mean of the cells' maxima over the global maximum, in [0, 1] (1 for a uniform
+    /// grid): about the fraction of the global majorant's tentative collisions that remain
+    /// when walking the cells.
+    pub fn fill(&self) -> f32 {
+        self.fill
     }
 
     /// Cells per axis (zero for a uniform grid).

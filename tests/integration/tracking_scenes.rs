@@ -1,8 +1,9 @@
-//! The sphere scenes of the reference's estimator checks (issue 28), shared by
+//! The scenes of the reference's estimator checks (issue 28), shared by
 //! `tests/integration/reference_tracking.rs` and `benches/reference.rs` (which includes this
 //! file by path): the sampling benchmark's sphere (`examples/sampling_convergence.rs`),
 //! radius 1, three point lights, camera at z = 4, 36 degrees, with its fbm density baked to a
-//! 64^3 grid, or with a constant density and other coefficients.
+//! 64^3 grid, or with a constant density and other coefficients; and `volumes/cloud.toml`,
+//! the VDB cloud.
 
 use translucent::field::DensityField;
 use translucent::prepare::{prepare, CacheMode, IntegratorKind, PrepareOptions};
@@ -52,4 +53,22 @@ pub fn constant_sphere(size: u32, material: &str) -> Scene {
     parse_scene("constant.toml", &sphere_text(size, material, ""))
         .unwrap_or_else(|e| panic!("{e}"))
         .scene
+}
+
+/// `volumes/cloud.toml` (the VDB cloud, two directional lights) at `size` x `size` pixels,
+/// its `sigma_t` times `thicker` and its albedo `albedo`.
+pub fn cloud(size: u32, thicker: f32, albedo: f32) -> Scene {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/volumes/cloud.toml");
+    let mut src = std::fs::read_to_string(file).expect("volumes/cloud.toml");
+    let (s, a) = (5.0 * thicker, albedo);
+    let edits = [
+        ("resolution = [240, 160]", format!("resolution = [{size}, {size}]")),
+        ("sigma_t = [5.0, 5.0, 5.0]", format!("sigma_t = [{s}, {s}, {s}]")),
+        ("albedo = [0.97, 0.97, 0.97]", format!("albedo = [{a}, {a}, {a}]")),
+    ];
+    for (from, to) in edits {
+        assert!(src.contains(from), "volumes/cloud.toml no longer says {from}");
+        src = src.replace(from, &to);
+    }
+    parse_scene(file, &src).unwrap_or_else(|e| panic!("{e}")).scene
 }
