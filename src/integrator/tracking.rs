@@ -321,9 +321,11 @@ fn residual_ratio<D: ScalarField>(
     grid: &MajorantGrid,
     rng: &mut Pcg32,
 ) -> (Rgb, u64) {
-    let sigma_max = sigma.max_element();
+    let (sigma_max, sigma_min) = (sigma.max_element(), sigma.min_element());
     // The control's optical depth so far per unit sigma: the integral of d_c.
     let mut control = 0.0f32;
+    // `exp(-sigma_min control)` and the `control` it was taken at.
+    let (mut bound, mut bound_at) = (1.0f32, 0.0f32);
     let mut tr = Rgb::ONE;
     let mut evals = 0;
     let (o, v) = (frame.point(x), frame.vector(w));
@@ -350,18 +352,37 @@ fn residual_ratio<D: ScalarField>(
             evals += 1;
             tr *= (Rgb::ONE - sigma * ((d - c) / mu)).max(Rgb::ZERO);
             // Roulette on the whole estimate (the control's factor included) where the
-            // residual's product changes: the lookups it bounds happen only here.
-            let big = (tr * (-sigma * control).exp()).max_element();
-            if big < 0.1 {
-                if big <= 0.0 || rng.next_f32() >= 0.5 {
-                    return (Rgb::ZERO, evals);
+            // residual's product changes: the lookups it bounds happen only here. It is tried
+            // only where `max tr * exp(-sigma_min control)`, which bounds every channel's
+            // estimate from above, is below the threshold (exact for grey media; in chromatic
+            // ones a little later than the per-channel test: roulette is optional, either is
+            // unbiased), so the three exponentials are rarely taken.
+            if control != bound_at {
+                (bound, bound_at) = ((-sigma_min * control).exp(), control);
+            }
+            if tr.max_element() * bound < 0.1 {
+                let big = (tr * exp_rgb(-sigma * control)).max_element();
+                if big < 0.1 {
+                    if big <= 0.0 || rng.next_f32() >= 0.5 {
+                        return (Rgb::ZERO, evals);
+                    }
+                    tr *= 2.0;
                 }
-                tr *= 2.0;
             }
             tau = -(1.0 - rng.next_f32()).ln();
         }
     }
-    (tr * (-sigma * control).exp(), evals)
+    (tr * exp_rgb(-sigma * control), evals)
+}
+
+/// `exp` per channel; one exponential for a grey argument.
+#[inline]
+fn exp_rgb(v: Rgb) -> Rgb {
+    if v.x == v.y && v.y == v.z {
+        Rgb::splat(v.x.exp())
+    } else {
+        v.exp()
+    }
 }
 
 #[cfg(test)]
