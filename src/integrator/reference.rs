@@ -15,8 +15,8 @@
 //!   ed.) against the majorant `mu = sigma_t[c] d_max` of the tracked channel `c` (see RGB).
 //!   A tentative collision at density `d` is real with probability `d / d_max`, otherwise
 //!   null. `d_max` is local by default: the density's majorant grid (a grid's per-cell bounds
-//!   over the trilinear support, walked by a 3D DDA; one global bound for procedural fields),
-//!   [`Tracking::MajorantGrid`]; [`Tracking::Global`] keeps the seed's one global
+//!   over the trilinear support, walked by a 3D DDA where its cells save enough collisions,
+//!   else its global bound; one global bound for procedural fields), [`Tracking::MajorantGrid`]; [`Tracking::Global`] keeps the seed's one global
 //!   `DensityField::max_value()`. Both live in [`super::tracking`], whose docs give them.
 //! - **RGB.** Distances are sampled for one channel. In a medium whose `sigma_t` is grey that
 //!   is every channel at once and `beta` stays RGB. Otherwise the path picks a *hero* channel
