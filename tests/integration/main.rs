@@ -33,12 +33,14 @@ mod outputs;
 mod rect_light;
 mod reference;
 mod reference_hit;
+mod reference_tracking;
 mod sampling;
 mod scene_identity;
 mod sh_light_cache;
 mod smooth_reflection;
 mod sphere_light;
 mod tiles;
+mod tracking_scenes;
 mod util;
 mod vdb_scene;
 
