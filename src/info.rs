@@ -58,7 +58,7 @@ fn write_info(loaded: &LoadedScene) -> Result<String, TextError> {
         }
     }
     print_light_info(&mut out, &loaded.scene)?;
-    print_multiple_info(&mut out, &loaded.scene)?;
+    print_multiple_info(&mut out, &loaded.desc, &loaded.scene)?;
     print_environment(&mut out, &loaded.scene)?;
     let w = estimate_work(&loaded.scene);
     writeln!(out, "# estimated work (from one primary ray per pixel)")?;
@@ -313,8 +313,8 @@ fn print_derived_coefficients(out: &mut String, desc: &SceneDesc, scene: &Scene)
 /// Per translucent object, which multiple-scattering model serves it; for the cache, its grid,
 /// paths and band, and the rule's figure (the optical depth per voxel against
 /// [`crate::integrator::ms_cache::MAX_VOXEL_OPTICAL_DEPTH`]).
-fn print_multiple_info(out: &mut String, scene: &Scene) -> fmt::Result {
-    use crate::integrator::ms_cache::{grids_per_light, voxel_optical_depth, MAX_VOXEL_OPTICAL_DEPTH};
+fn print_multiple_info(out: &mut String, desc: &SceneDesc, scene: &Scene) -> fmt::Result {
+    use crate::integrator::ms_cache::{coarse_advice, grids_per_light, voxel_optical_depth, MAX_VOXEL_OPTICAL_DEPTH};
     use crate::medium::MultipleScattering;
     for (i, o) in scene.objects().iter().enumerate() {
         let Some(m) = o.medium() else { continue };
@@ -331,13 +331,14 @@ fn print_multiple_info(out: &mut String, scene: &Scene) -> fmt::Result {
         let c = scene.settings.ms_cache;
         let h = crate::prepare::light_cache::voxel_size(c.resolution, o.shape());
         let depth = voxel_optical_depth(m, h);
+        let volume = matches!(
+            desc.objects.get(i),
+            Some(crate::scene::object::ObjectDesc::Volume { .. })
+        );
         let verdict = if depth <= MAX_VOXEL_OPTICAL_DEPTH {
             "within the bound: the cache serves it".to_string()
         } else {
-            format!(
-                "above the bound: the medium is optically thick per voxel, where a diffusion profile                  (multiple_scattering = \"dipole\" or \"tabulated\") is the right tool, or raise ms_cache_resolution                  to {} or more",
-                (c.resolution as f32 * depth / MAX_VOXEL_OPTICAL_DEPTH).ceil()
-            )
+            coarse_advice(depth, c.resolution, volume)
         };
         writeln!(
             out,

@@ -64,6 +64,22 @@ pub fn voxel_optical_depth(m: &Medium, h: f32) -> f32 {
     m.sigma_t().max_element() * m.density_bound() * h
 }
 
+/// What to do about a cache of `resolution` voxels across whose voxel is `depth` optical
+/// depths across, above [`MAX_VOXEL_OPTICAL_DEPTH`]: the resolution that would be within it,
+/// and for an object with a surface (`volume` false) the diffusion profiles.
+pub fn coarse_advice(depth: f32, resolution: u32, volume: bool) -> String {
+    let needed = (resolution as f32 * depth / MAX_VOXEL_OPTICAL_DEPTH).ceil();
+    let profile = if volume {
+        ""
+    } else {
+        "a diffusion profile (multiple_scattering = \"dipole\" or \"tabulated\") is the right tool, or "
+    };
+    format!(
+        "{depth:.3} optical depths per voxel, more than {MAX_VOXEL_OPTICAL_DEPTH}: the medium is too thick per voxel \
+         for the cache; {profile}set render.ms_cache_resolution to {needed} or more"
+    )
+}
+
 /// Values per voxel and light: `3 (order + 1)^2` coefficients and the (zero) reference depth.
 #[inline]
 pub fn values_per_light(order: u32) -> usize {

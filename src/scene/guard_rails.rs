@@ -21,6 +21,10 @@
 //!   true` computes vertex normals (`smooth = false` asks for facets and is not warned of).
 //! - A light whose position (a point light's, a sphere's or a rectangle's centre) lies inside an
 //!   opaque closed object: that object hides it from the whole scene.
+//! - An object under `multiple_scattering = "cache"` whose cache voxel is more than
+//!   [`crate::integrator::ms_cache::MAX_VOXEL_OPTICAL_DEPTH`] optical depths across: the cache
+//!   cannot follow the fall of the indirect light below the boundary (the error measured in
+//!   docs/multiple-scattering-cache.md), where a diffusion profile is the right tool.
 
 use std::fmt;
 
@@ -107,6 +111,31 @@ pub fn guard_rails(desc: &SceneDesc, scene: &Scene) -> Vec<GuardRail> {
             }
         }
     }
+    for (i, obj) in scene.objects().iter().enumerate() {
+        use crate::integrator::ms_cache::{coarse_advice, voxel_optical_depth, MAX_VOXEL_OPTICAL_DEPTH};
+        let Some(m) = obj
+            .medium()
+            .filter(|m| m.multiple() == crate::medium::MultipleScattering::Cache)
+        else {
+            continue;
+        };
+        let res = scene.settings.ms_cache.resolution;
+        let depth = voxel_optical_depth(m, crate::prepare::light_cache::voxel_size(res, obj.shape()));
+        if depth > MAX_VOXEL_OPTICAL_DEPTH {
+            let name = &scene.material_names[obj.material()];
+            out.push(GuardRail {
+                key: format!("materials.{name}.multiple_scattering"),
+                message: format!(
+                    "objects[{i}]'s multiple-scattering cache: {}",
+                    coarse_advice(
+                        depth,
+                        res,
+                        matches!(desc.objects.get(i), Some(ObjectDesc::Volume { .. }))
+                    )
+                ),
+            });
+        }
+    }
     for (l, light) in scene.lights.iter().enumerate() {
         let Some((p, key)) = light_position(light) else {
             continue;
@@ -180,6 +209,28 @@ mod tests {
 
     fn sphere_of(material: &str) -> String {
         format!("{LIGHT}[materials.m]\n{material}\n[[objects]]\ntype = \"sphere\"\nradius = 1.0\nmaterial = \"m\"\n")
+    }
+
+    #[test]
+    fn a_cache_too_coarse_for_its_medium_is_warned_of() {
+        let dir = tempfile::tempdir().unwrap();
+        let body = |render: &str| {
+            format!(
+                "{CAMERA}[render]\n{render}\n{}",
+                sphere_of(
+                    "type = \"translucent\"\nsigma_s = [3.6, 3.6, 3.6]\nsigma_a = [0.4, 0.4, 0.4]\nmultiple_scattering = \"cache\""
+                )
+            )
+        };
+        // Extinction 4 over a sphere 2 across: 0.5 optical depths per voxel at 16, 2 at 4.
+        assert!(rails(dir.path(), &body("ms_cache_resolution = 16")).is_empty());
+        let r = rails(dir.path(), &body("ms_cache_resolution = 4"));
+        assert_eq!(keys(&r), ["materials.m.multiple_scattering"]);
+        assert!(
+            r[0].message.contains("2.00 optical depths") && r[0].message.contains("= 16 or more"),
+            "{}",
+            r[0]
+        );
     }
 
     #[test]

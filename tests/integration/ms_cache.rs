@@ -188,7 +188,7 @@ fn the_cache_matches_the_reference_on_the_cloud() {
         .replace("resolution = [240, 160]", "resolution = [48, 32]")
         .replace(
             "spp = 2",
-            "spp = 1\nlight_cache_resolution = 48\nms_cache_resolution = 24",
+            "spp = 1\nlight_cache_resolution = 48\nms_cache_resolution = 26",
         );
     let s = parse_scene(file, &src).unwrap_or_else(|e| panic!("{e}")).scene;
     let a = agreement(&fast_blocks(&s, 2), &reference_blocks(&s, 128));
@@ -273,7 +273,7 @@ fn info_says_which_model_serves_each_object_and_why() {
     );
     let out = info(&thick);
     assert!(
-        out.contains("2.00 optical depths per voxel") && out.contains("above the bound") && out.contains("dipole"),
+        out.contains("2.00 optical depths per voxel") && out.contains("too thick per voxel") && out.contains("dipole"),
         "{out}"
     );
 }
