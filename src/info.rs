@@ -349,6 +349,10 @@ fn with_step_defaults(desc: &SceneDesc, scene: &Scene) -> SceneDesc {
     for (i, l) in desc.lights.iter_mut().enumerate() {
         l.name_mut().get_or_insert_with(|| scene.light_name(i));
     }
+    // Every object's name, its Cryptomatte matte (`objects[<i>]` where the file gives none).
+    for (i, o) in desc.objects.iter_mut().enumerate() {
+        o.name_mut().get_or_insert_with(|| scene.object_name(i));
+    }
     desc
 }
 

@@ -75,7 +75,7 @@ pub fn provenance(scene: &Scene, object: usize, light: Option<usize>) -> Provena
         .map_or("?", String::as_str);
     Provenance {
         scene: scene.file.clone(),
-        object: format!("objects[{object}] ({material})"),
+        object: format!("{} ({material})", scene.object_name(object)),
         light: light.map(|l| scene.light_name(l)).unwrap_or_default(),
     }
 }

@@ -284,6 +284,7 @@ pub fn apply(scene: &mut Scene, opts: &ApplyOptions) -> PrepareResult<Vec<FieldR
     let materials: Vec<usize> = scene.objects().iter().map(|o| o.material()).collect();
     let shapes: Vec<Shape> = scene.objects().iter().map(|o| o.shape().clone()).collect();
     let scene_file = scene.file.clone();
+    let object_names: Vec<String> = (0..shapes.len()).map(|i| scene.object_name(i)).collect();
     for (i, m) in scene.media_mut() {
         let name = &names[materials[i]];
         let shape = &shapes[i];
@@ -365,7 +366,7 @@ pub fn apply(scene: &mut Scene, opts: &ApplyOptions) -> PrepareResult<Vec<FieldR
                     None => {
                         let baked_for = Provenance {
                             scene: scene_file.clone(),
-                            object: format!("objects[{i}] ({name})"),
+                            object: format!("{} ({name})", object_names[i]),
                             light: String::new(),
                         };
                         let job = BakeJob {

@@ -19,7 +19,7 @@ use super::desc::{ObjectDesc, SceneDesc};
 use super::light::{build_light, light_names};
 use super::light_placement::{check_rect_lights, check_sphere_lights};
 use super::material::build_material;
-use super::object::{build_object, material_index};
+use super::object::{build_object, material_index, object_names};
 use super::settings::build_settings;
 use super::volume_object::build_volume;
 use super::Scene;
@@ -32,6 +32,7 @@ pub use super::settings::{MAX_DIPOLE_POINTS, MAX_STEP_PRODUCT};
 /// Validates `desc` and builds the scene. Errors carry the key path of the offending value.
 pub fn build(desc: &SceneDesc, base: &Path) -> BuildResult<Scene> {
     let camera = build_camera(desc)?;
+    super::object_animation::check(desc)?;
     let settings = build_settings(&desc.render)?;
     let lights = desc
         .lights
@@ -53,7 +54,10 @@ pub fn build(desc: &SceneDesc, base: &Path) -> BuildResult<Scene> {
     let mut objects = Vec::new();
     for (i, o) in desc.objects.iter().enumerate() {
         let p = root("objects").index(i);
-        if let ObjectDesc::Volume { translate, material } = o {
+        if let ObjectDesc::Volume {
+            translate, material, ..
+        } = o
+        {
             let m = material_index(&p, material, &material_names)?;
             objects.push(build_volume(&p, *translate, m, desc, &material_names, &media)?);
             continue;
@@ -75,13 +79,18 @@ pub fn build(desc: &SceneDesc, base: &Path) -> BuildResult<Scene> {
         light_cache_files.push(l.cache().map(|c| base.join(c)));
     }
     let light_names = light_names(desc)?;
+    let object_names = object_names(&desc.objects)?;
     let mut scene = Scene::new(camera, lights, materials, material_names, objects, settings);
     scene.light_cache_files = light_cache_files;
     scene.light_names = light_names;
+    scene.object_names = object_names;
     if let Some(i) = scene.medium_at(scene.camera.origin()) {
         return fail(
             root("camera").key("position"),
-            format!("the camera is inside translucent object {i}; place it outside every medium"),
+            format!(
+                "the camera is inside translucent object {}; place it outside every medium",
+                scene.object_label(i)
+            ),
         );
     }
     check_sphere_lights(&scene)?;

@@ -1,7 +1,7 @@
 //! The scene file as written: the root [`SceneDesc`], serde structs one to one with the TOML
 //! (unknown keys rejected), and the re-exports of each section's description, which lives with
 //! its build: [`super::camera`], [`super::settings`], [`super::light`], [`super::material`],
-//! [`super::field`], [`super::object`].
+//! [`super::field`], [`super::object`], [`super::object_animation`].
 //!
 //! Every defaulted key has its default filled in by serde, so serialising a parsed
 //! [`SceneDesc`] prints the complete scene (`translucent info`). Nothing here is validated:
@@ -18,6 +18,9 @@ pub use super::field_file::{Colour, Density, FieldKind, VdbDesc};
 pub use super::light::{LightDesc, RotationDesc};
 pub use super::material::{MaterialDesc, OneOrThree, TranslucentDesc, DEFAULT_ETA};
 pub use super::object::{ObjectDesc, ScaleDesc};
+pub use super::object_animation::{
+    AnimationDesc, LightAnimationDesc, LightKeyDesc, ObjectAnimationDesc, ObjectKeyDesc,
+};
 pub use super::settings::RenderDesc;
 
 /// A whole scene file.

@@ -81,8 +81,9 @@ pub fn guard_rails(desc: &SceneDesc, scene: &Scene) -> Vec<GuardRail> {
             out.push(GuardRail {
                 key,
                 message: format!(
-                    "objects[{i}] is {size:.3} units across but its mean free path is {:.3} units ({tau:.3} mean free paths across): \
+                    "{} is {size:.3} units across but its mean free path is {:.3} units ({tau:.3} mean free paths across): \
                      it renders as smoky glass; is the value 100x too small (preset_scale is millimetres per scene unit: 10 for centimetres, 1000 for metres)?",
+                    scene.object_label(i),
                     size / tau.max(f32::MIN_POSITIVE)
                 ),
             });
@@ -90,8 +91,9 @@ pub fn guard_rails(desc: &SceneDesc, scene: &Scene) -> Vec<GuardRail> {
             out.push(GuardRail {
                 key,
                 message: format!(
-                    "objects[{i}] is {size:.3} units across, {tau:.0} mean free paths: it renders as an opaque plaster; \
-                     is the value 100x or 1000x too large (preset_scale is millimetres per scene unit: 10 for centimetres, 1000 for metres)?"
+                    "{} is {size:.3} units across, {tau:.0} mean free paths: it renders as an opaque plaster; \
+                     is the value 100x or 1000x too large (preset_scale is millimetres per scene unit: 10 for centimetres, 1000 for metres)?",
+                    scene.object_label(i)
                 ),
             });
         }
@@ -119,7 +121,8 @@ pub fn guard_rails(desc: &SceneDesc, scene: &Scene) -> Vec<GuardRail> {
             out.push(GuardRail {
                 key: format!("lights[{l}].{key}"),
                 message: format!(
-                    "the light at {p} is inside objects[{i}], an opaque closed object: it lights nothing outside it (a sign or unit mistake in the position?)"
+                    "the light at {p} is inside {}, an opaque closed object: it lights nothing outside it (a sign or unit mistake in the position?)",
+                    scene.object_label(i)
                 ),
             });
         }

@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use super::check::{coord3, direction, fail, length, non_negative3, root, BuildResult};
 use super::desc::SceneDesc;
 use super::error::KeyPath;
+use super::object_animation::LightAnimationDesc;
 use crate::light::Light;
 use crate::spectrum::Rgb;
 
@@ -24,6 +25,10 @@ pub enum LightDesc {
         position: [f32; 3],
         /// Radiant intensity, W/sr per channel.
         intensity: [f32; 3],
+        /// `[lights.animation]`: how the light moves from frame to frame (see
+        /// [`super::object_animation`]).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        animation: Option<LightAnimationDesc>,
         /// The light's name: its light-group layer in the EXR (`light_<name>`); unique in the
         /// scene. Default `light<i>` (its index in `[[lights]]`).
         #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -39,6 +44,10 @@ pub enum LightDesc {
         direction: [f32; 3],
         /// Irradiance on a surface facing the light, W/m^2 per channel.
         irradiance: [f32; 3],
+        /// `[lights.animation]`: how the light moves from frame to frame (see
+        /// [`super::object_animation`]).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        animation: Option<LightAnimationDesc>,
         /// The light's name (see `Point`).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         name: Option<String>,
@@ -59,6 +68,10 @@ pub enum LightDesc {
         /// Emitted power, W per channel: radiance `power / (4 pi^2 radius^2)`.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         power: Option<[f32; 3]>,
+        /// `[lights.animation]`: how the light moves from frame to frame (see
+        /// [`super::object_animation`]).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        animation: Option<LightAnimationDesc>,
         /// The light's name (see `Point`).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         name: Option<String>,
@@ -85,6 +98,10 @@ pub enum LightDesc {
         /// `power / (2 pi A)` two-sided (`A = |edge_u| |edge_v|`).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         power: Option<[f32; 3]>,
+        /// `[lights.animation]`: how the light moves from frame to frame (see
+        /// [`super::object_animation`]).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        animation: Option<LightAnimationDesc>,
         /// The light's name (see `Point`).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         name: Option<String>,
@@ -107,6 +124,10 @@ pub enum LightDesc {
         /// degrees about world X, then Y, then Z.
         #[serde(default)]
         rotation: RotationDesc,
+        /// `[lights.animation]`: how the light moves from frame to frame (see
+        /// [`super::object_animation`]).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        animation: Option<LightAnimationDesc>,
         /// The light's name (see `Point`).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         name: Option<String>,
@@ -174,6 +195,17 @@ impl LightDesc {
         }
     }
 
+    /// The light's animation, if any.
+    pub fn animation(&self) -> Option<&LightAnimationDesc> {
+        match self {
+            LightDesc::Point { animation, .. }
+            | LightDesc::Directional { animation, .. }
+            | LightDesc::Sphere { animation, .. }
+            | LightDesc::Rect { animation, .. }
+            | LightDesc::Environment { animation, .. } => animation.as_ref(),
+        }
+    }
+
     /// The light-cache file the scene names for this light, if any.
     pub fn cache(&self) -> Option<&str> {
         match self {
@@ -213,6 +245,15 @@ impl LightDesc {
         match &mut l {
             LightDesc::Point { cache, .. } | LightDesc::Directional { cache, .. } => *cache = None,
             LightDesc::Sphere { .. } | LightDesc::Rect { .. } | LightDesc::Environment { .. } => {}
+        }
+        // The animation neither: a frame's pose enters a light cache's key from the built
+        // light ([`crate::light::Light::add_to_key`]), whatever keys led to it.
+        match &mut l {
+            LightDesc::Point { animation, .. }
+            | LightDesc::Directional { animation, .. }
+            | LightDesc::Sphere { animation, .. }
+            | LightDesc::Rect { animation, .. }
+            | LightDesc::Environment { animation, .. } => *animation = None,
         }
         l
     }

@@ -29,9 +29,10 @@ pub(super) fn check_sphere_lights(scene: &Scene) -> BuildResult<()> {
                 return fail(
                     p.key("radius"),
                     format!(
-                        "sphere light {i} (centre {:?}, radius {radius}) reaches the bounding box of translucent object {j}; \
+                        "sphere light {i} (centre {:?}, radius {radius}) reaches the bounding box of translucent object {}; \
                          sphere lights must lie outside every translucent object",
-                        centre.to_array()
+                        centre.to_array(),
+                        scene.object_label(j)
                     ),
                 );
             }
@@ -69,9 +70,10 @@ pub(super) fn check_rect_lights(scene: &Scene) -> BuildResult<()> {
                 return fail(
                     root("lights").index(i).key("position"),
                     format!(
-                        "rectangle light {i} (centre {:?}) reaches the bounding box of translucent object {j}; \
+                        "rectangle light {i} (centre {:?}) reaches the bounding box of translucent object {}; \
                          rectangle lights must lie outside every translucent object's bounding box",
-                        rect.centre().to_array()
+                        rect.centre().to_array(),
+                        scene.object_label(j)
                     ),
                 );
             }

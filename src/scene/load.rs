@@ -10,8 +10,9 @@
 //! before any referenced file is read, so a bad flag costs no mesh or grid load.
 //!
 //! The build's result carries the scene's [`Fingerprint`] (taken from the edited description)
-//! and, for an animation's frame K, the camera of frame K (the frame is not in the description,
-//! so every frame has one fingerprint). [`load_scene`] and [`parse_scene`] do the three
+//! and, for an animation's frame K, the camera of frame K and the objects and lights where
+//! their animations place them ([`super::object_animation::posed`]; the frame is not in the
+//! description, so every frame has one fingerprint). [`load_scene`] and [`parse_scene`] do the three
 //! steps for a scene without edits.
 
 use std::path::{Path, PathBuf};
@@ -132,7 +133,26 @@ impl SceneSource {
     /// module doc), and takes its fingerprint.
     pub fn build(self, frame: Option<i64>) -> Result<LoadedScene, SceneError> {
         let mut desc = self.desc.clone();
-        let mut scene = build(&desc, &self.base).map_err(|(path, msg)| self.error(&path, msg))?;
+        // Frame K of animated objects and lights: their keys at K, checked as written ones
+        // (an error there says the frame); the fingerprint stays the description's.
+        let posed = match frame {
+            Some(k) if super::object_animation::any_animated(&desc) => {
+                super::object_animation::check(&desc).map_err(|(path, msg)| self.error(&path, msg))?;
+                Some((k, super::object_animation::posed(&desc, k)))
+            }
+            _ => None,
+        };
+        let mut scene = match &posed {
+            None => build(&desc, &self.base).map_err(|(path, msg)| self.error(&path, msg))?,
+            Some((k, d)) => build(d, &self.base).map_err(|(path, msg)| {
+                let msg = if super::object_animation::moved_by_animation(&desc, &path.to_string()) {
+                    format!("{msg} (at frame {k}, as the animation places it)")
+                } else {
+                    msg
+                };
+                self.error(&path, msg)
+            })?,
+        };
         if let Some(k) = frame {
             let whole = |message: String| SceneError {
                 file: self.file.clone(),
@@ -145,7 +165,8 @@ impl SceneSource {
                 super::animation::camera_for_frame(&desc, Some(k), None).map_err(|e| whole(e.to_string()))?;
             if let Some(i) = scene.medium_at(scene.camera.origin()) {
                 return Err(whole(format!(
-                    "frame {k}: the camera is inside translucent object {i}; keep the animation outside every medium"
+                    "frame {k}: the camera is inside translucent object {}; keep the animation outside every medium",
+                    scene.object_label(i)
                 )));
             }
         }

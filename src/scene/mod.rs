@@ -29,6 +29,7 @@ pub mod load_error;
 pub mod material;
 mod mesh_object;
 pub mod object;
+pub mod object_animation;
 pub mod reference_lights;
 pub mod settings;
 pub mod texture_field;
@@ -170,6 +171,12 @@ pub fn default_light_name(i: usize) -> String {
     format!("light{i}")
 }
 
+/// The name of object `i` when the scene gives it none: `objects[<i>]`, its key path in the
+/// scene file (stable while the objects before it stay).
+pub fn default_object_name(i: usize) -> String {
+    format!("objects[{i}]")
+}
+
 /// A shape, the material of its boundary, and the medium inside it.
 #[derive(Clone, Debug)]
 pub struct Object {
@@ -253,6 +260,8 @@ pub struct Scene {
     pub light_cache_files: Vec<Option<std::path::PathBuf>>,
     /// Per light, its name (`[[lights]] name`, unique; empty: see [`Scene::light_name`]).
     pub light_names: Vec<String>,
+    /// Per object, its name (`[[objects]] name`, unique; empty: see [`Scene::object_name`]).
+    pub object_names: Vec<String>,
     /// Per light, its identity in its description ([`Fingerprint::light`]): what an SH light
     /// cache's key holds of the light's emission. Empty for a scene not built from a file.
     pub light_identities: Vec<String>,
@@ -282,6 +291,7 @@ impl Scene {
             settings,
             light_cache_files: Vec::new(),
             light_names: Vec::new(),
+            object_names: Vec::new(),
             light_identities: Vec::new(),
             file: String::new(),
             objects,
@@ -304,10 +314,25 @@ impl Scene {
             .unwrap_or_else(|| default_light_name(i))
     }
 
-    /// The name of object `i`, `objects[i]` (its key path in the scene file): what
-    /// Cryptomatte's object mattes hash and the header's `translucent/objectIds` lists.
+    /// The name of object `i`: the scene's `name`, else `objects[i]` (its key path in the
+    /// scene file): what Cryptomatte's object mattes hash and the header's
+    /// `translucent/objectIds` lists.
     pub fn object_name(&self, i: usize) -> String {
-        format!("objects[{i}]")
+        self.object_names
+            .get(i)
+            .cloned()
+            .unwrap_or_else(|| default_object_name(i))
+    }
+
+    /// Object `i` as messages name it: `objects[i]`, and its name where the scene gives one
+    /// (`"bunny" (objects[0])`).
+    pub fn object_label(&self, i: usize) -> String {
+        let name = self.object_name(i);
+        if name == default_object_name(i) {
+            name
+        } else {
+            format!("{name:?} (objects[{i}])")
+        }
     }
 
     /// The objects.

@@ -11,6 +11,7 @@ use super::check::{coord3, direction, fail, length, BuildResult};
 use super::desc::one;
 use super::error::KeyPath;
 use super::mesh_object::{build_mesh, MeshTransform};
+use super::object_animation::ObjectAnimationDesc;
 use super::texture_field::place_textures;
 use super::Object;
 use crate::geometry::plane::Plane;
@@ -30,6 +31,13 @@ pub enum ObjectDesc {
         /// Radius, scene units, > 0.
         #[serde(default = "one")]
         radius: f32,
+        /// The object's name (see [`object_names`]); default `objects[<i>]`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        name: Option<String>,
+        /// `[objects.animation]`: how the object moves from frame to frame (see
+        /// [`super::object_animation`]).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        animation: Option<ObjectAnimationDesc>,
         /// Name of an entry of `[materials]`.
         material: String,
     },
@@ -39,6 +47,9 @@ pub enum ObjectDesc {
         point: [f32; 3],
         /// Normal (normalised at load).
         normal: [f32; 3],
+        /// The object's name (see [`object_names`]); default `objects[<i>]`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        name: Option<String>,
         /// Name of an entry of `[materials]`.
         material: String,
     },
@@ -62,6 +73,13 @@ pub enum ObjectDesc {
         /// file's, else area-weighted vertex normals computed at load; `false`, always flat.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         smooth: Option<bool>,
+        /// The object's name (see [`object_names`]); default `objects[<i>]`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        name: Option<String>,
+        /// `[objects.animation]`: how the object moves from frame to frame (see
+        /// [`super::object_animation`]).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        animation: Option<ObjectAnimationDesc>,
         /// Name of an entry of `[materials]`; a translucent one needs a closed mesh.
         material: String,
     },
@@ -72,12 +90,49 @@ pub enum ObjectDesc {
         /// World position of the grid's object-space origin, scene units.
         #[serde(default)]
         translate: [f32; 3],
+        /// The object's name (see [`object_names`]); default `objects[<i>]`.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        name: Option<String>,
+        /// `[objects.animation]`: how the object moves from frame to frame (see
+        /// [`super::object_animation`]).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        animation: Option<ObjectAnimationDesc>,
         /// Name of a translucent entry of `[materials]` with a grid density.
         material: String,
     },
 }
 
 impl ObjectDesc {
+    /// The name the scene gives this object, if any.
+    pub fn name(&self) -> Option<&str> {
+        match self {
+            ObjectDesc::Sphere { name, .. }
+            | ObjectDesc::Plane { name, .. }
+            | ObjectDesc::Mesh { name, .. }
+            | ObjectDesc::Volume { name, .. } => name.as_deref(),
+        }
+    }
+
+    /// The name, to be filled in (`translucent info` writes every object's).
+    pub fn name_mut(&mut self) -> &mut Option<String> {
+        match self {
+            ObjectDesc::Sphere { name, .. }
+            | ObjectDesc::Plane { name, .. }
+            | ObjectDesc::Mesh { name, .. }
+            | ObjectDesc::Volume { name, .. } => name,
+        }
+    }
+
+    /// The object's animation, if any (a plane has none).
+    pub fn animation(&self) -> Option<&ObjectAnimationDesc> {
+        match self {
+            ObjectDesc::Sphere { animation, .. }
+            | ObjectDesc::Mesh { animation, .. }
+            | ObjectDesc::Volume { animation, .. } => animation.as_ref(),
+            ObjectDesc::Plane { .. } => None,
+        }
+    }
+
     /// The model file this object names, with its key (`path`), if any: what the fingerprint
     /// replaces by the file's content hash.
     pub fn file_mut(&mut self) -> Option<(&'static str, &mut String)> {
@@ -114,6 +169,39 @@ impl ScaleDesc {
     }
 }
 
+/// Every object's name (its own or [`super::default_object_name`], `objects[<i>]`): what
+/// Cryptomatte's object mattes hash, `info` and the cache files' provenance print. A given
+/// name is non-empty, of letters, digits, `_`, `-`, `.`, `/` and `:` (no spaces, `;` or `=`,
+/// which the header's object list separates entries with; no `[`, so it never takes another
+/// object's default), and unique in the scene.
+pub(super) fn object_names(objects: &[ObjectDesc]) -> BuildResult<Vec<String>> {
+    let mut names: Vec<String> = Vec::new();
+    for (i, o) in objects.iter().enumerate() {
+        let p = super::check::root("objects").index(i).key("name");
+        let name = match o.name() {
+            Some(n) => {
+                let allowed = |c: char| c.is_ascii_alphanumeric() || "_-./:".contains(c);
+                if n.is_empty() || !n.chars().all(allowed) {
+                    return fail(
+                        p,
+                        format!("must be letters, digits, '_', '-', '.', '/' or ':' (it names a Cryptomatte matte), got {n:?}"),
+                    );
+                }
+                n.to_string()
+            }
+            None => super::default_object_name(i),
+        };
+        if let Some(j) = names.iter().position(|m| *m == name) {
+            return fail(
+                p,
+                format!("{name:?} is also the name of objects[{j}]; object names must be unique"),
+            );
+        }
+        names.push(name);
+    }
+    Ok(names)
+}
+
 /// The index of material `name` among `names`, or an error at `p.material` listing them.
 pub(super) fn material_index(p: &KeyPath, name: &str, names: &[String]) -> BuildResult<usize> {
     names.iter().position(|n| n == name).ok_or_else(|| {
@@ -142,6 +230,7 @@ pub(super) fn build_object(
             centre,
             radius,
             material,
+            ..
         } => {
             let centre = coord3(&p.key("centre"), *centre)?;
             let radius = length(&p.key("radius"), *radius)?;
@@ -163,6 +252,7 @@ pub(super) fn build_object(
             point,
             normal,
             material,
+            ..
         } => {
             let point = coord3(&p.key("point"), *point)?;
             let normal = direction(&p.key("normal"), *normal)?;
@@ -182,6 +272,7 @@ pub(super) fn build_object(
             scale,
             smooth,
             material,
+            ..
         } => {
             let material = material_index(p, material, names)?;
             let translucent = media[material].is_some();
