@@ -294,13 +294,12 @@ impl Mesh {
     /// vertices (the model file's) have bounds `file_bounds`; by default the fields live in
     /// world space moved to [`Mesh::origin`]. The file's bounds, not the world vertices mapped
     /// back, so that every placement of a model gives the same bounds to the bit (and so the
-    /// same cache key and grid).
+    /// same cache key and grid): a translated mesh's too, whose world vertices moved back
+    /// can differ from the file's in the last bit, which moved a cache's first brick and so
+    /// re-baked the field cache of a turntable's first frame (issue 31).
     pub fn set_field_frame(&mut self, frame: FieldFrame, file_bounds: Aabb) {
         self.frame = frame;
-        self.object_bounds = match frame {
-            FieldFrame::Translate(o) => self.bounds.translated(-o),
-            FieldFrame::Affine { .. } => file_bounds,
-        };
+        self.object_bounds = file_bounds;
     }
 
     /// The map from world space to the space of the mesh's fields.

@@ -27,6 +27,7 @@ mod light_cache_bias;
 mod light_samples;
 mod memory;
 mod mesh;
+mod object_animation;
 mod occlusion;
 mod outputs;
 mod rect_light;
