@@ -190,7 +190,8 @@ class Image:
     @property
     def aovs(self) -> dict[str, FloatArray]:
         """``A`` (alpha) and those ``render.aovs`` asks for: ``Z``, ``id`` (H, W); ``P``, ``N``,
-        ``albedo`` (H, W, 3); ``CryptoObject00`` ... ``CryptoMaterial02`` (H, W, 4); with
+        ``albedo`` (H, W, 3); ``CryptoObject00`` ... ``CryptoMaterial02`` (H, W, 4) and the
+        previews ``CryptoObject``, ``CryptoMaterial`` (H, W, 3); with
         ``render.noise_target``, ``adaptive`` (each pixel's sample count) (H, W)."""
     @property
     def lights(self) -> dict[str, FloatArray]:

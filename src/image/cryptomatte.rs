@@ -14,6 +14,13 @@
 //! - **Coverage.** The summed pixel-filter weight of the samples whose first hit is the name,
 //!   divided by the pixel's total weight; background samples have no id, so a pixel's
 //!   coverages sum to its alpha.
+//! - **Preview.** `T.R`, `T.G`, `T.B` (the layer named by the type alone): the specification's
+//!   "normally filtered" keyable image, each pixel the coverage-weighted sum over every name
+//!   it holds of that name's [`preview_rgb`], the specification's `hash_name_rgb`: the id in R
+//!   and two colours from the hash's low bits in G and B (`(hash << 8) / (2^32 - 1)` and
+//!   `(hash << 16) / (2^32 - 1)`), so a viewer shows each matte as its own flat colour with
+//!   anti-aliased edges (the colour-coded preview of Nuke's Cryptomatte node). Decoders do not
+//!   read it; the ranked layers stay the mattes.
 //! - **Metadata.** For each type, under the key `K` = the first 7 hex digits of the MurmurHash3
 //!   of the type's name: `cryptomatte/K/name` (the type name), `cryptomatte/K/hash`
 //!   (`MurmurHash3_32`), `cryptomatte/K/conversion` (`uint32_to_float32`) and
@@ -77,6 +84,25 @@ pub fn id_of_hash(hash: u32) -> f32 {
 /// The id of `name`: [`id_of_hash`] of its MurmurHash3 with seed 0.
 pub fn id_of_name(name: &str) -> f32 {
     id_of_hash(murmur3_x86_32(name.as_bytes(), 0))
+}
+
+/// The preview colour of a name of hash `hash` (the specification's `hash_name_rgb`): its id
+/// ([`id_of_hash`]) in R, `(hash << 8) / (2^32 - 1)` in G and `(hash << 16) / (2^32 - 1)` in B
+/// (shifts in 32 bits, so G and B come from the hash's low 24 and 16 bits), G and B in [0, 1].
+pub fn preview_rgb(hash: u32) -> [f32; 3] {
+    let unit = |h: u32| (h as f64 / u32::MAX as f64) as f32;
+    [id_of_hash(hash), unit(hash << 8), unit(hash << 16)]
+}
+
+/// The preview channels of type `type_name` (see the module doc) for per-pixel colours
+/// `pixels` (each the coverage-weighted sum of its names' [`preview_rgb`]): `T.R`, `T.G`,
+/// `T.B` as `(EXR name, values)`.
+pub fn preview_channels(type_name: &str, pixels: &[[f32; 3]]) -> Vec<(String, Vec<f32>)> {
+    ["R", "G", "B"]
+        .iter()
+        .enumerate()
+        .map(|(c, name)| (format!("{type_name}.{name}"), pixels.iter().map(|p| p[c]).collect()))
+        .collect()
 }
 
 /// The metadata key of type `type_name`: the first 7 hex digits of its MurmurHash3.
@@ -254,6 +280,38 @@ mod tests {
             assert_eq!(f32::from_bits(bits).to_bits(), id_of_name(n).to_bits(), "{n}");
         }
         assert!(manifest(&names).is_ascii());
+    }
+
+    /// The preview colour is the specification's `hash_name_rgb`: the id, then the hash's low
+    /// bits shifted to the top over 2^32 - 1; distinct names get distinct colours.
+    #[test]
+    fn preview_colours_follow_the_specification() {
+        let h = murmur3_x86_32(b"bunny", 0);
+        let [r, g, b] = preview_rgb(h);
+        assert_eq!(r.to_bits(), id_of_name("bunny").to_bits());
+        assert_eq!(g, ((h << 8) as f64 / 4_294_967_295.0) as f32);
+        assert_eq!(b, ((h & 0xffff) as f64 * 65536.0 / 4_294_967_295.0) as f32);
+        assert_eq!(
+            preview_rgb(0xffff_ffff)[1..],
+            [
+                ((0xffff_ff00u32) as f64 / 4_294_967_295.0) as f32,
+                ((0xffff_0000u32) as f64 / 4_294_967_295.0) as f32
+            ]
+        );
+        let names = ["objects[0]", "objects[1]", "objects[2]", "wax", "floor"];
+        for (i, a) in names.iter().enumerate() {
+            for b in &names[i + 1..] {
+                let (pa, pb) = (
+                    preview_rgb(murmur3_x86_32(a.as_bytes(), 0)),
+                    preview_rgb(murmur3_x86_32(b.as_bytes(), 0)),
+                );
+                assert!((pa[1] - pb[1]).abs() + (pa[2] - pb[2]).abs() > 1e-3, "{a} {b}");
+            }
+        }
+        let ch = preview_channels(OBJECT_TYPE, &[[1.0, 0.5, 0.25]]);
+        let names: Vec<&str> = ch.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(names, ["CryptoObject.R", "CryptoObject.G", "CryptoObject.B"]);
+        assert_eq!(ch[2].1, [0.25]);
     }
 
     #[test]

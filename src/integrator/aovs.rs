@@ -19,7 +19,8 @@
 //! - `id.object`: the object (its index in the scene's `[[objects]]` plus 1; 0 is the
 //!   background) that most of the pixel's samples hit first (ties: the lowest id): a value,
 //!   not an average, so a matte can select it exactly, but aliased at edges.
-//! - `CryptoObject00.R/G/B/A`, ... and `CryptoMaterial00.R/G/B/A`, ...: Cryptomatte
+//! - `CryptoObject.R/G/B` (the preview), `CryptoObject00.R/G/B/A`, ... and the same for
+//!   `CryptoMaterial`: Cryptomatte
 //!   ([`crate::image::cryptomatte`]) of the names [`Scene::object_name`] and the material
 //!   names: each object's coverage is the fraction of the pixel's samples (the box filter's
 //!   weights, those of the beauty) whose first hit is it, so a pixel's coverages sum to `A`
@@ -262,18 +263,30 @@ pub fn aov_channels(
 /// coverage goes to its name's id and to its material's (objects sharing a material add up).
 fn cryptomatte_channels(scene: &Scene, values: &[AovValues]) -> Vec<(String, Vec<f32>)> {
     let objects = scene.objects();
-    let object_ids: Vec<f32> = (0..objects.len())
-        .map(|i| cryptomatte::id_of_name(&scene.object_name(i)))
-        .collect();
-    let material_ids: Vec<f32> = objects
+    let hash = |name: &str| cryptomatte::murmur3_x86_32(name.as_bytes(), 0);
+    let object_hashes: Vec<u32> = (0..objects.len()).map(|i| hash(&scene.object_name(i))).collect();
+    let material_hashes: Vec<u32> = objects
         .iter()
-        .map(|o| cryptomatte::id_of_name(&scene.material_names[o.material()]))
+        .map(|o| hash(&scene.material_names[o.material()]))
         .collect();
     let mut out = Vec::new();
-    for (type_name, ids) in [
-        (cryptomatte::OBJECT_TYPE, &object_ids),
-        (cryptomatte::MATERIAL_TYPE, &material_ids),
+    for (type_name, hashes) in [
+        (cryptomatte::OBJECT_TYPE, &object_hashes),
+        (cryptomatte::MATERIAL_TYPE, &material_hashes),
     ] {
+        let ids: Vec<f32> = hashes.iter().map(|&h| cryptomatte::id_of_hash(h)).collect();
+        let colours: Vec<[f32; 3]> = hashes.iter().map(|&h| cryptomatte::preview_rgb(h)).collect();
+        // The preview sums every name a pixel holds (not only the ranked ones), as a filter would.
+        let preview: Vec<[f32; 3]> = values
+            .iter()
+            .map(|v| {
+                v.coverage.iter().fold([0.0; 3], |acc, &(o, c)| {
+                    let p = colours[o as usize];
+                    [acc[0] + c * p[0], acc[1] + c * p[1], acc[2] + c * p[2]]
+                })
+            })
+            .collect();
+        out.extend(cryptomatte::preview_channels(type_name, &preview));
         let ranked: Vec<_> = values
             .iter()
             .map(|v| cryptomatte::ranked(v.coverage.iter().map(|&(o, c)| (ids[o as usize], c))))

@@ -33,7 +33,8 @@ pub struct AovSet {
     /// `light_<name>.R/G/B` per light and `background.R/G/B`: the light groups.
     pub lights: bool,
     /// `CryptoObject00.R/G/B/A`, ... and `CryptoMaterial00.R/G/B/A`, ...: Cryptomatte's
-    /// ranked ids and coverages ([`crate::image::cryptomatte`]).
+    /// ranked ids and coverages, and the preview `CryptoObject.R/G/B`, `CryptoMaterial.R/G/B`
+    /// ([`crate::image::cryptomatte`]).
     pub cryptomatte: bool,
 }
 
@@ -56,8 +57,9 @@ impl AovSet {
     /// peak-memory estimate counts beside the beauty and alpha).
     pub fn channel_count(self, lights: usize) -> u32 {
         let lights = if self.lights { 3 * (lights as u32 + 1) } else { 0 };
-        // Cryptomatte: two types (objects, materials) of RANKS (id, coverage) pairs.
-        let crypto = 2 * 2 * crate::image::cryptomatte::RANKS as u32 * self.cryptomatte as u32;
+        // Cryptomatte: two types (objects, materials) of RANKS (id, coverage) pairs and the
+        // three preview channels.
+        let crypto = 2 * (2 * crate::image::cryptomatte::RANKS as u32 + 3) * self.cryptomatte as u32;
         self.depth as u32
             + 3 * self.position as u32
             + 3 * self.normal as u32

@@ -288,9 +288,11 @@ fn aov_channels_are_read_back_from_the_exr_and_bad_names_refused() {
         layers,
         [
             "",
+            "CryptoMaterial",
             "CryptoMaterial00",
             "CryptoMaterial01",
             "CryptoMaterial02",
+            "CryptoObject",
             "CryptoObject00",
             "CryptoObject01",
             "CryptoObject02",

@@ -1,11 +1,13 @@
 //! Cryptomatte (issue 31): an edge pixel between two objects carries both ids with the
 //! coverage each has of it, every pixel's coverages sum to its alpha, and the header the
 //! binary writes holds the specification's metadata with a manifest that decodes to the ids
-//! in the pixels.
+//! in the pixels, beside the preview layer of the ids' colours.
 
 use std::collections::BTreeMap;
 
-use translucent::image::cryptomatte::{id_of_name, type_key, MATERIAL_TYPE, OBJECT_TYPE, RANKS};
+use translucent::image::cryptomatte::{
+    id_of_name, murmur3_x86_32, preview_rgb, type_key, MATERIAL_TYPE, OBJECT_TYPE, RANKS,
+};
 use translucent::image::exr_io::{read_exr, read_exr_meta};
 use translucent::image::Film;
 use translucent::prepare::Prepared;
@@ -94,8 +96,8 @@ fn a_half_covered_edge_pixel_carries_both_ids() {
 
 /// The binary writes Cryptomatte's channels and metadata: for each type its name, hash and
 /// conversion under the key of its name, a manifest that decodes to each name's id, every id
-/// in the pixels named by the manifest, and the coverages of each pixel summing to its alpha
-/// within 1e-5 (two translucent spheres sharing a material, partly overlapping, and an opaque
+/// in the pixels named by the manifest, the coverages of each pixel summing to its alpha
+/// within 1e-5, and the preview layer holding the coverage-weighted colours of its names (two translucent spheres sharing a material, partly overlapping, and an opaque
 /// floor, against the background).
 #[test]
 fn the_binary_writes_the_manifest_and_coverages_that_sum_to_alpha() {
@@ -157,6 +159,7 @@ fn the_binary_writes_the_manifest_and_coverages_that_sum_to_alpha() {
             })
             .collect();
         let (mut edges, mut kinds) = (0, std::collections::BTreeSet::new());
+        let mut previews = std::collections::BTreeSet::new();
         for i in 0..24 * 16 {
             let r = ranks(&film, t, i);
             let sum: f32 = r.iter().map(|p| p.1).sum();
@@ -175,7 +178,31 @@ fn the_binary_writes_the_manifest_and_coverages_that_sum_to_alpha() {
                 }
             }
             edges += (r[1].1 > 0.0) as u32;
+            // The preview layer `T.R/G/B`: the coverage-weighted colours of the pixel's names
+            // (at most three here, so all of them ranked), zero on the background.
+            let mut want = [0.0f32; 3];
+            for &(id, c) in r.iter().filter(|p| p.1 > 0.0) {
+                let name = names.iter().find(|n| id_of_name(n).to_bits() == id.to_bits()).unwrap();
+                let colour = preview_rgb(murmur3_x86_32(name.as_bytes(), 0));
+                for k in 0..3 {
+                    want[k] += c * colour[k];
+                }
+            }
+            for (k, ch) in ["R", "G", "B"].iter().enumerate() {
+                let got = value(&film, &format!("{t}.{ch}"), i);
+                let tolerance = 1e-5 * want[k].abs().max(1.0);
+                assert!(
+                    (got - want[k]).abs() <= tolerance,
+                    "{t}.{ch} pixel {i}: {got}, want {} from {r:?}",
+                    want[k]
+                );
+            }
+            if r[0].1 == 1.0 {
+                previews.insert(value(&film, &format!("{t}.G"), i).to_bits());
+            }
         }
+        // Each name's whole pixels show one colour, distinct between names.
+        assert_eq!(previews.len(), names.len(), "{t}: one preview colour per name");
         assert_eq!(kinds.len(), names.len(), "{t}: every name is seen");
         assert!(edges > 0, "{t}: some pixel carries two ids");
     }

@@ -285,7 +285,7 @@ impl Image {
 
     /// The AOVs: `A` (alpha), and those `render.aovs` asks for: `Z` and `id` (the EXR's
     /// `id.object`) `(H, W)`, `P`, `N` and `albedo` `(H, W, 3)`, Cryptomatte's `CryptoObject00`
-    /// ... `(H, W, 4)`; under adaptive sampling `adaptive` (the EXR's `adaptive.samples`,
+    /// ... `(H, W, 4)` and its previews `CryptoObject`, `CryptoMaterial` `(H, W, 3)`; under adaptive sampling `adaptive` (the EXR's `adaptive.samples`,
     /// each pixel's sample count) `(H, W)`.
     #[getter]
     fn aovs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {

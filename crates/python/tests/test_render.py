@@ -79,13 +79,16 @@ def test_arrays_dtype_shape_and_strides():
     assert np.shares_memory(img.layers["combined"], b)
     assert img.layers["single"].strides == (w * 12, 12, 4)
     crypto = {f"Crypto{kind}0{rank}" for kind in ("Object", "Material") for rank in range(3)}
-    assert set(img.aovs) == {"A", "Z", "P", "N", "albedo", "id"} | crypto
+    previews = {"CryptoObject", "CryptoMaterial"}
+    assert set(img.aovs) == {"A", "Z", "P", "N", "albedo", "id"} | crypto | previews
     for name in ("A", "Z", "id"):
         assert img.aovs[name].shape == (h, w) and img.aovs[name].strides == (w * 4, 4)
     for name in ("P", "N", "albedo"):
         assert img.aovs[name].shape == (h, w, 3)
     for name in crypto:
         assert img.aovs[name].shape == (h, w, 4), name
+    for name in previews:
+        assert img.aovs[name].shape == (h, w, 3), name
     assert set(img.lights) == {"light0", "light1", "light2", "background"}
     np.testing.assert_array_equal(b[..., 3], img.aovs["A"])
     # The four layers sum to the combined image, and the light groups to the beauty.
