@@ -3,6 +3,7 @@
 # so pictures and commands cannot drift apart (issue 16):
 #
 #   tools/assets/docs_pictures.sh [BINARY]        (default: target/release/translucent)
+#   tools/assets/docs_pictures.sh --examples-only [NAME...]
 #
 # - docs/default.png (README.md): `translucent render` (the default scene; the README's
 #   `cargo run --release -- render`), its render.png;
@@ -12,13 +13,26 @@
 #   NAME_studio.png` for skin, marble, jade (the studio environment map and a rectangle key);
 # - docs/NAME.png (README.md): `translucent render volumes/NAME.toml -o NAME.png` for
 #   leaf_veins and marble_veins (issue 27's image textures).
+# - docs/examples/NAME.png and the contact sheet docs/examples.png (README.md, issue 31): every
+#   example scene, `translucent render volumes/NAME.toml -o NAME.png` at its shipped size (512
+#   pixels high or more; the built-in default scene, whose tests use its 256 x 256, with
+#   `--size 512x512`), tiled by tools/assets/contact_sheet.py. `--examples-only` renders these
+#   alone; `--examples-only NAME...` only those scenes (the sheet is rebuilt from every picture
+#   in docs/examples/).
 #
 # Renders run in a temporary folder with their caches baked there (TRANSLUCENT_CACHE_DIR), so
 # the repository gets only the pictures; caches are deterministic, so the images are those the
 # documented commands give with a fresh cache folder. Prints each picture with its time.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
-bin=$(realpath "${1:-$root/target/release/translucent}")
+examples_only=0
+if [ "${1:-}" = --examples-only ]; then
+    examples_only=1
+    shift
+    bin=$(realpath "$root/target/release/translucent")
+else
+    bin=$(realpath "${1:-$root/target/release/translucent}")
+fi
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 export TRANSLUCENT_CACHE_DIR="$work/cache"
@@ -30,6 +44,27 @@ timed() {
     end=$(date +%s.%N)
     printf '%.1f s\n' "$(echo "$end - $start" | bc)"
 }
+examples() {
+    mkdir -p "$root/docs/examples"
+    local names=("$@")
+    if [ ${#names[@]} -eq 0 ]; then
+        for f in "$root"/volumes/*.toml; do names+=("$(basename "$f" .toml)"); done
+    fi
+    for name in "${names[@]}"; do
+        echo -n "docs/examples/$name.png: "
+        if [ "$name" = default ]; then
+            timed "$bin" render "$root/volumes/$name.toml" -o "$name.png" --size 512x512
+        else
+            timed "$bin" render "$root/volumes/$name.toml" -o "$name.png"
+        fi
+        cp "$name.png" "$root/docs/examples/$name.png"
+    done
+    python3 "$root/tools/assets/contact_sheet.py" "$root/docs/examples.png" "$root"/docs/examples/*.png
+}
+if [ $examples_only = 1 ]; then
+    examples "$@"
+    exit 0
+fi
 echo -n "docs/default.png: "
 timed "$bin" render
 cp render.png "$root/docs/default.png"
@@ -49,3 +84,4 @@ for name in leaf_veins marble_veins; do
     timed "$bin" render "$root/volumes/$name.toml" -o "$name.png"
     cp "$name.png" "$root/docs/$name.png"
 done
+examples
