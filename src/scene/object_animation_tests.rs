@@ -279,6 +279,12 @@ fn object_names_default_to_their_key_path_and_must_be_unique() {
         .find(|(k, v)| k.ends_with("/manifest") && v.contains("ball"))
         .unwrap();
     assert!(manifest.1.contains("\"objects[1]\""), "{manifest:?}");
+    // `info` writes every object's name, given or default.
+    let info = crate::info::scene_info(&l).unwrap();
+    assert!(
+        info.contains("name = \"ball\"") && info.contains("name = \"objects[1]\""),
+        "{info}"
+    );
     let e = refused(&format!(
         "{two}[[objects]]\ntype = \"sphere\"\nmaterial = \"white\"\nname = \"ball\"\n"
     ));
