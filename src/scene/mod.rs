@@ -30,6 +30,7 @@ pub mod material;
 mod mesh_object;
 pub mod object;
 pub mod object_animation;
+mod object_animation_check;
 pub mod reference_lights;
 pub mod settings;
 pub mod texture_field;
