@@ -28,6 +28,7 @@ mod light_samples;
 mod memory;
 mod mesh;
 mod ms_cache;
+mod object_animation;
 mod occlusion;
 mod outputs;
 mod rect_light;
