@@ -179,17 +179,16 @@ fn the_cache_matches_the_reference_on_the_64_cubed_grid_sphere() {
 fn the_cache_matches_the_reference_on_the_cloud() {
     // The VDB cloud of volumes/cloud.toml at albedo 0.99 (a volume: eta 1), seen small.
     let file = concat!(env!("CARGO_MANIFEST_DIR"), "/volumes/cloud.toml");
-    let src = std::fs::read_to_string(file)
-        .unwrap()
-        .replace(
-            "albedo = [0.97, 0.97, 0.97]",
-            "albedo = [0.99, 0.99, 0.99]\nmultiple_scattering = \"cache\"",
-        )
-        .replace("resolution = [240, 160]", "resolution = [48, 32]")
-        .replace(
-            "spp = 2",
-            "spp = 1\nlight_cache_resolution = 48\nms_cache_resolution = 26",
-        );
+    let mut src = std::fs::read_to_string(file).unwrap();
+    // Each edit must find its line: a changed example fails here, not by rendering 768 x 512.
+    for (from, to) in [
+        ("albedo = [0.97, 0.97, 0.97]", "albedo = [0.99, 0.99, 0.99]\nmultiple_scattering = \"cache\""),
+        ("resolution = [768, 512]", "resolution = [48, 32]"),
+        ("spp = 2", "spp = 1\nlight_cache_resolution = 48\nms_cache_resolution = 26"),
+    ] {
+        assert!(src.contains(from), "volumes/cloud.toml has no `{from}`");
+        src = src.replace(from, to);
+    }
     let s = parse_scene(file, &src).unwrap_or_else(|e| panic!("{e}")).scene;
     let a = agreement(&fast_blocks(&s, 2), &reference_blocks(&s, 128));
     assert_agrees("cloud", &a);

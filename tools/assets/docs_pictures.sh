@@ -13,6 +13,8 @@
 #   NAME_studio.png` for skin, marble, jade (the studio environment map and a rectangle key);
 # - docs/NAME.png (README.md): `translucent render volumes/NAME.toml -o NAME.png` for
 #   leaf_veins, marble_veins and marble_painted (issue 27's image textures).
+# - docs/cloud_sky.png (README.md): `translucent render volumes/cloud_sky.toml --layers-png
+#   docs/cloud_sky.png --layers single,multiple,combined` (issue 28's full transport);
 # - docs/examples/NAME.png and the contact sheet docs/examples.png (README.md, issue 31): every
 #   example scene, `translucent render volumes/NAME.toml -o NAME.png` at its shipped size (512
 #   pixels high or more; the built-in default scene, whose tests use its 256 x 256, with
@@ -84,4 +86,8 @@ for name in leaf_veins marble_veins marble_painted; do
     timed "$bin" render "$root/volumes/$name.toml" -o "$name.png"
     cp "$name.png" "$root/docs/$name.png"
 done
+# Issue 28's full transport (README.md): the cloud's single, multiple and combined layers.
+echo -n "docs/cloud_sky.png: "
+timed "$bin" render "$root/volumes/cloud_sky.toml" -o cloud_sky.exr --no-png \
+    --layers-png "$root/docs/cloud_sky.png" --layers single,multiple,combined
 examples

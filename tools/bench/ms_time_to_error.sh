@@ -64,7 +64,7 @@ material = "m"
 EOF
     ;;
 cloud)
-    sed -e 's/^seed = 1/seed = SEED/' -e 's/resolution = \[240, 160\]/resolution = [120, 80]/' \
+    sed -e 's/^seed = 1/seed = SEED/' -e 's/resolution = \[768, 512\]/resolution = [120, 80]/' \
         -e "s#path = \"cloud.vdb\"#path = \"$root/volumes/cloud.vdb\"#g" \
         "$root/volumes/cloud_sky.toml" >"$work/scene.toml"
     ;;
