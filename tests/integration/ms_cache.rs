@@ -182,9 +182,15 @@ fn the_cache_matches_the_reference_on_the_cloud() {
     let mut src = std::fs::read_to_string(file).unwrap();
     // Each edit must find its line: a changed example fails here, not by rendering 768 x 512.
     for (from, to) in [
-        ("albedo = [0.97, 0.97, 0.97]", "albedo = [0.99, 0.99, 0.99]\nmultiple_scattering = \"cache\""),
+        (
+            "albedo = [0.97, 0.97, 0.97]",
+            "albedo = [0.99, 0.99, 0.99]\nmultiple_scattering = \"cache\"",
+        ),
         ("resolution = [768, 512]", "resolution = [48, 32]"),
-        ("spp = 2", "spp = 1\nlight_cache_resolution = 48\nms_cache_resolution = 26"),
+        (
+            "spp = 2",
+            "spp = 1\nlight_cache_resolution = 48\nms_cache_resolution = 26",
+        ),
     ] {
         assert!(src.contains(from), "volumes/cloud.toml has no `{from}`");
         src = src.replace(from, to);
