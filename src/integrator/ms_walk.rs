@@ -16,7 +16,10 @@
 //!   in every cell, [`super::light_cache::LightCache::interpolated`]: the cells whose error
 //!   bound a view lookup would not trust light only the second and later events here; an
 //!   area light's SH grid, phase-convolved), otherwise the shared connection itself, marched
-//!   ([`super::light_connection::deliver`]; an area light by one light sample). Then an HG
+//!   ([`super::light_connection::deliver`]; an area light by one light sample and one phase
+//!   sample combined by the balance heuristic, as the reference does: under the exact
+//!   connection light sampling alone has an unbounded weight near the boundary, whose rare
+//!   large values a cache would freeze into its voxels). Then an HG
 //!   direction (weight 1), and Russian roulette from the third event.
 //!
 //! The light caches' lookups carry their bounded interpolation error into the cache (a
@@ -28,6 +31,8 @@ use glam::{Vec2, Vec3};
 use super::context::{light_u, Context};
 use super::fast::CachedLight;
 use super::light_connection::{deliver, Delivery, Marched};
+use super::light_groups::LightGroups;
+use super::reference::{phase_sampled_lights, PathState};
 use super::shading::boundary_normal;
 use crate::field::ScalarField;
 use crate::geometry::ray::offset_origin;
@@ -125,8 +130,13 @@ impl<D: ScalarField> Walk<'_, D> {
             let sigma_s = m.sigma_s() * m.colour().eval(frame.point(y));
             beta *= sigma_s / sigma_t[track];
             let wo = -dir;
+            let mut marched_area = false;
             for (i, sum) in sums.iter_mut().enumerate() {
                 *sum += beta * self.direct(ctx, i, y, wo, origin);
+                marched_area |= !scene.lights[i].is_delta() && self.cache(i).is_none();
+            }
+            if marched_area {
+                self.phase_sampled(ctx, y, wo, beta, sums);
             }
             if scatters >= RR_START {
                 let q = beta.max_element().min(1.0);
@@ -144,8 +154,39 @@ impl<D: ScalarField> Walk<'_, D> {
         }
     }
 
+    /// The cache of light `light` over the walk's object, if any.
+    fn cache(&self, light: usize) -> Option<&CachedLight> {
+        self.caches.get(light).and_then(Option::as_ref)
+    }
+
+    /// The phase-sampled half of the MIS for the marched area lights at `y` (the reference's
+    /// [`super::reference::phase_sampled_lights`], exact through the boundary), each light's part
+    /// added to `sums` times `beta`; the cached lights' parts are dropped (their caches hold
+    /// their whole in-scattered light).
+    fn phase_sampled(&self, ctx: &mut Context, y: Vec3, wo: Vec3, beta: Rgb, sums: &mut [Rgb]) {
+        let scene = ctx.scene;
+        let (wi, pdf) = sample_hg(wo, self.m.g(), ctx.rng.next_vec2());
+        if pdf <= 0.0 {
+            return;
+        }
+        let mut groups = LightGroups::new(sums.len());
+        let mut st = PathState::new(u32::MAX);
+        {
+            let mut c = Context::new(scene, ctx.rng, ctx.stats);
+            c.groups = Some(&mut groups);
+            let weight = Rgb::splat(hg(wo.dot(wi), self.m.g()) / pdf);
+            phase_sampled_lights(&mut c, self.object, self.m, y, wi.normalize(), pdf, weight, &mut st);
+        }
+        for (i, sum) in sums.iter_mut().enumerate() {
+            if !scene.lights[i].is_delta() && self.cache(i).is_none() {
+                *sum += beta * groups.lights[i];
+            }
+        }
+    }
+
     /// Light `light`'s direct radiance in-scattered at `y` toward `wo`, `int p L_d`: its cache
-    /// where there is one, else the computed connection (module docs).
+    /// where there is one, else the computed connection (module docs); a marched area light's
+    /// light samples take the balance heuristic's weight against [`Self::phase_sampled`].
     fn direct(&self, ctx: &mut Context, light: usize, y: Vec3, wo: Vec3, origin: Vec3) -> Rgb {
         let m = self.m;
         let l = &ctx.scene.lights[light];
@@ -173,7 +214,18 @@ impl<D: ScalarField> Walk<'_, D> {
                 let Some(ls) = l.sample(y, u) else {
                     return Rgb::ZERO;
                 };
-                phase(deliver(ctx, self.object, m, y, l, &ls, u, &mut inside))
+                let d = deliver(ctx, self.object, m, y, l, &ls, u, &mut inside);
+                if l.is_delta() {
+                    return phase(d);
+                }
+                // Each path weighted by its own density `p J` against the phase's.
+                let p_light = l.pdf(y, ls.wi);
+                d.iter()
+                    .map(|(wi, e, j)| {
+                        let ph = hg(wo.dot(wi), m.g());
+                        e * (ph * (p_light * j / (p_light * j + ph)))
+                    })
+                    .fold(Rgb::ZERO, |a, b| a + b)
             }
         }
     }

@@ -368,7 +368,7 @@ pub fn walk_medium(
 /// p_light)`, times the throughput `beta` (phase / pdf applied). Area lights do not occlude
 /// one another, as in light sampling.
 #[allow(clippy::too_many_arguments)]
-fn phase_sampled_lights(
+pub(crate) fn phase_sampled_lights(
     ctx: &mut Context,
     object: usize,
     m: &Medium,

@@ -230,7 +230,9 @@ mod tests {
         let r = rails(dir.path(), &body("ms_cache_resolution = 4"));
         assert_eq!(keys(&r), ["materials.m.multiple_scattering"]);
         assert!(
-            r[0].message.contains("2.00 optical depths") && r[0].message.contains("= 16 or more"),
+            r[0].message.contains("2.000 optical depths")
+                && r[0].message.contains("to 16 or more")
+                && r[0].message.contains("dipole"),
             "{}",
             r[0]
         );

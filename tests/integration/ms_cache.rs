@@ -178,25 +178,10 @@ fn the_cache_matches_the_reference_on_the_64_cubed_grid_sphere() {
 #[test]
 fn the_cache_matches_the_reference_on_the_cloud() {
     // The VDB cloud of volumes/cloud.toml at albedo 0.99 (a volume: eta 1), seen small.
-    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/volumes/cloud.toml");
-    let mut src = std::fs::read_to_string(file).unwrap();
-    // Each edit must find its line: a changed example fails here, not by rendering 768 x 512.
-    for (from, to) in [
-        (
-            "albedo = [0.97, 0.97, 0.97]",
-            "albedo = [0.99, 0.99, 0.99]\nmultiple_scattering = \"cache\"",
-        ),
-        ("resolution = [768, 512]", "resolution = [48, 32]"),
-        (
-            "spp = 2",
-            "spp = 1\nlight_cache_resolution = 48\nms_cache_resolution = 26",
-        ),
-    ] {
-        assert!(src.contains(from), "volumes/cloud.toml has no `{from}`");
-        src = src.replace(from, to);
-    }
-    let s = parse_scene(file, &src).unwrap_or_else(|e| panic!("{e}")).scene;
-    let a = agreement(&fast_blocks(&s, 2), &reference_blocks(&s, 128));
+    // The reference at 1024 spp: its albedo-0.99 paths are heavy-tailed, and at 128 spp the
+    // image mean wandered by 2 % (measured against 4096 spp, `cloud_tracking_probe`).
+    let s = cloud_scene();
+    let a = agreement(&fast_blocks(&s, 2), &reference_blocks(&s, 1024));
     assert_agrees("cloud", &a);
 }
 
@@ -308,4 +293,82 @@ fn table() {
             );
         }
     }
+}
+
+/// Probe: the dielectric sphere under two sphere lights (the Mitsuba comparison's scene), the
+/// fast path's single and multiple layers against the reference's, per block.
+#[test]
+#[ignore = "measurement; run with --ignored --nocapture"]
+fn sphere_lights_probe() {
+    let lights =
+        "[[lights]]\ntype = \"sphere\"\nposition = [3.0, 3.0, 3.0]\nradius = 0.5\nradiance = [12.7, 12.7, 12.7]\n\n\
+                  [[lights]]\ntype = \"sphere\"\nposition = [-3.0, 1.0, -2.0]\nradius = 0.5\nradiance = [7.6, 7.6, 7.6]";
+    let src = format!(
+        "[camera]\nposition = [0.0, 0.0, 4.0]\nlook_at = [0.0, 0.0, 0.0]\nfov = 35\nresolution = [32, 32]\n\n\
+         [render]\nseed = 3\nspp = 1\nlight_cache_resolution = 48\n{}\n\n{lights}\n\n\
+         [materials.m]\ntype = \"translucent\"\nsigma_s = [3.6, 3.6, 3.6]\nsigma_a = [0.4, 0.4, 0.4]\ng = 0.3\neta = 1.3\nroughness = 0.0\n\
+         multiple_scattering = \"cache\"\n\n[[objects]]\n{SPHERE}\nmaterial = \"m\"\n",
+        std::env::var("PROBE_RENDER").unwrap_or_default()
+    );
+    let s = parse_scene("test.toml", &src).unwrap().scene;
+    fn single(l: &Layers) -> Rgb {
+        l.single
+    }
+    for (name, pick) in [("single", single as fn(&Layers) -> Rgb), ("multiple", multiple)] {
+        let (prepared, _dir) = prepared(&s);
+        let fast = block_stats(&s, 16, |scene, x, y, rng| {
+            let ray = scene.camera.ray(x, y, rng.next_vec2());
+            pick(&prepared.trace(&ray, rng, &mut Stats::default()))
+        });
+        let reference = block_stats(&s, 512, reference_sample(u32::MAX, pick));
+        eprintln!("{name}: {:?}", agreement(&fast, &reference));
+    }
+}
+
+/// Probe: the cloud's multiple layer from the reference's two trackings.
+#[test]
+#[ignore = "measurement; run with --ignored --nocapture"]
+fn cloud_tracking_probe() {
+    use translucent::integrator::reference::trace_with;
+    use translucent::integrator::tracking::Tracking;
+    let s = cloud_scene();
+    let mut out = Vec::new();
+    for t in [Tracking::Global, Tracking::MajorantGrid] {
+        let b = block_stats(&s, 4096, |scene, x, y, rng| {
+            let ray = scene.camera.ray(x, y, rng.next_vec2());
+            trace_with(
+                &mut translucent::integrator::Context::new(scene, rng, &mut Stats::default()),
+                &ray,
+                u32::MAX,
+                t,
+            )
+            .multiple
+        });
+        out.push(b);
+    }
+    eprintln!("majorant vs global: {:?}", agreement(&out[1], &out[0]));
+    let fast = fast_blocks(&s, 2);
+    eprintln!("cache vs global: {:?}", agreement(&fast, &out[0]));
+}
+
+/// The VDB cloud of volumes/cloud.toml at albedo 0.99 (a volume: eta 1), seen small.
+fn cloud_scene() -> Scene {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/volumes/cloud.toml");
+    let mut src = std::fs::read_to_string(file).unwrap();
+    // Each edit must find its line: a changed example fails here, not by rendering 768 x 512.
+    for (from, to) in [
+        (
+            "albedo = [0.97, 0.97, 0.97]",
+            "albedo = [0.99, 0.99, 0.99]\nmultiple_scattering = \"cache\"",
+        ),
+        ("resolution = [768, 512]", "resolution = [48, 32]"),
+        (
+            "spp = 2",
+            "spp = 1\nlight_cache_resolution = 96\nms_cache_resolution = 26",
+        ),
+    ] {
+        assert!(src.contains(from), "volumes/cloud.toml has no `{from}`");
+        src = src.replace(from, to);
+    }
+    parse_scene(file, &src).unwrap_or_else(|e| panic!("{e}")).scene
 }
