@@ -18,7 +18,9 @@
 //! render and the ratio per scene. With `SAMPLING_REFERENCE_DIR` set, each exact image is
 //! also written there as `exact-constant.f32` / `exact-grid.f32` (row-major little-endian
 //! f32, one grey value per pixel) for `tools/compare/mitsuba_compare.sh`, and the grid scene's baked
-//! density as `grid.vol` (Mitsuba's `gridvolume` format: see [`write_mitsuba_vol`]).
+//! density as `grid.vol` (Mitsuba's `gridvolume` format: see [`write_mitsuba_vol`]);
+//! `SAMPLING_EXPORT_ONLY` set as well writes only `grid.vol` and stops there (for
+//! `tools/compare/mitsuba_full_transport.sh`).
 
 #[path = "../tests/integration/exact_single_scatter.rs"]
 mod exact_single_scatter;
@@ -179,6 +181,10 @@ fn main() -> anyhow::Result<()> {
                 DensityField::GridHalf(g) => write_mitsuba_vol(&path, g)?,
                 _ => anyhow::bail!("the grid scene's density is not a baked grid"),
             }
+        }
+        if std::env::var_os("SAMPLING_EXPORT_ONLY").is_some() {
+            // tools/compare/mitsuba_full_transport.sh needs the grid alone, not the exact image.
+            continue;
         }
         let field = move |p: DVec3| m.density().eval(p.as_vec3()) as f64;
         let sphere = ExactSphere {

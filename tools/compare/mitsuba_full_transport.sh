@@ -1,0 +1,66 @@
+#!/usr/bin/env bash
+# Full transport against Mitsuba 3 (issue 28): image means with their noise and the time to 5 %
+# and 2 % relative RMSE of Mitsuba's volpath, translucent's reference and its fast path with
+# the multiple-scattering cache, in one run, on the 64^3-grid sphere (index-matched, three
+# point lights) and on the constant sphere behind a smooth eta 1.3 dielectric (two sphere
+# lights): tools/compare/mitsuba_full_transport.py's docstring says what is measured. Not
+# part of CI.
+#
+#   tools/compare/mitsuba_full_transport.sh [SIZE] [grid|dielectric|both]   # defaults: 64, both
+#   THREADS=1 nice -n 19 tools/compare/mitsuba_full_transport.sh 64 both    # one thread each
+#
+# Sets up the pinned Mitsuba as tools/compare/mitsuba_compare.sh does (PyPI mitsuba==3.9.1 with
+# numpy in $MITSUBA_VENV, default target/mitsuba-venv; llvm_ad_rgb with Debian's libllvm19,
+# installed with apt-get when missing and possible, else scalar_rgb). THREADS=N runs every
+# renderer on N threads (translucent's -j, RAYON_NUM_THREADS, Dr.Jit's pool); REF_SPP (default
+# 64) and FAST_SPP (default 4) are translucent's spp per render, MITSUBA_TARGET_S (default 45)
+# the seconds one Mitsuba render aims at. BENCHMARKS.md "Full transport against Mitsuba 3
+# (issue 28)" has the figures.
+set -euo pipefail
+size=${1:-64}
+which=${2:-both}
+if [ -n "${THREADS:-}" ]; then
+    export RAYON_NUM_THREADS=$THREADS MITSUBA_THREADS=$THREADS
+fi
+root=$(cd "$(dirname "$0")/../.." && pwd)
+venv=${MITSUBA_VENV:-$root/target/mitsuba-venv}
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+
+variant=llvm_ad_rgb
+# (Not `ldconfig -p | grep -q`: under pipefail, grep's early exit can fail the pipeline.)
+has_llvm19() { ldconfig -p | grep -c 'libLLVM.so.19\|libLLVM-19' >/dev/null; }
+if ! has_llvm19; then
+    if [ "$(id -u)" = 0 ] && apt-cache policy libllvm19 2>/dev/null | grep -c 'Candidate: [0-9]' >/dev/null; then
+        apt-get install -y -q libllvm19 >/dev/null
+    fi
+fi
+if ! has_llvm19; then
+    echo "libllvm19 is not installed and cannot be installed here: falling back to scalar_rgb" >&2
+    variant=scalar_rgb
+fi
+if [ ! -x "$venv/bin/python" ]; then
+    python3 -m venv "$venv"
+    "$venv/bin/pip" install -q mitsuba==3.9.1 numpy
+fi
+if [ $variant = llvm_ad_rgb ]; then
+    lib=$(ldconfig -p | grep -o '/[^ ]*libLLVM\(-19\|\.so\.19\)[^ ]*' | sed -n 1p)
+    export DRJIT_LIBLLVM_PATH=$lib
+fi
+
+cd "$root"
+cargo build --release --locked -q --bin translucent --example sampling_convergence
+echo "$(date -u '+%Y-%m-%d %H:%M:%S UTC'), $(uptime | sed 's/.*load/load/')"
+for scene in grid dielectric; do
+    if [ "$which" != both ] && [ "$which" != $scene ]; then
+        continue
+    fi
+    vol=
+    if [ $scene = grid ]; then
+        SAMPLING_REFERENCE_DIR=$work SAMPLING_EXPORT_ONLY=1 ./target/release/examples/sampling_convergence "$size" grid 32 32 >/dev/null
+        vol=$work/grid.vol
+    fi
+    # shellcheck disable=SC2086
+    "$venv/bin/python" tools/compare/mitsuba_full_transport.py "$variant" $scene "$size" "$work" $vol
+    echo "$(date -u '+%Y-%m-%d %H:%M:%S UTC'), $(uptime | sed 's/.*load/load/')"
+done
