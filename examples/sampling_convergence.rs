@@ -18,19 +18,21 @@
 //! render and the ratio per scene. With `SAMPLING_REFERENCE_DIR` set, each exact image is
 //! also written there as `exact-constant.f32` / `exact-grid.f32` (row-major little-endian
 //! f32, one grey value per pixel) for `tools/compare/mitsuba_compare.sh`, and the grid scene's baked
-//! density as `grid.vol` (Mitsuba's `gridvolume` format: see [`write_mitsuba_vol`]);
+//! density as `grid.vol` (Mitsuba's `gridvolume` format: see `examples/support/mitsuba_vol.rs`);
 //! `SAMPLING_EXPORT_ONLY` set as well writes only `grid.vol` and stops there (for
 //! `tools/compare/mitsuba_full_transport.sh`).
 
 #[path = "../tests/integration/exact_single_scatter.rs"]
 mod exact_single_scatter;
+#[path = "support/mitsuba_vol.rs"]
+mod mitsuba_vol;
 
 use std::time::Instant;
 
 use exact_single_scatter::{Density, ExactSphere};
 use glam::DVec3;
+use mitsuba_vol::write_mitsuba_vol;
 use rayon::prelude::*;
-use translucent::field::grid::{SparseGrid, Voxel};
 use translucent::field::DensityField;
 use translucent::image::metrics::compare;
 use translucent::prepare::{prepare, CacheMode, PrepareOptions};
@@ -69,48 +71,6 @@ fn scene_text(size: u32, grid: bool, view: u32, shadow: u32) -> String {
         );
     }
     src
-}
-
-/// Writes `grid` as a Mitsuba 3 `gridvolume` file (`src/render/volumegrid.cpp`): "VOL", version
-/// byte 3, i32 encoding 1 (f32), i32 x/y/z resolution, i32 channels 1, six f32 bounding-box
-/// values (min xyz, max xyz), then the f32 voxels, x fastest, then y, then z; little endian.
-///
-/// Every stored voxel is written (the whole brick table, `index_min .. index_min + dims`).
-/// Voxel centres: translucent puts voxel `(i, j, k)` at index point `(i, j, k)`, i.e. at
-/// `first + i h` (`first` = object position of voxel `index_min`); Mitsuba's trilinear
-/// texture puts voxel `i` of `n` at `(i + 0.5) / n` of its `[0, 1]` box. With the box
-/// `[first - h / 2, first + (n - 1/2) h]` (the voxel centres' hull grown by half a voxel),
-/// `min + (i + 0.5) / n * n h = first + i h`: the two lookups agree everywhere, edges included
-/// (both clamp to the edge voxel outside the centres' hull). The box is the file's bounding
-/// box; Mitsuba ignores it unless `use_grid_bbox` is set, so `tools/compare/mitsuba_compare.py` passes
-/// it as the volume's `to_world` itself. Axis-aligned grids only (baked caches are).
-fn write_mitsuba_vol<S: Voxel<Value = f32>>(path: &std::path::Path, grid: &SparseGrid<S>) -> anyhow::Result<()> {
-    anyhow::ensure!(
-        grid.transform().axes.is_none(),
-        "only axis-aligned grids map to a gridvolume box"
-    );
-    let dims = grid.voxel_dims();
-    let h = glam::Vec3::from_array(grid.transform().voxel_size);
-    let first = grid.transform().world_from_index(grid.index_min().as_vec3());
-    let lo = first - 0.5 * h;
-    let hi = first + (dims.as_vec3() - 0.5) * h;
-    let mut bytes = b"VOL\x03".to_vec();
-    for v in [1, dims.x as i32, dims.y as i32, dims.z as i32, 1] {
-        bytes.extend_from_slice(&v.to_le_bytes());
-    }
-    for v in lo.to_array().into_iter().chain(hi.to_array()) {
-        bytes.extend_from_slice(&v.to_le_bytes());
-    }
-    for k in 0..dims.z as i32 {
-        for j in 0..dims.y as i32 {
-            for i in 0..dims.x as i32 {
-                let v = grid.value_at(grid.index_min() + glam::IVec3::new(i, j, k));
-                bytes.extend_from_slice(&v.to_le_bytes());
-            }
-        }
-    }
-    std::fs::write(path, bytes)?;
-    Ok(())
 }
 
 /// Time to relative RMSE `target` of one configuration: renders at doubling spp until below.

@@ -26,12 +26,19 @@ The scenes:
   The pixels whose `surface` layer (the lights' reflections off the outside, which Mitsuba's
   image holds too) is not zero in translucent's reference, grown by one pixel, are left out
   of every figure, so both sides compare the light that entered the medium.
+- `cloud`: volumes/cloud_sky.toml (the VDB cloud, sigma_t 5 x density, albedo 0.99, g 0.2, the
+  sun a directional light, the sky a constant environment light, its march and cache
+  settings) at (1.5 SIZE) x SIZE pixels, without its colour grid (a constant albedo in both
+  renderers). Its density goes to Mitsuba as a `.vol` (examples/export_mitsuba_vol.rs, the
+  VDB's voxels as translucent builds them), the medium inside a `cube` of the file's box with
+  a `null` BSDF. Pixels that see only the sky (equal to it in both renderers) are left out.
 
 Mitsuba: `volpath`, `max_depth = -1` (unbounded), Russian roulette from depth 5 (its default),
 the `independent` sampler, a box pixel filter; the channel mean of its RGB image. translucent:
 `render --integrator reference` (full transport, `REF_SPP` samples) and the fast path with
-`multiple_scattering = "cache"` (`FAST_SPP`), light caches at 48 voxels across (as the tests;
-the multiple-scattering cache at its defaults), caches baked first by `translucent bake` into a
+`multiple_scattering = "cache"` (`FAST_SPP`; the cloud: `CLOUD_REF_SPP`, `CLOUD_FAST_SPP`),
+on the spheres light caches at 48 voxels across (as the tests) and the multiple-scattering
+cache at its defaults, caches baked first by `translucent bake` into a
 fresh folder, timed (the fast path's bake: density, light caches and the multiple-scattering
 cache); the channel mean of the beauty. Each renderer renders two seeds.
 
@@ -45,7 +52,9 @@ Figures (over the pixels kept, `a`, `b` the two seeds' images, `m = (a + b) / 2`
   from the one spp rendered, not rendered at E); the cache's time adds its bake and counts its
   bias against Mitsuba: `t_bake + t n^2 / (E^2 - bias^2)`, never where the bias is E or more.
 
-Mitsuba's render time is that of the second seed (the first compiles the kernels). Its spp is
+Render times: translucent's own (`rendered ... in S s`: without the process start and the
+scene and cache loads), Mitsuba's `mi.render` of the second seed (the first compiles the
+kernels; the scene load is not timed either). Its spp is
 chosen from a pilot render so that one render takes about MITSUBA_TARGET_S seconds (default 45;
 a power of two). Orientation: Mitsuba's image is compared as is and mirrored left-right against
 translucent's reference; the smaller difference is used (printed).
@@ -80,12 +89,22 @@ GRID_LIGHTS = [((-2.0, 2.0, 3.0), 10.0), (tuple(1.3 * c / math.sqrt(1 + 0.09 + 0
                ((1.0, 1.0, -2.5), 20.0)]
 DIEL_LIGHTS = [((3.0, 3.0, 3.0), 10.0), ((-3.0, 1.0, -2.0), 6.0)]
 DIEL_RADIUS = 0.5
+CLOUD_W = size * 3 // 2
+SUN = ((-0.5, -0.7, -0.6), (16.0, 15.2, 13.8))
+SKY = (0.16, 0.26, 0.48)
+# What a pixel that sees no medium holds: black for the spheres, the sky for the cloud.
+BACKGROUND = sum(SKY) / 3 if which == "cloud" else 0.0
+if which == "cloud":
+    REF_SPP = int(os.environ.get("CLOUD_REF_SPP", "16"))
+    FAST_SPP = int(os.environ.get("CLOUD_FAST_SPP", "4"))
 
 
 # ---------------------------------------------------------------- translucent
 
 
 def toml(seed, spp):
+    if which == "cloud":
+        return cloud_toml(seed, spp)
     if which == "grid":
         cam = f"position = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 36\nresolution = [{size}, {size}]\n"
         render = ("view_steps = 32\nshadow_steps = 32\nmin_transmittance = 0\ncache_resolution = 64\n"
@@ -108,6 +127,19 @@ def toml(seed, spp):
             f"[render]\nspp = {spp}\nseed = {seed}\n{render}\n"
             f'[materials.m]\ntype = "translucent"\n{mat}multiple_scattering = "cache"\n\n'
             f'[[objects]]\ntype = "sphere"\nradius = 1.0\nmaterial = "m"\n\n{lights}')
+
+
+def cloud_toml(seed, spp):
+    """volumes/cloud_sky.toml at (1.5 SIZE) x SIZE pixels, its colour grid left out (a constant
+    albedo of 0.99: the density alone goes to Mitsuba), the VDB's path made absolute."""
+    with open(os.path.join(ROOT, "volumes", "cloud_sky.toml")) as f:
+        src = f.read()
+    src = src.replace("resolution = [240, 160]", f"resolution = [{CLOUD_W}, {size}]")
+    src = src.replace("spp = 4\nseed = 1", f"spp = {spp}\nseed = {seed}")
+    src = src.replace('path = "cloud.vdb"', f'path = "{os.path.join(ROOT, "volumes", "cloud.vdb")}"')
+    src = "\n".join(line for line in src.splitlines() if not line.startswith("colour = "))
+    assert f"seed = {seed}" in src and "colour = " not in src
+    return src + "\n"
 
 
 def scene_file(integ, seed, spp):
@@ -140,7 +172,7 @@ def translucent(integ, seed, spp):
     took = float(re.search(r"rendered .* in ([0-9.]+) s", out).group(1))
     layers = dict(mi.Bitmap(exr).split())
     beauty = np.array(layers["<root>"], dtype=np.float64)[..., :3].mean(2)
-    surface = np.array(layers["surface"], dtype=np.float64).mean(2)
+    surface = np.array(layers["surface"], dtype=np.float64).mean(2) if "surface" in layers else 0 * beauty
     return beauty, surface, took, wall
 
 
@@ -151,19 +183,55 @@ def mitsuba_medium():
     phase = {"type": "hg", "g": 0.3}
     if which == "dielectric":
         return {"type": "homogeneous", "sigma_t": 4.0, "albedo": 0.9, "phase": phase}
+    return grid_medium(1.8 if which == "grid" else 5.0, 1.5 / 1.8 if which == "grid" else 0.99,
+                       phase if which == "grid" else {"type": "hg", "g": 0.2})
+
+
+def vol_box():
+    """The .vol file's box (min, max), from its header."""
     with open(vol_path, "rb") as f:
         head = f.read(48)
     assert head[:4] == b"VOL\x03", "not a version-3 Mitsuba volume file"
     encoding, _, _, _, channels = struct.unpack("<5i", head[4:24])
     assert encoding == 1 and channels == 1
-    lo, hi = struct.unpack("<3f", head[24:36]), struct.unpack("<3f", head[36:48])
+    return struct.unpack("<3f", head[24:36]), struct.unpack("<3f", head[36:48])
+
+
+def grid_medium(scale, albedo, phase):
+    lo, hi = vol_box()
     box = mi.ScalarTransform4f().translate(list(lo)).scale([b - a for a, b in zip(lo, hi)])
     grid = {"type": "gridvolume", "filename": vol_path, "filter_type": "trilinear", "wrap_mode": "clamp",
             "to_world": box}
-    return {"type": "heterogeneous", "sigma_t": grid, "scale": 1.8, "albedo": 1.5 / 1.8, "phase": phase}
+    return {"type": "heterogeneous", "sigma_t": grid, "scale": scale, "albedo": albedo, "phase": phase}
+
+
+def cloud_scene(spp):
+    """The cloud: its medium in a `cube` of the .vol's box with a `null` BSDF (translucent's
+    volume box lies inside it, and the density is 0 between the two), the sun a `directional`
+    emitter, the sky a `constant` one."""
+    lo, hi = vol_box()
+    centre = [(a + b) / 2 for a, b in zip(lo, hi)]
+    half = [(b - a) / 2 for a, b in zip(lo, hi)]
+    return mi.load_dict({
+        "type": "scene",
+        "integrator": {"type": "volpath", "max_depth": -1},
+        "sensor": {
+            "type": "perspective", "fov": 24.0, "fov_axis": "y",
+            "to_world": mi.ScalarTransform4f().look_at(origin=[0, 0.4, 6], target=[0, 0, 0], up=[0, 1, 0]),
+            "film": {"type": "hdrfilm", "width": CLOUD_W, "height": size, "rfilter": {"type": "box"},
+                     "pixel_format": "rgb"},
+            "sampler": {"type": "independent", "sample_count": spp},
+        },
+        "box": {"type": "cube", "to_world": mi.ScalarTransform4f().translate(centre).scale(half),
+                "bsdf": {"type": "null"}, "interior": mitsuba_medium()},
+        "sun": {"type": "directional", "direction": list(SUN[0]), "irradiance": {"type": "rgb", "value": list(SUN[1])}},
+        "sky": {"type": "constant", "radiance": {"type": "rgb", "value": list(SKY)}},
+    })
 
 
 def mitsuba_scene(spp):
+    if which == "cloud":
+        return cloud_scene(spp)
     fov = 36.0 if which == "grid" else 35.0
     bsdf = {"type": "null"} if which == "grid" else {"type": "dielectric", "int_ior": 1.3, "ext_ior": 1.0}
     d = {
@@ -227,7 +295,7 @@ def main():
     res = {}
     for integ, spp in (("reference", REF_SPP), ("fast", FAST_SPP)):
         runs = [translucent(integ, seed, spp) for seed in (1, 2)]
-        res[integ] = (runs[0][0], runs[1][0], (runs[0][2] + runs[1][2]) / 2, spp)
+        res[integ] = (runs[0][0], runs[1][0], max(1e-3, (runs[0][2] + runs[1][2]) / 2), spp)
         if integ == "reference":
             surface = runs[0][1] + runs[1][1]
         print(f"translucent {integ}, {spp} spp: rendered in {runs[0][2]:.3f} s and {runs[1][2]:.3f} s "
@@ -254,7 +322,8 @@ def main():
     for axis in (0, 1):
         for s in (-1, 1):
             grown |= np.roll(hot, s, axis)
-    lit = (ref_m + (m1 + m2) / 2) > 0
+    tol = 1e-5 * max(BACKGROUND, 1e-30)
+    lit = (np.abs(ref_m - BACKGROUND) > tol) | (np.abs((m1 + m2) / 2 - BACKGROUND) > tol)
     keep = lit & ~grown
     print(f"pixels kept: {keep.sum()} of {keep.size} ({grown.sum()} left out for highlights)")
     res["mitsuba"] = (m1, m2, t2, spp)
@@ -278,6 +347,29 @@ def main():
     print(f"bias per pixel beyond the noise: reference vs mitsuba {100 * b_ref:.2f} % (RMS difference of the "
           f"two-seed means {100 * e_ref:.2f} %); cache vs mitsuba {100 * b_fm:.2f} % ({100 * e_fm:.2f} %); "
           f"cache vs reference {100 * b_fr:.2f} % ({100 * e_fr:.2f} %)")
+    # The same on 8 x 8-pixel block means (the pixels kept only, weighted by their count): a
+    # smooth bias stays, the noise falls, so fireflies or heavy tails in one estimator show up
+    # as a per-pixel bias that the blocks do not keep.
+    def blocked(name):
+        a, b = res[name][0], res[name][1]
+        h, w = (a.shape[0] // 8) * 8, (a.shape[1] // 8) * 8
+
+        def blk(x):
+            return x[:h, :w].reshape(h // 8, 8, w // 8, 8).sum((1, 3))
+
+        k = blk(keep.astype(float))
+        ok = k >= 32
+        ab, bb = blk(np.where(keep, a, 0))[ok] / k[ok], blk(np.where(keep, b, 0))[ok] / k[ok]
+        m = (ab + bb) / 2
+        return m, math.sqrt(((ab - bb) ** 2).sum() / (2 * (m ** 2).sum()))
+
+    bm, br, bf = blocked("mitsuba"), blocked("reference"), blocked("fast")
+    everything = np.ones(bm[0].shape, dtype=bool)
+    print(f"on 8x8 blocks (at least half kept): noise per render mitsuba {100 * bm[1]:.2f} %, reference "
+          f"{100 * br[1]:.2f} %, cache {100 * bf[1]:.2f} %; bias beyond the noise: reference vs mitsuba "
+          f"{100 * bias(br[0], br[1], bm[0], bm[1], everything)[0]:.2f} %, cache vs mitsuba "
+          f"{100 * bias(bf[0], bf[1], bm[0], bm[1], everything)[0]:.2f} %, cache vs reference "
+          f"{100 * bias(bf[0], bf[1], br[0], br[1], everything)[0]:.2f} %")
     print(f"fast path's bake (density, light caches, multiple-scattering cache): {t_bake:.2f} s")
     print(f"\n| {which}: time to | mitsuba | reference | fast + cache | reference / mitsuba speed-up "
           "| fast / mitsuba | fast / reference | fast, per frame after the bake | its speed-up over mitsuba |")
