@@ -31,7 +31,11 @@ The scenes:
   settings) at (1.5 SIZE) x SIZE pixels, without its colour grid (a constant albedo in both
   renderers). Its density goes to Mitsuba as a `.vol` (examples/export_mitsuba_vol.rs, the
   VDB's voxels as translucent builds them), the medium inside a `cube` of the file's box with
-  a `null` BSDF. Pixels that see only the sky (equal to it in both renderers) are left out.
+  a `null` BSDF.
+
+Pixels kept: those of translucent's reference whose alpha `A` is not 0 in either seed (the
+object's coverage; on the cloud, its opacity: the pixels that see only the sky, equal to it in
+every renderer, are left out), less the dielectric's highlights above.
 
 Mitsuba: `volpath`, `max_depth = -1` (unbounded), Russian roulette from depth 5 (its default),
 the `independent` sampler, a box pixel filter; the channel mean of its RGB image. translucent:
@@ -92,8 +96,6 @@ DIEL_RADIUS = 0.5
 CLOUD_W = size * 3 // 2
 SUN = ((-0.5, -0.7, -0.6), (16.0, 15.2, 13.8))
 SKY = (0.16, 0.26, 0.48)
-# What a pixel that sees no medium holds: black for the spheres, the sky for the cloud.
-BACKGROUND = sum(SKY) / 3 if which == "cloud" else 0.0
 if which == "cloud":
     REF_SPP = int(os.environ.get("CLOUD_REF_SPP", "16"))
     FAST_SPP = int(os.environ.get("CLOUD_FAST_SPP", "4"))
@@ -171,9 +173,10 @@ def translucent(integ, seed, spp):
     # as Mitsuba's is timed without its scene load and kernel compile.
     took = float(re.search(r"rendered .* in ([0-9.]+) s", out).group(1))
     layers = dict(mi.Bitmap(exr).split())
-    beauty = np.array(layers["<root>"], dtype=np.float64)[..., :3].mean(2)
+    root = np.array(layers["<root>"], dtype=np.float64)
+    beauty, alpha = root[..., :3].mean(2), root[..., 3]
     surface = np.array(layers["surface"], dtype=np.float64).mean(2) if "surface" in layers else 0 * beauty
-    return beauty, surface, took, wall
+    return beauty, surface, took, wall, alpha
 
 
 # ---------------------------------------------------------------- Mitsuba
@@ -298,6 +301,7 @@ def main():
         res[integ] = (runs[0][0], runs[1][0], max(1e-3, (runs[0][2] + runs[1][2]) / 2), spp)
         if integ == "reference":
             surface = runs[0][1] + runs[1][1]
+            alpha = np.maximum(runs[0][4], runs[1][4])
         print(f"translucent {integ}, {spp} spp: rendered in {runs[0][2]:.3f} s and {runs[1][2]:.3f} s "
               f"(process wall {runs[0][3]:.2f} s and {runs[1][3]:.2f} s)", flush=True)
     # Mitsuba: a pilot (compiles, then times) picks the spp of about TARGET_S per render.
@@ -322,8 +326,9 @@ def main():
     for axis in (0, 1):
         for s in (-1, 1):
             grown |= np.roll(hot, s, axis)
-    tol = 1e-5 * max(BACKGROUND, 1e-30)
-    lit = (np.abs(ref_m - BACKGROUND) > tol) | (np.abs((m1 + m2) / 2 - BACKGROUND) > tol)
+    # (Not "differs from the background": Mitsuba's sky pixels differ from the sky's value by
+    # float rounding.)
+    lit = alpha > 0
     keep = lit & ~grown
     print(f"pixels kept: {keep.sum()} of {keep.size} ({grown.sum()} left out for highlights)")
     res["mitsuba"] = (m1, m2, t2, spp)
