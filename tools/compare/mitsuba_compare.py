@@ -10,7 +10,7 @@ is `heterogeneous` with that grid as its density (`sigma_t` = 1.8 x the grid, `s
 `homogeneous`. The grid's box goes into the volume's `to_world` (read from the file's header:
 Mitsuba itself ignores a file's box unless `use_grid_bbox` is set); the example chose the box
 so that Mitsuba's voxel centres, at (i + 0.5) / n of the box, fall on translucent's index points
-(see `write_mitsuba_vol` there). The calibration below checks it: the mean of a 1024-spp render
+(see `write_mitsuba_vol` in examples/support/mitsuba_vol.rs). The calibration below checks it: the mean of a 1024-spp render
 against the exact image's mean. MITSUBA_THREADS=N limits Dr.Jit's thread pool.
 
 The scene is the example's: a sphere of radius 1 with an index-matched boundary (`null` BSDF),
