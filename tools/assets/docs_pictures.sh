@@ -5,8 +5,8 @@
 #   tools/assets/docs_pictures.sh [BINARY]        (default: target/release/translucent)
 #   tools/assets/docs_pictures.sh --examples-only [NAME...]
 #
-# - docs/default.png (README.md): `translucent render` (the default scene; the README's
-#   `cargo run --release -- render`), its render.png;
+# - docs/default.png (README.md): `translucent render --size 512x512` (the default scene of
+#   the README's `cargo run --release -- render`, at review size), its render.png;
 # - docs/dipole-NAME.png (docs/dipole.md): `translucent render volumes/NAME.toml --layers-png
 #   docs/dipole-NAME.png --layers single,multiple,combined` for skin, marble, milk, ketchup;
 # - docs/NAME_studio.png (README.md): `translucent render volumes/NAME_studio.toml -o
@@ -68,7 +68,7 @@ if [ $examples_only = 1 ]; then
     exit 0
 fi
 echo -n "docs/default.png: "
-timed "$bin" render
+timed "$bin" render --size 512x512
 cp render.png "$root/docs/default.png"
 for name in skin marble milk ketchup; do
     echo -n "docs/dipole-$name.png: "
