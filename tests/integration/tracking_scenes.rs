@@ -62,7 +62,7 @@ pub fn cloud(size: u32, thicker: f32, albedo: f32) -> Scene {
     let mut src = std::fs::read_to_string(file).expect("volumes/cloud.toml");
     let (s, a) = (5.0 * thicker, albedo);
     let edits = [
-        ("resolution = [240, 160]", format!("resolution = [{size}, {size}]")),
+        ("resolution = [768, 512]", format!("resolution = [{size}, {size}]")),
         ("sigma_t = [5.0, 5.0, 5.0]", format!("sigma_t = [{s}, {s}, {s}]")),
         ("albedo = [0.97, 0.97, 0.97]", format!("albedo = [{a}, {a}, {a}]")),
     ];

@@ -136,7 +136,8 @@ def cloud_toml(seed, spp):
     albedo of 0.99: the density alone goes to Mitsuba), the VDB's path made absolute."""
     with open(os.path.join(ROOT, "volumes", "cloud_sky.toml")) as f:
         src = f.read()
-    src = src.replace("resolution = [240, 160]", f"resolution = [{CLOUD_W}, {size}]")
+    assert "resolution = [768, 512]" in src, "volumes/cloud_sky.toml's resolution line changed"
+    src = src.replace("resolution = [768, 512]", f"resolution = [{CLOUD_W}, {size}]")
     src = src.replace("spp = 4\nseed = 1", f"spp = {spp}\nseed = {seed}")
     src = src.replace('path = "cloud.vdb"', f'path = "{os.path.join(ROOT, "volumes", "cloud.vdb")}"')
     src = "\n".join(line for line in src.splitlines() if not line.startswith("colour = "))
