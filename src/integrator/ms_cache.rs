@@ -42,11 +42,12 @@ use glam::{Vec2, Vec3};
 
 use super::context::Context;
 use super::ms_walk::Walk;
-use super::sh_light_cache::ShLightCache;
+use super::sh_light_cache::{self, ShLightCache};
 use crate::field::grid::SparseGrid;
 use crate::field::ScalarField;
 use crate::medium::sh::{basis, coeff_count};
 use crate::medium::Medium;
+use crate::sampling::uniform_sphere;
 use crate::scene::MsCacheSettings;
 use crate::spectrum::Rgb;
 
@@ -80,16 +81,12 @@ pub fn coarse_advice(depth: f32, resolution: u32, volume: bool) -> String {
     )
 }
 
-/// Values per voxel and light: `3 (order + 1)^2` coefficients and the (zero) reference depth.
-#[inline]
-pub fn values_per_light(order: u32) -> usize {
-    3 * coeff_count(order) + 1
-}
-
-/// Four-channel grids per light.
+/// Four-channel grids per light: the SH light cache's layout at band `order`
+/// ([`sh_light_cache::grids_for`]: `3 (order + 1)^2` coefficients and the (here zero)
+/// reference depth).
 #[inline]
 pub fn grids_per_light(order: u32) -> usize {
-    values_per_light(order).div_ceil(4)
+    sh_light_cache::grids_for(order)
 }
 
 /// The multiple-scattering cache of one object: one SH grid set per light of the scene, and
@@ -125,11 +122,13 @@ impl MsCache {
         self.lights[light].in_scattered(p, wo, g, Rgb::ZERO)
     }
 
-    /// Bytes held: every light's grids and the sum.
+    /// Bytes held: every light's grids and the sum (which, for one light, is that light's
+    /// grids themselves, [`sum`], and is not counted twice).
     pub fn memory_bytes(&self) -> usize {
+        let total = (self.lights.len() > 1).then_some(&self.total);
         self.lights
             .iter()
-            .chain(std::iter::once(&self.total))
+            .chain(total)
             .flat_map(|c| c.grids())
             .map(|g| g.memory_bytes())
             .sum()
@@ -181,15 +180,6 @@ fn sum(lights: &[ShLightCache]) -> ShLightCache {
         })
         .collect();
     ShLightCache::new(grids, first.order())
-}
-
-/// A unit direction uniform over the sphere from `u` in `[0, 1)^2` (pdf `1 / (4 pi)`).
-#[inline]
-pub fn uniform_sphere(u: Vec2) -> Vec3 {
-    let z = 1.0 - 2.0 * u.x;
-    let r = (1.0 - z * z).max(0.0).sqrt();
-    let phi = std::f32::consts::TAU * u.y;
-    Vec3::new(r * phi.cos(), r * phi.sin(), z)
 }
 
 /// The bake's evaluation of one voxel at world point `x` inside the walk's object: per light,

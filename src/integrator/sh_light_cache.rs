@@ -119,14 +119,27 @@ impl ShSettings {
     /// Values per voxel: `3 (order + 1)^2` coefficients and the reference depth `D_ref`.
     #[inline]
     pub fn values(&self) -> usize {
-        3 * coeff_count(self.order) + 1
+        values_for(self.order)
     }
 
     /// Grids of four channels that hold them.
     #[inline]
     pub fn grids(&self) -> usize {
-        self.values().div_ceil(4)
+        grids_for(self.order)
     }
+}
+
+/// Values per voxel of an SH grid set at band `order`: `3 (order + 1)^2` coefficients
+/// (channel-major) and the reference depth `D_ref`.
+#[inline]
+pub fn values_for(order: u32) -> usize {
+    3 * coeff_count(order) + 1
+}
+
+/// Four-channel grids that hold [`values_for`]`(order)` values.
+#[inline]
+pub fn grids_for(order: u32) -> usize {
+    values_for(order).div_ceil(4)
 }
 
 /// The SH cache of one area light over one object.

@@ -156,7 +156,8 @@ pub fn apply(
             }
         };
         let per_light = grids_per_light(settings.order);
-        let mut it = grids.iter().map(|g| Arc::new(g.clone()));
+        let (dims, allocated_bricks) = (grids[0].voxel_dims().to_array(), grids[0].allocated_bricks());
+        let mut it = grids.into_iter().map(Arc::new);
         let lights: Vec<ShLightCache> = (0..scene.lights.len())
             .map(|_| ShLightCache::new(it.by_ref().take(per_light).collect(), settings.order))
             .collect();
@@ -167,8 +168,8 @@ pub fn apply(
             path: paths.first().cloned().unwrap_or_default(),
             baked,
             rebake_reason: if baked.is_some() { reason } else { None },
-            dims: grids[0].voxel_dims().to_array(),
-            allocated_bricks: grids[0].allocated_bricks(),
+            dims,
+            allocated_bricks,
             memory_bytes: cache.memory_bytes(),
             file_bytes: paths
                 .iter()
