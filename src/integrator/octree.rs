@@ -354,10 +354,7 @@ mod tests {
             .map(|_| {
                 let u = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
                 let p = if on_sphere {
-                    let z = 1.0 - 2.0 * u.x;
-                    let r = (1.0 - z * z).max(0.0).sqrt();
-                    let phi = 2.0 * std::f32::consts::PI * u.y;
-                    Vec3::new(r * phi.cos(), r * phi.sin(), z) * 2.0
+                    crate::sampling::uniform_sphere(u.truncate()) * 2.0
                 } else {
                     u * 3.0 - Vec3::splat(1.5)
                 };

@@ -25,6 +25,16 @@ pub use camera_sample::{draw1d, CameraSample, Stream};
 pub use dimensions::Dim;
 pub use pcg::{mix64, Pcg32};
 
+/// A unit direction uniform over the sphere from `u` in `[0, 1)^2` (pdf `1 / (4 pi)`): `z`
+/// uniform in `[-1, 1]`, the azimuth about `+z` uniform.
+#[inline]
+pub fn uniform_sphere(u: glam::Vec2) -> glam::Vec3 {
+    let z = 1.0 - 2.0 * u.x;
+    let r = (1.0 - z * z).max(0.0).sqrt();
+    let phi = std::f32::consts::TAU * u.y;
+    glam::Vec3::new(r * phi.cos(), r * phi.sin(), z)
+}
+
 /// Which sampler gives a camera sample's values (`[render] sampler`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
