@@ -9,6 +9,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use super::cache_args::{apply_overrides, CacheFlagNames};
 use super::{source, thousands};
+use translucent::prepare::dipole_cache::{self, DipoleReport};
 use translucent::prepare::light_cache::{self, LightCacheKind, LightReport};
 use translucent::prepare::ms_cache::{self, MsReport};
 use translucent::prepare::vdb_files::write_object_files;
@@ -143,8 +144,44 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
         for r in &multiple {
             print_ms_report(r, false)?;
         }
+        let (_, dipoles) = pool.install(|| dipole_cache::apply(&scene, &mode, true))?;
+        for r in &dipoles {
+            print_dipole_report(r, false)?;
+        }
     }
     super::cache::enforce_cap(&dir, args.quiet)?;
+    Ok(())
+}
+
+/// Prints what happened to a dipole cloud's irradiance points: on stderr (`render`) or stdout
+/// (`bake`).
+pub fn print_dipole_report(r: &DipoleReport, stderr: bool) -> std::io::Result<()> {
+    let what = format!("dipole cloud of object {} ({} points)", r.object, r.points);
+    let line = match (r.computed_seconds, &r.rebake_reason) {
+        (Some(s), reason) => format!(
+            "{what}: {} {} ({s:.2} s){}",
+            if reason.is_some() {
+                "re-computed into"
+            } else {
+                "computed into"
+            },
+            if r.path.as_os_str().is_empty() {
+                "memory (--light-cache off: not written)".to_string()
+            } else {
+                r.path.display().to_string()
+            },
+            reason
+                .as_ref()
+                .map(|w| format!(": previous file unusable: {w}"))
+                .unwrap_or_default()
+        ),
+        (None, _) => format!("{what}: from {}", r.path.display()),
+    };
+    if stderr {
+        errln!("{line}");
+    } else {
+        outln!("{line}");
+    }
     Ok(())
 }
 

@@ -703,6 +703,9 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
     for r in prepared.ms_reports() {
         super::bake::print_ms_report(r, true)?;
     }
+    for r in prepared.dipole_reports() {
+        super::bake::print_dipole_report(r, true)?;
+    }
 
     let write = |film: &translucent::image::film::Film, elapsed: std::time::Duration| -> anyhow::Result<()> {
         if let Some(exr) = &outputs.exr {

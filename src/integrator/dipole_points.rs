@@ -44,26 +44,24 @@
 use std::borrow::Cow;
 use std::f32::consts::PI;
 use std::fmt;
-use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Arc;
 
-use glam::{Mat3, Vec3};
-use rayon::prelude::*;
+use glam::Vec3;
 
 use super::context::{facing_light_samples, Context};
-use super::octree::{LightPowers, Octree, SamplePoint};
+use super::octree::{LightPowers, Octree};
 use super::visibility::transmittance_to;
-use crate::field::{ColourField, DensityField};
 use crate::geometry::ray::offset_origin;
-use crate::geometry::{FieldFrame, Shape};
+use crate::geometry::FieldFrame;
 use crate::medium::dipole::Dipole;
 use crate::medium::fresnel::fr_dielectric;
 use crate::medium::tabulated_profile::TabulatedProfile;
 use crate::medium::{Medium, MultipleScattering};
-use crate::sampling::{mix64, Pcg32};
-use crate::scene::Scene;
 use crate::spectrum::Rgb;
-use crate::stats::Stats;
+
+pub use super::dipole_build::{
+    assemble, build_clouds, cloud_samples, fibonacci_directions, point_powers, points_computed, CloudSamples,
+    PointPowers,
+};
 
 /// The irradiance samples of one object, clustered, with its dipole.
 #[derive(Clone)]
@@ -94,6 +92,11 @@ pub struct LocalCoefficients {
 }
 
 impl LocalCoefficients {
+    /// The coefficients of `medium`, whose fields `frame` maps world space into.
+    pub(super) fn new(medium: Medium, frame: FieldFrame) -> Self {
+        LocalCoefficients { medium, frame }
+    }
+
     /// `(sigma_a, sigma_s)` at world point `x`: `sigma_t d` and `sigma_s d c`.
     pub fn at(&self, x: Vec3) -> (Rgb, Rgb) {
         let q = self.frame.point(x);
@@ -217,31 +220,6 @@ fn exit_factor(profile: &Profile, ft: f32, cos_o: f32) -> Rgb {
     }
 }
 
-/// `n` unit vectors evenly spread over the sphere (spherical Fibonacci lattice), each the
-/// centre of an equal-area cell.
-pub fn fibonacci_directions(n: u32) -> impl Iterator<Item = Vec3> {
-    let golden = PI * (3.0 - 5f32.sqrt());
-    (0..n).map(move |i| {
-        let z = 1.0 - (2.0 * i as f32 + 1.0) / n as f32;
-        let r = (1.0 - z * z).max(0.0).sqrt();
-        let phi = golden * i as f32;
-        Vec3::new(r * phi.cos(), r * phi.sin(), z)
-    })
-}
-
-/// A rotation drawn uniformly from `rng` (Arvo 1992's method via a random unit quaternion).
-fn random_rotation(rng: &mut Pcg32) -> Mat3 {
-    let (u1, u2, u3) = (rng.next_f32(), rng.next_f32(), rng.next_f32());
-    let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
-    let q = glam::Quat::from_xyzw(
-        a * (2.0 * PI * u2).sin(),
-        a * (2.0 * PI * u2).cos(),
-        b * (2.0 * PI * u3).sin(),
-        b * (2.0 * PI * u3).cos(),
-    );
-    Mat3::from_quat(q.normalize())
-}
-
 /// Irradiance at surface point `p` (outward normal `n`) transmitted into a medium of index
 /// `eta`, from every light, shadowed by the rest of the scene.
 pub fn transmitted_irradiance(ctx: &mut Context, p: Vec3, n: Vec3, eta: f32) -> Rgb {
@@ -257,7 +235,7 @@ pub fn transmitted_irradiance_shaded(ctx: &mut Context, p: Vec3, n: Vec3, ns: Ve
 
 /// [`transmitted_irradiance_shaded`], also writing each light's part into `per_light` (one
 /// entry per light of the scene) when given.
-fn transmitted_irradiance_each(
+pub(super) fn transmitted_irradiance_each(
     ctx: &mut Context,
     p: Vec3,
     n: Vec3,
@@ -288,7 +266,7 @@ fn transmitted_irradiance_each(
 /// `(density, colour)` of its irradiance points; with the tabulated profile of the same
 /// coefficients where the material asks for it (the scene builder has checked that the table
 /// has its `eta`).
-fn homogeneous_profiles(m: &Medium, fields: &[(f32, Rgb)]) -> (Dipole, Option<TabulatedProfile>) {
+pub(super) fn homogeneous_profiles(m: &Medium, fields: &[(f32, Rgb)]) -> (Dipole, Option<TabulatedProfile>) {
     let (mut d_sum, mut dc_sum) = (0.0f64, [0.0f64; 3]);
     for &(d, c) in fields {
         let d = d as f64;
@@ -308,150 +286,18 @@ fn homogeneous_profiles(m: &Medium, fields: &[(f32, Rgb)]) -> (Dipole, Option<Ta
     (Dipole::new(sigma_a, sigma_s, m.g(), m.eta()), tabulated)
 }
 
-/// Irradiance sample points computed in this process so far: a timing-free check that a
-/// command (`translucent info`) does no irradiance work.
-static POINTS_COMPUTED: AtomicU64 = AtomicU64::new(0);
-
-/// The number of irradiance sample points [`build_clouds`] has computed in this process.
-pub fn points_computed() -> u64 {
-    POINTS_COMPUTED.load(Ordering::Relaxed)
-}
-
-/// Builds the irradiance cloud of every dipole-lit object; `None` for the others.
-pub fn build_clouds(scene: &Scene) -> Vec<Option<Arc<DipoleCloud>>> {
-    let settings = &scene.settings;
-    scene
-        .objects()
-        .iter()
-        .enumerate()
-        .map(|(i, obj)| {
-            let m = obj.medium()?;
-            if !m.multiple().uses_points() {
-                return None;
-            }
-            let n = settings.dipole_points;
-            let object_seed = mix64(settings.seed ^ mix64(i as u64 + 1));
-            // (position, outward normal, shading normal, area, object-space position) of every
-            // sample point.
-            let samples: Vec<(Vec3, Vec3, Vec3, f32, Vec3)> = match obj.shape() {
-                Shape::Sphere(sphere) => {
-                    let rot = random_rotation(&mut Pcg32::new(object_seed, 0));
-                    let area = 4.0 * PI * sphere.radius * sphere.radius / n as f32;
-                    fibonacci_directions(n)
-                        .map(|d| {
-                            let d = rot * d;
-                            (sphere.centre + d * sphere.radius, d, d, area, d * sphere.radius)
-                        })
-                        .collect()
-                }
-                Shape::Mesh(mesh) => {
-                    let frame = mesh.field_frame();
-                    mesh.surface_points(n)
-                        .iter()
-                        .map(|s| (s.p, s.n, s.ns, s.area, frame.point(s.p)))
-                        .collect()
-                }
-                // Volumes (boxes) are refused with the dipole when the scene is built.
-                Shape::Plane(_) | Shape::Cuboid(_) => return None,
-            };
-            POINTS_COMPUTED.fetch_add(samples.len() as u64, Ordering::Relaxed);
-            // The density and colour at each point, for the mean coefficients.
-            let fields: Vec<(f32, Rgb)> = samples
-                .iter()
-                .map(|s| (m.density().eval(s.4), m.colour().eval(s.4)))
-                .collect();
-            let (dipole, tabulated) = homogeneous_profiles(m, &fields);
-            let constant =
-                matches!(m.density(), DensityField::Constant(_)) && matches!(m.colour(), ColourField::Constant(_));
-            let local = (!constant).then(|| LocalCoefficients {
-                medium: m.clone(),
-                frame: obj.shape().field_frame(),
-            });
-            let groups = settings.aovs.lights;
-            let lights = scene.lights.len();
-            // Per point: the sample over every light, and each light's power where light
-            // groups are written.
-            let points: Vec<(SamplePoint, Vec<Rgb>)> = samples
-                .par_iter()
-                .enumerate()
-                .map(|(k, &(p, normal, shading, area, _))| {
-                    let mut rng = Pcg32::new(object_seed, k as u64 + 1);
-                    let mut stats = Stats::default();
-                    let mut ctx = Context::new(scene, &mut rng, &mut stats);
-                    let mut per = vec![Rgb::ZERO; if groups { lights } else { 0 }];
-                    let e = transmitted_irradiance_each(
-                        &mut ctx,
-                        p,
-                        normal,
-                        shading,
-                        m.eta(),
-                        groups.then_some(per.as_mut_slice()),
-                    );
-                    let point = SamplePoint {
-                        p,
-                        area,
-                        power: e * area,
-                    };
-                    (point, per.into_iter().map(|e| e * area).collect())
-                })
-                .collect();
-            let octree = Octree::new(points.iter().map(|(s, _)| *s).collect());
-            let per_light = if groups {
-                let trees: Vec<Octree> = (0..lights)
-                    .map(|l| {
-                        Octree::new(
-                            points
-                                .iter()
-                                .map(|(s, per)| SamplePoint { power: per[l], ..*s })
-                                .collect(),
-                        )
-                    })
-                    .collect();
-                octree.light_powers(&trees)
-            } else {
-                LightPowers::default()
-            };
-            Some(Arc::new(DipoleCloud {
-                dipole,
-                tabulated,
-                octree,
-                epsilon: settings.dipole_epsilon,
-                per_light,
-                local,
-            }))
-        })
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::geometry::Ray;
+    use crate::geometry::Shape;
+    use crate::integrator::octree::SamplePoint;
     use crate::medium::visible_albedo::visible_albedo;
     use crate::prepare::Prepared;
-    use crate::scene::parse_scene;
-
-    #[test]
-    fn fibonacci_points_are_unit_and_evenly_spread() {
-        let n = 2000;
-        let dirs: Vec<Vec3> = fibonacci_directions(n).collect();
-        assert!(dirs.iter().all(|d| (d.length() - 1.0).abs() < 1e-5));
-        // Equal-area cells: the fraction in any zone z in [a, b] is (b - a) / 2.
-        let upper = dirs.iter().filter(|d| d.z > 0.5).count() as f32 / n as f32;
-        assert!((upper - 0.25).abs() < 2.0 / n as f32, "{upper}");
-        let mean = dirs.iter().fold(Vec3::ZERO, |a, &d| a + d) / n as f32;
-        assert!(mean.length() < 1e-2, "{mean}");
-    }
-
-    #[test]
-    fn random_rotations_are_orthonormal() {
-        let mut rng = Pcg32::new(4, 4);
-        for _ in 0..20 {
-            let r = random_rotation(&mut rng);
-            assert!((r.determinant() - 1.0).abs() < 1e-4);
-            assert!((r * Vec3::X).length() > 0.9999 && (r * Vec3::X).dot(r * Vec3::Y).abs() < 1e-4);
-        }
-    }
+    use crate::sampling::Pcg32;
+    use crate::scene::{parse_scene, Scene};
+    use crate::stats::Stats;
+    use std::sync::Arc;
 
     #[test]
     fn uniformly_lit_plane_exits_irradiance_times_total_reflectance() {

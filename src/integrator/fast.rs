@@ -32,13 +32,16 @@ pub enum CachedLight {
 /// (`None`, or an empty list for the object, where the light is marched).
 pub type LightCaches = Vec<Vec<Option<CachedLight>>>;
 
+/// Per object, its dipole cloud (`None` where the material sums no irradiance points).
+pub type DipoleClouds = Vec<Option<Arc<DipoleCloud>>>;
+
 /// Per object, its multiple-scattering cache (`None` where the material asks for none).
 pub type MsCaches = Vec<Option<Arc<MsCache>>>;
 
 /// The prepared state of the fast integrator.
 #[derive(Clone, Debug, Default)]
 pub struct FastIntegrator {
-    dipoles: Vec<Option<Arc<DipoleCloud>>>,
+    dipoles: DipoleClouds,
     lights: LightCaches,
     multiple: MsCaches,
 }
@@ -90,7 +93,7 @@ impl FastIntegrator {
     }
 
     /// Replaces the dipole clouds (tests and measurements that compare summation settings).
-    pub fn set_dipoles(&mut self, dipoles: Vec<Option<Arc<DipoleCloud>>>) {
+    pub fn set_dipoles(&mut self, dipoles: DipoleClouds) {
         self.dipoles = dipoles;
     }
 

@@ -9,7 +9,8 @@
 //! 2. **The integrator's state**, for the fast integrator: the light caches ([`light_cache`]:
 //!    per light and translucent object, what the light delivers to every point of the medium,
 //!    `--light-cache auto|off|DIR`), and the dipole irradiance clouds
-//!    ([`crate::integrator::dipole_points`]), and the multiple-scattering caches
+//!    ([`crate::integrator::dipole_points`]; their points' powers kept in the light-cache
+//!    folder by [`dipole_cache`]), and the multiple-scattering caches
 //!    ([`ms_cache`], `multiple_scattering = "cache"`, in the light-cache folder); all computed
 //!    from the fields of step 1, so they see the same density the render does.
 //!
@@ -17,6 +18,7 @@
 //! ([`crate::scene::build`]) does none of this, so `translucent info` never prepares.
 
 pub mod cache_folder;
+pub mod dipole_cache;
 pub mod error;
 pub mod field_cache;
 pub mod light_cache;
@@ -84,6 +86,7 @@ pub struct Prepared {
     fields: Vec<FieldReport>,
     lights: Vec<light_cache::LightReport>,
     multiple: Vec<ms_cache::MsReport>,
+    dipoles: Vec<dipole_cache::DipoleReport>,
 }
 
 /// How many times the prepare stage (or its field step) has run in this process: a timing-free check that a
@@ -98,14 +101,17 @@ pub fn runs() -> u64 {
 /// Prepares `scene` per `opts` on the current rayon pool (see the module docs).
 pub fn prepare(mut scene: Scene, opts: &PrepareOptions) -> PrepareResult<Prepared> {
     let fields = prepare_fields(&mut scene, opts)?;
-    let (mut lights, mut multiple) = (Vec::new(), Vec::new());
+    let (mut lights, mut multiple, mut dipoles) = (Vec::new(), Vec::new(), Vec::new());
     let integrator = match opts.integrator {
         IntegratorKind::Fast => {
             let (caches, reports) = light_cache::apply(&scene, &opts.light_cache, opts.force_bake, opts.progress)?;
             lights = reports;
             let (ms, ms_reports) = ms_cache::apply(&scene, &caches, &opts.light_cache, opts.force_bake, opts.progress)?;
             multiple = ms_reports;
-            let mut fast = FastIntegrator::prepare(&scene);
+            let (clouds, dipole_reports) = dipole_cache::apply(&scene, &opts.light_cache, opts.force_bake)?;
+            dipoles = dipole_reports;
+            let mut fast = FastIntegrator::default();
+            fast.set_dipoles(clouds);
             fast.set_light_caches(caches);
             fast.set_ms_caches(ms);
             Integrator::Fast(fast)
@@ -118,6 +124,7 @@ pub fn prepare(mut scene: Scene, opts: &PrepareOptions) -> PrepareResult<Prepare
         fields,
         lights,
         multiple,
+        dipoles,
     })
 }
 
@@ -181,6 +188,11 @@ impl Prepared {
     /// What happened to each multiple-scattering cache: loaded, baked or re-baked, and why.
     pub fn ms_reports(&self) -> &[ms_cache::MsReport] {
         &self.multiple
+    }
+
+    /// What happened to each dipole cloud: loaded, computed or re-computed, and why.
+    pub fn dipole_reports(&self) -> &[dipole_cache::DipoleReport] {
+        &self.dipoles
     }
 
     /// Radiance along the camera ray `ray`, by layer.

@@ -374,3 +374,37 @@ fn a_tile_whose_data_window_starts_outside_the_display_window_is_refused() {
         "the header reader refuses it too"
     );
 }
+
+#[test]
+fn tiles_and_frames_share_the_dipole_cloud() {
+    let (dir, scene) = setup();
+    let d = dir.path();
+    let text = std::fs::read_to_string(&scene).unwrap();
+    let from = "eta = 1.4\n";
+    assert!(text.contains(from), "the turntable has no {from:?}");
+    let text = text.replacen(from, "eta = 1.4\nmultiple_scattering = \"dipole\"\n", 1);
+    std::fs::write(&scene, text.replacen("spp = 1\n", "spp = 1\ndipole_points = 3000\n", 1)).unwrap();
+    let cached = |extra: &[&str], out: &str| {
+        let mut args = vec!["render", "s.toml", "--no-png", "--reproducible", "-q", "-o", out];
+        args.extend_from_slice(extra);
+        ok(d, &args)
+    };
+    let first = cached(&["--tile", "0/2"], "t0.exr");
+    assert!(
+        first.contains("dipole cloud of object 0 (3000 points): computed into"),
+        "{first}"
+    );
+    // The other tile, and another frame (another camera), read the cloud's powers.
+    for (extra, out) in [(&["--tile", "1/2"][..], "t1.exr"), (&["--frame", "2"][..], "f2.exr")] {
+        let err = cached(extra, out);
+        assert!(err.contains("dipole cloud of object 0 (3000 points): from"), "{err}");
+        assert!(!err.contains("computed"), "{err}");
+    }
+    ok(d, &["merge", "t0.exr", "t1.exr", "-o", "merged.exr"]);
+    cached(&[], "whole.exr");
+    let pixels = |n: &str| read_channels(&d.join(n)).unwrap().1;
+    assert_eq!(pixels("merged.exr"), pixels("whole.exr"));
+    // Without the light-cache folder the cloud is computed in memory.
+    let err = cached(&["--light-cache", "off"], "off.exr");
+    assert!(err.contains("computed into memory"), "{err}");
+}
