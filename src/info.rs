@@ -325,7 +325,10 @@ fn print_multiple_info(out: &mut String, desc: &SceneDesc, scene: &Scene) -> fmt
             MultipleScattering::Cache => "the multiple-scattering cache",
         };
         if m.multiple() != MultipleScattering::Cache {
-            writeln!(out, "# multiple scattering   object {i}: {model}")?;
+            let points = crate::integrator::dipole_density::point_density(scene, i)
+                .map(|d| format!(": {}", dipole_points_text(&d)))
+                .unwrap_or_default();
+            writeln!(out, "# multiple scattering   object {i}: {model}{points}")?;
             continue;
         }
         let c = scene.settings.ms_cache;
@@ -354,6 +357,37 @@ fn print_multiple_info(out: &mut String, desc: &SceneDesc, scene: &Scene) -> fmt
         )?;
     }
     Ok(())
+}
+
+/// An object's irradiance points, how they were chosen and how far apart they sit in reduced
+/// mean free paths ([`crate::integrator::dipole_density`]).
+fn dipole_points_text(d: &crate::integrator::dipole_density::PointDensity) -> String {
+    use crate::integrator::dipole_density::{AUTO_MAX_POINTS, SPARSE_FACTOR};
+    let how = if d.auto && d.points == AUTO_MAX_POINTS {
+        format!(
+            "derived (render.dipole_points not given), capped at {}",
+            thousands(AUTO_MAX_POINTS as u64)
+        )
+    } else if d.auto {
+        format!("derived (render.dipole_points not given): {} z_r apart", d.auto_spacing)
+    } else {
+        "render.dipole_points".to_string()
+    };
+    let verdict = if d.is_sparse() {
+        format!(
+            "above {} z_r on this shape: the multiple layer shows the points (blotchy)",
+            SPARSE_FACTOR * d.auto_spacing
+        )
+    } else {
+        "smooth".to_string()
+    };
+    format!(
+        "{} points ({how}), {:.3} apart, {:.2} reduced mean free paths (z_r = {:.4}): {verdict}",
+        thousands(d.points as u64),
+        d.spacing,
+        d.spacing_in_z_r(),
+        d.z_r
+    )
 }
 
 /// What each light is beyond its description, as comments ([`Light::info`]: for a rectangle,

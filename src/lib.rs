@@ -50,6 +50,7 @@ pub mod medium;
 pub mod memory;
 pub mod prepare;
 pub mod progressive;
+pub mod quadrature;
 pub mod render;
 pub mod render_header;
 pub mod sampling;

@@ -109,7 +109,7 @@ mod tests {
         // The same counters do count a preparation.
         let loaded = translucent::scene::load_scene(&dir.path().join("skin.toml")).unwrap();
         let mut small = loaded.scene;
-        small.settings.dipole_points = 1000;
+        small.settings.dipole_points = Some(1000);
         translucent::prepare::Prepared::procedural(small);
         assert_eq!(translucent::prepare::runs(), runs + 1);
         assert!(translucent::integrator::dipole_points::points_computed() >= points + 1000);

@@ -27,13 +27,19 @@ use crate::stats::Stats;
 
 /// `n` unit vectors evenly spread over the sphere (spherical Fibonacci lattice), each the
 /// centre of an equal-area cell.
+///
+/// The angles `i * golden` and the heights are computed in f64 and reduced to `[0, 2 pi)`
+/// before rounding: in f32, the angle of point 50,000 (about 1.2e5 radians) is only good to
+/// 0.008 radians, half the lattice's spacing at 50,000 points, so the lattice came out
+/// irregular, and the cloud's sum with it (0.5 to 1.2 % error at any density where an exact
+/// lattice gives 0.1 %, `dipole_density`'s table).
 pub fn fibonacci_directions(n: u32) -> impl Iterator<Item = Vec3> {
-    let golden = PI * (3.0 - 5f32.sqrt());
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
     (0..n).map(move |i| {
-        let z = 1.0 - (2.0 * i as f32 + 1.0) / n as f32;
+        let z = 1.0 - (2.0 * i as f64 + 1.0) / n as f64;
         let r = (1.0 - z * z).max(0.0).sqrt();
-        let phi = golden * i as f32;
-        Vec3::new(r * phi.cos(), r * phi.sin(), z)
+        let phi = (golden * i as f64).rem_euclid(std::f64::consts::TAU);
+        Vec3::new((r * phi.cos()) as f32, (r * phi.sin()) as f32, z as f32)
     })
 }
 
@@ -86,8 +92,8 @@ struct SurfacePoint {
 }
 
 /// Step 1: where a dipole-lit object's irradiance is sampled (cheap: no ray is traced). The
-/// points follow from the object's shape and placement, `render.dipole_points` and the scene
-/// seed only.
+/// points follow from the object's shape and placement, its point count
+/// ([`super::dipole_density::point_count`]) and the scene seed only.
 #[derive(Clone, Debug)]
 pub struct CloudSamples {
     object: usize,
@@ -132,7 +138,7 @@ pub fn cloud_samples(scene: &Scene, object: usize) -> Option<CloudSamples> {
     if !m.multiple().uses_points() {
         return None;
     }
-    let n = scene.settings.dipole_points;
+    let n = super::dipole_density::point_count(scene, object);
     let seed = mix64(scene.settings.seed ^ mix64(object as u64 + 1));
     let points = match obj.shape() {
         Shape::Sphere(sphere) => {

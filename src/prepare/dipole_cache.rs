@@ -79,7 +79,10 @@ pub fn dipole_key(scene: &Scene, object: usize) -> CacheKey {
     let s = &scene.settings;
     k.set("cache", "dipole")
         .set("dipole.format", DIPOLE_FORMAT)
-        .set("dipole.points", s.dipole_points)
+        .set(
+            "dipole.points",
+            crate::integrator::dipole_density::point_count(scene, object),
+        )
         .set("dipole.groups", s.aovs.lights)
         .set("render.seed", s.seed)
         .set("render.light_samples", s.light_samples);

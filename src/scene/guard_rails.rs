@@ -21,6 +21,11 @@
 //!   true` computes vertex normals (`smooth = false` asks for facets and is not warned of).
 //! - A light whose position (a point light's, a sphere's or a rectangle's centre) lies inside an
 //!   opaque closed object: that object hides it from the whole scene.
+//! - A dipole-lit object whose irradiance points sit more than
+//!   [`crate::integrator::dipole_density::SPARSE_FACTOR`] times the derived spacing apart in
+//!   reduced mean free paths (a `render.dipole_points` too small for the medium, or the
+//!   derived count at its cap): the multiple layer shows the points as blotches (the error
+//!   table in [`crate::integrator::dipole_density`]).
 //! - An object under `multiple_scattering = "cache"` whose cache voxel is more than
 //!   [`crate::integrator::ms_cache::MAX_VOXEL_OPTICAL_DEPTH`] optical depths across: the cache
 //!   cannot follow the fall of the indirect light below the boundary (the error measured in
@@ -137,6 +142,33 @@ pub fn guard_rails(desc: &SceneDesc, scene: &Scene) -> Vec<GuardRail> {
                 ),
             });
         }
+    }
+    for i in 0..scene.objects().len() {
+        use crate::integrator::dipole_density::{point_density, AUTO_MAX_POINTS, SPARSE_FACTOR};
+        let Some(d) = point_density(scene, i).filter(|d| d.is_sparse()) else {
+            continue;
+        };
+        let why = if d.auto {
+            format!("the most render.dipole_points derives ({AUTO_MAX_POINTS})")
+        } else {
+            format!("{} points", d.points)
+        };
+        out.push(GuardRail {
+            key: "render.dipole_points".into(),
+            message: format!(
+                "{}'s irradiance points ({why}) sit {:.2} reduced mean free paths apart (z_r = {:.4}), above {} z_r on this shape: \
+                 the multiple layer shows them as blotches; give about {} points, or leave render.dipole_points out to derive them",
+                scene.object_label(i),
+                d.spacing_in_z_r(),
+                d.z_r,
+                SPARSE_FACTOR * d.auto_spacing,
+                crate::info::thousands(crate::integrator::dipole_density::auto_points(
+                    d.spacing * d.spacing * d.points as f32,
+                    d.z_r,
+                    d.auto_spacing
+                ) as u64)
+            ),
+        });
     }
     for (l, light) in scene.lights.iter().enumerate() {
         let Some((p, key)) = light_position(light) else {
@@ -270,8 +302,11 @@ mod tests {
         assert_eq!(keys(&thin), ["materials.m.preset_scale"]);
         assert!(thin[0].message.contains("smoky glass"), "{}", thin[0]);
         let dense = marble(10_000.0);
-        assert_eq!(keys(&dense), ["materials.m.preset_scale"]);
+        // A reduced mean free path of 3e-5 units: the derived irradiance points, at their cap,
+        // are far too sparse, which the dipole's rail says too.
+        assert_eq!(keys(&dense), ["materials.m.preset_scale", "render.dipole_points"]);
         assert!(dense[0].message.contains("plaster"), "{}", dense[0]);
+        assert!(dense[1].message.contains("blotches"), "{}", dense[1]);
         // Coefficients given directly name their own key.
         let coeffs = rails(
             dir.path(),

@@ -183,8 +183,9 @@ pub struct RenderSettings {
     pub max_depth: u32,
     /// Early-termination threshold of marches.
     pub min_transmittance: f32,
-    /// Irradiance sample points per dipole-lit object.
-    pub dipole_points: u32,
+    /// Irradiance sample points per dipole-lit object (`None`: derived per object,
+    /// [`crate::integrator::dipole_density::point_count`]).
+    pub dipole_points: Option<u32>,
     /// Clustering threshold of the dipole octree (node area / distance^2).
     pub dipole_epsilon: f32,
     /// Light caches: voxels across each translucent object's largest extent.

@@ -85,9 +85,10 @@ pub struct RenderDesc {
     #[serde(default)]
     pub cache_half: bool,
     /// Points sampled on each dipole-lit object's surface for the hierarchical integration
-    /// of multiple scattering (Jensen and Buhler 2002).
-    #[serde(default = "default_dipole_points")]
-    pub dipole_points: u32,
+    /// of multiple scattering (Jensen and Buhler 2002); absent: derived per object from its
+    /// reduced mean free path and area (`integrator::dipole_density`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dipole_points: Option<u32>,
     /// Solid-angle threshold (node area / distance^2) below which an octree node of dipole
     /// points is used as one cluster instead of descending.
     #[serde(default = "default_dipole_epsilon")]
@@ -137,9 +138,6 @@ fn default_max_depth() -> u32 {
 fn default_min_transmittance() -> f32 {
     1e-4
 }
-fn default_dipole_points() -> u32 {
-    50_000
-}
 fn default_light_cache_resolution() -> u32 {
     super::DEFAULT_LIGHT_CACHE_RESOLUTION
 }
@@ -180,7 +178,7 @@ impl Default for RenderDesc {
             cache_resolution: None,
             cache_voxel_size: None,
             cache_half: false,
-            dipole_points: default_dipole_points(),
+            dipole_points: None,
             dipole_epsilon: default_dipole_epsilon(),
             light_cache_resolution: default_light_cache_resolution(),
             light_samples: default_light_samples(),
@@ -241,10 +239,10 @@ pub(super) fn build_settings(r: &RenderDesc) -> BuildResult<RenderSettings> {
     if !(0.0..1.0).contains(&min_t) {
         return fail(p.key("min_transmittance"), format!("must be in [0, 1), got {min_t}"));
     }
-    if r.dipole_points == 0 || r.dipole_points > MAX_DIPOLE_POINTS {
+    if let Some(n) = r.dipole_points.filter(|&n| n == 0 || n > MAX_DIPOLE_POINTS) {
         return fail(
             p.key("dipole_points"),
-            format!("must be in [1, {MAX_DIPOLE_POINTS}], got {}", r.dipole_points),
+            format!("must be in [1, {MAX_DIPOLE_POINTS}], got {n}"),
         );
     }
     let dipole_epsilon = in_range(&p.key("dipole_epsilon"), r.dipole_epsilon, 0.0, 100.0, "in [0, 100]")?;

@@ -38,7 +38,7 @@ fn every_example_scene_renders_small_with_a_finite_visible_image() {
         scene.settings.spp = 1;
         scene.settings.view = StepRule::Count(6);
         scene.settings.shadow = StepRule::Count(4);
-        scene.settings.dipole_points = scene.settings.dipole_points.min(300);
+        scene.settings.dipole_points = Some(scene.settings.dipole_points.unwrap_or(300).min(300));
         let out = render(&Prepared::procedural(scene), None);
         let name = path.file_name().unwrap().to_string_lossy();
         let image = out.film.combined();
