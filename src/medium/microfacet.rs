@@ -24,7 +24,7 @@ pub fn ggx_alpha(roughness: f32) -> f32 {
 
 /// GGX normal distribution `D(h)` for `cos_h = h . n` and `alpha`.
 #[inline]
-fn ggx_d(cos_h: f32, alpha: f32) -> f32 {
+pub(crate) fn ggx_d(cos_h: f32, alpha: f32) -> f32 {
     let a2 = alpha * alpha;
     let d_denom = cos_h * cos_h * (a2 - 1.0) + 1.0;
     a2 / (PI * d_denom * d_denom)
@@ -32,7 +32,7 @@ fn ggx_d(cos_h: f32, alpha: f32) -> f32 {
 
 /// Smith's `Lambda` for GGX at a direction of cosine `c` to the normal.
 #[inline]
-fn ggx_lambda(c: f32, alpha: f32) -> f32 {
+pub(crate) fn ggx_lambda(c: f32, alpha: f32) -> f32 {
     let t2 = (1.0 - c * c).max(0.0) / (c * c);
     0.5 * ((1.0 + alpha * alpha * t2).sqrt() - 1.0)
 }
@@ -81,6 +81,15 @@ pub fn ggx_reflection_pdf(wo: Vec3, wi: Vec3, n: Vec3, roughness: f32) -> f32 {
 /// `wo` mirrored about it. `wi` may fall below the surface (then `f(wo, wi)` is 0 and the
 /// sample is wasted, as in pbrt-v4); `None` where `wo` is below it or the roughness is 0.
 pub fn sample_ggx_reflection(wo: Vec3, n: Vec3, roughness: f32, u: Vec2) -> Option<Vec3> {
+    let h = sample_visible_normal(wo, n, roughness, u)?;
+    Some(2.0 * wo.dot(h) * h - wo)
+}
+
+/// A microfacet normal `h` drawn from the GGX distribution of normals visible from `wo`
+/// (unit, above the surface of unit normal `n`), density `G1(wo) max(0, wo . h) D(h) /
+/// cos_o` (Heitz 2018, listing 1, isotropic; `alpha = roughness^2`, [`ggx_alpha`]), from the
+/// 2D sample `u`; `None` where `wo` is below the surface or the roughness is 0.
+pub fn sample_visible_normal(wo: Vec3, n: Vec3, roughness: f32, u: Vec2) -> Option<Vec3> {
     let cos_o = wo.dot(n);
     if cos_o <= 0.0 || roughness <= 0.0 {
         return None;
@@ -107,8 +116,7 @@ pub fn sample_ggx_reflection(wo: Vec3, n: Vec3, roughness: f32, u: Vec2) -> Opti
     let nh = p1 * t1 + p2 * t2 + (1.0 - p1 * p1 - p2 * p2).max(0.0).sqrt() * vh;
     // Unstretch.
     let hl = Vec3::new(alpha * nh.x, alpha * nh.y, nh.z.max(1e-6)).normalize();
-    let h = hl.x * t + hl.y * b + hl.z * n;
-    Some(2.0 * wo.dot(h) * h - wo)
+    Some(hl.x * t + hl.y * b + hl.z * n)
 }
 
 #[cfg(test)]

@@ -1,4 +1,5 @@
-//! Media and boundaries: phase function, Fresnel, the inside light path, boundary highlights,
+//! Media and boundaries: phase function, Fresnel, the inside light path, boundary highlights
+//! and the rough dielectric boundary (reflection and transmission),
 //! the dipole diffusion profile, the tabulated profile (its Monte Carlo, Chandrasekhar's exact
 //! check, the table and its Catmull-Rom lookup), measured presets, the material set and each object's medium.
 
@@ -14,6 +15,7 @@ pub(crate) mod microfacet;
 pub mod phase;
 pub mod presets;
 pub mod profile_table;
+pub(crate) mod rough_dielectric;
 pub mod sh;
 pub mod tabulated_profile;
 pub mod visible_albedo;
