@@ -198,6 +198,14 @@ pub fn print_light_report(r: &LightReport) -> std::io::Result<()> {
             );
             return Ok(());
         }
+        LightCacheKind::MarchedRough => {
+            outln!(
+                "light {} over object {}: no cache, marched: the connection through a rough refractive boundary is not cached",
+                r.light,
+                r.object
+            );
+            return Ok(());
+        }
         LightCacheKind::MarchedFlagged { fraction } => {
             outln!(
                 "light {} over object {}: baked into {}, not used: {:.0} % of its cells are above the {:.0} % interpolation error bound (at most {:.0} %), marched",

@@ -651,6 +651,13 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
             );
             continue;
         }
+        if r.kind == LightCacheKind::MarchedRough {
+            eprintln!(
+                "light cache: none for light {} over object {}: marched, the connection through a rough refractive boundary is not cached",
+                r.light, r.object
+            );
+            continue;
+        }
         if r.kind == LightCacheKind::MarchedExact {
             eprintln!(
                 "light cache: none for light {} over object {}: marched, the exact connection through a refractive boundary is not cached",

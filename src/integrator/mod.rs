@@ -28,6 +28,8 @@ pub(crate) mod path;
 pub mod reference;
 mod reference_hit;
 pub mod refracted_path;
+pub mod rough_connection;
+pub(crate) mod rough_crossing;
 pub mod sh_light_cache;
 pub(crate) mod shading;
 pub mod single_scatter;

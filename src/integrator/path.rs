@@ -29,6 +29,7 @@ use glam::Vec3;
 use super::context::Context;
 use super::fast::FastIntegrator;
 use super::layers::Layers;
+use super::rough_crossing::{camera_transmission, sample_crossing};
 use super::shading::boundary_normal;
 use super::single_scatter::{single_scatter, ViewSegment};
 use super::surface::{boundary_highlights, lambert, mirror_sees_area_lights};
@@ -36,6 +37,7 @@ use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
 use crate::light::nearest_emitter;
 use crate::medium::fresnel::{fr_dielectric, reflect, refract};
+use crate::medium::rough_dielectric::RoughDielectric;
 use crate::medium::Material;
 use crate::sampling::Dim;
 use crate::spectrum::Rgb;
@@ -131,8 +133,18 @@ fn trace_ray(ctx: &mut Context, fast: &FastIntegrator, ray: &Ray, depth: u32, se
         // Radiance leaving the medium toward the camera: Fresnel transmittance and the
         // 1 / eta^2 of radiance crossing into the lower index (pbrt-v4 `DielectricBxDF`
         // in radiance mode). Light from delta sources entered as irradiance, without the
-        // eta^2 gain, so this factor does not cancel.
-        let exit_factor = (1.0 - f) / (m.eta() * m.eta());
+        // eta^2 gain, so this factor does not cancel. A rough boundary refracts about a
+        // sampled microfacet normal, weight `(1 - F(wo.h)) G / G1 / eta^2` instead
+        // ([`super::rough_crossing`]).
+        let rough = RoughDielectric::of(m);
+        let (wt, exit_factor) = if rough.is_rough() {
+            match camera_transmission(ctx, rough, ray.d, n, e) {
+                Some(t) => t,
+                None => return out,
+            }
+        } else {
+            (wt, (1.0 - f) / (m.eta() * m.eta()))
+        };
         let w = ctx.scale_weight(Rgb::splat(exit_factor));
         out += trace_inside(ctx, fast, hit.object, p, n, wt, depth + 1) * Rgb::splat(exit_factor);
         ctx.set_weight(w);
@@ -188,7 +200,24 @@ fn trace_inside(
     let e = boundary_normal(wt, -n_out, -exit.ns, 1.0 / m.eta());
     let f = fr_dielectric(-wt.dot(e), 1.0 / m.eta());
     let w = ctx.scale_weight(t);
-    let continued = if ctx.get1d(Dim::ExitChoice) < f {
+    let rough = RoughDielectric::of(m);
+    let continued = if rough.is_rough() {
+        // The rough BSDF's reflection or transmission (its weight holds the eta^2 gain).
+        let uc = ctx.get1d(Dim::ExitChoice);
+        match sample_crossing(ctx, rough, wt, n_out, exit.ns, uc) {
+            Some((w, weight, reflected)) => {
+                let before = ctx.scale_weight(Rgb::splat(weight));
+                let l = if reflected {
+                    trace_inside(ctx, fast, object, q, -n_out, w, depth + 1)
+                } else {
+                    trace(ctx, fast, &Ray::new(offset_origin(q, n_out, w), w), depth + 1)
+                };
+                ctx.set_weight(before);
+                l * Rgb::splat(weight)
+            }
+            None => Layers::default(),
+        }
+    } else if ctx.get1d(Dim::ExitChoice) < f {
         trace_inside(ctx, fast, object, q, -n_out, reflect(wt, e), depth + 1)
     } else {
         match refract(wt, e, 1.0 / m.eta()) {

@@ -82,6 +82,8 @@ use super::layers::Layers;
 use super::light_connection::{deliver, exact_area_pdf, is_exact, light_through_boundary, InsideTransmittance};
 use super::reference_hit::light_side;
 use super::refracted_path::{exit_along, spread_at, Target};
+use super::rough_connection::{in_scattered, rough_for};
+use super::rough_crossing::{camera_transmission, sample_crossing};
 use super::shading::boundary_normal;
 use super::surface::{boundary_highlights, lambert, mirror_sees_area_lights};
 use super::tracking::{delta_tracking, majorants_of};
@@ -92,6 +94,7 @@ use crate::geometry::Ray;
 use crate::light::{nearest_emitter, LightSample};
 use crate::medium::fresnel::{fr_dielectric, reflect, refract};
 use crate::medium::phase::{hg, sample_hg};
+use crate::medium::rough_dielectric::RoughDielectric;
 use crate::medium::{Material, Medium};
 use crate::sampling::Dim;
 use crate::scene::ReferenceLights;
@@ -235,9 +238,21 @@ pub fn trace_with(ctx: &mut Context, ray: &Ray, max_scatter: u32, tracking: Trac
             ray = Ray::new(offset_origin(p, n, r), r);
             continue;
         }
-        let wt = wt.expect("checked above");
-        // Radiance leaving the medium toward the camera loses 1 / eta^2 (see `path.rs`).
-        st.beta /= m.eta() * m.eta();
+        let mut wt = wt.expect("checked above");
+        let rough = RoughDielectric::of(m);
+        if rough.is_rough() {
+            // The rough BTDF's transmission, chosen with the smooth `1 - F` (its `1 / eta^2` is
+            // in the weight, `rough_crossing`).
+            let f_s = fr_dielectric(wo.dot(e), m.eta());
+            let Some((w, weight)) = camera_transmission(ctx, rough, ray.d, n, e) else {
+                return st.out;
+            };
+            wt = w;
+            st.beta *= weight / (1.0 - f_s);
+        } else {
+            // Radiance leaving the medium toward the camera loses 1 / eta^2 (see `path.rs`).
+            st.beta /= m.eta() * m.eta();
+        }
         match walk_medium(ctx, hit.object, m, p, n, wt, &mut st) {
             Some(out) if st.scatters == 0 => ray = out,
             Some(out) if scene.settings.reference_lights == ReferenceLights::Hit => {
@@ -302,6 +317,19 @@ pub fn walk_medium(
                     return None;
                 }
                 st.depth += 1;
+            }
+            let rough = RoughDielectric::of(m);
+            if rough.is_rough() {
+                let uc = ctx.get1d(Dim::Boundary);
+                let (w, weight, reflected) = sample_crossing(ctx, rough, dir, n_out, exit.ns.normalize(), uc)?;
+                st.beta *= weight;
+                if reflected {
+                    dir = w.normalize();
+                    start = offset_origin(q, n_out, dir);
+                    continue;
+                }
+                // The weight holds the eta^2 of radiance entering the medium from the scene.
+                return Some(Ray::new(offset_origin(q, n_out, w), w));
             }
             // The incident side is the inside: normals pointing in.
             let e = boundary_normal(dir, -n_out, -exit.ns.normalize(), 1.0 / m.eta());
@@ -379,6 +407,10 @@ pub(crate) fn phase_sampled_lights(
     st: &mut PathState,
 ) {
     let scene = ctx.scene;
+    if rough_for(scene, object, m) {
+        // The rough connection covers area lights alone (`super::rough_connection`).
+        return;
+    }
     ctx.set_weight(beta);
     if is_exact(ctx, object, m) {
         phase_sampled_lights_exact(ctx, object, m, x, wi, pdf, beta, st);
@@ -498,6 +530,18 @@ pub fn light_at_with(
         } else {
             0.0
         };
+        if rough_for(scene, object, m) {
+            // A rough boundary: its own estimator, no MIS (`phase_sampled_lights` adds nothing).
+            let l = match tracking {
+                Tracking::Global => in_scattered(ctx, object, m, x, wo, light, &ls, u, &mut RatioTracking),
+                Tracking::MajorantGrid => {
+                    in_scattered(ctx, object, m, x, wo, light, &ls, u, &mut ResidualRatioTracking)
+                }
+            };
+            sum += l;
+            ctx.add_light(i, l);
+            continue;
+        }
         // Each light path along its own direction, MIS-weighted by its own density `p J`.
         let delivery = match tracking {
             Tracking::Global => deliver(ctx, object, m, x, light, &ls, u, &mut RatioTracking),

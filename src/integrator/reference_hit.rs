@@ -39,11 +39,13 @@
 
 use super::context::Context;
 use super::reference::{walk_medium, PathState};
+use super::rough_crossing::sample_crossing;
 use super::shading::boundary_normal;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
 use crate::light::nearest_emitter;
 use crate::medium::fresnel::{fr_dielectric, reflect, refract};
+use crate::medium::rough_dielectric::RoughDielectric;
 use crate::sampling::Dim;
 
 /// Most boundary events outside media after the first scattering event: a guard against
@@ -78,6 +80,25 @@ pub(super) fn light_side(ctx: &mut Context, mut ray: Ray, st: &mut PathState) {
         if ray.d.dot(n) >= 0.0 {
             // Leaving a medium we did not enter (overlapping objects): pass through.
             ray = Ray::new(offset_origin(p, n, ray.d), ray.d);
+            continue;
+        }
+        let rough = RoughDielectric::of(m);
+        if rough.is_rough() {
+            // The rough BSDF in place of Fresnel and Snell (`rough_crossing`); its weight
+            // holds the 1 / eta^2 of entering.
+            let uc = ctx.get1d(Dim::Boundary);
+            let Some((w, weight, reflected)) = sample_crossing(ctx, rough, ray.d, n, hit.surface.ns, uc) else {
+                return;
+            };
+            st.beta *= weight;
+            if reflected {
+                ray = Ray::new(offset_origin(p, n, w), w);
+                continue;
+            }
+            match walk_medium(ctx, hit.object, m, p, n, w, st) {
+                Some(out) => ray = out,
+                None => return,
+            }
             continue;
         }
         let e = boundary_normal(ray.d, n, hit.surface.ns, m.eta());

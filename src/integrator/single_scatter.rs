@@ -74,6 +74,7 @@ use super::fast::CachedLight;
 use super::light_connection::{deliver, Marched};
 use super::march::cutoff;
 use super::ms_cache::MsCache;
+use super::rough_connection::{in_scattered, rough_for};
 use crate::field::{ScalarField, VectorField};
 use crate::medium::phase::hg;
 use crate::medium::Medium;
@@ -273,6 +274,8 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
     let light_positions = ctx.stream(Dim::LightPosition);
     let mut shadow_rng = ctx.rng.split();
     let shadows = &mut Context::new(scene, &mut shadow_rng, ctx.stats);
+    // A rough refractive boundary has no light caches (the prepare stage marches it).
+    let rough = rough_for(scene, seg.object, m);
     for (i, light) in scene.lights.iter().enumerate() {
         // This light's part, for its light group (the beauty's sum stays as it was).
         let mut of_light = Rgb::ZERO;
@@ -321,6 +324,14 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
                 };
                 let Some(ls) = light.sample(x, u) else { continue };
                 inside.offset = offsets.map(|o| net1d(&o, pad, j, n_light));
+                if rough {
+                    // A rough boundary's own estimator (`rough_connection`), phase included.
+                    let l = in_scattered(shadows, seg.object, m, x, wo, light, &ls, u, &mut inside);
+                    let contribution = weight * l;
+                    radiance += contribution;
+                    of_light += contribution;
+                    continue;
+                }
                 let delivery = match cache {
                     Some(c) => {
                         lookups += 1;

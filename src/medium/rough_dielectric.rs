@@ -55,6 +55,15 @@ pub struct BoundarySample {
 }
 
 impl RoughDielectric {
+    /// The boundary of translucent material `t`.
+    #[inline]
+    pub fn of(t: &super::Translucent) -> Self {
+        RoughDielectric {
+            roughness: t.roughness(),
+            eta: t.eta(),
+        }
+    }
+
     /// Whether the boundary takes the rough model: a refractive (`eta != 1`), rough
     /// (`roughness > 0`) boundary. Elsewhere the integrators keep the smooth one, so
     /// index-matched and smooth scenes render as before.
@@ -82,7 +91,7 @@ impl RoughDielectric {
     fn half(wo: Vec3, wi: Vec3, n: Vec3, etap: f32, cos_i: f32) -> Option<(Vec3, f32)> {
         let h = if cos_i > 0.0 { wo + wi } else { wo + wi * etap };
         let len = h.length();
-        if !(len > 0.0) {
+        if len.is_nan() || len <= 0.0 {
             return None;
         }
         let h = h / len;

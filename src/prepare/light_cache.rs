@@ -75,6 +75,11 @@ pub enum LightCacheKind {
     /// (`light_path = "exact"`, `eta != 1`), which this kind of light cache does not store;
     /// marched.
     MarchedExact,
+    /// No cache: the light reaches the medium through a rough refractive boundary
+    /// (`roughness > 0`, [`crate::integrator::rough_connection`]), whose spread transmission
+    /// lobe neither kind of light cache stores (a cache of the smooth connection would be
+    /// wrong there); marched.
+    MarchedRough,
     /// No cache: the delta cache was baked (and kept on disk), but more than
     /// [`MAX_FLAGGED_FRACTION`] of its cells are above the interpolation error bound
     /// ([`crate::integrator::cell_error`]), so its lookups would mostly compute the connection
@@ -369,7 +374,15 @@ pub fn apply_with(
         let exact = o
             .medium()
             .is_some_and(|m| crate::integrator::light_connection::exact_for(scene, i, m));
+        let rough = o
+            .medium()
+            .is_some_and(|m| crate::integrator::rough_connection::rough_for(scene, i, m));
         for l in 0..scene.lights.len() {
+            if rough {
+                per_light.push(None);
+                reports.push(marched_report(i, l, LightCacheKind::MarchedRough));
+                continue;
+            }
             if exact && !scene.lights[l].is_delta() {
                 per_light.push(None);
                 reports.push(marched_report(i, l, LightCacheKind::MarchedExact));

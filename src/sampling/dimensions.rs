@@ -23,6 +23,7 @@
 //! | [`Dim::Roulette`] | 1D: Russian roulette | none | `integrator::reference` |
 //! | [`Dim::LightPosition`] | 2D: the point sampled on an area (sphere, rectangle) light, or the environment's direction, `N` per pad | light `i`, point (`single_scatter`); none elsewhere | `integrator::single_scatter`, `surface`, `dipole_points`, `reference` |
 //! | [`Dim::Highlight`] | 2D: the GGX lobe sample of a rough boundary's highlight, where the scene has an area light | none | `integrator::surface` |
+//! | [`Dim::Microfacet`] | 2D: the visible microfacet normal of a crossing of a rough refractive boundary (`roughness > 0`, `eta != 1`) | none | `integrator::path`, `reference`, `reference_hit` |
 //!
 //! [`Dim::LightPosition`] is drawn only for area lights, so scenes with point and
 //! directional lights alone draw exactly the values they drew before it existed. Where the fast
@@ -65,11 +66,15 @@ pub enum Dim {
     /// The 2D visible-normal sample of a rough boundary's highlight (drawn only in scenes
     /// with a sphere or rectangle light).
     Highlight,
+    /// The 2D visible-normal sample of a crossing of a rough refractive boundary
+    /// ([`crate::medium::rough_dielectric`]; drawn only where `roughness > 0` and `eta != 1`,
+    /// so smooth and index-matched scenes draw what they drew before).
+    Microfacet,
 }
 
 impl Dim {
     /// Rows in the table.
-    pub const COUNT: usize = 11;
+    pub const COUNT: usize = 12;
 
     /// The row's index, 0 to [`Dim::COUNT`] - 1.
     #[inline]

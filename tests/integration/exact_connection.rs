@@ -27,12 +27,12 @@ fn material(eta: f32) -> String {
     format!("sigma_s = [3.2, 3.2, 3.2]\nsigma_a = [0.8, 0.8, 0.8]\ng = 0.3\neta = {eta}\nroughness = 0.0")
 }
 
-const SPHERE_LIGHT: &str =
+pub(crate) const SPHERE_LIGHT: &str =
     "[[lights]]\ntype = \"sphere\"\nname = \"lamp\"\nposition = [-1.8, 1.7, 1.4]\nradius = 0.9\npower = [60.0, 60.0, 60.0]\n";
 /// Behind and below the sphere: its light reaches the camera through the rim.
 const BACK_LIGHT: &str =
     "[[lights]]\ntype = \"sphere\"\nname = \"back\"\nposition = [0.8, -1.2, -2.2]\nradius = 0.6\npower = [90.0, 90.0, 90.0]\n";
-const RECT_LIGHT: &str = "[[lights]]\ntype = \"rect\"\nname = \"panel\"\nposition = [1.8, 0.3, 0.8]\n\
+pub(crate) const RECT_LIGHT: &str = "[[lights]]\ntype = \"rect\"\nname = \"panel\"\nposition = [1.8, 0.3, 0.8]\n\
      edge_u = [0.0, 0.0, 1.4]\nedge_v = [0.0, 1.4, 0.0]\npower = [40.0, 40.0, 40.0]\n";
 
 /// Exact connection (reference, light sampling and phase sampling by MIS) against hit mode,

@@ -35,6 +35,7 @@ mod rect_light;
 mod reference;
 mod reference_hit;
 mod reference_tracking;
+mod rough_connection;
 mod sampling;
 mod scene_identity;
 mod sh_light_cache;
