@@ -123,6 +123,16 @@ fn write_info(loaded: &LoadedScene) -> Result<String, TextError> {
         let Some(bounds) = o.shape().origin_bounds() else {
             continue;
         };
+        if o.medium()
+            .is_some_and(|m| crate::integrator::rough_connection::rough_for(scene, i, m))
+        {
+            writeln!(
+                out,
+                "#   light caches         object {i}: none, every light marched: the connection through a rough \
+                 refractive boundary (roughness > 0) is not cached"
+            )?;
+            continue;
+        }
         let res = scene.settings.light_cache_resolution;
         let h = crate::prepare::light_cache::voxel_size(res, o.shape());
         let (index_min, dims) = crate::field::grid::bake::index_range(&bounds, h);

@@ -237,47 +237,65 @@ mod tests {
     use super::*;
     use crate::sampling::pcg::Pcg32;
 
-    /// The vMF sample has the stated density: the mean of `g / pdf` over samples is the
-    /// integral of `g` (a smooth test function over the sphere) for wide and narrow lobes,
-    /// and its directions are unit.
+    /// The vMF sample has the stated density: for wide and narrow lobes the share of samples
+    /// within `1 - cos < t` is the density's mass there, `(1 - e^(-kappa t)) / (1 - e^(-2 kappa))`,
+    /// the density integrates to 1 over the sphere, and the azimuth is uniform.
     #[test]
     fn the_lobe_sample_has_the_stated_density() {
         let mu = Vec3::new(0.3, -0.4, 0.866).normalize();
-        // g = (1 + w.z)^2 / (4 pi) integrates to 4/3 over the sphere: (1/4pi) * 2pi * int (1+z)^2 dz.
-        let exact = 4.0 / 3.0;
+        let (a, _) = mu.any_orthonormal_pair();
         for kappa in [0.5_f32, 20.0, 1e4] {
             let l = Lobe { mu, kappa };
             let mut rng = Pcg32::new(1, 4);
-            let n = 400_000;
-            let (mut sum, mut hits) = (0.0_f64, 0);
+            let n = 200_000;
+            let ts = [0.1 / kappa, 1.0 / kappa, 3.0 / kappa, (2.0_f32).min(10.0 / kappa)];
+            let mut counts = [0u32; 4];
+            let mut positive_side = 0u32;
             for _ in 0..n {
                 let w = l.sample(Vec2::new(rng.next_f32(), rng.next_f32()));
                 assert!((w.length() - 1.0).abs() < 1e-4);
-                // Narrow lobes: check the density by its mass inside a cone instead.
-                if kappa > 100.0 {
-                    hits += (1.0 - w.dot(mu) < 1.0 / kappa) as u32;
-                } else {
-                    sum += ((1.0 + w.z) * (1.0 + w.z) / (4.0 * PI) / l.pdf(w)) as f64;
+                let t = 0.5 * (w - mu).length_squared();
+                for (c, &tk) in counts.iter_mut().zip(&ts) {
+                    *c += (t < tk) as u32;
                 }
+                positive_side += (w.dot(a) > 0.0) as u32;
             }
-            if kappa > 100.0 {
-                // P(1 - cos < 1 / kappa) = 1 - e^-1 for a narrow vMF.
-                let share = hits as f32 / n as f32;
-                assert!((share - (1.0 - (-1.0_f32).exp())).abs() < 0.005, "{share}");
-                // And the density integrates to 1 over that cone: kappa/(2 pi) e^-kappa t 2 pi dt.
-                let mass = 1.0 - (-1.0_f32).exp();
-                let got: f32 = (0..1000)
+            for (c, &t) in counts.iter().zip(&ts) {
+                let expected = (1.0 - (-kappa * t).exp()) / (1.0 - (-2.0 * kappa).exp());
+                let share = *c as f32 / n as f32;
+                assert!(
+                    (share - expected).abs() < 0.005,
+                    "kappa {kappa}, t {t}: {share} vs {expected}"
+                );
+            }
+            let half = positive_side as f32 / n as f32;
+            assert!((half - 0.5).abs() < 0.005, "kappa {kappa}: azimuth {half}");
+            // The density's integral over the sphere, d omega = 2 pi dt in t = 1 - cos.
+            let steps = 20_000;
+            let (b, _) = mu.any_orthonormal_pair();
+            let total: f32 = (0..steps)
+                .map(|i| {
+                    let t = 2.0 * (i as f32 + 0.5) / steps as f32;
+                    let w = (mu * (1.0 - t) + b * (t * (2.0 - t)).sqrt()).normalize();
+                    l.pdf(w) * 2.0 * PI * 2.0 / steps as f32
+                })
+                .sum();
+            // The narrowest lobe: integrate over its own scale.
+            let total = if kappa > 100.0 {
+                (0..steps)
                     .map(|i| {
-                        let t = (i as f32 + 0.5) / 1000.0 / kappa;
-                        let w = (mu * (1.0 - t) + mu.any_orthonormal_vector() * (t * (2.0 - t)).sqrt()).normalize();
-                        l.pdf(w) * 2.0 * PI / (1000.0 * kappa)
+                        let t = 20.0 / kappa * (i as f32 + 0.5) / steps as f32;
+                        let w = (mu * (1.0 - t) + b * (t * (2.0 - t)).sqrt()).normalize();
+                        l.pdf(w) * 2.0 * PI * 20.0 / kappa / steps as f32
                     })
-                    .sum();
-                assert!((got - mass).abs() < 0.01, "{got} vs {mass}");
+                    .sum()
             } else {
-                let mean = sum / n as f64;
-                assert!((mean - exact).abs() < 0.01 * exact, "kappa {kappa}: {mean} vs {exact}");
-            }
+                total
+            };
+            assert!(
+                (total - 1.0).abs() < 0.01,
+                "kappa {kappa}: the density integrates to {total}"
+            );
         }
     }
 }

@@ -5,7 +5,7 @@ Run by tools/compare/mitsuba_dielectric.sh (which installs the pinned Mitsuba 3.
 and picks the llvm_ad_rgb or scalar_rgb variant):
 
     python tools/compare/mitsuba_dielectric.py VARIANT [--shape sphere|torus] [--eta 1.3]
-        [--roughness 0] [--light spheres|rect|env] [--size 96] [--spp 16384] [--passes 8]
+        [--roughness 0] [--translucent-roughness R] [--light spheres|rect|env] [--size 96] [--spp 16384] [--passes 8]
         [--translucent-spp 16] [--reference-spp 256] [--light-path straight|refracted|exact]
         [--mitsuba-term direct|refractions|all] [--reuse] [--out DIR]
 
@@ -87,10 +87,14 @@ floor of that RMS is printed beside it: Mitsuba's relative standard error per bl
 combined with translucent's, which is estimated in the same way from two renders of different
 seeds.
 
-Roughness: translucent's boundary transmits as a smooth dielectric at any `roughness` (its GGX
-lobe is only the reflected highlight, `surface` layer), so its `single` layer does not depend on
-roughness; Mitsuba's `roughdielectric` spreads the transmission too. At `--roughness 0.3` the
-figures measure that difference of model, not an error of the light connection.
+Roughness: translucent transmits through a rough boundary (`roughness > 0`, `eta != 1`) by the
+GGX rough dielectric, on the camera side (a sampled microfacet normal) and the light side (the
+rough connection, src/integrator/rough_connection.rs), the model of Mitsuba's `roughdielectric`
+(GGX, alpha = roughness^2). Before issue 22's rough boundaries it transmitted as a smooth
+dielectric at any roughness (its `single` layer did not depend on roughness);
+`--translucent-roughness 0` renders translucent's smooth boundary against Mitsuba's rough one,
+the figure of that model (translucent's `name` then ends in `-tr0.0`; Mitsuba's passes are
+shared).
 
 Units: both renderers take radiance in W/(sr square unit) for sphere and rectangle lights and
 the environment map; the sphere light is an `area` emitter on a `sphere` shape, the rectangle
@@ -127,6 +131,8 @@ def parse_args():
     p.add_argument("--shape", choices=("sphere", "torus", "torus-smooth"), default="sphere")
     p.add_argument("--eta", type=float, default=1.3)
     p.add_argument("--roughness", type=float, default=0.0)
+    p.add_argument("--translucent-roughness", type=float, default=None,
+                   help="translucent's roughness, if not --roughness (0: a smooth boundary against Mitsuba's rough one)")
     p.add_argument("--light", choices=("spheres", "rect", "env"), default="spheres")
     p.add_argument("--size", type=int, default=96)
     p.add_argument("--spp", type=int, default=16384, help="Mitsuba samples per pixel, all passes")
@@ -227,7 +233,7 @@ def translucent_toml(a, obj_path, env_path, seed, spp):
     else:
         lines += ["[[lights]]", 'type = "environment"', f'map = "{os.path.basename(env_path)}"', ""]
     lines += ["[materials.m]", 'type = "translucent"', f"sigma_t = {[SIGMA_T] * 3}",
-              f"albedo = {[ALBEDO] * 3}", f"g = {G}", f"eta = {a.eta}", f"roughness = {a.roughness}", ""]
+              f"albedo = {[ALBEDO] * 3}", f"g = {G}", f"eta = {a.eta}", f"roughness = {a.translucent_roughness}", ""]
     lines += ["[[objects]]"]
     if a.shape == "sphere":
         lines += ['type = "sphere"', "radius = 1.0"]
@@ -430,12 +436,16 @@ def compare(label, t_imgs, m_img, m_se_rel, mask):
 
 def main():
     a = parse_args()
+    if a.translucent_roughness is None:
+        a.translucent_roughness = a.roughness
     if os.environ.get("MITSUBA_THREADS"):
         dr.set_thread_count(int(os.environ["MITSUBA_THREADS"]))
     mi.set_variant(a.variant)
     CAMERA["position"] = (0.0, 0.0, CAMERA_Z[a.shape])
     os.makedirs(a.out, exist_ok=True)
     name = f"{a.shape}-eta{a.eta}-r{a.roughness}-{a.light}-{a.light_path or 'default'}"
+    if a.translucent_roughness != a.roughness:
+        name += f"-tr{a.translucent_roughness}"
     obj_path = os.path.join(a.out, f"{a.shape}_turned.obj")
     env_path = os.path.join(a.out, "dielectric_env.exr")
     if a.shape != "sphere":
