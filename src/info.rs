@@ -126,11 +126,13 @@ fn write_info(loaded: &LoadedScene) -> Result<String, TextError> {
         if o.medium()
             .is_some_and(|m| crate::integrator::rough_connection::rough_for(scene, i, m))
         {
-            writeln!(
-                out,
-                "#   light caches         object {i}: none, every light marched: the connection through a rough \
-                 refractive boundary (roughness > 0) is not cached"
-            )?;
+            for l in 0..scene.lights.len() {
+                writeln!(
+                    out,
+                    "#   light caches         object {i}, light {l}: marched: the connection through a rough \
+                     refractive boundary (roughness > 0) is not cached"
+                )?;
+            }
             continue;
         }
         let res = scene.settings.light_cache_resolution;

@@ -9,7 +9,9 @@
 //!   weight `3 e_c` (the reference's hero estimator, [`super::reference`]'s docs say why).
 //! - **Boundary from inside**: Fresnel reflection with probability `F` (total internal
 //!   reflection included), else the path leaves and ends: light that leaves the object is not
-//!   the cache's (the reference's `"connect"` model).
+//!   the cache's (the reference's `"connect"` model). A rough refractive boundary samples its
+//!   rough BSDF instead ([`super::rough_crossing`]), and its direct light is
+//!   [`super::rough_connection`]'s estimate (no MIS; no light caches there).
 //! - **Scattering**: `beta *= sigma_s c(y) / (mu P_real)` (the albedo), then the direct light
 //!   in-scattered at `y` toward `-dir` for every light, added to that light's sum: through
 //!   the object's light cache where it has one (a delta light's `(D, B)` grid, interpolated
@@ -33,12 +35,15 @@ use super::fast::CachedLight;
 use super::light_connection::{deliver, Delivery, Marched};
 use super::light_groups::LightGroups;
 use super::reference::{phase_sampled_lights, PathState};
+use super::rough_connection::{in_scattered, rough_for};
+use super::rough_crossing::sample_crossing;
 use super::shading::boundary_normal;
 use crate::field::ScalarField;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
 use crate::medium::fresnel::{fr_dielectric, reflect};
 use crate::medium::phase::{hg, sample_hg};
+use crate::medium::rough_dielectric::RoughDielectric;
 use crate::medium::Medium;
 use crate::spectrum::Rgb;
 
@@ -114,6 +119,20 @@ impl<D: ScalarField> Walk<'_, D> {
                     reflections += 1;
                     if reflections > scene.settings.max_depth {
                         return;
+                    }
+                }
+                let rough = RoughDielectric::of(m);
+                if rough.is_rough() {
+                    // The rough BSDF's reflection, or the path leaves (`rough_crossing`).
+                    let uc = ctx.rng.next_f32();
+                    match sample_crossing(ctx, rough, dir, n_out, exit.ns.normalize(), uc) {
+                        Some((w, weight, true)) => {
+                            beta *= weight;
+                            dir = w.normalize();
+                            start = offset_origin(q, n_out, dir);
+                            continue;
+                        }
+                        _ => return,
                     }
                 }
                 let e = boundary_normal(dir, -n_out, -exit.ns.normalize(), 1.0 / m.eta());
@@ -214,6 +233,10 @@ impl<D: ScalarField> Walk<'_, D> {
                 let Some(ls) = l.sample(y, u) else {
                     return Rgb::ZERO;
                 };
+                if rough_for(ctx.scene, self.object, m) {
+                    // The rough connection, phase included, no MIS (module docs).
+                    return in_scattered(ctx, self.object, m, y, wo, l, &ls, u, &mut inside);
+                }
                 let d = deliver(ctx, self.object, m, y, l, &ls, u, &mut inside);
                 if l.is_delta() {
                     return phase(d);

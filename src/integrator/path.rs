@@ -10,6 +10,10 @@
 //! through the scene, so objects behind a thin translucent object show through it. Choosing
 //! between the two with probability `F` keeps one path per sample and is unbiased.
 //!
+//! At a rough refractive boundary (`roughness > 0`, `eta != 1`) the transmitted part refracts
+//! about a sampled microfacet normal and the exit samples the whole rough BSDF
+//! ([`super::rough_crossing`]); the reflected part keeps the smooth split.
+//!
 //! Where the material asks for the dipole, the entry point also emits the diffuse multiple
 //! scattering `F_t(eta, w_o) / pi * M(x_o)` from the scene's irradiance cloud
 //! ([`super::dipole_points`]) into the `multiple` layer; it consumes no random numbers.

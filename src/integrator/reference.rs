@@ -8,6 +8,11 @@
 //!   [`super::shading::boundary_normal`] allows it, and shadow rays' exit cosine
 //!   [`super::shading::crossing_cos`], exactly as the fast path does on smooth meshes. Highlights and opaque surfaces use the fast path's
 //!   [`super::surface`] functions, so the `surface` and `other` layers mean the same thing.
+//!   A rough refractive boundary (`roughness > 0`, `eta != 1`) is crossed by its rough
+//!   dielectric BSDF instead ([`super::rough_crossing`]): from outside the refraction (chosen
+//!   with the smooth `1 - F`, which the weight divides out) goes through a sampled microfacet
+//!   normal, from inside the whole BSDF is sampled; light reaches a scattering point behind it
+//!   by [`super::rough_connection`] (no MIS with the phase-sampled half there).
 //!   The camera ray, and the path reflected off a smooth boundary (roughness 0, which has no
 //!   highlight), see the area lights they meet; after a rough boundary's reflection the
 //!   highlight stands for them ([`super::surface::mirror_sees_area_lights`]).

@@ -16,8 +16,10 @@
 //!   sigma^2`, `sigma^2 = alpha^2 + (theta_L / eta)^2` (`alpha = roughness^2`, `theta_L` the
 //!   light's angular radius from `x`), mixed with HG phase sampling, whose density is
 //!   positive in every direction, so `q` covers every exit the GGX tails reach (and the
-//!   other Snell solutions); without a Fermat direction (none found, an environment light)
-//!   `q` is the phase function alone;
+//!   other Snell solutions); an environment light's lobe is centred on the Fermat direction
+//!   toward its own sample from `x` (drawn with the same light value `u` as the exit's
+//!   sample below: for every `u` the mixture still covers every direction, so the estimator
+//!   stays unbiased); without a Fermat direction (none found) `q` is the phase function alone;
 //! - `x_e` where the ray from `x` along `w` leaves the object, `T_in` the medium's
 //!   transmittance along it ([`InsideTransmittance`]: the march, or ratio tracking);
 //! - `w_l`, `E_l = L / p` (area lights) or `I / r^2`, `y`: the light's own sample from `x_e`
@@ -103,14 +105,18 @@ fn angular_radius(light: &Light, x: Vec3) -> f32 {
 }
 
 /// The vMF lobe of the mixture at `x` for `light` (module docs): centred on the smooth exact
-/// path's inside direction to the light's centre; `None` without one.
-pub fn lobe_at(shape: &Shape, x: Vec3, b: RoughDielectric, light: &Light) -> Option<Lobe> {
+/// path's inside direction to the light's centre (the environment: to the direction of its
+/// sample `ls` from `x`); `None` without one.
+pub fn lobe_at(shape: &Shape, x: Vec3, b: RoughDielectric, light: &Light, ls: &LightSample) -> Option<Lobe> {
     let target = match light {
         Light::Point { position, .. } => Target::Point(*position),
         Light::Directional { to_light, .. } => Target::Direction(*to_light),
         Light::Sphere { centre, .. } => Target::Point(*centre),
         Light::Rect { rect, .. } => Target::Point(rect.centre()),
-        Light::Environment(_) => return None,
+        // The environment's own sample from `x` (drawn with the value `u` the exit's sample
+        // reuses): unbiased all the same, since for every `u` the mixture covers every
+        // direction, and it finds a sun that a centre-less phase sample would rarely meet.
+        Light::Environment(_) => Target::Direction(ls.wi),
     };
     let path = *refracted_paths(shape, x, b.eta, target).iter().next()?;
     let alpha = ggx_alpha(b.roughness);
@@ -146,7 +152,7 @@ pub fn in_scattered<E: InsideTransmittance>(
         }
     }
     let b = RoughDielectric::of(m);
-    let lobe = lobe_at(shape, x, b, light);
+    let lobe = lobe_at(shape, x, b, light, ls);
     let uc = ctx.rng.next_f32();
     let ud = Vec2::new(ctx.rng.next_f32(), ctx.rng.next_f32());
     let w = match lobe {
@@ -248,7 +254,8 @@ mod tests {
             let l = Lobe { mu, kappa };
             let mut rng = Pcg32::new(1, 4);
             let n = 200_000;
-            let ts = [0.1 / kappa, 1.0 / kappa, 3.0 / kappa, (2.0_f32).min(10.0 / kappa)];
+            // Thresholds in t = 1 - cos, which ends at 2 (the opposite direction).
+            let ts = [0.1 / kappa, 1.0 / kappa, 3.0 / kappa, 10.0 / kappa].map(|t: f32| t.min(2.0));
             let mut counts = [0u32; 4];
             let mut positive_side = 0u32;
             for _ in 0..n {

@@ -43,7 +43,8 @@
 //! transmittance between consecutive samples is integrated with the trapezoid rule. What a
 //! light delivers to each scattering point, of either set, is the shared light connection
 //! ([`super::light_connection`]), here with the march's inside estimate, or the light cache
-//! looked up at that point. An area light with an SH light cache ([`super::sh_light_cache`])
+//! looked up at that point; behind a rough refractive boundary it is
+//! [`super::rough_connection`]'s estimate (phase included), never a cache. An area light with an SH light cache ([`super::sh_light_cache`])
 //! instead adds, at each stratum point, the stratum's weight times the cache's
 //! phase-convolved incident radiance `int p L_i dw`: no shadow ray and no equiangular points
 //! (its strata weights are then the plain ones). Each light's part of `L` also goes to its light group

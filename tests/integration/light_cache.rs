@@ -401,6 +401,10 @@ fn sphere_lights_are_marched_beside_cached_point_lights() {
          [[lights]]\ntype = \"point\"            # key light",
     );
     assert_ne!(src, DEFAULT_SCENE);
+    // A smooth boundary: a rough one has no light caches (its lights are all marched).
+    let smooth = src.replace("roughness = 0.25", "roughness = 0.0");
+    assert_ne!(smooth, src);
+    let src = smooth;
     let dir = tempfile::tempdir().unwrap();
     let scene = parse_scene("test.toml", &src).unwrap_or_else(|e| panic!("{e}")).scene;
     assert!(matches!(scene.lights[0], translucent::light::Light::Sphere { .. }));

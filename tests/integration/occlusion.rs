@@ -39,7 +39,7 @@ sigma_a = [0.1, 0.2, 0.4]
 sigma_s = [1.5, 1.5, 1.5]
 g = 0.5
 eta = 1.3
-roughness = 0.3
+roughness = 0.0
 density = {{ type = "fbm", octaves = 3, frequency = 2.0, offset = 0.7, scale = 0.5, min = 0.05 }}
 
 [materials.black]

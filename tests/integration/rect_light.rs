@@ -357,6 +357,7 @@ fn one_scattering_event_agrees_with_single_scattering_under_a_rect_light() {
 fn rect_lights_are_marched_beside_a_cached_point_light() {
     let lights = "[[lights]]\ntype = \"rect\"\nposition = [0, 2.5, 0]\nedge_u = [1, 0, 0]\nedge_v = [0, 0, 1]\n\
                   power = [30, 30, 30]\n[[lights]]\ntype = \"point\"\nposition = [2, 2, 2]\nintensity = [5, 5, 5]\n";
+    // A smooth boundary: a rough one has no light caches (its lights are all marched).
     let src = scene_src(lights, "position = [0, 0, 4]\nlook_at = [0, 0, 0]").replace("g = 0.2", "g = 0.8");
     let scene = parse_scene("t.toml", &src).unwrap_or_else(|e| panic!("{e}")).scene;
     // edge_u x edge_v = x cross z = -y: the panel faces down onto the sphere.

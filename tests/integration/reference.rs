@@ -134,7 +134,11 @@ fn white_furnace_conserves_energy() {
     // too low (tried by hand), this test fails.
     let fbm = "density = { type = \"fbm\", octaves = 4, frequency = 2.0, seed = 5, offset = 0.9, scale = 1.0, min = 0.05, max = 1.5 }";
     for (eta, g) in [(1.0, 0.6), (1.3, -0.3)] {
-        let material = format!("sigma_s = [1.0, 2.5, 5.0]\nsigma_a = [0.0, 0.0, 0.0]\ng = {g}\neta = {eta}\n{fbm}");
+        // A smooth boundary: a rough one's single-scattering microfacet BSDF loses a little
+        // energy by itself (the GGX white furnace of `medium::rough_dielectric`'s tests).
+        let material = format!(
+            "sigma_s = [1.0, 2.5, 5.0]\nsigma_a = [0.0, 0.0, 0.0]\ng = {g}\neta = {eta}\nroughness = 0.0\n{fbm}"
+        );
         // max_depth bounds boundary events before the first scattering event (as in the
         // fast path); at its largest, the unscattered paths it ends carry F^64 of the energy.
         let scene = sphere_scene(&material, "spp = 1\nmax_depth = 64", "", 30.0, 4);

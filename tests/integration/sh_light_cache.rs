@@ -33,7 +33,7 @@ fn scene_at(light: &str, g: f32, light_samples: u32, spp: u32, res: u32) -> Scen
     let src = format!(
         "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 32\nresolution = [16, 16]\n\
          [render]\nlight_path = \"straight\"\nseed = 5\nspp = {spp}\nview_step = 0.05\nshadow_step = 0.05\nlight_cache_resolution = {res}\nlight_samples = {light_samples}\n\
-         {light}\n[materials.m]\ntype = \"translucent\"\nsigma_s = [1.5, 1.0, 0.6]\nsigma_a = [0.3, 0.5, 0.9]\ng = {g}\neta = 1.3\n\
+         {light}\n[materials.m]\ntype = \"translucent\"\nsigma_s = [1.5, 1.0, 0.6]\nsigma_a = [0.3, 0.5, 0.9]\ng = {g}\neta = 1.3\nroughness = 0.0\n\
          [[objects]]\ntype = \"sphere\"\ncentre = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n"
     );
     parse_scene("t.toml", &src).unwrap_or_else(|e| panic!("{e}")).scene
@@ -356,7 +356,7 @@ fn a_dense_medium_is_marched_because_its_voxels_are_optically_thick() {
             "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 32\nresolution = [16, 16]\n\
              [render]\nlight_path = \"straight\"\nseed = 5\nspp = {spp}\nview_step = 0.005\nshadow_step = 0.005\nlight_cache_resolution = 32\n\
              light_samples = {light_samples}\n{WIDE}\n[materials.m]\ntype = \"translucent\"\nsigma_s = [15.0, 10.0, 6.0]\n\
-             sigma_a = [3.0, 5.0, 9.0]\ng = 0\neta = 1.3\n[[objects]]\ntype = \"sphere\"\ncentre = [0, 0, 0]\nradius = 1\n\
+             sigma_a = [3.0, 5.0, 9.0]\ng = 0\neta = 1.3\nroughness = 0.0\n[[objects]]\ntype = \"sphere\"\ncentre = [0, 0, 0]\nradius = 1\n\
              material = \"m\"\n"
         );
         parse_scene("t.toml", &src).unwrap_or_else(|e| panic!("{e}")).scene

@@ -48,10 +48,12 @@ fn sampled_irradiance_matches_the_closed_form() {
 }
 
 /// An 8 x 8 image of a unit translucent sphere at the origin under `light`, from `camera`.
+/// (A smooth boundary: these tests check sphere lights and their caches, which a rough
+/// boundary's transmission and its marched connection would only make noisier.)
 pub(crate) fn scene_src(light: &str, camera: &str) -> String {
     format!(
         "[camera]\n{camera}\nfov = 30\nresolution = [8, 8]\n[render]\nseed = 3\nspp = 4\nview_step = 0.05\nshadow_step = 0.05\n\
-         {light}\n[materials.m]\ntype = \"translucent\"\nsigma_s = [1.5, 1.0, 0.6]\nsigma_a = [0.3, 0.5, 0.9]\ng = 0.2\neta = 1.3\n\
+         {light}\n[materials.m]\ntype = \"translucent\"\nsigma_s = [1.5, 1.0, 0.6]\nsigma_a = [0.3, 0.5, 0.9]\ng = 0.2\neta = 1.3\nroughness = 0.0\n\
          [[objects]]\ntype = \"sphere\"\ncentre = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n"
     )
 }
