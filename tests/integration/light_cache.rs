@@ -148,7 +148,16 @@ fn a_translucent_coloured_occluder() {
 /// across the medium (the lensed light's fold caustic inside the sphere besides).
 #[test]
 fn the_exact_connection_cached_matches_marched() {
-    let exact = |src: &str| src.replace("light_path = \"refracted\"", "light_path = \"exact\"");
+    // Smooth boundaries: a rough one has no light caches (its connection is marched), and the
+    // comparison would be of the march with itself.
+    let exact = |src: &str| {
+        let s = src.replace("light_path = \"refracted\"", "light_path = \"exact\"");
+        let smooth = s
+            .replace("roughness = 0.25", "roughness = 0.0")
+            .replace("roughness = 0.3", "roughness = 0.0");
+        assert_ne!(smooth, s, "a roughness line to replace");
+        smooth
+    };
     let default = exact(DEFAULT_SCENE);
     assert!(default.contains("light_path = \"exact\""));
     assert_close("default scene, exact connection", &default);
