@@ -160,3 +160,99 @@ fn fresnel_inside_is_continuous_and_total_past_the_critical_angle() {
         assert!((fresnel_inside(c, eta) - r).abs() < 1e-5, "{c}");
     }
 }
+
+/// The radiance leaving a uniformly lit half-space along the normal, outside, per unit entered
+/// flux, of the light scattered twice or more, by a collision estimator independent of the exit
+/// tally: the source function toward the normal, `w p e^(-z)` (isotropic `p = 1 / (4 pi)`),
+/// summed over the collisions of order >= 2 of the pencil beam's paths (their lateral offsets
+/// integrate the uniform light), then `(1 - F(1)) / eta^2` across the boundary. Mean and
+/// standard error.
+fn head_on_multiple_radiance(m: HalfSpace, paths: u64, seed: u64) -> (f64, f64) {
+    assert_eq!(m.g, 0.0, "isotropic only");
+    let mut rng = Pcg32::new(seed, 29);
+    let (mut s1, mut s2) = (0.0, 0.0);
+    for _ in 0..paths {
+        let (mut z, mut dz, mut w, mut order, mut acc) = (0.0f64, 1.0f64, 1.0f64, 0u32, 0.0f64);
+        while w > 0.0 {
+            let s = -uniform(&mut rng).ln();
+            if z + s * dz < 0.0 {
+                // At the boundary: the transmitted part leaves, the reflected part goes on.
+                w *= fresnel_inside(-dz, m.eta);
+                (z, dz) = (0.0, -dz);
+            } else {
+                z += s * dz;
+                order += 1;
+                if order >= 2 {
+                    acc += w * m.albedo / (4.0 * std::f64::consts::PI) * (-z).exp();
+                }
+                w *= m.albedo;
+                dz = 1.0 - 2.0 * uniform(&mut rng);
+            }
+            if w < 0.01 {
+                w = if uniform(&mut rng) < 0.1 { w * 10.0 } else { 0.0 };
+            }
+        }
+        s1 += acc;
+        s2 += acc * acc;
+    }
+    let n = paths as f64;
+    let (mean, var) = (s1 / n, (s2 / n - (s1 / n).powi(2)).max(0.0));
+    let f = (1.0 - fresnel_inside(1.0, m.eta)) / (m.eta * m.eta);
+    (mean * f, (var / n).sqrt() * f)
+}
+
+/// The collision estimator is exact: at eta 1 Chandrasekhar's head-on `w (H(1)^2 - 1) / (8 pi)`
+/// within 3 standard errors. At eta 1.3 the table's most normal exit bin (the cosine-weighted
+/// average over 15/16 to 1, about 1.3 % above the value at 1, as at eta 1) is within 3 % of it:
+/// the table's exit radiance is the half-space's (docs/dipole.md, "The eta 1.3 gap").
+#[test]
+fn collision_estimate_of_the_head_on_radiance_matches_chandrasekhar_and_the_table() {
+    use crate::medium::chandrasekhar::normal_exit_multiple_radiance;
+    use crate::medium::profile_table::embedded;
+    for albedo in [0.3, 0.9] {
+        let (l, se) = head_on_multiple_radiance(
+            HalfSpace {
+                albedo,
+                g: 0.0,
+                eta: 1.0,
+            },
+            20_000,
+            3,
+        );
+        let exact = normal_exit_multiple_radiance(albedo);
+        assert!((l - exact).abs() < 3.0 * se, "albedo {albedo}: {l} +- {se} vs {exact}");
+    }
+    let t = embedded();
+    let e = t.eta_index(1.3).unwrap();
+    for i in [5, 20, 40] {
+        let albedo = t.albedos[i];
+        let (l, se) = head_on_multiple_radiance(
+            HalfSpace {
+                albedo,
+                g: 0.0,
+                eta: 1.3,
+            },
+            20_000,
+            5,
+        );
+        let bin = t.rows_of(e)[i].exit[EXIT_BINS - 1] as f64;
+        assert!(se < 0.01 * l, "albedo {albedo}: {l} +- {se}");
+        assert!(
+            (bin / l - 1.0).abs() < 0.03,
+            "albedo {albedo}: table {bin} vs {l} +- {se}"
+        );
+    }
+}
+
+/// The head-on values docs/dipole.md quotes: `cargo test --release --lib
+/// half_space_mc::tests::head_on_table -- --ignored --nocapture`.
+#[test]
+#[ignore = "measurement for docs/dipole.md; run with --ignored --nocapture"]
+fn head_on_table() {
+    for eta in [1.0, 1.3] {
+        for albedo in [0.3, 0.5, 0.7, 0.9, 0.95, 0.99] {
+            let (l, se) = head_on_multiple_radiance(HalfSpace { albedo, g: 0.0, eta }, 400_000, 11);
+            println!("eta {eta} albedo {albedo}: head-on multiple radiance {l:.5} +- {se:.5} per unit entered flux");
+        }
+    }
+}

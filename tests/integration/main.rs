@@ -40,6 +40,7 @@ mod scene_identity;
 mod sh_light_cache;
 mod smooth_reflection;
 mod sphere_light;
+mod tabulated;
 mod tiles;
 mod tracking_scenes;
 mod util;

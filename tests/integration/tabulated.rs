@@ -1,0 +1,257 @@
+//! Issue 29, the tabulated diffusion profile against the Monte Carlo reference
+//! (`integrator::reference`) on slab-like spheres: the `multiple` layer's image mean per albedo
+//! and boundary index, and the scene geometry that makes the comparison a half-space one.
+//!
+//! Set-up (docs/dipole.md, "Dipole vs Monte Carlo reference"): a unit sphere, `g = 0`, lit
+//! head-on by a directional light of irradiance 1, seen from the light's side through a narrow
+//! field of view (the central part of the lit face), the reference's scattering events `>= 2`
+//! in the `multiple` layer, the fast path's profile sum in the same layer. The sphere's optical
+//! radius is `sigma_t` (the sphere has radius 1); `light_path` is the scene key of the light
+//! connection (docs/scene-format.md).
+
+use translucent::prepare::Prepared;
+use translucent::spectrum::Rgb;
+use translucent::stats::Stats;
+
+use crate::reference::{block_stats, reference_sample, sphere_scene};
+
+/// A slab-like sphere's set-up.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Slab {
+    /// Extinction, so also the sphere's radius in mean free paths.
+    pub sigma_t: f32,
+    /// Irradiance points of the fast path.
+    pub points: u32,
+    /// `[render] light_path`: `"exact"` (the default, refracted paths through the curved
+    /// boundary) or `"straight"`.
+    pub light_path: &'static str,
+    /// Camera field of view, degrees (the camera is 3 units from the lit pole).
+    pub fov: f32,
+    /// Reference samples per pixel.
+    pub spp: u32,
+}
+
+/// The docs' sphere: 20 mean free paths, 50 000 points, the exact light connection, 8 degrees.
+pub(crate) const DOCS: Slab = Slab {
+    sigma_t: 20.0,
+    points: 50_000,
+    light_path: "exact",
+    fov: 8.0,
+    spp: 256,
+};
+
+/// `(fast, reference, reference standard error)`: the `multiple` layer's image mean, channel 0,
+/// with the diffusion profile `model` (`dipole` or `tabulated`).
+pub(crate) fn multiple_means(model: &str, albedo: f32, eta: f32, slab: Slab) -> (f32, f32, f32) {
+    let sigma_s = slab.sigma_t * albedo;
+    let material = format!(
+        "sigma_s = [{sigma_s}, {sigma_s}, {sigma_s}]\nsigma_a = [{a}, {a}, {a}]\ng = 0.0\neta = {eta}\n\
+         multiple_scattering = \"{model}\"",
+        a = slab.sigma_t - sigma_s
+    );
+    let light = "[[lights]]\ntype = \"directional\"\ndirection = [0.0, 0.0, -1.0]\nirradiance = [1.0, 1.0, 1.0]";
+    let render = format!(
+        "spp = 1\ndipole_points = {}\nlight_path = \"{}\"",
+        slab.points, slab.light_path
+    );
+    let scene = sphere_scene(&material, &render, light, slab.fov, 16);
+    let prepared = Prepared::procedural(scene.clone());
+    let fast = block_stats(&scene, 1, |scene, x, y, rng| {
+        let ray = scene.camera.ray(x, y, rng.next_vec2());
+        prepared.trace(&ray, rng, &mut Stats::default()).multiple
+    });
+    let reference = block_stats(&scene, slab.spp, reference_sample(u32::MAX, |l| l.multiple));
+    let n = reference.len() as f32;
+    let f = fast.iter().map(|b| b.0.x).sum::<f32>() / n;
+    let r = reference.iter().map(|b| b.0.x).sum::<f32>() / n;
+    let se = reference.iter().map(|b| b.1.x * b.1.x).sum::<f32>().sqrt() / n;
+    (f, r, se)
+}
+
+/// The measurement behind docs/dipole.md's eta 1.3 finding: the same albedos on the docs'
+/// sphere with the exact and the straight light connection, and on a sphere of 100 mean free
+/// paths: `cargo test --release --test integration tabulated::lensing_table -- --ignored
+/// --nocapture`.
+#[test]
+#[ignore = "measurement for docs/dipole.md; run with --ignored --nocapture"]
+fn lensing_table() {
+    let setups = [
+        ("docs sphere, exact", DOCS),
+        (
+            "docs sphere, straight",
+            Slab {
+                light_path: "straight",
+                ..DOCS
+            },
+        ),
+        ("100 mfp, exact", SLAB),
+    ];
+    for eta in [1.0, 1.3] {
+        for albedo in [0.3, 0.5, 0.7, 0.9, 0.95, 0.99] {
+            for (name, slab) in setups {
+                let (t, r, se) = multiple_means("tabulated", albedo, eta, slab);
+                println!(
+                    "eta {eta} albedo {albedo} {name}: tabulated {t:.5}, reference {r:.5} +- {se:.5}, ratio {:.3}",
+                    t / r
+                );
+            }
+        }
+    }
+}
+
+/// A sphere of 100 mean free paths: slab-like at every tabulated index. On the docs' sphere of
+/// 20 the curved refractive boundary focuses the light and the view (a ball lens) by a few
+/// per cent at eta 1.3, which no half-space profile holds (docs/dipole.md, "The eta 1.3 gap").
+pub(crate) const SLAB: Slab = Slab {
+    sigma_t: 100.0,
+    points: 1_250_000,
+    ..DOCS
+};
+
+/// Issue 29's acceptance test: on the slab-like sphere the tabulated `multiple` layer's mean is
+/// within 3 % of the reference's at albedos 0.3 to 0.99, eta 1.0 and 1.3 (measured: 0.988 to
+/// 1.010, `lensing_table`), with the reference's standard error below 1 %.
+#[test]
+fn tabulated_multiple_layer_is_within_3_percent_of_the_reference() {
+    for eta in [1.0, 1.3] {
+        for albedo in [0.3, 0.5, 0.7, 0.9, 0.95, 0.99] {
+            let (t, r, se) = multiple_means("tabulated", albedo, eta, SLAB);
+            assert!(
+                se < 0.01 * r,
+                "eta {eta} albedo {albedo}: reference too noisy: {r} +- {se}"
+            );
+            assert!(
+                (t / r - 1.0).abs() < 0.03,
+                "eta {eta} albedo {albedo}: tabulated {t} / reference {r} = {}",
+                t / r
+            );
+        }
+    }
+}
+
+/// A square plate in the plane `z` with a square hole: outer half-width `outer`, hole
+/// half-width `hole`, as OBJ text (8 vertices, 8 triangles, facing up).
+fn plate_with_hole_obj(z: f32, outer: f32, hole: f32) -> String {
+    let mut s = String::new();
+    for h in [outer, hole] {
+        for (x, y) in [(-h, -h), (h, -h), (h, h), (-h, h)] {
+            s += &format!("v {x} {y} {z}\n");
+        }
+    }
+    for k in 0..4u32 {
+        let (o0, o1, i0, i1) = (1 + k, 1 + (k + 1) % 4, 5 + k, 5 + (k + 1) % 4);
+        s += &format!("f {o0} {o1} {i1}\nf {o0} {i1} {i0}\n");
+    }
+    s
+}
+
+/// Per radial bin (mean free paths from the pole, `edges`): the `multiple` layer's mean from
+/// the fast path with `model`, and the reference's with its standard error. The slab-like
+/// sphere is lit head-on by a directional light through a square hole 2 mean free paths wide
+/// in an opaque plate 40 mean free paths above the pole (a searchlight at normal incidence, the
+/// table's own illumination, convolved with the hole), seen from below the plate 18 degrees off
+/// the normal out to 10.5 mean free paths.
+pub(crate) fn radial_means(model: &str, albedo: f32, eta: f32, edges: &[f32], spp: u32) -> Vec<(f32, f32, f32)> {
+    let s = SLAB.sigma_t;
+    let sigma_s = s * albedo;
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("plate.obj"),
+        plate_with_hole_obj(1.0 + 40.0 / s, 1.5, 1.0 / s),
+    )
+    .unwrap();
+    let size = 48u32;
+    let cam = glam::Vec3::new(0.0, -10.0 / s, 1.0 + 30.0 / s);
+    let fov = 2.0 * (10.5 / s / cam.distance(glam::Vec3::Z)).atan().to_degrees();
+    let src = format!(
+        "[camera]\nposition = [{}, {}, {}]\nlook_at = [0.0, 0.0, 1.0]\nfov = {fov}\nresolution = [{size}, {size}]\n\n\
+         [render]\nseed = 3\nspp = 1\ndipole_points = {}\n\n\
+         [[lights]]\ntype = \"directional\"\ndirection = [0.0, 0.0, -1.0]\nirradiance = [1.0, 1.0, 1.0]\n\n\
+         [materials.m]\ntype = \"translucent\"\nsigma_s = [{sigma_s}, {sigma_s}, {sigma_s}]\n\
+         sigma_a = [{a}, {a}, {a}]\ng = 0.0\neta = {eta}\nmultiple_scattering = \"{model}\"\n\n\
+         [materials.plate]\ntype = \"diffuse\"\nalbedo = [0.0, 0.0, 0.0]\n\n\
+         [[objects]]\ntype = \"sphere\"\ncentre = [0.0, 0.0, 0.0]\nradius = 1.0\nmaterial = \"m\"\n\n\
+         [[objects]]\ntype = \"mesh\"\npath = \"plate.obj\"\nmaterial = \"plate\"\n",
+        cam.x,
+        cam.y,
+        cam.z,
+        SLAB.points,
+        a = s - sigma_s
+    );
+    let file = dir.path().join("s.toml").display().to_string();
+    let scene = translucent::scene::parse_scene(&file, &src)
+        .unwrap_or_else(|e| panic!("{e}"))
+        .scene;
+    let prepared = Prepared::procedural(scene.clone());
+    {
+        let clouds = translucent::integrator::dipole_points::build_clouds(&scene);
+        let c = clouds[0].as_ref().unwrap();
+        let flux: f64 = c.octree.points().iter().map(|p| p.power.x as f64).sum();
+        let ft = 1.0 - translucent::medium::fresnel::fr_dielectric(1.0, eta) as f64;
+        println!(
+            "spot flux of the points / exact: {}",
+            flux / (ft * (2.0 / s as f64).powi(2))
+        );
+    }
+    let bins = edges.len() - 1;
+    let mut acc = vec![(0.0f64, 0.0f64, 0.0f64, 0u32); bins];
+    let mut sample = reference_sample(u32::MAX, |l| l.multiple);
+    for y in 0..size {
+        for x in 0..size {
+            let centre = scene.camera.ray(x, y, glam::Vec2::splat(0.5));
+            // Where the pixel's centre ray meets the sphere, in mean free paths from the axis.
+            let (o, d) = (centre.o, centre.d);
+            let b = o.dot(d);
+            let t = -b - (b * b - (o.length_squared() - 1.0)).sqrt();
+            let r = (o + d * t).truncate().length() * s;
+            let Some(k) = (0..bins).find(|&k| r >= edges[k] && r < edges[k + 1]) else {
+                continue;
+            };
+            let mut rng = translucent::sampling::Pcg32::for_pixel(scene.settings.seed, x, y);
+            let ray = scene.camera.ray(x, y, rng.next_vec2());
+            let f = prepared.trace(&ray, &mut rng, &mut Stats::default()).multiple.x as f64;
+            let (mut m, mut m2) = (0.0f64, 0.0f64);
+            for _ in 0..spp {
+                let v = sample(&scene, x, y, &mut rng).x as f64;
+                m += v;
+                m2 += v * v;
+            }
+            let (mean, n) = (m / spp as f64, spp as f64);
+            let a = &mut acc[k];
+            a.0 += f;
+            a.1 += mean;
+            a.2 += (m2 / n - mean * mean).max(0.0) / (n - 1.0);
+            a.3 += 1;
+        }
+    }
+    acc.into_iter()
+        .map(|(f, r, var, n)| {
+            let n = n.max(1) as f64;
+            ((f / n) as f32, (r / n) as f32, (var.sqrt() / n) as f32)
+        })
+        .collect()
+}
+
+/// The radial profile (issue 29): per bin of the distance from the spot out to 10 mean free
+/// paths, the tabulated `multiple` layer against the reference's. Printed by `cargo test
+/// --release --test integration tabulated::radial_table -- --ignored --nocapture`.
+#[test]
+#[ignore = "measurement for docs/dipole.md; run with --ignored --nocapture"]
+fn radial_table() {
+    let edges = [0.0, 1.0, 2.0, 3.0, 4.5, 6.0, 8.0, 10.0];
+    for eta in [1.0, 1.3] {
+        for albedo in [0.9, 0.99] {
+            for (k, (t, r, se)) in radial_means("tabulated", albedo, eta, &edges, 256)
+                .into_iter()
+                .enumerate()
+            {
+                println!(
+                    "eta {eta} albedo {albedo} r {}..{} mfp: tabulated {t:.4e}, reference {r:.4e} +- {se:.1e}, ratio {:.3}",
+                    edges[k],
+                    edges[k + 1],
+                    t / r
+                );
+            }
+        }
+    }
+}
