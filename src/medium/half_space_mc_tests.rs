@@ -256,3 +256,56 @@ fn head_on_table() {
         }
     }
 }
+
+/// Whether the exit distribution is separable (the table assumes so): the multiply scattered
+/// radiance at exit cosines 0.97 and 0.91 over a cosine lobe's, for exits within 1, 1 to 3 and 3
+/// to 10 mean free paths of the entry and for all (eta 1, isotropic): `cargo test --release
+/// --lib half_space_mc::tests::exit_distribution_by_radius -- --ignored --nocapture`
+/// (docs/dipole.md, "The radial profile").
+#[test]
+#[ignore = "measurement for docs/dipole.md; run with --ignored --nocapture"]
+fn exit_distribution_by_radius() {
+    let groups = [(0.0, 1.0), (1.0, 3.0), (3.0, 10.0), (0.0, f64::INFINITY)];
+    for albedo in [0.95, 0.99] {
+        let mut rng = Pcg32::new(5, 1);
+        let mut t = [[0.0f64; EXIT_BINS]; 4];
+        for _ in 0..400_000 {
+            let (mut p, mut d, mut w, mut order) = ([0.0f64; 3], [0.0, 0.0, 1.0f64], 1.0f64, 0u32);
+            while w > 0.0 {
+                let s = -uniform(&mut rng).ln();
+                if p[2] + s * d[2] < 0.0 {
+                    let th = p[2] / -d[2];
+                    let r = (p[0] + th * d[0]).hypot(p[1] + th * d[1]);
+                    let bin = ((-d[2] * EXIT_BINS as f64) as usize).min(EXIT_BINS - 1);
+                    for (g, &(a, b)) in groups.iter().enumerate() {
+                        if order >= 2 && r >= a && r < b {
+                            t[g][bin] += w;
+                        }
+                    }
+                    break;
+                }
+                p = [p[0] + s * d[0], p[1] + s * d[1], p[2] + s * d[2]];
+                (w, order) = (w * albedo, order + 1);
+                d = deflect(
+                    d,
+                    hg_cos(0.0, uniform(&mut rng)),
+                    2.0 * std::f64::consts::PI * uniform(&mut rng),
+                );
+                if w < 0.01 {
+                    w = if uniform(&mut rng) < 0.1 { w * 10.0 } else { 0.0 };
+                }
+            }
+        }
+        for (g, row) in t.iter().enumerate() {
+            let flux: f64 = row.iter().sum();
+            let n = EXIT_BINS as f64;
+            let over_lobe = |k: usize| row[k] / ((((k + 1) as f64 / n).powi(2) - (k as f64 / n).powi(2)) * flux);
+            println!(
+                "albedo {albedo} r {:?} mfp: radiance / cosine lobe's at mu 0.97 {:.3}, 0.91 {:.3}",
+                groups[g],
+                over_lobe(EXIT_BINS - 1),
+                over_lobe(EXIT_BINS - 2)
+            );
+        }
+    }
+}

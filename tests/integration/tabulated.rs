@@ -146,8 +146,9 @@ fn plate_with_hole_obj(z: f32, outer: f32, hole: f32) -> String {
 }
 
 /// Per radial bin (mean free paths from the pole, `edges`): the `multiple` layer's mean from
-/// the fast path with `model`, and the reference's with its standard error. The slab-like
-/// sphere is lit head-on by a directional light through a square hole 2 mean free paths wide
+/// the fast path with `model`, and the reference's with its standard error; the flux of the
+/// fast path's lit points over the hole's exact flux is printed. The slab-like sphere (with 5
+/// million points, 40 of the slab's 1.25 million put 10.6 % too much flux in the hole) is lit head-on by a directional light through a square hole 2 mean free paths wide
 /// in an opaque plate 40 mean free paths above the pole (a searchlight at normal incidence, the
 /// table's own illumination, convolved with the hole), seen from below the plate 18 degrees off
 /// the normal out to 10.5 mean free paths.
@@ -165,7 +166,7 @@ pub(crate) fn radial_means(model: &str, albedo: f32, eta: f32, edges: &[f32], sp
     let fov = 2.0 * (10.5 / s / cam.distance(glam::Vec3::Z)).atan().to_degrees();
     let src = format!(
         "[camera]\nposition = [{}, {}, {}]\nlook_at = [0.0, 0.0, 1.0]\nfov = {fov}\nresolution = [{size}, {size}]\n\n\
-         [render]\nseed = 3\nspp = 1\ndipole_points = {}\n\n\
+         [render]\nseed = 3\nspp = 1\ndipole_points = 5000000\n\n\
          [[lights]]\ntype = \"directional\"\ndirection = [0.0, 0.0, -1.0]\nirradiance = [1.0, 1.0, 1.0]\n\n\
          [materials.m]\ntype = \"translucent\"\nsigma_s = [{sigma_s}, {sigma_s}, {sigma_s}]\n\
          sigma_a = [{a}, {a}, {a}]\ng = 0.0\neta = {eta}\nmultiple_scattering = \"{model}\"\n\n\
@@ -175,7 +176,6 @@ pub(crate) fn radial_means(model: &str, albedo: f32, eta: f32, edges: &[f32], sp
         cam.x,
         cam.y,
         cam.z,
-        SLAB.points,
         a = s - sigma_s
     );
     let file = dir.path().join("s.toml").display().to_string();
@@ -234,13 +234,15 @@ pub(crate) fn radial_means(model: &str, albedo: f32, eta: f32, edges: &[f32], sp
 
 /// The radial profile (issue 29): per bin of the distance from the spot out to 10 mean free
 /// paths, the tabulated `multiple` layer against the reference's. Printed by `cargo test
-/// --release --test integration tabulated::radial_table -- --ignored --nocapture`.
+/// --release --test integration tabulated::radial_table -- --ignored --nocapture` (115 s);
+/// docs/dipole.md, "The radial profile", gives the result (the issue's 5 % is not met, and this
+/// is a measurement, not an assertion, until the exit distribution depends on the radius).
 #[test]
 #[ignore = "measurement for docs/dipole.md; run with --ignored --nocapture"]
 fn radial_table() {
     let edges = [0.0, 1.0, 2.0, 3.0, 4.5, 6.0, 8.0, 10.0];
     for eta in [1.0, 1.3] {
-        for albedo in [0.9, 0.99] {
+        for albedo in [0.95, 0.99] {
             for (k, (t, r, se)) in radial_means("tabulated", albedo, eta, &edges, 256)
                 .into_iter()
                 .enumerate()
