@@ -92,19 +92,24 @@ impl TabulatedProfile {
             let a = (sigma_sp[ch] / sigma_tp[ch]).clamp(0.0, 1.0) as f64;
             alpha[ch] = a as f32;
             let (offset, w) = catmull_rom::weights(&t.albedos, a).expect("albedo in [0, 1]");
+            // Light scattered twice or more goes as albedo^2 near 0, where the grid's first
+            // step is 0.078: the spline runs through `X / rho^2` and multiplies back (else it
+            // is linear in albedo there, 3.3 times too bright at albedo 0.02, ketchup's blue).
+            let a2 = (a * a) as f32;
             for (k, wk) in w.iter().enumerate() {
                 let i = offset + k as isize;
                 if *wk == 0.0 || i < 0 || i as usize >= rows.len() {
                     continue;
                 }
                 let row = &rows[i as usize];
+                let per_a2 = |x: &dyn Fn(&super::profile_table::Row) -> f32| per_albedo_squared(t, rows, i as usize, x);
                 for j in 0..RADII {
-                    out.radial[ch][j] += (*wk * row.profile[j] as f64) as f32;
+                    out.radial[ch][j] += (*wk * per_a2(&|r| r.profile[j]) as f64) as f32 * a2;
                 }
                 total[ch] += (*wk * row.total.0 as f64) as f32;
-                multiple[ch] += (*wk * row.multiple.0 as f64) as f32;
+                multiple[ch] += (*wk * per_a2(&|r| r.multiple.0) as f64) as f32 * a2;
                 for k in 0..EXIT_BINS {
-                    out.exit[ch][k] += (*wk * row.exit[k] as f64) as f32;
+                    out.exit[ch][k] += (*wk * per_a2(&|r| r.exit[k]) as f64) as f32 * a2;
                 }
             }
             let norm = if multiple[ch] > 0.0 { c / multiple[ch] } else { 0.0 };
@@ -164,6 +169,22 @@ impl TabulatedProfile {
         let t = x - k as f32;
         Rgb::from_array([0, 1, 2].map(|c| self.exit[c][k] * (1.0 - t) + self.exit[c][k + 1] * t))
     }
+}
+
+/// `x(row i) / rho_i^2` of the table's albedo `rho_i` (multiply scattered quantities, which go
+/// as `rho^2` near 0); at `rho_0 = 0` the line through rows 1 and 2.
+fn per_albedo_squared(
+    t: &ProfileTable,
+    rows: &[super::profile_table::Row],
+    i: usize,
+    x: &dyn Fn(&super::profile_table::Row) -> f32,
+) -> f32 {
+    let at = |k: usize| x(&rows[k]) as f64 / (t.albedos[k] * t.albedos[k]);
+    if i > 0 {
+        return at(i) as f32;
+    }
+    let (a1, a2) = (t.albedos[1], t.albedos[2]);
+    (at(1) - (at(2) - at(1)) * a1 / (a2 - a1)) as f32
 }
 
 /// `(sigma_a, sigma_s')` per channel, inverse scene units, of a medium whose tabulated total
@@ -246,6 +267,28 @@ mod tests {
         let p = TabulatedProfile::new(Rgb::splat(0.01), Rgb::splat(0.99), 0.0, 1.0).unwrap();
         let head_on = p.exit_factor(1.0).x * std::f32::consts::PI;
         assert!(head_on > 1.0 && head_on < 1.15, "{head_on}");
+    }
+
+    /// Between the table's albedos the multiple reflectance is the half-space Monte Carlo's,
+    /// within 3 % and 3 standard errors, near albedo 0 too (where it goes as albedo^2 and the
+    /// grid's first step is 0.078: ketchup's blue is 0.02).
+    #[test]
+    fn multiple_reflectance_between_the_nodes_is_the_monte_carlos() {
+        use crate::medium::half_space_mc::{estimate, HalfSpace, RadialGrid};
+        for (k, albedo) in [0.02f32, 0.05, 0.5].into_iter().enumerate() {
+            let p = TabulatedProfile::new(Rgb::splat(1.0 - albedo), Rgb::splat(albedo), 0.0, 1.3).unwrap();
+            let m = HalfSpace {
+                albedo: albedo as f64,
+                g: 0.0,
+                eta: 1.3,
+            };
+            let (mc, se) = estimate(m, RadialGrid::PBRT, 8, 4000, 40 + k as u64).multiple;
+            let got = p.multiple.x as f64;
+            assert!(
+                (got - mc).abs() < 0.03 * mc + 3.0 * se,
+                "albedo {albedo}: table {got} vs Monte Carlo {mc} +- {se}"
+            );
+        }
     }
 
     #[test]

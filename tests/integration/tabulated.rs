@@ -49,12 +49,19 @@ pub(crate) fn multiple_means(model: &str, albedo: f32, eta: f32, slab: Slab) -> 
          multiple_scattering = \"{model}\"",
         a = slab.sigma_t - sigma_s
     );
+    let (f, r, se) = multiple_means_rgb(&material, slab);
+    (f.x, r.x, se.x)
+}
+
+/// [`multiple_means`] per channel for the material `material` (TOML body; `slab.sigma_t` is
+/// not used).
+pub(crate) fn multiple_means_rgb(material: &str, slab: Slab) -> (Rgb, Rgb, Rgb) {
     let light = "[[lights]]\ntype = \"directional\"\ndirection = [0.0, 0.0, -1.0]\nirradiance = [1.0, 1.0, 1.0]";
     let render = format!(
         "spp = 1\ndipole_points = {}\nlight_path = \"{}\"",
         slab.points, slab.light_path
     );
-    let scene = sphere_scene(&material, &render, light, slab.fov, 16);
+    let scene = sphere_scene(material, &render, light, slab.fov, 16);
     let prepared = Prepared::procedural(scene.clone());
     let fast = block_stats(&scene, 1, |scene, x, y, rng| {
         let ray = scene.camera.ray(x, y, rng.next_vec2());
@@ -62,10 +69,42 @@ pub(crate) fn multiple_means(model: &str, albedo: f32, eta: f32, slab: Slab) -> 
     });
     let reference = block_stats(&scene, slab.spp, reference_sample(u32::MAX, |l| l.multiple));
     let n = reference.len() as f32;
-    let f = fast.iter().map(|b| b.0.x).sum::<f32>() / n;
-    let r = reference.iter().map(|b| b.0.x).sum::<f32>() / n;
-    let se = reference.iter().map(|b| b.1.x * b.1.x).sum::<f32>().sqrt() / n;
+    let f = fast.iter().fold(Rgb::ZERO, |a, b| a + b.0) / n;
+    let r = reference.iter().fold(Rgb::ZERO, |a, b| a + b.0) / n;
+    let se = reference.iter().fold(Rgb::ZERO, |a, b| a + b.1 * b.1).powf(0.5) / n;
     (f, r, se)
+}
+
+/// The measured presets on slab-like spheres (docs/dipole.md, "The presets"): per preset the
+/// scale in millimetres per unit that makes the unit sphere `radius` reduced mean free paths
+/// across in its least extinct channel.
+pub(crate) const PRESETS: [(&str, f32); 4] = [
+    // skin1: sigma_t' 0.772 mm^-1 in red: 100 mean free paths.
+    ("skin1", 130.0),
+    // marble: 2.19 in red, albedo 0.999 (a diffusion length of 19): 300.
+    ("marble", 137.0),
+    // wholemilk: 2.55 in red, albedo 0.9996 (a diffusion length of 28): 1000.
+    ("wholemilk", 392.0),
+    // ketchup: 0.241 in red (albedo 0.75; green and blue 0.07 and 0.02): 50.
+    ("ketchup", 207.0),
+];
+
+/// Per preset and channel, tabulated / reference: `cargo test --release --test integration
+/// tabulated::presets_table -- --ignored --nocapture`.
+#[test]
+#[ignore = "measurement for docs/dipole.md; run with --ignored --nocapture"]
+fn presets_table() {
+    for (preset, scale) in PRESETS {
+        let slab = Slab {
+            points: 5_000_000,
+            ..DOCS
+        };
+        for model in ["tabulated", "dipole"] {
+            let material = format!("preset = \"{preset}\"\npreset_scale = {scale}\nmultiple_scattering = \"{model}\"");
+            let (f, r, se) = multiple_means_rgb(&material, slab);
+            println!("{preset} {model}: fast {f}, reference {r} +- {se}, ratio {}", f / r);
+        }
+    }
 }
 
 /// The measurement behind docs/dipole.md's eta 1.3 finding: the same albedos on the docs'
