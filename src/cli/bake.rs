@@ -258,7 +258,7 @@ pub fn print_light_report(r: &LightReport) -> std::io::Result<()> {
         thousands(r.file_bytes),
         thousands(r.memory_bytes as u64)
     );
-    if r.kind == LightCacheKind::Delta {
+    if matches!(r.kind, LightCacheKind::Delta | LightCacheKind::Sh { .. }) {
         let voxels = r.allocated_bricks as u64 * 512;
         outln!(
             "  computed       {} cells ({:.2} % of the allocated voxels) whose estimated interpolation error is above {:.0} %: lookups there compute the connection",

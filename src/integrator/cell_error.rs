@@ -105,6 +105,14 @@ impl CellFlags {
     /// exceeds `bound` (cells wholly in unevaluated background bricks are never flagged: no
     /// lookup reaches them).
     pub fn estimate(values: &SparseGrid<[f32; 4]>, sigma_t: Rgb, bound: f32) -> Self {
+        Self::from_cells(values, |i| cell_error(values, i, sigma_t) > bound)
+    }
+
+    /// The flags of the cells of `layout`'s grid (any grid of the cache: they share one
+    /// layout) for which `flagged` holds, asked only of cells not in an unevaluated background
+    /// brick. Rows in parallel; the result does not depend on the thread count.
+    pub fn from_cells(layout: &SparseGrid<[f32; 4]>, flagged: impl Fn(IVec3) -> bool + Sync) -> Self {
+        let values = layout;
         let min = values.index_min();
         let dims = values.voxel_dims();
         let (nx, ny) = (dims.x as usize, dims.y as usize);
@@ -117,7 +125,7 @@ impl CellFlags {
                 let mut words = vec![0u64; words_per_row];
                 for x in 0..nx {
                     let i = min + IVec3::new(x as i32, y, z);
-                    if !values.is_background_at(i) && cell_error(values, i, sigma_t) > bound {
+                    if !values.is_background_at(i) && flagged(i) {
                         words[x / 64] |= 1 << (x % 64);
                     }
                 }

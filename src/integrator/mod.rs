@@ -28,6 +28,7 @@ pub(crate) mod path;
 pub mod reference;
 mod reference_hit;
 pub mod refracted_path;
+pub mod sh_cell_error;
 pub mod sh_light_cache;
 pub(crate) mod shading;
 pub mod single_scatter;

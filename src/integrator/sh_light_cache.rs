@@ -58,6 +58,7 @@ use std::sync::Arc;
 
 use glam::{Vec2, Vec3, Vec4, Vec4Swizzles};
 
+use super::cell_error::CellFlags;
 use super::context::Context;
 use super::light_cache::voxel_value;
 use crate::field::grid::sparse::trilinear;
@@ -99,6 +100,10 @@ pub struct ShSettings {
     /// Largest optical depth across one voxel of the SH grid at the medium's densest for which
     /// a light is cached ([`MAX_VOXEL_OPTICAL_DEPTH`] by default).
     pub max_voxel_optical_depth: f32,
+    /// The estimated relative interpolation error of a cell ([`super::sh_cell_error`]) above
+    /// which its lookups march the light ([`super::light_cache::CELL_ERROR_BOUND`] by default;
+    /// infinite: never).
+    pub max_cell_error: f32,
 }
 
 impl Default for ShSettings {
@@ -111,6 +116,7 @@ impl Default for ShSettings {
             max_error: 0.05,
             max_resolution: 48,
             max_voxel_optical_depth: MAX_VOXEL_OPTICAL_DEPTH,
+            max_cell_error: super::light_cache::CELL_ERROR_BOUND,
         }
     }
 }
@@ -147,13 +153,42 @@ pub fn grids_for(order: u32) -> usize {
 pub struct ShLightCache {
     grids: Vec<Arc<SparseGrid<[f32; 4]>>>,
     order: u32,
+    /// The cells whose estimated interpolation error exceeds the bound
+    /// ([`super::sh_cell_error`]): lookups there march the light instead. Empty (none
+    /// flagged) unless [`ShLightCache::with_flags`] gave them.
+    flags: CellFlags,
 }
 
 impl ShLightCache {
     /// A cache of band `order` from its grids (`ShSettings::grids` of them, in part order).
     pub fn new(grids: Vec<Arc<SparseGrid<[f32; 4]>>>, order: u32) -> Self {
         debug_assert_eq!(grids.len(), (3 * coeff_count(order) + 1).div_ceil(4));
-        ShLightCache { grids, order }
+        ShLightCache {
+            grids,
+            order,
+            flags: CellFlags::default(),
+        }
+    }
+
+    /// The cache with the flags of the cells whose lookups march the light instead.
+    pub fn with_flags(mut self, flags: CellFlags) -> Self {
+        self.flags = flags;
+        self
+    }
+
+    /// The flags of the cells whose lookups march the light.
+    pub fn flags(&self) -> &CellFlags {
+        &self.flags
+    }
+
+    /// Whether a lookup at object-relative point `p` falls in a flagged cell, where the light
+    /// is marched instead of interpolated.
+    #[inline]
+    pub fn flagged(&self, p: Vec3) -> bool {
+        match self.grids.first() {
+            Some(g) if self.flags.count() > 0 => self.flags.get(g.cell_of(p)),
+            _ => false,
+        }
     }
 
     /// The grids, in part order.

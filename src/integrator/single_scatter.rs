@@ -278,9 +278,31 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
         let mut of_light = Rgb::ZERO;
         let cache = match caches.get(i).and_then(Option::as_ref) {
             Some(CachedLight::Sh(sh)) => {
-                // The phase-convolved incident radiance from one lookup per view step.
-                for &(x, weight, _) in &points {
-                    let contribution = weight * sh.in_scattered(x - origin, wo, m.g(), m.sigma_t());
+                // The phase-convolved incident radiance from one lookup per view step; in a cell
+                // whose estimated interpolation error exceeds the bound (`sh_cell_error`) the
+                // light is marched there instead, as a marched area light is (its
+                // `light_samples` stratified shadow rays; no equiangular points, so the strata's
+                // weights are whole).
+                let n_light = settings.light_samples;
+                let inv_n = 1.0 / n_light as f32;
+                for (k, &(x, weight, _)) in points.iter().enumerate() {
+                    let contribution = if sh.flagged(x - origin) {
+                        exact += 1;
+                        let pad = (i as u64) << 32 | k as u64;
+                        let mut sum = Rgb::ZERO;
+                        for j in 0..n_light {
+                            let u = light_value(light_positions.as_ref(), pad, j, n_light, shadows.rng);
+                            let Some(ls) = light.sample(x, u) else { continue };
+                            inside.offset = offsets.map(|o| net1d(&o, pad, j, n_light));
+                            let delivery = deliver(shadows, seg.object, m, x, light, &ls, u, &mut inside);
+                            for (wi, l, _) in delivery.iter() {
+                                sum += l * hg(wo.dot(wi), m.g());
+                            }
+                        }
+                        weight * inv_n * sum
+                    } else {
+                        weight * sh.in_scattered(x - origin, wo, m.g(), m.sigma_t())
+                    };
                     radiance += contribution;
                     of_light += contribution;
                 }

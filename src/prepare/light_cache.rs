@@ -75,7 +75,7 @@ pub enum LightCacheKind {
     /// (`light_path = "exact"`, `eta != 1`), which this kind of light cache does not store;
     /// marched.
     MarchedExact,
-    /// No cache: the delta cache was baked (and kept on disk), but more than
+    /// No cache: the delta or SH cache was baked (and kept on disk), but more than
     /// [`MAX_FLAGGED_FRACTION`] of its cells are above the interpolation error bound
     /// ([`crate::integrator::cell_error`]), so its lookups would mostly compute the connection
     /// anyway; marched.
@@ -108,9 +108,7 @@ fn delta_cache(o: &crate::scene::Object, grid: Arc<SparseGrid<[f32; 4]>>) -> Lig
 fn keep_unless_flagged(cache: LightCache, mut report: LightReport) -> (Option<CachedLight>, LightReport) {
     report.flagged_cells = cache.flags().count();
     report.memory_bytes += cache.flags().memory_bytes();
-    let voxels = (report.allocated_bricks * 512).max(1) as f32;
-    let fraction = report.flagged_cells as f32 / voxels;
-    if fraction > MAX_FLAGGED_FRACTION {
+    if let Some(fraction) = mostly_flagged(&report) {
         report.kind = LightCacheKind::MarchedFlagged { fraction };
         return (None, report);
     }
@@ -140,8 +138,9 @@ pub struct LightReport {
     pub memory_bytes: usize,
     /// Bytes on disk.
     pub file_bytes: u64,
-    /// Cells of a delta cache whose estimated interpolation error exceeds the bound, so that
-    /// their lookups compute the connection ([`crate::integrator::cell_error`]); 0 for others.
+    /// Cells of a delta or SH cache whose estimated interpolation error exceeds the bound, so
+    /// that their lookups compute the connection ([`crate::integrator::cell_error`],
+    /// [`crate::integrator::sh_cell_error`]); 0 for marched lights.
     pub flagged_cells: u64,
 }
 
@@ -625,9 +624,42 @@ fn sh_cache(
         || bake_sh(scene, object, light, h, &keys[0], sh, progress),
     )?;
     let kind = LightCacheKind::Sh { settings: *sh, choice };
-    let report = parts_report(object, light, kind, &grids, &paths, baked, reason);
-    let cache = ShLightCache::new(grids.into_iter().map(Arc::new).collect(), sh.order);
+    let mut report = parts_report(object, light, kind, &grids, &paths, baked, reason);
+    let grids: Vec<_> = grids.into_iter().map(Arc::new).collect();
+    let m = scene.objects()[object]
+        .medium()
+        .ok_or(PrepareError::NotBakeable("only translucent objects have light caches"))?;
+    let flags = sh_flags(&grids, sh, m);
+    report.flagged_cells = flags.count();
+    report.memory_bytes += flags.memory_bytes();
+    if let Some(fraction) = mostly_flagged(&report) {
+        report.kind = LightCacheKind::MarchedFlagged { fraction };
+        return Ok((None, report));
+    }
+    let cache = ShLightCache::new(grids, sh.order).with_flags(flags);
     Ok((Some(CachedLight::Sh(cache)), report))
+}
+
+/// The flags of the SH cache `grids` (settings `sh`) over medium `m`: the cells whose
+/// estimated interpolation error exceeds `sh.max_cell_error` ([`crate::integrator::sh_cell_error`]).
+pub(super) fn sh_flags(
+    grids: &[Arc<SparseGrid<[f32; 4]>>],
+    sh: &ShSettings,
+    m: &crate::medium::Medium,
+) -> crate::integrator::cell_error::CellFlags {
+    use crate::integrator::sh_cell_error::{sh_cell_flags, ShCellModel};
+    if !sh.max_cell_error.is_finite() {
+        return Default::default();
+    }
+    let model = ShCellModel::new(grids, sh.order, m.sigma_t(), m.g());
+    sh_cell_flags(grids, &model, sh.max_cell_error)
+}
+
+/// The flagged share of `report`'s cache where it is above [`MAX_FLAGGED_FRACTION`].
+fn mostly_flagged(report: &LightReport) -> Option<f32> {
+    let voxels = (report.allocated_bricks * 512).max(1) as f32;
+    let fraction = report.flagged_cells as f32 / voxels;
+    (fraction > MAX_FLAGGED_FRACTION).then_some(fraction)
 }
 
 /// A cache in parts (`paths[k]` under `keys[k]`, holding `contents`): every part's lock taken

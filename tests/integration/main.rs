@@ -37,6 +37,7 @@ mod reference_hit;
 mod reference_tracking;
 mod sampling;
 mod scene_identity;
+mod sh_cache_bias;
 mod sh_light_cache;
 mod smooth_reflection;
 mod sphere_light;

@@ -19,7 +19,7 @@ use translucent::scene::{parse_scene, Scene};
 
 /// A wide source: a sphere of radius 3 whose centre is 4.5 above the object's (42 degrees
 /// across from the centre, 32 from the far corners of the object's box).
-const WIDE: &str =
+pub(super) const WIDE: &str =
     "[[lights]]\ntype = \"sphere\"\nposition = [0.0, 4.5, 0.0]\nradius = 3.0\nradiance = [0.4, 0.4, 0.4]\n";
 /// A compact one: radius 0.2 at 4.3 from the centre (2.7 degrees).
 const COMPACT: &str =
@@ -29,7 +29,7 @@ fn scene(light: &str, g: f32, light_samples: u32, spp: u32) -> Scene {
     scene_at(light, g, light_samples, spp, 32)
 }
 
-fn scene_at(light: &str, g: f32, light_samples: u32, spp: u32, res: u32) -> Scene {
+pub(super) fn scene_at(light: &str, g: f32, light_samples: u32, spp: u32, res: u32) -> Scene {
     let src = format!(
         "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 32\nresolution = [16, 16]\n\
          [render]\nlight_path = \"straight\"\nseed = 5\nspp = {spp}\nview_step = 0.05\nshadow_step = 0.05\nlight_cache_resolution = {res}\nlight_samples = {light_samples}\n\
@@ -40,7 +40,7 @@ fn scene_at(light: &str, g: f32, light_samples: u32, spp: u32, res: u32) -> Scen
 }
 
 /// `scene` with the fast integrator reading the light caches `apply_with` makes in `dir`.
-fn with_sh(scene: Scene, dir: &Path, sh: &ShSettings) -> (Prepared, Vec<LightCacheKind>) {
+pub(super) fn with_sh(scene: Scene, dir: &Path, sh: &ShSettings) -> (Prepared, Vec<LightCacheKind>) {
     let (caches, reports) =
         apply_with(&scene, &CacheMode::Dir(dir.to_path_buf()), false, None, sh).unwrap_or_else(|e| panic!("{e:#}"));
     let mut p = Prepared::procedural(scene);
@@ -52,7 +52,7 @@ fn with_sh(scene: Scene, dir: &Path, sh: &ShSettings) -> (Prepared, Vec<LightCac
 
 /// The single layer's error of `test` against `truth`: (|mean difference| / mean, relative
 /// RMSE).
-fn error(test: &RenderOutput, truth: &RenderOutput) -> (f64, f64) {
+pub(super) fn error(test: &RenderOutput, truth: &RenderOutput) -> (f64, f64) {
     let (a, b) = (test.film.layer("single").unwrap(), truth.film.layer("single").unwrap());
     let mean =
         |l: &[translucent::spectrum::Rgb]| l.iter().map(|p| p.element_sum() as f64).sum::<f64>() / l.len() as f64;
