@@ -5,7 +5,9 @@
 //!
 //! The binary prints it (`src/cli/info.rs`) and the Python module returns it (`Scene.info()`),
 //! so both say the same. It reads a built [`LoadedScene`] and prepares nothing: no cache is baked
-//! or loaded and no dipole irradiance computed.
+//! and no dipole irradiance computed. The binary also names the cache folder
+//! ([`scene_info_with_caches`]): light caches already there are read to say what share of
+//! their cells is above the interpolation error bound and whether the auto rule uses them.
 
 use std::fmt::{self, Write as _};
 
@@ -34,14 +36,21 @@ enum TextError {
 
 /// The text `translucent info` prints for a built scene (each line ending in a newline).
 pub fn scene_info(loaded: &LoadedScene) -> Result<String, InfoError> {
-    match write_info(loaded) {
+    scene_info_with_caches(loaded, None)
+}
+
+/// [`scene_info`], and where `cache_dir` is given, what the light caches already there would
+/// do ([`crate::prepare::light_cache_survey`]: each one's share of cells above the
+/// interpolation error bound, and whether the auto rule uses it). Bakes nothing.
+pub fn scene_info_with_caches(loaded: &LoadedScene, cache_dir: Option<&std::path::Path>) -> Result<String, InfoError> {
+    match write_info(loaded, cache_dir) {
         Ok(text) => Ok(text),
         Err(TextError::Toml(e)) => Err(e),
         Err(TextError::Fmt(_)) => unreachable!("writing to a String does not fail"),
     }
 }
 
-fn write_info(loaded: &LoadedScene) -> Result<String, TextError> {
+fn write_info(loaded: &LoadedScene, cache_dir: Option<&std::path::Path>) -> Result<String, TextError> {
     let mut out = String::new();
     let text = toml::to_string(&with_step_defaults(&loaded.desc, &loaded.scene)).map_err(InfoError)?;
     writeln!(out, "# validated scene, every default filled in")?;
@@ -211,6 +220,12 @@ fn write_info(loaded: &LoadedScene) -> Result<String, TextError> {
                 )?;
             }
         }
+    }
+    for s in cache_dir
+        .map(|d| crate::prepare::light_cache_survey::survey(scene, d))
+        .unwrap_or_default()
+    {
+        writeln!(out, "#   light caches         {}", s.describe())?;
     }
     Ok(out)
 }

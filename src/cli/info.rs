@@ -26,7 +26,12 @@ pub fn run(args: InfoArgs) -> anyhow::Result<()> {
     }
     let loaded = load(args.scene.as_deref())?;
     use std::io::Write as _;
-    write!(std::io::stdout(), "{}", translucent::info::scene_info(&loaded)?)?;
+    let dir = translucent::prepare::field_cache::default_dir();
+    write!(
+        std::io::stdout(),
+        "{}",
+        translucent::info::scene_info_with_caches(&loaded, Some(&dir))?
+    )?;
     Ok(())
 }
 
@@ -90,7 +95,8 @@ fn run_vdb(path: &Path) -> anyhow::Result<()> {
 mod tests {
     use super::*;
 
-    /// `info` validates and describes; it never prepares: no cache is baked or loaded and no
+    /// `info` validates and describes; it never prepares: no cache is baked (light caches already
+    /// in the cache folder are read for their flagged share, `light_cache_survey`) and no
     /// dipole irradiance is computed, even for a scene with two million dipole points.
     #[test]
     fn info_does_no_preparation_work() {

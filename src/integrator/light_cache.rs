@@ -126,6 +126,12 @@ impl LightCache {
         &self.grid
     }
 
+    /// Whether the cell estimate decides which lookups compute (convex shapes); `false` where
+    /// the corner-spread test does (meshes).
+    pub fn estimated(&self) -> bool {
+        self.estimated
+    }
+
     /// The flags of the cells that lookups compute instead of interpolating.
     pub fn flags(&self) -> &CellFlags {
         &self.flags

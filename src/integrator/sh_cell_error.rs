@@ -219,7 +219,13 @@ mod tests {
         let e2 = sh_cell_error(&band1, &ShCellModel::new(&band1, 3, Rgb::ONE, 0.2), at);
         assert_eq!(e0, 0.0);
         assert!((e2 - 0.2 * 3f32.sqrt() * 0.5 / 8.0).abs() < 1e-5, "{e2}");
-        let band0 = grids(0.1, |p, j| if j == 0 || j == 16 || j == 32 { 0.9 * edge(p) + 0.05 } else { 0.0 });
+        let band0 = grids(0.1, |p, j| {
+            if j == 0 || j == 16 || j == 32 {
+                0.9 * edge(p) + 0.05
+            } else {
+                0.0
+            }
+        });
         let model = ShCellModel::new(&band0, 3, Rgb::ONE, 0.0);
         let flags = sh_cell_flags(&band0, &model, 0.05);
         assert!(flags.get(at) && !flags.get(voxel(&band0[0], Vec3::new(-0.5, 0.3, 0.3))));

@@ -272,6 +272,10 @@ pub struct ApplyOptions<'a> {
     pub force: bool,
     /// Bake progress.
     pub progress: BakeProgress<'a>,
+    /// Bake nothing: a field whose cache is missing or unusable keeps its procedural field
+    /// (what `translucent info` needs to find the light caches a render keys by the baked
+    /// grids, `light_cache_survey`).
+    pub read_only: bool,
 }
 
 /// Puts its cache in place of every procedural field of every object's medium of `scene`,
@@ -339,6 +343,9 @@ pub fn apply(scene: &mut Scene, opts: &ApplyOptions) -> PrepareResult<Vec<FieldR
             } else {
                 // Held until the file is written: a concurrent render of the same key waits,
                 // then loads this one's file (issue 12, item 7); stale temporaries go.
+                if opts.read_only && !path.exists() {
+                    continue;
+                }
                 let _lock = crate::field::grid::lock::lock_key(&path)?;
                 let existing = if opts.force || is_explicit || !path.exists() {
                     None
@@ -358,6 +365,7 @@ pub fn apply(scene: &mut Scene, opts: &ApplyOptions) -> PrepareResult<Vec<FieldR
                     }
                 };
                 match existing {
+                    None if opts.read_only => continue,
                     Some(g) => {
                         // Used now: last in line for least-recently-used eviction.
                         super::cache_folder::touch(&path);

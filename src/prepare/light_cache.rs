@@ -93,7 +93,7 @@ pub const MAX_FLAGGED_FRACTION: f32 = 0.5;
 
 /// The delta light cache over object `o` from its `(D, B)` grid: the medium's extinction and
 /// density bound, and whether the shape is convex.
-fn delta_cache(o: &crate::scene::Object, grid: Arc<SparseGrid<[f32; 4]>>) -> LightCache {
+pub(super) fn delta_cache(o: &crate::scene::Object, grid: Arc<SparseGrid<[f32; 4]>>) -> LightCache {
     let m = o.medium();
     LightCache::new(
         grid,
@@ -236,7 +236,7 @@ pub fn light_key(scene: &Scene, object: usize, light: usize, h: f32) -> CacheKey
 }
 
 /// `object_key` with the placement of `light` added.
-fn with_light(mut k: CacheKey, light: &Light) -> CacheKey {
+pub(super) fn with_light(mut k: CacheKey, light: &Light) -> CacheKey {
     light.add_to_key(&mut k);
     k
 }
@@ -447,7 +447,7 @@ type Loaded = (SparseGrid<[f32; 4]>, Option<BakeStats>, Option<String>);
 /// at `h`, [`check_layout`]) and the values' bounds per channel role: a `(D, B)` grid's
 /// transmission factors `B` in [0, 1] (`D`, a signed density integral, only finite), an SH
 /// grid's coefficients finite (every grid's values are, [`SparseGrid::new`]).
-fn unusable(
+pub(super) fn unusable(
     scene: &Scene,
     object: usize,
     h: f32,
@@ -582,7 +582,7 @@ pub fn sh_key(shared: &CacheKey, light: &Light, identity: &str, settings: &ShSet
 pub const SH_FORMAT: u32 = 2;
 
 /// The file of part `part` of the SH cache with part-0 key `key0`.
-fn sh_path(dir: &Path, key0: &CacheKey, part: usize) -> PathBuf {
+pub(super) fn sh_path(dir: &Path, key0: &CacheKey, part: usize) -> PathBuf {
     dir.join(format!("{}-sh{part}.{EXTENSION}", key0.hash_hex()))
 }
 
@@ -741,7 +741,7 @@ pub(super) type Grids = Vec<SparseGrid<[f32; 4]>>;
 
 /// Reads the grids of a cache in parts (`paths[k]` under `keys[k]`): all of them, or
 /// `None` with the reason the first unusable one gives (`None` too when part 0 is missing).
-fn load_parts(
+pub(super) fn load_parts(
     scene: &Scene,
     object: usize,
     h: f32,

@@ -20,6 +20,7 @@ pub mod cache_folder;
 pub mod error;
 pub mod field_cache;
 pub mod light_cache;
+pub mod light_cache_survey;
 pub mod ms_cache;
 pub mod vdb_files;
 
@@ -131,6 +132,7 @@ pub fn prepare_fields(scene: &mut Scene, opts: &PrepareOptions) -> PrepareResult
             mode: opts.cache.clone(),
             force: opts.force_bake,
             progress: opts.progress,
+            read_only: false,
         },
     )
 }

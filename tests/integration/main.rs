@@ -24,6 +24,7 @@ mod finite;
 mod guard_rails;
 mod light_cache;
 mod light_cache_bias;
+mod light_cache_info;
 mod light_samples;
 mod memory;
 mod mesh;

@@ -68,7 +68,10 @@ fn an_sh_cache_marches_its_flagged_cells() {
         );
         if bound.is_finite() {
             assert!(computed > 0 && computed < lookups / 4, "{computed} of {lookups}");
-            assert!(rmse <= e_marched + 0.003, "relative RMSE {rmse} against marched {e_marched}");
+            assert!(
+                rmse <= e_marched + 0.003,
+                "relative RMSE {rmse} against marched {e_marched}"
+            );
         } else {
             assert_eq!(computed, 0);
         }

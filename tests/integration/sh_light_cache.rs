@@ -68,9 +68,12 @@ pub(super) fn error(test: &RenderOutput, truth: &RenderOutput) -> (f64, f64) {
 #[test]
 fn sh_cache_error_against_the_marched_path_and_the_rule() {
     let dir = tempfile::tempdir().unwrap();
+    // The SH interpolation and truncation themselves: no cell is marched (sh_cache_bias.rs
+    // measures the cell estimate).
     let forced = |order| ShSettings {
         order,
         max_error: f32::INFINITY,
+        max_cell_error: f32::INFINITY,
         ..ShSettings::default()
     };
     let rule = ShSettings::default();
@@ -365,6 +368,7 @@ fn a_dense_medium_is_marched_because_its_voxels_are_optically_thick() {
     let forced = ShSettings {
         max_error: f32::INFINITY,
         max_voxel_optical_depth: f32::INFINITY,
+        max_cell_error: f32::INFINITY,
         ..rule
     };
     let (_, kinds) = with_sh(dense(1, 4), dir.path(), &rule);
@@ -474,8 +478,10 @@ fn sh_cache_with_rectangle_and_environment_lights() {
     let studio = Path::new(env!("CARGO_MANIFEST_DIR")).join("volumes/studio_env.exr");
     std::fs::copy(studio, dir.path().join("studio_env.exr")).unwrap();
     let caches = tempfile::tempdir().unwrap();
+    // The SH interpolation and truncation themselves: no cell is marched.
     let forced = ShSettings {
         max_error: f32::INFINITY,
+        max_cell_error: f32::INFINITY,
         ..ShSettings::default()
     };
     let rule = ShSettings::default();
