@@ -259,11 +259,11 @@ pub fn print_light_report(r: &LightReport) -> std::io::Result<()> {
         thousands(r.memory_bytes as u64)
     );
     if matches!(r.kind, LightCacheKind::Delta | LightCacheKind::Sh { .. }) {
-        let voxels = r.allocated_bricks as u64 * 512;
         outln!(
-            "  computed       {} cells ({:.2} % of the allocated voxels) whose estimated interpolation error is above {:.0} %: lookups there compute the connection",
+            "  computed       {} cells ({:.2} % of the {} cells lookups reach) whose estimated interpolation error is above {:.0} %: lookups there compute the connection",
             thousands(r.flagged_cells),
-            100.0 * r.flagged_cells as f64 / voxels.max(1) as f64,
+            100.0 * r.flagged_cells as f64 / r.reached_cells.max(1) as f64,
+            thousands(r.reached_cells),
             100.0 * translucent::integrator::light_cache::CELL_ERROR_BOUND
         );
     }

@@ -155,6 +155,39 @@ impl CellFlags {
         self.count
     }
 
+    /// The cells of `layout`'s grid that a lookup inside the medium can reach (a corner inside:
+    /// `inside` of a point of the grid's space) and how many of them are flagged: `(flagged,
+    /// reached)`. Cells wholly outside are never looked up, however their continued values
+    /// curve (an area light's lines that miss the object beside those that hit it), so the
+    /// share that decides whether a cache is used counts only these.
+    pub fn reached(&self, layout: &SparseGrid<[f32; 4]>, inside: impl Fn(glam::Vec3) -> bool + Sync) -> (u64, u64) {
+        let (min, dims) = (layout.index_min(), layout.voxel_dims());
+        let t = layout.transform();
+        let ny = dims.y as usize;
+        (0..dims.z as usize * ny)
+            .into_par_iter()
+            .map(|row| {
+                let (y, z) = ((row % ny) as i32, (row / ny) as i32);
+                let (mut flagged, mut reached) = (0u64, 0u64);
+                for x in 0..dims.x as i32 {
+                    let i = min + IVec3::new(x, y, z);
+                    if layout.is_background_at(i) {
+                        continue;
+                    }
+                    let hit = (0..8).any(|c| {
+                        let corner = i + IVec3::new(c & 1, (c >> 1) & 1, (c >> 2) & 1);
+                        inside(t.world_from_index(corner.as_vec3()))
+                    });
+                    if hit {
+                        reached += 1;
+                        flagged += self.get(i) as u64;
+                    }
+                }
+                (flagged, reached)
+            })
+            .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
+    }
+
     /// Heap bytes held.
     pub fn memory_bytes(&self) -> usize {
         self.bits.len() * 8

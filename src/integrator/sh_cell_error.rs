@@ -57,13 +57,26 @@ impl ShCellModel {
     pub fn new(grids: &[Arc<SparseGrid<[f32; 4]>>], order: u32, sigma_t: Rgb, g: f32) -> Self {
         let n = coeff_count(order);
         let (mut max_l00, mut max_light) = (Rgb::ZERO, Rgb::ZERO);
-        let value = |j: usize, k: usize| grids[j / 4].data()[k][j % 4];
-        for k in 0..grids.first().map_or(0, |g| g.data().len()) {
-            let d = value(3 * n, k).max(0.0);
-            for c in 0..3 {
-                let l = value(c * n, k);
-                max_l00[c] = max_l00[c].max(l);
-                max_light[c] = max_light[c].max((-sigma_t[c] * d).exp() * l);
+        // By voxel index: the parts share a layout, but each stores its uniform bricks as
+        // tiles of its own, so their data arrays do not line up.
+        let value = |j: usize, v: IVec3| grids[j / 4].value_at(v)[j % 4];
+        if let Some(layout) = grids.first() {
+            let (min, dims) = (layout.index_min(), layout.voxel_dims().as_ivec3());
+            for z in 0..dims.z {
+                for y in 0..dims.y {
+                    for x in 0..dims.x {
+                        let v = min + IVec3::new(x, y, z);
+                        if layout.is_background_at(v) {
+                            continue;
+                        }
+                        let d = value(3 * n, v).max(0.0);
+                        for c in 0..3 {
+                            let l = value(c * n, v);
+                            max_l00[c] = max_l00[c].max(l);
+                            max_light[c] = max_light[c].max((-sigma_t[c] * d).exp() * l);
+                        }
+                    }
+                }
             }
         }
         ShCellModel {

@@ -85,10 +85,13 @@ pub enum LightCacheKind {
     },
 }
 
-/// The share of a delta light cache's cells above the interpolation error bound beyond which
-/// the light is marched instead: there a lookup computes the connection in most cells (a
+/// The share of a delta or SH light cache's cells above the interpolation error bound beyond
+/// which the light is marched instead: there a lookup computes the connection in most cells (a
 /// march, or the exact paths), so the cache saves less than half of the work it cannot
-/// vouch for, and the lookup's own reads are added to it.
+/// vouch for, and the lookup's own reads are added to it. The share is of the cells a lookup
+/// reaches (a corner inside the object, [`LightReport::reached_cells`]), not of every allocated
+/// voxel: cells wholly outside are never read (an SH cache of a constant environment flagged
+/// 65 % of its voxels, 20 % of those inside the sphere).
 pub const MAX_FLAGGED_FRACTION: f32 = 0.5;
 
 /// The delta light cache over object `o` from its `(D, B)` grid: the medium's extinction and
@@ -103,10 +106,15 @@ pub(super) fn delta_cache(o: &crate::scene::Object, grid: Arc<SparseGrid<[f32; 4
     )
 }
 
-/// `cache` with its flagged cells counted into `report`, or no cache and a marched report
-/// where more than [`MAX_FLAGGED_FRACTION`] of its cells are flagged.
-fn keep_unless_flagged(cache: LightCache, mut report: LightReport) -> (Option<CachedLight>, LightReport) {
-    report.flagged_cells = cache.flags().count();
+/// `cache` (over object `o`) with its flagged cells counted into `report`, or no cache and a
+/// marched report where more than [`MAX_FLAGGED_FRACTION`] of the cells lookups reach are
+/// flagged.
+fn keep_unless_flagged(
+    o: &crate::scene::Object,
+    cache: LightCache,
+    mut report: LightReport,
+) -> (Option<CachedLight>, LightReport) {
+    (report.flagged_cells, report.reached_cells) = reached(o, cache.flags(), cache.grid());
     report.memory_bytes += cache.flags().memory_bytes();
     if let Some(fraction) = mostly_flagged(&report) {
         report.kind = LightCacheKind::MarchedFlagged { fraction };
@@ -138,10 +146,15 @@ pub struct LightReport {
     pub memory_bytes: usize,
     /// Bytes on disk.
     pub file_bytes: u64,
-    /// Cells of a delta or SH cache whose estimated interpolation error exceeds the bound, so
-    /// that their lookups compute the connection ([`crate::integrator::cell_error`],
-    /// [`crate::integrator::sh_cell_error`]); 0 for marched lights.
+    /// Cells of a delta or SH cache that lookups reach and whose estimated interpolation error
+    /// exceeds the bound, so that their lookups compute the connection
+    /// ([`crate::integrator::cell_error`], [`crate::integrator::sh_cell_error`]); 0 for marched
+    /// lights.
     pub flagged_cells: u64,
+    /// The cells a lookup inside the object reaches (a corner inside), of which
+    /// `flagged_cells` are flagged: the share that decides ([`MAX_FLAGGED_FRACTION`]); 0
+    /// where none is flagged.
+    pub reached_cells: u64,
 }
 
 /// The report of a light that has no cache over object `object`.
@@ -158,6 +171,7 @@ fn marched_report(object: usize, light: usize, kind: LightCacheKind) -> LightRep
         memory_bytes: 0,
         file_bytes: 0,
         flagged_cells: 0,
+        reached_cells: 0,
     }
 }
 
@@ -377,7 +391,7 @@ pub fn apply_with(
             if exact {
                 let key = with_light(shared.clone(), &scene.lights[l]);
                 let (cache, report) = exact_delta_cache(scene, i, l, h, &key, dir, force, progress)?;
-                let (cache, report) = keep_unless_flagged(cache, report);
+                let (cache, report) = keep_unless_flagged(&scene.objects()[i], cache, report);
                 per_light.push(cache);
                 reports.push(report);
                 continue;
@@ -427,9 +441,10 @@ pub fn apply_with(
                 allocated_bricks: grid.allocated_bricks(),
                 memory_bytes: grid.memory_bytes(),
                 flagged_cells: 0,
+                reached_cells: 0,
             });
             let report = reports.pop().expect("pushed above");
-            let (cache, report) = keep_unless_flagged(delta_cache(o, Arc::new(grid)), report);
+            let (cache, report) = keep_unless_flagged(o, delta_cache(o, Arc::new(grid)), report);
             per_light.push(cache);
             reports.push(report);
         }
@@ -630,7 +645,7 @@ fn sh_cache(
         .medium()
         .ok_or(PrepareError::NotBakeable("only translucent objects have light caches"))?;
     let flags = sh_flags(&grids, sh, m);
-    report.flagged_cells = flags.count();
+    (report.flagged_cells, report.reached_cells) = reached(&scene.objects()[object], &flags, &grids[0]);
     report.memory_bytes += flags.memory_bytes();
     if let Some(fraction) = mostly_flagged(&report) {
         report.kind = LightCacheKind::MarchedFlagged { fraction };
@@ -657,9 +672,24 @@ pub(super) fn sh_flags(
 
 /// The flagged share of `report`'s cache where it is above [`MAX_FLAGGED_FRACTION`].
 fn mostly_flagged(report: &LightReport) -> Option<f32> {
-    let voxels = (report.allocated_bricks * 512).max(1) as f32;
-    let fraction = report.flagged_cells as f32 / voxels;
+    let fraction = report.flagged_cells as f32 / report.reached_cells.max(1) as f32;
     (fraction > MAX_FLAGGED_FRACTION).then_some(fraction)
+}
+
+/// `(flagged, reached)`: the cells of a cache over object `o` (flags `flags`, any of its grids
+/// `layout`) that a lookup inside the object reaches, and how many of them are flagged
+/// ([`crate::integrator::cell_error::CellFlags::reached`]; no flags: none, without testing
+/// the shape).
+pub(super) fn reached(
+    o: &crate::scene::Object,
+    flags: &crate::integrator::cell_error::CellFlags,
+    layout: &SparseGrid<[f32; 4]>,
+) -> (u64, u64) {
+    if flags.count() == 0 {
+        return (0, 0);
+    }
+    let origin = o.shape().object_origin();
+    flags.reached(layout, |p| o.shape().contains(p + origin))
 }
 
 /// A cache in parts (`paths[k]` under `keys[k]`, holding `contents`): every part's lock taken

@@ -18,8 +18,8 @@ use std::sync::Arc;
 
 use super::field_cache::EXTENSION;
 use super::light_cache::{
-    delta_cache, load_parts, object_key, sh_flags, sh_key, sh_path, unusable, voxel_size, with_light, Contents,
-    MAX_FLAGGED_FRACTION,
+    delta_cache, load_parts, object_key, reached, sh_flags, sh_key, sh_path, unusable, voxel_size, with_light,
+    Contents, MAX_FLAGGED_FRACTION,
 };
 use crate::field::grid::file::read_grid;
 use crate::integrator::sh_light_cache::{self, ShSettings};
@@ -39,8 +39,8 @@ pub enum CacheState {
         path: PathBuf,
         /// Cells above the bound.
         flagged: u64,
-        /// Allocated voxels (the share's denominator, as in the bake report).
-        voxels: u64,
+        /// Cells a lookup reaches (the share's denominator, as in the bake report).
+        reached: u64,
         /// Whether the cell estimate decides (convex shapes, SH caches); `false` for a delta
         /// cache over a mesh, which keeps the corner-spread test per lookup.
         estimated: bool,
@@ -51,7 +51,7 @@ impl CacheState {
     /// The flagged share of a present cache.
     pub fn fraction(&self) -> Option<f32> {
         match self {
-            CacheState::Present { flagged, voxels, .. } => Some(*flagged as f32 / (*voxels).max(1) as f32),
+            CacheState::Present { flagged, reached, .. } => Some(*flagged as f32 / (*reached).max(1) as f32),
             _ => None,
         }
     }
@@ -119,7 +119,7 @@ pub fn survey(scene: &Scene, dir: &Path) -> Vec<Surveyed> {
                     (Some(grids), _) => {
                         let grids: Vec<_> = grids.into_iter().map(Arc::new).collect();
                         let flags = sh_flags(&grids, &sh, m);
-                        present(&paths[0], flags.count(), &grids[0], true)
+                        present(&paths[0], reached(o, &flags, &grids[0]), true)
                     }
                     (None, why) => absent(&paths[0], why),
                 }
@@ -140,7 +140,7 @@ pub fn survey(scene: &Scene, dir: &Path) -> Vec<Surveyed> {
                             let dirs = Arc::new(grids.pop().expect("two parts"));
                             let values = Arc::new(grids.pop().expect("two parts"));
                             let c = delta_cache(o, values).with_directions(dirs);
-                            present(&path, c.flags().count(), c.grid(), c.estimated())
+                            present(&path, reached(o, c.flags(), c.grid()), c.estimated())
                         }
                         (None, why) => absent(&path, why),
                     }
@@ -149,7 +149,7 @@ pub fn survey(scene: &Scene, dir: &Path) -> Vec<Surveyed> {
                         Ok((g, found)) => match unusable(scene, i, h, &key, &found, &g, Contents::Delta) {
                             None => {
                                 let c = delta_cache(o, Arc::new(g));
-                                present(&path, c.flags().count(), c.grid(), c.estimated())
+                                present(&path, reached(o, c.flags(), c.grid()), c.estimated())
                             }
                             Some(why) => CacheState::Unusable(path, why),
                         },
@@ -169,11 +169,11 @@ pub fn survey(scene: &Scene, dir: &Path) -> Vec<Surveyed> {
     out
 }
 
-fn present(path: &Path, flagged: u64, grid: &crate::field::grid::SparseGrid<[f32; 4]>, estimated: bool) -> CacheState {
+fn present(path: &Path, (flagged, reached): (u64, u64), estimated: bool) -> CacheState {
     CacheState::Present {
         path: path.to_path_buf(),
         flagged,
-        voxels: grid.allocated_bricks() as u64 * 512,
+        reached,
         estimated,
     }
 }
@@ -206,23 +206,23 @@ impl Surveyed {
                 p.display()
             ),
             CacheState::Present {
-                path,
-                flagged,
-                estimated: false,
-                ..
+                path, estimated: false, ..
             } => format!(
-                "{head} {}: used; a mesh keeps the corner-spread test per lookup (no cell estimate: \
-                 {flagged} cells would be above the {bound:.0} % bound)",
+                "{head} {}: used; over a mesh the corner-spread test decides per lookup (no cell \
+                 estimate: docs/light-cache.md)",
                 path.display()
             ),
-            CacheState::Present { path, flagged, .. } => {
+            CacheState::Present {
+                path, flagged, reached, ..
+            } => {
                 let share = 100.0 * self.state.fraction().unwrap_or(0.0);
                 if self.state.used() == Some(true) {
                     format!(
-                        "{head} {}: used: {} cells ({share:.2} %) are above the {bound:.0} % interpolation \
-                         error bound (at most {most:.0} %), and lookups there {}",
+                        "{head} {}: used: {} cells ({share:.2} % of the {} cells lookups reach) are above the \
+                         {bound:.0} % interpolation error bound (at most {most:.0} %), and lookups there {}",
                         path.display(),
                         crate::info::thousands(*flagged),
+                        crate::info::thousands(*reached),
                         if self.sh {
                             "march the light"
                         } else {

@@ -13,8 +13,7 @@ use glam::Vec3;
 use translucent::image::metrics::compare;
 use translucent::integrator::light_cache::LightCache;
 use translucent::integrator::light_connection::{deliver, Marched};
-use translucent::integrator::CachedLight;
-use translucent::integrator::{Context, Integrator};
+use translucent::integrator::Context;
 use translucent::prepare::light_cache::{light_key, LightCacheKind};
 use translucent::prepare::{prepare, CacheMode, PrepareOptions, Prepared};
 use translucent::render::{render, RenderOutput};
@@ -175,7 +174,8 @@ fn the_torus_with_shadow_rays_that_re_enter() {
 /// width `h` along the grazing exits, where the Fresnel factor falls to 0 steeply; the smooth
 /// part falls 4x); what a lookup delivers, with the cells above the error bound computed
 /// (`integrator::cell_error`), is 4 to 6 times closer at every resolution and falls at least
-/// 4x from 12 to 48 voxels across.
+/// 4x from 12 to 48 voxels across. (At 12 voxels across 58 % of the cells a lookup reaches are
+/// flagged, so a render marches the light; the baked file is measured all the same.)
 #[test]
 fn interpolation_error_falls_with_the_voxel_size() {
     let src = SPHERE_SCENE.replace(
@@ -188,15 +188,17 @@ fn interpolation_error_falls_with_the_voxel_size() {
         let mut scene = parse_scene("t.toml", &src).unwrap().scene;
         scene.settings.light_cache_resolution = res;
         let p = prepared(scene, dir.path(), true);
-        let Integrator::Fast(fast) = p.integrator() else {
-            unreachable!()
-        };
-        let Some(CachedLight::Delta(cache)) = fast.light_caches(0)[0].as_ref() else {
-            panic!("a delta light cache")
-        };
-        let cache: &LightCache = cache;
         let scene = p.scene();
         let m = scene.objects()[0].medium().unwrap();
+        // The baked file itself: at 12 voxels across most cells a lookup reaches are flagged,
+        // so the render marches the light (`MAX_FLAGGED_FRACTION`), but the values are measured.
+        let r = &p.light_reports()[0];
+        println!(
+            "resolution {res}: {:?}, {} of {} reached cells flagged",
+            r.kind, r.flagged_cells, r.reached_cells
+        );
+        let (grid, _) = translucent::field::grid::file::read_grid::<[f32; 4]>(&r.path).unwrap();
+        let cache = &LightCache::new(std::sync::Arc::new(grid), m.sigma_t(), m.density_bound(), true);
         let mut rng = Pcg32::new(5, 5);
         let (mut sum, mut sum_delivered, mut n) = (0.0f64, 0.0f64, 0);
         while n < 4000 {

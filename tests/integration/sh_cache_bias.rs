@@ -10,7 +10,7 @@ use translucent::prepare::Prepared;
 use translucent::render::render;
 use translucent::scene::Scene;
 
-use super::sh_light_cache::{error, with_sh, WIDE};
+use super::sh_light_cache::{error, scene_at, with_sh, WIDE};
 
 /// `sh_light_cache::scene_at`'s sphere with its coefficients scaled by `k` (optical depth per voxel of the
 /// 32-voxel grid: 0.11 k).
@@ -85,17 +85,23 @@ fn an_sh_cache_marches_its_flagged_cells() {
     );
 }
 
-/// At twice the extinction (0.23 optical depths per voxel, beyond the rule's bound, which is
-/// lifted here) 55 % of the SH cache's cells are above the bound: the light is marched, the
+/// On a coarse grid (16 voxels across: 0.23 optical depths per voxel, beyond the rule's bound,
+/// which is lifted here) most of the cells lookups reach are above the bound (measured 0.53 of them; at
+/// 32 voxels across 0.25, and 0.34 at 0.45 optical depths per voxel, where the light floor
+/// leaves the deep cells out): the light is marched, the
 /// report says so with the share, and the render is the marched one, bit for bit.
 #[test]
 fn an_sh_cache_mostly_above_its_bound_is_not_used() {
     use translucent::prepare::light_cache::{apply_with, MAX_FLAGGED_FRACTION};
     use translucent::prepare::CacheMode;
     let dir = tempfile::tempdir().unwrap();
-    let scene = scaled(2.0, 1, 4);
+    let scene = scene_at(WIDE, 0.0, 1, 4, 16);
     let sh = forced(ShSettings::default().max_cell_error);
     let (_, reports) = apply_with(&scene, &CacheMode::Dir(dir.path().to_path_buf()), false, None, &sh).unwrap();
+    eprintln!(
+        "{:?}: {} of {} cells flagged",
+        reports[0].kind, reports[0].flagged_cells, reports[0].reached_cells
+    );
     let LightCacheKind::MarchedFlagged { fraction } = reports[0].kind else {
         panic!("{:?}", reports[0].kind)
     };

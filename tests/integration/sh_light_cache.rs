@@ -246,6 +246,7 @@ fn sh_bake_is_thread_independent_and_its_noise_is_small() {
         let sh = ShSettings {
             samples,
             max_voxel_optical_depth: f32::INFINITY,
+            max_cell_error: f32::INFINITY,
             ..ShSettings::default()
         };
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
@@ -290,9 +291,11 @@ fn light_groups_sum_to_the_beauty_with_an_sh_cached_light() {
     let dir = tempfile::tempdir().unwrap();
     let mut s = scene_at(WIDE, 0.0, 1, 1, 16);
     s.settings.aovs = translucent::scene::aov::AovSet::parse(&["lights".to_string()]).unwrap();
-    // As in the bake test: resolution 16, the voxel bound lifted (the rule is not checked here).
+    // As in the bake test: resolution 16, the voxel bound and the cell estimate lifted (the
+    // rule is not checked here).
     let sh = ShSettings {
         max_voxel_optical_depth: f32::INFINITY,
+        max_cell_error: f32::INFINITY,
         ..ShSettings::default()
     };
     let (p, kinds) = with_sh(s, dir.path(), &sh);
