@@ -112,3 +112,41 @@ fn an_sh_cache_mostly_above_its_bound_is_not_used() {
     assert_eq!(a.film.layers[0].1, b.film.layers[0].1);
     assert_eq!(a.stats.light_cache_lookups, 0);
 }
+
+/// Beyond the rule's optical depth per voxel (four times the extinction: 0.45, where the SH
+/// cache erred 5.2 % of the image mean) the estimate marches 16 % of the lookups and the image
+/// mean error falls to 0.10 %, the relative RMSE (1.56 %) below the marched render's at equal
+/// samples (1.66 %); at twice the extinction (0.23) 2.07 to 0.22 %, RMSE 1.06 % against 1.38 %
+/// (measured; this test runs the denser case). Asserts the mean error within 0.5 % and under a
+/// quarter of the unestimated one, and the RMSE within 0.3 points of the marched render's: the
+/// rule's optical-depth bound (`MAX_VOXEL_OPTICAL_DEPTH`) is kept, but no longer what holds the
+/// error.
+#[test]
+fn beyond_the_optical_depth_bound_the_estimate_holds_the_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let truth = render(&Prepared::procedural(scaled(4.0, 16, 16)), None);
+    let (_, e_marched) = error(&render(&Prepared::procedural(scaled(4.0, 1, 16)), None), &truth);
+    let mut results = Vec::new();
+    for bound in [f32::INFINITY, ShSettings::default().max_cell_error] {
+        let (p, kinds) = with_sh(scaled(4.0, 1, 16), dir.path(), &forced(bound));
+        assert!(matches!(kinds[..], [LightCacheKind::Sh { .. }]), "{kinds:?}");
+        let out = render(&p, None);
+        let (mean, rmse) = error(&out, &truth);
+        eprintln!(
+            "SH cache at 0.45 optical depths per voxel, cell bound {bound}: image mean error {:.2} %, relative RMSE \
+             {:.2} % (marched {:.2} %), {} of {} lookups marched",
+            100.0 * mean,
+            100.0 * rmse,
+            100.0 * e_marched,
+            out.stats.light_cache_exact,
+            out.stats.light_cache_lookups
+        );
+        results.push((mean, rmse));
+    }
+    let ((without, _), (with, rmse)) = (results[0], results[1]);
+    assert!(with <= 0.005 && with < 0.25 * without, "{with} against {without}");
+    assert!(
+        rmse <= e_marched + 0.003,
+        "relative RMSE {rmse} against marched {e_marched}"
+    );
+}
