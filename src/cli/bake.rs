@@ -258,7 +258,12 @@ pub fn print_light_report(r: &LightReport) -> std::io::Result<()> {
         thousands(r.file_bytes),
         thousands(r.memory_bytes as u64)
     );
-    if matches!(r.kind, LightCacheKind::Delta | LightCacheKind::Sh { .. }) {
+    if matches!(r.kind, LightCacheKind::Delta | LightCacheKind::Sh { .. }) && r.flagged_cells == 0 {
+        outln!(
+            "  computed       none: no cell's estimated interpolation error is above {:.0} % (over a mesh no cell is estimated: the corner-spread test decides per lookup)",
+            100.0 * translucent::integrator::light_cache::CELL_ERROR_BOUND
+        );
+    } else if matches!(r.kind, LightCacheKind::Delta | LightCacheKind::Sh { .. }) {
         outln!(
             "  computed       {} cells ({:.2} % of the {} cells lookups reach) whose estimated interpolation error is above {:.0} %: lookups there compute the connection",
             thousands(r.flagged_cells),

@@ -25,6 +25,7 @@ mod guard_rails;
 mod light_cache;
 mod light_cache_bias;
 mod light_cache_info;
+mod light_cache_matrix;
 mod light_samples;
 mod memory;
 mod mesh;
