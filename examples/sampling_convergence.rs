@@ -3,7 +3,11 @@
 //! Sobol sampler with equiangular MIS ("after"), on an index-matched single-scattering
 //! sphere lit by three point lights, with a constant density and with a 64^3 grid density.
 //!
-//!   cargo run --release --example sampling_convergence -- [SIZE] [constant|grid|both] [VIEW] [SHADOW]
+//!   cargo run --release --example sampling_convergence -- [SIZE] [constant|grid|both] [VIEW] [SHADOW] [light-cache]
+//!
+//! With `light-cache` it measures issue 24's pair instead: the "after" configuration marched
+//! (`--light-cache off`) against light-cached (the default); render times only (the light
+//! caches' bake is in the first cached render's prepare step, not in its render time).
 //!
 //! SIZE (default 256) is the image's side, VIEW and SHADOW the view and shadow step counts
 //! (default 8 and 16). The exact image of each scene is computed first by
@@ -116,6 +120,8 @@ fn main() -> anyhow::Result<()> {
     let which = args.get(1).map(String::as_str).unwrap_or("both");
     let view: u32 = args.get(2).map(|s| s.parse()).transpose()?.unwrap_or(8);
     let shadow: u32 = args.get(3).map(|s| s.parse()).transpose()?.unwrap_or(16);
+    // `light-cache`: light caches off against on instead of before against after (issue 24).
+    let light_caches = args.get(4).is_some_and(|a| a == "light-cache");
     let cache_dir = tempfile::tempdir()?;
     for grid in [false, true] {
         if (grid && which == "constant") || (!grid && which == "grid") {
@@ -181,6 +187,45 @@ fn main() -> anyhow::Result<()> {
             "\n{name} sphere, {size}x{size}: exact image in {:.1} s\n\n| configuration | spp | render s | rel. RMSE % |\n|---|---|---|---|",
             start.elapsed().as_secs_f64()
         );
+        if light_caches {
+            // Issue 24: the same (Sobol + MIS) renders marched and light-cached, one after the
+            // other; render times only (the light caches are baked once, by the first cached
+            // render's prepare, and loaded by the others).
+            let marched = time_to(
+                &base,
+                &opts,
+                &exact,
+                SamplerKind::Sobol,
+                ViewSampling::Mis,
+                "marched",
+                0.01,
+            )?;
+            let lit_dir = tempfile::tempdir()?;
+            let lit = PrepareOptions {
+                cache: opts.cache.clone(),
+                light_cache: CacheMode::Dir(lit_dir.path().to_path_buf()),
+                ..Default::default()
+            };
+            let bake = Instant::now();
+            prepare(base.clone(), &lit)?;
+            let bake = bake.elapsed().as_secs_f64();
+            let cached = time_to(
+                &base,
+                &lit,
+                &exact,
+                SamplerKind::Sobol,
+                ViewSampling::Mis,
+                "light-cached",
+                0.01,
+            )?;
+            println!(
+                "\n{name}: time to 1 % relative RMSE: marched {marched:.3} s, light-cached {cached:.3} s (render only; \
+                 the light caches' bake and estimate {bake:.3} s), ratio {:.2}x ({:.2}x with the bake)",
+                marched / cached,
+                marched / (cached + bake)
+            );
+            continue;
+        }
         let before = time_to(
             &base,
             &opts,
