@@ -21,10 +21,10 @@
 //! to refer to, and stores no `E`) the error is taken relative to that floor, as in the delta
 //! cache. The estimate is the largest over the three channels.
 //!
-//! Only the bands the lookup weighs are read (`|g|^l > 0`: at `g = 0` band 0, four of the
-//! thirteen grids). Noise of the bake's 64 samples per voxel shows in the second differences
-//! too (a part of the flagged share is noise, and lookups there are marched: unbiased, only
-//! slower).
+//! Only band 0 and `D_ref` enter the estimate ([`ESTIMATED_BANDS`]: the higher bands' bake
+//! noise dominated their second differences), four of the thirteen grids. Band 0's bake noise
+//! shows in its second differences too (a part of the flagged share is noise, and lookups
+//! there are marched: unbiased, only slower).
 
 use std::sync::Arc;
 
@@ -34,6 +34,13 @@ use super::cell_error::{CellFlags, B_FLOOR, LIGHT_FLOOR};
 use crate::field::grid::SparseGrid;
 use crate::medium::sh::coeff_count;
 use crate::spectrum::Rgb;
+
+/// How many bands the estimate weighs (from band 0): 1, band 0 alone. The bake's 64 samples per
+/// voxel leave noise in the higher coefficients whose second differences, weighed by
+/// `|g|^l sqrt(2l + 1)` and summed over `m`, exceeded the bound in every cell of a constant
+/// environment at g = 0.3 (the noise, not the interpolation, flagged them), so the bands above 0
+/// are left out of the estimate; at g = 0, where the lookup reads band 0 alone, nothing changes.
+pub const ESTIMATED_BANDS: usize = 1;
 
 /// What the estimate of one SH cache needs besides its grids: the medium's extinction and
 /// asymmetry, the band, and the grid's brightest values (per channel).
@@ -89,8 +96,11 @@ impl ShCellModel {
     }
 
     /// The weight `|g|^l sqrt(2l + 1)` of band `l` in the error bound (module docs), 0 where the
-    /// lookup does not read the band.
+    /// lookup does not read the band and for the bands from [`ESTIMATED_BANDS`] on.
     fn band_weight(&self, l: usize) -> f32 {
+        if l >= ESTIMATED_BANDS {
+            return 0.0;
+        }
         let gl = if l == 0 { 1.0 } else { self.g.abs().powi(l as i32) };
         gl * ((2 * l + 1) as f32).sqrt()
     }
@@ -217,8 +227,9 @@ mod tests {
         }
     }
 
-    /// A jump in a band-1 coefficient counts with weight `g sqrt(3)` and not at all at g = 0,
-    /// where the lookup does not read band 1; a jump of band 0 (a shadow edge) is flagged.
+    /// A jump in a band-1 coefficient counts not at all (at g = 0 the lookup does not read band
+    /// 1, and above it the bands from [`ESTIMATED_BANDS`] on are left out); a jump of band 0 (a
+    /// shadow edge) is flagged.
     #[test]
     fn a_band_counts_by_the_weight_the_lookup_gives_it() {
         let edge = |p: Vec3| if p.x < 0.05 { 1.0 } else { 0.0 };
@@ -230,8 +241,7 @@ mod tests {
         let at = voxel(&band1[0], Vec3::new(0.02, 0.3, 0.3));
         let e0 = sh_cell_error(&band1, &ShCellModel::new(&band1, 3, Rgb::ONE, 0.0), at);
         let e2 = sh_cell_error(&band1, &ShCellModel::new(&band1, 3, Rgb::ONE, 0.2), at);
-        assert_eq!(e0, 0.0);
-        assert!((e2 - 0.2 * 3f32.sqrt() * 0.5 / 8.0).abs() < 1e-5, "{e2}");
+        assert_eq!((e0, e2), (0.0, 0.0));
         let band0 = grids(0.1, |p, j| {
             if j == 0 || j == 16 || j == 32 {
                 0.9 * edge(p) + 0.05
