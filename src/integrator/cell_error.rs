@@ -105,6 +105,14 @@ impl CellFlags {
     /// exceeds `bound` (cells wholly in unevaluated background bricks are never flagged: no
     /// lookup reaches them).
     pub fn estimate(values: &SparseGrid<[f32; 4]>, sigma_t: Rgb, bound: f32) -> Self {
+        Self::from_cells(values, |i| cell_error(values, i, sigma_t) > bound)
+    }
+
+    /// The flags of the cells of `layout`'s grid (any grid of the cache: they share one
+    /// layout) for which `flagged` holds, asked only of cells not in an unevaluated background
+    /// brick. Rows in parallel; the result does not depend on the thread count.
+    pub fn from_cells(layout: &SparseGrid<[f32; 4]>, flagged: impl Fn(IVec3) -> bool + Sync) -> Self {
+        let values = layout;
         let min = values.index_min();
         let dims = values.voxel_dims();
         let (nx, ny) = (dims.x as usize, dims.y as usize);
@@ -117,7 +125,7 @@ impl CellFlags {
                 let mut words = vec![0u64; words_per_row];
                 for x in 0..nx {
                     let i = min + IVec3::new(x as i32, y, z);
-                    if !values.is_background_at(i) && cell_error(values, i, sigma_t) > bound {
+                    if !values.is_background_at(i) && flagged(i) {
                         words[x / 64] |= 1 << (x % 64);
                     }
                 }
@@ -145,6 +153,39 @@ impl CellFlags {
     /// How many cells are flagged.
     pub fn count(&self) -> u64 {
         self.count
+    }
+
+    /// The cells of `layout`'s grid that a lookup inside the medium can reach (a corner inside:
+    /// `inside` of a point of the grid's space) and how many of them are flagged: `(flagged,
+    /// reached)`. Cells wholly outside are never looked up, however their continued values
+    /// curve (an area light's lines that miss the object beside those that hit it), so the
+    /// share that decides whether a cache is used counts only these.
+    pub fn reached(&self, layout: &SparseGrid<[f32; 4]>, inside: impl Fn(glam::Vec3) -> bool + Sync) -> (u64, u64) {
+        let (min, dims) = (layout.index_min(), layout.voxel_dims());
+        let t = layout.transform();
+        let ny = dims.y as usize;
+        (0..dims.z as usize * ny)
+            .into_par_iter()
+            .map(|row| {
+                let (y, z) = ((row % ny) as i32, (row / ny) as i32);
+                let (mut flagged, mut reached) = (0u64, 0u64);
+                for x in 0..dims.x as i32 {
+                    let i = min + IVec3::new(x, y, z);
+                    if layout.is_background_at(i) {
+                        continue;
+                    }
+                    let hit = (0..8).any(|c| {
+                        let corner = i + IVec3::new(c & 1, (c >> 1) & 1, (c >> 2) & 1);
+                        inside(t.world_from_index(corner.as_vec3()))
+                    });
+                    if hit {
+                        reached += 1;
+                        flagged += self.get(i) as u64;
+                    }
+                }
+                (flagged, reached)
+            })
+            .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
     }
 
     /// Heap bytes held.

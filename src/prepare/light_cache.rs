@@ -80,7 +80,7 @@ pub enum LightCacheKind {
     /// lobe neither kind of light cache stores (a cache of the smooth connection would be
     /// wrong there); marched.
     MarchedRough,
-    /// No cache: the delta cache was baked (and kept on disk), but more than
+    /// No cache: the delta or SH cache was baked (and kept on disk), but more than
     /// [`MAX_FLAGGED_FRACTION`] of its cells are above the interpolation error bound
     /// ([`crate::integrator::cell_error`]), so its lookups would mostly compute the connection
     /// anyway; marched.
@@ -90,15 +90,18 @@ pub enum LightCacheKind {
     },
 }
 
-/// The share of a delta light cache's cells above the interpolation error bound beyond which
-/// the light is marched instead: there a lookup computes the connection in most cells (a
+/// The share of a delta or SH light cache's cells above the interpolation error bound beyond
+/// which the light is marched instead: there a lookup computes the connection in most cells (a
 /// march, or the exact paths), so the cache saves less than half of the work it cannot
-/// vouch for, and the lookup's own reads are added to it.
+/// vouch for, and the lookup's own reads are added to it. The share is of the cells a lookup
+/// reaches (a corner inside the object, [`LightReport::reached_cells`]), not of every allocated
+/// voxel: cells wholly outside are never read (an SH cache of a constant environment flagged
+/// 65 % of its voxels, 20 % of those inside the sphere).
 pub const MAX_FLAGGED_FRACTION: f32 = 0.5;
 
 /// The delta light cache over object `o` from its `(D, B)` grid: the medium's extinction and
 /// density bound, and whether the shape is convex.
-fn delta_cache(o: &crate::scene::Object, grid: Arc<SparseGrid<[f32; 4]>>) -> LightCache {
+pub(super) fn delta_cache(o: &crate::scene::Object, grid: Arc<SparseGrid<[f32; 4]>>) -> LightCache {
     let m = o.medium();
     LightCache::new(
         grid,
@@ -108,14 +111,17 @@ fn delta_cache(o: &crate::scene::Object, grid: Arc<SparseGrid<[f32; 4]>>) -> Lig
     )
 }
 
-/// `cache` with its flagged cells counted into `report`, or no cache and a marched report
-/// where more than [`MAX_FLAGGED_FRACTION`] of its cells are flagged.
-fn keep_unless_flagged(cache: LightCache, mut report: LightReport) -> (Option<CachedLight>, LightReport) {
-    report.flagged_cells = cache.flags().count();
+/// `cache` (over object `o`) with its flagged cells counted into `report`, or no cache and a
+/// marched report where more than [`MAX_FLAGGED_FRACTION`] of the cells lookups reach are
+/// flagged.
+fn keep_unless_flagged(
+    o: &crate::scene::Object,
+    cache: LightCache,
+    mut report: LightReport,
+) -> (Option<CachedLight>, LightReport) {
+    (report.flagged_cells, report.reached_cells) = reached(o, cache.flags(), cache.grid());
     report.memory_bytes += cache.flags().memory_bytes();
-    let voxels = (report.allocated_bricks * 512).max(1) as f32;
-    let fraction = report.flagged_cells as f32 / voxels;
-    if fraction > MAX_FLAGGED_FRACTION {
+    if let Some(fraction) = mostly_flagged(&report) {
         report.kind = LightCacheKind::MarchedFlagged { fraction };
         return (None, report);
     }
@@ -145,9 +151,15 @@ pub struct LightReport {
     pub memory_bytes: usize,
     /// Bytes on disk.
     pub file_bytes: u64,
-    /// Cells of a delta cache whose estimated interpolation error exceeds the bound, so that
-    /// their lookups compute the connection ([`crate::integrator::cell_error`]); 0 for others.
+    /// Cells of a delta or SH cache that lookups reach and whose estimated interpolation error
+    /// exceeds the bound, so that their lookups compute the connection
+    /// ([`crate::integrator::cell_error`], [`crate::integrator::sh_cell_error`]); 0 for marched
+    /// lights.
     pub flagged_cells: u64,
+    /// The cells a lookup inside the object reaches (a corner inside), of which
+    /// `flagged_cells` are flagged: the share that decides ([`MAX_FLAGGED_FRACTION`]); 0
+    /// where none is flagged.
+    pub reached_cells: u64,
 }
 
 /// The report of a light that has no cache over object `object`.
@@ -164,6 +176,7 @@ fn marched_report(object: usize, light: usize, kind: LightCacheKind) -> LightRep
         memory_bytes: 0,
         file_bytes: 0,
         flagged_cells: 0,
+        reached_cells: 0,
     }
 }
 
@@ -242,7 +255,7 @@ pub fn light_key(scene: &Scene, object: usize, light: usize, h: f32) -> CacheKey
 }
 
 /// `object_key` with the placement of `light` added.
-fn with_light(mut k: CacheKey, light: &Light) -> CacheKey {
+pub(super) fn with_light(mut k: CacheKey, light: &Light) -> CacheKey {
     light.add_to_key(&mut k);
     k
 }
@@ -391,7 +404,7 @@ pub fn apply_with(
             if exact {
                 let key = with_light(shared.clone(), &scene.lights[l]);
                 let (cache, report) = exact_delta_cache(scene, i, l, h, &key, dir, force, progress)?;
-                let (cache, report) = keep_unless_flagged(cache, report);
+                let (cache, report) = keep_unless_flagged(&scene.objects()[i], cache, report);
                 per_light.push(cache);
                 reports.push(report);
                 continue;
@@ -441,9 +454,10 @@ pub fn apply_with(
                 allocated_bricks: grid.allocated_bricks(),
                 memory_bytes: grid.memory_bytes(),
                 flagged_cells: 0,
+                reached_cells: 0,
             });
             let report = reports.pop().expect("pushed above");
-            let (cache, report) = keep_unless_flagged(delta_cache(o, Arc::new(grid)), report);
+            let (cache, report) = keep_unless_flagged(o, delta_cache(o, Arc::new(grid)), report);
             per_light.push(cache);
             reports.push(report);
         }
@@ -461,7 +475,7 @@ type Loaded = (SparseGrid<[f32; 4]>, Option<BakeStats>, Option<String>);
 /// at `h`, [`check_layout`]) and the values' bounds per channel role: a `(D, B)` grid's
 /// transmission factors `B` in [0, 1] (`D`, a signed density integral, only finite), an SH
 /// grid's coefficients finite (every grid's values are, [`SparseGrid::new`]).
-fn unusable(
+pub(super) fn unusable(
     scene: &Scene,
     object: usize,
     h: f32,
@@ -596,7 +610,7 @@ pub fn sh_key(shared: &CacheKey, light: &Light, identity: &str, settings: &ShSet
 pub const SH_FORMAT: u32 = 2;
 
 /// The file of part `part` of the SH cache with part-0 key `key0`.
-fn sh_path(dir: &Path, key0: &CacheKey, part: usize) -> PathBuf {
+pub(super) fn sh_path(dir: &Path, key0: &CacheKey, part: usize) -> PathBuf {
     dir.join(format!("{}-sh{part}.{EXTENSION}", key0.hash_hex()))
 }
 
@@ -638,9 +652,57 @@ fn sh_cache(
         || bake_sh(scene, object, light, h, &keys[0], sh, progress),
     )?;
     let kind = LightCacheKind::Sh { settings: *sh, choice };
-    let report = parts_report(object, light, kind, &grids, &paths, baked, reason);
-    let cache = ShLightCache::new(grids.into_iter().map(Arc::new).collect(), sh.order);
+    let mut report = parts_report(object, light, kind, &grids, &paths, baked, reason);
+    let grids: Vec<_> = grids.into_iter().map(Arc::new).collect();
+    let m = scene.objects()[object]
+        .medium()
+        .ok_or(PrepareError::NotBakeable("only translucent objects have light caches"))?;
+    let flags = sh_flags(&grids, sh, m);
+    (report.flagged_cells, report.reached_cells) = reached(&scene.objects()[object], &flags, &grids[0]);
+    report.memory_bytes += flags.memory_bytes();
+    if let Some(fraction) = mostly_flagged(&report) {
+        report.kind = LightCacheKind::MarchedFlagged { fraction };
+        return Ok((None, report));
+    }
+    let cache = ShLightCache::new(grids, sh.order).with_flags(flags);
     Ok((Some(CachedLight::Sh(cache)), report))
+}
+
+/// The flags of the SH cache `grids` (settings `sh`) over medium `m`: the cells whose
+/// estimated interpolation error exceeds `sh.max_cell_error` ([`crate::integrator::sh_cell_error`]).
+pub(super) fn sh_flags(
+    grids: &[Arc<SparseGrid<[f32; 4]>>],
+    sh: &ShSettings,
+    m: &crate::medium::Medium,
+) -> crate::integrator::cell_error::CellFlags {
+    use crate::integrator::sh_cell_error::{sh_cell_flags, ShCellModel};
+    if !sh.max_cell_error.is_finite() {
+        return Default::default();
+    }
+    let model = ShCellModel::new(grids, sh.order, m.sigma_t(), m.g());
+    sh_cell_flags(grids, &model, sh.max_cell_error)
+}
+
+/// The flagged share of `report`'s cache where it is above [`MAX_FLAGGED_FRACTION`].
+fn mostly_flagged(report: &LightReport) -> Option<f32> {
+    let fraction = report.flagged_cells as f32 / report.reached_cells.max(1) as f32;
+    (fraction > MAX_FLAGGED_FRACTION).then_some(fraction)
+}
+
+/// `(flagged, reached)`: the cells of a cache over object `o` (flags `flags`, any of its grids
+/// `layout`) that a lookup inside the object reaches, and how many of them are flagged
+/// ([`crate::integrator::cell_error::CellFlags::reached`]; no flags: none, without testing
+/// the shape).
+pub(super) fn reached(
+    o: &crate::scene::Object,
+    flags: &crate::integrator::cell_error::CellFlags,
+    layout: &SparseGrid<[f32; 4]>,
+) -> (u64, u64) {
+    if flags.count() == 0 {
+        return (0, 0);
+    }
+    let origin = o.shape().object_origin();
+    flags.reached(layout, |p| o.shape().contains(p + origin))
 }
 
 /// A cache in parts (`paths[k]` under `keys[k]`, holding `contents`): every part's lock taken
@@ -722,7 +784,7 @@ pub(super) type Grids = Vec<SparseGrid<[f32; 4]>>;
 
 /// Reads the grids of a cache in parts (`paths[k]` under `keys[k]`): all of them, or
 /// `None` with the reason the first unusable one gives (`None` too when part 0 is missing).
-fn load_parts(
+pub(super) fn load_parts(
     scene: &Scene,
     object: usize,
     h: f32,

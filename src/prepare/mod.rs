@@ -22,6 +22,7 @@ pub mod dipole_cache;
 pub mod error;
 pub mod field_cache;
 pub mod light_cache;
+pub mod light_cache_survey;
 pub mod ms_cache;
 pub mod vdb_files;
 
@@ -138,6 +139,7 @@ pub fn prepare_fields(scene: &mut Scene, opts: &PrepareOptions) -> PrepareResult
             mode: opts.cache.clone(),
             force: opts.force_bake,
             progress: opts.progress,
+            read_only: false,
         },
     )
 }

@@ -19,7 +19,7 @@ use translucent::scene::{parse_scene, Scene};
 
 /// A wide source: a sphere of radius 3 whose centre is 4.5 above the object's (42 degrees
 /// across from the centre, 32 from the far corners of the object's box).
-const WIDE: &str =
+pub(super) const WIDE: &str =
     "[[lights]]\ntype = \"sphere\"\nposition = [0.0, 4.5, 0.0]\nradius = 3.0\nradiance = [0.4, 0.4, 0.4]\n";
 /// A compact one: radius 0.2 at 4.3 from the centre (2.7 degrees).
 const COMPACT: &str =
@@ -29,7 +29,7 @@ fn scene(light: &str, g: f32, light_samples: u32, spp: u32) -> Scene {
     scene_at(light, g, light_samples, spp, 32)
 }
 
-fn scene_at(light: &str, g: f32, light_samples: u32, spp: u32, res: u32) -> Scene {
+pub(super) fn scene_at(light: &str, g: f32, light_samples: u32, spp: u32, res: u32) -> Scene {
     let src = format!(
         "[camera]\nposition = [0, 0, 4]\nlook_at = [0, 0, 0]\nfov = 32\nresolution = [16, 16]\n\
          [render]\nlight_path = \"straight\"\nseed = 5\nspp = {spp}\nview_step = 0.05\nshadow_step = 0.05\nlight_cache_resolution = {res}\nlight_samples = {light_samples}\n\
@@ -40,7 +40,7 @@ fn scene_at(light: &str, g: f32, light_samples: u32, spp: u32, res: u32) -> Scen
 }
 
 /// `scene` with the fast integrator reading the light caches `apply_with` makes in `dir`.
-fn with_sh(scene: Scene, dir: &Path, sh: &ShSettings) -> (Prepared, Vec<LightCacheKind>) {
+pub(super) fn with_sh(scene: Scene, dir: &Path, sh: &ShSettings) -> (Prepared, Vec<LightCacheKind>) {
     let (caches, reports) =
         apply_with(&scene, &CacheMode::Dir(dir.to_path_buf()), false, None, sh).unwrap_or_else(|e| panic!("{e:#}"));
     let mut p = Prepared::procedural(scene);
@@ -52,7 +52,7 @@ fn with_sh(scene: Scene, dir: &Path, sh: &ShSettings) -> (Prepared, Vec<LightCac
 
 /// The single layer's error of `test` against `truth`: (|mean difference| / mean, relative
 /// RMSE).
-fn error(test: &RenderOutput, truth: &RenderOutput) -> (f64, f64) {
+pub(super) fn error(test: &RenderOutput, truth: &RenderOutput) -> (f64, f64) {
     let (a, b) = (test.film.layer("single").unwrap(), truth.film.layer("single").unwrap());
     let mean =
         |l: &[translucent::spectrum::Rgb]| l.iter().map(|p| p.element_sum() as f64).sum::<f64>() / l.len() as f64;
@@ -68,9 +68,12 @@ fn error(test: &RenderOutput, truth: &RenderOutput) -> (f64, f64) {
 #[test]
 fn sh_cache_error_against_the_marched_path_and_the_rule() {
     let dir = tempfile::tempdir().unwrap();
+    // The SH interpolation and truncation themselves: no cell is marched (sh_cache_bias.rs
+    // measures the cell estimate).
     let forced = |order| ShSettings {
         order,
         max_error: f32::INFINITY,
+        max_cell_error: f32::INFINITY,
         ..ShSettings::default()
     };
     let rule = ShSettings::default();
@@ -243,6 +246,7 @@ fn sh_bake_is_thread_independent_and_its_noise_is_small() {
         let sh = ShSettings {
             samples,
             max_voxel_optical_depth: f32::INFINITY,
+            max_cell_error: f32::INFINITY,
             ..ShSettings::default()
         };
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
@@ -287,9 +291,11 @@ fn light_groups_sum_to_the_beauty_with_an_sh_cached_light() {
     let dir = tempfile::tempdir().unwrap();
     let mut s = scene_at(WIDE, 0.0, 1, 1, 16);
     s.settings.aovs = translucent::scene::aov::AovSet::parse(&["lights".to_string()]).unwrap();
-    // As in the bake test: resolution 16, the voxel bound lifted (the rule is not checked here).
+    // As in the bake test: resolution 16, the voxel bound and the cell estimate lifted (the
+    // rule is not checked here).
     let sh = ShSettings {
         max_voxel_optical_depth: f32::INFINITY,
+        max_cell_error: f32::INFINITY,
         ..ShSettings::default()
     };
     let (p, kinds) = with_sh(s, dir.path(), &sh);
@@ -365,6 +371,7 @@ fn a_dense_medium_is_marched_because_its_voxels_are_optically_thick() {
     let forced = ShSettings {
         max_error: f32::INFINITY,
         max_voxel_optical_depth: f32::INFINITY,
+        max_cell_error: f32::INFINITY,
         ..rule
     };
     let (_, kinds) = with_sh(dense(1, 4), dir.path(), &rule);
@@ -474,11 +481,18 @@ fn sh_cache_with_rectangle_and_environment_lights() {
     let studio = Path::new(env!("CARGO_MANIFEST_DIR")).join("volumes/studio_env.exr");
     std::fs::copy(studio, dir.path().join("studio_env.exr")).unwrap();
     let caches = tempfile::tempdir().unwrap();
+    // The SH interpolation and truncation themselves: no cell is marched.
     let forced = ShSettings {
         max_error: f32::INFINITY,
+        max_cell_error: f32::INFINITY,
         ..ShSettings::default()
     };
-    let rule = ShSettings::default();
+    // The truncation rule's verdict, without the cell estimate (which marches the sky maps: its
+    // sun's bake noise in band 0 flags every cell; sh_cache_bias.rs tests the estimate).
+    let rule = ShSettings {
+        max_cell_error: f32::INFINITY,
+        ..ShSettings::default()
+    };
     let lights = [
         ("rectangle".to_string(), RECT.to_string()),
         ("constant environment".to_string(), CONSTANT_ENV.to_string()),
