@@ -49,6 +49,7 @@ pub mod light;
 pub mod medium;
 pub mod memory;
 pub mod prepare;
+pub mod preview;
 pub mod progressive;
 pub mod render;
 pub mod render_header;
