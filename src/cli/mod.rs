@@ -30,6 +30,7 @@ pub mod compare;
 pub mod frame_pattern;
 pub mod info;
 pub mod merge;
+pub mod preview;
 pub mod progress;
 pub mod render;
 
@@ -63,6 +64,9 @@ pub enum Command {
     Merge(merge::MergeArgs),
     /// List or remove the cache files ($TRANSLUCENT_CACHE_DIR, else ./translucent-cache).
     Cache(cache::CacheArgs),
+    /// Show a scene in a window (X11) as it renders, again after each save of its files; S
+    /// writes the image as EXR, Esc or Q quits.
+    Preview(preview::PreviewArgs),
 }
 
 /// Runs a parsed command line.
@@ -74,6 +78,7 @@ pub fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Compare(a) => compare::run(a),
         Command::Cache(a) => cache::run(a),
         Command::Merge(a) => merge::run(a),
+        Command::Preview(a) => preview::run(a),
     }
 }
 

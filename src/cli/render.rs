@@ -493,7 +493,7 @@ fn integrator(args: &RenderArgs) -> anyhow::Result<IntegratorKind> {
 }
 
 /// `auto`, `off` or a folder, as `--cache` and `--light-cache` take them.
-fn cache_mode(arg: &str) -> CacheMode {
+pub(super) fn cache_mode(arg: &str) -> CacheMode {
     match arg {
         "off" => CacheMode::Off,
         "auto" => CacheMode::Dir(default_dir()),
@@ -502,7 +502,7 @@ fn cache_mode(arg: &str) -> CacheMode {
 }
 
 /// `WxH` of `--size`; the range is the scene's `camera.resolution`'s, checked by the build.
-fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
+pub(super) fn parse_resolution(s: &str) -> Result<(u32, u32), String> {
     let (w, h) = s
         .split_once(['x', 'X'])
         .ok_or_else(|| format!("expected WIDTHxHEIGHT, got {s:?}"))?;

@@ -23,7 +23,6 @@ pub mod stages;
 pub mod watch;
 pub mod worker;
 
-use crate::prepare::light_cache::LightCacheKind;
 use crate::prepare::Prepared;
 
 /// One line on what a prepare baked and what it loaded from the cache folder:
@@ -38,17 +37,15 @@ pub fn prepare_summary(prepared: &Prepared) -> String {
         }
     }
     for r in prepared.light_reports() {
-        let marched = matches!(
-            r.kind,
-            LightCacheKind::Marched { .. } | LightCacheKind::MarchedExact | LightCacheKind::MarchedFlagged { .. }
-        );
-        match (&r.baked, marched) {
-            (_, true) => {}
-            (Some(s), false) => baked.push(format!(
+        // A marched light has no file; a flagged one was baked (or loaded) and then left
+        // unused, which is work all the same.
+        match &r.baked {
+            Some(s) => baked.push(format!(
                 "light cache {} over object {} ({:.2} s)",
                 r.light, r.object, s.seconds
             )),
-            (None, false) => loaded += 1,
+            None if !r.path.as_os_str().is_empty() => loaded += 1,
+            None => {}
         }
     }
     for r in prepared.ms_reports() {

@@ -31,6 +31,7 @@ mod ms_cache;
 mod object_animation;
 mod occlusion;
 mod outputs;
+mod preview;
 mod rect_light;
 mod reference;
 mod reference_hit;
