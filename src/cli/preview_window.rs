@@ -76,7 +76,7 @@ pub fn run(args: PreviewArgs) -> anyhow::Result<()> {
 
     let scene = args.scene.clone();
     let (cache, light_cache) = (args.cache.clone(), args.light_cache.clone());
-    let loader = Box::new(move || load(&scene, &edits, &cache, &light_cache).map_err(|e| format!("{e:#}")));
+    let loader = Box::new(move || load(&scene, &edits, &cache, &light_cache).map_err(Into::into));
     let mut worker = Worker::spawn(loader, args.threads.unwrap_or(0)).context("cannot start the render thread")?;
     let mut watch = Watch::new(vec![args.scene.clone()]);
     let mut shown: Option<Frame> = None;

@@ -35,8 +35,11 @@ pub struct Loaded {
     pub summary: String,
 }
 
-/// Loads and prepares the scene anew; the error is one line, as the CLI prints it.
-pub type Loader = Box<dyn FnMut() -> Result<Loaded, String> + Send>;
+/// Why a load failed: the caller's error (a scene, cache or prepare error), any type.
+pub type LoadFailure = Box<dyn std::error::Error + Send + Sync>;
+
+/// Loads and prepares the scene anew.
+pub type Loader = Box<dyn FnMut() -> Result<Loaded, LoadFailure> + Send>;
 
 /// An image to show.
 pub struct Frame {
@@ -63,11 +66,11 @@ pub enum Event {
         /// The load and prepare's wall time.
         elapsed: Duration,
     },
-    /// A load failed: the message, one line.
+    /// A load failed.
     Failed {
         /// The generation.
         generation: u64,
-        /// Why.
+        /// Why, one line: the error and its sources (`scene.toml:3: ...: cause`).
         message: String,
     },
     /// An image.
@@ -189,7 +192,10 @@ fn run_generation(shared: &Shared, g: u64, loader: &mut Loader) -> bool {
     let start = Instant::now();
     let loaded = match loader() {
         Ok(l) => l,
-        Err(message) => return shared.send(Event::Failed { generation: g, message }),
+        Err(e) => {
+            let message = crate::error_chain(&*e);
+            return shared.send(Event::Failed { generation: g, message });
+        }
     };
     if shared.stale(g) {
         return true;
@@ -274,7 +280,7 @@ mod tests {
             calls.fetch_add(1, Ordering::SeqCst);
             let i = *intensity.lock().unwrap();
             let src = SCENE.replace("[5, 5, 5]", &format!("[{i}, {i}, {i}]"));
-            let loaded = crate::scene::parse_scene("s.toml", &src).map_err(|e| e.to_string())?;
+            let loaded = crate::scene::parse_scene("s.toml", &src)?;
             Ok(Loaded {
                 prepared: Prepared::procedural(loaded.scene),
                 files: vec![PathBuf::from("s.toml")],
@@ -341,7 +347,7 @@ mod tests {
         let mut ok = Some(ok);
         let worker_loader: Loader = Box::new(move || {
             if f.load(Ordering::SeqCst) {
-                return Err("scene.toml:3: bad".into());
+                return Err(std::io::Error::other("scene.toml:3: bad").into());
             }
             (ok.as_mut().unwrap())()
         });

@@ -1,8 +1,9 @@
 //! `translucent preview` (issue 26): the real window under Xvfb, captured from the X server
 //! (XGetImage of the root window, through x11-dl, the loader minifb itself uses): it opens,
 //! shows a non-black image from the first pass, and shows another image after the scene file
-//! is edited. Also: no display is one clear line and an error exit, and a reload after a light
-//! moved re-bakes that light's cache alone.
+//! is edited; a save that breaks the file keeps the image; `S` writes it as EXR and `Q` quits
+//! (keys sent with XSendEvent). Also: no display is one clear line and an error exit, and a
+//! reload after a light moved re-bakes that light's cache alone.
 //!
 //! The Xvfb test needs the `Xvfb` binary (Debian's `xvfb`, which .ci/run installs): under
 //! `CI=true` its absence fails the test; elsewhere the test prints why it is skipped.
@@ -95,6 +96,60 @@ fn screenshot(display: &str) -> (usize, usize, Vec<[u8; 3]>) {
     }
 }
 
+/// Sends key `keysym` down (or up) to the top-level windows of `display`, as a keyboard would
+/// (XSendEvent: Xvfb has no keyboard of its own to press).
+fn key(display: &str, keysym: u32, down: bool) {
+    use x11_dl::xlib;
+    let xl = xlib::Xlib::open().expect("libX11 loads");
+    let name = std::ffi::CString::new(display).unwrap();
+    // SAFETY: Xlib calls on a display this function opens and closes; the children list is
+    // freed with XFree as XQueryTree requires.
+    unsafe {
+        let d = (xl.XOpenDisplay)(name.as_ptr());
+        assert!(!d.is_null(), "cannot open {display}");
+        let root = (xl.XDefaultRootWindow)(d);
+        let (mut r, mut parent, mut children, mut n) = (0, 0, std::ptr::null_mut(), 0);
+        (xl.XQueryTree)(d, root, &mut r, &mut parent, &mut children, &mut n);
+        // (A key that closes the window finds none to send its release to.)
+        assert!(n > 0 || !down, "no window on {display}");
+        for i in 0..n as usize {
+            let window = *children.add(i);
+            let mut ev: xlib::XEvent = std::mem::zeroed();
+            ev.key = xlib::XKeyEvent {
+                type_: if down { xlib::KeyPress } else { xlib::KeyRelease },
+                serial: 0,
+                send_event: 1,
+                display: d,
+                window,
+                root,
+                subwindow: 0,
+                time: 0,
+                x: 1,
+                y: 1,
+                x_root: 1,
+                y_root: 1,
+                state: 0,
+                keycode: (xl.XKeysymToKeycode)(d, keysym as std::os::raw::c_ulong) as u32,
+                same_screen: 1,
+            };
+            let mask = if down { xlib::KeyPressMask } else { xlib::KeyReleaseMask };
+            (xl.XSendEvent)(d, window, 0, mask, &mut ev);
+        }
+        if !children.is_null() {
+            (xl.XFree)(children.cast());
+        }
+        (xl.XFlush)(d);
+        (xl.XCloseDisplay)(d);
+    }
+}
+
+/// Presses and releases `keysym` (apart, so the window's loop sees it down in one frame).
+fn tap(display: &str, keysym: u32) {
+    key(display, keysym, true);
+    std::thread::sleep(Duration::from_millis(200));
+    key(display, keysym, false);
+}
+
 /// Pixels brighter than black (any channel above 8).
 fn lit(pixels: &[[u8; 3]]) -> usize {
     pixels.iter().filter(|p| p.iter().any(|&c| c > 8)).count()
@@ -149,7 +204,7 @@ fn the_window_shows_the_scene_and_follows_an_edit() {
         .spawn()
         .expect("the binary runs");
     let stderr = child.stderr.take().unwrap();
-    let _preview = Killed(child);
+    let mut preview = Killed(child);
     let log = Arc::new(Mutex::new(String::new()));
     let sink = log.clone();
     std::thread::spawn(move || {
@@ -207,6 +262,42 @@ fn the_window_shows_the_scene_and_follows_an_edit() {
         r1 > 3 * g1,
         "the edited light is red, the screen is not: red {r1}, green {g1}"
     );
+
+    // A save that breaks the file: the error, and the image stays.
+    let red = std::fs::read_to_string(&scene).unwrap();
+    std::fs::write(&scene, red.replace("radius = 1.5", "radius = -1.5")).unwrap();
+    wait_for(&log, "preview: keeping the last image", 1, limit);
+    std::thread::sleep(Duration::from_millis(300));
+    assert_eq!(screenshot(&display).2, after, "an invalid save changed the image");
+    assert!(
+        log.lock().unwrap().contains("objects[0].radius"),
+        "{}",
+        log.lock().unwrap()
+    );
+
+    // S writes the image shown as an EXR; Q quits, with success.
+    tap(&display, x11_dl::keysym::XK_s);
+    wait_for(&log, "preview: wrote preview.exr", 1, limit);
+    let exr = translucent::image::exr_io::read_exr(&dir.path().join("preview.exr")).unwrap();
+    assert_eq!((exr.width, exr.height), (160, 120));
+    let (r, g) = exr
+        .combined()
+        .iter()
+        .fold((0.0, 0.0), |(r, g), p| (r + p.x as f64, g + p.y as f64));
+    assert!(
+        r > 3.0 * g && r > 0.0,
+        "the snapshot is not the red image: red {r}, green {g}"
+    );
+    tap(&display, x11_dl::keysym::XK_q);
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = preview.0.try_wait().unwrap() {
+            break s;
+        }
+        assert!(start.elapsed() < limit, "Q did not quit");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert!(status.success(), "{status}");
     let log = log.lock().unwrap();
     assert!(log.contains("scene.toml changed: reloading"), "{log}");
     assert!(!log.contains("panicked"), "{log}");
