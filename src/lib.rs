@@ -25,6 +25,9 @@
 //!    reference`) checks both.
 //! 5. [`image`]: EXR with layers (combined, surface, single, multiple, other) and sRGB PNG.
 //!
+//! [`preview`] is the logic of `translucent preview`'s live window without the window: the
+//! pass schedule, the watched input files and the render thread that restarts on a save.
+//!
 //! [`vdb`] (the `translucent-vdb` crate) reads and writes OpenVDB files with every size
 //! bounded by the file's length.
 //!

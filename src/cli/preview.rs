@@ -3,8 +3,9 @@
 //! renders and starts again when the scene or a file it reads is saved.
 //!
 //! The window is minifb's over X11 (libX11 loaded at run time); the logic is the library's
-//! [`translucent::preview`]: a first image at a quarter of the resolution and 1 spp, then 1
-//! spp, then the progressive passes up to `render.spp`, rendered on a thread of its own. The
+//! [`translucent::preview`]: a first image at 1/16 (from 256 x 256 pixels) and 1/4 of the
+//! resolution and 1 spp, then 1 spp, then the progressive passes up to `render.spp`, rendered
+//! on a thread of its own. The
 //! files are polled every [`translucent::preview::watch::POLL_MS`] ms; a change restarts the render (the caches are keyed
 //! on content, so only what the edit touched is baked again), and a save that leaves the
 //! scene invalid prints the error and keeps the last image. Keys: `S` writes the image shown

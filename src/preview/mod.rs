@@ -2,9 +2,10 @@
 //! shows, in what order, and when it starts again. The window itself (minifb over X11) is the
 //! binary's; everything here is testable headless.
 //!
-//! - [`stages`]: the pass schedule. A first image at a quarter of the resolution and 1 sample
-//!   per pixel (each 4 x 4 block shows the sample of one pixel of it), then every pixel at 1
-//!   sample, then [`crate::progressive`]'s passes up to `render.spp`. Sample `i` of a pixel is
+//! - [`stages`]: the pass schedule. A first image at a sixteenth of the resolution (from 256 x
+//!   256 pixels) and then a quarter, 1 sample per pixel (each block shows the sample of one
+//!   pixel of it), then every pixel at 1 sample, then [`crate::progressive`]'s passes up to
+//!   `render.spp`. Sample `i` of a pixel is
 //!   always the render's sample `i`, so the last image is `translucent render`'s.
 //! - [`watch`]: the reload decision. The scene file and every file it references as an input
 //!   (meshes, grids, VDBs, textures, environment maps) are stamped (modification time and

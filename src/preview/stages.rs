@@ -1,11 +1,13 @@
 //! The preview's pass schedule and its coarse passes: a first image fast, then the render.
 //!
 //! A preview shows, in order ([`schedule`]):
-//! 1. [`Stage::Coarse`] with `step = 4`: one pixel of each 4 x 4 block traced at 1 sample and
-//!    shown over its block (a sixteenth of a 1-spp frame: the first image within about a
-//!    second even at full HD);
-//! 2. [`Stage::Coarse`] with `step = 1`: every pixel at 1 sample;
-//! 3. [`Stage::Progressive`]: [`crate::progressive::render_progressive`]'s passes (its first
+//! 1. [`Stage::Coarse`] with `step = 16`, for an image of at least [`BLOCKS_16_PIXELS`]
+//!    pixels: one pixel of each 16 x 16 block traced at 1 sample and shown over its block
+//!    (1/256 of a 1-spp frame: 1,024 samples at 512 x 512, where a studio scene's sample
+//!    costs milliseconds);
+//! 2. the same with `step = 4` (a sixteenth of a 1-spp frame);
+//! 3. [`Stage::Coarse`] with `step = 1`: every pixel at 1 sample;
+//! 4. [`Stage::Progressive`]: [`crate::progressive::render_progressive`]'s passes (its first
 //!    at `first_pass_spp(spp)` samples, then doubling), up to `render.spp`.
 //!
 //! A coarse pass traces sample 0 of each pixel it covers with the pixel's own generator
@@ -26,8 +28,12 @@ use crate::render::{film_of, trace_samples};
 use crate::sampling::Pcg32;
 use crate::stats::Stats;
 
-/// The block size of the first image: a quarter of the resolution on each axis.
-pub const FIRST_STEP: u32 = 4;
+/// The block sides of the coarse stages, coarsest first.
+pub const STEPS: [u32; 2] = [16, 4];
+
+/// The pixel count from which the preview starts with 16 x 16 blocks (256 x 256): below it a
+/// 4 x 4 pass is at most 4,096 samples.
+pub const BLOCKS_16_PIXELS: u64 = 256 * 256;
 
 /// One stage of the preview.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -55,8 +61,11 @@ impl Stage {
 /// The stages of a preview of a `width` x `height` image at `spp` samples per pixel.
 pub fn schedule(width: u32, height: u32, spp: u32) -> Vec<Stage> {
     let mut stages = Vec::new();
-    if width >= 2 * FIRST_STEP && height >= 2 * FIRST_STEP {
-        stages.push(Stage::Coarse { step: FIRST_STEP });
+    for step in STEPS {
+        let large = step < STEPS[0] || width as u64 * height as u64 >= BLOCKS_16_PIXELS;
+        if large && width >= 2 * step && height >= 2 * step {
+            stages.push(Stage::Coarse { step });
+        }
     }
     // The progressive render's first pass is 1 spp itself when the render is.
     if first_pass_spp(spp) > 1 {
@@ -134,13 +143,18 @@ mod tests {
                          [materials.m]\ntype = \"diffuse\"\nalbedo = [0.5, 0.5, 0.5]\n\
                          [[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1.5\nmaterial = \"m\"\n";
 
-    /// A small image skips the blocks, a 1-spp render the 1-spp frame; the progressive passes
-    /// always come last.
+    /// A small image skips the blocks (the 16-pixel ones below 256 x 256 pixels), a 1-spp
+    /// render the 1-spp frame; the progressive passes always come last.
     #[test]
     fn the_schedule_leaves_out_stages_that_show_nothing_new() {
         let coarse = |step| Stage::Coarse { step };
-        assert_eq!(schedule(320, 240, 64), vec![coarse(4), coarse(1), Stage::Progressive]);
-        assert_eq!(schedule(320, 240, 1), vec![coarse(4), Stage::Progressive]);
+        assert_eq!(schedule(300, 200, 64), vec![coarse(4), coarse(1), Stage::Progressive]);
+        assert_eq!(
+            schedule(256, 256, 64),
+            vec![coarse(16), coarse(4), coarse(1), Stage::Progressive]
+        );
+        assert_eq!(schedule(1920, 1080, 1), vec![coarse(16), coarse(4), Stage::Progressive]);
+        assert_eq!(schedule(300, 200, 1), vec![coarse(4), Stage::Progressive]);
         assert_eq!(schedule(7, 240, 64), vec![coarse(1), Stage::Progressive]);
         assert_eq!(schedule(4, 4, 1), vec![Stage::Progressive]);
     }
