@@ -12,7 +12,7 @@
 //!   length) and polled; a changed stamp restarts the preview.
 //! - [`worker`]: a thread that loads and prepares the scene (through a loader the caller
 //!   gives, so the command line's flags and cache folders apply) and renders the stages,
-//!   cancelled at the next row when a newer load is asked for.
+//!   cancelled at the next pixel when a newer load is asked for.
 //! - [`framebuffer`]: linear radiance to the window's 0RGB words, tone-mapped as the PNG is.
 //!
 //! Re-baking only what changed is the prepare stage's: every cache is keyed on the content it

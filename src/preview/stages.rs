@@ -81,7 +81,7 @@ fn representative(b: u32, step: u32, size: u32) -> u32 {
 }
 
 /// Traces one pixel of every `step` x `step` block of the full image at 1 sample and fills
-/// the block with it; `None` once `cancel` is set (checked before each row of blocks). The
+/// the block with it; `None` once `cancel` is set (checked before each pixel). The
 /// film is the full image's size, with its layers and no AOVs.
 pub fn coarse_pass(prepared: &Prepared, step: u32, cancel: &AtomicBool) -> Option<(Film, Stats)> {
     let scene = prepared.scene();
@@ -91,13 +91,14 @@ pub fn coarse_pass(prepared: &Prepared, step: u32, cancel: &AtomicBool) -> Optio
     let rows: Vec<Option<(Vec<Layers>, Stats)>> = (0..bh)
         .into_par_iter()
         .map(|by| {
-            if cancel.load(Ordering::Relaxed) {
-                return None;
-            }
             let mut stats = Stats::default();
             let y = representative(by, step, h);
+            // Checked per pixel: a row of a studio scene at 1 spp is seconds of work.
             let row = (0..bw)
                 .map(|bx| {
+                    if cancel.load(Ordering::Relaxed) {
+                        return None;
+                    }
                     let x = representative(bx, step, w);
                     let mut rng = Pcg32::for_pixel(scene.settings.seed, x, y);
                     let mut aov = AovPixel::new(scene, scene.settings.aovs);
@@ -113,9 +114,9 @@ pub fn coarse_pass(prepared: &Prepared, step: u32, cancel: &AtomicBool) -> Optio
                         &mut sum,
                         &mut |_| {},
                     );
-                    sum
+                    Some(sum)
                 })
-                .collect();
+                .collect::<Option<Vec<Layers>>>()?;
             Some((row, stats))
         })
         .collect();

@@ -4,8 +4,8 @@
 //! [`Worker::spawn`] starts a thread with its own rayon pool and a loader (the caller's:
 //! parse, edit, build and prepare, so the flags and cache folders of the command line apply).
 //! [`Worker::restart`] asks for a new load: generation `g + 1`. The thread drops whatever it
-//! was rendering at the next row (the coarse passes and [`crate::progressive`] check the
-//! cancel flag before each), loads anew and sends [`Event`]s tagged with their generation, so
+//! was rendering at the next pixel (the coarse passes check the cancel flag before each
+//! pixel, [`crate::progressive`] before each pixel's batch of a pass), loads anew and sends [`Event`]s tagged with their generation, so
 //! the window ignores a stale frame. A load in progress is not interrupted (the prepare stage
 //! has no cancel flag): its result is dropped when a newer generation is wanted.
 //!
@@ -178,7 +178,7 @@ impl Worker {
 }
 
 impl Drop for Worker {
-    /// Stops the render at its next row and lets the thread end (not joined: a load in
+    /// Stops the render at its next pixel and lets the thread end (not joined: a load in
     /// progress finishes first, and the process's exit does not wait for it).
     fn drop(&mut self) {
         self.wake = None;

@@ -150,6 +150,19 @@ fn tap(display: &str, keysym: u32) {
     key(display, keysym, false);
 }
 
+/// The first screenshot of `display` for which `ok` holds, polled for up to 10 s (a frame
+/// reaches the screen at the window's next update, 1/30 s after it came), else the last one.
+fn shot_until(display: &str, ok: impl Fn(&[[u8; 3]]) -> bool) -> Vec<[u8; 3]> {
+    let start = Instant::now();
+    loop {
+        let shot = screenshot(display).2;
+        if ok(&shot) || start.elapsed() > Duration::from_secs(10) {
+            return shot;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
 /// Pixels brighter than black (any channel above 8).
 fn lit(pixels: &[[u8; 3]]) -> usize {
     pixels.iter().filter(|p| p.iter().any(|&c| c > 8)).count()
@@ -219,25 +232,15 @@ fn the_window_shows_the_scene_and_follows_an_edit() {
     });
     let limit = Duration::from_secs(120);
     wait_for(&log, "preview: first image after", 1, limit);
-    // The first image reaches the screen at the window's next frame (1/30 s).
-    let start = Instant::now();
-    let (w, h, first) = loop {
-        let shot = screenshot(&display);
-        if lit(&shot.2) > 0 || start.elapsed() > Duration::from_secs(10) {
-            break shot;
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    };
+    let first = shot_until(&display, |p| lit(p) * 50 > 160 * 120);
     assert!(
         lit(&first) * 50 > 160 * 120,
-        "the first image is black: {} lit pixels of {}x{}",
-        lit(&first),
-        w,
-        h
+        "the first image is black: {} lit pixels",
+        lit(&first)
     );
     wait_for(&log, "preview: done", 1, limit);
     std::thread::sleep(Duration::from_millis(300));
-    let before = screenshot(&display).2;
+    let before = shot_until(&display, |p| lit(p) * 50 > 160 * 120);
     let (r0, g0) = red_green(&before);
     assert!(lit(&before) * 50 > 160 * 120 && r0.abs_diff(g0) * 10 < r0, "{r0} {g0}");
 
@@ -253,8 +256,10 @@ fn the_window_shows_the_scene_and_follows_an_edit() {
     .unwrap();
     wait_for(&log, "preview: updated image", 1, limit);
     wait_for(&log, "preview: done", 2, limit);
-    std::thread::sleep(Duration::from_millis(300));
-    let after = screenshot(&display).2;
+    let after = shot_until(&display, |p| {
+        let (r, g) = red_green(p);
+        r > 3 * g
+    });
     let (r1, g1) = red_green(&after);
     let changed = before.iter().zip(&after).filter(|(a, b)| a != b).count();
     assert!(changed * 50 > 160 * 120, "the screen did not change: {changed} pixels");
