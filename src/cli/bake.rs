@@ -157,32 +157,22 @@ pub fn run(args: BakeArgs) -> anyhow::Result<()> {
 /// (`bake`).
 pub fn print_dipole_report(r: &DipoleReport, stderr: bool) -> std::io::Result<()> {
     let what = format!("dipole cloud of object {} ({} points)", r.object, r.points);
-    let line = match (r.computed_seconds, &r.rebake_reason) {
-        (Some(s), reason) => format!(
-            "{what}: {} {} ({s:.2} s){}",
-            if reason.is_some() {
-                "re-computed into"
+    let line = match r.computed_seconds {
+        Some(s) => {
+            let verb = if r.rebake_reason.is_some() {
+                "re-computed"
             } else {
-                "computed into"
-            },
-            if r.path.as_os_str().is_empty() {
-                "memory (--light-cache off: not written)".to_string()
-            } else {
-                r.path.display().to_string()
-            },
-            reason
-                .as_ref()
-                .map(|w| format!(": previous file unusable: {w}"))
-                .unwrap_or_default()
-        ),
-        (None, _) => format!("{what}: from {}", r.path.display()),
+                "computed"
+            };
+            format!(
+                "{what}: {verb} into {} ({s:.2} s){}",
+                written_to(&r.path),
+                unusable_because(&r.rebake_reason)
+            )
+        }
+        None => format!("{what}: from {}", r.path.display()),
     };
-    if stderr {
-        errln!("{line}");
-    } else {
-        outln!("{line}");
-    }
-    Ok(())
+    print_report_line(&line, stderr)
 }
 
 /// Prints what happened to a multiple-scattering cache: on stderr (`render`) or stdout
@@ -193,29 +183,42 @@ pub fn print_ms_report(r: &MsReport, stderr: bool) -> std::io::Result<()> {
         "multiple-scattering cache of object {} ({} voxels across, {} paths per voxel, band {})",
         r.object, s.resolution, s.paths, s.order
     );
-    let line = match (&r.baked, &r.rebake_reason) {
-        (Some(b), reason) => format!(
-            "{what}: {} {} ({:.2} s, {} voxels, {:.1} MB in memory){}",
-            if reason.is_some() {
-                "re-baked into"
-            } else {
-                "baked into"
-            },
-            if r.path.as_os_str().is_empty() {
-                "memory (--light-cache off: not written)".to_string()
-            } else {
-                r.path.display().to_string()
-            },
-            b.seconds,
-            b.evaluations,
-            r.memory_bytes as f64 / 1e6,
-            reason
-                .as_ref()
-                .map(|w| format!(": previous file unusable: {w}"))
-                .unwrap_or_default()
-        ),
-        (None, _) => format!("{what}: from {}", r.path.display()),
+    let line = match &r.baked {
+        Some(b) => {
+            let verb = if r.rebake_reason.is_some() { "re-baked" } else { "baked" };
+            format!(
+                "{what}: {verb} into {} ({:.2} s, {} voxels, {:.1} MB in memory){}",
+                written_to(&r.path),
+                b.seconds,
+                b.evaluations,
+                r.memory_bytes as f64 / 1e6,
+                unusable_because(&r.rebake_reason)
+            )
+        }
+        None => format!("{what}: from {}", r.path.display()),
     };
+    print_report_line(&line, stderr)
+}
+
+/// Where a cache computed now went: its file, or memory (an empty path).
+fn written_to(path: &std::path::Path) -> String {
+    if path.as_os_str().is_empty() {
+        "memory (--light-cache off: not written)".to_string()
+    } else {
+        path.display().to_string()
+    }
+}
+
+/// The report's tail naming why an earlier file was not used (empty when there was none).
+fn unusable_because(reason: &Option<String>) -> String {
+    reason
+        .as_ref()
+        .map(|w| format!(": previous file unusable: {w}"))
+        .unwrap_or_default()
+}
+
+/// One report line on stderr (`render`) or stdout (`bake`).
+fn print_report_line(line: &str, stderr: bool) -> std::io::Result<()> {
     if stderr {
         errln!("{line}");
     } else {

@@ -86,15 +86,7 @@ pub fn dipole_key(scene: &Scene, object: usize) -> CacheKey {
         .set("dipole.groups", s.aovs.lights)
         .set("render.seed", s.seed)
         .set("render.light_samples", s.light_samples);
-    for (i, light) in scene.lights.iter().enumerate() {
-        let mut sub = CacheKey::default();
-        light.add_to_key(&mut sub);
-        for (name, v) in sub.params {
-            k.params.insert(format!("lights{i}.{name}"), v);
-        }
-        let identity = scene.light_identities.get(i).map_or("", String::as_str);
-        k.set(&format!("lights{i}.description"), identity);
-    }
+    super::ms_cache::add_lights(&mut k, scene);
     k
 }
 

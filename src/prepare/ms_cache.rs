@@ -79,6 +79,18 @@ pub fn ms_key(scene: &Scene, object: usize, h: f32, part: usize) -> CacheKey {
         .set("render.light_cache_resolution", s.light_cache_resolution)
         .set("render.light_samples", s.light_samples)
         .set("render.reference_lights", format!("{:?}", s.reference_lights));
+    add_lights(&mut k, scene);
+    if let Some(m) = scene.objects()[object].medium() {
+        k.set("object.sigma_s", m.sigma_s().to_array()).set("object.g", m.g());
+        add_colour(&mut k, m.colour());
+    }
+    k
+}
+
+/// Adds every light of `scene` under `lights<i>.`: its placement and whole description (its
+/// emission included), for caches that hold light already delivered (this one and the dipole
+/// cloud's powers, [`super::dipole_cache`]).
+pub(super) fn add_lights(k: &mut CacheKey, scene: &Scene) {
     for (i, light) in scene.lights.iter().enumerate() {
         let mut sub = CacheKey::default();
         light.add_to_key(&mut sub);
@@ -88,11 +100,6 @@ pub fn ms_key(scene: &Scene, object: usize, h: f32, part: usize) -> CacheKey {
         let identity = scene.light_identities.get(i).map_or("", String::as_str);
         k.set(&format!("lights{i}.description"), identity);
     }
-    if let Some(m) = scene.objects()[object].medium() {
-        k.set("object.sigma_s", m.sigma_s().to_array()).set("object.g", m.g());
-        add_colour(&mut k, m.colour());
-    }
-    k
 }
 
 /// Adds colour field `c` under `object.`: its parameters when procedural, a hash of its

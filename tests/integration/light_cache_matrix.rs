@@ -108,7 +108,12 @@ fn the_default_scene_is_as_close_cached_as_marched() {
 fn torus() -> String {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("volumes/torus.toml");
     let src = std::fs::read_to_string(&path).unwrap();
-    for line in ["path = \"torus.obj\"", "multiple_scattering = \"dipole\""] {
+    // A smooth boundary: a rough one's lights are marched, never cached (rough_connection).
+    for line in [
+        "path = \"torus.obj\"",
+        "multiple_scattering = \"dipole\"",
+        "roughness = 0.15",
+    ] {
         assert!(src.contains(line), "volumes/torus.toml has no {line}");
     }
     src.replace(
@@ -116,6 +121,7 @@ fn torus() -> String {
         &format!("path = {:?}", path.with_file_name("torus.obj")),
     )
     .replace("multiple_scattering = \"dipole\"", "multiple_scattering = \"none\"")
+    .replace("roughness = 0.15", "roughness = 0.0")
 }
 
 #[test]

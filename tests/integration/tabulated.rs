@@ -45,7 +45,7 @@ pub(crate) const DOCS: Slab = Slab {
 pub(crate) fn multiple_means(model: &str, albedo: f32, eta: f32, slab: Slab) -> (f32, f32, f32) {
     let sigma_s = slab.sigma_t * albedo;
     let material = format!(
-        "sigma_s = [{sigma_s}, {sigma_s}, {sigma_s}]\nsigma_a = [{a}, {a}, {a}]\ng = 0.0\neta = {eta}\n\
+        "sigma_s = [{sigma_s}, {sigma_s}, {sigma_s}]\nsigma_a = [{a}, {a}, {a}]\ng = 0.0\neta = {eta}\nroughness = 0.0\n\
          multiple_scattering = \"{model}\"",
         a = slab.sigma_t - sigma_s
     );
@@ -100,7 +100,9 @@ fn presets_table() {
             ..DOCS
         };
         for model in ["tabulated", "dipole"] {
-            let material = format!("preset = \"{preset}\"\npreset_scale = {scale}\nmultiple_scattering = \"{model}\"");
+            let material = format!(
+                "preset = \"{preset}\"\npreset_scale = {scale}\nroughness = 0.0\nmultiple_scattering = \"{model}\""
+            );
             let (f, r, se) = multiple_means_rgb(&material, slab);
             println!("{preset} {model}: fast {f}, reference {r} +- {se}, ratio {}", f / r);
         }
@@ -208,7 +210,7 @@ pub(crate) fn radial_means(model: &str, albedo: f32, eta: f32, edges: &[f32], sp
          [render]\nseed = 3\nspp = 1\ndipole_points = 5000000\n\n\
          [[lights]]\ntype = \"directional\"\ndirection = [0.0, 0.0, -1.0]\nirradiance = [1.0, 1.0, 1.0]\n\n\
          [materials.m]\ntype = \"translucent\"\nsigma_s = [{sigma_s}, {sigma_s}, {sigma_s}]\n\
-         sigma_a = [{a}, {a}, {a}]\ng = 0.0\neta = {eta}\nmultiple_scattering = \"{model}\"\n\n\
+         sigma_a = [{a}, {a}, {a}]\ng = 0.0\neta = {eta}\nroughness = 0.0\nmultiple_scattering = \"{model}\"\n\n\
          [materials.plate]\ntype = \"diffuse\"\nalbedo = [0.0, 0.0, 0.0]\n\n\
          [[objects]]\ntype = \"sphere\"\ncentre = [0.0, 0.0, 0.0]\nradius = 1.0\nmaterial = \"m\"\n\n\
          [[objects]]\ntype = \"mesh\"\npath = \"plate.obj\"\nmaterial = \"plate\"\n",

@@ -38,6 +38,8 @@ sigma_s = [2.2, 2.4, 2.6]
 sigma_a = [0.05, 0.12, 0.3]
 g = 0.4
 eta = 1.4
+# A smooth boundary, so the light cache serves (a rough one marches its lights).
+roughness = 0.0
 density = { type = "fbm", octaves = 3, frequency = 1.5, seed = 7, offset = 0.5, scale = 1.2, min = 0.05, max = 1.5 }
 
 [[objects]]
