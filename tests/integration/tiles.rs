@@ -25,7 +25,7 @@ view_steps = 8
 shadow_steps = 8
 spp = 1
 cache_resolution = 16
-light_cache_resolution = 8
+light_cache_resolution = 32
 
 [[lights]]
 type = "point"
