@@ -393,7 +393,7 @@ pub fn bake(
         let kind = match r.kind {
             LightCacheKind::Delta => "light",
             LightCacheKind::Sh { .. } => "sh_light",
-            LightCacheKind::Marched { .. } | LightCacheKind::MarchedExact => "marched",
+            LightCacheKind::Marched { .. } | LightCacheKind::MarchedExact | LightCacheKind::MarchedRough => "marched",
             LightCacheKind::MarchedFlagged { .. } => "marched_flagged",
         };
         d.set_item("cache", kind)?;
