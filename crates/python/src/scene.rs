@@ -163,11 +163,14 @@ impl Scene {
         self.loaded(py).map(|_| ())
     }
 
-    /// The text of `translucent info`: the validated scene with every default, and the
-    /// estimated work.
+    /// The text of `translucent info`: the validated scene with every default, the estimated
+    /// work, and what the light caches already in the default cache folder would do (as the
+    /// command reads them: `$TRANSLUCENT_CACHE_DIR` or `translucent-cache`; nothing is baked).
     fn info(&mut self, py: Python<'_>) -> PyResult<String> {
         let loaded = self.loaded(py)?;
-        translucent::info::scene_info(loaded).map_err(|e| SceneError::new_err(crate::errors::chain(&e)))
+        let dir = translucent::prepare::field_cache::default_dir();
+        translucent::info::scene_info_with_caches(loaded, Some(&dir))
+            .map_err(|e| SceneError::new_err(crate::errors::chain(&e)))
     }
 
     /// The description as a dict, every default filled in.
