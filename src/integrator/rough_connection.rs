@@ -13,9 +13,10 @@
 //!   `lambda =` [`PHASE_SHARE`]: a von Mises-Fisher lobe centred on the smooth exact path's
 //!   inside direction to the light's centre (the Fermat point's direction, the first
 //!   solution of [`super::refracted_path::refracted_paths`]) with concentration `1 /
-//!   sigma^2`, `sigma^2 = alpha^2 + (theta_L / eta)^2` (`alpha = roughness^2`, `theta_L` the
-//!   light's angular radius from `x`), mixed with HG phase sampling, whose density is
-//!   positive in every direction, so `q` covers every exit the GGX tails reach (and the
+//!   sigma^2`, `sigma^2 = (2 alpha k)^2 + (theta_L / eta)^2` (`alpha = roughness^2`, `k` how
+//!   far the refracted direction turns per turn of the microfacet normal, [`refraction_gain`],
+//!   the 2 [`LOBE_SCALE`]; `theta_L` the light's angular radius from `x`), mixed with HG
+//!   phase sampling, whose density is positive in every direction, so `q` covers every exit the GGX tails reach (and the
 //!   other Snell solutions); an environment light's lobe is centred on the Fermat direction
 //!   toward its own sample from `x` (drawn with the same light value `u` as the exit's
 //!   sample below: for every `u` the mixture still covers every direction, so the estimator
@@ -119,13 +120,36 @@ pub fn lobe_at(shape: &Shape, x: Vec3, b: RoughDielectric, light: &Light, ls: &L
         Light::Environment(_) => Target::Direction(ls.wi),
     };
     let path = *refracted_paths(shape, x, b.eta, target).iter().next()?;
-    let alpha = ggx_alpha(b.roughness);
     let theta = angular_radius(light, x) / b.eta;
-    let sigma2 = (alpha * alpha + theta * theta).max(1e-6);
+    let spread = LOBE_SCALE * ggx_alpha(b.roughness) * refraction_gain(path.cos_exit, b.eta);
+    let sigma2 = (spread * spread + theta * theta).max(1e-6);
     Some(Lobe {
         mu: path.wi,
         kappa: 1.0 / sigma2,
     })
+}
+
+/// The vMF lobe's width over the transmitted lobe's scale `alpha k` ([`refraction_gain`]).
+/// Measured (per-sample variance of [`in_scattered`] for a point light 5.8 away from a unit
+/// sphere of eta 1.3, `src/integrator/rough_light_cache_tests.rs`): at roughness 0.3 the
+/// relative standard error over 40,000 samples was 2.45 % with the lobe `alpha` wide (no
+/// `k`), 4.8 % at scale 0.5, 0.92 % at 1, 1.05 % at 2, 2.25 % at 4; at roughness 0.1, 2.4 %
+/// without `k`, 7.7 % at 1 (the lobe narrower than the Fermat direction's own accuracy), 1.3 %
+/// at 2. 2 is near the best at both. In images (the same sphere under three point lights,
+/// 48 x 48 at 16 spp, relative RMSE between two seeds): 24 % with the lobe `alpha` wide, 9.9 %
+/// at scale 1, 12.6 % at 2, 23 % at 4.
+pub const LOBE_SCALE: f32 = 2.0;
+
+/// How far the refracted direction inside turns per radian that the microfacet normal turns
+/// about the Snell path of inside cosine `cos_t` (relative index `eta`, light outside):
+/// `k = 1 - cos_l / (eta cos_t)`, from differentiating Snell's law about the normal (`1 - 1 /
+/// eta` at normal incidence, toward 1 at grazing light). The transmitted lobe of a delta light
+/// is about `alpha k` wide inside, not `alpha`: at eta 1.3 about normal incidence a quarter of
+/// it.
+fn refraction_gain(cos_t: f32, eta: f32) -> f32 {
+    let cos_t = cos_t.abs().max(1e-3);
+    let cos_l = (1.0 - eta * eta * (1.0 - cos_t * cos_t)).max(0.0).sqrt();
+    (1.0 - cos_l / (eta * cos_t)).abs()
 }
 
 /// The in-scattered light `p L_i` at `x` inside object `object` (medium `m`) toward `wo` from
