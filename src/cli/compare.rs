@@ -65,6 +65,12 @@ pub fn run(args: CompareArgs) -> anyhow::Result<()> {
     outln!("max abs error  {:.6e}", e.max_abs);
     outln!("max rel error  {:.4} %", e.max_rel * 100.0);
     outln!("psnr           {:.2} dB", e.psnr);
+    // The first check of a renderer against another: the image means' ratio (all channels).
+    let sum = |l: &[translucent::spectrum::Rgb]| l.iter().map(|c| (c.x + c.y + c.z) as f64).sum::<f64>();
+    let (sa, sb) = (sum(la), sum(lb));
+    if sb > 0.0 {
+        outln!("mean ratio     {:.5} (mean of A over mean of B)", sa / sb);
+    }
     if let Some(path) = &args.heatmap {
         let (map, max) = heatmap(la, lb);
         write_png(path, a.width, a.height, &map, 0.0)?;
