@@ -132,14 +132,18 @@ fn write_info(loaded: &LoadedScene, cache_dir: Option<&std::path::Path>) -> Resu
         let Some(bounds) = o.shape().origin_bounds() else {
             continue;
         };
-        if o.medium()
-            .is_some_and(|m| crate::integrator::rough_connection::rough_for(scene, i, m))
-        {
+        if o.medium().is_some_and(|m| {
+            crate::integrator::rough_connection::rough_for(scene, i, m)
+                && !crate::medium::rough_transmission::cacheable(crate::medium::rough_dielectric::RoughDielectric::of(
+                    m,
+                ))
+        }) {
             for l in 0..scene.lights.len() {
                 writeln!(
                     out,
-                    "#   light caches         object {i}, light {l}: marched: the connection through a rough \
-                     refractive boundary (roughness > 0) is not cached"
+                    "#   light caches         object {i}, light {l}: marched: the connection through a refractive \
+                     boundary rougher than {} is not cached",
+                    crate::medium::rough_transmission::MAX_CACHED_ROUGHNESS
                 )?;
             }
             continue;
@@ -165,6 +169,9 @@ fn write_info(loaded: &LoadedScene, cache_dir: Option<&std::path::Path>) -> Resu
         let exact = o
             .medium()
             .is_some_and(|m| crate::integrator::light_connection::exact_for(scene, i, m));
+        let rough = o
+            .medium()
+            .is_some_and(|m| crate::integrator::rough_connection::rough_for(scene, i, m));
         // Under the exact connection a delta light's cache has a second grid, its directions.
         let grids = if exact { 2 } else { 1 };
         let bytes = grids * (needed * 512 * 16 + bricks.x as u64 * bricks.y as u64 * bricks.z as u64 * 4);
@@ -175,7 +182,10 @@ fn write_info(loaded: &LoadedScene, cache_dir: Option<&std::path::Path>) -> Resu
                 "#   light caches         object {i}: one per light ({}){}, each a {} x {} x {} voxel grid \
              (light_cache_resolution {res}) of at most {} bricks, about {} bytes in memory and on disk",
                 delta,
-                if exact {
+                if rough {
+                    " of the exact connection with the rough boundary's share of each path's transmission (two \
+                     grids: (D, B) and the paths' directions)"
+                } else if exact {
                     " of the exact connection (two grids: (D, B) and the paths' directions)"
                 } else {
                     ""
@@ -189,6 +199,15 @@ fn write_info(loaded: &LoadedScene, cache_dir: Option<&std::path::Path>) -> Resu
         }
         let sh = crate::integrator::sh_light_cache::ShSettings::default();
         for (l, _) in scene.lights.iter().enumerate().filter(|(_, l)| !l.is_delta()) {
+            if rough {
+                writeln!(
+                    out,
+                    "#   light caches         object {i}, light {l}: marched ({} shadow ray(s) per view step): an area \
+                     light's connection through a rough refractive boundary (roughness > 0) is not cached",
+                    scene.settings.light_samples
+                )?;
+                continue;
+            }
             if exact {
                 writeln!(
                     out,

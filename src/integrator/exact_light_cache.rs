@@ -16,6 +16,16 @@
 //!   (near a caustic) their light is summed at one direction: the approximation this cache
 //!   makes beside interpolation.
 //!
+//! **A rough boundary** (`roughness > 0`, [`super::rough_connection`]) spreads each path's
+//! light over a transmission lobe about its Snell direction. Its cache is this one with each
+//! path's Fresnel transmission `F_t` taken times the lobe's share `Q(cos_l)` of it
+//! ([`crate::medium::rough_transmission`], from the path's outside cosine at its exit): the
+//! light of the whole lobe, at the Snell path's depth and direction. The lobe's width is left
+//! out (second order in it; measured against the rough connection's own estimator in
+//! `rough_light_cache_tests.rs`), and cells whose lookups compute take the rough connection
+//! itself ([`super::light_cache::LightCache::trusted`]), as do cells with a corner that no Snell
+//! path reaches ([`NO_PATH`]), where the lobe's tails alone bring light.
+//!
 //! Outside the medium a voxel continues the inside function, as the straight cache does
 //! (its module docs): from the boundary point `x'` where the straight line toward the light
 //! leaves (or enters) the object, `D(x) = D_k(x') - d(x') (x - x') . w_k`, linear along the
@@ -35,13 +45,25 @@ use crate::field::ScalarField;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
 use crate::light::{Light, LightSample};
+use crate::medium::rough_transmission::{RoughTransmission, GRAZING_COS};
 use crate::medium::Medium;
 use crate::spectrum::Rgb;
+
+/// The fourth channel of a rough boundary's direction voxel where no Snell path reaches the
+/// light, or the brightest one leaves at an outside cosine below
+/// [`crate::medium::rough_transmission::GRAZING_COS`], or several do (0 elsewhere): there the
+/// light is the transmission lobe's tails, a lobe cut by the horizon, or a caustic's fold,
+/// whose gain the smooth paths hold and the lobe blurs (a point behind an eta 1.5 sphere read 5x
+/// the rough connection's light), none of which the cache's `Q` holds, so a lookup with such a corner takes the rough connection
+/// ([`super::light_cache::LightCache::trusted`]).
+pub const NO_PATH: f32 = 1.0;
 
 /// The two voxel values of light sample `ls` (of `light`, taken at `x`) at world point `x`
 /// (inside object `object` or within a voxel of it), with the density field `density` (the
 /// medium's, concrete) and the march cut `cut`: `(D, B)` and the weighted direction (module
-/// docs). `None` where the straight line to the light misses the object (the straight
+/// docs). At a rough boundary `rough` holds its transmission table, and each path's Fresnel
+/// transmission is taken times the lobe's share `Q` at its exit (module docs, "A rough
+/// boundary"). `None` where the straight line to the light misses the object (the straight
 /// cache's value serves: no boundary on it).
 #[allow(clippy::too_many_arguments)]
 pub fn exact_voxel_value<F: ScalarField>(
@@ -53,6 +75,7 @@ pub fn exact_voxel_value<F: ScalarField>(
     x: Vec3,
     light: &Light,
     ls: &LightSample,
+    rough: Option<&RoughTransmission>,
 ) -> Option<(Vec4, Vec4)> {
     let scene = ctx.scene;
     let shape = scene.objects()[object].shape();
@@ -78,11 +101,15 @@ pub fn exact_voxel_value<F: ScalarField>(
     let d_start = density.eval(frame.point(start));
     let eta2 = m.eta() * m.eta();
     let sigma = m.sigma_t();
-    let mut paths: [(Vec3, f32, Rgb); super::refracted_path::MAX_PATHS] = Default::default();
+    let mut paths: [(Vec3, f32, Rgb, f32); super::refracted_path::MAX_PATHS] = Default::default();
     let mut n = 0;
     for p in refracted_paths(shape, start, m.eta(), target).iter() {
         let Some((j, ft)) = path_weight(light, ls, target, p, m.eta()) else {
             continue;
+        };
+        let ft = match rough {
+            Some(q) => ft * q.at_inside(p.cos_exit, m.eta()),
+            None => ft,
         };
         let len = p.exit.t;
         let steps = scene.settings.shadow.steps(len);
@@ -99,12 +126,15 @@ pub fn exact_voxel_value<F: ScalarField>(
         let d = integral - d_start * (x - start).dot(p.wi);
         let from = offset_origin(p.exit_point, p.exit.n, p.w_out);
         let b = transmittance_to(ctx, from, p.w_out, p.dist_out) * (eta2 / j * ft);
-        paths[n] = (p.wi, d, b);
+        let cos_l = (1.0 - m.eta() * m.eta() * (1.0 - p.cos_exit * p.cos_exit))
+            .max(0.0)
+            .sqrt();
+        paths[n] = (p.wi, d, b, cos_l);
         n += 1;
     }
     let paths = &paths[..n];
     let lum = |d: f32, b: Rgb| (b * crate::spectrum::transmittance(sigma * d)).dot(Rgb::splat(1.0 / 3.0));
-    let Some(&(_, d_main, _)) = paths.iter().max_by(|a, b| lum(a.1, a.2).total_cmp(&lum(b.1, b.2))) else {
+    let Some(&(_, d_main, _, _)) = paths.iter().max_by(|a, b| lum(a.1, a.2).total_cmp(&lum(b.1, b.2))) else {
         // No path reaches the light (total internal reflection all round, or the light
         // behind the object's own limb): nothing; D from the straight line, to stay smooth.
         let steps = scene.settings.shadow.steps(ls.dist.min(1e3));
@@ -121,13 +151,31 @@ pub fn exact_voxel_value<F: ScalarField>(
             ctx.rng,
         )
         .density_integral;
-        return Some((Vec4::new(d, 0.0, 0.0, 0.0), ls.wi.extend(0.0)));
+        // At a rough boundary the lobe's tails still bring light here (beyond the critical
+        // angle's shadow): marked, so lookups near it take the rough connection.
+        let mark = if rough.is_some() { NO_PATH } else { 0.0 };
+        return Some((Vec4::new(d, 0.0, 0.0, 0.0), ls.wi.extend(mark)));
     };
     let mut b = Rgb::ZERO;
     let mut w = Vec3::ZERO;
-    for &(wi, d, bk) in paths {
+    let mut cos_main = (0.0f32, f32::NEG_INFINITY);
+    for &(wi, d, bk, cos_l) in paths {
         b += bk * crate::spectrum::transmittance(sigma * (d - d_main));
         w += wi * lum(d, bk).max(1e-30);
+        if lum(d, bk) > cos_main.1 {
+            cos_main = (cos_l, lum(d, bk));
+        }
     }
-    Some((Vec4::new(d_main, b.x, b.y, b.z), w.normalize_or(ls.wi).extend(0.0)))
+    // A rough boundary's main path near grazing (the lobe is cut by the horizon there), or
+    // several paths (inside a caustic's fold, whose gain the lobe blurs).
+    let mark = if rough.is_some() && (cos_main.0 < GRAZING_COS || paths.len() > 1) {
+        NO_PATH
+    } else {
+        0.0
+    };
+    Some((Vec4::new(d_main, b.x, b.y, b.z), w.normalize_or(ls.wi).extend(mark)))
 }
+
+#[cfg(test)]
+#[path = "rough_light_cache_tests.rs"]
+mod rough_tests;

@@ -213,6 +213,50 @@ impl LightCache {
         Delivery::one(w, e)
     }
 
+    /// Under the exact connection through a rough boundary (a cache of
+    /// [`super::exact_light_cache`] baked with the lobe's share `Q`): what light sample `ls`
+    /// delivers at world point `x` (object origin `origin`, medium `m`) from one lookup where
+    /// the cache vouches for it, `None` where [`Self::delivered`] would compute the connection
+    /// instead (a flagged cell; in a mesh's cache, corners across a jump of `D` or an edge of
+    /// `B`) or where a corner has no Snell path to the light
+    /// ([`super::exact_light_cache::NO_PATH`]): there the caller takes the rough connection itself
+    /// ([`super::rough_connection::in_scattered`]), whose lobe the smooth one would miss.
+    /// `None` also for a cache of the straight connections (no directions).
+    #[inline]
+    pub fn trusted(&self, m: &Medium, origin: Vec3, x: Vec3, ls: &LightSample) -> Option<Delivery> {
+        let dirs = self.dirs.as_ref()?;
+        let p = x - origin;
+        let (c, t) = self.grid.corners(p);
+        let computes = if self.estimated {
+            self.flags.get(self.grid.cell_of(p))
+        } else {
+            self.exact_spread_computes(&c)
+        };
+        if computes {
+            return None;
+        }
+        let (cd, td) = dirs.corners(p);
+        if cd.iter().any(|d| d.w >= super::exact_light_cache::NO_PATH) {
+            return None;
+        }
+        let v = trilinear(c, t);
+        let w = trilinear(cd, td).truncate().normalize_or(ls.wi);
+        let e = transmittance(m.sigma_t() * v.x.max(0.0)) * v.yzw() * ls.irradiance;
+        Some(Delivery::one(w, e))
+    }
+
+    /// Whether a lookup with corners `c` in a mesh's exact-connection cache computes: the
+    /// corners straddle a jump of `D` or spread `B` by more than [`EDGE_SPREAD`] and
+    /// [`EXACT_EDGE_FRACTION`] of the largest corner.
+    #[inline]
+    fn exact_spread_computes(&self, c: &[Vec4; 8]) -> bool {
+        let (lo, hi) = c.iter().fold((Vec4::INFINITY, Vec4::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(*v), hi.max(*v))
+        });
+        let spread = (hi - lo).yzw().max_element();
+        hi.x - lo.x > self.jump || spread > EDGE_SPREAD.max(EXACT_EDGE_FRACTION * hi.yzw().max_element())
+    }
+
     /// [`Self::delivered`] in a cache without cell estimates (meshes): where the corners spread
     /// `B` by more than [`EDGE_SPREAD`] (under the exact connection also by
     /// [`EXACT_EDGE_FRACTION`] of the largest corner) `B` is computed, or the whole exact
@@ -238,8 +282,7 @@ impl LightCache {
         let spread = (hi - lo).yzw().max_element();
         let d = v.x.max(0.0);
         if let Some(dirs) = &self.dirs {
-            let edge = spread > EDGE_SPREAD.max(EXACT_EDGE_FRACTION * hi.yzw().max_element());
-            if jumps || edge {
+            if self.exact_spread_computes(&c) {
                 return (deliver(ctx, object, m, x, light, ls, glam::Vec2::ZERO, inside), true);
             }
             let (cd, td) = dirs.corners(p);

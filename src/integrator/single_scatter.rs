@@ -275,7 +275,8 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
     let light_positions = ctx.stream(Dim::LightPosition);
     let mut shadow_rng = ctx.rng.split();
     let shadows = &mut Context::new(scene, &mut shadow_rng, ctx.stats);
-    // A rough refractive boundary has no light caches (the prepare stage marches it).
+    // A rough refractive boundary: its area lights are marched (no cache), its delta lights'
+    // caches are read where they vouch for the lookup.
     let rough = rough_for(scene, seg.object, m);
     for (i, light) in scene.lights.iter().enumerate() {
         // This light's part, for its light group (the beauty's sum stays as it was).
@@ -348,7 +349,21 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
                 let Some(ls) = light.sample(x, u) else { continue };
                 inside.offset = offsets.map(|o| net1d(&o, pad, j, n_light));
                 if rough {
-                    // A rough boundary's own estimator (`rough_connection`), phase included.
+                    // A delta light's cache where it vouches for the lookup (the exact paths
+                    // with the lobe's share of their transmission, `exact_light_cache`), else
+                    // the rough boundary's own estimator (`rough_connection`), phase included.
+                    if let Some(c) = cache {
+                        lookups += 1;
+                        if let Some(d) = c.trusted(m, origin, x, &ls) {
+                            for (wi, l, _) in d.iter() {
+                                let contribution = weight * l * hg(wo.dot(wi), m.g());
+                                radiance += contribution;
+                                of_light += contribution;
+                            }
+                            continue;
+                        }
+                        exact += 1;
+                    }
                     let l = in_scattered(shadows, seg.object, m, x, wo, light, &ls, u, &mut inside);
                     let contribution = weight * l;
                     radiance += contribution;

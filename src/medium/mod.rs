@@ -16,6 +16,7 @@ pub mod phase;
 pub mod presets;
 pub mod profile_table;
 pub(crate) mod rough_dielectric;
+pub mod rough_transmission;
 pub mod sh;
 pub mod tabulated_profile;
 pub mod visible_albedo;

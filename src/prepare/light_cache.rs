@@ -46,6 +46,7 @@ use crate::integrator::march::cutoff;
 use crate::integrator::sh_light_cache::{self, ShChoice, ShLightCache, ShSettings};
 use crate::integrator::Context;
 use crate::light::Light;
+use crate::medium::rough_transmission::RoughTransmission;
 use crate::sampling::{mix64, Pcg32};
 use crate::scene::Scene;
 use crate::spectrum::Rgb;
@@ -77,8 +78,11 @@ pub enum LightCacheKind {
     MarchedExact,
     /// No cache: the light reaches the medium through a rough refractive boundary
     /// (`roughness > 0`, [`crate::integrator::rough_connection`]), whose spread transmission
-    /// lobe neither kind of light cache stores (a cache of the smooth connection would be
-    /// wrong there); marched.
+    /// lobe the SH cache does not store (a cache of the smooth connection would be wrong
+    /// there), as an area or environment light, or as a delta light through a boundary rougher
+    /// than [`crate::medium::rough_transmission::MAX_CACHED_ROUGHNESS`]; marched. (A delta light
+    /// through a smoother one has the exact cache with the lobe's share of each path's
+    /// transmission, [`crate::integrator::exact_light_cache`].)
     MarchedRough,
     /// No cache: the delta or SH cache was baked (and kept on disk), but more than
     /// [`MAX_FLAGGED_FRACTION`] of its cells are above the interpolation error bound
@@ -260,6 +264,21 @@ pub(super) fn with_light(mut k: CacheKey, light: &Light) -> CacheKey {
     k
 }
 
+/// The key of delta light `light`'s cache under the exact connection over object `object`
+/// (`shared` its [`object_key`]): the light's placement and, at a rough boundary, its
+/// roughness, on which the lobe's share of each path's transmission depends
+/// ([`crate::integrator::exact_light_cache`]; smooth boundaries keep the keys they had).
+pub(super) fn exact_key(scene: &Scene, object: usize, shared: &CacheKey, light: &Light) -> CacheKey {
+    let mut key = with_light(shared.clone(), light);
+    if let Some(m) = scene.objects()[object]
+        .medium()
+        .filter(|m| crate::integrator::rough_connection::rough_for(scene, object, m))
+    {
+        key.set("object.roughness", m.roughness());
+    }
+    key
+}
+
 /// Everything in the key of a light cache over object `object` at voxel size `h` but the
 /// light: shared by the caches of all lights, so the density grids are hashed once per object.
 pub(super) fn object_key(scene: &Scene, object: usize, h: f32) -> CacheKey {
@@ -390,8 +409,16 @@ pub fn apply_with(
         let rough = o
             .medium()
             .is_some_and(|m| crate::integrator::rough_connection::rough_for(scene, i, m));
+        // A rough boundary's delta lights: the exact cache with the lobe's share of each
+        // path's transmission (`exact_light_cache`, "A rough boundary"), keyed by the roughness.
+        // Only boundaries smooth enough for that model (`rough_transmission::cacheable`).
+        let rough_table = o
+            .medium()
+            .map(|m| crate::medium::rough_dielectric::RoughDielectric::of(m))
+            .filter(|&b| rough && crate::medium::rough_transmission::cacheable(b))
+            .map(RoughTransmission::new);
         for l in 0..scene.lights.len() {
-            if rough {
+            if rough && (!scene.lights[l].is_delta() || rough_table.is_none()) {
                 per_light.push(None);
                 reports.push(marched_report(i, l, LightCacheKind::MarchedRough));
                 continue;
@@ -402,8 +429,9 @@ pub fn apply_with(
                 continue;
             }
             if exact {
-                let key = with_light(shared.clone(), &scene.lights[l]);
-                let (cache, report) = exact_delta_cache(scene, i, l, h, &key, dir, force, progress)?;
+                let key = exact_key(scene, i, &shared, &scene.lights[l]);
+                let (cache, report) =
+                    exact_delta_cache(scene, i, l, h, &key, dir, force, progress, rough_table.as_ref())?;
                 let (cache, report) = keep_unless_flagged(&scene.objects()[i], cache, report);
                 per_light.push(cache);
                 reports.push(report);
@@ -823,6 +851,7 @@ fn exact_delta_cache(
     dir: &Path,
     force: bool,
     progress: BakeProgress,
+    rough: Option<&RoughTransmission>,
 ) -> PrepareResult<(LightCache, LightReport)> {
     let mut dir_key = key.clone();
     dir_key.set("light.cache_part", "directions");
@@ -846,7 +875,7 @@ fn exact_delta_cache(
         Contents::Exact,
         force,
         named,
-        || bake_exact(scene, object, light, h, key, progress),
+        || bake_exact(scene, object, light, h, key, progress, rough),
     )?;
     let report = parts_report(object, light, LightCacheKind::Delta, &grids, &paths, baked, reason);
     let mut grids = grids.into_iter().map(Arc::new);
@@ -921,7 +950,8 @@ fn bake_sh(
 }
 
 /// Bakes the two grids of a delta light's cache under the exact connection
-/// ([`crate::integrator::exact_light_cache`]): `(D, B)` and the paths' direction.
+/// ([`crate::integrator::exact_light_cache`]): `(D, B)` and the paths' direction; at a rough
+/// boundary with its transmission table `rough`.
 fn bake_exact(
     scene: &Scene,
     object: usize,
@@ -929,6 +959,7 @@ fn bake_exact(
     h: f32,
     key0: &CacheKey,
     progress: BakeProgress,
+    rough: Option<&RoughTransmission>,
 ) -> PrepareResult<(Vec<SparseGrid<[f32; 4]>>, BakeStats)> {
     let m = scene.objects()[object]
         .medium()
@@ -939,7 +970,7 @@ fn bake_exact(
             return vec![0.0; 8];
         };
         let (v, w) = with_density!(m.density(), |d| {
-            exact_voxel_value(ctx, object, m, d, cut, x, l, &ls)
+            exact_voxel_value(ctx, object, m, d, cut, x, l, &ls, rough)
                 .unwrap_or_else(|| (voxel_value(ctx, object, m, d, cut, x, &ls), ls.wi.extend(0.0)))
         });
         let mut out = v.to_array().to_vec();
@@ -1021,4 +1052,44 @@ pub(super) fn bake_parts(
         grids.push(g);
     }
     Ok((grids, total))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::parse_scene;
+
+    fn sphere(roughness: f32) -> Scene {
+        let src = format!(
+            "[camera]\nposition = [0, 0, 4]\n[[lights]]\ntype = \"point\"\nposition = [0, 3, 3]\n\
+             intensity = [5, 5, 5]\n[materials.m]\ntype = \"translucent\"\nsigma_a = [0.5, 0.5, 0.5]\n\
+             sigma_s = [1, 1, 1]\neta = 1.3\nroughness = {roughness:?}\n[[objects]]\ntype = \"sphere\"\n\
+             radius = 1\nmaterial = \"m\"\n"
+        );
+        parse_scene("test.toml", &src).unwrap_or_else(|e| panic!("{e}")).scene
+    }
+
+    /// A rough boundary's delta-light cache holds the lobe's share `Q`, which depends on the
+    /// roughness: its key does (two roughnesses, two keys), while a smooth boundary keeps the key
+    /// it had before rough caches existed (the light's placement on the object key alone).
+    #[test]
+    fn the_exact_key_holds_the_roughness_of_a_rough_boundary_only() {
+        let key = |r: f32| {
+            let s = sphere(r);
+            let h = voxel_size(s.settings.light_cache_resolution, s.objects()[0].shape());
+            (
+                exact_key(&s, 0, &object_key(&s, 0, h), &s.lights[0]),
+                light_key(&s, 0, 0, h),
+            )
+        };
+        let ((smooth, plain), (a, _), (b, _)) = (key(0.0), key(0.05), key(0.08));
+        assert_eq!(smooth.hash_hex(), plain.hash_hex());
+        assert_ne!(a.hash_hex(), b.hash_hex());
+        assert_ne!(a.hash_hex(), smooth.hash_hex());
+        assert!(
+            a.mismatch(&b).is_some_and(|why| why.contains("roughness")),
+            "{:?}",
+            a.mismatch(&b)
+        );
+    }
 }

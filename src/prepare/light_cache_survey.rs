@@ -18,8 +18,8 @@ use std::sync::Arc;
 
 use super::field_cache::EXTENSION;
 use super::light_cache::{
-    delta_cache, load_parts, object_key, reached, sh_flags, sh_key, sh_path, unusable, voxel_size, with_light,
-    Contents, MAX_FLAGGED_FRACTION,
+    delta_cache, exact_key, load_parts, object_key, reached, sh_flags, sh_key, sh_path, unusable, voxel_size,
+    with_light, Contents, MAX_FLAGGED_FRACTION,
 };
 use crate::field::grid::file::read_grid;
 use crate::integrator::sh_light_cache::{self, ShSettings};
@@ -100,15 +100,19 @@ pub fn survey(scene: &Scene, dir: &Path) -> Vec<Surveyed> {
         if o.shape().origin_bounds().is_none() {
             continue;
         }
-        // A rough boundary's lights are marched, never cached (`LightCacheKind::MarchedRough`;
-        // `info` says so in its light-path lines): nothing in the folder to survey.
-        if crate::integrator::rough_connection::rough_for(scene, i, m) {
-            continue;
-        }
+        // A rough boundary's area lights, and every light of one rougher than the cache's model
+        // allows, are marched (`LightCacheKind::MarchedRough`; `info` says so): nothing in the
+        // folder to survey.
+        let rough = crate::integrator::rough_connection::rough_for(scene, i, m);
+        let rough_cacheable =
+            crate::medium::rough_transmission::cacheable(crate::medium::rough_dielectric::RoughDielectric::of(m));
         let exact = crate::integrator::light_connection::exact_for(scene, i, m);
         let h = voxel_size(scene.settings.light_cache_resolution, o.shape());
         let shared = object_key(scene, i, h);
         for (l, light) in scene.lights.iter().enumerate() {
+            if rough && (!light.is_delta() || !rough_cacheable) {
+                continue;
+            }
             let state = if !light.is_delta() {
                 let cached = sh_light_cache::choose(scene, i, l, &sh).is_some_and(|c| c.cached);
                 let Some(identity) = scene.light_identities.get(l).filter(|_| cached && !exact) else {
@@ -129,7 +133,11 @@ pub fn survey(scene: &Scene, dir: &Path) -> Vec<Surveyed> {
                     (None, why) => absent(&paths[0], why),
                 }
             } else {
-                let key = with_light(shared.clone(), light);
+                let key = if exact {
+                    exact_key(scene, i, &shared, light)
+                } else {
+                    with_light(shared.clone(), light)
+                };
                 let named = scene.light_cache_files.get(l).cloned().flatten();
                 let path = named.unwrap_or_else(|| dir.join(format!("{}.{EXTENSION}", key.hash_hex())));
                 if exact {
