@@ -106,6 +106,21 @@ const LIGHTS: &str = "[[lights]]\ntype = \"point\"\nposition = [3.0, 3.0, 3.0]\n
 /// two point lights, `size` pixels square; `render` adds `[render]` keys. `file` is the
 /// scene's path (meshes are found beside it).
 fn scene(file: &str, object: &str, albedo: f32, eta: f32, extra: &str, render: &str, size: u32) -> Scene {
+    rough_scene(file, object, albedo, eta, 0.0, extra, render, size)
+}
+
+/// [`scene`] at boundary roughness `roughness` (GGX alpha, `medium::rough_dielectric`).
+#[allow(clippy::too_many_arguments)]
+fn rough_scene(
+    file: &str,
+    object: &str,
+    albedo: f32,
+    eta: f32,
+    roughness: f32,
+    extra: &str,
+    render: &str,
+    size: u32,
+) -> Scene {
     let s = 4.0 * albedo;
     let render = if render.contains("light_cache_resolution") {
         render.to_string()
@@ -115,7 +130,7 @@ fn scene(file: &str, object: &str, albedo: f32, eta: f32, extra: &str, render: &
     let src = format!(
         "[camera]\nposition = [0.0, 0.0, 4.0]\nlook_at = [0.0, 0.0, 0.0]\nfov = 35\nresolution = [{size}, {size}]\n\n\
          [render]\nseed = 3\nspp = 1\n{render}\n\n{LIGHTS}\n\n\
-         [materials.m]\ntype = \"translucent\"\nsigma_s = [{s}, {s}, {s}]\nsigma_a = [{a}, {a}, {a}]\ng = 0.3\neta = {eta}\nroughness = 0.0\n\
+         [materials.m]\ntype = \"translucent\"\nsigma_s = [{s}, {s}, {s}]\nsigma_a = [{a}, {a}, {a}]\ng = 0.3\neta = {eta}\nroughness = {roughness}\n\
          multiple_scattering = \"cache\"\n{extra}\n\n[[objects]]\n{object}\nmaterial = \"m\"\n",
         a = 4.0 - s
     );
@@ -373,4 +388,135 @@ fn cloud_scene() -> Scene {
         src = src.replace(from, to);
     }
     parse_scene(file, &src).unwrap_or_else(|e| panic!("{e}")).scene
+}
+
+/// Per 8x8 block and per layer picked by `picks`: the mean and its standard error, the error
+/// from the variance within each pixel (every pixel takes `spp` samples, so the spread between
+/// a block's pixels, an edge's lit and unlit pixels, is not noise). `f` returns the layers of
+/// one sample of pixel `(x, y)`.
+fn pixel_blocks(
+    scene: &Scene,
+    spp: u32,
+    picks: &[fn(&Layers) -> Rgb],
+    mut f: impl FnMut(&Scene, u32, u32, &mut translucent::sampling::Pcg32) -> Layers,
+) -> Vec<Blocks> {
+    let (w, h) = (scene.camera.width, scene.camera.height);
+    let blocks = ((w / 8) * (h / 8)) as usize;
+    let mut acc = vec![vec![(Rgb::ZERO, Rgb::ZERO); blocks]; picks.len()];
+    for y in 0..h {
+        for x in 0..w {
+            let mut rng = translucent::sampling::Pcg32::for_pixel(scene.settings.seed, x, y);
+            let mut px = vec![(Rgb::ZERO, Rgb::ZERO); picks.len()];
+            for _ in 0..spp {
+                let l = f(scene, x, y, &mut rng);
+                for (p, pick) in px.iter_mut().zip(picks) {
+                    let v = pick(&l);
+                    assert!(v.is_finite() && v.min_element() >= 0.0, "{v}");
+                    p.0 += v;
+                    p.1 += v * v;
+                }
+            }
+            let b = ((y / 8) * (w / 8) + x / 8) as usize;
+            for (a, p) in acc.iter_mut().zip(&px) {
+                let mean = p.0 / spp as f32;
+                // The pixel mean's variance, (E[v^2] - mean^2) / (spp - 1).
+                let var = ((p.1 / spp as f32 - mean * mean) / (spp.max(2) - 1) as f32).max(Rgb::ZERO);
+                a[b].0 += mean / 64.0;
+                a[b].1 += var / (64.0 * 64.0);
+            }
+        }
+    }
+    acc.into_iter()
+        .map(|v| v.into_iter().map(|(m, var)| (m, var.powf(0.5))).collect())
+        .collect()
+}
+
+/// [`agreement`] with both images' noise: the blocks' relative RMS difference beyond the
+/// combined noise of the reference and the fast path, `sqrt(rms^2 - noise_r^2 - noise_f^2)`
+/// (at a rough boundary the fast path samples a microfacet normal per camera sample, so its
+/// image has noise of its own). `noise` is the combined figure.
+fn agreement_both(fast: &Blocks, reference: &Blocks) -> Agreement {
+    let a = agreement(fast, reference);
+    let brightest = reference.iter().map(|r| lum(r.0)).fold(0.0f32, f32::max);
+    let (mut nf, mut n) = (0.0f32, 0);
+    for (f, r) in fast.iter().zip(reference) {
+        let rv = lum(r.0);
+        if rv >= 0.1 * brightest {
+            nf += (lum(f.1) / rv).powi(2);
+            n += 1;
+        }
+    }
+    let noise = (a.noise * a.noise + nf / n as f32).sqrt();
+    Agreement {
+        noise,
+        excess: (a.block_rms * a.block_rms - noise * noise).max(0.0).sqrt(),
+        ..a
+    }
+}
+
+fn single(l: &Layers) -> Rgb {
+    l.single
+}
+
+/// Probe: the fbm sphere and mesh and the constant sphere at a rough boundary (`PROBE_ROUGH`,
+/// default 0.3; `PROBE_WHICH` picks), `PROBE_RENDER` added to `[render]`, `PROBE_SEED`, the
+/// fast path at `PROBE_FSPP` (default 16), the reference at `PROBE_SPP` (default 1024):
+/// both layers, per block.
+#[test]
+#[ignore = "measurement; run with --ignored --nocapture"]
+fn rough_probe() {
+    let env = |k: &str, d: &str| std::env::var(k).unwrap_or_else(|_| d.to_string());
+    let rough: f32 = env("PROBE_ROUGH", "0.3").parse().unwrap();
+    let spp: u32 = env("PROBE_SPP", "1024").parse().unwrap();
+    let fspp: u32 = env("PROBE_FSPP", "16").parse().unwrap();
+    let render = env("PROBE_RENDER", "").replace("\\n", "\n");
+    let which = env("PROBE_WHICH", "sphere,mesh,const");
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("ball.obj"), uv_sphere_obj(24)).unwrap();
+    let file = dir.path().join("s.toml").display().to_string();
+    let mesh = "type = \"mesh\"\npath = \"ball.obj\"\nsmooth = true";
+    for (name, object, extra) in [("sphere", SPHERE, FBM), ("mesh", mesh, FBM), ("const", SPHERE, "")] {
+        if !which.contains(name) {
+            continue;
+        }
+        let mut s = rough_scene(&file, object, 0.9, 1.3, rough, extra, &render, 32);
+        s.settings.seed = env("PROBE_SEED", "3").parse().unwrap();
+        let t = std::time::Instant::now();
+        let (prepared, _dir) = prepared(&s);
+        let tb = t.elapsed().as_secs_f32();
+        let picks: [fn(&Layers) -> Rgb; 2] = [multiple, single];
+        let f = pixel_blocks(&s, fspp, &picks, |scene, x, y, rng| {
+            let ray = scene.camera.ray(x, y, rng.next_vec2());
+            prepared.trace(&ray, rng, &mut Stats::default())
+        });
+        let tf = t.elapsed().as_secs_f32();
+        let r = pixel_blocks(&s, spp, &picks, |scene, x, y, rng| {
+            let ray = scene.camera.ray(x, y, rng.next_vec2());
+            translucent::integrator::reference::trace(
+                &mut translucent::integrator::Context::new(scene, rng, &mut Stats::default()),
+                &ray,
+                u32::MAX,
+            )
+        });
+        let z: Vec<String> = f[0]
+            .iter()
+            .zip(&r[0])
+            .map(|(f, r)| {
+                format!(
+                    "{:.3}({:.3},{:.3})",
+                    lum(f.0) / lum(r.0),
+                    lum(r.1) / lum(r.0),
+                    lum(f.1) / lum(r.0)
+                )
+            })
+            .collect();
+        eprintln!(
+            "{name} rough {rough} seed {} [{render}]:\n  multiple {:?}\n  single {:?}\n  blocks ratio(noise r, f) {z:?}\n  (bake {tb:.1} s, fast {:.1} s, reference {:.1} s)",
+            s.settings.seed,
+            agreement_both(&f[0], &r[0]),
+            agreement_both(&f[1], &r[1]),
+            tf - tb,
+            t.elapsed().as_secs_f32() - tf
+        );
+    }
 }
