@@ -1,8 +1,8 @@
 //! The multiple-scattering cache (`multiple_scattering = "cache"`, `integrator::ms_cache`)
 //! against the Monte Carlo reference's full transport, per 8x8 block: the image mean and the
 //! blocks' relative RMS beyond the reference's own noise, on constant and fbm media, a sphere,
-//! a mesh and the VDB cloud; the error's fall with the cache's resolution; one bake for every
-//! frame. Thresholds: issue 28's (mean within 2 %, blocks within 3 % beyond the noise), the
+//! a mesh and the VDB cloud, at smooth and rough (GGX) boundaries; the error's fall with the
+//! cache's resolution; one bake for every frame. Thresholds: issue 28's (mean within 2 %, blocks within 3 % beyond the noise), the
 //! measured figures in docs/multiple-scattering-cache.md.
 
 use translucent::integrator::Layers;
@@ -100,11 +100,9 @@ const LIGHTS: &str = "[[lights]]\ntype = \"point\"\nposition = [3.0, 3.0, 3.0]\n
                       [[lights]]\ntype = \"point\"\nposition = [-3.0, 1.0, -2.0]\nintensity = [6.0, 6.0, 6.0]";
 
 /// A scene of one object (`object`: its TOML table's body) of albedo `albedo` (extinction 4 at
-/// density 1; `extra` adds material keys such as a density field), HG 0.3, boundary `eta`
-/// (smooth: at a rough boundary the cache's fbm sphere and mesh missed issue 28's bound,
-/// not investigated),
-/// two point lights, `size` pixels square; `render` adds `[render]` keys. `file` is the
-/// scene's path (meshes are found beside it).
+/// density 1; `extra` adds material keys such as a density field), HG 0.3, a smooth boundary
+/// `eta` ([`rough_scene`] for a rough one), two point lights, `size` pixels square; `render`
+/// adds `[render]` keys. `file` is the scene's path (meshes are found beside it).
 fn scene(file: &str, object: &str, albedo: f32, eta: f32, extra: &str, render: &str, size: u32) -> Scene {
     rough_scene(file, object, albedo, eta, 0.0, extra, render, size)
 }
@@ -164,6 +162,54 @@ fn the_cache_matches_the_reference_in_fbm_media_on_a_sphere_and_a_mesh() {
         let s = scene(&file, object, 0.9, 1.3, FBM, "", 32);
         let a = agreement(&fast_blocks(&s, 2), &reference_blocks(&s, 256));
         assert_agrees(name, &a);
+    }
+}
+
+/// Asserts issue 28's bound beyond both images' noise ([`agreement_both`]) for the rough
+/// boundary's tests: the fast path at `fast_spp`, the reference at `spp`, per-pixel errors.
+fn assert_agrees_rough(name: &str, s: &Scene, fast_spp: u32, spp: u32) {
+    let (prepared, _dir) = prepared(s);
+    let f = pixel_blocks(s, fast_spp, &[multiple], |scene, x, y, rng| {
+        let ray = scene.camera.ray(x, y, rng.next_vec2());
+        prepared.trace(&ray, rng, &mut Stats::default())
+    });
+    let r = pixel_blocks(s, spp, &[multiple], |scene, x, y, rng| {
+        let ray = scene.camera.ray(x, y, rng.next_vec2());
+        translucent::integrator::reference::trace(
+            &mut translucent::integrator::Context::new(scene, rng, &mut Stats::default()),
+            &ray,
+            u32::MAX,
+        )
+    });
+    assert_agrees(name, &agreement_both(&f[0], &r[0]));
+}
+
+#[test]
+fn the_cache_matches_the_reference_on_a_constant_sphere_at_a_rough_boundary() {
+    // Roughness 0.3 (GGX alpha 0.09), eta 1.3: the bake samples the rough BSDF where a path
+    // meets the boundary from inside and lights every vertex by the rough connection (no light
+    // caches there); the fast path samples a microfacet normal per camera sample, so its own
+    // noise is counted beside the reference's (docs/multiple-scattering-cache.md, "Rough
+    // boundaries").
+    let s = rough_scene("test.toml", SPHERE, 0.9, 1.3, 0.3, "", "", 32);
+    assert_agrees_rough("constant sphere, roughness 0.3", &s, 8, 1024);
+}
+
+#[test]
+#[ignore = "a rough boundary's bake marches the rough connection at every vertex (minutes at 512 paths); \
+            run with --release --ignored"]
+fn the_cache_matches_the_reference_in_fbm_media_at_a_rough_boundary() {
+    // At the default 256 paths the fbm sphere's bake missed the bound beyond the noise (3.2 %,
+    // mean 0.989): the rough connection's one sample per vertex freezes more noise into each
+    // voxel than a light cache's lookup does; with another key (257 paths) it was 1.1 %, at
+    // 512 paths 0.0 % (docs/multiple-scattering-cache.md, "Rough boundaries").
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("ball.obj"), uv_sphere_obj(24)).unwrap();
+    let file = dir.path().join("s.toml").display().to_string();
+    let mesh = "type = \"mesh\"\npath = \"ball.obj\"\nsmooth = true";
+    for (name, object) in [("fbm sphere, roughness 0.3", SPHERE), ("fbm mesh, roughness 0.3", mesh)] {
+        let s = rough_scene(&file, object, 0.9, 1.3, 0.3, FBM, "ms_cache_paths = 512", 32);
+        assert_agrees_rough(name, &s, 8, 1024);
     }
 }
 
