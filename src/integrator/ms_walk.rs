@@ -26,7 +26,10 @@
 //!
 //! The light caches' lookups carry their bounded interpolation error into the cache (a
 //! second-order effect: they light the second and later events); with `--light-cache off`
-//! every connection is computed, unbiased.
+//! every connection is computed, unbiased. At a rough boundary the rough connection's one
+//! sample per vertex and light is unbiased but noisier than a cache lookup, and a voxel
+//! freezes that noise: the fbm sphere of the tests needs about twice the default paths for
+//! issue 28's bound there (docs/multiple-scattering-cache.md, "Rough boundaries").
 
 use glam::{Vec2, Vec3};
 

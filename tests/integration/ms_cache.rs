@@ -128,7 +128,7 @@ fn rough_scene(
     let src = format!(
         "[camera]\nposition = [0.0, 0.0, 4.0]\nlook_at = [0.0, 0.0, 0.0]\nfov = 35\nresolution = [{size}, {size}]\n\n\
          [render]\nseed = 3\nspp = 1\n{render}\n\n{LIGHTS}\n\n\
-         [materials.m]\ntype = \"translucent\"\nsigma_s = [{s}, {s}, {s}]\nsigma_a = [{a}, {a}, {a}]\ng = 0.3\neta = {eta}\nroughness = {roughness}\n\
+         [materials.m]\ntype = \"translucent\"\nsigma_s = [{s}, {s}, {s}]\nsigma_a = [{a}, {a}, {a}]\ng = 0.3\neta = {eta}\nroughness = {roughness:?}\n\
          multiple_scattering = \"cache\"\n{extra}\n\n[[objects]]\n{object}\nmaterial = \"m\"\n",
         a = 4.0 - s
     );
