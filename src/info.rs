@@ -68,6 +68,7 @@ fn write_info(loaded: &LoadedScene, cache_dir: Option<&std::path::Path>) -> Resu
     }
     print_light_info(&mut out, &loaded.scene)?;
     print_multiple_info(&mut out, &loaded.desc, &loaded.scene)?;
+    print_step_info(&mut out, &loaded.scene)?;
     print_environment(&mut out, &loaded.scene)?;
     let w = estimate_work(&loaded.scene);
     writeln!(out, "# estimated work (from one primary ray per pixel)")?;
@@ -386,6 +387,49 @@ fn print_multiple_info(out: &mut String, desc: &SceneDesc, scene: &Scene) -> fmt
     Ok(())
 }
 
+/// Per translucent object, the view and shadow steps over its largest extent: the scene's
+/// rule's and the derived ones ([`crate::integrator::step_density`]), and whether given ones
+/// are too sparse.
+fn print_step_info(out: &mut String, scene: &Scene) -> fmt::Result {
+    use crate::integrator::step_density::{step_density, SPARSE_FRACTION};
+    for i in 0..scene.objects().len() {
+        let Some(d) = step_density(scene, i) else { continue };
+        let key = |rule: StepRule, count: &'static str, length: &'static str| match rule {
+            StepRule::Length(_) => length,
+            _ => count,
+        };
+        let text = |derived: bool, n: u32, auto: u32, sparse: bool, key: &str| {
+            if derived {
+                format!("{n} (derived: {key} not given)")
+            } else if sparse {
+                format!("{n} ({key}), below {SPARSE_FRACTION} of the {auto} derived: too sparse for the medium (noisy)")
+            } else {
+                format!("{n} ({key}; {auto} derived)")
+            }
+        };
+        writeln!(
+            out,
+            "# march steps          object {i}, over its {:.3} units (half for a shadow ray from inside): view {}, shadow {}",
+            d.chord,
+            text(
+                d.view_derived,
+                d.view,
+                d.view_auto,
+                d.view_is_sparse(),
+                key(scene.settings.view, "render.view_steps", "render.view_step")
+            ),
+            text(
+                d.shadow_derived,
+                d.shadow,
+                d.shadow_auto,
+                d.shadow_is_sparse(),
+                key(scene.settings.shadow, "render.shadow_steps", "render.shadow_step")
+            ),
+        )?;
+    }
+    Ok(())
+}
+
 /// An object's irradiance points, how they were chosen and how far apart they sit in reduced
 /// mean free paths ([`crate::integrator::dipole_density`]).
 fn dipole_points_text(d: &crate::integrator::dipole_density::PointDensity) -> String {
@@ -503,13 +547,14 @@ pub fn estimate_work(scene: &Scene) -> WorkEstimate {
                 .intersect(&crate::geometry::Ray::new(p, ray.d), 0.0, f32::INFINITY)
                 .map_or(0.0, |h| h.t);
             let radius = obj.shape().bounds().map_or(1.0, |b| b.extent().max_element() * 0.5);
+            let Some(m) = obj.medium() else { continue };
             hits += 1;
-            let steps = scene.settings.view.steps(chord);
+            let steps = crate::integrator::step_density::view_steps(scene.settings.view, m, chord);
             view_sum += steps as f64;
             eq_sum += equiangular_samples(steps) as f64;
             shadow_sum += match scene.settings.shadow {
                 StepRule::Count(n) => n as f64,
-                r => r.steps(radius) as f64,
+                r => crate::integrator::step_density::shadow_steps(r, m, radius) as f64,
             };
         }
     }

@@ -62,6 +62,7 @@ fn steps(rule: StepRule) -> String {
     match rule {
         StepRule::Count(n) => format!("{n}"),
         StepRule::Length(l) => format!("length {l}"),
+        StepRule::Auto => "auto (from the optical depth)".into(),
     }
 }
 

@@ -85,7 +85,7 @@ pub fn exact_voxel_value<F: ScalarField>(
             continue;
         };
         let len = p.exit.t;
-        let steps = scene.settings.shadow.steps(len);
+        let steps = super::step_density::shadow_steps(scene.settings.shadow, m, len);
         let integral = density_integral(
             density,
             frame.point(start),
@@ -107,7 +107,7 @@ pub fn exact_voxel_value<F: ScalarField>(
     let Some(&(_, d_main, _)) = paths.iter().max_by(|a, b| lum(a.1, a.2).total_cmp(&lum(b.1, b.2))) else {
         // No path reaches the light (total internal reflection all round, or the light
         // behind the object's own limb): nothing; D from the straight line, to stay smooth.
-        let steps = scene.settings.shadow.steps(ls.dist.min(1e3));
+        let steps = super::step_density::shadow_steps(scene.settings.shadow, m, ls.dist.min(1e3));
         let exit = shape
             .intersect(&Ray::new(start, ls.wi), 0.0, f32::INFINITY)
             .map_or(0.0, |h| h.t);

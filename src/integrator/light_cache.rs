@@ -299,7 +299,7 @@ pub fn voxel_value<D: ScalarField>(
     let scene = ctx.scene;
     let shape = scene.objects()[object].shape();
     let frame = shape.field_frame();
-    let steps = |len: f32| scene.settings.shadow.steps(len);
+    let steps = |len: f32| super::step_density::shadow_steps(scene.settings.shadow, m, len);
     let integral = |ctx: &mut Context, from: Vec3, len: f32| {
         density_integral(
             density,

@@ -116,7 +116,7 @@ impl<D: ScalarField> InsideTransmittance for Marched<'_, D> {
         length: f32,
         scale: f32,
     ) -> Rgb {
-        let steps = ctx.scene.settings.shadow.steps(length);
+        let steps = super::step_density::shadow_steps(ctx.scene.settings.shadow, m, length);
         // The sampler's offset where it gives one, else the generator's next value (what
         // `density_integral` draws).
         let u = self.offset.take().unwrap_or_else(|| ctx.rng.next_f32());

@@ -12,6 +12,7 @@ pub mod cell_error;
 pub(crate) mod context;
 mod dipole_build;
 pub mod dipole_density;
+pub mod step_density;
 pub mod dipole_points;
 pub mod equiangular;
 pub mod exact_light_cache;

@@ -151,7 +151,7 @@ pub fn single_scatter<D: ScalarField, C: VectorField>(
     let frame = obj.shape().field_frame();
     // Light caches are world-axis grids about the object origin (they depend on placement).
     let origin = obj.shape().object_origin();
-    let steps = settings.view.steps(seg.length);
+    let steps = super::step_density::view_steps(settings.view, m, seg.length);
     let d_cut_view = cutoff(m.sigma_t().min_element(), settings.min_transmittance);
     let shadow_cut = d_cut_view;
     let wo = -seg.dir;

@@ -76,7 +76,7 @@ pub fn transmittance_to(ctx: &mut Context, p: Vec3, wi: Vec3, dist: f32) -> Rgb 
 /// `exp(-sigma_t integral d ds)` along a segment inside medium `m` (world-space start `p`).
 pub fn medium_transmittance(ctx: &mut Context, m: &Medium, frame: FieldFrame, p: Vec3, dir: Vec3, length: f32) -> Rgb {
     let settings = &ctx.scene.settings;
-    let steps = settings.shadow.steps(length);
+    let steps = super::step_density::shadow_steps(settings.shadow, m, length);
     let d_cut = cutoff(m.sigma_t().min_element(), settings.min_transmittance);
     let local = frame.point(p);
     let r = with_density!(m.density(), |d| {

@@ -20,6 +20,7 @@ pub struct Medium {
     density: DensityField,
     colour: ColourField,
     density_bound: f32,
+    density_floor: f32,
     density_cache: Option<PathBuf>,
     colour_cache: Option<PathBuf>,
 }
@@ -37,6 +38,7 @@ impl Medium {
         Medium {
             material,
             density_bound: density.max_value(),
+            density_floor: density_floor(&density),
             density,
             colour,
             density_cache,
@@ -68,6 +70,14 @@ impl Medium {
     #[inline]
     pub fn density_bound(&self) -> f32 {
         self.density_bound
+    }
+
+    /// Lower bound of the density as the scene describes it, fixed at load like
+    /// [`Medium::density_bound`]: `density_bound - density_floor` is the range the derived
+    /// step counts resolve (`integrator::step_density`; 0 for a constant density).
+    #[inline]
+    pub fn density_floor(&self) -> f32 {
+        self.density_floor
     }
 
     /// The density cache file named in the scene, if any.
@@ -116,5 +126,16 @@ impl Deref for Medium {
     #[inline]
     fn deref(&self) -> &Translucent {
         &self.material
+    }
+}
+
+/// A cheap lower bound of `density` over all space: a constant's value, an fbm's clamp, 0 for
+/// textures and grids (whose minimum would need a pass over the voxels; a grid's background
+/// is usually 0 anyway).
+fn density_floor(density: &DensityField) -> f32 {
+    match density {
+        DensityField::Constant(f) => f.value,
+        DensityField::Fbm(f) => f.min.min(f.max_value()).max(0.0),
+        DensityField::Texture(_) | DensityField::Grid(_) | DensityField::GridHalf(_) => 0.0,
     }
 }

@@ -26,6 +26,12 @@
 //!   reduced mean free paths (a `render.dipole_points` too small for the medium, or the
 //!   derived count at its cap): the multiple layer shows the points as blotches (the error
 //!   table in [`crate::integrator::dipole_density`]).
+//! - A translucent object whose given view or shadow steps (`render.view_steps` or
+//!   `view_step`, the shadow pair) are below
+//!   [`crate::integrator::step_density::SPARSE_FRACTION`] of those derived from its optical
+//!   depth over its largest extent (half of it for a shadow ray): the march is noisy, two to
+//!   three times the derived count's error or more (the tables in
+//!   [`crate::integrator::step_density`]).
 //! - An object under `multiple_scattering = "cache"` whose cache voxel is more than
 //!   [`crate::integrator::ms_cache::MAX_VOXEL_OPTICAL_DEPTH`] optical depths across: the cache
 //!   cannot follow the fall of the indirect light below the boundary (the error measured in
@@ -169,6 +175,25 @@ pub fn guard_rails(desc: &SceneDesc, scene: &Scene) -> Vec<GuardRail> {
                 ) as u64)
             ),
         });
+    }
+    for i in 0..scene.objects().len() {
+        use crate::integrator::step_density::{step_density, SPARSE_FRACTION};
+        let Some(d) = step_density(scene, i) else { continue };
+        for (sparse, key, n, auto) in [
+            (d.view_is_sparse(), "view", d.view, d.view_auto),
+            (d.shadow_is_sparse(), "shadow", d.shadow, d.shadow_auto),
+        ] {
+            if sparse {
+                out.push(GuardRail {
+                    key: format!("render.{key}_steps"),
+                    message: format!(
+                        "{} takes {n} {key} steps over its {:.3} units, below {SPARSE_FRACTION} of the {auto} its optical depth needs:                          the march is noisy; give about {auto}, or leave render.{key}_steps and render.{key}_step out to derive them",
+                        scene.object_label(i),
+                        if key == "view" { d.chord } else { 0.5 * d.chord },
+                    ),
+                });
+            }
+        }
     }
     for (l, light) in scene.lights.iter().enumerate() {
         let Some((p, key)) = light_position(light) else {

@@ -70,18 +70,27 @@ pub enum StepRule {
     Count(u32),
     /// A fixed step length in scene units; the number of steps follows the segment length.
     Length(f32),
+    /// Derived per ray from the optical depth of the medium along it (neither key given):
+    /// [`crate::integrator::step_density`].
+    Auto,
 }
 
 /// Largest accepted number of march steps per segment: the bound of a `Count` (checked by the
 /// build) and the cap of a `Length` rule over a long segment.
 pub const MAX_STEPS: u32 = 1_000_000;
 
+/// What an `Auto` rule gives where no medium is at hand: the fixed default of before.
+pub const AUTO_STEPS_WITHOUT_MEDIUM: u32 = 100;
+
 impl StepRule {
     /// The number of strata for a segment of `length`; at least one, at most [`MAX_STEPS`].
+    /// `Auto` needs the medium ([`crate::integrator::step_density::view_steps`] and
+    /// `shadow_steps`); without one it is [`AUTO_STEPS_WITHOUT_MEDIUM`].
     #[inline]
     pub fn steps(self, length: f32) -> u32 {
         match self {
             StepRule::Count(n) => n,
+            StepRule::Auto => AUTO_STEPS_WITHOUT_MEDIUM,
             StepRule::Length(h) => ((length / h).ceil() as u32).clamp(1, MAX_STEPS),
         }
     }

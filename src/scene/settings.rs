@@ -208,7 +208,7 @@ fn step_rule(
         }
         (Some(n), None) => Ok(StepRule::Count(n)),
         (None, Some(h)) => Ok(StepRule::Length(length(&p.key(len_key), h)?)),
-        (None, None) => Ok(StepRule::Count(100)),
+        (None, None) => Ok(StepRule::Auto),
     }
 }
 
