@@ -6,10 +6,13 @@
 //! [`translucent::preview`]: a first image at 1/16 (from 256 x 256 pixels) and 1/4 of the
 //! resolution and 1 spp, then 1 spp, then the progressive passes up to `render.spp`, rendered
 //! on a thread of its own. The
-//! files are polled every [`translucent::preview::watch::POLL_MS`] ms; a change restarts the render (the caches are keyed
+//! files are polled every [`translucent::preview::watch::POLL_MS`] ms; a change, once a poll
+//! finds the files settled ([`translucent::preview::watch::Debounce`]: a save in several steps
+//! is one reload), restarts the render (the caches are keyed
 //! on content, so only what the edit touched is baked again), and a save that leaves the
 //! scene invalid prints the error and keeps the last image. Keys: `S` writes the image shown
-//! as an EXR (atomically, `-o`, default `preview.exr`), `Esc` or `Q` quits.
+//! as an EXR (atomically, `-o`, default `preview.exr`) with the header `render` writes and the
+//! stage shown (`translucent::preview::snapshot`), `Esc` or `Q` quits.
 //!
 //! Standard error says when each image came: `preview: first image after 0.42 s`, and after an
 //! edit `preview: updated image 0.61 s after the save` (from the file's modification time to
@@ -107,6 +110,25 @@ fn load(
         scene.display()
     );
     let files = translucent::preview::watch::input_files(scene, &loaded.desc);
+    // The header `render` writes for this scene, flags and cache switches, for `S`.
+    let setup = translucent::render_header::RenderSetup {
+        integrator: IntegratorKind::Fast,
+        field_caches: !matches!(super::render::cache_mode(cache), translucent::prepare::CacheMode::Off),
+        light_caches: !matches!(
+            super::render::cache_mode(light_cache),
+            translucent::prepare::CacheMode::Off
+        ),
+        frame: None,
+    };
+    let hash = translucent::render_header::scene_hash(&loaded.fingerprint, &setup);
+    let c = &loaded.scene.camera;
+    let header = translucent::render_header::exr_meta(
+        &loaded.scene,
+        &setup,
+        &hash,
+        translucent::render::PixelWindow::full(c.width, c.height),
+        None,
+    );
     let opts = PrepareOptions {
         cache: super::render::cache_mode(cache),
         force_bake: false,
@@ -120,6 +142,7 @@ fn load(
         prepared,
         files,
         summary,
+        header: Some(std::sync::Arc::new(header)),
     })
 }
 

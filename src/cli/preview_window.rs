@@ -10,9 +10,9 @@ use anyhow::Context;
 use minifb::{Key, KeyRepeat, ScaleMode, Window, WindowOptions};
 
 use super::{display, load, Edits, PreviewArgs, POLL_MS};
-use translucent::image::exr_io::write_exr;
+use translucent::image::exr_io::write_exr_meta;
 use translucent::preview::framebuffer::to_0rgb;
-use translucent::preview::watch::{saved_at, Watch};
+use translucent::preview::watch::{saved_at, Debounce, Watch};
 use translucent::preview::worker::{Event, Frame, Worker};
 
 /// The largest window opened at first (a larger image is shown scaled down; the window can be
@@ -46,9 +46,10 @@ fn open(display: &str, title: &str, w: u32, h: u32) -> anyhow::Result<Window> {
     Ok(window)
 }
 
-/// Writes the image shown to `path` (EXR, atomically).
+/// Writes the image shown to `path` (EXR, atomically), with the render's header and its stage.
 fn snapshot(path: &Path, frame: &Frame) {
-    match write_exr(path, &frame.film) {
+    let meta = translucent::preview::snapshot::snapshot_meta(frame.header.as_deref(), &frame.film, &frame.label);
+    match write_exr_meta(path, &frame.film, &meta) {
         Ok(()) => errln!("preview: wrote {} ({})", path.display(), frame.label),
         Err(e) => errln!("error: preview: {}", translucent::error_chain(&e)),
     }
@@ -79,6 +80,7 @@ pub fn run(args: PreviewArgs) -> anyhow::Result<()> {
     let loader = Box::new(move || load(&scene, &edits, &cache, &light_cache).map_err(Into::into));
     let mut worker = Worker::spawn(loader, args.threads.unwrap_or(0)).context("cannot start the render thread")?;
     let mut watch = Watch::new(vec![args.scene.clone()]);
+    let mut debounce = Debounce::default();
     let mut shown: Option<Frame> = None;
     let mut buffer = (vec![0u32; (w * h) as usize], w as usize, h as usize);
     // The save a reload answers, until its first image.
@@ -139,7 +141,7 @@ pub fn run(args: PreviewArgs) -> anyhow::Result<()> {
         if last_poll.elapsed() >= Duration::from_millis(POLL_MS) {
             last_poll = Instant::now();
             let changed = watch.poll();
-            if !changed.is_empty() {
+            if let Some(changed) = debounce.update(changed, last_poll) {
                 let names: Vec<String> = changed.iter().map(|(p, _)| p.display().to_string()).collect();
                 errln!("preview: {} changed: reloading", names.join(", "));
                 pending = saved_at(&changed).or(Some(SystemTime::now()));

@@ -14,7 +14,7 @@
 //! step, `tau_s = sigma (d_max - d_min) L / n`, sets it. Measured (relative RMS error of the
 //! transmittance of one march against an 8192-step one, 200 shadow rays from inside an fbm
 //! unit sphere, `sigma` 0.75 to 75; `cargo test --release --lib step_density::tests::shadow_error_table
-//! -- --ignored --nocapture`; docs/scene-format.md, "How many steps", has the table) the error
+//! -- --ignored --nocapture`; docs/scene-format.md, "How many steps", has both tables) the error
 //! is about `0.065 tau_s`, whatever the density's scale, so the derived count keeps `tau_s` at
 //! [`SHADOW_TAU_PER_STEP`] (about 1 %): one step through a homogeneous medium.
 //!
@@ -31,7 +31,7 @@
 //!
 //! A given count is warned of as sparse ([`StepDensity::view_is_sparse`]) when it is below
 //! [`SPARSE_FRACTION`] of the derived one over the object's largest chord (error then about
-//! twice to three times the bound or more).
+//! two to three times the derived count's, `step_density::tests`).
 
 use crate::medium::Medium;
 use crate::scene::{Scene, StepRule, MAX_STEPS};
@@ -40,11 +40,12 @@ use crate::scene::{Scene, StepRule, MAX_STEPS};
 /// of a march's transmittance).
 pub const SHADOW_TAU_PER_STEP: f32 = 0.15;
 
-/// The fewest derived view steps (a thin homogeneous medium: about 2 %).
+/// The fewest derived view steps (a thin homogeneous medium: about 2 %, and the rule gives
+/// 10 at an optical depth of 0.3).
 pub const VIEW_MIN_STEPS: f32 = 4.0;
 
 /// Derived view steps per e-fold of `1 + tau_v`.
-pub const VIEW_STEPS_PER_E_FOLD: f32 = 18.0;
+pub const VIEW_STEPS_PER_E_FOLD: f32 = 20.0;
 
 /// The least extinguishing channel's optical depth past which the view strata saturate (the
 /// march stops at `-ln(min_transmittance)`, 9.2 by default, and the strata follow half that
@@ -53,7 +54,7 @@ pub const VIEW_SATURATION: f32 = 10.0;
 
 /// The relative RMS error of one view march's single scattering the derived count keeps
 /// (measured, see the module docs; a pixel's error falls further with its samples).
-pub const VIEW_ERROR_BOUND: f32 = 0.02;
+pub const VIEW_ERROR_BOUND: f32 = 0.03;
 
 /// The relative RMS error of one shadow march's transmittance the derived count keeps.
 pub const SHADOW_ERROR_BOUND: f32 = 0.01;
@@ -73,7 +74,11 @@ pub fn auto_view_steps(m: &Medium, length: f32) -> u32 {
     let (hi, lo) = sigma_range(m);
     let (d_max, d_min) = (m.density_bound(), m.density_floor());
     let tau = hi * (2.0 * d_max - d_min).max(0.0) * length.max(0.0);
-    let cap = if lo > 0.0 { VIEW_SATURATION * hi / lo } else { f32::INFINITY };
+    let cap = if lo > 0.0 {
+        VIEW_SATURATION * hi / lo
+    } else {
+        f32::INFINITY
+    };
     let n = VIEW_MIN_STEPS + VIEW_STEPS_PER_E_FOLD * tau.min(cap).ln_1p();
     if n.is_finite() {
         (n.ceil() as u32).clamp(1, MAX_STEPS)

@@ -13,6 +13,7 @@
 //! - [`worker`]: a thread that loads and prepares the scene (through a loader the caller
 //!   gives, so the command line's flags and cache folders apply) and renders the stages,
 //!   cancelled at the next pixel when a newer load is asked for.
+//! - [`snapshot`]: the header of the `S` key's EXR: the render's, and the stage it shows.
 //! - [`framebuffer`]: linear radiance to the window's 0RGB words, tone-mapped as the PNG is.
 //!
 //! Re-baking only what changed is the prepare stage's: every cache is keyed on the content it
@@ -20,6 +21,7 @@
 //! caches from disk and bakes that light's cache alone ([`prepare_summary`] says which).
 
 pub mod framebuffer;
+pub mod snapshot;
 pub mod stages;
 pub mod watch;
 pub mod worker;

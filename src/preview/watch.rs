@@ -5,6 +5,10 @@
 //! [`crate::scene::Fingerprint`], less the `cache` files, which the renderer itself may write:
 //! watching them would restart the preview after its own bake). [`Watch`] keeps each file's
 //! [`Stamp`] (modification time and length, or absence) and [`Watch::poll`] says which changed.
+//! [`Debounce`] turns those polls into reloads: an editor that writes a file in several steps
+//! (truncate, then write; write a backup, then the file; save the scene, then the mesh) is
+//! answered by one reload, once a poll finds nothing new, not by one per step (the first of
+//! which would often read a half-written file).
 //!
 //! Polling, not the `notify` crate: a stat of a handful of files every 150 ms costs
 //! microseconds, works the same on every file system (network mounts and containers, where
@@ -12,7 +16,7 @@
 //! old: a new inode and time) without following renames, with no new dependency.
 
 use std::path::{Path, PathBuf};
-use std::time::SystemTime;
+use std::time::{Duration, Instant, SystemTime};
 
 use crate::scene::desc::SceneDesc;
 
@@ -127,6 +131,48 @@ impl Watch {
     }
 }
 
+/// How long the watched files must stay unchanged after a change before it reloads, in
+/// milliseconds: one poll interval, so a save in several steps is one reload if each step
+/// follows the last within a poll, and a reload waits one poll (150 ms) for the save's end.
+pub const QUIET_MS: u64 = POLL_MS;
+
+/// The changes seen since the last reload and when the latest came: polls in, reloads out
+/// (see the module doc). Time is the caller's, so tests step it.
+#[derive(Clone, Debug, Default)]
+pub struct Debounce {
+    pending: Vec<(PathBuf, Stamp)>,
+    last_change: Option<Instant>,
+}
+
+impl Debounce {
+    /// Takes the changes of a poll made at `now`; returns every change since the last reload
+    /// (each file once, with its newest stamp) once a poll at least [`QUIET_MS`] after the
+    /// latest change finds nothing new, else `None`.
+    pub fn update(&mut self, changed: Vec<(PathBuf, Stamp)>, now: Instant) -> Option<Vec<(PathBuf, Stamp)>> {
+        if !changed.is_empty() {
+            for (p, s) in changed {
+                match self.pending.iter_mut().find(|(q, _)| *q == p) {
+                    Some(e) => e.1 = s,
+                    None => self.pending.push((p, s)),
+                }
+            }
+            self.last_change = Some(now);
+            return None;
+        }
+        let last = self.last_change?;
+        if now.saturating_duration_since(last) < Duration::from_millis(QUIET_MS) {
+            return None;
+        }
+        self.last_change = None;
+        Some(std::mem::take(&mut self.pending))
+    }
+
+    /// Whether changes wait for the files to settle.
+    pub fn is_pending(&self) -> bool {
+        self.last_change.is_some()
+    }
+}
+
 /// The latest modification time among `changed`: when the save that a reload answers was made.
 pub fn saved_at(changed: &[(PathBuf, Stamp)]) -> Option<SystemTime> {
     changed.iter().filter_map(|(_, s)| s.modified()).max()
@@ -172,6 +218,34 @@ material = "m"
             names,
             ["dir/scene.toml", "dir/sky.exr", "dir/cloud.vdb", "dir/meshes/bunny.obj"]
         );
+    }
+
+    /// A save in three steps, each within a poll of the last, is one reload, made by the first
+    /// poll a quiet interval after the last step, with every file it touched; a poll finding
+    /// nothing before that reloads nothing, and nothing is reloaded twice.
+    #[test]
+    fn a_save_in_several_steps_is_one_reload() {
+        let t0 = Instant::now();
+        let at = |ms: u64| t0 + Duration::from_millis(ms);
+        let (scene, mesh) = (PathBuf::from("a.toml"), PathBuf::from("b.obj"));
+        let stamp = |len: u64| Stamp(Some((SystemTime::UNIX_EPOCH + Duration::from_secs(len), len)));
+        let mut d = Debounce::default();
+        assert_eq!(d.update(Vec::new(), at(0)), None);
+        // Truncated, then written, then the mesh saved: three polls in a row see a change.
+        assert_eq!(d.update(vec![(scene.clone(), stamp(0))], at(POLL_MS)), None);
+        assert_eq!(d.update(vec![(scene.clone(), stamp(40))], at(2 * POLL_MS)), None);
+        assert_eq!(d.update(vec![(mesh.clone(), stamp(9))], at(3 * POLL_MS)), None);
+        assert!(d.is_pending());
+        // A poll sooner than the quiet interval (a caller polling faster) waits on.
+        assert_eq!(d.update(Vec::new(), at(3 * POLL_MS + QUIET_MS / 2)), None);
+        let reload = d.update(Vec::new(), at(3 * POLL_MS + QUIET_MS)).expect("one reload");
+        assert_eq!(reload, vec![(scene.clone(), stamp(40)), (mesh, stamp(9))]);
+        assert_eq!(saved_at(&reload), stamp(40).modified());
+        assert!(!d.is_pending());
+        assert_eq!(d.update(Vec::new(), at(10 * POLL_MS)), None, "reloaded twice");
+        // The next save is a reload of its own.
+        assert_eq!(d.update(vec![(scene.clone(), stamp(41))], at(11 * POLL_MS)), None);
+        assert_eq!(d.update(Vec::new(), at(12 * POLL_MS)), Some(vec![(scene, stamp(41))]));
     }
 
     /// A rewrite (new length or time), a removal and a creation are each seen once; an

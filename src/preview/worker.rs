@@ -20,6 +20,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use super::stages::{coarse_pass, schedule, Stage};
+use crate::image::exr_header::ExrMeta;
 use crate::image::film::Film;
 use crate::prepare::Prepared;
 use crate::progressive::{render_progressive, Limits};
@@ -33,6 +34,10 @@ pub struct Loaded {
     pub files: Vec<PathBuf>,
     /// What the prepare baked and loaded ([`super::prepare_summary`]).
     pub summary: String,
+    /// The header `translucent render` would write for the full image (camera matrices,
+    /// settings, scene hash: [`crate::render_header::exr_meta`]), which snapshots carry
+    /// ([`super::snapshot`]); `None`: a loader without one.
+    pub header: Option<Arc<ExrMeta>>,
 }
 
 /// Why a load failed: the caller's error (a scene, cache or prepare error), any type.
@@ -51,6 +56,8 @@ pub struct Frame {
     pub label: String,
     /// Whether no stage follows it in this generation.
     pub last: bool,
+    /// The load's render header ([`Loaded::header`]).
+    pub header: Option<Arc<ExrMeta>>,
 }
 
 /// What the thread reports, each tagged with the generation it belongs to.
@@ -204,6 +211,7 @@ fn run_generation(shared: &Shared, g: u64, loader: &mut Loader) -> bool {
         prepared,
         files,
         summary,
+        header,
     } = loaded;
     if !shared.send(Event::Loaded {
         generation: g,
@@ -225,6 +233,7 @@ fn run_generation(shared: &Shared, g: u64, loader: &mut Loader) -> bool {
                 exposure,
                 label,
                 last,
+                header: header.clone(),
             },
         };
         match *stage {
@@ -285,6 +294,7 @@ mod tests {
                 prepared: Prepared::procedural(loaded.scene),
                 files: vec![PathBuf::from("s.toml")],
                 summary: "nothing baked".into(),
+                header: None,
             })
         })
     }
