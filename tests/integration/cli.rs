@@ -130,12 +130,14 @@ fn info_prints_the_validated_scene_and_the_work() {
         assert!(stdout.contains(key), "{key:?} missing from\n{stdout}");
     }
     assert!(stdout.contains("estimated work"), "{stdout}");
-    // The default step counts are shown when the file gives no steps.
+    // When the file gives no steps, the derived counts are shown (issue 26).
     let no_steps = SCENE.replace("view_steps = 8\nshadow_steps = 8\n", "");
+    assert_ne!(no_steps, SCENE, "the steps' lines are not in the scene");
     std::fs::write(dir.path().join("plain.toml"), no_steps).unwrap();
     let plain = text(&run(dir.path(), &["info", "plain.toml"]).stdout);
     assert!(
-        plain.contains("view_steps = 100") && plain.contains("shadow_steps = 100"),
+        plain.contains("(derived: render.view_steps not given)")
+            && plain.contains("(derived: render.shadow_steps not given)"),
         "{plain}"
     );
     // 1 entry sample + 8 view steps x (1 + 8 shadow steps x 1 light) + 4 equiangular points x
@@ -155,14 +157,18 @@ fn info_prints_the_validated_scene_and_the_work() {
 }
 
 /// `info`'s estimate and `render --stats` count the same evaluations per shaded point (issue
-/// 16: they said 30,100 and 30,101): the default step counts, three lights, the paper's view
+/// 16: they said 30,100 and 30,101): 100 view and 100 shadow steps (the defaults before the
+/// derived counts of issue 26, whose shadow steps follow each ray), three lights, the paper's view
 /// sampling (the transmittance strata alone), a thin fbm medium that is never 0 (constant
 /// fields are not counted) and that no march leaves early.
 #[test]
 fn info_estimate_and_render_count_agree() {
     let dir = tempfile::tempdir().unwrap();
     let scene = SCENE
-        .replace("view_steps = 8\nshadow_steps = 8\n", "view_sampling = \"transmittance\"\n")
+        .replace(
+            "view_steps = 8\nshadow_steps = 8\n",
+            "view_steps = 100\nshadow_steps = 100\nview_sampling = \"transmittance\"\n",
+        )
         .replace(
             "density = { type = \"fbm\", octaves = 2 }",
             "eta = 1.0\ndensity = { type = \"fbm\", octaves = 2, offset = 0.5, scale = 0.01 }",
@@ -453,23 +459,27 @@ fn a_scene_without_lights_or_objects_renders_with_a_warning() {
     let light = "[[lights]]\ntype = \"point\"\nposition = [2.0, 3.0, 3.0]\nintensity = [20.0, 20.0, 20.0]\n";
     let object = "[[objects]]\ntype = \"sphere\"\nradius = 1.0\nmaterial = \"wax\"\n";
     assert!(SCENE.contains(light) && SCENE.contains(object));
+    // Derived steps: the scene's 8 and 8 are too sparse for its medium, a guard rail's warning.
+    let steps = "view_steps = 8\nshadow_steps = 8\n";
+    assert!(SCENE.contains(steps));
+    let scene = SCENE.replace(steps, "");
     let scenes = [
-        ("lit.toml", SCENE.to_string(), None),
+        ("lit.toml", scene.clone(), None),
         (
             "dark.toml",
-            SCENE.replace(light, ""),
+            scene.replace(light, ""),
             Some("warning: the scene has no [[lights]] and render.background is black: the image will be black"),
         ),
         (
             "grey.toml",
-            SCENE
+            scene
                 .replace(light, "")
                 .replace("spp = 1\n", "spp = 1\nbackground = [0.5, 0.5, 0.5]\n"),
             Some("warning: the scene has no [[lights]]: only render.background lights it"),
         ),
         (
             "empty.toml",
-            SCENE.replace(object, ""),
+            scene.replace(object, ""),
             Some("warning: the scene has no [[objects]]: the image will be render.background alone (black)"),
         ),
     ];

@@ -293,6 +293,21 @@ fn the_window_shows_the_scene_and_follows_an_edit() {
         r > 3.0 * g && r > 0.0,
         "the snapshot is not the red image: red {r}, green {g}"
     );
+    // It carries the header `render` writes (scene hash, settings, camera) and its stage.
+    let meta = translucent::image::exr_io::read_exr_meta(&dir.path().join("preview.exr")).unwrap();
+    use translucent::image::exr_header::MetaValue;
+    assert!(
+        matches!(meta.get("sceneHash"), Some(MetaValue::Text(h)) if h.len() == 32),
+        "{meta:?}"
+    );
+    assert!(
+        meta.get("viewSteps").is_some() && meta.world_to_ndc.is_some(),
+        "{meta:?}"
+    );
+    assert!(
+        matches!(meta.get("previewStage"), Some(MetaValue::Text(s)) if s.contains("spp")),
+        "{meta:?}"
+    );
     tap(&display, x11_dl::keysym::XK_q);
     let start = Instant::now();
     let status = loop {
