@@ -187,7 +187,8 @@ pub fn guard_rails(desc: &SceneDesc, scene: &Scene) -> Vec<GuardRail> {
                 out.push(GuardRail {
                     key: format!("render.{key}_steps"),
                     message: format!(
-                        "{} takes {n} {key} steps over its {:.3} units, below {SPARSE_FRACTION} of the {auto} its optical depth needs:                          the march is noisy; give about {auto}, or leave render.{key}_steps and render.{key}_step out to derive them",
+                        "{} takes {n} {key} steps over its {:.3} units, below {SPARSE_FRACTION} of the {auto} its optical depth needs: \
+                         the march is noisy; give about {auto}, or leave render.{key}_steps and render.{key}_step out to derive them",
                         scene.object_label(i),
                         if key == "view" { d.chord } else { 0.5 * d.chord },
                     ),

@@ -103,10 +103,18 @@ const LIGHTS: &str = "[[lights]]\ntype = \"point\"\nposition = [3.0, 3.0, 3.0]\n
 /// density 1; `extra` adds material keys such as a density field), HG 0.3, boundary `eta`
 /// (smooth: at a rough boundary the cache's fbm sphere and mesh missed issue 28's bound,
 /// not investigated),
-/// two point lights, `size` pixels square; `render` adds `[render]` keys. `file` is the
-/// scene's path (meshes are found beside it).
+/// two point lights, `size` pixels square; `render` adds `[render]` keys (100 view and 100
+/// shadow steps unless it gives steps: the counts these bounds were measured at, before the
+/// derived ones of issue 26, which take about half as many view steps here and so add
+/// noise at each view step's cache lookup). `file` is the scene's path (meshes are found
+/// beside it).
 fn scene(file: &str, object: &str, albedo: f32, eta: f32, extra: &str, render: &str, size: u32) -> Scene {
     let s = 4.0 * albedo;
+    let render = if render.contains("_step") {
+        render.to_string()
+    } else {
+        format!("view_steps = 100\nshadow_steps = 100\n{render}")
+    };
     let render = if render.contains("light_cache_resolution") {
         render.to_string()
     } else {
