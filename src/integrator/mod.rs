@@ -36,6 +36,7 @@ pub mod sh_cell_error;
 pub mod sh_light_cache;
 pub(crate) mod shading;
 pub mod single_scatter;
+pub mod step_density;
 pub(crate) mod surface;
 pub mod tracking;
 pub mod visibility;

@@ -102,7 +102,10 @@ const LIGHTS: &str = "[[lights]]\ntype = \"point\"\nposition = [3.0, 3.0, 3.0]\n
 /// A scene of one object (`object`: its TOML table's body) of albedo `albedo` (extinction 4 at
 /// density 1; `extra` adds material keys such as a density field), HG 0.3, a smooth boundary
 /// `eta` ([`rough_scene`] for a rough one), two point lights, `size` pixels square; `render`
-/// adds `[render]` keys. `file` is the scene's path (meshes are found beside it).
+/// adds `[render]` keys (100 view and 100 shadow steps unless it gives steps: the counts these
+/// bounds were measured at, before the derived ones of issue 26, which take about half as many
+/// view steps here and so add noise at each view step's cache lookup). `file` is the scene's
+/// path (meshes are found beside it).
 fn scene(file: &str, object: &str, albedo: f32, eta: f32, extra: &str, render: &str, size: u32) -> Scene {
     rough_scene(file, object, albedo, eta, 0.0, extra, render, size)
 }
@@ -120,6 +123,11 @@ fn rough_scene(
     size: u32,
 ) -> Scene {
     let s = 4.0 * albedo;
+    let render = if render.contains("_step") {
+        render.to_string()
+    } else {
+        format!("view_steps = 100\nshadow_steps = 100\n{render}")
+    };
     let render = if render.contains("light_cache_resolution") {
         render.to_string()
     } else {
