@@ -27,6 +27,7 @@ pub mod ms_cache;
 pub mod ms_walk;
 pub mod octree;
 pub(crate) mod path;
+pub mod probe_sampling;
 pub mod reference;
 mod reference_hit;
 pub mod refracted_path;

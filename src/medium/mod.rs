@@ -1,7 +1,7 @@
 //! Media and boundaries: phase function, Fresnel, the inside light path, boundary highlights
 //! and the rough dielectric boundary (reflection and transmission),
 //! the dipole diffusion profile, the tabulated profile (its Monte Carlo, Chandrasekhar's exact
-//! check, the table and its Catmull-Rom lookup), measured presets, the material set and each object's medium.
+//! check, the table and its Catmull-Rom lookup, sampling radii by its CDF), measured presets, the material set and each object's medium.
 
 pub mod catmull_rom;
 pub mod chandrasekhar;
@@ -14,6 +14,7 @@ pub(crate) mod material;
 pub(crate) mod microfacet;
 pub mod phase;
 pub mod presets;
+pub mod profile_sampling;
 pub mod profile_table;
 pub(crate) mod rough_dielectric;
 pub mod sh;

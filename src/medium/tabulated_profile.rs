@@ -158,6 +158,13 @@ impl TabulatedProfile {
         self.rd_squared(r * r)
     }
 
+    /// The radius of node `j` (`1..RADII`) of channel `ch`, scene units: `r_1 ratio^(j - 1) /
+    /// sigma_t'` (what [`super::profile_sampling`] lays its pieces on); meaningless for an empty
+    /// channel (`sigma_t' = 0`).
+    pub fn node_radius(&self, ch: usize, j: usize) -> f32 {
+        ((j as f32 - 1.0) / self.inv_ln_ratio - self.offset[ch]).exp()
+    }
+
     /// The factor that turns the sum `M = sum R E A` into radiance leaving at exit cosine
     /// `cos_o` (outside), in place of the dipole's cosine lobe `F_t(cos_o) / pi`: the table's
     /// angular distribution of the multiply scattered light of a uniformly lit plane, `c L(mu_o)

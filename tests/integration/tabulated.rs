@@ -298,3 +298,88 @@ fn radial_table() {
         }
     }
 }
+
+/// The rendered diffuse reflectance of a slab-like sphere under `material` (TOML body): the
+/// `single` + `multiple` layers' exitance at the lit pole of a unit sphere lit head-on by a
+/// directional light, per unit flux entered (`E (1 - F_r(1))`, the quantity the tabulated
+/// `diffuse_reflectance` inverts), by the midpoint rule over `mu_bins` exit cosines (`rays`
+/// rays each, the exit azimuth does not matter at normal incidence): `2 pi sum L(mu) mu dmu`.
+/// Also the `multiple` layer's part alone.
+pub(crate) fn rendered_reflectance(
+    material: &str,
+    eta: f32,
+    points: Option<u32>,
+    mu_bins: u32,
+    rays: u32,
+) -> (Rgb, Rgb) {
+    let light = "[[lights]]\ntype = \"directional\"\ndirection = [0.0, 0.0, -1.0]\nirradiance = [1.0, 1.0, 1.0]";
+    let render = match points {
+        Some(n) => format!("spp = 1\ndipole_points = {n}"),
+        None => "spp = 1".to_string(),
+    };
+    let scene = sphere_scene(material, &render, light, 8.0, 4);
+    let prepared = Prepared::procedural(scene);
+    let entered = 1.0 - translucent::medium::fresnel::fr_dielectric(1.0, eta);
+    let (mut total, mut multiple) = (Rgb::ZERO, Rgb::ZERO);
+    let mut rng = translucent::sampling::Pcg32::new(7, 29);
+    for k in 0..mu_bins {
+        let mu = (k as f32 + 0.5) / mu_bins as f32;
+        let wo = glam::Vec3::new((1.0 - mu * mu).max(0.0).sqrt(), 0.0, mu);
+        let ray = translucent::geometry::Ray::new(glam::Vec3::Z + 3.0 * wo, -wo);
+        let w = 2.0 * std::f32::consts::PI * mu / (mu_bins * rays) as f32 / entered;
+        for _ in 0..rays {
+            let l = prepared.trace(&ray, &mut rng, &mut Stats::default());
+            total += (l.single + l.multiple) * w;
+            multiple += l.multiple * w;
+        }
+    }
+    (total, multiple)
+}
+
+/// The material of the colour round trip: `diffuse_reflectance` + `mean_free_path`, `g = 0`, a
+/// smooth boundary of index `eta`, profile `model`.
+fn look(colour: [f32; 3], mfp: [f32; 3], eta: f32, model: &str) -> String {
+    format!(
+        "diffuse_reflectance = {colour:?}\nmean_free_path = {mfp:?}\ng = 0.0\neta = {eta}\nroughness = 0.0\n\
+         multiple_scattering = \"{model}\""
+    )
+}
+
+/// Issue 29's colour inversion round trip: the rendered diffuse reflectance (single and
+/// multiple layers, per unit entered flux) of a slab-like sphere (radius 25 diffuse mean free
+/// paths of the longest channel, its irradiance points derived) equals the asked
+/// `diffuse_reflectance` within 2 % per channel with the tabulated profile (measured 1.012,
+/// 1.002, 1.004; the dipole gives 1.04, 1.11, 1.30: `colour_round_trip_table`). The margin
+/// left is the cloud's: at the derived point count the lattice sum of the tabulated profile,
+/// which is sharp at `r -> 0`, moves by up to 3 % with the count (docs/dipole.md).
+#[test]
+fn tabulated_colour_round_trips_through_a_rendered_slab() {
+    let colour = [0.7, 0.4, 0.15];
+    let (total, _) = rendered_reflectance(&look(colour, [0.04, 0.03, 0.02], 1.3, "tabulated"), 1.3, None, 16, 2);
+    let asked = Rgb::from_array(colour);
+    assert!(
+        ((total - asked) / asked).abs().max_element() < 0.02,
+        "rendered {total}, asked {asked}, ratio {}",
+        total / asked
+    );
+}
+
+/// The round trip's measurement for docs/dipole.md, tabulated and dipole: `cargo test --release
+/// --test integration tabulated::colour_round_trip_table -- --ignored --nocapture`.
+#[test]
+#[ignore = "measurement for docs/dipole.md; run with --ignored --nocapture"]
+fn colour_round_trip_table() {
+    for eta in [1.0, 1.3, 1.5] {
+        for colour in [[0.7, 0.4, 0.15], [0.9, 0.6, 0.3], [0.05, 0.2, 0.5]] {
+            for model in ["tabulated", "dipole"] {
+                let (total, multiple) =
+                    rendered_reflectance(&look(colour, [0.04, 0.03, 0.02], eta, model), eta, None, 32, 4);
+                let asked = Rgb::from_array(colour);
+                println!(
+                    "eta {eta} {model} asked {asked}: rendered {total} (multiple {multiple}), ratio {}",
+                    total / asked
+                );
+            }
+        }
+    }
+}
