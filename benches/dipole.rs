@@ -10,7 +10,9 @@
 //! The `profile_eval` group (issue 29) times one profile evaluation `Rd(r^2)` (all three
 //! channels) of the dipole against the tabulated profile of the same skin1 coefficients,
 //! cycling through 1024 squared distances spread geometrically over the distances the sum sees;
-//! `dipole_sum/*_tabulated` is the hierarchical and brute-force sum with the tabulated profile.
+//! `dipole_sum/*_tabulated` is the hierarchical and brute-force sum with the tabulated profile;
+//! `profile_eval/tabulated_sample_radius` draws one distance by the table's CDF
+//! (`medium::profile_sampling`, cycling through the channels).
 //!
 //! The `profile_build` group (issue 27) times building one profile from coefficients, what
 //! each shaded point of an object whose density or colour varies pays before its sum (the
@@ -29,6 +31,7 @@ use translucent::integrator::octree::{Octree, SamplePoint};
 use translucent::medium::dipole::Dipole;
 use translucent::medium::fresnel::fr_dielectric;
 use translucent::medium::presets;
+use translucent::medium::profile_sampling::RadiusSampler;
 use translucent::medium::tabulated_profile::TabulatedProfile;
 use translucent::spectrum::Rgb;
 
@@ -68,6 +71,16 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             i = (i + 1) % r2s.len();
             black_box(tab.rd_squared(black_box(r2s[i])))
+        })
+    });
+    // Drawing one distance by the table's CDF (issue 29, the probe estimator's step).
+    let sampler = RadiusSampler::new(&tab);
+    eval.bench_function("tabulated_sample_radius", |b| {
+        let mut i = 0u32;
+        b.iter(|| {
+            i = i.wrapping_add(1);
+            let u = (i.wrapping_mul(2654435761) >> 8) as f32 / (1u32 << 24) as f32;
+            black_box(sampler.sample(black_box((i % 3) as usize), black_box(u)))
         })
     });
     eval.finish();

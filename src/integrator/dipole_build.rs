@@ -262,9 +262,12 @@ pub fn assemble(scene: &Scene, samples: &CloudSamples, powers: PointPowers) -> D
     } else {
         LightPowers::default()
     };
+    let mean_area = samples.points.iter().map(|s| s.area as f64).sum::<f64>() / samples.points.len().max(1) as f64;
+    let tabulated_sum = tabulated.as_ref().map(|t| t.disc_averaged(mean_area as f32));
     DipoleCloud {
         dipole,
         tabulated,
+        tabulated_sum,
         octree,
         epsilon: scene.settings.dipole_epsilon,
         per_light,

@@ -72,6 +72,11 @@ pub struct DipoleCloud {
     /// The tabulated profile of the same coefficients, used in the dipole's place when the
     /// material asks for `multiple_scattering = "tabulated"`.
     pub tabulated: Option<TabulatedProfile>,
+    /// The kernel the sum uses for `tabulated`: averaged near the exit point over the disc each
+    /// point stands for ([`TabulatedProfile::disc_averaged`], the points' mean area). Profiles
+    /// built per exit point where the fields vary are not averaged (512 evaluations per near
+    /// node and channel would be paid per shaded point).
+    pub tabulated_sum: Option<TabulatedProfile>,
     /// The clustered sample points.
     pub octree: Octree,
     /// The clustering threshold (node area / distance^2).
@@ -138,7 +143,7 @@ impl DipoleCloud {
     /// coefficients where the fields vary.
     fn profile_at(&self, x: Vec3) -> Profile<'_> {
         let Some(local) = &self.local else {
-            return match &self.tabulated {
+            return match self.tabulated_sum.as_ref().or(self.tabulated.as_ref()) {
                 Some(t) => Profile::Tabulated(Cow::Borrowed(t)),
                 None => Profile::Dipole(self.dipole),
             };

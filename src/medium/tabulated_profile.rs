@@ -19,6 +19,9 @@ use crate::spectrum::Rgb;
 /// Radii per channel (the table's grid, pbrt-v4's 64).
 pub const RADII: usize = 64;
 
+/// How many disc radii from the exit point [`TabulatedProfile::disc_averaged`] averages over.
+pub const NEAR_DISCS: f32 = 6.0;
+
 /// The tabulated profile of one homogeneous medium, per channel. Lengths in scene units.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TabulatedProfile {
@@ -156,6 +159,58 @@ impl TabulatedProfile {
     #[inline]
     pub fn rd(&self, r: f32) -> Rgb {
         self.rd_squared(r * r)
+    }
+
+    /// This profile averaged, near the exit point, over a disc of area `area` (scene units^2):
+    /// the kernel of a sum over irradiance points that each stand for `area`. Each node within
+    /// [`NEAR_DISCS`] disc radii `a = sqrt(area / pi)` holds the mean of `R` over the disc of
+    /// radius `a` centred at the node's distance, `(1 / pi a^2) integral R(s) l(s) ds` with `l(s)`
+    /// the length of the circle of radius `s` about the exit point inside that disc (midpoint
+    /// rule, 512 steps); farther nodes keep `R` (there the mean differs from it by about `a^2 /
+    /// (8 d^2)` of the value, under 0.4 %). Why: the profile of orders `>= 2` is sharp as `r ->
+    /// 0`, so a point sitting near the exit point adds `R(d) A` where the disc it stands for
+    /// holds far less or more: the sum over an even lattice then moves by up to 3 % with the
+    /// point count at the spacing the dipole needs (docs/dipole.md, "The colour round trip").
+    /// The disc's mean keeps the profile's integral.
+    pub fn disc_averaged(&self, area: f32) -> TabulatedProfile {
+        let mut out = self.clone();
+        let a = (area / std::f32::consts::PI).sqrt();
+        if !(a > 0.0 && a.is_finite()) {
+            return out;
+        }
+        for ch in 0..3 {
+            if self.scale[ch] <= 0.0 {
+                continue;
+            }
+            for j in 1..RADII {
+                let d = self.node_radius(ch, j);
+                if d > NEAR_DISCS * a {
+                    break;
+                }
+                out.radial[ch][j] = self.disc_mean(ch, d, a) / self.scale[ch];
+            }
+        }
+        out
+    }
+
+    /// The mean of channel `ch` of `R` over the disc of radius `a` centred at distance `d`.
+    fn disc_mean(&self, ch: usize, d: f32, a: f32) -> f32 {
+        let (lo, hi) = ((d - a).max(0.0) as f64, (d + a) as f64);
+        let n = 512;
+        let h = (hi - lo) / n as f64;
+        let (d, a) = (d as f64, a as f64);
+        let sum: f64 = (0..n)
+            .map(|k| {
+                let s = lo + (k as f64 + 0.5) * h;
+                let arc = if s + d <= a {
+                    2.0 * std::f64::consts::PI * s
+                } else {
+                    2.0 * s * ((s * s + d * d - a * a) / (2.0 * s * d)).clamp(-1.0, 1.0).acos()
+                };
+                self.rd_squared((s * s) as f32)[ch] as f64 * arc * h
+            })
+            .sum();
+        (sum / (std::f64::consts::PI * a * a)) as f32
     }
 
     /// The radius of node `j` (`1..RADII`) of channel `ch`, scene units: `r_1 ratio^(j - 1) /
@@ -324,6 +379,35 @@ mod tests {
         let e = TabulatedProfile::new(Rgb::ONE, Rgb::ONE, 0.0, 1.33).unwrap_err();
         assert_eq!(e, TableError::Eta(1.33));
         assert!(from_diffuse_reflectance(Rgb::splat(0.5), Rgb::ONE, 1.2).is_err());
+    }
+
+    /// The disc-averaged profile keeps the integral (within the quadratures' 1 %), is the
+    /// profile far from the exit point, and at the exit point is the disc's mean: finite and
+    /// below the sharp profile's value there.
+    #[test]
+    fn the_disc_average_keeps_the_integral_and_the_far_profile() {
+        let p = TabulatedProfile::new(Rgb::new(0.05, 0.5, 7.0), Rgb::new(5.0, 4.5, 3.0), 0.0, 1.3).unwrap();
+        let area = 0.01f32;
+        let q = p.disc_averaged(area);
+        let a = (area / std::f32::consts::PI).sqrt();
+        for c in 0..3 {
+            let (i, j) = (integral(&p, c), integral(&q, c));
+            assert!((i - j).abs() < 0.01 * i, "channel {c}: {i} vs {j}");
+            let far = 8.0 * a;
+            assert_eq!(p.rd(far)[c], q.rd(far)[c]);
+            assert!(q.rd(0.0)[c] < 0.5 * p.rd(0.0)[c], "channel {c}");
+            // The disc's mean at the exit point, directly: (1 / pi a^2) integral_0^a R 2 pi s ds.
+            let n = 4000;
+            let mean: f64 = (0..n)
+                .map(|k| {
+                    let s = (k as f64 + 0.5) / n as f64 * a as f64;
+                    p.rd(s as f32)[c] as f64 * 2.0 * s / (a as f64 * a as f64) * (a as f64 / n as f64)
+                })
+                .sum();
+            let got = q.rd(0.0)[c] as f64;
+            assert!((got - mean).abs() < 0.03 * mean, "channel {c}: {got} vs {mean}");
+        }
+        assert_eq!(p.disc_averaged(0.0), p);
     }
 
     /// Colour inversion: the asked total reflectance comes back from the table at the inverted

@@ -348,20 +348,22 @@ fn look(colour: [f32; 3], mfp: [f32; 3], eta: f32, model: &str) -> String {
 /// Issue 29's colour inversion round trip: the rendered diffuse reflectance (single and
 /// multiple layers, per unit entered flux) of a slab-like sphere (radius 25 diffuse mean free
 /// paths of the longest channel, its irradiance points derived) equals the asked
-/// `diffuse_reflectance` within 2 % per channel with the tabulated profile (measured 1.012,
-/// 1.002, 1.004; the dipole gives 1.04, 1.11, 1.30: `colour_round_trip_table`). The margin
-/// left is the cloud's: at the derived point count the lattice sum of the tabulated profile,
-/// which is sharp at `r -> 0`, moves by up to 3 % with the count (docs/dipole.md).
+/// `diffuse_reflectance` within 2 % per channel with the tabulated profile, for a mid, a bright
+/// (reduced albedo 0.999 in red, where the derived count hits its cap) and a blue colour at eta
+/// 1.3 (measured 0.988 to 1.006; the dipole gives 1.04 to 1.52: `colour_round_trip_table`).
+/// Without the sum's disc-averaged kernel (`TabulatedProfile::disc_averaged`) the bright red
+/// is 10 % too bright and the blue 2.1 %.
 #[test]
 fn tabulated_colour_round_trips_through_a_rendered_slab() {
-    let colour = [0.7, 0.4, 0.15];
-    let (total, _) = rendered_reflectance(&look(colour, [0.04, 0.03, 0.02], 1.3, "tabulated"), 1.3, None, 16, 2);
-    let asked = Rgb::from_array(colour);
-    assert!(
-        ((total - asked) / asked).abs().max_element() < 0.02,
-        "rendered {total}, asked {asked}, ratio {}",
-        total / asked
-    );
+    for colour in [[0.7, 0.4, 0.15], [0.9, 0.6, 0.3], [0.05, 0.2, 0.5]] {
+        let (total, _) = rendered_reflectance(&look(colour, [0.04, 0.03, 0.02], 1.3, "tabulated"), 1.3, None, 16, 2);
+        let asked = Rgb::from_array(colour);
+        assert!(
+            ((total - asked) / asked).abs().max_element() < 0.02,
+            "rendered {total}, asked {asked}, ratio {}",
+            total / asked
+        );
+    }
 }
 
 /// The round trip's measurement for docs/dipole.md, tabulated and dipole: `cargo test --release
