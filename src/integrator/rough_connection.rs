@@ -330,3 +330,7 @@ mod tests {
         }
     }
 }
+
+#[cfg(test)]
+#[path = "rough_point_limit_tests.rs"]
+mod point_limit_tests;
