@@ -99,18 +99,21 @@ impl Moments {
 const RADII: [f32; 3] = [0.1, 0.03, 0.01];
 
 /// Samples per point and light.
-const SAMPLES: u32 = 20_000;
+const SAMPLES: u32 = 100_000;
 
 /// The bound on the sphere's systematic difference from the point light, in units of `(r /
-/// d)^2` times the point light's value: the second-order term of averaging a smooth function
-/// of the light's direction over a disc of angular radius `r / d` (the disc's second moment is
-/// `(r / d)^2 / 4` times the function's curvature in the direction, taken as at most 4).
+/// d)^2` times the point light's value. Averaging a smooth function `f` of the light's
+/// direction over a disc of angular radius `theta = r / d` moves it by `theta^2 / 8` times its
+/// Laplacian there, so 1 allows a relative Laplacian of 8 per square radian. (At 200,000
+/// samples every difference was within 0.25 % and 2 paired standard errors, below this term
+/// plus 3 se at every radius.)
 const R2_SCALE: f64 = 1.0;
 
 /// At points inside the sphere (the side facing the light, the centre, the far side), for
 /// roughness 0.3 and 0.1, the sphere lights' in-scattered light is the point light's within 3
 /// standard errors of the paired difference plus [`R2_SCALE`] `(r / d)^2` of the point's
-/// value, and the difference's bound (3 se plus that term) falls with `r`.
+/// value, and that bound falls with `r`: the sphere's per-sample estimate (its light sample
+/// and its BSDF sample by the balance heuristic) approaches the point light's.
 #[test]
 fn sphere_lights_converge_to_the_point_light_at_a_rough_boundary() {
     let light = Vec3::from(LIGHT);
