@@ -12,8 +12,9 @@
 //!
 //! Group `light_path`: the default scene (density cache baked) per shaded point with the
 //! straight shadow ray (`light_path = "straight"`) and the exact connection through the
-//! boundary (`"exact"`, eta 1.4), each marched (`--light-cache off`) and light-cached (the
-//! bakes outside the timing). Run alone: `cargo bench --bench cache_render -- light_path`.
+//! boundary (`"exact"`, eta 1.4) at roughness 0 (`exact@0.0`), 0.1 and the scene's 0.25 (the
+//! rough connection), each marched (`--light-cache off`) and light-cached (the bakes outside
+//! the timing). Run alone: `cargo bench --bench cache_render -- light_path`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 
@@ -74,9 +75,14 @@ fn bench(c: &mut Criterion) {
 
 fn bench_light_path(c: &mut Criterion) {
     let dir = tempfile::tempdir().unwrap();
-    let scene = |path: &str| {
-        let src = DEFAULT_SCENE.replace("light_path = \"refracted\"", &format!("light_path = \"{path}\""));
+    // `path` optionally with the boundary's roughness: `exact@0.1` (the scene's own is 0.25).
+    let scene = |spec: &str| {
+        let (path, roughness) = spec.split_once('@').unwrap_or((spec, "0.25"));
+        let src = DEFAULT_SCENE
+            .replace("light_path = \"refracted\"", &format!("light_path = \"{path}\""))
+            .replace("roughness = 0.25", &format!("roughness = {roughness}"));
         assert!(src.contains(&format!("light_path = \"{path}\"")));
+        assert!(src.contains(&format!("roughness = {roughness}")));
         parse_scene("default", &src).unwrap().scene
     };
     let field = PrepareOptions {
@@ -92,7 +98,9 @@ fn bench_light_path(c: &mut Criterion) {
     let rays = rays(&scene("straight"), 6);
     let mut g = c.benchmark_group("light_path");
     g.sample_size(10);
-    for path in ["straight", "exact"] {
+    // The exact connection at a smooth boundary, at roughness 0.1 (the roughest whose delta
+    // lights are cached) and at the scene's 0.25 (the rough connection, marched either way).
+    for path in ["straight", "exact@0.0", "exact@0.1", "exact"] {
         let marched = prepare(scene(path), &field).unwrap();
         let cached = prepare(scene(path), &lit).unwrap();
         let points = shade_all(&marched, &rays).shaded_points;
