@@ -179,10 +179,28 @@ fn line_hits(shape: &Shape, q: Vec3, axis: Vec3, half: f32, out: &mut Vec<(Vec3,
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::integrator::dipole_points::build_clouds;
+    use crate::integrator::dipole_points::{build_clouds, DipoleCloud};
     use crate::sampling::Pcg32;
     use crate::scene::parse_scene;
     use crate::stats::Stats;
+
+    /// Runs `f` with the cloud of the one-sphere scene `src` (tabulated profile, eta 1.3), the
+    /// probe estimator over it and a context whose generator has stream `stream`.
+    fn with_estimator(src: &str, stream: u64, f: impl FnOnce(&DipoleCloud, &ProbeEstimator, &mut Context)) {
+        let scene = parse_scene("test.toml", src).unwrap_or_else(|e| panic!("{e}")).scene;
+        let clouds = build_clouds(&scene);
+        let cloud = clouds[0].as_ref().expect("a cloud");
+        let profile = cloud.tabulated.as_ref().expect("the tabulated profile");
+        let sampler = RadiusSampler::new(profile);
+        let est = ProbeEstimator {
+            shape: scene.objects()[0].shape(),
+            eta: 1.3,
+            profile,
+            sampler: &sampler,
+        };
+        let (mut rng, mut stats) = (Pcg32::new(29, stream), Stats::default());
+        f(cloud, &est, &mut Context::new(&scene, &mut rng, &mut stats));
+    }
 
     /// The sampled estimator agrees with the hierarchical sum over irradiance points (issue
     /// 29) on a unit sphere lit from +z, tabulated profile, at the lit pole, half-way down and
@@ -195,43 +213,32 @@ mod tests {
                    irradiance = [1, 1, 1]\n\n[materials.m]\ntype = \"translucent\"\nroughness = 0\n\
                    sigma_a = [0.5, 2, 6]\nsigma_s = [19.5, 18, 14]\neta = 1.3\nmultiple_scattering = \"tabulated\"\n\n\
                    [[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n";
-        let scene = parse_scene("test.toml", src).unwrap_or_else(|e| panic!("{e}")).scene;
-        let clouds = build_clouds(&scene);
-        let cloud = clouds[0].as_ref().expect("a cloud");
-        let profile = cloud.tabulated.as_ref().expect("the tabulated profile");
-        let sampler = RadiusSampler::new(profile);
-        let est = ProbeEstimator {
-            shape: scene.objects()[0].shape(),
-            eta: 1.3,
-            profile,
-            sampler: &sampler,
-        };
-        let (mut rng, mut stats) = (Pcg32::new(29, 2), Stats::default());
-        let mut ctx = Context::new(&scene, &mut rng, &mut stats);
-        for x in [Vec3::Z, Vec3::new(0.6, 0.0, 0.8), Vec3::new(0.98, 0.0, 0.2)] {
-            let hier = cloud.radiant_exitance(x);
-            let s = est.exitance(&mut ctx, x, x, 20_000);
-            for c in 0..3 {
-                assert!(
-                    (s.mean[c] - hier[c]).abs() < 4.0 * s.standard_error[c] + 0.02 * hier[c],
-                    "{x} channel {c}: sampled {} +- {}, hierarchical {}",
-                    s.mean[c],
-                    s.standard_error[c],
-                    hier[c]
-                );
-                // Importance sampling by the profile's CDF: a few per cent of noise per 20 000
-                // probes where the light is smooth.
-                assert!(s.standard_error[c] < 0.02 * s.mean[c], "{x} channel {c}: {s:?}");
+        with_estimator(src, 2, |cloud, est, ctx| {
+            for x in [Vec3::Z, Vec3::new(0.6, 0.0, 0.8), Vec3::new(0.98, 0.0, 0.2)] {
+                let hier = cloud.radiant_exitance(x);
+                let s = est.exitance(ctx, x, x, 20_000);
+                for c in 0..3 {
+                    assert!(
+                        (s.mean[c] - hier[c]).abs() < 4.0 * s.standard_error[c] + 0.02 * hier[c],
+                        "{x} channel {c}: sampled {} +- {}, hierarchical {}",
+                        s.mean[c],
+                        s.standard_error[c],
+                        hier[c]
+                    );
+                    // Importance sampling by the profile's CDF: a few per cent of noise per 20 000
+                    // probes where the light is smooth.
+                    assert!(s.standard_error[c] < 0.02 * s.mean[c], "{x} channel {c}: {s:?}");
+                }
             }
-        }
-        // The dark side: what diffuses round the sphere, 2e-5 of the pole's, in both.
-        let (pole, dark) = (cloud.radiant_exitance(Vec3::Z), cloud.radiant_exitance(-Vec3::Z));
-        let s = est.exitance(&mut ctx, -Vec3::Z, -Vec3::Z, 2000);
-        assert!(dark.x < 1e-4 * pole.x, "{dark} vs {pole}");
-        assert!(
-            (s.mean - dark).abs().max_element() < 1e-5 * pole.max_element(),
-            "sampled {s:?}, hierarchical {dark}"
-        );
+            // The dark side: what diffuses round the sphere, 2e-5 of the pole's, in both.
+            let (pole, dark) = (cloud.radiant_exitance(Vec3::Z), cloud.radiant_exitance(-Vec3::Z));
+            let s = est.exitance(ctx, -Vec3::Z, -Vec3::Z, 2000);
+            assert!(dark.x < 1e-4 * pole.x, "{dark} vs {pole}");
+            assert!(
+                (s.mean - dark).abs().max_element() < 1e-5 * pole.max_element(),
+                "sampled {s:?}, hierarchical {dark}"
+            );
+        });
     }
 
     /// Where the surface curves away within the profile's reach (a unit sphere of 2.2 diffuse
@@ -246,30 +253,19 @@ mod tests {
                    irradiance = [1, 1, 1]\n\n[materials.m]\ntype = \"translucent\"\nroughness = 0\n\
                    sigma_a = [0.2, 0.2, 0.2]\nsigma_s = [8, 8, 8]\neta = 1.3\nmultiple_scattering = \"tabulated\"\n\n\
                    [[objects]]\ntype = \"sphere\"\nradius = 1\nmaterial = \"m\"\n";
-        let scene = parse_scene("test.toml", src).unwrap_or_else(|e| panic!("{e}")).scene;
-        let clouds = build_clouds(&scene);
-        let cloud = clouds[0].as_ref().expect("a cloud");
-        let profile = cloud.tabulated.as_ref().expect("the tabulated profile");
-        let sampler = RadiusSampler::new(profile);
-        let est = ProbeEstimator {
-            shape: scene.objects()[0].shape(),
-            eta: 1.3,
-            profile,
-            sampler: &sampler,
-        };
-        let (mut rng, mut stats) = (Pcg32::new(29, 3), Stats::default());
-        let mut ctx = Context::new(&scene, &mut rng, &mut stats);
-        for x in [Vec3::X, -Vec3::Z] {
-            let hier = cloud.radiant_exitance(x);
-            let s = est.exitance(&mut ctx, x, x, 20_000);
-            assert!(
-                (s.mean.x - hier.x).abs() < 4.0 * s.standard_error.x + 0.02 * hier.x,
-                "{x}: sampled {} +- {}, hierarchical {}",
-                s.mean.x,
-                s.standard_error.x,
-                hier.x
-            );
-            assert!(hier.x > 0.0, "{x}");
-        }
+        with_estimator(src, 3, |cloud, est, ctx| {
+            for x in [Vec3::X, -Vec3::Z] {
+                let hier = cloud.radiant_exitance(x);
+                let s = est.exitance(ctx, x, x, 20_000);
+                assert!(
+                    (s.mean.x - hier.x).abs() < 4.0 * s.standard_error.x + 0.02 * hier.x,
+                    "{x}: sampled {} +- {}, hierarchical {}",
+                    s.mean.x,
+                    s.standard_error.x,
+                    hier.x
+                );
+                assert!(hier.x > 0.0, "{x}");
+            }
+        });
     }
 }
