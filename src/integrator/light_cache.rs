@@ -178,10 +178,7 @@ impl LightCache {
                 let lone = transmittance(m.sigma_t() * d);
                 return (exact(ctx, object, m, x, light, ls, inside, Some(lone)), true);
             }
-            let (cd, td) = dirs.corners(p);
-            let w = trilinear(cd, td).truncate().normalize_or(ls.wi);
-            let e = transmittance(m.sigma_t() * d) * v.yzw() * ls.irradiance;
-            return (Delivery::one(w, e), false);
+            return (along_dirs(dirs, p, v, m, ls), false);
         }
         if flagged {
             return (
@@ -230,7 +227,8 @@ impl LightCache {
         let computes = if self.estimated {
             self.flags.get(self.grid.cell_of(p))
         } else {
-            self.exact_spread_computes(&c)
+            let (lo, hi) = corner_range(&c);
+            self.exact_spread_computes(lo, hi)
         };
         if computes {
             return None;
@@ -239,20 +237,15 @@ impl LightCache {
         if cd.iter().any(|d| d.w >= super::exact_light_cache::NO_PATH) {
             return None;
         }
-        let v = trilinear(c, t);
         let w = trilinear(cd, td).truncate().normalize_or(ls.wi);
-        let e = transmittance(m.sigma_t() * v.x.max(0.0)) * v.yzw() * ls.irradiance;
-        Some(Delivery::one(w, e))
+        Some(delivery_along(w, trilinear(c, t), m, ls))
     }
 
-    /// Whether a lookup with corners `c` in a mesh's exact-connection cache computes: the
-    /// corners straddle a jump of `D` or spread `B` by more than [`EDGE_SPREAD`] and
-    /// [`EXACT_EDGE_FRACTION`] of the largest corner.
+    /// Whether a lookup whose corners range from `lo` to `hi` ([`corner_range`]) in a mesh's
+    /// exact-connection cache computes: the corners straddle a jump of `D` or spread `B` by
+    /// more than [`EDGE_SPREAD`] and [`EXACT_EDGE_FRACTION`] of the largest corner.
     #[inline]
-    fn exact_spread_computes(&self, c: &[Vec4; 8]) -> bool {
-        let (lo, hi) = c.iter().fold((Vec4::INFINITY, Vec4::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(*v), hi.max(*v))
-        });
+    fn exact_spread_computes(&self, lo: Vec4, hi: Vec4) -> bool {
         let spread = (hi - lo).yzw().max_element();
         hi.x - lo.x > self.jump || spread > EDGE_SPREAD.max(EXACT_EDGE_FRACTION * hi.yzw().max_element())
     }
@@ -275,21 +268,16 @@ impl LightCache {
         inside: &mut Marched<F>,
         (c, v): ([Vec4; 8], Vec4),
     ) -> (Delivery, bool) {
-        let (lo, hi) = c.iter().fold((Vec4::INFINITY, Vec4::NEG_INFINITY), |(lo, hi), v| {
-            (lo.min(*v), hi.max(*v))
-        });
+        let (lo, hi) = corner_range(&c);
+        if let Some(dirs) = &self.dirs {
+            if self.exact_spread_computes(lo, hi) {
+                return (deliver(ctx, object, m, x, light, ls, glam::Vec2::ZERO, inside), true);
+            }
+            return (along_dirs(dirs, p, v, m, ls), false);
+        }
         let jumps = hi.x - lo.x > self.jump;
         let spread = (hi - lo).yzw().max_element();
         let d = v.x.max(0.0);
-        if let Some(dirs) = &self.dirs {
-            if self.exact_spread_computes(&c) {
-                return (deliver(ctx, object, m, x, light, ls, glam::Vec2::ZERO, inside), true);
-            }
-            let (cd, td) = dirs.corners(p);
-            let w = trilinear(cd, td).truncate().normalize_or(ls.wi);
-            let e = transmittance(m.sigma_t() * d) * v.yzw() * ls.irradiance;
-            return (Delivery::one(w, e), false);
-        }
         if jumps {
             return (
                 Delivery::one(ls.wi, light_through_boundary(ctx, object, m, x, ls, inside)),
@@ -306,6 +294,29 @@ impl LightCache {
             exact,
         )
     }
+}
+
+/// The channel-wise smallest and largest of a lookup's 8 corner values.
+#[inline]
+fn corner_range(c: &[Vec4; 8]) -> (Vec4, Vec4) {
+    c.iter().fold((Vec4::INFINITY, Vec4::NEG_INFINITY), |(lo, hi), v| {
+        (lo.min(*v), hi.max(*v))
+    })
+}
+
+/// What light sample `ls` delivers from the interpolated `(D, B)` value `v`, along direction
+/// `w`: `exp(-sigma_t D) B E`.
+#[inline]
+fn delivery_along(w: Vec3, v: Vec4, m: &Medium, ls: &LightSample) -> Delivery {
+    Delivery::one(w, transmittance(m.sigma_t() * v.x.max(0.0)) * v.yzw() * ls.irradiance)
+}
+
+/// [`delivery_along`] the exact connection's direction interpolated from `dirs` at
+/// object-relative point `p` (the light sample's direction where they cancel).
+#[inline]
+fn along_dirs(dirs: &SparseGrid<[f32; 4]>, p: Vec3, v: Vec4, m: &Medium, ls: &LightSample) -> Delivery {
+    let (cd, td) = dirs.corners(p);
+    delivery_along(trilinear(cd, td).truncate().normalize_or(ls.wi), v, m, ls)
 }
 
 /// Meshes' edge test: the spread of `B` (largest minus smallest channel value over a lookup's
