@@ -133,22 +133,6 @@ fn write_info(loaded: &LoadedScene, cache_dir: Option<&std::path::Path>) -> Resu
         let Some(bounds) = o.shape().origin_bounds() else {
             continue;
         };
-        if o.medium().is_some_and(|m| {
-            crate::integrator::rough_connection::rough_for(scene, i, m)
-                && !crate::medium::rough_transmission::cacheable(crate::medium::rough_dielectric::RoughDielectric::of(
-                    m,
-                ))
-        }) {
-            for l in 0..scene.lights.len() {
-                writeln!(
-                    out,
-                    "#   light caches         object {i}, light {l}: marched: the connection through a refractive \
-                     boundary rougher than {} is not cached",
-                    crate::medium::rough_transmission::MAX_CACHED_ROUGHNESS
-                )?;
-            }
-            continue;
-        }
         let res = scene.settings.light_cache_resolution;
         let h = crate::prepare::light_cache::voxel_size(res, o.shape());
         let (index_min, dims) = crate::field::grid::bake::index_range(&bounds, h);

@@ -240,7 +240,7 @@ pub fn print_light_report(r: &LightReport) -> std::io::Result<()> {
         }
         LightCacheKind::MarchedRough => {
             outln!(
-                "light {} over object {}: no cache, marched: an area light's connection through a rough refractive boundary, and any light's through one rougher than 0.1, is not cached",
+                "light {} over object {}: no cache, marched: an area or environment light's connection through a rough refractive boundary is not cached",
                 r.light,
                 r.object
             );

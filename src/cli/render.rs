@@ -653,7 +653,7 @@ pub fn run(mut args: RenderArgs) -> anyhow::Result<()> {
         }
         if r.kind == LightCacheKind::MarchedRough {
             eprintln!(
-                "light cache: none for light {} over object {}: marched, an area light's connection through a rough refractive boundary, and any light's through one rougher than 0.1, is not cached",
+                "light cache: none for light {} over object {}: marched, an area or environment light's connection through a rough refractive boundary is not cached",
                 r.light, r.object
             );
             continue;

@@ -45,9 +45,45 @@ use crate::field::ScalarField;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::Ray;
 use crate::light::{Light, LightSample};
+use crate::medium::rough_dielectric::RoughDielectric;
 use crate::medium::rough_transmission::{RoughTransmission, GRAZING_COS};
 use crate::medium::Medium;
 use crate::spectrum::Rgb;
+
+/// How a rough boundary's delta-light cache holds the transmission lobe (module docs, "A rough
+/// boundary").
+#[derive(Clone, Debug, PartialEq)]
+pub enum RoughCache {
+    /// Each Snell path's Fresnel transmission times the lobe's share `Q` (up to
+    /// [`crate::medium::rough_transmission::MAX_CACHED_ROUGHNESS`]).
+    Share(RoughTransmission),
+    /// The lobe integrated at each voxel ([`super::rough_lobe_cache`]; rougher boundaries),
+    /// with this quadrature.
+    Lobe(super::rough_lobe_cache::LobeQuadrature),
+}
+
+impl RoughCache {
+    /// The model for boundary `b`; `None` for a smooth one.
+    pub fn of(b: RoughDielectric) -> Option<RoughCache> {
+        if !b.is_rough() {
+            None
+        } else if super::rough_lobe_cache::integrates_the_lobe(b) {
+            Some(RoughCache::Lobe(super::rough_lobe_cache::QUADRATURE))
+        } else {
+            Some(RoughCache::Share(RoughTransmission::new(b)))
+        }
+    }
+}
+
+/// One Snell path's part of a voxel: the path, its `D` at the voxel (continued outside), its
+/// `B`, and its density integral from the path's start.
+#[derive(Clone, Copy, Debug)]
+struct Voxel {
+    path: super::refracted_path::RefractedPath,
+    d: f32,
+    b: Rgb,
+    integral: f32,
+}
 
 /// The fourth channel of a rough boundary's direction voxel where no Snell path reaches the
 /// light, or the brightest one leaves at an outside cosine below
@@ -75,7 +111,7 @@ pub fn exact_voxel_value<F: ScalarField>(
     x: Vec3,
     light: &Light,
     ls: &LightSample,
-    rough: Option<&RoughTransmission>,
+    rough: Option<&RoughCache>,
 ) -> Option<(Vec4, Vec4)> {
     let scene = ctx.scene;
     let shape = scene.objects()[object].shape();
@@ -101,15 +137,15 @@ pub fn exact_voxel_value<F: ScalarField>(
     let d_start = density.eval(frame.point(start));
     let eta2 = m.eta() * m.eta();
     let sigma = m.sigma_t();
-    let mut paths: [(Vec3, f32, Rgb, f32); super::refracted_path::MAX_PATHS] = Default::default();
+    let mut paths: [Option<Voxel>; super::refracted_path::MAX_PATHS] = Default::default();
     let mut n = 0;
     for p in refracted_paths(shape, start, m.eta(), target).iter() {
         let Some((j, ft)) = path_weight(light, ls, target, p, m.eta()) else {
             continue;
         };
         let ft = match rough {
-            Some(q) => ft * q.at_inside(p.cos_exit, m.eta()),
-            None => ft,
+            Some(RoughCache::Share(q)) => ft * q.at_inside(p.cos_exit, m.eta()),
+            _ => ft,
         };
         let len = p.exit.t;
         let steps = super::step_density::shadow_steps(scene.settings.shadow, m, len);
@@ -123,18 +159,19 @@ pub fn exact_voxel_value<F: ScalarField>(
             ctx.rng,
         )
         .density_integral;
-        let d = integral - d_start * (x - start).dot(p.wi);
         let from = offset_origin(p.exit_point, p.exit.n, p.w_out);
         let b = transmittance_to(ctx, from, p.w_out, p.dist_out) * (eta2 / j * ft);
-        let cos_l = (1.0 - m.eta() * m.eta() * (1.0 - p.cos_exit * p.cos_exit))
-            .max(0.0)
-            .sqrt();
-        paths[n] = (p.wi, d, b, cos_l);
+        paths[n] = Some(Voxel {
+            path: *p,
+            d: integral - d_start * (x - start).dot(p.wi),
+            b,
+            integral,
+        });
         n += 1;
     }
-    let paths = &paths[..n];
-    let lum = |d: f32, b: Rgb| (b * crate::spectrum::transmittance(sigma * d)).dot(Rgb::splat(1.0 / 3.0));
-    let Some(&(_, d_main, _, _)) = paths.iter().max_by(|a, b| lum(a.1, a.2).total_cmp(&lum(b.1, b.2))) else {
+    let paths: Vec<Voxel> = paths[..n].iter().flatten().copied().collect();
+    let lum = |v: &Voxel| (v.b * crate::spectrum::transmittance(sigma * v.d)).dot(Rgb::splat(1.0 / 3.0));
+    let Some(main) = paths.iter().copied().max_by(|a, b| lum(a).total_cmp(&lum(b))) else {
         // No path reaches the light (total internal reflection all round, or the light
         // behind the object's own limb): nothing; D from the straight line, to stay smooth.
         let steps = super::step_density::shadow_steps(scene.settings.shadow, m, ls.dist.min(1e3));
@@ -156,24 +193,43 @@ pub fn exact_voxel_value<F: ScalarField>(
         let mark = if rough.is_some() { NO_PATH } else { 0.0 };
         return Some((Vec4::new(d, 0.0, 0.0, 0.0), ls.wi.extend(mark)));
     };
+    let d_main = main.d;
     let mut b = Rgb::ZERO;
     let mut w = Vec3::ZERO;
-    let mut cos_main = (0.0f32, f32::NEG_INFINITY);
-    for &(wi, d, bk, cos_l) in paths {
-        b += bk * crate::spectrum::transmittance(sigma * (d - d_main));
-        w += wi * lum(d, bk).max(1e-30);
-        if lum(d, bk) > cos_main.1 {
-            cos_main = (cos_l, lum(d, bk));
-        }
+    for v in &paths {
+        b += v.b * crate::spectrum::transmittance(sigma * (v.d - d_main));
+        w += v.path.wi * lum(v).max(1e-30);
     }
+    let cos_l = (1.0 - m.eta() * m.eta() * (1.0 - main.path.cos_exit * main.path.cos_exit))
+        .max(0.0)
+        .sqrt();
     // A rough boundary's main path near grazing (the lobe is cut by the horizon there), or
     // several paths (inside a caustic's fold, whose gain the lobe blurs).
-    let mark = if rough.is_some() && (cos_main.0 < GRAZING_COS || paths.len() > 1) {
+    let mark = if rough.is_some() && (cos_l < GRAZING_COS || paths.len() > 1) {
         NO_PATH
     } else {
         0.0
     };
-    Some((Vec4::new(d_main, b.x, b.y, b.z), w.normalize_or(ls.wi).extend(mark)))
+    let mut w = w.normalize_or(ls.wi);
+    if let Some(&RoughCache::Lobe(quad)) = rough {
+        // The whole lobe's light and mean direction in place of the Snell paths' (several
+        // paths are marked: the lobe is centred on the main one alone).
+        (b, w) = super::rough_lobe_cache::lobe_light(
+            ctx,
+            object,
+            m,
+            density,
+            cut,
+            start,
+            light,
+            ls,
+            &main.path,
+            main.integral,
+            quad,
+        )
+        .unwrap_or((Rgb::ZERO, w));
+    }
+    Some((Vec4::new(d_main, b.x, b.y, b.z), w.extend(mark)))
 }
 
 #[cfg(test)]

@@ -33,6 +33,7 @@ mod reference_hit;
 pub mod refracted_path;
 pub mod rough_connection;
 pub(crate) mod rough_crossing;
+pub mod rough_lobe_cache;
 pub mod sh_cell_error;
 pub mod sh_light_cache;
 pub(crate) mod shading;

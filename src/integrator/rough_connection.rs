@@ -86,6 +86,19 @@ impl Lobe {
         (a * (sin * phi.cos()) + b * (sin * phi.sin()) + self.mu * (1.0 - t)).normalize()
     }
 
+    /// The lobe about the same mean `factor` times as wide (in angle).
+    pub fn widened(&self, factor: f32) -> Lobe {
+        Lobe {
+            mu: self.mu,
+            kappa: self.kappa / (factor * factor),
+        }
+    }
+
+    /// The mean direction.
+    pub fn mean(&self) -> Vec3 {
+        self.mu
+    }
+
     /// The solid-angle density of [`Lobe::sample`] at unit `w`.
     pub fn pdf(&self, w: Vec3) -> f32 {
         let t = 0.5 * (w - self.mu).length_squared();
@@ -120,13 +133,25 @@ pub fn lobe_at(shape: &Shape, x: Vec3, b: RoughDielectric, light: &Light, ls: &L
         Light::Environment(_) => Target::Direction(ls.wi),
     };
     let path = *refracted_paths(shape, x, b.eta, target).iter().next()?;
-    let theta = angular_radius(light, x) / b.eta;
-    let spread = LOBE_SCALE * ggx_alpha(b.roughness) * refraction_gain(path.cos_exit, b.eta);
-    let sigma2 = (spread * spread + theta * theta).max(1e-6);
-    Some(Lobe {
-        mu: path.wi,
-        kappa: 1.0 / sigma2,
-    })
+    Some(Lobe::about(path.wi, path.cos_exit, b, angular_radius(light, x) / b.eta))
+}
+
+impl Lobe {
+    /// The lobe about a Snell path's inside direction `wi` (unit) whose inside cosine at the exit is
+    /// `cos_exit`, through boundary `b`, for a light of angular radius `theta` inside (module docs).
+    pub fn about(wi: Vec3, cos_exit: f32, b: RoughDielectric, theta: f32) -> Lobe {
+        let spread = LOBE_SCALE * ggx_alpha(b.roughness) * refraction_gain(cos_exit, b.eta);
+        let sigma2 = (spread * spread + theta * theta).max(1e-6);
+        Lobe {
+            mu: wi,
+            kappa: 1.0 / sigma2,
+        }
+    }
+
+    /// [`Lobe::about`] for a delta light.
+    pub fn of_delta(wi: Vec3, cos_exit: f32, b: RoughDielectric) -> Lobe {
+        Lobe::about(wi, cos_exit, b, 0.0)
+    }
 }
 
 /// The vMF lobe's width over the transmitted lobe's scale `alpha k` ([`refraction_gain`]).

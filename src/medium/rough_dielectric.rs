@@ -174,6 +174,26 @@ impl RoughDielectric {
         Some(BoundarySample { wi, weight, reflected })
     }
 
+    /// The solid-angle density with which [`RoughDielectric::sample_transmission`] draws `wi`
+    /// from `wo` (0 where `wi` is on `wo`'s side or no half vector joins them).
+    pub fn pdf_transmission(self, wo: Vec3, wi: Vec3, n: Vec3) -> f32 {
+        if self.roughness <= 0.0 {
+            return 0.0;
+        }
+        let (n, etap) = self.oriented(wo, n);
+        let (cos_o, cos_i) = (wo.dot(n), wi.dot(n));
+        if cos_o <= 0.0 || cos_i >= 0.0 {
+            return 0.0;
+        }
+        let Some((h, len)) = Self::half(wo, wi, n, etap, cos_i) else {
+            return 0.0;
+        };
+        let alpha = ggx_alpha(self.roughness);
+        let d_vis = ggx_d(h.dot(n), alpha) * wo.dot(h) / ((1.0 + ggx_lambda(cos_o, alpha)) * cos_o);
+        let denom = (len / etap) * (len / etap);
+        d_vis * wi.dot(h).abs() / denom
+    }
+
     /// The transmitted half alone: a visible normal from `u`, `wo` refracted about it, weight
     /// `f |cos_i| / p = (1 - F(wo.h)) G / G1(wo) / eta'^2` for the density `p` of this strategy
     /// (no reflection choice). `None` for a smooth boundary, under the microfacet's total

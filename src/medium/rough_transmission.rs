@@ -43,7 +43,8 @@ use super::rough_dielectric::RoughDielectric;
 /// voxels below [`GRAZING_COS`] take the rough connection); at roughness 0.3 it is 5 to 40 %
 /// too bright below an outside cosine of 0.6, at 0.5 up to 2x: the lobe's exit points see other
 /// depths through a dense medium and its mean direction leaves the Snell direction, first-order
-/// effects of its width that `Q` does not hold. Rougher boundaries march their lights.
+/// effects of its width that `Q` does not hold. Rougher boundaries' caches integrate the lobe
+/// at each voxel ([`crate::integrator::rough_lobe_cache`]).
 pub const MAX_CACHED_ROUGHNESS: f32 = 0.1;
 
 /// The Snell path's outside cosine below which a rough boundary's cache voxel is marked for the
@@ -51,12 +52,6 @@ pub const MAX_CACHED_ROUGHNESS: f32 = 0.1;
 /// is cut by the horizon and `Q` by the table's steep end (at roughness 0.1 the model was 12 %
 /// off at 0.049 and 32 to 59 % off below 0.015).
 pub const GRAZING_COS: f32 = 0.1;
-
-/// Whether boundary `b`'s delta lights can be cached with `Q` ([`MAX_CACHED_ROUGHNESS`]).
-#[inline]
-pub fn cacheable(b: RoughDielectric) -> bool {
-    b.roughness <= MAX_CACHED_ROUGHNESS
-}
 
 /// Cosines in the table, uniform in `cos_l` on (0, 1].
 pub const TABLE_SIZE: usize = 64;

@@ -40,13 +40,13 @@ use crate::field::grid::{CacheKey, SparseGrid, Voxel};
 use crate::field::DensityField;
 use crate::geometry::Shape;
 use crate::integrator::exact_light_cache::exact_voxel_value;
+use crate::integrator::exact_light_cache::RoughCache;
 use crate::integrator::fast::{CachedLight, LightCaches};
 use crate::integrator::light_cache::{voxel_value, LightCache};
 use crate::integrator::march::cutoff;
 use crate::integrator::sh_light_cache::{self, ShChoice, ShLightCache, ShSettings};
 use crate::integrator::Context;
 use crate::light::Light;
-use crate::medium::rough_transmission::RoughTransmission;
 use crate::sampling::{mix64, Pcg32};
 use crate::scene::Scene;
 use crate::spectrum::Rgb;
@@ -76,13 +76,12 @@ pub enum LightCacheKind {
     /// (`light_path = "exact"`, `eta != 1`), which this kind of light cache does not store;
     /// marched.
     MarchedExact,
-    /// No cache: the light reaches the medium through a rough refractive boundary
-    /// (`roughness > 0`, [`crate::integrator::rough_connection`]), whose spread transmission
-    /// lobe the SH cache does not store (a cache of the smooth connection would be wrong
-    /// there), as an area or environment light, or as a delta light through a boundary rougher
-    /// than [`crate::medium::rough_transmission::MAX_CACHED_ROUGHNESS`]; marched. (A delta light
-    /// through a smoother one has the exact cache with the lobe's share of each path's
-    /// transmission, [`crate::integrator::exact_light_cache`].)
+    /// No cache: an area or environment light reaches the medium through a rough refractive
+    /// boundary (`roughness > 0`, [`crate::integrator::rough_connection`]), whose spread
+    /// transmission lobe the SH cache does not store (a cache of the smooth connection would be
+    /// wrong there); marched. (A delta light there has the exact cache with the lobe's share of
+    /// each path's transmission, or the lobe integrated per voxel,
+    /// [`crate::integrator::exact_light_cache::RoughCache`].)
     MarchedRough,
     /// No cache: the delta or SH cache was baked (and kept on disk), but more than
     /// [`MAX_FLAGGED_FRACTION`] of its cells are above the interpolation error bound
@@ -275,6 +274,10 @@ pub(super) fn exact_key(scene: &Scene, object: usize, shared: &CacheKey, light: 
         .filter(|m| crate::integrator::rough_connection::rough_for(scene, object, m))
     {
         key.set("object.roughness", m.roughness());
+        // The lobe integrated per voxel (rougher boundaries): its quadrature decides the values.
+        if let Some(RoughCache::Lobe(q)) = RoughCache::of(crate::medium::rough_dielectric::RoughDielectric::of(m)) {
+            key.set("light.rough_lobe", format!("{} {} {}", q.points, q.narrow, q.wide));
+        }
     }
     key
 }
@@ -410,15 +413,14 @@ pub fn apply_with(
             .medium()
             .is_some_and(|m| crate::integrator::rough_connection::rough_for(scene, i, m));
         // A rough boundary's delta lights: the exact cache with the lobe's share of each
-        // path's transmission (`exact_light_cache`, "A rough boundary"), keyed by the roughness.
-        // Only boundaries smooth enough for that model (`rough_transmission::cacheable`).
-        let rough_table = o
+        // path's transmission, or with the lobe integrated per voxel on rougher boundaries
+        // (`exact_light_cache::RoughCache`), keyed by the roughness.
+        let rough_model = o
             .medium()
-            .map(|m| crate::medium::rough_dielectric::RoughDielectric::of(m))
-            .filter(|&b| rough && crate::medium::rough_transmission::cacheable(b))
-            .map(RoughTransmission::new);
+            .filter(|_| rough)
+            .and_then(|m| RoughCache::of(crate::medium::rough_dielectric::RoughDielectric::of(m)));
         for l in 0..scene.lights.len() {
-            if rough && (!scene.lights[l].is_delta() || rough_table.is_none()) {
+            if rough && !scene.lights[l].is_delta() {
                 per_light.push(None);
                 reports.push(marched_report(i, l, LightCacheKind::MarchedRough));
                 continue;
@@ -431,7 +433,7 @@ pub fn apply_with(
             if exact {
                 let key = exact_key(scene, i, &shared, &scene.lights[l]);
                 let (cache, report) =
-                    exact_delta_cache(scene, i, l, h, &key, dir, force, progress, rough_table.as_ref())?;
+                    exact_delta_cache(scene, i, l, h, &key, dir, force, progress, rough_model.as_ref())?;
                 let (cache, report) = keep_unless_flagged(&scene.objects()[i], cache, report);
                 per_light.push(cache);
                 reports.push(report);
@@ -851,7 +853,7 @@ fn exact_delta_cache(
     dir: &Path,
     force: bool,
     progress: BakeProgress,
-    rough: Option<&RoughTransmission>,
+    rough: Option<&RoughCache>,
 ) -> PrepareResult<(LightCache, LightReport)> {
     let mut dir_key = key.clone();
     dir_key.set("light.cache_part", "directions");
@@ -959,7 +961,7 @@ fn bake_exact(
     h: f32,
     key0: &CacheKey,
     progress: BakeProgress,
-    rough: Option<&RoughTransmission>,
+    rough: Option<&RoughCache>,
 ) -> PrepareResult<(Vec<SparseGrid<[f32; 4]>>, BakeStats)> {
     let m = scene.objects()[object]
         .medium()

@@ -100,17 +100,14 @@ pub fn survey(scene: &Scene, dir: &Path) -> Vec<Surveyed> {
         if o.shape().origin_bounds().is_none() {
             continue;
         }
-        // A rough boundary's area lights, and every light of one rougher than the cache's model
-        // allows, are marched (`LightCacheKind::MarchedRough`; `info` says so): nothing in the
-        // folder to survey.
+        // A rough boundary's area lights are marched (`LightCacheKind::MarchedRough`; `info`
+        // says so): nothing in the folder to survey.
         let rough = crate::integrator::rough_connection::rough_for(scene, i, m);
-        let rough_cacheable =
-            crate::medium::rough_transmission::cacheable(crate::medium::rough_dielectric::RoughDielectric::of(m));
         let exact = crate::integrator::light_connection::exact_for(scene, i, m);
         let h = voxel_size(scene.settings.light_cache_resolution, o.shape());
         let shared = object_key(scene, i, h);
         for (l, light) in scene.lights.iter().enumerate() {
-            if rough && (!light.is_delta() || !rough_cacheable) {
+            if rough && !light.is_delta() {
                 continue;
             }
             let state = if !light.is_delta() {

@@ -174,6 +174,10 @@ fn the_torus_with_shadow_rays_that_re_enter() {
         "path = \"torus.obj\"",
         &format!("path = {:?}", path.with_file_name("torus.obj")),
     );
+    // A smooth boundary: the rough connection marched is too noisy at 2 samples for a per-pixel
+    // bound (the rough cache is measured against it by blocks, in rough_light_cache.rs).
+    assert!(src.contains("roughness = 0.15"), "torus.toml's roughness line");
+    let src = src.replace("roughness = 0.15", "roughness = 0.0");
     assert_close("torus", &src);
 }
 

@@ -39,6 +39,7 @@ mod reference;
 mod reference_hit;
 mod reference_tracking;
 mod rough_connection;
+mod rough_light_cache;
 mod sampling;
 mod scene_identity;
 mod sh_cache_bias;
