@@ -99,7 +99,8 @@ fn bench_light_path(c: &mut Criterion) {
     let mut g = c.benchmark_group("light_path");
     g.sample_size(10);
     // The exact connection at a smooth boundary, at roughness 0.1 (the roughest whose delta
-    // lights are cached) and at the scene's 0.25 (the rough connection, marched either way).
+    // lights' caches take the lobe's share `Q`) and at the scene's 0.25 (the lobe integrated
+    // per voxel, `integrator::rough_lobe_cache`).
     for path in ["straight", "exact@0.0", "exact@0.1", "exact"] {
         let marched = prepare(scene(path), &field).unwrap();
         let cached = prepare(scene(path), &lit).unwrap();

@@ -157,6 +157,11 @@ fn write_info(loaded: &LoadedScene, cache_dir: Option<&std::path::Path>) -> Resu
         let rough = o
             .medium()
             .is_some_and(|m| crate::integrator::rough_connection::rough_for(scene, i, m));
+        let lobe = o.medium().is_some_and(|m| {
+            crate::integrator::rough_lobe_cache::integrates_the_lobe(
+                crate::medium::rough_dielectric::RoughDielectric::of(m),
+            )
+        });
         // Under the exact connection a delta light's cache has a second grid, its directions.
         let grids = if exact { 2 } else { 1 };
         let bytes = grids * (needed * 512 * 16 + bricks.x as u64 * bricks.y as u64 * bricks.z as u64 * 4);
@@ -167,7 +172,10 @@ fn write_info(loaded: &LoadedScene, cache_dir: Option<&std::path::Path>) -> Resu
                 "#   light caches         object {i}: one per light ({}){}, each a {} x {} x {} voxel grid \
              (light_cache_resolution {res}) of at most {} bricks, about {} bytes in memory and on disk",
                 delta,
-                if rough {
+                if rough && lobe {
+                    " of the exact connection with the rough boundary's transmission lobe integrated at each voxel \
+                     (64 directions; two grids: (D, B) and the lobe's mean direction)"
+                } else if rough {
                     " of the exact connection with the rough boundary's share of each path's transmission (two \
                      grids: (D, B) and the paths' directions)"
                 } else if exact {

@@ -265,8 +265,9 @@ pub(super) fn with_light(mut k: CacheKey, light: &Light) -> CacheKey {
 
 /// The key of delta light `light`'s cache under the exact connection over object `object`
 /// (`shared` its [`object_key`]): the light's placement and, at a rough boundary, its
-/// roughness, on which the lobe's share of each path's transmission depends
-/// ([`crate::integrator::exact_light_cache`]; smooth boundaries keep the keys they had).
+/// roughness, on which the lobe's share of each path's transmission depends, and where the lobe
+/// is integrated per voxel its quadrature ([`crate::integrator::exact_light_cache::RoughCache`];
+/// smooth boundaries keep the keys they had).
 pub(super) fn exact_key(scene: &Scene, object: usize, shared: &CacheKey, light: &Light) -> CacheKey {
     let mut key = with_light(shared.clone(), light);
     if let Some(m) = scene.objects()[object]
