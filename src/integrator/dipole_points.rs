@@ -16,7 +16,10 @@
 //!
 //! At a surface point `x_o` the multiple-scattering radiance is `F_t(eta, w_o) / pi * M(x_o)`
 //! with `M = sum_i Rd_{x_o}(|x_i - x_o|) E_i A_i` (Jensen 2001 eq. 5 with `S_d = F_t Rd F_t /
-//! pi`), where the profile `Rd_{x_o}` is that of the medium's local coefficients at the exit
+//! pi`; with the tabulated profile the exit distribution depends on the distance, so it goes
+//! into the kernel, `sum_i R'(|x_i - x_o|, cos_o) E_i A_i` with
+//! [`TabulatedProfile::shaped`], and the dipole's lobe is not applied), where the profile
+//! `Rd_{x_o}` is that of the medium's local coefficients at the exit
 //! point, `sigma_t d(x_o)` and `sigma_s d(x_o) c(x_o)` (the density and colour fields, baked
 //! or not, read once per shading point): Jensen and Buhler 2002's hierarchical evaluation
 //! takes the exit point's parameters. So the octree's points and clusters stay exact sums of
@@ -177,13 +180,18 @@ impl DipoleCloud {
     /// exit cosine `cos_o` (outside).
     #[inline]
     pub fn radiance(&self, x: Vec3, ft: f32, cos_o: f32) -> Rgb {
-        let profile = self.profile_at(x);
-        self.exitance_with(&profile, x) * exit_factor(&profile, ft, cos_o)
+        match self.profile_at(x) {
+            // The exit distribution depends on the distance from the entry: it goes into the
+            // kernel (`TabulatedProfile::shaped`).
+            Profile::Tabulated(t) => self.octree.radiant_exitance(x, &t.shaped(cos_o), self.epsilon),
+            profile => self.exitance_with(&profile, x) * exit_factor(&profile, ft, cos_o),
+        }
     }
 
     /// Radiance per unit `M` leaving `x` at exit cosine `cos_o`: the dipole's cosine lobe
-    /// `F_t / pi`, or the tabulated profile's measured angular distribution
-    /// ([`TabulatedProfile::exit_factor`]) at `x`'s coefficients.
+    /// `F_t / pi`, or the tabulated profile's measured angular distribution averaged over the
+    /// radii ([`TabulatedProfile::exit_factor`]) at `x`'s coefficients ([`Self::radiance`]
+    /// resolves the tabulated one by radius instead).
     #[inline]
     pub fn exit_factor(&self, x: Vec3, ft: f32, cos_o: f32) -> Rgb {
         exit_factor(&self.profile_at(x), ft, cos_o)
@@ -199,17 +207,19 @@ impl DipoleCloud {
         }
         let mut parts = vec![Rgb::ZERO; self.per_light.lights()];
         let profile = self.profile_at(x);
-        match &profile {
+        let w = match &profile {
             Profile::Tabulated(t) => {
+                let shaped = t.shaped(cos_o);
                 self.octree
-                    .radiant_exitance_by_light(x, t.as_ref(), self.epsilon, &self.per_light, &mut parts)
+                    .radiant_exitance_by_light(x, &shaped, self.epsilon, &self.per_light, &mut parts);
+                Rgb::ONE
             }
             Profile::Dipole(d) => {
                 self.octree
-                    .radiant_exitance_by_light(x, d, self.epsilon, &self.per_light, &mut parts)
+                    .radiant_exitance_by_light(x, d, self.epsilon, &self.per_light, &mut parts);
+                exit_factor(&profile, ft, cos_o)
             }
-        }
-        let w = exit_factor(&profile, ft, cos_o);
+        };
         for (k, m) in parts.into_iter().enumerate() {
             ctx.add_light(k, m * w);
         }

@@ -30,6 +30,12 @@
 //! binned in `ln r` around the nodes `j >= 1` (edges `r_j m^(+-1/2)`), so a bin's weight over
 //! `ln m` estimates `dF/d ln r = 2 pi r^2 R(r)` at its node up to second order in `ln m`, and
 //! `R(r_j)` (exit flux per unit area per unit entered flux, per mean free path squared) follows.
+//!
+//! The angular tally (the radiance the multiply scattered light leaves with, per bin of the exit
+//! cosine outside) is kept per group of the exit radius ([`EXIT_GROUP_EDGES`]: under 0.5 mean
+//! free paths, 0.5 to 1, doubling to 16, beyond), because the shape depends on how far the light
+//! went: light leaving near its entry is of low order and leaves closer to the normal. Each bin
+//! and group has its standard error from the spread of the batches.
 
 use rayon::prelude::*;
 
@@ -37,6 +43,28 @@ use crate::sampling::{mix64, Pcg32};
 
 /// Bins of the exit cosine (outside, uniform in `mu_o` over `[0, 1]`) of the angular tally.
 pub const EXIT_BINS: usize = 16;
+
+/// The edges (mean free paths) between the groups of the exit radius over which the angular
+/// tally is kept apart (table format 3): the light leaving within half a mean free path of its
+/// entry is lower-order and leaves closer to the normal than the light from farther out
+/// (docs/dipole.md, "The radial profile"). Doubling widths, so each group holds a comparable
+/// share of the flux at high albedo.
+pub const EXIT_GROUP_EDGES: [f64; 6] = [0.5, 1.0, 2.0, 4.0, 8.0, 16.0];
+
+/// The number of exit-radius groups (`r < 0.5`, `0.5..1`, ..., `8..16`, `r >= 16`).
+pub const EXIT_GROUPS: usize = EXIT_GROUP_EDGES.len() + 1;
+
+/// The exit-radius group of a distance `r` (mean free paths) from the entry.
+pub fn exit_group(r: f64) -> usize {
+    EXIT_GROUP_EDGES.partition_point(|&e| e <= r)
+}
+
+/// The cosine-weighted solid angle `pi (b^2 - a^2)` of exit bin `k` (its radiance times this is
+/// its flux).
+pub fn exit_bin_weight(k: usize) -> f64 {
+    let (a, b) = (k as f64 / EXIT_BINS as f64, (k + 1) as f64 / EXIT_BINS as f64);
+    std::f64::consts::PI * (b * b - a * a)
+}
 
 /// Events after which a path still inside is given up (and its weight reported as lost).
 pub const MAX_EVENTS: u32 = 1 << 24;
@@ -105,8 +133,9 @@ pub struct Tally {
     pub lost: f64,
     /// Exited weight scattered twice or more, per radial bin (index = node, 0 unused).
     pub bins: Vec<f64>,
-    /// Exited weight scattered twice or more, per bin of the exit cosine outside.
-    pub exit: [f64; EXIT_BINS],
+    /// Exited weight scattered twice or more, per exit-radius group and bin of the exit cosine
+    /// outside.
+    pub exit: [[f64; EXIT_BINS]; EXIT_GROUPS],
     /// Scattering events, all paths.
     pub events: u64,
 }
@@ -188,13 +217,14 @@ pub fn trace(medium: HalfSpace, grid: RadialGrid, paths: u64, seed: u64, stream:
                         single += out;
                     } else if order >= 2 {
                         multiple += out;
-                        if let Some(k) = grid.bin(p[0].hypot(p[1])) {
+                        let r = p[0].hypot(p[1]);
+                        if let Some(k) = grid.bin(r) {
                             t.bins[k] += out;
                         }
                         // Snell: the cosine outside of the direction leaving.
                         let sin2_o = (1.0 - d[2] * d[2]).max(0.0) * medium.eta * medium.eta;
                         let mu_o = (1.0 - sin2_o).max(0.0).sqrt();
-                        t.exit[((mu_o * EXIT_BINS as f64) as usize).min(EXIT_BINS - 1)] += out;
+                        t.exit[exit_group(r)][((mu_o * EXIT_BINS as f64) as usize).min(EXIT_BINS - 1)] += out;
                     }
                 }
                 w *= f;
@@ -264,9 +294,25 @@ pub struct Estimate {
     /// The standard error of each `profile` entry, from the spread of the batches.
     pub profile_se: Vec<f64>,
     /// The radiance leaving a uniformly lit plane per unit entered irradiance, orders `>= 2`,
-    /// averaged (cosine-weighted) over each bin of the exit cosine `mu_o`: bin weight over
-    /// `2 pi integral mu dmu = pi (mu_(k+1)^2 - mu_k^2)`, per path.
-    pub exit: [f64; EXIT_BINS],
+    /// averaged (cosine-weighted) over each bin of the exit cosine `mu_o`, of the light that
+    /// left at a distance from its entry in each exit-radius group ([`EXIT_GROUP_EDGES`]): bin
+    /// weight over `2 pi integral mu dmu = pi (mu_(k+1)^2 - mu_k^2)`, per path. Summed over the
+    /// groups it is the plane's whole multiply scattered radiance.
+    pub exit: [[f64; EXIT_BINS]; EXIT_GROUPS],
+    /// The standard error of each `exit` entry, from the spread of the batches.
+    pub exit_se: [[f64; EXIT_BINS]; EXIT_GROUPS],
+}
+
+impl Estimate {
+    /// The whole multiply scattered radiance in exit bin `k` (all groups).
+    pub fn exit_all(&self, k: usize) -> f64 {
+        self.exit.iter().map(|g| g[k]).sum()
+    }
+
+    /// The flux of exit-radius group `g` per path (its radiance integrated over the bins).
+    pub fn group_flux(&self, g: usize) -> f64 {
+        (0..EXIT_BINS).map(|k| self.exit[g][k] * exit_bin_weight(k)).sum()
+    }
 }
 
 /// `batches` batches of `per_batch` paths, in parallel, each with its own stream of `seed`:
@@ -295,7 +341,7 @@ pub fn estimate(medium: HalfSpace, grid: RadialGrid, batches: u64, per_batch: u6
         for (a, b) in sum.bins.iter_mut().zip(&t.bins) {
             *a += b;
         }
-        for (a, b) in sum.exit.iter_mut().zip(&t.exit) {
+        for (a, b) in sum.exit.iter_mut().flatten().zip(t.exit.iter().flatten()) {
             *a += b;
         }
     }
@@ -320,10 +366,21 @@ pub fn estimate(medium: HalfSpace, grid: RadialGrid, batches: u64, per_batch: u6
     }
     profile[0] = profile[1];
     profile_se[0] = profile_se[1];
-    let mut exit = [0.0; EXIT_BINS];
-    for (k, e) in exit.iter_mut().enumerate() {
-        let (a, b) = (k as f64 / EXIT_BINS as f64, (k + 1) as f64 / EXIT_BINS as f64);
-        *e = sum.exit[k] / (n * std::f64::consts::PI * (b * b - a * a));
+    let mut exit = [[0.0; EXIT_BINS]; EXIT_GROUPS];
+    let mut exit_se = [[0.0; EXIT_BINS]; EXIT_GROUPS];
+    for g in 0..EXIT_GROUPS {
+        for k in 0..EXIT_BINS {
+            let to_radiance = |w: f64, n: f64| w / (n * exit_bin_weight(k));
+            exit[g][k] = to_radiance(sum.exit[g][k], n);
+            if batches > 1 {
+                let var = tallies
+                    .iter()
+                    .map(|t| (to_radiance(t.exit[g][k], t.paths as f64) - exit[g][k]).powi(2))
+                    .sum::<f64>()
+                    / (batches - 1) as f64;
+                exit_se[g][k] = (var / batches as f64).sqrt();
+            }
+        }
     }
     Estimate {
         paths: sum.paths,
@@ -335,6 +392,7 @@ pub fn estimate(medium: HalfSpace, grid: RadialGrid, batches: u64, per_batch: u6
         profile,
         profile_se,
         exit,
+        exit_se,
     }
 }
 

@@ -52,12 +52,15 @@ fn exit_radiance_adds_up_and_is_chandrasekhars_head_on() {
     let flux: f64 = (0..EXIT_BINS)
         .map(|k| {
             let (a, b) = (k as f64 / EXIT_BINS as f64, (k + 1) as f64 / EXIT_BINS as f64);
-            e.exit[k] * std::f64::consts::PI * (b * b - a * a)
+            e.exit_all(k) * std::f64::consts::PI * (b * b - a * a)
         })
         .sum();
     assert!((flux - e.multiple.0).abs() < 1e-9, "{flux} vs {:?}", e.multiple);
     let exact = normal_exit_multiple_radiance(0.9);
-    let top = e.exit[EXIT_BINS - 1];
+    let top = e.exit_all(EXIT_BINS - 1);
+    // The groups' fluxes add up to it.
+    let groups: f64 = (0..EXIT_GROUPS).map(|g| e.group_flux(g)).sum();
+    assert!((groups - e.multiple.0).abs() < 1e-9, "{groups} vs {:?}", e.multiple);
     assert!((top - exact).abs() < 0.05 * exact, "{top} vs {exact}");
 }
 
@@ -235,7 +238,7 @@ fn collision_estimate_of_the_head_on_radiance_matches_chandrasekhar_and_the_tabl
             20_000,
             5,
         );
-        let bin = t.rows_of(e)[i].exit[EXIT_BINS - 1] as f64;
+        let bin = t.rows_of(e)[i].exit_all(EXIT_BINS - 1) as f64;
         assert!(se < 0.01 * l, "albedo {albedo}: {l} +- {se}");
         assert!(
             (bin / l - 1.0).abs() < 0.03,

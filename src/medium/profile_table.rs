@@ -11,7 +11,16 @@
 //! single-scattering integrator's, and the renderer's `multiple` layer holds orders `>= 2`), per
 //! unit area in mean free paths^-2 per unit flux *entered*, with its standard error; per albedo
 //! the total (all orders), once-scattered and multiply scattered reflectances with their standard
-//! errors, the paths, scattering events and wall time the Monte Carlo took.
+//! errors, the paths, scattering events and wall time the Monte Carlo took, and (format 3) the
+//! radiance the multiply scattered light of a uniformly lit plane leaves with, in 16 bins of the
+//! exit cosine for each of 7 groups of the distance from its entry (format 2 had one
+//! distribution for all distances).
+//!
+//! **Between the boundary indices** (0.1 apart from 1.0 to 1.7) each albedo's row is
+//! interpolated in `eta` by a Catmull-Rom spline over the nodes ([`ProfileTable::rows_at`]), every
+//! quantity the renderer reads alike (the reflectances the colour inversion uses, the profile,
+//! the exit radiances per group); the process keeps each index's interpolated rows
+//! ([`embedded_rows`]). Outside `[1.0, 1.7]` the lookup returns [`TableError::Eta`].
 //!
 //! **Reduced coefficients.** The table is computed for isotropic scattering and is used through
 //! similarity theory: a medium with `sigma_s`, `g` is looked up at `sigma_s' = sigma_s (1 - g)`,
@@ -25,28 +34,35 @@
 //! `c = 2 integral_0^1 (1 - F_r(mu)) mu dmu` is the fraction of a cosine lobe the boundary
 //! passes (pbrt-v4's `Sw` normalisation); the radiance leaving is then shaped by the table's
 //! exit distribution ([`super::tabulated_profile::TabulatedProfile::exit_factor`]), whose flux
-//! is `c` per unit of the sum, so the flux leaving is the table's.
+//! is `c` per unit of the sum, so the flux leaving is the table's; per radius
+//! ([`super::tabulated_profile::TabulatedProfile::shaped`]) the distribution of that radius's
+//! group, each group's carrying `c`, so the flux per radius is the profile's.
 //!
 //! **File format** (little-endian): magic `TLPT`, format version `u32`, counts `n_eta`,
-//! `n_albedo`, `n_radius`, `n_exit` (`u32`), `r_1` and the ratio (`f64`), the etas (`f32`), the albedos
-//! (`f64`), then per (eta, albedo) row: paths and events (`u64`), wall seconds, total, its error,
+//! `n_albedo`, `n_radius`, `n_exit`, `n_groups` (`u32`), `r_1` and the ratio (`f64`), the
+//! `n_groups - 1` edges of the exit-radius groups (`f64`), the etas (`f32`), the albedos (`f64`),
+//! then per (eta, albedo) row: paths and events (`u64`), wall seconds, total, its error,
 //! single, its error, multiple, its error, lost (`f32`), the profile and its errors (`n_radius`
-//! `f32` each), the exit radiance (`n_exit` `f32`); last the xxh3-64 of everything before it (`u64`).
+//! `f32` each), the exit radiance (`n_groups x n_exit` `f32`, group-major); last the xxh3-64 of
+//! everything before it (`u64`).
 
-use std::sync::OnceLock;
+use std::borrow::Cow;
+use std::sync::{Arc, OnceLock, RwLock};
 
 use super::catmull_rom;
-use super::half_space_mc::{RadialGrid, EXIT_BINS};
+use super::half_space_mc::{exit_bin_weight, RadialGrid, EXIT_BINS, EXIT_GROUPS, EXIT_GROUP_EDGES};
 
-/// The boundary indices (inside over outside) the table holds: index matched, Jensen 2001's
-/// measured materials (1.3) and marble (1.5).
-pub const ETAS: [f32; 3] = [1.0, 1.3, 1.5];
+/// The boundary indices (inside over outside) the table holds, 0.1 apart: index matched,
+/// Jensen 2001's measured materials (1.3), wax and skin layers (1.4), marble (1.5), jade
+/// (1.66, between 1.6 and 1.7). Between them every row quantity is a Catmull-Rom spline in
+/// `eta` ([`ProfileTable::rows_at`]); outside `[1.0, 1.7]` the lookup refuses.
+pub const ETAS: [f32; 8] = [1.0, 1.1, 1.2, 1.3, 1.4, 1.5, 1.6, 1.7];
 
 /// The number of albedos (pbrt-v4's).
 pub const ALBEDOS: usize = 100;
 
 /// The file format's version; a reader refuses other versions.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 const MAGIC: &[u8; 4] = b"TLPT";
 
@@ -59,8 +75,8 @@ pub enum TableError {
     /// The checksum at the end does not match the contents.
     #[error("profile table: checksum mismatch (file corrupt or edited)")]
     Checksum,
-    /// The table holds no profile for the boundary index.
-    #[error("the tabulated profile has boundary indices {ETAS:?} only, got eta {0}")]
+    /// The boundary index is outside the table's range.
+    #[error("the tabulated profile covers boundary indices 1.0 to 1.7 only, got eta {0}")]
     Eta(f32),
 }
 
@@ -93,9 +109,54 @@ pub struct Row {
     /// The standard error of each `profile` entry.
     pub profile_se: Vec<f32>,
     /// The radiance leaving a uniformly lit plane per unit entered irradiance, orders `>= 2`,
-    /// per bin of the exit cosine outside (uniform over `[0, 1]`; see
+    /// per exit-radius group (of [`EXIT_GROUP_EDGES`]) and bin of the exit cosine outside
+    /// (uniform over `[0, 1]`), group-major: `exit[g * EXIT_BINS + k]` (see
     /// [`super::half_space_mc::Estimate::exit`]).
     pub exit: Vec<f32>,
+}
+
+impl Row {
+    /// The whole plane's radiance in exit bin `k` (all radius groups).
+    pub fn exit_all(&self, k: usize) -> f32 {
+        (0..EXIT_GROUPS).map(|g| self.exit[g * EXIT_BINS + k]).sum()
+    }
+
+    /// The flux of exit-radius group `g` (its radiance integrated over the exit cosine).
+    pub fn group_flux(&self, g: usize) -> f64 {
+        (0..EXIT_BINS)
+            .map(|k| self.exit[g * EXIT_BINS + k] as f64 * exit_bin_weight(k))
+            .sum()
+    }
+
+    /// The weighted sum `sum_k w_k rows_k` of every quantity the renderer reads (the counts and
+    /// wall time are the first row's; the standard errors combine as independent ones).
+    fn combination(rows: &[&Row], w: &[f64]) -> Row {
+        let mix = |f: &dyn Fn(&Row) -> f32| rows.iter().zip(w).map(|(r, w)| *w * f(r) as f64).sum::<f64>() as f32;
+        // Independent errors: the root of the weighted squares.
+        let mix_se = |f: &dyn Fn(&Row) -> f32| {
+            rows.iter()
+                .zip(w)
+                .map(|(r, w)| (*w * f(r) as f64).powi(2))
+                .sum::<f64>()
+                .sqrt() as f32
+        };
+        let vec =
+            |f: &dyn Fn(&Row) -> &Vec<f32>| (0..f(rows[0]).len()).map(|j| mix(&|r| f(r)[j])).collect::<Vec<f32>>();
+        Row {
+            paths: rows[0].paths,
+            events: rows[0].events,
+            wall_s: rows[0].wall_s,
+            total: (mix(&|r| r.total.0), mix_se(&|r| r.total.1)),
+            single: (mix(&|r| r.single.0), mix_se(&|r| r.single.1)),
+            multiple: (mix(&|r| r.multiple.0), mix_se(&|r| r.multiple.1)),
+            lost: mix(&|r| r.lost),
+            profile: vec(&|r| &r.profile),
+            profile_se: (0..rows[0].profile_se.len())
+                .map(|j| mix_se(&|r| r.profile_se[j]))
+                .collect(),
+            exit: vec(&|r| &r.exit),
+        }
+    }
 }
 
 /// The whole table.
@@ -142,11 +203,14 @@ impl ProfileTable {
         let mut b = Vec::new();
         b.extend_from_slice(MAGIC);
         b.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
-        for n in [self.etas.len(), self.albedos.len(), self.grid.n, EXIT_BINS] {
+        for n in [self.etas.len(), self.albedos.len(), self.grid.n, EXIT_BINS, EXIT_GROUPS] {
             b.extend_from_slice(&(n as u32).to_le_bytes());
         }
         b.extend_from_slice(&self.grid.r1.to_le_bytes());
         b.extend_from_slice(&self.grid.ratio.to_le_bytes());
+        EXIT_GROUP_EDGES
+            .iter()
+            .for_each(|e| b.extend_from_slice(&e.to_le_bytes()));
         self.etas.iter().for_each(|e| b.extend_from_slice(&e.to_le_bytes()));
         self.albedos.iter().for_each(|a| b.extend_from_slice(&a.to_le_bytes()));
         for r in &self.rows {
@@ -195,10 +259,10 @@ impl ProfileTable {
             )));
         }
         let (ne, na, nr) = (r.u32()? as usize, r.u32()? as usize, r.u32()? as usize);
-        let nx = r.u32()? as usize;
-        if nx != EXIT_BINS {
+        let (nx, ng) = (r.u32()? as usize, r.u32()? as usize);
+        if nx != EXIT_BINS || ng != EXIT_GROUPS {
             return Err(TableError::Format(format!(
-                "{nx} exit bins, this build uses {EXIT_BINS}"
+                "{nx} exit bins in {ng} radius groups, this build uses {EXIT_BINS} in {EXIT_GROUPS}"
             )));
         }
         if ne == 0 || ne > 64 || !(2..=4096).contains(&na) || !(4..=1024).contains(&nr) {
@@ -209,6 +273,14 @@ impl ProfileTable {
             ratio: r.f64()?,
             n: nr,
         };
+        for want in EXIT_GROUP_EDGES {
+            let got = r.f64()?;
+            if got != want {
+                return Err(TableError::Format(format!(
+                    "exit radius group edge {got}, this build uses {want}"
+                )));
+            }
+        }
         let etas = (0..ne).map(|_| r.f32()).collect::<Result<Vec<_>, _>>()?;
         let albedos = (0..na).map(|_| r.f64()).collect::<Result<Vec<_>, _>>()?;
         let mut rows = Vec::with_capacity(ne * na);
@@ -217,7 +289,7 @@ impl ProfileTable {
             let v: Vec<f32> = (0..8).map(|_| r.f32()).collect::<Result<_, _>>()?;
             let profile = (0..nr).map(|_| r.f32()).collect::<Result<Vec<_>, _>>()?;
             let profile_se = (0..nr).map(|_| r.f32()).collect::<Result<Vec<_>, _>>()?;
-            let exit = (0..nx).map(|_| r.f32()).collect::<Result<Vec<_>, _>>()?;
+            let exit = (0..nx * ng).map(|_| r.f32()).collect::<Result<Vec<_>, _>>()?;
             rows.push(Row {
                 paths,
                 events,
@@ -242,7 +314,7 @@ impl ProfileTable {
         })
     }
 
-    /// The index of boundary `eta` in the table (within 1e-3).
+    /// The index of the tabulated boundary `eta` in the table (within 1e-3), if it is a node.
     pub fn eta_index(&self, eta: f32) -> Result<usize, TableError> {
         self.etas
             .iter()
@@ -250,21 +322,62 @@ impl ProfileTable {
             .ok_or(TableError::Eta(eta))
     }
 
-    /// The rows of boundary `e`.
+    /// Whether the table serves boundary `eta`: a node, or between the first and last node
+    /// (interpolated by [`Self::rows_at`]); else the typed error.
+    pub fn covers(&self, eta: f32) -> Result<(), TableError> {
+        let (lo, hi) = (self.etas[0], self.etas[self.etas.len() - 1]);
+        if self.eta_index(eta).is_ok() || (eta >= lo && eta <= hi) {
+            Ok(())
+        } else {
+            Err(TableError::Eta(eta))
+        }
+    }
+
+    /// The rows of tabulated boundary `e`.
     pub fn rows_of(&self, e: usize) -> &[Row] {
         &self.rows[e * self.albedos.len()..(e + 1) * self.albedos.len()]
     }
 
+    /// The rows (one per albedo) at boundary `eta`: a node's own (within 1e-3), or between
+    /// nodes every quantity of each albedo's row (reflectances, profile, exit radiance, and
+    /// their errors) as a Catmull-Rom spline in `eta` over the nodes ([`catmull_rom::weights`],
+    /// the same non-uniform method as in albedo; one-sided slopes at 1.0 and 1.7). The error
+    /// of that, measured against Monte Carlo rows at 1.45 and 1.66, is in docs/dipole.md.
+    pub fn rows_at(&self, eta: f32) -> Result<Cow<'_, [Row]>, TableError> {
+        if let Ok(e) = self.eta_index(eta) {
+            return Ok(Cow::Borrowed(self.rows_of(e)));
+        }
+        self.covers(eta)?;
+        let nodes: Vec<f64> = self.etas.iter().map(|&e| e as f64).collect();
+        let (offset, w) = catmull_rom::weights(&nodes, eta as f64).ok_or(TableError::Eta(eta))?;
+        let taps: Vec<(usize, f64)> = (0..4)
+            .filter_map(|k| {
+                let e = offset + k as isize;
+                (w[k] != 0.0 && e >= 0 && (e as usize) < nodes.len()).then_some((e as usize, w[k]))
+            })
+            .collect();
+        let weights: Vec<f64> = taps.iter().map(|t| t.1).collect();
+        Ok(Cow::Owned(
+            (0..self.albedos.len())
+                .map(|a| {
+                    let rows: Vec<&Row> = taps.iter().map(|&(e, _)| &self.rows_of(e)[a]).collect();
+                    Row::combination(&rows, &weights)
+                })
+                .collect(),
+        ))
+    }
+
     /// The interpolated total reflectance (all orders, per unit entered flux) at reduced albedo
-    /// `albedo` for boundary `e`.
-    pub fn total_reflectance(&self, e: usize, albedo: f64) -> f64 {
-        let totals: Vec<f64> = self.rows_of(e).iter().map(|r| r.total.0 as f64).collect();
+    /// `albedo` of the rows of one boundary ([`Self::rows_at`]).
+    pub fn total_reflectance(&self, rows: &[Row], albedo: f64) -> f64 {
+        let totals: Vec<f64> = rows.iter().map(|r| r.total.0 as f64).collect();
         catmull_rom::eval(&self.albedos, &totals, albedo)
     }
 
-    /// The reduced albedo whose interpolated total reflectance is `reflectance` (boundary `e`).
-    pub fn albedo_for(&self, e: usize, reflectance: f64) -> f64 {
-        let totals: Vec<f64> = self.rows_of(e).iter().map(|r| r.total.0 as f64).collect();
+    /// The reduced albedo whose interpolated total reflectance is `reflectance` (the rows of
+    /// one boundary).
+    pub fn albedo_for(&self, rows: &[Row], reflectance: f64) -> f64 {
+        let totals: Vec<f64> = rows.iter().map(|r| r.total.0 as f64).collect();
         catmull_rom::invert(&self.albedos, &totals, reflectance)
     }
 }
@@ -277,6 +390,51 @@ const EMBEDDED: &[u8] = include_bytes!("../../data/profile_table.bin");
 pub fn embedded() -> &'static ProfileTable {
     static TABLE: OnceLock<ProfileTable> = OnceLock::new();
     TABLE.get_or_init(|| ProfileTable::decode(EMBEDDED).expect("data/profile_table.bin: run examples/profile_table.rs"))
+}
+
+/// One index's interpolated rows, keyed by the bits of its `eta`.
+type CachedRows = (u32, Arc<Vec<Row>>);
+
+/// The rows of the embedded table at boundary `eta` ([`ProfileTable::rows_at`]), interpolated
+/// once per index and kept for the process (a material's profile is built per exit point
+/// where its fields vary; the interpolation of 100 rows costs tens of microseconds).
+pub fn embedded_rows(eta: f32) -> Result<EtaRows, TableError> {
+    static CACHE: OnceLock<RwLock<Vec<CachedRows>>> = OnceLock::new();
+    let t = embedded();
+    let rows = match t.rows_at(eta)? {
+        Cow::Borrowed(rows) => return Ok(EtaRows::Node(rows)),
+        Cow::Owned(rows) => rows,
+    };
+    let cache = CACHE.get_or_init(|| RwLock::new(Vec::new()));
+    let key = eta.to_bits();
+    if let Some((_, r)) = cache.read().expect("cache lock").iter().find(|(k, _)| *k == key) {
+        return Ok(EtaRows::Between(r.clone()));
+    }
+    let rows = Arc::new(rows);
+    let mut w = cache.write().expect("cache lock");
+    if w.len() < 64 {
+        w.push((key, rows.clone()));
+    }
+    Ok(EtaRows::Between(rows))
+}
+
+/// The embedded table's rows of one boundary: a node's, or interpolated between nodes.
+#[derive(Clone, Debug)]
+pub enum EtaRows {
+    /// A tabulated index's own rows.
+    Node(&'static [Row]),
+    /// Rows interpolated in `eta`.
+    Between(Arc<Vec<Row>>),
+}
+
+impl std::ops::Deref for EtaRows {
+    type Target = [Row];
+    fn deref(&self) -> &[Row] {
+        match self {
+            EtaRows::Node(r) => r,
+            EtaRows::Between(r) => r,
+        }
+    }
 }
 
 /// `c = 2 integral_0^1 (1 - F_r(mu, eta)) mu dmu`: the fraction of a cosine-weighted lobe that
@@ -370,6 +528,59 @@ mod tests {
         }
     }
 
+    /// The interpolation in `eta` against the Monte Carlo at two indices the table does not
+    /// hold, 1.45 and 1.66 (the wax's and jade's): total and multiple reflectance within 0.5 %
+    /// plus 3 standard errors of 64 000 direct paths at albedos 0.5, 0.9 and 0.99 (the nearest
+    /// node's row is 2 % to 6 % off there, so an interpolation that takes it fails); the rows
+    /// are the interpolated ones the renderer reads.
+    #[test]
+    fn rows_between_the_etas_are_the_monte_carlos() {
+        use crate::medium::half_space_mc::{estimate, HalfSpace};
+        let t = embedded();
+        for (k, eta) in [1.45f32, 1.66].into_iter().enumerate() {
+            assert!(t.eta_index(eta).is_err(), "{eta} is held out");
+            let rows = t.rows_at(eta).unwrap();
+            for (i, albedo) in [0.5f64, 0.9, 0.99].into_iter().enumerate() {
+                let m = HalfSpace {
+                    albedo,
+                    g: 0.0,
+                    eta: eta as f64,
+                };
+                let mc = estimate(m, RadialGrid::PBRT, 16, 4000, 1450 + (3 * k + i) as u64);
+                let total = t.total_reflectance(&rows, albedo);
+                let multiples: Vec<f64> = rows.iter().map(|r| r.multiple.0 as f64).collect();
+                let multiple = catmull_rom::eval(&t.albedos, &multiples, albedo);
+                for (name, got, (want, se)) in [("total", total, mc.total), ("multiple", multiple, mc.multiple)] {
+                    assert!(
+                        (got - want).abs() < 5e-3 * want + 3.0 * se,
+                        "eta {eta} albedo {albedo} {name}: table {got} vs Monte Carlo {want} +- {se}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// Between nodes the rows are the spline through the nodes: at a node the node's own, and
+    /// just beside it within 1e-3 of it; outside `[1.0, 1.7]` the typed error.
+    #[test]
+    fn rows_at_a_node_are_its_own_and_continuous_beside_it() {
+        let t = embedded();
+        for (e, &eta) in t.etas.iter().enumerate() {
+            assert_eq!(&*t.rows_at(eta).unwrap(), t.rows_of(e));
+            if e + 1 < t.etas.len() {
+                let beside = t.rows_at(eta + 2e-3).unwrap();
+                for (a, (r, s)) in beside.iter().zip(t.rows_of(e)).enumerate() {
+                    assert!(
+                        (r.total.0 - s.total.0).abs() <= 1e-3 * s.total.0 + 1e-6,
+                        "eta {eta} row {a}"
+                    );
+                }
+            }
+        }
+        assert_eq!(t.rows_at(1.8).unwrap_err(), TableError::Eta(1.8));
+        assert_eq!(t.rows_at(0.95).unwrap_err(), TableError::Eta(0.95));
+    }
+
     #[test]
     fn reflectance_rises_with_albedo_and_falls_with_eta() {
         let t = embedded();
@@ -380,8 +591,10 @@ mod tests {
             }
         }
         for a in [0.5, 0.9, 0.99] {
-            let r: Vec<f64> = (0..t.etas.len()).map(|e| t.total_reflectance(e, a)).collect();
-            assert!(r[0] > r[1] && r[1] > r[2], "{a}: {r:?}");
+            let r: Vec<f64> = (0..t.etas.len())
+                .map(|e| t.total_reflectance(t.rows_of(e), a))
+                .collect();
+            assert!(r.windows(2).all(|w| w[0] > w[1]), "{a}: {r:?}");
         }
     }
 

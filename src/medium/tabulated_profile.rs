@@ -6,14 +6,17 @@
 //!
 //! `R(r)` here is in inverse scene units squared, per unit flux entered at the point of
 //! incidence, normalised by the exit lobe's `c` (see [`super::profile_table`]); the radiance
-//! leaving is `exit_factor(cos_o) * sum R E A`, the table's measured exit distribution in place
-//! of the dipole's `F_t(w_o) / pi`, with the table's flux. Evaluation costs one `ln` per
+//! leaving is `sum R'(r, cos_o) E A` with the kernel [`TabulatedProfile::shaped`] `R' = R f_g(r)
+//! (cos_o)`: the table's measured exit distribution of the light leaving at distance `r` from its
+//! entry (7 groups of `r`, linear in `ln r` between them) in place of the dipole's `F_t(w_o) /
+//! pi`, each group's carrying the table's flux. Between the table's boundary indices the rows
+//! are interpolated in `eta` ([`super::profile_table::ProfileTable::rows_at`]). Evaluation costs one `ln` per
 //! call (shared by the channels: `ln(sigma_t' r) = ln r + ln sigma_t'`) and a four-tap uniform
 //! Catmull-Rom spline in `ln r` per channel.
 
 use super::catmull_rom;
-use super::half_space_mc::EXIT_BINS;
-use super::profile_table::{embedded, exit_normalisation, ProfileTable, TableError};
+use super::half_space_mc::{exit_bin_weight, EXIT_BINS, EXIT_GROUPS, EXIT_GROUP_EDGES};
+use super::profile_table::{embedded, embedded_rows, exit_normalisation, ProfileTable, TableError};
 use crate::spectrum::Rgb;
 
 /// Radii per channel (the table's grid, pbrt-v4's 64).
@@ -47,18 +50,72 @@ pub struct TabulatedProfile {
     /// Per channel and bin of the exit cosine, `c L_k / R_multiple`: the tabulated radiance
     /// leaving a uniformly lit plane over its flux, times `c` (see [`Self::exit_factor`]).
     exit: [[f32; EXIT_BINS]; 3],
+    /// Per channel, exit-radius group and bin, `c L_gk / F_g`: the radiance of the light
+    /// leaving at distances in group `g` from its entry over that group's flux, times `c`
+    /// (see [`Self::shaped`]).
+    exit_by_radius: [[[f32; EXIT_BINS]; EXIT_GROUPS]; 3],
+    /// Per radial node, its place among the exit-radius groups' centres: group `floor(u)`
+    /// weighted `1 - fract(u)`, the next `fract(u)` (linear in `ln r`).
+    node_group: [f32; RADII],
 }
+
+/// The exit-radius groups' centres (mean free paths): geometric means of their edges, half
+/// a doubling in from the first edge and out from the last.
+fn group_centres() -> [f64; EXIT_GROUPS] {
+    let e = EXIT_GROUP_EDGES;
+    let mut c = [0.0; EXIT_GROUPS];
+    c[0] = e[0] / std::f64::consts::SQRT_2;
+    for g in 1..EXIT_GROUPS - 1 {
+        c[g] = (e[g - 1] * e[g]).sqrt();
+    }
+    c[EXIT_GROUPS - 1] = e[e.len() - 1] * std::f64::consts::SQRT_2;
+    c
+}
+
+/// The group coordinate `u` of optical radius `r` (see `TabulatedProfile::node_group`),
+/// clamped to the first and last centre.
+fn group_coordinate(r: f64) -> f32 {
+    let c = group_centres();
+    if r <= c[0] {
+        return 0.0;
+    }
+    let i = c.partition_point(|&v| v <= r);
+    if i >= EXIT_GROUPS {
+        return (EXIT_GROUPS - 1) as f32;
+    }
+    let (a, b) = (c[i - 1], c[i]);
+    (i - 1) as f32 + ((r / a).ln() / (b / a).ln()) as f32
+}
+
+/// The share of a row's multiply scattered flux below which an exit-radius group's shape is
+/// too noisy to fit (its 16 bins hold a few thousand exits or fewer; the table tool prints
+/// each group's share and noise): such a group takes its inner neighbour's (see
+/// `group_shapes`).
+pub const MIN_GROUP_SHARE: f64 = 0.005;
 
 impl TabulatedProfile {
     /// The profile of a medium with `sigma_a`, `sigma_s` (>= 0), HG `g` and index `eta`, from
     /// the compiled-in table; an error when the table has no profile for `eta`.
     pub fn new(sigma_a: Rgb, sigma_s: Rgb, g: f32, eta: f32) -> Result<TabulatedProfile, TableError> {
-        Self::from_table(embedded(), sigma_a, sigma_s, g, eta)
+        Self::from_rows(embedded(), &embedded_rows(eta)?, sigma_a, sigma_s, g, eta)
     }
 
     /// [`Self::new`] from a given table (which must have [`RADII`] radii).
     pub fn from_table(
         t: &ProfileTable,
+        sigma_a: Rgb,
+        sigma_s: Rgb,
+        g: f32,
+        eta: f32,
+    ) -> Result<TabulatedProfile, TableError> {
+        let rows = t.rows_at(eta)?;
+        Self::from_rows(t, &rows, sigma_a, sigma_s, g, eta)
+    }
+
+    /// [`Self::from_table`] with the table's rows at `eta` given ([`ProfileTable::rows_at`]).
+    pub fn from_rows(
+        t: &ProfileTable,
+        rows: &[super::profile_table::Row],
         sigma_a: Rgb,
         sigma_s: Rgb,
         g: f32,
@@ -70,8 +127,6 @@ impl TabulatedProfile {
                 t.grid.n
             )));
         }
-        let e = t.eta_index(eta)?;
-        let rows = t.rows_of(e);
         let c = exit_normalisation(eta);
         let sigma_sp = sigma_s * (1.0 - g);
         let sigma_tp = sigma_a + sigma_sp;
@@ -86,7 +141,12 @@ impl TabulatedProfile {
             multiple: Rgb::ZERO,
             c,
             exit: [[0.0; EXIT_BINS]; 3],
+            exit_by_radius: [[[0.0; EXIT_BINS]; EXIT_GROUPS]; 3],
+            node_group: [0.0; RADII],
         };
+        for (j, u) in out.node_group.iter_mut().enumerate() {
+            *u = group_coordinate(t.grid.radius(j.max(1)));
+        }
         let (mut alpha, mut total, mut multiple) = ([0.0f32; 3], [0.0f32; 3], [0.0f32; 3]);
         for ch in 0..3 {
             if sigma_tp[ch] <= 0.0 {
@@ -111,12 +171,17 @@ impl TabulatedProfile {
                 }
                 total[ch] += (*wk * row.total.0 as f64) as f32;
                 multiple[ch] += (*wk * per_a2(&|r| r.multiple.0) as f64) as f32 * a2;
-                for k in 0..EXIT_BINS {
-                    out.exit[ch][k] += (*wk * per_a2(&|r| r.exit[k]) as f64) as f32 * a2;
+                for g in 0..EXIT_GROUPS {
+                    for k in 0..EXIT_BINS {
+                        let v = (*wk * per_a2(&|r| r.exit[g * EXIT_BINS + k]) as f64) as f32 * a2;
+                        out.exit_by_radius[ch][g][k] += v;
+                        out.exit[ch][k] += v;
+                    }
                 }
             }
             let norm = if multiple[ch] > 0.0 { c / multiple[ch] } else { 0.0 };
             out.exit[ch].iter_mut().for_each(|v| *v = (*v * norm).max(0.0));
+            out.exit_by_radius[ch] = group_shapes(&out.exit[ch], &out.exit_by_radius[ch], c);
             out.offset[ch] = sigma_tp[ch].ln() - t.grid.r1.ln() as f32;
             out.scale[ch] = sigma_tp[ch] * sigma_tp[ch] / c;
         }
@@ -221,16 +286,125 @@ impl TabulatedProfile {
     }
 
     /// The factor that turns the sum `M = sum R E A` into radiance leaving at exit cosine
-    /// `cos_o` (outside), in place of the dipole's cosine lobe `F_t(cos_o) / pi`: the table's
-    /// angular distribution of the multiply scattered light of a uniformly lit plane, `c L(mu_o)
-    /// / R_multiple`, linear between the bins' centres. It carries the same flux as the lobe
-    /// (both integrate to `c` against `cos_o`), shaped as the Monte Carlo found it.
+    /// `cos_o` (outside), in place of the dipole's cosine lobe `F_t(cos_o) / pi`, averaged over
+    /// the radii: the table's angular distribution of the multiply scattered light of a
+    /// uniformly lit plane, `c L(mu_o) / R_multiple`, linear between the bins' centres. It
+    /// carries the same flux as the lobe (both integrate to `c` against `cos_o`), shaped as the
+    /// Monte Carlo found it. The renderer uses [`Self::shaped`], which resolves it by radius.
     pub fn exit_factor(&self, cos_o: f32) -> Rgb {
-        let x = (cos_o.clamp(0.0, 1.0) * EXIT_BINS as f32 - 0.5).clamp(0.0, (EXIT_BINS - 1) as f32);
-        let k = (x as usize).min(EXIT_BINS - 2);
-        let t = x - k as f32;
+        let (k, t) = exit_bin(cos_o);
         Rgb::from_array([0, 1, 2].map(|c| self.exit[c][k] * (1.0 - t) + self.exit[c][k + 1] * t))
     }
+
+    /// This profile times the exit distribution at exit cosine `cos_o` (outside) of the light
+    /// leaving at each node's distance from its entry (table format 3): the kernel whose sum
+    /// `sum R' E A` is the radiance leaving, in place of [`Self::exit_factor`] times `sum R E
+    /// A`. Per channel and exit-radius group the factor is `c L_g(mu_o) / F_g` (linear between
+    /// the bins' centres), per node linear in `ln r` between the groups' centres; every
+    /// group's factor integrates to `c` against `cos_o`, so the flux leaving from each radius
+    /// is the profile's (a uniformly lit face exits what it did with the averaged factor),
+    /// while light leaving near its entry leaves closer to the normal than light from farther
+    /// out (docs/dipole.md, "The radial profile"). Costs 24 interpolations and 192 products.
+    pub fn shaped(&self, cos_o: f32) -> TabulatedProfile {
+        let (k, t) = exit_bin(cos_o);
+        let mut out = self.clone();
+        for ch in 0..3 {
+            let f: [f32; EXIT_GROUPS] = std::array::from_fn(|g| {
+                self.exit_by_radius[ch][g][k] * (1.0 - t) + self.exit_by_radius[ch][g][k + 1] * t
+            });
+            for (v, &u) in out.radial[ch].iter_mut().zip(&self.node_group) {
+                let g = (u as usize).min(EXIT_GROUPS - 2);
+                let s = u - g as f32;
+                *v *= f[g] * (1.0 - s) + f[g + 1] * s;
+            }
+        }
+        out
+    }
+}
+
+/// The exit distribution of each exit-radius group, `c L_gk / F_g`, from the whole plane's
+/// `whole` (`c L_k / R_multiple`) and the groups' raw radiances `raw` (`L_gk`, any common
+/// scale). The Monte Carlo's bins are noisy (a row at albedo 0.999 has some 50 000 paths, so
+/// the groups' bins are 4 % to 6 % apart by noise, against the 5 % to 15 % the shape varies
+/// by radius), so the group's ratio to the whole, `q_g(mu) = (L_g(mu) / F_g) / (L(mu) / R)`,
+/// which is smooth, is fitted by a quadratic in `mu` (weighted least squares over the bins'
+/// centres, weights the group's flux per bin, about the inverse variance), and the group's
+/// distribution is `whole * q_g`, renormalised to carry `c`. A group holding less than
+/// [`MIN_GROUP_SHARE`] of the flux takes its inner neighbour's ratio (the first, 1).
+fn group_shapes(
+    whole: &[f32; EXIT_BINS],
+    raw: &[[f32; EXIT_BINS]; EXIT_GROUPS],
+    c: f32,
+) -> [[f32; EXIT_BINS]; EXIT_GROUPS] {
+    let flux =
+        |l: &[f32; EXIT_BINS]| -> f64 { l.iter().enumerate().map(|(k, v)| *v as f64 * exit_bin_weight(k)).sum() };
+    let fluxes: Vec<f64> = raw.iter().map(flux).collect();
+    let total: f64 = fluxes.iter().sum();
+    let whole_flux = flux(whole);
+    let centre = |k: usize| (k as f64 + 0.5) / EXIT_BINS as f64 - 0.5;
+    let mut q_prev = [1.0f64, 0.0, 0.0];
+    let mut out = [[0.0f32; EXIT_BINS]; EXIT_GROUPS];
+    for g in 0..EXIT_GROUPS {
+        let q = if total > 0.0 && whole_flux > 0.0 && fluxes[g] > MIN_GROUP_SHARE * total {
+            // Normal equations of the weighted fit of 1, x, x^2.
+            let (mut m, mut b) = ([[0.0f64; 3]; 3], [0.0f64; 3]);
+            for k in 0..EXIT_BINS {
+                if whole[k] <= 0.0 {
+                    continue;
+                }
+                let ratio = (raw[g][k] as f64 / fluxes[g]) / (whole[k] as f64 / whole_flux);
+                let v = raw[g][k].max(0.0) as f64 * exit_bin_weight(k);
+                let x = centre(k);
+                let basis = [1.0, x, x * x];
+                for i in 0..3 {
+                    b[i] += v * basis[i] * ratio;
+                    for j in 0..3 {
+                        m[i][j] += v * basis[i] * basis[j];
+                    }
+                }
+            }
+            solve3(m, b).unwrap_or(q_prev)
+        } else {
+            q_prev
+        };
+        q_prev = q;
+        let mut shape: [f32; EXIT_BINS] = std::array::from_fn(|k| {
+            let x = centre(k);
+            (whole[k] as f64 * (q[0] + q[1] * x + q[2] * x * x)).max(0.0) as f32
+        });
+        let f = flux(&shape);
+        let norm = if f > 0.0 { (c as f64 / f) as f32 } else { 0.0 };
+        shape.iter_mut().for_each(|v| *v *= norm);
+        out[g] = shape;
+    }
+    out
+}
+
+/// The solution of the 3 x 3 system `m x = b` (Cramer's rule), `None` when singular.
+fn solve3(m: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
+    let det = |a: [[f64; 3]; 3]| {
+        a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0])
+            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+    };
+    let d = det(m);
+    if d.abs() < 1e-300 || !d.is_finite() {
+        return None;
+    }
+    Some(std::array::from_fn(|i| {
+        let mut a = m;
+        for (r, row) in a.iter_mut().enumerate() {
+            row[i] = b[r];
+        }
+        det(a) / d
+    }))
+}
+
+/// The exit bin below `cos_o`'s place among the bins' centres and the weight of the next.
+#[inline]
+fn exit_bin(cos_o: f32) -> (usize, f32) {
+    let x = (cos_o.clamp(0.0, 1.0) * EXIT_BINS as f32 - 0.5).clamp(0.0, (EXIT_BINS - 1) as f32);
+    let k = (x as usize).min(EXIT_BINS - 2);
+    (k, x - k as f32)
 }
 
 /// `x(row i) / rho_i^2` of the table's albedo `rho_i` (multiply scattered quantities, which go
@@ -256,11 +430,11 @@ fn per_albedo_squared(
 /// two keys as the dipole's inversion ([`super::dipole::from_diffuse_reflectance`]).
 pub fn from_diffuse_reflectance(reflectance: Rgb, mean_free_path: Rgb, eta: f32) -> Result<(Rgb, Rgb), TableError> {
     let t = embedded();
-    let e = t.eta_index(eta)?;
+    let rows = embedded_rows(eta)?;
     let mut sigma_a = [0.0f32; 3];
     let mut sigma_sp = [0.0f32; 3];
     for c in 0..3 {
-        let alpha = t.albedo_for(e, reflectance[c] as f64).min(1.0 - 1e-7);
+        let alpha = t.albedo_for(&rows, reflectance[c] as f64).min(1.0 - 1e-7);
         let sigma_tr = 1.0 / mean_free_path[c] as f64;
         let sigma_tp = sigma_tr / (3.0 * (1.0 - alpha)).sqrt();
         sigma_sp[c] = (alpha * sigma_tp) as f32;
@@ -353,6 +527,91 @@ mod tests {
         }
     }
 
+    /// The radius-dependent exit distribution keeps the flux leaving from every radius: the
+    /// shaped profile integrated over the exit cosine (`2 pi integral R'(r, mu) mu dmu`) is `c
+    /// R(r)`, within the linear interpolation's 1 %, at radii from 0.01 to 30 mean free paths.
+    #[test]
+    fn shaped_profile_keeps_the_flux_at_every_radius() {
+        for eta in [1.0f32, 1.3, 1.45] {
+            let p = TabulatedProfile::new(Rgb::new(0.002, 0.05, 0.5), Rgb::splat(1.0), 0.0, eta).unwrap();
+            let n = 400;
+            let shaped: Vec<TabulatedProfile> = (0..n).map(|k| p.shaped((k as f32 + 0.5) / n as f32)).collect();
+            for r in [0.01f32, 0.1, 0.4, 0.9, 2.5, 7.0, 30.0] {
+                let want = p.rd(r) * p.c;
+                let got = shaped.iter().enumerate().fold(Rgb::ZERO, |a, (k, s)| {
+                    a + s.rd(r) * (2.0 * std::f32::consts::PI * (k as f32 + 0.5) / n as f32 / n as f32)
+                });
+                for ch in 0..3 {
+                    if want[ch] > 1e-12 {
+                        assert!(
+                            (got[ch] / want[ch] - 1.0).abs() < 0.01,
+                            "eta {eta} r {r} channel {ch}: {got} vs {want}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    /// The exit distribution by radius is the Monte Carlo's: per exit-radius group holding 5 %
+    /// of the flux or more, the mean exit cosine `integral mu L_g mu dmu / integral L_g mu dmu`
+    /// of the table's group shape (fitted, interpolated in albedo) is within 4 standard errors
+    /// plus 0.5 % of an independent run's (64 000 paths), and near the entry (`r < 0.5`) it
+    /// differs from the whole plane's by more than that: a separable table fails this.
+    #[test]
+    fn exit_distribution_by_radius_is_the_monte_carlos() {
+        use crate::medium::half_space_mc::{estimate, HalfSpace, RadialGrid};
+        let mean_cos = |l: &dyn Fn(usize) -> f64| {
+            let centre = |k: usize| (k as f64 + 0.5) / EXIT_BINS as f64;
+            let f: f64 = (0..EXIT_BINS).map(|k| l(k) * exit_bin_weight(k)).sum();
+            (0..EXIT_BINS)
+                .map(|k| l(k) * exit_bin_weight(k) * centre(k))
+                .sum::<f64>()
+                / f
+        };
+        for (albedo, eta) in [(0.95f32, 1.0f32), (0.9, 1.3)] {
+            let p = TabulatedProfile::new(Rgb::splat(1.0 - albedo), Rgb::splat(albedo), 0.0, eta).unwrap();
+            let mc = estimate(
+                HalfSpace {
+                    albedo: albedo as f64,
+                    g: 0.0,
+                    eta: eta as f64,
+                },
+                RadialGrid::PBRT,
+                16,
+                4000,
+                77,
+            );
+            let whole = mean_cos(&|k| p.exit[0][k] as f64);
+            for g in 0..EXIT_GROUPS {
+                let flux = mc.group_flux(g);
+                if flux < 0.05 * mc.multiple.0 {
+                    continue;
+                }
+                let want = mean_cos(&|k| mc.exit[g][k]);
+                // Propagated from the bins' errors.
+                let se = (0..EXIT_BINS)
+                    .map(|k| {
+                        let centre = (k as f64 + 0.5) / EXIT_BINS as f64;
+                        (exit_bin_weight(k) * (centre - want) / flux * mc.exit_se[g][k]).powi(2)
+                    })
+                    .sum::<f64>()
+                    .sqrt();
+                let got = mean_cos(&|k| p.exit_by_radius[0][g][k] as f64);
+                assert!(
+                    (got - want).abs() < 4.0 * se + 0.005 * want,
+                    "albedo {albedo} eta {eta} group {g}: table {got} vs Monte Carlo {want} +- {se}"
+                );
+                if g == 0 {
+                    assert!(
+                        (got - whole).abs() > 4.0 * se + 0.005 * want,
+                        "albedo {albedo} eta {eta}: near the entry {got}, whole {whole}"
+                    );
+                }
+            }
+        }
+    }
+
     #[test]
     fn profile_is_finite_non_negative_and_falls_far_out() {
         let p = TabulatedProfile::new(Rgb::new(0.01, 0.1, 1.0), Rgb::splat(10.0), 0.0, 1.3).unwrap();
@@ -374,11 +633,20 @@ mod tests {
         assert!((a.rd(0.3) - b.rd(0.3)).abs().max_element() < 1e-5 * b.rd(0.3).max_element());
     }
 
+    /// Outside the tabulated range `[1.0, 1.7]` the lookup refuses with the typed error; inside
+    /// it, between the nodes too, it serves.
     #[test]
-    fn untabulated_eta_is_an_error() {
-        let e = TabulatedProfile::new(Rgb::ONE, Rgb::ONE, 0.0, 1.33).unwrap_err();
-        assert_eq!(e, TableError::Eta(1.33));
-        assert!(from_diffuse_reflectance(Rgb::splat(0.5), Rgb::ONE, 1.2).is_err());
+    fn eta_outside_the_table_is_an_error() {
+        for eta in [0.9f32, 1.75, 2.0] {
+            let e = TabulatedProfile::new(Rgb::ONE, Rgb::ONE, 0.0, eta).unwrap_err();
+            assert_eq!(e, TableError::Eta(eta));
+            assert!(from_diffuse_reflectance(Rgb::splat(0.5), Rgb::ONE, eta).is_err());
+            assert_eq!(embedded().covers(eta), Err(TableError::Eta(eta)));
+        }
+        for eta in [1.0f32, 1.33, 1.45, 1.66, 1.7] {
+            assert!(TabulatedProfile::new(Rgb::ONE, Rgb::ONE, 0.0, eta).is_ok(), "{eta}");
+            assert_eq!(embedded().covers(eta), Ok(()));
+        }
     }
 
     /// The disc-averaged profile keeps the integral (within the quadratures' 1 %), is the

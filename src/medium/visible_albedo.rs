@@ -78,8 +78,8 @@ pub fn visible_albedo(sigma_a: Rgb, sigma_s: Rgb, g: f32, eta: f32, multiple: Mu
 pub fn albedo_for_reflectance(reflectance: f64, g: f32, eta: f32, multiple: MultipleScattering) -> f32 {
     let r = reflectance.clamp(0.0, 1.0);
     let table = super::profile_table::embedded();
-    let alpha_prime = match (multiple, table.eta_index(eta)) {
-        (MultipleScattering::Tabulated, Ok(e)) => table.albedo_for(e, r),
+    let alpha_prime = match (multiple, super::profile_table::embedded_rows(eta)) {
+        (MultipleScattering::Tabulated, Ok(rows)) => table.albedo_for(&rows, r),
         // The scene builder checks the table has `eta`; were it missing, the dipole's.
         _ => alpha_prime_from_reflectance(r, boundary_a(eta) as f64),
     }

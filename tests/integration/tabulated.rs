@@ -186,14 +186,32 @@ fn plate_with_hole_obj(z: f32, outer: f32, hole: f32) -> String {
     s
 }
 
+/// One radial bin of [`radial_bins`].
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RadialBin {
+    /// The fast path's `multiple` layer, the bin's mean.
+    pub fast: f32,
+    /// The reference's, and its standard error.
+    pub reference: f32,
+    pub se: f32,
+    /// The tabulated half-space's own value, no points and no sphere: at each pixel's surface
+    /// point, the shaped profile at the pixel's exit cosine integrated over the hole's
+    /// transmitted irradiance (midpoint rule, 40 x 40), the bin's mean.
+    pub half_space: f32,
+    /// The share of the reference's sum over the bin carried by its largest 0.1 % of samples
+    /// (a rare-event estimator's mark: most samples nothing, a few large).
+    pub top_share: f32,
+}
+
 /// Per radial bin (mean free paths from the pole, `edges`): the `multiple` layer's mean from
-/// the fast path with `model`, and the reference's with its standard error; the flux of the
+/// the fast path with `model`, the reference's with its standard error, the half-space value
+/// and the reference's heavy-tail share ([`RadialBin`]); the flux of the
 /// fast path's lit points over the hole's exact flux is printed. The slab-like sphere (with 5
 /// million points, 40 of the slab's 1.25 million put 10.6 % too much flux in the hole) is lit head-on by a directional light through a square hole 2 mean free paths wide
 /// in an opaque plate 40 mean free paths above the pole (a searchlight at normal incidence, the
 /// table's own illumination, convolved with the hole), seen from below the plate 18 degrees off
 /// the normal out to 10.5 mean free paths.
-pub(crate) fn radial_means(model: &str, albedo: f32, eta: f32, edges: &[f32], spp: u32) -> Vec<(f32, f32, f32)> {
+pub(crate) fn radial_bins(model: &str, albedo: f32, eta: f32, edges: &[f32], spp: u32) -> Vec<RadialBin> {
     let s = SLAB.sigma_t;
     let sigma_s = s * albedo;
     let dir = tempfile::tempdir().unwrap();
@@ -236,6 +254,16 @@ pub(crate) fn radial_means(model: &str, albedo: f32, eta: f32, edges: &[f32], sp
     }
     let bins = edges.len() - 1;
     let mut acc = vec![(0.0f64, 0.0f64, 0.0f64, 0u32); bins];
+    let mut half_space = vec![0.0f64; bins];
+    let mut samples: Vec<Vec<f32>> = vec![Vec::new(); bins];
+    let profile = translucent::medium::tabulated_profile::TabulatedProfile::new(
+        Rgb::splat(s - sigma_s),
+        Rgb::splat(sigma_s),
+        0.0,
+        eta,
+    )
+    .unwrap();
+    let ft = 1.0 - translucent::medium::fresnel::fr_dielectric(1.0, eta);
     let mut sample = reference_sample(u32::MAX, |l| l.multiple);
     for y in 0..size {
         for x in 0..size {
@@ -244,10 +272,24 @@ pub(crate) fn radial_means(model: &str, albedo: f32, eta: f32, edges: &[f32], sp
             let (o, d) = (centre.o, centre.d);
             let b = o.dot(d);
             let t = -b - (b * b - (o.length_squared() - 1.0)).sqrt();
-            let r = (o + d * t).truncate().length() * s;
+            let hit = o + d * t;
+            let r = hit.truncate().length() * s;
             let Some(k) = (0..bins).find(|&k| r >= edges[k] && r < edges[k + 1]) else {
                 continue;
             };
+            {
+                // The half-space's own value at this exit point and cosine.
+                let shaped = profile.shaped((-d).dot(hit.normalize()));
+                let (n, h) = (40, 2.0 / s / 40.0);
+                let mut m = 0.0f64;
+                for i in 0..n {
+                    for j in 0..n {
+                        let q = glam::Vec2::new(-1.0 / s + (i as f32 + 0.5) * h, -1.0 / s + (j as f32 + 0.5) * h);
+                        m += shaped.rd_squared(hit.truncate().distance_squared(q)).x as f64 * (h * h) as f64;
+                    }
+                }
+                half_space[k] += m * ft as f64;
+            }
             let mut rng = translucent::sampling::Pcg32::for_pixel(scene.settings.seed, x, y);
             let ray = scene.camera.ray(x, y, rng.next_vec2());
             let f = prepared.trace(&ray, &mut rng, &mut Stats::default()).multiple.x as f64;
@@ -256,6 +298,7 @@ pub(crate) fn radial_means(model: &str, albedo: f32, eta: f32, edges: &[f32], sp
                 let v = sample(&scene, x, y, &mut rng).x as f64;
                 m += v;
                 m2 += v * v;
+                samples[k].push(v as f32);
             }
             let (mean, n) = (m / spp as f64, spp as f64);
             let a = &mut acc[k];
@@ -266,33 +309,55 @@ pub(crate) fn radial_means(model: &str, albedo: f32, eta: f32, edges: &[f32], sp
         }
     }
     acc.into_iter()
-        .map(|(f, r, var, n)| {
+        .zip(half_space)
+        .zip(samples)
+        .map(|(((f, r, var, n), h), mut v)| {
             let n = n.max(1) as f64;
-            ((f / n) as f32, (r / n) as f32, (var.sqrt() / n) as f32)
+            v.sort_by(|a, b| b.total_cmp(a));
+            let sum: f64 = v.iter().map(|x| *x as f64).sum();
+            let top: f64 = v[..v.len().div_ceil(1000)].iter().map(|x| *x as f64).sum();
+            RadialBin {
+                fast: (f / n) as f32,
+                reference: (r / n) as f32,
+                se: (var.sqrt() / n) as f32,
+                half_space: (h / n) as f32,
+                top_share: (top / sum.max(1e-300)) as f32,
+            }
         })
         .collect()
 }
 
 /// The radial profile (issue 29): per bin of the distance from the spot out to 10 mean free
 /// paths, the tabulated `multiple` layer against the reference's. Printed by `cargo test
-/// --release --test integration tabulated::radial_table -- --ignored --nocapture` (115 s);
-/// docs/dipole.md, "The radial profile", gives the result (the issue's 5 % is not met, and this
-/// is a measurement, not an assertion, until the exit distribution depends on the radius).
+/// --release --test integration tabulated::radial_table -- --ignored --nocapture` (about 2 minutes);
+/// docs/dipole.md, "The radial profile", gives the result (a measurement, not an assertion).
+/// Beside the ratio, each bin's half-space value (the table itself convolved with the hole, no
+/// irradiance points, no sphere) and the share of the reference's sum its largest 0.1 % of
+/// samples carry.
 #[test]
 #[ignore = "measurement for docs/dipole.md; run with --ignored --nocapture"]
 fn radial_table() {
     let edges = [0.0, 1.0, 2.0, 3.0, 4.5, 6.0, 8.0, 10.0];
     for eta in [1.0, 1.3] {
         for albedo in [0.95, 0.99] {
-            for (k, (t, r, se)) in radial_means("tabulated", albedo, eta, &edges, 256)
+            for (k, b) in radial_bins("tabulated", albedo, eta, &edges, 256)
                 .into_iter()
                 .enumerate()
             {
                 println!(
-                    "eta {eta} albedo {albedo} r {}..{} mfp: tabulated {t:.4e}, reference {r:.4e} +- {se:.1e}, ratio {:.3}",
+                    "eta {eta} albedo {albedo} r {}..{} mfp: tabulated {:.4e}, reference {:.4e} +- {:.1e}, ratio {:.3}; \
+                     half-space {:.4e} (tabulated / half-space {:.3}, reference / half-space {:.3}); \
+                     top 0.1 % of the reference's samples carry {:.0} %",
                     edges[k],
                     edges[k + 1],
-                    t / r
+                    b.fast,
+                    b.reference,
+                    b.se,
+                    b.fast / b.reference,
+                    b.half_space,
+                    b.fast / b.half_space,
+                    b.reference / b.half_space,
+                    100.0 * b.top_share
                 );
             }
         }
