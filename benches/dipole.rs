@@ -12,7 +12,10 @@
 //! cycling through 1024 squared distances spread geometrically over the distances the sum sees;
 //! `dipole_sum/*_tabulated` is the hierarchical and brute-force sum with the tabulated profile;
 //! `profile_eval/tabulated_sample_radius` draws one distance by the table's CDF
-//! (`medium::profile_sampling`, cycling through the channels).
+//! (`medium::profile_sampling`, cycling through the channels); `profile_eval/tabulated_shaped`
+//! builds the kernel shaped by each radius's exit distribution at one exit cosine
+//! (`TabulatedProfile::shaped`, table format 3), which each shaded point pays once before its
+//! sum.
 //!
 //! The `profile_build` group (issue 27) times building one profile from coefficients, what
 //! each shaded point of an object whose density or colour varies pays before its sum (the
@@ -71,6 +74,15 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             i = (i + 1) % r2s.len();
             black_box(tab.rd_squared(black_box(r2s[i])))
+        })
+    });
+    // The kernel shaped by the exit distribution of each radius at one exit cosine (table
+    // format 3): once per shaded point, before the sum.
+    eval.bench_function("tabulated_shaped", |b| {
+        let mut i = 0u32;
+        b.iter(|| {
+            i = (i + 1) % 64;
+            black_box(tab.shaped(black_box(i as f32 / 63.0)))
         })
     });
     // Drawing one distance by the table's CDF (issue 29, the probe estimator's step).

@@ -531,7 +531,8 @@ mod tests {
     /// The interpolation in `eta` against the Monte Carlo at two indices the table does not
     /// hold, 1.45 and 1.66 (the wax's and jade's): total and multiple reflectance within 0.5 %
     /// plus 3 standard errors of 64 000 direct paths at albedos 0.5, 0.9 and 0.99 (the nearest
-    /// node's row is 2 % to 6 % off there, so an interpolation that takes it fails); the rows
+    /// node's total is 3.4 % to 4.5 % off, RMS over the albedos, up to 8 %, so an interpolation
+    /// that takes it fails); the rows
     /// are the interpolated ones the renderer reads.
     #[test]
     fn rows_between_the_etas_are_the_monte_carlos() {
@@ -560,8 +561,97 @@ mod tests {
         }
     }
 
+    /// The interpolation error in `eta`, measured: the table's rows at held-out indices against
+    /// Monte Carlo rows of the same tool at those indices (`cargo run --release --example
+    /// profile_table -- --etas 1.45,1.66 --rel-se 2e-3 --max-paths 1000000 --out
+    /// /tmp/heldout.bin`, then `HELD_OUT=/tmp/heldout.bin cargo test --release --lib
+    /// profile_table::tests::held_out_table -- --ignored --nocapture`). Per index, over the
+    /// albedos from 0.05 up: the largest and RMS relative difference of the total and multiple
+    /// reflectance (beside the held-out rows' own standard error and the nearest node's
+    /// difference), of the profile (flux-weighted over the radii from 0.1 to 10 mean free
+    /// paths), and of the exit radiance (flux-weighted over the bins, whole plane and per
+    /// exit-radius group).
+    #[test]
+    #[ignore = "measurement for docs/dipole.md; needs HELD_OUT, run with --ignored --nocapture"]
+    fn held_out_table() {
+        let path = std::env::var("HELD_OUT").expect("HELD_OUT=path of the held-out rows");
+        let held = ProfileTable::decode(&std::fs::read(&path).expect("HELD_OUT readable")).unwrap();
+        let t = embedded();
+        let rel = |a: f64, b: f64| (a - b) / b;
+        for (e, &eta) in held.etas.iter().enumerate() {
+            let rows = t.rows_at(eta).unwrap();
+            let nearest = t
+                .etas
+                .iter()
+                .enumerate()
+                .min_by(|a, b| (a.1 - eta).abs().total_cmp(&(b.1 - eta).abs()))
+                .unwrap()
+                .0;
+            let mut stats: Vec<(&str, Vec<f64>)> = [
+                "total",
+                "total se",
+                "total nearest",
+                "multiple",
+                "profile",
+                "exit",
+                "exit by radius",
+            ]
+            .iter()
+            .map(|n| (*n, Vec::new()))
+            .collect();
+            for (a, mc) in held.rows_of(e).iter().enumerate() {
+                if t.albedos[a] < 0.05 || mc.multiple.0 <= 0.0 {
+                    continue;
+                }
+                let tab = &rows[a];
+                stats[0].1.push(rel(tab.total.0 as f64, mc.total.0 as f64));
+                stats[1].1.push(mc.total.1 as f64 / mc.total.0 as f64);
+                stats[2]
+                    .1
+                    .push(rel(t.rows_of(nearest)[a].total.0 as f64, mc.total.0 as f64));
+                stats[3].1.push(rel(tab.multiple.0 as f64, mc.multiple.0 as f64));
+                let (mut num, mut den) = (0.0, 0.0);
+                for j in 1..t.grid.n {
+                    let r = t.grid.radius(j);
+                    if (0.1..=10.0).contains(&r) && mc.profile[j] > 0.0 {
+                        let w = mc.profile[j] as f64 * r * r;
+                        num += w * rel(tab.profile[j] as f64, mc.profile[j] as f64).abs();
+                        den += w;
+                    }
+                }
+                stats[4].1.push(num / den);
+                let (mut num, mut den) = (0.0, 0.0);
+                for k in 0..EXIT_BINS {
+                    let w = mc.exit_all(k) as f64 * exit_bin_weight(k);
+                    num += w * rel(tab.exit_all(k) as f64, mc.exit_all(k) as f64).abs();
+                    den += w;
+                }
+                stats[5].1.push(num / den);
+                let (mut num, mut den) = (0.0, 0.0);
+                for i in 0..EXIT_GROUPS * EXIT_BINS {
+                    let w = mc.exit[i] as f64 * exit_bin_weight(i % EXIT_BINS);
+                    if mc.exit[i] > 0.0 {
+                        num += w * rel(tab.exit[i] as f64, mc.exit[i] as f64).abs();
+                        den += w;
+                    }
+                }
+                stats[6].1.push(num / den);
+            }
+            for (name, v) in &stats {
+                let max = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                let rms = (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
+                println!(
+                    "eta {eta}: {name}: largest {:.3} %, RMS {:.3} % over {} albedos",
+                    100.0 * max,
+                    100.0 * rms,
+                    v.len()
+                );
+            }
+        }
+    }
+
     /// Between nodes the rows are the spline through the nodes: at a node the node's own, and
-    /// just beside it within 1e-3 of it; outside `[1.0, 1.7]` the typed error.
+    /// just beside it (2 % of the way to the next) near it; outside `[1.0, 1.7]` the typed error.
     #[test]
     fn rows_at_a_node_are_its_own_and_continuous_beside_it() {
         let t = embedded();
@@ -569,10 +659,17 @@ mod tests {
             assert_eq!(&*t.rows_at(eta).unwrap(), t.rows_of(e));
             if e + 1 < t.etas.len() {
                 let beside = t.rows_at(eta + 2e-3).unwrap();
+                // 2 % of the way to the next node: within 5 % of the step between the nodes (and the
+                // albedo-1 rows' noise, 3e-4, where the step is smaller).
+                let next = t.rows_of(e + 1);
                 for (a, (r, s)) in beside.iter().zip(t.rows_of(e)).enumerate() {
+                    let step = (next[a].total.0 - s.total.0).abs();
                     assert!(
-                        (r.total.0 - s.total.0).abs() <= 1e-3 * s.total.0 + 1e-6,
-                        "eta {eta} row {a}"
+                        (r.total.0 - s.total.0).abs() <= 0.05 * step + 1e-4,
+                        "eta {eta} row {a}: {} vs {} (next {})",
+                        r.total.0,
+                        s.total.0,
+                        next[a].total.0
                     );
                 }
             }

@@ -155,6 +155,7 @@ impl TabulatedProfile {
             let a = (sigma_sp[ch] / sigma_tp[ch]).clamp(0.0, 1.0) as f64;
             alpha[ch] = a as f32;
             let (offset, w) = catmull_rom::weights(&t.albedos, a).expect("albedo in [0, 1]");
+            let mut se2 = [0.0f32; RADII];
             // Light scattered twice or more goes as albedo^2 near 0, where the grid's first
             // step is 0.078: the spline runs through `X / rho^2` and multiplies back (else it
             // is linear in albedo there, 3.3 times too bright at albedo 0.02, ketchup's blue).
@@ -168,6 +169,7 @@ impl TabulatedProfile {
                 let per_a2 = |x: &dyn Fn(&super::profile_table::Row) -> f32| per_albedo_squared(t, rows, i as usize, x);
                 for j in 0..RADII {
                     out.radial[ch][j] += (*wk * per_a2(&|r| r.profile[j]) as f64) as f32 * a2;
+                    se2[j] += ((*wk * per_a2(&|r| r.profile_se[j]) as f64) as f32 * a2).powi(2);
                 }
                 total[ch] += (*wk * row.total.0 as f64) as f32;
                 multiple[ch] += (*wk * per_a2(&|r| r.multiple.0) as f64) as f32 * a2;
@@ -182,6 +184,7 @@ impl TabulatedProfile {
             let norm = if multiple[ch] > 0.0 { c / multiple[ch] } else { 0.0 };
             out.exit[ch].iter_mut().for_each(|v| *v = (*v * norm).max(0.0));
             out.exit_by_radius[ch] = group_shapes(&out.exit[ch], &out.exit_by_radius[ch], c);
+            pool_noisy_core(&mut out.radial[ch], &se2, t.grid.ratio);
             out.offset[ch] = sigma_tp[ch].ln() - t.grid.r1.ln() as f32;
             out.scale[ch] = sigma_tp[ch] * sigma_tp[ch] / c;
         }
@@ -378,6 +381,33 @@ fn group_shapes(
         out[g] = shape;
     }
     out
+}
+
+/// The relative standard error above which a radial node near `r = 0` is pooled.
+pub const MAX_NODE_NOISE: f32 = 0.2;
+
+/// Pools the noisy nodes near `r = 0` (`radial` node by node, `se2` their squared standard
+/// errors): the innermost bins of the Monte Carlo, a few thousandths of a mean free path wide,
+/// catch few exits (at high albedo some are empty, others 100 % uncertain), so the nodes from 1
+/// up to the first whose relative error is below [`MAX_NODE_NOISE`] are replaced by their
+/// flux's mean over the disc they cover (`R = 2 ln m sum R_j r_j^2 / r_edge^2` with `r_edge` the
+/// last pooled bin's outer edge; radii relative, the factor `r_1^2` cancels): the flux is
+/// kept, the zig-zag (and the zeros the spline would clamp) goes. Node 0 (`r = 0`) follows
+/// node 1.
+fn pool_noisy_core(radial: &mut [f32; RADII], se2: &[f32; RADII], ratio: f64) {
+    let first_good = (1..RADII)
+        .find(|&j| radial[j] > 0.0 && se2[j].sqrt() < MAX_NODE_NOISE * radial[j])
+        .unwrap_or(RADII);
+    if first_good <= 1 || first_good >= RADII / 2 {
+        return;
+    }
+    let (m, mut flux) = (ratio, 0.0f64);
+    for (j, v) in radial.iter().enumerate().take(first_good).skip(1) {
+        flux += *v as f64 * m.powi(2 * (j as i32 - 1));
+    }
+    let edge2 = m.powi(2 * (first_good as i32 - 2)) * m;
+    let pooled = (2.0 * m.ln() * flux / edge2) as f32;
+    radial.iter_mut().take(first_good).for_each(|v| *v = pooled);
 }
 
 /// The solution of the 3 x 3 system `m x = b` (Cramer's rule), `None` when singular.
