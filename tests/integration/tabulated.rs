@@ -337,9 +337,25 @@ pub(crate) fn radial_bins(model: &str, albedo: f32, eta: f32, edges: &[f32], spp
 #[test]
 #[ignore = "measurement for docs/dipole.md; run with --ignored --nocapture"]
 fn radial_table() {
+    radial_rows(&[1.0, 1.3], &[0.95, 0.99], 256);
+}
+
+/// The outer bins' convergence (docs/dipole.md, "The radial profile"): [`radial_table`]'s eta 1,
+/// albedo 0.95 row with `RADIAL_SPP` reference samples per pixel (default 1024): `RADIAL_SPP=1024
+/// cargo test --release --test integration tabulated::radial_convergence -- --ignored
+/// --nocapture`. The first 256 samples of each pixel are [`radial_table`]'s (same generator).
+#[test]
+#[ignore = "measurement for docs/dipole.md; run with --ignored --nocapture"]
+fn radial_convergence() {
+    let spp = std::env::var("RADIAL_SPP").map_or(1024, |v| v.parse().expect("RADIAL_SPP: an integer"));
+    radial_rows(&[1.0], &[0.95], spp);
+}
+
+/// Prints [`radial_bins`] per (eta, albedo).
+fn radial_rows(etas: &[f32], albedos: &[f32], spp: u32) {
     let edges = [0.0, 1.0, 2.0, 3.0, 4.5, 6.0, 8.0, 10.0];
-    for eta in [1.0, 1.3] {
-        for albedo in [0.95, 0.99] {
+    for &eta in etas {
+        for &albedo in albedos {
             for (k, b) in radial_bins("tabulated", albedo, eta, &edges, 256)
                 .into_iter()
                 .enumerate()
