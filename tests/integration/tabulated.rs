@@ -356,7 +356,7 @@ fn radial_rows(etas: &[f32], albedos: &[f32], spp: u32) {
     let edges = [0.0, 1.0, 2.0, 3.0, 4.5, 6.0, 8.0, 10.0];
     for &eta in etas {
         for &albedo in albedos {
-            for (k, b) in radial_bins("tabulated", albedo, eta, &edges, 256)
+            for (k, b) in radial_bins("tabulated", albedo, eta, &edges, spp)
                 .into_iter()
                 .enumerate()
             {
