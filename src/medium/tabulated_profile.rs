@@ -167,9 +167,9 @@ impl TabulatedProfile {
                 }
                 let row = &rows[i as usize];
                 let per_a2 = |x: &dyn Fn(&super::profile_table::Row) -> f32| per_albedo_squared(t, rows, i as usize, x);
-                for j in 0..RADII {
-                    out.radial[ch][j] += (*wk * per_a2(&|r| r.profile[j]) as f64) as f32 * a2;
-                    se2[j] += ((*wk * per_a2(&|r| r.profile_se[j]) as f64) as f32 * a2).powi(2);
+                for (j, (v, e2)) in out.radial[ch].iter_mut().zip(se2.iter_mut()).enumerate() {
+                    *v += (*wk * per_a2(&|r| r.profile[j]) as f64) as f32 * a2;
+                    *e2 += ((*wk * per_a2(&|r| r.profile_se[j]) as f64) as f32 * a2).powi(2);
                 }
                 total[ch] += (*wk * row.total.0 as f64) as f32;
                 multiple[ch] += (*wk * per_a2(&|r| r.multiple.0) as f64) as f32 * a2;
