@@ -468,6 +468,16 @@ mod tests {
         let mut bad = EMBEDDED.to_vec();
         bad[100] ^= 1;
         assert_eq!(ProfileTable::decode(&bad), Err(TableError::Checksum));
+        // A format-2 file (one exit distribution per row), checksum valid, is refused by version.
+        let mut old = EMBEDDED[..EMBEDDED.len() - 8].to_vec();
+        old[4..8].copy_from_slice(&2u32.to_le_bytes());
+        let sum = xxhash_rust::xxh3::xxh3_64(&old);
+        old.extend_from_slice(&sum.to_le_bytes());
+        assert!(
+            matches!(ProfileTable::decode(&old), Err(TableError::Format(m)) if m.contains("version 2")),
+            "a format-2 header must be refused"
+        );
+        assert_eq!(t.rows[0].exit.len(), EXIT_GROUPS * EXIT_BINS);
         let mut other = t.clone();
         other.rows.truncate(1);
         other.etas.truncate(1);
