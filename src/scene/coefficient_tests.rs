@@ -128,6 +128,13 @@ fn multiple_scattering_key_selects_the_tabulated_profile() {
     assert_eq!(m.multiple(), MultipleScattering::Tabulated);
     let e = error("sigma_a = [1, 1, 1]\nsigma_s = [1, 1, 1]\neta = 1.8\nmultiple_scattering = \"tabulated\"");
     assert!(e.contains("eta") && e.contains("1.8"), "{e}");
+    // Between the table's indices: interpolated, not refused (wax's 1.45, jade's 1.66).
+    for eta in [1.45, 1.66] {
+        let m = medium(&format!(
+            "sigma_a = [1, 1, 1]\nsigma_s = [1, 1, 1]\neta = {eta}\nmultiple_scattering = \"tabulated\""
+        ));
+        assert_eq!(m.multiple(), MultipleScattering::Tabulated);
+    }
     let look = "diffuse_reflectance = [0.8, 0.5, 0.2]\nmean_free_path = 0.5\neta = 1.3\n";
     let t = medium(&format!("{look}multiple_scattering = \"tabulated\""));
     let p = crate::medium::tabulated_profile::TabulatedProfile::new(t.sigma_a(), t.sigma_s(), t.g(), t.eta()).unwrap();

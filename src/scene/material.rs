@@ -360,7 +360,7 @@ fn build_translucent(p: &KeyPath, t: &TranslucentDesc, base: &Path) -> BuildResu
         return fail(p.key("eta"), format!("must be > 0 (index of refraction), got {eta}"));
     }
     if t.multiple_scattering == MultipleScattering::Tabulated {
-        if let Err(e) = profile_table::embedded().eta_index(eta) {
+        if let Err(e) = profile_table::embedded().covers(eta) {
             return fail(
                 p.key("eta"),
                 format!("{e} (use multiple_scattering = \"dipole\" for others)"),
