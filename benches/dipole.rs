@@ -11,6 +11,8 @@
 //! channels) of the dipole against the tabulated profile of the same skin1 coefficients,
 //! cycling through 1024 squared distances spread geometrically over the distances the sum sees;
 //! `dipole_sum/*_tabulated` is the hierarchical and brute-force sum with the tabulated profile;
+//! `profile_eval/burley` and `dipole_sum/hierarchical_burley` are the same with Burley's
+//! normalized diffusion (`medium::burley`, not disc-averaged);
 //! `profile_eval/tabulated_sample_radius` draws one distance by the table's CDF
 //! (`medium::profile_sampling`, cycling through the channels).
 //!
@@ -28,6 +30,7 @@ use glam::Vec3;
 
 use translucent::integrator::dipole_points::fibonacci_directions;
 use translucent::integrator::octree::{Octree, SamplePoint};
+use translucent::medium::burley::Burley;
 use translucent::medium::dipole::Dipole;
 use translucent::medium::fresnel::fr_dielectric;
 use translucent::medium::presets;
@@ -56,6 +59,7 @@ fn bench(c: &mut Criterion) {
     let (sigma_a, sigma_s) = skin.coefficients(10.0, 0.0);
     let rd = Dipole::new(sigma_a, sigma_s, 0.0, skin.eta);
     let tab = TabulatedProfile::new(sigma_a, sigma_s, 0.0, skin.eta).expect("skin's eta 1.3 is tabulated");
+    let burley = Burley::new(sigma_a, sigma_s, 0.0, skin.eta).expect("skin's eta 1.3 is tabulated");
     let epsilon = 0.05;
     let r2s: Vec<f32> = (0..1024).map(|k| 1e-6 * 1e7f32.powf(k as f32 / 1023.0)).collect();
     let mut eval = c.benchmark_group("profile_eval");
@@ -71,6 +75,13 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             i = (i + 1) % r2s.len();
             black_box(tab.rd_squared(black_box(r2s[i])))
+        })
+    });
+    eval.bench_function("burley", |b| {
+        let mut i = 0;
+        b.iter(|| {
+            i = (i + 1) % r2s.len();
+            black_box(burley.rd_squared(black_box(r2s[i])))
         })
     });
     // Drawing one distance by the table's CDF (issue 29, the probe estimator's step).
@@ -126,6 +137,13 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 i = (i + 1) % queries.len();
                 black_box(tree.radiant_exitance(black_box(queries[i]), &tab, epsilon))
+            })
+        });
+        group.bench_with_input(BenchmarkId::new("hierarchical_burley", n), &tree, |b, tree| {
+            let mut i = 0;
+            b.iter(|| {
+                i = (i + 1) % queries.len();
+                black_box(tree.radiant_exitance(black_box(queries[i]), &burley, epsilon))
             })
         });
         if n <= 10_000 {

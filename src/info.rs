@@ -357,6 +357,35 @@ fn print_derived_coefficients(out: &mut String, desc: &SceneDesc, scene: &Scene)
     Ok(())
 }
 
+/// Which diffusion profile serves a material with `multiple_scattering = profile` and index
+/// `eta`, and why: the scene asked for it by name (no model is ever put in another's place);
+/// for the dipole, whether the table would hold its `eta` (issue 29).
+fn profile_choice(profile: crate::medium::MultipleScattering, eta: f32) -> String {
+    use crate::medium::MultipleScattering;
+    let table = crate::medium::profile_table::embedded().eta_index(eta);
+    let key = profile.key();
+    match profile {
+        MultipleScattering::Dipole => match table {
+            Ok(_) => format!(
+                "the dipole (Jensen et al. 2001), as asked (multiple_scattering = \"{key}\"); the profile table \
+                 holds eta {eta}, so \"tabulated\" would give the Monte Carlo profile (docs/dipole.md)"
+            ),
+            Err(e) => format!(
+                "the dipole (Jensen et al. 2001), as asked (multiple_scattering = \"{key}\"); \"tabulated\" is not \
+                 available here: {e}"
+            ),
+        },
+        MultipleScattering::Tabulated => format!(
+            "the tabulated profile (the project's Monte Carlo, eta {eta}), as asked (multiple_scattering = \"{key}\")"
+        ),
+        MultipleScattering::Burley => format!(
+            "Burley's normalized diffusion with the table's albedo (eta {eta}), as asked \
+             (multiple_scattering = \"{key}\")"
+        ),
+        MultipleScattering::None | MultipleScattering::Cache => key.to_string(),
+    }
+}
+
 /// Per translucent object, which multiple-scattering model serves it; for the cache, its grid,
 /// paths and band, and the rule's figure (the optical depth per voxel against
 /// [`crate::integrator::ms_cache::MAX_VOXEL_OPTICAL_DEPTH`]).
@@ -366,10 +395,12 @@ fn print_multiple_info(out: &mut String, desc: &SceneDesc, scene: &Scene) -> fmt
     for (i, o) in scene.objects().iter().enumerate() {
         let Some(m) = o.medium() else { continue };
         let model = match m.multiple() {
-            MultipleScattering::None => "none (single scattering only)",
-            MultipleScattering::Dipole => "the dipole (Jensen et al. 2001), hierarchically over irradiance points",
-            MultipleScattering::Tabulated => "the tabulated profile, hierarchically over irradiance points",
-            MultipleScattering::Cache => "the multiple-scattering cache",
+            MultipleScattering::None => "none (single scattering only)".to_string(),
+            MultipleScattering::Cache => "the multiple-scattering cache".to_string(),
+            profile => format!(
+                "{}, hierarchically over irradiance points",
+                profile_choice(profile, m.eta())
+            ),
         };
         if m.multiple() != MultipleScattering::Cache {
             let points = crate::integrator::dipole_density::point_density(scene, i)

@@ -236,7 +236,7 @@ pub fn assemble(scene: &Scene, samples: &CloudSamples, powers: PointPowers) -> D
         .iter()
         .map(|s| (m.density().eval(s.q), m.colour().eval(s.q)))
         .collect();
-    let (dipole, tabulated) = homogeneous_profiles(m, &fields);
+    let (dipole, tabulated, burley) = homogeneous_profiles(m, &fields);
     let constant = matches!(m.density(), DensityField::Constant(_)) && matches!(m.colour(), ColourField::Constant(_));
     let local = (!constant).then(|| LocalCoefficients::new(m.clone(), obj.shape().field_frame()));
     let point = |k: usize, power: Rgb| {
@@ -264,10 +264,12 @@ pub fn assemble(scene: &Scene, samples: &CloudSamples, powers: PointPowers) -> D
     };
     let mean_area = samples.points.iter().map(|s| s.area as f64).sum::<f64>() / samples.points.len().max(1) as f64;
     let tabulated_sum = tabulated.as_ref().map(|t| t.disc_averaged(mean_area as f32));
+    let burley = burley.map(|b| b.disc_averaged(mean_area as f32));
     DipoleCloud {
         dipole,
         tabulated,
         tabulated_sum,
+        burley,
         octree,
         epsilon: scene.settings.dipole_epsilon,
         per_light,

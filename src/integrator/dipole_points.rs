@@ -3,7 +3,7 @@
 //!
 //! For every sphere whose material has `multiple_scattering = "dipole"` (or `"tabulated"`: the
 //! same points and sum with the tabulated profile of [`crate::medium::tabulated_profile`] in
-//! the dipole's place), `render.dipole_points`
+//! the dipole's place; or `"burley"`, [`crate::medium::burley`]), `render.dipole_points`
 //! points are placed evenly over its surface on a spherical Fibonacci lattice (Marques et al.
 //! 2013), rotated by a rotation drawn from the scene seed; each stands for `4 pi R^2 / n` of
 //! area. On a triangle mesh the points are spread by area
@@ -52,6 +52,7 @@ use super::octree::{LightPowers, Octree};
 use super::visibility::transmittance_to;
 use crate::geometry::ray::offset_origin;
 use crate::geometry::FieldFrame;
+use crate::medium::burley::Burley;
 use crate::medium::dipole::Dipole;
 use crate::medium::fresnel::fr_dielectric;
 use crate::medium::tabulated_profile::TabulatedProfile;
@@ -77,6 +78,10 @@ pub struct DipoleCloud {
     /// built per exit point where the fields vary are not averaged (512 evaluations per near
     /// node and channel would be paid per shaded point).
     pub tabulated_sum: Option<TabulatedProfile>,
+    /// Burley's normalized diffusion of the same coefficients, used when the material asks for
+    /// `multiple_scattering = "burley"`, averaged over the disc of the points' mean area about
+    /// the exit point ([`Burley::disc_averaged`]; per exit point too, in closed form).
+    pub burley: Option<Burley>,
     /// The clustered sample points.
     pub octree: Octree,
     /// The clustering threshold (node area / distance^2).
@@ -123,6 +128,7 @@ fn local_coefficients(m: &Medium, d: f32, c: Rgb) -> (Rgb, Rgb) {
 enum Profile<'a> {
     Dipole(Dipole),
     Tabulated(Cow<'a, TabulatedProfile>),
+    Burley(Burley),
 }
 
 impl fmt::Debug for DipoleCloud {
@@ -130,6 +136,7 @@ impl fmt::Debug for DipoleCloud {
         f.debug_struct("DipoleCloud")
             .field("dipole", &self.dipole)
             .field("tabulated", &self.tabulated.is_some())
+            .field("burley", &self.burley.is_some())
             .field("points", &self.octree.len())
             .field("epsilon", &self.epsilon)
             .field("per_light", &self.per_light.lights())
@@ -143,6 +150,9 @@ impl DipoleCloud {
     /// coefficients where the fields vary.
     fn profile_at(&self, x: Vec3) -> Profile<'_> {
         let Some(local) = &self.local else {
+            if let Some(b) = self.burley {
+                return Profile::Burley(b);
+            }
             return match self.tabulated_sum.as_ref().or(self.tabulated.as_ref()) {
                 Some(t) => Profile::Tabulated(Cow::Borrowed(t)),
                 None => Profile::Dipole(self.dipole),
@@ -150,6 +160,13 @@ impl DipoleCloud {
         };
         let (sigma_a, sigma_s) = local.at(x);
         let m = &local.medium;
+        if let Some(b) = &self.burley {
+            return Profile::Burley(
+                Burley::new(sigma_a, sigma_s, m.g(), m.eta())
+                    .expect("the scene builder checks the table's eta")
+                    .disc_averaged(b.disc_area()),
+            );
+        }
         match &self.tabulated {
             Some(_) => Profile::Tabulated(Cow::Owned(
                 TabulatedProfile::new(sigma_a, sigma_s, m.g(), m.eta())
@@ -170,6 +187,7 @@ impl DipoleCloud {
         match profile {
             Profile::Tabulated(t) => self.octree.radiant_exitance(x, t.as_ref(), self.epsilon),
             Profile::Dipole(d) => self.octree.radiant_exitance(x, d, self.epsilon),
+            Profile::Burley(b) => self.octree.radiant_exitance(x, b, self.epsilon),
         }
     }
 
@@ -208,6 +226,10 @@ impl DipoleCloud {
                 self.octree
                     .radiant_exitance_by_light(x, d, self.epsilon, &self.per_light, &mut parts)
             }
+            Profile::Burley(b) => {
+                self.octree
+                    .radiant_exitance_by_light(x, b, self.epsilon, &self.per_light, &mut parts)
+            }
         }
         let w = exit_factor(&profile, ft, cos_o);
         for (k, m) in parts.into_iter().enumerate() {
@@ -221,7 +243,8 @@ impl DipoleCloud {
 fn exit_factor(profile: &Profile, ft: f32, cos_o: f32) -> Rgb {
     match profile {
         Profile::Tabulated(t) => t.exit_factor(cos_o),
-        Profile::Dipole(_) => Rgb::splat(ft / PI),
+        // Burley's profile carries the table's flux through the dipole's lobe (its module doc).
+        Profile::Dipole(_) | Profile::Burley(_) => Rgb::splat(ft / PI),
     }
 }
 
@@ -268,10 +291,13 @@ pub(super) fn transmitted_irradiance_each(
 }
 
 /// The homogeneous dipole of `m`: its coefficients at the mean density and colour over the
-/// `(density, colour)` of its irradiance points; with the tabulated profile of the same
-/// coefficients where the material asks for it (the scene builder has checked that the table
-/// has its `eta`).
-pub(super) fn homogeneous_profiles(m: &Medium, fields: &[(f32, Rgb)]) -> (Dipole, Option<TabulatedProfile>) {
+/// `(density, colour)` of its irradiance points; with the tabulated profile or Burley's of the
+/// same coefficients where the material asks for it (the scene builder has checked that the
+/// table has its `eta`; Burley's is not yet disc-averaged).
+pub(super) fn homogeneous_profiles(
+    m: &Medium,
+    fields: &[(f32, Rgb)],
+) -> (Dipole, Option<TabulatedProfile>, Option<Burley>) {
     let (mut d_sum, mut dc_sum) = (0.0f64, [0.0f64; 3]);
     for &(d, c) in fields {
         let d = d as f64;
@@ -288,7 +314,9 @@ pub(super) fn homogeneous_profiles(m: &Medium, fields: &[(f32, Rgb)]) -> (Dipole
     let tabulated = (m.multiple() == MultipleScattering::Tabulated).then(|| {
         TabulatedProfile::new(sigma_a, sigma_s, m.g(), m.eta()).expect("the scene builder checks the tabulated eta")
     });
-    (Dipole::new(sigma_a, sigma_s, m.g(), m.eta()), tabulated)
+    let burley = (m.multiple() == MultipleScattering::Burley)
+        .then(|| Burley::new(sigma_a, sigma_s, m.g(), m.eta()).expect("the scene builder checks the table's eta"));
+    (Dipole::new(sigma_a, sigma_s, m.g(), m.eta()), tabulated, burley)
 }
 
 #[cfg(test)]

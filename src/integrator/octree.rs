@@ -11,7 +11,7 @@
 //! `A_node / |x - centroid|^2` is below `epsilon` contributes `Rd(|x - centroid|) P_node`;
 //! otherwise its children are visited, or, for a leaf, its points are summed one by one.
 //!
-//! The profile is any [`RadialProfile`]: the dipole or the tabulated profile.
+//! The profile is any [`RadialProfile`]: the dipole, the tabulated profile or Burley's.
 //!
 //! **Error criterion.** `Rd` decreases with distance ([`crate::medium::dipole`]), and every
 //! point of a node, and its centroid, lie in the node's bounds, so a clustered node's error is
@@ -23,6 +23,7 @@
 use glam::Vec3;
 
 use crate::geometry::Aabb;
+use crate::medium::burley::Burley;
 use crate::medium::dipole::Dipole;
 use crate::medium::tabulated_profile::TabulatedProfile;
 use crate::spectrum::{luminance, Rgb};
@@ -38,6 +39,13 @@ impl RadialProfile for Dipole {
     #[inline]
     fn rd_squared(&self, r2: f32) -> Rgb {
         Dipole::rd_squared(self, r2)
+    }
+}
+
+impl RadialProfile for Burley {
+    #[inline]
+    fn rd_squared(&self, r2: f32) -> Rgb {
+        Burley::rd_squared(self, r2)
     }
 }
 

@@ -99,6 +99,9 @@ pub enum MultipleScattering {
     /// The profile tabulated from the project's Monte Carlo ([`super::profile_table`], issue
     /// 29), in the dipole's place in the same hierarchical integration.
     Tabulated,
+    /// Burley's normalized diffusion (Christensen and Burley 2015, [`super::burley`]) with the
+    /// table's albedo, in the same hierarchical integration.
+    Burley,
     /// The in-scattered radiance of light scattered two or more times, baked per object into
     /// a spherical-harmonics grid by path tracing ([`crate::integrator::ms_cache`], issue 28)
     /// and added at every step of the view march: full transport in heterogeneous media,
@@ -107,10 +110,30 @@ pub enum MultipleScattering {
 }
 
 impl MultipleScattering {
-    /// Whether the term is a diffusion profile summed over irradiance points (the dipole or the
-    /// tabulated profile), which needs a surface to place them on.
+    /// Whether the term is a diffusion profile summed over irradiance points (the dipole, the
+    /// tabulated profile or Burley's), which needs a surface to place them on.
     pub fn uses_points(self) -> bool {
-        matches!(self, MultipleScattering::Dipole | MultipleScattering::Tabulated)
+        matches!(
+            self,
+            MultipleScattering::Dipole | MultipleScattering::Tabulated | MultipleScattering::Burley
+        )
+    }
+
+    /// Whether the term needs the profile table at the material's `eta` (the tabulated profile,
+    /// and Burley's, whose albedo is the table's).
+    pub fn uses_table(self) -> bool {
+        matches!(self, MultipleScattering::Tabulated | MultipleScattering::Burley)
+    }
+
+    /// The scene file's name of the term.
+    pub fn key(self) -> &'static str {
+        match self {
+            MultipleScattering::None => "none",
+            MultipleScattering::Dipole => "dipole",
+            MultipleScattering::Tabulated => "tabulated",
+            MultipleScattering::Burley => "burley",
+            MultipleScattering::Cache => "cache",
+        }
     }
 }
 

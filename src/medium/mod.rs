@@ -1,8 +1,9 @@
 //! Media and boundaries: phase function, Fresnel, the inside light path, boundary highlights
 //! and the rough dielectric boundary (reflection and transmission),
-//! the dipole diffusion profile, the tabulated profile (its Monte Carlo, Chandrasekhar's exact
+//! the dipole diffusion profile, Burley's normalized diffusion, the tabulated profile (its Monte Carlo, Chandrasekhar's exact
 //! check, the table and its Catmull-Rom lookup, sampling radii by its CDF), measured presets, the material set and each object's medium.
 
+pub mod burley;
 pub mod catmull_rom;
 pub mod chandrasekhar;
 pub mod dipole;

@@ -57,7 +57,7 @@ pub fn visible_albedo(sigma_a: Rgb, sigma_s: Rgb, g: f32, eta: f32, multiple: Mu
                 total_diffuse_reflectance(alpha_prime as f64, a) as f32
             })
         }
-        MultipleScattering::Tabulated | MultipleScattering::Cache => {
+        MultipleScattering::Tabulated | MultipleScattering::Burley | MultipleScattering::Cache => {
             match TabulatedProfile::new(sigma_a, sigma_s, g, eta) {
                 Ok(t) => per_channel(&|c| t.total[c]),
                 // The scene builder checks the table has `eta`; were it missing, the dipole's.
@@ -79,7 +79,7 @@ pub fn albedo_for_reflectance(reflectance: f64, g: f32, eta: f32, multiple: Mult
     let r = reflectance.clamp(0.0, 1.0);
     let table = super::profile_table::embedded();
     let alpha_prime = match (multiple, table.eta_index(eta)) {
-        (MultipleScattering::Tabulated, Ok(e)) => table.albedo_for(e, r),
+        (MultipleScattering::Tabulated | MultipleScattering::Burley, Ok(e)) => table.albedo_for(e, r),
         // The scene builder checks the table has `eta`; were it missing, the dipole's.
         _ => alpha_prime_from_reflectance(r, boundary_a(eta) as f64),
     }

@@ -68,7 +68,7 @@ impl MaterialDesc {
 /// The coefficients come one of four ways: `sigma_a` + `sigma_s`; `sigma_t` + `albedo`; a
 /// measured `preset` with its `preset_scale`; or the look, `diffuse_reflectance` +
 /// `mean_free_path`, inverted through the dipole (see [`crate::medium::dipole`]), or through the
-/// table with `multiple_scattering = "tabulated"` ([`crate::medium::tabulated_profile`]).
+/// table with `multiple_scattering = "tabulated"` or `"burley"` ([`crate::medium::tabulated_profile`]).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TranslucentDesc {
@@ -114,8 +114,9 @@ pub struct TranslucentDesc {
     /// Colour (scattering albedo tint) field.
     #[serde(default, alias = "color")]
     pub colour: ColourDesc,
-    /// The multiple-scattering term: `none` (single scattering only), `dipole` or `tabulated`
-    /// (the Monte Carlo profile of [`crate::medium::profile_table`]; `eta` 1, 1.3 or 1.5).
+    /// The multiple-scattering term: `none` (single scattering only), `dipole`, `tabulated`
+    /// (the Monte Carlo profile of [`crate::medium::profile_table`]; `eta` the table's) or
+    /// `burley` (Burley's normalized diffusion with the table's albedo, [`crate::medium::burley`]).
     #[serde(default)]
     pub multiple_scattering: MultipleScattering,
 }
@@ -309,9 +310,9 @@ fn coefficients(p: &KeyPath, t: &TranslucentDesc, map_mean: Option<Rgb>) -> Buil
                 return fail(p.key("eta"), format!("must be > 0 (index of refraction), got {eta}"));
             }
             let g = t.g.clamp(-0.999, 0.999);
-            let (a, sp) = if t.multiple_scattering == MultipleScattering::Tabulated {
+            let (a, sp) = if t.multiple_scattering.uses_table() {
                 // Issue 29: through the table's total reflectance, so the colour asked is the
-                // tabulated profile's.
+                // tabulated profile's (and Burley's, whose albedo is the table's).
                 match tabulated_profile::from_diffuse_reflectance(rd, mfp, eta) {
                     Ok(c) => c,
                     Err(e) => return fail(p.key("eta"), e.to_string()),
@@ -359,11 +360,16 @@ fn build_translucent(p: &KeyPath, t: &TranslucentDesc, base: &Path) -> BuildResu
     if eta <= 0.0 {
         return fail(p.key("eta"), format!("must be > 0 (index of refraction), got {eta}"));
     }
-    if t.multiple_scattering == MultipleScattering::Tabulated {
+    if t.multiple_scattering.uses_table() {
         if let Err(e) = profile_table::embedded().eta_index(eta) {
+            // Asked for by name: never silently another model (docs/dipole.md, "Which profile").
             return fail(
                 p.key("eta"),
-                format!("{e} (use multiple_scattering = \"dipole\" for others)"),
+                format!(
+                    "{e}: multiple_scattering = \"{}\" needs the profile table at the boundary's index \
+                     (use multiple_scattering = \"dipole\" for others)",
+                    t.multiple_scattering.key()
+                ),
             );
         }
     }

@@ -23,7 +23,6 @@ use crate::field::DensityField;
 use crate::geometry::cuboid::Cuboid;
 use crate::geometry::Shape;
 use crate::geometry::MAX_COORD;
-use crate::medium::material::MultipleScattering;
 use crate::medium::Medium;
 
 /// Object-space bounds of the non-background region of `g`, one voxel beyond it: the box
@@ -66,7 +65,7 @@ pub(super) fn build_volume(
             p.key("material"),
             format!(
                 "material \"{name}\" asks for a diffusion profile (multiple_scattering = \"{}\"), which needs a sphere or mesh surface; a volume has none",
-                if m.multiple() == MultipleScattering::Dipole { "dipole" } else { "tabulated" }
+                m.multiple().key()
             ),
         );
     }

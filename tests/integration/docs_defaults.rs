@@ -118,7 +118,7 @@ material = "m"
     }
 }
 
-/// `multiple_scattering` (issue 29 added `"tabulated"`): the docs state the code's default and
+/// `multiple_scattering` (issue 29 added `"tabulated"` and `"burley"`): the docs state the code's default and
 /// list every model the scene format accepts.
 #[test]
 fn the_scene_format_states_every_multiple_scattering_model() {
@@ -130,6 +130,7 @@ fn the_scene_format_states_every_multiple_scattering_model() {
         MultipleScattering::None,
         MultipleScattering::Dipole,
         MultipleScattering::Tabulated,
+        MultipleScattering::Burley,
     ] {
         assert!(rows.iter().all(|r| r[1].contains(&name(m))), "{}: {rows:?}", name(m));
     }

@@ -109,18 +109,22 @@ fn torus() -> String {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("volumes/torus.toml");
     let src = std::fs::read_to_string(&path).unwrap();
     // A smooth boundary: a rough one's lights are marched, never cached (rough_connection).
-    for line in [
-        "path = \"torus.obj\"",
-        "multiple_scattering = \"dipole\"",
-        "roughness = 0.15",
-    ] {
+    for line in ["path = \"torus.obj\"", "roughness = 0.15"] {
         assert!(src.contains(line), "volumes/torus.toml has no {line}");
     }
+    // The dipole today; the tabulated profile once the table holds its eta 1.45 (issue 29).
+    let profile = [
+        "multiple_scattering = \"dipole\"",
+        "multiple_scattering = \"tabulated\"",
+    ]
+    .into_iter()
+    .find(|l| src.contains(l))
+    .expect("volumes/torus.toml has no multiple_scattering line of a profile");
     src.replace(
         "path = \"torus.obj\"",
         &format!("path = {:?}", path.with_file_name("torus.obj")),
     )
-    .replace("multiple_scattering = \"dipole\"", "multiple_scattering = \"none\"")
+    .replace(profile, "multiple_scattering = \"none\"")
     .replace("roughness = 0.15", "roughness = 0.0")
 }
 

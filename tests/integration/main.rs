@@ -34,6 +34,7 @@ mod object_animation;
 mod occlusion;
 mod outputs;
 mod preview;
+mod profile_choice;
 mod rect_light;
 mod reference;
 mod reference_hit;

@@ -401,7 +401,7 @@ fn dipole_vs_reference_table() {
     }
 }
 
-/// Issue 29's comparison, with the tabulated profile beside the dipole (same scene, same
+/// Issue 29's comparison, with the tabulated profile and Burley's beside the dipole (same scene, same
 /// reference): `cargo test --release --test integration reference::tabulated_vs_reference_table
 /// -- --ignored --nocapture`.
 #[test]
@@ -411,10 +411,12 @@ fn tabulated_vs_reference_table() {
         for albedo in [0.3, 0.5, 0.7, 0.9, 0.95, 0.99] {
             let (t, r, se) = profile_vs_reference("tabulated", albedo, eta, 256);
             let (d, _, _) = profile_vs_reference("dipole", albedo, eta, 1);
+            let (b, _, _) = profile_vs_reference("burley", albedo, eta, 1);
             println!(
-                "eta {eta} albedo {albedo}: tabulated {t:.5}, dipole {d:.5}, reference {r:.5} +- {se:.5}, \
-                 tabulated / reference {:.3}, dipole / reference {:.3}",
+                "eta {eta} albedo {albedo}: tabulated {t:.5}, burley {b:.5}, dipole {d:.5}, reference {r:.5} +- {se:.5}, \
+                 tabulated / reference {:.3}, burley / reference {:.3}, dipole / reference {:.3}",
                 t / r,
+                b / r,
                 d / r
             );
         }

@@ -338,7 +338,7 @@ pub(crate) fn rendered_reflectance(
 
 /// The material of the colour round trip: `diffuse_reflectance` + `mean_free_path`, `g = 0`, a
 /// smooth boundary of index `eta`, profile `model`.
-fn look(colour: [f32; 3], mfp: [f32; 3], eta: f32, model: &str) -> String {
+pub(crate) fn look(colour: [f32; 3], mfp: [f32; 3], eta: f32, model: &str) -> String {
     format!(
         "diffuse_reflectance = {colour:?}\nmean_free_path = {mfp:?}\ng = 0.0\neta = {eta}\nroughness = 0.0\n\
          multiple_scattering = \"{model}\""
@@ -366,14 +366,14 @@ fn tabulated_colour_round_trips_through_a_rendered_slab() {
     }
 }
 
-/// The round trip's measurement for docs/dipole.md, tabulated and dipole: `cargo test --release
+/// The round trip's measurement for docs/dipole.md, tabulated, Burley and dipole: `cargo test --release
 /// --test integration tabulated::colour_round_trip_table -- --ignored --nocapture`.
 #[test]
 #[ignore = "measurement for docs/dipole.md; run with --ignored --nocapture"]
 fn colour_round_trip_table() {
     for eta in [1.0, 1.3, 1.5] {
         for colour in [[0.7, 0.4, 0.15], [0.9, 0.6, 0.3], [0.05, 0.2, 0.5]] {
-            for model in ["tabulated", "dipole"] {
+            for model in ["tabulated", "burley", "dipole"] {
                 let (total, multiple) =
                     rendered_reflectance(&look(colour, [0.04, 0.03, 0.02], eta, model), eta, None, 32, 4);
                 let asked = Rgb::from_array(colour);
