@@ -6,10 +6,6 @@
 //! the table's indices; nothing falls back to the dipole, so no user is silently given another
 //! model; `info` says per object which profile serves it and why.
 
-use translucent::spectrum::Rgb;
-
-use crate::tabulated::{look, rendered_reflectance};
-
 /// A scene of two spheres of material `a` and `b` (TOML bodies), lit by a point light.
 fn two_spheres(a: &str, b: &str) -> String {
     format!(
@@ -104,15 +100,7 @@ fn an_index_the_table_lacks_is_a_load_error_not_a_fall_back() {
 /// (`tabulated::tabulated_colour_round_trips_through_a_rendered_slab`).
 #[test]
 fn burley_colour_round_trips_through_a_rendered_slab() {
-    for colour in [[0.7, 0.4, 0.15], [0.05, 0.2, 0.5]] {
-        let (total, _) = rendered_reflectance(&look(colour, [0.04, 0.03, 0.02], 1.3, "burley"), 1.3, None, 16, 2);
-        let asked = Rgb::from_array(colour);
-        assert!(
-            ((total - asked) / asked).abs().max_element() < 0.02,
-            "rendered {total}, asked {asked}, ratio {}",
-            total / asked
-        );
-    }
+    crate::tabulated::assert_colours_round_trip("burley", &[[0.7, 0.4, 0.15], [0.05, 0.2, 0.5]]);
 }
 
 /// Burley's radial profile against the reference, the bins of `tabulated::radial_table` (the

@@ -436,12 +436,18 @@ pub(crate) fn look(colour: [f32; 3], mfp: [f32; 3], eta: f32, model: &str) -> St
 /// is 10 % too bright and the blue 2.1 %.
 #[test]
 fn tabulated_colour_round_trips_through_a_rendered_slab() {
-    for colour in [[0.7, 0.4, 0.15], [0.9, 0.6, 0.3], [0.05, 0.2, 0.5]] {
-        let (total, _) = rendered_reflectance(&look(colour, [0.04, 0.03, 0.02], 1.3, "tabulated"), 1.3, None, 16, 2);
+    assert_colours_round_trip("tabulated", &[[0.7, 0.4, 0.15], [0.9, 0.6, 0.3], [0.05, 0.2, 0.5]]);
+}
+
+/// The round trip of `colours` under profile `model` (`"tabulated"` or `"burley"`) at eta 1.3:
+/// the rendered diffuse reflectance within 2 % of each asked colour per channel.
+pub(crate) fn assert_colours_round_trip(model: &str, colours: &[[f32; 3]]) {
+    for &colour in colours {
+        let (total, _) = rendered_reflectance(&look(colour, [0.04, 0.03, 0.02], 1.3, model), 1.3, None, 16, 2);
         let asked = Rgb::from_array(colour);
         assert!(
             ((total - asked) / asked).abs().max_element() < 0.02,
-            "rendered {total}, asked {asked}, ratio {}",
+            "{model}: rendered {total}, asked {asked}, ratio {}",
             total / asked
         );
     }
