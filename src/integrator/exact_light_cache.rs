@@ -137,8 +137,7 @@ pub fn exact_voxel_value<F: ScalarField>(
     let d_start = density.eval(frame.point(start));
     let eta2 = m.eta() * m.eta();
     let sigma = m.sigma_t();
-    let mut paths: [Option<Voxel>; super::refracted_path::MAX_PATHS] = Default::default();
-    let mut n = 0;
+    let mut paths: Vec<Voxel> = Vec::with_capacity(super::refracted_path::MAX_PATHS);
     for p in refracted_paths(shape, start, m.eta(), target).iter() {
         let Some((j, ft)) = path_weight(light, ls, target, p, m.eta()) else {
             continue;
@@ -161,15 +160,13 @@ pub fn exact_voxel_value<F: ScalarField>(
         .density_integral;
         let from = offset_origin(p.exit_point, p.exit.n, p.w_out);
         let b = transmittance_to(ctx, from, p.w_out, p.dist_out) * (eta2 / j * ft);
-        paths[n] = Some(Voxel {
+        paths.push(Voxel {
             path: *p,
             d: integral - d_start * (x - start).dot(p.wi),
             b,
             integral,
         });
-        n += 1;
     }
-    let paths: Vec<Voxel> = paths[..n].iter().flatten().copied().collect();
     let lum = |v: &Voxel| (v.b * crate::spectrum::transmittance(sigma * v.d)).dot(Rgb::splat(1.0 / 3.0));
     let Some(main) = paths.iter().copied().max_by(|a, b| lum(a).total_cmp(&lum(b))) else {
         // No path reaches the light (total internal reflection all round, or the light

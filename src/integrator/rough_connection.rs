@@ -94,11 +94,6 @@ impl Lobe {
         }
     }
 
-    /// The mean direction.
-    pub fn mean(&self) -> Vec3 {
-        self.mu
-    }
-
     /// The solid-angle density of [`Lobe::sample`] at unit `w`.
     pub fn pdf(&self, w: Vec3) -> f32 {
         let t = 0.5 * (w - self.mu).length_squared();

@@ -276,7 +276,11 @@ pub(super) fn exact_key(scene: &Scene, object: usize, shared: &CacheKey, light: 
     {
         key.set("object.roughness", m.roughness());
         // The lobe integrated per voxel (rougher boundaries): its quadrature decides the values.
-        if let Some(RoughCache::Lobe(q)) = RoughCache::of(crate::medium::rough_dielectric::RoughDielectric::of(m)) {
+        // (Asked of the predicate, not `RoughCache::of`, which tabulates the share `Q`.)
+        if crate::integrator::rough_lobe_cache::integrates_the_lobe(
+            crate::medium::rough_dielectric::RoughDielectric::of(m),
+        ) {
+            let q = crate::integrator::rough_lobe_cache::QUADRATURE;
             key.set("light.rough_lobe", format!("{} {} {}", q.points, q.narrow, q.wide));
         }
     }
